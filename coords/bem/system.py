@@ -1,0 +1,208 @@
+r"""The collocation system of the boundary element method (paper Sec. 4.3).
+
+Notation (K collocation points q on the refined cage, n refined vertices/edges; matrices of
+basis-function boundary limits ``Φ_H, Ψ_H, Φ_BH, Ψ_BH`` are K x n, ``S`` (K x n) interpolates
+vertex values piecewise-linearly to the q's)::
+
+    Eq. (16) at the q's:  S l = Φ_H l + Ψ_H k        ->  k = A l,   A = pinv(Ψ_H)(S - Φ_H)
+    Eq. (15) at the q's:  S f = Φ_H f + Ψ_H d + Φ_BH l + Ψ_BH k
+                                                     ->  l = B f + C d,
+                          M = Φ_BH + Ψ_BH A,  B = pinv(M)(S - Φ_H),  C = -pinv(M) Ψ_H
+    Eq. (19):  α(x) = φ_H(x) + ζ(x) B,  β(x) = ψ_H(x) + ζ(x) C,  ζ(x) = φ_BH(x) + ψ_BH(x) A
+
+The collocation points are the refined vertices plus ``collocation`` equally spaced points
+inside every refined edge, solved in least squares (the paper's first refinement).  Collocating
+at the vertices only is unstable (piecewise-constant k collocated at its own break points).
+
+Virtual vertices (the paper's second refinement) are solved for on the refined cage and
+collapsed: ``α = α_ref W``, ``β = β_ref E`` with ``W`` interpolating original vertex values to
+refined vertices and ``E`` copying per-edge constants to sub-edges.
+
+Least squares does not meet the vertex equations exactly, so α_j(v_i) = δ_ij fails by ~1e-2.
+We restore it by a recombination that keeps every exact property: with ``T = α(V)`` and
+``P = β(V)`` the m x m matrices of the least-squares coordinates at the original vertices,
+
+    α_L = α T⁻¹,     β_L = β - α_L P.
+
+Because ``T 1 = 1`` and ``T V = V - P N`` (partition of unity and identity reproduction at the
+vertices), ``α_L`` and ``β_L`` still satisfy Eqs. (5) and (6) exactly and are still biharmonic,
+and now ``α_L(v_i) = e_i`` and ``β_L(v_i) = 0``.  Equivalently, the vertex data are adjusted
+(by the small amount ``T⁻¹ - I``) so that the least-squares interpolant passes through them.
+
+Everything is computed in a normalised frame (bounding-box centre at the origin, bounding-box
+diagonal 1).  This matters beyond conditioning: the 2-D single-layer operator is singular for
+a boundary of logarithmic capacity 1, which at diagonal 1 (capacity <= 1/2) cannot happen, so
+the coordinates do not depend on the cage's scale.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..cage import INSIDE, ON_EDGE, ON_VERTEX, Cage
+from .kernels import N_COMPONENTS, PHI_BH, PHI_H, PSI_BH, PSI_H, vertex_functions
+
+
+class CollocationSystem:
+    """Solved BEM system for one cage.
+
+    Parameters
+    ----------
+    cage : Cage
+        The user's cage (m vertices).
+    virtual_vertices : int
+        Virtual vertices inserted per original edge (k); the refined cage has n = m (k + 1).
+    collocation : int
+        Extra collocation points per refined edge (q); K = n (q + 1) collocation points.
+    biharmonic : bool
+        Solve the biharmonic system (α, β) or only the harmonic one (w_H = φ_H + ψ_H A).
+    """
+
+    def __init__(self, cage: Cage, virtual_vertices: int, collocation: int, biharmonic: bool):
+        self.cage = cage
+        self.biharmonic = biharmonic
+        self.shift = cage.center
+        self.scale = cage.diameter
+        unit = Cage((cage.vertices - self.shift) / self.scale)
+        self.refinement = unit.refine(virtual_vertices)
+        self.sub = virtual_vertices + 1
+        rc = self.refinement.cage
+        n = rc.m
+        self._kernel_args = (
+            rc.vertices,
+            np.ascontiguousarray(rc.tangents),
+            np.ascontiguousarray(rc.normals),
+            np.ascontiguousarray(rc.edge_lengths),
+            np.ascontiguousarray((2.0 * np.pi - _refined_angles(cage, self.sub)) / 2.0),
+        )
+        # collocation points: refined vertices, then q points inside each refined edge
+        q = collocation
+        ts = np.arange(1, q + 1) / (q + 1)
+        pts = [rc.vertices] + [rc.vertices + t * rc.edges for t in ts]
+        code = np.concatenate([np.full(n, ON_VERTEX)] + [np.full(n, ON_EDGE)] * q)
+        index = np.tile(np.arange(n), q + 1)
+        S = np.zeros(((q + 1) * n, n))
+        rows = np.arange((q + 1) * n)
+        tt = np.concatenate([np.zeros(n)] + [np.full(n, t) for t in ts])
+        np.add.at(S, (rows, index), 1.0 - tt)
+        np.add.at(S, (rows, (index + 1) % n), tt)
+        values = self._basis(np.vstack(pts), code, index, 0)[:, 0]
+        phiH, psiH, phiB, psiB = values
+        rhs = S - phiH
+        self.A = _lstsq(psiH, rhs)
+        W = self.refinement.vertex_map
+        E = self.refinement.edge_map
+        if biharmonic:
+            M = phiB + psiB @ self.A
+            Bmat = _lstsq(M, rhs @ W)      # l = B f + C d, in original-cage data
+            Cmat = -_lstsq(M, psiH @ E)
+            self._dense = np.vstack([np.hstack([Bmat, Cmat]), np.hstack([self.A @ Bmat, self.A @ Cmat])])
+        else:
+            self._dense = np.asarray(self.A @ W)
+        # Lagrange recombination (see module docstring)
+        vcode = np.full(cage.m, ON_VERTEX)
+        vidx = np.arange(cage.m)
+        raw = self._raw(unit.vertices, vcode, vidx * self.sub, 0)
+        self.T = raw[0][0]
+        self.P = raw[1][0] if biharmonic else None
+        self.T_inv = np.linalg.inv(self.T)
+        self.collocation_points = len(S)
+
+    # ------------------------------------------------------------------
+    def _basis(self, points, code, index, order):
+        return vertex_functions(
+            np.ascontiguousarray(points, dtype=float), code.astype(np.int64), index.astype(np.int64),
+            *self._kernel_args, order, self.biharmonic,
+        )
+
+    def _raw(self, points, code, index, order):
+        """Least-squares coordinates (before recombination) per derivative component.
+
+        Returns lists over components of α (N, m) and β (N, m) (β None if harmonic), in the
+        normalised frame.
+        """
+        out = self._basis(points, code, index, order)
+        W, E = self.refinement.vertex_map, self.refinement.edge_map
+        m = self.cage.m
+        alphas, betas = [], []
+        for comp in range(N_COMPONENTS[order]):
+            phiH = out[PHI_H, comp]
+            if self.biharmonic:
+                both = np.hstack([out[PHI_BH, comp], out[PSI_BH, comp]]) @ self._dense
+                alphas.append(both[:, :m] + (W.T @ phiH.T).T)
+                betas.append(both[:, m:] + (E.T @ out[PSI_H, comp].T).T)
+            else:
+                alphas.append((W.T @ phiH.T).T + out[PSI_H, comp] @ self._dense)
+                betas.append(None)
+        return alphas, betas
+
+    def refined_classification(self, code, index, t):
+        """Map a classification against the user's cage to one against the refined cage."""
+        code = code.copy()
+        rindex = index.copy()
+        s = self.sub
+        on_v = code == ON_VERTEX
+        rindex[on_v] = index[on_v] * s
+        on_e = np.flatnonzero(code == ON_EDGE)
+        if on_e.size:
+            u = t[on_e] * s
+            sub = np.clip(np.floor(u).astype(np.int64), 0, s - 1)
+            frac = u - sub
+            lengths = self.cage.edge_lengths[index[on_e]] / s
+            tol = self.cage.tolerance
+            rindex[on_e] = index[on_e] * s + sub
+            at_start = frac * lengths <= tol
+            at_end = (1.0 - frac) * lengths <= tol
+            code[on_e[at_start | at_end]] = ON_VERTEX
+            rindex[on_e[at_end]] = (index[on_e[at_end]] * s + sub[at_end] + 1) % (self.cage.m * s)
+        rindex[code == INSIDE] = -1
+        return code, rindex
+
+    def evaluate(self, points, code, index, t, order):
+        """Coordinates and derivatives in the user's frame.
+
+        Returns
+        -------
+        alpha : list of (N, m) per component (value; ∂x, ∂y; ∂xx, ∂xy, ∂yy)
+        beta : same, or None for the harmonic system
+        """
+        rcode, rindex = self.refined_classification(code, index, t)
+        unit_points = (points - self.shift) / self.scale
+        alphas, betas = self._raw(unit_points, rcode, rindex, order)
+        s = self.scale
+        # derivative components scale with 1/s per derivative; β carries one length unit
+        powers = [0, 1, 1, 2, 2, 2][: N_COMPONENTS[order]]
+        out_a, out_b = [], []
+        for comp, power in enumerate(powers):
+            a = alphas[comp] @ self.T_inv
+            out_a.append(a / s**power)
+            if self.biharmonic:
+                b = betas[comp] - a @ self.P
+                out_b.append(b * s ** (1 - power))
+        return out_a, (out_b if self.biharmonic else None)
+
+
+def _refined_angles(cage: Cage, sub: int) -> np.ndarray:
+    """Interior angles at the refined vertices: original angles, π at virtual vertices."""
+    angles = np.full(cage.m * sub, np.pi)
+    angles[::sub] = cage.interior_angles
+    return angles
+
+
+def _lstsq(matrix, rhs):
+    """Least-squares solve through an SVD (the systems are small and may be rank-deficient)."""
+    solution, *_ = sla.lstsq(matrix, np.asarray(rhs), lapack_driver="gelsd")
+    return solution
+
+
+def stack_components(components, derivatives):
+    """Arrange per-component lists into value, gradient (N, m, 2) and Hessian (N, m, 2, 2)."""
+    value = components[0]
+    grad = hess = None
+    if derivatives >= 1:
+        grad = np.stack(components[1:3], axis=-1)
+    if derivatives >= 2:
+        hxx, hxy, hyy = components[3:6]
+        hess = np.stack([np.stack([hxx, hxy], -1), np.stack([hxy, hyy], -1)], -2)
+    return value, grad, hess

@@ -1,0 +1,381 @@
+"""The cage: a validated simple polygon.
+
+Conventions (pinned here, used everywhere):
+
+* vertices are kept in the caller's order, either orientation is accepted;
+* edge ``j`` runs from ``v_j`` to ``v_{j+1}`` (indices mod m), ``e_j = v_{j+1} - v_j``;
+* ``normals[j]`` is the *inward* unit normal of edge ``j`` (the paper's ``n_j``);
+* edge-local coordinates of a point p for edge j are ``X = (p - v_j)·t_j`` along the unit
+  tangent and ``Y = (p - v_j)·n_j`` along the inward normal, so ``Y > 0`` on the inner side.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+import scipy.sparse as sp
+
+from ._validate import as_real_array, integer, points_array
+
+#: Classification codes returned by :meth:`Cage.classify`.
+OUTSIDE, INSIDE, ON_EDGE, ON_VERTEX = -1, 0, 1, 2
+
+# Points closer than this many machine epsilons (times the cage's extent) to the boundary are
+# treated as lying on it.  This absorbs the rounding of points computed on an edge (for example
+# (1 - t) v_j + t v_{j+1}), nothing more: it is ~1e-14 of the cage size, not an offset.
+_SNAP_EPS = 64.0 * np.finfo(float).eps
+# Two non-adjacent edges closer than this (relative to the diameter) make the polygon
+# self-touching.
+_TOUCH_REL = 1e-12
+
+
+@dataclass(frozen=True)
+class Refinement:
+    """A cage with virtual vertices and the maps back to the original cage.
+
+    Attributes
+    ----------
+    cage : Cage
+        The refined cage, ``n = m (k + 1)`` vertices; vertex ``j (k + 1)`` is original vertex j.
+    parent_edge : (n,) int
+        Original edge that each refined edge lies on.
+    vertex_map : (n, m) scipy.sparse.csr_matrix
+        Linear interpolation of original vertex values to refined vertices (``W``).
+    edge_map : (n, m) scipy.sparse.csr_matrix
+        0/1 matrix copying a per-edge constant of the original cage to its sub-edges (``E``).
+    per_edge : int
+        Number of virtual vertices inserted on each original edge (``k``).
+    """
+
+    cage: "Cage"
+    parent_edge: np.ndarray
+    vertex_map: sp.csr_matrix
+    edge_map: sp.csr_matrix
+    per_edge: int
+
+
+class Cage:
+    """A simple polygon with validated geometry.
+
+    Parameters
+    ----------
+    vertices : (m, 2) array_like of float
+        Polygon vertices in order, either orientation.  A closing vertex equal to the first is
+        dropped.
+
+    Raises
+    ------
+    TypeError
+        If ``vertices`` is not an array of real numbers.
+    ValueError
+        For a wrong shape, fewer than 3 vertices, non-finite values, zero-length edges, zero area,
+        or a self-intersecting or self-touching polygon; the message says where.
+    """
+
+    def __init__(self, vertices):
+        v = as_real_array(vertices, "vertices")
+        if v.ndim != 2 or v.shape[1] != 2:
+            raise ValueError(f"vertices must have shape (m, 2), got shape {v.shape}")
+        if not np.isfinite(v).all():
+            row = int(np.flatnonzero(~np.isfinite(v).all(axis=1))[0])
+            raise ValueError(f"vertices must be finite; vertex {row} is {v[row].tolist()}")
+        if len(v) >= 2 and np.array_equal(v[0], v[-1]):
+            v = v[:-1]  # closing vertex repeated by the caller
+        if len(v) < 3:
+            raise ValueError(f"a cage needs at least 3 distinct vertices, got {len(v)}")
+        v = np.ascontiguousarray(v)
+        edges = np.roll(v, -1, axis=0) - v
+        lengths = np.hypot(edges[:, 0], edges[:, 1])
+        extent = float(np.abs(v).max() + np.ptp(v, axis=0).max())
+        zero = np.flatnonzero(lengths <= _SNAP_EPS * extent)
+        if zero.size:
+            j = int(zero[0])
+            raise ValueError(
+                f"vertices: edge {j} (vertex {j} to vertex {(j + 1) % len(v)}) has zero length; "
+                f"remove repeated vertices"
+            )
+        signed_area = 0.5 * float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
+        self._v = v
+        self._edges = edges
+        self._lengths = lengths
+        self._signed_area = signed_area
+        self._diameter = float(np.hypot(*np.ptp(v, axis=0)))
+        self._tolerance = _SNAP_EPS * extent
+        if abs(signed_area) <= _SNAP_EPS * self._diameter**2:
+            raise ValueError("vertices: the polygon has zero area (all vertices collinear?)")
+        _check_simple(v, edges, lengths, self._diameter)
+        for array in (self._v, self._edges, self._lengths):
+            array.setflags(write=False)
+
+    # ------------------------------------------------------------------ geometry
+    @property
+    def vertices(self) -> np.ndarray:
+        """(m, 2) float: vertices in the caller's order (read-only)."""
+        return self._v
+
+    @property
+    def m(self) -> int:
+        """Number of vertices (= number of edges)."""
+        return len(self._v)
+
+    def __len__(self) -> int:
+        return len(self._v)
+
+    def __repr__(self) -> str:
+        orient = "ccw" if self.is_ccw else "cw"
+        return f"Cage(m={self.m}, {orient}, area={self.area:.6g})"
+
+    @property
+    def edges(self) -> np.ndarray:
+        """(m, 2) float: edge vectors ``e_j = v_{j+1} - v_j``."""
+        return self._edges
+
+    @property
+    def edge_lengths(self) -> np.ndarray:
+        """(m,) float: ``c_j = |e_j|``."""
+        return self._lengths
+
+    @property
+    def tangents(self) -> np.ndarray:
+        """(m, 2) float: unit edge directions ``e_j / c_j``."""
+        return self._edges / self._lengths[:, None]
+
+    @property
+    def normals(self) -> np.ndarray:
+        """(m, 2) float: inward unit normals of the edges (the paper's ``n_j``)."""
+        t = self.tangents
+        left = np.column_stack([-t[:, 1], t[:, 0]])
+        return left if self.is_ccw else -left
+
+    @property
+    def is_ccw(self) -> bool:
+        """True if the vertices run counter-clockwise."""
+        return self._signed_area > 0
+
+    @property
+    def signed_area(self) -> float:
+        """Shoelace area, positive for counter-clockwise vertex order."""
+        return self._signed_area
+
+    @property
+    def area(self) -> float:
+        return abs(self._signed_area)
+
+    @property
+    def diameter(self) -> float:
+        """Length of the bounding-box diagonal (an upper bound of the true diameter)."""
+        return self._diameter
+
+    @property
+    def center(self) -> np.ndarray:
+        """(2,) float: centre of the bounding box."""
+        return 0.5 * (self._v.min(axis=0) + self._v.max(axis=0))
+
+    @property
+    def tolerance(self) -> float:
+        """Distance below which a point is taken to lie on the boundary (~1e-14 of the extent)."""
+        return self._tolerance
+
+    @property
+    def interior_angles(self) -> np.ndarray:
+        """(m,) float: interior angle at each vertex, in (0, 2π)."""
+        e_prev = np.roll(self._edges, 1, axis=0)
+        e_next = self._edges
+        turn = np.arctan2(
+            e_prev[:, 0] * e_next[:, 1] - e_prev[:, 1] * e_next[:, 0],
+            np.einsum("ij,ij->i", e_prev, e_next),
+        )
+        return np.pi - turn if self.is_ccw else np.pi + turn
+
+    # ------------------------------------------------------------------ point queries
+    def classify(self, points, name: str = "points"):
+        """Locate points relative to the cage.
+
+        Parameters
+        ----------
+        points : (N, 2) array_like
+
+        Returns
+        -------
+        code : (N,) int8
+            ``OUTSIDE`` (-1), ``INSIDE`` (0, strictly inside), ``ON_EDGE`` (1, on the open edge
+            ``index``) or ``ON_VERTEX`` (2, on vertex ``index``); "on" means within
+            :attr:`tolerance`.
+        index : (N,) int64
+            Edge or vertex index for boundary points, -1 otherwise.
+        t : (N,) float
+            Parameter along the edge in (0, 1) for ``ON_EDGE`` points, 0 otherwise.
+        """
+        p = points_array(points, name)
+        return _classify(p, self._v, self.tangents, self.normals, self._lengths, self._tolerance)
+
+    def contains(self, points, boundary: bool = True) -> np.ndarray:
+        """(N,) bool: points inside the cage (boundary points count if ``boundary``)."""
+        code, _, _ = self.classify(points)
+        return code >= 0 if boundary else code == INSIDE
+
+    def boundary_points(self, per_edge: int, include_vertices: bool = True):
+        """Sample the boundary.
+
+        Parameters
+        ----------
+        per_edge : int
+            Number of equally spaced points strictly inside each edge.
+        include_vertices : bool
+            Whether each edge's start vertex is included.
+
+        Returns
+        -------
+        points : (K, 2) float
+        edge : (K,) int
+            Edge each point belongs to (vertex j belongs to edge j).
+        t : (K,) float
+            Parameter along the edge, 0 for vertices.
+        """
+        per_edge = integer(per_edge, "per_edge", minimum=0)
+        ts = np.arange(1, per_edge + 1) / (per_edge + 1)
+        if include_vertices:
+            ts = np.concatenate([[0.0], ts])
+        t = np.tile(ts, self.m)
+        edge = np.repeat(np.arange(self.m), len(ts))
+        pts = self._v[edge] + t[:, None] * self._edges[edge]
+        return pts, edge, t
+
+    # ------------------------------------------------------------------ refinement
+    def refine(self, per_edge: int) -> Refinement:
+        """Insert ``per_edge`` equally spaced virtual vertices on every edge.
+
+        Returns
+        -------
+        Refinement
+            The refined cage and the sparse maps between original and refined data.
+        """
+        k = integer(per_edge, "per_edge", minimum=0)
+        m, s = self.m, k + 1
+        n = m * s
+        t = np.arange(s) / s
+        edge = np.repeat(np.arange(m), s)
+        tt = np.tile(t, m)
+        refined = self._v[edge] + tt[:, None] * self._edges[edge]
+        rows = np.concatenate([np.arange(n), np.arange(n)])
+        cols = np.concatenate([edge, (edge + 1) % m])
+        vals = np.concatenate([1.0 - tt, tt])
+        keep = vals != 0
+        vertex_map = sp.csr_matrix((vals[keep], (rows[keep], cols[keep])), shape=(n, m))
+        edge_map = sp.csr_matrix((np.ones(n), (np.arange(n), edge)), shape=(n, m))
+        cage = Cage.__new__(Cage)
+        cage._init_trusted(refined, self)
+        return Refinement(cage, edge, vertex_map, edge_map, k)
+
+    def _init_trusted(self, v: np.ndarray, parent: "Cage") -> None:
+        """Initialise from vertices known to form a simple polygon (refinement of ``parent``)."""
+        v = np.ascontiguousarray(v, dtype=float)
+        self._v = v
+        self._edges = np.roll(v, -1, axis=0) - v
+        self._lengths = np.hypot(self._edges[:, 0], self._edges[:, 1])
+        self._signed_area = parent._signed_area
+        self._diameter = parent._diameter
+        self._tolerance = parent._tolerance
+        for array in (self._v, self._edges, self._lengths):
+            array.setflags(write=False)
+
+
+def as_cage(cage_or_vertices, name: str = "cage") -> Cage:
+    """Return ``cage_or_vertices`` if it is a :class:`Cage`, else build one from it."""
+    if isinstance(cage_or_vertices, Cage):
+        return cage_or_vertices
+    if cage_or_vertices is None:
+        raise TypeError(f"{name} must be a Cage or an (m, 2) array of vertices, got None")
+    return Cage(cage_or_vertices)
+
+
+# ---------------------------------------------------------------------- helpers
+def _segment_distance(a, b, c, d):
+    """Distance between segments [a, b] and [c, d], vectorised over rows."""
+
+    def cross(u, w):
+        return u[..., 0] * w[..., 1] - u[..., 1] * w[..., 0]
+
+    def point_segment(p, s0, s1):
+        e = s1 - s0
+        t = np.clip(np.einsum("...i,...i", p - s0, e) / np.einsum("...i,...i", e, e), 0.0, 1.0)
+        q = s0 + t[..., None] * e
+        return np.hypot(*(p - q).T)
+
+    o1, o2 = cross(b - a, c - a), cross(b - a, d - a)
+    o3, o4 = cross(d - c, a - c), cross(d - c, b - c)
+    crossing = (o1 * o2 < 0) & (o3 * o4 < 0)
+    dist = np.minimum.reduce(
+        [point_segment(c, a, b), point_segment(d, a, b), point_segment(a, c, d), point_segment(b, c, d)]
+    )
+    return np.where(crossing, 0.0, dist)
+
+
+def _check_simple(v, edges, lengths, diameter) -> None:
+    """Raise ValueError if the polygon folds back on itself, self-intersects or self-touches."""
+    m = len(v)
+    e_prev = np.roll(edges, 1, axis=0)
+    cross = e_prev[:, 0] * edges[:, 1] - e_prev[:, 1] * edges[:, 0]
+    dot = np.einsum("ij,ij->i", e_prev, edges)
+    fold = np.flatnonzero((np.abs(cross) <= _TOUCH_REL * np.roll(lengths, 1) * lengths) & (dot < 0))
+    if fold.size:
+        k = int(fold[0])
+        raise ValueError(
+            f"vertices: the polygon folds back on itself at vertex {k} "
+            f"(edges {(k - 1) % m} and {k} overlap)"
+        )
+    if m < 4:
+        return
+    i, j = np.triu_indices(m, k=2)
+    keep = ~((i == 0) & (j == m - 1))  # edges 0 and m-1 are adjacent
+    i, j = i[keep], j[keep]
+    tol = _TOUCH_REL * diameter
+    for start in range(0, len(i), 1 << 20):  # bounded memory for large cages
+        ii, jj = i[start:start + (1 << 20)], j[start:start + (1 << 20)]
+        dist = _segment_distance(v[ii], v[(ii + 1) % m], v[jj], v[(jj + 1) % m])
+        bad = np.flatnonzero(dist <= tol)
+        if bad.size:
+            a, b = int(ii[bad[0]]), int(jj[bad[0]])
+            kind = "intersect" if dist[bad[0]] == 0 else "touch"
+            raise ValueError(
+                f"vertices: the polygon is not simple: edges {a} and {b} {kind} "
+                f"(distance {dist[bad[0]]:.3g})"
+            )
+
+
+@numba.njit(parallel=True, cache=True)
+def _classify(p, v, tangents, normals, lengths, tol):
+    n_pts, m = p.shape[0], v.shape[0]
+    code = np.empty(n_pts, np.int8)
+    index = np.full(n_pts, -1, np.int64)
+    tpar = np.zeros(n_pts)
+    for q in numba.prange(n_pts):
+        px, py = p[q, 0], p[q, 1]
+        inside = False
+        found = False
+        for j in range(m):
+            ax, ay = v[j, 0], v[j, 1]
+            bx, by = v[(j + 1) % m, 0], v[(j + 1) % m, 1]
+            dx, dy = px - ax, py - ay
+            x = dx * tangents[j, 0] + dy * tangents[j, 1]
+            y = dx * normals[j, 0] + dy * normals[j, 1]
+            c = lengths[j]
+            if abs(y) <= tol and x >= -tol and x <= c + tol:
+                found = True
+                if x <= tol:
+                    code[q], index[q] = 2, j
+                elif x >= c - tol:
+                    code[q], index[q] = 2, (j + 1) % m
+                else:
+                    code[q], index[q], tpar[q] = 1, j, x / c
+                break
+            # even-odd crossing test with a ray towards +x
+            if (ay > py) != (by > py):
+                xc = ax + (py - ay) * (bx - ax) / (by - ay)
+                if px < xc:
+                    inside = not inside
+        if not found:
+            code[q] = 0 if inside else -1
+    return code, index, tpar

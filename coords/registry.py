@@ -1,0 +1,221 @@
+"""One interface for every coordinate scheme: the ``Scheme`` base class and the registry.
+
+A scheme is a small class: it declares its name, its promises (class attributes read by the
+contract test) and its options; ``_precompute`` does all the set-up work once, and ``_evaluate``
+fills the coordinate arrays for one chunk of points.  The base class validates input,
+classifies points against the cage, chunks the evaluation so that memory stays bounded and
+assembles an immutable :class:`~coords.result.Coordinates`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+from ._validate import choice, integer, points_array
+from .cage import INSIDE, ON_VERTEX, OUTSIDE, Cage, as_cage
+from .result import Coordinates
+
+# Bytes of scratch memory one evaluation chunk may use (beyond the returned arrays).
+WORKING_SET_BYTES = 48 * 2**20
+
+_OUTSIDE_POLICIES = ("raise", "nan")
+
+
+@dataclass(frozen=True)
+class Option:
+    """A scheme option: its default, a validator ``(value, name) -> value`` and a description."""
+
+    default: Any
+    validate: Callable[[Any, str], Any]
+    doc: str
+
+
+class Scheme:
+    """Base class of all coordinate schemes.
+
+    Class attributes (the scheme's promises; the contract test chooses its assertions from them)
+
+    name : str
+        Registry name.
+    hermite : bool
+        Carries β coordinates (interpolates normal derivatives as well as values).
+    lagrange : bool
+        ``α_j(v_i) = δ_ij`` (and ``β_j(v_i) = 0``) at the cage vertices, to rounding.
+    edge_interpolating : bool
+        α restricted to an edge is exactly the hat functions (and β vanishes there).
+    linear_precision : bool
+        Reproduces the identity, Eq. (1) or (5).
+    nonnegative : bool
+        α ≥ 0 everywhere inside.
+    max_derivative : int
+        Highest derivative order available (0, 1 or 2).
+    options : dict[str, Option]
+        Accepted keyword options.
+    """
+
+    name: str = ""
+    hermite: bool = False
+    lagrange: bool = True
+    edge_interpolating: bool = False
+    linear_precision: bool = True
+    nonnegative: bool = False
+    max_derivative: int = 0
+    options: dict[str, Option] = {}
+
+    def __init__(self, cage, **options):
+        self.cage: Cage = as_cage(cage)
+        unknown = sorted(set(options) - set(self.options))
+        if unknown:
+            allowed = ", ".join(f"{k} (default {o.default!r})" for k, o in self.options.items()) or "none"
+            raise ValueError(
+                f"unknown option(s) {', '.join(map(repr, unknown))} for scheme {self.name!r}; "
+                f"allowed: {allowed}"
+            )
+        values = {}
+        for key, opt in self.options.items():
+            value = options.get(key, opt.default)
+            values[key] = opt.validate(value, key)
+        self.params: dict[str, Any] = values
+        self._precompute(**values)
+
+    def __repr__(self) -> str:
+        opts = ", ".join(f"{k}={v!r}" for k, v in self.params.items())
+        return f"{type(self).__name__}({self.cage!r}{', ' if opts else ''}{opts})"
+
+    # -------------------------------------------------------------- to implement
+    def _precompute(self, **options) -> None:
+        """All set-up work (systems, meshes); called once by ``__init__``."""
+
+    def _floats_per_point(self, derivatives: int) -> int:
+        """Scratch floats needed per evaluated point (used to size chunks)."""
+        return 8 * self.cage.m * (1 + 2 * derivatives + 3 * (derivatives > 1))
+
+    def _evaluate(self, points, code, index, t, derivatives: int) -> dict[str, np.ndarray]:
+        """Coordinates of one chunk of points inside or on the cage.
+
+        Parameters
+        ----------
+        points : (n, 2) float
+        code, index, t : (n,) arrays from :meth:`Cage.classify` (never ``OUTSIDE``)
+        derivatives : int
+
+        Returns
+        -------
+        dict with ``alpha`` (n, m), ``beta`` (n, m) if hermite, and for ``derivatives >= 1``
+        ``grad_alpha`` (n, m, 2) (``grad_beta``), for 2 ``hess_alpha`` (n, m, 2, 2) (``hess_beta``).
+        """
+        raise NotImplementedError
+
+    # -------------------------------------------------------------- evaluation
+    def __call__(self, points, derivatives: int = 0, outside: str = "raise") -> Coordinates:
+        """Evaluate the coordinates at ``points``.
+
+        Parameters
+        ----------
+        points : (N, 2) array_like
+        derivatives : {0, 1, 2}
+            Also return gradients (1) or gradients and Hessians (2).
+        outside : {"raise", "nan"}
+            Points outside the cage raise ``ValueError`` (default) or get rows of NaN.
+
+        Returns
+        -------
+        Coordinates
+        """
+        p = points_array(points, "points")
+        derivatives = integer(derivatives, "derivatives", minimum=0, maximum=2)
+        if derivatives > self.max_derivative:
+            raise ValueError(
+                f"derivatives={derivatives} requested, but scheme {self.name!r} provides "
+                f"derivatives up to order {self.max_derivative}"
+            )
+        choice(outside, "outside", _OUTSIDE_POLICIES)
+        code, index, t = self.cage.classify(p)
+        inside = code != OUTSIDE
+        n_out = int((~inside).sum())
+        if n_out and outside == "raise":
+            first = int(np.flatnonzero(~inside)[0])
+            raise ValueError(
+                f"{n_out} of {len(p)} points lie outside the cage (first: row {first}, "
+                f"{p[first].tolist()}); pass outside='nan' to get NaN rows for them"
+            )
+        if derivatives and np.any(code == ON_VERTEX):
+            rows = np.flatnonzero(code == ON_VERTEX)
+            raise ValueError(
+                f"derivatives are not defined at cage vertices (their limits depend on the "
+                f"direction of approach); {len(rows)} point(s) lie on a vertex (first: row "
+                f"{int(rows[0])}); evaluate derivatives at points off the vertices"
+            )
+        m, n = self.cage.m, len(p)
+        shapes = {"alpha": (n, m)}
+        if derivatives >= 1:
+            shapes["grad_alpha"] = (n, m, 2)
+        if derivatives >= 2:
+            shapes["hess_alpha"] = (n, m, 2, 2)
+        if self.hermite:
+            shapes.update({k.replace("alpha", "beta"): s for k, s in list(shapes.items())})
+        fill = np.nan if n_out else 0.0
+        arrays = {k: np.full(s, fill) for k, s in shapes.items()}
+        rows = np.flatnonzero(inside)
+        chunk = max(1, WORKING_SET_BYTES // (8 * self._floats_per_point(derivatives)))
+        for start in range(0, len(rows), chunk):
+            sel = rows[start:start + chunk]
+            part = self._evaluate(p[sel], code[sel], index[sel], t[sel], derivatives)
+            for key, target in arrays.items():
+                target[sel] = part[key]
+        return Coordinates(scheme=self.name, points=p, inside=inside, **arrays)
+
+
+_REGISTRY: dict[str, type[Scheme]] = {}
+
+
+def register(cls: type[Scheme]) -> type[Scheme]:
+    """Add a scheme class to the registry (usable as a class decorator).
+
+    Raises
+    ------
+    TypeError
+        If ``cls`` is not a subclass of :class:`Scheme`.
+    ValueError
+        If it has no name or the name is taken.
+    """
+    if not (isinstance(cls, type) and issubclass(cls, Scheme)):
+        raise TypeError(f"register expects a subclass of coords.Scheme, got {cls!r}")
+    if not isinstance(cls.name, str) or not cls.name:
+        raise ValueError(f"scheme class {cls.__name__} must define a non-empty string 'name'")
+    if cls.name in _REGISTRY and _REGISTRY[cls.name] is not cls:
+        raise ValueError(f"a scheme named {cls.name!r} is already registered ({_REGISTRY[cls.name].__name__})")
+    _REGISTRY[cls.name] = cls
+    return cls
+
+
+def available() -> list[str]:
+    """Names of all registered schemes, sorted."""
+    return sorted(_REGISTRY)
+
+
+def scheme_class(name: str) -> type[Scheme]:
+    """The class registered under ``name``."""
+    if not isinstance(name, str) or name not in _REGISTRY:
+        raise ValueError(f"unknown scheme {name!r}; available: {', '.join(available())}")
+    return _REGISTRY[name]
+
+
+def make(name: str, cage_or_vertices, **options) -> Scheme:
+    """Build a scheme by name and do all its precomputation.
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`available`.
+    cage_or_vertices : Cage or (m, 2) array_like
+    **options
+        Scheme options; unknown or invalid ones raise ``ValueError``/``TypeError``.
+    """
+    return scheme_class(name)(cage_or_vertices, **options)
+
+
+__all__ = ["Option", "Scheme", "register", "available", "make", "scheme_class", "INSIDE"]
