@@ -9,17 +9,37 @@ assembles an immutable :class:`~coords.result.Coordinates`.
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ._validate import choice, integer, points_array
 from .cage import INSIDE, ON_VERTEX, OUTSIDE, Cage, as_cage
 from .result import Coordinates
 
-# Bytes of scratch memory one evaluation chunk may use (beyond the returned arrays).
-WORKING_SET_BYTES = 48 * 2**20
+# Bytes of scratch memory one evaluation chunk may use (beyond the returned arrays); one chunk
+# is in flight per thread.
+WORKING_SET_BYTES = 32 * 2**20
+# Threads evaluating chunks concurrently.  Kernels are single-threaded numba functions that
+# release the GIL, and BLAS is limited to one thread meanwhile: nesting numba's and OpenBLAS's
+# thread pools made evaluation 2x slower (measured with compare.benchmark).
+NUM_THREADS = max(1, int(os.environ.get("COORDS_NUM_THREADS", os.cpu_count() or 1)))
+
+
+def run_chunks(work, starts) -> None:
+    """Call ``work(start)`` for every start, on NUM_THREADS threads with single-threaded BLAS."""
+    starts = list(starts)
+    if len(starts) <= 1 or NUM_THREADS == 1:
+        for start in starts:
+            work(start)
+        return
+    with threadpool_limits(limits=1, user_api="blas"), ThreadPoolExecutor(NUM_THREADS) as pool:
+        for future in [pool.submit(work, s) for s in starts]:
+            future.result()  # re-raises a worker's exception
 
 _OUTSIDE_POLICIES = ("raise", "nan")
 
@@ -157,15 +177,27 @@ class Scheme:
             shapes["hess_alpha"] = (n, m, 2, 2)
         if self.hermite:
             shapes.update({k.replace("alpha", "beta"): s for k, s in list(shapes.items())})
-        fill = np.nan if n_out else 0.0
-        arrays = {k: np.full(s, fill) for k, s in shapes.items()}
-        rows = np.flatnonzero(inside)
+        arrays = {k: np.empty(s) for k, s in shapes.items()}
         chunk = max(1, WORKING_SET_BYTES // (8 * self._floats_per_point(derivatives)))
-        for start in range(0, len(rows), chunk):
-            sel = rows[start:start + chunk]
-            part = self._evaluate(p[sel], code[sel], index[sel], t[sel], derivatives)
-            for key, target in arrays.items():
-                target[sel] = part[key]
+
+        def work(start):
+            stop = min(n, start + chunk)
+            keep = inside[start:stop]
+            if keep.all():  # the common case: contiguous rows, no index arrays
+                part = self._evaluate(p[start:stop], code[start:stop], index[start:stop],
+                                      t[start:stop], derivatives)
+                for key, target in arrays.items():
+                    target[start:stop] = part[key]
+                return
+            rows = start + np.flatnonzero(keep)
+            for target in arrays.values():
+                target[start:stop][~keep] = np.nan  # only reachable with outside="nan"
+            if rows.size:
+                part = self._evaluate(p[rows], code[rows], index[rows], t[rows], derivatives)
+                for key, target in arrays.items():
+                    target[rows] = part[key]
+
+        run_chunks(work, range(0, n, chunk))
         return Coordinates(scheme=self.name, points=p, inside=inside, **arrays)
 
 

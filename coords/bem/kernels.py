@@ -56,54 +56,194 @@ _144PI = 144.0 * math.pi
 #: value; value, ∂x, ∂y; value, ∂x, ∂y, ∂xx, ∂xy, ∂yy (global axes).
 N_COMPONENTS = (1, 3, 6)
 
-# indices of the vertex-form outputs
-PHI_H, PSI_H, PHI_BH, PSI_BH = 0, 1, 2, 3
+# LLVM may fuse multiply-adds and use reciprocal multiplication; no assumption about NaN/inf.
+_FAST = {"contract", "arcp", "nsz"}
 
 
 @numba.njit(cache=True, inline="always")
-def _rotate(out, k, q, j, qx, qy, qxx, qxy, qyy, tx, ty, nx, ny, order, sign, jv):
-    """Add sign * (local derivatives rotated to global axes) to out[k, :, q, jv]."""
-    out[k, 1, q, jv] += sign * (qx * tx + qy * nx)
-    out[k, 2, q, jv] += sign * (qx * ty + qy * ny)
+def edge_values(x, y, c, ic, A, L1, L2):
+    """The six per-edge integrals (aH, tH, sH, aB, tB, sB) in the edge frame (module docstring)."""
+    x2, y2 = x * x, y * y
+    aH = A / _2PI
+    tH = (2.0 * x * A - y * (L1 - L2)) * ic / _4PI
+    sH = ((c - x) * L2 + x * L1 - 2.0 * c + 2.0 * y * A) / _4PI
+    aB = y * (2.0 * A * y + x * L1 - 3.0 * c + (c - x) * L2) / _8PI
+    tB = (4.0 * A * x * y2 - L2 * y * (x2 - y2 - c * c) + L1 * y * (x2 - y2)
+          - 2.0 * y * c * (c + x)) * ic / _16PI
+    sB = (3.0 * L1 * x * (3.0 * y2 + x2)
+          + 3.0 * L2 * (c - x) * (c * c - 2.0 * c * x + 3.0 * y2 + x2)
+          + 12.0 * A * y2 * y + 24.0 * (c * c * x - c * x2) - 8.0 * c * c * c
+          - 30.0 * c * y2) / _144PI
+    return aH, tH, sH, aB, tB, sB
+
+
+def value_scratch(n_points, n):
+    """Scratch arrays for :func:`basis_values`: five (n_points, n) float arrays."""
+    return np.empty((5, n_points, n))
+
+
+def basis_values(points, code, index, verts, tangents, normals, lengths, half_ext, biharmonic,
+                 sub, out, scratch):
+    """Values only (derivative order 0) of :func:`basis_functions`, in the same layout.
+
+    The hot path of evaluation, in three passes: edge-local coordinates (numba), the angles
+    and logarithms by numpy's SIMD ``arctan2`` and ``log`` (5x faster here than the scalar
+    libm calls numba makes), then the closed forms and the assembly (numba).
+
+    Parameters
+    ----------
+    scratch : (5, >= N, n) float
+        From :func:`value_scratch`; overwritten.
+    """
+    n_pts = points.shape[0]
+    x, y, num, den, rsq = (a[:n_pts] for a in scratch)
+    _local_coordinates(points, code, index, verts, tangents, normals, lengths, x, y, num, den, rsq)
+    angle = np.arctan2(num, den, out=num)
+    logr = np.log(rsq, out=rsq)
+    return _assemble_values(x, y, angle, logr, code, index, lengths, half_ext, biharmonic, sub, out)
+
+
+@numba.njit(nogil=True, cache=True, fastmath=_FAST)
+def _local_coordinates(points, code, index, verts, tangents, normals, lengths, x, y, num, den, rsq):
+    """x, y of every point in every edge frame, the atan2 arguments of A, and |p - v_k|²."""
+    n = verts.shape[0]
+    vx, vy = verts[:, 0].copy(), verts[:, 1].copy()
+    ux, uy = tangents[:, 0].copy(), tangents[:, 1].copy()
+    wx, wy = normals[:, 0].copy(), normals[:, 1].copy()
+    for q in range(points.shape[0]):
+        px, py = points[q, 0], points[q, 1]
+        for j in range(n):
+            c = lengths[j]
+            dx, dy = px - vx[j], py - vy[j]
+            xj = dx * ux[j] + dy * uy[j]
+            yj = dx * wx[j] + dy * wy[j]
+            x[q, j] = xj
+            y[q, j] = yj
+            num[q, j] = yj * c
+            den[q, j] = xj * xj - c * xj + yj * yj
+            rsq[q, j] = dx * dx + dy * dy
+        if code[q] == 2:
+            rsq[q, index[q]] = 1.0  # log -> 0: the x log x -> 0 limit at the vertex
+
+
+@numba.njit(nogil=True, cache=True, fastmath=_FAST)
+def _assemble_values(x, y, angle, logr, code, index, lengths, half_ext, biharmonic, sub, out):
+    n_pts, n = x.shape
+    m = n // sub
+    nd = 2 * n if biharmonic else n
+    vals = np.empty((6, n))
+    a_h, t_h, s_h = vals[0], vals[1], vals[2]
+    a_b, t_b, s_b = vals[3], vals[4], vals[5]
+    phi = np.empty(n)
+    inv_len = 1.0 / lengths
+    for q in range(n_pts):
+        for j in range(n):
+            jn = j + 1 if j + 1 < n else 0
+            r0, r1, r2, r3, r4, r5 = edge_values(x[q, j], y[q, j], lengths[j], inv_len[j],
+                                                 angle[q, j], logr[q, j], logr[q, jn])
+            a_h[j] = r0
+            t_h[j] = r1
+            s_h[j] = r2
+            a_b[j] = r3
+            t_b[j] = r4
+            s_b[j] = r5
+        # exact inner limits on the boundary (module docstring)
+        cq, iq = code[q], index[q]
+        if cq == 1:
+            jn = iq + 1 if iq + 1 < n else 0
+            r = edge_values(x[q, iq], 0.0, lengths[iq], inv_len[iq], _PI, logr[q, iq], logr[q, jn])
+            for k in range(6):
+                vals[k, iq] = r[k]
+        elif cq == 2:
+            jp = iq - 1 if iq > 0 else n - 1
+            jn = iq + 1 if iq + 1 < n else 0
+            c = lengths[iq]
+            r = edge_values(0.0, 0.0, c, inv_len[iq], half_ext[iq], 0.0, logr[q, jn])
+            for k in range(6):
+                vals[k, iq] = r[k]
+            c = lengths[jp]
+            r = edge_values(c, 0.0, c, inv_len[jp], half_ext[iq], logr[q, jp], 0.0)
+            for k in range(6):
+                vals[k, jp] = r[k]
+        # vertex functions φ_i = t_{i-1} + a_i - t_i; dense block, then collapsed Φ_H W, Ψ_H E
+        if biharmonic:
+            for j in range(n):
+                out[0, q, j] = a_b[j] - t_b[j] + t_b[j - 1]
+                out[0, q, n + j] = s_b[j]
+        else:
+            for j in range(n):
+                out[0, q, j] = s_h[j]
+        for j in range(n):
+            phi[j] = a_h[j] - t_h[j] + t_h[j - 1]
+        for J in range(m):
+            acc_phi = 0.0
+            acc_psi = 0.0
+            for p in range(sub):
+                acc_phi += (1.0 - p / sub) * phi[J * sub + p]
+                acc_psi += s_h[J * sub + p]
+            for p in range(1, sub):
+                acc_phi += (p / sub) * phi[(J - 1) * sub + p]  # J - 1 = -1 wraps to edge m-1
+            out[0, q, nd + J] = acc_phi
+            out[0, q, nd + m + J] = acc_psi
+    return out[:, :n_pts]
+
+
+@numba.njit(cache=True, inline="always")
+def _add(out, q, col, sign, v, qx, qy, qxx, qxy, qyy, tx, ty, nx, ny, order):
+    """out[:, q, col] += sign * (value, local derivatives rotated to global axes)."""
+    out[0, q, col] += sign * v
+    if order >= 1:
+        out[1, q, col] += sign * (qx * tx + qy * nx)
+        out[2, q, col] += sign * (qx * ty + qy * ny)
     if order >= 2:
-        out[k, 3, q, jv] += sign * (qxx * tx * tx + 2.0 * qxy * tx * nx + qyy * nx * nx)
-        out[k, 4, q, jv] += sign * (qxx * tx * ty + qxy * (tx * ny + ty * nx) + qyy * nx * ny)
-        out[k, 5, q, jv] += sign * (qxx * ty * ty + 2.0 * qxy * ty * ny + qyy * ny * ny)
+        out[3, q, col] += sign * (qxx * tx * tx + 2.0 * qxy * tx * nx + qyy * nx * nx)
+        out[4, q, col] += sign * (qxx * tx * ty + qxy * (tx * ny + ty * nx) + qyy * nx * ny)
+        out[5, q, col] += sign * (qxx * ty * ty + 2.0 * qxy * ty * ny + qyy * ny * ny)
 
 
-@numba.njit(parallel=True, cache=True)
-def vertex_functions(points, code, index, verts, tangents, normals, lengths, half_ext, order, biharmonic):
-    """Evaluate the vertex-form BEM basis functions at many points.
+@numba.njit(nogil=True, cache=True)
+def basis_functions(points, code, index, verts, tangents, normals, lengths, half_ext, order,
+                    biharmonic, sub, out):
+    """Evaluate the BEM basis functions at many points.
 
     Parameters
     ----------
     points : (N, 2) float
-    code, index : (N,) int
+    code, index : (N,) int64
         Classification of each point against this (refined) cage, as in ``Cage.classify``.
     verts, tangents, normals : (n, 2) float
-        Cage vertices, unit edge tangents and inward unit normals.
+        Refined cage vertices, unit edge tangents and inward unit normals.
     lengths : (n,) float
     half_ext : (n,) float
         ``(2π - θ_k) / 2`` per vertex, the inner limit of each adjacent edge's angle.
     order : int
         0, 1 or 2: highest derivative order computed.
     biharmonic : bool
-        Also compute ``Φ_BH`` and ``Ψ_BH``.
+        Whether the dense block holds ``[Φ_BH | Ψ_BH]`` (else ``Ψ_H``).
+    sub : int
+        Refined edges per original edge (``k + 1``); the harmonic parts are also returned
+        collapsed to the ``m = n / sub`` original vertices and edges (``Φ_H W`` and ``Ψ_H E``).
+    out : (ncomp, >= N, nd + 2m) float
+        Buffer, overwritten (reused across chunks: a fresh array per chunk costs page faults).
 
     Returns
     -------
-    out : (4, ncomp, N, n) float
-        ``out[PHI_H]`` = φ_H (per vertex), ``out[PSI_H]`` = ψ_H (per edge), ``out[PHI_BH]``,
-        ``out[PSI_BH]`` (zeros unless ``biharmonic``); components as in ``N_COMPONENTS``.
+    out : (ncomp, N, nd + 2m) float
+        Columns ``[0, nd)``: the dense block, ``[Φ_BH | Ψ_BH]`` (nd = 2n) or ``Ψ_H`` (nd = n);
+        then ``Φ_H W`` (m columns) and ``Ψ_H E`` (m columns).  Components as in
+        ``N_COMPONENTS``.
     """
     n_pts, n = points.shape[0], verts.shape[0]
+    m = n // sub
     ncomp = 1 if order == 0 else (3 if order == 1 else 6)
-    nq = 4 if biharmonic else 2
-    out = np.zeros((4, ncomp, n_pts, n))
-    for q in numba.prange(n_pts):
+    nd = 2 * n if biharmonic else n
+    col_phi, col_psi = nd, nd + m
+    for q in range(n_pts):
+        for comp in range(ncomp):
+            out[comp, q, :] = 0.0
         px, py = points[q, 0], points[q, 1]
         cq, iq = code[q], index[q]
-        # log of squared distance to every vertex, shared by the two edges meeting there
+        # squared distance and its log to every vertex, shared by the two edges meeting there
         logr = np.empty(n)
         rsq = np.empty(n)
         for k in range(n):
@@ -116,6 +256,7 @@ def vertex_functions(points, code, index, verts, tangents, normals, lengths, hal
         for j in range(n):
             jn = j + 1 if j + 1 < n else 0
             c = lengths[j]
+            ic = 1.0 / c
             tx, ty, nx, ny = tangents[j, 0], tangents[j, 1], normals[j, 0], normals[j, 1]
             dx, dy = px - verts[j, 0], py - verts[j, 1]
             x = dx * tx + dy * ty
@@ -135,76 +276,85 @@ def vertex_functions(points, code, index, verts, tangents, normals, lengths, hal
             else:
                 A = math.atan2(y * c, x * x - c * x + y * y)
             xc = x - c
+            # collapsed columns: refined vertex j -> original vertices J, J+1 with hat weights
+            J, pj = j // sub, j % sub
+            Jn = J + 1 if J + 1 < m else 0
+            wj = pj / sub
+            Kn, pk = jn // sub, jn % sub
+            Kn1 = Kn + 1 if Kn + 1 < m else 0
+            wk = pk / sub
             # ---- values
             aH = A / _2PI
-            tH = (2.0 * x * A - y * (L1 - L2)) / (_4PI * c)
+            tH = (2.0 * x * A - y * (L1 - L2)) * ic / _4PI
             sH = ((c - x) * L2 + x * L1 - 2.0 * c + 2.0 * y * A) / _4PI
-            out[PHI_H, 0, q, j] += aH - tH
-            out[PHI_H, 0, q, jn] += tH
-            out[PSI_H, 0, q, j] = sH
-            if biharmonic:
-                x2, y2 = x * x, y * y
-                aB = y * (2.0 * A * y + x * L1 - 3.0 * c + (c - x) * L2) / _8PI
-                tB = (4.0 * A * x * y2 - L2 * y * (x2 - y2 - c * c) + L1 * y * (x2 - y2)
-                      - 2.0 * y * c * (c + x)) / (_16PI * c)
-                sB = (3.0 * L1 * x * (3.0 * y2 + x2)
-                      + 3.0 * L2 * (c - x) * (c * c - 2.0 * c * x + 3.0 * y2 + x2)
-                      + 12.0 * A * y2 * y + 24.0 * (c * c * x - c * x2) - 8.0 * c * c * c
-                      - 30.0 * c * y2) / _144PI
-                out[PHI_BH, 0, q, j] += aB - tB
-                out[PHI_BH, 0, q, jn] += tB
-                out[PSI_BH, 0, q, j] = sB
-            if order == 0:
-                continue
-            # ---- first derivatives (local frame)
-            i1, i2 = 1.0 / r1s, 1.0 / r2s
-            Ax = y * i1 - y * i2
-            Ay = xc * i2 - x * i1
-            aHx, aHy = Ax / _2PI, Ay / _2PI
-            tHx = A / (_2PI * c) - y * i2 / _2PI
-            tHy = xc * i2 / _2PI + (L2 - L1) / (_4PI * c)
-            sHx = (L1 - L2) / _4PI
-            sHy = aH
-            # ---- second derivatives (local frame)
+            # ---- derivatives (local frame), harmonic
+            aHx = aHy = tHx = tHy = sHx = sHy = 0.0
             aHxx = aHxy = aHyy = tHxx = tHxy = tHyy = sHxx = sHxy = sHyy = 0.0
+            i1 = i2 = Ax = Ay = 0.0
+            if order >= 1:
+                i1, i2 = 1.0 / r1s, 1.0 / r2s
+                Ax = y * i1 - y * i2
+                Ay = xc * i2 - x * i1
+                aHx, aHy = Ax / _2PI, Ay / _2PI
+                tHx = A * ic / _2PI - y * i2 / _2PI
+                tHy = xc * i2 / _2PI + (L2 - L1) * ic / _4PI
+                sHx = (L1 - L2) / _4PI
+                sHy = aH
             if order >= 2:
                 i1s, i2s = i1 * i1, i2 * i2
                 Axx = 2.0 * xc * y * i2s - 2.0 * x * y * i1s
                 Axy = (y * y - xc * xc) * i2s - (y * y - x * x) * i1s
                 aHxx, aHxy, aHyy = Axx / _2PI, Axy / _2PI, -Axx / _2PI
-                tHxx = Ax / (_2PI * c) + y * xc * i2s / _PI
-                tHxy = Ay / (_2PI * c) - (xc * xc - y * y) * i2s / _2PI
+                tHxx = Ax * ic / _2PI + y * xc * i2s / _PI
+                tHxy = Ay * ic / _2PI - (xc * xc - y * y) * i2s / _2PI
                 tHyy = -tHxx
                 sHxx = (x * i1 - xc * i2) / _2PI
                 sHxy = Ax / _2PI
                 sHyy = Ay / _2PI
-            _rotate(out, PHI_H, q, j, aHx - tHx, aHy - tHy, aHxx - tHxx, aHxy - tHxy, aHyy - tHyy,
-                    tx, ty, nx, ny, order, 1.0, j)
-            _rotate(out, PHI_H, q, j, tHx, tHy, tHxx, tHxy, tHyy, tx, ty, nx, ny, order, 1.0, jn)
-            _rotate(out, PSI_H, q, j, sHx, sHy, sHxx, sHxy, sHyy, tx, ty, nx, ny, order, 1.0, j)
+            # φ_H: (aH - tH) belongs to vertex j, tH to vertex j+1; ψ_H to edge j
+            _add(out, q, col_phi + J, 1.0 - wj, aH - tH, aHx - tHx, aHy - tHy, aHxx - tHxx,
+                 aHxy - tHxy, aHyy - tHyy, tx, ty, nx, ny, order)
+            if wj != 0.0:
+                _add(out, q, col_phi + Jn, wj, aH - tH, aHx - tHx, aHy - tHy, aHxx - tHxx,
+                     aHxy - tHxy, aHyy - tHyy, tx, ty, nx, ny, order)
+            _add(out, q, col_phi + Kn, 1.0 - wk, tH, tHx, tHy, tHxx, tHxy, tHyy, tx, ty, nx, ny, order)
+            if wk != 0.0:
+                _add(out, q, col_phi + Kn1, wk, tH, tHx, tHy, tHxx, tHxy, tHyy, tx, ty, nx, ny, order)
+            _add(out, q, col_psi + J, 1.0, sH, sHx, sHy, sHxx, sHxy, sHyy, tx, ty, nx, ny, order)
             if not biharmonic:
+                _add(out, q, j, 1.0, sH, sHx, sHy, sHxx, sHxy, sHyy, tx, ty, nx, ny, order)
                 continue
+            # ---- biharmonic quantities
             x2, y2 = x * x, y * y
-            aBx = y * (L1 - L2) / _8PI
-            aBy = (4.0 * A * y + x * L1 - 3.0 * c + (c - x) * L2) / _8PI
-            tBx = aB / c - y * (L2 - 1.0) / _8PI
-            tBy = (8.0 * A * x * y - L2 * (x2 - 3.0 * y2 - c * c) + L1 * (x2 - 3.0 * y2)
-                   - 2.0 * c * (c + x)) / (_16PI * c)
-            sBx = (r1s * (L1 - 2.0) - r2s * (L2 - 2.0)) / _16PI
-            sBy = aB
+            aB = y * (2.0 * A * y + x * L1 - 3.0 * c + (c - x) * L2) / _8PI
+            tB = (4.0 * A * x * y2 - L2 * y * (x2 - y2 - c * c) + L1 * y * (x2 - y2)
+                  - 2.0 * y * c * (c + x)) * ic / _16PI
+            sB = (3.0 * L1 * x * (3.0 * y2 + x2)
+                  + 3.0 * L2 * (c - x) * (c * c - 2.0 * c * x + 3.0 * y2 + x2)
+                  + 12.0 * A * y2 * y + 24.0 * (c * c * x - c * x2) - 8.0 * c * c * c
+                  - 30.0 * c * y2) / _144PI
+            aBx = aBy = tBx = tBy = sBx = sBy = 0.0
             aBxx = aBxy = aByy = tBxx = tBxy = tByy = sBxx = sBxy = sByy = 0.0
+            if order >= 1:
+                aBx = y * (L1 - L2) / _8PI
+                aBy = (4.0 * A * y + x * L1 - 3.0 * c + (c - x) * L2) / _8PI
+                tBx = aB * ic - y * (L2 - 1.0) / _8PI
+                tBy = (8.0 * A * x * y - L2 * (x2 - 3.0 * y2 - c * c) + L1 * (x2 - 3.0 * y2)
+                       - 2.0 * c * (c + x)) * ic / _16PI
+                sBx = (r1s * (L1 - 2.0) - r2s * (L2 - 2.0)) / _16PI
+                sBy = aB
             if order >= 2:
                 aBxx = y * (x * i1 - xc * i2) / _4PI
                 aBxy = (L1 - L2 + 2.0 * y2 * i1 - 2.0 * y2 * i2) / _8PI
                 aByy = (2.0 * A + y * xc * i2 - x * y * i1) / _4PI
-                tBxx = -y * xc * i2 / _4PI + aBx / c
-                tBxy = -(L2 - 1.0) / _8PI - y2 * i2 / _4PI + aBy / c
-                tByy = (8.0 * A * x + 4.0 * c * y * xc * i2 + 6.0 * y * (L2 - L1)) / (_16PI * c)
+                tBxx = -y * xc * i2 / _4PI + aBx * ic
+                tBxy = -(L2 - 1.0) / _8PI - y2 * i2 / _4PI + aBy * ic
+                tByy = (8.0 * A * x + 4.0 * c * y * xc * i2 + 6.0 * y * (L2 - L1)) * ic / _16PI
                 sBxx = (x * (L1 - 1.0) - xc * (L2 - 1.0)) / _8PI
                 sBxy = aBx
                 sByy = aBy
-            _rotate(out, PHI_BH, q, j, aBx - tBx, aBy - tBy, aBxx - tBxx, aBxy - tBxy, aByy - tByy,
-                    tx, ty, nx, ny, order, 1.0, j)
-            _rotate(out, PHI_BH, q, j, tBx, tBy, tBxx, tBxy, tByy, tx, ty, nx, ny, order, 1.0, jn)
-            _rotate(out, PSI_BH, q, j, sBx, sBy, sBxx, sBxy, sByy, tx, ty, nx, ny, order, 1.0, j)
-    return out
+            _add(out, q, j, 1.0, aB - tB, aBx - tBx, aBy - tBy, aBxx - tBxx, aBxy - tBxy,
+                 aByy - tByy, tx, ty, nx, ny, order)
+            _add(out, q, jn, 1.0, tB, tBx, tBy, tBxx, tBxy, tByy, tx, ty, nx, ny, order)
+            _add(out, q, n + j, 1.0, sB, sBx, sBy, sBxx, sBxy, sByy, tx, ty, nx, ny, order)
+    return out[:, :n_pts]

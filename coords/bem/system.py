@@ -41,7 +41,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..cage import INSIDE, ON_EDGE, ON_VERTEX, Cage
-from .kernels import N_COMPONENTS, PHI_BH, PHI_H, PSI_BH, PSI_H, vertex_functions
+from .kernels import N_COMPONENTS, basis_functions, basis_values, value_scratch
 
 
 class CollocationSystem:
@@ -87,53 +87,88 @@ class CollocationSystem:
         tt = np.concatenate([np.zeros(n)] + [np.full(n, t) for t in ts])
         np.add.at(S, (rows, index), 1.0 - tt)
         np.add.at(S, (rows, (index + 1) % n), tt)
-        values = self._basis(np.vstack(pts), code, index, 0)[:, 0]
-        phiH, psiH, phiB, psiB = values
+        values = self._basis(np.vstack(pts), code, index, 0, sub=1)[0]
+        nd = 2 * n if biharmonic else n
+        phiH, psiH = values[:, nd:nd + n], values[:, nd + n:]
         rhs = S - phiH
         self.A = _lstsq(psiH, rhs)
         W = self.refinement.vertex_map
         E = self.refinement.edge_map
+        m = cage.m
         if biharmonic:
+            phiB, psiB = values[:, :n], values[:, n:2 * n]
             M = phiB + psiB @ self.A
-            Bmat = _lstsq(M, rhs @ W)      # l = B f + C d, in original-cage data
-            Cmat = -_lstsq(M, psiH @ E)
-            self._dense = np.vstack([np.hstack([Bmat, Cmat]), np.hstack([self.A @ Bmat, self.A @ Cmat])])
+            # l = B f + C d, in original-cage data (one factorisation for both)
+            Bmat, Cmat = np.hsplit(_lstsq(M, np.hstack([rhs @ W, -(psiH @ E)])), 2)
+            # [Φ_BH | Ψ_BH] @ [D_α | D_β] = [ζ B | ζ C] with ζ = Φ_BH + Ψ_BH A
+            d_alpha = np.vstack([Bmat, self.A @ Bmat])
+            d_beta = np.vstack([Cmat, self.A @ Cmat])
         else:
-            self._dense = np.asarray(self.A @ W)
-        # Lagrange recombination (see module docstring)
-        vcode = np.full(cage.m, ON_VERTEX)
-        vidx = np.arange(cage.m)
-        raw = self._raw(unit.vertices, vcode, vidx * self.sub, 0)
-        self.T = raw[0][0]
-        self.P = raw[1][0] if biharmonic else None
+            d_alpha = np.asarray(self.A @ W)  # Ψ_H @ D_α = ψ_H A W
+            d_beta = None
+        # Least-squares coordinates at the original vertices, then the Lagrange recombination
+        # (module docstring), folded into one matrix K applied to [dense block | Φ_H W].
+        self.K = self._combination(d_alpha, d_beta, np.eye(m), np.zeros((m, m)))
+        vertex_alpha, vertex_beta = self._raw(unit.vertices, np.full(m, ON_VERTEX),
+                                              np.arange(m) * self.sub, 0)
+        self.T = vertex_alpha[0]
+        self.P = vertex_beta[0] if biharmonic else np.zeros((m, m))
         self.T_inv = np.linalg.inv(self.T)
+        self.K = self._combination(d_alpha, d_beta, self.T_inv, self.P)
         self.collocation_points = len(S)
 
+    def _combination(self, d_alpha, d_beta, T_inv, P):
+        """K with [dense | Φ_H W] @ K = [α_L | β_L - Ψ_H E] (biharmonic) or α_L (harmonic)."""
+        a_block = np.vstack([d_alpha @ T_inv, T_inv])
+        if d_beta is None:
+            return a_block
+        b_block = np.vstack([d_beta, np.zeros_like(T_inv)]) - a_block @ P
+        return np.hstack([a_block, b_block])
+
     # ------------------------------------------------------------------
-    def _basis(self, points, code, index, order):
-        return vertex_functions(
-            np.ascontiguousarray(points, dtype=float), code.astype(np.int64), index.astype(np.int64),
-            *self._kernel_args, order, self.biharmonic,
-        )
+    def _basis(self, points, code, index, order, sub=None, out=None):
+        sub = self.sub if sub is None else sub
+        if out is None:
+            out = self.basis_buffer(len(points), order, sub)
+        args = (np.ascontiguousarray(points, dtype=float), code.astype(np.int64), index.astype(np.int64),
+                *self._kernel_args)
+        if order == 0:
+            return basis_values(*args, self.biharmonic, sub, out["basis"], out["scratch"])
+        return basis_functions(*args, order, self.biharmonic, sub, out["basis"])
 
-    def _raw(self, points, code, index, order):
-        """Least-squares coordinates (before recombination) per derivative component.
+    def basis_buffer(self, n_points, order, sub=None):
+        """Scratch arrays for the kernels (reuse them across chunks: fresh ones cost page faults)."""
+        n = self.refinement.cage.m
+        m = n // (self.sub if sub is None else sub)
+        nd = 2 * n if self.biharmonic else n
+        buffers = {"basis": np.empty((N_COMPONENTS[order], n_points, nd + 2 * m))}
+        if order == 0:
+            buffers["scratch"] = value_scratch(n_points, n)
+        return buffers
 
-        Returns lists over components of α (N, m) and β (N, m) (β None if harmonic), in the
-        normalised frame.
+    def floats_per_point(self, order):
+        """Scratch floats per evaluated point (kernel buffers and results)."""
+        n, m = self.refinement.cage.m, self.cage.m
+        nd = 2 * n if self.biharmonic else n
+        ncomp = N_COMPONENTS[order]
+        return ncomp * (nd + 2 * m) + (5 * n if order == 0 else 0) + 2 * ncomp * m
+
+    def _raw(self, points, code, index, order, buffer=None):
+        """Coordinates per derivative component in the normalised frame, through ``self.K``.
+
+        Returns lists over components of α (N, m) and β (N, m) (β None if harmonic).
         """
-        out = self._basis(points, code, index, order)
-        W, E = self.refinement.vertex_map, self.refinement.edge_map
+        out = self._basis(points, code, index, order, out=buffer)
         m = self.cage.m
+        nd = out.shape[2] - 2 * m
         alphas, betas = [], []
         for comp in range(N_COMPONENTS[order]):
-            phiH = out[PHI_H, comp]
+            combined = out[comp, :, :nd + m] @ self.K
             if self.biharmonic:
-                both = np.hstack([out[PHI_BH, comp], out[PSI_BH, comp]]) @ self._dense
-                alphas.append(both[:, :m] + (W.T @ phiH.T).T)
-                betas.append(both[:, m:] + (E.T @ out[PSI_H, comp].T).T)
+                alphas.append(combined[:, :m])
+                betas.append(combined[:, m:] + out[comp, :, nd + m:])
             else:
-                alphas.append((W.T @ phiH.T).T + out[PSI_H, comp] @ self._dense)
+                alphas.append(combined)
                 betas.append(None)
         return alphas, betas
 
@@ -159,7 +194,7 @@ class CollocationSystem:
         rindex[code == INSIDE] = -1
         return code, rindex
 
-    def evaluate(self, points, code, index, t, order):
+    def evaluate(self, points, code, index, t, order, buffer=None):
         """Coordinates and derivatives in the user's frame.
 
         Returns
@@ -168,19 +203,23 @@ class CollocationSystem:
         beta : same, or None for the harmonic system
         """
         rcode, rindex = self.refined_classification(code, index, t)
+        if order and np.any(rcode == ON_VERTEX):
+            rows = np.flatnonzero(rcode == ON_VERTEX)
+            raise ValueError(
+                f"derivatives are not defined at the virtual vertices of the refined cage (edge "
+                f"parameters j/{self.sub}, their limits depend on the direction of approach); "
+                f"{len(rows)} point(s) lie on one (first: chunk row {int(rows[0])}, "
+                f"{points[rows[0]].tolist()}); evaluate derivatives at other boundary points"
+            )
         unit_points = (points - self.shift) / self.scale
-        alphas, betas = self._raw(unit_points, rcode, rindex, order)
+        alphas, betas = self._raw(unit_points, rcode, rindex, order, buffer)
         s = self.scale
         # derivative components scale with 1/s per derivative; β carries one length unit
         powers = [0, 1, 1, 2, 2, 2][: N_COMPONENTS[order]]
-        out_a, out_b = [], []
-        for comp, power in enumerate(powers):
-            a = alphas[comp] @ self.T_inv
-            out_a.append(a / s**power)
-            if self.biharmonic:
-                b = betas[comp] - a @ self.P
-                out_b.append(b * s ** (1 - power))
-        return out_a, (out_b if self.biharmonic else None)
+        out_a = [a / s**p if p else a for a, p in zip(alphas, powers)]
+        if not self.biharmonic:
+            return out_a, None
+        return out_a, [b * s ** (1 - p) for b, p in zip(betas, powers)]
 
 
 def _refined_angles(cage: Cage, sub: int) -> np.ndarray:
@@ -191,8 +230,17 @@ def _refined_angles(cage: Cage, sub: int) -> np.ndarray:
 
 
 def _lstsq(matrix, rhs):
-    """Least-squares solve through an SVD (the systems are small and may be rank-deficient)."""
-    solution, *_ = sla.lstsq(matrix, np.asarray(rhs), lapack_driver="gelsd")
+    """Least-squares solve by column-pivoted QR (LAPACK gelsy).
+
+    Raises ValueError if the collocation matrix is numerically rank deficient: then the
+    coordinates would not be unique, and a minimum-norm answer would hide it.
+    """
+    solution, _, rank, _ = sla.lstsq(matrix, np.asarray(rhs), lapack_driver="gelsy")
+    if rank < matrix.shape[1]:
+        raise ValueError(
+            f"the BEM collocation matrix ({matrix.shape[0]} x {matrix.shape[1]}) is rank deficient "
+            f"(numerical rank {rank}); use more collocation points or virtual vertices"
+        )
     return solution
 
 

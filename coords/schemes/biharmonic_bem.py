@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import threading
+
 from .._validate import integer
 from ..bem.system import CollocationSystem, stack_components
 from ..registry import Option, Scheme, register
@@ -20,9 +22,10 @@ class BiharmonicBEM(Scheme):
     virtual_vertices : int, default 3
         Virtual vertices per edge (the paper used 2-3).  Interior error falls about as
         O(h²) in the refined edge length; see README "Choosing the BEM defaults".
-    collocation : int, default 3
+    collocation : int, default 1
         Extra collocation points per refined edge, solved in least squares.  At least 1 is
-        required: collocation at the vertices alone is unstable.
+        required: collocation at the vertices alone is unstable.  More points did not improve
+        accuracy in our measurements (README, "Choosing the BEM defaults").
 
     Notes
     -----
@@ -45,21 +48,26 @@ class BiharmonicBEM(Scheme):
     options = {
         "virtual_vertices": Option(3, lambda v, n: integer(v, n, minimum=0, maximum=200),
                                    "virtual vertices per edge"),
-        "collocation": Option(3, lambda v, n: integer(v, n, minimum=1, maximum=50),
+        "collocation": Option(1, lambda v, n: integer(v, n, minimum=1, maximum=50),
                               "extra collocation points per refined edge (least squares)"),
     }
     _biharmonic = True
 
     def _precompute(self, virtual_vertices, collocation):
         self.system = CollocationSystem(self.cage, virtual_vertices, collocation, self._biharmonic)
+        self._scratch = threading.local()
 
     def _floats_per_point(self, derivatives):
-        n = self.system.refinement.cage.m
-        ncomp = (1, 3, 6)[derivatives]
-        return 4 * ncomp * n + 4 * ncomp * self.cage.m
+        return self.system.floats_per_point(derivatives)
 
     def _evaluate(self, points, code, index, t, derivatives):
-        alphas, betas = self.system.evaluate(points, code, index, t, derivatives)
+        # one scratch buffer per thread, reused across chunks (fresh ones cost page faults)
+        local = self._scratch
+        buffer = getattr(local, "buffer", None)
+        if (buffer is None or buffer["basis"].shape[0] != (1, 3, 6)[derivatives]
+                or buffer["basis"].shape[1] < len(points)):
+            buffer = local.buffer = self.system.basis_buffer(len(points), derivatives)
+        alphas, betas = self.system.evaluate(points, code, index, t, derivatives, buffer)
         out = {}
         out["alpha"], out["grad_alpha"], out["hess_alpha"] = stack_components(alphas, derivatives)
         if self.hermite:

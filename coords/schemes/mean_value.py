@@ -69,12 +69,12 @@ def _half_tan(sx, sy, tx, ty, ri, rj):
     return (ri * rj - dot) / area2
 
 
-@numba.njit(parallel=True, cache=True)
+@numba.njit(nogil=True, cache=True)
 def _mean_value(points, code, index, verts, with_grad):
     n_pts, m = points.shape[0], verts.shape[0]
     alpha = np.zeros((n_pts, m))
     grad = np.zeros((n_pts, m, 2)) if with_grad else np.zeros((1, 1, 2))
-    for q in numba.prange(n_pts):
+    for q in range(n_pts):
         px, py = points[q, 0], points[q, 1]
         if code[q] == ON_VERTEX:
             alpha[q, index[q]] = 1.0
