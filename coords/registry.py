@@ -72,6 +72,13 @@ class Scheme:
         α ≥ 0 everywhere inside.
     max_derivative : int
         Highest derivative order available (0, 1 or 2).
+    smooth : bool
+        The coordinates are smooth inside, so derivatives can be checked against finite
+        differences (False for piecewise-linear finite elements).
+    tolerance : float
+        Bound, relative to 1 (α) or to the cage diameter (β, identity), to which the scheme's
+        exact promises (partition of unity, linear precision, Lagrange, edge interpolation)
+        hold in floating point.  A measured promise, not a fudge factor.
     options : dict[str, Option]
         Accepted keyword options.
     """
@@ -83,6 +90,8 @@ class Scheme:
     linear_precision: bool = True
     nonnegative: bool = False
     max_derivative: int = 0
+    smooth: bool = True
+    tolerance: float = 1e-10
     options: dict[str, Option] = {}
 
     def __init__(self, cage, **options):

@@ -1,0 +1,170 @@
+"""One contract for every registered scheme; each scheme's declared promises choose the checks.
+
+A scheme registered anywhere in ``coords.schemes`` is picked up automatically.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+
+import coords
+from coords import shapes
+from conftest import edge_points, hat_functions, interior_points
+
+SCHEMES = coords.available()
+CONTRACT_CAGES = ["square", "l_shape", "star"]
+
+
+@functools.lru_cache(maxsize=None)
+def built(name: str, cage_name: str) -> coords.Scheme:
+    return coords.make(name, shapes.builtin(cage_name))
+
+
+@pytest.fixture(params=SCHEMES)
+def name(request):
+    return request.param
+
+
+@pytest.fixture(params=CONTRACT_CAGES)
+def cage_name(request):
+    return request.param
+
+
+def test_registry_lists_scheme(name):
+    cls = coords.scheme_class(name)
+    assert cls.name == name
+    assert isinstance(cls.hermite, bool) and isinstance(cls.lagrange, bool)
+    assert cls.max_derivative in (0, 1, 2)
+
+
+def test_shapes_and_immutability(name, cage_name):
+    scheme = built(name, cage_name)
+    pts = interior_points(scheme.cage, 50)
+    res = scheme(pts)
+    m = scheme.cage.m
+    assert res.alpha.shape == (len(pts), m)
+    if scheme.hermite:
+        assert res.beta.shape == (len(pts), m)
+    else:
+        assert res.beta is None
+    assert np.isfinite(res.alpha).all()
+    with pytest.raises(ValueError):
+        res.alpha[0, 0] = 1.0  # read-only
+    assert res.inside.all()
+
+
+def test_partition_of_unity_and_identity(name, cage_name):
+    """Paper Eqs. (5)-(6) (or (1)-(2)) at interior points."""
+    scheme = built(name, cage_name)
+    cage = scheme.cage
+    pts = interior_points(cage, 300, seed=1)
+    res = scheme(pts)
+    tol = scheme.tolerance
+    assert np.abs(res.alpha.sum(axis=1) - 1).max() <= tol
+    if scheme.linear_precision:
+        recon = res.alpha @ cage.vertices
+        if res.beta is not None:
+            recon = recon + res.beta @ cage.normals
+        assert np.abs(recon - pts).max() <= tol * cage.diameter
+
+
+def test_lagrange_at_vertices(name, cage_name):
+    scheme = built(name, cage_name)
+    if not scheme.lagrange:
+        pytest.skip(f"{name} does not promise the Lagrange property")
+    res = scheme(scheme.cage.vertices)
+    assert np.abs(res.alpha - np.eye(scheme.cage.m)).max() <= max(scheme.tolerance, 1e-8)
+    if res.beta is not None:
+        assert np.abs(res.beta).max() <= max(scheme.tolerance, 1e-8) * scheme.cage.diameter
+
+
+def test_edge_interpolation(name, cage_name):
+    scheme = built(name, cage_name)
+    if not scheme.edge_interpolating:
+        pytest.skip(f"{name} does not promise exact interpolation along edges")
+    pts, edge, t = edge_points(scheme.cage, [0.1, 0.37, 0.5, 0.83])
+    res = scheme(pts)
+    assert np.abs(res.alpha - hat_functions(scheme.cage, edge, t)).max() <= scheme.tolerance
+    if res.beta is not None:
+        assert np.abs(res.beta).max() <= scheme.tolerance * scheme.cage.diameter
+
+
+def test_nonnegative(name, cage_name):
+    scheme = built(name, cage_name)
+    if not scheme.nonnegative:
+        pytest.skip(f"{name} does not promise non-negativity")
+    res = scheme(interior_points(scheme.cage, 500, seed=2))
+    assert res.alpha.min() >= -scheme.tolerance
+
+
+def test_derivative_shapes(name, cage_name):
+    scheme = built(name, cage_name)
+    pts = interior_points(scheme.cage, 20, seed=3)
+    for order in range(1, scheme.max_derivative + 1):
+        res = scheme(pts, derivatives=order)
+        m = scheme.cage.m
+        assert res.grad_alpha.shape == (len(pts), m, 2)
+        if order == 2:
+            assert res.hess_alpha.shape == (len(pts), m, 2, 2)
+            assert np.allclose(res.hess_alpha[..., 0, 1], res.hess_alpha[..., 1, 0])
+        if scheme.hermite:
+            assert res.grad_beta.shape == (len(pts), m, 2)
+        # the derivatives of Σα = 1 vanish
+        assert np.abs(res.grad_alpha.sum(axis=1)).max() <= 1e3 * scheme.tolerance / scheme.cage.diameter
+    if scheme.max_derivative < 2:
+        with pytest.raises(ValueError, match="derivatives up to order"):
+            scheme(pts, derivatives=scheme.max_derivative + 1)
+
+
+def test_gradient_matches_finite_differences(name, cage_name):
+    scheme = built(name, cage_name)
+    if scheme.max_derivative < 1 or not scheme.smooth:
+        pytest.skip(f"{name} has no smooth derivatives")
+    cage = scheme.cage
+    h = 1e-6 * cage.diameter
+    pts = interior_points(cage, 30, seed=4, margin=0.05 * cage.diameter)
+    res = scheme(pts, derivatives=1)
+    for axis in range(2):
+        step = np.zeros(2)
+        step[axis] = h
+        plus, minus = scheme(pts + step), scheme(pts - step)
+        fd = (plus.alpha - minus.alpha) / (2 * h)
+        scale = 1 + np.abs(res.grad_alpha[..., axis]).max()
+        assert np.abs(fd - res.grad_alpha[..., axis]).max() <= 1e-6 * scale
+        if scheme.hermite:
+            fd = (plus.beta - minus.beta) / (2 * h)
+            scale = 1 + np.abs(res.grad_beta[..., axis]).max()
+            assert np.abs(fd - res.grad_beta[..., axis]).max() <= 1e-6 * scale
+
+
+def test_outside_points(name):
+    scheme = built(name, "l_shape")
+    pts = np.array([[0.5, 0.5], [1.5, 1.5], [5.0, 5.0]])  # the last two are outside the L
+    with pytest.raises(ValueError, match="2 of 3 points lie outside"):
+        scheme(pts)
+    res = scheme(pts, outside="nan")
+    assert res.inside.tolist() == [True, False, False]
+    assert np.isnan(res.alpha[1:]).all() and np.isfinite(res.alpha[0]).all()
+
+
+def test_interpolate_reproduces_affine_data(name, cage_name):
+    scheme = built(name, cage_name)
+    if not scheme.linear_precision:
+        pytest.skip(f"{name} does not reproduce linear functions")
+    cage = scheme.cage
+    pts = interior_points(cage, 40, seed=5)
+    res = scheme(pts)
+    f = np.column_stack([cage.vertices @ [2.0, -1.0] + 3.0, cage.vertices @ [0.5, 4.0]])
+    d = np.column_stack([cage.normals @ [2.0, -1.0], cage.normals @ [0.5, 4.0]]) if scheme.hermite else None
+    got = res.interpolate(f, d)
+    want = np.column_stack([pts @ [2.0, -1.0] + 3.0, pts @ [0.5, 4.0]])
+    assert got.shape == (len(pts), 2)
+    assert np.abs(got - want).max() <= 10 * scheme.tolerance * cage.diameter * 5
+
+
+def test_unknown_option_is_rejected(name):
+    with pytest.raises(ValueError, match=f"unknown option.*'bogus'.*{name}"):
+        coords.make(name, shapes.square(), bogus=1)
