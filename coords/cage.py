@@ -70,8 +70,9 @@ class Cage:
     TypeError
         If ``vertices`` is not an array of real numbers.
     ValueError
-        For a wrong shape, fewer than 3 vertices, non-finite values, zero-length edges, zero area,
-        or a self-intersecting or self-touching polygon; the message says where.
+        For a wrong shape, fewer than 3 vertices, non-finite values, zero-length edges, or a
+        polygon that folds back on itself, self-intersects or self-touches; the message says
+        where.
     """
 
     def __init__(self, vertices):
@@ -103,8 +104,7 @@ class Cage:
         self._signed_area = signed_area
         self._diameter = float(np.hypot(*np.ptp(v, axis=0)))
         self._tolerance = _SNAP_EPS * extent
-        if abs(signed_area) <= _SNAP_EPS * self._diameter**2:
-            raise ValueError("vertices: the polygon has zero area (all vertices collinear?)")
+        # a polygon that passes these checks has positive area (degenerate ones fold back)
         _check_simple(v, edges, lengths, self._diameter)
         for array in (self._v, self._edges, self._lengths):
             array.setflags(write=False)
@@ -172,6 +172,18 @@ class Cage:
     def center(self) -> np.ndarray:
         """(2,) float: centre of the bounding box."""
         return 0.5 * (self._v.min(axis=0) + self._v.max(axis=0))
+
+    @property
+    def centroid(self) -> np.ndarray:
+        """(2,) float: area centroid (moves with the cage under any similarity transform)."""
+        v, w = self._v, np.roll(self._v, -1, axis=0)
+        cross = v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]
+        return (v + w).T @ cross / (6.0 * self._signed_area)
+
+    @property
+    def radius(self) -> float:
+        """Largest distance from the centroid to a vertex (similarity-covariant size)."""
+        return float(np.linalg.norm(self._v - self.centroid, axis=1).max())
 
     @property
     def tolerance(self) -> float:
@@ -338,9 +350,8 @@ def _check_simple(v, edges, lengths, diameter) -> None:
         bad = np.flatnonzero(dist <= tol)
         if bad.size:
             a, b = int(ii[bad[0]]), int(jj[bad[0]])
-            kind = "intersect" if dist[bad[0]] == 0 else "touch"
             raise ValueError(
-                f"vertices: the polygon is not simple: edges {a} and {b} {kind} "
+                f"vertices: the polygon is not simple: edges {a} and {b} intersect or touch "
                 f"(distance {dist[bad[0]]:.3g})"
             )
 

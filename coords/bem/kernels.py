@@ -358,3 +358,31 @@ def basis_functions(points, code, index, verts, tangents, normals, lengths, half
             _add(out, q, jn, 1.0, tB, tBx, tBy, tBxx, tBxy, tByy, tx, ty, nx, ny, order)
             _add(out, q, n + j, 1.0, sB, sBx, sBy, sBxx, sBxy, sByy, tx, ty, nx, ny, order)
     return out[:, :n_pts]
+
+
+@numba.njit(cache=True)
+def edge_integrals(x, y, c):
+    """The six closed-form edge integrals at edge-local points, for checks and plots.
+
+    Parameters
+    ----------
+    x, y : (N,) float
+        Edge-local coordinates (y > 0 on the inner side); points on the segment itself are
+        not allowed (y = 0 with 0 <= x <= c).
+    c : float
+        Edge length.
+
+    Returns
+    -------
+    (N, 6) float
+        Columns aH, tH, sH, aB, tB, sB (module docstring).
+    """
+    out = np.empty((x.shape[0], 6))
+    for i in range(x.shape[0]):
+        A = math.atan2(y[i] * c, x[i] * x[i] - c * x[i] + y[i] * y[i])
+        L1 = math.log(x[i] * x[i] + y[i] * y[i])
+        L2 = math.log((x[i] - c) * (x[i] - c) + y[i] * y[i])
+        r = edge_values(x[i], y[i], c, 1.0 / c, A, L1, L2)
+        for k in range(6):
+            out[i, k] = r[k]
+    return out

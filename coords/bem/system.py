@@ -29,10 +29,12 @@ vertices), ``α_L`` and ``β_L`` still satisfy Eqs. (5) and (6) exactly and are 
 and now ``α_L(v_i) = e_i`` and ``β_L(v_i) = 0``.  Equivalently, the vertex data are adjusted
 (by the small amount ``T⁻¹ - I``) so that the least-squares interpolant passes through them.
 
-Everything is computed in a normalised frame (bounding-box centre at the origin, bounding-box
-diagonal 1).  This matters beyond conditioning: the 2-D single-layer operator is singular for
-a boundary of logarithmic capacity 1, which at diagonal 1 (capacity <= 1/2) cannot happen, so
-the coordinates do not depend on the cage's scale.
+Everything is computed in a normalised frame: centroid at the origin, largest centroid-vertex
+distance 1/2.  The discrete system is not exactly scale invariant (the logarithm in the kernels
+adds terms proportional to log(scale) that least squares does not cancel), so a frame that
+moves with the cage under every similarity makes the coordinates invariant under translation,
+rotation, reflection and scale.  It also keeps the 2-D single-layer operator invertible: it is
+singular for a boundary of logarithmic capacity 1, and here the capacity is at most 1/2.
 """
 
 from __future__ import annotations
@@ -62,8 +64,8 @@ class CollocationSystem:
     def __init__(self, cage: Cage, virtual_vertices: int, collocation: int, biharmonic: bool):
         self.cage = cage
         self.biharmonic = biharmonic
-        self.shift = cage.center
-        self.scale = cage.diameter
+        self.shift = cage.centroid
+        self.scale = 2.0 * cage.radius
         unit = Cage((cage.vertices - self.shift) / self.scale)
         self.refinement = unit.refine(virtual_vertices)
         self.sub = virtual_vertices + 1

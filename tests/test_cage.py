@@ -1,0 +1,115 @@
+"""Cage validation, geometry and point classification."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import coords
+from coords import shapes
+from coords.cage import INSIDE, ON_EDGE, ON_VERTEX, OUTSIDE
+
+
+@pytest.mark.parametrize("vertices,error,match", [
+    ([[0, 0], [1, 0]], ValueError, "at least 3 distinct vertices, got 2"),
+    ([[0, 0], [1, 0], [0, 1], [0, 0]], ValueError, None),  # closing vertex dropped: valid
+    ([[0, 0, 0], [1, 0, 0], [0, 1, 0]], ValueError, r"shape \(m, 2\), got shape \(3, 3\)"),
+    ([0, 1, 2], ValueError, r"shape \(m, 2\), got shape \(3,\)"),
+    ([[0, 0], [1, np.nan], [0, 1]], ValueError, "must be finite; vertex 1"),
+    ([[0, 0], [1, np.inf], [0, 1]], ValueError, "must be finite; vertex 1"),
+    ([[0, 0], [1, 0], [1, 0], [0, 1]], ValueError, "edge 1 .* zero length"),
+    ([[0, 0], [1, 1], [1, 0], [0, 1]], ValueError, "not simple: edges 0 and 2 intersect"),
+    ([[0, 0], [2, 0], [2, 2], [1, 0], [0, 2]], ValueError, r"not simple: edges 0 and 2 .*touch \(distance 0\)"),
+    ([[0, 0], [3, 0], [3, 2], [1.5, 1e-13], [0, 2]], ValueError, "not simple: edges 0 and 2 .*touch"),
+    ([[0, 0], [2, 0], [1, 0], [1, 1]], ValueError, "folds back on itself at vertex 1"),
+    ([[0, 0], [1, 1], [2, 2]], ValueError, "folds back on itself"),
+    ([[0, 0], [1, 0], [0.5, 1e-14]], ValueError, "folds back on itself at vertex 0"),
+    ([["a", "b"], ["c", "d"], ["e", "f"]], TypeError, "array of real numbers"),
+    ([[0, 0], [1j, 0], [0, 1]], TypeError, "array of real numbers"),
+    (None, TypeError, "array of real numbers"),
+])
+def test_validation(vertices, error, match):
+    if match is None:
+        assert coords.Cage(vertices).m == 3
+        return
+    with pytest.raises(error, match=match):
+        coords.Cage(vertices)
+
+
+def test_as_cage_rejects_none():
+    with pytest.raises(TypeError, match="must be a Cage or an \\(m, 2\\) array"):
+        coords.as_cage(None)
+
+
+def test_orientation_and_normals():
+    ccw = coords.Cage(shapes.square())
+    cw = coords.Cage(shapes.square()[::-1])
+    assert ccw.is_ccw and not cw.is_ccw
+    assert ccw.area == cw.area == 1.0
+    # inward normals: the square's bottom edge (ccw edge 0) points up
+    assert np.allclose(ccw.normals[0], [0, 1])
+    # for the cw cage, edge 0 runs from (0,1) to (1,1) (top edge): inward is down
+    assert np.allclose(cw.vertices[0], [0, 1]) and np.allclose(cw.normals[0], [0, -1])
+    assert np.allclose(ccw.interior_angles, np.pi / 2)
+    assert np.allclose(cw.interior_angles, np.pi / 2)
+    lshape = coords.Cage(shapes.l_shape())
+    assert np.isclose(lshape.interior_angles[3], 1.5 * np.pi)  # the re-entrant corner
+    assert np.isclose(lshape.interior_angles.sum(), (lshape.m - 2) * np.pi)
+
+
+def test_vertices_are_read_only_and_in_caller_order():
+    v = shapes.star()
+    cage = coords.Cage(v)
+    assert np.array_equal(cage.vertices, v)
+    with pytest.raises(ValueError):
+        cage.vertices[0, 0] = 3.0
+
+
+def test_classify_codes():
+    cage = coords.Cage(shapes.l_shape())
+    pts = np.array([
+        [0.5, 0.5],        # inside
+        [1.5, 1.5],        # outside (the notch)
+        [1.0, 0.0],        # on edge 0 at t = 0.5
+        [2.0, 1.0],        # vertex 2
+        [1.0, 1.0],        # the re-entrant vertex 3
+        [0.3, 1e-17],      # on edge 0 up to rounding
+        [0.3, -1e-17],
+        [0.3, 1e-12],      # inside, close to the edge
+        [0.3, -1e-12],     # outside, close to the edge
+    ])
+    code, index, t = cage.classify(pts)
+    assert code.tolist() == [INSIDE, OUTSIDE, ON_EDGE, ON_VERTEX, ON_VERTEX, ON_EDGE, ON_EDGE, INSIDE, OUTSIDE]
+    assert index[2] == 0 and np.isclose(t[2], 0.5)
+    assert index[3] == 2 and index[4] == 3
+    assert cage.contains(pts).tolist() == [c >= 0 for c in code]
+
+
+def test_classify_rejects_bad_points():
+    cage = coords.Cage(shapes.square())
+    with pytest.raises(ValueError, match=r"points must have shape \(N, 2\)"):
+        cage.classify([0.5, 0.5])
+    with pytest.raises(ValueError, match="points must be finite: 1 row"):
+        cage.classify([[0.5, np.nan]])
+
+
+def test_refinement_maps():
+    cage = coords.Cage(shapes.l_shape())
+    ref = cage.refine(3)
+    assert ref.cage.m == 4 * cage.m
+    assert np.allclose(ref.cage.vertices[::4], cage.vertices)
+    # the vertex map interpolates linear functions exactly, the edge map copies per-edge data
+    f = cage.vertices @ [1.5, -2.0]
+    assert np.allclose(ref.vertex_map @ f, ref.cage.vertices @ [1.5, -2.0])
+    assert np.allclose(ref.edge_map @ cage.normals, ref.cage.normals)
+    assert ref.parent_edge.tolist() == np.repeat(np.arange(cage.m), 4).tolist()
+    with pytest.raises(ValueError, match="per_edge must be >= 0"):
+        cage.refine(-1)
+
+
+def test_boundary_points_and_centroid():
+    cage = coords.Cage(shapes.square())
+    pts, edge, t = cage.boundary_points(1)
+    assert len(pts) == 8 and np.allclose(pts[1], [0.5, 0.0]) and edge[1] == 0 and t[1] == 0.5
+    assert np.allclose(cage.centroid, [0.5, 0.5])
+    assert np.isclose(cage.radius, np.sqrt(0.5))

@@ -1,0 +1,139 @@
+"""Hypothesis property tests on random simple polygons (non-convex, not only star-shaped).
+
+Every registered scheme is tested; schemes built on a mesh get fewer examples (their set-up is
+expensive), never none.  Tolerances are each scheme's declared ``tolerance``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+import coords
+from conftest import boundary_distance, hat_functions
+from polygons import random_simple_polygon, random_star_polygon, well_shaped
+
+SCHEMES = coords.available()
+
+
+def examples(name: str, fast: int) -> int:
+    """Examples per property: fewer for mesh-based (non-smooth) schemes."""
+    return fast if coords.scheme_class(name).smooth else max(3, fast // 8)
+
+
+@st.composite
+def polygons(draw):
+    """Random simple polygons: half general (2-opt untangled), half star-shaped."""
+    seed = draw(st.integers(0, 2**32 - 1))
+    m = draw(st.integers(4, 11))
+    rng = np.random.default_rng(seed)
+    v = random_simple_polygon(rng, m) if draw(st.booleans()) else random_star_polygon(rng, m)
+    assume(well_shaped(v))
+    return v
+
+
+def sample(cage: coords.Cage, rng, n_inside=60, n_boundary=30):
+    """Interior points, boundary points and points 1e-12 (relative) inside the boundary."""
+    lo, hi = cage.vertices.min(axis=0), cage.vertices.max(axis=0)
+    pts = rng.uniform(lo, hi, size=(6 * n_inside, 2))
+    inside = pts[cage.contains(pts, boundary=False)][:n_inside]
+    edge = rng.integers(0, cage.m, n_boundary)
+    t = rng.uniform(0.02, 0.98, n_boundary)
+    on = cage.vertices[edge] + t[:, None] * cage.edges[edge]
+    near = on + 1e-12 * cage.diameter * cage.normals[edge]
+    return inside, on, near, edge, t
+
+
+def run_property(name, vertices, seed, check):
+    cage = coords.Cage(vertices)
+    scheme = coords.make(name, cage)
+    check(scheme, cage, np.random.default_rng(seed))
+
+
+def check_reproduction(scheme, cage, rng):
+    inside, on, near, edge, t = sample(cage, rng)
+    tol = scheme.tolerance
+    for pts in (inside, on, near):
+        res = scheme(pts)
+        assert np.abs(res.alpha.sum(axis=1) - 1).max() <= tol  # Eq. (6)
+        if scheme.linear_precision:
+            recon = res.alpha @ cage.vertices
+            if res.beta is not None:
+                recon = recon + res.beta @ cage.normals  # Eq. (5)
+            assert np.abs(recon - pts).max() <= tol * cage.diameter
+    if scheme.lagrange:
+        res = scheme(cage.vertices)
+        assert np.abs(res.alpha - np.eye(cage.m)).max() <= max(tol, 1e-8)
+        if res.beta is not None:
+            assert np.abs(res.beta).max() <= max(tol, 1e-8) * cage.diameter
+    if scheme.edge_interpolating:
+        assert np.abs(scheme(on).alpha - hat_functions(cage, edge, t)).max() <= tol
+
+
+@pytest.mark.parametrize("name", SCHEMES)
+def test_reproduction_on_random_polygons(name):
+    @settings(max_examples=examples(name, 25))
+    @given(polygons(), st.integers(0, 1000))
+    def prop(vertices, seed):
+        run_property(name, vertices, seed, check_reproduction)
+
+    prop()
+
+
+def transforms(draw_scale, angle, reflect, shift):
+    """An affine similarity x -> s R x + shift (R a rotation, optionally composed with a reflection)."""
+    c, s = np.cos(angle), np.sin(angle)
+    rot = np.array([[c, -s], [s, c]])
+    if reflect:
+        rot = rot @ np.diag([1.0, -1.0])
+    return lambda x: draw_scale * x @ rot.T + shift
+
+
+@pytest.mark.parametrize("name", [n for n in SCHEMES if coords.scheme_class(n).smooth])
+def test_similarity_invariance(name):
+    """α is invariant and β scales with length under translation, rotation, reflection, scale."""
+
+    @settings(max_examples=examples(name, 20))
+    @given(
+        polygons(),
+        st.floats(-3.0, 3.0),  # log10 of the scale: 1e-3 .. 1e3
+        st.floats(0.0, 2 * np.pi),
+        st.booleans(),
+        st.tuples(st.floats(-10, 10), st.floats(-10, 10)),
+    )
+    def prop(vertices, log_scale, angle, reflect, shift):
+        # the shift is drawn in units of the cage size: a shift far larger than the cage would
+        # round its vertices, and then the test would measure that rounding, not the scheme
+        scale = 10.0**log_scale
+        f = transforms(scale, angle, reflect, scale * np.array(shift))
+        cage = coords.Cage(vertices)
+        pts = sample(cage, np.random.default_rng(0), n_inside=40, n_boundary=10)[0]
+        pts = pts[boundary_distance(cage, pts) > 1e-3 * cage.diameter]
+        base = coords.make(name, cage)(pts)
+        moved = coords.make(name, f(cage.vertices))(f(pts))
+        # what this bound allows: the system's conditioning times rounding; measured < 1e-11
+        assert np.abs(moved.alpha - base.alpha).max() <= 1e-8
+        if base.beta is not None:
+            assert np.abs(moved.beta / scale - base.beta).max() <= 1e-8 * cage.diameter
+
+    prop()
+
+
+@pytest.mark.parametrize("name", SCHEMES)
+def test_cyclic_relabelling_permutes_columns(name):
+    @settings(max_examples=examples(name, 15))
+    @given(polygons(), st.integers(1, 10))
+    def prop(vertices, shift):
+        shift = shift % len(vertices)
+        cage = coords.Cage(vertices)
+        pts = sample(cage, np.random.default_rng(1), n_inside=30, n_boundary=5)[0]
+        base = coords.make(name, cage)(pts)
+        rolled = coords.make(name, np.roll(vertices, -shift, axis=0))(pts)
+        # vertex j of the rolled cage is vertex j + shift of the original
+        assert np.abs(rolled.alpha - np.roll(base.alpha, -shift, axis=1)).max() <= 1e-8
+        if base.beta is not None:
+            assert np.abs(rolled.beta - np.roll(base.beta, -shift, axis=1)).max() <= 1e-8 * cage.diameter
+
+    prop()
