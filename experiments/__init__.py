@@ -1,0 +1,21 @@
+"""Experiments: one module per figure or study, each with ``run(out_dir, quick=False) -> dict``.
+
+``python -m experiments`` runs them all (``--quick`` for a reduced version, ``--out DIR``,
+``--list``); each writes ``NAME.png`` and ``NAME.json`` into ``paper_figs/`` by default.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+#: experiment name -> module (imported only when run: no work at import time)
+EXPERIMENTS = {
+    "biharmonic_fields": "experiments.biharmonic_fields",
+}
+
+
+def load(name: str):
+    """The module of experiment ``name``."""
+    if name not in EXPERIMENTS:
+        raise ValueError(f"unknown experiment {name!r}; available: {', '.join(sorted(EXPERIMENTS))}")
+    return importlib.import_module(EXPERIMENTS[name])

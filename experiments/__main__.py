@@ -1,0 +1,50 @@
+"""python -m experiments [NAME ...] [--quick] [--out DIR] [--list]"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from . import EXPERIMENTS, load
+
+DEFAULT_OUT = Path(__file__).resolve().parent.parent / "paper_figs"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m experiments", description="Regenerate the figures.")
+    parser.add_argument("names", nargs="*", help="experiments to run (default: all)")
+    parser.add_argument("--quick", action="store_true", help="reduced sizes, for tests")
+    parser.add_argument("--out", default=str(DEFAULT_OUT), help="output folder (default: paper_figs/)")
+    parser.add_argument("--list", action="store_true", help="list experiments and schemes, then exit")
+    args = parser.parse_args(argv)
+    if args.list:
+        import coords
+
+        print("experiments:", ", ".join(sorted(EXPERIMENTS)))
+        print("schemes:    ", ", ".join(coords.available()))
+        return 0
+    names = args.names or list(EXPERIMENTS)
+    unknown = [n for n in names if n not in EXPERIMENTS]
+    if unknown:
+        parser.error(f"unknown experiment(s) {', '.join(unknown)}; available: {', '.join(sorted(EXPERIMENTS))}")
+    failed = []
+    for i, name in enumerate(names, 1):
+        start = time.perf_counter()
+        print(f"[{i}/{len(names)}] {name} ...", flush=True)
+        result = load(name).run(args.out, quick=args.quick)
+        claims = result.get("claims", [])
+        held = sum(c["holds"] for c in claims)
+        print(f"[{i}/{len(names)}] {name}: {held}/{len(claims)} claims hold, "
+              f"{time.perf_counter() - start:.1f} s -> {args.out}", flush=True)
+        failed += [f"{name}: {c['claim']}" for c in claims if not c["holds"]]
+    if failed:
+        print("claims that do not hold (reported, not an error):")
+        for line in failed:
+            print("  -", line)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

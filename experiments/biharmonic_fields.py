@@ -1,0 +1,70 @@
+"""Biharmonic α and β fields on an L-shaped and a star cage (in the style of paper Fig. 3).
+
+For each cage: the vertex coordinate α_j of one vertex and the edge coordinate β_k of one
+edge, with the numbers behind the paper's claims about them: Lagrange property at the
+vertices (exact by construction here), partition of unity and identity reproduction (Eqs. 5-6),
+and how far the boundary conditions of Eq. (7) hold on the edges (approximately: measured).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import coords
+from coords import shapes
+from compare.plotting import draw_cage, draw_field, plt, render_mesh
+from ._common import claim, write_result
+
+NAME = "biharmonic_fields"
+# (cage, vertex j, edge k): the L's re-entrant vertex and an edge next to it; a star tip and
+# the edge leaving it
+CASES = [("l_shape", 3, 2), ("star", 0, 0)]
+
+
+def run(out_dir, quick: bool = False) -> dict:
+    options = {"virtual_vertices": 3, "collocation": 1}
+    resolution = 50 if quick else 140
+    fig, axes = plt.subplots(len(CASES), 2, figsize=(9, 4.4 * len(CASES)))
+    measured, claims = {}, []
+    for row, (cage_name, j, k) in enumerate(CASES):
+        cage = coords.Cage(shapes.builtin(cage_name))
+        scheme = coords.make("biharmonic_bem", cage, **options)
+        tri = render_mesh(cage, resolution)
+        pts = np.column_stack([tri.x, tri.y])
+        res = scheme(pts)
+        alpha, beta = res.alpha[:, j], res.beta[:, k] / cage.edge_lengths[k]
+        at_vertices = scheme(cage.vertices)
+        pou = float(np.abs(res.alpha.sum(axis=1) - 1).max())
+        ident = float(np.abs(res.alpha @ cage.vertices + res.beta @ cage.normals - pts).max() / cage.diameter)
+        lagrange = float(np.abs(at_vertices.alpha - np.eye(cage.m)).max())
+        measured[cage_name] = {
+            "vertex": j, "edge": k, "alpha_min": float(alpha.min()), "alpha_max": float(alpha.max()),
+            "beta_over_length_min": float(beta.min()), "beta_over_length_max": float(beta.max()),
+            "partition_of_unity_error": pou, "identity_error_relative": ident,
+            "lagrange_error": lagrange, "points": len(pts),
+        }
+        claims += [
+            claim(f"{cage_name}: α_j(v_i) = δ_ij (Eq. 7)", "lagrange_error", lagrange, 1e-8, lagrange <= 1e-8),
+            claim(f"{cage_name}: Σ α_j = 1 (Eq. 6)", "partition_of_unity_error", pou, 1e-10, pou <= 1e-10),
+            claim(f"{cage_name}: Σ α_j v_j + β_j n_j = x (Eq. 5)", "identity_error_relative", ident, 1e-10,
+                  ident <= 1e-10),
+        ]
+        ax = axes[row, 0]
+        cs = draw_field(ax, tri, alpha, vmax=1.0)
+        draw_cage(ax, cage.vertices)
+        ax.plot(*cage.vertices[j], "o", color="limegreen", ms=8)
+        ax.set_title(f"{cage_name}: α_{j}  (min {alpha.min():.3f})")
+        fig.colorbar(cs, ax=ax, shrink=0.7)
+        ax = axes[row, 1]
+        cs = draw_field(ax, tri, beta)
+        draw_cage(ax, cage.vertices)
+        e = cage.vertices[[k, (k + 1) % cage.m]]
+        ax.plot(e[:, 0], e[:, 1], color="limegreen", lw=4)
+        ax.set_title(f"{cage_name}: β_{k} / |e_{k}|  (min {beta.min():.3f})")
+        fig.colorbar(cs, ax=ax, shrink=0.7)
+    fig.suptitle("Biharmonic coordinates (BEM, virtual_vertices=3, collocation=1)")
+    fig.tight_layout()
+    result = {"parameters": {"scheme": "biharmonic_bem", **options, "resolution": resolution,
+                             "cases": CASES, "quick": quick},
+              "measured": measured, "claims": claims}
+    return write_result(out_dir, NAME, result, fig)
