@@ -113,10 +113,11 @@ def test_similarity_invariance(name):
         pts = pts[boundary_distance(cage, pts) > 1e-3 * cage.diameter]
         base = coords.make(name, cage)(pts)
         moved = coords.make(name, f(cage.vertices))(f(pts))
-        # what this bound allows: the system's conditioning times rounding; measured < 1e-11
-        assert np.abs(moved.alpha - base.alpha).max() <= 1e-8
+        # rounding amplified by the system's conditioning: over 40 random polygons and
+        # similarities the largest change measured was 3.9e-12 in α, 3.6e-13 in β/diameter
+        assert np.abs(moved.alpha - base.alpha).max() <= 1e-10
         if base.beta is not None:
-            assert np.abs(moved.beta / scale - base.beta).max() <= 1e-8 * cage.diameter
+            assert np.abs(moved.beta / scale - base.beta).max() <= 1e-10 * cage.diameter
 
     prop()
 

@@ -1,0 +1,306 @@
+"""Triangle meshes of a cage, and piecewise-linear fields on them.
+
+:func:`triangulate` meshes a cage with Triangle (through libigl) so that every cage vertex is a
+mesh vertex and every cage edge is a chain of mesh edges.  :class:`CageMesh` checks that the
+mesh really tiles the cage, records the boundary data the solvers need (hat functions at the
+boundary vertices, integrals of the hat basis along the cage edges) and evaluates nodal fields
+at points: point location, barycentric interpolation, piecewise-constant gradients.
+"""
+
+from __future__ import annotations
+
+import igl
+import igl.triangle
+import matplotlib.tri as mtri
+import numpy as np
+import scipy.sparse as sp
+
+from ..cage import INSIDE, ON_EDGE, ON_VERTEX, Cage
+
+#: Minimum angle (degrees) asked of Triangle.  Ruppert refinement is guaranteed to terminate
+#: up to about 20.7° and in practice terminates up to about 33° (Triangle's documentation); small
+#: input angles of the cage are left alone by Triangle, so sharp cages still mesh.
+MIN_ANGLE = 30
+#: Refuse area bounds that would make more triangles than this (memory, minutes of solving).
+MAX_TRIANGLES = 2_000_000
+# Triangle makes about this many triangles per (cage area / max_area) with a 30° bound (measured
+# on the built-in cages: 1.55-1.6).
+_TRIANGLES_PER_AREA = 1.6
+# Scratch floats for the brute-force location fallback.
+_FALLBACK_FLOATS = 1 << 22
+
+
+def hat_values(m: int, code: np.ndarray, index: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Piecewise-linear boundary hat functions at classified boundary points.
+
+    Parameters
+    ----------
+    m : int
+        Number of cage vertices.
+    code, index, t : (N,) arrays from :meth:`Cage.classify`; rows that are neither ``ON_EDGE``
+        nor ``ON_VERTEX`` get zero rows.
+
+    Returns
+    -------
+    (N, m) float
+        ``1 - t`` and ``t`` at the two ends of edge ``index`` (``ON_EDGE``), ``e_index``
+        (``ON_VERTEX``), exactly.
+    """
+    hats = np.zeros((len(code), m))
+    rows = np.flatnonzero(code == ON_EDGE)
+    hats[rows, index[rows]] = 1.0 - t[rows]
+    hats[rows, (index[rows] + 1) % m] = t[rows]
+    rows = np.flatnonzero(code == ON_VERTEX)
+    hats[rows, index[rows]] = 1.0
+    return hats
+
+
+def triangulate(cage: Cage, max_area: float, context: str) -> "CageMesh":
+    """Quality triangulation of a cage: cage edges are constrained segments.
+
+    Parameters
+    ----------
+    cage : Cage
+    max_area : float
+        Absolute bound on the triangle areas (Triangle's ``a`` switch).
+    context : str
+        Names the scheme and its parameters in error messages.
+
+    Returns
+    -------
+    CageMesh
+
+    Raises
+    ------
+    ValueError
+        If ``max_area`` would create more than :data:`MAX_TRIANGLES` triangles.
+    RuntimeError
+        If Triangle fails or returns a mesh that does not tile the cage.
+    """
+    estimate = _TRIANGLES_PER_AREA * cage.area / max_area
+    if estimate > MAX_TRIANGLES:
+        raise ValueError(
+            f"{context}: max_area={max_area:.6g} would make about {estimate:.3g} triangles for a "
+            f"cage of area {cage.area:.6g} (limit {MAX_TRIANGLES}); choose "
+            f"max_area >= {_TRIANGLES_PER_AREA * cage.area / MAX_TRIANGLES:.3g}"
+        )
+    m = cage.m
+    segments = np.column_stack([np.arange(m), (np.arange(m) + 1) % m]).astype(np.int64)
+    # p: triangulate the polygon (segments), q: minimum angle, a: area bound written as a plain
+    # decimal (Triangle misreads "1e-05"), Q: quiet.
+    flags = f"pq{MIN_ANGLE}a{np.format_float_positional(max_area, trim='-')}Q"
+    vertices, triangles, *_ = call_igl(
+        context, f"triangle.triangulate (flags {flags!r})", igl.triangle.triangulate,
+        np.ascontiguousarray(cage.vertices), segments, flags=flags,
+    )
+    return CageMesh(cage, vertices, triangles, context)
+
+
+def call_igl(context: str, what: str, function, *args, **kwargs):
+    """Call a libigl function, re-raising its failure as a RuntimeError that names ``context``."""
+    try:
+        return function(*args, **kwargs)
+    except Exception as exc:  # libigl raises RuntimeError/ValueError/TypeError
+        raise RuntimeError(f"{context}: libigl {what} failed: {exc}") from exc
+
+
+class CageMesh:
+    """A triangle mesh tiling a cage, with its boundary data.
+
+    Parameters
+    ----------
+    cage : Cage
+    vertices : (n, 2) array_like of float
+    triangles : (f, 3) array_like of int
+        Counter-clockwise vertex indices.
+    context : str
+        Names the scheme and its parameters in error messages.
+
+    Attributes
+    ----------
+    cage : Cage
+    vertices : (n, 2) float
+    triangles : (f, 3) int64
+    boundary : (nb,) int64
+        Mesh vertices on the cage boundary.
+    interior : (n - nb,) int64
+        The other mesh vertices.
+    boundary_hats : (nb, m) float
+        Hat functions of the cage at the boundary vertices (exact: from :meth:`Cage.classify`).
+    edge_integrals : (n, m) scipy.sparse.csr_matrix
+        ``∫_{edge j} φ_i ds`` for the piecewise-linear basis function φ_i of mesh vertex i.
+
+    Raises
+    ------
+    ValueError
+        If ``triangles`` is not an (f, 3) array of vertex indices.
+    RuntimeError
+        If the mesh does not tile the cage: a triangle with non-positive area, areas not adding
+        up to the cage area, a mesh boundary edge off the cage boundary, or a cage vertex that
+        is not exactly one mesh vertex.
+    """
+
+    def __init__(self, cage: Cage, vertices, triangles, context: str):
+        V = np.ascontiguousarray(vertices, dtype=np.float64)
+        F = np.ascontiguousarray(triangles, dtype=np.int64)
+        if V.ndim != 2 or V.shape[1] != 2:
+            raise ValueError(f"{context}: mesh vertices must have shape (n, 2), got {V.shape}")
+        if F.ndim != 2 or F.shape[1] != 3 or len(F) == 0 or F.min() < 0 or F.max() >= len(V):
+            raise ValueError(
+                f"{context}: mesh triangles must be a non-empty (f, 3) array of indices into the "
+                f"{len(V)} vertices, got shape {F.shape}"
+            )
+        m = cage.m
+        e1, e2 = V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]
+        det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]  # twice the signed areas
+        if det.min() <= 0 or abs(0.5 * det.sum() - cage.area) > 1e-9 * cage.area:
+            raise RuntimeError(
+                f"{context}: meshing failed: the triangles do not tile the cage (smallest "
+                f"signed area {0.5 * det.min():.3g}, total {0.5 * det.sum():.12g}, cage area "
+                f"{cage.area:.12g})"
+            )
+        segments, segment_triangles = _boundary_edges(F)
+        mid_code, edge, mid_t = cage.classify(0.5 * (V[segments[:, 0]] + V[segments[:, 1]]))
+        code, index, t = cage.classify(V)
+        bad = np.flatnonzero(mid_code != ON_EDGE)
+        if bad.size:
+            raise RuntimeError(
+                f"{context}: meshing failed: {bad.size} mesh boundary edge(s) are not on the cage "
+                f"boundary (first: vertices {segments[bad[0]].tolist()})"
+            )
+        at_vertex = np.bincount(index[code == ON_VERTEX], minlength=m)
+        if not (at_vertex == 1).all():
+            k = int(np.flatnonzero(at_vertex != 1)[0])
+            raise RuntimeError(
+                f"{context}: meshing failed: cage vertex {k} is {at_vertex[k]} mesh vertices "
+                f"(expected exactly 1)"
+            )
+        self.cage = cage
+        self.vertices = V
+        self.triangles = F
+        on_boundary = code != INSIDE
+        self.boundary = np.flatnonzero(on_boundary)
+        self.interior = np.flatnonzero(~on_boundary)
+        self.boundary_hats = hat_values(m, code[on_boundary], index[on_boundary], t[on_boundary])
+        lengths = np.linalg.norm(V[segments[:, 1]] - V[segments[:, 0]], axis=1)
+        self.edge_integrals = sp.csr_matrix(
+            (np.repeat(0.5 * lengths, 2), (segments.ravel(), np.repeat(edge, 2))), shape=(len(V), m)
+        )
+        # Boundary segments sorted along the boundary (edge, then parameter of the midpoint), to
+        # find the triangle under an ON_EDGE point by bisection.
+        order = np.lexsort((mid_t, edge))
+        self._segment_keys = edge[order] + mid_t[order]
+        self._segment_triangles = segment_triangles[order]
+        # Barycentric coordinates are λ = (1, 0, 0) + G (p - a) in triangle (a, b, c); the rows of
+        # G (f, 3, 2) are the constant gradients of the three basis functions.
+        inv_det = 1.0 / det
+        g1 = np.column_stack([e2[:, 1], -e2[:, 0]]) * inv_det[:, None]
+        g2 = np.column_stack([-e1[:, 1], e1[:, 0]]) * inv_det[:, None]
+        self._grads = np.stack([-g1 - g2, g1, g2], axis=1)
+        self._finder = mtri.TrapezoidMapTriFinder(mtri.Triangulation(V[:, 0], V[:, 1], F))
+
+    @property
+    def n(self) -> int:
+        """Number of mesh vertices."""
+        return len(self.vertices)
+
+    def __repr__(self) -> str:
+        return f"CageMesh({self.n} vertices, {len(self.triangles)} triangles, {len(self.boundary)} on the boundary)"
+
+    # ------------------------------------------------------------------ point location
+    def locate(self, points, code, index, t) -> np.ndarray:
+        """Triangle under each classified point.
+
+        Parameters
+        ----------
+        points : (N, 2) float
+        code, index, t : (N,) arrays from :meth:`Cage.classify` (never ``OUTSIDE``)
+
+        Returns
+        -------
+        (N,) int64
+            A triangle containing the point (one of them for points on mesh edges or vertices),
+            for ``ON_EDGE`` points the triangle on that stretch of the edge, -1 for ``ON_VERTEX``.
+        """
+        tri = np.full(len(points), -1, dtype=np.int64)
+        inside = np.flatnonzero(code == INSIDE)
+        if inside.size:
+            tri[inside] = self._finder(points[inside, 0], points[inside, 1])
+            missed = inside[tri[inside] < 0]
+            if missed.size:  # within rounding of the mesh boundary: not seen in practice
+                tri[missed] = self._best_triangle(points[missed])
+        on_edge = np.flatnonzero(code == ON_EDGE)
+        if on_edge.size:
+            # the segment whose midpoint is nearest below or above t both contain the point
+            # up to a segment's length; pick the one whose span holds it
+            keys = index[on_edge] + t[on_edge]
+            k = np.searchsorted(self._segment_keys, keys)
+            lo = np.clip(k - 1, 0, len(self._segment_keys) - 1)
+            hi = np.clip(k, 0, len(self._segment_keys) - 1)
+            pick_hi = self._segment_distance(hi, points[on_edge]) < self._segment_distance(lo, points[on_edge])
+            tri[on_edge] = self._segment_triangles[np.where(pick_hi, hi, lo)]
+        return tri
+
+    def _segment_distance(self, k, points):
+        """How far ``points`` lie outside the triangles under segments ``k`` (0 if inside)."""
+        lam = self.barycentric(points, self._segment_triangles[k])
+        return np.maximum(-lam.min(axis=1), 0.0)
+
+    def _best_triangle(self, points) -> np.ndarray:
+        """Triangle maximising the smallest barycentric coordinate (brute force, chunked)."""
+        out = np.empty(len(points), dtype=np.int64)
+        f = len(self.triangles)
+        step = max(1, _FALLBACK_FLOATS // (3 * f))
+        every = np.arange(f)
+        for start in range(0, len(points), step):
+            p = points[start:start + step]
+            d = p[:, None, :] - self.vertices[self.triangles[:, 0]][None]
+            lam = np.einsum("fkd,nfd->nfk", self._grads, d)
+            lam[..., 0] += 1.0
+            out[start:start + step] = every[np.argmax(lam.min(axis=2), axis=1)]
+        return out
+
+    # ------------------------------------------------------------------ interpolation
+    def barycentric(self, points, tri) -> np.ndarray:
+        """(N, 3) barycentric coordinates of ``points`` (N, 2) in triangles ``tri`` (N,)."""
+        lam = np.einsum("nkd,nd->nk", self._grads[tri], points - self.vertices[self.triangles[tri, 0]])
+        lam[:, 0] += 1.0
+        return lam
+
+    def interpolate(self, nodal, points, tri, derivatives: int):
+        """Piecewise-linear interpolant of nodal values, and its piecewise-constant gradient.
+
+        Parameters
+        ----------
+        nodal : (n, m) float
+            Values at the mesh vertices.
+        points : (N, 2) float
+        tri : (N,) int
+            From :meth:`locate`; rows with -1 get zeros (the caller fills them).
+        derivatives : {0, 1}
+
+        Returns
+        -------
+        values : (N, m) float
+        gradients : (N, m, 2) float, or None for ``derivatives=0``
+        """
+        found = tri >= 0
+        safe = np.where(found, tri, 0)
+        corners = nodal[self.triangles[safe]]  # (N, 3, m)
+        values = np.einsum("nk,nkm->nm", self.barycentric(points, safe), corners)
+        values[~found] = 0.0
+        if derivatives < 1:
+            return values, None
+        grads = np.einsum("nkd,nkm->nmd", self._grads[safe], corners)
+        grads[~found] = 0.0
+        return values, grads
+
+
+def _boundary_edges(F: np.ndarray):
+    """Edges used by exactly one triangle, as (k, 2) vertex pairs, and those triangles (k,)."""
+    edges = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    owner = np.tile(np.arange(len(F)), 3)
+    lo, hi = edges.min(axis=1), edges.max(axis=1)
+    _, first, counts = np.unique(lo * (F.max() + 1) + hi, return_index=True, return_counts=True)
+    once = first[counts == 1]
+    return edges[once], owner[once]
