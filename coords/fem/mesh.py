@@ -160,7 +160,7 @@ class CageMesh:
                 f"{cage.area:.12g})"
             )
         segments, segment_triangles = _boundary_edges(F)
-        mid_code, edge, mid_t = cage.classify(0.5 * (V[segments[:, 0]] + V[segments[:, 1]]))
+        mid_code, edge, _ = cage.classify(0.5 * (V[segments[:, 0]] + V[segments[:, 1]]))
         code, index, t = cage.classify(V)
         bad = np.flatnonzero(mid_code != ON_EDGE)
         if bad.size:
@@ -186,10 +186,13 @@ class CageMesh:
         self.edge_integrals = sp.csr_matrix(
             (np.repeat(0.5 * lengths, 2), (segments.ravel(), np.repeat(edge, 2))), shape=(len(V), m)
         )
-        # Boundary segments sorted along the boundary (edge, then parameter of the midpoint), to
+        # Boundary segments sorted along the boundary by edge + parameter of their first end, to
         # find the triangle under an ON_EDGE point by bisection.
-        order = np.lexsort((mid_t, edge))
-        self._segment_keys = edge[order] + mid_t[order]
+        ends = np.einsum("skd,sd->sk", V[segments] - cage.vertices[edge][:, None],
+                         cage.edges[edge]) / cage.edge_lengths[edge, None] ** 2
+        keys = edge + ends.min(axis=1)
+        order = np.argsort(keys)
+        self._segment_keys = keys[order]
         self._segment_triangles = segment_triangles[order]
         # Barycentric coordinates are λ = (1, 0, 0) + G (p - a) in triangle (a, b, c); the rows of
         # G (f, 3, 2) are the constant gradients of the three basis functions.
@@ -230,21 +233,10 @@ class CageMesh:
             if missed.size:  # within rounding of the mesh boundary: not seen in practice
                 tri[missed] = self._best_triangle(points[missed])
         on_edge = np.flatnonzero(code == ON_EDGE)
-        if on_edge.size:
-            # the segment whose midpoint is nearest below or above t both contain the point
-            # up to a segment's length; pick the one whose span holds it
-            keys = index[on_edge] + t[on_edge]
-            k = np.searchsorted(self._segment_keys, keys)
-            lo = np.clip(k - 1, 0, len(self._segment_keys) - 1)
-            hi = np.clip(k, 0, len(self._segment_keys) - 1)
-            pick_hi = self._segment_distance(hi, points[on_edge]) < self._segment_distance(lo, points[on_edge])
-            tri[on_edge] = self._segment_triangles[np.where(pick_hi, hi, lo)]
+        if on_edge.size:  # the last segment starting at or before the point's parameter
+            k = np.searchsorted(self._segment_keys, index[on_edge] + t[on_edge], side="right") - 1
+            tri[on_edge] = self._segment_triangles[k]
         return tri
-
-    def _segment_distance(self, k, points):
-        """How far ``points`` lie outside the triangles under segments ``k`` (0 if inside)."""
-        lam = self.barycentric(points, self._segment_triangles[k])
-        return np.maximum(-lam.min(axis=1), 0.0)
 
     def _best_triangle(self, points) -> np.ndarray:
         """Triangle maximising the smallest barycentric coordinate (brute force, chunked)."""

@@ -1,0 +1,47 @@
+"""Every experiment runs in quick mode; each claim's verdict must match the committed result."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from experiments import EXPERIMENTS, load
+from experiments.__main__ import main
+
+COMMITTED = Path(__file__).resolve().parent.parent / "paper_figs"
+
+
+@pytest.mark.parametrize("name", sorted(EXPERIMENTS))
+def test_experiment_quick_mode_matches_committed_claims(name, tmp_path):
+    result = load(name).run(tmp_path, quick=True)
+    assert (tmp_path / f"{name}.json").exists() and (tmp_path / f"{name}.png").exists()
+    written = json.loads((tmp_path / f"{name}.json").read_text())
+    assert written["versions"]["numpy"] and "parameters" in written
+    committed = json.loads((COMMITTED / f"{name}.json").read_text())
+    verdicts = {c["claim"]: c["holds"] for c in result["claims"]}
+    assert verdicts == {c["claim"]: c["holds"] for c in committed["claims"]}
+    for c in result["claims"]:
+        assert set(c) >= {"claim", "metric", "value", "threshold", "holds"}
+
+
+def test_command_line(tmp_path, capsys):
+    assert main(["--list"]) == 0
+    assert "biharmonic_bem" in capsys.readouterr().out
+    assert main(["biharmonic_fields", "--quick", "--out", str(tmp_path)]) == 0
+    assert "claims hold" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["no_such_experiment"])
+
+
+def test_unknown_experiment():
+    with pytest.raises(ValueError, match="unknown experiment 'x'; available"):
+        load("x")
+
+
+def test_benchmark_runs_on_a_small_grid():
+    from compare import benchmark
+
+    r = benchmark.run(grid=40, vertices=20, virtual=1, repeat=1)
+    assert r["points"] > 500 and r["ratio_bem_over_mvc"] > 0 and r["ratio_mvc_over_mean_value"] > 0
