@@ -60,3 +60,31 @@ def draw_field(ax, tri, values, vmax=None, cmap="RdBu_r", levels=21):
 
 
 __all__ = ["plt", "render_mesh", "draw_cage", "draw_field"]
+
+
+def texture(points: np.ndarray, kind: str = "checker", period: float = 0.2) -> np.ndarray:
+    """Scalar texture in [0, 1] at source points: 'checker' squares or 'circles' (discs on a grid)."""
+    if kind == "checker":
+        cells = np.floor(points / period).astype(int)
+        return ((cells[:, 0] + cells[:, 1]) % 2).astype(float)
+    if kind == "circles":
+        local = (points / period) % 1.0 - 0.5
+        return (np.hypot(local[:, 0], local[:, 1]) < 0.3).astype(float)
+    raise ValueError(f"kind must be 'checker' or 'circles', got {kind!r}")
+
+
+def draw_deformed(ax, tri: mtri.Triangulation, image: np.ndarray, kind="checker", period=0.2,
+                  cmap="Greys", alpha=1.0):
+    """Draw a source triangulation's texture at its mapped positions (a deformed image).
+
+    Each triangle is coloured by the texture at its source centroid, so folds show as
+    overlapping patches.
+    """
+    src = np.column_stack([tri.x, tri.y])
+    tris = tri.get_masked_triangles()
+    colour = texture(src[tris].mean(axis=1), kind, period)
+    mapped = mtri.Triangulation(image[:, 0], image[:, 1], tris)
+    ax.tripcolor(mapped, facecolors=0.25 + 0.5 * colour, cmap=cmap, vmin=0, vmax=1,
+                 edgecolors="none", alpha=alpha)
+    ax.set_aspect("equal")
+    ax.set_axis_off()

@@ -11,6 +11,7 @@ import importlib
 #: experiment name -> module (imported only when run: no work at import time)
 EXPERIMENTS = {
     "biharmonic_fields": "experiments.biharmonic_fields",
+    "square_to_diamond": "experiments.square_to_diamond",
 }
 
 

@@ -102,6 +102,7 @@ class CollocationSystem:
             M = phiB + psiB @ self.A
             # l = B f + C d, in original-cage data (one factorisation for both)
             Bmat, Cmat = np.hsplit(_lstsq(M, np.hstack([rhs @ W, -(psiH @ E)])), 2)
+            self._laplacian_ls = (Bmat, Cmat)
             # [Φ_BH | Ψ_BH] @ [D_α | D_β] = [ζ B | ζ C] with ζ = Φ_BH + Ψ_BH A
             d_alpha = np.vstack([Bmat, self.A @ Bmat])
             d_beta = np.vstack([Cmat, self.A @ Cmat])
@@ -118,6 +119,27 @@ class CollocationSystem:
         self.T_inv = np.linalg.inv(self.T)
         self.K = self._combination(d_alpha, d_beta, self.T_inv, self.P)
         self.collocation_points = len(S)
+
+    def laplacian_operator(self):
+        """Matrices giving the BEM's Laplacian values at the refined vertices (paper's l).
+
+        For vertex data f (m,) or (m, k) and inward normal derivatives d, in the user's units,
+        ``l = LB @ f + LC @ d`` (n,) or (n, k) is Δ of the interpolant at the n refined
+        vertices as represented by the BEM (the unknowns of Eq. 18, after the Lagrange
+        recombination).  Used by the As-Harmonic-As-Possible energy Σ l² (paper Eq. 20).
+
+        Returns
+        -------
+        LB, LC : (n, m) float
+        """
+        if not self.biharmonic:
+            raise ValueError("the Laplacian operator exists only for the biharmonic system")
+        Bmat, Cmat = self._laplacian_ls
+        s = self.scale
+        # normalised frame: l' = B T⁻¹ f + (C - B T⁻¹ P) d', with d' = s d and l = l' / s²
+        LB = Bmat @ self.T_inv / s**2
+        LC = (Cmat - Bmat @ self.T_inv @ self.P) / s
+        return LB, LC
 
     def _combination(self, d_alpha, d_beta, T_inv, P):
         """K with [dense | Φ_H W] @ K = [α_L | β_L - Ψ_H E] (biharmonic) or α_L (harmonic)."""

@@ -1,0 +1,211 @@
+r"""Cage-based maps and the paper's choices of normal derivatives (Sec. 5.1–5.3).
+
+A map is ``f(x) = Σ_j α_j(x) f_j + β_j(x) d_j`` (paper Eq. 4) with target vertex positions
+``f_j`` (m, 2) and, for schemes with β, per-edge normal-derivative vectors ``d_j`` (m, 2): the
+image of the source inward unit normal under the boundary Jacobian, ``J n_j = d_j``.
+Its Jacobian is ``J(x) = Σ_j f_j ⊗ ∇α_j(x) + d_j ⊗ ∇β_j(x)``.
+
+Choices of d from the target cage alone, with ``n̂'_j`` the target edge's inward unit normal:
+
+* :func:`orthogonal_derivatives` — ``d_j = s_j n̂'_j`` with ``s_j = 1`` (Sec. 5.1);
+* :func:`similarity_derivatives` — ``s_j = |f_{j+1} - f_j| / |e_j|`` (Sec. 5.2); for a
+  counter-clockwise cage this is ``d_j = i (f_{j+1} - f_j) / |e_j|`` in complex notation and
+  the map is ``Σ C_j f_j`` with the complex coordinates of :func:`complex_coordinates`;
+* :func:`ahap_derivatives` — As-Harmonic-As-Possible (Sec. 5.3): minimise the boundary
+  harmonicity ``Σ ‖l‖²`` (Eq. 20 discretised as the paper does, over the BEM's Laplacian
+  values at the refined vertices) over ``s_j >= 0``, a non-negative least-squares problem.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import nnls
+
+from ._validate import as_real_array, points_array
+from .cage import Cage, as_cage
+from .registry import Scheme
+from .result import Coordinates
+
+
+def _target(cage: Cage, target) -> np.ndarray:
+    f = as_real_array(target, "target")
+    if f.shape != (cage.m, 2):
+        raise ValueError(f"target must have shape ({cage.m}, 2) (one position per cage vertex), got {f.shape}")
+    if not np.isfinite(f).all():
+        raise ValueError("target must be finite")
+    return f
+
+
+def target_normals(cage: Cage, target) -> np.ndarray:
+    """(m, 2) inward unit normals of the target cage's edges (orientation taken from the source).
+
+    Raises ValueError if a target edge has zero length (its normal is undefined).
+    """
+    f = _target(cage, target)
+    e = np.roll(f, -1, axis=0) - f
+    length = np.hypot(e[:, 0], e[:, 1])
+    zero = np.flatnonzero(length <= cage.tolerance)
+    if zero.size:
+        raise ValueError(f"target: edge {int(zero[0])} has zero length, so its normal is undefined")
+    left = np.column_stack([-e[:, 1], e[:, 0]]) / length[:, None]
+    # the inward side of the target is the inward side of the source's orientation
+    return left if cage.is_ccw else -left
+
+
+def orthogonal_derivatives(cage, target, s=1.0) -> np.ndarray:
+    """``d_j = s_j n̂'_j`` (paper Sec. 5.1): orthogonal boundary Jacobians, ``s_j = 1`` by default.
+
+    Parameters
+    ----------
+    cage : Cage or (m, 2) array_like
+    target : (m, 2) array_like
+    s : float or (m,) array_like
+        Normal stretch per edge.
+
+    Returns
+    -------
+    (m, 2) float
+    """
+    cage = as_cage(cage)
+    n = target_normals(cage, target)
+    s = np.broadcast_to(as_real_array(s, "s"), (cage.m,))
+    return s[:, None] * n
+
+
+def similarity_derivatives(cage, target) -> np.ndarray:
+    """``s_j = |f_{j+1} - f_j| / |e_j|`` (paper Sec. 5.2): similarity boundary Jacobians."""
+    cage = as_cage(cage)
+    f = _target(cage, target)
+    stretch = np.linalg.norm(np.roll(f, -1, axis=0) - f, axis=1) / cage.edge_lengths
+    return orthogonal_derivatives(cage, f, stretch)
+
+
+def complex_coordinates(result: Coordinates, cage) -> np.ndarray:
+    """Complex biharmonic coordinates ``C_j = α_j + i (β_{j-1}/|e_{j-1}| - β_j/|e_j|)`` (Sec. 5.2).
+
+    ``Σ_j C_j f_j`` (f_j complex) equals the map with :func:`similarity_derivatives` for a
+    counter-clockwise cage.
+
+    Returns
+    -------
+    (N, m) complex
+    """
+    cage = as_cage(cage)
+    if result.beta is None:
+        raise ValueError(f"complex coordinates need β; scheme {result.scheme!r} has none")
+    if not cage.is_ccw:
+        raise ValueError("complex_coordinates assumes a counter-clockwise cage (d_j = i e'_j / |e_j|)")
+    scaled = result.beta / cage.edge_lengths
+    return result.alpha + 1j * (np.roll(scaled, 1, axis=1) - scaled)
+
+
+def ahap_derivatives(scheme: Scheme, target, energy: str = "boundary", points=None):
+    """As-Harmonic-As-Possible normal derivatives (paper Sec. 5.3).
+
+    Minimises the harmonicity of the map over ``s >= 0`` with ``d_j = s_j n̂'_j``, a
+    non-negative least-squares problem (scipy.optimize.nnls).
+
+    Parameters
+    ----------
+    scheme : biharmonic_bem scheme
+    target : (m, 2) array_like
+    energy : {"boundary", "domain"}
+        ``"boundary"`` (the paper's Eq. 20 as it discretises it): ``Σ_i ‖l_i‖²`` over the BEM
+        Laplacian values at the refined vertices, ``l = LB f + LC d``.  ``"domain"`` (the
+        variant the paper mentions, "integrating over the entire domain"): ``Σ_p ‖Δf(p)‖²``
+        over the given interior sample ``points`` (uniform samples: equal weights).
+    points : (N, 2) array_like
+        Interior samples, required for ``energy="domain"``.
+
+    Returns
+    -------
+    d : (m, 2) float
+    s : (m,) float
+        The chosen normal stretches.
+    energy : float
+        The energy at the optimum.
+    """
+    if energy not in ("boundary", "domain"):
+        raise ValueError(f"energy must be 'boundary' or 'domain', got {energy!r}")
+    system = getattr(scheme, "system", None)
+    if system is None or not getattr(system, "biharmonic", False):
+        raise ValueError(f"AHAP needs the BEM Laplacian operator: scheme {scheme.name!r} has none; "
+                         f"use 'biharmonic_bem'")
+    cage = scheme.cage
+    f = _target(cage, target)
+    n = target_normals(cage, f)
+    if energy == "boundary":
+        LB, LC = system.laplacian_operator()
+    else:
+        if points is None:
+            raise ValueError("energy='domain' needs interior sample points")
+        res = scheme(points_array(points, "points"), derivatives=2)
+        LB = res.hess_alpha[..., 0, 0] + res.hess_alpha[..., 1, 1]
+        LC = res.hess_beta[..., 0, 0] + res.hess_beta[..., 1, 1]
+    # unknowns s: l_x = LB f_x + LC (n_x * s), l_y likewise; stack both components
+    matrix = np.vstack([LC * n[:, 0], LC * n[:, 1]])
+    rhs = -np.concatenate([LB @ f[:, 0], LB @ f[:, 1]])
+    s, residual = nnls(matrix, rhs, maxiter=50 * cage.m)
+    return s[:, None] * n, s, float(residual**2)
+
+
+@dataclass(frozen=True)
+class CageMap:
+    """A cage-based map f(x) = Σ α_j f_j + β_j d_j evaluated at fixed source points.
+
+    Attributes
+    ----------
+    points : (N, 2) float
+        Source points.
+    image : (N, 2) float
+        Mapped points.
+    jacobian : (N, 2, 2) float or None
+        ``J[n, a, b] = ∂f_a / ∂x_b`` (present if built with ``derivatives >= 1``).
+    target : (m, 2) float
+    d : (m, 2) float or None
+    """
+
+    points: np.ndarray
+    image: np.ndarray
+    jacobian: np.ndarray | None
+    target: np.ndarray
+    d: np.ndarray | None
+
+
+def cage_map(scheme: Scheme, points, target, d=None, derivatives: int = 1, outside: str = "raise") -> CageMap:
+    """Evaluate the cage-based map of ``scheme`` at ``points``.
+
+    Parameters
+    ----------
+    scheme : Scheme
+    points : (N, 2) array_like
+    target : (m, 2) array_like
+        Target vertex positions f_j.
+    d : (m, 2) array_like, optional
+        Normal-derivative vectors; required exactly when the scheme has β (pass
+        :func:`orthogonal_derivatives` etc.), refused otherwise.
+    derivatives : {0, 1}
+        Also compute the Jacobian.
+    outside : {"raise", "nan"}
+        As for scheme evaluation.
+    """
+    cage = scheme.cage
+    f = _target(cage, target)
+    p = points_array(points, "points")
+    if scheme.hermite and d is None:
+        raise ValueError(f"scheme {scheme.name!r} has β coordinates: pass d (m, 2), e.g. orthogonal_derivatives(cage, target)")
+    if not scheme.hermite and d is not None:
+        raise ValueError(f"d was given, but scheme {scheme.name!r} has no β coordinates")
+    if d is not None:
+        d = as_real_array(d, "d")
+        if d.shape != (cage.m, 2):
+            raise ValueError(f"d must have shape ({cage.m}, 2) (one vector per edge), got {d.shape}")
+    res = scheme(p, derivatives=derivatives, outside=outside)
+    image = res.interpolate(f, d)
+    jac = None
+    if derivatives >= 1:
+        # gradient() returns (N, k, 2) = ∂f_k/∂x_b, i.e. the Jacobian
+        jac = res.gradient(f, d)
+    return CageMap(points=p, image=image, jacobian=jac, target=f, d=d)

@@ -1,0 +1,91 @@
+"""Common base of the finite-element schemes: mesh once, solve once, interpolate per chunk."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validate import positive_real
+from ..cage import INSIDE, Cage
+from ..registry import Option, Scheme
+from .mesh import CageMesh, hat_values, triangulate
+
+#: Default area bound, as a fraction of the cage area (about 3000 triangles).  Chosen from the
+#: accuracy/time measurement in ``tests/test_fem.py::test_refinement_brings_fem_closer_to_bem``
+#: and the notes there.
+DEFAULT_AREA_FRACTION = 1 / 2000
+
+
+def _max_area(value, name):
+    return None if value is None else positive_real(value, name)
+
+
+MAX_AREA = Option(
+    None, _max_area,
+    "upper bound on the triangle areas, in the cage's units; None: cage area / 2000",
+)
+
+
+class FEMScheme(Scheme):
+    """A scheme whose coordinates are piecewise-linear fields on a quality triangulation.
+
+    Subclasses implement :meth:`_solve`, returning nodal ``alpha`` (and ``beta``) arrays.  The
+    mesh is built for a copy of the cage moved to its bounding-box centre and scaled to unit
+    diameter (coordinates are invariant under similarity, β scales with length), so Triangle
+    and libigl work at unit scale whatever the caller's units.
+
+    Evaluation: interior points are located with matplotlib's trapezoid map and interpolated
+    barycentrically; boundary points get the exact hat functions (and β = 0); gradients are
+    the constant gradients of the triangle under the point (for ``ON_EDGE`` points the
+    triangle on that stretch of the edge, i.e. the inner limit; for points on interior mesh
+    edges the gradient of one of the adjacent triangles).
+
+    Attributes
+    ----------
+    mesh : CageMesh
+        The mesh, in the normalised frame ``(x - center) / scale``.
+    center : (2,) float
+    scale : float
+    nodal : dict of str to (n, m) float
+        ``alpha`` (and ``beta``, in the caller's units) at the mesh vertices.
+    """
+
+    lagrange = True
+    edge_interpolating = True
+    max_derivative = 1
+    smooth = False
+    options = {"max_area": MAX_AREA}
+
+    def _precompute(self, max_area, **options):
+        cage = self.cage
+        area = cage.area * DEFAULT_AREA_FRACTION if max_area is None else max_area
+        extra = "".join(f", {key}={value!r}" for key, value in options.items())
+        self.context = f"scheme {self.name!r} (max_area={area:.6g}{extra})"
+        self.center, self.scale = cage.center, cage.diameter
+        unit = Cage((cage.vertices - self.center) / self.scale)
+        self.mesh: CageMesh = triangulate(unit, area / self.scale**2, self.context)
+        self.nodal = self._solve(self.mesh, **options)
+        if "beta" in self.nodal:
+            self.nodal["beta"] = self.nodal["beta"] * self.scale
+
+    def _solve(self, mesh: CageMesh, **options) -> dict[str, np.ndarray]:
+        """Nodal coordinates on ``mesh``: ``{"alpha": (n, m)}`` and ``"beta"`` if hermite."""
+        raise NotImplementedError
+
+    def _floats_per_point(self, derivatives):
+        # per field: the (3, m) corner values, the (m,) values and the (m, 2) gradients
+        return len(self.nodal) * self.cage.m * (4 + 2 * derivatives) + 16
+
+    def _evaluate(self, points, code, index, t, derivatives):
+        local = (points - self.center) / self.scale
+        tri = self.mesh.locate(local, code, index, t)
+        boundary = np.flatnonzero(code != INSIDE)
+        out = {}
+        for key, nodal in self.nodal.items():
+            values, grads = self.mesh.interpolate(nodal, local, tri, derivatives)
+            # exact boundary data rather than its rounded interpolant
+            values[boundary] = (hat_values(self.cage.m, code[boundary], index[boundary], t[boundary])
+                                if key == "alpha" else 0.0)
+            out[key] = values
+            if grads is not None:
+                out["grad_" + key] = grads / self.scale
+        return out

@@ -1,0 +1,58 @@
+"""Biharmonic coordinates by mixed finite elements: the FEM counterpart of ``biharmonic_bem``."""
+
+from __future__ import annotations
+
+from .._validate import choice
+from ..fem import MAX_AREA, FEMScheme, biharmonic
+from ..registry import Option, register
+
+_BOUNDARY = ("clamped", "natural")
+
+
+@register
+class BiharmonicFEM(FEMScheme):
+    """Biharmonic coordinates α, β (paper Sec. 4, Eqs. 5-7) by the mixed FEM of math note Sec. 7.
+
+    ``f = Σ α_j f_j + β_j d_j`` is the discrete biharmonic function with piecewise-linear
+    boundary values (``f_j`` at the vertices) and inward normal derivative ``d_j`` on edge j:
+    α_j has boundary values = hat function j and zero normal derivative, β_j zero boundary
+    values and unit inward normal derivative on edge j (zero on the others).  Both are solved
+    with the cotangent Laplacian and Voronoi masses on a Triangle quality mesh (Jacobson,
+    Tosun, Sorkine, Zorin 2010), one factorisation for all 2m right-hand sides.
+
+    Options
+    -------
+    max_area : float or None, default None
+        Upper bound on the triangle areas in the cage's units; None means cage area / 2000.
+    boundary : {"clamped", "natural"}, default "clamped"
+        ``"clamped"``: α and β as above (Hermite, linearly precise).  ``"natural"``: α only,
+        which is exactly ``igl.harmonic(V, F, b, bc, k=2)`` (libigl's k-harmonic weights
+        impose ∂u/∂n = 0 weakly); without β the identity is not reproduced, so such an instance
+        reports ``hermite = linear_precision = False``.
+
+    Notes
+    -----
+    Exact (to solver rounding): partition of unity, identity reproduction
+    ``Σ α_j v_j + β_j n_j = x`` (the mixed system reproduces linear functions: for u linear,
+    ``L u + N = 0`` holds exactly), Lagrange, hat functions and β = 0 on the edges.  The
+    normal-derivative conditions hold only weakly, and α, β converge to the BEM values as
+    ``max_area`` shrinks.  Gradients are piecewise constant (``derivatives=1``).
+    """
+
+    name = "biharmonic_fem"
+    hermite = True
+    linear_precision = True
+    nonnegative = False
+    tolerance = 1e-11
+    options = {
+        "max_area": MAX_AREA,
+        "boundary": Option("clamped", lambda v, n: choice(v, n, _BOUNDARY),
+                           "'clamped' (α, β) or 'natural' (α only, = igl.harmonic k=2)"),
+    }
+
+    def _solve(self, mesh, boundary):
+        clamped = boundary == "clamped"
+        # promises of this instance (the class attributes describe the default, clamped one)
+        self.hermite = self.linear_precision = clamped
+        alpha, beta = biharmonic(mesh, self.context, normal_derivatives=clamped)
+        return {"alpha": alpha, "beta": beta} if clamped else {"alpha": alpha}

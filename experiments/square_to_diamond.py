@@ -1,0 +1,113 @@
+"""Paper Fig. 8: the unit square mapped to a diamond; harmonic vs biharmonic s_j = 1 vs AHAP.
+
+Set-up (fixed before any outcome was seen): the unit square with its edge midpoints as extra
+vertices (8 vertices), so that the target is not an affine image of the source; the target is
+the diamond whose tips are the square's edge midpoints, the square's corners going to the
+midpoints of the diamond's edges.  Harmonic: ``harmonic_bem``; biharmonic: ``biharmonic_bem``
+at its defaults with d_j = n̂'_j (Sec. 5.1) and with the AHAP choice of s_j (Sec. 5.3).
+
+Metrics: boundary shear = largest angle between J n_j and the target normal at points 2% of
+the edge length inside each edge (threshold 5°: below it the map is 'aligned with the
+boundary', above it 'shears'); fold-over = fraction of interior samples with det J <= 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import coords
+from coords.cage import INSIDE
+from coords.deform import ahap_derivatives, cage_map, orthogonal_derivatives
+from compare import metrics
+from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
+from ._common import claim, write_result
+
+NAME = "square_to_diamond"
+PAPER = ("Figure 8: The unit square is mapped to a diamond shape: Harmonic coordinates produce "
+         "shears near the boundary. A biharmonic map with s_j = 1 (Section 5.1) overlaps itself "
+         "in the middle. A biharmonic As-Harmonic-As-Possible map (Section 5.3) is smooth, "
+         "bijective, and perfectly aligned with the boundary.")
+SHEAR_DEG = 5.0
+
+SOURCE = np.array([[0, 0], [0.5, 0], [1, 0], [1, 0.5], [1, 1], [0.5, 1], [0, 1], [0, 0.5]], float)
+TARGET = np.array([[0.25, 0.25], [0.5, 0], [0.75, 0.25], [1, 0.5], [0.75, 0.75], [0.5, 1],
+                   [0.25, 0.75], [0, 0.5]], float)
+
+
+def run(out_dir, quick: bool = False) -> dict:
+    cage = coords.Cage(SOURCE)
+    tri = render_mesh(cage, 40 if quick else 120)
+    pts = np.column_stack([tri.x, tri.y])
+    interior = pts[cage.classify(pts)[0] == INSIDE]
+    harmonic = coords.make("harmonic_bem", cage)
+    biharmonic = coords.make("biharmonic_bem", cage)
+    d_unit = orthogonal_derivatives(cage, TARGET)
+    d_ahap, s_ahap, energy = ahap_derivatives(biharmonic, TARGET)
+    # the paper's variant "integrating over the entire domain"; added after the boundary
+    # energy's outcome was seen, so it is reported beside it, never in its place
+    d_dom, s_dom, energy_dom = ahap_derivatives(biharmonic, TARGET, "domain", interior)
+    maps = {
+        "harmonic": (harmonic, None),
+        "biharmonic_s1": (biharmonic, d_unit),
+        "biharmonic_ahap": (biharmonic, d_ahap),
+        "biharmonic_ahap_domain": (biharmonic, d_dom),
+    }
+    measured = {}
+    fig, axes = plt.subplots(1, 4, figsize=(16, 4.6))
+    for ax, (key, (scheme, d)) in zip(axes, maps.items()):
+        full = cage_map(scheme, pts, TARGET, d, derivatives=0)
+        inner = cage_map(scheme, interior, TARGET, d, derivatives=1)
+        shear = metrics.boundary_shear(scheme, TARGET, d)
+        measured[key] = {
+            "boundary_shear_deg_max": float(shear.max()), "boundary_shear_deg": shear,
+            **metrics.fold_over(inner.jacobian),
+            "inverted_triangles": metrics.self_overlap(full.image, tri.get_masked_triangles()),
+            "conformal_distortion": metrics.conformal_distortion(inner.jacobian),
+        }
+        draw_deformed(ax, tri, full.image, "checker", 0.1)
+        draw_cage(ax, TARGET, color="tab:red")
+        ax.set_title(f"{key}\nshear {shear.max():.1f}°, folded {measured[key]['fold_fraction']:.1%}")
+    fig.suptitle("Square to diamond (paper Fig. 8)")
+    fig.tight_layout()
+    h, s1, ah = measured["harmonic"], measured["biharmonic_s1"], measured["biharmonic_ahap"]
+    dom = measured["biharmonic_ahap_domain"]
+    claims = [
+        claim("Harmonic coordinates produce shears near the boundary", "boundary_shear_deg_max",
+              h["boundary_shear_deg_max"], SHEAR_DEG, h["boundary_shear_deg_max"] > SHEAR_DEG),
+        claim("A biharmonic map with s_j = 1 overlaps itself in the middle", "fold_fraction",
+              s1["fold_fraction"], 0.0, s1["fold_fraction"] > 0.0),
+        claim("The AHAP map is bijective (on the sample)", "fold_fraction",
+              ah["fold_fraction"], 0.0, ah["fold_fraction"] == 0.0 and ah["inverted_triangles"] == 0.0),
+        claim("The AHAP map is aligned with the boundary", "boundary_shear_deg_max",
+              ah["boundary_shear_deg_max"], SHEAR_DEG, ah["boundary_shear_deg_max"] <= SHEAR_DEG),
+        claim("Domain-integral AHAP variant: bijective (on the sample)", "fold_fraction",
+              dom["fold_fraction"], 0.0, dom["fold_fraction"] == 0.0 and dom["inverted_triangles"] == 0.0,
+              note="secondary: the paper's 'integrating over the entire domain' variant"),
+        claim("Domain-integral AHAP variant: aligned with the boundary", "boundary_shear_deg_max",
+              dom["boundary_shear_deg_max"], SHEAR_DEG, dom["boundary_shear_deg_max"] <= SHEAR_DEG,
+              note="secondary: the paper's 'integrating over the entire domain' variant"),
+    ]
+    sweep = {}
+    LB, LC = biharmonic.system.laplacian_operator()
+    for value in (0.0, 0.25, 0.5, 1.0, 1.5):
+        dd = value * d_unit
+        lap = np.column_stack([LB @ TARGET[:, k] + LC @ dd[:, k] for k in range(2)])
+        sweep[str(value)] = float((lap**2).sum())
+    explanation = (
+        "With the paper's discrete energy (Eq. 20 as ||l||^2 over the BEM Laplacian values at "
+        "the refined vertices) NNLS returns s_j = 0 for every edge: the energy grows "
+        "monotonically with a uniform s (see energy_vs_uniform_s). Its largest terms sit at "
+        "the cage vertices, where d jumps between edges and the Laplacian of the discrete "
+        "solution is singular; d = 0 removes the jumps. s = 0 gives J n = 0 on the boundary, "
+        "a degenerate map that folds near the edges and shears strongly. The s_j = 1 map does "
+        "not fold in this set-up (min det J > 0).")
+    result = {
+        "paper": PAPER,
+        "parameters": {"source": SOURCE, "target": TARGET, "harmonic": "harmonic_bem",
+                       "biharmonic": dict(biharmonic.params), "shear_threshold_deg": SHEAR_DEG,
+                       "shear_depth_rel": 0.02, "samples_interior": len(interior), "quick": quick},
+        "ahap_s": s_ahap, "ahap_energy": energy, "ahap_domain_s": s_dom,
+        "ahap_domain_energy": energy_dom, "energy_vs_uniform_s": sweep, "explanation": explanation,
+        "measured": measured, "claims": claims,
+    }
+    return write_result(out_dir, NAME, result, fig)
