@@ -12,6 +12,9 @@ import importlib
 EXPERIMENTS = {
     "biharmonic_fields": "experiments.biharmonic_fields",
     "square_to_diamond": "experiments.square_to_diamond",
+    "bar_bending": "experiments.bar_bending",
+    "l_split_seam": "experiments.l_split_seam",
+    "square_self_maps": "experiments.square_self_maps",
 }
 
 

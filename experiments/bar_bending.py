@@ -1,0 +1,106 @@
+"""Paper Fig. 5: bending a bar by prescribing a circular boundary; harmonic vs biharmonic s_j = 1.
+
+Set-up (fixed before any outcome was seen): the bar [0, 4] x [0, 1] with 8 edges along each
+long side (``coords.shapes.bar``); every vertex (x, y) goes to the annulus sector around
+c = (2, 0.5 - R) with R = 4 / (π/2) (a quarter-circle bend that keeps the length of the
+centre line): ``c + (R + y - 0.5)(sin φ, cos φ)``, ``φ = (x - 2) / R``.  Harmonic:
+``harmonic_bem``; biharmonic: ``biharmonic_bem`` (defaults) with d_j = n̂'_j (Sec. 5.1).
+
+Metrics: boundary shear as in square_to_diamond (threshold 5°); the centre line y = 0.5 is
+mapped and its radial offset from the middle radius R measured, as a fraction of the bar
+height.  The polygonal target deviates from true circles by up to R(1 - cos(π/32)) ≈ 1.4% of
+the height (chord sagitta), so offsets below 2% count as 'in the middle'.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import coords
+from coords import shapes
+from coords.deform import cage_map, orthogonal_derivatives
+from compare import metrics
+from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
+from ._common import claim, write_result
+
+NAME = "bar_bending"
+PAPER = ("Figure 5: Bending of a bar by specifying a circular boundary. On the left, harmonic "
+         "coordinates results in shear. In addition, the center line (red) is unnaturally shifted "
+         "away from the center of rotation. On the right, biharmonic coordinates with orthogonal "
+         "boundary Jacobians (Section 5.1) maintains the center line exactly in the middle, keeping "
+         "the anisotropic scale aligned to the boundary.")
+LENGTH, HEIGHT, PER_SIDE = 4.0, 1.0, 8
+BEND = np.pi / 2
+RADIUS = LENGTH / BEND
+CENTRE = np.array([LENGTH / 2, HEIGHT / 2 - RADIUS])
+SHEAR_DEG = 5.0
+MIDDLE_TOL = 0.02  # of the height
+
+
+def bend(points: np.ndarray) -> np.ndarray:
+    phi = (points[:, 0] - LENGTH / 2) / RADIUS
+    r = RADIUS + points[:, 1] - HEIGHT / 2
+    return CENTRE + r[:, None] * np.column_stack([np.sin(phi), np.cos(phi)])
+
+
+def run(out_dir, quick: bool = False) -> dict:
+    source = shapes.bar(LENGTH, HEIGHT, PER_SIDE)
+    cage = coords.Cage(source)
+    target = bend(source)
+    tri = render_mesh(cage, 60 if quick else 200)
+    pts = np.column_stack([tri.x, tri.y])
+    centre_line = np.column_stack([np.linspace(0.02, LENGTH - 0.02, 60 if quick else 200),
+                                   np.full(60 if quick else 200, HEIGHT / 2)])
+    harmonic = coords.make("harmonic_bem", cage)
+    biharmonic = coords.make("biharmonic_bem", cage)
+    maps = {"harmonic": (harmonic, None),
+            "biharmonic_s1": (biharmonic, orthogonal_derivatives(cage, target))}
+    measured = {}
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5))
+    for ax, (key, (scheme, d)) in zip(axes, maps.items()):
+        full = cage_map(scheme, pts, target, d, derivatives=0)
+        line = cage_map(scheme, centre_line, target, d, derivatives=1)
+        offset = metrics.circle_offset(line.image, CENTRE, RADIUS)
+        shear = metrics.boundary_shear(scheme, target, d)
+        measured[key] = {
+            "boundary_shear_deg_max": float(shear.max()), "boundary_shear_deg": shear,
+            "centre_line_offset_mean_rel": offset["mean"] / HEIGHT,
+            "centre_line_offset_max_rel": offset["max_abs"] / HEIGHT,
+            **metrics.fold_over(line.jacobian),
+        }
+        draw_deformed(ax, tri, full.image, "checker", 0.25)
+        draw_cage(ax, target, color="tab:blue")
+        ax.plot(line.image[:, 0], line.image[:, 1], color="tab:red", lw=2)
+        arc = bend(np.column_stack([np.linspace(0, LENGTH, 100), np.full(100, HEIGHT / 2)]))
+        ax.plot(arc[:, 0], arc[:, 1], "k:", lw=1)
+        ax.set_title(f"{key}: shear {shear.max():.1f}°, centre-line offset "
+                     f"{offset['mean'] / HEIGHT:+.1%} of height")
+    fig.suptitle("Bar bending (paper Fig. 5); dotted: the middle radius")
+    fig.tight_layout()
+    h, b = measured["harmonic"], measured["biharmonic_s1"]
+    claims = [
+        claim("Harmonic coordinates result in shear", "boundary_shear_deg_max",
+              h["boundary_shear_deg_max"], SHEAR_DEG, h["boundary_shear_deg_max"] > SHEAR_DEG),
+        claim("Harmonic: the centre line is shifted away from the middle radius",
+              "centre_line_offset_mean_rel", abs(h["centre_line_offset_mean_rel"]), MIDDLE_TOL,
+              abs(h["centre_line_offset_mean_rel"]) > MIDDLE_TOL),
+        claim("Harmonic: the shift is away from the centre of rotation (outward), as the paper words it",
+              "centre_line_offset_mean_rel", h["centre_line_offset_mean_rel"], MIDDLE_TOL,
+              h["centre_line_offset_mean_rel"] > MIDDLE_TOL,
+              note="a negative value is a shift towards the centre of rotation"),
+        claim("Biharmonic s_j = 1 keeps the centre line in the middle", "centre_line_offset_max_rel",
+              b["centre_line_offset_max_rel"], MIDDLE_TOL, b["centre_line_offset_max_rel"] <= MIDDLE_TOL),
+        claim("Biharmonic s_j = 1 keeps the map aligned to the boundary (no shear)",
+              "boundary_shear_deg_max", b["boundary_shear_deg_max"], SHEAR_DEG,
+              b["boundary_shear_deg_max"] <= SHEAR_DEG),
+    ]
+    result = {
+        "paper": PAPER,
+        "parameters": {"length": LENGTH, "height": HEIGHT, "edges_per_side": PER_SIDE,
+                       "bend_angle": BEND, "radius": RADIUS, "centre": CENTRE,
+                       "biharmonic": dict(biharmonic.params), "harmonic": "harmonic_bem",
+                       "shear_threshold_deg": SHEAR_DEG, "middle_tolerance_rel": MIDDLE_TOL,
+                       "quick": quick},
+        "measured": measured, "claims": claims,
+    }
+    return write_result(out_dir, NAME, result, fig)

@@ -1,0 +1,72 @@
+"""Paper Fig. 4: the square mapped to itself, boundary fixed, only the normal derivatives vary.
+
+Set-up (fixed before any outcome was seen): the unit square (4 vertices), f_j = v_j, and
+d_j = s R(θ) n_j for the normal stretches s in {0.5, 1, 2, 4, 8} (θ = 0) and for rotated
+derivatives θ = ±30° (s = 1); ``biharmonic_bem`` at its defaults.  s = 1, θ = 0 is the
+identity.  Fold-over = fraction of interior samples with det J <= 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import coords
+from coords import shapes
+from coords.cage import INSIDE
+from coords.deform import cage_map
+from compare import metrics
+from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
+from ._common import claim, write_result
+
+NAME = "square_self_maps"
+PAPER = ("Figure 4: A square (top-left) is mapped to itself in various ways using biharmonic "
+         "coordinates, varying only the normal derivatives. Forcing the derivative to be too "
+         "large (bottom-right) leads to self-overlap.")
+STRETCHES = (0.5, 1.0, 2.0, 4.0, 8.0)
+ANGLES_DEG = (30.0, -30.0)
+
+
+def run(out_dir, quick: bool = False) -> dict:
+    square = shapes.square()
+    cage = coords.Cage(square)
+    scheme = coords.make("biharmonic_bem", cage)
+    tri = render_mesh(cage, 40 if quick else 120)
+    pts = np.column_stack([tri.x, tri.y])
+    interior = pts[cage.classify(pts)[0] == INSIDE]
+    cases = [(s, 0.0) for s in STRETCHES] + [(1.0, a) for a in ANGLES_DEG]
+    measured = {}
+    fig, axes = plt.subplots(2, 4, figsize=(14, 7.2))
+    draw_deformed(axes[0, 0], tri, pts, "checker", 0.1)
+    axes[0, 0].set_title("source")
+    for ax, (s, angle) in zip(axes.ravel()[1:], cases):
+        c, si = np.cos(np.radians(angle)), np.sin(np.radians(angle))
+        d = s * cage.normals @ np.array([[c, -si], [si, c]]).T
+        full = cage_map(scheme, pts, square, d, derivatives=0)
+        inner = cage_map(scheme, interior, square, d, derivatives=1)
+        key = f"s={s:g},angle={angle:g}"
+        measured[key] = {**metrics.fold_over(inner.jacobian),
+                         "inverted_triangles": metrics.self_overlap(full.image, tri.get_masked_triangles()),
+                         "max_displacement": float(np.abs(full.image - pts).max())}
+        draw_deformed(ax, tri, full.image, "checker", 0.1)
+        draw_cage(ax, square, color="tab:red")
+        ax.set_title(f"s = {s:g}, θ = {angle:g}°\nfolded {measured[key]['fold_fraction']:.1%}")
+    fig.suptitle("The square mapped to itself with different normal derivatives (paper Fig. 4)")
+    fig.tight_layout()
+    largest = measured[f"s={STRETCHES[-1]:g},angle=0"]
+    identity = measured["s=1,angle=0"]
+    folding = [s for s in STRETCHES if measured[f"s={s:g},angle=0"]["fold_fraction"] > 0]
+    claims = [
+        claim("A too-large normal derivative makes the map overlap itself", "fold_fraction",
+              largest["fold_fraction"], 0.0, largest["fold_fraction"] > 0,
+              note=f"at s = {STRETCHES[-1]:g}"),
+        claim("With d_j = n_j the map is the identity", "max_displacement",
+              identity["max_displacement"], 1e-8, identity["max_displacement"] <= 1e-8),
+    ]
+    result = {
+        "paper": PAPER,
+        "parameters": {"stretches": STRETCHES, "angles_deg": ANGLES_DEG,
+                       "biharmonic": dict(scheme.params), "quick": quick},
+        "smallest_folding_stretch": min(folding) if folding else None,
+        "measured": measured, "claims": claims,
+    }
+    return write_result(out_dir, NAME, result, fig)
