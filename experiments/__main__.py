@@ -12,13 +12,33 @@ from . import EXPERIMENTS, load
 DEFAULT_OUT = Path(__file__).resolve().parent.parent / "paper_figs"
 
 
+def claims_table(out: Path, names) -> str:
+    """Markdown table of every claim in ``out/NAME.json``."""
+    import json
+
+    rows = ["| experiment | claim | metric | value | threshold | holds |", "|---|---|---|---|---|---|"]
+    for name in names:
+        path = out / f"{name}.json"
+        if not path.exists():
+            continue
+        for c in json.loads(path.read_text()).get("claims", []):
+            rows.append(f"| {name} | {c['claim']} | {c['metric']} | {c['value']:.3g} | "
+                        f"{c['threshold']:.3g} | {'yes' if c['holds'] else '**no**'} |")
+    return "\n".join(rows)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m experiments", description="Regenerate the figures.")
     parser.add_argument("names", nargs="*", help="experiments to run (default: all)")
     parser.add_argument("--quick", action="store_true", help="reduced sizes, for tests")
     parser.add_argument("--out", default=str(DEFAULT_OUT), help="output folder (default: paper_figs/)")
     parser.add_argument("--list", action="store_true", help="list experiments and schemes, then exit")
+    parser.add_argument("--table", action="store_true",
+                        help="print the claims of the results in --out as a Markdown table, then exit")
     args = parser.parse_args(argv)
+    if args.table:
+        print(claims_table(Path(args.out), args.names or sorted(EXPERIMENTS)))
+        return 0
     if args.list:
         import coords
 

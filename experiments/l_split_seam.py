@@ -102,15 +102,18 @@ def run(out_dir, quick: bool = False) -> dict:
     fig.tight_layout()
     h, b = measured["split_harmonic"], measured["split_biharmonic"]
 
-    def bijective(entry):
-        return entry["fold_fraction"] == 0 and entry["inverted_triangles"] == 0 and entry["spill_fraction"] == 0
+    def non_bijective(entry):
+        """Largest of: folded interior samples, inverted texture triangles, spilled samples."""
+        return max(entry["fold_fraction"], entry["inverted_triangles"], entry["spill_fraction"])
 
     claims = [
         claim("Mapped whole with harmonic coordinates, the square spills outside the target",
               "spill_fraction", measured["whole_harmonic"]["spill_fraction"], 0.0,
               measured["whole_harmonic"]["spill_fraction"] > 0),
-        claim("Split, the harmonic map is bijective", "fold_fraction", h["fold_fraction"], 0.0, bijective(h)),
-        claim("Split, the biharmonic map is bijective", "fold_fraction", b["fold_fraction"], 0.0, bijective(b)),
+        claim("Split, the harmonic map is bijective", "non_bijective_fraction", non_bijective(h), 0.0,
+              non_bijective(h) == 0, note="max of fold_fraction, inverted_triangles, spill_fraction"),
+        claim("Split, the biharmonic map is bijective", "non_bijective_fraction", non_bijective(b), 0.0,
+              non_bijective(b) == 0, note="max of fold_fraction, inverted_triangles, spill_fraction"),
         claim("Split, the harmonic Jacobian jumps across the seam (only C0)", "seam_jump_max_rel",
               h["seam_jump_max_rel"], JUMP_TOL, h["seam_jump_max_rel"] > JUMP_TOL),
         claim("Split, the biharmonic Jacobian is continuous across the seam (C1)", "seam_jump_max_rel",

@@ -89,19 +89,25 @@ class HermiteMeanValue(Scheme):
 
     Options
     -------
-    quadrature_order : int, default 10
+    quadrature_order : int, default 12
         Gauss-Legendre nodes per panel of the composite quadrature of the integrals K (module
-        docstring Eq. 1), 2 to 64.  Measured maximum error of α and β (β relative to the cage
-        diameter) against the same quadrature with 40 nodes, over interior points and points
-        1e-2 to 1e-12 (relative) from the boundary on the square, L-shape, star and comb
-        (``python tests/test_hermite_mean_value.py``):
+        docstring Eq. 1), 2 to 64.  Only α depends on it (β is in closed form).  Measured
+        maximum error of α against the same quadrature with 40 nodes (itself checked against
+        ``scipy.integrate.quad_vec`` to 1e-13), over 200 interior points and points 1e-2 to
+        1e-12 (relative to the diameter) from edges and vertices of the square, L-shape, star
+        and comb, and time for 10^4 interior points of the 10-vertex star (one thread):
 
         =====  =======  =======  =======  =======  =======  =======
         order  4        6        8        10       12       16
-        error  3e-06    2e-09    2e-12    4e-15    4e-15    4e-15
+        α      1.3e-06  5.6e-09  2.1e-11  7.3e-14  6.1e-16  5.8e-16
+        ∇α     1.5e-04  7.2e-07  2.1e-09  1.1e-11  3.0e-14  3.1e-14
+        time   50 ms    60 ms    70 ms    90 ms    92 ms    119 ms
         =====  =======  =======  =======  =======  =======  =======
 
-        The default 10 is the smallest order at rounding level (error <= 1e-14).
+        (∇α error times the diameter, interior and 1e-2 points; nearer the boundary it is
+        dominated by rounding, below.)  The largest errors are at interior points: near the
+        boundary ψ² ~ distance² damps them.  The default 12 is the smallest order at rounding
+        level; reproduce with ``python tests/test_hermite_mean_value.py``.
 
     Notes
     -----
@@ -126,7 +132,7 @@ class HermiteMeanValue(Scheme):
     smooth = True
     tolerance = 1e-12
     options = {
-        "quadrature_order": Option(10, _order, "Gauss-Legendre nodes per quadrature panel (2-64)"),
+        "quadrature_order": Option(12, _order, "Gauss-Legendre nodes per quadrature panel (2-64)"),
     }
 
     def _precompute(self, quadrature_order):
