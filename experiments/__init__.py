@@ -15,6 +15,7 @@ EXPERIMENTS = {
     "bar_bending": "experiments.bar_bending",
     "l_split_seam": "experiments.l_split_seam",
     "square_self_maps": "experiments.square_self_maps",
+    "hermite_properties": "experiments.hermite_properties",
 }
 
 

@@ -194,15 +194,18 @@ def test_clockwise_and_relabelled_cages_permute_columns(name):
     v = shapes.builtin(name)
     m = len(v)
     cage = coords.Cage(v)
-    pts = np.vstack([interior_points(cage, 50, seed=5), near_points(cage, 1e-9)[0]])
-    base = make(v)(pts, derivatives=1)
+    inner = interior_points(cage, 50, seed=5)
+    pts = np.vstack([inner, near_points(cage, 1e-9)[0]])
+    base = make(v)(pts)
     # reversed order: vertex j is old vertex m-1-j, edge j is old edge m-2-j
-    rev = make(v[::-1].copy())(pts, derivatives=1)
+    rev = make(v[::-1].copy())(pts)
     vmap, emap = m - 1 - np.arange(m), (m - 2 - np.arange(m)) % m
     assert np.abs(rev.alpha - base.alpha[:, vmap]).max() <= 1e-12
     assert np.abs(rev.beta - base.beta[:, emap]).max() <= 1e-12 * cage.diameter
-    assert np.abs(rev.grad_alpha - base.grad_alpha[:, vmap]).max() <= 1e-7
-    assert np.abs(rev.grad_beta - base.grad_beta[:, emap]).max() <= 1e-7
+    # gradients away from the boundary (near it rounding grows like 1e-16 diameter / distance)
+    g_base, g_rev = make(v)(inner, derivatives=1), make(v[::-1].copy())(inner, derivatives=1)
+    assert np.abs(g_rev.grad_alpha - g_base.grad_alpha[:, vmap]).max() * cage.diameter <= 1e-10
+    assert np.abs(g_rev.grad_beta - g_base.grad_beta[:, emap]).max() <= 1e-10
     for shift in (1, 3):
         rolled = make(np.roll(v, -shift, axis=0))(pts)
         assert np.abs(rolled.alpha - np.roll(base.alpha, -shift, axis=1)).max() <= 1e-12

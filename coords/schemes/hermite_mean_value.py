@@ -100,26 +100,30 @@ class HermiteMeanValue(Scheme):
         =====  =======  =======  =======  =======  =======  =======
         order  4        6        8        10       12       16
         α      1.3e-06  5.6e-09  2.1e-11  7.3e-14  6.1e-16  5.8e-16
-        ∇α     1.5e-04  7.2e-07  2.1e-09  1.1e-11  3.0e-14  3.1e-14
+        ∇α     3.8e-04  1.8e-06  5.4e-09  2.8e-11  7.6e-14  7.7e-14
         time   50 ms    60 ms    70 ms    90 ms    92 ms    119 ms
         =====  =======  =======  =======  =======  =======  =======
 
-        (∇α error times the diameter, interior and 1e-2 points; nearer the boundary it is
-        dominated by rounding, below.)  The largest errors are at interior points: near the
+        (∇α and ∇β error times the diameter, at interior and 1e-2 points; nearer the boundary
+        it is dominated by rounding, see Notes.)  The largest errors are at interior points: near the
         boundary ψ² ~ distance² damps them.  The default 12 is the smallest order at rounding
         level; reproduce with ``python tests/test_hermite_mean_value.py``.
 
     Notes
     -----
-    Exact to rounding (``tolerance``, measured ≲ 1e-14 on the test cages and on random
-    polygons, including points 1e-12 from the boundary): partition of unity Σα = 1, linear
-    precision ``Σ α_i v_i + Σ β_k n_k = x``, α = hat functions and β = 0 on the boundary
-    (Lagrange and edge interpolation).  These do not depend on the quadrature.  The Hermite
-    condition ``∂g/∂n → d`` is a limit; measured in the tests (O(distance) convergence).
+    Exact to rounding (``tolerance`` = 5e-14; measured worst 5e-15 over the built-in cages
+    and 300 random simple polygons, at interior points, points 1e-12 from the edges, on edges
+    and at vertices): partition of unity Σα = 1, linear precision
+    ``Σ α_i v_i + Σ β_k n_k = x``, α = hat functions and β = 0 on the boundary (Lagrange and
+    edge interpolation).  These do not depend on the quadrature.  The Hermite condition
+    ``∂g/∂n → d`` is a limit: measured in the tests, it converges like O(distance).
+
     Gradients (``derivatives=1``) are analytic (the integrand of Eq. 1 differentiated under
     the integral) and checked against finite differences; on open edges they are the Hermite
-    limits.  Not non-negative: α and β change sign, in particular on non-convex cages (paper
-    Fig. 3).
+    limits, which the interior gradients approach like O(distance).  Within a distance δ of
+    the boundary, rounding limits the gradient's accuracy to about 1e-16 diameter / δ
+    (measured 4e-5 at δ = 1e-12 diameter), as for ``mean_value``: its O(1/δ) terms cancel.
+    Not non-negative: α and β change sign, notably on non-convex cages (paper Fig. 3).
     """
 
     name = "hermite_mean_value"
@@ -130,7 +134,7 @@ class HermiteMeanValue(Scheme):
     nonnegative = False
     max_derivative = 1
     smooth = True
-    tolerance = 1e-12
+    tolerance = 5e-14
     options = {
         "quadrature_order": Option(12, _order, "Gauss-Legendre nodes per quadrature panel (2-64)"),
     }
