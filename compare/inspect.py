@@ -62,7 +62,7 @@ _MAX_LABELS = 30
 # A sign whose extreme is below this fraction of the other sign's keeps its colours pale.
 _MIN_SIDE = 0.1
 _CMAP = "RdBu_r"
-_CHECKER = ["#f2f2f2", "#3d6fa8", "#d62728"]  # light square, dark square, folded triangle
+_CHECKER = ["#f2f2f2", "#3d6fa8", "#d62728"]  # light square, dark square, folded triangles
 _HIGHLIGHT = "magenta"
 
 
@@ -141,6 +141,12 @@ def _outline(vertices, z=0.0) -> pv.PolyData:
     return pv.lines_from_points(np.vstack([v, v[:1]]))
 
 
+def _doubled_areas(points, faces) -> np.ndarray:
+    """(n_faces,) twice the signed area of each triangle of (n, 2) points."""
+    a, b, c = (points[faces[:, k]] for k in range(3))
+    return (b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0]
+
+
 def _with_z(points, z=0.0) -> np.ndarray:
     points = np.atleast_2d(points)
     return np.column_stack([points, np.broadcast_to(z, len(points))])
@@ -176,7 +182,9 @@ class Scene:
             window_size = (PANEL_SIZE[0] * cols, PANEL_SIZE[1])
         self.plotter = pv.Plotter(shape=(1, cols), window_size=list(window_size), off_screen=off_screen,
                                   border=False)
-        self._texture_cells = self._checkerboard()
+        lo = cage.vertices.min(axis=0)
+        self._uv = (self._points - lo) / np.ptp(cage.vertices, axis=0).max()  # (n_points, 2)
+        self._checker = self._texture()
         self._status = ""
         self.draw(reset_camera=True)
 
@@ -270,7 +278,7 @@ class Scene:
         p.subplot(0, 0)
         mesh = self.mesh.copy()
         mesh["value"] = values
-        p.add_mesh(mesh, scalars="value", cmap=lut, clim=clim, name="field", reset_camera=False,
+        p.add_mesh(mesh, scalars="value", cmap=lut, clim=clim, name="field", reset_camera=False, lighting=False,
                    scalar_bar_args={"title": self.label, "vertical": True, "position_x": 0.86,
                                     "position_y": 0.3, "height": 0.5, "width": 0.06, "n_labels": 5,
                                     "fmt": "%.2g", "title_font_size": 14, "label_font_size": 12})
@@ -280,8 +288,12 @@ class Scene:
             p.add_point_labels(_with_z(self.cage.vertices), [str(j) for j in range(self.cage.m)],
                                font_size=11, point_size=1, shape_opacity=0.5, always_visible=True,
                                name="labels", reset_camera=False)
-        status = f"  [{self._status}]" if self._status else ""
-        p.add_text(f"{self.scheme}: {self.label}{status}", position="upper_left", font_size=11, name="title")
+        p.add_text(f"{self.scheme}: {self.label}", position="upper_left", font_size=11, name="title")
+        if self._status:  # fixed size, below the title: a corner annotation would shrink to fit
+            p.add_text(self._status, position=(5, int(0.88 * p.window_size[1])), font_size=8,
+                       color="firebrick", name="status")
+        else:
+            p.remove_actor("status")
 
     def _draw_height(self, values, lut, clim):
         p = self.plotter
@@ -292,7 +304,11 @@ class Scene:
         surface.points[:, 2] = scale * values
         p.add_mesh(surface, scalars="value", cmap=lut, clim=clim, show_scalar_bar=False, name="height",
                    smooth_shading=True, reset_camera=False)
-        p.add_mesh(_outline(self.cage.vertices), color="black", line_width=2, name="cage", reset_camera=False)
+        # the warped boundary shows the field's boundary values; the cage stays at height 0
+        rim = surface.extract_feature_edges(boundary_edges=True, feature_edges=False,
+                                            manifold_edges=False, non_manifold_edges=False)
+        p.add_mesh(rim, color="black", line_width=2, name="rim", reset_camera=False)
+        p.add_mesh(_outline(self.cage.vertices), color="gray", line_width=1, name="cage", reset_camera=False)
         z = scale * values[self._marker_point_index()] if self.kind == "vertex" else 0.0
         self._add_marker("marker", z)
         p.add_text(f"height field of {self.label}", position="upper_left", font_size=11, name="title")
@@ -301,12 +317,15 @@ class Scene:
         """Mesh point closest to the chosen vertex (render_mesh puts one on every vertex)."""
         return int(np.argmin(np.linalg.norm(self._points - self.cage.vertices[self.index], axis=1)))
 
-    def _checkerboard(self) -> np.ndarray:
-        """(n_cells,) 0/1 parity of the checker square holding each triangle's centroid."""
-        centroids = self._points[self.mesh.regular_faces].mean(axis=1)
-        square = self.cage.diameter / 12
-        cell = np.floor((centroids - self.cage.vertices.min(axis=0)) / square).astype(int)
-        return (cell.sum(axis=1) % 2).astype(float)
+    def _texture(self) -> pv.Texture:
+        """A checkerboard image; texture coordinates map the cage's bounding square onto it."""
+        squares, pixels = 12, 32
+        index = np.arange(squares * pixels) // pixels
+        parity = (index[:, None] + index[None, :]) % 2
+        colors = np.array([matplotlib.colors.to_rgb(c) for c in _CHECKER[:2]])
+        texture = pv.numpy_to_texture((colors[parity] * 255).round().astype(np.uint8))
+        texture.interpolate = False  # crisp square edges
+        return texture
 
     def _draw_deformation(self):
         p = self.plotter
@@ -318,23 +337,24 @@ class Scene:
         mapped = res.interpolate(target.vertices, normals) if self.deformed else self._points
         textured = self.mesh.copy()
         textured.points[:, :2] = mapped
+        textured.active_texture_coordinates = self._uv
+        p.add_mesh(textured, texture=self._checker, lighting=False, name="texture", reset_camera=False)
         # a triangle whose orientation flips under the map is folded over
         faces = textured.regular_faces
-        a, b, c = (mapped[faces[:, k]] for k in range(3))
-        a0, b0, c0 = (self._points[faces[:, k]] for k in range(3))
-        cross = lambda u, v, w: (v - u)[:, 0] * (w - u)[:, 1] - (v - u)[:, 1] * (w - u)[:, 0]  # noqa: E731
-        folded = np.sign(cross(a, b, c)) != np.sign(cross(a0, b0, c0))
-        textured.cell_data["texture"] = np.where(folded, 2.0, self._texture_cells)
-        p.add_mesh(textured, scalars="texture", cmap=_CHECKER, clim=[0, 2], show_scalar_bar=False,
-                   name="texture", reset_camera=False)
+        folded = np.sign(_doubled_areas(mapped, faces)) != np.sign(_doubled_areas(self._points, faces))
+        if folded.any():
+            p.add_mesh(textured.extract_cells(np.flatnonzero(folded)), color=_CHECKER[2], lighting=False,
+                       name="folded", reset_camera=False)
+        else:
+            p.remove_actor("folded")
         p.add_mesh(_outline(self.cage.vertices, 0.01), color="gray", line_width=1, name="source",
                    reset_camera=False)
         p.add_mesh(_outline(target.vertices, 0.02), color="black", line_width=2, name="target",
                    reset_camera=False)
         shown = "deformed" if self.deformed else "source shape"
         folds = f", {int(folded.sum())} folded triangles" if folded.any() else ""
-        p.add_text(f"{shown}: {self.label} moved out{folds}", position="upper_left", font_size=11,
-                   name="title")
+        p.add_text(f"{shown}: {self.kind} {self.index} moved outward{folds}", position="upper_left",
+                   font_size=11, name="title")
 
     def _set_cameras(self):
         p = self.plotter
@@ -350,10 +370,11 @@ class Scene:
             pad = DISPLACEMENT * self.cage.radius
             (x0, y0), (x1, y1) = self.cage.vertices.min(axis=0) - pad, self.cage.vertices.max(axis=0) + pad
             p.reset_camera(bounds=(x0, x1, y0, y1, 0.0, 0.0))
+        # height field: seen from the front-left and above, z up
         p.subplot(0, 1)
-        p.view_xy()
-        p.camera.elevation = -60.0
-        p.camera.azimuth = 20.0
+        center = np.append(self.cage.center, 0.0)
+        d = self.cage.diameter
+        p.camera_position = [tuple(center + d * np.array([-0.9, -2.2, 1.8])), tuple(center), (0.0, 0.0, 1.0)]
         p.reset_camera()
 
     # ------------------------------------------------------------------ output
@@ -366,19 +387,22 @@ class Scene:
 
     # ------------------------------------------------------------------ widgets
     def add_widgets(self) -> None:
-        """Sliders for the scheme and the index, check boxes for β and the deformed view."""
+        """Sliders for the scheme and the index, check boxes for β and the deformed view.
+
+        They sit at the bottom of panel 1, whose view is moved up to make room.  pyvista places
+        slider ends in coordinates normalised to the panel, check boxes in window pixels (panel
+        1 starts at the window's left edge, so these are panel pixels too).
+        """
         p = self.plotter
-        p.subplot(0, 0)
         names = coords.available()
-        cols = 3 if self.deform else 2
-        x1 = 0.9 / cols  # slider ends, in window-normalised coordinates of panel 1
+        width, height = p.window_size
+        panel_width = width // (3 if self.deform else 2)
 
         def on_scheme(name):
             if self.kind == "edge" and not coords.scheme_class(name).hermite:
                 # a slider cannot refuse a value: fall back to the vertex field, and say so
                 self._guarded(scheme=name, vertex=self.index)
-                self._status = f"{name} has no beta: showing alpha"
-                self.draw()
+                self._refused(f"{name} has no beta: showing alpha_{self.index}")
             else:
                 self._guarded(scheme=name)
 
@@ -388,32 +412,50 @@ class Scene:
                 self._guarded(**{self.kind: index})
 
         def on_beta(flag):
-            if flag:
-                self._guarded(edge=self.index)
+            if flag and not coords.scheme_class(self.scheme).hermite:
+                self._refused(f"{self.scheme} has no beta coordinates")
             else:
-                self._guarded(vertex=self.index)
+                self._guarded(**{"edge" if flag else "vertex": self.index})
 
+        # pyvista calls a slider's callback once on creation, which draws and changes the
+        # active panel: select panel 1 before each widget
+        p.subplot(0, 0)
         p.add_text_slider_widget(on_scheme, names, value=names.index(self.scheme),
-                                 pointa=(0.03, 0.16), pointb=(x1, 0.16), style="modern")
-        p.add_slider_widget(on_index, rng=[0, self.cage.m - 1], value=self.index, title="vertex / edge",
-                            fmt="%.0f", pointa=(0.03, 0.06), pointb=(x1, 0.06), style="modern",
-                            interaction_event="always", title_height=0.02)
-        size = 22
-        y = int(0.25 * p.window_size[1])
-        p.add_checkbox_button_widget(on_beta, value=self.kind == "edge", position=(10, y), size=size)
-        p.add_text("beta (edge)", position=(14 + size, y + 3), font_size=9, name="beta label")
+                                 pointa=(0.05, 0.22), pointb=(0.62, 0.22), style="modern")
+        p.subplot(0, 0)
+        p.add_slider_widget(on_index, rng=[0, self.cage.m - 1], value=self.index, title="vertex / edge index",
+                            fmt="%.0f", pointa=(0.05, 0.06), pointb=(0.62, 0.06), style="modern",
+                            interaction_event="always")
+        size, x = 20, int(0.68 * panel_width)
+        boxes = [("beta (edge)", on_beta, self.kind == "edge")]
         if self.deform:
-            p.add_checkbox_button_widget(lambda flag: self._guarded(deformed=flag), value=self.deformed,
-                                         position=(10, y + size + 8), size=size)
-            p.add_text("deformed", position=(14 + size, y + size + 11), font_size=9, name="deform label")
+            boxes.append(("deformed", lambda flag: self._guarded(deformed=flag), self.deformed))
+        self._boxes = {}
+        for row, (text, callback, value) in enumerate(boxes):
+            y = int(0.05 * height) + row * (size + 10)
+            p.subplot(0, 0)
+            self._boxes[text] = p.add_checkbox_button_widget(callback, value=value, position=(x, y), size=size)
+            p.add_text(text, position=(x + size + 6, y + 2), font_size=9, name=f"{text} label")
+        # move the cage up, out of the widgets' way
+        p.subplot(0, 0)
+        (x0, y0), (x1, y1) = self.cage.vertices.min(axis=0), self.cage.vertices.max(axis=0)
+        p.reset_camera(bounds=(x0, x1, y0 - 0.5 * (y1 - y0), y1, 0.0, 0.0))
+        p.camera.zoom(0.9)
 
     def _guarded(self, **request) -> None:
         """select(), but a refused request becomes a status message instead of an exception."""
         try:
             self.select(**request)
-        except (ValueError, TypeError) as exc:
-            self._status = str(exc).split(";")[0]
-            self.draw()
+        except Exception as exc:  # noqa: BLE001  (a scheme that fails to build must not end the window)
+            self._refused(f"{type(exc).__name__}: {exc}")
+
+    def _refused(self, message: str) -> None:
+        """Show a one-line message in panel 1 and put the β check box back in step."""
+        self._status = message if len(message) <= 80 else message[:77] + "..."
+        box = getattr(self, "_boxes", {}).get("beta (edge)")
+        if box is not None:
+            box.GetRepresentation().SetState(int(self.kind == "edge"))
+        self.draw()
 
 
 def build_scene(

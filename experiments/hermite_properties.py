@@ -95,7 +95,7 @@ def smooth_data(quick: bool) -> dict:
 
     nodes, weights = np.polynomial.legendre.leggauss(8)
     rows = []
-    for r in ((1, 3) if quick else (1, 3, 7, 15)):
+    for r in (1, 3, 7, 15):
         cage = coords.Cage(coords.Cage(shapes.square()).refine(r).cage.vertices)
         tq = (nodes + 1) / 2
         q = cage.vertices[:, None] + tq[None, :, None] * cage.edges[:, None]
@@ -114,14 +114,15 @@ def smooth_data(quick: bool) -> dict:
 
 
 def run(out_dir, quick: bool = False) -> dict:
-    cages = CAGES[:2] if quick else CAGES
+    # quick mode only shortens the finite-element ladders: everything the claims use is the same
+    cages = CAGES
     table = {}
     for cage_name in cages:
         cage = coords.Cage(shapes.builtin(cage_name))
         ladder = ladders(cage)
         for name in coords.available():
             steps = ladder.get(name, [({}, None)])
-            if quick:
+            if quick and "max_area" in steps[0][0]:
                 steps = steps[:2]
             rows = []
             for options, h in steps:

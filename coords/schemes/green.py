@@ -16,7 +16,7 @@ function and β does not vanish (hence ``lagrange = edge_interpolating = False``
 
 Length unit.  ``G`` is defined up to an additive constant; ρ = 2 · ``cage.radius`` (the frame of
 the BEM system) makes β similarity covariant (it scales with the cage).  Another ρ adds
-``c_k log(ρ'/ρ)/2π`` to β_k (``c_k`` the edge length), which cancels in linear precision and
+``c_k log(ρ/ρ')/2π`` to β_k (``c_k`` the edge length), which cancels in linear precision and
 in the Green map below because ``Σ_k c_k n_k = 0`` for a closed polygon.
 
 Green map.  For a target cage with vertices ``w_i`` and edges ``e'_k = w_{k+1} - w_k``, the
@@ -62,11 +62,15 @@ class GreenCoordinates(Scheme):
 
     Examples
     --------
+    Green maps reproduce similarities (here a rotation by 90°, scale 2 and a shift); other
+    targets are matched only approximately (the map is conformal, it does not interpolate):
+
     >>> import numpy as np, coords
     >>> square = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=float)
     >>> green = coords.make("green", square)
-    >>> target = square * [2.0, 1.0]                       # stretch horizontally
-    >>> green.deform([[0.5, 0.5]], target).round(12)       # doctest: +SKIP
+    >>> target = 2.0 * square @ np.array([[0.0, 1.0], [-1.0, 0.0]]) + [3.0, 0.0]
+    >>> green.deform([[0.5, 0.25]], target).round(12)
+    array([[2.5, 1. ]])
     """
 
     name = "green"

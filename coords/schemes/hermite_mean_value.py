@@ -95,13 +95,14 @@ class HermiteMeanValue(Scheme):
         maximum error of α against the same quadrature with 40 nodes (itself checked against
         ``scipy.integrate.quad_vec`` to 1e-13), over 200 interior points and points 1e-2 to
         1e-12 (relative to the diameter) from edges and vertices of the square, L-shape, star
-        and comb, and time for 10^4 interior points of the 10-vertex star (one thread):
+        and comb, and CPU time for 10^4 interior points of the 10-vertex star (values only, one thread;
+        with gradients about 1.5x):
 
         =====  =======  =======  =======  =======  =======  =======
         order  4        6        8        10       12       16
         α      1.3e-06  5.6e-09  2.1e-11  7.3e-14  6.1e-16  5.8e-16
         ∇α     3.8e-04  1.8e-06  5.4e-09  2.8e-11  7.6e-14  7.7e-14
-        time   50 ms    60 ms    70 ms    90 ms    92 ms    119 ms
+        time   36 ms    44 ms    60 ms    67 ms    83 ms    103 ms
         =====  =======  =======  =======  =======  =======  =======
 
         (∇α and ∇β error times the diameter, at interior and 1e-2 points; nearer the boundary
