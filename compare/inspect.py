@@ -37,6 +37,7 @@ previous view.  Each scheme is built and evaluated once, on first use, then cach
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -167,15 +168,14 @@ class Scene:
         Whether the texture panel shows the deformed (True) or the source shape.
     """
 
-    def __init__(self, cage, scheme, vertex, edge, deform, resolution, window_size, off_screen, cage_name):
+    def __init__(self, cage, scheme, vertex, edge, deform, resolution, window_size, off_screen):
         self.cage = cage
-        self.cage_name = cage_name
         self.deform = deform
         self.deformed = True
+        self.scheme, self.kind, self.index = self._checked(scheme, vertex, edge)
         self.mesh = triangulation_to_polydata(render_mesh(cage, resolution))
         self._points = np.ascontiguousarray(self.mesh.points[:, :2])
         self._coordinates: dict[str, coords.Coordinates] = {}
-        self.scheme, self.kind, self.index = self._checked(scheme, vertex, edge)
         self._evaluate(self.scheme)
         cols = 3 if deform else 2
         if window_size is None:
@@ -201,14 +201,16 @@ class Scene:
         index = integer(index, kind)
         if not 0 <= index < self.cage.m:
             raise ValueError(
-                f"{kind}={index} is out of range: the cage has {self.cage.m} {kind}s "
+                f"{kind}={index} is out of range: the cage has {self.cage.m} "
+                f"{'vertices' if kind == 'vertex' else 'edges'} "
                 f"(0 to {self.cage.m - 1})"
             )
         if kind == "edge" and not cls.hermite:
             with_beta = [n for n in coords.available() if coords.scheme_class(n).hermite]
             raise ValueError(
                 f"edge={index} asks for a beta field, but scheme {scheme!r} has no beta "
-                f"coordinates (schemes with beta: {', '.join(with_beta) or 'none'}); use vertex"
+                f"coordinates (schemes with beta: {', '.join(with_beta) or 'none'}); ask for a vertex "
+                f"(alpha) field instead"
             )
         return scheme, kind, index
 
@@ -223,10 +225,11 @@ class Scene:
         scheme = self.scheme if scheme is None else scheme
         if vertex is None and edge is None:
             vertex, edge = (self.index, None) if self.kind == "vertex" else (None, self.index)
-        self.scheme, self.kind, self.index = self._checked(scheme, vertex, edge)
+        checked = self._checked(scheme, vertex, edge)
+        self._evaluate(checked[0])  # before changing state: building a scheme may fail
+        self.scheme, self.kind, self.index = checked
         if deformed is not None:
             self.deformed = bool(deformed)
-        self._evaluate(self.scheme)
         self._status = ""
         self.draw()
 
@@ -278,7 +281,10 @@ class Scene:
         p.subplot(0, 0)
         mesh = self.mesh.copy()
         mesh["value"] = values
-        p.add_mesh(mesh, scalars="value", cmap=lut, clim=clim, name="field", reset_camera=False, lighting=False,
+        for title in list(p.scalar_bars.keys()):  # bars are keyed by title: drop the last field's
+            p.remove_scalar_bar(title, render=False)
+        p.add_mesh(mesh, scalars="value", cmap=lut, clim=clim, name="field", reset_camera=False,
+                   lighting=False,  # unlit, so that 0 is white
                    scalar_bar_args={"title": self.label, "vertical": True, "position_x": 0.86,
                                     "position_y": 0.3, "height": 0.5, "width": 0.06, "n_labels": 5,
                                     "fmt": "%.2g", "title_font_size": 14, "label_font_size": 12})
@@ -370,11 +376,11 @@ class Scene:
             pad = DISPLACEMENT * self.cage.radius
             (x0, y0), (x1, y1) = self.cage.vertices.min(axis=0) - pad, self.cage.vertices.max(axis=0) + pad
             p.reset_camera(bounds=(x0, x1, y0, y1, 0.0, 0.0))
-        # height field: seen from the front-left and above, z up
+        # height field: seen from the front right and above, z up
         p.subplot(0, 1)
         center = np.append(self.cage.center, 0.0)
         d = self.cage.diameter
-        p.camera_position = [tuple(center + d * np.array([-0.9, -2.2, 1.8])), tuple(center), (0.0, 0.0, 1.0)]
+        p.camera_position = [tuple(center + d * np.array([0.8, -1.5, 1.9])), tuple(center), (0.0, 0.0, 1.0)]
         p.reset_camera()
 
     # ------------------------------------------------------------------ output
@@ -420,10 +426,12 @@ class Scene:
         # pyvista calls a slider's callback once on creation, which draws and changes the
         # active panel: select panel 1 before each widget
         p.subplot(0, 0)
-        p.add_text_slider_widget(on_scheme, names, value=names.index(self.scheme),
+        self._sliders = {}
+        self._sliders["scheme"] = p.add_text_slider_widget(on_scheme, names, value=names.index(self.scheme),
                                  pointa=(0.05, 0.22), pointb=(0.62, 0.22), style="modern")
         p.subplot(0, 0)
-        p.add_slider_widget(on_index, rng=[0, self.cage.m - 1], value=self.index, title="vertex / edge index",
+        self._sliders["index"] = p.add_slider_widget(on_index, rng=[0, self.cage.m - 1], value=self.index,
+                                                     title="vertex / edge index",
                             fmt="%.0f", pointa=(0.05, 0.06), pointb=(0.62, 0.06), style="modern",
                             interaction_event="always")
         size, x = 20, int(0.68 * panel_width)
@@ -434,7 +442,8 @@ class Scene:
         for row, (text, callback, value) in enumerate(boxes):
             y = int(0.05 * height) + row * (size + 10)
             p.subplot(0, 0)
-            self._boxes[text] = p.add_checkbox_button_widget(callback, value=value, position=(x, y), size=size)
+            self._boxes[text] = p.add_checkbox_button_widget(callback, value=value, position=(x, y),
+                                                             size=size)
             p.add_text(text, position=(x + size + 6, y + 2), font_size=9, name=f"{text} label")
         # move the cage up, out of the widgets' way
         p.subplot(0, 0)
@@ -499,19 +508,17 @@ def build_scene(
         For an unknown cage or scheme, a bad index, an edge for a scheme without β, or a bad
         resolution or window size.
     """
-    if isinstance(cage, coords.Cage):
-        name = "cage"
-    elif isinstance(cage, (str, Path)):
-        name, cage = str(cage), cage_from_argument(cage)
-    else:
-        name, cage = "cage", coords.Cage(cage)
+    if isinstance(cage, (str, os.PathLike)):
+        cage = cage_from_argument(cage)
+    elif not isinstance(cage, coords.Cage):
+        cage = coords.Cage(cage)
     resolution = integer(resolution, "resolution", minimum=4)
     if window_size is not None:
         if len(window_size) != 2:
             raise ValueError(f"window_size must be (width, height), got {window_size!r}")
         window_size = tuple(integer(int(w) if isinstance(w, np.integer) else w, "window_size", minimum=50)
                             for w in window_size)
-    return Scene(cage, scheme, vertex, edge, bool(deform), resolution, window_size, off_screen, name)
+    return Scene(cage, scheme, vertex, edge, bool(deform), resolution, window_size, off_screen)
 
 
 # ---------------------------------------------------------------------------- command line
@@ -533,7 +540,8 @@ def _parser() -> argparse.ArgumentParser:
                         help=f"built-in cage name or SVG/DXF/JSON/CSV file (default {DEFAULT_CAGE})")
     parser.add_argument("--loop", type=int, default=0,
                         help="closed loop of a drawing, by decreasing area (default 0, the largest)")
-    parser.add_argument("--scheme", default=DEFAULT_SCHEME, help=f"coordinate scheme (default {DEFAULT_SCHEME})")
+    parser.add_argument("--scheme", default=DEFAULT_SCHEME,
+                        help=f"coordinate scheme (default {DEFAULT_SCHEME}; see --list)")
     which = parser.add_mutually_exclusive_group()
     which.add_argument("--vertex", type=int, metavar="J", help="show alpha_J (default: vertex 0)")
     which.add_argument("--edge", type=int, metavar="K", help="show beta_K (schemes with beta only)")

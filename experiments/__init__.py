@@ -16,6 +16,7 @@ EXPERIMENTS = {
     "l_split_seam": "experiments.l_split_seam",
     "square_self_maps": "experiments.square_self_maps",
     "hermite_properties": "experiments.hermite_properties",
+    "fem_vs_bem": "experiments.fem_vs_bem",
 }
 
 

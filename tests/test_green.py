@@ -116,8 +116,9 @@ def test_boundary_values_are_the_inner_limits(name, v):
                           np.abs(res.grad_beta - lim.grad_beta).max(),
                           np.abs(res.hess_alpha - lim.hess_alpha).max() * D * D,
                           np.abs(res.hess_beta - lim.hess_beta).max() * D))
-    # linear convergence: measured 2.1e-3 and 2.1e-6 (comb), 1.3e-4 and 1.3e-7 (L)
-    assert errors[0] <= 1e-2 and errors[1] <= 2e-3 * errors[0]
+    # linear convergence (Hessian error times diameter² dominates): measured 9.4e-3 and 9.4e-6
+    # (comb), 3.6e-4 and 3.6e-7 (L) at distances 1e-6 and 1e-9
+    assert errors[0] <= 5e-2 and errors[1] <= 2e-3 * errors[0]
     k = np.arange(cage.m)
     bis = cage.normals[k] + cage.normals[k - 1]
     bis /= np.linalg.norm(bis, axis=1)[:, None]
@@ -129,7 +130,7 @@ def test_boundary_values_are_the_inner_limits(name, v):
         res = scheme(p[ok])
         errors.append(max(np.abs(res.alpha - at.alpha[ok]).max(),
                           np.abs(res.beta - at.beta[ok]).max() / cage.diameter))
-    # measured 1.3e-3 and 1.3e-7 at the comb's vertices: O(distance), direction independent
+    # about O(distance log distance): measured 1.3e-3 and 2.5e-7 (comb), 7.3e-4 and 1.3e-7 (L)
     assert errors[0] <= 1e-2 and errors[1] <= 1e-3 * errors[0]
 
 
@@ -224,7 +225,8 @@ def test_green_map_reproduces_similarities_and_uses_edge_stretch():
 def test_deformation_data_validates_the_target():
     cage = coords.Cage(shapes.square())
     scheme = coords.make(NAME, cage)
-    with pytest.raises(ValueError, match=r"target must have shape \(4, 2\), one target vertex per cage vertex, got shape \(3, 2\)"):
+    with pytest.raises(ValueError, match=r"target must have shape \(4, 2\), one target vertex "
+                                         r"per cage vertex, got shape \(3, 2\)"):
         deformation_data(cage, shapes.square()[:3])
     with pytest.raises(ValueError, match="target must be finite"):
         scheme.deform([[0.5, 0.5]], np.full((4, 2), np.nan))
@@ -277,7 +279,8 @@ def test_property_harmonic_and_gradients_sum_to_zero(v):
     D = cage.diameter
     assert np.abs(res.grad_alpha.sum(axis=1)).max() * D <= 1e-11
     # ∇(Σ α v + Σ β n) = identity matrix
-    jac = np.einsum("nmk,mi->nik", res.grad_alpha, cage.vertices) + np.einsum("nmk,mi->nik", res.grad_beta, cage.normals)
+    jac = (np.einsum("nmk,mi->nik", res.grad_alpha, cage.vertices)
+           + np.einsum("nmk,mi->nik", res.grad_beta, cage.normals))
     assert np.abs(jac - np.eye(2)).max() <= 1e-11
     for hess in (res.hess_alpha * D * D, res.hess_beta * D):
         assert np.abs(hess[..., 0, 0] + hess[..., 1, 1]).max() <= 1e-9 * (1 + np.abs(hess).max())

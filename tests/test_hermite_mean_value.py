@@ -253,7 +253,8 @@ def test_gradient_on_edges_is_the_limit_from_inside():
 
 
 # ---------------------------------------------------------------------- Hermite conditions
-@pytest.mark.parametrize("name, v", CAGES + [("pants", shapes.pants())], ids=[c[0] for c in CAGES] + ["pants"])
+@pytest.mark.parametrize("name, v", CAGES + [("pants", shapes.pants())],
+                         ids=[c[0] for c in CAGES] + ["pants"])
 def test_hermite_conditions_at_the_boundary(name, v):
     """g → f and ∂g/∂n → d for single coordinates, measured 1e-6 (relative) from the edges.
 

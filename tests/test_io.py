@@ -126,23 +126,27 @@ def test_svg_with_a_hole_is_rejected_but_a_separate_outline_loads(tmp_path):
 
 
 def test_crossing_and_touching_loops_are_rejected(tmp_path):
-    crossing = svg(tmp_path, '<rect x="0" y="0" width="10" height="10"/><rect x="5" y="5" width="20" height="20"/>', "x.svg")
+    two_rects = '<rect x="0" y="0" width="10" height="10"/><rect x="5" y="5" width="20" height="20"/>'
+    crossing = svg(tmp_path, two_rects, "x.svg")
     with pytest.raises(ValueError, match=r"loops 0 and 1 cross each other"):
         load_cage(crossing)
-    touching = svg(tmp_path, '<polygon points="0,0 10,0 10,10"/><polygon points="10,10 20,10 20,30"/>', "t.svg")
+    two_triangles = '<polygon points="0,0 10,0 10,10"/><polygon points="10,10 20,10 20,30"/>'
+    touching = svg(tmp_path, two_triangles, "t.svg")
     with pytest.raises(ValueError, match=r"loops 0 and 1 share the point \(10, 10\)"):
         load_cage(touching)
 
 
 def test_open_curve_is_rejected(tmp_path):
     path = svg(tmp_path, '<path d="M 0 0 L 100 0 L 100 100 L 0 100"/>')
-    with pytest.raises(ValueError, match=r"1 open curve\(s\), which cannot be cages .*from \(0, 0\) to \(0, 100\).*'Z'"):
+    message = r"1 open curve\(s\), which cannot be cages .*from \(0, 0\) to \(0, 100\).*'Z'"
+    with pytest.raises(ValueError, match=message):
         load_cage(path)
 
 
 def test_self_intersecting_outline_raises_the_cage_error(tmp_path):
     path = svg(tmp_path, '<polygon points="0,0 10,10 10,0 0,10"/>')
-    with pytest.raises(ValueError, match=r"\(loop 0\) is not a valid cage: vertices: the polygon is not simple"):
+    message = r"\(loop 0\) is not a valid cage: vertices: the polygon is not simple"
+    with pytest.raises(ValueError, match=message):
         load_cage(path)
 
 
@@ -239,7 +243,8 @@ def test_argument_errors(tmp_path):
         load_cage(3)
     other = tmp_path / "cage.obj"
     other.write_text("v 0 0 0\n")
-    with pytest.raises(ValueError, match=r"unsupported file type '.obj'; expected one of .svg, .dxf, .json, .csv"):
+    message = r"unsupported file type '.obj'; expected one of .svg, .dxf, .json, .csv"
+    with pytest.raises(ValueError, match=message):
         load_cage(other)
     path = tmp_path / "cage.json"
     path.write_text(json.dumps(L_SHAPE.tolist()))
@@ -258,7 +263,8 @@ def test_cage_from_argument(tmp_path):
     np.testing.assert_array_equal(cage_from_argument(str(path)).vertices, shapes.star())
     np.testing.assert_array_equal(cage_from_argument(path).vertices, shapes.star())
     names = ", ".join(sorted(shapes.BUILTIN))
-    with pytest.raises(ValueError, match=rf"cage 'nope' is neither a built-in cage \({names}\) nor an existing file"):
+    message = rf"cage 'nope' is neither a built-in cage \({names}\) nor an existing file"
+    with pytest.raises(ValueError, match=message):
         cage_from_argument("nope")
     with pytest.raises(ValueError, match=r"loop=1 was given, but 'square' is a built-in cage"):
         cage_from_argument("square", loop=1)

@@ -26,20 +26,21 @@ parameter s, ``ℓ`` the boundary hat functions and τ, r evaluated at y,
 ``a_j = (τ_{j-1} + τ_j)/r_j`` for ``j ∉ {k, k+1}`` (0 otherwise).  The second form cancels the
 ``1/r_k`` and ``1/r_{k+1}`` singularities analytically (``(1 - ℓ_k)/r_k = 1/c_k``); ``τ_{k-1}``
 and ``τ_{k+1}`` are computed from the direction of the edge, so (4) is exact up to and
-including the end points.  Every formula here was checked numerically: (4) against finite
-differences of λ, (1)-(3) against ``scipy.integrate.quad``, and the Hermite conditions
-``g → f``, ``∂g/∂n → d`` on convex, non-convex (three ray crossings) and clockwise cages
-(``tests/test_hermite_mean_value.py``).
+including the end points.  Every formula here was checked numerically
+(``tests/test_hermite_mean_value.py``): (4) against the exact on-edge gradient of
+``mean_value``, (1)-(3) against ``scipy.integrate.quad_vec``, and the Hermite conditions
+``g → f``, ``∂g/∂n → d`` on convex, non-convex (three ray crossings) and clockwise cages.
 
-Quadrature of (1).  ``J`` is smooth on every closed edge; the kernel is nearly singular when x
-is close to the edge.  Each edge is split into base panels no longer than the distance from the
-edge to the rest of the polygon (where ``J``'s singularities are), with ``quadrature_order``
-Gauss-Legendre nodes each.  For each x, every panel longer than ``KAPPA`` times its distance to
-x is bisected, recursively: the panels are graded geometrically towards the projection of x,
-their number grows like ``log(edge / distance)`` near the boundary, and the relative accuracy
-of (1) does not degrade there.  ``J`` is tabulated once on the nodes of the base panels and of
-their first bisections (a fixed memory budget); only deeper panels, needed within about
-``2^-10`` edge lengths of the boundary, evaluate it on the fly.
+Quadrature of (1).  ``J`` is analytic on every closed edge; its complex singularities lie near
+the other vertices and where other edges cross the edge's line.  The kernel is nearly singular
+when x is close to the edge.  Each edge is first bisected into base panels no longer than
+their distance to J's singularities, with ``quadrature_order`` Gauss-Legendre nodes each.  For
+each x, every panel longer than ``KAPPA`` times its distance to x is bisected, recursively: the
+panels are graded geometrically towards the projection of x, their number grows like
+``log(edge / distance)`` near the boundary, and the relative accuracy of (1) does not degrade
+there.  ``J`` is tabulated once on the nodes of the base panels and of their first bisections
+(within a fixed memory budget); only deeper panels, needed close to the boundary, evaluate it
+on the fly.
 
 Exact identities.  ``Σ_i J_i = 0`` and ``Σ_i J_i v_i = 2 n_k`` hold pointwise on edge k (the
 mean value coordinates reproduce affine functions).  The quadrature is applied to
@@ -64,16 +65,17 @@ from ..cage import ON_EDGE, ON_VERTEX
 from ..registry import Option, Scheme, register
 from .mean_value import _half_tan
 
-#: A panel is integrated as it is when its length is at most KAPPA times its distance to x.
-#: With this ratio the Gauss-Legendre error on a panel falls like ≈ 4.6^(-2n) (the Bernstein
-#: ellipse through the nearest kernel pole); see the accuracy table in HermiteMeanValue.
+#: A panel is integrated as it is when its length is at most KAPPA times its distance to x (and,
+#: for base panels, to the singularities of J).  The n-point Gauss-Legendre error then falls
+#: like ρ^(-2n), ρ ≈ 4.6 for the Bernstein ellipse through the nearest pole; measured: about
+#: 250x smaller per two more nodes (accuracy table of HermiteMeanValue).
 KAPPA = 1.0
 #: Panels shorter than this fraction of the edge are never split further.
 _MIN_PANEL = 1e-15
 _STACK = 256
 #: J is tabulated on bisections of the base panels down to this depth, within _TABLE_FLOATS.
 _MAX_LEVELS = 10
-_TABLE_FLOATS = 2 * 2**20
+_TABLE_FLOATS = 2**20  # 8 MB
 
 
 def _order(value, name):
@@ -92,23 +94,23 @@ class HermiteMeanValue(Scheme):
     quadrature_order : int, default 12
         Gauss-Legendre nodes per panel of the composite quadrature of the integrals K (module
         docstring Eq. 1), 2 to 64.  Only α depends on it (β is in closed form).  Measured
-        maximum error of α against the same quadrature with 40 nodes (itself checked against
-        ``scipy.integrate.quad_vec`` to 1e-13), over 200 interior points and points 1e-2 to
-        1e-12 (relative to the diameter) from edges and vertices of the square, L-shape, star
-        and comb, and CPU time for 10^4 interior points of the 10-vertex star (values only, one thread;
-        with gradients about 1.5x):
+        maximum error of α, and of the gradients times the diameter, against the same
+        quadrature with 40 nodes (itself checked against ``scipy.integrate.quad_vec`` to
+        1e-13), over 200 interior points and points 1e-2 to 1e-12 (relative to the diameter)
+        from edges and vertices of the square, L-shape, star and comb; and CPU time for 10^4
+        interior points of the 10-vertex star, values only, one thread (gradients: ~1.5x):
 
         =====  =======  =======  =======  =======  =======  =======
         order  4        6        8        10       12       16
-        α      1.3e-06  5.6e-09  2.1e-11  7.3e-14  6.1e-16  5.8e-16
-        ∇α     3.8e-04  1.8e-06  5.4e-09  2.8e-11  7.6e-14  7.7e-14
-        time   36 ms    44 ms    60 ms    67 ms    83 ms    103 ms
+        α      1.3e-06  5.6e-09  2.1e-11  7.3e-14  5.6e-16  5.6e-16
+        ∇α     3.8e-04  1.8e-06  5.4e-09  2.8e-11  7.2e-14  9.6e-14
+        time   40 ms    50 ms    65 ms    80 ms    90 ms    125 ms
         =====  =======  =======  =======  =======  =======  =======
 
-        (∇α and ∇β error times the diameter, at interior and 1e-2 points; nearer the boundary
-        it is dominated by rounding, see Notes.)  The largest errors are at interior points: near the
-        boundary ψ² ~ distance² damps them.  The default 12 is the smallest order at rounding
-        level; reproduce with ``python tests/test_hermite_mean_value.py``.
+        The largest errors are at interior points (near the boundary ψ² ~ distance² damps
+        them); the ∇ row is for interior and 1e-2 points, nearer the boundary rounding
+        dominates (Notes).  The default 12 is the smallest order whose error is at rounding
+        level.  Reproduce the table with ``cd tests && python test_hermite_mean_value.py``.
 
     Notes
     -----
@@ -150,10 +152,10 @@ class HermiteMeanValue(Scheme):
         x, w = np.polynomial.legendre.leggauss(quadrature_order)
         self._gl_x = (x + 1.0) / 2.0  # nodes and weights on [0, 1]
         self._gl_w = w / 2.0
-        counts = _base_panel_counts(self._verts, self._lengths)
-        self._panel_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-        self._panel_a = np.concatenate([np.arange(c) / c for c in counts])
-        self._panel_b = np.concatenate([np.arange(1, c + 1) / c for c in counts])
+        panels = _base_panels(self._verts, self._lengths)
+        self._panel_start = np.concatenate([[0], np.cumsum([len(p) for p in panels])]).astype(np.int64)
+        self._panel_a = np.ascontiguousarray(np.concatenate([p[:, 0] for p in panels]))
+        self._panel_b = np.ascontiguousarray(np.concatenate([p[:, 1] for p in panels]))
         # J on the nodes of every base panel and of its bisections down to `levels` (heap
         # order), within a fixed memory budget; deeper panels evaluate J on the fly
         per_tree = len(self._panel_a) * quadrature_order * cage.m
@@ -216,34 +218,54 @@ class HermiteMeanValue(Scheme):
 
 
 # ---------------------------------------------------------------------- set-up
-def _point_segment(p, a, b):
-    e = b - a
-    t = np.clip(np.dot(p - a, e) / np.dot(e, e), 0.0, 1.0)
-    return float(np.hypot(*(p - a - t * e)))
+def _singular_points(verts, k):
+    """Points near which J on edge k (Eq. 4), continued to complex parameters, is singular.
 
-
-def _base_panel_counts(verts, lengths):
-    """Base panels per edge: edge length / (distance from the edge to the rest of the cage).
-
-    ``J`` on edge k (Eq. 4) is analytic in the edge parameter up to the end points; its
-    complex singularities lie near the other edges (where some τ_j is singular) and near the
-    vertices (branch points of r_j), at about their distance from the edge.  Panels no longer
-    than that distance keep the Gauss-Legendre rate for ``J`` as good as for the kernel.
+    Branch points of ``r_j = |v_j - y|`` lie at about the distance of ``v_j`` from the edge,
+    for every vertex ``j ∉ {k, k+1}``; ``τ_j`` is singular where y crosses edge j, i.e. where a
+    non-adjacent edge crosses the line of edge k.  Everything else in (4) is analytic, including
+    the end points of the edge (the ``1/r_k``, ``1/r_{k+1}`` terms cancel analytically).
     """
     m = len(verts)
-    counts = np.ones(m, dtype=np.int64)
+    a, b = verts[k], verts[(k + 1) % m]
+    u = b - a
+    points = [verts[j] for j in range(m) if j not in (k, (k + 1) % m)]
+    for j in range(m):
+        if j in (k, (k - 1) % m, (k + 1) % m):
+            continue
+        c, d = verts[j], verts[(j + 1) % m]
+        side_c = u[0] * (c - a)[1] - u[1] * (c - a)[0]
+        side_d = u[0] * (d - a)[1] - u[1] * (d - a)[0]
+        if side_c * side_d < 0:  # edge j crosses the line of edge k
+            points.append(c + side_c / (side_c - side_d) * (d - c))
+    return np.array(points)
+
+
+def _base_panels(verts, lengths):
+    """Base panels of every edge: bisections of [0, 1] until each is at most KAPPA times its
+    distance to the singular points of J (:func:`_singular_points`) long.
+
+    Returns a list of (P_k, 2) arrays of panel end parameters.
+    """
+    m = len(verts)
+    panels = []
     for k in range(m):
-        a, b = verts[k], verts[(k + 1) % m]
-        # the far vertices of the adjacent edges (the only ones for a triangle)
-        dist = min(_point_segment(verts[(k - 1) % m], a, b), _point_segment(verts[(k + 2) % m], a, b))
-        for j in range(m):
-            if j in (k, (k - 1) % m, (k + 1) % m):
-                continue
-            c, d = verts[j], verts[(j + 1) % m]
-            dist = min(dist, _point_segment(c, a, b), _point_segment(d, a, b),
-                       _point_segment(a, c, d), _point_segment(b, c, d))
-        counts[k] = max(1, min(1000, int(math.ceil(lengths[k] / (KAPPA * dist)))))
-    return counts
+        a, e = verts[k], verts[(k + 1) % m] - verts[k]
+        sing = _singular_points(verts, k)
+        done, todo = [], [(0.0, 1.0, 0)]
+        while todo:
+            lo, hi, depth = todo.pop()
+            p0, p1 = a + lo * e, a + hi * e
+            seg = p1 - p0
+            t = np.clip((sing - p0) @ seg / (seg @ seg), 0.0, 1.0)
+            dist = np.hypot(*(sing - p0 - t[:, None] * seg).T).min()
+            if (hi - lo) * lengths[k] <= KAPPA * dist or depth >= 40:
+                done.append((lo, hi))
+            else:
+                mid = 0.5 * (lo + hi)
+                todo += [(mid, hi, depth + 1), (lo, mid, depth + 1)]
+        panels.append(np.array(sorted(done)))
+    return panels
 
 
 @numba.njit(cache=True)

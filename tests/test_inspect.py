@@ -1,0 +1,198 @@
+"""compare.inspect: the pyvista viewer, rendered off screen with real pyvista."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+pv = pytest.importorskip("pyvista")
+pv.OFF_SCREEN = True
+
+import matplotlib.pyplot as plt  # noqa: E402
+
+import coords  # noqa: E402
+from coords import shapes  # noqa: E402
+from compare import inspect  # noqa: E402
+from compare.plotting import render_mesh  # noqa: E402
+
+SMALL = {"resolution": 16, "window_size": (400, 300)}
+SMALL_ARGS = ["--resolution", "16", "--window-size", "400x300"]
+
+
+@pytest.fixture
+def scene():
+    scene = inspect.build_scene("l_shape", vertex=3, **SMALL)
+    yield scene
+    scene.close()
+
+
+def distinct_colours(image) -> int:
+    return len(np.unique(image.reshape(-1, image.shape[-1]), axis=0))
+
+
+def difference(a, b) -> float:
+    return float(np.abs(a.astype(int) - b.astype(int)).mean())
+
+
+def test_image_is_not_trivial(scene):
+    image = scene.screenshot()
+    assert image.shape == (300, 400, 3)
+    assert distinct_colours(image) > 200
+    background = np.all(image == image[0, 0], axis=-1).mean()
+    assert background < 0.85
+    # the α_3 bump is drawn in the red half of the diverging map
+    red = (image[..., 0] > 150) & (image[..., 2] < 90)
+    assert red.sum() > 200
+
+
+def test_image_changes_with_vertex_scheme_and_kind(scene):
+    first = scene.screenshot()
+    scene.select(vertex=0)
+    other_vertex = scene.screenshot()
+    scene.select(scheme="mean_value")
+    other_scheme = scene.screenshot()
+    scene.select(scheme="biharmonic_bem", edge=2)
+    beta = scene.screenshot()
+    assert (scene.scheme, scene.kind, scene.index) == ("biharmonic_bem", "edge", 2)
+    for image in (other_vertex, other_scheme, beta):
+        assert difference(first, image) > 1.0
+    assert difference(other_vertex, other_scheme) > 0.5
+    scene.select(vertex=3)
+    assert difference(first, scene.screenshot()) < 1e-9  # back to the first view, same image
+
+
+def test_field_is_the_scheme_column(scene):
+    res = coords.make("biharmonic_bem", scene.cage)(scene.mesh.points[:, :2])
+    np.testing.assert_allclose(scene.field(), res.alpha[:, 3], rtol=0, atol=1e-12)
+    scene.select(edge=4)
+    np.testing.assert_allclose(scene.field(), res.beta[:, 4], rtol=0, atol=1e-12)
+
+
+def test_deformation_panel_and_toggle():
+    scene = inspect.build_scene("l_shape", edge=2, deform=True, resolution=16, window_size=(600, 300))
+    try:
+        deformed = scene.screenshot()
+        panel = deformed[:, 400:]
+        dark = np.all(np.abs(panel.astype(int) - [0x3D, 0x6F, 0xA8]) < 12, axis=-1)
+        assert dark.mean() > 0.05  # the checkerboard's dark squares
+        scene.select(deformed=False)
+        source = scene.screenshot()
+        assert difference(deformed[:, 400:], source[:, 400:]) > 0.5
+        assert difference(deformed[:, :400], source[:, :400]) < 1e-9  # the field panels stay
+    finally:
+        scene.close()
+
+
+def test_target_cage_rule():
+    cage = coords.Cage(shapes.l_shape())
+    target = inspect.target_cage(cage, vertex=3)
+    moved = target.vertices - cage.vertices
+    np.testing.assert_allclose(np.linalg.norm(moved[3]), inspect.DISPLACEMENT * cage.radius)
+    assert np.count_nonzero(np.linalg.norm(moved, axis=1)) == 1
+    assert not cage.contains(target.vertices[3:4])[0]  # outward
+    target = inspect.target_cage(cage, edge=0)
+    np.testing.assert_allclose(target.vertices[[0, 1]] - cage.vertices[[0, 1]],
+                               -inspect.DISPLACEMENT * cage.radius * cage.normals[[0, 0]])
+    # comb: edge 3 is a tooth side facing a 0.3 wide gap, the full move would cross the next
+    # tooth, so the displacement is halved until the target is simple
+    comb = coords.Cage(shapes.comb())
+    target = inspect.target_cage(comb, edge=3)
+    shift = np.linalg.norm(target.vertices[3] - comb.vertices[3])
+    assert 0 < shift < 0.3 < inspect.DISPLACEMENT * comb.radius
+
+
+def test_triangulation_to_polydata_honours_the_mask():
+    cage = coords.Cage(shapes.l_shape())
+    tri = render_mesh(cage, 12)
+    mesh = inspect.triangulation_to_polydata(tri)
+    assert mesh.n_cells == int((~tri.mask).sum())
+    centroids = mesh.points[mesh.regular_faces].mean(axis=1)[:, :2]
+    assert cage.contains(centroids, boundary=False).all()
+
+
+def test_widgets_drive_the_scene():
+    scene = inspect.build_scene("l_shape", vertex=3, deform=True, resolution=12, window_size=(600, 300))
+    try:
+        scene.add_widgets()
+        scheme_slider, index_slider = scene._sliders["scheme"], scene._sliders["index"]
+        index_slider.GetRepresentation().SetValue(1.2)
+        index_slider.InvokeEvent("InteractionEvent")
+        assert (scene.kind, scene.index) == ("vertex", 1)
+        beta = scene._boxes["beta (edge)"]
+        beta.GetRepresentation().SetState(1)
+        beta.InvokeEvent("StateChangedEvent")
+        assert (scene.kind, scene.index) == ("edge", 1)
+        names = coords.available()
+        scheme_slider.GetRepresentation().SetValue(names.index("mean_value"))
+        scheme_slider.InvokeEvent("EndInteractionEvent")
+        # mean value has no β: the viewer falls back to α and says so
+        assert (scene.scheme, scene.kind) == ("mean_value", "vertex")
+        assert "no beta" in scene._status
+        assert beta.GetRepresentation().GetState() == 0
+        deformed = scene._boxes["deformed"]
+        deformed.GetRepresentation().SetState(0)
+        deformed.InvokeEvent("StateChangedEvent")
+        assert scene.deformed is False
+        assert distinct_colours(scene.screenshot()) > 100
+    finally:
+        scene.close()
+
+
+def test_main_screenshot_writes_png(tmp_path):
+    target = tmp_path / "field.png"
+    assert inspect.main(["--cage", "l_shape", "--vertex", "3", *SMALL_ARGS, "--screenshot", str(target)]) == 0
+    assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    image = plt.imread(target)
+    assert image.shape[:2] == (300, 400)
+    assert distinct_colours((image[..., :3] * 255).astype(np.uint8)) > 200
+
+
+def test_main_reads_a_cage_file(tmp_path):
+    outline = tmp_path / "outline.svg"
+    outline.write_text('<svg xmlns="http://www.w3.org/2000/svg"><path d="M 0 0 L 100 0 Q 160 50 100 100 '
+                       'L 0 100 Z"/></svg>')
+    target = tmp_path / "svg.png"
+    assert inspect.main(["--cage", str(outline), "--edge", "1", "--deform", "--resolution", "12",
+                         "--window-size", "600x300", "--screenshot", str(target)]) == 0
+    assert plt.imread(target).shape[:2] == (300, 600)
+
+
+def test_main_list(capsys):
+    assert inspect.main(["--list"]) == 0
+    out = capsys.readouterr().out
+    for name in coords.available() + sorted(shapes.BUILTIN):
+        assert name in out
+    assert "biharmonic_bem  (beta)" in out
+
+
+def test_errors(tmp_path):
+    png = ["--screenshot", str(tmp_path / "x.png"), *SMALL_ARGS]
+    no_beta = r"edge=1 asks for a beta field, but scheme 'mean_value' has no beta"
+    with pytest.raises(ValueError, match=no_beta):
+        inspect.main(["--scheme", "mean_value", "--edge", "1", *png])
+    with pytest.raises(ValueError, match=r"vertex=6 is out of range: the cage has 6 vertices \(0 to 5\)"):
+        inspect.main(["--vertex", "6", *png])
+    with pytest.raises(ValueError, match=r"edge=-1 is out of range: the cage has 6 edges"):
+        inspect.main(["--edge", "-1", *png])
+    with pytest.raises(ValueError, match=r"unknown scheme 'nope'; available: "):
+        inspect.main(["--scheme", "nope", *png])
+    with pytest.raises(ValueError, match=r"cage 'nope' is neither a built-in cage \(bar, comb"):
+        inspect.main(["--cage", "nope", *png])
+    with pytest.raises(ValueError, match=r"--screenshot: directory .* does not exist"):
+        inspect.main(["--screenshot", str(tmp_path / "missing" / "x.png")])
+    with pytest.raises(ValueError, match=r"--screenshot must name a .png file"):
+        inspect.main(["--screenshot", str(tmp_path / "x.jpg")])
+    with pytest.raises(ValueError, match=r"vertex=1 and edge=2 were both given; choose one"):
+        inspect.build_scene("l_shape", vertex=1, edge=2, **SMALL)
+    with pytest.raises(TypeError, match=r"vertex must be an integer"):
+        inspect.build_scene("l_shape", vertex=1.5, **SMALL)
+    with pytest.raises(ValueError, match=r"resolution must be >= 4"):
+        inspect.build_scene("l_shape", resolution=2)
+    with pytest.raises(SystemExit):  # argparse: --vertex and --edge are exclusive
+        inspect.main(["--vertex", "1", "--edge", "2"])
+    cage_file = tmp_path / "c.json"
+    cage_file.write_text(json.dumps(shapes.square().tolist()))
+    with pytest.raises(ValueError, match=r"loop=1 is out of range"):
+        inspect.main(["--cage", str(cage_file), "--loop", "1", *png])
