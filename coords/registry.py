@@ -188,6 +188,8 @@ class Scheme:
             shapes.update({k.replace("alpha", "beta"): s for k, s in list(shapes.items())})
         arrays = {k: np.empty(s) for k, s in shapes.items()}
         chunk = max(1, WORKING_SET_BYTES // (8 * self._floats_per_point(derivatives)))
+        # enough chunks to keep every thread busy, but not so small that overhead dominates
+        chunk = min(chunk, max(256, -(-n // NUM_THREADS)))
 
         def work(start):
             stop = min(n, start + chunk)

@@ -17,6 +17,7 @@ EXPERIMENTS = {
     "square_self_maps": "experiments.square_self_maps",
     "hermite_properties": "experiments.hermite_properties",
     "fem_vs_bem": "experiments.fem_vs_bem",
+    "scheme_report": "experiments.scheme_report",
 }
 
 

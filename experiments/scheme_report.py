@@ -1,0 +1,130 @@
+"""Property report across every registered scheme (issue: comparison schemes), in the style of
+paper Fig. 3 for the picture.
+
+For the cages square, L-shape, star, pants and comb and every scheme at its default options:
+partition-of-unity error (Eq. 6), identity-reproduction error (Eq. 5, relative to the diameter),
+Lagrange error at the vertices, the Hermite residuals on the edges (|β|/|e|, |e| |∂α/∂n|,
+|∂β/∂n - δ|; schemes with β), the most negative coordinate value inside, the precompute time
+and the evaluation time per point (values only, 4000 points).  Writes scheme_report.json, a
+Markdown table (scheme_report.md, worst case over the cages) and the figure.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+import coords
+from coords import shapes
+from compare.plotting import draw_cage, draw_field, plt, render_mesh
+from ._common import claim, write_result
+from .hermite_properties import residuals
+
+NAME = "scheme_report"
+CAGES = ("square", "l_shape", "star", "pants", "comb")
+FIGURE_CASE = ("pants", 2, 1)  # cage, vertex for α, edge for β (the pants' leg, as in Fig. 2-3)
+COLUMNS = [
+    ("partition_of_unity", "Σα − 1"), ("identity", "Σαv+βn − x"), ("lagrange", "α(v) − δ"),
+    ("alpha_hat", "α − hat on edges"), ("beta", "β/|e| on edges"), ("dalpha_dn", "|e|∂α/∂n"),
+    ("dbeta_dn", "∂β/∂n − δ"), ("min_alpha", "min α"), ("precompute_s", "precompute [s]"),
+    ("eval_us_per_point", "eval [µs/pt]"),
+]
+
+
+def interior(cage, n, seed=0):
+    rng = np.random.default_rng(seed)
+    lo, hi = cage.vertices.min(axis=0), cage.vertices.max(axis=0)
+    pts = rng.uniform(lo, hi, (6 * n, 2))
+    return pts[cage.contains(pts, boundary=False)][:n]
+
+
+def measure(name, cage, n_points):
+    start = time.perf_counter()
+    scheme = coords.make(name, cage)
+    precompute = time.perf_counter() - start
+    pts = interior(cage, n_points)
+    scheme(pts[:10])  # first call compiles/loads kernels: not part of the timing
+    start = time.perf_counter()
+    res = scheme(pts)
+    per_point = (time.perf_counter() - start) / len(pts)
+    recon = res.alpha @ cage.vertices + (res.beta @ cage.normals if res.beta is not None else 0)
+    row = {
+        "partition_of_unity": float(np.abs(res.alpha.sum(axis=1) - 1).max()),
+        "identity": float(np.abs(recon - pts).max() / cage.diameter),
+        "min_alpha": float(res.alpha.min()),
+        "precompute_s": precompute, "eval_us_per_point": per_point * 1e6,
+    }
+    row.update(residuals(scheme))
+    return row
+
+
+def markdown(table) -> str:
+    head = "| scheme | " + " | ".join(label for _, label in COLUMNS) + " |"
+    rows = [head, "|" + "---|" * (len(COLUMNS) + 1)]
+    for name, per_cage in table.items():
+        cells = []
+        for key, _ in COLUMNS:
+            values = [r[key] for r in per_cage.values() if key in r]
+            if not values:
+                cells.append("–")
+                continue
+            worst = min(values) if key == "min_alpha" else max(values)
+            cells.append(f"{worst:.2g}")
+        rows.append(f"| `{name}` | " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
+def run(out_dir, quick: bool = False) -> dict:
+    n_points = 500 if quick else 4000
+    table = {name: {c: measure(name, coords.Cage(shapes.builtin(c)), n_points) for c in CAGES}
+             for name in coords.available()}
+    # ---- figure: one vertex's α and one edge's β for every scheme, same colour scale
+    cage_name, j, k = FIGURE_CASE
+    cage = coords.Cage(shapes.builtin(cage_name))
+    tri = render_mesh(cage, 40 if quick else 110)
+    pts = np.column_stack([tri.x, tri.y])
+    names = coords.available()
+    fig, axes = plt.subplots(2, len(names), figsize=(2.6 * len(names), 5.6))
+    for col, name in enumerate(names):
+        res = coords.make(name, cage)(pts)
+        cs = draw_field(axes[0, col], tri, res.alpha[:, j], vmax=1.0)
+        draw_cage(axes[0, col], cage.vertices)
+        axes[0, col].plot(*cage.vertices[j], "o", color="limegreen")
+        axes[0, col].set_title(f"{name}\nα_{j}, min {res.alpha[:, j].min():.2f}", fontsize=8)
+        ax = axes[1, col]
+        if res.beta is None:
+            ax.set_axis_off()
+            ax.text(0.5, 0.5, "no β", ha="center", va="center", transform=ax.transAxes)
+            continue
+        beta = res.beta[:, k] / cage.edge_lengths[k]
+        csb = draw_field(ax, tri, beta, vmax=0.15)
+        draw_cage(ax, cage.vertices)
+        e = cage.vertices[[k, (k + 1) % cage.m]]
+        ax.plot(e[:, 0], e[:, 1], color="limegreen", lw=3)
+        ax.set_title(f"β_{k}/|e_{k}|, min {beta.min():.3f}", fontsize=8)
+    fig.colorbar(cs, ax=axes[0].tolist(), shrink=0.6, label="α (scale ±1)")
+    fig.colorbar(csb, ax=axes[1].tolist(), shrink=0.6, label="β/|e| (scale ±0.15)")
+    fig.suptitle(f"Every scheme on the {cage_name} cage (in the style of paper Fig. 3)")
+    md = markdown(table)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / f"{NAME}.md").write_text(md + "\n")
+    claims = []
+    for name, per_cage in table.items():
+        cls = coords.scheme_class(name)
+        pou = max(r["partition_of_unity"] for r in per_cage.values())
+        claims.append(claim(f"{name}: partition of unity (Eq. 6) within its declared tolerance",
+                            "partition_of_unity", pou, cls.tolerance, pou <= cls.tolerance))
+        if cls.nonnegative:
+            lowest = min(r["min_alpha"] for r in per_cage.values())
+            claims.append(claim(f"{name}: non-negative coordinates", "min_alpha", lowest, -cls.tolerance,
+                                lowest >= -cls.tolerance))
+    mv = min(r["min_alpha"] for r in table["mean_value"].values())
+    claims.append(claim("mean value coordinates take negative values on non-convex cages (Figs. 2-3)",
+                        "min_alpha", mv, 0.0, mv < 0))
+    result = {"parameters": {"cages": CAGES, "points": n_points, "figure": FIGURE_CASE, "quick": quick,
+                             "options": {n: dict(coords.make(n, shapes.square()).params) for n in names}},
+              "table": table, "markdown": md, "claims": claims}
+    return write_result(out_dir, NAME, result, fig)
