@@ -550,6 +550,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--resolution", type=int, default=60, help="mesh grid points along the longer side")
     parser.add_argument("--window-size", type=_window_size, metavar="WxH", help="window size in pixels")
     parser.add_argument("--screenshot", metavar="FILE", help="render off screen and write a PNG instead")
+    parser.add_argument("--out", metavar="DIR",
+                        help="render off screen and write the PNG into DIR (named after cage, scheme "
+                             "and index unless --screenshot names it)")
     parser.add_argument("--list", action="store_true", help="list the schemes and built-in cages and exit")
     return parser
 
@@ -577,6 +580,13 @@ def main(argv=None) -> int:
         print(_listing())
         return 0
     cage = cage_from_argument(args.cage, loop=args.loop)
+    if args.out is not None:
+        # --out DIR: render off screen into DIR (as every experiment does with --out)
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        what = f"edge{args.edge}" if args.edge is not None else f"vertex{args.vertex or 0}"
+        name = args.screenshot or f"inspect_{Path(args.cage).stem}_{args.scheme}_{what}.png"
+        args.screenshot = str(out / name)
     if args.screenshot is not None:
         target = Path(args.screenshot)
         if not target.parent.is_dir():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import inspect
 import sys
 import time
 from pathlib import Path
@@ -32,6 +33,11 @@ def main(argv=None) -> int:
     parser.add_argument("names", nargs="*", help="experiments to run (default: all)")
     parser.add_argument("--quick", action="store_true", help="reduced sizes, for tests")
     parser.add_argument("--out", default=str(DEFAULT_OUT), help="output folder (default: paper_figs/)")
+    parser.add_argument("--cage", metavar="NAME_OR_FILE",
+                        help="run on this cage instead of the paper's (built-in name or SVG/DXF/JSON/CSV "
+                             "file; experiments with a fixed paper set-up refuse it); needs --out")
+    parser.add_argument("--scheme", metavar="NAME",
+                        help="run with this scheme only (where the experiment allows it); needs --out")
     parser.add_argument("--list", action="store_true", help="list experiments and schemes, then exit")
     parser.add_argument("--table", action="store_true",
                         help="print the claims of the results in --out as a Markdown table, then exit")
@@ -49,11 +55,31 @@ def main(argv=None) -> int:
     unknown = [n for n in names if n not in EXPERIMENTS]
     if unknown:
         parser.error(f"unknown experiment(s) {', '.join(unknown)}; available: {', '.join(sorted(EXPERIMENTS))}")
+    custom = {}
+    if args.cage is not None:
+        from coords.io import cage_from_argument
+
+        custom["cage"] = (args.cage, cage_from_argument(args.cage))
+    if args.scheme is not None:
+        import coords
+
+        coords.scheme_class(args.scheme)  # unknown names fail here, listing the available ones
+        custom["scheme"] = args.scheme
+    if custom and args.out == str(DEFAULT_OUT):
+        parser.error("--cage/--scheme runs are not the paper's set-up: pass --out DIR so that the "
+                     "committed results in paper_figs/ are not overwritten")
+    for name in names:
+        accepted = inspect.signature(load(name).run).parameters
+        refused = [f"--{key}" for key in custom if key not in accepted]
+        if refused:
+            supported = [n for n in EXPERIMENTS if all(k in inspect.signature(load(n).run).parameters for k in custom)]
+            parser.error(f"experiment {name} uses the paper's fixed set-up and does not take "
+                         f"{', '.join(refused)}; experiments that do: {', '.join(supported) or 'none'}")
     failed = []
     for i, name in enumerate(names, 1):
         start = time.perf_counter()
         print(f"[{i}/{len(names)}] {name} ...", flush=True)
-        result = load(name).run(args.out, quick=args.quick)
+        result = load(name).run(args.out, quick=args.quick, **custom)
         claims = result.get("claims", [])
         held = sum(c["holds"] for c in claims)
         print(f"[{i}/{len(names)}] {name}: {held}/{len(claims)} claims hold, "

@@ -21,19 +21,27 @@ NAME = "biharmonic_fields"
 CASES = [("l_shape", 3, 2), ("star", 0, 0)]
 
 
-def run(out_dir, quick: bool = False) -> dict:
-    options = {"virtual_vertices": 3, "collocation": 1}
+def run(out_dir, quick: bool = False, cage=None, scheme: str = "biharmonic_bem") -> dict:
+    """``cage``: (label, Cage) to draw instead of the paper's (vertex 0, edge 0); ``scheme``: any
+    scheme with β."""
+    if not coords.scheme_class(scheme).hermite:
+        raise ValueError(f"biharmonic_fields draws β: scheme {scheme!r} has none")
+    cases = CASES if cage is None else [(cage, 0, 0)]
+    options = {"virtual_vertices": 3, "collocation": 1} if scheme == "biharmonic_bem" else {}
     resolution = 50 if quick else 140
-    fig, axes = plt.subplots(len(CASES), 2, figsize=(9, 4.4 * len(CASES)))
+    fig, axes = plt.subplots(len(cases), 2, figsize=(9, 4.4 * len(cases)), squeeze=False)
     measured, claims = {}, []
-    for row, (cage_name, j, k) in enumerate(CASES):
-        cage = coords.Cage(shapes.builtin(cage_name))
-        scheme = coords.make("biharmonic_bem", cage, **options)
+    for row, (case, j, k) in enumerate(cases):
+        if isinstance(case, str):
+            cage_name, cage = case, coords.Cage(shapes.builtin(case))
+        else:
+            cage_name, cage = case
+        built = coords.make(scheme, cage, **options)
         tri = render_mesh(cage, resolution)
         pts = np.column_stack([tri.x, tri.y])
-        res = scheme(pts)
+        res = built(pts)
         alpha, beta = res.alpha[:, j], res.beta[:, k] / cage.edge_lengths[k]
-        at_vertices = scheme(cage.vertices)
+        at_vertices = built(cage.vertices)
         pou = float(np.abs(res.alpha.sum(axis=1) - 1).max())
         ident = float(np.abs(res.alpha @ cage.vertices + res.beta @ cage.normals - pts).max() / cage.diameter)
         lagrange = float(np.abs(at_vertices.alpha - np.eye(cage.m)).max())
@@ -62,9 +70,10 @@ def run(out_dir, quick: bool = False) -> dict:
         ax.plot(e[:, 0], e[:, 1], color="limegreen", lw=4)
         ax.set_title(f"{cage_name}: β_{k} / |e_{k}|  (min {beta.min():.3f})")
         fig.colorbar(cs, ax=ax, shrink=0.7)
-    fig.suptitle("Biharmonic coordinates (BEM, virtual_vertices=3, collocation=1)")
+    fig.suptitle(f"{scheme} coordinates {dict(built.params) or ''}")
     fig.tight_layout()
-    result = {"parameters": {"scheme": "biharmonic_bem", **options, "resolution": resolution,
-                             "cases": CASES, "quick": quick},
+    result = {"parameters": {"scheme": scheme, **dict(built.params), "resolution": resolution,
+                             "cases": [(c if isinstance(c, str) else c[0], j, k) for c, j, k in cases],
+                             "quick": quick},
               "measured": measured, "claims": claims}
     return write_result(out_dir, NAME, result, fig)

@@ -105,7 +105,9 @@ def time_at_error(times, errors, target=TARGET_ERROR):
     return float(np.exp(np.interp(np.log(target), e, t)))
 
 
-def run(out_dir, quick: bool = False) -> dict:
+def run(out_dir, quick: bool = False, cage=None) -> dict:
+    """``cage``: (label, Cage) to use instead of the three built-in cages."""
+    cages = CAGES if cage is None else {cage[0]: cage[1].vertices}
     refinements = (1, 3, 7) if quick else (1, 3, 7, 15, 31)
     n_samples = 400 if quick else 2000
     problems = [("biharmonic", BIHARMONIC, ("biharmonic_bem", "biharmonic_fem")),
@@ -116,7 +118,7 @@ def run(out_dir, quick: bool = False) -> dict:
     table = {}
     for kind, functions, methods in problems:
         for fname, (fexact, grad) in functions.items():
-            for cname, verts in CAGES.items():
+            for cname, verts in cages.items():
                 base = coords.Cage(verts)
                 pts, band = samples(base, n_samples)
                 exact = fexact(pts)
@@ -201,7 +203,7 @@ def run(out_dir, quick: bool = False) -> dict:
         claims.append(claim("FEM needs more time than BEM to reach a max error of 1e-3 (median ratio)",
                             "fem_over_bem_time_at_1e-3", float(np.median(ratios)), 1.0, float(np.median(ratios)) > 1))
     result = {
-        "parameters": {"refinements": refinements, "samples": n_samples, "cages": CAGES,
+        "parameters": {"refinements": refinements, "samples": n_samples, "cages": cages,
                        "biharmonic_functions": list(BIHARMONIC), "harmonic_functions": list(HARMONIC),
                        "bem": {"virtual_vertices": 0, "collocation": 1}, "fem_max_area": "h^2 / 2",
                        "band": "within 5% of the diameter of the boundary", "quick": quick},

@@ -113,20 +113,21 @@ def smooth_data(quick: bool) -> dict:
     return {"rows": rows, "rate": fitted_rate([r["h"] for r in rows], [r["max_abs_dn_minus_d"] for r in rows])}
 
 
-def run(out_dir, quick: bool = False) -> dict:
+def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> dict:
+    """``cage``: (label, Cage) instead of the built-in four; ``scheme``: only this scheme."""
     # quick mode only shortens the finite-element ladders: everything the claims use is the same
-    cages = CAGES
+    cages = {c: coords.Cage(shapes.builtin(c)) for c in CAGES} if cage is None else dict([cage])
+    names = coords.available() if scheme is None else [scheme]
     table = {}
-    for cage_name in cages:
-        cage = coords.Cage(shapes.builtin(cage_name))
-        ladder = ladders(cage)
-        for name in coords.available():
+    for cage_name, cage_obj in cages.items():
+        ladder = ladders(cage_obj)
+        for name in names:
             steps = ladder.get(name, [({}, None)])
             if quick and "max_area" in steps[0][0]:
                 steps = steps[:2]
             rows = []
             for options, h in steps:
-                rows.append({"options": options, "h": h, **residuals(coords.make(name, cage, **options))})
+                rows.append({"options": options, "h": h, **residuals(coords.make(name, cage_obj, **options))})
             entry = {"rows": rows}
             if steps[0][1] is not None:
                 entry["rates"] = {key: fitted_rate([r["h"] for r in rows], [r[key] for r in rows])
@@ -147,18 +148,20 @@ def run(out_dir, quick: bool = False) -> dict:
                           label=f"{name}/{cage_name}", ms=3)
         ax.set_title(key)
         ax.set_xlabel("h")
-    axes[0].legend(fontsize=6)
+    if axes[0].get_legend_handles_labels()[0]:
+        axes[0].legend(fontsize=6)
     fig.suptitle("Hermite conditions (Eq. 7) on the edges under refinement")
     fig.tight_layout()
 
     claims = []
     lagrange_schemes = [n for n in table if coords.scheme_class(n).lagrange]
-    worst_lagrange = max(r["lagrange"] for n in lagrange_schemes for e in table[n].values() for r in e["rows"])
-    claims.append(claim("α_j(v_i) = δ_ij for every scheme that promises it (Eq. 7)", "lagrange",
-                        worst_lagrange, 1e-8, worst_lagrange <= 1e-8))
-    bem = table["biharmonic_bem"]
-    finest = {key: max(e["rows"][-1][key] for e in bem.values()) for key in conditions}
-    claims += [
+    if lagrange_schemes:
+        worst_lagrange = max(r["lagrange"] for n in lagrange_schemes for e in table[n].values() for r in e["rows"])
+        claims.append(claim("α_j(v_i) = δ_ij for every scheme that promises it (Eq. 7)", "lagrange",
+                            worst_lagrange, 1e-8, worst_lagrange <= 1e-8))
+    bem = table.get("biharmonic_bem")
+    finest = {key: max(e["rows"][-1][key] for e in bem.values()) for key in conditions} if bem else None
+    claims += [] if bem is None else [
         claim("biharmonic_bem: β = 0 on the boundary (Eq. 7), at the finest level", "beta",
               finest["beta"], 1e-2, finest["beta"] <= 1e-2),
         claim("biharmonic_bem: α on the edges equals the hat functions, at the finest level", "alpha_hat",
@@ -168,11 +171,11 @@ def run(out_dir, quick: bool = False) -> dict:
         claim("biharmonic_bem: ∂β_j/∂n = δ_ij on the boundary (Eq. 7), at the finest level", "dbeta_dn",
               finest["dbeta_dn"], 5e-2, finest["dbeta_dn"] <= 5e-2),
     ]
-    if smooth["rate"] is not None:
+    if bem is not None and smooth["rate"] is not None:
         claims.append(claim("biharmonic_bem: for smooth data ∂f/∂n → d on the edges (rate > 0.5)",
                             "rate", smooth["rate"], 0.5, smooth["rate"] > 0.5))
     result = {
-        "parameters": {"cages": cages, "edge_parameters": TS, "quick": quick,
+        "parameters": {"cages": list(cages), "schemes": names, "edge_parameters": TS, "quick": quick,
                        "ladders": {n: [o for o, _ in l] for n, l in ladders(coords.Cage(shapes.square())).items()}},
         "table": table, "normal_profile": profile, "smooth_data": smooth, "claims": claims,
         "thresholds": "value conditions: 1e-2 (1% of a unit hat / of the edge length); derivative "

@@ -76,17 +76,22 @@ def markdown(table) -> str:
     return "\n".join(rows)
 
 
-def run(out_dir, quick: bool = False) -> dict:
+def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> dict:
+    """``cage``: (label, Cage) instead of the five built-in ones (also drawn, vertex 0 and edge 0);
+    ``scheme``: only this scheme."""
     n_points = 500 if quick else 4000
-    table = {name: {c: measure(name, coords.Cage(shapes.builtin(c)), n_points) for c in CAGES}
-             for name in coords.available()}
+    cages = {c: coords.Cage(shapes.builtin(c)) for c in CAGES} if cage is None else dict([cage])
+    names = coords.available() if scheme is None else [scheme]
+    table = {name: {c: measure(name, obj, n_points) for c, obj in cages.items()} for name in names}
     # ---- figure: one vertex's α and one edge's β for every scheme, same colour scale
-    cage_name, j, k = FIGURE_CASE
-    cage = coords.Cage(shapes.builtin(cage_name))
+    if cage is None:
+        cage_name, j, k = FIGURE_CASE
+        cage = coords.Cage(shapes.builtin(cage_name))
+    else:
+        (cage_name, cage), j, k = cage, 0, 0
     tri = render_mesh(cage, 40 if quick else 110)
     pts = np.column_stack([tri.x, tri.y])
-    names = coords.available()
-    fig, axes = plt.subplots(2, len(names), figsize=(2.6 * len(names), 5.6))
+    fig, axes = plt.subplots(2, len(names), figsize=(2.6 * len(names) + 2, 5.6), squeeze=False)
     for col, name in enumerate(names):
         res = coords.make(name, cage)(pts)
         cs = draw_field(axes[0, col], tri, res.alpha[:, j], vmax=1.0)
@@ -105,7 +110,8 @@ def run(out_dir, quick: bool = False) -> dict:
         ax.plot(e[:, 0], e[:, 1], color="limegreen", lw=3)
         ax.set_title(f"β_{k}/|e_{k}|, min {beta.min():.3f}", fontsize=8)
     fig.colorbar(cs, ax=axes[0].tolist(), shrink=0.6, label="α (scale ±1)")
-    fig.colorbar(csb, ax=axes[1].tolist(), shrink=0.6, label="β/|e| (scale ±0.15)")
+    if any(coords.scheme_class(n).hermite for n in names):
+        fig.colorbar(csb, ax=axes[1].tolist(), shrink=0.6, label="β/|e| (scale ±0.15)")
     fig.suptitle(f"Every scheme on the {cage_name} cage (in the style of paper Fig. 3)")
     md = markdown(table)
     out = Path(out_dir)
@@ -121,10 +127,11 @@ def run(out_dir, quick: bool = False) -> dict:
             lowest = min(r["min_alpha"] for r in per_cage.values())
             claims.append(claim(f"{name}: non-negative coordinates", "min_alpha", lowest, -cls.tolerance,
                                 lowest >= -cls.tolerance))
-    mv = min(r["min_alpha"] for r in table["mean_value"].values())
-    claims.append(claim("mean value coordinates take negative values on non-convex cages (Figs. 2-3)",
-                        "min_alpha", mv, 0.0, mv < 0))
-    result = {"parameters": {"cages": CAGES, "points": n_points, "figure": FIGURE_CASE, "quick": quick,
+    if "mean_value" in table and cage_name == FIGURE_CASE[0]:
+        mv = min(r["min_alpha"] for r in table["mean_value"].values())
+        claims.append(claim("mean value coordinates take negative values on non-convex cages (Figs. 2-3)",
+                            "min_alpha", mv, 0.0, mv < 0))
+    result = {"parameters": {"cages": list(cages), "points": n_points, "figure": (cage_name, j, k), "quick": quick,
                              "options": {n: dict(coords.make(n, shapes.square()).params) for n in names}},
               "table": table, "markdown": md, "claims": claims}
     return write_result(out_dir, NAME, result, fig)

@@ -45,3 +45,20 @@ def test_benchmark_runs_on_a_small_grid():
 
     r = benchmark.run(grid=40, vertices=20, virtual=1, repeat=1)
     assert r["points"] > 500 and r["ratio_bem_over_mvc"] > 0 and r["ratio_mvc_over_mean_value"] > 0
+
+
+def test_custom_cage_and_scheme(tmp_path, capsys):
+    out = str(tmp_path)
+    assert main(["biharmonic_fields", "--quick", "--cage", "comb", "--scheme", "hermite_mean_value",
+                 "--out", out]) == 0
+    assert (tmp_path / "biharmonic_fields.json").exists()
+    with pytest.raises(SystemExit):  # custom runs must not overwrite paper_figs/
+        main(["biharmonic_fields", "--cage", "comb"])
+    assert "pass --out DIR" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["square_to_diamond", "--cage", "comb", "--out", out])
+    assert "fixed set-up and does not take --cage" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="unknown scheme 'nope'"):
+        main(["scheme_report", "--scheme", "nope", "--out", out])
+    with pytest.raises(ValueError, match="biharmonic_fields draws β: scheme 'mean_value' has none"):
+        main(["biharmonic_fields", "--quick", "--scheme", "mean_value", "--out", out])
