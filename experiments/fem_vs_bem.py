@@ -13,7 +13,14 @@ Reported per method and level: max and RMS error over interior samples, separate
 band within 5% of the diameter of the boundary; degrees of freedom (BEM: 2 unknowns l, k per
 boundary node, 1 for harmonic; FEM: mesh vertices); wall time (precompute + evaluation);
 fitted rates in h; the BEM–FEM difference; and the time each method needs to reach an error
-of 1e-3 (log-log interpolation), with the FEM/BEM ratio.
+of 1e-3 (log-log interpolation), with the FEM/BEM ratio (a measurement of this machine, not
+a claim: it moves with the load).
+
+Findings: ``biharmonic_bem`` converges at about h² except for x e^x cos y on the square, where
+the fitted rate is 1.6 (about 1.4 between the finest levels) with the largest error in the
+middle of the square, not near its boundary; the cause is not identified.  The BEM-FEM
+difference is not always below the larger of the two errors: it is bounded by their sum, and
+where the errors have opposite signs it exceeds the larger one.
 """
 
 from __future__ import annotations
@@ -108,8 +115,9 @@ def time_at_error(times, errors, target=TARGET_ERROR):
 def run(out_dir, quick: bool = False, cage=None) -> dict:
     """``cage``: (label, Cage) to use instead of the three built-in cages."""
     cages = CAGES if cage is None else {cage[0]: cage[1].vertices}
-    refinements = (1, 3, 7) if quick else (1, 3, 7, 15, 31)
-    n_samples = 400 if quick else 2000
+    # quick mode only takes fewer samples: the levels (and so the claims' inputs) are the same
+    refinements = (1, 3, 7, 15, 31)
+    n_samples = 300 if quick else 2000
     problems = [("biharmonic", BIHARMONIC, ("biharmonic_bem", "biharmonic_fem")),
                 ("harmonic", HARMONIC, ("harmonic_bem", "harmonic_fem"))]
     missing = [m for _, _, methods in problems for m in methods if m not in coords.available()]
@@ -199,9 +207,7 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
         claim("BEM-FEM difference at the finest level is below the larger of the two errors",
               "fraction_of_cases", float(np.mean(diff_ok)), 1.0, all(diff_ok)),
     ]
-    if ratios:
-        claims.append(claim("FEM needs more time than BEM to reach a max error of 1e-3 (median ratio)",
-                            "fem_over_bem_time_at_1e-3", float(np.median(ratios)), 1.0, float(np.median(ratios)) > 1))
+    # the FEM/BEM time ratio is reported, not claimed: wall times move with the machine's load
     result = {
         "parameters": {"refinements": refinements, "samples": n_samples, "cages": cages,
                        "biharmonic_functions": list(BIHARMONIC), "harmonic_functions": list(HARMONIC),

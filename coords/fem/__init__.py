@@ -10,12 +10,12 @@ mesh (not ``igl.boundary_conditions``); the area flag is a plain decimal; flags 
 index arrays are int64 and C-contiguous; ``igl.bbw`` is normalised and its convergence checked.
 """
 
-from .mesh import MAX_TRIANGLES, MIN_ANGLE, CageMesh, call_igl, hat_values, triangulate
-from .scheme import DEFAULT_AREA_FRACTION, MAX_AREA, FEMScheme
+from .mesh import MIN_ANGLE, CageMesh, checked_call, hat_values, triangulate
+from .scheme import DEFAULT_AREA_FRACTION, MAX_AREA, MAX_TRIANGLES, FEMScheme
 from .solve import BBW_KKT_TOLERANCE, ConvergenceWarning, bbw, biharmonic, harmonic, laplacian_and_mass
 
 __all__ = [
     "BBW_KKT_TOLERANCE", "CageMesh", "ConvergenceWarning", "DEFAULT_AREA_FRACTION", "FEMScheme",
-    "MAX_AREA", "MAX_TRIANGLES", "MIN_ANGLE", "bbw", "biharmonic", "call_igl", "harmonic",
+    "MAX_AREA", "MAX_TRIANGLES", "MIN_ANGLE", "bbw", "biharmonic", "checked_call", "harmonic",
     "hat_values", "laplacian_and_mass", "triangulate",
 ]

@@ -21,11 +21,6 @@ from ..cage import INSIDE, ON_EDGE, ON_VERTEX, Cage
 #: up to about 20.7° and in practice terminates up to about 33° (Triangle's documentation); small
 #: input angles of the cage are left alone by Triangle, so sharp cages still mesh.
 MIN_ANGLE = 30
-#: Refuse area bounds that would make more triangles than this (memory, minutes of solving).
-MAX_TRIANGLES = 2_000_000
-# Triangle makes about this many triangles per (cage area / max_area) with a 30° bound (measured
-# on the built-in cages: 1.55-1.6).
-_TRIANGLES_PER_AREA = 1.6
 # Scratch floats for the brute-force location fallback.
 _FALLBACK_FLOATS = 1 << 22
 
@@ -72,36 +67,27 @@ def triangulate(cage: Cage, max_area: float, context: str) -> "CageMesh":
 
     Raises
     ------
-    ValueError
-        If ``max_area`` would create more than :data:`MAX_TRIANGLES` triangles.
     RuntimeError
         If Triangle fails or returns a mesh that does not tile the cage.
     """
-    estimate = _TRIANGLES_PER_AREA * cage.area / max_area
-    if estimate > MAX_TRIANGLES:
-        raise ValueError(
-            f"{context}: max_area={max_area:.6g} would make about {estimate:.3g} triangles for a "
-            f"cage of area {cage.area:.6g} (limit {MAX_TRIANGLES}); choose "
-            f"max_area >= {_TRIANGLES_PER_AREA * cage.area / MAX_TRIANGLES:.3g}"
-        )
     m = cage.m
     segments = np.column_stack([np.arange(m), (np.arange(m) + 1) % m]).astype(np.int64)
     # p: triangulate the polygon (segments), q: minimum angle, a: area bound written as a plain
     # decimal (Triangle misreads "1e-05"), Q: quiet.
     flags = f"pq{MIN_ANGLE}a{np.format_float_positional(max_area, trim='-')}Q"
-    vertices, triangles, *_ = call_igl(
-        context, f"triangle.triangulate (flags {flags!r})", igl.triangle.triangulate,
+    vertices, triangles, *_ = checked_call(
+        context, f"libigl triangle.triangulate (flags {flags!r})", igl.triangle.triangulate,
         np.ascontiguousarray(cage.vertices), segments, flags=flags,
     )
     return CageMesh(cage, vertices, triangles, context)
 
 
-def call_igl(context: str, what: str, function, *args, **kwargs):
-    """Call a libigl function, re-raising its failure as a RuntimeError that names ``context``."""
+def checked_call(context: str, what: str, function, *args, **kwargs):
+    """Call a libigl or solver function; re-raise its failure as a RuntimeError naming ``context``."""
     try:
         return function(*args, **kwargs)
-    except Exception as exc:  # libigl raises RuntimeError/ValueError/TypeError
-        raise RuntimeError(f"{context}: libigl {what} failed: {exc}") from exc
+    except Exception as exc:  # libigl raises RuntimeError/ValueError/TypeError, SuperLU RuntimeError
+        raise RuntimeError(f"{context}: {what} failed: {exc}") from exc
 
 
 class CageMesh:

@@ -13,6 +13,11 @@ from .mesh import CageMesh, hat_values, triangulate
 #: accuracy/time measurement in ``tests/test_fem.py::test_refinement_brings_fem_closer_to_bem``
 #: and the notes there.
 DEFAULT_AREA_FRACTION = 1 / 2000
+#: Refuse area bounds that would make more triangles than this (memory, minutes of solving).
+MAX_TRIANGLES = 2_000_000
+# Triangle makes about this many triangles per (cage area / max_area) with a 30° bound (measured
+# on the built-in cages: 1.55-1.6).
+_TRIANGLES_PER_AREA = 1.6
 
 
 def _max_area(value, name):
@@ -60,6 +65,13 @@ class FEMScheme(Scheme):
         area = cage.area * DEFAULT_AREA_FRACTION if max_area is None else max_area
         extra = "".join(f", {key}={value!r}" for key, value in options.items())
         self.context = f"scheme {self.name!r} (max_area={area:.6g}{extra})"
+        estimate = _TRIANGLES_PER_AREA * cage.area / area
+        if estimate > MAX_TRIANGLES:
+            raise ValueError(
+                f"{self.context}: max_area={area:.6g} would make about {estimate:.3g} triangles "
+                f"for a cage of area {cage.area:.6g} (limit {MAX_TRIANGLES}); choose "
+                f"max_area >= {_TRIANGLES_PER_AREA * cage.area / MAX_TRIANGLES:.3g}"
+            )
         self.center, self.scale = cage.center, cage.diameter
         unit = Cage((cage.vertices - self.center) / self.scale)
         self.mesh: CageMesh = triangulate(unit, area / self.scale**2, self.context)

@@ -14,7 +14,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .mesh import CageMesh, call_igl
+from .mesh import CageMesh, checked_call
 
 
 class ConvergenceWarning(UserWarning):
@@ -22,8 +22,8 @@ class ConvergenceWarning(UserWarning):
 
 
 #: Relative KKT residual above which the BBW active-set result is taken as not converged.  At
-#: convergence the residuals measured on the built-in cages were <= 1e-11; at an iteration limit
-#: they are O(1e-3) or larger.
+#: convergence the residuals measured on the built-in cages were <= 3e-11; stopped at an
+#: iteration limit they were 0.05 to 1.
 BBW_KKT_TOLERANCE = 1e-8
 
 
@@ -40,8 +40,8 @@ def harmonic(mesh: CageMesh, context: str) -> np.ndarray:
     (n, m) float
         Column j solves ``(L w)_I = 0`` with ``w_B`` = hat function j (L: cotangent Laplacian).
     """
-    w = call_igl(context, "harmonic (k=1)", igl.harmonic, mesh.vertices, mesh.triangles,
-                 mesh.boundary, mesh.boundary_hats, 1)
+    w = checked_call(context, "libigl harmonic (k=1)", igl.harmonic, mesh.vertices,
+                     mesh.triangles, mesh.boundary, mesh.boundary_hats, 1)
     return _with_boundary(_finite(w, "igl.harmonic (k=1)", context), mesh, mesh.boundary_hats)
 
 
@@ -55,9 +55,10 @@ def laplacian_and_mass(mesh: CageMesh, context: str):
     mass : (n,) float
         Diagonal of ``igl.massmatrix(..., MASSMATRIX_TYPE_VORONOI)``, all > 0.
     """
-    L = call_igl(context, "cotmatrix", igl.cotmatrix, mesh.vertices, mesh.triangles)
-    M = call_igl(context, "massmatrix", igl.massmatrix, mesh.vertices, mesh.triangles,
-                 igl.MASSMATRIX_TYPE_VORONOI)
+    L = checked_call(context, "libigl cotmatrix", igl.cotmatrix, mesh.vertices, mesh.triangles)
+    L = _finite(L, "igl.cotmatrix", context)
+    M = checked_call(context, "libigl massmatrix", igl.massmatrix, mesh.vertices, mesh.triangles,
+                     igl.MASSMATRIX_TYPE_VORONOI)
     mass = M.diagonal()
     if len(mass) != mesh.n or not (np.isfinite(mass).all() and mass.min() > 0):
         # a vertex in no triangle gets no mass (libigl then also truncates M)
@@ -65,7 +66,7 @@ def laplacian_and_mass(mesh: CageMesh, context: str):
             f"{context}: the Voronoi mass matrix is singular: {mesh.n - int((mass > 0).sum())} of "
             f"{mesh.n} mesh vertices have no positive area"
         )
-    return sp.csr_matrix(_finite(L, "igl.cotmatrix", context)), mass
+    return sp.csr_matrix(L), mass
 
 
 def biharmonic(mesh: CageMesh, context: str, normal_derivatives: bool = True):
@@ -104,10 +105,11 @@ def biharmonic(mesh: CageMesh, context: str, normal_derivatives: bool = True):
     u = np.zeros((mesh.n, len(rhs) * m))
     u[B, :m] = mesh.boundary_hats
     if I.size:
-        try:
-            lu = spla.splu(A[:, I], permc_spec="MMD_AT_PLUS_A")  # symmetric positive definite
-        except RuntimeError as exc:
-            raise RuntimeError(f"{context}: the biharmonic system could not be factorised: {exc}") from exc
+        # A_II is symmetric positive definite: symmetric ordering, no pivoting (30x faster
+        # than SuperLU's default at 13k vertices, same accuracy)
+        lu = checked_call(context, "scipy splu of the biharmonic system", spla.splu, A[:, I],
+                          permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                          options={"SymmetricMode": True})
         u[I] = _finite(lu.solve(np.hstack(rhs)), "the biharmonic solve", context)
     return u[:, :m], (u[:, m:] if normal_derivatives else None)
 
@@ -139,8 +141,8 @@ def bbw(mesh: CageMesh, context: str, max_iter: int) -> np.ndarray:
         If a column violates its optimality conditions by more than
         :data:`BBW_KKT_TOLERANCE`, i.e. the solver stopped at ``max_iter``.
     """
-    w = call_igl(context, f"bbw (max_iter={max_iter})", igl.bbw, mesh.vertices, mesh.triangles,
-                 mesh.boundary, mesh.boundary_hats, max_iter=max_iter)
+    w = checked_call(context, f"libigl bbw (max_iter={max_iter})", igl.bbw, mesh.vertices,
+                     mesh.triangles, mesh.boundary, mesh.boundary_hats, max_iter=max_iter)
     w = _finite(w, "igl.bbw", context)
     residual = _bbw_kkt_residual(mesh, context, w)
     stuck = np.flatnonzero(residual > BBW_KKT_TOLERANCE)
@@ -152,10 +154,8 @@ def bbw(mesh: CageMesh, context: str, max_iter: int) -> np.ndarray:
             f"smallest weight {w.min():.3g}); raise max_iter",
             ConvergenceWarning, stacklevel=2,
         )
-    total = w.sum(axis=1, keepdims=True)
-    if total.min() <= 0:
-        raise RuntimeError(f"{context}: igl.bbw returned weights with a non-positive row sum ({total.min():.3g})")
-    return _with_boundary(w / total, mesh, mesh.boundary_hats)
+    w = _finite(w / w.sum(axis=1, keepdims=True), "normalising igl.bbw's weights", context)
+    return _with_boundary(w, mesh, mesh.boundary_hats)
 
 
 def _bbw_kkt_residual(mesh: CageMesh, context: str, w: np.ndarray) -> np.ndarray:
@@ -163,7 +163,9 @@ def _bbw_kkt_residual(mesh: CageMesh, context: str, w: np.ndarray) -> np.ndarray
 
     On interior rows: ``0 ≤ w_i ≤ 1``; ``(Q w)_i = 0`` where ``0 < w_i < 1``; ``(Q w)_i ≥ 0``
     where ``w_i = 0`` and ``≤ 0`` where ``w_i = 1`` (libigl sets active bounds exactly).
-    ``(Q w)_i`` is scaled by ``(|Q| |w|)_i``.
+    ``(Q w)_i`` is scaled by ``(|Q| 1)_i max|w|``, the size a change of the weights would give
+    it: scaling by ``(|Q| |w|)_i`` instead flagged converged results, at rows whose neighbours'
+    weights are ~1e-10 (libigl stops when successive iterates differ by < 1e-7).
     """
     L, mass = laplacian_and_mass(mesh, context)
     L_over_M = L.multiply(1.0 / mass[None, :]).tocsr()
@@ -173,7 +175,7 @@ def _bbw_kkt_residual(mesh: CageMesh, context: str, w: np.ndarray) -> np.ndarray
     gradient = Q @ w
     sign = np.where(wi <= 0, -1.0, np.where(wi >= 1, 1.0, 0.0))  # allowed sign of the multiplier
     dual = np.where(sign == 0, np.abs(gradient), np.maximum(sign * gradient, 0.0))
-    dual /= abs(Q) @ np.abs(w) + np.finfo(float).tiny
+    dual /= np.outer(abs(Q) @ np.ones(mesh.n), np.abs(w).max(axis=0))
     primal = np.maximum(np.maximum(-wi, wi - 1.0), 0.0)
     return np.maximum(dual.max(axis=0, initial=0.0), primal.max(axis=0, initial=0.0))
 
@@ -183,7 +185,7 @@ def _finite(array, what: str, context: str):
     values = array.data if sp.issparse(array) else array
     bad = int(np.size(values) - np.isfinite(values).sum())
     if bad:
-        raise RuntimeError(f"{context}: {what} returned {bad} non-finite value(s) (NaN or inf)")
+        raise RuntimeError(f"{context}: {what} gave {bad} non-finite value(s) (NaN or inf)")
     return array
 
 

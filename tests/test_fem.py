@@ -1,0 +1,370 @@
+"""Finite-element schemes (harmonic_fem, biharmonic_fem, bbw) and the coords.fem package.
+
+Real libigl calls throughout; meshes that make libigl fail are built by hand.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import igl
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import coords
+from coords import fem, registry, shapes
+from coords.cage import INSIDE
+from conftest import edge_points, hat_functions, interior_points
+
+FEM_SCHEMES = ["harmonic_fem", "biharmonic_fem", "bbw"]
+# a hand-made mesh of the unit square: 4 corners, centre, 4 edge midpoints, 8 triangles
+SQUARE_V = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5],
+                     [0.5, 0], [1, 0.5], [0.5, 1], [0, 0.5]], float)
+SQUARE_F = np.array([[0, 5, 4], [5, 1, 4], [1, 6, 4], [6, 2, 4],
+                     [2, 7, 4], [7, 3, 4], [3, 8, 4], [8, 0, 4]])
+
+
+@pytest.fixture(scope="module")
+def built():
+    cache = {}
+
+    def get(name, cage_name="l_shape", reverse=False, **options):
+        key = (name, cage_name, reverse, tuple(sorted(options.items())))
+        if key not in cache:
+            v = shapes.builtin(cage_name)
+            cache[key] = coords.make(name, v[::-1] if reverse else v, **options)
+        return cache[key]
+
+    return get
+
+
+def square_cage():
+    return coords.Cage(shapes.square())
+
+
+# ---------------------------------------------------------------------- promises on both orientations
+@pytest.mark.parametrize("reverse", [False, True], ids=["ccw", "cw"])
+@pytest.mark.parametrize("name", FEM_SCHEMES)
+def test_promises_hold_for_both_orientations(built, name, reverse):
+    scheme = built(name, "l_shape", reverse)
+    cage, tol = scheme.cage, scheme.tolerance
+    assert cage.is_ccw != reverse
+    pts = interior_points(cage, 500, seed=11)
+    res = scheme(pts)
+    assert np.abs(res.alpha.sum(axis=1) - 1).max() <= tol
+    if scheme.linear_precision:
+        recon = res.alpha @ cage.vertices + (0 if res.beta is None else res.beta @ cage.normals)
+        assert np.abs(recon - pts).max() <= tol * cage.diameter
+    if scheme.nonnegative:
+        assert res.alpha.min() >= -tol
+    at_vertices = scheme(cage.vertices)
+    assert np.array_equal(at_vertices.alpha, np.eye(cage.m))
+    epts, edge, t = edge_points(cage, [0.013, 0.25, 0.5, 0.9])
+    on_edges = scheme(epts)
+    assert np.abs(on_edges.alpha - hat_functions(cage, edge, t)).max() <= 1e-15
+    if scheme.hermite:
+        assert not on_edges.beta.any() and not at_vertices.beta.any()
+
+
+@pytest.mark.parametrize("name", FEM_SCHEMES)
+def test_clockwise_cage_gives_the_same_coordinates(built, name):
+    """Reversing the vertex order only permutes the coordinates (Triangle makes the same mesh)."""
+    ccw, cw = built(name, "l_shape"), built(name, "l_shape", reverse=True)
+    pts = interior_points(ccw.cage, 200, seed=12)
+    a, b = ccw(pts), cw(pts)
+    assert np.abs(a.alpha - b.alpha[:, ::-1]).max() <= 1e-12
+    if a.beta is not None:  # edge k of the reversed cage is edge m - 2 - k of the original
+        m = ccw.cage.m
+        assert np.abs(a.beta[:, [(m - 2 - k) % m for k in range(m)]] - b.beta).max() <= 1e-12
+
+
+def test_biharmonic_identity_pins_the_inward_normal_sign(built):
+    """Σ α_j v_j + β_j n_j = x with the inward normals; with outward normals it fails badly."""
+    for reverse in (False, True):
+        scheme = built("biharmonic_fem", "star", reverse)
+        cage = scheme.cage
+        pts = interior_points(cage, 300, seed=13)
+        res = scheme(pts)
+        inward = res.alpha @ cage.vertices + res.beta @ cage.normals
+        outward = res.alpha @ cage.vertices - res.beta @ cage.normals
+        assert np.abs(inward - pts).max() <= scheme.tolerance * cage.diameter
+        assert np.abs(outward - pts).max() > 1e-2 * cage.diameter
+        # and the gradient of the reproduction is the identity matrix (piecewise constant)
+        grad = scheme(pts, derivatives=1)
+        jac = (np.einsum("nmd,mk->nkd", grad.grad_alpha, cage.vertices)
+               + np.einsum("nmd,mk->nkd", grad.grad_beta, cage.normals))
+        assert np.abs(jac - np.eye(2)).max() <= 1e-9
+
+
+# ---------------------------------------------------------------------- against libigl and the BEM
+def test_natural_boundary_reproduces_igl_harmonic_k2(built):
+    natural = built("biharmonic_fem", "star", boundary="natural")
+    clamped = built("biharmonic_fem", "star")
+    mesh = natural.mesh
+    reference = igl.harmonic(mesh.vertices, mesh.triangles, mesh.boundary, mesh.boundary_hats, 2)
+    assert np.abs(natural.nodal["alpha"] - reference).max() <= 1e-10
+    # the clamped α has zero normal derivative too: the same α, only β is added
+    assert np.abs(clamped.nodal["alpha"] - natural.nodal["alpha"]).max() <= 1e-12
+    assert not natural.hermite and not natural.linear_precision
+    assert type(natural).hermite and clamped.hermite
+    pts = interior_points(natural.cage, 100, seed=14)
+    res = natural(pts)
+    assert res.beta is None
+    recon = res.alpha @ natural.cage.vertices
+    assert np.abs(recon - pts).max() > 1e-2  # not linearly precise without β
+
+
+def test_refinement_brings_fem_closer_to_bem():
+    """FEM and BEM coordinates agree better as both are refined (interior points of the square).
+
+    Measured (max over 400 points at least 0.1 diameters inside, see the report): biharmonic α
+    2.7e-2 (BEM 3 virtual vertices, FEM area/250) -> 1.1e-2 (15, area/4000); β/diameter
+    2.4e-2 -> 1.4e-2; harmonic 1.7e-3 -> 8e-5.  FEM alone converges at O(h²) (α 1.7e-3,
+    5.0e-4, 1.2e-4 against area/64000 at area/500, /2000, /8000); the BEM, with hat data
+    that are incompatible at the corners, converges more slowly and dominates the difference.
+    """
+    cage = square_cage()
+    pts = interior_points(cage, 400, seed=7, margin=0.1 * cage.diameter)
+    diffs = []
+    for virtual, fraction in [(3, 250), (15, 4000)]:
+        bem = coords.make("biharmonic_bem", cage, virtual_vertices=virtual)(pts)
+        fem_ = coords.make("biharmonic_fem", cage, max_area=cage.area / fraction)(pts)
+        hbem = coords.make("harmonic_bem", cage, virtual_vertices=virtual)(pts)
+        hfem = coords.make("harmonic_fem", cage, max_area=cage.area / fraction)(pts)
+        diffs.append((np.abs(fem_.alpha - bem.alpha).max(),
+                      np.abs(fem_.beta - bem.beta).max() / cage.diameter,
+                      np.abs(hfem.alpha - hbem.alpha).max()))
+    (a0, b0, h0), (a1, b1, h1) = diffs
+    assert a1 < 0.5 * a0 and a1 < 2e-2
+    assert b1 < 0.7 * b0 and b1 < 2e-2
+    assert h1 < 0.1 * h0 and h1 < 2e-4
+
+
+def test_harmonic_fem_matches_harmonic_bem_away_from_corners(built):
+    scheme = built("harmonic_fem", "square")
+    pts = interior_points(scheme.cage, 200, seed=8, margin=0.1 * scheme.cage.diameter)
+    bem = coords.make("harmonic_bem", scheme.cage, virtual_vertices=15)(pts)
+    assert np.abs(scheme(pts).alpha - bem.alpha).max() < 5e-4
+
+
+# ---------------------------------------------------------------------- evaluation details
+@pytest.mark.parametrize("name", ["harmonic_fem", "biharmonic_fem"])
+def test_values_at_mesh_vertices_and_edge_midpoints(built, name):
+    """Points on interior mesh vertices and edges: the nodal values and their averages."""
+    scheme = built(name, "star")
+    mesh = scheme.mesh
+    to_caller = lambda q: scheme.center + scheme.scale * q  # noqa: E731
+    res = scheme(to_caller(mesh.vertices[mesh.interior]))
+    assert np.abs(res.alpha - scheme.nodal["alpha"][mesh.interior]).max() <= 1e-13
+    F = mesh.triangles
+    a, b = F[:, 0], F[:, 1]
+    inner = np.isin(a, mesh.interior) & np.isin(b, mesh.interior)
+    a, b = a[inner], b[inner]
+    res = scheme(to_caller(0.5 * (mesh.vertices[a] + mesh.vertices[b])), derivatives=1)
+    for key in scheme.nodal:
+        want = 0.5 * (scheme.nodal[key][a] + scheme.nodal[key][b])
+        assert np.abs(getattr(res, key) - want).max() <= 1e-13
+
+
+@pytest.mark.parametrize("name", FEM_SCHEMES)
+def test_gradients_are_the_triangle_gradients(built, name):
+    """Finite differences inside one triangle, and inner limits on the edges."""
+    scheme = built(name, "l_shape")
+    mesh = scheme.mesh
+    tri = np.arange(0, len(mesh.triangles), 37)
+    centroids = scheme.center + scheme.scale * mesh.vertices[mesh.triangles[tri]].mean(axis=1)
+    h = 1e-5 * np.sqrt(scheme.cage.area / len(mesh.triangles))  # far inside each triangle
+    res = scheme(centroids, derivatives=1)
+    for axis in range(2):
+        step = np.zeros(2)
+        step[axis] = h
+        fd = (scheme(centroids + step).alpha - scheme(centroids - step).alpha) / (2 * h)
+        assert np.abs(fd - res.grad_alpha[..., axis]).max() <= 1e-6 * (1 + np.abs(fd).max())
+    cage = scheme.cage
+    epts, edge, _ = edge_points(cage, [0.213, 0.4871, 0.7719])  # off the mesh vertices
+    on_edge = scheme(epts, derivatives=1)
+    nearby = scheme(epts + 1e-9 * cage.normals[edge], derivatives=1)
+    assert np.abs(on_edge.grad_alpha - nearby.grad_alpha).max() <= 1e-9 * np.abs(nearby.grad_alpha).max()
+
+
+def test_chunked_threaded_evaluation_matches(built, monkeypatch):
+    scheme = built("biharmonic_fem", "l_shape")
+    pts = np.random.default_rng(3).uniform(0, 2, (3000, 2))
+    whole = scheme(pts, derivatives=1, outside="nan")
+    monkeypatch.setattr(registry, "WORKING_SET_BYTES", 8 * 2048)  # many small chunks
+    pieces = scheme(pts, derivatives=1, outside="nan")
+    for key in ("alpha", "beta", "grad_alpha", "grad_beta"):
+        assert np.array_equal(getattr(whole, key), getattr(pieces, key), equal_nan=True)
+    assert np.isnan(whole.alpha[~whole.inside]).all() and np.isfinite(whole.alpha[whole.inside]).all()
+
+
+def test_scale_and_translation_invariance(built):
+    """The mesh is built in a normalised frame: extreme scales work (raw libigl gives NaN at 1e-100)."""
+    base = built("biharmonic_fem", "l_shape")
+    pts = interior_points(base.cage, 100, seed=15)
+    s = 2.0**-330  # about 1e-99: an exact power of two keeps the normalised cage bitwise equal
+    tiny = coords.make("biharmonic_fem", shapes.l_shape() * s + 3 * s)
+    a, b = base(pts), tiny(pts * s + 3 * s, derivatives=1)
+    assert np.abs(a.alpha - b.alpha).max() <= 1e-14
+    assert np.abs(a.beta * s - b.beta).max() <= 1e-14 * s
+    assert np.abs(base(pts, derivatives=1).grad_alpha / s - b.grad_alpha).max() <= 1e-12 / s
+
+
+def test_locate_falls_back_for_points_off_the_mesh_by_rounding():
+    cage = square_cage()
+    mesh = fem.CageMesh(cage, SQUARE_V, SQUARE_F, "test")
+    pts = np.array([[0.3, -1e-17], [0.8, 0.3]])  # the first is just outside the mesh
+    tri = mesh.locate(pts, np.full(2, INSIDE), np.full(2, -1), np.zeros(2))
+    assert tri.tolist() == [0, 2]
+    assert mesh._finder(pts[:1, 0], pts[:1, 1])[0] == -1  # the trapezoid map misses it
+
+
+def test_mesh_boundary_data():
+    mesh = fem.CageMesh(square_cage(), SQUARE_V, SQUARE_F, "test")
+    assert sorted(mesh.boundary.tolist()) == [0, 1, 2, 3, 5, 6, 7, 8] and mesh.interior.tolist() == [4]
+    hats = dict(zip(mesh.boundary.tolist(), mesh.boundary_hats))
+    assert hats[5].tolist() == [0.5, 0.5, 0, 0] and hats[3].tolist() == [0, 0, 0, 1]
+    integrals = mesh.edge_integrals.toarray()  # ∫ φ_i over edge j: 1/4 at the ends, 1/2 in the middle
+    assert integrals[:, 0].tolist() == [0.25, 0.25, 0, 0, 0, 0.5, 0, 0, 0]
+    assert np.allclose(integrals.sum(axis=0), 1.0)
+
+
+# ---------------------------------------------------------------------- bbw convergence
+def test_bbw_warns_at_its_iteration_limit():
+    with pytest.warns(fem.ConvergenceWarning, match=r"scheme 'bbw'.*max_iter=5 iterations.*handles"):
+        scheme = coords.make("bbw", shapes.star(), max_iter=5)
+    assert scheme(scheme.cage.vertices).alpha.shape == (10, 10)
+
+
+def test_bbw_converges_silently_at_the_default():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", fem.ConvergenceWarning)
+        coords.make("bbw", shapes.pants())
+
+
+def test_bbw_reaches_its_upper_bound_near_reflex_corners(built):
+    """libigl enforces w ≤ 1: at the pants' crotch interior weights sit at the bound."""
+    scheme = built("bbw", "pants")
+    raw = igl.bbw(scheme.mesh.vertices, scheme.mesh.triangles, scheme.mesh.boundary,
+                  scheme.mesh.boundary_hats)
+    assert raw[scheme.mesh.interior].max() == 1.0
+    assert raw[scheme.mesh.interior].min() == 0.0
+
+
+# ---------------------------------------------------------------------- errors
+@pytest.mark.parametrize("name", FEM_SCHEMES)
+@pytest.mark.parametrize("value, error, match", [
+    ("big", TypeError, "max_area must be a real number"),
+    (-1.0, ValueError, "max_area must be a finite number > 0"),
+    (1e-9, ValueError, r"max_area=1e-09 would make about .* triangles .* choose max_area >="),
+])
+def test_bad_max_area(name, value, error, match):
+    with pytest.raises(error, match=match):
+        coords.make(name, shapes.square(), max_area=value)
+
+
+@pytest.mark.parametrize("value, error, match", [
+    (1, ValueError, "max_iter must be >= 2"),
+    (2.5, TypeError, "max_iter must be an integer"),
+])
+def test_bad_max_iter(value, error, match):
+    with pytest.raises(error, match=match):
+        coords.make("bbw", shapes.square(), max_iter=value)
+
+
+def test_bad_boundary_option():
+    with pytest.raises(ValueError, match="boundary must be one of 'clamped', 'natural'; got 'free'"):
+        coords.make("biharmonic_fem", shapes.square(), boundary="free")
+
+
+@pytest.mark.parametrize("vertices, triangles, error, match", [
+    (SQUARE_V[:, :1], SQUARE_F, ValueError, r"mesh vertices must have shape \(n, 2\)"),
+    (SQUARE_V, SQUARE_F[:, :2], ValueError, r"mesh triangles must be a non-empty \(f, 3\) array"),
+    (SQUARE_V, SQUARE_F + 1, ValueError, "indices into the 9 vertices"),
+    (SQUARE_V, SQUARE_F[1:], RuntimeError, r"meshing failed: the triangles do not tile the cage .*total 0\.875"),
+    (SQUARE_V, SQUARE_F[:, ::-1], RuntimeError, "do not tile the cage .smallest signed area -0.125"),
+])
+def test_bad_meshes(vertices, triangles, error, match):
+    with pytest.raises(error, match=match):
+        fem.CageMesh(square_cage(), vertices, triangles, "scheme 'x' (max_area=1)")
+
+
+def test_mesh_boundary_off_the_cage_is_reported():
+    """A non-conforming tiling: one half of the square split at the centre, the other not."""
+    V = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5]], float)
+    F = np.array([[0, 1, 4], [1, 2, 4], [0, 2, 3]])
+    with pytest.raises(RuntimeError, match=r"meshing failed: 3 mesh boundary edge\(s\) are not on the cage boundary"):
+        fem.CageMesh(square_cage(), V, F, "x")
+
+
+def test_missing_cage_vertex_is_reported():
+    """A straight-angle cage vertex that is not a mesh vertex would lose its hat function."""
+    cage = coords.Cage([[0, 0], [0.3, 0], [1, 0], [1, 1], [0, 1]])
+    V = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+    with pytest.raises(RuntimeError, match=r"meshing failed: cage vertex 1 is 0 mesh vertices \(expected exactly 1\)"):
+        fem.CageMesh(cage, V, [[0, 1, 2], [0, 2, 3]], "x")
+
+
+def unreferenced_vertex_mesh():
+    """The hand-made square mesh plus one interior vertex that no triangle uses."""
+    return fem.CageMesh(square_cage(), np.vstack([SQUARE_V, [[0.3, 0.6]]]), SQUARE_F, "ctx")
+
+
+def test_libigl_failures_name_the_context():
+    mesh = unreferenced_vertex_mesh()
+    with pytest.raises(RuntimeError, match=r"ctx: libigl harmonic \(k=1\) failed: Failed to compute harmonic map"):
+        fem.harmonic(mesh, "ctx")
+    with pytest.raises(RuntimeError, match=r"ctx: libigl bbw \(max_iter=100\) failed: bbw: failed to compute weights"):
+        fem.bbw(mesh, "ctx", 100)
+
+
+def test_singular_mass_matrix_is_reported():
+    with pytest.raises(RuntimeError, match="ctx: the Voronoi mass matrix is singular: 1 of 10 mesh vertices"):
+        fem.biharmonic(unreferenced_vertex_mesh(), "ctx")
+
+
+def test_non_finite_libigl_results_are_reported():
+    """At 1e-100 scale libigl's cotangents overflow: NaN, reported with the context, never returned."""
+    s = 1e-100
+    mesh = fem.CageMesh(coords.Cage(shapes.square() * s), SQUARE_V * s, SQUARE_F, "ctx")
+    with pytest.raises(RuntimeError, match=r"ctx: igl.harmonic \(k=1\) gave \d+ non-finite value"):
+        fem.harmonic(mesh, "ctx")
+    with pytest.raises(RuntimeError, match=r"ctx: igl.cotmatrix gave \d+ non-finite value"):
+        fem.biharmonic(mesh, "ctx")
+
+
+# ---------------------------------------------------------------------- random polygons
+@st.composite
+def star_polygons(draw):
+    """Star-shaped (hence simple) polygons with 4-8 vertices, either orientation."""
+    n = draw(st.integers(4, 8))
+    gaps = np.array(draw(st.lists(st.floats(0.5, 1.0), min_size=n, max_size=n)))
+    radii = np.array(draw(st.lists(st.floats(0.35, 1.0), min_size=n, max_size=n)))
+    theta = 2 * np.pi * np.cumsum(gaps) / gaps.sum()
+    v = np.column_stack([radii * np.cos(theta), radii * np.sin(theta)])
+    return v[::-1] if draw(st.booleans()) else v
+
+
+@settings(max_examples=5)
+@given(vertices=star_polygons(), seed=st.integers(0, 1000))
+def test_random_polygons(vertices, seed):
+    cage = coords.Cage(vertices)
+    pts = interior_points(cage, 200, seed=seed)
+    for name in FEM_SCHEMES:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", fem.ConvergenceWarning)
+            scheme = coords.make(name, cage, max_area=cage.area / 500)
+        tol = scheme.tolerance
+        res = scheme(pts)
+        assert np.abs(res.alpha.sum(axis=1) - 1).max() <= tol, name
+        if scheme.linear_precision:
+            recon = res.alpha @ cage.vertices + (0 if res.beta is None else res.beta @ cage.normals)
+            assert np.abs(recon - pts).max() <= tol * cage.diameter, name
+        if scheme.nonnegative:
+            assert res.alpha.min() >= -tol, name
+        at_vertices = scheme(cage.vertices)
+        assert np.array_equal(at_vertices.alpha, np.eye(cage.m)), name
+        if scheme.hermite:
+            assert not at_vertices.beta.any()
