@@ -119,11 +119,12 @@ def test_natural_boundary_reproduces_igl_harmonic_k2(built):
 def test_refinement_brings_fem_closer_to_bem():
     """FEM and BEM coordinates agree better as both are refined (interior points of the square).
 
-    Measured (max over 400 points at least 0.1 diameters inside, see the report): biharmonic α
-    2.7e-2 (BEM 3 virtual vertices, FEM area/250) -> 1.1e-2 (15, area/4000); β/diameter
-    2.4e-2 -> 1.4e-2; harmonic 1.7e-3 -> 8e-5.  FEM alone converges at O(h²) (α 1.7e-3,
-    5.0e-4, 1.2e-4 against area/64000 at area/500, /2000, /8000); the BEM, with hat data
-    that are incompatible at the corners, converges more slowly and dominates the difference.
+    Measured (max over 400 points at least 0.1 diameters inside; BEM virtual vertices 3, 7,
+    15, 31 with FEM max_area = area/250, /1000, /4000, /16000): biharmonic α 2.7e-2, 1.2e-2,
+    1.1e-2, 8.4e-3; β/diameter 1.7e-2, 1.2e-2, 9.8e-3, 7.8e-3; harmonic 2.2e-3, 4.3e-4,
+    1.3e-4, 2.3e-5.  The FEM alone converges at O(h²) (biharmonic α 1.7e-3, 5.0e-4, 1.2e-4
+    against area/64000 at area/500, /2000, /8000); the biharmonic BEM, whose hat data are
+    incompatible with zero normal derivatives at the corners, converges slowly and dominates.
     """
     cage = square_cage()
     pts = interior_points(cage, 400, seed=7, margin=0.1 * cage.diameter)
@@ -147,6 +148,15 @@ def test_harmonic_fem_matches_harmonic_bem_away_from_corners(built):
     pts = interior_points(scheme.cage, 200, seed=8, margin=0.1 * scheme.cage.diameter)
     bem = coords.make("harmonic_bem", scheme.cage, virtual_vertices=15)(pts)
     assert np.abs(scheme(pts).alpha - bem.alpha).max() < 5e-4
+
+
+@pytest.mark.parametrize("cage_name", ["l_shape", "star", "comb"])
+def test_harmonic_fem_meshes_satisfy_the_maximum_principle(built, cage_name):
+    """Non-negativity rests on ≥ 0 cotangent weights in the interior rows (-L_II an M-matrix)."""
+    mesh = built("harmonic_fem", cage_name).mesh
+    L, _ = fem.laplacian_and_mass(mesh, "test")
+    rows = L[mesh.interior].tocoo()
+    assert rows.data[mesh.interior[rows.row] != rows.col].min() >= -1e-12
 
 
 # ---------------------------------------------------------------------- evaluation details

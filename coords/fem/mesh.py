@@ -9,7 +9,6 @@ at points: point location, barycentric interpolation, piecewise-constant gradien
 
 from __future__ import annotations
 
-import igl
 import igl.triangle
 import matplotlib.tri as mtri
 import numpy as np
@@ -17,9 +16,9 @@ import scipy.sparse as sp
 
 from ..cage import INSIDE, ON_EDGE, ON_VERTEX, Cage
 
-#: Minimum angle (degrees) asked of Triangle.  Ruppert refinement is guaranteed to terminate
-#: up to about 20.7° and in practice terminates up to about 33° (Triangle's documentation); small
-#: input angles of the cage are left alone by Triangle, so sharp cages still mesh.
+#: Minimum angle (degrees) asked of Triangle.  Refinement is guaranteed to terminate up to
+#: 20.7° and "often succeeds up to 33°" (Triangle's -q documentation); small angles between
+#: cage edges cannot be removed and are left alone, so sharp cages still mesh.
 MIN_ANGLE = 30
 # Scratch floats for the brute-force location fallback.
 _FALLBACK_FLOATS = 1 << 22
@@ -179,6 +178,7 @@ class CageMesh:
         keys = edge + ends.min(axis=1)
         order = np.argsort(keys)
         self._segment_keys = keys[order]
+        self._segment_edges = edge[order]
         self._segment_triangles = segment_triangles[order]
         # Barycentric coordinates are λ = (1, 0, 0) + G (p - a) in triangle (a, b, c); the rows of
         # G (f, 3, 2) are the constant gradients of the three basis functions.
@@ -219,8 +219,12 @@ class CageMesh:
             if missed.size:  # within rounding of the mesh boundary: not seen in practice
                 tri[missed] = self._best_triangle(points[missed])
         on_edge = np.flatnonzero(code == ON_EDGE)
-        if on_edge.size:  # the last segment starting at or before the point's parameter
-            k = np.searchsorted(self._segment_keys, index[on_edge] + t[on_edge], side="right") - 1
+        if on_edge.size:  # the last segment of the edge starting at or before the parameter
+            j = index[on_edge]
+            k = np.searchsorted(self._segment_keys, j + t[on_edge], side="right") - 1
+            # j + t rounds for large j: keep k among the segments of edge j
+            k = np.clip(k, np.searchsorted(self._segment_edges, j, side="left"),
+                        np.searchsorted(self._segment_edges, j, side="right") - 1)
             tri[on_edge] = self._segment_triangles[k]
         return tri
 
@@ -229,13 +233,12 @@ class CageMesh:
         out = np.empty(len(points), dtype=np.int64)
         f = len(self.triangles)
         step = max(1, _FALLBACK_FLOATS // (3 * f))
-        every = np.arange(f)
         for start in range(0, len(points), step):
             p = points[start:start + step]
             d = p[:, None, :] - self.vertices[self.triangles[:, 0]][None]
             lam = np.einsum("fkd,nfd->nfk", self._grads, d)
             lam[..., 0] += 1.0
-            out[start:start + step] = every[np.argmax(lam.min(axis=2), axis=1)]
+            out[start:start + step] = np.argmax(lam.min(axis=2), axis=1)
         return out
 
     # ------------------------------------------------------------------ interpolation

@@ -9,9 +9,11 @@ from ..cage import INSIDE, Cage
 from ..registry import Option, Scheme
 from .mesh import CageMesh, hat_values, triangulate
 
-#: Default area bound, as a fraction of the cage area (about 3000 triangles).  Chosen from the
-#: accuracy/time measurement in ``tests/test_fem.py::test_refinement_brings_fem_closer_to_bem``
-#: and the notes there.
+#: Default area bound, as a fraction of the cage area: about 3200 triangles.  Measured on the
+#: unit square (points 0.1 diameters inside, against area/64000): the FEM error is 5e-4 for
+#: biharmonic α (harmonic 1.7e-4), 50x below the difference between biharmonic_bem's default
+#: and a refined BEM; set-up takes 15-40 ms (0.1-0.25 s for bbw with m <= 10 handles).
+#: area/8000 quarters the error but the biharmonic factorisation then takes 0.5 s.
 DEFAULT_AREA_FRACTION = 1 / 2000
 #: Refuse area bounds that would make more triangles than this (memory, minutes of solving).
 MAX_TRIANGLES = 2_000_000

@@ -21,10 +21,11 @@ class ConvergenceWarning(UserWarning):
     """An iterative libigl solver stopped at its iteration limit before converging."""
 
 
-#: Relative KKT residual above which the BBW active-set result is taken as not converged.  At
-#: convergence the residuals measured on the built-in cages were <= 3e-11; stopped at an
-#: iteration limit they were 0.05 to 1.
-BBW_KKT_TOLERANCE = 1e-8
+#: Relative KKT residual above which a BBW column is taken as not converged.  Measured: at most
+#: 5.6e-10 for libigl's converged results (no iteration limit; built-in cages, 40 random star
+#: polygons, meshes of 250-16000 triangles per unit area), at least 1.4e-8 when stopped at
+#: max_iter = 3, 5 or 10 short of that result.
+BBW_KKT_TOLERANCE = 3e-9
 
 
 def harmonic(mesh: CageMesh, context: str) -> np.ndarray:
@@ -69,6 +70,13 @@ def laplacian_and_mass(mesh: CageMesh, context: str):
     return sp.csr_matrix(L), mass
 
 
+def _interior_bilaplacian(mesh: CageMesh, context: str):
+    """Interior rows of ``L M⁻¹`` (csr) and of the bilaplacian ``L M⁻¹ L`` (csc), (n_I, n)."""
+    L, mass = laplacian_and_mass(mesh, context)
+    L_over_M = L.multiply(1.0 / mass[None, :]).tocsr()[mesh.interior]
+    return L_over_M, (L_over_M @ L).tocsc()
+
+
 def biharmonic(mesh: CageMesh, context: str, normal_derivatives: bool = True):
     """Biharmonic coordinates by the mixed finite-element method (math note Sec. 7).
 
@@ -94,13 +102,11 @@ def biharmonic(mesh: CageMesh, context: str, normal_derivatives: bool = True):
     alpha : (n, m) float
     beta : (n, m) float, or None without ``normal_derivatives``
     """
-    L, mass = laplacian_and_mass(mesh, context)
-    L_over_M = L.multiply(1.0 / mass[None, :]).tocsr()  # L M⁻¹
+    L_over_M, A = _interior_bilaplacian(mesh, context)
     I, B = mesh.interior, mesh.boundary
-    A = (L_over_M[I] @ L).tocsc()
     rhs = [-(A[:, B] @ mesh.boundary_hats)]
     if normal_derivatives:
-        rhs.append(L_over_M[I] @ mesh.edge_integrals.toarray())  # -L M⁻¹ N with N = -∫ φ_i
+        rhs.append(L_over_M @ mesh.edge_integrals.toarray())  # -L M⁻¹ N with N = -∫ φ_i
     m = mesh.cage.m
     u = np.zeros((mesh.n, len(rhs) * m))
     u[B, :m] = mesh.boundary_hats
@@ -167,11 +173,8 @@ def _bbw_kkt_residual(mesh: CageMesh, context: str, w: np.ndarray) -> np.ndarray
     it: scaling by ``(|Q| |w|)_i`` instead flagged converged results, at rows whose neighbours'
     weights are ~1e-10 (libigl stops when successive iterates differ by < 1e-7).
     """
-    L, mass = laplacian_and_mass(mesh, context)
-    L_over_M = L.multiply(1.0 / mass[None, :]).tocsr()
-    I = mesh.interior
-    Q = (L_over_M[I] @ L).tocsr()
-    wi = w[I]
+    _, Q = _interior_bilaplacian(mesh, context)
+    wi = w[mesh.interior]
     gradient = Q @ w
     sign = np.where(wi <= 0, -1.0, np.where(wi >= 1, 1.0, 0.0))  # allowed sign of the multiplier
     dual = np.where(sign == 0, np.abs(gradient), np.maximum(sign * gradient, 0.0))

@@ -9,34 +9,39 @@ from ..registry import Option, register
 
 @register
 class BoundedBiharmonic(FEMScheme):
-    """Bounded biharmonic weights w_j (Jacobson et al. 2011, Eq. 3), normalised to sum to one.
+    """Bounded biharmonic weights w_j (Jacobson, Baran, Popović, Sorkine 2011), normalised.
 
     Each w_j minimises the discrete Laplacian energy ``½ ∫ (Δw_j)²`` (``Q = L M⁻¹ L`` on a
     Triangle quality mesh) subject to w_j = hat function j on every boundary mesh vertex and
-    ``0 ≤ w_j``, by libigl's active-set solver (``igl.bbw``).  libigl does not enforce
-    partition of unity, so the rows are normalised afterwards (as the paper's code does); if
-    the solver stops at ``max_iter`` a :class:`coords.fem.ConvergenceWarning` says so.
+    ``0 ≤ w_j ≤ 1``, by libigl's active-set solver (``igl.bbw``), one handle per cage vertex.
+    libigl ignores its ``partition_unity`` flag, so the rows are normalised afterwards; libigl
+    does not report convergence either, so the KKT conditions of each column are checked and
+    a :class:`coords.fem.ConvergenceWarning` is issued if the solver stopped at ``max_iter``
+    short of the optimum.
 
     Options
     -------
     max_area : float or None, default None
         Upper bound on the triangle areas in the cage's units; None means cage area / 2000.
     max_iter : int, default 100
-        Active-set iteration limit (libigl's default); at least 2.
+        Active-set iteration limit (libigl's default); at least 2 (libigl treats 1 as "no
+        limit").
 
     Notes
     -----
-    Exact: partition of unity (by the normalisation), non-negativity, Lagrange and hat
-    functions on the edges.  Not linearly precise: BBW do not reproduce the identity (the
-    paper's Sec. 2 and Jacobson et al. blend affine transformations for that reason).
-    Gradients are piecewise constant (``derivatives=1``).
+    Exact: partition of unity (by the normalisation), Lagrange and the hat functions on the
+    edges.  Non-negative to the accuracy of libigl's active set (``tolerance`` = 1e-9: it
+    stops with weights down to -4e-10, measured over 150 random star polygons).  Not linearly
+    precise: BBW do not reproduce the identity (the paper's Sec. 2; Jacobson et al. blend
+    affine transformations instead of positions for that reason).  Gradients are piecewise
+    constant (``derivatives=1``).
     """
 
     name = "bbw"
     hermite = False
     linear_precision = False
     nonnegative = True
-    tolerance = 1e-12
+    tolerance = 1e-9
     options = {
         "max_area": MAX_AREA,
         "max_iter": Option(100, lambda v, n: integer(v, n, minimum=2, maximum=100_000),

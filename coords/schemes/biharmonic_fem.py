@@ -32,11 +32,15 @@ class BiharmonicFEM(FEMScheme):
 
     Notes
     -----
-    Exact (to solver rounding): partition of unity, identity reproduction
+    Exact to solver rounding: partition of unity and identity reproduction
     ``Σ α_j v_j + β_j n_j = x`` (the mixed system reproduces linear functions: for u linear,
-    ``L u + N = 0`` holds exactly), Lagrange, hat functions and β = 0 on the edges.  The
-    normal-derivative conditions hold only weakly, and α, β converge to the BEM values as
-    ``max_area`` shrinks.  Gradients are piecewise constant (``derivatives=1``).
+    ``L u + N = 0`` holds exactly, so v = 0).  ``tolerance`` = 1e-11 holds at the default
+    mesh (measured worst 1.4e-12 over the built-in cages and 150 random star polygons); the
+    rounding grows with the condition number of ``L M⁻¹ L``: 6e-12 at area/16000, 1e-10 at
+    area/64000.  Lagrange, the hat functions and β = 0 on the edges hold exactly.  The
+    normal-derivative conditions hold only weakly.  Against ``biharmonic_bem`` the difference
+    shrinks as both are refined (``tests/test_fem.py::test_refinement_brings_fem_closer_to_bem``).
+    Gradients are piecewise constant (``derivatives=1``).
     """
 
     name = "biharmonic_fem"

@@ -11,31 +11,36 @@ class HarmonicFEM(FEMScheme):
     """Harmonic coordinates h_j: ``Δh_j = 0`` inside, ``h_j`` = hat function j on the boundary.
 
     Joshi, Meyer, DeRose, Green, Sanocki 2007, "Harmonic coordinates for character
-    articulation" (their Eq. 1 and Sec. 3), discretised with P1 elements on a Triangle
-    quality mesh (``max_area``, 30° minimum angle) and solved by ``igl.harmonic`` (k = 1), with
-    the hat functions prescribed at every boundary mesh vertex.
+    articulation", discretised with P1 elements on a Triangle quality mesh (``max_area``, 30°
+    minimum angle) and solved by ``igl.harmonic`` (k = 1), with the hat functions prescribed
+    at every boundary mesh vertex.
 
     Options
     -------
     max_area : float or None, default None
         Upper bound on the triangle areas in the cage's units; None means cage area / 2000
-        (about 3000 triangles; see ``coords.fem.scheme.DEFAULT_AREA_FRACTION``).
+        (about 3200 triangles; see ``coords.fem.scheme.DEFAULT_AREA_FRACTION``).
 
     Notes
     -----
-    Exact (to solver rounding): partition of unity and linear precision (the cotangent
-    Laplacian annihilates linear functions), Lagrange and hat functions on the edges.
-    Non-negative by the discrete maximum principle: Triangle's refined mesh has no encroached
-    boundary segments and is Delaunay, so all cotangent weights are ≥ 0.  Values are
-    piecewise linear and gradients piecewise constant (``derivatives=1``); the discretisation
-    error against the true harmonic coordinates is O(h²) in values away from reflex corners.
+    Exact to solver rounding (``tolerance`` = 1e-13; measured worst 1.1e-14 over the built-in
+    cages and 150 random star polygons, 4e-14 at area/64000): partition of unity and linear
+    precision (the cotangent Laplacian annihilates linear functions); Lagrange and the hat
+    functions on the edges hold exactly.  Non-negative by the discrete maximum principle: in
+    the rows of interior vertices all cotangent weights are ≥ 0 on Triangle's quality meshes
+    (measured on 314 meshes, most negative -3e-16; edges joining two boundary vertices can
+    have negative weights, but those are not in the equations), so ``-L_II`` is an M-matrix.
+    Values are piecewise linear and gradients piecewise constant (``derivatives=1``).  The
+    FEM converges at O(h²) away from reflex corners (error 1.7e-4 at the default mesh on the
+    unit square, 0.1 diameters inside, against area/64000), and ``harmonic_bem`` converges to
+    the same values (8e-6 from the area/64000 result with 63 virtual vertices).
     """
 
     name = "harmonic_fem"
     hermite = False
     linear_precision = True
     nonnegative = True
-    tolerance = 1e-12
+    tolerance = 1e-13
 
     def _solve(self, mesh):
         return {"alpha": harmonic(mesh, self.context)}
