@@ -158,7 +158,7 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
                 summary["difference_rate"] = fitted_rate([r["h"] for r in rows], [r["bem_fem_difference_max"] for r in rows])
                 table.setdefault(kind, {}).setdefault(fname, {})[cname] = {"rows": rows, "summary": summary}
 
-    # ---- figure: error vs h and error vs time for each method (all functions and cages)
+    # ---- figure: error vs degrees of freedom and vs time for each method (all functions, cages)
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
     styles = {"biharmonic_bem": "C0o-", "biharmonic_fem": "C1s-", "harmonic_bem": "C2^-", "harmonic_fem": "C3v-"}
     for kind, per_f in table.items():
@@ -167,11 +167,12 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
                 rows = entry["rows"]
                 for method in (m for m in styles if m in rows[0]):
                     lab = method if (fname, cname) == (list(per_f)[0], "square") else None
-                    axes[0].loglog([r["h"] for r in rows], [r[method]["max"] for r in rows], styles[method],
+                    axes[0].loglog([r[method]["dof"] for r in rows], [r[method]["max"] for r in rows], styles[method],
                                    ms=3, lw=0.8, label=lab)
                     axes[1].loglog([r[method]["seconds"] for r in rows], [r[method]["max"] for r in rows],
                                    styles[method], ms=3, lw=0.8, label=lab)
-    for ax, xlabel in zip(axes, ("boundary edge length h", "wall time [s]")):
+    for ax, xlabel in zip(axes, ("degrees of freedom (BEM: boundary unknowns, FEM: mesh vertices)",
+                                 "wall time [s] (precompute + evaluation)")):
         ax.axhline(TARGET_ERROR, color="k", lw=0.5, ls=":")
         ax.set_xlabel(xlabel)
         ax.set_ylabel("max error")

@@ -9,8 +9,8 @@ value):
 * ``lagrange``   max |α_j(v_i) - δ_ij|
 * ``alpha_hat``  max |α_j - hat_j| on the edges
 * ``beta``       max |β_j| / |e_j| on the edges                       (schemes with β)
-* ``dalpha_dn``  max |e_j| |∂α_i/∂n| on the edges                      (schemes with β and ∇)
-* ``dbeta_dn``   max |∂β_j/∂n - δ_ij| on edge i                        (schemes with β and ∇)
+* ``dalpha_dn``  max |e_j| |∂α_i/∂n| at 1e-3 |e_j| inside the edges    (schemes with β and ∇)
+* ``dbeta_dn``   max |∂β_j/∂n - δ_ij| at 1e-3 |e_i| inside edge i       (schemes with β and ∇)
 
 plus, for ``biharmonic_bem``, the profile of ∂β_0/∂n along the inward normal from the midpoint
 of the square's edge 0 (where the boundary layer shows), and the same residual for smooth data
@@ -30,6 +30,7 @@ from ._common import claim, write_result
 NAME = "hermite_properties"
 CAGES = ("square", "l_shape", "star", "comb")
 TS = np.array([0.1, 0.2, 0.3, 0.4, 0.6, 0.7, 0.8, 0.9]) + 0.013
+DEPTH = 1e-3  # derivative conditions are measured this far inside, relative to the edge length
 
 
 def ladders(cage: coords.Cage) -> dict:
@@ -37,9 +38,13 @@ def ladders(cage: coords.Cage) -> dict:
     c = cage.edge_lengths.max()
     bem = [({"virtual_vertices": k}, c / (k + 1)) for k in (1, 3, 7, 15)]
     fem = [({"max_area": f * cage.area}, np.sqrt(f * cage.area)) for f in (1e-2, 3e-3, 1e-3, 3e-4)]
+    # Hermite mean value: the quadrature order (its "h" is 1/order; only the quadrature error
+    # of the values can change with it, the boundary limits are exact)
+    hmv = [({"quadrature_order": q}, 1.0 / q) for q in (4, 6, 8, 12)]
     return {
         "biharmonic_bem": bem, "harmonic_bem": bem,
         "biharmonic_fem": fem, "harmonic_fem": fem, "bbw": fem[:3],
+        "hermite_mean_value": hmv,
     }
 
 
@@ -53,13 +58,18 @@ def residuals(scheme) -> dict:
     hats[np.arange(len(pts)), edge] += 1 - t
     hats[np.arange(len(pts)), (edge + 1) % m] += t
     with_grad = scheme.max_derivative >= 1 and scheme.hermite
-    res = scheme(pts, derivatives=1 if with_grad else 0)
+    res = scheme(pts)
     out = {"lagrange": float(np.abs(scheme(cage.vertices).alpha - np.eye(m)).max()),
            "alpha_hat": float(np.abs(res.alpha - hats).max())}
     if res.beta is not None:
         out["beta"] = float(np.abs(res.beta / cage.edge_lengths).max())
     if with_grad:
+        # derivatives are measured just inside (DEPTH x edge length), not on the edge: a scheme
+        # may return the Hermite conditions themselves as its on-edge limits (hermite_mean_value
+        # does), and then an on-edge measurement would only read them back
         n = cage.normals[edge]
+        inner = pts + DEPTH * cage.edge_lengths[edge, None] * n
+        res = scheme(inner, derivatives=1)
         out["dalpha_dn"] = float(np.abs(np.einsum("nmk,nk->nm", res.grad_alpha, n) * cage.edge_lengths).max())
         dbn = np.einsum("nmk,nk->nm", res.grad_beta, n)
         dbn[np.arange(len(pts)), edge] -= 1.0

@@ -3,8 +3,8 @@ paper Fig. 3 for the picture.
 
 For the cages square, L-shape, star, pants and comb and every scheme at its default options:
 partition-of-unity error (Eq. 6), identity-reproduction error (Eq. 5, relative to the diameter),
-Lagrange error at the vertices, the Hermite residuals on the edges (|β|/|e|, |e| |∂α/∂n|,
-|∂β/∂n - δ|; schemes with β), the most negative coordinate value inside, the precompute time
+Lagrange error at the vertices, the Hermite residuals on the edges (|β|/|e|; and |e| |∂α/∂n|,
+|∂β/∂n - δ| measured 1e-3 |e| inside the edges; schemes with β), the most negative coordinate value inside, the precompute time
 and the evaluation time per point (values only, 4000 points).  Writes scheme_report.json, a
 Markdown table (scheme_report.md, worst case over the cages) and the figure.
 """
