@@ -64,3 +64,12 @@ def hat_functions(cage: coords.Cage, edge: np.ndarray, t: np.ndarray) -> np.ndar
     hats[rows, edge] += 1 - t
     hats[rows, (edge + 1) % cage.m] += t
     return hats
+
+
+def oriented_cages(names=("square", "l_shape", "star", "comb")):
+    """(label, vertices) for each built-in cage, counter-clockwise and clockwise ("-cw")."""
+    out = []
+    for name in names:
+        v = shapes.builtin(name)
+        out += [(name, v), (name + "-cw", v[::-1].copy())]
+    return out

@@ -11,6 +11,8 @@ schemes, not about floating-point breakdown on slivers.
 from __future__ import annotations
 
 import numpy as np
+from hypothesis import assume
+from hypothesis import strategies as st
 
 
 def _segments_cross(p1, p2, p3, p4) -> bool:
@@ -70,3 +72,15 @@ def well_shaped(v: np.ndarray, min_rel: float = 0.02, min_angle_deg: float = 8.0
     cosang = -np.einsum("ij,ij->i", prev, e) / (np.roll(lengths, 1) * lengths)
     angles = np.degrees(np.arccos(np.clip(cosang, -1, 1)))
     return angles.min() > min_angle_deg
+
+
+@st.composite
+def polygons(draw, min_vertices: int = 4, max_vertices: int = 11):
+    """Hypothesis strategy: random simple polygons, half general (2-opt untangled), half
+    star-shaped, rejecting degenerate ones (:func:`well_shaped`)."""
+    seed = draw(st.integers(0, 2**32 - 1))
+    m = draw(st.integers(min_vertices, max_vertices))
+    rng = np.random.default_rng(seed)
+    v = random_simple_polygon(rng, m) if draw(st.booleans()) else random_star_polygon(rng, m)
+    assume(well_shaped(v))
+    return v

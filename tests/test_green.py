@@ -4,28 +4,20 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad_vec
 
 import coords
 from coords import shapes
 from coords.schemes.green import cauchy_coordinates, deformation_data
-from conftest import edge_points, interior_points
-from polygons import random_simple_polygon, random_star_polygon, well_shaped
+from conftest import edge_points, interior_points, oriented_cages
+from polygons import polygons
 
 NAME = "green"
 
 
-def cages():
-    out = []
-    for name in ("square", "l_shape", "star", "comb"):
-        v = shapes.builtin(name)
-        out += [(name, v), (name + "-cw", v[::-1].copy())]
-    return out
-
-
-CAGES = cages()
+CAGES = oriented_cages()
 IDS = [c[0] for c in CAGES]
 
 
@@ -247,18 +239,8 @@ def test_cauchy_coordinates_validate_points():
 
 
 # ---------------------------------------------------------------------- properties
-@st.composite
-def polygons(draw):
-    seed = draw(st.integers(0, 2**32 - 1))
-    m = draw(st.integers(3, 12))
-    rng = np.random.default_rng(seed)
-    v = random_simple_polygon(rng, m) if draw(st.booleans()) else random_star_polygon(rng, m)
-    assume(well_shaped(v))
-    return v
-
-
 @settings(max_examples=10)
-@given(polygons(), st.integers(0, 2**16))
+@given(polygons(3, 12), st.integers(0, 2**16))
 def test_property_cauchy_equals_green_map(v, seed):
     cage = coords.Cage(v)
     rng = np.random.default_rng(seed)
@@ -271,7 +253,7 @@ def test_property_cauchy_equals_green_map(v, seed):
 
 
 @settings(max_examples=10)
-@given(polygons())
+@given(polygons(3, 12))
 def test_property_harmonic_and_gradients_sum_to_zero(v):
     cage = coords.Cage(v)
     pts = interior_points(cage, 30, seed=3)

@@ -8,14 +8,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad_vec
 
 import coords
 from coords import shapes
-from conftest import edge_points, hat_functions, interior_points
-from polygons import random_simple_polygon, random_star_polygon, well_shaped
+from conftest import edge_points, hat_functions, interior_points, oriented_cages
+from polygons import polygons
 
 NAME = "hermite_mean_value"
 DEFAULT_ORDER = coords.scheme_class(NAME).options["quadrature_order"].default
@@ -25,16 +25,7 @@ def make(vertices, **options):
     return coords.make(NAME, vertices, **options)
 
 
-def cages():
-    """Square, L, star, comb, each counter-clockwise and clockwise."""
-    out = []
-    for name in ("square", "l_shape", "star", "comb"):
-        v = shapes.builtin(name)
-        out += [(name, v), (name + "-cw", v[::-1].copy())]
-    return out
-
-
-CAGES = cages()
+CAGES = oriented_cages()
 
 
 def near_points(cage, distance, ts=(0.1, 0.37, 0.5, 0.83)):
@@ -309,18 +300,8 @@ def test_boundary_J_arguments_are_validated():
 
 
 # ---------------------------------------------------------------------- properties
-@st.composite
-def polygons(draw):
-    seed = draw(st.integers(0, 2**32 - 1))
-    m = draw(st.integers(3, 10))
-    rng = np.random.default_rng(seed)
-    v = random_simple_polygon(rng, m) if draw(st.booleans()) else random_star_polygon(rng, m)
-    assume(well_shaped(v))
-    return v
-
-
 @settings(max_examples=10)
-@given(polygons())
+@given(polygons(3, 10))
 def test_property_default_quadrature_matches_a_finer_one(v):
     cage = coords.Cage(v)
     pts = np.vstack([interior_points(cage, 30, seed=1), near_points(cage, 1e-5, ts=(0.4,))[0]])
@@ -331,7 +312,7 @@ def test_property_default_quadrature_matches_a_finer_one(v):
 
 
 @settings(max_examples=10)
-@given(polygons(), st.integers(0, 2**16))
+@given(polygons(3, 10), st.integers(0, 2**16))
 def test_property_hermite_interpolation_of_random_data(v, seed):
     """g = Σ α f + β d: g → f (piecewise linear) and ∂g/∂n → d, converging linearly."""
     cage = coords.Cage(v)

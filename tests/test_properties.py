@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import coords
 from conftest import boundary_distance, hat_functions
-from polygons import random_simple_polygon, random_star_polygon, well_shaped
+from polygons import polygons
 
 SCHEMES = coords.available()
 
@@ -21,17 +21,6 @@ SCHEMES = coords.available()
 def examples(name: str, fast: int) -> int:
     """Examples per property: fewer for mesh-based (non-smooth) schemes."""
     return fast if coords.scheme_class(name).smooth else max(3, fast // 8)
-
-
-@st.composite
-def polygons(draw):
-    """Random simple polygons: half general (2-opt untangled), half star-shaped."""
-    seed = draw(st.integers(0, 2**32 - 1))
-    m = draw(st.integers(4, 11))
-    rng = np.random.default_rng(seed)
-    v = random_simple_polygon(rng, m) if draw(st.booleans()) else random_star_polygon(rng, m)
-    assume(well_shaped(v))
-    return v
 
 
 def sample(cage: coords.Cage, rng, n_inside=60, n_boundary=30):

@@ -283,10 +283,8 @@ def basis_functions(points, code, index, verts, tangents, normals, lengths, half
             Kn, pk = jn // sub, jn % sub
             Kn1 = Kn + 1 if Kn + 1 < m else 0
             wk = pk / sub
-            # ---- values
-            aH = A / _2PI
-            tH = (2.0 * x * A - y * (L1 - L2)) * ic / _4PI
-            sH = ((c - x) * L2 + x * L1 - 2.0 * c + 2.0 * y * A) / _4PI
+            # ---- values (the same closed forms as the value-only path)
+            aH, tH, sH, aB, tB, sB = edge_values(x, y, c, ic, A, L1, L2)
             # ---- derivatives (local frame), harmonic
             aHx = aHy = tHx = tHy = sHx = sHy = 0.0
             aHxx = aHxy = aHyy = tHxx = tHxy = tHyy = sHxx = sHxy = sHyy = 0.0
@@ -326,13 +324,6 @@ def basis_functions(points, code, index, verts, tangents, normals, lengths, half
                 continue
             # ---- biharmonic quantities
             x2, y2 = x * x, y * y
-            aB = y * (2.0 * A * y + x * L1 - 3.0 * c + (c - x) * L2) / _8PI
-            tB = (4.0 * A * x * y2 - L2 * y * (x2 - y2 - c * c) + L1 * y * (x2 - y2)
-                  - 2.0 * y * c * (c + x)) * ic / _16PI
-            sB = (3.0 * L1 * x * (3.0 * y2 + x2)
-                  + 3.0 * L2 * (c - x) * (c * c - 2.0 * c * x + 3.0 * y2 + x2)
-                  + 12.0 * A * y2 * y + 24.0 * (c * c * x - c * x2) - 8.0 * c * c * c
-                  - 30.0 * c * y2) / _144PI
             aBx = aBy = tBx = tBy = sBx = sBy = 0.0
             aBxx = aBxy = aByy = tBxx = tBxy = tByy = sBxx = sBxy = sByy = 0.0
             if order >= 1:

@@ -69,6 +69,14 @@ def _half_tan(sx, sy, tx, ty, ri, rj):
     return (ri * rj - dot) / area2
 
 
+@numba.njit(cache=True, inline="always")
+def _quotient_rule(grad, lam, gWx, gWy, total):
+    """∇λ_i = (∇w_i - λ_i ∇W) / W, in place: grad (m, 2) holds ∇w_i on entry."""
+    for i in range(lam.shape[0]):
+        grad[i, 0] = (grad[i, 0] - lam[i] * gWx) / total
+        grad[i, 1] = (grad[i, 1] - lam[i] * gWy) / total
+
+
 @numba.njit(nogil=True, cache=True)
 def _mean_value(points, code, index, verts, with_grad):
     n_pts, m = points.shape[0], verts.shape[0]
@@ -122,9 +130,7 @@ def _mean_value(points, code, index, verts, with_grad):
                     grad[q, i, 0], grad[q, i, 1] = gx, gy
                     gWx += gx
                     gWy += gy
-                for i in range(m):
-                    grad[q, i, 0] = (grad[q, i, 0] - alpha[q, i] * gWx) / total
-                    grad[q, i, 1] = (grad[q, i, 1] - alpha[q, i] * gWy) / total
+                _quotient_rule(grad[q], alpha[q], gWx, gWy, total)
             continue
         # ---- on the open edge k: limits with u = cot(α_k/2) = 0
         kn = k + 1 if k + 1 < m else 0
@@ -153,7 +159,5 @@ def _mean_value(points, code, index, verts, with_grad):
                 grad[q, i, 0], grad[q, i, 1] = gx, gy
                 gWx += gx
                 gWy += gy
-            for i in range(m):
-                grad[q, i, 0] = (grad[q, i, 0] - alpha[q, i] * gWx) / total
-                grad[q, i, 1] = (grad[q, i, 1] - alpha[q, i] * gWy) / total
+            _quotient_rule(grad[q], alpha[q], gWx, gWy, total)
     return alpha, grad
