@@ -118,7 +118,6 @@ class CollocationSystem:
         self.P = vertex_beta[0] if biharmonic else np.zeros((m, m))
         self.T_inv = np.linalg.inv(self.T)
         self.K = self._combination(d_alpha, d_beta, self.T_inv, self.P)
-        self.collocation_points = len(S)
 
     def laplacian_operator(self):
         """Matrices giving the BEM's Laplacian values at the refined vertices (paper's l).
