@@ -176,9 +176,9 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
               finest["beta"], 1e-2, finest["beta"] <= 1e-2),
         claim("biharmonic_bem: α on the edges equals the hat functions, at the finest level", "alpha_hat",
               finest["alpha_hat"], 1e-2, finest["alpha_hat"] <= 1e-2),
-        claim("biharmonic_bem: ∂α/∂n = 0 on the boundary (Eq. 7), at the finest level", "dalpha_dn",
+        claim("biharmonic_bem: ∂α/∂n = 0 at the boundary (Eq. 7; 1e-3 |e| inside), at the finest level", "dalpha_dn",
               finest["dalpha_dn"], 5e-2, finest["dalpha_dn"] <= 5e-2),
-        claim("biharmonic_bem: ∂β_j/∂n = δ_ij on the boundary (Eq. 7), at the finest level", "dbeta_dn",
+        claim("biharmonic_bem: ∂β_j/∂n = δ_ij at the boundary (Eq. 7; 1e-3 |e| inside), at the finest level", "dbeta_dn",
               finest["dbeta_dn"], 5e-2, finest["dbeta_dn"] <= 5e-2),
     ]
     if bem is not None and smooth["rate"] is not None:
