@@ -16,7 +16,10 @@ fitted rates in h; the BEM–FEM difference; and the time each method needs to r
 of 1e-3 (log-log interpolation), with the FEM/BEM ratio (a measurement of this machine, not
 a claim: it moves with the load).
 
-Findings: ``biharmonic_bem`` converges at about h² except for x e^x cos y on the square, where
+Findings: ``biharmonic_fem`` falls a little short of h² (1.73-1.94): its own error on a mesh tied
+to the boundary resolution and the pre-asymptotic coarsest level (with max_area = h²/8 the rate
+for x⁴ - y⁴ on the square, levels 3-31, is 1.97 instead of 1.86).  ``biharmonic_bem`` converges
+at about h² except for x e^x cos y on the square, where
 the fitted rate is 1.6 (about 1.4 between the finest levels) with the largest error in the
 middle of the square, not near its boundary; the cause is not identified.  The BEM-FEM
 difference is not always below the larger of the two errors: it is bounded by their sum, and
