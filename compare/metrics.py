@@ -39,17 +39,14 @@ def boundary_shear(scheme, target, d=None, depth: float = 0.02, ts=(0.25, 0.5, 0
     the boundary's normal direction (no shear at the boundary).
     """
     cage = scheme.cage
-    ts = np.asarray(ts, dtype=float)
-    edge = np.repeat(np.arange(cage.m), len(ts))
-    t = np.tile(ts, cage.m)
-    pts = cage.vertices[edge] + t[:, None] * cage.edges[edge] \
-        + depth * cage.edge_lengths[edge, None] * cage.normals[edge]
+    on, edge, _ = cage.edge_points(ts)
+    pts = on + depth * cage.edge_lengths[edge, None] * cage.normals[edge]
     m = cage_map(scheme, pts, target, d, derivatives=1)
     jn = np.einsum("nab,nb->na", m.jacobian, cage.normals[edge])
     nt = target_normals(cage, target)[edge]
     cosang = np.einsum("na,na->n", jn, nt) / np.linalg.norm(jn, axis=1)
     angle = np.degrees(np.arccos(np.clip(cosang, -1, 1)))
-    return angle.reshape(cage.m, len(ts)).max(axis=1)
+    return angle.reshape(cage.m, -1).max(axis=1)
 
 
 def circle_offset(image: np.ndarray, centre, radius: float) -> dict:

@@ -250,10 +250,65 @@ class Cage:
         ts = np.arange(1, per_edge + 1) / (per_edge + 1)
         if include_vertices:
             ts = np.concatenate([[0.0], ts])
+        return self.edge_points(ts)
+
+    def edge_points(self, ts):
+        """Points at the parameters ``ts`` (K,) along every edge.
+
+        Returns
+        -------
+        points : (m K, 2) float
+        edge : (m K,) int
+        t : (m K,) float
+        """
+        ts = np.asarray(ts, dtype=float).ravel()
         t = np.tile(ts, self.m)
         edge = np.repeat(np.arange(self.m), len(ts))
-        pts = self._v[edge] + t[:, None] * self._edges[edge]
-        return pts, edge, t
+        return self._v[edge] + t[:, None] * self._edges[edge], edge, t
+
+    def hat_functions(self, edge, t) -> np.ndarray:
+        """(K, m) piecewise-linear boundary hat functions at the boundary points (edge, t)."""
+        edge = np.asarray(edge)
+        t = np.asarray(t, dtype=float)
+        hats = np.zeros((len(edge), self.m))
+        rows = np.arange(len(edge))
+        hats[rows, edge] += 1.0 - t
+        hats[rows, (edge + 1) % self.m] += t
+        return hats
+
+    def boundary_distance(self, points) -> np.ndarray:
+        """(N,) distance of each point to the boundary (vectorised over points and edges)."""
+        p = points_array(points, "points")
+        v, e = self._v, self._edges
+        t = np.clip(np.einsum("nmk,mk->nm", p[:, None] - v[None], e) / self._lengths**2, 0.0, 1.0)
+        closest = v[None] + t[..., None] * e[None]
+        return np.linalg.norm(p[:, None] - closest, axis=2).min(axis=1)
+
+    def sample_interior(self, n: int, seed: int = 0, oversample: int = 6) -> np.ndarray:
+        """Up to n points uniformly distributed strictly inside (seeded rejection sampling of
+        ``oversample * n`` points in the bounding box)."""
+        rng = np.random.default_rng(seed)
+        lo, hi = self._v.min(axis=0), self._v.max(axis=0)
+        pts = rng.uniform(lo, hi, size=(oversample * n, 2))
+        return pts[self.contains(pts, boundary=False)][:n]
+
+    def normal_derivative_data(self, gradient, nodes: int = 8) -> np.ndarray:
+        """(m,) inward normal derivative of a function averaged over each edge (Gauss–Legendre).
+
+        Parameters
+        ----------
+        gradient : callable
+            (N, 2) points -> (N, 2) gradient of the function.
+        nodes : int
+            Gauss–Legendre nodes per edge.
+
+        This is the per-edge constant ``d_j`` that represents the function's normal derivative
+        in the coordinates (paper Eq. 4), used to build exact-solution tests.
+        """
+        x, w = np.polynomial.legendre.leggauss(integer(nodes, "nodes", minimum=1))
+        pts, edge, _ = self.edge_points((x + 1) / 2)
+        grad = np.asarray(gradient(pts)).reshape(self.m, len(x), 2)
+        return np.einsum("jtk,jk,t->j", grad, self.normals, w / 2)
 
     # ------------------------------------------------------------------ refinement
     def refine(self, per_edge: int) -> Refinement:

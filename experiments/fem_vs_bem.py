@@ -66,23 +66,10 @@ HARMONIC = {
 CAGES = {"square": shapes.square(), "l_shape": 0.5 * shapes.l_shape(), "star": 0.6 * shapes.star()}
 
 
-def boundary_data(cage, grad):
-    nodes, weights = np.polynomial.legendre.leggauss(8)
-    t = (nodes + 1) / 2
-    q = cage.vertices[:, None] + t[None, :, None] * cage.edges[:, None]
-    g = grad(q.reshape(-1, 2)).reshape(cage.m, len(t), 2)
-    return np.einsum("jtk,jk,t->j", g, cage.normals, weights / 2)
-
-
 def samples(cage, n, seed=0):
-    rng = np.random.default_rng(seed)
-    lo, hi = cage.vertices.min(axis=0), cage.vertices.max(axis=0)
-    pts = rng.uniform(lo, hi, (6 * n, 2))
-    pts = pts[cage.contains(pts, boundary=False)][:n]
-    v, e = cage.vertices, cage.edges
-    t = np.clip(np.einsum("nmk,mk->nm", pts[:, None] - v[None], e) / np.einsum("mk,mk->m", e, e), 0, 1)
-    dist = np.linalg.norm(pts[:, None] - (v[None] + t[..., None] * e[None]), axis=2).min(axis=1)
-    return pts, dist < 0.05 * cage.diameter
+    """Interior samples and the mask of those within 5% of the diameter of the boundary."""
+    pts = cage.sample_interior(n, seed)
+    return pts, cage.boundary_distance(pts) < 0.05 * cage.diameter
 
 
 def solve(method, cage, h, f, d, pts):
@@ -138,7 +125,7 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
                     cage = coords.Cage(base.refine(r).cage.vertices)
                     h = float(cage.edge_lengths.max())
                     f = fexact(cage.vertices)
-                    d = boundary_data(cage, grad)
+                    d = cage.normal_derivative_data(grad, 8)
                     row = {"h": h, "edges": cage.m}
                     values = {}
                     for method in methods:

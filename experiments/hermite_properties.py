@@ -51,12 +51,8 @@ def ladders(cage: coords.Cage) -> dict:
 def residuals(scheme) -> dict:
     cage = scheme.cage
     m = cage.m
-    edge = np.repeat(np.arange(m), len(TS))
-    t = np.tile(TS, m)
-    pts = cage.vertices[edge] + t[:, None] * cage.edges[edge]
-    hats = np.zeros((len(pts), m))
-    hats[np.arange(len(pts)), edge] += 1 - t
-    hats[np.arange(len(pts)), (edge + 1) % m] += t
+    pts, edge, t = cage.edge_points(TS)
+    hats = cage.hat_functions(edge, t)
     with_grad = scheme.max_derivative >= 1 and scheme.hermite
     res = scheme(pts)
     out = {"lagrange": float(np.abs(scheme(cage.vertices).alpha - np.eye(m)).max()),
@@ -103,18 +99,13 @@ def smooth_data(quick: bool) -> dict:
         e = np.exp(x)
         return np.column_stack([(1 + x) * e * np.cos(y), -x * e * np.sin(y)])
 
-    nodes, weights = np.polynomial.legendre.leggauss(8)
     rows = []
     for r in (1, 3, 7, 15):
         cage = coords.Cage(coords.Cage(shapes.square()).refine(r).cage.vertices)
-        tq = (nodes + 1) / 2
-        q = cage.vertices[:, None] + tq[None, :, None] * cage.edges[:, None]
-        d = np.einsum("jtk,jk,t->j", grad(q.reshape(-1, 2)).reshape(cage.m, -1, 2), cage.normals, weights / 2)
+        d = cage.normal_derivative_data(grad, 8)
         f = cage.vertices[:, 0] * np.exp(cage.vertices[:, 0]) * np.cos(cage.vertices[:, 1])
         scheme = coords.make("biharmonic_bem", cage)
-        edge = np.repeat(np.arange(cage.m), 3)
-        t = np.tile([0.3, 0.513, 0.7], cage.m)
-        pts = cage.vertices[edge] + t[:, None] * cage.edges[edge]
+        pts, edge, _ = cage.edge_points([0.3, 0.513, 0.7])
         g = scheme(pts, derivatives=1).gradient(f, d)
         dn = np.einsum("nk,nk->n", g, cage.normals[edge])
         rows.append({"edges": cage.m, "h": float(cage.edge_lengths.max()),

@@ -33,18 +33,11 @@ COLUMNS = [
 ]
 
 
-def interior(cage, n, seed=0):
-    rng = np.random.default_rng(seed)
-    lo, hi = cage.vertices.min(axis=0), cage.vertices.max(axis=0)
-    pts = rng.uniform(lo, hi, (6 * n, 2))
-    return pts[cage.contains(pts, boundary=False)][:n]
-
-
 def measure(name, cage, n_points):
     start = time.perf_counter()
     scheme = coords.make(name, cage)
     precompute = time.perf_counter() - start
-    pts = interior(cage, n_points)
+    pts = cage.sample_interior(n_points)
     scheme(pts[:10])  # first call compiles/loads kernels: not part of the timing
     start = time.perf_counter()
     res = scheme(pts)

@@ -9,7 +9,7 @@ from scipy.integrate import quad
 import coords
 from coords import shapes
 from coords.bem.kernels import basis_functions, basis_values, edge_integrals, value_scratch
-from conftest import edge_points, hat_functions, interior_points
+from conftest import interior_points
 
 
 def G_H(r):
@@ -139,7 +139,7 @@ def test_laplacians_of_basis_functions():
 def test_boundary_values_are_inner_limits():
     """Exact boundary evaluation equals the limit of interior evaluation (no offset trick)."""
     cage = coords.Cage(shapes.star())
-    on, edge, _ = edge_points(cage, [0.3, 0.5])
+    on, edge, _ = cage.edge_points([0.3, 0.5])
     on = np.vstack([on, cage.vertices])
     inward = np.vstack([cage.normals[edge],
                         cage.normals + np.roll(cage.normals, 1, axis=0)])  # bisector-ish at vertices
@@ -154,7 +154,7 @@ def test_fast_value_path_matches_general_kernel():
     cage = coords.Cage(shapes.comb())
     scheme = coords.make("biharmonic_bem", cage, virtual_vertices=2)
     system = scheme.system
-    on, _, _ = edge_points(cage, [0.0, 0.25, 1 / 3, 0.5])
+    on, _, _ = cage.edge_points([0.0, 0.25, 1 / 3, 0.5])
     pts = np.vstack([interior_points(cage, 200), on])
     code, index, t = cage.classify(pts)
     rcode, rindex = system.refined_classification(code, index, t)
@@ -205,15 +205,6 @@ def biharmonic_test_function(p):
     return f, g
 
 
-def boundary_data(cage, gradient_of):
-    """f at the vertices and d = the mean inward normal derivative over each edge (Gauss)."""
-    nodes, weights = np.polynomial.legendre.leggauss(10)
-    t = (nodes + 1) / 2
-    pts = cage.vertices[:, None, :] + t[None, :, None] * cage.edges[:, None, :]
-    grad = gradient_of(pts.reshape(-1, 2)).reshape(cage.m, len(t), 2)
-    return np.einsum("jtk,jk,t->j", grad, cage.normals, weights / 2)
-
-
 @pytest.mark.parametrize("cage_name", ["square", "l_shape", "star"])
 def test_convergence_to_exact_biharmonic_solution(cage_name):
     """Refining the cage (data sampled from an exact biharmonic function), the interior max
@@ -230,7 +221,7 @@ def test_convergence_to_exact_biharmonic_solution(cage_name):
         cage = coords.Cage(base.refine(r).cage.vertices)
         f_exact, _ = biharmonic_test_function(pts)
         f_vertices, _ = biharmonic_test_function(cage.vertices)
-        d = boundary_data(cage, lambda q: biharmonic_test_function(q)[1])
+        d = cage.normal_derivative_data(lambda q: biharmonic_test_function(q)[1], nodes=10)
         res = coords.make("biharmonic_bem", cage, virtual_vertices=0)(pts)
         errors.append(np.abs(res.interpolate(f_vertices, d) - f_exact).max())
         sizes.append(cage.edge_lengths.max())
@@ -261,13 +252,13 @@ HERMITE_BOUNDS = {"alpha_hat": 0.1, "beta": 0.045, "dalpha_dn": 3.7, "dbeta_dn":
 def hermite_residuals(scheme):
     cage = scheme.cage
     ts = np.array([0.1, 0.2, 0.3, 0.4, 0.6, 0.7, 0.8, 0.9]) + 0.013  # off the virtual vertices
-    pts, edge, t = edge_points(cage, ts)
+    pts, edge, t = cage.edge_points(ts)
     res = scheme(pts, derivatives=1)
     n = cage.normals[edge]
     dbn = np.einsum("nmk,nk->nm", res.grad_beta, n)
     dbn[np.arange(len(pts)), edge] -= 1.0
     return {
-        "alpha_hat": np.abs(res.alpha - hat_functions(cage, edge, t)).max(),
+        "alpha_hat": np.abs(res.alpha - cage.hat_functions(edge, t)).max(),
         "beta": np.abs(res.beta / cage.edge_lengths).max(),
         "dalpha_dn": np.abs(np.einsum("nmk,nk->nm", res.grad_alpha, n) * cage.edge_lengths).max(),
         "dbeta_dn": np.abs(dbn).max(),

@@ -113,3 +113,20 @@ def test_boundary_points_and_centroid():
     assert len(pts) == 8 and np.allclose(pts[1], [0.5, 0.0]) and edge[1] == 0 and t[1] == 0.5
     assert np.allclose(cage.centroid, [0.5, 0.5])
     assert np.isclose(cage.radius, np.sqrt(0.5))
+
+
+def test_sampling_helpers():
+    cage = coords.Cage(shapes.l_shape())
+    pts, edge, t = cage.edge_points([0.25, 0.5])
+    assert pts.shape == (12, 2) and np.allclose(cage.boundary_distance(pts), 0.0)
+    hats = cage.hat_functions(edge, t)
+    assert np.allclose(hats.sum(axis=1), 1.0) and np.allclose(hats @ cage.vertices, pts)
+    inside = cage.sample_interior(50, seed=3)
+    assert len(inside) == 50 and cage.contains(inside, boundary=False).all()
+    assert np.isclose(cage.boundary_distance([[0.5, 0.25]])[0], 0.25)
+    # the edge average of ∇(x² + y²)·n is exact for this quadratic with 2 nodes
+    d = cage.normal_derivative_data(lambda p: 2 * p, nodes=2)
+    mid = cage.vertices + 0.5 * cage.edges
+    assert np.allclose(d, 2 * np.einsum("ij,ij->i", mid, cage.normals))
+    with pytest.raises(ValueError, match="nodes must be >= 1"):
+        cage.normal_derivative_data(lambda p: p, nodes=0)

@@ -12,7 +12,7 @@ import pytest
 
 import coords
 from coords import shapes
-from conftest import edge_points, hat_functions, interior_points
+from conftest import interior_points
 
 SCHEMES = coords.available()
 CONTRACT_CAGES = ["square", "l_shape", "star"]
@@ -85,9 +85,9 @@ def test_edge_interpolation(name, cage_name):
     scheme = built(name, cage_name)
     if not scheme.edge_interpolating:
         pytest.skip(f"{name} does not promise exact interpolation along edges")
-    pts, edge, t = edge_points(scheme.cage, [0.1, 0.37, 0.5, 0.83])
+    pts, edge, t = scheme.cage.edge_points([0.1, 0.37, 0.5, 0.83])
     res = scheme(pts)
-    assert np.abs(res.alpha - hat_functions(scheme.cage, edge, t)).max() <= scheme.tolerance
+    assert np.abs(res.alpha - scheme.cage.hat_functions(edge, t)).max() <= scheme.tolerance
     if res.beta is not None:
         assert np.abs(res.beta).max() <= scheme.tolerance * scheme.cage.diameter
 

@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 import coords
 from coords import fem, registry, shapes
 from coords.cage import INSIDE
-from conftest import edge_points, hat_functions, interior_points
+from conftest import interior_points
 
 FEM_SCHEMES = ["harmonic_fem", "biharmonic_fem", "bbw"]
 # a hand-made mesh of the unit square: 4 corners, centre, 4 edge midpoints, 8 triangles
@@ -61,9 +61,9 @@ def test_promises_hold_for_both_orientations(built, name, reverse):
         assert res.alpha.min() >= -tol
     at_vertices = scheme(cage.vertices)
     assert np.array_equal(at_vertices.alpha, np.eye(cage.m))
-    epts, edge, t = edge_points(cage, [0.013, 0.25, 0.5, 0.9])
+    epts, edge, t = cage.edge_points([0.013, 0.25, 0.5, 0.9])
     on_edges = scheme(epts)
-    assert np.abs(on_edges.alpha - hat_functions(cage, edge, t)).max() <= 1e-15
+    assert np.abs(on_edges.alpha - cage.hat_functions(edge, t)).max() <= 1e-15
     if scheme.hermite:
         assert not on_edges.beta.any() and not at_vertices.beta.any()
 
@@ -193,7 +193,7 @@ def test_gradients_are_the_triangle_gradients(built, name):
         fd = (scheme(centroids + step).alpha - scheme(centroids - step).alpha) / (2 * h)
         assert np.abs(fd - res.grad_alpha[..., axis]).max() <= 1e-6 * (1 + np.abs(fd).max())
     cage = scheme.cage
-    epts, edge, _ = edge_points(cage, [0.213, 0.4871, 0.7719])  # off the mesh vertices
+    epts, edge, _ = cage.edge_points([0.213, 0.4871, 0.7719])  # off the mesh vertices
     on_edge = scheme(epts, derivatives=1)
     nearby = scheme(epts + 1e-9 * cage.normals[edge], derivatives=1)
     assert np.abs(on_edge.grad_alpha - nearby.grad_alpha).max() <= 1e-9 * np.abs(nearby.grad_alpha).max()

@@ -11,7 +11,7 @@ from scipy.integrate import quad_vec
 import coords
 from coords import shapes
 from coords.schemes.green import cauchy_coordinates, deformation_data
-from conftest import edge_points, interior_points, oriented_cages
+from conftest import interior_points, oriented_cages
 from polygons import polygons
 
 NAME = "green"
@@ -27,7 +27,7 @@ def complex_of(p):
 
 def sample(cage, seed=0):
     """Interior points, points on the edges (with edge and t) and the vertices."""
-    y, e, t = edge_points(cage, [0.1, 0.37, 0.5, 0.83])
+    y, e, t = cage.edge_points([0.1, 0.37, 0.5, 0.83])
     return interior_points(cage, 200, seed=seed), y, e, t
 
 
@@ -57,7 +57,7 @@ def quad_coordinates(cage, x, rho):
 def test_values_match_scipy_quadrature_of_the_definitions(name, v):
     cage = coords.Cage(v)
     scheme = coords.make(NAME, cage)
-    y, e, _ = edge_points(cage, [0.3])
+    y, e, _ = cage.edge_points([0.3])
     pts = np.vstack([interior_points(cage, 4, seed=2), (y + 1e-4 * cage.diameter * cage.normals[e])[:3]])
     res = scheme(pts)
     for x, a, b in zip(pts, res.alpha, res.beta):
@@ -82,7 +82,7 @@ def test_partition_of_unity_and_linear_precision(name, v):
     cage = coords.Cage(v)
     scheme = coords.make(NAME, cage)
     inside, y, _, _ = sample(cage)
-    near = y + 1e-12 * cage.diameter * cage.normals[edge_points(cage, [0.1, 0.37, 0.5, 0.83])[1]]
+    near = y + 1e-12 * cage.diameter * cage.normals[cage.edge_points([0.1, 0.37, 0.5, 0.83])[1]]
     near = near[cage.contains(near, boundary=False)]
     for pts in (inside, near, y, cage.vertices):
         res = scheme(pts)
@@ -97,7 +97,7 @@ def test_boundary_values_are_the_inner_limits(name, v):
     """Values and derivatives on edges, and values at vertices, are the limits from inside."""
     cage = coords.Cage(v)
     scheme = coords.make(NAME, cage)
-    y, e, _ = edge_points(cage, [0.1, 0.5, 0.83])
+    y, e, _ = cage.edge_points([0.1, 0.5, 0.83])
     lim = scheme(y, derivatives=2)
     errors = []
     for d in (1e-6, 1e-9):
@@ -162,7 +162,7 @@ def test_clockwise_and_relabelled_cages_permute_columns(name):
     v = shapes.builtin(name)
     m = len(v)
     cage = coords.Cage(v)
-    pts = np.vstack([interior_points(cage, 50, seed=5), cage.vertices, edge_points(cage, [0.3])[0]])
+    pts = np.vstack([interior_points(cage, 50, seed=5), cage.vertices, cage.edge_points([0.3])[0]])
     base = coords.make(NAME, v)(pts)
     rev = coords.make(NAME, v[::-1].copy())(pts)
     vmap, emap = m - 1 - np.arange(m), (m - 2 - np.arange(m)) % m
@@ -244,7 +244,7 @@ def test_cauchy_coordinates_validate_points():
 def test_property_cauchy_equals_green_map(v, seed):
     cage = coords.Cage(v)
     rng = np.random.default_rng(seed)
-    pts = np.vstack([interior_points(cage, 40, seed=seed), edge_points(cage, [0.25, 0.6])[0]])
+    pts = np.vstack([interior_points(cage, 40, seed=seed), cage.edge_points([0.25, 0.6])[0]])
     target = cage.vertices + 0.3 * cage.diameter * rng.normal(size=cage.vertices.shape)
     green = coords.make(NAME, cage).deform(pts, target)
     C = cauchy_coordinates(cage, pts)

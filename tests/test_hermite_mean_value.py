@@ -14,7 +14,7 @@ from scipy.integrate import quad_vec
 
 import coords
 from coords import shapes
-from conftest import edge_points, hat_functions, interior_points, oriented_cages
+from conftest import interior_points, oriented_cages
 from polygons import polygons
 
 NAME = "hermite_mean_value"
@@ -30,7 +30,7 @@ CAGES = oriented_cages()
 
 def near_points(cage, distance, ts=(0.1, 0.37, 0.5, 0.83)):
     """Points at ``distance`` (relative to the diameter) inside every edge, with edge and t."""
-    y, e, t = edge_points(cage, ts)
+    y, e, t = cage.edge_points(ts)
     p = y + distance * cage.diameter * cage.normals[e]
     keep = cage.contains(p, boundary=False)
     return p[keep], y[keep], e[keep], t[keep]
@@ -165,7 +165,7 @@ def test_quadrature_converges_and_default_is_at_rounding_level():
 def test_identities_inside_near_and_on_the_boundary(name, v):
     cage = coords.Cage(v)
     scheme = make(cage)
-    y, e, t = edge_points(cage, [0.1, 0.37, 0.5, 0.83])
+    y, e, t = cage.edge_points([0.1, 0.37, 0.5, 0.83])
     sets = [interior_points(cage, 200, seed=3), near_points(cage, 1e-12)[0], y, cage.vertices]
     for pts in sets:
         res = scheme(pts)
@@ -174,7 +174,7 @@ def test_identities_inside_near_and_on_the_boundary(name, v):
         recon = res.alpha @ cage.vertices + res.beta @ cage.normals
         assert np.abs(recon - pts).max() <= scheme.tolerance * cage.diameter
     on = scheme(y)
-    assert np.abs(on.alpha - hat_functions(cage, e, t)).max() <= scheme.tolerance
+    assert np.abs(on.alpha - cage.hat_functions(e, t)).max() <= scheme.tolerance
     assert np.abs(on.beta).max() == 0.0
     at = scheme(cage.vertices)
     assert np.array_equal(at.alpha, np.eye(cage.m)) and not at.beta.any()
@@ -259,7 +259,7 @@ def test_hermite_conditions_at_the_boundary(name, v):
     p, y, e, t = near_points(cage, d)
     res = scheme(p, derivatives=1)
     n = cage.normals[e]
-    value_err = max(np.abs(res.alpha - hat_functions(cage, e, t)).max(),
+    value_err = max(np.abs(res.alpha - cage.hat_functions(e, t)).max(),
                     np.abs(res.beta).max() / cage.diameter)
     dadn = np.einsum("nmk,nk->nm", res.grad_alpha, n)
     dbdn = np.einsum("nmk,nk->nm", res.grad_beta, n)
@@ -325,7 +325,7 @@ def test_property_hermite_interpolation_of_random_data(v, seed):
         res = scheme(p, derivatives=1)
         g = res.interpolate(f, d)
         slope = np.einsum("nk,nk->n", res.gradient(f, d), cage.normals[e])
-        assert np.abs(g - hat_functions(cage, e, t) @ f).max() <= 1e-3
+        assert np.abs(g - cage.hat_functions(e, t) @ f).max() <= 1e-3
         errs.append(np.abs(slope - d[e]).max())
     assert errs[1] <= 0.05 * errs[0] + 1e-8
 

@@ -8,7 +8,7 @@ import pytest
 
 import coords
 from coords import shapes
-from conftest import boundary_distance, edge_points, hat_functions, interior_points
+from conftest import interior_points
 
 
 @pytest.mark.parametrize("cage_name", ["square", "l_shape", "star", "comb", "pants"])
@@ -17,7 +17,7 @@ def test_matches_igl_mvc_away_from_its_snapping_band(cage_name):
     points farther than 1e-4 (relative) from the boundary."""
     cage = coords.Cage(shapes.builtin(cage_name))
     pts = interior_points(cage, 2000, seed=1)
-    pts = np.ascontiguousarray(pts[boundary_distance(cage, pts) > 1e-4 * cage.diameter])
+    pts = np.ascontiguousarray(pts[cage.boundary_distance(pts) > 1e-4 * cage.diameter])
     ours = coords.make("mean_value", cage)(pts).alpha
     theirs = igl.mvc(pts, np.ascontiguousarray(cage.vertices))
     assert np.abs(ours - theirs).max() < 1e-12
@@ -26,16 +26,16 @@ def test_matches_igl_mvc_away_from_its_snapping_band(cage_name):
 def test_exact_on_the_boundary():
     cage = coords.Cage(shapes.pants())
     scheme = coords.make("mean_value", cage)
-    pts, edge, t = edge_points(cage, [1e-9, 0.2, 0.5, 0.999999])
+    pts, edge, t = cage.edge_points([1e-9, 0.2, 0.5, 0.999999])
     res = scheme(pts)
-    assert np.abs(res.alpha - hat_functions(cage, edge, t)).max() < 1e-12
+    assert np.abs(res.alpha - cage.hat_functions(edge, t)).max() < 1e-12
     assert np.abs(scheme(cage.vertices).alpha - np.eye(cage.m)).max() == 0.0
 
 
 def test_boundary_gradient_is_the_inner_limit():
     cage = coords.Cage(shapes.l_shape())
     scheme = coords.make("mean_value", cage)
-    pts, edge, _ = edge_points(cage, [0.3, 0.5, 0.8])
+    pts, edge, _ = cage.edge_points([0.3, 0.5, 0.8])
     exact = scheme(pts, derivatives=1).grad_alpha
     errors = []
     for delta in (1e-3, 1e-4, 1e-5):

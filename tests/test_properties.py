@@ -12,7 +12,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import coords
-from conftest import boundary_distance, hat_functions
 from polygons import polygons
 
 SCHEMES = coords.available()
@@ -58,7 +57,7 @@ def check_reproduction(scheme, cage, rng):
         if res.beta is not None:
             assert np.abs(res.beta).max() <= max(tol, 1e-8) * cage.diameter
     if scheme.edge_interpolating:
-        assert np.abs(scheme(on).alpha - hat_functions(cage, edge, t)).max() <= tol
+        assert np.abs(scheme(on).alpha - cage.hat_functions(edge, t)).max() <= tol
 
 
 @pytest.mark.parametrize("name", SCHEMES)
@@ -99,7 +98,7 @@ def test_similarity_invariance(name):
         f = transforms(scale, angle, reflect, scale * np.array(shift))
         cage = coords.Cage(vertices)
         pts = sample(cage, np.random.default_rng(0), n_inside=40, n_boundary=10)[0]
-        pts = pts[boundary_distance(cage, pts) > 1e-3 * cage.diameter]
+        pts = pts[cage.boundary_distance(pts) > 1e-3 * cage.diameter]
         base = coords.make(name, cage)(pts)
         moved = coords.make(name, f(cage.vertices))(f(pts))
         # rounding amplified by the system's conditioning: over 40 random polygons and
