@@ -40,11 +40,11 @@ def render_mesh(cage: coords.Cage, resolution: int = 120) -> mtri.Triangulation:
     return tri
 
 
-def draw_cage(ax, cage_or_vertices, color="k", lw=1.0, marker=None, **kw) -> None:
-    v = coords.as_cage(cage_or_vertices).vertices if not isinstance(cage_or_vertices, np.ndarray) \
-        else cage_or_vertices
+def draw_cage(ax, cage_or_vertices, color="k", lw=1.0, **kw) -> None:
+    """Draw a closed polygon (a Cage or an (m, 2) array of vertices, e.g. a target cage)."""
+    v = cage_or_vertices.vertices if isinstance(cage_or_vertices, coords.Cage) else np.asarray(cage_or_vertices)
     loop = np.vstack([v, v[:1]])
-    ax.plot(loop[:, 0], loop[:, 1], color=color, lw=lw, marker=marker, **kw)
+    ax.plot(loop[:, 0], loop[:, 1], color=color, lw=lw, **kw)
 
 
 def draw_field(ax, tri, values, vmax=None, cmap="RdBu_r", levels=21):

@@ -27,7 +27,6 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str = "biharmonic_bem")
     if not coords.scheme_class(scheme).hermite:
         raise ValueError(f"biharmonic_fields draws β: scheme {scheme!r} has none")
     cases = CASES if cage is None else [(cage, 0, 0)]
-    options = {"virtual_vertices": 3, "collocation": 1} if scheme == "biharmonic_bem" else {}
     resolution = 50 if quick else 140
     fig, axes = plt.subplots(len(cases), 2, figsize=(9, 4.4 * len(cases)), squeeze=False)
     measured, claims = {}, []
@@ -36,7 +35,7 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str = "biharmonic_bem")
             cage_name, cage = case, coords.Cage(shapes.builtin(case))
         else:
             cage_name, cage = case
-        built = coords.make(scheme, cage, **options)
+        built = coords.make(scheme, cage)  # default options, recorded in the JSON
         tri = render_mesh(cage, resolution)
         pts = np.column_stack([tri.x, tri.y])
         res = built(pts)
