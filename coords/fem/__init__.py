@@ -1,21 +1,34 @@
-"""Finite elements on a triangulated cage: the one place that imports libigl.
+"""Finite elements on a triangulated cage: the one place that imports libigl and scikit-fem.
 
 * :mod:`.mesh`: :func:`triangulate` (Triangle through ``igl.triangle``), :class:`CageMesh`
   (boundary data, point location, P1 interpolation);
 * :mod:`.solve`: harmonic, mixed biharmonic and bounded biharmonic solves;
-* :mod:`.scheme`: :class:`FEMScheme`, the base of ``harmonic_fem``, ``biharmonic_fem``, ``bbw``.
+* :mod:`.plate`: the clamped plate with scikit-fem's Morley element (``biharmonic_plate``);
+* :mod:`.lagrange`: harmonic coordinates with scikit-fem's P2 element (references);
+* :mod:`.scheme`: :class:`FEMScheme`, the base of ``harmonic_fem``, ``biharmonic_fem``, ``bbw``
+  and ``biharmonic_plate``.
+
+Meshes can be graded toward the cage vertices (``grading``): the data of every coordinate are
+incompatible at the cage vertices and reflex corners carry singular modes, so ungraded meshes
+converge slowly there.
 
 libigl 2.6.3 pitfalls handled here (math note Sec. 10): boundary conditions are built from the
 mesh (not ``igl.boundary_conditions``); the area flag is a plain decimal; flags contain ``Q``;
 index arrays are int64 and C-contiguous; ``igl.bbw`` is normalised and its convergence checked.
 """
 
-from .mesh import MIN_ANGLE, CageMesh, checked_call, hat_values, triangulate
-from .scheme import DEFAULT_AREA_FRACTION, MAX_AREA, MAX_TRIANGLES, FEMScheme
+from .lagrange import P2Harmonic
+from .mesh import (MIN_ANGLE, MIN_SIZE_RATIO, CageMesh, checked_call, grading_radii, hat_values,
+                   target_areas, triangulate)
+from .plate import MorleyElement, MorleyPlate
+from .scheme import (DEFAULT_AREA_FRACTION, MAX_AREA, MAX_TRIANGLES, FEMScheme, estimated_triangles,
+                     grading_option, validate_grading)
 from .solve import BBW_KKT_TOLERANCE, ConvergenceWarning, bbw, biharmonic, harmonic, laplacian_and_mass
 
 __all__ = [
     "BBW_KKT_TOLERANCE", "CageMesh", "ConvergenceWarning", "DEFAULT_AREA_FRACTION", "FEMScheme",
-    "MAX_AREA", "MAX_TRIANGLES", "MIN_ANGLE", "bbw", "biharmonic", "checked_call", "harmonic",
-    "hat_values", "laplacian_and_mass", "triangulate",
+    "MAX_AREA", "MAX_TRIANGLES", "MIN_ANGLE", "MIN_SIZE_RATIO", "MorleyElement", "MorleyPlate",
+    "P2Harmonic", "bbw", "biharmonic", "checked_call", "estimated_triangles", "grading_option",
+    "grading_radii", "harmonic", "hat_values", "laplacian_and_mass", "target_areas", "triangulate",
+    "validate_grading",
 ]

@@ -20,6 +20,14 @@ from ..cage import INSIDE, ON_EDGE, ON_VERTEX, Cage
 #: 20.7° and "often succeeds up to 33°" (Triangle's -q documentation); small angles between
 #: cage edges cannot be removed and are left alone, so sharp cages still mesh.
 MIN_ANGLE = 30
+#: Graded meshes stop refining at this fraction of the global mesh size (the floor keeps the
+#: smallest triangles far above rounding for every grading exponent).
+MIN_SIZE_RATIO = 1e-3
+#: Graded meshes put at least this many triangles across narrow parts of the cage (channels,
+#: thin wedges): measured on a random 10-gon with a channel 0.05 diameters wide, ...
+CELLS_ACROSS = 8
+# Rounds of centroid insertion allowed for a graded mesh (measured: 2-6 on the built-in cages).
+_MAX_GRADING_ROUNDS = 40
 # Scratch floats for the brute-force location fallback.
 _FALLBACK_FLOATS = 1 << 22
 
@@ -49,8 +57,104 @@ def hat_values(m: int, code: np.ndarray, index: np.ndarray, t: np.ndarray) -> np
     return hats
 
 
-def triangulate(cage: Cage, max_area: float, context: str) -> "CageMesh":
-    """Quality triangulation of a cage: cage edges are constrained segments.
+def grading_radii(cage: Cage) -> np.ndarray:
+    """(m,) radius of the graded zone around each cage vertex: half its shorter adjacent edge.
+
+    Tied to the adjacent edges rather than to the diameter so that the zones of neighbouring
+    vertices overlap little and a cage with many short edges (``shapes.flower``) is not refined
+    along its whole boundary.
+    """
+    c = cage.edge_lengths
+    return 0.5 * np.minimum(c, np.roll(c, 1))
+
+
+def target_areas(cage: Cage, points, max_area: float, grading: float) -> np.ndarray:
+    """Triangle area the graded mesh aims at near ``points``.
+
+    ``A(x) = min(max_area · min(1, max(r_v, ρ_v) / R_v)^(2 μ), A_w(x))`` minimised over the
+    cage vertices v, with r_v = |x - v|, R_v from :func:`grading_radii`, μ = ``grading``, so the
+    mesh size (∝ √A) is ``h·(r/R)^μ`` near a vertex.  The floor ρ_v = R_v·MIN_SIZE_RATIO^(1/μ)
+    stops the refinement at sizes ``MIN_SIZE_RATIO·h``.  ``A_w`` is the area of an equilateral
+    triangle of side ``w(x) / CELLS_ACROSS``, w(x) the local width (:func:`local_widths`), so
+    that narrow parts of the cage get CELLS_ACROSS triangles across whatever ``max_area`` is.
+
+    Parameters
+    ----------
+    cage : Cage
+    points : (N, 2) float
+    max_area : float
+    grading : float
+        μ in [0, 1); 0 gives ``max_area`` everywhere (no width bound either).
+
+    Returns
+    -------
+    (N,) float
+    """
+    points = np.asarray(points, dtype=float)
+    ratio = np.ones(len(points))
+    if grading == 0:
+        return max_area * ratio
+    radii = grading_radii(cage)
+    floor = MIN_SIZE_RATIO ** (1.0 / grading)
+    for v, radius in zip(cage.vertices, radii):
+        r = np.hypot(points[:, 0] - v[0], points[:, 1] - v[1]) / radius
+        np.minimum(ratio, np.clip(r, floor, 1.0), out=ratio)
+    width_area = np.sqrt(3.0) / 4.0 * (local_widths(cage, points) / CELLS_ACROSS) ** 2
+    return np.minimum(max_area * ratio ** (2.0 * grading), width_area)
+
+
+def local_widths(cage: Cage, points) -> np.ndarray:
+    """(N,) width of the cage across each point: distance to the nearest edge plus distance to
+    the nearest edge facing it (inward normals more than 120° apart).
+
+    In a channel between two nearly parallel edges this is the channel's width, in a wedge of
+    angle < 60° the wedge's width at the point; where no edge faces the nearest one it is
+    infinite (the vertex grading takes care of corners).
+    """
+    p = np.asarray(points, dtype=float)
+    v, e, c = cage.vertices, cage.edges, cage.edge_lengths
+    dist = np.empty((len(p), cage.m))
+    for j in range(cage.m):  # m x N work, no (N, m, 2) temporaries
+        t = np.clip(((p - v[j]) @ e[j]) / c[j] ** 2, 0.0, 1.0)
+        dist[:, j] = np.hypot(*(p - v[j] - t[:, None] * e[j]).T)
+    nearest = dist.argmin(axis=1)
+    facing = (cage.normals @ cage.normals.T) < -0.5  # (m, m)
+    other = np.where(facing[nearest], dist, np.inf).min(axis=1)
+    return dist[np.arange(len(p)), nearest] + other
+
+
+def _boundary_chain(cage: Cage, max_area: float, grading: float) -> np.ndarray:
+    """(nb, 2) points along the boundary, in order from vertex 0, spaced like the target size.
+
+    The spacing follows the edge length ``√(4A/√3)`` of an equilateral triangle of the target
+    area A: the number of points on an edge is the integral of 1/size along it (trapezoidal
+    rule on a grid that is geometric towards both ends, where the size varies fastest).
+    """
+    pieces = []
+    for j in range(cage.m):
+        a, e, c = cage.vertices[j], cage.edges[j], cage.edge_lengths[j]
+        ends = np.geomspace(1e-9, 0.5, 200)
+        s = np.unique(np.concatenate([[0.0, 1.0], ends, 1.0 - ends, np.linspace(0.0, 1.0, 201)]))
+        size = np.sqrt(4.0 / np.sqrt(3.0) * target_areas(cage, a + s[:, None] * e, max_area, grading))
+        density = c / size
+        cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (density[1:] + density[:-1]) * np.diff(s))])
+        n = max(1, int(np.ceil(cumulative[-1])))
+        t = np.interp(np.arange(n) * (cumulative[-1] / n), cumulative, s)
+        pieces.append(a + t[:, None] * e)
+    return np.vstack(pieces)
+
+
+def triangulate(cage: Cage, max_area: float, context: str, grading: float = 0.0) -> "CageMesh":
+    """Quality triangulation of a cage, optionally graded toward its vertices.
+
+    Cage edges are constrained segments; Triangle (``igl.triangle.triangulate``, 30° minimum
+    angle, area bound ``max_area``) meshes the polygon.  With ``grading`` μ > 0 the mesh size
+    follows ``h·(r/R)^μ`` near every cage vertex (:func:`target_areas`): libigl's Triangle
+    wrapper takes no per-triangle area bounds, so the boundary is first subdivided to the target
+    size, then rounds of "insert the centroid of every triangle larger than its target and
+    re-triangulate all points" run until no triangle is too large (Triangle keeps the quality
+    bound in every round, and the constrained Delaunay property that makes the harmonic
+    coordinates non-negative).
 
     Parameters
     ----------
@@ -59,6 +163,8 @@ def triangulate(cage: Cage, max_area: float, context: str) -> "CageMesh":
         Absolute bound on the triangle areas (Triangle's ``a`` switch).
     context : str
         Names the scheme and its parameters in error messages.
+    grading : float
+        Grading exponent μ in [0, 1); 0: no grading (one Triangle call on the cage itself).
 
     Returns
     -------
@@ -67,18 +173,49 @@ def triangulate(cage: Cage, max_area: float, context: str) -> "CageMesh":
     Raises
     ------
     RuntimeError
-        If Triangle fails or returns a mesh that does not tile the cage.
+        If Triangle fails, the grading rounds do not finish, or the mesh does not tile the cage.
     """
-    m = cage.m
-    segments = np.column_stack([np.arange(m), (np.arange(m) + 1) % m]).astype(np.int64)
     # p: triangulate the polygon (segments), q: minimum angle, a: area bound written as a plain
     # decimal (Triangle misreads "1e-05"), Q: quiet.
     flags = f"pq{MIN_ANGLE}a{np.format_float_positional(max_area, trim='-')}Q"
+    points = cage.vertices if grading == 0 else _boundary_chain(cage, max_area, grading)
+    for _ in range(_MAX_GRADING_ROUNDS):
+        vertices, triangles = _triangle(cage, points, flags, context)
+        if grading == 0:
+            return CageMesh(cage, vertices, triangles, context)
+        corners = vertices[triangles]
+        e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+        areas = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+        centroids = corners.mean(axis=1)
+        large = areas > target_areas(cage, centroids, max_area, grading)
+        if not large.any():
+            return CageMesh(cage, vertices, triangles, context)
+        points = np.vstack([vertices, centroids[large]])
+    raise RuntimeError(
+        f"{context}: graded meshing did not finish in {_MAX_GRADING_ROUNDS} rounds "
+        f"({large.sum()} of {len(triangles)} triangles still above their target area)"
+    )
+
+
+def _triangle(cage: Cage, points: np.ndarray, flags: str, context: str):
+    """Triangle on ``points``: those on the boundary, in boundary order, are joined as segments.
+
+    Returns ``(vertices (n, 2), triangles (f, 3))``.  The boundary points of a previous round
+    (Triangle splits encroached segments) are recovered by classifying all points against the
+    cage and sorting them by edge index + parameter along the edge.
+    """
+    code, index, t = cage.classify(points)
+    on_boundary = code != INSIDE
+    key = index[on_boundary] + np.where(code[on_boundary] == ON_EDGE, t[on_boundary], 0.0)
+    boundary = points[on_boundary][np.argsort(key, kind="stable")]
+    interior = points[code == INSIDE]
+    nb = len(boundary)
+    segments = np.column_stack([np.arange(nb), (np.arange(nb) + 1) % nb]).astype(np.int64)
     vertices, triangles, *_ = checked_call(
         context, f"libigl triangle.triangulate (flags {flags!r})", igl.triangle.triangulate,
-        np.ascontiguousarray(cage.vertices), segments, flags=flags,
+        np.ascontiguousarray(np.vstack([boundary, interior])), segments, flags=flags,
     )
-    return CageMesh(cage, vertices, triangles, context)
+    return vertices, triangles
 
 
 def checked_call(context: str, what: str, function, *args, **kwargs):

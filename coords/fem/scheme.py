@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
+import numbers
+
 from .._validate import positive_real
 from ..cage import INSIDE, Cage
 from ..registry import Option, Scheme
-from .mesh import CageMesh, hat_values, triangulate
+from .mesh import CageMesh, grading_radii, hat_values, triangulate
 
 #: Default area bound, as a fraction of the cage area: about 3200 triangles.  Measured on the
 #: unit square (points 0.1 diameters inside, against area/64000): the FEM error is 5e-4 for
@@ -30,6 +32,37 @@ MAX_AREA = Option(
     None, _max_area,
     "upper bound on the triangle areas, in the cage's units; None: cage area / 2000",
 )
+
+
+def validate_grading(value, name: str = "grading") -> float:
+    """Validate a grading exponent μ: a real number with 0 <= μ < 1."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
+    value = float(value)
+    if not (0.0 <= value < 1.0):  # also rejects NaN
+        raise ValueError(
+            f"{name} must satisfy 0 <= {name} < 1 (mesh size ~ h·(r/R)^{name} near the cage "
+            f"vertices; 0: no grading), got {value!r}"
+        )
+    return value
+
+
+def grading_option(default: float) -> Option:
+    """The ``grading`` option of a finite-element scheme, with the scheme's own default."""
+    return Option(default, validate_grading,
+                  "exponent μ in [0, 1) of the mesh size h·(r/R)^μ near every cage vertex "
+                  "(r: distance to the vertex, R: half its shorter edge); 0: no grading")
+
+
+def estimated_triangles(cage: Cage, max_area: float, grading: float) -> float:
+    """About how many triangles :func:`triangulate` makes (within ~30% on the built-in cages).
+
+    Uniform part 1.6 · area / max_area; a vertex of angle θ adds θR²/(2 max_area) · μ/(1 - μ)
+    (the integral of 1/A over its graded zone, minus the uniform count there).
+    """
+    graded = 0.5 * np.sum(cage.interior_angles * grading_radii(cage) ** 2)
+    extra = min(graded, cage.area) * grading / (1.0 - grading)
+    return _TRIANGLES_PER_AREA * (cage.area + extra) / max_area
 
 
 class FEMScheme(Scheme):
@@ -60,23 +93,23 @@ class FEMScheme(Scheme):
     edge_interpolating = True
     max_derivative = 1
     smooth = False
-    options = {"max_area": MAX_AREA}
+    options = {"max_area": MAX_AREA, "grading": grading_option(0.0)}
 
-    def _precompute(self, max_area, **options):
+    def _precompute(self, max_area, grading, **options):
         cage = self.cage
         area = cage.area * DEFAULT_AREA_FRACTION if max_area is None else max_area
         extra = "".join(f", {key}={value!r}" for key, value in options.items())
-        self.context = f"scheme {self.name!r} (max_area={area:.6g}{extra})"
-        estimate = _TRIANGLES_PER_AREA * cage.area / area
+        self.context = f"scheme {self.name!r} (max_area={area:.6g}, grading={grading:g}{extra})"
+        estimate = estimated_triangles(cage, area, grading)
         if estimate > MAX_TRIANGLES:
             raise ValueError(
                 f"{self.context}: max_area={area:.6g} would make about {estimate:.3g} triangles "
                 f"for a cage of area {cage.area:.6g} (limit {MAX_TRIANGLES}); choose "
-                f"max_area >= {_TRIANGLES_PER_AREA * cage.area / MAX_TRIANGLES:.3g}"
+                f"max_area >= {area * estimate / MAX_TRIANGLES:.3g}"
             )
         self.center, self.scale = cage.center, cage.diameter
         unit = Cage((cage.vertices - self.center) / self.scale)
-        self.mesh: CageMesh = triangulate(unit, area / self.scale**2, self.context)
+        self.mesh: CageMesh = triangulate(unit, area / self.scale**2, self.context, grading)
         self.nodal = self._solve(self.mesh, **options)
         if "beta" in self.nodal:
             self.nodal["beta"] = self.nodal["beta"] * self.scale
