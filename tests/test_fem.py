@@ -19,6 +19,7 @@ from coords.cage import INSIDE
 from conftest import interior_points
 
 FEM_SCHEMES = ["harmonic_fem", "biharmonic_fem", "bbw"]
+ALL_FEM_SCHEMES = FEM_SCHEMES + ["biharmonic_plate"]
 # a hand-made mesh of the unit square: 4 corners, centre, 4 edge midpoints, 8 triangles
 SQUARE_V = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5],
                      [0.5, 0], [1, 0.5], [0.5, 1], [0, 0.5]], float)
@@ -159,6 +160,88 @@ def test_harmonic_fem_meshes_satisfy_the_maximum_principle(built, cage_name):
     assert rows.data[mesh.interior[rows.row] != rows.col].min() >= -1e-12
 
 
+# ---------------------------------------------------------------------- graded meshes
+def reflex_corner_points():
+    """97 points 0.1, 0.2 and 0.35 from the L's reflex corner (1, 1), >= 0.04 from the boundary."""
+    cage = coords.Cage(shapes.l_shape())
+    angles = np.linspace(0, 2 * np.pi, 48, endpoint=False)
+    pts = np.concatenate([[1.0, 1.0] + r * np.column_stack([np.cos(angles), np.sin(angles)])
+                          for r in (0.1, 0.2, 0.35)])
+    keep = cage.contains(pts, boundary=False)
+    keep[keep] = cage.boundary_distance(pts[keep]) > 0.04
+    return cage, pts[keep]
+
+
+def test_grading_reduces_the_error_next_to_a_reflex_corner():
+    """Against the level-1 references (estimated errors 9e-6 harmonic, 4e-4 biharmonic), at 97
+    points 0.1-0.35 from the L's reflex corner: harmonic_fem 1.5e-2 ungraded (3196 triangles),
+    1.3e-3 with the default grading 0.75 (5798); biharmonic_fem 2.6e-2 and 1.2e-3 (α and
+    β/diameter); biharmonic_plate 2.4e-2 and 1.1e-3."""
+    from compare.reference import clamped_plate_reference, harmonic_reference
+
+    cage, pts = reflex_corner_points()
+    assert len(pts) == 97
+    harmonic = harmonic_reference(cage, pts, level=1)
+    plate = clamped_plate_reference(cage, pts, level=1)
+    for name, ref in (("harmonic_fem", harmonic), ("biharmonic_fem", plate), ("biharmonic_plate", plate)):
+        errors = []
+        for grading in (0.0, None):
+            options = {} if grading is None else {"grading": grading}
+            res = coords.make(name, cage, **options)(pts)
+            err = np.abs(res.alpha - ref.alpha).max()
+            if res.beta is not None:
+                err = max(err, np.abs(res.beta - ref.beta).max() / cage.diameter)
+            errors.append(err)
+        assert errors[1] <= 0.15 * errors[0] and errors[1] <= 2e-3, (name, errors)
+
+
+@pytest.mark.parametrize("cage_name", ["l_shape", "pants", "star"])
+def test_graded_meshes_meet_their_target_sizes(cage_name):
+    """Every triangle is within its target area (the rounds' stopping rule), the mesh is much
+    finer at the vertices than far from them, and still a 30° quality mesh except where the
+    cage's own angles are smaller."""
+    cage = coords.Cage(shapes.builtin(cage_name))
+    max_area = cage.area / 2000
+    mesh = fem.triangulate(cage, max_area, "test", grading=0.75)
+    corners = mesh.vertices[mesh.triangles]
+    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+    areas = 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+    assert (areas <= fem.target_areas(cage, corners.mean(axis=1), max_area, 0.75)).all()
+    at_vertex = np.isin(mesh.triangles, np.flatnonzero(cage.classify(mesh.vertices)[0] == 2)).any(axis=1)
+    assert areas[at_vertex].max() <= 0.05 * max_area
+    lengths = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2)
+    cosines = np.einsum("tkd,tkd->tk", np.roll(corners, -1, axis=1) - corners, np.roll(corners, 1, axis=1) - corners)
+    angles = np.degrees(np.arccos(np.clip(cosines / (lengths * np.roll(lengths, -1, axis=1)), -1, 1)))
+    small = angles.min(axis=1) < fem.MIN_ANGLE - 1e-6
+    assert not small[~at_vertex].any() or np.degrees(cage.interior_angles).min() < fem.MIN_ANGLE
+
+
+def test_ungraded_mesh_is_one_triangle_call_on_the_cage():
+    """grading = 0 keeps the former meshes: Triangle on the cage vertices alone."""
+    cage = coords.Cage(shapes.l_shape())
+    mesh = fem.triangulate(cage, cage.area / 2000, "test", grading=0.0)
+    V, F, *_ = igl.triangle.triangulate(
+        cage.vertices, np.column_stack([np.arange(6), (np.arange(6) + 1) % 6]).astype(np.int64),
+        flags=f"pq{fem.MIN_ANGLE}a{cage.area / 2000:f}Q")
+    assert np.array_equal(mesh.vertices, V) and np.array_equal(mesh.triangles, F)
+
+
+def test_both_orientations_get_the_same_graded_mesh():
+    cage = coords.Cage(shapes.pants())
+    a = fem.triangulate(cage, cage.area / 500, "test", grading=0.75)
+    b = fem.triangulate(coords.Cage(shapes.pants()[::-1]), cage.area / 500, "test", grading=0.75)
+    assert np.array_equal(a.vertices, b.vertices) and np.array_equal(a.triangles, b.triangles)
+
+
+def test_local_widths_measure_channels_and_wedges():
+    """Across the pants' gap-side legs and the comb's teeth: the distance between facing edges."""
+    comb = coords.Cage(shapes.comb())  # teeth 0.3 wide
+    width = fem.local_widths(comb, np.array([[0.15, 1.0], [0.1, 0.9]]))
+    assert np.allclose(width, 0.3)
+    square = coords.Cage(shapes.square())
+    assert np.allclose(fem.local_widths(square, np.array([[0.2, 0.5], [0.5, 0.3]])), 1.0)
+
+
 # ---------------------------------------------------------------------- evaluation details
 @pytest.mark.parametrize("name", ["harmonic_fem", "biharmonic_fem"])
 def test_values_at_mesh_vertices_and_edge_midpoints(built, name):
@@ -222,13 +305,29 @@ def test_scale_and_translation_invariance(built):
     assert np.abs(base(pts, derivatives=1).grad_alpha / s - b.grad_alpha).max() <= 1e-12 / s
 
 
-def test_locate_falls_back_for_points_off_the_mesh_by_rounding():
+def test_locate_accepts_points_off_the_mesh_by_rounding():
     cage = square_cage()
     mesh = fem.CageMesh(cage, SQUARE_V, SQUARE_F, "test")
     pts = np.array([[0.3, -1e-17], [0.8, 0.3]])  # the first is just outside the mesh
     tri = mesh.locate(pts, np.full(2, INSIDE), np.full(2, -1), np.zeros(2))
     assert tri.tolist() == [0, 2]
-    assert mesh._finder(pts[:1, 0], pts[:1, 1])[0] == -1  # the trapezoid map misses it
+    assert mesh._best_triangle(pts).tolist() == [0, 2]  # the brute-force fallback agrees
+
+
+def test_locate_falls_back_to_brute_force_beyond_the_nearest_candidates(monkeypatch):
+    """With one candidate per point, points whose nearest centroid is not their triangle's are
+    still located (by the brute-force fallback)."""
+    from coords.fem import mesh as fem_mesh
+    scheme = coords.make("harmonic_fem", shapes.l_shape(), max_area=0.01)
+    mesh = scheme.mesh
+    # near a corner of each triangle, where the nearest centroid is often a neighbour's
+    pts = mesh.vertices[mesh.triangles].mean(axis=1) * 0.1 + mesh.vertices[mesh.triangles[:, 0]] * 0.9
+    inside = np.full(len(pts), INSIDE)
+    want = mesh.locate(pts, inside, np.full(len(pts), -1), np.zeros(len(pts)))
+    monkeypatch.setattr(fem_mesh, "_CANDIDATES", 1)
+    assert (mesh._nearby_triangle(pts) < 0).any()
+    got = mesh.locate(pts, inside, np.full(len(pts), -1), np.zeros(len(pts)))
+    assert np.array_equal(got, want) and np.array_equal(want, np.arange(len(pts)))
 
 
 def test_mesh_boundary_data():
@@ -264,11 +363,11 @@ def test_bbw_reaches_its_upper_bound_near_reflex_corners(built):
 
 
 # ---------------------------------------------------------------------- errors
-@pytest.mark.parametrize("name", FEM_SCHEMES)
+@pytest.mark.parametrize("name", ALL_FEM_SCHEMES)
 @pytest.mark.parametrize("value, error, match", [
     ("big", TypeError, "max_area must be a real number"),
     (-1.0, ValueError, "max_area must be a finite number > 0"),
-    (1e-9, ValueError, r"max_area=1e-09 would make about .* triangles .* choose max_area >="),
+    (1e-9, ValueError, r"max_area=1e-09 would make at least .* triangles .* choose max_area >="),
 ])
 def test_bad_max_area(name, value, error, match):
     with pytest.raises(error, match=match):
@@ -282,6 +381,19 @@ def test_bad_max_area(name, value, error, match):
 def test_bad_max_iter(value, error, match):
     with pytest.raises(error, match=match):
         coords.make("bbw", shapes.square(), max_iter=value)
+
+
+@pytest.mark.parametrize("name", ALL_FEM_SCHEMES)
+@pytest.mark.parametrize("value, error, match", [
+    ("0.5", TypeError, "grading must be a real number, got str '0.5'"),
+    (True, TypeError, "grading must be a real number, got bool"),
+    (1.0, ValueError, r"grading must satisfy 0 <= grading < 1 .*got 1.0"),
+    (-0.25, ValueError, r"grading must satisfy 0 <= grading < 1 .*got -0.25"),
+    (float("nan"), ValueError, r"grading must satisfy 0 <= grading < 1 .*got nan"),
+])
+def test_bad_grading(name, value, error, match):
+    with pytest.raises(error, match=match):
+        coords.make(name, shapes.square(), grading=value)
 
 
 def test_bad_boundary_option():

@@ -18,17 +18,18 @@ index arrays are int64 and C-contiguous; ``igl.bbw`` is normalised and its conve
 """
 
 from .lagrange import P2Harmonic
-from .mesh import (MIN_ANGLE, MIN_SIZE_RATIO, CageMesh, checked_call, grading_radii, hat_values,
-                   target_areas, triangulate)
+from .mesh import (GRADING_LENGTH, GRADING_REACH, MIN_ANGLE, MIN_SIZE_RATIO, CageMesh, checked_call,
+                   grading_radii, hat_values, local_widths, solve_columns, target_areas, triangulate)
 from .plate import MorleyElement, MorleyPlate
 from .scheme import (DEFAULT_AREA_FRACTION, MAX_AREA, MAX_TRIANGLES, FEMScheme, estimated_triangles,
                      grading_option, validate_grading)
 from .solve import BBW_KKT_TOLERANCE, ConvergenceWarning, bbw, biharmonic, harmonic, laplacian_and_mass
 
 __all__ = [
-    "BBW_KKT_TOLERANCE", "CageMesh", "ConvergenceWarning", "DEFAULT_AREA_FRACTION", "FEMScheme",
+    "BBW_KKT_TOLERANCE", "CageMesh", "GRADING_LENGTH", "GRADING_REACH", "ConvergenceWarning", "DEFAULT_AREA_FRACTION", "FEMScheme",
     "MAX_AREA", "MAX_TRIANGLES", "MIN_ANGLE", "MIN_SIZE_RATIO", "MorleyElement", "MorleyPlate",
     "P2Harmonic", "bbw", "biharmonic", "checked_call", "estimated_triangles", "grading_option",
-    "grading_radii", "harmonic", "hat_values", "laplacian_and_mass", "target_areas", "triangulate",
+    "grading_radii", "harmonic", "hat_values", "laplacian_and_mass", "local_widths", "solve_columns",
+    "target_areas", "triangulate",
     "validate_grading",
 ]

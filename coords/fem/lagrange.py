@@ -11,7 +11,7 @@ import scipy.sparse.linalg as spla
 import skfem
 from skfem.helpers import dot, grad
 
-from .mesh import CageMesh, checked_call
+from .mesh import CageMesh, checked_call, solve_columns
 
 
 @skfem.BilinearForm
@@ -65,7 +65,7 @@ class P2Harmonic:
             lu = checked_call(context, "scipy splu of the P2 Laplace system", spla.splu,
                               K[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A",
                               diag_pivot_thresh=0.0, options={"SymmetricMode": True})
-            u[free] = lu.solve(-(K[free][:, fixed] @ u[fixed]))
+            u[free] = solve_columns(lu, np.asarray(-(K[free][:, fixed] @ u[fixed])))
         if not np.isfinite(u).all():
             raise RuntimeError(f"{context}: the P2 solve gave non-finite values")
         self.alpha = u

@@ -10,9 +10,10 @@ at points: point location, barycentric interpolation, piecewise-constant gradien
 from __future__ import annotations
 
 import igl.triangle
-import matplotlib.tri as mtri
+import numba
 import numpy as np
 import scipy.sparse as sp
+from scipy.spatial import cKDTree
 
 from ..cage import INSIDE, ON_EDGE, ON_VERTEX, Cage
 
@@ -20,14 +21,21 @@ from ..cage import INSIDE, ON_EDGE, ON_VERTEX, Cage
 #: 20.7° and "often succeeds up to 33°" (Triangle's -q documentation); small angles between
 #: cage edges cannot be removed and are left alone, so sharp cages still mesh.
 MIN_ANGLE = 30
-#: Graded meshes stop refining at this fraction of the global mesh size (the floor keeps the
-#: smallest triangles far above rounding for every grading exponent).
+#: Graded meshes stop refining at this fraction of the global mesh size (keeps the smallest
+#: triangles far above rounding for every grading exponent).
 MIN_SIZE_RATIO = 1e-3
-#: Graded meshes put at least this many triangles across narrow parts of the cage (channels,
-#: thin wedges): measured on a random 10-gon with a channel 0.05 diameters wide, ...
-CELLS_ACROSS = 8
+#: Beyond the graded zone of a vertex (r > R_v) the size grows linearly, h·r/L, up to h at
+#: r = L = GRADING_LENGTH · diameter; across a part of the cage narrower than L (width w) the
+#: size is h·w/L.
+GRADING_LENGTH = 0.1
+#: The geometric growth around a vertex ends at GRADING_REACH times its graded radius (or L):
+#: with L alone, the 100 short edges of ``shapes.flower`` made 73 000 triangles instead of 9 000.
+GRADING_REACH = 2.5
 # Rounds of centroid insertion allowed for a graded mesh (measured: 2-6 on the built-in cages).
 _MAX_GRADING_ROUNDS = 40
+# Candidate triangles tried per point before the brute-force fallback (with a 30° minimum angle
+# the containing triangle's centroid is among the nearest few).
+_CANDIDATES = 8
 # Scratch floats for the brute-force location fallback.
 _FALLBACK_FLOATS = 1 << 22
 
@@ -71,12 +79,15 @@ def grading_radii(cage: Cage) -> np.ndarray:
 def target_areas(cage: Cage, points, max_area: float, grading: float) -> np.ndarray:
     """Triangle area the graded mesh aims at near ``points``.
 
-    ``A(x) = min(max_area · min(1, max(r_v, ρ_v) / R_v)^(2 μ), A_w(x))`` minimised over the
-    cage vertices v, with r_v = |x - v|, R_v from :func:`grading_radii`, μ = ``grading``, so the
-    mesh size (∝ √A) is ``h·(r/R)^μ`` near a vertex.  The floor ρ_v = R_v·MIN_SIZE_RATIO^(1/μ)
-    stops the refinement at sizes ``MIN_SIZE_RATIO·h``.  ``A_w`` is the area of an equilateral
-    triangle of side ``w(x) / CELLS_ACROSS``, w(x) the local width (:func:`local_widths`), so
-    that narrow parts of the cage get CELLS_ACROSS triangles across whatever ``max_area`` is.
+    ``A(x) = max_area · s(x)²`` with the relative size s(x) = min(1, w(x)/L, min_v s_v(r_v)),
+    r_v = |x - v|, L = GRADING_LENGTH · diameter, R_v = min(L, :func:`grading_radii`),
+    L_v = min(L, GRADING_REACH · R_v), μ = ``grading``::
+
+        s_v(r) = (R_v/L_v) · (r/R_v)^μ   for r < R_v   (mesh size h·(r/R)^μ near a vertex)
+               = r/L_v                   for R_v <= r   (geometric growth back to h at r = L_v)
+
+    and w(x) the local width (:func:`local_widths`), so that a channel narrower than L gets as
+    many triangles across as a part of width L.  s is floored at MIN_SIZE_RATIO.
 
     Parameters
     ----------
@@ -94,13 +105,17 @@ def target_areas(cage: Cage, points, max_area: float, grading: float) -> np.ndar
     ratio = np.ones(len(points))
     if grading == 0:
         return max_area * ratio
-    radii = grading_radii(cage)
-    floor = MIN_SIZE_RATIO ** (1.0 / grading)
-    for v, radius in zip(cage.vertices, radii):
-        r = np.hypot(points[:, 0] - v[0], points[:, 1] - v[1]) / radius
-        np.minimum(ratio, np.clip(r, floor, 1.0), out=ratio)
-    width_area = np.sqrt(3.0) / 4.0 * (local_widths(cage, points) / CELLS_ACROSS) ** 2
-    return np.minimum(max_area * ratio ** (2.0 * grading), width_area)
+    length = GRADING_LENGTH * cage.diameter
+    radii = np.minimum(grading_radii(cage), length)
+    reaches = np.minimum(GRADING_REACH * radii, length)
+    for v, radius, reach in zip(cage.vertices, radii, reaches):
+        r = np.hypot(points[:, 0] - v[0], points[:, 1] - v[1])
+        inner = (radius / reach) * (r / radius) ** grading
+        np.minimum(ratio, np.where(r < radius, inner, np.minimum(r / reach, 1.0)), out=ratio)
+    # narrow parts: size h·w/L, so that every channel gets as many triangles across as the
+    # mesh is refined (w vanishes at the tip of a sharp wedge: the floor stops it there)
+    np.minimum(ratio, local_widths(cage, points) / length, out=ratio)
+    return max_area * np.maximum(ratio, MIN_SIZE_RATIO) ** 2
 
 
 def local_widths(cage: Cage, points) -> np.ndarray:
@@ -111,16 +126,32 @@ def local_widths(cage: Cage, points) -> np.ndarray:
     angle < 60° the wedge's width at the point; where no edge faces the nearest one it is
     infinite (the vertex grading takes care of corners).
     """
-    p = np.asarray(points, dtype=float)
-    v, e, c = cage.vertices, cage.edges, cage.edge_lengths
-    dist = np.empty((len(p), cage.m))
-    for j in range(cage.m):  # m x N work, no (N, m, 2) temporaries
-        t = np.clip(((p - v[j]) @ e[j]) / c[j] ** 2, 0.0, 1.0)
-        dist[:, j] = np.hypot(*(p - v[j] - t[:, None] * e[j]).T)
-    nearest = dist.argmin(axis=1)
-    facing = (cage.normals @ cage.normals.T) < -0.5  # (m, m)
-    other = np.where(facing[nearest], dist, np.inf).min(axis=1)
-    return dist[np.arange(len(p)), nearest] + other
+    p = np.ascontiguousarray(points, dtype=float).reshape(-1, 2)
+    facing = np.ascontiguousarray((cage.normals @ cage.normals.T) < -0.5)  # (m, m)
+    return _widths(p, np.ascontiguousarray(cage.vertices), np.ascontiguousarray(cage.edges), facing)
+
+
+@numba.njit(parallel=True, cache=True)
+def _widths(p, v, e, facing):
+    # compiled: the m x N distances were 70% of the meshing time on the 100-edge flower
+    n, m = p.shape[0], v.shape[0]
+    out = np.empty(n)
+    for q in numba.prange(n):
+        dist = np.empty(m)
+        best = 0
+        for j in range(m):
+            dx, dy = p[q, 0] - v[j, 0], p[q, 1] - v[j, 1]
+            t = (dx * e[j, 0] + dy * e[j, 1]) / (e[j, 0] ** 2 + e[j, 1] ** 2)
+            t = min(max(t, 0.0), 1.0)
+            dist[j] = np.hypot(dx - t * e[j, 0], dy - t * e[j, 1])
+            if dist[j] < dist[best]:
+                best = j
+        other = np.inf
+        for j in range(m):
+            if facing[best, j] and dist[j] < other:
+                other = dist[j]
+        out[q] = dist[best] + other
+    return out
 
 
 def _boundary_chain(cage: Cage, max_area: float, grading: float) -> np.ndarray:
@@ -130,17 +161,18 @@ def _boundary_chain(cage: Cage, max_area: float, grading: float) -> np.ndarray:
     area A: the number of points on an edge is the integral of 1/size along it (trapezoidal
     rule on a grid that is geometric towards both ends, where the size varies fastest).
     """
+    ends = np.geomspace(1e-9, 0.5, 200)
+    s = np.unique(np.concatenate([[0.0, 1.0], ends, 1.0 - ends, np.linspace(0.0, 1.0, 201)]))
+    samples = cage.vertices[:, None, :] + s[None, :, None] * cage.edges[:, None, :]  # (m, k, 2)
+    areas = target_areas(cage, samples.reshape(-1, 2), max_area, grading).reshape(cage.m, len(s))
+    density = cage.edge_lengths[:, None] / np.sqrt(4.0 / np.sqrt(3.0) * areas)
+    cumulative = np.concatenate([np.zeros((cage.m, 1)), np.cumsum(
+        0.5 * (density[:, 1:] + density[:, :-1]) * np.diff(s), axis=1)], axis=1)
     pieces = []
     for j in range(cage.m):
-        a, e, c = cage.vertices[j], cage.edges[j], cage.edge_lengths[j]
-        ends = np.geomspace(1e-9, 0.5, 200)
-        s = np.unique(np.concatenate([[0.0, 1.0], ends, 1.0 - ends, np.linspace(0.0, 1.0, 201)]))
-        size = np.sqrt(4.0 / np.sqrt(3.0) * target_areas(cage, a + s[:, None] * e, max_area, grading))
-        density = c / size
-        cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (density[1:] + density[:-1]) * np.diff(s))])
-        n = max(1, int(np.ceil(cumulative[-1])))
-        t = np.interp(np.arange(n) * (cumulative[-1] / n), cumulative, s)
-        pieces.append(a + t[:, None] * e)
+        n = max(1, int(np.ceil(cumulative[j, -1])))
+        t = np.interp(np.arange(n) * (cumulative[j, -1] / n), cumulative[j], s)
+        pieces.append(cage.vertices[j] + t[:, None] * cage.edges[j])
     return np.vstack(pieces)
 
 
@@ -178,16 +210,19 @@ def triangulate(cage: Cage, max_area: float, context: str, grading: float = 0.0)
     # p: triangulate the polygon (segments), q: minimum angle, a: area bound written as a plain
     # decimal (Triangle misreads "1e-05"), Q: quiet.
     flags = f"pq{MIN_ANGLE}a{np.format_float_positional(max_area, trim='-')}Q"
-    points = cage.vertices if grading == 0 else _boundary_chain(cage, max_area, grading)
+    # mesh the counter-clockwise vertex order whatever the caller's, so that both orientations
+    # get the same mesh (Triangle's output depends on the order of its input points)
+    ccw = cage if cage.is_ccw else Cage(cage.vertices[::-1])
+    points = ccw.vertices if grading == 0 else _boundary_chain(ccw, max_area, grading)
     for _ in range(_MAX_GRADING_ROUNDS):
-        vertices, triangles = _triangle(cage, points, flags, context)
+        vertices, triangles = _triangle(ccw, points, flags, context)
         if grading == 0:
             return CageMesh(cage, vertices, triangles, context)
         corners = vertices[triangles]
         e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
         areas = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
         centroids = corners.mean(axis=1)
-        large = areas > target_areas(cage, centroids, max_area, grading)
+        large = areas > target_areas(ccw, centroids, max_area, grading)
         if not large.any():
             return CageMesh(cage, vertices, triangles, context)
         points = np.vstack([vertices, centroids[large]])
@@ -224,6 +259,18 @@ def checked_call(context: str, what: str, function, *args, **kwargs):
         return function(*args, **kwargs)
     except Exception as exc:  # libigl raises RuntimeError/ValueError/TypeError, SuperLU RuntimeError
         raise RuntimeError(f"{context}: {what} failed: {exc}") from exc
+
+
+def solve_columns(lu, rhs: np.ndarray) -> np.ndarray:
+    """``lu.solve`` (a SuperLU factorisation) applied one column of ``rhs`` (n, k) at a time.
+
+    SuperLU's own multi-column solve was 10x slower: 1.8 s against 0.19 s for 200 columns of
+    a 6 000-unknown Morley system (shapes.flower, scipy 1.17).
+    """
+    out = np.empty(rhs.shape)
+    for j in range(rhs.shape[1]):
+        out[:, j] = lu.solve(np.ascontiguousarray(rhs[:, j]))
+    return out
 
 
 class CageMesh:
@@ -323,7 +370,9 @@ class CageMesh:
         g1 = np.column_stack([e2[:, 1], -e2[:, 0]]) * inv_det[:, None]
         g2 = np.column_stack([-e1[:, 1], e1[:, 0]]) * inv_det[:, None]
         self._grads = np.stack([-g1 - g2, g1, g2], axis=1)
-        self._finder = mtri.TrapezoidMapTriFinder(mtri.Triangulation(V[:, 0], V[:, 1], F))
+        # Point location: candidate triangles by their centroids (k-d tree).  matplotlib's
+        # trapezoid map took 14 s to build for 400 000 triangles; this takes 0.2 s.
+        self._centroid_tree = cKDTree(V[F].mean(axis=1))
 
     @property
     def n(self) -> int:
@@ -351,9 +400,9 @@ class CageMesh:
         tri = np.full(len(points), -1, dtype=np.int64)
         inside = np.flatnonzero(code == INSIDE)
         if inside.size:
-            tri[inside] = self._finder(points[inside, 0], points[inside, 1])
+            tri[inside] = self._nearby_triangle(points[inside])
             missed = inside[tri[inside] < 0]
-            if missed.size:  # within rounding of the mesh boundary: not seen in practice
+            if missed.size:  # none of the nearest candidates: slivers at sharp cage angles
                 tri[missed] = self._best_triangle(points[missed])
         on_edge = np.flatnonzero(code == ON_EDGE)
         if on_edge.size:  # the last segment of the edge starting at or before the parameter
@@ -364,6 +413,23 @@ class CageMesh:
                         np.searchsorted(self._segment_edges, j, side="right") - 1)
             tri[on_edge] = self._segment_triangles[k]
         return tri
+
+    def _nearby_triangle(self, points) -> np.ndarray:
+        """Triangle containing each point among the 8 whose centroids are nearest, else -1.
+
+        A point on a mesh edge or vertex, whose barycentric coordinates round to -1e-17 in every
+        adjacent triangle, is accepted in the best candidate (smallest coordinate >= -1e-12).
+        """
+        k = min(_CANDIDATES, len(self.triangles))
+        _, candidates = self._centroid_tree.query(points, k)
+        candidates = candidates.reshape(len(points), k)
+        origin = self.vertices[self.triangles[candidates, 0]]  # (N, k, 2)
+        lam = np.einsum("nkid,nkd->nki", self._grads[candidates], points[:, None, :] - origin)
+        lam[..., 0] += 1.0
+        score = lam.min(axis=2)
+        best = np.argmax(score, axis=1)
+        rows = np.arange(len(points))
+        return np.where(score[rows, best] >= -1e-12, candidates[rows, best], -1)
 
     def _best_triangle(self, points) -> np.ndarray:
         """Triangle maximising the smallest barycentric coordinate (brute force, chunked)."""

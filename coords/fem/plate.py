@@ -32,7 +32,7 @@ from skfem.element import DiscreteField
 from skfem.helpers import dd, ddot
 
 from ..cage import ON_EDGE
-from .mesh import CageMesh, checked_call
+from .mesh import CageMesh, checked_call, solve_columns
 
 # Monomial exponents (power of ξ, power of η) of the local quadratic basis.
 _POWERS = np.array([[0, 0], [1, 0], [0, 1], [2, 0], [1, 1], [0, 2]])
@@ -183,7 +183,7 @@ class MorleyPlate:
             lu = checked_call(context, "scipy splu of the Morley system", spla.splu,
                               K[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A",
                               diag_pivot_thresh=0.0, options={"SymmetricMode": True})
-            u[free] = lu.solve(-(K[free][:, fixed] @ u[fixed]))
+            u[free] = solve_columns(lu, np.asarray(-(K[free][:, fixed] @ u[fixed])))
         if not np.isfinite(u).all():
             raise RuntimeError(f"{context}: the Morley solve gave non-finite values")
         self.alpha, self.beta = u[:, :m], u[:, m:]

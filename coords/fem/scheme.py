@@ -9,7 +9,7 @@ import numbers
 from .._validate import positive_real
 from ..cage import INSIDE, Cage
 from ..registry import Option, Scheme
-from .mesh import CageMesh, grading_radii, hat_values, triangulate
+from .mesh import CageMesh, hat_values, triangulate
 
 #: Default area bound, as a fraction of the cage area: about 3200 triangles.  Measured on the
 #: unit square (points 0.1 diameters inside, against area/64000): the FEM error is 5e-4 for
@@ -54,15 +54,11 @@ def grading_option(default: float) -> Option:
                   "(r: distance to the vertex, R: half its shorter edge); 0: no grading")
 
 
-def estimated_triangles(cage: Cage, max_area: float, grading: float) -> float:
-    """About how many triangles :func:`triangulate` makes (within ~30% on the built-in cages).
-
-    Uniform part 1.6 · area / max_area; a vertex of angle θ adds θR²/(2 max_area) · μ/(1 - μ)
-    (the integral of 1/A over its graded zone, minus the uniform count there).
-    """
-    graded = 0.5 * np.sum(cage.interior_angles * grading_radii(cage) ** 2)
-    extra = min(graded, cage.area) * grading / (1.0 - grading)
-    return _TRIANGLES_PER_AREA * (cage.area + extra) / max_area
+def estimated_triangles(cage: Cage, max_area: float) -> float:
+    """Triangles an ungraded mesh gets, about 1.6 · area / max_area: a lower bound for a graded
+    one (measured: graded meshes with the default exponents have 1.1-6x more on the built-in
+    cages, 10x more on random polygons with narrow parts)."""
+    return _TRIANGLES_PER_AREA * cage.area / max_area
 
 
 class FEMScheme(Scheme):
@@ -100,10 +96,10 @@ class FEMScheme(Scheme):
         area = cage.area * DEFAULT_AREA_FRACTION if max_area is None else max_area
         extra = "".join(f", {key}={value!r}" for key, value in options.items())
         self.context = f"scheme {self.name!r} (max_area={area:.6g}, grading={grading:g}{extra})"
-        estimate = estimated_triangles(cage, area, grading)
+        estimate = estimated_triangles(cage, area)
         if estimate > MAX_TRIANGLES:
             raise ValueError(
-                f"{self.context}: max_area={area:.6g} would make about {estimate:.3g} triangles "
+                f"{self.context}: max_area={area:.6g} would make at least {estimate:.3g} triangles "
                 f"for a cage of area {cage.area:.6g} (limit {MAX_TRIANGLES}); choose "
                 f"max_area >= {area * estimate / MAX_TRIANGLES:.3g}"
             )

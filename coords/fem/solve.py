@@ -14,7 +14,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .mesh import CageMesh, checked_call
+from .mesh import CageMesh, checked_call, solve_columns
 
 
 class ConvergenceWarning(UserWarning):
@@ -116,7 +116,7 @@ def biharmonic(mesh: CageMesh, context: str, normal_derivatives: bool = True):
         lu = checked_call(context, "scipy splu of the biharmonic system", spla.splu, A[:, I],
                           permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                           options={"SymmetricMode": True})
-        u[I] = _finite(lu.solve(np.hstack(rhs)), "the biharmonic solve", context)
+        u[I] = _finite(solve_columns(lu, np.hstack(rhs)), "the biharmonic solve", context)
     return u[:, :m], (u[:, m:] if normal_derivatives else None)
 
 

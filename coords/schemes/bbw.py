@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 from .._validate import integer
-from ..fem import MAX_AREA, FEMScheme, bbw
+from ..fem import MAX_AREA, FEMScheme, bbw, grading_option
 from ..registry import Option, register
+
+#: Default grading exponent: none (see the class notes for why, measured).
+DEFAULT_GRADING = 0.0
 
 
 @register
@@ -23,6 +26,14 @@ class BoundedBiharmonic(FEMScheme):
     -------
     max_area : float or None, default None
         Upper bound on the triangle areas in the cage's units; None means cage area / 2000.
+    grading : float, default 0
+        Mesh size ``h·(r/R)^grading`` near every cage vertex (``coords.fem.triangulate``); 0:
+        an ungraded Triangle mesh.  Grading makes BBW more accurate but not cheap enough to be
+        the default: next to the L's reflex corner (97 points 0.1-0.35 from it) the difference
+        to a fine graded BBW (grading 0.75, area/16000) is 1.2e-2 ungraded, 2.4e-3 with 0.5,
+        8.8e-4 with 0.75, but the active set with one handle per cage vertex then takes
+        2.5-16 s on ``comb``, ``bar`` and ``flower`` (0.5-4.7 s ungraded), and on the pants it
+        stops at max_iter = 100 (``ConvergenceWarning``).
     max_iter : int, default 100
         Active-set iteration limit (libigl's default); at least 2 (libigl treats 1 as "no
         limit").
@@ -44,6 +55,7 @@ class BoundedBiharmonic(FEMScheme):
     tolerance = 1e-9
     options = {
         "max_area": MAX_AREA,
+        "grading": grading_option(DEFAULT_GRADING),
         "max_iter": Option(100, lambda v, n: integer(v, n, minimum=2, maximum=100_000),
                            "active-set iteration limit of igl.bbw"),
     }

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from .._validate import choice
-from ..fem import MAX_AREA, FEMScheme, biharmonic
+from ..fem import MAX_AREA, FEMScheme, biharmonic, grading_option
 from ..registry import Option, register
 
 _BOUNDARY = ("clamped", "natural")
+#: Default grading exponent (see the class notes).
+DEFAULT_GRADING = 0.75
 
 
 @register
@@ -50,6 +52,7 @@ class BiharmonicFEM(FEMScheme):
     tolerance = 1e-11
     options = {
         "max_area": MAX_AREA,
+        "grading": grading_option(DEFAULT_GRADING),
         "boundary": Option("clamped", lambda v, n: choice(v, n, _BOUNDARY),
                            "'clamped' (α, β) or 'natural' (α only, = igl.harmonic k=2)"),
     }

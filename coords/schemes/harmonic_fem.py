@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
-from ..fem import FEMScheme, harmonic
+from ..fem import MAX_AREA, FEMScheme, grading_option, harmonic
 from ..registry import register
+
+#: Default grading exponent (see the class notes).
+DEFAULT_GRADING = 0.75
 
 
 @register
@@ -41,6 +44,7 @@ class HarmonicFEM(FEMScheme):
     linear_precision = True
     nonnegative = True
     tolerance = 1e-13
+    options = {"max_area": MAX_AREA, "grading": grading_option(DEFAULT_GRADING)}
 
     def _solve(self, mesh):
         return {"alpha": harmonic(mesh, self.context)}

@@ -1,0 +1,121 @@
+"""Reference solutions (``compare.reference``): their exact properties, error estimates that
+shrink with refinement, agreement of the independent methods, and input errors.
+
+The fast level (FAST_LEVEL = 0) runs here; the accurate level (the default) is a slow test.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import coords
+from coords import shapes
+from compare import reference
+from compare.reference_accuracy import bisector_points, random_polygon
+from conftest import interior_points
+
+
+@pytest.fixture(scope="module")
+def l_points():
+    cage = coords.Cage(shapes.l_shape())
+    pts = np.vstack([interior_points(cage, 200, seed=31, margin=0.02 * cage.diameter),
+                     bisector_points(cage, 0.02 * cage.diameter)])
+    return cage, pts
+
+
+@pytest.fixture(scope="module")
+def l_references(l_points):
+    cage, pts = l_points
+    return {level: (reference.clamped_plate_reference(cage, pts, level=level),
+                    reference.harmonic_reference(cage, pts, level=level)) for level in (0, 1)}
+
+
+def test_references_keep_the_exact_properties(l_points, l_references):
+    cage, pts = l_points
+    plate, harmonic = l_references[reference.FAST_LEVEL]
+    assert plate.alpha.shape == plate.beta.shape == plate.alpha_error.shape == (len(pts), cage.m)
+    assert harmonic.beta is None and harmonic.alpha.shape == (len(pts), cage.m)
+    assert np.abs(plate.alpha.sum(axis=1) - 1).max() <= 1e-11
+    assert np.abs(plate.alpha @ cage.vertices + plate.beta @ cage.normals - pts).max() <= 1e-11 * cage.diameter
+    assert np.abs(harmonic.alpha.sum(axis=1) - 1).max() <= 1e-12
+    assert np.abs(harmonic.alpha @ cage.vertices - pts).max() <= 1e-12 * cage.diameter
+    assert harmonic.alpha.min() >= 0.0  # measured min 1.5e-4 at these points
+
+
+def test_error_estimates_shrink_with_the_level(l_references):
+    """Measured on the L at >= 2% of the diameter: plate 1.7e-3 (level 0), 4.6e-4 (level 1);
+    harmonic (P2) 5.2e-5, 8.5e-6."""
+    (plate0, harmonic0), (plate1, harmonic1) = l_references[0], l_references[1]
+    assert plate1.error <= 0.35 * plate0.error and plate1.error <= 6e-4
+    assert harmonic1.error <= 0.35 * harmonic0.error and harmonic1.error <= 3e-5
+
+
+def test_independent_methods_agree_within_their_errors(l_references):
+    """Mixed (level k) vs Morley (level k - 1), P2 vs P1 (level k): measured on the L at level 1,
+    max 1.3e-3 (α), 1.7e-4 (β/diameter) and 3.9e-4 (harmonic); the second methods' own errors
+    dominate (Morley at the coarser level, P1 of lower order)."""
+    plate, harmonic = l_references[1]
+    diameter = coords.Cage(shapes.l_shape()).diameter
+    assert plate.alpha_agreement.max() <= 3e-3
+    assert plate.beta_agreement.max() / diameter <= 5e-4
+    assert harmonic.alpha_agreement.max() <= 6e-4
+    # the second method is farther from the primary than the primary's own estimate
+    assert plate.error <= plate.alpha_agreement.max()
+
+
+def test_boundary_points_get_the_exact_data():
+    cage = coords.Cage(shapes.l_shape())
+    pts, edge, t = cage.edge_points([0.3, 0.75])
+    plate = reference.clamped_plate_reference(cage, np.vstack([pts, cage.vertices]), level=0)
+    hats = np.vstack([cage.hat_functions(edge, t), np.eye(cage.m)])
+    # exact hats of the classified parameter (rounds differently from t by 1e-16)
+    assert np.abs(plate.alpha - hats).max() <= 4e-15 and not plate.beta.any()
+    harmonic = reference.harmonic_reference(cage, np.vstack([pts, cage.vertices]), level=0)
+    assert np.abs(harmonic.alpha - hats).max() <= 4e-15
+
+
+def test_fast_references_on_a_random_40_gon_take_seconds():
+    """A random simple 40-gon with a 348° vertex: measured 2.5 s (plate) and 4 s (harmonic) at
+    level 0 on this 2-core machine, with estimates 1.7e-2 and 6.3e-4 at >= 2% of the diameter."""
+    import time
+
+    cage = coords.Cage(random_polygon(0, 40))
+    pts = interior_points(cage, 100, seed=3, margin=0.02 * cage.diameter)
+    start = time.perf_counter()
+    plate = reference.clamped_plate_reference(cage, pts, level=0)
+    assert time.perf_counter() - start <= 20.0
+    assert plate.error <= 3e-2 and np.abs(plate.alpha.sum(axis=1) - 1).max() <= 1e-10
+
+
+@pytest.mark.parametrize("kwargs, error, match", [
+    ({"level": -1}, ValueError, "level must be >= 0"),
+    ({"level": 5}, ValueError, "level must be <= 4"),
+    ({"level": 1.5}, TypeError, "level must be an integer"),
+    ({"grading": 1.0}, ValueError, "grading must satisfy 0 <= grading < 1"),
+    ({"grading": "x"}, TypeError, "grading must be a real number"),
+])
+@pytest.mark.parametrize("function", [reference.clamped_plate_reference, reference.harmonic_reference])
+def test_bad_arguments(function, kwargs, error, match):
+    with pytest.raises(error, match=match):
+        function(shapes.square(), [[0.5, 0.5]], **kwargs)
+
+
+@pytest.mark.parametrize("function", [reference.clamped_plate_reference, reference.harmonic_reference])
+def test_points_outside_are_rejected(function):
+    with pytest.raises(ValueError, match=r"points: 1 of 2 points lie outside the cage \(first: row 1"):
+        function(shapes.square(), [[0.5, 0.5], [2.0, 0.5]], level=0)
+    with pytest.raises(ValueError, match=r"points must have shape \(N, 2\)"):
+        function(shapes.square(), [0.5, 0.5], level=0)
+
+
+@pytest.mark.slow
+def test_accurate_reference_on_the_l_reaches_2e_4():
+    """The default (accurate) level on the L: measured estimates 1.0e-4 (plate, 2.6 s) and 9e-7
+    (harmonic, 4.8 s) at >= 2% of the diameter, including the bisector points at exactly 2%."""
+    cage = coords.Cage(shapes.l_shape())
+    pts = np.vstack([interior_points(cage, 100, seed=32, margin=0.02 * cage.diameter),
+                     bisector_points(cage, 0.02 * cage.diameter)])
+    plate = reference.clamped_plate_reference(cage, pts)
+    harmonic = reference.harmonic_reference(cage, pts)
+    assert plate.error <= 2e-4 and harmonic.error <= 2e-5
