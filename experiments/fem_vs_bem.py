@@ -5,7 +5,7 @@ boundary data of every level are taken from the exact function: values at the ve
 inward normal derivatives averaged over each edge (Gauss), on the cage refined to edge length
 h (``Cage.refine``: boundary nodes carrying exact data; equivalent to virtual vertices whose
 data are sampled instead of interpolated).  ``biharmonic_bem`` (virtual_vertices=0) and
-``biharmonic_fem`` (mesh ``max_area = h²/2``, so the mesh size follows the boundary
+``biharmonic_fem`` (ungraded mesh, ``max_area = h²/2``, so the mesh size follows the boundary
 resolution) are compared with the exact function and with each other; likewise
 ``harmonic_bem`` and ``harmonic_fem`` for harmonic functions.
 
@@ -78,7 +78,9 @@ def solve(method, cage, h, f, d, pts):
         scheme = coords.make(method, cage, virtual_vertices=0)
         dof = (2 if method.startswith("bi") else 1) * cage.m
     else:
-        scheme = coords.make(method, cage, max_area=h * h / 2)
+        # ungraded (grading=0), as when the committed results were made: the mesh size follows
+        # the boundary resolution h alone
+        scheme = coords.make(method, cage, max_area=h * h / 2, grading=0.0)
         dof = int(scheme.mesh.n)
     res = scheme(pts)
     value = res.interpolate(f, d) if res.beta is not None else res.interpolate(f)

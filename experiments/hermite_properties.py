@@ -37,7 +37,10 @@ def ladders(cage: coords.Cage) -> dict:
     """Refinement ladder per scheme: list of (option dict, h)."""
     c = cage.edge_lengths.max()
     bem = [({"virtual_vertices": k}, c / (k + 1)) for k in (1, 3, 7, 15)]
-    fem = [({"max_area": f * cage.area}, np.sqrt(f * cage.area)) for f in (1e-2, 3e-3, 1e-3, 3e-4)]
+    # ungraded FEM meshes (grading=0), as when the committed results were made: h is then the
+    # mesh size everywhere
+    fem = [({"max_area": f * cage.area, "grading": 0.0}, np.sqrt(f * cage.area))
+           for f in (1e-2, 3e-3, 1e-3, 3e-4)]
     # Hermite mean value: the quadrature order (its "h" is 1/order; only the quadrature error
     # of the values can change with it, the boundary limits are exact)
     hmv = [({"quadrature_order": q}, 1.0 / q) for q in (4, 6, 8, 12)]

@@ -64,7 +64,9 @@ def estimated_triangles(cage: Cage, max_area: float) -> float:
 class FEMScheme(Scheme):
     """A scheme whose coordinates are piecewise-linear fields on a quality triangulation.
 
-    Subclasses implement :meth:`_solve`, returning nodal ``alpha`` (and ``beta``) arrays.  The
+    Subclasses implement :meth:`_solve`, returning nodal ``alpha`` (and ``beta``) arrays.  All
+    take ``max_area`` and ``grading`` (the mesh options of :func:`~coords.fem.mesh.triangulate`;
+    each scheme chooses its default grading).  The
     mesh is built for a copy of the cage moved to its bounding-box centre and scaled to unit
     diameter (coordinates are invariant under similarity, β scales with length), so Triangle
     and libigl work at unit scale whatever the caller's units.

@@ -26,6 +26,11 @@ class BiharmonicFEM(FEMScheme):
     -------
     max_area : float or None, default None
         Upper bound on the triangle areas in the cage's units; None means cage area / 2000.
+    grading : float, default 0.75
+        Mesh size ``h·(r/R)^grading`` near every cage vertex (``coords.fem.triangulate``); 0:
+        ungraded.  At 97 points 0.1-0.35 from the L's reflex corner the error (α and
+        β/diameter, against ``compare.reference`` at level 1, itself within ~4e-4) is 2.6e-2
+        ungraded, 7.3e-3 with 0.5, 1.2e-3 with 0.75; set-up 0.05-0.65 s on the built-in cages.
     boundary : {"clamped", "natural"}, default "clamped"
         ``"clamped"``: α and β as above (Hermite, linearly precise).  ``"natural"``: α only,
         which is exactly ``igl.harmonic(V, F, b, bc, k=2)`` (libigl's k-harmonic weights
@@ -37,9 +42,9 @@ class BiharmonicFEM(FEMScheme):
     Exact to solver rounding: partition of unity and identity reproduction
     ``Σ α_j v_j + β_j n_j = x`` (the mixed system reproduces linear functions: for u linear,
     ``L u + N = 0`` holds exactly, so v = 0).  ``tolerance`` = 1e-11 holds at the default
-    mesh (measured worst 1.4e-12 over the built-in cages and 150 random star polygons); the
-    rounding grows with the condition number of ``L M⁻¹ L``: 6e-12 at area/16000, 1e-10 at
-    area/64000.  Lagrange, the hat functions and β = 0 on the edges hold exactly.  The
+    mesh (measured worst 1.4e-12 over the built-in cages and 150 random star polygons,
+    ungraded; graded: see ``tests``); the rounding grows with the condition number of
+    ``L M⁻¹ L``: 6e-12 at area/16000, 1e-10 at area/64000 (ungraded).  Lagrange, the hat functions and β = 0 on the edges hold exactly.  The
     normal-derivative conditions hold only weakly.  Against ``biharmonic_bem`` the difference
     shrinks as both are refined (``tests/test_fem.py::test_refinement_brings_fem_closer_to_bem``).
     Gradients are piecewise constant (``derivatives=1``).

@@ -15,27 +15,33 @@ class HarmonicFEM(FEMScheme):
 
     Joshi, Meyer, DeRose, Green, Sanocki 2007, "Harmonic coordinates for character
     articulation", discretised with P1 elements on a Triangle quality mesh (``max_area``, 30°
-    minimum angle) and solved by ``igl.harmonic`` (k = 1), with the hat functions prescribed
-    at every boundary mesh vertex.
+    minimum angle, graded toward the cage vertices) and solved by ``igl.harmonic`` (k = 1),
+    with the hat functions prescribed at every boundary mesh vertex.
 
     Options
     -------
     max_area : float or None, default None
         Upper bound on the triangle areas in the cage's units; None means cage area / 2000
-        (about 3200 triangles; see ``coords.fem.scheme.DEFAULT_AREA_FRACTION``).
+        (about 3200 triangles before grading; see ``coords.fem.scheme.DEFAULT_AREA_FRACTION``).
+    grading : float, default 0.75
+        Mesh size ``h·(r/R)^grading`` near every cage vertex (``coords.fem.triangulate``); 0:
+        ungraded.  Against a converged P2 reference at 97 points 0.1-0.35 from the L's reflex
+        corner the error is 1.5e-2 ungraded (3196 triangles), 3.5e-3 with 0.5 (3982), 1.3e-3
+        with 0.75 (5798) (``tests/test_fem.py::test_grading_reduces_the_error_next_to_a_reflex_corner``);
+        set-up stays <= 0.4 s on the built-in cages.
 
     Notes
     -----
     Exact to solver rounding (``tolerance`` = 1e-13; measured worst 1.1e-14 over the built-in
-    cages and 150 random star polygons, 4e-14 at area/64000): partition of unity and linear
+    cages and 150 random star polygons, 4e-14 at area/64000, ungraded): partition of unity and linear
     precision (the cotangent Laplacian annihilates linear functions); Lagrange and the hat
     functions on the edges hold exactly.  Non-negative by the discrete maximum principle: in
     the rows of interior vertices all cotangent weights are ≥ 0 on Triangle's quality meshes
     (measured on 314 meshes, most negative -3e-16; edges joining two boundary vertices can
     have negative weights, but those are not in the equations), so ``-L_II`` is an M-matrix.
     Values are piecewise linear and gradients piecewise constant (``derivatives=1``).  The
-    FEM converges at O(h²) away from reflex corners (error 1.7e-4 at the default mesh on the
-    unit square, 0.1 diameters inside, against area/64000), and ``harmonic_bem`` converges to
+    FEM converges at O(h²) away from reflex corners (error 1.7e-4 at the ungraded default
+    mesh on the unit square, 0.1 diameters inside, against area/64000), and ``harmonic_bem`` converges to
     the same values (8e-6 from the area/64000 result with 63 virtual vertices).
     """
 
