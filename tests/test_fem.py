@@ -226,10 +226,13 @@ def test_ungraded_mesh_is_one_triangle_call_on_the_cage():
     assert np.array_equal(mesh.vertices, V) and np.array_equal(mesh.triangles, F)
 
 
-def test_both_orientations_get_the_same_graded_mesh():
+@pytest.mark.parametrize("relabel", [lambda v: v[::-1], lambda v: np.roll(v, 3, axis=0),
+                                     lambda v: np.roll(v[::-1], 5, axis=0)],
+                         ids=["reversed", "rolled", "reversed-rolled"])
+def test_relabelled_cages_get_the_same_graded_mesh(relabel):
     cage = coords.Cage(shapes.pants())
     a = fem.triangulate(cage, cage.area / 500, "test", grading=0.75)
-    b = fem.triangulate(coords.Cage(shapes.pants()[::-1]), cage.area / 500, "test", grading=0.75)
+    b = fem.triangulate(coords.Cage(relabel(shapes.pants())), cage.area / 500, "test", grading=0.75)
     assert np.array_equal(a.vertices, b.vertices) and np.array_equal(a.triangles, b.triangles)
 
 

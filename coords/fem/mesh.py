@@ -207,12 +207,20 @@ def triangulate(cage: Cage, max_area: float, context: str, grading: float = 0.0)
     RuntimeError
         If Triangle fails, the grading rounds do not finish, or the mesh does not tile the cage.
     """
+    # 12 significant digits: the shoelace area of a relabelled cage differs in the last bit,
+    # and a different bound makes a different mesh
+    max_area = float(f"{max_area:.12g}")
     # p: triangulate the polygon (segments), q: minimum angle, a: area bound written as a plain
     # decimal (Triangle misreads "1e-05"), Q: quiet.
     flags = f"pq{MIN_ANGLE}a{np.format_float_positional(max_area, trim='-')}Q"
     # mesh the counter-clockwise vertex order whatever the caller's, so that both orientations
-    # get the same mesh (Triangle's output depends on the order of its input points)
+    # get the same mesh (Triangle's output depends on the order of its input points); graded
+    # meshes also start from the lexicographically smallest vertex, so that relabelling the
+    # vertices cyclically does not change them (the rounds amplify any difference)
     ccw = cage if cage.is_ccw else Cage(cage.vertices[::-1])
+    if grading > 0:
+        first = int(np.lexsort((ccw.vertices[:, 1], ccw.vertices[:, 0]))[0])
+        ccw = Cage(np.roll(ccw.vertices, -first, axis=0))
     points = ccw.vertices if grading == 0 else _boundary_chain(ccw, max_area, grading)
     for _ in range(_MAX_GRADING_ROUNDS):
         vertices, triangles = _triangle(ccw, points, flags, context)
