@@ -16,6 +16,34 @@ with the grading and width bounds of :func:`coords.fem.triangulate`.  The meshes
 nested, so Richardson extrapolation does not apply (measured: it did not reduce the error); the
 error estimate is the difference between the levels divided by 2^p - 1 with the rate p measured
 on the L, the pants and random polygons (see :data:`RATES`).  Nothing is cached.
+
+Measured with ``python -m compare.reference_accuracy --level K`` (max estimate / max agreement
+with the second method over all columns, α and β/diameter, at points >= 2% of the diameter
+from the boundary, including the points on every vertex bisector at exactly 2%; seconds on this
+2-core machine, shared):
+
+==========================  ================  ================  ================
+cage (max angle)            plate, level 0    plate, level 2    harmonic, level 2
+==========================  ================  ================  ================
+L (270°)                    1.7e-3, 0.2 s     1.5e-4 / 4.6e-4,  1.0e-6, 5.5 s
+                                              2.7 s
+pants (265°)                6.3e-3, 0.3 s     3.3e-4 / 8.4e-4,  3.2e-6, 5.2 s
+                                              4.3 s
+random 6-gon (318°)         5.2e-3, 0.7 s     6.3e-4 / 5.7e-4,  6.0e-7, 28 s
+                                              13 s
+random 10-gon (337°)        4.4e-3, 1.3 s     2.9e-4 / 7.8e-4,  7.3e-7, 35 s
+                                              21 s
+random 20-gon (336°)        6.4e-3, 2.1 s     4.7e-4 / 1.0e-3,  3.4e-6, 40 s
+                                              23 s
+random 40-gon (348°)        1.7e-2, 2.5 s     4.4e-4 / 1.0e-3,  4.7e-6, 88 s
+                                              56 s
+==========================  ================  ================  ================
+
+At >= 8% of the diameter the level-2 plate estimates are 1.2e-4 to 2.5e-4.  Level 3 (4x the
+triangles) reaches 4.0e-5 on the L and 8.9e-5 on the pants (15 s each).  The largest plate
+errors sit in the column of a reflex vertex, 0.1-0.2 diameters from it; grading harder there
+(exponent 0.9, or the geometric zone widened to 0.25 diameters) did not beat uniform
+refinement per triangle.
 """
 
 from __future__ import annotations
@@ -38,8 +66,11 @@ FAST_LEVEL = 0
 GRADING = 0.75
 #: Base area fraction of level 0.
 LEVEL0_FRACTION = 2000
-#: Observed convergence rates in the mesh size (error ∝ h^p) used to turn the difference
-#: between two levels into an error estimate of the finer one: difference / (2^p - 1).
+#: Convergence rates in the mesh size (error ∝ h^p) that turn the difference between two
+#: levels into an error estimate of the finer one: difference / (2^p - 1).  Mixed method,
+#: measured max differences to level 3 at >= 2% of the diameter, levels 0, 1, 2: L 2.0e-3,
+#: 4.9e-4, 1.1e-4; pants 3.4e-3, 7.6e-4, 2.2e-4 (ratios 3.5-4.5, rate ~2).  P2: the estimate
+#: fell 6x from level 0 to 1 on the L (5.2e-5 to 8.5e-6, rate 2.6), so 2 is conservative.
 RATES = {"mixed": 2.0, "p2": 2.0}
 
 
@@ -56,9 +87,9 @@ class Reference:
         Self-convergence estimate of the error of each entry (difference between two levels of
         the primary method / (2^p - 1)).
     alpha_agreement, beta_agreement : (N, m) float
-        |primary - second method| per entry: the second method is coarser (Morley at the
-        coarser level) or of lower order (P1), so this bounds the sum of both errors and is
-        dominated by the second method's.
+        |primary - second method| per entry: at most the sum of the two methods' errors, and
+        dominated by the second method's (Morley at the coarser level, or P1 of lower order):
+        a check that the primary is not off by more, not an estimate of its error.
     error : float
         max of ``alpha_error`` and ``beta_error / diameter``.
     info : dict

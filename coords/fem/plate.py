@@ -70,8 +70,10 @@ def facet_normals(mesh: skfem.MeshTri) -> np.ndarray:
 class MorleyElement(skfem.ElementTriMorley):
     """``skfem.ElementTriMorley`` with a per-triangle scaled monomial basis (see the module doc).
 
-    Attributes (after the first ``gbasis`` call on a mesh)
-    ----------------------------------------------------
+    The attributes below are set by :meth:`prepare` (called by the first ``gbasis`` call).
+
+    Attributes
+    ----------
     coefficients : (f, 6, 6) float
         ``coefficients[t, k, i]``: coefficient of monomial k in local basis function i of
         triangle t, in the variables ``(x - centers[t]) / sizes[t]``.
@@ -81,6 +83,7 @@ class MorleyElement(skfem.ElementTriMorley):
     """
 
     def __init__(self):
+        super().__init__()
         self._mesh = None
 
     def prepare(self, mesh: skfem.MeshTri) -> None:
