@@ -42,8 +42,8 @@ class BiharmonicFEM(FEMScheme):
     Exact to solver rounding: partition of unity and identity reproduction
     ``Σ α_j v_j + β_j n_j = x`` (the mixed system reproduces linear functions: for u linear,
     ``L u + N = 0`` holds exactly, so v = 0).  ``tolerance`` = 1e-11 holds at the default
-    mesh (measured worst 1.4e-12 over the built-in cages and 150 random star polygons,
-    ungraded; graded: see ``tests``); the rounding grows with the condition number of
+    mesh (measured worst 6.6e-12 over the 7 built-in cages and 30 random simple and star
+    polygons, graded; 1.4e-12 over 150 random star polygons ungraded); the rounding grows with the condition number of
     ``L M⁻¹ L``: 6e-12 at area/16000, 1e-10 at area/64000 (ungraded).  Lagrange, the hat functions and β = 0 on the edges hold exactly.  The
     normal-derivative conditions hold only weakly.  Against ``biharmonic_bem`` the difference
     shrinks as both are refined (``tests/test_fem.py::test_refinement_brings_fem_closer_to_bem``).

@@ -33,13 +33,18 @@ class BiharmonicPlate(FEMScheme):
         Upper bound on the triangle areas in the cage's units; None means cage area / 2000.
     grading : float, default 0.75
         Mesh size ``h·(r/R)^grading`` within R (half the shorter adjacent edge) of every cage
-        vertex; 0 turns grading off.
+        vertex (``coords.fem.triangulate``); 0 turns grading off.  At 97 points 0.1-0.35 from
+        the L's reflex corner the error (against ``compare.reference`` level 1, itself within
+        ~4e-4) is 2.4e-2 ungraded, 7.5e-3 with 0.5, 1.1e-3 with 0.75.  Set-up 0.1-0.75 s on
+        the built-in cages, 1.5 s on ``bar`` and 2-3 s on ``flower`` (100 vertices: 200
+        right-hand sides).
 
     Notes
     -----
     Exact to solver rounding: partition of unity and identity reproduction (linear functions
     are Morley functions with zero energy whose degrees of freedom are the data);
-    ``tolerance`` = 1e-11.  Lagrange, the hat functions and β = 0 on the edges hold exactly
+    ``tolerance`` = 1e-11 (measured worst 4.4e-12 over the 7 built-in cages and 30 random
+    simple and star polygons at the defaults).  Lagrange, the hat functions and β = 0 on the edges hold exactly
     (boundary points get the exact data).  The normal-derivative condition holds in the
     degrees of freedom, i.e. on average over every boundary mesh edge.  Values are piecewise
     quadratic (discontinuous across mesh edges except at their midpoints and ends), gradients

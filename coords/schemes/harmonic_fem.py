@@ -33,11 +33,13 @@ class HarmonicFEM(FEMScheme):
     Notes
     -----
     Exact to solver rounding (``tolerance`` = 1e-13; measured worst 1.1e-14 over the built-in
-    cages and 150 random star polygons, 4e-14 at area/64000, ungraded): partition of unity and linear
+    cages and 150 random star polygons, 4e-14 at area/64000, ungraded; 9.3e-15 graded over
+    the built-in cages and 30 random simple and star polygons): partition of unity and linear
     precision (the cotangent Laplacian annihilates linear functions); Lagrange and the hat
     functions on the edges hold exactly.  Non-negative by the discrete maximum principle: in
     the rows of interior vertices all cotangent weights are ≥ 0 on Triangle's quality meshes
-    (measured on 314 meshes, most negative -3e-16; edges joining two boundary vertices can
+    (measured on 314 ungraded meshes, most negative -3e-16, and on the graded default meshes
+    of the 7 built-in cages and 30 random polygons, none negative; edges joining two boundary vertices can
     have negative weights, but those are not in the equations), so ``-L_II`` is an M-matrix.
     Values are piecewise linear and gradients piecewise constant (``derivatives=1``).  The
     FEM converges at O(h²) away from reflex corners (error 1.7e-4 at the ungraded default
