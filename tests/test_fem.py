@@ -216,6 +216,15 @@ def test_graded_meshes_meet_their_target_sizes(cage_name):
     assert not small[~at_vertex].any() or np.degrees(cage.interior_angles).min() < fem.MIN_ANGLE
 
 
+def test_graded_meshing_reports_rounds_that_do_not_finish(monkeypatch):
+    from coords.fem import mesh as fem_mesh
+
+    monkeypatch.setattr(fem_mesh, "_MAX_GRADING_ROUNDS", 1)
+    with pytest.raises(RuntimeError, match=r"ctx: graded meshing did not finish in 1 rounds "
+                                           r"\(\d+ of \d+ triangles still above their target area\)"):
+        fem.triangulate(coords.Cage(shapes.l_shape()), 0.01, "ctx", grading=0.75)
+
+
 def test_ungraded_mesh_is_one_triangle_call_on_the_cage():
     """grading = 0 keeps the former meshes: Triangle on the cage vertices alone."""
     cage = coords.Cage(shapes.l_shape())

@@ -188,3 +188,17 @@ def test_morley_and_mixed_fem_agree(built, cage_name, bound_8, bound_2):
         a, b = morley(pts), mixed(pts)
         diff = max(np.abs(a.alpha - b.alpha).max(), np.abs(a.beta - b.beta).max() / cage.diameter)
         assert diff <= bound, (margin, diff)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+@pytest.mark.parametrize("scale, match", [
+    (1e-100, r"ctx: the Morley solve gave \d+ non-finite value\(s\)"),  # stiffness ~ size^-2 overflows
+    (1e-155, r"ctx: scipy splu of the Morley system failed: Factor is exactly singular"),
+])
+def test_solver_failures_name_the_context(scale, match):
+    """At extreme scales (the schemes normalise the cage first) the raw solver fails loudly."""
+    V = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5], [0.5, 0], [1, 0.5], [0.5, 1], [0, 0.5]], float)
+    F = np.array([[0, 5, 4], [5, 1, 4], [1, 6, 4], [6, 2, 4], [2, 7, 4], [7, 3, 4], [3, 8, 4], [8, 0, 4]])
+    mesh = fem.CageMesh(coords.Cage(shapes.square() * scale), V * scale, F, "ctx")
+    with pytest.raises(RuntimeError, match=match):
+        plate.MorleyPlate(mesh, "ctx")

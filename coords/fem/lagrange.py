@@ -12,6 +12,7 @@ import skfem
 from skfem.helpers import dot, grad
 
 from .mesh import CageMesh, checked_call, solve_columns
+from .solve import _finite
 
 
 @skfem.BilinearForm
@@ -66,9 +67,7 @@ class P2Harmonic:
                               K[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A",
                               diag_pivot_thresh=0.0, options={"SymmetricMode": True})
             u[free] = solve_columns(lu, np.asarray(-(K[free][:, fixed] @ u[fixed])))
-        if not np.isfinite(u).all():
-            raise RuntimeError(f"{context}: the P2 solve gave non-finite values")
-        self.alpha = u
+        self.alpha = _finite(u, "the P2 solve", context)
         # barycentric gradients in skfem's vertex order, for evaluation
         corners = sk.p[:, sk.t].transpose(2, 1, 0)  # (f, 3, 2)
         e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]

@@ -31,7 +31,8 @@ GRADING_LENGTH = 0.1
 #: The geometric growth around a vertex ends at GRADING_REACH times its graded radius (or L):
 #: with L alone, the 100 short edges of ``shapes.flower`` made 73 000 triangles instead of 9 000.
 GRADING_REACH = 2.5
-# Rounds of centroid insertion allowed for a graded mesh (measured: 2-6 on the built-in cages).
+# Rounds of centroid insertion allowed for a graded mesh (measured: 2-5 Triangle calls on the
+# built-in cages and random 10- and 40-gons at area/2000 and area/8000).
 _MAX_GRADING_ROUNDS = 40
 # Candidate triangles tried per point before the brute-force fallback (with a 30° minimum angle
 # the containing triangle's centroid is among the nearest few).

@@ -31,8 +31,8 @@ import skfem
 from skfem.element import DiscreteField
 from skfem.helpers import dd, ddot
 
-from ..cage import ON_EDGE
 from .mesh import CageMesh, checked_call, solve_columns
+from .solve import _finite
 
 # Monomial exponents (power of ξ, power of η) of the local quadratic basis.
 _POWERS = np.array([[0, 0], [1, 0], [0, 1], [2, 0], [1, 1], [0, 2]])
@@ -172,9 +172,7 @@ class MorleyPlate:
         nodes = self.basis.nodal_dofs[0, mesh.boundary]  # skfem keeps the vertex numbering
         facets = sk.boundary_facets()
         midpoints = sk.p[:, sk.facets[:, facets]].mean(axis=1).T
-        code, edge, _ = mesh.cage.classify(midpoints)
-        if (code != ON_EDGE).any():  # CageMesh has checked this already
-            raise RuntimeError(f"{context}: a boundary facet of the plate mesh is off the cage")
+        _, edge, _ = mesh.cage.classify(midpoints)  # on the cage: CageMesh has checked it
         facet_dofs = self.basis.facet_dofs[0, facets]
         u = np.zeros((self.basis.N, 2 * m))
         u[nodes, :m] = mesh.boundary_hats
@@ -187,8 +185,7 @@ class MorleyPlate:
                               K[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A",
                               diag_pivot_thresh=0.0, options={"SymmetricMode": True})
             u[free] = solve_columns(lu, np.asarray(-(K[free][:, fixed] @ u[fixed])))
-        if not np.isfinite(u).all():
-            raise RuntimeError(f"{context}: the Morley solve gave non-finite values")
+        u = _finite(u, "the Morley solve", context)
         self.alpha, self.beta = u[:, :m], u[:, m:]
 
     @property
