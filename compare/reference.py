@@ -40,7 +40,8 @@ random 40-gon (348°)        1.7e-2, 2.5 s     4.4e-4 / 1.0e-3,  4.7e-6, 88 s
 ==========================  ================  ================  ================
 
 At >= 8% of the diameter the level-2 plate estimates are 1.2e-4 to 2.5e-4.  Level 3 (4x the
-triangles) reaches 4.0e-5 on the L and 8.9e-5 on the pants (15 s each).  The largest plate
+triangles) reaches 4.0e-5 on the L and 8.9e-5 on the pants (15 s each), and 6.0e-5 (agreement
+1.9e-4) on the random 10-gon, but takes 170 s and 4.2 GB there (2.1 million triangles).  The largest plate
 errors sit in the column of a reflex vertex, 0.1-0.2 diameters from it; grading harder there
 (exponent 0.9, or the geometric zone widened to 0.25 diameters) did not beat uniform
 refinement per triangle.
