@@ -15,7 +15,8 @@ from .mesh import CageMesh, hat_values, triangulate
 #: unit square (points 0.1 diameters inside, against area/64000): the FEM error is 5e-4 for
 #: biharmonic α (harmonic 1.7e-4), 50x below the difference between biharmonic_bem's default
 #: and a refined BEM; set-up takes 15-40 ms (0.1-0.25 s for bbw with m <= 10 handles).
-#: area/8000 quarters the error but the biharmonic factorisation then takes 0.5 s.
+#: area/8000 quarters the error but the biharmonic factorisation then takes 0.5 s.  (Measured
+#: on ungraded meshes; graded ones have 1.1-6x more triangles on the built-in cages.)
 DEFAULT_AREA_FRACTION = 1 / 2000
 #: Refuse area bounds that would make more triangles than this (memory, minutes of solving).
 MAX_TRIANGLES = 2_000_000
@@ -47,6 +48,12 @@ def validate_grading(value, name: str = "grading") -> float:
     return value
 
 
+# Why the FEM schemes grade by default (measured against compare.reference, level 2 for the
+# plate, level 1 for harmonic, with compare.reference_accuracy.test_points; max error at points >= 2% of the diameter inside, ungraded
+# -> grading 0.75, default max_area): L harmonic_fem 1.5e-2 -> 1.1e-3, biharmonic_fem 2.5e-2 ->
+# 1.8e-3, biharmonic_plate 2.4e-2 -> 1.3e-3; pants 3.0e-2 -> 1.6e-3, 6.7e-2 -> 4.6e-3, 5.5e-2 ->
+# 3.2e-3; random 10-gon (337°) 3.9e-2 -> 1.0e-3, 4.4e-2 -> 4.1e-3, 4.2e-2 -> 3.6e-3, for 1.8-2.1x
+# the triangles (11x on the 10-gon, whose narrow parts get the width bound).
 def grading_option(default: float) -> Option:
     """The ``grading`` option of a finite-element scheme, with the scheme's own default."""
     return Option(default, validate_grading,
