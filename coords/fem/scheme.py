@@ -48,12 +48,13 @@ def validate_grading(value, name: str = "grading") -> float:
     return value
 
 
-# Why the FEM schemes grade by default (measured against compare.reference, level 2 for the
-# plate, level 1 for harmonic, with compare.reference_accuracy.test_points; max error at points >= 2% of the diameter inside, ungraded
-# -> grading 0.75, default max_area): L harmonic_fem 1.5e-2 -> 1.1e-3, biharmonic_fem 2.5e-2 ->
-# 1.8e-3, biharmonic_plate 2.4e-2 -> 1.3e-3; pants 3.0e-2 -> 1.6e-3, 6.7e-2 -> 4.6e-3, 5.5e-2 ->
-# 3.2e-3; random 10-gon (337°) 3.9e-2 -> 1.0e-3, 4.4e-2 -> 4.1e-3, 4.2e-2 -> 3.6e-3, for 1.8-2.1x
-# the triangles (11x on the 10-gon, whose narrow parts get the width bound).
+# Why the FEM schemes grade by default: max error at points >= 2% of the diameter inside
+# (compare.reference_accuracy.test_points) against compare.reference (level 2 for the plate,
+# level 1 for harmonic), ungraded -> grading 0.75 at the default max_area: L harmonic_fem
+# 1.5e-2 -> 1.1e-3, biharmonic_fem 2.5e-2 -> 1.8e-3, biharmonic_plate 2.4e-2 -> 1.3e-3; pants
+# 3.0e-2 -> 1.6e-3, 6.7e-2 -> 4.6e-3, 5.5e-2 -> 3.2e-3; random 10-gon (337°) 3.9e-2 -> 1.0e-3,
+# 4.4e-2 -> 4.1e-3, 4.2e-2 -> 3.6e-3; for 1.8-2.1x the triangles (11x on the 10-gon, whose
+# narrow parts get the width bound).
 def grading_option(default: float) -> Option:
     """The ``grading`` option of a finite-element scheme, with the scheme's own default."""
     return Option(default, validate_grading,
