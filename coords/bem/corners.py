@@ -1,0 +1,647 @@
+r"""Singular functions attached to the cage vertices, in closed form.
+
+Why they are needed
+-------------------
+The data of a single coordinate are incompatible at every cage vertex: the two edges that meet
+at vertex ``v`` (interior angle θ) prescribe two slopes and two normal derivatives, four numbers
+that no gradient matches.  In the vertex's local frame (origin ``v``, X along the outgoing edge
+``i``, Y along its inward normal, polar angle φ ∈ [0, θ] measured from edge ``i`` toward the
+interior, so edge ``i - 1`` lies on the ray φ = θ) the exact solution is, near ``v``,
+
+    u = a + bX + cY + c₁ Xφ + c₂ Yφ + Σ_λ γ_λ r^(1+λ) F_λ(φ),
+
+where ``Xφ`` and ``Yφ`` are exactly biharmonic (``Δ(Xφ) = 2∂φ/∂X`` is harmonic) and have linear
+traces and constant normal derivatives on both rays, so ``(b, c, c₁, c₂)`` follow from the four
+data by a 4 x 4 system of determinant ``-(θ² - sin²θ)`` (never zero for 0 < θ < 2π).  Their
+Laplacian is ~1/r and its normal derivative ~1/r²: a piecewise-linear Δu and a
+piecewise-constant ∂Δu/∂n cannot represent them, and a least-squares BEM then spreads the misfit
+over the whole boundary (``shared/notes/bem-accuracy.md``, cause 2).  Their Hessian is ~1/r, so
+the coordinates are not even in H²: finite elements converge to them only slowly.
+
+``r^(1+λ) F_λ(φ)`` are the clamped-wedge eigenmodes (zero value and normal derivative on both
+rays): ``F = A F_A + B F_B`` with
+
+    F_A = cos((1+λ)φ) - cos((1-λ)φ),    F_B = sin((1+λ)φ) - (1+λ) sin((1-λ)φ)/(1-λ),
+
+and λ a root of ``D(λ) = F_A(θ) F_B'(θ) - F_B(θ) F_A'(θ)`` (equivalently of
+``sin²(λθ) = λ² sin²θ`` without its trivial root λ = 1; this basis stays regular at λ = 1, which
+is a genuine root where tan θ = θ, θ ≈ 257.45°).  Roots may be complex; the real and imaginary
+parts of a complex mode are two real modes.  Modes with Re λ < 1 have an unbounded Laplacian
+(reflex corners); those with Re λ < 2 have a non-Lipschitz one.
+
+Harmonic coordinates (Laplace equation, hat data) need, at every vertex, the function
+
+    S_θ = (Y - r^ν sin νφ) / (ν - 1),   ν = π/θ,
+
+harmonic, zero on the ray φ = 0 and linear (``s sin θ / (ν - 1)`` at distance s) on φ = θ, so
+``u ≈ g X + c' S_θ`` meets both edges' slopes; at θ = π (a straight vertex, where the slopes
+still jump) it tends to ``-(Y log r + Xφ)`` and stays regular (evaluated with ``expm1``).  The
+Dirichlet wedge modes ``r^(kπ/θ) sin(kπφ/θ)`` are the harmonic eigenmodes.
+
+The angle φ
+-----------
+φ must be continuous over the whole cage, which for a cage that is not star-shaped means a
+branch cut that runs from ``v`` to infinity through the exterior.  Each vertex gets a cut: a
+straight ray in its exterior wedge when one misses the polygon, else a polyline through offset
+points next to the other vertices (a shortest path in a visibility graph).  With the cut's
+points ``P_0 = v, ..., P_K`` and final direction ``u``,
+
+    φ = Σ_k arg((z - P_k)/(z - P_{k+1})) + arg_u(z - P_K) - 2π n_v,
+
+where every term is a principal value (each jumps only across its own segment, the last one only
+across the ray ``P_K + s u``) and ``n_v`` makes φ = 0 on edge ``i``.  The value in the cage does
+not depend on the cut chosen; only where the jumps sit does.
+
+All of this works in the edge-local coordinates of the outgoing edge ``i`` (the same X, Y as the
+BEM kernels use), so nothing depends on the cage's orientation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import heapq
+
+import numpy as np
+
+from ..cage import Cage
+
+#: Modes are attached for eigenvalues with real part below these (biharmonic λ, harmonic ν).
+#: Below them the Laplacian (biharmonic) or the normal derivative (harmonic) of a mode is not
+#: Lipschitz, which the piecewise-linear / piecewise-constant boundary densities cannot follow.
+BIHARMONIC_LAMBDA_MAX = 2.0
+HARMONIC_NU_MAX = 2.0
+#: Vertices this close to straight (|θ - π|, radians) get no modes: there every eigenvalue is
+#: near an integer and its mode is a near-polynomial, smooth and already representable, and
+#: adding it would only make the least-squares system rank deficient.
+STRAIGHT_ANGLE_TOL = 0.05
+#: Harmonic modes with ν this close to an integer are near-polynomials (skipped likewise).
+INTEGER_TOL = 0.03
+
+
+# ---------------------------------------------------------------------- branch cuts
+@dataclass(frozen=True)
+class Cut:
+    """A branch cut from a vertex to infinity through the exterior, in the vertex's local frame.
+
+    Attributes
+    ----------
+    points : (K + 1, 2) float
+        Polyline ``P_0 = (0, 0), ..., P_K`` (local X, Y).
+    direction : float
+        Angle of the final ray from ``P_K`` (local frame).
+    turns : int
+        ``n_v``: multiple of 2π subtracted so that φ = 0 on the outgoing edge.
+    """
+
+    points: np.ndarray
+    direction: float
+    turns: int = 0
+
+
+def _cross(a, b):
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def _segments_hit(p, q, a, b, tol):
+    """(S, E) bool: segment p_s q_s comes within ``tol`` of edge a_e b_e, or crosses it."""
+    p, q = p[:, None, :], q[:, None, :]
+    a, b = a[None], b[None]
+    d1, d2 = _cross(q - p, a - p), _cross(q - p, b - p)
+    d3, d4 = _cross(b - a, p - a), _cross(b - a, q - a)
+    crossing = (d1 * d2 < 0) & (d3 * d4 < 0)
+
+    def point_segment(x, s0, s1):
+        e = s1 - s0
+        t = np.clip(np.sum((x - s0) * e, -1) / np.maximum(np.sum(e * e, -1), 1e-300), 0, 1)
+        return np.linalg.norm(x - (s0 + t[..., None] * e), axis=-1)
+
+    dist = np.minimum.reduce([point_segment(a, p, q), point_segment(b, p, q),
+                              point_segment(p, a, b), point_segment(q, a, b)])
+    return crossing | (dist <= tol)
+
+
+def _ray_clearance(origin, direction, vertices, skip, far):
+    """Distance from the segment origin + [0, far] direction to the edges not in ``skip``
+    (0 if it crosses one)."""
+    m = len(vertices)
+    edges = np.array([j for j in range(m) if j not in skip])
+    a, b = vertices[edges], vertices[(edges + 1) % m]
+    end = origin + far * direction
+    hit = _segments_hit(origin[None], end[None], a, b, 0.0)[0]
+    if hit.any():
+        return 0.0
+    e = end - origin
+
+    def dist_point(x):
+        t = np.clip((x - origin) @ e / (e @ e), 0, 1)
+        return np.linalg.norm(x - (origin + t[:, None] * e), axis=1)
+
+    # the segment-edge distance is attained at an endpoint of one of them
+    ee = b - a
+    to_o = np.clip(np.einsum("ij,ij->i", origin - a, ee) / np.einsum("ij,ij->i", ee, ee), 0, 1)
+    d_origin = np.linalg.norm(origin - (a + to_o[:, None] * ee), axis=1)
+    return float(min(dist_point(a).min(), dist_point(b).min(), d_origin.min()))
+
+
+def branch_cuts(cage: Cage) -> list[Cut]:
+    """One exterior branch cut per vertex of ``cage`` (see the module docstring).
+
+    Parameters
+    ----------
+    cage : Cage
+        Usually the cage in the BEM's normalised frame (centroid 0, radius 1/2).
+
+    Returns
+    -------
+    list of Cut, one per vertex, in the local frame of the vertex's outgoing edge.
+    """
+    v = cage.vertices
+    m = cage.m
+    t, n = cage.tangents, cage.normals
+    theta = cage.interior_angles
+    center = v.mean(axis=0)
+    far = 4.0 * (np.linalg.norm(v - center, axis=1).max() + cage.diameter)
+    cuts: list[Cut | None] = [None] * m
+    fractions = np.concatenate([[0.5], np.linspace(0.05, 0.95, 19)])
+    local_size = np.minimum(cage.edge_lengths, np.roll(cage.edge_lengths, 1))
+    for i in range(m):
+        skip = {(i - 1) % m, i}
+        best, best_score = None, 0.0
+        for s in fractions:
+            omega = theta[i] + s * (2 * np.pi - theta[i])  # local angle in the exterior wedge
+            direction = np.cos(omega) * t[i] + np.sin(omega) * n[i]
+            clearance = _ray_clearance(v[i], direction, v, skip, far)
+            margin = min(omega - theta[i], 2 * np.pi - omega)
+            score = min(clearance, np.sin(min(margin, np.pi / 2)) * local_size[i])
+            if score > best_score * 1.000001:
+                best, best_score = omega, score
+            if s == 0.5 and clearance > 0.25 * local_size[i]:
+                break  # the bisector is clear enough; keep cuts symmetric where possible
+        if best is not None:
+            cuts[i] = Cut(np.zeros((1, 2)), float(best - 2 * np.pi), 0)
+    missing = [i for i in range(m) if cuts[i] is None]
+    if missing:
+        paths = _polyline_cuts(cage, missing, far)
+        for i, (points, direction) in paths.items():
+            local = np.column_stack([(points - v[i]) @ t[i], (points - v[i]) @ n[i]])
+            ang = np.arctan2(direction @ n[i], direction @ t[i])
+            cut = Cut(local, float(ang), 0)
+            raw = _cut_angle(np.array([[cage.edge_lengths[i] / 2, 0.0]]), cut)[0]
+            cuts[i] = Cut(local, float(ang), int(np.round(raw / (2 * np.pi))))
+    return cuts  # type: ignore[return-value]
+
+
+def _polyline_cuts(cage: Cage, which, far):
+    """Shortest exterior polylines from the vertices ``which`` to a free ray (visibility graph)."""
+    v = cage.vertices
+    m = cage.m
+    t, n = cage.tangents, cage.normals
+    theta = cage.interior_angles
+    lengths = cage.edge_lengths
+    a, b = v, np.roll(v, -1, axis=0)
+    # offset nodes: a little way out along each vertex's exterior bisector
+    bis_angle = theta + 0.5 * (2 * np.pi - theta)
+    bisector = np.cos(bis_angle)[:, None] * t + np.sin(bis_angle)[:, None] * n
+    seg = _segment_edge_distance_matrix(v)
+    clearance = np.array([np.min(np.delete(seg[k], [(k - 1) % m, k])) for k in range(m)])
+    eps = 0.2 * np.minimum(np.minimum(lengths, np.roll(lengths, 1)), clearance)
+    nodes = v + eps[:, None] * bisector
+    tol = 1e-9 * cage.diameter
+    # node-to-node visibility and node-to-infinity rays (radially outward)
+    vis = ~_segments_hit(np.repeat(nodes, m, 0), np.tile(nodes, (m, 1)), a, b, tol).any(axis=1)
+    vis = vis.reshape(m, m)
+    center = v.mean(axis=0)
+    out_dir = nodes - center
+    out_dir /= np.linalg.norm(out_dir, axis=1)[:, None]
+    free = np.array([_ray_clearance(nodes[k], out_dir[k], v, set(), far) > tol for k in range(m)])
+    dist = np.linalg.norm(nodes[:, None] - nodes[None], axis=2)
+    result = {}
+    for i in which:
+        # first hop: from v_i to a node, leaving through the exterior wedge
+        first = np.zeros(m, bool)
+        for k in range(m):
+            d = nodes[k] - v[i]
+            ang = np.arctan2(d @ n[i], d @ t[i]) % (2 * np.pi)
+            if not (theta[i] < ang < 2 * np.pi):
+                continue
+            edges = [j for j in range(m) if j not in ((i - 1) % m, i)]
+            hit = _segments_hit(v[i][None] + 1e-12 * d[None], nodes[k][None],
+                                a[edges], b[edges], tol)
+            first[k] = not hit.any()
+        best = np.full(m, np.inf)
+        prev = np.full(m, -1)
+        heap = []
+        for k in np.flatnonzero(first):
+            best[k] = np.linalg.norm(nodes[k] - v[i])
+            heapq.heappush(heap, (best[k], k))
+        goal = -1
+        while heap:
+            d, k = heapq.heappop(heap)
+            if d > best[k]:
+                continue
+            if free[k]:
+                goal = k
+                break
+            for j in np.flatnonzero(vis[k]):
+                nd = d + dist[k, j]
+                if nd < best[j]:
+                    best[j], prev[j] = nd, k
+                    heapq.heappush(heap, (nd, j))
+        if goal < 0:
+            raise RuntimeError(
+                f"could not route a branch cut from cage vertex {i} through the exterior; "
+                f"the cage may be too close to self-touching"
+            )
+        chain = [goal]
+        while prev[chain[-1]] >= 0:
+            chain.append(prev[chain[-1]])
+        points = np.vstack([v[i], nodes[chain[::-1]]])
+        result[i] = (points, out_dir[goal])
+    return result
+
+
+def _segment_edge_distance_matrix(v):
+    """(m, m): distance from vertex k to edge j."""
+    m = len(v)
+    a, b = v, np.roll(v, -1, axis=0)
+    e = b - a
+    tpar = np.clip(np.einsum("kjd,jd->kj", v[:, None] - a[None], e) / np.sum(e * e, 1), 0, 1)
+    closest = a[None] + tpar[..., None] * e[None]
+    return np.linalg.norm(v[:, None] - closest, axis=2)
+
+
+def _cut_angle(local, cut: Cut):
+    """Continuous angle (before the 2π n_v shift) at local points (N, 2) for one cut."""
+    X, Y = local[:, 0], local[:, 1]
+    total = np.zeros(len(local))
+    P = cut.points
+    for k in range(len(P) - 1):
+        ax, ay = X - P[k, 0], Y - P[k, 1]
+        bx, by = X - P[k + 1, 0], Y - P[k + 1, 1]
+        total += np.arctan2(ay * bx - ax * by, ax * bx + ay * by)
+    wx, wy = X - P[-1, 0], Y - P[-1, 1]
+    c, s = np.cos(cut.direction), np.sin(cut.direction)
+    # arg of w with its jump on the ray along `direction`: ω + π + Arg(-w / u)
+    total += cut.direction + np.pi + np.arctan2(-(wy * c - wx * s), -(wx * c + wy * s))
+    return total
+
+
+# ---------------------------------------------------------------------- eigenvalues
+def _fab(lam, phi):
+    """F_A, F_B and their first two φ-derivatives (complex), each of shape broadcast(lam, phi)."""
+    p, q = 1.0 + lam, 1.0 - lam
+    cp, sp_ = np.cos(p * phi), np.sin(p * phi)
+    cq, sq = np.cos(q * phi), np.sin(q * phi)
+    x = q * phi
+    small = np.abs(x) < 1e-6
+    safe = np.where(small, 1.0, x)
+    sinc = np.where(small, 1.0 - x * x / 6.0, np.sin(safe) / safe)
+    FA = cp - cq
+    FA1 = -p * sp_ + q * sq
+    FA2 = -p * p * cp + q * q * cq
+    FB = sp_ - p * phi * sinc
+    FB1 = p * cp - p * cq
+    FB2 = -p * p * sp_ + p * q * sq
+    return (FA, FA1, FA2), (FB, FB1, FB2)
+
+
+def _det(lam, theta):
+    (A, A1, _), (B, B1, _) = _fab(lam, theta)
+    return A * B1 - B * A1
+
+
+def clamped_wedge_eigenvalues(theta: float, lambda_max: float = BIHARMONIC_LAMBDA_MAX):
+    """Eigenvalues λ (0 < Re λ < lambda_max, Im λ >= 0) of the clamped wedge of angle θ.
+
+    Roots of ``D(λ)`` (module docstring) by Newton's method from a grid of complex starting
+    points, deduplicated and sorted by real part.
+
+    Returns
+    -------
+    (p,) complex
+    """
+    re = np.linspace(0.02, lambda_max + 0.6, 40)
+    im = np.linspace(0.0, 2.5, 14)
+    lam = (re[:, None] + 1j * im[None, :]).ravel()
+    h = 1e-7
+    for _ in range(60):
+        f = _det(lam, theta)
+        df = (_det(lam + h, theta) - _det(lam - h, theta)) / (2 * h)
+        step = np.where(np.abs(df) > 0, f / np.where(df == 0, 1, df), 0)
+        step = np.where(np.abs(step) > 0.5, 0.5 * step / np.abs(step), step)
+        lam = lam - step
+    ok = (np.abs(_det(lam, theta)) < 1e-9) & (lam.real > 1e-3) & (lam.real < lambda_max)
+    lam = lam[ok]
+    lam = np.where(np.abs(lam.imag) < 1e-9, lam.real + 0j, lam)
+    lam = lam[lam.imag >= 0]
+    roots: list[complex] = []
+    for value in sorted(lam, key=lambda z: (round(z.real, 6), z.imag)):
+        if all(abs(value - r) > 1e-6 for r in roots):
+            roots.append(complex(value))
+    return np.array(roots, dtype=complex)
+
+
+# ---------------------------------------------------------------------- the function set
+@dataclass(frozen=True)
+class Mode:
+    """One real clamped-wedge mode ``part(r^(1+λ) (A F_A + B F_B)(φ))`` at a vertex."""
+
+    vertex: int
+    lam: complex
+    coeffs: tuple  # (A, B), complex
+    imaginary: bool  # take the imaginary part instead of the real part
+
+
+class CornerFunctions:
+    """Singular functions of a cage's vertices: biharmonic ``Xφ, Yφ`` and clamped modes, or the
+    harmonic ``S_θ`` and Dirichlet modes (module docstring).
+
+    Parameters
+    ----------
+    cage : Cage
+        The cage in the frame the functions are evaluated in (the BEM's normalised frame).
+    biharmonic : bool
+        Biharmonic set (``Xφ, Yφ`` per vertex, clamped modes) or harmonic set (``S_θ`` per
+        vertex, Dirichlet modes).
+    lambda_max : float
+        Modes are attached for eigenvalues with real part below this (λ or ν).
+
+    Attributes
+    ----------
+    m : int
+    n_fixed : int
+        Number of functions whose coefficients follow from the data: 2m (biharmonic) or m.
+    modes : list
+        Free modes (biharmonic: :class:`Mode`; harmonic: (vertex, ν) pairs).
+    theta : (m,) float
+        Interior angles.
+    """
+
+    def __init__(self, cage: Cage, biharmonic: bool, lambda_max: float | None = None,
+                 with_linear: bool = False, skip_integer: float = 0.0):
+        self.with_linear = with_linear
+        self.cage = cage
+        self.biharmonic = biharmonic
+        self.m = m = cage.m
+        self.theta = cage.interior_angles
+        self.origin = cage.vertices.copy()
+        self.tangent = cage.tangents.copy()
+        self.normal = cage.normals.copy()
+        self.cuts = branch_cuts(cage)
+        if lambda_max is None:
+            lambda_max = BIHARMONIC_LAMBDA_MAX if biharmonic else HARMONIC_NU_MAX
+        self.lambda_max = lambda_max
+        self.modes: list = []
+        for i in range(m):
+            th = self.theta[i]
+            if abs(th - np.pi) < STRAIGHT_ANGLE_TOL:
+                continue
+            vmax = lambda_max(th) if callable(lambda_max) else lambda_max
+            if biharmonic:
+                for lam in clamped_wedge_eigenvalues(th, vmax):
+                    if abs(lam - round(lam.real)) < skip_integer:
+                        continue  # a near-polynomial mode: smooth, already representable
+                    (A, A1, _), (B, B1, _) = _fab(lam, th)
+                    # null vector of [[A, B], [A1, B1]]: pick the better-conditioned row
+                    coeffs = (B, -A) if abs(A) + abs(B) >= abs(A1) + abs(B1) else (B1, -A1)
+                    scale = self._mode_scale(lam, coeffs, th)
+                    coeffs = (coeffs[0] / scale, coeffs[1] / scale)
+                    self.modes.append(Mode(i, lam, coeffs, False))
+                    if lam.imag > 0:
+                        self.modes.append(Mode(i, lam, coeffs, True))
+            else:
+                k = 1
+                while k * np.pi / th < vmax:
+                    nu = k * np.pi / th
+                    if abs(nu - round(nu)) > INTEGER_TOL:
+                        self.modes.append((i, nu))
+                    k += 1
+        self.per_vertex = (2 if biharmonic else 1) + (2 if with_linear else 0)
+        self.n_fixed = self.per_vertex * m
+        self.n_modes = len(self.modes)
+
+    @staticmethod
+    def _mode_scale(lam, coeffs, theta):
+        """Complex factor making max |F| = 1 on [0, θ] with a real-positive value at θ/2."""
+        phi = np.linspace(0, theta, 64)
+        (A, _, _), (B, _, _) = _fab(lam, phi)
+        F = coeffs[0] * A + coeffs[1] * B
+        k = np.argmax(np.abs(F))
+        return F[k]
+
+    # ------------------------------------------------------------------ data -> coefficients
+    def fixed_coefficients(self, vertex_slopes, normal_derivatives):
+        """Coefficients of the data-determined functions, linear in the data.
+
+        Parameters
+        ----------
+        vertex_slopes : (m, k) float
+            ``g_j``: slope of the boundary values along edge j (per unit length), per data
+            column.
+        normal_derivatives : (m, k) float
+            ``d_j``: inward normal derivative on edge j (biharmonic only; ignored otherwise).
+
+        Returns
+        -------
+        (n_fixed, k) float
+            Biharmonic: rows ``2i, 2i+1`` are ``c₁, c₂`` of ``Xφ_i, Yφ_i``.  Harmonic: row i is
+            ``c'`` of ``S_θ`` at vertex i.
+        """
+        g = np.asarray(vertex_slopes, float)
+        g_prev = np.roll(g, 1, axis=0)
+        th = self.theta[:, None]
+        pv = self.per_vertex
+        out = np.empty((pv * self.m, g.shape[1]))
+        if not self.biharmonic:
+            # u = g_i X + c' S_θ on both rays: c' = (-g_{i-1} - g_i cos θ)(ν - 1)/sin θ
+            ratio = (np.pi - th) / (th * np.sin(th))  # (ν - 1)/sin θ, regular at θ = π
+            out[0::pv] = (-g_prev - g * np.cos(th)) * ratio
+            if self.with_linear:
+                out[1::pv] = g
+                out[2::pv] = 0.0
+            return out
+        d = np.asarray(normal_derivatives, float)
+        d_prev = np.roll(d, 1, axis=0)
+        for i in range(self.m):
+            t = self.theta[i]
+            c, s = np.cos(t), np.sin(t)
+            M = np.array([[1.0, 0, 0, 0], [0, 1.0, 1.0, 0], [c, s, t * c, t * s],
+                          [s, -c, t * s - c, -t * c - s]])
+            rhs = np.vstack([g[i], d[i], -g_prev[i], d_prev[i]])
+            sol = np.linalg.solve(M, rhs)
+            out[pv * i], out[pv * i + 1] = sol[2], sol[3]
+            if self.with_linear:
+                out[pv * i + 2], out[pv * i + 3] = sol[0], sol[1]
+        return out
+
+    # ------------------------------------------------------------------ evaluation
+    def local(self, points):
+        """Local coordinates (N, m) X, Y and the continuous angle φ (N, m)."""
+        d = points[:, None, :] - self.origin[None]
+        X = np.einsum("nmk,mk->nm", d, self.tangent)
+        Y = np.einsum("nmk,mk->nm", d, self.normal)
+        phi = np.empty_like(X)
+        for i, cut in enumerate(self.cuts):
+            loc = np.column_stack([X[:, i], Y[:, i]])
+            phi[:, i] = _cut_angle(loc, cut) - 2 * np.pi * cut.turns
+        return X, Y, phi
+
+    def evaluate(self, points, order: int = 0, at_vertex=None):
+        """Values (and derivatives) of all functions at points.
+
+        Parameters
+        ----------
+        points : (N, 2) float
+        order : {0, 1, 2}
+        at_vertex : (N,) int, optional
+            Vertex each point coincides with (-1 for none): there the functions of that vertex
+            take their limits (0; derivatives are not defined and are not asked for).
+
+        Returns
+        -------
+        (ncomp, N, n_fixed + n_modes) float
+            Components value; ∂x, ∂y; ∂xx, ∂xy, ∂yy (global axes of the given frame).
+        """
+        points = np.asarray(points, float)
+        X, Y, phi = self.local(points)
+        r2 = X * X + Y * Y
+        hit = r2 == 0.0
+        if at_vertex is not None:
+            rows = np.flatnonzero(np.asarray(at_vertex) >= 0)
+            hit[rows, np.asarray(at_vertex)[rows]] = True
+        Xs = np.where(hit, 1.0, X)
+        Ys = np.where(hit, 0.0, Y)
+        r2s = np.where(hit, 1.0, r2)
+        ncomp = (1, 3, 6)[order]
+        nf = self.n_fixed
+        out = np.zeros((ncomp, len(points), nf + self.n_modes))
+        pv = self.per_vertex
+        if self.biharmonic:
+            local = self._x_y_phi(Xs, Ys, r2s, phi, order)  # list over comps of (N, m, 2)
+            for comp in range(ncomp):
+                out[comp, :, 0:nf:pv] = local[comp][..., 0]
+                out[comp, :, 1:nf:pv] = local[comp][..., 1]
+        else:
+            local = self._s_theta(Xs, Ys, r2s, phi, order)
+            for comp in range(ncomp):
+                out[comp, :, 0:nf:pv] = local[comp]
+        if self.with_linear:
+            lin = [(Xs, Ys), (1.0, 0.0), (0.0, 1.0), (0, 0), (0, 0), (0, 0)]
+            off = pv - 2
+            for comp in range(ncomp):
+                out[comp, :, off:nf:pv] = np.where(hit, 0.0, X) if comp == 0 else lin[comp][0]
+                out[comp, :, off + 1:nf:pv] = np.where(hit, 0.0, Y) if comp == 0 else lin[comp][1]
+        for col, mode in enumerate(self.modes):
+            i = mode.vertex if self.biharmonic else mode[0]
+            comps = self._mode(mode, Xs[:, i], Ys[:, i], r2s[:, i], phi[:, i], order)
+            for comp in range(ncomp):
+                out[comp, :, nf + col] = comps[comp]
+        # rotate local derivatives to the global axes
+        self._rotate(out, order)
+        # functions of the vertex a point sits on vanish there (their limit)
+        for comp in range(ncomp):
+            rows, verts = np.nonzero(hit)
+            for vrt_row, vert in zip(rows, verts):
+                out[comp, vrt_row, self._columns_of(vert)] = 0.0
+        return out
+
+    def _columns_of(self, vertex):
+        pv = self.per_vertex
+        cols = list(range(pv * vertex, pv * vertex + pv))
+        for col, mode in enumerate(self.modes):
+            if (mode.vertex if self.biharmonic else mode[0]) == vertex:
+                cols.append(self.n_fixed + col)
+        return cols
+
+    def _rotate(self, out, order):
+        """In place: local (X, Y) derivative components of each column -> global."""
+        if order == 0:
+            return
+        vert = self.column_vertices()
+        tx, ty = self.tangent[vert, 0], self.tangent[vert, 1]
+        nx, ny = self.normal[vert, 0], self.normal[vert, 1]
+        gX, gY = out[1].copy(), out[2].copy()
+        out[1] = gX * tx + gY * nx
+        out[2] = gX * ty + gY * ny
+        if order >= 2:
+            hXX, hXY, hYY = out[3].copy(), out[4].copy(), out[5].copy()
+            out[3] = hXX * tx * tx + 2 * hXY * tx * nx + hYY * nx * nx
+            out[4] = hXX * tx * ty + hXY * (tx * ny + ty * nx) + hYY * nx * ny
+            out[5] = hXX * ty * ty + 2 * hXY * ty * ny + hYY * ny * ny
+
+    def column_vertices(self):
+        """(n_fixed + n_modes,) vertex each function belongs to."""
+        fixed = np.repeat(np.arange(self.m), self.per_vertex)
+        if self.biharmonic:
+            modes = [mode.vertex for mode in self.modes]
+        else:
+            modes = [mode[0] for mode in self.modes]
+        return np.concatenate([fixed, np.array(modes, dtype=int)]).astype(int)
+
+    @staticmethod
+    def _x_y_phi(X, Y, r2, phi, order):
+        """Xφ, Yφ and local derivatives: list over components of (N, m, 2)."""
+        comps = [np.stack([X * phi, Y * phi], -1)]
+        if order >= 1:
+            px, py = -Y / r2, X / r2
+            comps.append(np.stack([phi + X * px, Y * px], -1))
+            comps.append(np.stack([X * py, phi + Y * py], -1))
+        if order >= 2:
+            r4 = r2 * r2
+            pxx, pxy, pyy = 2 * X * Y / r4, (Y * Y - X * X) / r4, -2 * X * Y / r4
+            comps.append(np.stack([2 * px + X * pxx, Y * pxx], -1))
+            comps.append(np.stack([py + X * pxy, px + Y * pxy], -1))
+            comps.append(np.stack([X * pyy, 2 * py + Y * pyy], -1))
+        return comps
+
+    def _s_theta(self, X, Y, r2, phi, order):
+        """Harmonic S_θ (per vertex column) and local derivatives, via ``expm1`` so that
+        θ = π (ν = 1) is regular: with L = log z = log r + iφ and e(x) = expm1(x)/x,
+
+            S = -Im(z L e((ν-1)L)),  ∂X S = -Im Γ,  ∂Y S = -Re Γ,  Γ = ν L e((ν-1)L) + 1,
+            ∂XX S = -Im(ν z^(ν-2)) = -∂YY S,  ∂XY S = -Re(ν z^(ν-2)).
+        """
+        nu = np.pi / self.theta[None, :]
+        L = 0.5 * np.log(r2) + 1j * phi
+        x = (nu - 1.0) * L
+        small = np.abs(x) < 1e-300
+        e = np.where(small, 1.0, np.expm1(x) / np.where(small, 1.0, x))
+        z = X + 1j * Y
+        comps = [-np.imag(z * L * e)]
+        if order >= 1:
+            gamma = nu * L * e + 1.0
+            comps += [-np.imag(gamma), -np.real(gamma)]
+        if order >= 2:
+            w = nu * np.exp((nu - 2.0) * L)
+            comps += [-np.imag(w), -np.real(w), np.imag(w)]
+        return comps
+
+    def _mode(self, mode, X, Y, r2, phi, order):
+        """One mode's value and local derivatives (list of (N,) arrays)."""
+        if self.biharmonic:
+            lam, (cA, cB) = mode.lam, mode.coeffs
+            p = 1.0 + lam
+            (A, A1, A2), (B, B1, B2) = _fab(lam, phi)
+            G, G1, G2 = cA * A + cB * B, cA * A1 + cB * B1, cA * A2 + cB * B2
+            part = np.imag if mode.imaginary else np.real
+        else:
+            _, nu = mode
+            p = nu
+            G, G1, G2 = np.sin(nu * phi), nu * np.cos(nu * phi), -nu * nu * np.sin(nu * phi)
+            part = np.real
+        logr = 0.5 * np.log(r2)
+        rp = np.exp(p * logr)  # r^p (complex for complex p)
+        comps = [part(rp * G)]
+        if order >= 1:
+            c, s = X / np.sqrt(r2), Y / np.sqrt(r2)
+            rp1 = rp / np.sqrt(r2)
+            comps.append(part(rp1 * (p * G * c - G1 * s)))
+            comps.append(part(rp1 * (p * G * s + G1 * c)))
+        if order >= 2:
+            rp2 = rp / r2
+            Q1, Q2, Q3 = p * (p - 1) * G, p * G + G2, (p - 1) * G1
+            cc, ss, sc = c * c, s * s, s * c
+            comps.append(part(rp2 * (cc * Q1 + ss * Q2 - 2 * sc * Q3)))
+            comps.append(part(rp2 * (sc * (Q1 - Q2) + (cc - ss) * Q3)))
+            comps.append(part(rp2 * (ss * Q1 + cc * Q2 + 2 * sc * Q3)))
+        return comps
