@@ -474,6 +474,11 @@ class CornerFunctions:
                 out[pv * i + 2], out[pv * i + 3] = sol[0], sol[1]
         return out
 
+    def floats_per_point(self, order: int) -> int:
+        """Scratch floats per evaluated point (local coordinates, angles, outputs)."""
+        ncomp = (1, 3, 6)[order]
+        return 8 * self.m + ncomp * (self.n_fixed + self.n_modes) + 12 * self.n_modes
+
     # ------------------------------------------------------------------ evaluation
     def local(self, points):
         """Local coordinates (N, m) X, Y and the continuous angle φ (N, m)."""

@@ -1,38 +1,31 @@
-r"""The collocation system of the boundary element method (paper Sec. 4.3).
+r"""Boundary element systems: what both BEM formulations share, and the paper's two-stage one.
 
-Notation (K collocation points q on the refined cage, n refined vertices/edges; matrices of
-basis-function boundary limits ``Φ_H, Ψ_H, Φ_BH, Ψ_BH`` are K x n, ``S`` (K x n) interpolates
-vertex values piecewise-linearly to the q's)::
+Every system represents the coordinates in the normalised frame (centroid at the origin,
+largest centroid-vertex distance 1/2) by Green's identity (paper Eq. 13) on a refined cage,
 
-    Eq. (16) at the q's:  S l = Φ_H l + Ψ_H k        ->  k = A l,   A = pinv(Ψ_H)(S - Φ_H)
-    Eq. (15) at the q's:  S f = Φ_H f + Ψ_H d + Φ_BH l + Ψ_BH k
-                                                     ->  l = B f + C d,
-                          M = Φ_BH + Ψ_BH A,  B = pinv(M)(S - Φ_H),  C = -pinv(M) Ψ_H
-    Eq. (19):  α(x) = φ_H(x) + ζ(x) B,  β(x) = ψ_H(x) + ζ(x) C,  ζ(x) = φ_BH(x) + ψ_BH(x) A
+    u(x) = φ_H(x)·f + ψ_H(x)·d + φ_BH(x)·l + ψ_BH(x)·k  [+ corner functions],
 
-The collocation points are the refined vertices plus ``collocation`` equally spaced points
-inside every refined edge, solved in least squares (the paper's first refinement).  Collocating
-at the vertices only is unstable (piecewise-constant k collocated at its own break points).
+with the basis functions in closed form (:mod:`coords.bem.kernels`, Appendix A), so that one
+evaluation is a kernel call followed by a product with a coefficient matrix ``K`` that maps the
+basis row of a point to its 2m (or m) coordinates.  The formulations differ only in how they
+find ``K``: :class:`PaperSystem` (here) follows Sec. 4.3, :class:`~coords.bem.consistent.
+ConsistentSystem` solves for the Laplacian data in one consistent least-squares problem and
+takes the vertex singularities out analytically.
 
-Virtual vertices (the paper's second refinement) are solved for on the refined cage and
-collapsed: ``α = α_ref W``, ``β = β_ref E`` with ``W`` interpolating original vertex values to
-refined vertices and ``E`` copying per-edge constants to sub-edges.
-
-Least squares does not meet the vertex equations exactly, so α_j(v_i) = δ_ij fails by ~1e-2.
-We restore it by a recombination that keeps every exact property: with ``T = α(V)`` and
-``P = β(V)`` the m x m matrices of the least-squares coordinates at the original vertices,
+Lagrange recombination.  Least squares does not meet the equations at the vertices exactly, so
+α_j(v_i) = δ_ij fails slightly.  With ``T = α(V)`` and ``P = β(V)`` (m x m) of the
+least-squares coordinates at the original vertices,
 
     α_L = α T⁻¹,     β_L = β - α_L P.
 
 Because ``T 1 = 1`` and ``T V = V - P N`` (partition of unity and identity reproduction at the
 vertices), ``α_L`` and ``β_L`` still satisfy Eqs. (5) and (6) exactly and are still biharmonic,
 and now ``α_L(v_i) = e_i`` and ``β_L(v_i) = 0``.  Equivalently, the vertex data are adjusted
-(by the small amount ``T⁻¹ - I``) so that the least-squares interpolant passes through them.
+(by ``T⁻¹ - I``) so that the interpolant passes through them.
 
-Everything is computed in a normalised frame: centroid at the origin, largest centroid-vertex
-distance 1/2.  The discrete system is not exactly scale invariant (the logarithm in the kernels
-adds terms proportional to log(scale) that least squares does not cancel), so a frame that
-moves with the cage under every similarity makes the coordinates invariant under translation,
+Frame.  The discrete systems are not exactly scale invariant (the logarithm in the kernels adds
+terms proportional to log(scale) that least squares does not cancel), so a frame that moves
+with the cage under every similarity makes the coordinates invariant under translation,
 rotation, reflection and scale.  It also keeps the 2-D single-layer operator invertible: it is
 singular for a boundary of logarithmic capacity 1, and here the capacity is at most 1/2.
 """
@@ -45,40 +38,256 @@ import scipy.linalg as sla
 from ..cage import INSIDE, ON_EDGE, ON_VERTEX, Cage
 from .kernels import N_COMPONENTS, basis_functions, basis_values, value_scratch
 
+#: Power of the length scale carried by each derivative component (value; ∂x, ∂y; second).
+_DERIVATIVE_POWERS = (0, 1, 1, 2, 2, 2)
 
-class CollocationSystem:
-    """Solved BEM system for one cage.
+
+class BoundarySystem:
+    """Shared machinery of the BEM formulations (subclasses build the refined cage and ``K``).
+
+    Subclasses set, in their constructor:
+
+    ``refined`` (Cage, n vertices), ``edge_first`` ((m + 1,) int: the sub-edges of original edge
+    j are ``edge_first[j]:edge_first[j + 1]``), ``tpar`` ((n,) float: edge parameter of each
+    refined vertex on its original edge), ``sub`` (the kernels' collapse factor: refined edges
+    per original edge when all are equal and the kernel output is collapsed to the original
+    vertices, else 1), ``kernel_columns`` (slice of the kernel output used), ``corners``
+    (:class:`~coords.bem.corners.CornerFunctions` or None), ``K_kernel`` and ``K_corner``
+    (coefficients of the kernel and corner blocks), and then call :meth:`_recombine`.
 
     Parameters
     ----------
     cage : Cage
         The user's cage (m vertices).
-    virtual_vertices : int
-        Virtual vertices inserted per original edge (k); the refined cage has n = m (k + 1).
-    collocation : int
-        Extra collocation points per refined edge (q); K = n (q + 1) collocation points.
     biharmonic : bool
-        Solve the biharmonic system (α, β) or only the harmonic one (w_H = φ_H + ψ_H A).
+        Biharmonic coordinates (α, β) or harmonic ones (α only).
     """
 
-    def __init__(self, cage: Cage, virtual_vertices: int, collocation: int, biharmonic: bool):
+    def __init__(self, cage: Cage, biharmonic: bool):
         self.cage = cage
         self.biharmonic = biharmonic
         self.shift = cage.centroid
         self.scale = 2.0 * cage.radius
-        unit = Cage((cage.vertices - self.shift) / self.scale)
-        self.refinement = unit.refine(virtual_vertices)
-        self.sub = virtual_vertices + 1
-        rc = self.refinement.cage
-        n = rc.m
+        self.unit = Cage((cage.vertices - self.shift) / self.scale)
+        self.corners = None
+        self.K_corner = None
+
+    # ------------------------------------------------------------------ set-up helpers
+    def _set_refined(self, refined: Cage, edge_first: np.ndarray, tpar: np.ndarray, sub: int):
+        self.refined = refined
+        self.edge_first = np.asarray(edge_first, dtype=np.int64)
+        self.tpar = np.asarray(tpar, dtype=float)
+        self.sub = sub
         self._kernel_args = (
-            rc.vertices,
-            np.ascontiguousarray(rc.tangents),
-            np.ascontiguousarray(rc.normals),
-            np.ascontiguousarray(rc.edge_lengths),
-            np.ascontiguousarray((2.0 * np.pi - _refined_angles(cage, self.sub)) / 2.0),
+            refined.vertices,
+            np.ascontiguousarray(refined.tangents),
+            np.ascontiguousarray(refined.normals),
+            np.ascontiguousarray(refined.edge_lengths),
+            np.ascontiguousarray((2.0 * np.pi - self._refined_angles()) / 2.0),
         )
-        # collocation points: refined vertices, then q points inside each refined edge
+
+    def _refined_angles(self) -> np.ndarray:
+        """Interior angles at the refined vertices: original angles, π at virtual vertices."""
+        angles = np.full(self.refined.m, np.pi)
+        angles[self.edge_first[:-1]] = self.cage.interior_angles
+        return angles
+
+    @property
+    def n(self) -> int:
+        """Number of refined vertices (= sub-edges)."""
+        return self.refined.m
+
+    @property
+    def virtual_vertex_parameters(self) -> list:
+        """For each original edge, the edge parameters (0, 1) of its virtual vertices."""
+        return [self.tpar[a + 1:b] for a, b in zip(self.edge_first[:-1], self.edge_first[1:])]
+
+    def _basis(self, points, code, index, order, out=None, sub=None):
+        """Kernel output (ncomp, N, ncols) in the normalised frame, refined classification."""
+        sub = self.sub if sub is None else sub
+        if out is None:
+            out = self._kernel_buffer(len(points), order, sub)
+        args = (np.ascontiguousarray(points, dtype=float), code.astype(np.int64),
+                index.astype(np.int64), *self._kernel_args)
+        if order == 0:
+            return basis_values(*args, self.biharmonic, sub, out["basis"], out["scratch"])
+        return basis_functions(*args, order, self.biharmonic, sub, out["basis"])
+
+    def _kernel_buffer(self, n_points, order, sub=None):
+        n = self.refined.m
+        m = n // (self.sub if sub is None else sub)
+        nd = 2 * n if self.biharmonic else n
+        buffers = {"basis": np.empty((N_COMPONENTS[order], n_points, nd + 2 * m))}
+        if order == 0:
+            buffers["scratch"] = value_scratch(n_points, n)
+        return buffers
+
+    def basis_buffer(self, n_points, order):
+        """Scratch arrays for the kernels (reuse them across chunks: fresh ones cost page faults)."""
+        return self._kernel_buffer(n_points, order)
+
+    def floats_per_point(self, order):
+        """Scratch floats per evaluated point (kernel buffers, corner functions and results)."""
+        n, m = self.refined.m, self.cage.m
+        nd = 2 * n if self.biharmonic else n
+        ncomp = N_COMPONENTS[order]
+        kernel = ncomp * (nd + 2 * (n // self.sub)) + (5 * n if order == 0 else 0)
+        corner = 0 if self.corners is None else self.corners.floats_per_point(order)
+        return kernel + corner + 2 * ncomp * m
+
+    # ------------------------------------------------------------------ point classification
+    def refined_classification(self, code, index, t):
+        """Map a classification against the user's cage to one against the refined cage.
+
+        Returns
+        -------
+        code, index : (N,) arrays against the refined cage (points within the cage's
+        tolerance of a virtual vertex become ``ON_VERTEX`` there)
+        at_vertex : (N,) int
+            Original vertex each point coincides with, -1 otherwise.
+        """
+        code = code.copy()
+        rindex = np.full(len(code), -1, dtype=np.int64)
+        at_vertex = np.full(len(code), -1, dtype=np.int64)
+        on_v = np.flatnonzero(code == ON_VERTEX)
+        rindex[on_v] = self.edge_first[index[on_v]]
+        at_vertex[on_v] = index[on_v]
+        on_e = np.flatnonzero(code == ON_EDGE)
+        if on_e.size:
+            edge, tt = index[on_e], t[on_e]
+            first, last = self.edge_first[edge], self.edge_first[edge + 1]
+            # sub-edge containing each point: last refined vertex with parameter <= t
+            k = first.copy()
+            for j in np.unique(edge):
+                rows = np.flatnonzero(edge == j)
+                params = self.tpar[self.edge_first[j]:self.edge_first[j + 1]]
+                k[rows] = self.edge_first[j] + np.searchsorted(params, tt[rows], side="right") - 1
+            start = self.tpar[k]
+            end = np.where(k + 1 < last, self.tpar[np.minimum(k + 1, self.n - 1)], 1.0)
+            lengths = self.cage.edge_lengths[edge]
+            tol = self.cage.tolerance
+            at_start = (tt - start) * lengths <= tol
+            at_end = (end - tt) * lengths <= tol
+            rindex[on_e] = k
+            code[on_e[at_start | at_end]] = ON_VERTEX
+            nxt = np.where(k + 1 < last, k + 1, self.edge_first[(edge + 1) % self.cage.m])
+            rindex[on_e[at_end]] = nxt[at_end]
+            # a point at the end of the last sub-edge is the next original vertex
+            ends_edge = at_end & (k + 1 >= last)
+            at_vertex[on_e[ends_edge]] = (edge[ends_edge] + 1) % self.cage.m
+        rindex[code == INSIDE] = -1
+        return code, rindex, at_vertex
+
+    # ------------------------------------------------------------------ evaluation
+    def _raw(self, points, code, index, at_vertex, order, buffer=None):
+        """Coordinates per derivative component in the normalised frame.
+
+        Returns lists over components of α (N, m) and β (N, m) (β None if harmonic).
+        """
+        out = self._basis(points, code, index, order, out=buffer)
+        block = self.kernel_columns
+        m = self.cage.m
+        corner = None
+        if self.corners is not None:
+            corner = self.corners.evaluate(points, order, at_vertex=at_vertex)
+        alphas, betas = [], []
+        for comp in range(N_COMPONENTS[order]):
+            combined = out[comp, :, block] @ self.K_kernel
+            if corner is not None:
+                combined += corner[comp] @ self.K_corner
+            if self.biharmonic:
+                alphas.append(combined[:, :m])
+                betas.append(combined[:, m:])
+            else:
+                alphas.append(combined)
+                betas.append(None)
+        return alphas, betas
+
+    def _recombine(self):
+        """Lagrange recombination (module docstring), folded into ``K``."""
+        m = self.cage.m
+        verts = self.unit.vertices
+        code = np.full(m, ON_VERTEX)
+        alphas, betas = self._raw(verts, code, self.edge_first[:-1], np.arange(m), 0)
+        self.T = alphas[0]
+        self.P = betas[0] if self.biharmonic else np.zeros((m, m))
+        self.T_inv = np.linalg.inv(self.T)
+        if self.biharmonic:
+            R = np.block([[self.T_inv, -self.T_inv @ self.P], [np.zeros((m, m)), np.eye(m)]])
+        else:
+            R = self.T_inv
+        self.K_kernel = self.K_kernel @ R
+        if self.K_corner is not None:
+            self.K_corner = self.K_corner @ R
+
+    def evaluate(self, points, code, index, t, order, buffer=None):
+        """Coordinates and derivatives in the user's frame.
+
+        Returns
+        -------
+        alpha : list of (N, m) per component (value; ∂x, ∂y; ∂xx, ∂xy, ∂yy)
+        beta : same, or None for the harmonic system
+        """
+        rcode, rindex, at_vertex = self.refined_classification(code, index, t)
+        if order and np.any(rcode == ON_VERTEX):
+            rows = np.flatnonzero(rcode == ON_VERTEX)
+            raise ValueError(
+                f"derivatives are not defined at the virtual vertices of the refined cage (their "
+                f"limits depend on the direction of approach; the parameters are in "
+                f"scheme.system.virtual_vertex_parameters); {len(rows)} point(s) lie on one "
+                f"(first: chunk row {int(rows[0])}, {points[rows[0]].tolist()}); evaluate "
+                f"derivatives at other boundary points"
+            )
+        unit_points = (points - self.shift) / self.scale
+        alphas, betas = self._raw(unit_points, rcode, rindex, at_vertex, order, buffer)
+        s = self.scale
+        # derivative components scale with 1/s per derivative; β carries one length unit
+        powers = _DERIVATIVE_POWERS[: N_COMPONENTS[order]]
+        out_a = [a / s**p if p else a for a, p in zip(alphas, powers)]
+        if not self.biharmonic:
+            return out_a, None
+        return out_a, [b * s ** (1 - p) for b, p in zip(betas, powers)]
+
+
+class PaperSystem(BoundarySystem):
+    r"""The paper's two-stage collocation (Sec. 4.3), with the least-squares refinements.
+
+    Notation (K collocation points q on the refined cage, n refined vertices/edges; ``S``
+    (K x n) interpolates vertex values piecewise-linearly to the q's)::
+
+        Eq. (16) at the q's:  S l = Φ_H l + Ψ_H k        ->  k = A l,   A = pinv(Ψ_H)(S - Φ_H)
+        Eq. (15) at the q's:  S f = Φ_H f + Ψ_H d + Φ_BH l + Ψ_BH k
+                                                         ->  l = B f + C d,
+                              M = Φ_BH + Ψ_BH A,  B = pinv(M)(S - Φ_H),  C = -pinv(M) Ψ_H
+        Eq. (19):  α(x) = φ_H(x) + ζ(x) B,  β(x) = ψ_H(x) + ζ(x) C,  ζ(x) = φ_BH(x) + ψ_BH(x) A
+
+    The collocation points are the refined vertices plus ``collocation`` equally spaced points
+    inside every refined edge, solved in least squares (the paper's first refinement;
+    collocating at the vertices only is unstable).  Virtual vertices (the second refinement,
+    ``virtual_vertices`` equally spaced per edge) are solved for on the refined cage and
+    collapsed: ``α = α_ref W``, ``β = β_ref E`` with ``W`` interpolating original vertex values
+    to refined vertices and ``E`` copying per-edge constants to sub-edges.
+
+    Kept for comparison: stage 1 lets (l, k) stop being a consistent pair, and nothing treats
+    the vertex singularities, which makes this formulation inaccurate on ordinary cages
+    (README, "What we found about the BEM").
+
+    Parameters
+    ----------
+    cage : Cage
+    virtual_vertices : int
+    collocation : int
+    biharmonic : bool
+    """
+
+    def __init__(self, cage: Cage, virtual_vertices: int, collocation: int, biharmonic: bool):
+        super().__init__(cage, biharmonic)
+        self.refinement = self.unit.refine(virtual_vertices)
+        sub = virtual_vertices + 1
+        m = cage.m
+        self._set_refined(self.refinement.cage, np.arange(m + 1) * sub, np.tile(np.arange(sub) / sub, m), sub)
+        rc = self.refined
+        n = rc.m
         q = collocation
         ts = np.arange(1, q + 1) / (q + 1)
         pts = [rc.vertices] + [rc.vertices + t * rc.edges for t in ts]
@@ -93,31 +302,26 @@ class CollocationSystem:
         nd = 2 * n if biharmonic else n
         phiH, psiH = values[:, nd:nd + n], values[:, nd + n:]
         rhs = S - phiH
-        self.A = _lstsq(psiH, rhs)
+        self.A = lstsq(psiH, rhs)
         W = self.refinement.vertex_map
         E = self.refinement.edge_map
-        m = cage.m
+        eye, zero = np.eye(m), np.zeros((m, m))
         if biharmonic:
             phiB, psiB = values[:, :n], values[:, n:2 * n]
             M = phiB + psiB @ self.A
             # l = B f + C d, in original-cage data (one factorisation for both)
-            Bmat, Cmat = np.hsplit(_lstsq(M, np.hstack([rhs @ W, -(psiH @ E)])), 2)
+            Bmat, Cmat = np.hsplit(lstsq(M, np.hstack([rhs @ W, -(psiH @ E)])), 2)
             self._laplacian_ls = (Bmat, Cmat)
-            # [Φ_BH | Ψ_BH] @ [D_α | D_β] = [ζ B | ζ C] with ζ = Φ_BH + Ψ_BH A
-            d_alpha = np.vstack([Bmat, self.A @ Bmat])
-            d_beta = np.vstack([Cmat, self.A @ Cmat])
+            # rows: [Φ_BH | Ψ_BH | Φ_H W | Ψ_H E] ; columns: [α | β]
+            self.K_kernel = np.vstack([
+                np.hstack([Bmat, Cmat]), np.hstack([self.A @ Bmat, self.A @ Cmat]),
+                np.hstack([eye, zero]), np.hstack([zero, eye]),
+            ])
         else:
-            d_alpha = np.asarray(self.A @ W)  # Ψ_H @ D_α = ψ_H A W
-            d_beta = None
-        # Least-squares coordinates at the original vertices, then the Lagrange recombination
-        # (module docstring), folded into one matrix K applied to [dense block | Φ_H W].
-        self.K = self._combination(d_alpha, d_beta, np.eye(m), np.zeros((m, m)))
-        vertex_alpha, vertex_beta = self._raw(unit.vertices, np.full(m, ON_VERTEX),
-                                              np.arange(m) * self.sub, 0)
-        self.T = vertex_alpha[0]
-        self.P = vertex_beta[0] if biharmonic else np.zeros((m, m))
-        self.T_inv = np.linalg.inv(self.T)
-        self.K = self._combination(d_alpha, d_beta, self.T_inv, self.P)
+            # rows: [Ψ_H | Φ_H W | Ψ_H E]
+            self.K_kernel = np.vstack([np.asarray(self.A @ W), eye, zero])
+        self.kernel_columns = slice(None)
+        self._recombine()
 
     def laplacian_operator(self):
         """Matrices giving the BEM's Laplacian values at the refined vertices (paper's l).
@@ -140,128 +344,17 @@ class CollocationSystem:
         LC = (Cmat - Bmat @ self.T_inv @ self.P) / s
         return LB, LC
 
-    def _combination(self, d_alpha, d_beta, T_inv, P):
-        """K with [dense | Φ_H W] @ K = [α_L | β_L - Ψ_H E] (biharmonic) or α_L (harmonic)."""
-        a_block = np.vstack([d_alpha @ T_inv, T_inv])
-        if d_beta is None:
-            return a_block
-        b_block = np.vstack([d_beta, np.zeros_like(T_inv)]) - a_block @ P
-        return np.hstack([a_block, b_block])
 
-    # ------------------------------------------------------------------
-    def _basis(self, points, code, index, order, sub=None, out=None):
-        sub = self.sub if sub is None else sub
-        if out is None:
-            out = self.basis_buffer(len(points), order, sub)
-        args = (np.ascontiguousarray(points, dtype=float), code.astype(np.int64), index.astype(np.int64),
-                *self._kernel_args)
-        if order == 0:
-            return basis_values(*args, self.biharmonic, sub, out["basis"], out["scratch"])
-        return basis_functions(*args, order, self.biharmonic, sub, out["basis"])
-
-    def basis_buffer(self, n_points, order, sub=None):
-        """Scratch arrays for the kernels (reuse them across chunks: fresh ones cost page faults)."""
-        n = self.refinement.cage.m
-        m = n // (self.sub if sub is None else sub)
-        nd = 2 * n if self.biharmonic else n
-        buffers = {"basis": np.empty((N_COMPONENTS[order], n_points, nd + 2 * m))}
-        if order == 0:
-            buffers["scratch"] = value_scratch(n_points, n)
-        return buffers
-
-    def floats_per_point(self, order):
-        """Scratch floats per evaluated point (kernel buffers and results)."""
-        n, m = self.refinement.cage.m, self.cage.m
-        nd = 2 * n if self.biharmonic else n
-        ncomp = N_COMPONENTS[order]
-        return ncomp * (nd + 2 * m) + (5 * n if order == 0 else 0) + 2 * ncomp * m
-
-    def _raw(self, points, code, index, order, buffer=None):
-        """Coordinates per derivative component in the normalised frame, through ``self.K``.
-
-        Returns lists over components of α (N, m) and β (N, m) (β None if harmonic).
-        """
-        out = self._basis(points, code, index, order, out=buffer)
-        m = self.cage.m
-        nd = out.shape[2] - 2 * m
-        alphas, betas = [], []
-        for comp in range(N_COMPONENTS[order]):
-            combined = out[comp, :, :nd + m] @ self.K
-            if self.biharmonic:
-                alphas.append(combined[:, :m])
-                betas.append(combined[:, m:] + out[comp, :, nd + m:])
-            else:
-                alphas.append(combined)
-                betas.append(None)
-        return alphas, betas
-
-    def refined_classification(self, code, index, t):
-        """Map a classification against the user's cage to one against the refined cage."""
-        code = code.copy()
-        rindex = index.copy()
-        s = self.sub
-        on_v = code == ON_VERTEX
-        rindex[on_v] = index[on_v] * s
-        on_e = np.flatnonzero(code == ON_EDGE)
-        if on_e.size:
-            u = t[on_e] * s
-            sub = np.clip(np.floor(u).astype(np.int64), 0, s - 1)
-            frac = u - sub
-            lengths = self.cage.edge_lengths[index[on_e]] / s
-            tol = self.cage.tolerance
-            rindex[on_e] = index[on_e] * s + sub
-            at_start = frac * lengths <= tol
-            at_end = (1.0 - frac) * lengths <= tol
-            code[on_e[at_start | at_end]] = ON_VERTEX
-            rindex[on_e[at_end]] = (index[on_e[at_end]] * s + sub[at_end] + 1) % (self.cage.m * s)
-        rindex[code == INSIDE] = -1
-        return code, rindex
-
-    def evaluate(self, points, code, index, t, order, buffer=None):
-        """Coordinates and derivatives in the user's frame.
-
-        Returns
-        -------
-        alpha : list of (N, m) per component (value; ∂x, ∂y; ∂xx, ∂xy, ∂yy)
-        beta : same, or None for the harmonic system
-        """
-        rcode, rindex = self.refined_classification(code, index, t)
-        if order and np.any(rcode == ON_VERTEX):
-            rows = np.flatnonzero(rcode == ON_VERTEX)
-            raise ValueError(
-                f"derivatives are not defined at the virtual vertices of the refined cage (edge "
-                f"parameters j/{self.sub}, their limits depend on the direction of approach); "
-                f"{len(rows)} point(s) lie on one (first: chunk row {int(rows[0])}, "
-                f"{points[rows[0]].tolist()}); evaluate derivatives at other boundary points"
-            )
-        unit_points = (points - self.shift) / self.scale
-        alphas, betas = self._raw(unit_points, rcode, rindex, order, buffer)
-        s = self.scale
-        # derivative components scale with 1/s per derivative; β carries one length unit
-        powers = [0, 1, 1, 2, 2, 2][: N_COMPONENTS[order]]
-        out_a = [a / s**p if p else a for a, p in zip(alphas, powers)]
-        if not self.biharmonic:
-            return out_a, None
-        return out_a, [b * s ** (1 - p) for b, p in zip(betas, powers)]
-
-
-def _refined_angles(cage: Cage, sub: int) -> np.ndarray:
-    """Interior angles at the refined vertices: original angles, π at virtual vertices."""
-    angles = np.full(cage.m * sub, np.pi)
-    angles[::sub] = cage.interior_angles
-    return angles
-
-
-def _lstsq(matrix, rhs):
+def lstsq(matrix, rhs, name: str = "collocation"):
     """Least-squares solve by column-pivoted QR (LAPACK gelsy).
 
-    Raises ValueError if the collocation matrix is numerically rank deficient: then the
-    coordinates would not be unique, and a minimum-norm answer would hide it.
+    Raises ValueError if the matrix is numerically rank deficient: then the coordinates would
+    not be unique, and a minimum-norm answer would hide it.
     """
     solution, _, rank, _ = sla.lstsq(matrix, np.asarray(rhs), lapack_driver="gelsy")
     if rank < matrix.shape[1]:
         raise ValueError(
-            f"the BEM collocation matrix ({matrix.shape[0]} x {matrix.shape[1]}) is rank deficient "
+            f"the BEM {name} matrix ({matrix.shape[0]} x {matrix.shape[1]}) is rank deficient "
             f"(numerical rank {rank}); use more collocation points or virtual vertices"
         )
     return solution
@@ -277,3 +370,7 @@ def stack_components(components, derivatives):
         hxx, hxy, hyy = components[3:6]
         hess = np.stack([np.stack([hxx, hxy], -1), np.stack([hxy, hyy], -1)], -2)
     return value, grad, hess
+
+
+# kept for code that still imports the old name
+CollocationSystem = PaperSystem

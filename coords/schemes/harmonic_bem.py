@@ -1,21 +1,30 @@
-"""Harmonic coordinates from the same boundary element matrices (math note Sec. 3)."""
+"""Harmonic coordinates by the boundary element method (paper Eq. 16 used for f itself)."""
 
 from __future__ import annotations
 
-from .biharmonic_bem import BiharmonicBEM
+from ..bem.scheme import BEMScheme
 from ..registry import register
 
 
 @register
-class HarmonicBEM(BiharmonicBEM):
-    """Harmonic coordinates ``w(x) = φ_H(x) + ψ_H(x) A`` (paper Eq. 16 used for f itself).
+class HarmonicBEM(BEMScheme):
+    """Harmonic coordinates: ``Δw_j = 0`` inside, ``w_j`` = hat function j on the boundary.
 
-    ``A = pinv(Ψ_H)(S - Φ_H)`` is the collocated Dirichlet-to-Neumann map of the Laplace
-    equation; the same options and the same vertex recombination as ``biharmonic_bem`` apply,
-    so ``w_j(v_i) = δ_ij`` exactly, and partition of unity and linear precision hold exactly.
-    Only the values on the edges (against the hat functions) are approximate.
+    Green's identity ``w = φ_H·f + ψ_H·k`` with the unknown Neumann data k solved by
+    collocation.  ``formulation="consistent"`` (default) takes out the vertex singularities
+    (``S_θ``, exact at straight vertices) and attaches the Dirichlet corner modes r^(kπ/θ)
+    sin(kπφ/θ) (:mod:`coords.bem.consistent`); ``"paper"`` is ``k = A f``,
+    ``A = pinv(Ψ_H)(S - Φ_H)`` from the same matrices as the paper's biharmonic system.  Both
+    reproduce constants and linear functions exactly and meet ``w_j(v_i) = δ_ij`` exactly (the
+    Lagrange recombination); the values on the edges and inside are measured against a graded
+    P2 finite-element reference (README).
     """
 
     name = "harmonic_bem"
     hermite = False
-    _biharmonic = False
+    lagrange = True
+    edge_interpolating = False
+    linear_precision = True
+    nonnegative = False
+    max_derivative = 2
+    biharmonic = False

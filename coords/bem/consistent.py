@@ -1,0 +1,233 @@
+r"""The consistent BEM: one least-squares problem for the Laplacian data, with the vertex
+singularities taken out analytically.
+
+Why (``shared/notes/bem-accuracy.md``): the paper's two-stage solve (:class:`~coords.bem.system.
+PaperSystem`) lets the Laplacian data (l, k) stop being a consistent pair, and the data of a
+single coordinate are incompatible at every cage vertex, which a piecewise-linear Δu cannot
+represent.  Here the coordinates are
+
+    u = σ + Σ_μ γ_μ w_μ + ū,
+
+* σ = Σ_i c₁ᵢ Xφᵢ + c₂ᵢ Yφᵢ: the singular functions of every vertex with coefficients that
+  follow from the data (:mod:`coords.bem.corners`), so that ū's data are compatible;
+* w_μ: clamped-wedge eigenmodes r^(1+λ)F(φ) at the vertices, with unknown coefficients γ, for
+  the eigenvalues λ that make Δu non-smooth at a corner (all with Re λ below a bound that
+  depends on the angle, :func:`mode_bound`);
+* ū = φ_H·f̄ + ψ_H·d̄ + φ_BH·l + ψ_BH·k by Green's identity on a refined boundary, f̄ and d̄
+  the data minus the traces of σ and the modes (sampled at the refined vertices, and averaged
+  per sub-edge by Gauss-Legendre), l piecewise linear and k piecewise constant.
+
+The unknowns (l, k, γ) solve one weighted least-squares problem over collocation points q
+(the refined vertices and ``collocation`` points inside each sub-edge):
+
+    Eq. (16):  S l - Φ_H l - Ψ_H k = 0                          (Δū is harmonic: its Cauchy data
+                                                                 are consistent)   weight (h_q/h)²
+    Eq. (15):  S f̄ - Φ_H f̄ - Ψ_H d̄ - Φ_BH l - Ψ_BH k = 0      (value)           weight W_VALUE
+    ∂/∂n (15): ∂ₙ(φ_H f̄ + ψ_H d̄ + φ_BH l + ψ_BH k) = d̄       (normal derivative, at two points
+                                                                 inside each sub-edge)  W_NORMAL·h
+
+so both boundary conditions of the clamped plate are imposed directly (the paper imposes only
+the value and relies on Eq. 16 for the normal derivative, which least squares does not
+preserve).  The weights make each residual comparable in units of u (h_q the local sub-edge
+length, h the largest); measured choices are in the constants below.
+
+Harmonic coordinates use the same construction with the harmonic singular functions S_θ and
+the Dirichlet modes r^ν sin νφ, and the single equation (S - Φ_H) f̄ = Ψ_H k.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..cage import ON_EDGE, ON_VERTEX, Cage
+from .corners import CornerFunctions
+from .subdivision import subedge_parameters
+from .system import BoundarySystem
+
+#: Weight of the value equation (15) relative to the consistency equation (16), and of the
+#: normal-derivative rows (times the largest sub-edge length), in the radius-1/2 frame.
+#: Measured over the square, L, comb, pants, a notched square, a perturbed 24-gon and five
+#: random polygons: 30-300 (value) and 30-300 (normal) give interior errors within a factor 2
+#: of each other; without normal rows the Neumann residual on the comb stayed at 0.1.
+W_VALUE = 100.0
+W_NORMAL = 100.0
+#: Gauss-Legendre nodes per sub-edge for the edge-averaged normal derivatives of σ and modes.
+GAUSS_NODES = 8
+#: Collocation parameters of the normal-derivative rows inside each sub-edge.
+NORMAL_POINTS = (1.0 / 3.0, 2.0 / 3.0)
+
+
+def mode_bound(theta: float) -> float:
+    """Largest Re λ (biharmonic) of the wedge modes attached at a vertex of angle θ.
+
+    Sharp vertices (|θ - π| > 60°) get every mode with Re λ < 8, moderately bent ones (> 20°)
+    Re λ < 4, nearly straight ones Re λ < 2: measured, the modes of sharp corners with Re λ
+    between 2 and 8 lowered interior errors 3-10x at the same number of sub-edges (square,
+    L, comb), while at nearly straight vertices the higher modes are near-polynomials that
+    change nothing and cost evaluation time.
+    """
+    bend = abs(theta - np.pi)
+    if bend > np.radians(60):
+        return 8.0
+    if bend > np.radians(20):
+        return 4.0
+    return 2.0
+
+
+def harmonic_mode_bound(theta: float) -> float:
+    """Largest ν = kπ/θ of the Dirichlet wedge modes attached at a vertex of angle θ."""
+    return 4.0 if abs(theta - np.pi) > np.radians(20) else 2.0
+
+
+class ConsistentSystem(BoundarySystem):
+    """The consistent, singularity-aware BEM system for one cage (module docstring).
+
+    Parameters
+    ----------
+    cage : Cage
+        The user's cage (m vertices).
+    biharmonic : bool
+    subedge_length : float
+        Largest sub-edge length, relative to the cage radius (largest centroid-vertex
+        distance).
+    gap_factor : float
+        Sub-edges near a narrow part are at most this fraction of the gap
+        (:mod:`coords.bem.subdivision`).
+    virtual_vertices : int
+        At least this many virtual vertices on every edge.
+    collocation : int
+        Collocation points inside each sub-edge (besides its start vertex).
+    """
+
+    def __init__(self, cage: Cage, biharmonic: bool, subedge_length: float, gap_factor: float,
+                 virtual_vertices: int, collocation: int):
+        super().__init__(cage, biharmonic)
+        unit = self.unit
+        m = cage.m
+        h = 0.5 * subedge_length  # radius 1/2 in the normalised frame
+        params = subedge_parameters(unit, h, gap_factor, virtual_vertices + 1)
+        counts = np.array([len(p) for p in params])
+        parent = np.repeat(np.arange(m), counts)
+        tpar = np.concatenate(params)
+        verts = unit.vertices[parent] + tpar[:, None] * unit.edges[parent]
+        refined = Cage.__new__(Cage)
+        refined._init_trusted(verts, unit)
+        self._set_refined(refined, np.concatenate([[0], np.cumsum(counts)]), tpar, 1)
+        self.parent = parent
+        n = refined.m
+        rows = np.arange(n)
+        W = np.zeros((n, m))
+        W[rows, parent] = 1.0 - tpar
+        W[rows, (parent + 1) % m] += tpar
+        E = np.zeros((n, m))
+        E[rows, parent] = 1.0
+
+        corners = CornerFunctions(unit, biharmonic, mode_bound if biharmonic else harmonic_mode_bound)
+        self.corners = corners
+        nf = corners.n_fixed
+        # corner functions at the refined vertices (exact limits at the original ones)
+        at_vertex = np.full(n, -1)
+        at_vertex[self.edge_first[:-1]] = np.arange(m)
+        chi_v = corners.evaluate(refined.vertices, 0, at_vertex=at_vertex)[0]
+        # data -> fixed coefficients: slopes per original edge (f columns) and d (d columns)
+        idx = np.arange(m)
+        ncols = 2 * m if biharmonic else m
+        slopes = np.zeros((m, ncols))
+        slopes[idx, (idx + 1) % m] += 1.0 / unit.edge_lengths
+        slopes[idx, idx] -= 1.0 / unit.edge_lengths
+        ddata = np.zeros((m, ncols))
+        if biharmonic:
+            ddata[idx, m + idx] = 1.0
+        C = corners.fixed_coefficients(slopes, ddata)  # (nf, ncols)
+        F0 = np.zeros((n, ncols))
+        F0[:, :m] = W
+        F0 -= chi_v[:, :nf] @ C
+        Mv = chi_v[:, nf:]
+
+        # collocation: refined vertices and q points inside every sub-edge
+        q = collocation
+        ts = np.arange(1, q + 1) / (q + 1)
+        pts = np.vstack([refined.vertices] + [refined.vertices + t * refined.edges for t in ts])
+        code = np.concatenate([np.full(n, ON_VERTEX)] + [np.full(n, ON_EDGE)] * q)
+        index = np.tile(rows, q + 1)
+        tt = np.concatenate([np.zeros(n)] + [np.full(n, t) for t in ts])
+        K = len(pts)
+        S = np.zeros((K, n))
+        S[np.arange(K), index] += 1.0 - tt
+        S[np.arange(K), (index + 1) % n] += tt
+        B = self._basis(pts, code, index, 0)[0]
+        if biharmonic:
+            phiB, psiB, phiH, psiH = (B[:, i * n:(i + 1) * n] for i in range(4))
+        else:
+            phiH, psiH = B[:, n:2 * n], B[:, 2 * n:3 * n]
+        SmH = S - phiH
+
+        if not biharmonic:
+            # (S - Φ_H)(F0 - Mv γ) = Ψ_H k   ->   [Ψ_H | (S - Φ_H) Mv] [k; γ] = (S - Φ_H) F0
+            A = np.hstack([psiH, SmH @ Mv])
+            sol = _solve(A, SmH @ F0)
+            k_, gamma = sol[:n], sol[n:]
+            fbar = F0 - Mv @ gamma
+            # kernel block (harmonic, sub=1) is [Ψ_H | Φ_H | Ψ_H]: use [Φ_H | Ψ_H]
+            self.kernel_columns = slice(n, 3 * n)
+            self.K_kernel = np.vstack([fbar, k_])
+            self.K_corner = np.vstack([C, gamma])
+            self._recombine()
+            return
+
+        # normal derivatives of σ and the modes, averaged over each sub-edge
+        xg, wg = np.polynomial.legendre.leggauss(GAUSS_NODES)
+        gp = (refined.vertices[:, None, :]
+              + ((xg + 1) / 2)[None, :, None] * refined.edges[:, None, :]).reshape(-1, 2)
+        grad = corners.evaluate(gp, 1)
+        nrm = np.repeat(refined.normals, GAUSS_NODES, axis=0)
+        dn = grad[1] * nrm[:, :1] + grad[2] * nrm[:, 1:]
+        chi_d = np.einsum("ngf,g->nf", dn.reshape(n, GAUSS_NODES, -1), wg / 2)
+        D0 = np.zeros((n, ncols))
+        D0[:, m:] = E
+        D0 -= chi_d[:, :nf] @ C
+        Md = chi_d[:, nf:]
+        p = corners.n_modes
+
+        lengths = refined.edge_lengths
+        h_local = np.where(code == ON_VERTEX, np.minimum(lengths[index], lengths[index - 1]),
+                           lengths[index])
+        w16 = (np.minimum(h_local / h, 1.0) ** 2)[:, None]
+        top = w16 * np.hstack([SmH, -psiH, np.zeros((K, p))])
+        bottom = W_VALUE * np.hstack([phiB, psiB, SmH @ Mv - psiH @ Md])
+        rhs_bottom = W_VALUE * (SmH @ F0 - psiH @ D0)
+        # normal-derivative rows at points inside each sub-edge
+        npts = np.vstack([refined.vertices + t * refined.edges for t in NORMAL_POINTS])
+        nidx = np.tile(rows, len(NORMAL_POINTS))
+        G = self._basis(npts, np.full(len(npts), ON_EDGE), nidx, 1)
+        nx, ny = refined.normals[nidx, 0][:, None], refined.normals[nidx, 1][:, None]
+        Gn = G[1] * nx + G[2] * ny
+        gphiB, gpsiB, gphiH, gpsiH = (Gn[:, i * n:(i + 1) * n] for i in range(4))
+        own = np.zeros((len(npts), n))
+        own[np.arange(len(npts)), nidx] = 1.0  # d̄ at the point: its sub-edge's value
+        normal = W_NORMAL * h * np.hstack([gphiB, gpsiB, -(gphiH @ Mv + (gpsiH - own) @ Md)])
+        rhs_normal = -W_NORMAL * h * (gphiH @ F0 + (gpsiH - own) @ D0)
+        A = np.vstack([top, bottom, normal])
+        rhs = np.vstack([np.zeros((K, ncols)), rhs_bottom, rhs_normal])
+        sol = _solve(A, rhs)
+        l_, k_, gamma = sol[:n], sol[n:2 * n], sol[2 * n:]
+        self.laplacian_data = (l_, k_)
+        fbar = F0 - Mv @ gamma
+        dbar = D0 - Md @ gamma
+        # kernel block (biharmonic, sub=1) is [Φ_BH | Ψ_BH | Φ_H | Ψ_H]
+        self.kernel_columns = slice(0, 4 * n)
+        self.K_kernel = np.vstack([l_, k_, fbar, dbar])
+        self.K_corner = np.vstack([C, gamma])
+        self._recombine()
+
+
+def _solve(A, rhs):
+    """Least squares by SVD (gelsd); raises if the system is numerically rank deficient."""
+    solution, _, rank, sv = sla.lstsq(A, rhs, lapack_driver="gelsd")
+    if rank < A.shape[1]:
+        raise ValueError(
+            f"the consistent BEM system ({A.shape[0]} x {A.shape[1]}) is rank deficient "
+            f"(numerical rank {rank}, condition {sv[0] / sv[-1]:.3g}); the cage may be degenerate"
+        )
+    return solution

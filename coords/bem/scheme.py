@@ -1,0 +1,96 @@
+"""Common base of the boundary element schemes (``biharmonic_bem``, ``harmonic_bem``)."""
+
+from __future__ import annotations
+
+import threading
+
+from .._validate import choice, integer, positive_real
+from ..registry import Option, Scheme
+from .consistent import ConsistentSystem
+from .system import PaperSystem, stack_components
+
+FORMULATIONS = ("consistent", "paper")
+#: Defaults of the consistent formulation (README, "Choosing the BEM defaults").
+DEFAULT_SUBEDGE_LENGTH = 0.06
+DEFAULT_GAP_FACTOR = 0.3
+#: The paper's formulation: virtual vertices per edge (the paper used 2-3).
+PAPER_VIRTUAL_VERTICES = 3
+
+
+def _optional_count(value, name):
+    return None if value is None else integer(value, name, minimum=0, maximum=200)
+
+
+def _optional_positive(value, name):
+    return None if value is None else positive_real(value, name)
+
+
+class BEMScheme(Scheme):
+    """A scheme computed by the boundary element method (subclasses set ``biharmonic``).
+
+    Options
+    -------
+    formulation : {"consistent", "paper"}, default "consistent"
+        ``"consistent"``: :class:`coords.bem.consistent.ConsistentSystem` (one least-squares
+        problem for the Laplacian data, vertex singularities taken out analytically, both
+        boundary conditions imposed).  ``"paper"``: the two-stage solve of the paper's Sec. 4.3
+        (:class:`coords.bem.system.PaperSystem`), kept for comparison.
+    virtual_vertices : int or None, default None
+        ``"paper"``: virtual vertices per edge (None: 3).  ``"consistent"``: at least this many
+        on every edge (None: 0), besides those the sub-edge length asks for.
+    subedge_length : float or None, default None
+        ``"consistent"`` only: largest sub-edge length relative to the cage radius (None: 0.06).
+    gap_factor : float or None, default None
+        ``"consistent"`` only: sub-edges near narrow parts are at most this fraction of the gap
+        (None: 0.3).
+    collocation : int, default 1
+        Collocation points inside every sub-edge (least squares).
+    """
+
+    biharmonic = True
+    options = {
+        "formulation": Option("consistent", lambda v, n: choice(v, n, FORMULATIONS),
+                              "'consistent' (accurate) or 'paper' (Sec. 4.3, for comparison)"),
+        "virtual_vertices": Option(None, _optional_count, "virtual vertices per edge"),
+        "subedge_length": Option(None, _optional_positive,
+                                 "largest sub-edge length / cage radius (consistent)"),
+        "gap_factor": Option(None, _optional_positive,
+                             "sub-edge length / width of narrow parts (consistent)"),
+        "collocation": Option(1, lambda v, n: integer(v, n, minimum=1, maximum=50),
+                              "collocation points inside every sub-edge (least squares)"),
+    }
+
+    def _precompute(self, formulation, virtual_vertices, subedge_length, gap_factor, collocation):
+        if formulation == "paper":
+            for key, value in (("subedge_length", subedge_length), ("gap_factor", gap_factor)):
+                if value is not None:
+                    raise ValueError(
+                        f"{key} applies only to formulation='consistent'; the paper's "
+                        f"formulation refines with virtual_vertices (equally spaced per edge)"
+                    )
+            k = PAPER_VIRTUAL_VERTICES if virtual_vertices is None else virtual_vertices
+            self.system = PaperSystem(self.cage, k, collocation, self.biharmonic)
+        else:
+            self.system = ConsistentSystem(
+                self.cage, self.biharmonic,
+                DEFAULT_SUBEDGE_LENGTH if subedge_length is None else subedge_length,
+                DEFAULT_GAP_FACTOR if gap_factor is None else gap_factor,
+                0 if virtual_vertices is None else virtual_vertices, collocation)
+        self._scratch = threading.local()
+
+    def _floats_per_point(self, derivatives):
+        return self.system.floats_per_point(derivatives)
+
+    def _evaluate(self, points, code, index, t, derivatives):
+        # one scratch buffer per thread, reused across chunks (fresh ones cost page faults)
+        local = self._scratch
+        buffer = getattr(local, "buffer", None)
+        if (buffer is None or buffer["basis"].shape[0] != (1, 3, 6)[derivatives]
+                or buffer["basis"].shape[1] < len(points)):
+            buffer = local.buffer = self.system.basis_buffer(len(points), derivatives)
+        alphas, betas = self.system.evaluate(points, code, index, t, derivatives, buffer)
+        out = {}
+        out["alpha"], out["grad_alpha"], out["hess_alpha"] = stack_components(alphas, derivatives)
+        if self.hermite:
+            out["beta"], out["grad_beta"], out["hess_beta"] = stack_components(betas, derivatives)
+        return out
