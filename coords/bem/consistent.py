@@ -52,6 +52,9 @@ from .system import BoundarySystem
 #: of each other; without normal rows the Neumann residual on the comb stayed at 0.1.
 W_VALUE = 100.0
 W_NORMAL = 100.0
+#: Rows of the consistency equation (16) are weighted by (local sub-edge length / largest)^this:
+#: an error in Δu matters for u in proportion to the square of the length it extends over.
+CONSISTENCY_POWER = 2.0
 #: Gauss-Legendre nodes per sub-edge for the edge-averaged normal derivatives of σ and modes.
 GAUSS_NODES = 8
 #: Collocation parameters of the normal-derivative rows inside each sub-edge.
@@ -115,6 +118,7 @@ class ConsistentSystem(BoundarySystem):
         refined._init_trusted(verts, unit)
         self._set_refined(refined, np.concatenate([[0], np.cumsum(counts)]), tpar, 1)
         self.parent = parent
+        self.bubbles = True
         n = refined.m
         rows = np.arange(n)
         W = np.zeros((n, m))
@@ -130,6 +134,9 @@ class ConsistentSystem(BoundarySystem):
         at_vertex = np.full(n, -1)
         at_vertex[self.edge_first[:-1]] = np.arange(m)
         chi_v = corners.evaluate(refined.vertices, 0, at_vertex=at_vertex)[0]
+        # bubble coefficients: f̄(midpoint) - mean of its ends, per sub-edge (the hats are linear)
+        chi_mid = corners.evaluate(refined.vertices + 0.5 * refined.edges, 0)[0]
+        bubble = chi_mid - 0.5 * (chi_v + np.roll(chi_v, -1, axis=0))
         # data -> fixed coefficients: slopes per original edge (f columns) and d (d columns)
         idx = np.arange(m)
         ncols = 2 * m if biharmonic else m
@@ -144,6 +151,8 @@ class ConsistentSystem(BoundarySystem):
         F0[:, :m] = W
         F0 -= chi_v[:, :nf] @ C
         Mv = chi_v[:, nf:]
+        Q0 = -bubble[:, :nf] @ C      # bubble coefficients of the data part
+        Mq = bubble[:, nf:]           # and of the modes (times -γ)
 
         # collocation: refined vertices and q points inside every sub-edge
         q = collocation
@@ -156,22 +165,27 @@ class ConsistentSystem(BoundarySystem):
         S = np.zeros((K, n))
         S[np.arange(K), index] += 1.0 - tt
         S[np.arange(K), (index + 1) % n] += tt
+        # the bubble 4t(1 - t) of each sub-edge at the collocation points
+        Sb = np.zeros((K, n))
+        Sb[np.arange(K), index] = 4.0 * tt * (1.0 - tt)
         B = self._basis(pts, code, index, 0)[0]
         if biharmonic:
-            phiB, psiB, phiH, psiH = (B[:, i * n:(i + 1) * n] for i in range(4))
+            phiB, psiB, phiH, psiH, bubH = (B[:, i * n:(i + 1) * n] for i in range(5))
         else:
-            phiH, psiH = B[:, n:2 * n], B[:, 2 * n:3 * n]
+            phiH, psiH, bubH = B[:, n:2 * n], B[:, 2 * n:3 * n], B[:, 3 * n:4 * n]
         SmH = S - phiH
+        SmB = Sb - bubH
 
         if not biharmonic:
-            # (S - Φ_H)(F0 - Mv γ) = Ψ_H k   ->   [Ψ_H | (S - Φ_H) Mv] [k; γ] = (S - Φ_H) F0
-            A = np.hstack([psiH, SmH @ Mv])
-            sol = _solve(A, SmH @ F0)
+            # (S - Φ_H) f̄ + (S_b - B_H) q = Ψ_H k with f̄ = F0 - Mv γ, q = Q0 - Mq γ
+            A = np.hstack([psiH, SmH @ Mv + SmB @ Mq])
+            sol = _solve(A, SmH @ F0 + SmB @ Q0)
             k_, gamma = sol[:n], sol[n:]
             fbar = F0 - Mv @ gamma
-            # kernel block (harmonic, sub=1) is [Ψ_H | Φ_H | Ψ_H]: use [Φ_H | Ψ_H]
-            self.kernel_columns = slice(n, 3 * n)
-            self.K_kernel = np.vstack([fbar, k_])
+            qbar = Q0 - Mq @ gamma
+            # kernel block (harmonic, sub=1, bubbles) is [Ψ_H | Φ_H | Ψ_H | B_H]: use the last three
+            self.kernel_columns = slice(n, 4 * n)
+            self.K_kernel = np.vstack([fbar, k_, qbar])
             self.K_corner = np.vstack([C, gamma])
             self._recombine()
             return
@@ -183,47 +197,79 @@ class ConsistentSystem(BoundarySystem):
         grad = corners.evaluate(gp, 1)
         nrm = np.repeat(refined.normals, GAUSS_NODES, axis=0)
         dn = grad[1] * nrm[:, :1] + grad[2] * nrm[:, 1:]
-        chi_d = np.einsum("ngf,g->nf", dn.reshape(n, GAUSS_NODES, -1), wg / 2)
+        dn = dn.reshape(n, GAUSS_NODES, -1)
+        chi_d = np.einsum("ngf,g->nf", dn, wg / 2)
+        # slope of d̄ along each sub-edge: d̄ = mean + slope (t - 1/2), slope = 12 ∫ g (t - 1/2) dt
+        chi_s = 12.0 * np.einsum("ngf,g->nf", dn, wg / 2 * (xg / 2))
         D0 = np.zeros((n, ncols))
         D0[:, m:] = E
         D0 -= chi_d[:, :nf] @ C
         Md = chi_d[:, nf:]
+        G0 = -chi_s[:, :nf] @ C  # the data d are constant per edge: no slope of their own
+        Mg = chi_s[:, nf:]
         p = corners.n_modes
 
         lengths = refined.edge_lengths
         h_local = np.where(code == ON_VERTEX, np.minimum(lengths[index], lengths[index - 1]),
                            lengths[index])
-        w16 = (np.minimum(h_local / h, 1.0) ** 2)[:, None]
+        w16 = (np.minimum(h_local / h, 1.0) ** CONSISTENCY_POWER)[:, None]
         top = w16 * np.hstack([SmH, -psiH, np.zeros((K, p))])
-        bottom = W_VALUE * np.hstack([phiB, psiB, SmH @ Mv - psiH @ Md])
-        rhs_bottom = W_VALUE * (SmH @ F0 - psiH @ D0)
+        slopeH = B[:, 5 * n:6 * n]
+        bottom = W_VALUE * np.hstack([phiB, psiB, SmH @ Mv + SmB @ Mq - psiH @ Md - slopeH @ Mg])
+        rhs_bottom = W_VALUE * (SmH @ F0 + SmB @ Q0 - psiH @ D0 - slopeH @ G0)
         # normal-derivative rows at points inside each sub-edge
         npts = np.vstack([refined.vertices + t * refined.edges for t in NORMAL_POINTS])
         nidx = np.tile(rows, len(NORMAL_POINTS))
         G = self._basis(npts, np.full(len(npts), ON_EDGE), nidx, 1)
         nx, ny = refined.normals[nidx, 0][:, None], refined.normals[nidx, 1][:, None]
         Gn = G[1] * nx + G[2] * ny
-        gphiB, gpsiB, gphiH, gpsiH = (Gn[:, i * n:(i + 1) * n] for i in range(4))
+        gphiB, gpsiB, gphiH, gpsiH, gbubH, gslopeH = (Gn[:, i * n:(i + 1) * n] for i in range(6))
         own = np.zeros((len(npts), n))
-        own[np.arange(len(npts)), nidx] = 1.0  # d̄ at the point: its sub-edge's value
-        normal = W_NORMAL * h * np.hstack([gphiB, gpsiB, -(gphiH @ Mv + (gpsiH - own) @ Md)])
-        rhs_normal = -W_NORMAL * h * (gphiH @ F0 + (gpsiH - own) @ D0)
+        own[np.arange(len(npts)), nidx] = 1.0  # d̄ at the point: its sub-edge's mean ...
+        own_slope = np.zeros((len(npts), n))
+        own_slope[np.arange(len(npts)), nidx] = np.repeat(np.asarray(NORMAL_POINTS) - 0.5, n)  # ... and slope
+        normal = W_NORMAL * h * np.hstack([
+            gphiB, gpsiB,
+            -(gphiH @ Mv + gbubH @ Mq + (gpsiH - own) @ Md + (gslopeH - own_slope) @ Mg)])
+        rhs_normal = -W_NORMAL * h * (gphiH @ F0 + gbubH @ Q0 + (gpsiH - own) @ D0
+                                      + (gslopeH - own_slope) @ G0)
         A = np.vstack([top, bottom, normal])
         rhs = np.vstack([np.zeros((K, ncols)), rhs_bottom, rhs_normal])
+        if MODE_PENALTY > 0 and p:
+            # Tikhonov rows on the mode coefficients (columns scaled to unit norm)
+            colnorm = np.linalg.norm(A[:, 2 * n:], axis=0)
+            reg = np.zeros((p, A.shape[1]))
+            reg[np.arange(p), 2 * n + np.arange(p)] = MODE_PENALTY * colnorm
+            A = np.vstack([A, reg])
+            rhs = np.vstack([rhs, np.zeros((p, ncols))])
         sol = _solve(A, rhs)
         l_, k_, gamma = sol[:n], sol[n:2 * n], sol[2 * n:]
         self.laplacian_data = (l_, k_)
         fbar = F0 - Mv @ gamma
         dbar = D0 - Md @ gamma
-        # kernel block (biharmonic, sub=1) is [Φ_BH | Ψ_BH | Φ_H | Ψ_H]
-        self.kernel_columns = slice(0, 4 * n)
-        self.K_kernel = np.vstack([l_, k_, fbar, dbar])
+        qbar = Q0 - Mq @ gamma
+        gbar = G0 - Mg @ gamma
+        # kernel block (biharmonic, sub=1, bubbles) is [Φ_BH | Ψ_BH | Φ_H | Ψ_H | B_H | S_H]
+        self.kernel_columns = slice(0, 6 * n)
+        self.K_kernel = np.vstack([l_, k_, fbar, dbar, qbar, gbar])
         self.K_corner = np.vstack([C, gamma])
         self._recombine()
 
 
+#: Tikhonov weight on the mode coefficients, relative to their columns' norms (0: none).
+MODE_PENALTY = 0.0
+#: Relative singular-value cut-off of the least-squares solve (0: none, raise if rank deficient).
+RCOND = 0.0
+
+
 def _solve(A, rhs):
     """Least squares by SVD (gelsd); raises if the system is numerically rank deficient."""
+    if RCOND > 0:
+        # equilibrate the columns, then the minimum-norm solution with small singular values cut
+        norms = np.linalg.norm(A, axis=0)
+        norms[norms == 0] = 1.0
+        solution, _, rank, sv = sla.lstsq(A / norms, rhs, cond=RCOND, lapack_driver="gelsd")
+        return solution / norms[:, None]
     solution, _, rank, sv = sla.lstsq(A, rhs, lapack_driver="gelsd")
     if rank < A.shape[1]:
         raise ValueError(

@@ -58,12 +58,13 @@ BEM kernels use), so nothing depends on the cage's orientation.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import heapq
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..cage import Cage
+from .corner_kernels import corner_functions, corner_scratch
 
 #: Modes are attached for eigenvalues with real part below these (biharmonic λ, harmonic ν).
 #: Below them the Laplacian (biharmonic) or the normal derivative (harmonic) of a mode is not
@@ -74,6 +75,8 @@ HARMONIC_NU_MAX = 2.0
 #: near an integer and its mode is a near-polynomial, smooth and already representable, and
 #: adding it would only make the least-squares system rank deficient.
 STRAIGHT_ANGLE_TOL = 0.05
+#: Scale modes by the local edge length (see CornerFunctions).
+MODE_LOCAL_SCALE = False
 #: Harmonic modes with ν this close to an integer are near-polynomials (skipped likewise).
 INTEGER_TOL = 0.03
 
@@ -310,51 +313,72 @@ def _det(lam, theta):
     return A * B1 - B * A1
 
 
-def clamped_wedge_eigenvalues(theta: float, lambda_max: float = BIHARMONIC_LAMBDA_MAX):
+def clamped_wedge_eigenvalues(theta, lambda_max: float = BIHARMONIC_LAMBDA_MAX):
     """Eigenvalues λ (0 < Re λ < lambda_max, Im λ >= 0) of the clamped wedge of angle θ.
 
     Roots of ``D(λ)`` (module docstring) by Newton's method from a grid of complex starting
-    points, deduplicated and sorted by real part.
+    points, all angles at once, deduplicated and sorted by real part.
+
+    Parameters
+    ----------
+    theta : float or (k,) float
+    lambda_max : float or (k,) float
 
     Returns
     -------
-    (p,) complex
+    (p,) complex, or a list of them for array input
     """
-    re = np.linspace(0.02, lambda_max + 0.6, 40)
-    im = np.linspace(0.0, 2.5, 14)
-    lam = (re[:, None] + 1j * im[None, :]).ravel()
+    scalar = np.ndim(theta) == 0
+    thetas = np.atleast_1d(np.asarray(theta, dtype=float))
+    bounds = np.broadcast_to(np.asarray(lambda_max, dtype=float), thetas.shape)
+    top = float(bounds.max(initial=0.0))
+    # roots are spaced ~π/θ apart along the real axis with |Im| < ~2: a grid finer than that
+    re = np.arange(0.02, top + 0.6, 0.15)
+    im = np.linspace(0.0, 2.4, 9)
+    start = (re[:, None] + 1j * im[None, :]).ravel()
+    lam = np.tile(start, (len(thetas), 1))
+    th = thetas[:, None]
     h = 1e-7
-    for _ in range(60):
-        f = _det(lam, theta)
-        df = (_det(lam + h, theta) - _det(lam - h, theta)) / (2 * h)
-        step = np.where(np.abs(df) > 0, f / np.where(df == 0, 1, df), 0)
-        step = np.where(np.abs(step) > 0.5, 0.5 * step / np.abs(step), step)
-        lam = lam - step
-    ok = (np.abs(_det(lam, theta)) < 1e-9) & (lam.real > 1e-3) & (lam.real < lambda_max)
-    lam = lam[ok]
-    lam = np.where(np.abs(lam.imag) < 1e-9, lam.real + 0j, lam)
-    lam = lam[lam.imag >= 0]
-    roots: list[complex] = []
-    for value in sorted(lam, key=lambda z: (round(z.real, 6), z.imag)):
-        if all(abs(value - r) > 1e-6 for r in roots):
-            roots.append(complex(value))
-    return np.array(roots, dtype=complex)
+    with np.errstate(all="ignore"):
+        for _ in range(40):
+            f = _det(lam, th)
+            df = (_det(lam + h, th) - _det(lam - h, th)) / (2 * h)
+            step = np.where(np.abs(df) > 0, f / np.where(df == 0, 1, df), 0)
+            big = np.abs(step) > 0.5
+            step = np.where(big, 0.5 * step / np.where(big, np.abs(step), 1), step)
+            lam = lam - np.nan_to_num(step)
+        residual = np.abs(_det(lam, th))
+    out = []
+    for row, (values, res, bound) in enumerate(zip(lam, residual, bounds)):
+        ok = (res < 1e-9) & (values.real > 1e-3) & (values.real < bound) & (values.imag > -1e-9)
+        values = values[ok]
+        values = np.where(np.abs(values.imag) < 1e-9, values.real + 0j, values)
+        roots: list[complex] = []
+        for value in sorted(values, key=lambda z: (round(z.real, 6), z.imag)):
+            if all(abs(value - r) > 1e-6 for r in roots):
+                roots.append(complex(value))
+        out.append(np.array(roots, dtype=complex))
+    return out[0] if scalar else out
+
+
+def _mode_coefficients(lam, theta):
+    """(A, B) of the normalised mode: null vector of [[F_A, F_B], [F_A', F_B']] at θ, scaled so
+    that max |A F_A + B F_B| over [0, θ] is 1."""
+    (A, A1, _), (B, B1, _) = _fab(lam, theta)
+    # pick the better-conditioned row
+    coeffs = (B, -A) if abs(A) + abs(B) >= abs(A1) + abs(B1) else (B1, -A1)
+    phi = np.linspace(0, theta, 64)
+    (FA, _, _), (FB, _, _) = _fab(lam, phi)
+    F = coeffs[0] * FA + coeffs[1] * FB
+    scale = F[np.argmax(np.abs(F))]
+    return coeffs[0] / scale, coeffs[1] / scale
 
 
 # ---------------------------------------------------------------------- the function set
-@dataclass(frozen=True)
-class Mode:
-    """One real clamped-wedge mode ``part(r^(1+λ) (A F_A + B F_B)(φ))`` at a vertex."""
-
-    vertex: int
-    lam: complex
-    coeffs: tuple  # (A, B), complex
-    imaginary: bool  # take the imaginary part instead of the real part
-
-
 class CornerFunctions:
     """Singular functions of a cage's vertices: biharmonic ``Xφ, Yφ`` and clamped modes, or the
-    harmonic ``S_θ`` and Dirichlet modes (module docstring).
+    harmonic ``S_θ`` and Dirichlet modes (module docstring).  Evaluated by the numba kernel of
+    :mod:`coords.bem.corner_kernels`.
 
     Parameters
     ----------
@@ -363,71 +387,95 @@ class CornerFunctions:
     biharmonic : bool
         Biharmonic set (``Xφ, Yφ`` per vertex, clamped modes) or harmonic set (``S_θ`` per
         vertex, Dirichlet modes).
-    lambda_max : float
-        Modes are attached for eigenvalues with real part below this (λ or ν).
+    lambda_max : float or callable, optional
+        Modes are attached for eigenvalues with real part below this (λ or ν); a callable gets
+        the interior angle and returns the bound for that vertex.  0 attaches none.
 
     Attributes
     ----------
     m : int
     n_fixed : int
         Number of functions whose coefficients follow from the data: 2m (biharmonic) or m.
-    modes : list
-        Free modes (biharmonic: :class:`Mode`; harmonic: (vertex, ν) pairs).
+        Columns ``2i, 2i + 1`` are ``Xφ_i, Yφ_i`` (biharmonic), column i is ``S_θ`` at vertex i
+        (harmonic).
+    n_modes : int
+        Number of free modes (real functions; a complex eigenvalue gives two).
+    mode_vertex : (n_modes,) int
+        Vertex of each mode column.
+    mode_lambda : (n_modes,) complex
+        Its eigenvalue (λ, or ν for the harmonic set).
     theta : (m,) float
         Interior angles.
     """
 
-    def __init__(self, cage: Cage, biharmonic: bool, lambda_max: float | None = None,
-                 with_linear: bool = False, skip_integer: float = 0.0):
-        self.with_linear = with_linear
+    def __init__(self, cage: Cage, biharmonic: bool, lambda_max=None):
         self.cage = cage
         self.biharmonic = biharmonic
         self.m = m = cage.m
         self.theta = cage.interior_angles
-        self.origin = cage.vertices.copy()
-        self.tangent = cage.tangents.copy()
-        self.normal = cage.normals.copy()
+        self.origin = np.ascontiguousarray(cage.vertices)
+        self.tangent = np.ascontiguousarray(cage.tangents)
+        self.normal = np.ascontiguousarray(cage.normals)
         self.cuts = branch_cuts(cage)
         if lambda_max is None:
             lambda_max = BIHARMONIC_LAMBDA_MAX if biharmonic else HARMONIC_NU_MAX
-        self.lambda_max = lambda_max
-        self.modes: list = []
-        for i in range(m):
-            th = self.theta[i]
-            if abs(th - np.pi) < STRAIGHT_ANGLE_TOL:
-                continue
-            vmax = lambda_max(th) if callable(lambda_max) else lambda_max
-            if biharmonic:
-                for lam in clamped_wedge_eigenvalues(th, vmax):
-                    if abs(lam - round(lam.real)) < skip_integer:
-                        continue  # a near-polynomial mode: smooth, already representable
-                    (A, A1, _), (B, B1, _) = _fab(lam, th)
-                    # null vector of [[A, B], [A1, B1]]: pick the better-conditioned row
-                    coeffs = (B, -A) if abs(A) + abs(B) >= abs(A1) + abs(B1) else (B1, -A1)
-                    scale = self._mode_scale(lam, coeffs, th)
-                    coeffs = (coeffs[0] / scale, coeffs[1] / scale)
-                    self.modes.append(Mode(i, lam, coeffs, False))
-                    if lam.imag > 0:
-                        self.modes.append(Mode(i, lam, coeffs, True))
-            else:
+        bounds = np.array([lambda_max(t) if callable(lambda_max) else lambda_max for t in self.theta],
+                          dtype=float)
+        bounds[np.abs(self.theta - np.pi) < STRAIGHT_ANGLE_TOL] = 0.0
+        self.n_fixed = (2 if biharmonic else 1) * m
+        # one entry per complex mode: vertex, eigenvalue, coefficients, columns (real, imaginary)
+        vertex, lam, ca, cb, col_re, col_im = [], [], [], [], [], []
+        col = self.n_fixed
+        if biharmonic:
+            # equal angles share their eigenvalues (combs, regular polygons)
+            keys = np.round(self.theta, 12)
+            unique, inverse = np.unique(np.stack([keys, bounds], axis=1), axis=0, return_inverse=True)
+            roots = clamped_wedge_eigenvalues(unique[:, 0], unique[:, 1]) if len(unique) else []
+            cache = {}
+            # modes are scaled to (r / R)^(1+λ) with R the shorter adjacent edge, so that their
+            # coefficients are O(1) where they matter
+            local = np.minimum(cage.edge_lengths, np.roll(cage.edge_lengths, 1))
+            for i in range(m):
+                u = int(np.ravel(inverse)[i])
+                if u not in cache:
+                    cache[u] = [(value, _mode_coefficients(value, unique[u, 0])) for value in roots[u]]
+                for value, (a, b) in cache[u]:
+                    scale = np.exp(-(1.0 + value) * np.log(local[i])) if MODE_LOCAL_SCALE else 1.0
+                    a, b = a * scale, b * scale
+                    vertex.append(i), lam.append(value), ca.append(a), cb.append(b)
+                    col_re.append(col)
+                    col_im.append(col + 1 if value.imag > 0 else -1)
+                    col += 2 if value.imag > 0 else 1
+        else:
+            for i in range(m):
                 k = 1
-                while k * np.pi / th < vmax:
-                    nu = k * np.pi / th
+                while k * np.pi / self.theta[i] < bounds[i]:
+                    nu = k * np.pi / self.theta[i]
                     if abs(nu - round(nu)) > INTEGER_TOL:
-                        self.modes.append((i, nu))
+                        vertex.append(i), lam.append(complex(nu)), ca.append(1.0), cb.append(0.0)
+                        col_re.append(col), col_im.append(-1)
+                        col += 1
                     k += 1
-        self.per_vertex = (2 if biharmonic else 1) + (2 if with_linear else 0)
-        self.n_fixed = self.per_vertex * m
-        self.n_modes = len(self.modes)
-
-    @staticmethod
-    def _mode_scale(lam, coeffs, theta):
-        """Complex factor making max |F| = 1 on [0, θ] with a real-positive value at θ/2."""
-        phi = np.linspace(0, theta, 64)
-        (A, _, _), (B, _, _) = _fab(lam, phi)
-        F = coeffs[0] * A + coeffs[1] * B
-        k = np.argmax(np.abs(F))
-        return F[k]
+        self.n_modes = col - self.n_fixed
+        self._mode_arrays = (
+            np.array(vertex, dtype=np.int64), np.array(lam, dtype=complex),
+            np.array(ca, dtype=complex), np.array(cb, dtype=complex),
+            np.array(col_re, dtype=np.int64), np.array(col_im, dtype=np.int64),
+        )
+        mv = np.zeros(self.n_modes, dtype=np.int64)
+        ml = np.zeros(self.n_modes, dtype=complex)
+        for v_, l_, cr, ci in zip(vertex, lam, col_re, col_im):
+            mv[cr - self.n_fixed], ml[cr - self.n_fixed] = v_, l_
+            if ci >= 0:
+                mv[ci - self.n_fixed], ml[ci - self.n_fixed] = v_, l_
+        self.mode_vertex, self.mode_lambda = mv, ml
+        starts = np.cumsum([0] + [len(c.points) for c in self.cuts])
+        self._cut_arrays = (
+            starts.astype(np.int64),
+            np.ascontiguousarray(np.vstack([c.points for c in self.cuts]), dtype=float),
+            np.array([c.direction for c in self.cuts], dtype=float),
+            np.array([c.turns for c in self.cuts], dtype=float),
+        )
 
     # ------------------------------------------------------------------ data -> coefficients
     def fixed_coefficients(self, vertex_slopes, normal_derivatives):
@@ -438,7 +486,7 @@ class CornerFunctions:
         vertex_slopes : (m, k) float
             ``g_j``: slope of the boundary values along edge j (per unit length), per data
             column.
-        normal_derivatives : (m, k) float
+        normal_derivatives : (m, k) float or None
             ``d_j``: inward normal derivative on edge j (biharmonic only; ignored otherwise).
 
         Returns
@@ -450,38 +498,30 @@ class CornerFunctions:
         g = np.asarray(vertex_slopes, float)
         g_prev = np.roll(g, 1, axis=0)
         th = self.theta[:, None]
-        pv = self.per_vertex
-        out = np.empty((pv * self.m, g.shape[1]))
         if not self.biharmonic:
             # u = g_i X + c' S_θ on both rays: c' = (-g_{i-1} - g_i cos θ)(ν - 1)/sin θ
             ratio = (np.pi - th) / (th * np.sin(th))  # (ν - 1)/sin θ, regular at θ = π
-            out[0::pv] = (-g_prev - g * np.cos(th)) * ratio
-            if self.with_linear:
-                out[1::pv] = g
-                out[2::pv] = 0.0
-            return out
+            return (-g_prev - g * np.cos(th)) * ratio
         d = np.asarray(normal_derivatives, float)
         d_prev = np.roll(d, 1, axis=0)
+        out = np.empty((2 * self.m, g.shape[1]))
         for i in range(self.m):
             t = self.theta[i]
             c, s = np.cos(t), np.sin(t)
+            # slope and normal derivative on edge i (φ = 0) and on edge i - 1 (φ = θ)
             M = np.array([[1.0, 0, 0, 0], [0, 1.0, 1.0, 0], [c, s, t * c, t * s],
                           [s, -c, t * s - c, -t * c - s]])
-            rhs = np.vstack([g[i], d[i], -g_prev[i], d_prev[i]])
-            sol = np.linalg.solve(M, rhs)
-            out[pv * i], out[pv * i + 1] = sol[2], sol[3]
-            if self.with_linear:
-                out[pv * i + 2], out[pv * i + 3] = sol[0], sol[1]
+            sol = np.linalg.solve(M, np.vstack([g[i], d[i], -g_prev[i], d_prev[i]]))
+            out[2 * i], out[2 * i + 1] = sol[2], sol[3]
         return out
 
     def floats_per_point(self, order: int) -> int:
-        """Scratch floats per evaluated point (local coordinates, angles, outputs)."""
-        ncomp = (1, 3, 6)[order]
-        return 8 * self.m + ncomp * (self.n_fixed + self.n_modes) + 12 * self.n_modes
+        """Scratch floats per evaluated point (output block and scratch)."""
+        return (1, 3, 6)[order] * (self.n_fixed + self.n_modes) + 4 * self.m + 6 * self.n_modes
 
     # ------------------------------------------------------------------ evaluation
     def local(self, points):
-        """Local coordinates (N, m) X, Y and the continuous angle φ (N, m)."""
+        """Local coordinates (N, m) X, Y and the continuous angle φ (N, m) (for checks)."""
         d = points[:, None, :] - self.origin[None]
         X = np.einsum("nmk,mk->nm", d, self.tangent)
         Y = np.einsum("nmk,mk->nm", d, self.normal)
@@ -491,7 +531,11 @@ class CornerFunctions:
             phi[:, i] = _cut_angle(loc, cut) - 2 * np.pi * cut.turns
         return X, Y, phi
 
-    def evaluate(self, points, order: int = 0, at_vertex=None):
+    def scratch(self, n_points):
+        """Scratch arrays for :meth:`evaluate` (reuse them across chunks)."""
+        return corner_scratch(n_points, self.m, self.n_modes)
+
+    def evaluate(self, points, order: int = 0, at_vertex=None, out=None, scratch=None):
         """Values (and derivatives) of all functions at points.
 
         Parameters
@@ -500,153 +544,30 @@ class CornerFunctions:
         order : {0, 1, 2}
         at_vertex : (N,) int, optional
             Vertex each point coincides with (-1 for none): there the functions of that vertex
-            take their limits (0; derivatives are not defined and are not asked for).
+            take their limit (0; derivatives are not defined there and must not be asked for).
+        out : (ncomp, >= N, n_fixed + n_modes) float, optional
+            Buffer, overwritten.
+        scratch : dict, optional
+            From :meth:`scratch` for at least N points.
 
         Returns
         -------
         (ncomp, N, n_fixed + n_modes) float
             Components value; ∂x, ∂y; ∂xx, ∂xy, ∂yy (global axes of the given frame).
         """
-        points = np.asarray(points, float)
-        X, Y, phi = self.local(points)
-        r2 = X * X + Y * Y
-        hit = r2 == 0.0
-        if at_vertex is not None:
-            rows = np.flatnonzero(np.asarray(at_vertex) >= 0)
-            hit[rows, np.asarray(at_vertex)[rows]] = True
-        Xs = np.where(hit, 1.0, X)
-        Ys = np.where(hit, 0.0, Y)
-        r2s = np.where(hit, 1.0, r2)
-        ncomp = (1, 3, 6)[order]
-        nf = self.n_fixed
-        out = np.zeros((ncomp, len(points), nf + self.n_modes))
-        pv = self.per_vertex
-        if self.biharmonic:
-            local = self._x_y_phi(Xs, Ys, r2s, phi, order)  # list over comps of (N, m, 2)
-            for comp in range(ncomp):
-                out[comp, :, 0:nf:pv] = local[comp][..., 0]
-                out[comp, :, 1:nf:pv] = local[comp][..., 1]
-        else:
-            local = self._s_theta(Xs, Ys, r2s, phi, order)
-            for comp in range(ncomp):
-                out[comp, :, 0:nf:pv] = local[comp]
-        if self.with_linear:
-            lin = [(Xs, Ys), (1.0, 0.0), (0.0, 1.0), (0, 0), (0, 0), (0, 0)]
-            off = pv - 2
-            for comp in range(ncomp):
-                out[comp, :, off:nf:pv] = np.where(hit, 0.0, X) if comp == 0 else lin[comp][0]
-                out[comp, :, off + 1:nf:pv] = np.where(hit, 0.0, Y) if comp == 0 else lin[comp][1]
-        for col, mode in enumerate(self.modes):
-            i = mode.vertex if self.biharmonic else mode[0]
-            comps = self._mode(mode, Xs[:, i], Ys[:, i], r2s[:, i], phi[:, i], order)
-            for comp in range(ncomp):
-                out[comp, :, nf + col] = comps[comp]
-        # rotate local derivatives to the global axes
-        self._rotate(out, order)
-        # functions of the vertex a point sits on vanish there (their limit)
-        for comp in range(ncomp):
-            rows, verts = np.nonzero(hit)
-            for vrt_row, vert in zip(rows, verts):
-                out[comp, vrt_row, self._columns_of(vert)] = 0.0
-        return out
-
-    def _columns_of(self, vertex):
-        pv = self.per_vertex
-        cols = list(range(pv * vertex, pv * vertex + pv))
-        for col, mode in enumerate(self.modes):
-            if (mode.vertex if self.biharmonic else mode[0]) == vertex:
-                cols.append(self.n_fixed + col)
-        return cols
-
-    def _rotate(self, out, order):
-        """In place: local (X, Y) derivative components of each column -> global."""
-        if order == 0:
-            return
-        vert = self.column_vertices()
-        tx, ty = self.tangent[vert, 0], self.tangent[vert, 1]
-        nx, ny = self.normal[vert, 0], self.normal[vert, 1]
-        gX, gY = out[1].copy(), out[2].copy()
-        out[1] = gX * tx + gY * nx
-        out[2] = gX * ty + gY * ny
-        if order >= 2:
-            hXX, hXY, hYY = out[3].copy(), out[4].copy(), out[5].copy()
-            out[3] = hXX * tx * tx + 2 * hXY * tx * nx + hYY * nx * nx
-            out[4] = hXX * tx * ty + hXY * (tx * ny + ty * nx) + hYY * nx * ny
-            out[5] = hXX * ty * ty + 2 * hXY * ty * ny + hYY * ny * ny
+        points = np.ascontiguousarray(points, dtype=float)
+        n = len(points)
+        if at_vertex is None:
+            at_vertex = np.full(n, -1, dtype=np.int64)
+        if out is None:
+            out = np.empty(((1, 3, 6)[order], n, self.n_fixed + self.n_modes))
+        if scratch is None:
+            scratch = self.scratch(n)
+        return corner_functions(points, np.asarray(at_vertex, dtype=np.int64), self.origin,
+                                self.tangent, self.normal, self.theta, *self._cut_arrays,
+                                *self._mode_arrays, self.biharmonic, order, out, scratch)
 
     def column_vertices(self):
         """(n_fixed + n_modes,) vertex each function belongs to."""
-        fixed = np.repeat(np.arange(self.m), self.per_vertex)
-        if self.biharmonic:
-            modes = [mode.vertex for mode in self.modes]
-        else:
-            modes = [mode[0] for mode in self.modes]
-        return np.concatenate([fixed, np.array(modes, dtype=int)]).astype(int)
-
-    @staticmethod
-    def _x_y_phi(X, Y, r2, phi, order):
-        """Xφ, Yφ and local derivatives: list over components of (N, m, 2)."""
-        comps = [np.stack([X * phi, Y * phi], -1)]
-        if order >= 1:
-            px, py = -Y / r2, X / r2
-            comps.append(np.stack([phi + X * px, Y * px], -1))
-            comps.append(np.stack([X * py, phi + Y * py], -1))
-        if order >= 2:
-            r4 = r2 * r2
-            pxx, pxy, pyy = 2 * X * Y / r4, (Y * Y - X * X) / r4, -2 * X * Y / r4
-            comps.append(np.stack([2 * px + X * pxx, Y * pxx], -1))
-            comps.append(np.stack([py + X * pxy, px + Y * pxy], -1))
-            comps.append(np.stack([X * pyy, 2 * py + Y * pyy], -1))
-        return comps
-
-    def _s_theta(self, X, Y, r2, phi, order):
-        """Harmonic S_θ (per vertex column) and local derivatives, via ``expm1`` so that
-        θ = π (ν = 1) is regular: with L = log z = log r + iφ and e(x) = expm1(x)/x,
-
-            S = -Im(z L e((ν-1)L)),  ∂X S = -Im Γ,  ∂Y S = -Re Γ,  Γ = ν L e((ν-1)L) + 1,
-            ∂XX S = -Im(ν z^(ν-2)) = -∂YY S,  ∂XY S = -Re(ν z^(ν-2)).
-        """
-        nu = np.pi / self.theta[None, :]
-        L = 0.5 * np.log(r2) + 1j * phi
-        x = (nu - 1.0) * L
-        small = np.abs(x) < 1e-300
-        e = np.where(small, 1.0, np.expm1(x) / np.where(small, 1.0, x))
-        z = X + 1j * Y
-        comps = [-np.imag(z * L * e)]
-        if order >= 1:
-            gamma = nu * L * e + 1.0
-            comps += [-np.imag(gamma), -np.real(gamma)]
-        if order >= 2:
-            w = nu * np.exp((nu - 2.0) * L)
-            comps += [-np.imag(w), -np.real(w), np.imag(w)]
-        return comps
-
-    def _mode(self, mode, X, Y, r2, phi, order):
-        """One mode's value and local derivatives (list of (N,) arrays)."""
-        if self.biharmonic:
-            lam, (cA, cB) = mode.lam, mode.coeffs
-            p = 1.0 + lam
-            (A, A1, A2), (B, B1, B2) = _fab(lam, phi)
-            G, G1, G2 = cA * A + cB * B, cA * A1 + cB * B1, cA * A2 + cB * B2
-            part = np.imag if mode.imaginary else np.real
-        else:
-            _, nu = mode
-            p = nu
-            G, G1, G2 = np.sin(nu * phi), nu * np.cos(nu * phi), -nu * nu * np.sin(nu * phi)
-            part = np.real
-        logr = 0.5 * np.log(r2)
-        rp = np.exp(p * logr)  # r^p (complex for complex p)
-        comps = [part(rp * G)]
-        if order >= 1:
-            c, s = X / np.sqrt(r2), Y / np.sqrt(r2)
-            rp1 = rp / np.sqrt(r2)
-            comps.append(part(rp1 * (p * G * c - G1 * s)))
-            comps.append(part(rp1 * (p * G * s + G1 * c)))
-        if order >= 2:
-            rp2 = rp / r2
-            Q1, Q2, Q3 = p * (p - 1) * G, p * G + G2, (p - 1) * G1
-            cc, ss, sc = c * c, s * s, s * c
-            comps.append(part(rp2 * (cc * Q1 + ss * Q2 - 2 * sc * Q3)))
-            comps.append(part(rp2 * (sc * (Q1 - Q2) + (cc - ss) * Q3)))
-            comps.append(part(rp2 * (ss * Q1 + cc * Q2 + 2 * sc * Q3)))
-        return comps
+        fixed = np.repeat(np.arange(self.m), 2 if self.biharmonic else 1)
+        return np.concatenate([fixed, self.mode_vertex]).astype(int)

@@ -77,13 +77,31 @@ def edge_values(x, y, c, ic, A, L1, L2):
     return aH, tH, sH, aB, tB, sB
 
 
+@numba.njit(cache=True, inline="always")
+def bubble_value(x, y, c, ic, A, L1, L2):
+    """Double layer of the bubble 4t(1 - t) on the edge: 4(tH - t2H) (module docstring)."""
+    tH = (2.0 * x * A - y * (L1 - L2)) * ic / _4PI
+    t2H = ((x * x - y * y) * A + x * y * (L2 - L1) + c * y) * ic * ic / _2PI
+    return 4.0 * (tH - t2H)
+
+
+@numba.njit(cache=True, inline="always")
+def slope_value(x, y, c, ic, A, L1, L2):
+    """Single layer of the density t - 1/2 on the edge: sT - sH/2 with
+    sT = -∫ t G_H ds = Re K_1 / 2πc,
+    Re K_1 = c²L2/4 - c²/4 - cx/2 - (x² - y²)(L2 - L1)/4 + xyA."""
+    reK1 = (c * c * L2 - c * c - 2.0 * c * x - (x * x - y * y) * (L2 - L1)) / 4.0 + x * y * A
+    sH = ((c - x) * L2 + x * L1 - 2.0 * c + 2.0 * y * A) / _4PI
+    return reK1 * ic / _2PI - 0.5 * sH
+
+
 def value_scratch(n_points, n):
     """Scratch arrays for :func:`basis_values`: five (n_points, n) float arrays."""
     return np.empty((5, n_points, n))
 
 
 def basis_values(points, code, index, verts, tangents, normals, lengths, half_ext, biharmonic,
-                 sub, out, scratch):
+                 sub, out, scratch, bubbles=False):
     """Values only (derivative order 0) of :func:`basis_functions`, in the same layout.
 
     The hot path of evaluation, in three passes: edge-local coordinates (numba), the angles
@@ -100,7 +118,8 @@ def basis_values(points, code, index, verts, tangents, normals, lengths, half_ex
     _local_coordinates(points, code, index, verts, tangents, normals, lengths, x, y, num, den, rsq)
     angle = np.arctan2(num, den, out=num)
     logr = np.log(rsq, out=rsq)
-    return _assemble_values(x, y, angle, logr, code, index, lengths, half_ext, biharmonic, sub, out)
+    return _assemble_values(x, y, angle, logr, code, index, lengths, half_ext, biharmonic, sub,
+                            bubbles, out)
 
 
 @numba.njit(nogil=True, cache=True, fastmath=_FAST)
@@ -127,11 +146,16 @@ def _local_coordinates(points, code, index, verts, tangents, normals, lengths, x
 
 
 @numba.njit(nogil=True, cache=True, fastmath=_FAST)
-def _assemble_values(x, y, angle, logr, code, index, lengths, half_ext, biharmonic, sub, out):
+def _assemble_values(x, y, angle, logr, code, index, lengths, half_ext, biharmonic, sub, bubbles,
+                     out):
     n_pts, n = x.shape
     m = n // sub
     nd = 2 * n if biharmonic else n
+    col_bub = nd + 2 * m
+    col_slope = col_bub + n
     vals = np.empty((6, n))
+    bub = np.empty(n)
+    slope = np.empty(n)
     a_h, t_h, s_h = vals[0], vals[1], vals[2]
     a_b, t_b, s_b = vals[3], vals[4], vals[5]
     phi = np.empty(n)
@@ -147,6 +171,11 @@ def _assemble_values(x, y, angle, logr, code, index, lengths, half_ext, biharmon
             a_b[j] = r3
             t_b[j] = r4
             s_b[j] = r5
+            if bubbles:
+                bub[j] = bubble_value(x[q, j], y[q, j], lengths[j], inv_len[j], angle[q, j],
+                                      logr[q, j], logr[q, jn])
+                slope[j] = slope_value(x[q, j], y[q, j], lengths[j], inv_len[j], angle[q, j],
+                                       logr[q, j], logr[q, jn])
         # exact inner limits on the boundary (module docstring)
         cq, iq = code[q], index[q]
         if cq == 1:
@@ -154,6 +183,11 @@ def _assemble_values(x, y, angle, logr, code, index, lengths, half_ext, biharmon
             r = edge_values(x[q, iq], 0.0, lengths[iq], inv_len[iq], _PI, logr[q, iq], logr[q, jn])
             for k in range(6):
                 vals[k, iq] = r[k]
+            if bubbles:
+                bub[iq] = bubble_value(x[q, iq], 0.0, lengths[iq], inv_len[iq], _PI, logr[q, iq],
+                                       logr[q, jn])
+                slope[iq] = slope_value(x[q, iq], 0.0, lengths[iq], inv_len[iq], _PI, logr[q, iq],
+                                        logr[q, jn])
         elif cq == 2:
             jp = iq - 1 if iq > 0 else n - 1
             jn = iq + 1 if iq + 1 < n else 0
@@ -161,10 +195,20 @@ def _assemble_values(x, y, angle, logr, code, index, lengths, half_ext, biharmon
             r = edge_values(0.0, 0.0, c, inv_len[iq], half_ext[iq], 0.0, logr[q, jn])
             for k in range(6):
                 vals[k, iq] = r[k]
+            if bubbles:
+                bub[iq] = bubble_value(0.0, 0.0, c, inv_len[iq], half_ext[iq], 0.0, logr[q, jn])
+                slope[iq] = slope_value(0.0, 0.0, c, inv_len[iq], half_ext[iq], 0.0, logr[q, jn])
             c = lengths[jp]
             r = edge_values(c, 0.0, c, inv_len[jp], half_ext[iq], logr[q, jp], 0.0)
             for k in range(6):
                 vals[k, jp] = r[k]
+            if bubbles:
+                bub[jp] = bubble_value(c, 0.0, c, inv_len[jp], half_ext[iq], logr[q, jp], 0.0)
+                slope[jp] = slope_value(c, 0.0, c, inv_len[jp], half_ext[iq], logr[q, jp], 0.0)
+        if bubbles:
+            for j in range(n):
+                out[0, q, col_bub + j] = bub[j]
+                out[0, q, col_slope + j] = slope[j]
         # vertex functions φ_i = t_{i-1} + a_i - t_i; dense block, then collapsed Φ_H W, Ψ_H E
         if biharmonic:
             for j in range(n):
@@ -203,7 +247,7 @@ def _add(out, q, col, sign, v, qx, qy, qxx, qxy, qyy, tx, ty, nx, ny, order):
 
 @numba.njit(nogil=True, cache=True)
 def basis_functions(points, code, index, verts, tangents, normals, lengths, half_ext, order,
-                    biharmonic, sub, out):
+                    biharmonic, sub, out, bubbles=False):
     """Evaluate the BEM basis functions at many points.
 
     Parameters
@@ -223,21 +267,26 @@ def basis_functions(points, code, index, verts, tangents, normals, lengths, half
     sub : int
         Refined edges per original edge (``k + 1``); the harmonic parts are also returned
         collapsed to the ``m = n / sub`` original vertices and edges (``Φ_H W`` and ``Ψ_H E``).
-    out : (ncomp, >= N, nd + 2m) float
+    out : (ncomp, >= N, nd + 2m [+ n]) float
         Buffer, overwritten (reused across chunks: a fresh array per chunk costs page faults).
+    bubbles : bool
+        Also return the double layers of the bubbles 4t(1 - t) of every refined edge.
 
     Returns
     -------
-    out : (ncomp, N, nd + 2m) float
+    out : (ncomp, N, nd + 2m [+ n]) float
         Columns ``[0, nd)``: the dense block, ``[Φ_BH | Ψ_BH]`` (nd = 2n) or ``Ψ_H`` (nd = n);
-        then ``Φ_H W`` (m columns) and ``Ψ_H E`` (m columns).  Components as in
-        ``N_COMPONENTS``.
+        then ``Φ_H W`` (m columns), ``Ψ_H E`` (m columns) and, with ``bubbles``, the n bubble
+        double layers and the n single layers of the density t - 1/2 on each refined edge.
+        Components as in ``N_COMPONENTS``.
     """
     n_pts, n = points.shape[0], verts.shape[0]
     m = n // sub
     ncomp = 1 if order == 0 else (3 if order == 1 else 6)
     nd = 2 * n if biharmonic else n
     col_phi, col_psi = nd, nd + m
+    col_bub = nd + 2 * m
+    col_slope = col_bub + n
     for q in range(n_pts):
         for comp in range(ncomp):
             out[comp, q, :] = 0.0
@@ -319,6 +368,39 @@ def basis_functions(points, code, index, verts, tangents, normals, lengths, half
             if wk != 0.0:
                 _add(out, q, col_phi + Kn1, wk, tH, tHx, tHy, tHxx, tHxy, tHyy, tx, ty, nx, ny, order)
             _add(out, q, col_psi + J, 1.0, sH, sHx, sHy, sHxx, sHxy, sHyy, tx, ty, nx, ny, order)
+            if bubbles:
+                # bubble 4t(1 - t): 4(tH - t2H), t2H = Im J_2 / 2πc² (module docstring)
+                ic2 = ic * ic / _2PI
+                t2 = ((x * x - y * y) * A + x * y * (L2 - L1) + c * y) * ic2
+                t2x = t2y = t2xx = t2xy = t2yy = 0.0
+                if order >= 1:
+                    t2x = (2.0 * x * A + y * (L2 - L1) - c * c * y * i2) * ic2
+                    t2y = (2.0 * c + x * (L2 - L1) - 2.0 * y * A + c * c * xc * i2) * ic2
+                if order >= 2:
+                    t2xx = (2.0 * A - 2.0 * c * y * i2 + 2.0 * c * c * xc * y * i2s) * ic2
+                    t2xy = ((L2 - L1) + 2.0 * c * xc * i2 - c * c * (xc * xc - y * y) * i2s) * ic2
+                    t2yy = -t2xx
+                _add(out, q, col_bub + j, 4.0, tH - t2, tHx - t2x, tHy - t2y, tHxx - t2xx,
+                     tHxy - t2xy, tHyy - t2yy, tx, ty, nx, ny, order)
+                # single layer of t - 1/2: sT - sH/2, sT = Re K_1 / 2πc, ∂x Re K_1 = -Re J_1,
+                # ∂y Re K_1 = Im J_1, second derivatives -Re J_1', Im J_1', Re J_1' with
+                # J_1' = J_0 + c/(z - c)
+                reK1 = (c * c * L2 - c * c - 2.0 * c * x - (x * x - y * y) * (L2 - L1)) / 4.0 + x * y * A
+                sT = reK1 * ic / _2PI
+                sTx = sTy = sTxx = sTxy = sTyy = 0.0
+                if order >= 1:
+                    reJ1 = c + x * (L2 - L1) / 2.0 - y * A
+                    imJ1 = x * A + y * (L2 - L1) / 2.0
+                    sTx = -reJ1 * ic / _2PI
+                    sTy = imJ1 * ic / _2PI
+                if order >= 2:
+                    reJ1p = (L2 - L1) / 2.0 + c * xc * i2
+                    imJ1p = A - c * y * i2
+                    sTxx = -reJ1p * ic / _2PI
+                    sTxy = imJ1p * ic / _2PI
+                    sTyy = reJ1p * ic / _2PI
+                _add(out, q, col_slope + j, 1.0, sT - 0.5 * sH, sTx - 0.5 * sHx, sTy - 0.5 * sHy,
+                     sTxx - 0.5 * sHxx, sTxy - 0.5 * sHxy, sTyy - 0.5 * sHyy, tx, ty, nx, ny, order)
             if not biharmonic:
                 _add(out, q, j, 1.0, sH, sHx, sHy, sHxx, sHxy, sHyy, tx, ty, nx, ny, order)
                 continue

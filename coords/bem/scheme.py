@@ -13,6 +13,9 @@ FORMULATIONS = ("consistent", "paper")
 #: Defaults of the consistent formulation (README, "Choosing the BEM defaults").
 DEFAULT_SUBEDGE_LENGTH = 0.06
 DEFAULT_GAP_FACTOR = 0.3
+#: At least one virtual vertex per edge: a single coordinate varies on the scale of its own
+#: edges (one sub-edge per edge left 5.9e-3 on the 100-vertex flower, two 5e-4).
+DEFAULT_VIRTUAL_VERTICES = 1
 #: The paper's formulation: virtual vertices per edge (the paper used 2-3).
 PAPER_VIRTUAL_VERTICES = 3
 
@@ -37,7 +40,7 @@ class BEMScheme(Scheme):
         (:class:`coords.bem.system.PaperSystem`), kept for comparison.
     virtual_vertices : int or None, default None
         ``"paper"``: virtual vertices per edge (None: 3).  ``"consistent"``: at least this many
-        on every edge (None: 0), besides those the sub-edge length asks for.
+        on every edge (None: 1), besides those the sub-edge length asks for.
     subedge_length : float or None, default None
         ``"consistent"`` only: largest sub-edge length relative to the cage radius (None: 0.06).
     gap_factor : float or None, default None
@@ -75,7 +78,8 @@ class BEMScheme(Scheme):
                 self.cage, self.biharmonic,
                 DEFAULT_SUBEDGE_LENGTH if subedge_length is None else subedge_length,
                 DEFAULT_GAP_FACTOR if gap_factor is None else gap_factor,
-                0 if virtual_vertices is None else virtual_vertices, collocation)
+                DEFAULT_VIRTUAL_VERTICES if virtual_vertices is None else virtual_vertices,
+                collocation)
         self._scratch = threading.local()
 
     def _floats_per_point(self, derivatives):

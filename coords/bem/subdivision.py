@@ -2,19 +2,21 @@
 
 The consistent BEM (:mod:`coords.bem.consistent`) represents Δu piecewise linearly and
 ∂Δu/∂n piecewise constantly on sub-edges, so the sub-edges must be short where those densities
-vary quickly: everywhere on the scale of the cage (a maximum length), and more finely where two
-parts of the boundary come close, across a narrow neck or near a sharp vertex, where the
-coordinates change on the scale of the gap.  The vertex singularities themselves are taken out
-analytically (:mod:`coords.bem.corners`), so no grading toward ordinary vertices is needed.
+vary quickly: everywhere on the scale of the cage (a maximum length), on the scale of each edge
+(a minimum count per edge: a single coordinate varies on the scale of its own edges), and more
+finely where the boundary folds back on itself, across a narrow neck or next to a sharp vertex,
+where the coordinates change on the scale of the gap.  The vertex singularities themselves are
+taken out analytically (:mod:`coords.bem.corners`), so no grading toward ordinary vertices is
+needed.
 
-Sizes are chosen per boundary point as
+The gap at a boundary point x is the distance to the nearest boundary point y that is much
+farther from x along the boundary than in the plane (arc length > FOLD · |x - y|): across a
+neck, or across the thin wedge of a vertex sharper than about 2 arcsin(1/FOLD); neighbours
+along a smooth or moderately bent boundary do not count.  Sub-edges are then at most
 
-    size(x) = min(h, max(κ · gap(x), h / GAP_FLOOR)),
+    size(x) = min(h, max(κ · gap(x), h / GAP_FLOOR))
 
-where ``gap(x)`` is the distance from x to the boundary parts that do not touch x's edge, plus
-the adjacent edges at a vertex sharper than 90° or more reflex than 270° (there the two edges
-themselves face each other across a thin wedge).  Each edge is cut so that every sub-edge is at
-most ``size`` long.
+long, with h the largest sub-edge length and κ the gap factor.
 """
 
 from __future__ import annotations
@@ -23,14 +25,50 @@ import numpy as np
 
 from ..cage import Cage
 
+#: A boundary point counts toward the gap when it is this many times farther along the
+#: boundary than in the plane.
+FOLD = 3.0
 #: Sub-edges are never shorter than h / GAP_FLOOR (a neck narrower than that is resolved only to
 #: that size).
 GAP_FLOOR = 16.0
-#: Vertices sharper than this (interior angle, or 2π minus it, radians) count their adjacent
-#: edges as facing parts of the boundary.
-SHARP_ANGLE = np.pi / 2
-#: Samples per edge used to measure the gap.
-_SAMPLES = 257
+#: Boundary samples per edge used to measure gaps and place sub-edges.
+_SAMPLES = 33
+#: Entries of the sample distance matrix handled at once (bounded memory).
+_BLOCK = 1 << 22
+
+
+def boundary_gaps(cage: Cage):
+    """Gap (module docstring) at ``_SAMPLES`` equally spaced points of every edge.
+
+    Returns
+    -------
+    ts : (S,) float
+        The edge parameters of the samples.
+    gaps : (m, S) float
+        The gap at each sample (inf where the boundary never folds back).
+    """
+    ts = np.linspace(0.0, 1.0, _SAMPLES)
+    m = cage.m
+    pts = (cage.vertices[:, None, :] + ts[None, :, None] * cage.edges[:, None, :]).reshape(-1, 2)
+    start = np.concatenate([[0.0], np.cumsum(cage.edge_lengths)[:-1]])
+    arc = (start[:, None] + ts[None, :] * cage.edge_lengths[:, None]).ravel()
+    perimeter = cage.edge_lengths.sum()
+    gaps = np.empty(len(pts))
+    rows = max(1, _BLOCK // len(pts))
+    for a in range(0, len(pts), rows):
+        b = min(len(pts), a + rows)
+        dist = np.linalg.norm(pts[a:b, None, :] - pts[None, :, :], axis=2)
+        along = np.abs(arc[a:b, None] - arc[None, :])
+        along = np.minimum(along, perimeter - along)
+        dist[along <= FOLD * dist] = np.inf
+        gaps[a:b] = dist.min(axis=1)
+    return ts, gaps.reshape(m, _SAMPLES)
+
+
+#: Vertices bent by more than this (|θ - π|, radians) get sub-edges graded toward them.
+SHARP_BEND = np.radians(60)
+#: Sub-edge length relative to the distance from such a vertex.
+VERTEX_FACTOR = 0.0
 
 
 def subedge_parameters(cage: Cage, max_length: float, gap_factor: float, min_per_edge: int):
@@ -52,30 +90,21 @@ def subedge_parameters(cage: Cage, max_length: float, gap_factor: float, min_per
     list of (k_j,) float arrays
         For edge j, increasing parameters in [0, 1) with ``t[0] = 0`` (the edge's start vertex).
     """
-    v, e, lengths = cage.vertices, cage.edges, cage.edge_lengths
-    m = cage.m
-    theta = cage.interior_angles
-    sharp = (theta < SHARP_ANGLE) | (theta > 2 * np.pi - SHARP_ANGLE)
-    ts = np.linspace(0.0, 1.0, _SAMPLES)
+    ts, gaps = boundary_gaps(cage)
+    if VERTEX_FACTOR > 0:
+        sharp = np.abs(cage.interior_angles - np.pi) > SHARP_BEND
+        lengths = cage.edge_lengths[:, None]
+        to_start = np.where(sharp[:, None], ts[None, :] * lengths, np.inf)
+        to_end = np.where(np.roll(sharp, -1)[:, None], (1 - ts[None, :]) * lengths, np.inf)
+        gaps = np.minimum(gaps, VERTEX_FACTOR / gap_factor * np.minimum(to_start, to_end))
+    size = np.minimum(max_length, np.maximum(gap_factor * gaps, max_length / GAP_FLOOR))
+    # sub-edges needed up to each sample: ∫ |e| / size(t) dt, then equal shares of it
+    density = cage.edge_lengths[:, None] / size
+    steps = 0.5 * (density[:, 1:] + density[:, :-1]) * np.diff(ts)[None, :]
+    cumulative = np.concatenate([np.zeros((cage.m, 1)), np.cumsum(steps, axis=1)], axis=1)
     out = []
-    for j in range(m):
-        x = v[j] + ts[:, None] * e[j]
-        gap = np.full(_SAMPLES, np.inf)
-        for k in range(m):
-            if k == j:
-                continue
-            if k == (j + 1) % m and not sharp[(j + 1) % m]:
-                continue
-            if k == (j - 1) % m and not sharp[j]:
-                continue
-            a, d = v[k], e[k]
-            s = np.clip((x - a) @ d / (d @ d), 0.0, 1.0)
-            gap = np.minimum(gap, np.linalg.norm(x - (a + s[:, None] * d), axis=1))
-        size = np.minimum(max_length, np.maximum(gap_factor * gap, max_length / GAP_FLOOR))
-        # number of sub-edges needed up to each sample: ∫ dt |e| / size(t)
-        density = lengths[j] / size
-        cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (density[1:] + density[:-1]) * np.diff(ts))])
-        count = max(min_per_edge, int(np.ceil(cumulative[-1] - 1e-9)))
-        targets = np.arange(count) * cumulative[-1] / count
-        out.append(np.interp(targets, cumulative, ts))
+    for j in range(cage.m):
+        total = cumulative[j, -1]
+        count = max(min_per_edge, int(np.ceil(total - 1e-9)))
+        out.append(np.interp(np.arange(count) * total / count, cumulative[j], ts))
     return out

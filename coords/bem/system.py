@@ -71,6 +71,7 @@ class BoundarySystem:
         self.unit = Cage((cage.vertices - self.shift) / self.scale)
         self.corners = None
         self.K_corner = None
+        self.bubbles = False  # kernels also return the bubbles' double layers (consistent system)
 
     # ------------------------------------------------------------------ set-up helpers
     def _set_refined(self, refined: Cage, edge_first: np.ndarray, tpar: np.ndarray, sub: int):
@@ -110,30 +111,38 @@ class BoundarySystem:
         args = (np.ascontiguousarray(points, dtype=float), code.astype(np.int64),
                 index.astype(np.int64), *self._kernel_args)
         if order == 0:
-            return basis_values(*args, self.biharmonic, sub, out["basis"], out["scratch"])
-        return basis_functions(*args, order, self.biharmonic, sub, out["basis"])
+            return basis_values(*args, self.biharmonic, sub, out["basis"], out["scratch"],
+                                self.bubbles)
+        return basis_functions(*args, order, self.biharmonic, sub, out["basis"], self.bubbles)
 
-    def _kernel_buffer(self, n_points, order, sub=None):
+    def _kernel_columns_total(self, sub=None):
         n = self.refined.m
         m = n // (self.sub if sub is None else sub)
         nd = 2 * n if self.biharmonic else n
-        buffers = {"basis": np.empty((N_COMPONENTS[order], n_points, nd + 2 * m))}
+        return nd + 2 * m + (2 * n if self.bubbles else 0)
+
+    def _kernel_buffer(self, n_points, order, sub=None):
+        buffers = {"basis": np.empty((N_COMPONENTS[order], n_points, self._kernel_columns_total(sub)))}
         if order == 0:
-            buffers["scratch"] = value_scratch(n_points, n)
+            buffers["scratch"] = value_scratch(n_points, self.refined.m)
         return buffers
 
     def basis_buffer(self, n_points, order):
-        """Scratch arrays for the kernels (reuse them across chunks: fresh ones cost page faults)."""
-        return self._kernel_buffer(n_points, order)
+        """Scratch arrays for the kernels and the corner functions (reuse them across chunks:
+        fresh ones cost page faults)."""
+        buffers = self._kernel_buffer(n_points, order)
+        if self.corners is not None:
+            buffers["corner"] = np.empty((N_COMPONENTS[order], n_points,
+                                          self.corners.n_fixed + self.corners.n_modes))
+            buffers["corner_scratch"] = self.corners.scratch(n_points)
+        return buffers
 
     def floats_per_point(self, order):
         """Scratch floats per evaluated point (kernel buffers, corner functions and results)."""
-        n, m = self.refined.m, self.cage.m
-        nd = 2 * n if self.biharmonic else n
         ncomp = N_COMPONENTS[order]
-        kernel = ncomp * (nd + 2 * (n // self.sub)) + (5 * n if order == 0 else 0)
+        kernel = ncomp * self._kernel_columns_total() + (5 * self.refined.m if order == 0 else 0)
         corner = 0 if self.corners is None else self.corners.floats_per_point(order)
-        return kernel + corner + 2 * ncomp * m
+        return kernel + corner + 2 * ncomp * self.cage.m
 
     # ------------------------------------------------------------------ point classification
     def refined_classification(self, code, index, t):
@@ -189,7 +198,11 @@ class BoundarySystem:
         m = self.cage.m
         corner = None
         if self.corners is not None:
-            corner = self.corners.evaluate(points, order, at_vertex=at_vertex)
+            if buffer is None:
+                corner = self.corners.evaluate(points, order, at_vertex=at_vertex)
+            else:
+                corner = self.corners.evaluate(points, order, at_vertex=at_vertex,
+                                               out=buffer["corner"], scratch=buffer["corner_scratch"])
         alphas, betas = [], []
         for comp in range(N_COMPONENTS[order]):
             combined = out[comp, :, block] @ self.K_kernel
