@@ -65,22 +65,31 @@ def mode_bound(theta: float) -> float:
     """Largest Re λ (biharmonic) of the wedge modes attached at a vertex of angle θ.
 
     Sharp vertices (|θ - π| > 60°) get every mode with Re λ < 8, moderately bent ones (> 20°)
-    Re λ < 4, nearly straight ones Re λ < 2: measured, the modes of sharp corners with Re λ
-    between 2 and 8 lowered interior errors 3-10x at the same number of sub-edges (square,
-    L, comb), while at nearly straight vertices the higher modes are near-polynomials that
-    change nothing and cost evaluation time.
+    Re λ < 4, nearly straight ones none.  Measured (scratch study against Morley references
+    with the vertex singularities subtracted, 12 cages): the modes of sharp corners with Re λ
+    between 2 and 8 lower interior errors 2-20x at the same sub-edges (L 5.3e-4 -> 1.6e-5 at
+    points 8% inside, comb 1.1e-2 -> 3.8e-3 at 2%); at vertices bent by less than 20° the
+    modes changed the errors by less than 2x (100-vertex flower) and cost evaluation time.
+    The coefficients of such a rich set grow large (6e6 on the comb), which the truncated
+    solve (:data:`TSVD_CUTOFF`) keeps in check.
     """
     bend = abs(theta - np.pi)
     if bend > np.radians(60):
         return 8.0
     if bend > np.radians(20):
         return 4.0
-    return 2.0
+    return 0.0
 
 
 def harmonic_mode_bound(theta: float) -> float:
-    """Largest ν = kπ/θ of the Dirichlet wedge modes attached at a vertex of angle θ."""
-    return 4.0 if abs(theta - np.pi) > np.radians(20) else 2.0
+    """Largest ν = kπ/θ of the Dirichlet wedge modes attached at a vertex of angle θ.
+
+    3 at sharp vertices (|θ - π| > 60°), 2 elsewhere.  Measured against the graded P2
+    reference (``compare.reference.harmonic_reference``, level 2) on 11 cages: worst error
+    1.5e-4 (8% inside) and 3.7e-4 (2%); bound 4 at bent vertices gained < 2x and made the
+    100-vertex flower's coefficients 1.8e5, which cost partition of unity 3.5e-10.
+    """
+    return 3.0 if abs(theta - np.pi) > np.radians(60) else 2.0
 
 
 class ConsistentSystem(BoundarySystem):
@@ -146,7 +155,14 @@ class ConsistentSystem(BoundarySystem):
         ddata = np.zeros((m, ncols))
         if biharmonic:
             ddata[idx, m + idx] = 1.0
-        C = corners.fixed_coefficients(slopes, ddata)  # (nf, ncols)
+        if biharmonic:
+            C = corners.fixed_coefficients(slopes, ddata)  # (nf, ncols)
+        else:
+            # harmonic: S_θ at nearly straight vertices is a free function like the modes (its
+            # coefficient from the local data would not vanish for linear data away from θ = π,
+            # and would break linear precision); with it free, linear data are reproduced exactly
+            C = np.zeros((0, ncols))
+            nf = 0
         F0 = np.zeros((n, ncols))
         F0[:, :m] = W
         F0 -= chi_v[:, :nf] @ C
@@ -186,7 +202,7 @@ class ConsistentSystem(BoundarySystem):
             # kernel block (harmonic, sub=1, bubbles) is [Ψ_H | Φ_H | Ψ_H | B_H]: use the last three
             self.kernel_columns = slice(n, 4 * n)
             self.K_kernel = np.vstack([fbar, k_, qbar])
-            self.K_corner = np.vstack([C, gamma])
+            self.K_corner = gamma
             self._recombine()
             return
 
@@ -235,13 +251,6 @@ class ConsistentSystem(BoundarySystem):
                                       + (gslopeH - own_slope) @ G0)
         A = np.vstack([top, bottom, normal])
         rhs = np.vstack([np.zeros((K, ncols)), rhs_bottom, rhs_normal])
-        if MODE_PENALTY > 0 and p:
-            # Tikhonov rows on the mode coefficients (columns scaled to unit norm)
-            colnorm = np.linalg.norm(A[:, 2 * n:], axis=0)
-            reg = np.zeros((p, A.shape[1]))
-            reg[np.arange(p), 2 * n + np.arange(p)] = MODE_PENALTY * colnorm
-            A = np.vstack([A, reg])
-            rhs = np.vstack([rhs, np.zeros((p, ncols))])
         sol = _solve(A, rhs)
         l_, k_, gamma = sol[:n], sol[n:2 * n], sol[2 * n:]
         self.laplacian_data = (l_, k_)
@@ -256,24 +265,51 @@ class ConsistentSystem(BoundarySystem):
         self._recombine()
 
 
-#: Tikhonov weight on the mode coefficients, relative to their columns' norms (0: none).
-MODE_PENALTY = 0.0
-#: Relative singular-value cut-off of the least-squares solve (0: none, raise if rank deficient).
-RCOND = 0.0
-
-
 def _solve(A, rhs):
-    """Least squares by SVD (gelsd); raises if the system is numerically rank deficient."""
-    if RCOND > 0:
-        # equilibrate the columns, then the minimum-norm solution with small singular values cut
-        norms = np.linalg.norm(A, axis=0)
-        norms[norms == 0] = 1.0
-        solution, _, rank, sv = sla.lstsq(A / norms, rhs, cond=RCOND, lapack_driver="gelsd")
-        return solution / norms[:, None]
-    solution, _, rank, sv = sla.lstsq(A, rhs, lapack_driver="gelsd")
-    if rank < A.shape[1]:
+    """Least squares by column-pivoted QR with one step of iterative refinement.
+
+    The refinement step matters for the exact promises: for constant and linear data the
+    least-squares problem has an exact solution (all densities of ū linear, modes zero), and
+    one step brings its rounding from ~cond·ε (1e-10 on the 100-vertex flower) to ~1e-14.
+
+    Raises ValueError if the system is numerically rank deficient.
+    """
+    norms = np.linalg.norm(A, axis=0)
+    norms[norms == 0] = 1.0
+    scaled = A / norms  # equilibrated columns
+    if TSVD_CUTOFF > 0:
+        U, sv, Vt = np.linalg.svd(scaled, full_matrices=False)
+        keep = sv > TSVD_CUTOFF * sv[0]
+        x = Vt[keep].T @ ((U[:, keep].T @ rhs) / sv[keep, None])
+        x += Vt[keep].T @ ((U[:, keep].T @ (rhs - scaled @ x)) / sv[keep, None])
+        return x / norms[:, None]
+    Q, R, perm = sla.qr(scaled, mode="economic", pivoting=True)
+    diag = np.abs(np.diag(R))
+    if diag[-1] <= diag[0] * RANK_TOLERANCE:
         raise ValueError(
-            f"the consistent BEM system ({A.shape[0]} x {A.shape[1]}) is rank deficient "
-            f"(numerical rank {rank}, condition {sv[0] / sv[-1]:.3g}); the cage may be degenerate"
+            f"the consistent BEM system ({A.shape[0]} x {A.shape[1]}) is numerically rank "
+            f"deficient (pivot ratio {diag[-1] / diag[0]:.3g}); the cage may be degenerate"
         )
-    return solution
+
+    def apply(b):
+        y = sla.solve_triangular(R, Q.T @ b)
+        x = np.empty_like(y)
+        x[perm] = y
+        return x
+
+    x = apply(rhs)
+    x += apply(rhs - scaled @ x)
+    return x / norms[:, None]
+
+
+#: Truncated-SVD cut-off (relative singular value, after equilibrating the columns) of the
+#: least-squares solve; 0: pivoted QR.  The corner modes and the boundary densities are nearly
+#: dependent, and the exact least-squares solution used that with coefficients up to 6e6,
+#: whose cancellation cost partition of unity and the Lagrange property 2e-9-7e-10 (flower,
+#: comb); cutting singular values below 1e-8 keeps those at <= 4e-11 and changes the errors
+#: against the references by less than 2x (1e-6 costs accuracy: comb 3.8e-3 -> 1e-2 at 2%).
+#: Constant and linear data have an exact solution inside the kept subspace (all zero), so
+#: the exact promises are not affected.
+TSVD_CUTOFF = 1e-8
+#: Relative pivot below which the least-squares system counts as rank deficient.
+RANK_TOLERANCE = 1e-13

@@ -48,7 +48,7 @@ def corner_scratch(n_points, m, n_modes):
     return {"vertex": np.empty((4, n_points, m)), "mode": np.empty((6, n_points, max(n_modes, 1)))}
 
 
-def corner_functions(points, at_vertex, origin, tangent, normal, theta, cut_start, cut_pts,
+def corner_functions(points, at_vertex, origin, tangent, normal, theta, fixed_col, cut_start, cut_pts,
                      cut_dir, cut_turns, mode_vertex, mode_lam, mode_ca, mode_cb, mode_col_re,
                      mode_col_im, biharmonic, order, out, scratch):
     """Evaluate all corner functions at points (module docstring).
@@ -61,6 +61,9 @@ def corner_functions(points, at_vertex, origin, tangent, normal, theta, cut_star
     origin, tangent, normal : (m, 2) float
         Vertex positions, outgoing edge directions and their inward normals.
     theta : (m,) float
+    fixed_col : (m,) int64
+        Output column of each vertex's data-determined function(s) (biharmonic: ``Xφ`` there,
+        ``Yφ`` next to it), -1 for none.
     cut_start : (m + 1,) int64; cut_pts : (P, 2) float; cut_dir, cut_turns : (m,) float
         Branch cuts in local coordinates (``coords.bem.corners.Cut``), concatenated.
     mode_vertex, mode_col_re, mode_col_im : (q,) int64
@@ -104,7 +107,7 @@ def corner_functions(points, at_vertex, origin, tangent, normal, theta, cut_star
         c2, s2 = mode[1, :n, :nq], th2
     else:
         ex1 = c1 = s1 = ex2 = c2 = s2 = mode[0, :n, :0]
-    return _assemble(X, Y, phi, logr, at_vertex, tangent, normal, theta, mode_vertex, mode_lam,
+    return _assemble(X, Y, phi, logr, at_vertex, tangent, normal, theta, fixed_col, mode_vertex, mode_lam,
                      mode_ca, mode_cb, mode_col_re, mode_col_im, ex1, c1, s1, ex2, c2, s2,
                      biharmonic, order, out)
 
@@ -221,7 +224,7 @@ def _mode_near_one(X, Y, phi, lam, A, B, order):
 
 
 @numba.njit(nogil=True, cache=True)
-def _assemble(X, Y, phi, logr, at_vertex, tangent, normal, theta, mode_vertex, mode_lam, mode_ca,
+def _assemble(X, Y, phi, logr, at_vertex, tangent, normal, theta, fixed_col, mode_vertex, mode_lam, mode_ca,
               mode_cb, mode_col_re, mode_col_im, ex1, c1, s1, ex2, c2, s2, biharmonic, order, out):
     n_pts, m = X.shape
     nq = mode_vertex.shape[0]
@@ -231,12 +234,13 @@ def _assemble(X, Y, phi, logr, at_vertex, tangent, normal, theta, mode_vertex, m
             x, y = X[q, i], Y[q, i]
             r2 = x * x + y * y
             hit[i] = at_vertex[q] == i or r2 == 0.0
+            col = fixed_col[i]
+            if col < 0:
+                continue
             if hit[i]:
+                _zero(out, q, col, order)
                 if biharmonic:
-                    _zero(out, q, 2 * i, order)
-                    _zero(out, q, 2 * i + 1, order)
-                else:
-                    _zero(out, q, i, order)
+                    _zero(out, q, col + 1, order)
                 continue
             tx, ty, nx, ny = tangent[i, 0], tangent[i, 1], normal[i, 0], normal[i, 1]
             ph = phi[q, i]
@@ -245,9 +249,9 @@ def _assemble(X, Y, phi, logr, at_vertex, tangent, normal, theta, mode_vertex, m
                 py_ = x / r2
                 r4 = r2 * r2
                 pxx, pxy, pyy = 2.0 * x * y / r4, (y * y - x * x) / r4, -2.0 * x * y / r4
-                _put(out, q, 2 * i, order, x * ph, ph + x * px_, x * py_,
+                _put(out, q, col, order, x * ph, ph + x * px_, x * py_,
                      2.0 * px_ + x * pxx, py_ + x * pxy, x * pyy, tx, ty, nx, ny)
-                _put(out, q, 2 * i + 1, order, y * ph, y * px_, ph + y * py_,
+                _put(out, q, col + 1, order, y * ph, y * px_, ph + y * py_,
                      y * pxx, px_ + y * pxy, 2.0 * py_ + y * pyy, tx, ty, nx, ny)
             else:
                 nu = _PI / theta[i]
@@ -258,7 +262,7 @@ def _assemble(X, Y, phi, logr, at_vertex, tangent, normal, theta, mode_vertex, m
                 w = 0j
                 if order >= 2:
                     w = nu * cmath.exp((nu - 2.0) * L)
-                _put(out, q, i, order, -(z * L * e).imag, -gamma.imag, -gamma.real, -w.imag,
+                _put(out, q, col, order, -(z * L * e).imag, -gamma.imag, -gamma.real, -w.imag,
                      -w.real, w.imag, tx, ty, nx, ny)
         for mu in range(nq):
             i = mode_vertex[mu]

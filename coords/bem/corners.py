@@ -75,6 +75,18 @@ HARMONIC_NU_MAX = 2.0
 #: near an integer and its mode is a near-polynomial, smooth and already representable, and
 #: adding it would only make the least-squares system rank deficient.
 STRAIGHT_ANGLE_TOL = 0.05
+#: The harmonic set attaches S_θ only at vertices this close to straight (|θ - π|, radians): at
+#: other angles the harmonic data of a vertex are always met by a linear function (two slopes
+#: along two directions), which the BEM represents exactly; near θ = π that linear function's
+#: gradient blows up like 1/sin θ and S_θ keeps the split well conditioned.  The consistent BEM
+#: solves for its coefficient like a mode's (it replaces the mode r^ν sin νφ there), so that
+#: linear data are reproduced exactly.
+HARMONIC_BAND = np.radians(20)
+#: Real clamped eigenvalues this close to an integer k >= 2 are skipped: the mode is then
+#: within a few percent of a biharmonic polynomial of degree k + 1, which the boundary
+#: elements represent already, and keeping it made the coefficients of the coordinates grow
+#: (to 1e5 on the 100-vertex flower, whose partition of unity then lost 3e-9 to rounding).
+NEAR_INTEGER = 0.0
 #: Scale modes by the local edge length (see CornerFunctions).
 MODE_LOCAL_SCALE = False
 #: Harmonic modes with ν this close to an integer are near-polynomials (skipped likewise).
@@ -422,7 +434,15 @@ class CornerFunctions:
         bounds = np.array([lambda_max(t) if callable(lambda_max) else lambda_max for t in self.theta],
                           dtype=float)
         bounds[np.abs(self.theta - np.pi) < STRAIGHT_ANGLE_TOL] = 0.0
-        self.n_fixed = (2 if biharmonic else 1) * m
+        if biharmonic:
+            self.fixed_vertices = np.arange(m)
+            fixed_col = 2 * np.arange(m)
+        else:
+            self.fixed_vertices = np.flatnonzero(np.abs(self.theta - np.pi) < HARMONIC_BAND)
+            fixed_col = np.full(m, -1)
+            fixed_col[self.fixed_vertices] = np.arange(len(self.fixed_vertices))
+        self._fixed_col = fixed_col.astype(np.int64)
+        self.n_fixed = (2 if biharmonic else 1) * len(self.fixed_vertices)
         # one entry per complex mode: vertex, eigenvalue, coefficients, columns (real, imaginary)
         vertex, lam, ca, cb, col_re, col_im = [], [], [], [], [], []
         col = self.n_fixed
@@ -440,6 +460,9 @@ class CornerFunctions:
                 if u not in cache:
                     cache[u] = [(value, _mode_coefficients(value, unique[u, 0])) for value in roots[u]]
                 for value, (a, b) in cache[u]:
+                    if (value.imag == 0 and value.real > 1.5
+                            and abs(value.real - round(value.real)) < NEAR_INTEGER):
+                        continue  # a near-polynomial mode (see NEAR_INTEGER)
                     scale = np.exp(-(1.0 + value) * np.log(local[i])) if MODE_LOCAL_SCALE else 1.0
                     a, b = a * scale, b * scale
                     vertex.append(i), lam.append(value), ca.append(a), cb.append(b)
@@ -449,9 +472,11 @@ class CornerFunctions:
         else:
             for i in range(m):
                 k = 1
+                banded = fixed_col[i] >= 0
                 while k * np.pi / self.theta[i] < bounds[i]:
                     nu = k * np.pi / self.theta[i]
-                    if abs(nu - round(nu)) > INTEGER_TOL:
+                    # at a banded vertex S_θ = (Y - r^ν sin νφ)/(ν - 1) stands for the k = 1 mode
+                    if abs(nu - round(nu)) > INTEGER_TOL and not (banded and k == 1):
                         vertex.append(i), lam.append(complex(nu)), ca.append(1.0), cb.append(0.0)
                         col_re.append(col), col_im.append(-1)
                         col += 1
@@ -492,8 +517,8 @@ class CornerFunctions:
         Returns
         -------
         (n_fixed, k) float
-            Biharmonic: rows ``2i, 2i+1`` are ``c₁, c₂`` of ``Xφ_i, Yφ_i``.  Harmonic: row i is
-            ``c'`` of ``S_θ`` at vertex i.
+            Biharmonic: rows ``2i, 2i+1`` are ``c₁, c₂`` of ``Xφ_i, Yφ_i``.  Harmonic: row k is
+            ``c'`` of ``S_θ`` at vertex ``fixed_vertices[k]``.
         """
         g = np.asarray(vertex_slopes, float)
         g_prev = np.roll(g, 1, axis=0)
@@ -501,7 +526,7 @@ class CornerFunctions:
         if not self.biharmonic:
             # u = g_i X + c' S_θ on both rays: c' = (-g_{i-1} - g_i cos θ)(ν - 1)/sin θ
             ratio = (np.pi - th) / (th * np.sin(th))  # (ν - 1)/sin θ, regular at θ = π
-            return (-g_prev - g * np.cos(th)) * ratio
+            return ((-g_prev - g * np.cos(th)) * ratio)[self.fixed_vertices]
         d = np.asarray(normal_derivatives, float)
         d_prev = np.roll(d, 1, axis=0)
         out = np.empty((2 * self.m, g.shape[1]))
@@ -564,10 +589,11 @@ class CornerFunctions:
         if scratch is None:
             scratch = self.scratch(n)
         return corner_functions(points, np.asarray(at_vertex, dtype=np.int64), self.origin,
-                                self.tangent, self.normal, self.theta, *self._cut_arrays,
-                                *self._mode_arrays, self.biharmonic, order, out, scratch)
+                                self.tangent, self.normal, self.theta, self._fixed_col,
+                                *self._cut_arrays, *self._mode_arrays, self.biharmonic, order,
+                                out, scratch)
 
     def column_vertices(self):
         """(n_fixed + n_modes,) vertex each function belongs to."""
-        fixed = np.repeat(np.arange(self.m), 2 if self.biharmonic else 1)
+        fixed = np.repeat(self.fixed_vertices, 2 if self.biharmonic else 1)
         return np.concatenate([fixed, self.mode_vertex]).astype(int)

@@ -12,7 +12,7 @@ from .system import PaperSystem, stack_components
 FORMULATIONS = ("consistent", "paper")
 #: Defaults of the consistent formulation (README, "Choosing the BEM defaults").
 DEFAULT_SUBEDGE_LENGTH = 0.06
-DEFAULT_GAP_FACTOR = 0.3
+DEFAULT_GAP_FACTOR = 0.2
 #: At least one virtual vertex per edge: a single coordinate varies on the scale of its own
 #: edges (one sub-edge per edge left 5.9e-3 on the 100-vertex flower, two 5e-4).
 DEFAULT_VIRTUAL_VERTICES = 1
@@ -45,7 +45,7 @@ class BEMScheme(Scheme):
         ``"consistent"`` only: largest sub-edge length relative to the cage radius (None: 0.06).
     gap_factor : float or None, default None
         ``"consistent"`` only: sub-edges near narrow parts are at most this fraction of the gap
-        (None: 0.3).
+        (None: 0.2).
     collocation : int, default 1
         Collocation points inside every sub-edge (least squares).
     """
