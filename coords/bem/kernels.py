@@ -122,9 +122,49 @@ def basis_values(points, code, index, verts, tangents, normals, lengths, half_ex
                             bubbles, out)
 
 
+@numba.njit(cache=True, inline="always")
+def _on_edge_neighbours(q, iq, vx, vy, ux, uy, wx, wy, lengths, points, x, y, num, den, rsq):
+    """For a point on edge iq: its coordinates in the frames of the two neighbouring edges,
+    taken from its position s along edge iq (the point is on that line by classification).
+
+    Computed from the point's own coordinates, a point 1e-13 (relative) from the shared vertex
+    would sit ~1e-17 off the line, i.e. at an angle ~1e-4 from it as seen from the vertex, and
+    the neighbour's angle A would not match the inner limit A = π on edge iq: partition of
+    unity lost 7e-5 on the 100-vertex flower (measured).
+    """
+    n = vx.shape[0]
+    jp = iq - 1 if iq > 0 else n - 1
+    jn = iq + 1 if iq + 1 < n else 0
+    jnn = jn + 1 if jn + 1 < n else 0
+    px, py = points[q, 0], points[q, 1]
+    s = (px - vx[iq]) * ux[iq] + (py - vy[iq]) * uy[iq]  # along edge iq from its start
+    se = (px - vx[jn]) * ux[iq] + (py - vy[jn]) * uy[iq]  # the same from its end (<= 0)
+    # previous edge: the point is at s t_iq from its end vertex v_iq
+    c = lengths[jp]
+    xc = s * (ux[iq] * ux[jp] + uy[iq] * uy[jp])
+    yy = s * (ux[iq] * wx[jp] + uy[iq] * wy[jp])
+    x[q, jp], y[q, jp] = c + xc, yy
+    num[q, jp] = yy * c
+    den[q, jp] = (c + xc) * xc + yy * yy
+    rsq[q, iq] = s * s
+    # next edge: the point is at se t_iq from its start vertex v_jn
+    c = lengths[jn]
+    xx = se * (ux[iq] * ux[jn] + uy[iq] * uy[jn])
+    yy = se * (ux[iq] * wx[jn] + uy[iq] * wy[jn])
+    x[q, jn], y[q, jn] = xx, yy
+    num[q, jn] = yy * c
+    den[q, jn] = xx * (xx - c) + yy * yy
+    rsq[q, jn] = se * se
+
+
 @numba.njit(nogil=True, cache=True, fastmath=_FAST)
 def _local_coordinates(points, code, index, verts, tangents, normals, lengths, x, y, num, den, rsq):
-    """x, y of every point in every edge frame, the atan2 arguments of A, and |p - v_k|²."""
+    """x, y of every point in every edge frame, the atan2 arguments of A, and |p - v_k|².
+
+    Near the end of an edge, x - c and y are measured from the end vertex: from the start
+    vertex they would cancel (x ≈ c), and a point 1e-13 from the end would lose ~1e-3 of its
+    angle A, and partition of unity 1e-7 (measured).
+    """
     n = verts.shape[0]
     vx, vy = verts[:, 0].copy(), verts[:, 1].copy()
     ux, uy = tangents[:, 0].copy(), tangents[:, 1].copy()
@@ -132,15 +172,25 @@ def _local_coordinates(points, code, index, verts, tangents, normals, lengths, x
     for q in range(points.shape[0]):
         px, py = points[q, 0], points[q, 1]
         for j in range(n):
+            rsq[q, j] = (px - vx[j]) ** 2 + (py - vy[j]) ** 2
+        for j in range(n):
+            jn = j + 1 if j + 1 < n else 0
             c = lengths[j]
             dx, dy = px - vx[j], py - vy[j]
+            ex, ey = px - vx[jn], py - vy[jn]
             xj = dx * ux[j] + dy * uy[j]
-            yj = dx * wx[j] + dy * wy[j]
+            xc = ex * ux[j] + ey * uy[j]  # x - c, from the end vertex
+            if rsq[q, jn] < rsq[q, j]:
+                yj = ex * wx[j] + ey * wy[j]
+            else:
+                yj = dx * wx[j] + dy * wy[j]
             x[q, j] = xj
             y[q, j] = yj
             num[q, j] = yj * c
-            den[q, j] = xj * xj - c * xj + yj * yj
-            rsq[q, j] = dx * dx + dy * dy
+            den[q, j] = xj * xc + yj * yj
+        if code[q] == 1:
+            _on_edge_neighbours(q, index[q], vx, vy, ux, uy, wx, wy, lengths, points, x, y, num,
+                                den, rsq)
         if code[q] == 2:
             rsq[q, index[q]] = 1.0  # log -> 0: the x log x -> 0 limit at the vertex
 
@@ -292,6 +342,7 @@ def basis_functions(points, code, index, verts, tangents, normals, lengths, half
             out[comp, q, :] = 0.0
         px, py = points[q, 0], points[q, 1]
         cq, iq = code[q], index[q]
+        iq_next = iq + 1 if iq + 1 < n else 0
         # squared distance and its log to every vertex, shared by the two edges meeting there
         logr = np.empty(n)
         rsq = np.empty(n)
@@ -300,6 +351,10 @@ def basis_functions(points, code, index, verts, tangents, normals, lengths, half
             r = dx * dx + dy * dy
             if cq == 2 and iq == k:
                 r = 0.0
+            if cq == 1 and (k == iq or k == iq_next):
+                # distance along the point's own edge (see _on_edge_neighbours)
+                r_ = dx * tangents[iq, 0] + dy * tangents[iq, 1]
+                r = r_ * r_
             rsq[k] = r
             logr[k] = math.log(r) if r > 0.0 else 0.0  # x log x -> 0 where r = 0
         for j in range(n):
@@ -308,23 +363,38 @@ def basis_functions(points, code, index, verts, tangents, normals, lengths, half
             ic = 1.0 / c
             tx, ty, nx, ny = tangents[j, 0], tangents[j, 1], normals[j, 0], normals[j, 1]
             dx, dy = px - verts[j, 0], py - verts[j, 1]
+            ex, ey = px - verts[jn, 0], py - verts[jn, 1]
             x = dx * tx + dy * ty
-            y = dx * nx + dy * ny
+            xc = ex * tx + ey * ty  # x - c from the end vertex (see _local_coordinates)
+            y = (ex * nx + ey * ny) if rsq[jn] < rsq[j] else (dx * nx + dy * ny)
+            if cq == 1 and (jn == iq or j == iq_next):
+                # neighbours of the point's own edge: from its position along that edge
+                # (see _on_edge_neighbours)
+                ux_, uy_ = tangents[iq, 0], tangents[iq, 1]
+                if jn == iq:
+                    s_ = (px - verts[iq, 0]) * ux_ + (py - verts[iq, 1]) * uy_
+                    xc = s_ * (ux_ * tx + uy_ * ty)
+                    y = s_ * (ux_ * nx + uy_ * ny)
+                    x = c + xc
+                else:
+                    s_ = (px - verts[iq_next, 0]) * ux_ + (py - verts[iq_next, 1]) * uy_
+                    x = s_ * (ux_ * tx + uy_ * ty)
+                    y = s_ * (ux_ * nx + uy_ * ny)
+                    xc = x - c
             r1s, r2s = rsq[j], rsq[jn]
             L1, L2 = logr[j], logr[jn]
             if cq == 1 and iq == j:
                 y = 0.0
                 A = _PI
-                r1s, r2s = x * x, (x - c) * (x - c)
+                r1s, r2s = x * x, xc * xc
             elif cq == 2 and iq == j:
-                x, y = 0.0, 0.0
+                x, y, xc = 0.0, 0.0, -c
                 A = half_ext[j]
             elif cq == 2 and iq == jn:
-                x, y = c, 0.0
+                x, y, xc = c, 0.0, 0.0
                 A = half_ext[jn]
             else:
-                A = math.atan2(y * c, x * x - c * x + y * y)
-            xc = x - c
+                A = math.atan2(y * c, x * xc + y * y)
             # collapsed columns: refined vertex j -> original vertices J, J+1 with hat weights
             J, pj = j // sub, j % sub
             Jn = J + 1 if J + 1 < m else 0
