@@ -9,6 +9,7 @@ from scipy.integrate import quad
 import coords
 from coords import shapes
 from coords.bem.kernels import basis_functions, basis_values, edge_integrals, value_scratch
+from coords.bem import consistent, subdivision
 from conftest import interior_points
 
 
@@ -78,11 +79,40 @@ def _basis(cage, pts, order, code=None, index=None):
             cage.vertices, np.ascontiguousarray(cage.tangents), np.ascontiguousarray(cage.normals),
             cage.edge_lengths, (2 * np.pi - cage.interior_angles) / 2)
     ncomp = (1, 3, 6)[order]
-    buf = np.empty((ncomp, len(pts), 4 * cage.m))  # [Φ_BH | Ψ_BH | Φ_H | Ψ_H] for sub = 1
-    out = basis_functions(*args, order, True, 1, buf)
+    # [Φ_BH | Ψ_BH | Φ_H | Ψ_H | bubbles | slopes] for sub = 1
+    buf = np.empty((ncomp, len(pts), 6 * cage.m))
+    out = basis_functions(*args, order, True, 1, buf, True)
     n = cage.m
-    return {"phi_b": out[:, :, :n], "psi_b": out[:, :, n:2 * n], "phi_h": out[:, :, 2 * n:3 * n],
-            "psi_h": out[:, :, 3 * n:4 * n]}
+    names = ("phi_b", "psi_b", "phi_h", "psi_h", "bubble_h", "slope_h")
+    return {key: out[:, :, i * n:(i + 1) * n] for i, key in enumerate(names)}
+
+
+def test_bubble_and_slope_layers_match_quadrature():
+    """The two higher-order layers of the consistent BEM: the double layer of the bubble
+    4t(1 - t) and the single layer of t - 1/2 on every edge, against scipy quadrature."""
+    cage = coords.Cage([[0, 0], [1.3, 0], [0.4, 1.1]])
+    rng = np.random.default_rng(2)
+    pts = np.column_stack([rng.uniform(-1, 2, 12), rng.uniform(-1, 2, 12)])
+    pts = pts[cage.boundary_distance(pts) > 1e-3]
+    code = np.zeros(len(pts), np.int64)
+    out = _basis(cage, pts, 0, code=code, index=-np.ones(len(pts), np.int64))
+    for p, x in enumerate(pts):
+        for j in range(cage.m):
+            a, e, c, n = cage.vertices[j], cage.tangents[j], cage.edge_lengths[j], cage.normals[j]
+            local = (x - a) @ e
+            brk = [local] if 0 < local < c else None
+
+            def integral(f):
+                return quad(f, 0, c, points=brk, limit=200, epsabs=1e-14, epsrel=1e-12)[0]
+
+            def distance(s):
+                return x - (a + s * e)
+
+            bubble = integral(lambda s: 4 * (s / c) * (1 - s / c) * (n @ distance(s))
+                              / (2 * np.pi * (distance(s) @ distance(s))))
+            slope = integral(lambda s: (s / c - 0.5) * np.log(np.linalg.norm(distance(s))) / (2 * np.pi))
+            assert abs(out["bubble_h"][0, p, j] - bubble) < 1e-10
+            assert abs(out["slope_h"][0, p, j] - slope) < 1e-10
 
 
 def test_vertex_functions_match_quadrature():
@@ -106,7 +136,7 @@ def test_vertex_functions_match_quadrature():
         assert np.abs(out["phi_b"][0, p] - phi_b).max() < 1e-9
 
 
-@pytest.mark.parametrize("block", ["phi_h", "psi_h", "phi_b", "psi_b"])
+@pytest.mark.parametrize("block", ["phi_h", "psi_h", "phi_b", "psi_b", "bubble_h", "slope_h"])
 def test_basis_derivatives_match_finite_differences(block):
     cage = coords.Cage(shapes.star())
     pts = interior_points(cage, 25, seed=3, margin=0.05)
@@ -132,8 +162,8 @@ def test_laplacians_of_basis_functions():
     lap = {k: v[3] + v[5] for k, v in out.items()}
     assert np.abs(lap["phi_b"] - out["phi_h"][0]).max() < 1e-12
     assert np.abs(lap["psi_b"] - out["psi_h"][0]).max() < 1e-12
-    assert np.abs(lap["phi_h"]).max() < 1e-10
-    assert np.abs(lap["psi_h"]).max() < 1e-10
+    for key in ("phi_h", "psi_h", "bubble_h", "slope_h"):
+        assert np.abs(lap[key]).max() < 1e-10, key
 
 
 def test_boundary_values_are_inner_limits():
@@ -151,26 +181,67 @@ def test_boundary_values_are_inner_limits():
 
 
 def test_fast_value_path_matches_general_kernel():
+    """The three-pass value kernel equals the general one, also on edges right next to their
+    ends (where the neighbours' coordinates come from the position along the edge)."""
     cage = coords.Cage(shapes.comb())
-    scheme = coords.make("biharmonic_bem", cage, virtual_vertices=2)
-    system = scheme.system
-    on, _, _ = cage.edge_points([0.0, 0.25, 1 / 3, 0.5])
-    pts = np.vstack([interior_points(cage, 200), on])
-    code, index, t = cage.classify(pts)
-    rcode, rindex = system.refined_classification(code, index, t)
-    unit = (pts - system.shift) / system.scale
-    buffers = system.basis_buffer(len(pts), 0)
-    fast = basis_values(unit, rcode, rindex, *system._kernel_args, True, system.sub,
-                        buffers["basis"], buffers["scratch"]).copy()
-    general = basis_functions(unit, rcode, rindex, *system._kernel_args, 0, True, system.sub,
-                              np.empty_like(buffers["basis"]))
-    assert np.abs(fast - general).max() < 1e-13
+    system = coords.make("biharmonic_bem", cage).system
+    refined = system.refined
+    near = [refined.vertices[j] + t * refined.edges[j] for j in range(0, refined.m, 5)
+            for t in (1e-13, 1e-9, 0.37, 1 - 1e-12)]
+    pts_unit = np.vstack([(interior_points(cage, 200) - system.shift) / system.scale, near])
+    code = np.concatenate([np.zeros(200, np.int64), np.ones(len(near), np.int64)])[-len(pts_unit):]
+    code[:len(pts_unit) - len(near)] = 0
+    index = np.concatenate([-np.ones(len(pts_unit) - len(near), np.int64),
+                            np.repeat(np.arange(0, refined.m, 5), 4)])
+    buffers = system.basis_buffer(len(pts_unit), 0)
+    fast = basis_values(pts_unit, code, index, *system._kernel_args, True, 1, buffers["basis"],
+                        buffers["scratch"], True).copy()
+    general = basis_functions(pts_unit, code, index, *system._kernel_args, 0, True, 1,
+                              np.empty_like(buffers["basis"]), True)
+    assert np.abs(fast - general).max() < 1e-12
     assert value_scratch(3, 4).shape == (5, 3, 4)
 
 
+def boundary_and_near_points(cage, distances):
+    """Points 1e-14..1e-5 (relative) off three points of every edge, next to every vertex
+    along its outgoing edge, and along every vertex's inner bisector."""
+    pts = []
+    for d in distances:
+        s = d * cage.diameter
+        for e in range(cage.m):
+            for t in (0.3137, 0.5, 0.77):
+                pts.append(cage.vertices[e] + t * cage.edges[e] + s * cage.normals[e])
+            pts.append(cage.vertices[e] + s * cage.tangents[e])
+            bisector = cage.normals[e] + cage.normals[e - 1]
+            pts.append(cage.vertices[e] + s * bisector / np.linalg.norm(bisector))
+    pts = np.array(pts)
+    return pts[cage.contains(pts)]
+
+
+@pytest.mark.parametrize("name,options", [("biharmonic_bem", {}),
+                                          ("biharmonic_bem", {"formulation": "paper"}),
+                                          ("harmonic_bem", {})])
+@pytest.mark.parametrize("cage_name", ["l_shape", "comb", "flower"])
+def test_exact_promises_hold_at_any_distance_from_the_boundary(name, options, cage_name):
+    """Partition of unity and identity reproduction <= 1e-10 at 1e-14..1e-5 (relative) from
+    edges and vertices.  Measured before the fix: 2e-5 at 1e-13 off an edge, 7e-5 at 1e-13
+    from a vertex along an edge (the angle of the edge ending there lost digits)."""
+    cage = coords.Cage(shapes.builtin(cage_name))
+    scheme = coords.make(name, cage, **options)
+    pts = boundary_and_near_points(cage, [1e-14, 1e-13, 1e-11, 1e-9, 1e-7, 1e-5])
+    res = scheme(pts)
+    recon = res.alpha @ cage.vertices + (0 if res.beta is None else res.beta @ cage.normals)
+    assert np.abs(res.alpha.sum(axis=1) - 1).max() <= 1e-10
+    assert np.abs(recon - pts).max() <= 1e-10 * cage.diameter
+
+
 # ----------------------------------------------------------------- the schemes
-def test_hessians_match_finite_differences():
-    scheme = coords.make("biharmonic_bem", shapes.l_shape())
+FORMULATIONS = [{}, {"formulation": "paper"}]
+
+
+@pytest.mark.parametrize("options", FORMULATIONS, ids=["consistent", "paper"])
+def test_hessians_match_finite_differences(options):
+    scheme = coords.make("biharmonic_bem", shapes.l_shape(), **options)
     pts = interior_points(scheme.cage, 20, seed=5, margin=0.05)
     res = scheme(pts, derivatives=2)
     h = 1e-5
@@ -184,16 +255,23 @@ def test_hessians_match_finite_differences():
             assert np.abs(fd - want).max() < 1e-6 * (1 + np.abs(want).max())
 
 
-def test_coordinates_are_biharmonic():
-    scheme = coords.make("biharmonic_bem", shapes.star())
-    res = scheme(interior_points(scheme.cage, 50, seed=6, margin=0.05), derivatives=2)
-    for hess in (res.hess_alpha, res.hess_beta):
-        lap = hess[..., 0, 0] + hess[..., 1, 1]
-        # Δα is harmonic, not zero: check instead that it is not trivially zero and that the
-        # harmonic scheme's Laplacian vanishes
-        assert np.abs(lap).max() > 1e-3
-    harm = coords.make("harmonic_bem", shapes.star())(res.points, derivatives=2)
-    assert np.abs(harm.hess_alpha[..., 0, 0] + harm.hess_alpha[..., 1, 1]).max() < 1e-9
+@pytest.mark.parametrize("options", FORMULATIONS, ids=["consistent", "paper"])
+def test_laplacian_of_the_coordinates_is_harmonic(options):
+    """Δ²α = 0 and Δ²β = 0: the Laplacian satisfies the mean-value property on small circles
+    (it is not zero: Δα is a genuinely harmonic, non-constant function), and harmonic_bem's
+    own Laplacian vanishes."""
+    scheme = coords.make("biharmonic_bem", shapes.star(), **options)
+    centres = interior_points(scheme.cage, 12, seed=6, margin=0.1)
+    rho, k = 0.02, 48
+    ring = np.vstack([c + rho * np.column_stack([np.cos(a), np.sin(a)])
+                      for c in centres for a in [2 * np.pi * np.arange(k) / k]])
+    for field in ("hess_alpha", "hess_beta"):
+        lap = lambda pts: np.einsum("nmaa->nm", getattr(scheme(pts, derivatives=2), field))  # noqa: E731
+        at_centre, on_ring = lap(centres), lap(ring).reshape(len(centres), k, -1).mean(axis=1)
+        assert np.abs(at_centre).max() > 1e-2
+        assert np.abs(on_ring - at_centre).max() < 1e-9 * np.abs(at_centre).max()
+    harm = coords.make("harmonic_bem", shapes.star())(centres, derivatives=2)
+    assert np.abs(np.einsum("nmaa->nm", harm.hess_alpha)).max() < 1e-9
 
 
 def biharmonic_test_function(p):
@@ -205,15 +283,13 @@ def biharmonic_test_function(p):
     return f, g
 
 
+@pytest.mark.parametrize("options", [{"virtual_vertices": 0}, {"formulation": "paper", "virtual_vertices": 0}],
+                         ids=["consistent", "paper"])
 @pytest.mark.parametrize("cage_name", ["square", "l_shape", "star"])
-def test_convergence_to_exact_biharmonic_solution(cage_name):
-    """Refining the cage (data sampled from an exact biharmonic function), the interior max
-    error falls at a fitted rate >= 1.8 in the edge length (virtual_vertices=0).
-
-    Measured (this test's setting): rates 1.9-2.1.  With virtual vertices the rate on the star
-    is much lower (~0.7): d jumps between user edges make Δf singular at every user vertex
-    (README, "What we found about the BEM").
-    """
+def test_convergence_to_exact_biharmonic_solution(cage_name, options):
+    """Refining the cage (data sampled from an exact biharmonic function: the pl/pc data then
+    converge to it at O(h²)), the interior max error falls at a fitted rate >= 1.8 in the edge
+    length.  Measured: consistent 2.0-2.3, paper 1.9-2.1."""
     base = coords.Cage(shapes.builtin(cage_name) * (0.6 if cage_name == "star" else 0.5))
     pts = interior_points(base, 1500, seed=7)
     errors, sizes = [], []
@@ -222,36 +298,35 @@ def test_convergence_to_exact_biharmonic_solution(cage_name):
         f_exact, _ = biharmonic_test_function(pts)
         f_vertices, _ = biharmonic_test_function(cage.vertices)
         d = cage.normal_derivative_data(lambda q: biharmonic_test_function(q)[1], nodes=10)
-        res = coords.make("biharmonic_bem", cage, virtual_vertices=0)(pts)
+        res = coords.make("biharmonic_bem", cage, **options)(pts)
         errors.append(np.abs(res.interpolate(f_vertices, d) - f_exact).max())
         sizes.append(cage.edge_lengths.max())
     rate = np.polyfit(np.log(sizes), np.log(errors), 1)[0]
     assert rate >= 1.8, (errors, rate)
 
 
-def test_harmonic_bem_converges_to_exact_harmonic_function():
+@pytest.mark.parametrize("options", [{"virtual_vertices": 0}, {"formulation": "paper", "virtual_vertices": 0}],
+                         ids=["consistent", "paper"])
+def test_harmonic_bem_converges_to_exact_harmonic_function(options):
     base = coords.Cage(shapes.star() * 0.6)
     pts = interior_points(base, 1500, seed=8)
     exact = lambda q: np.exp(q[:, 0]) * np.cos(q[:, 1])  # noqa: E731
     errors, sizes = [], []
     for r in (1, 3, 7, 15):
         cage = coords.Cage(base.refine(r).cage.vertices)
-        res = coords.make("harmonic_bem", cage, virtual_vertices=0)(pts)
+        res = coords.make("harmonic_bem", cage, **options)(pts)
         errors.append(np.abs(res.interpolate(exact(cage.vertices)) - exact(pts)).max())
         sizes.append(cage.edge_lengths.max())
     assert np.polyfit(np.log(sizes), np.log(errors), 1)[0] >= 1.8, errors
 
 
-# Measured at the defaults (virtual_vertices=3, collocation=1) by tests/../compare on the
-# square, L, star and comb: |α - hat| <= 0.079, |β|/c <= 0.034, c|∂α/∂n| <= 2.95,
-# |∂β/∂n - δ| <= 0.43.  The bounds below leave ~25% room; the value conditions improve
-# with virtual vertices, the derivative conditions do not (a boundary layer one sub-edge wide).
-HERMITE_BOUNDS = {"alpha_hat": 0.1, "beta": 0.045, "dalpha_dn": 3.7, "dbeta_dn": 0.55}
+TS = np.array([0.3013, 0.4027, 0.5041, 0.6053, 0.6967])  # inside [0.3, 0.7], off the nodes
 
 
-def hermite_residuals(scheme):
+def hermite_residuals(scheme, ts=TS):
+    """Eq. (7) away from the vertices: α - hat and β/|e| on the edges, and the boundary limits
+    |e|·|∂α/∂n| and |∂β_j/∂n - δ_ij|, max over all columns."""
     cage = scheme.cage
-    ts = np.array([0.1, 0.2, 0.3, 0.4, 0.6, 0.7, 0.8, 0.9]) + 0.013  # off the virtual vertices
     pts, edge, t = cage.edge_points(ts)
     res = scheme(pts, derivatives=1)
     n = cage.normals[edge]
@@ -260,34 +335,109 @@ def hermite_residuals(scheme):
     return {
         "alpha_hat": np.abs(res.alpha - cage.hat_functions(edge, t)).max(),
         "beta": np.abs(res.beta / cage.edge_lengths).max(),
-        "dalpha_dn": np.abs(np.einsum("nmk,nk->nm", res.grad_alpha, n) * cage.edge_lengths).max(),
+        "dalpha_dn": np.abs(np.einsum("nmk,nk->nm", res.grad_alpha, n) * cage.edge_lengths[edge][:, None]).max(),
         "dbeta_dn": np.abs(dbn).max(),
     }
 
 
-@pytest.mark.parametrize("cage_name", ["square", "l_shape", "star", "comb"])
-def test_hermite_conditions_hold_approximately(cage_name):
-    """Paper Eq. (7) beyond the vertices holds only approximately: measured and bounded."""
-    scheme = coords.make("biharmonic_bem", shapes.builtin(cage_name))
-    residuals = hermite_residuals(scheme)
+# Measured at the defaults (python -m pytest tests/test_bem.py -k hermite, values printed on
+# failure): square 2e-4/5e-4/0.0003/0.0004, L 3e-4/1e-4/0.0004/0.0004, star, comb
+# 2e-3/1e-3/0.13/0.005 (|e|·∂α/∂n on the comb's 2.1-long bottom edge), pants.  Targets of the
+# issue: |e|·|∂α/∂n| <= 0.02 and |∂β/∂n - δ| <= 0.02; the comb misses the first (README).
+HERMITE_BOUNDS = {"alpha_hat": 5e-3, "beta": 3e-3, "dalpha_dn": 0.02, "dbeta_dn": 0.02}
+HERMITE_EXCEPTIONS = {("comb", "dalpha_dn"): 0.2}
+
+
+@pytest.mark.parametrize("cage_name", ["square", "l_shape", "star", "comb", "pants"])
+def test_hermite_conditions_hold_on_the_edges(cage_name):
+    """Paper Eq. (7) beyond the vertices, at t = 0.3-0.7 of every edge: the consistent
+    formulation meets the values and the normal derivatives to the measured bounds."""
+    residuals = hermite_residuals(coords.make("biharmonic_bem", shapes.builtin(cage_name)))
     for key, bound in HERMITE_BOUNDS.items():
-        assert residuals[key] <= bound, (key, residuals[key])
+        assert residuals[key] <= HERMITE_EXCEPTIONS.get((cage_name, key), bound), (key, residuals)
 
 
-def test_boundary_values_improve_with_virtual_vertices():
-    cage = shapes.l_shape()
-    coarse = hermite_residuals(coords.make("biharmonic_bem", cage, virtual_vertices=1))
-    fine = hermite_residuals(coords.make("biharmonic_bem", cage, virtual_vertices=7))
-    # measured: |α - hat| 0.107 -> 0.027, |β|/c 0.029 -> 0.007
-    assert fine["alpha_hat"] < 0.5 * coarse["alpha_hat"]
-    assert fine["beta"] < 0.5 * coarse["beta"]
+@pytest.mark.parametrize("cage_name", ["square", "l_shape", "comb"])
+def test_paper_formulation_misses_the_normal_derivative_conditions(cage_name):
+    """The finding the consistent formulation fixes: with the paper's two-stage solve the
+    normal-derivative conditions fail by 0.2-2 (measured: square 0.18/0.31, L 0.26/0.32,
+    comb 2.1/0.33 for |e|∂α/∂n and ∂β/∂n - δ) at the paper's 3 virtual vertices."""
+    residuals = hermite_residuals(coords.make("biharmonic_bem", shapes.builtin(cage_name),
+                                              formulation="paper"))
+    assert residuals["dalpha_dn"] > 0.1 and residuals["dbeta_dn"] > 0.2, residuals
+
+
+def test_paper_formulation_is_the_two_stage_solve_of_section_4_3():
+    """formulation='paper' computes A = pinv(Ψ_H)(S - Φ_H), M = Φ_BH + Ψ_BH A,
+    B = pinv(M)(S - Φ_H) W, C = -pinv(M) Ψ_H E and α = φ_H W + ζ B, β = ψ_H E + ζ C,
+    ζ = φ_BH + ψ_BH A (paper Eqs. 17-19), followed by the Lagrange recombination; rebuilt
+    here from the kernels with numpy's pinv."""
+    cage = coords.Cage(shapes.l_shape())
+    scheme = coords.make("biharmonic_bem", cage, formulation="paper", virtual_vertices=1)
+    system = scheme.system
+    refined = system.refined
+    n, m = refined.m, cage.m
+    # collocation: refined vertices and one point inside each refined edge
+    pts = np.vstack([refined.vertices, refined.vertices + 0.5 * refined.edges])
+    code = np.concatenate([np.full(n, 2), np.full(n, 1)])
+    index = np.tile(np.arange(n), 2)
+    tt = np.concatenate([np.zeros(n), np.full(n, 0.5)])
+    S = np.zeros((2 * n, n))
+    S[np.arange(2 * n), index] += 1 - tt
+    S[np.arange(2 * n), (index + 1) % n] += tt
+    B = basis_functions(pts, code, index, *system._kernel_args, 0, True, 1, np.empty((1, 2 * n, 4 * n)))[0]
+    phiB, psiB, phiH, psiH = (B[:, i * n:(i + 1) * n] for i in range(4))
+    W = system.refinement.vertex_map.toarray()
+    E = system.refinement.edge_map.toarray()
+    A = np.linalg.pinv(psiH) @ (S - phiH)
+    M = phiB + psiB @ A
+    Bm, Cm = np.linalg.pinv(M) @ (S - phiH) @ W, -np.linalg.pinv(M) @ psiH @ E
+    x = interior_points(cage, 30, seed=3)
+    ux = (x - system.shift) / system.scale
+    bx = basis_functions(ux, np.zeros(len(x), np.int64), -np.ones(len(x), np.int64),
+                         *system._kernel_args, 0, True, 1, np.empty((1, len(x), 4 * n)))[0]
+    zeta = bx[:, :n] + bx[:, n:2 * n] @ A
+    alpha = bx[:, 2 * n:3 * n] @ W + zeta @ Bm
+    beta = bx[:, 3 * n:] @ E + zeta @ Cm
+    # the recombination with the same formulas at the vertices
+    verts = system.unit.vertices
+    bv = basis_functions(verts, np.full(m, 2), np.arange(m) * 2, *system._kernel_args, 0, True, 1,
+                         np.empty((1, m, 4 * n)))[0]
+    zv = bv[:, :n] + bv[:, n:2 * n] @ A
+    T, P = bv[:, 2 * n:3 * n] @ W + zv @ Bm, bv[:, 3 * n:] @ E + zv @ Cm
+    alpha_l = alpha @ np.linalg.inv(T)
+    beta_l = (beta - alpha_l @ P) * system.scale
+    res = scheme(x)
+    assert np.abs(res.alpha - alpha_l).max() < 1e-10
+    assert np.abs(res.beta - beta_l).max() < 1e-10 * cage.diameter
+
+
+def test_error_falls_with_the_sub_edge_length():
+    """The consistent formulation converges under boundary refinement: against the L's
+    Morley-σ reference the α error at points 8% inside falls at a fitted rate >= 1.5 from
+    subedge_length 0.12 to 0.03 (measured rate: see the README)."""
+    from compare.reference import clamped_plate_reference
+
+    cage = coords.Cage(shapes.l_shape())
+    pts = interior_points(cage, 120, seed=9, margin=0.08 * cage.diameter)
+    ref = clamped_plate_reference(cage, pts)
+    lengths = np.array([0.12, 0.06, 0.03])
+    errors = []
+    for h in lengths:
+        res = coords.make("biharmonic_bem", cage, subedge_length=float(h))(pts)
+        errors.append(np.abs(res.alpha - ref.alpha).max())
+    assert np.polyfit(np.log(lengths), np.log(errors), 1)[0] >= 1.5, errors
 
 
 def test_derivatives_refused_at_virtual_vertices():
-    scheme = coords.make("biharmonic_bem", shapes.square(), virtual_vertices=1)
+    scheme = coords.make("biharmonic_bem", shapes.square(), formulation="paper", virtual_vertices=1)
     with pytest.raises(ValueError, match="not defined at the virtual vertices"):
         scheme([[0.5, 0.0]], derivatives=1)
     assert np.isfinite(scheme([[0.5, 0.0]]).alpha).all()  # values there are fine
+    consistent_scheme = coords.make("biharmonic_bem", shapes.square())
+    t = consistent_scheme.system.virtual_vertex_parameters[0][0]
+    with pytest.raises(ValueError, match="scheme.system.virtual_vertex_parameters"):
+        consistent_scheme([[t, 0.0]], derivatives=1)
 
 
 def test_derivatives_refused_at_cage_vertices():
@@ -296,8 +446,12 @@ def test_derivatives_refused_at_cage_vertices():
 
 
 @pytest.mark.parametrize("option,value,error,match", [
+    ("formulation", "pinv", ValueError, "formulation must be one of 'consistent', 'paper'"),
     ("virtual_vertices", -1, ValueError, "virtual_vertices must be >= 0"),
     ("virtual_vertices", 2.5, TypeError, "virtual_vertices must be an integer"),
+    ("subedge_length", 0.0, ValueError, "subedge_length must be a finite number > 0"),
+    ("subedge_length", "long", TypeError, "subedge_length must be a real number"),
+    ("gap_factor", -1.0, ValueError, "gap_factor must be a finite number > 0"),
     ("collocation", 0, ValueError, "collocation must be >= 1"),
     ("collocation", True, TypeError, "collocation must be an integer"),
 ])
@@ -306,12 +460,19 @@ def test_option_validation(option, value, error, match):
         coords.make("biharmonic_bem", shapes.square(), **{option: value})
 
 
-def test_orientation_does_not_matter():
+@pytest.mark.parametrize("option", ["subedge_length", "gap_factor"])
+def test_consistent_only_options_are_refused_with_the_paper_formulation(option):
+    with pytest.raises(ValueError, match=f"{option} applies only to formulation='consistent'"):
+        coords.make("biharmonic_bem", shapes.square(), formulation="paper", **{option: 0.1})
+
+
+@pytest.mark.parametrize("options", FORMULATIONS, ids=["consistent", "paper"])
+def test_orientation_does_not_matter(options):
     ccw = shapes.l_shape()
     cw = ccw[::-1]
     pts = interior_points(coords.Cage(ccw), 50)
-    a = coords.make("biharmonic_bem", ccw)(pts)
-    b = coords.make("biharmonic_bem", cw)(pts)
+    a = coords.make("biharmonic_bem", ccw, **options)(pts)
+    b = coords.make("biharmonic_bem", cw, **options)(pts)
     # vertex j of cw is vertex m-1-j of ccw; edge j of cw is edge m-2-j of ccw (reversed)
     m = len(ccw)
     assert np.abs(b.alpha - a.alpha[:, ::-1]).max() < 1e-9
@@ -337,3 +498,21 @@ def test_memory_is_bounded_by_the_output(tmp_path):
     fixed = 2 * coords.registry.NUM_THREADS * coords.registry.WORKING_SET_BYTES + 2**24
     for peak, output in peaks:
         assert peak <= 2 * output + fixed, (peak, output, fixed)
+
+
+# ----------------------------------------------------------------- sub-edges
+def test_sub_edges_are_shorter_across_a_neck():
+    """A polygon with a neck 2% of its diameter wide gets sub-edges of about gap_factor times
+    the gap there, and the maximum length elsewhere; every edge gets its minimum count."""
+    neck = coords.Cage([[0, 0], [1, 0], [1, 0.45], [0.55, 0.49], [1, 0.53], [1, 1], [0, 1]])
+    h = 0.1
+    params = subdivision.subedge_parameters(neck, h, 0.2, 2)
+    lengths = [np.diff(np.concatenate([p, [1.0]])) * c for p, c in zip(params, neck.edge_lengths)]
+    assert all(len(p) >= 2 and p[0] == 0 and np.all(np.diff(p) > 0) for p in params)
+    assert max(lc.max() for lc in lengths) <= h * 1.0001
+    # the vertex of the neck (3) faces edge 6 (x = 0) across 0.55, and edges 2/3 face each
+    # other across the 0.04 gap next to vertex 3
+    assert lengths[2].min() < 0.2 * 0.1 and lengths[3].min() < 0.2 * 0.1
+    square = coords.Cage(shapes.square())
+    uniform = subdivision.subedge_parameters(square, h, 0.2, 1)
+    assert all(np.allclose(np.diff(np.concatenate([p, [1]])), 0.1) for p in uniform)
