@@ -69,9 +69,10 @@ def test_ahap_recovers_the_stretch_of_affine_targets():
 
 
 def test_laplacian_operator_matches_hessians():
-    """Δ of the interpolant inside is the harmonic extension of the BEM's boundary Laplacian l."""
+    """Paper formulation: Δ of the interpolant inside is the harmonic extension of the BEM's
+    boundary Laplacian l (the unknowns of its Eq. 18)."""
     cage = coords.Cage(shapes.square())
-    scheme = coords.make("biharmonic_bem", cage)
+    scheme = coords.make("biharmonic_bem", cage, formulation="paper")
     system = scheme.system
     pts = interior_points(cage, 40, margin=0.05)
     rng = np.random.default_rng(1)
@@ -86,6 +87,24 @@ def test_laplacian_operator_matches_hessians():
     phi_h, psi_h = out[:, 2 * n:3 * n], out[:, 3 * n:4 * n]
     predicted = (phi_h @ l_unit + psi_h @ (system.A @ l_unit)) / system.scale**2
     assert np.abs(predicted - lap).max() < 1e-10 * (1 + np.abs(lap).max())
+
+
+def test_consistent_laplacian_operator_samples_the_boundary_laplacian():
+    """Consistent formulation: the operator's rows are Δu at the sub-edge midpoints (boundary
+    limits of the analytic Hessian) times the square root of each sub-edge's perimeter share."""
+    cage = coords.Cage(shapes.l_shape())
+    scheme = coords.make("biharmonic_bem", cage)
+    system = scheme.system
+    LB, LC = system.laplacian_operator()
+    mids, edge, t = system._subedge_midpoints()
+    inside = mids + 1e-7 * cage.diameter * cage.normals[edge]
+    res = scheme(inside, derivatives=2)
+    w = np.sqrt(system.refined.edge_lengths / system.refined.edge_lengths.sum())[:, None]
+    lap_a = np.einsum("nmaa->nm", res.hess_alpha) * w
+    lap_b = np.einsum("nmaa->nm", res.hess_beta) * w
+    assert LB.shape == LC.shape == (system.n, cage.m)
+    assert np.abs(lap_a - LB).max() < 1e-4 * np.abs(LB).max()
+    assert np.abs(lap_b - LC).max() < 1e-4 * np.abs(LC).max()
 
 
 def test_ahap_domain_variant_and_errors():

@@ -23,7 +23,7 @@ def test_unknown_scheme():
 
 
 def test_unknown_option_lists_allowed():
-    with pytest.raises(ValueError, match=r"unknown option\(s\) 'virtual'.*allowed: virtual_vertices \(default 3\), collocation \(default 1\)"):
+    with pytest.raises(ValueError, match=r"unknown option\(s\) 'virtual'.*allowed: formulation \(default 'consistent'\), virtual_vertices \(default None\), .*collocation \(default 1\)"):
         coords.make("biharmonic_bem", shapes.square(), virtual=2)
     with pytest.raises(ValueError, match="allowed: none"):
         coords.make("mean_value", shapes.square(), virtual_vertices=2)

@@ -251,7 +251,9 @@ class ConsistentSystem(BoundarySystem):
                                       + (gslopeH - own_slope) @ G0)
         A = np.vstack([top, bottom, normal])
         rhs = np.vstack([np.zeros((K, ncols)), rhs_bottom, rhs_normal])
-        sol = _solve(A, rhs)
+        # regularised: constant and linear data have the exact solution 0 here, which the
+        # filter leaves alone (the harmonic system's linear-data solution is not 0: no filter)
+        sol = _solve(A, rhs, regularise=True)
         l_, k_, gamma = sol[:n], sol[n:2 * n], sol[2 * n:]
         self.laplacian_data = (l_, k_)
         fbar = F0 - Mv @ gamma
@@ -265,8 +267,43 @@ class ConsistentSystem(BoundarySystem):
         self._recombine()
 
 
-def _solve(A, rhs):
-    """Least squares by column-pivoted QR with one step of iterative refinement.
+    def laplacian_operator(self):
+        """Rows whose squared sum is the boundary energy ∫ (Δu)² ds / |∂Ω| (paper Eq. 20).
+
+        Δu is sampled at the midpoints of the sub-edges (boundary limits, analytic second
+        derivatives) and weighted by the square root of each sub-edge's share of the
+        perimeter.  For data whose normal derivatives jump at a vertex the exact Laplacian
+        grows like 1/r there (the singular functions Xφ, Yφ), so this energy grows like
+        log(1/h) under refinement: the paper's AHAP energy is not finite for the exact
+        coordinates unless the data are compatible at every vertex (README).
+
+        Returns
+        -------
+        LB, LC : (n, m) float
+            ``LB @ f + LC @ d`` are the weighted Laplacian samples for vertex data f and
+            inward normal derivatives d, in the user's units.
+        """
+        if not self.biharmonic:
+            raise ValueError("the Laplacian operator exists only for the biharmonic system")
+        mids, edge, t = self._subedge_midpoints()
+        code = np.full(len(mids), ON_EDGE)
+        alphas, betas = self.evaluate(mids, code, edge, t, 2)
+        weights = np.sqrt(self.refined.edge_lengths / self.refined.edge_lengths.sum())[:, None]
+        return weights * (alphas[3] + alphas[5]), weights * (betas[3] + betas[5])
+
+    def _subedge_midpoints(self):
+        """Sub-edge midpoints in the user's frame, with their original edge and parameter."""
+        ends = np.append(self.tpar[1:], 1.0)
+        last = self.edge_first[1:] - 1  # the last sub-edge of every edge ends at t = 1
+        ends[last] = 1.0
+        t = 0.5 * (self.tpar + ends)
+        edge = self.parent
+        pts = self.cage.vertices[edge] + t[:, None] * self.cage.edges[edge]
+        return pts, edge, t
+
+def _solve(A, rhs, regularise=False):
+    """Least squares by column-pivoted QR with one step of iterative refinement, or with the
+    Tikhonov filter of :data:`TSVD_CUTOFF` (``regularise``).
 
     The refinement step matters for the exact promises: for constant and linear data the
     least-squares problem has an exact solution (all densities of ū linear, modes zero), and
@@ -277,11 +314,15 @@ def _solve(A, rhs):
     norms = np.linalg.norm(A, axis=0)
     norms[norms == 0] = 1.0
     scaled = A / norms  # equilibrated columns
-    if TSVD_CUTOFF > 0:
+    if regularise and TSVD_CUTOFF > 0:
+        # Tikhonov filter σ/(σ² + μ²), μ = cut-off x σ_max: like a truncated SVD, but
+        # continuous in the matrix, so that relabelling the vertices (which permutes rows and
+        # columns and changes the rounding) cannot flip a singular value across the cut
         U, sv, Vt = np.linalg.svd(scaled, full_matrices=False)
-        keep = sv > TSVD_CUTOFF * sv[0]
-        x = Vt[keep].T @ ((U[:, keep].T @ rhs) / sv[keep, None])
-        x += Vt[keep].T @ ((U[:, keep].T @ (rhs - scaled @ x)) / sv[keep, None])
+        mu = TSVD_CUTOFF * sv[0]
+        filt = (sv / (sv * sv + mu * mu))[:, None]
+        x = Vt.T @ (filt * (U.T @ rhs))
+        x += Vt.T @ (filt * (U.T @ (rhs - scaled @ x)))
         return x / norms[:, None]
     Q, R, perm = sla.qr(scaled, mode="economic", pivoting=True)
     diag = np.abs(np.diag(R))

@@ -10,9 +10,10 @@ taken out analytically (:mod:`coords.bem.corners`), so no grading toward ordinar
 needed.
 
 The gap at a boundary point x is the distance to the nearest boundary point y that is much
-farther from x along the boundary than in the plane (arc length > FOLD · |x - y|): across a
-neck, or across the thin wedge of a vertex sharper than about 2 arcsin(1/FOLD); neighbours
-along a smooth or moderately bent boundary do not count.  Sub-edges are then at most
+farther from x along the boundary than in the plane (arc length > 2 FOLD · |x - y| counts
+fully, below FOLD · |x - y| not at all, continuously in between): across a neck, or across the
+thin wedge of a vertex sharper than about 2 arcsin(1/FOLD); neighbours along a smooth or
+moderately bent boundary do not count.  Sub-edges are then at most
 
     size(x) = min(h, max(κ · gap(x), h / GAP_FLOOR))
 
@@ -27,7 +28,7 @@ from ..cage import Cage
 
 #: A boundary point counts toward the gap when it is this many times farther along the
 #: boundary than in the plane.
-FOLD = 3.0
+FOLD = 2.0
 #: Sub-edges are never shorter than h / GAP_FLOOR (a neck narrower than that is resolved only to
 #: that size).
 GAP_FLOOR = 16.0
@@ -60,8 +61,16 @@ def boundary_gaps(cage: Cage):
         dist = np.linalg.norm(pts[a:b, None, :] - pts[None, :, :], axis=2)
         along = np.abs(arc[a:b, None] - arc[None, :])
         along = np.minimum(along, perimeter - along)
-        dist[along <= FOLD * dist] = np.inf
-        gaps[a:b] = dist.min(axis=1)
+        # a pair counts fully once it is 2 FOLD times farther along the boundary than in the
+        # plane, not at all below FOLD, and in between with its distance stretched by
+        # FOLD / (ratio - FOLD): a continuous rule, so that rounding (say, of the arc lengths
+        # after relabelling the vertices) cannot switch a pair on or off
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = along / dist
+            stretch = np.where(ratio > FOLD, np.maximum(1.0, FOLD / (ratio - FOLD)), np.inf)
+            # the same point sampled twice (an edge's end and the next edge's start) is no gap
+            same = along <= 1e-9 * perimeter
+            gaps[a:b] = np.where(same, np.inf, dist * stretch).min(axis=1)
     return ts, gaps.reshape(m, _SAMPLES)
 
 
