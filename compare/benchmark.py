@@ -1,10 +1,12 @@
 """Time biharmonic_bem and mean_value against igl.mvc on the same points, in one run.
 
-    python -m compare.benchmark [--grid 512] [--vertices 100] [--virtual 3] [--repeat 3]
+    python -m compare.benchmark [--grid 512] [--vertices 100] [--repeat 3] [--formulation consistent]
 
-Prints wall times (best of ``--repeat``) and the ratios the core issue sets as targets:
-``biharmonic_bem`` precompute + evaluation <= igl.mvc, and ``mean_value`` >= 5x faster than
-igl.mvc.  Kernels are compiled (and cached) before timing.
+Prints wall times (best of ``--repeat``) and the ratios set as targets: ``biharmonic_bem``
+precompute + evaluation <= igl.mvc, and ``mean_value`` >= 5x faster than igl.mvc.  Kernels are
+compiled (and cached) before timing.  igl.mvc runs on one core; our evaluation uses all of them
+(``coords.registry.NUM_THREADS``), so the ratio depends on the machine and on its load: run it
+on an idle machine.
 """
 
 from __future__ import annotations
@@ -45,23 +47,25 @@ def _best(fn, repeat):
     return min(times)
 
 
-def run(grid: int = 512, vertices: int = 100, virtual: int = 3, repeat: int = 3) -> dict:
+def run(grid: int = 512, vertices: int = 100, repeat: int = 3, formulation: str = "consistent") -> dict:
     """Run the benchmark and return the timings (seconds) and ratios."""
     cage = coords.Cage(benchmark_cage(vertices))
     points = grid_points(cage, grid)
+    options = {"formulation": formulation}
     # warm-up: compile the numba kernels outside the timed region
-    coords.make("biharmonic_bem", cage, virtual_vertices=virtual)(points[:10])
+    coords.make("biharmonic_bem", cage, **options)(points[:10])
     coords.make("mean_value", cage)(points[:10])
     V = np.ascontiguousarray(cage.vertices)
 
     t_mvc = _best(lambda: igl.mvc(points, V), repeat)
     t_mv = _best(lambda: coords.make("mean_value", cage)(points), repeat)
-    t_pre = _best(lambda: coords.make("biharmonic_bem", cage, virtual_vertices=virtual), repeat)
-    scheme = coords.make("biharmonic_bem", cage, virtual_vertices=virtual)
+    t_pre = _best(lambda: coords.make("biharmonic_bem", cage, **options), repeat)
+    scheme = coords.make("biharmonic_bem", cage, **options)
     t_eval = _best(lambda: scheme(points), repeat)
+    system = scheme.system
     return {
-        "points": len(points), "vertices": vertices, "virtual_vertices": virtual,
-        "threads": os.cpu_count(),
+        "points": len(points), "vertices": vertices, "formulation": formulation,
+        "sub_edges": system.n, "threads": coords.registry.NUM_THREADS, "cores": os.cpu_count(),
         "igl_mvc": t_mvc, "mean_value": t_mv,
         "biharmonic_bem_precompute": t_pre, "biharmonic_bem_evaluate": t_eval,
         "ratio_bem_over_mvc": (t_pre + t_eval) / t_mvc,
@@ -70,16 +74,23 @@ def run(grid: int = 512, vertices: int = 100, virtual: int = 3, repeat: int = 3)
 
 
 def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--grid", type=int, default=512)
-    parser.add_argument("--vertices", type=int, default=100)
-    parser.add_argument("--virtual", type=int, default=3)
-    parser.add_argument("--repeat", type=int, default=3)
+    parser = argparse.ArgumentParser(
+        prog="python -m compare.benchmark",
+        description="Time biharmonic_bem (precompute + evaluation) and mean_value against "
+                    "igl.mvc on the interior points of a grid over a flower-shaped cage.")
+    parser.add_argument("--grid", type=int, default=512,
+                        help="points per side of the grid over the cage's bounding box (512)")
+    parser.add_argument("--vertices", type=int, default=100,
+                        help="vertices of the flower cage (100)")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="timings per measurement; the best is reported (3)")
+    parser.add_argument("--formulation", choices=("consistent", "paper"), default="consistent",
+                        help="biharmonic_bem formulation (consistent)")
     args = parser.parse_args(argv)
-    r = run(args.grid, args.vertices, args.virtual, args.repeat)
+    r = run(args.grid, args.vertices, args.repeat, args.formulation)
     print(f"{r['points']} interior points of a {args.grid}x{args.grid} grid, "
-          f"{r['vertices']}-vertex cage, {r['virtual_vertices']} virtual vertices per edge, "
-          f"{r['threads']} cores")
+          f"{r['vertices']}-vertex cage, formulation {r['formulation']!r} ({r['sub_edges']} "
+          f"sub-edges), {r['threads']} threads on {r['cores']} cores")
     print(f"  igl.mvc                       {r['igl_mvc']:8.3f} s")
     print(f"  mean_value                    {r['mean_value']:8.3f} s")
     print(f"  biharmonic_bem precompute     {r['biharmonic_bem_precompute']:8.3f} s")

@@ -64,20 +64,23 @@ NORMAL_POINTS = (1.0 / 3.0, 2.0 / 3.0)
 def mode_bound(theta: float) -> float:
     """Largest Re λ (biharmonic) of the wedge modes attached at a vertex of angle θ.
 
-    Sharp vertices (|θ - π| > 60°) get every mode with Re λ < 8, moderately bent ones (> 20°)
-    Re λ < 4, nearly straight ones none.  Measured (scratch study against Morley references
-    with the vertex singularities subtracted, 12 cages): the modes of sharp corners with Re λ
-    between 2 and 8 lower interior errors 2-20x at the same sub-edges (L 5.3e-4 -> 1.6e-5 at
-    points 8% inside, comb 1.1e-2 -> 3.8e-3 at 2%); at vertices bent by less than 20° the
-    modes changed the errors by less than 2x (100-vertex flower) and cost evaluation time.
-    The coefficients of such a rich set grow large (6e6 on the comb), which the truncated
-    solve (:data:`TSVD_CUTOFF`) keeps in check.
+    By the bend |θ - π|: above 60° every mode with Re λ < 8, 30°-60° Re λ < 4, 20°-30°
+    Re λ < 2, below 20° none.  Measured (scratch study against Morley references with the
+    vertex singularities subtracted, 12 cages): the modes of sharp corners with Re λ between
+    2 and 8 lower interior errors 2-20x at the same sub-edges (L 5.3e-4 -> 1.6e-5 at points
+    8% inside, comb 1.1e-2 -> 3.8e-3 at 2%); at vertices bent by less than 20° the modes
+    changed the errors by less than 2x and cost evaluation time (the 100-vertex flower, bent
+    by 20°-33°, gave 5.5e-4 with Re λ < 2 and 5.8e-4 with Re λ < 4 there, at 3x the mode
+    columns).  The coefficients of such a rich set grow large (6e6 on the comb), which the
+    filtered solve (:data:`TSVD_CUTOFF`) keeps in check.
     """
     bend = abs(theta - np.pi)
     if bend > np.radians(60):
         return 8.0
-    if bend > np.radians(20):
+    if bend > np.radians(30):
         return 4.0
+    if bend > np.radians(20):
+        return 2.0
     return 0.0
 
 

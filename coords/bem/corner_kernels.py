@@ -50,7 +50,7 @@ def corner_scratch(n_points, m, n_modes):
 
 def corner_functions(points, at_vertex, origin, tangent, normal, theta, fixed_col, cut_start, cut_pts,
                      cut_dir, cut_turns, mode_vertex, mode_lam, mode_ca, mode_cb, mode_col_re,
-                     mode_col_im, biharmonic, order, out, scratch):
+                     mode_col_im, n_complex_modes, biharmonic, order, out, scratch):
     """Evaluate all corner functions at points (module docstring).
 
     Parameters
@@ -70,6 +70,8 @@ def corner_functions(points, at_vertex, origin, tangent, normal, theta, fixed_co
     mode_lam, mode_ca, mode_cb : (q,) complex
         One entry per (complex) mode: its vertex, eigenvalue, coefficients and output columns
         of its real and imaginary parts (-1: none).
+    n_complex_modes : int
+        The entries with a complex eigenvalue, which come first.
     biharmonic : bool
     order : int
     out : (ncomp, >= N, ncols) float
@@ -101,9 +103,12 @@ def corner_functions(points, at_vertex, origin, tangent, normal, theta, fixed_co
         np.cos(th1, out=c1)
         np.sin(th1, out=s1)
         np.exp(ex1, out=ex1)
-        np.exp(ex2, out=ex2)
-        np.cos(th2, out=mode[1, :n, :nq])  # th1 no longer needed
-        np.sin(th2, out=th2)
+        # z̄^λ: only complex eigenvalues need it (for real λ it is the conjugate of z^λ); the
+        # complex ones come first (see CornerFunctions)
+        nc = n_complex_modes
+        np.exp(ex2[:, :nc], out=ex2[:, :nc])
+        np.cos(th2[:, :nc], out=mode[1, :n, :nc])  # th1 no longer needed
+        np.sin(th2[:, :nc], out=th2[:, :nc])
         c2, s2 = mode[1, :n, :nq], th2
     else:
         ex1 = c1 = s1 = ex2 = c2 = s2 = mode[0, :n, :0]
@@ -245,6 +250,10 @@ def _assemble(X, Y, phi, logr, at_vertex, tangent, normal, theta, fixed_col, mod
             tx, ty, nx, ny = tangent[i, 0], tangent[i, 1], normal[i, 0], normal[i, 1]
             ph = phi[q, i]
             if biharmonic:
+                if order == 0:  # the hot path: values only
+                    out[0, q, col] = x * ph
+                    out[0, q, col + 1] = y * ph
+                    continue
                 px_ = -y / r2
                 py_ = x / r2
                 r4 = r2 * r2
@@ -286,7 +295,10 @@ def _assemble(X, Y, phi, logr, at_vertex, tangent, normal, theta, fixed_col, mod
                                                               mode_cb[mu], order)
                 else:
                     A, B = mode_ca[mu], mode_cb[mu]
-                    Z2 = ex2[q, mu] * complex(c2[q, mu], s2[q, mu])  # z̄^λ
+                    if lam.imag != 0.0:
+                        Z2 = ex2[q, mu] * complex(c2[q, mu], s2[q, mu])  # z̄^λ
+                    else:
+                        Z2 = Z1.conjugate()
                     half_b = B / 2j
                     ratio = p / qq
                     S1 = (0.5 * A + half_b) * (z * Z1)
@@ -316,6 +328,11 @@ def _assemble(X, Y, phi, logr, at_vertex, tangent, normal, theta, fixed_col, mod
                     if order >= 2:
                         d2 = -1j * lam * (lam - 1.0) * Z1 / (z * z)
                         hXX, hXY, hYY = d2, 1j * d2, -d2
+            if order == 0:
+                out[0, q, cre] = v.real
+                if cim >= 0:
+                    out[0, q, cim] = v.imag
+                continue
             tx, ty, nx, ny = tangent[i, 0], tangent[i, 1], normal[i, 0], normal[i, 1]
             _put(out, q, cre, order, v.real, gX.real, gY.real, hXX.real, hXY.real, hYY.real,
                  tx, ty, nx, ny)

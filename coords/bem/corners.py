@@ -482,10 +482,14 @@ class CornerFunctions:
                         col += 1
                     k += 1
         self.n_modes = col - self.n_fixed
+        # complex eigenvalues first: the kernel computes z̄^λ only for those
+        lam_arr = np.array(lam, dtype=complex)
+        order = np.argsort(lam_arr.imag == 0, kind="stable")
         self._mode_arrays = (
-            np.array(vertex, dtype=np.int64), np.array(lam, dtype=complex),
-            np.array(ca, dtype=complex), np.array(cb, dtype=complex),
-            np.array(col_re, dtype=np.int64), np.array(col_im, dtype=np.int64),
+            np.array(vertex, dtype=np.int64)[order], lam_arr[order],
+            np.array(ca, dtype=complex)[order], np.array(cb, dtype=complex)[order],
+            np.array(col_re, dtype=np.int64)[order], np.array(col_im, dtype=np.int64)[order],
+            int(np.count_nonzero(lam_arr.imag != 0)),
         )
         mv = np.zeros(self.n_modes, dtype=np.int64)
         ml = np.zeros(self.n_modes, dtype=complex)

@@ -38,8 +38,9 @@ _SAMPLES = 33
 _BLOCK = 1 << 22
 
 
-def boundary_gaps(cage: Cage):
-    """Gap (module docstring) at ``_SAMPLES`` equally spaced points of every edge.
+def boundary_gaps(cage: Cage, max_length: float):
+    """Gap (module docstring) at equally spaced points of every edge (about three per
+    ``max_length`` on the longest edge, between 9 and ``_SAMPLES``).
 
     Returns
     -------
@@ -48,7 +49,8 @@ def boundary_gaps(cage: Cage):
     gaps : (m, S) float
         The gap at each sample (inf where the boundary never folds back).
     """
-    ts = np.linspace(0.0, 1.0, _SAMPLES)
+    samples = int(np.clip(np.ceil(3 * cage.edge_lengths.max() / max_length) + 1, 9, _SAMPLES))
+    ts = np.linspace(0.0, 1.0, samples)
     m = cage.m
     pts = (cage.vertices[:, None, :] + ts[None, :, None] * cage.edges[:, None, :]).reshape(-1, 2)
     start = np.concatenate([[0.0], np.cumsum(cage.edge_lengths)[:-1]])
@@ -58,7 +60,7 @@ def boundary_gaps(cage: Cage):
     rows = max(1, _BLOCK // len(pts))
     for a in range(0, len(pts), rows):
         b = min(len(pts), a + rows)
-        dist = np.linalg.norm(pts[a:b, None, :] - pts[None, :, :], axis=2)
+        dist = np.hypot(pts[a:b, None, 0] - pts[None, :, 0], pts[a:b, None, 1] - pts[None, :, 1])
         along = np.abs(arc[a:b, None] - arc[None, :])
         along = np.minimum(along, perimeter - along)
         # a pair counts fully once it is 2 FOLD times farther along the boundary than in the
@@ -71,7 +73,7 @@ def boundary_gaps(cage: Cage):
             # the same point sampled twice (an edge's end and the next edge's start) is no gap
             same = along <= 1e-9 * perimeter
             gaps[a:b] = np.where(same, np.inf, dist * stretch).min(axis=1)
-    return ts, gaps.reshape(m, _SAMPLES)
+    return ts, gaps.reshape(m, samples)
 
 
 #: Vertices bent by more than this (|θ - π|, radians) get sub-edges graded toward them.
@@ -99,7 +101,7 @@ def subedge_parameters(cage: Cage, max_length: float, gap_factor: float, min_per
     list of (k_j,) float arrays
         For edge j, increasing parameters in [0, 1) with ``t[0] = 0`` (the edge's start vertex).
     """
-    ts, gaps = boundary_gaps(cage)
+    ts, gaps = boundary_gaps(cage, max_length)
     if VERTEX_FACTOR > 0:
         sharp = np.abs(cage.interior_angles - np.pi) > SHARP_BEND
         lengths = cage.edge_lengths[:, None]
