@@ -43,8 +43,24 @@ def test_unknown_experiment():
 def test_benchmark_runs_on_a_small_grid():
     from compare import benchmark
 
-    r = benchmark.run(grid=40, vertices=20, virtual=1, repeat=1)
-    assert r["points"] > 500 and r["ratio_bem_over_mvc"] > 0 and r["ratio_mvc_over_mean_value"] > 0
+    for formulation in ("consistent", "paper"):
+        r = benchmark.run(grid=40, vertices=20, repeat=1, formulation=formulation)
+        assert r["points"] > 500 and r["formulation"] == formulation and r["sub_edges"] >= 20
+        timings = [r[k] for k in ("igl_mvc", "mean_value", "biharmonic_bem_precompute",
+                                  "biharmonic_bem_evaluate")]
+        assert all(t > 0 for t in timings)
+        assert r["ratio_bem_over_mvc"] == (timings[2] + timings[3]) / timings[0]
+
+
+def test_benchmark_command_line_documents_its_options(capsys):
+    from compare import benchmark
+
+    with pytest.raises(SystemExit):
+        benchmark.main(["--help"])
+    text = capsys.readouterr().out
+    for option in ("--grid", "--vertices", "--repeat", "--formulation"):
+        assert option in text
+    assert "points per side of the grid" in text
 
 
 def test_custom_cage_and_scheme(tmp_path, capsys):
