@@ -82,13 +82,6 @@ STRAIGHT_ANGLE_TOL = 0.05
 #: solves for its coefficient like a mode's (it replaces the mode r^ν sin νφ there), so that
 #: linear data are reproduced exactly.
 HARMONIC_BAND = np.radians(20)
-#: Real clamped eigenvalues this close to an integer k >= 2 are skipped: the mode is then
-#: within a few percent of a biharmonic polynomial of degree k + 1, which the boundary
-#: elements represent already, and keeping it made the coefficients of the coordinates grow
-#: (to 1e5 on the 100-vertex flower, whose partition of unity then lost 3e-9 to rounding).
-NEAR_INTEGER = 0.0
-#: Scale modes by the local edge length (see CornerFunctions).
-MODE_LOCAL_SCALE = False
 #: Harmonic modes with ν this close to an integer are near-polynomials (skipped likewise).
 INTEGER_TOL = 0.03
 
@@ -452,19 +445,11 @@ class CornerFunctions:
             unique, inverse = np.unique(np.stack([keys, bounds], axis=1), axis=0, return_inverse=True)
             roots = clamped_wedge_eigenvalues(unique[:, 0], unique[:, 1]) if len(unique) else []
             cache = {}
-            # modes are scaled to (r / R)^(1+λ) with R the shorter adjacent edge, so that their
-            # coefficients are O(1) where they matter
-            local = np.minimum(cage.edge_lengths, np.roll(cage.edge_lengths, 1))
             for i in range(m):
                 u = int(np.ravel(inverse)[i])
                 if u not in cache:
                     cache[u] = [(value, _mode_coefficients(value, unique[u, 0])) for value in roots[u]]
                 for value, (a, b) in cache[u]:
-                    if (value.imag == 0 and value.real > 1.5
-                            and abs(value.real - round(value.real)) < NEAR_INTEGER):
-                        continue  # a near-polynomial mode (see NEAR_INTEGER)
-                    scale = np.exp(-(1.0 + value) * np.log(local[i])) if MODE_LOCAL_SCALE else 1.0
-                    a, b = a * scale, b * scale
                     vertex.append(i), lam.append(value), ca.append(a), cb.append(b)
                     col_re.append(col)
                     col_im.append(col + 1 if value.imag > 0 else -1)

@@ -76,12 +76,6 @@ def boundary_gaps(cage: Cage, max_length: float):
     return ts, gaps.reshape(m, samples)
 
 
-#: Vertices bent by more than this (|θ - π|, radians) get sub-edges graded toward them.
-SHARP_BEND = np.radians(60)
-#: Sub-edge length relative to the distance from such a vertex.
-VERTEX_FACTOR = 0.0
-
-
 def subedge_parameters(cage: Cage, max_length: float, gap_factor: float, min_per_edge: int):
     """Edge parameters of the sub-edge start points.
 
@@ -102,12 +96,6 @@ def subedge_parameters(cage: Cage, max_length: float, gap_factor: float, min_per
         For edge j, increasing parameters in [0, 1) with ``t[0] = 0`` (the edge's start vertex).
     """
     ts, gaps = boundary_gaps(cage, max_length)
-    if VERTEX_FACTOR > 0:
-        sharp = np.abs(cage.interior_angles - np.pi) > SHARP_BEND
-        lengths = cage.edge_lengths[:, None]
-        to_start = np.where(sharp[:, None], ts[None, :] * lengths, np.inf)
-        to_end = np.where(np.roll(sharp, -1)[:, None], (1 - ts[None, :]) * lengths, np.inf)
-        gaps = np.minimum(gaps, VERTEX_FACTOR / gap_factor * np.minimum(to_start, to_end))
     size = np.minimum(max_length, np.maximum(gap_factor * gaps, max_length / GAP_FLOOR))
     # sub-edges needed up to each sample: ∫ |e| / size(t) dt, then equal shares of it
     density = cage.edge_lengths[:, None] / size
