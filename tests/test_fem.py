@@ -71,14 +71,17 @@ def test_promises_hold_for_both_orientations(built, name, reverse):
 
 @pytest.mark.parametrize("name", FEM_SCHEMES)
 def test_clockwise_cage_gives_the_same_coordinates(built, name):
-    """Reversing the vertex order only permutes the coordinates (Triangle makes the same mesh)."""
+    """Reversing the vertex order only permutes the coordinates (Triangle makes the same mesh).
+    biharmonic_fem's σ is measured from the other edge of each vertex then, which changes it by
+    a linear function that the remainder's solve reproduces to rounding (measured 1.5e-12)."""
     ccw, cw = built(name, "l_shape"), built(name, "l_shape", reverse=True)
     pts = interior_points(ccw.cage, 200, seed=12)
     a, b = ccw(pts), cw(pts)
-    assert np.abs(a.alpha - b.alpha[:, ::-1]).max() <= 1e-12
+    tol = 1e-12 if ccw.singularities is None else 5e-12
+    assert np.abs(a.alpha - b.alpha[:, ::-1]).max() <= tol
     if a.beta is not None:  # edge k of the reversed cage is edge m - 2 - k of the original
         m = ccw.cage.m
-        assert np.abs(a.beta[:, [(m - 2 - k) % m for k in range(m)]] - b.beta).max() <= 1e-12
+        assert np.abs(a.beta[:, [(m - 2 - k) % m for k in range(m)]] - b.beta).max() <= tol
 
 
 def test_biharmonic_identity_pins_the_inward_normal_sign(built):
@@ -101,11 +104,15 @@ def test_biharmonic_identity_pins_the_inward_normal_sign(built):
 
 # ---------------------------------------------------------------------- against libigl and the BEM
 def test_natural_boundary_reproduces_igl_harmonic_k2(built):
+    """boundary='natural' is libigl's k = 2 weights, never subtracted (its ``singular`` reads
+    'none'); they are the α of the unsubtracted clamped solve."""
     natural = built("biharmonic_fem", "star", boundary="natural")
-    clamped = built("biharmonic_fem", "star")
+    clamped = built("biharmonic_fem", "star", singular="none")
     mesh = natural.mesh
     reference = igl.harmonic(mesh.vertices, mesh.triangles, mesh.boundary, mesh.boundary_hats, 2)
     assert np.abs(natural.nodal["alpha"] - reference).max() <= 1e-10
+    assert natural.params["singular"] == "none" and natural.singularities is None
+    assert "singular='none'" in natural.context
     # the clamped α has zero normal derivative too: the same α, only β is added
     assert np.abs(clamped.nodal["alpha"] - natural.nodal["alpha"]).max() <= 1e-12
     assert not natural.hermite and not natural.linear_precision
@@ -255,42 +262,61 @@ def test_local_widths_measure_channels_and_wedges():
 
 
 # ---------------------------------------------------------------------- evaluation details
-@pytest.mark.parametrize("name", ["harmonic_fem", "biharmonic_fem"])
-def test_values_at_mesh_vertices_and_edge_midpoints(built, name):
-    """Points on interior mesh vertices and edges: the nodal values and their averages."""
-    scheme = built(name, "star")
+@pytest.mark.parametrize("name, options", [("harmonic_fem", {}), ("biharmonic_fem", {"singular": "none"}),
+                                           ("biharmonic_fem", {})])
+def test_values_at_mesh_vertices_and_edge_midpoints(built, name, options):
+    """Points on interior mesh vertices and edges: the nodal values and their averages, plus σ
+    where the scheme subtracts it (``nodal`` then holds the remainders)."""
+    scheme = built(name, "star", **options)
     mesh = scheme.mesh
     to_caller = lambda q: scheme.center + scheme.scale * q  # noqa: E731
-    res = scheme(to_caller(mesh.vertices[mesh.interior]))
-    assert np.abs(res.alpha - scheme.nodal["alpha"][mesh.interior]).max() <= 1e-13
+
+    def singular(q):
+        if scheme.singularities is None:
+            return {key: 0.0 for key in scheme.nodal}
+        values = scheme.singularities.evaluate(q)[0]
+        m = scheme.cage.m
+        return {"alpha": values[:, :m], "beta": values[:, m:] * scheme.scale}
+
+    q = mesh.vertices[mesh.interior]
+    res = scheme(to_caller(q))
+    assert np.abs(res.alpha - scheme.nodal["alpha"][mesh.interior] - singular(q)["alpha"]).max() <= 1e-13
     F = mesh.triangles
     a, b = F[:, 0], F[:, 1]
     inner = np.isin(a, mesh.interior) & np.isin(b, mesh.interior)
     a, b = a[inner], b[inner]
-    res = scheme(to_caller(0.5 * (mesh.vertices[a] + mesh.vertices[b])), derivatives=1)
+    q = 0.5 * (mesh.vertices[a] + mesh.vertices[b])
+    res = scheme(to_caller(q), derivatives=1)
+    sigma = singular(q)
     for key in scheme.nodal:
-        want = 0.5 * (scheme.nodal[key][a] + scheme.nodal[key][b])
-        assert np.abs(getattr(res, key) - want).max() <= 1e-13
+        want = 0.5 * (scheme.nodal[key][a] + scheme.nodal[key][b]) + sigma[key]
+        assert np.abs(getattr(res, key) - want).max() <= 1e-13 * (1 if key == "alpha" else scheme.scale)
+    assert (scheme.singularities is None) == (options.get("singular") == "none" or name == "harmonic_fem")
 
 
 @pytest.mark.parametrize("name", FEM_SCHEMES)
 def test_gradients_are_the_triangle_gradients(built, name):
-    """Finite differences inside one triangle, and inner limits on the edges."""
+    """Finite differences inside one triangle (step 1e-5 x its size: biharmonic_fem adds the
+    non-polynomial σ, whose Hessian varies like 1/r next to the cage vertices), and inner
+    limits on the edges."""
     scheme = built(name, "l_shape")
     mesh = scheme.mesh
     tri = np.arange(0, len(mesh.triangles), 37)
-    centroids = scheme.center + scheme.scale * mesh.vertices[mesh.triangles[tri]].mean(axis=1)
-    h = 1e-5 * np.sqrt(scheme.cage.area / len(mesh.triangles))  # far inside each triangle
+    corners = mesh.vertices[mesh.triangles[tri]]
+    centroids = scheme.center + scheme.scale * corners.mean(axis=1)
+    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+    h = 1e-5 * scheme.scale * np.sqrt(np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]))[:, None]
     res = scheme(centroids, derivatives=1)
     for axis in range(2):
         step = np.zeros(2)
-        step[axis] = h
-        fd = (scheme(centroids + step).alpha - scheme(centroids - step).alpha) / (2 * h)
+        step[axis] = 1.0
+        fd = (scheme(centroids + h * step).alpha - scheme(centroids - h * step).alpha) / (2 * h)
         assert np.abs(fd - res.grad_alpha[..., axis]).max() <= 1e-6 * (1 + np.abs(fd).max())
     cage = scheme.cage
     epts, edge, _ = cage.edge_points([0.213, 0.4871, 0.7719])  # off the mesh vertices
     on_edge = scheme(epts, derivatives=1)
-    nearby = scheme(epts + 1e-9 * cage.normals[edge], derivatives=1)
+    # 1e-11 inside: σ's gradient (biharmonic_fem) moves by its Hessian (~1/r) times the offset
+    nearby = scheme(epts + 1e-11 * cage.normals[edge], derivatives=1)
     assert np.abs(on_edge.grad_alpha - nearby.grad_alpha).max() <= 1e-9 * np.abs(nearby.grad_alpha).max()
 
 

@@ -125,21 +125,25 @@ def test_normal_derivative_degrees_of_freedom_are_the_data(built):
 
 
 def test_gradients_and_hessians_match_finite_differences_inside_a_triangle(built):
+    """Central differences with a step of 1e-4 x the size of each point's triangle (the
+    subtracted σ is not polynomial: its Hessian varies like 1/r next to the cage vertices)."""
     scheme = built(("l_shape", False), shapes.l_shape())
     mesh = scheme.mesh
     tri = np.arange(0, len(mesh.triangles), 41)
-    centroids = scheme.center + scheme.scale * mesh.vertices[mesh.triangles[tri]].mean(axis=1)
-    h = 1e-4 * np.sqrt(scheme.cage.area / len(mesh.triangles))
+    corners = mesh.vertices[mesh.triangles[tri]]
+    centroids = scheme.center + scheme.scale * corners.mean(axis=1)
+    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+    h = 1e-4 * scheme.scale * np.sqrt(np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]))[:, None]
     res = scheme(centroids, derivatives=2)
     for axis in range(2):
         step = np.zeros(2)
-        step[axis] = h
-        plus, minus = scheme(centroids + step, derivatives=1), scheme(centroids - step, derivatives=1)
+        step[axis] = 1.0
+        plus, minus = scheme(centroids + h * step, derivatives=1), scheme(centroids - h * step, derivatives=1)
         for key in ("alpha", "beta"):
             fd = (getattr(plus, key) - getattr(minus, key)) / (2 * h)
             grad = getattr(res, "grad_" + key)[..., axis]
             assert np.abs(fd - grad).max() <= 1e-5 * (1 + np.abs(grad).max())
-            fd2 = (getattr(plus, "grad_" + key) - getattr(minus, "grad_" + key)) / (2 * h)
+            fd2 = (getattr(plus, "grad_" + key) - getattr(minus, "grad_" + key)) / (2 * h[..., None])
             hess = getattr(res, "hess_" + key)[..., axis]
             assert np.abs(fd2 - hess).max() <= 1e-5 * (1 + np.abs(hess).max())
 

@@ -4,6 +4,8 @@
   (boundary data, point location, P1 interpolation);
 * :mod:`.solve`: harmonic, mixed biharmonic and bounded biharmonic solves;
 * :mod:`.plate`: the clamped plate with scikit-fem's Morley element (``biharmonic_plate``);
+* :mod:`.singular`: the vertex singular functions of biharmonic coordinates, subtracted before
+  the biharmonic solves (``singular="subtract"``);
 * :mod:`.lagrange`: harmonic coordinates with scikit-fem's P2 element (references);
 * :mod:`.scheme`: :class:`FEMScheme`, the base of ``harmonic_fem``, ``biharmonic_fem``, ``bbw``
   and ``biharmonic_plate``.
@@ -21,14 +23,15 @@ from .lagrange import P2Harmonic
 from .mesh import (GRADING_LENGTH, GRADING_REACH, MIN_ANGLE, MIN_SIZE_RATIO, CageMesh, checked_call,
                    grading_radii, hat_values, local_widths, solve_columns, target_areas, triangulate)
 from .plate import MorleyElement, MorleyPlate
-from .scheme import (DEFAULT_AREA_FRACTION, MAX_AREA, MAX_TRIANGLES, FEMScheme, estimated_triangles,
-                     grading_option, validate_grading)
+from .scheme import (DEFAULT_AREA_FRACTION, MAX_AREA, MAX_TRIANGLES, SINGULAR, SINGULAR_CHOICES, FEMScheme,
+                     estimated_triangles, grading_option, validate_grading, vertex_singularities)
+from .singular import VertexSingularities
 from .solve import BBW_KKT_TOLERANCE, ConvergenceWarning, bbw, biharmonic, harmonic, laplacian_and_mass
 
 __all__ = [
     "BBW_KKT_TOLERANCE", "CageMesh", "GRADING_LENGTH", "GRADING_REACH", "ConvergenceWarning", "DEFAULT_AREA_FRACTION", "FEMScheme",
     "MAX_AREA", "MAX_TRIANGLES", "MIN_ANGLE", "MIN_SIZE_RATIO", "MorleyElement", "MorleyPlate",
-    "P2Harmonic", "bbw", "biharmonic", "checked_call", "estimated_triangles", "grading_option",
+    "P2Harmonic", "SINGULAR", "SINGULAR_CHOICES", "VertexSingularities", "vertex_singularities", "bbw", "biharmonic", "checked_call", "estimated_triangles", "grading_option",
     "grading_radii", "harmonic", "hat_values", "laplacian_and_mass", "local_widths", "solve_columns",
     "target_areas", "triangulate",
     "validate_grading",

@@ -307,6 +307,10 @@ class CageMesh:
         Hat functions of the cage at the boundary vertices (exact: from :meth:`Cage.classify`).
     edge_integrals : (n, m) scipy.sparse.csr_matrix
         ``∫_{edge j} φ_i ds`` for the piecewise-linear basis function φ_i of mesh vertex i.
+    segments : (nb, 2) int64
+        The mesh edges on the boundary (vertex pairs, in no particular order or direction).
+    segment_edges : (nb,) int64
+        The cage edge each of them lies on.
 
     Raises
     ------
@@ -360,6 +364,7 @@ class CageMesh:
         self.boundary = np.flatnonzero(on_boundary)
         self.interior = np.flatnonzero(~on_boundary)
         self.boundary_hats = hat_values(m, code[on_boundary], index[on_boundary], t[on_boundary])
+        self.segments, self.segment_edges = segments, edge
         lengths = np.linalg.norm(V[segments[:, 1]] - V[segments[:, 0]], axis=1)
         self.edge_integrals = sp.csr_matrix(
             (np.repeat(0.5 * lengths, 2), (segments.ravel(), np.repeat(edge, 2))), shape=(len(V), m)

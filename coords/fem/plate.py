@@ -32,6 +32,7 @@ from skfem.element import DiscreteField
 from skfem.helpers import dd, ddot
 
 from .mesh import CageMesh, checked_call, solve_columns
+from .singular import remainder_boundary_values, remainder_normal_derivatives
 from .solve import _finite
 
 # Monomial exponents (power of ξ, power of η) of the local quadratic basis.
@@ -140,13 +141,17 @@ class MorleyPlate:
 
     Solves, with one factorisation, for the 2m columns of biharmonic coordinates:
     α_j (vertex values = hat function j, normal derivatives 0) and β_j (vertex values 0, inward
-    normal derivative 1 on the facets of cage edge j, 0 on the others).
+    normal derivative 1 on the facets of cage edge j, 0 on the others).  With
+    ``singularities`` (a :class:`~coords.fem.singular.VertexSingularities` in the mesh's frame)
+    the columns are the remainders ``ū = u - σ`` instead (σ is biharmonic): vertex values
+    ``data - σ`` and facet degrees of freedom ``-(d - ∂σ/∂n_in)`` at the facet midpoints.
 
     Parameters
     ----------
     mesh : CageMesh
     context : str
         Names the scheme and its parameters in error messages.
+    singularities : VertexSingularities or None
 
     Attributes
     ----------
@@ -155,11 +160,11 @@ class MorleyPlate:
     basis : skfem.CellBasis
         Morley basis (:class:`MorleyElement`), 1-point quadrature (the Hessians are constant).
     alpha, beta : (n_dofs, m) float
-        Degrees of freedom of the coordinates (vertex values, then facet normal derivatives in
-        skfem's numbering).
+        Degrees of freedom of the coordinates, or of their remainders with ``singularities``
+        (vertex values, then facet normal derivatives in skfem's numbering).
     """
 
-    def __init__(self, mesh: CageMesh, context: str):
+    def __init__(self, mesh: CageMesh, context: str, singularities=None):
         self.mesh = mesh
         m = mesh.cage.m
         sk = checked_call(context, "scikit-fem MeshTri", skfem.MeshTri,
@@ -175,8 +180,12 @@ class MorleyPlate:
         _, edge, _ = mesh.cage.classify(midpoints)  # on the cage: CageMesh has checked it
         facet_dofs = self.basis.facet_dofs[0, facets]
         u = np.zeros((self.basis.N, 2 * m))
-        u[nodes, :m] = mesh.boundary_hats
-        u[facet_dofs, m + edge] = -1.0  # outward derivative of a unit inward derivative
+        if singularities is None:
+            u[nodes, :m] = mesh.boundary_hats
+            u[facet_dofs, m + edge] = -1.0  # outward derivative of a unit inward derivative
+        else:
+            u[nodes] = remainder_boundary_values(singularities, mesh)
+            u[facet_dofs] = -remainder_normal_derivatives(singularities, midpoints, edge)
         fixed = np.concatenate([nodes, facet_dofs])
         free = np.setdiff1d(np.arange(self.basis.N), fixed)
         if free.size:

@@ -6,10 +6,11 @@ import numpy as np
 
 import numbers
 
-from .._validate import positive_real
+from .._validate import choice, positive_real
 from ..cage import INSIDE, Cage
 from ..registry import Option, Scheme
 from .mesh import CageMesh, hat_values, triangulate
+from .singular import VertexSingularities
 
 #: Default area bound, as a fraction of the cage area: about 3200 triangles.  Measured on the
 #: unit square (points 0.1 diameters inside, against area/64000): the FEM error is 5e-4 for
@@ -62,6 +63,32 @@ def grading_option(default: float) -> Option:
                   "(r: distance to the vertex, R: half its shorter edge); 0: no grading")
 
 
+#: Values of the ``singular`` option of the biharmonic FEM schemes.
+SINGULAR_CHOICES = ("subtract", "none")
+
+SINGULAR = Option(
+    "subtract", lambda value, name: choice(value, name, SINGULAR_CHOICES),
+    "'subtract': solve for u - σ, σ the vertex singular functions Xφ, Yφ (coords.fem.singular), "
+    "and add σ back; 'none': solve for u itself",
+)
+
+
+def vertex_singularities(mesh: CageMesh, context: str) -> VertexSingularities:
+    """The singular parts σ for ``mesh``'s cage (its frame), with failures naming ``context``.
+
+    Raises
+    ------
+    RuntimeError
+        If no branch cut can be routed through the exterior from some vertex (a cage that
+        nearly touches itself); ``singular='none'`` avoids σ.
+    """
+    try:
+        return VertexSingularities(mesh.cage)
+    except RuntimeError as exc:
+        raise RuntimeError(f"{context}: the vertex singular functions could not be built: {exc}; "
+                           f"pass singular='none' to solve without them") from exc
+
+
 def estimated_triangles(cage: Cage, max_area: float) -> float:
     """Triangles an ungraded mesh gets, about 1.6 · area / max_area: a lower bound for a graded
     one (measured: graded meshes with the default exponents have 1.1-6x more on the built-in
@@ -83,7 +110,9 @@ class FEMScheme(Scheme):
     barycentrically; boundary points get the exact hat functions (and β = 0); gradients are
     the constant gradients of the triangle under the point (for ``ON_EDGE`` points the
     triangle on that stretch of the edge, i.e. the inner limit; for points on interior mesh
-    edges the gradient of one of the adjacent triangles).
+    edges the gradient of one of the adjacent triangles).  Schemes that subtract the vertex
+    singularities (``singularities`` set by ``_solve``, :mod:`coords.fem.singular`) add σ and
+    its analytic derivatives to the interpolated remainder.
 
     Attributes
     ----------
@@ -92,7 +121,11 @@ class FEMScheme(Scheme):
     center : (2,) float
     scale : float
     nodal : dict of str to (n, m) float
-        ``alpha`` (and ``beta``, in the caller's units) at the mesh vertices.
+        ``alpha`` (and ``beta``, in the caller's units) at the mesh vertices, or their
+        remainders ``u - σ`` when ``singularities`` is set.
+    singularities : VertexSingularities or None
+        The subtracted singular parts σ, in the mesh's frame (β per unit normal derivative
+        there); None for the schemes and options that do not subtract them.
     """
 
     lagrange = True
@@ -100,6 +133,7 @@ class FEMScheme(Scheme):
     max_derivative = 1
     smooth = False
     options = {"max_area": MAX_AREA, "grading": grading_option(0.0)}
+    singularities = None
 
     def _precompute(self, max_area, grading, **options):
         cage = self.cage
@@ -126,19 +160,41 @@ class FEMScheme(Scheme):
 
     def _floats_per_point(self, derivatives):
         # per field: the (3, m) corner values, the (m,) values and the (m, 2) gradients
-        return len(self.nodal) * self.cage.m * (4 + 2 * derivatives) + 16
+        out = len(self.nodal) * self.cage.m * (4 + 2 * derivatives) + 16
+        if self.singularities is not None:
+            out += self.singularities.floats_per_point(derivatives)
+        return out
+
+    def _singular_parts(self, local, derivatives: int) -> dict[str, np.ndarray]:
+        """σ at points in the mesh's frame, as ``{"alpha", "beta", "grad_alpha", ...}`` in the
+        caller's units (β scales with length, so ∇β does not), or {} without singularities."""
+        if self.singularities is None:
+            return {}
+        m = self.cage.m
+        values, grads, hess = self.singularities.evaluate(local, derivatives)
+        out = {"alpha": values[:, :m], "beta": values[:, m:] * self.scale}
+        if derivatives >= 1:
+            out["grad_alpha"], out["grad_beta"] = grads[:, :m] / self.scale, grads[:, m:]
+        if derivatives >= 2:
+            out["hess_alpha"], out["hess_beta"] = hess[:, :m] / self.scale**2, hess[:, m:] / self.scale
+        return out
 
     def _evaluate(self, points, code, index, t, derivatives):
         local = (points - self.center) / self.scale
         tri = self.mesh.locate(local, code, index, t)
         boundary = np.flatnonzero(code != INSIDE)
+        singular = self._singular_parts(local, derivatives)
         out = {}
         for key, nodal in self.nodal.items():
             values, grads = self.mesh.interpolate(nodal, local, tri, derivatives)
+            if key in singular:
+                values += singular[key]
             # exact boundary data rather than its rounded interpolant
             values[boundary] = (hat_values(self.cage.m, code[boundary], index[boundary], t[boundary])
                                 if key == "alpha" else 0.0)
             out[key] = values
             if grads is not None:
                 out["grad_" + key] = grads / self.scale
+                if key in singular:
+                    out["grad_" + key] += singular["grad_" + key]
         return out

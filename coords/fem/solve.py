@@ -15,6 +15,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .mesh import CageMesh, checked_call, solve_columns
+from .singular import p1_neumann_loads, remainder_boundary_values
 
 
 class ConvergenceWarning(UserWarning):
@@ -77,7 +78,7 @@ def _interior_bilaplacian(mesh: CageMesh, context: str):
     return L_over_M, (L_over_M @ L).tocsc()
 
 
-def biharmonic(mesh: CageMesh, context: str, normal_derivatives: bool = True):
+def biharmonic(mesh: CageMesh, context: str, normal_derivatives: bool = True, singularities=None):
     """Biharmonic coordinates by the mixed finite-element method (math note Sec. 7).
 
     With ``M v = L u + N`` (v the weak Laplacian of u, ``N_i = ∫_∂ g2 φ_i``, g2 = ∂u/∂n_out)
@@ -86,8 +87,12 @@ def biharmonic(mesh: CageMesh, context: str, normal_derivatives: bool = True):
         [L M⁻¹ L]_II u_I = -[L M⁻¹ L]_IB g1 - [L M⁻¹ N]_I.
 
     α_j: ``g1`` = hat function j, ``g2 = 0``.  β_j: ``g1 = 0`` and unit *inward* normal
-    derivative on edge j, i.e. ``g2 = -1`` there and 0 on the other edges.  The system matrix
-    is factorised once and solved for all 2m right-hand sides.
+    derivative on edge j, i.e. ``g2 = -1`` there and 0 on the other edges.  With
+    ``singularities`` (a :class:`~coords.fem.singular.VertexSingularities` in the mesh's frame)
+    the columns are instead the remainders ``ū = u - σ`` (σ is biharmonic): ``g1`` = data - σ
+    at the boundary vertices and ``g2 = -(d - ∂σ/∂n_in)``, integrated against the hat
+    functions by Gauss-Legendre on every boundary mesh edge.  The system matrix is factorised
+    once and solved for all 2m right-hand sides.
 
     Parameters
     ----------
@@ -96,27 +101,39 @@ def biharmonic(mesh: CageMesh, context: str, normal_derivatives: bool = True):
     normal_derivatives : bool
         Also compute β.  Without it α is ``igl.harmonic(V, F, b, bc, k=2)``: that function is
         this system with N = 0, i.e. it imposes ∂u/∂n = 0 weakly.
+    singularities : VertexSingularities or None
+        Solve for the remainders (requires ``normal_derivatives``).
 
     Returns
     -------
     alpha : (n, m) float
     beta : (n, m) float, or None without ``normal_derivatives``
+        Nodal values of the coordinates, or of their remainders with ``singularities``.
     """
     L_over_M, A = _interior_bilaplacian(mesh, context)
     I, B = mesh.interior, mesh.boundary
-    rhs = [-(A[:, B] @ mesh.boundary_hats)]
-    if normal_derivatives:
-        rhs.append(L_over_M @ mesh.edge_integrals.toarray())  # -L M⁻¹ N with N = -∫ φ_i
     m = mesh.cage.m
-    u = np.zeros((mesh.n, len(rhs) * m))
-    u[B, :m] = mesh.boundary_hats
+    if singularities is not None:
+        if not normal_derivatives:
+            raise ValueError(f"{context}: the singular parts need both α and β (normal_derivatives=True)")
+        g1 = remainder_boundary_values(singularities, mesh)
+        rhs = [-(A[:, B] @ g1) - L_over_M @ p1_neumann_loads(singularities, mesh)]
+    else:
+        g1 = mesh.boundary_hats
+        rhs = [-(A[:, B] @ g1)]
+        if normal_derivatives:
+            rhs.append(L_over_M @ mesh.edge_integrals.toarray())  # -L M⁻¹ N with N = -∫ φ_i
+            g1 = np.hstack([g1, np.zeros((len(B), m))])
+    rhs = np.hstack(rhs)
+    u = np.zeros((mesh.n, rhs.shape[1]))
+    u[B] = g1
     if I.size:
         # A_II is symmetric positive definite: symmetric ordering, no pivoting (30x faster
         # than SuperLU's default at 13k vertices, same accuracy)
         lu = checked_call(context, "scipy splu of the biharmonic system", spla.splu, A[:, I],
                           permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                           options={"SymmetricMode": True})
-        u[I] = _finite(solve_columns(lu, np.hstack(rhs)), "the biharmonic solve", context)
+        u[I] = _finite(solve_columns(lu, rhs), "the biharmonic solve", context)
     return u[:, :m], (u[:, m:] if normal_derivatives else None)
 
 

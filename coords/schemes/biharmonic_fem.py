@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from .._validate import choice
-from ..fem import MAX_AREA, FEMScheme, biharmonic, grading_option
+from ..fem import MAX_AREA, SINGULAR, FEMScheme, biharmonic, grading_option, vertex_singularities
 from ..registry import Option, register
 
 _BOUNDARY = ("clamped", "natural")
@@ -35,19 +35,35 @@ class BiharmonicFEM(FEMScheme):
         ``"clamped"``: α and β as above (Hermite, linearly precise).  ``"natural"``: α only,
         which is exactly ``igl.harmonic(V, F, b, bc, k=2)`` (libigl's k-harmonic weights
         impose ∂u/∂n = 0 weakly); without β the identity is not reproduced, so such an instance
-        reports ``hermite = linear_precision = False``.
+        reports ``hermite = linear_precision = False``.  It is never subtracted (below): its
+        ``params["singular"]`` reads ``"none"``.
+    singular : {"subtract", "none"}, default "subtract"
+        ``"subtract"``: solve for ``u - σ``, σ the vertex singular functions ``c₁Xφ + c₂Yφ``
+        of every vertex of at least 60° (:mod:`coords.fem.singular`), with boundary values
+        ``f - σ`` and the weak Neumann term of ``d - ∂σ/∂n`` (3-point Gauss-Legendre per
+        boundary mesh edge), and add σ and ∇σ back when evaluating; ``"none"``: solve for u.
+        Max difference between levels 1 and 2 of ``compare.reference`` (area / 8000 and
+        / 32000, default grading) at >= 2% of the diameter, α and β/diameter, none -> subtract
+        (``python -m compare.singular_convergence``): unit square 1.9e-4 -> 9.6e-5, L 4.6e-4
+        -> 4.8e-4, pants 1.0e-3 -> 6.4e-4, comb 1.8e-3 -> 1.9e-3, random 6-, 10-, 20-gons
+        1.9e-3, 8.7e-4, 1.4e-3 -> 1.9e-3, 9.1e-4, 1.5e-3.  The mixed method gains less than the
+        Morley element (``biharmonic_plate``): its own boundary treatment (lumped masses, weak
+        Neumann term) limits it before the vertex singularities do.
 
     Notes
     -----
     Exact to solver rounding: partition of unity and identity reproduction
     ``Σ α_j v_j + β_j n_j = x`` (the mixed system reproduces linear functions: for u linear,
-    ``L u + N = 0`` holds exactly, so v = 0).  ``tolerance`` = 1e-11 holds at the default
+    ``L u + N = 0`` holds exactly, so v = 0; σ is zero for linear data).  With σ subtracted
+    the worst residuals over the 7 built-in cages and 30 random polygons at the defaults were
+    3.6e-12 (3.4e-12 without; ``python -m compare.singular_convergence --promises``).  ``tolerance`` = 1e-11 holds at the default
     mesh (measured worst 6.6e-12 over the 7 built-in cages and 30 random simple and star
     polygons, graded; 1.4e-12 over 150 random star polygons ungraded); the rounding grows with the condition number of
     ``L M⁻¹ L``: 6e-12 at area/16000, 1e-10 at area/64000 (ungraded).  Lagrange, the hat functions and β = 0 on the edges hold exactly.  The
     normal-derivative conditions hold only weakly.  Against ``biharmonic_bem`` the difference
     shrinks as both are refined (``tests/test_fem.py::test_refinement_brings_fem_closer_to_bem``).
-    Gradients are piecewise constant (``derivatives=1``).
+    Gradients are piecewise constant plus ∇σ (``derivatives=1``).  ``nodal`` holds the
+    remainders ``u - σ`` at the mesh vertices (u itself with ``singular="none"``).
     """
 
     name = "biharmonic_fem"
@@ -60,11 +76,20 @@ class BiharmonicFEM(FEMScheme):
         "grading": grading_option(DEFAULT_GRADING),
         "boundary": Option("clamped", lambda v, n: choice(v, n, _BOUNDARY),
                            "'clamped' (α, β) or 'natural' (α only, = igl.harmonic k=2)"),
+        "singular": SINGULAR,
     }
 
-    def _solve(self, mesh, boundary):
+    def _precompute(self, max_area, grading, boundary, singular):
+        if boundary == "natural":  # libigl's weights: never subtracted
+            singular = self.params["singular"] = "none"
+        super()._precompute(max_area, grading, boundary=boundary, singular=singular)
+
+    def _solve(self, mesh, boundary, singular):
         clamped = boundary == "clamped"
         # promises of this instance (the class attributes describe the default, clamped one)
         self.hermite = self.linear_precision = clamped
-        alpha, beta = biharmonic(mesh, self.context, normal_derivatives=clamped)
+        if singular == "subtract":
+            self.singularities = vertex_singularities(mesh, self.context)
+        alpha, beta = biharmonic(mesh, self.context, normal_derivatives=clamped,
+                                 singularities=self.singularities)
         return {"alpha": alpha, "beta": beta} if clamped else {"alpha": alpha}

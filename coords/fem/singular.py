@@ -1,0 +1,282 @@
+r"""The vertex singularities of biharmonic coordinates, subtracted before the FEM solve.
+
+Why
+---
+The data of a single biharmonic coordinate (the hat function j as values for α_j, the indicator
+of edge j as inward normal derivative for β_j) are incompatible at every cage vertex: the two
+edges prescribe two slopes and two normal derivatives that no gradient matches.  In the local
+frame of vertex i (origin v_i, X along its outgoing edge i, Y along that edge's inward normal,
+polar angle φ ∈ [0, θ_i] from edge i toward the interior, so edge i - 1 lies on the ray φ = θ_i)
+the solution is, near v_i,
+
+    u = a + bX + cY + c₁ Xφ + c₂ Yφ + (clamped wedge modes r^(1+λ) F(φ)),
+
+with (b, c, c₁, c₂) from the 4 x 4 system of the two edges' slopes and normal derivatives
+(:func:`singular_coefficients`; ``coords.bem.corners`` and ``shared/notes/bem-accuracy.md``,
+cause 2).  ``Xφ`` and ``Yφ`` are biharmonic (``Δ(Xφ) = 2∂φ/∂X`` is harmonic), with linear
+traces and constant normal derivatives on both rays, and Hessians ~1/r: the coordinates are
+not in H², so finite elements converge to them slowly.  With
+
+    σ = Σ_i c₁ᵢ Xφᵢ + c₂ᵢ Yφᵢ
+
+subtracted, the remainder ``ū = u - σ`` is biharmonic with data ``f - σ`` and ``d - ∂σ/∂n``,
+compatible at every subtracted vertex, and the FEM approximates it at its full rate there (the
+genuine reflex-corner modes still need a graded mesh).  φ is the continuous angle of
+``coords.bem.corners.branch_cuts`` (cuts through the exterior), so σ is continuous in the cage.
+σ is zero for linear data (c₁ = c₂ = 0), so the partition of unity and linear precision stay
+exact to rounding.
+
+Sharp vertices are not subtracted
+---------------------------------
+c₁, c₂ grow like 1/θ⁴ · θ² at small angles (the determinant θ² - sin²θ ≈ θ⁴/3): the largest
+entry of the inverse system is 1.1 at 90°, 4.3 at 60°, 11 at 45°, 40 at 30°, 5200 at 6°.
+Inside a thin wedge ``Xφ`` is nearly linear and the large multiples cancel against the linear
+part of u, but not in the rest of the cage, where the remainder must then carry ``-σ``, large
+and with large derivatives.  Measured (max difference between mesh levels 1 and 2 of the
+mixed method at >= 2% of the diameter, default grading): on a random 10-gon with a 6° vertex
+0.36 with every vertex subtracted, 8.7e-4 without subtraction; on a random 20-gon with 56° and
+58° vertices 2.4e-3 with them subtracted, 1.5e-3 without them (1.4e-3 unsubtracted).  So only
+vertices with an interior angle of at least :data:`MIN_ANGLE` are subtracted; the others keep
+their singular part in the FEM solution and rely on the mesh grading.  A cut-off version
+(``χ(r) σ_i`` with a smooth χ on a disk of half the shorter adjacent edge, and the load
+``-Δ²(χ σ_i)`` on the FEM) was tried and dropped: it was no better than no subtraction (Morley,
+unit square, graded, levels 1 to 2: 9.1e-5 against 6.7e-5 unsubtracted and 1.5e-5 with the
+global σ), because the remainder then carries the steep ``(1 - χ) σ_i`` near the rim.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..bem.corners import branch_cuts
+from ..cage import Cage
+
+#: Vertices with a smaller interior angle (degrees) are not subtracted (module docstring).
+MIN_ANGLE = 60.0
+#: Gauss-Legendre nodes per boundary mesh edge for the mixed method's weak Neumann term.
+NEUMANN_NODES = 3
+
+
+def coordinate_data(cage: Cage):
+    """Boundary data of the 2m biharmonic coordinates, per edge.
+
+    Parameters
+    ----------
+    cage : Cage
+
+    Returns
+    -------
+    slopes : (m, 2m) float
+        ``slopes[e, k]``: derivative of column k's boundary values along edge e (from v_e to
+        v_{e+1}): ``(δ_{e+1,j} - δ_{e,j}) / c_e`` for α_j (column j), 0 for β_j (column m + j).
+    normal_derivatives : (m, 2m) float
+        Inward normal derivative of column k on edge e: 0 for α_j, ``δ_ej`` for β_j.
+    """
+    m = cage.m
+    edges = np.arange(m)
+    slopes = np.zeros((m, 2 * m))
+    slopes[edges, (edges + 1) % m] += 1.0 / cage.edge_lengths
+    slopes[edges, edges] -= 1.0 / cage.edge_lengths
+    normal = np.zeros((m, 2 * m))
+    normal[edges, m + edges] = 1.0
+    return slopes, normal
+
+
+def singular_coefficients(theta, slopes, normal_derivatives) -> np.ndarray:
+    """Coefficients c₁, c₂ of ``Xφ, Yφ`` at every vertex, linear in the data.
+
+    At vertex i, ``a + bX + cY + c₁ Xφ + c₂ Yφ`` must have slope ``g_i`` and inward normal
+    derivative ``d_i`` on edge i (the ray φ = 0), and slope ``-g_{i-1}`` (edge i - 1 runs toward
+    v_i) and inward normal derivative ``d_{i-1}`` on the ray φ = θ, whose inward normal is
+    ``(sin θ, -cos θ)``: a 4 x 4 system in (b, c, c₁, c₂) of determinant ``-(θ² - sin²θ)``
+    (the system of ``coords.bem.corners.CornerFunctions.fixed_coefficients``).
+
+    Parameters
+    ----------
+    theta : (m,) float
+        Interior angles, in (0, 2π).
+    slopes, normal_derivatives : (m, k) float
+        Per-edge data (:func:`coordinate_data`).
+
+    Returns
+    -------
+    (m, 2, k) float
+        ``[i, 0]`` = c₁ and ``[i, 1]`` = c₂ of vertex i for each data column.
+    """
+    g = np.asarray(slopes, float)
+    d = np.asarray(normal_derivatives, float)
+    out = np.empty((len(theta), 2, g.shape[1]))
+    for i, t in enumerate(theta):
+        c, s = np.cos(t), np.sin(t)
+        system = np.array([[1.0, 0.0, 0.0, 0.0],              # ∂_X on φ = 0
+                           [0.0, 1.0, 1.0, 0.0],              # ∂_Y on φ = 0
+                           [c, s, t * c, t * s],              # along the ray φ = θ
+                           [s, -c, t * s - c, -t * c - s]])   # inward normal on φ = θ
+        rhs = np.vstack([g[i], d[i], -g[i - 1], d[i - 1]])
+        out[i] = np.linalg.solve(system, rhs)[2:]
+    return out
+
+
+def _cut_angle(X, Y, cut) -> np.ndarray:
+    """The continuous angle φ of a vertex at local points (X, Y), (N,) each, for its exterior
+    branch cut (a ``coords.bem.corners.Cut``: polyline ``P_0 = 0, ..., P_K``, then a ray): the
+    sum of the principal arguments of ``(z - P_k)/(z - P_{k+1})`` (each jumps only across its
+    own segment) and of ``z - P_K`` with its jump on the ray, minus ``2π · turns``."""
+    total = np.zeros_like(X)
+    P = cut.points
+    for k in range(len(P) - 1):
+        ax, ay = X - P[k, 0], Y - P[k, 1]
+        bx, by = X - P[k + 1, 0], Y - P[k + 1, 1]
+        total += np.arctan2(ay * bx - ax * by, ax * bx + ay * by)
+    wx, wy = X - P[-1, 0], Y - P[-1, 1]
+    c, s = np.cos(cut.direction), np.sin(cut.direction)
+    total += cut.direction + np.pi + np.arctan2(-(wy * c - wx * s), -(wx * c + wy * s))
+    return total - 2.0 * np.pi * cut.turns
+
+
+class VertexSingularities:
+    """The singular parts ``σ`` of the 2m biharmonic coordinates of a cage (module docstring).
+
+    Columns are α_0 ... α_{m-1}, β_0 ... β_{m-1} of ``cage``, in its frame and units (β for a
+    unit inward normal derivative in that frame).
+
+    Parameters
+    ----------
+    cage : Cage
+        The cage in the frame of the mesh (the FEM schemes' unit-diameter frame).
+    min_angle : float, optional
+        Vertices with a smaller interior angle (degrees) are left out; default
+        :data:`MIN_ANGLE` (read at call time).
+
+    Attributes
+    ----------
+    vertices : (s,) int
+        The subtracted vertices.
+    coefficients : (s, 2, 2m) float
+        c₁, c₂ of each of them for every column (:func:`singular_coefficients`).
+    k : int
+        Number of columns, 2m.
+
+    Raises
+    ------
+    RuntimeError
+        From ``coords.bem.corners.branch_cuts`` if a branch cut cannot be routed through the
+        exterior (a cage that nearly touches itself).
+    """
+
+    def __init__(self, cage: Cage, min_angle: float | None = None):
+        if min_angle is None:
+            min_angle = MIN_ANGLE
+        self.cage = cage
+        theta = cage.interior_angles
+        self.vertices = np.flatnonzero(theta >= np.radians(min_angle))
+        coefficients = singular_coefficients(theta, *coordinate_data(cage))
+        self.coefficients = coefficients[self.vertices]
+        self.k = coefficients.shape[2]
+        self._origins = cage.vertices[self.vertices]
+        self._tangents = cage.tangents[self.vertices]
+        self._normals = cage.normals[self.vertices]
+        cuts = branch_cuts(cage) if self.vertices.size else []
+        self._cuts = [cuts[i] for i in self.vertices]
+        # (2s, 2m): rows 2j, 2j + 1 = c₁, c₂ of subtracted vertex j
+        self._matrix = self.coefficients.reshape(-1, self.k)
+
+    def floats_per_point(self, derivatives: int) -> int:
+        """Scratch floats :meth:`evaluate` needs per point."""
+        ncomp = (1, 3, 6)[derivatives]
+        return ncomp * (2 * len(self.vertices) + 2 * self.k) + 12
+
+    def evaluate(self, points, derivatives: int = 0):
+        """σ and its derivatives at points (in the frame of the cage).
+
+        Parameters
+        ----------
+        points : (N, 2) float
+            Inside the cage or on its boundary.
+        derivatives : {0, 1, 2}
+
+        Returns
+        -------
+        values : (N, 2m) float
+            At a cage vertex, that vertex's own Xφ, Yφ take their limit 0.
+        gradients : (N, 2m, 2) float, or None for ``derivatives=0``
+        hessians : (N, 2m, 2, 2) float, or None for ``derivatives < 2``
+            Not defined at the subtracted cage vertices (zero there).
+        """
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        n, s = len(points), len(self.vertices)
+        ncomp = (1, 3, 6)[derivatives]
+        local = np.empty((ncomp, n, 2 * s))  # Xφ, Yφ of each subtracted vertex, global axes
+        for j in range(s):
+            d = points - self._origins[j]
+            t, nrm = self._tangents[j], self._normals[j]
+            X, Y = d @ t, d @ nrm
+            r2 = X * X + Y * Y
+            hit = r2 == 0.0
+            r2 = np.where(hit, 1.0, r2)
+            phi = np.where(hit, 0.0, _cut_angle(X, Y, self._cuts[j]))
+            cols = slice(2 * j, 2 * j + 2)
+            local[0, :, cols] = np.column_stack([X * phi, Y * phi])
+            if derivatives >= 1:
+                px, py = -Y / r2, X / r2
+                gX = np.column_stack([phi + X * px, Y * px])  # ∂/∂X of Xφ, Yφ
+                gY = np.column_stack([X * py, phi + Y * py])
+                local[1, :, cols] = gX * t[0] + gY * nrm[0]
+                local[2, :, cols] = gX * t[1] + gY * nrm[1]
+            if derivatives >= 2:
+                r4 = r2 * r2
+                pxx, pxy, pyy = 2 * X * Y / r4, (Y * Y - X * X) / r4, -2 * X * Y / r4
+                hXX = np.column_stack([2 * px + X * pxx, Y * pxx])
+                hXY = np.column_stack([py + X * pxy, px + Y * pxy])
+                hYY = np.column_stack([X * pyy, 2 * py + Y * pyy])
+                for comp, (a, b) in zip((3, 4, 5), ((0, 0), (0, 1), (1, 1))):
+                    local[comp, :, cols] = (hXX * t[a] * t[b] + hXY * (t[a] * nrm[b] + nrm[a] * t[b])
+                                            + hYY * nrm[a] * nrm[b])
+            if derivatives >= 1 and hit.any():
+                local[1:, hit, cols] = 0.0
+        out = local @ self._matrix  # (ncomp, N, 2m)
+        values = out[0]
+        grads = np.stack([out[1], out[2]], -1) if derivatives >= 1 else None
+        hess = None
+        if derivatives >= 2:
+            hess = np.stack([np.stack([out[3], out[4]], -1), np.stack([out[4], out[5]], -1)], -2)
+        return values, grads, hess
+
+    def normal_derivatives(self, points, edges) -> np.ndarray:
+        """(N, 2m) inward normal derivative ∂σ/∂n of every column at points (N, 2) on the cage
+        edges ``edges`` (N,), not at cage vertices."""
+        _, grads, _ = self.evaluate(points, 1)
+        return np.einsum("nkd,nd->nk", grads, self.cage.normals[np.asarray(edges)])
+
+
+# ---------------------------------------------------------------------- remainder data on a mesh
+def remainder_boundary_values(singularities: VertexSingularities, mesh) -> np.ndarray:
+    """(nb, 2m) values of the remainders at ``mesh.boundary``: hats - σ (α), -σ (β)."""
+    m = mesh.cage.m
+    values = np.hstack([mesh.boundary_hats, np.zeros((len(mesh.boundary), m))])
+    return values - singularities.evaluate(mesh.vertices[mesh.boundary])[0]
+
+
+def remainder_normal_derivatives(singularities: VertexSingularities, points, edges) -> np.ndarray:
+    """(N, 2m) inward normal derivatives of the remainders, ``d - ∂σ/∂n``, at points (N, 2) on
+    the cage edges ``edges`` (N,)."""
+    m = singularities.cage.m
+    d = np.zeros((len(edges), 2 * m))
+    d[np.arange(len(edges)), m + np.asarray(edges)] = 1.0
+    return d - singularities.normal_derivatives(points, edges)
+
+
+def p1_neumann_loads(singularities: VertexSingularities, mesh) -> np.ndarray:
+    """(n, 2m) ``N_i = ∫_∂ g2 φ_i ds`` of the remainders, ``g2 = ∂ū/∂n_out = -(d - ∂σ/∂n_in)``,
+    for the P1 hat functions φ_i: Gauss-Legendre (:data:`NEUMANN_NODES`) per boundary mesh edge."""
+    a, b = mesh.vertices[mesh.segments[:, 0]], mesh.vertices[mesh.segments[:, 1]]
+    lengths = np.linalg.norm(b - a, axis=1)
+    x, w = np.polynomial.legendre.leggauss(NEUMANN_NODES)
+    s, w = 0.5 * (x + 1.0), 0.5 * w
+    points = (a[:, None] + s[None, :, None] * (b - a)[:, None]).reshape(-1, 2)
+    edges = np.repeat(mesh.segment_edges, len(s))
+    g2 = -remainder_normal_derivatives(singularities, points, edges).reshape(len(a), len(s), -1)
+    out = np.zeros((mesh.n, g2.shape[2]))
+    np.add.at(out, mesh.segments[:, 0], np.einsum("q,sqk->sk", w * (1.0 - s), g2) * lengths[:, None])
+    np.add.at(out, mesh.segments[:, 1], np.einsum("q,sqk->sk", w * s, g2) * lengths[:, None])
+    return out
