@@ -5,9 +5,10 @@ every coordinate are incompatible at the cage vertices and reflex corners carry 
 so ungraded meshes converge slowly next to them), each computed by two independent
 discretisations and at two refinement levels:
 
-* :func:`clamped_plate_reference`: the mixed method (``biharmonic_fem``, libigl's cotangent
-  Laplacian) at ``level`` and ``level - 1``, and the Morley plate element (``biharmonic_plate``,
-  scikit-fem) at ``level - 1``;
+* :func:`clamped_plate_reference`: the Morley plate element (``biharmonic_plate``, scikit-fem)
+  at ``level`` and ``level - 1``, and the mixed method (``biharmonic_fem``, libigl's cotangent
+  Laplacian) at ``level``, both with the vertex singularities subtracted
+  (``singular="subtract"``, :mod:`coords.fem.singular`);
 * :func:`harmonic_reference`: quadratic Lagrange elements (scikit-fem ``ElementTriP2``) at
   ``level`` and ``level - 1``, and P1 (``harmonic_fem``, libigl) at ``level``.
 
@@ -17,34 +18,47 @@ nested, so Richardson extrapolation does not apply (measured: it did not reduce 
 error estimate is the difference between the levels divided by 2^p - 1 with the rate p measured
 on the L, the pants and random polygons (see :data:`RATES`).  Nothing is cached.
 
-Measured with ``python -m compare.reference_accuracy --level K`` (max estimate / max agreement
-with the second method over all columns, α and β/diameter, at points >= 2% of the diameter
-from the boundary, including the points on every vertex bisector at exactly 2%; seconds on this
-2-core machine, shared):
+Why the Morley element is the primary: with σ subtracted it is 1.2-4x more accurate per level
+than the mixed method (max difference between levels 1 and 2 at >= 2%: L 1.1e-4 against
+4.8e-4, pants 2.3e-4 against 6.4e-4, random 6-gon 5.8e-4 against 1.9e-3; ``python -m
+compare.singular_convergence``), at 3-4x its cost per level.  With the mixed method as the
+primary (the previous design, now with σ subtracted) level 2 gave 1.6e-4, 2.1e-4, 6.4e-4,
+3.0e-4, 4.9e-4, 4.8e-4 on the cages below in 2.8-58 s: cheaper, but 1.1-4.5x less accurate
+than the Morley level 2 at >= 2%, 2-5x at >= 8%.
 
-==========================  ================  ================  ================
-cage (max angle)            plate, level 0    plate, level 2    harmonic, level 2
-==========================  ================  ================  ================
-L (270°)                    1.7e-3, 0.2 s     1.5e-4 / 4.6e-4,  1.0e-6, 5.5 s
-                                              2.7 s
-pants (265°)                6.3e-3, 0.3 s     3.3e-4 / 8.4e-4,  3.2e-6, 5.2 s
-                                              4.3 s
-random 6-gon (318°)         5.2e-3, 0.7 s     6.3e-4 / 5.7e-4,  6.0e-7, 28 s
-                                              13 s
-random 10-gon (337°)        4.4e-3, 1.3 s     2.9e-4 / 7.8e-4,  7.3e-7, 35 s
-                                              21 s
-random 20-gon (336°)        6.4e-3, 2.1 s     4.7e-4 / 1.0e-3,  3.4e-6, 40 s
-                                              23 s
-random 40-gon (348°)        1.7e-2, 2.5 s     4.4e-4 / 1.0e-3,  4.7e-6, 88 s
-                                              56 s
-==========================  ================  ================  ================
+Measured with ``python -m compare.reference_accuracy --level K --kind plate`` (max estimate /
+max agreement with the second method over all columns, α and β/diameter, at points >= 2% of
+the diameter from the boundary, including the points on every vertex bisector at exactly 2%;
+seconds for the three solves and evaluations on this 2-core machine, shared with another
+heavy process; the harmonic column is unchanged from the previous measurement):
 
-At >= 8% of the diameter the level-2 plate estimates are 1.2e-4 to 2.5e-4.  Level 3 (4x the
-triangles) reaches 4.0e-5 on the L and 8.9e-5 on the pants (15 s each), and 6.0e-5 (agreement
-1.9e-4) on the random 10-gon, but takes 170 s and 4.2 GB there (2.1 million triangles).  The largest plate
-errors sit in the column of a reflex vertex, 0.1-0.2 diameters from it; grading harder there
-(exponent 0.9, or the geometric zone widened to 0.25 diameters) did not beat uniform
-refinement per triangle.
+==========================  ================  ================  ================  ================
+cage (max angle)            plate, level 0    plate, level 1    plate, level 2    harmonic, level 2
+==========================  ================  ================  ================  ================
+L (270°)                    7.2e-4 / 1.3e-3,  1.6e-4 / 4.5e-4,  3.6e-5 / 9.8e-5,  1.0e-6, 5.5 s
+                            0.5 s             1.3 s             9.1 s
+pants (265°)                1.9e-3 / 1.8e-3,  3.7e-4 / 4.9e-4,  7.7e-5 / 1.3e-4,  3.2e-6, 5.2 s
+                            0.7 s             2.2 s             7.5 s
+random 6-gon (318°)         4.0e-3 / 4.2e-3,  9.2e-4 / 1.8e-3,  1.9e-4 / 2.8e-4,  6.0e-7, 28 s
+                            1.4 s             5.8 s             33 s
+random 10-gon (337°)        3.9e-3 / 3.7e-3,  1.0e-3 / 7.3e-4,  2.5e-4 / 1.3e-4,  7.3e-7, 35 s
+                            2.7 s             9.0 s             49 s
+random 20-gon (336°)        5.7e-3 / 5.1e-3,  1.1e-3 / 1.3e-3,  2.9e-4 / 2.7e-4,  3.4e-6, 40 s
+                            2.7 s             11 s              56 s
+random 40-gon (348°)        6.1e-3 / 6.2e-3,  1.3e-3 / 1.0e-3,  3.1e-4 / 3.7e-4,  4.7e-6, 88 s
+                            6.0 s             27 s              148 s
+==========================  ================  ================  ================  ================
+
+At >= 8% of the diameter the plate estimates are 8.5e-4 to 1.9e-3 (level 0), 1.4e-4 to 3.3e-4
+(level 1) and 3.4e-5 to 8.1e-5 (level 2).  Level 2 peaks at 5.4 GB on the 40-gon (731 566
+triangles); level 3 is out of reach for the Morley element on this machine.  The previous
+design (mixed primary, nothing subtracted) had 1.7e-3 to 1.7e-2 at level 0 and 1.5e-4 to
+6.3e-4 at level 2 (2.7-56 s).  The largest plate errors sit in the α column of a reflex vertex,
+0.04-0.1 diameters from it, just beyond its graded zone (half its shorter edge), where its wedge
+modes r^(1+λ) (λ ≈ 0.5) are still steep and σ does not remove them; a wider graded zone at
+reflex vertices only (mesh size h·(r/(0.5 diameter))^0.5) gave 1.9x at >= 2% and 4.7x at >= 8%
+for 1.35x the triangles on the random 6-gon (a prototype, not kept).  The fast level reaches
+2e-4 at >= 8% but not at >= 2% of the diameter, and takes 1-27 s; 2e-4 at >= 2% needs level 2.
 """
 
 from __future__ import annotations
@@ -62,17 +76,24 @@ from coords.fem import P2Harmonic, hat_values, triangulate, validate_grading
 #: Level of the accurate references (the default) and of the fast ones for tests (see the
 #: module docstring of ``compare.reference`` for what they reach and cost).
 ACCURATE_LEVEL = 2
-FAST_LEVEL = 0
+FAST_LEVEL = 1
 #: Grading exponent of the reference meshes.
 GRADING = 0.75
 #: Base area fraction of level 0.
 LEVEL0_FRACTION = 2000
 #: Convergence rates in the mesh size (error ∝ h^p) that turn the difference between two
-#: levels into an error estimate of the finer one: difference / (2^p - 1).  Mixed method,
-#: measured max differences to level 3 at >= 2% of the diameter, levels 0, 1, 2: L 2.0e-3,
-#: 4.9e-4, 1.1e-4; pants 3.4e-3, 7.6e-4, 2.2e-4 (ratios 3.5-4.5, rate ~2).  P2: the estimate
-#: fell 6x from level 0 to 1 on the L (5.2e-5 to 8.5e-6, rate 2.6), so 2 is conservative.
-RATES = {"mixed": 2.0, "p2": 2.0}
+#: levels into an error estimate of the finer one: difference / (2^p - 1).  Morley element
+#: with σ subtracted, rates of the differences between levels 0, 1 and 2 at >= 2% of the
+#: diameter: unit square 2.2, L 2.2, pants 2.3, comb 2.4, random 6-, 10-, 20-gons 2.3, 2.0,
+#: 2.0 (``python -m compare.singular_convergence``).  Mixed method (unsubtracted), measured
+#: max differences to level 3, levels 0, 1, 2: L 2.0e-3, 4.9e-4, 1.1e-4; pants 3.4e-3,
+#: 7.6e-4, 2.2e-4 (ratios 3.5-4.5, rate ~2).  P2: the estimate fell 6x from level 0 to 1 on
+#: the L (5.2e-5 to 8.5e-6, rate 2.6), so 2 is conservative.
+RATES = {"biharmonic_plate": 2.0, "biharmonic_fem": 2.0, "p2": 2.0}
+#: Primary and second method of the clamped-plate references, and the level of the second
+#: method relative to the primary's.
+PLATE_METHODS = ("biharmonic_plate", "biharmonic_fem")
+SECOND_LEVEL = {"biharmonic_fem": 0, "biharmonic_plate": -1}
 
 
 @dataclass(frozen=True)
@@ -89,8 +110,9 @@ class Reference:
         the primary method / (2^p - 1)).
     alpha_agreement, beta_agreement : (N, m) float
         |primary - second method| per entry: at most the sum of the two methods' errors, and
-        dominated by the second method's (Morley at the coarser level, or P1 of lower order):
-        a check that the primary is not off by more, not an estimate of its error.
+        dominated by the second method's (the mixed method, less accurate per level than the
+        Morley element, or P1 of lower order): a check that the primary is not off by more,
+        not an estimate of its error.
     error : float
         max of ``alpha_error`` and ``beta_error / diameter``.
     info : dict
@@ -148,8 +170,10 @@ def clamped_plate_reference(cage, points, level: int = ACCURATE_LEVEL, grading: 
     Returns
     -------
     Reference
-        ``alpha``, ``beta`` (N, m) from the mixed method at ``level``; errors from its
-        difference to ``level - 1``; agreement with the Morley element at ``level - 1``.
+        ``alpha``, ``beta`` (N, m) from the Morley element with the vertex singularities
+        subtracted (``biharmonic_plate``, ``singular="subtract"``) at ``level``; errors from its
+        difference to ``level - 1``; agreement with the mixed method (``biharmonic_fem``, also
+        subtracted) at ``level``.
 
     Raises
     ------
@@ -157,18 +181,19 @@ def clamped_plate_reference(cage, points, level: int = ACCURATE_LEVEL, grading: 
         For points outside the cage or a bad ``level`` or ``grading``.
     """
     cage, points, level, grading = _check(cage, points, level, grading)
-    info = {"methods": ("biharmonic_fem", "biharmonic_plate"), "level": level, "grading": grading,
+    primary, second = PLATE_METHODS
+    runs = ((primary, level), (primary, level - 1), (second, level + SECOND_LEVEL[second]))
+    info = {"methods": PLATE_METHODS, "singular": "subtract", "level": level, "grading": grading,
             "triangles": {}, "seconds": {}}
     results = {}
-    for name, k in (("biharmonic_fem", level), ("biharmonic_fem", level - 1), ("biharmonic_plate", level - 1)):
+    for name, k in runs:
         scheme = _timed(info, f"{name} level {k} set-up", coords.make, name, cage,
-                        max_area=level_area(cage, k), grading=grading)
+                        max_area=level_area(cage, k), grading=grading, singular="subtract")
         info["triangles"][f"{name} level {k}"] = len(scheme.mesh.triangles)
         results[name, k] = _timed(info, f"{name} level {k} evaluation", scheme, points)
         del scheme
-    fine, coarse = results["biharmonic_fem", level], results["biharmonic_fem", level - 1]
-    other = results["biharmonic_plate", level - 1]
-    factor = 1.0 / (2.0 ** RATES["mixed"] - 1.0)
+    fine, coarse, other = (results[run] for run in runs)
+    factor = 1.0 / (2.0 ** RATES[primary] - 1.0)
     alpha_error = np.abs(fine.alpha - coarse.alpha) * factor
     beta_error = np.abs(fine.beta - coarse.beta) * factor
     error = max(alpha_error.max(initial=0.0), beta_error.max(initial=0.0) / cage.diameter)

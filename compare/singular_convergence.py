@@ -3,6 +3,7 @@
     python -m compare.singular_convergence [--schemes ...] [--cages ...] [--singular ...]
         [--grading ...] [--levels 0 1 2] [--min-angle DEG]
     python -m compare.singular_convergence --promises [--schemes ...] [--singular ...]
+    python -m compare.singular_convergence --reflex-corner [--grading ...] [--level K]
 
 For every scheme, cage, ``singular`` value and grading exponent: the schemes at the refinement
 levels of ``compare.reference`` (``max_area = area / (2000 · 4^k)``), evaluated at the points of
@@ -14,6 +15,10 @@ with the rate log2(previous difference / difference) (the mesh size halves per l
 ``--promises``: the worst partition-of-unity and identity residuals (the latter relative to the
 diameter) of the schemes at their defaults over the 7 built-in cages and 30 random polygons
 (15 simple, 15 star-shaped, ``tests/polygons``, seeds 0-14), at 400 interior points each.
+
+``--reflex-corner``: the error of the schemes at their default ``max_area`` for each grading
+exponent and ``singular`` value at the 97 points 0.1, 0.2 and 0.35 from the L's reflex corner of
+:func:`reflex_corner_points`, against ``compare.reference`` at ``--level``.
 """
 
 from __future__ import annotations
@@ -74,6 +79,38 @@ def promise_residuals(scheme: str, singular: str) -> tuple[float, float, str]:
     return worst[0], worst[1], where
 
 
+def reflex_corner_points():
+    """The L and 97 points 0.1, 0.2 and 0.35 from its reflex corner (1, 1), >= 0.04 from the
+    boundary (also used by ``tests/test_fem.py``)."""
+    from coords import shapes
+
+    cage = coords.Cage(shapes.l_shape())
+    angles = np.linspace(0, 2 * np.pi, 48, endpoint=False)
+    pts = np.concatenate([[1.0, 1.0] + r * np.column_stack([np.cos(angles), np.sin(angles)])
+                          for r in (0.1, 0.2, 0.35)])
+    keep = cage.contains(pts, boundary=False)
+    keep[keep] = cage.boundary_distance(pts[keep]) > 0.04
+    return cage, pts[keep]
+
+
+def reflex_corner_errors(schemes, singulars, gradings, level: int) -> None:
+    """Print the errors of ``--reflex-corner`` (module docstring)."""
+    from .reference import clamped_plate_reference
+
+    cage, pts = reflex_corner_points()
+    ref = clamped_plate_reference(cage, pts, level=level)
+    agreement = max(ref.alpha_agreement.max(), ref.beta_agreement.max() / cage.diameter)
+    print(f"reference level {level}: estimate {ref.error:.2g}, agreement {agreement:.2g}")
+    for scheme in schemes:
+        for singular in singulars:
+            for grading in gradings:
+                s = coords.make(scheme, cage, grading=grading, singular=singular)
+                res = s(pts)
+                err = max(np.abs(res.alpha - ref.alpha).max(), np.abs(res.beta - ref.beta).max() / cage.diameter)
+                print(f"{scheme:16s} singular={singular:8s} grading={grading:4.2f}: error {err:.2e} "
+                      f"({len(s.mesh.triangles)} triangles)", flush=True)
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--schemes", nargs="*", default=["biharmonic_plate", "biharmonic_fem"])
@@ -85,9 +122,15 @@ def main(argv=None) -> None:
                         help="override coords.fem.singular.MIN_ANGLE (degrees)")
     parser.add_argument("--promises", action="store_true",
                         help="worst partition-of-unity and identity residuals instead of ladders")
+    parser.add_argument("--reflex-corner", action="store_true",
+                        help="errors next to the L's reflex corner against compare.reference")
+    parser.add_argument("--level", type=int, default=2, help="reference level for --reflex-corner")
     args = parser.parse_args(argv)
     if args.min_angle is not None:
         singular_module.MIN_ANGLE = args.min_angle
+    if args.reflex_corner:
+        reflex_corner_errors(args.schemes, args.singular, args.grading, args.level)
+        return
     if args.promises:
         for scheme in args.schemes:
             for singular in args.singular:

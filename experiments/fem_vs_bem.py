@@ -78,9 +78,11 @@ def solve(method, cage, h, f, d, pts):
         scheme = coords.make(method, cage, virtual_vertices=0)
         dof = (2 if method.startswith("bi") else 1) * cage.m
     else:
-        # ungraded (grading=0), as when the committed results were made: the mesh size follows
-        # the boundary resolution h alone
-        scheme = coords.make(method, cage, max_area=h * h / 2, grading=0.0)
+        # ungraded (grading=0) and, for biharmonic_fem, without the subtracted vertex
+        # singularities (singular="none"), as when the committed results were made: the mesh
+        # size follows the boundary resolution h alone
+        options = {"singular": "none"} if method == "biharmonic_fem" else {}
+        scheme = coords.make(method, cage, max_area=h * h / 2, grading=0.0, **options)
         dof = int(scheme.mesh.n)
     res = scheme(pts)
     value = res.interpolate(f, d) if res.beta is not None else res.interpolate(f)

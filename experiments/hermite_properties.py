@@ -46,7 +46,9 @@ def ladders(cage: coords.Cage) -> dict:
     hmv = [({"quadrature_order": q}, 1.0 / q) for q in (4, 6, 8, 12)]
     return {
         "biharmonic_bem": bem, "harmonic_bem": bem,
-        "biharmonic_fem": fem, "harmonic_fem": fem, "bbw": fem[:3],
+        # biharmonic_fem without the subtracted vertex singularities, as committed
+        "biharmonic_fem": [({**options, "singular": "none"}, h) for options, h in fem],
+        "harmonic_fem": fem, "bbw": fem[:3],
         "hermite_mean_value": hmv,
     }
 

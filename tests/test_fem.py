@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 import coords
 from coords import fem, registry, shapes
 from coords.cage import INSIDE
+from compare.singular_convergence import reflex_corner_points
 from conftest import interior_points
 
 FEM_SCHEMES = ["harmonic_fem", "biharmonic_fem", "bbw"]
@@ -168,22 +169,13 @@ def test_harmonic_fem_meshes_satisfy_the_maximum_principle(built, cage_name):
 
 
 # ---------------------------------------------------------------------- graded meshes
-def reflex_corner_points():
-    """97 points 0.1, 0.2 and 0.35 from the L's reflex corner (1, 1), >= 0.04 from the boundary."""
-    cage = coords.Cage(shapes.l_shape())
-    angles = np.linspace(0, 2 * np.pi, 48, endpoint=False)
-    pts = np.concatenate([[1.0, 1.0] + r * np.column_stack([np.cos(angles), np.sin(angles)])
-                          for r in (0.1, 0.2, 0.35)])
-    keep = cage.contains(pts, boundary=False)
-    keep[keep] = cage.boundary_distance(pts[keep]) > 0.04
-    return cage, pts[keep]
-
-
 def test_grading_reduces_the_error_next_to_a_reflex_corner():
-    """Against the level-1 references (estimated errors 9e-6 harmonic, 4e-4 biharmonic), at 97
+    """Against the level-1 references (estimated errors 9e-6 harmonic, 7.5e-5 biharmonic), at 97
     points 0.1-0.35 from the L's reflex corner: harmonic_fem 1.5e-2 ungraded (3196 triangles),
-    1.3e-3 with the default grading 0.75 (5798); biharmonic_fem 2.6e-2 and 1.2e-3 (α and
-    β/diameter); biharmonic_plate 2.4e-2 and 1.1e-3."""
+    1.3e-3 with the default grading 0.75 (5798); biharmonic_fem 7.5e-3 and 7.8e-4 (α and
+    β/diameter; 2.6e-2 and 1.6e-3 unsubtracted); biharmonic_plate 1.0e-2 and 2.2e-4 (2.4e-2
+    and 1.4e-3): ``python -m compare.singular_convergence --reflex-corner --grading 0 0.75
+    --level 1``."""
     from compare.reference import clamped_plate_reference, harmonic_reference
 
     cage, pts = reflex_corner_points()

@@ -1,7 +1,7 @@
 """Reference solutions (``compare.reference``): their exact properties, error estimates that
 shrink with refinement, agreement of the independent methods, and input errors.
 
-The fast level (FAST_LEVEL = 0) runs here; the accurate level (the default) is a slow test.
+Levels 0 and 1 (FAST_LEVEL) run here; the accurate level (the default) is a slow test.
 """
 
 from __future__ import annotations
@@ -44,21 +44,22 @@ def test_references_keep_the_exact_properties(l_points, l_references):
 
 
 def test_error_estimates_shrink_with_the_level(l_references):
-    """Measured on the L at >= 2% of the diameter: plate 1.7e-3 (level 0), 4.6e-4 (level 1);
-    harmonic (P2) 5.2e-5, 8.5e-6."""
+    """Measured on the L at >= 2% of the diameter: plate (Morley, σ subtracted) 6.7e-4 (level
+    0), 1.6e-4 (level 1); harmonic (P2) 5.2e-5, 8.5e-6."""
     (plate0, harmonic0), (plate1, harmonic1) = l_references[0], l_references[1]
-    assert plate1.error <= 0.35 * plate0.error and plate1.error <= 6e-4
+    assert plate1.error <= 0.35 * plate0.error and plate1.error <= 2.5e-4
     assert harmonic1.error <= 0.35 * harmonic0.error and harmonic1.error <= 3e-5
 
 
 def test_independent_methods_agree_within_their_errors(l_references):
-    """Mixed (level k) vs Morley (level k - 1), P2 vs P1 (level k): measured on the L at level 1,
-    max 1.3e-3 (α), 1.7e-4 (β/diameter) and 3.9e-4 (harmonic); the second methods' own errors
-    dominate (Morley at the coarser level, P1 of lower order)."""
+    """Morley vs mixed (both level k, σ subtracted), P2 vs P1 (level k): measured on the L at
+    level 1, max 3.1e-4 (α), 5.7e-5 (β/diameter) and 3.9e-4 (harmonic); the second methods' own
+    errors dominate (the mixed method is less accurate per level, P1 of lower order)."""
     plate, harmonic = l_references[1]
     diameter = coords.Cage(shapes.l_shape()).diameter
-    assert plate.alpha_agreement.max() <= 3e-3
-    assert plate.beta_agreement.max() / diameter <= 5e-4
+    assert plate.info["methods"] == ("biharmonic_plate", "biharmonic_fem") and plate.info["singular"] == "subtract"
+    assert plate.alpha_agreement.max() <= 8e-4
+    assert plate.beta_agreement.max() / diameter <= 1.5e-4
     assert harmonic.alpha_agreement.max() <= 6e-4
     # the second method is farther from the primary than the primary's own estimate
     assert plate.error <= plate.alpha_agreement.max()
@@ -75,17 +76,19 @@ def test_boundary_points_get_the_exact_data():
     assert np.abs(harmonic.alpha - hats).max() <= 4e-15
 
 
-def test_fast_references_on_a_random_40_gon_take_seconds():
-    """A random simple 40-gon with a 348° vertex: measured 2.5 s (plate) and 4 s (harmonic) at
-    level 0 on this 2-core machine, with estimates 1.7e-2 and 6.3e-4 at >= 2% of the diameter."""
+def test_coarse_references_on_a_random_40_gon_take_seconds():
+    """A random simple 40-gon with a 348° vertex at level 0 (FAST_LEVEL, 1, took 25 s and gave
+    8.5e-4 at these points): measured 6.4 s for the plate reference on this 2-core machine
+    (shared), estimate 5.8e-3 at >= 2% of the diameter (the previous mixed-method design:
+    2.5 s, 1.7e-2)."""
     import time
 
     cage = coords.Cage(random_polygon(0, 40))
     pts = interior_points(cage, 100, seed=3, margin=0.02 * cage.diameter)
     start = time.perf_counter()
     plate = reference.clamped_plate_reference(cage, pts, level=0)
-    assert time.perf_counter() - start <= 20.0
-    assert plate.error <= 3e-2 and np.abs(plate.alpha.sum(axis=1) - 1).max() <= 1e-10
+    assert time.perf_counter() - start <= 30.0
+    assert plate.error <= 1e-2 and np.abs(plate.alpha.sum(axis=1) - 1).max() <= 1e-10
 
 
 @pytest.mark.parametrize("kwargs, error, match", [
@@ -111,11 +114,12 @@ def test_points_outside_are_rejected(function):
 
 @pytest.mark.slow
 def test_accurate_reference_on_the_l_reaches_2e_4():
-    """The default (accurate) level on the L: measured estimates 1.0e-4 (plate, 2.6 s) and 9e-7
-    (harmonic, 4.8 s) at >= 2% of the diameter, including the bisector points at exactly 2%."""
+    """The default (accurate) level on the L: measured estimates 3.6e-5 (plate, 9 s; see the
+    module docstring of compare.reference) and 9e-7 (harmonic, 4.8 s) at >= 2% of the
+    diameter, including the bisector points at exactly 2%."""
     cage = coords.Cage(shapes.l_shape())
     pts = np.vstack([interior_points(cage, 100, seed=32, margin=0.02 * cage.diameter),
                      bisector_points(cage, 0.02 * cage.diameter)])
     plate = reference.clamped_plate_reference(cage, pts)
     harmonic = reference.harmonic_reference(cage, pts)
-    assert plate.error <= 2e-4 and harmonic.error <= 2e-5
+    assert plate.error <= 1e-4 and harmonic.error <= 2e-5

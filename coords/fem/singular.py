@@ -28,20 +28,23 @@ exact to rounding.
 
 Sharp vertices are not subtracted
 ---------------------------------
-c₁, c₂ grow like 1/θ⁴ · θ² at small angles (the determinant θ² - sin²θ ≈ θ⁴/3): the largest
-entry of the inverse system is 1.1 at 90°, 4.3 at 60°, 11 at 45°, 40 at 30°, 5200 at 6°.
+c₁, c₂ grow like 1/θ² at small angles (the 4 x 4 determinant is θ² - sin²θ ≈ θ⁴/3): the
+largest entry of the inverse system is 1.1 at 90°, 4.3 at 60°, 11 at 45°, 40 at 30°, 5200 at 6°.
 Inside a thin wedge ``Xφ`` is nearly linear and the large multiples cancel against the linear
 part of u, but not in the rest of the cage, where the remainder must then carry ``-σ``, large
-and with large derivatives.  Measured (max difference between mesh levels 1 and 2 of the
-mixed method at >= 2% of the diameter, default grading): on a random 10-gon with a 6° vertex
-0.36 with every vertex subtracted, 8.7e-4 without subtraction; on a random 20-gon with 56° and
-58° vertices 2.4e-3 with them subtracted, 1.5e-3 without them (1.4e-3 unsubtracted).  So only
-vertices with an interior angle of at least :data:`MIN_ANGLE` are subtracted; the others keep
-their singular part in the FEM solution and rely on the mesh grading.  A cut-off version
+and with large derivatives.  Measured with ``python -m compare.singular_convergence --cages
+rand4_10 rand2_20 --singular subtract --levels 1 2 --min-angle A`` (max difference between
+levels 1 and 2 at >= 2% of the diameter, default grading; Morley / mixed), on a random 10-gon
+with 6° and 14° vertices: 1.9e-2 / 0.29 with every vertex subtracted (A = 0), 7.5e-4 / 9.1e-4
+with A = 60, 7.5e-4 / 8.7e-4 with A = 90 (unsubtracted 7.4e-4 / 8.7e-4); on a random 20-gon
+with 20°, 56° and 58° vertices: 5.5e-3 / 3.0e-2 (A = 0), 8.7e-4 / 2.4e-3 (A = 45), 8.7e-4 /
+1.5e-3 with A = 60 and with A = 90 (unsubtracted 8.6e-4 / 1.4e-3).  So only vertices with an
+interior angle of at least :data:`MIN_ANGLE` are subtracted; the others keep their singular
+part in the FEM solution and rely on the mesh grading.  A cut-off version
 (``χ(r) σ_i`` with a smooth χ on a disk of half the shorter adjacent edge, and the load
 ``-Δ²(χ σ_i)`` on the FEM) was tried and dropped: it was no better than no subtraction (Morley,
 unit square, graded, levels 1 to 2: 9.1e-5 against 6.7e-5 unsubtracted and 1.5e-5 with the
-global σ), because the remainder then carries the steep ``(1 - χ) σ_i`` near the rim.
+global σ; measured with a prototype that is not kept), because the remainder then carries the steep ``(1 - χ) σ_i`` near the rim.
 """
 
 from __future__ import annotations

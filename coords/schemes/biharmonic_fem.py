@@ -28,9 +28,16 @@ class BiharmonicFEM(FEMScheme):
         Upper bound on the triangle areas in the cage's units; None means cage area / 2000.
     grading : float, default 0.75
         Mesh size ``h·(r/R)^grading`` near every cage vertex (``coords.fem.triangulate``); 0:
-        ungraded.  At 97 points 0.1-0.35 from the L's reflex corner the error (α and
-        β/diameter, against ``compare.reference`` at level 1, itself within ~4e-4) is 2.6e-2
-        ungraded, 7.3e-3 with 0.5, 1.2e-3 with 0.75; set-up 0.05-0.65 s on the built-in cages.
+        ungraded.  The subtracted σ removes the vertex singularities of the data, not the
+        wedge modes of reflex corners, so the default stays: at 97 points 0.1-0.35 from the
+        L's reflex corner the error (α and β/diameter, against ``compare.reference`` level 2,
+        estimated 3e-5) is 7.5e-3 ungraded, 1.2e-3 with 0.5, 7.9e-4 with 0.75 (unsubtracted
+        2.6e-2, 6.6e-3, 1.7e-3; ``python -m compare.singular_convergence --reflex-corner
+        --grading 0 0.5 0.75``).  On the ladders of ``compare.singular_convergence`` (level 1-2
+        differences at >= 2%) 0.5 was within 25% of 0.75 (L 4.1e-4 against 4.8e-4, pants
+        6.3e-4 against 6.4e-4, comb 2.4e-3 against 1.9e-3, random 6-gon 1.8e-3 against 1.9e-3)
+        for 8-40% fewer triangles, and 0.9 was no better.  Set-up 0.05-0.65 s on the built-in
+        cages.
     boundary : {"clamped", "natural"}, default "clamped"
         ``"clamped"``: α and β as above (Hermite, linearly precise).  ``"natural"``: α only,
         which is exactly ``igl.harmonic(V, F, b, bc, k=2)`` (libigl's k-harmonic weights
