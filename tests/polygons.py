@@ -84,3 +84,23 @@ def polygons(draw, min_vertices: int = 4, max_vertices: int = 11):
     v = random_simple_polygon(rng, m) if draw(st.booleans()) else random_star_polygon(rng, m)
     assume(well_shaped(v))
     return v
+
+
+def first_well_shaped(seed: int, m: int, min_rel: float = 0.01, min_angle_deg: float = 5.0) -> np.ndarray:
+    """(m, 2) vertices: the first general random simple polygon (2-opt untangled, often
+    neither convex nor star-shaped) drawn with ``seed`` that passes :func:`well_shaped`.
+    Drawing until one passes, instead of rejecting through hypothesis, keeps large m usable."""
+    rng = np.random.default_rng(seed)
+    while True:
+        v = random_simple_polygon(rng, m)
+        if well_shaped(v, min_rel, min_angle_deg):
+            return v
+
+
+@st.composite
+def general_polygons(draw, min_vertices: int = 6, max_vertices: int = 40):
+    """Hypothesis strategy: :func:`first_well_shaped` polygons with a drawn seed and size, with
+    the thresholds of :func:`well_shaped` (edges and clearances at least 2% of the diameter,
+    angles above 8°)."""
+    return first_well_shaped(draw(st.integers(0, 2**32 - 1)), draw(st.integers(min_vertices, max_vertices)),
+                             0.02, 8.0)

@@ -412,21 +412,30 @@ def test_paper_formulation_is_the_two_stage_solve_of_section_4_3():
     assert np.abs(res.beta - beta_l).max() < 1e-10 * cage.diameter
 
 
+@pytest.mark.slow
 def test_error_falls_with_the_sub_edge_length():
-    """The consistent formulation converges under boundary refinement: against the L's
-    Morley-σ reference the α error at points 8% inside falls at a fitted rate >= 1.5 from
-    subedge_length 0.12 to 0.03 (measured rate: see the README)."""
+    """The consistent formulation converges under boundary refinement, against the L's
+    accurate Morley-σ reference (estimate 3.4e-5 at these points).  Measured by this loop
+    (points 8% inside; the lists are printed on failure): α
+    2.4e-4, 6.0e-5 for subedge_length 0.24, 0.12 (rate 2.0), then at the reference's level
+    (4.3e-5, 3.2e-5); β/diameter 8.6e-5, 2.0e-5, 5.4e-6 for 0.24, 0.12, 0.06 (rates 2.1, 1.9)."""
     from compare.reference import clamped_plate_reference
 
     cage = coords.Cage(shapes.l_shape())
     pts = interior_points(cage, 120, seed=9, margin=0.08 * cage.diameter)
     ref = clamped_plate_reference(cage, pts)
-    lengths = np.array([0.12, 0.06, 0.03])
-    errors = []
+    assert ref.error <= 5e-5
+    lengths = np.array([0.24, 0.12, 0.06, 0.03])
+    alpha, beta = [], []
     for h in lengths:
         res = coords.make("biharmonic_bem", cage, subedge_length=float(h))(pts)
-        errors.append(np.abs(res.alpha - ref.alpha).max())
-    assert np.polyfit(np.log(lengths), np.log(errors), 1)[0] >= 1.5, errors
+        alpha.append(np.abs(res.alpha - ref.alpha).max())
+        beta.append(np.abs(res.beta - ref.beta).max() / cage.diameter)
+    # rates where the BEM error is well above the reference's
+    assert np.log(alpha[0] / alpha[1]) / np.log(2) >= 1.5, alpha
+    assert np.polyfit(np.log(lengths[:3]), np.log(beta[:3]), 1)[0] >= 1.5, beta
+    # finer: within the reference's own error
+    assert max(alpha[2:]) <= 2 * ref.error, alpha
 
 
 def test_derivatives_refused_at_virtual_vertices():

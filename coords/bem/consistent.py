@@ -8,8 +8,9 @@ represent.  Here the coordinates are
 
     u = σ + Σ_μ γ_μ w_μ + ū,
 
-* σ = Σ_i c₁ᵢ Xφᵢ + c₂ᵢ Yφᵢ: the singular functions of every vertex with coefficients that
-  follow from the data (:mod:`coords.bem.corners`), so that ū's data are compatible;
+* σ = Σ_i c₁ᵢ Xφᵢ + c₂ᵢ Yφᵢ: the singular functions of every vertex of at least 30°
+  (:data:`SIGMA_MIN_ANGLE`) with coefficients that follow from the data
+  (:mod:`coords.bem.corners`), so that ū's data are compatible there;
 * w_μ: clamped-wedge eigenmodes r^(1+λ)F(φ) at the vertices, with unknown coefficients γ, for
   the eigenvalues λ that make Δu non-smooth at a corner (all with Re λ below a bound that
   depends on the angle, :func:`mode_bound`);
@@ -55,6 +56,17 @@ W_NORMAL = 100.0
 #: Rows of the consistency equation (16) are weighted by (local sub-edge length / largest)^this:
 #: an error in Δu matters for u in proportion to the square of the length it extends over.
 CONSISTENCY_POWER = 2.0
+#: Xφ, Yφ are subtracted only at vertices of at least this interior angle (radians).  Their
+#: coefficients follow from a 4 x 4 system of determinant θ² - sin²θ ≈ θ⁴/3, so at sharp
+#: vertices they reach 1e3-1e4 (unit frame) and σ reaches 1e2-5e3 on the far boundary, which
+#: ū must then cancel.  Measured on 9 random simple polygons against the Morley-σ reference
+#: (fast level, points 8% / 2% inside): subtracting at every vertex gave up to 0.21 / 0.63
+#: (a 20° vertex next to a notch), 6.6e-3 / 9.2e-3 (a 9° vertex) and 1.9e-3 / 1.1e-2 (a 23°
+#: vertex); from 30° up the worst were 2.8e-3 / 4.8e-3 (and 1.9e-2 / 3.4e-2 on the notched
+#: polygon), at the price of one polygon where its 12° vertex had helped (1.1e-3 -> 2.8e-3 at
+#: 8%).  From 60° up was worse again (up to 6.2e-3 / 7.2e-3).  Cages without vertices sharper
+#: than 30° are unaffected.
+SIGMA_MIN_ANGLE = np.radians(30.0)
 #: Gauss-Legendre nodes per sub-edge for the edge-averaged normal derivatives of σ and modes.
 GAUSS_NODES = 8
 #: Collocation parameters of the normal-derivative rows inside each sub-edge.
@@ -139,7 +151,8 @@ class ConsistentSystem(BoundarySystem):
         E = np.zeros((n, m))
         E[rows, parent] = 1.0
 
-        corners = CornerFunctions(unit, biharmonic, mode_bound if biharmonic else harmonic_mode_bound)
+        corners = CornerFunctions(unit, biharmonic, mode_bound if biharmonic else harmonic_mode_bound,
+                                  sigma_min_angle=SIGMA_MIN_ANGLE)
         self.corners = corners
         nf = corners.n_fixed
         # corner functions at the refined vertices (exact limits at the original ones)

@@ -395,14 +395,19 @@ class CornerFunctions:
     lambda_max : float or callable, optional
         Modes are attached for eigenvalues with real part below this (λ or ν); a callable gets
         the interior angle and returns the bound for that vertex.  0 attaches none.
+    sigma_min_angle : float, optional
+        Biharmonic set: ``Xφ, Yφ`` are attached only at vertices whose interior angle is at
+        least this (radians; default 0: every vertex).
 
     Attributes
     ----------
     m : int
+    fixed_vertices : (k,) int
+        Vertices with data-determined functions.
     n_fixed : int
-        Number of functions whose coefficients follow from the data: 2m (biharmonic) or m.
-        Columns ``2i, 2i + 1`` are ``Xφ_i, Yφ_i`` (biharmonic), column i is ``S_θ`` at vertex i
-        (harmonic).
+        Number of functions whose coefficients follow from the data: 2k (biharmonic) or k.
+        Columns ``2r, 2r + 1`` are ``Xφ, Yφ`` of vertex ``fixed_vertices[r]`` (biharmonic),
+        column r is ``S_θ`` at vertex ``fixed_vertices[r]`` (harmonic).
     n_modes : int
         Number of free modes (real functions; a complex eigenvalue gives two).
     mode_vertex : (n_modes,) int
@@ -413,7 +418,7 @@ class CornerFunctions:
         Interior angles.
     """
 
-    def __init__(self, cage: Cage, biharmonic: bool, lambda_max=None):
+    def __init__(self, cage: Cage, biharmonic: bool, lambda_max=None, sigma_min_angle: float = 0.0):
         self.cage = cage
         self.biharmonic = biharmonic
         self.m = m = cage.m
@@ -428,8 +433,9 @@ class CornerFunctions:
                           dtype=float)
         bounds[np.abs(self.theta - np.pi) < STRAIGHT_ANGLE_TOL] = 0.0
         if biharmonic:
-            self.fixed_vertices = np.arange(m)
-            fixed_col = 2 * np.arange(m)
+            self.fixed_vertices = np.flatnonzero(self.theta >= sigma_min_angle)
+            fixed_col = np.full(m, -1)
+            fixed_col[self.fixed_vertices] = 2 * np.arange(len(self.fixed_vertices))
         else:
             self.fixed_vertices = np.flatnonzero(np.abs(self.theta - np.pi) < HARMONIC_BAND)
             fixed_col = np.full(m, -1)
@@ -506,7 +512,8 @@ class CornerFunctions:
         Returns
         -------
         (n_fixed, k) float
-            Biharmonic: rows ``2i, 2i+1`` are ``c₁, c₂`` of ``Xφ_i, Yφ_i``.  Harmonic: row k is
+            Biharmonic: rows ``2r, 2r+1`` are ``c₁, c₂`` of ``Xφ, Yφ`` at vertex
+            ``fixed_vertices[r]``.  Harmonic: row k is
             ``c'`` of ``S_θ`` at vertex ``fixed_vertices[k]``.
         """
         g = np.asarray(vertex_slopes, float)
@@ -518,15 +525,15 @@ class CornerFunctions:
             return ((-g_prev - g * np.cos(th)) * ratio)[self.fixed_vertices]
         d = np.asarray(normal_derivatives, float)
         d_prev = np.roll(d, 1, axis=0)
-        out = np.empty((2 * self.m, g.shape[1]))
-        for i in range(self.m):
+        out = np.empty((2 * len(self.fixed_vertices), g.shape[1]))
+        for row, i in enumerate(self.fixed_vertices):
             t = self.theta[i]
             c, s = np.cos(t), np.sin(t)
             # slope and normal derivative on edge i (φ = 0) and on edge i - 1 (φ = θ)
             M = np.array([[1.0, 0, 0, 0], [0, 1.0, 1.0, 0], [c, s, t * c, t * s],
                           [s, -c, t * s - c, -t * c - s]])
             sol = np.linalg.solve(M, np.vstack([g[i], d[i], -g_prev[i], d_prev[i]]))
-            out[2 * i], out[2 * i + 1] = sol[2], sol[3]
+            out[2 * row], out[2 * row + 1] = sol[2], sol[3]
         return out
 
     def floats_per_point(self, order: int) -> int:

@@ -1,0 +1,139 @@
+"""Accuracy of the BEM coordinates against independent converged references, column by column.
+
+Invariants (partition of unity, identity, Lagrange) hold to rounding even when every value is
+wrong, so these tests compare every α and β column with a different method for the same
+problem: ``compare.reference.clamped_plate_reference`` (Morley element on a mesh graded toward
+the vertices, vertex singular functions subtracted, two levels for an error estimate) and
+``compare.reference.harmonic_reference`` (graded P2), on random simple polygons that are
+neither convex nor star-shaped in general.
+
+Targets (issue "Biharmonic coordinates that are right on every cage"), at points at least 8% /
+2% of the diameter from the boundary: |α − ref| ≤ 2e-3 / 5e-3 and |β − ref|/diameter ≤ 1e-3 /
+2e-3.  A comparison is only meaningful where the reference is better than the bound, so every
+test also checks the reference's own error estimate, and the paper's formulation is run on the
+same points to show that the comparison can fail.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+
+import coords
+from coords import shapes
+from compare.reference import FAST_LEVEL, clamped_plate_reference, harmonic_reference
+from compare.reference_accuracy import bisector_points
+from conftest import interior_points
+from polygons import first_well_shaped, general_polygons
+from test_bem import hermite_residuals
+
+#: (fraction of the diameter from the boundary) -> bound on max |α - ref|
+ALPHA_BOUNDS = {0.08: 2e-3, 0.02: 5e-3}
+#: (fraction of the diameter from the boundary) -> bound on max |β - ref| / diameter
+BETA_BOUNDS = {0.08: 1e-3, 0.02: 2e-3}
+#: the reference must be this much better than the bound it checks
+REFERENCE_MARGIN = 3.0
+
+
+def accuracy_points(cage: coords.Cage, seed: int) -> np.ndarray:
+    """Random points at least 2% of the diameter inside, plus the points on every vertex
+    bisector at 2% and 8% (next to the corners, where the singular behaviour sits)."""
+    d = cage.diameter
+    return np.vstack([interior_points(cage, 150, seed=seed, margin=0.02 * d),
+                      bisector_points(cage, 0.02 * d), bisector_points(cage, 0.08 * d)])
+
+
+def errors_against(reference, result, cage, pts) -> dict:
+    """{(quantity, fraction): max error} over the points at least that far inside, and the
+    reference's own estimate over the same points."""
+    depth = cage.boundary_distance(pts) / cage.diameter
+    out = {}
+    for fraction in ALPHA_BOUNDS:
+        far = depth >= fraction * (1 - 1e-9)
+        out["alpha", fraction] = np.abs(result.alpha - reference.alpha)[far].max()
+        out["alpha_ref", fraction] = reference.alpha_error[far].max()
+        if reference.beta is not None:
+            out["beta", fraction] = np.abs(result.beta - reference.beta)[far].max() / cage.diameter
+            out["beta_ref", fraction] = reference.beta_error[far].max() / cage.diameter
+    return out
+
+
+def check_bounds(errors: dict, beta: bool = True):
+    for fraction, bound in ALPHA_BOUNDS.items():
+        assert errors["alpha_ref", fraction] * REFERENCE_MARGIN <= bound, ("reference", fraction, errors)
+        assert errors["alpha", fraction] <= bound, ("alpha", fraction, errors)
+    if beta:
+        for fraction, bound in BETA_BOUNDS.items():
+            assert errors["beta_ref", fraction] * REFERENCE_MARGIN <= bound, ("reference", fraction, errors)
+            assert errors["beta", fraction] <= bound, ("beta", fraction, errors)
+
+
+def worst_excess(errors: dict) -> float:
+    """Largest ratio error / bound over α and β at both depths (> 1: the comparison fails)."""
+    ratios = [errors["alpha", f] / b for f, b in ALPHA_BOUNDS.items()]
+    ratios += [errors["beta", f] / b for f, b in BETA_BOUNDS.items() if ("beta", f) in errors]
+    return max(ratios)
+
+
+@pytest.mark.slow
+@settings(max_examples=4)
+@given(general_polygons(6, 40))
+def test_biharmonic_bem_matches_the_clamped_plate_on_random_polygons(vertices):
+    """Every column of α and β of the default (consistent) formulation against the Morley-σ
+    reference at its fast level, on random simple polygons with 6-40 vertices; the paper's
+    formulation misses the same bounds on the same points (the test can fail)."""
+    cage = coords.Cage(vertices)
+    pts = accuracy_points(cage, seed=1)
+    reference = clamped_plate_reference(cage, pts, level=FAST_LEVEL)
+    consistent = errors_against(reference, coords.make("biharmonic_bem", cage)(pts), cage, pts)
+    print("consistent", {k: f"{v:.1e}" for k, v in consistent.items()})
+    check_bounds(consistent)
+    paper = errors_against(reference, coords.make("biharmonic_bem", cage, formulation="paper")(pts), cage, pts)
+    print("paper", {k: f"{v:.1e}" for k, v in paper.items()})
+    assert worst_excess(paper) > 1.0, paper
+
+
+# Built-in cages of the other tests, and a comb (not star-shaped, long thin teeth).
+BUILTIN = ["square", "l_shape", "star", "comb", "pants"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("cage_name", BUILTIN)
+def test_biharmonic_bem_matches_the_clamped_plate_on_the_test_cages(cage_name):
+    """The same comparison on the cages the other tests use."""
+    cage = coords.Cage(shapes.builtin(cage_name))
+    pts = accuracy_points(cage, seed=2)
+    reference = clamped_plate_reference(cage, pts, level=FAST_LEVEL)
+    errors = errors_against(reference, coords.make("biharmonic_bem", cage)(pts), cage, pts)
+    print(cage_name, {k: f"{v:.1e}" for k, v in errors.items()})
+    check_bounds(errors)
+
+
+@pytest.mark.slow
+@settings(max_examples=4)
+@given(general_polygons(6, 40))
+def test_harmonic_coordinates_match_the_p2_reference_on_random_polygons(vertices):
+    """α of ``harmonic_bem`` (both formulations share the harmonic solve) and of
+    ``harmonic_fem`` at their defaults against the graded P2 reference."""
+    cage = coords.Cage(vertices)
+    pts = accuracy_points(cage, seed=3)
+    reference = harmonic_reference(cage, pts, level=FAST_LEVEL)
+    for name in ("harmonic_bem", "harmonic_fem"):
+        errors = errors_against(reference, coords.make(name, cage)(pts), cage, pts)
+        print(name, {k: f"{v:.1e}" for k, v in errors.items()})
+        check_bounds(errors, beta=False)
+
+
+#: Neumann targets: |e|·|∂α/∂n| and |∂β_j/∂n - δ_ij| at t in [0.3, 0.7] of every edge
+NEUMANN_BOUND = 0.02
+
+
+@pytest.mark.parametrize("seed, m", [(0, 8), (1, 16), (2, 24)])
+def test_normal_derivatives_on_the_edges_of_random_polygons(seed, m):
+    """Boundary limits of ∂α/∂n and ∂β/∂n at t = 0.3-0.7 of every edge of random simple
+    polygons: the clamped conditions of Eq. (7) (``hermite_residuals``)."""
+    residuals = hermite_residuals(coords.make("biharmonic_bem", first_well_shaped(seed, m)))
+    print(residuals)
+    assert residuals["dalpha_dn"] <= NEUMANN_BOUND and residuals["dbeta_dn"] <= NEUMANN_BOUND, residuals
+    assert residuals["alpha_hat"] <= 5e-3 and residuals["beta"] <= 3e-3, residuals
