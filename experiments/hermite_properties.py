@@ -1,21 +1,46 @@
 """Validation: each condition of the Hermite property (paper Eq. 7), for every scheme, under
-refinement.
+refinement; the BEM in both formulations.
 
 For every registered scheme and the cages square (convex), L-shape, star and comb, at many
 boundary points (8 per edge, off the BEM's virtual vertices), as the scheme is refined along
-its own ladder (virtual vertices for BEM, ``max_area`` for FEM, quadrature for Hermite mean
-value):
+its own ladder:
 
-* ``lagrange``   max |α_j(v_i) - δ_ij|
-* ``alpha_hat``  max |α_j - hat_j| on the edges
-* ``beta``       max |β_j| / |e_j| on the edges                       (schemes with β)
-* ``dalpha_dn``  max |e_j| |∂α_i/∂n| at 1e-3 |e_j| inside the edges    (schemes with β and ∇)
-* ``dbeta_dn``   max |∂β_j/∂n - δ_ij| at 1e-3 |e_i| inside edge i       (schemes with β and ∇)
+* ``biharmonic_bem`` / ``harmonic_bem``, consistent formulation (the default): the largest
+  sub-edge length, ``subedge_length`` = 0.12, 0.06, 0.03, 0.015 of the cage radius;
+* the same, paper's recipe (``formulation="paper"``): ``virtual_vertices`` = 1, 3, 7, 15 per edge;
+* FEM schemes: ``max_area`` (ungraded meshes); Hermite mean value: its quadrature order;
 
-plus, for ``biharmonic_bem``, the profile of ∂β_0/∂n along the inward normal from the midpoint
-of the square's edge 0 (where the boundary layer shows), and the same residual for smooth data
-(f = x e^x cos y, d its normal derivative averaged per edge) on refined squares.  Rates are
-fitted slopes of log(residual) against log(h) (h: refined edge length, or √max_area).
+with h the largest sub-edge length (BEM), √max_area (FEM) or 1/order (Hermite mean value):
+
+* ``lagrange``        max |α_j(v_i) - δ_ij|
+* ``alpha_hat``       max |α_j - hat_j| on the edges
+* ``beta``            max |β_j| / |e_j| on the edges                      (schemes with β)
+* ``dalpha_dn``       max |e_j| |∂α_i/∂n| at 1e-3 |e_j| inside the edges   (schemes with β and ∇)
+* ``dbeta_dn``        max |∂β_j/∂n - δ_ij| at 1e-3 |e_i| inside edge i      (schemes with β and ∇)
+* ``dalpha_dn_edge``, ``dbeta_dn_edge``: the same as boundary limits on the edges (BEM only: its
+  derivatives on an edge are limits of the representation; other schemes may return the
+  conditions themselves there, as Hermite mean value does, so that reading them back proves
+  nothing).
+
+Why both places: 1e-3 |e| inside, the exact coordinates themselves differ from the boundary
+condition by about 1e-3 |e| |∂²u/∂n²|, which does not vanish under refinement and is large next
+to vertices (the data of one coordinate are incompatible there and the second derivatives grow
+like 1/r).  The inside measure, fixed before the accurate formulation existed, therefore has a
+floor set by the coordinates, not by the discretisation; the on-edge limit is the paper's
+statement itself.  Both are reported and claimed, with the same thresholds.
+
+Plus the profile of ∂β_0/∂n along the inward normal from the midpoint of the square's edge 0 and
+the residual |∂f/∂n - d| on the edges for smooth data (f = x e^x cos y, d its normal derivative
+averaged per edge) on refined squares (8 to 64 edges), each with both formulations: the
+consistent one with ``subedge_length`` refined together with the cage (about 6 sub-edges per
+edge at every level), the paper's at its default 3 virtual vertices (4 sub-edges per edge).
+Rates are fitted slopes of log(residual) against log(h).
+
+Thresholds (fixed with the first version of this experiment, from "Eq. 7 holds on the
+boundary" with a discretisation allowance): value conditions 1e-2 (1% of a unit hat / of the
+edge length), derivative conditions 5e-2 (5% of a unit normal derivative), smooth-data rate
+> 0.5 (the residual must at least shrink like √h).  Quick mode stops the BEM ladders one level
+earlier (0.03 and 7) and the FEM ladders after two levels; the claims then read that level.
 """
 
 from __future__ import annotations
@@ -25,54 +50,84 @@ import numpy as np
 import coords
 from coords import shapes
 from compare.plotting import plt
-from ._common import claim, write_result
+from ._common import (FORMULATIONS, LABELS, LADDERS, bem, claim, labelled, largest_subedge,
+                      off_virtual_vertices, write_result)
 
 NAME = "hermite_properties"
 CAGES = ("square", "l_shape", "star", "comb")
 TS = np.array([0.1, 0.2, 0.3, 0.4, 0.6, 0.7, 0.8, 0.9]) + 0.013
-DEPTH = 1e-3  # derivative conditions are measured this far inside, relative to the edge length
+DEPTH = 1e-3  # the inside measurement, relative to the edge length
+VALUE_TOL = 1e-2
+DERIVATIVE_TOL = 5e-2
+SMOOTH_RATE = 0.5
+CONDITIONS = ["alpha_hat", "beta", "dalpha_dn", "dbeta_dn", "dalpha_dn_edge", "dbeta_dn_edge"]
 
 
-def ladders(cage: coords.Cage) -> dict:
-    """Refinement ladder per scheme: list of (option dict, h)."""
-    c = cage.edge_lengths.max()
-    bem = [({"virtual_vertices": k}, c / (k + 1)) for k in (1, 3, 7, 15)]
-    # ungraded FEM meshes (grading=0), as when the committed results were made: h is then the
-    # mesh size everywhere
-    fem = [({"max_area": f * cage.area, "grading": 0.0}, np.sqrt(f * cage.area))
-           for f in (1e-2, 3e-3, 1e-3, 3e-4)]
-    # Hermite mean value: the quadrature order (its "h" is 1/order; only the quadrature error
-    # of the values can change with it, the boundary limits are exact)
-    hmv = [({"quadrature_order": q}, 1.0 / q) for q in (4, 6, 8, 12)]
-    return {
-        "biharmonic_bem": bem, "harmonic_bem": bem,
-        "biharmonic_fem": fem, "harmonic_fem": fem, "bbw": fem[:3],
-        "hermite_mean_value": hmv,
-    }
+def entries(names) -> list:
+    """(table key, scheme name, formulation or None) for every scheme; BEM schemes twice."""
+    out = []
+    for name in names:
+        if name.endswith("_bem"):
+            out += [(f"{name}/{f}", name, f) for f in FORMULATIONS]
+        else:
+            out.append((name, name, None))
+    return out
+
+
+def ladder(cage: coords.Cage, name: str, formulation, quick: bool) -> list:
+    """Refinement ladder of one scheme: list of option dicts, or [{}] (defaults only)."""
+    if formulation is not None:
+        steps = [{"formulation": formulation, **o} for o in LADDERS[formulation]]
+        return steps[:-1] if quick else steps
+    if name in ("biharmonic_fem", "harmonic_fem", "bbw"):
+        # ungraded FEM meshes (grading=0), as when the committed results were first made: h is
+        # then the mesh size everywhere
+        steps = [{"max_area": f * cage.area, "grading": 0.0} for f in (1e-2, 3e-3, 1e-3, 3e-4)]
+        steps = steps[:3] if name == "bbw" else steps
+        return steps[:2] if quick else steps
+    if name == "hermite_mean_value":
+        # the quadrature order (only the quadrature error of the values can change with it)
+        return [{"quadrature_order": q} for q in (4, 6, 8, 12)]
+    return [{}]
+
+
+def step_h(scheme, options) -> float | None:
+    if "max_area" in options:
+        return float(np.sqrt(options["max_area"]))
+    if "quadrature_order" in options:
+        return 1.0 / options["quadrature_order"]
+    if "formulation" in options:
+        return largest_subedge(scheme)
+    return None
 
 
 def residuals(scheme) -> dict:
+    """The Eq. 7 residuals of one scheme at 8 points per edge (module docstring)."""
     cage = scheme.cage
     m = cage.m
     pts, edge, t = cage.edge_points(TS)
+    keep = off_virtual_vertices([scheme], edge, t)
+    pts, edge, t = pts[keep], edge[keep], t[keep]
     hats = cage.hat_functions(edge, t)
     with_grad = scheme.max_derivative >= 1 and scheme.hermite
     res = scheme(pts)
     out = {"lagrange": float(np.abs(scheme(cage.vertices).alpha - np.eye(m)).max()),
-           "alpha_hat": float(np.abs(res.alpha - hats).max())}
+           "alpha_hat": float(np.abs(res.alpha - hats).max()),
+           "edge_points": int(len(pts))}
     if res.beta is not None:
         out["beta"] = float(np.abs(res.beta / cage.edge_lengths).max())
     if with_grad:
-        # derivatives are measured just inside (DEPTH x edge length), not on the edge: a scheme
-        # may return the Hermite conditions themselves as its on-edge limits (hermite_mean_value
-        # does), and then an on-edge measurement would only read them back
         n = cage.normals[edge]
-        inner = pts + DEPTH * cage.edge_lengths[edge, None] * n
-        res = scheme(inner, derivatives=1)
-        out["dalpha_dn"] = float(np.abs(np.einsum("nmk,nk->nm", res.grad_alpha, n) * cage.edge_lengths).max())
-        dbn = np.einsum("nmk,nk->nm", res.grad_beta, n)
-        dbn[np.arange(len(pts)), edge] -= 1.0
-        out["dbeta_dn"] = float(np.abs(dbn).max())
+        places = {"": pts + DEPTH * cage.edge_lengths[edge, None] * n}
+        if hasattr(scheme, "system"):  # BEM: genuine boundary limits on the edges
+            places["_edge"] = pts
+        for suffix, where in places.items():
+            res = scheme(where, derivatives=1)
+            out["dalpha_dn" + suffix] = float(
+                np.abs(np.einsum("nmk,nk->nm", res.grad_alpha, n) * cage.edge_lengths).max())
+            dbn = np.einsum("nmk,nk->nm", res.grad_beta, n)
+            dbn[np.arange(len(where)), edge] -= 1.0
+            out["dbeta_dn" + suffix] = float(np.abs(dbn).max())
     return out
 
 
@@ -85,104 +140,204 @@ def fitted_rate(h, values) -> float | None:
 
 
 def normal_profile(quick: bool) -> dict:
-    """∂β_0/∂n (should be 1) at distances δ·c inside the midpoint of the square's edge 0."""
-    depths = [1e-4, 1e-3, 1e-2, 5e-2, 1e-1]
+    """∂β_0/∂n (should be 1 on the edge) at distances δ inside the midpoint of the square's
+    edge 0, along each formulation's ladder."""
+    depths = [0.0, 1e-4, 1e-3, 1e-2, 5e-2, 1e-1]
+    cage = coords.Cage(shapes.square())
+    pts = np.array([[0.5 + 0.013, dd] for dd in depths])
     out = {}
-    for k in ((3, 15) if quick else (3, 7, 15, 31)):
-        scheme = coords.make("biharmonic_bem", shapes.square(), virtual_vertices=k)
-        pts = np.array([[0.5 + 0.013, dd] for dd in depths])
-        out[str(k)] = scheme(pts, derivatives=1).grad_beta[:, 0, 1].tolist()
-    return {"depths_rel": depths, "dbeta0_dn_by_virtual_vertices": out}
+    ladders = {"consistent": LADDERS["consistent"],
+               "paper": [{"virtual_vertices": k} for k in (3, 7, 15, 31)]}
+    for formulation, steps in ladders.items():
+        rows = []
+        for options in (steps[::3] if quick else steps):
+            scheme = bem("biharmonic_bem", cage, formulation, **options)
+            rows.append({"options": options, "h": largest_subedge(scheme),
+                         "dbeta0_dn": scheme(pts, derivatives=1).grad_beta[:, 0, 1].tolist()})
+        out[formulation] = rows
+    return {"depths": depths, "point": [0.513, 0.0], "by_formulation": out}
 
 
 def smooth_data(quick: bool) -> dict:
-    """|∂f/∂n - d| on the edges for smooth data on refined squares (math note Sec. 3)."""
+    """|∂f/∂n - d| on the edges for smooth data on refined squares, both formulations."""
     def grad(p):
         x, y = p[:, 0], p[:, 1]
         e = np.exp(x)
         return np.column_stack([(1 + x) * e * np.cos(y), -x * e * np.sin(y)])
 
-    rows = []
-    for r in (1, 3, 7, 15):
-        cage = coords.Cage(coords.Cage(shapes.square()).refine(r).cage.vertices)
-        d = cage.normal_derivative_data(grad, 8)
-        f = cage.vertices[:, 0] * np.exp(cage.vertices[:, 0]) * np.cos(cage.vertices[:, 1])
-        scheme = coords.make("biharmonic_bem", cage)
-        pts, edge, _ = cage.edge_points([0.3, 0.513, 0.7])
-        g = scheme(pts, derivatives=1).gradient(f, d)
-        dn = np.einsum("nk,nk->n", g, cage.normals[edge])
-        rows.append({"edges": cage.m, "h": float(cage.edge_lengths.max()),
-                     "max_abs_dn_minus_d": float(np.abs(dn - d[edge]).max()),
-                     "max_abs_d": float(np.abs(d).max())})
-    return {"rows": rows, "rate": fitted_rate([r["h"] for r in rows], [r["max_abs_dn_minus_d"] for r in rows])}
+    levels = (1, 3, 7) if quick else (1, 3, 7, 15)
+    out = {}
+    for formulation in FORMULATIONS:
+        rows = []
+        for i, r in enumerate(levels):
+            cage = coords.Cage(coords.Cage(shapes.square()).refine(r).cage.vertices)
+            d = cage.normal_derivative_data(grad, 8)
+            f = cage.vertices[:, 0] * np.exp(cage.vertices[:, 0]) * np.cos(cage.vertices[:, 1])
+            # consistent: sub-edges refined with the cage (about 6 per edge at every level);
+            # paper: its default 3 virtual vertices per edge
+            options = LADDERS["consistent"][i] if formulation == "consistent" else {}
+            scheme = bem("biharmonic_bem", cage, formulation, **options)
+            pts, edge, t = cage.edge_points([0.3, 0.513, 0.7])
+            keep = off_virtual_vertices([scheme], edge, t)
+            pts, edge = pts[keep], edge[keep]
+            g = scheme(pts, derivatives=1).gradient(f, d)
+            dn = np.einsum("nk,nk->n", g, cage.normals[edge])
+            rows.append({"edges": cage.m, "h": float(cage.edge_lengths.max()), "options": options,
+                         "largest_subedge": largest_subedge(scheme),
+                         "max_abs_dn_minus_d": float(np.abs(dn - d[edge]).max()),
+                         "max_abs_d": float(np.abs(d).max())})
+        out[formulation] = {"rows": rows, "rate": fitted_rate([r["h"] for r in rows],
+                                                              [r["max_abs_dn_minus_d"] for r in rows])}
+    return out
+
+
+def _plot(table, profile, smooth):
+    fig, axes = plt.subplots(2, 4, figsize=(17, 8.4))
+    colours = {"biharmonic_bem/consistent": "C0", "biharmonic_bem/paper": "C3",
+               "harmonic_bem/consistent": "C9", "harmonic_bem/paper": "C1",
+               "biharmonic_fem": "C2", "harmonic_fem": "C8", "hermite_mean_value": "C4", "bbw": "C5"}
+    markers = dict(zip(CAGES, "os^D"))
+    titles = {"alpha_hat": "|α − hat| on the edges", "beta": "|β|/|e| on the edges",
+              "dalpha_dn": "|e| |∂α/∂n|, 1e-3 |e| inside", "dbeta_dn": "|∂β/∂n − δ|, 1e-3 |e| inside",
+              "dalpha_dn_edge": "|e| |∂α/∂n| on the edges (BEM)",
+              "dbeta_dn_edge": "|∂β/∂n − δ| on the edges (BEM)"}
+    drawn = set()
+    for ax, key in zip(axes.ravel()[:6], CONDITIONS):
+        for name, per_cage in table.items():
+            for cage_name, entry in per_cage.items():
+                rows = entry["rows"]
+                if name not in colours or key not in rows[0] or rows[0]["h"] is None:
+                    continue
+                values = [r[key] for r in rows]
+                if max(values) < 1e-9:  # exact to rounding (FEM, Hermite mean value): not drawn
+                    continue
+                ax.loglog([r["h"] for r in rows], values, marker=markers.get(cage_name, "o"), ms=4,
+                          color=colours[name], lw=1)
+                drawn.add(name)
+        tol = VALUE_TOL if key in ("alpha_hat", "beta") else DERIVATIVE_TOL
+        ax.axhline(tol, color="k", ls=":", lw=0.8)
+        ax.set_title(titles[key], fontsize=10)
+        ax.set_xlabel("h")
+    axes[0, 0].text(0.02, 0.02, "schemes exact to rounding not drawn; dotted: claim threshold",
+                    transform=axes[0, 0].transAxes, fontsize=7)
+    ax = axes[1, 2]
+    depths = np.array(profile["depths"])
+    for formulation, ls in (("consistent", "-"), ("paper", "--")):
+        rows = profile["by_formulation"][formulation]
+        for i, row in enumerate(rows):
+            shade = plt.cm.Blues if formulation == "consistent" else plt.cm.Reds
+            ax.plot(depths, row["dbeta0_dn"], ls, marker="o", ms=3,
+                    color=shade(0.4 + 0.6 * i / max(1, len(rows) - 1)),
+                    label=f"{LABELS[formulation]}, h = {row['h']:.3g}")
+    ax.axhline(1.0, color="k", lw=0.5)
+    ax.set_xscale("symlog", linthresh=1e-4)
+    ax.set_xlabel("distance inside the square's edge 0 (at x = 0.513)")
+    ax.set_title("∂β₀/∂n along the normal (1 on the edge)", fontsize=10)
+    ax.legend(fontsize=7, loc="lower left")
+    ax = axes[1, 3]
+    for formulation, colour in (("consistent", "C0"), ("paper", "C3")):
+        rows = smooth[formulation]["rows"]
+        ax.loglog([r["h"] for r in rows], [r["max_abs_dn_minus_d"] for r in rows], "o-", color=colour,
+                  label=f"{LABELS[formulation]} (rate {smooth[formulation]['rate']:.2f})")
+    ax.set_xlabel("cage edge length h (square refined to 8-64 edges)")
+    ax.set_title("smooth data: max |∂f/∂n − d| on the edges", fontsize=10)
+    ax.legend(fontsize=8)
+    handles = [plt.Line2D([], [], color=colours[n], lw=2, label=n.replace("/paper", " (paper's recipe)")
+                          .replace("/consistent", " (consistent)")) for n in colours if n in drawn]
+    handles += [plt.Line2D([], [], color="grey", marker=mk, ls="none", label=c) for c, mk in markers.items()]
+    fig.legend(handles=handles, loc="center right", fontsize=8, frameon=False)
+    fig.suptitle("Hermite conditions (Eq. 7) on the edges under refinement")
+    fig.tight_layout(rect=(0, 0, 0.84, 1))
+    return fig
 
 
 def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> dict:
-    """``cage``: (label, Cage) instead of the built-in four; ``scheme``: only this scheme."""
-    # quick mode only shortens the finite-element ladders: everything the claims use is the same
+    """``cage``: (label, Cage) instead of the built-in four; ``scheme``: only this scheme (a BEM
+    scheme runs in both formulations)."""
     cages = {c: coords.Cage(shapes.builtin(c)) for c in CAGES} if cage is None else dict([cage])
     names = coords.available() if scheme is None else [scheme]
     table = {}
     for cage_name, cage_obj in cages.items():
-        ladder = ladders(cage_obj)
-        for name in names:
-            steps = ladder.get(name, [({}, None)])
-            if quick and "max_area" in steps[0][0]:
-                steps = steps[:2]
+        for key, name, formulation in entries(names):
             rows = []
-            for options, h in steps:
-                rows.append({"options": options, "h": h, **residuals(coords.make(name, cage_obj, **options))})
+            for options in ladder(cage_obj, name, formulation, quick):
+                built = coords.make(name, cage_obj, **options)
+                rows.append({"options": options, "h": step_h(built, options), **residuals(built)})
             entry = {"rows": rows}
-            if steps[0][1] is not None:
-                entry["rates"] = {key: fitted_rate([r["h"] for r in rows], [r[key] for r in rows])
-                                  for key in rows[0] if key not in ("options", "h")}
-            table.setdefault(name, {})[cage_name] = entry
+            if rows[0]["h"] is not None:
+                entry["rates"] = {k: fitted_rate([r["h"] for r in rows], [r[k] for r in rows])
+                                  for k in rows[0] if k not in ("options", "h", "edge_points")}
+            table.setdefault(key, {})[cage_name] = entry
     profile = normal_profile(quick)
     smooth = smooth_data(quick)
-
-    conditions = ["alpha_hat", "beta", "dalpha_dn", "dbeta_dn"]
-    fig, axes = plt.subplots(1, len(conditions), figsize=(16, 4))
-    for ax, key in zip(axes, conditions):
-        for name, per_cage in table.items():
-            for cage_name, entry in per_cage.items():
-                rows = entry["rows"]
-                if key not in rows[0] or rows[0]["h"] is None:
-                    continue
-                ax.loglog([r["h"] for r in rows], [max(r[key], 1e-17) for r in rows], "o-",
-                          label=f"{name}/{cage_name}", ms=3)
-        ax.set_title(key)
-        ax.set_xlabel("h")
-    if axes[0].get_legend_handles_labels()[0]:
-        axes[0].legend(fontsize=6)
-    fig.suptitle("Hermite conditions (Eq. 7) on the edges under refinement")
-    fig.tight_layout()
+    fig = _plot(table, profile, smooth)
 
     claims = []
-    lagrange_schemes = [n for n in table if coords.scheme_class(n).lagrange]
-    if lagrange_schemes:
-        worst_lagrange = max(r["lagrange"] for n in lagrange_schemes for e in table[n].values() for r in e["rows"])
+    lagrange_keys = [k for k, n, _ in entries(names) if coords.scheme_class(n).lagrange]
+    if lagrange_keys:
+        worst_lagrange = max(r["lagrange"] for k in lagrange_keys for e in table[k].values() for r in e["rows"])
         claims.append(claim("α_j(v_i) = δ_ij for every scheme that promises it (Eq. 7)", "lagrange",
-                            worst_lagrange, 1e-8, worst_lagrange <= 1e-8))
-    bem = table.get("biharmonic_bem")
-    finest = {key: max(e["rows"][-1][key] for e in bem.values()) for key in conditions} if bem else None
-    claims += [] if bem is None else [
-        claim("biharmonic_bem: β = 0 on the boundary (Eq. 7), at the finest level", "beta",
-              finest["beta"], 1e-2, finest["beta"] <= 1e-2),
-        claim("biharmonic_bem: α on the edges equals the hat functions, at the finest level", "alpha_hat",
-              finest["alpha_hat"], 1e-2, finest["alpha_hat"] <= 1e-2),
-        claim("biharmonic_bem: ∂α/∂n = 0 at the boundary (Eq. 7; 1e-3 |e| inside), at the finest level", "dalpha_dn",
-              finest["dalpha_dn"], 5e-2, finest["dalpha_dn"] <= 5e-2),
-        claim("biharmonic_bem: ∂β_j/∂n = δ_ij at the boundary (Eq. 7; 1e-3 |e| inside), at the finest level", "dbeta_dn",
-              finest["dbeta_dn"], 5e-2, finest["dbeta_dn"] <= 5e-2),
-    ]
-    if bem is not None and smooth["rate"] is not None:
-        claims.append(claim("biharmonic_bem: for smooth data ∂f/∂n → d on the edges (rate > 0.5)",
-                            "rate", smooth["rate"], 0.5, smooth["rate"] > 0.5))
+                            worst_lagrange, 1e-8, worst_lagrange <= 1e-8,
+                            note="both BEM formulations included"))
+    finest = {}
+    for formulation in FORMULATIONS:
+        bem_entry = table.get(f"biharmonic_bem/{formulation}")
+        if bem_entry is None:
+            continue
+        fin = {key: max(e["rows"][-1][key] for e in bem_entry.values()) for key in CONDITIONS}
+        finest[formulation] = fin
+        level = f"finest level, h = {max(e['rows'][-1]['h'] for e in bem_entry.values()):.3g}"
+        specs = [
+            ("β = 0 on the boundary (Eq. 7)", "beta", VALUE_TOL),
+            ("α on the edges equals the hat functions", "alpha_hat", VALUE_TOL),
+            ("∂α/∂n = 0 on the boundary (Eq. 7; on-edge limit)", "dalpha_dn_edge", DERIVATIVE_TOL),
+            ("∂β_j/∂n = δ_ij on the boundary (Eq. 7; on-edge limit)", "dbeta_dn_edge", DERIVATIVE_TOL),
+            ("∂α/∂n = 0 at the boundary (Eq. 7; 1e-3 |e| inside)", "dalpha_dn", DERIVATIVE_TOL),
+            ("∂β_j/∂n = δ_ij at the boundary (Eq. 7; 1e-3 |e| inside)", "dbeta_dn", DERIVATIVE_TOL),
+        ]
+        for text, key, tol in specs:
+            claims.append(claim(labelled(f"biharmonic_bem: {text}", formulation), key, fin[key], tol,
+                                fin[key] <= tol, note=level))
+        rate = smooth[formulation]["rate"]
+        if rate is not None:
+            claims.append(claim(labelled("biharmonic_bem: for smooth data ∂f/∂n → d on the edges "
+                                         "(rate > 0.5)", formulation), "rate", rate, SMOOTH_RATE,
+                                rate > SMOOTH_RATE))
+    explanation = _explanation(table, finest, smooth) if len(finest) == 2 and cage is None else None
     result = {
         "parameters": {"cages": list(cages), "schemes": names, "edge_parameters": TS, "quick": quick,
-                       "ladders": {n: [o for o, _ in l] for n, l in ladders(coords.Cage(shapes.square())).items()}},
+                       "depth_rel": DEPTH,
+                       "ladders": {k: ladder(coords.Cage(shapes.square()), n, f, quick)
+                                   for k, n, f in entries(names)}},
         "table": table, "normal_profile": profile, "smooth_data": smooth, "claims": claims,
         "thresholds": "value conditions: 1e-2 (1% of a unit hat / of the edge length); derivative "
-                      "conditions: 5e-2 (5% of a unit normal derivative)",
+                      "conditions: 5e-2 (5% of a unit normal derivative); smooth-data rate > 0.5",
+        "explanation": explanation,
     }
     return write_result(out_dir, NAME, result, fig)
+
+
+def _explanation(table, finest, smooth) -> str:
+    c, p = finest["consistent"], finest["paper"]
+    inside = {cg: [r["dalpha_dn"] for r in e["rows"]] for cg, e in table["biharmonic_bem/consistent"].items()}
+    spread = ", ".join(f"{cg} {min(v):.3g}-{max(v):.3g}" for cg, v in inside.items())
+    return (
+        f"Consistent formulation: the value conditions hold to |α - hat| {c['alpha_hat']:.2g} and "
+        f"|β|/|e| {c['beta']:.2g}, the normal-derivative conditions as on-edge limits to "
+        f"{c['dalpha_dn_edge']:.2g} (|e| ∂α/∂n) and {c['dbeta_dn_edge']:.2g} (∂β/∂n - δ) at the finest "
+        f"level, falling under refinement (rates in table). 1e-3 |e| inside, |e| |∂α/∂n| stays at "
+        f"{spread} over the whole ladder: that is the exact coordinates' own change of the normal "
+        f"derivative over that depth (their second derivatives grow like 1/r toward the vertices, "
+        f"where the data of one coordinate are incompatible), not a discretisation error, so the "
+        f"inside claims measure the coordinates rather than the scheme; the on-edge limits are "
+        f"Eq. 7 itself. Paper's recipe: |α - hat| {p['alpha_hat']:.2g}, |β|/|e| {p['beta']:.2g}, and "
+        f"the derivative conditions miss by {p['dalpha_dn_edge']:.2g} and {p['dbeta_dn_edge']:.2g} on "
+        f"the edges at the finest level ({table['biharmonic_bem/paper']['square']['rows'][-1]['options']['virtual_vertices']} "
+        f"virtual vertices per edge), without converging: the two-stage pseudo-inverse does not "
+        f"keep (l, k) a consistent Cauchy pair and imposes no normal-derivative condition, and the "
+        f"vertex singularities are not represented (shared notes, bem-accuracy.md). Smooth data: "
+        f"rate {smooth['consistent']['rate']:.2f} (consistent, residual "
+        f"{smooth['consistent']['rows'][-1]['max_abs_dn_minus_d']:.2g} at {smooth['consistent']['rows'][-1]['edges']} edges) and "
+        f"{smooth['paper']['rate']:.2f} (paper's recipe, "
+        f"{smooth['paper']['rows'][-1]['max_abs_dn_minus_d']:.2g}), for |d| about "
+        f"{smooth['paper']['rows'][-1]['max_abs_d']:.2g}.")
