@@ -84,6 +84,9 @@ def ladder(cage: coords.Cage, name: str, formulation, quick: bool) -> list:
         # then the mesh size everywhere
         steps = [{"max_area": f * cage.area, "grading": 0.0} for f in (1e-2, 3e-3, 1e-3, 3e-4)]
         steps = steps[:3] if name == "bbw" else steps
+        if name == "biharmonic_fem":
+            # without the subtracted vertex singularities, as committed
+            steps = [{**o, "singular": "none"} for o in steps]
         return steps[:2] if quick else steps
     if name == "hermite_mean_value":
         # the quadrature order (only the quadrature error of the values can change with it)
