@@ -4,7 +4,10 @@ Set-up (fixed before any outcome was seen): the bar [0, 4] x [0, 1] with 8 edges
 long side (``coords.shapes.bar``); every vertex (x, y) goes to the annulus sector around
 c = (2, 0.5 - R) with R = 4 / (π/2) (a quarter-circle bend that keeps the length of the
 centre line): ``c + (R + y - 0.5)(sin φ, cos φ)``, ``φ = (x - 2) / R``.  Harmonic:
-``harmonic_bem``; biharmonic: ``biharmonic_bem`` (defaults) with d_j = n̂'_j (Sec. 5.1).
+``harmonic_bem``; biharmonic: ``biharmonic_bem`` with d_j = n̂'_j (Sec. 5.1); both BEM schemes at
+their defaults in both formulations (the accurate default ``formulation="consistent"`` and the
+paper's recipe ``formulation="paper"``, 3 virtual vertices per edge), one row of the figure and
+one set of claims each.
 
 Metrics: boundary shear as in square_to_diamond (threshold 5°); the centre line y = 0.5 is
 mapped and its radial offset from the middle radius R measured, as a fraction of the bar
@@ -21,7 +24,7 @@ from coords import shapes
 from coords.deform import cage_map, orthogonal_derivatives
 from compare import metrics
 from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
-from ._common import claim, write_result
+from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
 
 NAME = "bar_bending"
 PAPER = ("Figure 5: Bending of a bar by specifying a circular boundary. On the left, harmonic "
@@ -51,54 +54,63 @@ def run(out_dir, quick: bool = False) -> dict:
     pts = np.column_stack([tri.x, tri.y])
     centre_line = np.column_stack([np.linspace(0.02, LENGTH - 0.02, 60 if quick else 200),
                                    np.full(60 if quick else 200, HEIGHT / 2)])
-    harmonic = coords.make("harmonic_bem", cage)
-    biharmonic = coords.make("biharmonic_bem", cage)
-    maps = {"harmonic": (harmonic, None),
-            "biharmonic_s1": (biharmonic, orthogonal_derivatives(cage, target))}
-    measured = {}
-    fig, axes = plt.subplots(1, 2, figsize=(11, 5))
-    for ax, (key, (scheme, d)) in zip(axes, maps.items()):
-        full = cage_map(scheme, pts, target, d, derivatives=0)
-        line = cage_map(scheme, centre_line, target, d, derivatives=1)
-        offset = metrics.circle_offset(line.image, CENTRE, RADIUS)
-        shear = metrics.boundary_shear(scheme, target, d)
-        measured[key] = {
-            "boundary_shear_deg_max": float(shear.max()), "boundary_shear_deg": shear,
-            "centre_line_offset_mean_rel": offset["mean"] / HEIGHT,
-            "centre_line_offset_max_rel": offset["max_abs"] / HEIGHT,
-            **metrics.fold_over(line.jacobian),
-        }
-        draw_deformed(ax, tri, full.image, "checker", 0.25)
-        draw_cage(ax, target, color="tab:blue")
-        ax.plot(line.image[:, 0], line.image[:, 1], color="tab:red", lw=2)
-        arc = bend(np.column_stack([np.linspace(0, LENGTH, 100), np.full(100, HEIGHT / 2)]))
-        ax.plot(arc[:, 0], arc[:, 1], "k:", lw=1)
-        ax.set_title(f"{key}: shear {shear.max():.1f}°, centre-line offset "
-                     f"{offset['mean'] / HEIGHT:+.1%} of height")
-    fig.suptitle("Bar bending (paper Fig. 5); dotted: the middle radius")
+    measured, claims, settings = {}, [], {}
+    fig, axes = plt.subplots(len(FORMULATIONS), 2, figsize=(11, 5 * len(FORMULATIONS)), squeeze=False)
+    for row, formulation in enumerate(FORMULATIONS):
+        harmonic = bem("harmonic_bem", cage, formulation)
+        biharmonic = bem("biharmonic_bem", cage, formulation)
+        settings[formulation] = bem_settings(biharmonic)
+        maps = {"harmonic": (harmonic, None),
+                "biharmonic_s1": (biharmonic, orthogonal_derivatives(cage, target))}
+        per = measured[formulation] = {}
+        for ax, (key, (scheme, d)) in zip(axes[row], maps.items()):
+            full = cage_map(scheme, pts, target, d, derivatives=0)
+            line = cage_map(scheme, centre_line, target, d, derivatives=1)
+            offset = metrics.circle_offset(line.image, CENTRE, RADIUS)
+            shear = metrics.boundary_shear(scheme, target, d)
+            per[key] = {
+                "boundary_shear_deg_max": float(shear.max()), "boundary_shear_deg": shear,
+                "centre_line_offset_mean_rel": offset["mean"] / HEIGHT,
+                "centre_line_offset_max_rel": offset["max_abs"] / HEIGHT,
+                **metrics.fold_over(line.jacobian),
+            }
+            draw_deformed(ax, tri, full.image, "checker", 0.25)
+            draw_cage(ax, target, color="tab:blue")
+            ax.plot(line.image[:, 0], line.image[:, 1], color="tab:red", lw=2)
+            arc = bend(np.column_stack([np.linspace(0, LENGTH, 100), np.full(100, HEIGHT / 2)]))
+            ax.plot(arc[:, 0], arc[:, 1], "k:", lw=1)
+            ax.set_title(f"{key} ({LABELS[formulation]}): shear {shear.max():.1f}°,\ncentre-line offset "
+                         f"{offset['mean'] / HEIGHT:+.1%} of height", fontsize=10)
+        h, b = per["harmonic"], per["biharmonic_s1"]
+
+        def lab(text):
+            return labelled(text, formulation)
+
+        claims += [
+            claim(lab("Harmonic coordinates result in shear"), "boundary_shear_deg_max",
+                  h["boundary_shear_deg_max"], SHEAR_DEG, h["boundary_shear_deg_max"] > SHEAR_DEG),
+            claim(lab("Harmonic: the centre line is shifted away from the middle radius"),
+                  "centre_line_offset_mean_rel", abs(h["centre_line_offset_mean_rel"]), MIDDLE_TOL,
+                  abs(h["centre_line_offset_mean_rel"]) > MIDDLE_TOL),
+            claim(lab("Harmonic: the shift is away from the centre of rotation (outward), as the paper "
+                      "words it"), "centre_line_offset_mean_rel", h["centre_line_offset_mean_rel"],
+                  MIDDLE_TOL, h["centre_line_offset_mean_rel"] > MIDDLE_TOL,
+                  note="a negative value is a shift towards the centre of rotation"),
+            claim(lab("Biharmonic s_j = 1 keeps the centre line in the middle"),
+                  "centre_line_offset_max_rel", b["centre_line_offset_max_rel"], MIDDLE_TOL,
+                  b["centre_line_offset_max_rel"] <= MIDDLE_TOL),
+            claim(lab("Biharmonic s_j = 1 keeps the map aligned to the boundary (no shear)"),
+                  "boundary_shear_deg_max", b["boundary_shear_deg_max"], SHEAR_DEG,
+                  b["boundary_shear_deg_max"] <= SHEAR_DEG),
+        ]
+    fig.suptitle("Bar bending (paper Fig. 5); top: consistent, bottom: paper's recipe; "
+                 "dotted: the middle radius")
     fig.tight_layout()
-    h, b = measured["harmonic"], measured["biharmonic_s1"]
-    claims = [
-        claim("Harmonic coordinates result in shear", "boundary_shear_deg_max",
-              h["boundary_shear_deg_max"], SHEAR_DEG, h["boundary_shear_deg_max"] > SHEAR_DEG),
-        claim("Harmonic: the centre line is shifted away from the middle radius",
-              "centre_line_offset_mean_rel", abs(h["centre_line_offset_mean_rel"]), MIDDLE_TOL,
-              abs(h["centre_line_offset_mean_rel"]) > MIDDLE_TOL),
-        claim("Harmonic: the shift is away from the centre of rotation (outward), as the paper words it",
-              "centre_line_offset_mean_rel", h["centre_line_offset_mean_rel"], MIDDLE_TOL,
-              h["centre_line_offset_mean_rel"] > MIDDLE_TOL,
-              note="a negative value is a shift towards the centre of rotation"),
-        claim("Biharmonic s_j = 1 keeps the centre line in the middle", "centre_line_offset_max_rel",
-              b["centre_line_offset_max_rel"], MIDDLE_TOL, b["centre_line_offset_max_rel"] <= MIDDLE_TOL),
-        claim("Biharmonic s_j = 1 keeps the map aligned to the boundary (no shear)",
-              "boundary_shear_deg_max", b["boundary_shear_deg_max"], SHEAR_DEG,
-              b["boundary_shear_deg_max"] <= SHEAR_DEG),
-    ]
     result = {
         "paper": PAPER,
         "parameters": {"length": LENGTH, "height": HEIGHT, "edges_per_side": PER_SIDE,
                        "bend_angle": BEND, "radius": RADIUS, "centre": CENTRE,
-                       "biharmonic": dict(biharmonic.params), "harmonic": "harmonic_bem",
+                       "biharmonic": settings, "harmonic": "harmonic_bem (same formulation)",
                        "shear_threshold_deg": SHEAR_DEG, "middle_tolerance_rel": MIDDLE_TOL,
                        "quick": quick},
         "measured": measured, "claims": claims,

@@ -5,14 +5,19 @@ P(2,1), C(2,2), Q(1,2), D(0,2) goes to the L (0,0), (2,0), (2,1), (1,1), (1,2), 
 corner C goes to the re-entrant corner.  Split along the diagonal A–C (mapped to the segment
 (0,0)–(1,1)) into the triangles ABPC and ACQD (P and Q are flat vertices), each mapped on its
 own to its quadrilateral of the L.  Harmonic: ``harmonic_bem``; biharmonic: ``biharmonic_bem``
-(defaults) with d_j = n̂'_j on every edge (Sec. 5.1), which gives identical normal derivatives
-on both sides of the seam (J n = d on one side, J(-n) = -d on the other).
+with d_j = n̂'_j on every edge (Sec. 5.1), which gives identical normal derivatives on both
+sides of the seam (J n = d on one side, J(-n) = -d on the other).  Both BEM schemes at their
+defaults in both formulations (the accurate default ``formulation="consistent"``, sub-edges of
+at most 0.06 of the cage radius, and the paper's recipe ``formulation="paper"``, 3 virtual
+vertices per edge); one row of the figure and one set of claims each.
 
 Metrics: spill = fraction of mapped sample points outside the target; fold-over on interior
 samples and inverted texture triangles; the Jacobian jump across the seam, ‖J₁ - J₂‖ / ‖J‖ at
 seam points, from the exact one-sided limits.  A jump below 5% counts as continuous up to
-discretisation.  For the biharmonic map the jump is also measured with more virtual vertices
-(7 and 15 per edge), to show whether it is a discretisation error that refinement removes.
+discretisation.  For the biharmonic map the jump is also measured under refinement (consistent:
+subedge_length 0.03 and 0.015; paper's recipe: 7 and 15 virtual vertices per edge), to show
+whether it is a discretisation error that refinement removes (reported, not claimed).  Seam
+points lie off every virtual vertex of both triangles' schemes, where derivatives are refused.
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ from coords.cage import INSIDE
 from coords.deform import cage_map, orthogonal_derivatives
 from compare import metrics
 from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
-from ._common import claim, write_result
+from ._common import FORMULATIONS, LABELS, LADDERS, bem, bem_settings, claim, labelled, off_virtual_vertices, write_result
 
 NAME = "l_split_seam"
 PAPER = ("Figure 10: A square (top-left) is deformed using harmonic coordinates (top-right). Note how "
@@ -39,10 +44,27 @@ JUMP_TOL = 0.05
 
 
 def _seam_points(n):
-    # off the virtual vertices (t = j/4) and the ends
+    """Points s C (0 < s < 1) on the diagonal A-C, away from its ends."""
     t = (np.arange(n) + 0.5) / n * 0.9 + 0.05
-    t = t[np.abs(t * 4 - np.round(t * 4)) > 1e-3]
     return t[:, None] * SQUARE[3]  # A = origin, C = (2, 2)
+
+
+def _seam_jacobians(schemes, targets, seam):
+    """One-sided Jacobians of the two parts at the seam points off every virtual vertex.  The
+    seam is edge 3 (C -> A) of the lower triangle and edge 0 (A -> C) of the upper one."""
+    s = seam[:, 0] / SQUARE[3, 0]
+    ok = (off_virtual_vertices([schemes["lower"]], np.full(len(s), 3), 1 - s)
+          & off_virtual_vertices([schemes["upper"]], np.zeros(len(s), int), s))
+    jac = {}
+    for part, idx in PARTS.items():
+        d = orthogonal_derivatives(schemes[part].cage, targets[part]) if schemes[part].hermite else None
+        jac[part] = cage_map(schemes[part], seam[ok], targets[part], d, derivatives=1).jacobian
+    return jac, int(ok.sum())
+
+
+def _non_bijective(entry):
+    """Largest of: folded interior samples, inverted texture triangles, spilled samples."""
+    return max(entry["fold_fraction"], entry["inverted_triangles"], entry["spill_fraction"])
 
 
 def run(out_dir, quick: bool = False) -> dict:
@@ -50,87 +72,109 @@ def run(out_dir, quick: bool = False) -> dict:
     whole = coords.Cage(SQUARE)
     tri_whole = render_mesh(whole, res_mesh)
     pts_whole = np.column_stack([tri_whole.x, tri_whole.y])
-    harmonic_whole = cage_map(coords.make("harmonic_bem", whole), pts_whole, L_SHAPE, derivatives=0)
-    measured = {"whole_harmonic": {"spill_fraction": metrics.spill_fraction(harmonic_whole.image, L_SHAPE)}}
-
     seam = _seam_points(30 if quick else 80)
-    fig, axes = plt.subplots(2, 2, figsize=(9, 9))
-    draw_deformed(axes[0, 0], tri_whole, pts_whole, "circles", 0.25)
-    draw_cage(axes[0, 0], SQUARE)
-    axes[0, 0].plot(*np.array([SQUARE[0], SQUARE[3]]).T, "r--", lw=1)
-    axes[0, 0].set_title("source (seam dashed)")
-    draw_deformed(axes[0, 1], tri_whole, harmonic_whole.image, "circles", 0.25)
-    draw_cage(axes[0, 1], L_SHAPE, color="tab:blue")
-    axes[0, 1].set_title(f"harmonic, whole: spill {measured['whole_harmonic']['spill_fraction']:.1%}")
-    for ax, kind in zip(axes[1], ("harmonic", "biharmonic")):
-        jac_on, folds, inverted, spill = {}, [], [], []
-        for part, idx in PARTS.items():
-            cage = coords.Cage(SQUARE[idx])
-            target = L_SHAPE[idx]
-            scheme = coords.make(f"{kind}_bem", cage)
-            d = orthogonal_derivatives(cage, target) if kind == "biharmonic" else None
-            tri = render_mesh(cage, res_mesh)
-            pts = np.column_stack([tri.x, tri.y])
-            full = cage_map(scheme, pts, target, d, derivatives=0)
-            interior = pts[cage.classify(pts)[0] == INSIDE]
-            inner = cage_map(scheme, interior, target, d, derivatives=1)
-            folds.append(metrics.fold_over(inner.jacobian)["fold_fraction"])
-            inverted.append(metrics.self_overlap(full.image, tri.get_masked_triangles()))
-            spill.append(metrics.spill_fraction(full.image, target))
-            jac_on[part] = cage_map(scheme, seam, target, d, derivatives=1).jacobian
-            draw_deformed(ax, tri, full.image, "circles", 0.25)
-        jump = metrics.jacobian_jump(jac_on["lower"], jac_on["upper"])
-        measured[f"split_{kind}"] = {
-            "fold_fraction": max(folds), "inverted_triangles": max(inverted), "spill_fraction": max(spill),
-            "seam_jump_max_rel": jump["max_relative"], "seam_jump_mean_rel": jump["mean_relative"],
-        }
-        draw_cage(ax, L_SHAPE, color="tab:blue")
-        ax.plot([0, 1], [0, 1], "r--", lw=1)
-        ax.set_title(f"{kind}, split: seam jump {jump['max_relative']:.1%}")
-    refinement = {}
-    for k in (7, 15):
-        jac = {}
-        for part, idx in PARTS.items():
-            cage, target = coords.Cage(SQUARE[idx]), L_SHAPE[idx]
-            scheme = coords.make("biharmonic_bem", cage, virtual_vertices=k)
-            # seam points off the virtual vertices of this refinement as well
-            ok = np.abs(seam[:, 0] / 2 * (k + 1) - np.round(seam[:, 0] / 2 * (k + 1))) > 1e-3
-            jac[part] = cage_map(scheme, seam[ok], target, orthogonal_derivatives(cage, target)).jacobian
-        refinement[str(k)] = metrics.jacobian_jump(jac["lower"], jac["upper"])
-    measured["split_biharmonic"]["seam_jump_vs_virtual_vertices"] = refinement
-    fig.suptitle("Square to L (paper Fig. 10)")
+    targets = {part: L_SHAPE[idx] for part, idx in PARTS.items()}
+    measured, claims, settings = {}, [], {}
+    fig, axes = plt.subplots(len(FORMULATIONS), 4, figsize=(17, 4.6 * len(FORMULATIONS)), squeeze=False)
+    for row, formulation in enumerate(FORMULATIONS):
+        per = measured[formulation] = {}
+        harmonic_whole = cage_map(bem("harmonic_bem", whole, formulation), pts_whole, L_SHAPE,
+                                  derivatives=0)
+        per["whole_harmonic"] = {"spill_fraction": metrics.spill_fraction(harmonic_whole.image, L_SHAPE)}
+        draw_deformed(axes[row, 0], tri_whole, pts_whole, "circles", 0.25)
+        draw_cage(axes[row, 0], SQUARE)
+        axes[row, 0].plot(*np.array([SQUARE[0], SQUARE[3]]).T, "r--", lw=1)
+        axes[row, 0].set_title(f"source (seam dashed)\n{LABELS[formulation]}")
+        draw_deformed(axes[row, 1], tri_whole, harmonic_whole.image, "circles", 0.25)
+        draw_cage(axes[row, 1], L_SHAPE, color="tab:blue")
+        axes[row, 1].set_title(f"harmonic, whole ({LABELS[formulation]}):\n"
+                               f"spill {per['whole_harmonic']['spill_fraction']:.1%}")
+        for ax, kind in zip(axes[row, 2:], ("harmonic", "biharmonic")):
+            folds, inverted, spill, spill_distance, schemes = [], [], [], [], {}
+            for part, idx in PARTS.items():
+                cage = coords.Cage(SQUARE[idx])
+                target = targets[part]
+                scheme = schemes[part] = bem(f"{kind}_bem", cage, formulation)
+                if kind == "biharmonic":
+                    settings[formulation] = bem_settings(scheme)
+                d = orthogonal_derivatives(cage, target) if kind == "biharmonic" else None
+                tri = render_mesh(cage, res_mesh)
+                pts = np.column_stack([tri.x, tri.y])
+                full = cage_map(scheme, pts, target, d, derivatives=0)
+                interior = pts[cage.classify(pts)[0] == INSIDE]
+                inner = cage_map(scheme, interior, target, d, derivatives=1)
+                folds.append(metrics.fold_over(inner.jacobian)["fold_fraction"])
+                inverted.append(metrics.self_overlap(full.image, tri.get_masked_triangles()))
+                spill.append(metrics.spill_fraction(full.image, target))
+                outside = ~coords.Cage(target).contains(full.image, boundary=True)
+                spill_distance.append(float(coords.Cage(target).boundary_distance(full.image[outside]).max())
+                                      if outside.any() else 0.0)
+                draw_deformed(ax, tri, full.image, "circles", 0.25)
+            jac, used = _seam_jacobians(schemes, targets, seam)
+            jump = metrics.jacobian_jump(jac["lower"], jac["upper"])
+            per[f"split_{kind}"] = {
+                "fold_fraction": max(folds), "inverted_triangles": max(inverted), "spill_fraction": max(spill),
+                "spill_distance_max": max(spill_distance),
+                "seam_jump_max_rel": jump["max_relative"], "seam_jump_mean_rel": jump["mean_relative"],
+                "seam_points_used": used,
+            }
+            draw_cage(ax, L_SHAPE, color="tab:blue")
+            ax.plot([0, 1], [0, 1], "r--", lw=1)
+            ax.set_title(f"{kind}, split ({LABELS[formulation]}):\nseam jump {jump['max_relative']:.1%}")
+        refinement = {}
+        for options in LADDERS[formulation][2:]:
+            schemes = {part: bem("biharmonic_bem", coords.Cage(SQUARE[idx]), formulation, **options)
+                       for part, idx in PARTS.items()}
+            jac, used = _seam_jacobians(schemes, targets, seam)
+            refinement[", ".join(f"{k}={v}" for k, v in options.items())] = {
+                **metrics.jacobian_jump(jac["lower"], jac["upper"]), "seam_points_used": used}
+        per["split_biharmonic"]["seam_jump_under_refinement"] = refinement
+        h, b = per["split_harmonic"], per["split_biharmonic"]
+
+        def lab(text):
+            return labelled(text, formulation)
+
+        whole_spill = per["whole_harmonic"]["spill_fraction"]
+        claims += [
+            claim(lab("Mapped whole with harmonic coordinates, the square spills outside the target"),
+                  "spill_fraction", whole_spill, 0.0, whole_spill > 0),
+            claim(lab("Split, the harmonic map is bijective"), "non_bijective_fraction", _non_bijective(h),
+                  0.0, _non_bijective(h) == 0, note="max of fold_fraction, inverted_triangles, spill_fraction"),
+            claim(lab("Split, the biharmonic map is bijective"), "non_bijective_fraction",
+                  _non_bijective(b), 0.0, _non_bijective(b) == 0,
+                  note="max of fold_fraction, inverted_triangles, spill_fraction"),
+            claim(lab("Split, the harmonic Jacobian jumps across the seam (only C0)"), "seam_jump_max_rel",
+                  h["seam_jump_max_rel"], JUMP_TOL, h["seam_jump_max_rel"] > JUMP_TOL),
+            claim(lab("Split, the biharmonic Jacobian is continuous across the seam (C1)"),
+                  "seam_jump_max_rel", b["seam_jump_max_rel"], JUMP_TOL, b["seam_jump_max_rel"] <= JUMP_TOL),
+        ]
+    fig.suptitle("Square to L (paper Fig. 10); top: consistent, bottom: paper's recipe")
     fig.tight_layout()
-    h, b = measured["split_harmonic"], measured["split_biharmonic"]
-
-    def non_bijective(entry):
-        """Largest of: folded interior samples, inverted texture triangles, spilled samples."""
-        return max(entry["fold_fraction"], entry["inverted_triangles"], entry["spill_fraction"])
-
-    claims = [
-        claim("Mapped whole with harmonic coordinates, the square spills outside the target",
-              "spill_fraction", measured["whole_harmonic"]["spill_fraction"], 0.0,
-              measured["whole_harmonic"]["spill_fraction"] > 0),
-        claim("Split, the harmonic map is bijective", "non_bijective_fraction", non_bijective(h), 0.0,
-              non_bijective(h) == 0, note="max of fold_fraction, inverted_triangles, spill_fraction"),
-        claim("Split, the biharmonic map is bijective", "non_bijective_fraction", non_bijective(b), 0.0,
-              non_bijective(b) == 0, note="max of fold_fraction, inverted_triangles, spill_fraction"),
-        claim("Split, the harmonic Jacobian jumps across the seam (only C0)", "seam_jump_max_rel",
-              h["seam_jump_max_rel"], JUMP_TOL, h["seam_jump_max_rel"] > JUMP_TOL),
-        claim("Split, the biharmonic Jacobian is continuous across the seam (C1)", "seam_jump_max_rel",
-              b["seam_jump_max_rel"], JUMP_TOL, b["seam_jump_max_rel"] <= JUMP_TOL),
-    ]
-    explanation = (
-        "The BEM meets the value conditions of Eq. 7 only approximately on the edges (|alpha - hat| "
-        "~ 5% at 3 virtual vertices), so the split maps' boundaries miss their targets slightly and "
-        "spill over them by a few percent; that is why neither split map counts as bijective here. "
-        "The normal-derivative conditions fail in a boundary layer about one refined edge wide, so "
-        "the two one-sided Jacobians on the seam differ although the prescribed d is identical; the "
-        "jump does not shrink with more virtual vertices (seam_jump_vs_virtual_vertices).")
     result = {
-        "paper": PAPER, "explanation": explanation,
+        "paper": PAPER, "explanation": _explanation(measured),
         "parameters": {"square": SQUARE, "l_shape": L_SHAPE, "parts": PARTS, "jump_tolerance": JUMP_TOL,
-                       "biharmonic_options": dict(coords.make("biharmonic_bem", SQUARE).params),
+                       "biharmonic_options": settings, "harmonic": "harmonic_bem (same formulation)",
                        "seam_points": len(seam), "quick": quick},
         "measured": measured, "claims": claims,
     }
     return write_result(out_dir, NAME, result, fig)
+
+
+def _explanation(measured) -> str:
+    parts = []
+    for f in FORMULATIONS:
+        m = measured[f]
+        h, b = m["split_harmonic"], m["split_biharmonic"]
+        ref = "; ".join(f"{k}: {v['max_relative']:.1%}" for k, v in b["seam_jump_under_refinement"].items())
+        parts.append(
+            f"{LABELS[f]}: whole harmonic spill {m['whole_harmonic']['spill_fraction']:.1%}; split harmonic "
+            f"fold {h['fold_fraction']:.2%}, inverted {h['inverted_triangles']:.2%}, spill "
+            f"{h['spill_fraction']:.2%} (by at most {h['spill_distance_max']:.2g}), seam jump {h['seam_jump_max_rel']:.1%}; split biharmonic fold "
+            f"{b['fold_fraction']:.2%}, inverted {b['inverted_triangles']:.2%}, spill "
+            f"{b['spill_fraction']:.2%} (by at most {b['spill_distance_max']:.2g}), seam jump {b['seam_jump_max_rel']:.1%} (refined: {ref}).")
+    return (" ".join(parts) + " The spilled samples are the texture mesh's points on the cage "
+            "edges: the BEM meets the value conditions of Eq. 7 only to its discretisation error, so "
+            "boundary points land that far off the target edges, and a spill threshold of 0 counts "
+            "them; no interior sample folds and no texture triangle inverts. The seam jump of the "
+            "biharmonic map measures how well the normal-derivative condition J n = d holds on the "
+            "seam from both sides (jump 0 when it holds exactly).")

@@ -2,8 +2,12 @@
 
 Set-up (fixed before any outcome was seen): the unit square (4 vertices), f_j = v_j, and
 d_j = s R(θ) n_j for the normal stretches s in {0.5, 1, 2, 4, 8} (θ = 0) and for rotated
-derivatives θ = ±30° (s = 1); ``biharmonic_bem`` at its defaults.  s = 1, θ = 0 is the
-identity.  Fold-over = fraction of interior samples with det J <= 0.
+derivatives θ = ±30° (s = 1); ``biharmonic_bem`` at its defaults in both formulations (the
+accurate default ``formulation="consistent"``, sub-edges of at most 0.06 of the cage radius, and
+the paper's recipe ``formulation="paper"``, 3 virtual vertices per edge), one row of the figure
+each.  s = 1, θ = 0 is the identity (threshold: displacement <= 1e-8, rounding, since both
+formulations reproduce linear functions exactly).  Fold-over = fraction of interior samples with
+det J <= 0.  Claims per formulation.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ from coords.cage import INSIDE
 from coords.deform import cage_map
 from compare import metrics
 from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
-from ._common import claim, write_result
+from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
 
 NAME = "square_self_maps"
 PAPER = ("Figure 4: A square (top-left) is mapped to itself in various ways using biharmonic "
@@ -29,44 +33,51 @@ ANGLES_DEG = (30.0, -30.0)
 def run(out_dir, quick: bool = False) -> dict:
     square = shapes.square()
     cage = coords.Cage(square)
-    scheme = coords.make("biharmonic_bem", cage)
     tri = render_mesh(cage, 40 if quick else 120)
     pts = np.column_stack([tri.x, tri.y])
     interior = pts[cage.classify(pts)[0] == INSIDE]
     cases = [(s, 0.0) for s in STRETCHES] + [(1.0, a) for a in ANGLES_DEG]
-    measured = {}
-    fig, axes = plt.subplots(2, 4, figsize=(14, 7.2))
-    draw_deformed(axes[0, 0], tri, pts, "checker", 0.1)
-    axes[0, 0].set_title("source")
-    for ax, (s, angle) in zip(axes.ravel()[1:], cases):
-        c, si = np.cos(np.radians(angle)), np.sin(np.radians(angle))
-        d = s * cage.normals @ np.array([[c, -si], [si, c]]).T
-        full = cage_map(scheme, pts, square, d, derivatives=0)
-        inner = cage_map(scheme, interior, square, d, derivatives=1)
-        key = f"s={s:g},angle={angle:g}"
-        measured[key] = {**metrics.fold_over(inner.jacobian),
-                         "inverted_triangles": metrics.self_overlap(full.image, tri.get_masked_triangles()),
-                         "max_displacement": float(np.abs(full.image - pts).max())}
-        draw_deformed(ax, tri, full.image, "checker", 0.1)
-        draw_cage(ax, square, color="tab:red")
-        ax.set_title(f"s = {s:g}, θ = {angle:g}°\nfolded {measured[key]['fold_fraction']:.1%}")
-    fig.suptitle("The square mapped to itself with different normal derivatives (paper Fig. 4)")
+    measured, claims, settings, smallest = {}, [], {}, {}
+    fig, axes = plt.subplots(2 * len(FORMULATIONS), 4, figsize=(14, 7.2 * len(FORMULATIONS)))
+    for row, formulation in enumerate(FORMULATIONS):
+        scheme = bem("biharmonic_bem", cage, formulation)
+        settings[formulation] = bem_settings(scheme)
+        panels = axes[2 * row:2 * row + 2].ravel()
+        draw_deformed(panels[0], tri, pts, "checker", 0.1)
+        panels[0].set_title(f"{LABELS[formulation]}: source")
+        per = measured[formulation] = {}
+        for ax, (s, angle) in zip(panels[1:], cases):
+            c, si = np.cos(np.radians(angle)), np.sin(np.radians(angle))
+            d = s * cage.normals @ np.array([[c, -si], [si, c]]).T
+            full = cage_map(scheme, pts, square, d, derivatives=0)
+            inner = cage_map(scheme, interior, square, d, derivatives=1)
+            key = f"s={s:g},angle={angle:g}"
+            per[key] = {**metrics.fold_over(inner.jacobian),
+                        "inverted_triangles": metrics.self_overlap(full.image, tri.get_masked_triangles()),
+                        "max_displacement": float(np.abs(full.image - pts).max())}
+            draw_deformed(ax, tri, full.image, "checker", 0.1)
+            draw_cage(ax, square, color="tab:red")
+            ax.set_title(f"{LABELS[formulation]}: s = {s:g}, θ = {angle:g}°\n"
+                         f"folded {per[key]['fold_fraction']:.1%}", fontsize=9)
+        largest = per[f"s={STRETCHES[-1]:g},angle=0"]
+        identity = per["s=1,angle=0"]
+        folding = [s for s in STRETCHES if per[f"s={s:g},angle=0"]["fold_fraction"] > 0]
+        smallest[formulation] = min(folding) if folding else None
+        claims += [
+            claim(labelled("A too-large normal derivative makes the map overlap itself", formulation),
+                  "fold_fraction", largest["fold_fraction"], 0.0, largest["fold_fraction"] > 0,
+                  note=f"at s = {STRETCHES[-1]:g}"),
+            claim(labelled("With d_j = n_j the map is the identity", formulation), "max_displacement",
+                  identity["max_displacement"], 1e-8, identity["max_displacement"] <= 1e-8),
+        ]
+    fig.suptitle("The square mapped to itself with different normal derivatives (paper Fig. 4); "
+                 "top: consistent, bottom: paper's recipe")
     fig.tight_layout()
-    largest = measured[f"s={STRETCHES[-1]:g},angle=0"]
-    identity = measured["s=1,angle=0"]
-    folding = [s for s in STRETCHES if measured[f"s={s:g},angle=0"]["fold_fraction"] > 0]
-    claims = [
-        claim("A too-large normal derivative makes the map overlap itself", "fold_fraction",
-              largest["fold_fraction"], 0.0, largest["fold_fraction"] > 0,
-              note=f"at s = {STRETCHES[-1]:g}"),
-        claim("With d_j = n_j the map is the identity", "max_displacement",
-              identity["max_displacement"], 1e-8, identity["max_displacement"] <= 1e-8),
-    ]
     result = {
         "paper": PAPER,
         "parameters": {"stretches": STRETCHES, "angles_deg": ANGLES_DEG,
-                       "biharmonic": dict(scheme.params), "quick": quick},
-        "smallest_folding_stretch": min(folding) if folding else None,
+                       "biharmonic": settings, "quick": quick},
+        "smallest_folding_stretch": smallest,
         "measured": measured, "claims": claims,
     }
     return write_result(out_dir, NAME, result, fig)

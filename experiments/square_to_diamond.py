@@ -4,7 +4,10 @@ Set-up (fixed before any outcome was seen): the unit square with its edge midpoi
 vertices (8 vertices), so that the target is not an affine image of the source; the target is
 the diamond whose tips are the square's edge midpoints, the square's corners going to the
 midpoints of the diamond's edges.  Harmonic: ``harmonic_bem``; biharmonic: ``biharmonic_bem``
-at its defaults with d_j = n̂'_j (Sec. 5.1) and with the AHAP choice of s_j (Sec. 5.3).
+with d_j = n̂'_j (Sec. 5.1) and with the AHAP choice of s_j (Sec. 5.3); both BEM schemes at their
+defaults in both formulations (the accurate default ``formulation="consistent"`` and the paper's
+recipe ``formulation="paper"``, 3 virtual vertices per edge), one row of the figure and one set
+of claims each.  The AHAP energy is each formulation's own discrete Laplacian operator.
 
 Metrics: boundary shear = largest angle between J n_j and the target normal at points 2% of
 the edge length inside each edge (threshold 5°: below it the map is 'aligned with the
@@ -20,7 +23,7 @@ from coords.cage import INSIDE
 from coords.deform import ahap_derivatives, cage_map, orthogonal_derivatives
 from compare import metrics
 from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
-from ._common import claim, write_result
+from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
 
 NAME = "square_to_diamond"
 PAPER = ("Figure 8: The unit square is mapped to a diamond shape: Harmonic coordinates produce "
@@ -39,79 +42,111 @@ def run(out_dir, quick: bool = False) -> dict:
     tri = render_mesh(cage, 40 if quick else 120)
     pts = np.column_stack([tri.x, tri.y])
     interior = pts[cage.classify(pts)[0] == INSIDE]
-    harmonic = coords.make("harmonic_bem", cage)
-    biharmonic = coords.make("biharmonic_bem", cage)
-    d_unit = orthogonal_derivatives(cage, TARGET)
-    d_ahap, s_ahap, energy = ahap_derivatives(biharmonic, TARGET)
-    # the paper's variant "integrating over the entire domain"; added after the boundary
-    # energy's outcome was seen, so it is reported beside it, never in its place
-    d_dom, s_dom, energy_dom = ahap_derivatives(biharmonic, TARGET, "domain", interior)
-    maps = {
-        "harmonic": (harmonic, None),
-        "biharmonic_s1": (biharmonic, d_unit),
-        "biharmonic_ahap": (biharmonic, d_ahap),
-        "biharmonic_ahap_domain": (biharmonic, d_dom),
-    }
-    measured = {}
-    fig, axes = plt.subplots(1, 4, figsize=(16, 4.6))
-    for ax, (key, (scheme, d)) in zip(axes, maps.items()):
-        full = cage_map(scheme, pts, TARGET, d, derivatives=0)
-        inner = cage_map(scheme, interior, TARGET, d, derivatives=1)
-        shear = metrics.boundary_shear(scheme, TARGET, d)
-        measured[key] = {
-            "boundary_shear_deg_max": float(shear.max()), "boundary_shear_deg": shear,
-            **metrics.fold_over(inner.jacobian),
-            "inverted_triangles": metrics.self_overlap(full.image, tri.get_masked_triangles()),
-            "conformal_distortion": metrics.conformal_distortion(inner.jacobian),
+    measured, claims, settings, ahap, sweeps = {}, [], {}, {}, {}
+    fig, axes = plt.subplots(len(FORMULATIONS), 4, figsize=(16, 4.8 * len(FORMULATIONS)), squeeze=False)
+    for row, formulation in enumerate(FORMULATIONS):
+        harmonic = bem("harmonic_bem", cage, formulation)
+        biharmonic = bem("biharmonic_bem", cage, formulation)
+        settings[formulation] = bem_settings(biharmonic)
+        d_unit = orthogonal_derivatives(cage, TARGET)
+        d_ahap, s_ahap, energy = ahap_derivatives(biharmonic, TARGET)
+        # the paper's variant "integrating over the entire domain"; added after the boundary
+        # energy's outcome was seen, so it is reported beside it, never in its place
+        d_dom, s_dom, energy_dom = ahap_derivatives(biharmonic, TARGET, "domain", interior)
+        ahap[formulation] = {"ahap_s": s_ahap, "ahap_energy": energy, "ahap_domain_s": s_dom,
+                             "ahap_domain_energy": energy_dom}
+        maps = {
+            "harmonic": (harmonic, None),
+            "biharmonic_s1": (biharmonic, d_unit),
+            "biharmonic_ahap": (biharmonic, d_ahap),
+            "biharmonic_ahap_domain": (biharmonic, d_dom),
         }
-        draw_deformed(ax, tri, full.image, "checker", 0.1)
-        draw_cage(ax, TARGET, color="tab:red")
-        ax.set_title(f"{key}\nshear {shear.max():.1f}°, folded {measured[key]['fold_fraction']:.1%}")
-    fig.suptitle("Square to diamond (paper Fig. 8)")
+        per = measured[formulation] = {}
+        for ax, (key, (scheme, d)) in zip(axes[row], maps.items()):
+            full = cage_map(scheme, pts, TARGET, d, derivatives=0)
+            inner = cage_map(scheme, interior, TARGET, d, derivatives=1)
+            shear = metrics.boundary_shear(scheme, TARGET, d)
+            per[key] = {
+                "boundary_shear_deg_max": float(shear.max()), "boundary_shear_deg": shear,
+                **metrics.fold_over(inner.jacobian),
+                "inverted_triangles": metrics.self_overlap(full.image, tri.get_masked_triangles()),
+                "conformal_distortion": metrics.conformal_distortion(inner.jacobian),
+            }
+            draw_deformed(ax, tri, full.image, "checker", 0.1)
+            draw_cage(ax, TARGET, color="tab:red")
+            ax.set_title(f"{key} ({LABELS[formulation]})\nshear {shear.max():.1f}°, "
+                         f"folded {per[key]['fold_fraction']:.1%}", fontsize=10)
+        h, s1, ah = per["harmonic"], per["biharmonic_s1"], per["biharmonic_ahap"]
+        dom = per["biharmonic_ahap_domain"]
+
+        def lab(text):
+            return labelled(text, formulation)
+
+        claims += [
+            claim(lab("Harmonic coordinates produce shears near the boundary"), "boundary_shear_deg_max",
+                  h["boundary_shear_deg_max"], SHEAR_DEG, h["boundary_shear_deg_max"] > SHEAR_DEG),
+            claim(lab("A biharmonic map with s_j = 1 overlaps itself in the middle"), "fold_fraction",
+                  s1["fold_fraction"], 0.0, s1["fold_fraction"] > 0.0,
+                  note="interior samples with det J <= 0"),
+            claim(lab("The AHAP map is bijective (on the sample)"), "non_bijective_fraction",
+                  max(ah["fold_fraction"], ah["inverted_triangles"]), 0.0,
+                  max(ah["fold_fraction"], ah["inverted_triangles"]) == 0.0,
+                  note="max of fold_fraction (interior samples) and inverted_triangles (texture mesh)"),
+            claim(lab("The AHAP map is aligned with the boundary"), "boundary_shear_deg_max",
+                  ah["boundary_shear_deg_max"], SHEAR_DEG, ah["boundary_shear_deg_max"] <= SHEAR_DEG),
+            claim(lab("Domain-integral AHAP variant: bijective (on the sample)"), "non_bijective_fraction",
+                  max(dom["fold_fraction"], dom["inverted_triangles"]), 0.0,
+                  max(dom["fold_fraction"], dom["inverted_triangles"]) == 0.0,
+                  note="secondary: the paper's 'integrating over the entire domain' variant"),
+            claim(lab("Domain-integral AHAP variant: aligned with the boundary"), "boundary_shear_deg_max",
+                  dom["boundary_shear_deg_max"], SHEAR_DEG, dom["boundary_shear_deg_max"] <= SHEAR_DEG,
+                  note="secondary: the paper's 'integrating over the entire domain' variant"),
+        ]
+        sweep = {}
+        LB, LC = biharmonic.system.laplacian_operator()
+        for value in (0.0, 0.25, 0.5, 1.0, 1.5):
+            dd = value * d_unit
+            lap = np.column_stack([LB @ TARGET[:, k] + LC @ dd[:, k] for k in range(2)])
+            sweep[str(value)] = float((lap**2).sum())
+        sweeps[formulation] = sweep
+    fig.suptitle("Square to diamond (paper Fig. 8); top: consistent, bottom: paper's recipe")
     fig.tight_layout()
-    h, s1, ah = measured["harmonic"], measured["biharmonic_s1"], measured["biharmonic_ahap"]
-    dom = measured["biharmonic_ahap_domain"]
-    claims = [
-        claim("Harmonic coordinates produce shears near the boundary", "boundary_shear_deg_max",
-              h["boundary_shear_deg_max"], SHEAR_DEG, h["boundary_shear_deg_max"] > SHEAR_DEG),
-        claim("A biharmonic map with s_j = 1 overlaps itself in the middle", "fold_fraction",
-              s1["fold_fraction"], 0.0, s1["fold_fraction"] > 0.0,
-              note="interior samples with det J <= 0"),
-        claim("The AHAP map is bijective (on the sample)", "non_bijective_fraction",
-              max(ah["fold_fraction"], ah["inverted_triangles"]), 0.0,
-              max(ah["fold_fraction"], ah["inverted_triangles"]) == 0.0,
-              note="max of fold_fraction (interior samples) and inverted_triangles (texture mesh)"),
-        claim("The AHAP map is aligned with the boundary", "boundary_shear_deg_max",
-              ah["boundary_shear_deg_max"], SHEAR_DEG, ah["boundary_shear_deg_max"] <= SHEAR_DEG),
-        claim("Domain-integral AHAP variant: bijective (on the sample)", "non_bijective_fraction",
-              max(dom["fold_fraction"], dom["inverted_triangles"]), 0.0,
-              max(dom["fold_fraction"], dom["inverted_triangles"]) == 0.0,
-              note="secondary: the paper's 'integrating over the entire domain' variant"),
-        claim("Domain-integral AHAP variant: aligned with the boundary", "boundary_shear_deg_max",
-              dom["boundary_shear_deg_max"], SHEAR_DEG, dom["boundary_shear_deg_max"] <= SHEAR_DEG,
-              note="secondary: the paper's 'integrating over the entire domain' variant"),
-    ]
-    sweep = {}
-    LB, LC = biharmonic.system.laplacian_operator()
-    for value in (0.0, 0.25, 0.5, 1.0, 1.5):
-        dd = value * d_unit
-        lap = np.column_stack([LB @ TARGET[:, k] + LC @ dd[:, k] for k in range(2)])
-        sweep[str(value)] = float((lap**2).sum())
-    explanation = (
-        "With the paper's discrete energy (Eq. 20 as ||l||^2 over the BEM Laplacian values at "
-        "the refined vertices) NNLS returns s_j = 0 for every edge: the energy grows "
-        "monotonically with a uniform s (see energy_vs_uniform_s). Its largest terms sit at "
-        "the cage vertices, where d jumps between edges and the Laplacian of the discrete "
-        "solution is singular; d = 0 removes the jumps. s = 0 gives J n = 0 on the boundary, "
-        "a degenerate map that folds near the edges and shears strongly. The s_j = 1 map does "
-        "not fold in this set-up (min det J > 0).")
     result = {
         "paper": PAPER,
-        "parameters": {"source": SOURCE, "target": TARGET, "harmonic": "harmonic_bem",
-                       "biharmonic": dict(biharmonic.params), "shear_threshold_deg": SHEAR_DEG,
+        "parameters": {"source": SOURCE, "target": TARGET, "harmonic": "harmonic_bem (same formulation)",
+                       "biharmonic": settings, "shear_threshold_deg": SHEAR_DEG,
                        "shear_depth_rel": 0.02, "samples_interior": len(interior), "quick": quick},
-        "ahap_s": s_ahap, "ahap_energy": energy, "ahap_domain_s": s_dom,
-        "ahap_domain_energy": energy_dom, "energy_vs_uniform_s": sweep, "explanation": explanation,
+        "ahap": ahap, "energy_vs_uniform_s": sweeps, "explanation": _explanation(measured, ahap, sweeps),
         "measured": measured, "claims": claims,
     }
     return write_result(out_dir, NAME, result, fig)
+
+
+def _explanation(measured, ahap, sweeps) -> str:
+    parts = []
+    for f in FORMULATIONS:
+        m, a = measured[f], ahap[f]
+        parts.append(
+            f"{LABELS[f]}: harmonic shear {m['harmonic']['boundary_shear_deg_max']:.1f}°; s_j = 1 folds "
+            f"{m['biharmonic_s1']['fold_fraction']:.2%} of the interior samples (min det J "
+            f"{m['biharmonic_s1'].get('min_det', float('nan')):.3g}), shear "
+            f"{m['biharmonic_s1']['boundary_shear_deg_max']:.1f}°; AHAP (boundary energy) s = "
+            f"{np.round(np.asarray(a['ahap_s'], float), 3).tolist()}, folds "
+            f"{m['biharmonic_ahap']['fold_fraction']:.2%}, shear "
+            f"{m['biharmonic_ahap']['boundary_shear_deg_max']:.1f}°; domain AHAP s = "
+            f"{np.round(np.asarray(a['ahap_domain_s'], float), 3).tolist()}, folds "
+            f"{m['biharmonic_ahap_domain']['fold_fraction']:.2%}, shear "
+            f"{m['biharmonic_ahap_domain']['boundary_shear_deg_max']:.1f}°; boundary energy for a "
+            f"uniform s = 0, 0.25, 0.5, 1, 1.5: "
+            f"{', '.join(f'{v:.3g}' for v in sweeps[f].values())}.")
+    zero = all(np.allclose(np.asarray(ahap[f]["ahap_s"], float), 0) for f in FORMULATIONS)
+    monotone = all(np.all(np.diff(list(sweeps[f].values())) > 0) for f in FORMULATIONS)
+    if zero and monotone:
+        parts.append(
+            "In both formulations NNLS on the paper's boundary energy (Eq. 20 as ||l||^2 over the BEM "
+            "Laplacian values at the refined vertices) returns s_j = 0 for every edge: that energy grows "
+            "monotonically with a uniform s. Its largest terms sit at the cage vertices, where d jumps "
+            "between edges and the Laplacian is singular; d = 0 removes the jumps. s = 0 gives J n = 0 "
+            "on the boundary, a degenerate map that shears strongly near the edges (and folds there where "
+            "fold_fraction > 0). The s_j = 1 map does not fold in this set-up when min det J > 0.")
+    return " ".join(parts)
