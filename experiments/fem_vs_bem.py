@@ -4,26 +4,34 @@ Exact biharmonic functions (math note Sec. 9) and exact harmonic ones on several
 boundary data of every level are taken from the exact function: values at the vertices and
 inward normal derivatives averaged over each edge (Gauss), on the cage refined to edge length
 h (``Cage.refine``: boundary nodes carrying exact data; equivalent to virtual vertices whose
-data are sampled instead of interpolated).  ``biharmonic_bem`` (virtual_vertices=0) and
-``biharmonic_fem`` (ungraded mesh, ``max_area = h²/2``, so the mesh size follows the boundary
-resolution) are compared with the exact function and with each other; likewise
-``harmonic_bem`` and ``harmonic_fem`` for harmonic functions.
+data are sampled instead of interpolated).  Methods at every level, all on that refined cage:
+
+* ``biharmonic_bem`` / ``harmonic_bem``, consistent formulation (the default), refined by its
+  ``subedge_length`` = h / cage radius (times 1.001) and ``virtual_vertices=0``, so that its
+  sub-edges are the refined cage's edges (more only where ``gap_factor`` asks for them, near
+  narrow parts);
+* the same, paper's recipe (``formulation="paper"``, ``virtual_vertices=0``): the refined cage's
+  edges are its sub-edges, as in the first version of this study;
+* ``biharmonic_fem`` / ``harmonic_fem`` on ungraded meshes (``grading=0``, ``max_area = h²/2``, so
+  the mesh size follows the boundary resolution; ``biharmonic_fem`` without the subtracted vertex
+  singularities, ``singular="none"``, as committed);
+
+compared with the exact function and with each other.
 
 Reported per method and level: max and RMS error over interior samples, separately in the
 band within 5% of the diameter of the boundary; degrees of freedom (BEM: 2 unknowns l, k per
-boundary node, 1 for harmonic; FEM: mesh vertices); wall time (precompute + evaluation);
+sub-edge node, 1 for harmonic; FEM: mesh vertices); wall time (precompute, once per cage and
+level and shared by the functions, + evaluation);
 fitted rates in h; the BEM–FEM difference; and the time each method needs to reach an error
 of 1e-3 (log-log interpolation), with the FEM/BEM ratio (a measurement of this machine, not
 a claim: it moves with the load).
 
-Findings: ``biharmonic_fem`` falls a little short of h² (1.73-1.94): its own error on a mesh tied
-to the boundary resolution and the pre-asymptotic coarsest level (with max_area = h²/8 the rate
-for x⁴ - y⁴ on the square, levels 3-31, is 1.97 instead of 1.86).  ``biharmonic_bem`` converges
-at about h² except for x e^x cos y on the square, where
-the fitted rate is 1.6 (about 1.4 between the finest levels) with the largest error in the
-middle of the square, not near its boundary; the cause is not identified.  The BEM-FEM
-difference is not always below the larger of the two errors: it is bounded by their sum, and
-where the errors have opposite signs it exceeds the larger one.
+Claims (thresholds as first fixed: BEM rate >= 1.8, FEM rate >= 1.5): per BEM formulation, the
+worst fitted max-error rate over the biharmonic functions and cages; the FEM's; and, per BEM
+formulation, whether the BEM-FEM difference at the finest level is below the larger of the two
+errors (it is bounded by their sum, and exceeds the larger one where the errors have opposite
+signs).  Quick mode takes fewer samples (the levels, and so the claims' inputs, are the same).
+The findings are written into the JSON's ``explanation`` from the measured rates.
 """
 
 from __future__ import annotations
@@ -35,7 +43,7 @@ import numpy as np
 import coords
 from coords import shapes
 from compare.plotting import plt
-from ._common import claim, write_result
+from ._common import FORMULATIONS, LABELS, claim, labelled, write_result
 
 NAME = "fem_vs_bem"
 TARGET_ERROR = 1e-3
@@ -72,21 +80,36 @@ def samples(cage, n, seed=0):
     return pts, cage.boundary_distance(pts) < 0.05 * cage.diameter
 
 
-def solve(method, cage, h, f, d, pts):
+def build(method, cage, h):
+    """The scheme of one method (``NAME`` or ``NAME/FORMULATION``) on a level's cage, its
+    precompute time and degrees of freedom."""
     start = time.perf_counter()
-    if method.endswith("_bem"):
-        scheme = coords.make(method, cage, virtual_vertices=0)
-        dof = (2 if method.startswith("bi") else 1) * cage.m
+    name, _, formulation = method.partition("/")
+    if formulation == "consistent":
+        scheme = coords.make(name, cage, formulation="consistent", virtual_vertices=0,
+                             subedge_length=1.001 * h / cage.radius)
+    elif formulation == "paper":
+        scheme = coords.make(name, cage, formulation="paper", virtual_vertices=0)
     else:
         # ungraded (grading=0) and, for biharmonic_fem, without the subtracted vertex
         # singularities (singular="none"), as when the committed results were made: the mesh
         # size follows the boundary resolution h alone
-        options = {"singular": "none"} if method == "biharmonic_fem" else {}
-        scheme = coords.make(method, cage, max_area=h * h / 2, grading=0.0, **options)
+        options = {"singular": "none"} if name == "biharmonic_fem" else {}
+        scheme = coords.make(name, cage, max_area=h * h / 2, grading=0.0, **options)
+    seconds = time.perf_counter() - start
+    if formulation:
+        dof = (2 if name.startswith("bi") else 1) * int(scheme.system.n)
+    else:
         dof = int(scheme.mesh.n)
+    return scheme, seconds, dof
+
+
+def solve(scheme, f, d, pts):
+    """Interpolated values at ``pts`` and the evaluation time."""
+    start = time.perf_counter()
     res = scheme(pts)
     value = res.interpolate(f, d) if res.beta is not None else res.interpolate(f)
-    return value, time.perf_counter() - start, dof
+    return value, time.perf_counter() - start
 
 
 def fitted_rate(h, e):
@@ -112,55 +135,70 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
     # quick mode only takes fewer samples: the levels (and so the claims' inputs) are the same
     refinements = (1, 3, 7, 15, 31)
     n_samples = 300 if quick else 2000
-    problems = [("biharmonic", BIHARMONIC, ("biharmonic_bem", "biharmonic_fem")),
-                ("harmonic", HARMONIC, ("harmonic_bem", "harmonic_fem"))]
-    missing = [m for _, _, methods in problems for m in methods if m not in coords.available()]
+    problems = [("biharmonic", BIHARMONIC, ("biharmonic_bem/consistent", "biharmonic_bem/paper",
+                                             "biharmonic_fem")),
+                ("harmonic", HARMONIC, ("harmonic_bem/consistent", "harmonic_bem/paper", "harmonic_fem"))]
+    missing = sorted({m.partition("/")[0] for _, _, methods in problems for m in methods}
+                     - set(coords.available()))
     if missing:
         raise ValueError(f"fem_vs_bem needs the schemes {', '.join(missing)}")
     table = {}
     for kind, functions, methods in problems:
-        for fname, (fexact, grad) in functions.items():
-            for cname, verts in cages.items():
-                base = coords.Cage(verts)
-                pts, band = samples(base, n_samples)
-                exact = fexact(pts)
-                rows = []
-                for r in refinements:
-                    cage = coords.Cage(base.refine(r).cage.vertices)
-                    h = float(cage.edge_lengths.max())
+        bems, fem = methods[:-1], methods[-1]
+        for cname, verts in cages.items():
+            base = coords.Cage(verts)
+            pts, band = samples(base, n_samples)
+            rows = {fname: [] for fname in functions}
+            for r in refinements:
+                cage = coords.Cage(base.refine(r).cage.vertices)
+                h = float(cage.edge_lengths.max())
+                built = {method: build(method, cage, h) for method in methods}
+                for fname, (fexact, grad) in functions.items():
+                    exact = fexact(pts)
                     f = fexact(cage.vertices)
                     d = cage.normal_derivative_data(grad, 8)
                     row = {"h": h, "edges": cage.m}
                     values = {}
                     for method in methods:
-                        value, seconds, dof = solve(method, cage, h, f, d, pts)
+                        scheme, precompute, dof = built[method]
+                        value, seconds = solve(scheme, f, d, pts)
                         err = np.abs(value - exact)
                         values[method] = value
                         row[method] = {"max": float(err.max()), "rms": float(np.sqrt((err**2).mean())),
-                                       "band_max": float(err[band].max()), "interior_max": float(err[~band].max()),
-                                       "seconds": seconds, "dof": dof}
-                    row["bem_fem_difference_max"] = float(np.abs(values[methods[0]] - values[methods[1]]).max())
-                    rows.append(row)
+                                       "band_max": float(err[band].max()),
+                                       "interior_max": float(err[~band].max()),
+                                       "seconds": precompute + seconds, "precompute_seconds": precompute,
+                                       "dof": dof}
+                    for method in bems:
+                        row[f"{method}_fem_difference_max"] = float(np.abs(values[method] - values[fem]).max())
+                    rows[fname].append(row)
+            for fname, frows in rows.items():
                 summary = {}
                 for method in methods:
                     summary[method] = {
-                        "rate_max": fitted_rate([r["h"] for r in rows], [r[method]["max"] for r in rows]),
-                        "rate_interior": fitted_rate([r["h"] for r in rows], [r[method]["interior_max"] for r in rows]),
-                        "seconds_at_1e-3": time_at_error([r[method]["seconds"] for r in rows],
-                                                         [r[method]["max"] for r in rows]),
+                        "rate_max": fitted_rate([r["h"] for r in frows], [r[method]["max"] for r in frows]),
+                        "rate_interior": fitted_rate([r["h"] for r in frows],
+                                                     [r[method]["interior_max"] for r in frows]),
+                        "seconds_at_1e-3": time_at_error([r[method]["seconds"] for r in frows],
+                                                         [r[method]["max"] for r in frows]),
                     }
-                summary["difference_rate"] = fitted_rate([r["h"] for r in rows], [r["bem_fem_difference_max"] for r in rows])
-                table.setdefault(kind, {}).setdefault(fname, {})[cname] = {"rows": rows, "summary": summary}
+                for method in bems:
+                    key = f"{method}_fem_difference_max"
+                    summary[f"{method}_difference_rate"] = fitted_rate([r["h"] for r in frows],
+                                                                       [r[key] for r in frows])
+                table.setdefault(kind, {}).setdefault(fname, {})[cname] = {"rows": frows, "summary": summary}
 
     # ---- figure: error vs degrees of freedom and vs time for each method (all functions, cages)
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
-    styles = {"biharmonic_bem": "C0o-", "biharmonic_fem": "C1s-", "harmonic_bem": "C2^-", "harmonic_fem": "C3v-"}
+    styles = {"biharmonic_bem/consistent": "C0o-", "biharmonic_bem/paper": "C3o--", "biharmonic_fem": "C1s-",
+              "harmonic_bem/consistent": "C2^-", "harmonic_bem/paper": "C4^--", "harmonic_fem": "C5v-"}
     for kind, per_f in table.items():
         for fname, per_c in per_f.items():
             for cname, entry in per_c.items():
                 rows = entry["rows"]
                 for method in (m for m in styles if m in rows[0]):
-                    lab = method if (fname, cname) == (list(per_f)[0], "square") else None
+                    lab = (method.replace("/paper", " (paper's recipe)").replace("/consistent", " (consistent)")
+                           if (fname, cname) == (list(per_f)[0], list(per_c)[0]) else None)
                     axes[0].loglog([r[method]["dof"] for r in rows], [r[method]["max"] for r in rows], styles[method],
                                    ms=3, lw=0.8, label=lab)
                     axes[1].loglog([r[method]["seconds"] for r in rows], [r[method]["max"] for r in rows],
@@ -179,36 +217,71 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
         return [e["summary"][method][key] for per_c in table[kind].values() for e in per_c.values()
                 if e["summary"][method][key] is not None]
 
-    bem_rates = collect("biharmonic", "biharmonic_bem", "rate_max")
     fem_rates = collect("biharmonic", "biharmonic_fem", "rate_max")
-    ratios = []
-    for kind, bem, fem in (("biharmonic", "biharmonic_bem", "biharmonic_fem"), ("harmonic", "harmonic_bem", "harmonic_fem")):
-        for per_c in table[kind].values():
-            for e in per_c.values():
-                tb, tf = e["summary"][bem]["seconds_at_1e-3"], e["summary"][fem]["seconds_at_1e-3"]
-                if tb and tf:
-                    ratios.append(tf / tb)
-    diff_ok = []
-    for kind, bem, fem in (("biharmonic", "biharmonic_bem", "biharmonic_fem"), ("harmonic", "harmonic_bem", "harmonic_fem")):
-        for per_c in table[kind].values():
-            for e in per_c.values():
-                last = e["rows"][-1]
-                diff_ok.append(last["bem_fem_difference_max"] <= max(last[bem]["max"], last[fem]["max"]))
-    claims = [
-        claim("biharmonic_bem: fitted max-error rate >= 1.8 (worst function and cage)", "rate_max",
-              min(bem_rates), 1.8, min(bem_rates) >= 1.8),
-        claim("biharmonic_fem: fitted max-error rate near its theoretical 2 (worst; >= 1.5)", "rate_max",
-              min(fem_rates), 1.5, min(fem_rates) >= 1.5),
-        claim("BEM-FEM difference at the finest level is below the larger of the two errors",
-              "fraction_of_cases", float(np.mean(diff_ok)), 1.0, all(diff_ok)),
-    ]
+    claims, ratios, bem_rates, diff_ok = [], {}, {}, {}
+    for formulation in FORMULATIONS:
+        bem_rates[formulation] = collect("biharmonic", f"biharmonic_bem/{formulation}", "rate_max")
+        ratios[formulation], diff_ok[formulation] = [], []
+        for kind in ("biharmonic", "harmonic"):
+            bem, fem = f"{kind}_bem/{formulation}", f"{kind}_fem"
+            for per_c in table[kind].values():
+                for e in per_c.values():
+                    tb, tf = e["summary"][bem]["seconds_at_1e-3"], e["summary"][fem]["seconds_at_1e-3"]
+                    if tb and tf:
+                        ratios[formulation].append(tf / tb)
+                    last = e["rows"][-1]
+                    diff_ok[formulation].append(
+                        last[f"{bem}_fem_difference_max"] <= max(last[bem]["max"], last[fem]["max"]))
+    for formulation in FORMULATIONS:
+        worst = min(bem_rates[formulation])
+        claims.append(claim(labelled("biharmonic_bem: fitted max-error rate >= 1.8 (worst function and "
+                                     "cage)", formulation), "rate_max", worst, 1.8, worst >= 1.8))
+    claims.append(claim("biharmonic_fem: fitted max-error rate near its theoretical 2 (worst; >= 1.5)",
+                        "rate_max", min(fem_rates), 1.5, min(fem_rates) >= 1.5,
+                        note="ungraded mesh, singular='none'"))
+    for formulation in FORMULATIONS:
+        ok = diff_ok[formulation]
+        claims.append(claim(labelled("BEM-FEM difference at the finest level is below the larger of the "
+                                     "two errors", formulation), "fraction_of_cases", float(np.mean(ok)),
+                            1.0, all(ok), note="biharmonic and harmonic problems"))
     # the FEM/BEM time ratio is reported, not claimed: wall times move with the machine's load
     result = {
         "parameters": {"refinements": refinements, "samples": n_samples, "cages": cages,
                        "biharmonic_functions": list(BIHARMONIC), "harmonic_functions": list(HARMONIC),
-                       "bem": {"virtual_vertices": 0, "collocation": 1}, "fem_max_area": "h^2 / 2",
+                       "bem": {"consistent": {"virtual_vertices": 0, "subedge_length": "1.001 h / cage radius",
+                                              "collocation": 1},
+                               "paper": {"virtual_vertices": 0, "collocation": 1}},
+                       "fem": {"max_area": "h^2 / 2", "grading": 0.0, "singular (biharmonic_fem)": "none"},
                        "band": "within 5% of the diameter of the boundary", "quick": quick},
-        "fem_over_bem_time_at_1e-3": {"median": float(np.median(ratios)) if ratios else None, "all": ratios},
-        "table": table, "claims": claims,
+        "fem_over_bem_time_at_1e-3": {f: {"median": float(np.median(r)) if r else None, "all": r}
+                                      for f, r in ratios.items()},
+        "table": table, "claims": claims, "explanation": _explanation(table) if cage is None else None,
     }
     return write_result(out_dir, NAME, result, fig)
+
+
+def _explanation(table) -> str:
+    parts = []
+    for kind, prefix in (("biharmonic", "biharmonic"), ("harmonic", "harmonic")):
+        for method in (f"{prefix}_bem/consistent", f"{prefix}_bem/paper", f"{prefix}_fem"):
+            rates = {f"{fname} on {cname}": e["summary"][method]["rate_max"]
+                     for fname, per_c in table[kind].items() for cname, e in per_c.items()}
+            finest = max(e["rows"][-1][method]["max"] for per_c in table[kind].values() for e in per_c.values())
+            worst = min(rates, key=lambda k: rates[k] if rates[k] is not None else np.inf)
+            parts.append(f"{method}: fitted max-error rates {min(v for v in rates.values() if v is not None):.2f}"
+                         f"-{max(v for v in rates.values() if v is not None):.2f} (worst: {worst}), largest "
+                         f"error at the finest level {finest:.2g}.")
+    fails = []
+    for formulation in FORMULATIONS:
+        for kind in ("biharmonic", "harmonic"):
+            bem, fem = f"{kind}_bem/{formulation}", f"{kind}_fem"
+            for fname, per_c in table[kind].items():
+                for cname, e in per_c.items():
+                    last = e["rows"][-1]
+                    diff = last[f"{bem}_fem_difference_max"]
+                    if diff > max(last[bem]["max"], last[fem]["max"]):
+                        fails.append(f"{LABELS[formulation]}: {fname} on {cname} (difference {diff:.2g}, "
+                                     f"errors BEM {last[bem]['max']:.2g}, FEM {last[fem]['max']:.2g})")
+    parts.append("The BEM-FEM difference is bounded by the sum of the two errors, not by the larger one; "
+                 "cases where it exceeds the larger one: " + ("; ".join(fails) if fails else "none") + ".")
+    return " ".join(parts)

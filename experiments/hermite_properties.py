@@ -40,7 +40,9 @@ Thresholds (fixed with the first version of this experiment, from "Eq. 7 holds o
 boundary" with a discretisation allowance): value conditions 1e-2 (1% of a unit hat / of the
 edge length), derivative conditions 5e-2 (5% of a unit normal derivative), smooth-data rate
 > 0.5 (the residual must at least shrink like √h).  Quick mode stops the BEM ladders one level
-earlier (0.03 and 7) and the FEM ladders after two levels; the claims then read that level.
+to its coarsest and finest levels (the claims read the finest, so they see the same numbers
+as the full run), the FEM ladders after two levels (no claims read them except the Lagrange
+property, exact to rounding); the smooth-data study is the same in both modes.
 """
 
 from __future__ import annotations
@@ -78,7 +80,9 @@ def ladder(cage: coords.Cage, name: str, formulation, quick: bool) -> list:
     """Refinement ladder of one scheme: list of option dicts, or [{}] (defaults only)."""
     if formulation is not None:
         steps = [{"formulation": formulation, **o} for o in LADDERS[formulation]]
-        return steps[:-1] if quick else steps
+        # quick: the coarsest and the finest level only, so that the claims (read at the finest
+        # level) see the same numbers as the full run
+        return [steps[0], steps[-1]] if quick else steps
     if name in ("biharmonic_fem", "harmonic_fem", "bbw"):
         # ungraded FEM meshes (grading=0), as when the committed results were first made: h is
         # then the mesh size everywhere
@@ -168,7 +172,7 @@ def smooth_data(quick: bool) -> dict:
         e = np.exp(x)
         return np.column_stack([(1 + x) * e * np.cos(y), -x * e * np.sin(y)])
 
-    levels = (1, 3, 7) if quick else (1, 3, 7, 15)
+    levels = (1, 3, 7, 15)  # cheap: the same in quick mode, so the fitted rate is the same
     out = {}
     for formulation in FORMULATIONS:
         rows = []
