@@ -150,14 +150,14 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
             pts, band = samples(base, n_samples)
             rows = {fname: [] for fname in functions}
             for r in refinements:
-                cage = coords.Cage(base.refine(r).cage.vertices)
-                h = float(cage.edge_lengths.max())
-                built = {method: build(method, cage, h) for method in methods}
+                level = coords.Cage(base.refine(r).cage.vertices)
+                h = float(level.edge_lengths.max())
+                built = {method: build(method, level, h) for method in methods}
                 for fname, (fexact, grad) in functions.items():
                     exact = fexact(pts)
-                    f = fexact(cage.vertices)
-                    d = cage.normal_derivative_data(grad, 8)
-                    row = {"h": h, "edges": cage.m}
+                    f = fexact(level.vertices)
+                    d = level.normal_derivative_data(grad, 8)
+                    row = {"h": h, "edges": level.m}
                     values = {}
                     for method in methods:
                         scheme, precompute, dof = built[method]

@@ -16,7 +16,8 @@ samples and inverted texture triangles; the Jacobian jump across the seam, â€–Jâ
 seam points, from the exact one-sided limits.  A jump below 5% counts as continuous up to
 discretisation.  For the biharmonic map the jump is also measured under refinement (consistent:
 subedge_length 0.03 and 0.015; paper's recipe: 7 and 15 virtual vertices per edge), to show
-whether it is a discretisation error that refinement removes (reported, not claimed).  Seam
+whether it is a discretisation error that refinement removes (reported, not claimed; quick mode
+only the first of these).  Seam
 points lie off every virtual vertex of both triangles' schemes, where derivatives are refused.
 """
 
@@ -122,7 +123,7 @@ def run(out_dir, quick: bool = False) -> dict:
             ax.plot([0, 1], [0, 1], "r--", lw=1)
             ax.set_title(f"{kind}, split ({LABELS[formulation]}):\nseam jump {jump['max_relative']:.1%}")
         refinement = {}
-        for options in LADDERS[formulation][2:]:
+        for options in LADDERS[formulation][2:3] if quick else LADDERS[formulation][2:]:
             schemes = {part: bem("biharmonic_bem", coords.Cage(SQUARE[idx]), formulation, **options)
                        for part, idx in PARTS.items()}
             jac, used = _seam_jacobians(schemes, targets, seam)

@@ -1,7 +1,10 @@
 """Property report across every registered scheme (issue: comparison schemes), in the style of
 paper Fig. 3 for the picture.
 
-For the cages square, L-shape, star, pants and comb and every scheme at its default options:
+For the cages square, L-shape, star, pants and comb and every scheme at its default options
+(the BEM schemes' default is the accurate ``formulation="consistent"``; each BEM scheme also has
+a row ``NAME (paper)`` for the paper's recipe, ``formulation="paper"`` at its default 3 virtual
+vertices per edge):
 partition-of-unity error (Eq. 6), identity-reproduction error (Eq. 5, relative to the diameter),
 Lagrange error at the vertices, the Hermite residuals on the edges (|β|/|e|; and |e| |∂α/∂n|,
 |∂β/∂n - δ| measured 1e-3 |e| inside the edges; schemes with β), the most negative coordinate value inside, the precompute time
@@ -19,7 +22,7 @@ import numpy as np
 import coords
 from coords import shapes
 from compare.plotting import draw_cage, draw_field, plt, render_mesh
-from ._common import claim, write_result
+from ._common import claim, labelled, write_result
 from .hermite_properties import residuals
 
 NAME = "scheme_report"
@@ -33,9 +36,20 @@ COLUMNS = [
 ]
 
 
-def measure(name, cage, n_points):
+def entries(names) -> list:
+    """(row label, scheme name, options): every scheme at its defaults, and every BEM scheme
+    once more with the paper's recipe."""
+    out = []
+    for name in names:
+        out.append((name, name, {}))
+        if name.endswith("_bem"):
+            out.append((f"{name} (paper)", name, {"formulation": "paper"}))
+    return out
+
+
+def measure(name, cage, n_points, **options):
     start = time.perf_counter()
-    scheme = coords.make(name, cage)
+    scheme = coords.make(name, cage, **options)
     precompute = time.perf_counter() - start
     pts = cage.sample_interior(n_points)
     scheme(pts[:10])  # first call compiles/loads kernels: not part of the timing
@@ -50,7 +64,7 @@ def measure(name, cage, n_points):
         "precompute_s": precompute, "eval_us_per_point": per_point * 1e6,
     }
     row.update(residuals(scheme))
-    return row
+    return row, scheme
 
 
 def markdown(table) -> str:
@@ -75,7 +89,11 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
     n_points = 500 if quick else 4000
     cages = {c: coords.Cage(shapes.builtin(c)) for c in CAGES} if cage is None else dict([cage])
     names = coords.available() if scheme is None else [scheme]
-    table = {name: {c: measure(name, obj, n_points) for c, obj in cages.items()} for name in names}
+    rows = entries(names)
+    table, built = {}, {}
+    for label, name, options in rows:
+        for c, obj in cages.items():
+            table.setdefault(label, {})[c], built[label, c] = measure(name, obj, n_points, **options)
     # ---- figure: one vertex's α and one edge's β for every scheme, same colour scale
     if cage is None:
         cage_name, j, k = FIGURE_CASE
@@ -84,13 +102,16 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
         (cage_name, cage), j, k = cage, 0, 0
     tri = render_mesh(cage, 40 if quick else 110)
     pts = np.column_stack([tri.x, tri.y])
-    fig, axes = plt.subplots(2, len(names), figsize=(2.6 * len(names) + 2, 5.6), squeeze=False)
-    for col, name in enumerate(names):
-        res = coords.make(name, cage)(pts)
+    fig, axes = plt.subplots(2, len(rows), figsize=(2.6 * len(rows) + 2, 5.6), squeeze=False)
+    for col, (label, name, options) in enumerate(rows):
+        scheme = built.get((label, cage_name))
+        if scheme is None:
+            scheme = coords.make(name, cage, **options)
+        res = scheme(pts)
         cs = draw_field(axes[0, col], tri, res.alpha[:, j], vmax=1.0)
         draw_cage(axes[0, col], cage.vertices)
         axes[0, col].plot(*cage.vertices[j], "o", color="limegreen")
-        axes[0, col].set_title(f"{name}\nα_{j}, min {res.alpha[:, j].min():.2f}", fontsize=8)
+        axes[0, col].set_title(f"{label}\nα_{j}, min {res.alpha[:, j].min():.2f}", fontsize=8)
         ax = axes[1, col]
         if res.beta is None:
             ax.set_axis_off()
@@ -111,20 +132,26 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
     out.mkdir(parents=True, exist_ok=True)
     (out / f"{NAME}.md").write_text(md + "\n")
     claims = []
-    for name, per_cage in table.items():
+    for label, name, options in rows:
+        per_cage = table[label]
         cls = coords.scheme_class(name)
+
+        def text(t):
+            return labelled(t, options["formulation"]) if "formulation" in options else t
+
         pou = max(r["partition_of_unity"] for r in per_cage.values())
-        claims.append(claim(f"{name}: partition of unity (Eq. 6) within its declared tolerance",
+        claims.append(claim(text(f"{name}: partition of unity (Eq. 6) within its declared tolerance"),
                             "partition_of_unity", pou, cls.tolerance, pou <= cls.tolerance))
         if cls.nonnegative:
             lowest = min(r["min_alpha"] for r in per_cage.values())
-            claims.append(claim(f"{name}: non-negative coordinates", "min_alpha", lowest, -cls.tolerance,
-                                lowest >= -cls.tolerance))
+            claims.append(claim(text(f"{name}: non-negative coordinates"), "min_alpha", lowest,
+                                -cls.tolerance, lowest >= -cls.tolerance))
     if "mean_value" in table and cage_name == FIGURE_CASE[0]:
         mv = min(r["min_alpha"] for r in table["mean_value"].values())
         claims.append(claim("mean value coordinates take negative values on non-convex cages (Figs. 2-3)",
                             "min_alpha", mv, 0.0, mv < 0))
     result = {"parameters": {"cages": list(cages), "points": n_points, "figure": (cage_name, j, k), "quick": quick,
-                             "options": {n: dict(coords.make(n, shapes.square()).params) for n in names}},
+                             "options": {label: dict(coords.make(n, shapes.square(), **o).params)
+                                         for label, n, o in rows}},
               "table": table, "markdown": md, "claims": claims}
     return write_result(out_dir, NAME, result, fig)
