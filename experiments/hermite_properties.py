@@ -326,25 +326,46 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
 
 def _explanation(table, finest, smooth) -> str:
     c, p = finest["consistent"], finest["paper"]
+
+    def worst_per_level(key, formulation):
+        rows = [e["rows"] for e in table[f"biharmonic_bem/{formulation}"].values()]
+        return ", ".join(f"{max(r[i][key] for r in rows):.2g}" for i in range(len(rows[0])))
+
+    def verdict(values, tol):
+        return "hold" if max(values) <= tol else "fail"
+
     inside = {cg: [r["dalpha_dn"] for r in e["rows"]] for cg, e in table["biharmonic_bem/consistent"].items()}
     spread = ", ".join(f"{cg} {min(v):.3g}-{max(v):.3g}" for cg, v in inside.items())
+    steps = [r["options"] for r in next(iter(table["biharmonic_bem/paper"].values()))["rows"]]
+    sc, sp = smooth["consistent"], smooth["paper"]
+    rc, rp = sc["rows"], sp["rows"]
+    res_c = ", ".join(f"{r['max_abs_dn_minus_d']:.2g}" for r in rc)
+    res_p = ", ".join(f"{r['max_abs_dn_minus_d']:.2g}" for r in rp)
     return (
-        f"Consistent formulation: the value conditions hold to |α - hat| {c['alpha_hat']:.2g} and "
-        f"|β|/|e| {c['beta']:.2g}, the normal-derivative conditions as on-edge limits to "
-        f"{c['dalpha_dn_edge']:.2g} (|e| ∂α/∂n) and {c['dbeta_dn_edge']:.2g} (∂β/∂n - δ) at the finest "
-        f"level, falling under refinement (rates in table). 1e-3 |e| inside, |e| |∂α/∂n| stays at "
-        f"{spread} over the whole ladder: that is the exact coordinates' own change of the normal "
-        f"derivative over that depth (their second derivatives grow like 1/r toward the vertices, "
-        f"where the data of one coordinate are incompatible), not a discretisation error, so the "
-        f"inside claims measure the coordinates rather than the scheme; the on-edge limits are "
-        f"Eq. 7 itself. Paper's recipe: |α - hat| {p['alpha_hat']:.2g}, |β|/|e| {p['beta']:.2g}, and "
-        f"the derivative conditions miss by {p['dalpha_dn_edge']:.2g} and {p['dbeta_dn_edge']:.2g} on "
-        f"the edges at the finest level ({table['biharmonic_bem/paper']['square']['rows'][-1]['options']['virtual_vertices']} "
-        f"virtual vertices per edge), without converging: the two-stage pseudo-inverse does not "
-        f"keep (l, k) a consistent Cauchy pair and imposes no normal-derivative condition, and the "
-        f"vertex singularities are not represented (shared notes, bem-accuracy.md). Smooth data: "
-        f"rate {smooth['consistent']['rate']:.2f} (consistent, residual "
-        f"{smooth['consistent']['rows'][-1]['max_abs_dn_minus_d']:.2g} at {smooth['consistent']['rows'][-1]['edges']} edges) and "
-        f"{smooth['paper']['rate']:.2f} (paper's recipe, "
-        f"{smooth['paper']['rows'][-1]['max_abs_dn_minus_d']:.2g}), for |d| about "
-        f"{smooth['paper']['rows'][-1]['max_abs_d']:.2g}.")
+        f"Consistent formulation (worst over the four cages at the finest level): |α - hat| "
+        f"{c['alpha_hat']:.2g}, |β|/|e| {c['beta']:.2g}; as on-edge limits |e| |∂α/∂n| "
+        f"{c['dalpha_dn_edge']:.2g} and |∂β/∂n - δ| {c['dbeta_dn_edge']:.2g}; along the ladder the "
+        f"worst on-edge |e| |∂α/∂n| is {worst_per_level('dalpha_dn_edge', 'consistent')} (the comb is the "
+        f"worst cage). 1e-3 |e| inside, |e| |∂α/∂n| stays at {spread} over the whole ladder: that is the "
+        f"exact coordinates' own change of the normal derivative over that depth (their second "
+        f"derivatives grow like 1/r toward the vertices, where the data of one coordinate are "
+        f"incompatible; Hermite mean value and biharmonic_plate show the same values), not a "
+        f"discretisation error, so the inside claims measure the coordinates rather than the scheme; "
+        f"the on-edge limits are Eq. 7 itself. Paper's recipe ({', '.join(str(o['virtual_vertices']) for o in steps)} "
+        f"virtual vertices per edge): worst |α - hat| per level {worst_per_level('alpha_hat', 'paper')}, "
+        f"|β|/|e| {worst_per_level('beta', 'paper')} (value conditions "
+        f"{verdict([p['alpha_hat'], p['beta']], VALUE_TOL)} at the finest level), but the derivative "
+        f"conditions miss by {worst_per_level('dalpha_dn_edge', 'paper')} (|e| |∂α/∂n| on the edges) and "
+        f"{worst_per_level('dbeta_dn_edge', 'paper')} (|∂β/∂n - δ|), far above the 5e-2 threshold at every level: the two-stage "
+        f"pseudo-inverse does not keep (l, k) a consistent Cauchy pair and imposes no normal-derivative "
+        f"condition, and the vertex singularities are not represented. Smooth data on the refined "
+        f"squares ({', '.join(str(r['edges']) for r in rc)} edges): consistent residual "
+        f"{res_c} "
+        f"(rate {sc['rate']:.2f}), paper's recipe {res_p} "
+        f"(rate {sp['rate']:.2f}), for |d| about {rp[-1]['max_abs_d']:.2g}. The consistent residual is "
+        f"small (at most {max(r['max_abs_dn_minus_d'] for r in rc) / rc[-1]['max_abs_d']:.1e} of |d|) but "
+        f"does not shrink as the cage is refined with a fixed number of sub-edges per edge (about 6): "
+        f"it grows with the number of flat cage vertices, where the piecewise-constant d jumps (a likely "
+        f"cause, not verified here). So the rate claim, made for a discretisation error that falls with "
+        f"h, fails for it, while the paper's recipe, starting from a residual about 100 times larger, "
+        f"passes it.")
