@@ -334,6 +334,8 @@ def _explanation(table, finest, smooth) -> str:
     def verdict(values, tol):
         return "hold" if max(values) <= tol else "fail"
 
+    consistent = table["biharmonic_bem/consistent"]
+    worst_cage = max(consistent, key=lambda cg: consistent[cg]["rows"][-1]["dalpha_dn_edge"])
     inside = {cg: [r["dalpha_dn"] for r in e["rows"]] for cg, e in table["biharmonic_bem/consistent"].items()}
     spread = ", ".join(f"{cg} {min(v):.3g}-{max(v):.3g}" for cg, v in inside.items())
     steps = [r["options"] for r in next(iter(table["biharmonic_bem/paper"].values()))["rows"]]
@@ -345,8 +347,8 @@ def _explanation(table, finest, smooth) -> str:
         f"Consistent formulation (worst over the four cages at the finest level): |α - hat| "
         f"{c['alpha_hat']:.2g}, |β|/|e| {c['beta']:.2g}; as on-edge limits |e| |∂α/∂n| "
         f"{c['dalpha_dn_edge']:.2g} and |∂β/∂n - δ| {c['dbeta_dn_edge']:.2g}; along the ladder the "
-        f"worst on-edge |e| |∂α/∂n| is {worst_per_level('dalpha_dn_edge', 'consistent')} (the comb is the "
-        f"worst cage). 1e-3 |e| inside, |e| |∂α/∂n| stays at {spread} over the whole ladder: that is the "
+        f"worst on-edge |e| |∂α/∂n| is {worst_per_level('dalpha_dn_edge', 'consistent')} (at the finest "
+        f"level on the {worst_cage}). 1e-3 |e| inside, |e| |∂α/∂n| stays at {spread} over the whole ladder: that is the "
         f"exact coordinates' own change of the normal derivative over that depth (their second "
         f"derivatives grow like 1/r toward the vertices, where the data of one coordinate are "
         f"incompatible; Hermite mean value and biharmonic_plate show the same values), not a "

@@ -12,6 +12,8 @@ of claims each.  The AHAP energy is each formulation's own discrete Laplacian op
 Metrics: boundary shear = largest angle between J n_j and the target normal at points 2% of
 the edge length inside each edge (threshold 5°: below it the map is 'aligned with the
 boundary', above it 'shears'); fold-over = fraction of interior samples with det J <= 0.
+Quick mode is the full run (the texture mesh of 120 points per side decides the bijectivity
+claims and is the domain-integral AHAP energy's quadrature; a coarser one changed a verdict).
 """
 
 from __future__ import annotations
@@ -39,7 +41,9 @@ TARGET = np.array([[0.25, 0.25], [0.5, 0], [0.75, 0.25], [1, 0.5], [0.75, 0.75],
 
 def run(out_dir, quick: bool = False) -> dict:
     cage = coords.Cage(SOURCE)
-    tri = render_mesh(cage, 40 if quick else 120)
+    # the same texture mesh in quick mode: the domain-integral AHAP energy is summed over its
+    # interior samples, and a single folded sample decides the bijectivity claims (4 s in all)
+    tri = render_mesh(cage, 120)
     pts = np.column_stack([tri.x, tri.y])
     interior = pts[cage.classify(pts)[0] == INSIDE]
     measured, claims, settings, ahap, sweeps = {}, [], {}, {}, {}
