@@ -105,7 +105,7 @@ def run(out_dir, quick: bool = False) -> dict:
         ]
     fig.suptitle("Bar bending (paper Fig. 5); top: consistent, bottom: paper's recipe; "
                  "dotted: the middle radius")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
     result = {
         "paper": PAPER,
         "parameters": {"length": LENGTH, "height": HEIGHT, "edges_per_side": PER_SIDE,

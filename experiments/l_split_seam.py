@@ -150,7 +150,7 @@ def run(out_dir, quick: bool = False) -> dict:
                   "seam_jump_max_rel", b["seam_jump_max_rel"], JUMP_TOL, b["seam_jump_max_rel"] <= JUMP_TOL),
         ]
     fig.suptitle("Square to L (paper Fig. 10); top: consistent, bottom: paper's recipe")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
     result = {
         "paper": PAPER, "explanation": _explanation(measured),
         "parameters": {"square": SQUARE, "l_shape": L_SHAPE, "parts": PARTS, "jump_tolerance": JUMP_TOL,

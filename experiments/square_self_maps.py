@@ -72,7 +72,7 @@ def run(out_dir, quick: bool = False) -> dict:
         ]
     fig.suptitle("The square mapped to itself with different normal derivatives (paper Fig. 4); "
                  "top: consistent, bottom: paper's recipe")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
     result = {
         "paper": PAPER,
         "parameters": {"stretches": STRETCHES, "angles_deg": ANGLES_DEG,

@@ -114,7 +114,7 @@ def run(out_dir, quick: bool = False) -> dict:
             sweep[str(value)] = float((lap**2).sum())
         sweeps[formulation] = sweep
     fig.suptitle("Square to diamond (paper Fig. 8); top: consistent, bottom: paper's recipe")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
     result = {
         "paper": PAPER,
         "parameters": {"source": SOURCE, "target": TARGET, "harmonic": "harmonic_bem (same formulation)",
