@@ -113,6 +113,21 @@ def run(out_dir, quick: bool = False) -> dict:
                        "biharmonic": settings, "harmonic": "harmonic_bem (same formulation)",
                        "shear_threshold_deg": SHEAR_DEG, "middle_tolerance_rel": MIDDLE_TOL,
                        "quick": quick},
-        "measured": measured, "claims": claims,
+        "measured": measured, "claims": claims, "explanation": _explanation(measured),
     }
     return write_result(out_dir, NAME, result, fig)
+
+
+def _explanation(measured) -> str:
+    parts = []
+    for f in FORMULATIONS:
+        h, b = measured[f]["harmonic"], measured[f]["biharmonic_s1"]
+        direction = "inward, towards" if h["centre_line_offset_mean_rel"] < 0 else "outward, away from"
+        parts.append(
+            f"{LABELS[f]}: the harmonic centre line moves {direction} the centre of rotation by "
+            f"{abs(h['centre_line_offset_mean_rel']):.1%} of the height on average (shear "
+            f"{h['boundary_shear_deg_max']:.1f}°); the biharmonic s_j = 1 one stays within "
+            f"{b['centre_line_offset_max_rel']:.1%} of the middle radius (shear "
+            f"{b['boundary_shear_deg_max']:.1f}°).")
+    return (" ".join(parts) + " The paper's caption says the harmonic centre line is shifted away "
+            "from the centre of rotation; the claim worded that way is measured as written.")

@@ -12,7 +12,8 @@ are in ``hermite_properties``): how far the boundary conditions of Eq. (7) hold 
 (``hermite_properties.residuals``) and the largest difference between the two formulations'
 fields.  These exact promises exercise only the harmonic kernels and the recombination, so they
 hold for both formulations alike and say nothing about accuracy; the picture does: the two
-formulations' α and β differ by up to ~0.1 (difference panels).
+formulations' α differ by up to about 0.06 and β/|e| by about 0.01 on these cages (difference
+panels; ``measured[CAGE/difference]``).
 """
 
 from __future__ import annotations

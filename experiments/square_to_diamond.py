@@ -136,10 +136,12 @@ def _explanation(measured, ahap, sweeps) -> str:
             f"{m['biharmonic_s1'].get('min_det', float('nan')):.3g}), shear "
             f"{m['biharmonic_s1']['boundary_shear_deg_max']:.1f}°; AHAP (boundary energy) s = "
             f"{np.round(np.asarray(a['ahap_s'], float), 3).tolist()}, folds "
-            f"{m['biharmonic_ahap']['fold_fraction']:.2%}, shear "
+            f"{m['biharmonic_ahap']['fold_fraction']:.2%} (inverted texture triangles "
+            f"{m['biharmonic_ahap']['inverted_triangles']:.2%}), shear "
             f"{m['biharmonic_ahap']['boundary_shear_deg_max']:.1f}°; domain AHAP s = "
             f"{np.round(np.asarray(a['ahap_domain_s'], float), 3).tolist()}, folds "
-            f"{m['biharmonic_ahap_domain']['fold_fraction']:.2%}, shear "
+            f"{m['biharmonic_ahap_domain']['fold_fraction']:.2%} (inverted texture triangles "
+            f"{m['biharmonic_ahap_domain']['inverted_triangles']:.3%}), shear "
             f"{m['biharmonic_ahap_domain']['boundary_shear_deg_max']:.1f}°; boundary energy for a "
             f"uniform s = 0, 0.25, 0.5, 1, 1.5: "
             f"{', '.join(f'{v:.3g}' for v in sweeps[f].values())}.")
@@ -152,5 +154,9 @@ def _explanation(measured, ahap, sweeps) -> str:
             "monotonically with a uniform s. Its largest terms sit at the cage vertices, where d jumps "
             "between edges and the Laplacian is singular; d = 0 removes the jumps. s = 0 gives J n = 0 "
             "on the boundary, a degenerate map that shears strongly near the edges (and folds there where "
-            "fold_fraction > 0). The s_j = 1 map does not fold in this set-up when min det J > 0.")
+            "fold_fraction > 0).")
+    if all(measured[f]["biharmonic_s1"]["min_det"] > 0 for f in FORMULATIONS):
+        parts.append("The s_j = 1 map does not fold in this set-up in either formulation (min det J > 0 "
+                     "on every interior sample), so the paper's 'overlaps itself in the middle' is not "
+                     "reproduced.")
     return " ".join(parts)
