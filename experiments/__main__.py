@@ -23,7 +23,8 @@ def claims_table(out: Path, names) -> str:
         if not path.exists():
             continue
         for c in json.loads(path.read_text()).get("claims", []):
-            rows.append(f"| {name} | {c['claim']} | {c['metric']} | {c['value']:.3g} | "
+            text = c["claim"].replace("|", "\\|")  # a pipe in a claim (|e|) would split the cell
+            rows.append(f"| {name} | {text} | {c['metric']} | {c['value']:.3g} | "
                         f"{c['threshold']:.3g} | {'yes' if c['holds'] else '**no**'} |")
     return "\n".join(rows)
 

@@ -68,7 +68,8 @@ def measure(name, cage, n_points, **options):
 
 
 def markdown(table) -> str:
-    head = "| scheme | " + " | ".join(label for _, label in COLUMNS) + " |"
+    # pipes in the labels (|e|) are escaped so that they do not split the cells
+    head = "| scheme | " + " | ".join(label.replace("|", "\\|") for _, label in COLUMNS) + " |"
     rows = [head, "|" + "---|" * (len(COLUMNS) + 1)]
     for name, per_cage in table.items():
         cells = []
