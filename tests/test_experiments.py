@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
+from threadpoolctl import threadpool_limits
 
 from experiments import EXPERIMENTS, load
 from experiments.__main__ import main
@@ -15,7 +16,10 @@ COMMITTED = Path(__file__).resolve().parent.parent / "paper_figs"
 
 @pytest.mark.parametrize("name", sorted(EXPERIMENTS))
 def test_experiment_quick_mode_matches_committed_claims(name, tmp_path):
-    result = load(name).run(tmp_path, quick=True)
+    # single-threaded BLAS: the consistent BEM's dense solves are several times slower with two
+    # BLAS threads on a loaded 2-core machine, and the results differ only by rounding
+    with threadpool_limits(limits=1, user_api="blas"):
+        result = load(name).run(tmp_path, quick=True)
     assert (tmp_path / f"{name}.json").exists() and (tmp_path / f"{name}.png").exists()
     written = json.loads((tmp_path / f"{name}.json").read_text())
     assert written["versions"]["numpy"] and "parameters" in written
