@@ -32,6 +32,13 @@ formulation, whether the BEM-FEM difference at the finest level is below the lar
 errors (it is bounded by their sum, and exceeds the larger one where the errors have opposite
 signs).  Quick mode takes fewer samples (the levels, and so the claims' inputs, are the same).
 The findings are written into the JSON's ``explanation`` from the measured rates.
+
+Findings of the committed full run: fitted max-error rates 1.87-2.08 (consistent) and 1.62-2.21
+(paper's recipe: 1.62 for x e^x cos y on the square) for ``biharmonic_bem``, 1.73-1.94 for
+``biharmonic_fem`` (its own error on a mesh tied to the boundary resolution and the
+pre-asymptotic coarsest level); at the finest level the paper's recipe has the smaller max error
+in 14 of the 15 cases (up to 3x; cause not identified), and the consistent BEM is the slower
+method to reach 1e-3 (its precompute).
 """
 
 from __future__ import annotations

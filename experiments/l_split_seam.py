@@ -17,8 +17,10 @@ seam points, from the exact one-sided limits.  A jump below 5% counts as continu
 discretisation.  For the biharmonic map the jump is also measured under refinement (consistent:
 subedge_length 0.03 and 0.015; paper's recipe: 7 and 15 virtual vertices per edge), to show
 whether it is a discretisation error that refinement removes (reported, not claimed; quick mode
-only the first of these).  Seam
-points lie off every virtual vertex of both triangles' schemes, where derivatives are refused.
+only the first of these).  Seam points lie off every virtual vertex of both triangles' schemes,
+where derivatives are refused.  "Bijective" means no folded interior sample, no inverted texture
+triangle and no spilled sample (threshold 0, as first fixed); how far the spilled samples land
+outside is reported beside it (``spill_distance_max``).
 """
 
 from __future__ import annotations
