@@ -156,3 +156,15 @@ def test_normal_derivatives_on_the_edges_of_random_polygons(seed, m):
     assert residuals["alpha_hat"] <= 1e-2 and residuals["beta"] <= 5e-3, residuals
     paper = hermite_residuals(coords.make("biharmonic_bem", vertices, formulation="paper"))
     assert paper["dalpha_dn"] > 2 * MEASURED_NEUMANN["dalpha_dn"], paper
+
+
+def test_accuracy_table_command(capsys):
+    """``python -m compare.bem_accuracy`` prints both formulations and flags missed targets:
+    on the square the paper's recipe misses all of them (α 2.9e-2), the default none."""
+    from compare import bem_accuracy
+
+    bem_accuracy.main(["--cages", "square", "--level", "0"])
+    lines = capsys.readouterr().out.splitlines()
+    default = next(line for line in lines if line.strip().startswith("biharmonic_bem  "))
+    paper = next(line for line in lines if "biharmonic_bem paper" in line)
+    assert "*" not in default and paper.count("*") == 6, lines
