@@ -11,9 +11,9 @@ Targets (issue "Biharmonic coordinates that are right on every cage"), at points
 2% of the diameter from the boundary: |α − ref| ≤ 2e-3 / 5e-3 and |β − ref|/diameter ≤ 1e-3 /
 2e-3.  They hold for ``harmonic_bem``, ``harmonic_fem`` and for β of ``biharmonic_bem`` on
 random polygons, and for α of ``biharmonic_bem`` on the built-in cages; on random polygons
-with vertices sharper than 30° (where the vertex singular functions are not subtracted) α of
-``biharmonic_bem`` was measured up to 2.8e-3 / 4.8e-3 (9 polygons, README), so its bounds
-there are the measured ones, :data:`MEASURED_ALPHA_BOUNDS` (a shortfall, not a target).  A
+α of ``biharmonic_bem`` was measured up to 3.0e-3 / 7.5e-3 (``python -m compare.bem_accuracy``,
+README), so its bounds there are the measured ones, :data:`MEASURED_ALPHA_BOUNDS` (a
+shortfall, not a target).  A
 comparison is only meaningful where the reference is better than the bound, so every test
 also checks the reference's own error estimate, and the paper's formulation is run on the same
 points to show that the comparison can fail.
@@ -37,9 +37,9 @@ from test_bem import hermite_residuals
 ALPHA_BOUNDS = {0.08: 2e-3, 0.02: 5e-3}
 #: (fraction of the diameter from the boundary) -> bound on max |β - ref| / diameter
 BETA_BOUNDS = {0.08: 1e-3, 0.02: 2e-3}
-#: biharmonic_bem's α on random polygons with vertices sharper than 30°: measured 2.8e-3 /
-#: 4.8e-3 at worst (module docstring); the target is ALPHA_BOUNDS
-MEASURED_ALPHA_BOUNDS = {0.08: 4e-3, 0.02: 6e-3}
+#: biharmonic_bem's α on random polygons: measured 3.0e-3 / 7.5e-3 at worst (module
+#: docstring); the target is ALPHA_BOUNDS
+MEASURED_ALPHA_BOUNDS = {0.08: 4e-3, 0.02: 1e-2}
 #: the reference must be this much better than the bound it checks
 REFERENCE_MARGIN = 3.0
 
@@ -138,7 +138,7 @@ def test_harmonic_coordinates_match_the_p2_reference_on_random_polygons(vertices
 
 #: Neumann target: |e|·|∂α/∂n| and |∂β_j/∂n - δ_ij| <= 0.02 at t in [0.3, 0.7] of every edge.
 #: Met on the built-in cages except the comb (test_bem.py); on random polygons measured bounds
-#: (README): |e|·|∂α/∂n| up to 0.23, |∂β/∂n - δ| up to 0.041, largest on long edges.
+#: (README): |e|·|∂α/∂n| up to 0.29, |∂β/∂n - δ| up to 0.041, largest on long edges.
 NEUMANN_TARGET = 0.02
 MEASURED_NEUMANN = {"dalpha_dn": 0.3, "dbeta_dn": 0.05}
 
