@@ -6,7 +6,7 @@ For every cage: points at >= 2% and >= 8% of the diameter from the boundary (400
 plus, at each vertex, the point on its bisector at exactly that distance: the hardest ones),
 the reference's self-convergence estimate (max over points and columns, α and β/diameter), its
 agreement with the second method, the triangle counts and the seconds taken.  Random polygons
-are ``tests/polygons.random_simple_polygon`` with the seed and vertex count in the name
+are ``coords.random_polygons.random_simple_polygon`` with the seed and vertex count in the name
 (``rand<seed>_<m>``), rejected until well shaped (edges and clearances >= 1% of the diameter,
 angles >= 5°), as in ``tests/test_reference.py``.
 """
@@ -28,13 +28,9 @@ DEFAULT_CAGES = ("l_shape", "pants", "rand0_6", "rand4_10", "rand2_20", "rand0_4
 
 def random_polygon(seed: int, m: int) -> np.ndarray:
     """(m, 2) vertices: the first well-shaped random simple polygon drawn with ``seed``."""
-    from tests.polygons import random_simple_polygon, well_shaped
+    from coords.random_polygons import first_well_shaped
 
-    rng = np.random.default_rng(seed)
-    while True:
-        v = random_simple_polygon(rng, m)
-        if well_shaped(v, 0.01, 5.0):
-            return v
+    return first_well_shaped(seed, m, 0.01, 5.0)
 
 
 def cage_named(name: str) -> coords.Cage:

@@ -340,12 +340,10 @@ def hermite_residuals(scheme, ts=TS):
     }
 
 
-# Measured at the defaults (python -m pytest tests/test_bem.py -k hermite, values printed on
-# failure): square 2e-4/5e-4/0.0003/0.0004, L 3e-4/1e-4/0.0004/0.0004, star, comb
-# 2e-3/1e-3/0.13/0.005 (|e|·∂α/∂n on the comb's 2.1-long bottom edge), pants.  Targets of the
-# issue: |e|·|∂α/∂n| <= 0.02 and |∂β/∂n - δ| <= 0.02; the comb misses the first (README).
+# Measured at the defaults (python -m compare.bem_accuracy --cages square l_shape star comb
+# pants): |e|·|∂α/∂n| 3.4e-4, 3.3e-4, 8.8e-4, 5.7e-3, 2.4e-3 and |∂β/∂n - δ| <= 8.7e-4; the
+# targets of the issue are 0.02 for both.
 HERMITE_BOUNDS = {"alpha_hat": 5e-3, "beta": 3e-3, "dalpha_dn": 0.02, "dbeta_dn": 0.02}
-HERMITE_EXCEPTIONS = {("comb", "dalpha_dn"): 0.2}
 
 
 @pytest.mark.parametrize("cage_name", ["square", "l_shape", "star", "comb", "pants"])
@@ -354,7 +352,7 @@ def test_hermite_conditions_hold_on_the_edges(cage_name):
     formulation meets the values and the normal derivatives to the measured bounds."""
     residuals = hermite_residuals(coords.make("biharmonic_bem", shapes.builtin(cage_name)))
     for key, bound in HERMITE_BOUNDS.items():
-        assert residuals[key] <= HERMITE_EXCEPTIONS.get((cage_name, key), bound), (key, residuals)
+        assert residuals[key] <= bound, (key, residuals)
 
 
 @pytest.mark.parametrize("cage_name", ["square", "l_shape", "comb"])
@@ -415,8 +413,8 @@ def test_paper_formulation_is_the_two_stage_solve_of_section_4_3():
 @pytest.mark.slow
 def test_error_falls_with_the_sub_edge_length():
     """The consistent formulation converges under boundary refinement, against the L's
-    accurate Morley-σ reference (estimate 3.4e-5 at these points).  Measured by this loop
-    (points 8% inside; the lists are printed on failure): α
+    accurate Morley-σ reference (estimate 3.4e-5 at these points), at gap_factor 0.2.
+    Measured by this loop (points 8% inside; the lists are printed on failure): α
     2.4e-4, 6.0e-5 for subedge_length 0.24, 0.12 (rate 2.0), then at the reference's level
     (4.3e-5, 3.2e-5); β/diameter 8.6e-5, 2.0e-5, 5.4e-6 for 0.24, 0.12, 0.06 (rates 2.1, 1.9)."""
     from compare.reference import clamped_plate_reference
@@ -428,7 +426,8 @@ def test_error_falls_with_the_sub_edge_length():
     lengths = np.array([0.24, 0.12, 0.06, 0.03])
     alpha, beta = [], []
     for h in lengths:
-        res = coords.make("biharmonic_bem", cage, subedge_length=float(h))(pts)
+        # gap_factor 0.2: at the default (0.1) the gap rule already refines the coarse levels
+        res = coords.make("biharmonic_bem", cage, subedge_length=float(h), gap_factor=0.2)(pts)
         alpha.append(np.abs(res.alpha - ref.alpha).max())
         beta.append(np.abs(res.beta - ref.beta).max() / cage.diameter)
     # rates where the BEM error is well above the reference's

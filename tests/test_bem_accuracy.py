@@ -10,10 +10,12 @@ neither convex nor star-shaped in general.
 Targets (issue "Biharmonic coordinates that are right on every cage"), at points at least 8% /
 2% of the diameter from the boundary: |α − ref| ≤ 2e-3 / 5e-3 and |β − ref|/diameter ≤ 1e-3 /
 2e-3.  They hold for ``harmonic_bem``, ``harmonic_fem`` and for β of ``biharmonic_bem`` on
-random polygons, and for α of ``biharmonic_bem`` on the built-in cages; on random polygons
-α of ``biharmonic_bem`` was measured up to 3.0e-3 / 7.5e-3 (``python -m compare.bem_accuracy``,
-README), so its bounds there are the measured ones, :data:`MEASURED_ALPHA_BOUNDS` (a
-shortfall, not a target).  A
+random polygons, and for α of ``biharmonic_bem`` on the built-in cages and most random
+polygons; next to vertices sharper than about 15° α of ``biharmonic_bem`` was measured up to
+3.7e-3 at 8% (a random 23-gon with a 12° vertex) and 4.7e-3 at 2% (a 22-gon with an 11° spike;
+README), so its bounds on random polygons are the measured ones,
+:data:`MEASURED_ALPHA_BOUNDS` (a shortfall, not a target; these examples as drawn meet the
+targets).  A
 comparison is only meaningful where the reference is better than the bound, so every test
 also checks the reference's own error estimate, and the paper's formulation is run on the same
 points to show that the comparison can fail.
@@ -37,9 +39,9 @@ from test_bem import hermite_residuals
 ALPHA_BOUNDS = {0.08: 2e-3, 0.02: 5e-3}
 #: (fraction of the diameter from the boundary) -> bound on max |β - ref| / diameter
 BETA_BOUNDS = {0.08: 1e-3, 0.02: 2e-3}
-#: biharmonic_bem's α on random polygons: measured 3.0e-3 / 7.5e-3 at worst (module
+#: biharmonic_bem's α on random polygons: measured 3.7e-3 / 4.7e-3 at worst (module
 #: docstring); the target is ALPHA_BOUNDS
-MEASURED_ALPHA_BOUNDS = {0.08: 4e-3, 0.02: 1e-2}
+MEASURED_ALPHA_BOUNDS = {0.08: 4e-3, 0.02: 6e-3}
 #: the reference must be this much better than the bound it checks
 REFERENCE_MARGIN = 3.0
 
@@ -96,6 +98,7 @@ def test_biharmonic_bem_matches_the_clamped_plate_on_random_polygons(vertices):
     pts = accuracy_points(cage, seed=1)
     reference = clamped_plate_reference(cage, pts, level=FAST_LEVEL)
     consistent = errors_against(reference, coords.make("biharmonic_bem", cage)(pts), cage, pts)
+    print(f"m={cage.m}, smallest angle {np.degrees(cage.interior_angles.min()):.1f}°")
     print("consistent", {k: f"{v:.1e}" for k, v in consistent.items()})
     check_bounds(consistent, alpha_bounds=MEASURED_ALPHA_BOUNDS)
     paper = errors_against(reference, coords.make("biharmonic_bem", cage, formulation="paper")(pts), cage, pts)
@@ -137,10 +140,10 @@ def test_harmonic_coordinates_match_the_p2_reference_on_random_polygons(vertices
 
 
 #: Neumann target: |e|·|∂α/∂n| and |∂β_j/∂n - δ_ij| <= 0.02 at t in [0.3, 0.7] of every edge.
-#: Met on the built-in cages except the comb (test_bem.py); on random polygons measured bounds
-#: (README): |e|·|∂α/∂n| up to 0.29, |∂β/∂n - δ| up to 0.041, largest on long edges.
+#: Met on the built-in cages (test_bem.py); on random polygons measured bounds (README):
+#: |e|·|∂α/∂n| up to 0.081, |∂β/∂n - δ| up to 0.038, largest on long edges across narrow parts.
 NEUMANN_TARGET = 0.02
-MEASURED_NEUMANN = {"dalpha_dn": 0.3, "dbeta_dn": 0.05}
+MEASURED_NEUMANN = {"dalpha_dn": 0.1, "dbeta_dn": 0.05}
 
 
 @pytest.mark.parametrize("seed, m", [(0, 8), (1, 16), (2, 24), (3, 12)])

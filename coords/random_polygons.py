@@ -1,0 +1,82 @@
+"""Random simple polygons, including non-star-shaped ones (for property tests and studies).
+
+``random_simple_polygon(rng, m)`` connects m random points in random order and removes every
+crossing by 2-opt moves (reversing the chain between two crossing edges strictly shortens the
+tour, so this terminates), which yields general simple polygons, often neither convex nor
+star-shaped.  ``well_shaped`` rejects polygons whose smallest edge, vertex-edge clearance or
+angle is so small that any scheme would be ill-conditioned.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _segments_cross(p1, p2, p3, p4) -> bool:
+    def orient(a, b, c):
+        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+
+    d1, d2 = orient(p3, p4, p1), orient(p3, p4, p2)
+    d3, d4 = orient(p1, p2, p3), orient(p1, p2, p4)
+    return (d1 * d2 < 0) and (d3 * d4 < 0)
+
+
+def random_simple_polygon(rng: np.random.Generator, m: int) -> np.ndarray:
+    """(m, 2) vertices of a random simple polygon in [0, 1]² (either orientation)."""
+    pts = rng.uniform(0.0, 1.0, size=(m, 2))
+    order = list(rng.permutation(m))
+    changed = True
+    while changed:
+        changed = False
+        for i in range(m - 1):
+            for j in range(i + 2, m if i > 0 else m - 1):
+                a, b = pts[order[i]], pts[order[i + 1]]
+                c, d = pts[order[j]], pts[order[(j + 1) % m]]
+                if _segments_cross(a, b, c, d):
+                    order[i + 1:j + 1] = order[i + 1:j + 1][::-1]
+                    changed = True
+    return pts[order]
+
+
+def random_star_polygon(rng: np.random.Generator, m: int) -> np.ndarray:
+    """(m, 2) vertices of a random star-shaped polygon around the origin."""
+    # angular gaps below π keep the origin in the kernel, so the polygon is simple
+    gaps = rng.uniform(0.2, 1.0, m)
+    theta = np.cumsum(gaps / gaps.sum() * 2 * np.pi)
+    if (gaps / gaps.sum() * 2 * np.pi).max() >= np.pi:
+        theta = np.linspace(0, 2 * np.pi, m, endpoint=False)
+    radius = rng.uniform(0.3, 1.0, m)
+    return np.column_stack([radius * np.cos(theta), radius * np.sin(theta)])
+
+
+def well_shaped(v: np.ndarray, min_rel: float = 0.02, min_angle_deg: float = 8.0) -> bool:
+    """True if edges, vertex-edge clearances and angles are not degenerate."""
+    m = len(v)
+    e = np.roll(v, -1, axis=0) - v
+    lengths = np.linalg.norm(e, axis=1)
+    diam = np.linalg.norm(np.ptp(v, axis=0))
+    if lengths.min() < min_rel * diam:
+        return False
+    # clearance of every vertex from the non-adjacent edges
+    for k in range(m):
+        for j in range(m):
+            if j in (k, (k - 1) % m):
+                continue
+            t = np.clip(np.dot(v[k] - v[j], e[j]) / lengths[j] ** 2, 0, 1)
+            if np.linalg.norm(v[k] - (v[j] + t * e[j])) < min_rel * diam:
+                return False
+    prev = np.roll(e, 1, axis=0)
+    cosang = -np.einsum("ij,ij->i", prev, e) / (np.roll(lengths, 1) * lengths)
+    angles = np.degrees(np.arccos(np.clip(cosang, -1, 1)))
+    return angles.min() > min_angle_deg
+
+
+def first_well_shaped(seed: int, m: int, min_rel: float = 0.01, min_angle_deg: float = 5.0) -> np.ndarray:
+    """(m, 2) vertices: the first general random simple polygon (2-opt untangled, often
+    neither convex nor star-shaped) drawn with ``seed`` that passes :func:`well_shaped`.
+    Drawing until one passes, instead of rejecting through hypothesis, keeps large m usable."""
+    rng = np.random.default_rng(seed)
+    while True:
+        v = random_simple_polygon(rng, m)
+        if well_shaped(v, min_rel, min_angle_deg):
+            return v
