@@ -171,3 +171,28 @@ def test_accuracy_table_command(capsys):
     default = next(line for line in lines if line.strip().startswith("biharmonic_bem  "))
     paper = next(line for line in lines if "biharmonic_bem paper" in line)
     assert "*" not in default and paper.count("*") == 6, lines
+
+
+def test_smooth_data_study_measures_the_data_not_the_solver():
+    """Why the paper's recipe looks more accurate in ``experiments/fem_vs_bem`` (README): with
+    vertex values and per-edge averaged normal derivatives of x⁴ − y⁴ on a 16-edge square, the
+    clamped-plate solution of those *data* (the Morley-σ reference with the same f, d) differs
+    from x⁴ − y⁴ itself by 6.9e-2; the consistent formulation solves that problem (1.5e-3 from
+    the reference, measured) and so inherits the data error (7.0e-2 from x⁴ − y⁴), while the
+    paper's recipe is 3.2e-2 off the problem it was given and lands closer to x⁴ − y⁴ (4.5e-2)
+    by accident."""
+    from experiments.fem_vs_bem import BIHARMONIC
+
+    exact, grad = BIHARMONIC["x^4-y^4"]
+    cage = coords.Cage(coords.Cage(shapes.square()).refine(3).cage.vertices)
+    pts = cage.sample_interior(300, seed=0)
+    f, d = exact(cage.vertices), cage.normal_derivative_data(grad, 8)
+    reference = clamped_plate_reference(cage, pts, level=FAST_LEVEL)
+    solution = reference.alpha @ f + reference.beta @ d
+    assert reference.error <= 1e-4 and np.abs(solution - exact(pts)).max() > 0.05
+    h = float(cage.edge_lengths.max())
+    consistent = coords.make("biharmonic_bem", cage, virtual_vertices=0,
+                             subedge_length=1.001 * h / cage.radius)(pts).interpolate(f, d)
+    paper = coords.make("biharmonic_bem", cage, formulation="paper", virtual_vertices=0)(pts).interpolate(f, d)
+    assert np.abs(consistent - solution).max() <= 3e-3
+    assert np.abs(paper - solution).max() >= 10 * np.abs(consistent - solution).max()
