@@ -194,7 +194,7 @@ def branch_cuts(cage: Cage) -> list[Cut]:
             local = np.column_stack([(points - v[i]) @ t[i], (points - v[i]) @ n[i]])
             ang = np.arctan2(direction @ n[i], direction @ t[i])
             cut = Cut(local, float(ang), 0)
-            raw = _cut_angle(np.array([[cage.edge_lengths[i] / 2, 0.0]]), cut)[0]
+            raw = cut_angle(np.array([[cage.edge_lengths[i] / 2, 0.0]]), cut)[0]
             cuts[i] = Cut(local, float(ang), int(np.round(raw / (2 * np.pi))))
     return cuts  # type: ignore[return-value]
 
@@ -278,8 +278,10 @@ def _segment_edge_distance_matrix(v):
     return np.linalg.norm(v[:, None] - closest, axis=2)
 
 
-def _cut_angle(local, cut: Cut):
-    """Continuous angle (before the 2π n_v shift) at local points (N, 2) for one cut."""
+def cut_angle(local, cut: Cut):
+    """Continuous angle (before the 2π n_v shift) at local points (N, 2) for one cut: the sum of
+    the principal arguments of ``(z - P_k)/(z - P_{k+1})`` (each jumps only across its own
+    segment) and of ``z - P_K`` with its jump on the final ray."""
     X, Y = local[:, 0], local[:, 1]
     total = np.zeros(len(local))
     P = cut.points
@@ -549,7 +551,7 @@ class CornerFunctions:
         phi = np.empty_like(X)
         for i, cut in enumerate(self.cuts):
             loc = np.column_stack([X[:, i], Y[:, i]])
-            phi[:, i] = _cut_angle(loc, cut) - 2 * np.pi * cut.turns
+            phi[:, i] = cut_angle(loc, cut) - 2 * np.pi * cut.turns
         return X, Y, phi
 
     def scratch(self, n_points):

@@ -51,7 +51,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..bem.corners import branch_cuts
+from ..bem.corners import branch_cuts, cut_angle
 from ..cage import Cage
 
 #: Vertices with a smaller interior angle (degrees) are not subtracted (module docstring).
@@ -118,23 +118,6 @@ def singular_coefficients(theta, slopes, normal_derivatives) -> np.ndarray:
         rhs = np.vstack([g[i], d[i], -g[i - 1], d[i - 1]])
         out[i] = np.linalg.solve(system, rhs)[2:]
     return out
-
-
-def _cut_angle(X, Y, cut) -> np.ndarray:
-    """The continuous angle φ of a vertex at local points (X, Y), (N,) each, for its exterior
-    branch cut (a ``coords.bem.corners.Cut``: polyline ``P_0 = 0, ..., P_K``, then a ray): the
-    sum of the principal arguments of ``(z - P_k)/(z - P_{k+1})`` (each jumps only across its
-    own segment) and of ``z - P_K`` with its jump on the ray, minus ``2π · turns``."""
-    total = np.zeros_like(X)
-    P = cut.points
-    for k in range(len(P) - 1):
-        ax, ay = X - P[k, 0], Y - P[k, 1]
-        bx, by = X - P[k + 1, 0], Y - P[k + 1, 1]
-        total += np.arctan2(ay * bx - ax * by, ax * bx + ay * by)
-    wx, wy = X - P[-1, 0], Y - P[-1, 1]
-    c, s = np.cos(cut.direction), np.sin(cut.direction)
-    total += cut.direction + np.pi + np.arctan2(-(wy * c - wx * s), -(wx * c + wy * s))
-    return total - 2.0 * np.pi * cut.turns
 
 
 class VertexSingularities:
@@ -217,7 +200,8 @@ class VertexSingularities:
             r2 = X * X + Y * Y
             hit = r2 == 0.0
             r2 = np.where(hit, 1.0, r2)
-            phi = np.where(hit, 0.0, _cut_angle(X, Y, self._cuts[j]))
+            cut = self._cuts[j]
+            phi = np.where(hit, 0.0, cut_angle(np.column_stack([X, Y]), cut) - 2.0 * np.pi * cut.turns)
             cols = slice(2 * j, 2 * j + 2)
             local[0, :, cols] = np.column_stack([X * phi, Y * phi])
             if derivatives >= 1:
