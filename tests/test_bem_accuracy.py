@@ -56,11 +56,15 @@ def accuracy_points(cage: coords.Cage, seed: int) -> np.ndarray:
 
 def errors_against(reference, result, cage, pts) -> dict:
     """{(quantity, fraction): max error} over the points at least that far inside, and the
-    reference's own estimate over the same points."""
+    reference's own estimate over the same points (a thin polygon may have no point 8%
+    inside: that depth is then left out; the 2% one always has points)."""
     depth = cage.boundary_distance(pts) / cage.diameter
     out = {}
     for fraction in ALPHA_BOUNDS:
         far = depth >= fraction * (1 - 1e-9)
+        if not far.any():
+            assert fraction > min(ALPHA_BOUNDS), "no point at the smallest depth"
+            continue
         out["alpha", fraction] = np.abs(result.alpha - reference.alpha)[far].max()
         out["alpha_ref", fraction] = reference.alpha_error[far].max()
         if reference.beta is not None:
@@ -71,17 +75,21 @@ def errors_against(reference, result, cage, pts) -> dict:
 
 def check_bounds(errors: dict, beta: bool = True, alpha_bounds=ALPHA_BOUNDS):
     for fraction, bound in alpha_bounds.items():
+        if ("alpha", fraction) not in errors:
+            continue  # no point that deep (errors_against)
         assert errors["alpha_ref", fraction] * REFERENCE_MARGIN <= bound, ("reference", fraction, errors)
         assert errors["alpha", fraction] <= bound, ("alpha", fraction, errors)
     if beta:
         for fraction, bound in BETA_BOUNDS.items():
+            if ("beta", fraction) not in errors:
+                continue
             assert errors["beta_ref", fraction] * REFERENCE_MARGIN <= bound, ("reference", fraction, errors)
             assert errors["beta", fraction] <= bound, ("beta", fraction, errors)
 
 
 def worst_excess(errors: dict) -> float:
     """Largest ratio error / bound over α and β at both depths (> 1: the comparison fails)."""
-    ratios = [errors["alpha", f] / b for f, b in ALPHA_BOUNDS.items()]
+    ratios = [errors["alpha", f] / b for f, b in ALPHA_BOUNDS.items() if ("alpha", f) in errors]
     ratios += [errors["beta", f] / b for f, b in BETA_BOUNDS.items() if ("beta", f) in errors]
     return max(ratios)
 
@@ -127,8 +135,8 @@ def test_biharmonic_bem_matches_the_clamped_plate_on_the_test_cages(cage_name):
 @settings(max_examples=4)
 @given(general_polygons(6, 40))
 def test_harmonic_coordinates_match_the_p2_reference_on_random_polygons(vertices):
-    """α of ``harmonic_bem`` (both formulations share the harmonic solve) and of
-    ``harmonic_fem`` at their defaults against the graded P2 reference."""
+    """α of ``harmonic_bem`` and ``harmonic_fem`` at their defaults against the graded P2
+    reference, to the targets."""
     cage = coords.Cage(vertices)
     pts = accuracy_points(cage, seed=3)
     reference = harmonic_reference(cage, pts, level=FAST_LEVEL)
@@ -142,7 +150,6 @@ def test_harmonic_coordinates_match_the_p2_reference_on_random_polygons(vertices
 #: Neumann target: |e|·|∂α/∂n| and |∂β_j/∂n - δ_ij| <= 0.02 at t in [0.3, 0.7] of every edge.
 #: Met on the built-in cages (test_bem.py); on random polygons measured bounds (README):
 #: |e|·|∂α/∂n| up to 0.081, |∂β/∂n - δ| up to 0.038, largest on long edges across narrow parts.
-NEUMANN_TARGET = 0.02
 MEASURED_NEUMANN = {"dalpha_dn": 0.1, "dbeta_dn": 0.05}
 
 
