@@ -34,16 +34,20 @@ TARGETS = {"alpha8": 2e-3, "alpha2": 5e-3, "beta8": 1e-3, "beta2": 2e-3,
            "dalpha_dn": 0.02, "dbeta_dn": 0.02}
 
 
-def neumann_residuals(scheme) -> dict:
-    """max |e|·|∂α_i/∂n| and max |∂β_j/∂n - δ_ij| over the edge samples (boundary limits)."""
+def edge_residuals(scheme, ts=EDGE_PARAMETERS) -> dict:
+    """Paper Eq. (7) away from the vertices, max over all columns and the edge samples ``ts``
+    of every edge: ``alpha_hat`` |α - hat|, ``beta`` |β|/|e|, and the boundary limits
+    ``dalpha_dn`` |e|·|∂α_i/∂n| and ``dbeta_dn`` |∂β_j/∂n - δ_ij|."""
     cage = scheme.cage
-    pts, edge, _ = cage.edge_points(EDGE_PARAMETERS)
+    pts, edge, t = cage.edge_points(ts)
     res = scheme(pts, derivatives=1)
     normal = cage.normals[edge]
     dalpha = np.einsum("nmk,nk->nm", res.grad_alpha, normal) * cage.edge_lengths[edge][:, None]
     dbeta = np.einsum("nmk,nk->nm", res.grad_beta, normal)
     dbeta[np.arange(len(pts)), edge] -= 1.0
-    return {"dalpha_dn": float(np.abs(dalpha).max()), "dbeta_dn": float(np.abs(dbeta).max())}
+    return {"alpha_hat": float(np.abs(res.alpha - cage.hat_functions(edge, t)).max()),
+            "beta": float(np.abs(res.beta / cage.edge_lengths).max()),
+            "dalpha_dn": float(np.abs(dalpha).max()), "dbeta_dn": float(np.abs(dbeta).max())}
 
 
 def errors(result, reference, cage, rel) -> dict:
@@ -96,7 +100,8 @@ def main(argv=None) -> None:
             scheme = coords.make(label.split()[0], cage, **kwargs)
             values = errors(scheme(pts), reference, cage, rel)
             if args.kind == "biharmonic":
-                values.update(neumann_residuals(scheme))
+                residuals = edge_residuals(scheme)
+                values.update({key: residuals[key] for key in ("dalpha_dn", "dbeta_dn")})
             print(row(label, values) + f"  ({time.perf_counter() - start:.1f} s)", flush=True)
 
 

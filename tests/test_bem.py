@@ -10,6 +10,7 @@ import coords
 from coords import shapes
 from coords.bem.kernels import basis_functions, basis_values, edge_integrals, value_scratch
 from coords.bem import consistent, subdivision
+from compare.bem_accuracy import edge_residuals as hermite_residuals
 from conftest import interior_points
 
 
@@ -318,26 +319,6 @@ def test_harmonic_bem_converges_to_exact_harmonic_function(options):
         errors.append(np.abs(res.interpolate(exact(cage.vertices)) - exact(pts)).max())
         sizes.append(cage.edge_lengths.max())
     assert np.polyfit(np.log(sizes), np.log(errors), 1)[0] >= 1.8, errors
-
-
-TS = np.array([0.3013, 0.4027, 0.5041, 0.6053, 0.6967])  # inside [0.3, 0.7], off the nodes
-
-
-def hermite_residuals(scheme, ts=TS):
-    """Eq. (7) away from the vertices: α - hat and β/|e| on the edges, and the boundary limits
-    |e|·|∂α/∂n| and |∂β_j/∂n - δ_ij|, max over all columns."""
-    cage = scheme.cage
-    pts, edge, t = cage.edge_points(ts)
-    res = scheme(pts, derivatives=1)
-    n = cage.normals[edge]
-    dbn = np.einsum("nmk,nk->nm", res.grad_beta, n)
-    dbn[np.arange(len(pts)), edge] -= 1.0
-    return {
-        "alpha_hat": np.abs(res.alpha - cage.hat_functions(edge, t)).max(),
-        "beta": np.abs(res.beta / cage.edge_lengths).max(),
-        "dalpha_dn": np.abs(np.einsum("nmk,nk->nm", res.grad_alpha, n) * cage.edge_lengths[edge][:, None]).max(),
-        "dbeta_dn": np.abs(dbn).max(),
-    }
 
 
 # Measured at the defaults (python -m compare.bem_accuracy --cages square l_shape star comb

@@ -29,11 +29,11 @@ from hypothesis import given, settings
 
 import coords
 from coords import shapes
+from compare.bem_accuracy import edge_residuals as hermite_residuals
 from compare.reference import FAST_LEVEL, clamped_plate_reference, harmonic_reference
 from compare.reference_accuracy import bisector_points
 from conftest import interior_points
 from polygons import first_well_shaped, general_polygons
-from test_bem import hermite_residuals
 
 #: (fraction of the diameter from the boundary) -> bound on max |α - ref|
 ALPHA_BOUNDS = {0.08: 2e-3, 0.02: 5e-3}

@@ -165,13 +165,12 @@ class ConsistentSystem(BoundarySystem):
         # data -> fixed coefficients: slopes per original edge (f columns) and d (d columns)
         idx = np.arange(m)
         ncols = 2 * m if biharmonic else m
-        slopes = np.zeros((m, ncols))
-        slopes[idx, (idx + 1) % m] += 1.0 / unit.edge_lengths
-        slopes[idx, idx] -= 1.0 / unit.edge_lengths
-        ddata = np.zeros((m, ncols))
         if biharmonic:
+            slopes = np.zeros((m, ncols))
+            slopes[idx, (idx + 1) % m] += 1.0 / unit.edge_lengths
+            slopes[idx, idx] -= 1.0 / unit.edge_lengths
+            ddata = np.zeros((m, ncols))
             ddata[idx, m + idx] = 1.0
-        if biharmonic:
             C = corners.fixed_coefficients(slopes, ddata)  # (nf, ncols)
         else:
             # harmonic: S_θ at nearly straight vertices is a free function like the modes (its
