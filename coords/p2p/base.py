@@ -1,0 +1,241 @@
+"""Point-to-point deformation: the common interface of every method (paper Sec. 5.4).
+
+The user picks b control points p_i inside the shape and drags them to targets q_i; a method
+returns a map of the whole shape that takes every p_i to q_i.  A :class:`Deformer` is built
+once per shape and control-point set (every expensive step, coordinate evaluation or mesh
+factorisation, happens then); :meth:`Deformer.solve` is the per-frame step and returns a
+:class:`P2PResult` whose :meth:`~P2PResult.map` samples the deformation anywhere in the shape.
+
+Methods register themselves with :func:`register` and are built by name with :func:`make`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from .._validate import points_array
+from ..cage import INSIDE, OUTSIDE, Cage, as_cage
+from ..registry import Option
+
+
+class NotConverged(RuntimeError):
+    """A solve stopped at its iteration limit with the constraints or the energy not converged.
+
+    Attributes
+    ----------
+    result : P2PResult
+        The last iterate (``converged`` False), for inspection.
+    """
+
+    def __init__(self, message: str, result: "P2PResult"):
+        super().__init__(message)
+        self.result = result
+
+
+@dataclass(frozen=True, eq=False)
+class P2PResult:
+    """One solve of a point-to-point deformation.
+
+    Attributes
+    ----------
+    method : str
+        Registry name of the method.
+    targets : (b, 2) float
+        The control points' target positions q_i.
+    residual : float
+        max_i |f(p_i) - q_i| (in the shape's units).
+    energy : float
+        The method's own objective at the solution (its definition is the method's docstring).
+    iterations : int
+        Iterations of the solver (1 for a direct linear solve).
+    seconds : float
+        Wall time of the solve.
+    converged : bool
+    target_cage : Cage or None
+        Cage-based methods: the deformed cage f_j (an (m, 2) vertex array wrapped as a Cage
+        only when it is a simple polygon; see ``target_vertices``).
+    target_vertices : (m, 2) float or None
+        Cage-based methods: the target cage vertices f_j.
+    d : (m, 2) float or None
+        Cage-based Hermite methods: the normal-derivative vectors d_j.
+    state : dict
+        What a warm start of the same deformer needs (method-specific).
+    """
+
+    method: str
+    targets: np.ndarray
+    residual: float
+    energy: float
+    iterations: int
+    seconds: float
+    converged: bool
+    _mapper: Callable[[np.ndarray], np.ndarray] = field(repr=False)
+    target_vertices: np.ndarray | None = None
+    d: np.ndarray | None = None
+    state: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def target_cage(self) -> Cage | None:
+        """The deformed cage as a :class:`~coords.Cage` (raises ValueError if it is not simple)."""
+        return None if self.target_vertices is None else Cage(self.target_vertices)
+
+    def map(self, points) -> np.ndarray:
+        """Images f(x) of source points x inside the shape.
+
+        Parameters
+        ----------
+        points : (N, 2) array_like
+
+        Returns
+        -------
+        (N, 2) float
+        """
+        return self._mapper(points_array(points, "points"))
+
+
+class Deformer:
+    """Base class of point-to-point deformation methods.
+
+    Subclasses set ``name``, ``cage_based`` and ``options``, and implement ``_precompute``
+    (everything that depends only on the shape and the control points) and
+    ``_solve(targets, warm_start) -> dict`` with the :class:`P2PResult` fields other than
+    ``method``, ``targets`` and ``seconds``.
+
+    Parameters
+    ----------
+    cage : Cage or (m, 2) array_like
+        The shape's outline (for cage-based methods, also the cage).
+    control_points : (b, 2) array_like
+        Points strictly inside the shape, pairwise distinct; b >= 1.
+    **options
+        Method options (``type(self).options``).
+    """
+
+    name: str = ""
+    #: the map is f = Σ α_j f_j (+ β_j d_j) for a target cage that the solve returns
+    cage_based: bool = False
+    options: dict[str, Option] = {}
+
+    def __init__(self, cage, control_points, **options):
+        self.cage: Cage = as_cage(cage)
+        self.control_points = control_points_array(self.cage, control_points)
+        unknown = sorted(set(options) - set(self.options))
+        if unknown:
+            allowed = ", ".join(f"{k} (default {o.default!r})" for k, o in self.options.items()) or "none"
+            raise ValueError(f"unknown option(s) {', '.join(map(repr, unknown))} for p2p method "
+                             f"{self.name!r}; allowed: {allowed}")
+        self.params: dict[str, Any] = {k: o.validate(options.get(k, o.default), k)
+                                       for k, o in self.options.items()}
+        self._precompute(**self.params)
+
+    def __repr__(self) -> str:
+        opts = "".join(f", {k}={v!r}" for k, v in self.params.items())
+        return f"{type(self).__name__}({self.cage!r}, b={len(self.control_points)}{opts})"
+
+    @property
+    def b(self) -> int:
+        """Number of control points."""
+        return len(self.control_points)
+
+    def solve(self, targets, warm_start: P2PResult | None = None) -> P2PResult:
+        """Deform so that control point i goes to ``targets[i]``.
+
+        Parameters
+        ----------
+        targets : (b, 2) array_like
+        warm_start : P2PResult, optional
+            A previous result of this deformer (e.g. the last frame of a drag); iterative
+            methods start from it.
+
+        Returns
+        -------
+        P2PResult
+
+        Raises
+        ------
+        NotConverged
+            If an iterative method stops at its iteration limit short of convergence.
+        """
+        q = points_array(targets, "targets")
+        if q.shape != self.control_points.shape:
+            raise ValueError(f"targets must have shape {self.control_points.shape} (one target "
+                             f"per control point), got {q.shape}")
+        if warm_start is not None:
+            if not isinstance(warm_start, P2PResult):
+                raise TypeError(f"warm_start must be a P2PResult from a previous solve, got "
+                                f"{type(warm_start).__name__}")
+            if warm_start.method != self.name or warm_start.state.get("deformer") != id(self):
+                raise ValueError("warm_start must come from a previous solve of this deformer")
+        start = time.perf_counter()
+        fields = self._solve(q, warm_start)
+        seconds = time.perf_counter() - start
+        state = dict(fields.pop("state", {}))
+        state["deformer"] = id(self)
+        result = P2PResult(method=self.name, targets=q, seconds=seconds, state=state, **fields)
+        if not result.converged:
+            raise NotConverged(
+                f"p2p method {self.name!r} did not converge in {result.iterations} iterations "
+                f"(constraint residual {result.residual:.2e}, energy {result.energy:.6g}); the "
+                f"last iterate is in this exception's .result", result)
+        return result
+
+    # -------------------------------------------------------------- to implement
+    def _precompute(self, **options) -> None:
+        """All work that depends only on the shape and the control points."""
+
+    def _solve(self, targets: np.ndarray, warm_start: P2PResult | None) -> dict:
+        raise NotImplementedError
+
+
+def control_points_array(cage: Cage, control_points) -> np.ndarray:
+    """Validate control points: (b, 2), b >= 1, strictly inside ``cage``, pairwise distinct
+    (closer than ``cage.tolerance`` counts as a duplicate)."""
+    p = points_array(control_points, "control_points")
+    if len(p) < 1:
+        raise ValueError("control_points: at least one control point is needed, got none")
+    code, _, _ = cage.classify(p, name="control_points")
+    inside = code == INSIDE
+    if not inside.all():
+        row = int(np.flatnonzero(~inside)[0])
+        where = "outside" if code[row] == OUTSIDE else "on the boundary of"
+        raise ValueError(f"control_points must lie strictly inside the cage: row {row}, "
+                         f"{p[row].tolist()}, is {where} it")
+    gaps = np.hypot(*(p[:, None, :] - p[None, :, :]).transpose(2, 0, 1))
+    gaps[np.diag_indices(len(p))] = np.inf
+    close = np.argwhere(gaps <= cage.tolerance)
+    if close.size:
+        i, j = close[0]
+        raise ValueError(f"control_points must be distinct: rows {int(i)} and {int(j)} are the "
+                         f"same point {p[i].tolist()}")
+    return p
+
+
+_METHODS: dict[str, type[Deformer]] = {}
+
+
+def register(cls: type[Deformer]) -> type[Deformer]:
+    """Add a p2p method class to the registry (usable as a class decorator)."""
+    if not (isinstance(cls, type) and issubclass(cls, Deformer)):
+        raise TypeError(f"register expects a subclass of coords.p2p.Deformer, got {cls!r}")
+    if not isinstance(cls.name, str) or not cls.name:
+        raise ValueError(f"p2p method class {cls.__name__} must define a non-empty string 'name'")
+    if cls.name in _METHODS and _METHODS[cls.name] is not cls:
+        raise ValueError(f"a p2p method named {cls.name!r} is already registered")
+    _METHODS[cls.name] = cls
+    return cls
+
+
+def available() -> list[str]:
+    """Names of the registered p2p methods, sorted."""
+    return sorted(_METHODS)
+
+
+def make(name: str, cage, control_points, **options) -> Deformer:
+    """Build the p2p deformer ``name`` for a shape and control points (all precomputation)."""
+    if not isinstance(name, str) or name not in _METHODS:
+        raise ValueError(f"unknown p2p method {name!r}; available: {', '.join(available())}")
+    return _METHODS[name](cage, control_points, **options)
