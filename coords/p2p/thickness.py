@@ -1,0 +1,354 @@
+r"""Thickness-preserving point-to-point deformation (paper Sec. 5.4, Eqs. 21-22).
+
+The map is a Hermite cage map ``f(x) = Σ_j α_j(x) f_j + β_j(x) d_j`` (Eq. 4) whose normal
+derivatives are the target cage's inward unit normals, ``d_j = n̂'_j(f) = ±(f_{j+1} - f_j)^⊥ /
+|f_{j+1} - f_j|`` (unit local thickness σ_j = n̂'_jᵀ d_j = 1 on every edge, Eq. 21, and an
+orthogonal boundary Jacobian).  The unknowns are the target cage vertices f_j alone; they
+minimise the boundary energy of Eq. (22),
+
+    E(f) = ∫_∂Ω ‖∂²f/∂n²‖² ds ≈ Σ_k w_k ‖n_kᵀ H_f(x_k) n_k‖²,
+
+over boundary samples x_k spaced uniformly along every edge (weights w_k their share of arc
+length), subject to f(p_i) = q_i at the control points.
+
+Solver.  ``r(f) = A f + B d(f)`` (A, B: (K, m), the second normal derivatives of α and β at
+the samples) and the constraints ``c(f) = Cα f + Cβ d(f) - q`` are linear in (f, d), and d is
+the only non-linearity, so each iteration linearises d(f) and solves the equality-constrained
+linear least-squares problem for the step exactly (Gauss-Newton SQP, one small dense KKT
+system of size 2m + 2b) with a backtracking line search on ``E + ν ‖c‖₁``.  A light
+Levenberg-Marquardt damping handles the directions the energy does not see (a rotation about a
+single control point).  The identity (f_j = v_j, d_j = n_j) has E = 0 by linear precision,
+so a cold solve starts from the rigid motion that best fits the control points; a warm
+start begins at a previous solution.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validate import integer
+from ..registry import Option, Scheme, make as make_scheme
+from .base import Deformer, P2PResult, register
+
+#: Boundary samples per unit of the average edge length (Eq. 22's quadrature): the energy is
+#: sampled about 4 times per edge on average.
+SAMPLES_PER_EDGE = 4
+#: Position of a sample inside its share of the edge: about the middle (the golden ratio's
+#: fractional part minus 1/8, irrational).
+SAMPLE_OFFSET = (np.sqrt(5.0) - 1.0) / 2.0 - 0.125
+#: Constraint tolerance relative to the cage diameter (issue: "met to 1e-9 of the cage size").
+CONSTRAINT_TOLERANCE = 1e-9
+#: Largest control-point move per continuation step of a cold solve, relative to the diameter.
+CONTINUATION_STEP = 0.025
+#: Levenberg-Marquardt damping relative to the mean diagonal of the Gauss-Newton matrix: small
+#: enough to leave the step unchanged where the energy has curvature (checked in the tests
+#: against the undamped optimum), large enough to make the KKT matrix non-singular.
+DAMPING = 1e-10
+
+
+def _scheme_option(value, name):
+    if isinstance(value, Scheme):
+        return value
+    if not isinstance(value, str):
+        raise TypeError(f"{name} must be a scheme name or a coords.Scheme, got {type(value).__name__}")
+    return value
+
+
+def _iterations(value, name):
+    return integer(value, name, minimum=1, maximum=10_000)
+
+
+@register
+class ThicknessPreserving(Deformer):
+    """Thickness-preserving deformation (paper Sec. 5.4): module docstring for the energy
+    and the solver.
+
+    Options
+    -------
+    scheme : str or Scheme, default "biharmonic_bem"
+        A Hermite scheme (with β) that provides second derivatives, by name (built on the
+        cage with its defaults) or already built on the same cage.
+    samples : int or None, default None
+        Number of boundary samples of Eq. (22); None: ``SAMPLES_PER_EDGE`` per edge on average.
+    max_iterations : int, default 100
+        Gauss-Newton iterations before :class:`~coords.p2p.NotConverged` is raised.
+
+    Attributes
+    ----------
+    scheme : Scheme
+    sample_points : (K, 2) float
+        Boundary samples x_k (never at a vertex: the Hessians are singular there).
+    sample_weights : (K,) float
+        Their arc-length weights (Σ = perimeter).
+
+    Notes
+    -----
+    ``energy`` of a result is E(f) above (units 1/length: it is scale-dependent, like the
+    paper's).  ``residual`` is max_i |f(p_i) - q_i|; a solve stops when it is at most
+    ``CONSTRAINT_TOLERANCE`` × diameter and the Gauss-Newton step has stopped decreasing E.
+    """
+
+    name = "thickness"
+    cage_based = True
+    options = {
+        "scheme": Option("biharmonic_bem", _scheme_option, "Hermite scheme (name or built)"),
+        "samples": Option(None, lambda v, n: None if v is None else integer(v, n, minimum=1),
+                          "boundary samples of Eq. (22)"),
+        "max_iterations": Option(100, _iterations, "Gauss-Newton iteration limit"),
+    }
+
+    def _precompute(self, scheme, samples, max_iterations):
+        cage = self.cage
+        if isinstance(scheme, str):
+            scheme = make_scheme(scheme, cage)
+        elif not np.array_equal(scheme.cage.vertices, cage.vertices):
+            raise ValueError("scheme was built on a different cage than the deformer's")
+        if not scheme.hermite or scheme.max_derivative < 2:
+            raise ValueError(f"scheme must have β coordinates and second derivatives "
+                             f"(hermite, max_derivative 2); {scheme.name!r} has "
+                             f"hermite={scheme.hermite}, max_derivative={scheme.max_derivative}")
+        self.scheme = scheme
+        total = SAMPLES_PER_EDGE * cage.m if samples is None else samples
+        self.sample_points, edge, self.sample_weights = _uniform_samples(cage, total)
+        hess = scheme(self.sample_points, derivatives=2)
+        n = cage.normals[edge]
+        self._A = np.einsum("kmab,ka,kb->km", hess.hess_alpha, n, n)  # ∂²α_j/∂n² (K, m)
+        self._B = np.einsum("kmab,ka,kb->km", hess.hess_beta, n, n)
+        root = np.sqrt(self.sample_weights)[:, None]
+        self._A *= root
+        self._B *= root
+        at_points = scheme(self.control_points)
+        self._Ca, self._Cb = at_points.alpha, at_points.beta  # (b, m)
+        self.max_iterations = max_iterations
+        self._sign = 1.0 if cage.is_ccw else -1.0  # inward = left of the edge for ccw cages
+        self._cache_key = None
+
+    # -------------------------------------------------------------- the map
+    def normals(self, f):
+        """Inward unit normals d_j of the target cage f (m, 2) and their derivatives
+        ``M_j = ∂d_j/∂f_{j+1} = -∂d_j/∂f_j`` (m, 2, 2)."""
+        e = np.roll(f, -1, axis=0) - f
+        length = np.hypot(e[:, 0], e[:, 1])
+        if np.any(length <= self.cage.tolerance):
+            j = int(np.argmin(length))
+            raise FloatingPointError(f"target cage edge {j} collapsed to length {length[j]:.3g}")
+        t = e / length[:, None]
+        d = self._sign * np.column_stack([-t[:, 1], t[:, 0]])
+        rot = self._sign * np.array([[0.0, -1.0], [1.0, 0.0]])
+        projector = np.eye(2)[None] - t[:, :, None] * t[:, None, :]
+        return d, np.einsum("ab,jbc->jac", rot, projector) / length[:, None, None]
+
+    def _linearised(self, f):
+        """Residuals and their Jacobians with respect to f (flattened (m, 2), row-major)."""
+        d, M = self.normals(f)
+        m = self.cage.m
+
+        def rows(P, Q):
+            value = P @ f + Q @ d  # (n, 2)
+            # ∂(Q d)/∂f_i = Q[:, i-1] M_{i-1} - Q[:, i] M_i
+            jac = (np.einsum("ki,ac->kaic", P, np.eye(2))
+                   + np.einsum("ki,iac->kaic", np.roll(Q, 1, axis=1), np.roll(M, 1, axis=0))
+                   - np.einsum("ki,iac->kaic", Q, M))
+            return value, jac.reshape(len(P) * 2, m * 2)
+
+        r, G = rows(self._A, self._B)
+        c, K = rows(self._Ca, self._Cb)
+        return d, r, G, c, K
+
+    def _curvature(self, f, weights):
+        """Σ_ja w_ja ∇²d_ja(f): the second-order term of the Lagrangian's Hessian, (2m, 2m).
+
+        With u = e/ρ the unit edge vector and v = s Rᵀ w_j, ``Σ_a w_a ∇²_e d_a = -[v uᵀ + u vᵀ +
+        (v·u) (I - 3 u uᵀ)] / ρ²``; e_j = f_{j+1} - f_j maps it to the four blocks of edge j.
+        """
+        m = self.cage.m
+        e = np.roll(f, -1, axis=0) - f
+        rho = np.hypot(e[:, 0], e[:, 1])
+        u = e / rho[:, None]
+        rot = self._sign * np.array([[0.0, -1.0], [1.0, 0.0]])
+        v = weights @ rot  # rows: (Rᵀ w_j)ᵀ = w_jᵀ R, times s
+        vu = np.einsum("ja,ja->j", v, u)
+        T = -(v[:, :, None] * u[:, None, :] + u[:, :, None] * v[:, None, :]
+              + vu[:, None, None] * (np.eye(2)[None] - 3 * u[:, :, None] * u[:, None, :])) / rho[:, None, None] ** 2
+        out = np.zeros((m, 2, m, 2))
+        j = np.arange(m)
+        k = (j + 1) % m
+        out[j, :, j, :] += T
+        out[k, :, k, :] += T
+        out[j, :, k, :] -= T
+        out[k, :, j, :] -= T
+        return out.reshape(2 * m, 2 * m)
+
+    def _project(self, f, targets, tolerance):
+        """Back onto the constraints c(f) = 0 by minimum-norm Newton corrections (c is
+        nearly linear: d enters only through the small β at the control points).
+
+        Returns the linearisation at the projected point, or None if 8 corrections do not
+        bring max |c| below ``tolerance`` or an edge collapses."""
+        for _ in range(8):
+            try:
+                d, r, G, c, K = self._linearised(f)
+            except FloatingPointError:
+                return None
+            c = c - targets
+            if np.abs(c).max() <= tolerance:
+                return f, d, r, G, c, K
+            f = f - np.linalg.lstsq(K, c.ravel(), rcond=None)[0].reshape(-1, 2)
+        return None
+
+    def _step(self, f, r, G, c, K, multipliers):
+        """The SQP step (null-space method) and the new multipliers.
+
+        K δ = -c is met by the range part; the tangent part minimises the quadratic model with
+        the Newton matrix GᵀG + Σ (r, λ)·∇²d when that is positive definite on the tangent
+        space, else with the Gauss-Newton matrix GᵀG (Newton converges quadratically: 5
+        iterations per bar drag step instead of 10-25).
+        """
+        n = G.shape[1]
+        Q, R = np.linalg.qr(K.T, mode="complete")
+        k = K.shape[0]
+        Y, Z, R = Q[:, :k], Q[:, k:], R[:k]
+        range_step = -Y @ np.linalg.solve(R.T, c.ravel())
+        gradient = G.T @ r.ravel()
+        gauss_newton = G.T @ G
+        gauss_newton[np.diag_indices(n)] += DAMPING * np.trace(gauss_newton) / n + 1e-300
+        candidates = [gauss_newton]
+        if multipliers is not None:
+            weights = self._B.T @ r + self._Cb.T @ multipliers.reshape(-1, 2)
+            candidates.insert(0, gauss_newton + self._curvature(f, weights))
+        for H in candidates:
+            try:
+                factor = np.linalg.cholesky(Z.T @ H @ Z)
+            except np.linalg.LinAlgError:
+                continue
+            y = -np.linalg.solve(factor.T, np.linalg.solve(factor, Z.T @ (gradient + H @ range_step)))
+            step = range_step + Z @ y
+            new_multipliers = -np.linalg.solve(R, Y.T @ (gradient + H @ step))
+            return step.reshape(-1, 2), new_multipliers
+        raise np.linalg.LinAlgError("the Gauss-Newton matrix is not positive definite on the tangent space")
+
+    def _solve(self, targets, warm_start):
+        cage = self.cage
+        if warm_start is not None:
+            path = [targets]
+            f = warm_start.target_vertices.copy()
+            multipliers = warm_start.state.get("multipliers")
+        else:
+            # the energy is invariant under rigid motions, so a cold solve starts from the
+            # rigid motion that best fits the control points (a translation for one point),
+            # then follows the rest of the way in steps of at most CONTINUATION_STEP of the
+            # diameter: in one step, a rotated set of targets or a drag of 1/4 of the bar's
+            # length ended in a local minimum 2-3x higher than the warm-started drag's
+            rotation, shift = rigid_fit(self.control_points, targets)
+            f = cage.vertices @ rotation.T + shift
+            start = self.control_points @ rotation.T + shift
+            count = max(1, int(np.ceil(np.abs(targets - start).max() / (CONTINUATION_STEP * cage.diameter))))
+            path = [start + (k / count) * (targets - start) for k in range(1, count + 1)]
+            multipliers = None
+        total = 0
+        for goal in path:
+            f, d, r, c, multipliers, iterations, converged = self._iterate(
+                f, multipliers, goal, self.max_iterations - total)
+            total += iterations
+            if not converged:
+                break
+        return {
+            "residual": float(np.hypot(c[:, 0], c[:, 1]).max()),
+            "energy": float(np.sum(r**2)),
+            "iterations": total,
+            "converged": converged,
+            "_mapper": lambda points, f=f.copy(), d=d.copy(): self._coordinates(points).interpolate(f, d),
+            "target_vertices": f.copy(),
+            "d": d.copy(),
+            "state": {"multipliers": multipliers},
+        }
+
+    def _iterate(self, f, multipliers, targets, budget):
+        """SQP iterations from f toward the optimum for ``targets``, at most ``budget``."""
+        cage = self.cage
+        tolerance = CONSTRAINT_TOLERANCE * cage.diameter
+        converged = False
+        iterations = 0
+        d, r, G, c, K = self._linearised(f)
+        c = c - targets
+        for iterations in range(1, budget + 1):
+            step, new_multipliers = self._step(f, r, G, c, K, multipliers)
+            feasible = np.abs(c).max() <= tolerance
+            if feasible and np.abs(step).max() <= 1e-9 * cage.diameter:
+                # the full SQP step, not the line search's fraction of it: a short accepted
+                # step far from the optimum once stopped a cold solve 2e-9 above its minimum
+                converged = True
+                break
+            energy = float(np.sum(r**2))
+            slope = 2.0 * float((G.T @ r.ravel()) @ step.ravel())
+            accepted, size = None, 1.0
+            if not feasible:
+                # a new target: every projected trial meets the constraints, so take the one
+                # of lowest energy along the step
+                best = np.inf
+                while size >= 1.0 / 64:
+                    trial = self._project(f + size * step, targets, 1e-3 * tolerance)
+                    value = np.inf if trial is None else float(np.sum(trial[2] ** 2))
+                    if value < best:
+                        accepted, best = trial, value
+                    elif accepted is not None:
+                        break
+                    size *= 0.5
+            else:
+                while size >= 1e-8:
+                    trial = self._project(f + size * step, targets, 1e-3 * tolerance)
+                    if trial is not None and float(np.sum(trial[2] ** 2)) <= (
+                            energy + 1e-4 * size * min(slope, 0.0) + 1e-14 * energy):
+                        accepted = trial
+                        break
+                    size *= 0.5
+            if accepted is None:
+                # no decrease left to find: stationary if the model predicts none either
+                converged = feasible and -slope <= 1e-12 * max(energy, 1e-300)
+                break
+            f, d, r, G, c, K = accepted
+            multipliers = new_multipliers
+        return f, d, r, c, multipliers, iterations, converged
+
+    def _coordinates(self, points):
+        """The scheme's coordinates at ``points``, cached for the last array (a drag maps the
+        same sample points at every frame)."""
+        key = (points.shape, points.tobytes())
+        if self._cache_key != key:
+            self._cache_key, self._cache = key, self.scheme(points)
+        return self._cache
+
+
+def _uniform_samples(cage, total: int):
+    """About ``total`` boundary points spaced uniformly by arc length, edge by edge: edge j gets
+    ``n_j = max(1, round(total |e_j| / perimeter))`` points at ``t = (i + SAMPLE_OFFSET) / n_j``
+    (never a vertex), each weighted by ``|e_j| / n_j``.
+
+    Returns
+    -------
+    points : (K, 2) float
+    edge : (K,) int
+    weights : (K,) float
+    """
+    lengths = cage.edge_lengths
+    counts = np.maximum(1, np.rint(total * lengths / lengths.sum()).astype(int))
+    edge = np.repeat(np.arange(cage.m), counts)
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    i = np.arange(len(edge)) - first[edge]
+    # off-centre by an irrational fraction, so that no sample lands on a scheme's own sub-edge
+    # node (the BEM's virtual vertices sit at rational parameters like 1/2 and 1/3, where its
+    # derivatives are not defined)
+    t = (i + SAMPLE_OFFSET) / counts[edge]
+    points = cage.vertices[edge] + t[:, None] * cage.edges[edge]
+    return points, edge, (lengths / counts)[edge]
+
+
+def rigid_fit(source, target):
+    """The rotation R (2, 2) and shift t (2,) minimising Σ |R p_i + t - q_i|² (Kabsch; the
+    identity rotation for a single point)."""
+    ps, qs = source.mean(axis=0), target.mean(axis=0)
+    if len(source) == 1:
+        return np.eye(2), qs - ps
+    u, _, vt = np.linalg.svd((target - qs).T @ (source - ps))
+    rotation = u @ np.diag([1.0, np.linalg.det(u @ vt)]) @ vt
+    return rotation, qs - ps @ rotation.T

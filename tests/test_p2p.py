@@ -1,0 +1,212 @@
+"""The point-to-point interface, the thickness-preserving deformation (paper Sec. 5.4) and the
+Cauchy-coordinate (VHM) baseline."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize
+
+import coords
+import coords.p2p as p2p
+from coords.p2p.vhm import second_derivative_matrix
+from coords.schemes.green import cauchy_coordinates
+
+BAR = coords.Cage(coords.shapes.bar())
+BAR_POINTS = np.array([[0.3, 0.5], [2.0, 0.5], [3.7, 0.5]])
+L_CAGE = coords.Cage(coords.shapes.l_shape())
+L_POINTS = np.array([[0.5, 0.5], [1.5, 0.5], [0.5, 1.5]])
+
+
+def rotation(theta):
+    return np.array([[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]])
+
+
+@pytest.fixture(scope="module")
+def bar_thickness():
+    return p2p.make("thickness", BAR, BAR_POINTS)
+
+
+def lifted(points, dy):
+    q = points.copy()
+    q[1, 1] += dy
+    return q
+
+
+# ------------------------------------------------------------------ interface and errors
+def test_registry_lists_the_methods_built_here():
+    assert {"thickness", "vhm"} <= set(p2p.available())
+
+
+@pytest.mark.parametrize("points, message", [
+    (np.zeros((0, 2)), "at least one control point"),
+    ([[5.0, 0.5]], r"strictly inside the cage: row 0, \[5.0, 0.5\], is outside"),
+    ([[1.0, 0.0]], "is on the boundary of"),
+    ([[1.0, 0.5], [1.0, 0.5]], "rows 0 and 1 are the same point"),
+    ([[1.0, 0.5, 0.0]], r"control_points must have shape \(N, 2\)"),
+])
+def test_bad_control_points_are_refused(points, message):
+    with pytest.raises(ValueError, match=message):
+        p2p.make("vhm", BAR, points)
+
+
+def test_unknown_method_and_option_are_refused():
+    with pytest.raises(ValueError, match="unknown p2p method 'arapp'; available: .*thickness"):
+        p2p.make("arapp", BAR, BAR_POINTS)
+    with pytest.raises(ValueError, match="unknown option.*'iterations'.*allowed: samples"):
+        p2p.make("vhm", BAR, BAR_POINTS, iterations=3)
+
+
+def test_targets_of_the_wrong_shape_are_refused(bar_thickness):
+    with pytest.raises(ValueError, match=r"targets must have shape \(3, 2\).*got \(2, 2\)"):
+        bar_thickness.solve(BAR_POINTS[:2])
+    with pytest.raises(ValueError, match="targets must be finite"):
+        bar_thickness.solve(np.full((3, 2), np.nan))
+
+
+def test_warm_start_must_come_from_the_same_deformer(bar_thickness):
+    other = p2p.make("vhm", BAR, BAR_POINTS).solve(BAR_POINTS)
+    with pytest.raises(ValueError, match="warm_start must come from a previous solve of this deformer"):
+        bar_thickness.solve(BAR_POINTS, warm_start=other)
+    with pytest.raises(TypeError, match="warm_start must be a P2PResult"):
+        bar_thickness.solve(BAR_POINTS, warm_start=BAR.vertices)
+
+
+def test_schemes_without_beta_or_second_derivatives_are_refused():
+    with pytest.raises(ValueError, match="'mean_value' has hermite=False"):
+        p2p.make("thickness", BAR, BAR_POINTS, scheme="mean_value")
+    with pytest.raises(ValueError, match="'hermite_mean_value' has hermite=True, max_derivative=1"):
+        p2p.make("thickness", BAR, BAR_POINTS, scheme="hermite_mean_value")
+    with pytest.raises(ValueError, match="scheme was built on a different cage"):
+        p2p.make("thickness", BAR, BAR_POINTS, scheme=coords.make("green", L_CAGE))
+    with pytest.raises(TypeError, match="scheme must be a scheme name or a coords.Scheme"):
+        p2p.make("thickness", BAR, BAR_POINTS, scheme=3)
+
+
+def test_a_solve_that_does_not_converge_is_reported(bar_thickness):
+    deformer = p2p.make("thickness", BAR, BAR_POINTS, scheme=bar_thickness.scheme, max_iterations=2)
+    with pytest.raises(p2p.NotConverged, match="'thickness' did not converge in 2 iterations") as caught:
+        deformer.solve(lifted(BAR_POINTS, 1.0))
+    assert not caught.value.result.converged and caught.value.result.iterations == 2
+
+
+# ------------------------------------------------------------------ thickness-preserving
+def test_thickness_at_rest_is_the_identity(bar_thickness):
+    result = bar_thickness.solve(BAR_POINTS)
+    assert np.abs(result.target_vertices - BAR.vertices).max() < 1e-12
+    assert result.energy < 1e-20
+    x = BAR.sample_interior(40, seed=1)
+    assert np.abs(result.map(x) - x).max() < 1e-9
+
+
+def test_thickness_meets_the_constraints_and_keeps_unit_normal_derivatives(bar_thickness):
+    q = lifted(BAR_POINTS, 1.0)
+    result = bar_thickness.solve(q)
+    assert result.residual <= 1e-9 * BAR.diameter
+    assert np.abs(result.map(BAR_POINTS) - q).max() <= 1e-9 * BAR.diameter
+    # σ_j = n̂'_jᵀ d_j = 1 and d_j ⟂ the target edge (Eq. 21: thickness-preserving)
+    edges = np.roll(result.target_vertices, -1, axis=0) - result.target_vertices
+    assert np.abs(np.linalg.norm(result.d, axis=1) - 1).max() < 1e-14
+    assert np.abs(np.einsum("ja,ja->j", edges, result.d)).max() < 1e-13
+    assert result.target_cage.m == BAR.m
+
+
+def test_thickness_energy_is_the_minimum_found_by_an_independent_optimiser(bar_thickness):
+    """scipy's SLSQP on the same energy (its own finite-difference gradients) from the
+    identity does not find a lower energy, and lands on the same cage."""
+    q = lifted(BAR_POINTS, 0.6)
+    ours = bar_thickness.solve(q)
+    A, B = bar_thickness._A, bar_thickness._B
+    Ca, Cb = bar_thickness._Ca, bar_thickness._Cb
+
+    def split(x):
+        f = x.reshape(-1, 2)
+        return f, bar_thickness.normals(f)[0]
+
+    def energy(x):
+        f, d = split(x)
+        return np.sum((A @ f + B @ d) ** 2)
+
+    def constraint(x):
+        f, d = split(x)
+        return (Ca @ f + Cb @ d - q).ravel()
+
+    theirs = minimize(energy, BAR.vertices.ravel(), method="SLSQP",
+                      constraints={"type": "eq", "fun": constraint},
+                      options={"maxiter": 500, "ftol": 1e-14})
+    assert theirs.success, theirs.message
+    assert ours.energy <= theirs.fun * (1 + 1e-6)
+    assert abs(ours.energy - energy(ours.target_vertices.ravel())) < 1e-12 * ours.energy
+    assert np.abs(theirs.x.reshape(-1, 2) - ours.target_vertices).max() < 1e-3
+
+
+def test_thickness_warm_started_drag_takes_few_iterations_and_matches_a_cold_solve(bar_thickness):
+    previous, counts = None, []
+    for step in range(1, 6):
+        previous = bar_thickness.solve(lifted(BAR_POINTS, 0.16 * step), warm_start=previous)
+        if step > 1:  # the first frame is a cold solve
+            counts.append(previous.iterations)
+    cold = bar_thickness.solve(lifted(BAR_POINTS, 0.8))
+    # Newton-SQP from the previous frame: 4-5 on this bar (the last is the stopping test)
+    assert max(counts) <= 6, counts
+    # the cold solve follows its own continuation path to the same minimum (positions to the
+    # solver's step tolerance 1e-9 x diameter times the problem's conditioning)
+    assert abs(cold.energy - previous.energy) < 1e-12 * previous.energy
+    assert np.abs(cold.target_vertices - previous.target_vertices).max() < 1e-7 * BAR.diameter
+
+
+def test_thickness_commutes_with_rigid_motions_of_the_targets(bar_thickness):
+    R, shift = rotation(0.7), np.array([2.0, -1.0])
+    q = lifted(BAR_POINTS, 0.8)
+    plain = bar_thickness.solve(q)
+    moved = bar_thickness.solve(q @ R.T + shift)
+    assert abs(moved.energy - plain.energy) < 1e-9 * plain.energy
+    assert np.abs(moved.target_vertices - (plain.target_vertices @ R.T + shift)).max() < 1e-8
+
+
+def test_thickness_with_one_control_point_translates():
+    deformer = p2p.make("thickness", L_CAGE, L_POINTS[:1])
+    result = deformer.solve(L_POINTS[:1] + [0.3, -0.2])
+    assert np.abs(result.target_vertices - (L_CAGE.vertices + [0.3, -0.2])).max() < 1e-9
+    assert result.energy < 1e-18
+
+
+def test_thickness_accepts_any_hermite_scheme_with_second_derivatives():
+    """Green coordinates have β and Hessians: the same energy on the Green map."""
+    deformer = p2p.make("thickness", L_CAGE, L_POINTS, scheme="green")
+    q = L_POINTS + [[0, 0], [0.3, 0.1], [-0.2, 0.2]]
+    result = deformer.solve(q)
+    assert result.residual <= 1e-9 * L_CAGE.diameter
+    assert np.abs(result.map(L_POINTS) - q).max() <= 1e-9 * L_CAGE.diameter
+
+
+def test_thickness_samples_avoid_the_vertices_and_cover_the_perimeter(bar_thickness):
+    weights = bar_thickness.sample_weights
+    assert abs(weights.sum() - BAR.edge_lengths.sum()) < 1e-12
+    code, _, _ = BAR.classify(bar_thickness.sample_points)
+    assert np.all(code == coords.cage.ON_EDGE)
+
+
+# ------------------------------------------------------------------ VHM (Cauchy)
+def test_cauchy_second_derivative_closed_form_matches_finite_differences():
+    for cage in (L_CAGE, coords.Cage(L_CAGE.vertices[::-1])):
+        z, h = np.array([[0.6, 0.7]]), 1e-3
+        values = [cauchy_coordinates(cage, z + [s * h, 0.0])[0] for s in (-1, 0, 1)]
+        fd = (values[0] - 2 * values[1] + values[2]) / h**2
+        assert np.abs(fd - second_derivative_matrix(cage, z)[0]).max() < 1e-6
+
+
+def test_vhm_is_holomorphic_interpolates_the_targets_and_reproduces_similarities():
+    deformer = p2p.make("vhm", L_CAGE, L_POINTS)
+    x = L_CAGE.sample_interior(60, seed=2)
+    R, shift = 1.3 * rotation(-0.4), np.array([0.5, 1.0])
+    result = deformer.solve(L_POINTS @ R.T + shift)
+    assert np.abs(result.map(x) - (x @ R.T + shift)).max() < 1e-8
+    assert result.energy < 1e-16
+    bent = deformer.solve(L_POINTS + [[0, 0], [0.4, 0.3], [0, 0]])
+    assert bent.residual < 1e-12 and bent.energy > 1e-3
+    # conformal: the Jacobian of a holomorphic map is a similarity (finite differences)
+    h = 1e-5
+    gx = (bent.map(x + [h, 0]) - bent.map(x - [h, 0])) / (2 * h)
+    gy = (bent.map(x + [0, h]) - bent.map(x - [0, h])) / (2 * h)
+    assert np.abs(gx[:, 0] - gy[:, 1]).max() < 1e-6 and np.abs(gx[:, 1] + gy[:, 0]).max() < 1e-6
