@@ -1,0 +1,182 @@
+"""The shapes, control points and scripted drags of the point-to-point figures (paper Sec. 5.4).
+
+>>> from coords.p2p import shapes
+>>> cage = shapes.load_shape("bar")
+>>> cage.m, shapes.setups("bar")
+(44, ['three'])
+>>> shapes.drag("bar", "three", step=10, steps=10).tolist()
+[[0.5, 0.5], [5.0, 2.5], [9.5, 0.5]]
+
+The outlines are the packaged SVG files ``coords/data/{bar,giraffe,snake}.svg`` (made by
+:mod:`coords.data.make_shapes`, which documents their construction), read through
+:func:`coords.load_cage`.  The control-point sets and drags below were fixed before any
+deformation was computed with them.
+
+Control points (:data:`CONTROL_POINTS`; every point strictly inside its shape)
+-----------------------------------------------------------------------------
+``bar`` (the rectangle [0, 10] x [0, 1])
+    ``"three"`` (Fig. 1): the two far ends, 0.5 from each end at mid-height, and the middle.
+``giraffe`` (ground at y = 0, facing +x, head near (5.6, 5.2))
+    ``"fig7"`` (Fig. 7), six points: head, base of the neck (at the withers/chest), tail tip
+    (the tuft), front foot (foremost leg), hind foot (rearmost leg), body centre.  The body
+    centre and the two feet anchor the body; the head and tail are the handles.
+    ``"fig7_bend"``: ``"fig7"`` plus a seventh point in the middle of the neck.
+    ``"fig9"`` (Fig. 9), six points: head, the four feet (hind to front), tail tip.
+``snake`` (tail tip near the origin, head at the right)
+    ``"fig11"`` (Fig. 11), five points on the centre line at arc lengths 0.5 (tail), 2.5
+    (top of the first bend), 5.0 (the inflection), 7.5 (bottom of the second bend) and 9.5
+    (in the head) of its 10.
+
+Drags (:func:`drag`; step 0 is the rest position, ``steps`` the final one)
+-----------------------------------------------------------------------
+``bar/three``: the middle point moves straight up by 2.0; the ends stay.
+``giraffe/fig7``: the head is pulled up and forward by 1.5 (at 45 degrees, +(1.06, 1.06)),
+    the tail tip back by 0.5 (-x); neck base, feet and body centre stay.
+``giraffe/fig7_bend``: as ``fig7``, and the mid-neck point moves back by 0.6 (-x), so the
+    neck has to bend.
+``giraffe/fig9``: the head moves 1.0 along the neck towards its base (down and back), the
+    four feet move up by 0.3 and the tail tip moves 0.5 outward along the tail; neck and legs
+    should shorten.
+Those move linearly: ``rest + (step / steps) * displacement``.
+``snake/fig11``: the centre line's heading is blended linearly from the S
+    (:func:`coords.data.make_shapes.snake_heading` with ``bend = 0``) to a gentle C
+    (``bend = 1``: constant curvature, 1.6 rad of turn), ``bend = step / steps``; every
+    control point follows the centre-line point at its arc length (so the body keeps its
+    length), the whole set translated to keep the centroid of the control points where it is.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+
+import numpy as np
+
+from .._validate import integer
+from ..cage import Cage
+from ..data import make_shapes
+
+#: The packaged shapes.
+SHAPES = ("bar", "giraffe", "snake")
+
+#: Snake control points: arc lengths along its centre line (tail at 0, head at 10).
+SNAKE_ARC_LENGTHS = (0.5, 2.5, 5.0, 7.5, 9.5)
+
+#: name -> setup -> (b, 2) rest positions of the control points.
+CONTROL_POINTS = {
+    "bar": {
+        "three": [[0.5, 0.5], [5.0, 0.5], [9.5, 0.5]],
+    },
+    "giraffe": {
+        # head, neck base, tail tip, front foot, hind foot, body centre
+        "fig7": [[5.6, 5.2], [3.85, 3.85], [-0.45, 2.68], [3.63, 0.25], [0.37, 0.25],
+                 [2.0, 3.2]],
+        # fig7 and the middle of the neck
+        "fig7_bend": [[5.6, 5.2], [3.85, 3.85], [-0.45, 2.68], [3.63, 0.25], [0.37, 0.25],
+                      [2.0, 3.2], [4.35, 4.6]],
+        # head, the four feet (hind to front), tail tip
+        "fig9": [[5.6, 5.2], [0.37, 0.25], [0.99, 0.25], [3.01, 0.25], [3.63, 0.25],
+                 [-0.45, 2.68]],
+    },
+    "snake": {
+        # the centre line at SNAKE_ARC_LENGTHS (make_shapes.centre_line), 4 decimals
+        "fig11": [[0.1903, 0.4623], [1.6778, 1.6214], [3.3557, 0.0], [5.0335, -1.6214],
+                  [6.8439, -0.8228]],
+    },
+}
+
+# name -> setup -> (b, 2) displacement at the last step of a linear drag
+_TAIL_AXIS = np.array([-0.5, -0.8]) / np.hypot(0.5, 0.8)  # the giraffe's tail (its upper edge), root to tip
+_NECK_AXIS = np.array([3.85 - 5.6, 3.85 - 5.2]) / np.hypot(3.85 - 5.6, 3.85 - 5.2)  # head to neck base
+_UP_FORWARD = np.array([1.0, 1.0]) / np.sqrt(2.0)
+_LINEAR_DRAGS = {
+    "bar": {
+        "three": [[0.0, 0.0], [0.0, 2.0], [0.0, 0.0]],
+    },
+    "giraffe": {
+        "fig7": [1.5 * _UP_FORWARD, [0.0, 0.0], [-0.5, 0.0], [0.0, 0.0], [0.0, 0.0],
+                 [0.0, 0.0]],
+        "fig7_bend": [1.5 * _UP_FORWARD, [0.0, 0.0], [-0.5, 0.0], [0.0, 0.0], [0.0, 0.0],
+                      [0.0, 0.0], [-0.6, 0.0]],
+        "fig9": [1.0 * _NECK_AXIS, [0.0, 0.3], [0.0, 0.3], [0.0, 0.3], [0.0, 0.3],
+                 0.5 * _TAIL_AXIS],
+    },
+}
+
+
+def _check_name(name) -> str:
+    if not isinstance(name, str) or name not in SHAPES:
+        raise ValueError(f"unknown shape {name!r}; available: {', '.join(SHAPES)}")
+    return name
+
+
+def _check_setup(name, setup) -> str:
+    name = _check_name(name)
+    if not isinstance(setup, str) or setup not in CONTROL_POINTS[name]:
+        raise ValueError(
+            f"unknown control-point setup {setup!r} for shape {name!r}; "
+            f"available: {', '.join(CONTROL_POINTS[name])}"
+        )
+    return setup
+
+
+def load_shape(name: str) -> Cage:
+    """The packaged shape ``name`` (one of :data:`SHAPES`) as a Cage, read with load_cage.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name (the message lists the available ones).
+    """
+    from ..io import load_cage
+
+    name = _check_name(name)
+    resource = resources.files("coords.data").joinpath(f"{name}.svg")
+    with resources.as_file(resource) as path:
+        return load_cage(path)
+
+
+def setups(name: str) -> list[str]:
+    """Names of the control-point sets of shape ``name``."""
+    return list(CONTROL_POINTS[_check_name(name)])
+
+
+def control_points(name: str, setup: str) -> np.ndarray:
+    """(b, 2) rest positions of the control points ``setup`` of shape ``name`` (a new array)."""
+    setup = _check_setup(name, setup)
+    return np.array(CONTROL_POINTS[name][setup], dtype=float)
+
+
+def drag(name: str, setup: str, step: int, steps: int) -> np.ndarray:
+    """(b, 2) target positions at ``step`` of a scripted drag of ``steps`` steps.
+
+    ``step = 0`` returns the rest positions (:func:`control_points`) exactly, ``step = steps``
+    the final targets; the motions are described in the module documentation.
+
+    Raises
+    ------
+    TypeError
+        If ``step`` or ``steps`` is not an integer.
+    ValueError
+        For an unknown shape or setup, ``steps < 1`` or ``step`` outside ``0..steps``.
+    """
+    setup = _check_setup(name, setup)
+    steps = integer(steps, "steps", minimum=1)
+    step = integer(step, "step", minimum=0, maximum=steps)
+    rest = control_points(name, setup)
+    t = step / steps
+    if name == "snake":
+        return rest + _snake_motion(t)
+    return rest + t * np.array(_LINEAR_DRAGS[name][setup], dtype=float)
+
+
+def _snake_motion(bend: float) -> np.ndarray:
+    """(b, 2) displacement of the snake's control points from the S (bend 0) at ``bend``."""
+    s = np.array(SNAKE_ARC_LENGTHS)
+    rest = make_shapes.centre_line(s, make_shapes.snake_heading)
+    moved = make_shapes.centre_line(s, lambda u: make_shapes.snake_heading(u, bend=bend))
+    d = moved - rest
+    return d - d.mean(axis=0)
+
+
+__all__ = ["SHAPES", "CONTROL_POINTS", "SNAKE_ARC_LENGTHS", "load_shape", "setups",
+           "control_points", "drag"]
