@@ -27,7 +27,8 @@ Shapes (the paper's point-to-point figures, Weber, Poranne and Gotsman 2012, Sec
     :data:`GIRAFFE_SPACING`; feet, horn tops, ear and tuft are blunt (two or more vertices).
 ``snake``  (Fig. 11)
     A band around an S-shaped centre line of length :data:`SNAKE_LENGTH`, whose heading is
-    ``SNAKE_TURN * cos(2 pi s / L)`` (one inflection, in the middle); half-width
+    ``SNAKE_TURN * cos(2 pi s / L)`` (one inflection, in the middle) with the head turned
+    forward by ``SNAKE_NOD`` (:func:`snake_heading`); half-width
     :func:`snake_half_width`: a tail that tapers to a rounded tip, a body of constant width,
     a slight neck and a wider, rounded head.  (The paper's snake wears glasses; they are
     left out, the outline is a single simple polygon.)
