@@ -12,3 +12,5 @@ from .base import Deformer, NotConverged, P2PResult, available, control_points_a
 
 __all__ = ["Deformer", "NotConverged", "P2PResult", "available", "make", "register",
            "control_points_array"]
+
+from . import arap  # noqa: E402,F401  (registers arap, asap)
