@@ -14,3 +14,4 @@ __all__ = ["Deformer", "NotConverged", "P2PResult", "available", "make", "regist
            "control_points_array"]
 
 from . import arap  # noqa: E402,F401  (registers arap, asap)
+from . import mls  # noqa: E402,F401  (registers mls_rigid, mls_similarity)
