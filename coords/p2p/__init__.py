@@ -15,3 +15,4 @@ __all__ = ["Deformer", "NotConverged", "P2PResult", "available", "make", "regist
 
 from . import arap  # noqa: E402,F401  (registers arap, asap)
 from . import mls  # noqa: E402,F401  (registers mls_rigid, mls_similarity)
+from . import bbw_lbs  # noqa: E402,F401  (registers bbw_lbs)
