@@ -23,7 +23,7 @@ from .._validate import integer, positive_real
 from ..fem.mesh import checked_call
 from ..registry import Option
 from .base import Deformer, register
-from .mesh import HandleMesh, jacobians, triangle_areas, vertices_option
+from .mesh import HandleMesh, jacobians, rotation_angles, triangle_areas, vertices_option
 
 #: Default mesh size: fast enough for interactive tests (the benchmark asks for 5000).
 DEFAULT_VERTICES = 2000
@@ -50,9 +50,12 @@ def arap_energy(mesh, areas: np.ndarray, U: np.ndarray) -> float:
     float
     """
     J = jacobians(mesh, U)
-    trace, skew = J[:, 0, 0] + J[:, 1, 1], J[:, 1, 0] - J[:, 0, 1]
-    per = (J ** 2).sum(axis=(1, 2)) - 2.0 * np.hypot(trace, skew) + 2.0
-    return float(areas @ np.maximum(per, 0.0))
+    angle = rotation_angles(J)
+    c, s = np.cos(angle), np.sin(angle)
+    # ‖J − R‖² as a sum of squares (the closed form cancels to ~1e-16 at a rigid J)
+    per = ((J[:, 0, 0] - c) ** 2 + (J[:, 0, 1] + s) ** 2 + (J[:, 1, 0] - s) ** 2
+           + (J[:, 1, 1] - c) ** 2)
+    return float(areas @ per)
 
 
 def asap_energy(mesh, areas: np.ndarray, U: np.ndarray) -> float:
@@ -102,7 +105,8 @@ class ARAP(_MeshDeformer):
     The control points are mesh vertices fixed at their targets; libigl's local/global solver
     (``igl.arap_solve``, one call per iteration) alternates the best rotation of every triangle
     with a sparse Laplacian solve for the other vertices.  A cold solve starts from the rest
-    mesh; a warm start from the previous result's deformed vertices.
+    mesh translated by the handles' mean displacement (so one control point gives the
+    translation); a warm start from the previous result's deformed vertices.
 
     Options
     -------
@@ -145,7 +149,13 @@ class ARAP(_MeshDeformer):
                      self.handle_mesh.handles.astype(np.int32), self.data)
 
     def _solve(self, targets, warm_start):
-        U = (warm_start.state["U"] if warm_start is not None else self.handle_mesh.vertices).copy()
+        if warm_start is not None:
+            U = warm_start.state["U"].copy()
+        else:
+            # the rest mesh moved by the mean displacement of the handles: the energy is
+            # translation invariant, and with one handle (every rotation about it is optimal)
+            # this makes the answer the translation instead of wherever the iterations drift
+            U = self.handle_mesh.vertices + (targets - self.control_points).mean(axis=0)
         U[self.handle_mesh.handles] = targets
         step_bound = self.params["tolerance"] * self.cage.diameter
         bc = np.ascontiguousarray(targets)

@@ -41,9 +41,9 @@ def _rotations(value, name):
                              f"radians; got {value!r}")
         return value
     angles = as_real_array(value, name)
-    if angles.ndim != 1 or not np.isfinite(angles).all():
+    if np.ndim(value) != 1 or angles.ndim != 1 or not np.isfinite(angles).all():
         raise ValueError(f"{name} must be a 1-D array of finite angles (radians, one per control "
-                         f"point), got shape {angles.shape}")
+                         f"point), got shape {np.shape(value)}")
     return tuple(float(a) for a in angles)
 
 
@@ -52,7 +52,8 @@ def _scales(value, name):
     if value is None:
         return None
     scales = as_real_array(value, name)
-    if scales.ndim != 1 or not np.isfinite(scales).all() or (scales <= 0).any():
+    if (np.ndim(value) != 1 or scales.ndim != 1 or not np.isfinite(scales).all()
+            or (scales <= 0).any()):
         raise ValueError(f"{name} must be None or a 1-D array of finite numbers > 0 (one per "
                          f"control point), got {np.asarray(value).tolist()!r}")
     return tuple(float(s) for s in scales)
@@ -200,14 +201,14 @@ class BBWLBS(Deformer):
         self._fit_weights = self.mass[:, None] * self.weights
         self._fit_norms = (self._fit_weights * np.abs(self._offsets) ** 2).sum(axis=0)
 
-    def _check_rotations(self, rotations, scales) -> None:
+    def _check_rotations(self, rotations, scales, name: str = "rotations") -> None:
         if isinstance(rotations, str):
             if scales is not None:
                 raise ValueError(f"scales can only be set with hand-set rotations (an array of "
                                  f"angles), not with rotations={rotations!r}")
             return
         if len(rotations) != self.b:
-            raise ValueError(f"rotations must have one angle per control point: expected "
+            raise ValueError(f"{name} must have one angle per control point: expected "
                              f"{self.b}, got {len(rotations)}")
         if scales is not None and len(scales) != self.b:
             raise ValueError(f"scales must have one value per control point: expected {self.b}, "
@@ -229,7 +230,7 @@ class BBWLBS(Deformer):
             A new deformer (its own results; warm starts do not cross between the two).
         """
         rotations, scales = _rotations(angles, "angles"), _scales(scales, "scales")
-        self._check_rotations(rotations, scales)
+        self._check_rotations(rotations, scales, "angles")
         other = copy.copy(self)
         other.params = dict(self.params, rotations=rotations, scales=scales)
         return other
