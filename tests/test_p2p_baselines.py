@@ -363,7 +363,9 @@ def test_registered():
     assert set(ALL) <= set(p2p.available())
 
 
-def test_no_warnings_for_default_weights():
+def test_no_warning_for_converged_weights_at_benchmark_size():
+    # libigl's converged point-handle weights here have a KKT residual of 7e-9: above coords.fem's
+    # tolerance, below bbw_lbs.KKT_TOLERANCE
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        p2p.make("bbw_lbs", shapes.bar(), SHAPES["bar"][1], vertices=VERTICES)
+        p2p.make("bbw_lbs", shapes.bar(), SHAPES["bar"][1], vertices=5000)

@@ -23,12 +23,19 @@ import numpy as np
 
 from .._validate import as_real_array, integer
 from ..fem.mesh import checked_call
-from ..fem.solve import BBW_KKT_TOLERANCE, ConvergenceWarning, laplacian_and_mass
+from ..fem.solve import ConvergenceWarning, laplacian_and_mass
 from ..registry import Option
 from .arap import DEFAULT_VERTICES, arap_energy
 from .base import Deformer, register
 from .mesh import HandleMesh, triangle_areas, vertices_option
 
+#: Relative KKT residual above which a point-handle BBW column is taken as not converged.
+#: coords.fem's 3e-9 (cage-vertex handles) flags libigl's converged point-handle weights:
+#: measured 7.0e-9 on shapes.bar at 5000 vertices with no iteration limit (the weights identical
+#: from max_iter = 50 on), against >= 6.9e-5 when stopped at max_iter = 10 (bar, L; 600-5000
+#: vertices).  A stop just short of the optimum can pass: bar at 2000 vertices, max_iter = 50
+#: gives 5.1e-9 with weights 1.7e-7 from the converged ones (2.7e-3 at max_iter = 10).
+KKT_TOLERANCE = 3e-8
 #: Automatic rotation modes.
 AUTO_MODES = ("auto", "auto_scale")
 
@@ -66,7 +73,10 @@ def point_handle_bbw(handle_mesh: HandleMesh, context: str, max_iter: int) -> np
     Voronoi masses, natural boundary conditions on the outline) with ``w_i = δ_ij`` at the
     handles and ``0 ≤ w_i ≤ 1``.  libigl ignores ``partition_unity`` and reports no convergence,
     so, as :func:`coords.fem.bbw` does for cage vertices, the rows are normalised here and the KKT
-    conditions of every column checked (:data:`coords.fem.BBW_KKT_TOLERANCE`).
+    conditions of every column checked (:data:`KKT_TOLERANCE`, looser than coords.fem's: see
+    there).  Restarting ``igl.bbw`` from ``W0`` cannot confirm convergence instead: in 2.6.3 a
+    restart with ``W0`` = a converged result and ``max_iter=2`` returns the 2-iteration result
+    from scratch (measured), i.e. ``W0`` is not used as a warm start.
 
     Parameters
     ----------
@@ -92,10 +102,10 @@ def point_handle_bbw(handle_mesh: HandleMesh, context: str, max_iter: int) -> np
     if not np.isfinite(w).all():
         raise RuntimeError(f"{context}: igl.bbw gave non-finite weights")
     residual = _kkt_residual(mesh, context, w, h)
-    if (residual > BBW_KKT_TOLERANCE).any():
+    if (residual > KKT_TOLERANCE).any():
         warnings.warn(
             f"{context}: libigl's active-set solver stopped at its iteration limit "
-            f"(max_iter={max_iter}) before converging for {(residual > BBW_KKT_TOLERANCE).sum()} "
+            f"(max_iter={max_iter}) before converging for {(residual > KKT_TOLERANCE).sum()} "
             f"of {b} handles (largest relative KKT residual {residual.max():.3g}); raise max_iter",
             ConvergenceWarning, stacklevel=3)
     w = np.clip(w, 0.0, None)  # the active set stops with weights down to -4e-10
@@ -285,4 +295,4 @@ class BBWLBS(Deformer):
                 "state": {"U": U, "transforms": a}}
 
 
-__all__ = ["AUTO_MODES", "BBWLBS", "point_handle_bbw"]
+__all__ = ["AUTO_MODES", "BBWLBS", "KKT_TOLERANCE", "point_handle_bbw"]
