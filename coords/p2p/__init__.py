@@ -12,5 +12,10 @@ from .base import Deformer, NotConverged, P2PResult, available, control_points_a
 
 __all__ = ["Deformer", "NotConverged", "P2PResult", "available", "make", "register",
            "control_points_array"]
-from . import thickness  # noqa: F401,E402  (registers the method)
-from . import vhm  # noqa: F401,E402
+
+# importing the method modules registers them
+from . import arap  # noqa: E402,F401  (arap, asap)
+from . import bbw_lbs  # noqa: E402,F401  (bbw_lbs)
+from . import mls  # noqa: E402,F401  (mls_rigid, mls_similarity)
+from . import thickness  # noqa: E402,F401  (thickness)
+from . import vhm  # noqa: E402,F401  (vhm)
