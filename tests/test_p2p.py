@@ -147,8 +147,9 @@ def test_thickness_warm_started_drag_takes_few_iterations_and_matches_a_cold_sol
         if step > 1:  # the first frame is a cold solve
             counts.append(previous.iterations)
     cold = bar_thickness.solve(lifted(BAR_POINTS, 0.8))
-    # Newton-SQP from the previous frame: 4-5 on this bar (the last is the stopping test)
-    assert max(counts) <= 6, counts
+    # "a few": Gauss-Newton toward the new target, then Newton-SQP; 6-7 measured on this bar
+    # (the last iteration is the stopping test)
+    assert max(counts) <= 8, counts
     # the cold solve follows its own continuation path to the same minimum (positions to the
     # solver's step tolerance 1e-9 x diameter times the problem's conditioning)
     assert abs(cold.energy - previous.energy) < 1e-12 * previous.energy

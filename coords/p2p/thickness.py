@@ -54,6 +54,14 @@ def _scheme_option(value, name):
     return value
 
 
+def _ratio(value, name):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise TypeError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
+    if not 0.0 <= float(value) < 1.0:
+        raise ValueError(f"{name} must be in [0, 1), got {value!r}")
+    return float(value)
+
+
 def _iterations(value, name):
     return integer(value, name, minimum=1, maximum=10_000)
 
@@ -95,9 +103,11 @@ class ThicknessPreserving(Deformer):
         "samples": Option(None, lambda v, n: None if v is None else integer(v, n, minimum=1),
                           "boundary samples of Eq. (22)"),
         "max_iterations": Option(100, _iterations, "Gauss-Newton iteration limit"),
+        "min_edge_ratio": Option(0.1, _ratio, "edges shorter than this fraction of their rest "
+                                 "length are penalised (0: never)"),
     }
 
-    def _precompute(self, scheme, samples, max_iterations):
+    def _precompute(self, scheme, samples, max_iterations, min_edge_ratio):
         cage = self.cage
         if isinstance(scheme, str):
             scheme = make_scheme(scheme, cage)
@@ -120,6 +130,10 @@ class ThicknessPreserving(Deformer):
         at_points = scheme(self.control_points)
         self._Ca, self._Cb = at_points.alpha, at_points.beta  # (b, m)
         self.max_iterations = max_iterations
+        self.min_edge_ratio = min_edge_ratio
+        self._samples2 = 2 * len(self.sample_points)
+        # guard weight² = |e⁰_j| / diameter²: the same units as E (1/length)
+        self._guard_weights = np.sqrt(cage.edge_lengths) / cage.diameter
         self._sign = 1.0 if cage.is_ccw else -1.0  # inward = left of the edge for ccw cages
         self._cache_key = None
 
@@ -153,6 +167,23 @@ class ThicknessPreserving(Deformer):
 
         r, G = rows(self._A, self._B)
         c, K = rows(self._Ca, self._Cb)
+        # the edge-collapse guard (class notes): rows sqrt(w_j) log(|e_j| / (ρ |e⁰_j|)) where
+        # an edge is shorter than ρ times its rest length, zero rows elsewhere
+        e = np.roll(f, -1, axis=0) - f
+        length = np.hypot(e[:, 0], e[:, 1])
+        floor = self.min_edge_ratio * self.cage.edge_lengths
+        short = length < floor
+        guard = np.zeros(m)
+        guard_jac = np.zeros((m, m, 2))
+        if short.any():
+            j = np.flatnonzero(short)
+            guard[j] = self._guard_weights[j] * np.log(length[j] / floor[j])
+            # ∂ log|e_j| / ∂f_{j+1} = e_j / |e_j|², and the opposite for f_j
+            g = self._guard_weights[j, None] * e[j] / length[j, None] ** 2
+            guard_jac[j, (j + 1) % m] += g
+            guard_jac[j, j] -= g
+        r = np.concatenate([r.ravel(), guard])
+        G = np.vstack([G, guard_jac.reshape(m, 2 * m)])
         return d, r, G, c, K
 
     def _curvature(self, f, weights):
@@ -209,12 +240,13 @@ class ThicknessPreserving(Deformer):
         k = K.shape[0]
         Y, Z, R = Q[:, :k], Q[:, k:], R[:k]
         range_step = -Y @ np.linalg.solve(R.T, c.ravel())
-        gradient = G.T @ r.ravel()
+        gradient = G.T @ r
         gauss_newton = G.T @ G
         gauss_newton[np.diag_indices(n)] += DAMPING * np.trace(gauss_newton) / n + 1e-300
         candidates = [gauss_newton]
         if multipliers is not None:
-            weights = self._B.T @ r + self._Cb.T @ multipliers.reshape(-1, 2)
+            # (the guard rows' own curvature is left out: Gauss-Newton for them)
+            weights = self._B.T @ r[:self._samples2].reshape(-1, 2) + self._Cb.T @ multipliers.reshape(-1, 2)
             candidates.insert(0, gauss_newton + self._curvature(f, weights))
         for H in candidates:
             try:
@@ -254,7 +286,7 @@ class ThicknessPreserving(Deformer):
                 break
         return {
             "residual": float(np.hypot(c[:, 0], c[:, 1]).max()),
-            "energy": float(np.sum(r**2)),
+            "energy": float(np.sum(r[:self._samples2] ** 2)),
             "iterations": total,
             "converged": converged,
             "_mapper": lambda points, f=f.copy(), d=d.copy(): self._coordinates(points).interpolate(f, d),
@@ -272,15 +304,18 @@ class ThicknessPreserving(Deformer):
         d, r, G, c, K = self._linearised(f)
         c = c - targets
         for iterations in range(1, budget + 1):
-            step, new_multipliers = self._step(f, r, G, c, K, multipliers)
             feasible = np.abs(c).max() <= tolerance
+            # toward a new target, the Gauss-Newton matrix (positive semi-definite): the
+            # Newton matrix with the previous target's multipliers once sent a giraffe drag
+            # step into a basin 100x higher in energy
+            step, new_multipliers = self._step(f, r, G, c, K, multipliers if feasible else None)
             if feasible and np.abs(step).max() <= 1e-9 * cage.diameter:
                 # the full SQP step, not the line search's fraction of it: a short accepted
                 # step far from the optimum once stopped a cold solve 2e-9 above its minimum
                 converged = True
                 break
             energy = float(np.sum(r**2))
-            slope = 2.0 * float((G.T @ r.ravel()) @ step.ravel())
+            slope = 2.0 * float((G.T @ r) @ step.ravel())
             accepted, size = None, 1.0
             if not feasible:
                 # a new target: every projected trial meets the constraints, so take the one
