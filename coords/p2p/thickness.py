@@ -135,6 +135,10 @@ class ThicknessPreserving(Deformer):
         # guard weight² = |e⁰_j| / diameter²: the same units as E (1/length)
         self._guard_weights = np.sqrt(cage.edge_lengths) / cage.diameter
         self._sign = 1.0 if cage.is_ccw else -1.0  # inward = left of the edge for ccw cages
+        eye = np.eye(2)
+        self._AtA2 = np.kron(self._A.T @ self._A, eye)
+        self._AtB2 = np.kron(self._A.T @ self._B, eye)
+        self._BtB2 = np.kron(self._B.T @ self._B, eye)
         self._cache_key = None
 
     # -------------------------------------------------------------- the map
@@ -152,39 +156,53 @@ class ThicknessPreserving(Deformer):
         projector = np.eye(2)[None] - t[:, :, None] * t[:, None, :]
         return d, np.einsum("ab,jbc->jac", rot, projector) / length[:, None, None]
 
-    def _linearised(self, f):
-        """Residuals and their Jacobians with respect to f (flattened (m, 2), row-major)."""
+    def _linearised(self, f, targets):
+        """Everything one iterate needs: d, the residuals r = [√w (A f + B d), guard] (flat),
+        the constraint values c = Cα f + Cβ d - q (b, 2) and their Jacobian K (2b, 2m).  The
+        Gauss-Newton matrix and gradient come from :meth:`_gram` when a step is taken.
+
+        Raises FloatingPointError if a target edge has collapsed."""
         d, M = self.normals(f)
         m = self.cage.m
-
-        def rows(P, Q):
-            value = P @ f + Q @ d  # (n, 2)
-            # ∂(Q d)/∂f_i = Q[:, i-1] M_{i-1} - Q[:, i] M_i
-            jac = (np.einsum("ki,ac->kaic", P, np.eye(2))
-                   + np.einsum("ki,iac->kaic", np.roll(Q, 1, axis=1), np.roll(M, 1, axis=0))
-                   - np.einsum("ki,iac->kaic", Q, M))
-            return value, jac.reshape(len(P) * 2, m * 2)
-
-        r, G = rows(self._A, self._B)
-        c, K = rows(self._Ca, self._Cb)
-        # the edge-collapse guard (class notes): rows sqrt(w_j) log(|e_j| / (ρ |e⁰_j|)) where
-        # an edge is shorter than ρ times its rest length, zero rows elsewhere
+        # ∂d/∂f (2m, 2m), f and d flattened row-major: block (j, j+1) = M_j, (j, j) = -M_j
+        jd = np.zeros((m, 2, m, 2))
+        j = np.arange(m)
+        jd[j, :, (j + 1) % m, :] = M
+        jd[j, :, j, :] = -M
+        jd = jd.reshape(2 * m, 2 * m)
+        r = (self._A @ f + self._B @ d).ravel()
+        c = self._Ca @ f + self._Cb @ d - targets
+        K = np.kron(self._Ca, np.eye(2)) + np.kron(self._Cb, np.eye(2)) @ jd
+        # the edge-collapse guard (class notes): rows √w_j log(|e_j| / (ρ |e⁰_j|)) where an
+        # edge is shorter than ρ times its rest length, zero rows elsewhere
         e = np.roll(f, -1, axis=0) - f
         length = np.hypot(e[:, 0], e[:, 1])
         floor = self.min_edge_ratio * self.cage.edge_lengths
-        short = length < floor
+        short = np.flatnonzero(length < floor)
         guard = np.zeros(m)
-        guard_jac = np.zeros((m, m, 2))
-        if short.any():
-            j = np.flatnonzero(short)
-            guard[j] = self._guard_weights[j] * np.log(length[j] / floor[j])
+        guard_jac = np.zeros((len(short), m, 2))
+        if short.size:
+            guard[short] = self._guard_weights[short] * np.log(length[short] / floor[short])
             # ∂ log|e_j| / ∂f_{j+1} = e_j / |e_j|², and the opposite for f_j
-            g = self._guard_weights[j, None] * e[j] / length[j, None] ** 2
-            guard_jac[j, (j + 1) % m] += g
-            guard_jac[j, j] -= g
-        r = np.concatenate([r.ravel(), guard])
-        G = np.vstack([G, guard_jac.reshape(m, 2 * m)])
-        return d, r, G, c, K
+            g = self._guard_weights[short, None] * e[short] / length[short, None] ** 2
+            rows = np.arange(len(short))
+            guard_jac[rows, (short + 1) % m] += g
+            guard_jac[rows, short] -= g
+        return {"f": f, "d": d, "jd": jd, "r": np.concatenate([r, guard]), "c": c, "K": K,
+                "guard_jac": guard_jac.reshape(len(short), 2 * m), "guard": guard[short]}
+
+    def _gram(self, state):
+        """Gauss-Newton matrix GᵀG and gradient Gᵀr of the residuals, G = ∂r/∂f, from the
+        precomputed Gram matrices (m-sized products only: no (K, 2m) Jacobian is formed)."""
+        jd = state["jd"]
+        r = state["r"][:self._samples2].reshape(-1, 2)
+        cross = self._AtB2 @ jd
+        gram = self._AtA2 + cross + cross.T + jd.T @ self._BtB2 @ jd
+        gradient = (self._A.T @ r).ravel() + jd.T @ (self._B.T @ r).ravel()
+        if len(state["guard"]):
+            gram = gram + state["guard_jac"].T @ state["guard_jac"]
+            gradient = gradient + state["guard_jac"].T @ state["guard"]
+        return gram, gradient
 
     def _curvature(self, f, weights):
         """Σ_ja w_ja ∇²d_ja(f): the second-order term of the Lagrangian's Hessian, (2m, 2m).
@@ -214,20 +232,19 @@ class ThicknessPreserving(Deformer):
         """Back onto the constraints c(f) = 0 by minimum-norm Newton corrections (c is
         nearly linear: d enters only through the small β at the control points).
 
-        Returns the linearisation at the projected point, or None if 8 corrections do not
-        bring max |c| below ``tolerance`` or an edge collapses."""
+        Returns the state (:meth:`_linearised`) at the projected point, or None if 8
+        corrections do not bring max |c| below ``tolerance`` or an edge collapses."""
         for _ in range(8):
             try:
-                d, r, G, c, K = self._linearised(f)
+                state = self._linearised(f, targets)
             except FloatingPointError:
                 return None
-            c = c - targets
-            if np.abs(c).max() <= tolerance:
-                return f, d, r, G, c, K
-            f = f - np.linalg.lstsq(K, c.ravel(), rcond=None)[0].reshape(-1, 2)
+            if np.abs(state["c"]).max() <= tolerance:
+                return state
+            f = f - np.linalg.lstsq(state["K"], state["c"].ravel(), rcond=None)[0].reshape(-1, 2)
         return None
 
-    def _step(self, f, r, G, c, K, multipliers):
+    def _step(self, state, multipliers):
         """The SQP step (null-space method) and the new multipliers.
 
         K δ = -c is met by the range part; the tangent part minimises the quadratic model with
@@ -235,19 +252,20 @@ class ThicknessPreserving(Deformer):
         space, else with the Gauss-Newton matrix GᵀG (Newton converges quadratically: 5
         iterations per bar drag step instead of 10-25).
         """
-        n = G.shape[1]
+        gauss_newton, gradient = self._gram(state)
+        K, c = state["K"], state["c"]
+        n = gauss_newton.shape[0]
         Q, R = np.linalg.qr(K.T, mode="complete")
         k = K.shape[0]
         Y, Z, R = Q[:, :k], Q[:, k:], R[:k]
         range_step = -Y @ np.linalg.solve(R.T, c.ravel())
-        gradient = G.T @ r
-        gauss_newton = G.T @ G
         gauss_newton[np.diag_indices(n)] += DAMPING * np.trace(gauss_newton) / n + 1e-300
         candidates = [gauss_newton]
         if multipliers is not None:
             # (the guard rows' own curvature is left out: Gauss-Newton for them)
-            weights = self._B.T @ r[:self._samples2].reshape(-1, 2) + self._Cb.T @ multipliers.reshape(-1, 2)
-            candidates.insert(0, gauss_newton + self._curvature(f, weights))
+            r = state["r"][:self._samples2].reshape(-1, 2)
+            weights = self._B.T @ r + self._Cb.T @ multipliers.reshape(-1, 2)
+            candidates.insert(0, gauss_newton + self._curvature(state["f"], weights))
         for H in candidates:
             try:
                 factor = np.linalg.cholesky(Z.T @ H @ Z)
@@ -256,7 +274,7 @@ class ThicknessPreserving(Deformer):
             y = -np.linalg.solve(factor.T, np.linalg.solve(factor, Z.T @ (gradient + H @ range_step)))
             step = range_step + Z @ y
             new_multipliers = -np.linalg.solve(R, Y.T @ (gradient + H @ step))
-            return step.reshape(-1, 2), new_multipliers
+            return step.reshape(-1, 2), new_multipliers, float(gradient @ step)
         raise np.linalg.LinAlgError("the Gauss-Newton matrix is not positive definite on the tangent space")
 
     def _solve(self, targets, warm_start):
@@ -279,20 +297,23 @@ class ThicknessPreserving(Deformer):
             multipliers = None
         total = 0
         for goal in path:
-            f, d, r, c, multipliers, iterations, converged = self._iterate(
+            state, multipliers, iterations, converged = self._iterate(
                 f, multipliers, goal, self.max_iterations - total)
+            f = state["f"]
             total += iterations
             if not converged:
                 break
+        f, d, c = state["f"].copy(), state["d"].copy(), state["c"]
         return {
             "residual": float(np.hypot(c[:, 0], c[:, 1]).max()),
-            "energy": float(np.sum(r[:self._samples2] ** 2)),
+            "energy": float(np.sum(state["r"][:self._samples2] ** 2)),
             "iterations": total,
             "converged": converged,
-            "_mapper": lambda points, f=f.copy(), d=d.copy(): self._coordinates(points).interpolate(f, d),
-            "target_vertices": f.copy(),
-            "d": d.copy(),
-            "state": {"multipliers": multipliers},
+            "_mapper": lambda points: self._coordinates(points).interpolate(f, d),
+            "target_vertices": f,
+            "d": d,
+            "state": {"multipliers": multipliers,
+                      "edge_guard": float(np.sum(state["guard"] ** 2))},
         }
 
     def _iterate(self, f, multipliers, targets, budget):
@@ -301,21 +322,21 @@ class ThicknessPreserving(Deformer):
         tolerance = CONSTRAINT_TOLERANCE * cage.diameter
         converged = False
         iterations = 0
-        d, r, G, c, K = self._linearised(f)
-        c = c - targets
+        state = self._linearised(f, targets)
         for iterations in range(1, budget + 1):
-            feasible = np.abs(c).max() <= tolerance
+            feasible = np.abs(state["c"]).max() <= tolerance
             # toward a new target, the Gauss-Newton matrix (positive semi-definite): the
             # Newton matrix with the previous target's multipliers once sent a giraffe drag
             # step into a basin 100x higher in energy
-            step, new_multipliers = self._step(f, r, G, c, K, multipliers if feasible else None)
+            step, new_multipliers, slope = self._step(state, multipliers if feasible else None)
+            slope *= 2.0  # of Σ r², twice the model's ½ Σ r²
             if feasible and np.abs(step).max() <= 1e-9 * cage.diameter:
                 # the full SQP step, not the line search's fraction of it: a short accepted
                 # step far from the optimum once stopped a cold solve 2e-9 above its minimum
                 converged = True
                 break
-            energy = float(np.sum(r**2))
-            slope = 2.0 * float((G.T @ r) @ step.ravel())
+            f = state["f"]
+            energy = float(np.sum(state["r"] ** 2))
             accepted, size = None, 1.0
             if not feasible:
                 # a new target: every projected trial meets the constraints, so take the one
@@ -323,7 +344,7 @@ class ThicknessPreserving(Deformer):
                 best = np.inf
                 while size >= 1.0 / 64:
                     trial = self._project(f + size * step, targets, 1e-3 * tolerance)
-                    value = np.inf if trial is None else float(np.sum(trial[2] ** 2))
+                    value = np.inf if trial is None else float(np.sum(trial["r"] ** 2))
                     if value < best:
                         accepted, best = trial, value
                     elif accepted is not None:
@@ -332,7 +353,7 @@ class ThicknessPreserving(Deformer):
             else:
                 while size >= 1e-8:
                     trial = self._project(f + size * step, targets, 1e-3 * tolerance)
-                    if trial is not None and float(np.sum(trial[2] ** 2)) <= (
+                    if trial is not None and float(np.sum(trial["r"] ** 2)) <= (
                             energy + 1e-4 * size * min(slope, 0.0) + 1e-14 * energy):
                         accepted = trial
                         break
@@ -341,9 +362,9 @@ class ThicknessPreserving(Deformer):
                 # no decrease left to find: stationary if the model predicts none either
                 converged = feasible and -slope <= 1e-12 * max(energy, 1e-300)
                 break
-            f, d, r, G, c, K = accepted
+            state = accepted
             multipliers = new_multipliers
-        return f, d, r, c, multipliers, iterations, converged
+        return state, multipliers, iterations, converged
 
     def _coordinates(self, points):
         """The scheme's coordinates at ``points``, cached for the last array (a drag maps the
