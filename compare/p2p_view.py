@@ -29,8 +29,9 @@ one (frame 0 from the rest state); it writes ``frame_000.png``, ... and ``drag.j
 per-frame targets, iterations, residual, energy and seconds.
 
 Default control points (when ``--points`` is not given): see :func:`default_control_points` --
-three points on the shape's principal axis, at the area quantiles ``AXIS_QUANTILES``, each
-the midpoint of the longest chord of the shape across the axis there.  For the bar this gives
+three points along the shape's principal axis (largest second moment of area), at the area
+quantiles ``AXIS_QUANTILES`` (1/8, 1/2, 7/8) along it, each the point of the shape's
+cross-section there that lies farthest from the boundary.  For the bar this gives
 (0.5, 0.5), (2, 0.5) and (3.5, 0.5).
 
 Without a display (no ``DISPLAY`` / ``WAYLAND_DISPLAY`` on Linux, see :func:`_has_display`) or
@@ -144,14 +145,17 @@ def _chords(crossings):
     return np.where(valid[..., None], np.stack([lo, hi], axis=-1), np.nan)
 
 
-def default_control_points(cage: coords.Cage, quantiles=AXIS_QUANTILES, resolution: int = 2048) -> np.ndarray:
+def default_control_points(cage: coords.Cage, quantiles=AXIS_QUANTILES, resolution: int = 2048,
+                           samples: int = 64) -> np.ndarray:
     """Control points along the shape's principal axis (the rule of ``--points``' default).
 
     Let u be :func:`principal_axis` and A(s) the area of the part of the shape with x·u <= s.
     For each quantile q, the cross-section line x·u = s_q with A(s_q) = q A cuts the shape in
-    one or more chords; the point is the midpoint of the longest one.  Midpoints of open
+    one or more chords; the point is the one of these chords farthest from the boundary
+    (sampled: ``2 samples - 1`` points per chord, its midpoint among them; on a plateau of
+    equal distances, the plateau's middle sample).  Points of open
     chords lie strictly inside, also for non-convex shapes whose centroid or axis leaves the
-    shape (the comb, the pants).
+    shape (the comb, the pants); for the bar the points are the chords' midpoints.
 
     Parameters
     ----------
@@ -159,6 +163,8 @@ def default_control_points(cage: coords.Cage, quantiles=AXIS_QUANTILES, resoluti
     quantiles : sequence of float in (0, 1)
     resolution : int
         Slices of the numerical integration of A(s).
+    samples : int
+        Sample density along the chords.
 
     Returns
     -------
@@ -175,12 +181,15 @@ def default_control_points(cage: coords.Cage, quantiles=AXIS_QUANTILES, resoluti
     cumulative = np.concatenate([[0.0], np.cumsum(lengths * np.diff(edges))])
     s = np.interp(np.asarray(quantiles, dtype=float) * cumulative[-1], cumulative, edges)
     points = []
-    for chords in _chords(_crossings(v, u, s)):
+    fractions = np.linspace(0.0, 1.0, 2 * samples + 1)[1:-1]  # odd count: chord midpoints included
+    for sk, chords in zip(s, _chords(_crossings(v, u, s))):
         chords = chords[np.isfinite(chords[:, 0])]
-        lo, hi = chords[np.argmax(chords[:, 1] - chords[:, 0])]
-        points.append(0.5 * (lo + hi))
-    points = s[:, None] * u + np.asarray(points)[:, None] * w
-    return p2p.control_points_array(cage, points)
+        t = (chords[:, :1] + fractions[None] * (chords[:, 1:] - chords[:, :1])).ravel()
+        candidates = sk * u + t[:, None] * w
+        distance = cage.boundary_distance(candidates)
+        deepest = np.flatnonzero(distance >= distance.max() - 1e-9 * cage.diameter)
+        points.append(candidates[deepest[len(deepest) // 2]])  # a plateau: its middle sample
+    return p2p.control_points_array(cage, np.array(points))
 
 
 def parse_points(text: str) -> np.ndarray:
@@ -305,12 +314,18 @@ class View:
     # ------------------------------------------------------------------ drawing
     @property
     def status_line(self) -> str:
-        """Method, iterations, residual and time of the last solve (and the mean warm time)."""
+        """Method, iterations, residual and time of the last solve."""
         r = self.result
-        warm = [h.seconds for h in self.history[1:]]
-        mean = f", mean {1e3 * np.mean(warm):.1f} ms over {len(warm)} warm solves" if warm else ""
         return (f"{self.method}: {r.iterations} iterations, residual {r.residual:.1e}, "
-                f"{1e3 * r.seconds:.1f} ms per solve{mean}")
+                f"{1e3 * r.seconds:.1f} ms per solve")
+
+    def _detail_line(self, folded: int) -> str:
+        warm = [h.seconds for h in self.history[1:]]
+        parts = [f"mean {1e3 * np.mean(warm):.1f} ms over {len(warm)} warm-started solves"
+                 if warm else "rest state (cold solve)"]
+        if folded:
+            parts.append(f"{folded} folded triangles")
+        return ", ".join(parts)
 
     def _draw_static(self):
         p = self.plotter
@@ -340,9 +355,9 @@ class View:
         if not self._widgets:  # the window's sphere widgets replace the drawn spheres
             p.add_mesh(pv.PolyData(_with_z(self.targets, 0.04)), color=_POINT_COLOR, point_size=16,
                        render_points_as_spheres=True, name="targets", reset_camera=False)
-        folds = f", {int(folded.sum())} folded triangles" if folded.any() else ""
-        p.add_text(self.status_line + folds, position="upper_left", font_size=10, color="black",
-                   name="title")
+        p.add_text(f"{self.status_line}\n{self._detail_line(int(folded.sum()))}",
+                   position="upper_left", font_size=10 if p.window_size[0] >= 700 else 7,
+                   color="black", name="title")
         if self._status:
             p.add_text(self._status, position="lower_left", font_size=9, color="firebrick",
                        name="status")

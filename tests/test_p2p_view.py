@@ -1,0 +1,218 @@
+"""compare.p2p_view: the point-to-point view, rendered off screen with real pyvista."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pv = pytest.importorskip("pyvista")
+pv.OFF_SCREEN = True
+
+import matplotlib.pyplot as plt  # noqa: E402
+import vtk  # noqa: E402
+
+import coords  # noqa: E402
+import coords.p2p as p2p  # noqa: E402
+from compare import p2p_view  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+BAR = coords.Cage(coords.shapes.bar())
+SMALL_ARGS = ["--resolution", "20", "--window-size", "400x300"]
+SMALL = {"resolution": 20, "window_size": (400, 300), "off_screen": True}
+
+
+@pytest.fixture(scope="module")
+def bar_view():
+    view = p2p_view.build_view("bar", "thickness", **SMALL)
+    yield view
+    view.close()
+
+
+def distinct_colours(image) -> int:
+    return len(np.unique(image.reshape(-1, image.shape[-1]), axis=0))
+
+
+def one_error_line(capsys, argv, pattern):
+    """main(argv) fails with status 2 and exactly one stderr line matching ``pattern``."""
+    status = p2p_view.main(argv)
+    captured = capsys.readouterr()
+    assert status == 2
+    assert captured.out == ""
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1, captured.err
+    assert lines[0].startswith("p2p_view: error: ")
+    import re
+    assert re.search(pattern, lines[0]), lines[0]
+    return lines[0]
+
+
+# ------------------------------------------------------------------ default control points
+def test_default_control_points_of_the_bar_are_ends_and_middle():
+    np.testing.assert_allclose(p2p_view.default_control_points(BAR),
+                               [[0.5, 0.5], [2.0, 0.5], [3.5, 0.5]], atol=1e-9)
+
+
+@pytest.mark.parametrize("name", sorted(coords.shapes.BUILTIN))
+def test_default_control_points_are_strictly_inside_and_distinct(name):
+    cage = coords.Cage(coords.shapes.builtin(name))
+    points = p2p_view.default_control_points(cage)
+    assert points.shape == (3, 2)
+    assert (cage.boundary_distance(points) > 0.05 * cage.diameter).all()
+    u = p2p_view.principal_axis(cage)
+    assert np.all(np.diff(points @ u) > 0)  # ordered along the axis
+
+
+def test_principal_axis_of_the_l_shape_is_its_diagonal():
+    u = p2p_view.principal_axis(coords.Cage(coords.shapes.l_shape()))
+    np.testing.assert_allclose(abs(u), [2**-0.5, 2**-0.5], atol=1e-12)
+
+
+def test_parse_points():
+    np.testing.assert_array_equal(p2p_view.parse_points(" 0.5,0.5; 2, 0.5 ;"), [[0.5, 0.5], [2, 0.5]])
+
+
+# ------------------------------------------------------------------ off-screen images
+def test_screenshot_writes_a_non_blank_png_of_the_requested_size(tmp_path, capsys):
+    target = tmp_path / "bar.png"
+    assert p2p_view.main(["--cage", "bar", "--method", "thickness", "--screenshot", str(target),
+                          *SMALL_ARGS]) == 0
+    assert "wrote" in capsys.readouterr().out
+    image = plt.imread(target)
+    assert image.shape[:2] == (300, 400)
+    rgb = (image[..., :3] * 255).round().astype(int)
+    assert distinct_colours(rgb) > 20
+    assert np.all(rgb == rgb[0, 0], axis=-1).mean() < 0.9  # not just the background
+    dark = np.all(np.abs(rgb - [0x3D, 0x6F, 0xA8]) < 12, axis=-1)
+    assert dark.mean() > 0.02  # the checkerboard's dark squares
+    red = np.all(np.abs(rgb - [0xE4, 0x57, 0x2E]) < 60, axis=-1)
+    assert red.sum() > 30  # the control points
+
+
+def test_replay_writes_frames_and_a_warm_started_drag_log(tmp_path, capsys):
+    out = tmp_path / "drag"
+    # a drag of 0.5 (0.12 diameter) in 3 frames: the default 0.25 diameter in 3 frames is a
+    # larger jump per frame than a mouse drag makes (it takes 6, 10 and 16 iterations)
+    assert p2p_view.main(["--cage", "bar", "--method", "thickness", "--replay", "3", "--out", str(out),
+                          "--drag", "0,0.5", *SMALL_ARGS]) == 0
+    capsys.readouterr()
+    frames = sorted(out.glob("frame_*.png"))
+    assert [f.name for f in frames] == ["frame_000.png", "frame_001.png", "frame_002.png"]
+    log = json.loads((out / "drag.json").read_text())
+    assert log["method"] == "thickness" and log["steps"] == 3 and log["warm_started"]
+    assert len(log["frames"]) == 3
+    for record in log["frames"]:
+        assert record["residual"] <= 1e-9 * BAR.diameter
+        assert record["seconds"] > 0
+    assert all(r["iterations"] <= 8 for r in log["frames"][1:]), log["frames"]
+    # the first control point moves linearly to its full displacement
+    np.testing.assert_allclose(log["frames"][-1]["targets"][0], [0.5, 1.0], atol=1e-12)
+    np.testing.assert_allclose(log["frames"][0]["targets"][0], [0.5, 0.5 + 0.5 / 3], atol=1e-12)
+    images = [plt.imread(f) for f in frames]
+    assert all(np.abs(a - b).mean() > 1e-3 for a, b in zip(images, images[1:]))
+
+
+@pytest.mark.parametrize("method", p2p.available())
+def test_every_method_replays_a_short_drag(method, tmp_path, bar_view):
+    view = bar_view if method == "thickness" else p2p_view.build_view("bar", method, **SMALL)
+    try:
+        start = len(view.history)
+        records = view.replay(2, tmp_path, drag=(0.0, 0.2))
+        assert len(view.history) == start + 2
+        assert all(r["residual"] <= 1e-9 * BAR.diameter for r in records)
+        assert len(list(tmp_path.glob("frame_*.png"))) == 2
+        np.testing.assert_allclose(view.result.map(view.control_points), view.targets, atol=1e-8)
+    finally:
+        if view is not bar_view:
+            view.close()
+
+
+def test_sphere_widget_drag_solves_warm_started_and_redraws(bar_view):
+    widgets = bar_view.add_widgets()
+    assert len(widgets) == len(bar_view.control_points)
+    before = bar_view.screenshot()
+    solves = len(bar_view.history)
+    # what dragging does: the widget moves, VTK fires its interaction event
+    widgets[1].SetCenter(2.0, 0.7, 0.3)
+    widgets[1].InvokeEvent(vtk.vtkCommand.InteractionEvent)
+    assert len(bar_view.history) == solves + 1
+    np.testing.assert_allclose(bar_view.targets[1], [2.0, 0.7])
+    assert widgets[1].GetCenter()[2] == pytest.approx(0.04)  # held in the plane
+    assert bar_view.result.iterations <= 8
+    assert np.abs(bar_view.screenshot().astype(int) - before).mean() > 0.5
+
+
+def test_a_failed_solve_in_the_window_keeps_the_previous_state(bar_view):
+    view = p2p_view.build_view("bar", "thickness", options={"scheme": bar_view.deformer.scheme,
+                                                            "max_iterations": 1}, **SMALL)
+    try:
+        previous = view.result
+        assert view.move(0, (0.5, 1.5)) is None
+        assert view.result is previous
+        np.testing.assert_array_equal(view.targets, view.control_points)
+        assert "NotConverged" in view._status
+    finally:
+        view.close()
+
+
+# ------------------------------------------------------------------ errors
+@pytest.mark.parametrize("argv, pattern", [
+    (["--method", "nope"], r"unknown p2p method 'nope'; available: .*thickness.*vhm"),
+    (["--cage", "nope"], r"cage 'nope' is neither a built-in cage \(.*bar.*\) nor an existing file"),
+    (["--points", "1,0.5;3"], r"--points: pair 1 is '3', expected two numbers 'x,y'"),
+    (["--points", "0.5,0.5;9,9"], r"--points: control_points must lie strictly inside the cage: row 1, "
+                                  r"\[9.0, 9.0\], is outside it"),
+    (["--replay", "x"], r"argument --replay: invalid int value: 'x'"),
+    (["--replay", "3"], r"--replay needs --out DIR"),
+    (["--drag", "0,1", "--screenshot", "a.png"], r"--drag only applies with --replay"),
+    (["--screenshot", "a.png", "--replay", "2"], r"not allowed with argument"),
+])
+def test_errors_are_one_line_and_status_2(capsys, argv, pattern):
+    one_error_line(capsys, argv, pattern)
+
+
+def test_not_converged_is_one_line_and_status_2(capsys, tmp_path):
+    one_error_line(capsys, ["--replay", "1", "--out", str(tmp_path), "--option", "max_iterations=1",
+                            *SMALL_ARGS], r"p2p method 'thickness' did not converge in 1 iterations")
+    log = json.loads((tmp_path / "drag.json").read_text())
+    assert log["frames"] == [] and "NotConverged" in log["error"]
+
+
+def test_list(capsys):
+    assert p2p_view.main(["--list"]) == 0
+    out = capsys.readouterr().out
+    for name in p2p.available():
+        assert f"  {name}" in out
+    assert "  bar  (18 vertices)" in out
+
+
+# ------------------------------------------------------------------ no display
+def test_no_display_is_an_error_that_says_how_to_get_images(capsys, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    if p2p_view._has_display():
+        pytest.skip("this platform always has a display (Windows, macOS)")
+    one_error_line(capsys, ["--cage", "bar"], r"no display .*--screenshot FILE.*--replay STEPS --out DIR")
+
+
+def test_off_screen_pyvista_is_an_error_too(capsys, monkeypatch):
+    monkeypatch.setenv("DISPLAY", ":0")
+    monkeypatch.setattr(pv, "OFF_SCREEN", True)
+    one_error_line(capsys, ["--cage", "bar"], r"pyvista is set to render off screen.*--screenshot FILE")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="DISPLAY decides only on Linux")
+def test_no_display_from_the_command_line():
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "PYVISTA_OFF_SCREEN")}
+    env["PYTHONPATH"] = str(ROOT)
+    done = subprocess.run([sys.executable, "-m", "compare.p2p_view", "--cage", "bar"], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    assert done.stdout == ""
+    assert done.stderr.strip().splitlines() == [done.stderr.strip()]
+    assert done.stderr.startswith("p2p_view: error: no display")
