@@ -26,7 +26,8 @@ Off screen: ``--screenshot FILE`` writes one PNG of the initial (rest) state.  `
 by ``--drag dx,dy`` (default ``(0, DRAG_FRACTION * diameter)``) over STEPS frames, frame k at
 the fraction (k + 1) / STEPS of the displacement, every solve warm-started from the previous
 one (frame 0 from the rest state); it writes ``frame_000.png``, ... and ``drag.json`` with the
-per-frame targets, iterations, residual, energy and seconds.
+per-frame targets, iterations, residual, energy and seconds of the solve (plus, for reference, the
+seconds of ``res.map`` on the mesh and of the scene update, rendering excluded).
 
 Default control points (when ``--points`` is not given): see :func:`default_control_points` --
 three points along the shape's principal axis (largest second moment of area), at the area
@@ -53,6 +54,7 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 import pyvista as pv
+from vtkmodules.vtkCommonCore import vtkLogger
 
 import coords
 import coords.p2p as p2p
@@ -280,9 +282,9 @@ class View:
         self._set_camera()
 
     # ------------------------------------------------------------------ solving
-    def solve(self, targets) -> p2p.P2PResult:
+    def solve(self, targets, render: bool = True) -> p2p.P2PResult:
         """Solve for new targets, warm-started from the last result; on success the result
-        becomes current and the view is redrawn.
+        becomes current and the view is redrawn (rendered unless ``render`` is False).
 
         Raises
         ------
@@ -294,7 +296,7 @@ class View:
         self.result, self.targets = result, targets
         self.history.append(result)
         self._status = ""
-        self.draw()
+        self.draw(render=render)
         return result
 
     def move(self, index: int, position) -> p2p.P2PResult | None:
@@ -338,32 +340,35 @@ class View:
         p.add_mesh(self.deformed, texture=self._texture, lighting=False, name="texture",
                    reset_camera=False)
 
-    def draw(self) -> None:
+    def draw(self, render: bool = True) -> None:
         """Redraw the deformed texture, the target cage, the control points and the text."""
         p = self.plotter
+        start = time.perf_counter()
         mapped = self.result.map(self._points)
+        self.map_seconds = time.perf_counter() - start
         self.deformed.points = _with_z(mapped)
         folded = np.sign(_doubled_areas(mapped, self._faces)) != np.sign(self._source_areas)
         if folded.any():
             p.add_mesh(self.deformed.extract_cells(np.flatnonzero(folded)), color=_CHECKER[2],
-                       lighting=False, name="folded", reset_camera=False)
+                       lighting=False, name="folded", reset_camera=False, render=False)
         else:
-            p.remove_actor("folded")
+            p.remove_actor("folded", render=False)
         if self.result.target_vertices is not None:
             p.add_mesh(_outline(self.result.target_vertices, 0.02), color="black", line_width=2,
-                       name="target", reset_camera=False)
+                       name="target", reset_camera=False, render=False)
         if not self._widgets:  # the window's sphere widgets replace the drawn spheres
             p.add_mesh(pv.PolyData(_with_z(self.targets, 0.04)), color=_POINT_COLOR, point_size=16,
-                       render_points_as_spheres=True, name="targets", reset_camera=False)
+                       render_points_as_spheres=True, name="targets", reset_camera=False, render=False)
         p.add_text(f"{self.status_line}\n{self._detail_line(int(folded.sum()))}",
                    position="upper_left", font_size=10 if p.window_size[0] >= 700 else 7,
-                   color="black", name="title")
+                   color="black", name="title", render=False)
         if self._status:
             p.add_text(self._status, position="lower_left", font_size=9, color="firebrick",
-                       name="status")
+                       name="status", render=False)
         else:
-            p.remove_actor("status")
-        p.render()
+            p.remove_actor("status", render=False)
+        if render:
+            p.render()
 
     def _set_camera(self):
         """Seen from above, parallel projection, framing the source shape padded by
@@ -426,14 +431,15 @@ class View:
                 targets = rest.copy()
                 targets[point] += (k + 1) / steps * drag
                 start = time.perf_counter()
-                r = self.solve(targets)
-                frame_seconds = time.perf_counter() - start
+                r = self.solve(targets, render=False)  # the screenshot renders
+                redraw = time.perf_counter() - start - r.seconds
                 name = f"frame_{k:03d}.png"
                 self.screenshot(str(out / name))
                 records.append({"frame": k, "file": name, "targets": targets.tolist(),
                                 "iterations": int(r.iterations), "residual": float(r.residual),
                                 "energy": float(r.energy), "seconds": float(r.seconds),
-                                "solve_and_map_seconds": frame_seconds})
+                                "map_seconds": float(self.map_seconds),
+                                "redraw_seconds": float(redraw)})
         except Exception as exc:
             error = f"{type(exc).__name__}: {exc}"
             raise
@@ -617,6 +623,10 @@ def run(argv=None) -> int:
         if target.suffix.lower() != ".png":
             raise ValueError(f"--screenshot must name a .png file, got {str(target)!r}")
     off_screen = args.screenshot is not None or args.replay is not None
+    if off_screen and not _has_display():
+        # VTK tries an X window first and logs "bad X server connection" before rendering
+        # off screen: noise on a headless machine
+        vtkLogger.SetStderrVerbosity(vtkLogger.VERBOSITY_ERROR)
     if not off_screen:
         reason = _no_window_reason()
         if reason is not None:
