@@ -408,7 +408,8 @@ class View:
 
     # ------------------------------------------------------------------ output
     def screenshot(self, filename=None) -> np.ndarray:
-        """(height, width, 3) uint8 image; also written to ``filename`` if given."""
+        """(height, width, 3) uint8 image (rendered now); also written to ``filename`` if given."""
+        self.plotter.render()  # pyvista's screenshot grabs the last rendered image
         return self.plotter.screenshot(filename, return_img=True)
 
     def replay(self, steps: int, out, drag=None, point: int = 0) -> list[dict]:
