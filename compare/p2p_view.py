@@ -14,8 +14,10 @@ are visible; triangles the map turns over are red.  The source outline is grey, 
 points' source positions are small grey dots, and the control points themselves are red
 spheres at their targets.  For cage-based methods the target cage (``res.target_vertices``)
 is drawn in black (for ``vhm`` these are the Cauchy density values, which the map does not
-interpolate).  A text line gives the method, the iterations, the residual and the time of the
-last solve, and the mean time over the warm-started solves so far.
+interpolate); methods that are not cage-based show only the textured shape.  The text at the
+top gives the method, the iterations, the residual and the time of the last solve, then the
+mean time over the warm-started solves so far.  ``--option KEY=VALUE`` passes method options
+(e.g. ``--option max_iterations=20``; values are Python literals, else strings).
 
 Window: each control point is a sphere widget; dragging one solves again with the new target,
 warm-started from the previous result (``warm_start=``), and redraws.  A solve that fails

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -47,7 +48,6 @@ def one_error_line(capsys, argv, pattern):
     lines = captured.err.strip().splitlines()
     assert len(lines) == 1, captured.err
     assert lines[0].startswith("p2p_view: error: ")
-    import re
     assert re.search(pattern, lines[0]), lines[0]
     return lines[0]
 
