@@ -18,6 +18,8 @@ EXPERIMENTS = {
     "hermite_properties": "experiments.hermite_properties",
     "fem_vs_bem": "experiments.fem_vs_bem",
     "scheme_report": "experiments.scheme_report",
+    "bar_three_points": "experiments.bar_three_points",
+    "giraffe_arap_asap": "experiments.giraffe_arap_asap",
 }
 
 

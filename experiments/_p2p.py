@@ -1,0 +1,93 @@
+"""What the point-to-point experiments (paper Sec. 5.4, Figs. 1, 7, 9, 11) share: a scripted,
+warm-started drag per method, Jacobians of any map by central differences, and the panels.
+
+Jacobians are taken by central differences of ``result.map`` (step ``FD_STEP`` × diameter)
+for every method alike, so that the mesh methods (piecewise linear, whose Jacobian jumps
+between triangles) and the smooth ones are measured by the same rule at the same points.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import coords.p2p as p2p
+from compare.plotting import draw_cage, draw_deformed, render_mesh
+
+#: Central-difference step for map Jacobians, relative to the shape's diameter.
+FD_STEP = 1e-4
+
+
+def drag(deformer, frames) -> tuple[p2p.P2PResult, list[dict]]:
+    """Solve for each (b, 2) target array in ``frames`` in turn, warm-started from the previous
+    frame; returns the last result and per-frame iterations / residual / seconds."""
+    result, log = None, []
+    for targets in frames:
+        result = deformer.solve(targets, warm_start=result)
+        log.append({"iterations": result.iterations, "residual": result.residual,
+                    "seconds": result.seconds, "energy": result.energy})
+    return result, log
+
+
+def jacobians(result: p2p.P2PResult, points: np.ndarray, diameter: float) -> np.ndarray:
+    """(N, 2, 2) Jacobians ``J[n, a, b] = ∂f_a/∂x_b`` of ``result.map`` by central differences;
+    ``points`` must lie at least ``FD_STEP`` × diameter inside the shape."""
+    h = FD_STEP * diameter
+    columns = []
+    for axis in (0, 1):
+        shift = np.zeros(2)
+        shift[axis] = h
+        columns.append((result.map(points + shift) - result.map(points - shift)) / (2 * h))
+    return np.stack(columns, axis=-1)
+
+
+def circle_points(centre: np.ndarray, radius: float, count: int = 24) -> np.ndarray:
+    """(count, 2) points on a circle."""
+    angle = 2 * np.pi * np.arange(count) / count
+    return centre + radius * np.column_stack([np.cos(angle), np.sin(angle)])
+
+
+def jacobian_spread(jac: np.ndarray) -> float:
+    """max ‖J - J̄‖_F / ‖J̄‖_F over a set of Jacobians (J̄ their mean): 0 for a locally affine
+    map; around a point where the map is smooth it is O(radius); a kink or a spike at the
+    point (the Jacobian has no limit there) keeps it O(1) however small the circle."""
+    mean = jac.mean(axis=0)
+    return float(np.linalg.norm(jac - mean, axis=(1, 2)).max() / np.linalg.norm(mean))
+
+
+def draw_result(ax, cage, tri, result, title, period, show_cage=True):
+    """One panel: the textured shape at its mapped position, the control points' targets, and
+    the target cage of cage-based methods."""
+    image = result.map(np.column_stack([tri.x, tri.y]))
+    draw_deformed(ax, tri, image, "checker", period)
+    if show_cage and result.target_vertices is not None:
+        draw_cage(ax, result.target_vertices, color="tab:blue", lw=0.8)
+    ax.plot(result.targets[:, 0], result.targets[:, 1], "o", color="tab:red", ms=5)
+    ax.set_title(title, fontsize=9)
+
+
+def sample_mesh(cage, quick: bool):
+    """The plotting triangulation (its vertices are for drawing, not for measuring)."""
+    return render_mesh(cage, 50 if quick else 140)
+
+
+def polyline_length(curve: np.ndarray) -> float:
+    """Length of a polyline (N, 2)."""
+    return float(np.linalg.norm(np.diff(curve, axis=0), axis=1).sum())
+
+
+def turning_angle(curve: np.ndarray) -> float:
+    """Total absolute turning (degrees) of a polyline (N, 2)."""
+    seg = np.diff(curve, axis=0)
+    angle = np.unwrap(np.arctan2(seg[:, 1], seg[:, 0]))
+    return float(np.degrees(np.abs(np.diff(angle)).sum()))
+
+
+def area_ratio(result, points: np.ndarray, diameter: float) -> float:
+    """Mean det J over (uniform) samples of a region: its area after / before."""
+    return float(np.mean(np.linalg.det(jacobians(result, points, diameter))))
+
+
+def segment(a, b, count: int = 40) -> np.ndarray:
+    """(count, 2) points from a to b."""
+    s = np.linspace(0.0, 1.0, count)[:, None]
+    return (1 - s) * np.asarray(a, float) + s * np.asarray(b, float)

@@ -1,0 +1,124 @@
+"""Paper Fig. 9: the giraffe deformed by ARAP, ASAP and the thickness-preserving biharmonic
+deformation with identical positional constraints.
+
+Set-up (fixed before any outcome was seen; the paper's words "a configuration that suggests
+that the giraffe's neck and legs should shorten"): the packaged giraffe, set-up ``"fig9"``
+(head, four feet, tail tip), the scripted drag ``drag("giraffe", "fig9", ...)``: the head 1.0
+down the neck toward the body, the feet 0.3 up, the tail tip 0.5 out along the tail, in
+``STEPS`` warm-started frames.  Methods ``arap``, ``asap`` (libigl) and ``thickness``
+(``biharmonic_bem`` at its defaults).
+
+Metrics (parts of :mod:`experiments._giraffe`):
+
+* bending: turning angle (degrees) of the mapped centre lines of the neck and of each leg; a
+  part "bends" when its largest turning exceeds ``BEND_DEG``;
+* size: area ratio (mean det J) of the head, the tail and the legs; ASAP "reduces
+  dramatically" a part when its ratio is below ``SHRINK``;
+* length: centre-line length ratio of the neck, the legs (mean) and the tail; "shortens"
+  below 1 - ``LENGTH_TOL``, "extends" above 1 + ``LENGTH_TOL``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import coords.p2p as p2p
+from coords.p2p import shapes as p2p_shapes
+from compare.plotting import plt
+from . import _giraffe as giraffe
+from ._common import claim, write_result
+from ._p2p import area_ratio, drag, draw_result, polyline_length, sample_mesh, turning_angle
+
+NAME = "giraffe_arap_asap"
+PAPER = ("Figure 9: Deformation of a giraffe by different algorithms using identical positional "
+         "constraints. ARAP bends the neck and legs in order to accommodate the user constraints. "
+         "ASAP reduces dramatically the overall size of head, tail and legs, creating unnatural "
+         "effect. Thickness-preserving biharmonic deformation simply shortens the neck and legs "
+         "and extends the length of the tail as expected.")
+METHODS = ("arap", "asap", "thickness")
+SETUP = "fig9"
+STEPS = 10
+BEND_DEG = 10.0
+SHRINK = 0.7
+LENGTH_TOL = 0.03
+
+
+def part_metrics(result, cage, regions) -> dict:
+    legs = giraffe.legs()
+    images = {"neck": result.map(giraffe.neck()), "tail": result.map(giraffe.tail()),
+              "legs": [result.map(leg) for leg in legs]}
+    return {
+        "neck_turning_deg": turning_angle(images["neck"]),
+        "leg_turning_deg": [turning_angle(leg) for leg in images["legs"]],
+        "neck_length_ratio": polyline_length(images["neck"]) / polyline_length(giraffe.neck()),
+        "leg_length_ratio": float(np.mean([polyline_length(a) / polyline_length(b)
+                                           for a, b in zip(images["legs"], legs)])),
+        "tail_length_ratio": polyline_length(images["tail"]) / polyline_length(giraffe.tail()),
+        "area_ratio": {k: area_ratio(result, v, cage.diameter) for k, v in regions.items()},
+    }
+
+
+def run(out_dir, quick: bool = False) -> dict:
+    cage = p2p_shapes.load_shape("giraffe")
+    points = p2p_shapes.control_points("giraffe", SETUP)
+    steps = 4 if quick else STEPS
+    frames = [p2p_shapes.drag("giraffe", SETUP, k, steps) for k in range(1, steps + 1)]
+    regions = giraffe.regions(cage, 1500 if quick else 6000)
+    tri = sample_mesh(cage, quick)
+    measured, results, deformers = {}, {}, {}
+    for method in METHODS:
+        deformers[method] = p2p.make(method, cage, points)
+        result, log = drag(deformers[method], frames)
+        results[method] = result
+        measured[method] = part_metrics(result, cage, regions)
+        measured[method].update(residual=result.residual, drag=log)
+    arap, asap, ours = measured["arap"], measured["asap"], measured["thickness"]
+
+    def bend(m):
+        return max(m["neck_turning_deg"], max(m["leg_turning_deg"]))
+
+    def smallest(m):
+        return min(m["area_ratio"][k] for k in ("head", "tail", "legs"))
+
+    claims = [
+        claim("ARAP bends the neck and legs", "largest centre-line turning (deg)", bend(arap),
+              BEND_DEG, bend(arap) > BEND_DEG),
+        claim("ASAP reduces dramatically the size of head, tail and legs",
+              "smallest area ratio of head, tail, legs", smallest(asap), SHRINK,
+              all(asap["area_ratio"][k] < SHRINK for k in ("head", "tail", "legs"))),
+        claim("Ours shortens the neck", "neck_length_ratio", ours["neck_length_ratio"],
+              1 - LENGTH_TOL, ours["neck_length_ratio"] < 1 - LENGTH_TOL),
+        claim("Ours shortens the legs", "leg_length_ratio", ours["leg_length_ratio"],
+              1 - LENGTH_TOL, ours["leg_length_ratio"] < 1 - LENGTH_TOL),
+        claim("Ours extends the tail", "tail_length_ratio", ours["tail_length_ratio"],
+              1 + LENGTH_TOL, ours["tail_length_ratio"] > 1 + LENGTH_TOL),
+        claim("Ours does not bend the neck and legs ('simply shortens')",
+              "largest centre-line turning (deg)", bend(ours), BEND_DEG, bend(ours) <= BEND_DEG),
+        claim("Ours keeps the size of head, tail and legs (area ratio >= 0.7)",
+              "smallest area ratio of head, tail, legs", smallest(ours), SHRINK,
+              smallest(ours) >= SHRINK),
+    ]
+    fig, axes = plt.subplots(1, len(METHODS) + 1, figsize=(4.2 * (len(METHODS) + 1), 4.8))
+    draw_result(axes[0], cage, tri, deformers["thickness"].solve(points), "source",
+                0.3, show_cage=False)
+    for ax, method in zip(axes[1:], METHODS):
+        m = measured[method]
+        draw_result(ax, cage, tri, results[method],
+                    f"{method}: neck x{m['neck_length_ratio']:.2f}, legs x{m['leg_length_ratio']:.2f}, "
+                    f"tail x{m['tail_length_ratio']:.2f}\nhead area x{m['area_ratio']['head']:.2f}, "
+                    f"largest bend {bend(m):.0f}°", 0.3, show_cage=method == "thickness")
+    for ax in axes:
+        ax.set_xlim(-1.2, 6.6)
+        ax.set_ylim(-0.3, 6.3)
+    fig.suptitle("Giraffe, identical constraints: neck and legs should shorten (paper Fig. 9)")
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    result = {
+        "paper": PAPER,
+        "parameters": {"shape": "giraffe", "setup": SETUP, "control_points": points,
+                       "targets": frames[-1], "steps": steps, "methods": METHODS,
+                       "bend_deg": BEND_DEG, "shrink": SHRINK, "length_tolerance": LENGTH_TOL,
+                       "parts": {"neck": giraffe.NECK, "tail": giraffe.TAIL, "leg_x": giraffe.LEG_X},
+                       "thickness_scheme": "biharmonic_bem (defaults)", "quick": quick},
+        "measured": measured, "claims": claims,
+    }
+    return write_result(out_dir, NAME, result, fig)
