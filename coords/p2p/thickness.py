@@ -188,8 +188,22 @@ class ThicknessPreserving(Deformer):
             rows = np.arange(len(short))
             guard_jac[rows, (short + 1) % m] += g
             guard_jac[rows, short] -= g
+        guard_curvature = None
+        if short.size:
+            # Σ g_j ∇²g_j with ∇²_e log|e| = (I - 2 u uᵀ) / |e|², on the blocks of edge j
+            u = e[short] / length[short, None]
+            T = ((self._guard_weights[short] * guard[short] / length[short] ** 2)[:, None, None]
+                 * (np.eye(2)[None] - 2 * u[:, :, None] * u[:, None, :]))
+            blocks = np.zeros((m, 2, m, 2))
+            k = (short + 1) % m
+            np.add.at(blocks, (short, slice(None), short, slice(None)), T)
+            np.add.at(blocks, (k, slice(None), k, slice(None)), T)
+            np.add.at(blocks, (short, slice(None), k, slice(None)), -T)
+            np.add.at(blocks, (k, slice(None), short, slice(None)), -T)
+            guard_curvature = blocks.reshape(2 * m, 2 * m)
         return {"f": f, "d": d, "jd": jd, "r": np.concatenate([r, guard]), "c": c, "K": K,
-                "guard_jac": guard_jac.reshape(len(short), 2 * m), "guard": guard[short]}
+                "guard_jac": guard_jac.reshape(len(short), 2 * m), "guard": guard[short],
+                "guard_curvature": guard_curvature}
 
     def _gram(self, state):
         """Gauss-Newton matrix GᵀG and gradient Gᵀr of the residuals, G = ∂r/∂f, from the
@@ -262,10 +276,14 @@ class ThicknessPreserving(Deformer):
         gauss_newton[np.diag_indices(n)] += DAMPING * np.trace(gauss_newton) / n + 1e-300
         candidates = [gauss_newton]
         if multipliers is not None:
-            # (the guard rows' own curvature is left out: Gauss-Newton for them)
             r = state["r"][:self._samples2].reshape(-1, 2)
             weights = self._B.T @ r + self._Cb.T @ multipliers.reshape(-1, 2)
-            candidates.insert(0, gauss_newton + self._curvature(state["f"], weights))
+            newton = gauss_newton + self._curvature(state["f"], weights)
+            if len(state["guard"]):
+                # and the active guard rows' curvature (without it a bending giraffe drag took
+                # 50+ iterations per frame once edges reached the guard)
+                newton = newton + state["guard_curvature"]
+            candidates.insert(0, newton)
         for H in candidates:
             try:
                 factor = np.linalg.cholesky(Z.T @ H @ Z)
