@@ -40,6 +40,8 @@ SAMPLE_OFFSET = (np.sqrt(5.0) - 1.0) / 2.0 - 0.125
 CONSTRAINT_TOLERANCE = 1e-9
 #: Largest control-point move per continuation step of a cold solve, relative to the diameter.
 CONTINUATION_STEP = 0.025
+#: How often a failed step toward the targets may be halved before the solve gives up.
+MAX_HALVINGS = 4
 #: Levenberg-Marquardt damping relative to the mean diagonal of the Gauss-Newton matrix: small
 #: enough to leave the step unchanged where the energy has curvature (checked in the tests
 #: against the undamped optimum), large enough to make the KKT matrix non-singular.
@@ -298,9 +300,9 @@ class ThicknessPreserving(Deformer):
     def _solve(self, targets, warm_start):
         cage = self.cage
         if warm_start is not None:
-            path = [targets]
             f = warm_start.target_vertices.copy()
             multipliers = warm_start.state.get("multipliers")
+            start, count = warm_start.targets, 1
         else:
             # the energy is invariant under rigid motions, so a cold solve starts from the
             # rigid motion that best fits the control points (a translation for one point),
@@ -311,16 +313,27 @@ class ThicknessPreserving(Deformer):
             f = cage.vertices @ rotation.T + shift
             start = self.control_points @ rotation.T + shift
             count = max(1, int(np.ceil(np.abs(targets - start).max() / (CONTINUATION_STEP * cage.diameter))))
-            path = [start + (k / count) * (targets - start) for k in range(1, count + 1)]
             multipliers = None
-        total = 0
-        for goal in path:
-            state, multipliers, iterations, converged = self._iterate(
-                f, multipliers, goal, self.max_iterations - total)
-            f = state["f"]
+        # walk from `start` to `targets`; a step that fails is halved (up to MAX_HALVINGS
+        # times): a giraffe drag step that bends the neck once landed at 2.4x the energy of
+        # the same configuration reached in two half steps, and stalled there
+        done, total, step = 0.0, 0, 1.0 / count
+        state, converged = None, True
+        while done < 1.0 and total < self.max_iterations:
+            goal = min(1.0, done + step)
+            trial, trial_multipliers, iterations, ok = self._iterate(
+                f, multipliers, start + goal * (targets - start), self.max_iterations - total)
             total += iterations
-            if not converged:
+            if ok:
+                state, f, multipliers, done = trial, trial["f"], trial_multipliers, goal
+                continue
+            if step <= 0.5**MAX_HALVINGS / count or total >= self.max_iterations:
+                state, converged = trial, False
                 break
+            step *= 0.5
+        converged = converged and done >= 1.0
+        if state is None:  # (the iteration budget ran out before any step converged)
+            state = trial
         f, d, c = state["f"].copy(), state["d"].copy(), state["c"]
         return {
             "residual": float(np.hypot(c[:, 0], c[:, 1]).max()),
@@ -377,6 +390,10 @@ class ThicknessPreserving(Deformer):
                         break
                     size *= 0.5
             if accepted is None:
+                if feasible and multipliers is not None:
+                    # the Newton step found no decrease: retry with Gauss-Newton's
+                    multipliers = None
+                    continue
                 # no decrease left to find: stationary if the model predicts none either
                 converged = feasible and -slope <= 1e-12 * max(energy, 1e-300)
                 break
