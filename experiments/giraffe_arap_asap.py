@@ -77,6 +77,9 @@ def run(out_dir, quick: bool = False) -> dict:
     def bend(m):
         return max(m["neck_turning_deg"], max(m["leg_turning_deg"]))
 
+    def largest(m):
+        return max(m["area_ratio"][k] for k in ("head", "tail", "legs"))
+
     def smallest(m):
         return min(m["area_ratio"][k] for k in ("head", "tail", "legs"))
 
@@ -84,8 +87,8 @@ def run(out_dir, quick: bool = False) -> dict:
         claim("ARAP bends the neck and legs", "largest centre-line turning (deg)", bend(arap),
               BEND_DEG, bend(arap) > BEND_DEG),
         claim("ASAP reduces dramatically the size of head, tail and legs",
-              "smallest area ratio of head, tail, legs", smallest(asap), SHRINK,
-              all(asap["area_ratio"][k] < SHRINK for k in ("head", "tail", "legs"))),
+              "largest area ratio of head, tail, legs", largest(asap), SHRINK,
+              largest(asap) < SHRINK),
         claim("Ours shortens the neck", "neck_length_ratio", ours["neck_length_ratio"],
               1 - LENGTH_TOL, ours["neck_length_ratio"] < 1 - LENGTH_TOL),
         claim("Ours shortens the legs", "leg_length_ratio", ours["leg_length_ratio"],
