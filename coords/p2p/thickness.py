@@ -81,21 +81,40 @@ class ThicknessPreserving(Deformer):
     samples : int or None, default None
         Number of boundary samples of Eq. (22); None: ``SAMPLES_PER_EDGE`` per edge on average.
     max_iterations : int, default 100
-        Gauss-Newton iterations before :class:`~coords.p2p.NotConverged` is raised.
+        SQP iterations (summed over continuation steps) before
+        :class:`~coords.p2p.NotConverged` is raised.
+    min_edge_ratio : float in [0, 1), default 0.1
+        The edge-collapse guard (below); 0 switches it off.
 
     Attributes
     ----------
     scheme : Scheme
     sample_points : (K, 2) float
-        Boundary samples x_k (never at a vertex: the Hessians are singular there).
+        Boundary samples x_k (never at a vertex, nor at the BEM's sub-edge nodes: the
+        Hessians are singular there).
     sample_weights : (K,) float
         Their arc-length weights (Σ = perimeter).
 
     Notes
     -----
-    ``energy`` of a result is E(f) above (units 1/length: it is scale-dependent, like the
-    paper's).  ``residual`` is max_i |f(p_i) - q_i|; a solve stops when it is at most
-    ``CONSTRAINT_TOLERANCE`` × diameter and the Gauss-Newton step has stopped decreasing E.
+    ``energy`` of a result is E(f) of Eq. (22) (units 1/length: it is scale-dependent, like
+    the paper's); ``residual`` is max_i |f(p_i) - q_i|, at most ``CONSTRAINT_TOLERANCE`` ×
+    diameter on return; the solve stops when the full SQP step is below 1e-9 × diameter.
+
+    Edge-collapse guard (not in the paper).  E sees only second normal derivatives, so it does
+    not resist tangential compression, and the optimum can shrink a target edge to nothing:
+    dragging the giraffe's head up and forward (set-up ``"fig7"``) drove a back edge to 6e-8
+    of its rest length, where d_j is undefined and the solver stalled.  Where an edge is
+    shorter than ``min_edge_ratio`` times its rest length the objective gains
+    ``Σ_j (|e⁰_j| / diameter²) log²(|e_j| / (ρ |e⁰_j|))`` (same units as E; zero above the
+    floor, so any configuration that keeps every edge above it is untouched).
+    ``result.state["edge_guard"]`` reports its value (0 when inactive).
+
+    Robustness.  A cold solve starts from the best rigid fit of the control points and walks
+    to the targets in steps of at most ``CONTINUATION_STEP`` × diameter; a step whose SQP
+    iteration fails is halved, up to ``MAX_HALVINGS`` times.  The energy is non-convex:
+    different drag paths can end in different local minima (measured: the bending giraffe
+    drag reaches E = 93.44 in 4, 10 and 20 frames).
     """
 
     name = "thickness"
