@@ -211,3 +211,46 @@ def test_vhm_is_holomorphic_interpolates_the_targets_and_reproduces_similarities
     gx = (bent.map(x + [h, 0]) - bent.map(x - [h, 0])) / (2 * h)
     gy = (bent.map(x + [0, h]) - bent.map(x - [0, h])) / (2 * h)
     assert np.abs(gx[:, 0] - gy[:, 1]).max() < 1e-6 and np.abs(gx[:, 1] + gy[:, 0]).max() < 1e-6
+
+
+def test_edge_guard_option_is_validated():
+    with pytest.raises(ValueError, match=r"min_edge_ratio must be in \[0, 1\), got 1.5"):
+        p2p.make("thickness", BAR, BAR_POINTS, scheme="green", min_edge_ratio=1.5)
+    with pytest.raises(TypeError, match="min_edge_ratio must be a real number"):
+        p2p.make("thickness", BAR, BAR_POINTS, scheme="green", min_edge_ratio="0.1")
+
+
+def test_edge_guard_gradient_and_curvature_match_finite_differences():
+    """The guard rows' Gauss-Newton terms plus their own curvature are the exact Hessian of
+    ½ Σ guard² (what the Newton step uses once edges reach the floor)."""
+    deformer = p2p.make("thickness", BAR, BAR_POINTS, scheme="green", min_edge_ratio=0.9)
+    f = BAR.vertices.copy()
+    f[3] = f[2] + 0.2 * (f[3] - f[2]) + [0.0, 0.01]  # edge 2 at 0.2 of its length
+    f[10] += [0.05, 0.02]
+
+    def state(x):
+        return deformer._linearised(x.reshape(-1, 2), BAR_POINTS)
+
+    def half_square(x):
+        return 0.5 * np.sum(state(x)["guard"] ** 2)
+
+    def gradient(x):
+        s = state(x)
+        return s["guard_jac"].T @ s["guard"]
+
+    x, h = f.ravel(), 1e-6
+    s = state(x)
+    assert len(s["guard"]) == 1
+    hessian = s["guard_jac"].T @ s["guard_jac"] + s["guard_curvature"]
+    unit = np.eye(x.size)
+    fd_gradient = np.array([(half_square(x + h * u) - half_square(x - h * u)) / (2 * h) for u in unit])
+    fd_hessian = np.array([(gradient(x + h * u) - gradient(x - h * u)) / (2 * h) for u in unit]).T
+    assert np.abs(fd_gradient - gradient(x)).max() < 1e-7 * np.abs(gradient(x)).max()
+    assert np.abs(fd_hessian - hessian).max() < 1e-6 * np.abs(hessian).max()
+
+
+def test_edge_guard_is_inactive_on_an_ordinary_drag(bar_thickness):
+    result = bar_thickness.solve(lifted(BAR_POINTS, 0.5))
+    assert result.state["edge_guard"] == 0.0
+    lengths = np.linalg.norm(np.roll(result.target_vertices, -1, axis=0) - result.target_vertices, axis=1)
+    assert (lengths / BAR.edge_lengths).min() > 0.1
