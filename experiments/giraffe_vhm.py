@@ -33,7 +33,7 @@ from coords.p2p import shapes as p2p_shapes
 from compare.plotting import plt
 from . import _giraffe as giraffe
 from ._common import claim, write_result
-from ._p2p import area_ratio, drag, draw_result, polyline_length, sample_mesh, turning_angle
+from ._p2p import area_ratio, drag, draw_result, jacobians, polyline_length, sample_mesh, turning_angle
 
 NAME = "giraffe_vhm"
 PAPER = ("Figure 7: Comparison of the deformation of a giraffe using VHM and our thickness-preserving "
@@ -50,6 +50,8 @@ BEND_DEG = 10.0
 
 
 def measure(result, cage, regions) -> dict:
+    everywhere = np.vstack(list(regions.values()))
+    det = np.linalg.det(jacobians(result, everywhere, cage.diameter))
     head = area_ratio(result, regions["head"], cage.diameter)
     tail = area_ratio(result, regions["tail"], cage.diameter)
     neck = result.map(giraffe.neck())
@@ -59,6 +61,8 @@ def measure(result, cage, regions) -> dict:
         "neck_length_ratio": polyline_length(neck) / polyline_length(giraffe.neck()),
         "tail_length_ratio": polyline_length(result.map(giraffe.tail())) / polyline_length(giraffe.tail()),
         "neck_turning_deg": turning_angle(neck),
+        # measured, not claimed: where the map folds (det J <= 0) over the parts' samples
+        "fold_fraction": float(np.mean(det <= 0)), "min_det": float(det.min()),
     }
 
 
@@ -83,7 +87,7 @@ def run(out_dir, quick: bool = False) -> dict:
         vhm, ours = measured[setup]["vhm"], measured[setup]["thickness"]
         claims.append(claim(
             f"VHM results in artifacts at the head and tail ({words}): distortion > 2x ours",
-            "head_tail_distortion (max |log area ratio|)", vhm["head_tail_distortion"],
+            "head_tail_distortion (max abs log area ratio)", vhm["head_tail_distortion"],
             ARTIFACT_FACTOR * ours["head_tail_distortion"],
             vhm["head_tail_distortion"] > ARTIFACT_FACTOR * ours["head_tail_distortion"]))
     apart, together = measured["fig7"]["thickness"], measured["fig9"]["thickness"]
@@ -108,7 +112,7 @@ def run(out_dir, quick: bool = False) -> dict:
             draw_result(axes[row, col], cage, tri, results[setup, method],
                         f"{setup}, {method}: neck x{m['neck_length_ratio']:.2f}, tail "
                         f"x{m['tail_length_ratio']:.2f}\nhead area x{m['head_area_ratio']:.2f}, tail "
-                        f"area x{m['tail_area_ratio']:.2f}", 0.3, show_cage=False)
+                        f"area x{m['tail_area_ratio']:.2f}, folded {m['fold_fraction']:.1%}", 0.3, show_cage=False)
             axes[row, col].set_xlim(-1.5, 7.5)
             axes[row, col].set_ylim(-0.3, 7.3)
     fig.suptitle("Giraffe: VHM (top) and thickness-preserving (bottom), three configurations (paper Fig. 7)")
