@@ -40,6 +40,11 @@ SAMPLE_OFFSET = (np.sqrt(5.0) - 1.0) / 2.0 - 0.125
 CONSTRAINT_TOLERANCE = 1e-9
 #: Largest control-point move per continuation step of a cold solve, relative to the diameter.
 CONTINUATION_STEP = 0.025
+#: Weight of the edge-collapse guard (class notes).  With 1, edges of the snake drag still
+#: shrank to 2% of their rest length and the 10-frame drag stalled at frame 9; with 100 the
+#: 4- and 10-frame drags both converge (8 iterations per frame) to the same energy, 42.9, with
+#: every edge above 7.6% of its rest length.
+GUARD_WEIGHT = 100.0
 #: How often a failed step toward the targets may be halved before the solve gives up.
 MAX_HALVINGS = 4
 #: Levenberg-Marquardt damping relative to the mean diagonal of the Gauss-Newton matrix: small
@@ -106,8 +111,8 @@ class ThicknessPreserving(Deformer):
     dragging the giraffe's head up and forward (set-up ``"fig7"``) drove a back edge to 6e-8
     of its rest length, where d_j is undefined and the solver stalled.  Where an edge is
     shorter than ``min_edge_ratio`` times its rest length the objective gains
-    ``Σ_j (|e⁰_j| / diameter²) log²(|e_j| / (ρ |e⁰_j|))`` (same units as E; zero above the
-    floor, so any configuration that keeps every edge above it is untouched).
+    ``GUARD_WEIGHT Σ_j (|e⁰_j| / diameter²) log²(|e_j| / (ρ |e⁰_j|))`` (same units as E; zero
+    above the floor, so any configuration that keeps every edge above it is untouched).
     ``result.state["edge_guard"]`` reports its value (0 when inactive).
 
     Robustness.  A cold solve starts from the best rigid fit of the control points and walks
@@ -153,8 +158,8 @@ class ThicknessPreserving(Deformer):
         self.max_iterations = max_iterations
         self.min_edge_ratio = min_edge_ratio
         self._samples2 = 2 * len(self.sample_points)
-        # guard weight² = |e⁰_j| / diameter²: the same units as E (1/length)
-        self._guard_weights = np.sqrt(cage.edge_lengths) / cage.diameter
+        # guard weight² = GUARD_WEIGHT |e⁰_j| / diameter²: the same units as E (1/length)
+        self._guard_weights = np.sqrt(GUARD_WEIGHT * cage.edge_lengths) / cage.diameter
         self._sign = 1.0 if cage.is_ccw else -1.0  # inward = left of the edge for ccw cages
         eye = np.eye(2)
         self._AtA2 = np.kron(self._A.T @ self._A, eye)
