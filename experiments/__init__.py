@@ -20,6 +20,7 @@ EXPERIMENTS = {
     "scheme_report": "experiments.scheme_report",
     "bar_three_points": "experiments.bar_three_points",
     "giraffe_arap_asap": "experiments.giraffe_arap_asap",
+    "snake_bbw": "experiments.snake_bbw",
 }
 
 
