@@ -50,7 +50,7 @@ from coords.data import make_shapes
 from coords.p2p import shapes as p2p_shapes
 from compare.plotting import plt
 from ._common import claim, write_result
-from ._p2p import area_ratio, drag, draw_result, jacobians, polyline_length, sample_mesh
+from ._p2p import area_ratio, draw_result, jacobians, polyline_length, sample_mesh
 
 NAME = "snake_bbw"
 PAPER = ("Figure 11 compares our method with the Bounded Biharmonic Weights (BBW) method of "
@@ -112,24 +112,21 @@ def regions(cage, count: int) -> dict[str, np.ndarray]:
 
 
 def run_method(method, cage, points, frames, steps, base_bbw):
-    """(deformer or None, last result or None, log, failure message or None)."""
-    try:
-        if method == "thickness":
-            deformer = p2p.make("thickness", cage, points)
-            result, log = drag(deformer, frames)
-        elif method == "bbw_auto":
-            deformer = base_bbw
-            result, log = drag(deformer, frames)
-        else:  # hand-set: the rotations follow the frame's bend, one direct solve per frame
-            result, log = None, []
-            for k, targets in enumerate(frames, start=1):
-                deformer = base_bbw.with_rotations(hand_set_rotations(k / steps))
-                result = deformer.solve(targets)
-                log.append({"iterations": result.iterations, "residual": result.residual,
-                            "seconds": result.seconds, "energy": result.energy})
-        return deformer, result, log, None
-    except p2p.NotConverged as error:
-        return None, None, [], str(error)
+    """(last result, log, failure or None); a failure is a dict with the NotConverged message,
+    the frame (1-based) and the exception's last iterate."""
+    result, log = None, []
+    deformer = p2p.make("thickness", cage, points) if method == "thickness" else base_bbw
+    for k, targets in enumerate(frames, start=1):
+        try:
+            if method == "bbw_hand":  # the rotations follow the frame's bend, a direct solve
+                result = base_bbw.with_rotations(hand_set_rotations(k / steps)).solve(targets)
+            else:
+                result = deformer.solve(targets, warm_start=result)
+        except p2p.NotConverged as error:
+            return None, log, {"message": str(error), "frame": k, "last_iterate": error.result}
+        log.append({"iterations": result.iterations, "residual": result.residual,
+                    "seconds": result.seconds, "energy": result.energy})
+    return result, log, None
 
 
 def measure(result, cage, regions_, rest_sections) -> dict:
@@ -155,12 +152,14 @@ def run(out_dir, quick: bool = False) -> dict:
     rest_sections = sections()
     tri = sample_mesh(cage, quick)
     base_bbw = p2p.make("bbw_lbs", cage, points, rotations="auto")
-    measured, results, deformers = {}, {}, {}
+    measured, results = {}, {}
     for method in METHODS:
-        deformer, result, log, failure = run_method(method, cage, points, frames, steps, base_bbw)
-        deformers[method], results[method] = deformer, result
-        if failure is not None:
-            measured[method] = {"failed": failure}
+        result, log, failure = run_method(method, cage, points, frames, steps, base_bbw)
+        results[method] = result if failure is None else failure["last_iterate"]
+        if failure is not None:  # the outcome, recorded; the last iterate measured for the record
+            measured[method] = {"failed": failure["message"], "failed_frame": failure["frame"],
+                                "drag": log, "last_iterate": measure(
+                                    failure["last_iterate"], cage, regions_, rest_sections)}
             continue
         measured[method] = measure(result, cage, regions_, rest_sections)
         measured[method].update(drag=log, median_ms_per_frame=1e3 * float(
@@ -197,8 +196,13 @@ def run(out_dir, quick: bool = False) -> dict:
     draw_result(axes[0], cage, tri, rest_result, "source", 0.25, show_cage=False)
     for ax, method in zip(axes[1:], METHODS):
         m = measured[method]
-        if "failed" in m:
-            ax.set_title(f"{labels[method]}: did not converge", fontsize=9)
+        if "failed" in m:  # the last iterate, titled as such
+            last = m["last_iterate"]
+            draw_result(ax, cage, tri, results[method],
+                        f"{labels[method]}: NotConverged at frame {m['failed_frame']}, last "
+                        f"iterate:\nbody area x{last['area_ratio_body']:.2f}, width error "
+                        f"{last['width_error_max']:.1%}, fold fraction "
+                        f"{last['fold_fraction']:.1%}", 0.25, show_cage=method == "thickness")
             continue
         draw_result(ax, cage, tri, results[method],
                     f"{labels[method]}: body area x{m['area_ratio_body']:.2f} (whole "
