@@ -1,12 +1,26 @@
-"""Time biharmonic_bem and mean_value against igl.mvc on the same points, in one run.
+"""Timings in one run: the BEM coordinates against igl.mvc (mode ``bem``, the default), or the
+point-to-point drag of the giraffe (mode ``p2p``).
 
-    python -m compare.benchmark [--grid 512] [--vertices 100] [--repeat 3] [--formulation consistent]
+    python -m compare.benchmark [bem] [--grid 512] [--vertices 100] [--repeat 3] [--formulation consistent]
+    python -m compare.benchmark p2p [--steps 20] [--arap-vertices 5000] [--first K]
 
-Prints wall times (best of ``--repeat``) and the ratios set as targets: ``biharmonic_bem``
-precompute + evaluation <= igl.mvc, and ``mean_value`` >= 5x faster than igl.mvc.  Kernels are
-compiled (and cached) before timing.  igl.mvc runs on one core; our evaluation uses all of them
-(``coords.registry.NUM_THREADS``), so the ratio depends on the machine and on its load: run it
-on an idle machine.
+``bem``: prints wall times (best of ``--repeat``) and the ratios set as targets:
+``biharmonic_bem`` precompute + evaluation <= igl.mvc, and ``mean_value`` >= 5x faster than
+igl.mvc.  Kernels are compiled (and cached) before timing.  igl.mvc runs on one core; our
+evaluation uses all of them (``coords.registry.NUM_THREADS``), so the ratio depends on the
+machine and on its load: run it on an idle machine.
+
+``p2p`` (:func:`run_p2p`): the scripted drag ``coords.p2p.shapes.drag("giraffe", "fig7", k,
+steps)``, k = 1..steps (101 cage vertices, 202 unknowns, 6 control points), every solve
+warm-started from the previous frame.  Per method it reports the build (precomputation) time
+and the median over the steps of: ``thickness`` (ours, ``biharmonic_bem`` at its defaults) the
+solve, and separately ``result.map`` of the sample points; libigl ``arap`` with
+``--arap-vertices`` mesh vertices the solve; ``mls_rigid`` and ``mls_similarity`` the solve
+plus ``result.map`` of the sample points (their map is the whole work).  The sample points are
+as many uniform interior points of the giraffe as the ARAP mesh has vertices.  Targets: ours
+<= 20 ms per step (solve), and ours <= ARAP per step (solve).  ``--first K`` times only
+the first K steps of the drag (a short run at the same resolution).  The kernels are compiled before
+timing; the times depend on the machine and its load.
 """
 
 from __future__ import annotations
@@ -73,20 +87,166 @@ def run(grid: int = 512, vertices: int = 100, repeat: int = 3, formulation: str 
     }
 
 
+#: The p2p benchmark's target: seconds per warm-started solve of ours.
+P2P_TARGET_SECONDS = 0.020
+#: The p2p benchmark's shape and control-point set.
+P2P_SHAPE, P2P_SETUP = "giraffe", "fig7"
+#: The p2p methods with their options (name in the report -> (method, options)).
+P2P_MLS = ("mls_rigid", "mls_similarity")
+
+
+def _median(values) -> float:
+    return float(np.median(values))
+
+
+def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None) -> dict:
+    """Time the scripted giraffe drag (module docstring) and return the timings (seconds).
+
+    Parameters
+    ----------
+    steps : int
+        Steps of the drag (its resolution: ours does not converge on the giraffe in 2 or 3
+        steps, measured).
+    arap_vertices : int
+        Approximate ARAP mesh size; as many sample points are mapped.
+    first : int or None
+        Time only the first ``first`` steps of the ``steps``-step drag (None: all of them).
+
+    Returns
+    -------
+    dict
+        ``steps``, ``timed_steps``, ``cage_vertices``, ``unknowns``, ``control_points``, ``arap_mesh_vertices``,
+        ``sample_points``, ``threads``, ``cores``; per method a dict: ``thickness`` (``build``,
+        ``solve`` median, ``map`` median, ``iterations`` median), ``arap`` (``build``,
+        ``solve``, ``iterations``), ``mls_rigid`` / ``mls_similarity`` (``build``,
+        ``solve_and_map`` median); the checks ``ours_within_target`` (ours' solve <=
+        :data:`P2P_TARGET_SECONDS`) and ``ours_not_slower_than_arap`` (ours' solve <= ARAP's).
+    """
+    import coords.p2p as p2p
+    from coords.p2p import shapes
+
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+        raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
+    if first is not None and not 1 <= first <= steps:
+        raise ValueError(f"first must be None or in 1..steps ({steps}), got {first!r}")
+    cage = shapes.load_shape(P2P_SHAPE)
+    points = shapes.control_points(P2P_SHAPE, P2P_SETUP)
+    frames = [shapes.drag(P2P_SHAPE, P2P_SETUP, k, steps) for k in range(1, (first or steps) + 1)]
+    # warm-up: compile the numba kernels (and a first solve) outside the timed region
+    warm = p2p.make("thickness", cage, points)
+    warm.solve(points).map(points)
+
+    def timed(fn):
+        start = time.perf_counter()
+        out = fn()
+        return out, time.perf_counter() - start
+
+    arap, arap_build = timed(lambda: p2p.make("arap", cage, points, vertices=arap_vertices))
+    samples = np.ascontiguousarray(cage.sample_interior(arap.handle_mesh.n, seed=0))
+    out = {"steps": steps, "timed_steps": len(frames), "shape": P2P_SHAPE, "setup": P2P_SETUP, "cage_vertices": cage.m,
+           "unknowns": 2 * cage.m, "control_points": len(points),
+           "arap_mesh_vertices": arap.handle_mesh.n, "sample_points": len(samples),
+           "threads": coords.registry.NUM_THREADS, "cores": os.cpu_count()}
+
+    ours, build = timed(lambda: p2p.make("thickness", cage, points))
+    result, solves, maps, iterations = None, [], [], []
+    for targets in frames:
+        result = ours.solve(targets, warm_start=result)
+        solves.append(result.seconds)
+        iterations.append(result.iterations)
+        maps.append(timed(lambda: result.map(samples))[1])
+    out["thickness"] = {"build": build, "solve": _median(solves), "map": _median(maps),
+                        "iterations": _median(iterations)}
+
+    result, solves, iterations = None, [], []
+    for targets in frames:
+        result = arap.solve(targets, warm_start=result)
+        solves.append(result.seconds)
+        iterations.append(result.iterations)
+    out["arap"] = {"build": arap_build, "solve": _median(solves), "vertices": arap_vertices,
+                   "iterations": _median(iterations)}
+
+    for name in P2P_MLS:
+        deformer, build = timed(lambda: p2p.make(name, cage, points))
+        result, steps_ = None, []
+
+        def step(targets, previous):
+            res = deformer.solve(targets, warm_start=previous)
+            res.map(samples)
+            return res
+
+        for targets in frames:
+            result, seconds = timed(lambda: step(targets, result))
+            steps_.append(seconds)
+        out[name] = {"build": build, "solve_and_map": _median(steps_)}
+
+    out["ours_within_target"] = out["thickness"]["solve"] <= P2P_TARGET_SECONDS
+    out["ours_not_slower_than_arap"] = out["thickness"]["solve"] <= out["arap"]["solve"]
+    return out
+
+
+def print_p2p(r: dict) -> None:
+    """The p2p table and its two target checks."""
+    ms = 1e3
+    timed = "" if r["timed_steps"] == r["steps"] else f" (the first {r['timed_steps']} timed)"
+    print(f"p2p drag {r['shape']}/{r['setup']}: {r['steps']} warm-started steps{timed}, "
+          f"{r['cage_vertices']} cage vertices ({r['unknowns']} unknowns), "
+          f"{r['control_points']} control points; {r['sample_points']} sample points; "
+          f"{r['threads']} threads on {r['cores']} cores")
+    print(f"  {'method':<34}{'build [s]':>10}{'per step [ms]':>15}")
+    t, a = r["thickness"], r["arap"]
+    print(f"  {'thickness (ours) solve':<34}{t['build']:10.3f}{ms * t['solve']:15.2f}"
+          f"   (median {t['iterations']:g} iterations)")
+    print(f"  {'thickness (ours) map samples':<34}{'':10}{ms * t['map']:15.2f}")
+    print(f"  {'arap (libigl, %d vertices) solve' % r['arap_mesh_vertices']:<34}{a['build']:10.3f}"
+          f"{ms * a['solve']:15.2f}   (median {a['iterations']:g} iterations)")
+    for name in P2P_MLS:
+        m = r[name]
+        print(f"  {name + ' solve + map samples':<34}{m['build']:10.3f}{ms * m['solve_and_map']:15.2f}")
+    ok = {True: "yes", False: "NO"}
+    print(f"  ours per step {ms * t['solve']:.2f} ms <= {ms * P2P_TARGET_SECONDS:.0f} ms: "
+          f"{ok[r['ours_within_target']]}")
+    print(f"  ours per step {ms * t['solve']:.2f} ms <= ARAP per step {ms * a['solve']:.2f} ms: "
+          f"{ok[r['ours_not_slower_than_arap']]}")
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(
         prog="python -m compare.benchmark",
-        description="Time biharmonic_bem (precompute + evaluation) and mean_value against "
-                    "igl.mvc on the interior points of a grid over a flower-shaped cage.")
-    parser.add_argument("--grid", type=int, default=512,
-                        help="points per side of the grid over the cage's bounding box (512)")
-    parser.add_argument("--vertices", type=int, default=100,
-                        help="vertices of the flower cage (100)")
-    parser.add_argument("--repeat", type=int, default=3,
-                        help="timings per measurement; the best is reported (3)")
-    parser.add_argument("--formulation", choices=("consistent", "paper"), default="consistent",
-                        help="biharmonic_bem formulation (consistent)")
+        description="Mode bem (default): time biharmonic_bem (precompute + evaluation) and "
+                    "mean_value against igl.mvc on the interior points of a grid over a "
+                    "flower-shaped cage.  Mode p2p: time a scripted, warm-started point-to-point "
+                    "drag of the giraffe with ours (thickness), libigl ARAP and MLS.")
+    parser.add_argument("mode", nargs="?", choices=("bem", "p2p"), default="bem",
+                        help="which benchmark: bem (coordinates vs igl.mvc, the default) or p2p "
+                             "(the giraffe drag)")
+    bem_group = parser.add_argument_group("bem mode")
+    bem_group.add_argument("--grid", type=int, default=512,
+                           help="points per side of the grid over the cage's bounding box (512)")
+    bem_group.add_argument("--vertices", type=int, default=100,
+                           help="vertices of the flower cage (100)")
+    bem_group.add_argument("--repeat", type=int, default=3,
+                           help="timings per measurement; the best is reported (3)")
+    bem_group.add_argument("--formulation", choices=("consistent", "paper"), default="consistent",
+                           help="biharmonic_bem formulation (consistent)")
+    p2p_group = parser.add_argument_group("p2p mode")
+    p2p_group.add_argument("--steps", type=int, default=20,
+                           help="warm-started steps of the scripted giraffe drag (20)")
+    p2p_group.add_argument("--arap-vertices", type=int, default=5000,
+                           help="approximate mesh vertices of libigl ARAP; as many sample "
+                                "points are mapped per step (5000)")
+    p2p_group.add_argument("--first", type=int, default=None,
+                           help="time only the first FIRST steps of the drag (default: all)")
     args = parser.parse_args(argv)
+    if args.mode == "p2p":
+        if args.steps < 1:
+            parser.error(f"--steps must be >= 1, got {args.steps}")
+        if args.arap_vertices < 10:
+            parser.error(f"--arap-vertices must be >= 10, got {args.arap_vertices}")
+        if args.first is not None and not 1 <= args.first <= args.steps:
+            parser.error(f"--first must be in 1..--steps ({args.steps}), got {args.first}")
+        print_p2p(run_p2p(args.steps, args.arap_vertices, args.first))
+        return
     r = run(args.grid, args.vertices, args.repeat, args.formulation)
     print(f"{r['points']} interior points of a {args.grid}x{args.grid} grid, "
           f"{r['vertices']}-vertex cage, formulation {r['formulation']!r} ({r['sub_edges']} "

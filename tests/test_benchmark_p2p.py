@@ -1,0 +1,66 @@
+"""The p2p mode of compare.benchmark on a reduced setting: structure and output, no timed checks."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from compare import benchmark
+
+
+def _positive_finite(value) -> bool:
+    return isinstance(value, float) and math.isfinite(value) and value > 0
+
+
+@pytest.fixture(scope="module")
+def reduced():
+    """One reduced run (the first 3 steps of the 20-step drag, a ~400-vertex ARAP mesh): the
+    thickness build on the giraffe dominates, so the tests share it."""
+    return benchmark.run_p2p(steps=20, arap_vertices=400, first=3)
+
+
+def test_p2p_benchmark_returns_positive_finite_times(reduced):
+    r = reduced
+    assert r["steps"] == 20 and r["timed_steps"] == 3 and r["cage_vertices"] == 101 and r["unknowns"] == 202
+    assert r["control_points"] == 6
+    assert r["sample_points"] == r["arap_mesh_vertices"] > 100
+    for key in ("build", "solve", "map"):
+        assert _positive_finite(r["thickness"][key]), key
+    assert r["thickness"]["iterations"] >= 1
+    for key in ("build", "solve"):
+        assert _positive_finite(r["arap"][key]), key
+    for name in ("mls_rigid", "mls_similarity"):
+        assert _positive_finite(r[name]["build"]) and _positive_finite(r[name]["solve_and_map"])
+    assert r["ours_within_target"] == (r["thickness"]["solve"] <= benchmark.P2P_TARGET_SECONDS)
+    assert r["ours_not_slower_than_arap"] == (r["thickness"]["solve"] <= r["arap"]["solve"])
+
+
+def test_p2p_benchmark_command_line_prints_the_table(reduced, capsys, monkeypatch):
+    calls = []
+
+    def run_p2p(steps, arap_vertices, first):  # the reduced run, not a second one
+        calls.append((steps, arap_vertices, first))
+        return reduced
+
+    monkeypatch.setattr(benchmark, "run_p2p", run_p2p)
+    benchmark.main(["p2p", "--first", "3", "--arap-vertices", "400"])
+    assert calls == [(20, 400, 3)]
+    out = capsys.readouterr().out
+    assert "p2p drag giraffe/fig7: 20 warm-started steps (the first 3 timed)" in out
+    for row in ("thickness (ours) solve", "thickness (ours) map samples", "arap (libigl",
+                "mls_rigid solve + map samples", "mls_similarity solve + map samples"):
+        assert row in out, row
+    assert "<= 20 ms:" in out and "<= ARAP per step" in out
+
+
+def test_benchmark_help_documents_both_modes(capsys):
+    with pytest.raises(SystemExit):
+        benchmark.main(["--help"])
+    text = capsys.readouterr().out
+    for option in ("--grid", "--vertices", "--repeat", "--formulation", "--steps",
+                   "--arap-vertices", "--first", "bem", "p2p"):
+        assert option in text
+    with pytest.raises(SystemExit):
+        benchmark.main(["p2p", "--steps", "0"])
+    assert "--steps must be >= 1" in capsys.readouterr().err
