@@ -91,7 +91,7 @@ def run(grid: int = 512, vertices: int = 100, repeat: int = 3, formulation: str 
 P2P_TARGET_SECONDS = 0.020
 #: The p2p benchmark's shape and control-point set.
 P2P_SHAPE, P2P_SETUP = "giraffe", "fig7"
-#: The p2p methods with their options (name in the report -> (method, options)).
+#: The MLS variants timed (solve plus mapping the sample points per step).
 P2P_MLS = ("mls_rigid", "mls_similarity")
 
 
