@@ -20,8 +20,6 @@ EXPERIMENTS = {
     "scheme_report": "experiments.scheme_report",
     "bar_three_points": "experiments.bar_three_points",
     "giraffe_arap_asap": "experiments.giraffe_arap_asap",
-    "bar_three_points": "experiments.bar_three_points",
-    "giraffe_arap_asap": "experiments.giraffe_arap_asap",
     "giraffe_vhm": "experiments.giraffe_vhm",
     "snake_bbw": "experiments.snake_bbw",
 }
