@@ -254,3 +254,25 @@ def test_edge_guard_is_inactive_on_an_ordinary_drag(bar_thickness):
     assert result.state["edge_guard"] == 0.0
     lengths = np.linalg.norm(np.roll(result.target_vertices, -1, axis=0) - result.target_vertices, axis=1)
     assert (lengths / BAR.edge_lengths).min() > 0.1
+
+
+def test_products_with_the_normal_jacobian_match_the_dense_matrix(bar_thickness):
+    """The O(m²) products with D = ∂d/∂f used for the Gauss-Newton matrix equal the dense
+    (2m, 2m) matrix's, and D itself matches finite differences of the unit normals."""
+    from coords.p2p.thickness import _normal_jacobian_transpose_times, _times_normal_jacobian
+
+    rng = np.random.default_rng(3)
+    f = BAR.vertices + 0.05 * rng.standard_normal(BAR.vertices.shape)
+    m, h = BAR.m, 1e-6
+    dense = np.zeros((2 * m, 2 * m))
+    for i in range(2 * m):
+        step = np.zeros(2 * m)
+        step[i] = h
+        plus = bar_thickness.normals(f + step.reshape(-1, 2))[0].ravel()
+        minus = bar_thickness.normals(f - step.reshape(-1, 2))[0].ravel()
+        dense[:, i] = (plus - minus) / (2 * h)
+    M = bar_thickness.normals(f)[1]
+    X = rng.standard_normal((5, 2 * m))
+    v = rng.standard_normal(2 * m)
+    assert np.abs(_times_normal_jacobian(X, M) - X @ dense).max() < 1e-7
+    assert np.abs(_normal_jacobian_transpose_times(M, v) - dense.T @ v).max() < 1e-7

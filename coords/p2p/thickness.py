@@ -25,6 +25,7 @@ start begins at a previous solution.
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg as sla
 
 from .._validate import integer
 from ..registry import Option, Scheme, make as make_scheme
@@ -165,6 +166,7 @@ class ThicknessPreserving(Deformer):
         self._AtA2 = np.kron(self._A.T @ self._A, eye)
         self._AtB2 = np.kron(self._A.T @ self._B, eye)
         self._BtB2 = np.kron(self._B.T @ self._B, eye)
+        self._Ca2, self._Cb2 = np.kron(self._Ca, eye), np.kron(self._Cb, eye)
         self._cache_key = None
 
     # -------------------------------------------------------------- the map
@@ -190,15 +192,9 @@ class ThicknessPreserving(Deformer):
         Raises FloatingPointError if a target edge has collapsed."""
         d, M = self.normals(f)
         m = self.cage.m
-        # ∂d/∂f (2m, 2m), f and d flattened row-major: block (j, j+1) = M_j, (j, j) = -M_j
-        jd = np.zeros((m, 2, m, 2))
-        j = np.arange(m)
-        jd[j, :, (j + 1) % m, :] = M
-        jd[j, :, j, :] = -M
-        jd = jd.reshape(2 * m, 2 * m)
         r = (self._A @ f + self._B @ d).ravel()
         c = self._Ca @ f + self._Cb @ d - targets
-        K = np.kron(self._Ca, np.eye(2)) + np.kron(self._Cb, np.eye(2)) @ jd
+        K = self._Ca2 + _times_normal_jacobian(self._Cb2, M)
         # the edge-collapse guard (class notes): rows √w_j log(|e_j| / (ρ |e⁰_j|)) where an
         # edge is shorter than ρ times its rest length, zero rows elsewhere
         e = np.roll(f, -1, axis=0) - f
@@ -227,18 +223,20 @@ class ThicknessPreserving(Deformer):
             np.add.at(blocks, (short, slice(None), k, slice(None)), -T)
             np.add.at(blocks, (k, slice(None), short, slice(None)), -T)
             guard_curvature = blocks.reshape(2 * m, 2 * m)
-        return {"f": f, "d": d, "jd": jd, "r": np.concatenate([r, guard]), "c": c, "K": K,
+        return {"f": f, "d": d, "M": M, "r": np.concatenate([r, guard]), "c": c, "K": K,
                 "guard_jac": guard_jac.reshape(len(short), 2 * m), "guard": guard[short],
                 "guard_curvature": guard_curvature}
 
     def _gram(self, state):
         """Gauss-Newton matrix GᵀG and gradient Gᵀr of the residuals, G = ∂r/∂f, from the
-        precomputed Gram matrices (m-sized products only: no (K, 2m) Jacobian is formed)."""
-        jd = state["jd"]
+        precomputed Gram matrices: G = (A ⊗ I) + (B ⊗ I) D with D = ∂d/∂f, which has two 2×2
+        blocks per edge, so every product with D costs O(m²) (no (K, 2m) Jacobian is formed)."""
+        M = state["M"]
         r = state["r"][:self._samples2].reshape(-1, 2)
-        cross = self._AtB2 @ jd
-        gram = self._AtA2 + cross + cross.T + jd.T @ self._BtB2 @ jd
-        gradient = (self._A.T @ r).ravel() + jd.T @ (self._B.T @ r).ravel()
+        cross = _times_normal_jacobian(self._AtB2, M)
+        gram = self._AtA2 + cross + cross.T
+        gram += _times_normal_jacobian(_times_normal_jacobian(self._BtB2, M).T, M)
+        gradient = (self._A.T @ r).ravel() + _normal_jacobian_transpose_times(M, (self._B.T @ r).ravel())
         if len(state["guard"]):
             gram = gram + state["guard_jac"].T @ state["guard_jac"]
             gradient = gradient + state["guard_jac"].T @ state["guard"]
@@ -295,9 +293,7 @@ class ThicknessPreserving(Deformer):
         gauss_newton, gradient = self._gram(state)
         K, c = state["K"], state["c"]
         n = gauss_newton.shape[0]
-        Q, R = np.linalg.qr(K.T, mode="complete")
-        k = K.shape[0]
-        Y, Z, R = Q[:, :k], Q[:, k:], R[:k]
+        Y, R = np.linalg.qr(K.T)  # (n, k) orthonormal basis of the constraint normals
         range_step = -Y @ np.linalg.solve(R.T, c.ravel())
         gauss_newton[np.diag_indices(n)] += DAMPING * np.trace(gauss_newton) / n + 1e-300
         candidates = [gauss_newton]
@@ -310,16 +306,27 @@ class ThicknessPreserving(Deformer):
                 # 50+ iterations per frame once edges reached the guard)
                 newton = newton + state["guard_curvature"]
             candidates.insert(0, newton)
+        scale = np.trace(gauss_newton) / n
         for H in candidates:
+            # P H P + s Y Yᵀ (P = I - Y Yᵀ) is positive definite iff H is on the tangent space
+            # null(K), and maps null(K) to itself: one n × n Cholesky instead of forming a
+            # null-space basis Z and Zᵀ H Z
+            HY = H @ Y
+            YHY = Y.T @ HY
+            projected = H - Y @ HY.T - HY @ Y.T + Y @ (YHY + scale * np.eye(len(YHY))) @ Y.T
             try:
-                factor = np.linalg.cholesky(Z.T @ H @ Z)
+                factor = np.linalg.cholesky(projected)
             except np.linalg.LinAlgError:
                 continue
-            y = -np.linalg.solve(factor.T, np.linalg.solve(factor, Z.T @ (gradient + H @ range_step)))
-            step = range_step + Z @ y
+            rhs = gradient + H @ range_step
+            rhs = rhs - Y @ (Y.T @ rhs)
+            tangent = -sla.cho_solve((factor, True), rhs)
+            tangent -= Y @ (Y.T @ tangent)  # (exact in exact arithmetic; removes rounding)
+            step = range_step + tangent
             new_multipliers = -np.linalg.solve(R, Y.T @ (gradient + H @ step))
             return step.reshape(-1, 2), new_multipliers, float(gradient @ step)
         raise np.linalg.LinAlgError("the Gauss-Newton matrix is not positive definite on the tangent space")
+
 
     def _solve(self, targets, warm_start):
         cage = self.cage
@@ -467,3 +474,20 @@ def rigid_fit(source, target):
     u, _, vt = np.linalg.svd((target - qs).T @ (source - ps))
     rotation = u @ np.diag([1.0, np.linalg.det(u @ vt)]) @ vt
     return rotation, qs - ps @ rotation.T
+
+
+def _times_normal_jacobian(X, M):
+    """X @ D for X (p, 2m) and D = ∂d/∂f (2m, 2m), whose block (j, j+1) is M_j and block
+    (j, j) is -M_j (M: (m, 2, 2)), in O(p m)."""
+    Xb = X.reshape(len(X), -1, 2)  # (p, m, 2): column block j
+    # X_j M_j written out (einsum took 0.3 ms per call here, 6x the broadcast products)
+    Y = Xb[:, :, 0, None] * M[None, :, 0, :] + Xb[:, :, 1, None] * M[None, :, 1, :]
+    # column block i of X D: X_{i-1} M_{i-1} - X_i M_i
+    return (np.roll(Y, 1, axis=1) - Y).reshape(len(X), -1)
+
+
+def _normal_jacobian_transpose_times(M, v):
+    """Dᵀ v for a flat (2m,) vector v."""
+    vb = v.reshape(-1, 2)
+    Y = vb[:, 0, None] * M[:, 0, :] + vb[:, 1, None] * M[:, 1, :]  # M_jᵀ v_j
+    return (np.roll(Y, 1, axis=0) - Y).ravel()
