@@ -1,0 +1,214 @@
+"""Paper Fig. 2: the 'pants' deformed by Cauchy/Green, mean value, harmonic, Hermite mean value
+and biharmonic coordinates with the same target.
+
+Set-up (fixed before any outcome was seen): the pants cage of ``coords.shapes.pants`` (a waist
+[0, 2] x [1.2, 2] and two legs with a notch between them; 8 vertices).  Target, following the
+paper's figure (the legs spread apart): each leg's two foot vertices are rotated rigidly by
+``SPREAD`` = 30° outward (the left leg clockwise, the right one counter-clockwise) about the
+leg's hip point at the crotch height y = 1.2 (x = 0.45 for the left leg, the middle of
+[0, 0.9]; x = 1.55 for the right one); the waist and the crotch vertices stay.  Maps:
+
+* Cauchy/Green: ``green`` with its own normal data ``deformation_data(cage, target)`` (Green
+  coordinates' d_k = s_k n'_k, s_k = |e'_k|/|e_k|; the Cauchy-coordinates map);
+* mean value: ``mean_value``;  harmonic: ``harmonic_bem``;
+* Hermite mean value: ``hermite_mean_value`` with d_j = n̂'_j (Sec. 5.1, the biharmonic's d);
+* biharmonic: ``biharmonic_bem`` with d_j = n̂'_j (``orthogonal_derivatives``).
+Both BEM schemes at their defaults in both formulations (``consistent`` and the paper's recipe
+``paper``), one set of claims each.
+
+Metrics and thresholds (fixed before any outcome was seen):
+
+* boundary miss: the boundary is sampled (every vertex and ``BOUNDARY_PER_EDGE`` equally spaced
+  points inside every edge); the largest distance of its images from the target polygon's
+  boundary, divided by the target's diameter (largest vertex-vertex distance).  'Misses the
+  boundary': > 1%; 'on the target boundary': <= 1e-3.
+* boundary shear: ``compare.metrics.boundary_shear`` (angle between J n_j and the target normal
+  2% of the edge length inside each edge), 'shears' > 5°, 'small shear' <= 5°.
+* fold-over / overlap: fraction of interior texture-mesh vertices with det J <= 0 and fraction
+  of inverted texture-mesh triangles; 'severe artifacts' / 'non-bijective' when either is > 0,
+  'no fold' when both are 0.
+* repelling (MVC): negative mean value coordinates in the legs (min α over the texture-mesh
+  vertices with y < 1.2 below 0) and the image leaving the target cage
+  (``spill_fraction`` of the texture-mesh images > 0).
+* Cauchy is angle preserving: max σ_max/σ_min of the analytic Jacobian over the interior
+  samples <= 1 + 1e-6.
+Quick mode uses a coarser texture mesh (40 instead of 100 points along the longer side) and
+fewer boundary samples; the claims are the same.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import coords
+from coords import shapes
+from coords.cage import INSIDE
+from coords.deform import cage_map, orthogonal_derivatives
+from coords.schemes.green import deformation_data
+from compare import metrics
+from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
+from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
+
+NAME = "pants_deformation"
+PAPER = ("Figure 2: Deformation of the \"Pants\" shape (top-left). Cauchy coordinates produce "
+         "angle-preserving deformation but miss the boundary. Negative values of the mean-value "
+         "coordinates cause a repelling artifact between the \"legs\". Harmonic coordinates overcome "
+         "this problem, but result in shear on the boundary. Hermite mean-value provides the ability "
+         "to specify boundary derivatives but result in severe artifacts due to the concavity of the "
+         "shape. Biharmonic coordinates generate a good compromise with full control over boundary "
+         "behavior.")
+SPREAD = np.radians(30.0)
+HIP_Y = 1.2
+HIPS = {"left": (np.array([0.45, HIP_Y]), (0, 1), -1.0), "right": (np.array([1.55, HIP_Y]), (4, 5), 1.0)}
+SHEAR_DEG = 5.0
+MISS_REL = 0.01
+ON_BOUNDARY_REL = 1e-3
+CONFORMAL_TOL = 1e-6
+
+
+def rotate(points, pivot, angle):
+    c, s = np.cos(angle), np.sin(angle)
+    rel = np.asarray(points, float) - pivot
+    return pivot + rel @ np.array([[c, s], [-s, c]])
+
+
+def pants_target(source: np.ndarray) -> np.ndarray:
+    target = source.copy()
+    for pivot, rows, sign in HIPS.values():
+        target[list(rows)] = rotate(source[list(rows)], pivot, sign * SPREAD)
+    return target
+
+
+def polygon_diameter(v: np.ndarray) -> float:
+    return float(np.linalg.norm(v[:, None] - v[None], axis=2).max())
+
+
+def boundary_miss(scheme, cage, target, d, per_edge: int) -> float:
+    """Largest distance of the mapped boundary samples from the target boundary / its diameter."""
+    on, _, _ = cage.boundary_points(per_edge, include_vertices=True)
+    image = cage_map(scheme, on, target, d, derivatives=0).image
+    return float(coords.Cage(target).boundary_distance(image).max() / polygon_diameter(target))
+
+
+def run(out_dir, quick: bool = False) -> dict:
+    source = shapes.pants()
+    cage = coords.Cage(source)
+    target = pants_target(source)
+    per_edge = 8 if quick else 24
+    tri = render_mesh(cage, 40 if quick else 100)
+    pts = np.column_stack([tri.x, tri.y])
+    triangles = tri.get_masked_triangles()
+    inside = cage.classify(pts)[0] == INSIDE
+    interior = pts[inside]
+    d_orth = orthogonal_derivatives(cage, target)
+
+    def evaluate(scheme, d, texture=True):
+        full = cage_map(scheme, pts, target, d, derivatives=0)
+        inner = cage_map(scheme, interior, target, d, derivatives=1)
+        shear = metrics.boundary_shear(scheme, target, d)
+        out = {
+            "boundary_miss_rel": boundary_miss(scheme, cage, target, d, per_edge),
+            "boundary_shear_deg_max": float(shear.max()), "boundary_shear_deg": shear,
+            **metrics.fold_over(inner.jacobian),
+            "inverted_triangles": metrics.self_overlap(full.image, triangles),
+            "spill_fraction": metrics.spill_fraction(full.image, target),
+            "conformal_distortion": metrics.conformal_distortion(inner.jacobian),
+        }
+        out["non_bijective_fraction"] = max(out["fold_fraction"], out["inverted_triangles"])
+        return out, full.image
+
+    measured, images, settings = {}, {}, {}
+    green = coords.make("green", cage)
+    _, d_green = deformation_data(cage, target)
+    measured["cauchy_green"], images["cauchy_green"] = evaluate(green, d_green)
+    mvc = coords.make("mean_value", cage)
+    measured["mean_value"], images["mean_value"] = evaluate(mvc, None)
+    legs = pts[:, 1] < HIP_Y
+    measured["mean_value"]["min_alpha_legs"] = float(mvc(pts[legs]).alpha.min())
+    hmv = coords.make("hermite_mean_value", cage)
+    measured["hermite_mean_value"], images["hermite_mean_value"] = evaluate(hmv, d_orth)
+    for formulation in FORMULATIONS:
+        harmonic = bem("harmonic_bem", cage, formulation)
+        biharmonic = bem("biharmonic_bem", cage, formulation)
+        settings[formulation] = bem_settings(biharmonic)
+        key_h, key_b = f"harmonic_{formulation}", f"biharmonic_{formulation}"
+        measured[key_h], images[key_h] = evaluate(harmonic, None)
+        measured[key_b], images[key_b] = evaluate(biharmonic, d_orth)
+
+    c, mv, hm = measured["cauchy_green"], measured["mean_value"], measured["hermite_mean_value"]
+    claims = [
+        claim("Cauchy coordinates miss the boundary", "boundary_miss_rel", c["boundary_miss_rel"],
+              MISS_REL, c["boundary_miss_rel"] > MISS_REL,
+              note="max distance of mapped boundary samples from the target boundary / target diameter"),
+        claim("Cauchy coordinates produce an angle-preserving deformation", "conformal_distortion_max",
+              c["conformal_distortion"]["max"], 1 + CONFORMAL_TOL,
+              c["conformal_distortion"]["max"] <= 1 + CONFORMAL_TOL,
+              note="sigma_max / sigma_min of the analytic Jacobian at interior samples"),
+        claim("Mean value coordinates are negative in the legs", "min_alpha_legs", mv["min_alpha_legs"],
+              0.0, mv["min_alpha_legs"] < 0.0, note="texture-mesh vertices with y < 1.2"),
+        claim("Negative mean value coordinates repel the legs: the image leaves the target cage",
+              "spill_fraction", mv["spill_fraction"], 0.0, mv["spill_fraction"] > 0.0,
+              note="fraction of mapped texture-mesh vertices outside the target cage"),
+        claim("Hermite mean value shows severe artifacts from the concavity (folds or overlaps)",
+              "non_bijective_fraction", hm["non_bijective_fraction"], 0.0, hm["non_bijective_fraction"] > 0.0,
+              note="max of fold_fraction (interior samples) and inverted_triangles (texture mesh)"),
+    ]
+    for formulation in FORMULATIONS:
+        h, b = measured[f"harmonic_{formulation}"], measured[f"biharmonic_{formulation}"]
+
+        def lab(text):
+            return labelled(text, formulation)
+
+        claims += [
+            claim(lab("Harmonic coordinates shear on the boundary"), "boundary_shear_deg_max",
+                  h["boundary_shear_deg_max"], SHEAR_DEG, h["boundary_shear_deg_max"] > SHEAR_DEG),
+            claim(lab("Biharmonic (s_j = 1) stays on the target boundary"), "boundary_miss_rel",
+                  b["boundary_miss_rel"], ON_BOUNDARY_REL, b["boundary_miss_rel"] <= ON_BOUNDARY_REL),
+            claim(lab("Biharmonic (s_j = 1) has small boundary shear"), "boundary_shear_deg_max",
+                  b["boundary_shear_deg_max"], SHEAR_DEG, b["boundary_shear_deg_max"] <= SHEAR_DEG),
+            claim(lab("Biharmonic (s_j = 1) does not fold (on the sample)"), "non_bijective_fraction",
+                  b["non_bijective_fraction"], 0.0, b["non_bijective_fraction"] == 0.0,
+                  note="max of fold_fraction (interior samples) and inverted_triangles (texture mesh)"),
+        ]
+
+    panels = [("source", None), ("cauchy_green", "Cauchy / Green"), ("mean_value", "mean value"),
+              ("hermite_mean_value", "Hermite mean value (d = n')")]
+    for formulation in FORMULATIONS:
+        panels += [(f"harmonic_{formulation}", f"harmonic ({LABELS[formulation]})"),
+                   (f"biharmonic_{formulation}", f"biharmonic s=1 ({LABELS[formulation]})")]
+    fig, axes = plt.subplots(2, 4, figsize=(16, 8.6))
+    for ax, (key, title) in zip(axes.ravel(), panels):
+        if key == "source":
+            draw_deformed(ax, tri, pts, "checker", 0.2)
+            draw_cage(ax, source, color="k")
+            ax.set_title("source (pants)", fontsize=10)
+            continue
+        m = measured[key]
+        draw_deformed(ax, tri, images[key], "checker", 0.2)
+        draw_cage(ax, target, color="tab:red")
+        ax.set_title(f"{title}\nmiss {m['boundary_miss_rel']:.2%}, shear {m['boundary_shear_deg_max']:.1f}°, "
+                     f"folded {m['non_bijective_fraction']:.1%}, spill {m['spill_fraction']:.1%}", fontsize=9)
+    fig.suptitle("Pants, legs spread by 30° (paper Fig. 2); red: target cage")
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    result = {
+        "paper": PAPER,
+        "parameters": {"source": source, "target": target, "spread_deg": np.degrees(SPREAD),
+                       "hips": {k: v[0] for k, v in HIPS.items()},
+                       "green_d": "coords.schemes.green.deformation_data (s_k n'_k)",
+                       "hermite_mean_value_d": "orthogonal_derivatives (s_j = 1)",
+                       "harmonic": "harmonic_bem (each formulation)", "biharmonic": settings,
+                       "shear_threshold_deg": SHEAR_DEG, "miss_threshold_rel": MISS_REL,
+                       "on_boundary_threshold_rel": ON_BOUNDARY_REL, "boundary_samples_per_edge": per_edge,
+                       "samples_interior": int(inside.sum()), "texture_vertices": len(pts), "quick": quick},
+        "measured": measured, "claims": claims, "explanation": _explanation(measured),
+    }
+    return write_result(out_dir, NAME, result, fig)
+
+
+def _explanation(measured) -> str:
+    parts = []
+    for key, m in measured.items():
+        parts.append(f"{key}: miss {m['boundary_miss_rel']:.3%}, shear {m['boundary_shear_deg_max']:.1f}°, "
+                     f"folded {m['fold_fraction']:.2%} (min det {m['min_det']:.3g}), inverted triangles "
+                     f"{m['inverted_triangles']:.2%}, spill {m['spill_fraction']:.2%}.")
+    return " ".join(parts)
