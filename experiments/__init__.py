@@ -22,6 +22,8 @@ EXPERIMENTS = {
     "giraffe_arap_asap": "experiments.giraffe_arap_asap",
     "giraffe_vhm": "experiments.giraffe_vhm",
     "snake_bbw": "experiments.snake_bbw",
+    "pants_deformation": "experiments.pants_deformation",
+    "star_complex": "experiments.star_complex",
 }
 
 

@@ -29,7 +29,9 @@ Metrics and thresholds (fixed before any outcome was seen):
   'no fold' when both are 0.
 * repelling (MVC): negative mean value coordinates in the legs (min α over the texture-mesh
   vertices with y < 1.2 below 0) and the image leaving the target cage
-  (``spill_fraction`` of the texture-mesh images > 0).
+  (``spill_fraction`` of the images of the interior texture-mesh vertices > 0; the boundary
+  vertices are left out: their images lie on the target boundary up to rounding, which the
+  containment test may count either way).
 * Cauchy is angle preserving: max σ_max/σ_min of the analytic Jacobian over the interior
   samples <= 1 + 1e-6.
 Quick mode uses a coarser texture mesh (40 instead of 100 points along the longer side) and
@@ -111,7 +113,7 @@ def run(out_dir, quick: bool = False) -> dict:
             "boundary_shear_deg_max": float(shear.max()), "boundary_shear_deg": shear,
             **metrics.fold_over(inner.jacobian),
             "inverted_triangles": metrics.self_overlap(full.image, triangles),
-            "spill_fraction": metrics.spill_fraction(full.image, target),
+            "spill_fraction": metrics.spill_fraction(full.image[inside], target),
             "conformal_distortion": metrics.conformal_distortion(inner.jacobian),
         }
         out["non_bijective_fraction"] = max(out["fold_fraction"], out["inverted_triangles"])
@@ -135,6 +137,14 @@ def run(out_dir, quick: bool = False) -> dict:
         measured[key_h], images[key_h] = evaluate(harmonic, None)
         measured[key_b], images[key_b] = evaluate(biharmonic, d_orth)
 
+    # secondary, added after the outcomes were seen (no claim): how far MVC pushes the leg
+    # points near the gap away from it, relative to the harmonic map (no negative values)
+    near_gap = inside & legs & (np.abs(pts[:, 0] - 1.0) < 0.45)
+    away = np.where(pts[near_gap, 0] < 1.0, -1.0, 1.0)
+    push = (images["mean_value"][near_gap, 0] - images["harmonic_consistent"][near_gap, 0]) * away
+    measured["mean_value"]["push_from_gap_vs_harmonic"] = {"mean": float(push.mean()),
+                                                           "max": float(push.max()),
+                                                           "samples": int(near_gap.sum())}
     c, mv, hm = measured["cauchy_green"], measured["mean_value"], measured["hermite_mean_value"]
     claims = [
         claim("Cauchy coordinates miss the boundary", "boundary_miss_rel", c["boundary_miss_rel"],
@@ -148,7 +158,7 @@ def run(out_dir, quick: bool = False) -> dict:
               0.0, mv["min_alpha_legs"] < 0.0, note="texture-mesh vertices with y < 1.2"),
         claim("Negative mean value coordinates repel the legs: the image leaves the target cage",
               "spill_fraction", mv["spill_fraction"], 0.0, mv["spill_fraction"] > 0.0,
-              note="fraction of mapped texture-mesh vertices outside the target cage"),
+              note="fraction of mapped interior texture-mesh vertices outside the target cage"),
         claim("Hermite mean value shows severe artifacts from the concavity (folds or overlaps)",
               "non_bijective_fraction", hm["non_bijective_fraction"], 0.0, hm["non_bijective_fraction"] > 0.0,
               note="max of fold_fraction (interior samples) and inverted_triangles (texture mesh)"),
@@ -211,4 +221,8 @@ def _explanation(measured) -> str:
         parts.append(f"{key}: miss {m['boundary_miss_rel']:.3%}, shear {m['boundary_shear_deg_max']:.1f}°, "
                      f"folded {m['fold_fraction']:.2%} (min det {m['min_det']:.3g}), inverted triangles "
                      f"{m['inverted_triangles']:.2%}, spill {m['spill_fraction']:.2%}.")
+    push = measured["mean_value"]["push_from_gap_vs_harmonic"]
+    parts.append(f"Secondary (added after the outcomes were seen, no claim): leg points within 0.45 of "
+                 f"the gap's axis x = 1 are moved by MVC away from the gap, relative to the harmonic map, "
+                 f"by {push['mean']:.3g} on average (max {push['max']:.3g}; legs are 0.8 wide).")
     return " ".join(parts)
