@@ -1,0 +1,198 @@
+"""Paper Fig. 6 (Sec. 5.2): a star deformed by Cauchy coordinates vs complex biharmonic coordinates.
+
+Set-up (fixed before any outcome was seen): the 5-pointed star of ``coords.shapes.star``
+(outer radius 1, inner radius 0.5, centred at the origin, 10 vertices, counter-clockwise).
+Target: every tip is rotated by ``TWIST`` = 20° counter-clockwise about the centre and pulled
+out to radius ``PULL`` = 1.25; the five inner (reflex) vertices stay.  This is not a similarity,
+so a conformal map cannot reach it exactly.  Maps:
+
+* Cauchy: ``cauchy_coordinates(cage, points) @ w`` (w the complex target vertices); its
+  Jacobian is the analytic one of the equivalent Green map (``green`` with
+  ``deformation_data``), and the two images are checked to agree;
+* complex biharmonic: ``complex_coordinates`` of ``biharmonic_bem`` results, ``Σ_j C_j f_j``
+  (Sec. 5.2), whose Jacobian is that of the biharmonic map with ``similarity_derivatives``
+  (checked to agree with the complex sum); ``biharmonic_bem`` at its defaults in both
+  formulations (``consistent`` and the paper's recipe ``paper``), one set of claims each.
+
+Metrics and thresholds (fixed before any outcome was seen):
+
+* boundary miss: every vertex and ``BOUNDARY_PER_EDGE`` equally spaced points inside every edge
+  are mapped; the largest distance of the images from the target polygon's boundary divided by
+  the target's diameter (largest vertex-vertex distance).  'Misses': > 1%; 'interpolates':
+  <= 1e-3.
+* conformal distortion: σ_max/σ_min of the analytic Jacobian (infinite where det J <= 0) at the
+  interior texture-mesh vertices.  'Conformal' (Cauchy): max <= 1 + 1e-6.  'Near-conformal
+  close to the boundary' (complex biharmonic): mean <= 1.1 over the interior samples within
+  5% of the source diameter of the boundary (the band).  Justification of 1.1: the boundary
+  Jacobians are similarities by construction (s_j = |e'_j|/|e_j|), so the distortion tends to 1
+  on open edges; a mean within 10% of 1 over the band allows for the vertex neighbourhoods,
+  where the boundary data jump between edges and no map is conformal.
+The mean distortion in the band and away from it is reported for both maps.
+Quick mode uses a coarser texture mesh (50 instead of 120 points along the longer side) and
+fewer boundary samples; the claims are the same.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import coords
+from coords import shapes
+from coords.cage import INSIDE
+from coords.deform import cage_map, complex_coordinates, similarity_derivatives
+from coords.schemes.green import cauchy_coordinates, deformation_data
+from compare import metrics
+from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
+from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
+
+NAME = "star_complex"
+PAPER = ("Figure 6: Deformation of the star: Cauchy coordinates produces a conformal map, but the "
+         "boundary is not interpolated. Using complex biharmonic coordinates (Section 5.2) we are "
+         "able to interpolate the boundary while maintaining conformality at the vicinity of the "
+         "boundary.")
+TWIST = np.radians(20.0)
+PULL = 1.25
+MISS_REL = 0.01
+ON_BOUNDARY_REL = 1e-3
+CONFORMAL_TOL = 1e-6
+BAND_REL = 0.05
+BAND_MEAN_MAX = 1.1
+
+
+def star_target(source: np.ndarray) -> np.ndarray:
+    target = source.copy()
+    tips = np.arange(0, len(source), 2)
+    angle = np.arctan2(source[tips, 1], source[tips, 0]) + TWIST
+    target[tips] = PULL * np.column_stack([np.cos(angle), np.sin(angle)])
+    return target
+
+
+def polygon_diameter(v: np.ndarray) -> float:
+    return float(np.linalg.norm(v[:, None] - v[None], axis=2).max())
+
+
+def _complex(v: np.ndarray) -> np.ndarray:
+    return v[:, 0] + 1j * v[:, 1]
+
+
+def _real(z: np.ndarray) -> np.ndarray:
+    return np.column_stack([z.real, z.imag])
+
+
+def _distortion(jacobian: np.ndarray, band: np.ndarray) -> dict:
+    every = metrics.conformal_distortion(jacobian)
+    near = metrics.conformal_distortion(jacobian[band])
+    far = metrics.conformal_distortion(jacobian[~band])
+    return {"max": every["max"], "mean": every["mean"], "band_max": near["max"], "band_mean": near["mean"],
+            "away_mean": far["mean"], "away_max": far["max"], **metrics.fold_over(jacobian)}
+
+
+def run(out_dir, quick: bool = False) -> dict:
+    source = shapes.star()
+    cage = coords.Cage(source)
+    target = star_target(source)
+    w = _complex(target)
+    per_edge = 8 if quick else 24
+    tri = render_mesh(cage, 50 if quick else 120)
+    pts = np.column_stack([tri.x, tri.y])
+    inside = cage.classify(pts)[0] == INSIDE
+    interior = pts[inside]
+    band = cage.boundary_distance(interior) <= BAND_REL * polygon_diameter(source)
+    on, _, _ = cage.boundary_points(per_edge, include_vertices=True)
+    target_cage, diameter = coords.Cage(target), polygon_diameter(target)
+
+    def miss(image):
+        return float(target_cage.boundary_distance(image).max() / diameter)
+
+    measured, images, settings = {}, {}, {}
+    # Cauchy: closed-form complex coordinates; Jacobian of the equivalent Green map
+    green = coords.make("green", cage)
+    _, d_green = deformation_data(cage, target)
+    image = _real(cauchy_coordinates(cage, pts) @ w)
+    jac = cage_map(green, interior, target, d_green, derivatives=1).jacobian
+    green_image = cage_map(green, pts, target, d_green, derivatives=0).image
+    images["cauchy"] = image
+    measured["cauchy"] = {
+        "boundary_miss_rel": miss(_real(cauchy_coordinates(cage, on) @ w)),
+        "conformal_distortion": _distortion(jac, band),
+        "inverted_triangles": metrics.self_overlap(image, tri.get_masked_triangles()),
+        "green_vs_cauchy_max_abs": float(np.abs(image - green_image).max()),
+    }
+    d_sim = similarity_derivatives(cage, target)
+    for formulation in FORMULATIONS:
+        biharmonic = bem("biharmonic_bem", cage, formulation)
+        settings[formulation] = bem_settings(biharmonic)
+        image = _real(complex_coordinates(biharmonic(pts), cage) @ w)
+        real_map = cage_map(biharmonic, pts, target, d_sim, derivatives=0).image
+        jac = cage_map(biharmonic, interior, target, d_sim, derivatives=1).jacobian
+        images[formulation] = image
+        measured[f"complex_biharmonic_{formulation}"] = {
+            "boundary_miss_rel": miss(_real(complex_coordinates(biharmonic(on), cage) @ w)),
+            "conformal_distortion": _distortion(jac, band),
+            "inverted_triangles": metrics.self_overlap(image, tri.get_masked_triangles()),
+            "complex_vs_similarity_map_max_abs": float(np.abs(image - real_map).max()),
+        }
+
+    c = measured["cauchy"]
+    claims = [
+        claim("Cauchy coordinates produce a conformal map", "conformal_distortion_max",
+              c["conformal_distortion"]["max"], 1 + CONFORMAL_TOL,
+              c["conformal_distortion"]["max"] <= 1 + CONFORMAL_TOL,
+              note="sigma_max / sigma_min of the analytic Jacobian at interior samples"),
+        claim("Cauchy coordinates do not interpolate the boundary", "boundary_miss_rel",
+              c["boundary_miss_rel"], MISS_REL, c["boundary_miss_rel"] > MISS_REL,
+              note="max distance of mapped boundary samples from the target boundary / target diameter"),
+    ]
+    for formulation in FORMULATIONS:
+        b = measured[f"complex_biharmonic_{formulation}"]
+
+        def lab(text):
+            return labelled(text, formulation)
+
+        claims += [
+            claim(lab("Complex biharmonic coordinates interpolate the boundary"), "boundary_miss_rel",
+                  b["boundary_miss_rel"], ON_BOUNDARY_REL, b["boundary_miss_rel"] <= ON_BOUNDARY_REL),
+            claim(lab("Complex biharmonic coordinates stay near-conformal close to the boundary"),
+                  "conformal_distortion_band_mean", b["conformal_distortion"]["band_mean"], BAND_MEAN_MAX,
+                  b["conformal_distortion"]["band_mean"] <= BAND_MEAN_MAX,
+                  note=f"mean sigma_max / sigma_min over interior samples within {BAND_REL:.0%} of the "
+                       f"source diameter of the boundary"),
+        ]
+
+    fig, axes = plt.subplots(1, 2 + len(FORMULATIONS), figsize=(5 * (2 + len(FORMULATIONS)), 5.4))
+    draw_deformed(axes[0], tri, pts, "circles", 0.12)
+    draw_cage(axes[0], source)
+    axes[0].set_title("source (star)", fontsize=10)
+    panels = [("cauchy", "Cauchy")] + [(f, f"complex biharmonic ({LABELS[f]})") for f in FORMULATIONS]
+    for ax, (key, title) in zip(axes[1:], panels):
+        m = measured["cauchy" if key == "cauchy" else f"complex_biharmonic_{key}"]
+        cd = m["conformal_distortion"]
+        draw_deformed(ax, tri, images[key], "circles", 0.12)
+        draw_cage(ax, target, color="tab:red")
+        ax.set_title(f"{title}\nmiss {m['boundary_miss_rel']:.2%}, distortion max {cd['max']:.3g},\n"
+                     f"band mean {cd['band_mean']:.3f}, away mean {cd['away_mean']:.3f}", fontsize=9)
+    fig.suptitle("Star, tips twisted by 20° and pulled to radius 1.25 (paper Fig. 6); red: target cage")
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
+    result = {
+        "paper": PAPER,
+        "parameters": {"source": source, "target": target, "twist_deg": np.degrees(TWIST), "pull": PULL,
+                       "biharmonic": settings, "d": "similarity_derivatives (complex coordinates)",
+                       "miss_threshold_rel": MISS_REL, "on_boundary_threshold_rel": ON_BOUNDARY_REL,
+                       "conformal_tolerance": CONFORMAL_TOL, "band_rel": BAND_REL,
+                       "band_mean_max": BAND_MEAN_MAX, "boundary_samples_per_edge": per_edge,
+                       "samples_interior": int(inside.sum()), "samples_band": int(band.sum()),
+                       "quick": quick},
+        "measured": measured, "claims": claims, "explanation": _explanation(measured),
+    }
+    return write_result(out_dir, NAME, result, fig)
+
+
+def _explanation(measured) -> str:
+    parts = []
+    for key, m in measured.items():
+        cd = m["conformal_distortion"]
+        parts.append(f"{key}: miss {m['boundary_miss_rel']:.3g} of the diameter; distortion max {cd['max']:.4g}, "
+                     f"mean {cd['mean']:.4g}, band mean {cd['band_mean']:.4g} (max {cd['band_max']:.4g}), "
+                     f"away from the band mean {cd['away_mean']:.4g}; min det J {cd['min_det']:.3g}, "
+                     f"inverted texture triangles {m['inverted_triangles']:.2%}.")
+    return " ".join(parts)
