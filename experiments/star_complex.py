@@ -87,6 +87,23 @@ def _distortion(jacobian: np.ndarray, band: np.ndarray) -> dict:
             "away_mean": far["mean"], "away_max": far["max"], **metrics.fold_over(jacobian)}
 
 
+PROFILE_DEPTHS_REL = (0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05)
+
+
+def distortion_profile(scheme, cage, target, d, diameter) -> dict:
+    """Secondary (added after the outcomes were seen, no claim): mean and max conformal distortion
+    at points moved inward from the edges (parameters 0.25, 0.5, 0.75, away from the vertices)
+    by each of ``PROFILE_DEPTHS_REL`` times the source diameter."""
+    on, edge, _ = cage.edge_points((0.25, 0.5, 0.75))
+    out = {}
+    for depth in PROFILE_DEPTHS_REL:
+        p = on + depth * diameter * cage.normals[edge]
+        p = p[cage.classify(p)[0] == INSIDE]
+        cd = metrics.conformal_distortion(cage_map(scheme, p, target, d, derivatives=1).jacobian)
+        out[str(depth)] = {"mean": cd["mean"], "max": cd["max"]}
+    return out
+
+
 def run(out_dir, quick: bool = False) -> dict:
     source = shapes.star()
     cage = coords.Cage(source)
@@ -117,6 +134,7 @@ def run(out_dir, quick: bool = False) -> dict:
         "conformal_distortion": _distortion(jac, band),
         "inverted_triangles": metrics.self_overlap(image, tri.get_masked_triangles()),
         "green_vs_cauchy_max_abs": float(np.abs(image - green_image).max()),
+        "distortion_profile": distortion_profile(green, cage, target, d_green, polygon_diameter(source)),
     }
     d_sim = similarity_derivatives(cage, target)
     for formulation in FORMULATIONS:
@@ -131,6 +149,7 @@ def run(out_dir, quick: bool = False) -> dict:
             "conformal_distortion": _distortion(jac, band),
             "inverted_triangles": metrics.self_overlap(image, tri.get_masked_triangles()),
             "complex_vs_similarity_map_max_abs": float(np.abs(image - real_map).max()),
+            "distortion_profile": distortion_profile(biharmonic, cage, target, d_sim, polygon_diameter(source)),
         }
 
     c = measured["cauchy"]
@@ -160,14 +179,14 @@ def run(out_dir, quick: bool = False) -> dict:
         ]
 
     fig, axes = plt.subplots(1, 2 + len(FORMULATIONS), figsize=(5 * (2 + len(FORMULATIONS)), 5.4))
-    draw_deformed(axes[0], tri, pts, "circles", 0.12)
+    draw_deformed(axes[0], tri, pts, "circles", 0.15)
     draw_cage(axes[0], source)
     axes[0].set_title("source (star)", fontsize=10)
     panels = [("cauchy", "Cauchy")] + [(f, f"complex biharmonic ({LABELS[f]})") for f in FORMULATIONS]
     for ax, (key, title) in zip(axes[1:], panels):
         m = measured["cauchy" if key == "cauchy" else f"complex_biharmonic_{key}"]
         cd = m["conformal_distortion"]
-        draw_deformed(ax, tri, images[key], "circles", 0.12)
+        draw_deformed(ax, tri, images[key], "circles", 0.15)
         draw_cage(ax, target, color="tab:red")
         ax.set_title(f"{title}\nmiss {m['boundary_miss_rel']:.2%}, distortion max {cd['max']:.3g},\n"
                      f"band mean {cd['band_mean']:.3f}, away mean {cd['away_mean']:.3f}", fontsize=9)
@@ -181,6 +200,8 @@ def run(out_dir, quick: bool = False) -> dict:
                        "conformal_tolerance": CONFORMAL_TOL, "band_rel": BAND_REL,
                        "band_mean_max": BAND_MEAN_MAX, "boundary_samples_per_edge": per_edge,
                        "samples_interior": int(inside.sum()), "samples_band": int(band.sum()),
+                       "edge_stretch": np.unique(np.round(np.linalg.norm(np.roll(target, -1, 0) - target, axis=1)
+                                                          / cage.edge_lengths, 6)),
                        "quick": quick},
         "measured": measured, "claims": claims, "explanation": _explanation(measured),
     }
@@ -195,4 +216,12 @@ def _explanation(measured) -> str:
                      f"mean {cd['mean']:.4g}, band mean {cd['band_mean']:.4g} (max {cd['band_max']:.4g}), "
                      f"away from the band mean {cd['away_mean']:.4g}; min det J {cd['min_det']:.3g}, "
                      f"inverted texture triangles {m['inverted_triangles']:.2%}.")
+    for key, m in measured.items():
+        if key.startswith("complex"):
+            prof = ", ".join(f"{float(k):.2%}: {v['mean']:.3f}" for k, v in m["distortion_profile"].items())
+            parts.append(f"Secondary (added after the outcomes were seen, no claim), {key}: mean distortion "
+                         f"at a depth (fraction of the source diameter) inside the open edges: {prof}. The "
+                         f"boundary Jacobians are similarities, but the target stretches neighbouring edges "
+                         f"unequally (s_j alternates between the two values of parameters.edge_stretch), so "
+                         f"the distortion grows quickly away from the boundary.")
     return " ".join(parts)
