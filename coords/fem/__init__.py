@@ -2,13 +2,14 @@
 
 * :mod:`.mesh`: :func:`triangulate` (Triangle through ``igl.triangle``), :class:`CageMesh`
   (boundary data, point location, P1 interpolation);
-* :mod:`.solve`: harmonic, mixed biharmonic and bounded biharmonic solves;
+* :mod:`.solve`: harmonic, mixed biharmonic and bounded biharmonic solves, and libigl's
+  point-handle biharmonic coordinates of Wang et al. 2015;
 * :mod:`.plate`: the clamped plate with scikit-fem's Morley element (``biharmonic_plate``);
 * :mod:`.singular`: the vertex singular functions of biharmonic coordinates, subtracted before
   the biharmonic solves (``singular="subtract"``);
 * :mod:`.lagrange`: harmonic coordinates with scikit-fem's P2 element (references);
-* :mod:`.scheme`: :class:`FEMScheme`, the base of ``harmonic_fem``, ``biharmonic_fem``, ``bbw``
-  and ``biharmonic_plate``.
+* :mod:`.scheme`: :class:`FEMScheme`, the base of ``harmonic_fem``, ``biharmonic_fem``, ``bbw``,
+  ``biharmonic_plate`` and ``igl_biharmonic``.
 
 Meshes can be graded toward the cage vertices (``grading``): the data of every coordinate are
 incompatible at the cage vertices and reflex corners carry singular modes, so ungraded meshes
@@ -26,13 +27,14 @@ from .plate import MorleyElement, MorleyPlate
 from .scheme import (DEFAULT_AREA_FRACTION, MAX_AREA, MAX_TRIANGLES, SINGULAR, SINGULAR_CHOICES, FEMScheme,
                      estimated_triangles, grading_option, validate_grading, vertex_singularities)
 from .singular import VertexSingularities
-from .solve import BBW_KKT_TOLERANCE, ConvergenceWarning, bbw, biharmonic, harmonic, laplacian_and_mass
+from .solve import (BBW_KKT_TOLERANCE, ConvergenceWarning, bbw, biharmonic, harmonic, laplacian_and_mass,
+                    point_handle_biharmonic)
 
 __all__ = [
     "BBW_KKT_TOLERANCE", "CageMesh", "GRADING_LENGTH", "GRADING_REACH", "ConvergenceWarning", "DEFAULT_AREA_FRACTION", "FEMScheme",
     "MAX_AREA", "MAX_TRIANGLES", "MIN_ANGLE", "MIN_SIZE_RATIO", "MorleyElement", "MorleyPlate",
     "P2Harmonic", "SINGULAR", "SINGULAR_CHOICES", "VertexSingularities", "vertex_singularities", "bbw", "biharmonic", "checked_call", "estimated_triangles", "grading_option",
-    "grading_radii", "harmonic", "hat_values", "laplacian_and_mass", "local_widths", "solve_columns",
+    "grading_radii", "harmonic", "hat_values", "laplacian_and_mass", "local_widths", "point_handle_biharmonic", "solve_columns",
     "target_areas", "triangulate",
     "validate_grading",
 ]

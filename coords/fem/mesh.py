@@ -311,6 +311,8 @@ class CageMesh:
         The mesh edges on the boundary (vertex pairs, in no particular order or direction).
     segment_edges : (nb,) int64
         The cage edge each of them lies on.
+    cage_vertex_rows : (m,) int64
+        The mesh vertex at each cage vertex.
 
     Raises
     ------
@@ -360,6 +362,9 @@ class CageMesh:
         self.cage = cage
         self.vertices = V
         self.triangles = F
+        at = np.flatnonzero(code == ON_VERTEX)
+        self.cage_vertex_rows = np.empty(m, dtype=np.int64)
+        self.cage_vertex_rows[index[at]] = at
         on_boundary = code != INSIDE
         self.boundary = np.flatnonzero(on_boundary)
         self.interior = np.flatnonzero(~on_boundary)

@@ -7,7 +7,7 @@ import numpy as np
 import numbers
 
 from .._validate import choice, positive_real
-from ..cage import INSIDE, Cage
+from ..cage import INSIDE, ON_VERTEX, Cage
 from ..registry import Option, Scheme
 from .mesh import CageMesh, hat_values, triangulate
 from .singular import VertexSingularities
@@ -107,7 +107,9 @@ class FEMScheme(Scheme):
     and libigl work at unit scale whatever the caller's units.
 
     Evaluation: interior points are located with matplotlib's trapezoid map and interpolated
-    barycentrically; boundary points get the exact hat functions (and β = 0); gradients are
+    barycentrically; boundary points get the exact hat functions (and β = 0) — for schemes
+    with ``edge_interpolating = False`` (a free boundary) only the cage vertices do, and
+    points on the edges are interpolated like interior ones; gradients are
     the constant gradients of the triangle under the point (for ``ON_EDGE`` points the
     triangle on that stretch of the edge, i.e. the inner limit; for points on interior mesh
     edges the gradient of one of the adjacent triangles).  Schemes that subtract the vertex
@@ -182,7 +184,9 @@ class FEMScheme(Scheme):
     def _evaluate(self, points, code, index, t, derivatives):
         local = (points - self.center) / self.scale
         tri = self.mesh.locate(local, code, index, t)
-        boundary = np.flatnonzero(code != INSIDE)
+        # exact data where the scheme prescribes it: the whole boundary for the edge-interpolating
+        # schemes, only the cage vertices for those with a free boundary (igl_biharmonic)
+        boundary = np.flatnonzero(code != INSIDE if self.edge_interpolating else code == ON_VERTEX)
         singular = self._singular_parts(local, derivatives)
         out = {}
         for key, nodal in self.nodal.items():

@@ -181,6 +181,35 @@ def bbw(mesh: CageMesh, context: str, max_iter: int) -> np.ndarray:
     return _with_boundary(w, mesh, mesh.boundary_hats)
 
 
+def point_handle_biharmonic(mesh: CageMesh, context: str) -> np.ndarray:
+    """libigl's "biharmonic coordinates" of Wang et al. 2015 with the cage vertices as point handles.
+
+    ``igl.biharmonic_coordinates(V, F, S, k=2)`` with ``S = [[v_0], ..., [v_{m-1}]]``, the mesh
+    vertices at the cage vertices: each column minimises libigl's discrete squared Laplacian
+    energy with ``w_j(v_i) = δ_ij`` at the handles and no other constraint (the rest of the
+    boundary is free).  Not the biharmonic coordinates of Weber et al. 2012 (``biharmonic_fem``).
+
+    Parameters
+    ----------
+    mesh : CageMesh
+    context : str
+
+    Returns
+    -------
+    (n, m) float
+        Rows at the handle vertices are exactly the unit vectors (libigl fixes them).
+    """
+    handles = mesh.cage_vertex_rows
+    w = checked_call(context, "libigl biharmonic_coordinates (k=2)", igl.biharmonic_coordinates,
+                     mesh.vertices, mesh.triangles, [[int(i)] for i in handles], 2)
+    w = _finite(np.asarray(w, dtype=float), "igl.biharmonic_coordinates", context)
+    if w.shape != (mesh.n, mesh.cage.m):
+        raise RuntimeError(f"{context}: igl.biharmonic_coordinates returned shape {w.shape}, "
+                           f"expected {(mesh.n, mesh.cage.m)}")
+    w[handles] = np.eye(mesh.cage.m)
+    return w
+
+
 def _bbw_kkt_residual(mesh: CageMesh, context: str, w: np.ndarray) -> np.ndarray:
     """(m,) largest relative violation of the KKT conditions of ``min wᵀQw, w_B = g, 0 ≤ w ≤ 1``.
 
