@@ -45,7 +45,7 @@ class IglBiharmonic(FEMScheme):
     with the conditioning of the bilaplacian to 4.2e-9 and 1.3e-9 on finer or graded meshes
     (25 700 vertices at area/32000, 9 650 with grading 0.75 on the star).  Lagrange at the
     cage vertices holds exactly (libigl fixes the handle rows).  **Not non-negative**: the
-    smallest nodal value is -4.1e-3 on the square (-6.4e-4 at area/32000), -0.13 on the star,
+    smallest nodal value is -4.1e-3 on the square (-6.4e-4 at area/32000), -0.134 on the star,
     -0.27 on the L, -0.74 on the pants and down to -0.85 on random polygons; values exceed 1
     (up to 1.81).  **Not edge-interpolating** (free boundary): on the edges α differs from the
     hat functions by 3.5e-3 on the square, 0.61 on the L, up to 1.7 on random polygons.
