@@ -32,6 +32,11 @@ Widgets (window only): a slider picks the scheme, a slider the vertex or edge in
 ``deformed`` check box switches the texture between the source and the deformed shape.  A
 request the scheme cannot serve (β of a scheme without β) shows a message and keeps the
 previous view.  Each scheme is built and evaluated once, on first use, then cached.
+
+Without a display (no ``DISPLAY`` / ``WAYLAND_DISPLAY`` on Linux, see
+:func:`compare._display.has_display`) or with pyvista set to render off screen, asking for the
+window is an error that says to use ``--screenshot FILE`` (or ``--out DIR``).  From the command
+line, errors print one line ``inspect: error: ...`` and exit with status 2 (:func:`cli`).
 """
 
 from __future__ import annotations
@@ -50,6 +55,7 @@ from coords import shapes
 from coords._validate import integer
 from coords.io import cage_from_argument
 
+from ._display import no_window_reason
 from .plotting import render_mesh
 
 DEFAULT_CAGE = "l_shape"
@@ -530,6 +536,9 @@ def _window_size(text: str) -> tuple[int, int]:
     return width, height
 
 
+PROG = "inspect"
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m compare.inspect",
@@ -573,7 +582,8 @@ def main(argv=None) -> int:
     Raises
     ------
     ValueError, TypeError, FileNotFoundError
-        For a bad cage, scheme, index or screenshot path (the ``__main__`` block prints them).
+        For a bad cage, scheme, index or screenshot path, or a window asked for where none can
+        open (:func:`cli` prints them as one line).
     """
     args = _parser().parse_args(argv)
     if args.list:
@@ -593,6 +603,11 @@ def main(argv=None) -> int:
             raise ValueError(f"--screenshot: directory {str(target.parent)!r} does not exist")
         if target.suffix.lower() != ".png":
             raise ValueError(f"--screenshot must name a .png file, got {str(target)!r}")
+    if args.screenshot is None:
+        coords.scheme_class(args.scheme)  # a misspelled scheme is reported before the display
+        reason = no_window_reason("use --screenshot FILE (or --out DIR) to write the view as a PNG instead")
+        if reason is not None:
+            raise ValueError(reason)
     scene = build_scene(cage, scheme=args.scheme, vertex=args.vertex, edge=args.edge, deform=args.deform,
                         resolution=args.resolution, window_size=args.window_size,
                         off_screen=True if args.screenshot else None)
@@ -606,8 +621,16 @@ def main(argv=None) -> int:
     return 0
 
 
-if __name__ == "__main__":
+def cli(argv=None) -> int:
+    """:func:`main` with its errors printed as one line ``inspect: error: ...`` on stderr and
+    exit status 2 (what ``python -m compare.inspect`` runs)."""
     try:
-        sys.exit(main())
-    except (ValueError, TypeError, FileNotFoundError) as exc:
-        sys.exit(f"error: {exc}")
+        return main(argv)
+    except (ValueError, TypeError, FileNotFoundError, OSError) as exc:
+        message = " ".join(str(exc).split()) or type(exc).__name__
+        print(f"{PROG}: error: {message}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(cli())

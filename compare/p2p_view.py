@@ -64,6 +64,8 @@ from coords import shapes
 from coords._validate import integer
 from coords.io import cage_from_argument
 
+from ._display import has_display as _has_display
+from ._display import no_window_reason
 from .inspect import _doubled_areas, _outline, _with_z, triangulation_to_polydata
 from .plotting import render_mesh
 
@@ -91,14 +93,6 @@ class _UsageError(ValueError):
 
 
 # ---------------------------------------------------------------------------- pieces
-def _has_display() -> bool:
-    """Whether a window can open: always on Windows and macOS, else an X11 or Wayland display
-    named by ``DISPLAY`` or ``WAYLAND_DISPLAY``."""
-    if sys.platform.startswith(("win", "darwin")):
-        return True
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-
-
 def _second_moments(vertices):
     """Area, centroid and the (2, 2) central second moments of area / area of a polygon."""
     x, y = vertices[:, 0], vertices[:, 1]
@@ -583,13 +577,8 @@ def _listing() -> str:
 
 
 def _no_window_reason() -> str | None:
-    hint = ("use --screenshot FILE for an image of the initial state or --replay STEPS --out DIR "
-            "for the frames of a scripted drag")
-    if not _has_display():
-        return f"no display to open a window on (DISPLAY and WAYLAND_DISPLAY are unset): {hint}"
-    if pv.OFF_SCREEN:
-        return f"pyvista is set to render off screen (pyvista.OFF_SCREEN / PYVISTA_OFF_SCREEN): {hint}"
-    return None
+    return no_window_reason("use --screenshot FILE for an image of the initial state or --replay STEPS "
+                            "--out DIR for the frames of a scripted drag")
 
 
 def run(argv=None) -> int:

@@ -29,8 +29,22 @@ def claims_table(out: Path, names) -> str:
     return "\n".join(rows)
 
 
+PROG = "experiments"
+
+
+class _Parser(argparse.ArgumentParser):
+    """Every command-line mistake is one line ``experiments: error: ...`` and exit status 2."""
+
+    def error(self, message):
+        message = " ".join(str(message).split())
+        self.exit(2, f"{PROG}: error: {message}\n")
+
+
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m experiments", description="Regenerate the figures.")
+    """Command-line entry point; returns the exit status.  Command-line mistakes (an unknown
+    experiment, scheme or cage, a scheme without β where β is drawn, ...) print one line
+    ``experiments: error: ...`` on stderr and raise ``SystemExit(2)``."""
+    parser = _Parser(prog="python -m experiments", description="Regenerate the figures.")
     parser.add_argument("names", nargs="*", help="experiments to run (default: all)")
     parser.add_argument("--quick", action="store_true", help="reduced sizes, for tests")
     parser.add_argument("--out", default=str(DEFAULT_OUT), help="output folder (default: paper_figs/)")
@@ -60,11 +74,22 @@ def main(argv=None) -> int:
     if args.cage is not None:
         from coords.io import cage_from_argument
 
-        custom["cage"] = (args.cage, cage_from_argument(args.cage))
+        try:
+            custom["cage"] = (args.cage, cage_from_argument(args.cage))
+        except (ValueError, TypeError, OSError) as exc:  # unknown name, missing or unreadable file
+            parser.error(f"--cage: {exc}")
     if args.scheme is not None:
         import coords
 
-        coords.scheme_class(args.scheme)  # unknown names fail here, listing the available ones
+        try:
+            hermite = coords.scheme_class(args.scheme).hermite  # unknown names list the available ones
+        except ValueError as exc:
+            parser.error(f"--scheme: {exc}")
+        needs_beta = [n for n in names if getattr(load(n), "NEEDS_BETA", False)]
+        if needs_beta and not hermite:
+            with_beta = [n for n in coords.available() if coords.scheme_class(n).hermite]
+            parser.error(f"--scheme {args.scheme}: {', '.join(needs_beta)} draws β, but scheme "
+                         f"{args.scheme!r} has none; schemes with β: {', '.join(with_beta)}")
         custom["scheme"] = args.scheme
     if custom and args.out == str(DEFAULT_OUT):
         parser.error("--cage/--scheme runs are not the paper's set-up: pass --out DIR so that the "

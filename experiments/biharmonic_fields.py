@@ -27,6 +27,8 @@ from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, w
 from .hermite_properties import residuals
 
 NAME = "biharmonic_fields"
+#: Draws β: ``python -m experiments`` refuses ``--scheme`` with a scheme without β up front.
+NEEDS_BETA = True
 # (cage, vertex j, edge k): the L's re-entrant vertex and an edge next to it; a star tip and
 # the edge leaving it
 CASES = [("l_shape", 3, 2), ("star", 0, 0)]
