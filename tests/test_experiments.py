@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -78,7 +79,45 @@ def test_custom_cage_and_scheme(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["square_to_diamond", "--cage", "comb", "--out", out])
     assert "fixed set-up and does not take --cage" in capsys.readouterr().err
-    with pytest.raises(ValueError, match="unknown scheme 'nope'"):
-        main(["scheme_report", "--scheme", "nope", "--out", out])
+    # the experiment itself still refuses a scheme without β (for callers of run())
     with pytest.raises(ValueError, match="biharmonic_fields draws β: scheme 'mean_value' has none"):
-        main(["biharmonic_fields", "--quick", "--scheme", "mean_value", "--out", out])
+        load("biharmonic_fields").run(out, quick=True, scheme="mean_value")
+
+
+def one_error_line(capsys, argv, pattern):
+    """main(argv) exits with status 2 and exactly one stderr line ``experiments: error: ...``
+    matching ``pattern`` (no traceback, nothing on stdout)."""
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    captured = capsys.readouterr()
+    assert exit_info.value.code == 2
+    assert captured.out == ""
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1, captured.err
+    assert lines[0].startswith("experiments: error: ")
+    assert re.search(pattern, lines[0]), lines[0]
+
+
+def test_misspelled_scheme_is_one_error_line(tmp_path, capsys):
+    one_error_line(capsys, ["scheme_report", "--scheme", "nope", "--out", str(tmp_path)],
+                   r"--scheme: unknown scheme 'nope'; available: .*mean_value")
+
+
+def test_unknown_cage_is_one_error_line(tmp_path, capsys):
+    one_error_line(capsys, ["fem_vs_bem", "--cage", "nope", "--out", str(tmp_path)],
+                   r"--cage: cage 'nope' is neither a built-in cage \(bar, comb.*nor an existing file")
+    broken = tmp_path / "broken.json"
+    broken.write_text("[[0, 0], [1")
+    one_error_line(capsys, ["fem_vs_bem", "--cage", str(broken), "--out", str(tmp_path)], r"--cage: ")
+
+
+def test_scheme_without_beta_is_one_error_line(tmp_path, capsys):
+    one_error_line(capsys, ["biharmonic_fields", "--scheme", "mean_value", "--out", str(tmp_path)],
+                   r"--scheme mean_value: biharmonic_fields draws β, but scheme 'mean_value' has none; "
+                   r"schemes with β: biharmonic_bem")
+    assert not (tmp_path / "biharmonic_fields.json").exists()  # refused before running anything
+
+
+def test_argparse_mistakes_are_one_error_line_too(capsys):
+    one_error_line(capsys, ["--bogus"], r"unrecognized arguments: --bogus")
+    one_error_line(capsys, ["no_such_experiment"], r"unknown experiment\(s\) no_such_experiment")

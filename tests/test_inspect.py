@@ -3,6 +3,11 @@
 from __future__ import annotations
 
 import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import coords  # noqa: E402
 from coords import shapes  # noqa: E402
 from compare import inspect  # noqa: E402
+from compare._display import has_display  # noqa: E402
 from compare.plotting import render_mesh  # noqa: E402
 
 SMALL = {"resolution": 16, "window_size": (400, 300)}
@@ -196,3 +202,57 @@ def test_errors(tmp_path):
     cage_file.write_text(json.dumps(shapes.square().tolist()))
     with pytest.raises(ValueError, match=r"loop=1 is out of range"):
         inspect.main(["--cage", str(cage_file), "--loop", "1", *png])
+
+
+# ------------------------------------------------------------------ command line errors
+def one_error_line(capsys, argv, pattern):
+    """cli(argv) returns 2 with exactly one stderr line ``inspect: error: ...`` matching ``pattern``."""
+    status = inspect.cli(argv)
+    captured = capsys.readouterr()
+    assert status == 2
+    assert captured.out == ""
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1, captured.err
+    assert lines[0].startswith("inspect: error: ")
+    assert re.search(pattern, lines[0]), lines[0]
+
+
+def test_no_display_is_an_error_that_says_to_use_screenshot(capsys, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    if has_display():
+        pytest.skip("this platform always has a display (Windows, macOS)")
+    one_error_line(capsys, ["--cage", "l_shape"], r"no display to open a window on.*--screenshot FILE")
+
+
+def test_off_screen_pyvista_without_screenshot_is_an_error(capsys, monkeypatch):
+    monkeypatch.setenv("DISPLAY", ":0")
+    monkeypatch.setattr(pv, "OFF_SCREEN", True)
+    one_error_line(capsys, ["--cage", "l_shape"], r"pyvista is set to render off screen.*--screenshot FILE")
+
+
+def test_cli_reports_other_mistakes_as_one_line(capsys, tmp_path):
+    one_error_line(capsys, ["--scheme", "nope"], r"unknown scheme 'nope'; available: ")
+    one_error_line(capsys, ["--cage", "nope", "--screenshot", str(tmp_path / "x.png")],
+                   r"cage 'nope' is neither a built-in cage")
+
+
+def test_cli_screenshot_still_works(tmp_path, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    target = tmp_path / "x.png"
+    assert inspect.cli(["--cage", "square", *SMALL_ARGS, "--screenshot", str(target)]) == 0
+    assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="DISPLAY decides only on Linux")
+def test_no_display_from_the_command_line():
+    root = Path(__file__).resolve().parent.parent
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "PYVISTA_OFF_SCREEN")}
+    env["PYTHONPATH"] = str(root)
+    done = subprocess.run([sys.executable, "-m", "compare.inspect", "--cage", "l_shape"], cwd=root, env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    assert done.stdout == ""
+    assert done.stderr.strip().splitlines() == [done.stderr.strip()]
+    assert done.stderr.startswith("inspect: error: no display")
