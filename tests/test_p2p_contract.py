@@ -1,0 +1,65 @@
+"""What every registered point-to-point method promises, whatever it is (coords.p2p.base):
+rest targets give the identity, the control points reach their targets, a translation of the
+targets translates the shape, and the interface's errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import coords
+import coords.p2p as p2p
+
+CAGE = coords.Cage(coords.shapes.l_shape())
+POINTS = np.array([[0.5, 0.5], [1.5, 0.5], [0.5, 1.5]])
+SAMPLES = CAGE.sample_interior(60, seed=4)
+SAMPLES = SAMPLES[CAGE.boundary_distance(SAMPLES) > 0.02]
+SHIFT = np.array([0.3, -0.7])
+
+
+@pytest.fixture(scope="module", params=p2p.available())
+def deformer(request):
+    return p2p.make(request.param, CAGE, POINTS)
+
+
+def test_every_method_is_registered():
+    assert p2p.available() == sorted(["arap", "asap", "bbw_lbs", "mls_rigid", "mls_similarity",
+                                      "thickness", "vhm"])
+
+
+def test_rest_targets_give_the_identity(deformer):
+    result = deformer.solve(POINTS)
+    assert result.converged and result.method == deformer.name
+    # 1e-9: the Cauchy map's Tikhonov term toward the source cage (vhm) is the largest
+    assert np.abs(result.map(SAMPLES) - SAMPLES).max() < 1e-9 * CAGE.diameter
+
+
+def test_control_points_reach_their_targets(deformer):
+    targets = POINTS + [[0.0, 0.0], [0.25, 0.2], [-0.2, 0.1]]
+    result = deformer.solve(targets)
+    assert result.residual <= 1e-9 * CAGE.diameter
+    assert np.abs(result.map(POINTS) - targets).max() <= 1e-9 * CAGE.diameter
+    assert result.seconds > 0 and result.iterations >= 1
+
+
+def test_a_translation_of_the_targets_translates_the_shape(deformer):
+    result = deformer.solve(POINTS + SHIFT)
+    assert np.abs(result.map(SAMPLES) - (SAMPLES + SHIFT)).max() < 1e-8 * CAGE.diameter
+
+
+def test_a_warm_start_reaches_the_cold_solution(deformer):
+    targets = POINTS + [[0.0, 0.0], [0.2, 0.1], [0.0, 0.0]]
+    cold = deformer.solve(targets)
+    warm = deformer.solve(targets, warm_start=deformer.solve(POINTS + [[0, 0], [0.1, 0.05], [0, 0]]))
+    # iterative methods stop at their own step tolerance (ARAP: 1e-7 of the diameter per step,
+    # about 15x that from the optimum, measured in tests/test_p2p_baselines.py)
+    assert np.abs(warm.map(SAMPLES) - cold.map(SAMPLES)).max() < 1e-4 * CAGE.diameter
+
+
+def test_interface_errors_name_the_argument(deformer):
+    with pytest.raises(ValueError, match=r"targets must have shape \(3, 2\)"):
+        deformer.solve(POINTS[:2])
+    with pytest.raises(TypeError, match="warm_start must be a P2PResult"):
+        deformer.solve(POINTS, warm_start="previous")
+    with pytest.raises(ValueError, match="control_points must lie strictly inside the cage"):
+        type(deformer)(CAGE, [[1.5, 1.5]])
