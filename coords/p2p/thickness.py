@@ -116,6 +116,12 @@ class ThicknessPreserving(Deformer):
     above the floor, so any configuration that keeps every edge above it is untouched).
     ``result.state["edge_guard"]`` reports its value (0 when inactive).
 
+    Sampling.  On a polygonal cage d jumps at every vertex, so ∂²f/∂n² grows like 1/r toward the
+    vertices and the integral of Eq. (22) diverges; the sum over uniform samples (the paper's
+    discretisation) grows with their number and the optimum depends on it: on the bar drag of
+    the Fig. 1 experiment E = 2.28, 5.59, 11.56, 21.79 for 2, 4, 8, 16 samples per edge, and
+    the map moves by 7.8% of the diameter between 4 and 16 per edge (README, "Findings").
+
     Robustness.  A cold solve starts from the best rigid fit of the control points and walks
     to the targets in steps of at most ``CONTINUATION_STEP`` × diameter; a step whose SQP
     iteration fails is halved, up to ``MAX_HALVINGS`` times.  The energy is non-convex:
