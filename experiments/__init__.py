@@ -24,6 +24,7 @@ EXPERIMENTS = {
     "snake_bbw": "experiments.snake_bbw",
     "pants_deformation": "experiments.pants_deformation",
     "star_complex": "experiments.star_complex",
+    "alpha_positivity": "experiments.alpha_positivity",
 }
 
 
