@@ -125,7 +125,16 @@ def polygon(seed: int, index: int, size: int, kind: str) -> np.ndarray:
 
 
 def polygon_task(seed: int, index: int, size: int, kind: str) -> dict:
-    """Positivity numbers of every scheme on polygon ``index``: a pure function of its arguments."""
+    """Positivity numbers of every scheme on polygon ``index``: a pure function of its arguments
+    (single-threaded BLAS, as on a dask.distributed worker, so that the dense solves round the
+    same way in the client process and on any worker)."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _polygon_task(seed, index, size, kind)
+
+
+def _polygon_task(seed: int, index: int, size: int, kind: str) -> dict:
     import coords
 
     cage = coords.Cage(polygon(seed, index, size, kind))
@@ -205,7 +214,7 @@ def figure(rows: list[dict]):
     labels = list(SCHEMES)
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(14, 5.5))
     data = [[r["schemes"][lab]["positive_fraction"] for r in rows] for lab in labels]
-    ax0.boxplot(data, vert=False, showmeans=True)
+    ax0.boxplot(data, orientation="horizontal", showmeans=True)
     ax0.set_yticks(range(1, len(labels) + 1), labels)
     ax0.axvline(MAJORITY, color="r", ls="--", lw=1, label=f"majority threshold {MAJORITY}")
     ax0.set_xlabel("per-polygon fraction of (sample, j) with α_j ≥ 0")
