@@ -33,7 +33,9 @@ Set-up (fixed before any outcome was seen):
   [α_j(x) >= 0]; ``all_positive_fraction`` = fraction of samples where every α_j(x) >= 0;
   ``min_alpha`` = the most negative α_j(x).  Per scheme, over polygons: the median and mean of
   ``positive_fraction``, the mean of ``all_positive_fraction``, the fraction of polygons with
-  any α < 0 (``any_negative_fraction``), the minimum of ``min_alpha``; also per kind.
+  any α < 0 (``any_negative_fraction``) and with any α < -``NEGATIVE_TOL`` = -1e-3
+  (``any_below_tolerance_fraction``: negatives beyond discretisation noise, e.g. of the
+  harmonic BEM, whose exact α are positive), the minimum of ``min_alpha``; also per kind.
 
 Claims (thresholds fixed before running): "biharmonic α tend to be positive in the majority of
 cases" holds for a formulation if the median over polygons of ``positive_fraction`` exceeds
@@ -70,6 +72,7 @@ SAMPLES = 300
 MARGIN_REL = 0.01
 SUBEDGE_LENGTH = 0.25
 MAJORITY = 0.5
+NEGATIVE_TOL = 1e-3
 POLYGONS = 60
 QUICK_POLYGONS = 8
 QUICK_MAX_SIZE = 24
@@ -194,7 +197,9 @@ def summarize(rows: list[dict]) -> dict:
         entry = {"median_positive_fraction": float(np.median(pf)), "mean_positive_fraction": float(pf.mean()),
                  "min_positive_fraction": float(pf.min()),
                  "mean_all_positive_fraction": float(ap.mean()),
-                 "any_negative_fraction": float((mn < 0).mean()), "min_alpha": float(mn.min()),
+                 "any_negative_fraction": float((mn < 0).mean()),
+                 "any_below_tolerance_fraction": float((mn < -NEGATIVE_TOL).mean()),
+                 "min_alpha": float(mn.min()),
                  "median_min_alpha": float(np.median(mn)), "by_kind": {}}
         for kind in KINDS:
             k = np.array([r["kind"] == kind for r in rows])
@@ -203,6 +208,7 @@ def summarize(rows: list[dict]) -> dict:
                                           "median_positive_fraction": float(np.median(pf[k])),
                                           "mean_all_positive_fraction": float(ap[k].mean()),
                                           "any_negative_fraction": float((mn[k] < 0).mean()),
+                                          "any_below_tolerance_fraction": float((mn[k] < -NEGATIVE_TOL).mean()),
                                           "min_alpha": float(mn[k].min())}
         measured[label] = entry
     return measured
@@ -251,6 +257,8 @@ def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = N
     rows = sweep(tasks, scheduler)
     elapsed = time.perf_counter() - start
     measured = summarize(rows)
+    measured["samples_per_polygon"] = {"min": min(r["samples"] for r in rows),
+                                       "max": max(r["samples"] for r in rows)}
     claims = []
     for formulation, label in BIHARMONIC.items():
         value = measured[label]["median_positive_fraction"]
