@@ -36,6 +36,9 @@ Set-up (fixed before any outcome was seen):
   any α < 0 (``any_negative_fraction``) and with any α < -``NEGATIVE_TOL`` = -1e-3
   (``any_below_tolerance_fraction``: negatives beyond discretisation noise, e.g. of the
   harmonic BEM, whose exact α are positive), the minimum of ``min_alpha``; also per kind.
+  ``positive_fraction_tol`` (and its median) counts α >= -1e-3 instead: where exact α are
+  exponentially small (far from vertex j in a non-convex polygon), the strict sign test counts
+  discretisation noise; the claims use the strict test, fixed beforehand.
 
 Claims (thresholds fixed before running): "biharmonic α tend to be positive in the majority of
 cases" holds for a formulation if the median over polygons of ``positive_fraction`` exceeds
@@ -149,6 +152,7 @@ def _polygon_task(seed: int, index: int, size: int, kind: str) -> dict:
         alpha = coords.make(name, cage, **options)(pts).alpha
         nonneg = alpha >= 0
         out["schemes"][label] = {"positive_fraction": float(nonneg.mean()),
+                                 "positive_fraction_tol": float((alpha >= -NEGATIVE_TOL).mean()),
                                  "all_positive_fraction": float(nonneg.all(axis=1).mean()),
                                  "min_alpha": float(alpha.min())}
     return out
@@ -194,7 +198,9 @@ def summarize(rows: list[dict]) -> dict:
         pf = np.array([r["schemes"][label]["positive_fraction"] for r in rows])
         ap = np.array([r["schemes"][label]["all_positive_fraction"] for r in rows])
         mn = np.array([r["schemes"][label]["min_alpha"] for r in rows])
+        tol = np.array([r["schemes"][label]["positive_fraction_tol"] for r in rows])
         entry = {"median_positive_fraction": float(np.median(pf)), "mean_positive_fraction": float(pf.mean()),
+                 "median_positive_fraction_tol": float(np.median(tol)),
                  "min_positive_fraction": float(pf.min()),
                  "mean_all_positive_fraction": float(ap.mean()),
                  "any_negative_fraction": float((mn < 0).mean()),
@@ -206,6 +212,7 @@ def summarize(rows: list[dict]) -> dict:
             if k.any():
                 entry["by_kind"][kind] = {"polygons": int(k.sum()),
                                           "median_positive_fraction": float(np.median(pf[k])),
+                                          "median_positive_fraction_tol": float(np.median(tol[k])),
                                           "mean_all_positive_fraction": float(ap[k].mean()),
                                           "any_negative_fraction": float((mn[k] < 0).mean()),
                                           "any_below_tolerance_fraction": float((mn[k] < -NEGATIVE_TOL).mean()),
