@@ -103,31 +103,8 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
         (cage_name, cage), j, k = cage, 0, 0
     tri = render_mesh(cage, 40 if quick else 110)
     pts = np.column_stack([tri.x, tri.y])
-    fig, axes = plt.subplots(2, len(rows), figsize=(2.6 * len(rows) + 2, 5.6), squeeze=False)
-    for col, (label, name, options) in enumerate(rows):
-        scheme = built.get((label, cage_name))
-        if scheme is None:
-            scheme = coords.make(name, cage, **options)
-        res = scheme(pts)
-        cs = draw_field(axes[0, col], tri, res.alpha[:, j], vmax=1.0)
-        draw_cage(axes[0, col], cage.vertices)
-        axes[0, col].plot(*cage.vertices[j], "o", color="limegreen")
-        axes[0, col].set_title(f"{label}\nα_{j}, min {res.alpha[:, j].min():.2f}", fontsize=8)
-        ax = axes[1, col]
-        if res.beta is None:
-            ax.set_axis_off()
-            ax.text(0.5, 0.5, "no β", ha="center", va="center", transform=ax.transAxes)
-            continue
-        beta = res.beta[:, k] / cage.edge_lengths[k]
-        csb = draw_field(ax, tri, beta, vmax=0.15)
-        draw_cage(ax, cage.vertices)
-        e = cage.vertices[[k, (k + 1) % cage.m]]
-        ax.plot(e[:, 0], e[:, 1], color="limegreen", lw=3)
-        ax.set_title(f"β_{k}/|e_{k}|, min {beta.min():.3f}", fontsize=8)
-    fig.colorbar(cs, ax=axes[0].tolist(), shrink=0.6, label="α (scale ±1)")
-    if any(coords.scheme_class(n).hermite for n in names):
-        fig.colorbar(csb, ax=axes[1].tolist(), shrink=0.6, label="β/|e| (scale ±0.15)")
-    fig.suptitle(f"Every scheme on the {cage_name} cage (in the style of paper Fig. 3)")
+    fig = _plot(rows, built, cage_name, cage, tri, pts, j, k,
+                any(coords.scheme_class(n).hermite for n in names))
     md = markdown(table)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -156,3 +133,51 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
                                          for label, n, o in rows}},
               "table": table, "markdown": md, "claims": claims}
     return write_result(out_dir, NAME, result, fig)
+
+
+def _plot(rows, built, cage_name, cage, tri, pts, j, k, any_hermite):
+    """One vertex's α (common scale ±1) and one edge's β (each panel its own symmetric scale,
+    ±max |β|/|e| of that scheme) for every scheme: the schemes on a grid of (α, β) pairs, up to
+    four pairs per row, so that the panels fill the canvas."""
+    n = len(rows)
+    pairs = min(n, 4)
+    prows = -(-n // pairs)
+    fig, axes = plt.subplots(prows, 2 * pairs, figsize=(2.3 * 2 * pairs + 1.2, 2.5 * prows + 0.8),
+                             squeeze=False, layout="constrained")
+    for ax in axes.ravel():
+        ax.set_axis_off()
+    cs = None
+    for i, (label, name, options) in enumerate(rows):
+        ax_a, ax = axes[i // pairs, 2 * (i % pairs)], axes[i // pairs, 2 * (i % pairs) + 1]
+        scheme = built.get((label, cage_name))
+        if scheme is None:
+            scheme = coords.make(name, cage, **options)
+        res = scheme(pts)
+        cs = draw_field(ax_a, tri, res.alpha[:, j], vmax=1.0)
+        draw_cage(ax_a, cage.vertices)
+        ax_a.plot(*cage.vertices[j], "o", color="limegreen")
+        ax_a.set_title(f"{label}\nα_{j} (scale ±1), min {res.alpha[:, j].min():.2f}", fontsize=8)
+        if res.beta is None:
+            ax.text(0.5, 0.5, f"{label}:\nno β", ha="center", va="center", transform=ax.transAxes,
+                    fontsize=8)
+            continue
+        beta = res.beta[:, k] / cage.edge_lengths[k]
+        vmax = float(np.nanmax(np.abs(beta))) or 1.0
+        csb = draw_field(ax, tri, beta, vmax=vmax)
+        draw_cage(ax, cage.vertices)
+        e = cage.vertices[[k, (k + 1) % cage.m]]
+        ax.plot(e[:, 0], e[:, 1], color="limegreen", lw=3)
+        ax.set_title(f"{label}\nβ_{k}/|e_{k}| (own scale ±{vmax:.2g}), min {beta.min():.3f}",
+                     fontsize=8)
+        cb = fig.colorbar(csb, ax=ax, shrink=0.8, aspect=15, pad=0.02)
+        cb.ax.tick_params(labelsize=6)
+        cb.set_ticks([-vmax, 0.0, vmax])
+        cb.set_ticklabels([f"{-vmax:.2g}", "0", f"{vmax:.2g}"])
+    if cs is not None:
+        fig.colorbar(cs, ax=axes.ravel().tolist(), shrink=0.5, aspect=30,
+                     label="α (common scale ±1)")
+    note = ("; each β panel on its own symmetric colour scale (±max |β|/|e| of that scheme)"
+            if any_hermite else "")
+    fig.suptitle(f"Every scheme on the {cage_name} cage (in the style of paper Fig. 3): vertex {j}'s α, "
+                 f"edge {k}'s β (green){note}", fontsize=10)
+    return fig
