@@ -43,6 +43,7 @@ method to reach 1e-3 (its precompute).
 
 from __future__ import annotations
 
+import sys
 import time
 
 import numpy as np
@@ -150,6 +151,7 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
     if missing:
         raise ValueError(f"fem_vs_bem needs the schemes {', '.join(missing)}")
     table = {}
+    started = time.perf_counter()
     for kind, functions, methods in problems:
         bems, fem = methods[:-1], methods[-1]
         for cname, verts in cages.items():
@@ -179,6 +181,9 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
                     for method in bems:
                         row[f"{method}_fem_difference_max"] = float(np.abs(values[method] - values[fem]).max())
                     rows[fname].append(row)
+                print(f"{NAME}: {kind} on the {cname}, level {refinements.index(r) + 1}/{len(refinements)} "
+                      f"({level.m} edges) done, {time.perf_counter() - started:.0f} s",
+                      file=sys.stderr, flush=True)
             for fname, frows in rows.items():
                 summary = {}
                 for method in methods:
@@ -195,29 +200,7 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
                                                                        [r[key] for r in frows])
                 table.setdefault(kind, {}).setdefault(fname, {})[cname] = {"rows": frows, "summary": summary}
 
-    # ---- figure: error vs degrees of freedom and vs time for each method (all functions, cages)
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.8))
-    styles = {"biharmonic_bem/consistent": "C0o-", "biharmonic_bem/paper": "C3o--", "biharmonic_fem": "C1s-",
-              "harmonic_bem/consistent": "C2^-", "harmonic_bem/paper": "C4^--", "harmonic_fem": "C5v-"}
-    for kind, per_f in table.items():
-        for fname, per_c in per_f.items():
-            for cname, entry in per_c.items():
-                rows = entry["rows"]
-                for method in (m for m in styles if m in rows[0]):
-                    lab = (method.replace("/paper", " (paper's recipe)").replace("/consistent", " (consistent)")
-                           if (fname, cname) == (list(per_f)[0], list(per_c)[0]) else None)
-                    axes[0].loglog([r[method]["dof"] for r in rows], [r[method]["max"] for r in rows], styles[method],
-                                   ms=3, lw=0.8, label=lab)
-                    axes[1].loglog([r[method]["seconds"] for r in rows], [r[method]["max"] for r in rows],
-                                   styles[method], ms=3, lw=0.8, label=lab)
-    for ax, xlabel in zip(axes, ("degrees of freedom (BEM: boundary unknowns, FEM: mesh vertices)",
-                                 "wall time [s] (precompute + evaluation)")):
-        ax.axhline(TARGET_ERROR, color="k", lw=0.5, ls=":")
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel("max error")
-        ax.legend(fontsize=7)
-    fig.suptitle("BEM vs FEM against exact solutions")
-    fig.tight_layout()
+    fig = _plot(table)
 
     # ---- claims
     def collect(kind, method, key):
@@ -292,3 +275,59 @@ def _explanation(table) -> str:
     parts.append("The BEM-FEM difference is bounded by the sum of the two errors, not by the larger one; "
                  "cases where it exceeds the larger one: " + ("; ".join(fails) if fails else "none") + ".")
     return " ".join(parts)
+
+
+METHOD_TITLES = {"biharmonic_bem/consistent": "biharmonic_bem (consistent)",
+                 "biharmonic_bem/paper": "biharmonic_bem (paper's recipe)",
+                 "biharmonic_fem": "biharmonic_fem",
+                 "harmonic_bem/consistent": "harmonic_bem (consistent)",
+                 "harmonic_bem/paper": "harmonic_bem (paper's recipe)",
+                 "harmonic_fem": "harmonic_fem"}
+CAGE_MARKERS = ("o", "s", "^", "D", "v", "P")
+
+
+def _plot(table):
+    """Small multiples: one column per method, rows (biharmonic, harmonic) x (error vs degrees of
+    freedom, error vs wall time); within a panel one colour per test function and one marker per
+    cage, axes shared along a row so that the methods compare across columns."""
+    kinds = list(table)
+    functions = [f for kind in kinds for f in table[kind]]
+    colours = {f: plt.cm.tab10(i % 10) for i, f in enumerate(functions)}
+    cages = list(dict.fromkeys(c for kind in kinds for per_c in table[kind].values() for c in per_c))
+    markers = {c: CAGE_MARKERS[i % len(CAGE_MARKERS)] for i, c in enumerate(cages)}
+    methods = {kind: [m for m in METHOD_TITLES
+                      if m in next(iter(next(iter(table[kind].values())).values()))["rows"][0]]
+               for kind in kinds}
+    ncols = max(len(m) for m in methods.values())
+    fig, axes = plt.subplots(2 * len(kinds), ncols, figsize=(4.3 * ncols + 2.4, 3.3 * 2 * len(kinds)),
+                             squeeze=False, sharey="row", layout="constrained")
+    xs = (("dof", "degrees of freedom (BEM: boundary unknowns, FEM: mesh vertices)"),
+          ("seconds", "wall time [s] (precompute + evaluation)"))
+    for k, kind in enumerate(kinds):
+        for x, (xkey, xlabel) in enumerate(xs):
+            row_axes = axes[2 * k + x]
+            for ax in row_axes[1:]:
+                ax.sharex(row_axes[0])
+            for col, method in enumerate(methods[kind]):
+                ax = row_axes[col]
+                for fname, per_c in table[kind].items():
+                    for cname, entry in per_c.items():
+                        rows = entry["rows"]
+                        ax.loglog([r[method][xkey] for r in rows], [r[method]["max"] for r in rows],
+                                  marker=markers[cname], ms=4, lw=1, color=colours[fname],
+                                  ls="--" if method.endswith("/paper") else "-")
+                ax.axhline(TARGET_ERROR, color="k", lw=0.5, ls=":")
+                ax.set_title(f"{kind} functions: {METHOD_TITLES[method]}", fontsize=9)
+                ax.set_xlabel(xlabel, fontsize=8)
+                ax.grid(True, which="major", lw=0.3, alpha=0.5)
+                if col == 0:
+                    ax.set_ylabel("max error")
+            for ax in row_axes[len(methods[kind]):]:
+                ax.set_axis_off()
+    handles = [plt.Line2D([], [], color=colours[f], lw=2, label=f) for f in functions]
+    handles += [plt.Line2D([], [], color="grey", marker=markers[c], ls="none", label=c) for c in cages]
+    handles += [plt.Line2D([], [], color="k", lw=0.5, ls=":", label=f"error {TARGET_ERROR:g}")]
+    fig.legend(handles=handles, loc="outside right center", fontsize=8, frameon=False,
+               title="test function / cage", title_fontsize=8)
+    fig.suptitle("BEM vs FEM against exact solutions (colour: test function, marker: cage)")
+    return fig
