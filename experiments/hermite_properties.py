@@ -198,35 +198,54 @@ def smooth_data(quick: bool) -> dict:
     return out
 
 
+SCHEME_COLOURS = {"biharmonic_bem": 0, "harmonic_bem": 2, "biharmonic_fem": 4, "harmonic_fem": 6,
+                  "hermite_mean_value": 8, "bbw": 10, "biharmonic_plate": 12, "green": 14,
+                  "igl_biharmonic": 16, "mean_value": 18}
+TITLES = {"alpha_hat": "α on the edges: |α − hat|",
+          "beta": "β on the edges: |β| / |e|",
+          "dalpha_dn": "∂α/∂n just inside (1e-3 |e|): |e| |∂α/∂n|",
+          "dbeta_dn": "∂β/∂n just inside (1e-3 |e|): |∂β/∂n − δ|",
+          "dalpha_dn_edge": "∂α/∂n on the edges (BEM limit): |e| |∂α/∂n|",
+          "dbeta_dn_edge": "∂β/∂n on the edges (BEM limit): |∂β/∂n − δ|"}
+
+
+def _label(key: str) -> str:
+    return key.replace("/paper", " (paper's recipe)").replace("/consistent", " (consistent)")
+
+
 def _plot(table, profile, smooth):
-    fig, axes = plt.subplots(2, 4, figsize=(17, 8.4))
-    colours = {"biharmonic_bem/consistent": "C0", "biharmonic_bem/paper": "C3",
-               "harmonic_bem/consistent": "C9", "harmonic_bem/paper": "C1",
-               "biharmonic_fem": "C2", "harmonic_fem": "C8", "hermite_mean_value": "C4", "bbw": "C5"}
+    """Colour per scheme (tab20: the dark shade of a pair for the consistent BEM and the other
+    schemes, the light one for the paper's recipe), line style per formulation (solid: consistent
+    or not a BEM, dashed: paper's recipe), marker per cage; one legend outside the axes."""
+    fig, axes = plt.subplots(2, 4, figsize=(18, 8.6), layout="constrained")
+    tab20 = plt.cm.tab20
+    colours, styles = {}, {}
+    for key in table:
+        name, _, formulation = key.partition("/")
+        base = SCHEME_COLOURS.get(name, (2 * len(SCHEME_COLOURS)) % 20)
+        colours[key] = tab20((base + (1 if formulation == "paper" else 0)) % 20)
+        styles[key] = "--" if formulation == "paper" else "-"
     markers = dict(zip(CAGES, "os^D"))
-    titles = {"alpha_hat": "|α − hat| on the edges", "beta": "|β|/|e| on the edges",
-              "dalpha_dn": "|e| |∂α/∂n|, 1e-3 |e| inside", "dbeta_dn": "|∂β/∂n − δ|, 1e-3 |e| inside",
-              "dalpha_dn_edge": "|e| |∂α/∂n| on the edges (BEM)",
-              "dbeta_dn_edge": "|∂β/∂n − δ| on the edges (BEM)"}
-    drawn = set()
+    drawn = []
     for ax, key in zip(axes.ravel()[:6], CONDITIONS):
         for name, per_cage in table.items():
             for cage_name, entry in per_cage.items():
                 rows = entry["rows"]
-                if name not in colours or key not in rows[0] or rows[0]["h"] is None:
+                if key not in rows[0] or rows[0]["h"] is None:
                     continue
                 values = [r[key] for r in rows]
                 if max(values) < 1e-9:  # exact to rounding (FEM, Hermite mean value): not drawn
                     continue
                 ax.loglog([r["h"] for r in rows], values, marker=markers.get(cage_name, "o"), ms=4,
-                          color=colours[name], lw=1)
-                drawn.add(name)
+                          color=colours[name], ls=styles[name], lw=1.2)
+                if name not in drawn:
+                    drawn.append(name)
         tol = VALUE_TOL if key in ("alpha_hat", "beta") else DERIVATIVE_TOL
         ax.axhline(tol, color="k", ls=":", lw=0.8)
-        ax.set_title(titles[key], fontsize=10)
-        ax.set_xlabel("h")
-    axes[0, 0].text(0.02, 0.02, "schemes exact to rounding not drawn; dotted: claim threshold",
-                    transform=axes[0, 0].transAxes, fontsize=7)
+        ax.set_title(TITLES[key], fontsize=10)
+        ax.set_xlabel("h (largest sub-edge; FEM: √max_area; HMV: 1/order)", fontsize=8)
+        ax.set_ylabel("worst residual", fontsize=8)
+        ax.grid(True, which="major", lw=0.3, alpha=0.5)
     ax = axes[1, 2]
     depths = np.array(profile["depths"])
     for formulation, ls in (("consistent", "-"), ("paper", "--")):
@@ -238,23 +257,27 @@ def _plot(table, profile, smooth):
                     label=f"{LABELS[formulation]}, h = {row['h']:.3g}")
     ax.axhline(1.0, color="k", lw=0.5)
     ax.set_xscale("symlog", linthresh=1e-4)
-    ax.set_xlabel("distance inside the square's edge 0 (at x = 0.513)")
-    ax.set_title("∂β₀/∂n along the normal (1 on the edge)", fontsize=10)
+    ax.set_xlim(0, None)
+    ax.set_xticks([0, 1e-4, 1e-3, 1e-2, 1e-1])
+    ax.set_xlabel("distance inside the square's edge 0 (at x = 0.513)", fontsize=8)
+    ax.set_title("∂β₀/∂n along the inward normal (should be 1 on the edge)", fontsize=10)
     ax.legend(fontsize=7, loc="lower left")
     ax = axes[1, 3]
-    for formulation, colour in (("consistent", "C0"), ("paper", "C3")):
+    for formulation, colour in (("consistent", tab20(0)), ("paper", tab20(1))):
         rows = smooth[formulation]["rows"]
-        ax.loglog([r["h"] for r in rows], [r["max_abs_dn_minus_d"] for r in rows], "o-", color=colour,
+        ax.loglog([r["h"] for r in rows], [r["max_abs_dn_minus_d"] for r in rows], "o",
+                  ls="-" if formulation == "consistent" else "--", color=colour,
                   label=f"{LABELS[formulation]} (rate {smooth[formulation]['rate']:.2f})")
-    ax.set_xlabel("cage edge length h (square refined to 8-64 edges)")
+    ax.xaxis.set_minor_formatter(plt.NullFormatter())
+    ax.set_xlabel("cage edge length h (square refined to 8-64 edges)", fontsize=8)
     ax.set_title("smooth data: max |∂f/∂n − d| on the edges", fontsize=10)
     ax.legend(fontsize=8)
-    handles = [plt.Line2D([], [], color=colours[n], lw=2, label=n.replace("/paper", " (paper's recipe)")
-                          .replace("/consistent", " (consistent)")) for n in colours if n in drawn]
+    handles = [plt.Line2D([], [], color=colours[n], ls=styles[n], lw=2, label=_label(n)) for n in drawn]
     handles += [plt.Line2D([], [], color="grey", marker=mk, ls="none", label=c) for c, mk in markers.items()]
-    fig.legend(handles=handles, loc="center right", fontsize=8, frameon=False)
+    handles += [plt.Line2D([], [], color="k", ls=":", lw=0.8, label="claim threshold")]
+    fig.legend(handles=handles, loc="outside right center", fontsize=8, frameon=False,
+               title="scheme / cage\n(schemes exact to\nrounding not drawn)", title_fontsize=8)
     fig.suptitle("Hermite conditions (Eq. 7) on the edges under refinement")
-    fig.tight_layout(rect=(0, 0, 0.84, 1))
     return fig
 
 
