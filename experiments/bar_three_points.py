@@ -31,8 +31,8 @@ import coords.p2p as p2p
 from coords.p2p import shapes as p2p_shapes
 from compare.plotting import plt
 from ._common import claim, write_result
-from ._p2p import (circle_points, drag, draw_result, jacobian_spread, jacobians, sample_mesh,
-                   turning_angle)
+from ._p2p import (circle_points, drag, draw_result, jacobian_spread, jacobians, polyline_length,
+                   sample_mesh, turning_angle)
 
 NAME = "bar_three_points"
 PAPER = ("Figure 1: Deformation of a bar using three control points. ARAP results in discontinuity "
@@ -53,7 +53,7 @@ def cross_section_ratios(result, stations, margin=0.01, count=41) -> np.ndarray:
     out = []
     for s in stations:
         image = result.map(np.column_stack([np.full(count, s), ys]))
-        out.append(np.linalg.norm(np.diff(image, axis=0), axis=1).sum() / (ys[-1] - ys[0]))
+        out.append(polyline_length(image) / (ys[-1] - ys[0]))
     return np.array(out)
 
 

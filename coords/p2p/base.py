@@ -183,6 +183,14 @@ class Deformer:
                 f"last iterate is in this exception's .result", result)
         return result
 
+    def _last_evaluation(self, points: np.ndarray, evaluate: Callable):
+        """``evaluate(points)``, remembered for the last ``points`` array: a drag maps the same
+        sample points at every frame, and the coordinates do not change between frames."""
+        key = (points.shape, points.tobytes())
+        if getattr(self, "_evaluated_key", None) != key:
+            self._evaluated_key, self._evaluated = key, evaluate(points)
+        return self._evaluated
+
     # -------------------------------------------------------------- to implement
     def _precompute(self, **options) -> None:
         """All work that depends only on the shape and the control points."""

@@ -29,7 +29,7 @@ import scipy.linalg as sla
 
 from .._validate import integer
 from ..registry import Option, Scheme, make as make_scheme
-from .base import Deformer, P2PResult, register
+from .base import Deformer, register
 
 #: Boundary samples per unit of the average edge length (Eq. 22's quadrature): the energy is
 #: sampled about 4 times per edge on average.
@@ -173,7 +173,6 @@ class ThicknessPreserving(Deformer):
         self._AtB2 = np.kron(self._A.T @ self._B, eye)
         self._BtB2 = np.kron(self._B.T @ self._B, eye)
         self._Ca2, self._Cb2 = np.kron(self._Ca, eye), np.kron(self._Cb, eye)
-        self._cache_key = None
 
     # -------------------------------------------------------------- the map
     def normals(self, f):
@@ -222,13 +221,7 @@ class ThicknessPreserving(Deformer):
             u = e[short] / length[short, None]
             T = ((self._guard_weights[short] * guard[short] / length[short] ** 2)[:, None, None]
                  * (np.eye(2)[None] - 2 * u[:, :, None] * u[:, None, :]))
-            blocks = np.zeros((m, 2, m, 2))
-            k = (short + 1) % m
-            np.add.at(blocks, (short, slice(None), short, slice(None)), T)
-            np.add.at(blocks, (k, slice(None), k, slice(None)), T)
-            np.add.at(blocks, (short, slice(None), k, slice(None)), -T)
-            np.add.at(blocks, (k, slice(None), short, slice(None)), -T)
-            guard_curvature = blocks.reshape(2 * m, 2 * m)
+            guard_curvature = _edge_blocks(short, T, m)
         return {"f": f, "d": d, "M": M, "r": np.concatenate([r, guard]), "c": c, "K": K,
                 "guard_jac": guard_jac.reshape(len(short), 2 * m), "guard": guard[short],
                 "guard_curvature": guard_curvature}
@@ -263,14 +256,7 @@ class ThicknessPreserving(Deformer):
         vu = np.einsum("ja,ja->j", v, u)
         T = -(v[:, :, None] * u[:, None, :] + u[:, :, None] * v[:, None, :]
               + vu[:, None, None] * (np.eye(2)[None] - 3 * u[:, :, None] * u[:, None, :])) / rho[:, None, None] ** 2
-        out = np.zeros((m, 2, m, 2))
-        j = np.arange(m)
-        k = (j + 1) % m
-        out[j, :, j, :] += T
-        out[k, :, k, :] += T
-        out[j, :, k, :] -= T
-        out[k, :, j, :] -= T
-        return out.reshape(2 * m, 2 * m)
+        return _edge_blocks(np.arange(m), T, m)
 
     def _project(self, f, targets, tolerance):
         """Back onto the constraints c(f) = 0 by minimum-norm Newton corrections (c is
@@ -439,12 +425,8 @@ class ThicknessPreserving(Deformer):
         return state, multipliers, iterations, converged
 
     def _coordinates(self, points):
-        """The scheme's coordinates at ``points``, cached for the last array (a drag maps the
-        same sample points at every frame)."""
-        key = (points.shape, points.tobytes())
-        if self._cache_key != key:
-            self._cache_key, self._cache = key, self.scheme(points)
-        return self._cache
+        """The scheme's coordinates at ``points`` (cached for the last array)."""
+        return self._last_evaluation(points, self.scheme)
 
 
 def _uniform_samples(cage, total: int):
@@ -497,3 +479,16 @@ def _normal_jacobian_transpose_times(M, v):
     vb = v.reshape(-1, 2)
     Y = vb[:, 0, None] * M[:, 0, :] + vb[:, 1, None] * M[:, 1, :]  # M_jᵀ v_j
     return (np.roll(Y, 1, axis=0) - Y).ravel()
+
+
+def _edge_blocks(edges, T, m: int) -> np.ndarray:
+    """(2m, 2m) matrix of the edge terms ``T[i]`` (2 × 2, a function of e_j = f_{j+1} - f_j for
+    j = ``edges[i]``) mapped to f: +T on the blocks (j, j) and (j+1, j+1), -T on (j, j+1) and
+    (j+1, j)."""
+    out = np.zeros((m, 2, m, 2))
+    k = (edges + 1) % m
+    np.add.at(out, (edges, slice(None), edges, slice(None)), T)
+    np.add.at(out, (k, slice(None), k, slice(None)), T)
+    np.add.at(out, (edges, slice(None), k, slice(None)), -T)
+    np.add.at(out, (k, slice(None), edges, slice(None)), -T)
+    return out.reshape(2 * m, 2 * m)

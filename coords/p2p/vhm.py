@@ -79,7 +79,6 @@ class VariationalHolomorphic(Deformer):
         self._mu = mu
         self._P, self._Q = P, Q
         self._source = cage.vertices[:, 0] + 1j * cage.vertices[:, 1]
-        self._cache_key = None
 
     def _solve(self, targets, warm_start):
         m = self.cage.m
@@ -95,8 +94,5 @@ class VariationalHolomorphic(Deformer):
         }
 
     def _complex_map(self, points, c):
-        key = (points.shape, points.tobytes())
-        if self._cache_key != key:
-            self._cache_key, self._cache = key, cauchy_coordinates(self.cage, points)
-        z = self._cache @ c
+        z = self._last_evaluation(points, lambda p: cauchy_coordinates(self.cage, p)) @ c
         return np.column_stack([z.real, z.imag])
