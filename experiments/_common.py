@@ -1,4 +1,12 @@
-"""What every experiment shares: output files with parameters and versions, and claims."""
+"""What every experiment shares: output files with parameters and versions, and claims.
+
+Each experiment writes ``NAME.json`` (parameters, measured values, claims and the libraries'
+release versions) and ``NAME.png`` beside it; both are committed and do not change when the
+experiment is run again with the same libraries. What changes from run to run -- wall-clock
+timings, the time of the run, the libraries' full (patch) versions -- goes to
+``timings/NAME.json`` (and timing figures to ``timings/NAME.png``) under the same output folder,
+which git ignores.
+"""
 
 from __future__ import annotations
 
@@ -13,8 +21,12 @@ import numpy as np
 PACKAGES = ("numpy", "scipy", "libigl", "numba", "matplotlib", "trimesh", "pyvista")
 
 
+#: Where the volatile part of each run goes, relative to the output folder (git ignores it).
+TIMINGS_DIR = "timings"
+
+
 def versions() -> dict:
-    """Library versions of this run (for the JSON beside each figure)."""
+    """Full library versions of this run, e.g. ``{"numpy": "2.1.3", ...}`` (None: not installed)."""
     out = {"python": platform.python_version()}
     for name in PACKAGES:
         try:
@@ -22,6 +34,13 @@ def versions() -> dict:
         except metadata.PackageNotFoundError:
             out[name] = None
     return out
+
+
+def release_versions() -> dict:
+    """The libraries' release (major.minor) versions, e.g. ``{"numpy": "2.1", ...}``: what the
+    committed JSON records, so a patch release does not rewrite every file."""
+    return {name: None if full is None else ".".join(full.split(".")[:2])
+            for name, full in versions().items()}
 
 
 def claim(text: str, metric: str, value: float, threshold: float, holds: bool, **extra) -> dict:
@@ -48,21 +67,57 @@ def _jsonable(obj):
     return obj
 
 
-def write_result(out_dir, name: str, result: dict, figure=None) -> dict:
-    """Write ``NAME.json`` (and ``NAME.png`` from a matplotlib figure) into ``out_dir``."""
+def _save(figure, path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+
+
+def write_result(out_dir, name: str, result: dict, figure=None, timings=None,
+                 timing_figure=None) -> dict:
+    """Write one experiment's output into ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : path
+        Output folder (created if missing).
+    name : str
+        The experiment's name: the files are ``NAME.json`` and ``NAME.png``.
+    result : dict
+        Parameters, measured values and claims; deterministic for given libraries.
+    figure : matplotlib Figure, optional
+        Saved as ``NAME.png`` (and closed).
+    timings : dict, optional
+        Wall-clock measurements. They go to ``timings/NAME.json`` with the time of the run and
+        the full library versions, never into ``NAME.json``.
+    timing_figure : matplotlib Figure, optional
+        A figure drawn from the timings, saved as ``timings/NAME.png``.
+
+    Returns
+    -------
+    dict
+        What ``NAME.json`` holds, plus ``"timings"`` when timings were given.
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    volatile = out / TIMINGS_DIR
+    volatile.mkdir(exist_ok=True)
     result = dict(result)
     result.setdefault("experiment", name)
-    result["versions"] = versions()
-    result["written"] = time.strftime("%Y-%m-%d %H:%M:%S")
+    result["versions"] = release_versions()
     if figure is not None:
-        figure.savefig(out / f"{name}.png", dpi=110)
-        import matplotlib.pyplot as plt
-
-        plt.close(figure)
+        _save(figure, out / f"{name}.png")
         result["figure"] = f"{name}.png"
+    run = {"experiment": name, "written": time.strftime("%Y-%m-%d %H:%M:%S"),
+           "versions": versions(), "timings": timings or {}}
+    if timing_figure is not None:
+        _save(timing_figure, volatile / f"{name}.png")
+        run["figure"] = f"{TIMINGS_DIR}/{name}.png"
     (out / f"{name}.json").write_text(json.dumps(_jsonable(result), indent=2) + "\n")
+    (volatile / f"{name}.json").write_text(json.dumps(_jsonable(run), indent=2) + "\n")
+    if timings is not None:
+        result["timings"] = timings
     return result
 
 
