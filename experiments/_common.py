@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import platform
+import re
 import time
 from importlib import metadata
 from pathlib import Path
@@ -34,6 +35,34 @@ def versions() -> dict:
         except metadata.PackageNotFoundError:
             out[name] = None
     return out
+
+
+#: Keys that hold wall-clock measurements, wherever they sit in a result: ``seconds``,
+#: ``precompute_seconds``, ``median_ms_per_frame``, ``fem_over_bem_time_at_1e-3``, ...
+TIMING_KEY = re.compile(r"(^|_)(seconds|ms|time)(_|$)")
+
+
+def split_timings(result):
+    """``(result without its timing keys, the timings at the same paths)``.
+
+    Walks dicts and lists; a dict entry whose key matches :data:`TIMING_KEY` moves to the
+    timings, with the dicts and lists around it (lists keep their length, entries without
+    timings become ``None``)."""
+    if isinstance(result, dict):
+        kept, timings = {}, {}
+        for key, value in result.items():
+            if isinstance(key, str) and TIMING_KEY.search(key):
+                timings[key] = value
+                continue
+            kept[key], inner = split_timings(value)
+            if inner is not None:
+                timings[key] = inner
+        return kept, (timings or None)
+    if isinstance(result, (list, tuple)):
+        pairs = [split_timings(v) for v in result]
+        inner = [t for _, t in pairs]
+        return [k for k, _ in pairs], (inner if any(t is not None for t in inner) else None)
+    return result, None
 
 
 def release_versions() -> dict:
@@ -85,40 +114,42 @@ def write_result(out_dir, name: str, result: dict, figure=None, timings=None,
     name : str
         The experiment's name: the files are ``NAME.json`` and ``NAME.png``.
     result : dict
-        Parameters, measured values and claims; deterministic for given libraries.
+        Parameters, measured values and claims. Entries whose key names a wall-clock measurement
+        (:data:`TIMING_KEY`) are moved to ``timings/NAME.json``; the rest must be deterministic
+        for given libraries.
     figure : matplotlib Figure, optional
         Saved as ``NAME.png`` (and closed).
     timings : dict, optional
-        Wall-clock measurements. They go to ``timings/NAME.json`` with the time of the run and
-        the full library versions, never into ``NAME.json``.
+        Further wall-clock measurements for ``timings/NAME.json`` (which also records the time
+        of the run and the full library versions).
     timing_figure : matplotlib Figure, optional
         A figure drawn from the timings, saved as ``timings/NAME.png``.
 
     Returns
     -------
     dict
-        What ``NAME.json`` holds, plus ``"timings"`` when timings were given.
+        The result as given, timings included, with ``experiment``, ``versions`` and ``figure``.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     volatile = out / TIMINGS_DIR
     volatile.mkdir(exist_ok=True)
-    result = dict(result)
+    full = dict(result)
+    result, found = split_timings(full)
+    timings = {**(found or {}), **(timings or {})}
     result.setdefault("experiment", name)
     result["versions"] = release_versions()
     if figure is not None:
         _save(figure, out / f"{name}.png")
         result["figure"] = f"{name}.png"
     run = {"experiment": name, "written": time.strftime("%Y-%m-%d %H:%M:%S"),
-           "versions": versions(), "timings": timings or {}}
+           "versions": versions(), "timings": timings}
     if timing_figure is not None:
         _save(timing_figure, volatile / f"{name}.png")
         run["figure"] = f"{TIMINGS_DIR}/{name}.png"
     (out / f"{name}.json").write_text(json.dumps(_jsonable(result), indent=2) + "\n")
     (volatile / f"{name}.json").write_text(json.dumps(_jsonable(run), indent=2) + "\n")
-    if timings is not None:
-        result["timings"] = timings
-    return result
+    return {**full, **{k: result[k] for k in ("experiment", "versions", "figure") if k in result}}
 
 
 # ---------------------------------------------------------------- the two BEM formulations
