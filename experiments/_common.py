@@ -80,6 +80,12 @@ def claim(text: str, metric: str, value: float, threshold: float, holds: bool, *
     return entry
 
 
+#: Significant digits kept in the JSON files: far below any claim's tolerance, and enough above
+#: double precision that last-bit differences (threaded BLAS sums in another order) do not
+#: rewrite a committed file.
+DIGITS = 12
+
+
 def _jsonable(obj):
     if isinstance(obj, dict):
         return {str(k): _jsonable(v) for k, v in obj.items()}
@@ -87,12 +93,12 @@ def _jsonable(obj):
         return [_jsonable(v) for v in obj]
     if isinstance(obj, np.ndarray):
         return _jsonable(obj.tolist())
-    if isinstance(obj, (np.floating,)):
-        return float(obj)
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
     if isinstance(obj, (np.integer,)):
         return int(obj)
-    if isinstance(obj, (np.bool_,)):
-        return bool(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(f"{float(obj):.{DIGITS}g}")
     return obj
 
 

@@ -69,3 +69,12 @@ def test_timings_are_written_beside_not_into_the_result(tmp_path):
     assert json.loads((tmp_path / "demo.json").read_text())["rows"] == [{"err": 1.0}]
     run = json.loads((tmp_path / TIMINGS_DIR / "demo.json").read_text())
     assert run["timings"] == {"rows": [{"seconds": 0.25}], "total_seconds": 1.0}
+
+
+def test_values_are_written_to_twelve_significant_digits(tmp_path):
+    from experiments._common import DIGITS, write_result
+
+    write_result(tmp_path, "demo", {"x": 1 / 3, "y": 0.1 + 0.2, "n": 3, "ok": True})
+    text = (tmp_path / "demo.json").read_text()
+    assert '"x": 0.' + "3" * DIGITS + "," in text and '"y": 0.3,' in text
+    assert '"n": 3,' in text and '"ok": true' in text
