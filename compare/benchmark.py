@@ -7,7 +7,7 @@ point-to-point drag of the giraffe (mode ``p2p``).
 ``bem``: prints wall times (best of ``--repeat``) and the ratios set as targets:
 ``biharmonic_bem`` precompute + evaluation <= igl.mvc, and ``mean_value`` >= 5x faster than
 igl.mvc.  Kernels are compiled (and cached) before timing.  igl.mvc runs on one core; our
-evaluation uses all of them (``coords.registry.NUM_THREADS``), so the ratio depends on the
+evaluation uses all of them (``coords.evaluation.NUM_THREADS``), so the ratio depends on the
 machine and on its load: run it on an idle machine.
 
 ``p2p`` (:func:`run_p2p`): the scripted drag ``coords.p2p.shapes.drag("giraffe", "fig7", k,
@@ -29,7 +29,6 @@ import argparse
 import os
 import time
 
-import igl
 import numpy as np
 
 import coords
@@ -63,6 +62,8 @@ def _best(fn, repeat):
 
 def run(grid: int = 512, vertices: int = 100, repeat: int = 3, formulation: str = "consistent") -> dict:
     """Run the benchmark and return the timings (seconds) and ratios."""
+    import igl  # here, not at the top: only this baseline calls libigl directly
+
     cage = coords.Cage(benchmark_cage(vertices))
     points = grid_points(cage, grid)
     options = {"formulation": formulation}
@@ -79,7 +80,7 @@ def run(grid: int = 512, vertices: int = 100, repeat: int = 3, formulation: str 
     system = scheme.system
     return {
         "points": len(points), "vertices": vertices, "formulation": formulation,
-        "sub_edges": system.n, "threads": coords.registry.NUM_THREADS, "cores": os.cpu_count(),
+        "sub_edges": system.n, "threads": coords.evaluation.NUM_THREADS, "cores": os.cpu_count(),
         "igl_mvc": t_mvc, "mean_value": t_mv,
         "biharmonic_bem_precompute": t_pre, "biharmonic_bem_evaluate": t_eval,
         "ratio_bem_over_mvc": (t_pre + t_eval) / t_mvc,
@@ -146,7 +147,7 @@ def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None
     out = {"steps": steps, "timed_steps": len(frames), "shape": P2P_SHAPE, "setup": P2P_SETUP, "cage_vertices": cage.m,
            "unknowns": 2 * cage.m, "control_points": len(points),
            "arap_mesh_vertices": arap.handle_mesh.n, "sample_points": len(samples),
-           "threads": coords.registry.NUM_THREADS, "cores": os.cpu_count()}
+           "threads": coords.evaluation.NUM_THREADS, "cores": os.cpu_count()}
 
     ours, build = timed(lambda: p2p.make("thickness", cage, points))
     result, solves, maps, iterations = None, [], [], []

@@ -567,7 +567,7 @@ def _parser() -> argparse.ArgumentParser:
 def _listing() -> str:
     lines = ["p2p methods (cage: returns a target cage):"]
     for name in p2p.available():
-        cls = p2p.base._METHODS[name]
+        cls = p2p.method_class(name)
         opts = ", ".join(f"{k}={o.default!r}" for k, o in cls.options.items())
         lines.append(f"  {name}{'  (cage)' if cls.cage_based else ''}{'  options: ' + opts if opts else ''}")
     lines.append("built-in cages:")

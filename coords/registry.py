@@ -3,43 +3,24 @@
 A scheme is a small class: it declares its name, its promises (class attributes read by the
 contract test) and its options; ``_precompute`` does all the set-up work once, and ``_evaluate``
 fills the coordinate arrays for one chunk of points.  The base class validates input,
-classifies points against the cage, chunks the evaluation so that memory stays bounded and
-assembles an immutable :class:`~coords.result.Coordinates`.
+classifies points against the cage, hands the rows inside to the evaluation engine
+(:mod:`coords.evaluation`: chunks on threads, bounded memory) and assembles an immutable
+:class:`~coords.result.Coordinates`.  Schemes are looked up by name in :data:`SCHEMES`, a
+:class:`~coords._registry.Registry`; :func:`unavailable` names those whose backend is missing.
 """
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
+from ._registry import Registry
 from ._validate import choice, integer, points_array
 from .cage import INSIDE, ON_VERTEX, OUTSIDE, Cage, as_cage
+from .evaluation import evaluate_rows
 from .result import Coordinates
-
-# Bytes of scratch memory one evaluation chunk may use (beyond the returned arrays); one chunk
-# is in flight per thread.
-WORKING_SET_BYTES = 32 * 2**20
-# Threads evaluating chunks concurrently.  Kernels are single-threaded numba functions that
-# release the GIL, and BLAS is limited to one thread meanwhile: nesting numba's and OpenBLAS's
-# thread pools made evaluation 2x slower (measured with compare.benchmark).
-NUM_THREADS = max(1, int(os.environ.get("COORDS_NUM_THREADS", os.cpu_count() or 1)))
-
-
-def run_chunks(work, starts) -> None:
-    """Call ``work(start)`` for every start, on NUM_THREADS threads with single-threaded BLAS."""
-    starts = list(starts)
-    if len(starts) <= 1 or NUM_THREADS == 1:
-        for start in starts:
-            work(start)
-        return
-    with threadpool_limits(limits=1, user_api="blas"), ThreadPoolExecutor(NUM_THREADS) as pool:
-        for future in [pool.submit(work, s) for s in starts]:
-            future.result()  # re-raises a worker's exception
 
 _OUTSIDE_POLICIES = ("raise", "nan")
 
@@ -186,33 +167,17 @@ class Scheme:
             shapes["hess_alpha"] = (n, m, 2, 2)
         if self.hermite:
             shapes.update({k.replace("alpha", "beta"): s for k, s in list(shapes.items())})
-        arrays = {k: np.empty(s) for k, s in shapes.items()}
-        chunk = max(1, WORKING_SET_BYTES // (8 * self._floats_per_point(derivatives)))
-        # enough chunks to keep every thread busy, but not so small that overhead dominates
-        chunk = min(chunk, max(256, -(-n // NUM_THREADS)))
-
-        def work(start):
-            stop = min(n, start + chunk)
-            keep = inside[start:stop]
-            if keep.all():  # the common case: contiguous rows, no index arrays
-                part = self._evaluate(p[start:stop], code[start:stop], index[start:stop],
-                                      t[start:stop], derivatives)
-                for key, target in arrays.items():
-                    target[start:stop] = part[key]
-                return
-            rows = start + np.flatnonzero(keep)
-            for target in arrays.values():
-                target[start:stop][~keep] = np.nan  # only reachable with outside="nan"
-            if rows.size:
-                part = self._evaluate(p[rows], code[rows], index[rows], t[rows], derivatives)
-                for key, target in arrays.items():
-                    target[rows] = part[key]
-
-        run_chunks(work, range(0, n, chunk))
+        # rows: a slice (views, no copies) or an index array, from the evaluation engine
+        arrays = evaluate_rows(
+            lambda rows: self._evaluate(p[rows], code[rows], index[rows], t[rows], derivatives),
+            inside, shapes, self._floats_per_point(derivatives))
         return Coordinates(scheme=self.name, points=p, inside=inside, **arrays)
 
 
-_REGISTRY: dict[str, type[Scheme]] = {}
+#: The registry of schemes (:mod:`coords._registry`); :mod:`coords.schemes` declares the
+#: built-in ones.
+SCHEMES = Registry("scheme", lambda obj: isinstance(obj, type) and issubclass(obj, Scheme),
+                   "a subclass of coords.Scheme")
 
 
 def register(cls: type[Scheme]) -> type[Scheme]:
@@ -225,26 +190,30 @@ def register(cls: type[Scheme]) -> type[Scheme]:
     ValueError
         If it has no name or the name is taken.
     """
-    if not (isinstance(cls, type) and issubclass(cls, Scheme)):
-        raise TypeError(f"register expects a subclass of coords.Scheme, got {cls!r}")
-    if not isinstance(cls.name, str) or not cls.name:
-        raise ValueError(f"scheme class {cls.__name__} must define a non-empty string 'name'")
-    if cls.name in _REGISTRY and _REGISTRY[cls.name] is not cls:
-        raise ValueError(f"a scheme named {cls.name!r} is already registered ({_REGISTRY[cls.name].__name__})")
-    _REGISTRY[cls.name] = cls
-    return cls
+    return SCHEMES.register(cls)
 
 
 def available() -> list[str]:
-    """Names of all registered schemes, sorted."""
-    return sorted(_REGISTRY)
+    """Names of the registered schemes that work here, sorted (see :func:`unavailable`)."""
+    return SCHEMES.names()
+
+
+def unavailable() -> dict[str, str]:
+    """Built-in schemes whose module failed to import (a missing backend) -> the reason."""
+    return SCHEMES.unavailable()
 
 
 def scheme_class(name: str) -> type[Scheme]:
-    """The class registered under ``name``."""
-    if not isinstance(name, str) or name not in _REGISTRY:
-        raise ValueError(f"unknown scheme {name!r}; available: {', '.join(available())}")
-    return _REGISTRY[name]
+    """The class registered under ``name``.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name (the message lists the available ones).
+    ImportError
+        For a built-in scheme whose module failed to import (the message gives the reason).
+    """
+    return SCHEMES.get(name)
 
 
 def make(name: str, cage_or_vertices, **options) -> Scheme:
@@ -257,8 +226,16 @@ def make(name: str, cage_or_vertices, **options) -> Scheme:
     cage_or_vertices : Cage or (m, 2) array_like
     **options
         Scheme options; unknown or invalid ones raise ``ValueError``/``TypeError``.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name.
+    ImportError
+        For a scheme listed by :func:`unavailable` (the message gives the reason).
     """
     return scheme_class(name)(cage_or_vertices, **options)
 
 
-__all__ = ["Option", "Scheme", "register", "available", "make", "scheme_class", "INSIDE"]
+__all__ = ["Option", "Scheme", "SCHEMES", "register", "available", "unavailable", "make",
+           "scheme_class", "INSIDE"]

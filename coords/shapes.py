@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._registry import Registry
+
 
 def square() -> np.ndarray:
     """The unit square [0, 1]²."""
@@ -61,20 +63,20 @@ def bar(length: float = 4.0, height: float = 1.0, per_side: int = 8) -> np.ndarr
     return np.vstack([bottom, top])
 
 
-#: Name -> vertex factory, for ``--cage NAME`` and the tests.
-BUILTIN = {
-    "square": square,
-    "l_shape": l_shape,
-    "star": star,
-    "pants": pants,
-    "comb": comb,
-    "flower": flower,
-    "bar": bar,
-}
+#: Name -> vertex factory, for ``--cage NAME`` and the tests (a :class:`~coords._registry.Registry`:
+#: ``name in BUILTIN``, ``sorted(BUILTIN)``, ``BUILTIN.get(name)``).
+BUILTIN = Registry("built-in cage", callable, "a function returning (m, 2) vertices",
+                   name_of=lambda factory: getattr(factory, "__name__", None))
+for _factory in (square, l_shape, star, pants, comb, flower, bar):
+    BUILTIN.register(_factory)
 
 
 def builtin(name: str) -> np.ndarray:
-    """Vertices of the built-in cage ``name`` (see :data:`BUILTIN`)."""
-    if name not in BUILTIN:
-        raise ValueError(f"unknown built-in cage {name!r}; available: {', '.join(sorted(BUILTIN))}")
-    return BUILTIN[name]()
+    """Vertices of the built-in cage ``name`` (see :data:`BUILTIN`).
+
+    Raises
+    ------
+    ValueError
+        For an unknown name (the message lists the available ones).
+    """
+    return BUILTIN.get(name)()

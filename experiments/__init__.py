@@ -6,7 +6,9 @@
 
 from __future__ import annotations
 
-import importlib
+import types
+
+from coords._registry import Registry
 
 #: experiment name -> module (imported only when run: no work at import time)
 EXPERIMENTS = {
@@ -28,8 +30,22 @@ EXPERIMENTS = {
 }
 
 
+#: the registry of experiments (:mod:`coords._registry`), filled from :data:`EXPERIMENTS`
+REGISTRY = Registry("experiment",
+                    lambda obj: isinstance(obj, types.ModuleType) and callable(getattr(obj, "run", None)),
+                    "a module with a run(out_dir, quick=False) function", modules_are_entries=True)
+for _name, _module in EXPERIMENTS.items():
+    REGISTRY.declare(_name, _module)
+
+
 def load(name: str):
-    """The module of experiment ``name``."""
-    if name not in EXPERIMENTS:
-        raise ValueError(f"unknown experiment {name!r}; available: {', '.join(sorted(EXPERIMENTS))}")
-    return importlib.import_module(EXPERIMENTS[name])
+    """The module of experiment ``name`` (imported now).
+
+    Raises
+    ------
+    ValueError
+        For an unknown name (the message lists the available ones).
+    ImportError
+        If the experiment's module fails to import (the message gives the reason).
+    """
+    return REGISTRY.get(name)

@@ -484,7 +484,7 @@ def test_memory_is_bounded_by_the_output(tmp_path):
         tracemalloc.stop()
         output = res.alpha.nbytes + res.beta.nbytes
         peaks.append((peak, output))
-    fixed = 2 * coords.registry.NUM_THREADS * coords.registry.WORKING_SET_BYTES + 2**24
+    fixed = 2 * coords.evaluation.NUM_THREADS * coords.evaluation.WORKING_SET_BYTES + 2**24
     for peak, output in peaks:
         assert peak <= 2 * output + fixed, (peak, output, fixed)
 

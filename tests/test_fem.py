@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import coords
-from coords import fem, registry, shapes
+from coords import evaluation, fem, shapes
 from coords.cage import INSIDE
 from compare.singular_convergence import reflex_corner_points
 from conftest import interior_points
@@ -316,7 +316,7 @@ def test_chunked_threaded_evaluation_matches(built, monkeypatch):
     scheme = built("biharmonic_fem", "l_shape")
     pts = np.random.default_rng(3).uniform(0, 2, (3000, 2))
     whole = scheme(pts, derivatives=1, outside="nan")
-    monkeypatch.setattr(registry, "WORKING_SET_BYTES", 8 * 2048)  # many small chunks
+    monkeypatch.setattr(evaluation, "WORKING_SET_BYTES", 8 * 2048)  # many small chunks
     pieces = scheme(pts, derivatives=1, outside="nan")
     for key in ("alpha", "beta", "grad_alpha", "grad_beta"):
         assert np.array_equal(getattr(whole, key), getattr(pieces, key), equal_nan=True)

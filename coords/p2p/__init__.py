@@ -8,14 +8,24 @@
 [[2.0, 1.0]]
 """
 
-from .base import Deformer, NotConverged, P2PResult, available, control_points_array, make, register
+from .base import (METHODS, Deformer, NotConverged, P2PResult, available, control_points_array, make,
+                   method_class, register, unavailable)
 
-__all__ = ["Deformer", "NotConverged", "P2PResult", "available", "make", "register",
-           "control_points_array"]
+__all__ = ["Deformer", "NotConverged", "P2PResult", "available", "make", "method_class", "register",
+           "unavailable", "control_points_array"]
 
-# importing the method modules registers them
-from . import arap  # noqa: E402,F401  (arap, asap)
-from . import bbw_lbs  # noqa: E402,F401  (bbw_lbs)
-from . import mls  # noqa: E402,F401  (mls_rigid, mls_similarity)
-from . import thickness  # noqa: E402,F401  (thickness)
-from . import vhm  # noqa: E402,F401  (vhm)
+#: p2p method name -> module that registers it (the names stay known when a module fails to
+#: import: see :func:`unavailable`)
+MODULES = {
+    "arap": "coords.p2p.arap",  # libigl
+    "asap": "coords.p2p.arap",  # libigl
+    "bbw_lbs": "coords.p2p.bbw_lbs",  # libigl
+    "mls_rigid": "coords.p2p.mls",
+    "mls_similarity": "coords.p2p.mls",
+    "thickness": "coords.p2p.thickness",
+    "vhm": "coords.p2p.vhm",
+}
+
+for _name, _module in MODULES.items():
+    METHODS.declare(_name, _module)
+METHODS.load_all()

@@ -6,7 +6,8 @@ once per shape and control-point set (every expensive step, coordinate evaluatio
 factorisation, happens then); :meth:`Deformer.solve` is the per-frame step and returns a
 :class:`P2PResult` whose :meth:`~P2PResult.map` samples the deformation anywhere in the shape.
 
-Methods register themselves with :func:`register` and are built by name with :func:`make`.
+Methods register themselves with :func:`register` and are built by name with :func:`make`;
+:func:`unavailable` names the built-in ones whose backend is missing.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import numpy as np
 
 from .._validate import points_array
 from ..cage import INSIDE, OUTSIDE, Cage, as_cage
+from .._registry import Registry
 from ..registry import Option
 
 
@@ -222,28 +224,52 @@ def control_points_array(cage: Cage, control_points) -> np.ndarray:
     return p
 
 
-_METHODS: dict[str, type[Deformer]] = {}
+#: The registry of p2p methods (:mod:`coords._registry`); :mod:`coords.p2p` declares the
+#: built-in ones.
+METHODS = Registry("p2p method", lambda obj: isinstance(obj, type) and issubclass(obj, Deformer),
+                   "a subclass of coords.p2p.Deformer")
 
 
 def register(cls: type[Deformer]) -> type[Deformer]:
-    """Add a p2p method class to the registry (usable as a class decorator)."""
-    if not (isinstance(cls, type) and issubclass(cls, Deformer)):
-        raise TypeError(f"register expects a subclass of coords.p2p.Deformer, got {cls!r}")
-    if not isinstance(cls.name, str) or not cls.name:
-        raise ValueError(f"p2p method class {cls.__name__} must define a non-empty string 'name'")
-    if cls.name in _METHODS and _METHODS[cls.name] is not cls:
-        raise ValueError(f"a p2p method named {cls.name!r} is already registered")
-    _METHODS[cls.name] = cls
-    return cls
+    """Add a p2p method class to the registry (usable as a class decorator).
+
+    Raises
+    ------
+    TypeError
+        If ``cls`` is not a subclass of :class:`Deformer`.
+    ValueError
+        If it has no name or the name is taken.
+    """
+    return METHODS.register(cls)
 
 
 def available() -> list[str]:
-    """Names of the registered p2p methods, sorted."""
-    return sorted(_METHODS)
+    """Names of the registered p2p methods that work here, sorted (see :func:`unavailable`)."""
+    return METHODS.names()
+
+
+def unavailable() -> dict[str, str]:
+    """Built-in p2p methods whose module failed to import (a missing backend) -> the reason."""
+    return METHODS.unavailable()
+
+
+def method_class(name: str) -> type[Deformer]:
+    """The class registered under ``name``.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name (the message lists the available ones).
+    ImportError
+        For a built-in method whose module failed to import (the message gives the reason).
+    """
+    return METHODS.get(name)
 
 
 def make(name: str, cage, control_points, **options) -> Deformer:
-    """Build the p2p deformer ``name`` for a shape and control points (all precomputation)."""
-    if not isinstance(name, str) or name not in _METHODS:
-        raise ValueError(f"unknown p2p method {name!r}; available: {', '.join(available())}")
-    return _METHODS[name](cage, control_points, **options)
+    """Build the p2p deformer ``name`` for a shape and control points (all precomputation).
+
+    Raises ``ValueError`` for an unknown name and ``ImportError`` (with the reason) for one
+    listed by :func:`unavailable`.
+    """
+    return method_class(name)(cage, control_points, **options)

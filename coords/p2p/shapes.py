@@ -47,10 +47,12 @@ Those move linearly: ``rest + (step / steps) * displacement``.
 
 from __future__ import annotations
 
+import functools
 from importlib import resources
 
 import numpy as np
 
+from .._registry import Registry
 from .._validate import integer
 from ..cage import Cage
 from ..data import make_shapes
@@ -103,9 +105,23 @@ _LINEAR_DRAGS = {
 }
 
 
+def _read_packaged(name: str) -> Cage:
+    """The packaged SVG ``coords/data/NAME.svg`` as a Cage."""
+    from ..io import load_cage
+
+    resource = resources.files("coords.data").joinpath(f"{name}.svg")
+    with resources.as_file(resource) as path:
+        return load_cage(path)
+
+
+#: name -> loader of the packaged shape (a :class:`~coords._registry.Registry`)
+LOADERS = Registry("shape", callable, "a function returning a Cage")
+for _name in SHAPES:
+    LOADERS.register(functools.partial(_read_packaged, _name), _name)
+
+
 def _check_name(name) -> str:
-    if not isinstance(name, str) or name not in SHAPES:
-        raise ValueError(f"unknown shape {name!r}; available: {', '.join(SHAPES)}")
+    LOADERS.get(name)  # unknown names raise ValueError listing the shapes
     return name
 
 
@@ -127,12 +143,7 @@ def load_shape(name: str) -> Cage:
     ValueError
         For an unknown name (the message lists the available ones).
     """
-    from ..io import load_cage
-
-    name = _check_name(name)
-    resource = resources.files("coords.data").joinpath(f"{name}.svg")
-    with resources.as_file(resource) as path:
-        return load_cage(path)
+    return LOADERS.get(name)()
 
 
 def setups(name: str) -> list[str]:
