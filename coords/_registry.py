@@ -143,7 +143,7 @@ class Registry:
         if isinstance(name, str) and name in self._failed:
             raise ImportError(f"{self.kind} {name!r} is unavailable: {self._failed[name]}")
         if not isinstance(name, str) or name not in self._entries:
-            missing = f"; unavailable: {', '.join(self._failed)}" if self._failed else ""
+            missing = f"; unavailable: {', '.join(sorted(self._failed))}" if self._failed else ""
             raise ValueError(f"unknown {self.kind} {name!r}; available: "
                              f"{', '.join(self.names())}{missing}")
         return self._entries[name]

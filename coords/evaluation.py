@@ -57,8 +57,8 @@ def run_chunks(work: Callable[[int], None], starts: Iterable[int], threads: int 
     Raises
     ------
     Exception
-        The first failing chunk's exception (in the order of ``starts``), re-raised after the
-        other chunks have finished.
+        The first failing chunk's exception (in the order of ``starts``): on threads, re-raised
+        after the other chunks have finished; on one thread, at once (later chunks do not run).
     """
     threads = NUM_THREADS if threads is None else threads
     starts = list(starts)
