@@ -49,6 +49,7 @@ class Registry:
         self._entries: dict[str, Any] = {}
         self._declared: dict[str, str] = {}  # name -> module that provides it
         self._failed: dict[str, str] = {}  # name -> why its module did not import
+        self._errors: dict[str, ImportError] = {}  # name -> that ImportError (its traceback)
 
     def __repr__(self) -> str:
         return f"Registry({self.kind!r}: {', '.join(self)})"
@@ -79,6 +80,7 @@ class Registry:
                              f"({getattr(taken, '__name__', repr(taken))})")
         self._entries[name] = obj
         self._failed.pop(name, None)
+        self._errors.pop(name, None)
         return obj
 
     def unregister(self, name: str) -> None:
@@ -111,7 +113,7 @@ class Registry:
             reason = f"importing {module} failed: {type(exc).__name__}: {exc}"
             for other, source in self._declared.items():
                 if source == module and other not in self._entries:
-                    self._failed[other] = reason
+                    self._failed[other], self._errors[other] = reason, exc
             return
         if self._modules_are_entries:
             self.register(loaded, name)
@@ -141,7 +143,8 @@ class Registry:
                 and name not in self._failed:
             self._load(name)
         if isinstance(name, str) and name in self._failed:
-            raise ImportError(f"{self.kind} {name!r} is unavailable: {self._failed[name]}")
+            raise ImportError(f"{self.kind} {name!r} is unavailable: {self._failed[name]}") \
+                from self._errors.get(name)
         if not isinstance(name, str) or name not in self._entries:
             missing = f"; unavailable: {', '.join(sorted(self._failed))}" if self._failed else ""
             raise ValueError(f"unknown {self.kind} {name!r}; available: "

@@ -186,6 +186,9 @@ def test_registry_records_a_module_that_fails_to_import():
     with pytest.raises(ImportError, match=r"widget 'broken' is unavailable: importing "
                                           r"coords._no_such_module failed: ModuleNotFoundError"):
         reg.get("broken")
+    with pytest.raises(ImportError) as caught:
+        reg.get("also_broken")
+    assert isinstance(caught.value.__cause__, ModuleNotFoundError)  # the original traceback
     with pytest.raises(ValueError, match=r"unknown widget 'x'; available: good; unavailable: also_broken, broken"):
         reg.get("x")
 
