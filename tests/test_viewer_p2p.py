@@ -1,4 +1,4 @@
-"""compare.p2p_view: the point-to-point view, rendered off screen with real pyvista."""
+"""compare.viewer.p2p: the point-to-point view, rendered off screen with real pyvista."""
 
 from __future__ import annotations
 
@@ -20,7 +20,8 @@ import vtk  # noqa: E402
 
 import coords  # noqa: E402
 import coords.p2p as p2p  # noqa: E402
-from compare import p2p_view  # noqa: E402
+from compare.viewer import p2p as viewer_p2p  # noqa: E402
+from compare.viewer.cli import has_display  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 BAR = coords.Cage(coords.shapes.bar())
@@ -30,7 +31,7 @@ SMALL = {"resolution": 20, "window_size": (400, 300), "off_screen": True}
 
 @pytest.fixture(scope="module")
 def bar_view():
-    view = p2p_view.build_view("bar", "thickness", **SMALL)
+    view = viewer_p2p.build_view("bar", "thickness", **SMALL)
     yield view
     view.close()
 
@@ -40,47 +41,47 @@ def distinct_colours(image) -> int:
 
 
 def one_error_line(capsys, argv, pattern):
-    """main(argv) fails with status 2 and exactly one stderr line matching ``pattern``."""
-    status = p2p_view.main(argv)
+    """cli(argv) fails with status 2 and exactly one stderr line matching ``pattern``."""
+    status = viewer_p2p.cli(argv)
     captured = capsys.readouterr()
     assert status == 2
     assert captured.out == ""
     lines = captured.err.strip().splitlines()
     assert len(lines) == 1, captured.err
-    assert lines[0].startswith("p2p_view: error: ")
+    assert lines[0].startswith("viewer.p2p: error: ")
     assert re.search(pattern, lines[0]), lines[0]
     return lines[0]
 
 
 # ------------------------------------------------------------------ default control points
 def test_default_control_points_of_the_bar_are_ends_and_middle():
-    np.testing.assert_allclose(p2p_view.default_control_points(BAR),
+    np.testing.assert_allclose(viewer_p2p.default_control_points(BAR),
                                [[0.5, 0.5], [2.0, 0.5], [3.5, 0.5]], atol=1e-9)
 
 
 @pytest.mark.parametrize("name", sorted(coords.shapes.BUILTIN))
 def test_default_control_points_are_strictly_inside_and_distinct(name):
     cage = coords.Cage(coords.shapes.builtin(name))
-    points = p2p_view.default_control_points(cage)
+    points = viewer_p2p.default_control_points(cage)
     assert points.shape == (3, 2)
     assert (cage.boundary_distance(points) > 0.05 * cage.diameter).all()
-    u = p2p_view.principal_axis(cage)
+    u = viewer_p2p.principal_axis(cage)
     assert np.all(np.diff(points @ u) > 0)  # ordered along the axis
 
 
 def test_principal_axis_of_the_l_shape_is_its_diagonal():
-    u = p2p_view.principal_axis(coords.Cage(coords.shapes.l_shape()))
+    u = viewer_p2p.principal_axis(coords.Cage(coords.shapes.l_shape()))
     np.testing.assert_allclose(abs(u), [2**-0.5, 2**-0.5], atol=1e-12)
 
 
 def test_parse_points():
-    np.testing.assert_array_equal(p2p_view.parse_points(" 0.5,0.5; 2, 0.5 ;"), [[0.5, 0.5], [2, 0.5]])
+    np.testing.assert_array_equal(viewer_p2p.parse_points(" 0.5,0.5; 2, 0.5 ;"), [[0.5, 0.5], [2, 0.5]])
 
 
 # ------------------------------------------------------------------ off-screen images
 def test_screenshot_writes_a_non_blank_png_of_the_requested_size(tmp_path, capsys):
     target = tmp_path / "bar.png"
-    assert p2p_view.main(["--cage", "bar", "--method", "thickness", "--screenshot", str(target),
+    assert viewer_p2p.main(["--cage", "bar", "--method", "thickness", "--screenshot", str(target),
                           *SMALL_ARGS]) == 0
     assert "wrote" in capsys.readouterr().out
     image = plt.imread(target)
@@ -98,7 +99,7 @@ def test_replay_writes_frames_and_a_warm_started_drag_log(tmp_path, capsys):
     out = tmp_path / "drag"
     # a drag of 0.5 (0.12 diameter) in 3 frames: the default 0.25 diameter in 3 frames is a
     # larger jump per frame than a mouse drag makes (it takes 6, 10 and 16 iterations)
-    assert p2p_view.main(["--cage", "bar", "--method", "thickness", "--replay", "3", "--out", str(out),
+    assert viewer_p2p.main(["--cage", "bar", "--method", "thickness", "--replay", "3", "--out", str(out),
                           "--drag", "0,0.5", *SMALL_ARGS]) == 0
     capsys.readouterr()
     frames = sorted(out.glob("frame_*.png"))
@@ -119,7 +120,7 @@ def test_replay_writes_frames_and_a_warm_started_drag_log(tmp_path, capsys):
 
 @pytest.mark.parametrize("method", p2p.available())
 def test_every_method_replays_a_short_drag(method, tmp_path, bar_view):
-    view = bar_view if method == "thickness" else p2p_view.build_view("bar", method, **SMALL)
+    view = bar_view if method == "thickness" else viewer_p2p.build_view("bar", method, **SMALL)
     try:
         start = len(view.history)
         records = view.replay(2, tmp_path, drag=(0.0, 0.2))
@@ -148,14 +149,14 @@ def test_sphere_widget_drag_solves_warm_started_and_redraws(bar_view):
 
 
 def test_a_failed_solve_in_the_window_keeps_the_previous_state(bar_view):
-    view = p2p_view.build_view("bar", "thickness", options={"scheme": bar_view.deformer.scheme,
+    view = viewer_p2p.build_view("bar", "thickness", options={"scheme": bar_view.deformer.scheme,
                                                             "max_iterations": 1}, **SMALL)
     try:
         previous = view.result
         assert view.move(0, (0.5, 1.5)) is None
         assert view.result is previous
         np.testing.assert_array_equal(view.targets, view.control_points)
-        assert "NotConverged" in view._status
+        assert "NotConverged" in view.status
     finally:
         view.close()
 
@@ -184,7 +185,7 @@ def test_not_converged_is_one_line_and_status_2(capsys, tmp_path):
 
 
 def test_list(capsys):
-    assert p2p_view.main(["--list"]) == 0
+    assert viewer_p2p.main(["--list"]) == 0
     out = capsys.readouterr().out
     for name in p2p.available():
         assert f"  {name}" in out
@@ -195,7 +196,7 @@ def test_list(capsys):
 def test_no_display_is_an_error_that_says_how_to_get_images(capsys, monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    if p2p_view._has_display():
+    if has_display():
         pytest.skip("this platform always has a display (Windows, macOS)")
     one_error_line(capsys, ["--cage", "bar"], r"no display .*--screenshot FILE.*--replay STEPS --out DIR")
 
@@ -210,9 +211,9 @@ def test_off_screen_pyvista_is_an_error_too(capsys, monkeypatch):
 def test_no_display_from_the_command_line():
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "PYVISTA_OFF_SCREEN")}
     env["PYTHONPATH"] = str(ROOT)
-    done = subprocess.run([sys.executable, "-m", "compare.p2p_view", "--cage", "bar"], cwd=ROOT, env=env,
+    done = subprocess.run([sys.executable, "-m", "compare.viewer.p2p", "--cage", "bar"], cwd=ROOT, env=env,
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 2
     assert done.stdout == ""
     assert done.stderr.strip().splitlines() == [done.stderr.strip()]
-    assert done.stderr.startswith("p2p_view: error: no display")
+    assert done.stderr.startswith("viewer.p2p: error: no display")

@@ -2,11 +2,11 @@
 
 ::
 
-    python -m compare.p2p_view --cage bar --method thickness
-    python -m compare.p2p_view --cage l_shape --method vhm --points "0.5,0.5;1.5,0.5;0.5,1.5"
-    python -m compare.p2p_view --cage bar --screenshot bar.png                  # off screen
-    python -m compare.p2p_view --cage bar --replay 20 --out drag/ --drag 0,1    # off screen
-    python -m compare.p2p_view --list
+    python -m compare.viewer.p2p --cage bar --method thickness
+    python -m compare.viewer.p2p --cage l_shape --method vhm --points "0.5,0.5;1.5,0.5;0.5,1.5"
+    python -m compare.viewer.p2p --cage bar --screenshot bar.png                  # off screen
+    python -m compare.viewer.p2p --cage bar --replay 20 --out drag/ --drag 0,1    # off screen
+    python -m compare.viewer.p2p --list
 
 The view shows the shape (triangulated by :func:`compare.plotting.render_mesh`) drawn deformed
 by ``res.map(mesh vertices)`` with a checkerboard texture, so that stretching and shearing
@@ -19,9 +19,10 @@ top gives the method, the iterations, the residual and the time of the last solv
 mean time over the warm-started solves so far.  ``--option KEY=VALUE`` passes method options
 (e.g. ``--option max_iterations=20``; values are Python literals, else strings).
 
-Window: each control point is a sphere widget; dragging one solves again with the new target,
-warm-started from the previous result (``warm_start=``), and redraws.  A solve that fails
-(e.g. :class:`~coords.p2p.NotConverged`) shows its message and keeps the previous picture.
+Window: each control point is a sphere widget (:func:`compare.viewer.widgets.add_control_point_widgets`);
+dragging one solves again with the new target, warm-started from the previous result
+(``warm_start=``), and redraws.  A solve that fails (e.g. :class:`~coords.p2p.NotConverged`)
+shows its message and keeps the previous picture.
 
 Off screen: ``--screenshot FILE`` writes one PNG of the initial (rest) state.  ``--replay STEPS
 --out DIR`` replays a scripted drag: control point ``--drag-point`` (default 0) moves linearly
@@ -37,10 +38,9 @@ quantiles ``AXIS_QUANTILES`` (1/8, 1/2, 7/8) along it, each the point of the sha
 cross-section there that lies farthest from the boundary.  For the bar this gives
 (0.5, 0.5), (2, 0.5) and (3.5, 0.5).
 
-Without a display (no ``DISPLAY`` / ``WAYLAND_DISPLAY`` on Linux, see :func:`_has_display`) or
-with pyvista set to render off screen, asking for the window is an error: the program says so
-and how to get images instead.  Errors print one line ``p2p_view: error: ...`` and exit with
-status 2.
+Without a display, or with pyvista set to render off screen, asking for the window is an
+error that says how to get images instead; errors print one line ``viewer.p2p: error: ...``
+and exit with status 2 (:mod:`compare.viewer.cli`).
 """
 
 from __future__ import annotations
@@ -53,23 +53,19 @@ import sys
 import time
 from pathlib import Path
 
-import matplotlib
 import numpy as np
 import pyvista as pv
-from vtkmodules.vtkCommonCore import vtkLogger
 
 import coords
 import coords.p2p as p2p
-from coords import shapes
 from coords._validate import integer
 from coords.io import cage_from_argument
 
-from ._display import has_display as _has_display
-from ._display import no_window_reason
-from .inspect import _doubled_areas, _outline, _with_z, triangulation_to_polydata
-from .plotting import render_mesh
+from . import cli as _cli
+from . import scene
+from .widgets import SPHERE_Z, add_control_point_widgets
 
-PROG = "p2p_view"
+PROG = "viewer.p2p"
 DEFAULT_CAGE = "bar"
 DEFAULT_METHOD = "thickness"
 #: Default scripted drag: the first control point moves up by this fraction of the diameter.
@@ -84,15 +80,13 @@ WINDOW_SIZE = (900, 520)
 VIEW_PAD = 0.4
 #: Checkerboard squares along the longer side of the shape's bounding box.
 CHECKER_SQUARES = 16
-_CHECKER = ["#f2f2f2", "#3d6fa8", "#d62728"]  # light square, dark square, folded triangles
+#: Status messages longer than this are cut.
+STATUS_LENGTH = 110
 _POINT_COLOR = "#e4572e"
+_WINDOW_HINT = ("use --screenshot FILE for an image of the initial state or --replay STEPS "
+                "--out DIR for the frames of a scripted drag")
 
 
-class _UsageError(ValueError):
-    """A command-line error found by argparse (printed like every other error)."""
-
-
-# ---------------------------------------------------------------------------- pieces
 def _second_moments(vertices):
     """Area, centroid and the (2, 2) central second moments of area / area of a polygon."""
     x, y = vertices[:, 0], vertices[:, 1]
@@ -224,18 +218,28 @@ def _vector(text: str, name: str) -> np.ndarray:
     return np.array([dx, dy])
 
 
-def _checker_texture() -> pv.Texture:
-    pixels = 16
-    index = np.arange(CHECKER_SQUARES * pixels) // pixels
-    parity = (index[:, None] + index[None, :]) % 2
-    colors = np.array([matplotlib.colors.to_rgb(c) for c in _CHECKER[:2]])
-    texture = pv.numpy_to_texture((colors[parity] * 255).round().astype(np.uint8))
-    texture.interpolate = False
-    return texture
+def method_name(name) -> str:
+    """``name`` if it is one of :func:`coords.p2p.available`.
+
+    Raises
+    ------
+    ValueError
+        Listing the available methods.
+    """
+    if name not in p2p.available():
+        raise ValueError(f"unknown p2p method {name!r}; available: {', '.join(p2p.available())} "
+                         f"(see --list)")
+    return name
+
+
+def _method_class(name: str) -> type[p2p.Deformer]:
+    # coords.p2p has no public lookup of a method's class yet (the registry branch adds
+    # coords.p2p.method_class; use it once merged)
+    return p2p.base._METHODS[name]
 
 
 # ---------------------------------------------------------------------------- the view
-class View:
+class P2PView:
     """The deformed shape, its control points and the last solve; see :func:`build_view`.
 
     Attributes
@@ -250,6 +254,10 @@ class View:
         The last successful solve (the warm start of the next).
     history : list of P2PResult
         Every successful solve, the rest state first.
+    status : str
+        The message of the last failed solve ("" after a success).
+    map_seconds : float
+        Seconds of the last ``result.map`` on the mesh.
     """
 
     def __init__(self, cage, method, control_points, options, resolution, window_size, off_screen):
@@ -257,20 +265,19 @@ class View:
         self.method = method
         self.deformer = p2p.make(method, cage, control_points, **options)
         self.control_points = self.deformer.control_points
-        self.mesh = triangulation_to_polydata(render_mesh(cage, resolution))
+        self.mesh = scene.shape_mesh(cage, resolution)
         self._points = np.ascontiguousarray(self.mesh.points[:, :2])
         self._faces = self.mesh.regular_faces
-        self._source_areas = _doubled_areas(self._points, self._faces)
-        lo = cage.vertices.min(axis=0)
-        self._uv = (self._points - lo) / np.ptp(cage.vertices, axis=0).max()
-        self._status = ""
+        self._source_areas = scene.doubled_areas(self._points, self._faces)
+        self._uv = scene.texture_coordinates(self._points, cage.vertices)
+        self.status = ""
         self.history: list[p2p.P2PResult] = []
         self.result = self.deformer.solve(self.control_points)  # the rest state
         self.targets = self.control_points.copy()
         self.history.append(self.result)
         self.plotter = pv.Plotter(window_size=list(window_size), off_screen=off_screen)
         self.plotter.set_background("white")
-        self._texture = _checker_texture()
+        self._texture = scene.checker_texture(CHECKER_SQUARES, 16)
         self._radius = 0.02 * cage.diameter
         self._widgets = []
         self._draw_static()
@@ -291,7 +298,7 @@ class View:
         result = self.deformer.solve(targets, warm_start=self.result)
         self.result, self.targets = result, targets
         self.history.append(result)
-        self._status = ""
+        self.status = ""
         self.draw(render=render)
         return result
 
@@ -304,10 +311,13 @@ class View:
         try:
             return self.solve(targets)
         except Exception as exc:  # noqa: BLE001  (a failed solve must not end the window)
-            message = f"{type(exc).__name__}: {exc}"
-            self._status = message if len(message) <= 110 else message[:107] + "..."
-            self.draw()
+            self.show_status(f"{type(exc).__name__}: {exc}")
             return None
+
+    def show_status(self, message: str) -> None:
+        """Show a one-line message (cut to ``STATUS_LENGTH`` characters) and redraw."""
+        self.status = message if len(message) <= STATUS_LENGTH else message[:STATUS_LENGTH - 3] + "..."
+        self.draw()
 
     # ------------------------------------------------------------------ drawing
     @property
@@ -327,9 +337,9 @@ class View:
 
     def _draw_static(self):
         p = self.plotter
-        p.add_mesh(_outline(self.cage.vertices, 0.01), color="gray", line_width=1, name="source",
+        p.add_mesh(scene.outline(self.cage.vertices, 0.01), color="gray", line_width=1, name="source",
                    reset_camera=False)
-        p.add_mesh(pv.PolyData(_with_z(self.control_points, 0.03)), color="gray", point_size=7,
+        p.add_mesh(pv.PolyData(scene.with_z(self.control_points, 0.03)), color="gray", point_size=7,
                    render_points_as_spheres=True, name="sources", reset_camera=False)
         self.deformed = self.mesh.copy()
         self.deformed.active_texture_coordinates = self._uv
@@ -342,24 +352,25 @@ class View:
         start = time.perf_counter()
         mapped = self.result.map(self._points)
         self.map_seconds = time.perf_counter() - start
-        self.deformed.points = _with_z(mapped)
-        folded = np.sign(_doubled_areas(mapped, self._faces)) != np.sign(self._source_areas)
+        self.deformed.points = scene.with_z(mapped)
+        folded = scene.folded_triangles(self._source_areas, mapped, self._faces)
         if folded.any():
-            p.add_mesh(self.deformed.extract_cells(np.flatnonzero(folded)), color=_CHECKER[2],
+            p.add_mesh(self.deformed.extract_cells(np.flatnonzero(folded)), color=scene.FOLDED,
                        lighting=False, name="folded", reset_camera=False, render=False)
         else:
             p.remove_actor("folded", render=False)
         if self.result.target_vertices is not None:
-            p.add_mesh(_outline(self.result.target_vertices, 0.02), color="black", line_width=2,
+            p.add_mesh(scene.outline(self.result.target_vertices, 0.02), color="black", line_width=2,
                        name="target", reset_camera=False, render=False)
         if not self._widgets:  # the window's sphere widgets replace the drawn spheres
-            p.add_mesh(pv.PolyData(_with_z(self.targets, 0.04)), color=_POINT_COLOR, point_size=16,
-                       render_points_as_spheres=True, name="targets", reset_camera=False, render=False)
+            p.add_mesh(pv.PolyData(scene.with_z(self.targets, SPHERE_Z)), color=_POINT_COLOR,
+                       point_size=16, render_points_as_spheres=True, name="targets", reset_camera=False,
+                       render=False)
         p.add_text(f"{self.status_line}\n{self._detail_line(int(folded.sum()))}",
                    position="upper_left", font_size=10 if p.window_size[0] >= 700 else 7,
                    color="black", name="title", render=False)
-        if self._status:
-            p.add_text(self._status, position="lower_left", font_size=9, color="firebrick",
+        if self.status:
+            p.add_text(self.status, position="lower_left", font_size=9, color="firebrick",
                        name="status", render=False)
         else:
             p.remove_actor("status", render=False)
@@ -385,21 +396,10 @@ class View:
 
     # ------------------------------------------------------------------ window
     def add_widgets(self) -> list:
-        """One sphere widget per control point, at its target; dragging it calls :meth:`move`."""
-        p = self.plotter
-        p.remove_actor("targets")
-
-        def on_move(center, index, widget):
-            if abs(center[2] - 0.04) > 1e-12:  # keep the spheres in the plane
-                widget.SetCenter(center[0], center[1], 0.04)
-            self.move(index, center[:2])
-
-        self._widgets = p.add_sphere_widget(
-            on_move, center=_with_z(self.targets, 0.04), radius=self._radius, color=_POINT_COLOR,
-            selected_color="gold", pass_widget=True, test_callback=False, interaction_event="always")
-        if not isinstance(self._widgets, list):
-            self._widgets = [self._widgets]
-        self._widgets = list(self._widgets)
+        """One sphere widget per control point, at its target, replacing the drawn spheres
+        (:func:`compare.viewer.widgets.add_control_point_widgets`); returns them."""
+        self.plotter.remove_actor("targets")
+        self._widgets = add_control_point_widgets(self, _POINT_COLOR, self._radius)
         return self._widgets
 
     # ------------------------------------------------------------------ output
@@ -463,7 +463,7 @@ class View:
 
 
 def build_view(cage=DEFAULT_CAGE, method: str = DEFAULT_METHOD, points=None, options=None,
-               resolution: int = 60, window_size=WINDOW_SIZE, off_screen: bool | None = None) -> View:
+               resolution: int = 60, window_size=WINDOW_SIZE, off_screen: bool | None = None) -> P2PView:
     """Build the deformer and the scene (used by the window, screenshots and replays).
 
     Parameters
@@ -487,11 +487,11 @@ def build_view(cage=DEFAULT_CAGE, method: str = DEFAULT_METHOD, points=None, opt
     ValueError, TypeError, coords.p2p.NotConverged
     """
     cage = _cage(cage)
-    method = _method(method)
+    method = method_name(method)
     points = default_control_points(cage) if points is None else p2p.control_points_array(cage, points)
     resolution = integer(resolution, "resolution", minimum=4)
     window_size = tuple(integer(int(w), "window_size", minimum=50) for w in window_size)
-    return View(cage, method, points, dict(options or {}), resolution, window_size, off_screen)
+    return P2PView(cage, method, points, dict(options or {}), resolution, window_size, off_screen)
 
 
 def _cage(cage, loop: int = 0) -> coords.Cage:
@@ -500,27 +500,7 @@ def _cage(cage, loop: int = 0) -> coords.Cage:
     return cage if isinstance(cage, coords.Cage) else coords.Cage(cage)
 
 
-def _method(name) -> str:
-    if name not in p2p.available():
-        raise ValueError(f"unknown p2p method {name!r}; available: {', '.join(p2p.available())} "
-                         f"(see --list)")
-    return name
-
-
 # ---------------------------------------------------------------------------- command line
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        raise _UsageError(message)
-
-
-def _window_size(text: str) -> tuple[int, int]:
-    try:
-        width, height = (int(part) for part in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT in pixels, e.g. 900x520, got {text!r}")
-    return width, height
-
-
 def _option(text: str) -> tuple[str, object]:
     key, sep, value = text.partition("=")
     if not sep or not key:
@@ -531,64 +511,58 @@ def _option(text: str) -> tuple[str, object]:
         return key, value  # a plain string, e.g. scheme=biharmonic_bem
 
 
-def _parser() -> argparse.ArgumentParser:
-    parser = _Parser(
-        prog="python -m compare.p2p_view",
+def parser() -> _cli.Parser:
+    """The argument parser of ``python -m compare.viewer.p2p``."""
+    p = _cli.Parser(
+        prog="python -m compare.viewer.p2p",
         description="Drag control points of a point-to-point deformation in a pyvista window, "
                     "or write a screenshot or a scripted drag off screen.",
     )
-    parser.add_argument("--cage", default=DEFAULT_CAGE,
-                        help=f"built-in cage name or SVG/DXF/JSON/CSV file (default {DEFAULT_CAGE})")
-    parser.add_argument("--loop", type=int, default=0,
-                        help="closed loop of a drawing, by decreasing area (default 0, the largest)")
-    parser.add_argument("--method", default=DEFAULT_METHOD,
-                        help=f"p2p method (default {DEFAULT_METHOD}; see --list)")
-    parser.add_argument("--option", type=_option, action="append", default=[], metavar="KEY=VALUE",
-                        help="a method option, e.g. scheme=biharmonic_bem (repeatable)")
-    parser.add_argument("--points", metavar="'x,y;x,y;...'",
-                        help="control points strictly inside the shape (default: three on the "
-                             "principal axis)")
-    parser.add_argument("--resolution", type=int, default=60, help="mesh grid points along the longer side")
-    parser.add_argument("--window-size", type=_window_size, default=WINDOW_SIZE, metavar="WxH",
-                        help=f"window or image size in pixels (default {WINDOW_SIZE[0]}x{WINDOW_SIZE[1]})")
-    out = parser.add_mutually_exclusive_group()
+    _cli.add_cage_arguments(p, DEFAULT_CAGE)
+    p.add_argument("--method", default=DEFAULT_METHOD, help=f"p2p method (default {DEFAULT_METHOD}; see --list)")
+    p.add_argument("--option", type=_option, action="append", default=[], metavar="KEY=VALUE",
+                   help="a method option, e.g. scheme=biharmonic_bem (repeatable)")
+    p.add_argument("--points", metavar="'x,y;x,y;...'",
+                   help="control points strictly inside the shape (default: three on the principal axis)")
+    _cli.add_size_arguments(p, WINDOW_SIZE)
+    out = p.add_mutually_exclusive_group()
     out.add_argument("--screenshot", metavar="FILE", help="write a PNG of the initial state, off screen")
     out.add_argument("--replay", type=int, metavar="STEPS",
                      help="replay a scripted drag of STEPS frames off screen (needs --out)")
-    parser.add_argument("--out", metavar="DIR", help="directory of the --replay frames and drag.json")
-    parser.add_argument("--drag", metavar="dx,dy",
-                        help=f"--replay displacement (default 0,{DRAG_FRACTION}*diameter)")
-    parser.add_argument("--drag-point", type=int, default=0, metavar="I",
-                        help="--replay: the control point that moves (default 0)")
-    parser.add_argument("--list", action="store_true", help="list the p2p methods and built-in cages")
-    return parser
+    p.add_argument("--out", metavar="DIR", help="directory of the --replay frames and drag.json")
+    p.add_argument("--drag", metavar="dx,dy", help=f"--replay displacement (default 0,{DRAG_FRACTION}*diameter)")
+    p.add_argument("--drag-point", type=int, default=0, metavar="I",
+                   help="--replay: the control point that moves (default 0)")
+    p.add_argument("--list", action="store_true", help="list the p2p methods and built-in cages")
+    return p
 
 
-def _listing() -> str:
+def listing() -> str:
+    """What ``--list`` prints: the p2p methods (marked if cage-based, with their options) and
+    the built-in cages."""
     lines = ["p2p methods (cage: returns a target cage):"]
     for name in p2p.available():
-        cls = p2p.base._METHODS[name]
+        cls = _method_class(name)
         opts = ", ".join(f"{k}={o.default!r}" for k, o in cls.options.items())
         lines.append(f"  {name}{'  (cage)' if cls.cage_based else ''}{'  options: ' + opts if opts else ''}")
-    lines.append("built-in cages:")
-    for name in sorted(shapes.BUILTIN):
-        lines.append(f"  {name}  ({len(shapes.builtin(name))} vertices)")
-    return "\n".join(lines)
+    return "\n".join(lines + _cli.cage_listing())
 
 
-def _no_window_reason() -> str | None:
-    return no_window_reason("use --screenshot FILE for an image of the initial state or --replay STEPS "
-                            "--out DIR for the frames of a scripted drag")
+def main(argv=None) -> int:
+    """Command-line entry point; returns the exit status.
 
-
-def run(argv=None) -> int:
-    """The command line without the error handling of :func:`main`; raises on errors."""
-    args = _parser().parse_args(argv)
+    Raises
+    ------
+    ValueError, TypeError, OSError, coords.p2p.NotConverged, ...
+        For bad arguments, a failed solve, or a window asked for where none can open
+        (:func:`cli` prints them as one line).
+    """
+    args = parser().parse_args(argv)
     if args.list:
-        print(_listing())
+        print(listing())
         return 0
     cage = _cage(args.cage, loop=args.loop)
-    method = _method(args.method)
+    method = method_name(args.method)
     points = default_control_points(cage) if args.points is None else parse_points(args.points)
     try:
         points = p2p.control_points_array(cage, points)
@@ -609,20 +583,12 @@ def run(argv=None) -> int:
                 raise ValueError(f"{flag} only applies with --replay STEPS")
     drag = None if args.drag is None else _vector(args.drag, "--drag")
     if args.screenshot is not None:
-        target = Path(args.screenshot)
-        if not target.parent.is_dir():
-            raise ValueError(f"--screenshot: directory {str(target.parent)!r} does not exist")
-        if target.suffix.lower() != ".png":
-            raise ValueError(f"--screenshot must name a .png file, got {str(target)!r}")
+        _cli.check_png(args.screenshot)
     off_screen = args.screenshot is not None or args.replay is not None
-    if off_screen and not _has_display():
-        # VTK tries an X window first and logs "bad X server connection" before rendering
-        # off screen: noise on a headless machine
-        vtkLogger.SetStderrVerbosity(vtkLogger.VERBOSITY_ERROR)
-    if not off_screen:
-        reason = _no_window_reason()
-        if reason is not None:
-            raise ValueError(reason)
+    if off_screen:
+        _cli.quiet_vtk_without_display()
+    else:
+        _cli.require_window(_WINDOW_HINT)
     view = build_view(cage, method, points, options=dict(args.option), resolution=args.resolution,
                       window_size=args.window_size, off_screen=True if off_screen else None)
     try:
@@ -638,23 +604,17 @@ def run(argv=None) -> int:
                   f"{1e3 * np.mean(warm):.1f} ms per warm-started solve)")
             return 0
         view.add_widgets()
-        view.plotter.show(title=f"compare.p2p_view: {args.cage}, {method}")
+        view.plotter.show(title=f"compare.viewer.p2p: {args.cage}, {method}")
         return 0
     finally:
         view.close()
 
 
-def main(argv=None) -> int:
-    """Command-line entry point: returns the exit status; errors are one line on stderr
-    (``p2p_view: error: ...``) and status 2."""
-    try:
-        return run(argv)
-    except (ValueError, TypeError, FileNotFoundError, OSError, p2p.NotConverged,
-            FloatingPointError, np.linalg.LinAlgError) as exc:
-        message = " ".join(str(exc).split()) or type(exc).__name__
-        print(f"{PROG}: error: {message}", file=sys.stderr)
-        return 2
+def cli(argv=None) -> int:
+    """:func:`main` with its errors printed as one line ``viewer.p2p: error: ...`` on stderr and
+    exit status 2 (what ``python -m compare.viewer.p2p`` runs)."""
+    return _cli.report_errors(main, argv, PROG)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli())

@@ -1,4 +1,5 @@
-"""compare.inspect: the pyvista viewer, rendered off screen with real pyvista."""
+"""compare.viewer (the coordinate-function view) and its shared scene/cli modules, rendered off
+screen with real pyvista."""
 
 from __future__ import annotations
 
@@ -19,8 +20,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 import coords  # noqa: E402
 from coords import shapes  # noqa: E402
-from compare import inspect  # noqa: E402
-from compare._display import has_display  # noqa: E402
+from compare.viewer import field, scene as vscene  # noqa: E402
+from compare.viewer.cli import check_png, has_display  # noqa: E402
+from coords.deform import cage_map, orthogonal_derivatives  # noqa: E402
 from compare.plotting import render_mesh  # noqa: E402
 
 SMALL = {"resolution": 16, "window_size": (400, 300)}
@@ -29,7 +31,7 @@ SMALL_ARGS = ["--resolution", "16", "--window-size", "400x300"]
 
 @pytest.fixture
 def scene():
-    scene = inspect.build_scene("l_shape", vertex=3, **SMALL)
+    scene = field.build_view("l_shape", vertex=3, **SMALL)
     yield scene
     scene.close()
 
@@ -77,7 +79,7 @@ def test_field_is_the_scheme_column(scene):
 
 
 def test_deformation_panel_and_toggle():
-    scene = inspect.build_scene("l_shape", edge=2, deform=True, resolution=16, window_size=(600, 300))
+    scene = field.build_view("l_shape", edge=2, deform=True, resolution=16, window_size=(600, 300))
     try:
         deformed = scene.screenshot()
         panel = deformed[:, 400:]
@@ -93,40 +95,90 @@ def test_deformation_panel_and_toggle():
 
 def test_target_cage_rule():
     cage = coords.Cage(shapes.l_shape())
-    target = inspect.target_cage(cage, vertex=3)
+    target = field.target_cage(cage, vertex=3)
     moved = target.vertices - cage.vertices
-    np.testing.assert_allclose(np.linalg.norm(moved[3]), inspect.DISPLACEMENT * cage.radius)
+    np.testing.assert_allclose(np.linalg.norm(moved[3]), field.DISPLACEMENT * cage.radius)
     assert np.count_nonzero(np.linalg.norm(moved, axis=1)) == 1
     assert not cage.contains(target.vertices[3:4])[0]  # outward
-    target = inspect.target_cage(cage, edge=0)
+    target = field.target_cage(cage, edge=0)
     np.testing.assert_allclose(target.vertices[[0, 1]] - cage.vertices[[0, 1]],
-                               -inspect.DISPLACEMENT * cage.radius * cage.normals[[0, 0]])
+                               -field.DISPLACEMENT * cage.radius * cage.normals[[0, 0]])
     # comb: edge 3 is a tooth side facing a 0.3 wide gap, the full move would cross the next
     # tooth, so the displacement is halved until the target is simple
     comb = coords.Cage(shapes.comb())
-    target = inspect.target_cage(comb, edge=3)
+    target = field.target_cage(comb, edge=3)
     shift = np.linalg.norm(target.vertices[3] - comb.vertices[3])
-    assert 0 < shift < 0.3 < inspect.DISPLACEMENT * comb.radius
+    assert 0 < shift < 0.3 < field.DISPLACEMENT * comb.radius
+
+
+def test_target_cage_raises_instead_of_returning_the_source_cage():
+    # comb edge 3: the full move and its first halving cross the next tooth (see above)
+    comb = coords.Cage(shapes.comb())
+    with pytest.raises(ValueError, match=r"target_cage: moving edge 3 outward makes the cage "
+                                         r"self-intersect even after 0 halvings"):
+        field.target_cage(comb, edge=3, halvings=0)
+    # the number of halvings decides: find the first count that works, one fewer fails
+    works = next(k for k in range(1, 21) if _target_or_none(comb, k) is not None)
+    with pytest.raises(ValueError, match=rf"even after {works - 1} halvings"):
+        field.target_cage(comb, edge=3, halvings=works - 1)
+    shift = np.linalg.norm(_target_or_none(comb, works).vertices[3] - comb.vertices[3])
+    np.testing.assert_allclose(shift, field.DISPLACEMENT * comb.radius / 2**works)
+
+
+def _target_or_none(cage, halvings):
+    try:
+        return field.target_cage(cage, edge=3, halvings=halvings)
+    except ValueError:
+        return None
+
+
+def test_target_cage_argument_errors():
+    cage = coords.Cage(shapes.l_shape())
+    with pytest.raises(ValueError, match=r"target_cage needs a vertex or an edge to move, got neither"):
+        field.target_cage(cage)
+    with pytest.raises(ValueError, match=r"vertex=1 and edge=2 were both given"):
+        field.target_cage(cage, vertex=1, edge=2)
+    with pytest.raises(ValueError, match=r"edge=6 is out of range: the cage has 6 edges"):
+        field.target_cage(cage, edge=6)
+    with pytest.raises(ValueError, match=r"halvings must be >= 0"):
+        field.target_cage(cage, vertex=0, halvings=-1)
+
+
+@pytest.mark.parametrize("scheme", ["biharmonic_bem", "mean_value"])
+def test_deformation_is_the_cage_map_with_orthogonal_derivatives(scheme):
+    view = field.build_view("l_shape", scheme=scheme, vertex=3, deform=True, resolution=12,
+                            window_size=(600, 300))
+    try:
+        target = view.target()
+        built = coords.make(scheme, view.cage)
+        d = orthogonal_derivatives(view.cage, target.vertices) if built.hermite else None
+        expected = cage_map(built, view.points, target.vertices, d, derivatives=0).image
+        np.testing.assert_allclose(view.deformation(), expected, rtol=0, atol=1e-12)
+        # the map interpolates the target: the moved vertex lands on its new position
+        k = int(np.argmin(np.linalg.norm(view.points - view.cage.vertices[3], axis=1)))
+        np.testing.assert_allclose(view.deformation()[k], target.vertices[3], atol=1e-6)
+    finally:
+        view.close()
 
 
 def test_triangulation_to_polydata_honours_the_mask():
     cage = coords.Cage(shapes.l_shape())
     tri = render_mesh(cage, 12)
-    mesh = inspect.triangulation_to_polydata(tri)
+    mesh = vscene.triangulation_to_polydata(tri)
     assert mesh.n_cells == int((~tri.mask).sum())
     centroids = mesh.points[mesh.regular_faces].mean(axis=1)[:, :2]
     assert cage.contains(centroids, boundary=False).all()
 
 
 def test_widgets_drive_the_scene():
-    scene = inspect.build_scene("l_shape", vertex=3, deform=True, resolution=12, window_size=(600, 300))
+    scene = field.build_view("l_shape", vertex=3, deform=True, resolution=12, window_size=(600, 300))
     try:
-        scene.add_widgets()
-        scheme_slider, index_slider = scene._sliders["scheme"], scene._sliders["index"]
+        widgets = scene.add_widgets()
+        scheme_slider, index_slider = widgets["scheme"], widgets["index"]
         index_slider.GetRepresentation().SetValue(1.2)
         index_slider.InvokeEvent("InteractionEvent")
         assert (scene.kind, scene.index) == ("vertex", 1)
-        beta = scene._boxes["beta (edge)"]
+        beta = widgets["beta"]
         beta.GetRepresentation().SetState(1)
         beta.InvokeEvent("StateChangedEvent")
         assert (scene.kind, scene.index) == ("edge", 1)
@@ -135,9 +187,9 @@ def test_widgets_drive_the_scene():
         scheme_slider.InvokeEvent("EndInteractionEvent")
         # mean value has no β: the viewer falls back to α and says so
         assert (scene.scheme, scene.kind) == ("mean_value", "vertex")
-        assert "no beta" in scene._status
+        assert "no beta" in scene.status
         assert beta.GetRepresentation().GetState() == 0
-        deformed = scene._boxes["deformed"]
+        deformed = widgets["deformed"]
         deformed.GetRepresentation().SetState(0)
         deformed.InvokeEvent("StateChangedEvent")
         assert scene.deformed is False
@@ -148,7 +200,7 @@ def test_widgets_drive_the_scene():
 
 def test_main_screenshot_writes_png(tmp_path):
     target = tmp_path / "field.png"
-    assert inspect.main(["--cage", "l_shape", "--vertex", "3", *SMALL_ARGS, "--screenshot", str(target)]) == 0
+    assert field.main(["--cage", "l_shape", "--vertex", "3", *SMALL_ARGS, "--screenshot", str(target)]) == 0
     assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     image = plt.imread(target)
     assert image.shape[:2] == (300, 400)
@@ -160,13 +212,45 @@ def test_main_reads_a_cage_file(tmp_path):
     outline.write_text('<svg xmlns="http://www.w3.org/2000/svg"><path d="M 0 0 L 100 0 Q 160 50 100 100 '
                        'L 0 100 Z"/></svg>')
     target = tmp_path / "svg.png"
-    assert inspect.main(["--cage", str(outline), "--edge", "1", "--deform", "--resolution", "12",
+    assert field.main(["--cage", str(outline), "--edge", "1", "--deform", "--resolution", "12",
                          "--window-size", "600x300", "--screenshot", str(target)]) == 0
     assert plt.imread(target).shape[:2] == (300, 600)
 
 
+def test_main_out_names_the_png_after_cage_scheme_and_index(tmp_path, capsys):
+    out = tmp_path / "figs"
+    assert field.main(["--cage", "square", "--scheme", "mean_value", "--vertex", "2", *SMALL_ARGS,
+                       "--out", str(out)]) == 0
+    written = out / "field_square_mean_value_vertex2.png"
+    assert f"wrote {written}" in capsys.readouterr().out
+    assert plt.imread(written).shape[:2] == (300, 400)
+
+
+def test_folded_triangles_and_diverging_colours():
+    points = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    faces = np.array([[0, 1, 2], [1, 3, 2]])
+    source = vscene.doubled_areas(points, faces)
+    np.testing.assert_allclose(source, [1.0, 1.0])
+    mapped = points.copy()
+    mapped[3] = [0.2, 0.2]  # pulls the second triangle through its opposite edge
+    np.testing.assert_array_equal(vscene.folded_triangles(source, mapped, faces), [False, True])
+    lut, (lo, hi) = vscene.diverging_lut([-0.01, 0.0, 1.0])
+    assert (lo, hi) == (-vscene.MIN_SIDE, 1.0)  # the tiny negative side is widened to 10 %
+    assert np.all(np.asarray(lut.map_value(0.0)[:3]) > 0.94)  # white at 0 (RGB in [0, 1])
+    red, blue = np.asarray(lut.map_value(1.0)[:3]), np.asarray(lut.map_value(lo)[:3])
+    assert red[0] > 0.3 > red[2] and blue[2] > 0.3 > blue[0]  # each extreme saturated in its colour
+
+
+def test_check_png(tmp_path):
+    assert check_png(tmp_path / "a.PNG", "--frame") == tmp_path / "a.PNG"
+    with pytest.raises(ValueError, match=r"--frame: directory .* does not exist"):
+        check_png(tmp_path / "missing" / "a.png", "--frame")
+    with pytest.raises(ValueError, match=r"--frame must name a .png file, got"):
+        check_png(tmp_path / "a.jpg", "--frame")
+
+
 def test_main_list(capsys):
-    assert inspect.main(["--list"]) == 0
+    assert field.main(["--list"]) == 0
     out = capsys.readouterr().out
     for name in coords.available() + sorted(shapes.BUILTIN):
         assert name in out
@@ -177,43 +261,43 @@ def test_errors(tmp_path):
     png = ["--screenshot", str(tmp_path / "x.png"), *SMALL_ARGS]
     no_beta = r"edge=1 asks for a beta field, but scheme 'mean_value' has no beta"
     with pytest.raises(ValueError, match=no_beta):
-        inspect.main(["--scheme", "mean_value", "--edge", "1", *png])
+        field.main(["--scheme", "mean_value", "--edge", "1", *png])
     with pytest.raises(ValueError, match=r"vertex=6 is out of range: the cage has 6 vertices \(0 to 5\)"):
-        inspect.main(["--vertex", "6", *png])
+        field.main(["--vertex", "6", *png])
     with pytest.raises(ValueError, match=r"edge=-1 is out of range: the cage has 6 edges"):
-        inspect.main(["--edge", "-1", *png])
+        field.main(["--edge", "-1", *png])
     with pytest.raises(ValueError, match=r"unknown scheme 'nope'; available: "):
-        inspect.main(["--scheme", "nope", *png])
+        field.main(["--scheme", "nope", *png])
     with pytest.raises(ValueError, match=r"cage 'nope' is neither a built-in cage \(bar, comb"):
-        inspect.main(["--cage", "nope", *png])
+        field.main(["--cage", "nope", *png])
     with pytest.raises(ValueError, match=r"--screenshot: directory .* does not exist"):
-        inspect.main(["--screenshot", str(tmp_path / "missing" / "x.png")])
+        field.main(["--screenshot", str(tmp_path / "missing" / "x.png")])
     with pytest.raises(ValueError, match=r"--screenshot must name a .png file"):
-        inspect.main(["--screenshot", str(tmp_path / "x.jpg")])
+        field.main(["--screenshot", str(tmp_path / "x.jpg")])
     with pytest.raises(ValueError, match=r"vertex=1 and edge=2 were both given; choose one"):
-        inspect.build_scene("l_shape", vertex=1, edge=2, **SMALL)
+        field.build_view("l_shape", vertex=1, edge=2, **SMALL)
     with pytest.raises(TypeError, match=r"vertex must be an integer"):
-        inspect.build_scene("l_shape", vertex=1.5, **SMALL)
+        field.build_view("l_shape", vertex=1.5, **SMALL)
     with pytest.raises(ValueError, match=r"resolution must be >= 4"):
-        inspect.build_scene("l_shape", resolution=2)
-    with pytest.raises(SystemExit):  # argparse: --vertex and --edge are exclusive
-        inspect.main(["--vertex", "1", "--edge", "2"])
+        field.build_view("l_shape", resolution=2)
+    with pytest.raises(ValueError, match=r"argument --edge: not allowed with argument --vertex"):
+        field.main(["--vertex", "1", "--edge", "2"])  # argparse's error, raised, not printed
     cage_file = tmp_path / "c.json"
     cage_file.write_text(json.dumps(shapes.square().tolist()))
     with pytest.raises(ValueError, match=r"loop=1 is out of range"):
-        inspect.main(["--cage", str(cage_file), "--loop", "1", *png])
+        field.main(["--cage", str(cage_file), "--loop", "1", *png])
 
 
 # ------------------------------------------------------------------ command line errors
 def one_error_line(capsys, argv, pattern):
-    """cli(argv) returns 2 with exactly one stderr line ``inspect: error: ...`` matching ``pattern``."""
-    status = inspect.cli(argv)
+    """cli(argv) returns 2 with exactly one stderr line ``viewer: error: ...`` matching ``pattern``."""
+    status = field.cli(argv)
     captured = capsys.readouterr()
     assert status == 2
     assert captured.out == ""
     lines = captured.err.strip().splitlines()
     assert len(lines) == 1, captured.err
-    assert lines[0].startswith("inspect: error: ")
+    assert lines[0].startswith("viewer: error: ")
     assert re.search(pattern, lines[0]), lines[0]
 
 
@@ -237,11 +321,16 @@ def test_cli_reports_other_mistakes_as_one_line(capsys, tmp_path):
                    r"cage 'nope' is neither a built-in cage")
 
 
+def test_cli_reports_argparse_errors_as_one_line(capsys):
+    one_error_line(capsys, ["--vertex", "1", "--edge", "2"], r"argument --edge: not allowed with argument --vertex")
+    one_error_line(capsys, ["--window-size", "big"], r"argument --window-size: expected WIDTHxHEIGHT")
+
+
 def test_cli_screenshot_still_works(tmp_path, monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     target = tmp_path / "x.png"
-    assert inspect.cli(["--cage", "square", *SMALL_ARGS, "--screenshot", str(target)]) == 0
+    assert field.cli(["--cage", "square", *SMALL_ARGS, "--screenshot", str(target)]) == 0
     assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -250,9 +339,9 @@ def test_no_display_from_the_command_line():
     root = Path(__file__).resolve().parent.parent
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "PYVISTA_OFF_SCREEN")}
     env["PYTHONPATH"] = str(root)
-    done = subprocess.run([sys.executable, "-m", "compare.inspect", "--cage", "l_shape"], cwd=root, env=env,
+    done = subprocess.run([sys.executable, "-m", "compare.viewer", "--cage", "l_shape"], cwd=root, env=env,
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 2
     assert done.stdout == ""
     assert done.stderr.strip().splitlines() == [done.stderr.strip()]
-    assert done.stderr.startswith("inspect: error: no display")
+    assert done.stderr.startswith("viewer: error: no display")
