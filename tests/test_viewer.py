@@ -30,10 +30,10 @@ SMALL_ARGS = ["--resolution", "16", "--window-size", "400x300"]
 
 
 @pytest.fixture
-def scene():
-    scene = field.build_view("l_shape", vertex=3, **SMALL)
-    yield scene
-    scene.close()
+def view():
+    view = field.build_view("l_shape", vertex=3, **SMALL)
+    yield view
+    view.close()
 
 
 def distinct_colours(image) -> int:
@@ -44,8 +44,8 @@ def difference(a, b) -> float:
     return float(np.abs(a.astype(int) - b.astype(int)).mean())
 
 
-def test_image_is_not_trivial(scene):
-    image = scene.screenshot()
+def test_image_is_not_trivial(view):
+    image = view.screenshot()
     assert image.shape == (300, 400, 3)
     assert distinct_colours(image) > 200
     background = np.all(image == image[0, 0], axis=-1).mean()
@@ -55,42 +55,42 @@ def test_image_is_not_trivial(scene):
     assert red.sum() > 200
 
 
-def test_image_changes_with_vertex_scheme_and_kind(scene):
-    first = scene.screenshot()
-    scene.select(vertex=0)
-    other_vertex = scene.screenshot()
-    scene.select(scheme="mean_value")
-    other_scheme = scene.screenshot()
-    scene.select(scheme="biharmonic_bem", edge=2)
-    beta = scene.screenshot()
-    assert (scene.scheme, scene.kind, scene.index) == ("biharmonic_bem", "edge", 2)
+def test_image_changes_with_vertex_scheme_and_kind(view):
+    first = view.screenshot()
+    view.select(vertex=0)
+    other_vertex = view.screenshot()
+    view.select(scheme="mean_value")
+    other_scheme = view.screenshot()
+    view.select(scheme="biharmonic_bem", edge=2)
+    beta = view.screenshot()
+    assert (view.scheme, view.kind, view.index) == ("biharmonic_bem", "edge", 2)
     for image in (other_vertex, other_scheme, beta):
         assert difference(first, image) > 1.0
     assert difference(other_vertex, other_scheme) > 0.5
-    scene.select(vertex=3)
-    assert difference(first, scene.screenshot()) < 1e-9  # back to the first view, same image
+    view.select(vertex=3)
+    assert difference(first, view.screenshot()) < 1e-9  # back to the first view, same image
 
 
-def test_field_is_the_scheme_column(scene):
-    res = coords.make("biharmonic_bem", scene.cage)(scene.mesh.points[:, :2])
-    np.testing.assert_allclose(scene.field(), res.alpha[:, 3], rtol=0, atol=1e-12)
-    scene.select(edge=4)
-    np.testing.assert_allclose(scene.field(), res.beta[:, 4], rtol=0, atol=1e-12)
+def test_field_is_the_scheme_column(view):
+    res = coords.make("biharmonic_bem", view.cage)(view.mesh.points[:, :2])
+    np.testing.assert_allclose(view.field(), res.alpha[:, 3], rtol=0, atol=1e-12)
+    view.select(edge=4)
+    np.testing.assert_allclose(view.field(), res.beta[:, 4], rtol=0, atol=1e-12)
 
 
 def test_deformation_panel_and_toggle():
-    scene = field.build_view("l_shape", edge=2, deform=True, resolution=16, window_size=(600, 300))
+    view = field.build_view("l_shape", edge=2, deform=True, resolution=16, window_size=(600, 300))
     try:
-        deformed = scene.screenshot()
+        deformed = view.screenshot()
         panel = deformed[:, 400:]
         dark = np.all(np.abs(panel.astype(int) - [0x3D, 0x6F, 0xA8]) < 12, axis=-1)
         assert dark.mean() > 0.05  # the checkerboard's dark squares
-        scene.select(deformed=False)
-        source = scene.screenshot()
+        view.select(deformed=False)
+        source = view.screenshot()
         assert difference(deformed[:, 400:], source[:, 400:]) > 0.5
         assert difference(deformed[:, :400], source[:, :400]) < 1e-9  # the field panels stay
     finally:
-        scene.close()
+        view.close()
 
 
 def test_target_cage_rule():
@@ -171,31 +171,31 @@ def test_triangulation_to_polydata_honours_the_mask():
 
 
 def test_widgets_drive_the_scene():
-    scene = field.build_view("l_shape", vertex=3, deform=True, resolution=12, window_size=(600, 300))
+    view = field.build_view("l_shape", vertex=3, deform=True, resolution=12, window_size=(600, 300))
     try:
-        widgets = scene.add_widgets()
+        widgets = view.add_widgets()
         scheme_slider, index_slider = widgets["scheme"], widgets["index"]
         index_slider.GetRepresentation().SetValue(1.2)
         index_slider.InvokeEvent("InteractionEvent")
-        assert (scene.kind, scene.index) == ("vertex", 1)
+        assert (view.kind, view.index) == ("vertex", 1)
         beta = widgets["beta"]
         beta.GetRepresentation().SetState(1)
         beta.InvokeEvent("StateChangedEvent")
-        assert (scene.kind, scene.index) == ("edge", 1)
+        assert (view.kind, view.index) == ("edge", 1)
         names = coords.available()
         scheme_slider.GetRepresentation().SetValue(names.index("mean_value"))
         scheme_slider.InvokeEvent("EndInteractionEvent")
         # mean value has no β: the viewer falls back to α and says so
-        assert (scene.scheme, scene.kind) == ("mean_value", "vertex")
-        assert "no beta" in scene.status
+        assert (view.scheme, view.kind) == ("mean_value", "vertex")
+        assert "no beta" in view.status
         assert beta.GetRepresentation().GetState() == 0
         deformed = widgets["deformed"]
         deformed.GetRepresentation().SetState(0)
         deformed.InvokeEvent("StateChangedEvent")
-        assert scene.deformed is False
-        assert distinct_colours(scene.screenshot()) > 100
+        assert view.deformed is False
+        assert distinct_colours(view.screenshot()) > 100
     finally:
-        scene.close()
+        view.close()
 
 
 def test_main_screenshot_writes_png(tmp_path):
