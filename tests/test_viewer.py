@@ -189,6 +189,11 @@ def test_widgets_drive_the_scene():
         assert (view.scheme, view.kind) == ("mean_value", "vertex")
         assert "no beta" in view.status
         assert beta.GetRepresentation().GetState() == 0
+        # ticking β for a scheme without β is refused: a message, and the box unticks
+        beta.GetRepresentation().SetState(1)
+        beta.InvokeEvent("StateChangedEvent")
+        assert view.status == "mean_value has no beta coordinates"
+        assert (view.kind, beta.GetRepresentation().GetState()) == ("vertex", 0)
         deformed = widgets["deformed"]
         deformed.GetRepresentation().SetState(0)
         deformed.InvokeEvent("StateChangedEvent")
