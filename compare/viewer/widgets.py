@@ -1,4 +1,4 @@
-"""The window's widgets and their callbacks (window only; off screen nothing here is used).
+"""The window's widgets and their callbacks (the commands add them only for a window).
 
 * :func:`add_field_widgets` -- sliders and check boxes of the coordinate view
   (:class:`compare.viewer.field.FieldView`);
