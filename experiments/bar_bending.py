@@ -25,6 +25,7 @@ from coords.deform import cage_map, orthogonal_derivatives
 from compare import metrics
 from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
+from ._measure import edge_shear
 
 NAME = "bar_bending"
 PAPER = ("Figure 5: Bending of a bar by specifying a circular boundary. On the left, harmonic "
@@ -67,7 +68,7 @@ def run(out_dir, quick: bool = False) -> dict:
             full = cage_map(scheme, pts, target, d, derivatives=0)
             line = cage_map(scheme, centre_line, target, d, derivatives=1)
             offset = metrics.circle_offset(line.image, CENTRE, RADIUS)
-            shear = metrics.boundary_shear(scheme, target, d)
+            shear = edge_shear(scheme, target, d)
             per[key] = {
                 "boundary_shear_deg_max": float(shear.max()), "boundary_shear_deg": shear,
                 "centre_line_offset_mean_rel": offset["mean"] / HEIGHT,

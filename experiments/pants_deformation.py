@@ -22,7 +22,7 @@ Metrics and thresholds (fixed before any outcome was seen):
   points inside every edge); the largest distance of its images from the target polygon's
   boundary, divided by the target's diameter (largest vertex-vertex distance).  'Misses the
   boundary': > 1%; 'on the target boundary': <= 1e-3.
-* boundary shear: ``compare.metrics.boundary_shear`` (angle between J n_j and the target normal
+* boundary shear: ``compare.metrics.boundary_shear`` via ``_measure.edge_shear`` (angle between J n_j and the target normal
   2% of the edge length inside each edge), 'shears' > 5°, 'small shear' <= 5°.
 * fold-over / overlap: fraction of interior texture-mesh vertices with det J <= 0 and fraction
   of inverted texture-mesh triangles; 'severe artifacts' / 'non-bijective' when either is > 0,
@@ -50,6 +50,7 @@ from coords.schemes.green import deformation_data
 from compare import metrics
 from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
+from ._measure import edge_shear
 
 NAME = "pants_deformation"
 PAPER = ("Figure 2: Deformation of the \"Pants\" shape (top-left). Cauchy coordinates produce "
@@ -107,7 +108,7 @@ def run(out_dir, quick: bool = False) -> dict:
     def evaluate(scheme, d, texture=True):
         full = cage_map(scheme, pts, target, d, derivatives=0)
         inner = cage_map(scheme, interior, target, d, derivatives=1)
-        shear = metrics.boundary_shear(scheme, target, d)
+        shear = edge_shear(scheme, target, d)
         out = {
             "boundary_miss_rel": boundary_miss(scheme, cage, target, d, per_edge),
             "boundary_shear_deg_max": float(shear.max()), "boundary_shear_deg": shear,

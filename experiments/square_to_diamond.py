@@ -26,6 +26,7 @@ from coords.deform import ahap_derivatives, cage_map, orthogonal_derivatives
 from compare import metrics
 from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
+from ._measure import edge_shear
 
 NAME = "square_to_diamond"
 PAPER = ("Figure 8: The unit square is mapped to a diamond shape: Harmonic coordinates produce "
@@ -69,7 +70,7 @@ def run(out_dir, quick: bool = False) -> dict:
         for ax, (key, (scheme, d)) in zip(axes[row], maps.items()):
             full = cage_map(scheme, pts, TARGET, d, derivatives=0)
             inner = cage_map(scheme, interior, TARGET, d, derivatives=1)
-            shear = metrics.boundary_shear(scheme, TARGET, d)
+            shear = edge_shear(scheme, TARGET, d)
             per[key] = {
                 "boundary_shear_deg_max": float(shear.max()), "boundary_shear_deg": shear,
                 **metrics.fold_over(inner.jacobian),
@@ -107,7 +108,7 @@ def run(out_dir, quick: bool = False) -> dict:
                   note="secondary: the paper's 'integrating over the entire domain' variant"),
         ]
         sweep = {}
-        LB, LC = biharmonic.system.laplacian_operator()
+        LB, LC = biharmonic.laplacian_operator()
         for value in (0.0, 0.25, 0.5, 1.0, 1.5):
             dd = value * d_unit
             lap = np.column_stack([LB @ TARGET[:, k] + LC @ dd[:, k] for k in range(2)])

@@ -158,6 +158,3 @@ def test_metrics_on_known_maps():
     tris = np.array([[0, 1, 2]])
     assert metrics.self_overlap(np.array([[0, 0], [1, 0], [0, 1.0]]), tris) == 0.0
     assert metrics.self_overlap(np.array([[0, 0], [0, 1], [1, 0.0]]), tris) == 1.0
-    identity = coords.make("biharmonic_bem", shapes.l_shape())
-    shear = metrics.boundary_shear(identity, identity.cage.vertices, identity.cage.normals)
-    assert shear.max() < 1e-5

@@ -89,6 +89,23 @@ class BEMScheme(Scheme):
                 collocation)
         self._scratch = threading.local()
 
+    def laplacian_operator(self):
+        """The matrices of the boundary Laplacian values the AHAP energy sums (paper Eq. 20):
+        ``LB @ f + LC @ d`` for vertex data f (m,) or (m, k) and inward normal derivatives d,
+        in the user's units (``ConsistentSystem.laplacian_operator``,
+        ``PaperSystem.laplacian_operator``).
+
+        Returns
+        -------
+        LB, LC : (n, m) float
+
+        Raises
+        ------
+        ValueError
+            For ``harmonic_bem`` (its Laplacian is zero: there is no operator).
+        """
+        return self.system.laplacian_operator()
+
     def _floats_per_point(self, derivatives):
         return self.system.floats_per_point(derivatives)
 

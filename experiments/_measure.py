@@ -1,0 +1,190 @@
+"""Measurements several experiments share: the Eq. 7 residuals on the edges, fitted rates, the
+scheme variants a study runs, the boundary-shear samples, and the measurement samples.
+
+The measurement samples are kept apart from the plotting mesh (``compare.plotting.render_mesh``):
+the pictures may change resolution without moving a number, and the numbers come from seeded
+uniform samples whose size and seed are stated in each experiment's JSON.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import Delaunay
+
+import coords
+from coords.cage import INSIDE
+from coords.deform import cage_map, target_normals
+from compare import metrics
+from ._common import FORMULATIONS, LABELS, off_virtual_vertices
+
+# ---------------------------------------------------------------- Hermite residuals (Eq. 7)
+#: Edge parameters of the residual samples (8 per edge); the 0.013 offset keeps them off the
+#: dyadic parameters where refinement ladders put virtual vertices.
+TS = np.array([0.1, 0.2, 0.3, 0.4, 0.6, 0.7, 0.8, 0.9]) + 0.013
+#: The inside measurement of the normal derivatives, relative to the edge length.
+DEPTH = 1e-3
+
+
+def residuals(scheme) -> dict:
+    """The Eq. 7 residuals of one scheme at the points ``TS`` of every edge (off its virtual
+    vertices): ``lagrange`` max |α_j(v_i) - δ_ij|; ``alpha_hat`` max |α - hat| on the edges;
+    ``beta`` max |β_j| / |e_j| (schemes with β); ``dalpha_dn`` max |e_j| |∂α/∂n| and
+    ``dbeta_dn`` max |∂β_j/∂n - δ_ij| at ``DEPTH`` |e| inside (Hermite schemes with
+    derivatives), with ``_edge`` variants as boundary limits on the edges (BEM schemes, whose
+    derivatives on an edge are limits of the representation); ``edge_points`` the count."""
+    cage = scheme.cage
+    m = cage.m
+    pts, edge, t = cage.edge_points(TS)
+    keep = off_virtual_vertices([scheme], edge, t)
+    pts, edge, t = pts[keep], edge[keep], t[keep]
+    hats = cage.hat_functions(edge, t)
+    with_grad = scheme.max_derivative >= 1 and scheme.hermite
+    res = scheme(pts)
+    out = {"lagrange": float(np.abs(scheme(cage.vertices).alpha - np.eye(m)).max()),
+           "alpha_hat": float(np.abs(res.alpha - hats).max()),
+           "edge_points": int(len(pts))}
+    if res.beta is not None:
+        out["beta"] = float(np.abs(res.beta / cage.edge_lengths).max())
+    if with_grad:
+        n = cage.normals[edge]
+        places = {"": pts + DEPTH * cage.edge_lengths[edge, None] * n}
+        if "formulation" in scheme.options:  # BEM: genuine boundary limits on the edges
+            places["_edge"] = pts
+        for suffix, where in places.items():
+            res = scheme(where, derivatives=1)
+            out["dalpha_dn" + suffix] = float(
+                np.abs(np.einsum("nmk,nk->nm", res.grad_alpha, n) * cage.edge_lengths).max())
+            dbn = np.einsum("nmk,nk->nm", res.grad_beta, n)
+            dbn[np.arange(len(where)), edge] -= 1.0
+            out["dbeta_dn" + suffix] = float(np.abs(dbn).max())
+    return out
+
+
+def fitted_rate(h, values) -> float | None:
+    """Least-squares slope of log(values) against log(h) over the positive values (None if
+    fewer than two are positive).
+
+    Parameters
+    ----------
+    h, values : (L,) array_like
+    """
+    h, values = np.asarray(h, float), np.asarray(values, float)
+    ok = values > 0
+    if ok.sum() < 2:
+        return None
+    return float(np.polyfit(np.log(h[ok]), np.log(values[ok]), 1)[0])
+
+
+# ---------------------------------------------------------------- which variants a study runs
+def has_formulations(name: str) -> bool:
+    """Whether scheme ``name`` takes the BEM's ``formulation`` option (read from its class)."""
+    return "formulation" in coords.scheme_class(name).options
+
+
+def variants(names) -> list:
+    """(key, scheme name, formulation or None) for every scheme: a scheme with the
+    ``formulation`` option once per formulation in ``_common.FORMULATIONS`` (key
+    ``NAME/FORMULATION``), any other once (key ``NAME``)."""
+    out = []
+    for name in names:
+        if has_formulations(name):
+            out += [(f"{name}/{f}", name, f) for f in FORMULATIONS]
+        else:
+            out.append((name, name, None))
+    return out
+
+
+def variant_label(key: str) -> str:
+    """Readable label of a variant key: ``"biharmonic_bem (paper's recipe)"``."""
+    name, _, formulation = key.partition("/")
+    return f"{name} ({LABELS[formulation]})" if formulation else name
+
+
+# ---------------------------------------------------------------- boundary shear
+#: Boundary-shear samples: edge parameters, and the depth inside the edge (× its length).
+SHEAR_TS = (0.25, 0.5, 0.75)
+SHEAR_DEPTH = 0.02
+
+
+def edge_shear(scheme, target, d=None, depth: float = SHEAR_DEPTH, ts=SHEAR_TS) -> np.ndarray:
+    """Largest boundary shear (degrees, ``compare.metrics.boundary_shear``) per edge of the
+    map (``scheme``, ``target``, ``d``) at the parameters ``ts`` of every edge, ``depth`` times
+    the edge length inside.
+
+    Returns
+    -------
+    (m,) float
+    """
+    cage = scheme.cage
+    on, edge, _ = cage.edge_points(ts)
+    pts = on + depth * cage.edge_lengths[edge, None] * cage.normals[edge]
+    jac = cage_map(scheme, pts, target, d, derivatives=1).jacobian
+    angle = metrics.boundary_shear(jac, cage.normals[edge], target_normals(cage, target)[edge])
+    return angle.reshape(cage.m, -1).max(axis=1)
+
+
+# ---------------------------------------------------------------- measurement samples
+#: Seed of the measurement samples (fixed, stated in the JSONs).
+MEASURE_SEED = 12
+
+
+@dataclass(frozen=True)
+class Sample:
+    """Seeded measurement samples of a cage's domain, apart from the plotting mesh.
+
+    Attributes
+    ----------
+    points : (N, 2) float
+        Boundary samples (every vertex and equally spaced points along every edge) followed by
+        uniform interior samples.
+    interior : (N,) bool
+        Which of ``points`` lie strictly inside.
+    triangles : (T, 3) int
+        Counter-clockwise Delaunay triangles of ``points`` inside the cage (for counting
+        inverted triangles of a map).
+    seed : int
+    """
+
+    points: np.ndarray
+    interior: np.ndarray
+    triangles: np.ndarray
+    seed: int
+
+    @property
+    def inner(self) -> np.ndarray:
+        """(n, 2) the interior samples."""
+        return self.points[self.interior]
+
+    def describe(self) -> dict:
+        """Counts and seed, for an experiment's JSON."""
+        return {"kind": "uniform interior (seeded) + equally spaced boundary, Delaunay",
+                "seed": self.seed, "interior": int(self.interior.sum()),
+                "boundary": int((~self.interior).sum()), "triangles": int(len(self.triangles))}
+
+
+def measurement_sample(cage: coords.Cage, resolution: int, seed: int = MEASURE_SEED) -> Sample:
+    """Measurement samples as dense as a grid of ``resolution`` points along the longer side of
+    the bounding box: about area / step² uniform interior samples (``Cage.sample_interior``,
+    seeded) and boundary samples at most one step apart, Delaunay-triangulated (triangles whose
+    centroid lies outside the cage, or of negligible area, dropped)."""
+    lo, hi = cage.vertices.min(axis=0), cage.vertices.max(axis=0)
+    step = float((hi - lo).max()) / resolution
+    count = max(1, int(round(cage.area / step**2)))
+    inner = cage.sample_interior(count, seed, oversample=max(6, int(np.ceil(
+        2 * np.prod(hi - lo) / cage.area))))
+    per_edge = np.maximum(1, np.ceil(cage.edge_lengths / step).astype(int))
+    boundary = np.vstack([cage.vertices[j] + np.arange(k)[:, None] / k * cage.edges[j]
+                          for j, k in enumerate(per_edge)])
+    pts = np.vstack([boundary, inner])
+    tri = Delaunay(pts).simplices
+    a, b, c = pts[tri[:, 0]], pts[tri[:, 1]], pts[tri[:, 2]]
+    area = 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    tri = np.where((area < 0)[:, None], tri[:, [0, 2, 1]], tri)
+    # collinear boundary samples can give slivers of (near) zero area: they would count as
+    # inverted before any map is applied
+    keep = (np.abs(area) > 1e-9 * cage.area) & cage.contains((a + b + c) / 3, boundary=False)
+    interior = np.zeros(len(pts), dtype=bool)
+    interior[len(boundary):] = cage.classify(inner)[0] == INSIDE
+    return Sample(pts, interior, tri[keep], seed)
