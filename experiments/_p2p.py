@@ -28,6 +28,58 @@ def drag(deformer, frames) -> tuple[p2p.P2PResult, list[dict]]:
     return result, log
 
 
+def run_methods(methods, cage, points, frames, measure) -> tuple[dict, dict, dict]:
+    """Every method dragged through ``frames`` (``drag``) from the control ``points``.
+
+    Parameters
+    ----------
+    methods : sequence of str
+        ``coords.p2p`` method names.
+    cage : Cage
+    points : (b, 2) float
+        Control points.
+    frames : list of (b, 2) float
+        Targets of the control points, frame by frame.
+    measure : callable
+        ``measure(result, log) -> dict``: the experiment's measurements of one method's last
+        result (``log``: the per-frame list of ``drag``).
+
+    Returns
+    -------
+    measured : dict
+        Per method, ``measure``'s dict plus ``residual`` (of the last frame) and ``drag`` (log).
+    results : dict
+        Per method, the last ``P2PResult``.
+    deformers : dict
+        Per method, its deformer (to solve the rest pose for the source panel).
+    """
+    measured, results, deformers = {}, {}, {}
+    for method in methods:
+        deformers[method] = p2p.make(method, cage, points)
+        result, log = drag(deformers[method], frames)
+        results[method] = result
+        measured[method] = {**measure(result, log), "residual": result.residual, "drag": log}
+    return measured, results, deformers
+
+
+#: How the point-to-point experiments describe the scheme behind ``thickness`` (our method).
+THICKNESS_SCHEME = "biharmonic_bem (defaults)"
+
+
+def result_dict(paper: str, shape: str, setup: str, points, frames, methods, quick: bool,
+                measured: dict, claims: list, **parameters) -> dict:
+    """The result of a point-to-point experiment for ``_common.write_result``: the paper's text,
+    the set-up (shape, control points, last targets, steps, methods, ``parameters``), the
+    measurements and the claims."""
+    return {
+        "paper": paper,
+        "parameters": {"shape": shape, "setup": setup, "control_points": points,
+                       "targets": frames[-1], "steps": len(frames), "methods": methods,
+                       **parameters, "thickness_scheme": THICKNESS_SCHEME, "quick": quick},
+        "measured": measured, "claims": claims,
+    }
+
+
 def jacobians(result: p2p.P2PResult, points: np.ndarray, diameter: float) -> np.ndarray:
     """(N, 2, 2) Jacobians ``J[n, a, b] = ∂f_a/∂x_b`` of ``result.map`` by central differences;
     ``points`` must lie at least ``FD_STEP`` × diameter inside the shape."""

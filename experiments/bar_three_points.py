@@ -27,12 +27,11 @@ from __future__ import annotations
 
 import numpy as np
 
-import coords.p2p as p2p
 from coords.p2p import shapes as p2p_shapes
 from compare.plotting import plt
 from ._common import claim, write_result
-from ._p2p import (circle_points, drag, draw_result, jacobian_spread, jacobians, polyline_length,
-                   sample_mesh, turning_angle)
+from ._p2p import (circle_points, draw_result, jacobian_spread, jacobians, polyline_length,
+                   result_dict, run_methods, sample_mesh, turning_angle)
 
 NAME = "bar_three_points"
 PAPER = ("Figure 1: Deformation of a bar using three control points. ARAP results in discontinuity "
@@ -69,11 +68,8 @@ def run(out_dir, quick: bool = False) -> dict:
                     axis=-1).reshape(-1, 2)
     stations = np.linspace(1.0, 9.0, 17)
     ends = [np.column_stack([np.linspace(a, b, 40), np.full(40, 0.5)]) for a, b in ((0.05, 1.0), (9.0, 9.95))]
-    measured, results = {}, {}
-    for method in METHODS:
-        deformer = p2p.make(method, cage, points)
-        result, log = drag(deformer, frames)
-        results[method] = result
+
+    def measure(result, log):
         spreads = []
         for p in points:
             big = jacobian_spread(jacobians(result, circle_points(p, SPREAD_RADIUS), cage.diameter))
@@ -81,15 +77,16 @@ def run(out_dir, quick: bool = False) -> dict:
             spreads.append({"spread": big, "spread_half": small, "ratio": small / big})
         det = np.linalg.det(jacobians(result, grid, cage.diameter))
         ratios = cross_section_ratios(result, stations)
-        measured[method] = {
+        return {
             "thickness_ratios": ratios, "thickness_error_max": float(np.abs(ratios - 1).max()),
             "control_point_spread": spreads,
             "spread_ratio_max": float(max(s["ratio"] for s in spreads)),
             "fold_fraction": float(np.mean(det <= 0)), "min_det": float(det.min()),
             "end_turning_deg": max(turning_angle(result.map(e)) for e in ends),
-            "residual": result.residual, "drag": log,
             "median_ms_per_frame": 1e3 * float(np.median([f["seconds"] for f in log[1:]])),
         }
+
+    measured, results, deformers = run_methods(METHODS, cage, points, frames, measure)
     ours, arap, vhm = measured["thickness"], measured["arap"], measured["vhm"]
     claims = [
         claim("ARAP results in discontinuity artifacts at the control points",
@@ -112,7 +109,7 @@ def run(out_dir, quick: bool = False) -> dict:
               min(arap["thickness_error_max"], vhm["thickness_error_max"]) > THICKNESS_TOL),
     ]
     fig, axes = plt.subplots(len(METHODS) + 1, 1, figsize=(9, 2.6 * (len(METHODS) + 1)))
-    rest = deformer.solve(points)
+    rest = deformers[METHODS[-1]].solve(points)
     draw_result(axes[0], cage, tri, rest, "source", 0.25, show_cage=False)
     for ax, method in zip(axes[1:], METHODS):
         m = measured[method]
@@ -125,13 +122,7 @@ def run(out_dir, quick: bool = False) -> dict:
         ax.set_ylim(-1.0, 3.6)
     fig.suptitle("Bar, three control points, the middle one dragged up (paper Fig. 1)")
     fig.tight_layout(rect=(0, 0, 1, 0.97))
-    result = {
-        "paper": PAPER,
-        "parameters": {"shape": "bar", "setup": "three", "control_points": points,
-                       "targets": frames[-1], "steps": steps, "methods": METHODS,
-                       "thickness_tolerance": THICKNESS_TOL, "spread_radius": SPREAD_RADIUS,
-                       "smooth_ratio": SMOOTH_RATIO, "end_bend_factor": END_BEND_FACTOR,
-                       "thickness_scheme": "biharmonic_bem (defaults)", "quick": quick},
-        "measured": measured, "claims": claims,
-    }
+    result = result_dict(PAPER, "bar", "three", points, frames, METHODS, quick, measured, claims,
+                         thickness_tolerance=THICKNESS_TOL, spread_radius=SPREAD_RADIUS,
+                         smooth_ratio=SMOOTH_RATIO, end_bend_factor=END_BEND_FACTOR)
     return write_result(out_dir, NAME, result, fig)

@@ -9,7 +9,7 @@ construction in both: the Lagrange recombination), partition of unity and identi
 reproduction (Eqs. 5-6; thresholds 1e-8, 1e-10, 1e-10, a few hundred times rounding, fixed
 with the first version of this experiment).  Measured beside them, not claimed here (the claims
 are in ``hermite_properties``): how far the boundary conditions of Eq. (7) hold on the edges
-(``hermite_properties.residuals``) and the largest difference between the two formulations'
+(``_measure.residuals``) and the largest difference between the two formulations'
 fields.  These exact promises exercise only the harmonic kernels and the recombination, so they
 hold for both formulations alike and say nothing about accuracy; the picture does: the two
 formulations' α differ by up to about 0.06 and β/|e| by about 0.01 on these cages (difference
@@ -24,7 +24,7 @@ import coords
 from coords import shapes
 from compare.plotting import draw_cage, draw_field, plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
-from .hermite_properties import residuals
+from ._measure import residuals
 
 NAME = "biharmonic_fields"
 #: Draws β: ``python -m experiments`` refuses ``--scheme`` with a scheme without β up front.

@@ -52,6 +52,7 @@ import coords
 from coords import shapes
 from compare.plotting import plt
 from ._common import FORMULATIONS, LABELS, claim, labelled, write_result
+from ._measure import fitted_rate, variant_label, variants
 
 NAME = "fem_vs_bem"
 TARGET_ERROR = 1e-3
@@ -80,6 +81,31 @@ HARMONIC = {
                                           -np.imag(5 * (p[:, 0] + 1j * p[:, 1])**4)])),
 }
 CAGES = {"square": shapes.square(), "l_shape": 0.5 * shapes.l_shape(), "star": 0.6 * shapes.star()}
+#: Per problem, the BEM scheme (run in every formulation, ``_measure.variants``) and the FEM
+#: scheme solving the same boundary value problem; ``methods`` checks each against the
+#: registry (the biharmonic problem needs Hermite schemes, the harmonic one must not have β).
+PAIRS = {"biharmonic": ("biharmonic_bem", "biharmonic_fem"), "harmonic": ("harmonic_bem", "harmonic_fem")}
+#: Options of the FEM schemes beyond the ungraded mesh: biharmonic_fem without the subtracted
+#: vertex singularities, as when the committed results were made.
+FEM_OPTIONS = {"biharmonic_fem": {"singular": "none"}}
+
+
+def methods(kind: str) -> tuple:
+    """The method keys of one problem: the BEM scheme's variants (``NAME/FORMULATION``), then
+    the FEM scheme's name (last).  Raises ValueError if a scheme is not registered or its
+    promise flags do not fit the problem."""
+    bem_name, fem_name = PAIRS[kind]
+    missing = [n for n in (bem_name, fem_name) if n not in coords.available()]
+    if missing:
+        raise ValueError(f"fem_vs_bem needs the schemes {', '.join(missing)}")
+    for name in (bem_name, fem_name):
+        if coords.scheme_class(name).hermite != (kind == "biharmonic"):
+            raise ValueError(f"fem_vs_bem: scheme {name!r} does not fit the {kind} problem "
+                             f"(hermite={coords.scheme_class(name).hermite})")
+    bems = [key for key, _, formulation in variants([bem_name]) if formulation is not None]
+    if not bems:
+        raise ValueError(f"fem_vs_bem: scheme {bem_name!r} has no formulation option")
+    return (*bems, fem_name)
 
 
 def samples(cage, n, seed=0):
@@ -99,14 +125,13 @@ def build(method, cage, h):
     elif formulation == "paper":
         scheme = coords.make(name, cage, formulation="paper", virtual_vertices=0)
     else:
-        # ungraded (grading=0) and, for biharmonic_fem, without the subtracted vertex
-        # singularities (singular="none"), as when the committed results were made: the mesh
-        # size follows the boundary resolution h alone
-        options = {"singular": "none"} if name == "biharmonic_fem" else {}
-        scheme = coords.make(name, cage, max_area=h * h / 2, grading=0.0, **options)
+        # ungraded (grading=0), plus FEM_OPTIONS, as when the committed results were made: the
+        # mesh size follows the boundary resolution h alone
+        scheme = coords.make(name, cage, max_area=h * h / 2, grading=0.0, **FEM_OPTIONS.get(name, {}))
     seconds = time.perf_counter() - start
     if formulation:
-        dof = (2 if name.startswith("bi") else 1) * int(scheme.system.n)
+        # l and k per sub-edge node for the biharmonic system, l alone for the harmonic one
+        dof = (2 if scheme.hermite else 1) * int(scheme.system.n)
     else:
         dof = int(scheme.mesh.n)
     return scheme, seconds, dof
@@ -118,12 +143,6 @@ def solve(scheme, f, d, pts):
     res = scheme(pts)
     value = res.interpolate(f, d) if res.beta is not None else res.interpolate(f)
     return value, time.perf_counter() - start
-
-
-def fitted_rate(h, e):
-    h, e = np.asarray(h), np.asarray(e)
-    ok = e > 0
-    return float(np.polyfit(np.log(h[ok]), np.log(e[ok]), 1)[0]) if ok.sum() >= 2 else None
 
 
 def time_at_error(times, errors, target=TARGET_ERROR):
@@ -143,17 +162,12 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
     # quick mode only takes fewer samples: the levels (and so the claims' inputs) are the same
     refinements = (1, 3, 7, 15, 31)
     n_samples = 300 if quick else 2000
-    problems = [("biharmonic", BIHARMONIC, ("biharmonic_bem/consistent", "biharmonic_bem/paper",
-                                             "biharmonic_fem")),
-                ("harmonic", HARMONIC, ("harmonic_bem/consistent", "harmonic_bem/paper", "harmonic_fem"))]
-    missing = sorted({m.partition("/")[0] for _, _, methods in problems for m in methods}
-                     - set(coords.available()))
-    if missing:
-        raise ValueError(f"fem_vs_bem needs the schemes {', '.join(missing)}")
+    problems = [("biharmonic", BIHARMONIC, methods("biharmonic")),
+                ("harmonic", HARMONIC, methods("harmonic"))]
     table = {}
     started = time.perf_counter()
-    for kind, functions, methods in problems:
-        bems, fem = methods[:-1], methods[-1]
+    for kind, functions, kind_methods in problems:
+        bems, fem = kind_methods[:-1], kind_methods[-1]
         for cname, verts in cages.items():
             base = coords.Cage(verts)
             pts, band = samples(base, n_samples)
@@ -161,14 +175,14 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
             for r in refinements:
                 level = coords.Cage(base.refine(r).cage.vertices)
                 h = float(level.edge_lengths.max())
-                built = {method: build(method, level, h) for method in methods}
+                built = {method: build(method, level, h) for method in kind_methods}
                 for fname, (fexact, grad) in functions.items():
                     exact = fexact(pts)
                     f = fexact(level.vertices)
                     d = level.normal_derivative_data(grad, 8)
                     row = {"h": h, "edges": level.m}
                     values = {}
-                    for method in methods:
+                    for method in kind_methods:
                         scheme, precompute, dof = built[method]
                         value, seconds = solve(scheme, f, d, pts)
                         err = np.abs(value - exact)
@@ -186,7 +200,7 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
                       file=sys.stderr, flush=True)
             for fname, frows in rows.items():
                 summary = {}
-                for method in methods:
+                for method in kind_methods:
                     summary[method] = {
                         "rate_max": fitted_rate([r["h"] for r in frows], [r[method]["max"] for r in frows]),
                         "rate_interior": fitted_rate([r["h"] for r in frows],
@@ -207,13 +221,14 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
         return [e["summary"][method][key] for per_c in table[kind].values() for e in per_c.values()
                 if e["summary"][method][key] is not None]
 
-    fem_rates = collect("biharmonic", "biharmonic_fem", "rate_max")
+    bem_bih, fem_bih = PAIRS["biharmonic"]
+    fem_rates = collect("biharmonic", fem_bih, "rate_max")
     claims, ratios, bem_rates, diff_ok = [], {}, {}, {}
     for formulation in FORMULATIONS:
-        bem_rates[formulation] = collect("biharmonic", f"biharmonic_bem/{formulation}", "rate_max")
+        bem_rates[formulation] = collect("biharmonic", f"{bem_bih}/{formulation}", "rate_max")
         ratios[formulation], diff_ok[formulation] = [], []
-        for kind in ("biharmonic", "harmonic"):
-            bem, fem = f"{kind}_bem/{formulation}", f"{kind}_fem"
+        for kind, (bem_name, fem) in PAIRS.items():
+            bem = f"{bem_name}/{formulation}"
             for per_c in table[kind].values():
                 for e in per_c.values():
                     tb, tf = e["summary"][bem]["seconds_at_1e-3"], e["summary"][fem]["seconds_at_1e-3"]
@@ -224,9 +239,9 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
                         last[f"{bem}_fem_difference_max"] <= max(last[bem]["max"], last[fem]["max"]))
     for formulation in FORMULATIONS:
         worst = min(bem_rates[formulation])
-        claims.append(claim(labelled("biharmonic_bem: fitted max-error rate >= 1.8 (worst function and "
+        claims.append(claim(labelled(f"{bem_bih}: fitted max-error rate >= 1.8 (worst function and "
                                      "cage)", formulation), "rate_max", worst, 1.8, worst >= 1.8))
-    claims.append(claim("biharmonic_fem: fitted max-error rate near its theoretical 2 (worst; >= 1.5)",
+    claims.append(claim(f"{fem_bih}: fitted max-error rate near its theoretical 2 (worst; >= 1.5)",
                         "rate_max", min(fem_rates), 1.5, min(fem_rates) >= 1.5,
                         note="ungraded mesh, singular='none'"))
     for formulation in FORMULATIONS:
@@ -241,7 +256,8 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
                        "bem": {"consistent": {"virtual_vertices": 0, "subedge_length": "1.001 h / cage radius",
                                               "collocation": 1},
                                "paper": {"virtual_vertices": 0, "collocation": 1}},
-                       "fem": {"max_area": "h^2 / 2", "grading": 0.0, "singular (biharmonic_fem)": "none"},
+                       "fem": {"max_area": "h^2 / 2", "grading": 0.0,
+                               **{f"{k} ({name})": v for name, o in FEM_OPTIONS.items() for k, v in o.items()}},
                        "band": "within 5% of the diameter of the boundary", "quick": quick},
         "fem_over_bem_time_at_1e-3": {f: {"median": float(np.median(r)) if r else None, "all": r}
                                       for f, r in ratios.items()},
@@ -252,8 +268,8 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
 
 def _explanation(table) -> str:
     parts = []
-    for kind, prefix in (("biharmonic", "biharmonic"), ("harmonic", "harmonic")):
-        for method in (f"{prefix}_bem/consistent", f"{prefix}_bem/paper", f"{prefix}_fem"):
+    for kind in PAIRS:
+        for method in methods(kind):
             rates = {f"{fname} on {cname}": e["summary"][method]["rate_max"]
                      for fname, per_c in table[kind].items() for cname, e in per_c.items()}
             finest = max(e["rows"][-1][method]["max"] for per_c in table[kind].values() for e in per_c.values())
@@ -263,8 +279,8 @@ def _explanation(table) -> str:
                          f"error at the finest level {finest:.2g}.")
     fails = []
     for formulation in FORMULATIONS:
-        for kind in ("biharmonic", "harmonic"):
-            bem, fem = f"{kind}_bem/{formulation}", f"{kind}_fem"
+        for kind, (bem_name, fem) in PAIRS.items():
+            bem = f"{bem_name}/{formulation}"
             for fname, per_c in table[kind].items():
                 for cname, e in per_c.items():
                     last = e["rows"][-1]
@@ -277,12 +293,6 @@ def _explanation(table) -> str:
     return " ".join(parts)
 
 
-METHOD_TITLES = {"biharmonic_bem/consistent": "biharmonic_bem (consistent)",
-                 "biharmonic_bem/paper": "biharmonic_bem (paper's recipe)",
-                 "biharmonic_fem": "biharmonic_fem",
-                 "harmonic_bem/consistent": "harmonic_bem (consistent)",
-                 "harmonic_bem/paper": "harmonic_bem (paper's recipe)",
-                 "harmonic_fem": "harmonic_fem"}
 CAGE_MARKERS = ("o", "s", "^", "D", "v", "P")
 
 
@@ -295,10 +305,10 @@ def _plot(table):
     colours = {f: plt.cm.tab10(i % 10) for i, f in enumerate(functions)}
     cages = list(dict.fromkeys(c for kind in kinds for per_c in table[kind].values() for c in per_c))
     markers = {c: CAGE_MARKERS[i % len(CAGE_MARKERS)] for i, c in enumerate(cages)}
-    methods = {kind: [m for m in METHOD_TITLES
-                      if m in next(iter(next(iter(table[kind].values())).values()))["rows"][0]]
-               for kind in kinds}
-    ncols = max(len(m) for m in methods.values())
+    shown = {kind: [m for m in methods(kind)
+                    if m in next(iter(next(iter(table[kind].values())).values()))["rows"][0]]
+             for kind in kinds}
+    ncols = max(len(m) for m in shown.values())
     fig, axes = plt.subplots(2 * len(kinds), ncols, figsize=(4.3 * ncols + 2.4, 3.3 * 2 * len(kinds)),
                              squeeze=False, sharey="row", layout="constrained")
     xs = (("dof", "degrees of freedom (BEM: boundary unknowns, FEM: mesh vertices)"),
@@ -308,7 +318,7 @@ def _plot(table):
             row_axes = axes[2 * k + x]
             for ax in row_axes[1:]:
                 ax.sharex(row_axes[0])
-            for col, method in enumerate(methods[kind]):
+            for col, method in enumerate(shown[kind]):
                 ax = row_axes[col]
                 for fname, per_c in table[kind].items():
                     for cname, entry in per_c.items():
@@ -317,12 +327,12 @@ def _plot(table):
                                   marker=markers[cname], ms=4, lw=1, color=colours[fname],
                                   ls="--" if method.endswith("/paper") else "-")
                 ax.axhline(TARGET_ERROR, color="k", lw=0.5, ls=":")
-                ax.set_title(f"{kind} functions: {METHOD_TITLES[method]}", fontsize=9)
+                ax.set_title(f"{kind} functions: {variant_label(method)}", fontsize=9)
                 ax.set_xlabel(xlabel, fontsize=8)
                 ax.grid(True, which="major", lw=0.3, alpha=0.5)
                 if col == 0:
                     ax.set_ylabel("max error")
-            for ax in row_axes[len(methods[kind]):]:
+            for ax in row_axes[len(shown[kind]):]:
                 ax.set_axis_off()
     handles = [plt.Line2D([], [], color=colours[f], lw=2, label=f) for f in functions]
     handles += [plt.Line2D([], [], color="grey", marker=markers[c], ls="none", label=c) for c in cages]

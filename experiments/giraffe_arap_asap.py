@@ -22,12 +22,12 @@ from __future__ import annotations
 
 import numpy as np
 
-import coords.p2p as p2p
 from coords.p2p import shapes as p2p_shapes
 from compare.plotting import plt
 from . import _giraffe as giraffe
 from ._common import claim, write_result
-from ._p2p import area_ratio, drag, draw_result, polyline_length, sample_mesh, turning_angle
+from ._p2p import (area_ratio, draw_result, polyline_length, result_dict, run_methods, sample_mesh,
+                   turning_angle)
 
 NAME = "giraffe_arap_asap"
 PAPER = ("Figure 9: Deformation of a giraffe by different algorithms using identical positional "
@@ -65,13 +65,8 @@ def run(out_dir, quick: bool = False) -> dict:
     frames = [p2p_shapes.drag("giraffe", SETUP, k, steps) for k in range(1, steps + 1)]
     regions = giraffe.regions(cage, 1500 if quick else 6000)
     tri = sample_mesh(cage, quick)
-    measured, results, deformers = {}, {}, {}
-    for method in METHODS:
-        deformers[method] = p2p.make(method, cage, points)
-        result, log = drag(deformers[method], frames)
-        results[method] = result
-        measured[method] = part_metrics(result, cage, regions)
-        measured[method].update(residual=result.residual, drag=log)
+    measured, results, deformers = run_methods(
+        METHODS, cage, points, frames, lambda result, log: part_metrics(result, cage, regions))
     arap, asap, ours = measured["arap"], measured["asap"], measured["thickness"]
 
     def bend(m):
@@ -115,13 +110,7 @@ def run(out_dir, quick: bool = False) -> dict:
         ax.set_ylim(-0.3, 6.3)
     fig.suptitle("Giraffe, identical constraints: neck and legs should shorten (paper Fig. 9)")
     fig.tight_layout(rect=(0, 0, 1, 0.95))
-    result = {
-        "paper": PAPER,
-        "parameters": {"shape": "giraffe", "setup": SETUP, "control_points": points,
-                       "targets": frames[-1], "steps": steps, "methods": METHODS,
-                       "bend_deg": BEND_DEG, "shrink": SHRINK, "length_tolerance": LENGTH_TOL,
-                       "parts": {"neck": giraffe.NECK, "tail": giraffe.TAIL, "leg_x": giraffe.LEG_X},
-                       "thickness_scheme": "biharmonic_bem (defaults)", "quick": quick},
-        "measured": measured, "claims": claims,
-    }
+    result = result_dict(PAPER, "giraffe", SETUP, points, frames, METHODS, quick, measured, claims,
+                         bend_deg=BEND_DEG, shrink=SHRINK, length_tolerance=LENGTH_TOL,
+                         parts={"neck": giraffe.NECK, "tail": giraffe.TAIL, "leg_x": giraffe.LEG_X})
     return write_result(out_dir, NAME, result, fig)

@@ -54,47 +54,65 @@ from coords import shapes
 from compare.plotting import plt
 from ._common import (FORMULATIONS, LABELS, LADDERS, bem, claim, labelled, largest_subedge,
                       off_virtual_vertices, write_result)
+from ._measure import DEPTH, TS, fitted_rate, residuals, variants
 
 NAME = "hermite_properties"
 CAGES = ("square", "l_shape", "star", "comb")
-TS = np.array([0.1, 0.2, 0.3, 0.4, 0.6, 0.7, 0.8, 0.9]) + 0.013
-DEPTH = 1e-3  # the inside measurement, relative to the edge length
+#: Value conditions (|α - hat|, |β| / |e|): 1% of a unit hat / of the edge length, the
+#: discretisation allowance fixed with the first version of this experiment.
 VALUE_TOL = 1e-2
+#: Derivative conditions (|e| |∂α/∂n|, |∂β/∂n - δ|): 5% of a unit normal derivative (as fixed).
 DERIVATIVE_TOL = 5e-2
+#: Smooth-data rate: the residual |∂f/∂n - d| must at least shrink like √h.
 SMOOTH_RATE = 0.5
+#: The Lagrange property is exact by construction wherever promised: only rounding may remain.
+LAGRANGE_TOL = 1e-8
+#: Residuals below this (exact to rounding: FEM values, Hermite mean value) are not drawn on the
+#: log axes (they would sit at 1e-16 and squash the curves that carry information).
+EXACT_TO_ROUNDING = 1e-9
+#: The scheme the claims are about (the paper's coordinates); every scheme is tabulated.
+SUBJECT = "biharmonic_bem"
 CONDITIONS = ["alpha_hat", "beta", "dalpha_dn", "dbeta_dn", "dalpha_dn_edge", "dbeta_dn_edge"]
+
+#: FEM ladders (schemes with a ``max_area`` option): max_area as fractions of the cage area,
+#: on ungraded meshes (grading=0, as when the committed results were first made: h is then the
+#: mesh size everywhere); quick mode stops after ``FEM_QUICK_LEVELS`` levels.
+FEM_AREA_FRACTIONS = (1e-2, 3e-3, 1e-3, 3e-4)
+FEM_QUICK_LEVELS = 2
+#: Quadrature ladders (schemes with a ``quadrature_order`` option): only the quadrature error
+#: of the values can change with it.
+QUADRATURE_ORDERS = (4, 6, 8, 12)
+#: Per-scheme adjustments of those ladders, as committed: bbw stops after three levels, and
+#: biharmonic_fem runs without its subtracted vertex singularities.
+LADDER_LEVELS = {"bbw": 3}
+LADDER_OPTIONS = {"biharmonic_fem": {"singular": "none"}}
+#: Mesh schemes registered after the ladders were fixed, measured at their defaults only (as
+#: committed; a ladder for them would be a new study, not a check of this one).
+DEFAULTS_ONLY = ("biharmonic_plate", "igl_biharmonic")
 
 
 def entries(names) -> list:
-    """(table key, scheme name, formulation or None) for every scheme; BEM schemes twice."""
-    out = []
-    for name in names:
-        if name.endswith("_bem"):
-            out += [(f"{name}/{f}", name, f) for f in FORMULATIONS]
-        else:
-            out.append((name, name, None))
-    return out
+    """(table key, scheme name, formulation or None) for every scheme (``_measure.variants``:
+    schemes with the ``formulation`` option once per formulation)."""
+    return variants(names)
 
 
 def ladder(cage: coords.Cage, name: str, formulation, quick: bool) -> list:
-    """Refinement ladder of one scheme: list of option dicts, or [{}] (defaults only)."""
+    """Refinement ladder of one scheme, chosen by the options its class declares: list of option
+    dicts, or [{}] (defaults only)."""
+    options = coords.scheme_class(name).options
     if formulation is not None:
         steps = [{"formulation": formulation, **o} for o in LADDERS[formulation]]
         # quick: the coarsest and the finest level only, so that the claims (read at the finest
         # level) see the same numbers as the full run
         return [steps[0], steps[-1]] if quick else steps
-    if name in ("biharmonic_fem", "harmonic_fem", "bbw"):
-        # ungraded FEM meshes (grading=0), as when the committed results were first made: h is
-        # then the mesh size everywhere
-        steps = [{"max_area": f * cage.area, "grading": 0.0} for f in (1e-2, 3e-3, 1e-3, 3e-4)]
-        steps = steps[:3] if name == "bbw" else steps
-        if name == "biharmonic_fem":
-            # without the subtracted vertex singularities, as committed
-            steps = [{**o, "singular": "none"} for o in steps]
-        return steps[:2] if quick else steps
-    if name == "hermite_mean_value":
-        # the quadrature order (only the quadrature error of the values can change with it)
-        return [{"quadrature_order": q} for q in (4, 6, 8, 12)]
+    if "max_area" in options and name not in DEFAULTS_ONLY:
+        steps = [{"max_area": f * cage.area, "grading": 0.0, **LADDER_OPTIONS.get(name, {})}
+                 for f in FEM_AREA_FRACTIONS]
+        steps = steps[:LADDER_LEVELS.get(name, len(steps))]
+        return steps[:FEM_QUICK_LEVELS] if quick else steps
+    if "quadrature_order" in options:
+        return [{"quadrature_order": q} for q in QUADRATURE_ORDERS]
     return [{}]
 
 
@@ -106,44 +124,6 @@ def step_h(scheme, options) -> float | None:
     if "formulation" in options:
         return largest_subedge(scheme)
     return None
-
-
-def residuals(scheme) -> dict:
-    """The Eq. 7 residuals of one scheme at 8 points per edge (module docstring)."""
-    cage = scheme.cage
-    m = cage.m
-    pts, edge, t = cage.edge_points(TS)
-    keep = off_virtual_vertices([scheme], edge, t)
-    pts, edge, t = pts[keep], edge[keep], t[keep]
-    hats = cage.hat_functions(edge, t)
-    with_grad = scheme.max_derivative >= 1 and scheme.hermite
-    res = scheme(pts)
-    out = {"lagrange": float(np.abs(scheme(cage.vertices).alpha - np.eye(m)).max()),
-           "alpha_hat": float(np.abs(res.alpha - hats).max()),
-           "edge_points": int(len(pts))}
-    if res.beta is not None:
-        out["beta"] = float(np.abs(res.beta / cage.edge_lengths).max())
-    if with_grad:
-        n = cage.normals[edge]
-        places = {"": pts + DEPTH * cage.edge_lengths[edge, None] * n}
-        if hasattr(scheme, "system"):  # BEM: genuine boundary limits on the edges
-            places["_edge"] = pts
-        for suffix, where in places.items():
-            res = scheme(where, derivatives=1)
-            out["dalpha_dn" + suffix] = float(
-                np.abs(np.einsum("nmk,nk->nm", res.grad_alpha, n) * cage.edge_lengths).max())
-            dbn = np.einsum("nmk,nk->nm", res.grad_beta, n)
-            dbn[np.arange(len(where)), edge] -= 1.0
-            out["dbeta_dn" + suffix] = float(np.abs(dbn).max())
-    return out
-
-
-def fitted_rate(h, values) -> float | None:
-    h, values = np.asarray(h, float), np.asarray(values, float)
-    ok = values > 0
-    if ok.sum() < 2:
-        return None
-    return float(np.polyfit(np.log(h[ok]), np.log(values[ok]), 1)[0])
 
 
 def normal_profile(quick: bool) -> dict:
@@ -158,7 +138,7 @@ def normal_profile(quick: bool) -> dict:
     for formulation, steps in ladders.items():
         rows = []
         for options in (steps[::3] if quick else steps):
-            scheme = bem("biharmonic_bem", cage, formulation, **options)
+            scheme = bem(SUBJECT, cage, formulation, **options)
             rows.append({"options": options, "h": largest_subedge(scheme),
                          "dbeta0_dn": scheme(pts, derivatives=1).grad_beta[:, 0, 1].tolist()})
         out[formulation] = rows
@@ -183,7 +163,7 @@ def smooth_data(quick: bool) -> dict:
             # consistent: sub-edges refined with the cage (about 6 per edge at every level);
             # paper: its default 3 virtual vertices per edge
             options = LADDERS["consistent"][i] if formulation == "consistent" else {}
-            scheme = bem("biharmonic_bem", cage, formulation, **options)
+            scheme = bem(SUBJECT, cage, formulation, **options)
             pts, edge, t = cage.edge_points([0.3, 0.513, 0.7])
             keep = off_virtual_vertices([scheme], edge, t)
             pts, edge = pts[keep], edge[keep]
@@ -234,7 +214,7 @@ def _plot(table, profile, smooth):
                 if key not in rows[0] or rows[0]["h"] is None:
                     continue
                 values = [r[key] for r in rows]
-                if max(values) < 1e-9:  # exact to rounding (FEM, Hermite mean value): not drawn
+                if max(values) < EXACT_TO_ROUNDING:
                     continue
                 ax.loglog([r["h"] for r in rows], values, marker=markers.get(cage_name, "o"), ms=4,
                           color=colours[name], ls=styles[name], lw=1.2)
@@ -307,11 +287,11 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
     if lagrange_keys:
         worst_lagrange = max(r["lagrange"] for k in lagrange_keys for e in table[k].values() for r in e["rows"])
         claims.append(claim("α_j(v_i) = δ_ij for every scheme that promises it (Eq. 7)", "lagrange",
-                            worst_lagrange, 1e-8, worst_lagrange <= 1e-8,
+                            worst_lagrange, LAGRANGE_TOL, worst_lagrange <= LAGRANGE_TOL,
                             note="both BEM formulations included"))
     finest = {}
     for formulation in FORMULATIONS:
-        bem_entry = table.get(f"biharmonic_bem/{formulation}")
+        bem_entry = table.get(f"{SUBJECT}/{formulation}")
         if bem_entry is None:
             continue
         fin = {key: max(e["rows"][-1][key] for e in bem_entry.values()) for key in CONDITIONS}
@@ -326,12 +306,12 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
             ("∂β_j/∂n = δ_ij at the boundary (Eq. 7; 1e-3 |e| inside)", "dbeta_dn", DERIVATIVE_TOL),
         ]
         for text, key, tol in specs:
-            claims.append(claim(labelled(f"biharmonic_bem: {text}", formulation), key, fin[key], tol,
+            claims.append(claim(labelled(f"{SUBJECT}: {text}", formulation), key, fin[key], tol,
                                 fin[key] <= tol, note=level))
         rate = smooth[formulation]["rate"]
         if rate is not None:
-            claims.append(claim(labelled("biharmonic_bem: for smooth data ∂f/∂n → d on the edges "
-                                         "(rate > 0.5)", formulation), "rate", rate, SMOOTH_RATE,
+            claims.append(claim(labelled(f"{SUBJECT}: for smooth data ∂f/∂n → d on the edges "
+                                         f"(rate > {SMOOTH_RATE:g})", formulation), "rate", rate, SMOOTH_RATE,
                                 rate > SMOOTH_RATE))
     explanation = _explanation(table, finest, smooth) if len(finest) == 2 and cage is None else None
     result = {
@@ -340,8 +320,9 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
                        "ladders": {k: ladder(coords.Cage(shapes.square()), n, f, quick)
                                    for k, n, f in entries(names)}},
         "table": table, "normal_profile": profile, "smooth_data": smooth, "claims": claims,
-        "thresholds": "value conditions: 1e-2 (1% of a unit hat / of the edge length); derivative "
-                      "conditions: 5e-2 (5% of a unit normal derivative); smooth-data rate > 0.5",
+        "thresholds": f"value conditions: {VALUE_TOL:g} (1% of a unit hat / of the edge length); "
+                      f"derivative conditions: {DERIVATIVE_TOL:g} (5% of a unit normal derivative); "
+                      f"smooth-data rate > {SMOOTH_RATE:g}",
         "explanation": explanation,
     }
     return write_result(out_dir, NAME, result, fig)
@@ -351,17 +332,17 @@ def _explanation(table, finest, smooth) -> str:
     c, p = finest["consistent"], finest["paper"]
 
     def worst_per_level(key, formulation):
-        rows = [e["rows"] for e in table[f"biharmonic_bem/{formulation}"].values()]
+        rows = [e["rows"] for e in table[f"{SUBJECT}/{formulation}"].values()]
         return ", ".join(f"{max(r[i][key] for r in rows):.2g}" for i in range(len(rows[0])))
 
     def verdict(values, tol):
         return "hold" if max(values) <= tol else "fail"
 
-    consistent = table["biharmonic_bem/consistent"]
+    consistent = table[f"{SUBJECT}/consistent"]
     worst_cage = max(consistent, key=lambda cg: consistent[cg]["rows"][-1]["dalpha_dn_edge"])
-    inside = {cg: [r["dalpha_dn"] for r in e["rows"]] for cg, e in table["biharmonic_bem/consistent"].items()}
+    inside = {cg: [r["dalpha_dn"] for r in e["rows"]] for cg, e in table[f"{SUBJECT}/consistent"].items()}
     spread = ", ".join(f"{cg} {min(v):.3g}-{max(v):.3g}" for cg, v in inside.items())
-    steps = [r["options"] for r in next(iter(table["biharmonic_bem/paper"].values()))["rows"]]
+    steps = [r["options"] for r in next(iter(table[f"{SUBJECT}/paper"].values()))["rows"]]
     sc, sp = smooth["consistent"], smooth["paper"]
     rc, rp = sc["rows"], sp["rows"]
     res_c = ", ".join(f"{r['max_abs_dn_minus_d']:.2g}" for r in rc)

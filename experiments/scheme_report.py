@@ -23,7 +23,7 @@ import coords
 from coords import shapes
 from compare.plotting import draw_cage, draw_field, plt, render_mesh
 from ._common import claim, labelled, write_result
-from .hermite_properties import residuals
+from ._measure import residuals
 
 NAME = "scheme_report"
 CAGES = ("square", "l_shape", "star", "pants", "comb")
