@@ -2,8 +2,8 @@
 scheme variants a study runs, the boundary-shear samples, and the measurement samples.
 
 The measurement samples are kept apart from the plotting mesh (``compare.plotting.render_mesh``):
-the pictures may change resolution without moving a number, and the numbers come from seeded
-uniform samples whose size and seed are stated in each experiment's JSON.
+the pictures may change resolution without moving a number, and the numbers come from samples
+whose construction and counts are stated in each experiment's JSON (``Sample.describe``).
 """
 
 from __future__ import annotations
@@ -14,7 +14,6 @@ import numpy as np
 from scipy.spatial import Delaunay
 
 import coords
-from coords.cage import INSIDE
 from coords.deform import cage_map, target_normals
 from compare import metrics
 from ._common import FORMULATIONS, LABELS, off_virtual_vertices
@@ -126,31 +125,34 @@ def edge_shear(scheme, target, d=None, depth: float = SHEAR_DEPTH, ts=SHEAR_TS) 
 
 
 # ---------------------------------------------------------------- measurement samples
-#: Seed of the measurement samples (fixed, stated in the JSONs).
-MEASURE_SEED = 12
+#: Interior measurement samples keep at least this many grid steps from the boundary: the
+#: texture grid the verdicts were first fixed on kept one step on axis-parallel edges, and a
+#: sample next to an edge measures the discretisation's boundary error, not the map's interior.
+MARGIN_STEPS = 1.0
 
 
 @dataclass(frozen=True)
 class Sample:
-    """Seeded measurement samples of a cage's domain, apart from the plotting mesh.
+    """Measurement samples of a cage's domain, apart from the plotting mesh.
 
     Attributes
     ----------
     points : (N, 2) float
         Boundary samples (every vertex and equally spaced points along every edge) followed by
-        uniform interior samples.
+        the interior samples.
     interior : (N,) bool
-        Which of ``points`` lie strictly inside.
+        Which of ``points`` are interior samples.
     triangles : (T, 3) int
         Counter-clockwise Delaunay triangles of ``points`` inside the cage (for counting
         inverted triangles of a map).
-    seed : int
+    step : float
+        Grid step (user's units).
     """
 
     points: np.ndarray
     interior: np.ndarray
     triangles: np.ndarray
-    seed: int
+    step: float
 
     @property
     def inner(self) -> np.ndarray:
@@ -158,22 +160,33 @@ class Sample:
         return self.points[self.interior]
 
     def describe(self) -> dict:
-        """Counts and seed, for an experiment's JSON."""
-        return {"kind": "uniform interior (seeded) + equally spaced boundary, Delaunay",
-                "seed": self.seed, "interior": int(self.interior.sum()),
-                "boundary": int((~self.interior).sum()), "triangles": int(len(self.triangles))}
+        """How the samples were made and their counts, for an experiment's JSON."""
+        return {"kind": "cell centres of a square grid at least margin x step inside, equally "
+                        "spaced boundary samples, Delaunay triangles",
+                "step": self.step, "margin": MARGIN_STEPS * self.step,
+                "interior": int(self.interior.sum()), "boundary": int((~self.interior).sum()),
+                "triangles": int(len(self.triangles))}
 
 
-def measurement_sample(cage: coords.Cage, resolution: int, seed: int = MEASURE_SEED) -> Sample:
-    """Measurement samples as dense as a grid of ``resolution`` points along the longer side of
-    the bounding box: about area / step² uniform interior samples (``Cage.sample_interior``,
-    seeded) and boundary samples at most one step apart, Delaunay-triangulated (triangles whose
-    centroid lies outside the cage, or of negligible area, dropped)."""
+def measurement_sample(cage: coords.Cage, resolution: int) -> Sample:
+    """Measurement samples on a grid of ``resolution`` cells along the longer side of the
+    bounding box: the cell centres strictly inside and at least ``MARGIN_STEPS`` steps from the
+    boundary (the plotting grid of ``compare.plotting.render_mesh`` has its points on the cell
+    corners, so no sample is a plotting vertex), boundary samples at most one step apart, and
+    their Delaunay triangulation (triangles whose centroid lies outside the cage, or of
+    negligible area, dropped).
+
+    Cell centres rather than random samples: the domain sums (e.g. the AHAP energy of
+    ``coords.deform.ahap_derivatives``) are then the midpoint rule and keep the cage's
+    symmetries; nothing random, so nothing to seed.
+    """
     lo, hi = cage.vertices.min(axis=0), cage.vertices.max(axis=0)
     step = float((hi - lo).max()) / resolution
-    count = max(1, int(round(cage.area / step**2)))
-    inner = cage.sample_interior(count, seed, oversample=max(6, int(np.ceil(
-        2 * np.prod(hi - lo) / cage.area))))
+    xs = np.arange(lo[0] + step / 2, hi[0], step)
+    ys = np.arange(lo[1] + step / 2, hi[1], step)
+    grid = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
+    grid = grid[cage.contains(grid, boundary=False)]
+    inner = grid[cage.boundary_distance(grid) >= MARGIN_STEPS * step * (1 - 1e-9)]
     per_edge = np.maximum(1, np.ceil(cage.edge_lengths / step).astype(int))
     boundary = np.vstack([cage.vertices[j] + np.arange(k)[:, None] / k * cage.edges[j]
                           for j, k in enumerate(per_edge)])
@@ -182,9 +195,9 @@ def measurement_sample(cage: coords.Cage, resolution: int, seed: int = MEASURE_S
     a, b, c = pts[tri[:, 0]], pts[tri[:, 1]], pts[tri[:, 2]]
     area = 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
     tri = np.where((area < 0)[:, None], tri[:, [0, 2, 1]], tri)
-    # collinear boundary samples can give slivers of (near) zero area: they would count as
-    # inverted before any map is applied
-    keep = (np.abs(area) > 1e-9 * cage.area) & cage.contains((a + b + c) / 3, boundary=False)
+    # collinear samples (boundary, grid rows) can give slivers of (near) zero area: they would
+    # count as inverted before any map is applied
+    keep = (np.abs(area) > 1e-9 * step**2) & cage.contains((a + b + c) / 3, boundary=False)
     interior = np.zeros(len(pts), dtype=bool)
-    interior[len(boundary):] = cage.classify(inner)[0] == INSIDE
-    return Sample(pts, interior, tri[keep], seed)
+    interior[len(boundary):] = True
+    return Sample(pts, interior, tri[keep], step)

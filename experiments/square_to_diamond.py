@@ -11,9 +11,13 @@ of claims each.  The AHAP energy is each formulation's own discrete Laplacian op
 
 Metrics: boundary shear = largest angle between J n_j and the target normal at points 2% of
 the edge length inside each edge (threshold 5°: below it the map is 'aligned with the
-boundary', above it 'shears'); fold-over = fraction of interior samples with det J <= 0.
-Quick mode is the full run (the texture mesh of 120 points per side decides the bijectivity
-claims and is the domain-integral AHAP energy's quadrature; a coarser one changed a verdict).
+boundary', above it 'shears'); fold-over = fraction of interior samples with det J <= 0;
+inverted triangles = fraction of the measurement triangulation's triangles whose image is
+inverted.  The measurement samples (``_measure.measurement_sample``: seeded uniform interior
+samples as dense as a 120-point grid per side, boundary samples, their Delaunay triangulation)
+are apart from the texture mesh, which is for the pictures only.  Quick mode is the full run
+(the samples decide the bijectivity claims and are the domain-integral AHAP energy's
+quadrature; a coarser texture mesh, then also the sample, changed a verdict).
 """
 
 from __future__ import annotations
@@ -21,12 +25,11 @@ from __future__ import annotations
 import numpy as np
 
 import coords
-from coords.cage import INSIDE
 from coords.deform import ahap_derivatives, cage_map, orthogonal_derivatives
 from compare import metrics
 from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
-from ._measure import edge_shear
+from ._measure import SHEAR_DEPTH, edge_shear, measurement_sample
 
 NAME = "square_to_diamond"
 PAPER = ("Figure 8: The unit square is mapped to a diamond shape: Harmonic coordinates produce "
@@ -34,6 +37,9 @@ PAPER = ("Figure 8: The unit square is mapped to a diamond shape: Harmonic coord
          "in the middle. A biharmonic As-Harmonic-As-Possible map (Section 5.3) is smooth, "
          "bijective, and perfectly aligned with the boundary.")
 SHEAR_DEG = 5.0
+#: Density of the measurement samples (points along the side) and of the texture mesh.
+MEASURE_RESOLUTION = 120
+PLOT_RESOLUTION = 120
 
 SOURCE = np.array([[0, 0], [0.5, 0], [1, 0], [1, 0.5], [1, 1], [0.5, 1], [0, 1], [0, 0.5]], float)
 TARGET = np.array([[0.25, 0.25], [0.5, 0], [0.75, 0.25], [1, 0.5], [0.75, 0.75], [0.5, 1],
@@ -42,11 +48,12 @@ TARGET = np.array([[0.25, 0.25], [0.5, 0], [0.75, 0.25], [1, 0.5], [0.75, 0.75],
 
 def run(out_dir, quick: bool = False) -> dict:
     cage = coords.Cage(SOURCE)
-    # the same texture mesh in quick mode: the domain-integral AHAP energy is summed over its
-    # interior samples, and a single folded sample decides the bijectivity claims (4 s in all)
-    tri = render_mesh(cage, 120)
+    # the same samples in quick mode: the domain-integral AHAP energy is summed over the
+    # interior ones, and a single folded sample decides the bijectivity claims
+    sample = measurement_sample(cage, MEASURE_RESOLUTION)
+    interior = sample.inner
+    tri = render_mesh(cage, PLOT_RESOLUTION)  # for the pictures only
     pts = np.column_stack([tri.x, tri.y])
-    interior = pts[cage.classify(pts)[0] == INSIDE]
     measured, claims, settings, ahap, sweeps = {}, [], {}, {}, {}
     fig, axes = plt.subplots(len(FORMULATIONS), 4, figsize=(16, 4.8 * len(FORMULATIONS)), squeeze=False)
     for row, formulation in enumerate(FORMULATIONS):
@@ -68,16 +75,16 @@ def run(out_dir, quick: bool = False) -> dict:
         }
         per = measured[formulation] = {}
         for ax, (key, (scheme, d)) in zip(axes[row], maps.items()):
-            full = cage_map(scheme, pts, TARGET, d, derivatives=0)
+            full = cage_map(scheme, sample.points, TARGET, d, derivatives=0)
             inner = cage_map(scheme, interior, TARGET, d, derivatives=1)
             shear = edge_shear(scheme, TARGET, d)
             per[key] = {
                 "boundary_shear_deg_max": float(shear.max()), "boundary_shear_deg": shear,
                 **metrics.fold_over(inner.jacobian),
-                "inverted_triangles": metrics.self_overlap(full.image, tri.get_masked_triangles()),
+                "inverted_triangles": metrics.self_overlap(full.image, sample.triangles),
                 "conformal_distortion": metrics.conformal_distortion(inner.jacobian),
             }
-            draw_deformed(ax, tri, full.image, "checker", 0.1)
+            draw_deformed(ax, tri, cage_map(scheme, pts, TARGET, d, derivatives=0).image, "checker", 0.1)
             draw_cage(ax, TARGET, color="tab:red")
             ax.set_title(f"{key} ({LABELS[formulation]})\nshear {shear.max():.1f}°, "
                          f"folded {per[key]['fold_fraction']:.1%}", fontsize=10)
@@ -96,7 +103,7 @@ def run(out_dir, quick: bool = False) -> dict:
             claim(lab("The AHAP map is bijective (on the sample)"), "non_bijective_fraction",
                   max(ah["fold_fraction"], ah["inverted_triangles"]), 0.0,
                   max(ah["fold_fraction"], ah["inverted_triangles"]) == 0.0,
-                  note="max of fold_fraction (interior samples) and inverted_triangles (texture mesh)"),
+                  note="max of fold_fraction (interior samples) and inverted_triangles (measurement triangulation)"),
             claim(lab("The AHAP map is aligned with the boundary"), "boundary_shear_deg_max",
                   ah["boundary_shear_deg_max"], SHEAR_DEG, ah["boundary_shear_deg_max"] <= SHEAR_DEG),
             claim(lab("Domain-integral AHAP variant: bijective (on the sample)"), "non_bijective_fraction",
@@ -120,7 +127,7 @@ def run(out_dir, quick: bool = False) -> dict:
         "paper": PAPER,
         "parameters": {"source": SOURCE, "target": TARGET, "harmonic": "harmonic_bem (same formulation)",
                        "biharmonic": settings, "shear_threshold_deg": SHEAR_DEG,
-                       "shear_depth_rel": 0.02, "samples_interior": len(interior), "quick": quick},
+                       "shear_depth_rel": SHEAR_DEPTH, "samples": sample.describe(), "quick": quick},
         "ahap": ahap, "energy_vs_uniform_s": sweeps, "explanation": _explanation(measured, ahap, sweeps),
         "measured": measured, "claims": claims,
     }
@@ -137,11 +144,11 @@ def _explanation(measured, ahap, sweeps) -> str:
             f"{m['biharmonic_s1'].get('min_det', float('nan')):.3g}), shear "
             f"{m['biharmonic_s1']['boundary_shear_deg_max']:.1f}°; AHAP (boundary energy) s = "
             f"{np.round(np.asarray(a['ahap_s'], float), 3).tolist()}, folds "
-            f"{m['biharmonic_ahap']['fold_fraction']:.2%} (inverted texture triangles "
+            f"{m['biharmonic_ahap']['fold_fraction']:.2%} (inverted triangles "
             f"{m['biharmonic_ahap']['inverted_triangles']:.2%}), shear "
             f"{m['biharmonic_ahap']['boundary_shear_deg_max']:.1f}°; domain AHAP s = "
             f"{np.round(np.asarray(a['ahap_domain_s'], float), 3).tolist()}, folds "
-            f"{m['biharmonic_ahap_domain']['fold_fraction']:.2%} (inverted texture triangles "
+            f"{m['biharmonic_ahap_domain']['fold_fraction']:.2%} (inverted triangles "
             f"{m['biharmonic_ahap_domain']['inverted_triangles']:.3%}), shear "
             f"{m['biharmonic_ahap_domain']['boundary_shear_deg_max']:.1f}°; boundary energy for a "
             f"uniform s = 0, 0.25, 0.5, 1, 1.5: "
