@@ -7,7 +7,10 @@ accurate default ``formulation="consistent"``, sub-edges of at most 0.06 of the 
 the paper's recipe ``formulation="paper"``, 3 virtual vertices per edge), one row of the figure
 each.  s = 1, θ = 0 is the identity (threshold: displacement <= 1e-8, rounding, since both
 formulations reproduce linear functions exactly).  Fold-over = fraction of interior samples with
-det J <= 0.  Claims per formulation.
+det J <= 0; inverted triangles and displacement on the measurement samples
+(``_measure.measurement_sample``: grid-cell centres one step inside, boundary samples, their
+Delaunay triangles), which are apart from the texture mesh of the pictures.  Claims per
+formulation.
 """
 
 from __future__ import annotations
@@ -16,11 +19,11 @@ import numpy as np
 
 import coords
 from coords import shapes
-from coords.cage import INSIDE
 from coords.deform import cage_map
 from compare import metrics
 from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
+from ._measure import measurement_sample
 
 NAME = "square_self_maps"
 PAPER = ("Figure 4: A square (top-left) is mapped to itself in various ways using biharmonic "
@@ -33,9 +36,9 @@ ANGLES_DEG = (30.0, -30.0)
 def run(out_dir, quick: bool = False) -> dict:
     square = shapes.square()
     cage = coords.Cage(square)
-    tri = render_mesh(cage, 40 if quick else 120)
+    sample = measurement_sample(cage, 40 if quick else 120)
+    tri = render_mesh(cage, 40 if quick else 120)  # for the pictures only
     pts = np.column_stack([tri.x, tri.y])
-    interior = pts[cage.classify(pts)[0] == INSIDE]
     cases = [(s, 0.0) for s in STRETCHES] + [(1.0, a) for a in ANGLES_DEG]
     measured, claims, settings, smallest = {}, [], {}, {}
     fig, axes = plt.subplots(2 * len(FORMULATIONS), 4, figsize=(14, 7.2 * len(FORMULATIONS)))
@@ -49,13 +52,13 @@ def run(out_dir, quick: bool = False) -> dict:
         for ax, (s, angle) in zip(panels[1:], cases):
             c, si = np.cos(np.radians(angle)), np.sin(np.radians(angle))
             d = s * cage.normals @ np.array([[c, -si], [si, c]]).T
-            full = cage_map(scheme, pts, square, d, derivatives=0)
-            inner = cage_map(scheme, interior, square, d, derivatives=1)
+            full = cage_map(scheme, sample.points, square, d, derivatives=0)
+            inner = cage_map(scheme, sample.inner, square, d, derivatives=1)
             key = f"s={s:g},angle={angle:g}"
             per[key] = {**metrics.fold_over(inner.jacobian),
-                        "inverted_triangles": metrics.self_overlap(full.image, tri.get_masked_triangles()),
-                        "max_displacement": float(np.abs(full.image - pts).max())}
-            draw_deformed(ax, tri, full.image, "checker", 0.1)
+                        "inverted_triangles": metrics.self_overlap(full.image, sample.triangles),
+                        "max_displacement": float(np.abs(full.image - sample.points).max())}
+            draw_deformed(ax, tri, cage_map(scheme, pts, square, d, derivatives=0).image, "checker", 0.1)
             draw_cage(ax, square, color="tab:red")
             ax.set_title(f"{LABELS[formulation]}: s = {s:g}, θ = {angle:g}°\n"
                          f"folded {per[key]['fold_fraction']:.1%}", fontsize=9)
@@ -76,7 +79,7 @@ def run(out_dir, quick: bool = False) -> dict:
     result = {
         "paper": PAPER,
         "parameters": {"stretches": STRETCHES, "angles_deg": ANGLES_DEG,
-                       "biharmonic": settings, "quick": quick},
+                       "biharmonic": settings, "samples": sample.describe(), "quick": quick},
         "smallest_folding_stretch": smallest,
         "measured": measured, "claims": claims,
     }
