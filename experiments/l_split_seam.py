@@ -11,14 +11,16 @@ defaults in both formulations (the accurate default ``formulation="consistent"``
 at most 0.06 of the cage radius, and the paper's recipe ``formulation="paper"``, 3 virtual
 vertices per edge); one row of the figure and one set of claims each.
 
-Metrics: spill = fraction of mapped sample points outside the target; fold-over on interior
-samples and inverted texture triangles; the Jacobian jump across the seam, ‖J₁ - J₂‖ / ‖J‖ at
+Metrics, on measurement samples apart from the texture mesh of the pictures
+(``_measure.measurement_sample``: grid-cell centres one step inside, boundary samples, their
+Delaunay triangles): spill = fraction of mapped sample points outside the target; fold-over on
+interior samples and inverted triangles; the Jacobian jump across the seam, ‖J₁ - J₂‖ / ‖J‖ at
 seam points, from the exact one-sided limits.  A jump below 5% counts as continuous up to
 discretisation.  For the biharmonic map the jump is also measured under refinement (consistent:
 subedge_length 0.03 and 0.015; paper's recipe: 7 and 15 virtual vertices per edge), to show
 whether it is a discretisation error that refinement removes (reported, not claimed; quick mode
 only the first of these).  Seam points lie off every virtual vertex of both triangles' schemes,
-where derivatives are refused.  "Bijective" means no folded interior sample, no inverted texture
+where derivatives are refused.  "Bijective" means no folded interior sample, no inverted
 triangle and no spilled sample (threshold 0, as first fixed); how far the spilled samples land
 outside is reported beside it (``spill_distance_max``).
 """
@@ -28,11 +30,11 @@ from __future__ import annotations
 import numpy as np
 
 import coords
-from coords.cage import INSIDE
 from coords.deform import cage_map, orthogonal_derivatives
 from compare import metrics
 from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
 from ._common import FORMULATIONS, LABELS, LADDERS, bem, bem_settings, claim, labelled, off_virtual_vertices, write_result
+from ._measure import measurement_sample
 
 NAME = "l_split_seam"
 PAPER = ("Figure 10: A square (top-left) is deformed using harmonic coordinates (top-right). Note how "
@@ -73,22 +75,24 @@ def _non_bijective(entry):
 def run(out_dir, quick: bool = False) -> dict:
     res_mesh = 40 if quick else 120
     whole = coords.Cage(SQUARE)
-    tri_whole = render_mesh(whole, res_mesh)
+    sample_whole = measurement_sample(whole, res_mesh)
+    tri_whole = render_mesh(whole, res_mesh)  # for the pictures only
     pts_whole = np.column_stack([tri_whole.x, tri_whole.y])
     seam = _seam_points(30 if quick else 80)
     targets = {part: L_SHAPE[idx] for part, idx in PARTS.items()}
-    measured, claims, settings = {}, [], {}
+    measured, claims, settings, samples = {}, [], {}, {}
     fig, axes = plt.subplots(len(FORMULATIONS), 4, figsize=(17, 4.6 * len(FORMULATIONS)), squeeze=False)
     for row, formulation in enumerate(FORMULATIONS):
         per = measured[formulation] = {}
-        harmonic_whole = cage_map(bem("harmonic_bem", whole, formulation), pts_whole, L_SHAPE,
-                                  derivatives=0)
+        harmonic = bem("harmonic_bem", whole, formulation)
+        harmonic_whole = cage_map(harmonic, sample_whole.points, L_SHAPE, derivatives=0)
         per["whole_harmonic"] = {"spill_fraction": metrics.spill_fraction(harmonic_whole.image, L_SHAPE)}
         draw_deformed(axes[row, 0], tri_whole, pts_whole, "circles", 0.25)
         draw_cage(axes[row, 0], SQUARE)
         axes[row, 0].plot(*np.array([SQUARE[0], SQUARE[3]]).T, "r--", lw=1)
         axes[row, 0].set_title(f"source (seam dashed)\n{LABELS[formulation]}")
-        draw_deformed(axes[row, 1], tri_whole, harmonic_whole.image, "circles", 0.25)
+        draw_deformed(axes[row, 1], tri_whole, cage_map(harmonic, pts_whole, L_SHAPE, derivatives=0).image,
+                      "circles", 0.25)
         draw_cage(axes[row, 1], L_SHAPE, color="tab:blue")
         axes[row, 1].set_title(f"harmonic, whole ({LABELS[formulation]}):\n"
                                f"spill {per['whole_harmonic']['spill_fraction']:.1%}")
@@ -101,18 +105,19 @@ def run(out_dir, quick: bool = False) -> dict:
                 if kind == "biharmonic":
                     settings[formulation] = bem_settings(scheme)
                 d = orthogonal_derivatives(cage, target) if kind == "biharmonic" else None
-                tri = render_mesh(cage, res_mesh)
-                pts = np.column_stack([tri.x, tri.y])
-                full = cage_map(scheme, pts, target, d, derivatives=0)
-                interior = pts[cage.classify(pts)[0] == INSIDE]
-                inner = cage_map(scheme, interior, target, d, derivatives=1)
+                sample = measurement_sample(cage, res_mesh)
+                samples[part] = sample.describe()
+                full = cage_map(scheme, sample.points, target, d, derivatives=0)
+                inner = cage_map(scheme, sample.inner, target, d, derivatives=1)
                 folds.append(metrics.fold_over(inner.jacobian)["fold_fraction"])
-                inverted.append(metrics.self_overlap(full.image, tri.get_masked_triangles()))
+                inverted.append(metrics.self_overlap(full.image, sample.triangles))
                 spill.append(metrics.spill_fraction(full.image, target))
                 outside = ~coords.Cage(target).contains(full.image, boundary=True)
                 spill_distance.append(float(coords.Cage(target).boundary_distance(full.image[outside]).max())
                                       if outside.any() else 0.0)
-                draw_deformed(ax, tri, full.image, "circles", 0.25)
+                tri = render_mesh(cage, res_mesh)  # for the pictures only
+                draw_deformed(ax, tri, cage_map(scheme, np.column_stack([tri.x, tri.y]), target, d,
+                                                derivatives=0).image, "circles", 0.25)
             jac, used = _seam_jacobians(schemes, targets, seam)
             jump = metrics.jacobian_jump(jac["lower"], jac["upper"])
             per[f"split_{kind}"] = {
@@ -157,7 +162,8 @@ def run(out_dir, quick: bool = False) -> dict:
         "paper": PAPER, "explanation": _explanation(measured),
         "parameters": {"square": SQUARE, "l_shape": L_SHAPE, "parts": PARTS, "jump_tolerance": JUMP_TOL,
                        "biharmonic_options": settings, "harmonic": "harmonic_bem (same formulation)",
-                       "seam_points": len(seam), "quick": quick},
+                       "seam_points": len(seam), "samples": {"whole": sample_whole.describe(), **samples},
+                       "quick": quick},
         "measured": measured, "claims": claims,
     }
     return write_result(out_dir, NAME, result, fig)
@@ -175,9 +181,9 @@ def _explanation(measured) -> str:
             f"{h['spill_fraction']:.2%} (by at most {h['spill_distance_max']:.2g}), seam jump {h['seam_jump_max_rel']:.1%}; split biharmonic fold "
             f"{b['fold_fraction']:.2%}, inverted {b['inverted_triangles']:.2%}, spill "
             f"{b['spill_fraction']:.2%} (by at most {b['spill_distance_max']:.2g}), seam jump {b['seam_jump_max_rel']:.1%} (refined: {ref}).")
-    return (" ".join(parts) + " The spilled samples are the texture mesh's points on the cage "
+    return (" ".join(parts) + " The spilled samples are the measurement samples on the cage "
             "edges: the BEM meets the value conditions of Eq. 7 only to its discretisation error, so "
             "boundary points land that far off the target edges, and a spill threshold of 0 counts "
-            "them; no interior sample folds and no texture triangle inverts. The seam jump of the "
+            "them; no interior sample folds and no measurement triangle inverts. The seam jump of the "
             "biharmonic map measures how well the normal-derivative condition J n = d holds on the "
             "seam from both sides (jump 0 when it holds exactly).")
