@@ -21,15 +21,18 @@ Metrics and thresholds (fixed before any outcome was seen):
   the target's diameter (largest vertex-vertex distance).  'Misses': > 1%; 'interpolates':
   <= 1e-3.
 * conformal distortion: σ_max/σ_min of the analytic Jacobian (infinite where det J <= 0) at the
-  interior texture-mesh vertices.  'Conformal' (Cauchy): max <= 1 + 1e-6.  'Near-conformal
+  interior measurement samples.  'Conformal' (Cauchy): max <= 1 + 1e-6.  'Near-conformal
   close to the boundary' (complex biharmonic): mean <= 1.1 over the interior samples within
   5% of the source diameter of the boundary (the band).  Justification of 1.1: the boundary
   Jacobians are similarities by construction (s_j = |e'_j|/|e_j|), so the distortion tends to 1
   on open edges; a mean within 10% of 1 over the band allows for the vertex neighbourhoods,
   where the boundary data jump between edges and no map is conformal.
 The mean distortion in the band and away from it is reported for both maps.
-Quick mode uses a coarser texture mesh (50 instead of 120 points along the longer side) and
-fewer boundary samples; the claims are the same.
+The interior samples, the inverted-triangle count and the map comparisons use the measurement
+samples (``_measure.measurement_sample``: grid-cell centres one step inside, boundary samples,
+their Delaunay triangles), apart from the texture mesh of the pictures.  Quick mode uses coarser
+samples and texture mesh (50 instead of 120 points along the longer side) and fewer boundary
+samples; the claims are the same.
 """
 
 from __future__ import annotations
@@ -44,6 +47,7 @@ from coords.schemes.green import cauchy_coordinates, deformation_data
 from compare import metrics
 from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
+from ._measure import measurement_sample
 
 NAME = "star_complex"
 PAPER = ("Figure 6: Deformation of the star: Cauchy coordinates produces a conformal map, but the "
@@ -110,10 +114,10 @@ def run(out_dir, quick: bool = False) -> dict:
     target = star_target(source)
     w = _complex(target)
     per_edge = 8 if quick else 24
-    tri = render_mesh(cage, 50 if quick else 120)
+    sample = measurement_sample(cage, 50 if quick else 120)
+    mpts, interior = sample.points, sample.inner
+    tri = render_mesh(cage, 50 if quick else 120)  # for the pictures only
     pts = np.column_stack([tri.x, tri.y])
-    inside = cage.classify(pts)[0] == INSIDE
-    interior = pts[inside]
     band = cage.boundary_distance(interior) <= BAND_REL * polygon_diameter(source)
     on, _, _ = cage.boundary_points(per_edge, include_vertices=True)
     target_cage, diameter = coords.Cage(target), polygon_diameter(target)
@@ -125,14 +129,14 @@ def run(out_dir, quick: bool = False) -> dict:
     # Cauchy: closed-form complex coordinates; Jacobian of the equivalent Green map
     green = coords.make("green", cage)
     _, d_green = deformation_data(cage, target)
-    image = _real(cauchy_coordinates(cage, pts) @ w)
+    image = _real(cauchy_coordinates(cage, mpts) @ w)
     jac = cage_map(green, interior, target, d_green, derivatives=1).jacobian
-    green_image = cage_map(green, pts, target, d_green, derivatives=0).image
-    images["cauchy"] = image
+    green_image = cage_map(green, mpts, target, d_green, derivatives=0).image
+    images["cauchy"] = _real(cauchy_coordinates(cage, pts) @ w)
     measured["cauchy"] = {
         "boundary_miss_rel": miss(_real(cauchy_coordinates(cage, on) @ w)),
         "conformal_distortion": _distortion(jac, band),
-        "inverted_triangles": metrics.self_overlap(image, tri.get_masked_triangles()),
+        "inverted_triangles": metrics.self_overlap(image, sample.triangles),
         "green_vs_cauchy_max_abs": float(np.abs(image - green_image).max()),
         "distortion_profile": distortion_profile(green, cage, target, d_green, polygon_diameter(source)),
     }
@@ -140,14 +144,14 @@ def run(out_dir, quick: bool = False) -> dict:
     for formulation in FORMULATIONS:
         biharmonic = bem("biharmonic_bem", cage, formulation)
         settings[formulation] = bem_settings(biharmonic)
-        image = _real(complex_coordinates(biharmonic(pts), cage) @ w)
-        real_map = cage_map(biharmonic, pts, target, d_sim, derivatives=0).image
+        image = _real(complex_coordinates(biharmonic(mpts), cage) @ w)
+        real_map = cage_map(biharmonic, mpts, target, d_sim, derivatives=0).image
         jac = cage_map(biharmonic, interior, target, d_sim, derivatives=1).jacobian
-        images[formulation] = image
+        images[formulation] = _real(complex_coordinates(biharmonic(pts), cage) @ w)
         measured[f"complex_biharmonic_{formulation}"] = {
             "boundary_miss_rel": miss(_real(complex_coordinates(biharmonic(on), cage) @ w)),
             "conformal_distortion": _distortion(jac, band),
-            "inverted_triangles": metrics.self_overlap(image, tri.get_masked_triangles()),
+            "inverted_triangles": metrics.self_overlap(image, sample.triangles),
             "complex_vs_similarity_map_max_abs": float(np.abs(image - real_map).max()),
             "distortion_profile": distortion_profile(biharmonic, cage, target, d_sim, polygon_diameter(source)),
         }
@@ -199,7 +203,7 @@ def run(out_dir, quick: bool = False) -> dict:
                        "miss_threshold_rel": MISS_REL, "on_boundary_threshold_rel": ON_BOUNDARY_REL,
                        "conformal_tolerance": CONFORMAL_TOL, "band_rel": BAND_REL,
                        "band_mean_max": BAND_MEAN_MAX, "boundary_samples_per_edge": per_edge,
-                       "samples_interior": int(inside.sum()), "samples_band": int(band.sum()),
+                       "samples": sample.describe(), "samples_band": int(band.sum()),
                        "edge_stretch": np.unique(np.round(np.linalg.norm(np.roll(target, -1, 0) - target, axis=1)
                                                           / cage.edge_lengths, 6)),
                        "quick": quick},
