@@ -24,18 +24,20 @@ Metrics and thresholds (fixed before any outcome was seen):
   boundary': > 1%; 'on the target boundary': <= 1e-3.
 * boundary shear: ``compare.metrics.boundary_shear`` via ``_measure.edge_shear`` (angle between J n_j and the target normal
   2% of the edge length inside each edge), 'shears' > 5°, 'small shear' <= 5°.
-* fold-over / overlap: fraction of interior texture-mesh vertices with det J <= 0 and fraction
-  of inverted texture-mesh triangles; 'severe artifacts' / 'non-bijective' when either is > 0,
+* fold-over / overlap: fraction of interior measurement samples with det J <= 0 and fraction
+  of inverted measurement triangles; 'severe artifacts' / 'non-bijective' when either is > 0,
   'no fold' when both are 0.
-* repelling (MVC): negative mean value coordinates in the legs (min α over the texture-mesh
-  vertices with y < 1.2 below 0) and the image leaving the target cage
-  (``spill_fraction`` of the images of the interior texture-mesh vertices > 0; the boundary
-  vertices are left out: their images lie on the target boundary up to rounding, which the
+* repelling (MVC): negative mean value coordinates in the legs (min α over the measurement
+  samples with y < 1.2 below 0) and the image leaving the target cage
+  (``spill_fraction`` of the images of the interior measurement samples > 0; the boundary
+  samples are left out: their images lie on the target boundary up to rounding, which the
   containment test may count either way).
 * Cauchy is angle preserving: max σ_max/σ_min of the analytic Jacobian over the interior
   samples <= 1 + 1e-6.
-Quick mode uses a coarser texture mesh (40 instead of 100 points along the longer side) and
-fewer boundary samples; the claims are the same.
+The measurement samples (``_measure.measurement_sample``: grid-cell centres one step inside,
+boundary samples, their Delaunay triangles) are apart from the texture mesh of the pictures.
+Quick mode uses coarser samples and texture mesh (40 instead of 100 points along the longer
+side) and fewer boundary samples; the claims are the same.
 """
 
 from __future__ import annotations
@@ -44,13 +46,12 @@ import numpy as np
 
 import coords
 from coords import shapes
-from coords.cage import INSIDE
 from coords.deform import cage_map, orthogonal_derivatives
 from coords.schemes.green import deformation_data
 from compare import metrics
 from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
-from ._measure import edge_shear
+from ._measure import edge_shear, measurement_sample
 
 NAME = "pants_deformation"
 PAPER = ("Figure 2: Deformation of the \"Pants\" shape (top-left). Cauchy coordinates produce "
@@ -98,22 +99,27 @@ def run(out_dir, quick: bool = False) -> dict:
     cage = coords.Cage(source)
     target = pants_target(source)
     per_edge = 8 if quick else 24
-    tri = render_mesh(cage, 40 if quick else 100)
+    sample = measurement_sample(cage, 40 if quick else 100)
+    mpts, inside = sample.points, sample.interior
+    interior = mpts[inside]
+    tri = render_mesh(cage, 40 if quick else 100)  # for the pictures only
     pts = np.column_stack([tri.x, tri.y])
-    triangles = tri.get_masked_triangles()
-    inside = cage.classify(pts)[0] == INSIDE
-    interior = pts[inside]
     d_orth = orthogonal_derivatives(cage, target)
 
-    def evaluate(scheme, d, texture=True):
-        full = cage_map(scheme, pts, target, d, derivatives=0)
+    pictures = {}
+
+    def evaluate(scheme, d, key):
+        """Measurements of one map (on the measurement samples), its image of the samples; the
+        image of the texture mesh goes into ``pictures[key]``."""
+        pictures[key] = cage_map(scheme, pts, target, d, derivatives=0).image
+        full = cage_map(scheme, mpts, target, d, derivatives=0)
         inner = cage_map(scheme, interior, target, d, derivatives=1)
         shear = edge_shear(scheme, target, d)
         out = {
             "boundary_miss_rel": boundary_miss(scheme, cage, target, d, per_edge),
             "boundary_shear_deg_max": float(shear.max()), "boundary_shear_deg": shear,
             **metrics.fold_over(inner.jacobian),
-            "inverted_triangles": metrics.self_overlap(full.image, triangles),
+            "inverted_triangles": metrics.self_overlap(full.image, sample.triangles),
             "spill_fraction": metrics.spill_fraction(full.image[inside], target),
             "conformal_distortion": metrics.conformal_distortion(inner.jacobian),
         }
@@ -123,25 +129,25 @@ def run(out_dir, quick: bool = False) -> dict:
     measured, images, settings = {}, {}, {}
     green = coords.make("green", cage)
     _, d_green = deformation_data(cage, target)
-    measured["cauchy_green"], images["cauchy_green"] = evaluate(green, d_green)
+    measured["cauchy_green"], images["cauchy_green"] = evaluate(green, d_green, "cauchy_green")
     mvc = coords.make("mean_value", cage)
-    measured["mean_value"], images["mean_value"] = evaluate(mvc, None)
-    legs = pts[:, 1] < HIP_Y
-    measured["mean_value"]["min_alpha_legs"] = float(mvc(pts[legs]).alpha.min())
+    measured["mean_value"], images["mean_value"] = evaluate(mvc, None, "mean_value")
+    legs = mpts[:, 1] < HIP_Y
+    measured["mean_value"]["min_alpha_legs"] = float(mvc(mpts[legs]).alpha.min())
     hmv = coords.make("hermite_mean_value", cage)
-    measured["hermite_mean_value"], images["hermite_mean_value"] = evaluate(hmv, d_orth)
+    measured["hermite_mean_value"], images["hermite_mean_value"] = evaluate(hmv, d_orth, "hermite_mean_value")
     for formulation in FORMULATIONS:
         harmonic = bem("harmonic_bem", cage, formulation)
         biharmonic = bem("biharmonic_bem", cage, formulation)
         settings[formulation] = bem_settings(biharmonic)
         key_h, key_b = f"harmonic_{formulation}", f"biharmonic_{formulation}"
-        measured[key_h], images[key_h] = evaluate(harmonic, None)
-        measured[key_b], images[key_b] = evaluate(biharmonic, d_orth)
+        measured[key_h], images[key_h] = evaluate(harmonic, None, key_h)
+        measured[key_b], images[key_b] = evaluate(biharmonic, d_orth, key_b)
 
     # secondary, added after the outcomes were seen (no claim): how far MVC pushes the leg
     # points near the gap away from it, relative to the harmonic map (no negative values)
-    near_gap = inside & legs & (np.abs(pts[:, 0] - 1.0) < 0.45)
-    away = np.where(pts[near_gap, 0] < 1.0, -1.0, 1.0)
+    near_gap = inside & legs & (np.abs(mpts[:, 0] - 1.0) < 0.45)
+    away = np.where(mpts[near_gap, 0] < 1.0, -1.0, 1.0)
     push = (images["mean_value"][near_gap, 0] - images["harmonic_consistent"][near_gap, 0]) * away
     measured["mean_value"]["push_from_gap_vs_harmonic"] = {"mean": float(push.mean()),
                                                            "max": float(push.max()),
@@ -156,13 +162,13 @@ def run(out_dir, quick: bool = False) -> dict:
               c["conformal_distortion"]["max"] <= 1 + CONFORMAL_TOL,
               note="sigma_max / sigma_min of the analytic Jacobian at interior samples"),
         claim("Mean value coordinates are negative in the legs", "min_alpha_legs", mv["min_alpha_legs"],
-              0.0, mv["min_alpha_legs"] < 0.0, note="texture-mesh vertices with y < 1.2"),
+              0.0, mv["min_alpha_legs"] < 0.0, note="measurement samples with y < 1.2"),
         claim("Negative mean value coordinates repel the legs: the image leaves the target cage",
               "spill_fraction", mv["spill_fraction"], 0.0, mv["spill_fraction"] > 0.0,
-              note="fraction of mapped interior texture-mesh vertices outside the target cage"),
+              note="fraction of mapped interior measurement samples outside the target cage"),
         claim("Hermite mean value shows severe artifacts from the concavity (folds or overlaps)",
               "non_bijective_fraction", hm["non_bijective_fraction"], 0.0, hm["non_bijective_fraction"] > 0.0,
-              note="max of fold_fraction (interior samples) and inverted_triangles (texture mesh)"),
+              note="max of fold_fraction (interior samples) and inverted_triangles (measurement triangles)"),
     ]
     for formulation in FORMULATIONS:
         h, b = measured[f"harmonic_{formulation}"], measured[f"biharmonic_{formulation}"]
@@ -179,7 +185,7 @@ def run(out_dir, quick: bool = False) -> dict:
                   b["boundary_shear_deg_max"], SHEAR_DEG, b["boundary_shear_deg_max"] <= SHEAR_DEG),
             claim(lab("Biharmonic (s_j = 1) does not fold (on the sample)"), "non_bijective_fraction",
                   b["non_bijective_fraction"], 0.0, b["non_bijective_fraction"] == 0.0,
-                  note="max of fold_fraction (interior samples) and inverted_triangles (texture mesh)"),
+                  note="max of fold_fraction (interior samples) and inverted_triangles (measurement triangles)"),
         ]
 
     panels = [("source", None), ("cauchy_green", "Cauchy / Green"), ("mean_value", "mean value"),
@@ -195,7 +201,7 @@ def run(out_dir, quick: bool = False) -> dict:
             ax.set_title("source (pants)", fontsize=10)
             continue
         m = measured[key]
-        draw_deformed(ax, tri, images[key], "checker", 0.2)
+        draw_deformed(ax, tri, pictures[key], "checker", 0.2)
         draw_cage(ax, target, color="tab:red")
         ax.set_title(f"{title}\nmiss {m['boundary_miss_rel']:.2%}, shear {m['boundary_shear_deg_max']:.1f}°, "
                      f"folded {m['non_bijective_fraction']:.1%}, spill {m['spill_fraction']:.1%}", fontsize=9)
@@ -210,7 +216,7 @@ def run(out_dir, quick: bool = False) -> dict:
                        "harmonic": "harmonic_bem (each formulation)", "biharmonic": settings,
                        "shear_threshold_deg": SHEAR_DEG, "miss_threshold_rel": MISS_REL,
                        "on_boundary_threshold_rel": ON_BOUNDARY_REL, "boundary_samples_per_edge": per_edge,
-                       "samples_interior": int(inside.sum()), "texture_vertices": len(pts), "quick": quick},
+                       "samples": sample.describe(), "texture_vertices": len(pts), "quick": quick},
         "measured": measured, "claims": claims, "explanation": _explanation(measured),
     }
     return write_result(out_dir, NAME, result, fig)
