@@ -24,7 +24,7 @@ import coords
 from coords import shapes
 from compare.plotting import draw_cage, draw_field, plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
-from ._measure import residuals
+from ._measure import has_formulations, measurement_sample, residuals
 
 NAME = "biharmonic_fields"
 #: Draws β: ``python -m experiments`` refuses ``--scheme`` with a scheme without β up front.
@@ -40,7 +40,7 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str = "biharmonic_bem")
     if not coords.scheme_class(scheme).hermite:
         raise ValueError(f"biharmonic_fields draws β: scheme {scheme!r} has none")
     cases = CASES if cage is None else [(cage, 0, 0)]
-    is_bem = scheme.endswith("_bem")
+    is_bem = has_formulations(scheme)
     variants = FORMULATIONS if is_bem else (None,)
     resolution = 50 if quick else 140
     ncols = 2 * len(variants) + (2 if is_bem else 0)
@@ -51,18 +51,22 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str = "biharmonic_bem")
             cage_name, cage_obj = case, coords.Cage(shapes.builtin(case))
         else:
             cage_name, cage_obj = case
-        tri = render_mesh(cage_obj, resolution)
+        sample = measurement_sample(cage_obj, resolution)
+        mpts = sample.points
+        tri = render_mesh(cage_obj, resolution)  # for the pictures only
         pts = np.column_stack([tri.x, tri.y])
-        fields = {}
+        fields, shown = {}, {}
         for col, formulation in enumerate(variants):
             built = bem(scheme, cage_obj, formulation) if is_bem else coords.make(scheme, cage_obj)
             settings[formulation or scheme] = bem_settings(built) if is_bem else dict(built.params)
-            res = built(pts)
+            res = built(mpts)
             alpha, beta = res.alpha[:, j], res.beta[:, k] / cage_obj.edge_lengths[k]
             fields[formulation] = (alpha, beta)
+            picture = built(pts)
+            shown[formulation] = (picture.alpha[:, j], picture.beta[:, k] / cage_obj.edge_lengths[k])
             at_vertices = built(cage_obj.vertices)
             pou = float(np.abs(res.alpha.sum(axis=1) - 1).max())
-            ident = float(np.abs(res.alpha @ cage_obj.vertices + res.beta @ cage_obj.normals - pts).max()
+            ident = float(np.abs(res.alpha @ cage_obj.vertices + res.beta @ cage_obj.normals - mpts).max()
                           / cage_obj.diameter)
             lagrange = float(np.abs(at_vertices.alpha - np.eye(cage_obj.m)).max())
             key = cage_name if formulation is None else f"{cage_name}/{formulation}"
@@ -70,7 +74,7 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str = "biharmonic_bem")
                 "vertex": j, "edge": k, "alpha_min": float(alpha.min()), "alpha_max": float(alpha.max()),
                 "beta_over_length_min": float(beta.min()), "beta_over_length_max": float(beta.max()),
                 "partition_of_unity_error": pou, "identity_error_relative": ident,
-                "lagrange_error": lagrange, "points": len(pts),
+                "lagrange_error": lagrange, "points": len(mpts),
                 "hermite_residuals": residuals(built),
             }
 
@@ -87,13 +91,13 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str = "biharmonic_bem")
             ]
             label = "" if formulation is None else f"{LABELS[formulation]}\n"
             ax = axes[row, 2 * col]
-            cs = draw_field(ax, tri, alpha, vmax=1.0)
+            cs = draw_field(ax, tri, shown[formulation][0], vmax=1.0)
             draw_cage(ax, cage_obj.vertices)
             ax.plot(*cage_obj.vertices[j], "o", color="limegreen", ms=7)
             ax.set_title(f"{label}{cage_name}: α_{j}  (min {alpha.min():.3f})", fontsize=9)
             fig.colorbar(cs, ax=ax, shrink=0.7)
             ax = axes[row, 2 * col + 1]
-            cs = draw_field(ax, tri, beta, vmax=0.2)
+            cs = draw_field(ax, tri, shown[formulation][1], vmax=0.2)
             draw_cage(ax, cage_obj.vertices)
             e = cage_obj.vertices[[k, (k + 1) % cage_obj.m]]
             ax.plot(e[:, 0], e[:, 1], color="limegreen", lw=4)
@@ -103,11 +107,12 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str = "biharmonic_bem")
             # where the paper's recipe departs from the accurate coordinates
             for c, (name, idx) in enumerate((("α", 0), ("β/|e|", 1))):
                 diff = fields["paper"][idx] - fields["consistent"][idx]
+                drawn = shown["paper"][idx] - shown["consistent"][idx]
                 measured[cage_name + "/difference"] = measured.get(cage_name + "/difference", {})
                 measured[cage_name + "/difference"][f"max_abs_{'alpha' if idx == 0 else 'beta_over_length'}"] = \
                     float(np.abs(diff).max())
                 ax = axes[row, 2 * len(variants) + c]
-                cs = draw_field(ax, tri, diff, vmax=0.1)
+                cs = draw_field(ax, tri, drawn, vmax=0.1)
                 draw_cage(ax, cage_obj.vertices)
                 ax.set_title(f"paper's recipe − consistent\n{cage_name}: {name}  (max |·| "
                              f"{np.abs(diff).max():.3f})", fontsize=9)
@@ -116,6 +121,9 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str = "biharmonic_bem")
                  if is_bem else f"{scheme} coordinates")
     fig.tight_layout()
     result = {"parameters": {"scheme": scheme, "settings": settings, "resolution": resolution,
+                             "samples": "_measure.measurement_sample(cage, resolution): grid-cell "
+                                        "centres one step inside and boundary samples (the texture "
+                                        "mesh is for the pictures only)",
                              "cases": [(c if isinstance(c, str) else c[0], j, k) for c, j, k in cases],
                              "quick": quick},
               "measured": measured, "claims": claims,
