@@ -1,5 +1,4 @@
-"""compare.metrics against hand-computable cases (affine maps, a fold, a shear, a circle), and
-the experiments' measurement helpers that feed them (experiments._measure)."""
+"""compare.metrics against hand-computable cases (affine maps, a fold, a shear, a circle)."""
 
 from __future__ import annotations
 
@@ -10,7 +9,6 @@ import coords
 from coords import shapes
 from coords.deform import cage_map
 from compare import metrics
-from experiments import _measure
 
 
 def rotation(theta):
@@ -130,9 +128,9 @@ def test_spill_fraction_counts_points_outside_the_target():
 
 
 def test_self_overlap_of_affine_images_of_a_mesh():
-    grid = np.stack(np.meshgrid(np.linspace(0, 1, 4), np.linspace(0, 1, 4)), -1).reshape(-1, 2)
-    sample = _measure.measurement_sample(coords.Cage(grid[[0, 3, 15, 12]]), 3)
-    pts, tris = sample.points, sample.triangles
+    # the unit square split into four counter-clockwise triangles around its centre
+    pts = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5]])
+    tris = np.array([[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]])
     assert metrics.self_overlap(pts, tris) == 0.0
     assert metrics.self_overlap(pts @ (1.5 * rotation(1.0)).T + 3.0, tris) == 0.0
     assert metrics.self_overlap(pts * [-1.0, 1.0], tris) == 1.0
@@ -171,39 +169,3 @@ def test_metrics_reject_mismatched_or_malformed_arrays():
         metrics.spill_fraction(np.ones(4), shapes.square())
     with pytest.raises(ValueError, match=r"triangles must be a \(T, 3\) integer array"):
         metrics.self_overlap(np.ones((3, 2)), np.array([[0.0, 1.0, 2.0]]))
-
-
-# ---------------------------------------------------------------- experiments._measure
-def test_fitted_rate_recovers_a_power_law_and_needs_two_positive_values():
-    h = np.array([0.4, 0.2, 0.1, 0.05])
-    assert _measure.fitted_rate(h, 3.0 * h**1.5) == pytest.approx(1.5)
-    assert _measure.fitted_rate(h, [0.0, 0.0, 0.0, 1e-3]) is None
-
-
-def test_measurement_sample_is_seeded_and_apart_from_the_plotting_mesh():
-    cage = coords.Cage(shapes.l_shape())
-    a, b = _measure.measurement_sample(cage, 20), _measure.measurement_sample(cage, 20)
-    np.testing.assert_array_equal(a.points, b.points)
-    other = _measure.measurement_sample(cage, 20, seed=a.seed + 1)
-    assert not np.array_equal(a.inner, other.inner)
-    assert np.all(cage.contains(a.inner, boundary=False))
-    # every triangle lies inside the cage and is counter-clockwise in the source
-    assert metrics.self_overlap(a.points, a.triangles) == 0.0
-    centroids = a.points[a.triangles].mean(axis=1)
-    assert np.all(cage.contains(centroids, boundary=False))
-    # about area / step² interior samples (step = longer bounding-box side / 20)
-    side = np.ptp(cage.vertices, axis=0).max()
-    assert a.describe()["interior"] == round(cage.area / (side / 20) ** 2)
-
-
-def test_edge_shear_of_identity_and_of_an_affine_shear():
-    # the identity keeps every normal; an affine shear A = [[1, k], [0, 1]] of the unit square,
-    # reproduced by harmonic coordinates (linear precision), turns J n = A n away from the
-    # target normal by atan(k) on every edge (by hand, edge by edge)
-    cage = coords.Cage(shapes.square())
-    biharmonic = coords.make("biharmonic_bem", cage)
-    assert _measure.edge_shear(biharmonic, cage.vertices, cage.normals).max() < 1e-4
-    k = 0.4
-    sheared = cage.vertices @ np.array([[1.0, k], [0.0, 1.0]]).T
-    shear = _measure.edge_shear(coords.make("harmonic_bem", cage), sheared)
-    np.testing.assert_allclose(shear, np.degrees(np.arctan(k)), atol=0.05)

@@ -1,0 +1,101 @@
+"""The experiments' shared measurement helpers (experiments/_measure.py) and the registry-driven
+scheme lists of hermite_properties and fem_vs_bem."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import coords
+from coords import shapes
+from compare import metrics
+from experiments import _measure, fem_vs_bem, hermite_properties
+from experiments._common import FORMULATIONS
+
+
+def rotation(theta):
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+def test_fitted_rate_recovers_a_power_law_and_needs_two_positive_values():
+    h = np.array([0.4, 0.2, 0.1, 0.05])
+    assert _measure.fitted_rate(h, 3.0 * h**1.5) == pytest.approx(1.5)
+    assert _measure.fitted_rate(h, [0.0, 0.0, 0.0, 1e-3]) is None
+
+
+def test_measurement_sample_is_inside_and_apart_from_the_plotting_mesh():
+    from compare.plotting import render_mesh
+
+    cage = coords.Cage(shapes.l_shape())
+    a, b = _measure.measurement_sample(cage, 20), _measure.measurement_sample(cage, 20)
+    np.testing.assert_array_equal(a.points, b.points)
+    inner = a.inner
+    assert np.all(cage.contains(inner, boundary=False))
+    assert cage.boundary_distance(inner).min() >= _measure.MARGIN_STEPS * a.step * (1 - 1e-9)
+    # no interior sample is a vertex of the plotting mesh of the same resolution
+    tri = render_mesh(cage, 20)
+    plot = np.column_stack([tri.x, tri.y])
+    assert np.linalg.norm(inner[:, None] - plot[None], axis=2).min() > 0.1 * a.step
+    # every triangle lies inside the cage and is counter-clockwise in the source
+    assert metrics.self_overlap(a.points, a.triangles) == 0.0
+    assert np.all(cage.contains(a.points[a.triangles].mean(axis=1), boundary=False))
+
+
+def test_measurement_sample_counts_on_the_unit_square():
+    # 20 cells per side, centres (i + 1/2) / 20; one step (0.05) inside keeps i = 1..18: 18²;
+    # boundary: 20 samples per edge (vertices included once)
+    sample = _measure.measurement_sample(coords.Cage(shapes.square()), 20)
+    assert sample.describe()["interior"] == 18**2
+    assert sample.describe()["boundary"] == 4 * 20
+
+
+def test_edge_shear_of_identity_and_of_an_affine_shear():
+    # the identity keeps every normal; an affine shear A = [[1, k], [0, 1]] of the unit square,
+    # reproduced by harmonic coordinates (linear precision), turns J n = A n away from the
+    # target normal by atan(k) on every edge (by hand, edge by edge)
+    cage = coords.Cage(shapes.square())
+    biharmonic = coords.make("biharmonic_bem", cage)
+    assert _measure.edge_shear(biharmonic, cage.vertices, cage.normals).max() < 1e-4
+    k = 0.4
+    sheared = cage.vertices @ np.array([[1.0, k], [0.0, 1.0]]).T
+    shear = _measure.edge_shear(coords.make("harmonic_bem", cage), sheared)
+    np.testing.assert_allclose(shear, np.degrees(np.arctan(k)), atol=0.05)
+
+
+def test_variants_follow_the_formulation_option():
+    keys = [key for key, _, _ in _measure.variants(coords.available())]
+    for name in coords.available():
+        if "formulation" in coords.scheme_class(name).options:
+            assert [k for k in keys if k.partition("/")[0] == name] == [f"{name}/{f}" for f in FORMULATIONS]
+        else:
+            assert name in keys
+    assert _measure.variant_label("biharmonic_bem/paper") == "biharmonic_bem (paper's recipe)"
+
+
+def test_hermite_properties_ladders_are_chosen_by_declared_options():
+    cage = coords.Cage(shapes.square())
+    for name in coords.available():
+        options = coords.scheme_class(name).options
+        steps = hermite_properties.ladder(cage, name, None, quick=False)
+        if "max_area" in options and name not in hermite_properties.DEFAULTS_ONLY:
+            assert all(s["grading"] == 0.0 and "max_area" in s for s in steps)
+            assert len(steps) == hermite_properties.LADDER_LEVELS.get(name, 4)
+        elif "quadrature_order" in options:
+            assert [s["quadrature_order"] for s in steps] == list(hermite_properties.QUADRATURE_ORDERS)
+        elif "formulation" not in options:
+            assert steps == [{}]
+
+
+def test_fem_vs_bem_checks_its_pairs_against_the_registry(monkeypatch):
+    assert fem_vs_bem.methods("biharmonic") == (*[f"biharmonic_bem/{f}" for f in FORMULATIONS],
+                                                "biharmonic_fem")
+    monkeypatch.setitem(fem_vs_bem.PAIRS, "harmonic", ("no_such_scheme", "harmonic_fem"))
+    with pytest.raises(ValueError, match="fem_vs_bem needs the schemes no_such_scheme"):
+        fem_vs_bem.methods("harmonic")
+    monkeypatch.setitem(fem_vs_bem.PAIRS, "harmonic", ("biharmonic_bem", "harmonic_fem"))
+    with pytest.raises(ValueError, match=r"scheme 'biharmonic_bem' does not fit the harmonic problem \(hermite=True\)"):
+        fem_vs_bem.methods("harmonic")
+    monkeypatch.setitem(fem_vs_bem.PAIRS, "biharmonic", ("green", "biharmonic_fem"))
+    with pytest.raises(ValueError, match="scheme 'green' has no formulation option"):
+        fem_vs_bem.methods("biharmonic")
