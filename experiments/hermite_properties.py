@@ -8,7 +8,10 @@ its own ladder:
 * ``biharmonic_bem`` / ``harmonic_bem``, consistent formulation (the default): the largest
   sub-edge length, ``subedge_length`` = 0.12, 0.06, 0.03, 0.015 of the cage radius;
 * the same, paper's recipe (``formulation="paper"``): ``virtual_vertices`` = 1, 3, 7, 15 per edge;
-* FEM schemes: ``max_area`` (ungraded meshes); Hermite mean value: its quadrature order;
+* the ladder is chosen by the options a scheme's class declares (``ladder``): ``formulation``
+  as above; ``max_area`` (FEM schemes, ungraded meshes; ``biharmonic_plate`` and
+  ``igl_biharmonic`` at their defaults only, ``DEFAULTS_ONLY``); ``quadrature_order`` (Hermite
+  mean value); no refinement option: the defaults;
 
 with h the largest sub-edge length (BEM), √max_area (FEM) or 1/order (Hermite mean value):
 
@@ -54,7 +57,7 @@ from coords import shapes
 from compare.plotting import plt
 from ._common import (FORMULATIONS, LABELS, LADDERS, bem, claim, labelled, largest_subedge,
                       off_virtual_vertices, write_result)
-from ._measure import DEPTH, TS, fitted_rate, residuals, variants
+from ._measure import DEPTH, TS, fitted_rate, residuals, variant_label, variants
 
 NAME = "hermite_properties"
 CAGES = ("square", "l_shape", "star", "comb")
@@ -189,10 +192,6 @@ TITLES = {"alpha_hat": "α on the edges: |α − hat|",
           "dbeta_dn_edge": "∂β/∂n on the edges (BEM limit): |∂β/∂n − δ|"}
 
 
-def _label(key: str) -> str:
-    return key.replace("/paper", " (paper's recipe)").replace("/consistent", " (consistent)")
-
-
 def _plot(table, profile, smooth):
     """Colour per scheme (tab20: the dark shade of a pair for the consistent BEM and the other
     schemes, the light one for the paper's recipe), line style per formulation (solid: consistent
@@ -252,7 +251,7 @@ def _plot(table, profile, smooth):
     ax.set_xlabel("cage edge length h (square refined to 8-64 edges)", fontsize=8)
     ax.set_title("smooth data: max |∂f/∂n − d| on the edges", fontsize=10)
     ax.legend(fontsize=8)
-    handles = [plt.Line2D([], [], color=colours[n], ls=styles[n], lw=2, label=_label(n)) for n in drawn]
+    handles = [plt.Line2D([], [], color=colours[n], ls=styles[n], lw=2, label=variant_label(n)) for n in drawn]
     handles += [plt.Line2D([], [], color="grey", marker=mk, ls="none", label=c) for c, mk in markers.items()]
     handles += [plt.Line2D([], [], color="k", ls=":", lw=0.8, label="claim threshold")]
     fig.legend(handles=handles, loc="outside right center", fontsize=8, frameon=False,
