@@ -99,3 +99,21 @@ def test_fem_vs_bem_checks_its_pairs_against_the_registry(monkeypatch):
     monkeypatch.setitem(fem_vs_bem.PAIRS, "biharmonic", ("green", "biharmonic_fem"))
     with pytest.raises(ValueError, match="scheme 'green' has no formulation option"):
         fem_vs_bem.methods("biharmonic")
+
+
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+def test_public_laplacian_operator_gives_the_ahap_boundary_energy(formulation):
+    # square_to_diamond's energy sweep reads the operator through the scheme; at the optimum s
+    # of ahap_derivatives it must give the energy that function reports
+    from coords.deform import ahap_derivatives
+
+    cage = coords.Cage(shapes.l_shape())
+    scheme = coords.make("biharmonic_bem", cage, formulation=formulation)
+    target = cage.vertices * [1.3, 0.8]
+    d, _, energy = ahap_derivatives(scheme, target)
+    LB, LC = scheme.laplacian_operator()
+    assert LB.shape == LC.shape and LB.shape[1] == cage.m
+    lap = LB @ target + LC @ d
+    assert float((lap**2).sum()) == pytest.approx(energy, rel=1e-8)
+    with pytest.raises(ValueError, match="the Laplacian operator exists only for the biharmonic system"):
+        coords.make("harmonic_bem", cage, formulation=formulation).laplacian_operator()
