@@ -117,6 +117,18 @@ def draw_result(ax, cage, tri, result, title, period, show_cage=True):
     ax.set_title(title, fontsize=9)
 
 
+def draw_panels(axes, cage, tri, rest, results, titles, period, xlim, ylim):
+    """The source panel (``rest``, the undeformed result) and one panel per method in
+    ``titles`` (method -> title; the target cage drawn for ``thickness``, the cage-based one),
+    all with the same axis limits."""
+    draw_result(axes[0], cage, tri, rest, "source", period, show_cage=False)
+    for ax, (method, title) in zip(axes[1:], titles.items()):
+        draw_result(ax, cage, tri, results[method], title, period, show_cage=method == "thickness")
+    for ax in axes:
+        ax.set_xlim(*xlim)
+        ax.set_ylim(*ylim)
+
+
 def sample_mesh(cage, quick: bool):
     """The plotting triangulation (its vertices are for drawing, not for measuring)."""
     return render_mesh(cage, 50 if quick else 140)

@@ -30,7 +30,7 @@ import numpy as np
 from coords.p2p import shapes as p2p_shapes
 from compare.plotting import plt
 from ._common import claim, write_result
-from ._p2p import (circle_points, draw_result, jacobian_spread, jacobians, polyline_length,
+from ._p2p import (circle_points, draw_panels, jacobian_spread, jacobians, polyline_length,
                    result_dict, run_methods, sample_mesh, turning_angle)
 
 NAME = "bar_three_points"
@@ -109,17 +109,11 @@ def run(out_dir, quick: bool = False) -> dict:
               min(arap["thickness_error_max"], vhm["thickness_error_max"]) > THICKNESS_TOL),
     ]
     fig, axes = plt.subplots(len(METHODS) + 1, 1, figsize=(9, 2.6 * (len(METHODS) + 1)))
-    rest = deformers[METHODS[-1]].solve(points)
-    draw_result(axes[0], cage, tri, rest, "source", 0.25, show_cage=False)
-    for ax, method in zip(axes[1:], METHODS):
-        m = measured[method]
-        draw_result(ax, cage, tri, results[method],
-                    f"{method}: thickness error {m['thickness_error_max']:.1%}, fold fraction "
-                    f"{m['fold_fraction']:.1%}, Jacobian spread ratio at the points "
-                    f"{m['spread_ratio_max']:.2f}", 0.25, show_cage=method == "thickness")
-    for ax in axes:
-        ax.set_xlim(-0.5, 10.5)
-        ax.set_ylim(-1.0, 3.6)
+    titles = {method: f"{method}: thickness error {m['thickness_error_max']:.1%}, fold fraction "
+                      f"{m['fold_fraction']:.1%}, Jacobian spread ratio at the points "
+                      f"{m['spread_ratio_max']:.2f}" for method, m in measured.items()}
+    draw_panels(axes, cage, tri, deformers["thickness"].solve(points), results, titles, 0.25,
+                (-0.5, 10.5), (-1.0, 3.6))
     fig.suptitle("Bar, three control points, the middle one dragged up (paper Fig. 1)")
     fig.tight_layout(rect=(0, 0, 1, 0.97))
     result = result_dict(PAPER, "bar", "three", points, frames, METHODS, quick, measured, claims,

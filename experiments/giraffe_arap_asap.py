@@ -26,7 +26,7 @@ from coords.p2p import shapes as p2p_shapes
 from compare.plotting import plt
 from . import _giraffe as giraffe
 from ._common import claim, write_result
-from ._p2p import (area_ratio, draw_result, polyline_length, result_dict, run_methods, sample_mesh,
+from ._p2p import (area_ratio, draw_panels, polyline_length, result_dict, run_methods, sample_mesh,
                    turning_angle)
 
 NAME = "giraffe_arap_asap"
@@ -97,17 +97,11 @@ def run(out_dir, quick: bool = False) -> dict:
               smallest(ours) >= SHRINK),
     ]
     fig, axes = plt.subplots(1, len(METHODS) + 1, figsize=(4.2 * (len(METHODS) + 1), 4.8))
-    draw_result(axes[0], cage, tri, deformers["thickness"].solve(points), "source",
-                0.3, show_cage=False)
-    for ax, method in zip(axes[1:], METHODS):
-        m = measured[method]
-        draw_result(ax, cage, tri, results[method],
-                    f"{method}: neck x{m['neck_length_ratio']:.2f}, legs x{m['leg_length_ratio']:.2f}, "
-                    f"tail x{m['tail_length_ratio']:.2f}\nhead area x{m['area_ratio']['head']:.2f}, "
-                    f"largest bend {bend(m):.0f}°", 0.3, show_cage=method == "thickness")
-    for ax in axes:
-        ax.set_xlim(-1.2, 6.6)
-        ax.set_ylim(-0.3, 6.3)
+    titles = {method: f"{method}: neck x{m['neck_length_ratio']:.2f}, legs x{m['leg_length_ratio']:.2f}, "
+                      f"tail x{m['tail_length_ratio']:.2f}\nhead area x{m['area_ratio']['head']:.2f}, "
+                      f"largest bend {bend(m):.0f}°" for method, m in measured.items()}
+    draw_panels(axes, cage, tri, deformers["thickness"].solve(points), results, titles, 0.3,
+                (-1.2, 6.6), (-0.3, 6.3))
     fig.suptitle("Giraffe, identical constraints: neck and legs should shorten (paper Fig. 9)")
     fig.tight_layout(rect=(0, 0, 1, 0.95))
     result = result_dict(PAPER, "giraffe", SETUP, points, frames, METHODS, quick, measured, claims,
