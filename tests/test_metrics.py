@@ -137,11 +137,13 @@ def test_self_overlap_of_affine_images_of_a_mesh():
 
 
 def test_self_overlap_of_a_fold():
-    # f(x, y) = (|x - 1/2|, y) folds the right half of the unit square onto the left: exactly the
-    # triangles with every vertex at x >= 1/2 (and not all on x = 1/2) are inverted
+    # f(x, y) = (min(x, 1 - x), y) folds the right half of the unit square back onto the left:
+    # the two triangles of the left half keep their orientation, the two of the right half invert
     pts = np.array([[0, 0], [0.5, 0], [1, 0], [0, 1], [0.5, 1], [1, 1]], float)
     tris = np.array([[0, 1, 4], [0, 4, 3], [1, 2, 5], [1, 5, 4]])
-    image = np.column_stack([np.abs(pts[:, 0] - 0.5), pts[:, 1]])
+    image = np.column_stack([np.minimum(pts[:, 0], 1 - pts[:, 0]), pts[:, 1]])
+    assert metrics.self_overlap(image, tris[:2]) == 0.0
+    assert metrics.self_overlap(image, tris[2:]) == 1.0
     assert metrics.self_overlap(image, tris) == 0.5
 
 
