@@ -28,6 +28,58 @@ def drag(deformer, frames) -> tuple[p2p.P2PResult, list[dict]]:
     return result, log
 
 
+def run_methods(methods, cage, points, frames, measure) -> tuple[dict, dict, dict]:
+    """Every method dragged through ``frames`` (``drag``) from the control ``points``.
+
+    Parameters
+    ----------
+    methods : sequence of str
+        ``coords.p2p`` method names.
+    cage : Cage
+    points : (b, 2) float
+        Control points.
+    frames : list of (b, 2) float
+        Targets of the control points, frame by frame.
+    measure : callable
+        ``measure(result, log) -> dict``: the experiment's measurements of one method's last
+        result (``log``: the per-frame list of ``drag``).
+
+    Returns
+    -------
+    measured : dict
+        Per method, ``measure``'s dict plus ``residual`` (of the last frame) and ``drag`` (log).
+    results : dict
+        Per method, the last ``P2PResult``.
+    deformers : dict
+        Per method, its deformer (to solve the rest pose for the source panel).
+    """
+    measured, results, deformers = {}, {}, {}
+    for method in methods:
+        deformers[method] = p2p.make(method, cage, points)
+        result, log = drag(deformers[method], frames)
+        results[method] = result
+        measured[method] = {**measure(result, log), "residual": result.residual, "drag": log}
+    return measured, results, deformers
+
+
+#: How the point-to-point experiments describe the scheme behind ``thickness`` (our method).
+THICKNESS_SCHEME = "biharmonic_bem (defaults)"
+
+
+def result_dict(paper: str, shape: str, setup: str, points, frames, methods, quick: bool,
+                measured: dict, claims: list, **parameters) -> dict:
+    """The result of a point-to-point experiment for ``_common.write_result``: the paper's text,
+    the set-up (shape, control points, last targets, steps, methods, ``parameters``), the
+    measurements and the claims."""
+    return {
+        "paper": paper,
+        "parameters": {"shape": shape, "setup": setup, "control_points": points,
+                       "targets": frames[-1], "steps": len(frames), "methods": methods,
+                       **parameters, "thickness_scheme": THICKNESS_SCHEME, "quick": quick},
+        "measured": measured, "claims": claims,
+    }
+
+
 def jacobians(result: p2p.P2PResult, points: np.ndarray, diameter: float) -> np.ndarray:
     """(N, 2, 2) Jacobians ``J[n, a, b] = ∂f_a/∂x_b`` of ``result.map`` by central differences;
     ``points`` must lie at least ``FD_STEP`` × diameter inside the shape."""
@@ -63,6 +115,18 @@ def draw_result(ax, cage, tri, result, title, period, show_cage=True):
         draw_cage(ax, result.target_vertices, color="tab:blue", lw=0.8)
     ax.plot(result.targets[:, 0], result.targets[:, 1], "o", color="tab:red", ms=5)
     ax.set_title(title, fontsize=9)
+
+
+def draw_panels(axes, cage, tri, rest, results, titles, period, xlim, ylim):
+    """The source panel (``rest``, the undeformed result) and one panel per method in
+    ``titles`` (method -> title; the target cage drawn for ``thickness``, the cage-based one),
+    all with the same axis limits."""
+    draw_result(axes[0], cage, tri, rest, "source", period, show_cage=False)
+    for ax, (method, title) in zip(axes[1:], titles.items()):
+        draw_result(ax, cage, tri, results[method], title, period, show_cage=method == "thickness")
+    for ax in axes:
+        ax.set_xlim(*xlim)
+        ax.set_ylim(*ylim)
 
 
 def sample_mesh(cage, quick: bool):

@@ -22,12 +22,12 @@ from __future__ import annotations
 
 import numpy as np
 
-import coords.p2p as p2p
 from coords.p2p import shapes as p2p_shapes
 from compare.plotting import plt
 from . import _giraffe as giraffe
 from ._common import claim, write_result
-from ._p2p import area_ratio, drag, draw_result, polyline_length, sample_mesh, turning_angle
+from ._p2p import (area_ratio, draw_panels, polyline_length, result_dict, run_methods, sample_mesh,
+                   turning_angle)
 
 NAME = "giraffe_arap_asap"
 PAPER = ("Figure 9: Deformation of a giraffe by different algorithms using identical positional "
@@ -65,13 +65,8 @@ def run(out_dir, quick: bool = False) -> dict:
     frames = [p2p_shapes.drag("giraffe", SETUP, k, steps) for k in range(1, steps + 1)]
     regions = giraffe.regions(cage, 1500 if quick else 6000)
     tri = sample_mesh(cage, quick)
-    measured, results, deformers = {}, {}, {}
-    for method in METHODS:
-        deformers[method] = p2p.make(method, cage, points)
-        result, log = drag(deformers[method], frames)
-        results[method] = result
-        measured[method] = part_metrics(result, cage, regions)
-        measured[method].update(residual=result.residual, drag=log)
+    measured, results, deformers = run_methods(
+        METHODS, cage, points, frames, lambda result, log: part_metrics(result, cage, regions))
     arap, asap, ours = measured["arap"], measured["asap"], measured["thickness"]
 
     def bend(m):
@@ -102,26 +97,14 @@ def run(out_dir, quick: bool = False) -> dict:
               smallest(ours) >= SHRINK),
     ]
     fig, axes = plt.subplots(1, len(METHODS) + 1, figsize=(4.2 * (len(METHODS) + 1), 4.8))
-    draw_result(axes[0], cage, tri, deformers["thickness"].solve(points), "source",
-                0.3, show_cage=False)
-    for ax, method in zip(axes[1:], METHODS):
-        m = measured[method]
-        draw_result(ax, cage, tri, results[method],
-                    f"{method}: neck x{m['neck_length_ratio']:.2f}, legs x{m['leg_length_ratio']:.2f}, "
-                    f"tail x{m['tail_length_ratio']:.2f}\nhead area x{m['area_ratio']['head']:.2f}, "
-                    f"largest bend {bend(m):.0f}°", 0.3, show_cage=method == "thickness")
-    for ax in axes:
-        ax.set_xlim(-1.2, 6.6)
-        ax.set_ylim(-0.3, 6.3)
+    titles = {method: f"{method}: neck x{m['neck_length_ratio']:.2f}, legs x{m['leg_length_ratio']:.2f}, "
+                      f"tail x{m['tail_length_ratio']:.2f}\nhead area x{m['area_ratio']['head']:.2f}, "
+                      f"largest bend {bend(m):.0f}°" for method, m in measured.items()}
+    draw_panels(axes, cage, tri, deformers["thickness"].solve(points), results, titles, 0.3,
+                (-1.2, 6.6), (-0.3, 6.3))
     fig.suptitle("Giraffe, identical constraints: neck and legs should shorten (paper Fig. 9)")
     fig.tight_layout(rect=(0, 0, 1, 0.95))
-    result = {
-        "paper": PAPER,
-        "parameters": {"shape": "giraffe", "setup": SETUP, "control_points": points,
-                       "targets": frames[-1], "steps": steps, "methods": METHODS,
-                       "bend_deg": BEND_DEG, "shrink": SHRINK, "length_tolerance": LENGTH_TOL,
-                       "parts": {"neck": giraffe.NECK, "tail": giraffe.TAIL, "leg_x": giraffe.LEG_X},
-                       "thickness_scheme": "biharmonic_bem (defaults)", "quick": quick},
-        "measured": measured, "claims": claims,
-    }
+    result = result_dict(PAPER, "giraffe", SETUP, points, frames, METHODS, quick, measured, claims,
+                         bend_deg=BEND_DEG, shrink=SHRINK, length_tolerance=LENGTH_TOL,
+                         parts={"neck": giraffe.NECK, "tail": giraffe.TAIL, "leg_x": giraffe.LEG_X})
     return write_result(out_dir, NAME, result, fig)
