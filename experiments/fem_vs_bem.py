@@ -24,7 +24,9 @@ sub-edge node, 1 for harmonic; FEM: mesh vertices); wall time (precompute, once 
 level and shared by the functions, + evaluation);
 fitted rates in h; the BEM–FEM difference; and the time each method needs to reach an error
 of 1e-3 (log-log interpolation), with the FEM/BEM ratio (a measurement of this machine, not
-a claim: it moves with the load).
+a claim: it moves with the load). The figure draws error against degrees of freedom; the
+wall-time measurements and the error-against-time figure go to ``timings/fem_vs_bem.{json,png}``
+(not committed: they change with every run).
 
 Claims (thresholds as first fixed: BEM rate >= 1.8, FEM rate >= 1.5): per BEM formulation, the
 worst fitted max-error rate over the biharmonic functions and cages; the FEM's; and, per BEM
@@ -214,7 +216,10 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
                                                                        [r[key] for r in frows])
                 table.setdefault(kind, {}).setdefault(fname, {})[cname] = {"rows": frows, "summary": summary}
 
-    fig = _plot(table)
+    fig = _plot(table, "dof")
+    # error against wall time: redrawn each run (timings move with the machine), so it goes
+    # beside the committed files, to timings/fem_vs_bem.png
+    timing_fig = _plot(table, "seconds")
 
     # ---- claims
     def collect(kind, method, key):
@@ -263,7 +268,7 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
                                       for f, r in ratios.items()},
         "table": table, "claims": claims, "explanation": _explanation(table) if cage is None else None,
     }
-    return write_result(out_dir, NAME, result, fig)
+    return write_result(out_dir, NAME, result, fig, timing_figure=timing_fig)
 
 
 def _explanation(table) -> str:
@@ -296,10 +301,16 @@ def _explanation(table) -> str:
 CAGE_MARKERS = ("o", "s", "^", "D", "v", "P")
 
 
-def _plot(table):
-    """Small multiples: one column per method, rows (biharmonic, harmonic) x (error vs degrees of
-    freedom, error vs wall time); within a panel one colour per test function and one marker per
-    cage, axes shared along a row so that the methods compare across columns."""
+#: What the figures put on the horizontal axis.
+X_AXES = {"dof": "degrees of freedom (BEM: boundary unknowns, FEM: mesh vertices)",
+          "seconds": "wall time [s] (precompute + evaluation)"}
+
+
+def _plot(table, x_key: str):
+    """Small multiples of the max error against ``x_key`` (a key of :data:`X_AXES`): one column
+    per method, one row per problem (biharmonic, harmonic); within a panel one colour per test
+    function and one marker per cage, axes shared along a row so that the methods compare
+    across columns."""
     kinds = list(table)
     functions = [f for kind in kinds for f in table[kind]]
     colours = {f: plt.cm.tab10(i % 10) for i, f in enumerate(functions)}
@@ -309,35 +320,34 @@ def _plot(table):
                     if m in next(iter(next(iter(table[kind].values())).values()))["rows"][0]]
              for kind in kinds}
     ncols = max(len(m) for m in shown.values())
-    fig, axes = plt.subplots(2 * len(kinds), ncols, figsize=(4.3 * ncols + 2.4, 3.3 * 2 * len(kinds)),
+    fig, axes = plt.subplots(len(kinds), ncols, figsize=(4.3 * ncols + 2.4, 3.3 * len(kinds)),
                              squeeze=False, sharey="row", layout="constrained")
-    xs = (("dof", "degrees of freedom (BEM: boundary unknowns, FEM: mesh vertices)"),
-          ("seconds", "wall time [s] (precompute + evaluation)"))
     for k, kind in enumerate(kinds):
-        for x, (xkey, xlabel) in enumerate(xs):
-            row_axes = axes[2 * k + x]
-            for ax in row_axes[1:]:
-                ax.sharex(row_axes[0])
-            for col, method in enumerate(shown[kind]):
-                ax = row_axes[col]
-                for fname, per_c in table[kind].items():
-                    for cname, entry in per_c.items():
-                        rows = entry["rows"]
-                        ax.loglog([r[method][xkey] for r in rows], [r[method]["max"] for r in rows],
-                                  marker=markers[cname], ms=4, lw=1, color=colours[fname],
-                                  ls="--" if method.endswith("/paper") else "-")
-                ax.axhline(TARGET_ERROR, color="k", lw=0.5, ls=":")
-                ax.set_title(f"{kind} functions: {variant_label(method)}", fontsize=9)
-                ax.set_xlabel(xlabel, fontsize=8)
-                ax.grid(True, which="major", lw=0.3, alpha=0.5)
-                if col == 0:
-                    ax.set_ylabel("max error")
-            for ax in row_axes[len(shown[kind]):]:
-                ax.set_axis_off()
+        row_axes = axes[k]
+        for ax in row_axes[1:]:
+            ax.sharex(row_axes[0])
+        for col, method in enumerate(shown[kind]):
+            ax = row_axes[col]
+            for fname, per_c in table[kind].items():
+                for cname, entry in per_c.items():
+                    rows = entry["rows"]
+                    ax.loglog([r[method][x_key] for r in rows], [r[method]["max"] for r in rows],
+                              marker=markers[cname], ms=4, lw=1, color=colours[fname],
+                              ls="--" if method.endswith("/paper") else "-")
+            ax.axhline(TARGET_ERROR, color="k", lw=0.5, ls=":")
+            ax.set_title(f"{kind} functions: {variant_label(method)}", fontsize=9)
+            ax.set_xlabel(X_AXES[x_key], fontsize=8)
+            ax.grid(True, which="major", lw=0.3, alpha=0.5)
+            if col == 0:
+                ax.set_ylabel("max error")
+        for ax in row_axes[len(shown[kind]):]:
+            ax.set_axis_off()
     handles = [plt.Line2D([], [], color=colours[f], lw=2, label=f) for f in functions]
     handles += [plt.Line2D([], [], color="grey", marker=markers[c], ls="none", label=c) for c in cages]
     handles += [plt.Line2D([], [], color="k", lw=0.5, ls=":", label=f"error {TARGET_ERROR:g}")]
     fig.legend(handles=handles, loc="outside right center", fontsize=8, frameon=False,
                title="test function / cage", title_fontsize=8)
-    fig.suptitle("BEM vs FEM against exact solutions (colour: test function, marker: cage)")
+    against = "degrees of freedom" if x_key == "dof" else "wall time"
+    fig.suptitle(f"BEM vs FEM against exact solutions: max error against {against} "
+                 "(colour: test function, marker: cage)")
     return fig

@@ -9,7 +9,8 @@ partition-of-unity error (Eq. 6), identity-reproduction error (Eq. 5, relative t
 Lagrange error at the vertices, the Hermite residuals on the edges (|β|/|e|; and |e| |∂α/∂n|,
 |∂β/∂n - δ| measured 1e-3 |e| inside the edges; schemes with β), the most negative coordinate value inside, the precompute time
 and the evaluation time per point (values only, 4000 points).  Writes scheme_report.json, a
-Markdown table (scheme_report.md, worst case over the cages) and the figure.
+Markdown table (scheme_report.md, worst case over the cages) and the figure; the times, which
+change from run to run, go to timings/scheme_report.{json,md}.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import numpy as np
 import coords
 from coords import shapes
 from compare.plotting import draw_cage, draw_field, plt, render_mesh
-from ._common import claim, labelled, write_result
+from ._common import TIMINGS_DIR, claim, labelled, write_result
 from ._measure import residuals
 
 NAME = "scheme_report"
@@ -31,9 +32,11 @@ FIGURE_CASE = ("pants", 2, 1)  # cage, vertex for α, edge for β (the pants' le
 COLUMNS = [
     ("partition_of_unity", "Σα − 1"), ("identity", "Σαv+βn − x"), ("lagrange", "α(v) − δ"),
     ("alpha_hat", "α − hat on edges"), ("beta", "β/|e| on edges"), ("dalpha_dn", "|e|∂α/∂n"),
-    ("dbeta_dn", "∂β/∂n − δ"), ("min_alpha", "min α"), ("precompute_s", "precompute [s]"),
-    ("eval_us_per_point", "eval [µs/pt]"),
+    ("dbeta_dn", "∂β/∂n − δ"), ("min_alpha", "min α"),
 ]
+#: The timing columns (worst over the cages), with the factor to the unit of their label.
+TIMING_COLUMNS = [("precompute_seconds", "precompute [s]", 1.0),
+                  ("evaluation_seconds_per_point", "eval [µs/pt]", 1e6)]
 
 
 def entries(names) -> list:
@@ -61,25 +64,28 @@ def measure(name, cage, n_points, **options):
         "partition_of_unity": float(np.abs(res.alpha.sum(axis=1) - 1).max()),
         "identity": float(np.abs(recon - pts).max() / cage.diameter),
         "min_alpha": float(res.alpha.min()),
-        "precompute_s": precompute, "eval_us_per_point": per_point * 1e6,
+        "precompute_seconds": precompute, "evaluation_seconds_per_point": per_point,
     }
     row.update(residuals(scheme))
     return row, scheme
 
 
-def markdown(table) -> str:
+def markdown(table, columns=None) -> str:
+    """The table as Markdown, worst case over the cages: ``columns`` are (key, label) or
+    (key, label, factor) triples (default :data:`COLUMNS`)."""
+    columns = [(c[0], c[1], c[2] if len(c) > 2 else 1.0) for c in (columns or COLUMNS)]
     # pipes in the labels (|e|) are escaped so that they do not split the cells
-    head = "| scheme | " + " | ".join(label.replace("|", "\\|") for _, label in COLUMNS) + " |"
-    rows = [head, "|" + "---|" * (len(COLUMNS) + 1)]
+    head = "| scheme | " + " | ".join(label.replace("|", "\\|") for _, label, _ in columns) + " |"
+    rows = [head, "|" + "---|" * (len(columns) + 1)]
     for name, per_cage in table.items():
         cells = []
-        for key, _ in COLUMNS:
+        for key, _, factor in columns:
             values = [r[key] for r in per_cage.values() if key in r]
             if not values:
                 cells.append("–")
                 continue
             worst = min(values) if key == "min_alpha" else max(values)
-            cells.append(f"{worst:.2g}")
+            cells.append(f"{worst * factor:.2g}")
         rows.append(f"| `{name}` | " + " | ".join(cells) + " |")
     return "\n".join(rows)
 
@@ -109,6 +115,8 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     (out / f"{NAME}.md").write_text(md + "\n")
+    (out / TIMINGS_DIR).mkdir(exist_ok=True)
+    (out / TIMINGS_DIR / f"{NAME}.md").write_text(markdown(table, TIMING_COLUMNS) + "\n")
     claims = []
     for label, name, options in rows:
         per_cage = table[label]
