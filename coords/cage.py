@@ -13,22 +13,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 import scipy.sparse as sp
 
 from ._validate import as_real_array, integer, points_array
+from .geometry import (INSIDE, ON_EDGE, ON_VERTEX, OUTSIDE, check_simple, classify, edge_points,
+                       hat_functions, signed_area)
 
-#: Classification codes returned by :meth:`Cage.classify`.
-OUTSIDE, INSIDE, ON_EDGE, ON_VERTEX = -1, 0, 1, 2
+__all__ = ["Cage", "Refinement", "as_cage", "OUTSIDE", "INSIDE", "ON_EDGE", "ON_VERTEX"]
 
 # Points closer than this many machine epsilons (times the cage's extent) to the boundary are
 # treated as lying on it.  This absorbs the rounding of points computed on an edge (for example
 # (1 - t) v_j + t v_{j+1}), nothing more: it is ~1e-14 of the cage size, not an offset.
 _SNAP_EPS = 64.0 * np.finfo(float).eps
-# Two non-adjacent edges closer than this (relative to the diameter) make the polygon
-# self-touching.
-_TOUCH_REL = 1e-12
 
 
 @dataclass(frozen=True)
@@ -97,15 +94,14 @@ class Cage:
                 f"vertices: edge {j} (vertex {j} to vertex {(j + 1) % len(v)}) has zero length; "
                 f"remove repeated vertices"
             )
-        signed_area = 0.5 * float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
         self._v = v
         self._edges = edges
         self._lengths = lengths
-        self._signed_area = signed_area
+        self._signed_area = signed_area(v)
         self._diameter = float(np.hypot(*np.ptp(v, axis=0)))
         self._tolerance = _SNAP_EPS * extent
         # a polygon that passes these checks has positive area (degenerate ones fold back)
-        _check_simple(v, edges, lengths, self._diameter)
+        check_simple(v, edges, lengths, self._diameter)
         for array in (self._v, self._edges, self._lengths):
             array.setflags(write=False)
 
@@ -212,8 +208,8 @@ class Cage:
         Returns
         -------
         code : (N,) int8
-            ``OUTSIDE`` (-1), ``INSIDE`` (0, strictly inside), ``ON_EDGE`` (1, on the open edge
-            ``index``) or ``ON_VERTEX`` (2, on vertex ``index``); "on" means within
+            ``OUTSIDE`` (strictly outside), ``INSIDE`` (strictly inside), ``ON_EDGE`` (on the
+            open edge ``index``) or ``ON_VERTEX`` (on vertex ``index``); "on" means within
             :attr:`tolerance`.
         index : (N,) int64
             Edge or vertex index for boundary points, -1 otherwise.
@@ -221,7 +217,7 @@ class Cage:
             Parameter along the edge in (0, 1) for ``ON_EDGE`` points, 0 otherwise.
         """
         p = points_array(points, name)
-        return _classify(p, self._v, self.tangents, self.normals, self._lengths, self._tolerance)
+        return classify(p, self._v, self.tangents, self.normals, self._lengths, self._tolerance)
 
     def contains(self, points, boundary: bool = True) -> np.ndarray:
         """(N,) bool: points inside the cage (boundary points count if ``boundary``)."""
@@ -261,20 +257,12 @@ class Cage:
         edge : (m K,) int
         t : (m K,) float
         """
-        ts = np.asarray(ts, dtype=float).ravel()
-        t = np.tile(ts, self.m)
-        edge = np.repeat(np.arange(self.m), len(ts))
-        return self._v[edge] + t[:, None] * self._edges[edge], edge, t
+        return edge_points(self._v, self._edges, ts)
 
     def hat_functions(self, edge, t) -> np.ndarray:
-        """(K, m) piecewise-linear boundary hat functions at the boundary points (edge, t)."""
-        edge = np.asarray(edge)
-        t = np.asarray(t, dtype=float)
-        hats = np.zeros((len(edge), self.m))
-        rows = np.arange(len(edge))
-        hats[rows, edge] += 1.0 - t
-        hats[rows, (edge + 1) % self.m] += t
-        return hats
+        """(K, m) piecewise-linear boundary hat functions at the boundary points (edge, t)
+        (:func:`coords.geometry.hat_functions`)."""
+        return hat_functions(self.m, edge, t)
 
     def boundary_distance(self, points) -> np.ndarray:
         """(N,) distance of each point to the boundary (vectorised over points and edges)."""
@@ -356,92 +344,3 @@ def as_cage(cage_or_vertices, name: str = "cage") -> Cage:
     if cage_or_vertices is None:
         raise TypeError(f"{name} must be a Cage or an (m, 2) array of vertices, got None")
     return Cage(cage_or_vertices)
-
-
-# ---------------------------------------------------------------------- helpers
-def _segment_distance(a, b, c, d):
-    """Distance between segments [a, b] and [c, d], vectorised over rows."""
-
-    def cross(u, w):
-        return u[..., 0] * w[..., 1] - u[..., 1] * w[..., 0]
-
-    def point_segment(p, s0, s1):
-        e = s1 - s0
-        t = np.clip(np.einsum("...i,...i", p - s0, e) / np.einsum("...i,...i", e, e), 0.0, 1.0)
-        q = s0 + t[..., None] * e
-        return np.hypot(*(p - q).T)
-
-    o1, o2 = cross(b - a, c - a), cross(b - a, d - a)
-    o3, o4 = cross(d - c, a - c), cross(d - c, b - c)
-    crossing = (o1 * o2 < 0) & (o3 * o4 < 0)
-    dist = np.minimum.reduce(
-        [point_segment(c, a, b), point_segment(d, a, b), point_segment(a, c, d), point_segment(b, c, d)]
-    )
-    return np.where(crossing, 0.0, dist)
-
-
-def _check_simple(v, edges, lengths, diameter) -> None:
-    """Raise ValueError if the polygon folds back on itself, self-intersects or self-touches."""
-    m = len(v)
-    e_prev = np.roll(edges, 1, axis=0)
-    cross = e_prev[:, 0] * edges[:, 1] - e_prev[:, 1] * edges[:, 0]
-    dot = np.einsum("ij,ij->i", e_prev, edges)
-    fold = np.flatnonzero((np.abs(cross) <= _TOUCH_REL * np.roll(lengths, 1) * lengths) & (dot < 0))
-    if fold.size:
-        k = int(fold[0])
-        raise ValueError(
-            f"vertices: the polygon folds back on itself at vertex {k} "
-            f"(edges {(k - 1) % m} and {k} overlap)"
-        )
-    if m < 4:
-        return
-    i, j = np.triu_indices(m, k=2)
-    keep = ~((i == 0) & (j == m - 1))  # edges 0 and m-1 are adjacent
-    i, j = i[keep], j[keep]
-    tol = _TOUCH_REL * diameter
-    for start in range(0, len(i), 1 << 20):  # bounded memory for large cages
-        ii, jj = i[start:start + (1 << 20)], j[start:start + (1 << 20)]
-        dist = _segment_distance(v[ii], v[(ii + 1) % m], v[jj], v[(jj + 1) % m])
-        bad = np.flatnonzero(dist <= tol)
-        if bad.size:
-            a, b = int(ii[bad[0]]), int(jj[bad[0]])
-            raise ValueError(
-                f"vertices: the polygon is not simple: edges {a} and {b} intersect or touch "
-                f"(distance {dist[bad[0]]:.3g})"
-            )
-
-
-@numba.njit(parallel=True, cache=True)
-def _classify(p, v, tangents, normals, lengths, tol):
-    n_pts, m = p.shape[0], v.shape[0]
-    code = np.empty(n_pts, np.int8)
-    index = np.full(n_pts, -1, np.int64)
-    tpar = np.zeros(n_pts)
-    for q in numba.prange(n_pts):
-        px, py = p[q, 0], p[q, 1]
-        inside = False
-        found = False
-        for j in range(m):
-            ax, ay = v[j, 0], v[j, 1]
-            bx, by = v[(j + 1) % m, 0], v[(j + 1) % m, 1]
-            dx, dy = px - ax, py - ay
-            x = dx * tangents[j, 0] + dy * tangents[j, 1]
-            y = dx * normals[j, 0] + dy * normals[j, 1]
-            c = lengths[j]
-            if abs(y) <= tol and x >= -tol and x <= c + tol:
-                found = True
-                if x <= tol:
-                    code[q], index[q] = 2, j
-                elif x >= c - tol:
-                    code[q], index[q] = 2, (j + 1) % m
-                else:
-                    code[q], index[q], tpar[q] = 1, j, x / c
-                break
-            # even-odd crossing test with a ray towards +x
-            if (ay > py) != (by > py):
-                xc = ax + (py - ay) * (bx - ax) / (by - ay)
-                if px < xc:
-                    inside = not inside
-        if not found:
-            code[q] = 0 if inside else -1
-    return code, index, tpar

@@ -29,13 +29,48 @@ from .registry import Scheme
 from .result import Coordinates
 
 
-def _target(cage: Cage, target) -> np.ndarray:
+def target_vertices(cage: Cage, target) -> np.ndarray:
+    """Validate target vertex positions: ``(m, 2)`` finite reals, one per cage vertex.
+
+    Parameters
+    ----------
+    cage : Cage
+    target : (m, 2) array_like
+        Target positions ``f_j`` (any polygon; it need not be simple).
+
+    Returns
+    -------
+    (m, 2) float
+
+    Raises
+    ------
+    TypeError
+        If ``target`` is not an array of real numbers.
+    ValueError
+        For a wrong shape or non-finite values.
+    """
     f = as_real_array(target, "target")
     if f.shape != (cage.m, 2):
-        raise ValueError(f"target must have shape ({cage.m}, 2) (one position per cage vertex), got {f.shape}")
+        raise ValueError(
+            f"target must have shape ({cage.m}, 2), one target vertex per cage vertex, got shape "
+            f"{f.shape}"
+        )
     if not np.isfinite(f).all():
-        raise ValueError("target must be finite")
+        raise ValueError("target must be finite (it contains NaN or inf)")
     return f
+
+
+def turned_target_edges(cage: Cage, target) -> np.ndarray:
+    """(m, 2) target edges ``f_{j+1} - f_j`` turned by 90° the way the source's inward normals are.
+
+    ``σ rot90(f_{j+1} - f_j)`` with ``rot90(x, y) = (-y, x)`` and σ = +1 for a
+    counter-clockwise source cage, -1 for a clockwise one (the source's inward normals are
+    ``σ rot90(e_j) / |e_j|``).  Not normalised: zero-length target edges give zero rows.
+    """
+    f = target_vertices(cage, target)
+    e = np.roll(f, -1, axis=0) - f
+    sigma = 1.0 if cage.is_ccw else -1.0
+    return sigma * np.column_stack([-e[:, 1], e[:, 0]])
 
 
 def target_normals(cage: Cage, target) -> np.ndarray:
@@ -43,15 +78,13 @@ def target_normals(cage: Cage, target) -> np.ndarray:
 
     Raises ValueError if a target edge has zero length (its normal is undefined).
     """
-    f = _target(cage, target)
-    e = np.roll(f, -1, axis=0) - f
-    length = np.hypot(e[:, 0], e[:, 1])
+    turned = turned_target_edges(cage, target)
+    length = np.hypot(turned[:, 1], turned[:, 0])  # |f_{j+1} - f_j| (the order of the old code)
     zero = np.flatnonzero(length <= cage.tolerance)
     if zero.size:
         raise ValueError(f"target: edge {int(zero[0])} has zero length, so its normal is undefined")
-    left = np.column_stack([-e[:, 1], e[:, 0]]) / length[:, None]
     # the inward side of the target is the inward side of the source's orientation
-    return left if cage.is_ccw else -left
+    return turned / length[:, None]
 
 
 def orthogonal_derivatives(cage, target, s=1.0) -> np.ndarray:
@@ -77,7 +110,7 @@ def orthogonal_derivatives(cage, target, s=1.0) -> np.ndarray:
 def similarity_derivatives(cage, target) -> np.ndarray:
     """``s_j = |f_{j+1} - f_j| / |e_j|`` (paper Sec. 5.2): similarity boundary Jacobians."""
     cage = as_cage(cage)
-    f = _target(cage, target)
+    f = target_vertices(cage, target)
     stretch = np.linalg.norm(np.roll(f, -1, axis=0) - f, axis=1) / cage.edge_lengths
     return orthogonal_derivatives(cage, f, stretch)
 
@@ -110,6 +143,8 @@ def ahap_derivatives(scheme: Scheme, target, energy: str = "boundary", points=No
     Parameters
     ----------
     scheme : biharmonic_bem scheme
+        A scheme with a :meth:`~coords.bem.scheme.BEMScheme.laplacian_operator` and
+        ``biharmonic = True``.
     target : (m, 2) array_like
     energy : {"boundary", "domain"}
         ``"boundary"`` (the paper's Eq. 20 as it discretises it): ``Σ_i ‖l_i‖²`` over the BEM
@@ -129,15 +164,14 @@ def ahap_derivatives(scheme: Scheme, target, energy: str = "boundary", points=No
     """
     if energy not in ("boundary", "domain"):
         raise ValueError(f"energy must be 'boundary' or 'domain', got {energy!r}")
-    system = getattr(scheme, "system", None)
-    if system is None or not getattr(system, "biharmonic", False):
+    if not callable(getattr(scheme, "laplacian_operator", None)) or not getattr(scheme, "biharmonic", False):
         raise ValueError(f"AHAP needs the BEM Laplacian operator: scheme {scheme.name!r} has none; "
                          f"use 'biharmonic_bem'")
     cage = scheme.cage
-    f = _target(cage, target)
+    f = target_vertices(cage, target)
     n = target_normals(cage, f)
     if energy == "boundary":
-        LB, LC = system.laplacian_operator()
+        LB, LC = scheme.laplacian_operator()
     else:
         if points is None:
             raise ValueError("energy='domain' needs interior sample points")
@@ -192,7 +226,7 @@ def cage_map(scheme: Scheme, points, target, d=None, derivatives: int = 1, outsi
         As for scheme evaluation.
     """
     cage = scheme.cage
-    f = _target(cage, target)
+    f = target_vertices(cage, target)
     p = points_array(points, "points")
     if scheme.hermite and d is None:
         raise ValueError(f"scheme {scheme.name!r} has β coordinates: pass d (m, 2), e.g. orthogonal_derivatives(cage, target)")

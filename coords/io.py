@@ -41,6 +41,7 @@ import numpy as np
 
 from ._validate import as_real_array, integer, positive_real
 from .cage import Cage
+from .geometry import canonical_order, points_in_polygon, signed_area
 from . import shapes
 
 #: Default curve tolerance, relative to the diagonal of the drawing's bounding box.
@@ -273,7 +274,7 @@ def _drawing_loops(path: Path, loop: int, tolerance: float | None) -> list[np.nd
     size = float(np.hypot(*(bounds[1] - bounds[0])))
     tol = tolerance if tolerance is not None else DEFAULT_RELATIVE_TOLERANCE * size
     polygons = [_sample_loop(drawing.entities, vertices, p, tol, size) for p in paths]
-    areas = np.array([abs(_signed_area(p)) for p in polygons])
+    areas = np.array([abs(signed_area(p)) for p in polygons])
     order = sorted(range(len(polygons)), key=lambda i: (-areas[i], *polygons[i].min(axis=0)))
     polygons = [polygons[i] for i in order]
     nodes = [
@@ -286,19 +287,7 @@ def _drawing_loops(path: Path, loop: int, tolerance: float | None) -> list[np.nd
             _check_unrelated(polygons, nodes, loop, other, vertices, path)
     if path.suffix.lower() == ".svg":
         polygons = [p * [1.0, -1.0] + 0.0 for p in polygons]  # SVG's y axis points down
-    return [_canonical_order(p) for p in polygons]
-
-
-def _canonical_order(polygon) -> np.ndarray:
-    """Counter-clockwise, starting at the vertex with the smallest x (then y).
-
-    trimesh's traversal picks the start and direction of a loop itself; this makes vertex
-    numbers depend only on the outline, not on how the drawing was authored.
-    """
-    if _signed_area(polygon) < 0:
-        polygon = polygon[::-1]
-    start = int(np.lexsort((polygon[:, 1], polygon[:, 0]))[0])
-    return np.ascontiguousarray(np.roll(polygon, -start, axis=0))
+    return [canonical_order(p) for p in polygons]
 
 
 def _check_unrelated(polygons, nodes, k: int, j: int, vertices, path: Path) -> None:
@@ -310,8 +299,8 @@ def _check_unrelated(polygons, nodes, k: int, j: int, vertices, path: Path) -> N
             f"{path}: loops {k} and {j} share the point {_fmt(point)}; a cage must be a single "
             f"simple closed outline"
         )
-    j_in_k = _inside(polygons[j], polygons[k])
-    k_in_j = _inside(polygons[k], polygons[j])
+    j_in_k = points_in_polygon(polygons[j], polygons[k])
+    k_in_j = points_in_polygon(polygons[k], polygons[j])
     hint = "cages are simple polygons without holes: remove the inner loop from the drawing"
     if j_in_k.all():
         raise ValueError(f"{path}: loop {j} lies inside loop {k} (a hole); {hint}")
@@ -402,21 +391,6 @@ def _chord_distance(p, a, b) -> np.ndarray:
     length2 = np.einsum("ij,ij->i", e, e)
     t = np.clip(np.einsum("ij,ij->i", p - a, e) / np.where(length2 > 0, length2, 1.0), 0.0, 1.0)
     return np.linalg.norm(p - (a + t[:, None] * e), axis=1)
-
-
-def _inside(points, polygon) -> np.ndarray:
-    """(k,) bool: even-odd test of points against a polygon (boundary cases arbitrary)."""
-    a, b = polygon, np.roll(polygon, -1, axis=0)
-    px, py = points[:, :1], points[:, 1:]
-    straddle = (a[:, 1] > py) != (b[:, 1] > py)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x_cross = a[:, 0] + (py - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
-    return (np.count_nonzero(straddle & (px < x_cross), axis=1) % 2) == 1
-
-
-def _signed_area(p) -> float:
-    q = np.roll(p, -1, axis=0)
-    return 0.5 * float(np.sum(p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]))
 
 
 def _fmt(point) -> str:

@@ -19,6 +19,7 @@ from threadpoolctl import threadpool_limits
 
 from ._validate import choice, integer, points_array
 from .cage import INSIDE, ON_VERTEX, OUTSIDE, Cage, as_cage
+from .geometry import outside_points_error
 from .result import Coordinates
 
 # Bytes of scratch memory one evaluation chunk may use (beyond the returned arrays); one chunk
@@ -166,11 +167,7 @@ class Scheme:
         inside = code != OUTSIDE
         n_out = int((~inside).sum())
         if n_out and outside == "raise":
-            first = int(np.flatnonzero(~inside)[0])
-            raise ValueError(
-                f"{n_out} of {len(p)} points lie outside the cage (first: row {first}, "
-                f"{p[first].tolist()}); pass outside='nan' to get NaN rows for them"
-            )
+            raise outside_points_error(p, ~inside, "pass outside='nan' to get NaN rows for them")
         if derivatives and np.any(code == ON_VERTEX):
             rows = np.flatnonzero(code == ON_VERTEX)
             raise ValueError(

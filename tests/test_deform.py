@@ -122,7 +122,7 @@ def test_ahap_domain_variant_and_errors():
     with pytest.raises(ValueError, match="AHAP needs the BEM Laplacian operator.*'harmonic_bem'"):
         ahap_derivatives(coords.make("harmonic_bem", cage), target)
     with pytest.raises(ValueError, match="exists only for the biharmonic system"):
-        coords.make("harmonic_bem", cage).system.laplacian_operator()
+        coords.make("harmonic_bem", cage).laplacian_operator()
 
 
 def test_cage_map_errors():

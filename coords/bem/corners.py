@@ -64,6 +64,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cage import Cage
+from ..geometry import N_COMPONENTS
 from .corner_kernels import corner_functions, corner_scratch
 
 #: Modes are attached for eigenvalues with real part below these (biharmonic λ, harmonic ν).
@@ -540,7 +541,7 @@ class CornerFunctions:
 
     def floats_per_point(self, order: int) -> int:
         """Scratch floats per evaluated point (output block and scratch)."""
-        return (1, 3, 6)[order] * (self.n_fixed + self.n_modes) + 4 * self.m + 6 * self.n_modes
+        return N_COMPONENTS[order] * (self.n_fixed + self.n_modes) + 4 * self.m + 6 * self.n_modes
 
     # ------------------------------------------------------------------ evaluation
     def local(self, points):
@@ -583,7 +584,7 @@ class CornerFunctions:
         if at_vertex is None:
             at_vertex = np.full(n, -1, dtype=np.int64)
         if out is None:
-            out = np.empty(((1, 3, 6)[order], n, self.n_fixed + self.n_modes))
+            out = np.empty((N_COMPONENTS[order], n, self.n_fixed + self.n_modes))
         if scratch is None:
             scratch = self.scratch(n)
         return corner_functions(points, np.asarray(at_vertex, dtype=np.int64), self.origin,

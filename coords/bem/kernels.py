@@ -45,6 +45,10 @@ import math
 import numba
 import numpy as np
 
+# N_COMPONENTS: components stored per quantity, by derivative order (value; ∂x, ∂y; ∂xx, ∂xy,
+# ∂yy, global axes); re-exported here for the kernels' callers
+from ..geometry import N_COMPONENTS, ON_EDGE, ON_VERTEX  # noqa: F401
+
 _PI = math.pi
 _2PI = 2.0 * math.pi
 _4PI = 4.0 * math.pi
@@ -52,9 +56,6 @@ _8PI = 8.0 * math.pi
 _16PI = 16.0 * math.pi
 _144PI = 144.0 * math.pi
 
-#: Number of derivative components stored per quantity for derivative order 0, 1, 2:
-#: value; value, ∂x, ∂y; value, ∂x, ∂y, ∂xx, ∂xy, ∂yy (global axes).
-N_COMPONENTS = (1, 3, 6)
 
 # LLVM may fuse multiply-adds and use reciprocal multiplication; no assumption about NaN/inf.
 _FAST = {"contract", "arcp", "nsz"}
@@ -188,10 +189,10 @@ def _local_coordinates(points, code, index, verts, tangents, normals, lengths, x
             y[q, j] = yj
             num[q, j] = yj * c
             den[q, j] = xj * xc + yj * yj
-        if code[q] == 1:
+        if code[q] == ON_EDGE:
             _on_edge_neighbours(q, index[q], vx, vy, ux, uy, wx, wy, lengths, points, x, y, num,
                                 den, rsq)
-        if code[q] == 2:
+        if code[q] == ON_VERTEX:
             rsq[q, index[q]] = 1.0  # log -> 0: the x log x -> 0 limit at the vertex
 
 
@@ -228,7 +229,7 @@ def _assemble_values(x, y, angle, logr, code, index, lengths, half_ext, biharmon
                                        logr[q, j], logr[q, jn])
         # exact inner limits on the boundary (module docstring)
         cq, iq = code[q], index[q]
-        if cq == 1:
+        if cq == ON_EDGE:
             jn = iq + 1 if iq + 1 < n else 0
             r = edge_values(x[q, iq], 0.0, lengths[iq], inv_len[iq], _PI, logr[q, iq], logr[q, jn])
             for k in range(6):
@@ -238,7 +239,7 @@ def _assemble_values(x, y, angle, logr, code, index, lengths, half_ext, biharmon
                                        logr[q, jn])
                 slope[iq] = slope_value(x[q, iq], 0.0, lengths[iq], inv_len[iq], _PI, logr[q, iq],
                                         logr[q, jn])
-        elif cq == 2:
+        elif cq == ON_VERTEX:
             jp = iq - 1 if iq > 0 else n - 1
             jn = iq + 1 if iq + 1 < n else 0
             c = lengths[iq]
@@ -349,9 +350,9 @@ def basis_functions(points, code, index, verts, tangents, normals, lengths, half
         for k in range(n):
             dx, dy = px - verts[k, 0], py - verts[k, 1]
             r = dx * dx + dy * dy
-            if cq == 2 and iq == k:
+            if cq == ON_VERTEX and iq == k:
                 r = 0.0
-            if cq == 1 and (k == iq or k == iq_next):
+            if cq == ON_EDGE and (k == iq or k == iq_next):
                 # distance along the point's own edge (see _on_edge_neighbours)
                 r_ = dx * tangents[iq, 0] + dy * tangents[iq, 1]
                 r = r_ * r_
@@ -367,7 +368,7 @@ def basis_functions(points, code, index, verts, tangents, normals, lengths, half
             x = dx * tx + dy * ty
             xc = ex * tx + ey * ty  # x - c from the end vertex (see _local_coordinates)
             y = (ex * nx + ey * ny) if rsq[jn] < rsq[j] else (dx * nx + dy * ny)
-            if cq == 1 and (jn == iq or j == iq_next):
+            if cq == ON_EDGE and (jn == iq or j == iq_next):
                 # neighbours of the point's own edge: from its position along that edge
                 # (see _on_edge_neighbours)
                 ux_, uy_ = tangents[iq, 0], tangents[iq, 1]
@@ -383,14 +384,14 @@ def basis_functions(points, code, index, verts, tangents, normals, lengths, half
                     xc = x - c
             r1s, r2s = rsq[j], rsq[jn]
             L1, L2 = logr[j], logr[jn]
-            if cq == 1 and iq == j:
+            if cq == ON_EDGE and iq == j:
                 y = 0.0
                 A = _PI
                 r1s, r2s = x * x, xc * xc
-            elif cq == 2 and iq == j:
+            elif cq == ON_VERTEX and iq == j:
                 x, y, xc = 0.0, 0.0, -c
                 A = half_ext[j]
-            elif cq == 2 and iq == jn:
+            elif cq == ON_VERTEX and iq == jn:
                 x, y, xc = c, 0.0, 0.0
                 A = half_ext[jn]
             else:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import threading
 
 from .._validate import choice, integer, positive_real
+from ..geometry import N_COMPONENTS
 from ..registry import Option, Scheme
 from .consistent import ConsistentSystem
 from .system import PaperSystem, stack_components
@@ -36,7 +37,20 @@ def _optional_positive(value, name):
 
 
 class BEMScheme(Scheme):
-    """A scheme computed by the boundary element method (subclasses set ``biharmonic``).
+    """A scheme computed by the boundary element method.
+
+    The two registered subclasses differ only in the equation they solve, the public class
+    attribute ``biharmonic``: ``True`` for ``biharmonic_bem`` (``Δ²w = 0``, α and β, paper
+    Sec. 4), ``False`` for ``harmonic_bem`` (``Δw = 0``, α only; the paper's Eq. 16 used for
+    the function itself).  Everything else (options, refinement, evaluation) is shared.
+
+    Attributes
+    ----------
+    biharmonic : bool
+        The equation: biharmonic (True) or harmonic (False).
+    system : PaperSystem or ConsistentSystem
+        The solved boundary system of the chosen ``formulation`` (an implementation detail;
+        use :meth:`laplacian_operator` for the AHAP energy).
 
     Options
     -------
@@ -92,11 +106,29 @@ class BEMScheme(Scheme):
     def _floats_per_point(self, derivatives):
         return self.system.floats_per_point(derivatives)
 
+    def laplacian_operator(self):
+        """Rows of the boundary Laplacian energy of the map (paper Eq. 20), biharmonic only.
+
+        Returns
+        -------
+        LB, LC : (n, m) float
+            ``LB @ f + LC @ d`` are the (weighted) Laplacian samples of the map with vertex data
+            f (m,) or (m, k) and inward normal derivatives d, in the user's units; n depends on
+            the formulation (refined vertices for ``"paper"``, sub-edge midpoints for
+            ``"consistent"``).  ``Σ (LB f + LC d)²`` is the As-Harmonic-As-Possible energy.
+
+        Raises
+        ------
+        ValueError
+            For a harmonic scheme (``biharmonic = False``): its Laplacian vanishes.
+        """
+        return self.system.laplacian_operator()
+
     def _evaluate(self, points, code, index, t, derivatives):
         # one scratch buffer per thread, reused across chunks (fresh ones cost page faults)
         local = self._scratch
         buffer = getattr(local, "buffer", None)
-        if (buffer is None or buffer["basis"].shape[0] != (1, 3, 6)[derivatives]
+        if (buffer is None or buffer["basis"].shape[0] != N_COMPONENTS[derivatives]
                 or buffer["basis"].shape[1] < len(points)):
             buffer = local.buffer = self.system.basis_buffer(len(points), derivatives)
         alphas, betas = self.system.evaluate(points, code, index, t, derivatives, buffer)

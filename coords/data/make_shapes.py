@@ -41,6 +41,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..geometry import canonical_order
+
 #: Decimals kept in every coordinate (and written to the SVG files).
 DECIMALS = 4
 
@@ -208,12 +210,7 @@ def _split_runs(keys: np.ndarray, spacing: float) -> np.ndarray:
 
 def _finish(v: np.ndarray) -> np.ndarray:
     """Rounded to DECIMALS, counter-clockwise, starting at the smallest (x, y) vertex."""
-    v = np.round(np.asarray(v, dtype=float), DECIMALS) + 0.0
-    q = np.roll(v, -1, axis=0)
-    if np.sum(v[:, 0] * q[:, 1] - q[:, 0] * v[:, 1]) < 0:
-        v = v[::-1]
-    start = int(np.lexsort((v[:, 1], v[:, 0]))[0])
-    return np.ascontiguousarray(np.roll(v, -start, axis=0))
+    return canonical_order(np.round(np.asarray(v, dtype=float), DECIMALS) + 0.0)
 
 
 #: Name -> vertex function.

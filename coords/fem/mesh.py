@@ -16,6 +16,7 @@ import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
 from ..cage import INSIDE, ON_EDGE, ON_VERTEX, Cage
+from ..geometry import hat_functions
 
 #: Minimum angle (degrees) asked of Triangle.  Refinement is guaranteed to terminate up to
 #: 20.7° and "often succeeds up to 33°" (Triangle's -q documentation); small angles between
@@ -58,11 +59,9 @@ def hat_values(m: int, code: np.ndarray, index: np.ndarray, t: np.ndarray) -> np
         (``ON_VERTEX``), exactly.
     """
     hats = np.zeros((len(code), m))
-    rows = np.flatnonzero(code == ON_EDGE)
-    hats[rows, index[rows]] = 1.0 - t[rows]
-    hats[rows, (index[rows] + 1) % m] = t[rows]
-    rows = np.flatnonzero(code == ON_VERTEX)
-    hats[rows, index[rows]] = 1.0
+    rows = np.flatnonzero((code == ON_EDGE) | (code == ON_VERTEX))
+    # a point on vertex j is the start of edge j (t = 0)
+    hats[rows] = hat_functions(m, index[rows], np.where(code[rows] == ON_VERTEX, 0.0, t[rows]))
     return hats
 
 

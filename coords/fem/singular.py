@@ -53,6 +53,7 @@ import numpy as np
 
 from ..bem.corners import branch_cuts, cut_angle
 from ..cage import Cage
+from ..geometry import N_COMPONENTS
 
 #: Vertices with a smaller interior angle (degrees) are not subtracted (module docstring).
 MIN_ANGLE = 60.0
@@ -169,7 +170,7 @@ class VertexSingularities:
 
     def floats_per_point(self, derivatives: int) -> int:
         """Scratch floats :meth:`evaluate` needs per point."""
-        ncomp = (1, 3, 6)[derivatives]
+        ncomp = N_COMPONENTS[derivatives]
         return ncomp * (2 * len(self.vertices) + 2 * self.k) + 12
 
     def evaluate(self, points, derivatives: int = 0):
@@ -191,7 +192,7 @@ class VertexSingularities:
         """
         points = np.asarray(points, dtype=float).reshape(-1, 2)
         n, s = len(points), len(self.vertices)
-        ncomp = (1, 3, 6)[derivatives]
+        ncomp = N_COMPONENTS[derivatives]
         local = np.empty((ncomp, n, 2 * s))  # Xφ, Yφ of each subtracted vertex, global axes
         for j in range(s):
             d = points - self._origins[j]

@@ -45,9 +45,12 @@ import math
 
 import numpy as np
 
-from .._validate import as_real_array, points_array
-from ..bem.kernels import N_COMPONENTS, basis_functions, basis_values, value_scratch
-from ..cage import ON_EDGE, ON_VERTEX, OUTSIDE, Cage, as_cage
+from .._validate import points_array
+from ..bem.kernels import basis_functions, basis_values, value_scratch
+from ..bem.system import stack_components
+from ..cage import ON_EDGE, ON_VERTEX, OUTSIDE, as_cage
+from ..deform import target_vertices, turned_target_edges
+from ..geometry import N_COMPONENTS, outside_points_error
 from ..registry import Scheme, register
 
 
@@ -117,15 +120,16 @@ class GreenCoordinates(Scheme):
         else:
             out = basis_functions(*args, derivatives, False, 1, out)
         s = self._scale
-        phi, psi = out[:, :, m:2 * m], out[:, :, 2 * m:]
+        alpha, grad_alpha, hess_alpha = stack_components(out[:, :, m:2 * m], derivatives)  # φ
+        beta, grad_beta, hess_beta = stack_components(out[:, :, 2 * m:], derivatives)  # ψ
         # back to the user's frame: each derivative brings 1/s; β carries one unit of length
-        result = {"alpha": phi[0].copy(), "beta": psi[0] * s}
+        result = {"alpha": alpha.copy(), "beta": beta * s}
         if derivatives >= 1:
-            result["grad_alpha"] = np.stack([phi[1], phi[2]], axis=-1) / s
-            result["grad_beta"] = np.stack([psi[1], psi[2]], axis=-1)
+            result["grad_alpha"] = grad_alpha / s
+            result["grad_beta"] = grad_beta
         if derivatives >= 2:
-            result["hess_alpha"] = _hessian(phi) / (s * s)
-            result["hess_beta"] = _hessian(psi) / s
+            result["hess_alpha"] = hess_alpha / (s * s)
+            result["hess_beta"] = hess_beta / s
         return result
 
     def deform(self, points, target) -> np.ndarray:
@@ -145,24 +149,6 @@ class GreenCoordinates(Scheme):
         """
         f, d = deformation_data(self.cage, target)
         return self(points).interpolate(f, d)
-
-
-def _hessian(block):
-    """(ncomp, N, m) components -> (N, m, 2, 2) Hessians."""
-    hxx, hxy, hyy = block[3], block[4], block[5]
-    return np.stack([np.stack([hxx, hxy], -1), np.stack([hxy, hyy], -1)], -2)
-
-
-def _target_vertices(cage: Cage, target) -> np.ndarray:
-    w = as_real_array(target, "target")
-    if w.shape != (cage.m, 2):
-        raise ValueError(
-            f"target must have shape ({cage.m}, 2), one target vertex per cage vertex, got shape "
-            f"{w.shape}"
-        )
-    if not np.isfinite(w).all():
-        raise ValueError("target must be finite (it contains NaN or inf)")
-    return w
 
 
 def deformation_data(cage, target) -> tuple[np.ndarray, np.ndarray]:
@@ -185,11 +171,8 @@ def deformation_data(cage, target) -> tuple[np.ndarray, np.ndarray]:
         ``σ rot90(e_k)/|e_k|``).  Use as ``coords(points).interpolate(f, d)``.
     """
     cage = as_cage(cage)
-    w = _target_vertices(cage, target)
-    e = np.roll(w, -1, axis=0) - w
-    sigma = 1.0 if cage.is_ccw else -1.0
-    d = sigma * np.column_stack([-e[:, 1], e[:, 0]]) / cage.edge_lengths[:, None]
-    return w.copy(), d
+    w = target_vertices(cage, target)
+    return w.copy(), turned_target_edges(cage, w) / cage.edge_lengths[:, None]
 
 
 def cauchy_coordinates(cage, points) -> np.ndarray:
@@ -224,11 +207,8 @@ def cauchy_coordinates(cage, points) -> np.ndarray:
     p = points_array(points, "points")
     code, index, _ = cage.classify(p)
     if np.any(code == OUTSIDE):
-        rows = np.flatnonzero(code == OUTSIDE)
-        raise ValueError(
-            f"{len(rows)} of {len(p)} points lie outside the cage (first: row {int(rows[0])}, "
-            f"{p[rows[0]].tolist()}); Cauchy coordinates are evaluated inside or on the cage"
-        )
+        raise outside_points_error(p, code == OUTSIDE,
+                                   "Cauchy coordinates are evaluated inside or on the cage")
     v = cage.vertices
     zv = v[:, 0] + 1j * v[:, 1]
     z = p[:, 0] + 1j * p[:, 1]

@@ -1,0 +1,295 @@
+"""Polygon predicates and sampling helpers shared by the cage, the file readers and the schemes.
+
+Plain functions of vertex arrays (no :class:`~coords.cage.Cage` needed), so that they also apply
+to polygons that are not (yet) validated cages, e.g. the loops of a drawing.  The conventions
+are those of :mod:`coords.cage`: edge ``j`` runs from ``v_j`` to ``v_{j+1}`` (indices mod m).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+#: Classification codes returned by :meth:`coords.cage.Cage.classify` and :func:`classify`.
+OUTSIDE, INSIDE, ON_EDGE, ON_VERTEX = -1, 0, 1, 2
+
+#: Number of components of a value, its gradient and Hessian together, by derivative order:
+#: 1 (value), 3 (+ ∂x, ∂y), 6 (+ ∂xx, ∂xy, ∂yy).  Kernels store the components in this order.
+N_COMPONENTS = (1, 3, 6)
+
+# Two non-adjacent edges closer than this (relative to the diameter) make the polygon
+# self-touching.
+TOUCH_REL = 1e-12
+
+
+# ---------------------------------------------------------------------- measures
+def signed_area(vertices) -> float:
+    """Shoelace area ``½ Σ_j (x_j y_{j+1} - x_{j+1} y_j)`` of a closed polygon.
+
+    Parameters
+    ----------
+    vertices : (m, 2) array_like of float
+        Polygon vertices in order, without a closing vertex.
+
+    Returns
+    -------
+    float
+        Positive for counter-clockwise vertex order, negative for clockwise.
+    """
+    v = np.asarray(vertices, dtype=float)
+    w = np.roll(v, -1, axis=0)
+    return 0.5 * float(np.sum(v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]))
+
+
+def canonical_order(vertices) -> np.ndarray:
+    """(m, 2) the polygon counter-clockwise, starting at the vertex with the smallest x (then y).
+
+    The vertex numbers then depend only on the outline, not on where a traversal started or
+    which way it ran.
+    """
+    v = np.asarray(vertices, dtype=float)
+    if signed_area(v) < 0:
+        v = v[::-1]
+    start = int(np.lexsort((v[:, 1], v[:, 0]))[0])
+    return np.ascontiguousarray(np.roll(v, -start, axis=0))
+
+
+# ---------------------------------------------------------------------- sampling
+def edge_points(vertices, edges, ts):
+    """Points at the parameters ``ts`` along every edge.
+
+    Parameters
+    ----------
+    vertices, edges : (m, 2) float
+        Vertices ``v_j`` and edge vectors ``e_j = v_{j+1} - v_j``.
+    ts : (K,) array_like of float
+        Parameters along an edge (0 at its start vertex, 1 at its end).
+
+    Returns
+    -------
+    points : (m K, 2) float
+        ``v_j + t e_j``, edge by edge.
+    edge : (m K,) int
+    t : (m K,) float
+    """
+    ts = np.asarray(ts, dtype=float).ravel()
+    m = len(vertices)
+    t = np.tile(ts, m)
+    edge = np.repeat(np.arange(m), len(ts))
+    return vertices[edge] + t[:, None] * edges[edge], edge, t
+
+
+def hat_functions(m: int, edge, t) -> np.ndarray:
+    """Piecewise-linear boundary hat functions at boundary points.
+
+    Parameters
+    ----------
+    m : int
+        Number of polygon vertices.
+    edge : (K,) array_like of int
+        Edge of each point (a point on vertex j: edge j, ``t = 0``).
+    t : (K,) array_like of float
+        Parameter along the edge, in [0, 1).
+
+    Returns
+    -------
+    (K, m) float
+        ``ℓ_j = 1 - t`` at the start vertex of the edge, ``t`` at its end, 0 elsewhere.
+    """
+    edge = np.asarray(edge)
+    t = np.asarray(t, dtype=float)
+    hats = np.zeros((len(edge), m))
+    rows = np.arange(len(edge))
+    hats[rows, edge] += 1.0 - t
+    hats[rows, (edge + 1) % m] += t
+    return hats
+
+
+# ---------------------------------------------------------------------- predicates
+def points_in_polygon(points, vertices) -> np.ndarray:
+    """(N,) bool: even-odd test of points against a polygon.
+
+    Parameters
+    ----------
+    points : (N, 2) float
+    vertices : (m, 2) float
+        Any closed polygon (it need not be simple or validated).
+
+    Returns
+    -------
+    (N,) bool
+        True inside.  Points on the boundary get either answer (use
+        :meth:`coords.cage.Cage.classify` for a tolerance-aware boundary test).
+    """
+    p = np.ascontiguousarray(points, dtype=float)
+    v = np.ascontiguousarray(vertices, dtype=float)
+    return _even_odd(p, v)
+
+
+@numba.njit(cache=True, inline="always")
+def _ray_crosses(px, py, ax, ay, bx, by):
+    """Whether the ray from (px, py) towards +x crosses the segment a-b (half-open in y)."""
+    if (ay > py) != (by > py):
+        return px < ax + (py - ay) * (bx - ax) / (by - ay)
+    return False
+
+
+@numba.njit(parallel=True, cache=True)
+def _even_odd(p, v):
+    n_pts, m = p.shape[0], v.shape[0]
+    inside = np.zeros(n_pts, np.bool_)
+    for q in numba.prange(n_pts):
+        odd = False
+        for j in range(m):
+            k = (j + 1) % m
+            if _ray_crosses(p[q, 0], p[q, 1], v[j, 0], v[j, 1], v[k, 0], v[k, 1]):
+                odd = not odd
+        inside[q] = odd
+    return inside
+
+
+@numba.njit(parallel=True, cache=True)
+def classify(p, v, tangents, normals, lengths, tol):
+    """Locate points relative to a polygon (the kernel of :meth:`coords.cage.Cage.classify`).
+
+    Parameters
+    ----------
+    p : (N, 2) float
+    v, tangents, normals : (m, 2) float
+        Vertices, unit edge tangents and inward unit normals.
+    lengths : (m,) float
+        Edge lengths.
+    tol : float
+        Distance below which a point lies on the boundary.
+
+    Returns
+    -------
+    code : (N,) int8
+        ``OUTSIDE``, ``INSIDE``, ``ON_EDGE`` or ``ON_VERTEX``.
+    index : (N,) int64
+        Edge (``ON_EDGE``) or vertex (``ON_VERTEX``) index, -1 otherwise.
+    t : (N,) float
+        Parameter along the edge for ``ON_EDGE`` points, 0 otherwise.
+    """
+    n_pts, m = p.shape[0], v.shape[0]
+    code = np.empty(n_pts, np.int8)
+    index = np.full(n_pts, -1, np.int64)
+    tpar = np.zeros(n_pts)
+    for q in numba.prange(n_pts):
+        px, py = p[q, 0], p[q, 1]
+        inside = False
+        found = False
+        for j in range(m):
+            ax, ay = v[j, 0], v[j, 1]
+            bx, by = v[(j + 1) % m, 0], v[(j + 1) % m, 1]
+            dx, dy = px - ax, py - ay
+            x = dx * tangents[j, 0] + dy * tangents[j, 1]
+            y = dx * normals[j, 0] + dy * normals[j, 1]
+            c = lengths[j]
+            if abs(y) <= tol and x >= -tol and x <= c + tol:
+                found = True
+                if x <= tol:
+                    code[q], index[q] = ON_VERTEX, j
+                elif x >= c - tol:
+                    code[q], index[q] = ON_VERTEX, (j + 1) % m
+                else:
+                    code[q], index[q], tpar[q] = ON_EDGE, j, x / c
+                break
+            if _ray_crosses(px, py, ax, ay, bx, by):
+                inside = not inside
+        if not found:
+            code[q] = INSIDE if inside else OUTSIDE
+    return code, index, tpar
+
+
+def outside_points_error(points, outside, advice: str) -> ValueError:
+    """The error for points outside the cage, naming how many, the first one and what to do.
+
+    Parameters
+    ----------
+    points : (N, 2) float
+    outside : (N,) bool
+        Which points lie outside (at least one).
+    advice : str
+        What the caller can do instead (ends the message).
+
+    Returns
+    -------
+    ValueError
+        To be raised by the caller.
+    """
+    rows = np.flatnonzero(outside)
+    first = int(rows[0])
+    return ValueError(
+        f"{len(rows)} of {len(points)} points lie outside the cage (first: row {first}, "
+        f"{np.asarray(points)[first].tolist()}); {advice}"
+    )
+
+
+def segment_distance(a, b, c, d):
+    """(...,) distance between segments [a, b] and [c, d], vectorised over rows (all (..., 2))."""
+
+    def cross(u, w):
+        return u[..., 0] * w[..., 1] - u[..., 1] * w[..., 0]
+
+    def point_segment(p, s0, s1):
+        e = s1 - s0
+        t = np.clip(np.einsum("...i,...i", p - s0, e) / np.einsum("...i,...i", e, e), 0.0, 1.0)
+        q = s0 + t[..., None] * e
+        return np.hypot(*(p - q).T)
+
+    o1, o2 = cross(b - a, c - a), cross(b - a, d - a)
+    o3, o4 = cross(d - c, a - c), cross(d - c, b - c)
+    crossing = (o1 * o2 < 0) & (o3 * o4 < 0)
+    dist = np.minimum.reduce(
+        [point_segment(c, a, b), point_segment(d, a, b), point_segment(a, c, d), point_segment(b, c, d)]
+    )
+    return np.where(crossing, 0.0, dist)
+
+
+def check_simple(v, edges, lengths, diameter) -> None:
+    """Raise ValueError if the polygon folds back on itself, self-intersects or self-touches.
+
+    Parameters
+    ----------
+    v, edges : (m, 2) float
+        Vertices and edge vectors.
+    lengths : (m,) float
+        Edge lengths.
+    diameter : float
+        Size of the polygon; edges closer than ``TOUCH_REL * diameter`` touch.
+    """
+    m = len(v)
+    e_prev = np.roll(edges, 1, axis=0)
+    cross = e_prev[:, 0] * edges[:, 1] - e_prev[:, 1] * edges[:, 0]
+    dot = np.einsum("ij,ij->i", e_prev, edges)
+    fold = np.flatnonzero((np.abs(cross) <= TOUCH_REL * np.roll(lengths, 1) * lengths) & (dot < 0))
+    if fold.size:
+        k = int(fold[0])
+        raise ValueError(
+            f"vertices: the polygon folds back on itself at vertex {k} "
+            f"(edges {(k - 1) % m} and {k} overlap)"
+        )
+    if m < 4:
+        return
+    i, j = np.triu_indices(m, k=2)
+    keep = ~((i == 0) & (j == m - 1))  # edges 0 and m-1 are adjacent
+    i, j = i[keep], j[keep]
+    tol = TOUCH_REL * diameter
+    for start in range(0, len(i), 1 << 20):  # bounded memory for large cages
+        ii, jj = i[start:start + (1 << 20)], j[start:start + (1 << 20)]
+        dist = segment_distance(v[ii], v[(ii + 1) % m], v[jj], v[(jj + 1) % m])
+        bad = np.flatnonzero(dist <= tol)
+        if bad.size:
+            a, b = int(ii[bad[0]]), int(jj[bad[0]])
+            raise ValueError(
+                f"vertices: the polygon is not simple: edges {a} and {b} intersect or touch "
+                f"(distance {dist[bad[0]]:.3g})"
+            )
+
+
+__all__ = [
+    "OUTSIDE", "INSIDE", "ON_EDGE", "ON_VERTEX", "N_COMPONENTS", "signed_area", "canonical_order",
+    "edge_points", "hat_functions", "points_in_polygon", "classify", "outside_points_error",
+    "segment_distance", "check_simple",
+]
