@@ -27,6 +27,7 @@ from ..fem.solve import ConvergenceWarning, laplacian_and_mass
 from ..registry import Option
 from .arap import DEFAULT_VERTICES, arap_energy
 from .base import Deformer, register
+from .fit import fit_similarity
 from .mesh import HandleMesh, triangle_areas, vertices_option
 
 #: Relative KKT residual above which a point-handle BBW column is taken as not converged.
@@ -261,14 +262,9 @@ class BBWLBS(Deformer):
             s = np.ones(self.b) if scales is None else np.asarray(scales)
             return s * np.exp(1j * np.asarray(rotations)), 0
         with_scale = rotations == "auto_scale"
-        pc = self.control_points[:, 0] + 1j * self.control_points[:, 1]
-        qc = targets[:, 0] + 1j * targets[:, 1]
-        a = np.ones(self.b, dtype=complex)
-        if self.b >= 2:  # global least-squares similarity of the control points onto the targets
-            ph, qh = pc - pc.mean(), qc - qc.mean()
-            mu = np.vdot(ph, qh)  # Σ conj(p̂) q̂
-            if abs(mu) > 0:
-                a[:] = mu / np.vdot(ph, ph).real if with_scale else mu / abs(mu)
+        # start: the global least-squares rotation (or similarity) of the control points onto
+        # the targets, the identity when it is undetermined (one point, or μ = 0)
+        a = np.full(self.b, fit_similarity(self.control_points, targets, with_scale).a)
         V = self.handle_mesh.vertices
         for _ in range(self.params["fit_iterations"]):
             U = self._blend(a, targets, self.weights, V)

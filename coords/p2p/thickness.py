@@ -30,6 +30,7 @@ import scipy.linalg as sla
 from .._validate import integer
 from ..registry import Option, Scheme, make as make_scheme
 from .base import Deformer, register
+from .fit import fit_similarity
 
 #: Boundary samples per unit of the average edge length (Eq. 22's quadrature): the energy is
 #: sampled about 4 times per edge on average.
@@ -332,7 +333,7 @@ class ThicknessPreserving(Deformer):
             # then follows the rest of the way in steps of at most CONTINUATION_STEP of the
             # diameter: in one step, a rotated set of targets or a drag of 1/4 of the bar's
             # length ended in a local minimum 2-3x higher than the warm-started drag's
-            rotation, shift = rigid_fit(self.control_points, targets)
+            _, rotation, shift = fit_similarity(self.control_points, targets)
             f = cage.vertices @ rotation.T + shift
             start = self.control_points @ rotation.T + shift
             count = max(1, int(np.ceil(np.abs(targets - start).max() / (CONTINUATION_STEP * cage.diameter))))
@@ -451,17 +452,6 @@ def _uniform_samples(cage, total: int):
     t = (i + SAMPLE_OFFSET) / counts[edge]
     points = cage.vertices[edge] + t[:, None] * cage.edges[edge]
     return points, edge, (lengths / counts)[edge]
-
-
-def rigid_fit(source, target):
-    """The rotation R (2, 2) and shift t (2,) minimising Σ |R p_i + t - q_i|² (Kabsch; the
-    identity rotation for a single point)."""
-    ps, qs = source.mean(axis=0), target.mean(axis=0)
-    if len(source) == 1:
-        return np.eye(2), qs - ps
-    u, _, vt = np.linalg.svd((target - qs).T @ (source - ps))
-    rotation = u @ np.diag([1.0, np.linalg.det(u @ vt)]) @ vt
-    return rotation, qs - ps @ rotation.T
 
 
 def _times_normal_jacobian(X, M):
