@@ -8,7 +8,8 @@ import pytest
 import coords
 from coords import shapes
 from coords.deform import (ahap_derivatives, cage_map, complex_coordinates, orthogonal_derivatives,
-                           similarity_derivatives, target_normals)
+                           similarity_derivatives, target_normals, target_vertices,
+                           turned_target_edges)
 from compare import metrics
 from conftest import interior_points
 
@@ -123,6 +124,31 @@ def test_ahap_domain_variant_and_errors():
         ahap_derivatives(coords.make("harmonic_bem", cage), target)
     with pytest.raises(ValueError, match="exists only for the biharmonic system"):
         coords.make("harmonic_bem", cage).laplacian_operator()
+
+
+@pytest.mark.parametrize("orientation", [1, -1])
+def test_turned_target_edges_are_the_source_normals_times_the_edge_length(orientation):
+    cage = coords.Cage(shapes.l_shape()[::orientation])
+    turned = turned_target_edges(cage, cage.vertices)
+    assert np.allclose(turned, cage.normals * cage.edge_lengths[:, None], rtol=0, atol=1e-15)
+    # a collapsed target edge: a zero row (no normal needed), other rows rotate with the target
+    target = cage.vertices.copy()
+    target[1] = target[0]
+    turned = turned_target_edges(cage, target)
+    assert not turned[0].any()
+    assert np.allclose(np.linalg.norm(turned, axis=1)[2:], cage.edge_lengths[2:], rtol=1e-15)
+
+
+def test_target_vertices_validates_shape_values_and_type():
+    cage = coords.Cage(shapes.square())
+    assert np.array_equal(target_vertices(cage, cage.vertices.tolist()), cage.vertices)
+    with pytest.raises(ValueError, match=r"target must have shape \(4, 2\), one target vertex per "
+                                         r"cage vertex, got shape \(4, 3\)"):
+        target_vertices(cage, np.zeros((4, 3)))
+    with pytest.raises(ValueError, match=r"target must be finite \(it contains NaN or inf\)"):
+        target_vertices(cage, np.full((4, 2), np.inf))
+    with pytest.raises(TypeError, match="target must be an array of real numbers"):
+        target_vertices(cage, np.zeros((4, 2), dtype=complex))
 
 
 def test_cage_map_errors():
