@@ -49,6 +49,12 @@ import numpy as np
 # ∂yy, global axes); re-exported here for the kernels' callers
 from ..geometry import N_COMPONENTS, ON_EDGE, ON_VERTEX  # noqa: F401
 
+# The kernels below compare classification codes with the literals 1 (ON_EDGE) and 2
+# (ON_VERTEX): with the named globals numba's fastmath code generation fuses differently and
+# the BEM matrices moved by 3e-11 (relative).  Keep them in step with coords.geometry:
+if (ON_EDGE, ON_VERTEX) != (1, 2):
+    raise ImportError("coords.bem.kernels assumes ON_EDGE == 1 and ON_VERTEX == 2")
+
 _PI = math.pi
 _2PI = 2.0 * math.pi
 _4PI = 4.0 * math.pi
@@ -189,10 +195,10 @@ def _local_coordinates(points, code, index, verts, tangents, normals, lengths, x
             y[q, j] = yj
             num[q, j] = yj * c
             den[q, j] = xj * xc + yj * yj
-        if code[q] == ON_EDGE:
+        if code[q] == 1:
             _on_edge_neighbours(q, index[q], vx, vy, ux, uy, wx, wy, lengths, points, x, y, num,
                                 den, rsq)
-        if code[q] == ON_VERTEX:
+        if code[q] == 2:
             rsq[q, index[q]] = 1.0  # log -> 0: the x log x -> 0 limit at the vertex
 
 
@@ -229,7 +235,7 @@ def _assemble_values(x, y, angle, logr, code, index, lengths, half_ext, biharmon
                                        logr[q, j], logr[q, jn])
         # exact inner limits on the boundary (module docstring)
         cq, iq = code[q], index[q]
-        if cq == ON_EDGE:
+        if cq == 1:
             jn = iq + 1 if iq + 1 < n else 0
             r = edge_values(x[q, iq], 0.0, lengths[iq], inv_len[iq], _PI, logr[q, iq], logr[q, jn])
             for k in range(6):
@@ -239,7 +245,7 @@ def _assemble_values(x, y, angle, logr, code, index, lengths, half_ext, biharmon
                                        logr[q, jn])
                 slope[iq] = slope_value(x[q, iq], 0.0, lengths[iq], inv_len[iq], _PI, logr[q, iq],
                                         logr[q, jn])
-        elif cq == ON_VERTEX:
+        elif cq == 2:
             jp = iq - 1 if iq > 0 else n - 1
             jn = iq + 1 if iq + 1 < n else 0
             c = lengths[iq]
@@ -333,7 +339,7 @@ def basis_functions(points, code, index, verts, tangents, normals, lengths, half
     """
     n_pts, n = points.shape[0], verts.shape[0]
     m = n // sub
-    ncomp = 1 if order == 0 else (3 if order == 1 else 6)
+    ncomp = 1 if order == 0 else (3 if order == 1 else 6)  # N_COMPONENTS[order]
     nd = 2 * n if biharmonic else n
     col_phi, col_psi = nd, nd + m
     col_bub = nd + 2 * m
@@ -350,9 +356,9 @@ def basis_functions(points, code, index, verts, tangents, normals, lengths, half
         for k in range(n):
             dx, dy = px - verts[k, 0], py - verts[k, 1]
             r = dx * dx + dy * dy
-            if cq == ON_VERTEX and iq == k:
+            if cq == 2 and iq == k:
                 r = 0.0
-            if cq == ON_EDGE and (k == iq or k == iq_next):
+            if cq == 1 and (k == iq or k == iq_next):
                 # distance along the point's own edge (see _on_edge_neighbours)
                 r_ = dx * tangents[iq, 0] + dy * tangents[iq, 1]
                 r = r_ * r_
@@ -368,7 +374,7 @@ def basis_functions(points, code, index, verts, tangents, normals, lengths, half
             x = dx * tx + dy * ty
             xc = ex * tx + ey * ty  # x - c from the end vertex (see _local_coordinates)
             y = (ex * nx + ey * ny) if rsq[jn] < rsq[j] else (dx * nx + dy * ny)
-            if cq == ON_EDGE and (jn == iq or j == iq_next):
+            if cq == 1 and (jn == iq or j == iq_next):
                 # neighbours of the point's own edge: from its position along that edge
                 # (see _on_edge_neighbours)
                 ux_, uy_ = tangents[iq, 0], tangents[iq, 1]
@@ -384,14 +390,14 @@ def basis_functions(points, code, index, verts, tangents, normals, lengths, half
                     xc = x - c
             r1s, r2s = rsq[j], rsq[jn]
             L1, L2 = logr[j], logr[jn]
-            if cq == ON_EDGE and iq == j:
+            if cq == 1 and iq == j:
                 y = 0.0
                 A = _PI
                 r1s, r2s = x * x, xc * xc
-            elif cq == ON_VERTEX and iq == j:
+            elif cq == 2 and iq == j:
                 x, y, xc = 0.0, 0.0, -c
                 A = half_ext[j]
-            elif cq == ON_VERTEX and iq == jn:
+            elif cq == 2 and iq == jn:
                 x, y, xc = c, 0.0, 0.0
                 A = half_ext[jn]
             else:

@@ -3,8 +3,8 @@
 In complex notation (``p = x + i y``) a rotation with scale is a multiplication by
 ``a = s e^{iθ}``.  With centred points ``p̂_i = p_i - p̄`` and ``q̂_i = q_i - q̄``,
 ``Σ |a p̂_i - q̂_i|²`` is least for ``a = μ / Σ |p̂_i|²`` with ``μ = Σ conj(p̂_i) q̂_i``; the best
-rotation (``|a| = 1``) is ``a = μ / |μ|``, the 2-D case of the Kabsch/Procrustes fit.  The
-shift is then ``q̄ - a p̄``.
+rotation (``|a| = 1``) is ``a = μ / |μ|``, the 2-D case of the Kabsch/Procrustes fit (computed
+here by Kabsch's SVD of the cross-covariance matrix).  The shift is then ``q̄ - a p̄``.
 """
 
 from __future__ import annotations
@@ -57,15 +57,21 @@ def fit_similarity(source, target, scale: bool = False) -> SimilarityFit:
     target = np.asarray(target, dtype=float)
     p = source[:, 0] + 1j * source[:, 1]
     q = target[:, 0] + 1j * target[:, 1]
-    a = 1.0 + 0.0j
+    ps, qs = source.mean(axis=0), target.mean(axis=0)
+    a, matrix = 1.0 + 0.0j, np.eye(2)
     if len(p) >= 2:
         ph, qh = p - p.mean(), q - q.mean()
         mu = np.vdot(ph, qh)  # Σ conj(p̂) q̂
-        if abs(mu) > 0:
-            a = complex(mu / np.vdot(ph, ph).real if scale else mu / abs(mu))
-    matrix = np.array([[a.real, -a.imag], [a.imag, a.real]])
-    shift = target.mean(axis=0) - source.mean(axis=0) @ matrix.T
-    return SimilarityFit(a, matrix, shift)
+        if abs(mu) > 0 and scale:
+            a = complex(mu / np.vdot(ph, ph).real)
+            matrix = np.array([[a.real, -a.imag], [a.imag, a.real]])
+        elif abs(mu) > 0:
+            # the same rotation as μ/|μ| (up to rounding), by the SVD of the cross-covariance,
+            # which thickness's results were measured with
+            u, _, vt = np.linalg.svd((target - qs).T @ (source - ps))
+            matrix = u @ np.diag([1.0, np.linalg.det(u @ vt)]) @ vt
+            a = complex(matrix[0, 0], matrix[1, 0])
+    return SimilarityFit(a, matrix, qs - ps @ matrix.T)
 
 
 __all__ = ["SimilarityFit", "fit_similarity"]
