@@ -1,0 +1,1 @@
+"""Numba kernels shared by the coordinate schemes (per-point loops, no validation)."""
