@@ -62,7 +62,10 @@ class Scheme:
     name : str
         Registry name.
     hermite : bool
-        Carries β coordinates (interpolates normal derivatives as well as values).
+        Has β coordinates: results carry ``beta`` and a map takes per-edge vectors ``d_j`` besides
+        the vertex values, ``f = Σ α_j f_j + β_j d_j`` (paper Eq. 4).  Not a promise that the
+        map's inward normal derivative on edge j is ``d_j``: ``biharmonic_bem`` and
+        ``hermite_mean_value`` aim at that (paper Eq. 7), ``green`` does not.
     lagrange : bool
         ``α_j(v_i) = δ_ij`` (and ``β_j(v_i) = 0``) at the cage vertices, to rounding.
     edge_interpolating : bool

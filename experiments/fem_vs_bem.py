@@ -1,6 +1,7 @@
 """Validation: BEM against FEM against exact solutions, with accuracy per unit time.
 
-Exact biharmonic functions (math note Sec. 9) and exact harmonic ones on several cages; the
+Exact biharmonic functions (``BIHARMONIC``: x⁴ - y⁴, x·h for a harmonic h, r_c² log r_c about
+a centre c outside the cage) and exact harmonic ones on several cages; the
 boundary data of every level are taken from the exact function: values at the vertices and
 inward normal derivatives averaged over each edge (Gauss), on the cage refined to edge length
 h (``Cage.refine``: boundary nodes carrying exact data; equivalent to virtual vertices whose

@@ -15,9 +15,21 @@ Meshes can be graded toward the cage vertices (``grading``): the data of every c
 incompatible at the cage vertices and reflex corners carry singular modes, so ungraded meshes
 converge slowly there.
 
-libigl 2.6.3 pitfalls handled here (math note Sec. 10): boundary conditions are built from the
-mesh (not ``igl.boundary_conditions``); the area flag is a plain decimal; flags contain ``Q``;
-index arrays are int64 and C-contiguous; ``igl.bbw`` is normalised and its convergence checked.
+libigl 2.6.3 pitfalls, each seen on that version, and how this package avoids them:
+
+* ``igl.boundary_conditions`` with (n, 2) vertices reads out of bounds and silently drops
+  constraints: the boundary conditions are built from the mesh here instead;
+* ``igl.triangle.triangulate`` misparses an area bound in scientific notation (``a1e-05``) and
+  prints statistics unless the flags contain ``Q``: the bound is written as a plain decimal and
+  the flags always contain ``Q``;
+* igl wants int64 index arrays and float64 coordinates, C-contiguous: the arrays handed to it
+  are made so;
+* ``igl.bbw`` ignores ``partition_unity`` (returns unnormalised weights) and hitting its
+  iteration limit is silent: the weights are normalised here and the convergence is checked;
+* ``igl.mvc`` snaps points within about 7e-6 of an edge onto it (not used by the schemes;
+  the tests compare with it away from that band);
+* ``igl.biharmonic_coordinates`` is Wang et al. 2015's point-handle construction, not the
+  paper's coordinates (``igl_biharmonic``, a baseline).
 """
 
 from .lagrange import P2Harmonic

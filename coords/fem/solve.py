@@ -79,7 +79,8 @@ def _interior_bilaplacian(mesh: CageMesh, context: str):
 
 
 def biharmonic(mesh: CageMesh, context: str, normal_derivatives: bool = True, singularities=None):
-    """Biharmonic coordinates by the mixed finite-element method (math note Sec. 7).
+    """Biharmonic coordinates by the mixed finite-element method (Jacobson, Tosun, Sorkine and
+    Zorin 2010): u and its weak Laplacian v as P1 fields, the system below.
 
     With ``M v = L u + N`` (v the weak Laplacian of u, ``N_i = ∫_∂ g2 φ_i``, g2 = ∂u/∂n_out)
     and ``(L v)_I = 0``, ``u_B = g1``::

@@ -13,7 +13,8 @@ DEFAULT_GRADING = 0.75
 
 @register
 class BiharmonicFEM(FEMScheme):
-    """Biharmonic coordinates α, β (paper Sec. 4, Eqs. 5-7) by the mixed FEM of math note Sec. 7.
+    """Biharmonic coordinates α, β (paper Sec. 4, Eqs. 5-7) by the mixed FEM
+    (:func:`coords.fem.solve.biharmonic` states the system).
 
     ``f = Σ α_j f_j + β_j d_j`` is the discrete biharmonic function with piecewise-linear
     boundary values (``f_j`` at the vertices) and inward normal derivative ``d_j`` on edge j:

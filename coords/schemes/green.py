@@ -1,7 +1,7 @@
 r"""Green coordinates (Lipman, Levin and Cohen-Or 2008) and the equivalent Cauchy coordinates.
 
 With the harmonic fundamental solution ``G(x, y) = -(1/2π) log(|x - y| / ρ)``, the inward unit
-normal ``n_k`` of edge k and the boundary hat function ``ℓ_i`` of vertex i (math note Sec. 6,
+normal ``n_k`` of edge k and the boundary hat function ``ℓ_i`` of vertex i (Lipman et al. 2008;
 paper Sec. 2.1)::
 
     α_i(x) = φ_i(x) = ∫_{e_{i-1} ∪ e_i} ℓ_i(y) ∂G(x, y)/∂n_y ds_y                   (1)
@@ -30,8 +30,8 @@ where ``n_k = R e_k/|e_k|``; the inward normal of the target if it keeps the ori
 ``Coordinates.interpolate``; :meth:`GreenCoordinates.deform` evaluates the map.  In complex
 notation (3) is the Cauchy-coordinates map ``f(z) = Σ_j C_j(z) w_j`` with (paper Sec. 5.2)
 ``C_j = α_j + σ i (β_{j-1}/c_{j-1} - β_j/c_j)`` (σ = +1 for counter-clockwise cages, -1 for
-clockwise ones), and :func:`cauchy_coordinates` evaluates the closed form of ``C_j`` (math note
-Sec. 6) independently.
+clockwise ones), and :func:`cauchy_coordinates` evaluates the closed form of ``C_j`` (Weber,
+Sorkine, Lipman and Gotsman 2009; stated in its docstring) independently.
 
 Boundary values are the exact inner limits (the double layer jumps across the boundary): on an
 open edge its subtended angle is π, at vertex k the two adjacent angles sum to ``2π - θ_k``
@@ -81,7 +81,7 @@ class GreenCoordinates(Scheme):
     """
 
     name = "green"
-    hermite = True
+    hermite = True  # has β (the single layer ψ_k); β does not interpolate normal derivatives
     lagrange = False
     edge_interpolating = False
     linear_precision = True
@@ -178,7 +178,8 @@ def deformation_data(cage, target) -> tuple[np.ndarray, np.ndarray]:
 def cauchy_coordinates(cage, points) -> np.ndarray:
     r"""Cauchy coordinates ``C_j(z)`` (Weber et al. 2009), the complex form of Green coordinates.
 
-    With ``B_j = z_j - z``, ``A_j = z_j - z_{j-1}`` (math note Sec. 6)::
+    With ``B_j = z_j - z``, ``A_j = z_j - z_{j-1}`` (the closed form of the Cauchy integral of
+    the piecewise-linear boundary hat functions, Weber et al. 2009)::
 
         C_j(z) = σ/(2πi) [ (B_{j+1}/A_{j+1}) log(B_{j+1}/B_j) - (B_{j-1}/A_j) log(B_j/B_{j-1}) ]
 

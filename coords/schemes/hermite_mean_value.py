@@ -1,7 +1,7 @@
 r"""Hermite mean value coordinates for simple polygons (Dyken and Floater, CAGD 2009).
 
-Transfinite mean value interpolation (math note Sec. 5) with ``ρ_j(x, θ)`` the distances of the
-boundary crossings of the ray from x in direction θ::
+Transfinite mean value interpolation (Dyken and Floater 2009; paper Sec. 2.2, Figs. 2-3) with
+``ρ_j(x, θ)`` the distances of the boundary crossings of the ray from x in direction θ::
 
     φ(x) = ∫ Σ_j (-1)^(j-1) / ρ_j dθ,      ψ = 1 / φ,
     g0[u](x) = ψ K[u](x),                   K[u](x) = ∫ Σ_j (-1)^(j-1) u(p_j) / ρ_j dθ,
