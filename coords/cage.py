@@ -222,7 +222,7 @@ class Cage:
     def contains(self, points, boundary: bool = True) -> np.ndarray:
         """(N,) bool: points inside the cage (boundary points count if ``boundary``)."""
         code, _, _ = self.classify(points)
-        return code >= 0 if boundary else code == INSIDE
+        return code != OUTSIDE if boundary else code == INSIDE
 
     def boundary_points(self, per_edge: int, include_vertices: bool = True):
         """Sample the boundary.

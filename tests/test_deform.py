@@ -80,7 +80,7 @@ def test_laplacian_operator_matches_hessians():
     f, d = rng.normal(size=(cage.m, 2)), rng.normal(size=(cage.m, 2))
     res = scheme(pts, derivatives=2)
     lap = np.einsum("nmaa->nm", res.hess_alpha) @ f + np.einsum("nmaa->nm", res.hess_beta) @ d
-    LB, LC = system.laplacian_operator()
+    LB, LC = scheme.laplacian_operator()
     l_unit = (LB @ f + LC @ d) * system.scale**2  # Laplacian in the normalised frame
     n = system.refinement.cage.m
     unit = (pts - system.shift) / system.scale
@@ -96,7 +96,7 @@ def test_consistent_laplacian_operator_samples_the_boundary_laplacian():
     cage = coords.Cage(shapes.l_shape())
     scheme = coords.make("biharmonic_bem", cage)
     system = scheme.system
-    LB, LC = system.laplacian_operator()
+    LB, LC = scheme.laplacian_operator()
     mids, edge, t = system._subedge_midpoints()
     inside = mids + 1e-7 * cage.diameter * cage.normals[edge]
     res = scheme(inside, derivatives=2)
