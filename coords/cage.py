@@ -17,8 +17,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._validate import as_real_array, integer, points_array
-from .geometry import (INSIDE, ON_EDGE, ON_VERTEX, OUTSIDE, check_simple, classify, edge_points,
-                       hat_functions, signed_area)
+from .geometry import (INSIDE, ON_EDGE, ON_VERTEX, OUTSIDE, area_centroid, check_simple, classify,
+                       edge_points, hat_functions, signed_area)
 
 __all__ = ["Cage", "Refinement", "as_cage", "OUTSIDE", "INSIDE", "ON_EDGE", "ON_VERTEX"]
 
@@ -172,9 +172,7 @@ class Cage:
     @property
     def centroid(self) -> np.ndarray:
         """(2,) float: area centroid (moves with the cage under any similarity transform)."""
-        v, w = self._v, np.roll(self._v, -1, axis=0)
-        cross = v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]
-        return (v + w).T @ cross / (6.0 * self._signed_area)
+        return area_centroid(self._v, self._signed_area)
 
     @property
     def radius(self) -> float:

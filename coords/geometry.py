@@ -41,6 +41,19 @@ def signed_area(vertices) -> float:
     return 0.5 * float(np.sum(v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]))
 
 
+def area_centroid(vertices, area: float | None = None) -> np.ndarray:
+    """(2,) float: area centroid ``Σ_j (v_j + v_{j+1}) c_j / (6 A)`` of a closed polygon, with
+    ``c_j = x_j y_{j+1} - x_{j+1} y_j`` and A its :func:`signed_area` (either orientation).
+
+    ``area`` may pass A when it is known (a refined cage keeps its parent's, which differs
+    from its own shoelace sum in the last bits).
+    """
+    v = np.asarray(vertices, dtype=float)
+    w = np.roll(v, -1, axis=0)
+    cross = v[:, 0] * w[:, 1] - w[:, 0] * v[:, 1]
+    return (v + w).T @ cross / (6.0 * (signed_area(v) if area is None else area))
+
+
 def canonical_order(vertices) -> np.ndarray:
     """(m, 2) the polygon counter-clockwise, starting at the vertex with the smallest x (then y).
 
@@ -289,7 +302,8 @@ def check_simple(v, edges, lengths, diameter) -> None:
 
 
 __all__ = [
-    "OUTSIDE", "INSIDE", "ON_EDGE", "ON_VERTEX", "N_COMPONENTS", "signed_area", "canonical_order",
+    "OUTSIDE", "INSIDE", "ON_EDGE", "ON_VERTEX", "N_COMPONENTS", "signed_area", "area_centroid",
+    "canonical_order",
     "edge_points", "hat_functions", "points_in_polygon", "classify", "outside_points_error",
     "segment_distance", "check_simple",
 ]

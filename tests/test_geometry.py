@@ -148,3 +148,16 @@ def test_outside_points_error_names_the_count_the_first_row_and_the_advice():
     with pytest.raises(ValueError, match=r"^2 of 3 points lie outside the cage \(first: row 1, "
                                          r"\[3\.0, 4\.0\]\); do something else$"):
         raise error
+
+
+def test_area_centroid_of_known_polygons_and_under_motions():
+    rectangle = np.array([[1.0, 2.0], [4.0, 2.0], [4.0, 7.0], [1.0, 7.0]])
+    assert np.allclose(geometry.area_centroid(rectangle), [2.5, 4.5], rtol=0, atol=1e-15)
+    assert np.allclose(geometry.area_centroid(rectangle[::-1]), [2.5, 4.5], rtol=0, atol=1e-15)
+    # the L shape: three unit squares with centres (0.5, 0.5), (1.5, 0.5), (0.5, 1.5)
+    assert np.allclose(geometry.area_centroid(shapes.l_shape()), [2.5 / 3, 2.5 / 3], rtol=0, atol=1e-15)
+    rot = np.array([[0.6, -0.8], [0.8, 0.6]])
+    for v in random_polygons()[:4]:
+        moved = 2.0 * v @ rot.T + [1.0, -3.0]
+        assert np.allclose(geometry.area_centroid(moved), 2.0 * geometry.area_centroid(v) @ rot.T
+                           + [1.0, -3.0], rtol=0, atol=1e-12)
