@@ -287,6 +287,8 @@ def _drawing_loops(path: Path, loop: int, tolerance: float | None) -> list[np.nd
             _check_unrelated(polygons, nodes, loop, other, vertices, path)
     if path.suffix.lower() == ".svg":
         polygons = [p * [1.0, -1.0] + 0.0 for p in polygons]  # SVG's y axis points down
+    # trimesh's traversal picks the start and direction of a loop itself: make vertex numbers
+    # depend only on the outline, not on how the drawing was authored
     return [canonical_order(p) for p in polygons]
 
 
