@@ -20,6 +20,7 @@ from ._registry import Registry
 from ._validate import choice, integer, points_array
 from .cage import INSIDE, ON_VERTEX, OUTSIDE, Cage, as_cage
 from .evaluation import evaluate_rows
+from .geometry import outside_points_error
 from .result import Coordinates
 
 _OUTSIDE_POLICIES = ("raise", "nan")
@@ -42,7 +43,10 @@ class Scheme:
     name : str
         Registry name.
     hermite : bool
-        Carries β coordinates (interpolates normal derivatives as well as values).
+        Has β coordinates: results carry ``beta`` and a map takes per-edge vectors ``d_j`` besides
+        the vertex values, ``f = Σ α_j f_j + β_j d_j`` (paper Eq. 4).  Not a promise that the
+        map's inward normal derivative on edge j is ``d_j``: ``biharmonic_bem`` and
+        ``hermite_mean_value`` aim at that (paper Eq. 7), ``green`` does not.
     lagrange : bool
         ``α_j(v_i) = δ_ij`` (and ``β_j(v_i) = 0``) at the cage vertices, to rounding.
     edge_interpolating : bool
@@ -147,11 +151,7 @@ class Scheme:
         inside = code != OUTSIDE
         n_out = int((~inside).sum())
         if n_out and outside == "raise":
-            first = int(np.flatnonzero(~inside)[0])
-            raise ValueError(
-                f"{n_out} of {len(p)} points lie outside the cage (first: row {first}, "
-                f"{p[first].tolist()}); pass outside='nan' to get NaN rows for them"
-            )
+            raise outside_points_error(p, ~inside, "pass outside='nan' to get NaN rows for them")
         if derivatives and np.any(code == ON_VERTEX):
             rows = np.flatnonzero(code == ON_VERTEX)
             raise ValueError(

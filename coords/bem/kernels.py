@@ -45,6 +45,16 @@ import math
 import numba
 import numpy as np
 
+# N_COMPONENTS: components stored per quantity, by derivative order (value; ∂x, ∂y; ∂xx, ∂xy,
+# ∂yy, global axes); re-exported here for the kernels' callers
+from ..geometry import N_COMPONENTS, ON_EDGE, ON_VERTEX  # noqa: F401
+
+# The kernels below compare classification codes with the literals 1 (ON_EDGE) and 2
+# (ON_VERTEX): with the named globals numba's fastmath code generation fuses differently and
+# the BEM matrices moved by 3e-11 (relative).  Keep them in step with coords.geometry:
+if (ON_EDGE, ON_VERTEX) != (1, 2):
+    raise ImportError("coords.bem.kernels assumes ON_EDGE == 1 and ON_VERTEX == 2")
+
 _PI = math.pi
 _2PI = 2.0 * math.pi
 _4PI = 4.0 * math.pi
@@ -52,9 +62,6 @@ _8PI = 8.0 * math.pi
 _16PI = 16.0 * math.pi
 _144PI = 144.0 * math.pi
 
-#: Number of derivative components stored per quantity for derivative order 0, 1, 2:
-#: value; value, ∂x, ∂y; value, ∂x, ∂y, ∂xx, ∂xy, ∂yy (global axes).
-N_COMPONENTS = (1, 3, 6)
 
 # LLVM may fuse multiply-adds and use reciprocal multiplication; no assumption about NaN/inf.
 _FAST = {"contract", "arcp", "nsz"}
@@ -332,7 +339,7 @@ def basis_functions(points, code, index, verts, tangents, normals, lengths, half
     """
     n_pts, n = points.shape[0], verts.shape[0]
     m = n // sub
-    ncomp = 1 if order == 0 else (3 if order == 1 else 6)
+    ncomp = 1 if order == 0 else (3 if order == 1 else 6)  # N_COMPONENTS[order]
     nd = 2 * n if biharmonic else n
     col_phi, col_psi = nd, nd + m
     col_bub = nd + 2 * m

@@ -1,7 +1,7 @@
 r"""Green coordinates (Lipman, Levin and Cohen-Or 2008) and the equivalent Cauchy coordinates.
 
 With the harmonic fundamental solution ``G(x, y) = -(1/2π) log(|x - y| / ρ)``, the inward unit
-normal ``n_k`` of edge k and the boundary hat function ``ℓ_i`` of vertex i (math note Sec. 6,
+normal ``n_k`` of edge k and the boundary hat function ``ℓ_i`` of vertex i (Lipman et al. 2008;
 paper Sec. 2.1)::
 
     α_i(x) = φ_i(x) = ∫_{e_{i-1} ∪ e_i} ℓ_i(y) ∂G(x, y)/∂n_y ds_y                   (1)
@@ -30,8 +30,8 @@ where ``n_k = R e_k/|e_k|``; the inward normal of the target if it keeps the ori
 ``Coordinates.interpolate``; :meth:`GreenCoordinates.deform` evaluates the map.  In complex
 notation (3) is the Cauchy-coordinates map ``f(z) = Σ_j C_j(z) w_j`` with (paper Sec. 5.2)
 ``C_j = α_j + σ i (β_{j-1}/c_{j-1} - β_j/c_j)`` (σ = +1 for counter-clockwise cages, -1 for
-clockwise ones), and :func:`cauchy_coordinates` evaluates the closed form of ``C_j`` (math note
-Sec. 6) independently.
+clockwise ones), and :func:`cauchy_coordinates` evaluates the closed form of ``C_j`` (Weber,
+Sorkine, Lipman and Gotsman 2009; stated in its docstring) independently.
 
 Boundary values are the exact inner limits (the double layer jumps across the boundary): on an
 open edge its subtended angle is π, at vertex k the two adjacent angles sum to ``2π - θ_k``
@@ -45,9 +45,12 @@ import math
 
 import numpy as np
 
-from .._validate import as_real_array, points_array
-from ..bem.kernels import N_COMPONENTS, basis_functions, basis_values, value_scratch
-from ..cage import ON_EDGE, ON_VERTEX, OUTSIDE, Cage, as_cage
+from .._validate import points_array
+from ..bem.kernels import basis_functions, basis_values, value_scratch
+from ..bem.system import stack_components
+from ..cage import ON_EDGE, ON_VERTEX, OUTSIDE, as_cage
+from ..deform import target_vertices, turned_target_edges
+from ..geometry import N_COMPONENTS, outside_points_error
 from ..registry import Scheme, register
 
 
@@ -78,7 +81,7 @@ class GreenCoordinates(Scheme):
     """
 
     name = "green"
-    hermite = True
+    hermite = True  # has β (the single layer ψ_k); β does not interpolate normal derivatives
     lagrange = False
     edge_interpolating = False
     linear_precision = True
@@ -117,15 +120,16 @@ class GreenCoordinates(Scheme):
         else:
             out = basis_functions(*args, derivatives, False, 1, out)
         s = self._scale
-        phi, psi = out[:, :, m:2 * m], out[:, :, 2 * m:]
+        alpha, grad_alpha, hess_alpha = stack_components(out[:, :, m:2 * m], derivatives)  # φ
+        beta, grad_beta, hess_beta = stack_components(out[:, :, 2 * m:], derivatives)  # ψ
         # back to the user's frame: each derivative brings 1/s; β carries one unit of length
-        result = {"alpha": phi[0].copy(), "beta": psi[0] * s}
+        result = {"alpha": alpha.copy(), "beta": beta * s}
         if derivatives >= 1:
-            result["grad_alpha"] = np.stack([phi[1], phi[2]], axis=-1) / s
-            result["grad_beta"] = np.stack([psi[1], psi[2]], axis=-1)
+            result["grad_alpha"] = grad_alpha / s
+            result["grad_beta"] = grad_beta
         if derivatives >= 2:
-            result["hess_alpha"] = _hessian(phi) / (s * s)
-            result["hess_beta"] = _hessian(psi) / s
+            result["hess_alpha"] = hess_alpha / (s * s)
+            result["hess_beta"] = hess_beta / s
         return result
 
     def deform(self, points, target) -> np.ndarray:
@@ -145,24 +149,6 @@ class GreenCoordinates(Scheme):
         """
         f, d = deformation_data(self.cage, target)
         return self(points).interpolate(f, d)
-
-
-def _hessian(block):
-    """(ncomp, N, m) components -> (N, m, 2, 2) Hessians."""
-    hxx, hxy, hyy = block[3], block[4], block[5]
-    return np.stack([np.stack([hxx, hxy], -1), np.stack([hxy, hyy], -1)], -2)
-
-
-def _target_vertices(cage: Cage, target) -> np.ndarray:
-    w = as_real_array(target, "target")
-    if w.shape != (cage.m, 2):
-        raise ValueError(
-            f"target must have shape ({cage.m}, 2), one target vertex per cage vertex, got shape "
-            f"{w.shape}"
-        )
-    if not np.isfinite(w).all():
-        raise ValueError("target must be finite (it contains NaN or inf)")
-    return w
 
 
 def deformation_data(cage, target) -> tuple[np.ndarray, np.ndarray]:
@@ -185,17 +171,15 @@ def deformation_data(cage, target) -> tuple[np.ndarray, np.ndarray]:
         ``σ rot90(e_k)/|e_k|``).  Use as ``coords(points).interpolate(f, d)``.
     """
     cage = as_cage(cage)
-    w = _target_vertices(cage, target)
-    e = np.roll(w, -1, axis=0) - w
-    sigma = 1.0 if cage.is_ccw else -1.0
-    d = sigma * np.column_stack([-e[:, 1], e[:, 0]]) / cage.edge_lengths[:, None]
-    return w.copy(), d
+    w = target_vertices(cage, target)
+    return w.copy(), turned_target_edges(cage, w) / cage.edge_lengths[:, None]
 
 
 def cauchy_coordinates(cage, points) -> np.ndarray:
     r"""Cauchy coordinates ``C_j(z)`` (Weber et al. 2009), the complex form of Green coordinates.
 
-    With ``B_j = z_j - z``, ``A_j = z_j - z_{j-1}`` (math note Sec. 6)::
+    With ``B_j = z_j - z``, ``A_j = z_j - z_{j-1}`` (the closed form of the Cauchy integral of
+    the piecewise-linear boundary hat functions, Weber et al. 2009)::
 
         C_j(z) = σ/(2πi) [ (B_{j+1}/A_{j+1}) log(B_{j+1}/B_j) - (B_{j-1}/A_j) log(B_j/B_{j-1}) ]
 
@@ -224,11 +208,8 @@ def cauchy_coordinates(cage, points) -> np.ndarray:
     p = points_array(points, "points")
     code, index, _ = cage.classify(p)
     if np.any(code == OUTSIDE):
-        rows = np.flatnonzero(code == OUTSIDE)
-        raise ValueError(
-            f"{len(rows)} of {len(p)} points lie outside the cage (first: row {int(rows[0])}, "
-            f"{p[rows[0]].tolist()}); Cauchy coordinates are evaluated inside or on the cage"
-        )
+        raise outside_points_error(p, code == OUTSIDE,
+                                   "Cauchy coordinates are evaluated inside or on the cage")
     v = cage.vertices
     zv = v[:, 0] + 1j * v[:, 1]
     z = p[:, 0] + 1j * p[:, 1]
