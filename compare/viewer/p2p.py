@@ -60,6 +60,7 @@ import coords
 import coords.p2p as p2p
 from coords._validate import integer
 from coords.io import cage_from_argument
+from coords.geometry import area_centroid, signed_area
 
 from . import cli as _cli
 from . import scene
@@ -92,9 +93,8 @@ def _second_moments(vertices):
     x, y = vertices[:, 0], vertices[:, 1]
     xn, yn = np.roll(x, -1), np.roll(y, -1)
     a = x * yn - xn * y
-    area = a.sum() / 2.0  # signed: the ratios below do not depend on the orientation
-    cx = ((x + xn) * a).sum() / (6.0 * area)
-    cy = ((y + yn) * a).sum() / (6.0 * area)
+    area = signed_area(vertices)  # signed: the ratios below do not depend on the orientation
+    cx, cy = area_centroid(vertices, area)
     sxx = ((x * x + x * xn + xn * xn) * a).sum() / (12.0 * area) - cx * cx
     syy = ((y * y + y * yn + yn * yn) * a).sum() / (12.0 * area) - cy * cy
     sxy = ((x * yn + 2 * x * y + 2 * xn * yn + xn * y) * a).sum() / (24.0 * area) - cx * cy
