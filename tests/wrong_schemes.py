@@ -1,0 +1,102 @@
+"""Deliberately wrong schemes that keep every generic invariant (tests of the tests).
+
+Each poses as a registered scheme (``poses_as``: the promise flags are that scheme's) and keeps
+partition of unity, linear precision, Lagrange, edge interpolation and similarity invariance,
+so the contract tests (``tests/test_contract.py``) cannot tell it from the real one; only a
+comparison with an independent solution of the problem (``tests/test_reference_properties.py``)
+can.  They are registered only when ``COORDS_TEST_WRONG_SCHEMES=1`` (``tests/conftest.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import coords
+
+#: Names of the wrong schemes (each also has a ``poses_as`` attribute).
+NAMES = ("wrong_biharmonic", "wrong_harmonic")
+
+
+def _mean_value(cage, points, derivatives):
+    res = coords.make("mean_value", cage)(points, derivatives=min(derivatives, 1))
+    return np.array(res.alpha), None if res.grad_alpha is None else np.array(res.grad_alpha)
+
+
+class WrongBiharmonic(coords.Scheme):
+    """Mean value α and β = 0, posing as ``biharmonic_bem``: Σα = 1 and Σ α v = x hold
+    (mean value coordinates are linearly precise), α = hat functions on the edges, β = 0."""
+
+    name = "wrong_biharmonic"
+    poses_as = "biharmonic_bem"
+    hermite = True
+    lagrange = True
+    edge_interpolating = False
+    linear_precision = True
+    nonnegative = False
+    max_derivative = 1  # biharmonic_bem has 2; mean value coordinates have analytic gradients only
+    smooth = True
+    tolerance = 1e-10
+
+    def _evaluate(self, points, code, index, t, derivatives):
+        alpha, grad = _mean_value(self.cage, points, derivatives)
+        out = {"alpha": alpha, "beta": np.zeros_like(alpha)}
+        if derivatives:
+            out["grad_alpha"], out["grad_beta"] = grad, np.zeros_like(grad)
+        return out
+
+
+class WrongHarmonic(coords.Scheme):
+    """Mean value α plus ``c · b(x) · q``, posing as ``harmonic_bem``.
+
+    ``b(x) = Σ λ_i λ_j`` over the pairs of non-adjacent vertices (λ the mean value coordinates)
+    vanishes on the boundary, where at most two adjacent λ are non-zero, and is smooth inside;
+    ``q`` (max |q| = 1) is orthogonal to the constants and to both vertex coordinates, so the
+    term adds nothing to Σα or to Σ α_i v_i: partition of unity, linear precision, Lagrange
+    and edge interpolation hold exactly, and everything is similarity invariant.  Needs at
+    least 4 vertices (a non-trivial q and non-adjacent pairs).
+    """
+
+    name = "wrong_harmonic"
+    poses_as = "harmonic_bem"
+    hermite = False
+    lagrange = True
+    edge_interpolating = True
+    linear_precision = True
+    nonnegative = False
+    max_derivative = 1  # harmonic_bem has 2
+    smooth = True
+    tolerance = 1e-10
+    #: amplitude of the added term
+    strength = 4.0
+
+    def _precompute(self):
+        m = self.cage.m
+        if m < 4:
+            raise ValueError(f"cage: wrong_harmonic needs at least 4 vertices, got {m}")
+        constraints = np.vstack([np.ones(m), self.cage.vertices.T])  # (3, m)
+        _, _, vt = np.linalg.svd(constraints)
+        q = vt[3]  # a unit vector of the null space, deterministic for the cage
+        self._q = q / np.abs(q).max()
+        i, j = np.triu_indices(m, 1)
+        far = ((j - i) % m > 1) & ((i - j) % m > 1)
+        self._pairs = i[far], j[far]
+
+    def _evaluate(self, points, code, index, t, derivatives):
+        lam, grad = _mean_value(self.cage, points, derivatives)
+        i, j = self._pairs
+        b = (lam[:, i] * lam[:, j]).sum(axis=1)
+        out = {"alpha": lam + self.strength * b[:, None] * self._q[None]}
+        if derivatives:
+            grad_b = (grad[:, i] * lam[:, j, None] + lam[:, i, None] * grad[:, j]).sum(axis=1)
+            out["grad_alpha"] = grad + self.strength * grad_b[:, None, :] * self._q[None, :, None]
+        return out
+
+
+CLASSES = (WrongBiharmonic, WrongHarmonic)
+
+
+def register_all() -> None:
+    """Register the wrong schemes (idempotent)."""
+    for cls in CLASSES:
+        if cls.name not in coords.available():
+            coords.register(cls)
