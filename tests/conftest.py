@@ -22,6 +22,13 @@ settings.register_profile(
 )
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
+# tests of the tests: register deliberately wrong schemes (tests/wrong_schemes.py) so that every
+# parametrisation over coords.available() includes them
+if os.environ.get("COORDS_TEST_WRONG_SCHEMES") == "1":
+    import wrong_schemes
+
+    wrong_schemes.register_all()
+
 CAGE_NAMES = ["square", "l_shape", "star", "comb"]
 
 

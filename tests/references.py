@@ -145,7 +145,7 @@ def _ray_crossings(cage: coords.Cage, x: np.ndarray, theta: np.ndarray):
 
 
 def hermite_mean_value_by_directions(cage: coords.Cage, points: np.ndarray,
-                                     nodes: int = 24, splits: int = 4):
+                                     nodes: int = 64, splits: int = 16):
     r"""Hermite mean value coordinates from the integrals over directions θ that define them.
 
     Dyken and Floater 2009 (``coords/schemes/hermite_mean_value.py``, module docstring): with
@@ -168,43 +168,42 @@ def hermite_mean_value_by_directions(cage: coords.Cage, points: np.ndarray,
     def compute(cage, points):
         m = cage.m
         gl_x, gl_w = np.polynomial.legendre.leggauss(nodes)
-        mv = coords.make("mean_value", cage)
-        normals = cage.normals
-        alpha, beta = np.empty((len(points), m)), np.empty((len(points), m))
-        for row, x in enumerate(points):
+        ahead = np.roll(cage.vertices, -1, axis=0)
+        kernels, hits = [], []
+        for x in points:
             cuts = np.sort(np.mod(np.arctan2(*(cage.vertices - x).T[::-1]), 2 * np.pi))
             cuts = np.concatenate([cuts, [cuts[0] + 2 * np.pi]])
-            edges = np.concatenate([np.linspace(a, b, splits + 1)[:-1] for a, b in zip(cuts[:-1], cuts[1:])]
-                                   + [[cuts[-1]]])
-            lo, hi = edges[:-1], edges[1:]
+            ends = np.concatenate([np.linspace(a, b, splits + 1)[:-1] for a, b in zip(cuts[:-1], cuts[1:])]
+                                  + [[cuts[-1]]])
+            lo, hi = ends[:-1], ends[1:]
             theta = ((lo + hi)[:, None] / 2 + (hi - lo)[:, None] / 2 * gl_x[None]).ravel()
             weight = ((hi - lo)[:, None] / 2 * gl_w[None]).ravel()
             rho, s = _ray_crossings(cage, x, theta)  # (K, m)
-            order = np.argsort(rho, axis=1)
-            rank = np.empty_like(order)
-            np.put_along_axis(rank, order, np.arange(m)[None].repeat(len(theta), 0), axis=1)
             hit = np.isfinite(rho)
-            sign = np.where(hit, np.where(rank % 2 == 0, 1.0, -1.0), 0.0)  # (-1)^(j-1), j = rank + 1
-            kernel = np.where(hit, sign / np.where(hit, rho, 1.0), 0.0) * weight[:, None]  # (K, m)
-            phi = kernel.sum()
-            # u at the crossing on edge k: hats ℓ_k = 1 - s, ℓ_{k+1} = s; J from mean_value
-            K_hat = np.zeros(m)
-            K_hat += (kernel * (1 - s)).sum(axis=0)
-            K_hat += np.roll((kernel * s).sum(axis=0), 1)
-            K_chi = kernel.sum(axis=0)
-            kk, jj = np.nonzero(hit)
-            kk, edge = kk, jj
-            t = np.clip(s[kk, edge], 1e-9, 1 - 1e-9)
-            y = cage.vertices[edge] + t[:, None] * (np.roll(cage.vertices, -1, axis=0)[edge]
-                                                    - cage.vertices[edge])
-            grad = mv(y, derivatives=1, outside="nan").grad_alpha  # (H, m, 2)
-            J = 2 * np.einsum("hmk,hk->hm", grad, normals[edge])
-            if not np.isfinite(J).all():
-                raise RuntimeError("a ray crossing fell outside the cage")
-            K_J = (kernel[kk, edge][:, None] * J).sum(axis=0)
-            psi = 1.0 / phi
+            rank = np.argsort(np.argsort(rho, axis=1), axis=1)  # 0 for the nearest crossing
+            sign = np.where(rank % 2 == 0, 1.0, -1.0)  # (-1)^(j-1), j = rank + 1
+            kernel = np.where(hit, sign / np.where(hit, rho, 1.0), 0.0) * weight[:, None]
+            rows, edge = np.nonzero(hit)
+            kernels.append((kernel, s, kernel[rows, edge], edge, s[rows, edge]))
+            hits.append(len(edge))
+        # ∂λ/∂n at every crossing of every point, in one call
+        edge = np.concatenate([k[3] for k in kernels])
+        t = np.clip(np.concatenate([k[4] for k in kernels]), 1e-9, 1 - 1e-9)
+        y = cage.vertices[edge] + t[:, None] * (ahead[edge] - cage.vertices[edge])
+        grad = coords.make("mean_value", cage)(y, derivatives=1, outside="nan").grad_alpha
+        J = 2 * np.einsum("hmk,hk->hm", grad, cage.normals[edge])  # (H, m)
+        assert np.isfinite(J).all(), "a ray crossing fell outside the cage"
+        alpha, beta = np.empty((len(points), m)), np.empty((len(points), m))
+        start = 0
+        for row, (kernel, s, at_hits, _, _) in enumerate(kernels):
+            stop = start + hits[row]
+            psi = 1.0 / kernel.sum()  # 1 / φ
+            # u at the crossing with edge k: hats ℓ_k = 1 - s, ℓ_{k+1} = s; χ_k = 1
+            K_hat = (kernel * (1 - s)).sum(axis=0) + np.roll((kernel * s).sum(axis=0), 1)
+            K_J = at_hits @ J[start:stop]
             alpha[row] = psi * K_hat - psi**2 * K_J
-            beta[row] = 2 * psi**2 * K_chi
+            beta[row] = 2 * psi**2 * kernel.sum(axis=0)
+            start = stop
         return alpha, beta
     return cached(f"hmv {nodes} {splits}", cage, points, compute)
 
@@ -291,7 +290,8 @@ def _crouzeix_raviart_operators(V: np.ndarray, F: np.ndarray):
     ne = len(edges)
     S = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                       shape=(ne, ne))
-    area = 0.5 * np.abs(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]))
+    a, b = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    area = 0.5 * np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
     mass = np.bincount(emap.ravel(), weights=np.repeat(area / 3, 3), minlength=ne)
     average = sp.csr_matrix((np.full(2 * ne, 0.5), (np.repeat(np.arange(ne), 2), edges.ravel())),
                             shape=(ne, len(V)))
