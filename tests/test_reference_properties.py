@@ -2,9 +2,10 @@
 
 The contract tests (``test_contract.py``) check invariants — partition of unity, linear
 precision, Lagrange, edge interpolation — that a scheme with wrong values can keep: mean value
-α with β = 0 passes them all posing as ``biharmonic_bem`` (α off by 0.25-0.61 here), and so
-does mean value α plus a term orthogonal to the invariants posing as ``harmonic_bem`` (off by
-0.77-1.3; ``tests/wrong_schemes.py``).  Here, for every name in ``coords.available()``
+α with β = 0 passes them all posing as ``biharmonic_bem`` (α off by 0.25-0.56 on the six
+polygons of ``python tests/test_reference_properties.py``), and so does mean value α plus a
+term orthogonal to the invariants posing as ``harmonic_bem`` (off by 0.77-1.15), or
+``biharmonic_bem`` with α changed by 5% (``tests/wrong_schemes.py``).  Here, for every name in ``coords.available()``
 (parametrised, so a newly registered scheme is included and fails until it gets an entry in
 :data:`CHECKS`), α and β are compared column by column, on random simple polygons (2-opt
 untangled, mostly neither convex nor star-shaped), with a solution of the same problem by a
@@ -280,8 +281,8 @@ HEXAGON = first_well_shaped(0, 6, 0.02, 8.0)
 
 @pytest.mark.parametrize("cls", wrong_schemes.CLASSES, ids=lambda c: c.name)
 def test_the_checks_reject_the_wrong_schemes(cls):
-    """The check of the scheme a wrong one poses as raises on it, and passes the real one on
-    the same polygon (so it does not fail for another reason)."""
+    """The check of the scheme a wrong one poses as raises on it (also on a 5% error of α), and
+    passes the real one on the same polygon (so it does not fail for another reason)."""
     check = CHECKS[cls.poses_as]
     cage = coords.Cage(HEXAGON)
     points = reference_points(cage)
@@ -301,9 +302,9 @@ def test_the_wrong_schemes_keep_the_invariants(cls):
         pts = interior_points(cage, 200, seed=1)
         res = scheme(pts)
         recon = res.alpha @ cage.vertices + (0 if res.beta is None else res.beta @ cage.normals)
-        assert np.abs(res.alpha.sum(axis=1) - 1).max() < 1e-12
-        assert np.abs(recon - pts).max() < 1e-12 * cage.diameter
-        assert np.abs(scheme(cage.vertices).alpha - np.eye(m)).max() < 1e-12
+        assert np.abs(res.alpha.sum(axis=1) - 1).max() <= cls.tolerance
+        assert np.abs(recon - pts).max() <= cls.tolerance * cage.diameter
+        assert np.abs(scheme(cage.vertices).alpha - np.eye(m)).max() <= cls.tolerance
 
 
 def test_wrong_harmonic_needs_four_vertices():
@@ -322,7 +323,7 @@ def _pytest(*args) -> subprocess.CompletedProcess:
                     reason="already inside the run with the wrong schemes")
 def test_a_run_with_the_wrong_schemes_registered():
     """With ``COORDS_TEST_WRONG_SCHEMES=1`` (tests/conftest.py registers them) the property test
-    fails on both wrong schemes, and the contract tests pass on them."""
+    fails on every wrong scheme, and the contract tests pass on them."""
     names = " or ".join(wrong_schemes.NAMES)
     run = _pytest("tests/test_reference_properties.py", "-k",
                   f"test_matches_an_independent_solution and ({names})")

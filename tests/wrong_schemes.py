@@ -4,7 +4,7 @@ Each poses as a registered scheme (``poses_as``: the promise flags are that sche
 partition of unity, linear precision, Lagrange, edge interpolation and similarity invariance,
 so the contract tests (``tests/test_contract.py``) cannot tell it from the real one; only a
 comparison with an independent solution of the problem (``tests/test_reference_properties.py``)
-can.  They are registered only when ``COORDS_TEST_WRONG_SCHEMES=1`` (``tests/conftest.py``).
+can.  ``FivePercentBiharmonic`` checks that an error of 5% is caught.  They are registered only when ``COORDS_TEST_WRONG_SCHEMES=1`` (``tests/conftest.py``).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import numpy as np
 import coords
 
 #: Names of the wrong schemes (each also has a ``poses_as`` attribute).
-NAMES = ("wrong_biharmonic", "wrong_harmonic")
+NAMES = ("wrong_biharmonic", "wrong_harmonic", "five_percent_biharmonic")
 
 
 def _mean_value(cage, points, derivatives):
@@ -92,7 +92,41 @@ class WrongHarmonic(coords.Scheme):
         return out
 
 
-CLASSES = (WrongBiharmonic, WrongHarmonic)
+class FivePercentBiharmonic(coords.Scheme):
+    """``biharmonic_bem`` with α off by 5%: α + s · b(x) · q with b, q of :class:`WrongHarmonic`
+    (the invariants stay exact) and s such that the largest change over 400 random interior
+    points of the cage is 0.05; β unchanged.  Values only."""
+
+    name = "five_percent_biharmonic"
+    poses_as = "biharmonic_bem"
+    hermite = True
+    lagrange = True
+    edge_interpolating = False
+    linear_precision = True
+    nonnegative = False
+    max_derivative = 0
+    smooth = True
+    tolerance = 1e-10
+    #: largest change of α
+    error = 0.05
+
+    def _precompute(self):
+        self._term = WrongHarmonic(self.cage)  # its b and q; strength rescaled below
+        self._bem = coords.make("biharmonic_bem", self.cage)
+        sample = self.cage.sample_interior(400, seed=7)
+        self._scale = self.error / np.abs(self._perturbation(sample)).max()
+
+    def _perturbation(self, points):
+        lam, _ = _mean_value(self.cage, points, 0)
+        i, j = self._term._pairs
+        return (lam[:, i] * lam[:, j]).sum(axis=1)[:, None] * self._term._q[None]
+
+    def _evaluate(self, points, code, index, t, derivatives):
+        res = self._bem(points)
+        return {"alpha": res.alpha + self._scale * self._perturbation(points), "beta": np.array(res.beta)}
+
+
+CLASSES = (WrongBiharmonic, WrongHarmonic, FivePercentBiharmonic)
 
 
 def register_all() -> None:
