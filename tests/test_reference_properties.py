@@ -5,11 +5,11 @@ precision, Lagrange, edge interpolation — that a scheme with wrong values can 
 α with β = 0 passes them all posing as ``biharmonic_bem`` (α off by 0.25-0.56 on the six
 polygons of ``python tests/test_reference_properties.py``), and so does mean value α plus a
 term orthogonal to the invariants posing as ``harmonic_bem`` (off by 0.77-1.15), or
-``biharmonic_bem`` with α changed by 5% (``tests/wrong_schemes.py``).  Here, for every name in ``coords.available()``
-(parametrised, so a newly registered scheme is included and fails until it gets an entry in
-:data:`CHECKS`), α and β are compared column by column, on random simple polygons (2-opt
-untangled, mostly neither convex nor star-shaped), with a solution of the same problem by a
-different method (``tests/references.py``):
+``biharmonic_bem`` with α changed by 5% (``tests/wrong_schemes.py``).  Here, for every name
+in ``coords.available()`` (parametrised, so a newly registered scheme is included and fails
+until it gets an entry in :data:`CHECKS`), α and β are compared column by column, on random
+simple polygons (2-opt untangled, mostly neither convex nor star-shaped), with a solution of
+the same problem by a different method (``tests/references.py``):
 
 ==================  ==========================================================================
 scheme              reference
@@ -62,20 +62,24 @@ from polygons import first_well_shaped, general_polygons
 PLATE_REFERENCE_ERROR = 6.2e-3
 #: biharmonic_bem's α against a converged clamped plate at >= 2%: 6e-3 on random polygons, β /
 #: diameter 2e-3 (``MEASURED_ALPHA_BOUNDS``, ``BETA_BOUNDS`` in tests/test_bem_accuracy.py).
-#: biharmonic_fem and biharmonic_plate at their default meshes (level 0) are held to the same:
-#: measured here 1.1e-3 to 2.2e-3 (fem) and 1.1e-3 to 5.0e-3 (plate, against the BEM).
+#: biharmonic_fem and biharmonic_plate at their default meshes (level 0) are held to the same.
+#: Measured α / β (``python tests/test_reference_properties.py``, six polygons): bem 3.7e-4 to
+#: 5.0e-3 / up to 2.7e-4, fem 4.8e-4 to 2.1e-3 / up to 1.7e-4, plate against the BEM the same
+#: as bem (the Morley reference is the plate scheme at its defaults); reference estimates 3.2e-4
+#: to 3.4e-3.
 BIHARMONIC_ALPHA = 6e-3
 BIHARMONIC_BETA = 2e-3
-#: graded P2 at level 0: estimate at most 4.4e-5 on 5-9-gons (``python
-#: tests/test_reference_properties.py``); 1e-4 leaves room for other polygons.
+#: graded P2 at level 0: estimate 1.1e-5 to 3.6e-5 on the six polygons of ``python
+#: tests/test_reference_properties.py`` (at most 4.4e-5 on other 5-9-gons); 1e-4 leaves room.
 P2_REFERENCE_ERROR = 1e-4
 #: harmonic_bem and harmonic_fem against a converged reference at >= 2%: 5e-3 (``ALPHA_BOUNDS``
-#: of tests/test_bem_accuracy.py; measured there 8.3e-5 and 1.4e-3).
+#: of tests/test_bem_accuracy.py; measured there 8.3e-5 and 1.4e-3; here 7.5e-6 to 1.5e-4 and
+#: 4.8e-4 to 1.2e-3).
 HARMONIC_ALPHA = 5e-3
 #: two closed forms: rounding (tests/test_mean_value.py holds them to the same).
 MEAN_VALUE = 1e-12
-#: quad_vec is asked for 1e-13 absolute per edge integral; measured 1.7e-16 (α) and 9.2e-17
-#: (β / diameter) from the closed forms.
+#: quad_vec is asked for 1e-13 absolute per edge integral; measured up to 2.2e-16 (α) and
+#: 9.2e-17 (β / diameter) from the closed forms (``python tests/test_reference_properties.py``).
 GREEN = 1e-11
 #: the θ-quadrature (64 nodes x 16 panels between consecutive vertex directions) against itself
 #: at 48 x 8 (its error estimate, checked): at most 2.4e-11 on the polygons of ``python
@@ -84,10 +88,12 @@ GREEN = 1e-11
 HERMITE_MEAN_VALUE_REFERENCE = 1e-10
 HERMITE_MEAN_VALUE = 1e-9
 #: libigl's active set stops when successive iterates differ by less than 1e-7
-#: (coords/fem/solve.py, _bbw_kkt_residual); measured 3e-14 from BVLS.
+#: (coords/fem/solve.py, _bbw_kkt_residual); measured 1.9e-15 to 8.3e-15 from BVLS (``python
+#: tests/test_reference_properties.py``).
 BBW = 1e-7
 #: rounding of the bilaplacian solves: the scheme's documented tolerance (coords/schemes/
-#: igl_biharmonic.py); measured 5.7e-11 from the re-assembled system.
+#: igl_biharmonic.py); measured 2.3e-12 to 5.6e-11 from the re-assembled system (``python
+#: tests/test_reference_properties.py``).
 WANG = 1e-8
 #: BBW are evaluated on a small mesh (area / 200, about 190 vertices) for the dense BVLS solve.
 BBW_AREA_FRACTION = 200
