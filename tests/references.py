@@ -14,8 +14,9 @@ linear precision, Lagrange, similarity) but has wrong values cannot agree with i
   Floater 2009) by Gauss-Legendre quadrature of its defining integral over the directions θ,
   with the ray crossings found explicitly (the scheme integrates along the edges instead);
 * :func:`bbw_by_bounded_least_squares` -- bounded biharmonic weights (Jacobson et al. 2011)
-  as a bound-constrained least-squares problem solved by ``scipy.optimize.lsq_linear``
-  (libigl uses an active-set method);
+  as a bound-constrained least-squares problem ``|M^(-1/2) L w|²`` solved by the
+  Stark-Parker BVLS algorithm of ``scipy.optimize.lsq_linear`` (libigl runs its own active set
+  on the quadratic program ``wᵀ L M⁻¹ L w``);
 * :func:`wang_point_handles` -- libigl's ``biharmonic_coordinates`` (Wang et al. 2015, with
   libigl's Crouzeix-Raviart correction) assembled here from the mesh and solved by
   ``scipy.sparse.linalg.spsolve`` (libigl uses ``min_quad_with_fixed``).
