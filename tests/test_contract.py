@@ -33,11 +33,49 @@ def cage_name(request):
     return request.param
 
 
+# Every scheme's promises, pinned: the contract below turns a False flag into a skip, so
+# without this table switching a flag off would silently drop that scheme's checks.  Changing a
+# row is a deliberate decision (say why in the commit); a new scheme needs a new row.
+PROMISES = {
+    #                   edge_int. hermite lagrange linear nonneg. max_d smooth
+    "bbw":              (True,  False, True,  False, True,  1, False),
+    "biharmonic_bem":   (False, True,  True,  True,  False, 2, True),
+    "biharmonic_fem":   (True,  True,  True,  True,  False, 1, False),
+    "biharmonic_plate": (True,  True,  True,  True,  False, 2, False),
+    "green":            (False, True,  False, True,  False, 2, True),
+    "harmonic_bem":     (False, False, True,  True,  False, 2, True),
+    "harmonic_fem":     (True,  False, True,  True,  True,  1, False),
+    "hermite_mean_value": (True, True, True,  True,  False, 1, True),
+    "igl_biharmonic":   (False, False, True,  True,  False, 1, False),
+    "mean_value":       (True,  False, True,  True,  False, 1, True),
+}
+PROMISE_FLAGS = ("edge_interpolating", "hermite", "lagrange", "linear_precision", "nonnegative",
+                 "max_derivative", "smooth")
+
+
 def test_registry_lists_scheme(name):
     cls = coords.scheme_class(name)
     assert cls.name == name
     assert isinstance(cls.hermite, bool) and isinstance(cls.lagrange, bool)
     assert cls.max_derivative in (0, 1, 2)
+
+
+def test_every_scheme_has_a_row_in_the_promise_table():
+    missing = sorted(set(SCHEMES) - set(PROMISES))
+    assert not missing, (f"scheme(s) {missing} have no row in tests/test_contract.py::PROMISES; "
+                         f"add one listing {PROMISE_FLAGS}")
+    gone = sorted(set(PROMISES) - set(SCHEMES))
+    assert not gone, f"PROMISES lists unregistered scheme(s) {gone}; remove their rows"
+
+
+def test_promise_flags_are_the_pinned_ones(name):
+    if name not in PROMISES:
+        pytest.fail(f"scheme {name!r} has no row in tests/test_contract.py::PROMISES; add one")
+    cls = coords.scheme_class(name)
+    declared = {flag: getattr(cls, flag) for flag in PROMISE_FLAGS}
+    pinned = dict(zip(PROMISE_FLAGS, PROMISES[name]))
+    changed = {f: (pinned[f], declared[f]) for f in PROMISE_FLAGS if pinned[f] != declared[f]}
+    assert not changed, f"{name}: promise flag(s) changed (pinned, declared): {changed}"
 
 
 def test_shapes_and_immutability(name, cage_name):
