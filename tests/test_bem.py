@@ -321,19 +321,75 @@ def test_harmonic_bem_converges_to_exact_harmonic_function(options):
     assert np.polyfit(np.log(sizes), np.log(errors), 1)[0] >= 1.8, errors
 
 
-# Measured at the defaults (python -m compare.bem_accuracy --cages square l_shape star comb
-# pants): |e|·|∂α/∂n| 3.4e-4, 3.3e-4, 8.8e-4, 5.7e-3, 2.4e-3 and |∂β/∂n - δ| <= 8.7e-4; the
-# targets of the issue are 0.02 for both.
-HERMITE_BOUNDS = {"alpha_hat": 5e-3, "beta": 3e-3, "dalpha_dn": 0.02, "dbeta_dn": 0.02}
+# The targets of the issue for the Hermite residuals at the default refinement (a requirement,
+# not a measurement).  Measured at the defaults (python -m compare.bem_accuracy --cages square
+# l_shape star comb pants): |e|·|∂α/∂n| 3.4e-4, 3.3e-4, 8.8e-4, 5.7e-3, 2.4e-3 and
+# |∂β/∂n - δ| <= 8.7e-4.
+HERMITE_TARGETS = {"alpha_hat": 0.02, "beta": 0.02, "dalpha_dn": 0.02, "dbeta_dn": 0.02}
+#: (subedge_length, gap_factor): twice the default sub-edge length and gap factor, then the defaults.
+HERMITE_LEVELS = ((0.12, 0.2), (0.06, 0.1))
 
 
 @pytest.mark.parametrize("cage_name", ["square", "l_shape", "star", "comb", "pants"])
-def test_hermite_conditions_hold_on_the_edges(cage_name):
-    """Paper Eq. (7) beyond the vertices, at t = 0.3-0.7 of every edge: the consistent
-    formulation meets the values and the normal derivatives to the measured bounds."""
-    residuals = hermite_residuals(coords.make("biharmonic_bem", shapes.builtin(cage_name)))
-    for key, bound in HERMITE_BOUNDS.items():
-        assert residuals[key] <= bound, (key, residuals)
+def test_hermite_conditions_converge_on_the_edges(cage_name):
+    """Paper Eq. (7) beyond the vertices, at t = 0.3-0.7 of every edge: the residuals of the
+    values and of the normal derivatives are discretisation errors, so halving the sub-edge
+    length (and the gap factor) must shrink every one of them at a rate >= 0.8, and at the
+    defaults they meet the issue's targets.  Measured by this loop (printed on failure), rates
+    of alpha_hat/beta/dalpha_dn/dbeta_dn: square 3.1/3.2/1.7/1.7, L 1.3/2.3/1.5/1.1, star
+    1.1/2.3/1.2/1.2, comb 1.4/1.3/2.1/2.1, pants 0.93/3.3/2.1/4.7."""
+    cage = shapes.builtin(cage_name)
+    levels = [hermite_residuals(coords.make("biharmonic_bem", cage, subedge_length=h, gap_factor=g))
+              for h, g in HERMITE_LEVELS]
+    rates = {key: np.log2(levels[0][key] / levels[1][key]) for key in levels[0]}
+    assert min(rates.values()) >= 0.8, (rates, levels)
+    for key, target in HERMITE_TARGETS.items():
+        assert levels[1][key] <= target, (key, levels[1])
+
+
+@pytest.mark.parametrize("cage_name", ["square", "l_shape", "star", "comb", "pants"])
+def test_harmonic_bem_edge_error_and_negativity_converge(cage_name):
+    """harmonic_bem meets the hat functions on the edges and α >= 0 (true harmonic coordinates
+    are non-negative) only up to its discretisation error, so both defects must fall under
+    refinement: from sub-edge length 0.12 to 0.03 (gap factor 0.2 to 0.05) max |α - hat| on
+    the edges falls at a rate >= 1 and the negative part of α at interior points too.
+    Measured by this loop: edge error 1.9e-4/1.3e-3/2.7e-4/5.5e-4/4.6e-3 -> 2.6e-5/6.6e-5/
+    1.7e-5/4.8e-5/1.7e-4 (square, L, star, comb, pants; rates 1.4-2.4); min α -7.9e-4 (L),
+    -1.7e-4 (star), -5.8e-4 (comb), -1.8e-4 (pants) -> -4.4e-5, -8.4e-6, -5.0e-5, -8.7e-6
+    (rates 1.8-2.2); the square is non-negative at both levels."""
+    cage = coords.Cage(shapes.builtin(cage_name))
+    pts, edge, t = cage.edge_points([0.1, 0.3, 0.5, 0.7, 0.9])
+    inner = interior_points(cage, 2000, seed=1)
+    edge_errors, negative = [], []
+    for h, g in ((0.12, 0.2), (0.03, 0.05)):
+        scheme = coords.make("harmonic_bem", cage, subedge_length=h, gap_factor=g)
+        edge_errors.append(np.abs(scheme(pts).alpha - cage.hat_functions(edge, t)).max())
+        negative.append(max(0.0, -scheme(inner).alpha.min()))
+    assert np.log(edge_errors[0] / edge_errors[1]) / np.log(4) >= 1, edge_errors
+    if negative[0] > 0:
+        assert negative[1] <= negative[0] / 4, negative
+
+
+@pytest.mark.parametrize("cage_name", ["l_shape", "comb"])
+def test_harmonic_bem_paper_formulation_edge_error_is_large_and_falls_slowly(cage_name):
+    """The paper's formulation leaves a large edge error (0.13 on the L, 0.15 on the comb at its
+    3 virtual vertices) and negative α (-0.038, -0.056); both fall, slowly, with more virtual
+    vertices.  Measured by this loop at 3 and 12 virtual vertices (4 and 13 sub-edges per
+    edge): edge error 0.133 -> 0.038 (L), 0.150 -> 0.042 (comb), rates 1.06, 1.08; min α
+    -0.038 -> -0.014, -0.056 -> -0.018.  The rule: rate >= 0.8 in the sub-edge length and
+    the edge error at 3 virtual vertices above 0.05 (the finding the consistent formulation
+    fixes; it is 1e-4 there)."""
+    cage = coords.Cage(shapes.builtin(cage_name))
+    pts, edge, t = cage.edge_points([0.1, 0.3, 0.5, 0.7, 0.9])
+    inner = interior_points(cage, 2000, seed=1)
+    errors, lowest = [], []
+    for k in (3, 12):
+        scheme = coords.make("harmonic_bem", cage, formulation="paper", virtual_vertices=k)
+        errors.append(np.abs(scheme(pts).alpha - cage.hat_functions(edge, t)).max())
+        lowest.append(scheme(inner).alpha.min())
+    assert errors[0] > 0.05, errors
+    assert np.log(errors[0] / errors[1]) / np.log(13 / 4) >= 0.8, errors
+    assert lowest[0] < 0 and lowest[0] < lowest[1] <= 0, lowest
 
 
 @pytest.mark.parametrize("cage_name", ["square", "l_shape", "comb"])
