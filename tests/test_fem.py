@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 import coords
 from coords import fem, registry, shapes
 from coords.cage import INSIDE
+from conftest import interior_points
 from compare.singular_convergence import reflex_corner_points
 from conftest import interior_points
 
@@ -383,13 +384,32 @@ def test_bbw_converges_silently_at_the_default():
         coords.make("bbw", shapes.pants())
 
 
-def test_bbw_reaches_its_upper_bound_near_reflex_corners(built):
-    """libigl enforces w ≤ 1: at the pants' crotch interior weights sit at the bound."""
+def test_libigl_bbw_weights_reach_both_bounds_inside_the_pants(built):
+    """libigl enforces 0 ≤ w ≤ 1 (before the scheme normalises the rows): at the pants'
+    crotch raw interior weights sit at the bound 1, elsewhere at 0."""
     scheme = built("bbw", "pants")
     raw = igl.bbw(scheme.mesh.vertices, scheme.mesh.triangles, scheme.mesh.boundary,
                   scheme.mesh.boundary_hats)
     assert raw[scheme.mesh.interior].max() == 1.0
     assert raw[scheme.mesh.interior].min() == 0.0
+
+
+@pytest.mark.parametrize("cage_name", ["l_shape", "comb", "pants"])
+def test_bbw_scheme_is_not_harmonic_fem(built, cage_name):
+    """What tells the bbw scheme apart from harmonic_fem at the same interior points: its
+    bound constraint is active, so many weights are exactly 0 (zero on whole regions; measured
+    26% (L), 71% (comb), 42% (pants) of the values at 500 points), where harmonic coordinates
+    are positive inside (strong maximum principle: none is 0); and BBW do not reproduce the
+    identity (measured error 0.037, 0.015, 0.030 of the diameter) where harmonic_fem does to
+    rounding (3e-15)."""
+    bbw, harmonic = built("bbw", cage_name), built("harmonic_fem", cage_name)
+    cage = bbw.cage
+    pts = interior_points(cage, 500, seed=3)
+    a_bbw, a_harm = bbw(pts).alpha, harmonic(pts).alpha
+    assert (a_bbw == 0).mean() >= 0.1, (a_bbw == 0).mean()
+    assert a_harm.min() > 0
+    identity = lambda alpha: np.abs(alpha @ cage.vertices - pts).max() / cage.diameter  # noqa: E731
+    assert identity(a_bbw) > 1e-2 and identity(a_harm) < 1e-12, (identity(a_bbw), identity(a_harm))
 
 
 # ---------------------------------------------------------------------- errors
