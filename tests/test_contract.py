@@ -178,6 +178,44 @@ def test_gradient_matches_finite_differences(name, cage_name):
             assert np.abs(fd - res.grad_beta[..., axis]).max() <= 1e-6 * scale
 
 
+def test_hessian_matches_finite_differences_of_the_gradient(name, cage_name):
+    """Coordinates.hessian values (not only their shape): central differences of the analytic
+    gradient, for every smooth scheme that provides second derivatives (piecewise elements
+    are checked inside one element in their own test files)."""
+    cls = coords.scheme_class(name)
+    if cls.max_derivative < 2 or not cls.smooth:
+        pytest.skip(f"{name} has no smooth second derivatives")
+    scheme = built(name, cage_name)
+    cage = scheme.cage
+    h = 1e-5 * cage.diameter
+    pts = interior_points(cage, 20, seed=6, margin=0.05 * cage.diameter)
+    res = scheme(pts, derivatives=2)
+    fields = [("grad_alpha", "hess_alpha")] + ([("grad_beta", "hess_beta")] if scheme.hermite else [])
+    for axis in range(2):
+        step = np.zeros(2)
+        step[axis] = h
+        plus, minus = scheme(pts + step, derivatives=1), scheme(pts - step, derivatives=1)
+        for grad, hess in fields:
+            fd = (getattr(plus, grad) - getattr(minus, grad)) / (2 * h)
+            want = getattr(res, hess)[..., axis]
+            # central differences: O(h²) truncation, O(ε/h) rounding of the gradient
+            assert np.abs(fd - want).max() <= 1e-6 * (1 + np.abs(want).max()), (grad, axis)
+        assert np.array_equal(res.hess_alpha[..., 0, 1], res.hess_alpha[..., 1, 0])
+    # Coordinates.hessian of interpolated data against differences of Coordinates.gradient
+    rng = np.random.default_rng(7)
+    f = rng.normal(size=(cage.m, 2))
+    d = rng.normal(size=(cage.m, 2)) if scheme.hermite else None
+    hess = res.hessian(f, d)
+    assert hess.shape == (len(pts), 2, 2, 2)
+    assert np.array_equal(res.hessian(f[:, 0], None if d is None else d[:, 0]), hess[:, 0])
+    for axis in range(2):
+        step = np.zeros(2)
+        step[axis] = h
+        fd = (scheme(pts + step, derivatives=1).gradient(f, d)
+              - scheme(pts - step, derivatives=1).gradient(f, d)) / (2 * h)
+        assert np.abs(fd - hess[..., axis]).max() <= 1e-6 * (1 + np.abs(hess).max())
+
+
 def test_outside_points(name):
     scheme = built(name, "l_shape")
     pts = np.array([[0.5, 0.5], [1.5, 1.5], [5.0, 5.0]])  # the last two are outside the L
