@@ -143,6 +143,32 @@ def test_cage_map_errors():
         orthogonal_derivatives(cage, [[0, 0], [0, 0], [1, 1], [0, 1]])
 
 
+@pytest.mark.parametrize("name", ["biharmonic_bem", "mean_value"])
+def test_cage_map_outside_nan(name):
+    """outside="nan": NaN image and Jacobian rows exactly for the points outside the L, and on
+    the inside points the same map as outside="raise" gives for them alone."""
+    cage = coords.Cage(shapes.l_shape())
+    scheme = coords.make(name, cage)
+    rng = np.random.default_rng(3)
+    lo, hi = cage.vertices.min(axis=0), cage.vertices.max(axis=0)
+    pts = rng.uniform(lo - 0.2, hi + 0.2, size=(200, 2))
+    pts = pts[cage.boundary_distance(pts) > 1e-3]  # clearly inside or clearly outside
+    inside = cage.contains(pts)
+    assert 0 < inside.sum() < len(pts)
+    target = cage.vertices @ np.array([[1.1, 0.3], [-0.2, 0.9]]) + [0.1, 0.0]
+    target[2] += [0.3, -0.2]  # not affine, so that the map depends on the scheme
+    d = orthogonal_derivatives(cage, target) if scheme.hermite else None
+    whole = cage_map(scheme, pts, target, d, outside="nan")
+    alone = cage_map(scheme, pts[inside], target, d)
+    assert np.isnan(whole.image[~inside]).all() and np.isnan(whole.jacobian[~inside]).all()
+    assert not np.isnan(whole.image[inside]).any() and not np.isnan(whole.jacobian[inside]).any()
+    # the same per-point arithmetic; only BLAS blocking may differ with the number of rows
+    assert np.abs(whole.image[inside] - alone.image).max() <= 1e-12 * cage.diameter
+    assert np.abs(whole.jacobian[inside] - alone.jacobian).max() <= 1e-12 * (1 + np.abs(alone.jacobian).max())
+    with pytest.raises(ValueError, match="lie outside the cage"):
+        cage_map(scheme, pts, target, d)
+
+
 def test_metrics_on_known_maps():
     eye = np.repeat(np.eye(2)[None], 3, axis=0)
     flip = eye.copy()
