@@ -474,6 +474,29 @@ def test_error_falls_with_the_sub_edge_length():
     assert max(alpha[2:]) <= 2 * ref.error, alpha
 
 
+@pytest.mark.parametrize("options", FORMULATIONS, ids=["consistent", "paper"])
+def test_more_collocation_points_change_less_than_the_discretisation_error(options):
+    """collocation=q solves the boundary equations in least squares at q points inside every
+    sub-edge (besides the refined vertices): it reweights the same discretisation, so the
+    coordinates move (the option is used), by less than their own error, estimated by the
+    consistent BEM at half the default sub-edge length; and the exact promises still hold.
+    Measured on the L at 300 points: consistent |α(3) - α(1)| 4.0e-6 vs error 2.4e-5, paper
+    7.6e-3 vs 5.5e-2 (on the comb 5.6e-5 vs 2.8e-4 and 2.1e-2 vs 1.1e-1)."""
+    cage = coords.Cage(shapes.l_shape())
+    pts = interior_points(cage, 300, seed=9)
+    accurate = coords.make("biharmonic_bem", cage, subedge_length=0.03, gap_factor=0.05)(pts).alpha
+    one = coords.make("biharmonic_bem", cage, collocation=1, **options)
+    three = coords.make("biharmonic_bem", cage, collocation=3, **options)
+    a1, a3 = one(pts).alpha, three(pts).alpha
+    change, error = np.abs(a3 - a1).max(), np.abs(a1 - accurate).max()
+    assert 1e-9 < change < error, (change, error)
+    res = three(np.vstack([pts, cage.vertices]))
+    assert np.abs(res.alpha.sum(axis=1) - 1).max() <= three.tolerance
+    recon = res.alpha @ cage.vertices + res.beta @ cage.normals
+    assert np.abs(recon - np.vstack([pts, cage.vertices])).max() <= three.tolerance * cage.diameter
+    assert np.abs(res.alpha[len(pts):] - np.eye(cage.m)).max() <= 1e-8
+
+
 def test_derivatives_refused_at_virtual_vertices():
     scheme = coords.make("biharmonic_bem", shapes.square(), formulation="paper", virtual_vertices=1)
     with pytest.raises(ValueError, match="not defined at the virtual vertices"):
