@@ -138,6 +138,31 @@ def test_nonnegative(name, cage_name):
     assert res.alpha.min() >= -scheme.tolerance
 
 
+def test_where_coordinates_without_the_promise_are_negative():
+    """The contract skips non-negativity for schemes that do not promise it; this documents
+    where they are negative.  Mean value coordinates are positive inside convex polygons
+    (Floater 2003) but not on the non-convex L and pants.  Biharmonic coordinates (true
+    clamped-plate Green's functions lack a maximum principle) are negative on the L and the
+    pants, and three independent discretisations (BEM, Morley plate, FEM) find the same
+    minimum at the same points, so it is the coordinates', not a discretisation's.  Measured
+    at 1000 points: mean_value square +1.7e-5, L -9.9e-3, pants -0.235; biharmonic L -3.78e-2
+    (bem, plate) / -3.79e-2 (fem), pants -0.129 for all three."""
+    mins = {}
+    for name, cage_name in [("mean_value", "square"), ("mean_value", "l_shape"), ("mean_value", "pants"),
+                            *[(b, c) for b in ("biharmonic_bem", "biharmonic_plate", "biharmonic_fem")
+                              for c in ("l_shape", "pants")]]:
+        scheme = built(name, cage_name)
+        mins[name, cage_name] = scheme(interior_points(scheme.cage, 1000, seed=2)).alpha.min()
+    assert mins["mean_value", "square"] >= 0, mins
+    assert mins["mean_value", "l_shape"] < -1e-3 and mins["mean_value", "pants"] < -0.1, mins
+    for cage_name in ("l_shape", "pants"):
+        found = [mins[b, cage_name] for b in ("biharmonic_bem", "biharmonic_plate", "biharmonic_fem")]
+        assert max(found) < -0.01, (cage_name, found)
+        # the FEM at its default mesh (area/2000) is the least accurate of the three: α error
+        # 5.0e-4 on the square (test_fem.py::test_refinement_brings_fem_closer_to_bem); 4x that
+        assert max(found) - min(found) <= 2e-3, (cage_name, found)
+
+
 def test_derivative_shapes(name, cage_name):
     scheme = built(name, cage_name)
     pts = interior_points(scheme.cage, 20, seed=3)
