@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 from threadpoolctl import threadpool_limits
 
+import coords
 from experiments import EXPERIMENTS, load
 from experiments.__main__ import main
 
@@ -35,9 +36,38 @@ def test_command_line(tmp_path, capsys):
     assert main(["--list"]) == 0
     assert "biharmonic_bem" in capsys.readouterr().out
     assert main(["biharmonic_fields", "--quick", "--out", str(tmp_path)]) == 0
-    assert "claims hold" in capsys.readouterr().out
-    with pytest.raises(SystemExit):
-        main(["no_such_experiment"])
+    out = capsys.readouterr().out
+    written = json.loads((tmp_path / "biharmonic_fields.json").read_text())["claims"]
+    held = sum(c["holds"] for c in written)
+    assert f"biharmonic_fields: {held}/{len(written)} claims hold" in out
+    one_error_line(capsys, ["no_such_experiment"], r"unknown experiment\(s\) no_such_experiment; available: ")
+
+
+def test_table_has_one_row_per_committed_claim(capsys):
+    """python -m experiments --table: a Markdown header, then one row per claim of the committed
+    JSONs, in experiment order, with the claim's metric, value, threshold and verdict."""
+    assert main(["--table"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[0] == "| experiment | claim | metric | value | threshold | holds |"
+    assert lines[1] == "|---|---|---|---|---|---|"
+    expected = []
+    for name in sorted(EXPERIMENTS):
+        path = COMMITTED / f"{name}.json"
+        if path.exists():
+            expected += [(name, c) for c in json.loads(path.read_text())["claims"]]
+    assert len(expected) > len(EXPERIMENTS)
+    assert len(lines) == 2 + len(expected)
+    for line, (name, claim) in zip(lines[2:], expected):
+        # split on the cell separators only: a claim's own pipes are escaped as \|
+        cells = [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", line)[1:-1]]
+        assert cells == [name, claim["claim"], claim["metric"], f"{claim['value']:.3g}",
+                         f"{claim['threshold']:.3g}", "yes" if claim["holds"] else "**no**"], line
+    # the names given select and order the experiments
+    assert main(["--table", "square_self_maps", "bar_bending"]) == 0
+    rows = capsys.readouterr().out.strip().splitlines()[2:]
+    names = [r.split("|")[1].strip() for r in rows]
+    assert names == sorted(names, key=["square_self_maps", "bar_bending"].index) and set(names) == {
+        "square_self_maps", "bar_bending"}
 
 
 def test_unknown_experiment():
@@ -55,13 +85,43 @@ def test_benchmark_runs_on_a_small_grid():
                                   "biharmonic_bem_evaluate")]
         assert all(t > 0 for t in timings)
         assert r["ratio_bem_over_mvc"] == (timings[2] + timings[3]) / timings[0]
+        assert r["ratio_mvc_over_mean_value"] == timings[0] / timings[1]
+        cage = coords.Cage(benchmark.benchmark_cage(20))
+        assert r["points"] == len(benchmark.grid_points(cage, 40)) and r["vertices"] == 20
+
+
+def test_benchmark_main_prints_the_run_it_made(capsys, monkeypatch):
+    """python -m compare.benchmark (bem mode) on a small grid: one header line and six rows,
+    the timings and ratios of the run it made (recorded by wrapping the real run)."""
+    from compare import benchmark
+
+    real, made = benchmark.run, []
+
+    def recording(*args):
+        made.append((args, real(*args)))
+        return made[-1][1]
+
+    monkeypatch.setattr(benchmark, "run", recording)
+    benchmark.main(["--grid", "40", "--vertices", "20", "--repeat", "1", "--formulation", "paper"])
+    [(args, r)] = made
+    assert args == (40, 20, 1, "paper")
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 7
+    assert lines[0].startswith(f"{r['points']} interior points of a 40x40 grid, 20-vertex cage, "
+                               f"formulation 'paper' ({r['sub_edges']} sub-edges)")
+    for line, key in zip(lines[1:5], ("igl_mvc", "mean_value", "biharmonic_bem_precompute",
+                                      "biharmonic_bem_evaluate")):
+        assert line.endswith(f"{r[key]:8.3f} s"), (line, key)
+    assert f"/ igl.mvc = {r['ratio_bem_over_mvc']:.2f}" in lines[5]
+    assert f"igl.mvc / mean_value                  = {r['ratio_mvc_over_mean_value']:.1f}" in lines[6]
 
 
 def test_benchmark_command_line_documents_its_options(capsys):
     from compare import benchmark
 
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit) as exit_info:
         benchmark.main(["--help"])
+    assert exit_info.value.code == 0
     text = capsys.readouterr().out
     for option in ("--grid", "--vertices", "--repeat", "--formulation"):
         assert option in text
@@ -73,12 +133,13 @@ def test_custom_cage_and_scheme(tmp_path, capsys):
     assert main(["biharmonic_fields", "--quick", "--cage", "comb", "--scheme", "hermite_mean_value",
                  "--out", out]) == 0
     assert (tmp_path / "biharmonic_fields.json").exists()
-    with pytest.raises(SystemExit):  # custom runs must not overwrite paper_figs/
-        main(["biharmonic_fields", "--cage", "comb"])
-    assert "pass --out DIR" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        main(["square_to_diamond", "--cage", "comb", "--out", out])
-    assert "fixed set-up and does not take --cage" in capsys.readouterr().err
+    capsys.readouterr()
+    # custom runs must not overwrite paper_figs/
+    one_error_line(capsys, ["biharmonic_fields", "--cage", "comb"],
+                   r"--cage/--scheme runs are not the paper's set-up: pass --out DIR")
+    one_error_line(capsys, ["square_to_diamond", "--cage", "comb", "--out", out],
+                   r"experiment square_to_diamond uses the paper's fixed set-up and does not take "
+                   r"--cage; experiments that do: .*biharmonic_fields")
     # the experiment itself still refuses a scheme without β (for callers of run())
     with pytest.raises(ValueError, match="biharmonic_fields draws β: scheme 'mean_value' has none"):
         load("biharmonic_fields").run(out, quick=True, scheme="mean_value")
