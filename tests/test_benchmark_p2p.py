@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import pytest
 
@@ -55,12 +56,26 @@ def test_p2p_benchmark_command_line_prints_the_table(reduced, capsys, monkeypatc
 
 
 def test_benchmark_help_documents_both_modes(capsys):
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit) as exit_info:
         benchmark.main(["--help"])
+    assert exit_info.value.code == 0
     text = capsys.readouterr().out
     for option in ("--grid", "--vertices", "--repeat", "--formulation", "--steps",
                    "--arap-vertices", "--first", "bem", "p2p"):
         assert option in text
-    with pytest.raises(SystemExit):
-        benchmark.main(["p2p", "--steps", "0"])
-    assert "--steps must be >= 1" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["p2p", "--steps", "0"], "--steps must be >= 1, got 0"),
+    (["p2p", "--arap-vertices", "5"], "--arap-vertices must be >= 10, got 5"),
+    (["p2p", "--steps", "4", "--first", "5"], r"--first must be in 1\.\.--steps \(4\), got 5"),
+])
+def test_p2p_option_mistakes_are_one_error_line(capsys, argv, message):
+    """Refused before any timing: exit status 2, and the usage plus one ``error:`` line."""
+    with pytest.raises(SystemExit) as exit_info:
+        benchmark.main(argv)
+    assert exit_info.value.code == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    errors = [line for line in captured.err.splitlines() if "error:" in line]
+    assert len(errors) == 1 and re.fullmatch(rf"python -m compare.benchmark: error: {message}", errors[0]), captured.err
