@@ -1,4 +1,4 @@
-"""Every experiment runs in quick mode; each claim's verdict must match the committed result."""
+"""Every experiment runs in quick mode; each claim's verdict and value must match the committed result."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 from threadpoolctl import threadpool_limits
 
@@ -16,8 +17,62 @@ from experiments.__main__ import main
 COMMITTED = Path(__file__).resolve().parent.parent / "paper_figs"
 
 
+#: Values at or below this are rounding (the exact promises: partition of unity, Lagrange,
+#: identity, ...): both runs must stay there; their relative difference means nothing.
+ROUNDING = 1e-9
+
+#: How far a quick-mode claim value may be from the committed full-run value, relative to
+#: max(|committed value|, |threshold|) (a difference small against the threshold cannot change
+#: how the claim reads), by what quick mode changes.  Measured relative differences in brackets
+#: (all experiments in quick mode with one BLAS thread against paper_figs/, 2026-12-15).
+SAME_INPUTS = 1e-6      # the claims' inputs are the same in quick mode; only rounding may differ
+REGION_SAMPLE = 1 / np.sqrt(1500)  # areas from 1500 instead of 6000 uniform samples: the
+#                         Monte-Carlo error of an area fraction is ~1/sqrt(samples)
+COARSER_SAMPLE = 0.25   # a max or mean over a sample 2.5-8x sparser (points per edge, centre
+#                         line, render mesh, interior points): it misses part of the peak
+FEWER_CASES = 0.5       # a fraction or median over a few cases (polygons, function/cage
+#                         pairs) of which quick mode computes fewer or on fewer samples
+ORDER_OF_MAGNITUDE = 2.0  # fractions of thin folded regions, resolved on a 40 instead of 120 mesh
+QUICK_TOLERANCE = {
+    "alpha_positivity": FEWER_CASES,        # 8 of the 60 polygons, smaller sizes (0.23)
+    "bar_bending": COARSER_SAMPLE,          # centre line of 60 instead of 200 points (0.012)
+    "bar_three_points": SAME_INPUTS,        # claims read at the control points (2.2e-7)
+    "biharmonic_fields": SAME_INPUTS,       # rounding-level claims only
+    "fem_vs_bem": FEWER_CASES,              # 300 instead of 2000 samples per case (0.2: one case of 5)
+    "giraffe_arap_asap": REGION_SAMPLE,     # (7.8e-3)
+    "giraffe_vhm": REGION_SAMPLE,           # (2.5e-3)
+    "hermite_properties": SAME_INPUTS,      # claims read at the finest level, computed in both (0)
+    "l_split_seam": ORDER_OF_MAGNITUDE,     # non-bijective fractions 0.021 -> 0.058 (1.9)
+    "pants_deformation": COARSER_SAMPLE,    # 8 instead of 24 points per edge (0.015)
+    "scheme_report": COARSER_SAMPLE,        # 500 instead of 4000 interior points (0.063)
+    "snake_bbw": REGION_SAMPLE,             # (3.7e-3)
+    "square_self_maps": COARSER_SAMPLE,     # render mesh 40 instead of 120 (0.037)
+    "square_to_diamond": SAME_INPUTS,       # the same texture mesh in quick mode (0)
+    "star_complex": COARSER_SAMPLE,         # 8 instead of 24 points per edge (0.125)
+}
+
+
+def claim_value_mismatches(name, quick_claims, committed_claims) -> list:
+    """The claims whose quick value is farther from the committed one than QUICK_TOLERANCE."""
+    out = []
+    for q, c in zip(quick_claims, committed_claims):
+        if abs(c["value"]) <= ROUNDING and abs(q["value"]) <= ROUNDING:
+            continue
+        allowed = QUICK_TOLERANCE[name] * max(abs(c["value"]), abs(c["threshold"]))
+        if abs(q["value"] - c["value"]) > allowed:
+            out.append((c["claim"], c["metric"], q["value"], c["value"], allowed))
+    return out
+
+
+def test_every_experiment_has_a_quick_tolerance():
+    assert sorted(QUICK_TOLERANCE) == sorted(EXPERIMENTS), (
+        "give every experiment a row in QUICK_TOLERANCE saying what its quick mode changes")
+
+
 @pytest.mark.parametrize("name", sorted(EXPERIMENTS))
 def test_experiment_quick_mode_matches_committed_claims(name, tmp_path):
+    """Quick mode reproduces the committed claims: the same claims in the same order, the same
+    verdicts, and values within the tolerance of what quick mode changes (QUICK_TOLERANCE)."""
     # single-threaded BLAS: the consistent BEM's dense solves are several times slower with two
     # BLAS threads on a loaded 2-core machine, and the results differ only by rounding
     with threadpool_limits(limits=1, user_api="blas"):
@@ -26,10 +81,25 @@ def test_experiment_quick_mode_matches_committed_claims(name, tmp_path):
     written = json.loads((tmp_path / f"{name}.json").read_text())
     assert written["versions"]["numpy"] and "parameters" in written
     committed = json.loads((COMMITTED / f"{name}.json").read_text())
-    verdicts = {c["claim"]: c["holds"] for c in result["claims"]}
-    assert verdicts == {c["claim"]: c["holds"] for c in committed["claims"]}
     for c in result["claims"]:
         assert set(c) >= {"claim", "metric", "value", "threshold", "holds"}
+    assert [c["claim"] for c in result["claims"]] == [c["claim"] for c in committed["claims"]]
+    assert [c["holds"] for c in result["claims"]] == [c["holds"] for c in committed["claims"]]
+    assert [c["threshold"] for c in result["claims"]] == pytest.approx(
+        [c["threshold"] for c in committed["claims"]], rel=QUICK_TOLERANCE[name], abs=ROUNDING)
+    mismatches = claim_value_mismatches(name, result["claims"], committed["claims"])
+    assert not mismatches, mismatches
+
+
+@pytest.mark.parametrize("name", ["bar_bending", "star_complex"])
+def test_quick_mode_is_deterministic(name, tmp_path):
+    """Two quick runs give the same claim values exactly (seeded sampling, no timing in the
+    claims), so the committed-value comparison above measures the settings, not noise."""
+    values = []
+    for run in ("a", "b"):
+        with threadpool_limits(limits=1, user_api="blas"):
+            values.append([c["value"] for c in load(name).run(tmp_path / run, quick=True)["claims"]])
+    assert values[0] == values[1]
 
 
 def test_command_line(tmp_path, capsys):
