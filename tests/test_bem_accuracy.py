@@ -168,6 +168,24 @@ def test_normal_derivatives_on_the_edges_of_random_polygons(seed, m):
     assert paper["dalpha_dn"] > 2 * MEASURED_NEUMANN["dalpha_dn"], paper
 
 
+@pytest.mark.xfail(strict=True, reason=(
+    "on random polygons the Hermite residuals are not (yet) discretisation errors that "
+    "refinement removes: random 8-gon (seed 0), subedge_length/gap_factor 0.12/0.2 -> 0.06/0.1 "
+    "-> 0.03/0.05: |e|·|∂α/∂n| 6.2e-2, 4.8e-2, 2.2e-2 (rate 0.37 then 1.1), |∂β/∂n - δ| "
+    "5.7e-2, 3.8e-2, 5.9e-3; the 16-, 24- and 12-gons (seeds 1-3) do not fall at all from "
+    "0.06 to 0.03 (|e|·|∂α/∂n| 2.0e-2 -> 4.1e-2, 1.9e-2 -> 3.0e-2, 4.7e-2 -> 3.8e-2), unlike "
+    "the built-in cages (test_bem.py::test_hermite_conditions_converge_on_the_edges)"))
+def test_normal_derivative_residuals_converge_on_a_random_polygon():
+    """The rule the built-in cages meet: halving the sub-edge length and the gap factor
+    shrinks every Hermite residual at a rate >= 0.8.  MEASURED_NEUMANN above is the shortfall
+    at the defaults while this does not hold."""
+    vertices = first_well_shaped(0, 8, 0.02, 8.0)
+    levels = [hermite_residuals(coords.make("biharmonic_bem", vertices, subedge_length=h, gap_factor=g))
+              for h, g in ((0.12, 0.2), (0.06, 0.1))]
+    rates = {key: np.log2(levels[0][key] / levels[1][key]) for key in levels[0]}
+    assert min(rates.values()) >= 0.8, (rates, levels)
+
+
 def test_accuracy_table_command(capsys):
     """``python -m compare.bem_accuracy`` prints both formulations and flags missed targets:
     on the square the paper's recipe misses all of them (α 2.9e-2), the default none."""
