@@ -200,7 +200,11 @@ def test_fast_value_path_matches_general_kernel():
     general = basis_functions(pts_unit, code, index, *system._kernel_args, 0, True, 1,
                               np.empty_like(buffers["basis"]), True)
     assert np.abs(fast - general).max() < 1e-12
-    assert value_scratch(3, 4).shape == (5, 3, 4)
+    # the scratch is overwritten before it is read: garbage in it changes nothing
+    garbage = np.full_like(value_scratch(len(pts_unit), refined.m), np.nan)
+    again = basis_values(pts_unit, code, index, *system._kernel_args, True, 1,
+                         np.full_like(buffers["basis"], np.nan), garbage, True)
+    assert np.array_equal(again, fast)
 
 
 def boundary_and_near_points(cage, distances):
@@ -529,7 +533,11 @@ def test_derivatives_refused_at_virtual_vertices():
     scheme = coords.make("biharmonic_bem", shapes.square(), formulation="paper", virtual_vertices=1)
     with pytest.raises(ValueError, match="not defined at the virtual vertices"):
         scheme([[0.5, 0.0]], derivatives=1)
-    assert np.isfinite(scheme([[0.5, 0.0]]).alpha).all()  # values there are fine
+    # values there are fine: continuous, the limit from inside and along the edge (the
+    # differences at 1e-8 are 5e-10 and 1.1e-8: O(distance))
+    at = scheme([[0.5, 0.0]]).alpha
+    for near in ([0.5, 1e-8], [0.5 + 1e-8, 0.0], [0.5 - 1e-8, 0.0]):
+        assert np.abs(scheme([near]).alpha - at).max() <= 1e-6, near
     consistent_scheme = coords.make("biharmonic_bem", shapes.square())
     t = consistent_scheme.system.virtual_vertex_parameters[0][0]
     with pytest.raises(ValueError, match="scheme.system.virtual_vertex_parameters"):

@@ -53,14 +53,16 @@ QUICK_TOLERANCE = {
 
 
 def claim_value_mismatches(name, quick_claims, committed_claims) -> list:
-    """The claims whose quick value is farther from the committed one than QUICK_TOLERANCE."""
+    """The claims whose quick value or threshold (some thresholds are measured too, e.g. from
+    a baseline method) is farther from the committed one than QUICK_TOLERANCE allows."""
     out = []
     for q, c in zip(quick_claims, committed_claims):
-        if abs(c["value"]) <= ROUNDING and abs(q["value"]) <= ROUNDING:
-            continue
         allowed = QUICK_TOLERANCE[name] * max(abs(c["value"]), abs(c["threshold"]))
-        if abs(q["value"] - c["value"]) > allowed:
-            out.append((c["claim"], c["metric"], q["value"], c["value"], allowed))
+        for key in ("value", "threshold"):
+            if abs(c[key]) <= ROUNDING and abs(q[key]) <= ROUNDING:
+                continue
+            if abs(q[key] - c[key]) > allowed:
+                out.append((c["claim"], key, q[key], c[key], allowed))
     return out
 
 
@@ -72,7 +74,8 @@ def test_every_experiment_has_a_quick_tolerance():
 @pytest.mark.parametrize("name", sorted(EXPERIMENTS))
 def test_experiment_quick_mode_matches_committed_claims(name, tmp_path):
     """Quick mode reproduces the committed claims: the same claims in the same order, the same
-    verdicts, and values within the tolerance of what quick mode changes (QUICK_TOLERANCE)."""
+    verdicts, and values and thresholds within the tolerance of what quick mode changes
+    (QUICK_TOLERANCE)."""
     # single-threaded BLAS: the consistent BEM's dense solves are several times slower with two
     # BLAS threads on a loaded 2-core machine, and the results differ only by rounding
     with threadpool_limits(limits=1, user_api="blas"):
@@ -85,8 +88,6 @@ def test_experiment_quick_mode_matches_committed_claims(name, tmp_path):
         assert set(c) >= {"claim", "metric", "value", "threshold", "holds"}
     assert [c["claim"] for c in result["claims"]] == [c["claim"] for c in committed["claims"]]
     assert [c["holds"] for c in result["claims"]] == [c["holds"] for c in committed["claims"]]
-    assert [c["threshold"] for c in result["claims"]] == pytest.approx(
-        [c["threshold"] for c in committed["claims"]], rel=QUICK_TOLERANCE[name], abs=ROUNDING)
     mismatches = claim_value_mismatches(name, result["claims"], committed["claims"])
     assert not mismatches, mismatches
 
