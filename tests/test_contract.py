@@ -203,14 +203,18 @@ def test_gradient_matches_finite_differences(name, cage_name):
             assert np.abs(fd - res.grad_beta[..., axis]).max() <= 1e-6 * scale
 
 
-def test_hessian_matches_finite_differences_of_the_gradient(name, cage_name):
-    """Coordinates.hessian values (not only their shape): central differences of the analytic
-    gradient, for every smooth scheme that provides second derivatives (piecewise elements
-    are checked inside one element in their own test files)."""
-    cls = coords.scheme_class(name)
-    if cls.max_derivative < 2 or not cls.smooth:
-        pytest.skip(f"{name} has no smooth second derivatives")
-    scheme = built(name, cage_name)
+# Schemes with smooth second derivatives (the flags are pinned in PROMISES, so none drops out
+# silently); piecewise elements are checked inside one element in their own test files.
+SMOOTH_HESSIANS = [n for n in SCHEMES
+                   if coords.scheme_class(n).max_derivative == 2 and coords.scheme_class(n).smooth]
+
+
+@pytest.mark.parametrize("hessian_scheme", SMOOTH_HESSIANS)
+def test_hessian_matches_finite_differences_of_the_gradient(hessian_scheme, cage_name):
+    """Hessian values (not only their shape), and Coordinates.hessian of interpolated data:
+    central differences of the analytic gradient, for every smooth scheme that provides
+    second derivatives."""
+    scheme = built(hessian_scheme, cage_name)
     cage = scheme.cage
     h = 1e-5 * cage.diameter
     pts = interior_points(cage, 20, seed=6, margin=0.05 * cage.diameter)
