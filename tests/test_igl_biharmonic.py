@@ -45,13 +45,14 @@ def test_values_at_mesh_vertices_are_libigls_weights(cage_name):
 
 @pytest.mark.parametrize("cage_name", CAGES)
 def test_partition_of_unity_and_linear_precision(cage_name):
-    """Measured worst 7.1e-11 / 2.7e-11 at the default mesh; the promise is tolerance = 1e-8."""
+    """Measured worst 7.1e-11 / 2.7e-11 at the default mesh; the promise is tolerance = 1e-8,
+    set by the solver's rounding on fine meshes (next test), not by these numbers."""
     scheme = built(cage_name)
     cage = scheme.cage
     pts = interior_points(cage, 300, seed=1)
     res = scheme(pts)
-    assert np.abs(res.alpha.sum(axis=1) - 1).max() <= 1e-10
-    assert np.abs(res.alpha @ cage.vertices - pts).max() <= 1e-10 * cage.diameter
+    assert np.abs(res.alpha.sum(axis=1) - 1).max() <= scheme.tolerance
+    assert np.abs(res.alpha @ cage.vertices - pts).max() <= scheme.tolerance * cage.diameter
 
 
 def test_partition_of_unity_on_a_fine_mesh():
