@@ -252,9 +252,9 @@ def test_hermite_conditions_at_the_boundary(name, v):
     The residuals |α - hat|, |β|/diameter and |∂α/∂n|, |∂β_j/∂n - δ_jk| at edge parameters
     0.1, 0.37, 0.5, 0.83 are measured at three distances and their fitted rate in δ must be 1:
     a constant error (the limits missed) gives rate 0, a single distance cannot tell the two
-    apart.  Measured by this loop (errors and rate are printed on failure): rates 0.999-1.003 for every cage and both residuals,
-    value residual 1.0 δ (β_k ≈ δ·diameter next to edge k), slope residual C δ with C = 33
-    (square), 63 (L), 391 (star), 278 (comb), 500 (pants).
+    apart.  Measured by this loop (errors and rate are printed on failure): rates 0.999-1.003
+    for every cage and both residuals, value residual 1.0 δ (β_k ≈ δ·diameter next to edge
+    k), slope residual C δ with C = 33 (square), 63 (L), 391 (star), 278 (comb), 500 (pants).
     """
     cage = coords.Cage(v)
     scheme = make(cage)
