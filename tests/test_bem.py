@@ -200,7 +200,11 @@ def test_fast_value_path_matches_general_kernel():
     general = basis_functions(pts_unit, code, index, *system._kernel_args, 0, True, 1,
                               np.empty_like(buffers["basis"]), True)
     assert np.abs(fast - general).max() < 1e-12
-    assert value_scratch(3, 4).shape == (5, 3, 4)
+    # the scratch is overwritten before it is read: garbage in it changes nothing
+    garbage = np.full_like(value_scratch(len(pts_unit), refined.m), np.nan)
+    again = basis_values(pts_unit, code, index, *system._kernel_args, True, 1,
+                         np.full_like(buffers["basis"], np.nan), garbage, True)
+    assert np.array_equal(again, fast)
 
 
 def boundary_and_near_points(cage, distances):
@@ -275,6 +279,34 @@ def test_laplacian_of_the_coordinates_is_harmonic(options):
     assert np.abs(np.einsum("nmaa->nm", harm.hess_alpha)).max() < 1e-9
 
 
+@pytest.mark.parametrize("name,options", [("biharmonic_bem", {}),
+                                          ("biharmonic_bem", {"formulation": "paper"}),
+                                          ("harmonic_bem", {})], ids=["consistent", "paper", "harmonic"])
+@pytest.mark.parametrize("cage_name", ["l_shape", "star"])
+def test_derivatives_on_edges_are_inner_limits(name, options, cage_name):
+    """Values, gradients and Hessians evaluated exactly on an edge (away from vertices and
+    virtual vertices) are the limits of those at δ inside: the differences fall at rate 1 in δ
+    (1e-4..1e-6 of the diameter), not to a constant.  Measured by this loop: rates 1.0 for the
+    gradients and Hessians of all three (differences 4.9e-5..5.4e-3 at 1e-6), values 1.0-2.0."""
+    scheme = coords.make(name, shapes.builtin(cage_name), **options)
+    cage = scheme.cage
+    # edge parameters that are no virtual vertex of either formulation
+    on, edge, _ = cage.edge_points([0.1234, 0.3721, 0.6173, 0.8642])
+    exact = scheme(on, derivatives=2)
+    distances = np.array([1e-4, 1e-5, 1e-6])
+    fields = ["alpha", "grad_alpha", "hess_alpha"]
+    if scheme.hermite:
+        fields += ["beta", "grad_beta", "hess_beta"]
+    diffs = {f: [] for f in fields}
+    for d in distances:
+        near = scheme(on + d * cage.diameter * cage.normals[edge], derivatives=2)
+        for f in fields:
+            diffs[f].append(np.abs(getattr(near, f) - getattr(exact, f)).max())
+    for f in fields:
+        rate = np.polyfit(np.log(distances), np.log(diffs[f]), 1)[0]
+        assert rate >= 0.9, (f, diffs[f], rate)
+
+
 def biharmonic_test_function(p):
     """A smooth biharmonic function (harmonic + r² x + cubic) and its gradient."""
     x, y = p[:, 0], p[:, 1]
@@ -321,19 +353,76 @@ def test_harmonic_bem_converges_to_exact_harmonic_function(options):
     assert np.polyfit(np.log(sizes), np.log(errors), 1)[0] >= 1.8, errors
 
 
-# Measured at the defaults (python -m compare.bem_accuracy --cages square l_shape star comb
-# pants): |e|·|∂α/∂n| 3.4e-4, 3.3e-4, 8.8e-4, 5.7e-3, 2.4e-3 and |∂β/∂n - δ| <= 8.7e-4; the
-# targets of the issue are 0.02 for both.
-HERMITE_BOUNDS = {"alpha_hat": 5e-3, "beta": 3e-3, "dalpha_dn": 0.02, "dbeta_dn": 0.02}
+# Targets at the default refinement (requirements, not measurements; README "Targets of the
+# work"): the normal-derivative residuals 0.02, the values those of α and β/diameter at 2% of
+# the diameter inside (5e-3, 2e-3).  Measured at the defaults (python -m compare.bem_accuracy
+# --cages square l_shape star comb pants): |e|·|∂α/∂n| 3.4e-4, 3.3e-4, 8.8e-4, 5.7e-3, 2.4e-3,
+# |∂β/∂n - δ| <= 8.7e-4, |α - hat| <= 1.9e-4, |β|/|e| <= 1.5e-4.
+HERMITE_TARGETS = {"alpha_hat": 5e-3, "beta": 2e-3, "dalpha_dn": 0.02, "dbeta_dn": 0.02}
+#: (subedge_length, gap_factor): twice the default sub-edge length and gap factor, then the defaults.
+HERMITE_LEVELS = ((0.12, 0.2), (0.06, 0.1))
 
 
 @pytest.mark.parametrize("cage_name", ["square", "l_shape", "star", "comb", "pants"])
-def test_hermite_conditions_hold_on_the_edges(cage_name):
-    """Paper Eq. (7) beyond the vertices, at t = 0.3-0.7 of every edge: the consistent
-    formulation meets the values and the normal derivatives to the measured bounds."""
-    residuals = hermite_residuals(coords.make("biharmonic_bem", shapes.builtin(cage_name)))
-    for key, bound in HERMITE_BOUNDS.items():
-        assert residuals[key] <= bound, (key, residuals)
+def test_hermite_conditions_converge_on_the_edges(cage_name):
+    """Paper Eq. (7) beyond the vertices, at t = 0.3-0.7 of every edge: the residuals of the
+    values and of the normal derivatives are discretisation errors, so halving the sub-edge
+    length (and the gap factor) must shrink every one of them at a rate >= 0.8, and at the
+    defaults they meet the issue's targets.  Measured by this loop (printed on failure), rates
+    of alpha_hat/beta/dalpha_dn/dbeta_dn: square 3.1/3.2/1.7/1.7, L 1.3/2.3/1.5/1.1, star
+    1.1/2.3/1.2/1.2, comb 1.4/1.3/2.1/2.1, pants 0.93/3.3/2.1/4.7."""
+    cage = shapes.builtin(cage_name)
+    levels = [hermite_residuals(coords.make("biharmonic_bem", cage, subedge_length=h, gap_factor=g))
+              for h, g in HERMITE_LEVELS]
+    rates = {key: np.log2(levels[0][key] / levels[1][key]) for key in levels[0]}
+    assert min(rates.values()) >= 0.8, (rates, levels)
+    for key, target in HERMITE_TARGETS.items():
+        assert levels[1][key] <= target, (key, levels[1])
+
+
+@pytest.mark.parametrize("cage_name", ["square", "l_shape", "star", "comb", "pants"])
+def test_harmonic_bem_edge_error_and_negativity_converge(cage_name):
+    """harmonic_bem meets the hat functions on the edges and α >= 0 (true harmonic coordinates
+    are non-negative) only up to its discretisation error, so both defects must fall under
+    refinement: from sub-edge length 0.12 to 0.03 (gap factor 0.2 to 0.05) max |α - hat| on
+    the edges falls at a rate >= 1 and the negative part of α at interior points too.
+    Measured by this loop: edge error 1.9e-4/1.3e-3/2.7e-4/5.5e-4/4.6e-3 -> 2.6e-5/6.6e-5/
+    1.7e-5/4.8e-5/1.7e-4 (square, L, star, comb, pants; rates 1.4-2.4); min α -7.9e-4 (L),
+    -1.7e-4 (star), -5.8e-4 (comb), -1.8e-4 (pants) -> -4.4e-5, -8.4e-6, -5.0e-5, -8.7e-6
+    (rates 1.8-2.2); the square is non-negative at both levels."""
+    cage = coords.Cage(shapes.builtin(cage_name))
+    pts, edge, t = cage.edge_points([0.1, 0.3, 0.5, 0.7, 0.9])
+    inner = interior_points(cage, 2000, seed=1)
+    edge_errors, negative = [], []
+    for h, g in ((0.12, 0.2), (0.03, 0.05)):
+        scheme = coords.make("harmonic_bem", cage, subedge_length=h, gap_factor=g)
+        edge_errors.append(np.abs(scheme(pts).alpha - cage.hat_functions(edge, t)).max())
+        negative.append(max(0.0, -scheme(inner).alpha.min()))
+    assert np.log(edge_errors[0] / edge_errors[1]) / np.log(4) >= 1, edge_errors
+    if negative[0] > 0:
+        assert negative[1] <= negative[0] / 4, negative
+
+
+@pytest.mark.parametrize("cage_name", ["l_shape", "comb"])
+def test_harmonic_bem_paper_formulation_edge_error_is_large_and_falls_slowly(cage_name):
+    """The paper's formulation leaves a large edge error (0.13 on the L, 0.15 on the comb at its
+    3 virtual vertices) and negative α (-0.038, -0.056); both fall, slowly, with more virtual
+    vertices.  Measured by this loop at 3 and 12 virtual vertices (4 and 13 sub-edges per
+    edge): edge error 0.133 -> 0.038 (L), 0.150 -> 0.042 (comb), rates 1.06, 1.08; min α
+    -0.038 -> -0.014, -0.056 -> -0.018.  The rule: rate >= 0.8 in the sub-edge length and
+    the edge error at 3 virtual vertices above 0.05 (the finding the consistent formulation
+    fixes; it is 1e-4 there)."""
+    cage = coords.Cage(shapes.builtin(cage_name))
+    pts, edge, t = cage.edge_points([0.1, 0.3, 0.5, 0.7, 0.9])
+    inner = interior_points(cage, 2000, seed=1)
+    errors, lowest = [], []
+    for k in (3, 12):
+        scheme = coords.make("harmonic_bem", cage, formulation="paper", virtual_vertices=k)
+        errors.append(np.abs(scheme(pts).alpha - cage.hat_functions(edge, t)).max())
+        lowest.append(scheme(inner).alpha.min())
+    assert errors[0] > 0.05, errors
+    assert np.log(errors[0] / errors[1]) / np.log(13 / 4) >= 0.8, errors
+    assert lowest[0] < 0 and lowest[0] < lowest[1] <= 0, lowest
 
 
 @pytest.mark.parametrize("cage_name", ["square", "l_shape", "comb"])
@@ -418,11 +507,38 @@ def test_error_falls_with_the_sub_edge_length():
     assert max(alpha[2:]) <= 2 * ref.error, alpha
 
 
+@pytest.mark.parametrize("options", FORMULATIONS, ids=["consistent", "paper"])
+def test_more_collocation_points_change_less_than_the_discretisation_error(options):
+    """collocation=q solves the boundary equations in least squares at q points inside every
+    sub-edge (besides the refined vertices): it reweights the same discretisation, so the
+    coordinates move (the option is used), by less than their own error, estimated by the
+    consistent BEM at half the default sub-edge length; and the exact promises still hold.
+    Measured on the L at 300 points: consistent |α(3) - α(1)| 4.0e-6 vs error 2.4e-5, paper
+    7.6e-3 vs 5.5e-2 (on the comb 5.6e-5 vs 2.8e-4 and 2.1e-2 vs 1.1e-1)."""
+    cage = coords.Cage(shapes.l_shape())
+    pts = interior_points(cage, 300, seed=9)
+    accurate = coords.make("biharmonic_bem", cage, subedge_length=0.03, gap_factor=0.05)(pts).alpha
+    one = coords.make("biharmonic_bem", cage, collocation=1, **options)
+    three = coords.make("biharmonic_bem", cage, collocation=3, **options)
+    a1, a3 = one(pts).alpha, three(pts).alpha
+    change, error = np.abs(a3 - a1).max(), np.abs(a1 - accurate).max()
+    assert 1e-9 < change < error, (change, error)
+    res = three(np.vstack([pts, cage.vertices]))
+    assert np.abs(res.alpha.sum(axis=1) - 1).max() <= three.tolerance
+    recon = res.alpha @ cage.vertices + res.beta @ cage.normals
+    assert np.abs(recon - np.vstack([pts, cage.vertices])).max() <= three.tolerance * cage.diameter
+    assert np.abs(res.alpha[len(pts):] - np.eye(cage.m)).max() <= 1e-8
+
+
 def test_derivatives_refused_at_virtual_vertices():
     scheme = coords.make("biharmonic_bem", shapes.square(), formulation="paper", virtual_vertices=1)
     with pytest.raises(ValueError, match="not defined at the virtual vertices"):
         scheme([[0.5, 0.0]], derivatives=1)
-    assert np.isfinite(scheme([[0.5, 0.0]]).alpha).all()  # values there are fine
+    # values there are fine: continuous, the limit from inside and along the edge (the
+    # differences at 1e-8 are 5e-10 and 1.1e-8: O(distance))
+    at = scheme([[0.5, 0.0]]).alpha
+    for near in ([0.5, 1e-8], [0.5 + 1e-8, 0.0], [0.5 - 1e-8, 0.0]):
+        assert np.abs(scheme([near]).alpha - at).max() <= 1e-6, near
     consistent_scheme = coords.make("biharmonic_bem", shapes.square())
     t = consistent_scheme.system.virtual_vertex_parameters[0][0]
     with pytest.raises(ValueError, match="scheme.system.virtual_vertex_parameters"):

@@ -33,11 +33,49 @@ def cage_name(request):
     return request.param
 
 
+# Every scheme's promises, pinned: the contract below turns a False flag into a skip, so
+# without this table switching a flag off would silently drop that scheme's checks.  Changing a
+# row is a deliberate decision (say why in the commit); a new scheme needs a new row.
+PROMISES = {
+    #                   edge_int. hermite lagrange linear nonneg. max_d smooth
+    "bbw":              (True,  False, True,  False, True,  1, False),
+    "biharmonic_bem":   (False, True,  True,  True,  False, 2, True),
+    "biharmonic_fem":   (True,  True,  True,  True,  False, 1, False),
+    "biharmonic_plate": (True,  True,  True,  True,  False, 2, False),
+    "green":            (False, True,  False, True,  False, 2, True),
+    "harmonic_bem":     (False, False, True,  True,  False, 2, True),
+    "harmonic_fem":     (True,  False, True,  True,  True,  1, False),
+    "hermite_mean_value": (True, True, True,  True,  False, 1, True),
+    "igl_biharmonic":   (False, False, True,  True,  False, 1, False),
+    "mean_value":       (True,  False, True,  True,  False, 1, True),
+}
+PROMISE_FLAGS = ("edge_interpolating", "hermite", "lagrange", "linear_precision", "nonnegative",
+                 "max_derivative", "smooth")
+
+
 def test_registry_lists_scheme(name):
     cls = coords.scheme_class(name)
     assert cls.name == name
     assert isinstance(cls.hermite, bool) and isinstance(cls.lagrange, bool)
     assert cls.max_derivative in (0, 1, 2)
+
+
+def test_every_scheme_has_a_row_in_the_promise_table():
+    missing = sorted(set(SCHEMES) - set(PROMISES))
+    assert not missing, (f"scheme(s) {missing} have no row in tests/test_contract.py::PROMISES; "
+                         f"add one listing {PROMISE_FLAGS}")
+    gone = sorted(set(PROMISES) - set(SCHEMES))
+    assert not gone, f"PROMISES lists unregistered scheme(s) {gone}; remove their rows"
+
+
+def test_promise_flags_are_the_pinned_ones(name):
+    if name not in PROMISES:
+        pytest.fail(f"scheme {name!r} has no row in tests/test_contract.py::PROMISES; add one")
+    cls = coords.scheme_class(name)
+    declared = {flag: getattr(cls, flag) for flag in PROMISE_FLAGS}
+    pinned = dict(zip(PROMISE_FLAGS, PROMISES[name]))
+    changed = {f: (pinned[f], declared[f]) for f in PROMISE_FLAGS if pinned[f] != declared[f]}
+    assert not changed, f"{name}: promise flag(s) changed (pinned, declared): {changed}"
 
 
 def test_shapes_and_immutability(name, cage_name):
@@ -100,6 +138,31 @@ def test_nonnegative(name, cage_name):
     assert res.alpha.min() >= -scheme.tolerance
 
 
+def test_where_coordinates_without_the_promise_are_negative():
+    """The contract skips non-negativity for schemes that do not promise it; this documents
+    where they are negative.  Mean value coordinates are positive inside convex polygons
+    (Floater 2003) but not on the non-convex L and pants.  Biharmonic coordinates (true
+    clamped-plate Green's functions lack a maximum principle) are negative on the L and the
+    pants, and three independent discretisations (BEM, Morley plate, FEM) find the same
+    minimum at the same points, so it is the coordinates', not a discretisation's.  Measured
+    at 1000 points: mean_value square +1.7e-5, L -9.9e-3, pants -0.235; biharmonic L -3.78e-2
+    (bem, plate) / -3.79e-2 (fem), pants -0.129 for all three."""
+    mins = {}
+    for name, cage_name in [("mean_value", "square"), ("mean_value", "l_shape"), ("mean_value", "pants"),
+                            *[(b, c) for b in ("biharmonic_bem", "biharmonic_plate", "biharmonic_fem")
+                              for c in ("l_shape", "pants")]]:
+        scheme = built(name, cage_name)
+        mins[name, cage_name] = scheme(interior_points(scheme.cage, 1000, seed=2)).alpha.min()
+    assert mins["mean_value", "square"] >= 0, mins
+    assert mins["mean_value", "l_shape"] < -1e-3 and mins["mean_value", "pants"] < -0.1, mins
+    for cage_name in ("l_shape", "pants"):
+        found = [mins[b, cage_name] for b in ("biharmonic_bem", "biharmonic_plate", "biharmonic_fem")]
+        assert max(found) < -0.01, (cage_name, found)
+        # the FEM at its default mesh (area/2000) is the least accurate of the three: α error
+        # 5.0e-4 on the square (test_fem.py::test_refinement_brings_fem_closer_to_bem); 4x that
+        assert max(found) - min(found) <= 2e-3, (cage_name, found)
+
+
 def test_derivative_shapes(name, cage_name):
     scheme = built(name, cage_name)
     pts = interior_points(scheme.cage, 20, seed=3)
@@ -138,6 +201,48 @@ def test_gradient_matches_finite_differences(name, cage_name):
             fd = (plus.beta - minus.beta) / (2 * h)
             scale = 1 + np.abs(res.grad_beta[..., axis]).max()
             assert np.abs(fd - res.grad_beta[..., axis]).max() <= 1e-6 * scale
+
+
+# Schemes with smooth second derivatives (the flags are pinned in PROMISES, so none drops out
+# silently); piecewise elements are checked inside one element in their own test files.
+SMOOTH_HESSIANS = [n for n in SCHEMES
+                   if coords.scheme_class(n).max_derivative == 2 and coords.scheme_class(n).smooth]
+
+
+@pytest.mark.parametrize("hessian_scheme", SMOOTH_HESSIANS)
+def test_hessian_matches_finite_differences_of_the_gradient(hessian_scheme, cage_name):
+    """Hessian values (not only their shape), and Coordinates.hessian of interpolated data:
+    central differences of the analytic gradient, for every smooth scheme that provides
+    second derivatives."""
+    scheme = built(hessian_scheme, cage_name)
+    cage = scheme.cage
+    h = 1e-5 * cage.diameter
+    pts = interior_points(cage, 20, seed=6, margin=0.05 * cage.diameter)
+    res = scheme(pts, derivatives=2)
+    fields = [("grad_alpha", "hess_alpha")] + ([("grad_beta", "hess_beta")] if scheme.hermite else [])
+    for axis in range(2):
+        step = np.zeros(2)
+        step[axis] = h
+        plus, minus = scheme(pts + step, derivatives=1), scheme(pts - step, derivatives=1)
+        for grad, hess in fields:
+            fd = (getattr(plus, grad) - getattr(minus, grad)) / (2 * h)
+            want = getattr(res, hess)[..., axis]
+            # central differences: O(h²) truncation, O(ε/h) rounding of the gradient
+            assert np.abs(fd - want).max() <= 1e-6 * (1 + np.abs(want).max()), (grad, axis)
+        assert np.array_equal(res.hess_alpha[..., 0, 1], res.hess_alpha[..., 1, 0])
+    # Coordinates.hessian of interpolated data against differences of Coordinates.gradient
+    rng = np.random.default_rng(7)
+    f = rng.normal(size=(cage.m, 2))
+    d = rng.normal(size=(cage.m, 2)) if scheme.hermite else None
+    hess = res.hessian(f, d)
+    assert hess.shape == (len(pts), 2, 2, 2)
+    assert np.array_equal(res.hessian(f[:, 0], None if d is None else d[:, 0]), hess[:, 0])
+    for axis in range(2):
+        step = np.zeros(2)
+        step[axis] = h
+        fd = (scheme(pts + step, derivatives=1).gradient(f, d)
+              - scheme(pts - step, derivatives=1).gradient(f, d)) / (2 * h)
+        assert np.abs(fd - hess[..., axis]).max() <= 1e-6 * (1 + np.abs(hess).max())
 
 
 def test_outside_points(name):

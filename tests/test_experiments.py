@@ -1,4 +1,4 @@
-"""Every experiment runs in quick mode; each claim's verdict must match the committed result."""
+"""Every experiment runs in quick mode; each claim's verdict and value must match the committed result."""
 
 from __future__ import annotations
 
@@ -6,17 +6,76 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 from threadpoolctl import threadpool_limits
 
+import coords
 from experiments import EXPERIMENTS, load
 from experiments.__main__ import main
 
 COMMITTED = Path(__file__).resolve().parent.parent / "paper_figs"
 
 
+#: Values at or below this are rounding (the exact promises: partition of unity, Lagrange,
+#: identity, ...): both runs must stay there; their relative difference means nothing.
+ROUNDING = 1e-9
+
+#: How far a quick-mode claim value may be from the committed full-run value, relative to
+#: max(|committed value|, |threshold|) (a difference small against the threshold cannot change
+#: how the claim reads), by what quick mode changes.  Measured relative differences in brackets
+#: (all experiments in quick mode with one BLAS thread against paper_figs/, 2026-12-15).
+SAME_INPUTS = 1e-6      # the claims' inputs are the same in quick mode; only rounding may differ
+REGION_SAMPLE = 1 / np.sqrt(1500)  # areas from 1500 instead of 6000 uniform samples: the
+#                         Monte-Carlo error of an area fraction is ~1/sqrt(samples)
+COARSER_SAMPLE = 0.25   # a max or mean over a sample 2.5-8x sparser (points per edge, centre
+#                         line, render mesh, interior points): it misses part of the peak
+FEWER_CASES = 0.5       # a fraction or median over a few cases (polygons, function/cage
+#                         pairs) of which quick mode computes fewer or on fewer samples
+ORDER_OF_MAGNITUDE = 2.0  # fractions of thin folded regions, resolved on a 40 instead of 120 mesh
+QUICK_TOLERANCE = {
+    "alpha_positivity": FEWER_CASES,        # 8 of the 60 polygons, smaller sizes (0.23)
+    "bar_bending": COARSER_SAMPLE,          # centre line of 60 instead of 200 points (0.012)
+    "bar_three_points": SAME_INPUTS,        # claims read at the control points (2.2e-7)
+    "biharmonic_fields": SAME_INPUTS,       # rounding-level claims only
+    "fem_vs_bem": FEWER_CASES,              # 300 instead of 2000 samples per case (0.2: one case of 5)
+    "giraffe_arap_asap": REGION_SAMPLE,     # (7.8e-3)
+    "giraffe_vhm": REGION_SAMPLE,           # (2.5e-3)
+    "hermite_properties": SAME_INPUTS,      # claims read at the finest level, computed in both (0)
+    "l_split_seam": ORDER_OF_MAGNITUDE,     # non-bijective fractions 0.021 -> 0.058 (1.9)
+    "pants_deformation": COARSER_SAMPLE,    # 8 instead of 24 points per edge (0.015)
+    "scheme_report": COARSER_SAMPLE,        # 500 instead of 4000 interior points (0.063)
+    "snake_bbw": REGION_SAMPLE,             # (3.7e-3)
+    "square_self_maps": COARSER_SAMPLE,     # render mesh 40 instead of 120 (0.037)
+    "square_to_diamond": SAME_INPUTS,       # the same texture mesh in quick mode (0)
+    "star_complex": COARSER_SAMPLE,         # 8 instead of 24 points per edge (0.125)
+}
+
+
+def claim_value_mismatches(name, quick_claims, committed_claims) -> list:
+    """The claims whose quick value or threshold (some thresholds are measured too, e.g. from
+    a baseline method) is farther from the committed one than QUICK_TOLERANCE allows."""
+    out = []
+    for q, c in zip(quick_claims, committed_claims):
+        allowed = QUICK_TOLERANCE[name] * max(abs(c["value"]), abs(c["threshold"]))
+        for key in ("value", "threshold"):
+            if abs(c[key]) <= ROUNDING and abs(q[key]) <= ROUNDING:
+                continue
+            if abs(q[key] - c[key]) > allowed:
+                out.append((c["claim"], key, q[key], c[key], allowed))
+    return out
+
+
+def test_every_experiment_has_a_quick_tolerance():
+    assert sorted(QUICK_TOLERANCE) == sorted(EXPERIMENTS), (
+        "give every experiment a row in QUICK_TOLERANCE saying what its quick mode changes")
+
+
 @pytest.mark.parametrize("name", sorted(EXPERIMENTS))
 def test_experiment_quick_mode_matches_committed_claims(name, tmp_path):
+    """Quick mode reproduces the committed claims: the same claims in the same order, the same
+    verdicts, and values and thresholds within the tolerance of what quick mode changes
+    (QUICK_TOLERANCE)."""
     # single-threaded BLAS: the consistent BEM's dense solves are several times slower with two
     # BLAS threads on a loaded 2-core machine, and the results differ only by rounding
     with threadpool_limits(limits=1, user_api="blas"):
@@ -25,19 +84,61 @@ def test_experiment_quick_mode_matches_committed_claims(name, tmp_path):
     written = json.loads((tmp_path / f"{name}.json").read_text())
     assert written["versions"]["numpy"] and "parameters" in written
     committed = json.loads((COMMITTED / f"{name}.json").read_text())
-    verdicts = {c["claim"]: c["holds"] for c in result["claims"]}
-    assert verdicts == {c["claim"]: c["holds"] for c in committed["claims"]}
     for c in result["claims"]:
         assert set(c) >= {"claim", "metric", "value", "threshold", "holds"}
+    assert [c["claim"] for c in result["claims"]] == [c["claim"] for c in committed["claims"]]
+    assert [c["holds"] for c in result["claims"]] == [c["holds"] for c in committed["claims"]]
+    mismatches = claim_value_mismatches(name, result["claims"], committed["claims"])
+    assert not mismatches, mismatches
+
+
+@pytest.mark.parametrize("name", ["bar_bending", "star_complex"])
+def test_quick_mode_is_deterministic(name, tmp_path):
+    """Two quick runs give the same claim values exactly (seeded sampling, no timing in the
+    claims), so the committed-value comparison above measures the settings, not noise."""
+    values = []
+    for run in ("a", "b"):
+        with threadpool_limits(limits=1, user_api="blas"):
+            values.append([c["value"] for c in load(name).run(tmp_path / run, quick=True)["claims"]])
+    assert values[0] == values[1]
 
 
 def test_command_line(tmp_path, capsys):
     assert main(["--list"]) == 0
     assert "biharmonic_bem" in capsys.readouterr().out
     assert main(["biharmonic_fields", "--quick", "--out", str(tmp_path)]) == 0
-    assert "claims hold" in capsys.readouterr().out
-    with pytest.raises(SystemExit):
-        main(["no_such_experiment"])
+    out = capsys.readouterr().out
+    written = json.loads((tmp_path / "biharmonic_fields.json").read_text())["claims"]
+    held = sum(c["holds"] for c in written)
+    assert f"biharmonic_fields: {held}/{len(written)} claims hold" in out
+    one_error_line(capsys, ["no_such_experiment"], r"unknown experiment\(s\) no_such_experiment; available: ")
+
+
+def test_table_has_one_row_per_committed_claim(capsys):
+    """python -m experiments --table: a Markdown header, then one row per claim of the committed
+    JSONs, in experiment order, with the claim's metric, value, threshold and verdict."""
+    assert main(["--table"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[0] == "| experiment | claim | metric | value | threshold | holds |"
+    assert lines[1] == "|---|---|---|---|---|---|"
+    expected = []
+    for name in sorted(EXPERIMENTS):
+        path = COMMITTED / f"{name}.json"
+        if path.exists():
+            expected += [(name, c) for c in json.loads(path.read_text())["claims"]]
+    assert len(expected) > len(EXPERIMENTS)
+    assert len(lines) == 2 + len(expected)
+    for line, (name, claim) in zip(lines[2:], expected):
+        # split on the cell separators only: a claim's own pipes are escaped as \|
+        cells = [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", line)[1:-1]]
+        assert cells == [name, claim["claim"], claim["metric"], f"{claim['value']:.3g}",
+                         f"{claim['threshold']:.3g}", "yes" if claim["holds"] else "**no**"], line
+    # the names given select and order the experiments
+    assert main(["--table", "square_self_maps", "bar_bending"]) == 0
+    rows = capsys.readouterr().out.strip().splitlines()[2:]
+    names = [r.split("|")[1].strip() for r in rows]
+    assert names == sorted(names, key=["square_self_maps", "bar_bending"].index) and set(names) == {
+        "square_self_maps", "bar_bending"}
 
 
 def test_unknown_experiment():
@@ -55,13 +156,43 @@ def test_benchmark_runs_on_a_small_grid():
                                   "biharmonic_bem_evaluate")]
         assert all(t > 0 for t in timings)
         assert r["ratio_bem_over_mvc"] == (timings[2] + timings[3]) / timings[0]
+        assert r["ratio_mvc_over_mean_value"] == timings[0] / timings[1]
+        cage = coords.Cage(benchmark.benchmark_cage(20))
+        assert r["points"] == len(benchmark.grid_points(cage, 40)) and r["vertices"] == 20
+
+
+def test_benchmark_main_prints_the_run_it_made(capsys, monkeypatch):
+    """python -m compare.benchmark (bem mode) on a small grid: one header line and six rows,
+    the timings and ratios of the run it made (recorded by wrapping the real run)."""
+    from compare import benchmark
+
+    real, made = benchmark.run, []
+
+    def recording(*args):
+        made.append((args, real(*args)))
+        return made[-1][1]
+
+    monkeypatch.setattr(benchmark, "run", recording)
+    benchmark.main(["--grid", "40", "--vertices", "20", "--repeat", "1", "--formulation", "paper"])
+    [(args, r)] = made
+    assert args == (40, 20, 1, "paper")
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 7
+    assert lines[0].startswith(f"{r['points']} interior points of a 40x40 grid, 20-vertex cage, "
+                               f"formulation 'paper' ({r['sub_edges']} sub-edges)")
+    for line, key in zip(lines[1:5], ("igl_mvc", "mean_value", "biharmonic_bem_precompute",
+                                      "biharmonic_bem_evaluate")):
+        assert line.endswith(f"{r[key]:8.3f} s"), (line, key)
+    assert f"/ igl.mvc = {r['ratio_bem_over_mvc']:.2f}" in lines[5]
+    assert f"igl.mvc / mean_value                  = {r['ratio_mvc_over_mean_value']:.1f}" in lines[6]
 
 
 def test_benchmark_command_line_documents_its_options(capsys):
     from compare import benchmark
 
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit) as exit_info:
         benchmark.main(["--help"])
+    assert exit_info.value.code == 0
     text = capsys.readouterr().out
     for option in ("--grid", "--vertices", "--repeat", "--formulation"):
         assert option in text
@@ -73,12 +204,13 @@ def test_custom_cage_and_scheme(tmp_path, capsys):
     assert main(["biharmonic_fields", "--quick", "--cage", "comb", "--scheme", "hermite_mean_value",
                  "--out", out]) == 0
     assert (tmp_path / "biharmonic_fields.json").exists()
-    with pytest.raises(SystemExit):  # custom runs must not overwrite paper_figs/
-        main(["biharmonic_fields", "--cage", "comb"])
-    assert "pass --out DIR" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        main(["square_to_diamond", "--cage", "comb", "--out", out])
-    assert "fixed set-up and does not take --cage" in capsys.readouterr().err
+    capsys.readouterr()
+    # custom runs must not overwrite paper_figs/
+    one_error_line(capsys, ["biharmonic_fields", "--cage", "comb"],
+                   r"--cage/--scheme runs are not the paper's set-up: pass --out DIR")
+    one_error_line(capsys, ["square_to_diamond", "--cage", "comb", "--out", out],
+                   r"experiment square_to_diamond uses the paper's fixed set-up and does not take "
+                   r"--cage; experiments that do: .*biharmonic_fields")
     # the experiment itself still refuses a scheme without β (for callers of run())
     with pytest.raises(ValueError, match="biharmonic_fields draws β: scheme 'mean_value' has none"):
         load("biharmonic_fields").run(out, quick=True, scheme="mean_value")
