@@ -16,7 +16,8 @@ from scipy.spatial import Delaunay
 import coords
 from coords.deform import cage_map, target_normals
 from compare import metrics
-from ._common import FORMULATIONS, LABELS, off_virtual_vertices
+from compare.plotting import draw_cage, draw_deformed
+from ._common import FORMULATIONS, LABELS, claim, off_virtual_vertices
 
 # ---------------------------------------------------------------- Hermite residuals (Eq. 7)
 #: Edge parameters of the residual samples (8 per edge); the 0.013 offset keeps them off the
@@ -124,6 +125,19 @@ def edge_shear(scheme, target, d=None, depth: float = SHEAR_DEPTH, ts=SHEAR_TS) 
     return angle.reshape(cage.m, -1).max(axis=1)
 
 
+
+#: Boundary shear (degrees, :func:`edge_shear`) above which a map counts as shearing.
+SHEAR_DEG = 5.0
+
+
+def shear_claim(text: str, measured: dict, shears: bool, **extra) -> dict:
+    """The claim ``text`` that a map shears on the boundary (``shears``: its measured
+    ``boundary_shear_deg_max`` exceeds :data:`SHEAR_DEG`) or stays aligned with it (at most
+    :data:`SHEAR_DEG`); ``extra`` as in ``_common.claim``."""
+    value = measured["boundary_shear_deg_max"]
+    holds = value > SHEAR_DEG if shears else value <= SHEAR_DEG
+    return claim(text, "boundary_shear_deg_max", value, SHEAR_DEG, holds, **extra)
+
 # ---------------------------------------------------------------- measurement samples
 #: Interior measurement samples keep at least this many grid steps from the boundary: the
 #: texture grid the verdicts were first fixed on kept one step on axis-parallel edges, and a
@@ -201,3 +215,25 @@ def measurement_sample(cage: coords.Cage, resolution: int) -> Sample:
     interior = np.zeros(len(pts), dtype=bool)
     interior[len(boundary):] = True
     return Sample(pts, interior, tri[keep], step)
+
+
+# ---------------------------------------------------------------- figures
+def draw_maps(axes, tri, source, target, images, titles, name: str, texture, suptitle: str, top: float) -> None:
+    """The figure of cage deformations: the source panel (the texture of the plotting mesh
+    ``tri`` in place and the cage ``source``, titled ``source (name)``), then one panel per key
+    of ``titles`` (key -> title): the texture at ``images[key]`` (the mapped vertices of ``tri``,
+    (N, 2)) and the target cage (vertices ``target``) in red; the figure titled ``suptitle``
+    (the panels laid out below ``top``, a fraction of the figure height).
+
+    ``texture``: ``(kind, period)`` of ``compare.plotting.draw_deformed``.
+    """
+    draw_deformed(axes[0], tri, np.column_stack([tri.x, tri.y]), *texture)
+    draw_cage(axes[0], source, color="k")
+    axes[0].set_title(f"source ({name})", fontsize=10)
+    for ax, (key, title) in zip(axes[1:], titles.items()):
+        draw_deformed(ax, tri, images[key], *texture)
+        draw_cage(ax, target, color="tab:red")
+        ax.set_title(title, fontsize=9)
+    figure = axes[0].figure
+    figure.suptitle(suptitle)
+    figure.tight_layout(rect=(0, 0, 1, top))

@@ -117,16 +117,22 @@ def draw_result(ax, cage, tri, result, title, period, show_cage=True):
     ax.set_title(title, fontsize=9)
 
 
-def draw_panels(axes, cage, tri, rest, results, titles, period, xlim, ylim):
-    """The source panel (``rest``, the undeformed result) and one panel per method in
-    ``titles`` (method -> title; the target cage drawn for ``thickness``, the cage-based one),
-    all with the same axis limits."""
+def draw_panels(axes, cage, tri, deformers, points, results, titles, period, xlim, ylim, suptitle, top):
+    """The figure of a point-to-point experiment: the source panel (the ``thickness`` deformer
+    with the control points left where they are) and one panel per method in ``titles``
+    (method -> title; the target cage drawn for ``thickness``, the cage-based one), all with the
+    same axis limits, under the figure title ``suptitle`` (the panels laid out below ``top``,
+    a fraction of the figure height)."""
+    rest = deformers["thickness"].solve(points)
     draw_result(axes[0], cage, tri, rest, "source", period, show_cage=False)
     for ax, (method, title) in zip(axes[1:], titles.items()):
         draw_result(ax, cage, tri, results[method], title, period, show_cage=method == "thickness")
     for ax in axes:
         ax.set_xlim(*xlim)
         ax.set_ylim(*ylim)
+    figure = axes[0].figure
+    figure.suptitle(suptitle)
+    figure.tight_layout(rect=(0, 0, 1, top))
 
 
 def sample_mesh(cage, quick: bool):

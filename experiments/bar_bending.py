@@ -25,7 +25,7 @@ from coords.deform import cage_map, orthogonal_derivatives
 from compare import metrics
 from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
-from ._measure import edge_shear
+from ._measure import SHEAR_DEG, edge_shear, shear_claim
 
 NAME = "bar_bending"
 PAPER = ("Figure 5: Bending of a bar by specifying a circular boundary. On the left, harmonic "
@@ -37,7 +37,6 @@ LENGTH, HEIGHT, PER_SIDE = 4.0, 1.0, 8
 BEND = np.pi / 2
 RADIUS = LENGTH / BEND
 CENTRE = np.array([LENGTH / 2, HEIGHT / 2 - RADIUS])
-SHEAR_DEG = 5.0
 MIDDLE_TOL = 0.02  # of the height
 
 
@@ -88,8 +87,7 @@ def run(out_dir, quick: bool = False) -> dict:
             return labelled(text, formulation)
 
         claims += [
-            claim(lab("Harmonic coordinates result in shear"), "boundary_shear_deg_max",
-                  h["boundary_shear_deg_max"], SHEAR_DEG, h["boundary_shear_deg_max"] > SHEAR_DEG),
+            shear_claim(lab("Harmonic coordinates result in shear"), h, shears=True),
             claim(lab("Harmonic: the centre line is shifted away from the middle radius"),
                   "centre_line_offset_mean_rel", abs(h["centre_line_offset_mean_rel"]), MIDDLE_TOL,
                   abs(h["centre_line_offset_mean_rel"]) > MIDDLE_TOL),
@@ -100,9 +98,8 @@ def run(out_dir, quick: bool = False) -> dict:
             claim(lab("Biharmonic s_j = 1 keeps the centre line in the middle"),
                   "centre_line_offset_max_rel", b["centre_line_offset_max_rel"], MIDDLE_TOL,
                   b["centre_line_offset_max_rel"] <= MIDDLE_TOL),
-            claim(lab("Biharmonic s_j = 1 keeps the map aligned to the boundary (no shear)"),
-                  "boundary_shear_deg_max", b["boundary_shear_deg_max"], SHEAR_DEG,
-                  b["boundary_shear_deg_max"] <= SHEAR_DEG),
+            shear_claim(lab("Biharmonic s_j = 1 keeps the map aligned to the boundary (no shear)"), b,
+                        shears=False),
         ]
     fig.suptitle("Bar bending (paper Fig. 5); top: consistent, bottom: paper's recipe; "
                  "dotted: the middle radius")

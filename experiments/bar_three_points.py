@@ -112,10 +112,8 @@ def run(out_dir, quick: bool = False) -> dict:
     titles = {method: f"{method}: thickness error {m['thickness_error_max']:.1%}, fold fraction "
                       f"{m['fold_fraction']:.1%}, Jacobian spread ratio at the points "
                       f"{m['spread_ratio_max']:.2f}" for method, m in measured.items()}
-    draw_panels(axes, cage, tri, deformers["thickness"].solve(points), results, titles, 0.25,
-                (-0.5, 10.5), (-1.0, 3.6))
-    fig.suptitle("Bar, three control points, the middle one dragged up (paper Fig. 1)")
-    fig.tight_layout(rect=(0, 0, 1, 0.97))
+    draw_panels(axes, cage, tri, deformers, points, results, titles, 0.25, (-0.5, 10.5), (-1.0, 3.6),
+                "Bar, three control points, the middle one dragged up (paper Fig. 1)", top=0.97)
     result = result_dict(PAPER, "bar", "three", points, frames, METHODS, quick, measured, claims,
                          thickness_tolerance=THICKNESS_TOL, spread_radius=SPREAD_RADIUS,
                          smooth_ratio=SMOOTH_RATIO, end_bend_factor=END_BEND_FACTOR)

@@ -100,10 +100,8 @@ def run(out_dir, quick: bool = False) -> dict:
     titles = {method: f"{method}: neck x{m['neck_length_ratio']:.2f}, legs x{m['leg_length_ratio']:.2f}, "
                       f"tail x{m['tail_length_ratio']:.2f}\nhead area x{m['area_ratio']['head']:.2f}, "
                       f"largest bend {bend(m):.0f}°" for method, m in measured.items()}
-    draw_panels(axes, cage, tri, deformers["thickness"].solve(points), results, titles, 0.3,
-                (-1.2, 6.6), (-0.3, 6.3))
-    fig.suptitle("Giraffe, identical constraints: neck and legs should shorten (paper Fig. 9)")
-    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    draw_panels(axes, cage, tri, deformers, points, results, titles, 0.3, (-1.2, 6.6), (-0.3, 6.3),
+                "Giraffe, identical constraints: neck and legs should shorten (paper Fig. 9)", top=0.95)
     result = result_dict(PAPER, "giraffe", SETUP, points, frames, METHODS, quick, measured, claims,
                          bend_deg=BEND_DEG, shrink=SHRINK, length_tolerance=LENGTH_TOL,
                          parts={"neck": giraffe.NECK, "tail": giraffe.TAIL, "leg_x": giraffe.LEG_X})

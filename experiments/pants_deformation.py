@@ -49,9 +49,9 @@ from coords import shapes
 from coords.deform import cage_map, orthogonal_derivatives
 from coords.schemes.green import deformation_data
 from compare import metrics
-from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
+from compare.plotting import plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
-from ._measure import edge_shear, measurement_sample
+from ._measure import SHEAR_DEG, draw_maps, edge_shear, measurement_sample, shear_claim
 
 NAME = "pants_deformation"
 PAPER = ("Figure 2: Deformation of the \"Pants\" shape (top-left). Cauchy coordinates produce "
@@ -64,7 +64,6 @@ PAPER = ("Figure 2: Deformation of the \"Pants\" shape (top-left). Cauchy coordi
 SPREAD = np.radians(30.0)
 HIP_Y = 1.2
 HIPS = {"left": (np.array([0.45, HIP_Y]), (0, 1), -1.0), "right": (np.array([1.55, HIP_Y]), (4, 5), 1.0)}
-SHEAR_DEG = 5.0
 MISS_REL = 0.01
 ON_BOUNDARY_REL = 1e-3
 CONFORMAL_TOL = 1e-6
@@ -177,36 +176,29 @@ def run(out_dir, quick: bool = False) -> dict:
             return labelled(text, formulation)
 
         claims += [
-            claim(lab("Harmonic coordinates shear on the boundary"), "boundary_shear_deg_max",
-                  h["boundary_shear_deg_max"], SHEAR_DEG, h["boundary_shear_deg_max"] > SHEAR_DEG),
+            shear_claim(lab("Harmonic coordinates shear on the boundary"), h, shears=True),
             claim(lab("Biharmonic (s_j = 1) stays on the target boundary"), "boundary_miss_rel",
                   b["boundary_miss_rel"], ON_BOUNDARY_REL, b["boundary_miss_rel"] <= ON_BOUNDARY_REL),
-            claim(lab("Biharmonic (s_j = 1) has small boundary shear"), "boundary_shear_deg_max",
-                  b["boundary_shear_deg_max"], SHEAR_DEG, b["boundary_shear_deg_max"] <= SHEAR_DEG),
+            shear_claim(lab("Biharmonic (s_j = 1) has small boundary shear"), b, shears=False),
             claim(lab("Biharmonic (s_j = 1) does not fold (on the sample)"), "non_bijective_fraction",
                   b["non_bijective_fraction"], 0.0, b["non_bijective_fraction"] == 0.0,
                   note="max of fold_fraction (interior samples) and inverted_triangles (measurement triangles)"),
         ]
 
-    panels = [("source", None), ("cauchy_green", "Cauchy / Green"), ("mean_value", "mean value"),
-              ("hermite_mean_value", "Hermite mean value (d = n')")]
+    names = {"cauchy_green": "Cauchy / Green", "mean_value": "mean value",
+             "hermite_mean_value": "Hermite mean value (d = n')"}
     for formulation in FORMULATIONS:
-        panels += [(f"harmonic_{formulation}", f"harmonic ({LABELS[formulation]})"),
-                   (f"biharmonic_{formulation}", f"biharmonic s=1 ({LABELS[formulation]})")]
-    fig, axes = plt.subplots(2, 4, figsize=(16, 8.6))
-    for ax, (key, title) in zip(axes.ravel(), panels):
-        if key == "source":
-            draw_deformed(ax, tri, pts, "checker", 0.2)
-            draw_cage(ax, source, color="k")
-            ax.set_title("source (pants)", fontsize=10)
-            continue
+        names[f"harmonic_{formulation}"] = f"harmonic ({LABELS[formulation]})"
+        names[f"biharmonic_{formulation}"] = f"biharmonic s=1 ({LABELS[formulation]})"
+
+    def title(key):
         m = measured[key]
-        draw_deformed(ax, tri, pictures[key], "checker", 0.2)
-        draw_cage(ax, target, color="tab:red")
-        ax.set_title(f"{title}\nmiss {m['boundary_miss_rel']:.2%}, shear {m['boundary_shear_deg_max']:.1f}°, "
-                     f"folded {m['non_bijective_fraction']:.1%}, spill {m['spill_fraction']:.1%}", fontsize=9)
-    fig.suptitle("Pants, legs spread by 30° (paper Fig. 2); red: target cage")
-    fig.tight_layout(rect=(0, 0, 1, 0.95))
+        return (f"{names[key]}\nmiss {m['boundary_miss_rel']:.2%}, shear {m['boundary_shear_deg_max']:.1f}°, "
+                f"folded {m['non_bijective_fraction']:.1%}, spill {m['spill_fraction']:.1%}")
+
+    fig, axes = plt.subplots(2, 4, figsize=(16, 8.6))
+    draw_maps(axes.ravel(), tri, source, target, pictures, {key: title(key) for key in names}, "pants",
+              ("checker", 0.2), "Pants, legs spread by 30° (paper Fig. 2); red: target cage", top=0.95)
     result = {
         "paper": PAPER,
         "parameters": {"source": source, "target": target, "spread_deg": np.degrees(SPREAD),

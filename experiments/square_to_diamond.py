@@ -29,14 +29,13 @@ from coords.deform import ahap_derivatives, cage_map, orthogonal_derivatives
 from compare import metrics
 from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
-from ._measure import SHEAR_DEPTH, edge_shear, measurement_sample
+from ._measure import SHEAR_DEG, SHEAR_DEPTH, edge_shear, measurement_sample, shear_claim
 
 NAME = "square_to_diamond"
 PAPER = ("Figure 8: The unit square is mapped to a diamond shape: Harmonic coordinates produce "
          "shears near the boundary. A biharmonic map with s_j = 1 (Section 5.1) overlaps itself "
          "in the middle. A biharmonic As-Harmonic-As-Possible map (Section 5.3) is smooth, "
          "bijective, and perfectly aligned with the boundary.")
-SHEAR_DEG = 5.0
 #: Density of the measurement samples (points along the side) and of the texture mesh.
 MEASURE_RESOLUTION = 120
 PLOT_RESOLUTION = 120
@@ -95,8 +94,7 @@ def run(out_dir, quick: bool = False) -> dict:
             return labelled(text, formulation)
 
         claims += [
-            claim(lab("Harmonic coordinates produce shears near the boundary"), "boundary_shear_deg_max",
-                  h["boundary_shear_deg_max"], SHEAR_DEG, h["boundary_shear_deg_max"] > SHEAR_DEG),
+            shear_claim(lab("Harmonic coordinates produce shears near the boundary"), h, shears=True),
             claim(lab("A biharmonic map with s_j = 1 overlaps itself in the middle"), "fold_fraction",
                   s1["fold_fraction"], 0.0, s1["fold_fraction"] > 0.0,
                   note="interior samples with det J <= 0"),
@@ -104,15 +102,13 @@ def run(out_dir, quick: bool = False) -> dict:
                   max(ah["fold_fraction"], ah["inverted_triangles"]), 0.0,
                   max(ah["fold_fraction"], ah["inverted_triangles"]) == 0.0,
                   note="max of fold_fraction (interior samples) and inverted_triangles (measurement triangulation)"),
-            claim(lab("The AHAP map is aligned with the boundary"), "boundary_shear_deg_max",
-                  ah["boundary_shear_deg_max"], SHEAR_DEG, ah["boundary_shear_deg_max"] <= SHEAR_DEG),
+            shear_claim(lab("The AHAP map is aligned with the boundary"), ah, shears=False),
             claim(lab("Domain-integral AHAP variant: bijective (on the sample)"), "non_bijective_fraction",
                   max(dom["fold_fraction"], dom["inverted_triangles"]), 0.0,
                   max(dom["fold_fraction"], dom["inverted_triangles"]) == 0.0,
                   note="secondary: the paper's 'integrating over the entire domain' variant"),
-            claim(lab("Domain-integral AHAP variant: aligned with the boundary"), "boundary_shear_deg_max",
-                  dom["boundary_shear_deg_max"], SHEAR_DEG, dom["boundary_shear_deg_max"] <= SHEAR_DEG,
-                  note="secondary: the paper's 'integrating over the entire domain' variant"),
+            shear_claim(lab("Domain-integral AHAP variant: aligned with the boundary"), dom, shears=False,
+                        note="secondary: the paper's 'integrating over the entire domain' variant"),
         ]
         sweep = {}
         LB, LC = biharmonic.laplacian_operator()

@@ -45,9 +45,9 @@ from coords.cage import INSIDE
 from coords.deform import cage_map, complex_coordinates, similarity_derivatives
 from coords.schemes.green import cauchy_coordinates, deformation_data
 from compare import metrics
-from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
+from compare.plotting import plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
-from ._measure import measurement_sample
+from ._measure import draw_maps, measurement_sample
 
 NAME = "star_complex"
 PAPER = ("Figure 6: Deformation of the star: Cauchy coordinates produces a conformal map, but the "
@@ -182,20 +182,17 @@ def run(out_dir, quick: bool = False) -> dict:
                        f"source diameter of the boundary"),
         ]
 
-    fig, axes = plt.subplots(1, 2 + len(FORMULATIONS), figsize=(5 * (2 + len(FORMULATIONS)), 5.4))
-    draw_deformed(axes[0], tri, pts, "circles", 0.15)
-    draw_cage(axes[0], source)
-    axes[0].set_title("source (star)", fontsize=10)
-    panels = [("cauchy", "Cauchy")] + [(f, f"complex biharmonic ({LABELS[f]})") for f in FORMULATIONS]
-    for ax, (key, title) in zip(axes[1:], panels):
+    names = {"cauchy": "Cauchy", **{f: f"complex biharmonic ({LABELS[f]})" for f in FORMULATIONS}}
+
+    def title(key):
         m = measured["cauchy" if key == "cauchy" else f"complex_biharmonic_{key}"]
         cd = m["conformal_distortion"]
-        draw_deformed(ax, tri, images[key], "circles", 0.15)
-        draw_cage(ax, target, color="tab:red")
-        ax.set_title(f"{title}\nmiss {m['boundary_miss_rel']:.2%}, distortion max {cd['max']:.3g},\n"
-                     f"band mean {cd['band_mean']:.3f}, away mean {cd['away_mean']:.3f}", fontsize=9)
-    fig.suptitle("Star, tips twisted by 20° and pulled to radius 1.25 (paper Fig. 6); red: target cage")
-    fig.tight_layout(rect=(0, 0, 1, 0.93))
+        return (f"{names[key]}\nmiss {m['boundary_miss_rel']:.2%}, distortion max {cd['max']:.3g},\n"
+                f"band mean {cd['band_mean']:.3f}, away mean {cd['away_mean']:.3f}")
+
+    fig, axes = plt.subplots(1, 2 + len(FORMULATIONS), figsize=(5 * (2 + len(FORMULATIONS)), 5.4))
+    draw_maps(axes, tri, source, target, images, {key: title(key) for key in names}, "star", ("circles", 0.15),
+              "Star, tips twisted by 20° and pulled to radius 1.25 (paper Fig. 6); red: target cage", top=0.93)
     result = {
         "paper": PAPER,
         "parameters": {"source": source, "target": target, "twist_deg": np.degrees(TWIST), "pull": PULL,

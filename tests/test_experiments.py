@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from threadpoolctl import threadpool_limits
 
+import cli_checks
 import coords
 from experiments import EXPERIMENTS, load
 from experiments.__main__ import main
@@ -219,15 +220,7 @@ def test_custom_cage_and_scheme(tmp_path, capsys):
 def one_error_line(capsys, argv, pattern):
     """main(argv) exits with status 2 and exactly one stderr line ``experiments: error: ...``
     matching ``pattern`` (no traceback, nothing on stdout)."""
-    with pytest.raises(SystemExit) as exit_info:
-        main(argv)
-    captured = capsys.readouterr()
-    assert exit_info.value.code == 2
-    assert captured.out == ""
-    lines = captured.err.strip().splitlines()
-    assert len(lines) == 1, captured.err
-    assert lines[0].startswith("experiments: error: ")
-    assert re.search(pattern, lines[0]), lines[0]
+    cli_checks.one_error_line(capsys, main, argv, "experiments", pattern, exits=True)
 
 
 def test_misspelled_scheme_is_one_error_line(tmp_path, capsys):

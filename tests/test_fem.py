@@ -17,6 +17,7 @@ import coords
 from coords import evaluation, fem, shapes
 from coords.cage import INSIDE
 from conftest import interior_points
+from fem_checks import triangle_centroids
 from compare.singular_convergence import reflex_corner_points
 from conftest import interior_points
 
@@ -293,16 +294,9 @@ def test_gradients_are_the_triangle_gradients(built, name):
     non-polynomial σ, whose Hessian varies like 1/r next to the cage vertices), and inner
     limits on the edges."""
     scheme = built(name, "l_shape")
-    mesh = scheme.mesh
-    tri = np.arange(0, len(mesh.triangles), 37)
-    corners = mesh.vertices[mesh.triangles[tri]]
-    centroids = scheme.center + scheme.scale * corners.mean(axis=1)
-    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
-    h = 1e-5 * scheme.scale * np.sqrt(np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]))[:, None]
+    centroids, h = triangle_centroids(scheme, 37, 1e-5)
     res = scheme(centroids, derivatives=1)
-    for axis in range(2):
-        step = np.zeros(2)
-        step[axis] = 1.0
+    for axis, step in enumerate(np.eye(2)):
         fd = (scheme(centroids + h * step).alpha - scheme(centroids - h * step).alpha) / (2 * h)
         assert np.abs(fd - res.grad_alpha[..., axis]).max() <= 1e-6 * (1 + np.abs(fd).max())
     cage = scheme.cage

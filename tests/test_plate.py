@@ -13,6 +13,7 @@ import coords
 from coords import fem, shapes
 from coords.fem import plate
 from conftest import interior_points
+from fem_checks import triangle_centroids
 from polygons import random_simple_polygon, well_shaped
 
 
@@ -128,16 +129,9 @@ def test_gradients_and_hessians_match_finite_differences_inside_a_triangle(built
     """Central differences with a step of 1e-4 x the size of each point's triangle (the
     subtracted σ is not polynomial: its Hessian varies like 1/r next to the cage vertices)."""
     scheme = built(("l_shape", False), shapes.l_shape())
-    mesh = scheme.mesh
-    tri = np.arange(0, len(mesh.triangles), 41)
-    corners = mesh.vertices[mesh.triangles[tri]]
-    centroids = scheme.center + scheme.scale * corners.mean(axis=1)
-    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
-    h = 1e-4 * scheme.scale * np.sqrt(np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]))[:, None]
+    centroids, h = triangle_centroids(scheme, 41, 1e-4)
     res = scheme(centroids, derivatives=2)
-    for axis in range(2):
-        step = np.zeros(2)
-        step[axis] = 1.0
+    for axis, step in enumerate(np.eye(2)):
         plus, minus = scheme(centroids + h * step, derivatives=1), scheme(centroids - h * step, derivatives=1)
         for key in ("alpha", "beta"):
             fd = (getattr(plus, key) - getattr(minus, key)) / (2 * h)

@@ -4,11 +4,7 @@ screen with real pyvista."""
 from __future__ import annotations
 
 import json
-import os
-import re
-import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,9 +17,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import coords  # noqa: E402
 from coords import shapes  # noqa: E402
 from compare.viewer import field, scene as vscene  # noqa: E402
-from compare.viewer.cli import check_png, has_display  # noqa: E402
+from compare.viewer.cli import check_png  # noqa: E402
 from coords.deform import cage_map, orthogonal_derivatives  # noqa: E402
 from compare.plotting import render_mesh  # noqa: E402
+import cli_checks  # noqa: E402
+from cli_checks import distinct_colours  # noqa: E402
 
 SMALL = {"resolution": 16, "window_size": (400, 300)}
 SMALL_ARGS = ["--resolution", "16", "--window-size", "400x300"]
@@ -36,8 +34,6 @@ def view():
     view.close()
 
 
-def distinct_colours(image) -> int:
-    return len(np.unique(image.reshape(-1, image.shape[-1]), axis=0))
 
 
 def difference(a, b) -> float:
@@ -296,28 +292,12 @@ def test_errors(tmp_path):
 # ------------------------------------------------------------------ command line errors
 def one_error_line(capsys, argv, pattern):
     """cli(argv) returns 2 with exactly one stderr line ``viewer: error: ...`` matching ``pattern``."""
-    status = field.cli(argv)
-    captured = capsys.readouterr()
-    assert status == 2
-    assert captured.out == ""
-    lines = captured.err.strip().splitlines()
-    assert len(lines) == 1, captured.err
-    assert lines[0].startswith("viewer: error: ")
-    assert re.search(pattern, lines[0]), lines[0]
+    return cli_checks.one_error_line(capsys, field.cli, argv, "viewer", pattern)
 
 
-def test_no_display_is_an_error_that_says_to_use_screenshot(capsys, monkeypatch):
-    monkeypatch.delenv("DISPLAY", raising=False)
-    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    if has_display():
-        pytest.skip("this platform always has a display (Windows, macOS)")
-    one_error_line(capsys, ["--cage", "l_shape"], r"no display to open a window on.*--screenshot FILE")
-
-
-def test_off_screen_pyvista_without_screenshot_is_an_error(capsys, monkeypatch):
-    monkeypatch.setenv("DISPLAY", ":0")
-    monkeypatch.setattr(pv, "OFF_SCREEN", True)
-    one_error_line(capsys, ["--cage", "l_shape"], r"pyvista is set to render off screen.*--screenshot FILE")
+def test_no_window_is_an_error_that_says_to_use_screenshot(capsys, monkeypatch):
+    cli_checks.no_window_is_an_error(capsys, monkeypatch, field.cli, ["--cage", "l_shape"], "viewer",
+                                     r"--screenshot FILE")
 
 
 def test_cli_reports_other_mistakes_as_one_line(capsys, tmp_path):
@@ -341,12 +321,4 @@ def test_cli_screenshot_still_works(tmp_path, monkeypatch):
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="DISPLAY decides only on Linux")
 def test_no_display_from_the_command_line():
-    root = Path(__file__).resolve().parent.parent
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "PYVISTA_OFF_SCREEN")}
-    env["PYTHONPATH"] = str(root)
-    done = subprocess.run([sys.executable, "-m", "compare.viewer", "--cage", "l_shape"], cwd=root, env=env,
-                          capture_output=True, text=True, timeout=120)
-    assert done.returncode == 2
-    assert done.stdout == ""
-    assert done.stderr.strip().splitlines() == [done.stderr.strip()]
-    assert done.stderr.startswith("viewer: error: no display")
+    cli_checks.no_display_from_the_command_line("compare.viewer", ["--cage", "l_shape"], "viewer")

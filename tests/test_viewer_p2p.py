@@ -3,11 +3,7 @@
 from __future__ import annotations
 
 import json
-import os
-import re
-import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,9 +17,9 @@ import vtk  # noqa: E402
 import coords  # noqa: E402
 import coords.p2p as p2p  # noqa: E402
 from compare.viewer import p2p as viewer_p2p  # noqa: E402
-from compare.viewer.cli import has_display  # noqa: E402
+import cli_checks  # noqa: E402
+from cli_checks import distinct_colours  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
 BAR = coords.Cage(coords.shapes.bar())
 SMALL_ARGS = ["--resolution", "20", "--window-size", "400x300"]
 SMALL = {"resolution": 20, "window_size": (400, 300), "off_screen": True}
@@ -36,21 +32,9 @@ def bar_view():
     view.close()
 
 
-def distinct_colours(image) -> int:
-    return len(np.unique(image.reshape(-1, image.shape[-1]), axis=0))
-
-
 def one_error_line(capsys, argv, pattern):
     """cli(argv) fails with status 2 and exactly one stderr line matching ``pattern``."""
-    status = viewer_p2p.cli(argv)
-    captured = capsys.readouterr()
-    assert status == 2
-    assert captured.out == ""
-    lines = captured.err.strip().splitlines()
-    assert len(lines) == 1, captured.err
-    assert lines[0].startswith("viewer.p2p: error: ")
-    assert re.search(pattern, lines[0]), lines[0]
-    return lines[0]
+    return cli_checks.one_error_line(capsys, viewer_p2p.cli, argv, "viewer.p2p", pattern)
 
 
 # ------------------------------------------------------------------ default control points
@@ -193,27 +177,11 @@ def test_list(capsys):
 
 
 # ------------------------------------------------------------------ no display
-def test_no_display_is_an_error_that_says_how_to_get_images(capsys, monkeypatch):
-    monkeypatch.delenv("DISPLAY", raising=False)
-    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    if has_display():
-        pytest.skip("this platform always has a display (Windows, macOS)")
-    one_error_line(capsys, ["--cage", "bar"], r"no display .*--screenshot FILE.*--replay STEPS --out DIR")
-
-
-def test_off_screen_pyvista_is_an_error_too(capsys, monkeypatch):
-    monkeypatch.setenv("DISPLAY", ":0")
-    monkeypatch.setattr(pv, "OFF_SCREEN", True)
-    one_error_line(capsys, ["--cage", "bar"], r"pyvista is set to render off screen.*--screenshot FILE")
+def test_no_window_is_an_error_that_says_how_to_get_images(capsys, monkeypatch):
+    cli_checks.no_window_is_an_error(capsys, monkeypatch, viewer_p2p.cli, ["--cage", "bar"], "viewer.p2p",
+                                     r"--screenshot FILE.*--replay STEPS --out DIR")
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="DISPLAY decides only on Linux")
 def test_no_display_from_the_command_line():
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "PYVISTA_OFF_SCREEN")}
-    env["PYTHONPATH"] = str(ROOT)
-    done = subprocess.run([sys.executable, "-m", "compare.viewer.p2p", "--cage", "bar"], cwd=ROOT, env=env,
-                          capture_output=True, text=True, timeout=120)
-    assert done.returncode == 2
-    assert done.stdout == ""
-    assert done.stderr.strip().splitlines() == [done.stderr.strip()]
-    assert done.stderr.startswith("viewer.p2p: error: no display")
+    cli_checks.no_display_from_the_command_line("compare.viewer.p2p", ["--cage", "bar"], "viewer.p2p")

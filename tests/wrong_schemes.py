@@ -17,25 +17,38 @@ import coords
 NAMES = ("wrong_biharmonic", "wrong_harmonic", "five_percent_biharmonic")
 
 
+#: The promise flags a wrong scheme takes from the scheme it poses as (unless it sets its own).
+POSED_FLAGS = ("hermite", "lagrange", "edge_interpolating", "linear_precision", "nonnegative", "smooth",
+               "tolerance")
+
+
+class _Posing(coords.Scheme):
+    """A scheme with the promise flags of the registered scheme ``poses_as`` (:data:`POSED_FLAGS`),
+    so the contract tests hold it to that scheme's promises, except the flags it sets itself;
+    ``max_derivative`` is always its own (what it can deliver)."""
+
+    poses_as: str
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        real = coords.scheme_class(cls.poses_as)
+        for flag in POSED_FLAGS:
+            if flag not in vars(cls):
+                setattr(cls, flag, getattr(real, flag))
+
+
 def _mean_value(cage, points, derivatives):
     res = coords.make("mean_value", cage)(points, derivatives=min(derivatives, 1))
     return np.array(res.alpha), None if res.grad_alpha is None else np.array(res.grad_alpha)
 
 
-class WrongBiharmonic(coords.Scheme):
+class WrongBiharmonic(_Posing):
     """Mean value α and β = 0, posing as ``biharmonic_bem``: Σα = 1 and Σ α v = x hold
     (mean value coordinates are linearly precise), α = hat functions on the edges, β = 0."""
 
     name = "wrong_biharmonic"
     poses_as = "biharmonic_bem"
-    hermite = True
-    lagrange = True
-    edge_interpolating = False
-    linear_precision = True
-    nonnegative = False
     max_derivative = 1  # biharmonic_bem has 2; mean value coordinates have analytic gradients only
-    smooth = True
-    tolerance = 1e-10
 
     def _evaluate(self, points, code, index, t, derivatives):
         alpha, grad = _mean_value(self.cage, points, derivatives)
@@ -45,7 +58,7 @@ class WrongBiharmonic(coords.Scheme):
         return out
 
 
-class WrongHarmonic(coords.Scheme):
+class WrongHarmonic(_Posing):
     """Mean value α plus ``c · b(x) · q``, posing as ``harmonic_bem``.
 
     ``b(x) = Σ λ_i λ_j`` over the pairs of non-adjacent vertices (λ the mean value coordinates)
@@ -58,14 +71,8 @@ class WrongHarmonic(coords.Scheme):
 
     name = "wrong_harmonic"
     poses_as = "harmonic_bem"
-    hermite = False
-    lagrange = True
-    edge_interpolating = True
-    linear_precision = True
-    nonnegative = False
+    edge_interpolating = True  # more than harmonic_bem promises: it holds exactly, so it is checked too
     max_derivative = 1  # harmonic_bem has 2
-    smooth = True
-    tolerance = 1e-10
     #: amplitude of the added term
     strength = 4.0
 
@@ -92,21 +99,14 @@ class WrongHarmonic(coords.Scheme):
         return out
 
 
-class FivePercentBiharmonic(coords.Scheme):
+class FivePercentBiharmonic(_Posing):
     """``biharmonic_bem`` with α off by 5%: α + s · b(x) · q with b, q of :class:`WrongHarmonic`
     (the invariants stay exact) and s such that the largest change over 400 random interior
     points of the cage is 0.05; β unchanged.  Values only."""
 
     name = "five_percent_biharmonic"
     poses_as = "biharmonic_bem"
-    hermite = True
-    lagrange = True
-    edge_interpolating = False
-    linear_precision = True
-    nonnegative = False
     max_derivative = 0
-    smooth = True
-    tolerance = 1e-10
     #: largest change of α
     error = 0.05
 

@@ -21,6 +21,8 @@ import numpy as np
 import coords
 import coords.p2p
 from coords import shapes
+from coords._validate import integer
+from coords.io import cage_from_argument
 
 #: What :func:`report_errors` prints as one line (anything else is a bug and keeps its traceback).
 ERRORS = (ValueError, TypeError, OSError, coords.p2p.NotConverged, FloatingPointError,
@@ -88,6 +90,14 @@ def window_size(text: str) -> tuple[int, int]:
     return width, height
 
 
+def parser(prog: str, description: str, default_cage: str) -> Parser:
+    """The :class:`Parser` of ``python -m prog`` with its cage arguments
+    (:func:`add_cage_arguments`, default ``default_cage``)."""
+    p = Parser(prog=f"python -m {prog}", description=description)
+    add_cage_arguments(p, default_cage)
+    return p
+
+
 def add_cage_arguments(parser: argparse.ArgumentParser, default: str) -> None:
     """``--cage NAME|FILE`` (default ``default``) and ``--loop K``."""
     parser.add_argument("--cage", default=default,
@@ -103,6 +113,30 @@ def add_size_arguments(parser: argparse.ArgumentParser, window=None) -> None:
     default = "" if window is None else f" (default {window[0]}x{window[1]})"
     parser.add_argument("--window-size", type=window_size, default=window, metavar="WxH",
                         help=f"window or image size in pixels{default}")
+
+
+def cage(value, loop: int = 0) -> coords.Cage:
+    """The cage a view shows: ``value`` a built-in cage name or a cage file (``loop``: which closed
+    loop of a drawing, :func:`coords.io.cage_from_argument`), a :class:`coords.Cage`, or (m, 2)
+    vertices."""
+    if isinstance(value, (str, os.PathLike)):
+        return cage_from_argument(value, loop=loop)
+    return coords.as_cage(value)
+
+
+def window_pixels(window_size):
+    """``window_size`` checked: None (the view's default), or (width, height) integers >= 50.
+
+    Raises
+    ------
+    ValueError, TypeError
+        Naming ``window_size``.
+    """
+    if window_size is None:
+        return None
+    if len(window_size) != 2:
+        raise ValueError(f"window_size must be (width, height), got {window_size!r}")
+    return tuple(integer(w, "window_size", minimum=50) for w in window_size)
 
 
 def check_png(filename, flag: str = "--screenshot") -> Path:
@@ -148,3 +182,23 @@ def report_errors(main, argv, prog: str) -> int:
         message = " ".join(str(exc).split()) or type(exc).__name__
         print(f"{prog}: error: {message}", file=sys.stderr)
         return 2
+
+
+def command(main, prog: str):
+    """The command ``cli(argv=None) -> int`` of ``main``: :func:`report_errors` with ``prog``
+    (what ``python -m compare.viewer`` and ``python -m compare.viewer.p2p`` run)."""
+
+    def cli(argv=None) -> int:
+        return report_errors(main, argv, prog)
+
+    cli.__doc__ = (f":func:`main` with its errors printed as one line ``{prog}: error: ...`` on stderr and "
+                   f"exit status 2; returns the exit status.")
+    return cli
+
+
+def show(view, title: str) -> int:
+    """Open the interactive window of ``view`` (its widgets added) titled ``title``; returns the
+    exit status 0 once the window is closed."""
+    view.add_widgets()
+    view.plotter.show(title=title)
+    return 0

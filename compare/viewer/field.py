@@ -40,8 +40,8 @@ Without a display, asking for the window is an error that says to use ``--screen
 
 from __future__ import annotations
 
-import os
 import sys
+from contextlib import closing
 from pathlib import Path
 
 import numpy as np
@@ -50,7 +50,6 @@ import pyvista as pv
 import coords
 from coords._validate import integer
 from coords.deform import orthogonal_derivatives
-from coords.io import cage_from_argument
 
 from . import cli as _cli
 from . import scene
@@ -435,28 +434,17 @@ def build_view(
         For an unknown cage or scheme, a bad index, an edge for a scheme without β, or a bad
         resolution or window size.
     """
-    if isinstance(cage, (str, os.PathLike)):
-        cage = cage_from_argument(cage)
-    elif not isinstance(cage, coords.Cage):
-        cage = coords.Cage(cage)
+    cage = _cli.cage(cage)
     resolution = integer(resolution, "resolution", minimum=4)
-    if window_size is not None:
-        if len(window_size) != 2:
-            raise ValueError(f"window_size must be (width, height), got {window_size!r}")
-        window_size = tuple(integer(int(w) if isinstance(w, np.integer) else w, "window_size", minimum=50)
-                            for w in window_size)
+    window_size = _cli.window_pixels(window_size)
     return FieldView(cage, scheme, vertex, edge, bool(deform), resolution, window_size, off_screen)
 
 
 # ---------------------------------------------------------------------------- command line
 def parser() -> _cli.Parser:
     """The argument parser of ``python -m compare.viewer``."""
-    p = _cli.Parser(
-        prog="python -m compare.viewer",
-        description="Show one coordinate function (and optionally the deformation it drives) "
-                    "in a pyvista window, or write a screenshot.",
-    )
-    _cli.add_cage_arguments(p, DEFAULT_CAGE)
+    p = _cli.parser("compare.viewer", "Show one coordinate function (and optionally the deformation it "
+                                      "drives) in a pyvista window, or write a screenshot.", DEFAULT_CAGE)
     p.add_argument("--scheme", default=DEFAULT_SCHEME, help=f"coordinate scheme (default {DEFAULT_SCHEME}; see --list)")
     which = p.add_mutually_exclusive_group()
     which.add_argument("--vertex", type=int, metavar="J", help="show alpha_J (default: vertex 0)")
@@ -492,7 +480,7 @@ def main(argv=None) -> int:
     if args.list:
         print(listing())
         return 0
-    cage = cage_from_argument(args.cage, loop=args.loop)
+    cage = _cli.cage(args.cage, loop=args.loop)
     if args.out is not None:
         # --out DIR: render off screen into DIR (as every experiment does with --out)
         out = Path(args.out)
@@ -505,25 +493,19 @@ def main(argv=None) -> int:
     else:
         coords.scheme_class(args.scheme)  # a misspelled scheme is reported before the display
         _cli.require_window(_WINDOW_HINT)
-    view = build_view(cage, scheme=args.scheme, vertex=args.vertex, edge=args.edge, deform=args.deform,
-                      resolution=args.resolution, window_size=args.window_size,
-                      off_screen=True if args.screenshot else None)
-    try:
+    with closing(build_view(cage, scheme=args.scheme, vertex=args.vertex, edge=args.edge, deform=args.deform,
+                            resolution=args.resolution, window_size=args.window_size,
+                            off_screen=True if args.screenshot else None)) as view:
         if args.screenshot is not None:
             view.screenshot(args.screenshot)
             print(f"wrote {args.screenshot}")
             return 0
-        view.add_widgets()
-        view.plotter.show(title=f"compare.viewer: {args.cage}")
-        return 0
-    finally:
-        view.close()
+        return _cli.show(view, f"compare.viewer: {args.cage}")
 
 
-def cli(argv=None) -> int:
-    """:func:`main` with its errors printed as one line ``viewer: error: ...`` on stderr and
-    exit status 2 (what ``python -m compare.viewer`` runs)."""
-    return _cli.report_errors(main, argv, PROG)
+#: :func:`main` with its errors printed as one line ``viewer: error: ...`` on stderr and exit
+#: status 2 (what ``python -m compare.viewer`` runs).
+cli = _cli.command(main, PROG)
 
 
 if __name__ == "__main__":

@@ -48,9 +48,9 @@ from __future__ import annotations
 import argparse
 import ast
 import json
-import os
 import sys
 import time
+from contextlib import closing
 from pathlib import Path
 
 import numpy as np
@@ -59,7 +59,6 @@ import pyvista as pv
 import coords
 import coords.p2p as p2p
 from coords._validate import integer
-from coords.io import cage_from_argument
 from coords.geometry import area_centroid, signed_area
 
 from . import cli as _cli
@@ -480,18 +479,12 @@ def build_view(cage=DEFAULT_CAGE, method: str = DEFAULT_METHOD, points=None, opt
     ------
     ValueError, TypeError, coords.p2p.NotConverged
     """
-    cage = _cage(cage)
+    cage = _cli.cage(cage)
     method = method_name(method)
     points = default_control_points(cage) if points is None else p2p.control_points_array(cage, points)
     resolution = integer(resolution, "resolution", minimum=4)
-    window_size = tuple(integer(int(w), "window_size", minimum=50) for w in window_size)
-    return P2PView(cage, method, points, dict(options or {}), resolution, window_size, off_screen)
-
-
-def _cage(cage, loop: int = 0) -> coords.Cage:
-    if isinstance(cage, (str, os.PathLike)):
-        return cage_from_argument(cage, loop=loop)
-    return cage if isinstance(cage, coords.Cage) else coords.Cage(cage)
+    return P2PView(cage, method, points, dict(options or {}), resolution, _cli.window_pixels(window_size),
+                   off_screen)
 
 
 # ---------------------------------------------------------------------------- command line
@@ -507,12 +500,9 @@ def _option(text: str) -> tuple[str, object]:
 
 def parser() -> _cli.Parser:
     """The argument parser of ``python -m compare.viewer.p2p``."""
-    p = _cli.Parser(
-        prog="python -m compare.viewer.p2p",
-        description="Drag control points of a point-to-point deformation in a pyvista window, "
-                    "or write a screenshot or a scripted drag off screen.",
-    )
-    _cli.add_cage_arguments(p, DEFAULT_CAGE)
+    p = _cli.parser("compare.viewer.p2p", "Drag control points of a point-to-point deformation in a pyvista "
+                                          "window, or write a screenshot or a scripted drag off screen.",
+                    DEFAULT_CAGE)
     p.add_argument("--method", default=DEFAULT_METHOD, help=f"p2p method (default {DEFAULT_METHOD}; see --list)")
     p.add_argument("--option", type=_option, action="append", default=[], metavar="KEY=VALUE",
                    help="a method option, e.g. scheme=biharmonic_bem (repeatable)")
@@ -555,7 +545,7 @@ def main(argv=None) -> int:
     if args.list:
         print(listing())
         return 0
-    cage = _cage(args.cage, loop=args.loop)
+    cage = _cli.cage(args.cage, loop=args.loop)
     method = method_name(args.method)
     points = default_control_points(cage) if args.points is None else parse_points(args.points)
     try:
@@ -583,9 +573,8 @@ def main(argv=None) -> int:
         _cli.quiet_vtk_without_display()
     else:
         _cli.require_window(_WINDOW_HINT)
-    view = build_view(cage, method, points, options=dict(args.option), resolution=args.resolution,
-                      window_size=args.window_size, off_screen=True if off_screen else None)
-    try:
+    with closing(build_view(cage, method, points, options=dict(args.option), resolution=args.resolution,
+                            window_size=args.window_size, off_screen=True if off_screen else None)) as view:
         if args.screenshot is not None:
             view.screenshot(args.screenshot)
             print(f"wrote {args.screenshot} ({view.status_line})")
@@ -597,17 +586,12 @@ def main(argv=None) -> int:
                   f"iterations {[r['iterations'] for r in records]}, mean "
                   f"{1e3 * np.mean(warm):.1f} ms per warm-started solve)")
             return 0
-        view.add_widgets()
-        view.plotter.show(title=f"compare.viewer.p2p: {args.cage}, {method}")
-        return 0
-    finally:
-        view.close()
+        return _cli.show(view, f"compare.viewer.p2p: {args.cage}, {method}")
 
 
-def cli(argv=None) -> int:
-    """:func:`main` with its errors printed as one line ``viewer.p2p: error: ...`` on stderr and
-    exit status 2 (what ``python -m compare.viewer.p2p`` runs)."""
-    return _cli.report_errors(main, argv, PROG)
+#: :func:`main` with its errors printed as one line ``viewer.p2p: error: ...`` on stderr and
+#: exit status 2 (what ``python -m compare.viewer.p2p`` runs).
+cli = _cli.command(main, PROG)
 
 
 if __name__ == "__main__":
