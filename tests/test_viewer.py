@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 import coords  # noqa: E402
 from coords import shapes  # noqa: E402
-from compare.viewer import field, scene as vscene  # noqa: E402
+from compare.viewer import cli as vcli, field, p2p as viewer_p2p, scene as vscene  # noqa: E402
 from compare.viewer.cli import check_png  # noqa: E402
 from coords.deform import cage_map, orthogonal_derivatives  # noqa: E402
 from compare.plotting import render_mesh  # noqa: E402
@@ -248,6 +248,24 @@ def test_check_png(tmp_path):
         check_png(tmp_path / "missing" / "a.png", "--frame")
     with pytest.raises(ValueError, match=r"--frame must name a .png file, got"):
         check_png(tmp_path / "a.jpg", "--frame")
+
+
+@pytest.mark.parametrize("build", [field.build_view, viewer_p2p.build_view])
+def test_both_views_check_the_window_size_alike(build):
+    with pytest.raises(ValueError, match=r"window_size must be \(width, height\), got \(400,\)"):
+        build("square", window_size=(400,))
+    with pytest.raises(TypeError, match=r"window_size must be an integer, got float 400.5"):
+        build("square", window_size=(400.5, 300))
+    with pytest.raises(ValueError, match=r"window_size must be >= 50, got 20"):
+        build("square", window_size=(20, 300))
+
+
+def test_window_pixels_and_cage_arguments():
+    assert vcli.window_pixels(np.array([400, 300])) == (400, 300)  # numpy integers are integers
+    assert vcli.window_pixels(None) is None
+    cage = coords.Cage(shapes.square())
+    assert vcli.cage(cage) is cage
+    np.testing.assert_array_equal(vcli.cage(shapes.l_shape()).vertices, vcli.cage("l_shape").vertices)
 
 
 def test_main_list(capsys):
