@@ -4,11 +4,7 @@ screen with real pyvista."""
 from __future__ import annotations
 
 import json
-import os
-import re
-import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,10 +16,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 import coords  # noqa: E402
 from coords import shapes  # noqa: E402
-from compare.viewer import field, scene as vscene  # noqa: E402
-from compare.viewer.cli import check_png, has_display  # noqa: E402
+from compare.viewer import cli as vcli, field, p2p as viewer_p2p, scene as vscene  # noqa: E402
+from compare.viewer.cli import check_png  # noqa: E402
 from coords.deform import cage_map, orthogonal_derivatives  # noqa: E402
 from compare.plotting import render_mesh  # noqa: E402
+import cli_checks  # noqa: E402
+from cli_checks import distinct_colours  # noqa: E402
 
 SMALL = {"resolution": 16, "window_size": (400, 300)}
 SMALL_ARGS = ["--resolution", "16", "--window-size", "400x300"]
@@ -36,8 +34,6 @@ def view():
     view.close()
 
 
-def distinct_colours(image) -> int:
-    return len(np.unique(image.reshape(-1, image.shape[-1]), axis=0))
 
 
 def difference(a, b) -> float:
@@ -254,6 +250,24 @@ def test_check_png(tmp_path):
         check_png(tmp_path / "a.jpg", "--frame")
 
 
+@pytest.mark.parametrize("build", [field.build_view, viewer_p2p.build_view])
+def test_both_views_check_the_window_size_alike(build):
+    with pytest.raises(ValueError, match=r"window_size must be \(width, height\), got \(400,\)"):
+        build("square", window_size=(400,))
+    with pytest.raises(TypeError, match=r"window_size must be an integer, got float 400.5"):
+        build("square", window_size=(400.5, 300))
+    with pytest.raises(ValueError, match=r"window_size must be >= 50, got 20"):
+        build("square", window_size=(20, 300))
+
+
+def test_window_pixels_and_cage_arguments():
+    assert vcli.window_pixels(np.array([400, 300])) == (400, 300)  # numpy integers are integers
+    assert vcli.window_pixels(None) is None
+    cage = coords.Cage(shapes.square())
+    assert vcli.cage(cage) is cage
+    np.testing.assert_array_equal(vcli.cage(shapes.l_shape()).vertices, vcli.cage("l_shape").vertices)
+
+
 def test_main_list(capsys):
     assert field.main(["--list"]) == 0
     out = capsys.readouterr().out
@@ -296,28 +310,12 @@ def test_errors(tmp_path):
 # ------------------------------------------------------------------ command line errors
 def one_error_line(capsys, argv, pattern):
     """cli(argv) returns 2 with exactly one stderr line ``viewer: error: ...`` matching ``pattern``."""
-    status = field.cli(argv)
-    captured = capsys.readouterr()
-    assert status == 2
-    assert captured.out == ""
-    lines = captured.err.strip().splitlines()
-    assert len(lines) == 1, captured.err
-    assert lines[0].startswith("viewer: error: ")
-    assert re.search(pattern, lines[0]), lines[0]
+    return cli_checks.one_error_line(capsys, field.cli, argv, "viewer", pattern)
 
 
-def test_no_display_is_an_error_that_says_to_use_screenshot(capsys, monkeypatch):
-    monkeypatch.delenv("DISPLAY", raising=False)
-    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    if has_display():
-        pytest.skip("this platform always has a display (Windows, macOS)")
-    one_error_line(capsys, ["--cage", "l_shape"], r"no display to open a window on.*--screenshot FILE")
-
-
-def test_off_screen_pyvista_without_screenshot_is_an_error(capsys, monkeypatch):
-    monkeypatch.setenv("DISPLAY", ":0")
-    monkeypatch.setattr(pv, "OFF_SCREEN", True)
-    one_error_line(capsys, ["--cage", "l_shape"], r"pyvista is set to render off screen.*--screenshot FILE")
+def test_no_window_is_an_error_that_says_to_use_screenshot(capsys, monkeypatch):
+    cli_checks.no_window_is_an_error(capsys, monkeypatch, field.cli, ["--cage", "l_shape"], "viewer",
+                                     r"--screenshot FILE")
 
 
 def test_cli_reports_other_mistakes_as_one_line(capsys, tmp_path):
@@ -341,12 +339,4 @@ def test_cli_screenshot_still_works(tmp_path, monkeypatch):
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="DISPLAY decides only on Linux")
 def test_no_display_from_the_command_line():
-    root = Path(__file__).resolve().parent.parent
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "PYVISTA_OFF_SCREEN")}
-    env["PYTHONPATH"] = str(root)
-    done = subprocess.run([sys.executable, "-m", "compare.viewer", "--cage", "l_shape"], cwd=root, env=env,
-                          capture_output=True, text=True, timeout=120)
-    assert done.returncode == 2
-    assert done.stdout == ""
-    assert done.stderr.strip().splitlines() == [done.stderr.strip()]
-    assert done.stderr.startswith("viewer: error: no display")
+    cli_checks.no_display_from_the_command_line("compare.viewer", ["--cage", "l_shape"], "viewer")
