@@ -127,7 +127,7 @@ class ConsistentSystem(BoundarySystem):
         Collocation points inside each sub-edge (besides its start vertex).
     """
 
-    def __init__(self, cage: Cage, biharmonic: bool, subedge_length: float, gap_factor: float,
+    def __init__(self, cage: Cage, biharmonic: bool, *, subedge_length: float, gap_factor: float,
                  virtual_vertices: int, collocation: int):
         super().__init__(cage, biharmonic)
         unit = self.unit

@@ -41,6 +41,7 @@ inner limit is ``2π - θ_k`` (θ_k the interior angle), split evenly; ``x log x
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -100,6 +101,64 @@ def slope_value(x, y, c, ic, A, L1, L2):
     reK1 = (c * c * L2 - c * c - 2.0 * c * x - (x * x - y * y) * (L2 - L1)) / 4.0 + x * y * A
     sH = ((c - x) * L2 + x * L1 - 2.0 * c + 2.0 * y * A) / _4PI
     return reK1 * ic / _2PI - 0.5 * sH
+
+
+class KernelGeometry(NamedTuple):
+    """The cage data every kernel call takes, in the kernels' positional order.
+
+    Attributes
+    ----------
+    verts, tangents, normals : (n, 2) float, C-contiguous
+        Cage vertices (in the frame the kernels work in), unit edge tangents and inward unit
+        normals.
+    lengths : (n,) float
+        Edge lengths in that frame.
+    half_ext : (n,) float
+        ``(2π - θ_k) / 2`` per vertex, the inner limit of each adjacent edge's angle.
+    """
+
+    verts: np.ndarray
+    tangents: np.ndarray
+    normals: np.ndarray
+    lengths: np.ndarray
+    half_ext: np.ndarray
+
+    @classmethod
+    def of(cls, *, verts, tangents, normals, lengths, half_ext) -> "KernelGeometry":
+        """The geometry with every array made C-contiguous (numba's fast layout)."""
+        return cls(*(np.ascontiguousarray(a) for a in (verts, tangents, normals, lengths, half_ext)))
+
+
+def evaluate_basis(points, code, index, geometry: KernelGeometry, *, order: int, biharmonic: bool,
+                   sub: int, out, scratch=None, bubbles: bool = False):
+    """The basis functions at ``points`` up to derivative ``order``: the one entry point of
+    the BEM schemes into the kernels (:func:`basis_values` for values, else
+    :func:`basis_functions`; both document the arguments and the output layout).
+
+    Parameters
+    ----------
+    points : (N, 2) float
+    code, index : (N,) int64
+        Classification against the cage of ``geometry``.
+    geometry : KernelGeometry
+    order : {0, 1, 2}
+    biharmonic : bool
+    sub : int
+    out : (ncomp, >= N, ncols) float
+        Overwritten and returned.
+    scratch : (5, >= N, n) float, optional
+        For ``order == 0`` (:func:`value_scratch`; a fresh one if not given).
+    bubbles : bool
+
+    Returns
+    -------
+    (ncomp, N, ncols) float
+    """
+    if order == 0:
+        if scratch is None:
+            scratch = value_scratch(len(points), len(geometry.verts))
+        return basis_values(points, code, index, *geometry, biharmonic, sub, out, scratch, bubbles)
+    return basis_functions(points, code, index, *geometry, order, biharmonic, sub, out, bubbles)
 
 
 def value_scratch(n_points, n):

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import threading
+from dataclasses import dataclass
+from typing import Any
 
 from .._validate import choice, integer, positive_real
 from ..geometry import N_COMPONENTS
@@ -10,7 +12,6 @@ from ..registry import Option, Scheme
 from .consistent import ConsistentSystem
 from .system import PaperSystem, stack_components
 
-FORMULATIONS = ("consistent", "paper")
 #: Defaults of the consistent formulation (README, "Choosing the BEM defaults").
 DEFAULT_SUBEDGE_LENGTH = 0.06
 #: Sub-edges across narrow parts and next to sharp vertices: at most this fraction of the gap.
@@ -26,6 +27,35 @@ DEFAULT_GAP_FACTOR = 0.1
 DEFAULT_VIRTUAL_VERTICES = 1
 #: The paper's formulation: virtual vertices per edge (the paper used 2-3).
 PAPER_VIRTUAL_VERTICES = 3
+
+
+@dataclass(frozen=True)
+class Formulation:
+    """One BEM formulation: its system class and which scheme options it takes.
+
+    ``system(cage, biharmonic, **options)`` is called with the options in ``takes`` as keyword
+    arguments, a None replaced by ``defaults[key]``; any other option must be None (else the
+    ``ValueError`` ends with ``hint``).  A new formulation is one more :data:`FORMULATIONS`
+    entry (and its system class).
+    """
+
+    system: type
+    takes: tuple[str, ...]
+    defaults: dict[str, Any]
+    hint: str = ""
+
+
+#: formulation name -> Formulation (the ``formulation`` option's choices, first the default)
+FORMULATIONS = {
+    "consistent": Formulation(
+        ConsistentSystem, ("virtual_vertices", "subedge_length", "gap_factor", "collocation"),
+        {"virtual_vertices": DEFAULT_VIRTUAL_VERTICES, "subedge_length": DEFAULT_SUBEDGE_LENGTH,
+         "gap_factor": DEFAULT_GAP_FACTOR}),
+    "paper": Formulation(
+        PaperSystem, ("virtual_vertices", "collocation"),
+        {"virtual_vertices": PAPER_VIRTUAL_VERTICES},
+        "the paper's formulation refines with virtual_vertices (equally spaced per edge)"),
+}
 
 
 def _optional_count(value, name):
@@ -73,7 +103,7 @@ class BEMScheme(Scheme):
 
     biharmonic = True
     options = {
-        "formulation": Option("consistent", lambda v, n: choice(v, n, FORMULATIONS),
+        "formulation": Option("consistent", lambda v, n: choice(v, n, tuple(FORMULATIONS)),
                               "'consistent' (accurate) or 'paper' (Sec. 4.3, for comparison)"),
         "virtual_vertices": Option(None, _optional_count, "virtual vertices per edge"),
         "subedge_length": Option(None, _optional_positive,
@@ -84,23 +114,16 @@ class BEMScheme(Scheme):
                               "collocation points inside every sub-edge (least squares)"),
     }
 
-    def _precompute(self, formulation, virtual_vertices, subedge_length, gap_factor, collocation):
-        if formulation == "paper":
-            for key, value in (("subedge_length", subedge_length), ("gap_factor", gap_factor)):
-                if value is not None:
-                    raise ValueError(
-                        f"{key} applies only to formulation='consistent'; the paper's "
-                        f"formulation refines with virtual_vertices (equally spaced per edge)"
-                    )
-            k = PAPER_VIRTUAL_VERTICES if virtual_vertices is None else virtual_vertices
-            self.system = PaperSystem(self.cage, k, collocation, self.biharmonic)
-        else:
-            self.system = ConsistentSystem(
-                self.cage, self.biharmonic,
-                DEFAULT_SUBEDGE_LENGTH if subedge_length is None else subedge_length,
-                DEFAULT_GAP_FACTOR if gap_factor is None else gap_factor,
-                DEFAULT_VIRTUAL_VERTICES if virtual_vertices is None else virtual_vertices,
-                collocation)
+    def _precompute(self, formulation, **options):
+        entry = FORMULATIONS[formulation]
+        for key, value in options.items():
+            if key not in entry.takes and value is not None:
+                takes = " or ".join(f"formulation={name!r}" for name, other in FORMULATIONS.items()
+                                    if key in other.takes)
+                raise ValueError(f"{key} applies only to {takes}; {entry.hint}")
+        self.system = entry.system(self.cage, self.biharmonic, **{
+            key: entry.defaults.get(key) if options[key] is None else options[key]
+            for key in entry.takes})
         self._scratch = threading.local()
 
     def _floats_per_point(self, derivatives):

@@ -36,7 +36,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..cage import INSIDE, ON_EDGE, ON_VERTEX, Cage
-from .kernels import N_COMPONENTS, basis_functions, basis_values, value_scratch
+from .kernels import N_COMPONENTS, KernelGeometry, evaluate_basis, value_scratch
 
 #: Power of the length scale carried by each derivative component (value; ∂x, ∂y; second).
 _DERIVATIVE_POWERS = (0, 1, 1, 2, 2, 2)
@@ -79,13 +79,9 @@ class BoundarySystem:
         self.edge_first = np.asarray(edge_first, dtype=np.int64)
         self.tpar = np.asarray(tpar, dtype=float)
         self.sub = sub
-        self._kernel_args = (
-            refined.vertices,
-            np.ascontiguousarray(refined.tangents),
-            np.ascontiguousarray(refined.normals),
-            np.ascontiguousarray(refined.edge_lengths),
-            np.ascontiguousarray((2.0 * np.pi - self._refined_angles()) / 2.0),
-        )
+        self._kernel_args = KernelGeometry.of(
+            verts=refined.vertices, tangents=refined.tangents, normals=refined.normals,
+            lengths=refined.edge_lengths, half_ext=(2.0 * np.pi - self._refined_angles()) / 2.0)
 
     def _refined_angles(self) -> np.ndarray:
         """Interior angles at the refined vertices: original angles, π at virtual vertices."""
@@ -108,12 +104,10 @@ class BoundarySystem:
         sub = self.sub if sub is None else sub
         if out is None:
             out = self._kernel_buffer(len(points), order, sub)
-        args = (np.ascontiguousarray(points, dtype=float), code.astype(np.int64),
-                index.astype(np.int64), *self._kernel_args)
-        if order == 0:
-            return basis_values(*args, self.biharmonic, sub, out["basis"], out["scratch"],
-                                self.bubbles)
-        return basis_functions(*args, order, self.biharmonic, sub, out["basis"], self.bubbles)
+        return evaluate_basis(np.ascontiguousarray(points, dtype=float), code.astype(np.int64),
+                              index.astype(np.int64), self._kernel_args, order=order,
+                              biharmonic=self.biharmonic, sub=sub, out=out["basis"],
+                              scratch=out.get("scratch"), bubbles=self.bubbles)
 
     def _kernel_columns_total(self, sub=None):
         n = self.refined.m
@@ -288,12 +282,14 @@ class PaperSystem(BoundarySystem):
     Parameters
     ----------
     cage : Cage
-    virtual_vertices : int
-    collocation : int
     biharmonic : bool
+    virtual_vertices : int
+        Virtual vertices per edge.
+    collocation : int
+        Collocation points inside each refined edge (besides its start vertex).
     """
 
-    def __init__(self, cage: Cage, virtual_vertices: int, collocation: int, biharmonic: bool):
+    def __init__(self, cage: Cage, biharmonic: bool, *, virtual_vertices: int, collocation: int):
         super().__init__(cage, biharmonic)
         self.refinement = self.unit.refine(virtual_vertices)
         sub = virtual_vertices + 1
@@ -384,6 +380,3 @@ def stack_components(components, derivatives):
         hess = np.stack([np.stack([hxx, hxy], -1), np.stack([hxy, hyy], -1)], -2)
     return value, grad, hess
 
-
-# kept for code that still imports the old name
-CollocationSystem = PaperSystem

@@ -46,7 +46,7 @@ import math
 import numpy as np
 
 from .._validate import points_array
-from ..bem.kernels import basis_functions, basis_values, value_scratch
+from ..bem.kernels import KernelGeometry, evaluate_basis
 from ..bem.system import stack_components
 from ..cage import ON_EDGE, ON_VERTEX, OUTSIDE, as_cage
 from ..deform import target_vertices, turned_target_edges
@@ -96,12 +96,11 @@ class GreenCoordinates(Scheme):
         # the BEM frame: centroid at the origin, unit of length ρ = 2 radius (module docstring)
         self._shift = np.asarray(cage.centroid, dtype=float)
         self._scale = 2.0 * float(cage.radius)
-        self._verts = np.ascontiguousarray((cage.vertices - self._shift) / self._scale)
-        self._tangents = np.ascontiguousarray(cage.tangents)
-        self._normals = np.ascontiguousarray(cage.normals)
-        self._lengths = np.ascontiguousarray(cage.edge_lengths / self._scale)
-        # inner limit of each angle adjacent to vertex k: (2π - θ_k) / 2
-        self._half_ext = np.ascontiguousarray((2.0 * np.pi - cage.interior_angles) / 2.0)
+        # the cage in that frame; inner limit of each angle adjacent to vertex k: (2π - θ_k) / 2
+        self._geometry = KernelGeometry.of(
+            verts=(cage.vertices - self._shift) / self._scale, tangents=cage.tangents,
+            normals=cage.normals, lengths=cage.edge_lengths / self._scale,
+            half_ext=(2.0 * np.pi - cage.interior_angles) / 2.0)
 
     def _floats_per_point(self, derivatives):
         m = self.cage.m
@@ -111,14 +110,10 @@ class GreenCoordinates(Scheme):
     def _evaluate(self, points, code, index, t, derivatives):
         m, n = self.cage.m, len(points)
         unit = np.ascontiguousarray((points - self._shift) / self._scale)
-        args = (unit, code.astype(np.int64), index.astype(np.int64), self._verts,
-                self._tangents, self._normals, self._lengths, self._half_ext)
         # column blocks of the kernels' output with one sub-edge per edge: [ψ | φ | ψ]
-        out = np.empty((N_COMPONENTS[derivatives], n, 3 * m))
-        if derivatives == 0:
-            out = basis_values(*args, False, 1, out, value_scratch(n, m))
-        else:
-            out = basis_functions(*args, derivatives, False, 1, out)
+        out = evaluate_basis(unit, code.astype(np.int64), index.astype(np.int64), self._geometry,
+                             order=derivatives, biharmonic=False, sub=1,
+                             out=np.empty((N_COMPONENTS[derivatives], n, 3 * m)))
         s = self._scale
         alpha, grad_alpha, hess_alpha = stack_components(out[:, :, m:2 * m], derivatives)  # φ
         beta, grad_beta, hess_beta = stack_components(out[:, :, 2 * m:], derivatives)  # ψ
