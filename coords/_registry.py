@@ -164,4 +164,72 @@ class Registry:
         return len(self.names())
 
 
-__all__ = ["Registry"]
+def class_registry(kind: str, base: type, public_name: str, module: str, lookup: str):
+    """A registry of subclasses of ``base`` and the functions a module exposes for it.
+
+    Parameters
+    ----------
+    kind : str
+        What an entry is ("scheme", "p2p method").
+    base : type
+        The class every entry must subclass.
+    public_name : str
+        Its public name, for the ``TypeError`` ("coords.Scheme").
+    module : str
+        The module the functions belong to (their ``__module__``).
+    lookup : str
+        Name of the lookup function ("scheme_class", "method_class").
+
+    Returns
+    -------
+    registry : Registry
+    register, available, unavailable, lookup : callable
+        ``register(cls)`` adds a class (a class decorator), ``available()`` and
+        ``unavailable()`` are :meth:`Registry.names` and :meth:`Registry.unavailable`,
+        ``lookup(name)`` is :meth:`Registry.get`, each documented for ``kind``.
+    """
+    expected = f"a subclass of {public_name}"
+    registry = Registry(kind, lambda obj: isinstance(obj, type) and issubclass(obj, base), expected)
+
+    def register(cls):
+        return registry.register(cls)
+
+    def available() -> list[str]:
+        return registry.names()
+
+    def unavailable() -> dict[str, str]:
+        return registry.unavailable()
+
+    def get(name: str):
+        return registry.get(name)
+
+    register.__doc__ = f"""Add a {kind} class to the registry (usable as a class decorator).
+
+    Raises
+    ------
+    TypeError
+        If ``cls`` is not {expected}.
+    ValueError
+        If it has no name or the name is taken.
+    """
+    available.__doc__ = (f"Names of the registered {kind}s that work here, sorted (see "
+                         f":func:`unavailable`).")
+    unavailable.__doc__ = (f"Built-in {kind}s whose module failed to import (a missing backend) "
+                           f"-> the reason.")
+    get.__doc__ = f"""The class registered under ``name``.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name (the message lists the available ones).
+    ImportError
+        For a built-in {kind} whose module failed to import (the message gives the reason).
+    """
+    get.__name__ = get.__qualname__ = lookup
+    functions = (register, available, unavailable, get)
+    for function in functions:
+        function.__module__ = module
+    return (registry, *functions)
+
+
+__all__ = ["Registry", "class_registry"]

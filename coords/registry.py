@@ -16,7 +16,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ._registry import Registry
+from ._registry import class_registry
 from ._validate import choice, integer, points_array
 from .cage import INSIDE, ON_VERTEX, OUTSIDE, Cage, as_cage
 from .evaluation import evaluate_rows
@@ -175,45 +175,10 @@ class Scheme:
 
 
 #: The registry of schemes (:mod:`coords._registry`); :mod:`coords.schemes` declares the
-#: built-in ones.
-SCHEMES = Registry("scheme", lambda obj: isinstance(obj, type) and issubclass(obj, Scheme),
-                   "a subclass of coords.Scheme")
-
-
-def register(cls: type[Scheme]) -> type[Scheme]:
-    """Add a scheme class to the registry (usable as a class decorator).
-
-    Raises
-    ------
-    TypeError
-        If ``cls`` is not a subclass of :class:`Scheme`.
-    ValueError
-        If it has no name or the name is taken.
-    """
-    return SCHEMES.register(cls)
-
-
-def available() -> list[str]:
-    """Names of the registered schemes that work here, sorted (see :func:`unavailable`)."""
-    return SCHEMES.names()
-
-
-def unavailable() -> dict[str, str]:
-    """Built-in schemes whose module failed to import (a missing backend) -> the reason."""
-    return SCHEMES.unavailable()
-
-
-def scheme_class(name: str) -> type[Scheme]:
-    """The class registered under ``name``.
-
-    Raises
-    ------
-    ValueError
-        For an unknown name (the message lists the available ones).
-    ImportError
-        For a built-in scheme whose module failed to import (the message gives the reason).
-    """
-    return SCHEMES.get(name)
+#: built-in ones.  ``register`` (a class decorator), ``available``, ``unavailable`` and
+#: ``scheme_class`` (the class of a name) are its module-level functions.
+SCHEMES, register, available, unavailable, scheme_class = class_registry(
+    "scheme", Scheme, "coords.Scheme", __name__, "scheme_class")
 
 
 def make(name: str, cage_or_vertices, **options) -> Scheme:

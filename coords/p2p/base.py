@@ -20,7 +20,7 @@ import numpy as np
 
 from .._validate import points_array
 from ..cage import INSIDE, OUTSIDE, Cage, as_cage
-from .._registry import Registry
+from .._registry import class_registry
 from ..registry import Option
 
 
@@ -225,45 +225,10 @@ def control_points_array(cage: Cage, control_points) -> np.ndarray:
 
 
 #: The registry of p2p methods (:mod:`coords._registry`); :mod:`coords.p2p` declares the
-#: built-in ones.
-METHODS = Registry("p2p method", lambda obj: isinstance(obj, type) and issubclass(obj, Deformer),
-                   "a subclass of coords.p2p.Deformer")
-
-
-def register(cls: type[Deformer]) -> type[Deformer]:
-    """Add a p2p method class to the registry (usable as a class decorator).
-
-    Raises
-    ------
-    TypeError
-        If ``cls`` is not a subclass of :class:`Deformer`.
-    ValueError
-        If it has no name or the name is taken.
-    """
-    return METHODS.register(cls)
-
-
-def available() -> list[str]:
-    """Names of the registered p2p methods that work here, sorted (see :func:`unavailable`)."""
-    return METHODS.names()
-
-
-def unavailable() -> dict[str, str]:
-    """Built-in p2p methods whose module failed to import (a missing backend) -> the reason."""
-    return METHODS.unavailable()
-
-
-def method_class(name: str) -> type[Deformer]:
-    """The class registered under ``name``.
-
-    Raises
-    ------
-    ValueError
-        For an unknown name (the message lists the available ones).
-    ImportError
-        For a built-in method whose module failed to import (the message gives the reason).
-    """
-    return METHODS.get(name)
+#: built-in ones.  ``register`` (a class decorator), ``available``, ``unavailable`` and
+#: ``method_class`` (the class of a name) are its module-level functions.
+METHODS, register, available, unavailable, method_class = class_registry(
+    "p2p method", Deformer, "coords.p2p.Deformer", __name__, "method_class")
 
 
 def make(name: str, cage, control_points, **options) -> Deformer:
