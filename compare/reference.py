@@ -70,8 +70,9 @@ import numpy as np
 
 import coords
 from coords._validate import integer, points_array
-from coords.cage import INSIDE, as_cage
+from coords.cage import INSIDE, OUTSIDE, as_cage
 from coords.fem import P2Harmonic, hat_values, triangulate, validate_grading
+from coords.geometry import outside_points_error
 
 #: Level of the accurate references (the default) and of the fast ones for tests (see the
 #: module docstring of ``compare.reference`` for what they reach and cost).
@@ -140,10 +141,10 @@ def _check(cage, points, level, grading):
     level = integer(level, "level", minimum=0, maximum=4)
     grading = validate_grading(grading, "grading")
     code, _, _ = cage.classify(points)
-    if (code < 0).any():
-        first = int(np.flatnonzero(code < 0)[0])
-        raise ValueError(f"points: {int((code < 0).sum())} of {len(points)} points lie outside "
-                         f"the cage (first: row {first}, {points[first].tolist()})")
+    outside = code == OUTSIDE
+    if outside.any():
+        raise outside_points_error(points, outside, "the reference solutions are defined only "
+                                   "inside and on the cage")
     return cage, points, level, grading
 
 

@@ -106,7 +106,7 @@ def test_bad_arguments(function, kwargs, error, match):
 
 @pytest.mark.parametrize("function", [reference.clamped_plate_reference, reference.harmonic_reference])
 def test_points_outside_are_rejected(function):
-    with pytest.raises(ValueError, match=r"points: 1 of 2 points lie outside the cage \(first: row 1"):
+    with pytest.raises(ValueError, match=r"^1 of 2 points lie outside the cage \(first: row 1, \[2\.0, 0\.5\]\); the reference"):
         function(shapes.square(), [[0.5, 0.5], [2.0, 0.5]], level=0)
     with pytest.raises(ValueError, match=r"points must have shape \(N, 2\)"):
         function(shapes.square(), [0.5, 0.5], level=0)
