@@ -7,11 +7,10 @@ Used for reference solutions (``compare.reference``): independent of libigl's P1
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse.linalg as spla
 import skfem
 from skfem.helpers import dot, grad
 
-from .mesh import CageMesh, checked_call, solve_columns
+from .mesh import CageMesh, checked_call, solve_free_rows
 from .solve import _finite
 
 
@@ -61,12 +60,7 @@ class P2Harmonic:
         u[nodes] = mesh.boundary_hats
         u[self.basis.facet_dofs[0, facets]] = 0.5 * (hats[ends[0]] + hats[ends[1]])
         fixed = np.concatenate([nodes, self.basis.facet_dofs[0, facets]])
-        free = np.setdiff1d(np.arange(self.basis.N), fixed)
-        if free.size:
-            lu = checked_call(context, "scipy splu of the P2 Laplace system", spla.splu,
-                              K[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A",
-                              diag_pivot_thresh=0.0, options={"SymmetricMode": True})
-            u[free] = solve_columns(lu, np.asarray(-(K[free][:, fixed] @ u[fixed])))
+        solve_free_rows(K, u, fixed, context, "the P2 Laplace system")
         self.alpha = _finite(u, "the P2 solve", context)
         # barycentric gradients in skfem's vertex order, for evaluation
         corners = sk.p[:, sk.t].transpose(2, 1, 0)  # (f, 3, 2)

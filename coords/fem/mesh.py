@@ -13,6 +13,7 @@ import igl.triangle
 import numba
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 from scipy.spatial import cKDTree
 
 from ..cage import INSIDE, ON_EDGE, ON_VERTEX, Cage
@@ -280,6 +281,36 @@ def solve_columns(lu, rhs: np.ndarray) -> np.ndarray:
         out[:, j] = lu.solve(np.ascontiguousarray(rhs[:, j]))
     return out
 
+
+
+def solve_free_rows(K, u: np.ndarray, fixed: np.ndarray, context: str, what: str) -> np.ndarray:
+    """Minimise the energy ``uᵀ K u`` (per column) over the rows of ``u`` not in ``fixed``.
+
+    Solves ``K_FF u_F = -K_FX u_X`` (F the free rows, X the fixed ones) with one SuperLU
+    factorisation of ``K_FF`` for all columns, in symmetric mode: ``K`` is a symmetric
+    stiffness matrix whose energy is a norm on the free rows, so no pivoting is needed.
+
+    Parameters
+    ----------
+    K : (N, N) scipy.sparse matrix (CSR)
+    u : (N, k) float
+        Prescribed values in the rows ``fixed``; the other rows are overwritten.
+    fixed : (F,) int
+    context, what : str
+        For the ``RuntimeError`` if the factorisation fails ("scipy splu of ``what``").
+
+    Returns
+    -------
+    u : (N, k) float
+        The same array.
+    """
+    free = np.setdiff1d(np.arange(K.shape[0]), fixed)
+    if free.size:
+        lu = checked_call(context, f"scipy splu of {what}", spla.splu, K[free][:, free].tocsc(),
+                          permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                          options={"SymmetricMode": True})
+        u[free] = solve_columns(lu, np.asarray(-(K[free][:, fixed] @ u[fixed])))
+    return u
 
 class CageMesh:
     """A triangle mesh tiling a cage, with its boundary data.

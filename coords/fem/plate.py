@@ -26,12 +26,11 @@ inward normal derivative ``d`` is the degree of freedom ``-d``.
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse.linalg as spla
 import skfem
 from skfem.element import DiscreteField
 from skfem.helpers import dd, ddot
 
-from .mesh import CageMesh, checked_call, solve_columns
+from .mesh import CageMesh, checked_call, solve_free_rows
 from .singular import remainder_boundary_values, remainder_normal_derivatives
 from .solve import _finite
 
@@ -186,14 +185,7 @@ class MorleyPlate:
         else:
             u[nodes] = remainder_boundary_values(singularities, mesh)
             u[facet_dofs] = -remainder_normal_derivatives(singularities, midpoints, edge)
-        fixed = np.concatenate([nodes, facet_dofs])
-        free = np.setdiff1d(np.arange(self.basis.N), fixed)
-        if free.size:
-            # K_II is symmetric positive definite (the energy is a norm on the free dofs)
-            lu = checked_call(context, "scipy splu of the Morley system", spla.splu,
-                              K[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A",
-                              diag_pivot_thresh=0.0, options={"SymmetricMode": True})
-            u[free] = solve_columns(lu, np.asarray(-(K[free][:, fixed] @ u[fixed])))
+        solve_free_rows(K, u, np.concatenate([nodes, facet_dofs]), context, "the Morley system")
         u = _finite(u, "the Morley solve", context)
         self.alpha, self.beta = u[:, :m], u[:, m:]
 
