@@ -63,6 +63,12 @@ def grading_option(default: float) -> Option:
                   "(r: distance to the vertex, R: half its shorter edge); 0: no grading")
 
 
+def mesh_options(grading: float, **more: Option) -> dict[str, Option]:
+    """The options of a finite-element scheme: ``max_area`` and ``grading`` (the scheme's default
+    exponent; :class:`FEMScheme` documents both), then the scheme's own ``more``."""
+    return {"max_area": MAX_AREA, "grading": grading_option(grading), **more}
+
+
 #: Values of the ``singular`` option of the biharmonic FEM schemes.
 SINGULAR_CHOICES = ("subtract", "none")
 
@@ -116,6 +122,15 @@ class FEMScheme(Scheme):
     singularities (``singularities`` set by ``_solve``, :mod:`coords.fem.singular`) add σ and
     its analytic derivatives to the interpolated remainder.
 
+    Options
+    -------
+    max_area : float or None, default None
+        Upper bound on the triangle areas in the cage's units; None means cage area / 2000
+        (about 3200 triangles before grading; see :data:`DEFAULT_AREA_FRACTION`).
+    grading : float, default: the scheme's
+        Mesh size ``h·(r/R)^grading`` within R (half the shorter adjacent edge) of every cage
+        vertex (:func:`coords.fem.triangulate`); 0: an ungraded Triangle mesh.
+
     Attributes
     ----------
     mesh : CageMesh
@@ -134,7 +149,7 @@ class FEMScheme(Scheme):
     edge_interpolating = True
     max_derivative = 1
     smooth = False
-    options = {"max_area": MAX_AREA, "grading": grading_option(0.0)}
+    options = mesh_options(0.0)
     singularities = None
 
     def _precompute(self, max_area, grading, **options):

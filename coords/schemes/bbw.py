@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from .._validate import integer
-from ..fem import MAX_AREA, FEMScheme, bbw, grading_option
+from ..fem import FEMScheme, bbw
+from ..fem.scheme import mesh_options
 from ..registry import Option, register
 
 #: Default grading exponent: none (see the class notes for why, measured).
@@ -24,16 +25,13 @@ class BoundedBiharmonic(FEMScheme):
 
     Options
     -------
-    max_area : float or None, default None
-        Upper bound on the triangle areas in the cage's units; None means cage area / 2000.
-    grading : float, default 0
-        Mesh size ``h·(r/R)^grading`` near every cage vertex (``coords.fem.triangulate``); 0:
-        an ungraded Triangle mesh.  Grading makes BBW more accurate but not cheap enough to be
-        the default: next to the L's reflex corner (97 points 0.1-0.35 from it) the difference
-        to a fine graded BBW (grading 0.75, area/16000) is 1.2e-2 ungraded, 2.4e-3 with 0.5,
-        8.8e-4 with 0.75, but the active set with one handle per cage vertex then takes
-        2.5-16 s on ``comb``, ``bar`` and ``flower`` (0.5-4.7 s ungraded), and on the pants it
-        stops at max_iter = 100 (``ConvergenceWarning``).
+    max_area, grading
+        The mesh options of :class:`coords.fem.FEMScheme`; no grading by default.  Grading makes BBW
+        more accurate but not cheap enough to be the default: next to the L's reflex corner (97
+        points 0.1-0.35 from it) the difference to a fine graded BBW (grading 0.75, area/16000) is
+        1.2e-2 ungraded, 2.4e-3 with 0.5, 8.8e-4 with 0.75, but the active set with one handle per
+        cage vertex then takes 2.5-16 s on ``comb``, ``bar`` and ``flower`` (0.5-4.7 s ungraded),
+        and on the pants it stops at max_iter = 100 (``ConvergenceWarning``).
     max_iter : int, default 100
         Active-set iteration limit (libigl's default); at least 2 (libigl treats 1 as "no
         limit").
@@ -53,12 +51,9 @@ class BoundedBiharmonic(FEMScheme):
     linear_precision = False
     nonnegative = True
     tolerance = 1e-9
-    options = {
-        "max_area": MAX_AREA,
-        "grading": grading_option(DEFAULT_GRADING),
-        "max_iter": Option(100, lambda v, n: integer(v, n, minimum=2, maximum=100_000),
-                           "active-set iteration limit of igl.bbw"),
-    }
+    options = mesh_options(DEFAULT_GRADING, max_iter=Option(
+        100, lambda v, n: integer(v, n, minimum=2, maximum=100_000),
+        "active-set iteration limit of igl.bbw"))
 
     def _solve(self, mesh, max_iter):
         return {"alpha": bbw(mesh, self.context, max_iter)}

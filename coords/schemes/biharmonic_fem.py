@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from .._validate import choice
-from ..fem import MAX_AREA, SINGULAR, FEMScheme, biharmonic, grading_option, vertex_singularities
+from ..fem import SINGULAR, FEMScheme, biharmonic, vertex_singularities
+from ..fem.scheme import mesh_options
 from ..registry import Option, register
 
 _BOUNDARY = ("clamped", "natural")
@@ -25,20 +26,17 @@ class BiharmonicFEM(FEMScheme):
 
     Options
     -------
-    max_area : float or None, default None
-        Upper bound on the triangle areas in the cage's units; None means cage area / 2000.
-    grading : float, default 0.75
-        Mesh size ``h·(r/R)^grading`` near every cage vertex (``coords.fem.triangulate``); 0:
-        ungraded.  The subtracted σ removes the vertex singularities of the data, not the
-        wedge modes of reflex corners, so the default stays: at 97 points 0.1-0.35 from the
-        L's reflex corner the error (α and β/diameter, against ``compare.reference`` level 2,
-        estimated 3e-5) is 7.5e-3 ungraded, 1.2e-3 with 0.5, 7.9e-4 with 0.75 (unsubtracted
-        2.6e-2, 6.6e-3, 1.7e-3; ``python -m compare.singular_convergence --reflex-corner
-        --grading 0 0.5 0.75``).  On the ladders of ``compare.singular_convergence`` (level 1-2
-        differences at >= 2%) 0.5 was within 25% of 0.75 (L 4.1e-4 against 4.8e-4, pants
-        6.3e-4 against 6.4e-4, comb 2.4e-3 against 1.9e-3, random 6-gon 1.8e-3 against 1.9e-3)
-        for 8-40% fewer triangles, and 0.9 was no better.  Set-up 0.05-0.65 s on the built-in
-        cages.
+    max_area, grading
+        The mesh options of :class:`coords.fem.FEMScheme`, grading 0.75 by default.  The subtracted
+        σ removes the vertex singularities of the data, not the wedge modes of reflex corners, so
+        the default stays: at 97 points 0.1-0.35 from the L's reflex corner the error (α and
+        β/diameter, against ``compare.reference`` level 2, estimated 3e-5) is 7.5e-3 ungraded,
+        1.2e-3 with 0.5, 7.9e-4 with 0.75 (unsubtracted 2.6e-2, 6.6e-3, 1.7e-3; ``python -m
+        compare.singular_convergence --reflex-corner --grading 0 0.5 0.75``).  On the ladders of
+        ``compare.singular_convergence`` (level 1-2 differences at >= 2%) 0.5 was within 25% of
+        0.75 (L 4.1e-4 against 4.8e-4, pants 6.3e-4 against 6.4e-4, comb 2.4e-3 against 1.9e-3,
+        random 6-gon 1.8e-3 against 1.9e-3) for 8-40% fewer triangles, and 0.9 was no
+        better.  Set-up 0.05-0.65 s on the built-in cages.
     boundary : {"clamped", "natural"}, default "clamped"
         ``"clamped"``: α and β as above (Hermite, linearly precise).  ``"natural"``: α only,
         which is exactly ``igl.harmonic(V, F, b, bc, k=2)`` (libigl's k-harmonic weights
@@ -79,13 +77,11 @@ class BiharmonicFEM(FEMScheme):
     linear_precision = True
     nonnegative = False
     tolerance = 1e-11
-    options = {
-        "max_area": MAX_AREA,
-        "grading": grading_option(DEFAULT_GRADING),
-        "boundary": Option("clamped", lambda v, n: choice(v, n, _BOUNDARY),
-                           "'clamped' (α, β) or 'natural' (α only, = igl.harmonic k=2)"),
-        "singular": SINGULAR,
-    }
+    options = mesh_options(
+        DEFAULT_GRADING,
+        boundary=Option("clamped", lambda v, n: choice(v, n, _BOUNDARY),
+                        "'clamped' (α, β) or 'natural' (α only, = igl.harmonic k=2)"),
+        singular=SINGULAR)
 
     def _precompute(self, max_area, grading, boundary, singular):
         if boundary == "natural":  # libigl's weights: never subtracted

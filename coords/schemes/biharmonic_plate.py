@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..cage import INSIDE
-from ..fem import MAX_AREA, SINGULAR, FEMScheme, MorleyPlate, grading_option, hat_values, vertex_singularities
+from ..fem import SINGULAR, FEMScheme, MorleyPlate, hat_values, vertex_singularities
+from ..fem.scheme import mesh_options
 from ..registry import register
 
 #: Default grading exponent (see the class notes for the measurements behind it).
@@ -29,20 +30,16 @@ class BiharmonicPlate(FEMScheme):
 
     Options
     -------
-    max_area : float or None, default None
-        Upper bound on the triangle areas in the cage's units; None means cage area / 2000.
-    grading : float, default 0.75
-        Mesh size ``h·(r/R)^grading`` within R (half the shorter adjacent edge) of every cage
-        vertex (``coords.fem.triangulate``); 0 turns grading off.  The subtracted σ removes
-        the vertex singularities of the data, not the wedge modes of reflex corners, so the
-        default stays: at 97 points 0.1-0.35 from the L's reflex corner the error (against
-        ``compare.reference`` level 2, estimated 3e-5) is 1.0e-2 ungraded, 1.8e-3 with 0.5,
-        3.0e-4 with 0.75 (unsubtracted 2.4e-2, 7.6e-3, 1.5e-3; ``python -m
-        compare.singular_convergence --reflex-corner --grading 0 0.5 0.75``), and on the
-        ladders of ``compare.singular_convergence`` 0.9 was no better than 0.75 for 1.5-1.8x
-        the triangles (L 1.2e-4 against 1.1e-4 at level 2).  Set-up 0.1-0.75 s on
-        the built-in cages, 1.5 s on ``bar`` and 2-3 s on ``flower`` (100 vertices: 200
-        right-hand sides).
+    max_area, grading
+        The mesh options of :class:`coords.fem.FEMScheme`, grading 0.75 by default.  The subtracted
+        σ removes the vertex singularities of the data, not the wedge modes of reflex corners, so
+        the default stays: at 97 points 0.1-0.35 from the L's reflex corner the error (against
+        ``compare.reference`` level 2, estimated 3e-5) is 1.0e-2 ungraded, 1.8e-3 with 0.5, 3.0e-4
+        with 0.75 (unsubtracted 2.4e-2, 7.6e-3, 1.5e-3; ``python -m compare.singular_convergence
+        --reflex-corner --grading 0 0.5 0.75``), and on the ladders of
+        ``compare.singular_convergence`` 0.9 was no better than 0.75 for 1.5-1.8x the triangles (L
+        1.2e-4 against 1.1e-4 at level 2).  Set-up 0.1-0.75 s on the built-in cages, 1.5 s on
+        ``bar`` and 2-3 s on ``flower`` (100 vertices: 200 right-hand sides).
     singular : {"subtract", "none"}, default "subtract"
         ``"subtract"``: solve for ``u - σ``, σ the vertex singular functions ``c₁Xφ + c₂Yφ``
         of every vertex of at least 60° (:mod:`coords.fem.singular`), with data ``f - σ`` at
@@ -79,7 +76,7 @@ class BiharmonicPlate(FEMScheme):
     nonnegative = False
     max_derivative = 2
     tolerance = 1e-11
-    options = {"max_area": MAX_AREA, "grading": grading_option(DEFAULT_GRADING), "singular": SINGULAR}
+    options = mesh_options(DEFAULT_GRADING, singular=SINGULAR)
 
     def _solve(self, mesh, singular):
         if singular == "subtract":

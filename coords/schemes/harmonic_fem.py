@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from ..fem import MAX_AREA, FEMScheme, grading_option, harmonic
+from ..fem import FEMScheme, harmonic
+from ..fem.scheme import mesh_options
 from ..registry import register
 
 #: Default grading exponent (see the class notes).
@@ -20,15 +21,12 @@ class HarmonicFEM(FEMScheme):
 
     Options
     -------
-    max_area : float or None, default None
-        Upper bound on the triangle areas in the cage's units; None means cage area / 2000
-        (about 3200 triangles before grading; see ``coords.fem.scheme.DEFAULT_AREA_FRACTION``).
-    grading : float, default 0.75
-        Mesh size ``h·(r/R)^grading`` near every cage vertex (``coords.fem.triangulate``); 0:
-        ungraded.  Against a converged P2 reference at 97 points 0.1-0.35 from the L's reflex
-        corner the error is 1.5e-2 ungraded (3196 triangles), 3.5e-3 with 0.5 (3982), 1.3e-3
-        with 0.75 (5798) (``tests/test_fem.py::test_grading_reduces_the_error_next_to_a_reflex_corner``);
-        set-up stays <= 0.4 s on the built-in cages.
+    max_area, grading
+        The mesh options of :class:`coords.fem.FEMScheme`, grading 0.75 by default.  Against a
+        converged P2 reference at 97 points 0.1-0.35 from the L's reflex corner the error is 1.5e-2
+        ungraded (3196 triangles), 3.5e-3 with 0.5 (3982), 1.3e-3 with 0.75 (5798)
+        (``tests/test_fem.py::test_grading_reduces_the_error_next_to_a_reflex_corner``); set-up
+        stays <= 0.4 s on the built-in cages.
 
     Notes
     -----
@@ -52,7 +50,7 @@ class HarmonicFEM(FEMScheme):
     linear_precision = True
     nonnegative = True
     tolerance = 1e-13
-    options = {"max_area": MAX_AREA, "grading": grading_option(DEFAULT_GRADING)}
+    options = mesh_options(DEFAULT_GRADING)
 
     def _solve(self, mesh):
         return {"alpha": harmonic(mesh, self.context)}

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from ..fem import MAX_AREA, FEMScheme, grading_option, point_handle_biharmonic
+from ..fem import FEMScheme, point_handle_biharmonic
+from ..fem.scheme import mesh_options
 from ..registry import register
 
 #: Default grading exponent: none, as for ``bbw`` (no accuracy study of grading was made).
@@ -29,11 +30,8 @@ class IglBiharmonic(FEMScheme):
 
     Options
     -------
-    max_area : float or None, default None
-        Upper bound on the triangle areas in the cage's units; None means cage area / 2000.
-    grading : float, default 0
-        Mesh size ``h·(r/R)^grading`` near every cage vertex (``coords.fem.triangulate``); 0:
-        an ungraded Triangle mesh.
+    max_area, grading
+        The mesh options of :class:`coords.fem.FEMScheme`; no grading by default.
 
     Notes
     -----
@@ -61,7 +59,7 @@ class IglBiharmonic(FEMScheme):
     linear_precision = True
     nonnegative = False
     tolerance = 1e-8
-    options = {"max_area": MAX_AREA, "grading": grading_option(DEFAULT_GRADING)}
+    options = mesh_options(DEFAULT_GRADING)
 
     def _solve(self, mesh):
         return {"alpha": point_handle_biharmonic(mesh, self.context)}
