@@ -171,9 +171,15 @@ class FEMScheme(Scheme):
         if "beta" in self.nodal:
             self.nodal["beta"] = self.nodal["beta"] * self.scale
 
+    #: For schemes with α only: ``weights(mesh, context, **options) -> (n, m)`` nodal α (the
+    #: scheme's options besides the mesh ones by keyword), which the default :meth:`_solve` calls.
+    weights = None
+
     def _solve(self, mesh: CageMesh, **options) -> dict[str, np.ndarray]:
         """Nodal coordinates on ``mesh``: ``{"alpha": (n, m)}`` and ``"beta"`` if hermite."""
-        raise NotImplementedError
+        if self.weights is None:
+            raise NotImplementedError
+        return {"alpha": self.weights(mesh, self.context, **options)}
 
     def _floats_per_point(self, derivatives):
         # per field: the (3, m) corner values, the (m,) values and the (m, 2) gradients

@@ -54,6 +54,4 @@ class BoundedBiharmonic(FEMScheme):
     options = mesh_options(DEFAULT_GRADING, max_iter=Option(
         100, lambda v, n: integer(v, n, minimum=2, maximum=100_000),
         "active-set iteration limit of igl.bbw"))
-
-    def _solve(self, mesh, max_iter):
-        return {"alpha": bbw(mesh, self.context, max_iter)}
+    weights = staticmethod(bbw)

@@ -51,6 +51,4 @@ class HarmonicFEM(FEMScheme):
     nonnegative = True
     tolerance = 1e-13
     options = mesh_options(DEFAULT_GRADING)
-
-    def _solve(self, mesh):
-        return {"alpha": harmonic(mesh, self.context)}
+    weights = staticmethod(harmonic)

@@ -60,6 +60,4 @@ class IglBiharmonic(FEMScheme):
     nonnegative = False
     tolerance = 1e-8
     options = mesh_options(DEFAULT_GRADING)
-
-    def _solve(self, mesh):
-        return {"alpha": point_handle_biharmonic(mesh, self.context)}
+    weights = staticmethod(point_handle_biharmonic)
