@@ -239,6 +239,39 @@ def outside_points_error(points, outside, advice: str) -> ValueError:
     )
 
 
+
+def vertex_derivatives_error(points, on_vertex, vertices: str, advice: str, *, note: str = "",
+                             rows: str = "row") -> ValueError:
+    """The error for derivatives requested at points on a vertex, where their limits depend on
+    the direction of approach: how many, the first one and what to do.
+
+    Parameters
+    ----------
+    points : (N, 2) float
+    on_vertex : (N,) bool
+        Which points lie on a vertex (at least one).
+    vertices : str
+        Which vertices ("cage vertices").
+    advice : str
+        What the caller can do instead (ends the message).
+    note : str
+        Appended inside the parenthesis (where to find the vertices).
+    rows : str
+        What the row numbers index ("row", "chunk row").
+
+    Returns
+    -------
+    ValueError
+        To be raised by the caller.
+    """
+    hits = np.flatnonzero(on_vertex)
+    first = int(hits[0])
+    return ValueError(
+        f"derivatives are not defined at {vertices} (their limits depend on the direction of "
+        f"approach{note}); {len(hits)} point(s) lie on one (first: {rows} {first}, "
+        f"{np.asarray(points)[first].tolist()}); {advice}"
+    )
+
 def segment_distance(a, b, c, d):
     """(...,) distance between segments [a, b] and [c, d], vectorised over rows (all (..., 2))."""
 
@@ -305,5 +338,6 @@ __all__ = [
     "OUTSIDE", "INSIDE", "ON_EDGE", "ON_VERTEX", "N_COMPONENTS", "signed_area", "area_centroid",
     "canonical_order",
     "edge_points", "hat_functions", "points_in_polygon", "classify", "outside_points_error",
+    "vertex_derivatives_error",
     "segment_distance", "check_simple",
 ]

@@ -20,7 +20,7 @@ from ._registry import class_registry
 from ._validate import choice, integer, points_array
 from .cage import INSIDE, ON_VERTEX, OUTSIDE, Cage, as_cage
 from .evaluation import evaluate_rows
-from .geometry import outside_points_error
+from .geometry import outside_points_error, vertex_derivatives_error
 from .result import Coordinates
 
 _OUTSIDE_POLICIES = ("raise", "nan")
@@ -153,12 +153,8 @@ class Scheme:
         if n_out and outside == "raise":
             raise outside_points_error(p, ~inside, "pass outside='nan' to get NaN rows for them")
         if derivatives and np.any(code == ON_VERTEX):
-            rows = np.flatnonzero(code == ON_VERTEX)
-            raise ValueError(
-                f"derivatives are not defined at cage vertices (their limits depend on the "
-                f"direction of approach); {len(rows)} point(s) lie on a vertex (first: row "
-                f"{int(rows[0])}); evaluate derivatives at points off the vertices"
-            )
+            raise vertex_derivatives_error(p, code == ON_VERTEX, "cage vertices",
+                                           "evaluate derivatives at points off the vertices")
         m, n = self.cage.m, len(p)
         shapes = {"alpha": (n, m)}
         if derivatives >= 1:

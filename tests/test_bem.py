@@ -546,8 +546,9 @@ def test_derivatives_refused_at_virtual_vertices():
 
 
 def test_derivatives_refused_at_cage_vertices():
-    with pytest.raises(ValueError, match="derivatives are not defined at cage vertices"):
-        coords.make("biharmonic_bem", shapes.square())([[0.0, 0.0]], derivatives=1)
+    with pytest.raises(ValueError, match=r"derivatives are not defined at cage vertices .*; 1 "
+                                         r"point\(s\) lie on one \(first: row 1, \[0\.0, 0\.0\]\)"):
+        coords.make("biharmonic_bem", shapes.square())([[0.5, 0.5], [0.0, 0.0]], derivatives=1)
 
 
 @pytest.mark.parametrize("option,value,error,match", [

@@ -36,6 +36,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..cage import INSIDE, ON_EDGE, ON_VERTEX, Cage
+from ..geometry import vertex_derivatives_error
 from .kernels import N_COMPONENTS, KernelGeometry, evaluate_basis, value_scratch
 
 #: Power of the length scale carried by each derivative component (value; ∂x, ∂y; second).
@@ -237,14 +238,10 @@ class BoundarySystem:
         """
         rcode, rindex, at_vertex = self.refined_classification(code, index, t)
         if order and np.any(rcode == ON_VERTEX):
-            rows = np.flatnonzero(rcode == ON_VERTEX)
-            raise ValueError(
-                f"derivatives are not defined at the virtual vertices of the refined cage (their "
-                f"limits depend on the direction of approach; the parameters are in "
-                f"scheme.system.virtual_vertex_parameters); {len(rows)} point(s) lie on one "
-                f"(first: chunk row {int(rows[0])}, {points[rows[0]].tolist()}); evaluate "
-                f"derivatives at other boundary points"
-            )
+            raise vertex_derivatives_error(
+                points, rcode == ON_VERTEX, "the virtual vertices of the refined cage",
+                "evaluate derivatives at other boundary points", rows="chunk row",
+                note="; the parameters are in scheme.system.virtual_vertex_parameters")
         unit_points = (points - self.shift) / self.scale
         alphas, betas = self._raw(unit_points, rcode, rindex, at_vertex, order, buffer)
         s = self.scale
