@@ -215,6 +215,15 @@ def classify(p, v, tangents, normals, lengths, tol):
     return code, index, tpar
 
 
+def _first_row_error(points, selected, head: str, advice: str, rows: str = "row") -> ValueError:
+    """``head`` (formatted with ``n``, how many points are selected), the first selected point
+    (its row and value) and ``advice``."""
+    hits = np.flatnonzero(selected)
+    first = int(hits[0])
+    return ValueError(f"{head.format(n=len(hits))} (first: {rows} {first}, "
+                      f"{np.asarray(points)[first].tolist()}); {advice}")
+
+
 def outside_points_error(points, outside, advice: str) -> ValueError:
     """The error for points outside the cage, naming how many, the first one and what to do.
 
@@ -231,29 +240,21 @@ def outside_points_error(points, outside, advice: str) -> ValueError:
     ValueError
         To be raised by the caller.
     """
-    rows = np.flatnonzero(outside)
-    first = int(rows[0])
-    return ValueError(
-        f"{len(rows)} of {len(points)} points lie outside the cage (first: row {first}, "
-        f"{np.asarray(points)[first].tolist()}); {advice}"
-    )
-
+    return _first_row_error(points, outside, f"{{n}} of {len(points)} points lie outside the cage",
+                            advice)
 
 
 def vertex_derivatives_error(points, on_vertex, vertices: str, advice: str, *, note: str = "",
                              rows: str = "row") -> ValueError:
     """The error for derivatives requested at points on a vertex, where their limits depend on
-    the direction of approach: how many, the first one and what to do.
+    the direction of approach, naming how many, the first one and what to do.
 
     Parameters
     ----------
-    points : (N, 2) float
-    on_vertex : (N,) bool
-        Which points lie on a vertex (at least one).
+    points, on_vertex, advice
+        As ``points``, ``outside`` and ``advice`` of :func:`outside_points_error`.
     vertices : str
         Which vertices ("cage vertices").
-    advice : str
-        What the caller can do instead (ends the message).
     note : str
         Appended inside the parenthesis (where to find the vertices).
     rows : str
@@ -262,15 +263,11 @@ def vertex_derivatives_error(points, on_vertex, vertices: str, advice: str, *, n
     Returns
     -------
     ValueError
-        To be raised by the caller.
     """
-    hits = np.flatnonzero(on_vertex)
-    first = int(hits[0])
-    return ValueError(
-        f"derivatives are not defined at {vertices} (their limits depend on the direction of "
-        f"approach{note}); {len(hits)} point(s) lie on one (first: {rows} {first}, "
-        f"{np.asarray(points)[first].tolist()}); {advice}"
-    )
+    return _first_row_error(points, on_vertex, f"derivatives are not defined at {vertices} (their "
+                            f"limits depend on the direction of approach{note}); {{n}} point(s) "
+                            f"lie on one", advice, rows)
+
 
 def segment_distance(a, b, c, d):
     """(...,) distance between segments [a, b] and [c, d], vectorised over rows (all (..., 2))."""

@@ -1,8 +1,10 @@
 """Finite-element solves on a :class:`~coords.fem.mesh.CageMesh`: one column per cage vertex/edge.
 
-Every solver returns nodal values (one row per mesh vertex) whose boundary rows are exactly the
-prescribed data, and raises ``RuntimeError`` naming ``context`` (the scheme and its parameters)
-if libigl or the sparse solver fails or produces non-finite values.
+Every solver takes ``mesh`` (a :class:`~coords.fem.mesh.CageMesh` with n vertices of an
+m-vertex cage) and ``context`` (a string naming the scheme and its parameters), returns (n, m)
+nodal values (one row per mesh vertex) whose boundary rows are exactly the prescribed data, and
+raises ``RuntimeError`` naming ``context`` if libigl or the sparse solver fails or produces
+non-finite values.  The docstrings below list only the other parameters.
 """
 
 from __future__ import annotations
@@ -31,11 +33,6 @@ BBW_KKT_TOLERANCE = 3e-9
 
 def harmonic(mesh: CageMesh, context: str) -> np.ndarray:
     """Discrete harmonic coordinates (Joshi et al. 2007): ``igl.harmonic`` with k = 1.
-
-    Parameters
-    ----------
-    mesh : CageMesh
-    context : str
 
     Returns
     -------
@@ -97,8 +94,6 @@ def biharmonic(mesh: CageMesh, context: str, normal_derivatives: bool = True, si
 
     Parameters
     ----------
-    mesh : CageMesh
-    context : str
     normal_derivatives : bool
         Also compute β.  Without it α is ``igl.harmonic(V, F, b, bc, k=2)``: that function is
         this system with N = 0, i.e. it imposes ∂u/∂n = 0 weakly.
@@ -148,8 +143,6 @@ def bbw(mesh: CageMesh, context: str, max_iter: int) -> np.ndarray:
 
     Parameters
     ----------
-    mesh : CageMesh
-    context : str
     max_iter : int
         libigl's active-set iteration limit (>= 2: libigl counts its first solve as one
         iteration and treats a remaining limit of 0 as "no limit").
@@ -189,11 +182,6 @@ def point_handle_biharmonic(mesh: CageMesh, context: str) -> np.ndarray:
     vertices at the cage vertices: each column minimises libigl's discrete squared Laplacian
     energy with ``w_j(v_i) = δ_ij`` at the handles and no other constraint (the rest of the
     boundary is free).  Not the biharmonic coordinates of Weber et al. 2012 (``biharmonic_fem``).
-
-    Parameters
-    ----------
-    mesh : CageMesh
-    context : str
 
     Returns
     -------
