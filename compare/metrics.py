@@ -2,7 +2,9 @@
 
 All functions take plain arrays (points already mapped, Jacobians already evaluated), so they
 apply to any map, not only ours; building the map (``coords.deform.cage_map``) is the caller's
-job.  Jacobians follow ``coords.deform.CageMap``: ``J[n, a, b] = ∂f_a / ∂x_b``.
+job.  Jacobians follow ``coords.deform.CageMap``: ``J[n, a, b] = ∂f_a / ∂x_b``; an argument
+``jacobian`` is always such an (N, 2, 2) array_like with N >= 1 (else ``ValueError``), and the
+functions taking only it list no parameters.
 """
 
 from __future__ import annotations
@@ -24,10 +26,6 @@ def _jacobians(value, name: str) -> np.ndarray:
 def jacobian_determinants(jacobian) -> np.ndarray:
     """det J for every sample.
 
-    Parameters
-    ----------
-    jacobian : (N, 2, 2) array_like
-
     Returns
     -------
     (N,) float
@@ -38,10 +36,6 @@ def jacobian_determinants(jacobian) -> np.ndarray:
 
 def fold_over(jacobian) -> dict:
     """Local fold-over: the smallest det J and the fraction of samples where det J <= 0.
-
-    Parameters
-    ----------
-    jacobian : (N, 2, 2) array_like
 
     Returns
     -------
@@ -56,10 +50,6 @@ def conformal_distortion(jacobian) -> dict:
     """Ratio of the singular values σ_max / σ_min of J (1 = conformal, i.e. a similarity).
 
     Folded samples (det J <= 0) count as infinite distortion.
-
-    Parameters
-    ----------
-    jacobian : (N, 2, 2) array_like
 
     Returns
     -------
