@@ -215,6 +215,15 @@ def classify(p, v, tangents, normals, lengths, tol):
     return code, index, tpar
 
 
+def _first_row_error(points, selected, head: str, advice: str, rows: str = "row") -> ValueError:
+    """``head`` (formatted with ``n``, how many points are selected), the first selected point
+    (its row and value) and ``advice``."""
+    hits = np.flatnonzero(selected)
+    first = int(hits[0])
+    return ValueError(f"{head.format(n=len(hits))} (first: {rows} {first}, "
+                      f"{np.asarray(points)[first].tolist()}); {advice}")
+
+
 def outside_points_error(points, outside, advice: str) -> ValueError:
     """The error for points outside the cage, naming how many, the first one and what to do.
 
@@ -231,12 +240,33 @@ def outside_points_error(points, outside, advice: str) -> ValueError:
     ValueError
         To be raised by the caller.
     """
-    rows = np.flatnonzero(outside)
-    first = int(rows[0])
-    return ValueError(
-        f"{len(rows)} of {len(points)} points lie outside the cage (first: row {first}, "
-        f"{np.asarray(points)[first].tolist()}); {advice}"
-    )
+    return _first_row_error(points, outside, f"{{n}} of {len(points)} points lie outside the cage",
+                            advice)
+
+
+def vertex_derivatives_error(points, on_vertex, vertices: str, advice: str, *, note: str = "",
+                             rows: str = "row") -> ValueError:
+    """The error for derivatives requested at points on a vertex, where their limits depend on
+    the direction of approach, naming how many, the first one and what to do.
+
+    Parameters
+    ----------
+    points, on_vertex, advice
+        As ``points``, ``outside`` and ``advice`` of :func:`outside_points_error`.
+    vertices : str
+        Which vertices ("cage vertices").
+    note : str
+        Appended inside the parenthesis (where to find the vertices).
+    rows : str
+        What the row numbers index ("row", "chunk row").
+
+    Returns
+    -------
+    ValueError
+    """
+    return _first_row_error(points, on_vertex, f"derivatives are not defined at {vertices} (their "
+                            f"limits depend on the direction of approach{note}); {{n}} point(s) "
+                            f"lie on one", advice, rows)
 
 
 def segment_distance(a, b, c, d):
@@ -305,5 +335,6 @@ __all__ = [
     "OUTSIDE", "INSIDE", "ON_EDGE", "ON_VERTEX", "N_COMPONENTS", "signed_area", "area_centroid",
     "canonical_order",
     "edge_points", "hat_functions", "points_in_polygon", "classify", "outside_points_error",
+    "vertex_derivatives_error",
     "segment_distance", "check_simple",
 ]

@@ -16,11 +16,11 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ._registry import Registry
+from ._registry import class_registry
 from ._validate import choice, integer, points_array
 from .cage import INSIDE, ON_VERTEX, OUTSIDE, Cage, as_cage
 from .evaluation import evaluate_rows
-from .geometry import outside_points_error
+from .geometry import outside_points_error, vertex_derivatives_error
 from .result import Coordinates
 
 _OUTSIDE_POLICIES = ("raise", "nan")
@@ -153,12 +153,8 @@ class Scheme:
         if n_out and outside == "raise":
             raise outside_points_error(p, ~inside, "pass outside='nan' to get NaN rows for them")
         if derivatives and np.any(code == ON_VERTEX):
-            rows = np.flatnonzero(code == ON_VERTEX)
-            raise ValueError(
-                f"derivatives are not defined at cage vertices (their limits depend on the "
-                f"direction of approach); {len(rows)} point(s) lie on a vertex (first: row "
-                f"{int(rows[0])}); evaluate derivatives at points off the vertices"
-            )
+            raise vertex_derivatives_error(p, code == ON_VERTEX, "cage vertices",
+                                           "evaluate derivatives at points off the vertices")
         m, n = self.cage.m, len(p)
         shapes = {"alpha": (n, m)}
         if derivatives >= 1:
@@ -175,45 +171,10 @@ class Scheme:
 
 
 #: The registry of schemes (:mod:`coords._registry`); :mod:`coords.schemes` declares the
-#: built-in ones.
-SCHEMES = Registry("scheme", lambda obj: isinstance(obj, type) and issubclass(obj, Scheme),
-                   "a subclass of coords.Scheme")
-
-
-def register(cls: type[Scheme]) -> type[Scheme]:
-    """Add a scheme class to the registry (usable as a class decorator).
-
-    Raises
-    ------
-    TypeError
-        If ``cls`` is not a subclass of :class:`Scheme`.
-    ValueError
-        If it has no name or the name is taken.
-    """
-    return SCHEMES.register(cls)
-
-
-def available() -> list[str]:
-    """Names of the registered schemes that work here, sorted (see :func:`unavailable`)."""
-    return SCHEMES.names()
-
-
-def unavailable() -> dict[str, str]:
-    """Built-in schemes whose module failed to import (a missing backend) -> the reason."""
-    return SCHEMES.unavailable()
-
-
-def scheme_class(name: str) -> type[Scheme]:
-    """The class registered under ``name``.
-
-    Raises
-    ------
-    ValueError
-        For an unknown name (the message lists the available ones).
-    ImportError
-        For a built-in scheme whose module failed to import (the message gives the reason).
-    """
-    return SCHEMES.get(name)
+#: built-in ones.  ``register`` (a class decorator), ``available``, ``unavailable`` and
+#: ``scheme_class`` (the class of a name) are its module-level functions.
+SCHEMES, register, available, unavailable, scheme_class = class_registry(
+    "scheme", Scheme, "coords.Scheme", __name__, "scheme_class")
 
 
 def make(name: str, cage_or_vertices, **options) -> Scheme:

@@ -63,6 +63,12 @@ def grading_option(default: float) -> Option:
                   "(r: distance to the vertex, R: half its shorter edge); 0: no grading")
 
 
+def mesh_options(grading: float, **more: Option) -> dict[str, Option]:
+    """The options of a finite-element scheme: ``max_area`` and ``grading`` (the scheme's default
+    exponent; :class:`FEMScheme` documents both), then the scheme's own ``more``."""
+    return {"max_area": MAX_AREA, "grading": grading_option(grading), **more}
+
+
 #: Values of the ``singular`` option of the biharmonic FEM schemes.
 SINGULAR_CHOICES = ("subtract", "none")
 
@@ -116,6 +122,15 @@ class FEMScheme(Scheme):
     singularities (``singularities`` set by ``_solve``, :mod:`coords.fem.singular`) add σ and
     its analytic derivatives to the interpolated remainder.
 
+    Options
+    -------
+    max_area : float or None, default None
+        Upper bound on the triangle areas in the cage's units; None means cage area / 2000
+        (about 3200 triangles before grading; see :data:`DEFAULT_AREA_FRACTION`).
+    grading : float, default: the scheme's
+        Mesh size ``h·(r/R)^grading`` within R (half the shorter adjacent edge) of every cage
+        vertex (:func:`coords.fem.triangulate`); 0: an ungraded Triangle mesh.
+
     Attributes
     ----------
     mesh : CageMesh
@@ -134,7 +149,7 @@ class FEMScheme(Scheme):
     edge_interpolating = True
     max_derivative = 1
     smooth = False
-    options = {"max_area": MAX_AREA, "grading": grading_option(0.0)}
+    options = mesh_options(0.0)
     singularities = None
 
     def _precompute(self, max_area, grading, **options):
@@ -156,9 +171,15 @@ class FEMScheme(Scheme):
         if "beta" in self.nodal:
             self.nodal["beta"] = self.nodal["beta"] * self.scale
 
+    #: For schemes with α only: ``weights(mesh, context, **options) -> (n, m)`` nodal α (the
+    #: scheme's options besides the mesh ones by keyword), which the default :meth:`_solve` calls.
+    weights = None
+
     def _solve(self, mesh: CageMesh, **options) -> dict[str, np.ndarray]:
         """Nodal coordinates on ``mesh``: ``{"alpha": (n, m)}`` and ``"beta"`` if hermite."""
-        raise NotImplementedError
+        if self.weights is None:
+            raise NotImplementedError
+        return {"alpha": self.weights(mesh, self.context, **options)}
 
     def _floats_per_point(self, derivatives):
         # per field: the (3, m) corner values, the (m,) values and the (m, 2) gradients
