@@ -72,10 +72,16 @@ def _non_bijective(entry):
     return max(entry["fold_fraction"], entry["inverted_triangles"], entry["spill_fraction"])
 
 
+#: Grid resolution of the measurement samples, in quick mode too: the claimed fractions count
+#: boundary samples, whose share of a sample grows like 1/resolution (a 40 grid gave 3x the
+#: 120 grid's fraction), so only the pictures are coarser in quick mode.
+MEASUREMENT_RESOLUTION = 120
+
+
 def run(out_dir, quick: bool = False) -> dict:
     res_mesh = 40 if quick else 120
     whole = coords.Cage(SQUARE)
-    sample_whole = measurement_sample(whole, res_mesh)
+    sample_whole = measurement_sample(whole, MEASUREMENT_RESOLUTION)
     tri_whole = render_mesh(whole, res_mesh)  # for the pictures only
     pts_whole = np.column_stack([tri_whole.x, tri_whole.y])
     seam = _seam_points(30 if quick else 80)
@@ -105,7 +111,7 @@ def run(out_dir, quick: bool = False) -> dict:
                 if kind == "biharmonic":
                     settings[formulation] = bem_settings(scheme)
                 d = orthogonal_derivatives(cage, target) if kind == "biharmonic" else None
-                sample = measurement_sample(cage, res_mesh)
+                sample = measurement_sample(cage, MEASUREMENT_RESOLUTION)
                 samples[part] = sample.describe()
                 full = cage_map(scheme, sample.points, target, d, derivatives=0)
                 inner = cage_map(scheme, sample.inner, target, d, derivatives=1)

@@ -33,7 +33,6 @@ COARSER_SAMPLE = 0.25   # a max or mean over a sample 2.5-8x sparser (points per
 #                         line, render mesh, interior points): it misses part of the peak
 FEWER_CASES = 0.5       # a fraction or median over a few cases (polygons, function/cage
 #                         pairs) of which quick mode computes fewer or on fewer samples
-ORDER_OF_MAGNITUDE = 2.0  # fractions of thin folded regions, resolved on a 40 instead of 120 mesh
 QUICK_TOLERANCE = {
     "alpha_positivity": FEWER_CASES,        # 8 of the 60 polygons, smaller sizes (0.23)
     "bar_bending": COARSER_SAMPLE,          # centre line of 60 instead of 200 points (0.012)
@@ -43,7 +42,8 @@ QUICK_TOLERANCE = {
     "giraffe_arap_asap": REGION_SAMPLE,     # (7.8e-3)
     "giraffe_vhm": REGION_SAMPLE,           # (2.5e-3)
     "hermite_properties": SAME_INPUTS,      # claims read at the finest level, computed in both (0)
-    "l_split_seam": ORDER_OF_MAGNITUDE,     # non-bijective fractions 0.021 -> 0.058 (1.9)
+    "l_split_seam": COARSER_SAMPLE,         # seam of 30 instead of 80 points; the fractions use the
+    #                                         same measurement sample in both modes (0.047)
     "pants_deformation": COARSER_SAMPLE,    # 8 instead of 24 points per edge (0.015)
     "scheme_report": COARSER_SAMPLE,        # 500 instead of 4000 interior points (0.063)
     "snake_bbw": REGION_SAMPLE,             # (3.7e-3)

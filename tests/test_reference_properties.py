@@ -329,7 +329,8 @@ def _pytest(*args) -> subprocess.CompletedProcess:
                     reason="already inside the run with the wrong schemes")
 def test_a_run_with_the_wrong_schemes_registered():
     """With ``COORDS_TEST_WRONG_SCHEMES=1`` (tests/conftest.py registers them) the property test
-    fails on every wrong scheme, and the contract tests pass on them."""
+    fails on every wrong scheme, while the generic contract tests pass on them (all but the
+    pinned promise table, which fails any scheme without a row: the wrong schemes have none)."""
     names = " or ".join(wrong_schemes.NAMES)
     run = _pytest("tests/test_reference_properties.py", "-k",
                   f"test_matches_an_independent_solution and ({names})")
@@ -338,7 +339,7 @@ def test_a_run_with_the_wrong_schemes_registered():
     for name in wrong_schemes.NAMES:
         assert f"FAILED tests/test_reference_properties.py::test_matches_an_independent_solution[{name}]" in out, out
     assert f"{len(wrong_schemes.NAMES)} failed" in out, out
-    contract = _pytest("tests/test_contract.py", "-k", names)
+    contract = _pytest("tests/test_contract.py", "-k", f"({names}) and not pinned")
     assert contract.returncode == 0 and " passed" in contract.stdout, contract.stdout + contract.stderr
 
 
