@@ -189,20 +189,15 @@ def largest_subedge(scheme) -> float:
 
 
 def bem_settings(scheme) -> dict:
-    """The options of a BEM scheme with the library defaults filled in, and its h."""
-    from coords.bem import scheme as bem_scheme
+    """The options of a BEM scheme with the library defaults filled in (the options its
+    formulation does not take left out), its number of sub-edges and its h."""
+    from coords.bem.scheme import FORMULATIONS as BEM_FORMULATIONS
 
-    p = dict(scheme.params)
-    if p["formulation"] == "paper":
-        p["virtual_vertices"] = (bem_scheme.PAPER_VIRTUAL_VERTICES if p["virtual_vertices"] is None
-                                 else p["virtual_vertices"])
-        p.pop("subedge_length"), p.pop("gap_factor")
-    else:
-        for key, default in (("virtual_vertices", bem_scheme.DEFAULT_VIRTUAL_VERTICES),
-                             ("subedge_length", bem_scheme.DEFAULT_SUBEDGE_LENGTH),
-                             ("gap_factor", bem_scheme.DEFAULT_GAP_FACTOR)):
-            if p[key] is None:
-                p[key] = default
+    formulation = BEM_FORMULATIONS[scheme.params["formulation"]]
+    p = {"formulation": scheme.params["formulation"]}
+    for key in formulation.takes:
+        value = scheme.params[key]
+        p[key] = formulation.defaults.get(key) if value is None else value
     p["sub_edges"] = int(scheme.system.n)
     p["largest_subedge"] = largest_subedge(scheme)
     return p
