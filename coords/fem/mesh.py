@@ -282,7 +282,6 @@ def solve_columns(lu, rhs: np.ndarray) -> np.ndarray:
     return out
 
 
-
 def solve_free_rows(K, u: np.ndarray, fixed: np.ndarray, context: str, what: str) -> np.ndarray:
     """Minimise the energy ``uᵀ K u`` (per column) over the rows of ``u`` not in ``fixed``.
 
@@ -311,6 +310,7 @@ def solve_free_rows(K, u: np.ndarray, fixed: np.ndarray, context: str, what: str
                           options={"SymmetricMode": True})
         u[free] = solve_columns(lu, np.asarray(-(K[free][:, fixed] @ u[fixed])))
     return u
+
 
 class CageMesh:
     """A triangle mesh tiling a cage, with its boundary data.

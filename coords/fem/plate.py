@@ -34,9 +34,6 @@ from .mesh import CageMesh, checked_call, solve_free_rows
 from .singular import remainder_boundary_values, remainder_normal_derivatives
 from .solve import _finite
 
-# Monomial exponents (power of ξ, power of η) of the local quadratic basis.
-_POWERS = np.array([[0, 0], [1, 0], [0, 1], [2, 0], [1, 1], [0, 2]])
-
 
 def _monomials(xi, eta):
     """(6, ...) values, (6, 2, ...) gradients and (6, 2, 2) Hessians of 1, ξ, η, ξ², ξη, η²."""
