@@ -79,7 +79,7 @@ def target_normals(cage: Cage, target) -> np.ndarray:
     Raises ValueError if a target edge has zero length (its normal is undefined).
     """
     turned = turned_target_edges(cage, target)
-    length = np.hypot(turned[:, 1], turned[:, 0])  # |f_{j+1} - f_j| (the order of the old code)
+    length = np.hypot(turned[:, 1], turned[:, 0])  # |f_{j+1} - f_j| = hypot(±e_x, ∓e_y)
     zero = np.flatnonzero(length <= cage.tolerance)
     if zero.size:
         raise ValueError(f"target: edge {int(zero[0])} has zero length, so its normal is undefined")
