@@ -13,6 +13,7 @@ import numpy as np
 
 import coords
 from coords._validate import as_real_array, points_array
+from coords.geometry import triangle_doubled_areas
 
 
 def _jacobians(value, name: str) -> np.ndarray:
@@ -173,6 +174,4 @@ def self_overlap(image, triangles) -> float:
     if t.ndim != 2 or t.shape[1] != 3 or len(t) == 0 or not np.issubdtype(t.dtype, np.integer):
         raise ValueError(f"triangles must be a (T, 3) integer array with T >= 1, got shape {t.shape} "
                          f"and dtype {t.dtype}")
-    a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
-    area = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-    return float(np.mean(area <= 0))
+    return float(np.mean(triangle_doubled_areas(p, t) <= 0))

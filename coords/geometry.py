@@ -54,6 +54,26 @@ def area_centroid(vertices, area: float | None = None) -> np.ndarray:
     return (v + w).T @ cross / (6.0 * (signed_area(v) if area is None else area))
 
 
+def triangle_doubled_areas(points, triangles) -> np.ndarray:
+    """Twice the signed area of every triangle of a mesh.
+
+    Parameters
+    ----------
+    points : (n, 2) float
+        Mesh vertices.
+    triangles : (T, 3) int
+        Vertex indices of each triangle.
+
+    Returns
+    -------
+    (T,) float
+        ``cross(b - a, c - a)`` for the corners a, b, c: positive for counter-clockwise
+        triangles, negative for clockwise (e.g. turned over by a map) ones.
+    """
+    a, b, c = (points[triangles[:, k]] for k in range(3))
+    return (b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0]
+
+
 def canonical_order(vertices) -> np.ndarray:
     """(m, 2) the polygon counter-clockwise, starting at the vertex with the smallest x (then y).
 
@@ -333,7 +353,7 @@ def check_simple(v, edges, lengths, diameter) -> None:
 
 __all__ = [
     "OUTSIDE", "INSIDE", "ON_EDGE", "ON_VERTEX", "N_COMPONENTS", "signed_area", "area_centroid",
-    "canonical_order",
+    "triangle_doubled_areas", "canonical_order",
     "edge_points", "hat_functions", "points_in_polygon", "classify", "outside_points_error",
     "vertex_derivatives_error",
     "segment_distance", "check_simple",

@@ -230,7 +230,7 @@ def test_main_out_names_the_png_after_cage_scheme_and_index(tmp_path, capsys):
 def test_folded_triangles_and_diverging_colours():
     points = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
     faces = np.array([[0, 1, 2], [1, 3, 2]])
-    source = vscene.doubled_areas(points, faces)
+    source = coords.geometry.triangle_doubled_areas(points, faces)
     np.testing.assert_allclose(source, [1.0, 1.0])
     mapped = points.copy()
     mapped[3] = [0.2, 0.2]  # pulls the second triangle through its opposite edge

@@ -50,6 +50,7 @@ import pyvista as pv
 import coords
 from coords._validate import integer
 from coords.deform import orthogonal_derivatives
+from coords.geometry import triangle_doubled_areas
 
 from . import cli as _cli
 from . import scene
@@ -174,7 +175,7 @@ class FieldView:
         self.mesh = scene.shape_mesh(cage, resolution)
         self.points = np.ascontiguousarray(self.mesh.points[:, :2])  # (n_points, 2)
         self._faces = self.mesh.regular_faces
-        self._source_areas = scene.doubled_areas(self.points, self._faces)
+        self._source_areas = triangle_doubled_areas(self.points, self._faces)
         self._coordinates: dict[str, coords.Coordinates] = {}
         self._evaluate(self.scheme)
         self.panels = 3 if deform else 2

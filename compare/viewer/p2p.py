@@ -59,7 +59,7 @@ import pyvista as pv
 import coords
 import coords.p2p as p2p
 from coords._validate import integer
-from coords.geometry import area_centroid, signed_area
+from coords.geometry import area_centroid, signed_area, triangle_doubled_areas
 
 from . import cli as _cli
 from . import scene
@@ -261,7 +261,7 @@ class P2PView:
         self.mesh = scene.shape_mesh(cage, resolution)
         self._points = np.ascontiguousarray(self.mesh.points[:, :2])
         self._faces = self.mesh.regular_faces
-        self._source_areas = scene.doubled_areas(self._points, self._faces)
+        self._source_areas = triangle_doubled_areas(self._points, self._faces)
         self._uv = scene.texture_coordinates(self._points, cage.vertices)
         self.status = ""
         self.history: list[p2p.P2PResult] = []

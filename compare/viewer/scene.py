@@ -11,6 +11,7 @@ import numpy as np
 import pyvista as pv
 
 import coords
+from coords.geometry import triangle_doubled_areas
 
 from ..plotting import render_mesh
 
@@ -60,24 +61,18 @@ def outline(vertices, z=0.0) -> pv.PolyData:
     return pv.lines_from_points(np.vstack([v, v[:1]]))
 
 
-def doubled_areas(points, faces) -> np.ndarray:
-    """(n_faces,) twice the signed area of each triangle (n_faces, 3) of (n, 2) ``points``."""
-    a, b, c = (points[faces[:, k]] for k in range(3))
-    return (b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0]
-
-
 def folded_triangles(source_areas, mapped, faces) -> np.ndarray:
     """(n_faces,) bool: triangles whose orientation the map turns over.
 
     Parameters
     ----------
     source_areas : (n_faces,) float
-        :func:`doubled_areas` of the source triangles.
+        :func:`coords.geometry.triangle_doubled_areas` of the source triangles.
     mapped : (n, 2) float
         Mapped mesh points.
     faces : (n_faces, 3) int
     """
-    return np.sign(doubled_areas(mapped, faces)) != np.sign(source_areas)
+    return np.sign(triangle_doubled_areas(mapped, faces)) != np.sign(source_areas)
 
 
 def texture_coordinates(points, vertices) -> np.ndarray:
