@@ -149,8 +149,7 @@ class Scheme:
         choice(outside, "outside", _OUTSIDE_POLICIES)
         code, index, t = self.cage.classify(p)
         inside = code != OUTSIDE
-        n_out = int((~inside).sum())
-        if n_out and outside == "raise":
+        if outside == "raise" and not inside.all():
             raise outside_points_error(p, ~inside, "pass outside='nan' to get NaN rows for them")
         if derivatives and np.any(code == ON_VERTEX):
             raise vertex_derivatives_error(p, code == ON_VERTEX, "cage vertices",
