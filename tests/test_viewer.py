@@ -260,6 +260,17 @@ def test_both_views_check_the_window_size_alike(build):
         build("square", window_size=(20, 300))
 
 
+@pytest.mark.parametrize("build, default", [
+    (field.build_view, (field.PANEL_SIZE[0] * 2, field.PANEL_SIZE[1])),
+    (viewer_p2p.build_view, viewer_p2p.WINDOW_SIZE)])
+def test_both_views_take_no_window_size_as_their_default(build, default):
+    view = build("square", resolution=10, window_size=None, off_screen=True)
+    try:
+        assert tuple(view.plotter.window_size) == tuple(default)
+    finally:
+        view.close()
+
+
 def test_window_pixels_and_cage_arguments():
     assert vcli.window_pixels(np.array([400, 300])) == (400, 300)  # numpy integers are integers
     assert vcli.window_pixels(None) is None

@@ -471,7 +471,8 @@ def build_view(cage=DEFAULT_CAGE, method: str = DEFAULT_METHOD, points=None, opt
         Method options (``coords.p2p.make(..., **options)``).
     resolution : int
         Mesh grid points along the longer side of the bounding box (:func:`render_mesh`).
-    window_size : (width, height)
+    window_size : (width, height), optional
+        Default ``WINDOW_SIZE`` (also for None, as :func:`compare.viewer.cli.window_pixels` has it).
     off_screen : bool, optional
         Default ``pyvista.OFF_SCREEN``.
 
@@ -483,8 +484,8 @@ def build_view(cage=DEFAULT_CAGE, method: str = DEFAULT_METHOD, points=None, opt
     method = method_name(method)
     points = default_control_points(cage) if points is None else p2p.control_points_array(cage, points)
     resolution = integer(resolution, "resolution", minimum=4)
-    return P2PView(cage, method, points, dict(options or {}), resolution, _cli.window_pixels(window_size),
-                   off_screen)
+    window_size = _cli.window_pixels(window_size) or WINDOW_SIZE  # None: the default, as in field
+    return P2PView(cage, method, points, dict(options or {}), resolution, window_size, off_screen)
 
 
 # ---------------------------------------------------------------------------- command line
