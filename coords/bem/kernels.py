@@ -46,9 +46,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-# N_COMPONENTS: components stored per quantity, by derivative order (value; ∂x, ∂y; ∂xx, ∂xy,
-# ∂yy, global axes); re-exported here for the kernels' callers
-from ..geometry import N_COMPONENTS, ON_EDGE, ON_VERTEX  # noqa: F401
+from ..geometry import ON_EDGE, ON_VERTEX
 
 # The kernels below compare classification codes with the literals 1 (ON_EDGE) and 2
 # (ON_VERTEX): with the named globals numba's fastmath code generation fuses differently and
@@ -394,11 +392,12 @@ def basis_functions(points, code, index, verts, tangents, normals, lengths, half
         Columns ``[0, nd)``: the dense block, ``[Φ_BH | Ψ_BH]`` (nd = 2n) or ``Ψ_H`` (nd = n);
         then ``Φ_H W`` (m columns), ``Ψ_H E`` (m columns) and, with ``bubbles``, the n bubble
         double layers and the n single layers of the density t - 1/2 on each refined edge.
-        Components as in ``N_COMPONENTS``.
+        Components as in :data:`coords.geometry.N_COMPONENTS` (value; ∂x, ∂y; ∂xx, ∂xy, ∂yy,
+        global axes).
     """
     n_pts, n = points.shape[0], verts.shape[0]
     m = n // sub
-    ncomp = 1 if order == 0 else (3 if order == 1 else 6)  # N_COMPONENTS[order]
+    ncomp = 1 if order == 0 else (3 if order == 1 else 6)  # coords.geometry.N_COMPONENTS[order]
     nd = 2 * n if biharmonic else n
     col_phi, col_psi = nd, nd + m
     col_bub = nd + 2 * m

@@ -36,8 +36,8 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..cage import INSIDE, ON_EDGE, ON_VERTEX, Cage
-from ..geometry import vertex_derivatives_error
-from .kernels import N_COMPONENTS, KernelGeometry, evaluate_basis, value_scratch
+from ..geometry import N_COMPONENTS, vertex_derivatives_error
+from .kernels import KernelGeometry, evaluate_basis, value_scratch
 
 #: Power of the length scale carried by each derivative component (value; ∂x, ∂y; second).
 _DERIVATIVE_POWERS = (0, 1, 1, 2, 2, 2)
