@@ -161,6 +161,17 @@ def test_errors_are_one_line_and_status_2(capsys, argv, pattern):
     one_error_line(capsys, argv, pattern)
 
 
+def test_unknown_and_unavailable_methods_are_usage_errors(monkeypatch):
+    with pytest.raises(ValueError, match=r"^unknown p2p method 'nope'; available: .*vhm.* \(see --list\)$"):
+        viewer_p2p.method_name("nope")
+    # a method whose module failed to import, as the registry records it
+    monkeypatch.setitem(p2p.METHODS._declared, "broken", "no_such_module")
+    monkeypatch.setitem(p2p.METHODS._failed, "broken", "importing no_such_module failed")
+    with pytest.raises(ValueError, match=r"^p2p method 'broken' is unavailable: importing no_such_module "
+                                         r"failed \(see --list\)$"):
+        viewer_p2p.method_name("broken")
+
+
 def test_not_converged_is_one_line_and_status_2(capsys, tmp_path):
     one_error_line(capsys, ["--replay", "1", "--out", str(tmp_path), "--option", "max_iterations=1",
                             *SMALL_ARGS], r"p2p method 'thickness' did not converge in 1 iterations")

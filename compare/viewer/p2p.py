@@ -218,16 +218,19 @@ def _vector(text: str, name: str) -> np.ndarray:
 
 
 def method_name(name) -> str:
-    """``name`` if it is one of :func:`coords.p2p.available`.
+    """``name`` if it is one of :func:`coords.p2p.available` (the registry's lookup,
+    :func:`coords.p2p.method_class`).
 
     Raises
     ------
     ValueError
-        Listing the available methods.
+        For an unknown name (listing the available methods) or one whose backend is missing
+        (giving the reason; the registry's ``ImportError``, reported here as a usage error).
     """
-    if name not in p2p.available():
-        raise ValueError(f"unknown p2p method {name!r}; available: {', '.join(p2p.available())} "
-                         f"(see --list)")
+    try:
+        p2p.method_class(name)
+    except (ValueError, ImportError) as exc:
+        raise ValueError(f"{exc} (see --list)") from None
     return name
 
 
