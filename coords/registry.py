@@ -18,7 +18,7 @@ import numpy as np
 
 from ._registry import class_registry
 from ._validate import choice, integer, points_array
-from .cage import INSIDE, ON_VERTEX, OUTSIDE, Cage, as_cage
+from .cage import ON_VERTEX, OUTSIDE, Cage, as_cage
 from .evaluation import evaluate_rows
 from .geometry import outside_points_error, vertex_derivatives_error
 from .result import Coordinates
@@ -198,4 +198,4 @@ def make(name: str, cage_or_vertices, **options) -> Scheme:
 
 
 __all__ = ["Option", "Scheme", "SCHEMES", "register", "available", "unavailable", "make",
-           "scheme_class", "INSIDE"]
+           "scheme_class"]
