@@ -13,11 +13,11 @@ Metrics: boundary shear = largest angle between J n_j and the target normal at p
 the edge length inside each edge (threshold 5°: below it the map is 'aligned with the
 boundary', above it 'shears'); fold-over = fraction of interior samples with det J <= 0;
 inverted triangles = fraction of the measurement triangulation's triangles whose image is
-inverted.  The measurement samples (``_measure.measurement_sample``: seeded uniform interior
-samples as dense as a 120-point grid per side, boundary samples, their Delaunay triangulation)
-are apart from the texture mesh, which is for the pictures only.  Quick mode is the full run
-(the samples decide the bijectivity claims and are the domain-integral AHAP energy's
-quadrature; a coarser texture mesh, then also the sample, changed a verdict).
+inverted.  The measurement samples (``_measure.measurement_sample``: the centres of a 120-cell
+grid per side one step inside, boundary samples, their Delaunay triangulation) are apart from
+the texture mesh, which is for the pictures only.  Quick mode is the full run (the samples
+decide the bijectivity claims and are the domain-integral AHAP energy's quadrature; a coarser
+texture mesh, then also the sample, changed a verdict).
 """
 
 from __future__ import annotations
