@@ -142,6 +142,19 @@ def test_table_has_one_row_per_committed_claim(capsys):
         "square_self_maps", "bar_bending"}
 
 
+def test_readme_claims_table_is_the_table_of_the_committed_results(capsys):
+    """The README's claims table ("The paper's figures and claims, measured") is what
+    ``python -m experiments --table`` prints from paper_figs/*.json, row for row: a rerun that
+    moved a committed value fails here until the README is updated with it."""
+    assert main(["--table"]) == 0
+    table = capsys.readouterr().out.strip().splitlines()
+    readme = (COMMITTED.parent / "README.md").read_text().splitlines()
+    assert table[0] in readme, "the README has no claims table"
+    start = readme.index(table[0])
+    end = next((i for i in range(start, len(readme)) if not readme[i].startswith("|")), len(readme))
+    assert readme[start:end] == table
+
+
 def test_unknown_experiment():
     with pytest.raises(ValueError, match="unknown experiment 'x'; available"):
         load("x")
