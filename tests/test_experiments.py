@@ -48,7 +48,7 @@ QUICK_TOLERANCE = {
     "scheme_report": COARSER_SAMPLE,        # 500 instead of 4000 interior points (0.063)
     "snake_bbw": REGION_SAMPLE,             # (3.7e-3)
     "square_self_maps": COARSER_SAMPLE,     # render mesh 40 instead of 120 (0.037)
-    "square_to_diamond": SAME_INPUTS,       # the same texture mesh in quick mode (0)
+    "square_to_diamond": SAME_INPUTS,       # quick mode is the full run (0)
     "star_complex": COARSER_SAMPLE,         # 8 instead of 24 points per edge (0.125)
 }
 
