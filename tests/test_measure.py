@@ -13,11 +13,6 @@ from experiments import _measure, fem_vs_bem, hermite_properties
 from experiments._common import FORMULATIONS
 
 
-def rotation(theta):
-    c, s = np.cos(theta), np.sin(theta)
-    return np.array([[c, -s], [s, c]])
-
-
 def test_fitted_rate_recovers_a_power_law_and_needs_two_positive_values():
     h = np.array([0.4, 0.2, 0.1, 0.05])
     assert _measure.fitted_rate(h, 3.0 * h**1.5) == pytest.approx(1.5)
@@ -53,10 +48,12 @@ def test_measurement_sample_counts_on_the_unit_square():
 def test_edge_shear_of_identity_and_of_an_affine_shear():
     # the identity keeps every normal; an affine shear A = [[1, k], [0, 1]] of the unit square,
     # reproduced by harmonic coordinates (linear precision), turns J n = A n away from the
-    # target normal by atan(k) on every edge (by hand, edge by edge)
+    # target normal by atan(k) on every edge (by hand, edge by edge); the identity on the
+    # non-convex L too (f = Σ α v + β n reproduces it: linear precision, Eq. 4)
+    l_shape = coords.Cage(shapes.l_shape())
+    biharmonic = coords.make("biharmonic_bem", l_shape)
+    assert _measure.edge_shear(biharmonic, l_shape.vertices, l_shape.normals).max() < 1e-4
     cage = coords.Cage(shapes.square())
-    biharmonic = coords.make("biharmonic_bem", cage)
-    assert _measure.edge_shear(biharmonic, cage.vertices, cage.normals).max() < 1e-4
     k = 0.4
     sheared = cage.vertices @ np.array([[1.0, k], [0.0, 1.0]]).T
     shear = _measure.edge_shear(coords.make("harmonic_bem", cage), sheared)

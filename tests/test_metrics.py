@@ -5,9 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import coords
 from coords import shapes
-from coords.deform import cage_map
 from compare import metrics
 
 
@@ -94,17 +92,6 @@ def test_boundary_shear_of_a_rotation_against_rotated_and_fixed_normals():
     np.testing.assert_allclose(metrics.boundary_shear(jac, normals, normals), np.degrees(theta))
     # a reversed normal is the largest possible angle
     np.testing.assert_allclose(metrics.boundary_shear(jac, normals, -rotated), 180.0)
-
-
-def test_boundary_shear_of_the_identity_cage_map_is_zero():
-    # f = Σ α v + β n reproduces the identity (linear precision, Eq. 4), whose J n = n
-    cage = coords.Cage(shapes.l_shape())
-    scheme = coords.make("biharmonic_bem", cage)
-    on, edge, _ = cage.edge_points([0.25, 0.5, 0.75])
-    pts = on + 0.02 * cage.edge_lengths[edge, None] * cage.normals[edge]
-    jac = cage_map(scheme, pts, cage.vertices, cage.normals, derivatives=1).jacobian
-    n = cage.normals[edge]
-    assert metrics.boundary_shear(jac, n, n).max() < 1e-4
 
 
 # ---------------------------------------------------------------- point metrics
