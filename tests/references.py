@@ -27,8 +27,6 @@ same reference on the same hypothesis examples.
 
 from __future__ import annotations
 
-import functools
-
 import igl
 import numpy as np
 import scipy.sparse as sp
