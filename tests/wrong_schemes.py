@@ -88,10 +88,15 @@ class WrongHarmonic(_Posing):
         far = ((j - i) % m > 1) & ((i - j) % m > 1)
         self._pairs = i[far], j[far]
 
+    def bump(self, lam) -> np.ndarray:
+        """(N,) ``b(x)`` from the (N, m) mean value coordinates ``lam`` at the points."""
+        i, j = self._pairs
+        return (lam[:, i] * lam[:, j]).sum(axis=1)
+
     def _evaluate(self, points, code, index, t, derivatives):
         lam, grad = _mean_value(self.cage, points, derivatives)
         i, j = self._pairs
-        b = (lam[:, i] * lam[:, j]).sum(axis=1)
+        b = self.bump(lam)
         out = {"alpha": lam + self.strength * b[:, None] * self._q[None]}
         if derivatives:
             grad_b = (grad[:, i] * lam[:, j, None] + lam[:, i, None] * grad[:, j]).sum(axis=1)
@@ -118,8 +123,7 @@ class FivePercentBiharmonic(_Posing):
 
     def _perturbation(self, points):
         lam, _ = _mean_value(self.cage, points, 0)
-        i, j = self._term._pairs
-        return (lam[:, i] * lam[:, j]).sum(axis=1)[:, None] * self._term._q[None]
+        return self._term.bump(lam)[:, None] * self._term._q[None]
 
     def _evaluate(self, points, code, index, t, derivatives):
         res = self._bem(points)
