@@ -220,16 +220,18 @@ def test_hessian_matches_finite_differences_of_the_gradient(hessian_scheme, cage
     pts = interior_points(cage, 20, seed=6, margin=0.05 * cage.diameter)
     res = scheme(pts, derivatives=2)
     fields = [("grad_alpha", "hess_alpha")] + ([("grad_beta", "hess_beta")] if scheme.hermite else [])
+    shifted = []  # (plus, minus) per axis, reused for the interpolated data below
     for axis in range(2):
         step = np.zeros(2)
         step[axis] = h
         plus, minus = scheme(pts + step, derivatives=1), scheme(pts - step, derivatives=1)
+        shifted.append((plus, minus))
         for grad, hess in fields:
             fd = (getattr(plus, grad) - getattr(minus, grad)) / (2 * h)
             want = getattr(res, hess)[..., axis]
             # central differences: O(h²) truncation, O(ε/h) rounding of the gradient
             assert np.abs(fd - want).max() <= 1e-6 * (1 + np.abs(want).max()), (grad, axis)
-        assert np.array_equal(res.hess_alpha[..., 0, 1], res.hess_alpha[..., 1, 0])
+    assert np.array_equal(res.hess_alpha[..., 0, 1], res.hess_alpha[..., 1, 0])
     # Coordinates.hessian of interpolated data against differences of Coordinates.gradient
     rng = np.random.default_rng(7)
     f = rng.normal(size=(cage.m, 2))
@@ -237,11 +239,8 @@ def test_hessian_matches_finite_differences_of_the_gradient(hessian_scheme, cage
     hess = res.hessian(f, d)
     assert hess.shape == (len(pts), 2, 2, 2)
     assert np.array_equal(res.hessian(f[:, 0], None if d is None else d[:, 0]), hess[:, 0])
-    for axis in range(2):
-        step = np.zeros(2)
-        step[axis] = h
-        fd = (scheme(pts + step, derivatives=1).gradient(f, d)
-              - scheme(pts - step, derivatives=1).gradient(f, d)) / (2 * h)
+    for axis, (plus, minus) in enumerate(shifted):
+        fd = (plus.gradient(f, d) - minus.gradient(f, d)) / (2 * h)
         assert np.abs(fd - hess[..., axis]).max() <= 1e-6 * (1 + np.abs(hess).max())
 
 
