@@ -144,8 +144,11 @@ def run(out_dir, quick: bool = False) -> dict:
     for formulation in FORMULATIONS:
         biharmonic = bem("biharmonic_bem", cage, formulation)
         settings[formulation] = bem_settings(biharmonic)
-        image = _real(complex_coordinates(biharmonic(mpts), cage) @ w)
-        real_map = cage_map(biharmonic, mpts, target, d_sim, derivatives=0).image
+        # one evaluation at the samples serves both the complex map and the real one it is
+        # compared with (cage_map would evaluate the scheme there again)
+        res = biharmonic(mpts)
+        image = _real(complex_coordinates(res, cage) @ w)
+        real_map = res.interpolate(target, d_sim)
         jac = cage_map(biharmonic, interior, target, d_sim, derivatives=1).jacobian
         images[formulation] = _real(complex_coordinates(biharmonic(pts), cage) @ w)
         measured[f"complex_biharmonic_{formulation}"] = {
