@@ -148,11 +148,24 @@ def test_readme_claims_table_is_the_table_of_the_committed_results(capsys):
     moved a committed value fails here until the README is updated with it."""
     assert main(["--table"]) == 0
     table = capsys.readouterr().out.strip().splitlines()
+    assert readme_table(table[0]) == table
+
+
+def test_readme_scheme_table_is_the_committed_scheme_report():
+    """The README's scheme table ("Every scheme side by side") is the committed
+    paper_figs/scheme_report.md, row for row."""
+    table = [line for line in (COMMITTED / "scheme_report.md").read_text().splitlines()
+             if line.startswith("|")]
+    assert readme_table(table[0]) == table
+
+
+def readme_table(header: str) -> list:
+    """The Markdown table of README.md that starts with the line ``header``: its lines."""
     readme = (COMMITTED.parent / "README.md").read_text().splitlines()
-    assert table[0] in readme, "the README has no claims table"
-    start = readme.index(table[0])
+    assert header in readme, f"the README has no table headed {header!r}"
+    start = readme.index(header)
     end = next((i for i in range(start, len(readme)) if not readme[i].startswith("|")), len(readme))
-    assert readme[start:end] == table
+    return readme[start:end]
 
 
 def test_unknown_experiment():
