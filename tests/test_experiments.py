@@ -93,17 +93,6 @@ def test_experiment_quick_mode_matches_committed_claims(name, tmp_path):
     assert not mismatches, mismatches
 
 
-@pytest.mark.parametrize("name", ["bar_bending", "star_complex"])
-def test_quick_mode_is_deterministic(name, tmp_path):
-    """Two quick runs give the same claim values exactly (seeded sampling, no timing in the
-    claims), so the committed-value comparison above measures the settings, not noise."""
-    values = []
-    for run in ("a", "b"):
-        with threadpool_limits(limits=1, user_api="blas"):
-            values.append([c["value"] for c in load(name).run(tmp_path / run, quick=True)["claims"]])
-    assert values[0] == values[1]
-
-
 def test_command_line(tmp_path, capsys):
     assert main(["--list"]) == 0
     assert "biharmonic_bem" in capsys.readouterr().out

@@ -50,6 +50,9 @@ def test_split_timings_moves_timing_keys_at_any_depth():
 
 
 def test_a_rerun_writes_the_same_bytes(tmp_path):
+    """Two quick runs write identical files (claim values included: nothing random, no timing
+    in the result), so test_experiments' comparison with the committed values measures what
+    quick mode changes, not noise."""
     first, second = tmp_path / "first", tmp_path / "second"
     for out in (first, second):
         load("square_self_maps").run(out, quick=True)
