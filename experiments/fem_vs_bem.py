@@ -21,13 +21,13 @@ compared with the exact function and with each other.
 
 Reported per method and level: max and RMS error over interior samples, separately in the
 band within 5% of the diameter of the boundary; degrees of freedom (BEM: 2 unknowns l, k per
-sub-edge node, 1 for harmonic; FEM: mesh vertices); wall time (precompute, once per cage and
-level and shared by the functions, + evaluation);
-fitted rates in h; the BEM–FEM difference; and the time each method needs to reach an error
-of 1e-3 (log-log interpolation), with the FEM/BEM ratio (a measurement of this machine, not
-a claim: it moves with the load). The figure draws error against degrees of freedom; the
-wall-time measurements and the error-against-time figure go to ``timings/fem_vs_bem.{json,png}``
-(not committed: they change with every run).
+sub-edge node, 1 for harmonic; FEM: mesh vertices); wall time (precompute and evaluation of the
+coordinates at the samples, once per cage and level and shared by the functions, + the
+function's interpolation); fitted rates in h; the BEM–FEM difference; and the time each
+method needs to reach an error of 1e-3 (log-log interpolation), with the FEM/BEM ratio (a
+measurement of this machine, not a claim: it moves with the load). The figure draws error
+against degrees of freedom; the wall-time measurements and the error-against-time figure go to
+``timings/fem_vs_bem.{json,png}`` (not committed: they change with every run).
 
 Claims (thresholds as first fixed: BEM rate >= 1.8, FEM rate >= 1.5): per BEM formulation, the
 worst fitted max-error rate over the biharmonic functions and cages; the FEM's; and, per BEM
@@ -140,10 +140,16 @@ def build(method, cage, h):
     return scheme, seconds, dof
 
 
-def solve(scheme, f, d, pts):
-    """Interpolated values at ``pts`` and the evaluation time."""
+def evaluate(scheme, pts):
+    """The coordinates at ``pts`` and the evaluation time (the same for every function)."""
     start = time.perf_counter()
     res = scheme(pts)
+    return res, time.perf_counter() - start
+
+
+def solve(res, f, d):
+    """Values interpolated from the coordinates ``res`` and the time that takes."""
+    start = time.perf_counter()
     value = res.interpolate(f, d) if res.beta is not None else res.interpolate(f)
     return value, time.perf_counter() - start
 
@@ -179,6 +185,9 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
                 level = coords.Cage(base.refine(r).cage.vertices)
                 h = float(level.edge_lengths.max())
                 built = {method: build(method, level, h) for method in kind_methods}
+                # the coordinates at the samples do not depend on the function: evaluated once
+                # per method and level, their time counted in every function's
+                coordinates = {method: evaluate(built[method][0], pts) for method in kind_methods}
                 for fname, (fexact, grad) in functions.items():
                     exact = fexact(pts)
                     f = fexact(level.vertices)
@@ -186,8 +195,10 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
                     row = {"h": h, "edges": level.m}
                     values = {}
                     for method in kind_methods:
-                        scheme, precompute, dof = built[method]
-                        value, seconds = solve(scheme, f, d, pts)
+                        _, precompute, dof = built[method]
+                        res, evaluation = coordinates[method]
+                        value, seconds = solve(res, f, d)
+                        seconds += evaluation
                         err = np.abs(value - exact)
                         values[method] = value
                         row[method] = {"max": float(err.max()), "rms": float(np.sqrt((err**2).mean())),
