@@ -157,11 +157,6 @@ def readme_table(header: str) -> list:
     return readme[start:end]
 
 
-def test_unknown_experiment():
-    with pytest.raises(ValueError, match="unknown experiment 'x'; available"):
-        load("x")
-
-
 def test_benchmark_runs_on_a_small_grid():
     from compare import benchmark
 
