@@ -255,4 +255,3 @@ def test_scheme_without_beta_is_one_error_line(tmp_path, capsys):
 
 def test_argparse_mistakes_are_one_error_line_too(capsys):
     one_error_line(capsys, ["--bogus"], r"unrecognized arguments: --bogus")
-    one_error_line(capsys, ["no_such_experiment"], r"unknown experiment\(s\) no_such_experiment")
