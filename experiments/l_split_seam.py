@@ -86,7 +86,14 @@ def run(out_dir, quick: bool = False) -> dict:
     pts_whole = np.column_stack([tri_whole.x, tri_whole.y])
     seam = _seam_points(30 if quick else 80)
     targets = {part: L_SHAPE[idx] for part, idx in PARTS.items()}
-    measured, claims, settings, samples = {}, [], {}, {}
+    # each part's cage, measurement samples and plotting mesh (pictures only), made once for
+    # both kinds of map and both formulations
+    parts = {}
+    for part, idx in PARTS.items():
+        cage = coords.Cage(SQUARE[idx])
+        parts[part] = cage, measurement_sample(cage, MEASUREMENT_RESOLUTION), render_mesh(cage, res_mesh)
+    samples = {part: sample.describe() for part, (_, sample, _) in parts.items()}
+    measured, claims, settings = {}, [], {}
     fig, axes = plt.subplots(len(FORMULATIONS), 4, figsize=(17, 4.6 * len(FORMULATIONS)), squeeze=False)
     for row, formulation in enumerate(FORMULATIONS):
         per = measured[formulation] = {}
@@ -104,24 +111,21 @@ def run(out_dir, quick: bool = False) -> dict:
                                f"spill {per['whole_harmonic']['spill_fraction']:.1%}")
         for ax, kind in zip(axes[row, 2:], ("harmonic", "biharmonic")):
             folds, inverted, spill, spill_distance, schemes = [], [], [], [], {}
-            for part, idx in PARTS.items():
-                cage = coords.Cage(SQUARE[idx])
+            for part, (cage, sample, tri) in parts.items():
                 target = targets[part]
                 scheme = schemes[part] = bem(f"{kind}_bem", cage, formulation)
                 if kind == "biharmonic":
                     settings[formulation] = bem_settings(scheme)
                 d = orthogonal_derivatives(cage, target) if kind == "biharmonic" else None
-                sample = measurement_sample(cage, MEASUREMENT_RESOLUTION)
-                samples[part] = sample.describe()
                 full = cage_map(scheme, sample.points, target, d, derivatives=0)
                 inner = cage_map(scheme, sample.inner, target, d, derivatives=1)
                 folds.append(metrics.fold_over(inner.jacobian)["fold_fraction"])
                 inverted.append(metrics.self_overlap(full.image, sample.triangles))
                 spill.append(metrics.spill_fraction(full.image, target))
-                outside = ~coords.Cage(target).contains(full.image, boundary=True)
-                spill_distance.append(float(coords.Cage(target).boundary_distance(full.image[outside]).max())
+                target_cage = coords.Cage(target)
+                outside = ~target_cage.contains(full.image, boundary=True)
+                spill_distance.append(float(target_cage.boundary_distance(full.image[outside]).max())
                                       if outside.any() else 0.0)
-                tri = render_mesh(cage, res_mesh)  # for the pictures only
                 draw_deformed(ax, tri, cage_map(scheme, np.column_stack([tri.x, tri.y]), target, d,
                                                 derivatives=0).image, "circles", 0.25)
             jac, used = _seam_jacobians(schemes, targets, seam)
