@@ -64,18 +64,18 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str = "biharmonic_bem")
             fields[formulation] = (alpha, beta)
             picture = built(pts)
             shown[formulation] = (picture.alpha[:, j], picture.beta[:, k] / cage_obj.edge_lengths[k])
-            at_vertices = built(cage_obj.vertices)
+            hermite = residuals(built)  # its "lagrange" is max |α_j(v_i) - δ_ij|, claimed below
             pou = float(np.abs(res.alpha.sum(axis=1) - 1).max())
             ident = float(np.abs(res.alpha @ cage_obj.vertices + res.beta @ cage_obj.normals - mpts).max()
                           / cage_obj.diameter)
-            lagrange = float(np.abs(at_vertices.alpha - np.eye(cage_obj.m)).max())
+            lagrange = hermite["lagrange"]
             key = cage_name if formulation is None else f"{cage_name}/{formulation}"
             measured[key] = {
                 "vertex": j, "edge": k, "alpha_min": float(alpha.min()), "alpha_max": float(alpha.max()),
                 "beta_over_length_min": float(beta.min()), "beta_over_length_max": float(beta.max()),
                 "partition_of_unity_error": pou, "identity_error_relative": ident,
                 "lagrange_error": lagrange, "points": len(mpts),
-                "hermite_residuals": residuals(built),
+                "hermite_residuals": hermite,
             }
 
             def text(t):
