@@ -24,7 +24,7 @@ import coords
 from coords import shapes
 from compare.plotting import draw_cage, draw_field, plt, render_mesh
 from ._common import TIMINGS_DIR, claim, labelled, write_result
-from ._measure import residuals
+from ._measure import has_formulations, residuals
 
 NAME = "scheme_report"
 CAGES = ("square", "l_shape", "star", "pants", "comb")
@@ -40,12 +40,13 @@ TIMING_COLUMNS = [("precompute_seconds", "precompute [s]", 1.0),
 
 
 def entries(names) -> list:
-    """(row label, scheme name, options): every scheme at its defaults, and every BEM scheme
-    once more with the paper's recipe."""
+    """(row label, scheme name, options): every scheme at its defaults, and every scheme with
+    the BEM's ``formulation`` option (``_measure.has_formulations``) once more with the paper's
+    recipe."""
     out = []
     for name in names:
         out.append((name, name, {}))
-        if name.endswith("_bem"):
+        if has_formulations(name):
             out.append((f"{name} (paper)", name, {"formulation": "paper"}))
     return out
 
