@@ -77,6 +77,13 @@ def fitted_rate(h, values) -> float | None:
     return float(np.polyfit(np.log(h[ok]), np.log(values[ok]), 1)[0])
 
 
+def polygon_diameter(v) -> float:
+    """Largest distance between two of the (m, 2) vertices ``v`` (the polygon's diameter; the
+    ``Cage.diameter`` of the same polygon is its bounding box's diagonal)."""
+    v = np.asarray(v, float)
+    return float(np.linalg.norm(v[:, None] - v[None], axis=2).max())
+
+
 # ---------------------------------------------------------------- which variants a study runs
 def has_formulations(name: str) -> bool:
     """Whether scheme ``name`` takes the BEM's ``formulation`` option (read from its class)."""

@@ -51,7 +51,8 @@ from coords.schemes.green import deformation_data
 from compare import metrics
 from compare.plotting import plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
-from ._measure import SHEAR_DEG, draw_maps, edge_shear, measurement_sample, shear_claim
+from ._measure import (SHEAR_DEG, draw_maps, edge_shear, measurement_sample, polygon_diameter,
+                       shear_claim)
 
 NAME = "pants_deformation"
 PAPER = ("Figure 2: Deformation of the \"Pants\" shape (top-left). Cauchy coordinates produce "
@@ -80,10 +81,6 @@ def pants_target(source: np.ndarray) -> np.ndarray:
     for pivot, rows, sign in HIPS.values():
         target[list(rows)] = rotate(source[list(rows)], pivot, sign * SPREAD)
     return target
-
-
-def polygon_diameter(v: np.ndarray) -> float:
-    return float(np.linalg.norm(v[:, None] - v[None], axis=2).max())
 
 
 def boundary_miss(scheme, cage, target, d, per_edge: int) -> float:

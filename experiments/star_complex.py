@@ -47,7 +47,7 @@ from coords.schemes.green import cauchy_coordinates, deformation_data
 from compare import metrics
 from compare.plotting import plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
-from ._measure import draw_maps, measurement_sample
+from ._measure import draw_maps, measurement_sample, polygon_diameter
 
 NAME = "star_complex"
 PAPER = ("Figure 6: Deformation of the star: Cauchy coordinates produces a conformal map, but the "
@@ -69,10 +69,6 @@ def star_target(source: np.ndarray) -> np.ndarray:
     angle = np.arctan2(source[tips, 1], source[tips, 0]) + TWIST
     target[tips] = PULL * np.column_stack([np.cos(angle), np.sin(angle)])
     return target
-
-
-def polygon_diameter(v: np.ndarray) -> float:
-    return float(np.linalg.norm(v[:, None] - v[None], axis=2).max())
 
 
 def _complex(v: np.ndarray) -> np.ndarray:
