@@ -47,7 +47,7 @@ from coords.schemes.green import cauchy_coordinates, deformation_data
 from compare import metrics
 from compare.plotting import plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
-from ._measure import draw_maps, measurement_sample
+from ._measure import draw_maps, measurement_sample, polygon_diameter
 
 NAME = "star_complex"
 PAPER = ("Figure 6: Deformation of the star: Cauchy coordinates produces a conformal map, but the "
@@ -69,10 +69,6 @@ def star_target(source: np.ndarray) -> np.ndarray:
     angle = np.arctan2(source[tips, 1], source[tips, 0]) + TWIST
     target[tips] = PULL * np.column_stack([np.cos(angle), np.sin(angle)])
     return target
-
-
-def polygon_diameter(v: np.ndarray) -> float:
-    return float(np.linalg.norm(v[:, None] - v[None], axis=2).max())
 
 
 def _complex(v: np.ndarray) -> np.ndarray:
@@ -144,8 +140,11 @@ def run(out_dir, quick: bool = False) -> dict:
     for formulation in FORMULATIONS:
         biharmonic = bem("biharmonic_bem", cage, formulation)
         settings[formulation] = bem_settings(biharmonic)
-        image = _real(complex_coordinates(biharmonic(mpts), cage) @ w)
-        real_map = cage_map(biharmonic, mpts, target, d_sim, derivatives=0).image
+        # one evaluation at the samples serves both the complex map and the real one it is
+        # compared with (cage_map would evaluate the scheme there again)
+        res = biharmonic(mpts)
+        image = _real(complex_coordinates(res, cage) @ w)
+        real_map = res.interpolate(target, d_sim)
         jac = cage_map(biharmonic, interior, target, d_sim, derivatives=1).jacobian
         images[formulation] = _real(complex_coordinates(biharmonic(pts), cage) @ w)
         measured[f"complex_biharmonic_{formulation}"] = {

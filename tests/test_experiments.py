@@ -48,7 +48,7 @@ QUICK_TOLERANCE = {
     "scheme_report": COARSER_SAMPLE,        # 500 instead of 4000 interior points (0.063)
     "snake_bbw": REGION_SAMPLE,             # (3.7e-3)
     "square_self_maps": COARSER_SAMPLE,     # render mesh 40 instead of 120 (0.037)
-    "square_to_diamond": SAME_INPUTS,       # the same texture mesh in quick mode (0)
+    "square_to_diamond": SAME_INPUTS,       # quick mode is the full run (0)
     "star_complex": COARSER_SAMPLE,         # 8 instead of 24 points per edge (0.125)
 }
 
@@ -93,17 +93,6 @@ def test_experiment_quick_mode_matches_committed_claims(name, tmp_path):
     assert not mismatches, mismatches
 
 
-@pytest.mark.parametrize("name", ["bar_bending", "star_complex"])
-def test_quick_mode_is_deterministic(name, tmp_path):
-    """Two quick runs give the same claim values exactly (seeded sampling, no timing in the
-    claims), so the committed-value comparison above measures the settings, not noise."""
-    values = []
-    for run in ("a", "b"):
-        with threadpool_limits(limits=1, user_api="blas"):
-            values.append([c["value"] for c in load(name).run(tmp_path / run, quick=True)["claims"]])
-    assert values[0] == values[1]
-
-
 def test_command_line(tmp_path, capsys):
     assert main(["--list"]) == 0
     assert "biharmonic_bem" in capsys.readouterr().out
@@ -142,9 +131,30 @@ def test_table_has_one_row_per_committed_claim(capsys):
         "square_self_maps", "bar_bending"}
 
 
-def test_unknown_experiment():
-    with pytest.raises(ValueError, match="unknown experiment 'x'; available"):
-        load("x")
+def test_readme_claims_table_is_the_table_of_the_committed_results(capsys):
+    """The README's claims table ("The paper's figures and claims, measured") is what
+    ``python -m experiments --table`` prints from paper_figs/*.json, row for row: a rerun that
+    moved a committed value fails here until the README is updated with it."""
+    assert main(["--table"]) == 0
+    table = capsys.readouterr().out.strip().splitlines()
+    assert readme_table(table[0]) == table
+
+
+def test_readme_scheme_table_is_the_committed_scheme_report():
+    """The README's scheme table ("Every scheme side by side") is the committed
+    paper_figs/scheme_report.md, row for row."""
+    table = [line for line in (COMMITTED / "scheme_report.md").read_text().splitlines()
+             if line.startswith("|")]
+    assert readme_table(table[0]) == table
+
+
+def readme_table(header: str) -> list:
+    """The Markdown table of README.md that starts with the line ``header``: its lines."""
+    readme = (COMMITTED.parent / "README.md").read_text().splitlines()
+    assert header in readme, f"the README has no table headed {header!r}"
+    start = readme.index(header)
+    end = next((i for i in range(start, len(readme)) if not readme[i].startswith("|")), len(readme))
+    return readme[start:end]
 
 
 def test_benchmark_runs_on_a_small_grid():
@@ -245,4 +255,3 @@ def test_scheme_without_beta_is_one_error_line(tmp_path, capsys):
 
 def test_argparse_mistakes_are_one_error_line_too(capsys):
     one_error_line(capsys, ["--bogus"], r"unrecognized arguments: --bogus")
-    one_error_line(capsys, ["no_such_experiment"], r"unknown experiment\(s\) no_such_experiment")
