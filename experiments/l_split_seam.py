@@ -191,9 +191,18 @@ def _explanation(measured) -> str:
             f"{h['spill_fraction']:.2%} (by at most {h['spill_distance_max']:.2g}), seam jump {h['seam_jump_max_rel']:.1%}; split biharmonic fold "
             f"{b['fold_fraction']:.2%}, inverted {b['inverted_triangles']:.2%}, spill "
             f"{b['spill_fraction']:.2%} (by at most {b['spill_distance_max']:.2g}), seam jump {b['seam_jump_max_rel']:.1%} (refined: {ref}).")
+    split = [(f"{LABELS[f]} {kind}", measured[f][f"split_{kind}"]) for f in FORMULATIONS
+             for kind in ("harmonic", "biharmonic")]
+    folding = [f"{label} ({m['fold_fraction']:.2g})" for label, m in split if m["fold_fraction"] > 0]
+    inverting = [f"{label} ({m['inverted_triangles']:.2g})" for label, m in split
+                 if m["inverted_triangles"] > 0]
+    folds = ("no interior sample folds" if not folding
+             else "interior samples fold in " + ", ".join(folding))
+    inverts = ("no measurement triangle inverts" if not inverting
+               else "measurement triangles invert (fraction) in " + ", ".join(inverting))
     return (" ".join(parts) + " The spilled samples are the measurement samples on the cage "
             "edges: the BEM meets the value conditions of Eq. 7 only to its discretisation error, so "
             "boundary points land that far off the target edges, and a spill threshold of 0 counts "
-            "them; no interior sample folds and no measurement triangle inverts. The seam jump of the "
+            f"them; {folds}, and {inverts}. The seam jump of the "
             "biharmonic map measures how well the normal-derivative condition J n = d holds on the "
             "seam from both sides (jump 0 when it holds exactly).")
