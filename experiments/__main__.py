@@ -83,7 +83,7 @@ def main(argv=None) -> int:
 
         try:
             hermite = coords.scheme_class(args.scheme).hermite  # unknown names list the available ones
-        except ValueError as exc:
+        except (ValueError, ImportError) as exc:  # ImportError: its backend is not installed
             parser.error(f"--scheme: {exc}")
         needs_beta = [n for n in names if getattr(load(n), "NEEDS_BETA", False)]
         if needs_beta and not hermite:

@@ -288,6 +288,34 @@ def test_import_coords_p2p_survives_a_missing_igl(without_igl):
                                                     "coords.p2p.arap failed")
 
 
+_CLI_WITHOUT_IGL = r"""
+import sys
+sys.modules["igl"] = None
+from experiments.__main__ import main as experiments_main
+from compare.viewer.cli import command
+from compare.viewer.field import main as viewer_main
+which, argv = sys.argv[1], sys.argv[2:]
+sys.exit(experiments_main(argv) if which == "experiments" else command(viewer_main, "viewer")(argv))
+"""
+
+
+@pytest.mark.parametrize("which, argv", [
+    ("experiments", ["biharmonic_fields", "--quick", "--scheme", "biharmonic_fem", "--out", "OUT"]),
+    ("viewer", ["--cage", "square", "--scheme", "bbw", "--screenshot", "OUT/v.png"]),
+])
+def test_command_lines_report_a_missing_backend_in_one_line(which, argv, tmp_path):
+    """Asking a command line for a scheme whose backend is missing is a usage error (exit 2,
+    one ``error:`` line naming the scheme and the import that failed), not a traceback."""
+    argv = [a.replace("OUT", str(tmp_path)) for a in argv]
+    done = subprocess.run([sys.executable, "-c", _CLI_WITHOUT_IGL, which, *argv], cwd=ROOT,
+                          env=dict(os.environ, OMP_NUM_THREADS="1", MPLBACKEND="Agg"),
+                          capture_output=True, text=True, timeout=600)
+    lines = done.stderr.strip().splitlines()
+    assert done.returncode == 2, done.stderr
+    assert len(lines) == 1 and "error:" in lines[0] and "Traceback" not in done.stderr, done.stderr
+    assert "is unavailable: importing coords.schemes." in lines[0] and "igl" in lines[0], lines
+
+
 # ---------------------------------------------------------------------- the evaluation engine
 def _watch_chunks(monkeypatch):
     """Record (start, thread) of every chunk the engine runs."""

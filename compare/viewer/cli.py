@@ -24,9 +24,10 @@ from coords import shapes
 from coords._validate import integer
 from coords.io import cage_from_argument
 
-#: What :func:`report_errors` prints as one line (anything else is a bug and keeps its traceback).
-ERRORS = (ValueError, TypeError, OSError, coords.p2p.NotConverged, FloatingPointError,
-          np.linalg.LinAlgError)
+#: What :func:`report_errors` prints as one line (anything else is a bug and keeps its traceback);
+#: ImportError: a scheme or method whose backend is not installed (``coords.unavailable()``).
+ERRORS = (ValueError, TypeError, OSError, ImportError, coords.p2p.NotConverged,
+          FloatingPointError, np.linalg.LinAlgError)
 
 
 class UsageError(ValueError):
