@@ -109,8 +109,7 @@ def _save(figure, path: Path) -> None:
     plt.close(figure)
 
 
-def write_result(out_dir, name: str, result: dict, figure=None, timings=None,
-                 timing_figure=None) -> dict:
+def write_result(out_dir, name: str, result: dict, figure=None, timing_figure=None) -> dict:
     """Write one experiment's output into ``out_dir``.
 
     Parameters
@@ -121,13 +120,10 @@ def write_result(out_dir, name: str, result: dict, figure=None, timings=None,
         The experiment's name: the files are ``NAME.json`` and ``NAME.png``.
     result : dict
         Parameters, measured values and claims. Entries whose key names a wall-clock measurement
-        (:data:`TIMING_KEY`) are moved to ``timings/NAME.json``; the rest must be deterministic
-        for given libraries.
+        (:data:`TIMING_KEY`) are moved to ``timings/NAME.json`` (with the time of the run and the
+        full library versions); the rest must be deterministic for given libraries.
     figure : matplotlib Figure, optional
         Saved as ``NAME.png`` (and closed).
-    timings : dict, optional
-        Further wall-clock measurements for ``timings/NAME.json`` (which also records the time
-        of the run and the full library versions).
     timing_figure : matplotlib Figure, optional
         A figure drawn from the timings, saved as ``timings/NAME.png``.
 
@@ -141,15 +137,14 @@ def write_result(out_dir, name: str, result: dict, figure=None, timings=None,
     volatile = out / TIMINGS_DIR
     volatile.mkdir(exist_ok=True)
     full = dict(result)
-    result, found = split_timings(full)
-    timings = {**(found or {}), **(timings or {})}
+    result, timings = split_timings(full)
     result.setdefault("experiment", name)
     result["versions"] = release_versions()
     if figure is not None:
         _save(figure, out / f"{name}.png")
         result["figure"] = f"{name}.png"
     run = {"experiment": name, "written": time.strftime("%Y-%m-%d %H:%M:%S"),
-           "versions": versions(), "timings": timings}
+           "versions": versions(), "timings": timings or {}}
     if timing_figure is not None:
         _save(timing_figure, volatile / f"{name}.png")
         run["figure"] = f"{TIMINGS_DIR}/{name}.png"

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from experiments import load
-from experiments._common import TIMING_KEY, TIMINGS_DIR, split_timings
+from experiments._common import TIMING_KEY, TIMINGS_DIR, split_timings, versions
 
 COMMITTED = Path(__file__).resolve().parents[1] / "paper_figs"
 RELEASE = re.compile(r"^\d+\.\d+$")
@@ -60,18 +60,17 @@ def test_a_rerun_writes_the_same_bytes(tmp_path):
         assert (first / name).read_bytes() == (second / name).read_bytes(), name
     run = json.loads((first / TIMINGS_DIR / "square_self_maps.json").read_text())
     assert run["experiment"] == "square_self_maps" and re.match(r"\d{4}-\d\d-\d\d \d\d:", run["written"])
-    assert all(v is None or v.count(".") >= 1 for v in run["versions"].values())
+    assert run["versions"] == versions()  # the full (patch) versions
 
 
 def test_timings_are_written_beside_not_into_the_result(tmp_path):
     from experiments._common import write_result
 
-    returned = write_result(tmp_path, "demo", {"rows": [{"err": 1.0, "seconds": 0.25}]},
-                            timings={"total_seconds": 1.0})
+    returned = write_result(tmp_path, "demo", {"rows": [{"err": 1.0, "seconds": 0.25}]})
     assert returned["rows"][0]["seconds"] == 0.25
     assert json.loads((tmp_path / "demo.json").read_text())["rows"] == [{"err": 1.0}]
     run = json.loads((tmp_path / TIMINGS_DIR / "demo.json").read_text())
-    assert run["timings"] == {"rows": [{"seconds": 0.25}], "total_seconds": 1.0}
+    assert run["timings"] == {"rows": [{"seconds": 0.25}]}
 
 
 def test_values_are_written_to_twelve_significant_digits(tmp_path):
