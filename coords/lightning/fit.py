@@ -1,0 +1,374 @@
+r"""Fitting every coordinate column of a cage in one lightning least-squares problem.
+
+Each coordinate is one boundary-value problem (harmonic: ``u = hat_j``; biharmonic: ``u = hat_j,
+∂u/∂n = 0`` for α_j and ``u = 0, ∂u/∂n = δ_{jk}`` on edge k for β_j).  All 2m of them share the
+basis (:mod:`coords.lightning.basis`) and the samples, so one factorisation of the weighted
+least-squares matrix serves every right-hand side.  Samples are clustered toward every vertex
+like the poles, and every sample weighs the same: the dense samples near the vertices, where
+the solutions are least regular, get the attention that the maximum residual asks for (weights
+by the boundary length each sample stands for, a quadrature of the L² residual, left residuals
+100x larger there).  Normal-derivative rows are scaled by the edge length, so ``c ∂u/∂n`` is
+measured on the scale of u.
+
+Adaptivity (after Gopal & Trefethen's ``laplace.m``): starting from a few poles per vertex and a
+low degree, the residual is measured on a check set three times denser than the fitting samples
+(reaching 1e-6 of the local length from every vertex); vertices whose neighbourhood misses the
+tolerance get more poles, the degree grows with the largest count, until the residual meets
+``tol``, stops falling, or the basis reaches its size limit.
+
+Exact promises: 1, x and y are in the span, and the fitted coefficient matrix is corrected by
+the least-norm rank-3 update that makes ``Σ α = 1`` and ``Σ α_j v_j + β_j n_j = x`` hold
+exactly in coefficient space, so they hold at every point to rounding.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from ..cage import Cage
+from ..bem.corners import clamped_wedge_eigenvalues
+from .basis import ON_EDGE, ON_VERTEX, Basis, Geometry, arnoldi, pole_distances
+
+#: Poles per vertex and polynomial degree of the first adaptive step.
+START_POLES, START_DEGREE = 8, 16
+#: Corner modes are attached for exponents with real part below this (see wedge_exponents).
+WEDGE_BOUND = 4.0
+#: Fitting samples per pole interval near a vertex; the check set uses three times more.
+SAMPLES_PER_POLE = 3
+#: Nearest fitting and check samples to a vertex, relative to its local length.
+NEAREST, CHECK_NEAREST = 1e-7, 1e-6
+
+
+@dataclass
+class Fit:
+    """A fitted lightning representation of all coordinate columns.
+
+    Attributes
+    ----------
+    basis : Basis
+    coefficients : (n_columns, C) float
+        C = m (harmonic) or 2m (biharmonic: α columns, then β columns in normalised units).
+    centre : complex
+    scale : float
+        Normalisation ``z = (x - centre) / scale``.
+    residual : dict
+        Measured residuals on the check set: ``"value"`` and (biharmonic) ``"normal"``.
+    history : list of dict
+        One entry per adaptive step: poles, degree, columns, rows and residuals.
+    """
+
+    basis: Basis
+    coefficients: np.ndarray
+    centre: complex
+    scale: float
+    residual: dict
+    history: list
+
+
+def _normalised(cage: Cage):
+    v = cage.vertices[:, 0] + 1j * cage.vertices[:, 1]
+    centre = complex(np.mean(v))
+    scale = float(np.abs(v - centre).max())
+    return (v - centre) / scale, centre, scale
+
+
+def local_lengths(v: np.ndarray) -> np.ndarray:
+    """(m,) length scale at every vertex: half the shorter adjacent edge, capped by half the
+    distance to the nearest non-adjacent edge (narrow gaps)."""
+    m = len(v)
+    e = np.roll(v, -1) - v
+    c = np.abs(e)
+    ell = 0.5 * np.minimum(c, np.roll(c, 1))
+    for k in range(m):
+        others = [j for j in range(m) if j != k and j != (k - 1) % m]
+        a, d = v[others], e[others]
+        t = np.clip(((v[k] - a) * np.conj(d)).real / np.abs(d) ** 2, 0.0, 1.0)
+        gap = np.abs(v[k] - (a + t * d)).min()
+        ell[k] = min(ell[k], 0.5 * gap)
+    return ell
+
+
+def exterior_bisectors(v: np.ndarray, sign: float) -> np.ndarray:
+    """(m,) unit complex directions pointing out of the cage, bisecting the exterior angle."""
+    u1 = np.roll(v, -1) - v
+    u2 = np.roll(v, 1) - v
+    u1, u2 = u1 / np.abs(u1), u2 / np.abs(u2)
+    theta = np.mod(sign * np.angle(u2 / u1), 2 * np.pi)  # interior angle
+    inward = u1 * np.exp(1j * sign * theta / 2)
+    return -inward
+
+
+def _edge_parameters(c, ell_start, ell_end, n_start, n_end, uniform, per_pole, nearest=None):
+    """Parameters t in (0, 1) on one edge of length c: clustered at both ends, plus uniform."""
+    def clustered(ell, n):
+        if n == 0:
+            return np.zeros(0)
+        lo = pole_distances(n, ell)[0]
+        d = np.geomspace(lo, c / 2, per_pole * n + 2)[:-1]
+        # below the nearest pole the remainder is smooth on that scale: a few samples suffice
+        reach = NEAREST * ell if nearest is None else nearest * ell
+        if reach < lo:
+            d = np.concatenate([np.geomspace(reach, lo, (2 if nearest is None else 3) * per_pole + 1)[:-1], d])
+        return d / c
+    a = clustered(ell_start, n_start)
+    b = 1.0 - clustered(ell_end, n_end)
+    u = (np.arange(uniform) + 0.5) / uniform
+    return np.unique(np.concatenate([a, b, u]))
+
+
+class Samples:
+    """Boundary samples of a normalised cage with their edge, parameter, normal, weight.
+
+    Attributes
+    ----------
+    z : (K,) complex
+    code, index : (K,) int
+        Classification (on edge / on vertex) as :meth:`coords.Cage.classify` gives it.
+    edge, t : (K,) int, float
+        Edge and parameter of each sample (vertex i: edge i, t = 0).
+    normal : (K,) complex
+        Inward unit normal of the sample's edge.
+    length : (K,) float
+        Length of the sample's edge (scales normal-derivative rows).
+    vertex_near : (K,) int
+        Nearest vertex of each sample.
+    """
+
+    def __init__(self, v, sign, ell, n_poles, degree, per_pole, nearest=None, with_vertices=True):
+        m = len(v)
+        e = np.roll(v, -1) - v
+        c = np.abs(e)
+        perimeter = c.sum()
+        zs, edges, ts = [], [], []
+        for j in range(m):
+            uniform = int(np.ceil(3 * per_pole * (degree + 4) * c[j] / perimeter)) + 2
+            t = _edge_parameters(c[j], ell[j], ell[(j + 1) % m], n_poles[j], n_poles[(j + 1) % m],
+                                 uniform, per_pole, nearest)
+            if with_vertices:
+                t = np.concatenate([[0.0], t])
+            zs.append(v[j] + t * e[j])
+            edges.append(np.full(len(t), j))
+            ts.append(t)
+        self.z = np.concatenate(zs)
+        self.edge = np.concatenate(edges)
+        self.t = np.concatenate(ts)
+        self.code = np.where(self.t == 0.0, ON_VERTEX, ON_EDGE)
+        self.index = self.edge.copy()
+        self.normal = (1j * sign * e / c)[self.edge]
+        self.length = c[self.edge]
+        near_end = self.t > 0.5
+        self.vertex_near = np.where(near_end, (self.edge + 1) % m, self.edge)
+        self.distance = np.where(near_end, 1.0 - self.t, self.t) * self.length
+
+    def __len__(self):
+        return len(self.z)
+
+    def values_data(self, m: int, biharmonic: bool) -> np.ndarray:
+        """(K, C) boundary values of every column: hats for α, 0 for β."""
+        K = len(self.z)
+        data = np.zeros((K, 2 * m if biharmonic else m))
+        rows = np.arange(K)
+        data[rows, self.edge] = 1.0 - self.t
+        data[rows, (self.edge + 1) % m] += self.t
+        return data
+
+    def normal_data(self, m: int) -> np.ndarray:
+        """(K, 2m) inward normal derivatives of every column: 0 for α, δ on edge k for β_k."""
+        data = np.zeros((len(self.z), 2 * m))
+        data[np.arange(len(self.z)), m + self.edge] = 1.0
+        return data
+
+
+def _poles(v, sign, ell, n_poles):
+    out = exterior_bisectors(v, sign)
+    poles, scales, owners = [], [], []
+    for k, n in enumerate(n_poles):
+        d = pole_distances(int(n), ell[k])
+        poles.append(v[k] + out[k] * d)
+        scales.append(d)
+        owners.append(np.full(int(n), k))
+    return np.concatenate(poles), np.concatenate(scales), np.concatenate(owners)
+
+
+def wedge_exponents(v: np.ndarray, sign: float, biharmonic: bool, bound: float):
+    """Singular exponents of every vertex: clamped-wedge eigenvalues λ (with their conjugates)
+    or harmonic ν = kπ/θ, with real part below ``bound``.
+
+    Returns
+    -------
+    vertex : (W,) int
+    exponent : (W,) complex
+    """
+    u1 = np.roll(v, -1) - v
+    u2 = np.roll(v, 1) - v
+    theta = np.mod(sign * np.angle(u2 / u1), 2 * np.pi)
+    vertex, exponent = [], []
+    if biharmonic:
+        roots = clamped_wedge_eigenvalues(theta, bound)
+        for k, lam in enumerate(roots):
+            lam = lam[np.abs(lam - 1.0) > 1e-9]
+            lam = np.concatenate([lam, np.conj(lam[lam.imag > 1e-12])])
+            vertex += [k] * len(lam)
+            exponent += list(lam)
+    else:
+        for k, th in enumerate(theta):
+            nu = np.pi / th * np.arange(1, int(bound * th / np.pi) + 1)
+            nu = nu[(nu < bound) & (np.abs(nu - np.round(nu)) > 1e-9)]
+            vertex += [k] * len(nu)
+            exponent += list(nu)
+    return np.array(vertex, dtype=int), np.array(exponent, dtype=complex)
+
+
+def _system(basis: Basis, samples: Samples, biharmonic: bool):
+    """Weighted rows: values (all samples) and, biharmonic, ℓ·∂u/∂n (samples off the vertices)."""
+    order = 1 if biharmonic else 0
+    cols = basis.real_columns(samples.z, samples.code, samples.index, order)
+    m = basis.geometry.m
+    A = [cols[0]]
+    b = [samples.values_data(m, biharmonic)]
+    if biharmonic:
+        off = samples.code != ON_VERTEX
+        n = samples.normal[off, None]
+        dn = n.real * cols[1][off] + n.imag * cols[2][off]
+        lw = samples.length[off, None]
+        A.append(lw * dn)
+        b.append(lw * samples.normal_data(m)[off])
+    return np.vstack(A), np.vstack(b)
+
+
+def residuals(basis: Basis, coefficients: np.ndarray, samples: Samples, biharmonic: bool):
+    """Boundary residuals on a sample set.
+
+    Returns
+    -------
+    value : (K,) float
+        max over columns of |u - data| (β columns in normalised units).
+    normal : (K',) float or None
+        max over columns of ``ℓ |∂u/∂n - data|`` for α columns (ℓ the edge length) and
+        ``|∂u/∂n - δ|`` for β columns, at the samples off the vertices.
+    """
+    order = 1 if biharmonic else 0
+    cols = basis.real_columns(samples.z, samples.code, samples.index, order)
+    m = basis.geometry.m
+    value = np.abs(cols[0] @ coefficients - samples.values_data(m, biharmonic)).max(axis=1)
+    if not biharmonic:
+        return value, None
+    off = samples.code != ON_VERTEX
+    n = samples.normal[off, None]
+    dn = (n.real * cols[1][off] + n.imag * cols[2][off]) @ coefficients
+    err = np.abs(dn - samples.normal_data(m)[off])
+    err[:, :m] *= samples.length[off, None]
+    return value, err.max(axis=1)
+
+
+def _solve(A, b):
+    norms = np.linalg.norm(A, axis=0)
+    norms[norms == 0] = 1.0
+    x, *_ = scipy.linalg.lstsq(A / norms, b, lapack_driver="gelsy", cond=1e-15,
+                               check_finite=False)
+    return x / norms[:, None]
+
+
+def _exact_promises(basis: Basis, x: np.ndarray, v: np.ndarray, normals: np.ndarray,
+                    biharmonic: bool) -> np.ndarray:
+    """Least-norm correction of the coefficients so that 1, x, y are reproduced exactly."""
+    m = len(v)
+    if biharmonic:
+        Q = np.column_stack([np.r_[np.ones(m), np.zeros(m)],
+                             np.r_[v.real, normals.real], np.r_[v.imag, normals.imag]])
+    else:
+        Q = np.column_stack([np.ones(m), v.real, v.imag])
+    E = basis.polynomial_columns()
+    defect = E - x @ Q
+    return x + defect @ np.linalg.solve(Q.T @ Q, Q.T)
+
+
+def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: int = 10) -> Fit:
+    """Fit all coordinate columns of ``cage`` adaptively to the boundary residual ``tol``.
+
+    Parameters
+    ----------
+    cage : Cage
+    biharmonic : bool
+    tol : float
+        Target for the largest residual on the check set (values and, biharmonic, the scaled
+        normal derivatives; see :func:`residuals`).
+    max_columns : int
+        Upper bound of the real basis size: no step grows the basis beyond it.
+    max_steps : int
+        Adaptive steps at most.
+
+    Returns
+    -------
+    Fit
+        The step with the smallest residual.
+    """
+    v, centre, scale = _normalised(cage)
+    sign = 1.0 if cage.is_ccw else -1.0
+    m = len(v)
+    geometry = Geometry(v, sign, int(np.argmax(v.real)))
+    ell = local_lengths(v)
+    normals = 1j * sign * (np.roll(v, -1) - v) / np.abs(np.roll(v, -1) - v)
+    wedge = wedge_exponents(v, sign, biharmonic, WEDGE_BOUND)
+    n_poles = np.full(m, START_POLES)
+    degree = START_DEGREE
+    history, best = [], None
+    for step in range(max_steps):
+        samples = Samples(v, sign, ell, n_poles, degree, SAMPLES_PER_POLE)
+        check = Samples(v, sign, ell, n_poles, degree, 3 * SAMPLES_PER_POLE, nearest=CHECK_NEAREST)
+        basis = Basis(geometry, arnoldi(samples.z, degree), *_poles(v, sign, ell, n_poles),
+                      biharmonic, *wedge)
+        A, b = _system(basis, samples, biharmonic)
+        x = _exact_promises(basis, _solve(A, b), v, normals, biharmonic)
+        rv, rn = residuals(basis, x, check, biharmonic)
+        total = float(rv.max() if rn is None else max(rv.max(), rn.max()))
+        entry = {"poles": int(n_poles.sum()), "max_poles": int(n_poles.max()), "degree": degree,
+                 "columns": basis.n_columns, "rows": A.shape[0], "value": float(rv.max()),
+                 "normal": None if rn is None else float(rn.max())}
+        worst = int(np.argmax(rv)) if rn is None or rv.max() >= rn.max() else None
+        if worst is None:
+            off = np.flatnonzero(check.code != ON_VERTEX)
+            worst = int(off[np.argmax(rn)])
+        entry["worst"] = (int(check.vertex_near[worst]), float(check.distance[worst]))
+        history.append(entry)
+        if best is None or total < best[0]:
+            best = (total, basis, x, entry)
+        if total <= tol:
+            break
+        if len(history) >= 3 and total > 0.5 * min(
+                max(h["value"], h["normal"] or 0.0) for h in history[:-2]):
+            break  # stagnation: two steps without halving the residual
+        # more poles where the check samples nearest a vertex miss the tolerance
+        local = np.zeros(m)
+        np.maximum.at(local, check.vertex_near, rv)
+        if rn is not None:
+            np.maximum.at(local, check.vertex_near[check.code != ON_VERTEX], rn)
+        grown = n_poles + np.where(local > tol, np.ceil(np.sqrt(n_poles) + 2).astype(int), 0)
+        new_degree = int(max(degree + 2, np.ceil(3.0 * np.sqrt(grown.max())) + START_DEGREE - 6))
+        estimate = basis.n_columns + (4 if biharmonic else 2) * (
+            int((grown - n_poles).sum()) + new_degree - degree)
+        if estimate > max_columns:
+            break
+        n_poles, degree = grown, new_degree
+    total, basis, x, entry = best
+    return Fit(basis, x, centre, scale, {"value": entry["value"], "normal": entry["normal"]}, history)
+
+
+def evaluate(fit: Fit, points: np.ndarray, code, index, order: int):
+    """Columns of the fitted coordinates at points (original coordinates).
+
+    Returns
+    -------
+    list of (N, C) arrays: values, then (order >= 1) d/dx, d/dy, then (order 2) xx, xy, yy,
+    with derivatives in original units and β columns in normalised units (times ``scale``
+    gives β).
+    """
+    z = ((points[:, 0] + 1j * points[:, 1]) - fit.centre) / fit.scale
+    cols = fit.basis.real_columns(z, code, index, order)
+    out = [c @ fit.coefficients for c in cols]
+    for d in range(1, len(out)):
+        out[d] /= fit.scale ** (1 if d <= 2 else 2)
+    return out
