@@ -15,7 +15,7 @@ function ``h = z̄ F + G`` (F = 0 for the harmonic basis); a complex coefficient
   its exterior bisector (Gopal & Trefethen, PNAS 2019); ``s = |p - v|`` keeps them O(1);
 * **vertex logs** ``(z - v_k) ℓ_k(z)``, ``ℓ_k = log(z - v_k)`` on a branch analytic inside
   the cage.  With the edge logs ``L_j = log((z - v_{j+1}) / (z - v_j))``, whose cut is edge j
-  itself, and ``Λ(z) = log(v_h - z)`` at the vertex h of largest x (cut: the ray from v_h
+  itself, and ``Λ(z) = log(v_h - z) + iπ`` at the vertex h of largest x (cut: the ray from v_h
   toward +x, outside the cage), ``ℓ_k = Λ - Σ_{j=k}^{h-1} L_j`` (indices mod m) is such a
   branch.  These terms carry the vertex singularities ``Xφ``, ``Yφ`` that every coordinate
   has, because its boundary data change slope (hats) or jump (β data) at every vertex
@@ -41,6 +41,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from ..geometry import ON_EDGE, ON_VERTEX
 
 #: Exponent σ of the tapered exponential clustering of poles, ``s_i = ℓ exp(-σ(√N - √i))``
 #: (Gopal & Trefethen 2019 use σ = 4).
@@ -173,10 +175,11 @@ class Geometry:
         # Im ℓ_k = arg(v_h - z) - Σ_{j=k}^{h-1} A_j: suffix sums in the order starting at h
         order = (h + np.arange(m)) % m
         suffix = np.cumsum(A[:, order[::-1]], axis=1)[:, ::-1]  # suffix[:, r] = Σ_{s>=r} A[order[s]]
-        lam = np.angle(v[h] - z)
+        # Im Λ with Λ = log(v_h - z) + iπ, a branch of log(z - v_h), so that exp(ℓ_k) = z - v_k
+        lam = np.angle(v[h] - z) + np.pi
         at_h = np.flatnonzero((code == ON_VERTEX) & (index == h))
-        if at_h.size:  # limit along edge h: arg(-e_h)
-            lam[at_h] = np.angle(-(v[(h + 1) % m] - v[h]))
+        if at_h.size:  # limit along edge h: arg(-e_h) + π
+            lam[at_h] = np.angle(-(v[(h + 1) % m] - v[h])) + np.pi
         im = np.empty_like(A)
         im[:, order] = lam[:, None] - suffix
         dz = z[:, None] - v[None, :]
@@ -185,7 +188,7 @@ class Geometry:
         return ell, dz
 
 
-ON_EDGE, ON_VERTEX = 2, 3
+
 
 
 def _powers(ell, at_vertex, exponent, order):

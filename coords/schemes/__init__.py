@@ -13,10 +13,12 @@ from ..registry import SCHEMES
 MODULES = {
     "bbw": "coords.schemes.bbw",  # libigl
     "biharmonic_bem": "coords.schemes.biharmonic_bem",
+    "biharmonic_lightning": "coords.schemes.biharmonic_lightning",
     "biharmonic_fem": "coords.schemes.biharmonic_fem",  # libigl (meshes)
     "biharmonic_plate": "coords.schemes.biharmonic_plate",  # libigl (meshes), scikit-fem
     "green": "coords.schemes.green",
     "harmonic_bem": "coords.schemes.harmonic_bem",
+    "harmonic_lightning": "coords.schemes.harmonic_lightning",
     "harmonic_fem": "coords.schemes.harmonic_fem",  # libigl
     "hermite_mean_value": "coords.schemes.hermite_mean_value",
     "igl_biharmonic": "coords.schemes.igl_biharmonic",  # libigl
