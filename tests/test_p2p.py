@@ -42,7 +42,11 @@ def test_registry_lists_the_methods_built_here():
     (np.zeros((0, 2)), "at least one control point"),
     ([[5.0, 0.5]], r"strictly inside the cage: row 0, \[5.0, 0.5\], is outside"),
     ([[1.0, 0.0]], "is on the boundary of"),
-    ([[1.0, 0.5], [1.0, 0.5]], "rows 0 and 1 are the same point"),
+    ([[1.0, 0.5], [1.0, 0.5]], r"must be distinct.*too close: rows 0 and 1 \(0 apart\)"),
+    # near-coincident, relative to the shape's size (the bar's diameter is 4.12)
+    ([[0.3, 0.5], [1.0, 0.5], [2.0, 0.5], [1.0 + 1e-10, 0.5]],
+     r"at least 1e-06 x the shape's diameter \(4.12e-06\) apart; too close: rows 1 and 3 "
+     r"\(1e-10 apart\)"),
     ([[1.0, 0.5, 0.0]], r"control_points must have shape \(N, 2\)"),
 ])
 def test_bad_control_points_are_refused(points, message):
@@ -85,9 +89,13 @@ def test_schemes_without_beta_or_second_derivatives_are_refused():
 
 def test_a_solve_that_does_not_converge_is_reported(bar_thickness):
     deformer = p2p.make("thickness", BAR, BAR_POINTS, scheme=bar_thickness.scheme, max_iterations=2)
-    with pytest.raises(p2p.NotConverged, match="'thickness' did not converge in 2 iterations") as caught:
+    with pytest.raises(p2p.NotConverged, match=r"'thickness' did not converge in \d+ iterations over "
+                       r"\d+ continuation step attempts \(max_iterations=2 per step; most used in "
+                       r"one: 2\)") as caught:
         deformer.solve(lifted(BAR_POINTS, 1.0))
-    assert not caught.value.result.converged and caught.value.result.iterations == 2
+    result = caught.value.result
+    assert not result.converged and max(result.step_iterations) == 2
+    assert sum(result.step_iterations) == result.iterations
 
 
 # ------------------------------------------------------------------ thickness-preserving
@@ -213,6 +221,37 @@ def test_vhm_is_holomorphic_interpolates_the_targets_and_reproduces_similarities
     assert np.abs(gx[:, 0] - gy[:, 1]).max() < 1e-6 and np.abs(gx[:, 1] + gy[:, 0]).max() < 1e-6
 
 
+def test_thickness_refuses_more_control_points_than_cage_vertices():
+    points = BAR.sample_interior(BAR.m + 1, seed=0)
+    with pytest.raises(ValueError, match=r"control_points: thickness takes at most one control "
+                       r"point per cage vertex \(18\), got 19"):
+        p2p.make("thickness", BAR, points, scheme="green")
+
+
+@pytest.mark.parametrize("method", ["thickness", "vhm"])
+def test_fewer_samples_than_edges_are_refused(method):
+    options = {"scheme": "green"} if method == "thickness" else {}
+    with pytest.raises(ValueError, match=r"samples must be >= 18 \(one per edge of this 18-edge "
+                       r"cage\), got 3"):
+        p2p.make(method, BAR, BAR_POINTS, samples=3, **options)
+    assert len(p2p.make(method, BAR, BAR_POINTS, samples=18, **options).control_points) == 3
+
+
+def test_every_continuation_step_of_a_cold_solve_to_a_far_target_has_its_own_budget():
+    """A far target (seeded: 0.15 x the diameter around each control point) that raised
+    NotConverged when the 100 iterations were shared by all continuation steps."""
+    from coords.p2p import shapes
+
+    cage = shapes.load_shape("bar")
+    p = shapes.control_points("bar", "three")
+    q = p + 0.15 * cage.diameter * np.random.default_rng(2).standard_normal(p.shape)
+    result = p2p.make("thickness", cage, p).solve(q)
+    assert result.converged and result.residual <= 1e-9 * cage.diameter
+    assert np.abs(result.map(p) - q).max() <= 1e-9 * cage.diameter
+    assert sum(result.step_iterations) == result.iterations > 100
+    assert max(result.step_iterations) <= 100 and len(result.step_iterations) > 1
+
+
 def test_edge_guard_option_is_validated():
     with pytest.raises(ValueError, match=r"min_edge_ratio must be in \[0, 1\), got 1.5"):
         p2p.make("thickness", BAR, BAR_POINTS, scheme="green", min_edge_ratio=1.5)
@@ -251,7 +290,7 @@ def test_edge_guard_gradient_and_curvature_match_finite_differences():
 
 def test_edge_guard_is_inactive_on_an_ordinary_drag(bar_thickness):
     result = bar_thickness.solve(lifted(BAR_POINTS, 0.5))
-    assert result.state["edge_guard"] == 0.0
+    assert result.edge_guard_active is False and result.state["edge_guard"] == 0.0
     lengths = np.linalg.norm(np.roll(result.target_vertices, -1, axis=0) - result.target_vertices, axis=1)
     assert (lengths / BAR.edge_lengths).min() > 0.1
 
@@ -276,3 +315,13 @@ def test_products_with_the_normal_jacobian_match_the_dense_matrix(bar_thickness)
     v = rng.standard_normal(2 * m)
     assert np.abs(_times_normal_jacobian(X, M) - X @ dense).max() < 1e-7
     assert np.abs(_normal_jacobian_transpose_times(M, v) - dense.T @ v).max() < 1e-7
+
+
+def test_the_result_says_when_the_edge_guard_is_active():
+    """With a floor just below the rest lengths, a lift shortens some edges below it."""
+    deformer = p2p.make("thickness", BAR, BAR_POINTS, scheme="green", min_edge_ratio=0.99)
+    result = deformer.solve(lifted(BAR_POINTS, 0.5))
+    lengths = np.linalg.norm(np.roll(result.target_vertices, -1, axis=0) - result.target_vertices, axis=1)
+    assert (lengths / BAR.edge_lengths).min() < 0.99
+    assert result.edge_guard_active is True and result.state["edge_guard"] > 0.0
+    assert p2p.make("vhm", BAR, BAR_POINTS).solve(BAR_POINTS).edge_guard_active is None

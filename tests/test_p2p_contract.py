@@ -63,3 +63,28 @@ def test_interface_errors_name_the_argument(deformer):
         deformer.solve(POINTS, warm_start="previous")
     with pytest.raises(ValueError, match="control_points must lie strictly inside the cage"):
         type(deformer)(CAGE, [[1.5, 1.5]])
+
+
+def test_map_gives_nan_rows_outside_the_shape_on_request(deformer):
+    result = deformer.solve(POINTS + [[0.0, 0.0], [0.25, 0.2], [-0.2, 0.1]])
+    mixed = np.vstack([SAMPLES[:3], [[1.5, 1.5], [3.0, -1.0]], SAMPLES[3:5]])
+    out = result.map(mixed, outside="nan")
+    assert out.shape == (7, 2)
+    assert np.isnan(out[3:5]).all()
+    np.testing.assert_array_equal(out[[0, 1, 2, 5, 6]], result.map(mixed[[0, 1, 2, 5, 6]]))
+    assert np.isnan(result.map([[1.5, 1.5]], outside="nan")).all()
+    with pytest.raises(ValueError, match="outside must be one of 'nan', 'raise'"):
+        result.map(SAMPLES, outside="clip")
+
+
+def test_an_outside_point_error_suggests_what_map_accepts(deformer):
+    result = deformer.solve(POINTS)
+    points = [[0.5, 0.5], [1.5, 1.5]]
+    if deformer.name in ("mls_rigid", "mls_similarity"):
+        assert np.isfinite(result.map(points)).all()  # closed form, defined outside the shape
+        return
+    # vhm's message comes from cauchy_coordinates, which takes no outside= argument
+    advice = "Cauchy coordinates are evaluated inside" if deformer.name == "vhm" else "outside='nan'"
+    with pytest.raises(ValueError, match=r"\[1\.5, 1\.5\].*" + advice):
+        result.map(points)
+    assert np.isnan(result.map(points, outside="nan")[1]).all()

@@ -18,7 +18,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .._validate import points_array
+from .._validate import choice, points_array
 from ..cage import INSIDE, OUTSIDE, Cage, as_cage
 from .._registry import class_registry
 from ..registry import Option
@@ -54,6 +54,10 @@ class P2PResult:
         The method's own objective at the solution (its definition is the method's docstring).
     iterations : int
         Iterations of the solver (1 for a direct linear solve).
+    step_iterations : tuple of int or None
+        Iterative methods that solve in continuation steps (``thickness``): the iterations
+        of every attempted step, in order, including attempts that failed and were retried
+        as shorter steps (their sum is ``iterations``).  None for the other methods.
     seconds : float
         Wall time of the solve.
     converged : bool
@@ -64,6 +68,12 @@ class P2PResult:
         Cage-based methods: the target cage vertices f_j.
     d : (m, 2) float or None
         Cage-based Hermite methods: the normal-derivative vectors d_j.
+    edge_guard_active : bool or None
+        ``thickness``: whether its edge-collapse guard (not in the paper; see
+        :class:`~coords.p2p.thickness.ThicknessPreserving`) is active at the returned solution,
+        i.e. some target edge is shorter than ``min_edge_ratio`` times its rest length, so the
+        result minimises the guarded energy rather than the paper's Eq. (22).  None for the
+        other methods.
     state : dict
         What a warm start of the same deformer needs (method-specific).
     """
@@ -79,24 +89,40 @@ class P2PResult:
     target_vertices: np.ndarray | None = None
     d: np.ndarray | None = None
     state: dict = field(default_factory=dict, repr=False)
+    step_iterations: tuple[int, ...] | None = None
+    edge_guard_active: bool | None = None
+    _shape: Cage | None = field(default=None, repr=False)
 
     @property
     def target_cage(self) -> Cage | None:
         """The deformed cage as a :class:`~coords.Cage` (raises ValueError if it is not simple)."""
         return None if self.target_vertices is None else Cage(self.target_vertices)
 
-    def map(self, points) -> np.ndarray:
+    def map(self, points, outside: str = "raise") -> np.ndarray:
         """Images f(x) of source points x inside the shape.
 
         Parameters
         ----------
         points : (N, 2) array_like
+        outside : {"raise", "nan"}
+            What happens to points outside the shape: the method's own behaviour ("raise":
+            cage- and mesh-based methods raise ValueError, MLS extends its map), or rows of NaN
+            ("nan"; points on the boundary count as inside).
 
         Returns
         -------
         (N, 2) float
         """
-        return self._mapper(points_array(points, "points"))
+        p = points_array(points, "points")
+        choice(outside, "outside", ("raise", "nan"))
+        if outside == "raise" or self._shape is None:
+            return self._mapper(p)
+        code, _, _ = self._shape.classify(p, name="points")
+        inside = code != OUTSIDE
+        out = np.full((len(p), 2), np.nan)
+        if inside.any():
+            out[inside] = self._mapper(p[inside])
+        return out
 
 
 class Deformer:
@@ -177,12 +203,13 @@ class Deformer:
         seconds = time.perf_counter() - start
         state = dict(fields.pop("state", {}))
         state["deformer"] = id(self)
-        result = P2PResult(method=self.name, targets=q, seconds=seconds, state=state, **fields)
+        result = P2PResult(method=self.name, targets=q, seconds=seconds, state=state,
+                           _shape=self.cage, **fields)
         if not result.converged:
             raise NotConverged(
-                f"p2p method {self.name!r} did not converge in {result.iterations} iterations "
-                f"(constraint residual {result.residual:.2e}, energy {result.energy:.6g}); the "
-                f"last iterate is in this exception's .result", result)
+                f"p2p method {self.name!r} did not converge in {result.iterations} iterations"
+                f"{self._budget_note(result)} (constraint residual {result.residual:.2e}, energy "
+                f"{result.energy:.6g}); the last iterate is in this exception's .result", result)
         return result
 
     def _last_evaluation(self, points: np.ndarray, evaluate: Callable):
@@ -193,6 +220,11 @@ class Deformer:
             self._evaluated_key, self._evaluated = key, evaluate(points)
         return self._evaluated
 
+    def _budget_note(self, result: P2PResult) -> str:
+        """Text after "did not converge in N iterations" in a NotConverged message (e.g. how
+        the iteration limit applies); empty by default."""
+        return ""
+
     # -------------------------------------------------------------- to implement
     def _precompute(self, **options) -> None:
         """All work that depends only on the shape and the control points."""
@@ -201,9 +233,31 @@ class Deformer:
         raise NotImplementedError
 
 
+#: Smallest distance between two control points, relative to the shape's diameter.  Closer
+#: pairs make the constraints nearly dependent: on the bar (three points, two of them lifted
+#: by 0.5), thickness needed 20-24 iterations for gaps of 1e-7 to 1e-3 of the diameter, but 550
+#: for 1e-8 and did not converge (691 iterations) for 1e-9.
+MIN_SEPARATION = 1e-6
+
+
 def control_points_array(cage: Cage, control_points) -> np.ndarray:
-    """Validate control points: (b, 2), b >= 1, strictly inside ``cage``, pairwise distinct
-    (closer than ``cage.tolerance`` counts as a duplicate)."""
+    """Validate control points: (b, 2), b >= 1, strictly inside ``cage``, pairwise at least
+    ``MIN_SEPARATION * cage.diameter`` apart.
+
+    Parameters
+    ----------
+    cage : Cage
+    control_points : (b, 2) array_like
+
+    Returns
+    -------
+    (b, 2) float
+
+    Raises
+    ------
+    ValueError
+        Naming the first offending row, or every pair of rows that are too close.
+    """
     p = points_array(control_points, "control_points")
     if len(p) < 1:
         raise ValueError("control_points: at least one control point is needed, got none")
@@ -215,12 +269,14 @@ def control_points_array(cage: Cage, control_points) -> np.ndarray:
         raise ValueError(f"control_points must lie strictly inside the cage: row {row}, "
                          f"{p[row].tolist()}, is {where} it")
     gaps = np.hypot(*(p[:, None, :] - p[None, :, :]).transpose(2, 0, 1))
-    gaps[np.diag_indices(len(p))] = np.inf
-    close = np.argwhere(gaps <= cage.tolerance)
+    limit = MIN_SEPARATION * cage.diameter
+    close = np.argwhere(np.triu(gaps < limit, k=1))
     if close.size:
-        i, j = close[0]
-        raise ValueError(f"control_points must be distinct: rows {int(i)} and {int(j)} are the "
-                         f"same point {p[i].tolist()}")
+        pairs = ", ".join(f"rows {int(i)} and {int(j)} ({gaps[i, j]:.3g} apart)"
+                          for i, j in close[:5])
+        more = f" and {len(close) - 5} more pairs" if len(close) > 5 else ""
+        raise ValueError(f"control_points must be distinct, at least {MIN_SEPARATION:g} x the "
+                         f"shape's diameter ({limit:.3g}) apart; too close: {pairs}{more}")
     return p
 
 

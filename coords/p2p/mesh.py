@@ -128,7 +128,8 @@ class HandleMesh:
             if (code == OUTSIDE).any():
                 row = start + int(np.flatnonzero(code == OUTSIDE)[0])
                 raise ValueError(f"points must lie inside the shape: row {row}, {p[row].tolist()}, "
-                                 f"is outside it")
+                                 f"is outside it (P2PResult.map(points, outside='nan') gives "
+                                 f"NaN rows for them)")
             tri = self.mesh.locate(q, code, index, t)
             values, _ = self.mesh.interpolate(nodal, q, tri, 0)
             at_corner = np.flatnonzero(code == ON_VERTEX)  # locate gives no triangle there

@@ -86,10 +86,13 @@ class ThicknessPreserving(Deformer):
         A Hermite scheme (with β) that provides second derivatives, by name (built on the
         cage with its defaults) or already built on the same cage.
     samples : int or None, default None
-        Number of boundary samples of Eq. (22); None: ``SAMPLES_PER_EDGE`` per edge on average.
+        Number of boundary samples of Eq. (22), at least one per cage edge (the count per edge
+        is rounded, so the total can differ slightly); None: ``SAMPLES_PER_EDGE`` per edge on
+        average.
     max_iterations : int, default 100
-        SQP iterations (summed over continuation steps) before
-        :class:`~coords.p2p.NotConverged` is raised.
+        SQP iterations allowed to each continuation step (a warm start is one step); a step
+        that does not converge within them is retried as a shorter step, and
+        :class:`~coords.p2p.NotConverged` is raised once the step cannot be shortened.
     min_edge_ratio : float in [0, 1), default 0.1
         The edge-collapse guard (below); 0 switches it off.
 
@@ -107,6 +110,9 @@ class ThicknessPreserving(Deformer):
     ``energy`` of a result is E(f) of Eq. (22) (units 1/length: it is scale-dependent, like
     the paper's); ``residual`` is max_i |f(p_i) - q_i|, at most ``CONSTRAINT_TOLERANCE`` ×
     diameter on return; the solve stops when the full SQP step is below 1e-9 × diameter.
+    ``step_iterations`` lists the iterations of every continuation step attempted and
+    ``edge_guard_active`` says whether the guard below is active at the solution.  At most
+    ``m`` control points (the constraints must leave the 2m unknowns room to move).
 
     Edge-collapse guard (not in the paper).  E sees only second normal derivatives, so it does
     not resist tangential compression, and the optimum can shrink a target edge to nothing:
@@ -115,7 +121,9 @@ class ThicknessPreserving(Deformer):
     shorter than ``min_edge_ratio`` times its rest length the objective gains
     ``GUARD_WEIGHT Σ_j (|e⁰_j| / diameter²) log²(|e_j| / (ρ |e⁰_j|))`` (same units as E; zero
     above the floor, so any configuration that keeps every edge above it is untouched).
-    ``result.state["edge_guard"]`` reports its value (0 when inactive).
+    ``result.edge_guard_active`` says whether it is active at the solution (then the result
+    minimises the guarded energy, not Eq. (22)), ``result.state["edge_guard"]`` its value
+    (0 when inactive).
 
     Sampling.  On a polygonal cage d jumps at every vertex, so ∂²f/∂n² grows like 1/r toward the
     vertices and the integral of Eq. (22) diverges; the sum over uniform samples (the paper's
@@ -143,6 +151,10 @@ class ThicknessPreserving(Deformer):
 
     def _precompute(self, scheme, samples, max_iterations, min_edge_ratio):
         cage = self.cage
+        if self.b > cage.m:
+            raise ValueError(f"control_points: thickness takes at most one control point per "
+                             f"cage vertex ({cage.m}), got {self.b}: more than m would "
+                             f"over-determine the 2m unknowns f_j with 2b constraints")
         if isinstance(scheme, str):
             scheme = make_scheme(scheme, cage)
         elif not np.array_equal(scheme.cage.vertices, cage.vertices):
@@ -152,7 +164,7 @@ class ThicknessPreserving(Deformer):
                              f"(hermite, max_derivative 2); {scheme.name!r} has "
                              f"hermite={scheme.hermite}, max_derivative={scheme.max_derivative}")
         self.scheme = scheme
-        total = SAMPLES_PER_EDGE * cage.m if samples is None else samples
+        total = sample_count(cage, samples)
         self.sample_points, edge, self.sample_weights = _uniform_samples(cage, total)
         hess = scheme(self.sample_points, derivatives=2)
         n = cage.normals[edge]
@@ -321,6 +333,11 @@ class ThicknessPreserving(Deformer):
         raise np.linalg.LinAlgError("the Gauss-Newton matrix is not positive definite on the tangent space")
 
 
+    def _budget_note(self, result):
+        steps = len(result.step_iterations)
+        return (f" over {steps} continuation step attempt{'s' * (steps != 1)} (max_iterations="
+                f"{self.max_iterations} per step; most used in one: {max(result.step_iterations)})")
+
     def _solve(self, targets, warm_start):
         cage = self.cage
         if warm_start is not None:
@@ -340,35 +357,35 @@ class ThicknessPreserving(Deformer):
             multipliers = None
         # walk from `start` to `targets`; a step that fails is halved (up to MAX_HALVINGS
         # times): a giraffe drag step that bends the neck once landed at 2.4x the energy of
-        # the same configuration reached in two half steps, and stalled there
-        done, total, step = 0.0, 0, 1.0 / count
-        state, converged = None, True
-        while done < 1.0 and total < self.max_iterations:
+        # the same configuration reached in two half steps, and stalled there.  Every attempt
+        # gets the whole budget: a shared one ran out on far targets that converge with more
+        done, step = 0.0, 1.0 / count
+        state, trial, converged, attempts = None, None, True, []
+        while done < 1.0:
             goal = min(1.0, done + step)
             trial, trial_multipliers, iterations, ok = self._iterate(
-                f, multipliers, start + goal * (targets - start), self.max_iterations - total)
-            total += iterations
+                f, multipliers, start + goal * (targets - start), self.max_iterations)
+            attempts.append(iterations)
             if ok:
                 state, f, multipliers, done = trial, trial["f"], trial_multipliers, goal
                 continue
-            if step <= 0.5**MAX_HALVINGS / count or total >= self.max_iterations:
+            if step <= 0.5**MAX_HALVINGS / count:
                 state, converged = trial, False
                 break
             step *= 0.5
-        converged = converged and done >= 1.0
-        if state is None:  # (the iteration budget ran out before any step converged)
-            state = trial
         f, d, c = state["f"].copy(), state["d"].copy(), state["c"]
+        guard = float(np.sum(state["guard"] ** 2))
         return {
             "residual": float(np.hypot(c[:, 0], c[:, 1]).max()),
             "energy": float(np.sum(state["r"][:self._samples2] ** 2)),
-            "iterations": total,
-            "converged": converged,
+            "iterations": sum(attempts),
+            "step_iterations": tuple(attempts),
+            "converged": converged and done >= 1.0,
+            "edge_guard_active": bool(len(state["guard"])),
             "_mapper": lambda points: self._coordinates(points).interpolate(f, d),
             "target_vertices": f,
             "d": d,
-            "state": {"multipliers": multipliers,
-                      "edge_guard": float(np.sum(state["guard"] ** 2))},
+            "state": {"multipliers": multipliers, "edge_guard": guard},
         }
 
     def _iterate(self, f, multipliers, targets, budget):
@@ -428,6 +445,22 @@ class ThicknessPreserving(Deformer):
     def _coordinates(self, points):
         """The scheme's coordinates at ``points`` (cached for the last array)."""
         return self._last_evaluation(points, self.scheme)
+
+
+def sample_count(cage, samples) -> int:
+    """Total boundary samples for the ``samples`` option (None: ``SAMPLES_PER_EDGE`` per edge).
+
+    Raises
+    ------
+    ValueError
+        If ``samples`` is below ``cage.m``: every edge gets at least one sample.
+    """
+    if samples is None:
+        return SAMPLES_PER_EDGE * cage.m
+    if samples < cage.m:
+        raise ValueError(f"samples must be >= {cage.m} (one per edge of this {cage.m}-edge cage), "
+                         f"got {samples}")
+    return samples
 
 
 def _uniform_samples(cage, total: int):

@@ -25,7 +25,7 @@ from .._validate import integer
 from ..registry import Option
 from ..schemes.green import cauchy_coordinates
 from .base import Deformer, register
-from .thickness import SAMPLES_PER_EDGE, _uniform_samples
+from .thickness import _uniform_samples, sample_count
 
 #: Tikhonov weight toward the source cage, relative to the energy matrix's mean diagonal.
 DAMPING = 1e-10
@@ -50,7 +50,8 @@ class VariationalHolomorphic(Deformer):
     Options
     -------
     samples : int or None, default None
-        Boundary samples of the energy; None: ``SAMPLES_PER_EDGE`` per edge on average.
+        Boundary samples of the energy, at least one per cage edge; None:
+        :data:`~coords.p2p.thickness.SAMPLES_PER_EDGE` per edge on average.
 
     Notes
     -----
@@ -67,7 +68,7 @@ class VariationalHolomorphic(Deformer):
 
     def _precompute(self, samples):
         cage = self.cage
-        total = SAMPLES_PER_EDGE * cage.m if samples is None else samples
+        total = sample_count(cage, samples)
         points, _, weights = _uniform_samples(cage, total)
         P = second_derivative_matrix(cage, points) * np.sqrt(weights)[:, None]
         Q = cauchy_coordinates(cage, self.control_points)
