@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
+from threadpoolctl import ThreadpoolController
 
 from .._validate import integer
 from ..registry import Option, Scheme, make as make_scheme
@@ -53,6 +54,10 @@ MAX_HALVINGS = 4
 #: enough to leave the step unchanged where the energy has curvature (checked in the tests
 #: against the undamped optimum), large enough to make the KKT matrix non-singular.
 DAMPING = 1e-10
+
+# The solve's dense algebra is on (2m, 2m) matrices (m ~ 100): OpenBLAS's threads only add
+# synchronisation there, which costs most on a loaded machine, so a solve runs single-threaded.
+_BLAS = ThreadpoolController()
 
 
 def _scheme_option(value, name):
@@ -339,6 +344,10 @@ class ThicknessPreserving(Deformer):
                 f"{self.max_iterations} per step; most used in one: {max(result.step_iterations)})")
 
     def _solve(self, targets, warm_start):
+        with _BLAS.limit(limits=1, user_api="blas"):
+            return self._solve_single_threaded(targets, warm_start)
+
+    def _solve_single_threaded(self, targets, warm_start):
         cage = self.cage
         if warm_start is not None:
             f = warm_start.target_vertices.copy()
