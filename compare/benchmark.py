@@ -118,7 +118,8 @@ def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None
     dict
         ``steps``, ``timed_steps``, ``cage_vertices``, ``unknowns``, ``control_points``, ``arap_mesh_vertices``,
         ``sample_points``, ``threads``, ``cores``; per method a dict: ``thickness`` (``build``,
-        ``solve`` median, ``map`` median, ``iterations`` median), ``arap`` (``build``,
+        ``solve`` median, ``map`` median, ``iterations`` median, ``edge_guard_steps``: timed
+        steps whose result has the edge-collapse guard active), ``arap`` (``build``,
         ``solve``, ``iterations``), ``mls_rigid`` / ``mls_similarity`` (``build``,
         ``solve_and_map`` median); the checks ``ours_within_target`` (ours' solve <=
         :data:`P2P_TARGET_SECONDS`) and ``ours_not_slower_than_arap`` (ours' solve <= ARAP's).
@@ -150,14 +151,15 @@ def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None
            "threads": coords.evaluation.NUM_THREADS, "cores": os.cpu_count()}
 
     ours, build = timed(lambda: p2p.make("thickness", cage, points))
-    result, solves, maps, iterations = None, [], [], []
+    result, solves, maps, iterations, guarded = None, [], [], [], 0
     for targets in frames:
         result = ours.solve(targets, warm_start=result)
         solves.append(result.seconds)
         iterations.append(result.iterations)
+        guarded += result.edge_guard_active
         maps.append(timed(lambda: result.map(samples))[1])
     out["thickness"] = {"build": build, "solve": _median(solves), "map": _median(maps),
-                        "iterations": _median(iterations)}
+                        "iterations": _median(iterations), "edge_guard_steps": int(guarded)}
 
     result, solves, iterations = None, [], []
     for targets in frames:
@@ -197,7 +199,8 @@ def print_p2p(r: dict) -> None:
     print(f"  {'method':<34}{'build [s]':>10}{'per step [ms]':>15}")
     t, a = r["thickness"], r["arap"]
     print(f"  {'thickness (ours) solve':<34}{t['build']:10.3f}{ms * t['solve']:15.2f}"
-          f"   (median {t['iterations']:g} iterations)")
+          f"   (median {t['iterations']:g} iterations; edge guard active in "
+          f"{t['edge_guard_steps']} of {r['timed_steps']} steps)")
     print(f"  {'thickness (ours) map samples':<34}{'':10}{ms * t['map']:15.2f}")
     print(f"  {'arap (libigl, %d vertices) solve' % r['arap_mesh_vertices']:<34}{a['build']:10.3f}"
           f"{ms * a['solve']:15.2f}   (median {a['iterations']:g} iterations)")

@@ -29,6 +29,8 @@ def test_p2p_benchmark_returns_positive_finite_times(reduced):
     for key in ("build", "solve", "map"):
         assert _positive_finite(r["thickness"][key]), key
     assert r["thickness"]["iterations"] >= 1
+    assert isinstance(r["thickness"]["edge_guard_steps"], int)
+    assert 0 <= r["thickness"]["edge_guard_steps"] <= r["timed_steps"]
     for key in ("build", "solve"):
         assert _positive_finite(r["arap"][key]), key
     for name in ("mls_rigid", "mls_similarity"):
@@ -53,6 +55,8 @@ def test_p2p_benchmark_command_line_prints_the_table(reduced, capsys, monkeypatc
                 "mls_rigid solve + map samples", "mls_similarity solve + map samples"):
         assert row in out, row
     assert "<= 20 ms:" in out and "<= ARAP per step" in out
+    guard = reduced["thickness"]["edge_guard_steps"]
+    assert f"edge guard active in {guard} of 3 steps" in out
 
 
 def test_benchmark_help_documents_both_modes(capsys):
