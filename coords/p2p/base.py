@@ -256,7 +256,8 @@ def control_points_array(cage: Cage, control_points) -> np.ndarray:
     Raises
     ------
     ValueError
-        Naming the first offending row, or every pair of rows that are too close.
+        Naming the first offending row, or the pairs of rows that are too close (the first
+        five and how many more).
     """
     p = points_array(control_points, "control_points")
     if len(p) < 1:

@@ -117,7 +117,7 @@ class ThicknessPreserving(Deformer):
     diameter on return; the solve stops when the full SQP step is below 1e-9 × diameter.
     ``step_iterations`` lists the iterations of every continuation step attempted and
     ``edge_guard_active`` says whether the guard below is active at the solution.  At most
-    ``m`` control points (the constraints must leave the 2m unknowns room to move).
+    ``m`` control points: 2b constraints on the 2m unknowns f_j.
 
     Edge-collapse guard (not in the paper).  E sees only second normal derivatives, so it does
     not resist tangential compression, and the optimum can shrink a target edge to nothing:
@@ -137,8 +137,9 @@ class ThicknessPreserving(Deformer):
     the map moves by 7.8% of the diameter between 4 and 16 per edge (README, "Findings").
 
     Robustness.  A cold solve starts from the best rigid fit of the control points and walks
-    to the targets in steps of at most ``CONTINUATION_STEP`` × diameter; a step whose SQP
-    iteration fails is halved, up to ``MAX_HALVINGS`` times.  The energy is non-convex:
+    to the targets in steps of at most ``CONTINUATION_STEP`` × diameter, each with its own
+    ``max_iterations``; a step whose SQP iteration fails is halved, up to ``MAX_HALVINGS``
+    times.  The energy is non-convex:
     different drag paths can end in different local minima (measured: the bending giraffe
     drag reaches E = 93.44 in 4, 10 and 20 frames).
     """
@@ -367,9 +368,9 @@ class ThicknessPreserving(Deformer):
         # walk from `start` to `targets`; a step that fails is halved (up to MAX_HALVINGS
         # times): a giraffe drag step that bends the neck once landed at 2.4x the energy of
         # the same configuration reached in two half steps, and stalled there.  Every attempt
-        # gets the whole budget: a shared one ran out on far targets that converge with more
+        # gets the whole budget, so that the many steps toward a far target cannot use it up
         done, step = 0.0, 1.0 / count
-        state, trial, converged, attempts = None, None, True, []
+        state, attempts = None, []
         while done < 1.0:
             goal = min(1.0, done + step)
             trial, trial_multipliers, iterations, ok = self._iterate(
@@ -379,7 +380,7 @@ class ThicknessPreserving(Deformer):
                 state, f, multipliers, done = trial, trial["f"], trial_multipliers, goal
                 continue
             if step <= 0.5**MAX_HALVINGS / count:
-                state, converged = trial, False
+                state = trial
                 break
             step *= 0.5
         f, d, c = state["f"].copy(), state["d"].copy(), state["c"]
@@ -389,7 +390,7 @@ class ThicknessPreserving(Deformer):
             "energy": float(np.sum(state["r"][:self._samples2] ** 2)),
             "iterations": sum(attempts),
             "step_iterations": tuple(attempts),
-            "converged": converged and done >= 1.0,
+            "converged": done >= 1.0,
             "edge_guard_active": bool(len(state["guard"])),
             "_mapper": lambda points: self._coordinates(points).interpolate(f, d),
             "target_vertices": f,
