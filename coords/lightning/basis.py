@@ -310,22 +310,18 @@ class Basis:
             with np.errstate(invalid="ignore", divide="ignore"):
                 L = [np.where(at, 0.0, ell), 1.0 / dz, -1.0 / dz**2][: order + 1]
                 dzl = [np.where(at, 0.0, dz * ell), ell + 1.0, 1.0 / dz][: order + 1]
-            vb = np.conj(v)[None, :]
-            Gx = [0.5 * (a - vb * b) for a, b in zip(dzl, L)]
-            Gy = [-0.5j * (a + vb * b) for a, b in zip(dzl, L)]
-            hx = self._h(z, [0.5 * b for b in L], Gx, order)
-            hy = self._h(z, [0.5j * b for b in L], Gy, order)
+                vb = np.conj(v)[None, :]
+                Gx = [0.5 * (a - vb * b) for a, b in zip(dzl, L)]
+                Gy = [-0.5j * (a + vb * b) for a, b in zip(dzl, L)]
+                hx = self._h(z, [0.5 * b for b in L], Gx, order)
+                hy = self._h(z, [0.5j * b for b in L], Gy, order)
             vert = [np.stack([a, b], axis=2).reshape(len(z), -1) for a, b in zip(hx, hy)]
             blocks.append(vert)
         else:
             with np.errstate(invalid="ignore", divide="ignore"):
                 dzl = [np.where(at, 0.0, dz * ell), ell + 1.0, 1.0 / dz][: order + 1]
             blocks.append(self._h(z, None, dzl, order))
-        out = [np.concatenate([b[d] for b in blocks], axis=1) for d in range(len(blocks[0]))]
-        if self.biharmonic:
-            # x'ℓ, y'ℓ at their own vertex: 0 (x' ℓ → 0); F·z̄ + G above is 0·... there
-            pass
-        return out
+        return [np.concatenate([b[d] for b in blocks], axis=1) for d in range(len(blocks[0]))]
 
     @staticmethod
     def _h(z, F, G, order):

@@ -38,6 +38,8 @@ START_POLES, START_DEGREE = 8, 16
 WEDGE_BOUND = 4.0
 #: Fitting samples per pole interval near a vertex; the check set uses three times more.
 SAMPLES_PER_POLE = 3
+#: The check set is this many times denser than the fitting samples.
+CHECK_DENSITY = 3
 #: Nearest fitting and check samples to a vertex, relative to its local length.
 NEAREST, CHECK_NEAREST = 1e-7, 1e-6
 
@@ -318,7 +320,8 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
     history, best = [], None
     for step in range(max_steps):
         samples = Samples(v, sign, ell, n_poles, degree, SAMPLES_PER_POLE)
-        check = Samples(v, sign, ell, n_poles, degree, 3 * SAMPLES_PER_POLE, nearest=CHECK_NEAREST)
+        check = Samples(v, sign, ell, n_poles, degree, CHECK_DENSITY * SAMPLES_PER_POLE,
+                        nearest=CHECK_NEAREST)
         basis = Basis(geometry, arnoldi(samples.z, degree), *_poles(v, sign, ell, n_poles),
                       biharmonic, *wedge)
         A, b = _system(basis, samples, biharmonic)

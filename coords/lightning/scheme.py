@@ -68,6 +68,15 @@ class LightningScheme(Scheme):
 
     def _precompute(self, tol, max_columns):
         self._fit = fit(self.cage, self.biharmonic, tol, max_columns)
+        # rows (α, β) of every evaluated point satisfy Q^T row = (1, x, y) (Eqs. 5-6); the
+        # coefficients satisfy it exactly, the evaluation to rounding times their size, and
+        # _evaluate projects the rows back (least-norm, a correction of rounding size)
+        v, m = self.cage.vertices, self.cage.m
+        Q = np.column_stack([np.ones(m), v])
+        if self.biharmonic:
+            Q = np.vstack([Q, np.column_stack([np.zeros(m), self.cage.normals])])
+        self._constraints = Q
+        self._projector = np.linalg.solve(Q.T @ Q, Q.T)
         self.residual = dict(self._fit.residual)
         self.history = self._fit.history
         achieved = max(v for v in self.residual.values() if v is not None)
@@ -88,23 +97,38 @@ class LightningScheme(Scheme):
         parts = 1 + 2 * (derivatives >= 1) + 3 * (derivatives >= 2)
         return parts * (3 * k + self._fit.coefficients.shape[1]) + 8 * self.cage.m
 
+    def _project(self, rows, target):
+        """Least-norm correction of (n, C) rows so that ``rows @ Q = target`` (n, 3)."""
+        return rows + (target - rows @ self._constraints) @ self._projector
+
     def _evaluate(self, points, code, index, t, derivatives):
         cols = evaluate(self._fit, points, code, index, derivatives)
-        m = self.cage.m
+        n = len(points)
+        targets = [np.column_stack([np.ones(n), points])]
+        if derivatives >= 1:
+            targets += [np.tile([0.0, 1.0, 0.0], (n, 1)), np.tile([0.0, 0.0, 1.0], (n, 1))]
+        if derivatives >= 2:
+            targets += [np.zeros((n, 3))] * 3
+        # β columns in caller units before projecting (Q holds the caller's normals)
         scale = self._fit.scale
+        m = self.cage.m
+        if self.biharmonic:
+            for c in cols:
+                c[:, m:] *= scale
+        cols = [self._project(c, tgt) for c, tgt in zip(cols, targets)]
         a, b = slice(0, m), slice(m, 2 * m)
         out = {"alpha": cols[0][:, a]}
         if self.biharmonic:
-            out["beta"] = scale * cols[0][:, b]
+            out["beta"] = cols[0][:, b]
         if derivatives >= 1:
             grad = np.stack([cols[1], cols[2]], axis=2)
             out["grad_alpha"] = grad[:, a]
             if self.biharmonic:
-                out["grad_beta"] = scale * grad[:, b]
+                out["grad_beta"] = grad[:, b]
         if derivatives >= 2:
             hxx, hxy, hyy = cols[3], cols[4], cols[5]
             hess = np.stack([np.stack([hxx, hxy], axis=2), np.stack([hxy, hyy], axis=2)], axis=3)
             out["hess_alpha"] = hess[:, a]
             if self.biharmonic:
-                out["hess_beta"] = scale * hess[:, b]
+                out["hess_beta"] = hess[:, b]
         return out

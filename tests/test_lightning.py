@@ -1,0 +1,193 @@
+"""The lightning schemes: exact promises, the boundary residual they report, and its meaning.
+
+``harmonic_lightning`` and ``biharmonic_lightning`` certify themselves by their boundary
+residual (``scheme.residual``, measured on a check set three times denser than the fit).  These
+tests check that the reported residual is what a user would measure on the boundary, that the
+exact promises hold to rounding, and that the residual bounds the interior error where theory
+says it does (the maximum principle for harmonic functions).  Column-by-column comparisons with
+independent solutions are in ``test_reference_properties.py``.
+"""
+
+from __future__ import annotations
+
+import functools
+import warnings
+
+import numpy as np
+import pytest
+
+import coords
+from coords import shapes
+from coords.lightning.basis import Basis
+from coords.lightning.fit import fit
+from coords.lightning.scheme import DEFAULT_TOL, ResidualWarning
+
+NAMES = ["harmonic_lightning", "biharmonic_lightning"]
+CAGES = ["square", "l_shape", "star"]
+
+
+@functools.lru_cache(maxsize=None)
+def built(name: str, cage_name: str) -> coords.Scheme:
+    return coords.make(name, shapes.builtin(cage_name))
+
+
+def boundary_sample(cage: coords.Cage, n: int, seed: int):
+    """n random points on the edges (away from nothing: t uniform in (0, 1)) and their hats."""
+    rng = np.random.default_rng(seed)
+    edge = rng.integers(0, cage.m, n)
+    t = rng.uniform(0.0, 1.0, n)
+    return cage.vertices[edge] + t[:, None] * cage.edges[edge], edge, t
+
+
+@pytest.mark.parametrize("cage_name", CAGES)
+@pytest.mark.parametrize("name", NAMES)
+def test_reports_a_residual_below_its_tolerance(name, cage_name):
+    """Measured (tol = 1e-8): harmonic 6.7e-16 / 4.1e-9 / 1.4e-9, biharmonic values 3.5e-11 /
+    1.6e-9 / 3.6e-9 and normal derivatives 1.7e-10 / 3.2e-9 / 6.0e-9 on the square, L, star."""
+    scheme = built(name, cage_name)
+    assert scheme.params["tol"] == DEFAULT_TOL
+    assert scheme.residual["value"] <= DEFAULT_TOL
+    if scheme.hermite:
+        assert scheme.residual["normal"] <= DEFAULT_TOL
+    else:
+        assert scheme.residual["normal"] is None
+    assert scheme.history[-1]["columns"] >= scheme.n_columns or any(
+        h["columns"] == scheme.n_columns for h in scheme.history)
+
+
+@pytest.mark.parametrize("cage_name", CAGES)
+@pytest.mark.parametrize("name", NAMES)
+def test_the_reported_residual_is_what_the_boundary_shows(name, cage_name):
+    """On 3000 random boundary points (not the check set) the data are met to the reported
+    residual: within 2x, the check set being finite (measured ratios ≤ 1.0 on these cages)."""
+    scheme = built(name, cage_name)
+    cage = scheme.cage
+    points, edge, t = boundary_sample(cage, 3000, seed=1)
+    res = scheme(points, derivatives=1 if scheme.hermite else 0)
+    hats = cage.hat_functions(edge, t)
+    bound = 2.0 * scheme.residual["value"] + 1e-13
+    assert np.abs(res.alpha - hats).max() <= bound
+    assert np.abs(scheme(cage.vertices).alpha - np.eye(cage.m)).max() <= bound  # Lagrange
+    if scheme.hermite:
+        radius = float(np.abs(cage.vertices - cage.vertices.mean(axis=0)).max())
+        assert np.abs(res.beta).max() <= bound * radius
+        n = cage.normals[edge]
+        dn_alpha = np.einsum("pjk,pk->pj", res.grad_alpha, n) * cage.edge_lengths[edge][:, None]
+        dn_beta = np.einsum("pjk,pk->pj", res.grad_beta, n) - np.eye(cage.m)[edge]
+        nbound = 2.0 * scheme.residual["normal"] + 1e-12
+        assert np.abs(dn_alpha).max() <= nbound
+        assert np.abs(dn_beta).max() <= nbound
+
+
+@pytest.mark.parametrize("cage_name", CAGES)
+@pytest.mark.parametrize("name", NAMES)
+def test_partition_of_unity_and_identity_hold_to_rounding(name, cage_name):
+    """1, x, y are in the span and the coefficients are corrected onto them (Eqs. 1-2, 5-6):
+    measured ≤ 2e-13 inside, on the edges and at the vertices."""
+    scheme = built(name, cage_name)
+    cage = scheme.cage
+    inside = cage.sample_interior(300, seed=2)
+    on, _, _ = boundary_sample(cage, 200, seed=3)
+    for points in (inside, on, cage.vertices):
+        res = scheme(points)
+        assert np.abs(res.alpha.sum(axis=1) - 1.0).max() <= 1e-12
+        recon = res.alpha @ cage.vertices
+        if res.beta is not None:
+            recon = recon + res.beta @ cage.normals
+        assert np.abs(recon - points).max() <= 1e-12 * cage.diameter
+
+
+def test_harmonic_error_inside_is_bounded_by_the_boundary_residual():
+    """Maximum principle: the error of a harmonic column anywhere inside is at most its largest
+    boundary error.  The difference of the L's coordinates at tol = 1e-8 and at tol = 1e-5 is
+    harmonic; inside it stays below the looser fit's boundary error on 3000 boundary points."""
+    cage = coords.Cage(shapes.l_shape())
+    fine = coords.make("harmonic_lightning", cage)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ResidualWarning)
+        coarse = coords.make("harmonic_lightning", cage, tol=1e-5)
+    points, edge, t = boundary_sample(cage, 3000, seed=4)
+    boundary = np.abs(coarse(points).alpha - fine(points).alpha).max()
+    inside = cage.sample_interior(2000, seed=5)
+    interior = np.abs(coarse(inside).alpha - fine(inside).alpha).max()
+    assert 0 < interior <= boundary * 1.01 + 2 * fine.residual["value"]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_orientation_and_relabelling_permute_columns(name):
+    """The clockwise cage (reversed vertex order) gives the same functions, columns permuted:
+    vertex j of the reversed cage is m-1-j, its edge j is edge m-2-j of the original."""
+    v = shapes.l_shape()
+    ccw, cw = built(name, "l_shape"), coords.make(name, v[::-1].copy())
+    points = ccw.cage.sample_interior(100, seed=6)
+    a, b = ccw(points), cw(points)
+    m = len(v)
+    assert np.abs(a.alpha - b.alpha[:, ::-1]).max() <= 1e-7
+    if a.beta is not None:
+        edge_of_reversed = (m - 2 - np.arange(m)) % m  # reversed edge j is original edge m-2-j
+        perm = np.empty(m, dtype=int)
+        perm[edge_of_reversed] = np.arange(m)
+        assert np.abs(a.beta - b.beta[:, perm]).max() <= 1e-7 * ccw.cage.diameter
+
+
+def test_vertex_logs_are_analytic_inside():
+    """exp(ℓ_k) = z - v_k at every point inside, on edges and at other vertices (one branch of
+    log(z - v_k) with its cut outside the cage), on a non-convex cage."""
+    scheme = built("biharmonic_lightning", "l_shape")
+    basis: Basis = scheme._fit.basis
+    cage = scheme.cage
+    points = np.vstack([cage.sample_interior(200, seed=7), boundary_sample(cage, 100, seed=8)[0],
+                        cage.vertices])
+    code, index, _ = cage.classify(points)
+    z = ((points[:, 0] + 1j * points[:, 1]) - scheme._fit.centre) / scheme._fit.scale
+    ell, dz = basis.geometry.vertex_logs(z, code, index)
+    ok = dz != 0
+    assert np.abs(np.exp(ell[ok]) - dz[ok]).max() <= 1e-13
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_derivatives_match_finite_differences(name):
+    """Analytic gradients and Hessians (complex derivatives of the Goursat terms) against
+    central differences at interior points of the L (step 1e-5: agreement ~1e-8)."""
+    scheme = built(name, "l_shape")
+    points = scheme.cage.sample_interior(20, seed=9)
+    h = 1e-5
+    res = scheme(points, derivatives=2)
+    for k, e in enumerate(np.eye(2)):
+        plus, minus = scheme(points + h * e, derivatives=1), scheme(points - h * e, derivatives=1)
+        fd = (plus.alpha - minus.alpha) / (2 * h)
+        assert np.abs(fd - res.grad_alpha[..., k]).max() <= 1e-6
+        fd2 = (plus.grad_alpha - minus.grad_alpha) / (2 * h)
+        assert np.abs(fd2 - res.hess_alpha[..., k]).max() <= 1e-4
+        if res.beta is not None:
+            fdb = (plus.beta - minus.beta) / (2 * h)
+            assert np.abs(fdb - res.grad_beta[..., k]).max() <= 1e-6
+
+
+def test_a_fit_that_misses_its_tolerance_warns():
+    with pytest.warns(ResidualWarning, match=r"boundary residual .* did not reach tol=1e-08 "
+                                             r"within max_columns=150"):
+        scheme = coords.make("biharmonic_lightning", shapes.l_shape(), max_columns=150)
+    assert max(scheme.residual.values()) > 1e-8
+
+
+@pytest.mark.parametrize("options, error, message", [
+    ({"tol": 0.0}, ValueError, r"tol must be a finite number > 0, got 0.0"),
+    ({"tol": 1.5}, ValueError, r"tol must be < 1 \(a boundary residual relative to the data\), got 1.5"),
+    ({"tol": "1e-8"}, TypeError, r"tol must be a real number, got str"),
+    ({"max_columns": 10}, ValueError, r"max_columns must be >= 50, got 10"),
+    ({"max_columns": 2.5}, TypeError, r"max_columns must be an integer, got float 2.5"),
+    ({"poles": 3}, ValueError, r"unknown option\(s\) 'poles' for scheme 'harmonic_lightning'"),
+])
+def test_bad_options_are_refused(options, error, message):
+    with pytest.raises(error, match=message):
+        coords.make("harmonic_lightning", shapes.square(), **options)
+
+
+def test_fit_history_records_every_step():
+    result = fit(coords.Cage(shapes.square()), biharmonic=False, tol=1e-8, max_columns=4000)
+    steps = result.history
+    assert steps and all(set(s) >= {"poles", "degree", "columns", "rows", "value", "normal"}
+                         for s in steps)
+    assert [s["columns"] for s in steps] == sorted(s["columns"] for s in steps)
+    assert result.residual["value"] == min(s["value"] for s in steps)
