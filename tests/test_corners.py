@@ -127,14 +127,14 @@ def test_harmonic_s_theta_is_regular_at_a_straight_vertex():
     """S_θ = (Y - r^ν sin νφ)/(ν - 1) tends to -(Y log r + Xφ) as θ -> π (ν -> 1)."""
     bar = unit(shapes.bar())  # collinear vertices: θ = π exactly
     cf = CornerFunctions(bar, False, 0.0)
-    assert len(cf.fixed_vertices) > 0
-    i = int(cf.fixed_vertices[0])
+    assert np.array_equal(cf.fixed_vertices, np.arange(bar.m))  # S_θ at every vertex
+    i = int(np.flatnonzero(np.abs(cf.theta - np.pi) < 1e-12)[0])
     pts = interior_points(bar, 20, seed=2)
     X = (pts - bar.vertices[i]) @ bar.tangents[i]
     Y = (pts - bar.vertices[i]) @ bar.normals[i]
     phi = np.arctan2(Y, X)
     expected = -(Y * 0.5 * np.log(X * X + Y * Y) + X * phi)
-    assert np.abs(cf.evaluate(pts, 0)[0, :, 0] - expected).max() < 1e-12
+    assert np.abs(cf.evaluate(pts, 0)[0, :, i] - expected).max() < 1e-12
 
 
 @pytest.mark.parametrize("vertices", [shapes.comb(), spiral()], ids=["comb", "spiral"])

@@ -8,12 +8,15 @@ represent.  Here the coordinates are
 
     u = σ + Σ_μ γ_μ w_μ + ū,
 
-* σ = Σ_i c₁ᵢ Xφᵢ + c₂ᵢ Yφᵢ: the singular functions of every vertex of at least 30°
-  (:data:`SIGMA_MIN_ANGLE`) with coefficients that follow from the data
+* σ = Σ_i c₁ᵢ Xφᵢ + c₂ᵢ Yφᵢ: the singular functions of the vertices, with coefficients that
+  follow from the data, weighted by a smooth step in the angle (0 below 25°, 1 from 35°:
+  ``coords.bem.corners.sigma_weight``)
   (:mod:`coords.bem.corners`), so that ū's data are compatible there;
 * w_μ: clamped-wedge eigenmodes r^(1+λ)F(φ) at the vertices, with unknown coefficients γ, for
-  the eigenvalues λ that make Δu non-smooth at a corner (all with Re λ below a bound that
-  depends on the angle, :func:`mode_bound`);
+  the eigenvalues λ that make Δu non-smooth at a corner, weighted by a smooth function of the
+  angle and λ (:func:`mode_weight`): a column of weight w < 1 gets a penalty that grows without
+  bound as w -> 0, so the coordinates depend continuously on the cage (no angle switches the
+  function set);
 * ū = φ_H·f̄ + ψ_H·d̄ + φ_BH·l + ψ_BH·k by Green's identity on a refined boundary, f̄ and d̄
   the data minus the traces of σ and the modes (sampled at the refined vertices, and averaged
   per sub-edge by Gauss-Legendre), l piecewise linear and k piecewise constant.
@@ -42,7 +45,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..cage import ON_EDGE, ON_VERTEX, Cage
-from .corners import CornerFunctions
+from .corners import CornerFunctions, sigma_weight, smoothstep
 from .subdivision import subedge_parameters
 from .system import BoundarySystem
 
@@ -56,55 +59,99 @@ W_NORMAL = 100.0
 #: Rows of the consistency equation (16) are weighted by (local sub-edge length / largest)^this:
 #: an error in Δu matters for u in proportion to the square of the length it extends over.
 CONSISTENCY_POWER = 2.0
-#: Xφ, Yφ are subtracted only at vertices of at least this interior angle (radians).  Their
-#: coefficients follow from a 4 x 4 system of determinant θ² - sin²θ ≈ θ⁴/3, so at sharp
-#: vertices they reach 1e3-1e4 (unit frame) and σ reaches 1e2-5e3 on the far boundary, which
-#: ū must then cancel.  Measured on 9 random simple polygons against the Morley-σ reference
-#: (fast level, points 8% / 2% inside): subtracting at every vertex gave up to 0.21 / 0.63
-#: (a 20° vertex next to a notch), 6.6e-3 / 9.2e-3 (a 9° vertex) and 1.9e-3 / 1.1e-2 (a 23°
-#: vertex); from 30° up the worst were 2.8e-3 / 4.8e-3 (and 1.9e-2 / 3.4e-2 on the notched
-#: polygon), at the price of one polygon where its 12° vertex had helped (1.1e-3 -> 2.8e-3 at
-#: 8%).  From 60° up was worse again (up to 6.2e-3 / 7.2e-3).  Cages without vertices sharper
-#: than 30° are unaffected.
-SIGMA_MIN_ANGLE = np.radians(30.0)
+#: σ = Σ c₁Xφ + c₂Yφ is weighted by ``coords.bem.corners.sigma_weight`` (0 below 25°, 1 from
+#: 35°).  Its coefficients follow from a 4 x 4 system of determinant θ² - sin²θ ≈ θ⁴/3, so at
+#: sharp vertices they reach 1e3-1e4 (unit frame) and σ reaches 1e2-5e3 on the far boundary,
+#: which ū must then cancel.  Measured on 9 random simple polygons against the Morley-σ
+#: reference (fast level, points 8% / 2% inside), with a hard cut-off: subtracting at every
+#: vertex gave up to 0.21 / 0.63 (a 20° vertex next to a notch), 6.6e-3 / 9.2e-3 (a 9° vertex)
+#: and 1.9e-3 / 1.1e-2 (a 23° vertex); from 30° up the worst were 2.8e-3 / 4.8e-3 (and
+#: 1.9e-2 / 3.4e-2 on the notched polygon), at the price of one polygon where its 12° vertex
+#: had helped (1.1e-3 -> 2.8e-3 at 8%).  From 60° up was worse again (up to 6.2e-3 / 7.2e-3).
 #: Gauss-Legendre nodes per sub-edge for the edge-averaged normal derivatives of σ and modes.
 GAUSS_NODES = 8
 #: Collocation parameters of the normal-derivative rows inside each sub-edge.
 NORMAL_POINTS = (1.0 / 3.0, 2.0 / 3.0)
 
 
-def mode_bound(theta: float) -> float:
-    """Largest Re λ (biharmonic) of the wedge modes attached at a vertex of angle θ.
+#: Biharmonic modes: a mode of eigenvalue λ gets weight 1/2 where the vertex is bent (|θ - π|) by
+#: ``interp(Re λ, *MODE_KNOTS)`` and goes smoothly to 0 and 1 within MODE_FADE_BEND / 2 less and
+#: more bent.  The knots round off the steps of a rule measured with hard cut-offs (Re λ < 2 from
+#: a bend of 20°, < 4 from 30°, < 8 from 60°, none from 8) over ±0.25 in Re λ; the last one (a
+#: bend of 180°) is never reached.  Measured with that rule (scratch study against Morley
+#: references with the vertex singularities subtracted, 12 cages): the modes of sharp corners
+#: with Re λ between 2 and 8 lower interior errors 2-20x at the same sub-edges (L 5.3e-4 ->
+#: 1.6e-5 at points 8% inside, comb 1.1e-2 -> 3.8e-3 at 2%); at vertices bent by less than 20°
+#: the modes changed the errors by less than 2x and cost evaluation time (the 100-vertex flower,
+#: bent by 20°-33°, gave 5.5e-4 with Re λ < 2 and 5.8e-4 with Re λ < 4 there, at 3x the mode
+#: columns).  The coefficients of such a rich set grow large (6e6 on the comb), which the
+#: filtered solve (:data:`TSVD_CUTOFF`) keeps in check.
+MODE_KNOTS = ((1.75, 2.25, 3.75, 4.25, 7.75, 8.25),
+              np.radians([20.0, 30.0, 30.0, 60.0, 60.0, 180.0]))
+MODE_FADE_BEND = np.radians(5.0)
+#: Eigenvalues are looked for up to this real part (beyond it every weight is 0).
+MODE_LAMBDA_MAX = 8.25
+#: Harmonic modes r^ν sin νφ (ν = kπ/θ): ν < 2 everywhere, 2 <= ν < 3 where the vertex is bent
+#: by more than HARMONIC_BEND (faded in over MODE_FADE_BEND centred there), none from 3.  Near an
+#: integer n >= 2 a mode is a near-polynomial, already well represented, that would make the
+#: system nearly rank deficient: it is faded out over |ν - n| < INTEGER_FADE (weight 0 at ν = n,
+#: which also makes the steps at ν = 2 and 3 continuous).  Measured with a stepped rule against
+#: the graded P2 reference (``compare.reference.harmonic_reference``, level 2) on 11 cages: worst
+#: error 1.5e-4 (8% inside) and 3.7e-4 (2%); ν < 4 at bent vertices gained < 2x and made the
+#: 100-vertex flower's coefficients 1.8e5, which cost partition of unity 3.5e-10.
+HARMONIC_BEND = np.radians(60.0)
+HARMONIC_NU_LIMIT = 3.0
+INTEGER_FADE = 0.03
+#: A column of weight w in (0, 1) gets the penalty ``FADE_PENALTY (1 - w) / w`` on its
+#: coefficient (columns equilibrated): 0 at w = 1, unbounded as w -> 0, where the column is
+#: left out, so the coordinates change continuously as a weight passes through (0, 1).
+FADE_PENALTY = 1.0
 
-    By the bend |θ - π|: above 60° every mode with Re λ < 8, 30°-60° Re λ < 4, 20°-30°
-    Re λ < 2, below 20° none.  Measured (scratch study against Morley references with the
-    vertex singularities subtracted, 12 cages): the modes of sharp corners with Re λ between
-    2 and 8 lower interior errors 2-20x at the same sub-edges (L 5.3e-4 -> 1.6e-5 at points
-    8% inside, comb 1.1e-2 -> 3.8e-3 at 2%); at vertices bent by less than 20° the modes
-    changed the errors by less than 2x and cost evaluation time (the 100-vertex flower, bent
-    by 20°-33°, gave 5.5e-4 with Re λ < 2 and 5.8e-4 with Re λ < 4 there, at 3x the mode
-    columns).  The coefficients of such a rich set grow large (6e6 on the comb), which the
-    filtered solve (:data:`TSVD_CUTOFF`) keeps in check.
+
+def mode_weight(theta: float, lam) -> np.ndarray:
+    """Weights of the clamped-wedge modes of eigenvalues ``lam`` at a vertex of angle θ.
+
+    A smooth function of θ and λ (:data:`MODE_KNOTS` and the fades next to it): 1 where the
+    mode helps, 0 where it is left out, so that no angle switches the function set.
+
+    Parameters
+    ----------
+    theta : float
+        Interior angle (radians).
+    lam : (p,) complex
+        Eigenvalues.
+
+    Returns
+    -------
+    (p,) float in [0, 1]
     """
+    re = np.real(np.asarray(lam, dtype=complex))
     bend = abs(theta - np.pi)
-    if bend > np.radians(60):
-        return 8.0
-    if bend > np.radians(30):
-        return 4.0
-    if bend > np.radians(20):
-        return 2.0
-    return 0.0
+    return smoothstep((bend - np.interp(re, *MODE_KNOTS)) / MODE_FADE_BEND + 0.5)
 
 
-def harmonic_mode_bound(theta: float) -> float:
-    """Largest ν = kπ/θ of the Dirichlet wedge modes attached at a vertex of angle θ.
+def harmonic_mode_weight(theta: float, nu) -> np.ndarray:
+    """Weights of the Dirichlet modes (and of ``S_θ``, ν = π/θ) at a vertex of angle θ.
 
-    3 at sharp vertices (|θ - π| > 60°), 2 elsewhere.  Measured against the graded P2
-    reference (``compare.reference.harmonic_reference``, level 2) on 11 cages: worst error
-    1.5e-4 (8% inside) and 3.7e-4 (2%); bound 4 at bent vertices gained < 2x and made the
-    100-vertex flower's coefficients 1.8e5, which cost partition of unity 3.5e-10.
+    Parameters
+    ----------
+    theta : float
+        Interior angle (radians).
+    nu : (p,) complex
+        Exponents kπ/θ (real).
+
+    Returns
+    -------
+    (p,) float in [0, 1]
     """
-    return 3.0 if abs(theta - np.pi) > np.radians(60) else 2.0
+    nu = np.real(np.asarray(nu, dtype=complex))
+    bend = abs(theta - np.pi)
+    # distance to the nearest integer n >= 2 (ν = 1 is S_θ, regular there)
+    near = np.abs(nu - np.maximum(np.round(nu), 2.0))
+    weight = smoothstep(near / INTEGER_FADE)
+    sharp = smoothstep((bend - HARMONIC_BEND) / MODE_FADE_BEND + 0.5)
+    weight = np.where(nu < 2.0, weight, weight * sharp)
+    return np.where(nu < HARMONIC_NU_LIMIT, weight, 0.0)
 
 
 class ConsistentSystem(BoundarySystem):
@@ -151,8 +198,11 @@ class ConsistentSystem(BoundarySystem):
         E = np.zeros((n, m))
         E[rows, parent] = 1.0
 
-        corners = CornerFunctions(unit, biharmonic, mode_bound if biharmonic else harmonic_mode_bound,
-                                  sigma_min_angle=SIGMA_MIN_ANGLE)
+        if biharmonic:
+            corners = CornerFunctions(unit, True, MODE_LAMBDA_MAX, mode_weight,
+                                      sigma_weight)
+        else:
+            corners = CornerFunctions(unit, False, HARMONIC_NU_LIMIT, harmonic_mode_weight)
         self.corners = corners
         nf = corners.n_fixed
         # corner functions at the refined vertices (exact limits at the original ones)
@@ -210,7 +260,8 @@ class ConsistentSystem(BoundarySystem):
         if not biharmonic:
             # (S - Φ_H) f̄ + (S_b - B_H) q = Ψ_H k with f̄ = F0 - Mv γ, q = Q0 - Mq γ
             A = np.hstack([psiH, SmH @ Mv + SmB @ Mq])
-            sol = _solve(A, SmH @ F0 + SmB @ Q0)
+            sol = _solve(A, SmH @ F0 + SmB @ Q0,
+                         penalty=np.concatenate([np.zeros(n), fade_penalty(corners.column_weight)]))
             k_, gamma = sol[:n], sol[n:]
             fbar = F0 - Mv @ gamma
             qbar = Q0 - Mq @ gamma
@@ -268,7 +319,8 @@ class ConsistentSystem(BoundarySystem):
         rhs = np.vstack([np.zeros((K, ncols)), rhs_bottom, rhs_normal])
         # regularised: constant and linear data have the exact solution 0 here, which the
         # filter leaves alone (the harmonic system's linear-data solution is not 0: no filter)
-        sol = _solve(A, rhs, regularise=True)
+        sol = _solve(A, rhs, regularise=True,
+                     penalty=np.concatenate([np.zeros(2 * n), fade_penalty(corners.column_weight[nf:])]))
         l_, k_, gamma = sol[:n], sol[n:2 * n], sol[2 * n:]
         self.laplacian_data = (l_, k_)
         fbar = F0 - Mv @ gamma
@@ -316,45 +368,88 @@ class ConsistentSystem(BoundarySystem):
         pts = self.cage.vertices[edge] + t[:, None] * self.cage.edges[edge]
         return pts, edge, t
 
-def _solve(A, rhs, regularise=False):
+def fade_penalty(weight):
+    """(p,) penalties ``FADE_PENALTY (1 - w) / w`` of columns of weights (p,) in (0, 1]."""
+    weight = np.asarray(weight, dtype=float)
+    return FADE_PENALTY * (1.0 - weight) / weight
+
+
+def _solve(A, rhs, regularise=False, penalty=None):
     """Least squares by column-pivoted QR with one step of iterative refinement, or with the
-    Tikhonov filter of :data:`TSVD_CUTOFF` (``regularise``).
+    Tikhonov filter of :data:`TSVD_CUTOFF` (``regularise``), and penalties on single columns.
 
     The refinement step matters for the exact promises: for constant and linear data the
     least-squares problem has an exact solution (all densities of ū linear, modes zero), and
     one step brings its rounding from ~cond·ε (1e-10 on the 100-vertex flower) to ~1e-14.
 
-    Raises ValueError if the system is numerically rank deficient.
+    Parameters
+    ----------
+    A : (K, N) float
+    rhs : (K, k) float
+    regularise : bool
+    penalty : (N,) float, optional
+        ``ρ_j >= 0``: adds ``Σ_j ρ_j² x̃_j²`` to the squared residual, ``x̃`` the coefficients
+        of the equilibrated columns (faded columns, :func:`fade_penalty`).
+
+    Returns
+    -------
+    (N, k) float
+
+    Raises
+    ------
+    ValueError
+        If the system is numerically rank deficient (without ``regularise``).
     """
     norms = np.linalg.norm(A, axis=0)
     norms[norms == 0] = 1.0
     scaled = A / norms  # equilibrated columns
+    N = scaled.shape[1]
+    penalty = np.zeros(N) if penalty is None else np.asarray(penalty, dtype=float)
     if regularise and TSVD_CUTOFF > 0:
-        # Tikhonov filter σ/(σ² + μ²), μ = cut-off x σ_max: like a truncated SVD, but
-        # continuous in the matrix, so that relabelling the vertices (which permutes rows and
-        # columns and changes the rounding) cannot flip a singular value across the cut
+        # Tikhonov σ/(σ² + μ²), μ = cut-off x σ_max: like a truncated SVD, but continuous in
+        # the matrix, so that relabelling the vertices (which permutes rows and columns and
+        # changes the rounding) cannot flip a singular value across the cut
         U, sv, Vt = np.linalg.svd(scaled, full_matrices=False)
         mu = TSVD_CUTOFF * sv[0]
-        filt = (sv / (sv * sv + mu * mu))[:, None]
-        x = Vt.T @ (filt * (U.T @ rhs))
-        x += Vt.T @ (filt * (U.T @ (rhs - scaled @ x)))
+        if not penalty.any():
+            filt = (sv / (sv * sv + mu * mu))[:, None]
+            x = Vt.T @ (filt * (U.T @ rhs))
+            x += Vt.T @ (filt * (U.T @ (rhs - scaled @ x)))
+            return x / norms[:, None]
+        # the same damped problem with the penalties: least squares of [A; D] x = [b; 0],
+        # D² = μ² + ρ², in the rotated basis [diag(sv) Vᵀ; D] (U's complement holds no unknowns)
+        D = np.sqrt(mu * mu + penalty * penalty)
+        Q, R = np.linalg.qr(np.vstack([sv[:, None] * Vt, np.diag(D)]))
+        Ub = U.T @ rhs
+
+        def apply(top, bottom):
+            return sla.solve_triangular(R, Q.T @ np.vstack([top, bottom]))
+
+        x = apply(Ub, np.zeros((N, rhs.shape[1])))
+        x += apply(U.T @ (rhs - scaled @ x), -D[:, None] * x)
         return x / norms[:, None]
-    Q, R, perm = sla.qr(scaled, mode="economic", pivoting=True)
+    faded = np.flatnonzero(penalty > 0)
+    rows = np.zeros((len(faded), N))
+    rows[np.arange(len(faded)), faded] = penalty[faded]
+    stacked = np.vstack([scaled, rows])
+    Q, R, perm = sla.qr(stacked, mode="economic", pivoting=True)
+    # the columns have norm 1 (penalties only add to that): the last pivot is the ratio
     diag = np.abs(np.diag(R))
-    if diag[-1] <= diag[0] * RANK_TOLERANCE:
+    if diag[-1] <= RANK_TOLERANCE:
         raise ValueError(
             f"the consistent BEM system ({A.shape[0]} x {A.shape[1]}) is numerically rank "
-            f"deficient (pivot ratio {diag[-1] / diag[0]:.3g}); the cage may be degenerate"
+            f"deficient (pivot ratio {diag[-1]:.3g}); the cage may be degenerate"
         )
 
-    def apply(b):
+    def solve(b):
         y = sla.solve_triangular(R, Q.T @ b)
         x = np.empty_like(y)
         x[perm] = y
         return x
 
-    x = apply(rhs)
-    x += apply(rhs - scaled @ x)
+    zeros = np.zeros((len(faded), rhs.shape[1]))
+    x = solve(np.vstack([rhs, zeros]))
+    x += solve(np.vstack([rhs - scaled @ x, -penalty[faded, None] * x[faded]]))
     return x / norms[:, None]
 
 

@@ -67,24 +67,82 @@ from ..cage import Cage
 from ..geometry import N_COMPONENTS
 from .corner_kernels import corner_functions, corner_scratch
 
-#: Modes are attached for eigenvalues with real part below these (biharmonic λ, harmonic ν).
-#: Below them the Laplacian (biharmonic) or the normal derivative (harmonic) of a mode is not
-#: Lipschitz, which the piecewise-linear / piecewise-constant boundary densities cannot follow.
+#: Default search bounds for the eigenvalues' real parts (biharmonic λ, harmonic ν).  Below 2
+#: the Laplacian (biharmonic) or the normal derivative (harmonic) of a mode is not Lipschitz,
+#: which the piecewise-linear / piecewise-constant boundary densities cannot follow.
 BIHARMONIC_LAMBDA_MAX = 2.0
 HARMONIC_NU_MAX = 2.0
-#: Vertices this close to straight (|θ - π|, radians) get no modes: there every eigenvalue is
-#: near an integer and its mode is a near-polynomial, smooth and already representable, and
-#: adding it would only make the least-squares system rank deficient.
-STRAIGHT_ANGLE_TOL = 0.05
-#: The harmonic set attaches S_θ only at vertices this close to straight (|θ - π|, radians): at
-#: other angles the harmonic data of a vertex are always met by a linear function (two slopes
-#: along two directions), which the BEM represents exactly; near θ = π that linear function's
-#: gradient blows up like 1/sin θ and S_θ keeps the split well conditioned.  The consistent BEM
-#: solves for its coefficient like a mode's (it replaces the mode r^ν sin νφ there), so that
-#: linear data are reproduced exactly.
-HARMONIC_BAND = np.radians(20)
-#: Harmonic modes with ν this close to an integer are near-polynomials (skipped likewise).
-INTEGER_TOL = 0.03
+#: σ = c₁Xφ + c₂Yφ is blended in between these interior angles (radians): weight 0 below the
+#: first, 1 above the second, a smooth step between (:func:`sigma_weight`), centred on the 30°
+#: of a hard cut-off measured in ``coords.bem.consistent``.  Its coefficients
+#: follow from a 4 x 4 system of determinant θ² - sin²θ ≈ θ⁴/3 and reach 1e3-1e4 at sharp
+#: vertices, where σ then costs more accuracy far away than it gains at the vertex
+#: (``coords.bem.consistent``, ``coords.fem.singular``).  A step instead of a ramp would make
+#: the coordinates jump when an angle crosses it.
+SIGMA_RAMP = (np.radians(25.0), np.radians(35.0))
+#: Modes of weight at most this are left out: a faded column's share of the solution goes like
+#: its weight squared (``coords.bem.consistent.fade_penalty``), below rounding here.
+WEIGHT_FLOOR = 1e-8
+
+
+def smoothstep(x):
+    """C¹ step: 0 for x <= 0, 1 for x >= 1, ``3x² - 2x³`` between (same shape as x)."""
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def sigma_weight(theta, ramp=SIGMA_RAMP):
+    """Weight of a vertex's σ = c₁Xφ + c₂Yφ: a smooth step in the interior angle (:data:`SIGMA_RAMP`).
+
+    Parameters
+    ----------
+    theta : float or (m,) float
+        Interior angles (radians).
+    ramp : (2,) float
+        Angles where the weight leaves 0 and reaches 1.
+
+    Returns
+    -------
+    float or (m,) float in [0, 1]
+    """
+    lo, hi = ramp
+    return smoothstep((np.asarray(theta, dtype=float) - lo) / (hi - lo))
+
+
+def vertex_singular_coefficients(theta, slopes, normal_derivatives):
+    """c₁, c₂ of ``Xφ, Yφ`` at every vertex from the two edges' data, linear in the data.
+
+    At vertex i, ``a + bX + cY + c₁ Xφ + c₂ Yφ`` must have slope ``g_i`` and inward normal
+    derivative ``d_i`` on edge i (the ray φ = 0), and slope ``-g_{i-1}`` (edge i - 1 runs toward
+    v_i) and inward normal derivative ``d_{i-1}`` on the ray φ = θ, whose inward normal is
+    ``(sin θ, -cos θ)``: a 4 x 4 system in (b, c, c₁, c₂) of determinant ``-(θ² - sin²θ)``,
+    never zero for 0 < θ < 2π.
+
+    Parameters
+    ----------
+    theta : (m,) float
+        Interior angles, in (0, 2π).
+    slopes : (m, k) float
+        ``g_j``: slope of the boundary values along edge j (per unit length), per data column.
+    normal_derivatives : (m, k) float
+        ``d_j``: inward normal derivative on edge j.
+
+    Returns
+    -------
+    (m, 2, k) float
+        ``[i, 0]`` = c₁ and ``[i, 1]`` = c₂ of vertex i for each data column.
+    """
+    t = np.asarray(theta, dtype=float)
+    g = np.asarray(slopes, dtype=float)
+    d = np.asarray(normal_derivatives, dtype=float)
+    c, s = np.cos(t), np.sin(t)
+    one, zero = np.ones_like(t), np.zeros_like(t)
+    system = np.stack([np.stack([one, zero, zero, zero], -1),               # ∂_X on φ = 0
+                       np.stack([zero, one, one, zero], -1),                # ∂_Y on φ = 0
+                       np.stack([c, s, t * c, t * s], -1),                  # along φ = θ
+                       np.stack([s, -c, t * s - c, -t * c - s], -1)], -2)   # inward normal on φ = θ
+    rhs = np.stack([g, d, -np.roll(g, 1, axis=0), np.roll(d, 1, axis=0)], axis=1)  # (m, 4, k)
+    return np.linalg.solve(system, rhs)[:, 2:]
 
 
 # ---------------------------------------------------------------------- branch cuts
@@ -388,6 +446,10 @@ class CornerFunctions:
     harmonic ``S_θ`` and Dirichlet modes (module docstring).  Evaluated by the numba kernel of
     :mod:`coords.bem.corner_kernels`.
 
+    The harmonic set has ``S_θ`` in place of the first Dirichlet mode ``r^ν sin νφ`` at every
+    vertex: with the linear function Y it spans the same functions, and it stays regular at
+    θ = π, so the set need not switch between the two.
+
     Parameters
     ----------
     cage : Cage
@@ -395,33 +457,45 @@ class CornerFunctions:
     biharmonic : bool
         Biharmonic set (``Xφ, Yφ`` per vertex, clamped modes) or harmonic set (``S_θ`` per
         vertex, Dirichlet modes).
-    lambda_max : float or callable, optional
-        Modes are attached for eigenvalues with real part below this (λ or ν); a callable gets
-        the interior angle and returns the bound for that vertex.  0 attaches none.
-    sigma_min_angle : float, optional
-        Biharmonic set: ``Xφ, Yφ`` are attached only at vertices whose interior angle is at
-        least this (radians; default 0: every vertex).
+    lambda_max : float, optional
+        Modes are looked for with eigenvalues of real part below this (λ, or ν = kπ/θ for
+        k >= 2); 0 attaches none.  Default :data:`BIHARMONIC_LAMBDA_MAX` or
+        :data:`HARMONIC_NU_MAX`.
+    mode_weight : callable, optional
+        ``mode_weight(theta, lam)`` with theta a float and lam (p,) complex returns (p,) weights
+        in [0, 1] of the modes (and of ``S_θ``, with lam = π/θ) of a vertex of interior angle
+        theta; modes of weight at most :data:`WEIGHT_FLOOR` are left out, the others' weights
+        are :attr:`column_weight`.
+        Default: every mode below ``lambda_max`` and every ``S_θ``, weight 1.
+    sigma_weight : callable, optional
+        Biharmonic set: ``sigma_weight(theta)`` ((m,) angles -> (m,) weights in [0, 1]) scales
+        the data-determined coefficients of ``Xφ, Yφ`` (:meth:`fixed_coefficients`); vertices of
+        weight 0 get no ``Xφ, Yφ``.  Default: weight 1 at every vertex.
 
     Attributes
     ----------
     m : int
     fixed_vertices : (k,) int
-        Vertices with data-determined functions.
+        Vertices with ``Xφ, Yφ`` (biharmonic) or ``S_θ`` (harmonic).
     n_fixed : int
-        Number of functions whose coefficients follow from the data: 2k (biharmonic) or k.
-        Columns ``2r, 2r + 1`` are ``Xφ, Yφ`` of vertex ``fixed_vertices[r]`` (biharmonic),
-        column r is ``S_θ`` at vertex ``fixed_vertices[r]`` (harmonic).
+        Number of those functions, 2k (biharmonic) or k.  Columns ``2r, 2r + 1`` are ``Xφ, Yφ``
+        of vertex ``fixed_vertices[r]`` (biharmonic), column r is ``S_θ`` at vertex
+        ``fixed_vertices[r]`` (harmonic).
     n_modes : int
         Number of free modes (real functions; a complex eigenvalue gives two).
     mode_vertex : (n_modes,) int
         Vertex of each mode column.
     mode_lambda : (n_modes,) complex
         Its eigenvalue (λ, or ν for the harmonic set).
+    column_weight : (n_fixed + n_modes,) float
+        Weight in (0, 1] of every column (``sigma_weight`` for ``Xφ, Yφ``, ``mode_weight``
+        for the others).
     theta : (m,) float
         Interior angles.
     """
 
-    def __init__(self, cage: Cage, biharmonic: bool, lambda_max=None, sigma_min_angle: float = 0.0):
+    def __init__(self, cage: Cage, biharmonic: bool, lambda_max=None, mode_weight=None,
+                 sigma_weight=None):
         self.cage = cage
         self.biharmonic = biharmonic
         self.m = m = cage.m
@@ -432,49 +506,58 @@ class CornerFunctions:
         self.cuts = branch_cuts(cage)
         if lambda_max is None:
             lambda_max = BIHARMONIC_LAMBDA_MAX if biharmonic else HARMONIC_NU_MAX
-        bounds = np.array([lambda_max(t) if callable(lambda_max) else lambda_max for t in self.theta],
-                          dtype=float)
-        bounds[np.abs(self.theta - np.pi) < STRAIGHT_ANGLE_TOL] = 0.0
+        lambda_max = float(lambda_max)
+
+        def weights(theta, lam):
+            lam = np.asarray(lam, dtype=complex)
+            if mode_weight is None:
+                return np.ones(lam.shape)
+            return np.asarray(mode_weight(theta, lam), dtype=float).reshape(lam.shape)
+
         if biharmonic:
-            self.fixed_vertices = np.flatnonzero(self.theta >= sigma_min_angle)
-            fixed_col = np.full(m, -1)
-            fixed_col[self.fixed_vertices] = 2 * np.arange(len(self.fixed_vertices))
+            w_sigma = np.ones(m) if sigma_weight is None else np.asarray(sigma_weight(self.theta), float)
+            self.fixed_vertices = np.flatnonzero(w_sigma > 0)
+            self._sigma_weight = w_sigma
+            fixed_weight = np.repeat(w_sigma[self.fixed_vertices], 2)
         else:
-            self.fixed_vertices = np.flatnonzero(np.abs(self.theta - np.pi) < HARMONIC_BAND)
-            fixed_col = np.full(m, -1)
-            fixed_col[self.fixed_vertices] = np.arange(len(self.fixed_vertices))
+            w_s = np.array([weights(t, [np.pi / t])[0] for t in self.theta])
+            self.fixed_vertices = np.flatnonzero(w_s > WEIGHT_FLOOR)
+            fixed_weight = w_s[self.fixed_vertices]
+        fixed_col = np.full(m, -1)
+        step = 2 if biharmonic else 1
+        fixed_col[self.fixed_vertices] = step * np.arange(len(self.fixed_vertices))
         self._fixed_col = fixed_col.astype(np.int64)
-        self.n_fixed = (2 if biharmonic else 1) * len(self.fixed_vertices)
+        self.n_fixed = step * len(self.fixed_vertices)
         # one entry per complex mode: vertex, eigenvalue, coefficients, columns (real, imaginary)
-        vertex, lam, ca, cb, col_re, col_im = [], [], [], [], [], []
+        vertex, lam, ca, cb, col_re, col_im, weight = [], [], [], [], [], [], []
         col = self.n_fixed
         if biharmonic:
             # equal angles share their eigenvalues (combs, regular polygons)
-            keys = np.round(self.theta, 12)
-            unique, inverse = np.unique(np.stack([keys, bounds], axis=1), axis=0, return_inverse=True)
-            roots = clamped_wedge_eigenvalues(unique[:, 0], unique[:, 1]) if len(unique) else []
-            cache = {}
+            keys, inverse = np.unique(np.round(self.theta, 12), return_inverse=True)
+            roots = clamped_wedge_eigenvalues(keys, lambda_max) if lambda_max > 0 else [[]] * len(keys)
+            per_angle = []
+            for t, values in zip(keys, roots):
+                values = np.asarray(values, dtype=complex)
+                w = weights(t, values)
+                per_angle.append([(value, _mode_coefficients(value, t), wv)
+                                  for value, wv in zip(values, w) if wv > WEIGHT_FLOOR])
             for i in range(m):
-                u = int(np.ravel(inverse)[i])
-                if u not in cache:
-                    cache[u] = [(value, _mode_coefficients(value, unique[u, 0])) for value in roots[u]]
-                for value, (a, b) in cache[u]:
+                for value, (a, b), wv in per_angle[int(np.ravel(inverse)[i])]:
                     vertex.append(i), lam.append(value), ca.append(a), cb.append(b)
+                    weight.append(wv)
                     col_re.append(col)
                     col_im.append(col + 1 if value.imag > 0 else -1)
                     col += 2 if value.imag > 0 else 1
         else:
             for i in range(m):
-                k = 1
-                banded = fixed_col[i] >= 0
-                while k * np.pi / self.theta[i] < bounds[i]:
-                    nu = k * np.pi / self.theta[i]
-                    # at a banded vertex S_θ = (Y - r^ν sin νφ)/(ν - 1) stands for the k = 1 mode
-                    if abs(nu - round(nu)) > INTEGER_TOL and not (banded and k == 1):
+                # k = 1 is S_θ (a fixed column); the modes r^ν sin νφ start at k = 2
+                nus = np.pi / self.theta[i] * np.arange(2, int(lambda_max * self.theta[i] / np.pi) + 2)
+                nus = nus[nus < lambda_max]
+                for nu, wv in zip(nus, weights(self.theta[i], nus)):
+                    if wv > WEIGHT_FLOOR:
                         vertex.append(i), lam.append(complex(nu)), ca.append(1.0), cb.append(0.0)
-                        col_re.append(col), col_im.append(-1)
+                        weight.append(wv), col_re.append(col), col_im.append(-1)
                         col += 1
-                    k += 1
         self.n_modes = col - self.n_fixed
         # complex eigenvalues first: the kernel computes z̄^λ only for those
         lam_arr = np.array(lam, dtype=complex)
@@ -487,11 +570,13 @@ class CornerFunctions:
         )
         mv = np.zeros(self.n_modes, dtype=np.int64)
         ml = np.zeros(self.n_modes, dtype=complex)
-        for v_, l_, cr, ci in zip(vertex, lam, col_re, col_im):
-            mv[cr - self.n_fixed], ml[cr - self.n_fixed] = v_, l_
-            if ci >= 0:
-                mv[ci - self.n_fixed], ml[ci - self.n_fixed] = v_, l_
+        mw = np.zeros(self.n_modes)
+        for v_, l_, w_, cr, ci in zip(vertex, lam, weight, col_re, col_im):
+            for c_ in (cr, ci):
+                if c_ >= 0:
+                    mv[c_ - self.n_fixed], ml[c_ - self.n_fixed], mw[c_ - self.n_fixed] = v_, l_, w_
         self.mode_vertex, self.mode_lambda = mv, ml
+        self.column_weight = np.concatenate([fixed_weight, mw])
         starts = np.cumsum([0] + [len(c.points) for c in self.cuts])
         self._cut_arrays = (
             starts.astype(np.int64),
@@ -502,7 +587,8 @@ class CornerFunctions:
 
     # ------------------------------------------------------------------ data -> coefficients
     def fixed_coefficients(self, vertex_slopes, normal_derivatives):
-        """Coefficients of the data-determined functions, linear in the data.
+        """Coefficients of ``Xφ, Yφ`` (biharmonic) or ``S_θ`` (harmonic) from the vertex data,
+        linear in the data.
 
         Parameters
         ----------
@@ -516,28 +602,20 @@ class CornerFunctions:
         -------
         (n_fixed, k) float
             Biharmonic: rows ``2r, 2r+1`` are ``c₁, c₂`` of ``Xφ, Yφ`` at vertex
-            ``fixed_vertices[r]``.  Harmonic: row k is
-            ``c'`` of ``S_θ`` at vertex ``fixed_vertices[k]``.
+            ``fixed_vertices[r]`` (:func:`vertex_singular_coefficients`) times the vertex's
+            ``sigma_weight``.  Harmonic: row k is ``c'`` of ``S_θ`` at vertex
+            ``fixed_vertices[k]``.
         """
         g = np.asarray(vertex_slopes, float)
-        g_prev = np.roll(g, 1, axis=0)
-        th = self.theta[:, None]
         if not self.biharmonic:
             # u = g_i X + c' S_θ on both rays: c' = (-g_{i-1} - g_i cos θ)(ν - 1)/sin θ
+            th = self.theta[:, None]
             ratio = (np.pi - th) / (th * np.sin(th))  # (ν - 1)/sin θ, regular at θ = π
-            return ((-g_prev - g * np.cos(th)) * ratio)[self.fixed_vertices]
-        d = np.asarray(normal_derivatives, float)
-        d_prev = np.roll(d, 1, axis=0)
-        out = np.empty((2 * len(self.fixed_vertices), g.shape[1]))
-        for row, i in enumerate(self.fixed_vertices):
-            t = self.theta[i]
-            c, s = np.cos(t), np.sin(t)
-            # slope and normal derivative on edge i (φ = 0) and on edge i - 1 (φ = θ)
-            M = np.array([[1.0, 0, 0, 0], [0, 1.0, 1.0, 0], [c, s, t * c, t * s],
-                          [s, -c, t * s - c, -t * c - s]])
-            sol = np.linalg.solve(M, np.vstack([g[i], d[i], -g_prev[i], d_prev[i]]))
-            out[2 * row], out[2 * row + 1] = sol[2], sol[3]
-        return out
+            return ((-np.roll(g, 1, axis=0) - g * np.cos(th)) * ratio)[self.fixed_vertices]
+        coefficients = vertex_singular_coefficients(self.theta, g, normal_derivatives)
+        fixed = self.fixed_vertices
+        scaled = coefficients[fixed] * self._sigma_weight[fixed, None, None]
+        return scaled.reshape(2 * len(fixed), g.shape[1])
 
     def floats_per_point(self, order: int) -> int:
         """Scratch floats per evaluated point (output block and scratch)."""
