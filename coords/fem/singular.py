@@ -51,7 +51,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..bem.corners import branch_cuts, cut_angle
+from ..bem.corners import branch_cuts, cut_angle, vertex_singular_coefficients
 from ..cage import Cage
 from ..geometry import N_COMPONENTS
 
@@ -87,13 +87,8 @@ def coordinate_data(cage: Cage):
 
 
 def singular_coefficients(theta, slopes, normal_derivatives) -> np.ndarray:
-    """Coefficients c₁, c₂ of ``Xφ, Yφ`` at every vertex, linear in the data.
-
-    At vertex i, ``a + bX + cY + c₁ Xφ + c₂ Yφ`` must have slope ``g_i`` and inward normal
-    derivative ``d_i`` on edge i (the ray φ = 0), and slope ``-g_{i-1}`` (edge i - 1 runs toward
-    v_i) and inward normal derivative ``d_{i-1}`` on the ray φ = θ, whose inward normal is
-    ``(sin θ, -cos θ)``: a 4 x 4 system in (b, c, c₁, c₂) of determinant ``-(θ² - sin²θ)``
-    (the system of ``coords.bem.corners.CornerFunctions.fixed_coefficients``).
+    """Coefficients c₁, c₂ of ``Xφ, Yφ`` at every vertex, linear in the data: the 4 x 4 system
+    of ``coords.bem.corners.vertex_singular_coefficients`` (the BEM's σ uses the same).
 
     Parameters
     ----------
@@ -107,18 +102,7 @@ def singular_coefficients(theta, slopes, normal_derivatives) -> np.ndarray:
     (m, 2, k) float
         ``[i, 0]`` = c₁ and ``[i, 1]`` = c₂ of vertex i for each data column.
     """
-    g = np.asarray(slopes, float)
-    d = np.asarray(normal_derivatives, float)
-    out = np.empty((len(theta), 2, g.shape[1]))
-    for i, t in enumerate(theta):
-        c, s = np.cos(t), np.sin(t)
-        system = np.array([[1.0, 0.0, 0.0, 0.0],              # ∂_X on φ = 0
-                           [0.0, 1.0, 1.0, 0.0],              # ∂_Y on φ = 0
-                           [c, s, t * c, t * s],              # along the ray φ = θ
-                           [s, -c, t * s - c, -t * c - s]])   # inward normal on φ = θ
-        rhs = np.vstack([g[i], d[i], -g[i - 1], d[i - 1]])
-        out[i] = np.linalg.solve(system, rhs)[2:]
-    return out
+    return vertex_singular_coefficients(theta, slopes, normal_derivatives)
 
 
 class VertexSingularities:
