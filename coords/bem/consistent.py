@@ -9,14 +9,14 @@ represent.  Here the coordinates are
     u = σ + Σ_μ γ_μ w_μ + ū,
 
 * σ = Σ_i c₁ᵢ Xφᵢ + c₂ᵢ Yφᵢ: the singular functions of the vertices, with coefficients that
-  follow from the data, weighted by a smooth step in the angle (0 below 25°, 1 from 35°:
-  ``coords.bem.corners.sigma_weight``)
-  (:mod:`coords.bem.corners`), so that ū's data are compatible there;
+  follow from the data (:mod:`coords.bem.corners`), at the vertices of at least 30°, faded out
+  over the degree below (``coords.bem.corners.sigma_weight``), so that ū's data are
+  compatible there;
 * w_μ: clamped-wedge eigenmodes r^(1+λ)F(φ) at the vertices, with unknown coefficients γ, for
-  the eigenvalues λ that make Δu non-smooth at a corner, weighted by a smooth function of the
-  angle and λ (:func:`mode_weight`): a column of weight w < 1 gets a penalty that grows without
-  bound as w -> 0, so the coordinates depend continuously on the cage (no angle switches the
-  function set);
+  the eigenvalues λ that make Δu non-smooth at a corner, weighted by a continuous function of
+  the angle and λ (:func:`mode_weight`): the solution blends those with and without a column
+  of weight w < 1 in proportion to w (:func:`_solve`), so the coordinates depend continuously
+  on the cage (no angle switches the function set);
 * ū = φ_H·f̄ + ψ_H·d̄ + φ_BH·l + ψ_BH·k by Green's identity on a refined boundary, f̄ and d̄
   the data minus the traces of σ and the modes (sampled at the refined vertices, and averaged
   per sub-edge by Gauss-Legendre), l piecewise linear and k piecewise constant.
@@ -59,8 +59,8 @@ W_NORMAL = 100.0
 #: Rows of the consistency equation (16) are weighted by (local sub-edge length / largest)^this:
 #: an error in Δu matters for u in proportion to the square of the length it extends over.
 CONSISTENCY_POWER = 2.0
-#: σ = Σ c₁Xφ + c₂Yφ is weighted by ``coords.bem.corners.sigma_weight`` (0 below 25°, 1 from
-#: 35°).  Its coefficients follow from a 4 x 4 system of determinant θ² - sin²θ ≈ θ⁴/3, so at
+#: σ = Σ c₁Xφ + c₂Yφ is weighted by ``coords.bem.corners.sigma_weight`` (1 from 30°, 0 below
+#: 29°).  Its coefficients follow from a 4 x 4 system of determinant θ² - sin²θ ≈ θ⁴/3, so at
 #: sharp vertices they reach 1e3-1e4 (unit frame) and σ reaches 1e2-5e3 on the far boundary,
 #: which ū must then cancel.  Measured on 9 random simple polygons against the Morley-σ
 #: reference (fast level, points 8% / 2% inside), with a hard cut-off: subtracting at every
@@ -74,11 +74,9 @@ GAUSS_NODES = 8
 NORMAL_POINTS = (1.0 / 3.0, 2.0 / 3.0)
 
 
-#: Biharmonic modes: a mode of eigenvalue λ gets weight 1/2 where the vertex is bent (|θ - π|) by
-#: ``interp(Re λ, *MODE_KNOTS)`` and goes smoothly to 0 and 1 within MODE_FADE_BEND / 2 less and
-#: more bent.  The knots round off the steps of a rule measured with hard cut-offs (Re λ < 2 from
-#: a bend of 20°, < 4 from 30°, < 8 from 60°, none from 8) over ±0.25 in Re λ; the last one (a
-#: bend of 180°) is never reached.  Measured with that rule (scratch study against Morley
+#: Biharmonic modes: (bend, bound) steps of the rule measured with hard cut-offs: at a vertex bent
+#: (|θ - π|) by more than ``bend`` every mode with Re λ < ``bound``, so Re λ < 2 from a bend of
+#: 20°, < 4 from 30°, < 8 from 60°, none below 20°.  Measured (scratch study against Morley
 #: references with the vertex singularities subtracted, 12 cages): the modes of sharp corners
 #: with Re λ between 2 and 8 lower interior errors 2-20x at the same sub-edges (L 5.3e-4 ->
 #: 1.6e-5 at points 8% inside, comb 1.1e-2 -> 3.8e-3 at 2%); at vertices bent by less than 20°
@@ -86,33 +84,38 @@ NORMAL_POINTS = (1.0 / 3.0, 2.0 / 3.0)
 #: bent by 20°-33°, gave 5.5e-4 with Re λ < 2 and 5.8e-4 with Re λ < 4 there, at 3x the mode
 #: columns).  The coefficients of such a rich set grow large (6e6 on the comb), which the
 #: filtered solve (:data:`TSVD_CUTOFF`) keeps in check.
-MODE_KNOTS = ((1.75, 2.25, 3.75, 4.25, 7.75, 8.25),
-              np.radians([20.0, 30.0, 30.0, 60.0, 60.0, 180.0]))
-MODE_FADE_BEND = np.radians(5.0)
+MODE_STEPS = ((np.radians(20.0), 2.0), (np.radians(30.0), 4.0), (np.radians(60.0), 8.0))
+#: Each step fades out over this much less bend and this much more Re λ, only on the side where
+#: the rule attaches nothing: every vertex outside these narrow bands gets exactly the measured
+#: rule's modes.  FADE_LAMBDA is about FADE_BEND's width in θ for Re λ near 8 (dλ/dθ ≈ -λ/θ),
+#: and stays below the 0.018 by which the real root near 2 exceeds 2 at a reflex vertex bent by
+#: 20°, which a wider fade would partly attach.
+FADE_BEND = np.radians(0.25)
+FADE_LAMBDA = 0.005
 #: Eigenvalues are looked for up to this real part (beyond it every weight is 0).
-MODE_LAMBDA_MAX = 8.25
+MODE_LAMBDA_MAX = MODE_STEPS[-1][1] + FADE_LAMBDA
 #: Harmonic modes r^ν sin νφ (ν = kπ/θ): ν < 2 everywhere, 2 <= ν < 3 where the vertex is bent
-#: by more than HARMONIC_BEND (faded in over MODE_FADE_BEND centred there), none from 3.  Near an
+#: by more than HARMONIC_BEND (faded out over FADE_BEND less bend), none from 3.  Near an
 #: integer n >= 2 a mode is a near-polynomial, already well represented, that would make the
-#: system nearly rank deficient: it is faded out over |ν - n| < INTEGER_FADE (weight 0 at ν = n,
-#: which also makes the steps at ν = 2 and 3 continuous).  Measured with a stepped rule against
-#: the graded P2 reference (``compare.reference.harmonic_reference``, level 2) on 11 cages: worst
-#: error 1.5e-4 (8% inside) and 3.7e-4 (2%); ν < 4 at bent vertices gained < 2x and made the
-#: 100-vertex flower's coefficients 1.8e5, which cost partition of unity 3.5e-10.
+#: system nearly rank deficient: it is left out where |ν - n| <= INTEGER_TOL - INTEGER_FADE and
+#: faded in up to INTEGER_TOL (which also makes the steps at ν = 2 and 3 continuous).  As for
+#: the biharmonic modes, the fades lie where the stepped rule attached nothing.  Measured with
+#: that rule against the graded P2 reference (``compare.reference.harmonic_reference``, level
+#: 2) on 11 cages: worst error 1.5e-4 (8% inside) and 3.7e-4 (2%); ν < 4 at bent vertices
+#: gained < 2x and made the 100-vertex flower's coefficients 1.8e5, which cost partition of
+#: unity 3.5e-10.
 HARMONIC_BEND = np.radians(60.0)
 HARMONIC_NU_LIMIT = 3.0
-INTEGER_FADE = 0.03
-#: A column of weight w in (0, 1) gets the penalty ``FADE_PENALTY (1 - w) / w`` on its
-#: coefficient (columns equilibrated): 0 at w = 1, unbounded as w -> 0, where the column is
-#: left out, so the coordinates change continuously as a weight passes through (0, 1).
-FADE_PENALTY = 1.0
+INTEGER_TOL = 0.03
+INTEGER_FADE = 0.005
 
 
 def mode_weight(theta: float, lam) -> np.ndarray:
     """Weights of the clamped-wedge modes of eigenvalues ``lam`` at a vertex of angle θ.
 
-    A smooth function of θ and λ (:data:`MODE_KNOTS` and the fades next to it): 1 where the
-    mode helps, 0 where it is left out, so that no angle switches the function set.
+    A continuous function of θ and λ: 1 where the steps of :data:`MODE_STEPS` attach the mode,
+    0 beyond :data:`FADE_BEND` less bend and :data:`FADE_LAMBDA` more Re λ, so that no angle
+    switches the function set.
 
     Parameters
     ----------
@@ -127,7 +130,12 @@ def mode_weight(theta: float, lam) -> np.ndarray:
     """
     re = np.real(np.asarray(lam, dtype=complex))
     bend = abs(theta - np.pi)
-    return smoothstep((bend - np.interp(re, *MODE_KNOTS)) / MODE_FADE_BEND + 0.5)
+    weight = np.zeros(re.shape)
+    for step_bend, bound in MODE_STEPS:
+        inside = (smoothstep((bend - step_bend) / FADE_BEND + 1.0)
+                  * smoothstep((bound - re) / FADE_LAMBDA + 1.0))
+        weight = np.maximum(weight, inside)
+    return weight
 
 
 def harmonic_mode_weight(theta: float, nu) -> np.ndarray:
@@ -148,8 +156,8 @@ def harmonic_mode_weight(theta: float, nu) -> np.ndarray:
     bend = abs(theta - np.pi)
     # distance to the nearest integer n >= 2 (ν = 1 is S_θ, regular there)
     near = np.abs(nu - np.maximum(np.round(nu), 2.0))
-    weight = smoothstep(near / INTEGER_FADE)
-    sharp = smoothstep((bend - HARMONIC_BEND) / MODE_FADE_BEND + 0.5)
+    weight = smoothstep((near - INTEGER_TOL) / INTEGER_FADE + 1.0)
+    sharp = smoothstep((bend - HARMONIC_BEND) / FADE_BEND + 1.0)
     weight = np.where(nu < 2.0, weight, weight * sharp)
     return np.where(nu < HARMONIC_NU_LIMIT, weight, 0.0)
 
@@ -261,7 +269,7 @@ class ConsistentSystem(BoundarySystem):
             # (S - Φ_H) f̄ + (S_b - B_H) q = Ψ_H k with f̄ = F0 - Mv γ, q = Q0 - Mq γ
             A = np.hstack([psiH, SmH @ Mv + SmB @ Mq])
             sol = _solve(A, SmH @ F0 + SmB @ Q0,
-                         penalty=np.concatenate([np.zeros(n), fade_penalty(corners.column_weight)]))
+                         weight=np.concatenate([np.ones(n), corners.column_weight]))
             k_, gamma = sol[:n], sol[n:]
             fbar = F0 - Mv @ gamma
             qbar = Q0 - Mq @ gamma
@@ -320,7 +328,7 @@ class ConsistentSystem(BoundarySystem):
         # regularised: constant and linear data have the exact solution 0 here, which the
         # filter leaves alone (the harmonic system's linear-data solution is not 0: no filter)
         sol = _solve(A, rhs, regularise=True,
-                     penalty=np.concatenate([np.zeros(2 * n), fade_penalty(corners.column_weight[nf:])]))
+                     weight=np.concatenate([np.ones(2 * n), corners.column_weight[nf:]]))
         l_, k_, gamma = sol[:n], sol[n:2 * n], sol[2 * n:]
         self.laplacian_data = (l_, k_)
         fbar = F0 - Mv @ gamma
@@ -368,15 +376,51 @@ class ConsistentSystem(BoundarySystem):
         pts = self.cage.vertices[edge] + t[:, None] * self.cage.edges[edge]
         return pts, edge, t
 
-def fade_penalty(weight):
-    """(p,) penalties ``FADE_PENALTY (1 - w) / w`` of columns of weights (p,) in (0, 1]."""
+def _solve(A, rhs, regularise=False, weight=None):
+    """Least squares in which columns of weight w in (0, 1) take part in proportion to w.
+
+    The solution is the blend ``∫₀¹ x_t dt`` of the least-squares solutions ``x_t`` that use only
+    the columns of weight at least t (the others' coefficients 0): a sum over the distinct
+    weights below 1, one solve each (:func:`_least_squares`).  It is the plain solution when
+    every weight is 1, leaves a column out as its weight reaches 0, and depends continuously
+    on the weights in between; being a convex combination of least-squares solutions, it keeps
+    their exact reproduction of constant and linear data.
+
+    Parameters
+    ----------
+    A : (K, N) float
+    rhs : (K, k) float
+    regularise : bool
+        Passed to :func:`_least_squares`.
+    weight : (N,) float in (0, 1], optional
+        Column weights; default 1.
+
+    Returns
+    -------
+    (N, k) float
+
+    Raises
+    ------
+    ValueError
+        If a system solved is numerically rank deficient (without ``regularise``).
+    """
+    if weight is None:
+        return _least_squares(A, rhs, regularise)
     weight = np.asarray(weight, dtype=float)
-    return FADE_PENALTY * (1.0 - weight) / weight
+    tops = np.concatenate([[1.0], np.unique(weight[weight < 1.0])[::-1]])
+    bottoms = np.append(tops[1:], 0.0)
+    x = np.zeros((A.shape[1], rhs.shape[1]))
+    for top, bottom in zip(tops, bottoms):
+        if top <= bottom:
+            continue
+        cols = np.flatnonzero(weight >= top)
+        x[cols] += (top - bottom) * _least_squares(A[:, cols], rhs, regularise)
+    return x
 
 
-def _solve(A, rhs, regularise=False, penalty=None):
+def _least_squares(A, rhs, regularise=False):
     """Least squares by column-pivoted QR with one step of iterative refinement, or with the
-    Tikhonov filter of :data:`TSVD_CUTOFF` (``regularise``), and penalties on single columns.
+    Tikhonov filter of :data:`TSVD_CUTOFF` (``regularise``).
 
     The refinement step matters for the exact promises: for constant and linear data the
     least-squares problem has an exact solution (all densities of ū linear, modes zero), and
@@ -387,9 +431,6 @@ def _solve(A, rhs, regularise=False, penalty=None):
     A : (K, N) float
     rhs : (K, k) float
     regularise : bool
-    penalty : (N,) float, optional
-        ``ρ_j >= 0``: adds ``Σ_j ρ_j² x̃_j²`` to the squared residual, ``x̃`` the coefficients
-        of the equilibrated columns (faded columns, :func:`fade_penalty`).
 
     Returns
     -------
@@ -403,53 +444,32 @@ def _solve(A, rhs, regularise=False, penalty=None):
     norms = np.linalg.norm(A, axis=0)
     norms[norms == 0] = 1.0
     scaled = A / norms  # equilibrated columns
-    N = scaled.shape[1]
-    penalty = np.zeros(N) if penalty is None else np.asarray(penalty, dtype=float)
     if regularise and TSVD_CUTOFF > 0:
-        # Tikhonov σ/(σ² + μ²), μ = cut-off x σ_max: like a truncated SVD, but continuous in
-        # the matrix, so that relabelling the vertices (which permutes rows and columns and
-        # changes the rounding) cannot flip a singular value across the cut
+        # Tikhonov filter σ/(σ² + μ²), μ = cut-off x σ_max: like a truncated SVD, but
+        # continuous in the matrix, so that relabelling the vertices (which permutes rows and
+        # columns and changes the rounding) cannot flip a singular value across the cut
         U, sv, Vt = np.linalg.svd(scaled, full_matrices=False)
         mu = TSVD_CUTOFF * sv[0]
-        if not penalty.any():
-            filt = (sv / (sv * sv + mu * mu))[:, None]
-            x = Vt.T @ (filt * (U.T @ rhs))
-            x += Vt.T @ (filt * (U.T @ (rhs - scaled @ x)))
-            return x / norms[:, None]
-        # the same damped problem with the penalties: least squares of [A; D] x = [b; 0],
-        # D² = μ² + ρ², in the rotated basis [diag(sv) Vᵀ; D] (U's complement holds no unknowns)
-        D = np.sqrt(mu * mu + penalty * penalty)
-        Q, R = np.linalg.qr(np.vstack([sv[:, None] * Vt, np.diag(D)]))
-        Ub = U.T @ rhs
-
-        def apply(top, bottom):
-            return sla.solve_triangular(R, Q.T @ np.vstack([top, bottom]))
-
-        x = apply(Ub, np.zeros((N, rhs.shape[1])))
-        x += apply(U.T @ (rhs - scaled @ x), -D[:, None] * x)
+        filt = (sv / (sv * sv + mu * mu))[:, None]
+        x = Vt.T @ (filt * (U.T @ rhs))
+        x += Vt.T @ (filt * (U.T @ (rhs - scaled @ x)))
         return x / norms[:, None]
-    faded = np.flatnonzero(penalty > 0)
-    rows = np.zeros((len(faded), N))
-    rows[np.arange(len(faded)), faded] = penalty[faded]
-    stacked = np.vstack([scaled, rows])
-    Q, R, perm = sla.qr(stacked, mode="economic", pivoting=True)
-    # the columns have norm 1 (penalties only add to that): the last pivot is the ratio
+    Q, R, perm = sla.qr(scaled, mode="economic", pivoting=True)
     diag = np.abs(np.diag(R))
-    if diag[-1] <= RANK_TOLERANCE:
+    if diag[-1] <= diag[0] * RANK_TOLERANCE:
         raise ValueError(
             f"the consistent BEM system ({A.shape[0]} x {A.shape[1]}) is numerically rank "
-            f"deficient (pivot ratio {diag[-1]:.3g}); the cage may be degenerate"
+            f"deficient (pivot ratio {diag[-1] / diag[0]:.3g}); the cage may be degenerate"
         )
 
-    def solve(b):
+    def apply(b):
         y = sla.solve_triangular(R, Q.T @ b)
         x = np.empty_like(y)
         x[perm] = y
         return x
 
-    zeros = np.zeros((len(faded), rhs.shape[1]))
-    x = solve(np.vstack([rhs, zeros]))
-    x += solve(np.vstack([rhs - scaled @ x, -penalty[faded, None] * x[faded]]))
+    x = apply(rhs)
+    x += apply(rhs - scaled @ x)
     return x / norms[:, None]
 
 

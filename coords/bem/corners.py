@@ -72,16 +72,21 @@ from .corner_kernels import corner_functions, corner_scratch
 #: which the piecewise-linear / piecewise-constant boundary densities cannot follow.
 BIHARMONIC_LAMBDA_MAX = 2.0
 HARMONIC_NU_MAX = 2.0
-#: σ = c₁Xφ + c₂Yφ is blended in between these interior angles (radians): weight 0 below the
-#: first, 1 above the second, a smooth step between (:func:`sigma_weight`), centred on the 30°
-#: of a hard cut-off measured in ``coords.bem.consistent``.  Its coefficients
-#: follow from a 4 x 4 system of determinant θ² - sin²θ ≈ θ⁴/3 and reach 1e3-1e4 at sharp
-#: vertices, where σ then costs more accuracy far away than it gains at the vertex
-#: (``coords.bem.consistent``, ``coords.fem.singular``).  A step instead of a ramp would make
-#: the coordinates jump when an angle crosses it.
-SIGMA_RAMP = (np.radians(25.0), np.radians(35.0))
-#: Modes of weight at most this are left out: a faded column's share of the solution goes like
-#: its weight squared (``coords.bem.consistent.fade_penalty``), below rounding here.
+#: σ = c₁Xφ + c₂Yφ is attached at vertices of at least this interior angle (radians), the
+#: cut-off measured in ``coords.bem.consistent``.  Its coefficients follow from a 4 x 4 system of
+#: determinant θ² - sin²θ ≈ θ⁴/3 and reach 1e3-1e4 at sharp vertices, where σ then costs more
+#: accuracy far away than it gains at the vertex (``coords.bem.consistent``,
+#: ``coords.fem.singular``).
+SIGMA_MIN_ANGLE = np.radians(30.0)
+#: Below the cut-off σ fades out over this many radians (:func:`sigma_weight`): a step would
+#: make the coordinates jump when an angle crosses it, and a fade on the side where σ is off
+#: leaves every vertex outside the band exactly as the measured rule has it.  Wide enough that
+#: the coordinates change no faster inside it than beside it (over 0.25° they changed 2.4-3.6x
+#: faster, on the pentagon of ``tests/test_bem_continuity.py``).
+SIGMA_FADE = np.radians(1.0)
+SIGMA_RAMP = (SIGMA_MIN_ANGLE - SIGMA_FADE, SIGMA_MIN_ANGLE)
+#: Modes of weight at most this are left out: a faded column's share of the solution is its
+#: weight (``coords.bem.consistent._solve``), below rounding here.
 WEIGHT_FLOOR = 1e-8
 
 
