@@ -8,12 +8,15 @@ represent.  Here the coordinates are
 
     u = σ + Σ_μ γ_μ w_μ + ū,
 
-* σ = Σ_i c₁ᵢ Xφᵢ + c₂ᵢ Yφᵢ: the singular functions of every vertex of at least 30°
-  (:data:`SIGMA_MIN_ANGLE`) with coefficients that follow from the data
-  (:mod:`coords.bem.corners`), so that ū's data are compatible there;
+* σ = Σ_i c₁ᵢ Xφᵢ + c₂ᵢ Yφᵢ: the singular functions of the vertices, with coefficients that
+  follow from the data (:mod:`coords.bem.corners`), at the vertices of at least 30°, faded out
+  over the degree below (``coords.bem.corners.sigma_weight``), so that ū's data are
+  compatible there;
 * w_μ: clamped-wedge eigenmodes r^(1+λ)F(φ) at the vertices, with unknown coefficients γ, for
-  the eigenvalues λ that make Δu non-smooth at a corner (all with Re λ below a bound that
-  depends on the angle, :func:`mode_bound`);
+  the eigenvalues λ that make Δu non-smooth at a corner, weighted by a continuous function of
+  the angle and λ (:func:`mode_weight`): the solution blends those with and without a column
+  of weight w < 1 in proportion to w (:func:`_solve`), so the coordinates depend continuously
+  on the cage (no angle switches the function set);
 * ū = φ_H·f̄ + ψ_H·d̄ + φ_BH·l + ψ_BH·k by Green's identity on a refined boundary, f̄ and d̄
   the data minus the traces of σ and the modes (sampled at the refined vertices, and averaged
   per sub-edge by Gauss-Legendre), l piecewise linear and k piecewise constant.
@@ -42,7 +45,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..cage import ON_EDGE, ON_VERTEX, Cage
-from .corners import CornerFunctions
+from .corners import CornerFunctions, sigma_weight, smoothstep
 from .subdivision import subedge_parameters
 from .system import BoundarySystem
 
@@ -56,55 +59,107 @@ W_NORMAL = 100.0
 #: Rows of the consistency equation (16) are weighted by (local sub-edge length / largest)^this:
 #: an error in Δu matters for u in proportion to the square of the length it extends over.
 CONSISTENCY_POWER = 2.0
-#: Xφ, Yφ are subtracted only at vertices of at least this interior angle (radians).  Their
-#: coefficients follow from a 4 x 4 system of determinant θ² - sin²θ ≈ θ⁴/3, so at sharp
-#: vertices they reach 1e3-1e4 (unit frame) and σ reaches 1e2-5e3 on the far boundary, which
-#: ū must then cancel.  Measured on 9 random simple polygons against the Morley-σ reference
-#: (fast level, points 8% / 2% inside): subtracting at every vertex gave up to 0.21 / 0.63
-#: (a 20° vertex next to a notch), 6.6e-3 / 9.2e-3 (a 9° vertex) and 1.9e-3 / 1.1e-2 (a 23°
-#: vertex); from 30° up the worst were 2.8e-3 / 4.8e-3 (and 1.9e-2 / 3.4e-2 on the notched
-#: polygon), at the price of one polygon where its 12° vertex had helped (1.1e-3 -> 2.8e-3 at
-#: 8%).  From 60° up was worse again (up to 6.2e-3 / 7.2e-3).  Cages without vertices sharper
-#: than 30° are unaffected.
-SIGMA_MIN_ANGLE = np.radians(30.0)
+#: σ = Σ c₁Xφ + c₂Yφ is weighted by ``coords.bem.corners.sigma_weight`` (1 from 30°, 0 below
+#: 29°).  Its coefficients follow from a 4 x 4 system of determinant θ² - sin²θ ≈ θ⁴/3, so at
+#: sharp vertices they reach 1e3-1e4 (unit frame) and σ reaches 1e2-5e3 on the far boundary,
+#: which ū must then cancel.  Measured on 9 random simple polygons against the Morley-σ
+#: reference (fast level, points 8% / 2% inside), with a hard cut-off: subtracting at every
+#: vertex gave up to 0.21 / 0.63 (a 20° vertex next to a notch), 6.6e-3 / 9.2e-3 (a 9° vertex)
+#: and 1.9e-3 / 1.1e-2 (a 23° vertex); from 30° up the worst were 2.8e-3 / 4.8e-3 (and
+#: 1.9e-2 / 3.4e-2 on the notched polygon), at the price of one polygon where its 12° vertex
+#: had helped (1.1e-3 -> 2.8e-3 at 8%).  From 60° up was worse again (up to 6.2e-3 / 7.2e-3).
 #: Gauss-Legendre nodes per sub-edge for the edge-averaged normal derivatives of σ and modes.
 GAUSS_NODES = 8
 #: Collocation parameters of the normal-derivative rows inside each sub-edge.
 NORMAL_POINTS = (1.0 / 3.0, 2.0 / 3.0)
 
 
-def mode_bound(theta: float) -> float:
-    """Largest Re λ (biharmonic) of the wedge modes attached at a vertex of angle θ.
+#: Biharmonic modes: (bend, bound) steps of the rule measured with hard cut-offs: at a vertex bent
+#: (|θ - π|) by more than ``bend`` every mode with Re λ < ``bound``, so Re λ < 2 from a bend of
+#: 20°, < 4 from 30°, < 8 from 60°, none below 20°.  Measured (scratch study against Morley
+#: references with the vertex singularities subtracted, 12 cages): the modes of sharp corners
+#: with Re λ between 2 and 8 lower interior errors 2-20x at the same sub-edges (L 5.3e-4 ->
+#: 1.6e-5 at points 8% inside, comb 1.1e-2 -> 3.8e-3 at 2%); at vertices bent by less than 20°
+#: the modes changed the errors by less than 2x and cost evaluation time (the 100-vertex flower,
+#: bent by 20°-33°, gave 5.5e-4 with Re λ < 2 and 5.8e-4 with Re λ < 4 there, at 3x the mode
+#: columns).  The coefficients of such a rich set grow large (6e6 on the comb), which the
+#: filtered solve (:data:`TSVD_CUTOFF`) keeps in check.
+MODE_STEPS = ((np.radians(20.0), 2.0), (np.radians(30.0), 4.0), (np.radians(60.0), 8.0))
+#: Each step fades out over this much less bend and this much more Re λ, only on the side where
+#: the rule attaches nothing: every vertex outside these narrow bands gets exactly the measured
+#: rule's modes.  FADE_LAMBDA is about FADE_BEND's width in θ for Re λ near 8 (dλ/dθ ≈ -λ/θ),
+#: and stays below the 0.018 by which the real root near 2 exceeds 2 at a reflex vertex bent by
+#: 20°, which a wider fade would partly attach.
+FADE_BEND = np.radians(0.25)
+FADE_LAMBDA = 0.005
+#: Eigenvalues are looked for up to this real part (beyond it every weight is 0).
+MODE_LAMBDA_MAX = MODE_STEPS[-1][1] + FADE_LAMBDA
+#: Harmonic modes r^ν sin νφ (ν = kπ/θ): ν < 2 everywhere, 2 <= ν < 3 where the vertex is bent
+#: by more than HARMONIC_BEND (faded out over FADE_BEND less bend), none from 3.  Near an
+#: integer n >= 2 a mode is a near-polynomial, already well represented, that would make the
+#: system nearly rank deficient: it is left out where |ν - n| <= INTEGER_TOL - INTEGER_FADE and
+#: faded in up to INTEGER_TOL (which also makes the steps at ν = 2 and 3 continuous).  As for
+#: the biharmonic modes, the fades lie where the stepped rule attached nothing.  Measured with
+#: that rule against the graded P2 reference (``compare.reference.harmonic_reference``, level
+#: 2) on 11 cages: worst error 1.5e-4 (8% inside) and 3.7e-4 (2%); ν < 4 at bent vertices
+#: gained < 2x and made the 100-vertex flower's coefficients 1.8e5, which cost partition of
+#: unity 3.5e-10.
+HARMONIC_BEND = np.radians(60.0)
+HARMONIC_NU_LIMIT = 3.0
+INTEGER_TOL = 0.03
+INTEGER_FADE = 0.005
 
-    By the bend |θ - π|: above 60° every mode with Re λ < 8, 30°-60° Re λ < 4, 20°-30°
-    Re λ < 2, below 20° none.  Measured (scratch study against Morley references with the
-    vertex singularities subtracted, 12 cages): the modes of sharp corners with Re λ between
-    2 and 8 lower interior errors 2-20x at the same sub-edges (L 5.3e-4 -> 1.6e-5 at points
-    8% inside, comb 1.1e-2 -> 3.8e-3 at 2%); at vertices bent by less than 20° the modes
-    changed the errors by less than 2x and cost evaluation time (the 100-vertex flower, bent
-    by 20°-33°, gave 5.5e-4 with Re λ < 2 and 5.8e-4 with Re λ < 4 there, at 3x the mode
-    columns).  The coefficients of such a rich set grow large (6e6 on the comb), which the
-    filtered solve (:data:`TSVD_CUTOFF`) keeps in check.
+
+def mode_weight(theta: float, lam) -> np.ndarray:
+    """Weights of the clamped-wedge modes of eigenvalues ``lam`` at a vertex of angle θ.
+
+    A continuous function of θ and λ: 1 where the steps of :data:`MODE_STEPS` attach the mode,
+    0 beyond :data:`FADE_BEND` less bend and :data:`FADE_LAMBDA` more Re λ, so that no angle
+    switches the function set.
+
+    Parameters
+    ----------
+    theta : float
+        Interior angle (radians).
+    lam : (p,) complex
+        Eigenvalues.
+
+    Returns
+    -------
+    (p,) float in [0, 1]
     """
+    re = np.real(np.asarray(lam, dtype=complex))
     bend = abs(theta - np.pi)
-    if bend > np.radians(60):
-        return 8.0
-    if bend > np.radians(30):
-        return 4.0
-    if bend > np.radians(20):
-        return 2.0
-    return 0.0
+    weight = np.zeros(re.shape)
+    for step_bend, bound in MODE_STEPS:
+        inside = (smoothstep((bend - step_bend) / FADE_BEND + 1.0)
+                  * smoothstep((bound - re) / FADE_LAMBDA + 1.0))
+        weight = np.maximum(weight, inside)
+    return weight
 
 
-def harmonic_mode_bound(theta: float) -> float:
-    """Largest ν = kπ/θ of the Dirichlet wedge modes attached at a vertex of angle θ.
+def harmonic_mode_weight(theta: float, nu) -> np.ndarray:
+    """Weights of the Dirichlet modes (and of ``S_θ``, ν = π/θ) at a vertex of angle θ.
 
-    3 at sharp vertices (|θ - π| > 60°), 2 elsewhere.  Measured against the graded P2
-    reference (``compare.reference.harmonic_reference``, level 2) on 11 cages: worst error
-    1.5e-4 (8% inside) and 3.7e-4 (2%); bound 4 at bent vertices gained < 2x and made the
-    100-vertex flower's coefficients 1.8e5, which cost partition of unity 3.5e-10.
+    Parameters
+    ----------
+    theta : float
+        Interior angle (radians).
+    nu : (p,) complex
+        Exponents kπ/θ (real).
+
+    Returns
+    -------
+    (p,) float in [0, 1]
     """
-    return 3.0 if abs(theta - np.pi) > np.radians(60) else 2.0
+    nu = np.real(np.asarray(nu, dtype=complex))
+    bend = abs(theta - np.pi)
+    # distance to the nearest integer n >= 2 (ν = 1 is S_θ, regular there)
+    near = np.abs(nu - np.maximum(np.round(nu), 2.0))
+    weight = smoothstep((near - INTEGER_TOL) / INTEGER_FADE + 1.0)
+    sharp = smoothstep((bend - HARMONIC_BEND) / FADE_BEND + 1.0)
+    weight = np.where(nu < 2.0, weight, weight * sharp)
+    return np.where(nu < HARMONIC_NU_LIMIT, weight, 0.0)
 
 
 class ConsistentSystem(BoundarySystem):
@@ -151,8 +206,11 @@ class ConsistentSystem(BoundarySystem):
         E = np.zeros((n, m))
         E[rows, parent] = 1.0
 
-        corners = CornerFunctions(unit, biharmonic, mode_bound if biharmonic else harmonic_mode_bound,
-                                  sigma_min_angle=SIGMA_MIN_ANGLE)
+        if biharmonic:
+            corners = CornerFunctions(unit, True, MODE_LAMBDA_MAX, mode_weight,
+                                      sigma_weight)
+        else:
+            corners = CornerFunctions(unit, False, HARMONIC_NU_LIMIT, harmonic_mode_weight)
         self.corners = corners
         nf = corners.n_fixed
         # corner functions at the refined vertices (exact limits at the original ones)
@@ -210,7 +268,8 @@ class ConsistentSystem(BoundarySystem):
         if not biharmonic:
             # (S - Φ_H) f̄ + (S_b - B_H) q = Ψ_H k with f̄ = F0 - Mv γ, q = Q0 - Mq γ
             A = np.hstack([psiH, SmH @ Mv + SmB @ Mq])
-            sol = _solve(A, SmH @ F0 + SmB @ Q0)
+            sol = _solve(A, SmH @ F0 + SmB @ Q0,
+                         weight=np.concatenate([np.ones(n), corners.column_weight]))
             k_, gamma = sol[:n], sol[n:]
             fbar = F0 - Mv @ gamma
             qbar = Q0 - Mq @ gamma
@@ -268,7 +327,8 @@ class ConsistentSystem(BoundarySystem):
         rhs = np.vstack([np.zeros((K, ncols)), rhs_bottom, rhs_normal])
         # regularised: constant and linear data have the exact solution 0 here, which the
         # filter leaves alone (the harmonic system's linear-data solution is not 0: no filter)
-        sol = _solve(A, rhs, regularise=True)
+        sol = _solve(A, rhs, regularise=True,
+                     weight=np.concatenate([np.ones(2 * n), corners.column_weight[nf:]]))
         l_, k_, gamma = sol[:n], sol[n:2 * n], sol[2 * n:]
         self.laplacian_data = (l_, k_)
         fbar = F0 - Mv @ gamma
@@ -316,7 +376,49 @@ class ConsistentSystem(BoundarySystem):
         pts = self.cage.vertices[edge] + t[:, None] * self.cage.edges[edge]
         return pts, edge, t
 
-def _solve(A, rhs, regularise=False):
+def _solve(A, rhs, regularise=False, weight=None):
+    """Least squares in which columns of weight w in (0, 1) take part in proportion to w.
+
+    The solution is the blend ``∫₀¹ x_t dt`` of the least-squares solutions ``x_t`` that use only
+    the columns of weight at least t (the others' coefficients 0): a sum over the distinct
+    weights below 1, one solve each (:func:`_least_squares`).  It is the plain solution when
+    every weight is 1, leaves a column out as its weight reaches 0, and depends continuously
+    on the weights in between; being a convex combination of least-squares solutions, it keeps
+    their exact reproduction of constant and linear data.
+
+    Parameters
+    ----------
+    A : (K, N) float
+    rhs : (K, k) float
+    regularise : bool
+        Passed to :func:`_least_squares`.
+    weight : (N,) float in (0, 1], optional
+        Column weights; default 1.
+
+    Returns
+    -------
+    (N, k) float
+
+    Raises
+    ------
+    ValueError
+        If a system solved is numerically rank deficient (without ``regularise``).
+    """
+    if weight is None:
+        return _least_squares(A, rhs, regularise)
+    weight = np.asarray(weight, dtype=float)
+    tops = np.concatenate([[1.0], np.unique(weight[weight < 1.0])[::-1]])
+    bottoms = np.append(tops[1:], 0.0)
+    x = np.zeros((A.shape[1], rhs.shape[1]))
+    for top, bottom in zip(tops, bottoms):
+        if top <= bottom:
+            continue
+        cols = np.flatnonzero(weight >= top)
+        x[cols] += (top - bottom) * _least_squares(A[:, cols], rhs, regularise)
+    return x
+
+
+def _least_squares(A, rhs, regularise=False):
     """Least squares by column-pivoted QR with one step of iterative refinement, or with the
     Tikhonov filter of :data:`TSVD_CUTOFF` (``regularise``).
 
@@ -324,7 +426,20 @@ def _solve(A, rhs, regularise=False):
     least-squares problem has an exact solution (all densities of ū linear, modes zero), and
     one step brings its rounding from ~cond·ε (1e-10 on the 100-vertex flower) to ~1e-14.
 
-    Raises ValueError if the system is numerically rank deficient.
+    Parameters
+    ----------
+    A : (K, N) float
+    rhs : (K, k) float
+    regularise : bool
+
+    Returns
+    -------
+    (N, k) float
+
+    Raises
+    ------
+    ValueError
+        If the system is numerically rank deficient (without ``regularise``).
     """
     norms = np.linalg.norm(A, axis=0)
     norms[norms == 0] = 1.0
