@@ -34,6 +34,12 @@ from .basis import ON_EDGE, ON_VERTEX, Basis, Geometry, arnoldi, pole_distances
 
 #: Poles per vertex and polynomial degree of the first adaptive step.
 START_POLES, START_DEGREE = 8, 16
+#: Reach of a vertex's poles: this fraction of its shorter edge, and of its gap to other edges.
+POLE_REACH, GAP_REACH = 0.5, 0.5
+#: Relative cut-off of the rank-revealing least-squares solve (columns scaled to unit norm).
+SOLVE_CUTOFF = 1e-15
+#: Edge poles sit this fraction of the local width outside their foot (edge_poles).
+EDGE_POLE_OFFSET = 0.5
 #: Corner modes are attached for exponents with real part below this (see wedge_exponents).
 WEDGE_BOUND = 4.0
 #: Fitting samples per pole interval near a vertex; the check set uses three times more.
@@ -83,13 +89,13 @@ def local_lengths(v: np.ndarray) -> np.ndarray:
     m = len(v)
     e = np.roll(v, -1) - v
     c = np.abs(e)
-    ell = 0.5 * np.minimum(c, np.roll(c, 1))
+    ell = POLE_REACH * np.minimum(c, np.roll(c, 1))
     for k in range(m):
         others = [j for j in range(m) if j != k and j != (k - 1) % m]
         a, d = v[others], e[others]
         t = np.clip(((v[k] - a) * np.conj(d)).real / np.abs(d) ** 2, 0.0, 1.0)
         gap = np.abs(v[k] - (a + t * d)).min()
-        ell[k] = min(ell[k], 0.5 * gap)
+        ell[k] = min(ell[k], GAP_REACH * gap)
     return ell
 
 
@@ -139,7 +145,8 @@ class Samples:
         Nearest vertex of each sample.
     """
 
-    def __init__(self, v, sign, ell, n_poles, degree, per_pole, nearest=None, with_vertices=True):
+    def __init__(self, v, sign, ell, n_poles, degree, per_pole, nearest=None, with_vertices=True,
+                 extra=None):
         m = len(v)
         e = np.roll(v, -1) - v
         c = np.abs(e)
@@ -149,6 +156,8 @@ class Samples:
             uniform = int(np.ceil(3 * per_pole * (degree + 4) * c[j] / perimeter)) + 2
             t = _edge_parameters(c[j], ell[j], ell[(j + 1) % m], n_poles[j], n_poles[(j + 1) % m],
                                  uniform, per_pole, nearest)
+            if extra is not None and len(extra[j]):
+                t = np.unique(np.concatenate([t, extra[j]]))
             if with_vertices:
                 t = np.concatenate([[0.0], t])
             zs.append(v[j] + t * e[j])
@@ -193,6 +202,40 @@ def _poles(v, sign, ell, n_poles):
         scales.append(d)
         owners.append(np.full(int(n), k))
     return np.concatenate(poles), np.concatenate(scales), np.concatenate(owners)
+
+
+def edge_poles(v: np.ndarray, sign: float, n_edge: np.ndarray):
+    """Poles outside the middle of the edges, for thin parts of the cage.
+
+    On edge j, ``n_edge[j]`` feet at t = (i + ½)/n; each pole lies outside at distance ``κ w``
+    from its foot along the outward normal, w the distance from the foot to the rest of the
+    boundary (the local width: small in spikes and narrow gaps), κ = :data:`EDGE_POLE_OFFSET`.
+    Nothing else of the boundary is within w of the foot, so the pole is outside with a
+    clearance of at least (1 - κ) w.
+
+    Returns
+    -------
+    poles, scales, owners, feet : (P,) complex, (P,) float, (P,) int, (P,) float
+        Positions, distances κ w, edge (its start vertex) and the parameter t of the foot.
+    """
+    m = len(v)
+    e = np.roll(v, -1) - v
+    poles, scales, owners, feet = [], [], [], []
+    for j in np.flatnonzero(n_edge):
+        t = (np.arange(n_edge[j]) + 0.5) / n_edge[j]
+        foot = v[j] + t * e[j]
+        others = np.array([k for k in range(m) if k != j])
+        a, d = v[others], e[others]
+        s = np.clip(((foot[:, None] - a) * np.conj(d)).real / np.abs(d) ** 2, 0.0, 1.0)
+        width = np.abs(foot[:, None] - (a + s * d)).min(axis=1)
+        outward = -1j * sign * e[j] / np.abs(e[j])
+        poles.append(foot + EDGE_POLE_OFFSET * width * outward)
+        scales.append(EDGE_POLE_OFFSET * width)
+        owners.append(np.full(len(t), j))
+        feet.append(t)
+    if not poles:
+        return (np.zeros(0, complex), np.zeros(0), np.zeros(0, int), np.zeros(0))
+    return tuple(np.concatenate(x) for x in (poles, scales, owners, feet))
 
 
 def wedge_exponents(v: np.ndarray, sign: float, biharmonic: bool, bound: float):
@@ -269,7 +312,7 @@ def residuals(basis: Basis, coefficients: np.ndarray, samples: Samples, biharmon
 def _solve(A, b):
     norms = np.linalg.norm(A, axis=0)
     norms[norms == 0] = 1.0
-    x, *_ = scipy.linalg.lstsq(A / norms, b, lapack_driver="gelsy", cond=1e-15,
+    x, *_ = scipy.linalg.lstsq(A / norms, b, lapack_driver="gelsy", cond=SOLVE_CUTOFF,
                                check_finite=False)
     return x / norms[:, None]
 
@@ -316,19 +359,33 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
     normals = 1j * sign * (np.roll(v, -1) - v) / np.abs(np.roll(v, -1) - v)
     wedge = wedge_exponents(v, sign, biharmonic, WEDGE_BOUND)
     n_poles = np.full(m, START_POLES)
+    n_edge = np.zeros(m, dtype=int)
     degree = START_DEGREE
     history, best = [], None
     for step in range(max_steps):
-        samples = Samples(v, sign, ell, n_poles, degree, SAMPLES_PER_POLE)
+        ep, es, eo, et = edge_poles(v, sign, n_edge)
+        # fitting samples around every edge pole's foot, at its own scale
+        c = np.abs(np.roll(v, -1) - v)
+        offsets = np.array([-2.0, -1.0, -0.5, -0.25, 0.25, 0.5, 1.0, 2.0])
+        around = [[np.zeros(0)] * m, [np.zeros(0)] * m]  # fitting, check (between them)
+        for j in np.flatnonzero(n_edge):
+            sel = eo == j
+            for k, factor in enumerate((1.0, 0.75)):
+                tt = (et[sel, None] + factor * offsets[None, :] * (es[sel, None] / c[j])).ravel()
+                # clear of the vertices (their own clusters sample there)
+                around[k][j] = tt[(tt > 1e-6) & (tt < 1.0 - 1e-6)]
+        samples = Samples(v, sign, ell, n_poles, degree, SAMPLES_PER_POLE, extra=around[0])
         check = Samples(v, sign, ell, n_poles, degree, CHECK_DENSITY * SAMPLES_PER_POLE,
-                        nearest=CHECK_NEAREST)
-        basis = Basis(geometry, arnoldi(samples.z, degree), *_poles(v, sign, ell, n_poles),
-                      biharmonic, *wedge)
+                        nearest=CHECK_NEAREST, extra=around[1])
+        vp, vs, vo = _poles(v, sign, ell, n_poles)
+        basis = Basis(geometry, arnoldi(samples.z, degree), np.concatenate([vp, ep]),
+                      np.concatenate([vs, es]), np.concatenate([vo, eo]), biharmonic, *wedge)
         A, b = _system(basis, samples, biharmonic)
         x = _exact_promises(basis, _solve(A, b), v, normals, biharmonic)
         rv, rn = residuals(basis, x, check, biharmonic)
         total = float(rv.max() if rn is None else max(rv.max(), rn.max()))
-        entry = {"poles": int(n_poles.sum()), "max_poles": int(n_poles.max()), "degree": degree,
+        entry = {"poles": int(n_poles.sum()), "max_poles": int(n_poles.max()),
+                 "edge_poles": int(n_edge.sum()), "degree": degree,
                  "columns": basis.n_columns, "rows": A.shape[0], "value": float(rv.max()),
                  "normal": None if rn is None else float(rn.max())}
         worst = int(np.argmax(rv)) if rn is None or rv.max() >= rn.max() else None
@@ -344,18 +401,30 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
         if len(history) >= 3 and total > 0.5 * min(
                 max(h["value"], h["normal"] or 0.0) for h in history[:-2]):
             break  # stagnation: two steps without halving the residual
-        # more poles where the check samples nearest a vertex miss the tolerance
-        local = np.zeros(m)
-        np.maximum.at(local, check.vertex_near, rv)
-        if rn is not None:
-            np.maximum.at(local, check.vertex_near[check.code != ON_VERTEX], rn)
-        grown = n_poles + np.where(local > tol, np.ceil(np.sqrt(n_poles) + 2).astype(int), 0)
+        # Where the check set misses the tolerance: near a vertex (within its pole reach) the
+        # vertex gets more poles; in the middle of an edge, the edge gets more edge poles.
+        r = rv if rn is None else np.concatenate([rv, rn])
+        near = check.vertex_near if rn is None else np.concatenate(
+            [check.vertex_near, check.vertex_near[check.code != ON_VERTEX]])
+        dist = check.distance if rn is None else np.concatenate(
+            [check.distance, check.distance[check.code != ON_VERTEX]])
+        edge = check.edge if rn is None else np.concatenate(
+            [check.edge, check.edge[check.code != ON_VERTEX]])
+        bad = r > tol
+        at_vertex = bad & (dist <= ell[near])
+        mid = bad & ~at_vertex
+        grow_v = np.zeros(m, dtype=bool)
+        grow_v[near[at_vertex]] = True
+        grow_e = np.zeros(m, dtype=bool)
+        grow_e[edge[mid]] = True
+        grown = n_poles + np.where(grow_v, np.ceil(np.sqrt(n_poles) + 2).astype(int), 0)
+        grown_edge = n_edge + np.where(grow_e, np.maximum(2, n_edge // 2), 0)
         new_degree = int(max(degree + 2, np.ceil(3.0 * np.sqrt(grown.max())) + START_DEGREE - 6))
         estimate = basis.n_columns + (4 if biharmonic else 2) * (
-            int((grown - n_poles).sum()) + new_degree - degree)
+            int((grown - n_poles).sum() + (grown_edge - n_edge).sum()) + new_degree - degree)
         if estimate > max_columns:
             break
-        n_poles, degree = grown, new_degree
+        n_poles, n_edge, degree = grown, grown_edge, new_degree
     total, basis, x, entry = best
     return Fit(basis, x, centre, scale, {"value": entry["value"], "normal": entry["normal"]}, history)
 
