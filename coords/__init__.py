@@ -9,11 +9,11 @@
 
 from .cage import Cage, Refinement, as_cage
 from .io import load_cage
-from .registry import Option, Scheme, available, make, register, scheme_class, unavailable
+from .registry import ALIASES, Option, Scheme, available, make, register, scheme_class, unavailable
 from .result import Coordinates
 from . import schemes  # noqa: F401  (registers the built-in schemes)
 
 __all__ = [
-    "Cage", "Refinement", "as_cage", "Coordinates", "Option", "Scheme",
+    "ALIASES", "Cage", "Refinement", "as_cage", "Coordinates", "Option", "Scheme",
     "available", "make", "register", "scheme_class", "unavailable", "load_cage",
 ]

@@ -176,13 +176,22 @@ SCHEMES, register, available, unavailable, scheme_class = class_registry(
     "scheme", Scheme, "coords.Scheme", __name__, "scheme_class")
 
 
+#: Names for "the library's best scheme for this equation": the most accurate one whose set-up
+#: stays interactive on the cages users edit.  The lightning schemes are the more accurate
+#: (boundary residual ~1e-8 against ~1e-3 for the consistent BEM), but their dense fit costs
+#: minutes on a 100-vertex cage (the giraffe: over 10 min, against 11 s for the BEM), so the
+#: aliases name the consistent BEM; README "Lightning" gives the measurements.
+ALIASES = {"biharmonic": "biharmonic_bem", "harmonic": "harmonic_bem"}
+
+
 def make(name: str, cage_or_vertices, **options) -> Scheme:
     """Build a scheme by name and do all its precomputation.
 
     Parameters
     ----------
     name : str
-        One of :func:`available`.
+        One of :func:`available`, or an alias of :data:`ALIASES` (``"biharmonic"``,
+        ``"harmonic"``).
     cage_or_vertices : Cage or (m, 2) array_like
     **options
         Scheme options; unknown or invalid ones raise ``ValueError``/``TypeError``.
@@ -194,8 +203,8 @@ def make(name: str, cage_or_vertices, **options) -> Scheme:
     ImportError
         For a scheme listed by :func:`unavailable` (the message gives the reason).
     """
-    return scheme_class(name)(cage_or_vertices, **options)
+    return scheme_class(ALIASES.get(name, name))(cage_or_vertices, **options)
 
 
-__all__ = ["Option", "Scheme", "SCHEMES", "register", "available", "unavailable", "make",
+__all__ = ["ALIASES", "Option", "Scheme", "SCHEMES", "register", "available", "unavailable", "make",
            "scheme_class"]

@@ -17,9 +17,29 @@ from polygons import polygons
 SCHEMES = coords.available()
 
 
+#: Schemes whose set-up is an adaptive fit of seconds to minutes per polygon: fewer examples,
+#: and options that bound the fit (the properties below do not depend on its tolerance).
+FITTED = {"harmonic_lightning": {"tol": 1e-6, "max_columns": 1500},
+          "biharmonic_lightning": {"tol": 1e-6, "max_columns": 2000}}
+
+
 def examples(name: str, fast: int) -> int:
-    """Examples per property: fewer for mesh-based (non-smooth) schemes."""
+    """Examples per property: fewer for mesh-based (non-smooth) and fitted schemes."""
+    if name in FITTED:
+        return max(2, fast // 8)
     return fast if coords.scheme_class(name).smooth else max(3, fast // 8)
+
+
+def build(name, vertices):
+    return coords.make(name, vertices, **FITTED.get(name, {}))
+
+
+def fit_tolerance(*schemes) -> float:
+    """Two fits of the same coordinates on transformed or relabelled cages are different
+    approximations, each within its boundary residual of the exact functions; their difference
+    inside is bounded by the residuals (maximum principle, harmonic; Agmon-Miranda, biharmonic,
+    with a constant of the polygon): 10x the larger residual leaves room for that constant."""
+    return 10.0 * max(max(r for r in s.residual.values() if r is not None) for s in schemes)
 
 
 def sample(cage: coords.Cage, rng, n_inside=60, n_boundary=30):
@@ -36,7 +56,7 @@ def sample(cage: coords.Cage, rng, n_inside=60, n_boundary=30):
 
 def run_property(name, vertices, seed, check):
     cage = coords.Cage(vertices)
-    scheme = coords.make(name, cage)
+    scheme = build(name, cage)
     check(scheme, cage, np.random.default_rng(seed))
 
 
@@ -99,13 +119,14 @@ def test_similarity_invariance(name):
         cage = coords.Cage(vertices)
         pts = sample(cage, np.random.default_rng(0), n_inside=40, n_boundary=10)[0]
         pts = pts[cage.boundary_distance(pts) > 1e-3 * cage.diameter]
-        base = coords.make(name, cage)(pts)
-        moved = coords.make(name, f(cage.vertices))(f(pts))
+        first, second = build(name, cage), build(name, f(cage.vertices))
+        base, moved = first(pts), second(f(pts))
         # rounding amplified by the system's conditioning: over 40 random polygons and
         # similarities the largest change measured was 3.9e-12 in α, 3.6e-13 in β/diameter
-        assert np.abs(moved.alpha - base.alpha).max() <= 1e-10
+        tol = fit_tolerance(first, second) if name in FITTED else 1e-10
+        assert np.abs(moved.alpha - base.alpha).max() <= tol
         if base.beta is not None:
-            assert np.abs(moved.beta / scale - base.beta).max() <= 1e-10 * cage.diameter
+            assert np.abs(moved.beta / scale - base.beta).max() <= tol * cage.diameter
 
     prop()
 
@@ -118,11 +139,12 @@ def test_cyclic_relabelling_permutes_columns(name):
         shift = shift % len(vertices)
         cage = coords.Cage(vertices)
         pts = sample(cage, np.random.default_rng(1), n_inside=30, n_boundary=5)[0]
-        base = coords.make(name, cage)(pts)
-        rolled = coords.make(name, np.roll(vertices, -shift, axis=0))(pts)
+        first, second = build(name, cage), build(name, np.roll(vertices, -shift, axis=0))
+        base, rolled = first(pts), second(pts)
+        tol = fit_tolerance(first, second) if name in FITTED else 1e-8
         # vertex j of the rolled cage is vertex j + shift of the original
-        assert np.abs(rolled.alpha - np.roll(base.alpha, -shift, axis=1)).max() <= 1e-8
+        assert np.abs(rolled.alpha - np.roll(base.alpha, -shift, axis=1)).max() <= tol
         if base.beta is not None:
-            assert np.abs(rolled.beta - np.roll(base.beta, -shift, axis=1)).max() <= 1e-8 * cage.diameter
+            assert np.abs(rolled.beta - np.roll(base.beta, -shift, axis=1)).max() <= tol * cage.diameter
 
     prop()

@@ -22,6 +22,8 @@ harmonic_fem        the same (P1 against P2)
 mean_value          ``igl.mvc``
 green               adaptive quadrature of the boundary integrals (``scipy.integrate.quad_vec``)
 hermite_mean_value  Gauss-Legendre quadrature over the ray directions θ
+harmonic_lightning  graded P2, to the P2's own bound (1e-4)
+biharmonic_lightning Morley clamped plate, to the plate's own bound
 bbw                 bounded least squares on the scheme's mesh (``lsq_linear``, BVLS) + energy
 igl_biharmonic      the Crouzeix-Raviart system re-assembled and solved with ``spsolve``
 ==================  ==========================================================================
@@ -95,6 +97,11 @@ BBW = 1e-7
 #: igl_biharmonic.py); measured 2.3e-12 to 5.6e-11 from the re-assembled system (``python
 #: tests/test_reference_properties.py``).
 WANG = 1e-8
+#: The lightning schemes' own error is their boundary residual, ≤ 1e-6 at the options below
+#: (README "Lightning"); held to their reference's bound plus that.
+LIGHTNING = 1e-6
+#: Bounded fits for the property test (cost: seconds per polygon; tol is met or warned).
+LIGHTNING_OPTIONS = {"max_columns": 1500}
 #: BBW are evaluated on a small mesh (area / 200, about 190 vertices) for the dense BVLS solve.
 BBW_AREA_FRACTION = 200
 
@@ -160,6 +167,27 @@ def check_against_p2(scheme, points) -> dict:
     out = _compare(scheme, points, reference.alpha, None, HARMONIC_ALPHA + P2_REFERENCE_ERROR,
                    None, "graded P2 harmonic coordinates")
     return out | {"reference estimate": reference.error}
+
+
+def check_lightning_against_clamped_plate(scheme, points) -> dict:
+    """biharmonic_lightning against the Morley plate: within the plate's error bound plus the
+    lightning's."""
+    reference = ref.plate_reference(scheme.cage, points)
+    assert reference.error <= PLATE_REFERENCE_ERROR, ("reference not converged", reference.error)
+    tol = PLATE_REFERENCE_ERROR + LIGHTNING
+    out = _compare(scheme, points, reference.alpha, reference.beta, tol, tol,
+                   "the Morley clamped plate")
+    return out | {"reference estimate": reference.error, "residual": scheme.residual}
+
+
+def check_lightning_against_p2(scheme, points) -> dict:
+    """harmonic_lightning against graded P2: within the P2 reference's bound plus the
+    lightning's (the P2 bound is 50x tighter than the BEM's and FEM's tolerance)."""
+    reference = ref.harmonic_p2_reference(scheme.cage, points)
+    assert reference.error <= P2_REFERENCE_ERROR, ("reference not converged", reference.error)
+    out = _compare(scheme, points, reference.alpha, None, P2_REFERENCE_ERROR + LIGHTNING, None,
+                   "graded P2 harmonic coordinates")
+    return out | {"reference estimate": reference.error, "residual": scheme.residual}
 
 
 def check_against_igl_mvc(scheme, points) -> dict:
@@ -229,6 +257,9 @@ CHECKS = {
     "biharmonic_plate": Check(check_against_biharmonic_bem),
     "harmonic_bem": Check(check_against_p2),
     "harmonic_fem": Check(check_against_p2),
+    "harmonic_lightning": Check(check_lightning_against_p2, lambda cage: LIGHTNING_OPTIONS),
+    "biharmonic_lightning": Check(check_lightning_against_clamped_plate,
+                                  lambda cage: LIGHTNING_OPTIONS),
     "mean_value": Check(check_against_igl_mvc),
     "green": Check(check_against_green_quadrature),
     "hermite_mean_value": Check(check_against_direction_quadrature),
@@ -255,6 +286,8 @@ def run_check(name: str, vertices) -> dict:
 
 
 SCHEMES = coords.available()
+#: their fits take 10-60 s on these polygons: marked slow
+LIGHTNING_SCHEMES = ("harmonic_lightning", "biharmonic_lightning")
 #: few, derandomized examples (the profile of conftest.py); no shrinking: a polygon is drawn
 #: from a seed, so shrinking would only redo the references on other random polygons
 PROPERTY = settings(max_examples=3, phases=[Phase.explicit, Phase.reuse, Phase.generate])
@@ -272,7 +305,8 @@ def test_a_scheme_without_a_reference_check_fails(monkeypatch):
         check_for("green")
 
 
-@pytest.mark.parametrize("name", SCHEMES)
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in LIGHTNING_SCHEMES
+                                  else n for n in SCHEMES])
 @PROPERTY
 @given(vertices=general_polygons(5, 8))
 def test_matches_an_independent_solution(name, vertices):

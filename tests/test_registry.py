@@ -45,6 +45,16 @@ def test_unknown_option_lists_allowed():
         coords.make("mean_value", shapes.square(), virtual_vertices=2)
 
 
+def test_aliases_name_the_chosen_default_schemes():
+    """``make("biharmonic")`` / ``make("harmonic")`` are the schemes ALIASES names (the choice
+    and its measurement are in coords/registry.py); an alias is not a registered name."""
+    assert coords.ALIASES == {"biharmonic": "biharmonic_bem", "harmonic": "harmonic_bem"}
+    for alias, name in coords.ALIASES.items():
+        scheme = coords.make(alias, shapes.square())
+        assert scheme.name == name and type(scheme) is coords.scheme_class(name)
+        assert alias not in coords.available()
+
+
 def test_make_accepts_cage_or_vertices():
     cage = coords.Cage(shapes.square())
     assert coords.make("mean_value", cage).cage is cage

@@ -398,9 +398,9 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
             best = (total, basis, x, entry)
         if total <= tol:
             break
-        if len(history) >= 3 and total > 0.5 * min(
-                max(h["value"], h["normal"] or 0.0) for h in history[:-2]):
-            break  # stagnation: two steps without halving the residual
+        if len(history) >= 4 and total > 0.5 * min(
+                max(h["value"], h["normal"] or 0.0) for h in history[:-3]):
+            break  # stagnation: three steps without halving the residual
         # Where the check set misses the tolerance: near a vertex (within its pole reach) the
         # vertex gets more poles; in the middle of an edge, the edge gets more edge poles.
         r = rv if rn is None else np.concatenate([rv, rn])
