@@ -13,12 +13,14 @@ measured on the scale of u.
 Adaptivity (after Gopal & Trefethen's ``laplace.m``): starting from a few poles per vertex and a
 low degree, the residual is measured on a check set three times denser than the fitting samples
 (reaching 1e-6 of the local length from every vertex); vertices whose neighbourhood misses the
-tolerance get more poles, the degree grows with the largest count, until the residual meets
-``tol``, stops falling, or the basis reaches its size limit.
+tolerance get more poles, edges whose middle misses it get edge poles (outside at half the local
+width: thin spikes and narrow gaps need them), the degree grows with the largest count, until
+the residual meets ``tol``, stops halving for three steps, or the basis reaches its size limit.
 
 Exact promises: 1, x and y are in the span, and the fitted coefficient matrix is corrected by
 the least-norm rank-3 update that makes ``Σ α = 1`` and ``Σ α_j v_j + β_j n_j = x`` hold
-exactly in coefficient space, so they hold at every point to rounding.
+exactly in coefficient space; the scheme projects each evaluated row the same way, so they hold
+at every point to rounding.
 """
 
 from __future__ import annotations
