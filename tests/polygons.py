@@ -26,9 +26,9 @@ def polygons(draw, min_vertices: int = 4, max_vertices: int = 11):
 
 
 @st.composite
-def general_polygons(draw, min_vertices: int = 6, max_vertices: int = 40):
+def general_polygons(draw, min_vertices: int = 6, max_vertices: int = 40, min_angle: float = 8.0):
     """Hypothesis strategy: :func:`first_well_shaped` polygons with a drawn seed and size, with
     the thresholds of :func:`well_shaped` (edges and clearances at least 2% of the diameter,
-    angles above 8°)."""
+    angles above ``min_angle`` degrees)."""
     return first_well_shaped(draw(st.integers(0, 2**32 - 1)), draw(st.integers(min_vertices, max_vertices)),
-                             0.02, 8.0)
+                             0.02, min_angle)

@@ -48,6 +48,8 @@ WEDGE_BOUND = 4.0
 SAMPLES_PER_POLE = 3
 #: The check set is this many times denser than the fitting samples.
 CHECK_DENSITY = 3
+#: Uniform samples around the boundary: this many per pole interval times (degree + 4).
+UNIFORM = 3.0
 #: Nearest fitting and check samples to a vertex, relative to its local length.
 NEAREST, CHECK_NEAREST = 1e-7, 1e-6
 
@@ -155,7 +157,7 @@ class Samples:
         perimeter = c.sum()
         zs, edges, ts = [], [], []
         for j in range(m):
-            uniform = int(np.ceil(3 * per_pole * (degree + 4) * c[j] / perimeter)) + 2
+            uniform = int(np.ceil(UNIFORM * per_pole * (degree + 4) * c[j] / perimeter)) + 2
             t = _edge_parameters(c[j], ell[j], ell[(j + 1) % m], n_poles[j], n_poles[(j + 1) % m],
                                  uniform, per_pole, nearest)
             if extra is not None and len(extra[j]):
