@@ -6,7 +6,8 @@ difference of every other scheme of the same equation from them, column by colum
 least 2% of the diameter inside (α, and β / diameter).  The lightning residual bounds the
 lightning error (harmonic: maximum principle), so these differences measure the other schemes'
 errors to about that residual.  ``--plot`` draws the convergence of both methods on the first
-cage against the finest lightning fit: lightning (the boundary residual of each adaptive step
+cage against a lightning fit run to tol = 1e-13 (so that every adaptive step shows): lightning
+(the boundary residual of each adaptive step
 against √columns: root-exponential convergence is a straight line) and the consistent BEM
 (interior error against ``subedge_length`` 0.12 … 0.015).
 """
@@ -67,7 +68,10 @@ def agreement(cage: coords.Cage) -> list[dict]:
 
 def convergence(cage: coords.Cage):
     """(lightning steps: columns, residual), (BEM ladder: subedge_length, error vs lightning)."""
-    scheme = coords.make("biharmonic_lightning", cage)
+    # a tolerance below reach, so that the history shows every adaptive step
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        scheme = coords.make("biharmonic_lightning", cage, tol=1e-13)
     pts = inner_points(cage)
     ref = scheme(pts)
     steps = [(h["columns"], max(h["value"], h["normal"])) for h in scheme.history]
