@@ -10,23 +10,28 @@ Lagrange error at the vertices, the Hermite residuals on the edges (|β|/|e|; an
 |∂β/∂n - δ| measured 1e-3 |e| inside the edges; schemes with β), the most negative coordinate value inside, the precompute time
 and the evaluation time per point (values only, 4000 points).  Writes scheme_report.json, a
 Markdown table (scheme_report.md, worst case over the cages) and the figure; the times, which
-change from run to run, go to timings/scheme_report.{json,md}.
+change from run to run, go to timings/scheme_report.{json,md}.  Quick mode samples 500 points
+and bounds the adaptive lightning fits at ``QUICK_MAX_COLUMNS`` columns.
 """
 
 from __future__ import annotations
 
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 import coords
 from coords import shapes
+from coords.lightning.scheme import ResidualWarning
 from compare.plotting import draw_cage, draw_field, plt, render_mesh
 from ._common import TIMINGS_DIR, claim, labelled, write_result
 from ._measure import has_formulations, residuals
 
 NAME = "scheme_report"
+#: Quick mode: largest basis of the adaptive (lightning) fits.
+QUICK_MAX_COLUMNS = 1500
 CAGES = ("square", "l_shape", "star", "pants", "comb")
 FIGURE_CASE = ("pants", 2, 1)  # cage, vertex for α, edge for β (the pants' leg, as in Fig. 2-3)
 COLUMNS = [
@@ -100,8 +105,15 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
     rows = entries(names)
     table, built = {}, {}
     for label, name, options in rows:
+        if quick and "max_columns" in coords.scheme_class(name).options:
+            # adaptive fits (the lightning schemes) bounded: the comb's full fit takes minutes,
+            # and the claims read here (Eq. 6 to rounding) do not depend on the fit's size
+            options = {**options, "max_columns": QUICK_MAX_COLUMNS}
         for c, obj in cages.items():
-            table.setdefault(label, {})[c], built[label, c] = measure(name, obj, n_points, **options)
+            with warnings.catch_warnings():
+                if quick:
+                    warnings.simplefilter("ignore", ResidualWarning)
+                table.setdefault(label, {})[c], built[label, c] = measure(name, obj, n_points, **options)
     # ---- figure: one vertex's α and one edge's β for every scheme, same colour scale
     if cage is None:
         cage_name, j, k = FIGURE_CASE

@@ -45,7 +45,8 @@ QUICK_TOLERANCE = {
     "l_split_seam": COARSER_SAMPLE,         # seam of 30 instead of 80 points; the fractions use the
     #                                         same measurement sample in both modes (0.047)
     "pants_deformation": COARSER_SAMPLE,    # 8 instead of 24 points per edge (0.015)
-    "scheme_report": COARSER_SAMPLE,        # 500 instead of 4000 interior points (0.063)
+    "scheme_report": COARSER_SAMPLE,        # 500 instead of 4000 interior points (0.063);
+    #                                         lightning fits of at most 1500 columns
     "snake_bbw": REGION_SAMPLE,             # (3.7e-3)
     "square_self_maps": COARSER_SAMPLE,     # render mesh 40 instead of 120 (0.037)
     "square_to_diamond": SAME_INPUTS,       # quick mode is the full run (0)
