@@ -75,18 +75,15 @@ def data_array(value, name: str, m: int) -> tuple[np.ndarray, bool]:
     Returns the data as a float64 array of shape (m, k) and whether the input was 1-D.
     """
     array = as_real_array(value, name)
-    if array.ndim == 1:
-        array = array[:, None]
-        squeeze = True
-    elif array.ndim == 2:
-        squeeze = False
-    else:
+    if array.ndim not in (1, 2):
         raise ValueError(f"{name} must have shape ({m},) or ({m}, k), got shape {array.shape}")
     if array.shape[0] != m:
+        # the shape as given, not as reshaped to (m, k) below
         raise ValueError(
             f"{name} must have one row per cage vertex/edge: expected shape ({m},) or ({m}, k), "
             f"got shape {array.shape}"
         )
     if not np.isfinite(array).all():
         raise ValueError(f"{name} must be finite")
-    return array, squeeze
+    squeeze = array.ndim == 1
+    return (array[:, None] if squeeze else array), squeeze

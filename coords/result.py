@@ -8,8 +8,11 @@ import numpy as np
 
 from ._validate import data_array
 
+#: the coordinate arrays, in the order :meth:`Coordinates.__repr__` lists them
+_ARRAYS = ("alpha", "beta", "grad_alpha", "grad_beta", "hess_alpha", "hess_beta")
 
-@dataclass(frozen=True, eq=False)
+
+@dataclass(frozen=True, eq=False, repr=False)
 class Coordinates:
     """Coordinates of N points with respect to an m-vertex cage (immutable).
 
@@ -44,10 +47,17 @@ class Coordinates:
     hess_beta: np.ndarray | None = None
 
     def __post_init__(self):
-        for name in ("points", "alpha", "beta", "inside", "grad_alpha", "grad_beta", "hess_alpha", "hess_beta"):
+        for name in ("points", "inside", *_ARRAYS):
             value = getattr(self, name)
             if value is not None:
                 value.setflags(write=False)
+
+    def __repr__(self) -> str:
+        """Scheme, sizes and which arrays are present (the arrays themselves can be large)."""
+        present = tuple(name for name in _ARRAYS if getattr(self, name) is not None)
+        outside = int(np.count_nonzero(~self.inside))
+        return (f"Coordinates(scheme={self.scheme!r}, N={len(self)}, m={self.m}, "
+                f"arrays={present}, outside={outside})")
 
     @property
     def m(self) -> int:
@@ -75,7 +85,7 @@ class Coordinates:
                 )
             dm, _ = data_array(d, "d", self.m)
             if dm.shape != fm.shape:
-                raise ValueError(f"d must have the same shape as f: f has {fm.shape}, d has {dm.shape}")
+                raise ValueError(f"d must have the same shape as f: f has {np.shape(f)}, d has {np.shape(d)}")
             out = out + np.einsum("nm...,mk->nk...", b, dm)
         return out[:, 0] if squeeze else out
 
