@@ -27,11 +27,13 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 
 import numpy as np
 
 import coords
+from coords._validate import choice, integer
 
 
 def benchmark_cage(m: int) -> np.ndarray:
@@ -60,12 +62,39 @@ def _best(fn, repeat):
     return min(times)
 
 
-def run(grid: int = 512, vertices: int = 100, repeat: int = 3, formulation: str = "consistent") -> dict:
-    """Run the benchmark and return the timings (seconds) and ratios."""
-    import igl  # here, not at the top: only this baseline calls libigl directly
+def bem_setup(grid: int, vertices: int, repeat: int) -> tuple[coords.Cage, np.ndarray]:
+    """The cage and grid points of the bem benchmark, after checking its sizes.
 
+    Raises
+    ------
+    ValueError
+        If ``vertices`` < 3 (no cage), ``repeat`` < 1 (nothing timed), ``grid`` < 2, or the grid
+        has no interior point (timings of no work: their ratios mean nothing).
+    TypeError
+        If one of them is not an integer.
+    """
+    integer(vertices, "vertices", minimum=3)
+    integer(repeat, "repeat", minimum=1)
+    integer(grid, "grid", minimum=2)
     cage = coords.Cage(benchmark_cage(vertices))
     points = grid_points(cage, grid)
+    if len(points) == 0:
+        raise ValueError(f"grid: a {grid}x{grid} grid has no point inside the cage; use a larger grid")
+    return cage, points
+
+
+def run(grid: int = 512, vertices: int = 100, repeat: int = 3, formulation: str = "consistent") -> dict:
+    """Run the benchmark and return the timings (seconds) and ratios.
+
+    Raises
+    ------
+    ValueError, TypeError
+        For sizes :func:`bem_setup` refuses, or an unknown ``formulation``.
+    """
+    import igl  # here, not at the top: only this baseline calls libigl directly
+
+    cage, points = bem_setup(grid, vertices, repeat)
+    choice(formulation, "formulation", ("consistent", "paper"))
     options = {"formulation": formulation}
     # warm-up: compile the numba kernels outside the timed region
     coords.make("biharmonic_bem", cage, **options)(points[:10])
@@ -214,7 +243,12 @@ def print_p2p(r: dict) -> None:
           f"{ok[r['ours_not_slower_than_arap']]}")
 
 
-def main(argv=None) -> None:
+def main(argv=None) -> int:
+    """Command-line entry point; returns the exit status 0.
+
+    Option values that leave nothing to time are refused before any work: the usage and one
+    line ``python -m compare.benchmark: error: ...`` on stderr, exit status 2 (``SystemExit``).
+    """
     parser = argparse.ArgumentParser(
         prog="python -m compare.benchmark",
         description="Mode bem (default): time biharmonic_bem (precompute + evaluation) and "
@@ -250,7 +284,11 @@ def main(argv=None) -> None:
         if args.first is not None and not 1 <= args.first <= args.steps:
             parser.error(f"--first must be in 1..--steps ({args.steps}), got {args.first}")
         print_p2p(run_p2p(args.steps, args.arap_vertices, args.first))
-        return
+        return 0
+    try:
+        bem_setup(args.grid, args.vertices, args.repeat)
+    except ValueError as exc:
+        parser.error(f"--{exc}")
     r = run(args.grid, args.vertices, args.repeat, args.formulation)
     print(f"{r['points']} interior points of a {args.grid}x{args.grid} grid, "
           f"{r['vertices']}-vertex cage, formulation {r['formulation']!r} ({r['sub_edges']} "
@@ -261,7 +299,8 @@ def main(argv=None) -> None:
     print(f"  biharmonic_bem evaluate       {r['biharmonic_bem_evaluate']:8.3f} s")
     print(f"  (bem precompute + evaluate) / igl.mvc = {r['ratio_bem_over_mvc']:.2f}   (target <= 1)")
     print(f"  igl.mvc / mean_value                  = {r['ratio_mvc_over_mean_value']:.1f}   (target >= 5)")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

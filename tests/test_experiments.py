@@ -210,6 +210,31 @@ def test_benchmark_command_line_documents_its_options(capsys):
     assert "points per side of the grid" in text
 
 
+@pytest.mark.parametrize("argv, message", [
+    (["--vertices", "2"], r"--vertices must be >= 3, got 2"),
+    (["--repeat", "0"], r"--repeat must be >= 1, got 0"),
+    (["--grid", "0"], r"--grid must be >= 2, got 0"),
+    (["--grid", "2"], r"--grid: a 2x2 grid has no point inside the cage; use a larger grid"),
+])
+def test_benchmark_sizes_that_time_nothing_are_one_error_line(capsys, monkeypatch, argv, message):
+    """Refused before any timing (``run`` is never called): exit status 2, the usage and one
+    ``error:`` line; ``run`` itself raises ValueError for them too."""
+    from compare import benchmark
+
+    real = benchmark.run
+    monkeypatch.setattr(benchmark, "run", lambda *args: pytest.fail("timed despite the error"))
+    with pytest.raises(SystemExit) as exit_info:
+        benchmark.main(argv)
+    assert exit_info.value.code == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    errors = [line for line in captured.err.splitlines() if "error:" in line]
+    assert len(errors) == 1 and re.fullmatch(rf"python -m compare.benchmark: error: {message}", errors[0]), captured.err
+    keyword = {"--vertices": "vertices", "--repeat": "repeat", "--grid": "grid"}[argv[0]]
+    with pytest.raises(ValueError, match=message.removeprefix("--")):
+        real(**{keyword: int(argv[1])})
+
+
 def test_custom_cage_and_scheme(tmp_path, capsys):
     out = str(tmp_path)
     assert main(["biharmonic_fields", "--quick", "--cage", "comb", "--scheme", "hermite_mean_value",
