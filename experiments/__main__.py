@@ -1,9 +1,19 @@
-"""python -m experiments [NAME ...] [--quick] [--out DIR] [--list]"""
+"""python -m experiments [NAME ...] [--quick] [--out DIR] [--list] [--table] [experiment options]
+
+Without ``--out`` a full run writes into ``paper_figs/`` (the committed results) and a reduced
+run (``--quick``) into ``paper_figs/quick/``, which git ignores.
+
+An experiment module may define ``add_arguments(parser)``: the options it adds (with
+``parser.add_argument``) are listed by ``--help`` under the experiment's name, and the ones given
+are passed to its ``run`` as keyword arguments (their ``dest``).  ``run`` reports a bad value of
+such an option as ``ValueError("DEST: ...")``, printed as the error line ``--DEST: ...``.
+"""
 
 from __future__ import annotations
 
 import argparse
 import inspect
+import os
 import sys
 import time
 from pathlib import Path
@@ -11,6 +21,36 @@ from pathlib import Path
 from . import EXPERIMENTS, load
 
 DEFAULT_OUT = Path(__file__).resolve().parent.parent / "paper_figs"
+#: where ``--quick`` writes without ``--out`` (git-ignored: reduced results must not replace the
+#: committed ones)
+QUICK_OUT = DEFAULT_OUT / "quick"
+
+
+def output_folder(out, quick: bool) -> Path:
+    """``out`` if given, else :data:`QUICK_OUT` for a reduced run and :data:`DEFAULT_OUT` for a full one."""
+    if out is not None:
+        return Path(out)
+    return QUICK_OUT if quick else DEFAULT_OUT
+
+
+def unwritable_reason(out: Path) -> str | None:
+    """Why results cannot be written into folder ``out`` (created if missing), or None.
+
+    ``out`` must be a writable folder, or not exist below a writable folder (every missing
+    level is created).
+    """
+    if out.exists():
+        if not out.is_dir():
+            return f"{out} exists and is not a folder"
+        return None if os.access(out, os.W_OK | os.X_OK) else f"folder {out} is not writable"
+    parent = out.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        return f"cannot create folder {out}: {parent} is not a folder"
+    if not os.access(parent, os.W_OK | os.X_OK):
+        return f"cannot create folder {out}: {parent} is not writable"
+    return None
 
 
 def claims_table(out: Path, names) -> str:
@@ -40,14 +80,47 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{PROG}: error: {message}\n")
 
 
+class _Recorder:
+    """What an experiment's ``add_arguments`` sees as its parser: an argument group of the
+    command line that records the options added, all defaulting to "not given"."""
+
+    def __init__(self, group):
+        self.group, self.dests = group, []
+
+    def add_argument(self, *args, **kwargs):
+        kwargs["default"] = argparse.SUPPRESS  # absent unless given: run() keeps its own defaults
+        action = self.group.add_argument(*args, **kwargs)
+        self.dests.append(action.dest)
+        return action
+
+
+def experiment_options(parser) -> dict:
+    """Add every experiment's own options (``add_arguments``) to ``parser``, one group per
+    experiment; returns experiment name -> the ``dest`` of each of its options."""
+    owned = {}
+    for name in sorted(EXPERIMENTS):
+        try:
+            add = getattr(load(name), "add_arguments", None)
+        except ImportError:  # reported when that experiment is asked for
+            continue
+        if add is not None:
+            recorder = _Recorder(parser.add_argument_group(
+                f"options of {name}", f"only with {name} among the experiments run"))
+            add(recorder)
+            owned[name] = recorder.dests
+    return owned
+
+
 def main(argv=None) -> int:
     """Command-line entry point; returns the exit status.  Command-line mistakes (an unknown
-    experiment, scheme or cage, a scheme without β where β is drawn, ...) print one line
-    ``experiments: error: ...`` on stderr and raise ``SystemExit(2)``."""
+    experiment, scheme or cage, a scheme without β where β is drawn, an output folder that
+    cannot be written, ...) print one line ``experiments: error: ...`` on stderr and raise
+    ``SystemExit(2)`` before any experiment runs."""
     parser = _Parser(prog="python -m experiments", description="Regenerate the figures.")
     parser.add_argument("names", nargs="*", help="experiments to run (default: all)")
-    parser.add_argument("--quick", action="store_true", help="reduced sizes, for tests")
-    parser.add_argument("--out", default=str(DEFAULT_OUT), help="output folder (default: paper_figs/)")
+    parser.add_argument("--quick", action="store_true",
+                        help="reduced sizes, for tests; writes to paper_figs/quick/ (git-ignored) unless --out")
+    parser.add_argument("--out", help="output folder (default: paper_figs/, or paper_figs/quick/ with --quick)")
     parser.add_argument("--cage", metavar="NAME_OR_FILE",
                         help="run on this cage instead of the paper's (built-in name or SVG/DXF/JSON/CSV "
                              "file; experiments with a fixed paper set-up refuse it); needs --out")
@@ -56,9 +129,22 @@ def main(argv=None) -> int:
     parser.add_argument("--list", action="store_true", help="list experiments and schemes, then exit")
     parser.add_argument("--table", action="store_true",
                         help="print the claims of the results in --out as a Markdown table, then exit")
+    owned = experiment_options(parser)
     args = parser.parse_args(argv)
+    out = output_folder(args.out, args.quick)
+    unknown = [n for n in args.names if n not in EXPERIMENTS]
+    if unknown:
+        parser.error(f"unknown experiment(s) {', '.join(unknown)}; available: {', '.join(sorted(EXPERIMENTS))}")
     if args.table:
-        print(claims_table(Path(args.out), args.names or sorted(EXPERIMENTS)))
+        names = args.names or sorted(EXPERIMENTS)
+        if not out.is_dir():
+            parser.error(f"--table: no results folder {out}")
+        missing = [n for n in names if not (out / f"{n}.json").is_file()]
+        if args.names and missing:
+            parser.error(f"--table: no results of {', '.join(missing)} in {out} (no NAME.json)")
+        if len(missing) == len(names):
+            parser.error(f"--table: no results in {out} (no NAME.json of any experiment)")
+        print(claims_table(out, names))
         return 0
     if args.list:
         import coords
@@ -67,9 +153,15 @@ def main(argv=None) -> int:
         print("schemes:    ", ", ".join(coords.available()))
         return 0
     names = args.names or list(EXPERIMENTS)
-    unknown = [n for n in names if n not in EXPERIMENTS]
-    if unknown:
-        parser.error(f"unknown experiment(s) {', '.join(unknown)}; available: {', '.join(sorted(EXPERIMENTS))}")
+    reason = unwritable_reason(out)
+    if reason is not None:
+        parser.error(f"--out: {reason}")
+    options = {name: {d: getattr(args, d) for d in dests if hasattr(args, d)} for name, dests in owned.items()}
+    for name, given in options.items():
+        if given and name not in names:
+            flags = ", ".join(f"--{d.replace('_', '-')}" for d in given)
+            parser.error(f"{flags}: an option of experiment {name}, which is not among those run "
+                         f"({', '.join(names)})")
     custom = {}
     if args.cage is not None:
         from coords.io import cage_from_argument
@@ -91,7 +183,7 @@ def main(argv=None) -> int:
             parser.error(f"--scheme {args.scheme}: {', '.join(needs_beta)} draws β, but scheme "
                          f"{args.scheme!r} has none; schemes with β: {', '.join(with_beta)}")
         custom["scheme"] = args.scheme
-    if custom and args.out == str(DEFAULT_OUT):
+    if custom and args.out is None:
         parser.error("--cage/--scheme runs are not the paper's set-up: pass --out DIR so that the "
                      "committed results in paper_figs/ are not overwritten")
     for name in names:
@@ -101,15 +193,25 @@ def main(argv=None) -> int:
             supported = [n for n in EXPERIMENTS if all(k in inspect.signature(load(n).run).parameters for k in custom)]
             parser.error(f"experiment {name} uses the paper's fixed set-up and does not take "
                          f"{', '.join(refused)}; experiments that do: {', '.join(supported) or 'none'}")
+    if args.quick and args.out is None:
+        print(f"--quick without --out: writing to {out} (git-ignored), not to the committed {DEFAULT_OUT}",
+              flush=True)
     failed = []
     for i, name in enumerate(names, 1):
         start = time.perf_counter()
         print(f"[{i}/{len(names)}] {name} ...", flush=True)
-        result = load(name).run(args.out, quick=args.quick, **custom)
+        own = options.get(name, {})
+        try:
+            result = load(name).run(out, quick=args.quick, **custom, **own)
+        except ValueError as exc:
+            if not any(str(exc).startswith(f"{dest}:") for dest in own):
+                raise
+            dest, rest = str(exc).split(":", 1)
+            parser.error(f"--{dest.replace('_', '-')}:{rest}")
         claims = result.get("claims", [])
         held = sum(c["holds"] for c in claims)
         print(f"[{i}/{len(names)}] {name}: {held}/{len(claims)} claims hold, "
-              f"{time.perf_counter() - start:.1f} s -> {args.out}", flush=True)
+              f"{time.perf_counter() - start:.1f} s -> {out}", flush=True)
         failed += [f"{name}: {c['claim']}" for c in claims if not c["holds"]]
     if failed:
         print("claims that do not hold (reported, not an error):")

@@ -49,8 +49,9 @@ Dask: one task per polygon (``polygon_task``, a pure function of (seed, index, s
 returning a small dict of numbers), gathered in index order, so the result does not depend on
 the scheduler or the number of workers.  Default: a ``LocalCluster(n_workers=2,
 threads_per_worker=1, processes=True)``; quick mode defaults to dask's synchronous scheduler
-(no cluster start-up).  ``python -m experiments.alpha_positivity --scheduler ADDRESS`` sends the
-same tasks to an existing ``dask.distributed`` scheduler; ``--scheduler sync|threads`` uses
+(no cluster start-up).  ``python -m experiments alpha_positivity --scheduler ADDRESS`` (or
+``python -m experiments.alpha_positivity --scheduler ADDRESS``) sends the same tasks to an
+existing ``dask.distributed`` scheduler; ``--scheduler sync|threads`` uses
 dask's local schedulers.
 
 Full run: ``POLYGONS`` = 60 polygons; quick mode: the first ``QUICK_POLYGONS`` = 8 of the same
@@ -288,8 +289,31 @@ def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = N
     return write_result(out_dir, NAME, result, figure(rows))
 
 
-def run(out_dir, quick: bool = False) -> dict:
-    return study(out_dir, quick=quick)
+def run(out_dir, quick: bool = False, scheduler=None, polygons: int | None = None) -> dict:
+    """The sweep (:func:`study`); ``scheduler`` and ``polygons`` are this experiment's own
+    options (:func:`add_arguments`)."""
+    return study(out_dir, quick=quick, scheduler=scheduler, polygons=polygons)
+
+
+def _positive_int(text: str) -> int:
+    """argparse type of ``--polygons``."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def add_arguments(parser) -> None:
+    """This experiment's own options, for ``python -m experiments alpha_positivity`` and
+    ``python -m experiments.alpha_positivity`` (the ``dest`` of each is a keyword of :func:`run`)."""
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="dask.distributed scheduler address (tcp://host:port), or sync/threads; "
+                             "default: a local 2-process cluster (sync in --quick mode)")
+    parser.add_argument("--polygons", type=_positive_int, metavar="N",
+                        help=f"number of polygons (default {POLYGONS}, quick {QUICK_POLYGONS})")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -298,28 +322,30 @@ class _Parser(argparse.ArgumentParser):
 
 
 def main(argv=None) -> int:
-    from .__main__ import DEFAULT_OUT
+    """``python -m experiments.alpha_positivity``: this experiment alone; returns the exit status.
+    Command-line mistakes are one line ``python -m experiments.alpha_positivity: error: ...``
+    and exit status 2 (``SystemExit``)."""
+    from .__main__ import output_folder, unwritable_reason
 
     parser = _Parser(prog="python -m experiments.alpha_positivity", description=__doc__.splitlines()[0])
-    parser.add_argument("--scheduler", metavar="ADDRESS",
-                        help="dask.distributed scheduler address (tcp://host:port), or sync/threads; "
-                             "default: a local 2-process cluster (sync in --quick mode)")
-    parser.add_argument("--polygons", type=int, metavar="N", help=f"number of polygons (default {POLYGONS}, "
-                                                                  f"quick {QUICK_POLYGONS})")
-    parser.add_argument("--quick", action="store_true", help="reduced sweep, for tests")
-    parser.add_argument("--out", default=str(DEFAULT_OUT), help="output folder (default: paper_figs/)")
+    add_arguments(parser)
+    parser.add_argument("--quick", action="store_true",
+                        help="reduced sweep, for tests; writes to paper_figs/quick/ (git-ignored) unless --out")
+    parser.add_argument("--out", help="output folder (default: paper_figs/, or paper_figs/quick/ with --quick)")
     args = parser.parse_args(argv)
-    if args.polygons is not None and args.polygons < 1:
-        parser.error(f"--polygons: expected a positive integer, got {args.polygons}")
+    out = output_folder(args.out, args.quick)
+    reason = unwritable_reason(out)
+    if reason is not None:
+        parser.error(f"--out: {reason}")
     try:
-        result = study(args.out, quick=args.quick, scheduler=args.scheduler, polygons=args.polygons)
+        result = study(out, quick=args.quick, scheduler=args.scheduler, polygons=args.polygons)
     except ValueError as exc:
         if str(exc).startswith("scheduler:"):
             parser.error(f"--{exc}")
         raise
     for c in result["claims"]:
         print(f"{c['claim']}: {c['value']:.3f} vs {c['threshold']} -> {'holds' if c['holds'] else 'does not hold'}")
-    print(f"{result['parameters']['polygons']} polygons in {result['sweep_seconds']:.1f} s -> {args.out}")
+    print(f"{result['parameters']['polygons']} polygons in {result['sweep_seconds']:.1f} s -> {out}")
     return 0
 
 

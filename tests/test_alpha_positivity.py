@@ -43,11 +43,11 @@ def test_sweep_is_identical_on_one_and_two_workers():
     assert parallel == serial
 
 
-def test_bad_scheduler_address_is_one_error_line(capsys):
+def test_bad_scheduler_address_is_one_error_line(capsys, tmp_path):
     with pytest.raises(ValueError, match=r"^scheduler: cannot connect to dask scheduler 'tcp://127.0.0.1:1'"):
         ap.sweep(TASKS[:1], scheduler="tcp://127.0.0.1:1")
     with pytest.raises(SystemExit) as exit_info:
-        ap.main(["--scheduler", "tcp://127.0.0.1:1", "--polygons", "1", "--out", "/nonexistent-not-written"])
+        ap.main(["--scheduler", "tcp://127.0.0.1:1", "--polygons", "1", "--out", str(tmp_path / "not-written")])
     assert exit_info.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("python -m experiments.alpha_positivity: error: --scheduler: "), err

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import json
+import os
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +16,7 @@ from threadpoolctl import threadpool_limits
 import cli_checks
 import coords
 from experiments import EXPERIMENTS, load
-from experiments.__main__ import main
+from experiments.__main__ import QUICK_OUT, main
 
 COMMITTED = Path(__file__).resolve().parent.parent / "paper_figs"
 
@@ -280,3 +283,85 @@ def test_scheme_without_beta_is_one_error_line(tmp_path, capsys):
 
 def test_argparse_mistakes_are_one_error_line_too(capsys):
     one_error_line(capsys, ["--bogus"], r"unrecognized arguments: --bogus")
+
+
+def test_quick_run_without_out_writes_to_the_ignored_scratch_folder(capsys):
+    """--quick without --out writes paper_figs/quick/ (git-ignored), says so, and leaves the
+    committed paper_figs/ untouched (``git status`` clean there)."""
+    def status():
+        return subprocess.run(["git", "status", "--porcelain", "--untracked-files=all", "paper_figs"],
+                              cwd=COMMITTED.parent, capture_output=True, text=True, check=True).stdout
+
+    before = status()
+    (QUICK_OUT / "biharmonic_fields.json").unlink(missing_ok=True)
+    assert main(["biharmonic_fields", "--quick"]) == 0
+    out = capsys.readouterr().out
+    assert f"--quick without --out: writing to {QUICK_OUT} (git-ignored)" in out
+    assert f"-> {QUICK_OUT}" in out
+    assert (QUICK_OUT / "biharmonic_fields.json").is_file()
+    assert status() == before == ""
+
+
+def test_out_that_cannot_be_written_is_one_error_line(tmp_path, capsys):
+    """Checked before any experiment runs: nothing is written anywhere."""
+    a_file = tmp_path / "file.txt"
+    a_file.write_text("")
+    one_error_line(capsys, ["bar_bending", "--quick", "--out", str(a_file)],
+                   rf"--out: {re.escape(str(a_file))} exists and is not a folder$")
+    one_error_line(capsys, ["bar_bending", "--quick", "--out", str(a_file / "sub")],
+                   rf"--out: cannot create folder .*sub: {re.escape(str(a_file))} is not a folder$")
+    if os.geteuid() != 0:  # root writes anywhere
+        locked = tmp_path / "locked"
+        locked.mkdir(mode=0o500)
+        one_error_line(capsys, ["bar_bending", "--quick", "--out", str(locked / "new")],
+                       r"--out: cannot create folder .*new: .*locked is not writable$")
+        one_error_line(capsys, ["bar_bending", "--quick", "--out", str(locked)], r"--out: folder .*locked is not writable$")
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["file.txt"] + (["locked"] if os.geteuid() else []))
+
+
+def test_table_without_results_is_one_error_line(tmp_path, capsys):
+    one_error_line(capsys, ["--table", "--out", str(tmp_path / "nonexistent")],
+                   r"--table: no results folder .*nonexistent$")
+    one_error_line(capsys, ["--table", "--out", str(tmp_path)],
+                   r"--table: no results in .* \(no NAME.json of any experiment\)$")
+    one_error_line(capsys, ["--table", "bar_bending"  , "--out", str(tmp_path)],
+                   r"--table: no results of bar_bending in ")
+    one_error_line(capsys, ["--table", "nope"], r"unknown experiment\(s\) nope; available: ")
+
+
+def test_experiment_options_through_the_common_command_line(tmp_path, capsys, monkeypatch):
+    """alpha_positivity's own options (--scheduler, --polygons) are listed by
+    ``python -m experiments alpha_positivity --help`` and reach its run()."""
+    with pytest.raises(SystemExit) as exit_info:
+        main(["alpha_positivity", "--help"])
+    assert exit_info.value.code == 0
+    text = capsys.readouterr().out
+    assert "options of alpha_positivity" in text and "--scheduler ADDRESS" in text and "--polygons N" in text
+    module = load("alpha_positivity")
+    calls = []
+    monkeypatch.setattr(module, "study", lambda out, **kw: calls.append((out, kw)) or {"claims": []})
+    assert main(["alpha_positivity", "--quick", "--scheduler", "sync", "--polygons", "2", "--out", str(tmp_path)]) == 0
+    assert calls == [(tmp_path, {"quick": True, "scheduler": "sync", "polygons": 2})]
+    capsys.readouterr()
+    # not given: run() keeps its defaults
+    assert main(["alpha_positivity", "--quick", "--out", str(tmp_path)]) == 0
+    assert calls[-1] == (tmp_path, {"quick": True, "scheduler": None, "polygons": None})
+    capsys.readouterr()
+    one_error_line(capsys, ["alpha_positivity", "--polygons", "0", "--out", str(tmp_path)],
+                   r"argument --polygons: expected a positive integer, got '0'")
+    one_error_line(capsys, ["bar_bending", "--scheduler", "sync", "--out", str(tmp_path)],
+                   r"--scheduler: an option of experiment alpha_positivity, which is not among those run \(bar_bending\)")
+
+
+def test_experiment_option_error_from_run_is_one_error_line(tmp_path, capsys):
+    """A value of an experiment's option that only its run can refuse (an unreachable dask
+    scheduler), in a fresh process: one line, exit status 2, nothing written."""
+    env = {**os.environ, "PYTHONPATH": str(COMMITTED.parent)}
+    done = subprocess.run([sys.executable, "-m", "experiments", "alpha_positivity", "--scheduler",
+                           "tcp://127.0.0.1:1", "--polygons", "1", "--out", str(tmp_path / "out")],
+                          cwd=COMMITTED.parent, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.strip().splitlines() == [done.stderr.strip()]
+    assert done.stderr.startswith("experiments: error: --scheduler: cannot connect to dask scheduler "
+                                  "'tcp://127.0.0.1:1'")
+    assert not (tmp_path / "out").exists()
