@@ -1,7 +1,9 @@
 """Experiments: one module per figure or study, each with ``run(out_dir, quick=False) -> dict``.
 
 ``python -m experiments`` runs them all (``--quick`` for a reduced version, ``--out DIR``,
-``--list``); each writes ``NAME.png`` and ``NAME.json`` into ``paper_figs/`` by default.
+``--list``); each writes ``NAME.png`` and ``NAME.json`` into ``paper_figs/`` by default, or into
+the git-ignored ``paper_figs/quick/`` with ``--quick``.  A module may add its own options with
+``add_arguments(parser)`` (see :mod:`experiments.__main__`).
 """
 
 from __future__ import annotations
