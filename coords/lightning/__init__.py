@@ -2,5 +2,5 @@
 
 :mod:`coords.lightning.basis` builds the Goursat basis (Arnoldi polynomials, poles clustered at
 the vertices, vertex logs), :mod:`coords.lightning.fit` fits all coordinate columns of a cage in
-one weighted least-squares problem, adaptively to a boundary-residual tolerance.
+one least-squares problem, adaptively to a boundary-residual tolerance.
 """

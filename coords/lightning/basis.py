@@ -142,8 +142,8 @@ class Geometry:
     def edge_angles(self, z, code, index):
         """(N, m) arguments ``A_j = arg((z - v_{j+1}) / (z - v_j))`` with the inner limits.
 
-        ``code, index`` are :meth:`coords.Cage.classify` codes for z (2: on edge, 3: on
-        vertex).  On edge j, ``A_j = sign·π``; at vertex i (limit along edge i),
+        ``code, index`` are :meth:`coords.Cage.classify` codes for z (``ON_EDGE``,
+        ``ON_VERTEX`` and the edge or vertex index).  On edge j, ``A_j = sign·π``; at vertex i (limit along edge i),
         ``A_i = sign·π`` and ``A_{i-1} = arg(e_i / e_{i-1})``.
         """
         v = self.vertices

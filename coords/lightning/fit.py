@@ -2,12 +2,12 @@ r"""Fitting every coordinate column of a cage in one lightning least-squares pro
 
 Each coordinate is one boundary-value problem (harmonic: ``u = hat_j``; biharmonic: ``u = hat_j,
 ∂u/∂n = 0`` for α_j and ``u = 0, ∂u/∂n = δ_{jk}`` on edge k for β_j).  All 2m of them share the
-basis (:mod:`coords.lightning.basis`) and the samples, so one factorisation of the weighted
+basis (:mod:`coords.lightning.basis`) and the samples, so one factorisation of the
 least-squares matrix serves every right-hand side.  Samples are clustered toward every vertex
 like the poles, and every sample weighs the same: the dense samples near the vertices, where
 the solutions are least regular, get the attention that the maximum residual asks for (weights
-by the boundary length each sample stands for, a quadrature of the L² residual, left residuals
-100x larger there).  Normal-derivative rows are scaled by the edge length, so ``c ∂u/∂n`` is
+by the boundary length each sample stands for, a quadrature of the L² residual, left the
+largest residual 10-40x larger on the L with 40 poles per vertex).  Normal-derivative rows are scaled by the edge length, so ``c ∂u/∂n`` is
 measured on the scale of u.
 
 Adaptivity (after Gopal & Trefethen's ``laplace.m``): starting from a few poles per vertex and a
@@ -132,7 +132,7 @@ def _edge_parameters(c, ell_start, ell_end, n_start, n_end, uniform, per_pole, n
 
 
 class Samples:
-    """Boundary samples of a normalised cage with their edge, parameter, normal, weight.
+    """Boundary samples of a normalised cage with their edge, parameter and normal.
 
     Attributes
     ----------
