@@ -174,7 +174,8 @@ def test_unknown_and_unavailable_methods_are_usage_errors(monkeypatch):
 
 def test_not_converged_is_one_line_and_status_2(capsys, tmp_path):
     one_error_line(capsys, ["--replay", "1", "--out", str(tmp_path), "--option", "max_iterations=1",
-                            *SMALL_ARGS], r"p2p method 'thickness' did not converge in 1 iterations")
+                            *SMALL_ARGS], r"p2p method 'thickness' did not converge in \d+ iterations over "
+                                          r"\d+ continuation step attempts \(max_iterations=1 per step")
     log = json.loads((tmp_path / "drag.json").read_text())
     assert log["frames"] == [] and "NotConverged" in log["error"]
 
