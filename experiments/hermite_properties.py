@@ -94,6 +94,10 @@ LADDER_OPTIONS = {"biharmonic_fem": {"singular": "none"}}
 DEFAULTS_ONLY = ("biharmonic_plate", "igl_biharmonic")
 
 
+#: Quick mode: largest basis of the adaptive (lightning) fits.
+QUICK_MAX_COLUMNS = 1500
+
+
 def entries(names) -> list:
     """(table key, scheme name, formulation or None) for every scheme (``_measure.variants``:
     schemes with the ``formulation`` option once per formulation)."""
@@ -116,6 +120,9 @@ def ladder(cage: coords.Cage, name: str, formulation, quick: bool) -> list:
         return steps[:FEM_QUICK_LEVELS] if quick else steps
     if "quadrature_order" in options:
         return [{"quadrature_order": q} for q in QUADRATURE_ORDERS]
+    if "max_columns" in options and quick:
+        # adaptive fits (the lightning schemes) bounded: the comb's full fit takes minutes
+        return [{"max_columns": QUICK_MAX_COLUMNS}]
     return [{}]
 
 
