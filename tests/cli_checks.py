@@ -39,6 +39,18 @@ def one_error_line(capsys, run, argv, prog: str, pattern: str, exits: bool = Fal
     return lines[0]
 
 
+def usage_and_error_line(capsys, main, argv, prog: str, message: str) -> None:
+    """argparse's refusal: ``main(argv)`` raises ``SystemExit(2)``, prints nothing on stdout and,
+    besides the usage, exactly one stderr line ``prog: error: message`` (a full match)."""
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    errors = [line for line in captured.err.splitlines() if "error:" in line]
+    assert len(errors) == 1 and re.fullmatch(rf"{prog}: error: {message}", errors[0]), captured.err
+
+
 def no_window_is_an_error(capsys, monkeypatch, run, argv, prog: str, hint: str) -> None:
     """``run(argv)`` asks for a window: with pyvista set to render off screen (``show()`` would
     return at once), and without ``DISPLAY`` / ``WAYLAND_DISPLAY`` (where that decides: not on

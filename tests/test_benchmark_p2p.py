@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import math
-import re
 
 import pytest
 
+import cli_checks
 from compare import benchmark
 
 
@@ -76,10 +76,4 @@ def test_benchmark_help_documents_both_modes(capsys):
 ])
 def test_p2p_option_mistakes_are_one_error_line(capsys, argv, message):
     """Refused before any timing: exit status 2, and the usage plus one ``error:`` line."""
-    with pytest.raises(SystemExit) as exit_info:
-        benchmark.main(argv)
-    assert exit_info.value.code == 2
-    captured = capsys.readouterr()
-    assert captured.out == ""
-    errors = [line for line in captured.err.splitlines() if "error:" in line]
-    assert len(errors) == 1 and re.fullmatch(rf"python -m compare.benchmark: error: {message}", errors[0]), captured.err
+    cli_checks.usage_and_error_line(capsys, benchmark.main, argv, "python -m compare.benchmark", message)

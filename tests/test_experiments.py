@@ -227,13 +227,7 @@ def test_benchmark_sizes_that_time_nothing_are_one_error_line(capsys, monkeypatc
 
     real = benchmark.run
     monkeypatch.setattr(benchmark, "run", lambda *args: pytest.fail("timed despite the error"))
-    with pytest.raises(SystemExit) as exit_info:
-        benchmark.main(argv)
-    assert exit_info.value.code == 2
-    captured = capsys.readouterr()
-    assert captured.out == ""
-    errors = [line for line in captured.err.splitlines() if "error:" in line]
-    assert len(errors) == 1 and re.fullmatch(rf"python -m compare.benchmark: error: {message}", errors[0]), captured.err
+    cli_checks.usage_and_error_line(capsys, benchmark.main, argv, "python -m compare.benchmark", message)
     keyword = {"--vertices": "vertices", "--repeat": "repeat", "--grid": "grid"}[argv[0]]
     with pytest.raises(ValueError, match=message.removeprefix("--")):
         real(**{keyword: int(argv[1])})

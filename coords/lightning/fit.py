@@ -149,8 +149,7 @@ class Samples:
         Nearest vertex of each sample.
     """
 
-    def __init__(self, v, sign, ell, n_poles, degree, per_pole, nearest=None, with_vertices=True,
-                 extra=None):
+    def __init__(self, v, sign, ell, n_poles, degree, per_pole, nearest=None, extra=None):
         m = len(v)
         e = np.roll(v, -1) - v
         c = np.abs(e)
@@ -162,8 +161,7 @@ class Samples:
                                  uniform, per_pole, nearest)
             if extra is not None and len(extra[j]):
                 t = np.unique(np.concatenate([t, extra[j]]))
-            if with_vertices:
-                t = np.concatenate([[0.0], t])
+            t = np.concatenate([[0.0], t])  # the edge's start vertex (Lagrange rows)
             zs.append(v[j] + t * e[j])
             edges.append(np.full(len(t), j))
             ts.append(t)
