@@ -21,10 +21,13 @@ def _segments_cross(p1, p2, p3, p4) -> bool:
     return (d1 * d2 < 0) and (d3 * d4 < 0)
 
 
-def random_simple_polygon(rng: np.random.Generator, m: int) -> np.ndarray:
-    """(m, 2) vertices of a random simple polygon in [0, 1]² (either orientation)."""
-    pts = rng.uniform(0.0, 1.0, size=(m, 2))
-    order = list(rng.permutation(m))
+def untangle(points: np.ndarray, order=None) -> np.ndarray:
+    """(m, 2) vertices of a simple polygon through ``points`` (m, 2), visited first in ``order``
+    (default: as given), with every crossing removed by 2-opt moves.  A deterministic function
+    of its input, so a hypothesis strategy that draws the points shrinks them."""
+    pts = np.asarray(points, dtype=float)
+    m = len(pts)
+    order = list(range(m)) if order is None else list(order)
     changed = True
     while changed:
         changed = False
@@ -38,15 +41,29 @@ def random_simple_polygon(rng: np.random.Generator, m: int) -> np.ndarray:
     return pts[order]
 
 
-def random_star_polygon(rng: np.random.Generator, m: int) -> np.ndarray:
-    """(m, 2) vertices of a random star-shaped polygon around the origin."""
+def random_simple_polygon(rng: np.random.Generator, m: int) -> np.ndarray:
+    """(m, 2) vertices of a random simple polygon in [0, 1]² (either orientation)."""
+    pts = rng.uniform(0.0, 1.0, size=(m, 2))
+    return untangle(pts, rng.permutation(m))
+
+
+def star_polygon(gaps: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """(m, 2) vertices of the star-shaped polygon around the origin whose vertex k sits at
+    radius ``radii[k]`` after the angular gaps ``gaps[:k + 1]`` (positive, normalised to 2π);
+    if a gap reaches π the angles are made equal, which keeps the origin in the kernel."""
+    gaps, radii = np.asarray(gaps, dtype=float), np.asarray(radii, dtype=float)
+    m = len(gaps)
     # angular gaps below π keep the origin in the kernel, so the polygon is simple
-    gaps = rng.uniform(0.2, 1.0, m)
     theta = np.cumsum(gaps / gaps.sum() * 2 * np.pi)
     if (gaps / gaps.sum() * 2 * np.pi).max() >= np.pi:
         theta = np.linspace(0, 2 * np.pi, m, endpoint=False)
-    radius = rng.uniform(0.3, 1.0, m)
-    return np.column_stack([radius * np.cos(theta), radius * np.sin(theta)])
+    return np.column_stack([radii * np.cos(theta), radii * np.sin(theta)])
+
+
+def random_star_polygon(rng: np.random.Generator, m: int) -> np.ndarray:
+    """(m, 2) vertices of a random star-shaped polygon around the origin."""
+    gaps = rng.uniform(0.2, 1.0, m)
+    return star_polygon(gaps, rng.uniform(0.3, 1.0, m))
 
 
 def well_shaped(v: np.ndarray, min_rel: float = 0.02, min_angle_deg: float = 8.0) -> bool:
@@ -55,7 +72,7 @@ def well_shaped(v: np.ndarray, min_rel: float = 0.02, min_angle_deg: float = 8.0
     e = np.roll(v, -1, axis=0) - v
     lengths = np.linalg.norm(e, axis=1)
     diam = np.linalg.norm(np.ptp(v, axis=0))
-    if lengths.min() < min_rel * diam:
+    if diam == 0 or lengths.min() < min_rel * diam:
         return False
     # clearance of every vertex from the non-adjacent edges
     for k in range(m):

@@ -15,11 +15,12 @@ from hypothesis import HealthCheck, settings
 import coords
 from coords import shapes
 
-# hypothesis: fixed, derandomized settings so every run draws the same examples
-settings.register_profile(
-    "ci", derandomize=True, deadline=None, print_blob=True,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
-)
+# hypothesis: "ci" (the default) draws the same examples on every run, so a red CI is
+# reproducible; "dev" (HYPOTHESIS_PROFILE=dev) draws new ones each run, to look for failures
+_SHARED = dict(deadline=None, print_blob=True,
+               suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+settings.register_profile("ci", derandomize=True, **_SHARED)
+settings.register_profile("dev", derandomize=False, **_SHARED)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 # tests of the tests: register deliberately wrong schemes (tests/wrong_schemes.py) so that every

@@ -121,9 +121,10 @@ def test_similarity_invariance(name):
         pts = pts[cage.boundary_distance(pts) > 1e-3 * cage.diameter]
         first, second = build(name, cage), build(name, f(cage.vertices))
         base, moved = first(pts), second(f(pts))
-        # rounding amplified by the system's conditioning: over 40 random polygons and
-        # similarities the largest change measured was 3.9e-12 in α, 3.6e-13 in β/diameter
-        tol = fit_tolerance(first, second) if name in FITTED else 1e-10
+        # rounding amplified by the system's conditioning: 3.9e-12 in α over 40 random
+        # polygons, but 1.5e-10 on a 10-gon with a straight and two nearly straight vertices
+        # (collinear drawn points), whatever the transformation (a 1e-3 shift: 9.3e-11)
+        tol = fit_tolerance(first, second) if name in FITTED else 1e-9
         assert np.abs(moved.alpha - base.alpha).max() <= tol
         if base.beta is not None:
             assert np.abs(moved.beta / scale - base.beta).max() <= tol * cage.diameter
