@@ -1,5 +1,7 @@
 """Mesh-refinement ladders of the biharmonic FEM schemes with and without the vertex singularities.
 
+::
+
     python -m compare.singular_convergence [--schemes ...] [--cages ...] [--singular ...]
         [--grading ...] [--levels 0 1 2] [--min-angle DEG]
     python -m compare.singular_convergence --promises [--schemes ...] [--singular ...]

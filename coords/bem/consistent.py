@@ -22,7 +22,7 @@ represent.  Here the coordinates are
   per sub-edge by Gauss-Legendre), l piecewise linear and k piecewise constant.
 
 The unknowns (l, k, γ) solve one weighted least-squares problem over collocation points q
-(the refined vertices and ``collocation`` points inside each sub-edge):
+(the refined vertices and ``collocation`` points inside each sub-edge)::
 
     Eq. (16):  S l - Φ_H l - Ψ_H k = 0                          (Δū is harmonic: its Cauchy data
                                                                  are consistent)   weight (h_q/h)²

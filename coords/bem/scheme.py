@@ -82,8 +82,8 @@ class BEMScheme(Scheme):
         The solved boundary system of the chosen ``formulation`` (an implementation detail;
         use :meth:`laplacian_operator` for the AHAP energy).
 
-    Options
-    -------
+    Other Parameters
+    ----------------
     formulation : {"consistent", "paper"}, default "consistent"
         ``"consistent"``: :class:`coords.bem.consistent.ConsistentSystem` (one least-squares
         problem for the Laplacian data, vertex singularities taken out analytically, both

@@ -122,8 +122,8 @@ class FEMScheme(Scheme):
     singularities (``singularities`` set by ``_solve``, :mod:`coords.fem.singular`) add σ and
     its analytic derivatives to the interpolated remainder.
 
-    Options
-    -------
+    Other Parameters
+    ----------------
     max_area : float or None, default None
         Upper bound on the triangle areas in the cage's units; None means cage area / 2000
         (about 3200 triangles before grading; see :data:`DEFAULT_AREA_FRACTION`).

@@ -35,8 +35,8 @@ class LightningScheme(Scheme):
     (:func:`coords.lightning.fit.fit`); evaluation is the basis at the points times the
     coefficient matrix.
 
-    Options
-    -------
+    Other Parameters
+    ----------------
     tol : float
         Target of the largest boundary residual on the check set (default 1e-8): values of every
         column and, biharmonic, ``c_e |∂α/∂n|`` and ``|∂β/∂n - δ|``.

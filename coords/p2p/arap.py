@@ -108,8 +108,8 @@ class ARAP(_MeshDeformer):
     mesh translated by the handles' mean displacement (so one control point gives the
     translation); a warm start from the previous result's deformed vertices.
 
-    Options
-    -------
+    Other Parameters
+    ----------------
     vertices : int, default 2000
         Approximate number of mesh vertices.
     iterations : int, default 2000
@@ -119,11 +119,13 @@ class ARAP(_MeshDeformer):
         Converged when no vertex moved more than ``tolerance * cage.diameter`` in the last
         iteration (the distance to the limit is then ~15x that, measured on the bar).
 
-    Reports
-    -------
-    energy : Σ_t A_t min_R ‖J_t − R‖²_F at the solution (:func:`arap_energy`; 0 for a rigid map).
-    residual : max_i |U[handle_i] − q_i| (the handles are fixed: 0 up to rounding).
-    iterations : local/global iterations run.
+    Notes
+    -----
+    What the result reports:
+
+    * ``energy``: Σ_t A_t min_R ‖J_t − R‖²_F at the solution (:func:`arap_energy`; 0 for a rigid map).
+    * ``residual``: max_i |U[handle_i] − q_i| (the handles are fixed: 0 up to rounding).
+    * ``iterations``: local/global iterations run.
     """
 
     name = "arap"
@@ -187,16 +189,18 @@ class ASAP(_MeshDeformer):
     the energy has no unique minimiser (every similarity fixing the target is optimal); the
     solve then returns the translation.
 
-    Options
-    -------
+    Other Parameters
+    ----------------
     vertices : int, default 2000
         Approximate number of mesh vertices.
 
-    Reports
-    -------
-    energy : Σ_t A_t ½((a − d)² + (b + c)²) at the solution (:func:`asap_energy`).
-    residual : max_i |U[handle_i] − q_i| (0: fixed vertices).
-    iterations : 1.
+    Notes
+    -----
+    What the result reports:
+
+    * ``energy``: Σ_t A_t ½((a − d)² + (b + c)²) at the solution (:func:`asap_energy`).
+    * ``residual``: max_i |U[handle_i] − q_i| (0: fixed vertices).
+    * ``iterations``: 1.
     """
 
     name = "asap"

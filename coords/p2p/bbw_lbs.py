@@ -145,10 +145,23 @@ class BBWLBS(Deformer):
     points interpolates the weights piecewise-linearly and blends, so f(p_i) = q_i (up to the
     rounding of the barycentric coordinates, ~1e-16).
 
-    Rotations
-    ---------
-    The BBW paper's point handles carry full affine transformations that the user sets; this
-    benchmark's users only drag them, so the rotations must come from somewhere:
+    Other Parameters
+    ----------------
+    vertices : int, default 2000
+        Approximate number of mesh vertices.
+    max_iter : int, default 100
+        libigl's active-set iteration limit for the weights (a ConvergenceWarning if hit).
+    rotations : "auto", "auto_scale" or (b,) angles, default "auto"
+    scales : None or (b,) positive numbers, default None
+        Only with hand-set angles (None: all 1).
+    fit_iterations : int, default 10
+        Refit rounds of the automatic rotations (0: the global fit only).
+
+    Notes
+    -----
+    **Rotations.** The BBW paper's point handles carry full affine transformations that the
+    user sets; this benchmark's users only drag them, so the rotations must come from
+    somewhere:
 
     * ``rotations=<b angles>`` (radians), ``scales=<b numbers>`` (default 1): set by hand.  The
       same weights with other hand-set values: :meth:`with_rotations` (no recomputation).
@@ -165,24 +178,12 @@ class BBWLBS(Deformer):
       of all targets is then reproduced exactly: the start is that motion, and it is a fixed
       point of the refits.
 
-    Options
-    -------
-    vertices : int, default 2000
-        Approximate number of mesh vertices.
-    max_iter : int, default 100
-        libigl's active-set iteration limit for the weights (a ConvergenceWarning if hit).
-    rotations : "auto", "auto_scale" or (b,) angles, default "auto"
-    scales : None or (b,) positive numbers, default None
-        Only with hand-set angles (None: all 1).
-    fit_iterations : int, default 10
-        Refit rounds of the automatic rotations (0: the global fit only).
+    What the result reports:
 
-    Reports
-    -------
-    energy : the ARAP energy Σ_t A_t min_R ‖J_t − R‖²_F of the LBS-deformed mesh
-        (:func:`coords.p2p.arap.arap_energy`), so that it compares with ``arap``.
-    residual : max_i |f(p_i) − q_i|.
-    iterations : refit rounds run (0 for hand-set rotations).
+    * ``energy``: the ARAP energy Σ_t A_t min_R ‖J_t − R‖²_F of the LBS-deformed mesh
+      (:func:`coords.p2p.arap.arap_energy`), so that it compares with ``arap``.
+    * ``residual``: max_i |f(p_i) − q_i|.
+    * ``iterations``: refit rounds run (0 for hand-set rotations).
     """
 
     name = "bbw_lbs"

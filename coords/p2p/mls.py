@@ -132,19 +132,21 @@ class MLSRigid(_MLS):
     f(v) = q* + (v − p*) μ/|μ| (module docstring); f(p_i) = q_i exactly; a rigid motion of all
     targets is reproduced exactly (μ/|μ| is then its rotation at every v).
 
-    Options
-    -------
+    Other Parameters
+    ----------------
     alpha : float, default 1
         Weight exponent: w_i(v) = |p_i − v|^(−2α) (Eq. 2's α).
 
-    Reports
-    -------
-    energy : Σ_{v ∈ cage vertices} Σ_i w_i(v) |l_v(p_i) − q_i|², the MLS objective (Eq. 1) of
-        the fits at the cage's vertices, summed: a closed-form method has no global energy, and
-        at the control points themselves the objective is degenerate (infinite weight, zero
-        residual).  0 exactly when every fit is exact (e.g. a rigid motion of the targets).
-    residual : max_i |f(p_i) − q_i| (0: the control points are handled exactly).
-    iterations : 1.
+    Notes
+    -----
+    What the result reports:
+
+    * ``energy``: Σ_{v ∈ cage vertices} Σ_i w_i(v) |l_v(p_i) − q_i|², the MLS objective (Eq. 1) of
+      the fits at the cage's vertices, summed: a closed-form method has no global energy, and
+      at the control points themselves the objective is degenerate (infinite weight, zero
+      residual).  0 exactly when every fit is exact (e.g. a rigid motion of the targets).
+    * ``residual``: max_i |f(p_i) − q_i| (0: the control points are handled exactly).
+    * ``iterations``: 1.
     """
 
     name = "mls_rigid"
@@ -158,17 +160,19 @@ class MLSSimilarity(_MLS):
     f(v) = q* + (v − p*) μ / Σ w_i |p̂_i|² (module docstring); f(p_i) = q_i exactly; a
     similarity of all targets is reproduced exactly.
 
-    Options
-    -------
+    Other Parameters
+    ----------------
     alpha : float, default 1
         Weight exponent: w_i(v) = |p_i − v|^(−2α).
 
-    Reports
-    -------
-    energy : Σ_{v ∈ cage vertices} Σ_i w_i(v) |l_v(p_i) − q_i|² with the similarity fits (see
-        :class:`MLSRigid`).
-    residual : max_i |f(p_i) − q_i|.
-    iterations : 1.
+    Notes
+    -----
+    What the result reports:
+
+    * ``energy``: Σ_{v ∈ cage vertices} Σ_i w_i(v) |l_v(p_i) − q_i|² with the similarity fits (see
+      :class:`MLSRigid`).
+    * ``residual``: max_i |f(p_i) − q_i|.
+    * ``iterations``: 1.
     """
 
     name = "mls_similarity"

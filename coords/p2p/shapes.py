@@ -13,7 +13,8 @@ The outlines are the packaged SVG files ``coords/data/{bar,giraffe,snake}.svg`` 
 deformation was computed with them.
 
 Control points (:data:`CONTROL_POINTS`; every point strictly inside its shape)
------------------------------------------------------------------------------
+------------------------------------------------------------------------------
+
 ``bar`` (the rectangle [0, 10] x [0, 1])
     ``"three"`` (Fig. 1): the two far ends, 0.5 from each end at mid-height, and the middle.
 ``giraffe`` (ground at y = 0, facing +x, head near (5.6, 5.2))
@@ -28,17 +29,23 @@ Control points (:data:`CONTROL_POINTS`; every point strictly inside its shape)
     (in the head) of its 10.
 
 Drags (:func:`drag`; step 0 is the rest position, ``steps`` the final one)
------------------------------------------------------------------------
-``bar/three``: the middle point moves straight up by 2.0; the ends stay.
-``giraffe/fig7``: the head is pulled up and forward by 1.5 (at 45 degrees, +(1.06, 1.06)),
-    the tail tip back by 0.5 (-x); neck base, feet and body centre stay.
-``giraffe/fig7_bend``: as ``fig7``, and the mid-neck point moves back by 0.6 (-x), so the
-    neck has to bend.
-``giraffe/fig9``: the head moves 1.0 along the neck towards its base (down and back), the
-    four feet move up by 0.3 and the tail tip moves 0.5 outward along the tail; neck and legs
-    should shorten.
+--------------------------------------------------------------------------
+
+``bar/three``
+    The middle point moves straight up by 2.0; the ends stay.
+``giraffe/fig7``
+    The head is pulled up and forward by 1.5 (at 45 degrees, +(1.06, 1.06)), the tail tip
+    back by 0.5 (-x); neck base, feet and body centre stay.
+``giraffe/fig7_bend``
+    As ``fig7``, and the mid-neck point moves back by 0.6 (-x), so the neck has to bend.
+``giraffe/fig9``
+    The head moves 1.0 along the neck towards its base (down and back), the four feet move
+    up by 0.3 and the tail tip moves 0.5 outward along the tail; neck and legs should shorten.
+
 Those move linearly: ``rest + (step / steps) * displacement``.
-``snake/fig11``: the centre line's heading is blended linearly from the S
+
+``snake/fig11``
+    The centre line's heading is blended linearly from the S
     (:func:`coords.data.make_shapes.snake_heading` with ``bend = 0``) to a gentle C
     (``bend = 1``: constant curvature, 1.6 rad of turn), ``bend = step / steps``; every
     control point follows the centre-line point at its arc length (so the body keeps its

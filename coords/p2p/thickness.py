@@ -85,8 +85,8 @@ class ThicknessPreserving(Deformer):
     """Thickness-preserving deformation (paper Sec. 5.4): module docstring for the energy
     and the solver.
 
-    Options
-    -------
+    Other Parameters
+    ----------------
     scheme : str or Scheme, default "biharmonic_bem"
         A Hermite scheme (with β) that provides second derivatives, by name (built on the
         cage with its defaults) or already built on the same cage.

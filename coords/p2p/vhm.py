@@ -47,8 +47,8 @@ def second_derivative_matrix(cage, points) -> np.ndarray:
 class VariationalHolomorphic(Deformer):
     """Cauchy-coordinate point-to-point deformation (module docstring).
 
-    Options
-    -------
+    Other Parameters
+    ----------------
     samples : int or None, default None
         Boundary samples of the energy, at least one per cage edge; None:
         :data:`~coords.p2p.thickness.SAMPLES_PER_EDGE` per edge on average.

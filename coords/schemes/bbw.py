@@ -23,8 +23,8 @@ class BoundedBiharmonic(FEMScheme):
     a :class:`coords.fem.ConvergenceWarning` is issued if the solver stopped at ``max_iter``
     short of the optimum.
 
-    Options
-    -------
+    Other Parameters
+    ----------------
     max_area, grading
         The mesh options of :class:`coords.fem.FEMScheme`; no grading by default.  Grading makes BBW
         more accurate but not cheap enough to be the default: next to the L's reflex corner (97

@@ -24,8 +24,8 @@ class BiharmonicFEM(FEMScheme):
     with the cotangent Laplacian and Voronoi masses on a Triangle quality mesh (Jacobson,
     Tosun, Sorkine, Zorin 2010), one factorisation for all 2m right-hand sides.
 
-    Options
-    -------
+    Other Parameters
+    ----------------
     max_area, grading
         The mesh options of :class:`coords.fem.FEMScheme`, grading 0.75 by default.  The subtracted
         σ removes the vertex singularities of the data, not the wedge modes of reflex corners, so

@@ -28,8 +28,8 @@ class BiharmonicPlate(FEMScheme):
     vertices, one factorisation for all 2m right-hand sides.  Independent of
     ``biharmonic_fem`` (mixed P1 method with libigl's cotangent Laplacian) except for the mesh.
 
-    Options
-    -------
+    Other Parameters
+    ----------------
     max_area, grading
         The mesh options of :class:`coords.fem.FEMScheme`, grading 0.75 by default.  The subtracted
         σ removes the vertex singularities of the data, not the wedge modes of reflex corners, so

@@ -19,8 +19,8 @@ class HarmonicFEM(FEMScheme):
     minimum angle, graded toward the cage vertices) and solved by ``igl.harmonic`` (k = 1),
     with the hat functions prescribed at every boundary mesh vertex.
 
-    Options
-    -------
+    Other Parameters
+    ----------------
     max_area, grading
         The mesh options of :class:`coords.fem.FEMScheme`, grading 0.75 by default.  Against a
         converged P2 reference at 97 points 0.1-0.35 from the L's reflex corner the error is 1.5e-2

@@ -77,8 +77,8 @@ class HermiteMeanValue(Scheme):
     ``g(x) = Σ_i α_i(x) f_i + Σ_k β_k(x) d_k`` interpolates piecewise-linear values ``f`` (hat
     functions, ``f_i`` at vertex i) and the inward normal derivative ``d_k`` on edge k.
 
-    Options
-    -------
+    Other Parameters
+    ----------------
     quadrature_order : int, default 12
         Gauss-Legendre nodes per panel of the composite quadrature of the integrals K (module
         docstring Eq. 1), 2 to 64.  Only α depends on it (β is in closed form).  Measured

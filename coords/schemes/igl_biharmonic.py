@@ -28,8 +28,8 @@ class IglBiharmonic(FEMScheme):
     α on an edge is *not* the hat function and ``edge_interpolating = False``.  Handles are
     points, not regions.  Provided as a baseline for comparisons.
 
-    Options
-    -------
+    Other Parameters
+    ----------------
     max_area, grading
         The mesh options of :class:`coords.fem.FEMScheme`; no grading by default.
 
