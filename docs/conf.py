@@ -29,8 +29,8 @@ extensions = [
     "numpydoc",
     "myst_parser",
     "pipes",           # docs/_ext/pipes.py: |x| in docstrings is the absolute value
-    # "sphinx_gallery.gen_gallery",
-    # "paper_results",   # docs/_ext/paper_results.py: the results pages from paper_figs/*.json
+    "sphinx_gallery.gen_gallery",
+    "paper_results",   # docs/_ext/paper_results.py: the results pages from paper_figs/*.json
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
