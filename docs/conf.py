@@ -33,6 +33,8 @@ extensions = [
     "paper_results",   # docs/_ext/paper_results.py: the results pages from paper_figs/*.json
 ]
 
+# show text as written (claims are compared with the JSON character for character)
+smartquotes = False
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 exclude_patterns = ["_build", "examples/README.rst", "**/GALLERY_HEADER.rst"]
 templates_path = ["_templates"]

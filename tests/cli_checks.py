@@ -1,6 +1,6 @@
 """Checks shared by the command-line tests (``compare.viewer``, ``compare.viewer.p2p`` and
 ``python -m experiments``): every error is one stderr line ``PROG: error: ...`` with exit status 2
-(README, "Command line"), and a window asked for where none can open is such an error."""
+(docs/schemes.md, "Looking at coordinates"), and a window asked for where none can open is such an error."""
 
 from __future__ import annotations
 

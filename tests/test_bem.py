@@ -353,8 +353,8 @@ def test_harmonic_bem_converges_to_exact_harmonic_function(options):
     assert np.polyfit(np.log(sizes), np.log(errors), 1)[0] >= 1.8, errors
 
 
-# Targets at the default refinement (requirements, not measurements; README "Targets of the
-# work"): the normal-derivative residuals 0.02, the values those of α and β/diameter at 2% of
+# Targets at the default refinement (requirements, not measurements; docs/bem_accuracy.md, "Targets
+# of the work"): the normal-derivative residuals 0.02, the values those of α and β/diameter at 2% of
 # the diameter inside (5e-3, 2e-3).  Measured at the defaults (python -m compare.bem_accuracy
 # --cages square l_shape star comb pants): |e|·|∂α/∂n| 3.4e-4, 3.3e-4, 8.8e-4, 5.7e-3, 2.4e-3,
 # |∂β/∂n - δ| <= 8.7e-4, |α - hat| <= 1.9e-4, |β|/|e| <= 1.5e-4.

@@ -13,7 +13,7 @@ Targets (issue "Biharmonic coordinates that are right on every cage"), at points
 random polygons, and for α of ``biharmonic_bem`` on the built-in cages and most random
 polygons; next to vertices sharper than about 15° α of ``biharmonic_bem`` was measured up to
 3.7e-3 at 8% (a random 23-gon with a 12° vertex) and 4.7e-3 at 2% (a 22-gon with an 11° spike;
-README), so its bounds on random polygons are the measured ones,
+docs/bem_accuracy.md), so its bounds on random polygons are the measured ones,
 :data:`MEASURED_ALPHA_BOUNDS` (a shortfall, not a target; these examples as drawn meet the
 targets).  A
 comparison is only meaningful where the reference is better than the bound, so every test
@@ -148,7 +148,7 @@ def test_harmonic_coordinates_match_the_p2_reference_on_random_polygons(vertices
 
 
 #: Neumann target: |e|·|∂α/∂n| and |∂β_j/∂n - δ_ij| <= 0.02 at t in [0.3, 0.7] of every edge.
-#: Met on the built-in cages (test_bem.py); on random polygons measured bounds (README):
+#: Met on the built-in cages (test_bem.py); on random polygons measured bounds (docs/bem_accuracy.md):
 #: |e|·|∂α/∂n| up to 0.081, |∂β/∂n - δ| up to 0.038, largest on long edges across narrow parts.
 MEASURED_NEUMANN = {"dalpha_dn": 0.1, "dbeta_dn": 0.05}
 
@@ -199,7 +199,7 @@ def test_accuracy_table_command(capsys):
 
 
 def test_smooth_data_study_measures_the_data_not_the_solver():
-    """Why the paper's recipe looks more accurate in ``experiments/fem_vs_bem`` (README): with
+    """Why the paper's recipe looks more accurate in ``experiments/fem_vs_bem`` (docs/bem_accuracy.md): with
     vertex values and per-edge averaged normal derivatives of x⁴ − y⁴ on a 16-edge square, the
     clamped-plate solution of those *data* (the Morley-σ reference with the same f, d) differs
     from x⁴ − y⁴ itself by 6.9e-2; the consistent formulation solves that problem (1.5e-3 from

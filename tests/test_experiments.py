@@ -135,21 +135,19 @@ def test_table_has_one_row_per_committed_claim(capsys):
         "square_self_maps", "bar_bending"}
 
 
-def test_readme_claims_table_is_the_table_of_the_committed_results(capsys):
-    """The README's claims table ("The paper's figures and claims, measured") is what
-    ``python -m experiments --table`` prints from paper_figs/*.json, row for row: a rerun that
-    moved a committed value fails here until the README is updated with it."""
-    assert main(["--table"]) == 0
-    table = capsys.readouterr().out.strip().splitlines()
-    assert readme_table(table[0]) == table
+# Every committed claim is shown on the docs' results pages, which are generated from the JSON
+# (tests/test_docs.py checks each page row for row); the README keeps only an excerpt of the
+# scheme table, checked here.
 
 
-def test_readme_scheme_table_is_the_committed_scheme_report():
-    """The README's scheme table ("Every scheme side by side") is the committed
-    paper_figs/scheme_report.md, row for row."""
+def test_readme_scheme_table_rows_are_rows_of_the_committed_scheme_report():
+    """The README's excerpt of the scheme table ("What we found") has the header of the
+    committed paper_figs/scheme_report.md and only rows of it, unchanged."""
     table = [line for line in (COMMITTED / "scheme_report.md").read_text().splitlines()
              if line.startswith("|")]
-    assert readme_table(table[0]) == table
+    excerpt = readme_table(table[0])
+    assert excerpt[:2] == table[:2] and len(excerpt) > 3
+    assert set(excerpt[2:]) <= set(table[2:]), set(excerpt[2:]) - set(table[2:])
 
 
 def readme_table(header: str) -> list:

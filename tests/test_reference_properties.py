@@ -98,7 +98,7 @@ BBW = 1e-7
 #: tests/test_reference_properties.py``).
 WANG = 1e-8
 #: The lightning schemes' own error is their boundary residual, ≤ 1e-6 at the options below
-#: (README "Lightning"); held to their reference's bound plus that.
+#: (docs/lightning.md); held to their reference's bound plus that.
 LIGHTNING = 1e-6
 #: Bounded fits for the property test (cost: seconds per polygon; tol is met or warned).
 LIGHTNING_OPTIONS = {"max_columns": 1500}

@@ -350,7 +350,7 @@ class ConsistentSystem(BoundarySystem):
         perimeter.  For data whose normal derivatives jump at a vertex the exact Laplacian
         grows like 1/r there (the singular functions Xφ, Yφ), so this energy grows like
         log(1/h) under refinement: the paper's AHAP energy is not finite for the exact
-        coordinates unless the data are compatible at every vertex (README).
+        coordinates unless the data are compatible at every vertex (docs/bem_accuracy.md).
 
         Returns
         -------

@@ -12,7 +12,7 @@ from ..registry import Option, Scheme
 from .consistent import ConsistentSystem
 from .system import PaperSystem, stack_components
 
-#: Defaults of the consistent formulation (README, "Choosing the BEM defaults").
+#: Defaults of the consistent formulation (docs/bem_accuracy.md, "Choosing the BEM defaults").
 DEFAULT_SUBEDGE_LENGTH = 0.06
 #: Sub-edges across narrow parts and next to sharp vertices: at most this fraction of the gap.
 #: Measured with ``python -m compare.bem_accuracy`` (13 cages, 8 random polygons): 0.2 left α

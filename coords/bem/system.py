@@ -274,7 +274,7 @@ class PaperSystem(BoundarySystem):
 
     Kept for comparison: stage 1 lets (l, k) stop being a consistent pair, and nothing treats
     the vertex singularities, which makes this formulation inaccurate on ordinary cages
-    (README, "What we found about the BEM").
+    (docs/bem_accuracy.md).
 
     Parameters
     ----------

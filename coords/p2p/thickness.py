@@ -134,7 +134,7 @@ class ThicknessPreserving(Deformer):
     vertices and the integral of Eq. (22) diverges; the sum over uniform samples (the paper's
     discretisation) grows with their number and the optimum depends on it: on the bar drag of
     the Fig. 1 experiment E = 2.28, 5.59, 11.56, 21.79 for 2, 4, 8, 16 samples per edge, and
-    the map moves by 7.8% of the diameter between 4 and 16 per edge (README, "Findings").
+    the map moves by 7.8% of the diameter between 4 and 16 per edge (docs/deformation.md, "Findings").
 
     Robustness.  A cold solve starts from the best rigid fit of the control points and walks
     to the targets in steps of at most ``CONTINUATION_STEP`` × diameter, each with its own

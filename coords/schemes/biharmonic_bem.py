@@ -20,8 +20,8 @@ class BiharmonicBEM(BEMScheme):
     Exact in both formulations: partition of unity (6), identity reproduction (5),
     α_j(v_i) = δ_ij and β(v_i) = 0 (the Lagrange recombination of :mod:`coords.bem.system`).
     The rest of the Hermite property (7) and the values inside are discretisation errors,
-    measured against independent clamped-plate solutions (README, "What we found about the
-    BEM"): the consistent formulation meets them to the accuracy stated there, the paper's
+    measured against independent clamped-plate solutions (docs/bem_accuracy.md): the
+    consistent formulation meets them to the accuracy stated there, the paper's
     formulation misses them by up to 0.1-1 on ordinary cages.  Derivatives (``derivatives=1,
     2``) are analytic; on the open edges they are the exact inner limits.
     """

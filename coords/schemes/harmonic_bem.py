@@ -17,7 +17,7 @@ class HarmonicBEM(BEMScheme):
     ``A = pinv(Ψ_H)(S - Φ_H)`` from the same matrices as the paper's biharmonic system.  Both
     reproduce constants and linear functions exactly and meet ``w_j(v_i) = δ_ij`` exactly (the
     Lagrange recombination); the values on the edges and inside are measured against a graded
-    P2 finite-element reference (README).
+    P2 finite-element reference (docs/bem_accuracy.md).
     """
 
     name = "harmonic_bem"

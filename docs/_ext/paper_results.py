@@ -144,10 +144,10 @@ def experiment_page(name: str, data: dict, markdown: str | None = None) -> str:
     lines = [f".. _results-{name}:", ""] + title(name, "=")
     lines += [f"``python -m experiments {name}`` writes ``paper_figs/{name}.json`` and "
               f"``paper_figs/{name}.png``; {held} of its {len(claims)} claims hold.", ""]
-    if data.get("paper"):
-        lines += title("What the paper says", "-") + ["   " + text(data["paper"]), ""]
     if data.get("figure"):
         lines += [f".. image:: {data['figure']}", f"   :alt: {name}", "   :width: 100%", ""]
+    if data.get("paper"):
+        lines += title("What the paper says", "-") + ["   " + text(data["paper"]), ""]
     lines += title("Claims", "-") + claims_table(claims)
     if data.get("explanation"):
         lines += title("What the results mean", "-") + prose(data["explanation"])
@@ -156,7 +156,7 @@ def experiment_page(name: str, data: dict, markdown: str | None = None) -> str:
     rest = {k: v for k, v in data.items() if k not in SHOWN_FIELDS}
     if rest:
         lines += title("Parameters and measured values", "-")
-        lines += ["The rest of the JSON, as written:", "", ".. code-block:: text", ""]
+        lines += ["The rest of the JSON, as written:", "", ".. code:: text", ""]
         lines += ["   " + line for line in dump(rest).splitlines()] + [""]
     if data.get("versions"):
         lines += ["Library versions of the run: " + ", ".join(

@@ -1,0 +1,189 @@
+"""The documentation: its results pages show every committed claim, and the site builds with
+warnings as errors (``sphinx-build -W --keep-going -b html docs OUT``, the command of the docs'
+"Regenerating the figures, testing, layout" page).
+
+The results pages are generated from ``paper_figs/*.json`` by ``docs/_ext/paper_results.py``;
+the checks here read what docutils (fast tests) or Sphinx (the build) made of them, so a claim
+that the generator dropped, mis-escaped or reformatted fails here.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+COMMITTED = ROOT / "paper_figs"
+DOCS = ROOT / "docs"
+sys.path.insert(0, str(DOCS / "_ext"))
+
+import paper_results  # noqa: E402  (docs/_ext, not a package)
+
+docutils_core = pytest.importorskip("docutils.core")
+from docutils import nodes  # noqa: E402
+
+
+def committed_results() -> list[Path]:
+    paths = sorted(COMMITTED.glob("*.json"))
+    assert len(paths) >= 10, "paper_figs/ holds the committed results"
+    return paths
+
+
+def doctree(rst: str):
+    """docutils' document of ``rst``; any warning (level 2) is an error."""
+    return docutils_core.publish_doctree(rst, settings_overrides={
+        "report_level": 2, "halt_level": 2, "warning_stream": False})
+
+
+def table_rows(table) -> list[list[str]]:
+    """The rows of a docutils table node as lists of cell texts (the header row first)."""
+    return [[entry.astext().strip() for entry in row.findall(nodes.entry)]
+            for row in table.findall(nodes.row)]
+
+
+def section(document, title: str):
+    [found] = [s for s in document.findall(nodes.section) if s[0].astext() == title]
+    return found
+
+
+def expected_row(claim: dict) -> list[str]:
+    """A claim as the table must show it: the JSON's text, its value and threshold as
+    ``python -m experiments --table`` prints them, and the verdict."""
+    return [claim["claim"], claim["metric"], f"{claim['value']:.3g}", f"{claim['threshold']:.3g}",
+            "yes" if claim["holds"] else "no"]
+
+
+@pytest.mark.parametrize("path", committed_results(), ids=lambda p: p.stem)
+def test_results_page_shows_every_claim_of_the_committed_json(path):
+    data = json.loads(path.read_text())
+    md = path.with_suffix(".md")
+    page = paper_results.experiment_page(path.stem, data, md.read_text() if md.exists() else None)
+    document = doctree(page)
+    [table] = section(document, "Claims").findall(nodes.table)
+    rows = table_rows(table)
+    assert rows[0][:5] == ["claim", "metric", "value", "threshold", "holds"]
+    extras = rows[0][5:]
+    assert [row[:5] for row in rows[1:]] == [expected_row(c) for c in data["claims"]]
+    # any further per-claim field (note, why, category, ...) has its column
+    assert [row[5:] for row in rows[1:]] == [[str(c.get(k, "")) for k in extras] for c in data["claims"]]
+    assert set(extras) == {k for c in data["claims"] for k in c} - set(paper_results.CLAIM_FIELDS)
+    images = [n["uri"] for n in document.findall(nodes.image)]
+    assert images == [data["figure"]] and (COMMITTED / data["figure"]).exists()
+    if isinstance(data.get("explanation"), str):
+        shown = " ".join(section(document, "What the results mean").astext().split())
+        assert " ".join(data["explanation"].split()) in shown
+    if data.get("paper"):
+        [quote] = section(document, "What the paper says").findall(nodes.block_quote)
+        assert quote.astext() == " ".join(data["paper"].split())
+
+
+def test_scheme_report_table_is_the_committed_markdown():
+    """The table on "The schemes" page (and on the scheme_report results page) is
+    ``paper_figs/scheme_report.md``, cell for cell."""
+    lines = [line for line in (COMMITTED / "scheme_report.md").read_text().splitlines() if line.startswith("|")]
+    expected = [[c.strip().replace("\\|", "|").replace("`", "") for c in re.split(r"(?<!\\)\|", line)[1:-1]]
+                for i, line in enumerate(lines) if i != 1]
+    [table] = paper_results.markdown_tables((COMMITTED / "scheme_report.md").read_text())
+    [rendered] = doctree("\n".join(paper_results.markdown_table(table))).findall(nodes.table)
+    assert table_rows(rendered) == expected
+    assert ".. include:: results/scheme_report.tables.inc" in (DOCS / "schemes.md").read_text()
+
+
+def test_results_page_shows_any_further_field_and_structured_explanations():
+    """Claims may carry ``why``/``category`` fields and an experiment an ``explanation`` that is
+    a string, a list or a mapping: each is shown as written, markup characters included."""
+    data = {
+        "paper": "Figure 0: *not* emphasis, |e| is a length",
+        "figure": "x.png",
+        "claims": [
+            {"claim": "- starts like a bullet, |e| ∂α/∂n", "metric": "a_b_", "value": -0.0474,
+             "threshold": 0.02, "holds": False, "why": "`not code` and *stars*", "category": "metric"},
+            {"claim": "1. starts like a list", "metric": "m", "value": 12345678.0, "threshold": 1e-8,
+             "holds": True},
+        ],
+        "explanation": {"consistent": ["first: |x|", "second _y_"], "paper": "plain text"},
+        "parameters": {"n": 3, "values": [1.0, float("inf")]},
+    }
+    document = doctree(paper_results.experiment_page("synthetic", data))
+    rows = table_rows(next(section(document, "Claims").findall(nodes.table)))
+    assert rows == [
+        ["claim", "metric", "value", "threshold", "holds", "category", "why"],
+        ["- starts like a bullet, |e| ∂α/∂n", "a_b_", "-0.0474", "0.02", "no", "metric", "`not code` and *stars*"],
+        ["1. starts like a list", "m", "1.23e+07", "1e-08", "yes", "", ""],
+    ]
+    explanation = section(document, "What the results mean")
+    assert [item.astext() for item in explanation.findall(nodes.list_item)] == ["first: |x|", "second _y_"]
+    assert "consistent" in explanation.astext() and "plain text" in explanation.astext()
+    [quote] = section(document, "What the paper says").findall(nodes.block_quote)
+    assert quote.astext() == "Figure 0: *not* emphasis, |e| is a length"
+    assert '"values": [1.0, Infinity]' in section(document, "Parameters and measured values").astext()
+
+
+def test_generate_writes_a_page_per_result_and_the_figures(tmp_path):
+    names = paper_results.generate(COMMITTED, tmp_path)
+    assert names == [p.stem for p in committed_results()]
+    index = (tmp_path / "index.rst").read_text()
+    for path in committed_results():
+        data = json.loads(path.read_text())
+        held = sum(c["holds"] for c in data["claims"])
+        assert f":ref:`{path.stem} <results-{path.stem}>`" in index
+        assert f"{held} / {len(data['claims'])}" in index
+        assert (tmp_path / f"{path.stem}.rst").exists()
+    assert sorted(p.name for p in tmp_path.glob("*.png")) == sorted(p.name for p in COMMITTED.glob("*.png"))
+
+
+def build_docs(out: Path) -> subprocess.CompletedProcess:
+    env = dict(os.environ, MPLBACKEND="Agg", OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1",
+               MKL_NUM_THREADS="1")
+    return subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
+                           "-d", str(out / "doctrees"), str(DOCS), str(out / "html")],
+                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=900)
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    for module in ("sphinx", "numpydoc", "sphinx_gallery", "myst_parser", "pydata_sphinx_theme"):
+        pytest.importorskip(module, reason="the docs extra: pip install -e '.[docs]'")
+    out = tmp_path_factory.mktemp("docs")
+    run = build_docs(out)
+    return run, out / "html"
+
+
+def html_rows(page: Path) -> list[list[str]]:
+    text = page.read_text()
+    return [[" ".join(html.unescape(re.sub(r"<[^>]+>", "", cell)).split())
+             for cell in re.findall(r"<t[dh][^>]*>(.*?)</t[dh]>", row, re.S)]
+            for row in re.findall(r"<tr[^>]*>(.*?)</tr>", text, re.S)]
+
+
+@pytest.mark.slow
+def test_docs_build_without_warnings(built):
+    run, html_dir = built
+    assert run.returncode == 0, run.stderr[-5000:]
+    assert "WARNING" not in run.stderr and "ERROR" not in run.stderr, run.stderr[-5000:]
+    # the generated results: every claim of every committed JSON on its page
+    for path in committed_results():
+        data = json.loads(path.read_text())
+        rows = html_rows(html_dir / "results" / f"{path.stem}.html")
+        claims = [row[:5] for row in rows if len(row) >= 5 and row[1:2] != ["metric"]]
+        assert claims[:len(data["claims"])] == [expected_row(c) for c in data["claims"]], path.stem
+    # the API reference documents every public name of coords
+    import coords
+
+    api = " ".join(p.read_text() for p in (html_dir / "api" / "generated").glob("*.html"))
+    for name in coords.__all__:
+        obj = getattr(coords, name)
+        anchor = f'id="{getattr(obj, "__module__", "coords")}.{name}"' if callable(obj) else name
+        assert anchor in api, name
+    # the gallery ran its examples: each page has the figure it drew
+    examples = sorted(p.stem for p in (DOCS / "examples").glob("plot_*.py"))
+    assert len(examples) == 4
+    for name in examples:
+        assert f"sphx_glr_{name}_001.png" in (html_dir / "auto_examples" / f"{name}.html").read_text(), name
