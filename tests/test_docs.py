@@ -180,8 +180,10 @@ def test_docs_build_without_warnings(built):
     api = " ".join(p.read_text() for p in (html_dir / "api" / "generated").glob("*.html"))
     for name in coords.__all__:
         obj = getattr(coords, name)
-        anchor = f'id="{getattr(obj, "__module__", "coords")}.{name}"' if callable(obj) else name
-        assert anchor in api, name
+        # functions and classes where they are defined; data (ALIASES) in its defining module
+        anchor = (re.escape(f'id="{obj.__module__}.{name}"') if callable(obj)
+                  else rf'id="coords\.[a-z_.]+\.{name}"')
+        assert re.search(anchor, api), name
     # the gallery ran its examples: each page has the figure it drew
     examples = sorted(p.stem for p in (DOCS / "examples").glob("plot_*.py"))
     assert len(examples) == 4

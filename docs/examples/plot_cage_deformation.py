@@ -4,8 +4,9 @@ Deform a shape with a cage
 
 A cage-based map sends a point x to f(x) = Σ α_j(x) f_j + β_j(x) d_j (paper Eq. 4): f_j the
 target vertices, d_j the normal derivatives.  With ``orthogonal_derivatives`` (Sec. 5.1,
-s_j = 1) d_j is the rotated unit normal of each target edge, so the map meets the target
-boundary at right angles.  ``mean_value`` has no β: its map is Σ α_j f_j.
+s_j = 1) d_j is the unit normal of each target edge, so the map keeps right angles at the
+target boundary: the checker lines leave it square.  ``mean_value`` has no β: its map is
+Σ α_j f_j, and its checker lines meet the target edges at the angles interpolation gives.
 """
 
 import matplotlib.pyplot as plt
@@ -15,9 +16,12 @@ import coords
 from coords.deform import cage_map, orthogonal_derivatives
 from compare.plotting import draw_cage, draw_deformed, render_mesh
 
-cage = coords.Cage(coords.shapes.square())
-# the target: the top edge pushed to the right and the right edge tilted
-target = cage.vertices + np.array([[0.0, 0.0], [0.2, 0.0], [0.6, 0.3], [0.3, 0.1]])
+# the unit square with its edge midpoints as vertices (8 vertices, 8 edges)
+cage = coords.Cage([[0, 0], [0.5, 0], [1, 0], [1, 0.5], [1, 1], [0.5, 1], [0, 1], [0, 0.5]])
+# the target: the top midpoint pulled up, the right midpoint pushed in
+target = cage.vertices.copy()
+target[5] += [0.0, 0.35]
+target[3] += [-0.2, 0.0]
 
 tri = render_mesh(cage, resolution=40)
 points = np.column_stack([tri.x, tri.y])
