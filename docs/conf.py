@@ -28,7 +28,7 @@ extensions = [
     "sphinx.ext.intersphinx",
     "numpydoc",
     "myst_parser",
-    "pipes",           # docs/_ext/pipes.py: |x| in docstrings is the absolute value
+    "docstring_pipes", # docs/_ext/docstring_pipes.py: |x| in docstrings is the absolute value
     "sphinx_gallery.gen_gallery",
     "paper_results",   # docs/_ext/paper_results.py: the results pages from paper_figs/*.json
 ]

@@ -126,6 +126,20 @@ def test_results_page_shows_any_further_field_and_structured_explanations():
     assert '"values": [1.0, Infinity]' in section(document, "Parameters and measured values").astext()
 
 
+def test_docstring_pipes_are_absolute_values_outside_literal_text():
+    """docs/_ext/docstring_pipes.py: |x| in prose is escaped (an absolute value, not an RST
+    substitution); inline literals, roles, literal blocks and doctests keep their pipes."""
+    import docstring_pipes  # docs/_ext/docstring_pipes.py
+
+    lines = ["|e| |∂α/∂n| and ``|x|`` and :math:`|y|`, a single | too", "", "Example::", "",
+             "    |kept|", "", ">>> abs(-1) | 0", "1", "", "after |z|"]
+    assert docstring_pipes.escape_pipes(lines) == [
+        r"\|e\| \|∂α/∂n\| and ``|x|`` and :math:`|y|`, a single \| too", "", "Example::", "",
+        "    |kept|", "", ">>> abs(-1) | 0", "1", "", r"after \|z\|"]
+    document = doctree("\n".join(docstring_pipes.escape_pipes(["Lengths |e| and |μ|, a lone |."])))
+    assert document.astext() == "Lengths |e| and |μ|, a lone |."
+
+
 def test_generate_writes_a_page_per_result_and_the_figures(tmp_path):
     names = paper_results.generate(COMMITTED, tmp_path)
     assert names == [p.stem for p in committed_results()]
@@ -167,7 +181,9 @@ def html_rows(page: Path) -> list[list[str]]:
 def test_docs_build_without_warnings(built):
     run, html_dir = built
     assert run.returncode == 0, run.stderr[-5000:]
-    assert "WARNING" not in run.stderr and "ERROR" not in run.stderr, run.stderr[-5000:]
+    # -q leaves only warnings and errors on stderr: Sphinx's, and Python's (numpydoc's unknown
+    # sections, which drop the section's text) alike
+    assert not run.stderr.strip(), run.stderr[-5000:]
     # the generated results: every claim of every committed JSON on its page
     for path in committed_results():
         data = json.loads(path.read_text())
