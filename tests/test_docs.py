@@ -44,7 +44,7 @@ def doctree(rst: str):
 
 def table_rows(table) -> list[list[str]]:
     """The rows of a docutils table node as lists of cell texts (the header row first)."""
-    return [[entry.astext().strip() for entry in row.findall(nodes.entry)]
+    return [[" ".join(entry.astext().split()) for entry in row.findall(nodes.entry)]
             for row in table.findall(nodes.row)]
 
 
@@ -53,11 +53,19 @@ def section(document, title: str):
     return found
 
 
+def shown(value) -> str:
+    """A JSON value as a cell shows it: numbers as ``python -m experiments --table`` prints
+    them, text with its runs of white space (line breaks included) as single spaces."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return f"{value:.3g}"
+    return " ".join(str(value).split())
+
+
 def expected_row(claim: dict) -> list[str]:
-    """A claim as the table must show it: the JSON's text, its value and threshold as
-    ``python -m experiments --table`` prints them, and the verdict."""
-    return [claim["claim"], claim["metric"], f"{claim['value']:.3g}", f"{claim['threshold']:.3g}",
-            "yes" if claim["holds"] else "no"]
+    """A claim as the table must show it: the JSON's text, its value and threshold, and the
+    verdict."""
+    return [shown(claim[k]) for k in ("claim", "metric", "value", "threshold")] + [
+        "yes" if claim["holds"] else "no"]
 
 
 @pytest.mark.parametrize("path", committed_results(), ids=lambda p: p.stem)
@@ -72,7 +80,8 @@ def test_results_page_shows_every_claim_of_the_committed_json(path):
     extras = rows[0][5:]
     assert [row[:5] for row in rows[1:]] == [expected_row(c) for c in data["claims"]]
     # any further per-claim field (note, why, category, ...) has its column
-    assert [row[5:] for row in rows[1:]] == [[str(c.get(k, "")) for k in extras] for c in data["claims"]]
+    assert [row[5:] for row in rows[1:]] == [[" ".join(str(c.get(k, "")).split()) for k in extras]
+                                             for c in data["claims"]]
     assert set(extras) == {k for c in data["claims"] for k in c} - set(paper_results.CLAIM_FIELDS)
     images = [n["uri"] for n in document.findall(nodes.image)]
     assert images == [data["figure"]] and (COMMITTED / data["figure"]).exists()
