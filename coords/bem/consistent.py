@@ -22,7 +22,7 @@ represent.  Here the coordinates are
   per sub-edge by Gauss-Legendre), l piecewise linear and k piecewise constant.
 
 The unknowns (l, k, γ) solve one weighted least-squares problem over collocation points q
-(the refined vertices and ``collocation`` points inside each sub-edge):
+(the refined vertices and ``collocation`` points inside each sub-edge)::
 
     Eq. (16):  S l - Φ_H l - Ψ_H k = 0                          (Δū is harmonic: its Cauchy data
                                                                  are consistent)   weight (h_q/h)²
@@ -350,7 +350,7 @@ class ConsistentSystem(BoundarySystem):
         perimeter.  For data whose normal derivatives jump at a vertex the exact Laplacian
         grows like 1/r there (the singular functions Xφ, Yφ), so this energy grows like
         log(1/h) under refinement: the paper's AHAP energy is not finite for the exact
-        coordinates unless the data are compatible at every vertex (README).
+        coordinates unless the data are compatible at every vertex (docs/bem_accuracy.md).
 
         Returns
         -------
