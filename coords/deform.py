@@ -12,8 +12,10 @@ Choices of d from the target cage alone, with ``n̂'_j`` the target edge's inwar
   counter-clockwise cage this is ``d_j = i (f_{j+1} - f_j) / |e_j|`` in complex notation and
   the map is ``Σ C_j f_j`` with the complex coordinates of :func:`complex_coordinates`;
 * :func:`ahap_derivatives` — As-Harmonic-As-Possible (Sec. 5.3): minimise the boundary
-  harmonicity ``Σ ‖l‖²`` (Eq. 20 discretised as the paper does, over the BEM's Laplacian
-  values at the refined vertices) over ``s_j >= 0``, a non-negative least-squares problem.
+  harmonicity over ``s_j >= 0``, a non-negative least-squares problem; by default Eq. 20
+  discretised as the paper does (``Σ ‖l‖²`` over the BEM's Laplacian values), with
+  ``energy="regular"`` Eq. 20 without the vertex singular parts (finite for the exact
+  coordinates), or over the domain.
 """
 
 from __future__ import annotations
@@ -134,6 +136,71 @@ def complex_coordinates(result: Coordinates, cage) -> np.ndarray:
     return result.alpha + 1j * (np.roll(scaled, 1, axis=1) - scaled)
 
 
+#: Gauss-Legendre nodes per edge of the boundary quadrature of ``energy="regular"``.
+REGULAR_NODES = 32
+
+
+def _edge_quadrature(scheme, nodes: int = REGULAR_NODES):
+    """Gauss-Legendre points on every edge, off the scheme's virtual vertices (where boundary
+    derivatives are refused), with their edge index and weights ``w |e_j|`` (they sum to the
+    perimeter)."""
+    cage = scheme.cage
+    x, w = np.polynomial.legendre.leggauss(nodes)
+    t, w = (x + 1) / 2, w / 2
+    edge = np.repeat(np.arange(cage.m), nodes)
+    tt = np.tile(t, cage.m)
+    weight = np.tile(w, cage.m) * cage.edge_lengths[edge]
+    params = getattr(getattr(scheme, "system", None), "virtual_vertex_parameters", None)
+    if params is not None:
+        keep = np.array([not len(params[j]) or np.abs(params[j] - v).min() > 1e-9
+                         for j, v in zip(edge, tt)])
+        edge, tt, weight = edge[keep], tt[keep], weight[keep]
+    points = cage.vertices[edge] + tt[:, None] * cage.edges[edge]
+    return points, edge, weight
+
+
+def vertex_singular_laplacian(cage: Cage, points, target) -> tuple:
+    """Laplacian of the vertex singular parts ``c₁ Xφ + c₂ Yφ`` of the map, as affine functions of s.
+
+    At every vertex the map's data (target slopes ``(f_{j+1} - f_j)/|e_j|`` and normal derivatives
+    ``d_j = s_j n̂'_j`` of the two edges) fix the coefficients of the biharmonic functions
+    ``Xφ, Yφ`` (:func:`coords.bem.corners.vertex_singular_coefficients`), whose Laplacian
+    ``2(c₂ X - c₁ Y)/r²`` is the part of Δf that is not square integrable on the boundary.
+
+    Parameters
+    ----------
+    cage : Cage
+    points : (N, 2) array_like
+        Points off the vertices.
+    target : (m, 2) array_like
+
+    Returns
+    -------
+    S0 : (N, 2) float
+        The singular Laplacian for s = 0.
+    S : (N, m, 2) float
+        Its change per unit s_j.
+    """
+    from .bem.corners import vertex_singular_coefficients
+
+    f = target_vertices(cage, target)
+    n = target_normals(cage, f)
+    m = cage.m
+    slopes = np.zeros((m, 2 + 2 * m))
+    slopes[:, :2] = (np.roll(f, -1, axis=0) - f) / cage.edge_lengths[:, None]
+    ddata = np.zeros((m, 2 + 2 * m))
+    ddata[np.arange(m), 2 + 2 * np.arange(m)] = n[:, 0]
+    ddata[np.arange(m), 3 + 2 * np.arange(m)] = n[:, 1]
+    c = vertex_singular_coefficients(cage.interior_angles, slopes, ddata)  # (m, 2, 2 + 2m)
+    rel = points_array(points, "points")[:, None, :] - cage.vertices[None]  # (N, m, 2)
+    X = np.einsum("nmk,mk->nm", rel, cage.tangents)
+    Y = np.einsum("nmk,mk->nm", rel, cage.normals)
+    r2 = X**2 + Y**2
+    # Δ(Xφ) = 2 ∂φ/∂X = -2Y/r², Δ(Yφ) = 2 ∂φ/∂Y = 2X/r²
+    lap = np.einsum("nv,vc->nc", -2 * Y / r2, c[:, 0]) + np.einsum("nv,vc->nc", 2 * X / r2, c[:, 1])
+    return lap[:, :2], lap[:, 2:].reshape(len(rel), m, 2)
+
+
 def ahap_derivatives(scheme: Scheme, target, energy: str = "boundary", points=None):
     """As-Harmonic-As-Possible normal derivatives (paper Sec. 5.3).
 
@@ -146,11 +213,18 @@ def ahap_derivatives(scheme: Scheme, target, energy: str = "boundary", points=No
         A scheme with a :meth:`~coords.bem.scheme.BEMScheme.laplacian_operator` and
         ``biharmonic = True``.
     target : (m, 2) array_like
-    energy : {"boundary", "domain"}
-        ``"boundary"`` (the paper's Eq. 20 as it discretises it): ``Σ_i ‖l_i‖²`` over the BEM
-        Laplacian values at the refined vertices, ``l = LB f + LC d``.  ``"domain"`` (the
-        variant the paper mentions, "integrating over the entire domain"): ``Σ_p ‖Δf(p)‖²``
-        over the given interior sample ``points`` (uniform samples: equal weights).
+    energy : {"boundary", "regular", "domain"}
+        ``"boundary"`` (default; the paper's Eq. 20 as it discretises it): ``Σ_i ‖l_i‖²`` over
+        the BEM Laplacian values ``l = LB f + LC d`` (:meth:`laplacian_operator`).  For the exact
+        coordinates this grows like log(1/h) under refinement (Δf ~ 1/r at every vertex where
+        d jumps), so it measures the discretisation.  ``"regular"``: Eq. 20 with the vertex
+        singular parts removed, ``∫_∂Ω ‖Δf - Σ_v Δ(c₁Xφ + c₂Yφ)_v‖² ds / |∂Ω|``
+        (:func:`vertex_singular_laplacian`), by Gauss-Legendre quadrature on the edges
+        (:data:`REGULAR_NODES` per edge), finite for the exact coordinates of convex cages; it
+        needs a formulation that carries those singular parts (``formulation="consistent"``).
+        ``"domain"`` (the variant the paper mentions, "integrating over the entire domain"):
+        ``Σ_p ‖Δf(p)‖²`` over the given interior sample ``points`` (uniform samples: equal
+        weights).
     points : (N, 2) array_like
         Interior samples, required for ``energy="domain"``.
 
@@ -162,14 +236,43 @@ def ahap_derivatives(scheme: Scheme, target, energy: str = "boundary", points=No
     energy : float
         The energy at the optimum.
     """
-    if energy not in ("boundary", "domain"):
-        raise ValueError(f"energy must be 'boundary' or 'domain', got {energy!r}")
+    matrix, rhs, n = ahap_system(scheme, target, energy, points)
+    s, residual = nnls(matrix, rhs, maxiter=50 * scheme.cage.m)
+    return s[:, None] * n, s, float(residual**2)
+
+
+def ahap_system(scheme: Scheme, target, energy: str = "boundary", points=None):
+    """The least-squares system of :func:`ahap_derivatives`: the energy is ``‖A s - b‖²``.
+
+    Returns
+    -------
+    A : (K, m) float
+    b : (K,) float
+    n : (m, 2) float
+        The target normals n̂'_j (``d = s[:, None] * n``).
+    """
+    if energy not in ("boundary", "regular", "domain"):
+        raise ValueError(f"energy must be 'boundary', 'regular' or 'domain', got {energy!r}")
     if not callable(getattr(scheme, "laplacian_operator", None)) or not getattr(scheme, "biharmonic", False):
         raise ValueError(f"AHAP needs the BEM Laplacian operator: scheme {scheme.name!r} has none; "
                          f"use 'biharmonic_bem'")
     cage = scheme.cage
     f = target_vertices(cage, target)
     n = target_normals(cage, f)
+    if energy == "regular":
+        if getattr(getattr(scheme, "system", None), "corners", None) is None:
+            raise ValueError("energy='regular' needs a formulation with the vertex singular parts "
+                             "(formulation='consistent'); this scheme has none")
+        quad, _, weight = _edge_quadrature(scheme)
+        res = scheme(quad, derivatives=2)
+        LA = res.hess_alpha[..., 0, 0] + res.hess_alpha[..., 1, 1]
+        LBe = res.hess_beta[..., 0, 0] + res.hess_beta[..., 1, 1]
+        S0, S = vertex_singular_laplacian(cage, quad, f)
+        w = np.sqrt(weight / weight.sum())[:, None]
+        # residual per component k: LA f_k - S0_k + Σ_j s_j (LBe_j n_jk - S_jk)
+        matrix = np.vstack([w * (LBe * n[:, 0] - S[..., 0]), w * (LBe * n[:, 1] - S[..., 1])])
+        rhs = -np.concatenate([w[:, 0] * (LA @ f[:, 0] - S0[:, 0]), w[:, 0] * (LA @ f[:, 1] - S0[:, 1])])
+        return matrix, rhs, n
     if energy == "boundary":
         LB, LC = scheme.laplacian_operator()
     else:
@@ -181,8 +284,7 @@ def ahap_derivatives(scheme: Scheme, target, energy: str = "boundary", points=No
     # unknowns s: l_x = LB f_x + LC (n_x * s), l_y likewise; stack both components
     matrix = np.vstack([LC * n[:, 0], LC * n[:, 1]])
     rhs = -np.concatenate([LB @ f[:, 0], LB @ f[:, 1]])
-    s, residual = nnls(matrix, rhs, maxiter=50 * cage.m)
-    return s[:, None] * n, s, float(residual**2)
+    return matrix, rhs, n
 
 
 @dataclass(frozen=True)

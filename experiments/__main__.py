@@ -54,19 +54,46 @@ def unwritable_reason(out: Path) -> str | None:
 
 
 def claims_table(out: Path, names) -> str:
-    """Markdown table of every claim in ``out/NAME.json``."""
+    """Markdown table of every claim in ``out/NAME.json``, then (after a blank line) a table of
+    how many of the failing claims fall in each category (``_common.CATEGORIES``; a failing
+    claim without one counts as ``unexplained``)."""
     import json
 
+    from ._common import category_counts
+
     rows = ["| experiment | claim | metric | value | threshold | holds |", "|---|---|---|---|---|---|"]
+    every = []
     for name in names:
         path = out / f"{name}.json"
         if not path.exists():
             continue
-        for c in json.loads(path.read_text()).get("claims", []):
+        claims = json.loads(path.read_text()).get("claims", [])
+        every += claims
+        for c in claims:
             text = c["claim"].replace("|", "\\|")  # a pipe in a claim (|e|) would split the cell
             rows.append(f"| {name} | {text} | {c['metric']} | {c['value']:.3g} | "
                         f"{c['threshold']:.3g} | {'yes' if c['holds'] else '**no**'} |")
+    counts = category_counts(every)
+    held = sum(c["holds"] for c in every)
+    rows += ["", f"| why a claim fails ({len(every) - held} of {len(every)} fail) | claims |", "|---|---|"]
+    rows += [f"| {category} | {count} |" for category, count in counts.items()]
     return "\n".join(rows)
+
+
+def explain_committed(out: Path, name: str) -> int:
+    """Attach experiment ``name``'s ``WHY`` (its failing claims' category and why) to the
+    results in ``out/NAME.json`` without running it again; returns how many claims it names.
+    Only the ``category`` and ``why`` fields of the claims change."""
+    import json
+
+    from ._common import _jsonable, explain, module_whys
+
+    path = out / f"{name}.json"
+    result = json.loads(path.read_text())
+    whys = module_whys(name)
+    explain(result.get("claims", []), whys)
+    path.write_text(json.dumps(_jsonable(result), indent=2) + "\n")
+    return len(whys)
 
 
 PROG = "experiments"
@@ -128,7 +155,11 @@ def main(argv=None) -> int:
                         help="run with this scheme only (where the experiment allows it); needs --out")
     parser.add_argument("--list", action="store_true", help="list experiments and schemes, then exit")
     parser.add_argument("--table", action="store_true",
-                        help="print the claims of the results in --out as a Markdown table, then exit")
+                        help="print the claims of the results in --out as a Markdown table, and how "
+                             "many failing claims fall in each category, then exit")
+    parser.add_argument("--explain", action="store_true",
+                        help="attach the experiments' explanations (WHY: category and why of their "
+                             "failing claims) to their results in --out without running them, then exit")
     owned = experiment_options(parser)
     args = parser.parse_args(argv)
     out = output_folder(args.out, args.quick)
@@ -145,6 +176,18 @@ def main(argv=None) -> int:
         if len(missing) == len(names):
             parser.error(f"--table: no results in {out} (no NAME.json of any experiment)")
         print(claims_table(out, names))
+        return 0
+    if args.explain:
+        names = args.names or sorted(EXPERIMENTS)
+        missing = [n for n in names if not (out / f"{n}.json").is_file()]
+        if missing:
+            parser.error(f"--explain: no results of {', '.join(missing)} in {out} (no NAME.json)")
+        for name in names:
+            try:
+                count = explain_committed(out, name)
+            except ValueError as exc:  # a WHY that names no claim of these results
+                parser.error(f"--explain: {name}: {exc}")
+            print(f"{name}: {count} claims explained in {out / (name + '.json')}")
         return 0
     if args.list:
         import coords

@@ -80,6 +80,65 @@ def claim(text: str, metric: str, value: float, threshold: float, holds: bool, *
     return entry
 
 
+#: Why a claim of the paper fails here, one of four (issue 19): ``implementation`` -- our code
+#: was wrong (found by an independent check and fixed); ``setup`` -- the figure's set-up, not
+#: given numerically in the paper, decides it (the readings fixed beforehand are reported);
+#: ``metric`` -- the metric does not measure what the claim says (a fitting one is stated and
+#: measured beside it); ``method`` -- correct code, a fitting metric and every reasonable
+#: reading: a finding about the paper.
+CATEGORIES = ("implementation", "setup", "metric", "method")
+
+
+def explain(claims: list, whys: dict) -> list:
+    """Attach a ``category`` (one of :data:`CATEGORIES`) and a one-paragraph ``why`` to claims.
+
+    Parameters
+    ----------
+    claims : list of dict
+        Claims as made by :func:`claim`; changed in place (and returned).
+    whys : dict
+        Claim text -> ``(category, why)``.  Every text must be one of the claims' (a renamed
+        claim must not leave its explanation behind unnoticed).
+
+    Raises
+    ------
+    ValueError
+        For a text that names no claim, an unknown category or an empty why.
+    """
+    by_text = {c["claim"]: c for c in claims}
+    for text, (category, why) in whys.items():
+        if text not in by_text:
+            raise ValueError(f"whys: no claim {text!r} among the claims")
+        if category not in CATEGORIES:
+            raise ValueError(f"whys: category of {text!r} must be one of {', '.join(CATEGORIES)}, "
+                             f"got {category!r}")
+        if not str(why).strip():
+            raise ValueError(f"whys: the why of {text!r} is empty")
+        by_text[text]["category"] = category
+        by_text[text]["why"] = " ".join(str(why).split())
+    return claims
+
+
+def category_counts(claims) -> dict:
+    """Failing claims per category (:data:`CATEGORIES`, then ``unexplained``)."""
+    counts = dict.fromkeys(CATEGORIES + ("unexplained",), 0)
+    for c in claims:
+        if not c["holds"]:
+            counts[c.get("category") or "unexplained"] += 1
+    return counts
+
+
+def module_whys(name: str) -> dict:
+    """The ``WHY`` dict (claim text -> (category, why)) of experiment ``name``'s module, or {}."""
+    from . import EXPERIMENTS
+
+    if name not in EXPERIMENTS:
+        return {}
+    from . import load
+
+    return dict(getattr(load(name), "WHY", {}) or {})
+
+
 #: Significant digits kept in the JSON files: far below any claim's tolerance, and enough above
 #: double precision that last-bit differences (threaded BLAS sums in another order) do not
 #: rewrite a committed file.
@@ -137,6 +196,9 @@ def write_result(out_dir, name: str, result: dict, figure=None, timing_figure=No
     volatile = out / TIMINGS_DIR
     volatile.mkdir(exist_ok=True)
     full = dict(result)
+    whys = {t: w for t, w in module_whys(name).items()
+            if not any(c["claim"] == t and "category" in c for c in full.get("claims", []))}
+    explain(full.get("claims", []), whys)
     result, timings = split_timings(full)
     result.setdefault("experiment", name)
     result["versions"] = release_versions()

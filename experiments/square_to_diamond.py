@@ -7,13 +7,22 @@ midpoints of the diamond's edges.  Harmonic: ``harmonic_bem``; biharmonic: ``bih
 with d_j = n̂'_j (Sec. 5.1) and with the AHAP choice of s_j (Sec. 5.3); both BEM schemes at their
 defaults in both formulations (the accurate default ``formulation="consistent"`` and the paper's
 recipe ``formulation="paper"``, 3 virtual vertices per edge), one row of the figure and one set
-of claims each.  The AHAP energy is each formulation's own discrete Laplacian operator.
+of claims each.  The AHAP energy is each formulation's own discrete Laplacian operator (the
+paper's literal Eq. 20, ``ahap_derivatives``' default); beside it the domain-integral variant
+and, for the consistent formulation, Eq. 20 without the vertex singular parts
+(``energy="regular"``, finite for the exact coordinates; added for issue 19 after the literal
+energy's outcome was seen).  ``checks`` holds the independent checks: NNLS against
+scipy.optimize.lsq_linear, Δf against finite differences of the map, the energies of s = 1
+along the refinement ladder, and fold and shear against a uniform s.
 
 Metrics: boundary shear = largest angle between J n_j and the target normal at points 2% of
 the edge length inside each edge (threshold 5°: below it the map is 'aligned with the
-boundary', above it 'shears'); fold-over = fraction of interior samples with det J <= 0;
+boundary', above it 'shears'); fold-over = fraction of interior samples with det J <= 0 (marked in the figure);
 inverted triangles = fraction of the measurement triangulation's triangles whose image is
-inverted.  The measurement samples (``_measure.measurement_sample``: the centres of a 120-cell
+inverted; the bijectivity claims count only triangles with an interior vertex (the ones with
+three boundary vertices sit at the square's corners, which every boundary-interpolating map
+flattens onto a straight target segment: zero area, inverted by rounding; the raw fraction is
+kept beside as ``inverted_triangles_all``).  The measurement samples (``_measure.measurement_sample``: the centres of a 120-cell
 grid per side one step inside, boundary samples, their Delaunay triangulation) are apart from
 the texture mesh, which is for the pictures only.  Quick mode is the full run (the samples
 decide the bijectivity claims and are the domain-integral AHAP energy's quadrature; a coarser
@@ -25,10 +34,13 @@ from __future__ import annotations
 import numpy as np
 
 import coords
-from coords.deform import ahap_derivatives, cage_map, orthogonal_derivatives
+from scipy.optimize import lsq_linear
+
+from coords.deform import (_edge_quadrature, ahap_derivatives, ahap_system, cage_map,
+                           orthogonal_derivatives, vertex_singular_laplacian)
 from compare import metrics
 from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
-from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
+from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, explain, labelled, write_result
 from ._measure import SHEAR_DEG, SHEAR_DEPTH, edge_shear, measurement_sample, shear_claim
 
 NAME = "square_to_diamond"
@@ -51,10 +63,14 @@ def run(out_dir, quick: bool = False) -> dict:
     # interior ones, and a single folded sample decides the bijectivity claims
     sample = measurement_sample(cage, MEASURE_RESOLUTION)
     interior = sample.inner
+    # triangles with an interior vertex: the ones with all three vertices on the boundary sit
+    # at the square's corners, which every boundary-interpolating map flattens onto a straight
+    # target segment (zero image area, inverted by rounding); they measure no fold
+    reaching_in = sample.triangles[sample.interior[sample.triangles].any(axis=1)]
     tri = render_mesh(cage, PLOT_RESOLUTION)  # for the pictures only
     pts = np.column_stack([tri.x, tri.y])
-    measured, claims, settings, ahap, sweeps = {}, [], {}, {}, {}
-    fig, axes = plt.subplots(len(FORMULATIONS), 4, figsize=(16, 4.8 * len(FORMULATIONS)), squeeze=False)
+    measured, claims, settings, ahap, sweeps, checks = {}, [], {}, {}, {}, {}
+    fig, axes = plt.subplots(len(FORMULATIONS), 5, figsize=(20, 4.8 * len(FORMULATIONS)), squeeze=False)
     for row, formulation in enumerate(FORMULATIONS):
         harmonic = bem("harmonic_bem", cage, formulation)
         biharmonic = bem("biharmonic_bem", cage, formulation)
@@ -72,21 +88,37 @@ def run(out_dir, quick: bool = False) -> dict:
             "biharmonic_ahap": (biharmonic, d_ahap),
             "biharmonic_ahap_domain": (biharmonic, d_dom),
         }
+        if formulation == "consistent":
+            # Eq. 20 without the vertex singular parts (issue 19): finite for the exact
+            # coordinates; only the consistent formulation carries those parts
+            d_reg, s_reg, energy_reg = ahap_derivatives(biharmonic, TARGET, "regular")
+            ahap[formulation].update(ahap_regular_s=s_reg, ahap_regular_energy=energy_reg)
+            maps["biharmonic_ahap_regular"] = (biharmonic, d_reg)
+        checks[formulation] = _checks(cage, biharmonic, sample, formulation, interior)
         per = measured[formulation] = {}
         for ax, (key, (scheme, d)) in zip(axes[row], maps.items()):
             full = cage_map(scheme, sample.points, TARGET, d, derivatives=0)
             inner = cage_map(scheme, interior, TARGET, d, derivatives=1)
             shear = edge_shear(scheme, TARGET, d)
+            det = np.linalg.det(inner.jacobian)
             per[key] = {
                 "boundary_shear_deg_max": float(shear.max()), "boundary_shear_deg": shear,
                 **metrics.fold_over(inner.jacobian),
                 "inverted_triangles": metrics.self_overlap(full.image, sample.triangles),
+                "inverted_triangles_off_boundary": metrics.self_overlap(full.image, reaching_in),
                 "conformal_distortion": metrics.conformal_distortion(inner.jacobian),
             }
+            per[key]["non_bijective_fraction"] = max(per[key]["fold_fraction"],
+                                                     per[key]["inverted_triangles_off_boundary"])
             draw_deformed(ax, tri, cage_map(scheme, pts, TARGET, d, derivatives=0).image, "checker", 0.1)
             draw_cage(ax, TARGET, color="tab:red")
+            if (det <= 0).any():  # the folded samples, where they land (the metric sees them)
+                ax.plot(*inner.image[det <= 0].T, ".", color="magenta", ms=2, label="det J <= 0")
+                ax.legend(loc="lower right", fontsize=8)
             ax.set_title(f"{key} ({LABELS[formulation]})\nshear {shear.max():.1f}°, "
                          f"folded {per[key]['fold_fraction']:.1%}", fontsize=10)
+        for ax in axes[row][len(maps):]:
+            ax.axis("off")
         h, s1, ah = per["harmonic"], per["biharmonic_s1"], per["biharmonic_ahap"]
         dom = per["biharmonic_ahap_domain"]
 
@@ -98,18 +130,20 @@ def run(out_dir, quick: bool = False) -> dict:
             claim(lab("A biharmonic map with s_j = 1 overlaps itself in the middle"), "fold_fraction",
                   s1["fold_fraction"], 0.0, s1["fold_fraction"] > 0.0,
                   note="interior samples with det J <= 0"),
-            claim(lab("The AHAP map is bijective (on the sample)"), "non_bijective_fraction",
-                  max(ah["fold_fraction"], ah["inverted_triangles"]), 0.0,
-                  max(ah["fold_fraction"], ah["inverted_triangles"]) == 0.0,
-                  note="max of fold_fraction (interior samples) and inverted_triangles (measurement triangulation)"),
+            bijective_claim(lab("The AHAP map is bijective (on the sample)"), ah),
             shear_claim(lab("The AHAP map is aligned with the boundary"), ah, shears=False),
-            claim(lab("Domain-integral AHAP variant: bijective (on the sample)"), "non_bijective_fraction",
-                  max(dom["fold_fraction"], dom["inverted_triangles"]), 0.0,
-                  max(dom["fold_fraction"], dom["inverted_triangles"]) == 0.0,
-                  note="secondary: the paper's 'integrating over the entire domain' variant"),
+            bijective_claim(lab("Domain-integral AHAP variant: bijective (on the sample)"), dom,
+                            note2="secondary: the paper's 'integrating over the entire domain' variant"),
             shear_claim(lab("Domain-integral AHAP variant: aligned with the boundary"), dom, shears=False,
                         note="secondary: the paper's 'integrating over the entire domain' variant"),
         ]
+        if "biharmonic_ahap_regular" in per:
+            reg = per["biharmonic_ahap_regular"]
+            note = "Eq. 20 without the vertex singular parts (energy='regular'; issue 19)"
+            claims += [bijective_claim(lab("Regular-energy AHAP variant: bijective (on the sample)"), reg,
+                                       note2=note),
+                       shear_claim(lab("Regular-energy AHAP variant: aligned with the boundary"), reg,
+                                   shears=False, note=note)]
         sweep = {}
         LB, LC = biharmonic.laplacian_operator()
         for value in (0.0, 0.25, 0.5, 1.0, 1.5):
@@ -124,10 +158,186 @@ def run(out_dir, quick: bool = False) -> dict:
         "parameters": {"source": SOURCE, "target": TARGET, "harmonic": "harmonic_bem (same formulation)",
                        "biharmonic": settings, "shear_threshold_deg": SHEAR_DEG,
                        "shear_depth_rel": SHEAR_DEPTH, "samples": sample.describe(), "quick": quick},
-        "ahap": ahap, "energy_vs_uniform_s": sweeps, "explanation": _explanation(measured, ahap, sweeps),
-        "measured": measured, "claims": claims,
+        "ahap": ahap, "energy_vs_uniform_s": sweeps, "checks": checks,
+        "explanation": _explanation(measured, ahap, sweeps),
+        "measured": measured, "claims": explain(claims, _whys(measured, ahap, checks)),
     }
     return write_result(out_dir, NAME, result, fig)
+
+
+def bijective_claim(text: str, measured: dict, note2: str | None = None) -> dict:
+    """``non_bijective_fraction`` = max of the interior fold fraction and the inverted
+    measurement triangles with an interior vertex (the raw inverted fraction beside it)."""
+    note = ("max of fold_fraction (interior samples) and inverted_triangles_off_boundary "
+            "(measurement triangles with an interior vertex)") + (f"; {note2}" if note2 else "")
+    value = measured["non_bijective_fraction"]
+    return claim(text, "non_bijective_fraction", value, 0.0, value == 0.0, note=note,
+                 inverted_triangles_all=measured["inverted_triangles"])
+
+
+#: Uniform stretches of the sweep in :func:`_checks` (fold onset and shear against s).
+UNIFORM_S = (0.25, 0.5, 0.75, 1.0, 1.1, 1.15, 1.2, 1.25, 1.5)
+#: Step of the finite differences (5-point Laplacian) and the two depths of the boundary
+#: extrapolation, in the square's units; quadrature points this far from every vertex are
+#: compared (the singular parts defeat a finite difference next to a vertex).
+FD_STEP, FD_DEPTHS, FD_AWAY = 2e-4, (0.004, 0.008), 0.05
+
+
+def _checks(cage, biharmonic, sample, formulation, interior) -> dict:
+    """Independent checks of the AHAP machinery on this set-up (issue 19): the NNLS against a
+    bounded least-squares solve, the Laplacian against finite differences of the map, the
+    energies along the refinement ladder, and fold and shear against a uniform s."""
+    from ._common import LADDERS, largest_subedge
+    from ._measure import fitted_rate
+
+    out = {"nnls_vs_lsq_linear": {}}
+    energies = ["boundary", "domain"] + (["regular"] if formulation == "consistent" else [])
+    for energy in energies:
+        A, b, _ = ahap_system(biharmonic, TARGET, energy, interior if energy == "domain" else None)
+        _, s, e = ahap_derivatives(biharmonic, TARGET, energy, interior if energy == "domain" else None)
+        q = lsq_linear(A, b, bounds=(0, np.inf), method="bvls", tol=1e-14)
+        out["nnls_vs_lsq_linear"][energy] = {
+            "s_difference_max": float(np.abs(q.x - s).max()),
+            "energy_relative_difference": float(abs(2 * q.cost - e) / max(e, 1e-300))}
+    # the energies of s = 1 under refinement: Eq. 20 grows, the regular one converges
+    d1 = orthogonal_derivatives(cage, TARGET)
+    ladder = {"h": [], "eq20": [], "regular": []}
+    for options in LADDERS[formulation][:3]:
+        scheme = bem("biharmonic_bem", cage, formulation, **options)
+        LB, LC = scheme.laplacian_operator()
+        ladder["h"].append(largest_subedge(scheme))
+        ladder["eq20"].append(float(((LB @ TARGET + LC @ d1) ** 2).sum()))
+        if formulation == "consistent":
+            A, b, n = ahap_system(scheme, TARGET, "regular")
+            ladder["regular"].append(float(((A @ np.ones(cage.m) - b) ** 2).sum()))
+    ladder["eq20_rate"] = fitted_rate(ladder["h"], ladder["eq20"])
+    out["energy_at_s1_vs_h"] = ladder
+    # second route: Δf by finite differences of the map (s = 1)
+    def image(q):
+        return cage_map(biharmonic, q, TARGET, d1, derivatives=0).image
+
+    def fd_laplacian(q):
+        h = FD_STEP
+        return (image(q + [h, 0]) + image(q - [h, 0]) + image(q + [0, h]) + image(q - [0, h])
+                - 4 * image(q)) / h**2
+
+    def laplacian(q):
+        res = biharmonic(q, derivatives=2)
+        return (np.einsum("nmaa->nm", res.hess_alpha) @ TARGET
+                + np.einsum("nmaa->nm", res.hess_beta) @ d1)
+
+    inner = interior[:: max(1, len(interior) // 300)]
+    fd, an = fd_laplacian(inner), laplacian(inner)
+    out["interior_fd_laplacian_relative_difference_max"] = float(np.abs(fd - an).max() / np.abs(an).max())
+    quad, edge, w = _edge_quadrature(biharmonic)
+    away = np.linalg.norm(quad[:, None] - SOURCE[None], axis=2).min(axis=1) > FD_AWAY
+    quad, edge, w = quad[away], edge[away], w[away]
+    n_in = cage.normals[edge]
+    a, b = FD_DEPTHS
+    extrapolated = (b * fd_laplacian(quad + a * n_in) - a * fd_laplacian(quad + b * n_in)) / (b - a)
+    on_edge = laplacian(quad)
+    out["boundary_fd_laplacian_relative_difference_max"] = float(
+        np.abs(extrapolated - on_edge).max() / np.abs(on_edge).max())
+    if formulation == "consistent":
+        S0, S = vertex_singular_laplacian(cage, quad, TARGET)
+        singular = S0 + np.einsum("j,njk->nk", np.ones(cage.m), S)
+        ww = w / w.sum()
+        e_fd = float(np.sum(ww[:, None] * (extrapolated - singular) ** 2))
+        e_an = float(np.sum(ww[:, None] * (on_edge - singular) ** 2))
+        out["regular_energy_away_from_vertices"] = {"analytic": e_an, "finite_differences": e_fd,
+                                                    "relative_difference": abs(e_fd - e_an) / e_an}
+    # fold onset and shear against a uniform s
+    res = biharmonic(interior, derivatives=1)
+    sweep = {}
+    for value in UNIFORM_S:
+        d = value * d1
+        det = np.linalg.det(res.gradient(TARGET, d))
+        sweep[str(value)] = {"fold_fraction": float(np.mean(det <= 0)), "min_det": float(det.min()),
+                             "boundary_shear_deg_max": float(edge_shear(biharmonic, TARGET, d).max())}
+    out["uniform_s"] = sweep
+    bijective = [float(k) for k, v in sweep.items() if v["fold_fraction"] == 0]
+    out["largest_bijective_uniform_s"] = max(bijective)
+    out["least_shear_of_a_bijective_uniform_s"] = min(
+        v["boundary_shear_deg_max"] for v in sweep.values() if v["fold_fraction"] == 0)
+    return out
+
+
+def _whys(measured, ahap, checks) -> dict:
+    """Category and why of every claim that fails here (issue 19), from the measured numbers."""
+    out = {}
+    for f in FORMULATIONS:
+        m, a, c = measured[f], ahap[f], checks[f]
+        lab = lambda text: labelled(text, f)  # noqa: E731
+        lad, nn = c["energy_at_s1_vs_h"], c["nnls_vs_lsq_linear"]
+        sweep = c["uniform_s"]
+        folding = [float(k) for k, v in sweep.items() if v["fold_fraction"] > 0]
+        onset = f"{min(folding):g}" if folding else "none of the sweep"
+        solver = (f"NNLS agrees with a bounded least-squares solve (scipy lsq_linear, BVLS) to "
+                  f"{max(v['s_difference_max'] for v in nn.values()):.1g} in s")
+        fd = (f"Δf agrees with finite differences of the map to "
+              f"{c['interior_fd_laplacian_relative_difference_max']:.1g} (interior, relative) and "
+              f"{c['boundary_fd_laplacian_relative_difference_max']:.1g} (boundary, extrapolated, "
+              f"{FD_AWAY} from the vertices)")
+        eq20 = ", ".join(f"{e:.4g}" for e in lad["eq20"])
+        hs = ", ".join(f"{h:.3g}" for h in lad["h"])
+        ah = m["biharmonic_ahap"]
+        literal = (f"Eq. 20 as the paper discretises it is not a finite quantity of the exact "
+                   f"coordinates: at s = 1 it is {eq20} for h = {hs} (grows like "
+                   f"h^{lad['eq20_rate']:.2f}; for the exact coordinates Δf ~ 1/r on the boundary "
+                   f"at every vertex where d jumps, and ∫ r^-2 ds diverges like 1/h), and its s-dependent part is dominated by those "
+                   f"jumps, which s = 0 removes; NNLS returns s = {np.round(a['ahap_s'], 3).tolist()} "
+                   f"({solver}; {fd}). s = 0 sets J n = 0 on the boundary")
+        out[lab("The AHAP map is bijective (on the sample)")] = ("method", (
+            f"{literal}, a degenerate map that folds {ah['fold_fraction']:.2%} of the interior "
+            f"samples (min det J {ah['min_det']:.3g}). The code is checked and the metric sees the "
+            f"folds (marked in the figure); the finding is about the literal Eq. 20."))
+        out[lab("The AHAP map is aligned with the boundary")] = ("method", (
+            f"{literal}, so J n has no direction there and the shear 2% inside is "
+            f"{ah['boundary_shear_deg_max']:.1f}°. A finding about the literal Eq. 20."))
+        s1 = m["biharmonic_s1"]
+        out[lab("A biharmonic map with s_j = 1 overlaps itself in the middle")] = ("setup", (
+            f"With the inscribed diamond (the square's edge midpoints as its tips, fixed "
+            f"beforehand) the s_j = 1 map has min det J {s1['min_det']:.3g} > 0 on every interior "
+            f"sample; of the uniform s {', '.join(sweep)} the first to fold is {onset} (largest "
+            f"bijective one {c['largest_bijective_uniform_s']:g}), near the diamond's tips, not in the "
+            f"middle. The paper gives its diamond only as a "
+            f"picture; the fold in the middle needs a set-up other than this one (a circumscribed "
+            f"diamond did not fold either when probed for the issue)."))
+        dom = m["biharmonic_ahap_domain"]
+        reach = (f"no bijective uniform s is aligned: the uniform s sweep folds from s = {onset} on "
+                 f"and the least 2%-inside shear of a bijective uniform s is "
+                 f"{c['least_shear_of_a_bijective_uniform_s']:.1f}° (s = "
+                 f"{c['largest_bijective_uniform_s']:g}); by the set-up's symmetry every AHAP "
+                 f"variant returns a uniform s")
+        if not dom["non_bijective_fraction"] == 0:
+            out[lab("Domain-integral AHAP variant: bijective (on the sample)")] = ("method", (
+                f"The domain-integral variant picks s = {a['ahap_domain_s'][0]:.3g} and folds "
+                f"{dom['fold_fraction']:.2%} of the samples."))
+        out[lab("Domain-integral AHAP variant: aligned with the boundary")] = ("method", (
+            f"The domain sum picks s = {a['ahap_domain_s'][0]:.3g} for every edge (Δf ~ 1/r inside near each vertex, "
+            f"so the exact domain integral grows like log(1/h) as well -- an estimate, not "
+            f"measured here -- and the sample's resolution weighs the vertices); the map is bijective ({dom['fold_fraction']:.0%} "
+            f"folded, no inverted triangle with an interior vertex), but with J n = "
+            f"{a['ahap_domain_s'][0]:.2f} n' the shear 2% inside is {dom['boundary_shear_deg_max']:.1f}°; "
+            f"{reach}."))
+        if "biharmonic_ahap_regular" in m:
+            reg = m["biharmonic_ahap_regular"]
+            rl = ", ".join(f"{e:.4g}" for e in lad["regular"])
+            chk = c["regular_energy_away_from_vertices"]
+            regular = (f"Eq. 20 without the vertex singular parts is finite for the exact "
+                       f"coordinates (at s = 1: {rl} for h = {hs}; away from the vertices it agrees "
+                       f"with finite differences of the map to {chk['relative_difference']:.1g}) and "
+                       f"picks s = {a['ahap_regular_s'][0]:.3g} for every edge")
+            if reg["non_bijective_fraction"] > 0:
+                out[lab("Regular-energy AHAP variant: bijective (on the sample)")] = ("method", (
+                    f"{regular}; that stretch folds {reg['fold_fraction']:.2%} of the interior "
+                    f"samples near the diamond's tips (min det J {reg['min_det']:.3g}): {reach}. "
+                    f"Harmonicity (in any of the three energies) and bijectivity pull s apart here."))
+            if reg["boundary_shear_deg_max"] > SHEAR_DEG:
+                out[lab("Regular-energy AHAP variant: aligned with the boundary")] = ("method", (
+                    f"{regular}; the shear 2% inside is {reg['boundary_shear_deg_max']:.1f}° "
+                    f"(J n ∥ n' holds on the edge itself for every s > 0); {reach}."))
+    return out
 
 
 def _explanation(measured, ahap, sweeps) -> str:

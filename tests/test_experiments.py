@@ -17,6 +17,7 @@ import cli_checks
 import coords
 from experiments import EXPERIMENTS, load
 from experiments.__main__ import QUICK_OUT, main
+from experiments._common import CATEGORIES, category_counts, explain, module_whys
 
 COMMITTED = Path(__file__).resolve().parent.parent / "paper_figs"
 
@@ -112,7 +113,7 @@ def test_table_has_one_row_per_committed_claim(capsys):
     """python -m experiments --table: a Markdown header, then one row per claim of the committed
     JSONs, in experiment order, with the claim's metric, value, threshold and verdict."""
     assert main(["--table"]) == 0
-    lines = capsys.readouterr().out.strip().splitlines()
+    lines, summary = claims_and_summary(capsys.readouterr().out)
     assert lines[0] == "| experiment | claim | metric | value | threshold | holds |"
     assert lines[1] == "|---|---|---|---|---|---|"
     expected = []
@@ -127,9 +128,17 @@ def test_table_has_one_row_per_committed_claim(capsys):
         cells = [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", line)[1:-1]]
         assert cells == [name, claim["claim"], claim["metric"], f"{claim['value']:.3g}",
                          f"{claim['threshold']:.3g}", "yes" if claim["holds"] else "**no**"], line
+    # then how many failing claims fall in each category, counted from the claims' own fields
+    failing = [c for _, c in expected if not c["holds"]]
+    assert summary[0] == f"| why a claim fails ({len(failing)} of {len(expected)} fail) | claims |"
+    counts = {row.split("|")[1].strip(): int(row.split("|")[2]) for row in summary[2:]}
+    assert list(counts) == list(CATEGORIES) + ["unexplained"]
+    for category in CATEGORIES:
+        assert counts[category] == sum(c.get("category") == category for c in failing)
+    assert sum(counts.values()) == len(failing)
     # the names given select and order the experiments
     assert main(["--table", "square_self_maps", "bar_bending"]) == 0
-    rows = capsys.readouterr().out.strip().splitlines()[2:]
+    rows = claims_and_summary(capsys.readouterr().out)[0][2:]
     names = [r.split("|")[1].strip() for r in rows]
     assert names == sorted(names, key=["square_self_maps", "bar_bending"].index) and set(names) == {
         "square_self_maps", "bar_bending"}
@@ -140,8 +149,59 @@ def test_readme_claims_table_is_the_table_of_the_committed_results(capsys):
     ``python -m experiments --table`` prints from paper_figs/*.json, row for row: a rerun that
     moved a committed value fails here until the README is updated with it."""
     assert main(["--table"]) == 0
-    table = capsys.readouterr().out.strip().splitlines()
+    table = claims_and_summary(capsys.readouterr().out)[0]
     assert readme_table(table[0]) == table
+
+
+def claims_and_summary(out: str):
+    """The two Markdown tables ``--table`` prints, separated by a blank line: the claims'
+    lines and the per-category counts' lines."""
+    claims, _, summary = out.strip().partition("\n\n")
+    return claims.splitlines(), summary.splitlines()
+
+
+def test_every_failing_committed_claim_is_explained():
+    """Issue 19: every committed claim that fails carries a category (one of CATEGORIES) and a
+    non-empty why; every explanation an experiment declares (WHY) names one of its claims."""
+    for name in sorted(EXPERIMENTS):
+        committed = json.loads((COMMITTED / f"{name}.json").read_text())["claims"]
+        for c in committed:
+            if not c["holds"]:
+                assert c.get("category") in CATEGORIES and c.get("why", "").strip(), (name, c["claim"])
+        texts = {c["claim"] for c in committed}
+        assert set(module_whys(name)) <= texts, (name, set(module_whys(name)) - texts)
+
+
+def test_explain_checks_its_input():
+    claims = [{"claim": "a", "holds": False}, {"claim": "b", "holds": True}]
+    explain(claims, {"a": ("method", " found\n  here ")})
+    assert claims[0]["category"] == "method" and claims[0]["why"] == "found here"
+    assert category_counts(claims + [{"claim": "c", "holds": False}]) == {
+        "implementation": 0, "setup": 0, "metric": 0, "method": 1, "unexplained": 1}
+    with pytest.raises(ValueError, match="whys: no claim 'z' among the claims"):
+        explain(claims, {"z": ("method", "x")})
+    with pytest.raises(ValueError, match="whys: category of 'a' must be one of implementation, "
+                                         "setup, metric, method, got 'bug'"):
+        explain(claims, {"a": ("bug", "x")})
+    with pytest.raises(ValueError, match="whys: the why of 'a' is empty"):
+        explain(claims, {"a": ("method", "  ")})
+
+
+def test_explain_option_rewrites_only_the_explanations(tmp_path, capsys):
+    """python -m experiments --explain NAME: the committed result with the module's WHY attached
+    (nothing else changes); refused without results."""
+    name = "giraffe_arap_asap"
+    (tmp_path / f"{name}.json").write_text((COMMITTED / f"{name}.json").read_text())
+    before = json.loads((tmp_path / f"{name}.json").read_text())
+    for c in before["claims"]:
+        c.pop("category", None), c.pop("why", None)
+    (tmp_path / f"{name}.json").write_text(json.dumps(before))
+    assert main(["--explain", name, "--out", str(tmp_path)]) == 0
+    assert f"{name}: {len(module_whys(name))} claims explained" in capsys.readouterr().out
+    after = json.loads((tmp_path / f"{name}.json").read_text())
+    assert after == json.loads((COMMITTED / f"{name}.json").read_text())
+    one_error_line(capsys, ["--explain", "bar_bending", "--out", str(tmp_path)],
+                   r"--explain: no results of bar_bending in ")
 
 
 def test_readme_scheme_table_is_the_committed_scheme_report():
