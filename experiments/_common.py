@@ -90,7 +90,8 @@ CATEGORIES = ("implementation", "setup", "metric", "method")
 
 
 def explain(claims: list, whys: dict) -> list:
-    """Attach a ``category`` (one of :data:`CATEGORIES`) and a one-paragraph ``why`` to claims.
+    """Attach a ``category`` (one of :data:`CATEGORIES`) and a one-paragraph ``why`` to the
+    claims that fail (a claim that holds is left as it is).
 
     Parameters
     ----------
@@ -114,8 +115,9 @@ def explain(claims: list, whys: dict) -> list:
                              f"got {category!r}")
         if not str(why).strip():
             raise ValueError(f"whys: the why of {text!r} is empty")
-        by_text[text]["category"] = category
-        by_text[text]["why"] = " ".join(str(why).split())
+        if not by_text[text]["holds"]:  # only failing claims are explained
+            by_text[text]["category"] = category
+            by_text[text]["why"] = " ".join(str(why).split())
     return claims
 
 

@@ -10,6 +10,12 @@ fixed mesh vertices), ``vhm`` (Cauchy coordinates, ∫|f''|² on the boundary) a
 
 Metrics (module :mod:`experiments._p2p` for the Jacobians):
 
+* fold-over of VHM (issue 19): VHM is holomorphic (det J = |f'|² >= 0), so it can overlap
+  itself only globally; its claim counts the crossings of the image of the boundary (sampled
+  ``BOUNDARY_DEPTH`` inside the edges), the local fold fraction is in its note;
+* set-up readings: the drag height is not in the paper; besides the verdict's 2, the methods
+  are run (quick-mode frames and grids) at ``DRAG_READINGS`` (``drag_readings`` in the JSON);
+
 * thickness: each vertical cross-section x = const of the bar (17 stations in [1, 9], from
   y = 0.01 to 0.99) is mapped and the length of its image divided by its own; a map that keeps
   the thickness leaves every ratio at 1.  Threshold: max |ratio - 1| <= 5%.
@@ -29,7 +35,7 @@ import numpy as np
 
 from coords.p2p import shapes as p2p_shapes
 from compare.plotting import plt
-from ._common import claim, write_result
+from ._common import claim, explain, write_result
 from ._p2p import (circle_points, draw_panels, jacobian_spread, jacobians, polyline_length,
                    result_dict, run_methods, sample_mesh, turning_angle)
 
@@ -56,11 +62,56 @@ def cross_section_ratios(result, stations, margin=0.01, count=41) -> np.ndarray:
     return np.array(out)
 
 
-def run(out_dir, quick: bool = False) -> dict:
+#: Readings of the set-up (issue 19; fixed before they were run): the paper does not say how far
+#: the middle point is dragged; the verdict keeps 2 (the bar's height is 1), the others are
+#: reported beside it (drag heights, in quick-mode frames and grids).
+DRAG_READINGS = (1.0, 3.0, 4.0)
+#: Boundary samples per unit length for the global fold-over test, and their depth inside the
+#: cage (the Cauchy map of VHM is not defined on the edges).
+BOUNDARY_DENSITY, BOUNDARY_DEPTH = 40, 0.005
+
+
+def boundary_curve(cage) -> np.ndarray:
+    """(K, 2) closed polyline along the cage, ``BOUNDARY_DEPTH`` inside its edges."""
+    out = []
+    for j in range(cage.m):
+        k = max(4, int(np.ceil(BOUNDARY_DENSITY * cage.edge_lengths[j])))
+        t = (np.arange(k) + 0.5) / k
+        out.append(cage.vertices[j] + t[:, None] * cage.edges[j] + BOUNDARY_DEPTH * cage.normals[j])
+    return np.vstack(out)
+
+
+def self_intersections(curve) -> np.ndarray:
+    """(k, 2) proper crossing points of the closed polyline ``curve`` (K, 2) with itself
+    (segments that share an end point are not compared)."""
+    a, b = curve, np.roll(curve, -1, axis=0)
+    n = len(a)
+    i, j = np.triu_indices(n, k=2)
+    keep = ~((i == 0) & (j == n - 1))
+    i, j = i[keep], j[keep]
+
+    def cross(u, v):
+        return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+    r, q = b[i] - a[i], b[j] - a[j]
+    den = cross(r, q)
+    ok = np.abs(den) > 1e-300
+    i, j, r, q, den = i[ok], j[ok], r[ok], q[ok], den[ok]
+    t = cross(a[j] - a[i], q) / den
+    u = cross(a[j] - a[i], r) / den
+    hit = (t > 0) & (t < 1) & (u > 0) & (u < 1)
+    return a[i[hit]] + t[hit, None] * r[hit]
+
+
+def run(out_dir, quick: bool = False, drag_height: float | None = None) -> dict:
     cage = p2p_shapes.load_shape("bar")
     points = p2p_shapes.control_points("bar", "three")
     steps = 4 if quick else STEPS
     frames = [p2p_shapes.drag("bar", "three", k, steps) for k in range(1, steps + 1)]
+    rest = p2p_shapes.control_points("bar", "three")
+    if drag_height is not None:  # a reading of the set-up: the middle point dragged this far up
+        frames = [rest + (f - rest) * (drag_height / (frames[-1] - rest)[1, 1]) for f in frames]
+    curve = boundary_curve(cage)
     tri = sample_mesh(cage, quick)
     lo, hi = cage.vertices.min(axis=0), cage.vertices.max(axis=0)
     grid = np.stack(np.meshgrid(np.linspace(lo[0] + 0.02, hi[0] - 0.02, 200 if not quick else 80),
@@ -83,6 +134,9 @@ def run(out_dir, quick: bool = False) -> dict:
             "spread_ratio_max": float(max(s["ratio"] for s in spreads)),
             "fold_fraction": float(np.mean(det <= 0)), "min_det": float(det.min()),
             "end_turning_deg": max(turning_angle(result.map(e)) for e in ends),
+            # a holomorphic map (VHM) has det J = |f'|² >= 0: it can fold over only globally,
+            # where the image of the boundary crosses itself
+            "boundary_self_intersections": self_intersections(result.map(curve)),
             "median_ms_per_frame": 1e3 * float(np.median([f["seconds"] for f in log[1:]])),
         }
 
@@ -92,8 +146,10 @@ def run(out_dir, quick: bool = False) -> dict:
         claim("ARAP results in discontinuity artifacts at the control points",
               "spread_ratio_max", arap["spread_ratio_max"], SMOOTH_RATIO,
               arap["spread_ratio_max"] > SMOOTH_RATIO),
-        claim("VHM folds over itself in the middle", "fold_fraction", vhm["fold_fraction"], 0.0,
-              vhm["fold_fraction"] > 0.0),
+        claim("VHM folds over itself in the middle", "boundary_self_intersections",
+              len(vhm["boundary_self_intersections"]), 0.0, len(vhm["boundary_self_intersections"]) > 0,
+              note="crossings of the image of the boundary (0.005 inside); local folds "
+                   f"(det J <= 0) on the interior grid: {vhm['fold_fraction']:.3g}"),
         claim("VHM bends unnaturally near the end points (end turning > 2x ours)",
               "end_turning_deg", vhm["end_turning_deg"], END_BEND_FACTOR * ours["end_turning_deg"],
               vhm["end_turning_deg"] > END_BEND_FACTOR * ours["end_turning_deg"]),
@@ -117,4 +173,80 @@ def run(out_dir, quick: bool = False) -> dict:
     result = result_dict(PAPER, "bar", "three", points, frames, METHODS, quick, measured, claims,
                          thickness_tolerance=THICKNESS_TOL, spread_radius=SPREAD_RADIUS,
                          smooth_ratio=SMOOTH_RATIO, end_bend_factor=END_BEND_FACTOR)
+    if drag_height is not None:
+        return result
+    readings = {"2.0 (verdict)": _summary(measured)}
+    for height in DRAG_READINGS:
+        readings[str(height)] = _summary(run(out_dir, quick=True, drag_height=height)["measured"])
+    result["drag_readings"] = readings
+    result["vhm_second_derivative_check"] = _vhm_check(cage)
+    explain(claims, _whys(readings, result["vhm_second_derivative_check"]))
     return write_result(out_dir, NAME, result, fig)
+
+
+def _summary(measured) -> dict:
+    return {method: {"thickness_error_max": m["thickness_error_max"], "fold_fraction": m["fold_fraction"],
+                     "min_det": m["min_det"], "end_turning_deg": m["end_turning_deg"],
+                     "boundary_self_intersections": len(m["boundary_self_intersections"])}
+            for method, m in measured.items()}
+
+
+def _vhm_check(cage) -> dict:
+    """VHM's closed-form f'' (``coords.p2p.vhm.second_derivative_matrix``) against central
+    differences of the Cauchy map along x (f'' = ∂²f/∂x² for a holomorphic f), for a seeded
+    random density at four interior points."""
+    from coords.p2p.vhm import second_derivative_matrix
+    from coords.schemes.green import cauchy_coordinates
+
+    rng = np.random.default_rng(0)
+    c = cage.vertices @ [1, 1j] + 0.3 * (rng.normal(size=cage.m) + 1j * rng.normal(size=cage.m))
+    z = np.array([[2.0, 0.5], [5.0, 0.3], [8.7, 0.8], [0.2, 0.5]])
+    h = 1e-3
+
+    def f(p):
+        return cauchy_coordinates(cage, p) @ c
+
+    fd = (f(z + [h, 0]) - 2 * f(z) + f(z - [h, 0])) / h**2
+    closed = second_derivative_matrix(cage, z) @ c
+    return {"step": h, "relative_difference_max": float(np.abs(fd - closed).max() / np.abs(closed).max())}
+
+
+def _whys(readings, check) -> dict:
+    """Category and why of the claims that fail, from the set-up readings (issue 19)."""
+    heights = list(readings)
+    row = lambda key: ", ".join(  # noqa: E731
+        f"{h.split()[0]}: {key(readings[h])}" for h in heights)
+    def turning(r):
+        return f"{r['vhm']['end_turning_deg']:.2f}° vs {r['thickness']['end_turning_deg']:.2f}°"
+
+    def arap_thickness(r):
+        return f"{r['arap']['thickness_error_max']:.1%}"
+
+    def our_thickness(r):
+        return f"{r['thickness']['thickness_error_max']:.1%}"
+
+    vhm_check = (f"VHM's closed-form f'' agrees with finite differences of the Cauchy map to "
+                 f"{check['relative_difference_max']:.1g}")
+    return {
+        "VHM folds over itself in the middle": (
+            "setup" if any(r["vhm"]["boundary_self_intersections"] for r in readings.values())
+            else "method", (
+                f"VHM is holomorphic, so det J = |f'|² >= 0 and a local fold count (det J <= 0, "
+                f"the first metric) cannot see a fold-over: it was replaced by the crossings of "
+                f"the image of the boundary (stated before measuring). Crossings per drag height "
+                f"{row(lambda r: r['vhm']['boundary_self_intersections'])}; local min det J "
+                f"{row(lambda r: round(r['vhm']['min_det'], 2))}; {vhm_check}. "
+                + ("The fold-over appears only under the readings with crossings."
+                   if any(r["vhm"]["boundary_self_intersections"] for r in readings.values()) else
+                   "No reading folds: with the paper's 'two at the far ends and one in the middle' "
+                   "control points the fold-over is not reproduced."))),
+        "VHM bends unnaturally near the end points (end turning > 2x ours)": ("method", (
+            f"Turning of the mapped centre line outside the end control points, VHM vs ours, per "
+            f"drag height: {row(turning)}: VHM's ends stay within about a degree of straight under "
+            f"every reading ({vhm_check}); they bend more than ours, but not 'unnaturally', and "
+            f"the factor 2 is passed at most at the smallest drag.")),
+        "Ours is the only one of the three that preserves the thickness": ("setup", (
+            f"ARAP's largest cross-section error per drag height: {row(arap_thickness)} (ours "
+            f"{row(our_thickness)}): ARAP keeps the thickness within 5% unless the middle point "
+            f"is dragged far, so the claim depends on the drag, which the paper does not give.")),
+    }

@@ -38,6 +38,10 @@ The measurement samples (``_measure.measurement_sample``: grid-cell centres one 
 boundary samples, their Delaunay triangles) are apart from the texture mesh of the pictures.
 Quick mode uses coarser samples and texture mesh (40 instead of 100 points along the longer
 side) and fewer boundary samples; the claims are the same.
+
+Set-up readings (issue 19, fixed before they were run): the spread is not in the paper; a full
+run also runs quick-size versions at ``SPREAD_READINGS`` (``spread_readings`` in the JSON), and
+the failing claims carry a category and why (``_whys``).
 """
 
 from __future__ import annotations
@@ -50,7 +54,7 @@ from coords.deform import cage_map, orthogonal_derivatives
 from coords.schemes.green import deformation_data
 from compare import metrics
 from compare.plotting import plt, render_mesh
-from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
+from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, explain, labelled, write_result
 from ._measure import (SHEAR_DEG, draw_maps, edge_shear, measurement_sample, polygon_diameter,
                        shear_claim)
 
@@ -76,10 +80,15 @@ def rotate(points, pivot, angle):
     return pivot + rel @ np.array([[c, s], [-s, c]])
 
 
-def pants_target(source: np.ndarray) -> np.ndarray:
+#: Readings of the set-up (issue 19; fixed before they were run): the paper's figure spreads the
+#: legs by an unstated angle; besides the verdict's 30°, quick-size runs at these (degrees).
+SPREAD_READINGS = (45.0, 60.0)
+
+
+def pants_target(source: np.ndarray, spread: float = SPREAD) -> np.ndarray:
     target = source.copy()
     for pivot, rows, sign in HIPS.values():
-        target[list(rows)] = rotate(source[list(rows)], pivot, sign * SPREAD)
+        target[list(rows)] = rotate(source[list(rows)], pivot, sign * spread)
     return target
 
 
@@ -90,10 +99,10 @@ def boundary_miss(scheme, cage, target, d, per_edge: int) -> float:
     return float(coords.Cage(target).boundary_distance(image).max() / polygon_diameter(target))
 
 
-def run(out_dir, quick: bool = False) -> dict:
+def run(out_dir, quick: bool = False, spread_deg: float | None = None) -> dict:
     source = shapes.pants()
     cage = coords.Cage(source)
-    target = pants_target(source)
+    target = pants_target(source, SPREAD if spread_deg is None else np.radians(spread_deg))
     per_edge = 8 if quick else 24
     sample = measurement_sample(cage, 40 if quick else 100)
     mpts, inside = sample.points, sample.interior
@@ -116,6 +125,9 @@ def run(out_dir, quick: bool = False) -> dict:
             "boundary_shear_deg_max": float(shear.max()), "boundary_shear_deg": shear,
             **metrics.fold_over(inner.jacobian),
             "inverted_triangles": metrics.self_overlap(full.image, sample.triangles),
+            # triangles with an interior vertex (three boundary vertices: no fold to see)
+            "inverted_triangles_off_boundary": metrics.self_overlap(
+                full.image, sample.triangles[inside[sample.triangles].any(axis=1)]),
             "spill_fraction": metrics.spill_fraction(full.image[inside], target),
             "conformal_distortion": metrics.conformal_distortion(inner.jacobian),
         }
@@ -208,7 +220,61 @@ def run(out_dir, quick: bool = False) -> dict:
                        "samples": sample.describe(), "texture_vertices": len(pts), "quick": quick},
         "measured": measured, "claims": claims, "explanation": _explanation(measured),
     }
+    if spread_deg is not None:
+        return result
+    readings = {f"{np.degrees(SPREAD):g} (verdict)": _summary(measured)}
+    for value in SPREAD_READINGS:
+        readings[f"{value:g}"] = _summary(run(out_dir, quick=True, spread_deg=value)["measured"])
+    result["spread_readings"] = readings
+    explain(claims, _whys(measured, readings))
     return write_result(out_dir, NAME, result, fig)
+
+
+def _summary(measured) -> dict:
+    keys = ("fold_fraction", "min_det", "inverted_triangles", "inverted_triangles_off_boundary",
+            "spill_fraction", "boundary_miss_rel", "boundary_shear_deg_max")
+    out = {name: {k: measured[name][k] for k in keys}
+           for name in ("mean_value", "hermite_mean_value", "biharmonic_consistent", "biharmonic_paper")}
+    out["mean_value"]["push_from_gap_vs_harmonic_mean"] = measured["mean_value"]["push_from_gap_vs_harmonic"]["mean"]
+    out["mean_value"]["min_alpha_legs"] = measured["mean_value"]["min_alpha_legs"]
+    return out
+
+
+def _whys(measured, readings) -> dict:
+    """Category and why of the claims that fail (issue 19), from the measured numbers."""
+    def row(method, key, fmt):
+        return ", ".join(f"{k.split()[0]}°: {format(r[method][key], fmt)}" for k, r in readings.items())
+
+    mv, bp, bc = measured["mean_value"], measured["biharmonic_paper"], measured["biharmonic_consistent"]
+    hm_any = [k for k, r in readings.items() if r["hermite_mean_value"]["fold_fraction"] > 0
+              or r["hermite_mean_value"]["inverted_triangles_off_boundary"] > 0]
+    paper = (f"the paper's two-stage BEM recipe meets the value conditions only to its discretisation "
+             f"error (hermite_properties, fem_vs_bem): boundary miss "
+             f"{bp['boundary_miss_rel']:.2%} of the target diameter against {bc['boundary_miss_rel']:.1e} "
+             f"with the consistent formulation, shear {bp['boundary_shear_deg_max']:.1f}° against "
+             f"{bc['boundary_shear_deg_max']:.1f}°")
+    return {
+        "Negative mean value coordinates repel the legs: the image leaves the target cage": ("metric", (
+            f"The repelling is there: α reaches {mv['min_alpha_legs']:.3f} in the legs and MVC pushes "
+            f"the leg samples near the gap away from it, relative to the harmonic map, by "
+            f"{row('mean_value', 'push_from_gap_vs_harmonic_mean', '.3f')} on average (legs 0.8 wide; "
+            f"a secondary measurement added after the outcome was seen). 'Leaves the target cage' "
+            f"(spill {row('mean_value', 'spill_fraction', '.2%')}) asks for more than the paper's "
+            f"'repelling artifact between the legs': the push stays inside the target.")),
+        "Hermite mean value shows severe artifacts from the concavity (folds or overlaps)": (
+            "setup" if hm_any else "method", (
+                f"With d = n' Hermite mean value does not fold at the verdict's 30° spread (min det J "
+                f"{row('hermite_mean_value', 'min_det', '.3g')}; inverted triangles with an interior "
+                f"vertex {row('hermite_mean_value', 'inverted_triangles_off_boundary', '.2%')}); "
+                + (f"it overlaps only at the wider readings ({', '.join(hm_any)}°), so the claim depends "
+                   f"on how far the legs are spread, which the paper does not give."
+                   if hm_any else "no reading folds: not reproduced."))),
+        labelled("Biharmonic (s_j = 1) stays on the target boundary", "paper"): ("method", (
+            f"A finding about the paper's Sec. 4.3 recipe, not about biharmonic maps: {paper}.")),
+        labelled("Biharmonic (s_j = 1) has small boundary shear", "paper"): ("method", (
+            f"A finding about the paper's Sec. 4.3 recipe: {paper}; its ∂α/∂n misses 0 on the edges "
+            f"(|e| |∂α/∂n| up to 1.09 in hermite_properties), which tilts J n off n'.")),
+    }
 
 
 def _explanation(measured) -> str:

@@ -33,6 +33,10 @@ samples (``_measure.measurement_sample``: grid-cell centres one step inside, bou
 their Delaunay triangles), apart from the texture mesh of the pictures.  Quick mode uses coarser
 samples and texture mesh (50 instead of 120 points along the longer side) and fewer boundary
 samples; the claims are the same.
+
+Issue 19: a full run also runs quick-size versions at ``TARGET_READINGS`` (the paper's star
+target is only a picture), checks the complex coordinates against green's Cauchy form on a
+similarity target (``similarity_reproduction``), and gives the failing claims a category and why.
 """
 
 from __future__ import annotations
@@ -46,7 +50,7 @@ from coords.deform import cage_map, complex_coordinates, similarity_derivatives
 from coords.schemes.green import cauchy_coordinates, deformation_data
 from compare import metrics
 from compare.plotting import plt, render_mesh
-from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
+from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, explain, labelled, write_result
 from ._measure import draw_maps, measurement_sample, polygon_diameter
 
 NAME = "star_complex"
@@ -63,11 +67,16 @@ BAND_REL = 0.05
 BAND_MEAN_MAX = 1.1
 
 
-def star_target(source: np.ndarray) -> np.ndarray:
+#: Readings of the set-up (issue 19; fixed before they were run): the paper's star target is a
+#: picture; besides the verdict's (20°, 1.25), quick-size runs at these (twist in degrees, pull).
+TARGET_READINGS = ((10.0, 1.25), (20.0, 1.1), (10.0, 1.1))
+
+
+def star_target(source: np.ndarray, twist: float = TWIST, pull: float = PULL) -> np.ndarray:
     target = source.copy()
     tips = np.arange(0, len(source), 2)
-    angle = np.arctan2(source[tips, 1], source[tips, 0]) + TWIST
-    target[tips] = PULL * np.column_stack([np.cos(angle), np.sin(angle)])
+    angle = np.arctan2(source[tips, 1], source[tips, 0]) + twist
+    target[tips] = pull * np.column_stack([np.cos(angle), np.sin(angle)])
     return target
 
 
@@ -104,10 +113,11 @@ def distortion_profile(scheme, cage, target, d, diameter) -> dict:
     return out
 
 
-def run(out_dir, quick: bool = False) -> dict:
+def run(out_dir, quick: bool = False, twist_deg: float | None = None, pull: float | None = None) -> dict:
     source = shapes.star()
     cage = coords.Cage(source)
-    target = star_target(source)
+    reading = twist_deg is not None
+    target = star_target(source, np.radians(twist_deg) if reading else TWIST, pull if reading else PULL)
     w = _complex(target)
     per_edge = 8 if quick else 24
     sample = measurement_sample(cage, 50 if quick else 120)
@@ -205,7 +215,74 @@ def run(out_dir, quick: bool = False) -> dict:
                        "quick": quick},
         "measured": measured, "claims": claims, "explanation": _explanation(measured),
     }
+    if reading:
+        return result
+    readings = {f"{np.degrees(TWIST):g}° {PULL:g} (verdict)": _summary(measured)}
+    for twist, value in TARGET_READINGS:
+        readings[f"{twist:g}° {value:g}"] = _summary(
+            run(out_dir, quick=True, twist_deg=twist, pull=value)["measured"])
+    result["target_readings"] = readings
+    result["similarity_reproduction"] = _similarity_check(cage, mpts[:200])
+    explain(claims, _whys(measured, readings, result["similarity_reproduction"]))
     return write_result(out_dir, NAME, result, fig)
+
+
+def _summary(measured) -> dict:
+    return {key: {"band_mean": m["conformal_distortion"]["band_mean"],
+                  "boundary_miss_rel": m["boundary_miss_rel"]}
+            for key, m in measured.items() if key.startswith("complex")}
+
+
+def _similarity_check(cage, points) -> dict:
+    """The complex biharmonic coordinates against green's Cauchy form on a target both must
+    reproduce exactly: a similarity w = a z + b (the Cauchy map of a similarity is itself), at
+    the given points; max |Σ C_j w_j - (a z + b)| per map, relative to the cage diameter."""
+    a, b = 1.3 * np.exp(0.4j), 0.2 - 0.1j
+    z = _complex(points)
+    w = a * _complex(cage.vertices) + b
+    exact = a * z + b
+    out = {"cauchy": float(np.abs(cauchy_coordinates(cage, points) @ w - exact).max() / cage.diameter)}
+    for formulation in FORMULATIONS:
+        C = complex_coordinates(bem("biharmonic_bem", cage, formulation)(points), cage)
+        out[f"complex_biharmonic_{formulation}"] = float(np.abs(C @ w - exact).max() / cage.diameter)
+    return out
+
+
+def _whys(measured, readings, similarity) -> dict:
+    """Category and why of the claims that fail (issue 19), from the measured numbers."""
+    out = {}
+    for formulation in FORMULATIONS:
+        key = f"complex_biharmonic_{formulation}"
+        m = measured[key]
+        prof = m["distortion_profile"]
+        depths = ", ".join(f"{float(k):.2%}: {v['mean']:.3f}" for k, v in prof.items())
+        row = ", ".join(f"{k.replace(' (verdict)', '')}: {r[key]['band_mean']:.3f}" for k, r in readings.items())
+        passing = [k for k, r in readings.items() if r[key]["band_mean"] <= BAND_MEAN_MAX]
+        check = (f"the complex coordinates reproduce a similarity target to "
+                 f"{similarity[key]:.1g} of the diameter, as green's Cauchy form does "
+                 f"({similarity['cauchy']:.1g}), and the complex sum equals the biharmonic map with "
+                 f"similarity d to {m['complex_vs_similarity_map_max_abs']:.1g}")
+        out[labelled("Complex biharmonic coordinates stay near-conformal close to the boundary",
+                     formulation)] = ("setup" if passing else "metric", (
+            f"The boundary Jacobians are similarities (the distortion tends to 1 at the edges: mean "
+            f"{depths} of the diameter inside), but it grows fast inward because the target "
+            f"stretches neighbouring edges unequally; {check}. The 5% band (fixed beforehand) mean "
+            f"per target reading (twist, pull): {row}"
+            + (f": within 1.1 only for {', '.join(passing)}, so the verdict depends on how far the "
+               f"paper's star is deformed, which it gives only as a picture."
+               if passing else f": above 1.1 for every reading; the 'vicinity' where the map is "
+                               f"near-conformal is a layer of about 0.5% of the diameter (the depth "
+                               f"profile, measured after the band's outcome was seen), which a 5% "
+                               f"band does not measure. Readings other than the verdict are "
+                               f"quick-size runs.")))
+        if m["boundary_miss_rel"] > ON_BOUNDARY_REL:
+            out[labelled("Complex biharmonic coordinates interpolate the boundary", formulation)] = ("method", (
+                f"A finding about the paper's Sec. 4.3 recipe, not about the complex coordinates: "
+                f"with it the boundary misses the target by {m['boundary_miss_rel']:.2%} of the "
+                f"diameter, against {measured['complex_biharmonic_consistent']['boundary_miss_rel']:.1e} "
+                f"with the consistent formulation (the recipe's α are off by its discretisation "
+                f"error; hermite_properties)."))
+    return out
 
 
 def _explanation(measured) -> str:
