@@ -12,7 +12,9 @@ one set of claims each.
 Metrics: boundary shear as in square_to_diamond (threshold 5°); the centre line y = 0.5 is
 mapped and its radial offset from the middle radius R measured, as a fraction of the bar
 height.  The polygonal target deviates from true circles by up to R(1 - cos(π/32)) ≈ 1.4% of
-the height (chord sagitta), so offsets below 2% count as 'in the middle'.
+the height (chord sagitta), so offsets below 2% count as 'in the middle'.  ``independent_check``
+(issue 19): the harmonic centre line by ``harmonic_fem`` and the long-bar estimate h²/(8R) of its
+inward shift.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from coords import shapes
 from coords.deform import cage_map, orthogonal_derivatives
 from compare import metrics
 from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
-from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
+from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, explain, labelled, write_result
 from ._measure import SHEAR_DEG, edge_shear, shear_claim
 
 NAME = "bar_bending"
@@ -113,7 +115,33 @@ def run(out_dir, quick: bool = False) -> dict:
                        "quick": quick},
         "measured": measured, "claims": claims, "explanation": _explanation(measured),
     }
+    # issue 19: the harmonic centre line by an independent solver (finite elements), and the
+    # long-bar estimate: Δf = 0 and f_xx = -(r/R²) e_r on the arcs give f_yy = (r/R²) e_r, so the
+    # middle of a height-h cross-section lies h²/(8R) inside the chord midpoint (radius R)
+    fem = coords.make("harmonic_fem", cage)
+    offset = metrics.circle_offset(cage_map(fem, centre_line, target, derivatives=0).image, CENTRE, RADIUS)
+    result["independent_check"] = {"harmonic_fem_offset_mean_rel": offset["mean"] / HEIGHT,
+                                   "long_bar_estimate_rel": -HEIGHT / (8 * RADIUS)}
+    explain(claims, _whys(measured, result["independent_check"]))
     return write_result(out_dir, NAME, result, fig)
+
+
+def _whys(measured, check) -> dict:
+    out = {}
+    for f in FORMULATIONS:
+        h = measured[f]["harmonic"]
+        out[labelled("Harmonic: the shift is away from the centre of rotation (outward), as the paper "
+                     "words it", f)] = ("method", (
+            f"The harmonic centre line moves towards the centre of rotation, by "
+            f"{h['centre_line_offset_mean_rel']:+.2%} of the height here, "
+            f"{check['harmonic_fem_offset_mean_rel']:+.2%} with finite elements (harmonic_fem, an "
+            f"independent solver), and it must: each component of the map is harmonic, its second "
+            f"derivative along the bar is -(r/R²) e_r on the circular boundary, so across the bar "
+            f"it is +(r/R²) e_r and the middle of a cross-section lies h²/(8R) = "
+            f"{abs(check['long_bar_estimate_rel']):.2%} of the height inside the middle radius (a "
+            f"long-bar estimate). The shift 'away from the centre of rotation' in the paper's "
+            f"caption is the opposite direction; the shift itself (the claim before it) holds."))
+    return out
 
 
 def _explanation(measured) -> str:

@@ -22,7 +22,10 @@ whether it is a discretisation error that refinement removes (reported, not clai
 only the first of these).  Seam points lie off every virtual vertex of both triangles' schemes,
 where derivatives are refused.  "Bijective" means no folded interior sample, no inverted
 triangle and no spilled sample (threshold 0, as first fixed); how far the spilled samples land
-outside is reported beside it (``spill_distance_max``).
+outside is reported beside it (``spill_distance_max``).  Issue 19 replaced that metric: the
+boundary samples land off the target edges by the BEM's value error, which is not a fold, so
+the claims count interior samples outside the target and triangles with an interior vertex
+(the first metric is kept beside each claim, ``non_bijective_fraction_all_samples``).
 """
 
 from __future__ import annotations
@@ -33,7 +36,8 @@ import coords
 from coords.deform import cage_map, orthogonal_derivatives
 from compare import metrics
 from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
-from ._common import FORMULATIONS, LABELS, LADDERS, bem, bem_settings, claim, labelled, off_virtual_vertices, write_result
+from ._common import (FORMULATIONS, LABELS, LADDERS, bem, bem_settings, claim, explain, labelled,
+                      off_virtual_vertices, write_result)
 from ._measure import measurement_sample
 
 NAME = "l_split_seam"
@@ -46,6 +50,10 @@ SQUARE = np.array([[0, 0], [2, 0], [2, 1], [2, 2], [1, 2], [0, 2]], float)
 L_SHAPE = np.array([[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]], float)
 PARTS = {"lower": [0, 1, 2, 3], "upper": [0, 3, 4, 5]}  # indices into SQUARE / L_SHAPE
 JUMP_TOL = 0.05
+#: How the bijectivity claims are measured (issue 19; the first metric is kept beside them).
+BIJECTIVE_NOTE = ("max of fold_fraction (interior samples), inverted_triangles_off_boundary "
+                  "(triangles with an interior vertex) and spill_fraction_interior (interior samples "
+                  "outside the target); non_bijective_fraction_all_samples: the first metric")
 
 
 def _seam_points(n):
@@ -68,7 +76,15 @@ def _seam_jacobians(schemes, targets, seam):
 
 
 def _non_bijective(entry):
-    """Largest of: folded interior samples, inverted texture triangles, spilled samples."""
+    """Largest of: folded interior samples, inverted measurement triangles with an interior vertex,
+    interior samples mapped outside the target (issue 19: boundary samples only measure the
+    BEM's value error off the target edges, and a triangle of three boundary samples no fold)."""
+    return max(entry["fold_fraction"], entry["inverted_triangles_off_boundary"],
+               entry["spill_fraction_interior"])
+
+
+def _non_bijective_all(entry):
+    """The first metric: folded interior samples, inverted triangles, spilled samples (all)."""
     return max(entry["fold_fraction"], entry["inverted_triangles"], entry["spill_fraction"])
 
 
@@ -111,6 +127,7 @@ def run(out_dir, quick: bool = False) -> dict:
                                f"spill {per['whole_harmonic']['spill_fraction']:.1%}")
         for ax, kind in zip(axes[row, 2:], ("harmonic", "biharmonic")):
             folds, inverted, spill, spill_distance, schemes = [], [], [], [], {}
+            inverted_in, spill_in = [], []
             for part, (cage, sample, tri) in parts.items():
                 target = targets[part]
                 scheme = schemes[part] = bem(f"{kind}_bem", cage, formulation)
@@ -122,6 +139,9 @@ def run(out_dir, quick: bool = False) -> dict:
                 folds.append(metrics.fold_over(inner.jacobian)["fold_fraction"])
                 inverted.append(metrics.self_overlap(full.image, sample.triangles))
                 spill.append(metrics.spill_fraction(full.image, target))
+                reaching_in = sample.triangles[sample.interior[sample.triangles].any(axis=1)]
+                inverted_in.append(metrics.self_overlap(full.image, reaching_in))
+                spill_in.append(metrics.spill_fraction(full.image[sample.interior], target))
                 target_cage = coords.Cage(target)
                 outside = ~target_cage.contains(full.image, boundary=True)
                 spill_distance.append(float(target_cage.boundary_distance(full.image[outside]).max())
@@ -133,6 +153,7 @@ def run(out_dir, quick: bool = False) -> dict:
             per[f"split_{kind}"] = {
                 "fold_fraction": max(folds), "inverted_triangles": max(inverted), "spill_fraction": max(spill),
                 "spill_distance_max": max(spill_distance),
+                "inverted_triangles_off_boundary": max(inverted_in), "spill_fraction_interior": max(spill_in),
                 "seam_jump_max_rel": jump["max_relative"], "seam_jump_mean_rel": jump["mean_relative"],
                 "seam_points_used": used,
             }
@@ -157,10 +178,11 @@ def run(out_dir, quick: bool = False) -> dict:
             claim(lab("Mapped whole with harmonic coordinates, the square spills outside the target"),
                   "spill_fraction", whole_spill, 0.0, whole_spill > 0),
             claim(lab("Split, the harmonic map is bijective"), "non_bijective_fraction", _non_bijective(h),
-                  0.0, _non_bijective(h) == 0, note="max of fold_fraction, inverted_triangles, spill_fraction"),
+                  0.0, _non_bijective(h) == 0, note=BIJECTIVE_NOTE,
+                  non_bijective_fraction_all_samples=_non_bijective_all(h)),
             claim(lab("Split, the biharmonic map is bijective"), "non_bijective_fraction",
-                  _non_bijective(b), 0.0, _non_bijective(b) == 0,
-                  note="max of fold_fraction, inverted_triangles, spill_fraction"),
+                  _non_bijective(b), 0.0, _non_bijective(b) == 0, note=BIJECTIVE_NOTE,
+                  non_bijective_fraction_all_samples=_non_bijective_all(b)),
             claim(lab("Split, the harmonic Jacobian jumps across the seam (only C0)"), "seam_jump_max_rel",
                   h["seam_jump_max_rel"], JUMP_TOL, h["seam_jump_max_rel"] > JUMP_TOL),
             claim(lab("Split, the biharmonic Jacobian is continuous across the seam (C1)"),
@@ -174,9 +196,39 @@ def run(out_dir, quick: bool = False) -> dict:
                        "biharmonic_options": settings, "harmonic": "harmonic_bem (same formulation)",
                        "seam_points": len(seam), "samples": {"whole": sample_whole.describe(), **samples},
                        "quick": quick},
-        "measured": measured, "claims": claims,
+        "measured": measured, "claims": explain(claims, _whys(measured)),
     }
     return write_result(out_dir, NAME, result, fig)
+
+
+def _whys(measured) -> dict:
+    """Category and why of the claims that fail (issue 19), from the measured numbers."""
+    out = {}
+    for f in FORMULATIONS:
+        m = measured[f]
+        for kind in ("harmonic", "biharmonic"):
+            e = m[f"split_{kind}"]
+            if _non_bijective(e) > 0:
+                out[labelled(f"Split, the {kind} map is bijective", f)] = ("method", (
+                    f"Measured on the interior (issue 19's metric: the first one also counted "
+                    f"boundary samples landing off the target edges by the BEM's value error, up to "
+                    f"{e['spill_distance_max']:.2g}, and triangles of three boundary samples): folded "
+                    f"{e['fold_fraction']:.2%}, inverted triangles with an interior vertex "
+                    f"{e['inverted_triangles_off_boundary']:.3%}, interior samples outside the target "
+                    f"{e['spill_fraction_interior']:.3%}. With the paper's Sec. 4.3 recipe the value "
+                    f"error is large enough to move interior samples out of the L (a finding about the "
+                    f"recipe, not about split maps)."))
+        b = m["split_biharmonic"]
+        if b["seam_jump_max_rel"] > JUMP_TOL:
+            ref = ", ".join(f"{k}: {v['max_relative']:.1%}" for k, v in b["seam_jump_under_refinement"].items())
+            out[labelled("Split, the biharmonic Jacobian is continuous across the seam (C1)", f)] = ("method", (
+                f"The seam jump measures how well J n = d holds on the seam from both sides; the "
+                f"paper's Sec. 4.3 recipe imposes no normal-derivative condition (hermite_properties: "
+                f"|∂β/∂n - δ| 0.29 on the edges), so the jump is {b['seam_jump_max_rel']:.1%} and stays "
+                f"under refinement ({ref}), against "
+                f"{measured['consistent']['split_biharmonic']['seam_jump_max_rel']:.1%} with the "
+                f"consistent formulation: a finding about the recipe."))
+    return out
 
 
 def _explanation(measured) -> str:
