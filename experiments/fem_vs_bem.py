@@ -60,6 +60,28 @@ from ._measure import fitted_rate, variant_label, variants
 NAME = "fem_vs_bem"
 TARGET_ERROR = 1e-3
 
+#: Why the claims that fail here fail (issue 19): claim text -> (category, why), attached to the
+#: results by ``_common.write_result`` (``python -m experiments --explain NAME`` without a rerun).
+#: Numbers from paper_figs/fem_vs_bem.json (``explanation``).
+WHY = {
+    "biharmonic_bem: fitted max-error rate >= 1.8 (worst function and cage) (paper's recipe)": ("method", (
+        "A finding about the paper's Sec. 4.3 recipe: its worst fitted max-error rate is 1.62 "
+        "(x exp(x) cos(y) on the square), against 1.87-2.09 for the consistent formulation on "
+        "the same functions and cages and 1.73-1.94 for biharmonic_fem; the two-stage "
+        "pseudo-inverse does not keep (Δu, ∂Δu/∂n) a consistent pair (hermite_properties).")),
+    "BEM-FEM difference at the finest level is below the larger of the two errors (consistent)": ("metric", (
+        "Two approximations of one solution differ by at most the sum of their errors (triangle "
+        "inequality), not by the larger one: when the errors are alike and of opposite sign the "
+        "difference exceeds either. Every one of the 8 cases above the larger error is within "
+        "the sum (e.g. x^4-y^4 on the square: difference 0.0018, errors BEM 0.0013 + FEM 0.0017; "
+        "Re z^5 on the L: 0.0031 <= 0.0016 + 0.0029), so the BEM and FEM agree to their errors.")),
+    "BEM-FEM difference at the finest level is below the larger of the two errors (paper's recipe)": ("metric", (
+        "As for the consistent formulation: the difference is bounded by the sum of the two "
+        "errors, and each of the 3 cases above the larger one is within it (x exp(x) cos(y) on "
+        "the square 0.0014 <= 0.0013 + 0.0013; exp(x) cos(y) on the square 0.00043 <= 0.00015 + "
+        "0.00037; Re z^5 on the L 0.003 <= 0.001 + 0.0029).")),
+}
+
 
 def _r2log(p, c):
     d = p - c

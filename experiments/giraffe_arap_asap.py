@@ -42,6 +42,20 @@ BEND_DEG = 10.0
 SHRINK = 0.7
 LENGTH_TOL = 0.03
 
+#: Why the claims that fail here fail (issue 19): claim text -> (category, why), attached to the
+#: results by ``_common.write_result`` (``python -m experiments --explain NAME`` without a rerun).
+#: Numbers from paper_figs/giraffe_arap_asap.json (``measured.asap``).
+WHY = {
+    "ASAP reduces dramatically the size of head, tail and legs": ("method", (
+        "ASAP keeps every part close to a similarity, so a part's area ratio is its length ratio "
+        "squared: legs length 0.818 -> area 0.670 (0.818² = 0.669), tail length 1.092 -> area "
+        "1.193 (1.092² = 1.193), head area 0.727. The configuration extends the tail (the "
+        "paper's own caption has ours 'extend the tail', and the claim 'Ours extends the tail' "
+        "holds here), so a similarity-preserving map must grow the tail's area: ASAP shrinks the "
+        "head by 27% and the legs by 33%, but cannot shrink an extended tail. The claim's "
+        "'head, tail and legs' is inconsistent with the figure's own configuration.")),
+}
+
 
 def part_metrics(result, cage, regions) -> dict:
     legs = giraffe.legs()

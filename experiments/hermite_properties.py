@@ -93,6 +93,35 @@ LADDER_OPTIONS = {"biharmonic_fem": {"singular": "none"}}
 #: committed; a ladder for them would be a new study, not a check of this one).
 DEFAULTS_ONLY = ("biharmonic_plate", "igl_biharmonic")
 
+#: Why the claims that fail here fail (issue 19): claim text -> (category, why), attached to the
+#: results by ``_common.write_result`` (``python -m experiments --explain NAME`` without a rerun).
+#: Numbers from paper_figs/hermite_properties.json (``explanation``).
+_PAPER_RECIPE = ("A finding about the paper's Sec. 4.3 recipe: its two-stage pseudo-inverse imposes no "
+                 "normal-derivative condition and lets (Δu, ∂Δu/∂n) stop being a consistent Cauchy "
+                 "pair, and nothing represents the vertex singularities; along 1, 3, 7, 15 virtual "
+                 "vertices per edge |e| |∂α/∂n| on the edges is 7.2, 2.9, 0.94, 1.1 and "
+                 "|∂β/∂n - δ| 0.55, 0.43, 0.43, 0.29, far above 0.05 and not falling, while the "
+                 "consistent formulation reaches 0.011 and 0.0026.")
+WHY = {
+    "biharmonic_bem: ∂α/∂n = 0 at the boundary (Eq. 7; 1e-3 |e| inside) (consistent)": ("metric", (
+        "1e-3 |e| inside, |e| |∂α/∂n| stays at 0.024 (square), 0.048 (L), 0.078 (star), 0.13 "
+        "(comb) over the whole refinement ladder, and Hermite mean value and biharmonic_plate "
+        "show the same values: it is the exact coordinates' own change of the normal derivative "
+        "over that depth (their second derivatives grow like 1/r toward the vertices), not an "
+        "error of the scheme. Eq. 7 itself, the on-edge limit, holds (0.011).")),
+    "biharmonic_bem: for smooth data ∂f/∂n → d on the edges (rate > 0.5) (consistent)": ("implementation", (
+        "Not fixed: the consistent formulation's residual |∂f/∂n - d| for smooth data on the "
+        "refined squares (8, 16, 32, 64 edges) is 0.00083, 0.0027, 0.0032, 0.0035 (rate -0.65): "
+        "small (at most 6.5e-4 of |d|) but growing with the number of flat cage vertices, where "
+        "the piecewise-constant d jumps, although the exact interpolant meets Eq. 7 on every "
+        "edge. The paper's recipe, from a residual 100x larger (0.49 ... 0.16), passes the rate. "
+        "Cause not verified.")),
+    "biharmonic_bem: ∂α/∂n = 0 on the boundary (Eq. 7; on-edge limit) (paper's recipe)": ("method", _PAPER_RECIPE),
+    "biharmonic_bem: ∂β_j/∂n = δ_ij on the boundary (Eq. 7; on-edge limit) (paper's recipe)": ("method", _PAPER_RECIPE),
+    "biharmonic_bem: ∂α/∂n = 0 at the boundary (Eq. 7; 1e-3 |e| inside) (paper's recipe)": ("method", _PAPER_RECIPE),
+    "biharmonic_bem: ∂β_j/∂n = δ_ij at the boundary (Eq. 7; 1e-3 |e| inside) (paper's recipe)": ("method", _PAPER_RECIPE),
+}
+
 
 #: Quick mode: largest basis of the adaptive (lightning) fits.
 QUICK_MAX_COLUMNS = 1500

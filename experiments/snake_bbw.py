@@ -74,6 +74,26 @@ CLOSE_FACTOR, CLOSE_ABS = 2.0, 0.05
 #: dense centre-line samples for the nearest-point classification of the body band
 _CENTRE_SAMPLES = 2001
 
+#: Why the claims that fail here fail (issue 19): claim text -> (category, why), attached to the
+#: results by ``_common.write_result`` (``python -m experiments --explain NAME`` without a rerun).
+#: Numbers from paper_figs/snake_bbw.json (``measured``).
+WHY = {
+    "BBW with automatic rotations does not produce satisfying results (loses area severely)": ("setup", (
+        "The automatic rotations are our reading (coords.p2p.bbw_lbs rotations='auto': a "
+        "weighted similarity fit per control point); the paper cites Jacobson et al.'s heuristic "
+        "without giving it. With our reading BBW keeps the body's area (ratio 0.946, threshold "
+        "0.8) but distorts its width by up to 21.1% (ours 4.9%): unsatisfying, but not by "
+        "losing area, so the claim's parenthetical reading of 'not satisfying' fails while its "
+        "width error is 4.3x ours.")),
+    "BBW with hand-set rotations comes close to ours (width error <= max(2x ours, ours + 0.05))": ("setup", (
+        "The paper's hand-set rotations are not given; ours are the tangent rotations of the "
+        "drag's centre line at the control points (hand_set_rotations). With them BBW's width "
+        "error is 27.1% (auto 21.1%, ours 4.9%; threshold 9.85%) and its body area ratio 0.915: "
+        "this reading of 'set manually' is worse than the automatic fit, so the claim is about "
+        "rotations chosen by eye that we cannot reproduce (another reading, e.g. the rotations "
+        "of our own map at the control points, was not run).")),
+}
+
 
 def hand_set_rotations(bend: float) -> np.ndarray:
     """(b,) hand-set rotations (radians): the change of the centre line's tangent angle at each
