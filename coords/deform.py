@@ -214,7 +214,7 @@ def ahap_derivatives(scheme: Scheme, target, energy: str = "boundary", points=No
         ``biharmonic = True``.
     target : (m, 2) array_like
     energy : {"boundary", "regular", "domain"}
-        ``"boundary"`` (default; the paper's Eq. 20 as it discretises it): ``Σ_i ‖l_i‖²`` over
+        ``"boundary"`` (the default, kept as the paper's method; Eq. 20 as it discretises it): ``Σ_i ‖l_i‖²`` over
         the BEM Laplacian values ``l = LB f + LC d`` (:meth:`laplacian_operator`).  For the exact
         coordinates this grows like log(1/h) under refinement (Δf ~ 1/r at every vertex where
         d jumps), so it measures the discretisation.  ``"regular"``: Eq. 20 with the vertex
@@ -224,7 +224,9 @@ def ahap_derivatives(scheme: Scheme, target, energy: str = "boundary", points=No
         needs a formulation that carries those singular parts (``formulation="consistent"``).
         ``"domain"`` (the variant the paper mentions, "integrating over the entire domain"):
         ``Σ_p ‖Δf(p)‖²`` over the given interior sample ``points`` (uniform samples: equal
-        weights).
+        weights); Δf ~ 1/r near the vertices makes the exact integral grow like log(1/h) too,
+        so the sample's resolution weighs them.  On the paper's Fig. 8 none of the three gives
+        a bijective map aligned 2% inside the edges (experiments/square_to_diamond.py).
     points : (N, 2) array_like
         Interior samples, required for ``energy="domain"``.
 

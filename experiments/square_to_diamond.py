@@ -175,6 +175,8 @@ def bijective_claim(text: str, measured: dict, note2: str | None = None) -> dict
                  inverted_triangles_all=measured["inverted_triangles"])
 
 
+#: Depths (relative to the edge length) of the shear profile in :func:`_checks`.
+SHEAR_DEPTHS = (0.001, 0.005, 0.02)
 #: Uniform stretches of the sweep in :func:`_checks` (fold onset and shear against s).
 UNIFORM_S = (0.25, 0.5, 0.75, 1.0, 1.1, 1.15, 1.2, 1.25, 1.5)
 #: Step of the finite differences (5-point Laplacian) and the two depths of the boundary
@@ -255,6 +257,13 @@ def _checks(cage, biharmonic, sample, formulation, interior) -> dict:
         sweep[str(value)] = {"fold_fraction": float(np.mean(det <= 0)), "min_det": float(det.min()),
                              "boundary_shear_deg_max": float(edge_shear(biharmonic, TARGET, d).max())}
     out["uniform_s"] = sweep
+    # alignment where the claim is about, the boundary itself: J n ∥ n' holds on the edges for
+    # every s > 0 (Eq. 7), so the shear falls to 0 toward them; how fast it grows inward is
+    # what the 2%-deep metric reads
+    out["shear_deg_max_at_depth"] = {
+        str(value): {str(depth): float(edge_shear(biharmonic, TARGET, value * d1, depth=depth).max())
+                     for depth in SHEAR_DEPTHS}
+        for value in (0.25, 1.0, 1.15, 1.5)}
     bijective = [float(k) for k, v in sweep.items() if v["fold_fraction"] == 0]
     out["largest_bijective_uniform_s"] = max(bijective)
     out["least_shear_of_a_bijective_uniform_s"] = min(
@@ -270,6 +279,10 @@ def _whys(measured, ahap, checks) -> dict:
         lab = lambda text: labelled(text, f)  # noqa: E731
         lad, nn = c["energy_at_s1_vs_h"], c["nnls_vs_lsq_linear"]
         sweep = c["uniform_s"]
+        near = {k: v["0.005"] for k, v in c["shear_deg_max_at_depth"].items()
+                if sweep[k]["fold_fraction"] == 0}
+        near_s = min(near, key=near.get)
+        near_value = near[near_s]
         folding = [float(k) for k, v in sweep.items() if v["fold_fraction"] > 0]
         onset = f"{min(folding):g}" if folding else "none of the sweep"
         solver = (f"NNLS agrees with a bounded least-squares solve (scipy lsq_linear, BVLS) to "
@@ -307,8 +320,9 @@ def _whys(measured, ahap, checks) -> dict:
         reach = (f"no bijective uniform s is aligned: the uniform s sweep folds from s = {onset} on "
                  f"and the least 2%-inside shear of a bijective uniform s is "
                  f"{c['least_shear_of_a_bijective_uniform_s']:.1f}° (s = "
-                 f"{c['largest_bijective_uniform_s']:g}); by the set-up's symmetry every AHAP "
-                 f"variant returns a uniform s")
+                 f"{c['largest_bijective_uniform_s']:g}); 0.5% inside, the least shear of a "
+                 f"bijective one is {near_value:.1f}° (s = {near_s}), but no AHAP energy picks it; "
+                 f"by the set-up's symmetry every AHAP variant returns a uniform s")
         if not dom["non_bijective_fraction"] == 0:
             out[lab("Domain-integral AHAP variant: bijective (on the sample)")] = ("method", (
                 f"The domain-integral variant picks s = {a['ahap_domain_s'][0]:.3g} and folds "
@@ -334,9 +348,13 @@ def _whys(measured, ahap, checks) -> dict:
                     f"samples near the diamond's tips (min det J {reg['min_det']:.3g}): {reach}. "
                     f"Harmonicity (in any of the three energies) and bijectivity pull s apart here."))
             if reg["boundary_shear_deg_max"] > SHEAR_DEG:
+                prof = c["shear_deg_max_at_depth"]["1.5"]
                 out[lab("Regular-energy AHAP variant: aligned with the boundary")] = ("method", (
-                    f"{regular}; the shear 2% inside is {reg['boundary_shear_deg_max']:.1f}° "
-                    f"(J n ∥ n' holds on the edge itself for every s > 0); {reach}."))
+                    f"{regular}; the shear 2% inside is {reg['boundary_shear_deg_max']:.1f}°. On the "
+                    f"edges themselves J n ∥ n' for every s > 0 (at s = 1.5 the shear is "
+                    f"{', '.join(f'{v:.2f}° at {float(k):.1%}' for k, v in prof.items())} of the edge "
+                    f"inside), so 'perfectly aligned' in the limit is automatic for d = s n' and the "
+                    f"2%-deep metric (fixed beforehand) reads how fast it is lost inward; {reach}."))
     return out
 
 

@@ -7,9 +7,9 @@ import pytest
 
 import coords
 from coords import shapes
-from coords.deform import (ahap_derivatives, cage_map, complex_coordinates, orthogonal_derivatives,
-                           similarity_derivatives, target_normals, target_vertices,
-                           turned_target_edges)
+from coords.deform import (ahap_derivatives, ahap_system, cage_map, complex_coordinates,
+                           orthogonal_derivatives, similarity_derivatives, target_normals,
+                           target_vertices, turned_target_edges, vertex_singular_laplacian)
 from compare import metrics
 from conftest import interior_points
 
@@ -114,7 +114,7 @@ def test_ahap_domain_variant_and_errors():
     target = cage.vertices * 1.5
     d, s, _ = ahap_derivatives(scheme, target, "domain", interior_points(cage, 100))
     assert np.allclose(s, 1.5, atol=1e-6)
-    with pytest.raises(ValueError, match="energy must be 'boundary' or 'domain'"):
+    with pytest.raises(ValueError, match="energy must be 'boundary', 'regular' or 'domain', got 'area'"):
         ahap_derivatives(scheme, target, "area")
     with pytest.raises(ValueError, match="energy='domain' needs interior sample points"):
         ahap_derivatives(scheme, target, "domain")
@@ -210,3 +210,80 @@ def test_metrics_on_known_maps():
     tris = np.array([[0, 1, 2]])
     assert metrics.self_overlap(np.array([[0, 0], [1, 0], [0, 1.0]]), tris) == 0.0
     assert metrics.self_overlap(np.array([[0, 0], [0, 1], [1, 0.0]]), tris) == 1.0
+
+
+def test_regular_ahap_energy_recovers_affine_stretch_and_needs_the_singular_parts():
+    """energy='regular': for affine targets the data are compatible at every vertex, the vertex
+    singular parts vanish and the exact stretch |A n_j| has zero energy; the paper's recipe,
+    which carries no singular parts, is refused."""
+    cage = coords.Cage(shapes.l_shape())
+    A = np.diag([3.0, 1.0])
+    target = cage.vertices @ A.T
+    d, s, energy = ahap_derivatives(coords.make("biharmonic_bem", cage), target, "regular")
+    assert np.allclose(s, np.linalg.norm(cage.normals @ A.T, axis=1), atol=1e-6) and energy < 1e-10
+    on = cage.vertices[:3] + 0.3 * cage.edges[:3]
+    S0, S = vertex_singular_laplacian(cage, on, target)
+    assert np.abs(S0 + np.einsum("j,njk->nk", s, S)).max() < 1e-9
+    with pytest.raises(ValueError, match="energy='regular' needs a formulation with the vertex "
+                                         "singular parts \\(formulation='consistent'\\)"):
+        ahap_derivatives(coords.make("biharmonic_bem", cage, formulation="paper"), target, "regular")
+
+
+def test_vertex_singular_laplacian_is_the_laplacian_of_x_phi_and_y_phi():
+    """S0 + Σ s_j S_j against a finite-difference Laplacian of Σ_v c₁Xφ + c₂Yφ, the functions
+    built here from the same coefficients (vertex_singular_coefficients), at points inside a
+    square with a target whose data are incompatible at every vertex."""
+    from coords.bem.corners import vertex_singular_coefficients
+
+    cage = coords.Cage(shapes.square())
+    target = cage.vertices @ np.array([[1.2, 0.3], [0.1, 0.7]]).T
+    target[1] += [0.1, 0.0]
+    n = target_normals(cage, target)
+    s = np.array([0.7, 1.3, 0.9, 1.1])
+    slopes = (np.roll(target, -1, axis=0) - target) / cage.edge_lengths[:, None]
+    c = vertex_singular_coefficients(cage.interior_angles, slopes, s[:, None] * n)  # (m, 2, 2)
+    lo, hi = cage.vertices.min(axis=0), cage.vertices.max(axis=0)
+    p = lo + (hi - lo) * np.array([[0.05, 0.03], [0.5, 0.5], [0.9, 0.2], [0.3, 0.96]])
+
+    def singular(q):
+        out = np.zeros((len(q), 2))
+        for v in range(cage.m):
+            rel = q - cage.vertices[v]
+            X, Y = rel @ cage.tangents[v], rel @ cage.normals[v]
+            phi = np.arctan2(Y, X) % (2 * np.pi)  # in (0, θ_v) inside a convex cage
+            out += (X * phi)[:, None] * c[v, 0][None] + (Y * phi)[:, None] * c[v, 1][None]
+        return out
+
+    h = 1e-4 * cage.diameter
+    fd = (singular(p + [h, 0]) + singular(p - [h, 0]) + singular(p + [0, h]) + singular(p - [0, h])
+          - 4 * singular(p)) / h**2
+    S0, S = vertex_singular_laplacian(cage, p, target)
+    closed = S0 + np.einsum("j,njk->nk", s, S)
+    assert np.abs(closed).max() > 1e-2  # the data are incompatible: the singular parts are there
+    assert np.abs(fd - closed).max() < 1e-5 * np.abs(closed).max()
+
+
+def test_ahap_energies_under_refinement_on_the_square_to_diamond():
+    """Fig. 8's set-up at s = 1: the paper's discrete Eq. 20 doubles when the sub-edges halve
+    (Δf ~ 1/r at every vertex where d jumps), the regular energy (singular parts removed) moves
+    by under 1%; NNLS and a bounded least-squares solve give the same s."""
+    from scipy.optimize import lsq_linear
+
+    from experiments.square_to_diamond import SOURCE, TARGET
+
+    cage = coords.Cage(SOURCE)
+    d1 = orthogonal_derivatives(cage, TARGET)
+    eq20, regular = [], []
+    for length in (0.12, 0.06):
+        scheme = coords.make("biharmonic_bem", cage, subedge_length=length)
+        LB, LC = scheme.laplacian_operator()
+        eq20.append(float(((LB @ TARGET + LC @ d1) ** 2).sum()))
+        A, b, _ = ahap_system(scheme, TARGET, "regular")
+        regular.append(float(((A @ np.ones(cage.m) - b) ** 2).sum()))
+    assert eq20[1] > 1.8 * eq20[0]
+    assert abs(regular[1] - regular[0]) < 0.01 * regular[0]
+    A, b, _ = ahap_system(scheme, TARGET, "regular")
+    _, s, energy = ahap_derivatives(scheme, TARGET, "regular")
+    fit = lsq_linear(A, b, bounds=(0, np.inf), method="bvls", tol=1e-14)
+    assert np.abs(fit.x - s).max() < 1e-9 and 2 * fit.cost == pytest.approx(energy, rel=1e-9)
+    assert np.ptp(s) < 1e-9 and s[0] > 1  # the set-up's symmetry: one stretch for every edge

@@ -174,8 +174,9 @@ def test_every_failing_committed_claim_is_explained():
 
 def test_explain_checks_its_input():
     claims = [{"claim": "a", "holds": False}, {"claim": "b", "holds": True}]
-    explain(claims, {"a": ("method", " found\n  here ")})
+    explain(claims, {"a": ("method", " found\n  here "), "b": ("setup", "holds: left alone")})
     assert claims[0]["category"] == "method" and claims[0]["why"] == "found here"
+    assert "category" not in claims[1] and "why" not in claims[1]
     assert category_counts(claims + [{"claim": "c", "holds": False}]) == {
         "implementation": 0, "setup": 0, "metric": 0, "method": 1, "unexplained": 1}
     with pytest.raises(ValueError, match="whys: no claim 'z' among the claims"):
