@@ -175,6 +175,8 @@ def bijective_claim(text: str, measured: dict, note2: str | None = None) -> dict
                  inverted_triangles_all=measured["inverted_triangles"])
 
 
+#: Sample resolutions (cells along the side) of the domain-energy ladder in :func:`_checks`.
+DOMAIN_RESOLUTIONS = (40, 80, 160)
 #: Depths (relative to the edge length) of the shear profile in :func:`_checks`.
 SHEAR_DEPTHS = (0.001, 0.005, 0.02)
 #: Uniform stretches of the sweep in :func:`_checks` (fold onset and shear against s).
@@ -214,6 +216,15 @@ def _checks(cage, biharmonic, sample, formulation, interior) -> dict:
             ladder["regular"].append(float(((A @ np.ones(cage.m) - b) ** 2).sum()))
     ladder["eq20_rate"] = fitted_rate(ladder["h"], ladder["eq20"])
     out["energy_at_s1_vs_h"] = ladder
+    # the domain integral of |Δf|² at s = 1 on finer and finer samples (mean times area): it
+    # keeps growing, like log(1/step), because Δf ~ 1/r near the vertices
+    res_ladder = {}
+    for resolution in DOMAIN_RESOLUTIONS:
+        inner = measurement_sample(cage, resolution).inner
+        r = biharmonic(inner, derivatives=2)
+        lap = (np.einsum("nmaa->nm", r.hess_alpha) @ TARGET + np.einsum("nmaa->nm", r.hess_beta) @ d1)
+        res_ladder[str(resolution)] = float(cage.area * np.mean(np.sum(lap**2, axis=1)))
+    out["domain_energy_at_s1_vs_resolution"] = res_ladder
     # second route: Δf by finite differences of the map (s = 1)
     def image(q):
         return cage_map(biharmonic, q, TARGET, d1, derivatives=0).image
@@ -279,6 +290,8 @@ def _whys(measured, ahap, checks) -> dict:
         lab = lambda text: labelled(text, f)  # noqa: E731
         lad, nn = c["energy_at_s1_vs_h"], c["nnls_vs_lsq_linear"]
         sweep = c["uniform_s"]
+        exact = checks["consistent"]["domain_energy_at_s1_vs_resolution"]  # carries the 1/r parts
+        dom_ladder = ", ".join(f"{v:.4g}" for v in exact.values())
         near = {k: v["0.005"] for k, v in c["shear_deg_max_at_depth"].items()
                 if sweep[k]["fold_fraction"] == 0}
         near_s = min(near, key=near.get)
@@ -328,9 +341,10 @@ def _whys(measured, ahap, checks) -> dict:
                 f"The domain-integral variant picks s = {a['ahap_domain_s'][0]:.3g} and folds "
                 f"{dom['fold_fraction']:.2%} of the samples."))
         out[lab("Domain-integral AHAP variant: aligned with the boundary")] = ("method", (
-            f"The domain sum picks s = {a['ahap_domain_s'][0]:.3g} for every edge (Δf ~ 1/r inside near each vertex, "
-            f"so the exact domain integral grows like log(1/h) as well -- an estimate, not "
-            f"measured here -- and the sample's resolution weighs the vertices); the map is bijective ({dom['fold_fraction']:.0%} "
+            f"The domain sum picks s = {a['ahap_domain_s'][0]:.3g} for every edge (Δf ~ 1/r inside "
+            f"near each vertex, so the exact domain integral diverges too, like log(1/h): at s = 1 "
+            f"the consistent formulation's is {dom_ladder} on samples of {', '.join(exact)} cells "
+            f"per side, a constant step per halving, and the sample's resolution weighs the vertices); the map is bijective ({dom['fold_fraction']:.0%} "
             f"folded, no inverted triangle with an interior vertex), but with J n = "
             f"{a['ahap_domain_s'][0]:.2f} n' the shear 2% inside is {dom['boundary_shear_deg_max']:.1f}°; "
             f"{reach}."))
