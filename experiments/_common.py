@@ -198,9 +198,6 @@ def write_result(out_dir, name: str, result: dict, figure=None, timing_figure=No
     volatile = out / TIMINGS_DIR
     volatile.mkdir(exist_ok=True)
     full = dict(result)
-    whys = {t: w for t, w in module_whys(name).items()
-            if not any(c["claim"] == t and "category" in c for c in full.get("claims", []))}
-    explain(full.get("claims", []), whys)
     result, timings = split_timings(full)
     result.setdefault("experiment", name)
     result["versions"] = release_versions()

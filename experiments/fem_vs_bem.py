@@ -54,14 +54,14 @@ import numpy as np
 import coords
 from coords import shapes
 from compare.plotting import plt
-from ._common import FORMULATIONS, LABELS, claim, labelled, write_result
+from ._common import FORMULATIONS, LABELS, claim, explain, labelled, write_result
 from ._measure import fitted_rate, variant_label, variants
 
 NAME = "fem_vs_bem"
 TARGET_ERROR = 1e-3
 
 #: Why the claims that fail here fail (issue 19): claim text -> (category, why), attached to the
-#: results by ``_common.write_result`` (``python -m experiments --explain NAME`` without a rerun).
+#: results by ``run`` (and by ``python -m experiments --explain NAME`` without a rerun).
 #: Numbers from paper_figs/fem_vs_bem.json (``explanation``).
 WHY = {
     "biharmonic_bem: fitted max-error rate >= 1.8 (worst function and cage) (paper's recipe)": ("method", (
@@ -300,7 +300,9 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
                        "band": "within 5% of the diameter of the boundary", "quick": quick},
         "fem_over_bem_time_at_1e-3": {f: {"median": float(np.median(r)) if r else None, "all": r}
                                       for f, r in ratios.items()},
-        "table": table, "claims": claims, "explanation": _explanation(table) if cage is None else None,
+        # the explanations are of the paper's set-up: a run on another cage has its own numbers
+        "table": table, "claims": explain(claims, WHY) if cage is None else claims,
+        "explanation": _explanation(table) if cage is None else None,
     }
     return write_result(out_dir, NAME, result, fig, timing_figure=timing_fig)
 

@@ -25,7 +25,7 @@ import numpy as np
 from coords.p2p import shapes as p2p_shapes
 from compare.plotting import plt
 from . import _giraffe as giraffe
-from ._common import claim, write_result
+from ._common import claim, explain, write_result
 from ._p2p import (area_ratio, draw_panels, polyline_length, result_dict, run_methods, sample_mesh,
                    turning_angle)
 
@@ -43,7 +43,7 @@ SHRINK = 0.7
 LENGTH_TOL = 0.03
 
 #: Why the claims that fail here fail (issue 19): claim text -> (category, why), attached to the
-#: results by ``_common.write_result`` (``python -m experiments --explain NAME`` without a rerun).
+#: results by ``run`` (and by ``python -m experiments --explain NAME`` without a rerun).
 #: Numbers from paper_figs/giraffe_arap_asap.json (``measured.asap``).
 WHY = {
     "ASAP reduces dramatically the size of head, tail and legs": ("method", (
@@ -116,6 +116,7 @@ def run(out_dir, quick: bool = False) -> dict:
                       f"largest bend {bend(m):.0f}°" for method, m in measured.items()}
     draw_panels(axes, cage, tri, deformers, points, results, titles, 0.3, (-1.2, 6.6), (-0.3, 6.3),
                 "Giraffe, identical constraints: neck and legs should shorten (paper Fig. 9)", top=0.95)
+    explain(claims, WHY)
     result = result_dict(PAPER, "giraffe", SETUP, points, frames, METHODS, quick, measured, claims,
                          bend_deg=BEND_DEG, shrink=SHRINK, length_tolerance=LENGTH_TOL,
                          parts={"neck": giraffe.NECK, "tail": giraffe.TAIL, "leg_x": giraffe.LEG_X})

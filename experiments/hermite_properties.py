@@ -55,7 +55,7 @@ import numpy as np
 import coords
 from coords import shapes
 from compare.plotting import plt
-from ._common import (FORMULATIONS, LABELS, LADDERS, bem, claim, labelled, largest_subedge,
+from ._common import (FORMULATIONS, LABELS, LADDERS, bem, claim, explain, labelled, largest_subedge,
                       off_virtual_vertices, write_result)
 from ._measure import DEPTH, TS, fitted_rate, residuals, variant_label, variants
 
@@ -94,7 +94,7 @@ LADDER_OPTIONS = {"biharmonic_fem": {"singular": "none"}}
 DEFAULTS_ONLY = ("biharmonic_plate", "igl_biharmonic")
 
 #: Why the claims that fail here fail (issue 19): claim text -> (category, why), attached to the
-#: results by ``_common.write_result`` (``python -m experiments --explain NAME`` without a rerun).
+#: results by ``run`` (and by ``python -m experiments --explain NAME`` without a rerun).
 #: Numbers from paper_figs/hermite_properties.json (``explanation``).
 _PAPER_RECIPE = ("A finding about the paper's Sec. 4.3 recipe: its two-stage pseudo-inverse imposes no "
                  "normal-derivative condition and lets (Δu, ∂Δu/∂n) stop being a consistent Cauchy "
@@ -354,7 +354,9 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
                        "depth_rel": DEPTH,
                        "ladders": {k: ladder(coords.Cage(shapes.square()), n, f, quick)
                                    for k, n, f in entries(names)}},
-        "table": table, "normal_profile": profile, "smooth_data": smooth, "claims": claims,
+        "table": table, "normal_profile": profile, "smooth_data": smooth,
+        # the explanations are of the paper's set-up: another cage or scheme has its own numbers
+        "claims": explain(claims, WHY) if cage is None and scheme is None else claims,
         "thresholds": f"value conditions: {VALUE_TOL:g} (1% of a unit hat / of the edge length); "
                       f"derivative conditions: {DERIVATIVE_TOL:g} (5% of a unit normal derivative); "
                       f"smooth-data rate > {SMOOTH_RATE:g}",

@@ -49,7 +49,7 @@ import coords.p2p as p2p
 from coords.data import make_shapes
 from coords.p2p import shapes as p2p_shapes
 from compare.plotting import plt
-from ._common import claim, write_result
+from ._common import claim, explain, write_result
 from ._p2p import area_ratio, draw_result, jacobians, polyline_length, sample_mesh
 
 NAME = "snake_bbw"
@@ -75,7 +75,7 @@ CLOSE_FACTOR, CLOSE_ABS = 2.0, 0.05
 _CENTRE_SAMPLES = 2001
 
 #: Why the claims that fail here fail (issue 19): claim text -> (category, why), attached to the
-#: results by ``_common.write_result`` (``python -m experiments --explain NAME`` without a rerun).
+#: results by ``run`` (and by ``python -m experiments --explain NAME`` without a rerun).
 #: Numbers from paper_figs/snake_bbw.json (``measured``).
 WHY = {
     "BBW with automatic rotations does not produce satisfying results (loses area severely)": ("setup", (
@@ -256,6 +256,6 @@ def run(out_dir, quick: bool = False) -> dict:
                        "thickness_scheme": "biharmonic_bem (defaults)",
                        "bbw": "bbw_lbs defaults (vertices 2000, fit_iterations 10)",
                        "quick": quick},
-        "measured": measured, "claims": claims,
+        "measured": measured, "claims": explain(claims, WHY),
     }
     return write_result(out_dir, NAME, result, fig)
