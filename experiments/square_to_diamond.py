@@ -180,7 +180,7 @@ DOMAIN_RESOLUTIONS = (40, 80, 160)
 #: Depths (relative to the edge length) of the shear profile in :func:`_checks`.
 SHEAR_DEPTHS = (0.001, 0.005, 0.02)
 #: Uniform stretches of the sweep in :func:`_checks` (fold onset and shear against s).
-UNIFORM_S = (0.25, 0.5, 0.75, 1.0, 1.1, 1.15, 1.2, 1.25, 1.5)
+UNIFORM_S = (0.25, 0.5, 0.75, 1.0, 1.1, 1.15, 1.2, 1.25, 1.5, 2.0, 3.0)
 #: Step of the finite differences (5-point Laplacian) and the two depths of the boundary
 #: extrapolation, in the square's units; quadrature points this far from every vertex are
 #: compared (the singular parts defeat a finite difference next to a vertex).
@@ -261,12 +261,19 @@ def _checks(cage, biharmonic, sample, formulation, interior) -> dict:
                                                     "relative_difference": abs(e_fd - e_an) / e_an}
     # fold onset and shear against a uniform s
     res = biharmonic(interior, derivatives=1)
+    centre = biharmonic(np.array([[0.5, 0.5]]), derivatives=1)
     sweep = {}
     for value in UNIFORM_S:
         d = value * d1
         det = np.linalg.det(res.gradient(TARGET, d))
-        sweep[str(value)] = {"fold_fraction": float(np.mean(det <= 0)), "min_det": float(det.min()),
-                             "boundary_shear_deg_max": float(edge_shear(biharmonic, TARGET, d).max())}
+        folded = interior[det <= 0]
+        sweep[str(value)] = {
+            "fold_fraction": float(np.mean(det <= 0)), "min_det": float(det.min()),
+            "boundary_shear_deg_max": float(edge_shear(biharmonic, TARGET, d).max()),
+            # where the folds are: the nearest folded sample to the square's centre
+            "fold_distance_from_centre_min": float(np.linalg.norm(folded - 0.5, axis=1).min())
+            if len(folded) else None,
+            "det_at_centre": float(np.linalg.det(centre.gradient(TARGET, d))[0])}
     out["uniform_s"] = sweep
     # alignment where the claim is about, the boundary itself: J n ∥ n' holds on the edges for
     # every s > 0 (Eq. 7), so the shear falls to 0 toward them; how fast it grows inward is
@@ -298,6 +305,7 @@ def _whys(measured, ahap, checks) -> dict:
         near_value = near[near_s]
         folding = [float(k) for k, v in sweep.items() if v["fold_fraction"] > 0]
         onset = f"{min(folding):g}" if folding else "none of the sweep"
+        first_fold = sweep[str(min(folding))] if folding else {"fold_distance_from_centre_min": float("nan")}
         solver = (f"NNLS agrees with a bounded least-squares solve (scipy lsq_linear, BVLS) to "
                   f"{max(v['s_difference_max'] for v in nn.values()):.1g} in s")
         fd = (f"Δf agrees with finite differences of the map to "
@@ -325,10 +333,14 @@ def _whys(measured, ahap, checks) -> dict:
             f"With the inscribed diamond (the square's edge midpoints as its tips, fixed "
             f"beforehand) the s_j = 1 map has min det J {s1['min_det']:.3g} > 0 on every interior "
             f"sample; of the uniform s {', '.join(sweep)} the first to fold is {onset} (largest "
-            f"bijective one {c['largest_bijective_uniform_s']:g}), near the diamond's tips, not in the "
-            f"middle. The paper gives its diamond only as a "
-            f"picture; the fold in the middle needs a set-up other than this one (a circumscribed "
-            f"diamond did not fold either when probed for the issue)."))
+            f"bijective one {c['largest_bijective_uniform_s']:g}), near the diamond's tips (nearest "
+            f"folded sample {first_fold['fold_distance_from_centre_min']:.2f} from the centre); the "
+            f"folds approach the middle only around s = 3 (det J at the centre "
+            f"{sweep['3.0']['det_at_centre']:.2g} there, {sweep['2.0']['det_at_centre']:.2g} at s = 2). The map is linear in (target, d), so a "
+            f"diamond k times the inscribed one with s = 1 is the inscribed one with s = 1/k: the "
+            f"sweep covers every diamond size (the circumscribed diamond, k = 2, is s = 0.5: no "
+            f"fold), and a fold in the middle needs a diamond about a third of the inscribed size. The paper gives its diamond only as a "
+            f"picture."))
         dom = m["biharmonic_ahap_domain"]
         reach = (f"no bijective uniform s is aligned: the uniform s sweep folds from s = {onset} on "
                  f"and the least 2%-inside shear of a bijective uniform s is "
