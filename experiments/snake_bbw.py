@@ -36,6 +36,10 @@ Metrics (module :mod:`experiments._p2p` for the Jacobians, by central difference
   within 2× ours or within 0.05 of ours, i.e. <= max(2 e_ours, e_ours + 0.05).
 * fold-over: fraction of the whole-shape samples with det J <= 0.
 
+A second reading of the hand-set rotations (issue 19, fixed before it was run; reported as
+``measured.bbw_ours_rotations``, no claim): the rotations of our own map at the control points
+in the last frame, blended in linearly over the frames.
+
 Claims: BBW with automatic rotations loses area severely; BBW with hand-set rotations comes
 close to ours (width); ours preserves the body's width; ours does not fold.  A solve that
 raises ``NotConverged`` is recorded as the outcome (its claims do not hold).
@@ -78,20 +82,23 @@ _CENTRE_SAMPLES = 2001
 #: results by ``run`` (and by ``python -m experiments --explain NAME`` without a rerun).
 #: Numbers from paper_figs/snake_bbw.json (``measured``).
 WHY = {
-    "BBW with automatic rotations does not produce satisfying results (loses area severely)": ("setup", (
+    "BBW with automatic rotations does not produce satisfying results (loses area severely)": ("metric", (
         "The automatic rotations are our reading (coords.p2p.bbw_lbs rotations='auto': a "
         "weighted similarity fit per control point); the paper cites Jacobson et al.'s heuristic "
         "without giving it. With our reading BBW keeps the body's area (ratio 0.946, threshold "
         "0.8) but distorts its width by up to 21.1% (ours 4.9%): unsatisfying, but not by "
-        "losing area, so the claim's parenthetical reading of 'not satisfying' fails while its "
-        "width error is 4.3x ours.")),
-    "BBW with hand-set rotations comes close to ours (width error <= max(2x ours, ours + 0.05))": ("setup", (
-        "The paper's hand-set rotations are not given; ours are the tangent rotations of the "
-        "drag's centre line at the control points (hand_set_rotations). With them BBW's width "
-        "error is 27.1% (auto 21.1%, ours 4.9%; threshold 9.85%) and its body area ratio 0.915: "
-        "this reading of 'set manually' is worse than the automatic fit, so the claim is about "
-        "rotations chosen by eye that we cannot reproduce (another reading, e.g. the rotations "
-        "of our own map at the control points, was not run).")),
+        "losing area: our parenthetical reading of 'not satisfying' (area) misses what goes "
+        "wrong, the width, measured for every method from the start (width_error_max), is "
+        "4.3x ours.")),
+    "BBW with hand-set rotations comes close to ours (width error <= max(2x ours, ours + 0.05))": ("method", (
+        "The paper's hand-set rotations are not given, so two readings were run: the tangent "
+        "rotations of the drag's centre line at the control points (hand_set_rotations, the "
+        "verdict) give BBW a width error of 27.1%, and the rotations of our own map at the "
+        "control points (measured.bbw_ours_rotations, reported beside) 20.9%; the automatic fit "
+        "gives 21.1%, ours 4.9% (threshold 9.85%). Whatever the rotations, BBW + LBS with these "
+        "five handles changes the body's width by about a fifth (libigl's bbw weights; the "
+        "handles and weights are the paper's Fig. 11 set-up as far as it is given), so 'comes "
+        "close to ours' is not reproduced.")),
 }
 
 
@@ -185,6 +192,16 @@ def run(out_dir, quick: bool = False) -> dict:
         measured[method].update(drag=log, median_ms_per_frame=1e3 * float(
             np.median([f["seconds"] for f in (log[1:] or log)])))
     measured["bbw_hand"]["rotations_deg"] = np.degrees(hand_set_rotations(1.0))
+    if "failed" not in measured["thickness"]:
+        # another reading of "set manually" (issue 19, fixed before it was run; reported, no
+        # claim): the rotations of our own map at the control points, blended in over the frames
+        J = jacobians(results["thickness"], points, cage.diameter)
+        ours_angles = np.arctan2(J[:, 1, 0] - J[:, 0, 1], J[:, 0, 0] + J[:, 1, 1])
+        reading = None
+        for k, targets in enumerate(frames, start=1):
+            reading = base_bbw.with_rotations(ours_angles * k / steps).solve(targets)
+        measured["bbw_ours_rotations"] = {**measure(reading, cage, regions_, rest_sections),
+                                          "rotations_deg": np.degrees(ours_angles)}
     ours, auto, hand = measured["thickness"], measured["bbw_auto"], measured["bbw_hand"]
     nan = float("nan")
 
