@@ -1,7 +1,11 @@
-"""python -m experiments [NAME ...] [--quick] [--out DIR] [--list] [--table] [experiment options]
+"""python -m experiments [NAME ...] [--quick] [--out DIR] [--list] [--table] [--explain] [experiment options]
 
 Without ``--out`` a full run writes into ``paper_figs/`` (the committed results) and a reduced
 run (``--quick``) into ``paper_figs/quick/``, which git ignores.
+
+``--table`` prints the claims of the results and how many failing claims fall in each category
+(``_common.CATEGORIES``); ``--explain`` attaches an experiment module's ``WHY`` (category and why
+of its failing claims) to its results without running it again.
 
 An experiment module may define ``add_arguments(parser)``: the options it adds (with
 ``parser.add_argument``) are listed by ``--help`` under the experiment's name, and the ones given

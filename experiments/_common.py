@@ -81,7 +81,7 @@ def claim(text: str, metric: str, value: float, threshold: float, holds: bool, *
 
 
 #: Why a claim of the paper fails here, one of four (issue 19): ``implementation`` -- our code
-#: was wrong (found by an independent check and fixed); ``setup`` -- the figure's set-up, not
+#: is wrong (found by an independent check; fixed, or left open with the evidence); ``setup`` -- the figure's set-up, not
 #: given numerically in the paper, decides it (the readings fixed beforehand are reported);
 #: ``metric`` -- the metric does not measure what the claim says (a fitting one is stated and
 #: measured beside it); ``method`` -- correct code, a fitting metric and every reasonable

@@ -188,7 +188,7 @@ def test_explain_checks_its_input():
         explain(claims, {"a": ("method", "  ")})
 
 
-def test_explain_option_rewrites_only_the_explanations(tmp_path, capsys):
+def test_explain_option_rewrites_only_the_explanations(tmp_path, capsys, monkeypatch):
     """python -m experiments --explain NAME: the committed result with the module's WHY attached
     (nothing else changes); refused without results."""
     name = "giraffe_arap_asap"
@@ -203,6 +203,11 @@ def test_explain_option_rewrites_only_the_explanations(tmp_path, capsys):
     assert after == json.loads((COMMITTED / f"{name}.json").read_text())
     one_error_line(capsys, ["--explain", "bar_bending", "--out", str(tmp_path)],
                    r"--explain: no results of bar_bending in ")
+    # an explanation that names no claim of the results is refused, nothing written
+    monkeypatch.setattr(load(name), "WHY", {"no such claim": ("method", "x")})
+    one_error_line(capsys, ["--explain", name, "--out", str(tmp_path)],
+                   r"--explain: giraffe_arap_asap: whys: no claim 'no such claim' among the claims$")
+    assert json.loads((tmp_path / f"{name}.json").read_text()) == after
 
 
 def test_readme_scheme_table_is_the_committed_scheme_report():
