@@ -109,13 +109,17 @@ WHY = {
         "show the same values: it is the exact coordinates' own change of the normal derivative "
         "over that depth (their second derivatives grow like 1/r toward the vertices), not an "
         "error of the scheme. Eq. 7 itself, the on-edge limit, holds (0.011).")),
-    "biharmonic_bem: for smooth data ∂f/∂n → d on the edges (rate > 0.5) (consistent)": ("implementation", (
-        "Not fixed: the consistent formulation's residual |∂f/∂n - d| for smooth data on the "
-        "refined squares (8, 16, 32, 64 edges) is 0.00083, 0.0027, 0.0032, 0.0035 (rate -0.65): "
-        "small (at most 6.5e-4 of |d|) but growing with the number of flat cage vertices, where "
-        "the piecewise-constant d jumps, although the exact interpolant meets Eq. 7 on every "
-        "edge. The paper's recipe, from a residual 100x larger (0.49 ... 0.16), passes the rate. "
-        "Cause not verified.")),
+    "biharmonic_bem: for smooth data ∂f/∂n → d on the edges (rate > 0.5) (consistent)": ("setup", (
+        "The study refines the cage and the sub-edges together, about 6 sub-edges per edge at "
+        "every level (8, 16, 32, 64 edges: residual 0.00083, 0.0027, 0.0032, 0.0035, rate "
+        "-0.65, at most 6.5e-4 of |d|). At a fixed relative resolution the error of ∂α/∂n is "
+        "scale-free (|e| |∂α/∂n| about 0.011 on the edges), and Σ f_j ∂α_j/∂n then errs by that "
+        "times the variation of f over an edge divided by the edge length, about 0.011 |∇f|, "
+        "whatever h is: this ladder cannot show a rate. On a fixed cage the residual falls with "
+        "the sub-edge length (16-edge square, subedge_length 0.06, 0.03, 0.015, 0.0075: 2.7e-3, "
+        "1.0e-3, 3.7e-4, 1.5e-4, rate about 1.4; tests/test_claims.py), so the Hermite "
+        "condition converges in the scheme's own refinement. The paper's recipe, from a "
+        "residual 100x larger (0.49 ... 0.16), passes the rate.")),
     "biharmonic_bem: ∂α/∂n = 0 on the boundary (Eq. 7; on-edge limit) (paper's recipe)": ("method", _PAPER_RECIPE),
     "biharmonic_bem: ∂β_j/∂n = δ_ij on the boundary (Eq. 7; on-edge limit) (paper's recipe)": ("method", _PAPER_RECIPE),
     "biharmonic_bem: ∂α/∂n = 0 at the boundary (Eq. 7; 1e-3 |e| inside) (paper's recipe)": ("method", _PAPER_RECIPE),
