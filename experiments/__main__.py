@@ -1,10 +1,10 @@
-"""python -m experiments [NAME ...] [--quick] [--out DIR] [--list] [--table] [--explain] [experiment options]
+"""python -m experiments [NAME ...] [--quick] [--out DIR] [--list] [--table] [--whys] [--explain] [options]
 
 Without ``--out`` a full run writes into ``paper_figs/`` (the committed results) and a reduced
 run (``--quick``) into ``paper_figs/quick/``, which git ignores.
 
 ``--table`` prints the claims of the results and how many failing claims fall in each category
-(``_common.CATEGORIES``); ``--explain`` attaches an experiment module's ``WHY`` (category and why
+(``_common.CATEGORIES``), ``--whys`` every failing claim with its category and why; ``--explain`` attaches an experiment module's ``WHY`` (category and why
 of its failing claims) to its results without running it again.
 
 An experiment module may define ``add_arguments(parser)``: the options it adds (with
@@ -84,6 +84,27 @@ def claims_table(out: Path, names) -> str:
     return "\n".join(rows)
 
 
+def claims_whys(out: Path, names) -> str:
+    """Markdown of every failing claim in ``out/NAME.json`` with its category and why, one
+    section per experiment (for the docs' results page)."""
+    import json
+
+    lines = []
+    for name in names:
+        path = out / f"{name}.json"
+        if not path.exists():
+            continue
+        failing = [c for c in json.loads(path.read_text()).get("claims", []) if not c["holds"]]
+        if not failing:
+            continue
+        lines += [f"### {name}", ""]
+        for c in failing:
+            lines.append(f"- **{c['claim']}** ({c.get('category') or 'unexplained'}): "
+                         f"{c.get('why') or 'no explanation recorded'}")
+        lines.append("")
+    return "\n".join(lines).rstrip()
+
+
 def explain_committed(out: Path, name: str) -> int:
     """Attach experiment ``name``'s ``WHY`` (its failing claims' category and why) to the
     results in ``out/NAME.json`` without running it again; returns how many claims it names.
@@ -161,6 +182,9 @@ def main(argv=None) -> int:
     parser.add_argument("--table", action="store_true",
                         help="print the claims of the results in --out as a Markdown table, and how "
                              "many failing claims fall in each category, then exit")
+    parser.add_argument("--whys", action="store_true",
+                        help="print every failing claim of the results in --out with its category "
+                             "and why (Markdown), then exit")
     parser.add_argument("--explain", action="store_true",
                         help="attach the experiments' explanations (WHY: category and why of their "
                              "failing claims) to their results in --out without running them, then exit")
@@ -180,6 +204,13 @@ def main(argv=None) -> int:
         if len(missing) == len(names):
             parser.error(f"--table: no results in {out} (no NAME.json of any experiment)")
         print(claims_table(out, names))
+        return 0
+    if args.whys:
+        names = args.names or sorted(EXPERIMENTS)
+        missing = [n for n in names if not (out / f"{n}.json").is_file()]
+        if args.names and missing:
+            parser.error(f"--whys: no results of {', '.join(missing)} in {out} (no NAME.json)")
+        print(claims_whys(out, names))
         return 0
     if args.explain:
         names = args.names or sorted(EXPERIMENTS)

@@ -172,6 +172,19 @@ def test_every_failing_committed_claim_is_explained():
         assert set(module_whys(name)) <= texts, (name, set(module_whys(name)) - texts)
 
 
+def test_whys_lists_every_failing_claim_with_its_category_and_why(capsys, tmp_path):
+    """python -m experiments --whys [NAME ...]: a section per experiment with failing claims, one
+    line per failing claim, in the committed order."""
+    assert main(["--whys", "bar_bending", "square_self_maps"]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    committed = json.loads((COMMITTED / "bar_bending.json").read_text())["claims"]
+    failing = [c for c in committed if not c["holds"]]
+    assert out[0] == "### bar_bending" and out[1] == ""
+    assert out[2:] == [f"- **{c['claim']}** ({c['category']}): {c['why']}" for c in failing]
+    one_error_line(capsys, ["--whys", "bar_bending", "--out", str(tmp_path)],
+                   r"--whys: no results of bar_bending in ")
+
+
 def test_explain_checks_its_input():
     claims = [{"claim": "a", "holds": False}, {"claim": "b", "holds": True}]
     explain(claims, {"a": ("method", " found\n  here "), "b": ("setup", "holds: left alone")})
