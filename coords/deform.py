@@ -214,10 +214,11 @@ def ahap_derivatives(scheme: Scheme, target, energy: str = "boundary", points=No
         ``biharmonic = True``.
     target : (m, 2) array_like
     energy : {"boundary", "regular", "domain"}
-        ``"boundary"`` (the default, kept as the paper's method; Eq. 20 as it discretises it): ``Σ_i ‖l_i‖²`` over
-        the BEM Laplacian values ``l = LB f + LC d`` (:meth:`laplacian_operator`).  For the exact
-        coordinates this grows like log(1/h) under refinement (Δf ~ 1/r at every vertex where
-        d jumps), so it measures the discretisation.  ``"regular"``: Eq. 20 with the vertex
+        ``"boundary"`` (the default, kept as the paper's method: Eq. 20 as it discretises it):
+        ``Σ_i ‖l_i‖²`` over the BEM Laplacian values ``l = LB f + LC d``
+        (:meth:`laplacian_operator`).  For the exact coordinates this grows like 1/h under
+        refinement (Δf ~ 1/r on the boundary at every vertex where d jumps, and ∫ r⁻² ds
+        diverges), so it measures the discretisation.  ``"regular"``: Eq. 20 with the vertex
         singular parts removed, ``∫_∂Ω ‖Δf - Σ_v Δ(c₁Xφ + c₂Yφ)_v‖² ds / |∂Ω|``
         (:func:`vertex_singular_laplacian`), by Gauss-Legendre quadrature on the edges
         (:data:`REGULAR_NODES` per edge), finite for the exact coordinates of convex cages; it

@@ -349,8 +349,9 @@ class ConsistentSystem(BoundarySystem):
         derivatives) and weighted by the square root of each sub-edge's share of the
         perimeter.  For data whose normal derivatives jump at a vertex the exact Laplacian
         grows like 1/r there (the singular functions Xφ, Yφ), so this energy grows like
-        log(1/h) under refinement: the paper's AHAP energy is not finite for the exact
-        coordinates unless the data are compatible at every vertex (README).
+        1/h under refinement (∫ r⁻² ds; the domain integral grows like log(1/h)): the
+        paper's AHAP energy is not finite for the exact coordinates unless the data are
+        compatible at every vertex (``coords.deform.ahap_derivatives``, energy="regular").
 
         Returns
         -------
