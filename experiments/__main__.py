@@ -1,7 +1,11 @@
-"""python -m experiments [NAME ...] [--quick] [--out DIR] [--list] [--table] [experiment options]
+"""python -m experiments [NAME ...] [--quick] [--out DIR] [--list] [--table] [--whys] [--explain] [options]
 
 Without ``--out`` a full run writes into ``paper_figs/`` (the committed results) and a reduced
 run (``--quick``) into ``paper_figs/quick/``, which git ignores.
+
+``--table`` prints the claims of the results and how many failing claims fall in each category
+(``_common.CATEGORIES``), ``--whys`` every failing claim with its category and why; ``--explain`` attaches an experiment module's ``WHY`` (category and why
+of its failing claims) to its results without running it again.
 
 An experiment module may define ``add_arguments(parser)``: the options it adds (with
 ``parser.add_argument``) are listed by ``--help`` under the experiment's name, and the ones given
@@ -54,19 +58,67 @@ def unwritable_reason(out: Path) -> str | None:
 
 
 def claims_table(out: Path, names) -> str:
-    """Markdown table of every claim in ``out/NAME.json``."""
+    """Markdown table of every claim in ``out/NAME.json``, then (after a blank line) a table of
+    how many of the failing claims fall in each category (``_common.CATEGORIES``; a failing
+    claim without one counts as ``unexplained``)."""
     import json
 
+    from ._common import category_counts
+
     rows = ["| experiment | claim | metric | value | threshold | holds |", "|---|---|---|---|---|---|"]
+    every = []
     for name in names:
         path = out / f"{name}.json"
         if not path.exists():
             continue
-        for c in json.loads(path.read_text()).get("claims", []):
+        claims = json.loads(path.read_text()).get("claims", [])
+        every += claims
+        for c in claims:
             text = c["claim"].replace("|", "\\|")  # a pipe in a claim (|e|) would split the cell
             rows.append(f"| {name} | {text} | {c['metric']} | {c['value']:.3g} | "
                         f"{c['threshold']:.3g} | {'yes' if c['holds'] else '**no**'} |")
+    counts = category_counts(every)
+    held = sum(c["holds"] for c in every)
+    rows += ["", f"| why a claim fails ({len(every) - held} of {len(every)} fail) | claims |", "|---|---|"]
+    rows += [f"| {category} | {count} |" for category, count in counts.items()]
     return "\n".join(rows)
+
+
+def claims_whys(out: Path, names) -> str:
+    """Markdown of every failing claim in ``out/NAME.json`` with its category and why, one
+    section per experiment (for the docs' results page)."""
+    import json
+
+    lines = []
+    for name in names:
+        path = out / f"{name}.json"
+        if not path.exists():
+            continue
+        failing = [c for c in json.loads(path.read_text()).get("claims", []) if not c["holds"]]
+        if not failing:
+            continue
+        lines += [f"### {name}", ""]
+        for c in failing:
+            lines.append(f"- **{c['claim']}** ({c.get('category') or 'unexplained'}): "
+                         f"{c.get('why') or 'no explanation recorded'}")
+        lines.append("")
+    return "\n".join(lines).rstrip()
+
+
+def explain_committed(out: Path, name: str) -> int:
+    """Attach experiment ``name``'s ``WHY`` (its failing claims' category and why) to the
+    results in ``out/NAME.json`` without running it again; returns how many claims it names.
+    Only the ``category`` and ``why`` fields of the claims change."""
+    import json
+
+    from ._common import _jsonable, explain, module_whys
+
+    path = out / f"{name}.json"
+    result = json.loads(path.read_text())
+    whys = module_whys(name)
+    explain(result.get("claims", []), whys)
+    path.write_text(json.dumps(_jsonable(result), indent=2) + "\n")
+    return len(whys)
 
 
 PROG = "experiments"
@@ -128,7 +180,14 @@ def main(argv=None) -> int:
                         help="run with this scheme only (where the experiment allows it); needs --out")
     parser.add_argument("--list", action="store_true", help="list experiments and schemes, then exit")
     parser.add_argument("--table", action="store_true",
-                        help="print the claims of the results in --out as a Markdown table, then exit")
+                        help="print the claims of the results in --out as a Markdown table, and how "
+                             "many failing claims fall in each category, then exit")
+    parser.add_argument("--whys", action="store_true",
+                        help="print every failing claim of the results in --out with its category "
+                             "and why (Markdown), then exit")
+    parser.add_argument("--explain", action="store_true",
+                        help="attach the experiments' explanations (WHY: category and why of their "
+                             "failing claims) to their results in --out without running them, then exit")
     owned = experiment_options(parser)
     args = parser.parse_args(argv)
     out = output_folder(args.out, args.quick)
@@ -145,6 +204,25 @@ def main(argv=None) -> int:
         if len(missing) == len(names):
             parser.error(f"--table: no results in {out} (no NAME.json of any experiment)")
         print(claims_table(out, names))
+        return 0
+    if args.whys:
+        names = args.names or sorted(EXPERIMENTS)
+        missing = [n for n in names if not (out / f"{n}.json").is_file()]
+        if args.names and missing:
+            parser.error(f"--whys: no results of {', '.join(missing)} in {out} (no NAME.json)")
+        print(claims_whys(out, names))
+        return 0
+    if args.explain:
+        names = args.names or sorted(EXPERIMENTS)
+        missing = [n for n in names if not (out / f"{n}.json").is_file()]
+        if missing:
+            parser.error(f"--explain: no results of {', '.join(missing)} in {out} (no NAME.json)")
+        for name in names:
+            try:
+                count = explain_committed(out, name)
+            except ValueError as exc:  # a WHY that names no claim of these results
+                parser.error(f"--explain: {name}: {exc}")
+            print(f"{name}: {count} claims explained in {out / (name + '.json')}")
         return 0
     if args.list:
         import coords

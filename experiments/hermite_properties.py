@@ -55,7 +55,7 @@ import numpy as np
 import coords
 from coords import shapes
 from compare.plotting import plt
-from ._common import (FORMULATIONS, LABELS, LADDERS, bem, claim, labelled, largest_subedge,
+from ._common import (FORMULATIONS, LABELS, LADDERS, bem, claim, explain, labelled, largest_subedge,
                       off_virtual_vertices, write_result)
 from ._measure import DEPTH, TS, fitted_rate, residuals, variant_label, variants
 
@@ -92,6 +92,39 @@ LADDER_OPTIONS = {"biharmonic_fem": {"singular": "none"}}
 #: Mesh schemes registered after the ladders were fixed, measured at their defaults only (as
 #: committed; a ladder for them would be a new study, not a check of this one).
 DEFAULTS_ONLY = ("biharmonic_plate", "igl_biharmonic")
+
+#: Why the claims that fail here fail (issue 19): claim text -> (category, why), attached to the
+#: results by ``run`` (and by ``python -m experiments --explain NAME`` without a rerun).
+#: Numbers from paper_figs/hermite_properties.json (``explanation``).
+_PAPER_RECIPE = ("A finding about the paper's Sec. 4.3 recipe: its two-stage pseudo-inverse imposes no "
+                 "normal-derivative condition and lets (Δu, ∂Δu/∂n) stop being a consistent Cauchy "
+                 "pair, and nothing represents the vertex singularities; along 1, 3, 7, 15 virtual "
+                 "vertices per edge |e| |∂α/∂n| on the edges is 7.2, 2.9, 0.94, 1.1 and "
+                 "|∂β/∂n - δ| 0.55, 0.43, 0.43, 0.29, far above 0.05 and not falling, while the "
+                 "consistent formulation reaches 0.011 and 0.0026.")
+WHY = {
+    "biharmonic_bem: ∂α/∂n = 0 at the boundary (Eq. 7; 1e-3 |e| inside) (consistent)": ("metric", (
+        "1e-3 |e| inside, |e| |∂α/∂n| stays at 0.024 (square), 0.048 (L), 0.078 (star), 0.13 "
+        "(comb) over the whole refinement ladder, and Hermite mean value and biharmonic_plate "
+        "show the same values: it is the exact coordinates' own change of the normal derivative "
+        "over that depth (their second derivatives grow like 1/r toward the vertices), not an "
+        "error of the scheme. Eq. 7 itself, the on-edge limit, holds (0.011).")),
+    "biharmonic_bem: for smooth data ∂f/∂n → d on the edges (rate > 0.5) (consistent)": ("setup", (
+        "The study refines the cage and the sub-edges together, about 6 sub-edges per edge at "
+        "every level (8, 16, 32, 64 edges: residual 0.00083, 0.0027, 0.0032, 0.0035, rate "
+        "-0.65, at most 6.5e-4 of |d|). At a fixed relative resolution the error of ∂α/∂n is "
+        "scale-free (|e| |∂α/∂n| about 0.011 on the edges), and Σ f_j ∂α_j/∂n then errs by that "
+        "times the variation of f over an edge divided by the edge length, about 0.011 |∇f|, "
+        "whatever h is: this ladder cannot show a rate. On a fixed cage the residual falls with "
+        "the sub-edge length (16-edge square, subedge_length 0.06, 0.03, 0.015, 0.0075: 2.7e-3, "
+        "1.0e-3, 3.7e-4, 1.5e-4, rate about 1.4; tests/test_claims.py), so the Hermite "
+        "condition converges in the scheme's own refinement. The paper's recipe, from a "
+        "residual 100x larger (0.49 ... 0.16), passes the rate.")),
+    "biharmonic_bem: ∂α/∂n = 0 on the boundary (Eq. 7; on-edge limit) (paper's recipe)": ("method", _PAPER_RECIPE),
+    "biharmonic_bem: ∂β_j/∂n = δ_ij on the boundary (Eq. 7; on-edge limit) (paper's recipe)": ("method", _PAPER_RECIPE),
+    "biharmonic_bem: ∂α/∂n = 0 at the boundary (Eq. 7; 1e-3 |e| inside) (paper's recipe)": ("method", _PAPER_RECIPE),
+    "biharmonic_bem: ∂β_j/∂n = δ_ij at the boundary (Eq. 7; 1e-3 |e| inside) (paper's recipe)": ("method", _PAPER_RECIPE),
+}
 
 
 #: Quick mode: largest basis of the adaptive (lightning) fits.
@@ -325,7 +358,9 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
                        "depth_rel": DEPTH,
                        "ladders": {k: ladder(coords.Cage(shapes.square()), n, f, quick)
                                    for k, n, f in entries(names)}},
-        "table": table, "normal_profile": profile, "smooth_data": smooth, "claims": claims,
+        "table": table, "normal_profile": profile, "smooth_data": smooth,
+        # the explanations are of the paper's set-up: another cage or scheme has its own numbers
+        "claims": explain(claims, WHY) if cage is None and scheme is None else claims,
         "thresholds": f"value conditions: {VALUE_TOL:g} (1% of a unit hat / of the edge length); "
                       f"derivative conditions: {DERIVATIVE_TOL:g} (5% of a unit normal derivative); "
                       f"smooth-data rate > {SMOOTH_RATE:g}",
