@@ -214,3 +214,21 @@ def test_docs_build_without_warnings(built):
     assert len(examples) == 4
     for name in examples:
         assert f"sphx_glr_{name}_001.png" in (html_dir / "auto_examples" / f"{name}.html").read_text(), name
+
+
+def test_failures_page_lists_every_failing_claim_under_its_category():
+    """The generated "Why the failing claims fail" page: one entry per failing committed claim,
+    under the heading of its category, with its why; and the count per category."""
+    data = {p.stem: json.loads(p.read_text()) for p in committed_results()}
+    page = paper_results.failures_page(data)
+    failing = [(name, c) for name, d in data.items() for c in d["claims"] if not c["holds"]]
+    assert f"{len(failing)} claims fail over the {len(data)} experiments" in page
+    for name, claim in failing:
+        entry = (f"* :ref:`{name} <results-{name}>` — **{paper_results.text(claim['claim'])}**: "
+                 + paper_results.text(claim["why"]))
+        assert entry in page, (name, claim["claim"])
+        heading = page.index("\n" + claim["category"] + "\n" + "-" * len(claim["category"]))
+        later = [page.index("\n" + c + "\n-") for c in paper_results.CATEGORY_MEANINGS
+                 if c != claim["category"] and "\n" + c + "\n-" in page
+                 and page.index("\n" + c + "\n-") > heading]
+        assert heading < page.index(entry) < min(later, default=len(page)), (name, claim["claim"])

@@ -437,3 +437,18 @@ def test_experiment_option_error_from_run_is_one_error_line(tmp_path, capsys):
     assert done.stderr.startswith("experiments: error: --scheduler: cannot connect to dask scheduler "
                                   "'tcp://127.0.0.1:1'")
     assert not (tmp_path / "out").exists()
+
+
+def test_readme_counts_of_failing_claims_are_the_committed_ones():
+    """The README's sentence "N of M fail ..., each explained: a are findings about the method,
+    b were metrics ..., c depend on the figure's unstated set-up, none is a bug" states the
+    counts of the committed JSON (a rerun that changes a verdict fails here)."""
+    claims = [c for name in sorted(EXPERIMENTS)
+              for c in json.loads((COMMITTED / f"{name}.json").read_text())["claims"]]
+    counts = category_counts(claims)
+    readme = " ".join((COMMITTED.parent / "README.md").read_text().split())
+    failing = sum(not c["holds"] for c in claims)
+    assert f"{failing} of {len(claims)} fail" in readme
+    assert (f"{counts['method']} are findings about the method, {counts['metric']} were metrics "
+            f"that missed the claim, {counts['setup']} depend on the figure's unstated set-up") in readme
+    assert counts["implementation"] == 0 and counts["unexplained"] == 0 and "none is a bug" in readme

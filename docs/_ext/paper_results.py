@@ -181,7 +181,47 @@ def index_page(summary: list[tuple[str, int, int]]) -> str:
     lines += [f"Over the {len(summary)} experiments, {holding} of {total} claims hold.", ""]
     lines += list_table(["experiment", "claims that hold"],
                         [[f":ref:`{name} <results-{name}>`", f"{h} / {n}"] for name, h, n in summary])
-    lines += [".. toctree::", "   :hidden:", ""] + [f"   {name}" for name, _, _ in summary] + [""]
+    lines += ["Why each failing claim fails, by category: :ref:`results-failures`.", ""]
+    lines += [".. toctree::", "   :hidden:", "", "   failures"] + [f"   {name}" for name, _, _ in summary] + [""]
+    return "\n".join(lines)
+
+
+#: The kinds of explanation a failing claim carries (``experiments._common.CATEGORIES``), in
+#: the order the failures page lists them, with what each means.
+CATEGORY_MEANINGS = {
+    "implementation": "our code was wrong (then fixed: a failing claim should not stay here)",
+    "setup": "the paper does not give the figure's set-up numerically; under another plausible "
+             "reading, fixed before measuring, the claim holds",
+    "metric": "the measured quantity did not capture what the claim says; a better one is "
+              "reported beside it",
+    "method": "the claim fails with correct code, a fitting metric and every reasonable set-up: "
+              "a finding about the paper",
+}
+
+
+def failures_page(data_by_name: dict[str, dict]) -> str:
+    """Every failing claim of every experiment, grouped by its category, with its why; and a
+    count per category (``unexplained`` for a failure without one)."""
+    groups = {c: [] for c in list(CATEGORY_MEANINGS) + ["unexplained"]}
+    for name, data in data_by_name.items():
+        for claim in data.get("claims", []):
+            if not claim["holds"]:
+                groups.setdefault(claim.get("category") or "unexplained", []).append((name, claim))
+    total = sum(len(v) for v in groups.values())
+    lines = [".. _results-failures:", ""] + title("Why the failing claims fail", "=")
+    lines += [f"{total} claims fail over the {len(data_by_name)} experiments.  Each carries a "
+              "category and a one-paragraph why, written by its experiment into its JSON and "
+              "shown here as committed (``python -m experiments --whys`` prints the same).", ""]
+    lines += list_table(["category", "what it means", "failing claims"],
+                        [[c, text(CATEGORY_MEANINGS.get(c, "no explanation recorded")), str(len(groups[c]))]
+                         for c in groups])
+    for category, entries in groups.items():
+        if not entries:
+            continue
+        lines += title(category, "-")
+        for name, claim in entries:
+            lines += [f"* :ref:`{name} <results-{name}>` — **{text(claim['claim'])}**: "
+                      + text(claim.get("why", "(no why recorded)")), ""]
     return "\n".join(lines)
 
 
@@ -189,10 +229,11 @@ def generate(paper_figs: Path, out: Path) -> list[str]:
     """Write ``out/index.rst`` and one page per ``paper_figs/NAME.json`` (figures copied);
     return the experiment names, in alphabetical order."""
     out.mkdir(parents=True, exist_ok=True)
-    summary = []
+    summary, data_by_name = [], {}
     for path in sorted(Path(paper_figs).glob("*.json")):
         data = json.loads(path.read_text())
         name = path.stem
+        data_by_name[name] = data
         md = path.with_suffix(".md")
         page = experiment_page(name, data, md.read_text() if md.exists() else None)
         _write(out / f"{name}.rst", page)
@@ -205,6 +246,7 @@ def generate(paper_figs: Path, out: Path) -> list[str]:
         if not (out / figure.name).exists() or (out / figure.name).read_bytes() != figure.read_bytes():
             shutil.copyfile(figure, out / figure.name)
     _write(out / "index.rst", index_page(summary))
+    _write(out / "failures.rst", failures_page(data_by_name))
     return [name for name, _, _ in summary]
 
 
