@@ -1,7 +1,8 @@
-"""Timings in one run: the BEM coordinates against igl.mvc (mode ``bem``, the default), or the
-point-to-point drag of the giraffe (mode ``p2p``).
+"""Timings in one run: the BEM coordinates against igl.mvc (mode ``bem``, the default), cached
+deformation frames (mode ``frame``), or the point-to-point drag of the giraffe (mode ``p2p``).
 
     python -m compare.benchmark [bem] [--grid 512] [--vertices 100] [--repeat 3] [--formulation consistent]
+    python -m compare.benchmark frame [--grid 512] [--vertices 100] [--frames 50] [--recompute 1]
     python -m compare.benchmark p2p [--steps 20] [--arap-vertices 5000] [--first K]
 
 ``bem``: prints wall times (best of ``--repeat``) and the ratios set as targets:
@@ -9,6 +10,10 @@ point-to-point drag of the giraffe (mode ``p2p``).
 igl.mvc.  Kernels are compiled (and cached) before timing.  igl.mvc runs on one core; our
 evaluation uses all of them (``coords.evaluation.NUM_THREADS``), so the ratio depends on the
 machine and on its load: run it on an idle machine.
+
+``frame`` (:func:`run_frame`): frames per second of :class:`coords.deform.CachedCageMap`
+for ``biharmonic_bem`` against mean value coordinates cached the same way (the ceiling) and
+against recomputing the coordinates every frame; target >= 100 fps for ours.
 
 ``p2p`` (:func:`run_p2p`): the scripted drag ``coords.p2p.shapes.drag("giraffe", "fig7", k,
 steps)``, k = 1..steps (101 cage vertices, 202 unknowns, 6 control points), every solve
@@ -115,6 +120,145 @@ def run(grid: int = 512, vertices: int = 100, repeat: int = 3, formulation: str 
         "ratio_bem_over_mvc": (t_pre + t_eval) / t_mvc,
         "ratio_mvc_over_mean_value": t_mvc / t_mv,
     }
+
+
+#: The frame benchmark's target: frames per second of ours (cached, float64).
+FRAME_TARGET_FPS = 100.0
+#: Frames whose images the frame benchmark compares (float32 against float64, cached against
+#: recomputed): the first ones.
+COMPARED_FRAMES = 10
+
+
+def frame_targets(cage: coords.Cage, frames: int, seed: int = 0) -> list[np.ndarray]:
+    """``frames`` seeded random target cages: the cage rotated by up to 0.3 rad, scaled by
+    0.8-1.2, with every vertex moved by a smooth random field of 5% of the diameter."""
+    rng = np.random.default_rng(seed)
+    theta = np.linspace(0.0, 2.0 * np.pi, cage.m, endpoint=False)
+    out = []
+    for _ in range(frames):
+        angle, scale = rng.uniform(-0.3, 0.3), rng.uniform(0.8, 1.2)
+        c, s = np.cos(angle), np.sin(angle)
+        wave = sum(rng.normal(size=(1, 2)) * np.cos(k * theta + rng.uniform(0, 2 * np.pi))[:, None]
+                   for k in range(1, 4))
+        out.append(scale * cage.vertices @ np.array([[c, -s], [s, c]]).T
+                   + 0.05 / 3 * cage.diameter * wave)
+    return out
+
+
+def frame_setup(grid: int, vertices: int, frames: int, recompute: int) -> tuple[coords.Cage, np.ndarray]:
+    """The cage and grid points of the frame benchmark (as :func:`bem_setup`), after checking
+    ``frames`` >= 1 and ``recompute`` >= 1 (frames timed cached, and recomputed).
+
+    Raises
+    ------
+    ValueError, TypeError
+    """
+    integer(frames, "frames", minimum=1)
+    integer(recompute, "recompute", minimum=1)
+    return bem_setup(grid, vertices, 1)
+
+
+def run_frame(grid: int = 512, vertices: int = 100, frames: int = 50, recompute: int = 1) -> dict:
+    """Frames per second of the cached cage map (:class:`coords.deform.CachedCageMap`).
+
+    On the interior points of a ``grid`` x ``grid`` grid over the ``vertices``-vertex flower
+    cage, for ``frames`` seeded random target cages (:func:`frame_targets`): ours
+    (``biharmonic_bem`` at its defaults, d = orthogonal_derivatives of each target, updated
+    every frame) cached in float64 and float32; ``mean_value`` cached the same way (no β: half
+    the stored columns, the ceiling); and both recomputed each frame by
+    :func:`coords.deform.cage_map` (``recompute`` frames timed).  Times per frame are medians.
+
+    Returns
+    -------
+    dict
+        ``points``, ``vertices``, ``threads``, ``cores``, ``frames``; ``bem_setup`` (s);
+        per variant ``bem_float64``, ``bem_float32``, ``mvc_float64``, ``mvc_float32``: a dict
+        with ``build`` (s), ``frame`` (s, median), ``fps``, ``nbytes``;
+        ``bem_recompute`` / ``mvc_recompute``: ``frame`` (s, median) and ``fps``;
+        ``float32_error``: max over the first :data:`COMPARED_FRAMES` frames and points of |image (float32) - image (float64)|
+        over the cage diameter, for ours and mean value (``bem`` / ``mvc``);
+        ``cached_vs_recomputed``: the same for the float64 cache against ``cage_map`` (over the
+        recomputed frames among them);
+        ``ours_within_target``: ours (float64) >= :data:`FRAME_TARGET_FPS`.
+    """
+    from coords.deform import CachedCageMap, cage_map, orthogonal_derivatives
+
+    cage, points = frame_setup(grid, vertices, frames, recompute)
+    targets = frame_targets(cage, frames)
+    # warm-up: compile the kernels outside the timed region
+    warm = coords.make("biharmonic_bem", cage)
+    CachedCageMap(warm, points[:10], derivative_rule=orthogonal_derivatives).frame(targets[0])
+    CachedCageMap(coords.make("mean_value", cage), points[:10], dtype="float32").frame(targets[0])
+    few = points[:min(len(points), 4000)]  # several chunks: the threaded evaluation path
+    cage_map(warm, few, targets[0], orthogonal_derivatives(cage, targets[0]), derivatives=0)
+    cage_map(coords.make("mean_value", cage), few, targets[0], derivatives=0)
+
+    def timed(fn):
+        start = time.perf_counter()
+        out = fn()
+        return out, time.perf_counter() - start
+
+    bem, bem_setup_seconds = timed(lambda: coords.make("biharmonic_bem", cage))
+    mvc = coords.make("mean_value", cage)
+    out = {"points": len(points), "vertices": vertices, "frames": frames, "recompute": recompute,
+           "threads": coords.evaluation.NUM_THREADS, "cores": os.cpu_count(),
+           "bem_setup": bem_setup_seconds}
+    images = {}
+    for name, scheme, rule in (("bem", bem, orthogonal_derivatives), ("mvc", mvc, None)):
+        for dtype in ("float64", "float32"):
+            cache, build = timed(lambda: CachedCageMap(scheme, points, derivative_rule=rule, dtype=dtype))
+            seconds, kept = [], []
+            for target in targets:
+                image, t = timed(lambda: cache.frame(target).image)
+                seconds.append(t)
+                if len(kept) < COMPARED_FRAMES:  # bounded memory: N x 2 floats per frame kept
+                    kept.append(image)
+            images[name, dtype] = kept
+            per = _median(seconds)
+            out[f"{name}_{dtype}"] = {"build": build, "frame": per, "fps": 1.0 / per, "nbytes": cache.nbytes}
+            del cache
+        per, errors = [], []
+        for target in targets[:min(recompute, COMPARED_FRAMES)]:
+            d = orthogonal_derivatives(cage, target) if scheme.hermite else None
+            mapped, t = timed(lambda: cage_map(scheme, points, target, d, derivatives=0).image)
+            per.append(t)
+            errors.append(np.abs(mapped - images[name, "float64"][len(per) - 1]).max())
+        out[f"{name}_recompute"] = {"frame": _median(per), "fps": 1.0 / _median(per)}
+        out.setdefault("cached_vs_recomputed", {})[name] = float(max(errors)) / cage.diameter
+        out.setdefault("float32_error", {})[name] = float(max(
+            np.abs(a - b).max() for a, b in zip(images[name, "float32"], images[name, "float64"]))) / cage.diameter
+    out["ours_within_target"] = out["bem_float64"]["fps"] >= FRAME_TARGET_FPS
+    return out
+
+
+def print_frame(r: dict) -> None:
+    """The frame table and its target check."""
+    print(f"deformation frames: {r['points']} interior points of a grid, {r['vertices']}-vertex "
+          f"flower cage, {r['frames']} random target cages ({r['recompute']} recomputed); "
+          f"{r['threads']} threads on {r['cores']} cores; biharmonic_bem set-up "
+          f"{r['bem_setup']:.2f} s")
+    print(f"  {'method':<44}{'build [s]':>10}{'frame [ms]':>12}{'fps':>9}{'memory [MB]':>13}")
+    rows = (("bem_float64", "biharmonic_bem cached float64 (ours)"),
+            ("bem_float32", "biharmonic_bem cached float32"),
+            ("mvc_float64", "mean_value cached float64 (ceiling)"),
+            ("mvc_float32", "mean_value cached float32"))
+    for key, label in rows:
+        v = r[key]
+        print(f"  {label:<44}{v['build']:10.2f}{1e3 * v['frame']:12.2f}{v['fps']:9.1f}"
+              f"{v['nbytes'] / 1e6:13.1f}")
+    for key, label in (("bem_recompute", "biharmonic_bem recomputed (cage_map)"),
+                       ("mvc_recompute", "mean_value recomputed (cage_map)")):
+        v = r[key]
+        print(f"  {label:<44}{'':10}{1e3 * v['frame']:12.2f}{v['fps']:9.2f}")
+    b, m = r["bem_float64"], r["mvc_float64"]
+    print(f"  ours cached / mean value cached (time per frame, float64) = {b['frame'] / m['frame']:.2f}; "
+          f"recomputed / cached = {r['bem_recompute']['frame'] / b['frame']:.0f}x")
+    print(f"  float32 storage: largest image change / diameter = {r['float32_error']['bem']:.1e} (ours), "
+          f"{r['float32_error']['mvc']:.1e} (mean value); cached float64 vs cage_map: "
+          f"{r['cached_vs_recomputed']['bem']:.1e}")
+    ok = {True: "yes", False: "NO"}
+    print(f"  ours {b['fps']:.1f} fps (float64) >= {FRAME_TARGET_FPS:.0f} fps: {ok[r['ours_within_target']]}; "
+          f"float32 {r['bem_float32']['fps']:.1f} fps")
 
 
 #: The p2p benchmark's target: seconds per warm-started solve of ours.
@@ -255,9 +399,9 @@ def main(argv=None) -> int:
                     "mean_value against igl.mvc on the interior points of a grid over a "
                     "flower-shaped cage.  Mode p2p: time a scripted, warm-started point-to-point "
                     "drag of the giraffe with ours (thickness), libigl ARAP and MLS.")
-    parser.add_argument("mode", nargs="?", choices=("bem", "p2p"), default="bem",
-                        help="which benchmark: bem (coordinates vs igl.mvc, the default) or p2p "
-                             "(the giraffe drag)")
+    parser.add_argument("mode", nargs="?", choices=("bem", "frame", "p2p"), default="bem",
+                        help="which benchmark: bem (coordinates vs igl.mvc, the default), frame "
+                             "(cached deformation frames per second) or p2p (the giraffe drag)")
     bem_group = parser.add_argument_group("bem mode")
     bem_group.add_argument("--grid", type=int, default=512,
                            help="points per side of the grid over the cage's bounding box (512)")
@@ -267,6 +411,11 @@ def main(argv=None) -> int:
                            help="timings per measurement; the best is reported (3)")
     bem_group.add_argument("--formulation", choices=("consistent", "paper"), default="consistent",
                            help="biharmonic_bem formulation (consistent)")
+    frame_group = parser.add_argument_group("frame mode (also --grid, --vertices)")
+    frame_group.add_argument("--frames", type=int, default=50,
+                             help="random target cages timed with the cached maps (50)")
+    frame_group.add_argument("--recompute", type=int, default=1,
+                             help="of them, frames timed recomputing the coordinates (1)")
     p2p_group = parser.add_argument_group("p2p mode")
     p2p_group.add_argument("--steps", type=int, default=20,
                            help="warm-started steps of the scripted giraffe drag (20)")
@@ -284,6 +433,13 @@ def main(argv=None) -> int:
         if args.first is not None and not 1 <= args.first <= args.steps:
             parser.error(f"--first must be in 1..--steps ({args.steps}), got {args.first}")
         print_p2p(run_p2p(args.steps, args.arap_vertices, args.first))
+        return 0
+    if args.mode == "frame":
+        try:
+            frame_setup(args.grid, args.vertices, args.frames, args.recompute)
+        except ValueError as exc:
+            parser.error(f"--{exc}")
+        print_frame(run_frame(args.grid, args.vertices, args.frames, args.recompute))
         return 0
     try:
         bem_setup(args.grid, args.vertices, args.repeat)

@@ -208,6 +208,23 @@ class CageMap:
     d: np.ndarray | None
 
 
+def _checked_d(scheme: Scheme, d, advice: str = "e.g. orthogonal_derivatives(cage, target)"):
+    """``d`` as an (m, 2) float array if the scheme has β (required), None if it has none
+    (refused); ValueError otherwise."""
+    if scheme.hermite and d is None:
+        raise ValueError(f"scheme {scheme.name!r} has β coordinates: pass d (m, 2), {advice}")
+    if not scheme.hermite and d is not None:
+        raise ValueError(f"d was given, but scheme {scheme.name!r} has no β coordinates")
+    if d is None:
+        return None
+    d = as_real_array(d, "d")
+    if d.shape != (scheme.cage.m, 2):
+        raise ValueError(f"d must have shape ({scheme.cage.m}, 2) (one vector per edge), got {d.shape}")
+    if not np.isfinite(d).all():
+        raise ValueError("d must be finite (it contains NaN or inf)")
+    return d
+
+
 def cage_map(scheme: Scheme, points, target, d=None, derivatives: int = 1, outside: str = "raise") -> CageMap:
     """Evaluate the cage-based map of ``scheme`` at ``points``.
 
@@ -228,14 +245,7 @@ def cage_map(scheme: Scheme, points, target, d=None, derivatives: int = 1, outsi
     cage = scheme.cage
     f = target_vertices(cage, target)
     p = points_array(points, "points")
-    if scheme.hermite and d is None:
-        raise ValueError(f"scheme {scheme.name!r} has β coordinates: pass d (m, 2), e.g. orthogonal_derivatives(cage, target)")
-    if not scheme.hermite and d is not None:
-        raise ValueError(f"d was given, but scheme {scheme.name!r} has no β coordinates")
-    if d is not None:
-        d = as_real_array(d, "d")
-        if d.shape != (cage.m, 2):
-            raise ValueError(f"d must have shape ({cage.m}, 2) (one vector per edge), got {d.shape}")
+    d = _checked_d(scheme, d)
     res = scheme(p, derivatives=derivatives, outside=outside)
     image = res.interpolate(f, d)
     jac = None
@@ -243,3 +253,181 @@ def cage_map(scheme: Scheme, points, target, d=None, derivatives: int = 1, outsi
         # gradient() returns (N, k, 2) = ∂f_k/∂x_b, i.e. the Jacobian
         jac = res.gradient(f, d)
     return CageMap(points=p, image=image, jacobian=jac, target=f, d=d)
+
+
+#: Bytes of coordinate arrays one build chunk may hold (float64, before they are copied into
+#: the cache's storage): bounds the memory of :class:`CachedCageMap` beyond its storage.
+BUILD_CHUNK_BYTES = 64 * 2**20
+
+
+_POOL: dict = {}
+
+
+def _frame_pool(threads: int):
+    """A thread pool of ``threads`` workers, created once per process for the frame products."""
+    if threads not in _POOL:
+        from concurrent.futures import ThreadPoolExecutor
+
+        _POOL[threads] = ThreadPoolExecutor(threads, thread_name_prefix="coords-frame")
+    return _POOL[threads]
+
+
+class CachedCageMap:
+    """The cage-based map of a scheme at fixed points, with the coordinates stored once.
+
+    Every point's α_j and β_j (and, with ``derivatives=1``, their gradients) are evaluated
+    once and stored as one matrix; a frame, the map for a new target cage (paper Eq. 4,
+    ``f(x) = Σ_j α_j(x) f_j + β_j(x) d_j``), is then one product of that matrix with the
+    (2m, 2) stack of ``f`` and ``d`` (m, 2 for a scheme without β), plus the cheap update of d
+    from the target (``derivative_rule``).  :meth:`frame` returns what :func:`cage_map`
+    returns for the same arguments, to rounding (the sums run in another order).
+
+    Parameters
+    ----------
+    scheme : Scheme
+    points : (N, 2) array_like
+    derivatives : {0, 1}
+        Also store the gradients, so that every frame has the Jacobian.
+    derivative_rule : callable, optional
+        ``derivative_rule(cage, target) -> d`` (m, 2), used by :meth:`frame` when it is given
+        no ``d``: :func:`orthogonal_derivatives` or :func:`similarity_derivatives` (they depend
+        on the target cage alone, O(m) per frame).  Only for schemes with β.
+    dtype : {"float64", "float32"}
+        Storage precision.  float32 halves the memory and the time per frame; the products
+        still accumulate in float64, so the cost is the rounding of the stored coordinates
+        (relative 6e-8 per entry; ``python -m compare.benchmark frame`` prints the largest
+        difference it makes to the image).
+    outside : {"raise", "nan"}
+        Points outside the cage raise ValueError, or get NaN rows in every frame.
+
+    Attributes
+    ----------
+    points : (N, 2) float
+    nbytes : int
+        Memory held: ``N × k × itemsize`` for the map, the same again twice for the Jacobian,
+        with k = 2m (m for a scheme without β) and itemsize 8 or 4.  Building it needs, besides,
+        at most :data:`BUILD_CHUNK_BYTES` of float64 coordinates at a time (the points are
+        evaluated in chunks).
+
+    Notes
+    -----
+    The product runs on ``coords.evaluation.NUM_THREADS`` threads, rows in chunks; it reads the
+    stored matrix once per frame, so its time is bounded by memory bandwidth: with β the map
+    reads twice the bytes of a scheme without (mean value coordinates cached the same way are
+    the ceiling, ``python -m compare.benchmark frame``).
+    """
+
+    def __init__(self, scheme: Scheme, points, derivatives: int = 0, derivative_rule=None,
+                 dtype: str = "float64", outside: str = "raise"):
+        from . import evaluation
+        from .geometry import outside_points_error
+        from ._validate import choice, integer
+
+        if not isinstance(scheme, Scheme):
+            raise TypeError(f"scheme must be a coords.Scheme (coords.make(...)), got {type(scheme).__name__}")
+        self.scheme = scheme
+        self.cage = scheme.cage
+        self.points = points_array(points, "points")
+        self.derivatives = integer(derivatives, "derivatives", minimum=0, maximum=1)
+        if self.derivatives > scheme.max_derivative:
+            raise ValueError(f"derivatives=1 requested, but scheme {scheme.name!r} provides no derivatives")
+        choice(dtype, "dtype", ("float64", "float32"))
+        choice(outside, "outside", ("raise", "nan"))
+        if derivative_rule is not None:
+            if not callable(derivative_rule):
+                raise TypeError(f"derivative_rule must be callable as derivative_rule(cage, target) "
+                                f"-> d, e.g. orthogonal_derivatives; got {type(derivative_rule).__name__}")
+            if not scheme.hermite:
+                raise ValueError(f"derivative_rule was given, but scheme {scheme.name!r} has no β "
+                                 f"coordinates (no d to compute)")
+        self.derivative_rule = derivative_rule
+        self.dtype = np.dtype(dtype)
+        self._threads = evaluation.NUM_THREADS
+        n, m = len(self.points), self.cage.m
+        self.inside = self.cage.contains(self.points)
+        if outside == "raise" and not self.inside.all():
+            raise outside_points_error(self.points, ~self.inside, "pass outside='nan' to get NaN rows for them")
+        k = 2 * m if scheme.hermite else m
+        # one matrix [α | β] and, for the Jacobian, [∂α/∂x_b | ∂β/∂x_b] in rows 2i + b;
+        # rows outside the cage stay zero (the frame writes NaN there from `inside`)
+        self._W = np.zeros((n, k), self.dtype)
+        self._G = np.zeros((2 * n, k), self.dtype) if self.derivatives else None
+        per_row = 8 * k * (1 + 2 * self.derivatives)
+        rows = max(1, BUILD_CHUNK_BYTES // per_row)
+        index = np.flatnonzero(self.inside)
+        for start in range(0, len(index), rows):
+            part = index[start:start + rows]
+            res = scheme(self.points[part], derivatives=self.derivatives)
+            self._W[part, :m] = res.alpha
+            if scheme.hermite:
+                self._W[part, m:] = res.beta
+            if self.derivatives:
+                for b in (0, 1):
+                    self._G[2 * part + b, :m] = res.grad_alpha[..., b]
+                    if scheme.hermite:
+                        self._G[2 * part + b, m:] = res.grad_beta[..., b]
+
+    @property
+    def nbytes(self) -> int:
+        return self._W.nbytes + (0 if self._G is None else self._G.nbytes)
+
+    def __len__(self) -> int:
+        return len(self.points)
+
+    def __repr__(self) -> str:
+        return (f"CachedCageMap(scheme={self.scheme.name!r}, N={len(self)}, m={self.cage.m}, "
+                f"derivatives={self.derivatives}, dtype={self.dtype.name!r}, "
+                f"nbytes={self.nbytes})")
+
+    def _product(self, W, F):
+        from .kernels.frame import rows_times_two_columns
+
+        out = np.empty((len(W), 2))
+        Fx, Fy = np.ascontiguousarray(F[:, 0]), np.ascontiguousarray(F[:, 1])
+        # one chunk per thread, but not below 4096 rows (a thread's hand-off would dominate)
+        chunk = max(4096, -(-len(W) // self._threads))
+        starts = range(0, len(W), chunk)
+        if len(starts) <= 1:
+            rows_times_two_columns(W, Fx, Fy, out, 0, len(W))
+            return out
+        # a pool kept for all frames, and no BLAS limit (the kernel calls no BLAS):
+        # evaluation.run_chunks' pool and threadpoolctl cost 5-9 ms per call, as much as a frame
+        pool = _frame_pool(self._threads)
+        for future in [pool.submit(rows_times_two_columns, W, Fx, Fy, out, s, min(len(W), s + chunk))
+                       for s in starts]:
+            future.result()
+        return out
+
+    def frame(self, target, d=None) -> CageMap:
+        """The map for one target cage.
+
+        Parameters
+        ----------
+        target : (m, 2) array_like
+            Target vertex positions f_j.
+        d : (m, 2) array_like, optional
+            Normal-derivative vectors (schemes with β); default ``derivative_rule(cage,
+            target)``.  Refused for a scheme without β.
+
+        Returns
+        -------
+        CageMap
+            As :func:`cage_map` returns it (``jacobian`` None unless built with
+            ``derivatives=1``).
+        """
+        f = target_vertices(self.cage, target)
+        if d is None and self.derivative_rule is not None:
+            d = self.derivative_rule(self.cage, f)
+        d = _checked_d(self.scheme, d, "or build the cache with a derivative_rule such as "
+                                       "orthogonal_derivatives")
+        F = f if d is None else np.vstack([f, d])
+        image = self._product(self._W, F)
+        jac = None
+        if self._G is not None:
+            # rows 2i + b hold ∂f_a/∂x_b in column a: J[i, a, b]
+            jac = self._product(self._G, F).reshape(-1, 2, 2).transpose(0, 2, 1)
+        if not self.inside.all():
+            image[~self.inside] = np.nan
+            if jac is not None:
+                jac[~self.inside] = np.nan
+        return CageMap(points=self.points, image=image, jacobian=jac, target=f, d=d)
