@@ -261,16 +261,102 @@ def print_frame(r: dict) -> None:
           f"float32 {r['bem_float32']['fps']:.1f} fps")
 
 
-#: The p2p benchmark's target: seconds per warm-started solve of ours.
-P2P_TARGET_SECONDS = 0.020
+#: The p2p benchmark's target: seconds per warm-started solve of ours (median over the drag).
+P2P_TARGET_SECONDS = 0.010
 #: The p2p benchmark's shape and control-point set.
 P2P_SHAPE, P2P_SETUP = "giraffe", "fig7"
 #: The MLS variants timed (solve plus mapping the sample points per step).
 P2P_MLS = ("mls_rigid", "mls_similarity")
+#: Local/global iterations per frame of the interactive ARAP rows (libigl's default is 10,
+#: its tutorial's 100).
+ARAP_ITERATIONS = (1, 3, 10, 100)
+#: Accuracies (largest vertex distance to the converged solve of the same frame, relative to
+#: the diameter) of the matched-accuracy ARAP rows; the first is the target's.
+ARAP_ACCURACIES = (1e-2, 1e-3)
+#: The converged ARAP reference stops when one more iteration moves no vertex by more than
+#: this times the diameter.  ARAP's linear rate on the giraffe is ~0.9975 per iteration, so the
+#: distance to the limit is then ~400x that, 4e-7: 2500x below the tightest accuracy asked.
+REFERENCE_STEP = 1e-9
+#: Iterations the matched-accuracy search may spend on one frame.
+MATCHED_CAP = 20_000
 
 
 def _median(values) -> float:
     return float(np.median(values))
+
+
+def _p95(values) -> float:
+    return float(np.percentile(values, 95))
+
+
+class _Arap:
+    """libigl ARAP as an interactive application runs it: ``igl.arap_precomputation`` once
+    (the Laplacian factorised), then ``igl.arap_solve`` with ``max_iter`` local/global
+    iterations per call (exactly that many: libigl has no stopping test)."""
+
+    def __init__(self, handle_mesh):
+        import igl
+
+        self.igl, self.handle_mesh = igl, handle_mesh
+        self.handles = handle_mesh.handles
+        self.data = igl.ARAPData()
+        start = time.perf_counter()
+        igl.arap_precomputation(handle_mesh.vertices, handle_mesh.triangles, 2,
+                                handle_mesh.handles.astype(np.int32), self.data)
+        self.prefactor = time.perf_counter() - start
+
+    def start(self, control_points, targets):
+        """The cold start of ``coords.p2p`` ARAP: the rest mesh moved by the handles' mean
+        displacement."""
+        return self.handle_mesh.vertices + (targets - control_points).mean(axis=0)
+
+    def iterate(self, U, targets, n: int):
+        """``n`` iterations from U toward the frame ``targets``; returns (U, seconds)."""
+        U = U.copy()
+        U[self.handles] = targets
+        bc = np.ascontiguousarray(targets)
+        self.data.max_iter = int(n)
+        begin = time.perf_counter()
+        out = self.igl.arap_solve(bc, self.data, U)
+        return out, time.perf_counter() - begin
+
+    def converged(self, U, targets, diameter):
+        """A truly converged solve from U: rounds of 2 x 40 iterations, each followed by an
+        Aitken extrapolation along the last difference (the error decays linearly, ~0.88 per
+        40 iterations on the giraffe, so one mode dominates), until one iteration moves no
+        vertex by more than ``REFERENCE_STEP`` x diameter.  Returns (U, iterations, step)."""
+        total = 0
+        while True:
+            a, _ = self.iterate(U, targets, 40)
+            b, _ = self.iterate(a, targets, 40)
+            ratio = np.linalg.norm(b - a) / max(np.linalg.norm(a - U), 1e-300)
+            U = b + (b - a) * (ratio / (1 - ratio)) if ratio < 1 else b
+            new, _ = self.iterate(U, targets, 1)
+            total += 81
+            step = float(np.abs(new - U).max()) / diameter
+            U = new
+            if step <= REFERENCE_STEP:
+                return U, total, step
+            if total > 50 * MATCHED_CAP:
+                raise RuntimeError(f"the ARAP reference did not converge in {total} iterations "
+                                   f"(last step {step:.2e} x diameter)")
+
+    def matched(self, U, targets, reference, diameter, accuracy):
+        """The fewest iterations from U after which the distance to ``reference`` is at most
+        ``accuracy`` x diameter (checked after each of the first 10, then every 10%: at most
+        10% more than the fewest), then that many timed in one call.  Returns (U, iterations,
+        seconds, distance)."""
+        n, V = 0, U
+        while True:
+            step = 1 if n < 10 else max(1, n // 10)
+            V, _ = self.iterate(V, targets, step)
+            n += step
+            if np.abs(V - reference).max() <= accuracy * diameter:
+                break
+            if n >= MATCHED_CAP:
+                break
+        out, seconds = self.iterate(U, targets, n)
+        return out, n, seconds, float(np.abs(out - reference).max()) / diameter
 
 
 def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None) -> dict:
@@ -289,16 +375,25 @@ def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None
     Returns
     -------
     dict
-        ``steps``, ``timed_steps``, ``cage_vertices``, ``unknowns``, ``control_points``, ``arap_mesh_vertices``,
-        ``sample_points``, ``threads``, ``cores``; per method a dict: ``thickness`` (``build``,
-        ``solve`` median, ``map`` median, ``iterations`` median, ``edge_guard_steps``: timed
-        steps whose result has the edge-collapse guard active), ``arap`` (``build``,
-        ``solve``, ``iterations``), ``mls_rigid`` / ``mls_similarity`` (``build``,
-        ``solve_and_map`` median); the checks ``ours_within_target`` (ours' solve <=
-        :data:`P2P_TARGET_SECONDS`) and ``ours_not_slower_than_arap`` (ours' solve <= ARAP's).
+        ``steps``, ``timed_steps``, ``cage_vertices``, ``unknowns``, ``control_points``,
+        ``arap_mesh_vertices``, ``sample_points``, ``threads``, ``cores``, ``diameter``;
+        ``thickness`` (ours: ``build``, ``solve`` median, ``solve_p95``, ``map`` median,
+        ``iterations`` median, ``edge_guard_steps``: timed steps whose result has the
+        edge-collapse guard active); ``arap_reference`` (``prefactor``: seconds of
+        ``igl.arap_precomputation``, ``iterations`` median per frame, ``step``: the largest
+        final one-iteration step / diameter); ``arap`` a dict by row name, ``"k=K"`` for K in
+        :data:`ARAP_ITERATIONS` and ``"accuracy=A"`` for A in :data:`ARAP_ACCURACIES`, each
+        with ``solve`` median, ``solve_p95``, ``iterations`` (median), ``iterations_p95``,
+        ``distance`` median, ``distance_p95``, ``distance_max`` (largest vertex distance to the
+        converged solve of the same frame / diameter) and ``ratio`` (its median time over
+        ours); ``mls_rigid`` / ``mls_similarity`` (``build``, ``solve_and_map`` median); the
+        checks ``ours_within_target`` (ours' median solve <= :data:`P2P_TARGET_SECONDS`) and
+        ``ours_not_slower_than_matched_arap`` (ours' median <= ARAP's at accuracy
+        ``ARAP_ACCURACIES[0]``).
     """
     import coords.p2p as p2p
     from coords.p2p import shapes
+    from coords.p2p.mesh import HandleMesh
 
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
         raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
@@ -316,12 +411,13 @@ def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None
         out = fn()
         return out, time.perf_counter() - start
 
-    arap, arap_build = timed(lambda: p2p.make("arap", cage, points, vertices=arap_vertices))
-    samples = np.ascontiguousarray(cage.sample_interior(arap.handle_mesh.n, seed=0))
+    handle_mesh = HandleMesh(cage, points, arap_vertices, f"p2p benchmark ARAP mesh (vertices={arap_vertices})")
+    samples = np.ascontiguousarray(cage.sample_interior(handle_mesh.n, seed=0))
+    diameter = cage.diameter
     out = {"steps": steps, "timed_steps": len(frames), "shape": P2P_SHAPE, "setup": P2P_SETUP, "cage_vertices": cage.m,
            "unknowns": 2 * cage.m, "control_points": len(points),
-           "arap_mesh_vertices": arap.handle_mesh.n, "sample_points": len(samples),
-           "threads": coords.evaluation.NUM_THREADS, "cores": os.cpu_count()}
+           "arap_mesh_vertices": handle_mesh.n, "sample_points": len(samples),
+           "threads": coords.evaluation.NUM_THREADS, "cores": os.cpu_count(), "diameter": diameter}
 
     ours, build = timed(lambda: p2p.make("thickness", cage, points))
     result, solves, maps, iterations, guarded = None, [], [], [], 0
@@ -331,16 +427,47 @@ def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None
         iterations.append(result.iterations)
         guarded += result.edge_guard_active
         maps.append(timed(lambda: result.map(samples))[1])
-    out["thickness"] = {"build": build, "solve": _median(solves), "map": _median(maps),
-                        "iterations": _median(iterations), "edge_guard_steps": int(guarded)}
+    out["thickness"] = {"build": build, "solve": _median(solves), "solve_p95": _p95(solves),
+                        "map": _median(maps), "iterations": _median(iterations),
+                        "edge_guard_steps": int(guarded)}
 
-    result, solves, iterations = None, [], []
+    # libigl ARAP: the converged reference of every frame (warm-started from the previous
+    # frame's), then the interactive rows, each warm-started along its own drag
+    arap = _Arap(handle_mesh)
+    U = arap.start(points, frames[0])
+    references, counts, last_steps = [], [], []
     for targets in frames:
-        result = arap.solve(targets, warm_start=result)
-        solves.append(result.seconds)
-        iterations.append(result.iterations)
-    out["arap"] = {"build": arap_build, "solve": _median(solves), "vertices": arap_vertices,
-                   "iterations": _median(iterations)}
+        U, count, step = arap.converged(U, targets, diameter)
+        references.append(U)
+        counts.append(count)
+        last_steps.append(step)
+    out["arap_reference"] = {"prefactor": arap.prefactor, "iterations": _median(counts),
+                             "step": float(max(last_steps))}
+    rows = {}
+
+    def row(seconds, counts, distances):
+        return {"solve": _median(seconds), "solve_p95": _p95(seconds),
+                "iterations": _median(counts), "iterations_p95": _p95(counts),
+                "distance": _median(distances), "distance_p95": _p95(distances),
+                "distance_max": float(max(distances)),
+                "ratio": _median(seconds) / out["thickness"]["solve"]}
+
+    for k in ARAP_ITERATIONS:
+        U, seconds, distances = arap.start(points, frames[0]), [], []
+        for targets, reference in zip(frames, references):
+            U, t = arap.iterate(U, targets, k)
+            seconds.append(t)
+            distances.append(float(np.abs(U - reference).max()) / diameter)
+        rows[f"k={k}"] = row(seconds, [k] * len(frames), distances)
+    for accuracy in ARAP_ACCURACIES:
+        U, seconds, counts, distances = arap.start(points, frames[0]), [], [], []
+        for targets, reference in zip(frames, references):
+            U, n, t, distance = arap.matched(U, targets, reference, diameter, accuracy)
+            seconds.append(t)
+            counts.append(n)
+            distances.append(distance)
+        rows[f"accuracy={accuracy:g}"] = row(seconds, counts, distances)
+    out["arap"] = rows
 
     for name in P2P_MLS:
         deformer, build = timed(lambda: p2p.make(name, cage, points))
@@ -357,7 +484,8 @@ def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None
         out[name] = {"build": build, "solve_and_map": _median(steps_)}
 
     out["ours_within_target"] = out["thickness"]["solve"] <= P2P_TARGET_SECONDS
-    out["ours_not_slower_than_arap"] = out["thickness"]["solve"] <= out["arap"]["solve"]
+    matched = rows[f"accuracy={ARAP_ACCURACIES[0]:g}"]["solve"]
+    out["ours_not_slower_than_matched_arap"] = out["thickness"]["solve"] <= matched
     return out
 
 
@@ -369,22 +497,36 @@ def print_p2p(r: dict) -> None:
           f"{r['cage_vertices']} cage vertices ({r['unknowns']} unknowns), "
           f"{r['control_points']} control points; {r['sample_points']} sample points; "
           f"{r['threads']} threads on {r['cores']} cores")
-    print(f"  {'method':<34}{'build [s]':>10}{'per step [ms]':>15}")
-    t, a = r["thickness"], r["arap"]
-    print(f"  {'thickness (ours) solve':<34}{t['build']:10.3f}{ms * t['solve']:15.2f}"
-          f"   (median {t['iterations']:g} iterations; edge guard active in "
-          f"{t['edge_guard_steps']} of {r['timed_steps']} steps)")
-    print(f"  {'thickness (ours) map samples':<34}{'':10}{ms * t['map']:15.2f}")
-    print(f"  {'arap (libigl, %d vertices) solve' % r['arap_mesh_vertices']:<34}{a['build']:10.3f}"
-          f"{ms * a['solve']:15.2f}   (median {a['iterations']:g} iterations)")
+    t, ref = r["thickness"], r["arap_reference"]
+    print(f"  ours: thickness (biharmonic_bem), build {t['build']:.2f} s; per step solve median "
+          f"{ms * t['solve']:.2f} ms, p95 {ms * t['solve_p95']:.2f} ms (median {t['iterations']:g} "
+          f"SQP iterations, converged: step <= 1e-9 x diameter; edge guard active in "
+          f"{t['edge_guard_steps']} of {r['timed_steps']} steps); map samples median "
+          f"{ms * t['map']:.2f} ms")
+    print(f"  libigl ARAP, {r['arap_mesh_vertices']} vertices, prefactored once "
+          f"({ref['prefactor']:.3f} s), warm-started; distance = largest vertex distance to the "
+          f"converged solve of the same frame / diameter (converged: median {ref['iterations']:g} "
+          f"iterations with extrapolation, last step <= {ref['step']:.1e})")
+    print(f"  {'ARAP row':<22}{'iterations':>12}{'median [ms]':>13}{'p95 [ms]':>10}"
+          f"{'distance med':>14}{'p95':>9}{'max':>9}{'ARAP/ours':>11}")
+    for name, v in r["arap"].items():
+        label = (f"{name[2:]} per frame" if name.startswith("k=")
+                 else f"matched {name.split('=')[1]}")
+        its = (f"{v['iterations']:g}" if name.startswith("k=")
+               else f"{v['iterations']:g} (p95 {v['iterations_p95']:.0f})")
+        print(f"  {label:<22}{its:>12}{ms * v['solve']:13.2f}{ms * v['solve_p95']:10.2f}"
+              f"{v['distance']:14.1e}{v['distance_p95']:9.1e}{v['distance_max']:9.1e}{v['ratio']:11.2f}")
     for name in P2P_MLS:
         m = r[name]
-        print(f"  {name + ' solve + map samples':<34}{m['build']:10.3f}{ms * m['solve_and_map']:15.2f}")
+        print(f"  {name + ' solve + map samples':<34} build {m['build']:.3f} s, per step "
+              f"{ms * m['solve_and_map']:.2f} ms")
     ok = {True: "yes", False: "NO"}
+    first = f"accuracy={ARAP_ACCURACIES[0]:g}"
     print(f"  ours per step {ms * t['solve']:.2f} ms <= {ms * P2P_TARGET_SECONDS:.0f} ms: "
           f"{ok[r['ours_within_target']]}")
-    print(f"  ours per step {ms * t['solve']:.2f} ms <= ARAP per step {ms * a['solve']:.2f} ms: "
-          f"{ok[r['ours_not_slower_than_arap']]}")
+    print(f"  ours per step {ms * t['solve']:.2f} ms <= ARAP at matched accuracy "
+          f"{ARAP_ACCURACIES[0]:g} {ms * r['arap'][first]['solve']:.2f} ms: "
+          f"{ok[r['ours_not_slower_than_matched_arap']]}")
 
 
 def main(argv=None) -> int:
