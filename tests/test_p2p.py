@@ -315,6 +315,13 @@ def test_products_with_the_normal_jacobian_match_the_dense_matrix(bar_thickness)
     v = rng.standard_normal(2 * m)
     assert np.abs(_times_normal_jacobian(X, M) - X @ dense).max() < 1e-7
     assert np.abs(_normal_jacobian_transpose_times(M, v) - dense.T @ v).max() < 1e-7
+    # the numba loop does the numpy form's arithmetic in its order: the same bits, also for a
+    # non-contiguous (transposed) X as the Gram products pass it
+    from coords.p2p.thickness import _times_normal_jacobian_numpy
+
+    square = rng.standard_normal((2 * m, 2 * m))
+    for Y in (X, square.T):
+        assert np.array_equal(_times_normal_jacobian(Y, M), _times_normal_jacobian_numpy(Y, M))
 
 
 def test_the_result_says_when_the_edge_guard_is_active():

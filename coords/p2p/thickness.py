@@ -24,6 +24,7 @@ start begins at a previous solution.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import scipy.linalg as sla
 from threadpoolctl import ThreadpoolController
@@ -500,8 +501,35 @@ def _uniform_samples(cage, total: int):
 def _times_normal_jacobian(X, M):
     """X @ D for X (p, 2m) and D = ∂d/∂f (2m, 2m), whose block (j, j+1) is M_j and block
     (j, j) is -M_j (M: (m, 2, 2)), in O(p m)."""
+    out = np.empty((len(X), X.shape[1]))
+    _times_normal_jacobian_kernel(np.ascontiguousarray(X), np.ascontiguousarray(M), out)
+    return out
+
+
+@numba.njit(cache=True)
+def _times_normal_jacobian_kernel(X, M, out):
+    """``out = X D``: column block i of X D is X_{i-1} M_{i-1} - X_i M_i, with X_j M_j
+    computed as ``X_j0 M_j[0, :] + X_j1 M_j[1, :]`` (the numpy form's order of operations,
+    so that the result is the same to the last bit; a loop, because the numpy form's
+    temporaries cost 1 ms per call on the giraffe's 202 x 202 matrices, the solve's largest
+    cost)."""
+    p, m = X.shape[0], M.shape[0]
+    for r in range(p):
+        # Y_{m-1}, the block that wraps round to column block 0
+        j = m - 1
+        prev0 = X[r, 2 * j] * M[j, 0, 0] + X[r, 2 * j + 1] * M[j, 1, 0]
+        prev1 = X[r, 2 * j] * M[j, 0, 1] + X[r, 2 * j + 1] * M[j, 1, 1]
+        for i in range(m):
+            y0 = X[r, 2 * i] * M[i, 0, 0] + X[r, 2 * i + 1] * M[i, 1, 0]
+            y1 = X[r, 2 * i] * M[i, 0, 1] + X[r, 2 * i + 1] * M[i, 1, 1]
+            out[r, 2 * i] = prev0 - y0
+            out[r, 2 * i + 1] = prev1 - y1
+            prev0, prev1 = y0, y1
+
+
+def _times_normal_jacobian_numpy(X, M):
+    """The numpy form of :func:`_times_normal_jacobian` (the tests compare the two)."""
     Xb = X.reshape(len(X), -1, 2)  # (p, m, 2): column block j
-    # X_j M_j written out (einsum took 0.3 ms per call here, 6x the broadcast products)
     Y = Xb[:, :, 0, None] * M[None, :, 0, :] + Xb[:, :, 1, None] * M[None, :, 1, :]
     # column block i of X D: X_{i-1} M_{i-1} - X_i M_i
     return (np.roll(Y, 1, axis=1) - Y).reshape(len(X), -1)
