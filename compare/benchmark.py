@@ -4,6 +4,7 @@ deformation frames (mode ``frame``), or the point-to-point drag of the giraffe (
     python -m compare.benchmark [bem] [--grid 512] [--vertices 100] [--repeat 3] [--formulation consistent]
     python -m compare.benchmark frame [--grid 512] [--vertices 100] [--frames 50] [--recompute 1]
     python -m compare.benchmark p2p [--steps 20] [--arap-vertices 5000] [--first K]
+    python -m compare.benchmark p2p-robustness [--drags 20] [--seed 0]
 
 ``bem``: prints wall times (best of ``--repeat``) and the ratios set as targets:
 ``biharmonic_bem`` precompute + evaluation <= igl.mvc, and ``mean_value`` >= 5x faster than
@@ -17,15 +18,25 @@ against recomputing the coordinates every frame; target >= 100 fps for ours.
 
 ``p2p`` (:func:`run_p2p`): the scripted drag ``coords.p2p.shapes.drag("giraffe", "fig7", k,
 steps)``, k = 1..steps (101 cage vertices, 202 unknowns, 6 control points), every solve
-warm-started from the previous frame.  Per method it reports the build (precomputation) time
-and the median over the steps of: ``thickness`` (ours, ``biharmonic_bem`` at its defaults) the
-solve, and separately ``result.map`` of the sample points; libigl ``arap`` with
-``--arap-vertices`` mesh vertices the solve; ``mls_rigid`` and ``mls_similarity`` the solve
-plus ``result.map`` of the sample points (their map is the whole work).  The sample points are
-as many uniform interior points of the giraffe as the ARAP mesh has vertices.  Targets: ours
-<= 20 ms per step (solve), and ours <= ARAP per step (solve).  ``--first K`` times only
-the first K steps of the drag (a short run at the same resolution).  The kernels are compiled before
-timing; the times depend on the machine and its load.
+warm-started from the previous frame; medians and 95th percentiles over the steps.  Ours
+(``thickness``, ``biharmonic_bem`` at its defaults, its solve on one BLAS thread): the build,
+the solve, and separately ``result.map`` of the sample points.  libigl ARAP on a mesh of
+``--arap-vertices`` vertices as interactive applications run it: ``igl.arap_precomputation``
+once, then warm-started from the previous frame with k local/global iterations per frame
+(k = 1, 3, 10, 100: :data:`ARAP_ITERATIONS`), and at matched accuracy (the fewest iterations
+per frame that bring every vertex within 1e-2 or 1e-3 of the diameter of the truly converged
+solve of the same frame, found with the reference in hand, which no application has:
+:data:`ARAP_ACCURACIES`); each row with its distance to that converged solve and its time
+over ours.  ``mls_rigid`` and ``mls_similarity``: the solve plus ``result.map`` of the sample
+points (their map is the whole work).  The sample points are as many uniform interior points
+of the giraffe as the ARAP mesh has vertices.  Targets: ours <= 10 ms per step (median), and
+ours <= ARAP at matched accuracy 1e-2.  ``--first K`` times only the first K steps of the drag
+(a short run at the same resolution).  The kernels are compiled before timing; the times
+depend on the machine and its load.
+
+``p2p-robustness`` (:func:`run_robustness`): seeded random drags (``--drags`` per shape, 10
+warm-started frames each) of the bar, the giraffe and the snake: per method the fraction of
+frames that raise NotConverged and the fraction of final frames with inverted triangles.
 """
 
 from __future__ import annotations
@@ -257,8 +268,9 @@ def print_frame(r: dict) -> None:
           f"{r['float32_error']['mvc']:.1e} (mean value); cached float64 vs cage_map: "
           f"{r['cached_vs_recomputed']['bem']:.1e}")
     ok = {True: "yes", False: "NO"}
+    single = r["bem_float32"]["fps"]
     print(f"  ours {b['fps']:.1f} fps (float64) >= {FRAME_TARGET_FPS:.0f} fps: {ok[r['ours_within_target']]}; "
-          f"float32 {r['bem_float32']['fps']:.1f} fps")
+          f"float32 {single:.1f} fps >= {FRAME_TARGET_FPS:.0f} fps: {ok[single >= FRAME_TARGET_FPS]}")
 
 
 #: The p2p benchmark's target: seconds per warm-started solve of ours (median over the drag).
@@ -402,9 +414,11 @@ def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None
     cage = shapes.load_shape(P2P_SHAPE)
     points = shapes.control_points(P2P_SHAPE, P2P_SETUP)
     frames = [shapes.drag(P2P_SHAPE, P2P_SETUP, k, steps) for k in range(1, (first or steps) + 1)]
-    # warm-up: compile the numba kernels (and a first solve) outside the timed region
-    warm = p2p.make("thickness", cage, points)
-    warm.solve(points).map(points)
+    # warm-up: compile the numba kernels (and a first solve) outside the timed region, on the
+    # bar (the giraffe's own build would double the benchmark's time)
+    bar, bar_points = shapes.load_shape("bar"), shapes.control_points("bar", "three")
+    warm = p2p.make("thickness", bar, bar_points)
+    warm.solve(bar_points).map(bar_points)
 
     def timed(fn):
         start = time.perf_counter()
@@ -529,6 +543,130 @@ def print_p2p(r: dict) -> None:
           f"{ok[r['ours_not_slower_than_matched_arap']]}")
 
 
+#: The robustness protocol's shapes, methods and sizes.
+ROBUST_SHAPES = ("bar", "giraffe", "snake")
+ROBUST_METHODS = ("thickness", "mls_rigid", "mls_similarity", "asap")
+ROBUST_FRAMES = 10
+ROBUST_POINTS = (2, 8)
+ROBUST_MOVES = (0.05, 0.60)
+#: Vertices of the mesh whose triangles are checked for inversion (and of ASAP's mesh).
+ROBUST_MESH_VERTICES = 1000
+
+
+def random_drag(cage, rng):
+    """One random drag: b control points (uniform in ``ROBUST_POINTS``) inside the shape, at
+    least 2% of the diameter from its boundary and from each other; a random non-empty subset of
+    them moves, each by a uniformly random direction and a length uniform in ``ROBUST_MOVES`` x
+    the diameter.  Returns (points (b, 2), final targets (b, 2))."""
+    b = int(rng.integers(ROBUST_POINTS[0], ROBUST_POINTS[1] + 1))
+    gap = 0.02 * cage.diameter
+    pool = cage.sample_interior(40 * b, seed=int(rng.integers(2**31)))
+    pool = pool[cage.boundary_distance(pool) > gap]
+    points = []
+    for p in pool:
+        if all(np.hypot(*(p - q)) > gap for q in points):
+            points.append(p)
+        if len(points) == b:
+            break
+    points = np.array(points)
+    moving = rng.permutation(len(points))[:int(rng.integers(1, len(points) + 1))]
+    angle = rng.uniform(0, 2 * np.pi, len(moving))
+    length = rng.uniform(*ROBUST_MOVES, len(moving)) * cage.diameter
+    targets = points.copy()
+    targets[moving] += length[:, None] * np.column_stack([np.cos(angle), np.sin(angle)])
+    return points, targets
+
+
+def run_robustness(drags: int = 20, seed: int = 0, shapes_: tuple = ROBUST_SHAPES) -> dict:
+    """The seeded random-drag protocol: per shape of ``ROBUST_SHAPES``, ``drags`` random drags
+    (:func:`random_drag`) of ``ROBUST_FRAMES`` warm-started frames each (frame k at k/10 of the
+    way), for every method of ``ROBUST_METHODS`` (``thickness`` at its defaults on one
+    ``biharmonic_bem`` scheme per shape, ``asap`` on ``ROBUST_MESH_VERTICES`` vertices).
+    ``shapes_`` restricts the shapes (a subset of ``ROBUST_SHAPES``, in that order: the drags
+    of a shape depend on the seed and on the shapes before it).
+
+    A frame that raises NotConverged counts as such and the drag goes on from its last iterate
+    (as an application would); any other error (e.g. ValueError) ends the drag and counts as
+    ``failed``.  At the final frame, the vertices of a fixed ~``ROBUST_MESH_VERTICES``-vertex
+    triangulation of the shape are mapped; a triangle is inverted when its image's signed area
+    is <= 0.
+
+    Returns
+    -------
+    dict
+        ``drags``, ``frames``, ``seed``; ``shapes``: shape -> method -> ``not_converged``
+        (fraction of frames), ``failed`` (drags ended by another error), ``inverted_frames``
+        (fraction of final frames with an inverted triangle), ``inverted_triangles`` (mean
+        fraction of inverted triangles over the final frames), ``seconds`` (wall time).
+    """
+    import coords.p2p as p2p
+    from coords.fem.mesh import triangulate
+    from coords.p2p import NotConverged, shapes
+
+    integer(drags, "drags", minimum=1)
+    unknown = sorted(set(shapes_) - set(ROBUST_SHAPES))
+    if unknown:
+        raise ValueError(f"shapes_ must be among {ROBUST_SHAPES}, got {unknown}")
+    rng = np.random.default_rng(seed)
+    out = {"drags": drags, "frames": ROBUST_FRAMES, "seed": seed, "shapes": {}}
+    for shape in shapes_:
+        cage = shapes.load_shape(shape)
+        mesh = triangulate(cage, cage.area / (1.2 * ROBUST_MESH_VERTICES), "robustness mesh")
+        V, F = mesh.vertices, mesh.triangles
+        scheme = coords.make("biharmonic_bem", cage)
+        plans = [random_drag(cage, rng) for _ in range(drags)]
+        per = {}
+        for method in ROBUST_METHODS:
+            options = {"thickness": {"scheme": scheme}, "asap": {"vertices": ROBUST_MESH_VERTICES}}.get(method, {})
+            stalled = failed = inverted_frames = 0
+            inverted = []
+            begin = time.perf_counter()
+            for points, final in plans:
+                try:
+                    deformer = p2p.make(method, cage, points, **options)
+                    result = None
+                    for k in range(1, ROBUST_FRAMES + 1):
+                        try:
+                            result = deformer.solve(points + k / ROBUST_FRAMES * (final - points),
+                                                    warm_start=result)
+                        except NotConverged as exc:
+                            stalled += 1
+                            result = exc.result
+                    image = result.map(V)
+                except (ValueError, FloatingPointError, np.linalg.LinAlgError, RuntimeError):
+                    failed += 1
+                    continue
+                a, b, c = image[F[:, 0]], image[F[:, 1]], image[F[:, 2]]
+                area = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+                share = float(np.mean(~(area > 0)))  # NaN images count as inverted
+                inverted.append(share)
+                inverted_frames += share > 0
+            done = max(1, len(inverted))
+            per[method] = {"not_converged": stalled / (drags * ROBUST_FRAMES), "failed": failed,
+                           "inverted_frames": inverted_frames / done,
+                           "inverted_triangles": float(np.mean(inverted)) if inverted else float("nan"),
+                           "seconds": time.perf_counter() - begin}
+        out["shapes"][shape] = per
+    return out
+
+
+def print_robustness(r: dict) -> None:
+    """The robustness table."""
+    print(f"p2p robustness: {r['drags']} random drags x {r['frames']} warm-started frames per "
+          f"shape (seed {r['seed']}), {ROBUST_POINTS[0]}-{ROBUST_POINTS[1]} control points, "
+          f"moves of {100 * ROBUST_MOVES[0]:.0f}-{100 * ROBUST_MOVES[1]:.0f}% of the diameter")
+    print(f"  {'shape':<9}{'method':<16}{'NotConverged':>14}{'failed':>8}{'inverted':>10}"
+          f"{'inv. triangles':>16}{'time [s]':>10}")
+    for shape, per in r["shapes"].items():
+        for method, v in per.items():
+            print(f"  {shape:<9}{method:<16}{100 * v['not_converged']:13.1f}%{v['failed']:8d}"
+                  f"{100 * v['inverted_frames']:9.1f}%{100 * v['inverted_triangles']:15.2f}%"
+                  f"{v['seconds']:10.1f}")
+    print("  NotConverged: % of frames; failed: drags ended by another error; inverted: % of "
+          "final frames with an inverted triangle of a ~1000-vertex mesh; inv. triangles: mean % "
+          "of them")
+
+
 def main(argv=None) -> int:
     """Command-line entry point; returns the exit status 0.
 
@@ -541,9 +679,10 @@ def main(argv=None) -> int:
                     "mean_value against igl.mvc on the interior points of a grid over a "
                     "flower-shaped cage.  Mode p2p: time a scripted, warm-started point-to-point "
                     "drag of the giraffe with ours (thickness), libigl ARAP and MLS.")
-    parser.add_argument("mode", nargs="?", choices=("bem", "frame", "p2p"), default="bem",
+    parser.add_argument("mode", nargs="?", choices=("bem", "frame", "p2p", "p2p-robustness"), default="bem",
                         help="which benchmark: bem (coordinates vs igl.mvc, the default), frame "
-                             "(cached deformation frames per second) or p2p (the giraffe drag)")
+                             "(cached deformation frames per second), p2p (the giraffe drag) or "
+                             "p2p-robustness (seeded random drags)")
     bem_group = parser.add_argument_group("bem mode")
     bem_group.add_argument("--grid", type=int, default=512,
                            help="points per side of the grid over the cage's bounding box (512)")
@@ -566,7 +705,16 @@ def main(argv=None) -> int:
                                 "points are mapped per step (5000)")
     p2p_group.add_argument("--first", type=int, default=None,
                            help="time only the first FIRST steps of the drag (default: all)")
+    robust_group = parser.add_argument_group("p2p-robustness mode")
+    robust_group.add_argument("--drags", type=int, default=20,
+                              help="random drags per shape (20)")
+    robust_group.add_argument("--seed", type=int, default=0, help="seed of the random drags (0)")
     args = parser.parse_args(argv)
+    if args.mode == "p2p-robustness":
+        if args.drags < 1:
+            parser.error(f"--drags must be >= 1, got {args.drags}")
+        print_robustness(run_robustness(args.drags, args.seed))
+        return 0
     if args.mode == "p2p":
         if args.steps < 1:
             parser.error(f"--steps must be >= 1, got {args.steps}")

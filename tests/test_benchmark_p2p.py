@@ -21,24 +21,45 @@ def reduced():
     return benchmark.run_p2p(steps=20, arap_vertices=400, first=3)
 
 
+@pytest.mark.slow
 def test_p2p_benchmark_returns_positive_finite_times(reduced):
     r = reduced
     assert r["steps"] == 20 and r["timed_steps"] == 3 and r["cage_vertices"] == 101 and r["unknowns"] == 202
     assert r["control_points"] == 6
     assert r["sample_points"] == r["arap_mesh_vertices"] > 100
-    for key in ("build", "solve", "map"):
-        assert _positive_finite(r["thickness"][key]), key
-    assert r["thickness"]["iterations"] >= 1
-    assert isinstance(r["thickness"]["edge_guard_steps"], int)
-    assert 0 <= r["thickness"]["edge_guard_steps"] <= r["timed_steps"]
-    for key in ("build", "solve"):
-        assert _positive_finite(r["arap"][key]), key
+    t = r["thickness"]
+    for key in ("build", "solve", "solve_p95", "map"):
+        assert _positive_finite(t[key]), key
+    assert t["solve"] <= t["solve_p95"]
+    assert t["iterations"] >= 1
+    assert isinstance(t["edge_guard_steps"], int)
+    assert 0 <= t["edge_guard_steps"] <= r["timed_steps"]
+    ref = r["arap_reference"]
+    assert _positive_finite(ref["prefactor"]) and ref["iterations"] >= 81
+    assert ref["step"] <= benchmark.REFERENCE_STEP
+    names = [f"k={k}" for k in benchmark.ARAP_ITERATIONS] + [f"accuracy={a:g}" for a in benchmark.ARAP_ACCURACIES]
+    assert list(r["arap"]) == names
+    for name, row in r["arap"].items():
+        for key in ("solve", "solve_p95", "ratio"):
+            assert _positive_finite(row[key]), (name, key)
+        assert row["ratio"] == pytest.approx(row["solve"] / t["solve"])
+        assert 0 < row["distance"] <= row["distance_p95"] <= row["distance_max"], name
+    for k in benchmark.ARAP_ITERATIONS:
+        assert r["arap"][f"k={k}"]["iterations"] == k
+    # more iterations per frame: closer to the converged solve (ARAP descends its energy)
+    distances = [r["arap"][f"k={k}"]["distance_max"] for k in benchmark.ARAP_ITERATIONS]
+    assert distances == sorted(distances, reverse=True)
+    for a in benchmark.ARAP_ACCURACIES:  # matched: within the accuracy at every frame
+        row = r["arap"][f"accuracy={a:g}"]
+        assert row["distance_max"] <= a and row["iterations"] >= 1
     for name in ("mls_rigid", "mls_similarity"):
         assert _positive_finite(r[name]["build"]) and _positive_finite(r[name]["solve_and_map"])
-    assert r["ours_within_target"] == (r["thickness"]["solve"] <= benchmark.P2P_TARGET_SECONDS)
-    assert r["ours_not_slower_than_arap"] == (r["thickness"]["solve"] <= r["arap"]["solve"])
+    assert r["ours_within_target"] == (t["solve"] <= benchmark.P2P_TARGET_SECONDS)
+    matched = r["arap"][f"accuracy={benchmark.ARAP_ACCURACIES[0]:g}"]["solve"]
+    assert r["ours_not_slower_than_matched_arap"] == (t["solve"] <= matched)
 
 
+@pytest.mark.slow
 def test_p2p_benchmark_command_line_prints_the_table(reduced, capsys, monkeypatch):
     calls = []
 
@@ -51,21 +72,23 @@ def test_p2p_benchmark_command_line_prints_the_table(reduced, capsys, monkeypatc
     assert calls == [(20, 400, 3)]
     out = capsys.readouterr().out
     assert "p2p drag giraffe/fig7: 20 warm-started steps (the first 3 timed)" in out
-    for row in ("thickness (ours) solve", "thickness (ours) map samples", "arap (libigl",
+    for row in ("ours: thickness (biharmonic_bem)", "libigl ARAP", "prefactored once",
+                "1 per frame", "3 per frame", "10 per frame", "100 per frame",
+                "matched 0.01", "matched 0.001",
                 "mls_rigid solve + map samples", "mls_similarity solve + map samples"):
         assert row in out, row
-    assert "<= 20 ms:" in out and "<= ARAP per step" in out
+    assert "<= 10 ms:" in out and "<= ARAP at matched accuracy 0.01" in out
     guard = reduced["thickness"]["edge_guard_steps"]
     assert f"edge guard active in {guard} of 3 steps" in out
 
 
-def test_benchmark_help_documents_both_modes(capsys):
+def test_benchmark_help_documents_every_mode(capsys):
     with pytest.raises(SystemExit) as exit_info:
         benchmark.main(["--help"])
     assert exit_info.value.code == 0
     text = capsys.readouterr().out
-    for option in ("--grid", "--vertices", "--repeat", "--formulation", "--steps",
-                   "--arap-vertices", "--first", "bem", "p2p"):
+    for option in ("--grid", "--vertices", "--repeat", "--formulation", "--frames", "--recompute",
+                   "--steps", "--arap-vertices", "--first", "bem", "frame", "p2p"):
         assert option in text
 
 
