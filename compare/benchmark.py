@@ -328,8 +328,9 @@ class _Arap:
         U[self.handles] = targets
         bc = np.ascontiguousarray(targets)
         self.data.max_iter = int(n)
-        begin = time.perf_counter()
+        cpu, begin = time.process_time(), time.perf_counter()
         out = self.igl.arap_solve(bc, self.data, U)
+        self.last_cpu = time.process_time() - cpu
         return out, time.perf_counter() - begin
 
     def converged(self, U, targets, diameter):
@@ -389,13 +390,15 @@ def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None
     dict
         ``steps``, ``timed_steps``, ``cage_vertices``, ``unknowns``, ``control_points``,
         ``arap_mesh_vertices``, ``sample_points``, ``threads``, ``cores``, ``diameter``;
-        ``thickness`` (ours: ``build``, ``solve`` median, ``solve_p95``, ``map`` median,
+        ``thickness`` (ours: ``build``, ``solve`` median, ``solve_p95``, ``cpu``: median CPU
+        seconds of the solve (time.process_time: less sensitive to a loaded machine), ``map`` median,
         ``iterations`` median, ``edge_guard_steps``: timed steps whose result has the
         edge-collapse guard active); ``arap_reference`` (``prefactor``: seconds of
         ``igl.arap_precomputation``, ``iterations`` median per frame, ``step``: the largest
         final one-iteration step / diameter); ``arap`` a dict by row name, ``"k=K"`` for K in
         :data:`ARAP_ITERATIONS` and ``"accuracy=A"`` for A in :data:`ARAP_ACCURACIES`, each
-        with ``solve`` median, ``solve_p95``, ``iterations`` (median), ``iterations_p95``,
+        with ``solve`` median, ``solve_p95``, ``cpu`` median, ``cpu_ratio`` (its median CPU
+        over ours), ``iterations`` (median), ``iterations_p95``,
         ``distance`` median, ``distance_p95``, ``distance_max`` (largest vertex distance to the
         converged solve of the same frame / diameter) and ``ratio`` (its median time over
         ours); ``mls_rigid`` / ``mls_similarity`` (``build``, ``solve_and_map`` median); the
@@ -434,14 +437,17 @@ def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None
            "threads": coords.evaluation.NUM_THREADS, "cores": os.cpu_count(), "diameter": diameter}
 
     ours, build = timed(lambda: p2p.make("thickness", cage, points))
-    result, solves, maps, iterations, guarded = None, [], [], [], 0
+    result, solves, cpus, maps, iterations, guarded = None, [], [], [], [], 0
     for targets in frames:
+        cpu = time.process_time()
         result = ours.solve(targets, warm_start=result)
+        cpus.append(time.process_time() - cpu)
         solves.append(result.seconds)
         iterations.append(result.iterations)
         guarded += result.edge_guard_active
         maps.append(timed(lambda: result.map(samples))[1])
     out["thickness"] = {"build": build, "solve": _median(solves), "solve_p95": _p95(solves),
+                        "cpu": _median(cpus),
                         "map": _median(maps), "iterations": _median(iterations),
                         "edge_guard_steps": int(guarded)}
 
@@ -459,28 +465,31 @@ def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None
                              "step": float(max(last_steps))}
     rows = {}
 
-    def row(seconds, counts, distances):
-        return {"solve": _median(seconds), "solve_p95": _p95(seconds),
+    def row(seconds, cpus, counts, distances):
+        return {"solve": _median(seconds), "solve_p95": _p95(seconds), "cpu": _median(cpus),
+                "cpu_ratio": _median(cpus) / out["thickness"]["cpu"],
                 "iterations": _median(counts), "iterations_p95": _p95(counts),
                 "distance": _median(distances), "distance_p95": _p95(distances),
                 "distance_max": float(max(distances)),
                 "ratio": _median(seconds) / out["thickness"]["solve"]}
 
     for k in ARAP_ITERATIONS:
-        U, seconds, distances = arap.start(points, frames[0]), [], []
+        U, seconds, cpus, distances = arap.start(points, frames[0]), [], [], []
         for targets, reference in zip(frames, references):
             U, t = arap.iterate(U, targets, k)
             seconds.append(t)
+            cpus.append(arap.last_cpu)
             distances.append(float(np.abs(U - reference).max()) / diameter)
-        rows[f"k={k}"] = row(seconds, [k] * len(frames), distances)
+        rows[f"k={k}"] = row(seconds, cpus, [k] * len(frames), distances)
     for accuracy in ARAP_ACCURACIES:
-        U, seconds, counts, distances = arap.start(points, frames[0]), [], [], []
+        U, seconds, cpus, counts, distances = arap.start(points, frames[0]), [], [], [], []
         for targets, reference in zip(frames, references):
             U, n, t, distance = arap.matched(U, targets, reference, diameter, accuracy)
             seconds.append(t)
+            cpus.append(arap.last_cpu)
             counts.append(n)
             distances.append(distance)
-        rows[f"accuracy={accuracy:g}"] = row(seconds, counts, distances)
+        rows[f"accuracy={accuracy:g}"] = row(seconds, cpus, counts, distances)
     out["arap"] = rows
 
     for name in P2P_MLS:
@@ -513,7 +522,8 @@ def print_p2p(r: dict) -> None:
           f"{r['threads']} threads on {r['cores']} cores")
     t, ref = r["thickness"], r["arap_reference"]
     print(f"  ours: thickness (biharmonic_bem), build {t['build']:.2f} s; per step solve median "
-          f"{ms * t['solve']:.2f} ms, p95 {ms * t['solve_p95']:.2f} ms (median {t['iterations']:g} "
+          f"{ms * t['solve']:.2f} ms, p95 {ms * t['solve_p95']:.2f} ms, CPU median {ms * t['cpu']:.2f} ms "
+          f"(median {t['iterations']:g} "
           f"SQP iterations, converged: step <= 1e-9 x diameter; edge guard active in "
           f"{t['edge_guard_steps']} of {r['timed_steps']} steps); map samples median "
           f"{ms * t['map']:.2f} ms")
@@ -522,14 +532,15 @@ def print_p2p(r: dict) -> None:
           f"converged solve of the same frame / diameter (converged: median {ref['iterations']:g} "
           f"iterations with extrapolation, last step <= {ref['step']:.1e})")
     print(f"  {'ARAP row':<22}{'iterations':>12}{'median [ms]':>13}{'p95 [ms]':>10}"
-          f"{'distance med':>14}{'p95':>9}{'max':>9}{'ARAP/ours':>11}")
+          f"{'distance med':>14}{'p95':>9}{'max':>9}{'ARAP/ours':>11}{'CPU ARAP/ours':>15}")
     for name, v in r["arap"].items():
         label = (f"{name[2:]} per frame" if name.startswith("k=")
                  else f"matched {name.split('=')[1]}")
         its = (f"{v['iterations']:g}" if name.startswith("k=")
                else f"{v['iterations']:g} (p95 {v['iterations_p95']:.0f})")
         print(f"  {label:<22}{its:>12}{ms * v['solve']:13.2f}{ms * v['solve_p95']:10.2f}"
-              f"{v['distance']:14.1e}{v['distance_p95']:9.1e}{v['distance_max']:9.1e}{v['ratio']:11.2f}")
+              f"{v['distance']:14.1e}{v['distance_p95']:9.1e}{v['distance_max']:9.1e}{v['ratio']:11.2f}"
+              f"{v['cpu_ratio']:15.2f}")
     for name in P2P_MLS:
         m = r[name]
         print(f"  {name + ' solve + map samples':<34} build {m['build']:.3f} s, per step "
@@ -537,7 +548,8 @@ def print_p2p(r: dict) -> None:
     ok = {True: "yes", False: "NO"}
     first = f"accuracy={ARAP_ACCURACIES[0]:g}"
     print(f"  ours per step {ms * t['solve']:.2f} ms <= {ms * P2P_TARGET_SECONDS:.0f} ms: "
-          f"{ok[r['ours_within_target']]}")
+          f"{ok[r['ours_within_target']]} (CPU time {ms * t['cpu']:.2f} ms <= "
+          f"{ms * P2P_TARGET_SECONDS:.0f} ms: {ok[t['cpu'] <= P2P_TARGET_SECONDS]})")
     print(f"  ours per step {ms * t['solve']:.2f} ms <= ARAP at matched accuracy "
           f"{ARAP_ACCURACIES[0]:g} {ms * r['arap'][first]['solve']:.2f} ms: "
           f"{ok[r['ours_not_slower_than_matched_arap']]}")

@@ -28,7 +28,7 @@ def test_p2p_benchmark_returns_positive_finite_times(reduced):
     assert r["control_points"] == 6
     assert r["sample_points"] == r["arap_mesh_vertices"] > 100
     t = r["thickness"]
-    for key in ("build", "solve", "solve_p95", "map"):
+    for key in ("build", "solve", "solve_p95", "cpu", "map"):
         assert _positive_finite(t[key]), key
     assert t["solve"] <= t["solve_p95"]
     assert t["iterations"] >= 1
@@ -40,9 +40,10 @@ def test_p2p_benchmark_returns_positive_finite_times(reduced):
     names = [f"k={k}" for k in benchmark.ARAP_ITERATIONS] + [f"accuracy={a:g}" for a in benchmark.ARAP_ACCURACIES]
     assert list(r["arap"]) == names
     for name, row in r["arap"].items():
-        for key in ("solve", "solve_p95", "ratio"):
+        for key in ("solve", "solve_p95", "ratio", "cpu", "cpu_ratio"):
             assert _positive_finite(row[key]), (name, key)
         assert row["ratio"] == pytest.approx(row["solve"] / t["solve"])
+        assert row["cpu_ratio"] == pytest.approx(row["cpu"] / t["cpu"])
         assert 0 < row["distance"] <= row["distance_p95"] <= row["distance_max"], name
     for k in benchmark.ARAP_ITERATIONS:
         assert r["arap"][f"k={k}"]["iterations"] == k
@@ -77,7 +78,7 @@ def test_p2p_benchmark_command_line_prints_the_table(reduced, capsys, monkeypatc
                 "matched 0.01", "matched 0.001",
                 "mls_rigid solve + map samples", "mls_similarity solve + map samples"):
         assert row in out, row
-    assert "<= 10 ms:" in out and "<= ARAP at matched accuracy 0.01" in out
+    assert "<= 10 ms:" in out and "<= ARAP at matched accuracy 0.01" in out and "CPU ARAP/ours" in out
     guard = reduced["thickness"]["edge_guard_steps"]
     assert f"edge guard active in {guard} of 3 steps" in out
 
