@@ -14,6 +14,10 @@ Choices of d from the target cage alone, with ``n̂'_j`` the target edge's inwar
 * :func:`ahap_derivatives` — As-Harmonic-As-Possible (Sec. 5.3): minimise the boundary
   harmonicity ``Σ ‖l‖²`` (Eq. 20 discretised as the paper does, over the BEM's Laplacian
   values at the refined vertices) over ``s_j >= 0``, a non-negative least-squares problem.
+
+:func:`cage_map` evaluates the coordinates and combines them in one call; a
+:class:`CachedCageMap` stores them for fixed points, so that each new target cage (a frame
+of an interactive deformation) costs one matrix product.
 """
 
 from __future__ import annotations
@@ -23,8 +27,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import nnls
 
-from ._validate import as_real_array, points_array
+from . import evaluation
+from ._validate import as_real_array, choice, integer, points_array
 from .cage import Cage, as_cage
+from .geometry import outside_points_error
+from .kernels.frame import rows_times_two_columns
 from .registry import Scheme
 from .result import Coordinates
 
@@ -303,6 +310,8 @@ class CachedCageMap:
     Attributes
     ----------
     points : (N, 2) float
+    inside : (N,) bool
+        The points inside the cage (boundary included): the rows a frame maps.
     nbytes : int
         Memory held: ``N × k × itemsize`` for the map, the same again twice for the Jacobian,
         with k = 2m (m for a scheme without β) and itemsize 8 or 4.  Building it needs, besides,
@@ -319,10 +328,6 @@ class CachedCageMap:
 
     def __init__(self, scheme: Scheme, points, derivatives: int = 0, derivative_rule=None,
                  dtype: str = "float64", outside: str = "raise"):
-        from . import evaluation
-        from .geometry import outside_points_error
-        from ._validate import choice, integer
-
         if not isinstance(scheme, Scheme):
             raise TypeError(f"scheme must be a coords.Scheme (coords.make(...)), got {type(scheme).__name__}")
         self.scheme = scheme
@@ -380,8 +385,6 @@ class CachedCageMap:
                 f"nbytes={self.nbytes})")
 
     def _product(self, W, F):
-        from .kernels.frame import rows_times_two_columns
-
         out = np.empty((len(W), 2))
         Fx, Fy = np.ascontiguousarray(F[:, 0]), np.ascontiguousarray(F[:, 1])
         # one chunk per thread, but not below 4096 rows (a thread's hand-off would dominate)
