@@ -689,8 +689,12 @@ def main(argv=None) -> int:
         prog="python -m compare.benchmark",
         description="Mode bem (default): time biharmonic_bem (precompute + evaluation) and "
                     "mean_value against igl.mvc on the interior points of a grid over a "
-                    "flower-shaped cage.  Mode p2p: time a scripted, warm-started point-to-point "
-                    "drag of the giraffe with ours (thickness), libigl ARAP and MLS.")
+                    "flower-shaped cage.  Mode frame: frames per second of cached cage maps "
+                    "(biharmonic_bem against mean_value and against recomputing).  Mode p2p: "
+                    "time a scripted, warm-started point-to-point drag of the giraffe with ours "
+                    "(thickness), libigl ARAP (interactive settings and matched accuracy) and "
+                    "MLS.  Mode p2p-robustness: NotConverged and inversions over seeded random "
+                    "drags.")
     parser.add_argument("mode", nargs="?", choices=("bem", "frame", "p2p", "p2p-robustness"), default="bem",
                         help="which benchmark: bem (coordinates vs igl.mvc, the default), frame "
                              "(cached deformation frames per second), p2p (the giraffe drag) or "
