@@ -2,9 +2,9 @@ r"""Numba kernel of the cached deformation frame (:class:`coords.deform.CachedCa
 
 One frame is the product of a stored coordinate matrix W (rows: points, columns: the α_j and
 β_j, paper Eq. 4) with a (k, 2) matrix F of target vertices and normal-derivative vectors.
-BLAS's general product is slow for two columns (OpenBLAS's dgemm with n = 2 ran at a third of
-the speed of this loop, measured on 132,854 × 200), so the loop is written out: it reads W
-once, row by row, and accumulates in float64 whatever the storage precision.
+BLAS's general product is slow for two columns (``W @ F`` with OpenBLAS took 2-3x the time of
+this loop on a 132,854 × 200 matrix, float64 and float32, one thread), so the loop is written
+out: it reads W once, row by row, and accumulates in float64 whatever the storage precision.
 """
 
 from __future__ import annotations
