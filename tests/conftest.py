@@ -4,6 +4,14 @@ from __future__ import annotations
 
 import os
 
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    # one of several pytest-xdist workers sharing the cores: one thread each for BLAS, numba
+    # and the chunked evaluation, or the workers oversubscribe the machine (a dense QR ran 10x
+    # slower with 2 workers x 2 BLAS threads on 2 cores); set before numpy is imported
+    for variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS",
+                     "NUMBA_NUM_THREADS", "COORDS_NUM_THREADS"):
+        os.environ.setdefault(variable, "1")
+
 import matplotlib
 
 matplotlib.use("Agg")
