@@ -288,7 +288,12 @@ class Basis:
         q = arnoldi_polynomials(z, self.H, order)
         r = 1.0 / (z[:, None] - self.poles[None, :])
         s = self.pole_scale[None, :]
-        pole = [s * r, -s * r**2, 2 * s * r**3][: order + 1]
+        sr = s * r
+        pole = [sr]
+        if order >= 1:
+            pole.append(-sr * r)
+        if order >= 2:
+            pole.append(-2.0 * pole[1] * r)
         ell, dz = self.geometry.vertex_logs(z, code, index)
         at = dz == 0
         wk = self.wedge_vertex
@@ -343,20 +348,50 @@ class Basis:
             out += [b + 2 * F[1], 1j * b, -b + 2 * F[1]]
         return out
 
-    def real_columns(self, z, code, index, order: int):
+    def real_columns(self, z, code, index, order: int, normal=None):
         """Real least-squares columns and their derivatives.
+
+        Parameters
+        ----------
+        z, code, index, order
+            As for :meth:`terms`.
+        normal : (N,) complex, optional
+            With ``order = 1``: return the values and the derivative along ``normal`` (a unit
+            vector per point) instead of the x and y derivatives.
 
         Returns
         -------
-        list of (N, n_columns) float arrays, in the order of :meth:`terms`.
+        list of (N, n_columns) float arrays, in the order of :meth:`terms` (or ``[u, ∂u/∂n]``).
         """
         keep = self.keep_mask()
-        out = []
-        for h in self.terms(z, code, index, order):
-            cols = np.empty((h.shape[0], 2 * h.shape[1]))
-            cols[:, 0::2] = h.real
-            cols[:, 1::2] = h.imag
-            out.append(np.ascontiguousarray(cols[:, keep]))
+        return [np.ascontiguousarray(h[:, keep])
+                for h in self.interleaved_columns(z, code, index, order, normal)]
+
+    def interleaved_columns(self, z, code, index, order: int, normal=None):
+        """All 2T real columns ``[Re h_0, Im h_0, Re h_1, ...]`` without the mask of
+        :meth:`keep_mask`: the complex terms viewed as floats, no copy.  Multiply by
+        :meth:`full_coefficients` (zero rows for the left-out columns).
+
+        Returns
+        -------
+        list of (N, 2T) float arrays, as :meth:`real_columns`.
+        """
+        h = self.terms(z, code, index, order)
+        if normal is not None:
+            if order != 1:
+                raise ValueError(f"normal needs order=1, got order={order!r}")
+            dn = h[1]
+            dn *= normal.real[:, None]
+            dn += normal.imag[:, None] * h[2]
+            h = [h[0], dn]
+        return [np.ascontiguousarray(a).view(np.float64) for a in h]
+
+    def full_coefficients(self, coefficients: np.ndarray) -> np.ndarray:
+        """(2T, C) coefficients of :meth:`interleaved_columns` from the (n_columns, C) ones of
+        :meth:`real_columns` (zero rows for the left-out columns)."""
+        keep = self.keep_mask()
+        out = np.zeros((len(keep), coefficients.shape[1]))
+        out[keep] = coefficients
         return out
 
     def polynomial_columns(self) -> np.ndarray:

@@ -52,6 +52,10 @@ CHECK_DENSITY = 3
 UNIFORM = 3.0
 #: Nearest fitting and check samples to a vertex, relative to its local length.
 NEAREST, CHECK_NEAREST = 1e-7, 1e-6
+#: Block size of the blocked QR of the least-squares matrix (LAPACK ``geqrt``).
+QR_BLOCK = 64
+#: Floats per chunk when the basis is evaluated at many points (check sets, evaluation).
+CHUNK_FLOATS = 4_000_000
 
 
 @dataclass
@@ -271,19 +275,29 @@ def wedge_exponents(v: np.ndarray, sign: float, biharmonic: bool, bound: float):
 
 def _system(basis: Basis, samples: Samples, biharmonic: bool):
     """Weighted rows: values (all samples) and, biharmonic, ℓ·∂u/∂n (samples off the vertices)."""
-    order = 1 if biharmonic else 0
-    cols = basis.real_columns(samples.z, samples.code, samples.index, order)
     m = basis.geometry.m
-    A = [cols[0]]
-    b = [samples.values_data(m, biharmonic)]
-    if biharmonic:
-        off = samples.code != ON_VERTEX
-        n = samples.normal[off, None]
-        dn = n.real * cols[1][off] + n.imag * cols[2][off]
-        lw = samples.length[off, None]
-        A.append(lw * dn)
-        b.append(lw * samples.normal_data(m)[off])
-    return np.vstack(A), np.vstack(b)
+    keep = np.flatnonzero(basis.keep_mask())
+    if not biharmonic:
+        (h,) = basis.interleaved_columns(samples.z, samples.code, samples.index, 0)
+        return np.take(h, keep, axis=1), samples.values_data(m, biharmonic)
+    h, dn = basis.interleaved_columns(samples.z, samples.code, samples.index, 1,
+                                      normal=samples.normal)
+    off = np.flatnonzero(samples.code != ON_VERTEX)
+    K = len(samples)
+    A = np.empty((K + len(off), len(keep)))
+    np.take(h, keep, axis=1, out=A[:K])
+    A[K:] = dn[off][:, keep]
+    lw = samples.length[off, None]
+    A[K:] *= lw
+    b = np.vstack([samples.values_data(m, biharmonic), lw * samples.normal_data(m)[off]])
+    return A, b
+
+
+def _chunks(n_points: int, width: int, arrays: int):
+    """Slices of at most about :data:`CHUNK_FLOATS` floats per chunk (``arrays`` arrays of
+    ``width`` floats per point): bounded memory for dense check sets and evaluation grids."""
+    step = max(64, CHUNK_FLOATS // max(1, width * arrays))
+    return [slice(i, min(i + step, n_points)) for i in range(0, n_points, step)]
 
 
 def residuals(basis: Basis, coefficients: np.ndarray, samples: Samples, biharmonic: bool):
@@ -297,25 +311,65 @@ def residuals(basis: Basis, coefficients: np.ndarray, samples: Samples, biharmon
         max over columns of ``ℓ |∂u/∂n - data|`` for α columns (ℓ the edge length) and
         ``|∂u/∂n - δ|`` for β columns, at the samples off the vertices.
     """
-    order = 1 if biharmonic else 0
-    cols = basis.real_columns(samples.z, samples.code, samples.index, order)
     m = basis.geometry.m
-    value = np.abs(cols[0] @ coefficients - samples.values_data(m, biharmonic)).max(axis=1)
+    X = basis.full_coefficients(coefficients)
+    K = len(samples)
+    value = np.empty(K)
+    normal = np.empty(K) if biharmonic else None
+    for part in _chunks(K, X.shape[0], 3 if biharmonic else 1):
+        z, code, index = samples.z[part], samples.code[part], samples.index[part]
+        data = _values_data(samples, part, m, biharmonic)
+        if not biharmonic:
+            (h,) = basis.interleaved_columns(z, code, index, 0)
+            value[part] = np.abs(h @ X - data).max(axis=1)
+            continue
+        h, dn = basis.interleaved_columns(z, code, index, 1, normal=samples.normal[part])
+        value[part] = np.abs(h @ X - data).max(axis=1)
+        err = dn @ X
+        err[np.arange(len(err)), m + samples.edge[part]] -= 1.0
+        np.abs(err, out=err)
+        err[:, :m] *= samples.length[part, None]
+        normal[part] = err.max(axis=1)
     if not biharmonic:
         return value, None
-    off = samples.code != ON_VERTEX
-    n = samples.normal[off, None]
-    dn = (n.real * cols[1][off] + n.imag * cols[2][off]) @ coefficients
-    err = np.abs(dn - samples.normal_data(m)[off])
-    err[:, :m] *= samples.length[off, None]
-    return value, err.max(axis=1)
+    return value, normal[samples.code != ON_VERTEX]
+
+
+def _values_data(samples: Samples, part: slice, m: int, biharmonic: bool) -> np.ndarray:
+    """Rows ``part`` of :meth:`Samples.values_data`."""
+    edge, t = samples.edge[part], samples.t[part]
+    data = np.zeros((len(edge), 2 * m if biharmonic else m))
+    rows = np.arange(len(edge))
+    data[rows, edge] = 1.0 - t
+    data[rows, (edge + 1) % m] += t
+    return data
 
 
 def _solve(A, b):
+    """Least squares with unit-norm columns: a blocked QR (LAPACK ``geqrt``, whose recursive
+    panels run at matrix-multiply speed, several times faster than the column-pivoted QR of
+    ``gelsy``), then the triangular solve; where the triangle is singular to
+    :data:`SOLVE_CUTOFF`, the rank-revealing ``gelsy`` on the triangle instead (the same
+    problem: ``|Ax - b|² = |Rx - Qᵀb|² + const``)."""
     norms = np.linalg.norm(A, axis=0)
     norms[norms == 0] = 1.0
-    x, *_ = scipy.linalg.lstsq(A / norms, b, lapack_driver="gelsy", cond=SOLVE_CUTOFF,
-                               check_finite=False)
+    scaled = np.empty(A.shape, order="F")
+    np.divide(A, norms, out=scaled)
+    n = A.shape[1]
+    qr, T, info = scipy.linalg.lapack.dgeqrt(min(QR_BLOCK, n), scaled, overwrite_a=1)
+    if info != 0:
+        raise RuntimeError(f"lightning least squares: LAPACK dgeqrt failed (info={info})")
+    c, info = scipy.linalg.lapack.dgemqrt(qr, T, np.asfortranarray(b), side="L", trans="T",
+                                          overwrite_c=1)
+    if info != 0:
+        raise RuntimeError(f"lightning least squares: LAPACK dgemqrt failed (info={info})")
+    R, c = np.triu(qr[:n]), c[:n]
+    d = np.abs(np.diag(R))
+    if d.min() > SOLVE_CUTOFF * d.max():
+        x = scipy.linalg.solve_triangular(R, c, check_finite=False)
+    else:
+        x, *_ = scipy.linalg.lstsq(R, c, lapack_driver="gelsy", cond=SOLVE_CUTOFF,
+                                   check_finite=False)
     return x / norms[:, None]
 
 
@@ -432,7 +486,8 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
 
 
 def evaluate(fit: Fit, points: np.ndarray, code, index, order: int):
-    """Columns of the fitted coordinates at points (original coordinates).
+    """Columns of the fitted coordinates at points (original coordinates), in chunks of
+    bounded memory.
 
     Returns
     -------
@@ -441,8 +496,13 @@ def evaluate(fit: Fit, points: np.ndarray, code, index, order: int):
     gives β).
     """
     z = ((points[:, 0] + 1j * points[:, 1]) - fit.centre) / fit.scale
-    cols = fit.basis.real_columns(z, code, index, order)
-    out = [c @ fit.coefficients for c in cols]
+    X = fit.basis.full_coefficients(fit.coefficients)
+    parts = 1 + 2 * (order >= 1) + 3 * (order >= 2)
+    out = [np.empty((len(z), X.shape[1])) for _ in range(parts)]
+    for part in _chunks(len(z), X.shape[0], parts):
+        cols = fit.basis.interleaved_columns(z[part], code[part], index[part], order)
+        for d, c in enumerate(cols):
+            np.matmul(c, X, out=out[d][part])
     for d in range(1, len(out)):
         out[d] /= fit.scale ** (1 if d <= 2 else 2)
     return out
