@@ -150,20 +150,22 @@ def test_vertex_logs_are_analytic_inside():
 @pytest.mark.parametrize("name", NAMES)
 def test_derivatives_match_finite_differences(name):
     """Analytic gradients and Hessians (complex derivatives of the Goursat terms) against
-    central differences at interior points of the L (step 1e-5: agreement ~1e-8)."""
+    fourth-order central differences at interior points of the L, step 1e-3 (truncation
+    ~h⁴, rounding ~1e-11/h).  Measured: gradients ≤ 1.4e-8, Hessians ≤ 3.5e-8."""
     scheme = built(name, "l_shape")
     points = scheme.cage.sample_interior(20, seed=9)
-    h = 1e-5
+    h = 1e-3
     res = scheme(points, derivatives=2)
     for k, e in enumerate(np.eye(2)):
-        plus, minus = scheme(points + h * e, derivatives=1), scheme(points - h * e, derivatives=1)
-        fd = (plus.alpha - minus.alpha) / (2 * h)
-        assert np.abs(fd - res.grad_alpha[..., k]).max() <= 1e-6
-        fd2 = (plus.grad_alpha - minus.grad_alpha) / (2 * h)
-        assert np.abs(fd2 - res.hess_alpha[..., k]).max() <= 1e-4
+        f = {j: scheme(points + j * h * e, derivatives=1) for j in (-2, -1, 1, 2)}
+
+        def fd(attr):
+            return (8 * (getattr(f[1], attr) - getattr(f[-1], attr))
+                    - (getattr(f[2], attr) - getattr(f[-2], attr))) / (12 * h)
+        assert np.abs(fd("alpha") - res.grad_alpha[..., k]).max() <= 1e-7
+        assert np.abs(fd("grad_alpha") - res.hess_alpha[..., k]).max() <= 1e-6
         if res.beta is not None:
-            fdb = (plus.beta - minus.beta) / (2 * h)
-            assert np.abs(fdb - res.grad_beta[..., k]).max() <= 1e-6
+            assert np.abs(fd("beta") - res.grad_beta[..., k]).max() <= 1e-7
 
 
 def test_a_fit_that_misses_its_tolerance_warns():

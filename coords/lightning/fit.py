@@ -52,6 +52,8 @@ CHECK_DENSITY = 3
 UNIFORM = 3.0
 #: Nearest fitting and check samples to a vertex, relative to its local length.
 NEAREST, CHECK_NEAREST = 1e-7, 1e-6
+#: Largest factor by which one adaptive step multiplies a vertex's poles (predicted_poles).
+MAX_GROWTH = 2.0
 #: Block size of the blocked QR of the least-squares matrix (LAPACK ``geqrt``).
 QR_BLOCK = 64
 #: Floats per chunk when the basis is evaluated at many points (check sets, evaluation).
@@ -387,6 +389,32 @@ def _exact_promises(basis: Basis, x: np.ndarray, v: np.ndarray, normals: np.ndar
     return x + defect @ np.linalg.solve(Q.T @ Q, Q.T)
 
 
+def predicted_poles(previous, current, tol: float) -> np.ndarray:
+    """(m,) poles per vertex that the root-exponential rate of the last step predicts for ``tol``.
+
+    With N and N' poles at a vertex now and one step before, and r, r' the largest check-set
+    residuals within its pole reach, the rate ``κ = log(r'/r) / (√N - √N')`` of
+    ``r ≈ C exp(-κ √N)`` (Gopal & Trefethen 2019) predicts ``√N* = √N + log(r/tol) / κ``; at
+    most a doubling (:data:`MAX_GROWTH`), and N where there is no rate to go by (first step, no
+    gain, or the vertex already meets ``tol``).  Taking the predicted step at once instead of
+    many small ones saves the refactorisations in between.
+
+    Parameters
+    ----------
+    previous, current : (n_poles (m,) int, residual (m,) float) or None
+    tol : float
+    """
+    n, r = current
+    if previous is None:
+        return n.copy()
+    n0, r0 = previous
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rate = np.log(r0 / r) / (np.sqrt(n) - np.sqrt(n0))
+        target = (np.sqrt(n) + np.log(r / tol) / rate) ** 2
+    ok = (n > n0) & (r > tol) & (r0 > r) & np.isfinite(target)
+    return np.where(ok, np.minimum(np.ceil(np.where(ok, target, 0.0)), MAX_GROWTH * n), n).astype(int)
+
+
 def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: int = 10) -> Fit:
     """Fit all coordinate columns of ``cage`` adaptively to the boundary residual ``tol``.
 
@@ -417,7 +445,7 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
     n_poles = np.full(m, START_POLES)
     n_edge = np.zeros(m, dtype=int)
     degree = START_DEGREE
-    history, best = [], None
+    history, best, previous = [], None, None
     for step in range(max_steps):
         ep, es, eo, et = edge_poles(v, sign, n_edge)
         # fitting samples around every edge pole's foot, at its own scale
@@ -467,17 +495,26 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
         edge = check.edge if rn is None else np.concatenate(
             [check.edge, check.edge[check.code != ON_VERTEX]])
         bad = r > tol
-        at_vertex = bad & (dist <= ell[near])
+        within = dist <= ell[near]
+        at_vertex = bad & within
         mid = bad & ~at_vertex
         grow_v = np.zeros(m, dtype=bool)
         grow_v[near[at_vertex]] = True
         grow_e = np.zeros(m, dtype=bool)
         grow_e[edge[mid]] = True
-        grown = n_poles + np.where(grow_v, np.ceil(np.sqrt(n_poles) + 2).astype(int), 0)
+        vertex_residual = np.zeros(m)
+        np.maximum.at(vertex_residual, near[within], r[within])
+        small = np.ceil(np.sqrt(n_poles) + 2).astype(int)
+        large = np.maximum(small, predicted_poles(previous, (n_poles, vertex_residual), tol) - n_poles)
+        previous = (n_poles, vertex_residual)
         grown_edge = n_edge + np.where(grow_e, np.maximum(2, n_edge // 2), 0)
-        new_degree = int(max(degree + 2, np.ceil(3.0 * np.sqrt(grown.max())) + START_DEGREE - 6))
-        estimate = basis.n_columns + (4 if biharmonic else 2) * (
-            int((grown - n_poles).sum() + (grown_edge - n_edge).sum()) + new_degree - degree)
+        for increment in (large, small):  # the predicted step, or the small one if it is too big
+            grown = n_poles + np.where(grow_v, increment, 0)
+            new_degree = int(max(degree + 2, np.ceil(3.0 * np.sqrt(grown.max())) + START_DEGREE - 6))
+            estimate = basis.n_columns + (4 if biharmonic else 2) * (
+                int((grown - n_poles).sum() + (grown_edge - n_edge).sum()) + new_degree - degree)
+            if estimate <= max_columns:
+                break
         if estimate > max_columns:
             break
         n_poles, n_edge, degree = grown, grown_edge, new_degree
