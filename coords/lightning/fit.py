@@ -34,8 +34,8 @@ from ..cage import Cage
 from ..bem.corners import clamped_wedge_eigenvalues
 from .basis import ON_EDGE, ON_VERTEX, Basis, Geometry, arnoldi, pole_distances
 
-#: Poles per vertex and polynomial degree of the first adaptive step.
-START_POLES, START_DEGREE = 8, 16
+#: Poles per vertex (re-entrant, convex) and polynomial degree of the first adaptive step.
+START_POLES, START_POLES_CONVEX, START_DEGREE = 8, 4, 16
 #: Reach of a vertex's poles: this fraction of its shorter edge, and of its gap to other edges.
 POLE_REACH, GAP_REACH = 0.5, 0.5
 #: Relative cut-off of the rank-revealing least-squares solve (columns scaled to unit norm).
@@ -107,6 +107,13 @@ def local_lengths(v: np.ndarray) -> np.ndarray:
         gap = np.abs(v[k] - (a + t * d)).min()
         ell[k] = min(ell[k], GAP_REACH * gap)
     return ell
+
+
+def interior_angles(v: np.ndarray, sign: float) -> np.ndarray:
+    """(m,) interior angle at every vertex, in (0, 2π)."""
+    u1 = np.roll(v, -1) - v
+    u2 = np.roll(v, 1) - v
+    return np.mod(sign * np.angle(u2 / u1), 2 * np.pi)
 
 
 def exterior_bisectors(v: np.ndarray, sign: float) -> np.ndarray:
@@ -350,9 +357,10 @@ def _values_data(samples: Samples, part: slice, m: int, biharmonic: bool) -> np.
 def _solve(A, b):
     """Least squares with unit-norm columns: a blocked QR (LAPACK ``geqrt``, whose recursive
     panels run at matrix-multiply speed, several times faster than the column-pivoted QR of
-    ``gelsy``), then the triangular solve; where the triangle is singular to
-    :data:`SOLVE_CUTOFF`, the rank-revealing ``gelsy`` on the triangle instead (the same
-    problem: ``|Ax - b|² = |Rx - Qᵀb|² + const``)."""
+    ``gelsy``), then the triangular solve ``R x = Qᵀb``.  If a diagonal entry of R is below
+    :data:`SOLVE_CUTOFF` times the largest, the columns from the first such one on are solved
+    by the rank-revealing ``gelsy`` on their trailing block of R (the same problem:
+    ``|Ax - b|² = |Rx - Qᵀb|² + const``) and the leading ones by back-substitution."""
     norms = np.linalg.norm(A, axis=0)
     norms[norms == 0] = 1.0
     scaled = np.empty(A.shape, order="F")
@@ -367,11 +375,15 @@ def _solve(A, b):
         raise RuntimeError(f"lightning least squares: LAPACK dgemqrt failed (info={info})")
     R, c = np.triu(qr[:n]), c[:n]
     d = np.abs(np.diag(R))
-    if d.min() > SOLVE_CUTOFF * d.max():
-        x = scipy.linalg.solve_triangular(R, c, check_finite=False)
-    else:
-        x, *_ = scipy.linalg.lstsq(R, c, lapack_driver="gelsy", cond=SOLVE_CUTOFF,
-                                   check_finite=False)
+    small = np.flatnonzero(d <= SOLVE_CUTOFF * d.max())
+    k = n if small.size == 0 else int(small[0])
+    x = np.empty_like(c)
+    if k < n:
+        x[k:], *_ = scipy.linalg.lstsq(R[k:, k:], c[k:], lapack_driver="gelsy",
+                                       cond=SOLVE_CUTOFF, check_finite=False)
+        c[:k] -= R[:k, k:] @ x[k:]
+    if k:
+        x[:k] = scipy.linalg.solve_triangular(R[:k, :k], c[:k], check_finite=False)
     return x / norms[:, None]
 
 
@@ -442,7 +454,8 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
     ell = local_lengths(v)
     normals = 1j * sign * (np.roll(v, -1) - v) / np.abs(np.roll(v, -1) - v)
     wedge = wedge_exponents(v, sign, biharmonic, WEDGE_BOUND)
-    n_poles = np.full(m, START_POLES)
+    # re-entrant vertices carry the strong singularities; convex ones start with fewer poles
+    n_poles = np.where(interior_angles(v, sign) > np.pi, START_POLES, START_POLES_CONVEX)
     n_edge = np.zeros(m, dtype=int)
     degree = START_DEGREE
     history, best, previous = [], None, None
