@@ -10,12 +10,16 @@ by the boundary length each sample stands for, a quadrature of the L² residual,
 largest residual 10-40x larger on the L with 40 poles per vertex).  Normal-derivative rows are scaled by the edge length, so ``c ∂u/∂n`` is
 measured on the scale of u.
 
-Adaptivity (after Gopal & Trefethen's ``laplace.m``): starting from a few poles per vertex and a
-low degree, the residual is measured on a check set three times denser than the fitting samples
-(reaching 1e-6 of the local length from every vertex); vertices whose neighbourhood misses the
-tolerance get more poles, edges whose middle misses it get edge poles (outside at half the local
-width: thin spikes and narrow gaps need them), the degree grows with the largest count, until
-the residual meets ``tol``, stops halving for three steps, or the basis reaches its size limit.
+Adaptivity (after Gopal & Trefethen's ``laplace.m``): starting from a few poles per vertex (more
+at re-entrant vertices) and a low degree, the residual is measured on a check set three times
+denser than the fitting samples (reaching 1e-6 of the local length from every vertex); vertices
+whose neighbourhood misses the tolerance get more poles — as many as the root-exponential rate
+measured over the last two steps predicts for ``tol`` (:func:`predicted_poles`), so that few
+refactorisations are needed — edges whose middle misses it get edge poles (outside at half the
+local width: thin spikes and narrow gaps need them), the degree grows with the largest count,
+until the residual meets ``tol``, stops halving for three steps, or the basis reaches its size
+limit.  Each step is one blocked QR of the weighted matrix (:func:`_solve`) for all 2m
+right-hand sides; the check set is evaluated in chunks of bounded memory.
 
 Exact promises: 1, x and y are in the span, and the fitted coefficient matrix is corrected by
 the least-norm rank-3 update that makes ``Σ α = 1`` and ``Σ α_j v_j + β_j n_j = x`` hold
