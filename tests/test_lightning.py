@@ -44,8 +44,8 @@ def boundary_sample(cage: coords.Cage, n: int, seed: int):
 @pytest.mark.parametrize("cage_name", CAGES)
 @pytest.mark.parametrize("name", NAMES)
 def test_reports_a_residual_below_its_tolerance(name, cage_name):
-    """Measured (tol = 1e-8): harmonic 6.7e-16 / 4.1e-9 / 1.4e-9, biharmonic values 3.5e-11 /
-    1.6e-9 / 3.6e-9 and normal derivatives 1.7e-10 / 3.2e-9 / 6.0e-9 on the square, L, star."""
+    """Measured (tol = 1e-8): harmonic 5.6e-16 / 4.2e-9 / 1.0e-9, biharmonic values 2.5e-10 /
+    6.1e-9 / 1.9e-9 and normal derivatives 9.1e-10 / 7.8e-9 / 3.0e-9 on the square, L, star."""
     scheme = built(name, cage_name)
     assert scheme.params["tol"] == DEFAULT_TOL
     assert scheme.residual["value"] <= DEFAULT_TOL
