@@ -57,7 +57,7 @@ UNIFORM = 3.0
 #: Nearest fitting and check samples to a vertex, relative to its local length.
 NEAREST, CHECK_NEAREST = 1e-7, 1e-6
 #: Largest factor by which one adaptive step multiplies a vertex's poles (predicted_poles).
-MAX_GROWTH = 2.0
+MAX_GROWTH = 1.5
 #: Block size of the blocked QR of the least-squares matrix (LAPACK ``geqrt``).
 QR_BLOCK = 64
 #: Floats per chunk when the basis is evaluated at many points (check sets, evaluation).
@@ -411,7 +411,7 @@ def predicted_poles(previous, current, tol: float) -> np.ndarray:
     With N and N' poles at a vertex now and one step before, and r, r' the largest check-set
     residuals within its pole reach, the rate ``κ = log(r'/r) / (√N - √N')`` of
     ``r ≈ C exp(-κ √N)`` (Gopal & Trefethen 2019) predicts ``√N* = √N + log(r/tol) / κ``; at
-    most a doubling (:data:`MAX_GROWTH`), and N where there is no rate to go by (first step, no
+    most :data:`MAX_GROWTH` times N, and N where there is no rate to go by (first step, no
     gain, or the vertex already meets ``tol``).  Taking the predicted step at once instead of
     many small ones saves the refactorisations in between.
 
