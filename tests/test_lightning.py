@@ -168,6 +168,32 @@ def test_derivatives_match_finite_differences(name):
             assert np.abs(fd("beta") - res.grad_beta[..., k]).max() <= 1e-7
 
 
+def test_normal_derivative_columns_need_first_derivatives():
+    basis: Basis = built("harmonic_lightning", "square")._fit.basis
+    z = np.array([0.1 + 0.1j])
+    with pytest.raises(ValueError, match=r"normal needs order=1, got order=0"):
+        basis.interleaved_columns(z, np.zeros(1, int), np.zeros(1, int), 0, normal=np.ones(1, complex))
+
+
+def test_the_solve_matches_a_rank_revealing_one():
+    """The blocked-QR solve (with gelsy on the trailing block of R where its diagonal is
+    negligible) gives the least-squares residual of scipy's gelsy on the same system: on the
+    star's last adaptive step, and with a duplicated column (an exactly singular R)."""
+    import scipy.linalg
+    from coords.lightning.fit import Samples, _solve, _system, local_lengths
+    scheme = built("biharmonic_lightning", "star")
+    basis = scheme._fit.basis
+    v = basis.geometry.vertices
+    samples = Samples(v, basis.geometry.sign, local_lengths(v), np.full(len(v), 8), basis.degree, 3)
+    A, b = _system(basis, samples, True)
+    for matrix in (A, np.column_stack([A, A[:, 5]])):
+        x = _solve(matrix, b)
+        norms = np.linalg.norm(matrix, axis=0)
+        y, *_ = scipy.linalg.lstsq(matrix / norms, b, lapack_driver="gelsy", cond=1e-15)
+        mine, theirs = np.abs(matrix @ x - b).max(), np.abs(matrix / norms @ y - b).max()
+        assert np.isfinite(x).all() and mine <= 1.5 * theirs + 1e-13
+
+
 def test_a_fit_that_misses_its_tolerance_warns():
     with pytest.warns(ResidualWarning, match=r"boundary residual .* did not reach tol=1e-08 "
                                              r"within max_columns=150"):

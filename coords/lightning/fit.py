@@ -370,13 +370,10 @@ def _solve(A, b):
     scaled = np.empty(A.shape, order="F")
     np.divide(A, norms, out=scaled)
     n = A.shape[1]
-    qr, T, info = scipy.linalg.lapack.dgeqrt(min(QR_BLOCK, n), scaled, overwrite_a=1)
-    if info != 0:
-        raise RuntimeError(f"lightning least squares: LAPACK dgeqrt failed (info={info})")
-    c, info = scipy.linalg.lapack.dgemqrt(qr, T, np.asfortranarray(b), side="L", trans="T",
-                                          overwrite_c=1)
-    if info != 0:
-        raise RuntimeError(f"lightning least squares: LAPACK dgemqrt failed (info={info})")
+    # (info != 0 only flags illegal arguments, which these shapes exclude)
+    qr, T, _ = scipy.linalg.lapack.dgeqrt(min(QR_BLOCK, n), scaled, overwrite_a=1)
+    c, _ = scipy.linalg.lapack.dgemqrt(qr, T, np.asfortranarray(b), side="L", trans="T",
+                                       overwrite_c=1)
     R, c = np.triu(qr[:n]), c[:n]
     d = np.abs(np.diag(R))
     small = np.flatnonzero(d <= SOLVE_CUTOFF * d.max())
