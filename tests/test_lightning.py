@@ -44,8 +44,8 @@ def boundary_sample(cage: coords.Cage, n: int, seed: int):
 @pytest.mark.parametrize("cage_name", CAGES)
 @pytest.mark.parametrize("name", NAMES)
 def test_reports_a_residual_below_its_tolerance(name, cage_name):
-    """Measured (tol = 1e-8): harmonic 6.7e-16 / 4.1e-9 / 1.4e-9, biharmonic values 3.5e-11 /
-    1.6e-9 / 3.6e-9 and normal derivatives 1.7e-10 / 3.2e-9 / 6.0e-9 on the square, L, star."""
+    """Measured (tol = 1e-8): harmonic 5.6e-16 / 4.2e-9 / 1.0e-9, biharmonic values 2.5e-10 /
+    6.1e-9 / 1.9e-9 and normal derivatives 9.1e-10 / 7.8e-9 / 3.0e-9 on the square, L, star."""
     scheme = built(name, cage_name)
     assert scheme.params["tol"] == DEFAULT_TOL
     assert scheme.residual["value"] <= DEFAULT_TOL
@@ -150,20 +150,48 @@ def test_vertex_logs_are_analytic_inside():
 @pytest.mark.parametrize("name", NAMES)
 def test_derivatives_match_finite_differences(name):
     """Analytic gradients and Hessians (complex derivatives of the Goursat terms) against
-    central differences at interior points of the L (step 1e-5: agreement ~1e-8)."""
+    fourth-order central differences at interior points of the L, step 1e-3 (truncation
+    ~h⁴, rounding ~1e-11/h).  Measured: gradients ≤ 1.4e-8, Hessians ≤ 3.5e-8."""
     scheme = built(name, "l_shape")
     points = scheme.cage.sample_interior(20, seed=9)
-    h = 1e-5
+    h = 1e-3
     res = scheme(points, derivatives=2)
     for k, e in enumerate(np.eye(2)):
-        plus, minus = scheme(points + h * e, derivatives=1), scheme(points - h * e, derivatives=1)
-        fd = (plus.alpha - minus.alpha) / (2 * h)
-        assert np.abs(fd - res.grad_alpha[..., k]).max() <= 1e-6
-        fd2 = (plus.grad_alpha - minus.grad_alpha) / (2 * h)
-        assert np.abs(fd2 - res.hess_alpha[..., k]).max() <= 1e-4
+        f = {j: scheme(points + j * h * e, derivatives=1) for j in (-2, -1, 1, 2)}
+
+        def fd(attr):
+            return (8 * (getattr(f[1], attr) - getattr(f[-1], attr))
+                    - (getattr(f[2], attr) - getattr(f[-2], attr))) / (12 * h)
+        assert np.abs(fd("alpha") - res.grad_alpha[..., k]).max() <= 1e-7
+        assert np.abs(fd("grad_alpha") - res.hess_alpha[..., k]).max() <= 1e-6
         if res.beta is not None:
-            fdb = (plus.beta - minus.beta) / (2 * h)
-            assert np.abs(fdb - res.grad_beta[..., k]).max() <= 1e-6
+            assert np.abs(fd("beta") - res.grad_beta[..., k]).max() <= 1e-7
+
+
+def test_normal_derivative_columns_need_first_derivatives():
+    basis: Basis = built("harmonic_lightning", "square")._fit.basis
+    z = np.array([0.1 + 0.1j])
+    with pytest.raises(ValueError, match=r"normal needs order=1, got order=0"):
+        basis.interleaved_columns(z, np.zeros(1, int), np.zeros(1, int), 0, normal=np.ones(1, complex))
+
+
+def test_the_solve_matches_a_rank_revealing_one():
+    """The blocked-QR solve (with gelsy on the trailing block of R where its diagonal is
+    negligible) gives the least-squares residual of scipy's gelsy on the same system: on the
+    star's last adaptive step, and with a duplicated column (an exactly singular R)."""
+    import scipy.linalg
+    from coords.lightning.fit import Samples, _solve, _system, local_lengths
+    scheme = built("biharmonic_lightning", "star")
+    basis = scheme._fit.basis
+    v = basis.geometry.vertices
+    samples = Samples(v, basis.geometry.sign, local_lengths(v), np.full(len(v), 8), basis.degree, 3)
+    A, b = _system(basis, samples, True)
+    for matrix in (A, np.column_stack([A, A[:, 5]])):
+        x = _solve(matrix, b)
+        norms = np.linalg.norm(matrix, axis=0)
+        y, *_ = scipy.linalg.lstsq(matrix / norms, b, lapack_driver="gelsy", cond=1e-15)
+        mine, theirs = np.abs(matrix @ x - b).max(), np.abs(matrix / norms @ y - b).max()
+        assert np.isfinite(x).all() and mine <= 1.5 * theirs + 1e-13
 
 
 def test_a_fit_that_misses_its_tolerance_warns():

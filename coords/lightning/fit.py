@@ -10,12 +10,16 @@ by the boundary length each sample stands for, a quadrature of the L² residual,
 largest residual 10-40x larger on the L with 40 poles per vertex).  Normal-derivative rows are scaled by the edge length, so ``c ∂u/∂n`` is
 measured on the scale of u.
 
-Adaptivity (after Gopal & Trefethen's ``laplace.m``): starting from a few poles per vertex and a
-low degree, the residual is measured on a check set three times denser than the fitting samples
-(reaching 1e-6 of the local length from every vertex); vertices whose neighbourhood misses the
-tolerance get more poles, edges whose middle misses it get edge poles (outside at half the local
-width: thin spikes and narrow gaps need them), the degree grows with the largest count, until
-the residual meets ``tol``, stops halving for three steps, or the basis reaches its size limit.
+Adaptivity (after Gopal & Trefethen's ``laplace.m``): starting from a few poles per vertex (more
+at re-entrant vertices) and a low degree, the residual is measured on a check set three times
+denser than the fitting samples (reaching 1e-6 of the local length from every vertex); vertices
+whose neighbourhood misses the tolerance get more poles — as many as the root-exponential rate
+measured over the last two steps predicts for ``tol`` (:func:`predicted_poles`), so that few
+refactorisations are needed — edges whose middle misses it get edge poles (outside at half the
+local width: thin spikes and narrow gaps need them), the degree grows with the largest count,
+until the residual meets ``tol``, stops halving for three steps, or the basis reaches its size
+limit.  Each step is one blocked QR of the weighted matrix (:func:`_solve`) for all 2m
+right-hand sides; the check set is evaluated in chunks of bounded memory.
 
 Exact promises: 1, x and y are in the span, and the fitted coefficient matrix is corrected by
 the least-norm rank-3 update that makes ``Σ α = 1`` and ``Σ α_j v_j + β_j n_j = x`` hold
@@ -34,8 +38,8 @@ from ..cage import Cage
 from ..bem.corners import clamped_wedge_eigenvalues
 from .basis import ON_EDGE, ON_VERTEX, Basis, Geometry, arnoldi, pole_distances
 
-#: Poles per vertex and polynomial degree of the first adaptive step.
-START_POLES, START_DEGREE = 8, 16
+#: Poles per vertex (re-entrant, convex) and polynomial degree of the first adaptive step.
+START_POLES, START_POLES_CONVEX, START_DEGREE = 8, 4, 16
 #: Reach of a vertex's poles: this fraction of its shorter edge, and of its gap to other edges.
 POLE_REACH, GAP_REACH = 0.5, 0.5
 #: Relative cut-off of the rank-revealing least-squares solve (columns scaled to unit norm).
@@ -52,6 +56,12 @@ CHECK_DENSITY = 3
 UNIFORM = 3.0
 #: Nearest fitting and check samples to a vertex, relative to its local length.
 NEAREST, CHECK_NEAREST = 1e-7, 1e-6
+#: Largest factor by which one adaptive step multiplies a vertex's poles (predicted_poles).
+MAX_GROWTH = 1.5
+#: Block size of the blocked QR of the least-squares matrix (LAPACK ``geqrt``).
+QR_BLOCK = 64
+#: Floats per chunk when the basis is evaluated at many points (check sets, evaluation).
+CHUNK_FLOATS = 4_000_000
 
 
 @dataclass
@@ -101,6 +111,13 @@ def local_lengths(v: np.ndarray) -> np.ndarray:
         gap = np.abs(v[k] - (a + t * d)).min()
         ell[k] = min(ell[k], GAP_REACH * gap)
     return ell
+
+
+def interior_angles(v: np.ndarray, sign: float) -> np.ndarray:
+    """(m,) interior angle at every vertex, in (0, 2π)."""
+    u1 = np.roll(v, -1) - v
+    u2 = np.roll(v, 1) - v
+    return np.mod(sign * np.angle(u2 / u1), 2 * np.pi)
 
 
 def exterior_bisectors(v: np.ndarray, sign: float) -> np.ndarray:
@@ -271,19 +288,29 @@ def wedge_exponents(v: np.ndarray, sign: float, biharmonic: bool, bound: float):
 
 def _system(basis: Basis, samples: Samples, biharmonic: bool):
     """Weighted rows: values (all samples) and, biharmonic, ℓ·∂u/∂n (samples off the vertices)."""
-    order = 1 if biharmonic else 0
-    cols = basis.real_columns(samples.z, samples.code, samples.index, order)
     m = basis.geometry.m
-    A = [cols[0]]
-    b = [samples.values_data(m, biharmonic)]
-    if biharmonic:
-        off = samples.code != ON_VERTEX
-        n = samples.normal[off, None]
-        dn = n.real * cols[1][off] + n.imag * cols[2][off]
-        lw = samples.length[off, None]
-        A.append(lw * dn)
-        b.append(lw * samples.normal_data(m)[off])
-    return np.vstack(A), np.vstack(b)
+    keep = np.flatnonzero(basis.keep_mask())
+    if not biharmonic:
+        (h,) = basis.interleaved_columns(samples.z, samples.code, samples.index, 0)
+        return np.take(h, keep, axis=1), samples.values_data(m, biharmonic)
+    h, dn = basis.interleaved_columns(samples.z, samples.code, samples.index, 1,
+                                      normal=samples.normal)
+    off = np.flatnonzero(samples.code != ON_VERTEX)
+    K = len(samples)
+    A = np.empty((K + len(off), len(keep)))
+    np.take(h, keep, axis=1, out=A[:K])
+    A[K:] = dn[off][:, keep]
+    lw = samples.length[off, None]
+    A[K:] *= lw
+    b = np.vstack([samples.values_data(m, biharmonic), lw * samples.normal_data(m)[off]])
+    return A, b
+
+
+def _chunks(n_points: int, width: int, arrays: int):
+    """Slices of at most about :data:`CHUNK_FLOATS` floats per chunk (``arrays`` arrays of
+    ``width`` floats per point): bounded memory for dense check sets and evaluation grids."""
+    step = max(64, CHUNK_FLOATS // max(1, width * arrays))
+    return [slice(i, min(i + step, n_points)) for i in range(0, n_points, step)]
 
 
 def residuals(basis: Basis, coefficients: np.ndarray, samples: Samples, biharmonic: bool):
@@ -297,25 +324,67 @@ def residuals(basis: Basis, coefficients: np.ndarray, samples: Samples, biharmon
         max over columns of ``ℓ |∂u/∂n - data|`` for α columns (ℓ the edge length) and
         ``|∂u/∂n - δ|`` for β columns, at the samples off the vertices.
     """
-    order = 1 if biharmonic else 0
-    cols = basis.real_columns(samples.z, samples.code, samples.index, order)
     m = basis.geometry.m
-    value = np.abs(cols[0] @ coefficients - samples.values_data(m, biharmonic)).max(axis=1)
+    X = basis.full_coefficients(coefficients)
+    K = len(samples)
+    value = np.empty(K)
+    normal = np.empty(K) if biharmonic else None
+    for part in _chunks(K, X.shape[0], 3 if biharmonic else 1):
+        z, code, index = samples.z[part], samples.code[part], samples.index[part]
+        data = _values_data(samples, part, m, biharmonic)
+        if not biharmonic:
+            (h,) = basis.interleaved_columns(z, code, index, 0)
+            value[part] = np.abs(h @ X - data).max(axis=1)
+            continue
+        h, dn = basis.interleaved_columns(z, code, index, 1, normal=samples.normal[part])
+        value[part] = np.abs(h @ X - data).max(axis=1)
+        err = dn @ X
+        err[np.arange(len(err)), m + samples.edge[part]] -= 1.0
+        np.abs(err, out=err)
+        err[:, :m] *= samples.length[part, None]
+        normal[part] = err.max(axis=1)
     if not biharmonic:
         return value, None
-    off = samples.code != ON_VERTEX
-    n = samples.normal[off, None]
-    dn = (n.real * cols[1][off] + n.imag * cols[2][off]) @ coefficients
-    err = np.abs(dn - samples.normal_data(m)[off])
-    err[:, :m] *= samples.length[off, None]
-    return value, err.max(axis=1)
+    return value, normal[samples.code != ON_VERTEX]
+
+
+def _values_data(samples: Samples, part: slice, m: int, biharmonic: bool) -> np.ndarray:
+    """Rows ``part`` of :meth:`Samples.values_data`."""
+    edge, t = samples.edge[part], samples.t[part]
+    data = np.zeros((len(edge), 2 * m if biharmonic else m))
+    rows = np.arange(len(edge))
+    data[rows, edge] = 1.0 - t
+    data[rows, (edge + 1) % m] += t
+    return data
 
 
 def _solve(A, b):
+    """Least squares with unit-norm columns: a blocked QR (LAPACK ``geqrt``, whose recursive
+    panels run at matrix-multiply speed, several times faster than the column-pivoted QR of
+    ``gelsy``), then the triangular solve ``R x = Qᵀb``.  If a diagonal entry of R is below
+    :data:`SOLVE_CUTOFF` times the largest, the columns from the first such one on are solved
+    by the rank-revealing ``gelsy`` on their trailing block of R (the same problem:
+    ``|Ax - b|² = |Rx - Qᵀb|² + const``) and the leading ones by back-substitution."""
     norms = np.linalg.norm(A, axis=0)
     norms[norms == 0] = 1.0
-    x, *_ = scipy.linalg.lstsq(A / norms, b, lapack_driver="gelsy", cond=SOLVE_CUTOFF,
-                               check_finite=False)
+    scaled = np.empty(A.shape, order="F")
+    np.divide(A, norms, out=scaled)
+    n = A.shape[1]
+    # (info != 0 only flags illegal arguments, which these shapes exclude)
+    qr, T, _ = scipy.linalg.lapack.dgeqrt(min(QR_BLOCK, n), scaled, overwrite_a=1)
+    c, _ = scipy.linalg.lapack.dgemqrt(qr, T, np.asfortranarray(b), side="L", trans="T",
+                                       overwrite_c=1)
+    R, c = np.triu(qr[:n]), c[:n]
+    d = np.abs(np.diag(R))
+    small = np.flatnonzero(d <= SOLVE_CUTOFF * d.max())
+    k = n if small.size == 0 else int(small[0])
+    x = np.empty_like(c)
+    if k < n:
+        x[k:], *_ = scipy.linalg.lstsq(R[k:, k:], c[k:], lapack_driver="gelsy",
+                                       cond=SOLVE_CUTOFF, check_finite=False)
+        c[:k] -= R[:k, k:] @ x[k:]
+    if k:
+        x[:k] = scipy.linalg.solve_triangular(R[:k, :k], c[:k], check_finite=False)
     return x / norms[:, None]
 
 
@@ -331,6 +400,32 @@ def _exact_promises(basis: Basis, x: np.ndarray, v: np.ndarray, normals: np.ndar
     E = basis.polynomial_columns()
     defect = E - x @ Q
     return x + defect @ np.linalg.solve(Q.T @ Q, Q.T)
+
+
+def predicted_poles(previous, current, tol: float) -> np.ndarray:
+    """(m,) poles per vertex that the root-exponential rate of the last step predicts for ``tol``.
+
+    With N and N' poles at a vertex now and one step before, and r, r' the largest check-set
+    residuals within its pole reach, the rate ``κ = log(r'/r) / (√N - √N')`` of
+    ``r ≈ C exp(-κ √N)`` (Gopal & Trefethen 2019) predicts ``√N* = √N + log(r/tol) / κ``; at
+    most :data:`MAX_GROWTH` times N, and N where there is no rate to go by (first step, no
+    gain, or the vertex already meets ``tol``).  Taking the predicted step at once instead of
+    many small ones saves the refactorisations in between.
+
+    Parameters
+    ----------
+    previous, current : (n_poles (m,) int, residual (m,) float) or None
+    tol : float
+    """
+    n, r = current
+    if previous is None:
+        return n.copy()
+    n0, r0 = previous
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rate = np.log(r0 / r) / (np.sqrt(n) - np.sqrt(n0))
+        target = (np.sqrt(n) + np.log(r / tol) / rate) ** 2
+    ok = (n > n0) & (r > tol) & (r0 > r) & np.isfinite(target)
+    return np.where(ok, np.minimum(np.ceil(np.where(ok, target, 0.0)), MAX_GROWTH * n), n).astype(int)
 
 
 def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: int = 10) -> Fit:
@@ -360,10 +455,11 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
     ell = local_lengths(v)
     normals = 1j * sign * (np.roll(v, -1) - v) / np.abs(np.roll(v, -1) - v)
     wedge = wedge_exponents(v, sign, biharmonic, WEDGE_BOUND)
-    n_poles = np.full(m, START_POLES)
+    # re-entrant vertices carry the strong singularities; convex ones start with fewer poles
+    n_poles = np.where(interior_angles(v, sign) > np.pi, START_POLES, START_POLES_CONVEX)
     n_edge = np.zeros(m, dtype=int)
     degree = START_DEGREE
-    history, best = [], None
+    history, best, previous = [], None, None
     for step in range(max_steps):
         ep, es, eo, et = edge_poles(v, sign, n_edge)
         # fitting samples around every edge pole's foot, at its own scale
@@ -413,17 +509,26 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
         edge = check.edge if rn is None else np.concatenate(
             [check.edge, check.edge[check.code != ON_VERTEX]])
         bad = r > tol
-        at_vertex = bad & (dist <= ell[near])
+        within = dist <= ell[near]
+        at_vertex = bad & within
         mid = bad & ~at_vertex
         grow_v = np.zeros(m, dtype=bool)
         grow_v[near[at_vertex]] = True
         grow_e = np.zeros(m, dtype=bool)
         grow_e[edge[mid]] = True
-        grown = n_poles + np.where(grow_v, np.ceil(np.sqrt(n_poles) + 2).astype(int), 0)
+        vertex_residual = np.zeros(m)
+        np.maximum.at(vertex_residual, near[within], r[within])
+        small = np.ceil(np.sqrt(n_poles) + 2).astype(int)
+        large = np.maximum(small, predicted_poles(previous, (n_poles, vertex_residual), tol) - n_poles)
+        previous = (n_poles, vertex_residual)
         grown_edge = n_edge + np.where(grow_e, np.maximum(2, n_edge // 2), 0)
-        new_degree = int(max(degree + 2, np.ceil(3.0 * np.sqrt(grown.max())) + START_DEGREE - 6))
-        estimate = basis.n_columns + (4 if biharmonic else 2) * (
-            int((grown - n_poles).sum() + (grown_edge - n_edge).sum()) + new_degree - degree)
+        for increment in (large, small):  # the predicted step, or the small one if it is too big
+            grown = n_poles + np.where(grow_v, increment, 0)
+            new_degree = int(max(degree + 2, np.ceil(3.0 * np.sqrt(grown.max())) + START_DEGREE - 6))
+            estimate = basis.n_columns + (4 if biharmonic else 2) * (
+                int((grown - n_poles).sum() + (grown_edge - n_edge).sum()) + new_degree - degree)
+            if estimate <= max_columns:
+                break
         if estimate > max_columns:
             break
         n_poles, n_edge, degree = grown, grown_edge, new_degree
@@ -432,7 +537,8 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
 
 
 def evaluate(fit: Fit, points: np.ndarray, code, index, order: int):
-    """Columns of the fitted coordinates at points (original coordinates).
+    """Columns of the fitted coordinates at points (original coordinates), in chunks of
+    bounded memory.
 
     Returns
     -------
@@ -441,8 +547,13 @@ def evaluate(fit: Fit, points: np.ndarray, code, index, order: int):
     gives β).
     """
     z = ((points[:, 0] + 1j * points[:, 1]) - fit.centre) / fit.scale
-    cols = fit.basis.real_columns(z, code, index, order)
-    out = [c @ fit.coefficients for c in cols]
+    X = fit.basis.full_coefficients(fit.coefficients)
+    parts = 1 + 2 * (order >= 1) + 3 * (order >= 2)
+    out = [np.empty((len(z), X.shape[1])) for _ in range(parts)]
+    for part in _chunks(len(z), X.shape[0], parts):
+        cols = fit.basis.interleaved_columns(z[part], code[part], index[part], order)
+        for d, c in enumerate(cols):
+            np.matmul(c, X, out=out[d][part])
     for d in range(1, len(out)):
         out[d] /= fit.scale ** (1 if d <= 2 else 2)
     return out
