@@ -238,7 +238,11 @@ def _first_content_line(path: Path) -> int:
 # ---------------------------------------------------------------------------- drawings
 def _drawing_loops(path: Path, loop: int, tolerance: float | None) -> list[np.ndarray]:
     """The closed loops of a drawing as polygons, largest first; ``loop`` checked for nesting."""
-    import trimesh  # imported here: it is slow to import and only drawings need it
+    try:
+        import trimesh  # imported here: it is slow to import and only drawings need it
+    except ImportError as exc:
+        raise ImportError(f"reading {path.suffix} files needs trimesh, which the core install "
+                          f"leaves out: pip install 'coords[io]'") from exc
 
     try:
         drawing = trimesh.load_path(str(path))

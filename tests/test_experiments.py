@@ -77,7 +77,14 @@ def test_every_experiment_has_a_quick_tolerance():
         "give every experiment a row in QUICK_TOLERANCE saying what its quick mode changes")
 
 
-@pytest.mark.parametrize("name", sorted(EXPERIMENTS))
+#: Experiments whose quick run took over 25 s in a 2-worker run on a shared 2-core machine
+#: (`pytest -n 2 --durations=40`); marked slow so that ``-m "not slow"`` stays short
+HEAVY_QUICK_RUNS = {"scheme_report", "giraffe_arap_asap", "hermite_properties", "giraffe_vhm",
+                    "fem_vs_bem", "square_to_diamond", "alpha_positivity", "bar_three_points"}
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in HEAVY_QUICK_RUNS
+                                  else n for n in sorted(EXPERIMENTS)])
 def test_experiment_quick_mode_matches_committed_claims(name, tmp_path):
     """Quick mode reproduces the committed claims: the same claims in the same order, the same
     verdicts, and values and thresholds within the tolerance of what quick mode changes

@@ -277,3 +277,14 @@ def test_exported_and_usable(tmp_path):
     cage = load_cage(svg(tmp_path, '<path d="M 0 0 L 100 0 Q 180 50 100 100 L 0 100 Z"/>'))
     res = coords.make("mean_value", cage)(np.array([[50.0, -50.0]]))
     np.testing.assert_allclose(res.alpha.sum(), 1.0, rtol=1e-12)
+
+
+def test_reading_a_drawing_without_trimesh_says_which_extra_installs_it(tmp_path, monkeypatch):
+    """The core install leaves trimesh out (the ``io`` extra): reading an SVG then says so."""
+    import sys
+
+    path = svg(tmp_path, f'<polygon points="{points_attr(L_SHAPE)}"/>')
+    monkeypatch.setitem(sys.modules, "trimesh", None)  # as if it were not installed
+    with pytest.raises(ImportError, match=r"reading \.svg files needs trimesh, which the core "
+                                          r"install leaves out: pip install 'coords\[io\]'"):
+        load_cage(path)

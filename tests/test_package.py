@@ -70,3 +70,19 @@ def test_console_script_resolves_to_a_callable(command):
     with pytest.raises(SystemExit) as exit_info:
         target(["--help"])
     assert exit_info.value.code == 0
+
+
+def test_the_core_library_imports_none_of_the_optional_packages():
+    """``import coords`` and building and evaluating schemes of the core install (numpy, scipy,
+    numba, libigl, scikit-fem) import none of the extras' packages: pyvista, matplotlib, dask,
+    distributed, trimesh (the ``viewer``, ``experiments`` and ``io`` extras)."""
+    code = ("import sys, numpy as np, coords\n"
+            "cage = coords.Cage(coords.shapes.l_shape())\n"
+            "for name in ('mean_value', 'biharmonic_bem', 'harmonic_fem'):\n"
+            "    coords.make(name, cage)(np.array([[0.5, 0.5]]))\n"
+            "coords.p2p, coords.deform\n"
+            "print(sorted(m for m in ('pyvista', 'matplotlib', 'dask', 'distributed', 'trimesh')\n"
+            "             if m in sys.modules))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env=dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1"))
+    assert out.stdout.strip() == "[]", out.stdout + out.stderr

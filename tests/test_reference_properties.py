@@ -359,6 +359,7 @@ def _pytest(*args) -> subprocess.CompletedProcess:
                           cwd=root, env=env, capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(os.environ.get("COORDS_TEST_WRONG_SCHEMES") == "1",
                     reason="already inside the run with the wrong schemes")
 def test_a_run_with_the_wrong_schemes_registered():
