@@ -76,6 +76,8 @@ SAMPLES = 300
 MARGIN_REL = 0.01
 SUBEDGE_LENGTH = 0.25
 MAJORITY = 0.5
+#: How long to wait for a remote dask scheduler before giving up (dask's duration string).
+CONNECT_TIMEOUT = "5s"
 NEGATIVE_TOL = 1e-3
 POLYGONS = 60
 QUICK_POLYGONS = 8
@@ -184,7 +186,7 @@ def sweep(tasks, scheduler=None) -> list[dict]:
         raise ValueError(f"scheduler: expected None, {', '.join(LOCAL_SCHEDULERS)} or a scheduler "
                          f"address such as tcp://host:8786, got {scheduler!r}")
     try:
-        client = Client(scheduler, timeout="5s")
+        client = Client(scheduler, timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError, TypeError) as exc:
         reason = " ".join(str(exc).split()) or type(exc).__name__
         raise ValueError(f"scheduler: cannot connect to dask scheduler {scheduler!r}: {reason}") from None

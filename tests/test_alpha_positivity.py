@@ -43,7 +43,9 @@ def test_sweep_is_identical_on_one_and_two_workers():
     assert parallel == serial
 
 
-def test_bad_scheduler_address_is_one_error_line(capsys, tmp_path):
+def test_bad_scheduler_address_is_one_error_line(capsys, tmp_path, monkeypatch):
+    # nothing listens on port 1: the refusal, not the wait, is under test
+    monkeypatch.setattr(ap, "CONNECT_TIMEOUT", "1s")
     with pytest.raises(ValueError, match=r"^scheduler: cannot connect to dask scheduler 'tcp://127.0.0.1:1'"):
         ap.sweep(TASKS[:1], scheduler="tcp://127.0.0.1:1")
     with pytest.raises(SystemExit) as exit_info:
