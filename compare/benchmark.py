@@ -50,6 +50,7 @@ import numpy as np
 
 import coords
 from coords._validate import choice, integer
+from coords.geometry import triangle_doubled_areas
 
 
 def benchmark_cage(m: int) -> np.ndarray:
@@ -67,6 +68,13 @@ def grid_points(cage: coords.Cage, n: int) -> np.ndarray:
     ys = np.linspace(lo[1] - pad[1], hi[1] + pad[1], n)
     grid = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
     return np.ascontiguousarray(grid[cage.contains(grid, boundary=False)])
+
+
+def _timed(fn):
+    """(fn(), its wall time in seconds)."""
+    start = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - start
 
 
 def _best(fn, repeat):
@@ -204,12 +212,7 @@ def run_frame(grid: int = 512, vertices: int = 100, frames: int = 50, recompute:
     cage_map(warm, few, targets[0], orthogonal_derivatives(cage, targets[0]), derivatives=0)
     cage_map(coords.make("mean_value", cage), few, targets[0], derivatives=0)
 
-    def timed(fn):
-        start = time.perf_counter()
-        out = fn()
-        return out, time.perf_counter() - start
-
-    bem, bem_setup_seconds = timed(lambda: coords.make("biharmonic_bem", cage))
+    bem, bem_setup_seconds = _timed(lambda: coords.make("biharmonic_bem", cage))
     mvc = coords.make("mean_value", cage)
     out = {"points": len(points), "vertices": vertices, "frames": frames, "recompute": recompute,
            "threads": coords.evaluation.NUM_THREADS, "cores": os.cpu_count(),
@@ -217,10 +220,10 @@ def run_frame(grid: int = 512, vertices: int = 100, frames: int = 50, recompute:
     images = {}
     for name, scheme, rule in (("bem", bem, orthogonal_derivatives), ("mvc", mvc, None)):
         for dtype in ("float64", "float32"):
-            cache, build = timed(lambda: CachedCageMap(scheme, points, derivative_rule=rule, dtype=dtype))
+            cache, build = _timed(lambda: CachedCageMap(scheme, points, derivative_rule=rule, dtype=dtype))
             seconds, kept = [], []
             for target in targets:
-                image, t = timed(lambda: cache.frame(target).image)
+                image, t = _timed(lambda: cache.frame(target).image)
                 seconds.append(t)
                 if len(kept) < COMPARED_FRAMES:  # bounded memory: N x 2 floats per frame kept
                     kept.append(image)
@@ -231,7 +234,7 @@ def run_frame(grid: int = 512, vertices: int = 100, frames: int = 50, recompute:
         per, errors = [], []
         for target in targets[:min(recompute, COMPARED_FRAMES)]:
             d = orthogonal_derivatives(cage, target) if scheme.hermite else None
-            mapped, t = timed(lambda: cage_map(scheme, points, target, d, derivatives=0).image)
+            mapped, t = _timed(lambda: cage_map(scheme, points, target, d, derivatives=0).image)
             per.append(t)
             errors.append(np.abs(mapped - images[name, "float64"][len(per) - 1]).max())
         out[f"{name}_recompute"] = {"frame": _median(per), "fps": 1.0 / _median(per)}
@@ -423,11 +426,6 @@ def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None
     warm = p2p.make("thickness", bar, bar_points)
     warm.solve(bar_points).map(bar_points)
 
-    def timed(fn):
-        start = time.perf_counter()
-        out = fn()
-        return out, time.perf_counter() - start
-
     handle_mesh = HandleMesh(cage, points, arap_vertices, f"p2p benchmark ARAP mesh (vertices={arap_vertices})")
     samples = np.ascontiguousarray(cage.sample_interior(handle_mesh.n, seed=0))
     diameter = cage.diameter
@@ -436,7 +434,7 @@ def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None
            "arap_mesh_vertices": handle_mesh.n, "sample_points": len(samples),
            "threads": coords.evaluation.NUM_THREADS, "cores": os.cpu_count(), "diameter": diameter}
 
-    ours, build = timed(lambda: p2p.make("thickness", cage, points))
+    ours, build = _timed(lambda: p2p.make("thickness", cage, points))
     result, solves, cpus, maps, iterations, guarded = None, [], [], [], [], 0
     for targets in frames:
         cpu = time.process_time()
@@ -445,7 +443,7 @@ def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None
         solves.append(result.seconds)
         iterations.append(result.iterations)
         guarded += result.edge_guard_active
-        maps.append(timed(lambda: result.map(samples))[1])
+        maps.append(_timed(lambda: result.map(samples))[1])
     out["thickness"] = {"build": build, "solve": _median(solves), "solve_p95": _p95(solves),
                         "cpu": _median(cpus),
                         "map": _median(maps), "iterations": _median(iterations),
@@ -493,7 +491,7 @@ def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None
     out["arap"] = rows
 
     for name in P2P_MLS:
-        deformer, build = timed(lambda: p2p.make(name, cage, points))
+        deformer, build = _timed(lambda: p2p.make(name, cage, points))
         result, steps_ = None, []
 
         def step(targets, previous):
@@ -502,7 +500,7 @@ def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None
             return res
 
         for targets in frames:
-            result, seconds = timed(lambda: step(targets, result))
+            result, seconds = _timed(lambda: step(targets, result))
             steps_.append(seconds)
         out[name] = {"build": build, "solve_and_map": _median(steps_)}
 
@@ -648,8 +646,7 @@ def run_robustness(drags: int = 20, seed: int = 0, shapes_: tuple = ROBUST_SHAPE
                 except (ValueError, FloatingPointError, np.linalg.LinAlgError, RuntimeError):
                     failed += 1
                     continue
-                a, b, c = image[F[:, 0]], image[F[:, 1]], image[F[:, 2]]
-                area = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+                area = triangle_doubled_areas(image, F)
                 share = float(np.mean(~(area > 0)))  # NaN images count as inverted
                 inverted.append(share)
                 inverted_frames += share > 0

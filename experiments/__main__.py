@@ -61,17 +61,11 @@ def claims_table(out: Path, names) -> str:
     """Markdown table of every claim in ``out/NAME.json``, then (after a blank line) a table of
     how many of the failing claims fall in each category (``_common.CATEGORIES``; a failing
     claim without one counts as ``unexplained``)."""
-    import json
-
     from ._common import category_counts
 
     rows = ["| experiment | claim | metric | value | threshold | holds |", "|---|---|---|---|---|---|"]
     every = []
-    for name in names:
-        path = out / f"{name}.json"
-        if not path.exists():
-            continue
-        claims = json.loads(path.read_text()).get("claims", [])
+    for name, claims in committed_claims(out, names):
         every += claims
         for c in claims:
             text = c["claim"].replace("|", "\\|")  # a pipe in a claim (|e|) would split the cell
@@ -87,14 +81,9 @@ def claims_table(out: Path, names) -> str:
 def claims_whys(out: Path, names) -> str:
     """Markdown of every failing claim in ``out/NAME.json`` with its category and why, one
     section per experiment (for the docs' results page)."""
-    import json
-
     lines = []
-    for name in names:
-        path = out / f"{name}.json"
-        if not path.exists():
-            continue
-        failing = [c for c in json.loads(path.read_text()).get("claims", []) if not c["holds"]]
+    for name, claims in committed_claims(out, names):
+        failing = [c for c in claims if not c["holds"]]
         if not failing:
             continue
         lines += [f"### {name}", ""]
@@ -119,6 +108,27 @@ def explain_committed(out: Path, name: str) -> int:
     explain(result.get("claims", []), whys)
     path.write_text(json.dumps(_jsonable(result), indent=2) + "\n")
     return len(whys)
+
+
+def results_read(parser, option: str, out: Path, named: list, every_one: bool = False):
+    """The experiments whose ``out/NAME.json`` ``option`` reads: those ``named``, or all; and
+    those of them without results.  A named one without results (with ``every_one``, any one)
+    is refused with ``parser.error`` (one error line, exit 2)."""
+    names = named or sorted(EXPERIMENTS)
+    missing = [n for n in names if not (out / f"{n}.json").is_file()]
+    if missing and (named or every_one):
+        parser.error(f"{option}: no results of {', '.join(missing)} in {out} (no NAME.json)")
+    return names, missing
+
+
+def committed_claims(out: Path, names):
+    """(name, claims) of every ``out/NAME.json`` among ``names`` that exists, in that order."""
+    import json
+
+    for name in names:
+        path = out / f"{name}.json"
+        if path.exists():
+            yield name, json.loads(path.read_text()).get("claims", [])
 
 
 PROG = "experiments"
@@ -195,28 +205,19 @@ def main(argv=None) -> int:
     if unknown:
         parser.error(f"unknown experiment(s) {', '.join(unknown)}; available: {', '.join(sorted(EXPERIMENTS))}")
     if args.table:
-        names = args.names or sorted(EXPERIMENTS)
         if not out.is_dir():
             parser.error(f"--table: no results folder {out}")
-        missing = [n for n in names if not (out / f"{n}.json").is_file()]
-        if args.names and missing:
-            parser.error(f"--table: no results of {', '.join(missing)} in {out} (no NAME.json)")
+        names, missing = results_read(parser, "--table", out, args.names)
         if len(missing) == len(names):
             parser.error(f"--table: no results in {out} (no NAME.json of any experiment)")
         print(claims_table(out, names))
         return 0
     if args.whys:
-        names = args.names or sorted(EXPERIMENTS)
-        missing = [n for n in names if not (out / f"{n}.json").is_file()]
-        if args.names and missing:
-            parser.error(f"--whys: no results of {', '.join(missing)} in {out} (no NAME.json)")
+        names, _ = results_read(parser, "--whys", out, args.names)
         print(claims_whys(out, names))
         return 0
     if args.explain:
-        names = args.names or sorted(EXPERIMENTS)
-        missing = [n for n in names if not (out / f"{n}.json").is_file()]
-        if missing:
-            parser.error(f"--explain: no results of {', '.join(missing)} in {out} (no NAME.json)")
+        names, _ = results_read(parser, "--explain", out, args.names, every_one=True)
         for name in names:
             try:
                 count = explain_committed(out, name)

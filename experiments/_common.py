@@ -80,13 +80,19 @@ def claim(text: str, metric: str, value: float, threshold: float, holds: bool, *
     return entry
 
 
-#: Why a claim of the paper fails here, one of four (issue 19): ``implementation`` -- our code
-#: is wrong (found by an independent check; fixed, or left open with the evidence); ``setup`` -- the figure's set-up, not
-#: given numerically in the paper, decides it (the readings fixed beforehand are reported);
-#: ``metric`` -- the metric does not measure what the claim says (a fitting one is stated and
-#: measured beside it); ``method`` -- correct code, a fitting metric and every reasonable
-#: reading: a finding about the paper.
-CATEGORIES = ("implementation", "setup", "metric", "method")
+#: Why a claim of the paper fails here, one of four (issue 19), with what each means (the
+#: docs' failures page shows these texts).
+CATEGORY_MEANINGS = {
+    "implementation": "our code was wrong (found by an independent check; then fixed: a failing "
+                      "claim should not stay here)",
+    "setup": "the paper does not give the figure's set-up numerically; under another plausible "
+             "reading, fixed before measuring, the claim holds (the readings are reported)",
+    "metric": "the measured quantity did not capture what the claim says; a better one is "
+              "reported beside it",
+    "method": "the claim fails with correct code, a fitting metric and every reasonable set-up: "
+              "a finding about the paper",
+}
+CATEGORIES = tuple(CATEGORY_MEANINGS)
 
 
 def explain(claims: list, whys: dict) -> list:

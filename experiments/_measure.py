@@ -14,6 +14,7 @@ import numpy as np
 from scipy.spatial import Delaunay
 
 import coords
+from coords.geometry import triangle_doubled_areas
 from coords.deform import cage_map, target_normals
 from compare import metrics
 from compare.plotting import draw_cage, draw_deformed
@@ -214,7 +215,7 @@ def measurement_sample(cage: coords.Cage, resolution: int) -> Sample:
     pts = np.vstack([boundary, inner])
     tri = Delaunay(pts).simplices
     a, b, c = pts[tri[:, 0]], pts[tri[:, 1]], pts[tri[:, 2]]
-    area = 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    area = 0.5 * triangle_doubled_areas(pts, tri)
     tri = np.where((area < 0)[:, None], tri[:, [0, 2, 1]], tri)
     # collinear samples (boundary, grid rows) can give slivers of (near) zero area: they would
     # count as inverted before any map is applied

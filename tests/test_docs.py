@@ -25,6 +25,7 @@ DOCS = ROOT / "docs"
 sys.path.insert(0, str(DOCS / "_ext"))
 
 import paper_results  # noqa: E402  (docs/_ext, not a package)
+from experiments._common import CATEGORIES  # noqa: E402
 
 docutils_core = pytest.importorskip("docutils.core")
 from docutils import nodes  # noqa: E402
@@ -228,7 +229,7 @@ def test_failures_page_lists_every_failing_claim_under_its_category():
                  + paper_results.text(claim["why"]))
         assert entry in page, (name, claim["claim"])
         heading = page.index("\n" + claim["category"] + "\n" + "-" * len(claim["category"]))
-        later = [page.index("\n" + c + "\n-") for c in paper_results.CATEGORY_MEANINGS
+        later = [page.index("\n" + c + "\n-") for c in CATEGORIES
                  if c != claim["category"] and "\n" + c + "\n-" in page
                  and page.index("\n" + c + "\n-") > heading]
         assert heading < page.index(entry) < min(later, default=len(page)), (name, claim["claim"])

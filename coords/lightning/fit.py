@@ -196,13 +196,14 @@ class Samples:
     def __len__(self):
         return len(self.z)
 
-    def values_data(self, m: int, biharmonic: bool) -> np.ndarray:
-        """(K, C) boundary values of every column: hats for α, 0 for β."""
-        K = len(self.z)
-        data = np.zeros((K, 2 * m if biharmonic else m))
-        rows = np.arange(K)
-        data[rows, self.edge] = 1.0 - self.t
-        data[rows, (self.edge + 1) % m] += self.t
+    def values_data(self, m: int, biharmonic: bool, part: slice = slice(None)) -> np.ndarray:
+        """(K, C) boundary values of every column at the samples ``part`` (default all): hats
+        for α, 0 for β."""
+        edge, t = self.edge[part], self.t[part]
+        data = np.zeros((len(edge), 2 * m if biharmonic else m))
+        rows = np.arange(len(edge))
+        data[rows, edge] = 1.0 - t
+        data[rows, (edge + 1) % m] += t
         return data
 
     def normal_data(self, m: int) -> np.ndarray:
@@ -266,9 +267,7 @@ def wedge_exponents(v: np.ndarray, sign: float, biharmonic: bool, bound: float):
     vertex : (W,) int
     exponent : (W,) complex
     """
-    u1 = np.roll(v, -1) - v
-    u2 = np.roll(v, 1) - v
-    theta = np.mod(sign * np.angle(u2 / u1), 2 * np.pi)
+    theta = interior_angles(v, sign)
     vertex, exponent = [], []
     if biharmonic:
         roots = clamped_wedge_eigenvalues(theta, bound)
@@ -331,7 +330,7 @@ def residuals(basis: Basis, coefficients: np.ndarray, samples: Samples, biharmon
     normal = np.empty(K) if biharmonic else None
     for part in _chunks(K, X.shape[0], 3 if biharmonic else 1):
         z, code, index = samples.z[part], samples.code[part], samples.index[part]
-        data = _values_data(samples, part, m, biharmonic)
+        data = samples.values_data(m, biharmonic, part)
         if not biharmonic:
             (h,) = basis.interleaved_columns(z, code, index, 0)
             value[part] = np.abs(h @ X - data).max(axis=1)
@@ -346,16 +345,6 @@ def residuals(basis: Basis, coefficients: np.ndarray, samples: Samples, biharmon
     if not biharmonic:
         return value, None
     return value, normal[samples.code != ON_VERTEX]
-
-
-def _values_data(samples: Samples, part: slice, m: int, biharmonic: bool) -> np.ndarray:
-    """Rows ``part`` of :meth:`Samples.values_data`."""
-    edge, t = samples.edge[part], samples.t[part]
-    data = np.zeros((len(edge), 2 * m if biharmonic else m))
-    rows = np.arange(len(edge))
-    data[rows, edge] = 1.0 - t
-    data[rows, (edge + 1) % m] += t
-    return data
 
 
 def _solve(A, b):

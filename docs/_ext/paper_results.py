@@ -186,22 +186,11 @@ def index_page(summary: list[tuple[str, int, int]]) -> str:
     return "\n".join(lines)
 
 
-#: The kinds of explanation a failing claim carries (``experiments._common.CATEGORIES``), in
-#: the order the failures page lists them, with what each means.
-CATEGORY_MEANINGS = {
-    "implementation": "our code was wrong (then fixed: a failing claim should not stay here)",
-    "setup": "the paper does not give the figure's set-up numerically; under another plausible "
-             "reading, fixed before measuring, the claim holds",
-    "metric": "the measured quantity did not capture what the claim says; a better one is "
-              "reported beside it",
-    "method": "the claim fails with correct code, a fitting metric and every reasonable set-up: "
-              "a finding about the paper",
-}
-
-
 def failures_page(data_by_name: dict[str, dict]) -> str:
     """Every failing claim of every experiment, grouped by its category, with its why; and a
     count per category (``unexplained`` for a failure without one)."""
+    from experiments._common import CATEGORY_MEANINGS
+
     groups = {c: [] for c in list(CATEGORY_MEANINGS) + ["unexplained"]}
     for name, data in data_by_name.items():
         for claim in data.get("claims", []):
