@@ -38,6 +38,35 @@ if os.environ.get("COORDS_TEST_WRONG_SCHEMES") == "1":
 
     wrong_schemes.register_all()
 
+def pytest_sessionstart(session):
+    """Before pytest-xdist starts its workers, compile the numba kernels into numba's cache in
+    parallel processes, one per group of :mod:`coords.kernels.warmup`: on a fresh clone every
+    worker would otherwise compile every kernel itself (about two minutes of CPU each)."""
+    workers = getattr(session.config.option, "numprocesses", None)
+    if os.environ.get("PYTEST_XDIST_WORKER") or not workers:
+        return
+    import subprocess
+    import sys
+    import time
+
+    from coords.kernels.warmup import GROUPS
+
+    start = time.perf_counter()
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1",
+               NUMBA_NUM_THREADS="1")
+    jobs = [subprocess.Popen([sys.executable, "-m", "coords.kernels.warmup", "--group", group],
+                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            for group in GROUPS]
+    for job in jobs:
+        out, err = job.communicate()
+        if job.returncode != 0:
+            raise pytest.UsageError(f"compiling the numba kernels failed:\n{err}")
+    reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+    if reporter is not None:
+        reporter.write_line(f"numba kernels compiled or loaded from the cache in "
+                            f"{time.perf_counter() - start:.0f} s ({len(jobs)} processes)")
+
+
 CAGE_NAMES = ["square", "l_shape", "star", "comb"]
 
 
