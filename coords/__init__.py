@@ -21,8 +21,8 @@ from . import schemes  # noqa: F401  (registers the built-in schemes)
 
 #: submodules reachable as ``coords.NAME`` after ``import coords`` (imported on first access
 #: when the schemes did not already import them; coords.p2p pulls in libigl's ARAP and more)
-SUBMODULES = ("bem", "cage", "deform", "evaluation", "fem", "geometry", "io", "kernels", "lightning",
-              "p2p", "random_polygons", "result", "schemes", "shapes")
+SUBMODULES = ("bem", "cage", "compare", "deform", "evaluation", "experiments", "fem", "geometry", "io",
+              "kernels", "lightning", "p2p", "random_polygons", "result", "schemes", "shapes")
 
 
 def __getattr__(name: str):

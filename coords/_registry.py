@@ -1,7 +1,7 @@
 """One registry type for everything the project looks up by name.
 
 Schemes (:func:`coords.make`), p2p methods (:func:`coords.p2p.make`), experiments
-(:func:`experiments.load`), built-in cages (:func:`coords.shapes.builtin`) and packaged shapes
+(:func:`coords.experiments.load`), built-in cages (:func:`coords.shapes.builtin`) and packaged shapes
 (:func:`coords.p2p.shapes.load_shape`) are each a :class:`Registry`: the same registration
 checks, the same error messages, and the same record of entries whose module failed to import.
 

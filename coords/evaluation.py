@@ -38,7 +38,7 @@ WORKING_SET_BYTES = 32 * 2**20
 # Threads evaluating chunks concurrently (environment variable COORDS_NUM_THREADS, default: all
 # cores).  Kernels are single-threaded numba functions that release the GIL, and BLAS is limited
 # to one thread meanwhile: nesting numba's and OpenBLAS's thread pools made evaluation 2x slower
-# (measured with compare.benchmark).
+# (measured with coords.compare.benchmark).
 NUM_THREADS = _threads_from_environment()
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 DOCS = Path(__file__).resolve().parent
 ROOT = DOCS.parent
-# the checkout's packages first (coords, compare, experiments), then our extension
+# the checkout's coords first, then our extension
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(DOCS / "_ext"))
 # one BLAS thread and no window: the gallery runs the examples while the docs build
@@ -82,7 +82,7 @@ def _skip_foreign(app, what, name, obj, skip, options):
     """Document each class and function where it is defined: a name a module imports from
     another library (scipy's cKDTree in coords.fem.mesh) is not part of its API."""
     module = getattr(obj, "__module__", None)
-    if isinstance(obj, type) and module and not module.startswith(("coords", "compare", "experiments")):
+    if isinstance(obj, type) and module and not module.startswith("coords"):
         return True
     return None
 

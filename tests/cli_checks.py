@@ -1,4 +1,4 @@
-"""Checks shared by the command-line tests (``compare.viewer``, ``compare.viewer.p2p`` and
+"""Checks shared by the command-line tests (``coords.compare.viewer``, ``coords.compare.viewer.p2p`` and
 ``python -m experiments``): every error is one stderr line ``PROG: error: ...`` with exit status 2
 (docs/schemes.md, "Looking at coordinates"), and a window asked for where none can open is such an error."""
 
@@ -58,7 +58,7 @@ def no_window_is_an_error(capsys, monkeypatch, run, argv, prog: str, hint: str) 
     matches ``hint`` (how to get images instead)."""
     import pyvista as pv
 
-    from compare.viewer.cli import has_display
+    from coords.compare.viewer.cli import has_display
 
     monkeypatch.setenv("DISPLAY", ":0")
     monkeypatch.setattr(pv, "OFF_SCREEN", True)

@@ -5,9 +5,9 @@ the scheme's own, so that a scheme which keeps all the generic invariants (parti
 linear precision, Lagrange, similarity) but has wrong values cannot agree with it:
 
 * :func:`plate_reference` -- clamped plate (paper Sec. 4, Eqs. 5-7) by the Morley element,
-  ``compare.reference.clamped_plate_reference`` (with its own two-level error estimate);
+  ``coords.compare.reference.clamped_plate_reference`` (with its own two-level error estimate);
 * :func:`harmonic_p2_reference` -- harmonic coordinates by graded P2 elements,
-  ``compare.reference.harmonic_reference``;
+  ``coords.compare.reference.harmonic_reference``;
 * :func:`green_quadrature` -- Green coordinates (Lipman et al. 2008) by adaptive quadrature
   (``scipy.integrate.quad_vec``) of their boundary integrals;
 * :func:`hermite_mean_value_by_directions` -- Hermite mean value interpolation (Dyken and
@@ -35,7 +35,7 @@ from scipy.optimize import lsq_linear
 from scipy.sparse.linalg import spsolve
 
 import coords
-from compare.reference import clamped_plate_reference, harmonic_reference
+from coords.compare.reference import clamped_plate_reference, harmonic_reference
 
 #: Refinement level of the finite-element references here: level 0 (area / 2000, graded) keeps
 #: the whole file within its time budget; its error estimate is checked by every comparison.
@@ -59,13 +59,13 @@ def cached(kind: str, cage: coords.Cage, points: np.ndarray, compute):
 
 # --------------------------------------------------------------------------- finite elements
 def plate_reference(cage: coords.Cage, points: np.ndarray):
-    """``compare.reference.Reference`` of the clamped plate (Morley element, σ subtracted)."""
+    """``coords.compare.reference.Reference`` of the clamped plate (Morley element, σ subtracted)."""
     return cached("plate", cage, points,
                   lambda c, p: clamped_plate_reference(c, p, level=REFERENCE_LEVEL))
 
 
 def harmonic_p2_reference(cage: coords.Cage, points: np.ndarray):
-    """``compare.reference.Reference`` of the harmonic coordinates (graded P2)."""
+    """``coords.compare.reference.Reference`` of the harmonic coordinates (graded P2)."""
     return cached("p2", cage, points, lambda c, p: harmonic_reference(c, p, level=REFERENCE_LEVEL))
 
 

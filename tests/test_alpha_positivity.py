@@ -1,11 +1,11 @@
-"""experiments.alpha_positivity: the per-polygon task is pure, the sweep is scheduler-independent."""
+"""coords.experiments.alpha_positivity: the per-polygon task is pure, the sweep is scheduler-independent."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from experiments import alpha_positivity as ap
+from coords.experiments import alpha_positivity as ap
 
 #: three small polygons, one of each kind
 TASKS = [(ap.SEED, i, s, k) for i, (s, k) in enumerate([(5, "convex"), (6, "star"), (7, "simple")])]

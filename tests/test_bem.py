@@ -10,7 +10,7 @@ import coords
 from coords import shapes
 from coords.bem.kernels import basis_functions, basis_values, edge_integrals, value_scratch
 from coords.bem import consistent, subdivision
-from compare.bem_accuracy import edge_residuals as hermite_residuals
+from coords.compare.bem_accuracy import edge_residuals as hermite_residuals
 from conftest import interior_points
 
 
@@ -487,7 +487,7 @@ def test_error_falls_with_the_sub_edge_length():
     Measured by this loop (points 8% inside; the lists are printed on failure): α
     2.4e-4, 6.0e-5 for subedge_length 0.24, 0.12 (rate 2.0), then at the reference's level
     (4.3e-5, 3.2e-5); β/diameter 8.6e-5, 2.0e-5, 5.4e-6 for 0.24, 0.12, 0.06 (rates 2.1, 1.9)."""
-    from compare.reference import clamped_plate_reference
+    from coords.compare.reference import clamped_plate_reference
 
     cage = coords.Cage(shapes.l_shape())
     pts = interior_points(cage, 120, seed=9, margin=0.08 * cage.diameter)

@@ -2,9 +2,9 @@
 
 Invariants (partition of unity, identity, Lagrange) hold to rounding even when every value is
 wrong, so these tests compare every α and β column with a different method for the same
-problem: ``compare.reference.clamped_plate_reference`` (Morley element on a mesh graded toward
+problem: ``coords.compare.reference.clamped_plate_reference`` (Morley element on a mesh graded toward
 the vertices, vertex singular functions subtracted, two levels for an error estimate) and
-``compare.reference.harmonic_reference`` (graded P2), on random simple polygons that are
+``coords.compare.reference.harmonic_reference`` (graded P2), on random simple polygons that are
 neither convex nor star-shaped in general.
 
 Targets (issue "Biharmonic coordinates that are right on every cage"), at points at least 8% /
@@ -29,9 +29,9 @@ from hypothesis import given, settings
 
 import coords
 from coords import shapes
-from compare.bem_accuracy import edge_residuals as hermite_residuals
-from compare.reference import FAST_LEVEL, clamped_plate_reference, harmonic_reference
-from compare.reference_accuracy import bisector_points
+from coords.compare.bem_accuracy import edge_residuals as hermite_residuals
+from coords.compare.reference import FAST_LEVEL, clamped_plate_reference, harmonic_reference
+from coords.compare.reference_accuracy import bisector_points
 from conftest import interior_points
 from polygons import first_well_shaped, general_polygons
 
@@ -189,7 +189,7 @@ def test_normal_derivative_residuals_converge_on_a_random_polygon():
 def test_accuracy_table_command(capsys):
     """``python -m compare.bem_accuracy`` prints both formulations and flags missed targets:
     on the square the paper's recipe misses all of them (α 2.9e-2), the default none."""
-    from compare import bem_accuracy
+    from coords.compare import bem_accuracy
 
     bem_accuracy.main(["--cages", "square", "--level", "0"])
     lines = capsys.readouterr().out.splitlines()
@@ -206,7 +206,7 @@ def test_smooth_data_study_measures_the_data_not_the_solver():
     the reference, measured) and so inherits the data error (7.0e-2 from x⁴ − y⁴), while the
     paper's recipe is 3.2e-2 off the problem it was given and lands closer to x⁴ − y⁴ (4.5e-2)
     by accident."""
-    from experiments.fem_vs_bem import BIHARMONIC
+    from coords.experiments.fem_vs_bem import BIHARMONIC
 
     exact, grad = BIHARMONIC["x^4-y^4"]
     cage = coords.Cage(coords.Cage(shapes.square()).refine(3).cage.vertices)

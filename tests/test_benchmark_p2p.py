@@ -1,4 +1,4 @@
-"""The p2p mode of compare.benchmark on a reduced setting: structure and output, no timed checks."""
+"""The p2p mode of coords.compare.benchmark on a reduced setting: structure and output, no timed checks."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import pytest
 
 import cli_checks
-from compare import benchmark
+from coords.compare import benchmark
 
 
 def _positive_finite(value) -> bool:

@@ -1,4 +1,4 @@
-"""The p2p-robustness mode of compare.benchmark: its random drags, a tiny run on the bar, and
+"""The p2p-robustness mode of coords.compare.benchmark: its random drags, a tiny run on the bar, and
 its option checks (no timed checks)."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import cli_checks
-from compare import benchmark
+from coords.compare import benchmark
 from coords.p2p import shapes
 
 

@@ -1,5 +1,5 @@
 """The cached cage map (coords.deform.CachedCageMap) against the uncached cage_map, and the
-frame mode of compare.benchmark on a reduced setting (structure and output, no timed checks)."""
+frame mode of coords.compare.benchmark on a reduced setting (structure and output, no timed checks)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 
 import cli_checks
 import coords
-from compare import benchmark
+from coords.compare import benchmark
 from coords import deform, shapes
 from coords.deform import CachedCageMap, cage_map, orthogonal_derivatives, similarity_derivatives
 from conftest import interior_points

@@ -10,7 +10,7 @@ import numpy as np
 
 import coords
 from coords import shapes
-from experiments._common import off_virtual_vertices
+from coords.experiments._common import off_virtual_vertices
 
 COMMITTED = Path(__file__).resolve().parent.parent / "paper_figs"
 

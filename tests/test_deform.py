@@ -10,7 +10,7 @@ from coords import shapes
 from coords.deform import (ahap_derivatives, ahap_system, cage_map, complex_coordinates,
                            orthogonal_derivatives, similarity_derivatives, target_normals,
                            target_vertices, turned_target_edges, vertex_singular_laplacian)
-from compare import metrics
+from coords.compare import metrics
 from conftest import interior_points
 
 AFFINE = np.array([[1.3, 0.4], [-0.2, 0.8]]), np.array([0.5, -1.0])
@@ -269,7 +269,7 @@ def test_ahap_energies_under_refinement_on_the_square_to_diamond():
     by under 1%; NNLS and a bounded least-squares solve give the same s."""
     from scipy.optimize import lsq_linear
 
-    from experiments.square_to_diamond import SOURCE, TARGET
+    from coords.experiments.square_to_diamond import SOURCE, TARGET
 
     cage = coords.Cage(SOURCE)
     d1 = orthogonal_derivatives(cage, TARGET)

@@ -25,7 +25,7 @@ DOCS = ROOT / "docs"
 sys.path.insert(0, str(DOCS / "_ext"))
 
 import paper_results  # noqa: E402  (docs/_ext, not a package)
-from experiments._common import CATEGORIES  # noqa: E402
+from coords.experiments._common import CATEGORIES  # noqa: E402
 
 docutils_core = pytest.importorskip("docutils.core")
 from docutils import nodes  # noqa: E402

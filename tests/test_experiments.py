@@ -15,9 +15,9 @@ from threadpoolctl import threadpool_limits
 
 import cli_checks
 import coords
-from experiments import EXPERIMENTS, load
-from experiments.__main__ import QUICK_OUT, main
-from experiments._common import CATEGORIES, category_counts, explain, module_whys
+from coords.experiments import EXPERIMENTS, load
+from coords.experiments.__main__ import QUICK_OUT, main
+from coords.experiments._common import CATEGORIES, category_counts, explain, module_whys
 
 COMMITTED = Path(__file__).resolve().parent.parent / "paper_figs"
 
@@ -246,7 +246,7 @@ def readme_table(header: str) -> list:
 
 
 def test_benchmark_runs_on_a_small_grid():
-    from compare import benchmark
+    from coords.compare import benchmark
 
     for formulation in ("consistent", "paper"):
         r = benchmark.run(grid=40, vertices=20, repeat=1, formulation=formulation)
@@ -263,7 +263,7 @@ def test_benchmark_runs_on_a_small_grid():
 def test_benchmark_main_prints_the_run_it_made(capsys, monkeypatch):
     """python -m compare.benchmark (bem mode) on a small grid: one header line and six rows,
     the timings and ratios of the run it made (recorded by wrapping the real run)."""
-    from compare import benchmark
+    from coords.compare import benchmark
 
     real, made = benchmark.run, []
 
@@ -287,7 +287,7 @@ def test_benchmark_main_prints_the_run_it_made(capsys, monkeypatch):
 
 
 def test_benchmark_command_line_documents_its_options(capsys):
-    from compare import benchmark
+    from coords.compare import benchmark
 
     with pytest.raises(SystemExit) as exit_info:
         benchmark.main(["--help"])
@@ -307,7 +307,7 @@ def test_benchmark_command_line_documents_its_options(capsys):
 def test_benchmark_sizes_that_time_nothing_are_one_error_line(capsys, monkeypatch, argv, message):
     """Refused before any timing (``run`` is never called): exit status 2, the usage and one
     ``error:`` line; ``run`` itself raises ValueError for them too."""
-    from compare import benchmark
+    from coords.compare import benchmark
 
     real = benchmark.run
     monkeypatch.setattr(benchmark, "run", lambda *args: pytest.fail("timed despite the error"))

@@ -18,7 +18,7 @@ from coords import evaluation, fem, shapes
 from coords.cage import INSIDE
 from conftest import interior_points
 from fem_checks import triangle_centroids
-from compare.singular_convergence import reflex_corner_points
+from coords.compare.singular_convergence import reflex_corner_points
 from conftest import interior_points
 
 FEM_SCHEMES = ["harmonic_fem", "biharmonic_fem", "bbw"]
@@ -178,7 +178,7 @@ def test_grading_reduces_the_error_next_to_a_reflex_corner():
     β/diameter; 2.6e-2 and 1.6e-3 unsubtracted); biharmonic_plate 1.0e-2 and 2.2e-4 (2.4e-2
     and 1.4e-3): ``python -m compare.singular_convergence --reflex-corner --grading 0 0.75
     --level 1``."""
-    from compare.reference import clamped_plate_reference, harmonic_reference
+    from coords.compare.reference import clamped_plate_reference, harmonic_reference
 
     cage, pts = reflex_corner_points()
     assert len(pts) == 97

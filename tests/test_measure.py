@@ -8,9 +8,9 @@ import pytest
 
 import coords
 from coords import shapes
-from compare import metrics
-from experiments import _measure, fem_vs_bem, hermite_properties
-from experiments._common import FORMULATIONS
+from coords.compare import metrics
+from coords.experiments import _measure, fem_vs_bem, hermite_properties
+from coords.experiments._common import FORMULATIONS
 
 
 def test_fitted_rate_recovers_a_power_law_and_needs_two_positive_values():
@@ -20,7 +20,7 @@ def test_fitted_rate_recovers_a_power_law_and_needs_two_positive_values():
 
 
 def test_measurement_sample_is_inside_and_apart_from_the_plotting_mesh():
-    from compare.plotting import render_mesh
+    from coords.compare.plotting import render_mesh
 
     cage = coords.Cage(shapes.l_shape())
     a, b = _measure.measurement_sample(cage, 20), _measure.measurement_sample(cage, 20)

@@ -1,4 +1,4 @@
-"""compare.metrics against hand-computable cases (affine maps, a fold, a shear, a circle)."""
+"""coords.compare.metrics against hand-computable cases (affine maps, a fold, a shear, a circle)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from coords import shapes
-from compare import metrics
+from coords.compare import metrics
 
 
 def rotation(theta):

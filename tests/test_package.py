@@ -1,12 +1,20 @@
 """The package surface: subpackages reachable after ``import coords`` (imported on first
-access), and the console scripts named in pyproject.toml."""
+access), the console scripts named in pyproject.toml, the wheel's top-level names, the
+checkout's ``python -m compare.X`` / ``python -m experiments`` commands, and the progress lines
+of the long-running commands."""
 
 from __future__ import annotations
 
 import importlib
+import io
+import json
 import os
+import shutil
 import subprocess
 import sys
+import time
+import tomllib
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -52,7 +60,6 @@ def test_unknown_attribute_is_an_attribute_error():
 
 def console_scripts() -> dict:
     """``[project.scripts]`` of pyproject.toml: command name -> ``module:function``."""
-    tomllib = pytest.importorskip("tomllib")  # Python >= 3.11
     return tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
 
 
@@ -86,3 +93,130 @@ def test_the_core_library_imports_none_of_the_optional_packages():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          env=dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1"))
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
+
+
+def build_wheel(tmp_path) -> Path:
+    """``python -m build --wheel`` of a copy of the checkout's tracked files (the top-level
+    ``compare/`` and ``experiments/`` folders included), so the checkout gets no build/ or
+    egg-info; returns the wheel."""
+    source = tmp_path / "source"
+    files = subprocess.run(["git", "ls-files", "pyproject.toml", "README.md", "coords", "compare", "experiments"],
+                           cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
+    for name in files:
+        (source / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / name, source / name)
+    assert (source / "compare" / "benchmark.py").is_file() and (source / "experiments" / "__main__.py").is_file()
+    done = subprocess.run([sys.executable, "-m", "build", "--wheel", "--outdir", str(tmp_path / "dist"), str(source)],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    (wheel,) = (tmp_path / "dist").glob("coords-*.whl")
+    return wheel
+
+
+@pytest.mark.slow
+def test_the_wheel_adds_only_the_name_coords(tmp_path):
+    """The built wheel's files all live under ``coords/`` (and its dist-info): no top-level
+    ``compare`` or ``experiments``; the console scripts point into ``coords``; unpacked alone
+    on the path, its ``coords`` imports, its console scripts' targets resolve, and
+    ``coords-experiments`` would write into the current folder, not next to the package."""
+    wheel = build_wheel(tmp_path)
+    with zipfile.ZipFile(wheel) as archive:
+        names = archive.namelist()
+        info = next(n for n in names if n.endswith(".dist-info/entry_points.txt")).split("/")[0]
+        top_level = archive.read(f"{info}/top_level.txt").decode().split()
+        entry_points = archive.read(f"{info}/entry_points.txt").decode()
+        archive.extractall(tmp_path / "site")
+    assert {n.split("/")[0] for n in names} == {"coords", info}
+    assert top_level == ["coords"]
+    assert "coords/compare/benchmark.py" in names and "coords/experiments/__main__.py" in names
+    assert "coords/data/giraffe.svg" in names  # package data travels too
+    for command, target in console_scripts().items():
+        assert f"{command} = {target}" in entry_points and target.startswith("coords.")
+    code = ("import importlib, coords\n"
+            "print(coords.__file__)\n"
+            f"for target in {sorted(console_scripts().values())!r}:\n"
+            "    module, _, attr = target.partition(':')\n"
+            "    assert callable(getattr(importlib.import_module(module), attr)), target\n"
+            "from coords.experiments.__main__ import DEFAULT_OUT, QUICK_OUT, checkout_root\n"
+            "print(checkout_root(), DEFAULT_OUT, QUICK_OUT)\n")
+    env = {**os.environ, "PYTHONPATH": str(tmp_path / "site")}
+    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr
+    where, outs = done.stdout.strip().splitlines()
+    assert Path(where) == tmp_path / "site" / "coords" / "__init__.py"
+    assert outs.split() == ["None", "paper_figs", str(Path("paper_figs") / "quick")]
+
+
+#: the checkout's commands (README, docs) -> the start of their usage line (None: a command
+#: without options, checked by its refusal to be imported)
+CHECKOUT_COMMANDS = {
+    "compare.benchmark": "python -m compare.benchmark",
+    "compare.bem_accuracy": "bem_accuracy.py",
+    "compare.igl_biharmonic_flags": None,
+    "compare.lightning_agreement": None,
+    "compare.reference_accuracy": "reference_accuracy.py",
+    "compare.singular_convergence": "singular_convergence.py",
+    "compare.viewer": "python -m compare.viewer",
+    "compare.viewer.p2p": "python -m compare.viewer.p2p",
+    "experiments": "python -m experiments",
+    "experiments.alpha_positivity": "python -m experiments.alpha_positivity",
+}
+
+
+def test_the_checkouts_commands_run_their_coords_module():
+    """Every ``python -m compare.X`` / ``python -m experiments...`` the README and the docs name
+    runs from the checkout (the thin top-level folders) and reaches its ``coords`` module's
+    command line: ``--help`` exits 0 with that command's usage (all run as ``python -m`` does,
+    by runpy, in one fresh process)."""
+    with_options = {c: u for c, u in CHECKOUT_COMMANDS.items() if u is not None}
+    code = ("import contextlib, io, json, runpy, sys\n"
+            "usage = {}\n"
+            f"for command in {sorted(with_options)!r}:\n"
+            "    sys.argv = [command, '--help']\n"
+            "    out = io.StringIO()\n"
+            "    try:\n"
+            "        with contextlib.redirect_stdout(out):\n"
+            "            runpy.run_module(command, run_name='__main__', alter_sys=True)\n"
+            "    except SystemExit as exc:\n"
+            "        usage[command] = (exc.code, out.getvalue().splitlines()[0])\n"
+            "print(json.dumps(usage))\n")
+    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert done.returncode == 0, done.stderr
+    usage = json.loads(done.stdout.strip().splitlines()[-1])
+    assert sorted(usage) == sorted(with_options)
+    for command, prog in with_options.items():
+        status, line = usage[command]
+        assert status == 0 and line.startswith(f"usage: {prog} "), (command, line)
+    for command in set(CHECKOUT_COMMANDS) - set(with_options):
+        with pytest.raises(ImportError, match=rf"{command} is the checkout's command only; import coords\.{command}"):
+            importlib.import_module(command)
+
+
+def test_checkout_entry_points_are_not_libraries():
+    """Importing a checkout command module (not running it) names the module to import instead."""
+    with pytest.raises(ImportError, match=r"compare\.benchmark is the checkout's command only; "
+                                          r"import coords\.compare\.benchmark"):
+        importlib.import_module("compare.benchmark")
+
+
+def test_heartbeat_prints_while_the_block_runs_and_not_after():
+    from coords._progress import heartbeat
+
+    stream = io.StringIO()
+    with heartbeat("[1/2] thing", every=0.05, stream=stream):
+        time.sleep(0.3)
+    lines = stream.getvalue().splitlines()
+    assert len(lines) >= 2
+    assert all(line.startswith("[1/2] thing: still running, ") and line.endswith(" s") for line in lines)
+    count = len(lines)
+    time.sleep(0.2)
+    assert len(stream.getvalue().splitlines()) == count  # stopped with the block
+    quiet = io.StringIO()
+    with heartbeat("short", every=30, stream=quiet):
+        pass
+    assert quiet.getvalue() == ""
+    with pytest.raises(ValueError, match=r"every must be > 0 seconds, got 0"):
+        with heartbeat("x", every=0):
+            pass

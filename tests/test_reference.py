@@ -1,4 +1,4 @@
-"""Reference solutions (``compare.reference``): their exact properties, error estimates that
+"""Reference solutions (``coords.compare.reference``): their exact properties, error estimates that
 shrink with refinement, agreement of the independent methods, and input errors.
 
 Levels 0 and 1 (FAST_LEVEL) run here; the accurate level (the default) is a slow test.
@@ -11,8 +11,8 @@ import pytest
 
 import coords
 from coords import shapes
-from compare import reference
-from compare.reference_accuracy import bisector_points, random_polygon
+from coords.compare import reference
+from coords.compare.reference_accuracy import bisector_points, random_polygon
 from conftest import interior_points
 
 
@@ -115,7 +115,7 @@ def test_points_outside_are_rejected(function):
 @pytest.mark.slow
 def test_accurate_reference_on_the_l_reaches_2e_4():
     """The default (accurate) level on the L: measured estimates 3.6e-5 (plate, 9 s; see the
-    module docstring of compare.reference) and 9e-7 (harmonic, 4.8 s) at >= 2% of the
+    module docstring of coords.compare.reference) and 9e-7 (harmonic, 4.8 s) at >= 2% of the
     diameter, including the bisector points at exactly 2%."""
     cage = coords.Cage(shapes.l_shape())
     pts = np.vstack([interior_points(cage, 100, seed=32, margin=0.02 * cage.diameter),

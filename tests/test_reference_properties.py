@@ -14,10 +14,10 @@ the same problem by a different method (``tests/references.py``):
 ==================  ==========================================================================
 scheme              reference
 ==================  ==========================================================================
-biharmonic_bem      Morley clamped plate (``compare.reference.clamped_plate_reference``)
+biharmonic_bem      Morley clamped plate (``coords.compare.reference.clamped_plate_reference``)
 biharmonic_fem      the same (mixed P1 method against the Morley element)
 biharmonic_plate    ``biharmonic_bem`` (the Morley reference *is* this scheme at its defaults)
-harmonic_bem        graded P2 (``compare.reference.harmonic_reference``)
+harmonic_bem        graded P2 (``coords.compare.reference.harmonic_reference``)
 harmonic_fem        the same (P1 against P2)
 mean_value          ``igl.mvc``
 green               adaptive quadrature of the boundary integrals (``scipy.integrate.quad_vec``)

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from experiments import load
-from experiments._common import TIMING_KEY, TIMINGS_DIR, split_timings, versions
+from coords.experiments import load
+from coords.experiments._common import TIMING_KEY, TIMINGS_DIR, split_timings, versions
 
 COMMITTED = Path(__file__).resolve().parents[1] / "paper_figs"
 RELEASE = re.compile(r"^\d+\.\d+$")
@@ -64,7 +64,7 @@ def test_a_rerun_writes_the_same_bytes(tmp_path):
 
 
 def test_timings_are_written_beside_not_into_the_result(tmp_path):
-    from experiments._common import write_result
+    from coords.experiments._common import write_result
 
     returned = write_result(tmp_path, "demo", {"rows": [{"err": 1.0, "seconds": 0.25}]})
     assert returned["rows"][0]["seconds"] == 0.25
@@ -74,7 +74,7 @@ def test_timings_are_written_beside_not_into_the_result(tmp_path):
 
 
 def test_values_are_written_to_twelve_significant_digits(tmp_path):
-    from experiments._common import DIGITS, write_result
+    from coords.experiments._common import DIGITS, write_result
 
     write_result(tmp_path, "demo", {"x": 1 / 3, "y": 0.1 + 0.2, "n": 3, "ok": True})
     text = (tmp_path / "demo.json").read_text()

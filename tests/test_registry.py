@@ -17,7 +17,7 @@ import pytest
 import coords
 import coords.p2p as p2p
 import coords.schemes
-import experiments
+import coords.experiments
 from coords import evaluation, shapes
 from coords._registry import Registry
 from coords.fem import FEMScheme
@@ -223,7 +223,7 @@ def test_every_registry_error_names_its_kind():
     with pytest.raises(ValueError, match=r"unknown built-in cage 'nope'; available: bar, comb"):
         shapes.builtin("nope")
     with pytest.raises(ValueError, match=r"unknown experiment 'nope'; available: alpha_positivity"):
-        experiments.load("nope")
+        coords.experiments.load("nope")
 
 
 def test_every_builtin_module_is_declared_and_imports_here():
@@ -301,9 +301,9 @@ def test_import_coords_p2p_survives_a_missing_igl(without_igl):
 _CLI_WITHOUT_IGL = r"""
 import sys
 sys.modules["igl"] = None
-from experiments.__main__ import main as experiments_main
-from compare.viewer.cli import command
-from compare.viewer.field import main as viewer_main
+from coords.experiments.__main__ import main as experiments_main
+from coords.compare.viewer.cli import command
+from coords.compare.viewer.field import main as viewer_main
 which, argv = sys.argv[1], sys.argv[2:]
 sys.exit(experiments_main(argv) if which == "experiments" else command(viewer_main, "viewer")(argv))
 """

@@ -13,8 +13,8 @@ import coords
 from coords import fem, shapes
 from coords.bem.corners import CornerFunctions
 from coords.fem import singular
-from compare.reference import level_area
-from compare.reference_accuracy import random_polygon
+from coords.compare.reference import level_area
+from coords.compare.reference_accuracy import random_polygon
 from conftest import interior_points
 
 BIHARMONIC_FEM = ["biharmonic_plate", "biharmonic_fem"]
@@ -171,7 +171,7 @@ def test_sigma_is_continuous_at_the_cage_vertices():
 @pytest.mark.parametrize("name", BIHARMONIC_FEM)
 def test_subtracted_and_unsubtracted_solutions_agree(name):
     """Both converge to the same coordinates: max |difference| (α and β/diameter) at points
-    >= 8% of the diameter inside the L at level 1 of compare.reference (21 106 triangles):
+    >= 8% of the diameter inside the L at level 1 of coords.compare.reference (21 106 triangles):
     measured 5.7e-4 (plate) and 4.1e-4 (mixed), about the unsubtracted solutions' own errors
     (their level 1-2 differences: 3.9e-4 and 4.6e-4, ``python -m compare.singular_convergence``)."""
     cage = coords.Cage(shapes.l_shape())
@@ -183,7 +183,7 @@ def test_subtracted_and_unsubtracted_solutions_agree(name):
 
 def test_subtraction_restores_second_order_convergence():
     """Morley elements, unit square (no reflex corner), ungraded meshes at levels 0, 1, 2 of
-    compare.reference (area / 2000, / 8000, / 32000), max differences between consecutive
+    coords.compare.reference (area / 2000, / 8000, / 32000), max differences between consecutive
     levels at points >= 8% of the diameter inside: measured with singular='subtract' 6.4e-5,
     1.4e-5 (rate 2.21), with singular='none' 2.9e-4, 1.0e-4 (rate 1.51)."""
     cage = coords.Cage(shapes.square())

@@ -1,4 +1,4 @@
-"""compare.viewer (the coordinate-function view) and its shared scene/cli modules, rendered off
+"""coords.compare.viewer (the coordinate-function view) and its shared scene/cli modules, rendered off
 screen with real pyvista."""
 
 from __future__ import annotations
@@ -16,10 +16,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 import coords  # noqa: E402
 from coords import shapes  # noqa: E402
-from compare.viewer import cli as vcli, field, p2p as viewer_p2p, scene as vscene  # noqa: E402
-from compare.viewer.cli import check_png  # noqa: E402
+from coords.compare.viewer import cli as vcli, field, p2p as viewer_p2p, scene as vscene  # noqa: E402
+from coords.compare.viewer.cli import check_png  # noqa: E402
 from coords.deform import cage_map, orthogonal_derivatives  # noqa: E402
-from compare.plotting import render_mesh  # noqa: E402
+from coords.compare.plotting import render_mesh  # noqa: E402
 import cli_checks  # noqa: E402
 from cli_checks import distinct_colours  # noqa: E402
 

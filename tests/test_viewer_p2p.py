@@ -1,4 +1,4 @@
-"""compare.viewer.p2p: the point-to-point view, rendered off screen with real pyvista."""
+"""coords.compare.viewer.p2p: the point-to-point view, rendered off screen with real pyvista."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import vtk  # noqa: E402
 
 import coords  # noqa: E402
 import coords.p2p as p2p  # noqa: E402
-from compare.viewer import p2p as viewer_p2p  # noqa: E402
+from coords.compare.viewer import p2p as viewer_p2p  # noqa: E402
 import cli_checks  # noqa: E402
 from cli_checks import distinct_colours  # noqa: E402
 

@@ -1,20 +1,2 @@
-"""pyvista viewers: one coordinate function on a cage, and a point-to-point drag.
-
-::
-
-    python -m compare.viewer --cage l_shape --scheme biharmonic_bem --vertex 3 --deform
-    python -m compare.viewer.p2p --cage bar --method thickness
-
-Modules:
-
-* :mod:`compare.viewer.scene` -- pyvista meshes, outlines, textures and colour maps built from
-  arrays (shared by both views);
-* :mod:`compare.viewer.widgets` -- the window's sliders, check boxes and sphere widgets and
-  their callbacks;
-* :mod:`compare.viewer.cli` -- the shared command line: cage, size, screenshot options, the
-  display check and one-line ``error:`` messages with exit status 2;
-* :mod:`compare.viewer.field` -- the coordinate-function view (``python -m compare.viewer``);
-* :mod:`compare.viewer.p2p` -- the point-to-point view (``python -m compare.viewer.p2p``).
-
-Nothing is imported here, so that ``python -m compare.viewer.p2p`` runs its module once.
-"""
+"""The checkout's ``python -m compare.viewer`` and ``python -m compare.viewer.p2p`` (the code
+is :mod:`coords.compare.viewer`)."""

@@ -1,7 +1,10 @@
-"""``python -m compare.viewer``: the coordinate-function view (:mod:`compare.viewer.field`)."""
+"""``python -m compare.viewer`` from the checkout: :func:`coords.compare.viewer.field.cli`."""
 
 import sys
 
-from .field import cli
+if __name__ != "__main__":
+    raise ImportError("compare.viewer is the checkout's command only; import coords.compare.viewer.field")
+
+from coords.compare.viewer.field import cli
 
 sys.exit(cli())

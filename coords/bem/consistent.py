@@ -100,7 +100,7 @@ MODE_LAMBDA_MAX = MODE_STEPS[-1][1] + FADE_LAMBDA
 #: system nearly rank deficient: it is left out where |ν - n| <= INTEGER_TOL - INTEGER_FADE and
 #: faded in up to INTEGER_TOL (which also makes the steps at ν = 2 and 3 continuous).  As for
 #: the biharmonic modes, the fades lie where the stepped rule attached nothing.  Measured with
-#: that rule against the graded P2 reference (``compare.reference.harmonic_reference``, level
+#: that rule against the graded P2 reference (``coords.compare.reference.harmonic_reference``, level
 #: 2) on 11 cages: worst error 1.5e-4 (8% inside) and 3.7e-4 (2%); ν < 4 at bent vertices
 #: gained < 2x and made the 100-vertex flower's coefficients 1.8e5, which cost partition of
 #: unity 3.5e-10.

@@ -1,6 +1,6 @@
 """Harmonic coordinates with quadratic Lagrange elements (scikit-fem ``ElementTriP2``).
 
-Used for reference solutions (``compare.reference``): independent of libigl's P1 solve
+Used for reference solutions (``coords.compare.reference``): independent of libigl's P1 solve
 (``harmonic_fem``) except for the mesh, and one order higher.
 """
 

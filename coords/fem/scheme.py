@@ -50,7 +50,7 @@ def validate_grading(value, name: str = "grading") -> float:
 
 
 # Why the FEM schemes grade by default: max error at points >= 2% of the diameter inside
-# (compare.reference_accuracy.test_points) against compare.reference (level 2 for the plate,
+# (coords.compare.reference_accuracy.test_points) against coords.compare.reference (level 2 for the plate,
 # level 1 for harmonic), ungraded -> grading 0.75 at the default max_area: L harmonic_fem
 # 1.5e-2 -> 1.1e-3, biharmonic_fem 2.5e-2 -> 1.8e-3, biharmonic_plate 2.4e-2 -> 1.3e-3; pants
 # 3.0e-2 -> 1.6e-3, 6.7e-2 -> 4.6e-3, 5.5e-2 -> 3.2e-3; random 10-gon (337°) 3.9e-2 -> 1.0e-3,

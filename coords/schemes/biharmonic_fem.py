@@ -30,10 +30,10 @@ class BiharmonicFEM(FEMScheme):
         The mesh options of :class:`coords.fem.FEMScheme`, grading 0.75 by default.  The subtracted
         σ removes the vertex singularities of the data, not the wedge modes of reflex corners, so
         the default stays: at 97 points 0.1-0.35 from the L's reflex corner the error (α and
-        β/diameter, against ``compare.reference`` level 2, estimated 3e-5) is 7.5e-3 ungraded,
+        β/diameter, against ``coords.compare.reference`` level 2, estimated 3e-5) is 7.5e-3 ungraded,
         1.2e-3 with 0.5, 7.9e-4 with 0.75 (unsubtracted 2.6e-2, 6.6e-3, 1.7e-3; ``python -m
         compare.singular_convergence --reflex-corner --grading 0 0.5 0.75``).  On the ladders of
-        ``compare.singular_convergence`` (level 1-2 differences at >= 2%) 0.5 was within 25% of
+        ``coords.compare.singular_convergence`` (level 1-2 differences at >= 2%) 0.5 was within 25% of
         0.75 (L 4.1e-4 against 4.8e-4, pants 6.3e-4 against 6.4e-4, comb 2.4e-3 against 1.9e-3,
         random 6-gon 1.8e-3 against 1.9e-3) for 8-40% fewer triangles, and 0.9 was no
         better.  Set-up 0.05-0.65 s on the built-in cages.
@@ -48,7 +48,7 @@ class BiharmonicFEM(FEMScheme):
         of every vertex of at least 60° (:mod:`coords.fem.singular`), with boundary values
         ``f - σ`` and the weak Neumann term of ``d - ∂σ/∂n`` (3-point Gauss-Legendre per
         boundary mesh edge), and add σ and ∇σ back when evaluating; ``"none"``: solve for u.
-        Max difference between levels 1 and 2 of ``compare.reference`` (area / 8000 and
+        Max difference between levels 1 and 2 of ``coords.compare.reference`` (area / 8000 and
         / 32000, default grading) at >= 2% of the diameter, α and β/diameter, none -> subtract
         (``python -m compare.singular_convergence``): unit square 1.9e-4 -> 9.6e-5, L 4.6e-4
         -> 4.8e-4, pants 1.0e-3 -> 6.4e-4, comb 1.8e-3 -> 1.9e-3, random 6-, 10-, 20-gons

@@ -34,10 +34,10 @@ class BiharmonicPlate(FEMScheme):
         The mesh options of :class:`coords.fem.FEMScheme`, grading 0.75 by default.  The subtracted
         σ removes the vertex singularities of the data, not the wedge modes of reflex corners, so
         the default stays: at 97 points 0.1-0.35 from the L's reflex corner the error (against
-        ``compare.reference`` level 2, estimated 3e-5) is 1.0e-2 ungraded, 1.8e-3 with 0.5, 3.0e-4
+        ``coords.compare.reference`` level 2, estimated 3e-5) is 1.0e-2 ungraded, 1.8e-3 with 0.5, 3.0e-4
         with 0.75 (unsubtracted 2.4e-2, 7.6e-3, 1.5e-3; ``python -m compare.singular_convergence
         --reflex-corner --grading 0 0.5 0.75``), and on the ladders of
-        ``compare.singular_convergence`` 0.9 was no better than 0.75 for 1.5-1.8x the triangles (L
+        ``coords.compare.singular_convergence`` 0.9 was no better than 0.75 for 1.5-1.8x the triangles (L
         1.2e-4 against 1.1e-4 at level 2).  Set-up 0.1-0.75 s on the built-in cages, 1.5 s on
         ``bar`` and 2-3 s on ``flower`` (100 vertices: 200 right-hand sides).
     singular : {"subtract", "none"}, default "subtract"
@@ -45,7 +45,7 @@ class BiharmonicPlate(FEMScheme):
         of every vertex of at least 60° (:mod:`coords.fem.singular`), with data ``f - σ`` at
         the boundary vertices and ``-(d - ∂σ/∂n)`` as facet degrees of freedom, and add σ and
         its analytic derivatives back when evaluating; ``"none"``: solve for u.  Max
-        difference between levels 1 and 2 of ``compare.reference`` (area / 8000 and / 32000,
+        difference between levels 1 and 2 of ``coords.compare.reference`` (area / 8000 and / 32000,
         default grading) at >= 2% of the diameter, α and β/diameter, none -> subtract
         (``python -m compare.singular_convergence``): unit square 6.7e-5 -> 1.5e-5, L 3.9e-4
         -> 1.1e-4, pants 7.0e-4 -> 2.3e-4, comb 1.3e-3 -> 1.4e-3, random 6-, 10- and 20-gons

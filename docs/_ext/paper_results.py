@@ -189,7 +189,7 @@ def index_page(summary: list[tuple[str, int, int]]) -> str:
 def failures_page(data_by_name: dict[str, dict]) -> str:
     """Every failing claim of every experiment, grouped by its category, with its why; and a
     count per category (``unexplained`` for a failure without one)."""
-    from experiments._common import CATEGORY_MEANINGS
+    from coords.experiments._common import CATEGORY_MEANINGS
 
     groups = {c: [] for c in list(CATEGORY_MEANINGS) + ["unexplained"]}
     for name, data in data_by_name.items():

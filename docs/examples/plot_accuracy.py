@@ -5,7 +5,7 @@ Compare two schemes' accuracy
 Harmonic coordinates solve Δα_j = 0 with α_j the hat function on the boundary (paper Eqs. 1-2).
 Two schemes compute them: ``harmonic_bem`` (boundary elements) and ``harmonic_fem``
 (piecewise-linear finite elements, Joshi et al. 2007).  We measure both against an
-independent reference, ``compare.reference.harmonic_reference`` (quadratic finite elements at
+independent reference, ``coords.compare.reference.harmonic_reference`` (quadratic finite elements at
 two refinement levels, which also estimate their own error).
 """
 
@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import coords
-from compare.reference import harmonic_reference
+from coords.compare.reference import harmonic_reference
 
 cage = coords.Cage(coords.shapes.l_shape())
 # points at least 5% of the diameter from the boundary (the reference's error estimate holds

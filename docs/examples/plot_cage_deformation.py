@@ -14,7 +14,7 @@ import numpy as np
 
 import coords
 from coords.deform import cage_map, orthogonal_derivatives
-from compare.plotting import draw_cage, draw_deformed, render_mesh
+from coords.compare.plotting import draw_cage, draw_deformed, render_mesh
 
 # the unit square with its edge midpoints as vertices (8 vertices, 8 edges)
 cage = coords.Cage([[0, 0], [0.5, 0], [1, 0], [1, 0.5], [1, 1], [0.5, 1], [0, 1], [0, 0.5]])

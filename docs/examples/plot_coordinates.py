@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import coords
-from compare.plotting import draw_cage, draw_field, render_mesh
+from coords.compare.plotting import draw_cage, draw_field, render_mesh
 
 cage = coords.Cage(coords.shapes.l_shape())
 scheme = coords.make("biharmonic_bem", cage)

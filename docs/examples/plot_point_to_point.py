@@ -14,7 +14,7 @@ import numpy as np
 
 import coords.p2p as p2p
 from coords.p2p import shapes
-from compare.plotting import draw_cage, draw_deformed, render_mesh
+from coords.compare.plotting import draw_cage, draw_deformed, render_mesh
 
 cage = shapes.load_shape("bar")                      # 44 vertices, [0, 10] x [0, 1]
 points = shapes.control_points("bar", "three")       # (3, 2)

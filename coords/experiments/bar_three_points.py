@@ -8,7 +8,7 @@ middle" (set-up ``"three"``), the middle one dragged up by 2 (``drag("bar", "thr
 fixed mesh vertices), ``vhm`` (Cauchy coordinates, ∫|f''|² on the boundary) and ``thickness``
 (ours, on ``biharmonic_bem`` at its defaults).
 
-Metrics (module :mod:`experiments._p2p` for the Jacobians):
+Metrics (module :mod:`coords.experiments._p2p` for the Jacobians):
 
 * fold-over of VHM (issue 19): VHM is holomorphic (det J = |f'|² >= 0), so it can overlap
   itself only globally; its claim counts the crossings of the image of the boundary (sampled
@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from coords.p2p import shapes as p2p_shapes
-from compare.plotting import plt
+from coords.compare.plotting import plt
 from ._common import claim, explain, write_result
 from ._p2p import (circle_points, draw_panels, jacobian_spread, jacobians, polyline_length,
                    result_dict, run_methods, sample_mesh, turning_angle)

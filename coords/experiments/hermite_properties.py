@@ -54,7 +54,7 @@ import numpy as np
 
 import coords
 from coords import shapes
-from compare.plotting import plt
+from coords.compare.plotting import plt
 from ._common import (FORMULATIONS, LABELS, LADDERS, bem, claim, explain, labelled, largest_subedge,
                       off_virtual_vertices, write_result)
 from ._measure import DEPTH, TS, fitted_rate, residuals, variant_label, variants

@@ -22,7 +22,7 @@ import numpy as np
 
 import coords
 from coords import shapes
-from compare.plotting import draw_cage, draw_field, plt, render_mesh
+from coords.compare.plotting import draw_cage, draw_field, plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
 from ._measure import has_formulations, measurement_sample, residuals
 

@@ -1,7 +1,7 @@
 """Measurements several experiments share: the Eq. 7 residuals on the edges, fitted rates, the
 scheme variants a study runs, the boundary-shear samples, and the measurement samples.
 
-The measurement samples are kept apart from the plotting mesh (``compare.plotting.render_mesh``):
+The measurement samples are kept apart from the plotting mesh (``coords.compare.plotting.render_mesh``):
 the pictures may change resolution without moving a number, and the numbers come from samples
 whose construction and counts are stated in each experiment's JSON (``Sample.describe``).
 """
@@ -16,8 +16,8 @@ from scipy.spatial import Delaunay
 import coords
 from coords.geometry import triangle_doubled_areas
 from coords.deform import cage_map, target_normals
-from compare import metrics
-from compare.plotting import draw_cage, draw_deformed
+from coords.compare import metrics
+from coords.compare.plotting import draw_cage, draw_deformed
 from ._common import FORMULATIONS, LABELS, claim, off_virtual_vertices
 
 # ---------------------------------------------------------------- Hermite residuals (Eq. 7)
@@ -117,7 +117,7 @@ SHEAR_DEPTH = 0.02
 
 
 def edge_shear(scheme, target, d=None, depth: float = SHEAR_DEPTH, ts=SHEAR_TS) -> np.ndarray:
-    """Largest boundary shear (degrees, ``compare.metrics.boundary_shear``) per edge of the
+    """Largest boundary shear (degrees, ``coords.compare.metrics.boundary_shear``) per edge of the
     map (``scheme``, ``target``, ``d``) at the parameters ``ts`` of every edge, ``depth`` times
     the edge length inside.
 
@@ -193,7 +193,7 @@ class Sample:
 def measurement_sample(cage: coords.Cage, resolution: int) -> Sample:
     """Measurement samples on a grid of ``resolution`` cells along the longer side of the
     bounding box: the cell centres strictly inside and at least ``MARGIN_STEPS`` steps from the
-    boundary (the plotting grid of ``compare.plotting.render_mesh`` has its points on the cell
+    boundary (the plotting grid of ``coords.compare.plotting.render_mesh`` has its points on the cell
     corners, so no sample is a plotting vertex), boundary samples at most one step apart, and
     their Delaunay triangulation (triangles whose centroid lies outside the cage, or of
     negligible area, dropped).
@@ -233,7 +233,7 @@ def draw_maps(axes, tri, source, target, images, titles, name: str, texture, sup
     (N, 2)) and the target cage (vertices ``target``) in red; the figure titled ``suptitle``
     (the panels laid out below ``top``, a fraction of the figure height).
 
-    ``texture``: ``(kind, period)`` of ``compare.plotting.draw_deformed``.
+    ``texture``: ``(kind, period)`` of ``coords.compare.plotting.draw_deformed``.
     """
     draw_deformed(axes[0], tri, np.column_stack([tri.x, tri.y]), *texture)
     draw_cage(axes[0], source, color="k")

@@ -29,7 +29,7 @@ def triangulation_to_polydata(tri) -> pv.PolyData:
     Parameters
     ----------
     tri : matplotlib.tri.Triangulation
-        For example :func:`compare.plotting.render_mesh`; masked triangles are dropped, and so
+        For example :func:`coords.compare.plotting.render_mesh`; masked triangles are dropped, and so
         are points that no remaining triangle uses.
 
     Returns
@@ -45,7 +45,7 @@ def triangulation_to_polydata(tri) -> pv.PolyData:
 
 
 def shape_mesh(cage: coords.Cage, resolution: int) -> pv.PolyData:
-    """The cage interior triangulated by :func:`compare.plotting.render_mesh`, as a flat PolyData."""
+    """The cage interior triangulated by :func:`coords.compare.plotting.render_mesh`, as a flat PolyData."""
     return triangulation_to_polydata(render_mesh(cage, resolution))
 
 

@@ -8,7 +8,7 @@ down the neck toward the body, the feet 0.3 up, the tail tip 0.5 out along the t
 ``STEPS`` warm-started frames.  Methods ``arap``, ``asap`` (libigl) and ``thickness``
 (``biharmonic_bem`` at its defaults).
 
-Metrics (parts of :mod:`experiments._giraffe`):
+Metrics (parts of :mod:`coords.experiments._giraffe`):
 
 * bending: turning angle (degrees) of the mapped centre lines of the neck and of each leg; a
   part "bends" when its largest turning exceeds ``BEND_DEG``;
@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from coords.p2p import shapes as p2p_shapes
-from compare.plotting import plt
+from coords.compare.plotting import plt
 from . import _giraffe as giraffe
 from ._common import claim, explain, write_result
 from ._p2p import (area_ratio, draw_panels, polyline_length, result_dict, run_methods, sample_mesh,

@@ -75,7 +75,7 @@ from coords.fem import P2Harmonic, hat_values, triangulate, validate_grading
 from coords.geometry import outside_points_error
 
 #: Level of the accurate references (the default) and of the fast ones for tests (see the
-#: module docstring of ``compare.reference`` for what they reach and cost).
+#: module docstring of ``coords.compare.reference`` for what they reach and cost).
 ACCURATE_LEVEL = 2
 FAST_LEVEL = 1
 #: Grading exponent of the reference meshes.

@@ -24,10 +24,10 @@ The window has two panels, three with ``--deform``:
    the map turns over are red.
 
 Colours: a diverging map with white at 0 and each sign scaled by its own extreme
-(:func:`compare.viewer.scene.diverging_lut`), so small negative lobes are as visible as the
+(:func:`coords.compare.viewer.scene.diverging_lut`), so small negative lobes are as visible as the
 positive bump.
 
-Widgets (window only, :func:`compare.viewer.widgets.add_field_widgets`): a slider picks the
+Widgets (window only, :func:`coords.compare.viewer.widgets.add_field_widgets`): a slider picks the
 scheme, a slider the vertex or edge index, the ``beta`` check box switches between vertex (α)
 and edge (β) fields and, with ``--deform``, the ``deformed`` check box switches the texture
 between the source and the deformed shape.  Each scheme is built and evaluated once, on first
@@ -35,7 +35,7 @@ use, then cached.
 
 Without a display, asking for the window is an error that says to use ``--screenshot FILE``
 (or ``--out DIR``); errors print one line ``viewer: error: ...`` and exit with status 2
-(:mod:`compare.viewer.cli`).
+(:mod:`coords.compare.viewer.cli`).
 """
 
 from __future__ import annotations
@@ -155,7 +155,7 @@ class FieldView:
     plotter : pyvista.Plotter
     cage : Cage
     mesh : pyvista.PolyData
-        The flat mesh of the cage interior (:func:`compare.viewer.scene.shape_mesh`).
+        The flat mesh of the cage interior (:func:`coords.compare.viewer.scene.shape_mesh`).
     scheme : str
     kind : {"vertex", "edge"}
     index : int
@@ -376,7 +376,7 @@ class FieldView:
 
     # ------------------------------------------------------------------ window
     def add_widgets(self) -> dict:
-        """The window's sliders and check boxes (:func:`compare.viewer.widgets.add_field_widgets`);
+        """The window's sliders and check boxes (:func:`coords.compare.viewer.widgets.add_field_widgets`);
         returns them by name."""
         return add_field_widgets(self)
 

@@ -20,8 +20,8 @@ import numpy as np
 import coords
 from coords import shapes
 from coords.deform import cage_map
-from compare import metrics
-from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
+from coords.compare import metrics
+from coords.compare.plotting import draw_cage, draw_deformed, plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
 from ._measure import measurement_sample
 

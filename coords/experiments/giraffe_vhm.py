@@ -11,7 +11,7 @@ Set-up (fixed before any outcome was seen): the packaged giraffe and its scripte
   side, "the shortening effect is replaced with bending".
 
 Methods ``vhm`` and ``thickness`` (one ``biharmonic_bem`` at its defaults shared by the three
-configurations).  Metrics (parts of :mod:`experiments._giraffe`):
+configurations).  Metrics (parts of :mod:`coords.experiments._giraffe`):
 
 * head and tail distortion: the largest |log area ratio| (mean det J) of the head and of the
   tail; "VHM results in artifacts at the head and tail": VHM's above twice ours in the
@@ -30,7 +30,7 @@ import numpy as np
 import coords
 import coords.p2p as p2p
 from coords.p2p import shapes as p2p_shapes
-from compare.plotting import plt
+from coords.compare.plotting import plt
 from . import _giraffe as giraffe
 from ._common import claim, write_result
 from ._p2p import area_ratio, drag, draw_result, jacobians, polyline_length, sample_mesh, turning_angle

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 import coords.p2p as p2p
-from compare.plotting import draw_cage, draw_deformed, render_mesh
+from coords.compare.plotting import draw_cage, draw_deformed, render_mesh
 
 #: Central-difference step for map Jacobians, relative to the shape's diameter.
 FD_STEP = 1e-4

@@ -22,7 +22,7 @@ Metrics and thresholds (fixed before any outcome was seen):
   points inside every edge); the largest distance of its images from the target polygon's
   boundary, divided by the target's diameter (largest vertex-vertex distance).  'Misses the
   boundary': > 1%; 'on the target boundary': <= 1e-3.
-* boundary shear: ``compare.metrics.boundary_shear`` via ``_measure.edge_shear`` (angle between J n_j and the target normal
+* boundary shear: ``coords.compare.metrics.boundary_shear`` via ``_measure.edge_shear`` (angle between J n_j and the target normal
   2% of the edge length inside each edge), 'shears' > 5°, 'small shear' <= 5°.
 * fold-over / overlap: fraction of interior measurement samples with det J <= 0 and fraction
   of inverted measurement triangles; 'severe artifacts' / 'non-bijective' when either is > 0,
@@ -52,8 +52,8 @@ import coords
 from coords import shapes
 from coords.deform import cage_map, orthogonal_derivatives
 from coords.schemes.green import deformation_data
-from compare import metrics
-from compare.plotting import plt, render_mesh
+from coords.compare import metrics
+from coords.compare.plotting import plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, explain, labelled, write_result
 from ._measure import (SHEAR_DEG, draw_maps, edge_shear, measurement_sample, polygon_diameter,
                        shear_claim)

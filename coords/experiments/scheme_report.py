@@ -25,7 +25,7 @@ import numpy as np
 import coords
 from coords import shapes
 from coords.lightning.scheme import ResidualWarning
-from compare.plotting import draw_cage, draw_field, plt, render_mesh
+from coords.compare.plotting import draw_cage, draw_field, plt, render_mesh
 from ._common import TIMINGS_DIR, claim, labelled, write_result
 from ._measure import has_formulations, residuals
 

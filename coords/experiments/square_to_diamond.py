@@ -38,8 +38,8 @@ from scipy.optimize import lsq_linear
 
 from coords.deform import (_edge_quadrature, ahap_derivatives, ahap_system, cage_map,
                            orthogonal_derivatives, vertex_singular_laplacian)
-from compare import metrics
-from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
+from coords.compare import metrics
+from coords.compare.plotting import draw_cage, draw_deformed, plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, explain, labelled, write_result
 from ._measure import SHEAR_DEG, SHEAR_DEPTH, edge_shear, measurement_sample, shear_claim
 

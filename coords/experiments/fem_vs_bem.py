@@ -53,7 +53,7 @@ import numpy as np
 
 import coords
 from coords import shapes
-from compare.plotting import plt
+from coords.compare.plotting import plt
 from ._common import FORMULATIONS, LABELS, claim, explain, labelled, write_result
 from ._measure import fitted_rate, variant_label, variants
 

@@ -48,8 +48,8 @@ from coords import shapes
 from coords.cage import INSIDE
 from coords.deform import cage_map, complex_coordinates, similarity_derivatives
 from coords.schemes.green import cauchy_coordinates, deformation_data
-from compare import metrics
-from compare.plotting import plt, render_mesh
+from coords.compare import metrics
+from coords.compare.plotting import plt, render_mesh
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, explain, labelled, write_result
 from ._measure import draw_maps, measurement_sample, polygon_diameter
 

@@ -20,7 +20,7 @@ mode).  Methods:
   These are the same weights as the automatic variant (``with_rotations``), one direct solve
   per frame.
 
-Metrics (module :mod:`experiments._p2p` for the Jacobians, by central differences):
+Metrics (module :mod:`coords.experiments._p2p` for the Jacobians, by central differences):
 
 * area: ``area_ratio`` (mean det J) over uniform interior samples (``cage.sample_interior``,
   at least ``MARGIN`` inside the outline) of the whole shape and of the body band: the samples
@@ -52,7 +52,7 @@ import numpy as np
 import coords.p2p as p2p
 from coords.data import make_shapes
 from coords.p2p import shapes as p2p_shapes
-from compare.plotting import plt
+from coords.compare.plotting import plt
 from ._common import claim, explain, write_result
 from ._p2p import area_ratio, draw_result, jacobians, polyline_length, sample_mesh
 

@@ -34,8 +34,8 @@ import numpy as np
 
 import coords
 from coords.deform import cage_map, orthogonal_derivatives
-from compare import metrics
-from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
+from coords.compare import metrics
+from coords.compare.plotting import draw_cage, draw_deformed, plt, render_mesh
 from ._common import (FORMULATIONS, LABELS, LADDERS, bem, bem_settings, claim, explain, labelled,
                       off_virtual_vertices, write_result)
 from ._measure import measurement_sample

@@ -1,0 +1,1 @@
+"""Measuring and comparing coordinate schemes: benchmarks, metrics, reports."""

@@ -1,0 +1,795 @@
+"""Timings in one run: the BEM coordinates against igl.mvc (mode ``bem``, the default), cached
+deformation frames (mode ``frame``), or the point-to-point drag of the giraffe (mode ``p2p``).
+
+    python -m compare.benchmark [bem] [--grid 512] [--vertices 100] [--repeat 3] [--formulation consistent]
+    python -m compare.benchmark frame [--grid 512] [--vertices 100] [--frames 50] [--recompute 1]
+    python -m compare.benchmark p2p [--steps 20] [--arap-vertices 5000] [--first K]
+    python -m compare.benchmark p2p-robustness [--drags 20] [--seed 0]
+
+``bem``: prints wall times (best of ``--repeat``) and the ratios set as targets:
+``biharmonic_bem`` precompute + evaluation <= igl.mvc, and ``mean_value`` >= 5x faster than
+igl.mvc.  Kernels are compiled (and cached) before timing.  igl.mvc runs on one core; our
+evaluation uses all of them (``coords.evaluation.NUM_THREADS``), so the ratio depends on the
+machine and on its load: run it on an idle machine.
+
+``frame`` (:func:`run_frame`): frames per second of :class:`coords.deform.CachedCageMap`
+for ``biharmonic_bem`` against mean value coordinates cached the same way (the ceiling) and
+against recomputing the coordinates every frame; target >= 100 fps for ours.
+
+``p2p`` (:func:`run_p2p`): the scripted drag ``coords.p2p.shapes.drag("giraffe", "fig7", k,
+steps)``, k = 1..steps (101 cage vertices, 202 unknowns, 6 control points), every solve
+warm-started from the previous frame; medians and 95th percentiles over the steps.  Ours
+(``thickness``, ``biharmonic_bem`` at its defaults, its solve on one BLAS thread): the build,
+the solve, and separately ``result.map`` of the sample points.  libigl ARAP on a mesh of
+``--arap-vertices`` vertices as interactive applications run it: ``igl.arap_precomputation``
+once, then warm-started from the previous frame with k local/global iterations per frame
+(k = 1, 3, 10, 100: :data:`ARAP_ITERATIONS`), and at matched accuracy (the fewest iterations
+per frame that bring every vertex within 1e-2 or 1e-3 of the diameter of the truly converged
+solve of the same frame, found with the reference in hand, which no application has:
+:data:`ARAP_ACCURACIES`); each row with its distance to that converged solve and its time
+over ours.  ``mls_rigid`` and ``mls_similarity``: the solve plus ``result.map`` of the sample
+points (their map is the whole work).  The sample points are as many uniform interior points
+of the giraffe as the ARAP mesh has vertices.  Targets: ours <= 10 ms per step (median), and
+ours <= ARAP at matched accuracy 1e-2.  ``--first K`` times only the first K steps of the drag
+(a short run at the same resolution).  The kernels are compiled before timing; the times
+depend on the machine and its load.
+
+``p2p-robustness`` (:func:`run_robustness`): seeded random drags (``--drags`` per shape, 10
+warm-started frames each) of the bar, the giraffe and the snake: per method the fraction of
+frames that raise NotConverged and the fraction of final frames with inverted triangles.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+import coords
+from coords._progress import EVERY as PROGRESS_EVERY, heartbeat
+from coords._validate import choice, integer
+from coords.geometry import triangle_doubled_areas
+
+
+def benchmark_cage(m: int) -> np.ndarray:
+    """A non-convex, star-shaped 'flower' cage with m vertices inside [-1.3, 1.3]²."""
+    theta = np.linspace(0.0, 2.0 * np.pi, m, endpoint=False)
+    radius = 1.0 + 0.3 * np.cos(5.0 * theta)
+    return np.column_stack([radius * np.cos(theta), radius * np.sin(theta)])
+
+
+def grid_points(cage: coords.Cage, n: int) -> np.ndarray:
+    """Interior points of an n x n grid over the cage's bounding box (margin 2%)."""
+    lo, hi = cage.vertices.min(axis=0), cage.vertices.max(axis=0)
+    pad = 0.02 * (hi - lo)
+    xs = np.linspace(lo[0] - pad[0], hi[0] + pad[0], n)
+    ys = np.linspace(lo[1] - pad[1], hi[1] + pad[1], n)
+    grid = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
+    return np.ascontiguousarray(grid[cage.contains(grid, boundary=False)])
+
+
+def _timed(fn):
+    """(fn(), its wall time in seconds)."""
+    start = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - start
+
+
+def _best(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def bem_setup(grid: int, vertices: int, repeat: int) -> tuple[coords.Cage, np.ndarray]:
+    """The cage and grid points of the bem benchmark, after checking its sizes.
+
+    Raises
+    ------
+    ValueError
+        If ``vertices`` < 3 (no cage), ``repeat`` < 1 (nothing timed), ``grid`` < 2, or the grid
+        has no interior point (timings of no work: their ratios mean nothing).
+    TypeError
+        If one of them is not an integer.
+    """
+    integer(vertices, "vertices", minimum=3)
+    integer(repeat, "repeat", minimum=1)
+    integer(grid, "grid", minimum=2)
+    cage = coords.Cage(benchmark_cage(vertices))
+    points = grid_points(cage, grid)
+    if len(points) == 0:
+        raise ValueError(f"grid: a {grid}x{grid} grid has no point inside the cage; use a larger grid")
+    return cage, points
+
+
+def run(grid: int = 512, vertices: int = 100, repeat: int = 3, formulation: str = "consistent") -> dict:
+    """Run the benchmark and return the timings (seconds) and ratios.
+
+    Raises
+    ------
+    ValueError, TypeError
+        For sizes :func:`bem_setup` refuses, or an unknown ``formulation``.
+    """
+    import igl  # here, not at the top: only this baseline calls libigl directly
+
+    cage, points = bem_setup(grid, vertices, repeat)
+    choice(formulation, "formulation", ("consistent", "paper"))
+    options = {"formulation": formulation}
+    # warm-up: compile the numba kernels outside the timed region
+    coords.make("biharmonic_bem", cage, **options)(points[:10])
+    coords.make("mean_value", cage)(points[:10])
+    V = np.ascontiguousarray(cage.vertices)
+
+    t_mvc = _best(lambda: igl.mvc(points, V), repeat)
+    t_mv = _best(lambda: coords.make("mean_value", cage)(points), repeat)
+    t_pre = _best(lambda: coords.make("biharmonic_bem", cage, **options), repeat)
+    scheme = coords.make("biharmonic_bem", cage, **options)
+    t_eval = _best(lambda: scheme(points), repeat)
+    system = scheme.system
+    return {
+        "points": len(points), "vertices": vertices, "formulation": formulation,
+        "sub_edges": system.n, "threads": coords.evaluation.NUM_THREADS, "cores": os.cpu_count(),
+        "igl_mvc": t_mvc, "mean_value": t_mv,
+        "biharmonic_bem_precompute": t_pre, "biharmonic_bem_evaluate": t_eval,
+        "ratio_bem_over_mvc": (t_pre + t_eval) / t_mvc,
+        "ratio_mvc_over_mean_value": t_mvc / t_mv,
+    }
+
+
+#: The frame benchmark's target: frames per second of ours (cached, float64).
+FRAME_TARGET_FPS = 100.0
+#: Frames whose images the frame benchmark compares (float32 against float64, cached against
+#: recomputed): the first ones.
+COMPARED_FRAMES = 10
+
+
+def frame_targets(cage: coords.Cage, frames: int, seed: int = 0) -> list[np.ndarray]:
+    """``frames`` seeded random target cages: the cage rotated by up to 0.3 rad, scaled by
+    0.8-1.2, with every vertex moved by a smooth random field of 5% of the diameter."""
+    rng = np.random.default_rng(seed)
+    theta = np.linspace(0.0, 2.0 * np.pi, cage.m, endpoint=False)
+    out = []
+    for _ in range(frames):
+        angle, scale = rng.uniform(-0.3, 0.3), rng.uniform(0.8, 1.2)
+        c, s = np.cos(angle), np.sin(angle)
+        wave = sum(rng.normal(size=(1, 2)) * np.cos(k * theta + rng.uniform(0, 2 * np.pi))[:, None]
+                   for k in range(1, 4))
+        out.append(scale * cage.vertices @ np.array([[c, -s], [s, c]]).T
+                   + 0.05 / 3 * cage.diameter * wave)
+    return out
+
+
+def frame_setup(grid: int, vertices: int, frames: int, recompute: int) -> tuple[coords.Cage, np.ndarray]:
+    """The cage and grid points of the frame benchmark (as :func:`bem_setup`), after checking
+    ``frames`` >= 1 and ``recompute`` >= 1 (frames timed cached, and recomputed).
+
+    Raises
+    ------
+    ValueError, TypeError
+    """
+    integer(frames, "frames", minimum=1)
+    integer(recompute, "recompute", minimum=1)
+    return bem_setup(grid, vertices, 1)
+
+
+def run_frame(grid: int = 512, vertices: int = 100, frames: int = 50, recompute: int = 1) -> dict:
+    """Frames per second of the cached cage map (:class:`coords.deform.CachedCageMap`).
+
+    On the interior points of a ``grid`` x ``grid`` grid over the ``vertices``-vertex flower
+    cage, for ``frames`` seeded random target cages (:func:`frame_targets`): ours
+    (``biharmonic_bem`` at its defaults, d = orthogonal_derivatives of each target, updated
+    every frame) cached in float64 and float32; ``mean_value`` cached the same way (no β: half
+    the stored columns, the ceiling); and both recomputed each frame by
+    :func:`coords.deform.cage_map` (``recompute`` frames timed).  Times per frame are medians.
+
+    Returns
+    -------
+    dict
+        ``points``, ``vertices``, ``threads``, ``cores``, ``frames``; ``bem_setup`` (s);
+        per variant ``bem_float64``, ``bem_float32``, ``mvc_float64``, ``mvc_float32``: a dict
+        with ``build`` (s), ``frame`` (s, median), ``fps``, ``nbytes``;
+        ``bem_recompute`` / ``mvc_recompute``: ``frame`` (s, median) and ``fps``;
+        ``float32_error``: max over the first :data:`COMPARED_FRAMES` frames and points of |image (float32) - image (float64)|
+        over the cage diameter, for ours and mean value (``bem`` / ``mvc``);
+        ``cached_vs_recomputed``: the same for the float64 cache against ``cage_map`` (over the
+        recomputed frames among them);
+        ``ours_within_target``: ours (float64) >= :data:`FRAME_TARGET_FPS`.
+    """
+    from coords.deform import CachedCageMap, cage_map, orthogonal_derivatives
+
+    cage, points = frame_setup(grid, vertices, frames, recompute)
+    targets = frame_targets(cage, frames)
+    # warm-up: compile the kernels outside the timed region
+    warm = coords.make("biharmonic_bem", cage)
+    CachedCageMap(warm, points[:10], derivative_rule=orthogonal_derivatives).frame(targets[0])
+    CachedCageMap(coords.make("mean_value", cage), points[:10], dtype="float32").frame(targets[0])
+    few = points[:min(len(points), 4000)]  # several chunks: the threaded evaluation path
+    cage_map(warm, few, targets[0], orthogonal_derivatives(cage, targets[0]), derivatives=0)
+    cage_map(coords.make("mean_value", cage), few, targets[0], derivatives=0)
+
+    bem, bem_setup_seconds = _timed(lambda: coords.make("biharmonic_bem", cage))
+    mvc = coords.make("mean_value", cage)
+    out = {"points": len(points), "vertices": vertices, "frames": frames, "recompute": recompute,
+           "threads": coords.evaluation.NUM_THREADS, "cores": os.cpu_count(),
+           "bem_setup": bem_setup_seconds}
+    images = {}
+    for name, scheme, rule in (("bem", bem, orthogonal_derivatives), ("mvc", mvc, None)):
+        for dtype in ("float64", "float32"):
+            cache, build = _timed(lambda: CachedCageMap(scheme, points, derivative_rule=rule, dtype=dtype))
+            seconds, kept = [], []
+            for target in targets:
+                image, t = _timed(lambda: cache.frame(target).image)
+                seconds.append(t)
+                if len(kept) < COMPARED_FRAMES:  # bounded memory: N x 2 floats per frame kept
+                    kept.append(image)
+            images[name, dtype] = kept
+            per = _median(seconds)
+            out[f"{name}_{dtype}"] = {"build": build, "frame": per, "fps": 1.0 / per, "nbytes": cache.nbytes}
+            del cache
+        per, errors = [], []
+        for target in targets[:min(recompute, COMPARED_FRAMES)]:
+            d = orthogonal_derivatives(cage, target) if scheme.hermite else None
+            mapped, t = _timed(lambda: cage_map(scheme, points, target, d, derivatives=0).image)
+            per.append(t)
+            errors.append(np.abs(mapped - images[name, "float64"][len(per) - 1]).max())
+        out[f"{name}_recompute"] = {"frame": _median(per), "fps": 1.0 / _median(per)}
+        out.setdefault("cached_vs_recomputed", {})[name] = float(max(errors)) / cage.diameter
+        out.setdefault("float32_error", {})[name] = float(max(
+            np.abs(a - b).max() for a, b in zip(images[name, "float32"], images[name, "float64"]))) / cage.diameter
+    out["ours_within_target"] = out["bem_float64"]["fps"] >= FRAME_TARGET_FPS
+    return out
+
+
+def print_frame(r: dict) -> None:
+    """The frame table and its target check."""
+    print(f"deformation frames: {r['points']} interior points of a grid, {r['vertices']}-vertex "
+          f"flower cage, {r['frames']} random target cages ({r['recompute']} recomputed); "
+          f"{r['threads']} threads on {r['cores']} cores; biharmonic_bem set-up "
+          f"{r['bem_setup']:.2f} s")
+    print(f"  {'method':<44}{'build [s]':>10}{'frame [ms]':>12}{'fps':>9}{'memory [MB]':>13}")
+    rows = (("bem_float64", "biharmonic_bem cached float64 (ours)"),
+            ("bem_float32", "biharmonic_bem cached float32"),
+            ("mvc_float64", "mean_value cached float64 (ceiling)"),
+            ("mvc_float32", "mean_value cached float32"))
+    for key, label in rows:
+        v = r[key]
+        print(f"  {label:<44}{v['build']:10.2f}{1e3 * v['frame']:12.2f}{v['fps']:9.1f}"
+              f"{v['nbytes'] / 1e6:13.1f}")
+    for key, label in (("bem_recompute", "biharmonic_bem recomputed (cage_map)"),
+                       ("mvc_recompute", "mean_value recomputed (cage_map)")):
+        v = r[key]
+        print(f"  {label:<44}{'':10}{1e3 * v['frame']:12.2f}{v['fps']:9.2f}")
+    b, m = r["bem_float64"], r["mvc_float64"]
+    print(f"  ours cached / mean value cached (time per frame, float64) = {b['frame'] / m['frame']:.2f}; "
+          f"recomputed / cached = {r['bem_recompute']['frame'] / b['frame']:.0f}x")
+    print(f"  float32 storage: largest image change / diameter = {r['float32_error']['bem']:.1e} (ours), "
+          f"{r['float32_error']['mvc']:.1e} (mean value); cached float64 vs cage_map: "
+          f"{r['cached_vs_recomputed']['bem']:.1e}")
+    ok = {True: "yes", False: "NO"}
+    single = r["bem_float32"]["fps"]
+    print(f"  ours {b['fps']:.1f} fps (float64) >= {FRAME_TARGET_FPS:.0f} fps: {ok[r['ours_within_target']]}; "
+          f"float32 {single:.1f} fps >= {FRAME_TARGET_FPS:.0f} fps: {ok[single >= FRAME_TARGET_FPS]}")
+
+
+#: The p2p benchmark's target: seconds per warm-started solve of ours (median over the drag).
+P2P_TARGET_SECONDS = 0.010
+#: The p2p benchmark's shape and control-point set.
+P2P_SHAPE, P2P_SETUP = "giraffe", "fig7"
+#: The MLS variants timed (solve plus mapping the sample points per step).
+P2P_MLS = ("mls_rigid", "mls_similarity")
+#: Local/global iterations per frame of the interactive ARAP rows (libigl's default is 10,
+#: its tutorial's 100).
+ARAP_ITERATIONS = (1, 3, 10, 100)
+#: Accuracies (largest vertex distance to the converged solve of the same frame, relative to
+#: the diameter) of the matched-accuracy ARAP rows; the first is the target's.
+ARAP_ACCURACIES = (1e-2, 1e-3)
+#: The converged ARAP reference stops when one more iteration moves no vertex by more than
+#: this times the diameter.  ARAP's linear rate on the giraffe is ~0.9975 per iteration, so the
+#: distance to the limit is then ~400x that, 4e-7: 2500x below the tightest accuracy asked.
+REFERENCE_STEP = 1e-9
+#: Iterations the matched-accuracy search may spend on one frame.
+MATCHED_CAP = 20_000
+
+
+def _median(values) -> float:
+    return float(np.median(values))
+
+
+def _p95(values) -> float:
+    return float(np.percentile(values, 95))
+
+
+class _Arap:
+    """libigl ARAP as an interactive application runs it: ``igl.arap_precomputation`` once
+    (the Laplacian factorised), then ``igl.arap_solve`` with ``max_iter`` local/global
+    iterations per call (exactly that many: libigl has no stopping test)."""
+
+    def __init__(self, handle_mesh):
+        import igl
+
+        self.igl, self.handle_mesh = igl, handle_mesh
+        self.handles = handle_mesh.handles
+        self.data = igl.ARAPData()
+        start = time.perf_counter()
+        igl.arap_precomputation(handle_mesh.vertices, handle_mesh.triangles, 2,
+                                handle_mesh.handles.astype(np.int32), self.data)
+        self.prefactor = time.perf_counter() - start
+
+    def start(self, control_points, targets):
+        """The cold start of ``coords.p2p`` ARAP: the rest mesh moved by the handles' mean
+        displacement."""
+        return self.handle_mesh.vertices + (targets - control_points).mean(axis=0)
+
+    def iterate(self, U, targets, n: int):
+        """``n`` iterations from U toward the frame ``targets``; returns (U, seconds)."""
+        U = U.copy()
+        U[self.handles] = targets
+        bc = np.ascontiguousarray(targets)
+        self.data.max_iter = int(n)
+        cpu, begin = time.process_time(), time.perf_counter()
+        out = self.igl.arap_solve(bc, self.data, U)
+        self.last_cpu = time.process_time() - cpu
+        return out, time.perf_counter() - begin
+
+    def converged(self, U, targets, diameter):
+        """A truly converged solve from U: rounds of 2 x 40 iterations, each followed by an
+        Aitken extrapolation along the last difference (the error decays linearly, ~0.88 per
+        40 iterations on the giraffe, so one mode dominates), until one iteration moves no
+        vertex by more than ``REFERENCE_STEP`` x diameter.  Returns (U, iterations, step)."""
+        total = 0
+        while True:
+            a, _ = self.iterate(U, targets, 40)
+            b, _ = self.iterate(a, targets, 40)
+            ratio = np.linalg.norm(b - a) / max(np.linalg.norm(a - U), 1e-300)
+            U = b + (b - a) * (ratio / (1 - ratio)) if ratio < 1 else b
+            new, _ = self.iterate(U, targets, 1)
+            total += 81
+            step = float(np.abs(new - U).max()) / diameter
+            U = new
+            if step <= REFERENCE_STEP:
+                return U, total, step
+            if total > 50 * MATCHED_CAP:
+                raise RuntimeError(f"the ARAP reference did not converge in {total} iterations "
+                                   f"(last step {step:.2e} x diameter)")
+
+    def matched(self, U, targets, reference, diameter, accuracy):
+        """The fewest iterations from U after which the distance to ``reference`` is at most
+        ``accuracy`` x diameter (checked after each of the first 10, then every 10%: at most
+        10% more than the fewest), then that many timed in one call.  Returns (U, iterations,
+        seconds, distance)."""
+        n, V = 0, U
+        while True:
+            step = 1 if n < 10 else max(1, n // 10)
+            V, _ = self.iterate(V, targets, step)
+            n += step
+            if np.abs(V - reference).max() <= accuracy * diameter:
+                break
+            if n >= MATCHED_CAP:
+                break
+        out, seconds = self.iterate(U, targets, n)
+        return out, n, seconds, float(np.abs(out - reference).max()) / diameter
+
+
+def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None) -> dict:
+    """Time the scripted giraffe drag (module docstring) and return the timings (seconds).
+
+    Parameters
+    ----------
+    steps : int
+        Steps of the drag (its resolution: ours does not converge on the giraffe in 2 or 3
+        steps, measured).
+    arap_vertices : int
+        Approximate ARAP mesh size; as many sample points are mapped.
+    first : int or None
+        Time only the first ``first`` steps of the ``steps``-step drag (None: all of them).
+
+    Returns
+    -------
+    dict
+        ``steps``, ``timed_steps``, ``cage_vertices``, ``unknowns``, ``control_points``,
+        ``arap_mesh_vertices``, ``sample_points``, ``threads``, ``cores``, ``diameter``;
+        ``thickness`` (ours: ``build``, ``solve`` median, ``solve_p95``, ``cpu``: median CPU
+        seconds of the solve (time.process_time: less sensitive to a loaded machine), ``map`` median,
+        ``iterations`` median, ``edge_guard_steps``: timed steps whose result has the
+        edge-collapse guard active); ``arap_reference`` (``prefactor``: seconds of
+        ``igl.arap_precomputation``, ``iterations`` median per frame, ``step``: the largest
+        final one-iteration step / diameter); ``arap`` a dict by row name, ``"k=K"`` for K in
+        :data:`ARAP_ITERATIONS` and ``"accuracy=A"`` for A in :data:`ARAP_ACCURACIES`, each
+        with ``solve`` median, ``solve_p95``, ``cpu`` median, ``cpu_ratio`` (its median CPU
+        over ours), ``iterations`` (median), ``iterations_p95``,
+        ``distance`` median, ``distance_p95``, ``distance_max`` (largest vertex distance to the
+        converged solve of the same frame / diameter) and ``ratio`` (its median time over
+        ours); ``mls_rigid`` / ``mls_similarity`` (``build``, ``solve_and_map`` median); the
+        checks ``ours_within_target`` (ours' median solve <= :data:`P2P_TARGET_SECONDS`) and
+        ``ours_not_slower_than_matched_arap`` (ours' median <= ARAP's at accuracy
+        ``ARAP_ACCURACIES[0]``).
+    """
+    import coords.p2p as p2p
+    from coords.p2p import shapes
+    from coords.p2p.mesh import HandleMesh
+
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+        raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
+    if first is not None and not 1 <= first <= steps:
+        raise ValueError(f"first must be None or in 1..steps ({steps}), got {first!r}")
+    cage = shapes.load_shape(P2P_SHAPE)
+    points = shapes.control_points(P2P_SHAPE, P2P_SETUP)
+    frames = [shapes.drag(P2P_SHAPE, P2P_SETUP, k, steps) for k in range(1, (first or steps) + 1)]
+    # warm-up: compile the numba kernels (and a first solve) outside the timed region, on the
+    # bar (the giraffe's own build would double the benchmark's time)
+    bar, bar_points = shapes.load_shape("bar"), shapes.control_points("bar", "three")
+    warm = p2p.make("thickness", bar, bar_points)
+    warm.solve(bar_points).map(bar_points)
+
+    handle_mesh = HandleMesh(cage, points, arap_vertices, f"p2p benchmark ARAP mesh (vertices={arap_vertices})")
+    samples = np.ascontiguousarray(cage.sample_interior(handle_mesh.n, seed=0))
+    diameter = cage.diameter
+    out = {"steps": steps, "timed_steps": len(frames), "shape": P2P_SHAPE, "setup": P2P_SETUP, "cage_vertices": cage.m,
+           "unknowns": 2 * cage.m, "control_points": len(points),
+           "arap_mesh_vertices": handle_mesh.n, "sample_points": len(samples),
+           "threads": coords.evaluation.NUM_THREADS, "cores": os.cpu_count(), "diameter": diameter}
+
+    ours, build = _timed(lambda: p2p.make("thickness", cage, points))
+    result, solves, cpus, maps, iterations, guarded = None, [], [], [], [], 0
+    for targets in frames:
+        cpu = time.process_time()
+        result = ours.solve(targets, warm_start=result)
+        cpus.append(time.process_time() - cpu)
+        solves.append(result.seconds)
+        iterations.append(result.iterations)
+        guarded += result.edge_guard_active
+        maps.append(_timed(lambda: result.map(samples))[1])
+    out["thickness"] = {"build": build, "solve": _median(solves), "solve_p95": _p95(solves),
+                        "cpu": _median(cpus),
+                        "map": _median(maps), "iterations": _median(iterations),
+                        "edge_guard_steps": int(guarded)}
+
+    # libigl ARAP: the converged reference of every frame (warm-started from the previous
+    # frame's), then the interactive rows, each warm-started along its own drag
+    arap = _Arap(handle_mesh)
+    U = arap.start(points, frames[0])
+    references, counts, last_steps = [], [], []
+    for targets in frames:
+        U, count, step = arap.converged(U, targets, diameter)
+        references.append(U)
+        counts.append(count)
+        last_steps.append(step)
+    out["arap_reference"] = {"prefactor": arap.prefactor, "iterations": _median(counts),
+                             "step": float(max(last_steps))}
+    rows = {}
+
+    def row(seconds, cpus, counts, distances):
+        return {"solve": _median(seconds), "solve_p95": _p95(seconds), "cpu": _median(cpus),
+                "cpu_ratio": _median(cpus) / out["thickness"]["cpu"],
+                "iterations": _median(counts), "iterations_p95": _p95(counts),
+                "distance": _median(distances), "distance_p95": _p95(distances),
+                "distance_max": float(max(distances)),
+                "ratio": _median(seconds) / out["thickness"]["solve"]}
+
+    for k in ARAP_ITERATIONS:
+        U, seconds, cpus, distances = arap.start(points, frames[0]), [], [], []
+        for targets, reference in zip(frames, references):
+            U, t = arap.iterate(U, targets, k)
+            seconds.append(t)
+            cpus.append(arap.last_cpu)
+            distances.append(float(np.abs(U - reference).max()) / diameter)
+        rows[f"k={k}"] = row(seconds, cpus, [k] * len(frames), distances)
+    for accuracy in ARAP_ACCURACIES:
+        U, seconds, cpus, counts, distances = arap.start(points, frames[0]), [], [], [], []
+        for targets, reference in zip(frames, references):
+            U, n, t, distance = arap.matched(U, targets, reference, diameter, accuracy)
+            seconds.append(t)
+            cpus.append(arap.last_cpu)
+            counts.append(n)
+            distances.append(distance)
+        rows[f"accuracy={accuracy:g}"] = row(seconds, cpus, counts, distances)
+    out["arap"] = rows
+
+    for name in P2P_MLS:
+        deformer, build = _timed(lambda: p2p.make(name, cage, points))
+        result, steps_ = None, []
+
+        def step(targets, previous):
+            res = deformer.solve(targets, warm_start=previous)
+            res.map(samples)
+            return res
+
+        for targets in frames:
+            result, seconds = _timed(lambda: step(targets, result))
+            steps_.append(seconds)
+        out[name] = {"build": build, "solve_and_map": _median(steps_)}
+
+    out["ours_within_target"] = out["thickness"]["solve"] <= P2P_TARGET_SECONDS
+    matched = rows[f"accuracy={ARAP_ACCURACIES[0]:g}"]["solve"]
+    out["ours_not_slower_than_matched_arap"] = out["thickness"]["solve"] <= matched
+    return out
+
+
+def print_p2p(r: dict) -> None:
+    """The p2p table and its two target checks."""
+    ms = 1e3
+    timed = "" if r["timed_steps"] == r["steps"] else f" (the first {r['timed_steps']} timed)"
+    print(f"p2p drag {r['shape']}/{r['setup']}: {r['steps']} warm-started steps{timed}, "
+          f"{r['cage_vertices']} cage vertices ({r['unknowns']} unknowns), "
+          f"{r['control_points']} control points; {r['sample_points']} sample points; "
+          f"{r['threads']} threads on {r['cores']} cores")
+    t, ref = r["thickness"], r["arap_reference"]
+    print(f"  ours: thickness (biharmonic_bem), build {t['build']:.2f} s; per step solve median "
+          f"{ms * t['solve']:.2f} ms, p95 {ms * t['solve_p95']:.2f} ms, CPU median {ms * t['cpu']:.2f} ms "
+          f"(median {t['iterations']:g} "
+          f"SQP iterations, converged: step <= 1e-9 x diameter; edge guard active in "
+          f"{t['edge_guard_steps']} of {r['timed_steps']} steps); map samples median "
+          f"{ms * t['map']:.2f} ms")
+    print(f"  libigl ARAP, {r['arap_mesh_vertices']} vertices, prefactored once "
+          f"({ref['prefactor']:.3f} s), warm-started; distance = largest vertex distance to the "
+          f"converged solve of the same frame / diameter (converged: median {ref['iterations']:g} "
+          f"iterations with extrapolation, last step <= {ref['step']:.1e})")
+    print(f"  {'ARAP row':<22}{'iterations':>12}{'median [ms]':>13}{'p95 [ms]':>10}"
+          f"{'distance med':>14}{'p95':>9}{'max':>9}{'ARAP/ours':>11}{'CPU ARAP/ours':>15}")
+    for name, v in r["arap"].items():
+        label = (f"{name[2:]} per frame" if name.startswith("k=")
+                 else f"matched {name.split('=')[1]}")
+        its = (f"{v['iterations']:g}" if name.startswith("k=")
+               else f"{v['iterations']:g} (p95 {v['iterations_p95']:.0f})")
+        print(f"  {label:<22}{its:>12}{ms * v['solve']:13.2f}{ms * v['solve_p95']:10.2f}"
+              f"{v['distance']:14.1e}{v['distance_p95']:9.1e}{v['distance_max']:9.1e}{v['ratio']:11.2f}"
+              f"{v['cpu_ratio']:15.2f}")
+    for name in P2P_MLS:
+        m = r[name]
+        print(f"  {name + ' solve + map samples':<34} build {m['build']:.3f} s, per step "
+              f"{ms * m['solve_and_map']:.2f} ms")
+    ok = {True: "yes", False: "NO"}
+    first = f"accuracy={ARAP_ACCURACIES[0]:g}"
+    print(f"  ours per step {ms * t['solve']:.2f} ms <= {ms * P2P_TARGET_SECONDS:.0f} ms: "
+          f"{ok[r['ours_within_target']]} (CPU time {ms * t['cpu']:.2f} ms <= "
+          f"{ms * P2P_TARGET_SECONDS:.0f} ms: {ok[t['cpu'] <= P2P_TARGET_SECONDS]})")
+    print(f"  ours per step {ms * t['solve']:.2f} ms <= ARAP at matched accuracy "
+          f"{ARAP_ACCURACIES[0]:g} {ms * r['arap'][first]['solve']:.2f} ms: "
+          f"{ok[r['ours_not_slower_than_matched_arap']]}")
+
+
+#: The robustness protocol's shapes, methods and sizes.
+ROBUST_SHAPES = ("bar", "giraffe", "snake")
+ROBUST_METHODS = ("thickness", "mls_rigid", "mls_similarity", "asap")
+ROBUST_FRAMES = 10
+ROBUST_POINTS = (2, 8)
+ROBUST_MOVES = (0.05, 0.60)
+#: Vertices of the mesh whose triangles are checked for inversion (and of ASAP's mesh).
+ROBUST_MESH_VERTICES = 1000
+
+
+def random_drag(cage, rng):
+    """One random drag: b control points (uniform in ``ROBUST_POINTS``) inside the shape, at
+    least 2% of the diameter from its boundary and from each other; a random non-empty subset of
+    them moves, each by a uniformly random direction and a length uniform in ``ROBUST_MOVES`` x
+    the diameter.  Returns (points (b, 2), final targets (b, 2))."""
+    b = int(rng.integers(ROBUST_POINTS[0], ROBUST_POINTS[1] + 1))
+    gap = 0.02 * cage.diameter
+    pool = cage.sample_interior(40 * b, seed=int(rng.integers(2**31)))
+    pool = pool[cage.boundary_distance(pool) > gap]
+    points = []
+    for p in pool:
+        if all(np.hypot(*(p - q)) > gap for q in points):
+            points.append(p)
+        if len(points) == b:
+            break
+    points = np.array(points)
+    moving = rng.permutation(len(points))[:int(rng.integers(1, len(points) + 1))]
+    angle = rng.uniform(0, 2 * np.pi, len(moving))
+    length = rng.uniform(*ROBUST_MOVES, len(moving)) * cage.diameter
+    targets = points.copy()
+    targets[moving] += length[:, None] * np.column_stack([np.cos(angle), np.sin(angle)])
+    return points, targets
+
+
+def run_robustness(drags: int = 20, seed: int = 0, shapes_: tuple = ROBUST_SHAPES) -> dict:
+    """The seeded random-drag protocol: per shape of ``ROBUST_SHAPES``, ``drags`` random drags
+    (:func:`random_drag`) of ``ROBUST_FRAMES`` warm-started frames each (frame k at k/10 of the
+    way), for every method of ``ROBUST_METHODS`` (``thickness`` at its defaults on one
+    ``biharmonic_bem`` scheme per shape, ``asap`` on ``ROBUST_MESH_VERTICES`` vertices).
+    ``shapes_`` restricts the shapes (a subset of ``ROBUST_SHAPES``, in that order: the drags
+    of a shape depend on the seed and on the shapes before it).
+
+    A frame that raises NotConverged counts as such and the drag goes on from its last iterate
+    (as an application would); any other error (e.g. ValueError) ends the drag and counts as
+    ``failed``.  At the final frame, the vertices of a fixed ~``ROBUST_MESH_VERTICES``-vertex
+    triangulation of the shape are mapped; a triangle is inverted when its image's signed area
+    is <= 0.
+
+    Returns
+    -------
+    dict
+        ``drags``, ``frames``, ``seed``; ``shapes``: shape -> method -> ``not_converged``
+        (fraction of frames), ``failed`` (drags ended by another error), ``inverted_frames``
+        (fraction of final frames with an inverted triangle), ``inverted_triangles`` (mean
+        fraction of inverted triangles over the final frames), ``seconds`` (wall time).
+    """
+    import coords.p2p as p2p
+    from coords.fem.mesh import triangulate
+    from coords.p2p import NotConverged, shapes
+
+    integer(drags, "drags", minimum=1)
+    unknown = sorted(set(shapes_) - set(ROBUST_SHAPES))
+    if unknown:
+        raise ValueError(f"shapes_ must be among {ROBUST_SHAPES}, got {unknown}")
+    rng = np.random.default_rng(seed)
+    out = {"drags": drags, "frames": ROBUST_FRAMES, "seed": seed, "shapes": {}}
+    for shape in shapes_:
+        cage = shapes.load_shape(shape)
+        mesh = triangulate(cage, cage.area / (1.2 * ROBUST_MESH_VERTICES), "robustness mesh")
+        V, F = mesh.vertices, mesh.triangles
+        scheme = coords.make("biharmonic_bem", cage)
+        plans = [random_drag(cage, rng) for _ in range(drags)]
+        per = {}
+        for method in ROBUST_METHODS:
+            options = {"thickness": {"scheme": scheme}, "asap": {"vertices": ROBUST_MESH_VERTICES}}.get(method, {})
+            stalled = failed = inverted_frames = 0
+            inverted = []
+            begin = time.perf_counter()
+            for points, final in plans:
+                try:
+                    deformer = p2p.make(method, cage, points, **options)
+                    result = None
+                    for k in range(1, ROBUST_FRAMES + 1):
+                        try:
+                            result = deformer.solve(points + k / ROBUST_FRAMES * (final - points),
+                                                    warm_start=result)
+                        except NotConverged as exc:
+                            stalled += 1
+                            result = exc.result
+                    image = result.map(V)
+                except (ValueError, FloatingPointError, np.linalg.LinAlgError, RuntimeError):
+                    failed += 1
+                    continue
+                area = triangle_doubled_areas(image, F)
+                share = float(np.mean(~(area > 0)))  # NaN images count as inverted
+                inverted.append(share)
+                inverted_frames += share > 0
+            done = max(1, len(inverted))
+            per[method] = {"not_converged": stalled / (drags * ROBUST_FRAMES), "failed": failed,
+                           "inverted_frames": inverted_frames / done,
+                           "inverted_triangles": float(np.mean(inverted)) if inverted else float("nan"),
+                           "seconds": time.perf_counter() - begin}
+        out["shapes"][shape] = per
+    return out
+
+
+def print_robustness(r: dict) -> None:
+    """The robustness table."""
+    print(f"p2p robustness: {r['drags']} random drags x {r['frames']} warm-started frames per "
+          f"shape (seed {r['seed']}), {ROBUST_POINTS[0]}-{ROBUST_POINTS[1]} control points, "
+          f"moves of {100 * ROBUST_MOVES[0]:.0f}-{100 * ROBUST_MOVES[1]:.0f}% of the diameter")
+    print(f"  {'shape':<9}{'method':<16}{'NotConverged':>14}{'failed':>8}{'inverted':>10}"
+          f"{'inv. triangles':>16}{'time [s]':>10}")
+    for shape, per in r["shapes"].items():
+        for method, v in per.items():
+            print(f"  {shape:<9}{method:<16}{100 * v['not_converged']:13.1f}%{v['failed']:8d}"
+                  f"{100 * v['inverted_frames']:9.1f}%{100 * v['inverted_triangles']:15.2f}%"
+                  f"{v['seconds']:10.1f}")
+    print("  NotConverged: % of frames; failed: drags ended by another error; inverted: % of "
+          "final frames with an inverted triangle of a ~1000-vertex mesh; inv. triangles: mean % "
+          "of them")
+
+
+#: mode -> the set-up that makes it slow, announced before it starts (:func:`slow_setup_warning`)
+SLOW_SETUPS = {
+    "p2p": "building the thickness deformer on the giraffe (a biharmonic_bem set-up over its "
+           "101 edges) and the truly converged libigl ARAP solve of every frame (over a thousand "
+           "local/global iterations each)",
+    "p2p-robustness": "one biharmonic_bem set-up per shape (bar, giraffe, snake) and a thickness "
+                      "deformer per random drag",
+}
+
+
+def slow_setup_warning(prog: str, what: str) -> None:
+    """One line on stderr, before the work starts: the run is expected to take minutes, why,
+    and that progress lines follow."""
+    print(f"{prog}: warning: this takes minutes: {what}; a progress line follows every "
+          f"{PROGRESS_EVERY:g} s", file=sys.stderr, flush=True)
+
+
+def main(argv=None) -> int:
+    """Command-line entry point; returns the exit status 0.
+
+    While a mode runs, a progress line goes to stderr at least every 30 s
+    (:func:`coords._progress.heartbeat`); the p2p modes first warn that their set-up is slow
+    (:data:`SLOW_SETUPS`).
+
+    Option values that leave nothing to time are refused before any work: the usage and one
+    line ``python -m compare.benchmark: error: ...`` on stderr, exit status 2 (``SystemExit``).
+    """
+    parser = argparse.ArgumentParser(
+        prog="python -m compare.benchmark",
+        description="Mode bem (default): time biharmonic_bem (precompute + evaluation) and "
+                    "mean_value against igl.mvc on the interior points of a grid over a "
+                    "flower-shaped cage.  Mode frame: frames per second of cached cage maps "
+                    "(biharmonic_bem against mean_value and against recomputing).  Mode p2p: "
+                    "time a scripted, warm-started point-to-point drag of the giraffe with ours "
+                    "(thickness), libigl ARAP (interactive settings and matched accuracy) and "
+                    "MLS.  Mode p2p-robustness: NotConverged and inversions over seeded random "
+                    "drags.")
+    parser.add_argument("mode", nargs="?", choices=("bem", "frame", "p2p", "p2p-robustness"), default="bem",
+                        help="which benchmark: bem (coordinates vs igl.mvc, the default), frame "
+                             "(cached deformation frames per second), p2p (the giraffe drag) or "
+                             "p2p-robustness (seeded random drags)")
+    bem_group = parser.add_argument_group("bem mode")
+    bem_group.add_argument("--grid", type=int, default=512,
+                           help="points per side of the grid over the cage's bounding box (512)")
+    bem_group.add_argument("--vertices", type=int, default=100,
+                           help="vertices of the flower cage (100)")
+    bem_group.add_argument("--repeat", type=int, default=3,
+                           help="timings per measurement; the best is reported (3)")
+    bem_group.add_argument("--formulation", choices=("consistent", "paper"), default="consistent",
+                           help="biharmonic_bem formulation (consistent)")
+    frame_group = parser.add_argument_group("frame mode (also --grid, --vertices)")
+    frame_group.add_argument("--frames", type=int, default=50,
+                             help="random target cages timed with the cached maps (50)")
+    frame_group.add_argument("--recompute", type=int, default=1,
+                             help="of them, frames timed recomputing the coordinates (1)")
+    p2p_group = parser.add_argument_group("p2p mode")
+    p2p_group.add_argument("--steps", type=int, default=20,
+                           help="warm-started steps of the scripted giraffe drag (20)")
+    p2p_group.add_argument("--arap-vertices", type=int, default=5000,
+                           help="approximate mesh vertices of libigl ARAP; as many sample "
+                                "points are mapped per step (5000)")
+    p2p_group.add_argument("--first", type=int, default=None,
+                           help="time only the first FIRST steps of the drag (default: all)")
+    robust_group = parser.add_argument_group("p2p-robustness mode")
+    robust_group.add_argument("--drags", type=int, default=20,
+                              help="random drags per shape (20)")
+    robust_group.add_argument("--seed", type=int, default=0, help="seed of the random drags (0)")
+    args = parser.parse_args(argv)
+    # progress: a line on stderr every 30 s while a mode runs (stdout keeps only the tables)
+    beat = heartbeat(f"{parser.prog} {args.mode}")
+    if args.mode == "p2p-robustness":
+        if args.drags < 1:
+            parser.error(f"--drags must be >= 1, got {args.drags}")
+        slow_setup_warning(parser.prog, SLOW_SETUPS["p2p-robustness"])
+        with beat:
+            print_robustness(run_robustness(args.drags, args.seed))
+        return 0
+    if args.mode == "p2p":
+        if args.steps < 1:
+            parser.error(f"--steps must be >= 1, got {args.steps}")
+        if args.arap_vertices < 10:
+            parser.error(f"--arap-vertices must be >= 10, got {args.arap_vertices}")
+        if args.first is not None and not 1 <= args.first <= args.steps:
+            parser.error(f"--first must be in 1..--steps ({args.steps}), got {args.first}")
+        slow_setup_warning(parser.prog, SLOW_SETUPS["p2p"])
+        with beat:
+            print_p2p(run_p2p(args.steps, args.arap_vertices, args.first))
+        return 0
+    if args.mode == "frame":
+        try:
+            frame_setup(args.grid, args.vertices, args.frames, args.recompute)
+        except ValueError as exc:
+            parser.error(f"--{exc}")
+        with beat:
+            print_frame(run_frame(args.grid, args.vertices, args.frames, args.recompute))
+        return 0
+    try:
+        bem_setup(args.grid, args.vertices, args.repeat)
+    except ValueError as exc:
+        parser.error(f"--{exc}")
+    with beat:
+        r = run(args.grid, args.vertices, args.repeat, args.formulation)
+    print(f"{r['points']} interior points of a {args.grid}x{args.grid} grid, "
+          f"{r['vertices']}-vertex cage, formulation {r['formulation']!r} ({r['sub_edges']} "
+          f"sub-edges), {r['threads']} threads on {r['cores']} cores")
+    print(f"  igl.mvc                       {r['igl_mvc']:8.3f} s")
+    print(f"  mean_value                    {r['mean_value']:8.3f} s")
+    print(f"  biharmonic_bem precompute     {r['biharmonic_bem_precompute']:8.3f} s")
+    print(f"  biharmonic_bem evaluate       {r['biharmonic_bem_evaluate']:8.3f} s")
+    print(f"  (bem precompute + evaluate) / igl.mvc = {r['ratio_bem_over_mvc']:.2f}   (target <= 1)")
+    print(f"  igl.mvc / mean_value                  = {r['ratio_mvc_over_mean_value']:.1f}   (target >= 5)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

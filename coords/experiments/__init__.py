@@ -1,0 +1,53 @@
+"""Experiments: one module per figure or study, each with ``run(out_dir, quick=False) -> dict``.
+
+``python -m experiments`` runs them all (``--quick`` for a reduced version, ``--out DIR``,
+``--list``); each writes ``NAME.png`` and ``NAME.json`` into ``paper_figs/`` by default, or into
+the git-ignored ``paper_figs/quick/`` with ``--quick``.  A module may add its own options with
+``add_arguments(parser)`` (see :mod:`coords.experiments.__main__`).
+"""
+
+from __future__ import annotations
+
+import types
+
+from coords._registry import Registry
+
+#: experiment name -> module (imported only when run: no work at import time)
+EXPERIMENTS = {
+    "biharmonic_fields": "coords.experiments.biharmonic_fields",
+    "square_to_diamond": "coords.experiments.square_to_diamond",
+    "bar_bending": "coords.experiments.bar_bending",
+    "l_split_seam": "coords.experiments.l_split_seam",
+    "square_self_maps": "coords.experiments.square_self_maps",
+    "hermite_properties": "coords.experiments.hermite_properties",
+    "fem_vs_bem": "coords.experiments.fem_vs_bem",
+    "scheme_report": "coords.experiments.scheme_report",
+    "bar_three_points": "coords.experiments.bar_three_points",
+    "giraffe_arap_asap": "coords.experiments.giraffe_arap_asap",
+    "giraffe_vhm": "coords.experiments.giraffe_vhm",
+    "snake_bbw": "coords.experiments.snake_bbw",
+    "pants_deformation": "coords.experiments.pants_deformation",
+    "star_complex": "coords.experiments.star_complex",
+    "alpha_positivity": "coords.experiments.alpha_positivity",
+}
+
+
+#: the registry of experiments (:mod:`coords._registry`), filled from :data:`EXPERIMENTS`
+REGISTRY = Registry("experiment",
+                    lambda obj: isinstance(obj, types.ModuleType) and callable(getattr(obj, "run", None)),
+                    "a module with a run(out_dir, quick=False) function", modules_are_entries=True)
+for _name, _module in EXPERIMENTS.items():
+    REGISTRY.declare(_name, _module)
+
+
+def load(name: str):
+    """The module of experiment ``name`` (imported now).
+
+    Raises
+    ------
+    ValueError
+        For an unknown name (the message lists the available ones).
+    ImportError
+        If the experiment's module fails to import (the message gives the reason).
+    """
+    return REGISTRY.get(name)
