@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+import time
 
 import pytest
 
 import cli_checks
+from coords import _progress
 from coords.compare import benchmark
 
 
@@ -101,3 +103,32 @@ def test_benchmark_help_documents_every_mode(capsys):
 def test_p2p_option_mistakes_are_one_error_line(capsys, argv, message):
     """Refused before any timing: exit status 2, and the usage plus one ``error:`` line."""
     cli_checks.usage_and_error_line(capsys, benchmark.main, argv, "python -m compare.benchmark", message)
+
+
+class _Stop(Exception):
+    """Ends the command after the stand-in run (nothing is timed)."""
+
+
+def test_p2p_warns_before_its_slow_set_up_and_reports_progress(capsys, monkeypatch):
+    """``p2p`` prints one warning line on stderr (why it takes minutes) before the run starts,
+    then a progress line every :data:`coords._progress.EVERY` seconds while it runs (30 s;
+    0.05 s here, with a stand-in run of 0.3 s); stdout stays for the table."""
+    seen = []
+
+    def run_p2p(steps, arap_vertices, first):
+        seen.append(capsys.readouterr().err)  # what was printed before the run started
+        time.sleep(0.3)
+        raise _Stop
+
+    monkeypatch.setattr(_progress, "EVERY", 0.05)
+    monkeypatch.setattr(benchmark, "run_p2p", run_p2p)
+    with pytest.raises(_Stop):
+        benchmark.main(["p2p", "--first", "1"])
+    assert seen == ["python -m compare.benchmark: warning: this takes minutes: building the thickness "
+                    "deformer on the giraffe (a biharmonic_bem set-up over its 101 edges) and the truly "
+                    "converged libigl ARAP solve of every frame (over a thousand local/global iterations "
+                    "each); a progress line follows every 0.05 s\n"]
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    assert len(lines) >= 2 and captured.out == ""
+    assert all(line.startswith("python -m compare.benchmark p2p: still running, ") for line in lines), lines

@@ -7,6 +7,7 @@ import os
 import re
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,7 @@ from threadpoolctl import threadpool_limits
 
 import cli_checks
 import coords
+from coords import _progress
 from coords.experiments import EXPERIMENTS, load
 from coords.experiments.__main__ import QUICK_OUT, main
 from coords.experiments._common import CATEGORIES, category_counts, explain, module_whys
@@ -114,6 +116,24 @@ def test_command_line(tmp_path, capsys):
     held = sum(c["holds"] for c in written)
     assert f"biharmonic_fields: {held}/{len(written)} claims hold" in out
     one_error_line(capsys, ["no_such_experiment"], r"unknown experiment\(s\) no_such_experiment; available: ")
+
+
+def test_a_long_experiment_prints_progress_lines(tmp_path, capsys, monkeypatch):
+    """While an experiment runs, ``[i/n] NAME: still running, T s`` every
+    :data:`coords._progress.EVERY` seconds (30 s; 0.05 s here, with a stand-in run of 0.3 s),
+    between its start and end lines."""
+    def run(out, quick=False):
+        time.sleep(0.3)
+        return {"claims": []}
+
+    monkeypatch.setattr(_progress, "EVERY", 0.05)
+    monkeypatch.setattr(load("bar_bending"), "run", run)
+    assert main(["bar_bending", "--quick", "--out", str(tmp_path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "[1/1] bar_bending ..."
+    assert lines[-1].startswith("[1/1] bar_bending: 0/0 claims hold, ")
+    assert len(lines) >= 4
+    assert all(line.startswith("[1/1] bar_bending: still running, ") for line in lines[1:-1]), lines
 
 
 def test_table_has_one_row_per_committed_claim(capsys):
@@ -395,6 +415,10 @@ def test_out_that_cannot_be_written_is_one_error_line(tmp_path, capsys):
         one_error_line(capsys, ["bar_bending", "--quick", "--out", str(locked / "new")],
                        r"--out: cannot create folder .*new: .*locked is not writable$")
         one_error_line(capsys, ["bar_bending", "--quick", "--out", str(locked)], r"--out: folder .*locked is not writable$")
+    if Path("/proc/self").is_dir():  # Linux: a virtual file system refuses even root
+        one_error_line(capsys, ["bar_bending", "--quick", "--out", "/proc/new"],
+                       r"--out: cannot create folder /proc/new: /proc is not writable \(.+\)$")
+        one_error_line(capsys, ["bar_bending", "--quick", "--out", "/proc"], r"--out: folder /proc is not writable \(.+\)$")
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["file.txt"] + (["locked"] if os.geteuid() else []))
 
 

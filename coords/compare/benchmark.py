@@ -49,7 +49,8 @@ import time
 import numpy as np
 
 import coords
-from coords._progress import EVERY as PROGRESS_EVERY, heartbeat
+from coords import _progress
+from coords._progress import heartbeat
 from coords._validate import choice, integer
 from coords.geometry import triangle_doubled_areas
 
@@ -691,7 +692,7 @@ def slow_setup_warning(prog: str, what: str) -> None:
     """One line on stderr, before the work starts: the run is expected to take minutes, why,
     and that progress lines follow."""
     print(f"{prog}: warning: this takes minutes: {what}; a progress line follows every "
-          f"{PROGRESS_EVERY:g} s", file=sys.stderr, flush=True)
+          f"{_progress.EVERY:g} s", file=sys.stderr, flush=True)
 
 
 def main(argv=None) -> int:

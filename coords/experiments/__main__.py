@@ -55,12 +55,24 @@ def unwritable_reason(out: Path) -> str | None:
     """Why results cannot be written into folder ``out`` (created if missing), or None.
 
     ``out`` must be a writable folder, or not exist below a writable folder (every missing
-    level is created).
+    level is created).  Besides the permission bits, a file (or a folder, where ``out`` is
+    missing) is created there and removed again: permissions do not stop root, a read-only or
+    virtual file system (``/proc``) does.  Nothing is left behind.
     """
+    import shutil
+    import tempfile
+
     if out.exists():
         if not out.is_dir():
             return f"{out} exists and is not a folder"
-        return None if os.access(out, os.W_OK | os.X_OK) else f"folder {out} is not writable"
+        if not os.access(out, os.W_OK | os.X_OK):
+            return f"folder {out} is not writable"
+        try:
+            with tempfile.TemporaryFile(dir=out):
+                pass
+        except OSError as exc:
+            return f"folder {out} is not writable ({exc.strerror})"
+        return None
     parent = out.parent
     while not parent.exists():
         parent = parent.parent
@@ -68,6 +80,10 @@ def unwritable_reason(out: Path) -> str | None:
         return f"cannot create folder {out}: {parent} is not a folder"
     if not os.access(parent, os.W_OK | os.X_OK):
         return f"cannot create folder {out}: {parent} is not writable"
+    try:
+        shutil.rmtree(tempfile.mkdtemp(dir=parent))
+    except OSError as exc:
+        return f"cannot create folder {out}: {parent} is not writable ({exc.strerror})"
     return None
 
 
