@@ -234,7 +234,7 @@ def ahap_derivatives(scheme: Scheme, target, energy: str = "boundary", points=No
         ``Σ_p ‖Δf(p)‖²`` over the given interior sample ``points`` (uniform samples: equal
         weights); Δf ~ 1/r near the vertices makes the exact integral grow like log(1/h) too,
         so the sample's resolution weighs them.  On the paper's Fig. 8 none of the three gives
-        a bijective map aligned 2% inside the edges (experiments/square_to_diamond.py).
+        a bijective map aligned 2% inside the edges (coords/experiments/square_to_diamond.py).
     points : (N, 2) array_like
         Interior samples, required for ``energy="domain"``.
 

@@ -199,7 +199,7 @@ def test_accuracy_table_command(capsys):
 
 
 def test_smooth_data_study_measures_the_data_not_the_solver():
-    """Why the paper's recipe looks more accurate in ``experiments/fem_vs_bem`` (docs/bem_accuracy.md): with
+    """Why the paper's recipe looks more accurate in ``coords/experiments/fem_vs_bem`` (docs/bem_accuracy.md): with
     vertex values and per-edge averaged normal derivatives of x⁴ − y⁴ on a 16-edge square, the
     clamped-plate solution of those *data* (the Morley-σ reference with the same f, d) differs
     from x⁴ − y⁴ itself by 6.9e-2; the consistent formulation solves that problem (1.5e-3 from

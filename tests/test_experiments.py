@@ -456,6 +456,30 @@ def test_experiment_options_through_the_common_command_line(tmp_path, capsys, mo
                    r"--scheduler: an option of experiment alpha_positivity, which is not among those run \(bar_bending\)")
 
 
+def test_every_experiments_own_options_are_listed_and_are_keywords_of_its_run(capsys):
+    """For every experiment with ``add_arguments``: ``python -m experiments NAME --help`` lists
+    each of its options under "options of NAME", and each option's ``dest`` is a keyword of its
+    ``run`` (so the common command line can pass it on)."""
+    import argparse
+    import inspect
+
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = capsys.readouterr().out
+    with_options = [name for name in sorted(EXPERIMENTS) if hasattr(load(name), "add_arguments")]
+    assert "alpha_positivity" in with_options
+    for name in with_options:
+        parser = argparse.ArgumentParser()
+        load(name).add_arguments(parser)
+        actions = [a for a in parser._actions if a.dest != "help"]
+        assert actions, name
+        assert f"options of {name}" in text
+        keywords = inspect.signature(load(name).run).parameters
+        for action in actions:
+            assert action.dest in keywords, (name, action.dest)
+            assert all(flag in text for flag in action.option_strings), (name, action.option_strings)
+
+
 def test_experiment_option_error_from_run_is_one_error_line(tmp_path, capsys):
     """A value of an experiment's option that only its run can refuse (an unreachable dask
     scheduler), in a fresh process: one line, exit status 2, nothing written."""

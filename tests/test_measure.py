@@ -1,4 +1,4 @@
-"""The experiments' shared measurement helpers (experiments/_measure.py) and the registry-driven
+"""The experiments' shared measurement helpers (coords/experiments/_measure.py) and the registry-driven
 scheme lists of hermite_properties and fem_vs_bem."""
 
 from __future__ import annotations
