@@ -480,6 +480,30 @@ def test_every_experiments_own_options_are_listed_and_are_keywords_of_its_run(ca
             assert all(flag in text for flag in action.option_strings), (name, action.option_strings)
 
 
+def test_own_option_away_from_the_committed_run_writes_to_the_scratch_folder(capsys, monkeypatch):
+    """``alpha_positivity --polygons 2`` without ``--out`` is not the committed set-up: like
+    --quick it goes to the git-ignored paper_figs/quick/ (and says so), through the common
+    command line and the experiment's own; --polygons at the committed value and --scheduler
+    alone still write paper_figs/."""
+    from coords.experiments.__main__ import DEFAULT_OUT
+
+    module = load("alpha_positivity")
+    calls = []
+    monkeypatch.setattr(module, "study", lambda out, **kw: calls.append(out) or {"claims": [], "parameters":
+                                                                                {"polygons": 0}, "sweep_seconds": 0.0})
+    assert main(["alpha_positivity", "--polygons", "2"]) == 0
+    assert calls[-1] == QUICK_OUT
+    assert (f"--polygons 2 without --out: not the committed set-up, writing to {QUICK_OUT} (git-ignored)"
+            in capsys.readouterr().out)
+    assert module.main(["--polygons", "2"]) == 0
+    assert calls[-1] == QUICK_OUT
+    assert f"--polygons 2 without --out: not the committed set-up, writing to {QUICK_OUT}" in capsys.readouterr().out
+    for argv in (["--polygons", str(module.POLYGONS)], ["--scheduler", "sync"]):
+        assert main(["alpha_positivity", *argv]) == 0
+        assert calls[-1] == DEFAULT_OUT
+    capsys.readouterr()
+
+
 def test_experiment_option_error_from_run_is_one_error_line(tmp_path, capsys):
     """A value of an experiment's option that only its run can refuse (an unreachable dask
     scheduler), in a fresh process: one line, exit status 2, nothing written."""

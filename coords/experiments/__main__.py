@@ -1,7 +1,8 @@
 """python -m experiments [NAME ...] [--quick] [--out DIR] [--list] [--table] [--whys] [--explain] [options]
 
 Without ``--out`` a full run writes into ``paper_figs/`` (the committed results) and a reduced
-run (``--quick``) into ``paper_figs/quick/``, which git ignores; run from an installed wheel
+run (``--quick``, or an experiment's own option away from its committed value:
+``SETUP_OPTIONS`` of the module) into ``paper_figs/quick/``, which git ignores; run from an installed wheel
 (``coords-experiments``), those are folders of the current directory (:data:`DEFAULT_OUT`).
 
 ``--table`` prints the claims of the results and how many failing claims fall in each category
@@ -262,10 +263,16 @@ def main(argv=None) -> int:
         print("schemes:    ", ", ".join(coords.available()))
         return 0
     names = args.names or list(EXPERIMENTS)
+    options = {name: {d: getattr(args, d) for d in dests if hasattr(args, d)} for name, dests in owned.items()}
+    # an own option away from the committed run's value (SETUP_OPTIONS) makes this a reduced or
+    # different run: like --quick, it must not replace the committed results
+    off_setup = [f"--{d.replace('_', '-')} {value}" for name in names for d, value in options.get(name, {}).items()
+                 if d in getattr(load(name), "SETUP_OPTIONS", {}) and value != load(name).SETUP_OPTIONS[d]]
+    if off_setup and args.out is None:
+        out = QUICK_OUT
     reason = unwritable_reason(out)
     if reason is not None:
         parser.error(f"--out: {reason}")
-    options = {name: {d: getattr(args, d) for d in dests if hasattr(args, d)} for name, dests in owned.items()}
     for name, given in options.items():
         if given and name not in names:
             flags = ", ".join(f"--{d.replace('_', '-')}" for d in given)
@@ -305,6 +312,9 @@ def main(argv=None) -> int:
     if args.quick and args.out is None:
         print(f"--quick without --out: writing to {out} (git-ignored), not to the committed {DEFAULT_OUT}",
               flush=True)
+    elif off_setup and args.out is None:
+        print(f"{', '.join(off_setup)} without --out: not the committed set-up, writing to {out} "
+              f"(git-ignored), not to the committed {DEFAULT_OUT}", flush=True)
     failed = []
     for i, name in enumerate(names, 1):
         start = time.perf_counter()

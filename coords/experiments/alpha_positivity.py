@@ -81,6 +81,10 @@ CONNECT_TIMEOUT = "5s"
 NEGATIVE_TOL = 1e-3
 POLYGONS = 60
 QUICK_POLYGONS = 8
+#: own options that change what is computed -> their value in the committed full run: a run
+#: with another value is not the committed result and, without --out, writes to the git-ignored
+#: paper_figs/quick/ (``--scheduler`` only decides where the same tasks run)
+SETUP_OPTIONS = {"polygons": POLYGONS}
 QUICK_MAX_SIZE = 24
 WELL_SHAPED = {"min_rel": 0.01, "min_angle_deg": 5.0}
 
@@ -337,10 +341,14 @@ def main(argv=None) -> int:
                         help="reduced sweep, for tests; writes to paper_figs/quick/ (git-ignored) unless --out")
     parser.add_argument("--out", help="output folder (default: paper_figs/, or paper_figs/quick/ with --quick)")
     args = parser.parse_args(argv)
-    out = output_folder(args.out, args.quick)
+    off_setup = args.polygons is not None and args.polygons != POLYGONS
+    out = output_folder(args.out, args.quick or off_setup)
     reason = unwritable_reason(out)
     if reason is not None:
         parser.error(f"--out: {reason}")
+    if off_setup and not args.quick and args.out is None:
+        print(f"--polygons {args.polygons} without --out: not the committed set-up, writing to {out} "
+              "(git-ignored)", flush=True)
     try:
         with heartbeat("alpha_positivity", stream=sys.stdout):  # a line every 30 s
             result = study(out, quick=args.quick, scheduler=args.scheduler, polygons=args.polygons)
