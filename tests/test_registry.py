@@ -17,7 +17,7 @@ import pytest
 import coords
 import coords.p2p as p2p
 import coords.schemes
-import coords.experiments
+from coords import experiments
 from coords import evaluation, shapes
 from coords._registry import Registry
 from coords.fem import FEMScheme
