@@ -116,36 +116,58 @@ def build_wheel(tmp_path) -> Path:
 @pytest.mark.slow
 def test_the_wheel_adds_only_the_name_coords(tmp_path):
     """The built wheel's files all live under ``coords/`` (and its dist-info): no top-level
-    ``compare`` or ``experiments``; the console scripts point into ``coords``; unpacked alone
-    on the path, its ``coords`` imports, its console scripts' targets resolve, and
-    ``coords-experiments`` would write into the current folder, not next to the package."""
+    ``compare`` or ``experiments``.  Installed with ``--no-deps`` into a fresh virtual
+    environment (seeing this one's packages for the dependencies), it adds exactly ``coords``
+    and its dist-info to site-packages; from a folder outside the checkout, ``coords`` imports
+    from there, the three console scripts run, and ``coords-experiments`` would write into the
+    current folder, not next to the package."""
     wheel = build_wheel(tmp_path)
     with zipfile.ZipFile(wheel) as archive:
         names = archive.namelist()
         info = next(n for n in names if n.endswith(".dist-info/entry_points.txt")).split("/")[0]
         top_level = archive.read(f"{info}/top_level.txt").decode().split()
         entry_points = archive.read(f"{info}/entry_points.txt").decode()
-        archive.extractall(tmp_path / "site")
     assert {n.split("/")[0] for n in names} == {"coords", info}
     assert top_level == ["coords"]
     assert "coords/compare/benchmark.py" in names and "coords/experiments/__main__.py" in names
     assert "coords/data/giraffe.svg" in names  # package data travels too
     for command, target in console_scripts().items():
         assert f"{command} = {target}" in entry_points and target.startswith("coords.")
-    code = ("import importlib, coords\n"
-            "print(coords.__file__)\n"
-            f"for target in {sorted(console_scripts().values())!r}:\n"
-            "    module, _, attr = target.partition(':')\n"
-            "    assert callable(getattr(importlib.import_module(module), attr)), target\n"
-            "from coords.experiments.__main__ import DEFAULT_OUT, QUICK_OUT, checkout_root\n"
-            "print(checkout_root(), DEFAULT_OUT, QUICK_OUT)\n")
-    env = {**os.environ, "PYTHONPATH": str(tmp_path / "site")}
-    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
-                          timeout=300)
+
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True, timeout=300)
+    python, bin_ = venv / "bin" / "python", venv / "bin"
+    site = Path(subprocess.run([python, "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
+                               capture_output=True, text=True, check=True).stdout.strip())
+    before = set(p.name for p in site.iterdir())
+    # --ignore-installed: this environment's editable coords must not count as "already satisfied"
+    subprocess.run([python, "-m", "pip", "install", "--quiet", "--no-deps", "--no-index", "--ignore-installed",
+                    str(wheel)], check=True, capture_output=True, timeout=300)
+    added = set(p.name for p in site.iterdir()) - before
+    assert added == {"coords", info}, added
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+
+    def run(*argv):
+        return subprocess.run([str(a) for a in argv], cwd=elsewhere, env=env, capture_output=True, text=True,
+                              timeout=300)
+
+    done = run(python, "-c", "import coords, coords.p2p\n"
+                             "from coords.experiments.__main__ import DEFAULT_OUT, QUICK_OUT, checkout_root\n"
+                             "print(coords.__file__, checkout_root(), DEFAULT_OUT, QUICK_OUT)")
     assert done.returncode == 0, done.stderr
-    where, outs = done.stdout.strip().splitlines()
-    assert Path(where) == tmp_path / "site" / "coords" / "__init__.py"
-    assert outs.split() == ["None", "paper_figs", str(Path("paper_figs") / "quick")]
+    assert done.stdout.split() == [str(site / "coords" / "__init__.py"), "None", "paper_figs",
+                                   str(Path("paper_figs") / "quick")]
+    listed = run(bin_ / "coords-experiments", "--list")
+    assert listed.returncode == 0 and listed.stdout.startswith("experiments: alpha_positivity, "), listed.stderr
+    refused = run(bin_ / "coords-benchmark", "--grid", "0")
+    assert refused.returncode == 2 and refused.stdout == ""
+    assert [l for l in refused.stderr.splitlines() if "error:" in l] == [
+        "python -m compare.benchmark: error: --grid must be >= 2, got 0"]
+    helped = run(bin_ / "coords-view", "--help")
+    assert helped.returncode == 0 and helped.stdout.startswith("usage: "), helped.stderr
+    assert sorted(p.name for p in elsewhere.iterdir()) == []  # nothing written where they ran
 
 
 #: the checkout's commands (README, docs) -> the start of their usage line (None: a command
