@@ -18,15 +18,16 @@ def _positive_finite(value) -> bool:
 
 @pytest.fixture(scope="module")
 def reduced():
-    """One reduced run (the first 3 steps of the 20-step drag, a ~400-vertex ARAP mesh): the
-    thickness build on the giraffe dominates, so the tests share it."""
-    return benchmark.run_p2p(steps=20, arap_vertices=400, first=3)
+    """One reduced run: the drag in 3 steps (``python -m compare.benchmark p2p --steps 3``,
+    whose large steps once ended in NotConverged), a ~400-vertex ARAP mesh; the thickness
+    build on the giraffe dominates, so the tests share it."""
+    return benchmark.run_p2p(steps=3, arap_vertices=400)
 
 
 @pytest.mark.slow
 def test_p2p_benchmark_returns_positive_finite_times(reduced):
     r = reduced
-    assert r["steps"] == 20 and r["timed_steps"] == 3 and r["cage_vertices"] == 101 and r["unknowns"] == 202
+    assert r["steps"] == 3 and r["timed_steps"] == 3 and r["cage_vertices"] == 101 and r["unknowns"] == 202
     assert r["control_points"] == 6
     assert r["sample_points"] == r["arap_mesh_vertices"] > 100
     t = r["thickness"]
@@ -68,7 +69,7 @@ def test_p2p_benchmark_command_line_prints_the_table(reduced, capsys, monkeypatc
 
     def run_p2p(steps, arap_vertices, first):  # the reduced run, not a second one
         calls.append((steps, arap_vertices, first))
-        return reduced
+        return {**reduced, "steps": 20}  # as if its 3 steps were the first 3 of 20
 
     monkeypatch.setattr(benchmark, "run_p2p", run_p2p)
     benchmark.main(["p2p", "--first", "3", "--arap-vertices", "400"])
@@ -83,6 +84,10 @@ def test_p2p_benchmark_command_line_prints_the_table(reduced, capsys, monkeypatc
     assert "<= 10 ms:" in out and "<= ARAP at matched accuracy 0.01" in out and "CPU ARAP/ours" in out
     guard = reduced["thickness"]["edge_guard_steps"]
     assert f"edge guard active in {guard} of 3 steps" in out
+    # every step timed: no "(the first ...)"
+    monkeypatch.setattr(benchmark, "run_p2p", lambda steps, arap_vertices, first: reduced)
+    benchmark.main(["p2p", "--steps", "3", "--arap-vertices", "400"])
+    assert "p2p drag giraffe/fig7: 3 warm-started steps, 101 cage vertices" in capsys.readouterr().out
 
 
 def test_benchmark_help_documents_every_mode(capsys):

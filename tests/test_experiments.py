@@ -386,19 +386,21 @@ def test_argparse_mistakes_are_one_error_line_too(capsys):
 
 def test_quick_run_without_out_writes_to_the_ignored_scratch_folder(capsys):
     """--quick without --out writes paper_figs/quick/ (git-ignored), says so, and leaves the
-    committed paper_figs/ untouched (``git status`` clean there)."""
-    def status():
-        return subprocess.run(["git", "status", "--porcelain", "--untracked-files=all", "paper_figs"],
+    committed paper_figs/ untouched (``git status`` clean there) and the rest of the checkout as
+    it was (``git status`` of the whole checkout unchanged)."""
+    def status(*paths):
+        return subprocess.run(["git", "status", "--porcelain", "--untracked-files=all", *paths],
                               cwd=COMMITTED.parent, capture_output=True, text=True, check=True).stdout
 
-    before = status()
+    before, everything = status("paper_figs"), status()
     (QUICK_OUT / "biharmonic_fields.json").unlink(missing_ok=True)
     assert main(["biharmonic_fields", "--quick"]) == 0
     out = capsys.readouterr().out
     assert f"--quick without --out: writing to {QUICK_OUT} (git-ignored)" in out
     assert f"-> {QUICK_OUT}" in out
     assert (QUICK_OUT / "biharmonic_fields.json").is_file()
-    assert status() == before == ""
+    assert status("paper_figs") == before == ""
+    assert status() == everything
 
 
 def test_out_that_cannot_be_written_is_one_error_line(tmp_path, capsys):

@@ -1,9 +1,10 @@
 """python -m experiments [NAME ...] [--quick] [--out DIR] [--list] [--table] [--whys] [--explain] [options]
 
 Without ``--out`` a full run writes into ``paper_figs/`` (the committed results) and a reduced
-run (``--quick``, or an experiment's own option away from its committed value:
-``SETUP_OPTIONS`` of the module) into ``paper_figs/quick/``, which git ignores; run from an installed wheel
+run (``--quick``, or an experiment's own option away from its committed value: the module's
+``SETUP_OPTIONS``) into ``paper_figs/quick/``, which git ignores; run from an installed wheel
 (``coords-experiments``), those are folders of the current directory (:data:`DEFAULT_OUT`).
+While an experiment runs, a progress line follows at least every 30 s.
 
 ``--table`` prints the claims of the results and how many failing claims fall in each category
 (``_common.CATEGORIES``), ``--whys`` every failing claim with its category and why; ``--explain`` attaches an experiment module's ``WHY`` (category and why
