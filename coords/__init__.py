@@ -11,8 +11,7 @@ imported on first access only.
 ((1, 4), (1, 4))
 """
 
-import importlib as _importlib
-
+from ._lazy import submodule_attributes as _submodule_attributes
 from .cage import Cage, Refinement, as_cage
 from .io import load_cage
 from .registry import ALIASES, Option, Scheme, available, make, register, scheme_class, unavailable
@@ -21,27 +20,12 @@ from . import schemes  # noqa: F401  (registers the built-in schemes)
 
 #: submodules reachable as ``coords.NAME`` after ``import coords`` (imported on first access
 #: when the schemes did not already import them; coords.p2p pulls in libigl's ARAP and more)
-SUBMODULES = ("bem", "cage", "compare", "deform", "evaluation", "experiments", "fem", "geometry", "io",
-              "kernels", "lightning", "p2p", "random_polygons", "result", "schemes", "shapes")
+SUBMODULES = ("bem", "cage", "compare", "data", "deform", "evaluation", "experiments", "fem", "geometry", "io",
+              "kernels", "lightning", "p2p", "random_polygons", "registry", "result", "schemes", "shapes")
 
-
-def __getattr__(name: str):
-    """Import submodule ``name`` of :data:`SUBMODULES` on first access (PEP 562).
-
-    Raises
-    ------
-    AttributeError
-        For any other name.
-    """
-    if name in SUBMODULES:
-        return _importlib.import_module(f"{__name__}.{name}")
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    """The module's names, the lazily imported submodules included."""
-    return sorted(set(globals()) | set(SUBMODULES))
-
+# PEP 562: coords.NAME imports submodule NAME of SUBMODULES on first access; other names raise
+# AttributeError
+__getattr__, __dir__ = _submodule_attributes(__name__, SUBMODULES, globals())
 
 __all__ = [
     "ALIASES", "Cage", "Refinement", "as_cage", "Coordinates", "Option", "Scheme",

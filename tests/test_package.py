@@ -53,6 +53,35 @@ def test_every_listed_submodule_is_reachable_and_in_dir():
     assert "make" in dir(coords)  # the ordinary names stay listed
 
 
+def test_every_public_submodule_is_an_attribute_after_import_coords():
+    """In a fresh interpreter, after only ``import coords``: every public submodule of coords,
+    of coords.compare and of each library subpackage (pkgutil's listing, so a new module cannot
+    be missed) is reachable by attribute access from ``coords`` (imported then, if it was not).
+    Not walked: coords.experiments' modules (reached by name: ``coords.experiments.load``) and
+    the viewer's (commands: ``python -m compare.viewer``)."""
+    code = ("import importlib, json, pkgutil, coords\n"
+            "missing, stack = [], ['coords']\n"
+            "while stack:\n"
+            "    package = stack.pop()\n"
+            "    module = importlib.import_module(package)\n"
+            "    for info in pkgutil.iter_modules(module.__path__):\n"
+            "        if info.name.startswith('_') or package in ('coords.experiments', 'coords.compare.viewer'):\n"
+            "            continue\n"
+            "        target = coords\n"
+            "        try:\n"
+            "            for part in f'{package}.{info.name}'.split('.')[1:]:\n"
+            "                target = getattr(target, part)\n"
+            "        except AttributeError:\n"
+            "            missing.append(f'{package}.{info.name}')\n"
+            "            continue\n"
+            "        if info.ispkg:\n"
+            "            stack.append(f'{package}.{info.name}')\n"
+            "print(json.dumps(missing))\n")
+    done = run_python(code)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout.strip().splitlines()[-1]) == []
+
+
 def test_unknown_attribute_is_an_attribute_error():
     with pytest.raises(AttributeError, match=r"module 'coords' has no attribute 'no_such_thing'"):
         coords.no_such_thing  # noqa: B018

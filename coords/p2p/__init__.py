@@ -8,6 +8,7 @@
 [[2.0, 1.0]]
 """
 
+from .._lazy import submodule_attributes as _submodule_attributes
 from .base import (METHODS, Deformer, NotConverged, P2PResult, available, control_points_array, make,
                    method_class, register, unavailable)
 
@@ -29,3 +30,9 @@ MODULES = {
 for _name, _module in MODULES.items():
     METHODS.declare(_name, _module)
 METHODS.load_all()
+
+#: submodules reachable as ``coords.p2p.NAME``; those the methods did not import (``shapes``,
+#: the packaged shapes, read from SVG with the ``io`` extra) are imported on first access
+SUBMODULES = ("arap", "base", "bbw_lbs", "fit", "mesh", "mls", "shapes", "thickness", "vhm")
+
+__getattr__, __dir__ = _submodule_attributes(__name__, SUBMODULES, globals())
