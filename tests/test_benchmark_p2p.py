@@ -1,13 +1,15 @@
-"""The p2p mode of compare.benchmark on a reduced setting: structure and output, no timed checks."""
+"""The p2p mode of coords.compare.benchmark on a reduced setting: structure and output, no timed checks."""
 
 from __future__ import annotations
 
 import math
+import time
 
 import pytest
 
 import cli_checks
-from compare import benchmark
+from coords import _progress
+from coords.compare import benchmark
 
 
 def _positive_finite(value) -> bool:
@@ -16,15 +18,16 @@ def _positive_finite(value) -> bool:
 
 @pytest.fixture(scope="module")
 def reduced():
-    """One reduced run (the first 3 steps of the 20-step drag, a ~400-vertex ARAP mesh): the
-    thickness build on the giraffe dominates, so the tests share it."""
-    return benchmark.run_p2p(steps=20, arap_vertices=400, first=3)
+    """One reduced run: the drag in 3 steps (``python -m compare.benchmark p2p --steps 3``,
+    whose large steps once ended in NotConverged), a ~400-vertex ARAP mesh; the thickness
+    build on the giraffe dominates, so the tests share it."""
+    return benchmark.run_p2p(steps=3, arap_vertices=400)
 
 
 @pytest.mark.slow
 def test_p2p_benchmark_returns_positive_finite_times(reduced):
     r = reduced
-    assert r["steps"] == 20 and r["timed_steps"] == 3 and r["cage_vertices"] == 101 and r["unknowns"] == 202
+    assert r["steps"] == 3 and r["timed_steps"] == 3 and r["cage_vertices"] == 101 and r["unknowns"] == 202
     assert r["control_points"] == 6
     assert r["sample_points"] == r["arap_mesh_vertices"] > 100
     t = r["thickness"]
@@ -66,7 +69,7 @@ def test_p2p_benchmark_command_line_prints_the_table(reduced, capsys, monkeypatc
 
     def run_p2p(steps, arap_vertices, first):  # the reduced run, not a second one
         calls.append((steps, arap_vertices, first))
-        return reduced
+        return {**reduced, "steps": 20}  # as if its 3 steps were the first 3 of 20
 
     monkeypatch.setattr(benchmark, "run_p2p", run_p2p)
     benchmark.main(["p2p", "--first", "3", "--arap-vertices", "400"])
@@ -81,6 +84,10 @@ def test_p2p_benchmark_command_line_prints_the_table(reduced, capsys, monkeypatc
     assert "<= 10 ms:" in out and "<= ARAP at matched accuracy 0.01" in out and "CPU ARAP/ours" in out
     guard = reduced["thickness"]["edge_guard_steps"]
     assert f"edge guard active in {guard} of 3 steps" in out
+    # every step timed: no "(the first ...)"
+    monkeypatch.setattr(benchmark, "run_p2p", lambda steps, arap_vertices, first: reduced)
+    benchmark.main(["p2p", "--steps", "3", "--arap-vertices", "400"])
+    assert "p2p drag giraffe/fig7: 3 warm-started steps, 101 cage vertices" in capsys.readouterr().out
 
 
 def test_benchmark_help_documents_every_mode(capsys):
@@ -101,3 +108,32 @@ def test_benchmark_help_documents_every_mode(capsys):
 def test_p2p_option_mistakes_are_one_error_line(capsys, argv, message):
     """Refused before any timing: exit status 2, and the usage plus one ``error:`` line."""
     cli_checks.usage_and_error_line(capsys, benchmark.main, argv, "python -m compare.benchmark", message)
+
+
+class _Stop(Exception):
+    """Ends the command after the stand-in run (nothing is timed)."""
+
+
+def test_p2p_warns_before_its_slow_set_up_and_reports_progress(capsys, monkeypatch):
+    """``p2p`` prints one warning line on stderr (why it takes minutes) before the run starts,
+    then a progress line every :data:`coords._progress.EVERY` seconds while it runs (30 s;
+    0.05 s here, with a stand-in run of 0.3 s); stdout stays for the table."""
+    seen = []
+
+    def run_p2p(steps, arap_vertices, first):
+        seen.append(capsys.readouterr().err)  # what was printed before the run started
+        time.sleep(0.3)
+        raise _Stop
+
+    monkeypatch.setattr(_progress, "EVERY", 0.05)
+    monkeypatch.setattr(benchmark, "run_p2p", run_p2p)
+    with pytest.raises(_Stop):
+        benchmark.main(["p2p", "--first", "1"])
+    assert seen == ["python -m compare.benchmark: warning: this takes minutes: building the thickness "
+                    "deformer on the giraffe (a biharmonic_bem set-up over its 101 edges) and the truly "
+                    "converged libigl ARAP solve of every frame (over a thousand local/global iterations "
+                    "each); a progress line follows every 0.05 s\n"]
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    assert len(lines) >= 2 and captured.out == ""
+    assert all(line.startswith("python -m compare.benchmark p2p: still running, ") for line in lines), lines

@@ -7,6 +7,7 @@ import os
 import re
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -15,9 +16,10 @@ from threadpoolctl import threadpool_limits
 
 import cli_checks
 import coords
-from experiments import EXPERIMENTS, load
-from experiments.__main__ import QUICK_OUT, main
-from experiments._common import CATEGORIES, category_counts, explain, module_whys
+from coords import _progress
+from coords.experiments import EXPERIMENTS, load
+from coords.experiments.__main__ import QUICK_OUT, main
+from coords.experiments._common import CATEGORIES, category_counts, explain, module_whys
 
 COMMITTED = Path(__file__).resolve().parent.parent / "paper_figs"
 
@@ -114,6 +116,24 @@ def test_command_line(tmp_path, capsys):
     held = sum(c["holds"] for c in written)
     assert f"biharmonic_fields: {held}/{len(written)} claims hold" in out
     one_error_line(capsys, ["no_such_experiment"], r"unknown experiment\(s\) no_such_experiment; available: ")
+
+
+def test_a_long_experiment_prints_progress_lines(tmp_path, capsys, monkeypatch):
+    """While an experiment runs, ``[i/n] NAME: still running, T s`` every
+    :data:`coords._progress.EVERY` seconds (30 s; 0.05 s here, with a stand-in run of 0.3 s),
+    between its start and end lines."""
+    def run(out, quick=False):
+        time.sleep(0.3)
+        return {"claims": []}
+
+    monkeypatch.setattr(_progress, "EVERY", 0.05)
+    monkeypatch.setattr(load("bar_bending"), "run", run)
+    assert main(["bar_bending", "--quick", "--out", str(tmp_path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "[1/1] bar_bending ..."
+    assert lines[-1].startswith("[1/1] bar_bending: 0/0 claims hold, ")
+    assert len(lines) >= 4
+    assert all(line.startswith("[1/1] bar_bending: still running, ") for line in lines[1:-1]), lines
 
 
 def test_table_has_one_row_per_committed_claim(capsys):
@@ -246,7 +266,7 @@ def readme_table(header: str) -> list:
 
 
 def test_benchmark_runs_on_a_small_grid():
-    from compare import benchmark
+    from coords.compare import benchmark
 
     for formulation in ("consistent", "paper"):
         r = benchmark.run(grid=40, vertices=20, repeat=1, formulation=formulation)
@@ -263,7 +283,7 @@ def test_benchmark_runs_on_a_small_grid():
 def test_benchmark_main_prints_the_run_it_made(capsys, monkeypatch):
     """python -m compare.benchmark (bem mode) on a small grid: one header line and six rows,
     the timings and ratios of the run it made (recorded by wrapping the real run)."""
-    from compare import benchmark
+    from coords.compare import benchmark
 
     real, made = benchmark.run, []
 
@@ -287,7 +307,7 @@ def test_benchmark_main_prints_the_run_it_made(capsys, monkeypatch):
 
 
 def test_benchmark_command_line_documents_its_options(capsys):
-    from compare import benchmark
+    from coords.compare import benchmark
 
     with pytest.raises(SystemExit) as exit_info:
         benchmark.main(["--help"])
@@ -307,7 +327,7 @@ def test_benchmark_command_line_documents_its_options(capsys):
 def test_benchmark_sizes_that_time_nothing_are_one_error_line(capsys, monkeypatch, argv, message):
     """Refused before any timing (``run`` is never called): exit status 2, the usage and one
     ``error:`` line; ``run`` itself raises ValueError for them too."""
-    from compare import benchmark
+    from coords.compare import benchmark
 
     real = benchmark.run
     monkeypatch.setattr(benchmark, "run", lambda *args: pytest.fail("timed despite the error"))
@@ -366,19 +386,21 @@ def test_argparse_mistakes_are_one_error_line_too(capsys):
 
 def test_quick_run_without_out_writes_to_the_ignored_scratch_folder(capsys):
     """--quick without --out writes paper_figs/quick/ (git-ignored), says so, and leaves the
-    committed paper_figs/ untouched (``git status`` clean there)."""
-    def status():
-        return subprocess.run(["git", "status", "--porcelain", "--untracked-files=all", "paper_figs"],
+    committed paper_figs/ untouched (``git status`` clean there) and the rest of the checkout as
+    it was (``git status`` of the whole checkout unchanged)."""
+    def status(*paths):
+        return subprocess.run(["git", "status", "--porcelain", "--untracked-files=all", *paths],
                               cwd=COMMITTED.parent, capture_output=True, text=True, check=True).stdout
 
-    before = status()
+    before, everything = status("paper_figs"), status()
     (QUICK_OUT / "biharmonic_fields.json").unlink(missing_ok=True)
     assert main(["biharmonic_fields", "--quick"]) == 0
     out = capsys.readouterr().out
     assert f"--quick without --out: writing to {QUICK_OUT} (git-ignored)" in out
     assert f"-> {QUICK_OUT}" in out
     assert (QUICK_OUT / "biharmonic_fields.json").is_file()
-    assert status() == before == ""
+    assert status("paper_figs") == before == ""
+    assert status() == everything
 
 
 def test_out_that_cannot_be_written_is_one_error_line(tmp_path, capsys):
@@ -395,6 +417,10 @@ def test_out_that_cannot_be_written_is_one_error_line(tmp_path, capsys):
         one_error_line(capsys, ["bar_bending", "--quick", "--out", str(locked / "new")],
                        r"--out: cannot create folder .*new: .*locked is not writable$")
         one_error_line(capsys, ["bar_bending", "--quick", "--out", str(locked)], r"--out: folder .*locked is not writable$")
+    if Path("/proc/self").is_dir():  # Linux: a virtual file system refuses even root
+        one_error_line(capsys, ["bar_bending", "--quick", "--out", "/proc/new"],
+                       r"--out: cannot create folder /proc/new: /proc is not writable \(.+\)$")
+        one_error_line(capsys, ["bar_bending", "--quick", "--out", "/proc"], r"--out: folder /proc is not writable \(.+\)$")
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["file.txt"] + (["locked"] if os.geteuid() else []))
 
 
@@ -430,6 +456,54 @@ def test_experiment_options_through_the_common_command_line(tmp_path, capsys, mo
                    r"argument --polygons: expected a positive integer, got '0'")
     one_error_line(capsys, ["bar_bending", "--scheduler", "sync", "--out", str(tmp_path)],
                    r"--scheduler: an option of experiment alpha_positivity, which is not among those run \(bar_bending\)")
+
+
+def test_every_experiments_own_options_are_listed_and_are_keywords_of_its_run(capsys):
+    """For every experiment with ``add_arguments``: ``python -m experiments NAME --help`` lists
+    each of its options under "options of NAME", and each option's ``dest`` is a keyword of its
+    ``run`` (so the common command line can pass it on)."""
+    import argparse
+    import inspect
+
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = capsys.readouterr().out
+    with_options = [name for name in sorted(EXPERIMENTS) if hasattr(load(name), "add_arguments")]
+    assert "alpha_positivity" in with_options
+    for name in with_options:
+        parser = argparse.ArgumentParser()
+        load(name).add_arguments(parser)
+        actions = [a for a in parser._actions if a.dest != "help"]
+        assert actions, name
+        assert f"options of {name}" in text
+        keywords = inspect.signature(load(name).run).parameters
+        for action in actions:
+            assert action.dest in keywords, (name, action.dest)
+            assert all(flag in text for flag in action.option_strings), (name, action.option_strings)
+
+
+def test_own_option_away_from_the_committed_run_writes_to_the_scratch_folder(capsys, monkeypatch):
+    """``alpha_positivity --polygons 2`` without ``--out`` is not the committed set-up: like
+    --quick it goes to the git-ignored paper_figs/quick/ (and says so), through the common
+    command line and the experiment's own; --polygons at the committed value and --scheduler
+    alone still write paper_figs/."""
+    from coords.experiments.__main__ import DEFAULT_OUT
+
+    module = load("alpha_positivity")
+    calls = []
+    monkeypatch.setattr(module, "study", lambda out, **kw: calls.append(out) or {"claims": [], "parameters":
+                                                                                {"polygons": 0}, "sweep_seconds": 0.0})
+    assert main(["alpha_positivity", "--polygons", "2"]) == 0
+    assert calls[-1] == QUICK_OUT
+    assert (f"--polygons 2 without --out: not the committed set-up, writing to {QUICK_OUT} (git-ignored)"
+            in capsys.readouterr().out)
+    assert module.main(["--polygons", "2"]) == 0
+    assert calls[-1] == QUICK_OUT
+    assert f"--polygons 2 without --out: not the committed set-up, writing to {QUICK_OUT}" in capsys.readouterr().out
+    for argv in (["--polygons", str(module.POLYGONS)], ["--scheduler", "sync"]):
+        assert main(["alpha_positivity", *argv]) == 0
+        assert calls[-1] == DEFAULT_OUT
+    capsys.readouterr()
 
 
 def test_experiment_option_error_from_run_is_one_error_line(tmp_path, capsys):
