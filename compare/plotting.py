@@ -14,6 +14,35 @@ import numpy as np  # noqa: E402
 
 import coords  # noqa: E402
 
+#: One style for every figure of the experiments: fonts and sizes (applied on import).
+STYLE = {"font.family": "DejaVu Sans", "font.size": 9, "axes.titlesize": 9, "axes.labelsize": 9,
+         "figure.titlesize": 12, "legend.fontsize": 8, "xtick.labelsize": 8, "ytick.labelsize": 8,
+         "savefig.dpi": 110}
+plt.rcParams.update(STYLE)
+#: Colours shared by the figures: the source cage, target cages, control points (their
+#: targets), marked defects (folded samples, seams) and the checkerboard's two squares.
+SOURCE_COLOR, TARGET_COLOR, HANDLE_COLOR, DEFECT_COLOR = "black", "tab:blue", "tab:red", "magenta"
+CHECKER_COLORS = ("#d9d9d9", "#4d4d4d")
+#: Readable labels of the methods and maps the experiments key their results by.
+READABLE = {
+    "arap": "ARAP", "asap": "ASAP", "vhm": "VHM", "mls_rigid": "MLS (rigid)", "mls_similarity": "MLS (similarity)",
+    "mls_affine": "MLS (affine)", "thickness": "ours (thickness)", "bbw": "BBW", "bbw_auto": "BBW, automatic rotations",
+    "bbw_hand": "BBW, hand-set rotations", "harmonic": "harmonic", "mean_value": "mean value",
+    "biharmonic_s1": "biharmonic, s = 1", "biharmonic_ahap": "biharmonic, AHAP",
+    "biharmonic_ahap_domain": "biharmonic, AHAP (domain energy)",
+    "biharmonic_ahap_regular": "biharmonic, AHAP (regular energy)",
+}
+
+
+def readable(key: str) -> str:
+    """The figure label of a result key (``READABLE``; unknown keys with '_' as spaces)."""
+    return READABLE.get(key, key.replace("_", " "))
+
+
+def figure_title(fig, text: str, figure: int | str) -> None:
+    """Title a figure with the paper's figure number: ``"text (paper Fig. figure)"``."""
+    fig.suptitle(f"{text} (paper Fig. {figure})")
+
 
 def render_mesh(cage: coords.Cage, resolution: int = 120) -> mtri.Triangulation:
     """A triangulation of the cage for drawing fields: grid points inside plus boundary samples,
@@ -281,7 +310,7 @@ def _split_at_lines(u: np.ndarray) -> np.ndarray:
     return np.vstack(out)
 
 
-def draw_deformed(ax, mesh: CheckerMesh, image: np.ndarray, colors=("#d9d9d9", "#4d4d4d"), alpha=1.0):
+def draw_deformed(ax, mesh: CheckerMesh, image: np.ndarray, colors=CHECKER_COLORS, alpha=1.0):
     """Draw a checkerboard at the mapped vertices of a :func:`checker_mesh` (a deformed image).
 
     Each piece of a checker square (``mesh.loops``, mapped vertex by vertex) is filled with its
@@ -322,5 +351,6 @@ def draw_deformed(ax, mesh: CheckerMesh, image: np.ndarray, colors=("#d9d9d9", "
     ax.set_axis_off()
 
 
-__all__ = ["CheckerMesh", "TEXTURE_AREA", "TEXTURE_MIN_ANGLE", "checker_mesh", "draw_cage", "draw_deformed",
-           "draw_field", "plt", "render_mesh"]
+__all__ = ["CHECKER_COLORS", "CheckerMesh", "DEFECT_COLOR", "HANDLE_COLOR", "READABLE", "SOURCE_COLOR", "STYLE",
+           "TARGET_COLOR", "TEXTURE_AREA", "TEXTURE_MIN_ANGLE", "checker_mesh", "draw_cage", "draw_deformed",
+           "draw_field", "figure_title", "plt", "readable", "render_mesh"]

@@ -17,7 +17,7 @@ import coords
 from coords.geometry import triangle_doubled_areas
 from coords.deform import cage_map, target_normals
 from compare import metrics
-from compare.plotting import draw_cage, draw_deformed
+from compare.plotting import SOURCE_COLOR, TARGET_COLOR, draw_cage, draw_deformed, figure_title
 from ._common import FORMULATIONS, LABELS, claim, off_virtual_vertices
 
 # ---------------------------------------------------------------- Hermite residuals (Eq. 7)
@@ -226,22 +226,21 @@ def measurement_sample(cage: coords.Cage, resolution: int) -> Sample:
 
 
 # ---------------------------------------------------------------- figures
-def draw_maps(axes, tri, source, target, images, titles, name: str, texture, suptitle: str, top: float) -> None:
-    """The figure of cage deformations: the source panel (the texture of the plotting mesh
-    ``tri`` in place and the cage ``source``, titled ``source (name)``), then one panel per key
-    of ``titles`` (key -> title): the texture at ``images[key]`` (the mapped vertices of ``tri``,
-    (N, 2)) and the target cage (vertices ``target``) in red; the figure titled ``suptitle``
-    (the panels laid out below ``top``, a fraction of the figure height).
-
-    ``texture``: ``(kind, period)`` of ``compare.plotting.draw_deformed``.
+def draw_maps(axes, tri, source, target, images, titles, name: str, suptitle: str, figure, top: float) -> None:
+    """The figure of cage deformations: the source panel (the checkerboard of the plotting mesh
+    ``tri``, a ``compare.plotting.checker_mesh``, in place and the cage ``source``, titled
+    ``source (name)``), then one panel per key of ``titles`` (key -> title): the checkerboard at
+    ``images[key]`` (the mapped vertices of ``tri``, (N, 2)) and the target cage (vertices
+    ``target``); the figure titled ``suptitle`` with the paper's ``figure`` number (the panels
+    laid out below ``top``, a fraction of the figure height).
     """
-    draw_deformed(axes[0], tri, np.column_stack([tri.x, tri.y]), *texture)
-    draw_cage(axes[0], source, color="k")
-    axes[0].set_title(f"source ({name})", fontsize=10)
+    draw_deformed(axes[0], tri, tri.points)
+    draw_cage(axes[0], source, color=SOURCE_COLOR)
+    axes[0].set_title(f"source ({name})")
     for ax, (key, title) in zip(axes[1:], titles.items()):
-        draw_deformed(ax, tri, images[key], *texture)
-        draw_cage(ax, target, color="tab:red")
-        ax.set_title(title, fontsize=9)
-    figure = axes[0].figure
-    figure.suptitle(suptitle)
-    figure.tight_layout(rect=(0, 0, 1, top))
+        draw_deformed(ax, tri, images[key])
+        draw_cage(ax, target, color=TARGET_COLOR)
+        ax.set_title(title)
+    fig = axes[0].figure
+    figure_title(fig, suptitle, figure)
+    fig.tight_layout(rect=(0, 0, 1, top))

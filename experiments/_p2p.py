@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 import coords.p2p as p2p
-from compare.plotting import draw_cage, draw_deformed, render_mesh
+from compare.plotting import HANDLE_COLOR, TARGET_COLOR, checker_mesh, draw_cage, draw_deformed, figure_title
 
 #: Central-difference step for map Jacobians, relative to the shape's diameter.
 FD_STEP = 1e-4
@@ -106,38 +106,38 @@ def jacobian_spread(jac: np.ndarray) -> float:
     return float(np.linalg.norm(jac - mean, axis=(1, 2)).max() / np.linalg.norm(mean))
 
 
-def draw_result(ax, cage, tri, result, title, period, show_cage=True):
-    """One panel: the textured shape at its mapped position, the control points' targets, and
-    the target cage of cage-based methods."""
-    image = result.map(np.column_stack([tri.x, tri.y]))
-    draw_deformed(ax, tri, image, "checker", period)
+def draw_result(ax, cage, tri, result, title, show_cage=True):
+    """One panel: the checkerboard of ``tri`` (a ``compare.plotting.checker_mesh``) at its
+    mapped position, the control points' targets, and the target cage of cage-based methods."""
+    draw_deformed(ax, tri, result.map(tri.points))
     if show_cage and result.target_vertices is not None:
-        draw_cage(ax, result.target_vertices, color="tab:blue", lw=0.8)
-    ax.plot(result.targets[:, 0], result.targets[:, 1], "o", color="tab:red", ms=5)
-    ax.set_title(title, fontsize=9)
+        draw_cage(ax, result.target_vertices, color=TARGET_COLOR, lw=0.8)
+    ax.plot(result.targets[:, 0], result.targets[:, 1], "o", color=HANDLE_COLOR, ms=5)
+    ax.set_title(title)
 
 
-def draw_panels(axes, cage, tri, deformers, points, results, titles, period, xlim, ylim, suptitle, top):
+def draw_panels(axes, cage, tri, deformers, points, results, titles, xlim, ylim, suptitle, figure, top):
     """The figure of a point-to-point experiment: the source panel (the ``thickness`` deformer
     with the control points left where they are) and one panel per method in ``titles``
     (method -> title; the target cage drawn for ``thickness``, the cage-based one), all with the
-    same axis limits, under the figure title ``suptitle`` (the panels laid out below ``top``,
-    a fraction of the figure height)."""
+    same axis limits, under the figure title ``suptitle`` with the paper's ``figure`` number
+    (the panels laid out below ``top``, a fraction of the figure height)."""
     rest = deformers["thickness"].solve(points)
-    draw_result(axes[0], cage, tri, rest, "source", period, show_cage=False)
+    draw_result(axes[0], cage, tri, rest, "source", show_cage=False)
     for ax, (method, title) in zip(axes[1:], titles.items()):
-        draw_result(ax, cage, tri, results[method], title, period, show_cage=method == "thickness")
+        draw_result(ax, cage, tri, results[method], title, show_cage=method == "thickness")
     for ax in axes:
         ax.set_xlim(*xlim)
         ax.set_ylim(*ylim)
-    figure = axes[0].figure
-    figure.suptitle(suptitle)
-    figure.tight_layout(rect=(0, 0, 1, top))
+    fig = axes[0].figure
+    figure_title(fig, suptitle, figure)
+    fig.tight_layout(rect=(0, 0, 1, top))
 
 
-def sample_mesh(cage, quick: bool):
-    """The plotting triangulation (its vertices are for drawing, not for measuring)."""
-    return render_mesh(cage, 50 if quick else 140)
+def sample_mesh(cage, quick: bool, period: float):
+    """The plotting mesh, a checkerboard of squares of side ``period`` (its vertices are for
+    drawing, not for measuring)."""
+    return checker_mesh(cage, period, 50 if quick else 140)
 
 
 def polyline_length(curve: np.ndarray) -> float:

@@ -16,9 +16,15 @@ Metrics (module :mod:`experiments._p2p` for the Jacobians):
 * set-up readings: the drag height is not in the paper; besides the verdict's 2, the methods
   are run (quick-mode frames and grids) at ``DRAG_READINGS`` (``drag_readings`` in the JSON);
 
-* thickness: each vertical cross-section x = const of the bar (17 stations in [1, 9], from
-  y = 0.01 to 0.99) is mapped and the length of its image divided by its own; a map that keeps
-  the thickness leaves every ratio at 1.  Threshold: max |ratio - 1| <= 5%.
+* thickness (issue 18 replaced the first metric): the width of the mapped bar, measured along
+  the normals of its mapped boundary curves.  The curves y = 0.01 and y = 0.99 (just inside the
+  edges: VHM's Cauchy map is not defined on them) are mapped; at 17 stations x in [1, 9] the
+  normal of one image curve is followed to the other image curve, both ways, and the distance
+  divided by the source's 0.98; a map that keeps the thickness leaves every ratio at 1.
+  Threshold: max |ratio - 1| <= 5%.  The first metric, the image length of the vertical
+  segment x = const over the same y range, is kept beside it (``cross_section_error_max``): it
+  cannot see shear ((x, y) -> (x, y + g(x)) keeps every vertical segment's length while the
+  width shrinks to 1/sqrt(1 + g'²)).
 * smoothness at the control points: the spread of the Jacobian (max ‖J - J̄‖/‖J̄‖) on circles of
   radius ρ = 0.05 and ρ/2 around each control point.  A map that is C¹ there halves it (ratio
   0.5); a kink or spike keeps it (ratio 1).  "Smooth at the control points": ratio <= 0.7 at
@@ -34,9 +40,10 @@ from __future__ import annotations
 import numpy as np
 
 from coords.p2p import shapes as p2p_shapes
-from compare.plotting import plt
+import coords
+from compare.plotting import checker_mesh, figure_title, plt, readable
 from ._common import claim, explain, write_result
-from ._p2p import (circle_points, draw_panels, jacobian_spread, jacobians, polyline_length,
+from ._p2p import (circle_points, draw_result, jacobian_spread, jacobians, polyline_length,
                    result_dict, run_methods, sample_mesh, turning_angle)
 
 NAME = "bar_three_points"
@@ -53,13 +60,73 @@ END_BEND_FACTOR = 2.0
 
 
 def cross_section_ratios(result, stations, margin=0.01, count=41) -> np.ndarray:
-    """Image length / source length of the vertical segments x = s, y in [margin, 1 - margin]."""
+    """Image length / source length of the vertical segments x = s, y in [margin, 1 - margin]
+    (the first thickness metric: blind to shear along the sections)."""
     ys = np.linspace(margin, 1 - margin, count)
     out = []
     for s in stations:
         image = result.map(np.column_stack([np.full(count, s), ys]))
         out.append(polyline_length(image) / (ys[-1] - ys[0]))
     return np.array(out)
+
+
+#: The bar's boundary curves are sampled this far inside its long edges, at this many points.
+WIDTH_MARGIN, WIDTH_SAMPLES = 0.01, 2001
+
+
+def width_ratios(result, stations, length: float = 10.0, margin: float = WIDTH_MARGIN,
+                 count: int = WIDTH_SAMPLES) -> np.ndarray:
+    """The mapped bar's width at ``stations``, along the normals of its mapped boundary curves.
+
+    The lower and upper curves y = margin and y = 1 - margin (x in [margin, length - margin],
+    ``count`` points) are mapped; at the image of each station on one curve, the line along
+    that curve's normal (tangent by central differences, step 1e-4 · length) is intersected
+    with the other curve's image polyline, and the nearest crossing's distance divided by the
+    source width 1 - 2·margin.
+
+    Parameters
+    ----------
+    result : object with ``map((N, 2)) -> (N, 2)``
+    stations : (S,) float
+        Source abscissas in (margin, length - margin).
+
+    Returns
+    -------
+    (2, S) float
+        Row 0 from the lower curve to the upper, row 1 from the upper to the lower; 1 for a
+        rigid motion, 1/sqrt(1 + k²) for the shear (x, y) -> (x, y + k x); ``inf`` where the
+        normal line misses the other curve.
+    """
+    stations = np.asarray(stations, float)
+    xs = np.linspace(margin, length - margin, count)
+    h = 1e-4 * length
+    out = []
+    for y, other_y in ((margin, 1 - margin), (1 - margin, margin)):
+        other = result.map(np.column_stack([xs, np.full(count, other_y)]))
+        at = result.map(np.column_stack([stations, np.full(len(stations), y)]))
+        tangent = (result.map(np.column_stack([stations + h, np.full(len(stations), y)]))
+                   - result.map(np.column_stack([stations - h, np.full(len(stations), y)])))
+        normal = np.column_stack([-tangent[:, 1], tangent[:, 0]]) / np.linalg.norm(tangent, axis=1)[:, None]
+        out.append(_line_hits(at, normal, other))
+    return np.array(out) / (1 - 2 * margin)
+
+
+def _line_hits(points: np.ndarray, directions: np.ndarray, polyline: np.ndarray) -> np.ndarray:
+    """(S,) distance from each point (S, 2) along its unit direction (S, 2), either way, to the
+    nearest crossing with the polyline (K, 2); ``inf`` where the line misses it."""
+    a, e = polyline[:-1], np.diff(polyline, axis=0)                    # (K-1, 2) segments
+
+    def cross(u, v):
+        return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+    d = directions[:, None, :]                                          # (S, 1, 2)
+    w = a[None, :, :] - points[:, None, :]                              # (S, K-1, 2)
+    den = cross(d, e[None])                                             # (S, K-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = cross(w, e[None]) / den                                     # along the line
+        u = cross(w, d) / den                                           # along the segment
+    hit = (np.abs(den) > 0) & (u >= 0) & (u <= 1)
+    return np.where(hit, np.abs(t), np.inf).min(axis=1)
 
 
 #: Readings of the set-up (issue 19; fixed before they were run): the paper does not say how far
@@ -112,7 +179,6 @@ def run(out_dir, quick: bool = False, drag_height: float | None = None) -> dict:
     if drag_height is not None:  # a reading of the set-up: the middle point dragged this far up
         frames = [rest + (f - rest) * (drag_height / (frames[-1] - rest)[1, 1]) for f in frames]
     curve = boundary_curve(cage)
-    tri = sample_mesh(cage, quick)
     lo, hi = cage.vertices.min(axis=0), cage.vertices.max(axis=0)
     grid = np.stack(np.meshgrid(np.linspace(lo[0] + 0.02, hi[0] - 0.02, 200 if not quick else 80),
                                 np.linspace(lo[1] + 0.02, hi[1] - 0.02, 20 if not quick else 8)),
@@ -127,9 +193,11 @@ def run(out_dir, quick: bool = False, drag_height: float | None = None) -> dict:
             small = jacobian_spread(jacobians(result, circle_points(p, SPREAD_RADIUS / 2), cage.diameter))
             spreads.append({"spread": big, "spread_half": small, "ratio": small / big})
         det = np.linalg.det(jacobians(result, grid, cage.diameter))
-        ratios = cross_section_ratios(result, stations)
+        sections = cross_section_ratios(result, stations)
+        widths = width_ratios(result, stations, float(hi[0] - lo[0]))
         return {
-            "thickness_ratios": ratios, "thickness_error_max": float(np.abs(ratios - 1).max()),
+            "width_ratios": widths, "width_error_max": float(np.abs(widths - 1).max()),
+            "cross_section_ratios": sections, "cross_section_error_max": float(np.abs(sections - 1).max()),
             "control_point_spread": spreads,
             "spread_ratio_max": float(max(s["ratio"] for s in spreads)),
             "fold_fraction": float(np.mean(det <= 0)), "min_det": float(det.min()),
@@ -157,24 +225,24 @@ def run(out_dir, quick: bool = False, drag_height: float | None = None) -> dict:
               SMOOTH_RATIO, ours["spread_ratio_max"] <= SMOOTH_RATIO),
         claim("Ours does not fold", "fold_fraction", ours["fold_fraction"], 0.0,
               ours["fold_fraction"] == 0.0),
-        claim("Ours preserves the bar's thickness", "thickness_error_max", ours["thickness_error_max"],
-              THICKNESS_TOL, ours["thickness_error_max"] <= THICKNESS_TOL),
+        claim("Ours preserves the bar's thickness", "width_error_max", ours["width_error_max"],
+              THICKNESS_TOL, ours["width_error_max"] <= THICKNESS_TOL,
+              note=f"width along the normals of the mapped boundary curves; the first metric "
+                   f"(vertical cross-sections, blind to shear): {ours['cross_section_error_max']:.3g}"),
         claim("Ours is the only one of the three that preserves the thickness",
-              "thickness_error_max (min of ARAP, VHM)",
-              min(arap["thickness_error_max"], vhm["thickness_error_max"]), THICKNESS_TOL,
-              min(arap["thickness_error_max"], vhm["thickness_error_max"]) > THICKNESS_TOL),
+              "width_error_max (min of ARAP, VHM)",
+              min(arap["width_error_max"], vhm["width_error_max"]), THICKNESS_TOL,
+              min(arap["width_error_max"], vhm["width_error_max"]) > THICKNESS_TOL,
+              note=f"first metric (vertical cross-sections): ARAP {arap['cross_section_error_max']:.3g}, "
+                   f"VHM {vhm['cross_section_error_max']:.3g}"),
     ]
-    fig, axes = plt.subplots(len(METHODS) + 1, 1, figsize=(9, 2.6 * (len(METHODS) + 1)))
-    titles = {method: f"{method}: thickness error {m['thickness_error_max']:.1%}, fold fraction "
-                      f"{m['fold_fraction']:.1%}, Jacobian spread ratio at the points "
-                      f"{m['spread_ratio_max']:.2f}" for method, m in measured.items()}
-    draw_panels(axes, cage, tri, deformers, points, results, titles, 0.25, (-0.5, 10.5), (-1.0, 3.6),
-                "Bar, three control points, the middle one dragged up (paper Fig. 1)", top=0.97)
     result = result_dict(PAPER, "bar", "three", points, frames, METHODS, quick, measured, claims,
                          thickness_tolerance=THICKNESS_TOL, spread_radius=SPREAD_RADIUS,
-                         smooth_ratio=SMOOTH_RATIO, end_bend_factor=END_BEND_FACTOR)
-    if drag_height is not None:
+                         smooth_ratio=SMOOTH_RATIO, end_bend_factor=END_BEND_FACTOR,
+                         width_margin=WIDTH_MARGIN, width_stations=stations)
+    if drag_height is not None:  # a reading: its measurements only, no figure
         return result
+    fig = _figure(cage, deformers, points, results, measured, quick)
     readings = {"2.0 (verdict)": _summary(measured)}
     for height in DRAG_READINGS:
         readings[str(height)] = _summary(run(out_dir, quick=True, drag_height=height)["measured"])
@@ -184,8 +252,55 @@ def run(out_dir, quick: bool = False, drag_height: float | None = None) -> dict:
     return write_result(out_dir, NAME, result, fig)
 
 
+#: The figure: the checker period, the zoom windows' half-size around each control point's
+#: target, the source strip mapped for each zoom (half-length along the bar) and the zoom
+#: meshes' resolution (steps along that strip's longer side).
+PERIOD, ZOOM, ZOOM_STRIP, ZOOM_RESOLUTION = 0.25, 0.4, 0.6, 90
+
+
+def _figure(cage, deformers, points, results, measured, quick):
+    """One row per method (the source first): the whole bar, then a zoom on each control point
+    (a finer mesh of the strip around it, so that a kink of the checker lines at the point is
+    visible)."""
+    tri = sample_mesh(cage, quick, PERIOD)
+    lo, hi = cage.vertices.min(axis=0), cage.vertices.max(axis=0)
+    strips = []
+    for p in points:
+        x0, x1 = max(lo[0], p[0] - ZOOM_STRIP), min(hi[0], p[0] + ZOOM_STRIP)
+        strip = coords.Cage([[x0, lo[1]], [x1, lo[1]], [x1, hi[1]], [x0, hi[1]]])
+        strips.append(checker_mesh(strip, PERIOD, 30 if quick else ZOOM_RESOLUTION))
+    rows = {"source": deformers["thickness"].solve(points), **results}
+    fig, axes = plt.subplots(len(rows), 1 + len(points), figsize=(15, 2.75 * len(rows)),
+                             gridspec_kw={"width_ratios": [3.6] + [1] * len(points)})
+    for row, (key, result) in zip(axes, rows.items()):
+        if key == "source":
+            title = "source"
+        else:
+            m = measured[key]
+            title = (f"{readable(key)}: width error {m['width_error_max']:.1%} (vertical sections "
+                     f"{m['cross_section_error_max']:.1%}), folded {m['fold_fraction']:.1%}, "
+                     f"Jacobian spread ratio {m['spread_ratio_max']:.2f}")
+        draw_result(row[0], cage, tri, result, title, show_cage=key == "thickness")
+        row[0].set_xlim(lo[0] - 0.3, hi[0] + 0.3)
+        row[0].set_ylim(-0.6, 3.3)
+        for ax, strip, target, p in zip(row[1:], strips, result.targets, points):
+            draw_result(ax, cage, strip, result, f"at ({p[0]:g}, {p[1]:g})", show_cage=False)
+            ax.set_xlim(target[0] - ZOOM, target[0] + ZOOM)
+            ax.set_ylim(target[1] - ZOOM, target[1] + ZOOM)
+            ax.set_axis_on()
+            ax.set_xticks([])
+            ax.set_yticks([])
+            for side in ax.spines.values():
+                side.set_color("0.6")
+    figure_title(fig, "Bar, three control points, the middle one dragged up by 2; right: zoom on "
+                 "each control point", 1)
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
+    return fig
+
+
 def _summary(measured) -> dict:
-    return {method: {"thickness_error_max": m["thickness_error_max"], "fold_fraction": m["fold_fraction"],
+    return {method: {"width_error_max": m["width_error_max"],
+                     "cross_section_error_max": m["cross_section_error_max"], "fold_fraction": m["fold_fraction"],
                      "min_det": m["min_det"], "end_turning_deg": m["end_turning_deg"],
                      "boundary_self_intersections": len(m["boundary_self_intersections"])}
             for method, m in measured.items()}
@@ -219,11 +334,16 @@ def _whys(readings, check) -> dict:
     def turning(r):
         return f"{r['vhm']['end_turning_deg']:.2f}° vs {r['thickness']['end_turning_deg']:.2f}°"
 
-    def arap_thickness(r):
-        return f"{r['arap']['thickness_error_max']:.1%}"
+    def width(method):
+        return lambda r: f"{r[method]['width_error_max']:.1%}"
 
-    def our_thickness(r):
-        return f"{r['thickness']['thickness_error_max']:.1%}"
+    def others_fail(r):  # the claim "the only one" at one reading: ARAP and VHM both off by > 5%
+        return min(r["arap"]["width_error_max"], r["vhm"]["width_error_max"]) > THICKNESS_TOL
+
+    ours_holds_somewhere = any(r["thickness"]["width_error_max"] <= THICKNESS_TOL for r in readings.values())
+    widths = (f"largest width error (along the normals of the mapped boundary curves) per drag "
+              f"height: ours {row(width('thickness'))}, ARAP {row(width('arap'))}, VHM "
+              f"{row(width('vhm'))}")
 
     vhm_check = (f"VHM's closed-form f'' agrees with finite differences of the Cauchy map to "
                  f"{check['relative_difference_max']:.1g}")
@@ -245,8 +365,17 @@ def _whys(readings, check) -> dict:
             f"drag height: {row(turning)}: VHM's ends stay within about a degree of straight under "
             f"every reading ({vhm_check}); they bend more than ours, but not 'unnaturally', and "
             f"the factor 2 is passed at most at the smallest drag.")),
-        "Ours is the only one of the three that preserves the thickness": ("setup", (
-            f"ARAP's largest cross-section error per drag height: {row(arap_thickness)} (ours "
-            f"{row(our_thickness)}): ARAP keeps the thickness within 5% unless the middle point "
-            f"is dragged far, so the claim depends on the drag, which the paper does not give.")),
+        "Ours preserves the bar's thickness": ("setup" if ours_holds_somewhere else "method", (
+            f"The {widths}: " + ("ours keeps the width within 5% under some readings of the drag, "
+                                 "which the paper does not give." if ours_holds_somewhere else
+                                 "ours changes the width by more than 5% under every reading: the "
+                                 "thickness-preserving energy does not keep the bar's width here."))),
+        "Ours is the only one of the three that preserves the thickness": (
+            "setup" if any(others_fail(r) for r in readings.values()) else "method", (
+                f"The {widths}: " + ("ARAP or VHM keeps the width within 5% at the verdict's drag; "
+                                     "both leave it only under the readings "
+                                     f"{', '.join(h.split()[0] for h, r in readings.items() if others_fail(r))}, "
+                                     "so the claim depends on the drag, which the paper does not give."
+                                     if any(others_fail(r) for r in readings.values()) else
+                                     "ARAP or VHM keeps the width within 5% under every reading."))),
     }

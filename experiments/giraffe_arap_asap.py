@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from coords.p2p import shapes as p2p_shapes
-from compare.plotting import plt
+from compare.plotting import plt, readable
 from . import _giraffe as giraffe
 from ._common import claim, explain, write_result
 from ._p2p import (area_ratio, draw_panels, polyline_length, result_dict, run_methods, sample_mesh,
@@ -78,7 +78,7 @@ def run(out_dir, quick: bool = False) -> dict:
     steps = 4 if quick else STEPS
     frames = [p2p_shapes.drag("giraffe", SETUP, k, steps) for k in range(1, steps + 1)]
     regions = giraffe.regions(cage, 1500 if quick else 6000)
-    tri = sample_mesh(cage, quick)
+    tri = sample_mesh(cage, quick, 0.3)
     measured, results, deformers = run_methods(
         METHODS, cage, points, frames, lambda result, log: part_metrics(result, cage, regions))
     arap, asap, ours = measured["arap"], measured["asap"], measured["thickness"]
@@ -111,11 +111,11 @@ def run(out_dir, quick: bool = False) -> dict:
               smallest(ours) >= SHRINK),
     ]
     fig, axes = plt.subplots(1, len(METHODS) + 1, figsize=(4.2 * (len(METHODS) + 1), 4.8))
-    titles = {method: f"{method}: neck x{m['neck_length_ratio']:.2f}, legs x{m['leg_length_ratio']:.2f}, "
+    titles = {method: f"{readable(method)}: neck x{m['neck_length_ratio']:.2f}, legs x{m['leg_length_ratio']:.2f}, "
                       f"tail x{m['tail_length_ratio']:.2f}\nhead area x{m['area_ratio']['head']:.2f}, "
                       f"largest bend {bend(m):.0f}°" for method, m in measured.items()}
-    draw_panels(axes, cage, tri, deformers, points, results, titles, 0.3, (-1.2, 6.6), (-0.3, 6.3),
-                "Giraffe, identical constraints: neck and legs should shorten (paper Fig. 9)", top=0.95)
+    draw_panels(axes, cage, tri, deformers, points, results, titles, (-1.2, 6.6), (-0.3, 6.3),
+                "Giraffe, identical constraints: neck and legs should shorten", 9, top=0.93)
     explain(claims, WHY)
     result = result_dict(PAPER, "giraffe", SETUP, points, frames, METHODS, quick, measured, claims,
                          bend_deg=BEND_DEG, shrink=SHRINK, length_tolerance=LENGTH_TOL,

@@ -30,7 +30,7 @@ import numpy as np
 import coords
 import coords.p2p as p2p
 from coords.p2p import shapes as p2p_shapes
-from compare.plotting import plt
+from compare.plotting import figure_title, plt, readable
 from . import _giraffe as giraffe
 from ._common import claim, write_result
 from ._p2p import area_ratio, drag, draw_result, jacobians, polyline_length, sample_mesh, turning_angle
@@ -71,7 +71,7 @@ def run(out_dir, quick: bool = False) -> dict:
     scheme = coords.make("biharmonic_bem", cage)
     steps = 4 if quick else STEPS
     regions = giraffe.regions(cage, 1500 if quick else 6000)
-    tri = sample_mesh(cage, quick)
+    tri = sample_mesh(cage, quick, 0.3)
     measured, results = {}, {}
     for setup in SETUPS:
         points = p2p_shapes.control_points("giraffe", setup)
@@ -110,12 +110,12 @@ def run(out_dir, quick: bool = False) -> dict:
         for row, method in enumerate(METHODS):
             m = measured[setup][method]
             draw_result(axes[row, col], cage, tri, results[setup, method],
-                        f"{setup}, {method}: neck x{m['neck_length_ratio']:.2f}, tail "
+                        f"{setup}, {readable(method)}: neck x{m['neck_length_ratio']:.2f}, tail "
                         f"x{m['tail_length_ratio']:.2f}\nhead area x{m['head_area_ratio']:.2f}, tail "
-                        f"area x{m['tail_area_ratio']:.2f}, folded {m['fold_fraction']:.1%}", 0.3, show_cage=False)
+                        f"area x{m['tail_area_ratio']:.2f}, folded {m['fold_fraction']:.1%}", show_cage=False)
             axes[row, col].set_xlim(-1.5, 7.5)
             axes[row, col].set_ylim(-0.3, 7.3)
-    fig.suptitle("Giraffe: VHM (top) and thickness-preserving (bottom), three configurations (paper Fig. 7)")
+    figure_title(fig, "Giraffe: VHM (top) and ours, thickness-preserving (bottom), three configurations", 7)
     fig.tight_layout(rect=(0, 0, 1, 0.96))
     result = {
         "paper": PAPER,

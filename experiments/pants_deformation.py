@@ -53,7 +53,7 @@ from coords import shapes
 from coords.deform import cage_map, orthogonal_derivatives
 from coords.schemes.green import deformation_data
 from compare import metrics
-from compare.plotting import plt, render_mesh
+from compare.plotting import checker_mesh, plt
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, explain, labelled, write_result
 from ._measure import (SHEAR_DEG, draw_maps, edge_shear, measurement_sample, polygon_diameter,
                        shear_claim)
@@ -107,8 +107,8 @@ def run(out_dir, quick: bool = False, spread_deg: float | None = None) -> dict:
     sample = measurement_sample(cage, 40 if quick else 100)
     mpts, inside = sample.points, sample.interior
     interior = mpts[inside]
-    tri = render_mesh(cage, 40 if quick else 100)  # for the pictures only
-    pts = np.column_stack([tri.x, tri.y])
+    tri = checker_mesh(cage, 0.2, 40 if quick else 100)  # for the pictures only
+    pts = tri.points
     d_orth = orthogonal_derivatives(cage, target)
 
     pictures = {}
@@ -207,7 +207,7 @@ def run(out_dir, quick: bool = False, spread_deg: float | None = None) -> dict:
 
     fig, axes = plt.subplots(2, 4, figsize=(16, 8.6))
     draw_maps(axes.ravel(), tri, source, target, pictures, {key: title(key) for key in names}, "pants",
-              ("checker", 0.2), "Pants, legs spread by 30° (paper Fig. 2); red: target cage", top=0.95)
+              "Pants, legs spread by 30°; blue: target cage", 2, top=0.95)
     result = {
         "paper": PAPER,
         "parameters": {"source": source, "target": target, "spread_deg": np.degrees(SPREAD),

@@ -52,7 +52,7 @@ import numpy as np
 import coords.p2p as p2p
 from coords.data import make_shapes
 from coords.p2p import shapes as p2p_shapes
-from compare.plotting import plt
+from compare.plotting import figure_title, plt
 from ._common import claim, explain, write_result
 from ._p2p import area_ratio, draw_result, jacobians, polyline_length, sample_mesh
 
@@ -177,7 +177,7 @@ def run(out_dir, quick: bool = False) -> dict:
     frames = [p2p_shapes.drag("snake", SETUP, k, steps) for k in range(1, steps + 1)]
     regions_ = regions(cage, 1500 if quick else 6000)
     rest_sections = sections()
-    tri = sample_mesh(cage, quick)
+    tri = sample_mesh(cage, quick, 0.25)
     base_bbw = p2p.make("bbw_lbs", cage, points, rotations="auto")
     measured, results = {}, {}
     for method in METHODS:
@@ -230,7 +230,7 @@ def run(out_dir, quick: bool = False) -> dict:
     fig, axes = plt.subplots(2, 2, figsize=(11, 8.5))
     axes = axes.ravel()
     rest_result = base_bbw.with_rotations(np.zeros(len(points))).solve(points)
-    draw_result(axes[0], cage, tri, rest_result, "source", 0.25, show_cage=False)
+    draw_result(axes[0], cage, tri, rest_result, "source", show_cage=False)
     for ax, method in zip(axes[1:], METHODS):
         m = measured[method]
         if "failed" in m:  # the last iterate, titled as such
@@ -239,13 +239,12 @@ def run(out_dir, quick: bool = False) -> dict:
                         f"{labels[method]}: NotConverged at frame {m['failed_frame']}, last "
                         f"iterate:\nbody area x{last['area_ratio_body']:.2f}, width error "
                         f"{last['width_error_max']:.1%}, fold fraction "
-                        f"{last['fold_fraction']:.1%}", 0.25, show_cage=method == "thickness")
+                        f"{last['fold_fraction']:.1%}", show_cage=method == "thickness")
             continue
         draw_result(ax, cage, tri, results[method],
                     f"{labels[method]}: body area x{m['area_ratio_body']:.2f} (whole "
                     f"x{m['area_ratio_whole']:.2f})\nwidth error {m['width_error_max']:.1%}, "
-                    f"fold fraction {m['fold_fraction']:.1%}", 0.25,
-                    show_cage=method == "thickness")
+                    f"fold fraction {m['fold_fraction']:.1%}", show_cage=method == "thickness")
     every = np.vstack([cage.vertices] + [results[m].target_vertices for m in METHODS
                                          if results[m] is not None
                                          and results[m].target_vertices is not None]
@@ -255,7 +254,7 @@ def run(out_dir, quick: bool = False) -> dict:
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
         ax.set_aspect("equal")
-    fig.suptitle("Snake, S bent into a C at constant length: ours vs BBW (paper Fig. 11)")
+    figure_title(fig, "Snake, S bent into a C at constant length: ours vs BBW", 11)
     fig.tight_layout(rect=(0, 0, 1, 0.95))
     result = {
         "paper": PAPER,

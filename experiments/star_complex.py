@@ -49,7 +49,7 @@ from coords.cage import INSIDE
 from coords.deform import cage_map, complex_coordinates, similarity_derivatives
 from coords.schemes.green import cauchy_coordinates, deformation_data
 from compare import metrics
-from compare.plotting import plt, render_mesh
+from compare.plotting import checker_mesh, plt
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, explain, labelled, write_result
 from ._measure import draw_maps, measurement_sample, polygon_diameter
 
@@ -122,8 +122,8 @@ def run(out_dir, quick: bool = False, twist_deg: float | None = None, pull: floa
     per_edge = 8 if quick else 24
     sample = measurement_sample(cage, 50 if quick else 120)
     mpts, interior = sample.points, sample.inner
-    tri = render_mesh(cage, 50 if quick else 120)  # for the pictures only
-    pts = np.column_stack([tri.x, tri.y])
+    tri = checker_mesh(cage, 0.15, 50 if quick else 120)  # for the pictures only
+    pts = tri.points
     band = cage.boundary_distance(interior) <= BAND_REL * polygon_diameter(source)
     on, _, _ = cage.boundary_points(per_edge, include_vertices=True)
     target_cage, diameter = coords.Cage(target), polygon_diameter(target)
@@ -200,8 +200,8 @@ def run(out_dir, quick: bool = False, twist_deg: float | None = None, pull: floa
                 f"band mean {cd['band_mean']:.3f}, away mean {cd['away_mean']:.3f}")
 
     fig, axes = plt.subplots(1, 2 + len(FORMULATIONS), figsize=(5 * (2 + len(FORMULATIONS)), 5.4))
-    draw_maps(axes, tri, source, target, images, {key: title(key) for key in names}, "star", ("circles", 0.15),
-              "Star, tips twisted by 20° and pulled to radius 1.25 (paper Fig. 6); red: target cage", top=0.93)
+    draw_maps(axes, tri, source, target, images, {key: title(key) for key in names}, "star",
+              "Star, tips twisted by 20° and pulled to radius 1.25; blue: target cage", 6, top=0.93)
     result = {
         "paper": PAPER,
         "parameters": {"source": source, "target": target, "twist_deg": np.degrees(TWIST), "pull": PULL,
