@@ -29,8 +29,8 @@ READABLE = {
     "mls_affine": "MLS (affine)", "thickness": "ours (thickness)", "bbw": "BBW", "bbw_auto": "BBW, automatic rotations",
     "bbw_hand": "BBW, hand-set rotations", "harmonic": "harmonic", "mean_value": "mean value",
     "biharmonic_s1": "biharmonic, s = 1", "biharmonic_ahap": "biharmonic, AHAP",
-    "biharmonic_ahap_domain": "biharmonic, AHAP (domain energy)",
-    "biharmonic_ahap_regular": "biharmonic, AHAP (regular energy)",
+    "biharmonic_ahap_domain": "biharmonic, AHAP, domain energy",
+    "biharmonic_ahap_regular": "biharmonic, AHAP, regular energy",
 }
 
 
@@ -351,6 +351,46 @@ def draw_deformed(ax, mesh: CheckerMesh, image: np.ndarray, colors=CHECKER_COLOR
     ax.set_axis_off()
 
 
+def mark_folds(ax, points: np.ndarray, zoom: float | None = None, mesh: CheckerMesh | None = None,
+               image: np.ndarray | None = None) -> None:
+    """Mark folded samples (the images of samples where det J <= 0) in ``DEFECT_COLOR``, and
+    optionally zoom on them in an inset.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    points : (k, 2) float
+        Where the folded samples land (nothing is drawn if k = 0).
+    zoom : float, optional
+        Half-size of an inset (in the lower-left corner of ``ax``) centred on the folded sample
+        nearest the mean of those in the busiest quadrant around their median, showing the
+        checkerboard ``mesh`` at ``image`` (the map at ``mesh.points``) and the marks.
+    """
+    points = np.asarray(points, float).reshape(-1, 2)
+    if not len(points):
+        return
+    style = dict(marker="o", ls="none", ms=2.5, mfc=DEFECT_COLOR, mec="none", alpha=0.85)
+    ax.plot(*points.T, **style, label=f"folded: {len(points)} samples")
+    ax.legend(loc="lower right", frameon=False)
+    if zoom is None:
+        return
+    side = points - np.median(points, axis=0)
+    quadrant = (side[:, 0] > 0).astype(int) * 2 + (side[:, 1] > 0)
+    busiest = points[quadrant == np.bincount(quadrant, minlength=4).argmax()]
+    centre = busiest[np.argmin(np.linalg.norm(busiest - busiest.mean(axis=0), axis=1))]
+    inset = ax.inset_axes((0.0, 0.0, 0.26, 0.26))
+    draw_deformed(inset, mesh, image)
+    inset.plot(*points.T, **style)
+    inset.set_xlim(centre[0] - zoom, centre[0] + zoom)
+    inset.set_ylim(centre[1] - zoom, centre[1] + zoom)
+    inset.set_axis_on()
+    inset.set_xticks([])
+    inset.set_yticks([])
+    for spine in inset.spines.values():
+        spine.set_color(DEFECT_COLOR)
+    ax.indicate_inset_zoom(inset, edgecolor=DEFECT_COLOR)
+
+
 __all__ = ["CHECKER_COLORS", "CheckerMesh", "DEFECT_COLOR", "HANDLE_COLOR", "READABLE", "SOURCE_COLOR", "STYLE",
            "TARGET_COLOR", "TEXTURE_AREA", "TEXTURE_MIN_ANGLE", "checker_mesh", "draw_cage", "draw_deformed",
-           "draw_field", "figure_title", "plt", "readable", "render_mesh"]
+           "draw_field", "figure_title", "mark_folds", "plt", "readable", "render_mesh"]

@@ -1,7 +1,7 @@
 """Measurements several experiments share: the Eq. 7 residuals on the edges, fitted rates, the
 scheme variants a study runs, the boundary-shear samples, and the measurement samples.
 
-The measurement samples are kept apart from the plotting mesh (``compare.plotting.render_mesh``):
+The measurement samples are kept apart from the plotting mesh (``compare.plotting.checker_mesh``):
 the pictures may change resolution without moving a number, and the numbers come from samples
 whose construction and counts are stated in each experiment's JSON (``Sample.describe``).
 """

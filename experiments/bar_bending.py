@@ -25,7 +25,7 @@ import coords
 from coords import shapes
 from coords.deform import cage_map, orthogonal_derivatives
 from compare import metrics
-from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
+from compare.plotting import TARGET_COLOR, checker_mesh, draw_cage, draw_deformed, figure_title, plt, readable
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, explain, labelled, write_result
 from ._measure import SHEAR_DEG, edge_shear, shear_claim
 
@@ -52,8 +52,8 @@ def run(out_dir, quick: bool = False) -> dict:
     source = shapes.bar(LENGTH, HEIGHT, PER_SIDE)
     cage = coords.Cage(source)
     target = bend(source)
-    tri = render_mesh(cage, 60 if quick else 200)
-    pts = np.column_stack([tri.x, tri.y])
+    tri = checker_mesh(cage, 0.25, 60 if quick else 200)
+    pts = tri.points
     centre_line = np.column_stack([np.linspace(0.02, LENGTH - 0.02, 60 if quick else 200),
                                    np.full(60 if quick else 200, HEIGHT / 2)])
     measured, claims, settings = {}, [], {}
@@ -76,13 +76,13 @@ def run(out_dir, quick: bool = False) -> dict:
                 "centre_line_offset_max_rel": offset["max_abs"] / HEIGHT,
                 **metrics.fold_over(line.jacobian),
             }
-            draw_deformed(ax, tri, full.image, "checker", 0.25)
-            draw_cage(ax, target, color="tab:blue")
+            draw_deformed(ax, tri, full.image)
+            draw_cage(ax, target, color=TARGET_COLOR)
             ax.plot(line.image[:, 0], line.image[:, 1], color="tab:red", lw=2)
             arc = bend(np.column_stack([np.linspace(0, LENGTH, 100), np.full(100, HEIGHT / 2)]))
             ax.plot(arc[:, 0], arc[:, 1], "k:", lw=1)
-            ax.set_title(f"{key} ({LABELS[formulation]}): shear {shear.max():.1f}°,\ncentre-line offset "
-                         f"{offset['mean'] / HEIGHT:+.1%} of height", fontsize=10)
+            ax.set_title(f"{readable(key)} ({LABELS[formulation]}): shear {shear.max():.1f}°,\n"
+                         f"centre line (red) offset {offset['mean'] / HEIGHT:+.1%} of the height")
         h, b = per["harmonic"], per["biharmonic_s1"]
 
         def lab(text):
@@ -103,8 +103,7 @@ def run(out_dir, quick: bool = False) -> dict:
             shear_claim(lab("Biharmonic s_j = 1 keeps the map aligned to the boundary (no shear)"), b,
                         shears=False),
         ]
-    fig.suptitle("Bar bending (paper Fig. 5); top: consistent, bottom: paper's recipe; "
-                 "dotted: the middle radius")
+    figure_title(fig, "Bar bending; top: consistent, bottom: paper's recipe; dotted: the middle radius", 5)
     fig.tight_layout(rect=(0, 0, 1, 0.96))
     result = {
         "paper": PAPER,

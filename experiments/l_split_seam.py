@@ -35,7 +35,8 @@ import numpy as np
 import coords
 from coords.deform import cage_map, orthogonal_derivatives
 from compare import metrics
-from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
+from compare.plotting import (DEFECT_COLOR, SOURCE_COLOR, TARGET_COLOR, checker_mesh, draw_cage, draw_deformed,
+                              figure_title, plt)
 from ._common import (FORMULATIONS, LABELS, LADDERS, bem, bem_settings, claim, explain, labelled,
                       off_virtual_vertices, write_result)
 from ._measure import measurement_sample
@@ -50,6 +51,8 @@ SQUARE = np.array([[0, 0], [2, 0], [2, 1], [2, 2], [1, 2], [0, 2]], float)
 L_SHAPE = np.array([[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]], float)
 PARTS = {"lower": [0, 1, 2, 3], "upper": [0, 3, 4, 5]}  # indices into SQUARE / L_SHAPE
 JUMP_TOL = 0.05
+#: The figure's checker squares (the square has side 2).
+PERIOD = 0.25
 #: How the bijectivity claims are measured (issue 19; the first metric is kept beside them).
 BIJECTIVE_NOTE = ("max of fold_fraction (interior samples), inverted_triangles_off_boundary "
                   "(triangles with an interior vertex) and spill_fraction_interior (interior samples "
@@ -98,8 +101,8 @@ def run(out_dir, quick: bool = False) -> dict:
     res_mesh = 40 if quick else 120
     whole = coords.Cage(SQUARE)
     sample_whole = measurement_sample(whole, MEASUREMENT_RESOLUTION)
-    tri_whole = render_mesh(whole, res_mesh)  # for the pictures only
-    pts_whole = np.column_stack([tri_whole.x, tri_whole.y])
+    tri_whole = checker_mesh(whole, PERIOD, res_mesh)  # for the pictures only
+    pts_whole = tri_whole.points
     seam = _seam_points(30 if quick else 80)
     targets = {part: L_SHAPE[idx] for part, idx in PARTS.items()}
     # each part's cage, measurement samples and plotting mesh (pictures only), made once for
@@ -107,22 +110,21 @@ def run(out_dir, quick: bool = False) -> dict:
     parts = {}
     for part, idx in PARTS.items():
         cage = coords.Cage(SQUARE[idx])
-        parts[part] = cage, measurement_sample(cage, MEASUREMENT_RESOLUTION), render_mesh(cage, res_mesh)
+        parts[part] = cage, measurement_sample(cage, MEASUREMENT_RESOLUTION), checker_mesh(cage, PERIOD, res_mesh)
     samples = {part: sample.describe() for part, (_, sample, _) in parts.items()}
     measured, claims, settings = {}, [], {}
-    fig, axes = plt.subplots(len(FORMULATIONS), 4, figsize=(17, 4.6 * len(FORMULATIONS)), squeeze=False)
+    fig, axes = plt.subplots(len(FORMULATIONS), 4, figsize=(17, 5.1 * len(FORMULATIONS)), squeeze=False)
     for row, formulation in enumerate(FORMULATIONS):
         per = measured[formulation] = {}
         harmonic = bem("harmonic_bem", whole, formulation)
         harmonic_whole = cage_map(harmonic, sample_whole.points, L_SHAPE, derivatives=0)
         per["whole_harmonic"] = {"spill_fraction": metrics.spill_fraction(harmonic_whole.image, L_SHAPE)}
-        draw_deformed(axes[row, 0], tri_whole, pts_whole, "circles", 0.25)
-        draw_cage(axes[row, 0], SQUARE)
-        axes[row, 0].plot(*np.array([SQUARE[0], SQUARE[3]]).T, "r--", lw=1)
+        draw_deformed(axes[row, 0], tri_whole, pts_whole)
+        draw_cage(axes[row, 0], SQUARE, color=SOURCE_COLOR)
+        axes[row, 0].plot(*np.array([SQUARE[0], SQUARE[3]]).T, "--", color=DEFECT_COLOR, lw=1)
         axes[row, 0].set_title(f"source (seam dashed)\n{LABELS[formulation]}")
-        draw_deformed(axes[row, 1], tri_whole, cage_map(harmonic, pts_whole, L_SHAPE, derivatives=0).image,
-                      "circles", 0.25)
-        draw_cage(axes[row, 1], L_SHAPE, color="tab:blue")
+        draw_deformed(axes[row, 1], tri_whole, cage_map(harmonic, pts_whole, L_SHAPE, derivatives=0).image)
+        draw_cage(axes[row, 1], L_SHAPE, color=TARGET_COLOR)
         axes[row, 1].set_title(f"harmonic, whole ({LABELS[formulation]}):\n"
                                f"spill {per['whole_harmonic']['spill_fraction']:.1%}")
         for ax, kind in zip(axes[row, 2:], ("harmonic", "biharmonic")):
@@ -146,8 +148,7 @@ def run(out_dir, quick: bool = False) -> dict:
                 outside = ~target_cage.contains(full.image, boundary=True)
                 spill_distance.append(float(target_cage.boundary_distance(full.image[outside]).max())
                                       if outside.any() else 0.0)
-                draw_deformed(ax, tri, cage_map(scheme, np.column_stack([tri.x, tri.y]), target, d,
-                                                derivatives=0).image, "circles", 0.25)
+                draw_deformed(ax, tri, cage_map(scheme, tri.points, target, d, derivatives=0).image)
             jac, used = _seam_jacobians(schemes, targets, seam)
             jump = metrics.jacobian_jump(jac["lower"], jac["upper"])
             per[f"split_{kind}"] = {
@@ -157,8 +158,8 @@ def run(out_dir, quick: bool = False) -> dict:
                 "seam_jump_max_rel": jump["max_relative"], "seam_jump_mean_rel": jump["mean_relative"],
                 "seam_points_used": used,
             }
-            draw_cage(ax, L_SHAPE, color="tab:blue")
-            ax.plot([0, 1], [0, 1], "r--", lw=1)
+            draw_cage(ax, L_SHAPE, color=TARGET_COLOR)
+            ax.plot([0, 1], [0, 1], "--", color=DEFECT_COLOR, lw=1)
             ax.set_title(f"{kind}, split ({LABELS[formulation]}):\nseam jump {jump['max_relative']:.1%}")
         refinement = {}
         for options in LADDERS[formulation][2:3] if quick else LADDERS[formulation][2:]:
@@ -188,7 +189,8 @@ def run(out_dir, quick: bool = False) -> dict:
             claim(lab("Split, the biharmonic Jacobian is continuous across the seam (C1)"),
                   "seam_jump_max_rel", b["seam_jump_max_rel"], JUMP_TOL, b["seam_jump_max_rel"] <= JUMP_TOL),
         ]
-    fig.suptitle("Square to L (paper Fig. 10); top: consistent, bottom: paper's recipe")
+    figure_title(fig, "Square to L, whole and split along the dashed seam; top: consistent, bottom: "
+                      "paper's recipe", 10)
     fig.tight_layout(rect=(0, 0, 1, 0.96))
     result = {
         "paper": PAPER, "explanation": _explanation(measured),

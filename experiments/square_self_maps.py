@@ -21,7 +21,7 @@ import coords
 from coords import shapes
 from coords.deform import cage_map
 from compare import metrics
-from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
+from compare.plotting import TARGET_COLOR, checker_mesh, draw_cage, draw_deformed, figure_title, mark_folds, plt
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
 from ._measure import measurement_sample
 
@@ -37,8 +37,8 @@ def run(out_dir, quick: bool = False) -> dict:
     square = shapes.square()
     cage = coords.Cage(square)
     sample = measurement_sample(cage, 40 if quick else 120)
-    tri = render_mesh(cage, 40 if quick else 120)  # for the pictures only
-    pts = np.column_stack([tri.x, tri.y])
+    tri = checker_mesh(cage, 0.1, 40 if quick else 120)  # for the pictures only
+    pts = tri.points
     cases = [(s, 0.0) for s in STRETCHES] + [(1.0, a) for a in ANGLES_DEG]
     measured, claims, settings, smallest = {}, [], {}, {}
     fig, axes = plt.subplots(2 * len(FORMULATIONS), 4, figsize=(14, 7.2 * len(FORMULATIONS)))
@@ -46,7 +46,7 @@ def run(out_dir, quick: bool = False) -> dict:
         scheme = bem("biharmonic_bem", cage, formulation)
         settings[formulation] = bem_settings(scheme)
         panels = axes[2 * row:2 * row + 2].ravel()
-        draw_deformed(panels[0], tri, pts, "checker", 0.1)
+        draw_deformed(panels[0], tri, pts)
         panels[0].set_title(f"{LABELS[formulation]}: source")
         per = measured[formulation] = {}
         for ax, (s, angle) in zip(panels[1:], cases):
@@ -58,10 +58,11 @@ def run(out_dir, quick: bool = False) -> dict:
             per[key] = {**metrics.fold_over(inner.jacobian),
                         "inverted_triangles": metrics.self_overlap(full.image, sample.triangles),
                         "max_displacement": float(np.abs(full.image - sample.points).max())}
-            draw_deformed(ax, tri, cage_map(scheme, pts, square, d, derivatives=0).image, "checker", 0.1)
-            draw_cage(ax, square, color="tab:red")
+            draw_deformed(ax, tri, cage_map(scheme, pts, square, d, derivatives=0).image)
+            draw_cage(ax, square, color=TARGET_COLOR)
+            mark_folds(ax, inner.image[np.linalg.det(inner.jacobian) <= 0])
             ax.set_title(f"{LABELS[formulation]}: s = {s:g}, θ = {angle:g}°\n"
-                         f"folded {per[key]['fold_fraction']:.1%}", fontsize=9)
+                         f"folded {per[key]['fold_fraction']:.1%}")
         largest = per[f"s={STRETCHES[-1]:g},angle=0"]
         identity = per["s=1,angle=0"]
         folding = [s for s in STRETCHES if per[f"s={s:g},angle=0"]["fold_fraction"] > 0]
@@ -73,8 +74,8 @@ def run(out_dir, quick: bool = False) -> dict:
             claim(labelled("With d_j = n_j the map is the identity", formulation), "max_displacement",
                   identity["max_displacement"], 1e-8, identity["max_displacement"] <= 1e-8),
         ]
-    fig.suptitle("The square mapped to itself with different normal derivatives (paper Fig. 4); "
-                 "top: consistent, bottom: paper's recipe")
+    figure_title(fig, "The square mapped to itself with different normal derivatives d = s R(θ) n; "
+                      "top: consistent, bottom: paper's recipe", 4)
     fig.tight_layout(rect=(0, 0, 1, 0.96))
     result = {
         "paper": PAPER,

@@ -39,7 +39,7 @@ from scipy.optimize import lsq_linear
 from coords.deform import (_edge_quadrature, ahap_derivatives, ahap_system, cage_map,
                            orthogonal_derivatives, vertex_singular_laplacian)
 from compare import metrics
-from compare.plotting import draw_cage, draw_deformed, plt, render_mesh
+from compare.plotting import TARGET_COLOR, checker_mesh, draw_cage, draw_deformed, figure_title, mark_folds, plt, readable
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, explain, labelled, write_result
 from ._measure import SHEAR_DEG, SHEAR_DEPTH, edge_shear, measurement_sample, shear_claim
 
@@ -51,6 +51,8 @@ PAPER = ("Figure 8: The unit square is mapped to a diamond shape: Harmonic coord
 #: Density of the measurement samples (points along the side) and of the texture mesh.
 MEASURE_RESOLUTION = 120
 PLOT_RESOLUTION = 120
+#: Half-size of the figure's zoom on the folded samples (the square has side 1).
+FOLD_ZOOM = 0.08
 
 SOURCE = np.array([[0, 0], [0.5, 0], [1, 0], [1, 0.5], [1, 1], [0.5, 1], [0, 1], [0, 0.5]], float)
 TARGET = np.array([[0.25, 0.25], [0.5, 0], [0.75, 0.25], [1, 0.5], [0.75, 0.75], [0.5, 1],
@@ -67,8 +69,8 @@ def run(out_dir, quick: bool = False) -> dict:
     # at the square's corners, which every boundary-interpolating map flattens onto a straight
     # target segment (zero image area, inverted by rounding); they measure no fold
     reaching_in = sample.triangles[sample.interior[sample.triangles].any(axis=1)]
-    tri = render_mesh(cage, PLOT_RESOLUTION)  # for the pictures only
-    pts = np.column_stack([tri.x, tri.y])
+    tri = checker_mesh(cage, 0.1, PLOT_RESOLUTION)  # for the pictures only
+    pts = tri.points
     measured, claims, settings, ahap, sweeps, checks = {}, [], {}, {}, {}, {}
     fig, axes = plt.subplots(len(FORMULATIONS), 5, figsize=(20, 4.8 * len(FORMULATIONS)), squeeze=False)
     for row, formulation in enumerate(FORMULATIONS):
@@ -110,13 +112,13 @@ def run(out_dir, quick: bool = False) -> dict:
             }
             per[key]["non_bijective_fraction"] = max(per[key]["fold_fraction"],
                                                      per[key]["inverted_triangles_off_boundary"])
-            draw_deformed(ax, tri, cage_map(scheme, pts, TARGET, d, derivatives=0).image, "checker", 0.1)
-            draw_cage(ax, TARGET, color="tab:red")
-            if (det <= 0).any():  # the folded samples, where they land (the metric sees them)
-                ax.plot(*inner.image[det <= 0].T, ".", color="magenta", ms=2, label="det J <= 0")
-                ax.legend(loc="lower right", fontsize=8)
-            ax.set_title(f"{key} ({LABELS[formulation]})\nshear {shear.max():.1f}°, "
-                         f"folded {per[key]['fold_fraction']:.1%}", fontsize=10)
+            image = cage_map(scheme, pts, TARGET, d, derivatives=0).image
+            draw_deformed(ax, tri, image)
+            draw_cage(ax, TARGET, color=TARGET_COLOR)
+            # the folded samples, where they land (the metric sees them), and a zoom on them
+            mark_folds(ax, inner.image[det <= 0], FOLD_ZOOM, tri, image)
+            ax.set_title(f"{readable(key)} ({LABELS[formulation]})\nshear {shear.max():.1f}°, "
+                         f"folded {per[key]['fold_fraction']:.1%}")
         for ax in axes[row][len(maps):]:
             ax.axis("off")
         h, s1, ah = per["harmonic"], per["biharmonic_s1"], per["biharmonic_ahap"]
@@ -151,7 +153,8 @@ def run(out_dir, quick: bool = False) -> dict:
             lap = np.column_stack([LB @ TARGET[:, k] + LC @ dd[:, k] for k in range(2)])
             sweep[str(value)] = float((lap**2).sum())
         sweeps[formulation] = sweep
-    fig.suptitle("Square to diamond (paper Fig. 8); top: consistent, bottom: paper's recipe")
+    figure_title(fig, "Square to diamond; top: consistent, bottom: paper's recipe; blue: target cage, "
+                      "magenta: folded samples", 8)
     fig.tight_layout(rect=(0, 0, 1, 0.96))
     result = {
         "paper": PAPER,

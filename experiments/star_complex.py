@@ -292,7 +292,7 @@ def _explanation(measured) -> str:
         parts.append(f"{key}: miss {m['boundary_miss_rel']:.3g} of the diameter; distortion max {cd['max']:.4g}, "
                      f"mean {cd['mean']:.4g}, band mean {cd['band_mean']:.4g} (max {cd['band_max']:.4g}), "
                      f"away from the band mean {cd['away_mean']:.4g}; min det J {cd['min_det']:.3g}, "
-                     f"inverted texture triangles {m['inverted_triangles']:.2%}.")
+                     f"inverted sample triangles {m['inverted_triangles']:.2%}.")
     for key, m in measured.items():
         if key.startswith("complex"):
             prof = ", ".join(f"{float(k):.2%}: {v['mean']:.3f}" for k, v in m["distortion_profile"].items())

@@ -14,7 +14,7 @@ import numpy as np
 
 import coords
 from coords.deform import cage_map, orthogonal_derivatives
-from compare.plotting import draw_cage, draw_deformed, render_mesh
+from compare.plotting import checker_mesh, draw_cage, draw_deformed
 
 # the unit square with its edge midpoints as vertices (8 vertices, 8 edges)
 cage = coords.Cage([[0, 0], [0.5, 0], [1, 0], [1, 0.5], [1, 1], [0.5, 1], [0, 1], [0, 0.5]])
@@ -23,8 +23,9 @@ target = cage.vertices.copy()
 target[5] += [0.0, 0.35]
 target[3] += [-0.2, 0.0]
 
-tri = render_mesh(cage, resolution=40)
-points = np.column_stack([tri.x, tri.y])
+# the square triangulated along the lines of a checkerboard of 0.125 squares (the texture)
+tri = checker_mesh(cage, period=0.125, resolution=40)
+points = tri.points
 
 biharmonic = coords.make("biharmonic_bem", cage)
 schemes = {"biharmonic, s_j = 1": biharmonic, "mean value": coords.make("mean_value", cage)}
@@ -44,11 +45,11 @@ maps = {label: (deform(s, points), deform(s, interior, derivatives=1)) for label
 # %%
 # The checkerboard of the square, drawn at its images; the red polygon is the target cage.
 fig, axes = plt.subplots(1, 3, figsize=(10, 3.6))
-draw_deformed(axes[0], tri, points, period=0.125)
+draw_deformed(axes[0], tri, points)
 draw_cage(axes[0], cage, color="r")
 axes[0].set_title("rest")
 for ax, (label, (drawn, sampled)) in zip(axes[1:], maps.items()):
-    draw_deformed(ax, tri, drawn.image, period=0.125)
+    draw_deformed(ax, tri, drawn.image)
     draw_cage(ax, target, color="r")
     det = np.linalg.det(sampled.jacobian)
     ax.set_title(f"{label}\nmin det J = {det.min():.2f}")

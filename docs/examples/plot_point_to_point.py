@@ -10,18 +10,18 @@ middle control point moves up by 2 in steps, each solve warm-started from the pr
 """
 
 import matplotlib.pyplot as plt
-import numpy as np
 
 import coords.p2p as p2p
 from coords.p2p import shapes
-from compare.plotting import draw_cage, draw_deformed, render_mesh
+from compare.plotting import checker_mesh, draw_cage, draw_deformed
 
 cage = shapes.load_shape("bar")                      # 44 vertices, [0, 10] x [0, 1]
 points = shapes.control_points("bar", "three")       # (3, 2)
 steps = 4
 
-tri = render_mesh(cage, resolution=80)
-samples = np.column_stack([tri.x, tri.y])
+# the bar triangulated along the lines of a checkerboard of 0.5 squares (the texture)
+tri = checker_mesh(cage, period=0.5, resolution=80)
+samples = tri.points
 
 fig, axes = plt.subplots(2, 1, figsize=(8, 5))
 for ax, name in zip(axes, ["thickness", "mls_rigid"]):
@@ -31,7 +31,7 @@ for ax, name in zip(axes, ["thickness", "mls_rigid"]):
         result = deformer.solve(shapes.drag("bar", "three", step, steps), warm_start=result)
     print(f"{name}: residual {result.residual:.1e}, energy {result.energy:.3g}, "
           f"{result.iterations} iterations in the last step")
-    draw_deformed(ax, tri, result.map(samples), period=0.5)
+    draw_deformed(ax, tri, result.map(samples))
     targets = shapes.drag("bar", "three", steps, steps)
     ax.plot(targets[:, 0], targets[:, 1], "ro")
     if result.target_vertices is not None:
