@@ -57,7 +57,7 @@ def run(out_dir, quick: bool = False) -> dict:
     centre_line = np.column_stack([np.linspace(0.02, LENGTH - 0.02, 60 if quick else 200),
                                    np.full(60 if quick else 200, HEIGHT / 2)])
     measured, claims, settings = {}, [], {}
-    fig, axes = plt.subplots(len(FORMULATIONS), 2, figsize=(11, 5 * len(FORMULATIONS)), squeeze=False)
+    fig, axes = plt.subplots(len(FORMULATIONS), 2, figsize=(11, 3.1 * len(FORMULATIONS)), squeeze=False)
     for row, formulation in enumerate(FORMULATIONS):
         harmonic = bem("harmonic_bem", cage, formulation)
         biharmonic = bem("biharmonic_bem", cage, formulation)
@@ -104,7 +104,7 @@ def run(out_dir, quick: bool = False) -> dict:
                         shears=False),
         ]
     figure_title(fig, "Bar bending; top: consistent, bottom: paper's recipe; dotted: the middle radius", 5)
-    fig.tight_layout(rect=(0, 0, 1, 0.96))
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
     result = {
         "paper": PAPER,
         "parameters": {"length": LENGTH, "height": HEIGHT, "edges_per_side": PER_SIDE,

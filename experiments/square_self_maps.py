@@ -21,7 +21,7 @@ import coords
 from coords import shapes
 from coords.deform import cage_map
 from compare import metrics
-from compare.plotting import TARGET_COLOR, checker_mesh, draw_cage, draw_deformed, figure_title, mark_folds, plt
+from compare.plotting import TARGET_COLOR, checker_mesh, draw_cage, draw_deformed, figure_title, plt
 from ._common import FORMULATIONS, LABELS, bem, bem_settings, claim, labelled, write_result
 from ._measure import measurement_sample
 
@@ -60,7 +60,6 @@ def run(out_dir, quick: bool = False) -> dict:
                         "max_displacement": float(np.abs(full.image - sample.points).max())}
             draw_deformed(ax, tri, cage_map(scheme, pts, square, d, derivatives=0).image)
             draw_cage(ax, square, color=TARGET_COLOR)
-            mark_folds(ax, inner.image[np.linalg.det(inner.jacobian) <= 0])
             ax.set_title(f"{LABELS[formulation]}: s = {s:g}, θ = {angle:g}°\n"
                          f"folded {per[key]['fold_fraction']:.1%}")
         largest = per[f"s={STRETCHES[-1]:g},angle=0"]

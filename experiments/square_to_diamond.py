@@ -72,7 +72,7 @@ def run(out_dir, quick: bool = False) -> dict:
     tri = checker_mesh(cage, 0.1, PLOT_RESOLUTION)  # for the pictures only
     pts = tri.points
     measured, claims, settings, ahap, sweeps, checks = {}, [], {}, {}, {}, {}
-    fig, axes = plt.subplots(len(FORMULATIONS), 5, figsize=(20, 4.8 * len(FORMULATIONS)), squeeze=False)
+    fig, axes = plt.subplots(len(FORMULATIONS), 5, figsize=(20, 5.2 * len(FORMULATIONS)), squeeze=False)
     for row, formulation in enumerate(FORMULATIONS):
         harmonic = bem("harmonic_bem", cage, formulation)
         biharmonic = bem("biharmonic_bem", cage, formulation)
