@@ -31,6 +31,7 @@ READABLE = {
     "biharmonic_s1": "biharmonic, s = 1", "biharmonic_ahap": "biharmonic, AHAP",
     "biharmonic_ahap_domain": "biharmonic, AHAP, domain energy",
     "biharmonic_ahap_regular": "biharmonic, AHAP, regular energy",
+    "fig7": "Fig. 7 drag", "fig9": "Fig. 9 drag", "fig7_bend": "Fig. 7 drag, mid-neck moved aside",
 }
 
 

@@ -270,8 +270,8 @@ def _figure(cage, deformers, points, results, measured, quick):
         strip = coords.Cage([[x0, lo[1]], [x1, lo[1]], [x1, hi[1]], [x0, hi[1]]])
         strips.append(checker_mesh(strip, PERIOD, 30 if quick else ZOOM_RESOLUTION))
     rows = {"source": deformers["thickness"].solve(points), **results}
-    fig, axes = plt.subplots(len(rows), 1 + len(points), figsize=(16, 2.6 * len(rows)),
-                             gridspec_kw={"width_ratios": [4.4] + [1] * len(points)})
+    fig, axes = plt.subplots(len(rows), 1 + len(points), figsize=(16, 2.9 * len(rows)),
+                             gridspec_kw={"width_ratios": [4.0] + [1] * len(points)})
     for row, (key, result) in zip(axes, rows.items()):
         if key == "source":
             title = "source"
@@ -281,7 +281,7 @@ def _figure(cage, deformers, points, results, measured, quick):
                      f"{m['cross_section_error_max']:.1%}), folded {m['fold_fraction']:.1%}, "
                      f"Jacobian spread ratio {m['spread_ratio_max']:.2f}")
         draw_result(row[0], cage, tri, result, title, show_cage=key == "thickness")
-        row[0].set_xlim(lo[0] - 0.2, hi[0] + 0.2)
+        row[0].set_xlim(lo[0] - 0.6, hi[0] + 0.6)
         row[0].set_ylim(-0.5, 3.2)
         for ax, strip, target, p in zip(row[1:], strips, result.targets, points):
             draw_result(ax, cage, strip, result, f"zoom at ({p[0]:g}, {p[1]:g})" if key == "source" else "",

@@ -105,12 +105,12 @@ def run(out_dir, quick: bool = False) -> dict:
               bent["neck_turning_deg"] - apart["neck_turning_deg"], BEND_DEG,
               bent["neck_turning_deg"] - apart["neck_turning_deg"] >= BEND_DEG),
     ]
-    fig, axes = plt.subplots(len(METHODS), len(SETUPS), figsize=(4.3 * len(SETUPS), 4.6 * len(METHODS)))
+    fig, axes = plt.subplots(len(METHODS), len(SETUPS), figsize=(4.3 * len(SETUPS), 4.8 * len(METHODS)))
     for col, setup in enumerate(SETUPS):
         for row, method in enumerate(METHODS):
             m = measured[setup][method]
             draw_result(axes[row, col], cage, tri, results[setup, method],
-                        f"{setup}, {readable(method)}: neck x{m['neck_length_ratio']:.2f}, tail "
+                        f"{readable(method)}, {readable(setup)}\nneck x{m['neck_length_ratio']:.2f}, tail "
                         f"x{m['tail_length_ratio']:.2f}\nhead area x{m['head_area_ratio']:.2f}, tail "
                         f"area x{m['tail_area_ratio']:.2f}, folded {m['fold_fraction']:.1%}", show_cage=False)
             axes[row, col].set_xlim(-1.5, 7.5)
