@@ -1,4 +1,7 @@
-"""Rendering helpers shared by the experiments (matplotlib, Agg backend)."""
+"""Rendering helpers shared by the experiments (matplotlib, Agg backend): one style (``STYLE``,
+the colours, ``readable`` labels, ``figure_title`` with the paper's figure number), meshes for
+fields (:func:`render_mesh`) and for checkerboards whose squares stay sharp under any map
+(:func:`checker_mesh`, :func:`draw_deformed`), and marks for folded samples (:func:`mark_folds`)."""
 
 from __future__ import annotations
 
@@ -26,7 +29,7 @@ CHECKER_COLORS = ("#d9d9d9", "#4d4d4d")
 #: Readable labels of the methods and maps the experiments key their results by.
 READABLE = {
     "arap": "ARAP", "asap": "ASAP", "vhm": "VHM", "mls_rigid": "MLS (rigid)", "mls_similarity": "MLS (similarity)",
-    "mls_affine": "MLS (affine)", "thickness": "ours (thickness)", "bbw": "BBW", "bbw_auto": "BBW, automatic rotations",
+    "thickness": "ours (thickness)", "bbw": "BBW", "bbw_auto": "BBW, automatic rotations",
     "bbw_hand": "BBW, hand-set rotations", "harmonic": "harmonic", "mean_value": "mean value",
     "biharmonic_s1": "biharmonic, s = 1", "biharmonic_ahap": "biharmonic, AHAP",
     "biharmonic_ahap_domain": "biharmonic, AHAP, domain energy",
@@ -151,8 +154,13 @@ def _cell_outlines(triangles: np.ndarray, cells: np.ndarray, parity: np.ndarray)
     owner = np.repeat(square, 3).astype(np.int64)
     a = triangles.ravel().astype(np.int64)
     b = np.roll(triangles, -1, axis=1).ravel().astype(np.int64)
-    forward = (owner * n + a) * n + b
-    boundary = ~np.isin((owner * n + b) * n + a, forward)
+    # an edge is on its square's outline unless its reverse is an edge of a triangle of the
+    # same square (keys a·n + b stay far below 2^63 for any mesh that fits in memory)
+    forward = a * n + b
+    order = np.argsort(forward)
+    at = np.minimum(np.searchsorted(forward[order], b * n + a), len(a) - 1)
+    partner = order[at]
+    boundary = (forward[partner] != b * n + a) | (owner[partner] != owner)
     owner, a, b = owner[boundary], a[boundary], b[boundary]
     colour = np.empty(square.max() + 1, np.int8)
     colour[square] = parity
