@@ -10,7 +10,6 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
-import igl.triangle  # noqa: E402
 import matplotlib.tri as mtri  # noqa: E402
 from matplotlib.collections import PolyCollection  # noqa: E402
 import numpy as np  # noqa: E402
@@ -277,6 +276,9 @@ def checker_mesh(cage: coords.Cage, period: float, resolution: int = 120) -> Che
     lengths = ccw.max(axis=0) - ccw.min(axis=0)
     step = float(lengths.max()) / resolution
     area = np.format_float_positional(float(f"{TEXTURE_AREA * step**2:.12g}"), trim="-")
+    import igl.triangle  # here, not at the top: the command lines import this module and must
+    # report a missing libigl in one line
+
     try:
         points, triangles, *_ = igl.triangle.triangulate(vertices, edges, flags=f"pq{TEXTURE_MIN_ANGLE}a{area}Q")
     except Exception as exc:  # libigl raises RuntimeError/ValueError
