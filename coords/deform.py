@@ -171,7 +171,7 @@ def vertex_singular_laplacian(cage: Cage, points, target) -> tuple:
 
     At every vertex the map's data (target slopes ``(f_{j+1} - f_j)/|e_j|`` and normal derivatives
     ``d_j = s_j n̂'_j`` of the two edges) fix the coefficients of the biharmonic functions
-    ``Xφ, Yφ`` (:func:`coords.bem.corners.vertex_singular_coefficients`), whose Laplacian
+    ``Xφ, Yφ`` (:func:`coords.singular.vertex_singular_coefficients`), whose Laplacian
     ``2(c₂ X - c₁ Y)/r²`` is the part of Δf that is not square integrable on the boundary.
 
     Parameters
@@ -188,7 +188,7 @@ def vertex_singular_laplacian(cage: Cage, points, target) -> tuple:
     S : (N, m, 2) float
         Its change per unit s_j.
     """
-    from .bem.corners import vertex_singular_coefficients
+    from .singular import vertex_singular_coefficients
 
     f = target_vertices(cage, target)
     n = target_normals(cage, f)

@@ -2,7 +2,7 @@
 
 A pentagon whose apex angle θ is set exactly (the apex moves along the bisector of its fixed
 neighbours) is swept through every angle where the vertex function set used to switch: σ from
-30° (``coords.bem.corners.sigma_weight``), the biharmonic mode bounds at bends |θ - π| of 20°,
+30° (``coords.singular.policy.bem_sigma_weight``), the biharmonic mode bounds at bends |θ - π| of 20°,
 30° and 60° and the former straight-vertex tolerance (2.865°), the harmonic S_θ band (20°), its
 mode bound at 60° and its near-integer exponents (ν = kπ/θ within 0.03 of 2 or 3).  Across each
 one (θ0 ± 0.001°) α and β must change no more than twice as much as over the same 0.002° step
@@ -24,7 +24,7 @@ import pytest
 
 import coords
 from coords.bem.consistent import FADE_BEND, INTEGER_FADE, INTEGER_TOL
-from coords.bem.corners import SIGMA_FADE, SIGMA_MIN_ANGLE
+from coords.singular import BEM_SIGMA_FADE, BEM_SIGMA_MIN_ANGLE
 
 #: fixed points inside the pentagon for every apex angle swept here
 POINTS = np.array([[0.75, 0.0], [0.8, 0.3], [1.2, -0.5], [0.9, -0.3], [1.0, 0.6], [1.4, 0.0]])
@@ -38,9 +38,9 @@ HARMONIC = [180 / 2.03, 180 / 1.97, 120.0, 160.0, 180.0 - STRAIGHT, 180.0 + STRA
             240.0, 720 / 2.97, 540 / 2.03, 540 / 1.97]
 
 #: (scheme, former threshold θ0, middle of its fade band), degrees
-_BEND, _SIGMA = np.degrees(FADE_BEND), np.degrees(SIGMA_FADE)
+_BEND, _SIGMA = np.degrees(FADE_BEND), np.degrees(BEM_SIGMA_FADE)
 _NU = INTEGER_TOL - INTEGER_FADE / 2  # |ν - n| in the middle of the near-integer fade
-FADES = ([("biharmonic_bem", np.degrees(SIGMA_MIN_ANGLE), np.degrees(SIGMA_MIN_ANGLE) - _SIGMA / 2)]
+FADES = ([("biharmonic_bem", np.degrees(BEM_SIGMA_MIN_ANGLE), np.degrees(BEM_SIGMA_MIN_ANGLE) - _SIGMA / 2)]
          + [("biharmonic_bem", 180.0 + sign * bend, 180.0 + sign * (bend - _BEND / 2))
             for bend in (20.0, 30.0, 60.0) for sign in (-1, 1)]
          + [("harmonic_bem", 120.0, 120.0 + _BEND / 2), ("harmonic_bem", 240.0, 240.0 - _BEND / 2)]

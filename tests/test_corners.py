@@ -1,4 +1,4 @@
-"""The vertex singular functions of coords.bem.corners: what each one is, checked directly."""
+"""The vertex singular functions of coords.singular: what each one is, checked directly."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pytest
 
 import coords
 from coords import shapes
-from coords.bem.corners import CornerFunctions, branch_cuts, clamped_wedge_eigenvalues
+from coords.singular import CornerFunctions, branch_cuts, clamped_wedge_eigenvalues
 from conftest import interior_points
 
 

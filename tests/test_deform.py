@@ -233,7 +233,7 @@ def test_vertex_singular_laplacian_is_the_laplacian_of_x_phi_and_y_phi():
     """S0 + Σ s_j S_j against a finite-difference Laplacian of Σ_v c₁Xφ + c₂Yφ, the functions
     built here from the same coefficients (vertex_singular_coefficients), at points inside a
     square with a target whose data are incompatible at every vertex."""
-    from coords.bem.corners import vertex_singular_coefficients
+    from coords.singular import vertex_singular_coefficients
 
     cage = coords.Cage(shapes.square())
     target = cage.vertices @ np.array([[1.2, 0.3], [0.1, 0.7]]).T

@@ -11,8 +11,8 @@ import pytest
 
 import coords
 from coords import fem, shapes
-from coords.bem.corners import CornerFunctions
 from coords.fem import singular
+from coords.singular import CornerFunctions, coordinate_data, policy, vertex_singular_coefficients
 from coords.compare.reference import level_area
 from coords.compare.reference_accuracy import random_polygon
 from conftest import interior_points
@@ -37,13 +37,13 @@ CAGES = {
 
 # ---------------------------------------------------------------------- σ itself
 @pytest.mark.parametrize("name", CAGES)
-def test_coefficients_and_functions_are_those_of_coords_bem_corners(name):
+def test_coefficients_and_functions_are_those_of_corner_functions(name):
     """Same 4 x 4 system as ``CornerFunctions.fixed_coefficients``, same Xφ, Yφ (same branch
     cuts) and derivatives as ``CornerFunctions.evaluate``, at the subtracted vertices."""
     cage = unit_frame(CAGES[name])
     sing = fem.VertexSingularities(cage, min_angle=0.0)
     corners = CornerFunctions(cage, biharmonic=True, lambda_max=0.0)
-    C = corners.fixed_coefficients(*singular.coordinate_data(cage))
+    C = corners.fixed_coefficients(*coordinate_data(cage))
     assert np.array_equal(sing.coefficients[:, 0], C[0::2]) and np.array_equal(sing.coefficients[:, 1], C[1::2])
     pts = interior_points(cage, 200, seed=1)
     ours = sing.evaluate(pts, 2)
@@ -105,9 +105,9 @@ def test_remainder_data_are_compatible_at_every_subtracted_vertex(name):
     edges (limits at the vertex) are those of one gradient; the data's own are not."""
     cage = unit_frame(CAGES[name])
     sing = fem.VertexSingularities(cage)
-    slopes, normals = singular.coordinate_data(cage)
+    slopes, normals = coordinate_data(cage)
     m = cage.m
-    assert set(sing.vertices) == set(np.flatnonzero(np.degrees(cage.interior_angles) >= singular.MIN_ANGLE))
+    assert set(sing.vertices) == set(np.flatnonzero(np.degrees(cage.interior_angles) >= policy.FEM_SIGMA_MIN_ANGLE))
     worst = incompatible = 0.0
     for i in sing.vertices:
         prev = (i - 1) % m
@@ -139,9 +139,8 @@ def test_sigma_vanishes_for_linear_data():
         gradient = np.array([[0.3, -1.2], [2.0, 0.7]]).T  # two linear functions
         slopes = cage.tangents @ gradient
         normals = cage.normals @ gradient
-        c = singular.singular_coefficients(cage.interior_angles, slopes, normals)
-        scale = np.abs(singular.singular_coefficients(cage.interior_angles,
-                                                      *singular.coordinate_data(cage))).max()
+        c = vertex_singular_coefficients(cage.interior_angles, slopes, normals)
+        scale = np.abs(vertex_singular_coefficients(cage.interior_angles, *coordinate_data(cage))).max()
         assert np.abs(c).max() <= 1e-15 * scale * cage.m
 
 
@@ -149,7 +148,7 @@ def test_sharp_vertices_are_left_out():
     cage = unit_frame(CAGES["random10"])
     sing = fem.VertexSingularities(cage)
     angles = np.degrees(cage.interior_angles)
-    assert angles.min() < 10 and set(np.flatnonzero(angles < singular.MIN_ANGLE)).isdisjoint(sing.vertices)
+    assert angles.min() < 10 and set(np.flatnonzero(angles < policy.FEM_SIGMA_MIN_ANGLE)).isdisjoint(sing.vertices)
     everything = fem.VertexSingularities(cage, min_angle=0.0)
     assert len(everything.vertices) == cage.m
 

@@ -9,9 +9,9 @@ represent.  Here the coordinates are
     u = σ + Σ_μ γ_μ w_μ + ū,
 
 * σ = Σ_i c₁ᵢ Xφᵢ + c₂ᵢ Yφᵢ: the singular functions of the vertices, with coefficients that
-  follow from the data (:mod:`coords.bem.corners`), at the vertices of at least 30°, faded out
-  over the degree below (``coords.bem.corners.sigma_weight``), so that ū's data are
-  compatible there;
+  follow from the data (:mod:`coords.singular.functions`), at the vertices of at least 30°,
+  faded out over the degree below (:func:`coords.singular.policy.bem_sigma_weight`), so that
+  ū's data are compatible there;
 * w_μ: clamped-wedge eigenmodes r^(1+λ)F(φ) at the vertices, with unknown coefficients γ, for
   the eigenvalues λ that make Δu non-smooth at a corner, weighted by a continuous function of
   the angle and λ (:func:`mode_weight`): the solution blends those with and without a column
@@ -45,7 +45,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..cage import ON_EDGE, ON_VERTEX, Cage
-from .corners import CornerFunctions, sigma_weight, smoothstep
+from ..singular import CornerFunctions, bem_sigma_weight, coordinate_data, smoothstep
 from .subdivision import subedge_parameters
 from .system import BoundarySystem
 
@@ -59,15 +59,6 @@ W_NORMAL = 100.0
 #: Rows of the consistency equation (16) are weighted by (local sub-edge length / largest)^this:
 #: an error in Δu matters for u in proportion to the square of the length it extends over.
 CONSISTENCY_POWER = 2.0
-#: σ = Σ c₁Xφ + c₂Yφ is weighted by ``coords.bem.corners.sigma_weight`` (1 from 30°, 0 below
-#: 29°).  Its coefficients follow from a 4 x 4 system of determinant θ² - sin²θ ≈ θ⁴/3, so at
-#: sharp vertices they reach 1e3-1e4 (unit frame) and σ reaches 1e2-5e3 on the far boundary,
-#: which ū must then cancel.  Measured on 9 random simple polygons against the Morley-σ
-#: reference (fast level, points 8% / 2% inside), with a hard cut-off: subtracting at every
-#: vertex gave up to 0.21 / 0.63 (a 20° vertex next to a notch), 6.6e-3 / 9.2e-3 (a 9° vertex)
-#: and 1.9e-3 / 1.1e-2 (a 23° vertex); from 30° up the worst were 2.8e-3 / 4.8e-3 (and
-#: 1.9e-2 / 3.4e-2 on the notched polygon), at the price of one polygon where its 12° vertex
-#: had helped (1.1e-3 -> 2.8e-3 at 8%).  From 60° up was worse again (up to 6.2e-3 / 7.2e-3).
 #: Gauss-Legendre nodes per sub-edge for the edge-averaged normal derivatives of σ and modes.
 GAUSS_NODES = 8
 #: Collocation parameters of the normal-derivative rows inside each sub-edge.
@@ -208,7 +199,7 @@ class ConsistentSystem(BoundarySystem):
 
         if biharmonic:
             corners = CornerFunctions(unit, True, MODE_LAMBDA_MAX, mode_weight,
-                                      sigma_weight)
+                                      bem_sigma_weight)
         else:
             corners = CornerFunctions(unit, False, HARMONIC_NU_LIMIT, harmonic_mode_weight)
         self.corners = corners
@@ -221,15 +212,9 @@ class ConsistentSystem(BoundarySystem):
         chi_mid = corners.evaluate(refined.vertices + 0.5 * refined.edges, 0)[0]
         bubble = chi_mid - 0.5 * (chi_v + np.roll(chi_v, -1, axis=0))
         # data -> fixed coefficients: slopes per original edge (f columns) and d (d columns)
-        idx = np.arange(m)
         ncols = 2 * m if biharmonic else m
         if biharmonic:
-            slopes = np.zeros((m, ncols))
-            slopes[idx, (idx + 1) % m] += 1.0 / unit.edge_lengths
-            slopes[idx, idx] -= 1.0 / unit.edge_lengths
-            ddata = np.zeros((m, ncols))
-            ddata[idx, m + idx] = 1.0
-            C = corners.fixed_coefficients(slopes, ddata)  # (nf, ncols)
+            C = corners.fixed_coefficients(*coordinate_data(unit))  # (nf, ncols)
         else:
             # harmonic: S_θ at nearly straight vertices is a free function like the modes (its
             # coefficient from the local data would not vanish for linear data away from θ = π,

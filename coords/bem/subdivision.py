@@ -6,7 +6,7 @@ vary quickly: everywhere on the scale of the cage (a maximum length), on the sca
 (a minimum count per edge: a single coordinate varies on the scale of its own edges), and more
 finely where the boundary folds back on itself, across a narrow neck or next to a sharp vertex,
 where the coordinates change on the scale of the gap.  The vertex singularities themselves are
-taken out analytically (:mod:`coords.bem.corners`), so no grading toward ordinary vertices is
+taken out analytically (:mod:`coords.singular`), so no grading toward ordinary vertices is
 needed.
 
 The gap at a boundary point x is the distance to the nearest boundary point y that is much

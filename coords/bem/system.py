@@ -53,7 +53,7 @@ class BoundarySystem:
     refined vertex on its original edge), ``sub`` (the kernels' collapse factor: refined edges
     per original edge when all are equal and the kernel output is collapsed to the original
     vertices, else 1), ``kernel_columns`` (slice of the kernel output used), ``corners``
-    (:class:`~coords.bem.corners.CornerFunctions` or None), ``K_kernel`` and ``K_corner``
+    (:class:`~coords.singular.functions.CornerFunctions` or None), ``K_kernel`` and ``K_corner``
     (coefficients of the kernel and corner blocks), and then call :meth:`_recombine`.
 
     Parameters

@@ -31,7 +31,7 @@ import time
 import numpy as np
 
 import coords
-from coords.fem import singular as singular_module
+from coords.singular import policy as singular_policy
 
 from .reference import level_area
 from .reference_accuracy import cage_named, test_points
@@ -121,7 +121,7 @@ def main(argv=None) -> None:
     parser.add_argument("--grading", nargs="*", type=float, default=[0.75])
     parser.add_argument("--levels", nargs="*", type=int, default=[0, 1, 2])
     parser.add_argument("--min-angle", type=float, default=None,
-                        help="override coords.fem.singular.MIN_ANGLE (degrees)")
+                        help="override coords.singular.policy.FEM_SIGMA_MIN_ANGLE (degrees)")
     parser.add_argument("--promises", action="store_true",
                         help="worst partition-of-unity and identity residuals instead of ladders")
     parser.add_argument("--reflex-corner", action="store_true",
@@ -129,7 +129,7 @@ def main(argv=None) -> None:
     parser.add_argument("--level", type=int, default=2, help="reference level for --reflex-corner")
     args = parser.parse_args(argv)
     if args.min_angle is not None:
-        singular_module.MIN_ANGLE = args.min_angle
+        singular_policy.FEM_SIGMA_MIN_ANGLE = args.min_angle
     if args.reflex_corner:
         reflex_corner_errors(args.schemes, args.singular, args.grading, args.level)
         return

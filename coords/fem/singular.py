@@ -12,8 +12,8 @@ the solution is, near v_i,
     u = a + bX + cY + c₁ Xφ + c₂ Yφ + (clamped wedge modes r^(1+λ) F(φ)),
 
 with (b, c, c₁, c₂) from the 4 x 4 system of the two edges' slopes and normal derivatives
-(:func:`singular_coefficients`; ``coords.bem.corners`` and ``shared/notes/bem-accuracy.md``,
-cause 2).  ``Xφ`` and ``Yφ`` are biharmonic (``Δ(Xφ) = 2∂φ/∂X`` is harmonic), with linear
+(:func:`coords.singular.vertex_singular_coefficients`, the BEM's σ uses the same;
+``shared/notes/bem-accuracy.md``, cause 2).  ``Xφ`` and ``Yφ`` are biharmonic (``Δ(Xφ) = 2∂φ/∂X`` is harmonic), with linear
 traces and constant normal derivatives on both rays, and Hessians ~1/r: the coordinates are
 not in H², so finite elements converge to them slowly.  With
 
@@ -22,7 +22,7 @@ not in H², so finite elements converge to them slowly.  With
 subtracted, the remainder ``ū = u - σ`` is biharmonic with data ``f - σ`` and ``d - ∂σ/∂n``,
 compatible at every subtracted vertex, and the FEM approximates it at its full rate there (the
 genuine reflex-corner modes still need a graded mesh).  φ is the continuous angle of
-``coords.bem.corners.branch_cuts`` (cuts through the exterior), so σ is continuous in the cage.
+:func:`coords.singular.branch_cuts` (cuts through the exterior), so σ is continuous in the cage.
 σ is zero for linear data (c₁ = c₂ = 0), so the partition of unity and linear precision stay
 exact to rounding.
 
@@ -39,8 +39,9 @@ with 6° and 14° vertices: 1.9e-2 / 0.29 with every vertex subtracted (A = 0), 
 with A = 60, 7.5e-4 / 8.7e-4 with A = 90 (unsubtracted 7.4e-4 / 8.7e-4); on a random 20-gon
 with 20°, 56° and 58° vertices: 5.5e-3 / 3.0e-2 (A = 0), 8.7e-4 / 2.4e-3 (A = 45), 8.7e-4 /
 1.5e-3 with A = 60 and with A = 90 (unsubtracted 8.6e-4 / 1.4e-3).  So only vertices with an
-interior angle of at least :data:`MIN_ANGLE` are subtracted; the others keep their singular
-part in the FEM solution and rely on the mesh grading.  A cut-off version
+interior angle of at least :data:`coords.singular.policy.FEM_SIGMA_MIN_ANGLE` are subtracted; the others keep their singular
+part in the FEM solution and rely on the mesh grading.  The BEM uses its own, measured, rule
+(:mod:`coords.singular.policy` has both and why they differ).  A cut-off version
 (``χ(r) σ_i`` with a smooth χ on a disk of half the shorter adjacent edge, and the load
 ``-Δ²(χ σ_i)`` on the FEM) was tried and dropped: it was no better than no subtraction (Morley,
 unit square, graded, levels 1 to 2: 9.1e-5 against 6.7e-5 unsubtracted and 1.5e-5 with the
@@ -51,58 +52,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..bem.corners import branch_cuts, cut_angle, vertex_singular_coefficients
 from ..cage import Cage
 from ..geometry import N_COMPONENTS
+from ..singular import branch_cuts, coordinate_data, cut_angle, fem_sigma_vertices, vertex_singular_coefficients
 
-#: Vertices with a smaller interior angle (degrees) are not subtracted (module docstring).
-MIN_ANGLE = 60.0
 #: Gauss-Legendre nodes per boundary mesh edge for the mixed method's weak Neumann term.
 NEUMANN_NODES = 3
-
-
-def coordinate_data(cage: Cage):
-    """Boundary data of the 2m biharmonic coordinates, per edge.
-
-    Parameters
-    ----------
-    cage : Cage
-
-    Returns
-    -------
-    slopes : (m, 2m) float
-        ``slopes[e, k]``: derivative of column k's boundary values along edge e (from v_e to
-        v_{e+1}): ``(δ_{e+1,j} - δ_{e,j}) / c_e`` for α_j (column j), 0 for β_j (column m + j).
-    normal_derivatives : (m, 2m) float
-        Inward normal derivative of column k on edge e: 0 for α_j, ``δ_ej`` for β_j.
-    """
-    m = cage.m
-    edges = np.arange(m)
-    slopes = np.zeros((m, 2 * m))
-    slopes[edges, (edges + 1) % m] += 1.0 / cage.edge_lengths
-    slopes[edges, edges] -= 1.0 / cage.edge_lengths
-    normal = np.zeros((m, 2 * m))
-    normal[edges, m + edges] = 1.0
-    return slopes, normal
-
-
-def singular_coefficients(theta, slopes, normal_derivatives) -> np.ndarray:
-    """Coefficients c₁, c₂ of ``Xφ, Yφ`` at every vertex, linear in the data: the 4 x 4 system
-    of ``coords.bem.corners.vertex_singular_coefficients`` (the BEM's σ uses the same).
-
-    Parameters
-    ----------
-    theta : (m,) float
-        Interior angles, in (0, 2π).
-    slopes, normal_derivatives : (m, k) float
-        Per-edge data (:func:`coordinate_data`).
-
-    Returns
-    -------
-    (m, 2, k) float
-        ``[i, 0]`` = c₁ and ``[i, 1]`` = c₂ of vertex i for each data column.
-    """
-    return vertex_singular_coefficients(theta, slopes, normal_derivatives)
 
 
 class VertexSingularities:
@@ -117,31 +72,30 @@ class VertexSingularities:
         The cage in the frame of the mesh (the FEM schemes' unit-diameter frame).
     min_angle : float, optional
         Vertices with a smaller interior angle (degrees) are left out; default
-        :data:`MIN_ANGLE` (read at call time).
+        :data:`coords.singular.policy.FEM_SIGMA_MIN_ANGLE` (read at call time).
 
     Attributes
     ----------
     vertices : (s,) int
         The subtracted vertices.
     coefficients : (s, 2, 2m) float
-        c₁, c₂ of each of them for every column (:func:`singular_coefficients`).
+        c₁, c₂ of each of them for every column
+        (:func:`coords.singular.vertex_singular_coefficients`).
     k : int
         Number of columns, 2m.
 
     Raises
     ------
     RuntimeError
-        From ``coords.bem.corners.branch_cuts`` if a branch cut cannot be routed through the
+        From :func:`coords.singular.branch_cuts` if a branch cut cannot be routed through the
         exterior (a cage that nearly touches itself).
     """
 
     def __init__(self, cage: Cage, min_angle: float | None = None):
-        if min_angle is None:
-            min_angle = MIN_ANGLE
         self.cage = cage
         theta = cage.interior_angles
-        self.vertices = np.flatnonzero(theta >= np.radians(min_angle))
-        coefficients = singular_coefficients(theta, *coordinate_data(cage))
+        self.vertices = fem_sigma_vertices(theta, min_angle)
+        coefficients = vertex_singular_coefficients(theta, *coordinate_data(cage))
         self.coefficients = coefficients[self.vertices]
         self.k = coefficients.shape[2]
         self._origins = cage.vertices[self.vertices]

@@ -35,7 +35,7 @@ import numpy as np
 import scipy.linalg
 
 from ..cage import Cage
-from ..bem.corners import clamped_wedge_eigenvalues
+from ..singular import clamped_wedge_eigenvalues
 from .basis import ON_EDGE, ON_VERTEX, Basis, Geometry, arnoldi, pole_distances
 
 #: Poles per vertex (re-entrant, convex) and polynomial degree of the first adaptive step.

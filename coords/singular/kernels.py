@@ -1,4 +1,4 @@
-r"""Numba kernels evaluating the vertex singular functions of :mod:`coords.bem.corners`.
+r"""Numba kernels evaluating the vertex singular functions of :mod:`coords.singular.functions`.
 
 Per point and vertex i, in the local frame of the vertex's outgoing edge (X along it, Y along
 its inward normal, z = X + iY, ``r² = X² + Y²``) and with the continuous angle φ of the
@@ -65,7 +65,7 @@ def corner_functions(points, at_vertex, origin, tangent, normal, theta, fixed_co
         Output column of each vertex's data-determined function(s) (biharmonic: ``Xφ`` there,
         ``Yφ`` next to it), -1 for none.
     cut_start : (m + 1,) int64; cut_pts : (P, 2) float; cut_dir, cut_turns : (m,) float
-        Branch cuts in local coordinates (``coords.bem.corners.Cut``), concatenated.
+        Branch cuts in local coordinates (``coords.singular.cuts.Cut``), concatenated.
     mode_vertex, mode_col_re, mode_col_im : (q,) int64
     mode_lam, mode_ca, mode_cb : (q,) complex
         One entry per (complex) mode: its vertex, eigenvalue, coefficients and output columns

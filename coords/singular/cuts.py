@@ -1,0 +1,238 @@
+r"""Branch cuts that make the polar angle φ of every cage vertex continuous in the cage.
+
+φ must be continuous over the whole cage, which for a cage that is not star-shaped means a
+branch cut that runs from the vertex ``v`` to infinity through the exterior.  Each vertex gets a
+cut: a straight ray in its exterior wedge when one misses the polygon, else a polyline through
+offset points next to the other vertices (a shortest path in a visibility graph).  With the
+cut's points ``P_0 = v, ..., P_K`` and final direction ``u``,
+
+    φ = Σ_k arg((z - P_k)/(z - P_{k+1})) + arg_u(z - P_K) - 2π n_v,
+
+where every term is a principal value (each jumps only across its own segment, the last one only
+across the ray ``P_K + s u``) and ``n_v`` makes φ = 0 on edge ``i``.  The value in the cage does
+not depend on the cut chosen; only where the jumps sit does.
+
+Everything works in the edge-local coordinates of the vertex's outgoing edge ``i`` (origin
+``v``, X along edge ``i``, Y along its inward normal; the same X, Y as the BEM kernels use), so
+nothing depends on the cage's orientation.
+"""
+
+from __future__ import annotations
+
+import heapq
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..cage import Cage
+
+@dataclass(frozen=True)
+class Cut:
+    """A branch cut from a vertex to infinity through the exterior, in the vertex's local frame.
+
+    Attributes
+    ----------
+    points : (K + 1, 2) float
+        Polyline ``P_0 = (0, 0), ..., P_K`` (local X, Y).
+    direction : float
+        Angle of the final ray from ``P_K`` (local frame).
+    turns : int
+        ``n_v``: multiple of 2π subtracted so that φ = 0 on the outgoing edge.
+    """
+
+    points: np.ndarray
+    direction: float
+    turns: int = 0
+
+
+def _cross(a, b):
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def _segments_hit(p, q, a, b, tol):
+    """(S, E) bool: segment p_s q_s comes within ``tol`` of edge a_e b_e, or crosses it."""
+    p, q = p[:, None, :], q[:, None, :]
+    a, b = a[None], b[None]
+    d1, d2 = _cross(q - p, a - p), _cross(q - p, b - p)
+    d3, d4 = _cross(b - a, p - a), _cross(b - a, q - a)
+    crossing = (d1 * d2 < 0) & (d3 * d4 < 0)
+
+    def point_segment(x, s0, s1):
+        e = s1 - s0
+        t = np.clip(np.sum((x - s0) * e, -1) / np.maximum(np.sum(e * e, -1), 1e-300), 0, 1)
+        return np.linalg.norm(x - (s0 + t[..., None] * e), axis=-1)
+
+    dist = np.minimum.reduce([point_segment(a, p, q), point_segment(b, p, q),
+                              point_segment(p, a, b), point_segment(q, a, b)])
+    return crossing | (dist <= tol)
+
+
+def _ray_clearance(origin, direction, vertices, skip, far):
+    """Distance from the segment origin + [0, far] direction to the edges not in ``skip``
+    (0 if it crosses one)."""
+    m = len(vertices)
+    edges = np.array([j for j in range(m) if j not in skip])
+    a, b = vertices[edges], vertices[(edges + 1) % m]
+    end = origin + far * direction
+    hit = _segments_hit(origin[None], end[None], a, b, 0.0)[0]
+    if hit.any():
+        return 0.0
+    e = end - origin
+
+    def dist_point(x):
+        t = np.clip((x - origin) @ e / (e @ e), 0, 1)
+        return np.linalg.norm(x - (origin + t[:, None] * e), axis=1)
+
+    # the segment-edge distance is attained at an endpoint of one of them
+    ee = b - a
+    to_o = np.clip(np.einsum("ij,ij->i", origin - a, ee) / np.einsum("ij,ij->i", ee, ee), 0, 1)
+    d_origin = np.linalg.norm(origin - (a + to_o[:, None] * ee), axis=1)
+    return float(min(dist_point(a).min(), dist_point(b).min(), d_origin.min()))
+
+
+def branch_cuts(cage: Cage) -> list[Cut]:
+    """One exterior branch cut per vertex of ``cage`` (module docstring).
+
+    Parameters
+    ----------
+    cage : Cage
+        Usually the cage in the BEM's normalised frame (centroid 0, radius 1/2).
+
+    Returns
+    -------
+    list of Cut, one per vertex, in the local frame of the vertex's outgoing edge.
+    """
+    v = cage.vertices
+    m = cage.m
+    t, n = cage.tangents, cage.normals
+    theta = cage.interior_angles
+    center = v.mean(axis=0)
+    far = 4.0 * (np.linalg.norm(v - center, axis=1).max() + cage.diameter)
+    cuts: list[Cut | None] = [None] * m
+    fractions = np.concatenate([[0.5], np.linspace(0.05, 0.95, 19)])
+    local_size = np.minimum(cage.edge_lengths, np.roll(cage.edge_lengths, 1))
+    for i in range(m):
+        skip = {(i - 1) % m, i}
+        best, best_score = None, 0.0
+        for s in fractions:
+            omega = theta[i] + s * (2 * np.pi - theta[i])  # local angle in the exterior wedge
+            direction = np.cos(omega) * t[i] + np.sin(omega) * n[i]
+            clearance = _ray_clearance(v[i], direction, v, skip, far)
+            margin = min(omega - theta[i], 2 * np.pi - omega)
+            score = min(clearance, np.sin(min(margin, np.pi / 2)) * local_size[i])
+            if score > best_score * 1.000001:
+                best, best_score = omega, score
+            if s == 0.5 and clearance > 0.25 * local_size[i]:
+                break  # the bisector is clear enough; keep cuts symmetric where possible
+        if best is not None:
+            cuts[i] = Cut(np.zeros((1, 2)), float(best - 2 * np.pi), 0)
+    missing = [i for i in range(m) if cuts[i] is None]
+    if missing:
+        paths = _polyline_cuts(cage, missing, far)
+        for i, (points, direction) in paths.items():
+            local = np.column_stack([(points - v[i]) @ t[i], (points - v[i]) @ n[i]])
+            ang = np.arctan2(direction @ n[i], direction @ t[i])
+            cut = Cut(local, float(ang), 0)
+            raw = cut_angle(np.array([[cage.edge_lengths[i] / 2, 0.0]]), cut)[0]
+            cuts[i] = Cut(local, float(ang), int(np.round(raw / (2 * np.pi))))
+    return cuts  # type: ignore[return-value]
+
+
+def _polyline_cuts(cage: Cage, which, far):
+    """Shortest exterior polylines from the vertices ``which`` to a free ray (visibility graph)."""
+    v = cage.vertices
+    m = cage.m
+    t, n = cage.tangents, cage.normals
+    theta = cage.interior_angles
+    lengths = cage.edge_lengths
+    a, b = v, np.roll(v, -1, axis=0)
+    # offset nodes: a little way out along each vertex's exterior bisector
+    bis_angle = theta + 0.5 * (2 * np.pi - theta)
+    bisector = np.cos(bis_angle)[:, None] * t + np.sin(bis_angle)[:, None] * n
+    seg = _segment_edge_distance_matrix(v)
+    clearance = np.array([np.min(np.delete(seg[k], [(k - 1) % m, k])) for k in range(m)])
+    eps = 0.2 * np.minimum(np.minimum(lengths, np.roll(lengths, 1)), clearance)
+    nodes = v + eps[:, None] * bisector
+    tol = 1e-9 * cage.diameter
+    # node-to-node visibility and node-to-infinity rays (radially outward)
+    vis = ~_segments_hit(np.repeat(nodes, m, 0), np.tile(nodes, (m, 1)), a, b, tol).any(axis=1)
+    vis = vis.reshape(m, m)
+    center = v.mean(axis=0)
+    out_dir = nodes - center
+    out_dir /= np.linalg.norm(out_dir, axis=1)[:, None]
+    free = np.array([_ray_clearance(nodes[k], out_dir[k], v, set(), far) > tol for k in range(m)])
+    dist = np.linalg.norm(nodes[:, None] - nodes[None], axis=2)
+    result = {}
+    for i in which:
+        # first hop: from v_i to a node, leaving through the exterior wedge
+        first = np.zeros(m, bool)
+        for k in range(m):
+            d = nodes[k] - v[i]
+            ang = np.arctan2(d @ n[i], d @ t[i]) % (2 * np.pi)
+            if not (theta[i] < ang < 2 * np.pi):
+                continue
+            edges = [j for j in range(m) if j not in ((i - 1) % m, i)]
+            hit = _segments_hit(v[i][None] + 1e-12 * d[None], nodes[k][None],
+                                a[edges], b[edges], tol)
+            first[k] = not hit.any()
+        best = np.full(m, np.inf)
+        prev = np.full(m, -1)
+        heap = []
+        for k in np.flatnonzero(first):
+            best[k] = np.linalg.norm(nodes[k] - v[i])
+            heapq.heappush(heap, (best[k], k))
+        goal = -1
+        while heap:
+            d, k = heapq.heappop(heap)
+            if d > best[k]:
+                continue
+            if free[k]:
+                goal = k
+                break
+            for j in np.flatnonzero(vis[k]):
+                nd = d + dist[k, j]
+                if nd < best[j]:
+                    best[j], prev[j] = nd, k
+                    heapq.heappush(heap, (nd, j))
+        if goal < 0:
+            raise RuntimeError(
+                f"could not route a branch cut from cage vertex {i} through the exterior; "
+                f"the cage may be too close to self-touching"
+            )
+        chain = [goal]
+        while prev[chain[-1]] >= 0:
+            chain.append(prev[chain[-1]])
+        points = np.vstack([v[i], nodes[chain[::-1]]])
+        result[i] = (points, out_dir[goal])
+    return result
+
+
+def _segment_edge_distance_matrix(v):
+    """(m, m): distance from vertex k to edge j."""
+    m = len(v)
+    a, b = v, np.roll(v, -1, axis=0)
+    e = b - a
+    tpar = np.clip(np.einsum("kjd,jd->kj", v[:, None] - a[None], e) / np.sum(e * e, 1), 0, 1)
+    closest = a[None] + tpar[..., None] * e[None]
+    return np.linalg.norm(v[:, None] - closest, axis=2)
+
+
+def cut_angle(local, cut: Cut):
+    """Continuous angle (before the 2π n_v shift) at local points (N, 2) for one cut: the sum of
+    the principal arguments of ``(z - P_k)/(z - P_{k+1})`` (each jumps only across its own
+    segment) and of ``z - P_K`` with its jump on the final ray."""
+    X, Y = local[:, 0], local[:, 1]
+    total = np.zeros(len(local))
+    P = cut.points
+    for k in range(len(P) - 1):
+        ax, ay = X - P[k, 0], Y - P[k, 1]
+        bx, by = X - P[k + 1, 0], Y - P[k + 1, 1]
+        total += np.arctan2(ay * bx - ax * by, ax * bx + ay * by)
+    wx, wy = X - P[-1, 0], Y - P[-1, 1]
+    c, s = np.cos(cut.direction), np.sin(cut.direction)
+    # arg of w with its jump on the ray along `direction`: ω + π + Arg(-w / u)
+    total += cut.direction + np.pi + np.arctan2(-(wy * c - wx * s), -(wx * c + wy * s))
+    return total
+
+
+__all__ = ["Cut", "branch_cuts", "cut_angle"]
