@@ -14,14 +14,16 @@ imported on first access only.
 from ._lazy import submodule_attributes as _submodule_attributes
 from .cage import Cage, Refinement, as_cage
 from .io import load_cage
-from .registry import ALIASES, Option, Scheme, available, make, register, scheme_class, unavailable
+from .options import Option
+from .scheme import ALIASES, Scheme, available, make, register, scheme_class, unavailable
 from .result import Coordinates
 from . import schemes  # noqa: F401  (registers the built-in schemes)
 
 #: submodules reachable as ``coords.NAME`` after ``import coords`` (imported on first access
 #: when the schemes did not already import them; coords.p2p pulls in libigl's ARAP and more)
 SUBMODULES = ("bem", "cage", "compare", "data", "deform", "evaluation", "experiments", "fem", "geometry", "io",
-              "kernels", "lightning", "p2p", "random_polygons", "registry", "result", "schemes", "shapes")
+              "kernels", "lightning", "options", "p2p", "random_polygons", "registry", "result", "scheme", "schemes",
+              "shapes", "singular")
 
 # PEP 562: coords.NAME imports submodule NAME of SUBMODULES on first access; other names raise
 # AttributeError

@@ -34,7 +34,7 @@ from ._validate import as_real_array, choice, integer, points_array
 from .cage import Cage, as_cage
 from .geometry import outside_points_error
 from .kernels.frame import rows_times_two_columns
-from .registry import Scheme
+from .scheme import Scheme
 from .result import Coordinates
 
 

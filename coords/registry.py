@@ -1,210 +1,235 @@
-"""One interface for every coordinate scheme: the ``Scheme`` base class and the registry.
+"""One registry type for everything the project looks up by name.
 
-A scheme is a small class: it declares its name, its promises (class attributes read by the
-contract test) and its options; ``_precompute`` does all the set-up work once, and ``_evaluate``
-fills the coordinate arrays for one chunk of points.  The base class validates input,
-classifies points against the cage, hands the rows inside to the evaluation engine
-(:mod:`coords.evaluation`: chunks on threads, bounded memory) and assembles an immutable
-:class:`~coords.result.Coordinates`.  Schemes are looked up by name in :data:`SCHEMES`, a
-:class:`~coords._registry.Registry`; :func:`unavailable` names those whose backend is missing.
+Schemes (:func:`coords.make`), p2p methods (:func:`coords.p2p.make`), experiments
+(:func:`coords.experiments.load`), built-in cages (:func:`coords.shapes.builtin`) and packaged shapes
+(:func:`coords.p2p.shapes.load_shape`) are each a :class:`Registry`: the same registration
+checks, the same error messages, and the same record of entries whose module failed to import.
+
+An entry is either registered directly (:meth:`Registry.register`, usable as a class decorator)
+or declared as provided by a module (:meth:`Registry.declare`), which is imported when the entry
+is first needed (or all at once by :meth:`Registry.load_all`).  A declared module that raises
+``ImportError`` (a missing backend: libigl, scikit-fem, numba, ...) does not propagate: its names
+are recorded with the reason in :meth:`Registry.unavailable`, dropped from
+:meth:`Registry.names`, and looking one up raises ``ImportError`` with that reason.  Any other
+exception in a module is a bug and propagates.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, Callable
-
-import numpy as np
-
-from ._registry import class_registry
-from ._validate import choice, integer, points_array
-from .cage import ON_VERTEX, OUTSIDE, Cage, as_cage
-from .evaluation import evaluate_rows
-from .geometry import outside_points_error, vertex_derivatives_error
-from .result import Coordinates
-
-_OUTSIDE_POLICIES = ("raise", "nan")
+import importlib
+from typing import Any, Callable, Iterator
 
 
-@dataclass(frozen=True)
-class Option:
-    """A scheme option: its default, a validator ``(value, name) -> value`` and a description."""
-
-    default: Any
-    validate: Callable[[Any, str], Any]
-    doc: str
-
-
-class Scheme:
-    """Base class of all coordinate schemes.
-
-    Class attributes (the scheme's promises; the contract test chooses its assertions from them)
-
-    name : str
-        Registry name.
-    hermite : bool
-        Has β coordinates: results carry ``beta`` and a map takes per-edge vectors ``d_j`` besides
-        the vertex values, ``f = Σ α_j f_j + β_j d_j`` (paper Eq. 4).  Not a promise that the
-        map's inward normal derivative on edge j is ``d_j``: ``biharmonic_bem`` and
-        ``hermite_mean_value`` aim at that (paper Eq. 7), ``green`` does not.
-    lagrange : bool
-        ``α_j(v_i) = δ_ij`` (and ``β_j(v_i) = 0``) at the cage vertices, to rounding.
-    edge_interpolating : bool
-        α restricted to an edge is exactly the hat functions (and β vanishes there).
-    linear_precision : bool
-        Reproduces the identity, Eq. (1) or (5).
-    nonnegative : bool
-        α ≥ 0 everywhere inside.
-    max_derivative : int
-        Highest derivative order available (0, 1 or 2).
-    smooth : bool
-        The coordinates are smooth inside, so derivatives can be checked against finite
-        differences (False for piecewise-linear finite elements).
-    tolerance : float
-        Bound, relative to 1 (α) or to the cage diameter (β, identity), to which the scheme's
-        exact promises (partition of unity, linear precision, Lagrange, edge interpolation)
-        hold in floating point.  A measured promise, not a fudge factor.
-    options : dict[str, Option]
-        Accepted keyword options.
-    """
-
-    name: str = ""
-    hermite: bool = False
-    lagrange: bool = True
-    edge_interpolating: bool = False
-    linear_precision: bool = True
-    nonnegative: bool = False
-    max_derivative: int = 0
-    smooth: bool = True
-    tolerance: float = 1e-10
-    options: dict[str, Option] = {}
-
-    def __init__(self, cage, **options):
-        self.cage: Cage = as_cage(cage)
-        unknown = sorted(set(options) - set(self.options))
-        if unknown:
-            allowed = ", ".join(f"{k} (default {o.default!r})" for k, o in self.options.items()) or "none"
-            raise ValueError(
-                f"unknown option(s) {', '.join(map(repr, unknown))} for scheme {self.name!r}; "
-                f"allowed: {allowed}"
-            )
-        values = {}
-        for key, opt in self.options.items():
-            value = options.get(key, opt.default)
-            values[key] = opt.validate(value, key)
-        self.params: dict[str, Any] = values
-        self._precompute(**values)
-
-    def __repr__(self) -> str:
-        opts = ", ".join(f"{k}={v!r}" for k, v in self.params.items())
-        return f"{type(self).__name__}({self.cage!r}{', ' if opts else ''}{opts})"
-
-    # -------------------------------------------------------------- to implement
-    def _precompute(self, **options) -> None:
-        """All set-up work (systems, meshes); called once by ``__init__``."""
-
-    def _floats_per_point(self, derivatives: int) -> int:
-        """Scratch floats needed per evaluated point (used to size chunks)."""
-        return 8 * self.cage.m * (1 + 2 * derivatives + 3 * (derivatives > 1))
-
-    def _evaluate(self, points, code, index, t, derivatives: int) -> dict[str, np.ndarray]:
-        """Coordinates of one chunk of points inside or on the cage.
-
-        Parameters
-        ----------
-        points : (n, 2) float
-        code, index, t : (n,) arrays from :meth:`Cage.classify` (never ``OUTSIDE``)
-        derivatives : int
-
-        Returns
-        -------
-        dict with ``alpha`` (n, m), ``beta`` (n, m) if hermite, and for ``derivatives >= 1``
-        ``grad_alpha`` (n, m, 2) (``grad_beta``), for 2 ``hess_alpha`` (n, m, 2, 2) (``hess_beta``).
-        """
-        raise NotImplementedError
-
-    # -------------------------------------------------------------- evaluation
-    def __call__(self, points, derivatives: int = 0, outside: str = "raise") -> Coordinates:
-        """Evaluate the coordinates at ``points``.
-
-        Parameters
-        ----------
-        points : (N, 2) array_like
-        derivatives : {0, 1, 2}
-            Also return gradients (1) or gradients and Hessians (2).
-        outside : {"raise", "nan"}
-            Points outside the cage raise ``ValueError`` (default) or get rows of NaN.
-
-        Returns
-        -------
-        Coordinates
-        """
-        p = points_array(points, "points")
-        derivatives = integer(derivatives, "derivatives", minimum=0, maximum=2)
-        if derivatives > self.max_derivative:
-            raise ValueError(
-                f"derivatives={derivatives} requested, but scheme {self.name!r} provides "
-                f"derivatives up to order {self.max_derivative}"
-            )
-        choice(outside, "outside", _OUTSIDE_POLICIES)
-        code, index, t = self.cage.classify(p)
-        inside = code != OUTSIDE
-        if outside == "raise" and not inside.all():
-            raise outside_points_error(p, ~inside, "pass outside='nan' to get NaN rows for them")
-        if derivatives and np.any(code == ON_VERTEX):
-            raise vertex_derivatives_error(p, code == ON_VERTEX, "cage vertices",
-                                           "evaluate derivatives at points off the vertices")
-        m, n = self.cage.m, len(p)
-        shapes = {"alpha": (n, m)}
-        if derivatives >= 1:
-            shapes["grad_alpha"] = (n, m, 2)
-        if derivatives >= 2:
-            shapes["hess_alpha"] = (n, m, 2, 2)
-        if self.hermite:
-            shapes.update({k.replace("alpha", "beta"): s for k, s in list(shapes.items())})
-        # rows: a slice (views, no copies) or an index array, from the evaluation engine
-        arrays = evaluate_rows(
-            lambda rows: self._evaluate(p[rows], code[rows], index[rows], t[rows], derivatives),
-            inside, shapes, self._floats_per_point(derivatives))
-        return Coordinates(scheme=self.name, points=p, inside=inside, **arrays)
-
-
-#: The registry of schemes (:mod:`coords._registry`); :mod:`coords.schemes` declares the
-#: built-in ones.  ``register`` (a class decorator), ``available``, ``unavailable`` and
-#: ``scheme_class`` (the class of a name) are its module-level functions.
-SCHEMES, register, available, unavailable, scheme_class = class_registry(
-    "scheme", Scheme, "coords.Scheme", __name__, "scheme_class")
-
-
-#: Names for "the library's best scheme for this equation": the most accurate one whose set-up
-#: stays interactive on the cages users edit.  The lightning schemes are the more accurate
-#: (boundary residual ~1e-8 against ~1e-3 for the consistent BEM), but their dense fit costs
-#: minutes on a 100-vertex cage (the giraffe: over 10 min, against 11 s for the BEM), so the
-#: aliases name the consistent BEM; docs/lightning.md gives the measurements.
-ALIASES = {"biharmonic": "biharmonic_bem", "harmonic": "harmonic_bem"}
-
-
-def make(name: str, cage_or_vertices, **options) -> Scheme:
-    """Build a scheme by name and do all its precomputation.
+class Registry:
+    """Names -> entries of one kind.
 
     Parameters
     ----------
-    name : str
-        One of :func:`available`, or an alias of :data:`ALIASES` (``"biharmonic"``,
-        ``"harmonic"``).
-    cage_or_vertices : Cage or (m, 2) array_like
-    **options
-        Scheme options; unknown or invalid ones raise ``ValueError``/``TypeError``.
+    kind : str
+        What an entry is, as the messages say it ("scheme", "p2p method", ...).
+    accepts : callable
+        ``accepts(obj) -> bool``: whether ``obj`` may be registered.
+    expected : str
+        What ``accepts`` requires, for the ``TypeError`` ("a subclass of coords.Scheme").
+    name_of : callable, optional
+        The name of an entry registered without an explicit name (default: its ``name``
+        attribute).
+    modules_are_entries : bool
+        A declared module is itself the entry (experiments); otherwise importing it must
+        register the declared names (schemes, p2p methods).
+    """
+
+    def __init__(self, kind: str, accepts: Callable[[Any], bool], expected: str, *,
+                 name_of: Callable[[Any], Any] | None = None, modules_are_entries: bool = False):
+        self.kind = kind
+        self._accepts = accepts
+        self._expected = expected
+        self._name_of = name_of or (lambda obj: getattr(obj, "name", None))
+        self._modules_are_entries = modules_are_entries
+        self._entries: dict[str, Any] = {}
+        self._declared: dict[str, str] = {}  # name -> module that provides it
+        self._failed: dict[str, str] = {}  # name -> why its module did not import
+        self._errors: dict[str, ImportError] = {}  # name -> that ImportError (its traceback)
+
+    def __repr__(self) -> str:
+        return f"Registry({self.kind!r}: {', '.join(self)})"
+
+    # -------------------------------------------------------------- filling
+    def register(self, obj, name: str | None = None):
+        """Add ``obj`` under ``name`` (default: its name) and return it (a class decorator).
+
+        Registering the same object twice under one name is a no-op.
+
+        Raises
+        ------
+        TypeError
+            If ``obj`` is not what this registry accepts.
+        ValueError
+            If the name is not a non-empty string or is taken by another entry.
+        """
+        if not self._accepts(obj):
+            raise TypeError(f"register expects {self._expected}, got {obj!r}")
+        if name is None:
+            name = self._name_of(obj)
+        if not isinstance(name, str) or not name:
+            what = f"class {obj.__name__}" if isinstance(obj, type) else repr(obj)
+            raise ValueError(f"{self.kind} {what} must define a non-empty string 'name'")
+        if name in self._entries and self._entries[name] is not obj:
+            taken = self._entries[name]
+            raise ValueError(f"a {self.kind} named {name!r} is already registered "
+                             f"({getattr(taken, '__name__', repr(taken))})")
+        self._entries[name] = obj
+        self._failed.pop(name, None)
+        self._errors.pop(name, None)
+        return obj
+
+    def unregister(self, name: str) -> None:
+        """Remove the entry ``name`` (for tests that register a temporary one)."""
+        self.get(name)  # unknown names raise as in a lookup
+        self._entries.pop(name)
+        self._declared.pop(name, None)
+
+    def declare(self, name: str, module: str) -> None:
+        """Record that importing ``module`` provides the entry ``name`` (imported on first use)."""
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"declare expects a non-empty string name for a {self.kind}, got {name!r}")
+        if name in self._declared and self._declared[name] != module:
+            raise ValueError(f"a {self.kind} named {name!r} is already declared in "
+                             f"{self._declared[name]}")
+        self._declared[name] = module
+
+    def load_all(self) -> None:
+        """Import every declared module now (failures are recorded, not raised)."""
+        for name in list(self._declared):
+            if name not in self._entries and name not in self._failed:
+                self._load(name)
+
+    def _load(self, name: str) -> None:
+        """Import the module declared for ``name``; record the failure for all its names."""
+        module = self._declared[name]
+        try:
+            loaded = importlib.import_module(module)
+        except ImportError as exc:  # a missing backend: the rest of the registry still works
+            reason = f"importing {module} failed: {type(exc).__name__}: {exc}"
+            for other, source in self._declared.items():
+                if source == module and other not in self._entries:
+                    self._failed[other], self._errors[other] = reason, exc
+            return
+        if self._modules_are_entries:
+            self.register(loaded, name)
+        elif name not in self._entries:
+            self._failed[name] = f"{module} imported but registered no {self.kind} named {name!r}"
+
+    # -------------------------------------------------------------- looking up
+    def names(self) -> list[str]:
+        """Names of the entries that work (registered, or declared and not failed), sorted."""
+        return sorted((set(self._entries) | set(self._declared)) - set(self._failed))
+
+    def unavailable(self) -> dict[str, str]:
+        """Declared names whose module failed to import -> the reason, sorted by name."""
+        return dict(sorted(self._failed.items()))
+
+    def get(self, name: str):
+        """The entry ``name``, importing its module first if it is only declared.
+
+        Raises
+        ------
+        ValueError
+            For an unknown name (the message lists the available ones).
+        ImportError
+            For a name whose module failed to import (the message gives the reason).
+        """
+        if isinstance(name, str) and name not in self._entries and name in self._declared \
+                and name not in self._failed:
+            self._load(name)
+        if isinstance(name, str) and name in self._failed:
+            raise ImportError(f"{self.kind} {name!r} is unavailable: {self._failed[name]}") \
+                from self._errors.get(name)
+        if not isinstance(name, str) or name not in self._entries:
+            missing = f"; unavailable: {', '.join(sorted(self._failed))}" if self._failed else ""
+            raise ValueError(f"unknown {self.kind} {name!r}; available: "
+                             f"{', '.join(self.names())}{missing}")
+        return self._entries[name]
+
+    def __contains__(self, name) -> bool:
+        """Whether ``name`` is available (see :meth:`names`)."""
+        return isinstance(name, str) and name in self.names()
+
+    def __iter__(self) -> Iterator[str]:
+        """The available names in the order they were declared or registered."""
+        order = dict.fromkeys([*self._declared, *self._entries])
+        return iter([n for n in order if n not in self._failed])
+
+    def __len__(self) -> int:
+        return len(self.names())
+
+
+def class_registry(kind: str, base: type, public_name: str, module: str, lookup: str):
+    """A registry of subclasses of ``base`` and the functions a module exposes for it.
+
+    Parameters
+    ----------
+    kind : str
+        What an entry is ("scheme", "p2p method").
+    base : type
+        The class every entry must subclass.
+    public_name : str
+        Its public name, for the ``TypeError`` ("coords.Scheme").
+    module : str
+        The module the functions belong to (their ``__module__``).
+    lookup : str
+        Name of the lookup function ("scheme_class", "method_class").
+
+    Returns
+    -------
+    registry : Registry
+    register, available, unavailable, lookup : callable
+        ``register(cls)`` adds a class (a class decorator), ``available()`` and
+        ``unavailable()`` are :meth:`Registry.names` and :meth:`Registry.unavailable`,
+        ``lookup(name)`` is :meth:`Registry.get`, each documented for ``kind``.
+    """
+    expected = f"a subclass of {public_name}"
+    registry = Registry(kind, lambda obj: isinstance(obj, type) and issubclass(obj, base), expected)
+
+    def register(cls):
+        return registry.register(cls)
+
+    def available() -> list[str]:
+        return registry.names()
+
+    def unavailable() -> dict[str, str]:
+        return registry.unavailable()
+
+    def get(name: str):
+        return registry.get(name)
+
+    register.__doc__ = f"""Add a {kind} class to the registry (usable as a class decorator).
+
+    Raises
+    ------
+    TypeError
+        If ``cls`` is not {expected}.
+    ValueError
+        If it has no name or the name is taken.
+    """
+    available.__doc__ = (f"Names of the registered {kind}s that work here, sorted (see "
+                         f":func:`unavailable`).")
+    unavailable.__doc__ = (f"Built-in {kind}s whose module failed to import (a missing backend) "
+                           f"-> the reason.")
+    get.__doc__ = f"""The class registered under ``name``.
 
     Raises
     ------
     ValueError
-        For an unknown name.
+        For an unknown name (the message lists the available ones).
     ImportError
-        For a scheme listed by :func:`unavailable` (the message gives the reason).
+        For a built-in {kind} whose module failed to import (the message gives the reason).
     """
-    return scheme_class(ALIASES.get(name, name))(cage_or_vertices, **options)
+    get.__name__ = get.__qualname__ = lookup
+    functions = (register, available, unavailable, get)
+    for function in functions:
+        function.__module__ = module
+    return (registry, *functions)
 
 
-__all__ = ["ALIASES", "Option", "Scheme", "SCHEMES", "register", "available", "unavailable", "make",
-           "scheme_class"]
+__all__ = ["Registry", "class_registry"]

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._registry import Registry
+from .registry import Registry
 
 
 def square() -> np.ndarray:
@@ -63,7 +63,7 @@ def bar(length: float = 4.0, height: float = 1.0, per_side: int = 8) -> np.ndarr
     return np.vstack([bottom, top])
 
 
-#: Name -> vertex factory, for ``--cage NAME`` and the tests (a :class:`~coords._registry.Registry`:
+#: Name -> vertex factory, for ``--cage NAME`` and the tests (a :class:`~coords.registry.Registry`:
 #: ``name in BUILTIN``, ``sorted(BUILTIN)``, ``BUILTIN.get(name)``).
 BUILTIN = Registry("built-in cage", callable, "a function returning (m, 2) vertices",
                    name_of=lambda factory: getattr(factory, "__name__", None))

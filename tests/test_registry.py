@@ -19,7 +19,7 @@ import coords.p2p as p2p
 import coords.schemes
 from coords import experiments
 from coords import evaluation, shapes
-from coords._registry import Registry
+from coords.registry import Registry
 from coords.fem import FEMScheme
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -47,7 +47,7 @@ def test_unknown_option_lists_allowed():
 
 def test_aliases_name_the_chosen_default_schemes():
     """``make("biharmonic")`` / ``make("harmonic")`` are the schemes ALIASES names (the choice
-    and its measurement are in coords/registry.py); an alias is not a registered name."""
+    and its measurement are in coords/scheme.py); an alias is not a registered name."""
     assert coords.ALIASES == {"biharmonic": "biharmonic_bem", "harmonic": "harmonic_bem"}
     for alias, name in coords.ALIASES.items():
         scheme = coords.make(alias, shapes.square())
@@ -94,7 +94,7 @@ def test_register_a_new_scheme_and_use_it():
         assert np.allclose(res.alpha, 0.25)
         assert "test_constant" in coords.available()
     finally:
-        coords.registry.SCHEMES.unregister("test_constant")
+        coords.scheme.SCHEMES.unregister("test_constant")
     assert "test_constant" not in coords.available()
 
 

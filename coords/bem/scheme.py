@@ -8,7 +8,8 @@ from typing import Any
 
 from .._validate import choice, integer, positive_real
 from ..geometry import N_COMPONENTS
-from ..registry import Option, Scheme
+from ..options import Option
+from ..scheme import Scheme
 from .consistent import ConsistentSystem
 from .system import PaperSystem, stack_components
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import types
 
-from coords._registry import Registry
+from coords.registry import Registry
 
 #: experiment name -> module (imported only when run: no work at import time)
 EXPERIMENTS = {
@@ -32,7 +32,7 @@ EXPERIMENTS = {
 }
 
 
-#: the registry of experiments (:mod:`coords._registry`), filled from :data:`EXPERIMENTS`
+#: the registry of experiments (:mod:`coords.registry`), filled from :data:`EXPERIMENTS`
 REGISTRY = Registry("experiment",
                     lambda obj: isinstance(obj, types.ModuleType) and callable(getattr(obj, "run", None)),
                     "a module with a run(out_dir, quick=False) function", modules_are_entries=True)

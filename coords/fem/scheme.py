@@ -8,7 +8,8 @@ import numbers
 
 from .._validate import choice, positive_real
 from ..cage import INSIDE, ON_VERTEX, Cage
-from ..registry import Option, Scheme
+from ..options import Option
+from ..scheme import Scheme
 from .mesh import CageMesh, hat_values, triangulate
 from .singular import VertexSingularities
 

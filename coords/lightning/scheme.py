@@ -7,7 +7,8 @@ import warnings
 import numpy as np
 
 from .._validate import integer, positive_real
-from ..registry import Option, Scheme
+from ..options import Option
+from ..scheme import Scheme
 from .fit import evaluate, fit
 
 #: Default target of the boundary residual (values, and c·∂u/∂n for the biharmonic columns).

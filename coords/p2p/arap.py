@@ -21,7 +21,7 @@ import numpy as np
 
 from .._validate import integer, positive_real
 from ..fem.mesh import checked_call
-from ..registry import Option
+from ..options import Option
 from .base import Deformer, register
 from .mesh import HandleMesh, jacobians, rotation_angles, triangle_areas, vertices_option
 

@@ -20,8 +20,8 @@ import numpy as np
 
 from .._validate import choice, points_array
 from ..cage import INSIDE, OUTSIDE, Cage, as_cage
-from .._registry import class_registry
-from ..registry import Option
+from ..options import Option, resolve_options
+from ..registry import class_registry
 
 
 class NotConverged(RuntimeError):
@@ -151,13 +151,7 @@ class Deformer:
     def __init__(self, cage, control_points, **options):
         self.cage: Cage = as_cage(cage)
         self.control_points = control_points_array(self.cage, control_points)
-        unknown = sorted(set(options) - set(self.options))
-        if unknown:
-            allowed = ", ".join(f"{k} (default {o.default!r})" for k, o in self.options.items()) or "none"
-            raise ValueError(f"unknown option(s) {', '.join(map(repr, unknown))} for p2p method "
-                             f"{self.name!r}; allowed: {allowed}")
-        self.params: dict[str, Any] = {k: o.validate(options.get(k, o.default), k)
-                                       for k, o in self.options.items()}
+        self.params: dict[str, Any] = resolve_options(self.options, options, f"p2p method {self.name!r}")
         self._precompute(**self.params)
 
     def __repr__(self) -> str:
@@ -281,7 +275,7 @@ def control_points_array(cage: Cage, control_points) -> np.ndarray:
     return p
 
 
-#: The registry of p2p methods (:mod:`coords._registry`); :mod:`coords.p2p` declares the
+#: The registry of p2p methods (:mod:`coords.registry`); :mod:`coords.p2p` declares the
 #: built-in ones.  ``register`` (a class decorator), ``available``, ``unavailable`` and
 #: ``method_class`` (the class of a name) are its module-level functions.
 METHODS, register, available, unavailable, method_class = class_registry(

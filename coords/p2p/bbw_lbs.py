@@ -24,7 +24,7 @@ import numpy as np
 from .._validate import as_real_array, integer
 from ..fem.mesh import checked_call
 from ..fem.solve import ConvergenceWarning, laplacian_and_mass
-from ..registry import Option
+from ..options import Option
 from .arap import DEFAULT_VERTICES, arap_energy
 from .base import Deformer, register
 from .fit import fit_similarity

@@ -16,7 +16,7 @@ from scipy.spatial import cKDTree
 from .._validate import integer, points_array
 from ..cage import ON_VERTEX, OUTSIDE, Cage
 from ..fem.mesh import MIN_ANGLE, CageMesh, _triangle
-from ..registry import Option
+from ..options import Option
 
 #: Mesh vertices per unit of ``cage.area / max_area``.  Triangle's 30° meshes have triangles of
 #: about 0.6 of the area bound on average; measured 1681 vertices for area/2000 and 4124 for

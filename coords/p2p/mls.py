@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._validate import positive_real
-from ..registry import Option
+from ..options import Option
 from .base import Deformer, register
 
 #: Complex scratch values per chunk of evaluation (chunk · b of them, a few arrays at a time).

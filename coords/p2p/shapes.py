@@ -59,7 +59,7 @@ from importlib import resources
 
 import numpy as np
 
-from .._registry import Registry
+from ..registry import Registry
 from .._validate import integer
 from ..cage import Cage
 from ..data import make_shapes
@@ -121,7 +121,7 @@ def _read_packaged(name: str) -> Cage:
         return load_cage(path)
 
 
-#: name -> loader of the packaged shape (a :class:`~coords._registry.Registry`)
+#: name -> loader of the packaged shape (a :class:`~coords.registry.Registry`)
 LOADERS = Registry("shape", callable, "a function returning a Cage")
 for _name in SHAPES:
     LOADERS.register(functools.partial(_read_packaged, _name), _name)

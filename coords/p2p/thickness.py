@@ -30,7 +30,8 @@ import scipy.linalg as sla
 from threadpoolctl import ThreadpoolController
 
 from .._validate import integer
-from ..registry import Option, Scheme, make as make_scheme
+from ..options import Option
+from ..scheme import Scheme, make as make_scheme
 from .base import Deformer, register
 from .fit import fit_similarity
 

@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._validate import integer
-from ..registry import Option
+from ..options import Option
 from ..schemes.green import cauchy_coordinates
 from .base import Deformer, register
 from .thickness import _uniform_samples, sample_count

@@ -7,7 +7,7 @@ with it, and every other scheme keeps working.  A new scheme is a module here wi
 ``@register``-decorated :class:`coords.Scheme` subclass and a line in :data:`MODULES`.
 """
 
-from ..registry import SCHEMES
+from ..scheme import SCHEMES
 
 #: scheme name -> module that registers it
 MODULES = {

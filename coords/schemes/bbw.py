@@ -5,7 +5,8 @@ from __future__ import annotations
 from .._validate import integer
 from ..fem import FEMScheme, bbw
 from ..fem.scheme import mesh_options
-from ..registry import Option, register
+from ..options import Option
+from ..scheme import register
 
 #: Default grading exponent: none (see the class notes for why, measured).
 DEFAULT_GRADING = 0.0

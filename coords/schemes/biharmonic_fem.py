@@ -5,7 +5,8 @@ from __future__ import annotations
 from .._validate import choice
 from ..fem import SINGULAR, FEMScheme, biharmonic, vertex_singularities
 from ..fem.scheme import mesh_options
-from ..registry import Option, register
+from ..options import Option
+from ..scheme import register
 
 _BOUNDARY = ("clamped", "natural")
 #: Default grading exponent (see the class notes).

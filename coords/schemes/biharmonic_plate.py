@@ -7,7 +7,7 @@ import numpy as np
 from ..cage import INSIDE
 from ..fem import SINGULAR, FEMScheme, MorleyPlate, hat_values, vertex_singularities
 from ..fem.scheme import mesh_options
-from ..registry import register
+from ..scheme import register
 
 #: Default grading exponent (see the class notes for the measurements behind it).
 DEFAULT_GRADING = 0.75

@@ -51,7 +51,7 @@ from ..bem.system import stack_components
 from ..cage import ON_EDGE, ON_VERTEX, OUTSIDE, as_cage
 from ..deform import target_vertices, turned_target_edges
 from ..geometry import N_COMPONENTS, outside_points_error
-from ..registry import Scheme, register
+from ..scheme import Scheme, register
 
 
 @register

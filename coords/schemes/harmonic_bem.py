@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..bem.scheme import BEMScheme
-from ..registry import register
+from ..scheme import register
 
 
 @register

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..fem import FEMScheme, harmonic
 from ..fem.scheme import mesh_options
-from ..registry import register
+from ..scheme import register
 
 #: Default grading exponent (see the class notes).
 DEFAULT_GRADING = 0.75

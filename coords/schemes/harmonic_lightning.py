@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..lightning.scheme import LightningScheme
-from ..registry import register
+from ..scheme import register
 
 
 @register

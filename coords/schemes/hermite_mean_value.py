@@ -59,7 +59,8 @@ import numpy as np
 
 from .._validate import as_real_array, integer
 from ..kernels.mean_value import KAPPA, edge_J, hermite_mean_value, tabulate_J
-from ..registry import Option, Scheme, register
+from ..options import Option
+from ..scheme import Scheme, register
 
 #: J is tabulated on bisections of the base panels down to this depth, within _TABLE_FLOATS.
 _MAX_LEVELS = 10

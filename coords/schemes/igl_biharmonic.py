@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..fem import FEMScheme, point_handle_biharmonic
 from ..fem.scheme import mesh_options
-from ..registry import register
+from ..scheme import register
 
 #: Default grading exponent: none, as for ``bbw`` (no accuracy study of grading was made).
 DEFAULT_GRADING = 0.0

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..kernels.mean_value import mean_value
-from ..registry import Scheme, register
+from ..scheme import Scheme, register
 
 
 @register
