@@ -26,15 +26,22 @@ BIHARMONIC_LAMBDA_MAX = 2.0
 HARMONIC_NU_MAX = 2.0
 
 
-def _fab(lam, phi):
-    """F_A, F_B and their first two φ-derivatives (complex), each of shape broadcast(lam, phi)."""
+def _trigonometry(lam, phi, small_below):
+    """p = 1 + λ, q = 1 - λ, cos/sin of pφ and qφ, x = qφ and sinc x (``1 - x²/6`` where
+    ``|x| < small_below``, with ``small`` that mask and ``safe`` = x elsewhere, 1 there)."""
     p, q = 1.0 + lam, 1.0 - lam
     cp, sp_ = np.cos(p * phi), np.sin(p * phi)
     cq, sq = np.cos(q * phi), np.sin(q * phi)
     x = q * phi
-    small = np.abs(x) < 1e-6
+    small = np.abs(x) < small_below
     safe = np.where(small, 1.0, x)
-    sinc = np.where(small, 1.0 - x * x / 6.0, np.sin(safe) / safe)
+    sinc = np.where(small, 1.0 - x * x / 6.0, sq / safe)
+    return p, q, cp, sp_, cq, sq, x, small, safe, sinc
+
+
+def _fab(lam, phi):
+    """F_A, F_B and their first two φ-derivatives (complex), each of shape broadcast(lam, phi)."""
+    p, q, cp, sp_, cq, sq, _, _, _, sinc = _trigonometry(lam, phi, 1e-6)
     FA = cp - cq
     FA1 = -p * sp_ + q * sq
     FA2 = -p * p * cp + q * q * cq
@@ -51,13 +58,7 @@ def _det_newton_step(lam, theta):
     x = qθ, ``d/dλ`` of ``cos pθ, sin pθ`` is ``-θ sin pθ, θ cos pθ`` and of ``cos qθ, sin qθ``
     is ``θ sin qθ, -θ cos qθ``; ``F_B = sin pθ - pθ sinc x``.
     """
-    p, q = 1.0 + lam, 1.0 - lam
-    cp, sp_ = np.cos(p * theta), np.sin(p * theta)
-    cq, sq = np.cos(q * theta), np.sin(q * theta)
-    x = q * theta
-    small = np.abs(x) < 1e-4
-    safe = np.where(small, 1.0, x)
-    sinc = np.where(small, 1.0 - x * x / 6.0, sq / safe)
+    p, q, cp, sp_, cq, sq, x, small, safe, sinc = _trigonometry(lam, theta, 1e-4)
     # sinc'(x) = (x cos x - sin x) / x², -x/3 + x³/30 near 0
     dsinc = np.where(small, -x / 3.0 + x ** 3 / 30.0, (x * cq - sq) / (safe * safe))
     A, A1 = cp - cq, -p * sp_ + q * sq
