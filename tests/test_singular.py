@@ -11,7 +11,6 @@ import pytest
 
 import coords
 from coords import fem, shapes
-from coords.fem import singular
 from coords.singular import CornerFunctions, coordinate_data, policy, vertex_singular_coefficients
 from coords.compare.reference import level_area
 from coords.compare.reference_accuracy import random_polygon
@@ -38,8 +37,9 @@ CAGES = {
 # ---------------------------------------------------------------------- σ itself
 @pytest.mark.parametrize("name", CAGES)
 def test_coefficients_and_functions_are_those_of_corner_functions(name):
-    """Same 4 x 4 system as ``CornerFunctions.fixed_coefficients``, same Xφ, Yφ (same branch
-    cuts) and derivatives as ``CornerFunctions.evaluate``, at the subtracted vertices."""
+    """σ is ``CornerFunctions.evaluate`` (its derivatives are checked against finite differences
+    in tests/test_corners.py) times ``CornerFunctions.fixed_coefficients`` (the same 4 x 4
+    system), assembled into values, gradients and Hessians of every column."""
     cage = unit_frame(CAGES[name])
     sing = fem.VertexSingularities(cage, min_angle=0.0)
     corners = CornerFunctions(cage, biharmonic=True, lambda_max=0.0)
@@ -211,7 +211,7 @@ def test_failing_branch_cuts_name_the_scheme_and_the_way_out(name, monkeypatch):
     def fail(cage):
         raise RuntimeError("could not route a branch cut from cage vertex 3 through the exterior")
 
-    monkeypatch.setattr(singular, "branch_cuts", fail)
+    monkeypatch.setattr(coords.singular.functions, "branch_cuts", fail)
     with pytest.raises(RuntimeError, match=rf"scheme '{name}' \(max_area=.*singular='subtract'\): the vertex "
                                            r"singular functions could not be built: could not route a branch "
                                            r"cut from cage vertex 3 .*; pass singular='none' to solve without them"):

@@ -12,7 +12,8 @@ the solution is, near v_i,
     u = a + bX + cY + c₁ Xφ + c₂ Yφ + (clamped wedge modes r^(1+λ) F(φ)),
 
 with (b, c, c₁, c₂) from the 4 x 4 system of the two edges' slopes and normal derivatives
-(:func:`coords.singular.vertex_singular_coefficients`, the BEM's σ uses the same;
+(:func:`coords.singular.vertex_singular_coefficients`; the BEM's σ uses the same system and
+the same functions, :class:`coords.singular.CornerFunctions`, which evaluates σ here too;
 ``shared/notes/bem-accuracy.md``, cause 2).  ``Xφ`` and ``Yφ`` are biharmonic (``Δ(Xφ) = 2∂φ/∂X`` is harmonic), with linear
 traces and constant normal derivatives on both rays, and Hessians ~1/r: the coordinates are
 not in H², so finite elements converge to them slowly.  With
@@ -54,7 +55,7 @@ import numpy as np
 
 from ..cage import Cage
 from ..geometry import N_COMPONENTS
-from ..singular import branch_cuts, coordinate_data, cut_angle, fem_sigma_vertices, vertex_singular_coefficients
+from ..singular import CornerFunctions, coordinate_data, fem_sigma_vertices, vertex_singular_coefficients
 
 #: Gauss-Legendre nodes per boundary mesh edge for the mixed method's weak Neumann term.
 NEUMANN_NODES = 3
@@ -98,18 +99,19 @@ class VertexSingularities:
         coefficients = vertex_singular_coefficients(theta, *coordinate_data(cage))
         self.coefficients = coefficients[self.vertices]
         self.k = coefficients.shape[2]
-        self._origins = cage.vertices[self.vertices]
-        self._tangents = cage.tangents[self.vertices]
-        self._normals = cage.normals[self.vertices]
-        cuts = branch_cuts(cage) if self.vertices.size else []
-        self._cuts = [cuts[i] for i in self.vertices]
-        # (2s, 2m): rows 2j, 2j + 1 = c₁, c₂ of subtracted vertex j
+        # (2s, 2m): rows 2j, 2j + 1 = c₁, c₂ of subtracted vertex j, the fixed columns' order
         self._matrix = self.coefficients.reshape(-1, self.k)
+        # Xφ, Yφ of the subtracted vertices only (no modes); no cuts are routed without them
+        subtracted = np.zeros(cage.m, dtype=bool)
+        subtracted[self.vertices] = True
+        self._functions = (CornerFunctions(cage, True, lambda_max=0.0, sigma_weight=lambda _: subtracted * 1.0)
+                           if self.vertices.size else None)
 
     def floats_per_point(self, derivatives: int) -> int:
         """Scratch floats :meth:`evaluate` needs per point."""
         ncomp = N_COMPONENTS[derivatives]
-        return ncomp * (2 * len(self.vertices) + 2 * self.k) + 12
+        functions = 0 if self._functions is None else self._functions.floats_per_point(derivatives)
+        return functions + 2 * ncomp * self.k
 
     def evaluate(self, points, derivatives: int = 0):
         """σ and its derivatives at points (in the frame of the cage).
@@ -129,38 +131,12 @@ class VertexSingularities:
             Not defined at the subtracted cage vertices (zero there).
         """
         points = np.asarray(points, dtype=float).reshape(-1, 2)
-        n, s = len(points), len(self.vertices)
         ncomp = N_COMPONENTS[derivatives]
-        local = np.empty((ncomp, n, 2 * s))  # Xφ, Yφ of each subtracted vertex, global axes
-        for j in range(s):
-            d = points - self._origins[j]
-            t, nrm = self._tangents[j], self._normals[j]
-            X, Y = d @ t, d @ nrm
-            r2 = X * X + Y * Y
-            hit = r2 == 0.0
-            r2 = np.where(hit, 1.0, r2)
-            cut = self._cuts[j]
-            phi = np.where(hit, 0.0, cut_angle(np.column_stack([X, Y]), cut) - 2.0 * np.pi * cut.turns)
-            cols = slice(2 * j, 2 * j + 2)
-            local[0, :, cols] = np.column_stack([X * phi, Y * phi])
-            if derivatives >= 1:
-                px, py = -Y / r2, X / r2
-                gX = np.column_stack([phi + X * px, Y * px])  # ∂/∂X of Xφ, Yφ
-                gY = np.column_stack([X * py, phi + Y * py])
-                local[1, :, cols] = gX * t[0] + gY * nrm[0]
-                local[2, :, cols] = gX * t[1] + gY * nrm[1]
-            if derivatives >= 2:
-                r4 = r2 * r2
-                pxx, pxy, pyy = 2 * X * Y / r4, (Y * Y - X * X) / r4, -2 * X * Y / r4
-                hXX = np.column_stack([2 * px + X * pxx, Y * pxx])
-                hXY = np.column_stack([py + X * pxy, px + Y * pxy])
-                hYY = np.column_stack([X * pyy, 2 * py + Y * pyy])
-                for comp, (a, b) in zip((3, 4, 5), ((0, 0), (0, 1), (1, 1))):
-                    local[comp, :, cols] = (hXX * t[a] * t[b] + hXY * (t[a] * nrm[b] + nrm[a] * t[b])
-                                            + hYY * nrm[a] * nrm[b])
-            if derivatives >= 1 and hit.any():
-                local[1:, hit, cols] = 0.0
-        out = local @ self._matrix  # (ncomp, N, 2m)
+        if self._functions is None:
+            out = np.zeros((ncomp, len(points), self.k))
+        else:
+            # Xφ, Yφ of every subtracted vertex, global axes (ncomp, N, 2s), zero at their vertex
+            out = self._functions.evaluate(points, derivatives) @ self._matrix  # (ncomp, N, 2m)
         values = out[0]
         grads = np.stack([out[1], out[2]], -1) if derivatives >= 1 else None
         hess = None
