@@ -5,8 +5,8 @@
 * :mod:`.solve`: harmonic, mixed biharmonic and bounded biharmonic solves, and libigl's
   point-handle biharmonic coordinates of Wang et al. 2015;
 * :mod:`.plate`: the clamped plate with scikit-fem's Morley element (``biharmonic_plate``);
-* :mod:`.singular`: the vertex singular functions of biharmonic coordinates, subtracted before
-  the biharmonic solves (``singular="subtract"``);
+* :mod:`.singular`: the vertex singular functions of biharmonic coordinates
+  (:mod:`coords.singular`) subtracted before the biharmonic solves (``singular="subtract"``);
 * :mod:`.lagrange`: harmonic coordinates with scikit-fem's P2 element (references);
 * :mod:`.scheme`: :class:`FEMScheme`, the base of ``harmonic_fem``, ``biharmonic_fem``, ``bbw``,
   ``biharmonic_plate`` and ``igl_biharmonic``.
