@@ -12,8 +12,9 @@ the solution is, near v_i,
     u = a + bX + cY + c₁ Xφ + c₂ Yφ + (clamped wedge modes r^(1+λ) F(φ)),
 
 with (b, c, c₁, c₂) from the 4 x 4 system of the two edges' slopes and normal derivatives
-(:func:`singular_coefficients`; ``coords.bem.corners`` and ``shared/notes/bem-accuracy.md``,
-cause 2).  ``Xφ`` and ``Yφ`` are biharmonic (``Δ(Xφ) = 2∂φ/∂X`` is harmonic), with linear
+(:func:`coords.singular.vertex_singular_coefficients`; the BEM's σ uses the same system and
+the same functions, :class:`coords.singular.CornerFunctions`, which evaluates σ here too;
+``shared/notes/bem-accuracy.md``, cause 2).  ``Xφ`` and ``Yφ`` are biharmonic (``Δ(Xφ) = 2∂φ/∂X`` is harmonic), with linear
 traces and constant normal derivatives on both rays, and Hessians ~1/r: the coordinates are
 not in H², so finite elements converge to them slowly.  With
 
@@ -22,7 +23,7 @@ not in H², so finite elements converge to them slowly.  With
 subtracted, the remainder ``ū = u - σ`` is biharmonic with data ``f - σ`` and ``d - ∂σ/∂n``,
 compatible at every subtracted vertex, and the FEM approximates it at its full rate there (the
 genuine reflex-corner modes still need a graded mesh).  φ is the continuous angle of
-``coords.bem.corners.branch_cuts`` (cuts through the exterior), so σ is continuous in the cage.
+:func:`coords.singular.branch_cuts` (cuts through the exterior), so σ is continuous in the cage.
 σ is zero for linear data (c₁ = c₂ = 0), so the partition of unity and linear precision stay
 exact to rounding.
 
@@ -39,8 +40,9 @@ with 6° and 14° vertices: 1.9e-2 / 0.29 with every vertex subtracted (A = 0), 
 with A = 60, 7.5e-4 / 8.7e-4 with A = 90 (unsubtracted 7.4e-4 / 8.7e-4); on a random 20-gon
 with 20°, 56° and 58° vertices: 5.5e-3 / 3.0e-2 (A = 0), 8.7e-4 / 2.4e-3 (A = 45), 8.7e-4 /
 1.5e-3 with A = 60 and with A = 90 (unsubtracted 8.6e-4 / 1.4e-3).  So only vertices with an
-interior angle of at least :data:`MIN_ANGLE` are subtracted; the others keep their singular
-part in the FEM solution and rely on the mesh grading.  A cut-off version
+interior angle of at least :data:`coords.singular.policy.FEM_SIGMA_MIN_ANGLE` are subtracted; the others keep their singular
+part in the FEM solution and rely on the mesh grading.  The BEM uses its own, measured, rule
+(:mod:`coords.singular.policy` has both and why they differ).  A cut-off version
 (``χ(r) σ_i`` with a smooth χ on a disk of half the shorter adjacent edge, and the load
 ``-Δ²(χ σ_i)`` on the FEM) was tried and dropped: it was no better than no subtraction (Morley,
 unit square, graded, levels 1 to 2: 9.1e-5 against 6.7e-5 unsubtracted and 1.5e-5 with the
@@ -51,58 +53,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..bem.corners import branch_cuts, cut_angle, vertex_singular_coefficients
 from ..cage import Cage
 from ..geometry import N_COMPONENTS
+from ..singular import CornerFunctions, coordinate_data, fem_sigma_vertices, vertex_singular_coefficients
 
-#: Vertices with a smaller interior angle (degrees) are not subtracted (module docstring).
-MIN_ANGLE = 60.0
 #: Gauss-Legendre nodes per boundary mesh edge for the mixed method's weak Neumann term.
 NEUMANN_NODES = 3
-
-
-def coordinate_data(cage: Cage):
-    """Boundary data of the 2m biharmonic coordinates, per edge.
-
-    Parameters
-    ----------
-    cage : Cage
-
-    Returns
-    -------
-    slopes : (m, 2m) float
-        ``slopes[e, k]``: derivative of column k's boundary values along edge e (from v_e to
-        v_{e+1}): ``(δ_{e+1,j} - δ_{e,j}) / c_e`` for α_j (column j), 0 for β_j (column m + j).
-    normal_derivatives : (m, 2m) float
-        Inward normal derivative of column k on edge e: 0 for α_j, ``δ_ej`` for β_j.
-    """
-    m = cage.m
-    edges = np.arange(m)
-    slopes = np.zeros((m, 2 * m))
-    slopes[edges, (edges + 1) % m] += 1.0 / cage.edge_lengths
-    slopes[edges, edges] -= 1.0 / cage.edge_lengths
-    normal = np.zeros((m, 2 * m))
-    normal[edges, m + edges] = 1.0
-    return slopes, normal
-
-
-def singular_coefficients(theta, slopes, normal_derivatives) -> np.ndarray:
-    """Coefficients c₁, c₂ of ``Xφ, Yφ`` at every vertex, linear in the data: the 4 x 4 system
-    of ``coords.bem.corners.vertex_singular_coefficients`` (the BEM's σ uses the same).
-
-    Parameters
-    ----------
-    theta : (m,) float
-        Interior angles, in (0, 2π).
-    slopes, normal_derivatives : (m, k) float
-        Per-edge data (:func:`coordinate_data`).
-
-    Returns
-    -------
-    (m, 2, k) float
-        ``[i, 0]`` = c₁ and ``[i, 1]`` = c₂ of vertex i for each data column.
-    """
-    return vertex_singular_coefficients(theta, slopes, normal_derivatives)
 
 
 class VertexSingularities:
@@ -117,45 +73,45 @@ class VertexSingularities:
         The cage in the frame of the mesh (the FEM schemes' unit-diameter frame).
     min_angle : float, optional
         Vertices with a smaller interior angle (degrees) are left out; default
-        :data:`MIN_ANGLE` (read at call time).
+        :data:`coords.singular.policy.FEM_SIGMA_MIN_ANGLE` (read at call time).
 
     Attributes
     ----------
     vertices : (s,) int
         The subtracted vertices.
     coefficients : (s, 2, 2m) float
-        c₁, c₂ of each of them for every column (:func:`singular_coefficients`).
+        c₁, c₂ of each of them for every column
+        (:func:`coords.singular.vertex_singular_coefficients`).
     k : int
         Number of columns, 2m.
 
     Raises
     ------
     RuntimeError
-        From ``coords.bem.corners.branch_cuts`` if a branch cut cannot be routed through the
+        From :func:`coords.singular.branch_cuts` if a branch cut cannot be routed through the
         exterior (a cage that nearly touches itself).
     """
 
     def __init__(self, cage: Cage, min_angle: float | None = None):
-        if min_angle is None:
-            min_angle = MIN_ANGLE
         self.cage = cage
         theta = cage.interior_angles
-        self.vertices = np.flatnonzero(theta >= np.radians(min_angle))
-        coefficients = singular_coefficients(theta, *coordinate_data(cage))
+        self.vertices = fem_sigma_vertices(theta, min_angle)
+        coefficients = vertex_singular_coefficients(theta, *coordinate_data(cage))
         self.coefficients = coefficients[self.vertices]
         self.k = coefficients.shape[2]
-        self._origins = cage.vertices[self.vertices]
-        self._tangents = cage.tangents[self.vertices]
-        self._normals = cage.normals[self.vertices]
-        cuts = branch_cuts(cage) if self.vertices.size else []
-        self._cuts = [cuts[i] for i in self.vertices]
-        # (2s, 2m): rows 2j, 2j + 1 = c₁, c₂ of subtracted vertex j
+        # (2s, 2m): rows 2j, 2j + 1 = c₁, c₂ of subtracted vertex j, the fixed columns' order
         self._matrix = self.coefficients.reshape(-1, self.k)
+        # Xφ, Yφ of the subtracted vertices only (no modes); no cuts are routed without them
+        subtracted = np.zeros(cage.m, dtype=bool)
+        subtracted[self.vertices] = True
+        self._functions = (CornerFunctions(cage, True, lambda_max=0.0, sigma_weight=lambda _: subtracted * 1.0)
+                           if self.vertices.size else None)
 
     def floats_per_point(self, derivatives: int) -> int:
         """Scratch floats :meth:`evaluate` needs per point."""
         ncomp = N_COMPONENTS[derivatives]
-        return ncomp * (2 * len(self.vertices) + 2 * self.k) + 12
+        functions = 0 if self._functions is None else self._functions.floats_per_point(derivatives)
+        return functions + 2 * ncomp * self.k
 
     def evaluate(self, points, derivatives: int = 0):
         """σ and its derivatives at points (in the frame of the cage).
@@ -175,38 +131,12 @@ class VertexSingularities:
             Not defined at the subtracted cage vertices (zero there).
         """
         points = np.asarray(points, dtype=float).reshape(-1, 2)
-        n, s = len(points), len(self.vertices)
         ncomp = N_COMPONENTS[derivatives]
-        local = np.empty((ncomp, n, 2 * s))  # Xφ, Yφ of each subtracted vertex, global axes
-        for j in range(s):
-            d = points - self._origins[j]
-            t, nrm = self._tangents[j], self._normals[j]
-            X, Y = d @ t, d @ nrm
-            r2 = X * X + Y * Y
-            hit = r2 == 0.0
-            r2 = np.where(hit, 1.0, r2)
-            cut = self._cuts[j]
-            phi = np.where(hit, 0.0, cut_angle(np.column_stack([X, Y]), cut) - 2.0 * np.pi * cut.turns)
-            cols = slice(2 * j, 2 * j + 2)
-            local[0, :, cols] = np.column_stack([X * phi, Y * phi])
-            if derivatives >= 1:
-                px, py = -Y / r2, X / r2
-                gX = np.column_stack([phi + X * px, Y * px])  # ∂/∂X of Xφ, Yφ
-                gY = np.column_stack([X * py, phi + Y * py])
-                local[1, :, cols] = gX * t[0] + gY * nrm[0]
-                local[2, :, cols] = gX * t[1] + gY * nrm[1]
-            if derivatives >= 2:
-                r4 = r2 * r2
-                pxx, pxy, pyy = 2 * X * Y / r4, (Y * Y - X * X) / r4, -2 * X * Y / r4
-                hXX = np.column_stack([2 * px + X * pxx, Y * pxx])
-                hXY = np.column_stack([py + X * pxy, px + Y * pxy])
-                hYY = np.column_stack([X * pyy, 2 * py + Y * pyy])
-                for comp, (a, b) in zip((3, 4, 5), ((0, 0), (0, 1), (1, 1))):
-                    local[comp, :, cols] = (hXX * t[a] * t[b] + hXY * (t[a] * nrm[b] + nrm[a] * t[b])
-                                            + hYY * nrm[a] * nrm[b])
-            if derivatives >= 1 and hit.any():
-                local[1:, hit, cols] = 0.0
-        out = local @ self._matrix  # (ncomp, N, 2m)
+        if self._functions is None:
+            out = np.zeros((ncomp, len(points), self.k))
+        else:
+            # Xφ, Yφ of every subtracted vertex, global axes (ncomp, N, 2s), zero at their vertex
+            out = self._functions.evaluate(points, derivatives) @ self._matrix  # (ncomp, N, 2m)
         values = out[0]
         grads = np.stack([out[1], out[2]], -1) if derivatives >= 1 else None
         hess = None
