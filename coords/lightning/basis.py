@@ -191,14 +191,17 @@ class Geometry:
 
 
 
-def _powers(ell, at_vertex, exponent, order):
-    """(z - v)^μ = exp(μ ℓ) and its derivatives; 0 at the vertex (Re μ > 0)."""
+def _powers(ell, dz, at_vertex, exponent, order):
+    """(z - v)^μ = exp(μ ℓ) and its derivatives μ(μ-1)..(μ-d+1) (z - v)^(μ-d), each from the
+    previous one divided by z - v (one exponential); 0 at the vertex (Re μ > 0), where the
+    derivatives are not used."""
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-        out = [np.where(at_vertex, 0.0, np.exp(exponent * ell))]
-        factor = np.ones_like(exponent)
+        power = np.where(at_vertex, 0.0, np.exp(exponent * ell))
+        out = [power]
         for d in range(1, order + 1):
-            factor = factor * (exponent - (d - 1))
-            out.append(factor * np.exp((exponent - d) * ell))
+            power = power / dz
+            out.append(power * exponent if d == 1 else
+                       power * (exponent * (exponent - 1.0)))
     return out
 
 
@@ -284,6 +287,28 @@ class Basis:
         list of (N, T) complex arrays: ``[h]``, ``[h, h_x, h_y]`` or
         ``[h, h_x, h_y, h_xx, h_xy, h_yy]``, T terms in the order of :meth:`_families`.
         """
+        blocks = [self._h(z, F, G, order) for F, G in self._goursat_blocks(z, code, index, order)]
+        return [np.concatenate([b[d] for b in blocks], axis=1) for d in range(len(blocks[0]))]
+
+    def goursat(self, z, code, index):
+        """The Goursat parts of every term, ``h = z̄ F + G``, at points z (no derivatives).
+
+        Returns
+        -------
+        F : (N, T) complex or None
+            None for the harmonic basis (F = 0).
+        G : (N, T) complex
+        """
+        blocks = self._goursat_blocks(z, code, index, 0)
+        G = np.concatenate([g[0] for _, g in blocks], axis=1)
+        if not self.biharmonic:
+            return None, G
+        F = np.concatenate([np.zeros_like(g[0]) if f is None else f[0] for f, g in blocks], axis=1)
+        return F, G
+
+    def _goursat_blocks(self, z, code, index, order: int):
+        """Per term family, ``(F, G)``: lists of the analytic parts and their complex
+        derivatives up to ``order`` (F None where it is 0), in the order of :meth:`_families`."""
         v = self.geometry.vertices
         q = arnoldi_polynomials(z, self.H, order)
         r = 1.0 / (z[:, None] - self.poles[None, :])
@@ -297,19 +322,22 @@ class Basis:
         ell, dz = self.geometry.vertex_logs(z, code, index)
         at = dz == 0
         wk = self.wedge_vertex
-        mu = self.wedge_exponent + (1.0 if self.biharmonic else 0.0)
-        wedge = _powers(ell[:, wk], at[:, wk], mu, order)
-        blocks = [self._h(z, None, q, order), self._h(z, None, pole, order),
-                  self._h(z, None, wedge, order)]
+        if self.biharmonic:
+            # (z - v)^(1+λ) and its derivatives (1+λ)(z - v)^λ, (1+λ)λ(z - v)^(λ-1) from
+            # those of (z - v)^λ
+            lam = _powers(ell[:, wk], dz[:, wk], at[:, wk], self.wedge_exponent, order)
+            mu = self.wedge_exponent + 1.0
+            wedge = [dz[:, wk] * lam[0]] + [mu * a for a in lam[:order]]
+        else:
+            wedge = _powers(ell[:, wk], dz[:, wk], at[:, wk], self.wedge_exponent, order)
+        blocks = [(None, q), (None, pole), (None, wedge)]
         if self.biharmonic:
             # (z̄ - v̄) φ: F = φ, G = -v̄ φ
             pv = -np.conj(v[self.pole_vertex])[None, :]
-            lam = _powers(ell[:, wk], at[:, wk], self.wedge_exponent, order)
             wv = -np.conj(v[wk])[None, :]
             zero = [np.zeros_like(a[:, 1:]) for a in q]
-            blocks += [self._h(z, [a[:, 1:] for a in q], zero, order),
-                       self._h(z, pole, [pv * a for a in pole], order),
-                       self._h(z, lam, [wv * a for a in lam], order)]
+            blocks += [([a[:, 1:] for a in q], zero), (pole, [pv * a for a in pole]),
+                       (lam, [wv * a for a in lam])]
             # x' ℓ and y' ℓ (x' + i y' = z - v): Im parts are x'φ and y'φ.  With
             # x' = ((z - v) + (z̄ - v̄))/2 and y' = ((z - v) - (z̄ - v̄))/2i:
             with np.errstate(invalid="ignore", divide="ignore"):
@@ -318,15 +346,15 @@ class Basis:
                 vb = np.conj(v)[None, :]
                 Gx = [0.5 * (a - vb * b) for a, b in zip(dzl, L)]
                 Gy = [-0.5j * (a + vb * b) for a, b in zip(dzl, L)]
-                hx = self._h(z, [0.5 * b for b in L], Gx, order)
-                hy = self._h(z, [0.5j * b for b in L], Gy, order)
-            vert = [np.stack([a, b], axis=2).reshape(len(z), -1) for a, b in zip(hx, hy)]
-            blocks.append(vert)
+            n = len(z)
+            # the x' and y' terms of each vertex side by side
+            blocks.append(([np.stack([0.5 * b, 0.5j * b], axis=2).reshape(n, -1) for b in L],
+                           [np.stack([a, b], axis=2).reshape(n, -1) for a, b in zip(Gx, Gy)]))
         else:
             with np.errstate(invalid="ignore", divide="ignore"):
                 dzl = [np.where(at, 0.0, dz * ell), ell + 1.0, 1.0 / dz][: order + 1]
-            blocks.append(self._h(z, None, dzl, order))
-        return [np.concatenate([b[d] for b in blocks], axis=1) for d in range(len(blocks[0]))]
+            blocks.append((None, dzl))
+        return blocks
 
     @staticmethod
     def _h(z, F, G, order):

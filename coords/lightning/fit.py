@@ -36,6 +36,8 @@ import scipy.linalg
 
 from ..cage import Cage
 from ..bem.corners import clamped_wedge_eigenvalues
+from ..geometry import INSIDE
+from . import expansion
 from .basis import ON_EDGE, ON_VERTEX, Basis, Geometry, arnoldi, pole_distances
 
 #: Poles per vertex (re-entrant, convex) and polynomial degree of the first adaptive step.
@@ -525,9 +527,13 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
     return Fit(basis, x, centre, scale, {"value": entry["value"], "normal": entry["normal"]}, history)
 
 
-def evaluate(fit: Fit, points: np.ndarray, code, index, order: int):
+def evaluate(fit: Fit, points: np.ndarray, code, index, order: int, expand: bool = True):
     """Columns of the fitted coordinates at points (original coordinates), in chunks of
     bounded memory.
+
+    Interior points are evaluated from Taylor expansions on boxes where those are accurate
+    (:mod:`coords.lightning.expansion`), the others term by term; ``expand=False`` evaluates
+    every point term by term.
 
     Returns
     -------
@@ -536,13 +542,30 @@ def evaluate(fit: Fit, points: np.ndarray, code, index, order: int):
     gives β).
     """
     z = ((points[:, 0] + 1j * points[:, 1]) - fit.centre) / fit.scale
-    X = fit.basis.full_coefficients(fit.coefficients)
+    basis = fit.basis
+    X = basis.full_coefficients(fit.coefficients)
     parts = 1 + 2 * (order >= 1) + 3 * (order >= 2)
     out = [np.empty((len(z), X.shape[1])) for _ in range(parts)]
-    for part in _chunks(len(z), X.shape[0], parts):
-        cols = fit.basis.interleaved_columns(z[part], code[part], index[part], order)
-        for d, c in enumerate(cols):
-            np.matmul(c, X, out=out[d][part])
+    direct = np.arange(len(z))
+    inside = np.flatnonzero(code == INSIDE)
+    if expand and inside.size >= expansion.MIN_POINTS:
+        c = expansion.complex_coefficients(X)
+        done = np.zeros(len(z), dtype=bool)
+        for rows, centre, radius, (sF, sG) in expansion.expanded_boxes(basis, c, z[inside],
+                                                                         CHUNK_FLOATS):
+            rows = inside[rows]
+            t = (z[rows] - centre) / radius
+            F = None if sF is None else expansion.series(sF, t, radius, order)
+            h = basis._h(z[rows], F, expansion.series(sG, t, radius, order), order)
+            for d in range(parts):
+                out[d][rows] = h[d].real
+            done[rows] = True
+        direct = np.flatnonzero(~done)
+    for part in _chunks(len(direct), X.shape[0], parts):
+        rows = direct[part]
+        cols = basis.interleaved_columns(z[rows], code[rows], index[rows], order)
+        for d, col in enumerate(cols):
+            out[d][rows] = col @ X
     for d in range(1, len(out)):
         out[d] /= fit.scale ** (1 if d <= 2 else 2)
     return out

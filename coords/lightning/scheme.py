@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import warnings
 
+import dataclasses
+
 import numpy as np
 
-from .._validate import integer, positive_real
+from .._validate import integer, positive_real, points_array
 from ..registry import Option, Scheme
+from . import expansion
 from .fit import evaluate, fit
 
 #: Default target of the boundary residual (values, and c·∂u/∂n for the biharmonic columns).
@@ -93,9 +96,31 @@ class LightningScheme(Scheme):
         return self._fit.basis.n_columns
 
     def _floats_per_point(self, derivatives):
-        k = self._fit.basis.n_columns
+        # term-by-term evaluation and the boxes' circles work in chunks of bounded size of
+        # their own (coords.lightning.fit.CHUNK_FLOATS); per point: the series' outputs,
+        # complex, with their copies, and the vertex logs
         parts = 1 + 2 * (derivatives >= 1) + 3 * (derivatives >= 2)
-        return parts * (3 * k + self._fit.coefficients.shape[1]) + 8 * self.cage.m
+        return 6 * parts * self._fit.coefficients.shape[1] + 8 * self.cage.m + 4 * expansion.CIRCLE_POINTS
+
+    def __call__(self, points, derivatives: int = 0, outside: str = "raise"):
+        """As :meth:`coords.Scheme.__call__`; the points are evaluated in Z-order
+        (:func:`coords.lightning.expansion.morton_order`) so that the evaluation engine's chunks
+        hold whole boxes of the Taylor expansions, and returned in the caller's order."""
+        p = points_array(points, "points")
+        if len(p) < expansion.MIN_POINTS:
+            return super().__call__(p, derivatives, outside)
+        z = ((p[:, 0] + 1j * p[:, 1]) - self._fit.centre) / self._fit.scale
+        order = expansion.morton_order(z)
+        try:
+            res = super().__call__(p[order], derivatives, outside)
+        except ValueError:  # a refusal (outside points, vertices): name the caller's rows
+            return super().__call__(p, derivatives, outside)
+        back = np.empty_like(order)
+        back[order] = np.arange(len(order))
+        fields = {f.name: getattr(res, f.name) for f in dataclasses.fields(res)}
+        fields.update({k: v[back] for k, v in fields.items() if isinstance(v, np.ndarray)})
+        fields["points"] = p
+        return type(res)(**fields)
 
     def _project(self, rows, target):
         """Least-norm correction of (n, C) rows so that ``rows @ Q = target`` (n, 3)."""
