@@ -5,6 +5,7 @@ deformation frames (mode ``frame``), or the point-to-point drag of the giraffe (
     python -m compare.benchmark frame [--grid 512] [--vertices 100] [--frames 50] [--recompute 1]
     python -m compare.benchmark p2p [--steps 20] [--arap-vertices 5000] [--first K]
     python -m compare.benchmark p2p-robustness [--drags 20] [--seed 0]
+    python -m compare.benchmark lightning [--grid 512] [--vertices 100] [--repeat 3]
 
 ``bem``: prints wall times (best of ``--repeat``) and the ratios set as targets:
 ``biharmonic_bem`` precompute + evaluation <= igl.mvc, and ``mean_value`` >= 5x faster than
@@ -33,6 +34,11 @@ of the giraffe as the ARAP mesh has vertices.  Targets: ours <= 10 ms per step (
 ours <= ARAP at matched accuracy 1e-2.  ``--first K`` times only the first K steps of the drag
 (a short run at the same resolution).  The kernels are compiled before timing; the times
 depend on the machine and its load.
+
+``lightning`` (:func:`run_lightning`): set-up time of ``harmonic_lightning`` and
+``biharmonic_lightning`` on the flower cage (targets: <= 1 s for 32 vertices, <= 10 s for the
+101-vertex giraffe) and their evaluation on the grid over igl.mvc on the same points (target
+<= 1).  The set-up of a 100-vertex cage takes minutes.
 
 ``p2p-robustness`` (:func:`run_robustness`): seeded random drags (``--drags`` per shape, 10
 warm-started frames each) of the bar, the giraffe and the snake: per method the fraction of
@@ -139,6 +145,44 @@ def run(grid: int = 512, vertices: int = 100, repeat: int = 3, formulation: str 
         "ratio_bem_over_mvc": (t_pre + t_eval) / t_mvc,
         "ratio_mvc_over_mean_value": t_mvc / t_mv,
     }
+
+
+#: The lightning schemes the ``lightning`` mode times.
+LIGHTNING_SCHEMES = ("harmonic_lightning", "biharmonic_lightning")
+
+
+def run_lightning(grid: int = 512, vertices: int = 100, repeat: int = 3) -> dict:
+    """Set-up time of each lightning scheme (once: it is the long part) and its evaluation on
+    the grid (best of ``repeat``) against igl.mvc on the same points, in one run.
+
+    Raises
+    ------
+    ValueError, TypeError
+        For sizes :func:`bem_setup` refuses.
+    """
+    import igl
+
+    cage, points = bem_setup(grid, vertices, repeat)
+    V = np.ascontiguousarray(cage.vertices)
+    out = {"points": len(points), "vertices": vertices, "threads": coords.evaluation.NUM_THREADS,
+           "cores": os.cpu_count(), "igl_mvc": _best(lambda: igl.mvc(points, V), repeat)}
+    for name in LIGHTNING_SCHEMES:
+        scheme, setup = _timed(lambda: coords.make(name, cage))
+        out[name] = {"setup": setup, "columns": scheme.n_columns, "residual": scheme.residual,
+                     "evaluate": _best(lambda: scheme(points), repeat)}
+    return out
+
+
+def print_lightning(r: dict) -> None:
+    print(f"{r['points']} interior points of a grid over a {r['vertices']}-vertex flower cage, "
+          f"{r['threads']} evaluation threads on {r['cores']} cores")
+    print(f"  igl.mvc                         {r['igl_mvc']:8.3f} s")
+    for name in LIGHTNING_SCHEMES:
+        x = r[name]
+        residual = max(v for v in x["residual"].values() if v is not None)
+        print(f"  {name:22s} set-up {x['setup']:8.2f} s ({x['columns']} columns, residual "
+              f"{residual:.1e}); evaluate {x['evaluate']:7.3f} s = {x['evaluate'] / r['igl_mvc']:.2f} "
+              f"x igl.mvc (target <= 1)")
 
 
 #: The frame benchmark's target: frames per second of ours (cached, float64).
@@ -692,10 +736,13 @@ def main(argv=None) -> int:
                     "(thickness), libigl ARAP (interactive settings and matched accuracy) and "
                     "MLS.  Mode p2p-robustness: NotConverged and inversions over seeded random "
                     "drags.")
-    parser.add_argument("mode", nargs="?", choices=("bem", "frame", "p2p", "p2p-robustness"), default="bem",
+    parser.add_argument("mode", nargs="?", choices=("bem", "frame", "p2p", "p2p-robustness", "lightning"),
+                        default="bem",
                         help="which benchmark: bem (coordinates vs igl.mvc, the default), frame "
                              "(cached deformation frames per second), p2p (the giraffe drag) or "
-                             "p2p-robustness (seeded random drags)")
+                             "p2p-robustness (seeded random drags) or lightning (the lightning "
+                             "schemes' set-up, and their evaluation against igl.mvc; also --grid, "
+                             "--vertices, --repeat)")
     bem_group = parser.add_argument_group("bem mode")
     bem_group.add_argument("--grid", type=int, default=512,
                            help="points per side of the grid over the cage's bounding box (512)")
@@ -748,6 +795,9 @@ def main(argv=None) -> int:
         bem_setup(args.grid, args.vertices, args.repeat)
     except ValueError as exc:
         parser.error(f"--{exc}")
+    if args.mode == "lightning":
+        print_lightning(run_lightning(args.grid, args.vertices, args.repeat))
+        return 0
     r = run(args.grid, args.vertices, args.repeat, args.formulation)
     print(f"{r['points']} interior points of a {args.grid}x{args.grid} grid, "
           f"{r['vertices']}-vertex cage, formulation {r['formulation']!r} ({r['sub_edges']} "

@@ -237,3 +237,44 @@ def test_residual_targets_on_random_polygons(vertices):
         warnings.simplefilter("ignore", ResidualWarning)
         biharmonic = coords.make("biharmonic_lightning", cage)
     assert max(biharmonic.residual.values()) <= 1e-6
+
+
+def test_expanded_evaluation_matches_term_by_term():
+    """Inside, the coordinates come from Taylor expansions of F and G on boxes
+    (coords.lightning.expansion); they agree with the basis evaluated term by term on a grid
+    over the L (two thirds of its points in boxes), values, gradients and Hessians.  Measured
+    (harmonic / biharmonic): values 5.8e-15 / 2.1e-12, gradients 1.8e-13 / 7.3e-11, Hessians
+    3.1e-11 / 1.1e-8 against Hessians up to 300 (4e-11 of it)."""
+    from compare.benchmark import grid_points
+    from coords.lightning import expansion
+    from coords.lightning.fit import CHUNK_FLOATS, evaluate
+    for name in NAMES:
+        scheme = built(name, "l_shape")
+        cage, fitted = scheme.cage, scheme._fit
+        points = grid_points(cage, 200)
+        code, index, _ = cage.classify(points)
+        z = ((points[:, 0] + 1j * points[:, 1]) - fitted.centre) / fitted.scale
+        c = expansion.complex_coefficients(fitted.basis.full_coefficients(fitted.coefficients))
+        boxed = sum(len(b[0]) for b in expansion.expanded_boxes(fitted.basis, c, z, CHUNK_FLOATS))
+        assert boxed >= 0.5 * len(points)
+        fast = evaluate(fitted, points, code, index, 2)
+        slow = evaluate(fitted, points, code, index, 2, expand=False)
+        assert np.abs(fast[0] - slow[0]).max() <= 1e-10
+        for d in range(1, 6):
+            assert np.abs(fast[d] - slow[d]).max() <= 1e-9 * np.abs(slow[d]).max()
+
+
+def test_rows_come_back_in_the_callers_order():
+    """The scheme evaluates in Z-order (boxes in whole chunks) and returns the caller's order:
+    a shuffled call gives the shuffled rows, and a refusal names the caller's row."""
+    scheme = built("biharmonic_lightning", "l_shape")
+    points = scheme.cage.sample_interior(1500, seed=10)
+    perm = np.random.default_rng(11).permutation(len(points))
+    a, b = scheme(points, derivatives=1), scheme(points[perm], derivatives=1)
+    assert np.array_equal(b.points, points[perm])
+    for key in ("alpha", "beta", "grad_alpha", "grad_beta"):
+        assert np.abs(getattr(a, key)[perm] - getattr(b, key)).max() <= 1e-9
+    bad = points.copy()
+    bad[700] = [10.0, 10.0]
+    with pytest.raises(ValueError, match=r"1 of 1500 points lie outside the cage.*row 700"):
+        scheme(bad)

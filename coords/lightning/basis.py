@@ -346,10 +346,10 @@ class Basis:
                 vb = np.conj(v)[None, :]
                 Gx = [0.5 * (a - vb * b) for a, b in zip(dzl, L)]
                 Gy = [-0.5j * (a + vb * b) for a, b in zip(dzl, L)]
-            n = len(z)
-            # the x' and y' terms of each vertex side by side
-            blocks.append(([np.stack([0.5 * b, 0.5j * b], axis=2).reshape(n, -1) for b in L],
-                           [np.stack([a, b], axis=2).reshape(n, -1) for a, b in zip(Gx, Gy)]))
+                n = len(z)
+                # the x' and y' terms of each vertex side by side
+                blocks.append(([np.stack([0.5 * b, 0.5j * b], axis=2).reshape(n, -1) for b in L],
+                               [np.stack([a, b], axis=2).reshape(n, -1) for a, b in zip(Gx, Gy)]))
         else:
             with np.errstate(invalid="ignore", divide="ignore"):
                 dzl = [np.where(at, 0.0, dz * ell), ell + 1.0, 1.0 / dz][: order + 1]

@@ -96,11 +96,11 @@ class LightningScheme(Scheme):
         return self._fit.basis.n_columns
 
     def _floats_per_point(self, derivatives):
-        # term-by-term evaluation and the boxes' circles work in chunks of bounded size of
-        # their own (coords.lightning.fit.CHUNK_FLOATS); per point: the series' outputs,
-        # complex, with their copies, and the vertex logs
+        # term-by-term evaluation and the boxes' circles work in sub-chunks of bounded size of
+        # their own (coords.lightning.fit.CHUNK_FLOATS); per point of a chunk: its columns,
+        # their projection and the output arrays
         parts = 1 + 2 * (derivatives >= 1) + 3 * (derivatives >= 2)
-        return 6 * parts * self._fit.coefficients.shape[1] + 8 * self.cage.m + 4 * expansion.CIRCLE_POINTS
+        return 3 * parts * self._fit.coefficients.shape[1] + 8 * self.cage.m
 
     def __call__(self, points, derivatives: int = 0, outside: str = "raise"):
         """As :meth:`coords.Scheme.__call__`; the points are evaluated in Z-order
