@@ -191,17 +191,14 @@ class Geometry:
 
 
 
-def _powers(ell, dz, at_vertex, exponent, order):
-    """(z - v)^μ = exp(μ ℓ) and its derivatives μ(μ-1)..(μ-d+1) (z - v)^(μ-d), each from the
-    previous one divided by z - v (one exponential); 0 at the vertex (Re μ > 0), where the
-    derivatives are not used."""
+def _powers(ell, at_vertex, exponent, order):
+    """(z - v)^μ = exp(μ ℓ) and its derivatives; 0 at the vertex (Re μ > 0)."""
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-        power = np.where(at_vertex, 0.0, np.exp(exponent * ell))
-        out = [power]
+        out = [np.where(at_vertex, 0.0, np.exp(exponent * ell))]
+        factor = np.ones_like(exponent)
         for d in range(1, order + 1):
-            power = power / dz
-            out.append(power * exponent if d == 1 else
-                       power * (exponent * (exponent - 1.0)))
+            factor = factor * (exponent - (d - 1))
+            out.append(factor * np.exp((exponent - d) * ell))
     return out
 
 
@@ -322,18 +319,13 @@ class Basis:
         ell, dz = self.geometry.vertex_logs(z, code, index)
         at = dz == 0
         wk = self.wedge_vertex
-        if self.biharmonic:
-            # (z - v)^(1+λ) and its derivatives (1+λ)(z - v)^λ, (1+λ)λ(z - v)^(λ-1) from
-            # those of (z - v)^λ
-            lam = _powers(ell[:, wk], dz[:, wk], at[:, wk], self.wedge_exponent, order)
-            mu = self.wedge_exponent + 1.0
-            wedge = [dz[:, wk] * lam[0]] + [mu * a for a in lam[:order]]
-        else:
-            wedge = _powers(ell[:, wk], dz[:, wk], at[:, wk], self.wedge_exponent, order)
+        mu = self.wedge_exponent + (1.0 if self.biharmonic else 0.0)
+        wedge = _powers(ell[:, wk], at[:, wk], mu, order)
         blocks = [(None, q), (None, pole), (None, wedge)]
         if self.biharmonic:
             # (z̄ - v̄) φ: F = φ, G = -v̄ φ
             pv = -np.conj(v[self.pole_vertex])[None, :]
+            lam = _powers(ell[:, wk], at[:, wk], self.wedge_exponent, order)
             wv = -np.conj(v[wk])[None, :]
             zero = [np.zeros_like(a[:, 1:]) for a in q]
             blocks += [([a[:, 1:] for a in q], zero), (pole, [pv * a for a in pole]),
