@@ -36,7 +36,8 @@ class LightningScheme(Scheme):
 
     Subclasses set ``biharmonic``.  All work happens in the constructor
     (:func:`coords.lightning.fit.fit`); evaluation is the basis at the points times the
-    coefficient matrix.
+    coefficient matrix, or inside the cage Taylor expansions of that product on boxes
+    (:mod:`coords.lightning.expansion`).
 
     Other Parameters
     ----------------
