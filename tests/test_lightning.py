@@ -243,8 +243,8 @@ def test_expanded_evaluation_matches_term_by_term():
     """Inside, the coordinates come from Taylor expansions of F and G on boxes
     (coords.lightning.expansion); they agree with the basis evaluated term by term on a grid
     over the L (two thirds of its points in boxes), values, gradients and Hessians.  Measured
-    (harmonic / biharmonic): values 5.8e-15 / 2.1e-12, gradients 1.8e-13 / 7.3e-11, Hessians
-    3.1e-11 / 1.1e-8 against Hessians up to 300 (4e-11 of it)."""
+    (harmonic / biharmonic): values 5.8e-15 / 2.5e-12, gradients 1.8e-13 / 7.9e-11, Hessians
+    3.1e-11 / 1.4e-8 against Hessians up to 200-300 (7e-11 of them)."""
     from compare.benchmark import grid_points
     from coords.lightning import expansion
     from coords.lightning.fit import CHUNK_FLOATS, evaluate

@@ -554,12 +554,15 @@ def evaluate(fit: Fit, points: np.ndarray, code, index, order: int, expand: bool
         for rows, centre, radius, (sF, sG) in expansion.expanded_boxes(basis, c, z[inside],
                                                                          CHUNK_FLOATS):
             rows = inside[rows]
-            t = (z[rows] - centre) / radius
-            F = None if sF is None else expansion.series(sF, t, radius, order)
-            h = basis._h(z[rows], F, expansion.series(sG, t, radius, order), order)
-            for d in range(parts):
-                out[d][rows] = h[d].real
             done[rows] = True
+            # complex series of F and G and the combined h, all parts: bounded sub-chunks
+            for part in _chunks(len(rows), 8 * parts * X.shape[1], 1):
+                sub = rows[part]
+                t = (z[sub] - centre) / radius
+                F = None if sF is None else expansion.series(sF, t, radius, order)
+                h = basis._h(z[sub], F, expansion.series(sG, t, radius, order), order)
+                for d in range(parts):
+                    out[d][sub] = h[d].real
         direct = np.flatnonzero(~done)
     for part in _chunks(len(direct), X.shape[0], parts):
         rows = direct[part]

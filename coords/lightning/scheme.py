@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import warnings
-
 import dataclasses
+import warnings
 
 import numpy as np
 
@@ -97,9 +96,9 @@ class LightningScheme(Scheme):
         return self._fit.basis.n_columns
 
     def _floats_per_point(self, derivatives):
-        # term-by-term evaluation and the boxes' circles work in sub-chunks of bounded size of
-        # their own (coords.lightning.fit.CHUNK_FLOATS); per point of a chunk: its columns,
-        # their projection and the output arrays
+        # term-by-term evaluation, the boxes' circles and their series work in sub-chunks of
+        # bounded size of their own (coords.lightning.fit.CHUNK_FLOATS); per point of a chunk:
+        # its columns, their projection and the output arrays
         parts = 1 + 2 * (derivatives >= 1) + 3 * (derivatives >= 2)
         return 3 * parts * self._fit.coefficients.shape[1] + 8 * self.cage.m
 
