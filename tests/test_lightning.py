@@ -278,3 +278,16 @@ def test_rows_come_back_in_the_callers_order():
     bad[700] = [10.0, 10.0]
     with pytest.raises(ValueError, match=r"1 of 1500 points lie outside the cage.*row 700"):
         scheme(bad)
+
+
+def test_benchmark_lightning_mode_times_both_schemes():
+    """``python -m compare.benchmark lightning``: set-up and evaluation of both lightning
+    schemes against igl.mvc on the same grid points, on a tiny cage."""
+    from compare import benchmark
+    r = benchmark.run_lightning(grid=24, vertices=6, repeat=1)
+    cage, points = benchmark.bem_setup(24, 6, 1)
+    assert r["points"] == len(points) > 0 and r["igl_mvc"] > 0
+    for name in benchmark.LIGHTNING_SCHEMES:
+        x = r[name]
+        assert x["setup"] > 0 and x["evaluate"] > 0 and x["columns"] > 0
+        assert max(v for v in x["residual"].values() if v is not None) <= DEFAULT_TOL
