@@ -89,7 +89,7 @@ def test_benchmark_help_documents_every_mode(capsys):
     assert exit_info.value.code == 0
     text = capsys.readouterr().out
     for option in ("--grid", "--vertices", "--repeat", "--formulation", "--frames", "--recompute",
-                   "--steps", "--arap-vertices", "--first", "bem", "frame", "p2p"):
+                   "--steps", "--arap-vertices", "--first", "bem", "frame", "p2p", "lightning"):
         assert option in text
 
 

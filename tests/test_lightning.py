@@ -291,3 +291,10 @@ def test_benchmark_lightning_mode_times_both_schemes():
         x = r[name]
         assert x["setup"] > 0 and x["evaluate"] > 0 and x["columns"] > 0
         assert max(v for v in x["residual"].values() if v is not None) <= DEFAULT_TOL
+
+
+def test_benchmark_lightning_mode_refuses_a_cage_of_two_vertices(capsys):
+    import cli_checks
+    from compare import benchmark
+    cli_checks.usage_and_error_line(capsys, benchmark.main, ["lightning", "--vertices", "2"],
+                                    "python -m compare.benchmark", r"--vertices must be >= 3, got 2")
