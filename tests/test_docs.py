@@ -233,3 +233,54 @@ def test_failures_page_lists_every_failing_claim_under_its_category():
                  if c != claim["category"] and "\n" + c + "\n-" in page
                  and page.index("\n" + c + "\n-") > heading]
         assert heading < page.index(entry) < min(later, default=len(page)), (name, claim["claim"])
+
+
+# ------------------------------------------------------------------ README prose numbers
+def bem_accuracy_table() -> dict[str, dict[str, float]]:
+    """The measured table of docs/bem_accuracy.md: cage -> its numbers (α of the default at 8%,
+    the paper's α at 8% and its |e|·|∂α/∂n| residual)."""
+    rows = {}
+    for line in (ROOT / "docs" / "bem_accuracy.md").read_text().splitlines():
+        match = re.match(r"\| `(\w+)` \([^)]*\) \| ([^|]+)\|([^|]+)\|([^|]+)\|([^|]+)\|$", line)
+        if match:
+            cage, alpha, _, _, paper = match.groups()
+            paper_alpha, paper_residuals = paper.split(";")
+            rows[cage] = {"alpha": float(alpha.split("/")[0]),
+                          "paper_alpha": float(paper_alpha.split("/")[0]),
+                          "paper_dalpha_dn": float(paper_residuals.split(",")[0])}
+    return rows
+
+
+def test_readme_prose_numbers_are_those_of_the_bem_accuracy_table():
+    """The headline numbers of the README's "What we found" are the ranges of the measured table
+    in docs/bem_accuracy.md (built-in cages; random polygons, the default's without the notched
+    rand1_16, which the README names), to their printed two digits."""
+    table = bem_accuracy_table()
+    builtin = [table[c] for c in ("square", "l_shape", "star", "comb", "pants")]
+    random = {c: row for c, row in table.items() if c.startswith("rand")}
+    assert len(builtin) == 5 and len(random) == 8, sorted(table)
+
+    def span(rows, key):
+        return min(r[key] for r in rows), max(r[key] for r in rows)
+
+    expected = [*span(builtin, "paper_alpha"), *span(random.values(), "paper_alpha"),
+                *span(builtin, "paper_dalpha_dn"), *span(random.values(), "paper_dalpha_dn"),
+                *span(builtin, "alpha"),
+                *span([r for c, r in random.items() if c != "rand1_16"], "alpha"),
+                random["rand1_16"]["alpha"]]
+    prose = " ".join((ROOT / "README.md").read_text().split())
+    number = r"([0-9.]+(?:e-?[0-9]+)?)"
+    patterns = [rf"its α are {number}–{number} off on the square, L, star, comb and pants and "
+                rf"{number}–{number} off on random polygons",
+                rf"\|e\|·\|∂α/∂n\| {number}–{number} and {number}–{number}\)",
+                rf"is {number}–{number} off on those cages and {number}–{number} on all but one of "
+                rf"eight random polygons",
+                rf"`rand1_16` stays at {number}"]
+    quoted = []
+    for pattern in patterns:
+        match = re.search(pattern, prose)
+        assert match, f"README.md no longer says {pattern!r}: update this test with the prose"
+        quoted += [float(g) for g in match.groups()]
+    assert len(quoted) == len(expected)
+    for got, want in zip(quoted, expected):
+        assert abs(got - want) <= 0.05 * want, (quoted, expected)
