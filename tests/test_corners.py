@@ -25,7 +25,7 @@ def spiral():
 
 
 def test_clamped_wedge_eigenvalues_match_known_values():
-    """Roots of sin²(λθ) = λ² sin²θ without λ = 1 (shared/notes/bem-accuracy.md lists them)."""
+    """Roots of sin²(λθ) = λ² sin²θ without λ = 1 (the clamped-wedge eigenvalues, coords.singular.wedge)."""
     ev = clamped_wedge_eigenvalues(np.radians(270), 2.0)
     assert np.allclose(ev, [0.5445, 0.9085, 1.6293 + 0.2313j], atol=2e-4)
     assert len(clamped_wedge_eigenvalues(np.radians(90), 2.0)) == 0

@@ -1,7 +1,7 @@
 r"""The consistent BEM: one least-squares problem for the Laplacian data, with the vertex
 singularities taken out analytically.
 
-Why (``shared/notes/bem-accuracy.md``): the paper's two-stage solve (:class:`~coords.bem.system.
+Why (docs/bem_accuracy.md): the paper's two-stage solve (:class:`~coords.bem.system.
 PaperSystem`) lets the Laplacian data (l, k) stop being a consistent pair, and the data of a
 single coordinate are incompatible at every cage vertex, which a piecewise-linear Δu cannot
 represent.  Here the coordinates are

@@ -16,7 +16,7 @@ subtended by the edge, the six per-edge integrals are (``G_H = -log(r)/2π``,
                               + 12 A y³ + 24(c²x - c x²) - 8c³ - 30 c y²) / 144π            (ψ_BH)
 
 ``ψ_H`` and ``ψ_BH`` carry a plus sign: with the inward normal the extracted paper text's minus
-sign is wrong (see ``shared/notes/math.md`` Sec. 2; identity reproduction pins it in the tests).
+sign is wrong (identity reproduction, Eq. 5, pins it in the tests).
 
 The first derivatives follow from integrating ∂/∂x by parts along the edge and from
 ``∂G/∂n = -∂G/∂y``; they are short::

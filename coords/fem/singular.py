@@ -14,7 +14,7 @@ the solution is, near v_i,
 with (b, c, c₁, c₂) from the 4 x 4 system of the two edges' slopes and normal derivatives
 (:func:`coords.singular.vertex_singular_coefficients`; the BEM's σ uses the same system and
 the same functions, :class:`coords.singular.CornerFunctions`, which evaluates σ here too;
-``shared/notes/bem-accuracy.md``, cause 2).  ``Xφ`` and ``Yφ`` are biharmonic (``Δ(Xφ) = 2∂φ/∂X`` is harmonic), with linear
+docs/bem_accuracy.md, "What was wrong with the paper's recipe", cause 2).  ``Xφ`` and ``Yφ`` are biharmonic (``Δ(Xφ) = 2∂φ/∂X`` is harmonic), with linear
 traces and constant normal derivatives on both rays, and Hessians ~1/r: the coordinates are
 not in H², so finite elements converge to them slowly.  With
 

@@ -15,7 +15,7 @@ traces and constant normal derivatives on both rays, so ``(b, c, c₁, c₂)`` f
 data by a 4 x 4 system of determinant ``-(θ² - sin²θ)`` (never zero for 0 < θ < 2π).  Their
 Laplacian is ~1/r and its normal derivative ~1/r²: a piecewise-linear Δu and a
 piecewise-constant ∂Δu/∂n cannot represent them, and a least-squares BEM then spreads the misfit
-over the whole boundary (``shared/notes/bem-accuracy.md``, cause 2).  Their Hessian is ~1/r, so
+over the whole boundary (docs/bem_accuracy.md, "What was wrong with the paper's recipe", cause 2).  Their Hessian is ~1/r, so
 the coordinates are not even in H²: finite elements converge to them only slowly.
 
 The modes ``r^(1+λ) F_λ(φ)`` are the clamped-wedge eigenmodes of :mod:`coords.singular.wedge`;
