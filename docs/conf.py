@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import sys
 from pathlib import Path
 
@@ -15,6 +16,9 @@ sys.path.insert(0, str(DOCS / "_ext"))
 for variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(variable, "1")
 os.environ["MPLBACKEND"] = "Agg"
+# autosummary writes a stub per module into the git-ignored api/generated/ and never removes
+# one: after a module is renamed its old stub fails the -W build, so every build starts afresh
+shutil.rmtree(DOCS / "api" / "generated", ignore_errors=True)
 
 project = "coords"
 author = "the coords developers"
