@@ -5,12 +5,21 @@ breakdown on slivers, so degenerate polygons are rejected (``well_shaped``).
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 from hypothesis import assume
 from hypothesis import strategies as st
 
 from coords.random_polygons import (first_well_shaped, random_simple_polygon,  # noqa: F401
                                     random_star_polygon, star_polygon, untangle, well_shaped)
+
+
+#: Examples of the property tests whose every example costs tens of seconds (a converged
+#: finite-element reference per polygon): two under the derandomized ``ci`` profile, so the
+#: suite stays within its time budget, eight under ``dev`` (HYPOTHESIS_PROFILE=dev), which
+#: draws new polygons on each run to look for failures
+HEAVY_EXAMPLES = 8 if os.environ.get("HYPOTHESIS_PROFILE") == "dev" else 2
 
 
 @st.composite

@@ -33,7 +33,7 @@ from coords.compare.bem_accuracy import edge_residuals as hermite_residuals
 from coords.compare.reference import FAST_LEVEL, clamped_plate_reference, harmonic_reference
 from coords.compare.reference_accuracy import bisector_points
 from conftest import interior_points
-from polygons import first_well_shaped, general_polygons
+from polygons import HEAVY_EXAMPLES, first_well_shaped, general_polygons
 
 #: (fraction of the diameter from the boundary) -> bound on max |α - ref|
 ALPHA_BOUNDS = {0.08: 2e-3, 0.02: 5e-3}
@@ -95,7 +95,7 @@ def worst_excess(errors: dict) -> float:
 
 
 @pytest.mark.slow
-@settings(max_examples=4)
+@settings(max_examples=HEAVY_EXAMPLES)
 @given(general_polygons(6, 40))
 def test_biharmonic_bem_matches_the_clamped_plate_on_random_polygons(vertices):
     """Every column of α and β of the default (consistent) formulation against the Morley-σ
@@ -132,7 +132,7 @@ def test_biharmonic_bem_matches_the_clamped_plate_on_the_test_cages(cage_name):
 
 
 @pytest.mark.slow
-@settings(max_examples=4)
+@settings(max_examples=HEAVY_EXAMPLES)
 @given(general_polygons(6, 40))
 def test_harmonic_coordinates_match_the_p2_reference_on_random_polygons(vertices):
     """α of ``harmonic_bem`` and ``harmonic_fem`` at their defaults against the graded P2
