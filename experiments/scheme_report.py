@@ -9,7 +9,9 @@ partition-of-unity error (Eq. 6), identity-reproduction error (Eq. 5, relative t
 Lagrange error at the vertices, the Hermite residuals on the edges (|β|/|e|; and |e| |∂α/∂n|,
 |∂β/∂n - δ| measured 1e-3 |e| inside the edges; schemes with β), the most negative coordinate value inside, the precompute time
 and the evaluation time per point (values only, 4000 points).  Writes scheme_report.json, a
-Markdown table (scheme_report.md, worst case over the cages) and the figure; the times, which
+Markdown table (scheme_report.md, worst case over the cages) and two figures in the style of
+paper Fig. 3 (scheme_report.png: one vertex's α for every scheme; scheme_report_beta.png: one
+edge's β for every scheme with β; each with one shared colour scale); the times, which
 change from run to run, go to timings/scheme_report.{json,md}.  Quick mode samples 500 points
 and bounds the adaptive lightning fits at ``QUICK_MAX_COLUMNS`` columns.
 """
@@ -122,8 +124,8 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
         (cage_name, cage), j, k = cage, 0, 0
     tri = render_mesh(cage, 40 if quick else 110)
     pts = np.column_stack([tri.x, tri.y])
-    fig = _plot(rows, built, cage_name, cage, tri, pts, j, k,
-                any(coords.scheme_class(n).hermite for n in names))
+    fig, fig_beta = _plot(rows, built, cage_name, cage, tri, pts, j, k,
+                          any(coords.scheme_class(n).hermite for n in names))
     md = markdown(table)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -153,52 +155,71 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
                              "options": {label: dict(coords.make(n, shapes.square(), **o).params)
                                          for label, n, o in rows}},
               "table": table, "markdown": md, "claims": claims}
+    if fig_beta is not None:
+        # the β figure beside the α one (write_result saves NAME.png)
+        result["beta_figure"] = f"{NAME}_beta.png"
+        fig_beta.savefig(out / result["beta_figure"], dpi=110)
+        plt.close(fig_beta)
     return write_result(out_dir, NAME, result, fig)
 
 
+#: The β panels' shared colour scale: ±BETA_SCALE of β_k / |e_k| (the biharmonic schemes reach
+#: about 0.1, Hermite mean value 0.13; green's coordinates, -0.41, saturate and say so).
+BETA_SCALE = 0.15
+#: Panels per row of the α figure and of the β figure.
+ALPHA_COLUMNS, BETA_COLUMNS = 5, 4
+
+
+def _grid(n, columns, width=2.9, height=3.0):
+    """A figure with n panels on rows of ``columns`` (the last row centred), and a colour-bar
+    axis at the right; returns (figure, axes, colour-bar axis)."""
+    rows = -(-n // columns)
+    fig = plt.figure(figsize=(width * columns + 1.3, height * rows + 0.7), layout="constrained")
+    grid = fig.add_gridspec(rows, 2 * columns + 1, width_ratios=[1] * (2 * columns) + [0.25])
+    axes = []
+    for i in range(n):
+        r, c = divmod(i, columns)
+        offset = (columns - min(columns, n - r * columns))  # half-cells to centre the last row
+        axes.append(fig.add_subplot(grid[r, offset + 2 * c: offset + 2 * c + 2]))
+    cax = fig.add_subplot(grid[:, -1])
+    return fig, axes, cax
+
+
 def _plot(rows, built, cage_name, cage, tri, pts, j, k, any_hermite):
-    """One vertex's α (common scale ±1) and one edge's β (each panel its own symmetric scale,
-    ±max |β|/|e| of that scheme) for every scheme: the schemes on a grid of (α, β) pairs, up to
-    four pairs per row, so that the panels fill the canvas."""
-    n = len(rows)
-    pairs = min(n, 4)
-    prows = -(-n // pairs)
-    fig, axes = plt.subplots(prows, 2 * pairs, figsize=(2.3 * 2 * pairs + 1.2, 2.5 * prows + 0.8),
-                             squeeze=False, layout="constrained")
-    for ax in axes.ravel():
-        ax.set_axis_off()
-    cs = None
-    for i, (label, name, options) in enumerate(rows):
-        ax_a, ax = axes[i // pairs, 2 * (i % pairs)], axes[i // pairs, 2 * (i % pairs) + 1]
+    """Two figures in the style of paper Fig. 3: vertex j's α for every scheme, one shared colour
+    scale ±1; edge k's β_k / |e_k| for every scheme with β (None if there is none), one shared
+    colour scale ±BETA_SCALE."""
+    results = {}
+    for label, name, options in rows:
         scheme = built.get((label, cage_name))
         if scheme is None:
             scheme = coords.make(name, cage, **options)
-        res = scheme(pts)
-        cs = draw_field(ax_a, tri, res.alpha[:, j], vmax=1.0)
-        draw_cage(ax_a, cage.vertices)
-        ax_a.plot(*cage.vertices[j], "o", color="limegreen")
-        ax_a.set_title(f"{label}\nα_{j} (scale ±1), min {res.alpha[:, j].min():.2f}", fontsize=8)
-        if res.beta is None:
-            ax.text(0.5, 0.5, f"{label}:\nno β", ha="center", va="center", transform=ax.transAxes,
-                    fontsize=8)
-            continue
-        beta = res.beta[:, k] / cage.edge_lengths[k]
-        vmax = float(np.nanmax(np.abs(beta))) or 1.0
-        csb = draw_field(ax, tri, beta, vmax=vmax)
+        results[label] = scheme(pts)
+    fig_a, axes, cax = _grid(len(rows), min(ALPHA_COLUMNS, len(rows)))
+    for ax, (label, _, _) in zip(axes, rows):
+        alpha = results[label].alpha[:, j]
+        cs = draw_field(ax, tri, alpha, vmax=1.0)
+        draw_cage(ax, cage.vertices)
+        ax.plot(*cage.vertices[j], "o", color="limegreen", ms=6)
+        ax.set_title(f"{label}\nmin {alpha.min():.2f}, max {alpha.max():.2f}", fontsize=9)
+    fig_a.colorbar(cs, cax=cax, label=f"α_{j}(x): coordinate of vertex {j} (green dot); dashed: α_{j} = 0",
+                   ticks=np.linspace(-1, 1, 9))
+    fig_a.suptitle(f"Paper Fig. 3 style: vertex {j}'s α on the {cage_name} cage, every scheme at its "
+                   f"defaults (one colour scale)", fontsize=11)
+    with_beta = [(label, name, options) for label, name, options in rows if results[label].beta is not None]
+    if not with_beta:
+        return fig_a, None
+    fig_b, axes, cax = _grid(len(with_beta), min(BETA_COLUMNS, len(with_beta)))
+    for ax, (label, _, _) in zip(axes, with_beta):
+        beta = results[label].beta[:, k] / cage.edge_lengths[k]
+        cs = draw_field(ax, tri, beta, vmax=BETA_SCALE)
         draw_cage(ax, cage.vertices)
         e = cage.vertices[[k, (k + 1) % cage.m]]
         ax.plot(e[:, 0], e[:, 1], color="limegreen", lw=3)
-        ax.set_title(f"{label}\nβ_{k}/|e_{k}| (own scale ±{vmax:.2g}), min {beta.min():.3f}",
-                     fontsize=8)
-        cb = fig.colorbar(csb, ax=ax, shrink=0.8, aspect=15, pad=0.02)
-        cb.ax.tick_params(labelsize=6)
-        cb.set_ticks([-vmax, 0.0, vmax])
-        cb.set_ticklabels([f"{-vmax:.2g}", "0", f"{vmax:.2g}"])
-    if cs is not None:
-        fig.colorbar(cs, ax=axes.ravel().tolist(), shrink=0.5, aspect=30,
-                     label="α (common scale ±1)")
-    note = ("; each β panel on its own symmetric colour scale (±max |β|/|e| of that scheme)"
-            if any_hermite else "")
-    fig.suptitle(f"Every scheme on the {cage_name} cage (in the style of paper Fig. 3): vertex {j}'s α, "
-                 f"edge {k}'s β (green){note}", fontsize=10)
-    return fig
+        beyond = " (beyond the scale)" if np.abs(beta).max() > BETA_SCALE else ""
+        ax.set_title(f"{label}\nmin {beta.min():.3f}, max {beta.max():.3f}{beyond}", fontsize=9)
+    fig_b.colorbar(cs, cax=cax, label=f"β_{k}(x) / |e_{k}|: coordinate of edge {k} (green); dashed: β_{k} = 0",
+                   ticks=np.linspace(-BETA_SCALE, BETA_SCALE, 7))
+    fig_b.suptitle(f"Paper Fig. 3 style: edge {k}'s β on the {cage_name} cage, every scheme with β "
+                   f"(one colour scale)", fontsize=11)
+    return fig_a, fig_b
