@@ -37,7 +37,9 @@ the residual |∂f/∂n - d| on the edges for smooth data (f = x e^x cos y, d it
 averaged per edge) on refined squares (8 to 64 edges), each with both formulations: the
 consistent one with ``subedge_length`` refined together with the cage (about 6 sub-edges per
 edge at every level), the paper's at its default 3 virtual vertices (4 sub-edges per edge).
-Rates are fitted slopes of log(residual) against log(h).
+Rates are fitted slopes of log(residual) against log(h).  The figure (hermite_properties.png)
+draws the six conditions against the degrees of freedom of one coordinate (:func:`dof`), one
+quantity for every ladder; hermite_properties_studies.png the profile and the smooth data.
 
 Thresholds (fixed with the first version of this experiment, from "Eq. 7 holds on the
 boundary" with a discretisation allowance): value conditions 1e-2 (1% of a unit hat / of the
@@ -169,6 +171,19 @@ def step_h(scheme, options) -> float | None:
     return None
 
 
+def dof(scheme) -> int | None:
+    """Degrees of freedom of one coordinate function: the BEM's unknown boundary data (l and k,
+    2 per sub-edge, biharmonic; k, 1 per sub-edge, harmonic; the few corner-mode coefficients
+    not counted), a mesh scheme's vertices (P1); None for the others."""
+    system = getattr(scheme, "system", None)
+    if system is not None and hasattr(system, "n"):
+        return int(system.n) * (2 if system.biharmonic else 1)
+    mesh = getattr(scheme, "mesh", None)
+    if mesh is not None and hasattr(mesh, "vertices"):
+        return int(len(mesh.vertices))
+    return None
+
+
 def normal_profile(quick: bool) -> dict:
     """∂β_0/∂n (should be 1 on the edge) at distances δ inside the midpoint of the square's
     edge 0, along each formulation's ladder."""
@@ -213,6 +228,7 @@ def smooth_data(quick: bool) -> dict:
             g = scheme(pts, derivatives=1).gradient(f, d)
             dn = np.einsum("nk,nk->n", g, cage.normals[edge])
             rows.append({"edges": cage.m, "h": float(cage.edge_lengths.max()), "options": options,
+                         "dof": dof(scheme),
                          "largest_subedge": largest_subedge(scheme),
                          "max_abs_dn_minus_d": float(np.abs(dn - d[edge]).max()),
                          "max_abs_d": float(np.abs(d).max())})
@@ -233,10 +249,13 @@ TITLES = {"alpha_hat": "α on the edges: |α − hat|",
 
 
 def _plot(table, profile, smooth):
-    """Colour per scheme (tab20: the dark shade of a pair for the consistent BEM and the other
-    schemes, the light one for the paper's recipe), line style per formulation (solid: consistent
-    or not a BEM, dashed: paper's recipe), marker per cage; one legend outside the axes."""
-    fig, axes = plt.subplots(2, 4, figsize=(18, 8.6), layout="constrained")
+    """Two figures.  The six conditions, each against the degrees of freedom of one coordinate
+    (:func:`dof`): colour per scheme (tab20: the dark shade of a pair for the consistent BEM and
+    the other schemes, the light one for the paper's recipe), line style per formulation (solid:
+    consistent or not a BEM, dashed: paper's recipe), marker per cage, Hermite mean value (no
+    degrees of freedom: closed form with quadrature) as a horizontal line at its finest
+    quadrature; one legend outside the axes.  Then the normal profile and the smooth data."""
+    fig, axes = plt.subplots(2, 3, figsize=(16, 9.2), layout="constrained")
     tab20 = plt.cm.tab20
     colours, styles = {}, {}
     for key in table:
@@ -245,27 +264,49 @@ def _plot(table, profile, smooth):
         colours[key] = tab20((base + (1 if formulation == "paper" else 0)) % 20)
         styles[key] = "--" if formulation == "paper" else "-"
     markers = dict(zip(CAGES, "os^D"))
-    drawn = []
-    for ax, key in zip(axes.ravel()[:6], CONDITIONS):
+    drawn, flat = [], []
+    order = ["alpha_hat", "beta", "dalpha_dn_edge", "dbeta_dn_edge", "dalpha_dn", "dbeta_dn"]
+    order = [k for k in order if k in CONDITIONS]
+    for ax, key, letter in zip(axes.ravel(), order, "abcdef"):
         for name, per_cage in table.items():
             for cage_name, entry in per_cage.items():
                 rows = entry["rows"]
-                if key not in rows[0] or rows[0]["h"] is None:
+                if key not in rows[0]:
                     continue
                 values = [r[key] for r in rows]
                 if max(values) < EXACT_TO_ROUNDING:
                     continue
-                ax.loglog([r["h"] for r in rows], values, marker=markers.get(cage_name, "o"), ms=4,
-                          color=colours[name], ls=styles[name], lw=1.2)
+                if rows[0].get("dof") is None:
+                    if rows[0]["h"] is None:  # no ladder and no degrees of freedom
+                        continue
+                    ax.axhline(values[-1], color=colours[name], lw=1.2, ls=(0, (4, 2)))
+                    if name not in flat:
+                        flat.append(name)
+                else:
+                    ax.loglog([r["dof"] for r in rows], values, marker=markers.get(cage_name, "o"), ms=4,
+                              color=colours[name], ls=styles[name], lw=1.2)
                 if name not in drawn:
                     drawn.append(name)
         tol = VALUE_TOL if key in ("alpha_hat", "beta") else DERIVATIVE_TOL
         ax.axhline(tol, color="k", ls=":", lw=0.8)
-        ax.set_title(TITLES[key], fontsize=10)
-        ax.set_xlabel("h (largest sub-edge; FEM: √max_area; HMV: 1/order)", fontsize=8)
-        ax.set_ylabel("worst residual", fontsize=8)
+        ax.set_yscale("log")
+        ax.set_xscale("log")
+        ax.set_title(f"({letter}) {TITLES[key]}", fontsize=10)
+        ax.set_xlabel("degrees of freedom of one coordinate", fontsize=9)
+        ax.set_ylabel("worst residual over the edges", fontsize=9)
         ax.grid(True, which="major", lw=0.3, alpha=0.5)
-    ax = axes[1, 2]
+    handles = [plt.Line2D([], [], color=colours[n], ls=styles[n] if n not in flat else (0, (4, 2)), lw=2,
+                          label=variant_label(n) + (" (no DOF: at its finest quadrature)" if n in flat else ""))
+               for n in drawn]
+    handles += [plt.Line2D([], [], color="grey", marker=mk, ls="none", label=c) for c, mk in markers.items()]
+    handles += [plt.Line2D([], [], color="k", ls=":", lw=0.8, label="claim threshold")]
+    fig.legend(handles=handles, loc="outside right center", fontsize=8, frameon=False,
+               title="scheme / cage\n(schemes exact to\nrounding not drawn)", title_fontsize=8)
+    fig.suptitle("Hermite conditions (paper Eq. 7) on the edges under refinement, against the degrees of "
+                 "freedom\n(BEM: unknown boundary data, 2 per sub-edge biharmonic, 1 harmonic; mesh schemes: "
+                 "mesh vertices)", fontsize=11)
+
+    fig2, (ax, ax2) = plt.subplots(1, 2, figsize=(13, 5), layout="constrained")
     depths = np.array(profile["depths"])
     for formulation, ls in (("consistent", "-"), ("paper", "--")):
         rows = profile["by_formulation"][formulation]
@@ -273,31 +314,31 @@ def _plot(table, profile, smooth):
             shade = plt.cm.Blues if formulation == "consistent" else plt.cm.Reds
             ax.plot(depths, row["dbeta0_dn"], ls, marker="o", ms=3,
                     color=shade(0.4 + 0.6 * i / max(1, len(rows) - 1)),
-                    label=f"{LABELS[formulation]}, h = {row['h']:.3g}")
+                    label=f"{LABELS[formulation]}, largest sub-edge {row['h']:.3g}")
     ax.axhline(1.0, color="k", lw=0.5)
     ax.set_xscale("symlog", linthresh=1e-4)
     ax.set_xlim(0, None)
     ax.set_xticks([0, 1e-4, 1e-3, 1e-2, 1e-1])
-    ax.set_xlabel("distance inside the square's edge 0 (at x = 0.513)", fontsize=8)
-    ax.set_title("∂β₀/∂n along the inward normal (should be 1 on the edge)", fontsize=10)
-    ax.legend(fontsize=7, loc="lower left")
-    ax = axes[1, 3]
+    ax.set_xlabel("distance inside the unit square's edge 0 (at x = 0.513)", fontsize=9)
+    ax.set_ylabel("∂β₀/∂n", fontsize=9)
+    ax.set_title("(a) ∂β₀/∂n along the inward normal (Eq. 7: 1 on the edge)", fontsize=10)
+    ax.legend(fontsize=8, loc="lower left")
     for formulation, colour in (("consistent", tab20(0)), ("paper", tab20(1))):
         rows = smooth[formulation]["rows"]
-        ax.loglog([r["h"] for r in rows], [r["max_abs_dn_minus_d"] for r in rows], "o",
-                  ls="-" if formulation == "consistent" else "--", color=colour,
-                  label=f"{LABELS[formulation]} (rate {smooth[formulation]['rate']:.2f})")
-    ax.xaxis.set_minor_formatter(plt.NullFormatter())
-    ax.set_xlabel("cage edge length h (square refined to 8-64 edges)", fontsize=8)
-    ax.set_title("smooth data: max |∂f/∂n − d| on the edges", fontsize=10)
-    ax.legend(fontsize=8)
-    handles = [plt.Line2D([], [], color=colours[n], ls=styles[n], lw=2, label=variant_label(n)) for n in drawn]
-    handles += [plt.Line2D([], [], color="grey", marker=mk, ls="none", label=c) for c, mk in markers.items()]
-    handles += [plt.Line2D([], [], color="k", ls=":", lw=0.8, label="claim threshold")]
-    fig.legend(handles=handles, loc="outside right center", fontsize=8, frameon=False,
-               title="scheme / cage\n(schemes exact to\nrounding not drawn)", title_fontsize=8)
-    fig.suptitle("Hermite conditions (Eq. 7) on the edges under refinement")
-    return fig
+        ax2.loglog([r["dof"] for r in rows], [r["max_abs_dn_minus_d"] for r in rows], "o",
+                   ls="-" if formulation == "consistent" else "--", color=colour,
+                   label=f"{LABELS[formulation]} (rate in the edge length {smooth[formulation]['rate']:.2f})")
+        for r in rows:
+            ax2.annotate(f"{r['edges']} edges", (r["dof"], r["max_abs_dn_minus_d"]), fontsize=7,
+                         xytext=(4, 4), textcoords="offset points")
+    ax2.xaxis.set_minor_formatter(plt.NullFormatter())
+    ax2.set_xlabel("degrees of freedom of one coordinate (square refined to 8-64 edges)", fontsize=9)
+    ax2.set_ylabel("max |∂f/∂n − d| on the edges", fontsize=9)
+    ax2.set_title("(b) smooth data f = x eˣ cos y: Σ f_j ∂α_j/∂n + d_j ∂β_j/∂n against d", fontsize=10)
+    ax2.legend(fontsize=8)
+    fig2.suptitle("Hermite conditions (paper Eq. 7), biharmonic_bem: the normal derivative near an edge "
+                  "and for smooth data", fontsize=11)
+    return fig, fig2
 
 
 def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> dict:
@@ -311,15 +352,16 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
             rows = []
             for options in ladder(cage_obj, name, formulation, quick):
                 built = coords.make(name, cage_obj, **options)
-                rows.append({"options": options, "h": step_h(built, options), **residuals(built)})
+                rows.append({"options": options, "h": step_h(built, options), "dof": dof(built),
+                             **residuals(built)})
             entry = {"rows": rows}
             if rows[0]["h"] is not None:
                 entry["rates"] = {k: fitted_rate([r["h"] for r in rows], [r[k] for r in rows])
-                                  for k in rows[0] if k not in ("options", "h", "edge_points")}
+                                  for k in rows[0] if k not in ("options", "h", "dof", "edge_points")}
             table.setdefault(key, {})[cage_name] = entry
     profile = normal_profile(quick)
     smooth = smooth_data(quick)
-    fig = _plot(table, profile, smooth)
+    fig, fig_studies = _plot(table, profile, smooth)
 
     claims = []
     lagrange_keys = [k for k, n, _ in entries(names) if coords.scheme_class(n).lagrange]
@@ -366,6 +408,12 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
                       f"smooth-data rate > {SMOOTH_RATE:g}",
         "explanation": explanation,
     }
+    from pathlib import Path
+
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    result["studies_figure"] = f"{NAME}_studies.png"
+    fig_studies.savefig(Path(out_dir) / result["studies_figure"], dpi=110)
+    plt.close(fig_studies)
     return write_result(out_dir, NAME, result, fig)
 
 
