@@ -1,9 +1,12 @@
-"""How often are the α coordinates non-negative?  A sweep over random polygons, one dask task each.
+"""How often are the α coordinates non-negative, beyond each scheme's measured error?  A sweep over
+random polygons, one dask task each.
 
 Paper (Weber, Poranne, Gotsman 2012, Sec. 3/Fig. 3): biharmonic α "tend to be positive in the
 majority of cases".  This study measures it.
 
-Set-up (fixed before any outcome was seen):
+Set-up (the generator, samples and strict counts fixed before any outcome was seen; the
+noise-aware metric added after the strict count was seen to score the provably non-negative
+harmonic coordinates 0.66-1.0, i.e. to count discretisation noise):
 
 * Generator: ``polygon(seed, index, size, kind)`` below, from ``coords.random_polygons``.  Polygon
   ``index`` of a sweep with master ``SEED`` = 2012 has size ``sizes(SEED, n)[index]`` (drawn
@@ -19,43 +22,62 @@ Set-up (fixed before any outcome was seen):
   Each polygon's own seed is ``SeedSequence([SEED, index])``'s first 32-bit word, so polygon
   ``index`` does not depend on the number of polygons or on the scheduler.  ``well_shaped`` is
   called with ``first_well_shaped``'s tolerances (1% of the diameter, 5°).
-* Samples: ``cage.sample_interior(SAMPLES=300, seed=polygon seed)``, keeping the points at
-  least ``MARGIN_REL`` = 1% of the cage diameter from the boundary (``cage.boundary_distance``).
-* Schemes: ``biharmonic_bem`` in the consistent formulation and in the paper's recipe
-  (``formulation="paper"`` at its defaults), ``mean_value``, ``hermite_mean_value``,
+* Samples: ``cage.sample_interior(SAMPLES=300, seed=polygon seed)`` (uniform in the area), keeping
+  the points at least ``MARGIN_REL`` = 1% of the cage diameter from the boundary
+  (``cage.boundary_distance``): 201-291 of the 300 are kept on the committed sweep.  Means over
+  the samples are therefore area fractions (of the polygon less that margin).
+* Schemes, each at the library's defaults: ``biharmonic_bem`` in the consistent formulation and in
+  the paper's recipe (``formulation="paper"``), ``mean_value``, ``hermite_mean_value``,
   ``harmonic_bem`` (consistent) and ``igl_biharmonic`` (libigl's Wang et al. 2015 point-handle
-  coordinates, a different method with the same name), each at its defaults except that the
-  consistent BEM schemes use ``subedge_length`` = ``SUBEDGE_LENGTH`` = 0.25 instead of the
-  library's 0.06: with 0.06 the set-up of a 32-gon takes ~18 s (1242 sub-edges) and the sweep
-  would not fit in minutes on 2 cores; on a 32-gon probe the positive fraction was 0.526 at
-  0.06, 0.12 and 0.531 at 0.25 (the sign pattern of α is a coarse property).
-* Per polygon and scheme: ``positive_fraction`` = mean over samples x and columns j of
-  [α_j(x) >= 0]; ``all_positive_fraction`` = fraction of samples where every α_j(x) >= 0;
-  ``min_alpha`` = the most negative α_j(x).  Per scheme, over polygons: the median and mean of
-  ``positive_fraction``, the mean of ``all_positive_fraction``, the fraction of polygons with
-  any α < 0 (``any_negative_fraction``) and with any α < -``NEGATIVE_TOL`` = -1e-3
-  (``any_below_tolerance_fraction``: negatives beyond discretisation noise, e.g. of the
-  harmonic BEM, whose exact α are positive), the minimum of ``min_alpha``; also per kind.
-  ``positive_fraction_tol`` (and its median) counts α >= -1e-3 instead: where exact α are
-  exponentially small (far from vertex j in a non-convex polygon), the strict sign test counts
-  discretisation noise; the claims use the strict test, fixed beforehand.
+  coordinates, a different method with the same name).
 
-Claims (thresholds fixed before running): "biharmonic α tend to be positive in the majority of
-cases" holds for a formulation if the median over polygons of ``positive_fraction`` exceeds
+The noise: ε of a scheme on a polygon is its estimated error there, ``SAFETY`` = 2 times the
+maximum over the samples x and columns j of |α_j(x) - α_j^coarse(x)|, against a solve ``COARSENING``-fold coarser (:data:`COARSE`:
+the consistent BEM with sub-edges twice as long, the paper's recipe with 1 virtual vertex per edge
+instead of 3, Hermite mean value with 6 quadrature nodes instead of 12, igl_biharmonic on a mesh of
+4x the default triangle area); ``mean_value`` is closed form (ε = 0, the strict sign).  The
+coarser solve's error bounds the default's if the error falls under refinement; that is checked
+on three polygons of the sweep (:data:`CALIBRATION`, one of each kind, 18-31 vertices) against
+:data:`REFERENCES` -- the lightning schemes (``biharmonic_lightning``, ``harmonic_lightning``:
+independent rational fits whose boundary residual is 1e-8-1e-6) for the BEM, the refined scheme
+for the others -- as ``measured["noise"]["error_over_estimate"]`` (largest true error / ε; at
+most 1 if ε bounds the error).
+
+Per polygon and scheme, with ε that scheme's error:
+
+* ``positive_area_fraction`` (the noise-aware metric): the sign is judged only where
+  |α_j(x)| > ε; of those (x, j), the fraction with α_j(x) > 0, i.e. Σ_j area{α_j > ε} /
+  Σ_j area{|α_j| > ε};  ``decided_fraction``: the fraction of (x, j) with |α_j(x)| > ε;
+* ``negative_mass`` = Σ_j ∫ min(α_j, 0) / Σ_j ∫ |α_j| (a number in (-1/2, 0]: Σ_j α_j = 1) and
+  ``negative_mass_beyond_noise``, the same with only the values α_j < -ε in the numerator;
+  ``measurably_negative``: some α_j(x) < -ε;
+* the strict counts, kept: ``positive_fraction`` = mean over (x, j) of [α_j(x) >= 0],
+  ``all_positive_fraction`` = fraction of samples where every α_j(x) >= 0, ``min_alpha``.
+
+Per scheme, over polygons: medians and means of these, the fraction of polygons that are
+measurably negative, and the same per kind.  The metric's check (``measured["metric_check"]``,
+tested): the harmonic coordinates (exact α >= 0 on every polygon) must be measurably negative on
+no polygon, and mean value coordinates on no convex polygon.
+
+Claims (threshold fixed with the study): "biharmonic α tend to be positive in the majority of
+cases" holds for a formulation if the median over polygons of ``positive_area_fraction`` exceeds
 ``MAJORITY`` = 0.5; one claim for the consistent formulation (the library default) and one for
-the paper's recipe.  Every other scheme's numbers are in ``measured``.
+the paper's recipe.  The strict median (``median_positive_fraction``) is reported beside it.
 
 Dask: one task per polygon (``polygon_task``, a pure function of (seed, index, size, kind)
-returning a small dict of numbers), gathered in index order, so the result does not depend on
-the scheduler or the number of workers.  Default: a ``LocalCluster(n_workers=2,
-threads_per_worker=1, processes=True)``; quick mode defaults to dask's synchronous scheduler
-(no cluster start-up).  ``python -m experiments alpha_positivity --scheduler ADDRESS`` (or
-``python -m experiments.alpha_positivity --scheduler ADDRESS``) sends the same tasks to an
-existing ``dask.distributed`` scheduler; ``--scheduler sync|threads`` uses
-dask's local schedulers.
+returning a small dict of numbers; before them, one ``calibration_task`` per calibration polygon),
+gathered in index order, so the result does not depend on the scheduler or the number of
+workers.  Default: a ``LocalCluster(n_workers=2, threads_per_worker=1, processes=True)``; quick
+mode defaults to dask's synchronous scheduler (no cluster start-up).  ``python -m experiments
+alpha_positivity --scheduler ADDRESS`` (or ``python -m experiments.alpha_positivity --scheduler
+ADDRESS``) sends the same tasks to an existing ``dask.distributed`` scheduler; ``--scheduler
+sync|threads`` uses dask's local schedulers.  ``python -m experiments.alpha_positivity --scaling
+N`` times N and 2N polygons on a fresh 2-worker local cluster and extrapolates the cost of a
+10,000-polygon sweep (:func:`scaling`; written to the git-ignored timings folder).
 
-Full run: ``POLYGONS`` = 60 polygons; quick mode: the first ``QUICK_POLYGONS`` = 8 of the same
-sequence with sizes capped at 24 (``QUICK_MAX_SIZE``), same claims.
+Full run: ``POLYGONS`` = 200 polygons (``--polygons N`` for another count; the committed run's
+count is ``parameters["polygons"]``); quick mode: the first ``QUICK_POLYGONS`` = 6 of the same
+sequence with sizes capped at ``QUICK_MAX_SIZE`` = 12, checked on the first 2 (``QUICK_CALIBRATION``), same claims.
 """
 
 from __future__ import annotations
@@ -63,6 +85,8 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+import warnings
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -74,28 +98,66 @@ MIN_SIZE, MAX_SIZE = 4, 64
 KINDS = ("convex", "star", "simple")
 SAMPLES = 300
 MARGIN_REL = 0.01
-SUBEDGE_LENGTH = 0.25
 MAJORITY = 0.5
 #: How long to wait for a remote dask scheduler before giving up (dask's duration string).
 CONNECT_TIMEOUT = "5s"
-NEGATIVE_TOL = 1e-3
-POLYGONS = 60
-QUICK_POLYGONS = 8
-QUICK_MAX_SIZE = 24
+POLYGONS = 200
+#: Polygons of the sweep on which ε is checked against the references: an 18-vertex star, a
+#: 25-vertex simple and a 31-vertex convex polygon (indices 1, 5, 6), one of each kind, picked
+#: for the references' cost (the lightning fits on the first 56-vertex and 31-vertex simple
+#: polygons took over 4 CPU minutes on the shared machine).
+CALIBRATION = (1, 5, 6)
+QUICK_POLYGONS = 6
+QUICK_CALIBRATION = (0, 1)
+QUICK_MAX_SIZE = 12
+#: The sweep whose cost ``--scaling`` extrapolates.
+SCALING_TARGET = 10_000
 WELL_SHAPED = {"min_rel": 0.01, "min_angle_deg": 5.0}
 
-#: label -> (registered scheme, options)
+#: label -> (registered scheme, options): every scheme at the library's defaults
 SCHEMES = {
-    "biharmonic_bem (consistent)": ("biharmonic_bem", {"formulation": "consistent",
-                                                       "subedge_length": SUBEDGE_LENGTH}),
+    "biharmonic_bem (consistent)": ("biharmonic_bem", {"formulation": "consistent"}),
     "biharmonic_bem (paper)": ("biharmonic_bem", {"formulation": "paper"}),
     "mean_value": ("mean_value", {}),
     "hermite_mean_value": ("hermite_mean_value", {}),
-    "harmonic_bem (consistent)": ("harmonic_bem", {"formulation": "consistent",
-                                                   "subedge_length": SUBEDGE_LENGTH}),
+    "harmonic_bem (consistent)": ("harmonic_bem", {"formulation": "consistent"}),
     "igl_biharmonic": ("igl_biharmonic", {}),
 }
 BIHARMONIC = {"consistent": "biharmonic_bem (consistent)", "paper": "biharmonic_bem (paper)"}
+HARMONIC = "harmonic_bem (consistent)"
+#: The coarser solves (COARSENING times coarser) and the references of the calibration
+#: (COARSENING times finer, or independent).
+COARSENING = 4
+#: ε = SAFETY x max |α - α_coarse|: the coarse solves' difference alone fell short of the true
+#: error by up to a factor 1.24 on a first 12-vertex check (the consistent BEM's error does not
+#: halve with every halving of the sub-edges near corners); the calibration reports the margin.
+SAFETY = 2.0
+#: label -> options of the coarser solve whose difference from the default solve (times SAFETY)
+#: is the scheme's estimated error ε on a polygon; None: closed form, ε = 0.  The BEM with sub-edges
+#: twice as long (consistent; library default 0.06 of the radius) or one virtual vertex per
+#: edge instead of 3 (paper's recipe), Hermite mean value with 6 instead of 12 quadrature nodes,
+#: igl_biharmonic on a mesh of COARSENING times the default triangle area ("max_area": None is
+#: filled in per polygon).
+COARSE = {
+    "biharmonic_bem (consistent)": {"subedge_length": 0.12},
+    "biharmonic_bem (paper)": {"virtual_vertices": 1},
+    "mean_value": None,
+    "hermite_mean_value": {"quadrature_order": 6},
+    "harmonic_bem (consistent)": {"subedge_length": 0.12},
+    "igl_biharmonic": {"max_area": None},
+}
+#: label -> (reference scheme, options) the error is measured against on the calibration
+#: polygons: the lightning schemes (independent rational fits, boundary residual 1e-8-1e-6) for
+#: the BEM, the refined scheme for the others (Hermite mean value with 48 quadrature nodes,
+#: igl_biharmonic at 1/COARSENING of the default triangle area).
+REFERENCES = {
+    "biharmonic_bem (consistent)": ("biharmonic_lightning", {}),
+    "biharmonic_bem (paper)": ("biharmonic_lightning", {}),
+    "mean_value": None,
+    "hermite_mean_value": ("hermite_mean_value", {"quadrature_order": 48}),
+    "harmonic_bem (consistent)": ("harmonic_lightning", {}),
+    "igl_biharmonic": ("igl_biharmonic", {"max_area": None}),
+}
 
 
 # ---------------------------------------------------------------- the generator
@@ -133,31 +195,130 @@ def polygon(seed: int, index: int, size: int, kind: str) -> np.ndarray:
             return v
 
 
-def polygon_task(seed: int, index: int, size: int, kind: str) -> dict:
-    """Positivity numbers of every scheme on polygon ``index``: a pure function of its arguments
-    (single-threaded BLAS, as on a dask.distributed worker, so that the dense solves round the
-    same way in the client process and on any worker)."""
+def samples(seed: int, index: int, cage) -> np.ndarray:
+    """(n, 2) interior samples of polygon ``index``: SAMPLES uniform draws, those at least
+    MARGIN_REL of the diameter from the boundary kept."""
+    pts = cage.sample_interior(SAMPLES, seed=polygon_seed(seed, index))
+    return pts[cage.boundary_distance(pts) >= MARGIN_REL * cage.diameter]
+
+
+def _single_threaded(function, *args):
+    """``function(*args)`` with one BLAS thread, as on a dask.distributed worker, so that the
+    dense solves round the same way in the client process and on any worker."""
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=1, user_api="blas"):
-        return _polygon_task(seed, index, size, kind)
+        return function(*args)
 
 
-def _polygon_task(seed: int, index: int, size: int, kind: str) -> dict:
+# ---------------------------------------------------------------- the noise
+def coarse_options(label: str, cage) -> dict | None:
+    """Options of the coarser solve whose difference from the default estimates ``label``'s error
+    on ``cage`` (:data:`COARSE`; None: closed form)."""
+    from coords.fem.scheme import DEFAULT_AREA_FRACTION
+
+    options = COARSE[label]
+    if options is None:
+        return None
+    base = SCHEMES[label][1]
+    if "max_area" in options:
+        options = {**options, "max_area": cage.area * DEFAULT_AREA_FRACTION * COARSENING}
+    return {**base, **options}
+
+
+def alphas(cage, pts) -> dict:
+    """label -> (α at the defaults, ε): every scheme's (n, m) α at ``pts`` and its estimated error
+    on this polygon, SAFETY x max |α - α_coarse| over the samples and columns (0 for a closed
+    form)."""
+    import coords
+
+    out = {}
+    for label, (name, options) in SCHEMES.items():
+        alpha = coords.make(name, cage, **options)(pts).alpha
+        coarse = coarse_options(label, cage)
+        eps = 0.0 if coarse is None else SAFETY * float(np.abs(alpha - coords.make(name, cage, **coarse)(pts).alpha).max())
+        out[label] = alpha, eps
+    return out
+
+
+def calibration_task(seed: int, index: int, size: int, kind: str) -> dict:
+    """On polygon ``index``: each scheme's error max_{x, j} |α_j(x) - α_j^ref(x)| against
+    :data:`REFERENCES` beside its estimate ε (:func:`alphas`): a pure function of its arguments."""
+    return _single_threaded(_calibration_task, seed, index, size, kind)
+
+
+def _calibration_task(seed, index, size, kind):
+    import coords
+    from coords.fem.scheme import DEFAULT_AREA_FRACTION
+    from coords.lightning.scheme import ResidualWarning
+
+    cage = coords.Cage(polygon(seed, index, size, kind))
+    pts = samples(seed, index, cage)
+    references, out = {}, {}
+    for label, (alpha, eps) in alphas(cage, pts).items():
+        ref = REFERENCES[label]
+        if ref is None:
+            continue
+        ref_name, ref_options = ref
+        if "max_area" in ref_options:
+            ref_options = {**ref_options, "max_area": cage.area * DEFAULT_AREA_FRACTION / COARSENING}
+        key = (ref_name, tuple(sorted(ref_options.items())))
+        if key not in references:
+            with warnings.catch_warnings():
+                # a lightning fit that stops short of tol=1e-8 still sits far below the BEM errors
+                warnings.simplefilter("ignore", ResidualWarning)
+                references[key] = coords.make(ref_name, cage, **ref_options)(pts).alpha
+        out[label] = {"error": float(np.abs(alpha - references[key]).max()), "estimate": eps}
+    return {"index": int(index), "size": int(size), "kind": kind, "samples": int(len(pts)), "schemes": out}
+
+
+# ---------------------------------------------------------------- per polygon
+def sign_numbers(alpha: np.ndarray, eps: float) -> dict:
+    """The positivity numbers of one scheme's (n, m) α on one polygon's area samples, with ε the
+    scheme's error (module docstring).  ``positive_area_fraction`` is None where no value is
+    above the noise."""
+    alpha = np.asarray(alpha, dtype=float)
+    decided = np.abs(alpha) > eps
+    negative = alpha < -eps
+    total = np.abs(alpha).sum()
+    nonneg = alpha >= 0
+    return {"positive_area_fraction": float((alpha[decided] > 0).mean()) if decided.any() else None,
+            "decided_fraction": float(decided.mean()),
+            "negative_mass": float(np.minimum(alpha, 0).sum() / total),
+            # summed like negative_mass (same order), so that it is never below it by rounding
+            "negative_mass_beyond_noise": float(np.where(negative, alpha, 0.0).sum() / total),
+            "measurably_negative": bool(negative.any()),
+            "positive_fraction": float(nonneg.mean()),
+            "all_positive_fraction": float(nonneg.all(axis=1).mean()),
+            "min_alpha": float(alpha.min())}
+
+
+def polygon_task(seed: int, index: int, size: int, kind: str) -> dict:
+    """Positivity numbers of every scheme on polygon ``index`` (:func:`sign_numbers`, with each
+    scheme's estimated error ε on this polygon, :func:`alphas`): a pure function of its
+    arguments."""
+    return _single_threaded(_polygon_task, seed, index, size, kind)
+
+
+def _polygon_task(seed, index, size, kind):
     import coords
 
     cage = coords.Cage(polygon(seed, index, size, kind))
-    pts = cage.sample_interior(SAMPLES, seed=polygon_seed(seed, index))
-    pts = pts[cage.boundary_distance(pts) >= MARGIN_REL * cage.diameter]
+    pts = samples(seed, index, cage)
     out = {"index": int(index), "size": int(size), "kind": kind, "samples": int(len(pts)),
            "convex": bool(np.all(cage.interior_angles <= np.pi + 1e-12)), "schemes": {}}
-    for label, (name, options) in SCHEMES.items():
-        alpha = coords.make(name, cage, **options)(pts).alpha
-        nonneg = alpha >= 0
-        out["schemes"][label] = {"positive_fraction": float(nonneg.mean()),
-                                 "positive_fraction_tol": float((alpha >= -NEGATIVE_TOL).mean()),
-                                 "all_positive_fraction": float(nonneg.all(axis=1).mean()),
-                                 "min_alpha": float(alpha.min())}
+    for label, (alpha, eps) in alphas(cage, pts).items():
+        out["schemes"][label] = {"epsilon": eps, **sign_numbers(alpha, eps)}
+    return out
+
+
+def timed_polygon_task(seed: int, index: int, size: int, kind: str) -> dict:
+    """:func:`polygon_task` with its own wall and CPU time (``task_seconds``,
+    ``task_cpu_seconds``: moved to the git-ignored timings by ``write_result``)."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    out = polygon_task(seed, index, size, kind)
+    out["task_seconds"] = time.perf_counter() - wall
+    out["task_cpu_seconds"] = time.process_time() - cpu
     return out
 
 
@@ -165,23 +326,31 @@ def _polygon_task(seed: int, index: int, size: int, kind: str) -> dict:
 LOCAL_SCHEDULERS = ("sync", "synchronous", "threads")
 
 
-def sweep(tasks, scheduler=None) -> list[dict]:
-    """``polygon_task`` on every (seed, index, size, kind), one dask task each, in task order.
+@contextmanager
+def computing(scheduler=None):
+    """A function ``compute(jobs) -> list`` that runs ``function(*args)`` for every job
+    ``(function, args)``, one dask task each, all submitted at once, results in job order; the
+    cluster (if any) lives as long as the ``with`` block.
 
     scheduler: None (a 2-process LocalCluster), "sync"/"synchronous" or "threads" (dask's local
     schedulers) or the address of a running dask.distributed scheduler.  A scheduler that cannot
     be reached raises ``ValueError`` naming ``scheduler``."""
     import dask
 
-    delayed = [dask.delayed(polygon_task, pure=True)(*t) for t in tasks]
+    def delayed(jobs):
+        return [dask.delayed(function, pure=True)(*args) for function, args in jobs]
+
     if scheduler in LOCAL_SCHEDULERS:
-        return list(dask.compute(*delayed, scheduler="sync" if scheduler.startswith("sync") else "threads"))
+        name = "sync" if scheduler.startswith("sync") else "threads"
+        yield lambda jobs: list(dask.compute(*delayed(jobs), scheduler=name))
+        return
     from distributed import Client, LocalCluster
 
     if scheduler is None:
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
                 Client(cluster) as client:
-            return list(client.gather(client.compute(delayed)))
+            yield lambda jobs: list(client.gather(client.compute(delayed(jobs))))
+        return
     if not isinstance(scheduler, str) or not scheduler.strip():
         raise ValueError(f"scheduler: expected None, {', '.join(LOCAL_SCHEDULERS)} or a scheduler "
                          f"address such as tcp://host:8786, got {scheduler!r}")
@@ -191,70 +360,145 @@ def sweep(tasks, scheduler=None) -> list[dict]:
         reason = " ".join(str(exc).split()) or type(exc).__name__
         raise ValueError(f"scheduler: cannot connect to dask scheduler {scheduler!r}: {reason}") from None
     with client:
-        return list(client.gather(client.compute(delayed)))
+        yield lambda jobs: list(client.gather(client.compute(delayed(jobs))))
+
+
+def sweep(tasks, scheduler=None, function=None) -> list[dict]:
+    """``function(*task)`` (default :func:`polygon_task`, tasks (seed, index, size, kind))
+    for every task, one dask task each, in task order, on ``scheduler`` (:func:`computing`)."""
+    function = polygon_task if function is None else function
+    with computing(scheduler) as compute:
+        return compute([(function, t) for t in tasks])
 
 
 # ---------------------------------------------------------------- summary, figure, result
+#: Per-polygon numbers summarised over polygons by their median.
+MEDIANS = ("epsilon", "positive_area_fraction", "decided_fraction", "negative_mass", "negative_mass_beyond_noise",
+           "positive_fraction", "min_alpha")
+
+
+def _summary(rows: list[dict], label: str) -> dict:
+    numbers = [r["schemes"][label] for r in rows]
+    out = {"polygons": len(rows)}
+    for key in MEDIANS:
+        values = np.array([n[key] for n in numbers if n[key] is not None], dtype=float)
+        out[f"median_{key}"] = float(np.median(values)) if len(values) else None
+    paf = [n["positive_area_fraction"] for n in numbers if n["positive_area_fraction"] is not None]
+    out["undecided_polygons"] = len(numbers) - len(paf)
+    out["mean_positive_area_fraction"] = float(np.mean(paf)) if paf else None
+    out["min_positive_area_fraction"] = float(np.min(paf)) if paf else None
+    out["mean_positive_fraction"] = float(np.mean([n["positive_fraction"] for n in numbers]))
+    out["mean_all_positive_fraction"] = float(np.mean([n["all_positive_fraction"] for n in numbers]))
+    out["measurably_negative_fraction"] = float(np.mean([n["measurably_negative"] for n in numbers]))
+    out["any_negative_fraction"] = float(np.mean([n["min_alpha"] < 0 for n in numbers]))
+    out["min_alpha"] = float(min(n["min_alpha"] for n in numbers))
+    return out
+
+
 def summarize(rows: list[dict]) -> dict:
+    """Per scheme: the summaries over all polygons and per kind."""
     measured = {}
     for label in SCHEMES:
-        pf = np.array([r["schemes"][label]["positive_fraction"] for r in rows])
-        ap = np.array([r["schemes"][label]["all_positive_fraction"] for r in rows])
-        mn = np.array([r["schemes"][label]["min_alpha"] for r in rows])
-        tol = np.array([r["schemes"][label]["positive_fraction_tol"] for r in rows])
-        entry = {"median_positive_fraction": float(np.median(pf)), "mean_positive_fraction": float(pf.mean()),
-                 "median_positive_fraction_tol": float(np.median(tol)),
-                 "min_positive_fraction": float(pf.min()),
-                 "mean_all_positive_fraction": float(ap.mean()),
-                 "any_negative_fraction": float((mn < 0).mean()),
-                 "any_below_tolerance_fraction": float((mn < -NEGATIVE_TOL).mean()),
-                 "min_alpha": float(mn.min()),
-                 "median_min_alpha": float(np.median(mn)), "by_kind": {}}
+        entry = {**_summary(rows, label), "max_epsilon": max(r["schemes"][label]["epsilon"] for r in rows),
+                 "by_kind": {}}
         for kind in KINDS:
-            k = np.array([r["kind"] == kind for r in rows])
-            if k.any():
-                entry["by_kind"][kind] = {"polygons": int(k.sum()),
-                                          "median_positive_fraction": float(np.median(pf[k])),
-                                          "median_positive_fraction_tol": float(np.median(tol[k])),
-                                          "mean_all_positive_fraction": float(ap[k].mean()),
-                                          "any_negative_fraction": float((mn[k] < 0).mean()),
-                                          "any_below_tolerance_fraction": float((mn[k] < -NEGATIVE_TOL).mean()),
-                                          "min_alpha": float(mn[k].min())}
+            sel = [r for r in rows if r["kind"] == kind]
+            if sel:
+                entry["by_kind"][kind] = _summary(sel, label)
         measured[label] = entry
     return measured
 
 
+def metric_check(rows: list[dict]) -> dict:
+    """Polygons on which coordinates that are provably non-negative come out measurably
+    negative (must be none): the harmonic BEM everywhere, mean value on the convex polygons;
+    beside them the strict count (any α < 0)."""
+    convex = [r for r in rows if r["convex"]]
+    return {"harmonic_measurably_negative": sum(r["schemes"][HARMONIC]["measurably_negative"] for r in rows),
+            "harmonic_strictly_negative": sum(r["schemes"][HARMONIC]["min_alpha"] < 0 for r in rows),
+            "harmonic_min_positive_area_fraction": min(r["schemes"][HARMONIC]["positive_area_fraction"]
+                                                       for r in rows),
+            "harmonic_min_strict_positive_fraction": min(r["schemes"][HARMONIC]["positive_fraction"]
+                                                         for r in rows),
+            "convex_polygons": len(convex),
+            "mean_value_convex_measurably_negative": sum(r["schemes"]["mean_value"]["measurably_negative"]
+                                                         for r in convex)}
+
+
+def _kept_range(rows) -> str:
+    kept = [r["samples"] for r in rows]
+    return f"{min(kept)}–{max(kept)}" if min(kept) != max(kept) else f"{kept[0]}"
+
+
 def figure(rows: list[dict]):
+    """(a) per-polygon positive area fraction beyond noise, with the strict count beside it;
+    (b) negative mass beyond noise and strict; (c) the most negative α against polygon size,
+    with each scheme's -ε."""
     from compare.plotting import plt
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
 
     labels = list(SCHEMES)
-    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(14, 5.5))
-    data = [[r["schemes"][lab]["positive_fraction"] for r in rows] for lab in labels]
-    ax0.boxplot(data, orientation="horizontal", showmeans=True)
-    ax0.set_yticks(range(1, len(labels) + 1), labels)
-    ax0.axvline(MAJORITY, color="r", ls="--", lw=1, label=f"majority threshold {MAJORITY}")
-    ax0.set_xlabel("per-polygon fraction of (sample, j) with α_j ≥ 0")
-    ax0.set_title(f"{len(rows)} random polygons (4–64 vertices), {SAMPLES} samples each")
-    ax0.legend(loc="lower left", fontsize=8)
+    ticks = [f"{lab}\nmedian ε = {np.median([r['schemes'][lab]['epsilon'] for r in rows]):.1g}"
+             for lab in labels]
+    fig, (ax0, ax1, ax2) = plt.subplots(1, 3, figsize=(17, 7), layout="constrained",
+                                        gridspec_kw={"width_ratios": [1.15, 1, 1.25]})
+    pos = np.arange(1, len(labels) + 1)
+
+    def paired(ax, key_aware, key_strict):
+        aware = [[r["schemes"][lab][key_aware] for r in rows if r["schemes"][lab][key_aware] is not None]
+                 or [np.nan] for lab in labels]
+        strict = [[r["schemes"][lab][key_strict] for r in rows] for lab in labels]
+        for data, shift, colour in ((aware, 0.18, "C0"), (strict, -0.18, "0.65")):
+            ax.boxplot(data, positions=pos + shift, widths=0.3, orientation="horizontal", showmeans=False,
+                       patch_artist=True, manage_ticks=False,
+                       boxprops={"facecolor": colour, "alpha": 0.8}, medianprops={"color": "k"},
+                       flierprops={"markersize": 3})
+        ax.set_yticks(pos, ticks, fontsize=8)
+        ax.set_ylim(0.4, len(labels) + 0.6)
+        ax.invert_yaxis()
+        ax.grid(True, axis="x", lw=0.3, alpha=0.6)
+
+    paired(ax0, "positive_area_fraction", "positive_fraction")
+    ax0.axvline(MAJORITY, color="r", ls="--", lw=1)
+    ax0.set_xlabel("per-polygon area fraction where α_j > 0")
+    ax0.set_title("(a) sign of α_j: beyond noise vs strict", fontsize=10)
+    ax0.legend(handles=[Patch(color="C0", label="judged only where |α_j| > ε"),
+                        Patch(color="0.65", label="strict count (α_j ≥ 0)"),
+                        Line2D([], [], color="r", ls="--", label=f"majority ({MAJORITY})")],
+               loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=8)
+    paired(ax1, "negative_mass_beyond_noise", "negative_mass")
+    ax1.set_yticks(pos, [""] * len(labels))
+    ax1.set_xlabel("negative mass Σ_j ∫min(α_j, 0) / Σ_j ∫|α_j|")
+    ax1.set_title("(b) negative mass: beyond noise (α_j < −ε) vs all", fontsize=10)
+    ax1.legend(handles=[Patch(color="C0", label="only α_j < −ε counted"), Patch(color="0.65", label="all α_j < 0")],
+               loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, fontsize=8)
     markers = {"convex": "o", "star": "^", "simple": "s"}
     for c, lab in enumerate(labels):
         for kind, mk in markers.items():
             sel = [r for r in rows if r["kind"] == kind]
-            ax1.scatter([r["size"] for r in sel], [r["schemes"][lab]["min_alpha"] for r in sel],
-                        marker=mk, s=18, color=f"C{c}", alpha=0.75,
-                        label=lab if kind == "convex" else None)
-    ax1.set_yscale("symlog", linthresh=1e-4)
-    ax1.axhline(0, color="k", lw=0.8)
-    ax1.set_xlabel("polygon size (vertices); marker: ○ convex, △ star, □ simple")
-    ax1.set_ylabel("most negative α over the samples (symlog)")
-    ax1.set_title("most negative α vs polygon size")
-    ax1.legend(fontsize=7, loc="lower left")
-    fig.tight_layout()
+            ax2.scatter([r["size"] for r in sel], [r["schemes"][lab]["min_alpha"] for r in sel],
+                        marker=mk, s=16, color=f"C{c}", alpha=0.7)
+    ax2.set_yscale("symlog", linthresh=1e-4)
+    ax2.axhline(0, color="k", lw=0.8)
+    ax2.set_xlabel("polygon size (vertices)")
+    ax2.set_ylabel("most negative α_j(x) over the samples (symlog)")
+    ax2.set_title("(c) most negative α_j(x) on each polygon vs its size", fontsize=10)
+    handles = [Line2D([], [], color=f"C{c}", marker="o", ls="none", label=lab) for c, lab in enumerate(labels)]
+    handles += [Line2D([], [], color="0.3", marker=mk, ls="none", label=kind) for kind, mk in markers.items()]
+    ax2.legend(handles=handles, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3)
+    kinds = ", ".join(f"{sum(r['kind'] == k for r in rows)} {k}" for k in KINDS)
+    fig.suptitle(f"Positivity of α (paper Sec. 3, Fig. 3): {len(rows)} random polygons "
+                 f"({min(r['size'] for r in rows)}–{max(r['size'] for r in rows)} vertices; {kinds}), "
+                 f"{SAMPLES} samples drawn, {_kept_range(rows)} kept ≥ {MARGIN_REL:.0%} of the diameter inside; "
+                 f"\nε = a scheme's estimated error on the polygon ({SAFETY:g} max |α − α_coarser|, checked against "
+                 f"lightning / refined references)", fontsize=10)
     return fig
 
 
 def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = None) -> dict:
-    """The sweep and its outputs; ``run`` with a choice of scheduler and polygon count."""
+    """The calibration, the sweep and their outputs; ``run`` with a choice of scheduler and
+    polygon count."""
     from ._common import claim, write_result
 
     n = polygons if polygons is not None else (QUICK_POLYGONS if quick else POLYGONS)
@@ -262,25 +506,54 @@ def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = N
         raise ValueError(f"polygons: expected a positive integer, got {n!r}")
     if scheduler is None and quick:
         scheduler = "sync"
-    tasks = schedule(SEED, int(n), QUICK_MAX_SIZE if quick else MAX_SIZE)
-    start = time.perf_counter()
-    rows = sweep(tasks, scheduler)
-    elapsed = time.perf_counter() - start
+    max_size = QUICK_MAX_SIZE if quick else MAX_SIZE
+    chosen = QUICK_CALIBRATION if quick else CALIBRATION
+    calibration_polygons = [schedule(SEED, max(chosen) + 1, max_size)[i] for i in chosen]
+    k = len(chosen)
+    tasks = schedule(SEED, int(n), max_size)
+    print(f"{NAME}: {n} polygons and the references on {k} of them, {len(tasks) + k} dask tasks ...",
+          flush=True)
+    with computing(scheduler) as compute:
+        start = time.perf_counter()
+        # one submission: the calibration (the slow lightning references) runs beside the sweep
+        done = compute([(calibration_task, t) for t in calibration_polygons] + [(timed_polygon_task, t) for t in tasks])
+        elapsed = time.perf_counter() - start
+    calibration, rows = done[:k], done[k:]
     measured = summarize(rows)
-    measured["samples_per_polygon"] = {"min": min(r["samples"] for r in rows),
+    measured["samples_per_polygon"] = {"drawn": SAMPLES, "min": min(r["samples"] for r in rows),
                                        "max": max(r["samples"] for r in rows)}
+    measured["noise"] = {
+        "how": f"ε of a scheme on a polygon: {SAFETY:g} x max over the samples x and columns j of "
+               "|α_j(x) - α_j^coarse(x)|, "
+               "the coarser solve of COARSE (0: closed form); checked on the calibration polygons "
+               "(CALIBRATION) against the references: error = max |α_j - α_j^ref|, which ε must "
+               "bound (error_over_estimate <= 1)",
+        "coarse": {lab: None if o is None else {"scheme": SCHEMES[lab][0], **o} for lab, o in COARSE.items()},
+        "references": {lab: None if ref is None else {"scheme": ref[0], **ref[1]}
+                       for lab, ref in REFERENCES.items()},
+        "mesh_coarsening": f"igl_biharmonic coarse: max_area = {COARSENING} x default; reference: default / {COARSENING}",
+        "calibration": calibration,
+        "error_over_estimate": {lab: max((c["schemes"][lab]["error"] / c["schemes"][lab]["estimate"]
+                                          if c["schemes"][lab]["estimate"] > 0 else float("inf"))
+                                         for c in calibration) for lab in SCHEMES if REFERENCES[lab] is not None}}
+    measured["metric_check"] = metric_check(rows)
     claims = []
     for formulation, label in BIHARMONIC.items():
-        value = measured[label]["median_positive_fraction"]
+        value = measured[label]["median_positive_area_fraction"]
         claims.append(claim(f"biharmonic α tend to be positive in the majority of cases ({formulation})",
-                            "median over polygons of the fraction of (sample, j) with α_j >= 0",
-                            value, MAJORITY, value > MAJORITY))
+                            "median over polygons of the area fraction where α_j > 0, the sign judged "
+                            "only where |α_j| exceeds the scheme's measured error ε",
+                            np.nan if value is None else value, MAJORITY,
+                            value is not None and value > MAJORITY,
+                            strict_median_positive_fraction=measured[label]["median_positive_fraction"],
+                            median_epsilon=measured[label]["median_epsilon"]))
     result = {
         "paper": PAPER,
-        "parameters": {"seed": SEED, "polygons": int(n), "sizes": [t[2] for t in tasks],
-                       "kinds": [t[3] for t in tasks], "size_range": [MIN_SIZE, QUICK_MAX_SIZE if quick else MAX_SIZE],
+        "parameters": {"seed": SEED, "polygons": int(n), "full_run_polygons": POLYGONS,
+                       "calibration_polygons": list(chosen), "sizes": [t[2] for t in tasks],
+                       "kinds": [t[3] for t in tasks], "size_range": [MIN_SIZE, max_size],
                        "samples": SAMPLES, "margin_rel": MARGIN_REL, "well_shaped": WELL_SHAPED,
-                       "schemes": {k: {"scheme": v[0], **v[1]} for k, v in SCHEMES.items()},
+                       "schemes": {key: {"scheme": v[0], **v[1]} for key, v in SCHEMES.items()},
                        "scheduler": "LocalCluster(n_workers=2, threads_per_worker=1)" if scheduler is None
                        else str(scheduler), "quick": bool(quick)},
         "measured": measured,
@@ -295,6 +568,49 @@ def run(out_dir, quick: bool = False, scheduler=None, polygons: int | None = Non
     """The sweep (:func:`study`); ``scheduler`` and ``polygons`` are this experiment's own
     options (:func:`add_arguments`)."""
     return study(out_dir, quick=quick, scheduler=scheduler, polygons=polygons)
+
+
+def scaling(n: int, out_dir=None, target: int = SCALING_TARGET) -> dict:
+    """The cost of a ``target``-polygon sweep, extrapolated: the first ``n`` and the first ``2n``
+    polygons of the sweep, each timed on a fresh ``LocalCluster(n_workers=2,
+    threads_per_worker=1)`` (warmed up by one small task, so that start-up and compilation are
+    not counted), wall time t(N) = a + b N fitted through the two points.
+
+    The per-polygon cost varies a lot (narrow polygons refine into many sub-edges), so b is the
+    mean cost of the first 2n polygons.  Written to
+    ``out_dir/timings/alpha_positivity_scaling.json`` if ``out_dir`` is given."""
+    import json
+    from pathlib import Path
+
+    if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
+        raise ValueError(f"scaling: expected a positive integer, got {n!r}")
+    tasks = schedule(SEED, 2 * int(n))
+    seconds = {}
+    for count in (int(n), 2 * int(n)):
+        with computing(None) as compute:
+            compute([(polygon_task, (SEED, 3, 8, "convex")), (polygon_task, (SEED, 4, 10, "star"))])  # warm-up
+            start = time.perf_counter()
+            compute([(polygon_task, t) for t in tasks[:count]])
+            seconds[count] = time.perf_counter() - start
+        print(f"{NAME} scaling: {count} polygons in {seconds[count]:.1f} s (2 workers)", flush=True)
+    (n1, t1), (n2, t2) = seconds.items()
+    per_polygon = (t2 - t1) / (n2 - n1)
+    overhead = t1 - per_polygon * n1
+    if per_polygon <= 0:
+        # the slowest polygon (narrow ones cost minutes) or the machine's load decided both
+        # times: the fit says nothing
+        print(f"{NAME} scaling: t({n2}) <= t({n1}): no growth measured; use a larger N", flush=True)
+    out = {"command": f"python -m experiments.alpha_positivity --scaling {n}",
+           "cluster": "LocalCluster(n_workers=2, threads_per_worker=1, processes=True)",
+           "polygons": list(seconds), "wall_seconds": list(seconds.values()),
+           "per_polygon_seconds": per_polygon, "overhead_seconds": overhead,
+           "target_polygons": int(target), "target_seconds": overhead + per_polygon * target,
+           "sizes": [t[2] for t in tasks], "kinds": [t[3] for t in tasks]}
+    if out_dir is not None:
+        folder = Path(out_dir) / "timings"
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / f"{NAME}_scaling.json").write_text(json.dumps(out, indent=2) + "\n")
+    return out
 
 
 def _positive_int(text: str) -> int:
@@ -334,11 +650,21 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true",
                         help="reduced sweep, for tests; writes to paper_figs/quick/ (git-ignored) unless --out")
     parser.add_argument("--out", help="output folder (default: paper_figs/, or paper_figs/quick/ with --quick)")
+    parser.add_argument("--scaling", type=_positive_int, metavar="N",
+                        help=f"instead of the study: time N and 2N polygons on a 2-worker local cluster "
+                             f"and extrapolate to {SCALING_TARGET:,} (written to OUT/timings/)")
     args = parser.parse_args(argv)
     out = output_folder(args.out, args.quick)
     reason = unwritable_reason(out)
     if reason is not None:
         parser.error(f"--out: {reason}")
+    if args.scaling is not None:
+        s = scaling(args.scaling, out)
+        if s["per_polygon_seconds"] <= 0:
+            return 1
+        print(f"{s['per_polygon_seconds']:.2f} s per polygon, {s['overhead_seconds']:.1f} s overhead -> "
+              f"{s['target_polygons']:,} polygons: {s['target_seconds'] / 3600:.2f} h on 2 workers")
+        return 0
     try:
         result = study(out, quick=args.quick, scheduler=args.scheduler, polygons=args.polygons)
     except ValueError as exc:

@@ -1,6 +1,10 @@
-"""experiments.alpha_positivity: the per-polygon task is pure, the sweep is scheduler-independent."""
+"""experiments.alpha_positivity: the per-polygon task is pure, the sweep is scheduler-independent,
+the noise-aware sign metric finds the harmonic coordinates non-negative."""
 
 from __future__ import annotations
+
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,6 +22,9 @@ def test_polygon_task_is_deterministic():
     assert set(first["schemes"]) == set(ap.SCHEMES)
     for numbers in first["schemes"].values():
         assert 0 <= numbers["all_positive_fraction"] <= numbers["positive_fraction"] <= 1
+        assert 0 <= numbers["decided_fraction"] <= 1 and numbers["epsilon"] >= 0
+        assert -0.5 < numbers["negative_mass"] <= numbers["negative_mass_beyond_noise"] <= 0
+    assert first["schemes"]["mean_value"]["epsilon"] == 0  # closed form: the strict sign
     # polygon index i does not depend on the length of the sweep
     assert ap.schedule(ap.SEED, 5)[:3] == ap.schedule(ap.SEED, 3)
     np.testing.assert_array_equal(ap.polygon(*TASKS[1]), ap.polygon(*TASKS[1]))
@@ -53,3 +60,66 @@ def test_bad_scheduler_address_is_one_error_line(capsys, tmp_path, monkeypatch):
     assert exit_info.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("python -m experiments.alpha_positivity: error: --scheduler: "), err
+
+
+def test_sign_numbers_by_hand():
+    # 2 samples x 3 columns, ε = 0.1: |α| > ε at 4 of 6 entries, 3 of them positive
+    alpha = np.array([[1.2, -0.05, -0.15], [0.5, 0.45, 0.05]])
+    n = ap.sign_numbers(alpha, 0.1)
+    assert n["decided_fraction"] == pytest.approx(4 / 6)
+    assert n["positive_area_fraction"] == pytest.approx(3 / 4)
+    total = np.abs(alpha).sum()
+    assert n["negative_mass"] == pytest.approx(-0.2 / total)
+    assert n["negative_mass_beyond_noise"] == pytest.approx(-0.15 / total)
+    assert n["measurably_negative"] and n["min_alpha"] == -0.15
+    assert n["positive_fraction"] == pytest.approx(4 / 6) and n["all_positive_fraction"] == 0.5
+    # within the noise nothing is judged negative, and with nothing above it no fraction is given
+    calm = ap.sign_numbers(alpha, 0.2)
+    assert not calm["measurably_negative"] and calm["negative_mass_beyond_noise"] == 0
+    assert ap.sign_numbers(alpha, 2.0)["positive_area_fraction"] is None
+
+
+def test_harmonic_coordinates_are_non_negative_beyond_noise():
+    """The harmonic coordinates are non-negative (maximum principle): the noise-aware metric must
+    say so where the strict count does not (the simple 7-gon has BEM values below 0)."""
+    rows = [ap.polygon_task(*t) for t in TASKS]
+    harmonic = [r["schemes"][ap.HARMONIC] for r in rows]
+    assert not any(h["measurably_negative"] for h in harmonic)
+    assert all(h["positive_area_fraction"] == 1.0 for h in harmonic)
+    assert any(h["min_alpha"] < 0 for h in harmonic)  # the strict count sees noise
+    assert ap.metric_check(rows)["harmonic_measurably_negative"] == 0
+
+
+@pytest.mark.slow
+def test_estimated_error_bounds_the_error_against_the_references():
+    """ε (the coarse-solve estimate) bounds the error against the lightning / refined references
+    on a small convex polygon (the committed run's three calibration polygons are checked by
+    test_committed_sweep_passes_the_metric_check)."""
+    for label, numbers in ap.calibration_task(*TASKS[0])["schemes"].items():
+        assert numbers["error"] <= numbers["estimate"], (label, numbers)
+
+
+def test_committed_sweep_passes_the_metric_check():
+    """The committed run: no provably non-negative coordinates measurably negative, though the
+    strict count finds harmonic negatives; ε bounded the reference errors on the calibration
+    polygons; the claims read the noise-aware metric."""
+    data = json.loads((Path(__file__).resolve().parent.parent / "paper_figs" / f"{ap.NAME}.json").read_text())
+    check = data["measured"]["metric_check"]
+    assert check["harmonic_measurably_negative"] == 0 and check["mean_value_convex_measurably_negative"] == 0
+    assert check["harmonic_strictly_negative"] > 0
+    assert all(ratio <= 1 for ratio in data["measured"]["noise"]["error_over_estimate"].values())
+    for c in data["claims"]:
+        label = ap.BIHARMONIC[c["claim"].rsplit("(", 1)[1].rstrip(")")]
+        assert c["value"] == data["measured"][label]["median_positive_area_fraction"]
+    assert data["parameters"]["polygons"] == len(data["per_polygon"])
+
+
+def test_scaling_refuses_a_bad_count(capsys, tmp_path):
+    with pytest.raises(ValueError, match=r"^scaling: expected a positive integer, got 0"):
+        ap.scaling(0)
+    with pytest.raises(SystemExit) as exit_info:
+        ap.main(["--scaling", "0", "--out", str(tmp_path)])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["python -m experiments.alpha_positivity: error: argument --scaling: expected a positive "
+                   "integer, got '0'"], err
