@@ -33,11 +33,11 @@ harmonic coordinates 0.66-1.0, i.e. to count discretisation noise):
 
 The noise: ε of a scheme on a polygon is its estimated error there, ``SAFETY`` = 2 times the
 maximum over the samples x and columns j of |α_j(x) - α_j^coarse(x)|, against a solve ``COARSENING``-fold coarser (:data:`COARSE`:
-the consistent BEM with sub-edges twice as long, the paper's recipe with 1 virtual vertex per edge
+the consistent BEM with sub-edges twice as long (also across narrow gaps), the paper's recipe with 1 virtual vertex per edge
 instead of 3, Hermite mean value with 6 quadrature nodes instead of 12, igl_biharmonic on a mesh of
 4x the default triangle area); ``mean_value`` is closed form (ε = 0, the strict sign).  The
 coarser solve's error bounds the default's if the error falls under refinement; that is checked
-on three polygons of the sweep (:data:`CALIBRATION`, one of each kind, 18-31 vertices) against
+on three polygons of the sweep (:data:`CALIBRATION`, one of each kind, 8-18 vertices) against
 :data:`REFERENCES` -- the lightning schemes (``biharmonic_lightning``, ``harmonic_lightning``:
 independent rational fits whose boundary residual is 1e-8-1e-6) for the BEM, the refined scheme
 for the others -- as ``measured["noise"]["error_over_estimate"]`` (largest true error / ε; at
@@ -102,11 +102,11 @@ MAJORITY = 0.5
 #: How long to wait for a remote dask scheduler before giving up (dask's duration string).
 CONNECT_TIMEOUT = "5s"
 POLYGONS = 200
-#: Polygons of the sweep on which ε is checked against the references: an 18-vertex star, a
-#: 25-vertex simple and a 31-vertex convex polygon (indices 1, 5, 6), one of each kind, picked
-#: for the references' cost (the lightning fits on the first 56-vertex and 31-vertex simple
-#: polygons took over 4 CPU minutes on the shared machine).
-CALIBRATION = (1, 5, 6)
+#: Polygons of the sweep on which ε is checked against the references: an 18-vertex star, an
+#: 8-vertex convex and an 8-vertex simple polygon (indices 1, 3, 17), one of each kind, picked
+#: for the references' cost (the lightning fits on larger simple polygons, 25-31 vertices, took
+#: over 4 CPU minutes each on the shared machine).
+CALIBRATION = (1, 3, 17)
 QUICK_POLYGONS = 6
 QUICK_CALIBRATION = (0, 1)
 QUICK_MAX_SIZE = 12
@@ -134,16 +134,18 @@ COARSENING = 4
 SAFETY = 2.0
 #: label -> options of the coarser solve whose difference from the default solve (times SAFETY)
 #: is the scheme's estimated error ε on a polygon; None: closed form, ε = 0.  The BEM with sub-edges
-#: twice as long (consistent; library default 0.06 of the radius) or one virtual vertex per
+#: twice as long (consistent; library defaults 0.06 of the radius and, across narrow gaps, 0.1
+#: of the gap: with the gap refinement kept, a 33-vertex simple polygon's harmonic α went to
+#: -1.1e-5 against an estimate of 7.6e-6) or one virtual vertex per
 #: edge instead of 3 (paper's recipe), Hermite mean value with 6 instead of 12 quadrature nodes,
 #: igl_biharmonic on a mesh of COARSENING times the default triangle area ("max_area": None is
 #: filled in per polygon).
 COARSE = {
-    "biharmonic_bem (consistent)": {"subedge_length": 0.12},
+    "biharmonic_bem (consistent)": {"subedge_length": 0.12, "gap_factor": 0.2},
     "biharmonic_bem (paper)": {"virtual_vertices": 1},
     "mean_value": None,
     "hermite_mean_value": {"quadrature_order": 6},
-    "harmonic_bem (consistent)": {"subedge_length": 0.12},
+    "harmonic_bem (consistent)": {"subedge_length": 0.12, "gap_factor": 0.2},
     "igl_biharmonic": {"max_area": None},
 }
 #: label -> (reference scheme, options) the error is measured against on the calibration

@@ -38,7 +38,7 @@ COARSER_SAMPLE = 0.25   # a max or mean over a sample 2.5-8x sparser (points per
 FEWER_CASES = 0.5       # a fraction or median over a few cases (polygons, function/cage
 #                         pairs) of which quick mode computes fewer or on fewer samples
 QUICK_TOLERANCE = {
-    "alpha_positivity": FEWER_CASES,        # 8 of the 60 polygons, smaller sizes (0.23)
+    "alpha_positivity": FEWER_CASES,        # 6 polygons of at most 12 vertices (quick 0.79 vs 0.83)
     "bar_bending": COARSER_SAMPLE,          # centre line of 60 instead of 200 points (0.012)
     "bar_three_points": SAME_INPUTS,        # claims read at the control points (2.2e-7)
     "biharmonic_fields": SAME_INPUTS,       # rounding-level claims only
