@@ -100,8 +100,9 @@ def claims_table(out: Path, names) -> str:
     for name, claims in committed_claims(out, names):
         every += claims
         for c in claims:
-            text = c["claim"].replace("|", "\\|")  # a pipe in a claim (|e|) would split the cell
-            rows.append(f"| {name} | {text} | {c['metric']} | {c['value']:.3g} | "
+            # a pipe in a claim or metric (|e|, |α_j|) would split the cell
+            text, metric = (c[key].replace("|", "\\|") for key in ("claim", "metric"))
+            rows.append(f"| {name} | {text} | {metric} | {c['value']:.3g} | "
                         f"{c['threshold']:.3g} | {'yes' if c['holds'] else '**no**'} |")
     counts = category_counts(every)
     held = sum(c["holds"] for c in every)
