@@ -67,16 +67,6 @@ def pytest_sessionstart(session):
                             f"{time.perf_counter() - start:.0f} s ({len(jobs)} processes)")
 
 
-def pytest_collection_modifyitems(config, items):
-    """Run the modules that hold the most heavy (``slow``) tests first, each module's tests still in
-    their order (so module-scoped fixtures are built once): pytest-xdist hands tests out in
-    this order, and a minute-long test started last leaves the other workers idle at the end."""
-    from collections import Counter
-
-    heavy = Counter(item.module.__name__ for item in items if item.get_closest_marker("slow"))
-    items.sort(key=lambda item: -heavy[item.module.__name__])  # stable: modules stay contiguous
-
-
 CAGE_NAMES = ["square", "l_shape", "star", "comb"]
 
 
