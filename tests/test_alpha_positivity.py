@@ -15,6 +15,7 @@ from coords.experiments import alpha_positivity as ap
 TASKS = [(ap.SEED, i, s, k) for i, (s, k) in enumerate([(5, "convex"), (6, "star"), (7, "simple")])]
 
 
+@pytest.mark.slow  # 15-35 s: BEM set-ups at the library defaults
 def test_polygon_task_is_deterministic():
     first = ap.polygon_task(*TASKS[2])
     again = ap.polygon_task(*TASKS[2])
@@ -39,6 +40,7 @@ def test_polygon_kinds():
         ap.polygon(ap.SEED, 0, 5, "x")
 
 
+@pytest.mark.slow  # 15-35 s: BEM set-ups at the library defaults
 def test_sweep_is_identical_on_one_and_two_workers():
     serial = ap.sweep(TASKS, scheduler="sync")
     assert [r["index"] for r in serial] == [0, 1, 2]
@@ -79,6 +81,7 @@ def test_sign_numbers_by_hand():
     assert ap.sign_numbers(alpha, 2.0)["positive_area_fraction"] is None
 
 
+@pytest.mark.slow  # 15-35 s: BEM set-ups at the library defaults
 def test_harmonic_coordinates_are_non_negative_beyond_noise():
     """The harmonic coordinates are non-negative (maximum principle): the noise-aware metric must
     say so where the strict count does not (the simple 7-gon has BEM values below 0)."""

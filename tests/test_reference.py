@@ -76,6 +76,7 @@ def test_boundary_points_get_the_exact_data():
     assert np.abs(harmonic.alpha - hats).max() <= 4e-15
 
 
+@pytest.mark.slow  # about 12 s
 def test_coarse_references_on_a_random_40_gon_take_seconds():
     """A random simple 40-gon with a 348° vertex at level 0 (FAST_LEVEL, 1, took 25 s and gave
     8.5e-4 at these points): measured 6.4 s for the plate reference on this 2-core machine
