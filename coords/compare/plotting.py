@@ -392,14 +392,20 @@ def mark_folds(ax, points: np.ndarray, zoom: float | None = None, mesh: CheckerM
     inset = ax.inset_axes((0.0, 0.0, 0.26, 0.26))
     draw_deformed(inset, mesh, image)
     inset.plot(*points.T, **style)
-    inset.set_xlim(centre[0] - zoom, centre[0] + zoom)
-    inset.set_ylim(centre[1] - zoom, centre[1] + zoom)
-    inset.set_axis_on()
-    inset.set_xticks([])
-    inset.set_yticks([])
-    for spine in inset.spines.values():
-        spine.set_color(DEFECT_COLOR)
+    zoom_frame(inset, centre, zoom, DEFECT_COLOR)
     ax.indicate_inset_zoom(inset, edgecolor=DEFECT_COLOR)
+
+
+def zoom_frame(ax, centre, half_width: float, color) -> None:
+    """Show the square of half-width ``half_width`` around ``centre`` (2,) on ``ax``, framed in
+    ``color`` without ticks (the zoomed panels and insets of the figures)."""
+    ax.set_xlim(centre[0] - half_width, centre[0] + half_width)
+    ax.set_ylim(centre[1] - half_width, centre[1] + half_width)
+    ax.set_axis_on()
+    ax.set_xticks([])
+    ax.set_yticks([])
+    for spine in ax.spines.values():
+        spine.set_color(color)
 
 
 __all__ = ["CHECKER_COLORS", "CheckerMesh", "DEFECT_COLOR", "HANDLE_COLOR", "READABLE", "SOURCE_COLOR", "STYLE",

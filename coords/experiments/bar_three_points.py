@@ -41,7 +41,7 @@ import numpy as np
 
 from coords.p2p import shapes as p2p_shapes
 import coords
-from coords.compare.plotting import checker_mesh, figure_title, plt, readable
+from coords.compare.plotting import checker_mesh, figure_title, plt, readable, zoom_frame
 from ._common import claim, explain, write_result
 from ._p2p import (circle_points, draw_result, jacobian_spread, jacobians, polyline_length,
                    result_dict, run_methods, sample_mesh, turning_angle)
@@ -286,13 +286,7 @@ def _figure(cage, deformers, points, results, measured, quick):
         for ax, strip, target, p in zip(row[1:], strips, result.targets, points):
             draw_result(ax, cage, strip, result, f"zoom at ({p[0]:g}, {p[1]:g})" if key == "source" else "",
                         show_cage=False)
-            ax.set_xlim(target[0] - ZOOM, target[0] + ZOOM)
-            ax.set_ylim(target[1] - ZOOM, target[1] + ZOOM)
-            ax.set_axis_on()
-            ax.set_xticks([])
-            ax.set_yticks([])
-            for side in ax.spines.values():
-                side.set_color("0.6")
+            zoom_frame(ax, target, ZOOM, "0.6")
     figure_title(fig, "Bar, three control points, the middle one dragged up by 2; right: zoom on "
                  "each control point", 1)
     fig.tight_layout(rect=(0, 0, 1, 0.96))

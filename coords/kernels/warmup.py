@@ -58,14 +58,15 @@ def compile_group(name: str) -> float:
 
     start = time.perf_counter()
     cage = coords.Cage(shapes.builtin("l_shape"))
+    point_sets = _points(cage)
     for entry in GROUPS[name]:
         scheme_name, _, formulation = entry.partition(":")
         options = {"formulation": formulation} if formulation else {}
         scheme = coords.make(scheme_name, cage, **options)
-        for points, derivatives in _points(cage):
+        for points, derivatives in point_sets:
             for order in range(scheme.max_derivative + 1 if derivatives else 1):
                 scheme(points, derivatives=order)
-    cage.contains(_points(cage)[2][0])
+    cage.contains(point_sets[2][0])
     return time.perf_counter() - start
 
 
