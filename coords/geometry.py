@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+import shapely
 
 #: Classification codes returned by :meth:`coords.cage.Cage.classify` and :func:`classify`.
 OUTSIDE, INSIDE, ON_EDGE, ON_VERTEX = -1, 0, 1, 2
@@ -289,25 +290,53 @@ def vertex_derivatives_error(points, on_vertex, vertices: str, advice: str, *, n
                             f"lie on one", advice, rows)
 
 
+def _cross(u, w):
+    return u[..., 0] * w[..., 1] - u[..., 1] * w[..., 0]
+
+
+def segments_cross(a, b, c, d):
+    """Whether segments [a, b] and [c, d] cross properly (at one point interior to both).
+
+    Parameters
+    ----------
+    a, b, c, d : (..., 2) float
+        End points; the leading axes broadcast.
+
+    Returns
+    -------
+    (...) bool
+        False for touching, collinear or disjoint segments.
+    """
+    o1, o2 = _cross(b - a, c - a), _cross(b - a, d - a)
+    o3, o4 = _cross(d - c, a - c), _cross(d - c, b - c)
+    return (o1 * o2 < 0) & (o3 * o4 < 0)
+
+
+def point_segment_distance(p, s0, s1):
+    """(...) distance from points p to segments [s0, s1] (all (..., 2), broadcast); a segment
+    of length 0 is its end point."""
+    e = s1 - s0
+    t = np.clip(np.sum((p - s0) * e, axis=-1) / np.maximum(np.sum(e * e, axis=-1), 1e-300),
+                0.0, 1.0)
+    return np.linalg.norm(p - (s0 + t[..., None] * e), axis=-1)
+
+
 def segment_distance(a, b, c, d):
-    """(...,) distance between segments [a, b] and [c, d], vectorised over rows (all (..., 2))."""
+    """Distance between segments [a, b] and [c, d]: 0 where they cross, else attained at an
+    end point of one of them.
 
-    def cross(u, w):
-        return u[..., 0] * w[..., 1] - u[..., 1] * w[..., 0]
+    Parameters
+    ----------
+    a, b, c, d : (..., 2) float
+        End points; the leading axes broadcast.
 
-    def point_segment(p, s0, s1):
-        e = s1 - s0
-        t = np.clip(np.einsum("...i,...i", p - s0, e) / np.einsum("...i,...i", e, e), 0.0, 1.0)
-        q = s0 + t[..., None] * e
-        return np.hypot(*(p - q).T)
-
-    o1, o2 = cross(b - a, c - a), cross(b - a, d - a)
-    o3, o4 = cross(d - c, a - c), cross(d - c, b - c)
-    crossing = (o1 * o2 < 0) & (o3 * o4 < 0)
-    dist = np.minimum.reduce(
-        [point_segment(c, a, b), point_segment(d, a, b), point_segment(a, c, d), point_segment(b, c, d)]
-    )
-    return np.where(crossing, 0.0, dist)
+    Returns
+    -------
+    (...) float
+    """
+    dist = np.minimum.reduce([point_segment_distance(c, a, b), point_segment_distance(d, a, b),
+                              point_segment_distance(a, c, d), point_segment_distance(b, c, d)])
+    return np.where(segments_cross(a, b, c, d), 0.0, dist)
 
 
 def check_simple(v, edges, lengths, diameter) -> None:
@@ -335,20 +364,36 @@ def check_simple(v, edges, lengths, diameter) -> None:
         )
     if m < 4:
         return
-    i, j = np.triu_indices(m, k=2)
-    keep = ~((i == 0) & (j == m - 1))  # edges 0 and m-1 are adjacent
+    i, j = close_edge_pairs(v, TOUCH_REL * diameter)
+    if i.size:
+        a, b = int(i[0]), int(j[0])
+        dist = segment_distance(v[a], v[(a + 1) % m], v[b], v[(b + 1) % m])
+        raise ValueError(
+            f"vertices: the polygon is not simple: edges {a} and {b} intersect or touch "
+            f"(distance {dist:.3g})"
+        )
+
+
+def close_edge_pairs(v, tol):
+    """Non-adjacent edge pairs (i < j) of the closed polygon v (m, 2) at distance <= tol,
+    sorted by i then j, as two (k,) int arrays.
+
+    Candidates come from shapely's R-tree (O(m log m) instead of all m²/2 pairs: 1000
+    vertices in milliseconds); each is then confirmed by :func:`segment_distance`, so the
+    verdict does not depend on GEOS's own distance rounding.
+    """
+    m = len(v)
+    ends = np.roll(v, -1, axis=0)
+    edges = shapely.linestrings(np.stack([v, ends], axis=1))
+    # a margin on the query so that GEOS's rounding cannot drop a pair at distance ~tol
+    margin = tol + 1e-9 * max(float(np.ptp(v, axis=0).max()), 1e-300)
+    i, j = shapely.STRtree(edges).query(edges, predicate="dwithin", distance=margin)
+    keep = (j >= i + 2) & ~((i == 0) & (j == m - 1))  # each pair once, adjacent edges out
     i, j = i[keep], j[keep]
-    tol = TOUCH_REL * diameter
-    for start in range(0, len(i), 1 << 20):  # bounded memory for large cages
-        ii, jj = i[start:start + (1 << 20)], j[start:start + (1 << 20)]
-        dist = segment_distance(v[ii], v[(ii + 1) % m], v[jj], v[(jj + 1) % m])
-        bad = np.flatnonzero(dist <= tol)
-        if bad.size:
-            a, b = int(ii[bad[0]]), int(jj[bad[0]])
-            raise ValueError(
-                f"vertices: the polygon is not simple: edges {a} and {b} intersect or touch "
-                f"(distance {dist[bad[0]]:.3g})"
-            )
+    close = segment_distance(v[i], ends[i], v[j], ends[j]) <= tol
+    i, j = i[close], j[close]
+    order = np.lexsort((j, i))
+    return i[order], j[order]
 
 
 __all__ = [
@@ -356,5 +401,5 @@ __all__ = [
     "triangle_doubled_areas", "canonical_order",
     "edge_points", "hat_functions", "points_in_polygon", "classify", "outside_points_error",
     "vertex_derivatives_error",
-    "segment_distance", "check_simple",
+    "segments_cross", "point_segment_distance", "close_edge_pairs", "segment_distance", "check_simple",
 ]

@@ -11,14 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-
-def _segments_cross(p1, p2, p3, p4) -> bool:
-    def orient(a, b, c):
-        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-
-    d1, d2 = orient(p3, p4, p1), orient(p3, p4, p2)
-    d3, d4 = orient(p1, p2, p3), orient(p1, p2, p4)
-    return (d1 * d2 < 0) and (d3 * d4 < 0)
+from .geometry import point_segment_distance, segments_cross
 
 
 def untangle(points: np.ndarray, order=None) -> np.ndarray:
@@ -27,17 +20,24 @@ def untangle(points: np.ndarray, order=None) -> np.ndarray:
     of its input, so a hypothesis strategy that draws the points shrinks them."""
     pts = np.asarray(points, dtype=float)
     m = len(pts)
-    order = list(range(m)) if order is None else list(order)
+    order = np.arange(m) if order is None else np.array(order)
     changed = True
     while changed:
         changed = False
         for i in range(m - 1):
-            for j in range(i + 2, m if i > 0 else m - 1):
-                a, b = pts[order[i]], pts[order[i + 1]]
-                c, d = pts[order[j]], pts[order[(j + 1) % m]]
-                if _segments_cross(a, b, c, d):
-                    order[i + 1:j + 1] = order[i + 1:j + 1][::-1]
-                    changed = True
+            # edge (i, i+1) against the later, non-adjacent edges (j, j+1), in order of j; a
+            # move changes edge i's far end, so the scan resumes after j with the new edge
+            start, stop = i + 2, (m if i > 0 else m - 1)
+            while start < stop:
+                j = np.arange(start, stop)
+                hit = np.flatnonzero(segments_cross(pts[order[i]], pts[order[i + 1]],
+                                                    pts[order[j]], pts[order[(j + 1) % m]]))
+                if not hit.size:
+                    break
+                first = int(j[hit[0]])
+                order[i + 1:first + 1] = order[i + 1:first + 1][::-1]
+                changed = True
+                start = first + 1
     return pts[order]
 
 
@@ -74,14 +74,12 @@ def well_shaped(v: np.ndarray, min_rel: float = 0.02, min_angle_deg: float = 8.0
     diam = np.linalg.norm(np.ptp(v, axis=0))
     if diam == 0 or lengths.min() < min_rel * diam:
         return False
-    # clearance of every vertex from the non-adjacent edges
-    for k in range(m):
-        for j in range(m):
-            if j in (k, (k - 1) % m):
-                continue
-            t = np.clip(np.dot(v[k] - v[j], e[j]) / lengths[j] ** 2, 0, 1)
-            if np.linalg.norm(v[k] - (v[j] + t * e[j])) < min_rel * diam:
-                return False
+    # clearance of every vertex k from the edges j not adjacent to it
+    clearance = point_segment_distance(v[:, None], v[None], (v + e)[None])
+    k = np.arange(m)
+    clearance[k, k] = clearance[k, (k - 1) % m] = np.inf
+    if clearance.min() < min_rel * diam:
+        return False
     prev = np.roll(e, 1, axis=0)
     cosang = -np.einsum("ij,ij->i", prev, e) / (np.roll(lengths, 1) * lengths)
     angles = np.degrees(np.arccos(np.clip(cosang, -1, 1)))

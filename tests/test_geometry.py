@@ -161,3 +161,62 @@ def test_area_centroid_of_known_polygons_and_under_motions():
         moved = 2.0 * v @ rot.T + [1.0, -3.0]
         assert np.allclose(geometry.area_centroid(moved), 2.0 * geometry.area_centroid(v) @ rot.T
                            + [1.0, -3.0], rtol=0, atol=1e-12)
+
+
+def _brute_close_pairs(v, tol):
+    """All non-adjacent edge pairs i < j at segment distance <= tol, by checking every pair."""
+    m = len(v)
+    pairs = []
+    for i in range(m):
+        for j in range(i + 2, m):
+            if i == 0 and j == m - 1:
+                continue
+            d = geometry.segment_distance(v[i], v[(i + 1) % m], v[j], v[(j + 1) % m])
+            if d <= tol:
+                pairs.append((i, j))
+    return pairs
+
+
+def test_segment_predicates_on_known_configurations():
+    a, b = np.array([0.0, 0.0]), np.array([2.0, 0.0])
+    cases = [  # (c, d, crosses properly, distance)
+        ([1.0, -1.0], [1.0, 1.0], True, 0.0),     # an X
+        ([1.0, 0.0], [1.0, 1.0], False, 0.0),     # a T: touching is not a proper crossing
+        ([3.0, 0.0], [4.0, 0.0], False, 1.0),     # collinear, disjoint
+        ([0.5, 0.5], [1.5, 0.5], False, 0.5),     # parallel
+        ([3.0, 1.0], [4.0, 5.0], False, np.hypot(1.0, 1.0)),  # end point to end point
+    ]
+    for c, d, crosses, distance in cases:
+        c, d = np.array(c), np.array(d)
+        assert geometry.segments_cross(a, b, c, d) == crosses
+        assert geometry.segment_distance(a, b, c, d) == pytest.approx(distance, abs=1e-15)
+        # symmetric in the two segments
+        assert geometry.segment_distance(c, d, a, b) == pytest.approx(distance, abs=1e-15)
+    # a segment of length zero is its point
+    assert geometry.point_segment_distance(np.array([1.0, 1.0]), a, a) == pytest.approx(np.sqrt(2))
+
+
+def test_segment_distance_broadcasts_over_leading_axes():
+    """(S, 1, 2) against (1, E, 2) gives the (S, E) table of pairwise distances."""
+    rng = np.random.default_rng(3)
+    p, q, a, b = (rng.uniform(size=(n, 2)) for n in (4, 4, 5, 5))
+    table = geometry.segment_distance(p[:, None], q[:, None], a[None], b[None])
+    assert table.shape == (4, 5)
+    for s in range(4):
+        for e in range(5):
+            assert table[s, e] == geometry.segment_distance(p[s], q[s], a[e], b[e])
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_close_edge_pairs_are_all_pairs_within_the_tolerance(seed):
+    """The R-tree search finds exactly the pairs a check of every pair finds, in (i, j) order:
+    on random point sequences (usually self-intersecting) and at a tolerance that catches
+    near-misses."""
+    rng = np.random.default_rng(seed)
+    v = rng.uniform(size=(12 + 3 * seed, 2))
+    for tol in (0.0, 0.05):
+        i, j = geometry.close_edge_pairs(v, tol)
+        assert list(zip(i.tolist(), j.tolist())) == _brute_close_pairs(v, tol)
+    # a simple polygon has none at tolerance 0
+    simple = random_star_polygon(rng, 30)
+    assert geometry.close_edge_pairs(simple, 0.0)[0].size == 0

@@ -41,6 +41,7 @@ import numpy as np
 
 from coords.p2p import shapes as p2p_shapes
 import coords
+from coords.geometry import close_edge_pairs, segments_cross
 from coords.compare.plotting import checker_mesh, figure_title, plt, readable, zoom_frame
 from ._common import claim, explain, write_result
 from ._p2p import (circle_points, draw_result, jacobian_spread, jacobians, polyline_length,
@@ -152,22 +153,16 @@ def self_intersections(curve) -> np.ndarray:
     """(k, 2) proper crossing points of the closed polyline ``curve`` (K, 2) with itself
     (segments that share an end point are not compared)."""
     a, b = curve, np.roll(curve, -1, axis=0)
-    n = len(a)
-    i, j = np.triu_indices(n, k=2)
-    keep = ~((i == 0) & (j == n - 1))
-    i, j = i[keep], j[keep]
-
-    def cross(u, v):
-        return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-
+    i, j = close_edge_pairs(curve, 0.0)
+    hit = segments_cross(a[i], b[i], a[j], b[j])
+    i, j = i[hit], j[hit]
     r, q = b[i] - a[i], b[j] - a[j]
-    den = cross(r, q)
-    ok = np.abs(den) > 1e-300
-    i, j, r, q, den = i[ok], j[ok], r[ok], q[ok], den[ok]
-    t = cross(a[j] - a[i], q) / den
-    u = cross(a[j] - a[i], r) / den
-    hit = (t > 0) & (t < 1) & (u > 0) & (u < 1)
-    return a[i[hit]] + t[hit, None] * r[hit]
+    t = _cross(a[j] - a[i], q) / _cross(r, q)
+    return a[i] + t[:, None] * r
+
+
+def _cross(u, v):
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
 
 def run(out_dir, quick: bool = False, drag_height: float | None = None) -> dict:

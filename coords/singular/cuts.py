@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cage import Cage
+from ..geometry import point_segment_distance, segment_distance
 
 @dataclass(frozen=True)
 class Cut:
@@ -45,26 +46,9 @@ class Cut:
     turns: int = 0
 
 
-def _cross(a, b):
-    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-
-
 def _segments_hit(p, q, a, b, tol):
     """(S, E) bool: segment p_s q_s comes within ``tol`` of edge a_e b_e, or crosses it."""
-    p, q = p[:, None, :], q[:, None, :]
-    a, b = a[None], b[None]
-    d1, d2 = _cross(q - p, a - p), _cross(q - p, b - p)
-    d3, d4 = _cross(b - a, p - a), _cross(b - a, q - a)
-    crossing = (d1 * d2 < 0) & (d3 * d4 < 0)
-
-    def point_segment(x, s0, s1):
-        e = s1 - s0
-        t = np.clip(np.sum((x - s0) * e, -1) / np.maximum(np.sum(e * e, -1), 1e-300), 0, 1)
-        return np.linalg.norm(x - (s0 + t[..., None] * e), axis=-1)
-
-    dist = np.minimum.reduce([point_segment(a, p, q), point_segment(b, p, q),
-                              point_segment(p, a, b), point_segment(q, a, b)])
-    return crossing | (dist <= tol)
+    return segment_distance(p[:, None], q[:, None], a[None], b[None]) <= tol
 
 
 def _ray_clearance(origin, direction, vertices, skip, far):
@@ -74,20 +58,7 @@ def _ray_clearance(origin, direction, vertices, skip, far):
     edges = np.array([j for j in range(m) if j not in skip])
     a, b = vertices[edges], vertices[(edges + 1) % m]
     end = origin + far * direction
-    hit = _segments_hit(origin[None], end[None], a, b, 0.0)[0]
-    if hit.any():
-        return 0.0
-    e = end - origin
-
-    def dist_point(x):
-        t = np.clip((x - origin) @ e / (e @ e), 0, 1)
-        return np.linalg.norm(x - (origin + t[:, None] * e), axis=1)
-
-    # the segment-edge distance is attained at an endpoint of one of them
-    ee = b - a
-    to_o = np.clip(np.einsum("ij,ij->i", origin - a, ee) / np.einsum("ij,ij->i", ee, ee), 0, 1)
-    d_origin = np.linalg.norm(origin - (a + to_o[:, None] * ee), axis=1)
-    return float(min(dist_point(a).min(), dist_point(b).min(), d_origin.min()))
+    return float(segment_distance(origin[None], end[None], a, b).min())
 
 
 def branch_cuts(cage: Cage) -> list[Cut]:
@@ -209,12 +180,7 @@ def _polyline_cuts(cage: Cage, which, far):
 
 def _segment_edge_distance_matrix(v):
     """(m, m): distance from vertex k to edge j."""
-    m = len(v)
-    a, b = v, np.roll(v, -1, axis=0)
-    e = b - a
-    tpar = np.clip(np.einsum("kjd,jd->kj", v[:, None] - a[None], e) / np.sum(e * e, 1), 0, 1)
-    closest = a[None] + tpar[..., None] * e[None]
-    return np.linalg.norm(v[:, None] - closest, axis=2)
+    return point_segment_distance(v[:, None], v[None], np.roll(v, -1, axis=0)[None])
 
 
 def cut_angle(local, cut: Cut):
