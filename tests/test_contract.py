@@ -116,9 +116,9 @@ def test_lagrange_at_vertices(name, cage_name):
     if not scheme.lagrange:
         pytest.skip(f"{name} does not promise the Lagrange property")
     res = scheme(scheme.cage.vertices)
-    assert np.abs(res.alpha - np.eye(scheme.cage.m)).max() <= max(scheme.tolerance, 1e-8)
+    assert np.abs(res.alpha - np.eye(scheme.cage.m)).max() <= scheme.tolerance
     if res.beta is not None:
-        assert np.abs(res.beta).max() <= max(scheme.tolerance, 1e-8) * scheme.cage.diameter
+        assert np.abs(res.beta).max() <= scheme.tolerance * scheme.cage.diameter
 
 
 def test_edge_interpolation(name, cage_name):

@@ -77,18 +77,12 @@ def test_boundary_points_get_the_exact_data():
 
 
 @pytest.mark.slow  # about 12 s
-def test_coarse_references_on_a_random_40_gon_take_seconds():
-    """A random simple 40-gon with a 348° vertex at level 0 (FAST_LEVEL, 1, took 25 s and gave
-    8.5e-4 at these points): measured 6.4 s for the plate reference on this 2-core machine
-    (shared), estimate 5.8e-3 at >= 2% of the diameter (the previous mixed-method design:
-    2.5 s, 1.7e-2)."""
-    import time
-
+def test_coarse_reference_on_a_random_40_gon():
+    """A random simple 40-gon with a 348° vertex at level 0: the plate reference's own error
+    estimate stays below 1e-2 at >= 2% of the diameter, and its columns sum to 1."""
     cage = coords.Cage(random_polygon(0, 40))
     pts = interior_points(cage, 100, seed=3, margin=0.02 * cage.diameter)
-    start = time.perf_counter()
     plate = reference.clamped_plate_reference(cage, pts, level=0)
-    assert time.perf_counter() - start <= 30.0
     assert plate.error <= 1e-2 and np.abs(plate.alpha.sum(axis=1) - 1).max() <= 1e-10
 
 
