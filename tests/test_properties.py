@@ -73,9 +73,9 @@ def check_reproduction(scheme, cage, rng):
             assert np.abs(recon - pts).max() <= tol * cage.diameter
     if scheme.lagrange:
         res = scheme(cage.vertices)
-        assert np.abs(res.alpha - np.eye(cage.m)).max() <= max(tol, 1e-8)
+        assert np.abs(res.alpha - np.eye(cage.m)).max() <= tol
         if res.beta is not None:
-            assert np.abs(res.beta).max() <= max(tol, 1e-8) * cage.diameter
+            assert np.abs(res.beta).max() <= tol * cage.diameter
     if scheme.edge_interpolating:
         assert np.abs(scheme(on).alpha - cage.hat_functions(edge, t)).max() <= tol
 
