@@ -21,8 +21,8 @@ from . import schemes  # noqa: F401  (registers the built-in schemes)
 
 #: submodules reachable as ``coords.NAME`` after ``import coords`` (imported on first access
 #: when the schemes did not already import them; coords.p2p pulls in libigl's ARAP and more)
-SUBMODULES = ("bem", "cage", "compare", "data", "deform", "evaluation", "experiments", "fem", "geometry", "io",
-              "kernels", "lightning", "options", "p2p", "random_polygons", "registry", "result", "scheme", "schemes",
+SUBMODULES = ("bem", "cage", "compare", "deform", "evaluation", "experiments", "fem", "geometry", "io",
+              "kernels", "lightning", "options", "p2p", "registry", "result", "scheme", "schemes",
               "shapes", "singular")
 
 # PEP 562: coords.NAME imports submodule NAME of SUBMODULES on first access; other names raise

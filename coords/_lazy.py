@@ -1,5 +1,5 @@
 """Submodules reachable as attributes of their package without importing them eagerly
-(PEP 562): ``import coords; coords.p2p.shapes.load_shape(...)`` works, and only the first access
+(PEP 562): ``import coords; coords.p2p.make(...)`` works, and only the first access
 pays for the import."""
 
 from __future__ import annotations

@@ -145,7 +145,7 @@ def cage_from_argument(text, loop: int = 0) -> Cage:
     if isinstance(text, str) and text in shapes.BUILTIN:
         if integer(loop, "loop") != 0:
             raise ValueError(f"loop={loop} was given, but {text!r} is a built-in cage with one loop")
-        return Cage(shapes.builtin(text))
+        return Cage(shapes.builtin.vertices(text))
     if Path(text).is_file():
         return load_cage(text, loop=loop)
     raise ValueError(

@@ -1,8 +1,8 @@
 """One registry type for everything the project looks up by name.
 
 Schemes (:func:`coords.make`), p2p methods (:func:`coords.p2p.make`), experiments
-(:func:`coords.experiments.load`), built-in cages (:func:`coords.shapes.builtin`) and packaged shapes
-(:func:`coords.p2p.shapes.load_shape`) are each a :class:`Registry`: the same registration
+(:func:`coords.experiments.load`), built-in polygons (:func:`coords.shapes.builtin.vertices`) and
+packaged shapes (:func:`coords.shapes.packaged.load`) are each a :class:`Registry`: the same registration
 checks, the same error messages, and the same record of entries whose module failed to import.
 
 An entry is either registered directly (:meth:`Registry.register`, usable as a class decorator)

@@ -72,7 +72,7 @@ CAGE_NAMES = ["square", "l_shape", "star", "comb"]
 
 @pytest.fixture(params=CAGE_NAMES)
 def cage(request) -> coords.Cage:
-    return coords.Cage(shapes.builtin(request.param))
+    return coords.Cage(shapes.builtin.vertices(request.param))
 
 
 def interior_points(cage: coords.Cage, n: int, seed: int = 0, margin: float = 0.0) -> np.ndarray:
@@ -88,6 +88,6 @@ def oriented_cages(names=("square", "l_shape", "star", "comb")):
     """(label, vertices) for each built-in cage, counter-clockwise and clockwise ("-cw")."""
     out = []
     for name in names:
-        v = shapes.builtin(name)
+        v = shapes.builtin.vertices(name)
         out += [(name, v), (name + "-cw", v[::-1].copy())]
     return out

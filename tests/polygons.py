@@ -1,5 +1,5 @@
 """Hypothesis strategies of random simple polygons (the polygons themselves:
-:mod:`coords.random_polygons`).  Property tests are about the schemes, not about floating-point
+:mod:`coords.shapes.random`).  Property tests are about the schemes, not about floating-point
 breakdown on slivers, so degenerate polygons are rejected (``well_shaped``).
 """
 
@@ -11,8 +11,8 @@ import numpy as np
 from hypothesis import assume
 from hypothesis import strategies as st
 
-from coords.random_polygons import (first_well_shaped, random_simple_polygon,  # noqa: F401
-                                    random_star_polygon, star_polygon, untangle, well_shaped)
+from coords.shapes.random import (first_well_shaped, random_simple_polygon,  # noqa: F401
+                                 random_star_polygon, star_polygon, untangle, well_shaped)
 
 
 #: Examples of the property tests whose every example costs tens of seconds (a converged

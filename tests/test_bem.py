@@ -231,7 +231,7 @@ def test_exact_promises_hold_at_any_distance_from_the_boundary(name, options, ca
     """Partition of unity and identity reproduction <= 1e-10 at 1e-14..1e-5 (relative) from
     edges and vertices.  Measured before the fix: 2e-5 at 1e-13 off an edge, 7e-5 at 1e-13
     from a vertex along an edge (the angle of the edge ending there lost digits)."""
-    cage = coords.Cage(shapes.builtin(cage_name))
+    cage = coords.Cage(shapes.builtin.vertices(cage_name))
     scheme = coords.make(name, cage, **options)
     pts = boundary_and_near_points(cage, [1e-14, 1e-13, 1e-11, 1e-9, 1e-7, 1e-5])
     res = scheme(pts)
@@ -288,7 +288,7 @@ def test_derivatives_on_edges_are_inner_limits(name, options, cage_name):
     virtual vertices) are the limits of those at δ inside: the differences fall at rate 1 in δ
     (1e-4..1e-6 of the diameter), not to a constant.  Measured by this loop: rates 1.0 for the
     gradients and Hessians of all three (differences 4.9e-5..5.4e-3 at 1e-6), values 1.0-2.0."""
-    scheme = coords.make(name, shapes.builtin(cage_name), **options)
+    scheme = coords.make(name, shapes.builtin.vertices(cage_name), **options)
     cage = scheme.cage
     # edge parameters that are no virtual vertex of either formulation
     on, edge, _ = cage.edge_points([0.1234, 0.3721, 0.6173, 0.8642])
@@ -323,7 +323,7 @@ def test_convergence_to_exact_biharmonic_solution(cage_name, options):
     """Refining the cage (data sampled from an exact biharmonic function: the pl/pc data then
     converge to it at O(h²)), the interior max error falls at a fitted rate >= 1.8 in the edge
     length.  Measured: consistent 2.0-2.3, paper 1.9-2.1."""
-    base = coords.Cage(shapes.builtin(cage_name) * (0.6 if cage_name == "star" else 0.5))
+    base = coords.Cage(shapes.builtin.vertices(cage_name) * (0.6 if cage_name == "star" else 0.5))
     pts = interior_points(base, 1500, seed=7)
     errors, sizes = [], []
     for r in (3, 7, 15, 31):
@@ -371,7 +371,7 @@ def test_hermite_conditions_converge_on_the_edges(cage_name):
     defaults they meet the issue's targets.  Measured by this loop (printed on failure), rates
     of alpha_hat/beta/dalpha_dn/dbeta_dn: square 3.1/3.2/1.7/1.7, L 1.3/2.3/1.5/1.1, star
     1.1/2.3/1.2/1.2, comb 1.4/1.3/2.1/2.1, pants 0.93/3.3/2.1/4.7."""
-    cage = shapes.builtin(cage_name)
+    cage = shapes.builtin.vertices(cage_name)
     levels = [hermite_residuals(coords.make("biharmonic_bem", cage, subedge_length=h, gap_factor=g))
               for h, g in HERMITE_LEVELS]
     rates = {key: np.log2(levels[0][key] / levels[1][key]) for key in levels[0]}
@@ -390,7 +390,7 @@ def test_harmonic_bem_edge_error_and_negativity_converge(cage_name):
     1.7e-5/4.8e-5/1.7e-4 (square, L, star, comb, pants; rates 1.4-2.4); min α -7.9e-4 (L),
     -1.7e-4 (star), -5.8e-4 (comb), -1.8e-4 (pants) -> -4.4e-5, -8.4e-6, -5.0e-5, -8.7e-6
     (rates 1.8-2.2); the square is non-negative at both levels."""
-    cage = coords.Cage(shapes.builtin(cage_name))
+    cage = coords.Cage(shapes.builtin.vertices(cage_name))
     pts, edge, t = cage.edge_points([0.1, 0.3, 0.5, 0.7, 0.9])
     inner = interior_points(cage, 2000, seed=1)
     edge_errors, negative = [], []
@@ -412,7 +412,7 @@ def test_harmonic_bem_paper_formulation_edge_error_is_large_and_falls_slowly(cag
     -0.038 -> -0.014, -0.056 -> -0.018.  The rule: rate >= 0.8 in the sub-edge length and
     the edge error at 3 virtual vertices above 0.05 (the finding the consistent formulation
     fixes; it is 1e-4 there)."""
-    cage = coords.Cage(shapes.builtin(cage_name))
+    cage = coords.Cage(shapes.builtin.vertices(cage_name))
     pts, edge, t = cage.edge_points([0.1, 0.3, 0.5, 0.7, 0.9])
     inner = interior_points(cage, 2000, seed=1)
     errors, lowest = [], []
@@ -430,7 +430,7 @@ def test_paper_formulation_misses_the_normal_derivative_conditions(cage_name):
     """The finding the consistent formulation fixes: with the paper's two-stage solve the
     normal-derivative conditions fail by 0.2-2 (measured: square 0.18/0.31, L 0.26/0.32,
     comb 2.1/0.33 for |e|∂α/∂n and ∂β/∂n - δ) at the paper's 3 virtual vertices."""
-    residuals = hermite_residuals(coords.make("biharmonic_bem", shapes.builtin(cage_name),
+    residuals = hermite_residuals(coords.make("biharmonic_bem", shapes.builtin.vertices(cage_name),
                                               formulation="paper"))
     assert residuals["dalpha_dn"] > 0.1 and residuals["dbeta_dn"] > 0.2, residuals
 

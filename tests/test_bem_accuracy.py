@@ -123,7 +123,7 @@ BUILTIN = ["square", "l_shape", "star", "comb", "pants"]
 def test_biharmonic_bem_matches_the_clamped_plate_on_the_test_cages(cage_name):
     """The same comparison on the cages the other tests use, to the targets, against the
     accurate level of the reference (the fast one's estimate on the comb at 2% is 1.8e-3)."""
-    cage = coords.Cage(shapes.builtin(cage_name))
+    cage = coords.Cage(shapes.builtin.vertices(cage_name))
     pts = accuracy_points(cage, seed=2)
     reference = clamped_plate_reference(cage, pts)
     errors = errors_against(reference, coords.make("biharmonic_bem", cage)(pts), cage, pts)

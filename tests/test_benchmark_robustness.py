@@ -8,12 +8,12 @@ import pytest
 
 import cli_checks
 from coords.compare import benchmark
-from coords.p2p import shapes
+from coords.shapes import packaged
 
 
 @pytest.mark.parametrize("shape", benchmark.ROBUST_SHAPES)
 def test_random_drags_follow_the_protocol(shape):
-    cage = shapes.load_shape(shape)
+    cage = packaged.load(shape)
     rng = np.random.default_rng(5)
     sizes = set()
     for _ in range(15):

@@ -20,7 +20,7 @@ CONTRACT_CAGES = ["square", "l_shape", "star"]
 
 @functools.lru_cache(maxsize=None)
 def built(name: str, cage_name: str) -> coords.Scheme:
-    return coords.make(name, shapes.builtin(cage_name))
+    return coords.make(name, shapes.builtin.vertices(cage_name))
 
 
 @pytest.fixture(params=SCHEMES)

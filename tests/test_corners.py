@@ -43,7 +43,7 @@ def test_clamped_wedge_eigenvalues_match_known_values():
 def test_functions_solve_their_equation(cage_name, biharmonic):
     """Every biharmonic function has a harmonic Laplacian (mean-value property on circles);
     every harmonic one has zero Laplacian; derivatives match finite differences."""
-    cage = unit(shapes.builtin(cage_name))
+    cage = unit(shapes.builtin.vertices(cage_name))
     cf = CornerFunctions(cage, biharmonic, 8.0 if biharmonic else 4.0)
     pts = interior_points(cage, 30, seed=1, margin=0.03)
     v = cf.evaluate(pts, 2)
@@ -125,7 +125,7 @@ def test_modes_vanish_with_their_normal_derivative_on_both_edges():
 
 def test_harmonic_s_theta_is_regular_at_a_straight_vertex():
     """S_θ = (Y - r^ν sin νφ)/(ν - 1) tends to -(Y log r + Xφ) as θ -> π (ν -> 1)."""
-    bar = unit(shapes.bar())  # collinear vertices: θ = π exactly
+    bar = unit(shapes.rectangle())  # collinear vertices: θ = π exactly
     cf = CornerFunctions(bar, False, 0.0)
     assert np.array_equal(cf.fixed_vertices, np.arange(bar.m))  # S_θ at every vertex
     i = int(np.flatnonzero(np.abs(cf.theta - np.pi) < 1e-12)[0])

@@ -20,7 +20,7 @@ AFFINE = np.array([[1.3, 0.4], [-0.2, 0.8]]), np.array([0.5, -1.0])
 @pytest.mark.parametrize("cage_name", ["l_shape", "star"])
 def test_affine_targets_give_affine_maps(name, cage_name):
     A, b = AFFINE
-    cage = coords.Cage(shapes.builtin(cage_name))
+    cage = coords.Cage(shapes.builtin.vertices(cage_name))
     scheme = coords.make(name, cage)
     pts = interior_points(cage, 50)
     target = cage.vertices @ A.T + b

@@ -276,7 +276,7 @@ def test_benchmark_runs_on_a_small_grid():
         assert all(t > 0 for t in timings)
         assert r["ratio_bem_over_mvc"] == (timings[2] + timings[3]) / timings[0]
         assert r["ratio_mvc_over_mean_value"] == timings[0] / timings[1]
-        cage = coords.Cage(benchmark.benchmark_cage(20))
+        cage = coords.Cage(coords.shapes.flower(20))
         assert r["points"] == len(benchmark.grid_points(cage, 40)) and r["vertices"] == 20
 
 

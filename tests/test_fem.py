@@ -37,7 +37,7 @@ def built():
     def get(name, cage_name="l_shape", reverse=False, **options):
         key = (name, cage_name, reverse, tuple(sorted(options.items())))
         if key not in cache:
-            v = shapes.builtin(cage_name)
+            v = shapes.builtin.vertices(cage_name)
             cache[key] = coords.make(name, v[::-1] if reverse else v, **options)
         return cache[key]
 
@@ -201,7 +201,7 @@ def test_graded_meshes_meet_their_target_sizes(cage_name):
     """Every triangle is within its target area (the rounds' stopping rule), the mesh is much
     finer at the vertices than far from them, and still a 30° quality mesh except where the
     cage's own angles are smaller."""
-    cage = coords.Cage(shapes.builtin(cage_name))
+    cage = coords.Cage(shapes.builtin.vertices(cage_name))
     max_area = cage.area / 2000
     mesh = fem.triangulate(cage, max_area, "test", grading=0.75)
     corners = mesh.vertices[mesh.triangles]

@@ -31,7 +31,7 @@ def _star(seed=3, m=13):
 
 CASES = {  # name: (vertices, period); the square and the L have edges and vertices on the lines
     "square": (SQUARE, 0.1), "L": (L_SHAPE, 0.25), "star": (_star(), 0.17),
-    "star clockwise": (_star()[::-1], 0.17), "bar": (coords.p2p.shapes.load_shape("bar").vertices, 0.25),
+    "star clockwise": (_star()[::-1], 0.17), "bar": (coords.shapes.packaged.load("bar").vertices, 0.25),
 }
 
 
@@ -167,12 +167,12 @@ def test_width_of_a_bar_wrapped_on_a_circle_and_of_a_scaled_bar():
 def test_width_of_mls_rigid_on_the_fig1_drag():
     """Issue 18: MLS (rigid) moves the bar's vertical sections almost rigidly (their length
     changes by 1e-4) yet changes its width by more than 5%; the width metric sees it."""
-    from coords.p2p import shapes
+    from coords.shapes import packaged
 
     from coords.experiments._p2p import drag
 
-    cage, points = shapes.load_shape("bar"), shapes.control_points("bar", "three")
+    cage, points = packaged.load("bar"), packaged.control_points("bar", "three")
     result, _ = drag(coords.p2p.make("mls_rigid", cage, points),
-                     [shapes.drag("bar", "three", k, 10) for k in range(1, 11)])
+                     [packaged.drag("bar", "three", k, 10) for k in range(1, 11)])
     assert np.abs(cross_section_ratios(result, STATIONS) - 1).max() < 1e-3
     assert np.abs(width_ratios(result, STATIONS) - 1).max() > 0.05

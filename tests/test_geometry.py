@@ -9,7 +9,7 @@ from matplotlib.path import Path
 import coords
 from coords import geometry, shapes
 from coords.fem import hat_values
-from coords.random_polygons import random_simple_polygon, random_star_polygon
+from coords.shapes.random import random_simple_polygon, random_star_polygon
 
 RNG_SEEDS = range(6)
 

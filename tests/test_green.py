@@ -159,7 +159,7 @@ def test_derivatives_match_finite_differences_and_are_harmonic(name, v):
 
 @pytest.mark.parametrize("name", ["l_shape", "comb"])
 def test_clockwise_and_relabelled_cages_permute_columns(name):
-    v = shapes.builtin(name)
+    v = shapes.builtin.vertices(name)
     m = len(v)
     cage = coords.Cage(v)
     pts = np.vstack([interior_points(cage, 50, seed=5), cage.vertices, cage.edge_points([0.3])[0]])

@@ -132,7 +132,7 @@ def quadrature_errors(orders, cage_names=("square", "l_shape", "star", "comb"), 
     values = {o: {} for o in orders}
     grads = {o: {} for o in orders}
     for name in cage_names:
-        cage = coords.Cage(shapes.builtin(name))
+        cage = coords.Cage(shapes.builtin.vertices(name))
         sets = accuracy_sample(cage, rng)
         if n_sets is not None:
             sets = dict(list(sets.items())[:n_sets])
@@ -182,7 +182,7 @@ def test_identities_inside_near_and_on_the_boundary(name, v):
 
 @pytest.mark.parametrize("name", ["l_shape", "comb"])
 def test_clockwise_and_relabelled_cages_permute_columns(name):
-    v = shapes.builtin(name)
+    v = shapes.builtin.vertices(name)
     m = len(v)
     cage = coords.Cage(v)
     inner = interior_points(cage, 50, seed=5)

@@ -20,7 +20,7 @@ CAGES = ["square", "l_shape", "star", "pants"]
 
 @functools.lru_cache(maxsize=None)
 def built(cage_name: str) -> coords.Scheme:
-    return coords.make("igl_biharmonic", shapes.builtin(cage_name))
+    return coords.make("igl_biharmonic", shapes.builtin.vertices(cage_name))
 
 
 def test_flags():

@@ -30,7 +30,7 @@ CAGES = ["square", "l_shape", "star"]
 
 @functools.lru_cache(maxsize=None)
 def built(name: str, cage_name: str) -> coords.Scheme:
-    return coords.make(name, shapes.builtin(cage_name))
+    return coords.make(name, shapes.builtin.vertices(cage_name))
 
 
 def boundary_sample(cage: coords.Cage, n: int, seed: int):

@@ -15,7 +15,7 @@ from conftest import interior_points
 def test_matches_igl_mvc_away_from_its_snapping_band(cage_name):
     """igl.mvc (libigl 2.6.3) snaps points within ~7e-6 of an edge onto it (see
     :mod:`coords.fem`): compare only points farther than 1e-4 (relative) from the boundary."""
-    cage = coords.Cage(shapes.builtin(cage_name))
+    cage = coords.Cage(shapes.builtin.vertices(cage_name))
     pts = interior_points(cage, 2000, seed=1)
     pts = np.ascontiguousarray(pts[cage.boundary_distance(pts) > 1e-4 * cage.diameter])
     ours = coords.make("mean_value", cage)(pts).alpha

@@ -12,7 +12,7 @@ import coords.p2p as p2p
 from coords.p2p.vhm import second_derivative_matrix
 from coords.schemes.green import cauchy_coordinates
 
-BAR = coords.Cage(coords.shapes.bar())
+BAR = coords.Cage(coords.shapes.rectangle())
 BAR_POINTS = np.array([[0.3, 0.5], [2.0, 0.5], [3.7, 0.5]])
 L_CAGE = coords.Cage(coords.shapes.l_shape())
 L_POINTS = np.array([[0.5, 0.5], [1.5, 0.5], [0.5, 1.5]])
@@ -240,10 +240,10 @@ def test_fewer_samples_than_edges_are_refused(method):
 def test_every_continuation_step_of_a_cold_solve_to_a_far_target_has_its_own_budget():
     """A far target (seeded: 0.15 x the diameter around each control point) that raised
     NotConverged when the 100 iterations were shared by all continuation steps."""
-    from coords.p2p import shapes
+    from coords.shapes import packaged
 
-    cage = shapes.load_shape("bar")
-    p = shapes.control_points("bar", "three")
+    cage = packaged.load("bar")
+    p = packaged.control_points("bar", "three")
     q = p + 0.15 * cage.diameter * np.random.default_rng(2).standard_normal(p.shape)
     result = p2p.make("thickness", cage, p).solve(q)
     assert result.converged and result.residual <= 1e-9 * cage.diameter

@@ -35,7 +35,7 @@ TOL = {"arap": 1e-4}
 EXACT = 1e-9
 
 SHAPES = {
-    "bar": (shapes.bar, [[0.5, 0.5], [2.0, 0.5], [3.5, 0.5]]),
+    "rectangle": (shapes.rectangle, [[0.5, 0.5], [2.0, 0.5], [3.5, 0.5]]),
     "l_shape": (shapes.l_shape, [[0.5, 0.5], [1.5, 0.5], [0.5, 1.5], [0.3, 0.2]]),
 }
 
@@ -129,8 +129,8 @@ def test_similarity_of_targets(method, shape):
 @pytest.mark.parametrize("method", ["arap", "mls_rigid"])
 def test_rigid_methods_do_not_scale(method):
     # a uniform scaling of the targets is not a rigid motion: the rigid methods must not return it
-    d = deformer(method, "bar")
-    x = samples("bar")
+    d = deformer(method, "rectangle")
+    x = samples("rectangle")
     result = d.solve(1.5 * d.control_points)
     assert np.abs(result.map(x) - 1.5 * x).max() > 0.05
     assert result.energy > 0.01
@@ -215,9 +215,9 @@ def test_energies_of_known_maps():
 
 
 def test_arap_energy_decreases_with_iterations():
-    d = deformer("arap", "bar")
+    d = deformer("arap", "rectangle")
     bend = d.control_points + [[0.0, 0.0], [0.0, 0.8], [0.0, 0.0]]
-    few = p2p.make("arap", shapes.bar(), d.control_points, vertices=VERTICES, iterations=3)
+    few = p2p.make("arap", shapes.rectangle(), d.control_points, vertices=VERTICES, iterations=3)
     with pytest.raises(p2p.NotConverged, match=r"'arap' did not converge in 3 iterations"):
         few.solve(bend)
     try:
@@ -238,27 +238,27 @@ def test_asap_is_not_worse_than_arap_in_its_own_energy():
 # ---------------------------------------------------------------------------- MLS
 @pytest.mark.parametrize("method", ["mls_rigid", "mls_similarity"])
 def test_mls_near_a_control_point_and_chunking(method, monkeypatch):
-    d = deformer(method, "bar")
+    d = deformer(method, "rectangle")
     q = d.control_points + [[0.0, 0.1], [0.2, 0.3], [0.0, -0.1]]
     result = d.solve(q)
     near = d.control_points + 1e-9
     assert np.abs(result.map(near) - q).max() <= 1e-7
-    x = samples("bar", 500)
+    x = samples("rectangle", 500)
     whole = result.map(x)
     monkeypatch.setattr(mls_module, "_CHUNK_VALUES", 7)  # chunks of 2 points
     np.testing.assert_array_equal(result.map(x), whole)
 
 
 def test_mls_alpha_changes_the_map():
-    p, x = SHAPES["bar"][1], samples("bar")
+    p, x = SHAPES["rectangle"][1], samples("rectangle")
     q = np.array(p) + [[0.0, 0.0], [0.0, 0.6], [0.0, 0.0]]
-    one = p2p.make("mls_similarity", shapes.bar(), p).solve(q).map(x)
-    two = p2p.make("mls_similarity", shapes.bar(), p, alpha=2.0).solve(q).map(x)
+    one = p2p.make("mls_similarity", shapes.rectangle(), p).solve(q).map(x)
+    two = p2p.make("mls_similarity", shapes.rectangle(), p, alpha=2.0).solve(q).map(x)
     assert np.abs(one - two).max() > 1e-3
 
 
 def test_mls_energy_is_the_objective_at_the_cage_vertices():
-    d = deformer("mls_similarity", "bar")
+    d = deformer("mls_similarity", "rectangle")
     q = d.control_points + [[0.0, 0.0], [0.0, 0.6], [0.0, 0.0]]
     p = d.control_points
     total = 0.0
@@ -300,7 +300,7 @@ def test_bbw_hand_set_rotations():
 
 
 def test_bbw_auto_rotations_follow_a_bend():
-    d = deformer("bbw_lbs", "bar")
+    d = deformer("bbw_lbs", "rectangle")
     q = d.control_points + [[0.0, 0.0], [0.0, 0.8], [0.0, 0.0]]
     angles = np.angle(d.solve(q).state["transforms"])
     # lifting the middle of the bar turns its left end counter-clockwise, its right end clockwise
@@ -332,11 +332,11 @@ def test_bbw_convergence_warning():
 ])
 def test_bbw_option_errors(options, error, match):
     with pytest.raises(error, match=match):
-        p2p.make("bbw_lbs", shapes.bar(), SHAPES["bar"][1], **options)
+        p2p.make("bbw_lbs", shapes.rectangle(), SHAPES["rectangle"][1], **options)
 
 
 def test_with_rotations_errors():
-    d = deformer("bbw_lbs", "bar")
+    d = deformer("bbw_lbs", "rectangle")
     with pytest.raises(ValueError, match=r"angles must have one angle per control point"):
         d.with_rotations([0.0])
     with pytest.raises(ValueError, match=r"angles must be a 1-D array of finite angles"):
@@ -356,7 +356,7 @@ def test_with_rotations_errors():
 ])
 def test_option_errors(method, options, error, match):
     with pytest.raises(error, match=match):
-        p2p.make(method, shapes.bar(), SHAPES["bar"][1], **options)
+        p2p.make(method, shapes.rectangle(), SHAPES["rectangle"][1], **options)
 
 
 def test_registered():
@@ -368,4 +368,4 @@ def test_no_warning_for_converged_weights_at_benchmark_size():
     # tolerance, below bbw_lbs.KKT_TOLERANCE
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        p2p.make("bbw_lbs", shapes.bar(), SHAPES["bar"][1], vertices=5000)
+        p2p.make("bbw_lbs", shapes.rectangle(), SHAPES["rectangle"][1], vertices=5000)

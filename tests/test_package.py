@@ -37,7 +37,7 @@ def test_p2p_is_imported_on_first_access_only():
     done = run_python(
         "import sys, coords\n"
         "print('coords.p2p' in sys.modules)\n"
-        "deformer = coords.p2p.make('mls_rigid', coords.shapes.bar(), [[0.5, 0.5], [2.0, 0.5], [3.5, 0.5]])\n"
+        "deformer = coords.p2p.make('mls_rigid', coords.shapes.rectangle(), [[0.5, 0.5], [2.0, 0.5], [3.5, 0.5]])\n"
         "print('coords.p2p' in sys.modules, type(deformer).__name__)\n")
     assert done.returncode == 0, done.stderr
     before, after = done.stdout.strip().splitlines()
@@ -159,7 +159,8 @@ def test_the_wheel_adds_only_the_name_coords(tmp_path):
     assert {n.split("/")[0] for n in names} == {"coords", info}
     assert top_level == ["coords"]
     assert "coords/compare/benchmark.py" in names and "coords/experiments/__main__.py" in names
-    assert "coords/data/giraffe.svg" in names  # package data travels too
+    assert "coords/shapes/data/giraffe.svg" in names  # package data travels too
+    assert not any(n.startswith(("tools/", "coords/tools/")) or "make_shapes" in n for n in names)
     for command, target in console_scripts().items():
         assert f"{command} = {target}" in entry_points and target.startswith("coords.")
 

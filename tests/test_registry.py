@@ -220,8 +220,8 @@ def test_every_registry_error_names_its_kind():
         p2p.register(type("Clash", (p2p.Deformer,), {"name": "arap"}))
     with pytest.raises(ValueError, match=r"unknown p2p method 'nope'; available: arap, asap"):
         p2p.method_class("nope")
-    with pytest.raises(ValueError, match=r"unknown built-in cage 'nope'; available: bar, comb"):
-        shapes.builtin("nope")
+    with pytest.raises(ValueError, match=r"unknown built-in cage 'nope'; available: comb, flower"):
+        shapes.builtin.vertices("nope")
     with pytest.raises(ValueError, match=r"unknown experiment 'nope'; available: alpha_positivity"):
         coords.experiments.load("nope")
 
@@ -252,10 +252,10 @@ for name in coords.available():  # the others evaluate: partition of unity at in
     out.setdefault("unity", {})[name] = float(np.abs(res.alpha.sum(axis=1) - 1).max())
 for name in p2p.available():  # identity targets: the map fixes the control points
     points = [[0.5, 0.5], [2.0, 0.5], [3.5, 0.5]]
-    result = p2p.make(name, shapes.bar(), points).solve(points)
+    result = p2p.make(name, shapes.rectangle(), points).solve(points)
     out.setdefault("residual", {})[name] = float(np.abs(result.map(points) - points).max())
-for name, build in [("bbw", lambda: coords.make("bbw", shapes.bar())),
-                    ("arap", lambda: p2p.make("arap", shapes.bar(), [[0.5, 0.5]]))]:
+for name, build in [("bbw", lambda: coords.make("bbw", shapes.rectangle())),
+                    ("arap", lambda: p2p.make("arap", shapes.rectangle(), [[0.5, 0.5]]))]:
     try:
         build()
     except ImportError as exc:

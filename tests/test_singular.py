@@ -76,7 +76,7 @@ def test_sigma_is_continuous_inside_the_cage(name):
     """Neighbours on a fine grid inside the cage differ by at most the grid step times the
     largest gradient: the branch cuts of φ run through the exterior (the 10-gon is not
     star-shaped: its cuts include polylines)."""
-    cage = unit_frame(CAGES[name] if name in CAGES else shapes.builtin(name))
+    cage = unit_frame(CAGES[name] if name in CAGES else shapes.builtin.vertices(name))
     sing = fem.VertexSingularities(cage, min_angle=0.0)
     lo, hi = cage.vertices.min(axis=0), cage.vertices.max(axis=0)
     n = 160

@@ -298,7 +298,7 @@ def test_errors(tmp_path):
         field.main(["--edge", "-1", *png])
     with pytest.raises(ValueError, match=r"unknown scheme 'nope'; available: "):
         field.main(["--scheme", "nope", *png])
-    with pytest.raises(ValueError, match=r"cage 'nope' is neither a built-in cage \(bar, comb"):
+    with pytest.raises(ValueError, match=r"cage 'nope' is neither a built-in cage \(comb, flower"):
         field.main(["--cage", "nope", *png])
     with pytest.raises(ValueError, match=r"--screenshot: directory .* does not exist"):
         field.main(["--screenshot", str(tmp_path / "missing" / "x.png")])

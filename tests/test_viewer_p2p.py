@@ -20,14 +20,14 @@ from coords.compare.viewer import p2p as viewer_p2p  # noqa: E402
 import cli_checks  # noqa: E402
 from cli_checks import distinct_colours  # noqa: E402
 
-BAR = coords.Cage(coords.shapes.bar())
+RECTANGLE = coords.Cage(coords.shapes.rectangle())
 SMALL_ARGS = ["--resolution", "20", "--window-size", "400x300"]
 SMALL = {"resolution": 20, "window_size": (400, 300), "off_screen": True}
 
 
 @pytest.fixture(scope="module")
-def bar_view():
-    view = viewer_p2p.build_view("bar", "thickness", **SMALL)
+def rectangle_view():
+    view = viewer_p2p.build_view("rectangle", "thickness", **SMALL)
     yield view
     view.close()
 
@@ -38,14 +38,14 @@ def one_error_line(capsys, argv, pattern):
 
 
 # ------------------------------------------------------------------ default control points
-def test_default_control_points_of_the_bar_are_ends_and_middle():
-    np.testing.assert_allclose(viewer_p2p.default_control_points(BAR),
+def test_default_control_points_of_the_rectangle_are_ends_and_middle():
+    np.testing.assert_allclose(viewer_p2p.default_control_points(RECTANGLE),
                                [[0.5, 0.5], [2.0, 0.5], [3.5, 0.5]], atol=1e-9)
 
 
 @pytest.mark.parametrize("name", sorted(coords.shapes.BUILTIN))
 def test_default_control_points_are_strictly_inside_and_distinct(name):
-    cage = coords.Cage(coords.shapes.builtin(name))
+    cage = coords.Cage(coords.shapes.builtin.vertices(name))
     points = viewer_p2p.default_control_points(cage)
     assert points.shape == (3, 2)
     assert (cage.boundary_distance(points) > 0.05 * cage.diameter).all()
@@ -64,8 +64,8 @@ def test_parse_points():
 
 # ------------------------------------------------------------------ off-screen images
 def test_screenshot_writes_a_non_blank_png_of_the_requested_size(tmp_path, capsys):
-    target = tmp_path / "bar.png"
-    assert viewer_p2p.main(["--cage", "bar", "--method", "thickness", "--screenshot", str(target),
+    target = tmp_path / "rectangle.png"
+    assert viewer_p2p.main(["--cage", "rectangle", "--method", "thickness", "--screenshot", str(target),
                           *SMALL_ARGS]) == 0
     assert "wrote" in capsys.readouterr().out
     image = plt.imread(target)
@@ -83,7 +83,7 @@ def test_replay_writes_frames_and_a_warm_started_drag_log(tmp_path, capsys):
     out = tmp_path / "drag"
     # a drag of 0.5 (0.12 diameter) in 3 frames: the default 0.25 diameter in 3 frames is a
     # larger jump per frame than a mouse drag makes (it takes 6, 10 and 16 iterations)
-    assert viewer_p2p.main(["--cage", "bar", "--method", "thickness", "--replay", "3", "--out", str(out),
+    assert viewer_p2p.main(["--cage", "rectangle", "--method", "thickness", "--replay", "3", "--out", str(out),
                           "--drag", "0,0.5", *SMALL_ARGS]) == 0
     capsys.readouterr()
     frames = sorted(out.glob("frame_*.png"))
@@ -92,7 +92,7 @@ def test_replay_writes_frames_and_a_warm_started_drag_log(tmp_path, capsys):
     assert log["method"] == "thickness" and log["steps"] == 3 and log["warm_started"]
     assert len(log["frames"]) == 3
     for record in log["frames"]:
-        assert record["residual"] <= 1e-9 * BAR.diameter
+        assert record["residual"] <= 1e-9 * RECTANGLE.diameter
         assert record["seconds"] > 0
     assert all(r["iterations"] <= 8 for r in log["frames"][1:]), log["frames"]
     # the first control point moves linearly to its full displacement
@@ -103,37 +103,37 @@ def test_replay_writes_frames_and_a_warm_started_drag_log(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("method", p2p.available())
-def test_every_method_replays_a_short_drag(method, tmp_path, bar_view):
-    view = bar_view if method == "thickness" else viewer_p2p.build_view("bar", method, **SMALL)
+def test_every_method_replays_a_short_drag(method, tmp_path, rectangle_view):
+    view = rectangle_view if method == "thickness" else viewer_p2p.build_view("rectangle", method, **SMALL)
     try:
         start = len(view.history)
         records = view.replay(2, tmp_path, drag=(0.0, 0.2))
         assert len(view.history) == start + 2
-        assert all(r["residual"] <= 1e-9 * BAR.diameter for r in records)
+        assert all(r["residual"] <= 1e-9 * RECTANGLE.diameter for r in records)
         assert len(list(tmp_path.glob("frame_*.png"))) == 2
         np.testing.assert_allclose(view.result.map(view.control_points), view.targets, atol=1e-8)
     finally:
-        if view is not bar_view:
+        if view is not rectangle_view:
             view.close()
 
 
-def test_sphere_widget_drag_solves_warm_started_and_redraws(bar_view):
-    widgets = bar_view.add_widgets()
-    assert len(widgets) == len(bar_view.control_points)
-    before = bar_view.screenshot()
-    solves = len(bar_view.history)
+def test_sphere_widget_drag_solves_warm_started_and_redraws(rectangle_view):
+    widgets = rectangle_view.add_widgets()
+    assert len(widgets) == len(rectangle_view.control_points)
+    before = rectangle_view.screenshot()
+    solves = len(rectangle_view.history)
     # what dragging does: the widget moves, VTK fires its interaction event
     widgets[1].SetCenter(2.0, 0.7, 0.3)
     widgets[1].InvokeEvent(vtk.vtkCommand.InteractionEvent)
-    assert len(bar_view.history) == solves + 1
-    np.testing.assert_allclose(bar_view.targets[1], [2.0, 0.7])
+    assert len(rectangle_view.history) == solves + 1
+    np.testing.assert_allclose(rectangle_view.targets[1], [2.0, 0.7])
     assert widgets[1].GetCenter()[2] == pytest.approx(0.04)  # held in the plane
-    assert bar_view.result.iterations <= 8
-    assert np.abs(bar_view.screenshot().astype(int) - before).mean() > 0.5
+    assert rectangle_view.result.iterations <= 8
+    assert np.abs(rectangle_view.screenshot().astype(int) - before).mean() > 0.5
 
 
-def test_a_failed_solve_in_the_window_keeps_the_previous_state(bar_view):
-    view = viewer_p2p.build_view("bar", "thickness", options={"scheme": bar_view.deformer.scheme,
+def test_a_failed_solve_in_the_window_keeps_the_previous_state(rectangle_view):
+    view = viewer_p2p.build_view("rectangle", "thickness", options={"scheme": rectangle_view.deformer.scheme,
                                                             "max_iterations": 1}, **SMALL)
     try:
         previous = view.result
@@ -148,7 +148,7 @@ def test_a_failed_solve_in_the_window_keeps_the_previous_state(bar_view):
 # ------------------------------------------------------------------ errors
 @pytest.mark.parametrize("argv, pattern", [
     (["--method", "nope"], r"unknown p2p method 'nope'; available: .*thickness.*vhm"),
-    (["--cage", "nope"], r"cage 'nope' is neither a built-in cage \(.*bar.*\) nor an existing file"),
+    (["--cage", "nope"], r"cage 'nope' is neither a built-in cage \(.*rectangle.*\) nor an existing file"),
     (["--points", "1,0.5;3"], r"--points: pair 1 is '3', expected two numbers 'x,y'"),
     (["--points", "0.5,0.5;9,9"], r"--points: control_points must lie strictly inside the cage: row 1, "
                                   r"\[9.0, 9.0\], is outside it"),
@@ -185,15 +185,15 @@ def test_list(capsys):
     out = capsys.readouterr().out
     for name in p2p.available():
         assert f"  {name}" in out
-    assert "  bar  (18 vertices)" in out
+    assert "  rectangle  (18 vertices)" in out
 
 
 # ------------------------------------------------------------------ no display
 def test_no_window_is_an_error_that_says_how_to_get_images(capsys, monkeypatch):
-    cli_checks.no_window_is_an_error(capsys, monkeypatch, viewer_p2p.cli, ["--cage", "bar"], "viewer.p2p",
+    cli_checks.no_window_is_an_error(capsys, monkeypatch, viewer_p2p.cli, ["--cage", "rectangle"], "viewer.p2p",
                                      r"--screenshot FILE.*--replay STEPS --out DIR")
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="DISPLAY decides only on Linux")
 def test_no_display_from_the_command_line():
-    cli_checks.no_display_from_the_command_line("compare.viewer.p2p", ["--cage", "bar"], "viewer.p2p")
+    cli_checks.no_display_from_the_command_line("compare.viewer.p2p", ["--cage", "rectangle"], "viewer.p2p")

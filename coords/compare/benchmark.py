@@ -17,7 +17,7 @@ machine and on its load: run it on an idle machine.
 for ``biharmonic_bem`` against mean value coordinates cached the same way (the ceiling) and
 against recomputing the coordinates every frame; target >= 100 fps for ours.
 
-``p2p`` (:func:`run_p2p`): the scripted drag ``coords.p2p.shapes.drag("giraffe", "fig7", k,
+``p2p`` (:func:`run_p2p`): the scripted drag ``coords.shapes.packaged.drag("giraffe", "fig7", k,
 steps)``, k = 1..steps (101 cage vertices, 202 unknowns, 6 control points), every solve
 warm-started from the previous frame; medians and 95th percentiles over the steps.  Ours
 (``thickness``, ``biharmonic_bem`` at its defaults, its solve on one BLAS thread): the build,
@@ -55,17 +55,10 @@ import time
 import numpy as np
 
 import coords
-from coords import _progress
+from coords import _progress, shapes
 from coords._progress import heartbeat
 from coords._validate import choice, integer
 from coords.geometry import triangle_doubled_areas
-
-
-def benchmark_cage(m: int) -> np.ndarray:
-    """A non-convex, star-shaped 'flower' cage with m vertices inside [-1.3, 1.3]²."""
-    theta = np.linspace(0.0, 2.0 * np.pi, m, endpoint=False)
-    radius = 1.0 + 0.3 * np.cos(5.0 * theta)
-    return np.column_stack([radius * np.cos(theta), radius * np.sin(theta)])
 
 
 def grid_points(cage: coords.Cage, n: int) -> np.ndarray:
@@ -108,7 +101,7 @@ def bem_setup(grid: int, vertices: int, repeat: int) -> tuple[coords.Cage, np.nd
     integer(vertices, "vertices", minimum=3)
     integer(repeat, "repeat", minimum=1)
     integer(grid, "grid", minimum=2)
-    cage = coords.Cage(benchmark_cage(vertices))
+    cage = coords.Cage(shapes.flower(vertices))
     points = grid_points(cage, grid)
     if len(points) == 0:
         raise ValueError(f"grid: a {grid}x{grid} grid has no point inside the cage; use a larger grid")
@@ -456,19 +449,19 @@ def run_p2p(steps: int = 20, arap_vertices: int = 5000, first: int | None = None
         ``ARAP_ACCURACIES[0]``).
     """
     import coords.p2p as p2p
-    from coords.p2p import shapes
+    from coords.shapes import packaged
     from coords.p2p.mesh import HandleMesh
 
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
         raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
     if first is not None and not 1 <= first <= steps:
         raise ValueError(f"first must be None or in 1..steps ({steps}), got {first!r}")
-    cage = shapes.load_shape(P2P_SHAPE)
-    points = shapes.control_points(P2P_SHAPE, P2P_SETUP)
-    frames = [shapes.drag(P2P_SHAPE, P2P_SETUP, k, steps) for k in range(1, (first or steps) + 1)]
+    cage = packaged.load(P2P_SHAPE)
+    points = packaged.control_points(P2P_SHAPE, P2P_SETUP)
+    frames = [packaged.drag(P2P_SHAPE, P2P_SETUP, k, steps) for k in range(1, (first or steps) + 1)]
     # warm-up: compile the numba kernels (and a first solve) outside the timed region, on the
     # bar (the giraffe's own build would double the benchmark's time)
-    bar, bar_points = shapes.load_shape("bar"), shapes.control_points("bar", "three")
+    bar, bar_points = packaged.load("bar"), packaged.control_points("bar", "three")
     warm = p2p.make("thickness", bar, bar_points)
     warm.solve(bar_points).map(bar_points)
 
@@ -666,7 +659,7 @@ def run_robustness(drags: int = 20, seed: int = 0, shapes_: tuple = ROBUST_SHAPE
     rng = np.random.default_rng(seed)
     out = {"drags": drags, "frames": ROBUST_FRAMES, "seed": seed, "shapes": {}}
     for shape in shapes_:
-        cage = shapes.load_shape(shape)
+        cage = packaged.load(shape)
         mesh = triangulate(cage, cage.area / (1.2 * ROBUST_MESH_VERTICES), "robustness mesh")
         V, F = mesh.vertices, mesh.triangles
         scheme = coords.make("biharmonic_bem", cage)

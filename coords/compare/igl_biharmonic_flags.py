@@ -9,7 +9,7 @@ import time
 import numpy as np
 import coords
 from coords import shapes
-from coords.random_polygons import random_star_polygon, first_well_shaped
+from coords.shapes.random import random_star_polygon, first_well_shaped
 
 def measure(label, v, **opt):
     t0 = time.perf_counter()
@@ -31,11 +31,11 @@ def measure(label, v, **opt):
 def main():
     out = []
     for name in shapes.BUILTIN:
-        out.append(measure(name, shapes.builtin(name)))
-        out.append(measure(name + "-cw", shapes.builtin(name)[::-1].copy()))
+        out.append(measure(name, shapes.builtin.vertices(name)))
+        out.append(measure(name + "-cw", shapes.builtin.vertices(name)[::-1].copy()))
     for name in ["square", "l_shape", "star"]:
-        out.append(measure(name + "-fine", shapes.builtin(name), max_area=coords.Cage(shapes.builtin(name)).area / 32000))
-        out.append(measure(name + "-g.75", shapes.builtin(name), grading=0.75))
+        out.append(measure(name + "-fine", shapes.builtin.vertices(name), max_area=coords.Cage(shapes.builtin.vertices(name)).area / 32000))
+        out.append(measure(name + "-g.75", shapes.builtin.vertices(name), grading=0.75))
     rng = np.random.default_rng(0)
     for i in range(20):
         out.append(measure(f"star{i}", random_star_polygon(rng, int(rng.integers(5, 16)))))

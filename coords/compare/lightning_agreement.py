@@ -32,10 +32,10 @@ LADDER = (0.12, 0.06, 0.03, 0.015)
 def cage_named(name: str) -> coords.Cage:
     """A built-in cage, or ``random:SEED:M`` (a random simple polygon, angles >= 5°)."""
     if name.startswith("random:"):
-        from coords.random_polygons import first_well_shaped
+        from coords.shapes.random import first_well_shaped
         _, seed, m = name.split(":")
         return coords.Cage(first_well_shaped(int(seed), int(m), 0.01, 5.0))
-    return coords.Cage(shapes.builtin(name))
+    return coords.Cage(shapes.builtin.vertices(name))
 
 
 def inner_points(cage: coords.Cage, n: int = 400) -> np.ndarray:

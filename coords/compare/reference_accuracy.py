@@ -6,7 +6,7 @@ For every cage: points at >= 2% and >= 8% of the diameter from the boundary (400
 plus, at each vertex, the point on its bisector at exactly that distance: the hardest ones),
 the reference's self-convergence estimate (max over points and columns, α and β/diameter), its
 agreement with the second method, the triangle counts and the seconds taken.  Random polygons
-are ``coords.random_polygons.random_simple_polygon`` with the seed and vertex count in the name
+are ``coords.shapes.random.random_simple_polygon`` with the seed and vertex count in the name
 (``rand<seed>_<m>``), rejected until well shaped (edges and clearances >= 1% of the diameter,
 angles >= 5°), as in ``tests/test_reference.py``.
 """
@@ -28,7 +28,7 @@ DEFAULT_CAGES = ("l_shape", "pants", "rand0_6", "rand4_10", "rand2_20", "rand0_4
 
 def random_polygon(seed: int, m: int) -> np.ndarray:
     """(m, 2) vertices: the first well-shaped random simple polygon drawn with ``seed``."""
-    from coords.random_polygons import first_well_shaped
+    from coords.shapes.random import first_well_shaped
 
     return first_well_shaped(seed, m, 0.01, 5.0)
 
@@ -38,7 +38,7 @@ def cage_named(name: str) -> coords.Cage:
     if name.startswith("rand"):
         seed, m = map(int, name[4:].split("_"))
         return coords.Cage(random_polygon(seed, m))
-    return coords.Cage(shapes.builtin(name))
+    return coords.Cage(shapes.builtin.vertices(name))
 
 
 def bisector_points(cage: coords.Cage, distance: float) -> np.ndarray:

@@ -16,7 +16,7 @@ with the rate log2(previous difference / difference) (the mesh size halves per l
 
 ``--promises``: the worst partition-of-unity and identity residuals (the latter relative to the
 diameter) of the schemes at their defaults over the 7 built-in cages and 30 random polygons
-(15 simple, 15 star-shaped, ``coords.random_polygons``, seeds 0-14), at 400 interior points each.
+(15 simple, 15 star-shaped, ``coords.shapes.random``, seeds 0-14), at 400 interior points each.
 
 ``--reflex-corner``: the error of the schemes at their default ``max_area`` for each grading
 exponent and ``singular`` value at the 97 points 0.1, 0.2 and 0.35 from the L's reflex corner of
@@ -57,9 +57,9 @@ def promise_residuals(scheme: str, singular: str) -> tuple[float, float, str]:
     """Worst (partition of unity, identity / diameter) residual over the built-in cages and 30
     random polygons at the scheme's defaults, and the cage where the worst one occurred."""
     from coords import shapes
-    from coords.random_polygons import random_simple_polygon, random_star_polygon, well_shaped
+    from coords.shapes.random import random_simple_polygon, random_star_polygon, well_shaped
 
-    cages = [(name, shapes.builtin(name)) for name in sorted(shapes.BUILTIN)]
+    cages = [(name, shapes.builtin.vertices(name)) for name in sorted(shapes.BUILTIN)]
     for kind, draw in (("simple", random_simple_polygon), ("star", random_star_polygon)):
         for seed in range(15):
             rng = np.random.default_rng(seed)

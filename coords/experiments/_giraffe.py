@@ -1,4 +1,4 @@
-"""Named parts of the packaged giraffe (``coords.p2p.shapes.load_shape("giraffe")``), in source
+"""Named parts of the packaged giraffe (``coords.shapes.packaged.load("giraffe")``), in source
 coordinates, for the metrics of the giraffe figures (paper Figs. 7 and 9).
 
 The outline (body 0-4.2 × 2.5-4.2, legs 0.3-0.4 wide down to y = 0, neck up and forward to

@@ -8,7 +8,7 @@ Set-up (the generator, samples and strict counts fixed before any outcome was se
 noise-aware metric added after the strict count was seen to score the provably non-negative
 harmonic coordinates 0.66-1.0, i.e. to count discretisation noise):
 
-* Generator: ``polygon(seed, index, size, kind)`` below, from ``coords.random_polygons``.  Polygon
+* Generator: ``polygon(seed, index, size, kind)`` below, from ``coords.shapes.random``.  Polygon
   ``index`` of a sweep with master ``SEED`` = 2012 has size ``sizes(SEED, n)[index]`` (drawn
   uniformly from 4..64 by ``np.random.default_rng(SEED)``) and kind ``KINDS[index % 3]``:
 
@@ -188,7 +188,7 @@ def schedule(seed: int, n: int, max_size: int = MAX_SIZE) -> list[tuple[int, int
 
 def polygon(seed: int, index: int, size: int, kind: str) -> np.ndarray:
     """(size, 2) vertices of polygon ``index`` (see the module docstring)."""
-    from coords.random_polygons import first_well_shaped, random_star_polygon, well_shaped
+    from coords.shapes.random import first_well_shaped, random_star_polygon, well_shaped
 
     s = polygon_seed(seed, index)
     if kind == "simple":

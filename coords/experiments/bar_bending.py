@@ -1,7 +1,7 @@
 """Paper Fig. 5: bending a bar by prescribing a circular boundary; harmonic vs biharmonic s_j = 1.
 
 Set-up (fixed before any outcome was seen): the bar [0, 4] x [0, 1] with 8 edges along each
-long side (``coords.shapes.bar``); every vertex (x, y) goes to the annulus sector around
+long side (``coords.shapes.rectangle``); every vertex (x, y) goes to the annulus sector around
 c = (2, 0.5 - R) with R = 4 / (π/2) (a quarter-circle bend that keeps the length of the
 centre line): ``c + (R + y - 0.5)(sin φ, cos φ)``, ``φ = (x - 2) / R``.  Harmonic:
 ``harmonic_bem``; biharmonic: ``biharmonic_bem`` with d_j = n̂'_j (Sec. 5.1); both BEM schemes at
@@ -49,7 +49,7 @@ def bend(points: np.ndarray) -> np.ndarray:
 
 
 def run(out_dir, quick: bool = False) -> dict:
-    source = shapes.bar(LENGTH, HEIGHT, PER_SIDE)
+    source = shapes.rectangle(LENGTH, HEIGHT, PER_SIDE)
     cage = coords.Cage(source)
     target = bend(source)
     tri = checker_mesh(cage, 0.25, 60 if quick else 200)

@@ -2,7 +2,7 @@
 thickness-preserving biharmonic deformation.
 
 Set-up (fixed before any outcome was seen; the paper's words): the packaged bar (10 × 1,
-``coords.p2p.shapes.load_shape("bar")``), control points "two at the far ends and one in the
+``coords.shapes.packaged.load("bar")``), control points "two at the far ends and one in the
 middle" (set-up ``"three"``), the middle one dragged up by 2 (``drag("bar", "three", ...)``) in
 ``STEPS`` warm-started frames; the ends stay.  Methods: ``arap`` (libigl, control points as
 fixed mesh vertices), ``vhm`` (Cauchy coordinates, ∫|f''|² on the boundary) and ``thickness``
@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coords.p2p import shapes as p2p_shapes
+from coords.shapes import packaged
 import coords
 from coords.compare.plotting import checker_mesh, figure_title, plt, readable, zoom_frame
 from ._common import claim, explain, write_result
@@ -171,11 +171,11 @@ def self_intersections(curve) -> np.ndarray:
 
 
 def run(out_dir, quick: bool = False, drag_height: float | None = None) -> dict:
-    cage = p2p_shapes.load_shape("bar")
-    points = p2p_shapes.control_points("bar", "three")
+    cage = packaged.load("bar")
+    points = packaged.control_points("bar", "three")
     steps = 4 if quick else STEPS
-    frames = [p2p_shapes.drag("bar", "three", k, steps) for k in range(1, steps + 1)]
-    rest = p2p_shapes.control_points("bar", "three")
+    frames = [packaged.drag("bar", "three", k, steps) for k in range(1, steps + 1)]
+    rest = packaged.control_points("bar", "three")
     if drag_height is not None:  # a reading of the set-up: the middle point dragged this far up
         frames = [rest + (f - rest) * (drag_height / (frames[-1] - rest)[1, 1]) for f in frames]
     curve = boundary_curve(cage)

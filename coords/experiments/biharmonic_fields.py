@@ -48,7 +48,7 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str = "biharmonic_bem")
     measured, claims, settings = {}, [], {}
     for row, (case, j, k) in enumerate(cases):
         if isinstance(case, str):
-            cage_name, cage_obj = case, coords.Cage(shapes.builtin(case))
+            cage_name, cage_obj = case, coords.Cage(shapes.builtin.vertices(case))
         else:
             cage_name, cage_obj = case
         sample = measurement_sample(cage_obj, resolution)

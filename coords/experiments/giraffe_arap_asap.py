@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coords.p2p import shapes as p2p_shapes
+from coords.shapes import packaged
 from coords.compare.plotting import plt, readable
 from . import _giraffe as giraffe
 from ._common import claim, explain, write_result
@@ -73,10 +73,10 @@ def part_metrics(result, cage, regions) -> dict:
 
 
 def run(out_dir, quick: bool = False) -> dict:
-    cage = p2p_shapes.load_shape("giraffe")
-    points = p2p_shapes.control_points("giraffe", SETUP)
+    cage = packaged.load("giraffe")
+    points = packaged.control_points("giraffe", SETUP)
     steps = 4 if quick else STEPS
-    frames = [p2p_shapes.drag("giraffe", SETUP, k, steps) for k in range(1, steps + 1)]
+    frames = [packaged.drag("giraffe", SETUP, k, steps) for k in range(1, steps + 1)]
     regions = giraffe.regions(cage, 1500 if quick else 6000)
     tri = sample_mesh(cage, quick, 0.3)
     measured, results, deformers = run_methods(

@@ -2,7 +2,7 @@
 biharmonic deformation, for three configurations of the control points.
 
 Set-up (fixed before any outcome was seen): the packaged giraffe and its scripted drags
-(``coords.p2p.shapes``), ``STEPS`` warm-started frames each:
+(``coords.shapes.packaged``), ``STEPS`` warm-started frames each:
 
 * ``"fig7"`` (pulled apart): head 1.5 up and forward, tail tip 0.5 back; the neck and tail
   should lengthen;
@@ -29,7 +29,7 @@ import numpy as np
 
 import coords
 import coords.p2p as p2p
-from coords.p2p import shapes as p2p_shapes
+from coords.shapes import packaged
 from coords.compare.plotting import figure_title, plt, readable
 from . import _giraffe as giraffe
 from ._common import claim, write_result
@@ -67,15 +67,15 @@ def measure(result, cage, regions) -> dict:
 
 
 def run(out_dir, quick: bool = False) -> dict:
-    cage = p2p_shapes.load_shape("giraffe")
+    cage = packaged.load("giraffe")
     scheme = coords.make("biharmonic_bem", cage)
     steps = 4 if quick else STEPS
     regions = giraffe.regions(cage, 1500 if quick else 6000)
     tri = sample_mesh(cage, quick, 0.3)
     measured, results = {}, {}
     for setup in SETUPS:
-        points = p2p_shapes.control_points("giraffe", setup)
-        frames = [p2p_shapes.drag("giraffe", setup, k, steps) for k in range(1, steps + 1)]
+        points = packaged.control_points("giraffe", setup)
+        frames = [packaged.drag("giraffe", setup, k, steps) for k in range(1, steps + 1)]
         for method in METHODS:
             options = {"scheme": scheme} if method == "thickness" else {}
             result, log = drag(p2p.make(method, cage, points, **options), frames)
@@ -120,8 +120,8 @@ def run(out_dir, quick: bool = False) -> dict:
     result = {
         "paper": PAPER,
         "parameters": {"shape": "giraffe", "setups": SETUPS, "steps": steps, "methods": METHODS,
-                       "control_points": {s: p2p_shapes.control_points("giraffe", s) for s in SETUPS},
-                       "targets": {s: p2p_shapes.drag("giraffe", s, steps, steps) for s in SETUPS},
+                       "control_points": {s: packaged.control_points("giraffe", s) for s in SETUPS},
+                       "targets": {s: packaged.drag("giraffe", s, steps, steps) for s in SETUPS},
                        "length_tolerance": LENGTH_TOL, "artifact_factor": ARTIFACT_FACTOR,
                        "bend_deg": BEND_DEG, "thickness_scheme": "biharmonic_bem (defaults)",
                        "quick": quick},

@@ -344,7 +344,7 @@ def _plot(table, profile, smooth):
 def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> dict:
     """``cage``: (label, Cage) instead of the built-in four; ``scheme``: only this scheme (a BEM
     scheme runs in both formulations)."""
-    cages = {c: coords.Cage(shapes.builtin(c)) for c in CAGES} if cage is None else dict([cage])
+    cages = {c: coords.Cage(shapes.builtin.vertices(c)) for c in CAGES} if cage is None else dict([cage])
     names = coords.available() if scheme is None else [scheme]
     table = {}
     for cage_name, cage_obj in cages.items():

@@ -102,7 +102,7 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
     """``cage``: (label, Cage) instead of the five built-in ones (also drawn, vertex 0 and edge 0);
     ``scheme``: only this scheme."""
     n_points = 500 if quick else 4000
-    cages = {c: coords.Cage(shapes.builtin(c)) for c in CAGES} if cage is None else dict([cage])
+    cages = {c: coords.Cage(shapes.builtin.vertices(c)) for c in CAGES} if cage is None else dict([cage])
     names = coords.available() if scheme is None else [scheme]
     rows = entries(names)
     table, built = {}, {}
@@ -119,7 +119,7 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
     # ---- figure: one vertex's α and one edge's β for every scheme, same colour scale
     if cage is None:
         cage_name, j, k = FIGURE_CASE
-        cage = coords.Cage(shapes.builtin(cage_name))
+        cage = coords.Cage(shapes.builtin.vertices(cage_name))
     else:
         (cage_name, cage), j, k = cage, 0, 0
     tri = render_mesh(cage, 40 if quick else 110)

@@ -3,7 +3,7 @@ bounded biharmonic weights + linear blend skinning (BBW, Jacobson et al. 2011) w
 and with hand-set rotations.
 
 Set-up (fixed before any outcome was seen): the packaged snake
-(``coords.p2p.shapes.load_shape("snake")``), set-up ``"fig11"`` (five control points on the
+(``coords.shapes.packaged.load("snake")``), set-up ``"fig11"`` (five control points on the
 centre line at arc lengths 0.5, 2.5, 5.0, 7.5, 9.5 of 10), the scripted drag
 ``drag("snake", "fig11", k, STEPS)``: the centre line's heading blended from the S (bend 0)
 to a gentle C (bend 1) at constant arc length, in ``STEPS`` warm-started frames (4 in quick
@@ -14,7 +14,7 @@ mode).  Methods:
 * ``bbw_lbs`` with hand-set rotations, scales 1 (:func:`hand_set_rotations`): the rotation of
   control point i at a frame of bend t is the change of the centre line's tangent angle at
   the control point's arc length s_i between rest and that frame, from the construction the
-  drag uses (``coords.data.make_shapes.snake_heading``):
+  drag uses (``coords.shapes.packaged.snake_heading``):
   ``θ_i(t) = snake_heading(s_i, bend=t) − snake_heading(s_i, bend=0)`` (the drag translates
   the control points as a set but does not rotate them, so this is the tangent's rotation).
   These are the same weights as the automatic variant (``with_rotations``), one direct solve
@@ -50,8 +50,7 @@ from __future__ import annotations
 import numpy as np
 
 import coords.p2p as p2p
-from coords.data import make_shapes
-from coords.p2p import shapes as p2p_shapes
+from coords.shapes import packaged
 from coords.compare.plotting import figure_title, plt
 from ._common import claim, explain, write_result
 from ._p2p import area_ratio, draw_result, jacobians, polyline_length, sample_mesh
@@ -105,14 +104,14 @@ WHY = {
 def hand_set_rotations(bend: float) -> np.ndarray:
     """(b,) hand-set rotations (radians): the change of the centre line's tangent angle at each
     control point's arc length from rest (bend 0) to ``bend``."""
-    s = np.array(p2p_shapes.SNAKE_ARC_LENGTHS)
-    return make_shapes.snake_heading(s, bend=bend) - make_shapes.snake_heading(s, bend=0.0)
+    s = np.array(packaged.SNAKE_ARC_LENGTHS)
+    return packaged.snake_heading(s, bend=bend) - packaged.snake_heading(s, bend=0.0)
 
 
 def centre_frame(s: np.ndarray):
     """Rest centre-line points, unit tangents and left normals at arc lengths s."""
-    c = make_shapes.centre_line(s, make_shapes.snake_heading)
-    theta = make_shapes.snake_heading(s)
+    c = packaged.centre_line(s, packaged.snake_heading)
+    theta = packaged.snake_heading(s)
     return (c, np.column_stack([np.cos(theta), np.sin(theta)]),
             np.column_stack([-np.sin(theta), np.cos(theta)]))
 
@@ -131,8 +130,8 @@ def regions(cage, count: int) -> dict[str, np.ndarray]:
     """Uniform interior samples of the whole shape and of the body band (see the docstring)."""
     pts = cage.sample_interior(count, seed=0)
     pts = pts[cage.boundary_distance(pts) >= MARGIN]
-    s = np.linspace(0.0, make_shapes.SNAKE_LENGTH, _CENTRE_SAMPLES)
-    c = make_shapes.centre_line(s, make_shapes.snake_heading)
+    s = np.linspace(0.0, packaged.SNAKE_LENGTH, _CENTRE_SAMPLES)
+    c = packaged.centre_line(s, packaged.snake_heading)
     nearest = np.argmin(((pts[:, None, :] - c[None, :, :]) ** 2).sum(axis=-1), axis=1)
     arc = s[nearest]
     return {"whole": pts, "body": pts[(arc >= BODY_FROM) & (arc <= BODY_TO)]}
@@ -171,10 +170,10 @@ def measure(result, cage, regions_, rest_sections) -> dict:
 
 
 def run(out_dir, quick: bool = False) -> dict:
-    cage = p2p_shapes.load_shape("snake")
-    points = p2p_shapes.control_points("snake", SETUP)
+    cage = packaged.load("snake")
+    points = packaged.control_points("snake", SETUP)
     steps = 4 if quick else STEPS
-    frames = [p2p_shapes.drag("snake", SETUP, k, steps) for k in range(1, steps + 1)]
+    frames = [packaged.drag("snake", SETUP, k, steps) for k in range(1, steps + 1)]
     regions_ = regions(cage, 1500 if quick else 6000)
     rest_sections = sections()
     tri = sample_mesh(cage, quick, 0.25)
@@ -259,7 +258,7 @@ def run(out_dir, quick: bool = False) -> dict:
     result = {
         "paper": PAPER,
         "parameters": {"shape": "snake", "setup": SETUP, "control_points": points,
-                       "arc_lengths": p2p_shapes.SNAKE_ARC_LENGTHS, "targets": frames[-1],
+                       "arc_lengths": packaged.SNAKE_ARC_LENGTHS, "targets": frames[-1],
                        "steps": steps, "methods": METHODS,
                        "hand_set_rule": "theta_i = snake_heading(s_i, bend) - "
                                         "snake_heading(s_i, 0), scales 1",

@@ -57,7 +57,7 @@ def compile_group(name: str) -> float:
     from coords import shapes
 
     start = time.perf_counter()
-    cage = coords.Cage(shapes.builtin("l_shape"))
+    cage = coords.Cage(shapes.builtin.vertices("l_shape"))
     point_sets = _points(cage)
     for entry in GROUPS[name]:
         scheme_name, _, formulation = entry.partition(":")

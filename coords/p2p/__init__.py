@@ -1,7 +1,7 @@
 """Point-to-point deformation methods behind one interface (paper Sec. 5.4 and its baselines).
 
 >>> import coords, coords.p2p
->>> cage = coords.shapes.bar()
+>>> cage = coords.shapes.rectangle()
 >>> deformer = coords.p2p.make("mls_rigid", cage, [[0.5, 0.5], [2.0, 0.5], [3.5, 0.5]])
 >>> result = deformer.solve([[0.5, 0.5], [2.0, 1.0], [3.5, 0.5]])
 >>> result.map([[2.0, 0.5]]).round(6).tolist()
@@ -31,8 +31,8 @@ for _name, _module in MODULES.items():
     METHODS.declare(_name, _module)
 METHODS.load_all()
 
-#: submodules reachable as ``coords.p2p.NAME``; those the methods did not import (``shapes``,
-#: the packaged shapes, read from SVG with the ``io`` extra) are imported on first access
-SUBMODULES = ("arap", "base", "bbw_lbs", "fit", "mesh", "mls", "shapes", "thickness", "vhm")
+#: submodules reachable as ``coords.p2p.NAME`` (the point-to-point shapes, their control points
+#: and drags are :mod:`coords.shapes.packaged`)
+SUBMODULES = ("arap", "base", "bbw_lbs", "fit", "mesh", "mls", "thickness", "vhm")
 
 __getattr__, __dir__ = _submodule_attributes(__name__, SUBMODULES, globals())

@@ -20,7 +20,7 @@ from ..options import Option
 
 #: Mesh vertices per unit of ``cage.area / max_area``.  Triangle's 30° meshes have triangles of
 #: about 0.6 of the area bound on average; measured 1681 vertices for area/2000 and 4124 for
-#: area/5000 on ``shapes.bar`` (ratio 0.83), so the bound is scaled by this to hit ``vertices``.
+#: area/5000 on ``shapes.rectangle`` (ratio 0.83), so the bound is scaled by this to hit ``vertices``.
 VERTEX_RATIO = 0.83
 #: Points interpolated per chunk: point location holds (chunk, 8, 3, 2) floats (~25 MB here).
 CHUNK = 1 << 16

@@ -12,11 +12,11 @@ middle control point moves up by 2 in steps, each solve warm-started from the pr
 import matplotlib.pyplot as plt
 
 import coords.p2p as p2p
-from coords.p2p import shapes
+from coords.shapes import packaged
 from coords.compare.plotting import checker_mesh, draw_cage, draw_deformed
 
-cage = shapes.load_shape("bar")                      # 44 vertices, [0, 10] x [0, 1]
-points = shapes.control_points("bar", "three")       # (3, 2)
+cage = packaged.load("bar")                          # 44 vertices, [0, 10] x [0, 1]
+points = packaged.control_points("bar", "three")     # (3, 2)
 steps = 4
 
 # the bar triangulated along the lines of a checkerboard of 0.5 squares (the texture)
@@ -28,11 +28,11 @@ for ax, name in zip(axes, ["thickness", "mls_rigid"]):
     deformer = p2p.make(name, cage, points)
     result = None
     for step in range(1, steps + 1):
-        result = deformer.solve(shapes.drag("bar", "three", step, steps), warm_start=result)
+        result = deformer.solve(packaged.drag("bar", "three", step, steps), warm_start=result)
     print(f"{name}: residual {result.residual:.1e}, energy {result.energy:.3g}, "
           f"{result.iterations} iterations in the last step")
     draw_deformed(ax, tri, result.map(samples))
-    targets = shapes.drag("bar", "three", steps, steps)
+    targets = packaged.drag("bar", "three", steps, steps)
     ax.plot(targets[:, 0], targets[:, 1], "ro")
     if result.target_vertices is not None:
         draw_cage(ax, result.target_vertices, color="r", lw=0.6)

@@ -3,7 +3,7 @@
 ::
 
     python -m compare.viewer --cage l_shape --scheme biharmonic_bem --vertex 3 --deform
-    python -m compare.viewer.p2p --cage bar --method thickness
+    python -m compare.viewer.p2p --cage rectangle --method thickness
 
 Modules:
 

@@ -158,7 +158,7 @@ def check_png(filename, flag: str = "--screenshot") -> Path:
 
 def cage_listing() -> list[str]:
     """``--list`` lines of the built-in cages and their vertex counts."""
-    return ["built-in cages:"] + [f"  {name}  ({len(shapes.builtin(name))} vertices)"
+    return ["built-in cages:"] + [f"  {name}  ({len(shapes.builtin.vertices(name))} vertices)"
                                   for name in sorted(shapes.BUILTIN)]
 
 

@@ -3,7 +3,7 @@
 * :func:`add_field_widgets` -- sliders and check boxes of the coordinate view
   (:class:`coords.compare.viewer.field.FieldView`);
 * :func:`add_control_point_widgets` -- one sphere widget per control point of the p2p view
-  (:class:`coords.compare.viewer.p2p.P2PView`).
+  (:class:`coords.compare.viewer.p2p.view.P2PView`).
 
 A widget cannot refuse a value, so a request the view refuses (an exception) becomes a status
 message in the view and the previous picture stays.
@@ -111,7 +111,7 @@ def add_control_point_widgets(view, color: str, radius: float) -> list:
 
     Parameters
     ----------
-    view : coords.compare.viewer.p2p.P2PView
+    view : coords.compare.viewer.p2p.view.P2PView
     color : str
     radius : float
         Sphere radius in shape units.

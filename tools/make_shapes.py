@@ -1,9 +1,13 @@
 """Generate the packaged point-to-point shapes ``bar.svg``, ``giraffe.svg`` and ``snake.svg``.
 
-The SVG files next to this script are its output; regenerate them with::
+The files ``coords/shapes/data/*.svg`` are its output; from the checkout's root, regenerate
+them with::
 
-    python -m coords.data.make_shapes            # writes into coords/data/
-    python -m coords.data.make_shapes OUTDIR     # writes into OUTDIR
+    python tools/make_shapes.py            # writes into coords/shapes/data/
+    python tools/make_shapes.py OUTDIR     # writes into OUTDIR
+
+This script is part of the checkout, not of the installed package: the library reads only the
+SVG files (:mod:`coords.shapes.packaged`), which also defines the snake's centre line used here.
 
 The construction is deterministic (fixed key points and closed-form curves, coordinates rounded
 to :data:`DECIMALS` decimals), so the output is byte-identical from run to run.
@@ -28,8 +32,8 @@ Shapes (the paper's point-to-point figures, Weber, Poranne and Gotsman 2012, Sec
 ``snake``  (Fig. 11)
     A band around an S-shaped centre line of length :data:`SNAKE_LENGTH`, whose heading is
     ``SNAKE_TURN * cos(2 pi s / L)`` (one inflection, in the middle) with the head turned
-    forward by ``SNAKE_NOD`` (:func:`snake_heading`); half-width
-    :func:`snake_half_width`: a tail that tapers to a rounded tip, a body of constant width,
+    forward by ``SNAKE_NOD`` (:func:`~coords.shapes.packaged.snake_heading`); half-width
+    :func:`~coords.shapes.packaged.snake_half_width`: a tail that tapers to a rounded tip, a body of constant width,
     a slight neck and a wider, rounded head.  (The paper's snake wears glasses; they are
     left out, the outline is a single simple polygon.)
 """
@@ -39,9 +43,16 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+if __name__ == "__main__":  # run as a script: use the coords of this checkout, not an installed one
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
 import numpy as np
 
-from ..geometry import canonical_order
+from coords.geometry import canonical_order
+from coords.shapes.packaged import SNAKE_LENGTH, centre_line, snake_half_width, snake_heading
+
+#: Where the packaged SVG files live (the default output folder).
+DATA = Path(__file__).resolve().parents[1] / "coords" / "shapes" / "data"
 
 #: Decimals kept in every coordinate (and written to the SVG files).
 DECIMALS = 4
@@ -117,59 +128,10 @@ def giraffe() -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------- snake
-#: Centre-line length, largest heading (radians) and number of centre-line samples per side.
-SNAKE_LENGTH, SNAKE_TURN, SNAKE_SAMPLES = 10.0, 1.2, 44
-#: Head turn (radians) forward at the end of the S, and total turn of the straightened C.
-SNAKE_NOD, SNAKE_C_TURN = 0.7, 1.6
-#: Half-width of the body, of the head, and length of the tapering tail.
-SNAKE_BODY, SNAKE_HEAD, SNAKE_TAIL = 0.3, 0.55, 1.6
+#: Centre-line samples per side of the outline.
+SNAKE_SAMPLES = 44
 #: How far the snout reaches beyond the last centre-line sample.
 SNAKE_SNOUT = 0.6
-
-
-def snake_heading(s, bend: float = 0.0):
-    """Heading (radians) of the snake's centre line at arc length ``s`` (tail at s = 0).
-
-    ``bend = 0`` is the packaged S: ``SNAKE_TURN cos(2 pi s / L)`` (heading up at both ends,
-    down in the middle: one inflection), with the head turned forward by ``SNAKE_NOD`` over its
-    last 2 units.  ``bend = 1`` is a gentle C of the same length: constant curvature, a turn of
-    ``SNAKE_C_TURN`` in all, with the same head.  In between the headings are blended
-    linearly (the drag of :func:`coords.p2p.shapes.drag`).
-    """
-    s = np.asarray(s, dtype=float)
-    u = s / SNAKE_LENGTH
-    s_curve = SNAKE_TURN * np.cos(2.0 * np.pi * u)
-    c_curve = SNAKE_C_TURN * (0.5 - u)
-    nod = SNAKE_NOD * _smoothstep((s - (SNAKE_LENGTH - 2.0)) / 1.6)
-    return (1.0 - bend) * s_curve + bend * c_curve - nod
-
-
-def centre_line(s, heading, length: float = SNAKE_LENGTH, samples: int = 20001) -> np.ndarray:
-    """(k, 2) points at arc lengths ``s`` of the curve with the given heading function.
-
-    The curve starts at the origin; it is integrated with the trapezoidal rule on ``samples``
-    equally spaced points of [0, length] and linearly interpolated at ``s``.
-    """
-    t = np.linspace(0.0, length, samples)
-    theta = heading(t)
-    d = np.column_stack([np.cos(theta), np.sin(theta)])
-    xy = np.vstack([[0.0, 0.0], np.cumsum(0.5 * (d[1:] + d[:-1]) * (t[1] - t[0]), axis=0)])
-    s = np.asarray(s, dtype=float)
-    return np.column_stack([np.interp(s, t, xy[:, 0]), np.interp(s, t, xy[:, 1])])
-
-
-def snake_half_width(s) -> np.ndarray:
-    """Half-width at arc length ``s``: tail taper, constant body, slight neck, wider head."""
-    s = np.asarray(s, dtype=float)
-    tail = SNAKE_BODY * np.clip(0.3 + 0.7 * s / SNAKE_TAIL, 0.0, 1.0) ** 0.7
-    head = (SNAKE_HEAD - SNAKE_BODY) * _smoothstep((s - (SNAKE_LENGTH - 1.7)) / 1.1)
-    neck = -0.04 * np.exp(-((s - (SNAKE_LENGTH - 1.9)) / 0.4) ** 2)
-    return tail + head + neck
-
-
-def _smoothstep(x):
-    x = np.clip(x, 0.0, 1.0)
-    return x * x * (3.0 - 2.0 * x)
 
 
 def snake() -> np.ndarray:
@@ -232,7 +194,7 @@ def svg_text(name: str, vertices: np.ndarray) -> str:
     d = "M " + " L ".join(f"{_number(x)},{_number(y)}" for x, y in p) + " Z"
     return (
         '<?xml version="1.0" encoding="UTF-8"?>\n'
-        f'<!-- {name}: generated by coords/data/make_shapes.py; do not edit by hand -->\n'
+        f'<!-- {name}: generated by tools/make_shapes.py; do not edit by hand -->\n'
         f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="{box}">\n'
         f'  <path d="{d}" fill="#dde6f0" stroke="#223" stroke-width="{_number(pad / 5)}"/>\n'
         '</svg>\n'
@@ -252,5 +214,5 @@ def write(outdir) -> list[Path]:
 
 
 if __name__ == "__main__":
-    for written in write(sys.argv[1] if len(sys.argv) > 1 else Path(__file__).parent):
+    for written in write(sys.argv[1] if len(sys.argv) > 1 else DATA):
         print(written)

@@ -1,13 +1,16 @@
-"""Built-in cages used by the tests, experiments and viewer (``--cage NAME``).
+"""Built-in polygons: small cages defined by formulas, for the tests, experiments and the
+command lines' ``--cage NAME`` (:data:`BUILTIN`, :func:`vertices`).
 
-Every function returns an (m, 2) float array of counter-clockwise vertices.
+Every function returns an (m, 2) float array of counter-clockwise vertices.  (The paper's
+point-to-point bar of Fig. 1, 44 vertices on [0, 10] x [0, 1], is the packaged shape
+``coords.shapes.packaged.load("bar")``; the 18-vertex :func:`rectangle` here is another cage.)
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .registry import Registry
+from ..registry import Registry
 
 
 def square() -> np.ndarray:
@@ -55,24 +58,25 @@ def flower(m: int = 100, petals: int = 5, amplitude: float = 0.3) -> np.ndarray:
     return np.column_stack([radius * np.cos(theta), radius * np.sin(theta)])
 
 
-def bar(length: float = 4.0, height: float = 1.0, per_side: int = 8) -> np.ndarray:
-    """A horizontal bar [0, length] x [0, height], each long side split into ``per_side`` edges."""
+def rectangle(length: float = 4.0, height: float = 1.0, per_side: int = 8) -> np.ndarray:
+    """The rectangle [0, length] x [0, height], each long side split into ``per_side`` edges
+    (2 per_side + 2 vertices: 18 at the defaults)."""
     xs = np.linspace(0.0, length, per_side + 1)
     bottom = np.column_stack([xs, np.zeros_like(xs)])
     top = np.column_stack([xs[::-1], np.full_like(xs, height)])
     return np.vstack([bottom, top])
 
 
-#: Name -> vertex factory, for ``--cage NAME`` and the tests (a :class:`~coords.registry.Registry`:
+#: Name -> vertex function, for ``--cage NAME`` and the tests (a :class:`~coords.registry.Registry`:
 #: ``name in BUILTIN``, ``sorted(BUILTIN)``, ``BUILTIN.get(name)``).
 BUILTIN = Registry("built-in cage", callable, "a function returning (m, 2) vertices",
                    name_of=lambda factory: getattr(factory, "__name__", None))
-for _factory in (square, l_shape, star, pants, comb, flower, bar):
+for _factory in (square, l_shape, star, pants, comb, flower, rectangle):
     BUILTIN.register(_factory)
 
 
-def builtin(name: str) -> np.ndarray:
-    """Vertices of the built-in cage ``name`` (see :data:`BUILTIN`).
+def vertices(name: str) -> np.ndarray:
+    """(m, 2) vertices of the built-in polygon ``name`` at its defaults (see :data:`BUILTIN`).
 
     Raises
     ------
@@ -80,3 +84,6 @@ def builtin(name: str) -> np.ndarray:
         For an unknown name (the message lists the available ones).
     """
     return BUILTIN.get(name)()
+
+
+__all__ = ["BUILTIN", "vertices", "square", "l_shape", "star", "pants", "comb", "flower", "rectangle"]

@@ -1,16 +1,19 @@
-"""The shapes, control points and scripted drags of the point-to-point figures (paper Sec. 5.4).
+"""The packaged shapes of the point-to-point figures (paper Sec. 5.4), their control points
+and scripted drags.
 
->>> from coords.p2p import shapes
->>> cage = shapes.load_shape("bar")
->>> cage.m, shapes.setups("bar")
+>>> from coords.shapes import packaged
+>>> cage = packaged.load("bar")
+>>> cage.m, packaged.setups("bar")
 (44, ['three'])
->>> shapes.drag("bar", "three", step=10, steps=10).tolist()
+>>> packaged.drag("bar", "three", step=10, steps=10).tolist()
 [[0.5, 0.5], [5.0, 2.5], [9.5, 0.5]]
 
-The outlines are the packaged SVG files ``coords/data/{bar,giraffe,snake}.svg`` (made by
-:mod:`coords.data.make_shapes`, which documents their construction), read through
-:func:`coords.load_cage`.  The control-point sets and drags below were fixed before any
-deformation was computed with them.
+The outlines are the package data ``coords/shapes/data/{bar,giraffe,snake}.svg``, read through
+:func:`coords.load_cage`; the checkout's generator ``tools/make_shapes.py`` (not installed)
+writes them and documents their construction.  The snake's centre line (:func:`snake_heading`,
+:func:`centre_line`), which the snake's drag follows, is defined here and used by the
+generator.  The control-point sets and drags below were fixed before any deformation was
+computed with them.
 
 Control points (:data:`CONTROL_POINTS`; every point strictly inside its shape)
 ------------------------------------------------------------------------------
@@ -46,7 +49,7 @@ Those move linearly: ``rest + (step / steps) * displacement``.
 
 ``snake/fig11``
     The centre line's heading is blended linearly from the S
-    (:func:`coords.data.make_shapes.snake_heading` with ``bend = 0``) to a gentle C
+    (:func:`snake_heading` with ``bend = 0``) to a gentle C
     (``bend = 1``: constant curvature, 1.6 rad of turn), ``bend = step / steps``; every
     control point follows the centre-line point at its arc length (so the body keeps its
     length), the whole set translated to keep the centroid of the control points where it is.
@@ -62,10 +65,9 @@ import numpy as np
 from ..registry import Registry
 from .._validate import integer
 from ..cage import Cage
-from ..data import make_shapes
 
-#: The packaged shapes.
-SHAPES = ("bar", "giraffe", "snake")
+#: The packaged shapes' names (the files ``data/NAME.svg``).
+NAMES = ("bar", "giraffe", "snake")
 
 #: Snake control points: arc lengths along its centre line (tail at 0, head at 10).
 SNAKE_ARC_LENGTHS = (0.5, 2.5, 5.0, 7.5, 9.5)
@@ -87,7 +89,7 @@ CONTROL_POINTS = {
                  [-0.45, 2.68]],
     },
     "snake": {
-        # the centre line at SNAKE_ARC_LENGTHS (make_shapes.centre_line), 4 decimals
+        # the centre line at SNAKE_ARC_LENGTHS (centre_line), 4 decimals
         "fig11": [[0.1903, 0.4623], [1.6778, 1.6214], [3.3557, 0.0], [5.0335, -1.6214],
                   [6.8439, -0.8228]],
     },
@@ -112,18 +114,24 @@ _LINEAR_DRAGS = {
 }
 
 
+def data_file(name: str):
+    """The package resource ``coords/shapes/data/NAME.svg`` (an :mod:`importlib.resources`
+    traversable; no check of ``name``)."""
+    return resources.files(__package__).joinpath("data", f"{name}.svg")
+
+
 def _read_packaged(name: str) -> Cage:
-    """The packaged SVG ``coords/data/NAME.svg`` as a Cage."""
+    """The packaged SVG of ``name`` as a Cage."""
     from ..io import load_cage
 
-    resource = resources.files("coords.data").joinpath(f"{name}.svg")
+    resource = data_file(name)
     with resources.as_file(resource) as path:
         return load_cage(path)
 
 
 #: name -> loader of the packaged shape (a :class:`~coords.registry.Registry`)
 LOADERS = Registry("shape", callable, "a function returning a Cage")
-for _name in SHAPES:
+for _name in NAMES:
     LOADERS.register(functools.partial(_read_packaged, _name), _name)
 
 
@@ -142,8 +150,8 @@ def _check_setup(name, setup) -> str:
     return setup
 
 
-def load_shape(name: str) -> Cage:
-    """The packaged shape ``name`` (one of :data:`SHAPES`) as a Cage, read with load_cage.
+def load(name: str) -> Cage:
+    """The packaged shape ``name`` (one of :data:`NAMES`) as a Cage, read with load_cage.
 
     Raises
     ------
@@ -190,11 +198,66 @@ def drag(name: str, setup: str, step: int, steps: int) -> np.ndarray:
 def _snake_motion(bend: float) -> np.ndarray:
     """(b, 2) displacement of the snake's control points from the S (bend 0) at ``bend``."""
     s = np.array(SNAKE_ARC_LENGTHS)
-    rest = make_shapes.centre_line(s, make_shapes.snake_heading)
-    moved = make_shapes.centre_line(s, lambda u: make_shapes.snake_heading(u, bend=bend))
+    rest = centre_line(s, snake_heading)
+    moved = centre_line(s, lambda u: snake_heading(u, bend=bend))
     d = moved - rest
     return d - d.mean(axis=0)
 
 
-__all__ = ["SHAPES", "CONTROL_POINTS", "SNAKE_ARC_LENGTHS", "load_shape", "setups",
-           "control_points", "drag"]
+# ---------------------------------------------------------------------------- the snake
+#: Centre-line length and largest heading (radians) of the S.
+SNAKE_LENGTH, SNAKE_TURN = 10.0, 1.2
+#: Head turn (radians) forward at the end of the S, and total turn of the straightened C.
+SNAKE_NOD, SNAKE_C_TURN = 0.7, 1.6
+#: Half-width of the body, of the head, and length of the tapering tail.
+SNAKE_BODY, SNAKE_HEAD, SNAKE_TAIL = 0.3, 0.55, 1.6
+
+
+def snake_heading(s, bend: float = 0.0):
+    """Heading (radians) of the snake's centre line at arc length ``s`` (tail at s = 0).
+
+    ``bend = 0`` is the packaged S: ``SNAKE_TURN cos(2 pi s / L)`` (heading up at both ends,
+    down in the middle: one inflection), with the head turned forward by ``SNAKE_NOD`` over its
+    last 2 units.  ``bend = 1`` is a gentle C of the same length: constant curvature, a turn of
+    ``SNAKE_C_TURN`` in all, with the same head.  In between the headings are blended
+    linearly (the drag of :func:`drag`).
+    """
+    s = np.asarray(s, dtype=float)
+    u = s / SNAKE_LENGTH
+    s_curve = SNAKE_TURN * np.cos(2.0 * np.pi * u)
+    c_curve = SNAKE_C_TURN * (0.5 - u)
+    nod = SNAKE_NOD * smoothstep((s - (SNAKE_LENGTH - 2.0)) / 1.6)
+    return (1.0 - bend) * s_curve + bend * c_curve - nod
+
+
+def centre_line(s, heading, length: float = SNAKE_LENGTH, samples: int = 20001) -> np.ndarray:
+    """(k, 2) points at arc lengths ``s`` of the curve with the given heading function.
+
+    The curve starts at the origin; it is integrated with the trapezoidal rule on ``samples``
+    equally spaced points of [0, length] and linearly interpolated at ``s``.
+    """
+    t = np.linspace(0.0, length, samples)
+    theta = heading(t)
+    d = np.column_stack([np.cos(theta), np.sin(theta)])
+    xy = np.vstack([[0.0, 0.0], np.cumsum(0.5 * (d[1:] + d[:-1]) * (t[1] - t[0]), axis=0)])
+    s = np.asarray(s, dtype=float)
+    return np.column_stack([np.interp(s, t, xy[:, 0]), np.interp(s, t, xy[:, 1])])
+
+
+def snake_half_width(s) -> np.ndarray:
+    """Half-width at arc length ``s``: tail taper, constant body, slight neck, wider head."""
+    s = np.asarray(s, dtype=float)
+    tail = SNAKE_BODY * np.clip(0.3 + 0.7 * s / SNAKE_TAIL, 0.0, 1.0) ** 0.7
+    head = (SNAKE_HEAD - SNAKE_BODY) * smoothstep((s - (SNAKE_LENGTH - 1.7)) / 1.1)
+    neck = -0.04 * np.exp(-((s - (SNAKE_LENGTH - 1.9)) / 0.4) ** 2)
+    return tail + head + neck
+
+
+def smoothstep(x):
+    """3x² − 2x³ of x clipped to [0, 1]: 0 below 0, 1 above 1, flat at both ends."""
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+__all__ = ["NAMES", "CONTROL_POINTS", "SNAKE_ARC_LENGTHS", "load", "setups", "control_points",
+           "drag", "data_file", "snake_heading", "centre_line", "snake_half_width"]
