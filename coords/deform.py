@@ -147,10 +147,17 @@ def complex_coordinates(result: Coordinates, cage) -> np.ndarray:
 REGULAR_NODES = 32
 
 
-def _edge_quadrature(scheme, nodes: int = REGULAR_NODES):
-    """Gauss-Legendre points on every edge, off the scheme's virtual vertices (where boundary
-    derivatives are refused), with their edge index and weights ``w |e_j|`` (they sum to the
-    perimeter)."""
+def edge_quadrature(scheme, nodes: int = REGULAR_NODES):
+    """Gauss-Legendre points on every edge of ``scheme.cage``, off the scheme's virtual vertices
+    (where boundary derivatives are refused), with their edge index and weights ``w |e_j|``
+    (they sum to the perimeter).
+
+    Returns
+    -------
+    points : (k, 2) float
+    edge : (k,) int
+    weight : (k,) float
+    """
     cage = scheme.cage
     x, w = np.polynomial.legendre.leggauss(nodes)
     t, w = (x + 1) / 2, w / 2
@@ -273,7 +280,7 @@ def ahap_system(scheme: Scheme, target, energy: str = "boundary", points=None):
         if getattr(getattr(scheme, "system", None), "corners", None) is None:
             raise ValueError("energy='regular' needs a formulation with the vertex singular parts "
                              "(formulation='consistent'); this scheme has none")
-        quad, _, weight = _edge_quadrature(scheme)
+        quad, _, weight = edge_quadrature(scheme)
         res = scheme(quad, derivatives=2)
         LA = res.hess_alpha[..., 0, 0] + res.hess_alpha[..., 1, 1]
         LBe = res.hess_beta[..., 0, 0] + res.hess_beta[..., 1, 1]

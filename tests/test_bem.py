@@ -10,7 +10,7 @@ import coords
 from coords import shapes
 from coords.bem.kernels import basis_functions, basis_values, edge_integrals, value_scratch
 from coords.bem import consistent, subdivision
-from coords.compare.bem_accuracy import edge_residuals as hermite_residuals
+from coords.compare.accuracy import edge_residuals as hermite_residuals
 from conftest import interior_points
 
 
@@ -355,7 +355,7 @@ def test_harmonic_bem_converges_to_exact_harmonic_function(options):
 
 # Targets at the default refinement (requirements, not measurements; docs/bem_accuracy.md, "Targets
 # of the work"): the normal-derivative residuals 0.02, the values those of α and β/diameter at 2% of
-# the diameter inside (5e-3, 2e-3).  Measured at the defaults (python -m compare.bem_accuracy
+# the diameter inside (5e-3, 2e-3).  Measured at the defaults (python -m experiments.bem_accuracy
 # --cages square l_shape star comb pants): |e|·|∂α/∂n| 3.4e-4, 3.3e-4, 8.8e-4, 5.7e-3, 2.4e-3,
 # |∂β/∂n - δ| <= 8.7e-4, |α - hat| <= 1.9e-4, |β|/|e| <= 1.5e-4.
 HERMITE_TARGETS = {"alpha_hat": 5e-3, "beta": 2e-3, "dalpha_dn": 0.02, "dbeta_dn": 0.02}

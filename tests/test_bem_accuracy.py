@@ -29,9 +29,8 @@ from hypothesis import given, settings
 
 import coords
 from coords import shapes
-from coords.compare.bem_accuracy import edge_residuals as hermite_residuals
+from coords.compare.accuracy import bisector_points, edge_residuals as hermite_residuals
 from coords.compare.reference import FAST_LEVEL, clamped_plate_reference, harmonic_reference
-from coords.compare.reference_accuracy import bisector_points
 from conftest import interior_points
 from polygons import HEAVY_EXAMPLES, first_well_shaped, general_polygons
 
@@ -187,9 +186,9 @@ def test_normal_derivative_residuals_converge_on_a_random_polygon():
 
 
 def test_accuracy_table_command(capsys):
-    """``python -m compare.bem_accuracy`` prints both formulations and flags missed targets:
+    """``python -m experiments.bem_accuracy`` prints both formulations and flags missed targets:
     on the square the paper's recipe misses all of them (α 2.9e-2), the default none."""
-    from coords.compare import bem_accuracy
+    from coords.experiments import bem_accuracy
 
     bem_accuracy.main(["--cages", "square", "--level", "0"])
     lines = capsys.readouterr().out.splitlines()

@@ -18,7 +18,7 @@ from coords import evaluation, fem, shapes
 from coords.cage import INSIDE
 from conftest import interior_points
 from fem_checks import triangle_centroids
-from coords.compare.singular_convergence import reflex_corner_points
+from coords.compare.accuracy import reflex_corner_points
 from conftest import interior_points
 
 FEM_SCHEMES = ["harmonic_fem", "biharmonic_fem", "bbw"]
@@ -176,7 +176,7 @@ def test_grading_reduces_the_error_next_to_a_reflex_corner():
     points 0.1-0.35 from the L's reflex corner: harmonic_fem 1.5e-2 ungraded (3196 triangles),
     1.3e-3 with the default grading 0.75 (5798); biharmonic_fem 7.5e-3 and 7.8e-4 (α and
     β/diameter; 2.6e-2 and 1.6e-3 unsubtracted); biharmonic_plate 1.0e-2 and 2.2e-4 (2.4e-2
-    and 1.4e-3): ``python -m compare.singular_convergence --reflex-corner --grading 0 0.75
+    and 1.4e-3): ``python -m experiments.singular_convergence --reflex-corner --grading 0 0.75
     --level 1``."""
     from coords.compare.reference import clamped_plate_reference, harmonic_reference
 
@@ -218,9 +218,9 @@ def test_graded_meshes_meet_their_target_sizes(cage_name):
 
 
 def test_graded_meshing_reports_rounds_that_do_not_finish(monkeypatch):
-    from coords.fem import mesh as fem_mesh
+    from coords.fem import meshing
 
-    monkeypatch.setattr(fem_mesh, "_MAX_GRADING_ROUNDS", 1)
+    monkeypatch.setattr(meshing, "_MAX_GRADING_ROUNDS", 1)
     with pytest.raises(RuntimeError, match=r"ctx: graded meshing did not finish in 1 rounds "
                                            r"\(\d+ of \d+ triangles still above their target area\)"):
         fem.triangulate(coords.Cage(shapes.l_shape()), 0.01, "ctx", grading=0.75)

@@ -204,16 +204,35 @@ def test_the_wheel_adds_only_the_name_coords(tmp_path):
 #: without options, checked by its refusal to be imported)
 CHECKOUT_COMMANDS = {
     "compare.benchmark": "python -m compare.benchmark",
-    "compare.bem_accuracy": "bem_accuracy.py",
-    "compare.igl_biharmonic_flags": None,
-    "compare.lightning_agreement": None,
-    "compare.reference_accuracy": "reference_accuracy.py",
-    "compare.singular_convergence": "singular_convergence.py",
+    "experiments.bem_accuracy": "bem_accuracy.py",
+    "experiments.igl_biharmonic_flags": "python -m experiments.igl_biharmonic_flags",
+    "experiments.lightning_agreement": "python -m experiments.lightning_agreement",
+    "experiments.reference_accuracy": "reference_accuracy.py",
+    "experiments.singular_convergence": "singular_convergence.py",
     "compare.viewer": "python -m compare.viewer",
     "compare.viewer.p2p": "python -m compare.viewer.p2p",
     "experiments": "python -m experiments",
     "experiments.alpha_positivity": "python -m experiments.alpha_positivity",
 }
+
+
+def test_every_quoted_checkout_command_is_one_of_them():
+    """Every ``python -m compare.X`` / ``python -m experiments.X`` quoted in the README, the
+    docs, the library's docstrings or the tests is a command of :data:`CHECKOUT_COMMANDS`
+    (so a moved module cannot leave a dead command behind)."""
+    import re
+
+    files = [ROOT / "README.md", *(ROOT / "docs").glob("*.md"), *(ROOT / "docs" / "examples").glob("*.py"),
+             *(ROOT / "coords").rglob("*.py"), *(ROOT / "tests").glob("*.py")]
+    quoted = {}
+    for path in files:
+        text = " ".join(path.read_text(encoding="utf-8").split())  # commands broken across lines too
+        for command in re.findall(r"python3? -m ((?:compare|experiments)(?:\.\w+)*)", text):
+            if not command.rpartition(".")[2].isupper():  # not a placeholder (compare.X, experiments.NAME)
+                quoted.setdefault(command, path.relative_to(ROOT).as_posix())
+    assert "experiments.bem_accuracy" in quoted  # the scan finds the README's quote
+    unknown = {c: where for c, where in quoted.items() if c not in CHECKOUT_COMMANDS}
+    assert not unknown, unknown
 
 
 def test_the_checkouts_commands_run_their_coords_module():

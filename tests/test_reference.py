@@ -12,7 +12,8 @@ import pytest
 import coords
 from coords import shapes
 from coords.compare import reference
-from coords.compare.reference_accuracy import bisector_points, random_polygon
+from coords.compare.accuracy import bisector_points
+from coords.shapes.random import first_well_shaped
 from conftest import interior_points
 
 
@@ -84,7 +85,7 @@ def test_coarse_references_on_a_random_40_gon_take_seconds():
     2.5 s, 1.7e-2)."""
     import time
 
-    cage = coords.Cage(random_polygon(0, 40))
+    cage = coords.Cage(first_well_shaped(0, 40))
     pts = interior_points(cage, 100, seed=3, margin=0.02 * cage.diameter)
     start = time.perf_counter()
     plate = reference.clamped_plate_reference(cage, pts, level=0)

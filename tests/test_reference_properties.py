@@ -60,7 +60,7 @@ from polygons import first_well_shaped, general_polygons
 # ---------------------------------------------------------------------------- tolerances
 #: The Morley reference at level 0 (area / 2000, graded, σ subtracted): its error estimate,
 #: α and β/diameter at >= 2% of the diameter, is at most 6.2e-3 on cages of 6-40 vertices
-#: (``python -m compare.reference_accuracy --level 0 --kind plate``, coords/compare/reference.py).
+#: (``python -m experiments.reference_accuracy --level 0 --kind plate``, coords/compare/reference.py).
 PLATE_REFERENCE_ERROR = 6.2e-3
 #: biharmonic_bem's α against a converged clamped plate at >= 2%: 6e-3 on random polygons, β /
 #: diameter 2e-3 (``MEASURED_ALPHA_BOUNDS``, ``BETA_BOUNDS`` in tests/test_bem_accuracy.py).

@@ -236,6 +236,19 @@ def test_every_builtin_module_is_declared_and_imports_here():
     for name in p2p.available():
         assert p2p.method_class(name).__module__ == p2p.MODULES[name]
     assert sorted(experiments.REGISTRY) == sorted(experiments.EXPERIMENTS)
+    assert sorted(experiments.STUDY_REGISTRY) == sorted(experiments.STUDIES)
+
+
+def test_every_experiment_module_is_an_experiment_or_a_study():
+    """Each public module of coords.experiments is registered once, as a figure/claims
+    experiment (``run``) or as a study (``main``): none is left unreachable by name."""
+    modules = {m.name for m in pkgutil.iter_modules(coords.experiments.__path__) if not m.name.startswith("_")}
+    assert not set(experiments.EXPERIMENTS) & set(experiments.STUDIES)
+    assert modules == set(experiments.EXPERIMENTS) | set(experiments.STUDIES)
+    for name in experiments.STUDIES:
+        assert callable(experiments.load_study(name).main)
+    with pytest.raises(ValueError, match=r"unknown study 'nope'; available: bem_accuracy"):
+        experiments.load_study("nope")
 
 
 # ---------------------------------------------------------------------- a missing backend

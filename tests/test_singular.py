@@ -13,7 +13,7 @@ import coords
 from coords import fem, shapes
 from coords.singular import CornerFunctions, coordinate_data, policy, vertex_singular_coefficients
 from coords.compare.reference import level_area
-from coords.compare.reference_accuracy import random_polygon
+from coords.shapes.random import first_well_shaped
 from conftest import interior_points
 
 BIHARMONIC_FEM = ["biharmonic_plate", "biharmonic_fem"]
@@ -29,8 +29,8 @@ CAGES = {
     "l_shape": shapes.l_shape(),
     "l_shape-cw": shapes.l_shape()[::-1].copy(),
     # a random 10-gon with vertices of 6°, 14°, 267°, 322° and 337°, not star-shaped
-    "random10": random_polygon(4, 10),
-    "random10-cw": random_polygon(4, 10)[::-1].copy(),
+    "random10": first_well_shaped(4, 10),
+    "random10-cw": first_well_shaped(4, 10)[::-1].copy(),
 }
 
 
@@ -172,7 +172,7 @@ def test_subtracted_and_unsubtracted_solutions_agree(name):
     """Both converge to the same coordinates: max |difference| (α and β/diameter) at points
     >= 8% of the diameter inside the L at level 1 of coords.compare.reference (21 106 triangles):
     measured 5.7e-4 (plate) and 4.1e-4 (mixed), about the unsubtracted solutions' own errors
-    (their level 1-2 differences: 3.9e-4 and 4.6e-4, ``python -m compare.singular_convergence``)."""
+    (their level 1-2 differences: 3.9e-4 and 4.6e-4, ``python -m experiments.singular_convergence``)."""
     cage = coords.Cage(shapes.l_shape())
     pts = interior_points(cage, 200, seed=4, margin=0.08 * cage.diameter)
     a, b = (coords.make(name, cage, max_area=level_area(cage, 1), singular=s)(pts) for s in ("subtract", "none"))

@@ -16,7 +16,7 @@ from .system import PaperSystem, stack_components
 #: Defaults of the consistent formulation (docs/bem_accuracy.md, "Choosing the BEM defaults").
 DEFAULT_SUBEDGE_LENGTH = 0.06
 #: Sub-edges across narrow parts and next to sharp vertices: at most this fraction of the gap.
-#: Measured with ``python -m compare.bem_accuracy`` (13 cages, 8 random polygons): 0.2 left α
+#: Measured with ``python -m experiments.bem_accuracy`` (13 cages, 8 random polygons): 0.2 left α
 #: errors up to 3.0e-3 / 7.5e-3 (8% / 2%) on 7 of the random polygons and |e|·|∂α/∂n| 0.12 on
 #: the comb; 0.1 brings every cage but a notched one within 2e-3 / 5e-3 (worst 1.6e-3 /
 #: 4.5e-3) and the comb to 0.0057, for 1.5-5x the precompute time on cages with narrow parts

@@ -649,7 +649,7 @@ def run_robustness(drags: int = 20, seed: int = 0, shapes_: tuple = ROBUST_SHAPE
         fraction of inverted triangles over the final frames), ``seconds`` (wall time).
     """
     import coords.p2p as p2p
-    from coords.fem.mesh import triangulate
+    from coords.fem import triangulate
     from coords.p2p import NotConverged, shapes
 
     integer(drags, "drags", minimum=1)

@@ -21,12 +21,12 @@ on the L, the pants and random polygons (see :data:`RATES`).  Nothing is cached.
 Why the Morley element is the primary: with σ subtracted it is 1.2-4x more accurate per level
 than the mixed method (max difference between levels 1 and 2 at >= 2%: L 1.1e-4 against
 4.8e-4, pants 2.3e-4 against 6.4e-4, random 6-gon 5.8e-4 against 1.9e-3; ``python -m
-compare.singular_convergence``), at 3-4x its cost per level.  With the mixed method as the
+experiments.singular_convergence``), at 3-4x its cost per level.  With the mixed method as the
 primary (the previous design, now with σ subtracted) level 2 gave 1.6e-4, 2.1e-4, 6.4e-4,
 3.0e-4, 4.9e-4, 4.8e-4 on the cages below in 2.8-58 s: cheaper, but 1.1-4.5x less accurate
 than the Morley level 2 at >= 2%, 2-5x at >= 8%.
 
-Measured with ``python -m compare.reference_accuracy --level K --kind plate`` (max estimate /
+Measured with ``python -m experiments.reference_accuracy --level K --kind plate`` (max estimate /
 max agreement with the second method over all columns, α and β/diameter, at points >= 2% of
 the diameter from the boundary, including the points on every vertex bisector at exactly 2%;
 seconds for the three solves and evaluations on this 2-core machine, shared with another
@@ -86,7 +86,7 @@ LEVEL0_FRACTION = 2000
 #: levels into an error estimate of the finer one: difference / (2^p - 1).  Morley element
 #: with σ subtracted, rates of the differences between levels 0, 1 and 2 at >= 2% of the
 #: diameter: unit square 2.2, L 2.2, pants 2.3, comb 2.4, random 6-, 10-, 20-gons 2.3, 2.0,
-#: 2.0 (``python -m compare.singular_convergence``).  Mixed method (unsubtracted), measured
+#: 2.0 (``python -m experiments.singular_convergence``).  Mixed method (unsubtracted), measured
 #: max differences to level 3, levels 0, 1, 2: L 2.0e-3, 4.9e-4, 1.1e-4; pants 3.4e-3,
 #: 7.6e-4, 2.2e-4 (ratios 3.5-4.5, rate ~2).  P2: the estimate fell 6x from level 0 to 1 on
 #: the L (5.2e-5 to 8.5e-6, rate 2.6), so 2 is conservative.

@@ -1,9 +1,15 @@
-"""Experiments: one module per figure or study, each with ``run(out_dir, quick=False) -> dict``.
+"""Experiments: one module per figure or study.
 
-``python -m experiments`` runs them all (``--quick`` for a reduced version, ``--out DIR``,
-``--list``); each writes ``NAME.png`` and ``NAME.json`` into ``paper_figs/`` by default, or into
-the git-ignored ``paper_figs/quick/`` with ``--quick``.  A module may add its own options with
-``add_arguments(parser)`` (see :mod:`coords.experiments.__main__`).
+:data:`EXPERIMENTS` are the paper's figures and the studies with claims, each with
+``run(out_dir, quick=False) -> dict``: ``python -m experiments`` runs them all (``--quick`` for
+a reduced version, ``--out DIR``, ``--list``); each writes ``NAME.png`` and ``NAME.json`` into
+``paper_figs/`` by default, or into the git-ignored ``paper_figs/quick/`` with ``--quick``.  A
+module may add its own options with ``add_arguments(parser)`` (see
+:mod:`coords.experiments.__main__`).
+
+:data:`STUDIES` are the measurement studies behind the numbers of the docs and docstrings
+(accuracy against the references, mesh convergence, ...), each a command line
+``main(argv=None)`` that prints its tables: ``python -m experiments.NAME`` from the checkout.
 """
 
 from __future__ import annotations
@@ -32,12 +38,29 @@ EXPERIMENTS = {
 }
 
 
+#: study name -> module (each with ``main(argv=None)``; imported only when run)
+STUDIES = {
+    "bem_accuracy": "coords.experiments.bem_accuracy",
+    "reference_accuracy": "coords.experiments.reference_accuracy",
+    "singular_convergence": "coords.experiments.singular_convergence",
+    "lightning_agreement": "coords.experiments.lightning_agreement",
+    "igl_biharmonic_flags": "coords.experiments.igl_biharmonic_flags",
+}
+
+
 #: the registry of experiments (:mod:`coords.registry`), filled from :data:`EXPERIMENTS`
 REGISTRY = Registry("experiment",
                     lambda obj: isinstance(obj, types.ModuleType) and callable(getattr(obj, "run", None)),
                     "a module with a run(out_dir, quick=False) function", modules_are_entries=True)
 for _name, _module in EXPERIMENTS.items():
     REGISTRY.declare(_name, _module)
+
+#: the registry of studies, filled from :data:`STUDIES`
+STUDY_REGISTRY = Registry("study",
+                          lambda obj: isinstance(obj, types.ModuleType) and callable(getattr(obj, "main", None)),
+                          "a module with a main(argv=None) function", modules_are_entries=True)
+for _name, _module in STUDIES.items():
+    STUDY_REGISTRY.declare(_name, _module)
 
 
 def load(name: str):
@@ -51,3 +74,16 @@ def load(name: str):
         If the experiment's module fails to import (the message gives the reason).
     """
     return REGISTRY.get(name)
+
+
+def load_study(name: str):
+    """The module of study ``name`` (imported now).
+
+    Raises
+    ------
+    ValueError
+        For an unknown name (the message lists the available ones).
+    ImportError
+        If the study's module fails to import (the message gives the reason).
+    """
+    return STUDY_REGISTRY.get(name)

@@ -27,7 +27,7 @@ from pathlib import Path
 
 from coords._progress import heartbeat
 
-from . import EXPERIMENTS, load
+from . import EXPERIMENTS, STUDIES, load
 
 
 def checkout_root() -> Path | None:
@@ -221,7 +221,7 @@ def main(argv=None) -> int:
                              "file; experiments with a fixed paper set-up refuse it); needs --out")
     parser.add_argument("--scheme", metavar="NAME",
                         help="run with this scheme only (where the experiment allows it); needs --out")
-    parser.add_argument("--list", action="store_true", help="list experiments and schemes, then exit")
+    parser.add_argument("--list", action="store_true", help="list experiments, studies and schemes, then exit")
     parser.add_argument("--table", action="store_true",
                         help="print the claims of the results in --out as a Markdown table, and how "
                              "many failing claims fall in each category, then exit")
@@ -262,6 +262,7 @@ def main(argv=None) -> int:
         import coords
 
         print("experiments:", ", ".join(sorted(EXPERIMENTS)))
+        print("studies:    ", ", ".join(sorted(STUDIES)), "(python -m experiments.NAME --help)")
         print("schemes:    ", ", ".join(coords.available()))
         return 0
     names = args.names or list(EXPERIMENTS)

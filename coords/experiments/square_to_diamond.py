@@ -36,7 +36,7 @@ import numpy as np
 import coords
 from scipy.optimize import lsq_linear
 
-from coords.deform import (_edge_quadrature, ahap_derivatives, ahap_system, cage_map,
+from coords.deform import (edge_quadrature, ahap_derivatives, ahap_system, cage_map,
                            orthogonal_derivatives, vertex_singular_laplacian)
 from coords.compare import metrics
 from coords.compare.plotting import TARGET_COLOR, checker_mesh, draw_cage, draw_deformed, figure_title, mark_folds, plt, readable
@@ -245,7 +245,7 @@ def _checks(cage, biharmonic, sample, formulation, interior) -> dict:
     inner = interior[:: max(1, len(interior) // 300)]
     fd, an = fd_laplacian(inner), laplacian(inner)
     out["interior_fd_laplacian_relative_difference_max"] = float(np.abs(fd - an).max() / np.abs(an).max())
-    quad, edge, w = _edge_quadrature(biharmonic)
+    quad, edge, w = edge_quadrature(biharmonic)
     away = np.linalg.norm(quad[:, None] - SOURCE[None], axis=2).min(axis=1) > FD_AWAY
     quad, edge, w = quad[away], edge[away], w[away]
     n_in = cage.normals[edge]

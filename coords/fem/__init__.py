@@ -1,7 +1,10 @@
 """Finite elements on a triangulated cage: the one place that imports libigl and scikit-fem.
 
-* :mod:`.mesh`: :func:`triangulate` (Triangle through ``igl.triangle``), :class:`CageMesh`
-  (boundary data, point location, P1 interpolation);
+* :mod:`.sizing`: the target triangle areas of graded meshes (grading toward the vertices,
+  narrow parts);
+* :mod:`.meshing`: :func:`triangulate`, the Triangle driver (``igl.triangle``);
+* :mod:`.mesh`: :class:`CageMesh` (boundary data, point location, P1 interpolation);
+* :mod:`.linalg`: checked libigl / SuperLU calls and the shared sparse solves;
 * :mod:`.solve`: harmonic, mixed biharmonic and bounded biharmonic solves, and libigl's
   point-handle biharmonic coordinates of Wang et al. 2015;
 * :mod:`.plate`: the clamped plate with scikit-fem's Morley element (``biharmonic_plate``);
@@ -33,8 +36,10 @@ libigl 2.6.3 pitfalls, each seen on that version, and how this package avoids th
 """
 
 from .lagrange import P2Harmonic
-from .mesh import (GRADING_LENGTH, GRADING_REACH, MIN_ANGLE, MIN_SIZE_RATIO, CageMesh, checked_call,
-                   grading_radii, hat_values, local_widths, solve_columns, target_areas, triangulate)
+from .linalg import checked_call, solve_columns, solve_free_rows
+from .mesh import CageMesh, hat_values
+from .meshing import MIN_ANGLE, triangle_flags, triangulate, triangulate_points
+from .sizing import GRADING_LENGTH, GRADING_REACH, MIN_SIZE_RATIO, boundary_chain, grading_radii, local_widths, target_areas
 from .plate import MorleyElement, MorleyPlate
 from .scheme import (DEFAULT_AREA_FRACTION, MAX_AREA, MAX_TRIANGLES, SINGULAR, SINGULAR_CHOICES, FEMScheme,
                      estimated_triangles, grading_option, validate_grading, vertex_singularities)
@@ -47,6 +52,6 @@ __all__ = [
     "MAX_AREA", "MAX_TRIANGLES", "MIN_ANGLE", "MIN_SIZE_RATIO", "MorleyElement", "MorleyPlate",
     "P2Harmonic", "SINGULAR", "SINGULAR_CHOICES", "VertexSingularities", "vertex_singularities", "bbw", "biharmonic", "checked_call", "estimated_triangles", "grading_option",
     "grading_radii", "harmonic", "hat_values", "laplacian_and_mass", "local_widths", "point_handle_biharmonic", "solve_columns",
-    "target_areas", "triangulate",
+    "solve_free_rows", "target_areas", "triangulate", "triangulate_points", "triangle_flags", "boundary_chain",
     "validate_grading",
 ]

@@ -10,7 +10,8 @@ import numpy as np
 import skfem
 from skfem.helpers import dot, grad
 
-from .mesh import CageMesh, checked_call, solve_free_rows
+from .linalg import checked_call, solve_free_rows
+from .mesh import CageMesh
 from .solve import _finite
 
 

@@ -30,7 +30,8 @@ import skfem
 from skfem.element import DiscreteField
 from skfem.helpers import dd, ddot
 
-from .mesh import CageMesh, checked_call, solve_free_rows
+from .linalg import checked_call, solve_free_rows
+from .mesh import CageMesh
 from .singular import remainder_boundary_values, remainder_normal_derivatives
 from .solve import _finite
 

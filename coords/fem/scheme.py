@@ -10,7 +10,8 @@ from .._validate import choice, positive_real
 from ..cage import INSIDE, ON_VERTEX, Cage
 from ..options import Option
 from ..scheme import Scheme
-from .mesh import CageMesh, hat_values, triangulate
+from .mesh import CageMesh, hat_values
+from .meshing import triangulate
 from .singular import VertexSingularities
 
 #: Default area bound, as a fraction of the cage area: about 3200 triangles.  Measured on the
@@ -51,7 +52,7 @@ def validate_grading(value, name: str = "grading") -> float:
 
 
 # Why the FEM schemes grade by default: max error at points >= 2% of the diameter inside
-# (coords.compare.reference_accuracy.test_points) against coords.compare.reference (level 2 for the plate,
+# (coords.compare.accuracy.band_points) against coords.compare.reference (level 2 for the plate,
 # level 1 for harmonic), ungraded -> grading 0.75 at the default max_area: L harmonic_fem
 # 1.5e-2 -> 1.1e-3, biharmonic_fem 2.5e-2 -> 1.8e-3, biharmonic_plate 2.4e-2 -> 1.3e-3; pants
 # 3.0e-2 -> 1.6e-3, 6.7e-2 -> 4.6e-3, 5.5e-2 -> 3.2e-3; random 10-gon (337°) 3.9e-2 -> 1.0e-3,
@@ -107,7 +108,7 @@ class FEMScheme(Scheme):
     """A scheme whose coordinates are piecewise-linear fields on a quality triangulation.
 
     Subclasses implement :meth:`_solve`, returning nodal ``alpha`` (and ``beta``) arrays.  All
-    take ``max_area`` and ``grading`` (the mesh options of :func:`~coords.fem.mesh.triangulate`;
+    take ``max_area`` and ``grading`` (the mesh options of :func:`~coords.fem.meshing.triangulate`;
     each scheme chooses its default grading).  The
     mesh is built for a copy of the cage moved to its bounding-box centre and scaled to unit
     diameter (coordinates are invariant under similarity, β scales with length), so Triangle

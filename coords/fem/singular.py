@@ -33,7 +33,7 @@ c₁, c₂ grow like 1/θ² at small angles (the 4 x 4 determinant is θ² - sin
 largest entry of the inverse system is 1.1 at 90°, 4.3 at 60°, 11 at 45°, 40 at 30°, 5200 at 6°.
 Inside a thin wedge ``Xφ`` is nearly linear and the large multiples cancel against the linear
 part of u, but not in the rest of the cage, where the remainder must then carry ``-σ``, large
-and with large derivatives.  Measured with ``python -m compare.singular_convergence --cages
+and with large derivatives.  Measured with ``python -m experiments.singular_convergence --cages
 rand4_10 rand2_20 --singular subtract --levels 1 2 --min-angle A`` (max difference between
 levels 1 and 2 at >= 2% of the diameter, default grading; Morley / mixed), on a random 10-gon
 with 6° and 14° vertices: 1.9e-2 / 0.29 with every vertex subtracted (A = 0), 7.5e-4 / 9.1e-4

@@ -16,7 +16,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .mesh import CageMesh, checked_call, solve_columns
+from .linalg import checked_call, solve_columns
+from .mesh import CageMesh
 from .singular import p1_neumann_loads, remainder_boundary_values
 
 

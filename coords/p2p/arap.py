@@ -20,7 +20,7 @@ import igl
 import numpy as np
 
 from .._validate import integer, positive_real
-from ..fem.mesh import checked_call
+from ..fem.linalg import checked_call
 from ..options import Option
 from .base import Deformer, register
 from .mesh import HandleMesh, jacobians, rotation_angles, triangle_areas, vertices_option

@@ -22,7 +22,7 @@ import igl
 import numpy as np
 
 from .._validate import as_real_array, integer
-from ..fem.mesh import checked_call
+from ..fem.linalg import checked_call
 from ..fem.solve import ConvergenceWarning, laplacian_and_mass
 from ..options import Option
 from .arap import DEFAULT_VERTICES, arap_energy

@@ -15,7 +15,8 @@ from scipy.spatial import cKDTree
 
 from .._validate import integer, points_array
 from ..cage import ON_VERTEX, OUTSIDE, Cage
-from ..fem.mesh import MIN_ANGLE, CageMesh, _triangle
+from ..fem.mesh import CageMesh
+from ..fem.meshing import triangulate_points
 from ..options import Option
 
 #: Mesh vertices per unit of ``cage.area / max_area``.  Triangle's 30° meshes have triangles of
@@ -65,13 +66,11 @@ class HandleMesh:
 
     def __init__(self, cage: Cage, control_points: np.ndarray, vertices: int, context: str):
         max_area = float(f"{VERTEX_RATIO * cage.area / vertices:.12g}")
-        # Q: quiet; a: plain decimal (Triangle misreads "1e-05"); p: the polygon's segments.
-        flags = f"pq{MIN_ANGLE}a{np.format_float_positional(max_area, trim='-')}Q"
         # counter-clockwise input, as coords.fem.triangulate: both orientations mesh the same
         ccw = cage if cage.is_ccw else Cage(cage.vertices[::-1])
         # The control points enter as isolated input vertices: Triangle keeps every input
         # vertex, so each becomes a mesh vertex (refinement only adds Steiner points).
-        V, F = _triangle(ccw, np.vstack([ccw.vertices, control_points]), flags, context)
+        V, F = triangulate_points(ccw, np.vstack([ccw.vertices, control_points]), max_area, context)
         self.mesh = CageMesh(cage, V, F, context)
         tree = cKDTree(self.mesh.vertices)
         gap, handles = tree.query(control_points)

@@ -33,8 +33,8 @@ class BiharmonicFEM(FEMScheme):
         the default stays: at 97 points 0.1-0.35 from the L's reflex corner the error (α and
         β/diameter, against ``coords.compare.reference`` level 2, estimated 3e-5) is 7.5e-3 ungraded,
         1.2e-3 with 0.5, 7.9e-4 with 0.75 (unsubtracted 2.6e-2, 6.6e-3, 1.7e-3; ``python -m
-        compare.singular_convergence --reflex-corner --grading 0 0.5 0.75``).  On the ladders of
-        ``coords.compare.singular_convergence`` (level 1-2 differences at >= 2%) 0.5 was within 25% of
+        experiments.singular_convergence --reflex-corner --grading 0 0.5 0.75``).  On the ladders of
+        ``coords.experiments.singular_convergence`` (level 1-2 differences at >= 2%) 0.5 was within 25% of
         0.75 (L 4.1e-4 against 4.8e-4, pants 6.3e-4 against 6.4e-4, comb 2.4e-3 against 1.9e-3,
         random 6-gon 1.8e-3 against 1.9e-3) for 8-40% fewer triangles, and 0.9 was no
         better.  Set-up 0.05-0.65 s on the built-in cages.
@@ -51,7 +51,7 @@ class BiharmonicFEM(FEMScheme):
         boundary mesh edge), and add σ and ∇σ back when evaluating; ``"none"``: solve for u.
         Max difference between levels 1 and 2 of ``coords.compare.reference`` (area / 8000 and
         / 32000, default grading) at >= 2% of the diameter, α and β/diameter, none -> subtract
-        (``python -m compare.singular_convergence``): unit square 1.9e-4 -> 9.6e-5, L 4.6e-4
+        (``python -m experiments.singular_convergence``): unit square 1.9e-4 -> 9.6e-5, L 4.6e-4
         -> 4.8e-4, pants 1.0e-3 -> 6.4e-4, comb 1.8e-3 -> 1.9e-3, random 6-, 10-, 20-gons
         1.9e-3, 8.7e-4, 1.4e-3 -> 1.9e-3, 9.1e-4, 1.5e-3.  The mixed method gains less than the
         Morley element (``biharmonic_plate``): its own boundary treatment (lumped masses, weak
@@ -63,7 +63,7 @@ class BiharmonicFEM(FEMScheme):
     ``Σ α_j v_j + β_j n_j = x`` (the mixed system reproduces linear functions: for u linear,
     ``L u + N = 0`` holds exactly, so v = 0; σ is zero for linear data).  With σ subtracted
     the worst residuals over the 7 built-in cages and 30 random polygons at the defaults were
-    3.6e-12 (3.4e-12 without; ``python -m compare.singular_convergence --promises``).  ``tolerance`` = 1e-11 holds at the default
+    3.6e-12 (3.4e-12 without; ``python -m experiments.singular_convergence --promises``).  ``tolerance`` = 1e-11 holds at the default
     mesh (measured worst 6.6e-12 over the 7 built-in cages and 30 random simple and star
     polygons, graded; 1.4e-12 over 150 random star polygons ungraded); the rounding grows with the condition number of
     ``L M⁻¹ L``: 6e-12 at area/16000, 1e-10 at area/64000 (ungraded).  Lagrange, the hat functions and β = 0 on the edges hold exactly.  The

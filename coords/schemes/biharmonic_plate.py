@@ -35,9 +35,9 @@ class BiharmonicPlate(FEMScheme):
         σ removes the vertex singularities of the data, not the wedge modes of reflex corners, so
         the default stays: at 97 points 0.1-0.35 from the L's reflex corner the error (against
         ``coords.compare.reference`` level 2, estimated 3e-5) is 1.0e-2 ungraded, 1.8e-3 with 0.5, 3.0e-4
-        with 0.75 (unsubtracted 2.4e-2, 7.6e-3, 1.5e-3; ``python -m compare.singular_convergence
+        with 0.75 (unsubtracted 2.4e-2, 7.6e-3, 1.5e-3; ``python -m experiments.singular_convergence
         --reflex-corner --grading 0 0.5 0.75``), and on the ladders of
-        ``coords.compare.singular_convergence`` 0.9 was no better than 0.75 for 1.5-1.8x the triangles (L
+        ``coords.experiments.singular_convergence`` 0.9 was no better than 0.75 for 1.5-1.8x the triangles (L
         1.2e-4 against 1.1e-4 at level 2).  Set-up 0.1-0.75 s on the built-in cages, 1.5 s on
         ``bar`` and 2-3 s on ``flower`` (100 vertices: 200 right-hand sides).
     singular : {"subtract", "none"}, default "subtract"
@@ -47,7 +47,7 @@ class BiharmonicPlate(FEMScheme):
         its analytic derivatives back when evaluating; ``"none"``: solve for u.  Max
         difference between levels 1 and 2 of ``coords.compare.reference`` (area / 8000 and / 32000,
         default grading) at >= 2% of the diameter, α and β/diameter, none -> subtract
-        (``python -m compare.singular_convergence``): unit square 6.7e-5 -> 1.5e-5, L 3.9e-4
+        (``python -m experiments.singular_convergence``): unit square 6.7e-5 -> 1.5e-5, L 3.9e-4
         -> 1.1e-4, pants 7.0e-4 -> 2.3e-4, comb 1.3e-3 -> 1.4e-3, random 6-, 10- and 20-gons
         with reflex corners of 318°-337° 5.7e-4, 7.4e-4, 8.6e-4 -> 5.8e-4, 7.5e-4, 8.7e-4:
         where a reflex corner is within a few percent of the diameter of the points, its
@@ -60,7 +60,7 @@ class BiharmonicPlate(FEMScheme):
     are Morley functions with zero energy whose degrees of freedom are the data, and σ is zero
     for linear data); ``tolerance`` = 1e-11 (measured worst 3.3e-12 over the 7 built-in cages
     and 30 random simple and star polygons at the defaults, with and without σ:
-    ``python -m compare.singular_convergence --promises``).  Lagrange, the hat functions and
+    ``python -m experiments.singular_convergence --promises``).  Lagrange, the hat functions and
     β = 0 on the edges hold exactly (boundary points get the exact data).  The
     normal-derivative condition holds in the degrees of freedom, i.e. at the midpoint of every
     boundary mesh edge (σ's part exactly, the remainder's through its degree of freedom).

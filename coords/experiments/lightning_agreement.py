@@ -1,6 +1,6 @@
 """The lightning schemes as a reference for the BEM and FEM schemes, and both methods' convergence.
 
-``python -m compare.lightning_agreement [--cages square,l_shape,...] [--plot FILE]`` prints, per
+``python -m experiments.lightning_agreement [--cages square,l_shape,...] [--plot FILE]`` prints, per
 cage, the lightning fits' boundary residual, basis size and set-up time, and the largest
 difference of every other scheme of the same equation from them, column by column, at points at
 least 2% of the diameter inside (α, and β / diameter).  The lightning residual bounds the
@@ -22,20 +22,11 @@ import warnings
 import numpy as np
 
 import coords
-from coords import shapes
+from coords.compare.accuracy import cage_named
 
 OTHERS = {"biharmonic_lightning": ("biharmonic_bem", "biharmonic_fem", "biharmonic_plate"),
           "harmonic_lightning": ("harmonic_bem", "harmonic_fem")}
 LADDER = (0.12, 0.06, 0.03, 0.015)
-
-
-def cage_named(name: str) -> coords.Cage:
-    """A built-in cage, or ``random:SEED:M`` (a random simple polygon, angles >= 5°)."""
-    if name.startswith("random:"):
-        from coords.shapes.random import first_well_shaped
-        _, seed, m = name.split(":")
-        return coords.Cage(first_well_shaped(int(seed), int(m), 0.01, 5.0))
-    return coords.Cage(shapes.builtin.vertices(name))
 
 
 def inner_points(cage: coords.Cage, n: int = 400) -> np.ndarray:
@@ -104,10 +95,10 @@ def plot(cage_name, steps, bem, path):
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m compare.lightning_agreement",
+    parser = argparse.ArgumentParser(prog="python -m experiments.lightning_agreement",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--cages", default="square,l_shape,star,pants",
-                        help="comma-separated built-in cages or random:SEED:M (default: %(default)s)")
+                        help="comma-separated built-in cages or rand<seed>_<m> (random polygons; default: %(default)s)")
     parser.add_argument("--plot", default=None, help="write the convergence figure of the first cage here")
     args = parser.parse_args(argv)
     names = [c for c in args.cages.split(",") if c]

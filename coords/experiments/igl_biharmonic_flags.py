@@ -1,11 +1,13 @@
-"""Measure igl_biharmonic's promise flags: ``python -m compare.igl_biharmonic_flags``.
+"""Measure igl_biharmonic's promise flags: ``python -m experiments.igl_biharmonic_flags``.
 
 Partition of unity and identity errors (mesh vertices and 300 interior points), Lagrange error,
 smallest and largest nodal value, largest |α − hat| on the edges, set-up time; over the built-in
 cages (both orientations), finer and graded meshes, 20 random star and 10 random simple polygons.
 The numbers in :class:`coords.schemes.igl_biharmonic.IglBiharmonic`'s docstring come from here.
 """
+import argparse
 import time
+
 import numpy as np
 import coords
 from coords import shapes
@@ -28,7 +30,10 @@ def measure(label, v, **opt):
           f"min={W.min():+.3e} max={W.max():.4f} edge_dev={edge:.2e} setup={setup:.2f}s", flush=True)
     return pou, lin, W.min()
 
-def main():
+def main(argv=None) -> int:
+    """Print one line per cage and the worst values (module docstring); returns 0."""
+    argparse.ArgumentParser(prog="python -m experiments.igl_biharmonic_flags",
+                            description=__doc__.split("\n\n")[0]).parse_args(argv)
     out = []
     for name in shapes.BUILTIN:
         out.append(measure(name, shapes.builtin.vertices(name)))
@@ -43,7 +48,8 @@ def main():
         out.append(measure(f"simple{i}", first_well_shaped(i, int(5 + i))))
     a = np.array(out)
     print(f"WORST pou={a[:,0].max():.2e} lin={a[:,1].max():.2e} min={a[:,2].min():+.3e} (largest min {a[:,2].max():+.3e})")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -1,9 +1,9 @@
 """Accuracy of the BEM coordinates (and ``harmonic_fem``) against ``coords.compare.reference``.
 
-    python -m compare.bem_accuracy [--kind biharmonic|harmonic] [--level K] [--cages ...]
+    python -m experiments.bem_accuracy [--kind biharmonic|harmonic] [--level K] [--cages ...]
                                    [--option KEY=VALUE ...]
 
-For every cage (built-in names or ``rand<seed>_<m>``, as in :mod:`coords.compare.reference_accuracy`,
+For every cage (built-in names or ``rand<seed>_<m>``, as in :func:`coords.compare.accuracy.cage_named`,
 whose points it uses: random ones at >= 2% of the diameter plus the vertex bisector points at
 2% and 8%), every column of α (and β/diameter) is compared with the reference at points >= 8%
 and >= 2% inside; for ``biharmonic_bem`` also the boundary limits |e|·|∂α/∂n| and
@@ -22,32 +22,13 @@ import time
 import numpy as np
 
 import coords
-
-from .reference import FAST_LEVEL, clamped_plate_reference, harmonic_reference
-from .reference_accuracy import cage_named, test_points
+from coords.compare.accuracy import band_points, cage_named, edge_residuals
+from coords.compare.reference import FAST_LEVEL, clamped_plate_reference, harmonic_reference
 
 DEFAULT_CAGES = ("square", "l_shape", "star", "comb", "pants", "rand0_8", "rand1_16", "rand2_24",
                  "rand3_12", "rand4_20", "rand5_30", "rand6_10", "rand7_40")
-#: parameters of the Neumann samples, inside [0.3, 0.7] and off the sub-edge nodes
-EDGE_PARAMETERS = np.array([0.3013, 0.4027, 0.5041, 0.6053, 0.6967])
 TARGETS = {"alpha8": 2e-3, "alpha2": 5e-3, "beta8": 1e-3, "beta2": 2e-3,
            "dalpha_dn": 0.02, "dbeta_dn": 0.02}
-
-
-def edge_residuals(scheme, ts=EDGE_PARAMETERS) -> dict:
-    """Paper Eq. (7) away from the vertices, max over all columns and the edge samples ``ts``
-    of every edge: ``alpha_hat`` |α - hat|, ``beta`` |β|/|e|, and the boundary limits
-    ``dalpha_dn`` |e|·|∂α_i/∂n| and ``dbeta_dn`` |∂β_j/∂n - δ_ij|."""
-    cage = scheme.cage
-    pts, edge, t = cage.edge_points(ts)
-    res = scheme(pts, derivatives=1)
-    normal = cage.normals[edge]
-    dalpha = np.einsum("nmk,nk->nm", res.grad_alpha, normal) * cage.edge_lengths[edge][:, None]
-    dbeta = np.einsum("nmk,nk->nm", res.grad_beta, normal)
-    dbeta[np.arange(len(pts)), edge] -= 1.0
-    return {"alpha_hat": float(np.abs(res.alpha - cage.hat_functions(edge, t)).max()),
-            "beta": float(np.abs(res.beta / cage.edge_lengths).max()),
-            "dalpha_dn": float(np.abs(dalpha).max()), "dbeta_dn": float(np.abs(dbeta).max())}
 
 
 def errors(result, reference, cage, rel) -> dict:
@@ -83,7 +64,7 @@ def main(argv=None) -> None:
         options[key] = ast.literal_eval(value)
     for name in args.cages:
         cage = cage_named(name)
-        pts, rel = test_points(cage)
+        pts, rel = band_points(cage)
         start = time.perf_counter()
         if args.kind == "biharmonic":
             reference = clamped_plate_reference(cage, pts, level=args.level)

@@ -2,14 +2,14 @@
 
 ::
 
-    python -m compare.singular_convergence [--schemes ...] [--cages ...] [--singular ...]
+    python -m experiments.singular_convergence [--schemes ...] [--cages ...] [--singular ...]
         [--grading ...] [--levels 0 1 2] [--min-angle DEG]
-    python -m compare.singular_convergence --promises [--schemes ...] [--singular ...]
-    python -m compare.singular_convergence --reflex-corner [--grading ...] [--level K]
+    python -m experiments.singular_convergence --promises [--schemes ...] [--singular ...]
+    python -m experiments.singular_convergence --reflex-corner [--grading ...] [--level K]
 
 For every scheme, cage, ``singular`` value and grading exponent: the schemes at the refinement
 levels of ``coords.compare.reference`` (``max_area = area / (2000 · 4^k)``), evaluated at the points of
-``coords.compare.reference_accuracy.test_points`` (>= 2% of the diameter from the boundary, with the
+``coords.compare.accuracy.band_points`` (>= 2% of the diameter from the boundary, with the
 vertex-bisector points at exactly 2% and 8%); printed per level: triangles, seconds, and the
 max difference to the previous level over all columns (α and β/diameter) at >= 2% and >= 8%,
 with the rate log2(previous difference / difference) (the mesh size halves per level).
@@ -33,8 +33,8 @@ import numpy as np
 import coords
 from coords.singular import policy as singular_policy
 
-from .reference import level_area
-from .reference_accuracy import cage_named, test_points
+from coords.compare.accuracy import band_points, cage_named, reflex_corner_points
+from coords.compare.reference import level_area
 
 DEFAULT_CAGES = ("square", "l_shape", "pants", "comb", "rand0_6", "rand4_10", "rand2_20")
 
@@ -42,7 +42,7 @@ DEFAULT_CAGES = ("square", "l_shape", "pants", "comb", "rand0_6", "rand4_10", "r
 def ladder(scheme: str, cage: coords.Cage, levels, **options):
     """Values (N, 2m: α, β/diameter) at the test points for each level, with triangle counts
     and seconds; returns (list of dicts, rel) with ``rel`` the points' boundary distances."""
-    pts, rel = test_points(cage)
+    pts, rel = band_points(cage)
     out = []
     for k in levels:
         start = time.perf_counter()
@@ -81,23 +81,9 @@ def promise_residuals(scheme: str, singular: str) -> tuple[float, float, str]:
     return worst[0], worst[1], where
 
 
-def reflex_corner_points():
-    """The L and 97 points 0.1, 0.2 and 0.35 from its reflex corner (1, 1), >= 0.04 from the
-    boundary (also used by ``tests/test_fem.py``)."""
-    from coords import shapes
-
-    cage = coords.Cage(shapes.l_shape())
-    angles = np.linspace(0, 2 * np.pi, 48, endpoint=False)
-    pts = np.concatenate([[1.0, 1.0] + r * np.column_stack([np.cos(angles), np.sin(angles)])
-                          for r in (0.1, 0.2, 0.35)])
-    keep = cage.contains(pts, boundary=False)
-    keep[keep] = cage.boundary_distance(pts[keep]) > 0.04
-    return cage, pts[keep]
-
-
 def reflex_corner_errors(schemes, singulars, gradings, level: int) -> None:
     """Print the errors of ``--reflex-corner`` (module docstring)."""
-    from .reference import clamped_plate_reference
+    from coords.compare.reference import clamped_plate_reference
 
     cage, pts = reflex_corner_points()
     ref = clamped_plate_reference(cage, pts, level=level)
