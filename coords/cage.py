@@ -311,16 +311,52 @@ class Cage:
         t = np.arange(s) / s
         edge = np.repeat(np.arange(m), s)
         tt = np.tile(t, m)
-        refined = self._v[edge] + tt[:, None] * self._edges[edge]
         rows = np.concatenate([np.arange(n), np.arange(n)])
         cols = np.concatenate([edge, (edge + 1) % m])
         vals = np.concatenate([1.0 - tt, tt])
         keep = vals != 0
         vertex_map = sp.csr_matrix((vals[keep], (rows[keep], cols[keep])), shape=(n, m))
         edge_map = sp.csr_matrix((np.ones(n), (np.arange(n), edge)), shape=(n, m))
+        return Refinement(self.subdivision(edge, tt), edge, vertex_map, edge_map, k)
+
+    def subdivision(self, edge, t) -> "Cage":
+        """The cage through the points at parameters ``t`` of edges ``edge``: the same polygon
+        with extra (virtual) vertices on its edges, so no simplicity check is needed.
+
+        Parameters
+        ----------
+        edge : (n,) array_like of int
+            Non-decreasing; every edge 0..m-1 appears.
+        t : (n,) array_like of float
+            In [0, 1), strictly increasing along each edge and 0 at its first point (every
+            original vertex is kept).
+
+        Returns
+        -------
+        Cage
+            n vertices ``v[edge] + t e[edge]``, with this cage's area, diameter and tolerance.
+
+        Raises
+        ------
+        ValueError
+            If ``edge`` and ``t`` do not describe such a subdivision (the message says which
+            condition fails).
+        """
+        edge = np.asarray(edge)
+        t = as_real_array(t, "t")
+        if edge.ndim != 1 or t.shape != edge.shape or not np.issubdtype(edge.dtype, np.integer):
+            raise ValueError(f"edge and t must be 1-D of the same length, edge integers; got shapes "
+                             f"{edge.shape} ({edge.dtype}) and {t.shape}")
+        first = np.flatnonzero(np.r_[True, np.diff(edge) != 0]) if len(edge) else np.array([], dtype=int)
+        if len(edge) == 0 or not np.array_equal(edge[first], np.arange(self.m)) or np.any(np.diff(edge) < 0):
+            raise ValueError(f"edge must be non-decreasing and contain every edge 0..{self.m - 1}")
+        same = np.diff(edge) == 0
+        if np.any(t[first] != 0) or np.any((t < 0) | (t >= 1)) or np.any(np.diff(t)[same] <= 0):
+            raise ValueError("t must be in [0, 1), 0 at the first point of each edge and strictly "
+                             "increasing along it")
         cage = Cage.__new__(Cage)
-        cage._init_trusted(refined, self)
-        return Refinement(cage, edge, vertex_map, edge_map, k)
+        cage._init_trusted(self._v[edge] + t[:, None] * self._edges[edge], self)
+        return cage
 
     def _init_trusted(self, v: np.ndarray, parent: "Cage") -> None:
         """Initialise from vertices known to form a simple polygon (refinement of ``parent``)."""

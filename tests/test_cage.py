@@ -130,3 +130,24 @@ def test_sampling_helpers():
     assert np.allclose(d, 2 * np.einsum("ij,ij->i", mid, cage.normals))
     with pytest.raises(ValueError, match="nodes must be >= 1"):
         cage.normal_derivative_data(lambda p: p, nodes=0)
+
+
+def test_subdivision_keeps_the_polygon_and_checks_its_input():
+    """Cage.subdivision (the refinement behind refine and the consistent BEM's sub-edges): the
+    same polygon with extra vertices on its edges; malformed edge/parameter arrays are refused."""
+    cage = coords.Cage(shapes.l_shape())
+    edge = np.repeat(np.arange(cage.m), 2)
+    t = np.tile([0.0, 0.25], cage.m)
+    fine = cage.subdivision(edge, t)
+    assert fine.m == 2 * cage.m and fine.area == cage.area and fine.diameter == cage.diameter
+    np.testing.assert_array_equal(fine.vertices[::2], cage.vertices)
+    np.testing.assert_allclose(fine.vertices[1::2], cage.vertices + 0.25 * cage.edges)
+    np.testing.assert_array_equal(cage.refine(1).cage.vertices, cage.subdivision(edge, np.tile([0.0, 0.5], cage.m)).vertices)
+    with pytest.raises(ValueError, match=r"edge and t must be 1-D of the same length"):
+        cage.subdivision(edge, t[:-1])
+    with pytest.raises(ValueError, match=r"edge must be non-decreasing and contain every edge 0..5"):
+        cage.subdivision(edge[2:], t[2:])
+    with pytest.raises(ValueError, match=r"t must be in \[0, 1\), 0 at the first point of each edge"):
+        cage.subdivision(edge, np.tile([0.0, 1.0], cage.m))
+    with pytest.raises(ValueError, match=r"t must be in \[0, 1\), 0 at the first point"):
+        cage.subdivision(edge, np.tile([0.1, 0.5], cage.m))

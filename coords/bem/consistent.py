@@ -183,9 +183,7 @@ class ConsistentSystem(BoundarySystem):
         counts = np.array([len(p) for p in params])
         parent = np.repeat(np.arange(m), counts)
         tpar = np.concatenate(params)
-        verts = unit.vertices[parent] + tpar[:, None] * unit.edges[parent]
-        refined = Cage.__new__(Cage)
-        refined._init_trusted(verts, unit)
+        refined = unit.subdivision(parent, tpar)
         self._set_refined(refined, np.concatenate([[0], np.cumsum(counts)]), tpar, 1)
         self.parent = parent
         self.bubbles = True
