@@ -369,7 +369,7 @@ def test_misspelled_scheme_is_one_error_line(tmp_path, capsys):
 
 def test_unknown_cage_is_one_error_line(tmp_path, capsys):
     one_error_line(capsys, ["fem_vs_bem", "--cage", "nope", "--out", str(tmp_path)],
-                   r"--cage: cage 'nope' is neither a built-in cage \(bar, comb.*nor an existing file")
+                   r"--cage: cage 'nope' is neither a built-in cage \(comb, flower.*nor an existing file")
     broken = tmp_path / "broken.json"
     broken.write_text("[[0, 0], [1")
     one_error_line(capsys, ["fem_vs_bem", "--cage", str(broken), "--out", str(tmp_path)], r"--cage: ")
