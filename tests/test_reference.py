@@ -125,3 +125,16 @@ def test_accurate_reference_on_the_l_reaches_2e_4():
     plate = reference.clamped_plate_reference(cage, pts)
     harmonic = reference.harmonic_reference(cage, pts)
     assert plate.error <= 1e-4 and harmonic.error <= 2e-5
+
+
+def test_cage_named_gives_built_in_and_random_polygons_and_refuses_bad_names():
+    from coords.compare.accuracy import cage_named
+
+    np.testing.assert_array_equal(cage_named("l_shape").vertices, shapes.l_shape())
+    np.testing.assert_array_equal(cage_named("rand4_10").vertices, first_well_shaped(4, 10))
+    with pytest.raises(ValueError, match=r"cage name 'rand4': expected rand<seed>_<m>, e.g. rand0_8"):
+        cage_named("rand4")
+    with pytest.raises(ValueError, match=r"cage name 'rand-1_5': expected seed >= 0 and m >= 3"):
+        cage_named("rand-1_5")
+    with pytest.raises(ValueError, match=r"unknown built-in cage 'bar'; available: comb, flower"):
+        cage_named("bar")  # the paper's bar is a packaged shape, not a built-in polygon

@@ -6,9 +6,9 @@ For every cage: points at >= 2% and >= 8% of the diameter from the boundary (400
 plus, at each vertex, the point on its bisector at exactly that distance: the hardest ones),
 the reference's self-convergence estimate (max over points and columns, α and β/diameter), its
 agreement with the second method, the triangle counts and the seconds taken.  Random polygons
-are ``coords.shapes.random.random_simple_polygon`` with the seed and vertex count in the name
-(``rand<seed>_<m>``), rejected until well shaped (edges and clearances >= 1% of the diameter,
-angles >= 5°), as in ``tests/test_reference.py``.
+are named ``rand<seed>_<m>`` (:func:`coords.compare.accuracy.cage_named`: random simple
+polygons rejected until well shaped, edges and clearances >= 1% of the diameter, angles >= 5°),
+as in ``tests/test_reference.py``.
 """
 
 from __future__ import annotations
