@@ -650,7 +650,8 @@ def run_robustness(drags: int = 20, seed: int = 0, shapes_: tuple = ROBUST_SHAPE
     """
     import coords.p2p as p2p
     from coords.fem import triangulate
-    from coords.p2p import NotConverged, shapes
+    from coords.p2p import NotConverged
+    from coords.shapes import packaged
 
     integer(drags, "drags", minimum=1)
     unknown = sorted(set(shapes_) - set(ROBUST_SHAPES))
