@@ -29,9 +29,8 @@ from hypothesis import given, settings
 
 import coords
 from coords import shapes
-from coords.compare.bem_accuracy import edge_residuals as hermite_residuals
+from coords.compare.accuracy import bisector_points, edge_residuals as hermite_residuals
 from coords.compare.reference import FAST_LEVEL, clamped_plate_reference, harmonic_reference
-from coords.compare.reference_accuracy import bisector_points
 from conftest import interior_points
 from polygons import HEAVY_EXAMPLES, first_well_shaped, general_polygons
 
@@ -123,7 +122,7 @@ BUILTIN = ["square", "l_shape", "star", "comb", "pants"]
 def test_biharmonic_bem_matches_the_clamped_plate_on_the_test_cages(cage_name):
     """The same comparison on the cages the other tests use, to the targets, against the
     accurate level of the reference (the fast one's estimate on the comb at 2% is 1.8e-3)."""
-    cage = coords.Cage(shapes.builtin(cage_name))
+    cage = coords.Cage(shapes.builtin.vertices(cage_name))
     pts = accuracy_points(cage, seed=2)
     reference = clamped_plate_reference(cage, pts)
     errors = errors_against(reference, coords.make("biharmonic_bem", cage)(pts), cage, pts)
@@ -187,9 +186,9 @@ def test_normal_derivative_residuals_converge_on_a_random_polygon():
 
 
 def test_accuracy_table_command(capsys):
-    """``python -m compare.bem_accuracy`` prints both formulations and flags missed targets:
+    """``python -m experiments.bem_accuracy`` prints both formulations and flags missed targets:
     on the square the paper's recipe misses all of them (α 2.9e-2), the default none."""
-    from coords.compare import bem_accuracy
+    from coords.experiments import bem_accuracy
 
     bem_accuracy.main(["--cages", "square", "--level", "0"])
     lines = capsys.readouterr().out.splitlines()

@@ -109,7 +109,9 @@ def test_experiment_quick_mode_matches_committed_claims(name, tmp_path):
 
 def test_command_line(tmp_path, capsys):
     assert main(["--list"]) == 0
-    assert "biharmonic_bem" in capsys.readouterr().out
+    listed = capsys.readouterr().out
+    assert "biharmonic_bem" in listed
+    assert "studies:     bem_accuracy, igl_biharmonic_flags, lightning_agreement, " in listed
     assert main(["biharmonic_fields", "--quick", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     written = json.loads((tmp_path / "biharmonic_fields.json").read_text())["claims"]
@@ -276,7 +278,7 @@ def test_benchmark_runs_on_a_small_grid():
         assert all(t > 0 for t in timings)
         assert r["ratio_bem_over_mvc"] == (timings[2] + timings[3]) / timings[0]
         assert r["ratio_mvc_over_mean_value"] == timings[0] / timings[1]
-        cage = coords.Cage(benchmark.benchmark_cage(20))
+        cage = coords.Cage(coords.shapes.flower(20))
         assert r["points"] == len(benchmark.grid_points(cage, 40)) and r["vertices"] == 20
 
 
@@ -367,7 +369,7 @@ def test_misspelled_scheme_is_one_error_line(tmp_path, capsys):
 
 def test_unknown_cage_is_one_error_line(tmp_path, capsys):
     one_error_line(capsys, ["fem_vs_bem", "--cage", "nope", "--out", str(tmp_path)],
-                   r"--cage: cage 'nope' is neither a built-in cage \(bar, comb.*nor an existing file")
+                   r"--cage: cage 'nope' is neither a built-in cage \(comb, flower.*nor an existing file")
     broken = tmp_path / "broken.json"
     broken.write_text("[[0, 0], [1")
     one_error_line(capsys, ["fem_vs_bem", "--cage", str(broken), "--out", str(tmp_path)], r"--cage: ")

@@ -12,7 +12,8 @@ import pytest
 import coords
 from coords import shapes
 from coords.compare import reference
-from coords.compare.reference_accuracy import bisector_points, random_polygon
+from coords.compare.accuracy import bisector_points
+from coords.shapes.random import first_well_shaped
 from conftest import interior_points
 
 
@@ -80,7 +81,7 @@ def test_boundary_points_get_the_exact_data():
 def test_coarse_reference_on_a_random_40_gon():
     """A random simple 40-gon with a 348° vertex at level 0: the plate reference's own error
     estimate stays below 1e-2 at >= 2% of the diameter, and its columns sum to 1."""
-    cage = coords.Cage(random_polygon(0, 40))
+    cage = coords.Cage(first_well_shaped(0, 40))
     pts = interior_points(cage, 100, seed=3, margin=0.02 * cage.diameter)
     plate = reference.clamped_plate_reference(cage, pts, level=0)
     assert plate.error <= 1e-2 and np.abs(plate.alpha.sum(axis=1) - 1).max() <= 1e-10
@@ -118,3 +119,16 @@ def test_accurate_reference_on_the_l_reaches_2e_4():
     plate = reference.clamped_plate_reference(cage, pts)
     harmonic = reference.harmonic_reference(cage, pts)
     assert plate.error <= 1e-4 and harmonic.error <= 2e-5
+
+
+def test_cage_named_gives_built_in_and_random_polygons_and_refuses_bad_names():
+    from coords.compare.accuracy import cage_named
+
+    np.testing.assert_array_equal(cage_named("l_shape").vertices, shapes.l_shape())
+    np.testing.assert_array_equal(cage_named("rand4_10").vertices, first_well_shaped(4, 10))
+    with pytest.raises(ValueError, match=r"cage name 'rand4': expected rand<seed>_<m>, e.g. rand0_8"):
+        cage_named("rand4")
+    with pytest.raises(ValueError, match=r"cage name 'rand-1_5': expected seed >= 0 and m >= 3"):
+        cage_named("rand-1_5")
+    with pytest.raises(ValueError, match=r"unknown built-in cage 'bar'; available: comb, flower"):
+        cage_named("bar")  # the paper's bar is a packaged shape, not a built-in polygon

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import point_segment_distance, segments_cross
+from ..geometry import point_segment_distance, segments_cross
 
 
 def untangle(points: np.ndarray, order=None) -> np.ndarray:
