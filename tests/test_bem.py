@@ -606,6 +606,50 @@ def test_memory_is_bounded_by_the_output(tmp_path):
         assert peak <= 2 * output + fixed, (peak, output, fixed)
 
 
+# ----------------------------------------------------------------- the filtered solve
+def _svd_filter(A, b, mu_factor=1.0):
+    """The Tikhonov filter σ/(σ² + μ²) by a dense SVD of the equilibrated A, μ = TSVD_CUTOFF x
+    σ_max (times ``mu_factor``), refined once with the same operator: the former solve."""
+    norms = np.linalg.norm(A, axis=0)
+    scaled = A / norms
+    u, s, vt = np.linalg.svd(scaled, full_matrices=False)
+    mu = mu_factor * consistent.TSVD_CUTOFF * s[0]
+    filt = (s / (s * s + mu * mu))[:, None]
+    x = vt.T @ (filt * (u.T @ b))
+    x += vt.T @ (filt * (u.T @ (b - scaled @ x)))
+    return x / norms[:, None]
+
+
+def test_filtered_solve_is_the_svd_tikhonov_filter():
+    """The QR-based solve (consistent._solve with regularise, one factorisation for all the
+    nested column sets, σ_max by Lanczos) equals the SVD filter on every column set blended by
+    the column weights, to rounding: with singular values 1 .. 1e-14 (the filter acts on
+    half of them) the relative differences are 1.5e-8 (blend) and 3.1e-8 (all columns), as
+    large as the SVD filter's own change when the rows are permuted (2.1e-8, ~ (σ_max/μ) ε);
+    a μ 1% off changes the solution by 9e-3, so the comparison can fail."""
+    rng = np.random.default_rng(3)
+    K, N = 600, 260  # N above LANCZOS_MIN_SIZE: σ_max by Lanczos for the full set
+    u, _ = np.linalg.qr(rng.standard_normal((K, N)))
+    v, _ = np.linalg.qr(rng.standard_normal((N, N)))
+    A = (u * np.logspace(0, -14, N)) @ v.T * rng.uniform(0.1, 10.0, N)  # unequal column norms
+    b = rng.standard_normal((K, 4))
+    weight = np.ones(N)
+    weight[[7, 100, 250]] = 0.4
+    weight[[30, 200]] = 0.75
+    got = consistent._solve(A, b, regularise=True, weight=weight)
+    want = np.zeros_like(got)
+    for top, bottom in ((1.0, 0.75), (0.75, 0.4), (0.4, 0.0)):
+        cols = np.flatnonzero(weight >= top)
+        want[cols] += (top - bottom) * _svd_filter(A[:, cols], b)
+    scale = np.abs(want).max()
+    tolerance = 1e-6
+    assert np.abs(got - want).max() <= tolerance * scale, np.abs(got - want).max() / scale
+    off = _svd_filter(A, b, mu_factor=1.01)
+    plain = consistent._solve(A, b, regularise=True)
+    assert np.abs(plain - _svd_filter(A, b)).max() <= tolerance * np.abs(plain).max()
+    assert np.abs(off - _svd_filter(A, b)).max() > 100 * tolerance * np.abs(plain).max()
+
+
 # ----------------------------------------------------------------- sub-edges
 def test_sub_edges_are_shorter_across_a_neck():
     """A polygon with a neck 2% of its diameter wide gets sub-edges of about gap_factor times

@@ -43,6 +43,8 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
+from scipy.linalg import lapack
+from scipy.sparse.linalg import svds
 
 from ..cage import ON_EDGE, ON_VERTEX, Cage
 from ..singular import CornerFunctions, bem_sigma_weight, coordinate_data, smoothstep
@@ -365,17 +367,22 @@ def _solve(A, rhs, regularise=False, weight=None):
 
     The solution is the blend ``∫₀¹ x_t dt`` of the least-squares solutions ``x_t`` that use only
     the columns of weight at least t (the others' coefficients 0): a sum over the distinct
-    weights below 1, one solve each (:func:`_least_squares`).  It is the plain solution when
-    every weight is 1, leaves a column out as its weight reaches 0, and depends continuously
-    on the weights in between; being a convex combination of least-squares solutions, it keeps
-    their exact reproduction of constant and linear data.
+    weights below 1, one solve each.  It is the plain solution when every weight is 1, leaves a
+    column out as its weight reaches 0, and depends continuously on the weights in between;
+    being a convex combination of least-squares solutions, it keeps their exact reproduction of
+    constant and linear data.
+
+    With ``regularise`` the column sets are nested, so with the columns ordered by decreasing
+    weight each is a leading block, and one QR factorisation serves all of them
+    (:class:`_Tikhonov`); without, each set is solved by :func:`_least_squares`.
 
     Parameters
     ----------
     A : (K, N) float
     rhs : (K, k) float
     regularise : bool
-        Passed to :func:`_least_squares`.
+        The Tikhonov filter of :data:`TSVD_CUTOFF` (:class:`_Tikhonov`), else column-pivoted
+        QR with a rank check (:func:`_least_squares`).
     weight : (N,) float in (0, 1], optional
         Column weights; default 1.
 
@@ -388,33 +395,137 @@ def _solve(A, rhs, regularise=False, weight=None):
     ValueError
         If a system solved is numerically rank deficient (without ``regularise``).
     """
-    if weight is None:
-        return _least_squares(A, rhs, regularise)
-    weight = np.asarray(weight, dtype=float)
+    weight = np.ones(A.shape[1]) if weight is None else np.asarray(weight, dtype=float)
     tops = np.concatenate([[1.0], np.unique(weight[weight < 1.0])[::-1]])
     bottoms = np.append(tops[1:], 0.0)
     x = np.zeros((A.shape[1], rhs.shape[1]))
+    if regularise and TSVD_CUTOFF > 0:
+        order = np.argsort(-weight, kind="stable")
+        solver = _Tikhonov(A[:, order])
+        for top, bottom in zip(tops, bottoms):
+            if top > bottom:
+                cols = order[:np.count_nonzero(weight >= top)]
+                x[cols] += (top - bottom) * solver.solve(rhs, len(cols))
+        return x
     for top, bottom in zip(tops, bottoms):
-        if top <= bottom:
-            continue
-        cols = np.flatnonzero(weight >= top)
-        x[cols] += (top - bottom) * _least_squares(A[:, cols], rhs, regularise)
+        if top > bottom:
+            cols = np.flatnonzero(weight >= top)
+            x[cols] += (top - bottom) * _least_squares(A[:, cols], rhs)
     return x
 
 
-def _least_squares(A, rhs, regularise=False):
-    """Least squares by column-pivoted QR with one step of iterative refinement, or with the
-    Tikhonov filter of :data:`TSVD_CUTOFF` (``regularise``).
+def _equilibrated(A):
+    """Column norms of A (zero columns counted as 1) and A with unit columns."""
+    norms = np.linalg.norm(A, axis=0)
+    norms[norms == 0] = 1.0
+    return norms, A / norms
+
+
+class _Tikhonov:
+    r"""The Tikhonov-filtered least-squares solutions of A's leading column blocks.
+
+    For the equilibrated columns ``Â = A D⁻¹`` (``D`` the column norms) and ``μ`` =
+    :data:`TSVD_CUTOFF` x σ_max(Â), the operator ``T b = argmin ‖Â x - b‖² + μ²‖x‖²`` is the
+    filter ``V diag(σ / (σ² + μ²)) Uᵀ b`` of the SVD ``Â = U Σ Vᵀ``: like a truncated SVD, but
+    continuous in the matrix, so that relabelling the vertices (which permutes rows and columns
+    and changes the rounding) cannot flip a singular value across the cut.  It is computed
+    without the SVD, as the least-squares solution of the stacked system ``[μI; Â] x ≈ [0; b]``:
+
+    * ``Â = Q R`` (Householder QR, LAPACK geqrf; Q is kept as its reflectors), so that
+      ``‖Â x - b‖ = ‖R x - Qᵀb‖`` up to a constant;
+    * ``[μI; R] = Q̃ R̃`` (LAPACK tpqrt, which uses that both blocks are triangular), and
+      ``T b = R̃⁻¹ (Q̃ᵀ [0; (Qᵀb)₁:N])``;
+    * σ_max(Â) = σ_max(R), by Lanczos on R (ARPACK).
+
+    The leading c columns of Â have the factor ``Q[:, :c] R[:c, :c]``, so the solution restricted
+    to them needs only a new (c x c) tpqrt.  One step of iterative refinement,
+    ``x ← x + T(b - Â x)`` with the same factors, brings the exact solution 0 of constant and
+    linear data from ~cond·ε (1e-10 on the 100-vertex flower) to ~1e-14.
+
+    Parameters
+    ----------
+    A : (K, N) float, K >= N
+    """
+
+    #: Block size of LAPACK tpqrt (the rows of its T factors).
+    BLOCK = 64
+
+    def __init__(self, A):
+        self.norms, self.scaled = _equilibrated(A)
+        K, N = A.shape
+        lwork, _ = lapack.dgeqrf_lwork(K, N)
+        # a copy (geqrf overwrites it): the refinement needs the equilibrated matrix itself
+        self.qr, self.tau, _, info = lapack.dgeqrf(np.array(self.scaled, order="F"),
+                                                   lwork=int(lwork), overwrite_a=True)
+        if info != 0:
+            raise RuntimeError(f"LAPACK dgeqrf failed (info {info})")
+        self._blocks = {}
+
+    def _block(self, c):
+        """The factors of [μI; R[:c, :c]] for the leading c columns: (R̃, reflectors, T)."""
+        if c not in self._blocks:
+            R = np.triu(self.qr[:c, :c])
+            mu = TSVD_CUTOFF * _largest_singular_value(R)
+            top, V, T, info = lapack.dtpqrt(c, min(self.BLOCK, c), np.asfortranarray(mu * np.eye(c)),
+                                            np.asfortranarray(R), overwrite_a=True, overwrite_b=True)
+            if info != 0:
+                raise RuntimeError(f"LAPACK dtpqrt failed (info {info})")
+            self._blocks[c] = (top, V, T)
+        return self._blocks[c]
+
+    def _apply(self, b, c):
+        """T b for the leading c columns (the coefficients of the equilibrated columns)."""
+        top, V, T = self._block(c)
+        k = b.shape[1]
+        qb, _, info = lapack.dormqr("L", "T", self.qr[:, :c], self.tau[:c], np.asfortranarray(b),
+                                    lwork=max(1, k) * self.BLOCK + self.BLOCK * (self.BLOCK + 1),
+                                    overwrite_c=True)
+        if info != 0:
+            raise RuntimeError(f"LAPACK dormqr failed (info {info})")
+        y, _, info = lapack.dtpmqrt(c, V, T, np.zeros((c, k), order="F"),
+                                    np.asfortranarray(qb[:c]), trans="T", overwrite_a=True,
+                                    overwrite_b=True)
+        if info != 0:
+            raise RuntimeError(f"LAPACK dtpmqrt failed (info {info})")
+        return sla.solve_triangular(top, y, check_finite=False)
+
+    def solve(self, rhs, c=None):
+        """The filtered solution using the leading ``c`` columns of A (default all), refined once.
+
+        Parameters
+        ----------
+        rhs : (K, k) float
+        c : int, optional
+
+        Returns
+        -------
+        (c, k) float
+        """
+        c = self.scaled.shape[1] if c is None else int(c)
+        x = self._apply(rhs, c)
+        x += self._apply(rhs - self.scaled[:, :c] @ x, c)
+        return x / self.norms[:c, None]
+
+
+def _largest_singular_value(R):
+    """σ_max of a square matrix by Lanczos (ARPACK, from a fixed start: reproducible)."""
+    if len(R) <= LANCZOS_MIN_SIZE:
+        return float(np.linalg.svd(R, compute_uv=False)[0])
+    start = np.random.default_rng(0).standard_normal(len(R))
+    return float(svds(R, k=1, v0=start, tol=0, return_singular_vectors=False)[0])
+
+
+def _least_squares(A, rhs):
+    """Least squares by column-pivoted QR with one step of iterative refinement.
 
     The refinement step matters for the exact promises: for constant and linear data the
-    least-squares problem has an exact solution (all densities of ū linear, modes zero), and
-    one step brings its rounding from ~cond·ε (1e-10 on the 100-vertex flower) to ~1e-14.
+    least-squares problem has an exact solution, and one step brings its rounding from
+    ~cond·ε to ~1e-14.
 
     Parameters
     ----------
     A : (K, N) float
     rhs : (K, k) float
-    regularise : bool
 
     Returns
     -------
@@ -423,21 +534,9 @@ def _least_squares(A, rhs, regularise=False):
     Raises
     ------
     ValueError
-        If the system is numerically rank deficient (without ``regularise``).
+        If the system is numerically rank deficient.
     """
-    norms = np.linalg.norm(A, axis=0)
-    norms[norms == 0] = 1.0
-    scaled = A / norms  # equilibrated columns
-    if regularise and TSVD_CUTOFF > 0:
-        # Tikhonov filter σ/(σ² + μ²), μ = cut-off x σ_max: like a truncated SVD, but
-        # continuous in the matrix, so that relabelling the vertices (which permutes rows and
-        # columns and changes the rounding) cannot flip a singular value across the cut
-        U, sv, Vt = np.linalg.svd(scaled, full_matrices=False)
-        mu = TSVD_CUTOFF * sv[0]
-        filt = (sv / (sv * sv + mu * mu))[:, None]
-        x = Vt.T @ (filt * (U.T @ rhs))
-        x += Vt.T @ (filt * (U.T @ (rhs - scaled @ x)))
-        return x / norms[:, None]
+    norms, scaled = _equilibrated(A)
     Q, R, perm = sla.qr(scaled, mode="economic", pivoting=True)
     diag = np.abs(np.diag(R))
     if diag[-1] <= diag[0] * RANK_TOLERANCE:
@@ -457,8 +556,8 @@ def _least_squares(A, rhs, regularise=False):
     return x / norms[:, None]
 
 
-#: Truncated-SVD cut-off (relative singular value, after equilibrating the columns) of the
-#: least-squares solve; 0: pivoted QR.  The corner modes and the boundary densities are nearly
+#: Cut-off μ / σ_max of the Tikhonov filter σ / (σ² + μ²) (singular values after equilibrating
+#: the columns) of the biharmonic least-squares solve (:class:`_Tikhonov`); 0: pivoted QR.  The corner modes and the boundary densities are nearly
 #: dependent, and the exact least-squares solution used that with coefficients up to 6e6,
 #: whose cancellation cost partition of unity and the Lagrange property 2e-9-7e-10 (flower,
 #: comb); cutting singular values below 1e-8 keeps those at <= 4e-11 and changes the errors
@@ -468,3 +567,5 @@ def _least_squares(A, rhs, regularise=False):
 TSVD_CUTOFF = 1e-8
 #: Relative pivot below which the least-squares system counts as rank deficient.
 RANK_TOLERANCE = 1e-13
+#: Up to this size σ_max comes from a dense SVD, beyond it from Lanczos.
+LANCZOS_MIN_SIZE = 200
