@@ -624,7 +624,7 @@ def test_filtered_solve_is_the_svd_tikhonov_filter():
     """The QR-based solve (consistent._solve with regularise, one factorisation for all the
     nested column sets, σ_max by Lanczos) equals the SVD filter on every column set blended by
     the column weights, to rounding: with singular values 1 .. 1e-14 (the filter acts on
-    half of them) the relative differences are 1.5e-8 (blend) and 3.1e-8 (all columns), as
+    half of them) the relative differences are 1.5e-8 (blend) and 1.7e-8 (all columns), as
     large as the SVD filter's own change when the rows are permuted (2.1e-8, ~ (σ_max/μ) ε);
     a μ 1% off changes the solution by 9e-3, so the comparison can fail."""
     rng = np.random.default_rng(3)

@@ -401,7 +401,7 @@ def _solve(A, rhs, regularise=False, weight=None):
     x = np.zeros((A.shape[1], rhs.shape[1]))
     if regularise and TSVD_CUTOFF > 0:
         order = np.argsort(-weight, kind="stable")
-        solver = _Tikhonov(A[:, order])
+        solver = _Tikhonov(A if np.all(np.diff(order) > 0) else A[:, order])
         for top, bottom in zip(tops, bottoms):
             if top > bottom:
                 cols = order[:np.count_nonzero(weight >= top)]
@@ -414,11 +414,11 @@ def _solve(A, rhs, regularise=False, weight=None):
     return x
 
 
-def _equilibrated(A):
-    """Column norms of A (zero columns counted as 1) and A with unit columns."""
+def _column_norms(A):
+    """(N,) Euclidean norms of A's columns, zero columns counted as 1 (they stay zero)."""
     norms = np.linalg.norm(A, axis=0)
     norms[norms == 0] = 1.0
-    return norms, A / norms
+    return norms
 
 
 class _Tikhonov:
@@ -451,25 +451,22 @@ class _Tikhonov:
     BLOCK = 64
 
     def __init__(self, A):
-        self.norms, self.scaled = _equilibrated(A)
+        self.A = A
+        self.norms = norms = _column_norms(A)
         K, N = A.shape
         lwork, _ = lapack.dgeqrf_lwork(K, N)
-        # a copy (geqrf overwrites it): the refinement needs the equilibrated matrix itself
-        self.qr, self.tau, _, info = lapack.dgeqrf(np.array(self.scaled, order="F"),
-                                                   lwork=int(lwork), overwrite_a=True)
-        if info != 0:
-            raise RuntimeError(f"LAPACK dgeqrf failed (info {info})")
+        # the equilibrated matrix, in the column order LAPACK wants, overwritten by its factor
+        scaled = np.divide(A, norms, out=np.empty(A.shape, order="F"))
+        self.qr, self.tau, _, _ = lapack.dgeqrf(scaled, lwork=int(lwork), overwrite_a=True)
         self._blocks = {}
 
     def _block(self, c):
         """The factors of [μI; R[:c, :c]] for the leading c columns: (R̃, reflectors, T)."""
         if c not in self._blocks:
-            R = np.triu(self.qr[:c, :c])
+            R = np.tril(self.qr[:c, :c].T).T  # R in Fortran order, one copy
             mu = TSVD_CUTOFF * _largest_singular_value(R)
-            top, V, T, info = lapack.dtpqrt(c, min(self.BLOCK, c), np.asfortranarray(mu * np.eye(c)),
-                                            np.asfortranarray(R), overwrite_a=True, overwrite_b=True)
-            if info != 0:
-                raise RuntimeError(f"LAPACK dtpqrt failed (info {info})")
+            top, V, T, _ = lapack.dtpqrt(c, min(self.BLOCK, c), mu * np.eye(c, order="F"), R,
+                                         overwrite_a=True, overwrite_b=True)
             self._blocks[c] = (top, V, T)
         return self._blocks[c]
 
@@ -477,16 +474,11 @@ class _Tikhonov:
         """T b for the leading c columns (the coefficients of the equilibrated columns)."""
         top, V, T = self._block(c)
         k = b.shape[1]
-        qb, _, info = lapack.dormqr("L", "T", self.qr[:, :c], self.tau[:c], np.asfortranarray(b),
-                                    lwork=max(1, k) * self.BLOCK + self.BLOCK * (self.BLOCK + 1),
-                                    overwrite_c=True)
-        if info != 0:
-            raise RuntimeError(f"LAPACK dormqr failed (info {info})")
-        y, _, info = lapack.dtpmqrt(c, V, T, np.zeros((c, k), order="F"),
-                                    np.asfortranarray(qb[:c]), trans="T", overwrite_a=True,
-                                    overwrite_b=True)
-        if info != 0:
-            raise RuntimeError(f"LAPACK dtpmqrt failed (info {info})")
+        qb, _, _ = lapack.dormqr("L", "T", self.qr[:, :c], self.tau[:c], np.asfortranarray(b),
+                                 lwork=max(1, k) * self.BLOCK + self.BLOCK * (self.BLOCK + 1),
+                                 overwrite_c=True)
+        y, _, _ = lapack.dtpmqrt(c, V, T, np.zeros((c, k), order="F"), np.asfortranarray(qb[:c]),
+                                 trans="T", overwrite_a=True, overwrite_b=True)
         return sla.solve_triangular(top, y, check_finite=False)
 
     def solve(self, rhs, c=None):
@@ -501,9 +493,9 @@ class _Tikhonov:
         -------
         (c, k) float
         """
-        c = self.scaled.shape[1] if c is None else int(c)
+        c = self.A.shape[1] if c is None else int(c)
         x = self._apply(rhs, c)
-        x += self._apply(rhs - self.scaled[:, :c] @ x, c)
+        x += self._apply(rhs - self.A[:, :c] @ (x / self.norms[:c, None]), c)
         return x / self.norms[:c, None]
 
 
@@ -536,7 +528,8 @@ def _least_squares(A, rhs):
     ValueError
         If the system is numerically rank deficient.
     """
-    norms, scaled = _equilibrated(A)
+    norms = _column_norms(A)
+    scaled = A / norms  # equilibrated columns
     Q, R, perm = sla.qr(scaled, mode="economic", pivoting=True)
     diag = np.abs(np.diag(R))
     if diag[-1] <= diag[0] * RANK_TOLERANCE:

@@ -6,6 +6,9 @@ import threading
 from dataclasses import dataclass
 from typing import Any
 
+from threadpoolctl import ThreadpoolController
+
+from .. import evaluation
 from .._validate import choice, integer, positive_real
 from ..geometry import N_COMPONENTS
 from ..options import Option
@@ -28,6 +31,19 @@ DEFAULT_GAP_FACTOR = 0.1
 DEFAULT_VIRTUAL_VERTICES = 1
 #: The paper's formulation: virtual vertices per edge (the paper used 2-3).
 PAPER_VIRTUAL_VERTICES = 3
+
+# numpy's and scipy's BLAS (both loaded by now: consistent imports scipy.linalg); a controller
+# made once, since finding the libraries costs milliseconds per call
+_BLAS = ThreadpoolController()
+
+
+def setup_threads() -> int:
+    """BLAS threads of the set-up's dense algebra: coords.evaluation.NUM_THREADS (the
+    COORDS_NUM_THREADS environment variable, default all cores), but never more than BLAS has
+    now, so that a set-up inside the evaluation pool (BLAS on one thread) or under a user's
+    threadpoolctl limit does not oversubscribe the cores."""
+    current = [lib["num_threads"] for lib in _BLAS.select(user_api="blas").info()]
+    return max(1, min([evaluation.NUM_THREADS] + current))
 
 
 @dataclass(frozen=True)
@@ -122,9 +138,10 @@ class BEMScheme(Scheme):
                 takes = " or ".join(f"formulation={name!r}" for name, other in FORMULATIONS.items()
                                     if key in other.takes)
                 raise ValueError(f"{key} applies only to {takes}; {entry.hint}")
-        self.system = entry.system(self.cage, self.biharmonic, **{
-            key: entry.defaults.get(key) if options[key] is None else options[key]
-            for key in entry.takes})
+        with _BLAS.limit(limits=setup_threads(), user_api="blas"):
+            self.system = entry.system(self.cage, self.biharmonic, **{
+                key: entry.defaults.get(key) if options[key] is None else options[key]
+                for key in entry.takes})
         self._scratch = threading.local()
 
     def _floats_per_point(self, derivatives):
