@@ -650,6 +650,61 @@ def test_filtered_solve_is_the_svd_tikhonov_filter():
     assert np.abs(off - _svd_filter(A, b)).max() > 100 * tolerance * np.abs(plain).max()
 
 
+def test_setup_runs_on_the_pinned_blas_threads(monkeypatch):
+    """The set-up's dense algebra runs on setup_threads(): min(COORDS_NUM_THREADS, BLAS's
+    current threads), so a set-up inside a one-thread BLAS limit (the evaluation pool's) stays
+    on one thread, and COORDS_NUM_THREADS caps it."""
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    from coords.bem import scheme as bem_scheme
+
+    seen = []
+    solve = consistent._solve
+
+    def spy(*args, **kwargs):
+        seen.append({lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"})
+        return solve(*args, **kwargs)
+
+    monkeypatch.setattr(consistent, "_solve", spy)
+    with threadpool_limits(limits=2, user_api="blas"):
+        monkeypatch.setattr(coords.evaluation, "NUM_THREADS", 1)
+        assert bem_scheme.setup_threads() == 1
+        coords.make("biharmonic_bem", shapes.square())
+        monkeypatch.setattr(coords.evaluation, "NUM_THREADS", 2)
+        assert bem_scheme.setup_threads() == 2
+        with threadpool_limits(limits=1, user_api="blas"):
+            assert bem_scheme.setup_threads() == 1
+            coords.make("biharmonic_bem", shapes.square())
+        coords.make("biharmonic_bem", shapes.square())
+    assert seen == [{1}, {1}, {2}], seen
+
+
+def test_benchmark_setup_mode_times_the_cages():
+    """``python -m compare.benchmark setup``: one row per cage with its sizes and set-up time
+    against its target (here the flower and two small random stars; the giraffe and the
+    100-vertex stars are the command's defaults)."""
+    from coords.compare import benchmark
+
+    r = benchmark.run_setup(repeat=1, seeds=2, random_vertices=7, giraffe=False)
+    assert [row["label"] for row in r["rows"]] == ["flower 32", "random star 0", "random star 1"]
+    for row in r["rows"]:
+        assert row["seconds"] > 0 and row["sub_edges"] >= 2 * row["vertices"]
+        assert row["unknowns"] >= 2 * row["sub_edges"]
+        assert row["met"] == (row["seconds"] <= row["target"])
+    star = coords.Cage(benchmark.random_star_cage(100, 0))
+    radii = np.linalg.norm(star.vertices, axis=1)
+    assert star.m == 100 and 0.55 <= radii.min() and radii.max() <= 1.0
+
+
+@pytest.mark.parametrize("argv,message", [(["setup", "--seeds", "-1"], "--seeds must be >= 0, got -1"),
+                                          (["setup", "--repeat", "0"], "--repeat must be >= 1, got 0")])
+def test_benchmark_setup_mode_refuses_nothing_to_time(capsys, argv, message):
+    import cli_checks
+    from coords.compare import benchmark
+
+    cli_checks.usage_and_error_line(capsys, benchmark.main, argv, "python -m compare.benchmark", message)
+
+
 # ----------------------------------------------------------------- sub-edges
 def test_sub_edges_are_shorter_across_a_neck():
     """A polygon with a neck 2% of its diameter wide gets sub-edges of about gap_factor times

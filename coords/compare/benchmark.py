@@ -6,6 +6,7 @@ deformation frames (mode ``frame``), or the point-to-point drag of the giraffe (
     python -m compare.benchmark p2p [--steps 20] [--arap-vertices 5000] [--first K]
     python -m compare.benchmark p2p-robustness [--drags 20] [--seed 0]
     python -m compare.benchmark lightning [--grid 512] [--vertices 100] [--repeat 3]
+    python -m compare.benchmark setup [--repeat 3] [--seeds 1]
 
 ``bem``: prints wall times (best of ``--repeat``) and the ratios set as targets:
 ``biharmonic_bem`` precompute + evaluation <= igl.mvc, and ``mean_value`` >= 5x faster than
@@ -39,6 +40,13 @@ depend on the machine and its load.
 ``biharmonic_lightning`` on the flower cage (targets: <= 1 s for 32 vertices, <= 10 s for the
 101-vertex giraffe) and their evaluation on the grid over igl.mvc on the same points (target
 <= 1).  The set-up of a 100-vertex cage takes minutes.
+
+``setup`` (:func:`run_setup`): the set-up time of ``biharmonic_bem`` at its defaults on the
+32-vertex flower (target <= 0.1 s, best of ``--repeat``), the giraffe (101 vertices, target
+<= 2 s) and ``--seeds`` random star-shaped 100-vertex cages (:func:`random_star_cage`, target
+<= 5 s), the last two timed once (seconds to minutes each), with their sub-edges and the size
+of the least-squares system, on the BLAS threads the set-up uses
+(:func:`coords.bem.scheme.setup_threads`).
 
 ``p2p-robustness`` (:func:`run_robustness`): seeded random drags (``--drags`` per shape, 10
 warm-started frames each) of the bar, the giraffe and the snake: per method the fraction of
@@ -178,6 +186,83 @@ def print_lightning(r: dict) -> None:
         print(f"  {name:22s} set-up {x['setup']:8.2f} s ({x['columns']} columns, residual "
               f"{residual:.1e}); evaluate {x['evaluate']:7.3f} s = {x['evaluate'] / r['igl_mvc']:.2f} "
               f"x igl.mvc (target <= 1)")
+
+
+def random_star_cage(m: int, seed: int) -> np.ndarray:
+    """(m, 2) vertices of a seeded random star-shaped cage: angular gaps uniform in [0.2, 1]
+    (normalised to 2π), radii uniform in [0.55, 1], so with sharp spikes and narrow gaps."""
+    from coords.random_polygons import star_polygon
+
+    rng = np.random.default_rng(seed)
+    return star_polygon(rng.uniform(0.2, 1.0, m), rng.uniform(0.55, 1.0, m))
+
+
+#: The set-up benchmark's cages: (label, target seconds); the random ones are
+#: ``random star <seed>``.
+SETUP_TARGETS = {"flower": 0.1, "giraffe": 2.0, "random star": 5.0}
+#: Vertices of the set-up benchmark's flower and random cages.
+SETUP_FLOWER_VERTICES, SETUP_RANDOM_VERTICES = 32, 100
+
+
+def setup_cages(seeds: int = 1, random_vertices: int = SETUP_RANDOM_VERTICES, giraffe: bool = True):
+    """[(label, vertices, target seconds)] of the set-up benchmark (:data:`SETUP_TARGETS`)."""
+    from coords.p2p.shapes import load_shape
+
+    cages = [(f"flower {SETUP_FLOWER_VERTICES}", benchmark_cage(SETUP_FLOWER_VERTICES),
+              SETUP_TARGETS["flower"])]
+    if giraffe:
+        cages.append(("giraffe", np.asarray(load_shape("giraffe").vertices), SETUP_TARGETS["giraffe"]))
+    cages += [(f"random star {seed}", random_star_cage(random_vertices, seed), SETUP_TARGETS["random star"])
+              for seed in range(seeds)]
+    return cages
+
+
+def run_setup(repeat: int = 3, seeds: int = 1, random_vertices: int = SETUP_RANDOM_VERTICES,
+              giraffe: bool = True) -> dict:
+    """Set-up time of ``biharmonic_bem`` (defaults) on the cages of :func:`setup_cages`: the
+    first (the flower) best of ``repeat``, the others once.
+
+    Returns
+    -------
+    dict
+        ``threads`` (BLAS threads of the set-up), ``cores``, ``rows``: per cage a dict with
+        ``label``, ``vertices``, ``sub_edges``, ``unknowns`` (columns of the least-squares
+        system: Laplacian densities and mode coefficients), ``seconds``, ``target``, ``met``.
+
+    Raises
+    ------
+    ValueError, TypeError
+        ``repeat`` < 1, ``seeds`` < 0 or ``random_vertices`` < 3.
+    """
+    from coords.bem.scheme import setup_threads
+
+    integer(repeat, "repeat", minimum=1)
+    integer(seeds, "seeds", minimum=0)
+    integer(random_vertices, "random_vertices", minimum=3)
+    coords.make("biharmonic_bem", coords.shapes.square())  # compile the kernels outside the timing
+    rows = []
+    for k, (label, vertices, target) in enumerate(setup_cages(seeds, random_vertices, giraffe)):
+        cage = coords.Cage(vertices)
+        best = np.inf
+        for _ in range(repeat if k == 0 else 1):
+            scheme, seconds = _timed(lambda: coords.make("biharmonic_bem", cage))
+            best = min(best, seconds)
+        system = scheme.system
+        rows.append({"label": label, "vertices": cage.m, "sub_edges": system.n,
+                     "unknowns": 2 * system.n + system.corners.n_modes, "seconds": best,
+                     "target": target, "met": best <= target})
+        del scheme, system
+    return {"threads": setup_threads(), "cores": os.cpu_count(), "rows": rows}
+
+
+def print_setup(r: dict) -> None:
+    """The set-up table and its targets."""
+    print(f"biharmonic_bem set-up at the defaults, BLAS on {r['threads']} threads, {r['cores']} cores")
+    print(f"  {'cage':<18}{'vertices':>9}{'sub-edges':>11}{'unknowns':>10}{'set-up [s]':>12}"
+          f"{'target [s]':>12}  met")
+    for row in r["rows"]:
+        print(f"  {row['label']:<18}{row['vertices']:9d}{row['sub_edges']:11d}{row['unknowns']:10d}"
+              f"{row['seconds']:12.2f}{row['target']:12.1f}  {'yes' if row['met'] else 'NO'}")
 
 
 #: The frame benchmark's target: frames per second of ours (cached, float64).
@@ -752,14 +837,17 @@ def main(argv=None) -> int:
                     "time a scripted, warm-started point-to-point drag of the giraffe with ours "
                     "(thickness), libigl ARAP (interactive settings and matched accuracy) and "
                     "MLS.  Mode p2p-robustness: NotConverged and inversions over seeded random "
-                    "drags.")
-    parser.add_argument("mode", nargs="?", choices=("bem", "frame", "p2p", "p2p-robustness", "lightning"),
+                    "drags.  Mode setup: biharmonic_bem's set-up on a 32-vertex flower, the "
+                    "giraffe and random star-shaped 100-vertex cages.")
+    parser.add_argument("mode", nargs="?",
+                        choices=("bem", "frame", "p2p", "p2p-robustness", "lightning", "setup"),
                         default="bem",
                         help="which benchmark: bem (coordinates vs igl.mvc, the default), frame "
                              "(cached deformation frames per second), p2p (the giraffe drag) or "
                              "p2p-robustness (seeded random drags) or lightning (the lightning "
                              "schemes' set-up, and their evaluation against igl.mvc; also --grid, "
-                             "--vertices, --repeat)")
+                             "--vertices, --repeat) or setup (biharmonic_bem's set-up time; also "
+                             "--repeat)")
     bem_group = parser.add_argument_group("bem mode")
     bem_group.add_argument("--grid", type=int, default=512,
                            help="points per side of the grid over the cage's bounding box (512)")
@@ -786,6 +874,9 @@ def main(argv=None) -> int:
     robust_group.add_argument("--drags", type=int, default=20,
                               help="random drags per shape (20)")
     robust_group.add_argument("--seed", type=int, default=0, help="seed of the random drags (0)")
+    setup_group = parser.add_argument_group("setup mode (also --repeat, for the flower)")
+    setup_group.add_argument("--seeds", type=int, default=1,
+                             help="random star-shaped 100-vertex cages, seeds 0..SEEDS-1 (1)")
     args = parser.parse_args(argv)
     # progress: a line on stderr every 30 s while a mode runs (stdout keeps only the tables)
     beat = heartbeat(f"{parser.prog} {args.mode}")
@@ -806,6 +897,13 @@ def main(argv=None) -> int:
         slow_setup_warning(parser.prog, SLOW_SETUPS["p2p"])
         with beat:
             print_p2p(run_p2p(args.steps, args.arap_vertices, args.first))
+        return 0
+    if args.mode == "setup":
+        for name, value, low in (("repeat", args.repeat, 1), ("seeds", args.seeds, 0)):
+            if value < low:
+                parser.error(f"--{name} must be >= {low}, got {value}")
+        with beat:
+            print_setup(run_setup(args.repeat, args.seeds))
         return 0
     if args.mode == "frame":
         try:
