@@ -46,6 +46,7 @@ import scipy.linalg as sla
 from scipy.linalg import lapack
 from scipy.sparse.linalg import svds
 
+from .. import evaluation
 from ..cage import ON_EDGE, ON_VERTEX, Cage
 from ..singular import CornerFunctions, bem_sigma_weight, coordinate_data, smoothstep
 from .subdivision import subedge_parameters
@@ -288,27 +289,37 @@ class ConsistentSystem(BoundarySystem):
         h_local = np.where(code == ON_VERTEX, np.minimum(lengths[index], lengths[index - 1]),
                            lengths[index])
         w16 = (np.minimum(h_local / h, 1.0) ** CONSISTENCY_POWER)[:, None]
-        top = w16 * np.hstack([SmH, -psiH, np.zeros((K, p))])
+        # the least-squares matrix filled block by block (rows of Eq. 16, Eq. 15 and its normal
+        # derivative): no stacked copies, and each kernel output freed after its last use
+        Kn = len(NORMAL_POINTS) * n
+        A = np.empty((2 * K + Kn, 2 * n + p))
+        top, bottom, normal = A[:K], A[K:2 * K], A[2 * K:]
+        np.multiply(w16, SmH, out=top[:, :n])
+        np.multiply(w16, -psiH, out=top[:, n:2 * n])
+        top[:, 2 * n:] = 0.0
         slopeH = B[:, 5 * n:6 * n]
-        bottom = W_VALUE * np.hstack([phiB, psiB, SmH @ Mv + SmB @ Mq - psiH @ Md - slopeH @ Mg])
+        np.multiply(W_VALUE, phiB, out=bottom[:, :n])
+        np.multiply(W_VALUE, psiB, out=bottom[:, n:2 * n])
+        np.multiply(W_VALUE, SmH @ Mv + SmB @ Mq - psiH @ Md - slopeH @ Mg, out=bottom[:, 2 * n:])
         rhs_bottom = W_VALUE * (SmH @ F0 + SmB @ Q0 - psiH @ D0 - slopeH @ G0)
+        del B, phiB, psiB, phiH, psiH, bubH, slopeH
         # normal-derivative rows at points inside each sub-edge
         npts = np.vstack([refined.vertices + t * refined.edges for t in NORMAL_POINTS])
         nidx = np.tile(rows, len(NORMAL_POINTS))
-        G = self._basis(npts, np.full(len(npts), ON_EDGE), nidx, 1)
-        nx, ny = refined.normals[nidx, 0][:, None], refined.normals[nidx, 1][:, None]
-        Gn = G[1] * nx + G[2] * ny
+        Gn = self._normal_basis(npts, nidx)
         gphiB, gpsiB, gphiH, gpsiH, gbubH, gslopeH = (Gn[:, i * n:(i + 1) * n] for i in range(6))
-        own = np.zeros((len(npts), n))
-        own[np.arange(len(npts)), nidx] = 1.0  # d̄ at the point: its sub-edge's mean ...
-        own_slope = np.zeros((len(npts), n))
-        own_slope[np.arange(len(npts)), nidx] = np.repeat(np.asarray(NORMAL_POINTS) - 0.5, n)  # ... and slope
-        normal = W_NORMAL * h * np.hstack([
-            gphiB, gpsiB,
-            -(gphiH @ Mv + gbubH @ Mq + (gpsiH - own) @ Md + (gslopeH - own_slope) @ Mg)])
+        own = np.zeros((Kn, n))
+        own[np.arange(Kn), nidx] = 1.0  # d̄ at the point: its sub-edge's mean ...
+        own_slope = np.zeros((Kn, n))
+        own_slope[np.arange(Kn), nidx] = np.repeat(np.asarray(NORMAL_POINTS) - 0.5, n)  # ... and slope
+        wn = W_NORMAL * h
+        np.multiply(wn, gphiB, out=normal[:, :n])
+        np.multiply(wn, gpsiB, out=normal[:, n:2 * n])
+        np.multiply(wn, -(gphiH @ Mv + gbubH @ Mq + (gpsiH - own) @ Md + (gslopeH - own_slope) @ Mg),
+                    out=normal[:, 2 * n:])
         rhs_normal = -W_NORMAL * h * (gphiH @ F0 + gbubH @ Q0 + (gpsiH - own) @ D0
                                       + (gslopeH - own_slope) @ G0)
-        A = np.vstack([top, bottom, normal])
+        del Gn, gphiB, gpsiB, gphiH, gpsiH, gbubH, gslopeH, own, own_slope
         rhs = np.vstack([np.zeros((K, ncols)), rhs_bottom, rhs_normal])
         # regularised: constant and linear data have the exact solution 0 here, which the
         # filter leaves alone (the harmonic system's linear-data solution is not 0: no filter)
@@ -326,6 +337,23 @@ class ConsistentSystem(BoundarySystem):
         self.K_corner = np.vstack([C, gamma])
         self._recombine()
 
+
+    def _normal_basis(self, points, index):
+        """(N, 6n) inward normal derivatives of the kernel block at points inside the sub-edges
+        ``index``, in row chunks on the evaluation threads (the kernels release the GIL): the
+        (3, N, 6n) gradient output never exists whole."""
+        normals = self.refined.normals[index]
+        out = np.empty((len(points), self._kernel_columns_total()))
+        code = np.full(len(points), ON_EDGE)
+        chunk = max(64, evaluation.WORKING_SET_BYTES // (8 * 3 * out.shape[1]))
+
+        def work(start):
+            rows = slice(start, start + chunk)
+            G = self._basis(points[rows], code[rows], index[rows], 1)
+            np.add(G[1] * normals[rows, :1], G[2] * normals[rows, 1:], out=out[rows])
+
+        evaluation.run_chunks(work, range(0, len(points), chunk))
+        return out
 
     def laplacian_operator(self):
         """Rows whose squared sum is the boundary energy ∫ (Δu)² ds / |∂Ω| (paper Eq. 20).
@@ -550,8 +578,8 @@ def _least_squares(A, rhs):
 
 
 #: Cut-off μ / σ_max of the Tikhonov filter σ / (σ² + μ²) (singular values after equilibrating
-#: the columns) of the biharmonic least-squares solve (:class:`_Tikhonov`); 0: pivoted QR.  The corner modes and the boundary densities are nearly
-#: dependent, and the exact least-squares solution used that with coefficients up to 6e6,
+#: the columns) of the biharmonic least-squares solve (:class:`_Tikhonov`); 0: pivoted QR.
+#: The corner modes and the boundary densities are nearly dependent, and the exact least-squares solution used that with coefficients up to 6e6,
 #: whose cancellation cost partition of unity and the Lagrange property 2e-9-7e-10 (flower,
 #: comb); cutting singular values below 1e-8 keeps those at <= 4e-11 and changes the errors
 #: against the references by less than 2x (1e-6 costs accuracy: comb 3.8e-3 -> 1e-2 at 2%).
@@ -560,5 +588,7 @@ def _least_squares(A, rhs):
 TSVD_CUTOFF = 1e-8
 #: Relative pivot below which the least-squares system counts as rank deficient.
 RANK_TOLERANCE = 1e-13
-#: Up to this size σ_max comes from a dense SVD, beyond it from Lanczos.
+#: Up to this size σ_max comes from a dense SVD, beyond it from Lanczos (ARPACK; it agrees
+#: with the SVD's to 0-7.4e-16 relative on the comb, the 100-vertex flower, a random 30-gon and
+#: the giraffe).
 LANCZOS_MIN_SIZE = 200

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import threading
 from dataclasses import dataclass
 from typing import Any
@@ -44,6 +45,15 @@ def setup_threads() -> int:
     threadpoolctl limit does not oversubscribe the cores."""
     current = [lib["num_threads"] for lib in _BLAS.select(user_api="blas").info()]
     return max(1, min([evaluation.NUM_THREADS] + current))
+
+
+def _on_setup_threads(precompute):
+    """``precompute`` with BLAS limited to :func:`setup_threads` while it runs."""
+    @functools.wraps(precompute)
+    def pinned(*args, **kwargs):
+        with _BLAS.limit(limits=setup_threads(), user_api="blas"):
+            return precompute(*args, **kwargs)
+    return pinned
 
 
 @dataclass(frozen=True)
@@ -131,6 +141,7 @@ class BEMScheme(Scheme):
                               "collocation points inside every sub-edge (least squares)"),
     }
 
+    @_on_setup_threads
     def _precompute(self, formulation, **options):
         entry = FORMULATIONS[formulation]
         for key, value in options.items():
@@ -138,10 +149,9 @@ class BEMScheme(Scheme):
                 takes = " or ".join(f"formulation={name!r}" for name, other in FORMULATIONS.items()
                                     if key in other.takes)
                 raise ValueError(f"{key} applies only to {takes}; {entry.hint}")
-        with _BLAS.limit(limits=setup_threads(), user_api="blas"):
-            self.system = entry.system(self.cage, self.biharmonic, **{
-                key: entry.defaults.get(key) if options[key] is None else options[key]
-                for key in entry.takes})
+        self.system = entry.system(self.cage, self.biharmonic, **{
+            key: entry.defaults.get(key) if options[key] is None else options[key]
+            for key in entry.takes})
         self._scratch = threading.local()
 
     def _floats_per_point(self, derivatives):
