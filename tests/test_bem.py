@@ -688,7 +688,7 @@ def test_benchmark_setup_mode_times_the_cages():
     r = benchmark.run_setup(repeat=1, seeds=2, random_vertices=7, giraffe=False)
     assert [row["label"] for row in r["rows"]] == ["flower 32", "random star 0", "random star 1"]
     for row in r["rows"]:
-        assert row["seconds"] > 0 and row["sub_edges"] >= 2 * row["vertices"]
+        assert row["seconds"] > 0 and row["cpu"] > 0 and row["sub_edges"] >= 2 * row["vertices"]
         assert row["unknowns"] >= 2 * row["sub_edges"]
         assert row["met"] == (row["seconds"] <= row["target"])
     star = coords.Cage(benchmark.random_star_cage(100, 0))

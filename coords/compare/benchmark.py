@@ -227,7 +227,9 @@ def run_setup(repeat: int = 3, seeds: int = 1, random_vertices: int = SETUP_RAND
     dict
         ``threads`` (BLAS threads of the set-up), ``cores``, ``rows``: per cage a dict with
         ``label``, ``vertices``, ``sub_edges``, ``unknowns`` (columns of the least-squares
-        system: Laplacian densities and mode coefficients), ``seconds``, ``target``, ``met``.
+        system: Laplacian densities and mode coefficients), ``seconds`` (wall), ``cpu`` (CPU
+        seconds of the process, all threads: on a loaded machine the wall time is not the
+        work), ``target``, ``met`` (wall time within the target).
 
     Raises
     ------
@@ -243,14 +245,15 @@ def run_setup(repeat: int = 3, seeds: int = 1, random_vertices: int = SETUP_RAND
     rows = []
     for k, (label, vertices, target) in enumerate(setup_cages(seeds, random_vertices, giraffe)):
         cage = coords.Cage(vertices)
-        best = np.inf
+        best = (np.inf, np.inf)
         for _ in range(repeat if k == 0 else 1):
+            cpu = time.process_time()
             scheme, seconds = _timed(lambda: coords.make("biharmonic_bem", cage))
-            best = min(best, seconds)
+            best = min(best, (seconds, time.process_time() - cpu))
         system = scheme.system
         rows.append({"label": label, "vertices": cage.m, "sub_edges": system.n,
-                     "unknowns": 2 * system.n + system.corners.n_modes, "seconds": best,
-                     "target": target, "met": best <= target})
+                     "unknowns": 2 * system.n + system.corners.n_modes, "seconds": best[0],
+                     "cpu": best[1], "target": target, "met": best[0] <= target})
         del scheme, system
     return {"threads": setup_threads(), "cores": os.cpu_count(), "rows": rows}
 
@@ -259,10 +262,10 @@ def print_setup(r: dict) -> None:
     """The set-up table and its targets."""
     print(f"biharmonic_bem set-up at the defaults, BLAS on {r['threads']} threads, {r['cores']} cores")
     print(f"  {'cage':<18}{'vertices':>9}{'sub-edges':>11}{'unknowns':>10}{'set-up [s]':>12}"
-          f"{'target [s]':>12}  met")
+          f"{'cpu [s]':>9}{'target [s]':>12}  met")
     for row in r["rows"]:
         print(f"  {row['label']:<18}{row['vertices']:9d}{row['sub_edges']:11d}{row['unknowns']:10d}"
-              f"{row['seconds']:12.2f}{row['target']:12.1f}  {'yes' if row['met'] else 'NO'}")
+              f"{row['seconds']:12.2f}{row['cpu']:9.2f}{row['target']:12.1f}  {'yes' if row['met'] else 'NO'}")
 
 
 #: The frame benchmark's target: frames per second of ours (cached, float64).
