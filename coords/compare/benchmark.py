@@ -191,10 +191,8 @@ def print_lightning(r: dict) -> None:
 def random_star_cage(m: int, seed: int) -> np.ndarray:
     """(m, 2) vertices of a seeded random star-shaped cage: angular gaps uniform in [0.2, 1]
     (normalised to 2π), radii uniform in [0.55, 1], so with sharp spikes and narrow gaps."""
-    from coords.random_polygons import star_polygon
-
     rng = np.random.default_rng(seed)
-    return star_polygon(rng.uniform(0.2, 1.0, m), rng.uniform(0.55, 1.0, m))
+    return shapes.random.star_polygon(rng.uniform(0.2, 1.0, m), rng.uniform(0.55, 1.0, m))
 
 
 #: The set-up benchmark's cages: (label, target seconds); the random ones are
@@ -206,12 +204,11 @@ SETUP_FLOWER_VERTICES, SETUP_RANDOM_VERTICES = 32, 100
 
 def setup_cages(seeds: int = 1, random_vertices: int = SETUP_RANDOM_VERTICES, giraffe: bool = True):
     """[(label, vertices, target seconds)] of the set-up benchmark (:data:`SETUP_TARGETS`)."""
-    from coords.p2p.shapes import load_shape
-
-    cages = [(f"flower {SETUP_FLOWER_VERTICES}", benchmark_cage(SETUP_FLOWER_VERTICES),
+    cages = [(f"flower {SETUP_FLOWER_VERTICES}", shapes.flower(SETUP_FLOWER_VERTICES),
               SETUP_TARGETS["flower"])]
     if giraffe:
-        cages.append(("giraffe", np.asarray(load_shape("giraffe").vertices), SETUP_TARGETS["giraffe"]))
+        cages.append(("giraffe", np.asarray(shapes.packaged.load("giraffe").vertices),
+                      SETUP_TARGETS["giraffe"]))
     cages += [(f"random star {seed}", random_star_cage(random_vertices, seed), SETUP_TARGETS["random star"])
               for seed in range(seeds)]
     return cages
@@ -241,7 +238,7 @@ def run_setup(repeat: int = 3, seeds: int = 1, random_vertices: int = SETUP_RAND
     integer(repeat, "repeat", minimum=1)
     integer(seeds, "seeds", minimum=0)
     integer(random_vertices, "random_vertices", minimum=3)
-    coords.make("biharmonic_bem", coords.shapes.square())  # compile the kernels outside the timing
+    coords.make("biharmonic_bem", shapes.square())  # compile the kernels outside the timing
     rows = []
     for k, (label, vertices, target) in enumerate(setup_cages(seeds, random_vertices, giraffe)):
         cage = coords.Cage(vertices)
