@@ -650,6 +650,25 @@ def test_filtered_solve_is_the_svd_tikhonov_filter():
     assert np.abs(off - _svd_filter(A, b)).max() > 100 * tolerance * np.abs(plain).max()
 
 
+def test_filtered_solve_of_a_wide_system_is_the_svd_tikhonov_filter():
+    """More columns than rows (many corner modes on few sub-edges): the solve pads the rows
+    with zeros (the same least-squares problem) and still equals the SVD filter; without the
+    padding LAPACK's tpqrt refused the trapezoidal R."""
+    rng = np.random.default_rng(4)
+    K, N = 120, 300
+    u, _ = np.linalg.qr(rng.standard_normal((K, K)))
+    v, _ = np.linalg.qr(rng.standard_normal((N, K)))
+    A = (u * np.logspace(0, -14, K)) @ v.T  # singular values across the cut-off μ
+    b = rng.standard_normal((K, 3))
+    got = consistent._solve(A, b, regularise=True)
+    want = _svd_filter(A, b)
+    # the filter's own rounding sensitivity is ~(σ_max/μ) ε = 1e-8 (measured 5.9e-8 relative
+    # here); 1e-6 as in the test above; a μ 1% off moves it by 8.4e-3
+    assert np.abs(got - want).max() <= 1e-6 * np.abs(want).max()
+    off = _svd_filter(A, b, mu_factor=1.01)
+    assert np.abs(off - want).max() > 1e-4 * np.abs(want).max()
+
+
 def test_setup_runs_on_the_pinned_blas_threads(monkeypatch):
     """The set-up's dense algebra runs on setup_threads(): min(COORDS_NUM_THREADS, BLAS's
     current threads), so a set-up inside a one-thread BLAS limit (the evaluation pool's) stays

@@ -472,7 +472,8 @@ class _Tikhonov:
 
     Parameters
     ----------
-    A : (K, N) float, K >= N
+    A : (K, N) float
+        K < N is padded with zero rows.
     """
 
     #: Block size of LAPACK tpqrt (the rows of its T factors).
@@ -482,9 +483,13 @@ class _Tikhonov:
         self.A = A
         self.norms = norms = _column_norms(A)
         K, N = A.shape
-        lwork, _ = lapack.dgeqrf_lwork(K, N)
+        # a wide system (more columns than rows, e.g. many corner modes on few sub-edges) gets
+        # zero rows: the same least-squares problem, and R square as tpqrt needs
+        rows = max(K, N)
+        lwork, _ = lapack.dgeqrf_lwork(rows, N)
         # the equilibrated matrix, in the column order LAPACK wants, overwritten by its factor
-        scaled = np.divide(A, norms, out=np.empty(A.shape, order="F"))
+        scaled = np.zeros((rows, N), order="F")
+        np.divide(A, norms, out=scaled[:K])
         self.qr, self.tau, _, _ = lapack.dgeqrf(scaled, lwork=int(lwork), overwrite_a=True)
         self._blocks = {}
 
@@ -502,6 +507,8 @@ class _Tikhonov:
         """T b for the leading c columns (the coefficients of the equilibrated columns)."""
         top, V, T = self._block(c)
         k = b.shape[1]
+        if len(b) < len(self.qr):
+            b = np.vstack([b, np.zeros((len(self.qr) - len(b), k))])
         qb, _, _ = lapack.dormqr("L", "T", self.qr[:, :c], self.tau[:c], np.asfortranarray(b),
                                  lwork=max(1, k) * self.BLOCK + self.BLOCK * (self.BLOCK + 1),
                                  overwrite_c=True)
