@@ -32,6 +32,7 @@ def test_signed_area_of_known_polygons():
     triangle = np.array([[0.0, 0.0], [2.0, 0.0], [0.0, 3.0]])
     assert geometry.signed_area(triangle) == 3.0
     # the unit L shape (three unit squares)
+    # shoelace sum of small integers: exact but for one rounding (measured 0)
     assert geometry.signed_area(shapes.l_shape()) == pytest.approx(3.0, rel=1e-15)
 
 
@@ -44,7 +45,9 @@ def test_signed_area_of_star_polygons_equals_its_fan_triangulation_in_polar_form
         step = np.mod(np.roll(theta, -1) - theta, 2 * np.pi)  # counter-clockwise construction
         fan = 0.5 * np.sum(r * np.roll(r, -1) * np.sin(step))
         assert fan > 0
+        # shoelace vs the fan formula, two direct sums: rounding ~1e-16·n (measured rel 4.3e-16)
         assert geometry.signed_area(v) == pytest.approx(fan, rel=1e-13)
+        # the shift by (3, -7) cancels digits in the shoelace products (measured rel 3.2e-15)
         assert geometry.signed_area(v[::-1] + [3.0, -7.0]) == pytest.approx(-fan, rel=1e-12)
 
 
@@ -100,10 +103,13 @@ def test_edge_points_and_hat_functions_on_a_cage():
     ts = np.array([0.0, 0.25, 0.6])
     pts, edge, t = geometry.edge_points(cage.vertices, cage.edges, ts)
     v, w = cage.vertices[edge], cage.vertices[(edge + 1) % cage.m]
+    # rounding of the same convex combination (measured 1.1e-16; np.allclose's default rtol=1e-5 is the looser bound here)
     assert np.allclose(pts, (1 - t)[:, None] * v + t[:, None] * w, atol=1e-15)
     hats = geometry.hat_functions(cage.m, edge, t)
     # partition of unity and linear reproduction: Σ ℓ_j = 1, Σ ℓ_j v_j = p
+    # two hats summing to one: one rounding (measured 0)
     assert np.allclose(hats.sum(axis=1), 1.0, rtol=0, atol=1e-15)
+    # one rounding per product (measured 1.1e-16; the default rtol=1e-5 dominates atol here)
     assert np.allclose(hats @ cage.vertices, pts, atol=1e-14)
     # at most two non-zero hats per point, one at a vertex (t = 0)
     assert np.all(np.count_nonzero(hats, axis=1) == np.where(t == 0, 1, 2))
@@ -117,6 +123,7 @@ def test_fem_hat_values_are_the_helper_at_classified_points():
     code, index, tt = cage.classify(pts)
     assert set(code[:-1].tolist()) == {geometry.ON_EDGE, geometry.ON_VERTEX}
     hats = hat_values(cage.m, code, index, tt)
+    # the same hat formula at classified points: one rounding (measured 1.1e-16)
     assert np.allclose(hats[:-1], geometry.hat_functions(cage.m, edge, t), rtol=0, atol=1e-15)
     assert not hats[-1].any()
 
@@ -152,13 +159,16 @@ def test_outside_points_error_names_the_count_the_first_row_and_the_advice():
 
 def test_area_centroid_of_known_polygons_and_under_motions():
     rectangle = np.array([[1.0, 2.0], [4.0, 2.0], [4.0, 7.0], [1.0, 7.0]])
+    # mean of four exact coordinates: exact in binary (measured 0)
     assert np.allclose(geometry.area_centroid(rectangle), [2.5, 4.5], rtol=0, atol=1e-15)
     assert np.allclose(geometry.area_centroid(rectangle[::-1]), [2.5, 4.5], rtol=0, atol=1e-15)
     # the L shape: three unit squares with centres (0.5, 0.5), (1.5, 0.5), (0.5, 1.5)
+    # sums of small integers and thirds: one rounding (measured 0)
     assert np.allclose(geometry.area_centroid(shapes.l_shape()), [2.5 / 3, 2.5 / 3], rtol=0, atol=1e-15)
     rot = np.array([[0.6, -0.8], [0.8, 0.6]])
     for v in random_polygons()[:4]:
         moved = 2.0 * v @ rot.T + [1.0, -3.0]
+        # rotation and scaling of the centroid formula: rounding ~1e-16·scale (measured 6.7e-16)
         assert np.allclose(geometry.area_centroid(moved), 2.0 * geometry.area_centroid(v) @ rot.T
                            + [1.0, -3.0], rtol=0, atol=1e-12)
 
@@ -189,10 +199,12 @@ def test_segment_predicates_on_known_configurations():
     for c, d, crosses, distance in cases:
         c, d = np.array(c), np.array(d)
         assert geometry.segments_cross(a, b, c, d) == crosses
+        # distances of hand-picked segments on a grid: one sqrt rounding (measured 0)
         assert geometry.segment_distance(a, b, c, d) == pytest.approx(distance, abs=1e-15)
         # symmetric in the two segments
         assert geometry.segment_distance(c, d, a, b) == pytest.approx(distance, abs=1e-15)
     # a segment of length zero is its point
+    # sqrt(2) from one hypot: rounding (measured 0), pytest.approx's default rel 1e-6
     assert geometry.point_segment_distance(np.array([1.0, 1.0]), a, a) == pytest.approx(np.sqrt(2))
 
 

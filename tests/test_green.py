@@ -62,7 +62,9 @@ def test_values_match_scipy_quadrature_of_the_definitions(name, v):
     res = scheme(pts)
     for x, a, b in zip(pts, res.alpha, res.beta):
         qa, qb = quad_coordinates(cage, x, rho=2 * cage.radius)
+        # quad_vec asked for epsrel 1e-13 (its own error target) with a 10x margin: measured 8.4e-15 (α)
         assert np.abs(a - qa).max() <= 1e-12
+        # same quadrature target for β (measured 2.2e-16·diameter)
         assert np.abs(b - qb).max() <= 1e-12 * cage.diameter
 
 
@@ -73,6 +75,7 @@ def test_length_unit_only_shifts_beta_by_edge_lengths():
     b = coords.make(NAME, cage)([x]).beta[0]
     _, qb = quad_coordinates(cage, x, rho=1.0)
     shift = cage.edge_lengths * np.log(2 * cage.radius) / (2 * np.pi)
+    # same quadrature target as above (measured 8.3e-17)
     assert np.abs(b + shift - qb).max() <= 1e-12
 
 
@@ -149,11 +152,13 @@ def test_derivatives_match_finite_differences_and_are_harmonic(name, v):
         for key in ("alpha", "beta"):
             grad = getattr(res, "grad_" + key)
             fd = (getattr(plus, key) - getattr(minus, key)) / (2 * h)
+            # central differences, h = 1e-6 diameter: rounding ~1e-16/h dominates (measured 1.1e-10 gradient, 2.9e-9 Hessian)
             assert np.abs(fd - grad[..., axis]).max() <= 1e-6 * (1 + np.abs(grad).max())
             hess = getattr(res, "hess_" + key)
             fd = (getattr(plus, "grad_" + key) - getattr(minus, "grad_" + key)) / (2 * h)
             assert np.abs(fd - hess[..., axis, :]).max() <= 1e-6 * (1 + np.abs(hess).max())
     for hess in (res.hess_alpha, res.hess_beta):
+        # Laplacian of the closed-form Hessian, rounding only (measured 5.3e-15 relative)
         assert np.abs(hess[..., 0, 0] + hess[..., 1, 1]).max() <= 1e-9 * (1 + np.abs(hess).max())
 
 
@@ -166,10 +171,12 @@ def test_clockwise_and_relabelled_cages_permute_columns(name):
     base = coords.make(NAME, v)(pts)
     rev = coords.make(NAME, v[::-1].copy())(pts)
     vmap, emap = m - 1 - np.arange(m), (m - 2 - np.arange(m)) % m
+    # relabelling reorders the same floating-point sums: rounding (measured 3.9e-16 α, 2.2e-16·diameter β)
     assert np.abs(rev.alpha - base.alpha[:, vmap]).max() <= 1e-13
     assert np.abs(rev.beta - base.beta[:, emap]).max() <= 1e-13 * cage.diameter
     for shift in (1, 4):
         rolled = coords.make(NAME, np.roll(v, -shift, axis=0))(pts)
+        # rolling the vertex order: rounding as above (measured 3.1e-16 α, 2.8e-16·diameter β)
         assert np.abs(rolled.alpha - np.roll(base.alpha, -shift, axis=1)).max() <= 1e-13
         assert np.abs(rolled.beta - np.roll(base.beta, -shift, axis=1)).max() <= 1e-13 * cage.diameter
 
@@ -184,17 +191,20 @@ def test_cauchy_coordinates_equal_the_green_map(name, v):
     C = cauchy_coordinates(cage, pts)
     z, zv = complex_of(pts), complex_of(cage.vertices)
     assert C.shape == (len(pts), cage.m) and C.dtype == complex
+    # Cauchy form, direct closed-form sums: rounding (measured 4.5e-16 Σ C, 7.4e-16·diameter C z)
     assert np.abs(C.sum(axis=1) - 1).max() <= 1e-13
     assert np.abs(C @ zv - z).max() <= 1e-13 * cage.diameter
     rng = np.random.default_rng(len(name))
     target = cage.vertices + 0.2 * cage.diameter * rng.normal(size=cage.vertices.shape)
     green = scheme.deform(pts, target)
+    # the Green map and the Cauchy form, two closed forms of one map: rounding (measured 1.4e-15·diameter)
     assert np.abs(C @ complex_of(target) - complex_of(green)).max() <= 1e-12 * cage.diameter
     # C_j = α_j + σ i (β_{j-1}/c_{j-1} - β_j/c_j)  (paper Sec. 5.2)
     res = scheme(pts)
     c = cage.edge_lengths
     sigma = 1.0 if cage.is_ccw else -1.0
     from_green = res.alpha + sigma * 1j * (np.roll(res.beta / c, 1, axis=1) - res.beta / c)
+    # Sec. 5.2 identity between two closed forms: rounding (measured 5.2e-16)
     assert np.abs(from_green - C).max() <= 1e-12
 
 
@@ -205,10 +215,12 @@ def test_green_map_reproduces_similarities_and_uses_edge_stretch():
     angle, scale, shift = 0.7, 2.5, np.array([1.0, -3.0])
     rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
     target = scale * cage.vertices @ rot.T + shift
+    # a similarity is reproduced exactly: rounding ~1e-16·scale·|shift| (measured 1.3e-15)
     assert np.abs(scheme.deform(pts, target) - (scale * pts @ rot.T + shift)).max() <= 1e-12
     f, d = deformation_data(cage, target)
     assert np.array_equal(f, target)
     # d_k = s_k n'_k: the target's unit normal times |e'_k| / |e_k|
+    # the stretched target normal, a direct formula: rounding (measured 8.9e-16; default rtol=1e-5 dominates atol)
     assert np.allclose(d, scale * cage.normals @ rot.T, atol=1e-14)
     assert np.allclose(np.linalg.norm(d, axis=1), scale)
 
@@ -248,6 +260,7 @@ def test_property_cauchy_equals_green_map(v, seed):
     target = cage.vertices + 0.3 * cage.diameter * rng.normal(size=cage.vertices.shape)
     green = coords.make(NAME, cage).deform(pts, target)
     C = cauchy_coordinates(cage, pts)
+    # two closed forms on random polygons: rounding (measured 1.3e-15·diameter over the hypothesis examples)
     assert np.abs(C @ complex_of(target) - complex_of(green)).max() <= 1e-12 * cage.diameter
     assert np.abs(C.sum(axis=1) - 1).max() <= 1e-12
 
@@ -259,10 +272,12 @@ def test_property_harmonic_and_gradients_sum_to_zero(v):
     pts = interior_points(cage, 30, seed=3)
     res = coords.make(NAME, cage)(pts, derivatives=2)
     D = cage.diameter
+    # Σ∇α = 0 and ∇(Σαv+βn) = I from closed forms: rounding (measured 1.8e-15 and 7.8e-16)
     assert np.abs(res.grad_alpha.sum(axis=1)).max() * D <= 1e-11
     # ∇(Σ α v + Σ β n) = identity matrix
     jac = (np.einsum("nmk,mi->nik", res.grad_alpha, cage.vertices)
            + np.einsum("nmk,mi->nik", res.grad_beta, cage.normals))
     assert np.abs(jac - np.eye(2)).max() <= 1e-11
     for hess in (res.hess_alpha * D * D, res.hess_beta * D):
+        # Laplacian of the closed-form Hessians: rounding (measured 4.8e-14 relative)
         assert np.abs(hess[..., 0, 0] + hess[..., 1, 1]).max() <= 1e-9 * (1 + np.abs(hess).max())

@@ -22,6 +22,7 @@ def repeat(matrix, n):
 def test_determinants_of_known_affine_maps():
     mats = np.array([[[2.0, 1.0], [0.5, 3.0]], [[0.0, -1.0], [1.0, 0.0]], [[1.0, 2.0], [2.0, 4.0]]])
     # ad - bc by hand: 6 - 0.5, 0 + 1, 4 - 4
+    # 2x2 determinants of small binary fractions are exact (measured 0); default rtol 1e-7
     np.testing.assert_allclose(metrics.jacobian_determinants(mats), [5.5, 1.0, 0.0])
 
 
@@ -32,12 +33,14 @@ def test_fold_over_of_a_folding_map():
     jac = np.zeros((len(x), 2, 2))
     jac[:, 0, 0], jac[:, 1, 1] = 2 * x, 1.0
     out = metrics.fold_over(jac)
+    # a count ratio and a product of exact numbers: rounding only (measured 0); default rel 1e-6
     assert out["fold_fraction"] == pytest.approx(6 / 11)
     assert out["min_det"] == pytest.approx(-2.0)
 
 
 def test_fold_over_of_orientation_preserving_and_reversing_affine_maps():
     keep = repeat(2.0 * rotation(0.7), 4)
+    # det of a scaled rotation, cos² + sin² rounding (measured 0); default rel 1e-6
     assert metrics.fold_over(keep) == {"min_det": pytest.approx(4.0), "fold_fraction": 0.0}
     mirror = repeat(np.diag([1.0, -3.0]), 4)
     assert metrics.fold_over(mirror) == {"min_det": pytest.approx(-3.0), "fold_fraction": 1.0}
@@ -46,11 +49,13 @@ def test_fold_over_of_orientation_preserving_and_reversing_affine_maps():
 def test_conformal_distortion_of_similarities_and_stretches():
     similarity = repeat(1.7 * rotation(0.4), 3)
     out = metrics.conformal_distortion(similarity)
+    # singular-value ratio of a similarity: rounding (measured 0); default rel 1e-6
     assert out["max"] == pytest.approx(1.0) and out["mean"] == pytest.approx(1.0)
     # a stretch by 3 along a rotated axis: singular values 3 and 1 whatever the rotation
     r = rotation(0.9)
     stretch = r @ np.diag([3.0, 1.0]) @ r.T
     out = metrics.conformal_distortion(np.stack([stretch, np.eye(2)]))
+    # singular values of r diag(3, 1) rᵀ: rounding (measured 8.9e-16); default rel 1e-6
     assert out["max"] == pytest.approx(3.0)
     assert out["mean"] == pytest.approx(2.0)
 
@@ -59,6 +64,7 @@ def test_conformal_distortion_counts_folded_samples_as_infinite():
     jac = np.stack([np.eye(2), np.diag([2.0, 1.0]), np.diag([1.0, -1.0])])
     out = metrics.conformal_distortion(jac)
     assert out["max"] == np.inf
+    # ratios of exact singular values: rounding only (measured 0); default rel 1e-6
     assert out["mean"] == pytest.approx(1.5)  # the unfolded ones: (1 + 2) / 2
     assert metrics.conformal_distortion(repeat(np.diag([1.0, -1.0]), 2))["mean"] == np.inf
 
@@ -68,6 +74,7 @@ def test_jacobian_jump_of_two_known_jacobians():
     j1 = np.stack([np.eye(2), np.eye(2)])
     j2 = np.stack([2 * np.eye(2), np.eye(2)])
     out = metrics.jacobian_jump(j1, j2)
+    # relative norms of 2I vs I: exact in binary (measured 0); default rel 1e-6
     assert out["max_relative"] == pytest.approx(2 / 3)
     assert out["mean_relative"] == pytest.approx(1 / 3)
 
@@ -80,6 +87,7 @@ def test_boundary_shear_of_a_simple_shear():
     jac[:, 0, 0] = jac[:, 1, 1] = 1.0
     jac[:, 0, 1] = k
     n = np.tile([0.0, 1.0], (len(k), 1))
+    # atan of the shear k, direct formula: rounding (measured 0)
     np.testing.assert_allclose(metrics.boundary_shear(jac, n, n), np.degrees(np.arctan(k)), atol=1e-12)
 
 
@@ -88,7 +96,9 @@ def test_boundary_shear_of_a_rotation_against_rotated_and_fixed_normals():
     normals = np.array([[0.0, 1.0], [-1.0, 0.0], [0.6, -0.8]])
     jac = repeat(2.5 * rotation(theta), 3)  # the scale must not matter
     rotated = normals @ rotation(theta).T
+    # atan2 of |cross| and dot is accurate near 0°: rounding ~1e-14° (measured 0)
     np.testing.assert_allclose(metrics.boundary_shear(jac, normals, rotated), 0.0, atol=1e-6)
+    # atan2 of a rotation: rounding (measured 0); default rtol 1e-7
     np.testing.assert_allclose(metrics.boundary_shear(jac, normals, normals), np.degrees(theta))
     # a reversed normal is the largest possible angle
     np.testing.assert_allclose(metrics.boundary_shear(jac, normals, -rotated), 180.0)
@@ -101,6 +111,7 @@ def test_circle_offset_of_points_on_known_radii():
     centre = np.array([1.0, -2.0])
     radii = np.array([2.1, 2.1, 1.7, 2.0, 2.0, 2.3])  # offsets 0.1, 0.1, -0.3, 0, 0, 0.3
     out = metrics.circle_offset(centre + radii[:, None] * unit, centre, 2.0)
+    # differences of radii chosen in binary-friendly steps: rounding (measured 4.2e-17); default rel 1e-6
     assert out["mean"] == pytest.approx(0.2 / 6)
     assert out["max_abs"] == pytest.approx(0.3)
 
@@ -111,6 +122,7 @@ def test_spill_fraction_counts_points_outside_the_target():
     mid = (lo + hi) / 2
     pts = np.array([mid, lo, [mid[0], lo[1]], hi + 1.0, lo - [0.0, 0.1]])
     # inside, a vertex, an edge point (boundary counts as inside), two outside
+    # a count ratio: exact (measured 0); default rel 1e-6
     assert metrics.spill_fraction(pts, square) == pytest.approx(2 / 5)
 
 
