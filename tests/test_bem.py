@@ -58,6 +58,7 @@ def test_edge_integrals_match_quadrature():
     got = edge_integrals(x, y, c)
     for i in range(len(x)):
         want = quadrature(x[i], y[i], c)
+        # closed forms vs quad (epsrel 1e-12): measured 6.7e-16, so 1e-8 is far above both
         assert np.abs(got[i] - want).max() <= 1e-8, (x[i], y[i], got[i] - want)
 
 
@@ -68,6 +69,7 @@ def test_sign_convention_pins_identity():
     pts = interior_points(cage, 30)
     out = _basis(cage, pts, order=0)
     phi_h, psi_h = out["phi_h"][0], out["psi_h"][0]
+    # Green's third identity from closed forms: rounding (measured 4.4e-16)
     assert np.abs(phi_h @ cage.vertices + psi_h @ cage.normals - pts).max() < 1e-13
     assert np.abs(phi_h.sum(axis=1) - 1).max() < 1e-13
 
@@ -112,6 +114,7 @@ def test_bubble_and_slope_layers_match_quadrature():
             bubble = integral(lambda s: 4 * (s / c) * (1 - s / c) * (n @ distance(s))
                               / (2 * np.pi * (distance(s) @ distance(s))))
             slope = integral(lambda s: (s / c - 0.5) * np.log(np.linalg.norm(distance(s))) / (2 * np.pi))
+            # closed forms vs quad (epsrel 1e-12): measured 2.2e-16
             assert abs(out["bubble_h"][0, p, j] - bubble) < 1e-10
             assert abs(out["slope_h"][0, p, j] - slope) < 1e-10
 
@@ -133,6 +136,7 @@ def test_vertex_functions_match_quadrature():
             phi_h[(j + 1) % cage.m] += q[1]
             phi_b[j] += q[3] - q[4]
             phi_b[(j + 1) % cage.m] += q[4]
+        # hat-weighted closed forms vs quad (epsrel 1e-12): measured 8.3e-17
         assert np.abs(out["phi_h"][0, p] - phi_h).max() < 1e-9
         assert np.abs(out["phi_b"][0, p] - phi_b).max() < 1e-9
 
@@ -148,10 +152,12 @@ def test_basis_derivatives_match_finite_differences(block):
         step[axis] = h
         plus, minus = _basis(cage, pts + step, 2)[block], _basis(cage, pts - step, 2)[block]
         fd_grad = (plus[0] - minus[0]) / (2 * h)
+        # central differences, h = 1e-5: truncation ~h² plus rounding ~1e-16/h (measured 1.5e-9)
         assert np.abs(fd_grad - exact[1 + axis]).max() < 1e-7
         # second derivatives from differences of the analytic gradient
         fd_hess = (plus[1:3] - minus[1:3]) / (2 * h)
         hess = exact[[3, 4]] if axis == 0 else exact[[4, 5]]
+        # same differences of the analytic gradient (measured 1.8e-8 relative)
         assert np.abs(fd_hess - hess).max() < 1e-6 * (1 + np.abs(hess).max())
 
 
@@ -161,9 +167,11 @@ def test_laplacians_of_basis_functions():
     pts = interior_points(cage, 40, seed=4)
     out = _basis(cage, pts, 2)
     lap = {k: v[3] + v[5] for k, v in out.items()}
+    # ΔG_BH = G_H holds in the closed forms: rounding (measured 1.1e-16)
     assert np.abs(lap["phi_b"] - out["phi_h"][0]).max() < 1e-12
     assert np.abs(lap["psi_b"] - out["psi_h"][0]).max() < 1e-12
     for key in ("phi_h", "psi_h", "bubble_h", "slope_h"):
+        # harmonic blocks: Laplacian of closed forms, rounding (measured 0)
         assert np.abs(lap[key]).max() < 1e-10, key
 
 
@@ -178,6 +186,7 @@ def test_boundary_values_are_inner_limits():
     for delta in (1e-6, 1e-8):
         near = _basis(cage, on + delta * inward, 0)
         for key in exact:
+            # O(δ log δ) continuity with a constant 50 (measured 2.5% of the bound)
             assert np.abs(near[key][0] - exact[key][0]).max() < 50 * delta * (1 + abs(np.log(delta)))
 
 
@@ -199,6 +208,7 @@ def test_fast_value_path_matches_general_kernel():
                         buffers["scratch"], True).copy()
     general = basis_functions(pts_unit, code, index, *system._kernel_args, 0, True, 1,
                               np.empty_like(buffers["basis"]), True)
+    # the two kernels evaluate the same formulas in another order: rounding (measured 4.8e-13, cancellation next to edge ends)
     assert np.abs(fast - general).max() < 1e-12
     # the scratch is overwritten before it is read: garbage in it changes nothing
     garbage = np.full_like(value_scratch(len(pts_unit), refined.m), np.nan)
@@ -257,6 +267,7 @@ def test_hessians_match_finite_differences(options):
         for grad, hess in (("grad_alpha", "hess_alpha"), ("grad_beta", "hess_beta")):
             fd = (getattr(plus, grad) - getattr(minus, grad)) / (2 * h)
             want = getattr(res, hess)[..., axis]
+            # central differences, h = 1e-5: truncation ~h² plus rounding ~1e-16/h (measured 3.4e-8 relative)
             assert np.abs(fd - want).max() < 1e-6 * (1 + np.abs(want).max())
 
 
@@ -274,8 +285,10 @@ def test_laplacian_of_the_coordinates_is_harmonic(options):
         lap = lambda pts: np.einsum("nmaa->nm", getattr(scheme(pts, derivatives=2), field))  # noqa: E731
         at_centre, on_ring = lap(centres), lap(ring).reshape(len(centres), k, -1).mean(axis=1)
         assert np.abs(at_centre).max() > 1e-2
+        # 48-point ring mean of a harmonic function is spectrally accurate: rounding (measured 1.1e-13 relative)
         assert np.abs(on_ring - at_centre).max() < 1e-9 * np.abs(at_centre).max()
     harm = coords.make("harmonic_bem", shapes.star())(centres, derivatives=2)
+    # harmonic_bem's own Laplacian from closed forms: rounding (measured 2.7e-15)
     assert np.abs(np.einsum("nmaa->nm", harm.hess_alpha)).max() < 1e-9
 
 
@@ -476,6 +489,7 @@ def test_paper_formulation_is_the_two_stage_solve_of_section_4_3():
     alpha_l = alpha @ np.linalg.inv(T)
     beta_l = (beta - alpha_l @ P) * system.scale
     res = scheme(x)
+    # the same Eqs. 17-19 rebuilt with numpy's pinv: conditioning-amplified rounding (measured 2.8e-15)
     assert np.abs(res.alpha - alpha_l).max() < 1e-10
     assert np.abs(res.beta - beta_l).max() < 1e-10 * cage.diameter
 
@@ -524,9 +538,11 @@ def test_more_collocation_points_change_less_than_the_discretisation_error(optio
     change, error = np.abs(a3 - a1).max(), np.abs(a1 - accurate).max()
     assert 1e-9 < change < error, (change, error)
     res = three(np.vstack([pts, cage.vertices]))
+    # the scheme's declared exactness tolerance (measured 1.2e-13 Σα, 1.4e-13 identity)
     assert np.abs(res.alpha.sum(axis=1) - 1).max() <= three.tolerance
     recon = res.alpha @ cage.vertices + res.beta @ cage.normals
     assert np.abs(recon - np.vstack([pts, cage.vertices])).max() <= three.tolerance * cage.diameter
+    # Lagrange property at the vertices (measured 7.1e-14)
     assert np.abs(res.alpha[len(pts):] - np.eye(cage.m)).max() <= 1e-8
 
 
@@ -581,6 +597,7 @@ def test_orientation_does_not_matter(options):
     b = coords.make("biharmonic_bem", cw, **options)(pts)
     # vertex j of cw is vertex m-1-j of ccw; edge j of cw is edge m-2-j of ccw (reversed)
     m = len(ccw)
+    # orientation reverses the refinement's floating-point order only: rounding (measured 1.5e-13 α, 4.8e-14 β)
     assert np.abs(b.alpha - a.alpha[:, ::-1]).max() < 1e-9
     edge_of_ccw = (m - 2 - np.arange(m)) % m
     assert np.abs(b.beta - a.beta[:, edge_of_ccw]).max() < 1e-9
@@ -714,10 +731,12 @@ def test_sub_edges_are_shorter_across_a_neck():
     params = subdivision.subedge_parameters(neck, h, 0.2, 2)
     lengths = [np.diff(np.concatenate([p, [1.0]])) * c for p, c in zip(params, neck.edge_lengths)]
     assert all(len(p) >= 2 and p[0] == 0 and np.all(np.diff(p) > 0) for p in params)
+    # sub-edge lengths from parameter differences: rounding margin 1e-4 relative
     assert max(lc.max() for lc in lengths) <= h * 1.0001
     # the vertex of the neck (3) faces edge 6 (x = 0) across 0.55, and edges 2/3 face each
     # other across the 0.04 gap next to vertex 3
     assert lengths[2].min() < 0.2 * 0.1 and lengths[3].min() < 0.2 * 0.1
     square = coords.Cage(shapes.square())
     uniform = subdivision.subedge_parameters(square, h, 0.2, 1)
+    # uniform split into tenths: rounding (default rtol 1e-5)
     assert all(np.allclose(np.diff(np.concatenate([p, [1]])), 0.1) for p in uniform)
