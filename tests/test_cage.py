@@ -47,6 +47,7 @@ def test_orientation_and_normals():
     assert ccw.is_ccw and not cw.is_ccw
     assert ccw.area == cw.area == 1.0
     # inward normals: the square's bottom edge (ccw edge 0) points up
+    # unit-square normals and angles: exact (measured 0); np.allclose's defaults are far looser than needed
     assert np.allclose(ccw.normals[0], [0, 1])
     # for the cw cage, edge 0 runs from (0,1) to (1,1) (top edge): inward is down
     assert np.allclose(cw.vertices[0], [0, 1]) and np.allclose(cw.normals[0], [0, -1])
@@ -80,6 +81,7 @@ def test_classify_codes():
     ])
     code, index, t = cage.classify(pts)
     assert code.tolist() == [INSIDE, OUTSIDE, ON_EDGE, ON_VERTEX, ON_VERTEX, ON_EDGE, ON_EDGE, INSIDE, OUTSIDE]
+    # t of an edge midpoint: exact (measured 0); np.isclose's defaults
     assert index[2] == 0 and np.isclose(t[2], 0.5)
     assert index[3] == 2 and index[4] == 3
     assert cage.contains(pts).tolist() == [c >= 0 for c in code]
@@ -97,6 +99,7 @@ def test_refinement_maps():
     cage = coords.Cage(shapes.l_shape())
     ref = cage.refine(3)
     assert ref.cage.m == 4 * cage.m
+    # refinement keeps the vertices and reproduces linear data: rounding (measured 0); np.allclose's defaults
     assert np.allclose(ref.cage.vertices[::4], cage.vertices)
     # the vertex map interpolates linear functions exactly, the edge map copies per-edge data
     f = cage.vertices @ [1.5, -2.0]
@@ -110,6 +113,7 @@ def test_refinement_maps():
 def test_boundary_points_and_centroid():
     cage = coords.Cage(shapes.square())
     pts, edge, t = cage.boundary_points(1)
+    # midpoints and centroid of the unit square: exact (measured 0); np.allclose's defaults
     assert len(pts) == 8 and np.allclose(pts[1], [0.5, 0.0]) and edge[1] == 0 and t[1] == 0.5
     assert np.allclose(cage.centroid, [0.5, 0.5])
     assert np.isclose(cage.radius, np.sqrt(0.5))
@@ -118,15 +122,18 @@ def test_boundary_points_and_centroid():
 def test_sampling_helpers():
     cage = coords.Cage(shapes.l_shape())
     pts, edge, t = cage.edge_points([0.25, 0.5])
+    # hats of binary edge parameters on the unit L: exact (measured 0); np.allclose's defaults
     assert pts.shape == (12, 2) and np.allclose(cage.boundary_distance(pts), 0.0)
     hats = cage.hat_functions(edge, t)
     assert np.allclose(hats.sum(axis=1), 1.0) and np.allclose(hats @ cage.vertices, pts)
     inside = cage.sample_interior(50, seed=3)
     assert len(inside) == 50 and cage.contains(inside, boundary=False).all()
+    # distance to an axis-aligned edge: exact (measured 0); np.isclose's defaults
     assert np.isclose(cage.boundary_distance([[0.5, 0.25]])[0], 0.25)
     # the edge average of ∇(x² + y²)·n is exact for this quadratic with 2 nodes
     d = cage.normal_derivative_data(lambda p: 2 * p, nodes=2)
     mid = cage.vertices + 0.5 * cage.edges
+    # 2-node Gauss rule is exact for this quadratic: rounding (measured 0); np.allclose's defaults
     assert np.allclose(d, 2 * np.einsum("ij,ij->i", mid, cage.normals))
     with pytest.raises(ValueError, match="nodes must be >= 1"):
         cage.normal_derivative_data(lambda p: p, nodes=0)
@@ -141,6 +148,7 @@ def test_subdivision_keeps_the_polygon_and_checks_its_input():
     fine = cage.subdivision(edge, t)
     assert fine.m == 2 * cage.m and fine.area == cage.area and fine.diameter == cage.diameter
     np.testing.assert_array_equal(fine.vertices[::2], cage.vertices)
+    # quarter points of integer edges: exact in binary (measured 0)
     np.testing.assert_allclose(fine.vertices[1::2], cage.vertices + 0.25 * cage.edges)
     np.testing.assert_array_equal(cage.refine(1).cage.vertices, cage.subdivision(edge, np.tile([0.0, 0.5], cage.m)).vertices)
     with pytest.raises(ValueError, match=r"edge and t must be 1-D of the same length"):
