@@ -48,11 +48,13 @@ def test_cached_frame_equals_cage_map_on_random_targets(star, name, derivatives)
         scale = np.abs(res.alpha) @ np.abs(target).max(axis=1)  # a bound on the terms' size
         if d is not None:
             scale = scale + np.abs(res.beta) @ np.abs(d).max(axis=1)
+        # rounding relative to the size of the summed terms (measured 37% of this bound)
         assert np.all(np.abs(got.image - want.image).max(axis=1) <= 1e-14 * scale)
         assert np.array_equal(got.target, want.target) and np.array_equal(got.d, want.d)
         if derivatives:
             assert got.jacobian.shape == want.jacobian.shape == (len(pts), 2, 2)
             size = 1.0 + np.abs(want.jacobian).max()
+            # Jacobian sums in another order: rounding (measured 2.9e-15·size)
             assert np.abs(got.jacobian - want.jacobian).max() <= 1e-12 * size
         else:
             assert got.jacobian is None
@@ -60,6 +62,7 @@ def test_cached_frame_equals_cage_map_on_random_targets(star, name, derivatives)
         target = random_targets(cage, 1, seed=3)[0]
         d = similarity_derivatives(cage, target)
         want = cage_map(scheme, pts, target, d, derivatives=0).image
+        # the same sums in another order: rounding (measured 1.1e-13·diameter)
         assert np.abs(cache.frame(target, d).image - want).max() <= 1e-13 * cage.diameter
 
 
@@ -97,6 +100,7 @@ def test_chunked_build_and_outside_rows(star, monkeypatch):
     a, b = whole.frame(target, d), chunked.frame(target, d)
     # the same per-point arithmetic; only BLAS blocking may differ with the number of rows
     assert np.array_equal(np.isnan(a.image), np.isnan(b.image))
+    # measured 6.8e-14·diameter (image) and 2.3e-13 (Jacobian)
     assert np.nanmax(np.abs(a.image - b.image)) <= 1e-13 * cage.diameter
     assert np.nanmax(np.abs(a.jacobian - b.jacobian)) <= 1e-12 * (1 + np.nanmax(np.abs(a.jacobian)))
     want = cage_map(bem, pts, target, d, derivatives=1, outside="nan")
@@ -104,6 +108,7 @@ def test_chunked_build_and_outside_rows(star, monkeypatch):
     assert np.array_equal(np.isnan(a.jacobian), np.isnan(want.jacobian))
     inside = ~np.isnan(want.image[:, 0])
     assert 0 < inside.sum() < len(pts)
+    # cached vs recomputed map: rounding (measured 3.1e-14·diameter)
     assert np.abs(a.image[inside] - want.image[inside]).max() <= 1e-13 * cage.diameter
     with pytest.raises(ValueError, match="lie outside the cage.*pass outside='nan'"):
         CachedCageMap(bem, pts)
@@ -162,6 +167,7 @@ def test_frame_benchmark_returns_positive_finite_times(reduced_frame):
     assert r["vertices"] == 20 and r["frames"] == 3 and r["recompute"] == 2 and r["points"] > 100
     for key in ("bem_float64", "bem_float32", "mvc_float64", "mvc_float32"):
         assert _positive_finite(r[key]["build"]) and _positive_finite(r[key]["frame"]), key
+        # fps is computed as 1/frame: rounding only (measured 0); default rel 1e-6
         assert r[key]["fps"] == pytest.approx(1 / r[key]["frame"])
     columns = {"bem": 40, "mvc": 20}
     for key, k in columns.items():
@@ -169,6 +175,7 @@ def test_frame_benchmark_returns_positive_finite_times(reduced_frame):
         assert r[f"{key}_float32"]["nbytes"] == r["points"] * k * 4
         assert _positive_finite(r[f"{key}_recompute"]["frame"])
         assert 0 < r["float32_error"][key] < 1e-6  # float32 rounding of O(1) coordinates
+        # the same map evaluated twice: rounding (measured 2.6e-16)
         assert r["cached_vs_recomputed"][key] < 1e-13
     assert r["ours_within_target"] == (r["bem_float64"]["fps"] >= benchmark.FRAME_TARGET_FPS)
 
