@@ -26,6 +26,7 @@ def test_affine_targets_give_affine_maps(name, cage_name):
     target = cage.vertices @ A.T + b
     d = cage.normals @ A.T if scheme.hermite else None  # J n = A n for the affine map
     m = cage_map(scheme, pts, target, d)
+    # linear precision of the coordinates, rounding (measured 2.3e-13 image, 5.3e-13 Jacobian; Jacobian bound far above)
     assert np.abs(m.image - (pts @ A.T + b)).max() < 1e-10
     assert np.abs(m.jacobian - A).max() < 1e-8
 
@@ -34,6 +35,7 @@ def test_orthogonal_and_similarity_derivatives():
     cage = coords.Cage(shapes.square())
     target = np.array([[0, 0], [2, 0], [2, 1], [0, 1]], float)  # stretched 2x along x
     d1 = orthogonal_derivatives(cage, target)
+    # unit-square normals and a 2x stretch: exact (measured 0); np.allclose's defaults
     assert np.allclose(np.linalg.norm(d1, axis=1), 1) and np.allclose(d1, cage.normals)
     ds = similarity_derivatives(cage, target)
     assert np.allclose(np.linalg.norm(ds, axis=1), [2, 1, 2, 1])
@@ -51,6 +53,7 @@ def test_complex_coordinates_equal_similarity_map():
     real = cage_map(scheme, pts, target, similarity_derivatives(cage, target), derivatives=0).image
     C = complex_coordinates(scheme(pts), cage)
     z = C @ (target[:, 0] + 1j * target[:, 1])
+    # the complex and the real form of one map: rounding (measured 3.3e-16)
     assert np.abs(z.real - real[:, 0]).max() < 1e-12 and np.abs(z.imag - real[:, 1]).max() < 1e-12
     with pytest.raises(ValueError, match="assumes a counter-clockwise cage"):
         complex_coordinates(coords.make("biharmonic_bem", cage.vertices[::-1])(pts), cage.vertices[::-1])
@@ -65,6 +68,7 @@ def test_ahap_recovers_the_stretch_of_affine_targets():
         target = cage.vertices @ A.T
         d, s, energy = ahap_derivatives(scheme, target)
         expected = np.linalg.norm(cage.normals @ A.T, axis=1) if want is None else want
+        # the stretch of an affine target solves the least squares exactly: rounding (measured 1.4e-13; default rtol 1e-5)
         assert np.allclose(s, expected, atol=1e-8) and energy < 1e-16
         assert np.allclose(d, cage.normals @ A.T, atol=1e-8)
 
@@ -87,6 +91,7 @@ def test_laplacian_operator_matches_hessians():
     out = system._basis(unit, np.zeros(len(pts), np.int64), -np.ones(len(pts), np.int64), 0, sub=1)[0]
     phi_h, psi_h = out[:, 2 * n:3 * n], out[:, 3 * n:4 * n]
     predicted = (phi_h @ l_unit + psi_h @ (system.A @ l_unit)) / system.scale**2
+    # Eq. 8's Laplacian representation from the same kernels: rounding (measured 1.4e-14 relative)
     assert np.abs(predicted - lap).max() < 1e-10 * (1 + np.abs(lap).max())
 
 
@@ -104,6 +109,7 @@ def test_consistent_laplacian_operator_samples_the_boundary_laplacian():
     lap_a = np.einsum("nmaa->nm", res.hess_alpha) * w
     lap_b = np.einsum("nmaa->nm", res.hess_beta) * w
     assert LB.shape == LC.shape == (system.n, cage.m)
+    # Hessian 1e-7·diameter inside vs its boundary limit: O(distance) plus rounding (measured 7% of the bound)
     assert np.abs(lap_a - LB).max() < 1e-4 * np.abs(LB).max()
     assert np.abs(lap_b - LC).max() < 1e-4 * np.abs(LC).max()
 
@@ -113,6 +119,7 @@ def test_ahap_domain_variant_and_errors():
     scheme = coords.make("biharmonic_bem", cage)
     target = cage.vertices * 1.5
     d, s, _ = ahap_derivatives(scheme, target, "domain", interior_points(cage, 100))
+    # uniform scaling has stretch 1.5 exactly: rounding (measured 7.1e-15)
     assert np.allclose(s, 1.5, atol=1e-6)
     with pytest.raises(ValueError, match="energy must be 'boundary', 'regular' or 'domain', got 'area'"):
         ahap_derivatives(scheme, target, "area")
@@ -130,12 +137,14 @@ def test_ahap_domain_variant_and_errors():
 def test_turned_target_edges_are_the_source_normals_times_the_edge_length(orientation):
     cage = coords.Cage(shapes.l_shape()[::orientation])
     turned = turned_target_edges(cage, cage.vertices)
+    # rotated edge vectors, a direct formula: rounding (measured 0)
     assert np.allclose(turned, cage.normals * cage.edge_lengths[:, None], rtol=0, atol=1e-15)
     # a collapsed target edge: a zero row (no normal needed), other rows rotate with the target
     target = cage.vertices.copy()
     target[1] = target[0]
     turned = turned_target_edges(cage, target)
     assert not turned[0].any()
+    # lengths of rotated edges: rounding (measured 0)
     assert np.allclose(np.linalg.norm(turned, axis=1)[2:], cage.edge_lengths[2:], rtol=1e-15)
 
 
@@ -189,6 +198,7 @@ def test_cage_map_outside_nan(name):
     assert np.isnan(whole.image[~inside]).all() and np.isnan(whole.jacobian[~inside]).all()
     assert not np.isnan(whole.image[inside]).any() and not np.isnan(whole.jacobian[inside]).any()
     # the same per-point arithmetic; only BLAS blocking may differ with the number of rows
+    # the same per-point arithmetic (measured 0)
     assert np.abs(whole.image[inside] - alone.image).max() <= 1e-12 * cage.diameter
     assert np.abs(whole.jacobian[inside] - alone.jacobian).max() <= 1e-12 * (1 + np.abs(alone.jacobian).max())
     with pytest.raises(ValueError, match="lie outside the cage"):
@@ -200,6 +210,7 @@ def test_metrics_on_known_maps():
     flip = eye.copy()
     flip[1] = np.diag([1.0, -1.0])
     assert metrics.fold_over(eye) == {"min_det": 1.0, "fold_fraction": 0.0}
+    # exact ratios and singular values (measured 0, 8.3e-17); default rel 1e-6
     assert metrics.fold_over(flip)["fold_fraction"] == pytest.approx(1 / 3)
     stretch = np.repeat(np.diag([2.0, 1.0])[None], 2, axis=0)
     assert metrics.conformal_distortion(stretch)["max"] == pytest.approx(2.0)
@@ -220,9 +231,11 @@ def test_regular_ahap_energy_recovers_affine_stretch_and_needs_the_singular_part
     A = np.diag([3.0, 1.0])
     target = cage.vertices @ A.T
     d, s, energy = ahap_derivatives(coords.make("biharmonic_bem", cage), target, "regular")
+    # affine targets: the stretch solves the least squares exactly (measured 7.2e-13)
     assert np.allclose(s, np.linalg.norm(cage.normals @ A.T, axis=1), atol=1e-6) and energy < 1e-10
     on = cage.vertices[:3] + 0.3 * cage.edges[:3]
     S0, S = vertex_singular_laplacian(cage, on, target)
+    # compatible data at every vertex: the singular Laplacian vanishes to rounding (measured 6.9e-12)
     assert np.abs(S0 + np.einsum("j,njk->nk", s, S)).max() < 1e-9
     with pytest.raises(ValueError, match="energy='regular' needs a formulation with the vertex "
                                          "singular parts \\(formulation='consistent'\\)"):
@@ -260,6 +273,7 @@ def test_vertex_singular_laplacian_is_the_laplacian_of_x_phi_and_y_phi():
     S0, S = vertex_singular_laplacian(cage, p, target)
     closed = S0 + np.einsum("j,njk->nk", s, S)
     assert np.abs(closed).max() > 1e-2  # the data are incompatible: the singular parts are there
+    # second differences, h = 1e-4·diameter: truncation ~h² (measured 24% of the bound)
     assert np.abs(fd - closed).max() < 1e-5 * np.abs(closed).max()
 
 
@@ -285,5 +299,7 @@ def test_ahap_energies_under_refinement_on_the_square_to_diamond():
     A, b, _ = ahap_system(scheme, TARGET, "regular")
     _, s, energy = ahap_derivatives(scheme, TARGET, "regular")
     fit = lsq_linear(A, b, bounds=(0, np.inf), method="bvls", tol=1e-14)
+    # BVLS (tol 1e-14) and NNLS on one problem: rounding (measured 2.2e-15 in s)
     assert np.abs(fit.x - s).max() < 1e-9 and 2 * fit.cost == pytest.approx(energy, rel=1e-9)
+    # the set-up's symmetry holds to rounding (measured 5.7e-13)
     assert np.ptp(s) < 1e-9 and s[0] > 1  # the set-up's symmetry: one stretch for every edge
