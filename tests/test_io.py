@@ -72,6 +72,7 @@ def test_svg_path_with_quadratic_bezier_is_sampled_within_tolerance(tmp_path):
         # the other vertices are samples of the curve
         samples = cage.vertices[cage.vertices[:, 0] > 100.0]
         assert len(samples) == cage.m - 4
+        # nearest of 2001 curve samples (spacing about 0.1): within half a spacing (measured 0.045)
         assert np.linalg.norm(samples[:, None] - exact[None], axis=2).min(axis=1).max() < 0.05
         counts.append(cage.m)
     assert counts[1] < counts[0] < counts[2]  # finer tolerance, more vertices
@@ -83,6 +84,7 @@ def test_svg_cubic_bezier_and_arc(tmp_path):
     cage = load_cage(path, tolerance=0.1)
     # the arc is the lower half circle of radius 50 about (50, 50) (SVG coordinates)
     on_arc = cage.vertices[cage.vertices[:, 1] < -50.0 - 1e-9]
+    # arc samples are placed on the circle by cos/sin: rounding (measured 1.4e-16 relative)
     np.testing.assert_allclose(np.hypot(on_arc[:, 0] - 50, -on_arc[:, 1] - 50), 50.0, rtol=1e-12)
     step = 2 * np.arccos(1 - 0.1 / 50)
     assert len(on_arc) == int(np.ceil(np.pi / step)) - 1  # interior arc samples only
@@ -91,6 +93,7 @@ def test_svg_cubic_bezier_and_arc(tmp_path):
 def test_svg_circle_and_rect(tmp_path):
     path = svg(tmp_path, '<circle cx="100" cy="100" r="80"/><rect x="300" y="0" width="40" height="20"/>')
     circle = load_cage(path, loop=0)
+    # circle samples placed by cos/sin: rounding (measured 1.1e-15 relative)
     np.testing.assert_allclose(np.hypot(*(circle.vertices - [100, -100]).T), 80.0, rtol=1e-12)
     size = np.hypot(340 - 20, 180 - 0)
     step = 2 * np.arccos(1 - DEFAULT_RELATIVE_TOLERANCE * size / 80)
@@ -173,7 +176,9 @@ def test_dxf_written_by_trimesh_is_read_back(tmp_path):
     corners = cage.vertices[np.isin(cage.vertices[:, 0], [0.0])]
     assert len(corners) == 2 and cage.is_ccw
     arc = cage.vertices[cage.vertices[:, 0] > 2.0]
+    # DXF text round trip of the arc samples (measured 4.4e-16 relative)
     np.testing.assert_allclose(np.hypot(arc[:, 0] - 2.0, arc[:, 1] - 0.5), 0.5, rtol=1e-6)
+    # a polygon inscribed in the arc at tolerance 1e-3 misses area of that order (measured 4.3e-4 relative)
     assert cage.area == pytest.approx(2.0 + np.pi * 0.25 / 2, rel=1e-3)
 
 
@@ -276,6 +281,7 @@ def test_exported_and_usable(tmp_path):
     assert coords.load_cage is load_cage and "load_cage" in coords.__all__
     cage = load_cage(svg(tmp_path, '<path d="M 0 0 L 100 0 Q 180 50 100 100 L 0 100 Z"/>'))
     res = coords.make("mean_value", cage)(np.array([[50.0, -50.0]]))
+    # partition of unity of mean value coordinates: rounding (measured 0)
     np.testing.assert_allclose(res.alpha.sum(), 1.0, rtol=1e-12)
 
 

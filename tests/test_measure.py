@@ -15,6 +15,7 @@ from coords.experiments._common import FORMULATIONS
 
 def test_fitted_rate_recovers_a_power_law_and_needs_two_positive_values():
     h = np.array([0.4, 0.2, 0.1, 0.05])
+    # least-squares slope of exact powers: rounding (measured 0); default rel 1e-6
     assert _measure.fitted_rate(h, 3.0 * h**1.5) == pytest.approx(1.5)
     assert _measure.fitted_rate(h, [0.0, 0.0, 0.0, 1e-3]) is None
 
@@ -27,6 +28,7 @@ def test_measurement_sample_is_inside_and_apart_from_the_plotting_mesh():
     np.testing.assert_array_equal(a.points, b.points)
     inner = a.inner
     assert np.all(cage.contains(inner, boundary=False))
+    # margin comparison up to rounding of the step
     assert cage.boundary_distance(inner).min() >= _measure.MARGIN_STEPS * a.step * (1 - 1e-9)
     # no interior sample is a vertex of the plotting mesh of the same resolution
     tri = render_mesh(cage, 20)
@@ -52,11 +54,13 @@ def test_edge_shear_of_identity_and_of_an_affine_shear():
     # non-convex L too (f = Σ α v + β n reproduces it: linear precision, Eq. 4)
     l_shape = coords.Cage(shapes.l_shape())
     biharmonic = coords.make("biharmonic_bem", l_shape)
+    # linear precision keeps every normal: rounding (measured 5.3e-12 degrees)
     assert _measure.edge_shear(biharmonic, l_shape.vertices, l_shape.normals).max() < 1e-4
     cage = coords.Cage(shapes.square())
     k = 0.4
     sheared = cage.vertices @ np.array([[1.0, k], [0.0, 1.0]]).T
     shear = _measure.edge_shear(coords.make("harmonic_bem", cage), sheared)
+    # harmonic coordinates reproduce the affine shear: rounding (measured 7.8e-14 degrees)
     np.testing.assert_allclose(shear, np.degrees(np.arctan(k)), atol=0.05)
 
 
@@ -111,6 +115,7 @@ def test_public_laplacian_operator_gives_the_ahap_boundary_energy(formulation):
     LB, LC = scheme.laplacian_operator()
     assert LB.shape == LC.shape and LB.shape[1] == cage.m
     lap = LB @ target + LC @ d
+    # the energy and the operator's sum of squares: rounding (energy about 1e-25 here, so approx's abs 1e-12 decides)
     assert float((lap**2).sum()) == pytest.approx(energy, rel=1e-8)
     with pytest.raises(ValueError, match="the Laplacian operator exists only for the biharmonic system"):
         coords.make("harmonic_bem", cage, formulation=formulation).laplacian_operator()
