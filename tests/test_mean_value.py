@@ -20,6 +20,7 @@ def test_matches_igl_mvc_away_from_its_snapping_band(cage_name):
     pts = np.ascontiguousarray(pts[cage.boundary_distance(pts) > 1e-4 * cage.diameter])
     ours = coords.make("mean_value", cage)(pts).alpha
     theirs = igl.mvc(pts, np.ascontiguousarray(cage.vertices))
+    # two implementations of one closed form away from igl's snapping band: rounding (measured 5.6e-16)
     assert np.abs(ours - theirs).max() < 1e-12
 
 
@@ -28,6 +29,7 @@ def test_exact_on_the_boundary():
     scheme = coords.make("mean_value", cage)
     pts, edge, t = cage.edge_points([1e-9, 0.2, 0.5, 0.999999])
     res = scheme(pts)
+    # on edges the closed form reduces to the hats: rounding (measured 5.6e-16)
     assert np.abs(res.alpha - cage.hat_functions(edge, t)).max() < 1e-12
     assert np.abs(scheme(cage.vertices).alpha - np.eye(cage.m)).max() == 0.0
 
@@ -49,4 +51,5 @@ def test_negative_on_a_nonconvex_cage():
     """Mean value coordinates are not non-negative on non-convex cages (paper Fig. 2-3)."""
     cage = coords.Cage(shapes.pants())
     alpha = coords.make("mean_value", cage)(interior_points(cage, 3000)).alpha
+    # a clear negative value, not rounding (measured min -0.24)
     assert alpha.min() < -1e-3
