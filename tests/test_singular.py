@@ -49,6 +49,7 @@ def test_coefficients_and_functions_are_those_of_corner_functions(name):
     ours = sing.evaluate(pts, 2)
     theirs = np.einsum("cnf,fk->cnk", corners.evaluate(pts, 2), C)
     scale = np.abs(theirs).max(axis=(1, 2))
+    # the same functions times the same coefficients in another order: rounding (measured 2.6e-16·scale, 3.5e-16 gradients, 1.3e-16 Hessians)
     assert np.abs(ours[0] - theirs[0]).max() <= 1e-13 * scale[0]
     assert np.abs(ours[1] - np.stack([theirs[1], theirs[2]], -1)).max() <= 1e-13 * scale[1:3].max()
     hess = np.stack([np.stack([theirs[3], theirs[4]], -1), np.stack([theirs[4], theirs[5]], -1)], -2)
@@ -128,6 +129,7 @@ def test_remainder_data_are_compatible_at_every_subtracted_vertex(name):
                 incompatible = max(incompatible, mismatch)
             else:
                 worst = max(worst, mismatch / (1.0 + np.abs(gradient).max()))
+    # the remainder's limits evaluated 1e-9 edge lengths from the vertex: O(s log s) (measured 3.2e-7)
     assert worst <= 1e-6 and incompatible >= 0.5
 
 
@@ -163,6 +165,7 @@ def test_sigma_is_continuous_at_the_cage_vertices():
     bisectors /= np.linalg.norm(bisectors, axis=1)[:, None]
     inward = np.where(cage.contains(cage.vertices + 1e-6 * bisectors)[:, None], bisectors, -bisectors)
     near = sing.evaluate(cage.vertices + 1e-10 * inward)[0]
+    # the limit from 1e-10 inside: O(distance log distance) (measured 7.1e-10)
     assert np.abs(at - near).max() <= 1e-9 and np.abs(at).max() > 0.01
 
 
