@@ -97,6 +97,7 @@ def test_sigma_is_continuous_inside_the_cage(name):
         mid = 0.5 * (grid.reshape(n, n, 2)[tuple(a)] + grid.reshape(n, n, 2)[tuple(b)])
         both &= cage.contains(mid.reshape(-1, 2), boundary=False).reshape(both.shape)
         jump = np.abs(values[tuple(a)] - values[tuple(b)])[both]
+        # a Lipschitz bound (step times the largest gradient), 1% for rounding (measured 60% of it)
         assert jump.max() <= 1.01 * step[axis] * slope
 
 
