@@ -39,6 +39,7 @@ def test_values_at_mesh_vertices_are_libigls_weights(cage_name):
     assert raw.shape == (mesh.n, scheme.cage.m)
     # evaluated at the mesh vertices, in the caller's frame, through the public interface
     res = scheme(mesh.vertices * scheme.scale + scheme.center)
+    # the scheme returns libigl's nodal weights interpolated at the nodes: rounding (measured 5.6e-16)
     assert np.abs(res.alpha - raw).max() <= 1e-12
     np.testing.assert_array_equal(scheme.nodal["alpha"], raw)  # libigl's handle rows are exact
 
@@ -76,6 +77,7 @@ def test_lagrange_at_the_handles_is_exact(cage_name):
 def test_not_nonnegative(cage_name, lowest):
     """Measured minima over the mesh vertices: -4.14e-3, -0.269, -0.134, -0.742."""
     scheme = built(cage_name)
+    # libigl's own nodal minimum, recorded (measured within 0.97% of these values)
     assert scheme.nodal["alpha"].min() == pytest.approx(lowest, rel=0.02)
     res = scheme(interior_points(scheme.cage, 2000, seed=3))
     assert res.alpha.min() < -0.5 * abs(lowest)
@@ -89,12 +91,14 @@ def test_not_edge_interpolating(cage_name, deviation):
     pts, edge, t = cage.edge_points([0.1, 0.37, 0.5, 0.83])
     res = scheme(pts)
     gap = np.abs(res.alpha - cage.hat_functions(edge, t)).max()
+    # the recorded edge gap within a factor 2 (measured 0.5-1x deviation)
     assert gap > 0.5 * deviation and gap < 2 * deviation
     # the edge values are the mesh interpolant, continuous with the values just inside
     inward = pts + 1e-9 * cage.diameter * cage.normals[edge]  # inward normals
     inner = scheme(inward, outside="nan")
     ok = inner.inside
     assert ok.sum() > len(pts) // 2
+    # the P1 interpolant 1e-9·diameter inside: O(distance·|∇α|) (measured 6.9e-9)
     assert np.abs(inner.alpha[ok] - res.alpha[ok]).max() <= 1e-6
 
 
@@ -103,6 +107,7 @@ def test_no_beta_and_piecewise_constant_gradients():
     pts = interior_points(scheme.cage, 20, seed=4)
     res = scheme(pts, derivatives=1)
     assert res.beta is None and res.grad_alpha.shape == (len(pts), scheme.cage.m, 2)
+    # rounding of Σα = 1 divided by element sizes down to 1e-3·diameter (measured 1.4e-11)
     assert np.abs(res.grad_alpha.sum(axis=1)).max() <= 1e3 * scheme.tolerance / scheme.cage.diameter
     with pytest.raises(ValueError, match="derivatives up to order 1"):
         scheme(pts, derivatives=2)
