@@ -64,11 +64,13 @@ def test_image_changes_with_vertex_scheme_and_kind(view):
         assert difference(first, image) > 1.0
     assert difference(other_vertex, other_scheme) > 0.5
     view.select(vertex=3)
+    # the same scene rendered again: identical pixels (measured 0)
     assert difference(first, view.screenshot()) < 1e-9  # back to the first view, same image
 
 
 def test_field_is_the_scheme_column(view):
     res = coords.make("biharmonic_bem", view.cage)(view.mesh.points[:, :2])
+    # the view shows the scheme's own column: the same evaluation (measured 0)
     np.testing.assert_allclose(view.field(), res.alpha[:, 3], rtol=0, atol=1e-12)
     view.select(edge=4)
     np.testing.assert_allclose(view.field(), res.beta[:, 4], rtol=0, atol=1e-12)
@@ -84,6 +86,7 @@ def test_deformation_panel_and_toggle():
         view.select(deformed=False)
         source = view.screenshot()
         assert difference(deformed[:, 400:], source[:, 400:]) > 0.5
+        # the field panels are not redrawn (measured 0)
         assert difference(deformed[:, :400], source[:, :400]) < 1e-9  # the field panels stay
     finally:
         view.close()
@@ -93,6 +96,7 @@ def test_target_cage_rule():
     cage = coords.Cage(shapes.l_shape())
     target = field.target_cage(cage, vertex=3)
     moved = target.vertices - cage.vertices
+    # a displacement set by formula: rounding (measured 5.6e-17)
     np.testing.assert_allclose(np.linalg.norm(moved[3]), field.DISPLACEMENT * cage.radius)
     assert np.count_nonzero(np.linalg.norm(moved, axis=1)) == 1
     assert not cage.contains(target.vertices[3:4])[0]  # outward
@@ -118,6 +122,7 @@ def test_target_cage_raises_instead_of_returning_the_source_cage():
     with pytest.raises(ValueError, match=rf"even after {works - 1} halvings"):
         field.target_cage(comb, edge=3, halvings=works - 1)
     shift = np.linalg.norm(_target_or_none(comb, works).vertices[3] - comb.vertices[3])
+    # halved displacements: powers of two, rounding (measured 2.8e-17)
     np.testing.assert_allclose(shift, field.DISPLACEMENT * comb.radius / 2**works)
 
 
@@ -149,9 +154,11 @@ def test_deformation_is_the_cage_map_with_orthogonal_derivatives(scheme):
         built = coords.make(scheme, view.cage)
         d = orthogonal_derivatives(view.cage, target.vertices) if built.hermite else None
         expected = cage_map(built, view.points, target.vertices, d, derivatives=0).image
+        # the view's map is cage_map at the same points (measured 0)
         np.testing.assert_allclose(view.deformation(), expected, rtol=0, atol=1e-12)
         # the map interpolates the target: the moved vertex lands on its new position
         k = int(np.argmin(np.linalg.norm(view.points - view.cage.vertices[3], axis=1)))
+        # the mesh vertex nearest the cage vertex sits on it: Lagrange to rounding (measured 3.3e-14)
         np.testing.assert_allclose(view.deformation()[k], target.vertices[3], atol=1e-6)
     finally:
         view.close()
@@ -231,6 +238,7 @@ def test_folded_triangles_and_diverging_colours():
     points = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
     faces = np.array([[0, 1, 2], [1, 3, 2]])
     source = coords.geometry.triangle_doubled_areas(points, faces)
+    # doubled areas of unit right triangles: exact (measured 0)
     np.testing.assert_allclose(source, [1.0, 1.0])
     mapped = points.copy()
     mapped[3] = [0.2, 0.2]  # pulls the second triangle through its opposite edge
