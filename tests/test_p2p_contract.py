@@ -37,6 +37,7 @@ def test_rest_targets_give_the_identity(deformer):
 def test_control_points_reach_their_targets(deformer):
     targets = POINTS + [[0.0, 0.0], [0.25, 0.2], [-0.2, 0.1]]
     result = deformer.solve(targets)
+    # interpolating methods meet the targets to rounding (measured ≤ 6.7e-16·diameter, vhm)
     assert result.residual <= 1e-9 * CAGE.diameter
     assert np.abs(result.map(POINTS) - targets).max() <= 1e-9 * CAGE.diameter
     assert result.seconds > 0 and result.iterations >= 1
@@ -44,6 +45,7 @@ def test_control_points_reach_their_targets(deformer):
 
 def test_a_translation_of_the_targets_translates_the_shape(deformer):
     result = deformer.solve(POINTS + SHIFT)
+    # translation reproduced to rounding or solver tolerance (measured ≤ 1.8e-12·diameter, vhm)
     assert np.abs(result.map(SAMPLES) - (SAMPLES + SHIFT)).max() < 1e-8 * CAGE.diameter
 
 
