@@ -39,6 +39,7 @@ def one_error_line(capsys, argv, pattern):
 
 # ------------------------------------------------------------------ default control points
 def test_default_control_points_of_the_rectangle_are_ends_and_middle():
+    # ends and middle of an axis-aligned rectangle: exact (measured 0)
     np.testing.assert_allclose(viewer_p2p.default_control_points(RECTANGLE),
                                [[0.5, 0.5], [2.0, 0.5], [3.5, 0.5]], atol=1e-9)
 
@@ -55,6 +56,7 @@ def test_default_control_points_are_strictly_inside_and_distinct(name):
 
 def test_principal_axis_of_the_l_shape_is_its_diagonal():
     u = viewer_p2p.principal_axis(coords.Cage(coords.shapes.l_shape()))
+    # principal axis of the L from a 2x2 eigenproblem: rounding (measured 1.1e-16)
     np.testing.assert_allclose(abs(u), [2**-0.5, 2**-0.5], atol=1e-12)
 
 
@@ -92,10 +94,12 @@ def test_replay_writes_frames_and_a_warm_started_drag_log(tmp_path, capsys):
     assert log["method"] == "thickness" and log["steps"] == 3 and log["warm_started"]
     assert len(log["frames"]) == 3
     for record in log["frames"]:
+        # thickness solves its constraints to rounding here (measured 6.1e-14·diameter; its step tolerance is 1e-9·diameter)
         assert record["residual"] <= 1e-9 * RECTANGLE.diameter
         assert record["seconds"] > 0
     assert all(r["iterations"] <= 8 for r in log["frames"][1:]), log["frames"]
     # the first control point moves linearly to its full displacement
+    # targets interpolated linearly between frames: exact thirds up to rounding (measured 0)
     np.testing.assert_allclose(log["frames"][-1]["targets"][0], [0.5, 1.0], atol=1e-12)
     np.testing.assert_allclose(log["frames"][0]["targets"][0], [0.5, 0.5 + 0.5 / 3], atol=1e-12)
     images = [plt.imread(f) for f in frames]
@@ -109,6 +113,7 @@ def test_every_method_replays_a_short_drag(method, tmp_path, rectangle_view):
         start = len(view.history)
         records = view.replay(2, tmp_path, drag=(0.0, 0.2))
         assert len(view.history) == start + 2
+        # replayed solves meet the targets to rounding (measured 1.1e-14·diameter)
         assert all(r["residual"] <= 1e-9 * RECTANGLE.diameter for r in records)
         assert len(list(tmp_path.glob("frame_*.png"))) == 2
         np.testing.assert_allclose(view.result.map(view.control_points), view.targets, atol=1e-8)
@@ -126,6 +131,7 @@ def test_sphere_widget_drag_solves_warm_started_and_redraws(rectangle_view):
     widgets[1].SetCenter(2.0, 0.7, 0.3)
     widgets[1].InvokeEvent(vtk.vtkCommand.InteractionEvent)
     assert len(rectangle_view.history) == solves + 1
+    # the widget's dragged centre is stored as given (measured 0); default rtol
     np.testing.assert_allclose(rectangle_view.targets[1], [2.0, 0.7])
     assert widgets[1].GetCenter()[2] == pytest.approx(0.04)  # held in the plane
     assert rectangle_view.result.iterations <= 8
