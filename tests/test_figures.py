@@ -43,17 +43,20 @@ def test_checker_mesh_tiles_the_cage_with_triangles_inside_one_square(name):
     points = mesh.points
     areas = 0.5 * triangle_doubled_areas(points, mesh.triangles)
     assert (areas > 0).all()  # counter-clockwise, none degenerate
+    # triangle areas of a mesh summing to the polygon's: rounding (measured 0)
     np.testing.assert_allclose(areas.sum(), cage.area, rtol=1e-12)
     assert cage.contains(points[mesh.triangles].mean(axis=1), boundary=False).all()
     # every vertex of a triangle lies in the closed checker square of its centroid
     corners = points[mesh.triangles] / period
     cell = np.floor(corners.mean(axis=1))[:, None, :]
+    # grid corners are multiples of the period up to rounding
     assert ((corners >= cell - 1e-9) & (corners <= cell + 1 + 1e-9)).all()
     expected = (cell[:, 0].astype(int).sum(axis=1)) % 2
     np.testing.assert_array_equal(mesh.parity, expected)
     # the outlines of the square pieces cover the cage, each with its square's colour
     outline_area = sum(0.5 * np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1])
                        for p in (points[loop] for loop in mesh.loops))
+    # shoelace of the mesh's outline loops: rounding (measured 4.4e-16 relative)
     np.testing.assert_allclose(outline_area, cage.area, rtol=1e-12)
     for loop, parity in zip(mesh.loops, mesh.loop_parity):
         inside = np.floor(points[loop].mean(axis=0) / period)
@@ -143,6 +146,7 @@ STATIONS = np.linspace(1.0, 9.0, 17)
 def test_width_of_a_rigid_motion_is_the_bar_width():
     c, s = np.cos(0.7), np.sin(0.7)
     rigid = _Map(lambda p: p @ np.array([[c, s], [-s, c]]) + [3.0, -2.0])
+    # a rigid map keeps widths: rounding (measured 1e-15)
     np.testing.assert_allclose(width_ratios(rigid, STATIONS), 1.0, atol=1e-12)
 
 
@@ -151,6 +155,7 @@ def test_width_sees_shear_that_vertical_sections_miss():
     shrinks to 1/sqrt(1 + k²)."""
     k = 0.5
     shear = _Map(lambda p: np.column_stack([p[:, 0], p[:, 1] + k * p[:, 0]]))
+    # exact shear ratio 1/√(1+k²): rounding (measured 7.4e-16 relative)
     np.testing.assert_allclose(width_ratios(shear, STATIONS), 1 / np.sqrt(1 + k**2), rtol=1e-12)
     np.testing.assert_allclose(cross_section_ratios(shear, STATIONS), 1.0, rtol=1e-12)
 
@@ -160,7 +165,9 @@ def test_width_of_a_bar_wrapped_on_a_circle_and_of_a_scaled_bar():
     R = 4.0
     wrap = _Map(lambda p: np.column_stack([(R + p[:, 1]) * np.sin(p[:, 0] / R),
                                            (R + p[:, 1]) * np.cos(p[:, 0] / R)]))
+    # the wrap bends the bar over a radius R: widths change by O((width/R)²) (measured 9.5e-7 relative)
     np.testing.assert_allclose(width_ratios(wrap, STATIONS), 1.0, rtol=1e-5)
+    # uniform scaling: exact (measured 0)
     np.testing.assert_allclose(width_ratios(_Map(lambda p: 1.2 * p), STATIONS), 1.2, rtol=1e-12)
 
 
@@ -174,5 +181,6 @@ def test_width_of_mls_rigid_on_the_fig1_drag():
     cage, points = packaged.load("bar"), packaged.control_points("bar", "three")
     result, _ = drag(coords.p2p.make("mls_rigid", cage, points),
                      [packaged.drag("bar", "three", k, 10) for k in range(1, 11)])
+    # MLS rigid keeps vertical sections to 1e-4 (docstring; measured 1.1e-4)
     assert np.abs(cross_section_ratios(result, STATIONS) - 1).max() < 1e-3
     assert np.abs(width_ratios(result, STATIONS) - 1).max() > 0.05
