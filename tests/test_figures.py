@@ -165,7 +165,7 @@ def test_width_of_a_bar_wrapped_on_a_circle_and_of_a_scaled_bar():
     R = 4.0
     wrap = _Map(lambda p: np.column_stack([(R + p[:, 1]) * np.sin(p[:, 0] / R),
                                            (R + p[:, 1]) * np.cos(p[:, 0] / R)]))
-    # the wrap bends the bar over a radius R: widths change by O((width/R)²) (measured 9.5e-7 relative)
+    # radial sections keep every width; the metric samples the curved image (measured 9.5e-7 relative)
     np.testing.assert_allclose(width_ratios(wrap, STATIONS), 1.0, rtol=1e-5)
     # uniform scaling: exact (measured 0)
     np.testing.assert_allclose(width_ratios(_Map(lambda p: 1.2 * p), STATIONS), 1.2, rtol=1e-12)
