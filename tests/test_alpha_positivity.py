@@ -68,6 +68,7 @@ def test_sign_numbers_by_hand():
     # 2 samples x 3 columns, ε = 0.1: |α| > ε at 4 of 6 entries, 3 of them positive
     alpha = np.array([[1.2, -0.05, -0.15], [0.5, 0.45, 0.05]])
     n = ap.sign_numbers(alpha, 0.1)
+    # ratios of small counts and sums of given numbers: rounding only (measured 0); default rel 1e-6
     assert n["decided_fraction"] == pytest.approx(4 / 6)
     assert n["positive_area_fraction"] == pytest.approx(3 / 4)
     total = np.abs(alpha).sum()

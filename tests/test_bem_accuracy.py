@@ -162,6 +162,7 @@ def test_normal_derivatives_on_the_edges_of_random_polygons(seed, m):
     print(residuals)
     for key, bound in MEASURED_NEUMANN.items():
         assert residuals[key] <= bound, residuals
+    # value residuals on these random polygons, twice the 2%-targets (measured ≤ 3.4e-3 over the four)
     assert residuals["alpha_hat"] <= 1e-2 and residuals["beta"] <= 5e-3, residuals
     paper = hermite_residuals(coords.make("biharmonic_bem", vertices, formulation="paper"))
     assert paper["dalpha_dn"] > 2 * MEASURED_NEUMANN["dalpha_dn"], paper
@@ -213,6 +214,7 @@ def test_smooth_data_study_measures_the_data_not_the_solver():
     f, d = exact(cage.vertices), cage.normal_derivative_data(grad, 8)
     reference = clamped_plate_reference(cage, pts, level=FAST_LEVEL)
     solution = reference.alpha @ f + reference.beta @ d
+    # the reference's own error estimate far below the 0.05 data error (measured 3.9e-5)
     assert reference.error <= 1e-4 and np.abs(solution - exact(pts)).max() > 0.05
     h = float(cage.edge_lengths.max())
     consistent = coords.make("biharmonic_bem", cage, virtual_vertices=0,
