@@ -45,6 +45,7 @@ def test_p2p_benchmark_returns_positive_finite_times(reduced):
     for name, row in r["arap"].items():
         for key in ("solve", "solve_p95", "ratio", "cpu", "cpu_ratio"):
             assert _positive_finite(row[key]), (name, key)
+        # the ratio is computed as this quotient: rounding only; default rel 1e-6
         assert row["ratio"] == pytest.approx(row["solve"] / t["solve"])
         assert row["cpu_ratio"] == pytest.approx(row["cpu"] / t["cpu"])
         assert 0 < row["distance"] <= row["distance_p95"] <= row["distance_max"], name
