@@ -24,6 +24,7 @@ DATA = ROOT / "coords" / "shapes" / "data"
 # name -> (vertex count range, bounding box (lo, hi) within 0.1, min interior angle in degrees,
 # max / min edge length)
 EXPECTED = {
+    # the bar's edges are all 0.5 long: max/min ratio 1 up to rounding
     "bar": ((44, 44), ([0.0, 0.0], [10.0, 1.0]), 89.9, 1.0 + 1e-9),
     "giraffe": ((90, 110), None, 15.0, 6.0),
     "snake": ((80, 120), None, 15.0, 6.0),
@@ -80,12 +81,14 @@ def test_loads_as_simple_polygon_with_stated_quality(shape):
     lengths = cage.edge_lengths
     assert lengths.max() / lengths.min() <= max_ratio
     if box is not None:
+        # stored coordinates of the box corners: exact (measured 0)
         np.testing.assert_allclose(cage.vertices.min(axis=0), box[0], atol=1e-12)
         np.testing.assert_allclose(cage.vertices.max(axis=0), box[1], atol=1e-12)
 
 
 def test_bar_edges():
     cage = packaged.load("bar")
+    # equal edges of the bar: exact (measured 0); default rtol
     np.testing.assert_allclose(cage.edge_lengths, 0.5)
     assert cage.is_ccw
 
@@ -119,6 +122,7 @@ def test_snake_band_width():
     centre = packaged.centre_line(s, packaged.snake_heading)
     assert cage.classify(centre)[0].tolist() == [INSIDE] * len(s)
     # constant-width body: the centre line is half a width from the outline
+    # the outline is a polygon sampled along a curve: its distance to the centre line varies (measured 0.01)
     np.testing.assert_allclose(cage.boundary_distance(centre), packaged.SNAKE_BODY, atol=0.02)
     # the head is wider than the body
     assert packaged.snake_half_width(packaged.SNAKE_LENGTH) > 1.5 * packaged.SNAKE_BODY
@@ -128,6 +132,7 @@ def test_loaded_vertices_equal_make_shapes_geometry(shape):
     name, cage = shape
     expected = make_shapes.SHAPES[name]()
     assert cage.vertices.shape == expected.shape
+    # the packaged file is the generator's output: exact (measured 0)
     np.testing.assert_allclose(cage.vertices, canonical(expected), rtol=0, atol=1e-12)
 
 
@@ -187,6 +192,7 @@ def test_bar_three_points():
 
 def test_snake_points_on_centre_line():
     s = np.array(packaged.SNAKE_ARC_LENGTHS)
+    # control points stored to 4 decimals (measured 4.2e-5 from the centre line)
     np.testing.assert_allclose(packaged.control_points("snake", "fig11"),
                                packaged.centre_line(s, packaged.snake_heading), atol=1e-4)
 
@@ -206,6 +212,7 @@ def test_drag_starts_at_rest(name, setup):
 
 
 def test_drag_bar():
+    # drag steps are exact fractions of the displacement (measured 0)
     np.testing.assert_allclose(packaged.drag("bar", "three", 10, 10),
                                [[0.5, 0.5], [5.0, 2.5], [9.5, 0.5]], atol=1e-15)
     np.testing.assert_allclose(packaged.drag("bar", "three", 5, 10)[1], [5.0, 1.5])
@@ -214,6 +221,7 @@ def test_drag_bar():
 def test_drag_giraffe():
     rest = packaged.control_points("giraffe", "fig7")
     d = packaged.drag("giraffe", "fig7", 4, 4) - rest
+    # displacements set by formula: rounding (measured ≤ 4.4e-16)
     np.testing.assert_allclose(np.hypot(*d[0]), 1.5)
     assert d[0, 0] > 0 and d[0, 1] > 0  # head up and forward
     assert d[2, 0] < 0  # tail back
@@ -236,12 +244,14 @@ def test_drag_snake_keeps_spacing_and_straightens():
     rest = packaged.control_points("snake", "fig11")
     final = packaged.drag("snake", "fig11", 8, 8)
     half = packaged.drag("snake", "fig11", 4, 8)
+    # mean preserved by the drag: rounding (measured 4.2e-17)
     np.testing.assert_allclose(final.mean(axis=0), rest.mean(axis=0), atol=1e-12)
     # the points follow the centre line at fixed arc lengths (the body keeps its length): a
     # chord is at most the arc between its points, and for these gentle bends not much less
     arcs = np.diff(packaged.SNAKE_ARC_LENGTHS)
     for p in (rest, half, final):
         gap = np.hypot(*np.diff(p, axis=0).T)
+        # chord ≤ arc, the arc lengths being stored rounded: 1e-3 margin
         assert np.all(gap <= arcs + 1e-3) and np.all(gap >= 0.75 * arcs)
     # the S has a sign change of turning along the points, the C none
     def turn(p):
