@@ -101,6 +101,7 @@ def test_a_solve_that_does_not_converge_is_reported(bar_thickness):
 # ------------------------------------------------------------------ thickness-preserving
 def test_thickness_at_rest_is_the_identity(bar_thickness):
     result = bar_thickness.solve(BAR_POINTS)
+    # rest targets are the start point: no step is taken (measured 0 vertices, 7.6e-22 energy, 3.9e-13 map)
     assert np.abs(result.target_vertices - BAR.vertices).max() < 1e-12
     assert result.energy < 1e-20
     x = BAR.sample_interior(40, seed=1)
@@ -110,10 +111,12 @@ def test_thickness_at_rest_is_the_identity(bar_thickness):
 def test_thickness_meets_the_constraints_and_keeps_unit_normal_derivatives(bar_thickness):
     q = lifted(BAR_POINTS, 1.0)
     result = bar_thickness.solve(q)
+    # Newton on the constraints converges quadratically to rounding (measured 4e-14·diameter)
     assert result.residual <= 1e-9 * BAR.diameter
     assert np.abs(result.map(BAR_POINTS) - q).max() <= 1e-9 * BAR.diameter
     # σ_j = n̂'_jᵀ d_j = 1 and d_j ⟂ the target edge (Eq. 21: thickness-preserving)
     edges = np.roll(result.target_vertices, -1, axis=0) - result.target_vertices
+    # d is normalised and built orthogonal to the edge: rounding (measured 1.1e-16)
     assert np.abs(np.linalg.norm(result.d, axis=1) - 1).max() < 1e-14
     assert np.abs(np.einsum("ja,ja->j", edges, result.d)).max() < 1e-13
     assert result.target_cage.m == BAR.m
@@ -143,8 +146,11 @@ def test_thickness_energy_is_the_minimum_found_by_an_independent_optimiser(bar_t
                       constraints={"type": "eq", "fun": constraint},
                       options={"maxiter": 500, "ftol": 1e-14})
     assert theirs.success, theirs.message
+    # SLSQP (ftol 1e-14) can at best tie: 1e-6 relative margin for its own convergence
     assert ours.energy <= theirs.fun * (1 + 1e-6)
+    # the reported energy is the function's value: rounding (measured 0)
     assert abs(ours.energy - energy(ours.target_vertices.ravel())) < 1e-12 * ours.energy
+    # positions of the same minimum from two solvers (measured 7.6e-7)
     assert np.abs(theirs.x.reshape(-1, 2) - ours.target_vertices).max() < 1e-3
 
 
@@ -169,6 +175,7 @@ def test_thickness_commutes_with_rigid_motions_of_the_targets(bar_thickness):
     q = lifted(BAR_POINTS, 0.8)
     plain = bar_thickness.solve(q)
     moved = bar_thickness.solve(q @ R.T + shift)
+    # rigid motions commute: solver step tolerance times conditioning (measured 1e-11 relative energy, 9.7e-10 vertices)
     assert abs(moved.energy - plain.energy) < 1e-9 * plain.energy
     assert np.abs(moved.target_vertices - (plain.target_vertices @ R.T + shift)).max() < 1e-8
 
@@ -176,6 +183,7 @@ def test_thickness_commutes_with_rigid_motions_of_the_targets(bar_thickness):
 def test_thickness_with_one_control_point_translates():
     deformer = p2p.make("thickness", L_CAGE, L_POINTS[:1])
     result = deformer.solve(L_POINTS[:1] + [0.3, -0.2])
+    # a translation of one control point: the translated cage exactly (measured 5.6e-17, energy 5e-22)
     assert np.abs(result.target_vertices - (L_CAGE.vertices + [0.3, -0.2])).max() < 1e-9
     assert result.energy < 1e-18
 
@@ -185,12 +193,14 @@ def test_thickness_accepts_any_hermite_scheme_with_second_derivatives():
     deformer = p2p.make("thickness", L_CAGE, L_POINTS, scheme="green")
     q = L_POINTS + [[0, 0], [0.3, 0.1], [-0.2, 0.2]]
     result = deformer.solve(q)
+    # constraints met to rounding (measured 2.5e-16·diameter)
     assert result.residual <= 1e-9 * L_CAGE.diameter
     assert np.abs(result.map(L_POINTS) - q).max() <= 1e-9 * L_CAGE.diameter
 
 
 def test_thickness_samples_avoid_the_vertices_and_cover_the_perimeter(bar_thickness):
     weights = bar_thickness.sample_weights
+    # sample weights sum to the perimeter: rounding (measured 3.6e-15)
     assert abs(weights.sum() - BAR.edge_lengths.sum()) < 1e-12
     code, _, _ = BAR.classify(bar_thickness.sample_points)
     assert np.all(code == coords.cage.ON_EDGE)
@@ -202,6 +212,7 @@ def test_cauchy_second_derivative_closed_form_matches_finite_differences():
         z, h = np.array([[0.6, 0.7]]), 1e-3
         values = [cauchy_coordinates(cage, z + [s * h, 0.0])[0] for s in (-1, 0, 1)]
         fd = (values[0] - 2 * values[1] + values[2]) / h**2
+        # second differences, h = 1e-3: truncation ~h² (measured 2.9e-7)
         assert np.abs(fd - second_derivative_matrix(cage, z)[0]).max() < 1e-6
 
 
@@ -210,14 +221,17 @@ def test_vhm_is_holomorphic_interpolates_the_targets_and_reproduces_similarities
     x = L_CAGE.sample_interior(60, seed=2)
     R, shift = 1.3 * rotation(-0.4), np.array([0.5, 1.0])
     result = deformer.solve(L_POINTS @ R.T + shift)
+    # Cauchy coordinates reproduce similarities: rounding (measured 1.3e-11 map, 6.9e-20 energy)
     assert np.abs(result.map(x) - (x @ R.T + shift)).max() < 1e-8
     assert result.energy < 1e-16
     bent = deformer.solve(L_POINTS + [[0, 0], [0.4, 0.3], [0, 0]])
+    # constraints met to rounding (measured 1.9e-15)
     assert bent.residual < 1e-12 and bent.energy > 1e-3
     # conformal: the Jacobian of a holomorphic map is a similarity (finite differences)
     h = 1e-5
     gx = (bent.map(x + [h, 0]) - bent.map(x - [h, 0])) / (2 * h)
     gy = (bent.map(x + [0, h]) - bent.map(x - [0, h])) / (2 * h)
+    # central differences, h = 1e-5 (measured 1.9e-10)
     assert np.abs(gx[:, 0] - gy[:, 1]).max() < 1e-6 and np.abs(gx[:, 1] + gy[:, 0]).max() < 1e-6
 
 
@@ -246,6 +260,7 @@ def test_every_continuation_step_of_a_cold_solve_to_a_far_target_has_its_own_bud
     p = packaged.control_points("bar", "three")
     q = p + 0.15 * cage.diameter * np.random.default_rng(2).standard_normal(p.shape)
     result = p2p.make("thickness", cage, p).solve(q)
+    # constraints met to rounding (measured 1.8e-15·diameter)
     assert result.converged and result.residual <= 1e-9 * cage.diameter
     assert np.abs(result.map(p) - q).max() <= 1e-9 * cage.diameter
     assert sum(result.step_iterations) == result.iterations > 100
@@ -284,6 +299,7 @@ def test_edge_guard_gradient_and_curvature_match_finite_differences():
     unit = np.eye(x.size)
     fd_gradient = np.array([(half_square(x + h * u) - half_square(x - h * u)) / (2 * h) for u in unit])
     fd_hessian = np.array([(gradient(x + h * u) - gradient(x - h * u)) / (2 * h) for u in unit]).T
+    # central differences, h = 1e-6 (measured 1.2e-9 gradient, 6.9e-8 Hessian, relative to 2.7e-4 and 9.7e-5 of the bound)
     assert np.abs(fd_gradient - gradient(x)).max() < 1e-7 * np.abs(gradient(x)).max()
     assert np.abs(fd_hessian - hessian).max() < 1e-6 * np.abs(hessian).max()
 
@@ -313,6 +329,7 @@ def test_products_with_the_normal_jacobian_match_the_dense_matrix(bar_thickness)
     M = bar_thickness.normals(f)[1]
     X = rng.standard_normal((5, 2 * m))
     v = rng.standard_normal(2 * m)
+    # products vs the finite-difference dense matrix (h = 1e-6): its O(ε/h) rounding (measured 4.8e-10)
     assert np.abs(_times_normal_jacobian(X, M) - X @ dense).max() < 1e-7
     assert np.abs(_normal_jacobian_transpose_times(M, v) - dense.T @ v).max() < 1e-7
     # the numba loop does the numpy form's arithmetic in its order: the same bits, also for a
