@@ -32,6 +32,7 @@ RIGID = ["arap", "mls_rigid", "bbw_lbs"]          # reproduce rigid motions of t
 SIMILAR = ["asap", "mls_similarity", "bbw_lbs_scale"]  # reproduce similarities
 # ARAP is iterative: converged to a step of 1e-7 * diameter, the distance to the limit is ~15x that
 TOL = {"arap": 1e-4}
+# direct (non-iterative) methods reproduce these maps to rounding: measured ≤ 1.3e-12·diameter, so 1e-9 is generous
 EXACT = 1e-9
 
 SHAPES = {
@@ -76,6 +77,7 @@ def test_identity_targets_give_identity(method, shape):
     x = samples(shape)
     result = d.solve(d.control_points)
     assert np.abs(result.map(x) - x).max() <= EXACT
+    # interpolation at the control points: rounding (measured 1.1e-16 residual, 1.5e-26 energy)
     assert result.residual <= 1e-12
     assert abs(result.energy) <= 1e-20
 
@@ -86,6 +88,7 @@ def test_control_points_reach_targets(method, shape):
     d = deformer(method, shape)
     q = d.control_points + np.random.default_rng(0).normal(scale=0.15, size=d.control_points.shape)
     result = d.solve(q)
+    # measured 1.1e-16 residual and distance
     assert result.residual <= 1e-12
     assert np.abs(result.map(d.control_points) - q).max() <= 1e-12
     assert result.energy > 0
@@ -109,6 +112,7 @@ def test_rigid_motion_of_targets(method, shape):
     A, t = rotation(0.4), np.array([0.2, -0.1])
     result = d.solve(d.control_points @ A.T + t)
     assert np.abs(result.map(x) - (x @ A.T + t)).max() <= tol(method) * d.cage.diameter
+    # ARAP stops at a step of 1e-7·diameter: its energy stays above zero (measured 1.1e-11); the direct ones are rounding
     assert result.energy <= 1e-8 if method == "arap" else result.energy <= 1e-20
 
 
@@ -121,8 +125,10 @@ def test_similarity_of_targets(method, shape):
     result = d.solve(d.control_points @ A.T + t)
     assert np.abs(result.map(x) - (x @ A.T + t)).max() <= EXACT * d.cage.diameter
     if method == "bbw_lbs_scale":  # reports the ARAP energy: ‖sR − R‖² = 2 (s − 1)² per unit area
+        # closed-form energy 2(s-1)² per unit area: rounding (measured rel 7.7e-16)
         assert result.energy == pytest.approx(d.cage.area * 2 * 0.6 ** 2, rel=1e-12)
     else:
+        # a similarity has zero energy for these methods: rounding (measured 3e-26)
         assert result.energy <= 1e-18
 
 
@@ -147,6 +153,7 @@ def test_warm_start_matches_cold(method, shape):
     cold = d.solve(d.control_points + bend)
     warm = d.solve(d.control_points + bend, warm_start=previous)
     assert np.abs(warm.map(x) - cold.map(x)).max() <= tol(method) * d.cage.diameter
+    # the same minimum from two starts (measured rel 3.3e-11; ARAP's positions 2.7e-7)
     assert warm.energy == pytest.approx(cold.energy, rel=1e-3)
     if method == "arap":
         assert warm.iterations < cold.iterations  # it does start from the previous frame
@@ -187,10 +194,12 @@ def test_handle_mesh():
     assert hm.handles.dtype == np.int64 and hm.triangles.dtype == np.int64
     np.testing.assert_array_equal(hm.vertices[hm.handles], points)
     np.testing.assert_array_equal(hm.vertices[hm.corner_vertices], cage.vertices)
+    # triangle areas summing to the polygon's: rounding (measured 0)
     assert triangle_areas(hm.mesh).sum() == pytest.approx(cage.area, rel=1e-12)
     x = cage.sample_interior(200, seed=3)
     field = np.column_stack([x[:, 0] * 2 - x[:, 1], x[:, 1] + 1.0])  # linear: reproduced exactly
     nodal = np.column_stack([hm.vertices[:, 0] * 2 - hm.vertices[:, 1], hm.vertices[:, 1] + 1.0])
+    # P1 interpolation reproduces linear fields: rounding (measured 8.9e-16)
     assert np.abs(hm.interpolate(nodal, x) - field).max() <= 1e-12
 
 
@@ -207,6 +216,7 @@ def test_energies_of_known_maps():
     V = hm.vertices
     A = rotation(0.9, 1.5)
     # ‖sR − R‖² = 2 (s − 1)² per unit area; a similarity has no anti-conformal part
+    # closed-form energies of a similarity and a stretch: rounding (measured ≤ 1.5e-16 relative, 3.2e-29 ASAP)
     assert arap_energy(hm.mesh, areas, V @ A.T) == pytest.approx(3.0 * 2 * 0.25, rel=1e-12)
     assert asap_energy(hm.mesh, areas, V @ A.T) <= 1e-20
     stretch = V * [2.0, 1.0]  # J = diag(2, 1): ARAP 1 per unit area, ASAP ½(2 − 1)² = ½
@@ -232,6 +242,7 @@ def test_asap_is_not_worse_than_arap_in_its_own_energy():
     a, s = deformer("arap", "l_shape"), deformer("asap", "l_shape")
     q = a.control_points + [[0.0, 0.0], [0.3, 0.4], [-0.2, 0.1], [0.0, 0.0]]
     U = a.solve(q).state["U"]
+    # asap minimises this energy: its value is at most arap's, up to rounding
     assert s.solve(q).energy <= asap_energy(a.handle_mesh.mesh, a.areas, U) + 1e-12
 
 
@@ -242,6 +253,7 @@ def test_mls_near_a_control_point_and_chunking(method, monkeypatch):
     q = d.control_points + [[0.0, 0.1], [0.2, 0.3], [0.0, -0.1]]
     result = d.solve(q)
     near = d.control_points + 1e-9
+    # the MLS weights blow up at a control point: 1e-9 away it is reached to O(1e-9·|∇|) (measured 1.2e-9)
     assert np.abs(result.map(near) - q).max() <= 1e-7
     x = samples("rectangle", 500)
     whole = result.map(x)
@@ -268,6 +280,7 @@ def test_mls_energy_is_the_objective_at_the_cage_vertices():
         ph, qh = (p - ps) @ [1, 1j], (q - qs) @ [1, 1j]
         M = (w * np.conj(ph) * qh).sum() / (w * abs(ph) ** 2).sum()
         total += (w * abs(ph * M - qh) ** 2).sum()
+    # direct evaluation of Eq. 1 in the same order of terms: rounding (measured rel 2e-16)
     assert d.solve(q).energy == pytest.approx(total, rel=1e-12)
 
 
@@ -276,6 +289,7 @@ def test_bbw_weights():
     d = deformer("bbw_lbs", "l_shape")
     w = d.weights
     assert w.min() >= 0 and w.max() <= 1
+    # bounded biharmonic weights sum to one: rounding (measured 2.2e-16)
     np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=1e-14)
     np.testing.assert_array_equal(w[d.handle_mesh.handles], np.eye(d.b))
 
@@ -292,6 +306,7 @@ def test_bbw_hand_set_rotations():
     # the constructor option gives the same
     direct = p2p.make("bbw_lbs", shapes.l_shape(), d.control_points, vertices=VERTICES,
                       rotations=[0.5] * d.b, scales=[1.2] * d.b)
+    # the same LBS from the constructor option: exact (measured 0)
     np.testing.assert_allclose(direct.solve(d.control_points @ A.T + t).map(x), result.map(x),
                                atol=1e-14)
     # hand-set zero rotations with translated targets: pure LBS of translations
