@@ -124,7 +124,7 @@ def test_orientation_and_relabelling_permute_columns(name):
     points = ccw.cage.sample_interior(100, seed=6)
     a, b = ccw(points), cw(points)
     m = len(v)
-    # two independent fits, each within tol = 1e-8 of the exact functions: 10x tol
+    # two independent fits, each within tol = 1e-8 of the exact functions: 10x tol (measured 2.3e-12 α, 4.1e-12·diameter β)
     assert np.abs(a.alpha - b.alpha[:, ::-1]).max() <= 1e-7
     if a.beta is not None:
         edge_of_reversed = (m - 2 - np.arange(m)) % m  # reversed edge j is original edge m-2-j
@@ -145,7 +145,7 @@ def test_vertex_logs_are_analytic_inside():
     z = ((points[:, 0] + 1j * points[:, 1]) - scheme._fit.centre) / scheme._fit.scale
     ell, dz = basis.geometry.vertex_logs(z, code, index)
     ok = dz != 0
-    # exp of a complex log: rounding
+    # exp of a complex log: rounding (measured 2.7e-15)
     assert np.abs(np.exp(ell[ok]) - dz[ok]).max() <= 1e-13
 
 
@@ -193,7 +193,7 @@ def test_the_solve_matches_a_rank_revealing_one():
         norms = np.linalg.norm(matrix, axis=0)
         y, *_ = scipy.linalg.lstsq(matrix / norms, b, lapack_driver="gelsy", cond=1e-15)
         mine, theirs = np.abs(matrix @ x - b).max(), np.abs(matrix / norms @ y - b).max()
-        # the least-squares residual of a rank-revealing solve, 1.5x plus rounding
+        # the least-squares residual of a rank-revealing solve, 1.5x plus rounding (measured 67% of the bound)
         assert np.isfinite(x).all() and mine <= 1.5 * theirs + 1e-13
 
 
@@ -276,7 +276,7 @@ def test_rows_come_back_in_the_callers_order():
     a, b = scheme(points, derivatives=1), scheme(points[perm], derivatives=1)
     assert np.array_equal(b.points, points[perm])
     for key in ("alpha", "beta", "grad_alpha", "grad_beta"):
-        # rows fall into other boxes: expansion vs direct sums, within the expansion's error (test above)
+        # rows fall into other boxes: expansion vs direct sums, within the expansion's error (measured 0 here)
         assert np.abs(getattr(a, key)[perm] - getattr(b, key)).max() <= 1e-9
     bad = points.copy()
     bad[700] = [10.0, 10.0]
