@@ -37,8 +37,10 @@ def test_references_keep_the_exact_properties(l_points, l_references):
     plate, harmonic = l_references[reference.FAST_LEVEL]
     assert plate.alpha.shape == plate.beta.shape == plate.alpha_error.shape == (len(pts), cage.m)
     assert harmonic.beta is None and harmonic.alpha.shape == (len(pts), cage.m)
+    # Morley/mixed solves with σ: conditioning-amplified rounding (measured 2.8e-12, 1.8e-12·diameter)
     assert np.abs(plate.alpha.sum(axis=1) - 1).max() <= 1e-11
     assert np.abs(plate.alpha @ cage.vertices + plate.beta @ cage.normals - pts).max() <= 1e-11 * cage.diameter
+    # graded P2 solve: rounding (measured 1.2e-14, 1.4e-14·diameter)
     assert np.abs(harmonic.alpha.sum(axis=1) - 1).max() <= 1e-12
     assert np.abs(harmonic.alpha @ cage.vertices - pts).max() <= 1e-12 * cage.diameter
     assert harmonic.alpha.min() >= 0.0  # measured min 1.5e-4 at these points
@@ -48,6 +50,7 @@ def test_error_estimates_shrink_with_the_level(l_references):
     """Measured on the L at >= 2% of the diameter: plate (Morley, σ subtracted) 6.7e-4 (level
     0), 1.6e-4 (level 1); harmonic (P2) 5.2e-5, 8.5e-6."""
     (plate0, harmonic0), (plate1, harmonic1) = l_references[0], l_references[1]
+    # the error must fall by the O(h²) factor 1/4 with margin, and stay under its measured size with margin
     assert plate1.error <= 0.35 * plate0.error and plate1.error <= 2.5e-4
     assert harmonic1.error <= 0.35 * harmonic0.error and harmonic1.error <= 3e-5
 
@@ -59,6 +62,7 @@ def test_independent_methods_agree_within_their_errors(l_references):
     plate, harmonic = l_references[1]
     diameter = coords.Cage(shapes.l_shape()).diameter
     assert plate.info["methods"] == ("biharmonic_plate", "biharmonic_fem") and plate.info["singular"] == "subtract"
+    # agreement bounds ~2.5x the measured 3.1e-4, 5.7e-5, 2.7e-4 (the methods' own errors)
     assert plate.alpha_agreement.max() <= 8e-4
     assert plate.beta_agreement.max() / diameter <= 1.5e-4
     assert harmonic.alpha_agreement.max() <= 6e-4
@@ -84,6 +88,7 @@ def test_coarse_reference_on_a_random_40_gon():
     cage = coords.Cage(first_well_shaped(0, 40))
     pts = interior_points(cage, 100, seed=3, margin=0.02 * cage.diameter)
     plate = reference.clamped_plate_reference(cage, pts, level=0)
+    # the plate solve's rounding on a 348° vertex with σ (partition of unity); the estimate is the claim of the docstring
     assert plate.error <= 1e-2 and np.abs(plate.alpha.sum(axis=1) - 1).max() <= 1e-10
 
 
