@@ -88,6 +88,7 @@ GREEN = 1e-11
 #: tests/test_reference_properties.py`` (24 x 4 was 5e-8 off on a pentagon); the scheme's own
 #: error is 5.6e-16 at its default order (coords/schemes/hermite_mean_value.py).
 HERMITE_MEAN_VALUE_REFERENCE = 1e-10
+# the scheme to its reference: the reference's 1e-10 plus the scheme's order-16 error, 10x
 HERMITE_MEAN_VALUE = 1e-9
 #: libigl's active set stops when successive iterates differ by less than 1e-7
 #: (coords/fem/solve.py, _bbw_kkt_residual); measured 1.9e-15 to 8.3e-15 from BVLS (``python
@@ -228,6 +229,7 @@ def check_bbw_against_bounded_least_squares(scheme, points) -> dict:
                                                  mesh.boundary_hats)
     free = ref.unconstrained_biharmonic_energy(mesh.vertices, mesh.triangles, mesh.boundary,
                                                mesh.boundary_hats)
+    # bounded minimum ≥ the free one, up to the solves' rounding
     assert (energy >= free * (1 - 1e-9)).all(), ("bounded energy below the unconstrained", energy, free)
     rows = mesh.interior
     return _compare(scheme, world[rows], w[rows], None, BBW, None, "BVLS on the same mesh")
