@@ -88,7 +88,7 @@ GREEN = 1e-11
 #: tests/test_reference_properties.py`` (24 x 4 was 5e-8 off on a pentagon); the scheme's own
 #: error is 5.6e-16 at its default order (coords/schemes/hermite_mean_value.py).
 HERMITE_MEAN_VALUE_REFERENCE = 1e-10
-# the scheme to its reference: the reference's 1e-10 plus the scheme's order-16 error, 10x
+#: the scheme against that reference: 10x the reference's bound (the scheme's own error is 5.6e-16)
 HERMITE_MEAN_VALUE = 1e-9
 #: libigl's active set stops when successive iterates differ by less than 1e-7
 #: (coords/fem/solve.py, _bbw_kkt_residual); measured 1.9e-15 to 8.3e-15 from BVLS (``python
