@@ -67,6 +67,7 @@ def test_promises_hold_for_both_orientations(built, name, reverse):
     assert np.array_equal(at_vertices.alpha, np.eye(cage.m))
     epts, edge, t = cage.edge_points([0.013, 0.25, 0.5, 0.9])
     on_edges = scheme(epts)
+    # on the edges the P1 interpolant is the hat function: one rounding (measured 1.1e-16)
     assert np.abs(on_edges.alpha - cage.hat_functions(edge, t)).max() <= 1e-15
     if scheme.hermite:
         assert not on_edges.beta.any() and not at_vertices.beta.any()
@@ -102,6 +103,7 @@ def test_biharmonic_identity_pins_the_inward_normal_sign(built):
         grad = scheme(pts, derivatives=1)
         jac = (np.einsum("nmd,mk->nkd", grad.grad_alpha, cage.vertices)
                + np.einsum("nmd,mk->nkd", grad.grad_beta, cage.normals))
+        # per-triangle gradients of the reproduced identity: rounding of the solve (measured 3.5e-12)
         assert np.abs(jac - np.eye(2)).max() <= 1e-9
 
 
@@ -113,10 +115,12 @@ def test_natural_boundary_reproduces_igl_harmonic_k2(built):
     clamped = built("biharmonic_fem", "star", singular="none")
     mesh = natural.mesh
     reference = igl.harmonic(mesh.vertices, mesh.triangles, mesh.boundary, mesh.boundary_hats, 2)
+    # ours and libigl's harmonic solve of the same system: rounding (measured 1.7e-12)
     assert np.abs(natural.nodal["alpha"] - reference).max() <= 1e-10
     assert natural.params["singular"] == "none" and natural.singularities is None
     assert "singular='none'" in natural.context
     # the clamped α has zero normal derivative too: the same α, only β is added
+    # the same α in both (measured 0)
     assert np.abs(clamped.nodal["alpha"] - natural.nodal["alpha"]).max() <= 1e-12
     assert not natural.hermite and not natural.linear_precision
     assert type(natural).hermite and clamped.hermite
@@ -158,6 +162,7 @@ def test_harmonic_fem_matches_harmonic_bem_away_from_corners(built):
     scheme = built("harmonic_fem", "square")
     pts = interior_points(scheme.cage, 200, seed=8, margin=0.1 * scheme.cage.diameter)
     bem = coords.make("harmonic_bem", scheme.cage, virtual_vertices=15)(pts)
+    # the FEM's O(h²) error at this mesh, as measured in the test above (measured 1.6e-4)
     assert np.abs(scheme(pts).alpha - bem.alpha).max() < 5e-4
 
 
@@ -167,6 +172,7 @@ def test_harmonic_fem_meshes_satisfy_the_maximum_principle(built, cage_name):
     mesh = built("harmonic_fem", cage_name).mesh
     L, _ = fem.laplacian_and_mass(mesh, "test")
     rows = L[mesh.interior].tocoo()
+    # cotangent weights ≥ 0 up to rounding on a Delaunay mesh
     assert rows.data[mesh.interior[rows.row] != rows.col].min() >= -1e-12
 
 
@@ -209,10 +215,12 @@ def test_graded_meshes_meet_their_target_sizes(cage_name):
     areas = 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
     assert (areas <= fem.target_areas(cage, corners.mean(axis=1), max_area, 0.75)).all()
     at_vertex = np.isin(mesh.triangles, np.flatnonzero(cage.classify(mesh.vertices)[0] == 2)).any(axis=1)
+    # graded: triangles at the vertices far below the maximum (measured 2.7e-9 vs 3.7e-5)
     assert areas[at_vertex].max() <= 0.05 * max_area
     lengths = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2)
     cosines = np.einsum("tkd,tkd->tk", np.roll(corners, -1, axis=1) - corners, np.roll(corners, 1, axis=1) - corners)
     angles = np.degrees(np.arccos(np.clip(cosines / (lengths * np.roll(lengths, -1, axis=1)), -1, 1)))
+    # angles from arccos: rounding margin 1e-6 degree
     small = angles.min(axis=1) < fem.MIN_ANGLE - 1e-6
     assert not small[~at_vertex].any() or np.degrees(cage.interior_angles).min() < fem.MIN_ANGLE
 
@@ -250,6 +258,7 @@ def test_local_widths_measure_channels_and_wedges():
     """Across the pants' gap-side legs and the comb's teeth: the distance between facing edges."""
     comb = coords.Cage(shapes.comb())  # teeth 0.3 wide
     width = fem.local_widths(comb, np.array([[0.15, 1.0], [0.1, 0.9]]))
+    # comb teeth and unit square widths: exact (measured 0); np.allclose's defaults
     assert np.allclose(width, 0.3)
     square = coords.Cage(shapes.square())
     assert np.allclose(fem.local_widths(square, np.array([[0.2, 0.5], [0.5, 0.3]])), 1.0)
@@ -274,6 +283,7 @@ def test_values_at_mesh_vertices_and_edge_midpoints(built, name, options):
 
     q = mesh.vertices[mesh.interior]
     res = scheme(to_caller(q))
+    # the nodal values plus σ at mesh vertices: rounding (measured 3.3e-15)
     assert np.abs(res.alpha - scheme.nodal["alpha"][mesh.interior] - singular(q)["alpha"]).max() <= 1e-13
     F = mesh.triangles
     a, b = F[:, 0], F[:, 1]
@@ -284,6 +294,7 @@ def test_values_at_mesh_vertices_and_edge_midpoints(built, name, options):
     sigma = singular(q)
     for key in scheme.nodal:
         want = 0.5 * (scheme.nodal[key][a] + scheme.nodal[key][b]) + sigma[key]
+        # edge midpoints: mean of two nodal values plus σ, rounding (measured 3.1e-15)
         assert np.abs(getattr(res, key) - want).max() <= 1e-13 * (1 if key == "alpha" else scheme.scale)
     assert (scheme.singularities is None) == (options.get("singular") == "none" or name == "harmonic_fem")
 
@@ -298,12 +309,14 @@ def test_gradients_are_the_triangle_gradients(built, name):
     res = scheme(centroids, derivatives=1)
     for axis, step in enumerate(np.eye(2)):
         fd = (scheme(centroids + h * step).alpha - scheme(centroids - h * step).alpha) / (2 * h)
+        # central differences inside one triangle, h = 1e-5·size (measured 53% of the bound)
         assert np.abs(fd - res.grad_alpha[..., axis]).max() <= 1e-6 * (1 + np.abs(fd).max())
     cage = scheme.cage
     epts, edge, _ = cage.edge_points([0.213, 0.4871, 0.7719])  # off the mesh vertices
     on_edge = scheme(epts, derivatives=1)
     # 1e-11 inside: σ's gradient (biharmonic_fem) moves by its Hessian (~1/r) times the offset
     nearby = scheme(epts + 1e-11 * cage.normals[edge], derivatives=1)
+    # σ's gradient 1e-11 inside moves by O(1e-11/r): measured 1e-10 relative
     assert np.abs(on_edge.grad_alpha - nearby.grad_alpha).max() <= 1e-9 * np.abs(nearby.grad_alpha).max()
 
 
@@ -325,6 +338,7 @@ def test_scale_and_translation_invariance(built):
     s = 2.0**-330  # about 1e-99: an exact power of two keeps the normalised cage bitwise equal
     tiny = coords.make("biharmonic_fem", shapes.l_shape() * s + 3 * s)
     a, b = base(pts), tiny(pts * s + 3 * s, derivatives=1)
+    # the normalised frame is bitwise equal (power-of-two scale): rounding of the back-transform (measured 2e-15)
     assert np.abs(a.alpha - b.alpha).max() <= 1e-14
     assert np.abs(a.beta * s - b.beta).max() <= 1e-14 * s
     assert np.abs(base(pts, derivatives=1).grad_alpha / s - b.grad_alpha).max() <= 1e-12 / s
@@ -362,6 +376,7 @@ def test_mesh_boundary_data():
     assert hats[5].tolist() == [0.5, 0.5, 0, 0] and hats[3].tolist() == [0, 0, 0, 1]
     integrals = mesh.edge_integrals.toarray()  # ∫ φ_i over edge j: 1/4 at the ends, 1/2 in the middle
     assert integrals[:, 0].tolist() == [0.25, 0.25, 0, 0, 0, 0.5, 0, 0, 0]
+    # sums of 1/4 + 1/2 + 1/4: exact (measured 0)
     assert np.allclose(integrals.sum(axis=0), 1.0)
 
 
@@ -403,6 +418,7 @@ def test_bbw_scheme_is_not_harmonic_fem(built, cage_name):
     assert (a_bbw == 0).mean() >= 0.1, (a_bbw == 0).mean()
     assert a_harm.min() > 0
     identity = lambda alpha: np.abs(alpha @ cage.vertices - pts).max() / cage.diameter  # noqa: E731
+    # harmonic_fem reproduces the identity: rounding (measured 2.7e-15)
     assert identity(a_bbw) > 1e-2 and identity(a_harm) < 1e-12, (identity(a_bbw), identity(a_harm))
 
 
@@ -524,6 +540,7 @@ def test_random_polygons(vertices, seed):
             scheme = coords.make(name, cage, max_area=cage.area / 500)
         tol = scheme.tolerance
         res = scheme(pts)
+        # each scheme's declared tolerance (measured 1.1e-13, 3.4e-14·diameter)
         assert np.abs(res.alpha.sum(axis=1) - 1).max() <= tol, name
         if scheme.linear_precision:
             recon = res.alpha @ cage.vertices + (0 if res.beta is None else res.beta @ cage.normals)
