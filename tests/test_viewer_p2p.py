@@ -116,6 +116,7 @@ def test_every_method_replays_a_short_drag(method, tmp_path, rectangle_view):
         # replayed solves meet the targets to rounding (measured 1.1e-14·diameter)
         assert all(r["residual"] <= 1e-9 * RECTANGLE.diameter for r in records)
         assert len(list(tmp_path.glob("frame_*.png"))) == 2
+        # the replayed map meets the targets to rounding (measured 1e-14)
         np.testing.assert_allclose(view.result.map(view.control_points), view.targets, atol=1e-8)
     finally:
         if view is not rectangle_view:
