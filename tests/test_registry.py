@@ -294,7 +294,7 @@ def test_import_coords_survives_a_missing_igl(without_igl):
     assert without_igl["available"] == sorted(set(coords.available()) - on_meshes)
     for name, reason in without_igl["unavailable"].items():
         assert f"coords.schemes.{name}" in reason and "igl" in reason
-    # the schemes that evaluate without igl still sum to one, below every declared tolerance (the loosest is 1e-9)
+    # the schemes that evaluate without igl sum to one to their declared tolerances (all ≤ 1e-10)
     assert max(without_igl["unity"].values()) < 1e-9 and len(without_igl["unity"]) >= 4
     assert without_igl["errors"]["bbw"].startswith("scheme 'bbw' is unavailable: importing "
                                                    "coords.schemes.bbw failed")
@@ -308,7 +308,7 @@ def test_import_coords_p2p_survives_a_missing_igl(without_igl):
     assert set(without_igl["p2p_unavailable"]) == on_igl
     assert without_igl["p2p_available"] == sorted(set(p2p.available()) - on_igl)
     assert all("igl" in reason for reason in without_igl["p2p_unavailable"].values())
-    # rest targets: each method's identity map, well inside the slowest solver's step tolerance
+    # rest targets give the identity (tests/test_p2p_contract.py holds it to 1e-9·diameter)
     assert max(without_igl["residual"].values()) < 1e-6
     assert without_igl["errors"]["arap"].startswith("p2p method 'arap' is unavailable: importing "
                                                     "coords.p2p.arap failed")
