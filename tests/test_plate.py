@@ -52,10 +52,12 @@ def test_locally_scaled_element_is_skfems_morley_element():
     stock = skfem.Basis(solver.skfem_mesh, skfem.ElementTriMorley(), intorder=0)
     ours = skfem.asm(plate._hessian_energy, solver.basis)
     theirs = skfem.asm(plate._hessian_energy, stock)
+    # measured 3.8e-13 relative here (the docstring's 4e-12 elsewhere)
     assert abs(ours - theirs).max() <= 1e-10 * abs(theirs).max()
     pts = interior_points(cage, 100, seed=3)
     code, index, t = cage.classify(pts)
     values, _, _ = solver.evaluate(solver.alpha, pts, mesh.locate(pts, code, index, t), 0)
+    # skfem's probes and ours evaluate the same element: rounding (measured 1.1e-13)
     assert np.abs(stock.probes(pts.T) @ solver.alpha - values).max() <= 1e-12
 
 
@@ -82,9 +84,11 @@ def test_promises_on_an_l_and_a_random_non_convex_polygon(built, cage_name, reve
     # gradient of the reproduced identity is the identity, its Hessian zero (per triangle)
     jac = (np.einsum("nmd,mk->nkd", res.grad_alpha, cage.vertices)
            + np.einsum("nmd,mk->nkd", res.grad_beta, cage.normals))
+    # per-triangle Jacobian of the reproduced identity: solve rounding (measured 1.6e-10)
     assert np.abs(jac - np.eye(2)).max() <= 1e-9
     hess = (np.einsum("nmde,mk->nkde", res.hess_alpha, cage.vertices)
             + np.einsum("nmde,mk->nkde", res.hess_beta, cage.normals))
+    # its Hessian, the derivative of that rounding over small triangles (measured 1.3e-8·/diameter, 1.5% of the bound)
     assert np.abs(hess).max() <= 1e-6 / cage.diameter
     at_vertices = scheme(cage.vertices)
     assert np.array_equal(at_vertices.alpha, np.eye(cage.m)) and not at_vertices.beta.any()
@@ -121,6 +125,7 @@ def test_normal_derivative_degrees_of_freedom_are_the_data(built):
     d_alpha = np.einsum("nmd,nd->nm", res.grad_alpha, cage.normals[edge])
     want = np.zeros_like(d_beta)
     want[rows, edge] = 1.0
+    # Morley DOFs are these averages: solve rounding (measured 1.9e-11 β, 3.3e-11 α·diameter)
     assert np.abs(d_beta - want).max() <= 1e-9
     assert np.abs(d_alpha).max() * cage.diameter <= 1e-9
 
@@ -136,6 +141,7 @@ def test_gradients_and_hessians_match_finite_differences_inside_a_triangle(built
         for key in ("alpha", "beta"):
             fd = (getattr(plus, key) - getattr(minus, key)) / (2 * h)
             grad = getattr(res, "grad_" + key)[..., axis]
+            # central differences, h = 1e-4·triangle size (measured 1.1% of the bound for gradients, 0.3% for Hessians)
             assert np.abs(fd - grad).max() <= 1e-5 * (1 + np.abs(grad).max())
             fd2 = (getattr(plus, "grad_" + key) - getattr(minus, "grad_" + key)) / (2 * h[..., None])
             hess = getattr(res, "hess_" + key)[..., axis]
