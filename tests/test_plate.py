@@ -88,7 +88,7 @@ def test_promises_on_an_l_and_a_random_non_convex_polygon(built, cage_name, reve
     assert np.abs(jac - np.eye(2)).max() <= 1e-9
     hess = (np.einsum("nmde,mk->nkde", res.hess_alpha, cage.vertices)
             + np.einsum("nmde,mk->nkde", res.hess_beta, cage.normals))
-    # its Hessian, the derivative of that rounding over small triangles (measured 1.3e-8·/diameter, 1.5% of the bound)
+    # its Hessian, that rounding differentiated over small triangles (measured 1.5% of the bound)
     assert np.abs(hess).max() <= 1e-6 / cage.diameter
     at_vertices = scheme(cage.vertices)
     assert np.array_equal(at_vertices.alpha, np.eye(cage.m)) and not at_vertices.beta.any()
