@@ -208,7 +208,7 @@ def test_fast_value_path_matches_general_kernel():
                         buffers["scratch"], True).copy()
     general = basis_functions(pts_unit, code, index, *system._kernel_args, 0, True, 1,
                               np.empty_like(buffers["basis"]), True)
-    # the two kernels evaluate the same formulas in another order: rounding (measured 4.8e-13, cancellation next to edge ends)
+    # the same formulas in another order: rounding, with cancellation next to edge ends (measured 4.8e-13)
     assert np.abs(fast - general).max() < 1e-12
     # the scratch is overwritten before it is read: garbage in it changes nothing
     garbage = np.full_like(value_scratch(len(pts_unit), refined.m), np.nan)
@@ -285,7 +285,7 @@ def test_laplacian_of_the_coordinates_is_harmonic(options):
         lap = lambda pts: np.einsum("nmaa->nm", getattr(scheme(pts, derivatives=2), field))  # noqa: E731
         at_centre, on_ring = lap(centres), lap(ring).reshape(len(centres), k, -1).mean(axis=1)
         assert np.abs(at_centre).max() > 1e-2
-        # 48-point ring mean of a harmonic function is spectrally accurate: rounding (measured 1.1e-13 relative)
+        # a 48-point ring mean of a harmonic function is spectrally accurate (measured 1.1e-13 relative)
         assert np.abs(on_ring - at_centre).max() < 1e-9 * np.abs(at_centre).max()
     harm = coords.make("harmonic_bem", shapes.star())(centres, derivatives=2)
     # harmonic_bem's own Laplacian from closed forms: rounding (measured 2.7e-15)
@@ -597,7 +597,7 @@ def test_orientation_does_not_matter(options):
     b = coords.make("biharmonic_bem", cw, **options)(pts)
     # vertex j of cw is vertex m-1-j of ccw; edge j of cw is edge m-2-j of ccw (reversed)
     m = len(ccw)
-    # orientation reverses the refinement's floating-point order only: rounding (measured 1.5e-13 α, 4.8e-14 β)
+    # orientation only reorders the refinement's sums: rounding (measured 1.5e-13 α, 4.8e-14 β)
     assert np.abs(b.alpha - a.alpha[:, ::-1]).max() < 1e-9
     edge_of_ccw = (m - 2 - np.arange(m)) % m
     assert np.abs(b.beta - a.beta[:, edge_of_ccw]).max() < 1e-9

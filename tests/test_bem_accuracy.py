@@ -162,7 +162,7 @@ def test_normal_derivatives_on_the_edges_of_random_polygons(seed, m):
     print(residuals)
     for key, bound in MEASURED_NEUMANN.items():
         assert residuals[key] <= bound, residuals
-    # value residuals on random polygons, looser than the built-in cages' targets (measured ≤ 3.4e-3 over the four)
+    # value residuals, looser than the built-in cages' targets (measured ≤ 3.4e-3 over the four)
     assert residuals["alpha_hat"] <= 1e-2 and residuals["beta"] <= 5e-3, residuals
     paper = hermite_residuals(coords.make("biharmonic_bem", vertices, formulation="paper"))
     assert paper["dalpha_dn"] > 2 * MEASURED_NEUMANN["dalpha_dn"], paper

@@ -166,7 +166,7 @@ def test_where_coordinates_without_the_promise_are_negative():
         assert max(found) < -0.01, (cage_name, found)
         # the FEM at its default mesh (area/2000) is the least accurate of the three: α error
         # 5.0e-4 on the square (test_fem.py::test_refinement_brings_fem_closer_to_bem); 4x that
-        # FEM vs BEM vs plate at default resolution: the FEM's own error 5e-4, times 4 (measured spread 2.4e-4)
+        # the FEM's own error at its default mesh, 5e-4, times 4 (measured spread 2.4e-4)
         assert max(found) - min(found) <= 2e-3, (cage_name, found)
 
 
@@ -184,7 +184,7 @@ def test_derivative_shapes(name, cage_name):
         if scheme.hermite:
             assert res.grad_beta.shape == (len(pts), m, 2)
         # the derivatives of Σα = 1 vanish
-        # Σ∇α = 0: rounding of Σα = 1 over element or sample sizes ~1e-3·diameter (worst measured 3.2% of it)
+        # Σ∇α = 0: the rounding of Σα = 1 over sizes ~1e-3·diameter (worst measured 3.2% of it)
         assert np.abs(res.grad_alpha.sum(axis=1)).max() <= 1e3 * scheme.tolerance / scheme.cage.diameter
     if scheme.max_derivative < 2:
         with pytest.raises(ValueError, match="derivatives up to order"):
@@ -205,7 +205,7 @@ def test_gradient_matches_finite_differences(name, cage_name):
         plus, minus = scheme(pts + step), scheme(pts - step)
         fd = (plus.alpha - minus.alpha) / (2 * h)
         scale = 1 + np.abs(res.grad_alpha[..., axis]).max()
-        # central differences, h = 1e-6·diameter: O(h²) truncation plus O(ε/h) rounding (worst measured 41% of the bound)
+        # central differences, h = 1e-6·diameter: O(h²) + O(ε/h) (worst measured 41% of the bound)
         assert np.abs(fd - res.grad_alpha[..., axis]).max() <= 1e-6 * scale
         if scheme.hermite:
             fd = (plus.beta - minus.beta) / (2 * h)

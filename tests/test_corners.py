@@ -66,7 +66,7 @@ def test_functions_solve_their_equation(cage_name, biharmonic):
         step[axis] = h
         plus, minus = cf.evaluate(pts + step, 1), cf.evaluate(pts - step, 1)
         scale = 1 + np.abs(v).max(axis=(0, 1))
-        # central differences, h = 1e-6: rounding ~1e-16/h dominates (measured 1.2e-10 gradient, 5.9e-10 Hessian)
+        # central differences, h = 1e-6: rounding ~1e-16/h (measured 1.2e-10 gradient, 5.9e-10 Hessian)
         assert np.abs(((plus[0] - minus[0]) / (2 * h) - v[grad_comp]) / scale).max() < 1e-6
         for fd_comp, hess_comp in zip((1, 2), hess_comps):
             fd = (plus[fd_comp] - minus[fd_comp]) / (2 * h)

@@ -26,7 +26,7 @@ def test_affine_targets_give_affine_maps(name, cage_name):
     target = cage.vertices @ A.T + b
     d = cage.normals @ A.T if scheme.hermite else None  # J n = A n for the affine map
     m = cage_map(scheme, pts, target, d)
-    # linear precision of the coordinates, rounding (measured 2.3e-13 image, 5.3e-13 Jacobian; Jacobian bound far above)
+    # linear precision, rounding (measured 2.3e-13 image, 5.3e-13 Jacobian)
     assert np.abs(m.image - (pts @ A.T + b)).max() < 1e-10
     assert np.abs(m.jacobian - A).max() < 1e-8
 
@@ -68,7 +68,7 @@ def test_ahap_recovers_the_stretch_of_affine_targets():
         target = cage.vertices @ A.T
         d, s, energy = ahap_derivatives(scheme, target)
         expected = np.linalg.norm(cage.normals @ A.T, axis=1) if want is None else want
-        # the stretch of an affine target solves the least squares exactly: rounding (measured 1.4e-13; default rtol 1e-5)
+        # an affine target's stretch solves the least squares exactly (measured 1.4e-13; default rtol 1e-5)
         assert np.allclose(s, expected, atol=1e-8) and energy < 1e-16
         assert np.allclose(d, cage.normals @ A.T, atol=1e-8)
 
@@ -109,7 +109,7 @@ def test_consistent_laplacian_operator_samples_the_boundary_laplacian():
     lap_a = np.einsum("nmaa->nm", res.hess_alpha) * w
     lap_b = np.einsum("nmaa->nm", res.hess_beta) * w
     assert LB.shape == LC.shape == (system.n, cage.m)
-    # Hessian 1e-7·diameter inside vs its boundary limit: O(distance) plus rounding (measured 7% of the bound)
+    # the Hessian 1e-7·diameter inside vs its boundary limit: O(distance) (measured 7% of the bound)
     assert np.abs(lap_a - LB).max() < 1e-4 * np.abs(LB).max()
     assert np.abs(lap_b - LC).max() < 1e-4 * np.abs(LC).max()
 

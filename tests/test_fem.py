@@ -338,7 +338,7 @@ def test_scale_and_translation_invariance(built):
     s = 2.0**-330  # about 1e-99: an exact power of two keeps the normalised cage bitwise equal
     tiny = coords.make("biharmonic_fem", shapes.l_shape() * s + 3 * s)
     a, b = base(pts), tiny(pts * s + 3 * s, derivatives=1)
-    # the normalised frame is bitwise equal (power-of-two scale): rounding of the back-transform (measured 2e-15)
+    # a power-of-two scale keeps the normalised frame bitwise: back-transform rounding (measured 2e-15)
     assert np.abs(a.alpha - b.alpha).max() <= 1e-14
     assert np.abs(a.beta * s - b.beta).max() <= 1e-14 * s
     assert np.abs(base(pts, derivatives=1).grad_alpha / s - b.grad_alpha).max() <= 1e-12 / s

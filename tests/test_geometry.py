@@ -103,7 +103,7 @@ def test_edge_points_and_hat_functions_on_a_cage():
     ts = np.array([0.0, 0.25, 0.6])
     pts, edge, t = geometry.edge_points(cage.vertices, cage.edges, ts)
     v, w = cage.vertices[edge], cage.vertices[(edge + 1) % cage.m]
-    # rounding of the same convex combination (measured 1.1e-16; np.allclose's default rtol=1e-5 is the looser bound here)
+    # rounding of the same convex combination (measured 1.1e-16; the default rtol=1e-5 dominates atol)
     assert np.allclose(pts, (1 - t)[:, None] * v + t[:, None] * w, atol=1e-15)
     hats = geometry.hat_functions(cage.m, edge, t)
     # partition of unity and linear reproduction: Σ ℓ_j = 1, Σ ℓ_j v_j = p

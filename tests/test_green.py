@@ -152,7 +152,7 @@ def test_derivatives_match_finite_differences_and_are_harmonic(name, v):
         for key in ("alpha", "beta"):
             grad = getattr(res, "grad_" + key)
             fd = (getattr(plus, key) - getattr(minus, key)) / (2 * h)
-            # central differences, h = 1e-6 diameter: rounding ~1e-16/h dominates (measured 1.1e-10 gradient, 2.9e-9 Hessian)
+            # central differences, h = 1e-6·diameter: rounding ~1e-16/h (measured 1.1e-10 grad, 2.9e-9 Hessian)
             assert np.abs(fd - grad[..., axis]).max() <= 1e-6 * (1 + np.abs(grad).max())
             hess = getattr(res, "hess_" + key)
             fd = (getattr(plus, "grad_" + key) - getattr(minus, "grad_" + key)) / (2 * h)
@@ -220,7 +220,7 @@ def test_green_map_reproduces_similarities_and_uses_edge_stretch():
     f, d = deformation_data(cage, target)
     assert np.array_equal(f, target)
     # d_k = s_k n'_k: the target's unit normal times |e'_k| / |e_k|
-    # the stretched target normal, a direct formula: rounding (measured 8.9e-16; default rtol=1e-5 dominates atol)
+    # the stretched target normal, a direct formula (measured 8.9e-16; default rtol=1e-5 dominates atol)
     assert np.allclose(d, scale * cage.normals @ rot.T, atol=1e-14)
     assert np.allclose(np.linalg.norm(d, axis=1), scale)
 

@@ -346,7 +346,7 @@ def test_property_hermite_interpolation_of_random_data(v, seed):
         # g → f at O(distance) with distances ≤ 1e-5 (measured 4.3e-5)
         assert np.abs(g - cage.hat_functions(e, t) @ f).max() <= 1e-3
         errs.append(np.abs(slope - d[e]).max())
-    # linear convergence from 1e-5 to 1e-7 gives 0.01; 0.05 for the constant, 1e-8 for rounding (measured ratio 0.2 of the bound)
+    # linear convergence from 1e-5 to 1e-7 gives 0.01; 0.05 and 1e-8 as margin (measured 20% of the bound)
     assert errs[1] <= 0.05 * errs[0] + 1e-8
 
 

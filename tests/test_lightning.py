@@ -124,7 +124,7 @@ def test_orientation_and_relabelling_permute_columns(name):
     points = ccw.cage.sample_interior(100, seed=6)
     a, b = ccw(points), cw(points)
     m = len(v)
-    # the reversed cage is fitted anew, each fit within tol = 1e-8: 10x tol (measured 2.3e-12 α, 4.1e-12·diameter β)
+    # the reversed cage is fitted anew, each fit within tol = 1e-8: 10x tol (measured 2.3e-12, 4.1e-12·diam)
     assert np.abs(a.alpha - b.alpha[:, ::-1]).max() <= 1e-7
     if a.beta is not None:
         edge_of_reversed = (m - 2 - np.arange(m)) % m  # reversed edge j is original edge m-2-j

@@ -115,7 +115,7 @@ def test_public_laplacian_operator_gives_the_ahap_boundary_energy(formulation):
     LB, LC = scheme.laplacian_operator()
     assert LB.shape == LC.shape and LB.shape[1] == cage.m
     lap = LB @ target + LC @ d
-    # the energy and the operator's sum of squares: rounding (energy about 1e-25 here, so approx's abs 1e-12 decides)
+    # energy vs the operator's sum of squares: the energy is ~1e-25 here, so approx's abs=1e-12 decides
     assert float((lap**2).sum()) == pytest.approx(energy, rel=1e-8)
     with pytest.raises(ValueError, match="the Laplacian operator exists only for the biharmonic system"):
         coords.make("harmonic_bem", cage, formulation=formulation).laplacian_operator()

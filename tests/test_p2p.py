@@ -175,7 +175,7 @@ def test_thickness_commutes_with_rigid_motions_of_the_targets(bar_thickness):
     q = lifted(BAR_POINTS, 0.8)
     plain = bar_thickness.solve(q)
     moved = bar_thickness.solve(q @ R.T + shift)
-    # rigid motions commute: solver step tolerance times conditioning (measured 1e-11 relative energy, 9.7e-10 vertices)
+    # rigid motions commute: step tolerance times conditioning (measured 1e-11 rel. energy, 9.7e-10 vertices)
     assert abs(moved.energy - plain.energy) < 1e-9 * plain.energy
     assert np.abs(moved.target_vertices - (plain.target_vertices @ R.T + shift)).max() < 1e-8
 
@@ -299,7 +299,7 @@ def test_edge_guard_gradient_and_curvature_match_finite_differences():
     unit = np.eye(x.size)
     fd_gradient = np.array([(half_square(x + h * u) - half_square(x - h * u)) / (2 * h) for u in unit])
     fd_hessian = np.array([(gradient(x + h * u) - gradient(x - h * u)) / (2 * h) for u in unit]).T
-    # central differences, h = 1e-6 (measured 1.2e-9 gradient, 6.9e-8 Hessian, relative to 2.7e-4 and 9.7e-5 of the bound)
+    # central differences, h = 1e-6 (measured 1.2e-9 gradient, 6.9e-8 Hessian: 0.03% and 0.01% of the bounds)
     assert np.abs(fd_gradient - gradient(x)).max() < 1e-7 * np.abs(gradient(x)).max()
     assert np.abs(fd_hessian - hessian).max() < 1e-6 * np.abs(hessian).max()
 

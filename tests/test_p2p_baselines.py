@@ -32,7 +32,7 @@ RIGID = ["arap", "mls_rigid", "bbw_lbs"]          # reproduce rigid motions of t
 SIMILAR = ["asap", "mls_similarity", "bbw_lbs_scale"]  # reproduce similarities
 # ARAP is iterative: converged to a step of 1e-7 * diameter, the distance to the limit is ~15x that
 TOL = {"arap": 1e-4}
-# direct (non-iterative) methods reproduce these maps to rounding: measured ≤ 1.3e-12·diameter, so 1e-9 is generous
+# direct (non-iterative) methods reproduce these maps to rounding: measured ≤ 1.3e-12·diameter
 EXACT = 1e-9
 
 SHAPES = {
@@ -112,7 +112,7 @@ def test_rigid_motion_of_targets(method, shape):
     A, t = rotation(0.4), np.array([0.2, -0.1])
     result = d.solve(d.control_points @ A.T + t)
     assert np.abs(result.map(x) - (x @ A.T + t)).max() <= tol(method) * d.cage.diameter
-    # ARAP stops at a step of 1e-7·diameter: its energy stays above zero (measured 1.1e-11); the direct ones are rounding
+    # ARAP stops at a step of 1e-7·diameter, so its energy stays above zero (measured 1.1e-11)
     assert result.energy <= 1e-8 if method == "arap" else result.energy <= 1e-20
 
 
@@ -216,7 +216,7 @@ def test_energies_of_known_maps():
     V = hm.vertices
     A = rotation(0.9, 1.5)
     # ‖sR − R‖² = 2 (s − 1)² per unit area; a similarity has no anti-conformal part
-    # closed-form energies of a similarity and a stretch: rounding (measured ≤ 1.5e-16 relative, 3.2e-29 ASAP)
+    # closed-form energies of a similarity and a stretch (measured ≤ 1.5e-16 relative, 3.2e-29 ASAP)
     assert arap_energy(hm.mesh, areas, V @ A.T) == pytest.approx(3.0 * 2 * 0.25, rel=1e-12)
     assert asap_energy(hm.mesh, areas, V @ A.T) <= 1e-20
     stretch = V * [2.0, 1.0]  # J = diag(2, 1): ARAP 1 per unit area, ASAP ½(2 − 1)² = ½

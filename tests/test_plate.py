@@ -141,7 +141,7 @@ def test_gradients_and_hessians_match_finite_differences_inside_a_triangle(built
         for key in ("alpha", "beta"):
             fd = (getattr(plus, key) - getattr(minus, key)) / (2 * h)
             grad = getattr(res, "grad_" + key)[..., axis]
-            # central differences, h = 1e-4·triangle size (measured 1.1% of the bound for gradients, 0.3% for Hessians)
+            # central differences, h = 1e-4·triangle size (measured 1.1% of the bound, Hessians 0.3%)
             assert np.abs(fd - grad).max() <= 1e-5 * (1 + np.abs(grad).max())
             fd2 = (getattr(plus, "grad_" + key) - getattr(minus, "grad_" + key)) / (2 * h[..., None])
             hess = getattr(res, "hess_" + key)[..., axis]

@@ -142,7 +142,7 @@ def test_cyclic_relabelling_permutes_columns(name):
         pts = sample(cage, np.random.default_rng(1), n_inside=30, n_boundary=5)[0]
         first, second = build(name, cage), build(name, np.roll(vertices, -shift, axis=0))
         base, rolled = first(pts), second(pts)
-        # relabelling reorders the same solves: conditioning-amplified rounding as above (worst measured 5% of the bound)
+        # relabelling reorders the same solves: amplified rounding as above (worst measured 5% of the bound)
         tol = fit_tolerance(first, second) if name in FITTED else 1e-8
         # vertex j of the rolled cage is vertex j + shift of the original
         assert np.abs(rolled.alpha - np.roll(base.alpha, -shift, axis=1)).max() <= tol

@@ -88,7 +88,7 @@ def test_coarse_reference_on_a_random_40_gon():
     cage = coords.Cage(first_well_shaped(0, 40))
     pts = interior_points(cage, 100, seed=3, margin=0.02 * cage.diameter)
     plate = reference.clamped_plate_reference(cage, pts, level=0)
-    # Σα = 1 to the plate solve's conditioning-amplified rounding; the 1e-2 estimate is the docstring's claim
+    # Σα = 1 to the plate solve's amplified rounding; the 1e-2 estimate is the docstring's claim
     assert plate.error <= 1e-2 and np.abs(plate.alpha.sum(axis=1) - 1).max() <= 1e-10
 
 

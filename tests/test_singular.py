@@ -49,7 +49,7 @@ def test_coefficients_and_functions_are_those_of_corner_functions(name):
     ours = sing.evaluate(pts, 2)
     theirs = np.einsum("cnf,fk->cnk", corners.evaluate(pts, 2), C)
     scale = np.abs(theirs).max(axis=(1, 2))
-    # the same functions times the same coefficients in another order: rounding (measured 2.6e-16·scale, 3.5e-16 gradients, 1.3e-16 Hessians)
+    # the same products in another order: rounding (measured 2.6e-16, 3.5e-16, 1.3e-16 of the scales)
     assert np.abs(ours[0] - theirs[0]).max() <= 1e-13 * scale[0]
     assert np.abs(ours[1] - np.stack([theirs[1], theirs[2]], -1)).max() <= 1e-13 * scale[1:3].max()
     hess = np.stack([np.stack([theirs[3], theirs[4]], -1), np.stack([theirs[4], theirs[5]], -1)], -2)

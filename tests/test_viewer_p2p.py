@@ -94,7 +94,7 @@ def test_replay_writes_frames_and_a_warm_started_drag_log(tmp_path, capsys):
     assert log["method"] == "thickness" and log["steps"] == 3 and log["warm_started"]
     assert len(log["frames"]) == 3
     for record in log["frames"]:
-        # thickness solves its constraints to rounding here (measured 6.1e-14·diameter; its step tolerance is 1e-9·diameter)
+        # thickness meets its constraints to rounding here (measured 6.1e-14·diameter; step tolerance 1e-9)
         assert record["residual"] <= 1e-9 * RECTANGLE.diameter
         assert record["seconds"] > 0
     assert all(r["iterations"] <= 8 for r in log["frames"][1:]), log["frames"]
