@@ -542,8 +542,8 @@ def test_more_collocation_points_change_less_than_the_discretisation_error(optio
     assert np.abs(res.alpha.sum(axis=1) - 1).max() <= three.tolerance
     recon = res.alpha @ cage.vertices + res.beta @ cage.normals
     assert np.abs(recon - np.vstack([pts, cage.vertices])).max() <= three.tolerance * cage.diameter
-    # Lagrange property at the vertices (measured 7.1e-14)
-    assert np.abs(res.alpha[len(pts):] - np.eye(cage.m)).max() <= 1e-8
+    # Lagrange property at the vertices, at the same declared tolerance (measured 7.1e-14)
+    assert np.abs(res.alpha[len(pts):] - np.eye(cage.m)).max() <= three.tolerance
 
 
 def test_derivatives_refused_at_virtual_vertices():

@@ -104,13 +104,13 @@ def test_edge_points_and_hat_functions_on_a_cage():
     pts, edge, t = geometry.edge_points(cage.vertices, cage.edges, ts)
     v, w = cage.vertices[edge], cage.vertices[(edge + 1) % cage.m]
     # rounding of the same convex combination (measured 1.1e-16; the default rtol=1e-5 dominates atol)
-    assert np.allclose(pts, (1 - t)[:, None] * v + t[:, None] * w, atol=1e-15)
+    assert np.allclose(pts, (1 - t)[:, None] * v + t[:, None] * w, rtol=0, atol=1e-15)
     hats = geometry.hat_functions(cage.m, edge, t)
     # partition of unity and linear reproduction: Σ ℓ_j = 1, Σ ℓ_j v_j = p
     # two hats summing to one: one rounding (measured 0)
     assert np.allclose(hats.sum(axis=1), 1.0, rtol=0, atol=1e-15)
     # one rounding per product (measured 1.1e-16; the default rtol=1e-5 dominates atol here)
-    assert np.allclose(hats @ cage.vertices, pts, atol=1e-14)
+    assert np.allclose(hats @ cage.vertices, pts, rtol=0, atol=1e-14)
     # at most two non-zero hats per point, one at a vertex (t = 0)
     assert np.all(np.count_nonzero(hats, axis=1) == np.where(t == 0, 1, 2))
     assert np.array_equal(cage.hat_functions(edge, t), hats)

@@ -110,12 +110,14 @@ def test_public_laplacian_operator_gives_the_ahap_boundary_energy(formulation):
 
     cage = coords.Cage(shapes.l_shape())
     scheme = coords.make("biharmonic_bem", cage, formulation=formulation)
-    target = cage.vertices * [1.3, 0.8]
+    # a target that is not affine, so that the energy is not ~0 and the relative check bites
+    target = cage.vertices * [1.3, 0.8] + 0.1 * cage.vertices[:, ::-1] ** 2
     d, _, energy = ahap_derivatives(scheme, target)
     LB, LC = scheme.laplacian_operator()
     assert LB.shape == LC.shape and LB.shape[1] == cage.m
     lap = LB @ target + LC @ d
-    # energy vs the operator's sum of squares: the energy is ~1e-25 here, so approx's abs=1e-12 decides
-    assert float((lap**2).sum()) == pytest.approx(energy, rel=1e-8)
+    assert energy > 1e-3
+    # the energy is this sum of squares by definition: rounding only
+    assert float((lap**2).sum()) == pytest.approx(energy, rel=1e-10, abs=0)
     with pytest.raises(ValueError, match="the Laplacian operator exists only for the biharmonic system"):
         coords.make("harmonic_bem", cage, formulation=formulation).laplacian_operator()
