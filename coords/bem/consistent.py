@@ -41,6 +41,8 @@ the Dirichlet modes r^ν sin νφ, and the single equation (S - Φ_H) f̄ = Ψ_H
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import scipy.linalg as sla
 from scipy.linalg import lapack
@@ -103,8 +105,21 @@ HARMONIC_NU_LIMIT = 3.0
 INTEGER_TOL = 0.03
 INTEGER_FADE = 0.005
 
+#: The ``corner_modes`` rules.  ``"stepped"``: :data:`MODE_STEPS` and the harmonic rule above,
+#: chosen against Morley / P2 references that are themselves only good to ~1e-3.  ``"rich"``:
+#: modes at every vertex, biharmonic Re λ < 8 (bent by less than 20°) or < 24, harmonic ν < 10.
+#: Measured against the lightning coordinates (boundary residual ~1e-8; docs/bem_accuracy.md,
+#: "Corner modes at every vertex"), "rich" is 9-175x more accurate at the default sub-edges
+#: (biharmonic α on a random 8-gon 1.9e-3 -> 1.1e-5, the star 1.6e-4 -> 1.0e-6; harmonic α on
+#: the star 1.9e-5 -> 1.9e-8), for 3-10x the mode columns (the 100-vertex flower's set-up
+#: 2.6 s -> 23 s): not yet the default, which has to stay fast on large cages.
+CORNER_MODES = ("stepped", "rich")
+RICH_MODE_STEPS = ((0.0, 8.0), (np.radians(20.0), 24.0))
+RICH_HARMONIC_BEND = 0.0
+RICH_HARMONIC_NU_LIMIT = 10.0
 
-def mode_weight(theta: float, lam) -> np.ndarray:
+
+def mode_weight(theta: float, lam, steps=MODE_STEPS) -> np.ndarray:
     """Weights of the clamped-wedge modes of eigenvalues ``lam`` at a vertex of angle θ.
 
     A continuous function of θ and λ: 1 where the steps of :data:`MODE_STEPS` attach the mode,
@@ -117,6 +132,8 @@ def mode_weight(theta: float, lam) -> np.ndarray:
         Interior angle (radians).
     lam : (p,) complex
         Eigenvalues.
+    steps : tuple of (bend, bound)
+        The rule (:data:`MODE_STEPS` or :data:`RICH_MODE_STEPS`).
 
     Returns
     -------
@@ -125,14 +142,15 @@ def mode_weight(theta: float, lam) -> np.ndarray:
     re = np.real(np.asarray(lam, dtype=complex))
     bend = abs(theta - np.pi)
     weight = np.zeros(re.shape)
-    for step_bend, bound in MODE_STEPS:
+    for step_bend, bound in steps:
         inside = (smoothstep((bend - step_bend) / FADE_BEND + 1.0)
                   * smoothstep((bound - re) / FADE_LAMBDA + 1.0))
         weight = np.maximum(weight, inside)
     return weight
 
 
-def harmonic_mode_weight(theta: float, nu) -> np.ndarray:
+def harmonic_mode_weight(theta: float, nu, bend_from=HARMONIC_BEND,
+                         nu_limit=HARMONIC_NU_LIMIT) -> np.ndarray:
     """Weights of the Dirichlet modes (and of ``S_θ``, ν = π/θ) at a vertex of angle θ.
 
     Parameters
@@ -141,6 +159,9 @@ def harmonic_mode_weight(theta: float, nu) -> np.ndarray:
         Interior angle (radians).
     nu : (p,) complex
         Exponents kπ/θ (real).
+    bend_from, nu_limit : float
+        Modes with ν >= 2 only at vertices bent by more than ``bend_from``; none from
+        ``nu_limit`` (:data:`HARMONIC_BEND`, :data:`HARMONIC_NU_LIMIT` or the "rich" rule's).
 
     Returns
     -------
@@ -151,9 +172,9 @@ def harmonic_mode_weight(theta: float, nu) -> np.ndarray:
     # distance to the nearest integer n >= 2 (ν = 1 is S_θ, regular there)
     near = np.abs(nu - np.maximum(np.round(nu), 2.0))
     weight = smoothstep((near - INTEGER_TOL) / INTEGER_FADE + 1.0)
-    sharp = smoothstep((bend - HARMONIC_BEND) / FADE_BEND + 1.0)
+    sharp = smoothstep((bend - bend_from) / FADE_BEND + 1.0)
     weight = np.where(nu < 2.0, weight, weight * sharp)
-    return np.where(nu < HARMONIC_NU_LIMIT, weight, 0.0)
+    return np.where(nu < nu_limit, weight, 0.0)
 
 
 class ConsistentSystem(BoundarySystem):
@@ -174,10 +195,13 @@ class ConsistentSystem(BoundarySystem):
         At least this many virtual vertices on every edge.
     collocation : int
         Collocation points inside each sub-edge (besides its start vertex).
+    corner_modes : {"stepped", "rich"}
+        Which corner modes to attach (:data:`CORNER_MODES`).
     """
 
     def __init__(self, cage: Cage, biharmonic: bool, *, subedge_length: float, gap_factor: float,
-                 virtual_vertices: int, collocation: int):
+                 virtual_vertices: int, collocation: int,
+                 corner_modes: str = "stepped"):
         super().__init__(cage, biharmonic)
         unit = self.unit
         m = cage.m
@@ -198,11 +222,19 @@ class ConsistentSystem(BoundarySystem):
         E = np.zeros((n, m))
         E[rows, parent] = 1.0
 
+        if corner_modes not in CORNER_MODES:
+            raise ValueError(f"corner_modes must be one of {CORNER_MODES}, got {corner_modes!r}")
+        rich = corner_modes == "rich"
         if biharmonic:
-            corners = CornerFunctions(unit, True, MODE_LAMBDA_MAX, mode_weight,
+            steps = RICH_MODE_STEPS if rich else MODE_STEPS
+            corners = CornerFunctions(unit, True, steps[-1][1] + FADE_LAMBDA,
+                                      functools.partial(mode_weight, steps=steps),
                                       bem_sigma_weight)
         else:
-            corners = CornerFunctions(unit, False, HARMONIC_NU_LIMIT, harmonic_mode_weight)
+            bend_from, nu_limit = ((RICH_HARMONIC_BEND, RICH_HARMONIC_NU_LIMIT) if rich
+                                   else (HARMONIC_BEND, HARMONIC_NU_LIMIT))
+            corners = CornerFunctions(unit, False, nu_limit, functools.partial(
+                harmonic_mode_weight, bend_from=bend_from, nu_limit=nu_limit))
         self.corners = corners
         nf = corners.n_fixed
         # corner functions at the refined vertices (exact limits at the original ones)
@@ -563,6 +595,10 @@ def _least_squares(A, rhs):
     ValueError
         If the system is numerically rank deficient.
     """
+    if A.shape[0] < A.shape[1]:
+        raise ValueError(
+            f"the consistent BEM system ({A.shape[0]} x {A.shape[1]}) has more unknowns than "
+            f"equations: use shorter sub-edges (max_subedge_length) or corner_modes='stepped'")
     norms = _column_norms(A)
     scaled = A / norms  # equilibrated columns
     Q, R, perm = sla.qr(scaled, mode="economic", pivoting=True)
