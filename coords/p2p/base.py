@@ -74,6 +74,10 @@ class P2PResult:
         i.e. some target edge is shorter than ``min_edge_ratio`` times its rest length, so the
         result minimises the guarded energy rather than the paper's Eq. (22).  None for the
         other methods.
+    min_jacobian : float or None
+        ``thickness`` with ``injective=True``: the smallest det J over its interior samples,
+        relative to its value at rest (1 for the identity; > ``FOLD_RATIO`` on every iterate it
+        accepts, so no sample is folded).  None otherwise.
     state : dict
         What a warm start of the same deformer needs (method-specific).
     """
@@ -91,6 +95,7 @@ class P2PResult:
     state: dict = field(default_factory=dict, repr=False)
     step_iterations: tuple[int, ...] | None = None
     edge_guard_active: bool | None = None
+    min_jacobian: float | None = None
     _shape: Cage | None = field(default=None, repr=False)
 
     @property

@@ -56,6 +56,18 @@ MAX_HALVINGS = 4
 #: enough to leave the step unchanged where the energy has curvature (checked in the tests
 #: against the undamped optimum), large enough to make the KKT matrix non-singular.
 DAMPING = 1e-10
+#: ``injective=True``: interior samples of det J, about this many (centroids of a triangulation
+#: of the shape with about as many triangles).
+INJECTIVE_SAMPLES = 2000
+#: ``injective=True``: a trial step is refused where any sample's det J falls to this fraction
+#: of its rest value or below (a margin above 0, for the map between the samples).
+FOLD_RATIO = 0.01
+#: ``injective=True``: the fold barrier acts on samples whose det J is below this fraction of
+#: its rest value (zero above it, so a map compressed less than this is untouched).
+BARRIER_RATIO = 0.1
+#: ``injective=True``: weight of the fold barrier, per active sample, times 1/diameter (the
+#: units of E).
+BARRIER_WEIGHT = 10.0
 
 # The solve's dense algebra is on (2m, 2m) matrices (m ~ 100): OpenBLAS's threads only add
 # synchronisation there, which costs most on a loaded machine, so a solve runs single-threaded.
@@ -76,6 +88,12 @@ def _ratio(value, name):
     if not 0.0 <= float(value) < 1.0:
         raise ValueError(f"{name} must be in [0, 1), got {value!r}")
     return float(value)
+
+
+def _boolean(value, name):
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be True or False, got {type(value).__name__} {value!r}")
+    return bool(value)
 
 
 def _iterations(value, name):
@@ -155,9 +173,14 @@ class ThicknessPreserving(Deformer):
         "max_iterations": Option(100, _iterations, "Gauss-Newton iteration limit"),
         "min_edge_ratio": Option(0.1, _ratio, "edges shorter than this fraction of their rest "
                                  "length are penalised (0: never)"),
+        "injective": Option(False, _boolean, "keep det J > 0 at interior samples (a fold "
+                            "barrier and a line search that refuses folding steps)"),
+        "injective_samples": Option(None, lambda v, n: None if v is None else integer(v, n, minimum=10),
+                                    "interior samples of det J for injective=True"),
     }
 
-    def _precompute(self, scheme, samples, max_iterations, min_edge_ratio):
+    def _precompute(self, scheme, samples, max_iterations, min_edge_ratio, injective,
+                    injective_samples):
         cage = self.cage
         if self.b > cage.m:
             raise ValueError(f"control_points: thickness takes at most one control point per "
@@ -194,6 +217,34 @@ class ThicknessPreserving(Deformer):
         self._AtB2 = np.kron(self._A.T @ self._B, eye)
         self._BtB2 = np.kron(self._B.T @ self._B, eye)
         self._Ca2, self._Cb2 = np.kron(self._Ca, eye), np.kron(self._Cb, eye)
+        self.injective = injective
+        self.injectivity_points = None
+        if injective_samples is not None and not injective:
+            raise ValueError(f"injective_samples is used only with injective=True, got "
+                             f"injective_samples={injective_samples} with injective=False")
+        if injective:
+            self._injectivity_precompute(INJECTIVE_SAMPLES if injective_samples is None
+                                         else injective_samples)
+
+    def _injectivity_precompute(self, count):
+        """Interior samples y_s of det J for ``injective=True`` (the centroids of a quality
+        triangulation of the shape with about ``count`` triangles, so that they cover it
+        evenly up to a third of a triangle from the boundary), the gradients of α and β there,
+        and det J at rest (≈ 1 by linear precision, Eq. 5)."""
+        from ..fem.mesh import triangulate
+
+        cage = self.cage
+        # Triangle gives about 1.6 area / max_area triangles at its 30° quality bound
+        mesh = triangulate(cage, 1.6 * cage.area / count, "thickness injectivity samples")
+        self.injectivity_points = mesh.vertices[mesh.triangles].mean(axis=1)
+        grad = self.scheme(self.injectivity_points, derivatives=1)
+        # (S, m, 2) -> (2S, m): row 2s + b holds ∂_b α_j(y_s), so (G f)[2s + b, a] = Σ_j f_ja ∂_b α_j
+        m = cage.m
+        self._Ga = np.ascontiguousarray(grad.grad_alpha.transpose(0, 2, 1).reshape(-1, m))
+        self._Gb = np.ascontiguousarray(grad.grad_beta.transpose(0, 2, 1).reshape(-1, m))
+        self._G = np.hstack([self._Ga, self._Gb])
+        self._rest_det = _determinants(self._G @ np.concatenate([cage.vertices, cage.normals]))
+        self._barrier_root = np.sqrt(BARRIER_WEIGHT / cage.diameter)
 
     # -------------------------------------------------------------- the map
     def normals(self, f):
@@ -210,10 +261,11 @@ class ThicknessPreserving(Deformer):
         projector = np.eye(2)[None] - t[:, :, None] * t[:, None, :]
         return d, np.einsum("ab,jbc->jac", rot, projector) / length[:, None, None]
 
-    def _linearised(self, f, targets):
-        """Everything one iterate needs: d, the residuals r = [√w (A f + B d), guard] (flat),
-        the constraint values c = Cα f + Cβ d - q (b, 2) and their Jacobian K (2b, 2m).  The
-        Gauss-Newton matrix and gradient come from :meth:`_gram` when a step is taken.
+    def _linearised(self, f, targets, barrier=True):
+        """Everything one iterate needs: d, the residuals r = [√w (A f + B d), guard, fold
+        barrier] (flat), the constraint values c = Cα f + Cβ d - q (b, 2) and their Jacobian K
+        (2b, 2m).  The Gauss-Newton matrix and gradient come from :meth:`_gram` when a step is
+        taken.  ``barrier=False`` leaves out the fold barrier (:meth:`_with_barrier` adds it).
 
         Raises FloatingPointError if a target edge has collapsed."""
         d, M = self.normals(f)
@@ -243,9 +295,81 @@ class ThicknessPreserving(Deformer):
             T = ((self._guard_weights[short] * guard[short] / length[short] ** 2)[:, None, None]
                  * (np.eye(2)[None] - 2 * u[:, :, None] * u[:, None, :]))
             guard_curvature = _edge_blocks(short, T, m)
-        return {"f": f, "d": d, "M": M, "r": np.concatenate([r, guard]), "c": c, "K": K,
-                "guard_jac": guard_jac.reshape(len(short), 2 * m), "guard": guard[short],
-                "guard_curvature": guard_curvature}
+        state = {"f": f, "d": d, "M": M, "r": np.concatenate([r, guard]), "c": c, "K": K,
+                 "guard_jac": guard_jac.reshape(len(short), 2 * m), "guard": guard[short],
+                 "guard_curvature": guard_curvature, "folded": False,
+                 "barrier": np.zeros(0), "barrier_jac": np.zeros((0, 2 * m))}
+        return self._with_barrier(state) if barrier else state
+
+    def _with_barrier(self, state):
+        """The state with the fold barrier's rows (``injective=True``; unchanged otherwise)."""
+        if self.injective:
+            state.update(self._fold_barrier(state["f"], state["d"], state["M"]))
+            state["r"] = np.concatenate([state["r"], state["barrier"]])
+        return state
+
+    def _fold_barrier(self, f, d, M):
+        """The fold barrier of ``injective=True`` at the target cage (f, d), D = ∂d/∂f from M.
+
+        With t_s = det J(y_s) / det J⁰(y_s) (J = Σ_j f_j ∇α_jᵀ + d_j ∇β_jᵀ, the Jacobian of
+        Eq. 4 at the interior samples), the residual rows are ``g_s = √(W / diameter)
+        log(t_s / BARRIER_RATIO)`` where ``t_s < BARRIER_RATIO`` (none elsewhere): zero at the
+        threshold, unbounded as t_s → 0.  ∂det J/∂J is the cofactor matrix, so ∂det J/∂f_j =
+        cof(J) ∇α_j and ∂det J/∂d_j = cof(J) ∇β_j, then D maps the latter to f.
+
+        Returns
+        -------
+        dict
+            ``jacobian_ratio`` min_s t_s; ``folded`` whether it is <= ``FOLD_RATIO`` (then no
+            rows: a folded iterate is never accepted); ``barrier`` (A,) and ``barrier_jac``
+            (A, 2m) for the A active samples, and what :meth:`_barrier_curvature` needs.
+        """
+        m = self.cage.m
+        t = _determinants(self._G @ np.concatenate([f, d])) / self._rest_det
+        low = float(t.min())
+        out = {"jacobian_ratio": low, "folded": low <= FOLD_RATIO}
+        active = np.flatnonzero(t < BARRIER_RATIO)
+        if out["folded"] or not active.size:
+            return out
+        rows = np.column_stack([2 * active, 2 * active + 1]).ravel()
+        Ga = self._Ga[rows].reshape(-1, 2, m)  # (A, 2, m): [s, b, j] = ∂_b α_j(y_s)
+        Gb = self._Gb[rows].reshape(-1, 2, m)
+        Jt = np.einsum("sbj,ja->sba", Ga, f) + np.einsum("sbj,ja->sba", Gb, d)  # J_ab at [s, b, a]
+        # cofactors cof[s, c, b] = ∂det J / ∂J_cb
+        cof = np.stack([np.stack([Jt[:, 1, 1], -Jt[:, 0, 1]], -1),
+                        np.stack([-Jt[:, 1, 0], Jt[:, 0, 0]], -1)], 1)
+        by_f = np.einsum("scb,sbj->sjc", cof, Ga).reshape(len(active), 2 * m)
+        by_d = np.einsum("scb,sbj->sjc", cof, Gb)
+        gradient = by_f + _times_normal_jacobian(by_d.reshape(len(active), 2 * m), M)
+        ta, rest = t[active], self._rest_det[active]
+        g = self._barrier_root * np.log(ta / BARRIER_RATIO)
+        out.update(barrier=g, barrier_jac=(self._barrier_root / (ta * rest))[:, None] * gradient,
+                   barrier_data=(Ga, Gb, by_d, g * self._barrier_root / (ta * rest)))
+        return out
+
+    def _barrier_curvature(self, state):
+        """The fold barrier's second-order terms of the Lagrangian's Hessian, Σ_s g_s ∇²g_s
+        without its ∇²d part: ``(2m, 2m)`` matrix and the (m, 2) weights of ∇²d (for
+        :meth:`_curvature`).
+
+        ∇²g = √w (∇²t / t - ∇t ∇tᵀ / t²), and det J is quadratic in (f, d) with ∂²det J /
+        ∂u_ja ∂u'_lc = ε_ac (∇u_j × ∇u'_l) for u, u' ∈ {α, β} (ε the 2-D Levi-Civita symbol, ×
+        the 2-D cross product), so with c_s = g_s √w / (t_s det J⁰_s) the terms are
+        Σ_s c_s ∇²det J_s and -Σ_s (g_s / √w) ∇g_s ∇g_sᵀ; D maps the (f, d) blocks to f.
+        """
+        Ga, Gb, by_d, c1 = state["barrier_data"]
+        M = state["M"]
+
+        def cross_sum(U, V):  # Σ_s c1_s (∇U_j × ∇V_l), (m, m)
+            return (U[:, 0].T * c1) @ V[:, 1] - (U[:, 1].T * c1) @ V[:, 0]
+
+        eps = np.array([[0.0, 1.0], [-1.0, 0.0]])
+        ff = np.kron(cross_sum(Ga, Ga), eps)
+        fd = _times_normal_jacobian(np.kron(cross_sum(Ga, Gb), eps), M)
+        dd = _times_normal_jacobian(_times_normal_jacobian(np.kron(cross_sum(Gb, Gb), eps), M).T, M)
+        jac = state["barrier_jac"]
+        curvature = ff + fd + fd.T + dd - (jac.T * (state["barrier"] / self._barrier_root)) @ jac
+        return curvature, np.einsum("s,sjc->jc", c1, by_d)
 
     def _gram(self, state):
         """Gauss-Newton matrix GᵀG and gradient Gᵀr of the residuals, G = ∂r/∂f, from the
@@ -260,6 +384,9 @@ class ThicknessPreserving(Deformer):
         if len(state["guard"]):
             gram = gram + state["guard_jac"].T @ state["guard_jac"]
             gradient = gradient + state["guard_jac"].T @ state["guard"]
+        if len(state["barrier"]):
+            gram = gram + state["barrier_jac"].T @ state["barrier_jac"]
+            gradient = gradient + state["barrier_jac"].T @ state["barrier"]
         return gram, gradient
 
     def _curvature(self, f, weights):
@@ -287,11 +414,11 @@ class ThicknessPreserving(Deformer):
         corrections do not bring max |c| below ``tolerance`` or an edge collapses."""
         for _ in range(8):
             try:
-                state = self._linearised(f, targets)
+                state = self._linearised(f, targets, barrier=False)
             except FloatingPointError:
                 return None
             if np.abs(state["c"]).max() <= tolerance:
-                return state
+                return self._with_barrier(state)
             f = f - np.linalg.lstsq(state["K"], state["c"].ravel(), rcond=None)[0].reshape(-1, 2)
         return None
 
@@ -313,7 +440,11 @@ class ThicknessPreserving(Deformer):
         if multipliers is not None:
             r = state["r"][:self._samples2].reshape(-1, 2)
             weights = self._B.T @ r + self._Cb.T @ multipliers.reshape(-1, 2)
-            newton = gauss_newton + self._curvature(state["f"], weights)
+            barrier_curvature = 0.0
+            if len(state["barrier"]):
+                barrier_curvature, barrier_weights = self._barrier_curvature(state)
+                weights = weights + barrier_weights
+            newton = gauss_newton + self._curvature(state["f"], weights) + barrier_curvature
             if len(state["guard"]):
                 # and the active guard rows' curvature (without it a bending giraffe drag took
                 # 50+ iterations per frame once edges reached the guard)
@@ -343,8 +474,14 @@ class ThicknessPreserving(Deformer):
 
     def _budget_note(self, result):
         steps = len(result.step_iterations)
-        return (f" over {steps} continuation step attempt{'s' * (steps != 1)} (max_iterations="
+        note = (f" over {steps} continuation step attempt{'s' * (steps != 1)} (max_iterations="
                 f"{self.max_iterations} per step; most used in one: {max(result.step_iterations)})")
+        if self.injective:
+            note += (f"; injective=True refused {result.state['fold_refusals']} trial step"
+                     f"{'s' * (result.state['fold_refusals'] != 1)} that took det J to <= "
+                     f"{FOLD_RATIO:g} x its rest value at a sample; the last iterate does not "
+                     f"fold (smallest det J ratio {result.min_jacobian:.3g})")
+        return note
 
     def _solve(self, targets, warm_start):
         with _BLAS.limit(limits=1, user_api="blas"):
@@ -372,12 +509,13 @@ class ThicknessPreserving(Deformer):
         # the same configuration reached in two half steps, and stalled there.  Every attempt
         # gets the whole budget, so that the many steps toward a far target cannot use it up
         done, step = 0.0, 1.0 / count
-        state, attempts = None, []
+        state, attempts, refusals = None, [], 0
         while done < 1.0:
             goal = min(1.0, done + step)
-            trial, trial_multipliers, iterations, ok = self._iterate(
+            trial, trial_multipliers, iterations, ok, refused = self._iterate(
                 f, multipliers, start + goal * (targets - start), self.max_iterations)
             attempts.append(iterations)
+            refusals += refused
             if ok:
                 state, f, multipliers, done = trial, trial["f"], trial_multipliers, goal
                 continue
@@ -394,18 +532,35 @@ class ThicknessPreserving(Deformer):
             "step_iterations": tuple(attempts),
             "converged": done >= 1.0,
             "edge_guard_active": bool(len(state["guard"])),
+            "min_jacobian": state["jacobian_ratio"] if self.injective else None,
             "_mapper": lambda points: self._coordinates(points).interpolate(f, d),
             "target_vertices": f,
             "d": d,
-            "state": {"multipliers": multipliers, "edge_guard": guard},
+            "state": {"multipliers": multipliers, "edge_guard": guard,
+                      "fold_barrier": float(np.sum(state["barrier"] ** 2)),
+                      "fold_refusals": refusals},
         }
 
     def _iterate(self, f, multipliers, targets, budget):
-        """SQP iterations from f toward the optimum for ``targets``, at most ``budget``."""
+        """SQP iterations from f toward the optimum for ``targets``, at most ``budget``.
+
+        Returns the last accepted state, the multipliers, the iterations, whether it converged
+        and how many trial points the line searches refused because they fold
+        (``injective=True``)."""
         cage = self.cage
         tolerance = CONSTRAINT_TOLERANCE * cage.diameter
         converged = False
-        iterations = 0
+        iterations = refused = 0
+
+        def merit(trial):
+            # a trial that folds a sample (injective=True) is refused like one that fails
+            nonlocal refused
+            if trial is None:
+                return np.inf
+            if trial["folded"]:
+                refused += 1
+                return np.inf
+            return float(np.sum(trial["r"] ** 2))
         state = self._linearised(f, targets)
         for iterations in range(1, budget + 1):
             feasible = np.abs(state["c"]).max() <= tolerance
@@ -428,7 +583,7 @@ class ThicknessPreserving(Deformer):
                 best = np.inf
                 while size >= 1.0 / 64:
                     trial = self._project(f + size * step, targets, 1e-3 * tolerance)
-                    value = np.inf if trial is None else float(np.sum(trial["r"] ** 2))
+                    value = merit(trial)
                     if value < best:
                         accepted, best = trial, value
                     elif accepted is not None:
@@ -437,8 +592,7 @@ class ThicknessPreserving(Deformer):
             else:
                 while size >= 1e-8:
                     trial = self._project(f + size * step, targets, 1e-3 * tolerance)
-                    if trial is not None and float(np.sum(trial["r"] ** 2)) <= (
-                            energy + 1e-4 * size * min(slope, 0.0) + 1e-14 * energy):
+                    if merit(trial) <= energy + 1e-4 * size * min(slope, 0.0) + 1e-14 * energy:
                         accepted = trial
                         break
                     size *= 0.5
@@ -452,7 +606,15 @@ class ThicknessPreserving(Deformer):
                 break
             state = accepted
             multipliers = new_multipliers
-        return state, multipliers, iterations, converged
+            if (feasible and float(np.sum(accepted["r"] ** 2)) >= energy
+                    and -slope <= 1e-12 * max(energy, 1e-300)):
+                # accepted within the rounding slack only, and the model predicts no decrease
+                # either: stationary to rounding (a bar drag with the fold barrier active crept
+                # by 1.5% of a 3e-8 step per iteration for 100 iterations, the energy flat to
+                # 1e-14 and the constraints' rounding, 1e-11 x the multipliers, swamping it)
+                converged = True
+                break
+        return state, multipliers, iterations, converged, refused
 
     def _coordinates(self, points):
         """The scheme's coordinates at ``points`` (cached for the last array)."""
@@ -497,6 +659,13 @@ def _uniform_samples(cage, total: int):
     t = (i + SAMPLE_OFFSET) / counts[edge]
     points = cage.vertices[edge] + t[:, None] * cage.edges[edge]
     return points, edge, (lengths / counts)[edge]
+
+
+def _determinants(G):
+    """det J at every sample from the stacked (2S, 2) rows of :meth:`_fold_barrier`'s products
+    (rows 2s and 2s + 1 are J(y_s)ᵀ)."""
+    J = G.reshape(-1, 2, 2)
+    return J[:, 0, 0] * J[:, 1, 1] - J[:, 0, 1] * J[:, 1, 0]
 
 
 def _times_normal_jacobian(X, M):
