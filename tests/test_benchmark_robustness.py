@@ -48,8 +48,14 @@ def test_robustness_run_reports_fractions_per_method(tiny):
     assert list(per) == list(benchmark.ROBUST_METHODS)
     for method, v in per.items():
         assert 0 <= v["not_converged"] <= 1 and 0 <= v["inverted_frames"] <= 1, method
-        assert v["failed"] in (0, 1) and v["seconds"] > 0
+        assert v["failed"] in (0, 1) and v["seconds"] > 0 and v["step_ms"] > 0
         assert 0 <= v["inverted_triangles"] <= 1 or (v["failed"] == 1 and np.isnan(v["inverted_triangles"]))
+    # ours (both rows): the map's own folds at random points; not measured for the others
+    for method in ("thickness", "thickness[inj]"):
+        assert 0 <= per[method]["folded_points"] <= per[method]["folded_frames"] <= 1, method
+    assert np.isnan(per["asap"]["folded_points"]) and np.isnan(per["mls_rigid"]["folded_frames"])
+    # ours with injective=True is a row of its own, timed per step like the others
+    assert "thickness[inj]" in per and benchmark.ROBUST_VARIANTS["thickness[inj]"] == ("thickness", {"injective": True})
     # MLS and ASAP are closed-form: they never raise NotConverged
     for method in ("mls_rigid", "mls_similarity", "asap"):
         assert per[method]["not_converged"] == 0
@@ -69,6 +75,7 @@ def test_robustness_command_line_prints_the_table(tiny, capsys, monkeypatch):
     assert "p2p robustness: 1 random drags x 10 warm-started frames per shape (seed 1)" in out
     for method in benchmark.ROBUST_METHODS:
         assert f"bar      {method}" in out, method
+    assert "ms/step" in out and "thickness[inj]: thickness with injective=True" in out
 
 
 def test_robustness_errors(capsys):

@@ -42,7 +42,9 @@ depend on the machine and its load.
 
 ``p2p-robustness`` (:func:`run_robustness`): seeded random drags (``--drags`` per shape, 10
 warm-started frames each) of the bar, the giraffe and the snake: per method the fraction of
-frames that raise NotConverged and the fraction of final frames with inverted triangles.
+frames that raise NotConverged, the fraction of final frames with inverted triangles and the
+median time per frame; ``thickness`` both at its defaults and with ``injective=True`` (row
+``thickness[inj]``).
 """
 
 from __future__ import annotations
@@ -601,12 +603,16 @@ def print_p2p(r: dict) -> None:
 
 #: The robustness protocol's shapes, methods and sizes.
 ROBUST_SHAPES = ("bar", "giraffe", "snake")
-ROBUST_METHODS = ("thickness", "mls_rigid", "mls_similarity", "asap")
+ROBUST_METHODS = ("thickness", "thickness[inj]", "mls_rigid", "mls_similarity", "asap")
+#: Rows of ``ROBUST_METHODS`` that are a method with options: label -> (method, options).
+ROBUST_VARIANTS = {"thickness[inj]": ("thickness", {"injective": True})}
 ROBUST_FRAMES = 10
 ROBUST_POINTS = (2, 8)
 ROBUST_MOVES = (0.05, 0.60)
 #: Vertices of the mesh whose triangles are checked for inversion (and of ASAP's mesh).
 ROBUST_MESH_VERTICES = 1000
+#: Uniform random interior points where det J of the cage-based rows (``thickness``) is checked.
+ROBUST_PROBES = 4000
 
 
 def random_drag(cage, rng):
@@ -637,7 +643,8 @@ def run_robustness(drags: int = 20, seed: int = 0, shapes_: tuple = ROBUST_SHAPE
     """The seeded random-drag protocol: per shape of ``ROBUST_SHAPES``, ``drags`` random drags
     (:func:`random_drag`) of ``ROBUST_FRAMES`` warm-started frames each (frame k at k/10 of the
     way), for every method of ``ROBUST_METHODS`` (``thickness`` at its defaults on one
-    ``biharmonic_bem`` scheme per shape, ``asap`` on ``ROBUST_MESH_VERTICES`` vertices).
+    ``biharmonic_bem`` scheme per shape, ``thickness[inj]`` the same with ``injective=True``,
+    ``asap`` on ``ROBUST_MESH_VERTICES`` vertices).
     ``shapes_`` restricts the shapes (a subset of ``ROBUST_SHAPES``, in that order: the drags
     of a shape depend on the seed and on the shapes before it).
 
@@ -653,7 +660,11 @@ def run_robustness(drags: int = 20, seed: int = 0, shapes_: tuple = ROBUST_SHAPE
         ``drags``, ``frames``, ``seed``; ``shapes``: shape -> method -> ``not_converged``
         (fraction of frames), ``failed`` (drags ended by another error), ``inverted_frames``
         (fraction of final frames with an inverted triangle), ``inverted_triangles`` (mean
-        fraction of inverted triangles over the final frames), ``seconds`` (wall time).
+        fraction of inverted triangles over the final frames), ``seconds`` (wall time),
+        ``step_ms`` (median wall time of a frame's solve, NotConverged frames included, in ms),
+        ``folded_points`` (cage-based rows: mean fraction of ``ROBUST_PROBES`` uniform interior
+        points where det J <= 0 at the final frame, the map's own folds; NaN for the others),
+        ``folded_frames`` (cage-based rows: fraction of final frames with such a point).
     """
     import coords.p2p as p2p
     from coords.fem.mesh import triangulate
@@ -670,12 +681,18 @@ def run_robustness(drags: int = 20, seed: int = 0, shapes_: tuple = ROBUST_SHAPE
         mesh = triangulate(cage, cage.area / (1.2 * ROBUST_MESH_VERTICES), "robustness mesh")
         V, F = mesh.vertices, mesh.triangles
         scheme = coords.make("biharmonic_bem", cage)
+        # the Jacobian of a cage map at fixed points is linear in (f, d): [∇α | ∇β] once per shape
+        probes = cage.sample_interior(ROBUST_PROBES, seed=seed)
+        grads = scheme(probes, derivatives=1)
+        probe_gradients = np.concatenate([grads.grad_alpha, grads.grad_beta], axis=1)  # (P, 2m, 2)
         plans = [random_drag(cage, rng) for _ in range(drags)]
         per = {}
-        for method in ROBUST_METHODS:
+        for label in ROBUST_METHODS:
+            method, extra = ROBUST_VARIANTS.get(label, (label, {}))
             options = {"thickness": {"scheme": scheme}, "asap": {"vertices": ROBUST_MESH_VERTICES}}.get(method, {})
+            options = {**options, **extra}
             stalled = failed = inverted_frames = 0
-            inverted = []
+            inverted, steps, folded = [], [], []
             begin = time.perf_counter()
             for points, final in plans:
                 try:
@@ -688,6 +705,7 @@ def run_robustness(drags: int = 20, seed: int = 0, shapes_: tuple = ROBUST_SHAPE
                         except NotConverged as exc:
                             stalled += 1
                             result = exc.result
+                        steps.append(result.seconds)
                     image = result.map(V)
                 except (ValueError, FloatingPointError, np.linalg.LinAlgError, RuntimeError):
                     failed += 1
@@ -696,11 +714,18 @@ def run_robustness(drags: int = 20, seed: int = 0, shapes_: tuple = ROBUST_SHAPE
                 share = float(np.mean(~(area > 0)))  # NaN images count as inverted
                 inverted.append(share)
                 inverted_frames += share > 0
+                if method == "thickness":
+                    jac = np.einsum("ka,pkb->pab", np.concatenate([result.target_vertices, result.d]),
+                                    probe_gradients)
+                    folded.append(float(np.mean(~(np.linalg.det(jac) > 0))))
             done = max(1, len(inverted))
-            per[method] = {"not_converged": stalled / (drags * ROBUST_FRAMES), "failed": failed,
-                           "inverted_frames": inverted_frames / done,
-                           "inverted_triangles": float(np.mean(inverted)) if inverted else float("nan"),
-                           "seconds": time.perf_counter() - begin}
+            per[label] = {"not_converged": stalled / (drags * ROBUST_FRAMES), "failed": failed,
+                          "inverted_frames": inverted_frames / done,
+                          "inverted_triangles": float(np.mean(inverted)) if inverted else float("nan"),
+                          "seconds": time.perf_counter() - begin,
+                          "step_ms": 1e3 * float(np.median(steps)) if steps else float("nan"),
+                          "folded_points": float(np.mean(folded)) if folded else float("nan"),
+                          "folded_frames": float(np.mean(np.array(folded) > 0)) if folded else float("nan")}
         out["shapes"][shape] = per
     return out
 
@@ -711,15 +736,19 @@ def print_robustness(r: dict) -> None:
           f"shape (seed {r['seed']}), {ROBUST_POINTS[0]}-{ROBUST_POINTS[1]} control points, "
           f"moves of {100 * ROBUST_MOVES[0]:.0f}-{100 * ROBUST_MOVES[1]:.0f}% of the diameter")
     print(f"  {'shape':<9}{'method':<16}{'NotConverged':>14}{'failed':>8}{'inverted':>10}"
-          f"{'inv. triangles':>16}{'time [s]':>10}")
+          f"{'inv. triangles':>16}{'folded':>8}{'folded pts':>12}{'ms/step':>10}{'time [s]':>10}")
     for shape, per in r["shapes"].items():
         for method, v in per.items():
             print(f"  {shape:<9}{method:<16}{100 * v['not_converged']:13.1f}%{v['failed']:8d}"
                   f"{100 * v['inverted_frames']:9.1f}%{100 * v['inverted_triangles']:15.2f}%"
-                  f"{v['seconds']:10.1f}")
+                  + (f"{'-':>8}{'-':>12}" if np.isnan(v['folded_points']) else
+                     f"{100 * v['folded_frames']:7.1f}%{100 * v['folded_points']:11.2f}%")
+                  + f"{v['step_ms']:10.1f}{v['seconds']:10.1f}")
     print("  NotConverged: % of frames; failed: drags ended by another error; inverted: % of "
           "final frames with an inverted triangle of a ~1000-vertex mesh; inv. triangles: mean % "
-          "of them")
+          f"of them; folded: % of final frames where det J <= 0 at one of {ROBUST_PROBES} random "
+          "interior points (cage maps only), folded pts: mean % of those points; ms/step: median solve time of a frame; time: the whole method, "
+          "builds included; thickness[inj]: thickness with injective=True")
 
 
 #: mode -> the set-up that makes it slow, announced before it starts (:func:`slow_setup_warning`)

@@ -58,7 +58,7 @@ MAX_HALVINGS = 4
 DAMPING = 1e-10
 #: ``injective=True``: interior samples of det J, about this many (centroids of a triangulation
 #: of the shape with about as many triangles).
-INJECTIVE_SAMPLES = 2000
+INJECTIVE_SAMPLES = 3000
 #: ``injective=True``: a trial step is refused where any sample's det J falls to this fraction
 #: of its rest value or below (a margin above 0, for the map between the samples).
 FOLD_RATIO = 0.01
@@ -120,6 +120,11 @@ class ThicknessPreserving(Deformer):
         :class:`~coords.p2p.NotConverged` is raised once the step cannot be shortened.
     min_edge_ratio : float in [0, 1), default 0.1
         The edge-collapse guard (below); 0 switches it off.
+    injective : bool, default False
+        Keep det J > 0 at interior samples (the fold barrier, below; not in the paper).
+    injective_samples : int or None, default None
+        ``injective=True``: about how many interior samples of det J (at least 10); None:
+        ``INJECTIVE_SAMPLES``.  Refused with ``injective=False``.
 
     Attributes
     ----------
@@ -129,6 +134,8 @@ class ThicknessPreserving(Deformer):
         Hessians are singular there).
     sample_weights : (K,) float
         Their arc-length weights (Σ = perimeter).
+    injectivity_points : (S, 2) float or None
+        ``injective=True``: the interior samples y_s of det J; None otherwise.
 
     Notes
     -----
@@ -155,6 +162,27 @@ class ThicknessPreserving(Deformer):
     discretisation) grows with their number and the optimum depends on it: on the bar drag of
     the Fig. 1 experiment E = 2.28, 5.59, 11.56, 21.79 for 2, 4, 8, 16 samples per edge, and
     the map moves by 7.8% of the diameter between 4 and 16 per edge (docs/deformation.md, "Findings").
+
+    Fold barrier (``injective=True``; not in the paper).  Eq. (22) does not see folds: on the
+    random drags of ``python -m compare.benchmark p2p-robustness`` most final frames have an
+    inverted triangle.  The map f(x) = Σ α_j(x) f_j + β_j(x) d_j is linear in (f, d), so its
+    Jacobian J(y_s) = Σ_j f_j ∇α_j(y_s)ᵀ + d_j ∇β_j(y_s)ᵀ at fixed interior samples y_s (the
+    centroids of a triangulation, :attr:`injectivity_points`) costs one (2S, 2m) product per
+    iterate, and det J is quadratic in (f, d).  With t_s = det J(y_s) / det J⁰(y_s) (its rest
+    value, 1 by linear precision): (a) the line searches refuse every trial point with some
+    t_s <= ``FOLD_RATIO``, and every iterate accepted starts from the rigid fit (t = 1) or a
+    previous unfolded solve, so no accepted iterate folds a sample; (b) the objective gains
+    ``BARRIER_WEIGHT / diameter Σ_s log²(t_s / BARRIER_RATIO)`` over the samples with t_s <
+    ``BARRIER_RATIO`` (zero above, so a map compressed less than that is untouched; unbounded
+    as t_s → 0, so the optimum stays inside), with its exact Gauss-Newton and Newton terms.
+    ``result.min_jacobian`` is min_s t_s, ``result.state["fold_barrier"]`` the barrier's
+    value and ``result.state["fold_refusals"]`` the trial points refused in the solve.  When
+    the targets cannot be reached without folding a sample (say a control point dragged past a
+    fixed neighbour), the continuation step toward them is halved ``MAX_HALVINGS`` times and
+    :class:`~coords.p2p.NotConverged` is raised; its ``.result`` is the last unfolded iterate,
+    with ``residual`` the distance still to go.  det J > 0 at the samples is local
+    injectivity at them only: the map can still fold between samples (mostly within a third
+    of a triangle of the boundary) and the target cage can overlap itself.
 
     Robustness.  A cold solve starts from the best rigid fit of the control points and walks
     to the targets in steps of at most ``CONTINUATION_STEP`` × diameter, each with its own
