@@ -34,11 +34,16 @@ def test_injectivity_samples_cover_the_shape_and_start_unfolded():
     deformer = p2p.make("thickness", BAR, BAR_POINTS, scheme="green", injective=True,
                         injective_samples=400)
     y = deformer.injectivity_points
-    assert 300 <= len(y) <= 500 and BAR.contains(y, boundary=False).all()
-    # every point of the bar is within a (coarse) triangle's size of a sample
-    probe = BAR.sample_interior(500, seed=3)
-    gaps = np.hypot(*(probe[:, None] - y[None]).transpose(2, 0, 1)).min(axis=1)
-    assert gaps.max() < 2 * np.sqrt(BAR.area / len(y))
+    assert 400 <= len(y) <= 700 and BAR.contains(y, boundary=False).all()
+    h = np.sqrt(4 * 1.6 * BAR.area / 400 / np.sqrt(3))  # the triangles' edge length
+
+    def gap(points):
+        return np.hypot(*(points[:, None] - y[None]).transpose(2, 0, 1)).min(axis=1)
+
+    # every point of the bar is within a triangle's size of a sample, and every boundary point
+    # within a third of one (the layer inside the edges)
+    assert gap(BAR.sample_interior(500, seed=3)).max() < h
+    assert gap(BAR.edge_points(np.linspace(0, 1, 50))[0]).max() < h / 3
     # det J at rest is 1 (linear precision); the rest solve reports the ratio 1 and no barrier
     assert np.abs(deformer._rest_det - 1).max() < 1e-9
     result = deformer.solve(BAR_POINTS)
@@ -77,7 +82,8 @@ def test_fold_barrier_gradient_and_curvature_match_finite_differences(monkeypatc
 
 
 def protocol_drag(seed):
-    """Drag number 0 of the robustness protocol's generator (:func:`random_drag`) on the bar."""
+    """The first drag that the robustness protocol's generator (:func:`random_drag`) draws on
+    the bar with this seed."""
     cage = shapes.load_shape("bar")
     return cage, *benchmark.random_drag(cage, np.random.default_rng(seed))
 
@@ -89,8 +95,8 @@ def bar_scheme():
 
 def test_injective_prevents_the_fold_of_a_protocol_drag(bar_scheme):
     """Seed 60 of the protocol's drags (3 points, one dragged by 52% of the diameter), 30% of
-    the way: at its defaults ours folds; with injective=True no point folds, checked on 5,000
-    independent points by the Jacobian of the returned cage map (not at the barrier's samples)."""
+    the way: at its defaults ours folds; with injective=True no point folds, checked on about 6,000
+    independent random points by the Jacobian of the returned cage map (not at the barrier's samples)."""
     cage, points, final = protocol_drag(60)
     assert len(points) == 3
     targets = points + 0.3 * (final - points)

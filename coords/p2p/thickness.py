@@ -66,7 +66,10 @@ FOLD_RATIO = 0.01
 #: its rest value (zero above it, so a map compressed less than this is untouched).
 BARRIER_RATIO = 0.1
 #: ``injective=True``: weight of the fold barrier, per active sample, times 1/diameter (the
-#: units of E).
+#: units of E).  On 8 random bar drags of the robustness protocol (seed 0), 1, 10 and 100 gave
+#: 18, 10 and 10 NotConverged frames of 80 and, where the barrier was active, final smallest
+#: det J ratios 0.012-0.085, 0.018-0.092 and 0.071-0.099: with 1 the optimum presses against
+#: the refusal margin.
 BARRIER_WEIGHT = 10.0
 
 # The solve's dense algebra is on (2m, 2m) matrices (m ~ 100): OpenBLAS's threads only add
@@ -181,8 +184,11 @@ class ThicknessPreserving(Deformer):
     fixed neighbour), the continuation step toward them is halved ``MAX_HALVINGS`` times and
     :class:`~coords.p2p.NotConverged` is raised; its ``.result`` is the last unfolded iterate,
     with ``residual`` the distance still to go.  det J > 0 at the samples is local
-    injectivity at them only: the map can still fold between samples (mostly within a third
-    of a triangle of the boundary) and the target cage can overlap itself.
+    injectivity at them only: the map can still fold between them (in the cases inspected,
+    in small regions within 1% of the diameter of the boundary, where the samples are a third
+    of a triangle apart from it), and nothing stops the target cage from overlapping itself.
+    The cost: one barrier evaluation per trial point, and shorter continuation steps where
+    folding trials are refused (docs/deformation.md, "Robustness", for the measured cost).
 
     Robustness.  A cold solve starts from the best rigid fit of the control points and walks
     to the targets in steps of at most ``CONTINUATION_STEP`` × diameter, each with its own
@@ -255,16 +261,28 @@ class ThicknessPreserving(Deformer):
                                          else injective_samples)
 
     def _injectivity_precompute(self, count):
-        """Interior samples y_s of det J for ``injective=True`` (the centroids of a quality
-        triangulation of the shape with about ``count`` triangles, so that they cover it
-        evenly up to a third of a triangle from the boundary), the gradients of α and β there,
-        and det J at rest (≈ 1 by linear precision, Eq. 5)."""
+        """Interior samples y_s of det J for ``injective=True``, the gradients of α and β there,
+        and det J at rest (≈ 1 by linear precision, Eq. 5).
+
+        The samples are the centroids of a quality triangulation of the shape with about
+        ``count`` triangles (edge length h), which cover it evenly up to a third of a triangle
+        from the boundary, plus a layer h/6 inside every edge, h/3 apart along it (on the bar,
+        folds 0.5-1% of the diameter from the boundary escaped the centroids alone)."""
         from ..fem.mesh import triangulate
 
         cage = self.cage
         # Triangle gives about 1.6 area / max_area triangles at its 30° quality bound
-        mesh = triangulate(cage, 1.6 * cage.area / count, "thickness injectivity samples")
-        self.injectivity_points = mesh.vertices[mesh.triangles].mean(axis=1)
+        max_area = 1.6 * cage.area / count
+        mesh = triangulate(cage, max_area, "thickness injectivity samples")
+        h = np.sqrt(4.0 * max_area / np.sqrt(3.0))  # edge of an equilateral triangle that size
+        per_edge = np.ceil(cage.edge_lengths / (h / 3.0)).astype(int)
+        edge = np.repeat(np.arange(cage.m), per_edge)
+        first = np.concatenate([[0], np.cumsum(per_edge)[:-1]])
+        t = (np.arange(len(edge)) - first[edge] + 0.5) / per_edge[edge]
+        layer = cage.vertices[edge] + t[:, None] * cage.edges[edge] + (h / 6.0) * cage.normals[edge]
+        # near a reflex vertex a layer point can fall outside or next to the other edge
+        layer = layer[cage.contains(layer, boundary=False) & (cage.boundary_distance(layer) > h / 12.0)]
+        self.injectivity_points = np.concatenate([mesh.vertices[mesh.triangles].mean(axis=1), layer])
         grad = self.scheme(self.injectivity_points, derivatives=1)
         # (S, m, 2) -> (2S, m): row 2s + b holds ∂_b α_j(y_s), so (G f)[2s + b, a] = Σ_j f_ja ∂_b α_j
         m = cage.m
