@@ -95,8 +95,9 @@ def bar_scheme():
 
 def test_injective_prevents_the_fold_of_a_protocol_drag(bar_scheme):
     """Seed 60 of the protocol's drags (3 points, one dragged by 52% of the diameter), 30% of
-    the way: at its defaults ours folds; with injective=True no point folds, checked on about 6,000
-    independent random points by the Jacobian of the returned cage map (not at the barrier's samples)."""
+    the way: at its defaults ours folds; with injective=True no point folds, checked on about
+    6,000 independent random points by the Jacobian of the returned cage map (not at the
+    barrier's samples).  Both solves report their time (the per-step cost)."""
     cage, points, final = protocol_drag(60)
     assert len(points) == 3
     targets = points + 0.3 * (final - points)

@@ -19,7 +19,8 @@ system of size 2m + 2b) with a backtracking line search on ``E + ν ‖c‖₁``
 Levenberg-Marquardt damping handles the directions the energy does not see (a rotation about a
 single control point).  The identity (f_j = v_j, d_j = n_j) has E = 0 by linear precision,
 so a cold solve starts from the rigid motion that best fits the control points; a warm
-start begins at a previous solution.
+start begins at a previous solution.  ``injective=True`` (not in the paper) adds a barrier on
+det J at interior samples and refuses trial steps that fold one (class notes).
 """
 
 from __future__ import annotations
@@ -170,8 +171,8 @@ class ThicknessPreserving(Deformer):
     random drags of ``python -m compare.benchmark p2p-robustness`` most final frames have an
     inverted triangle.  The map f(x) = Σ α_j(x) f_j + β_j(x) d_j is linear in (f, d), so its
     Jacobian J(y_s) = Σ_j f_j ∇α_j(y_s)ᵀ + d_j ∇β_j(y_s)ᵀ at fixed interior samples y_s (the
-    centroids of a triangulation, :attr:`injectivity_points`) costs one (2S, 2m) product per
-    iterate, and det J is quadratic in (f, d).  With t_s = det J(y_s) / det J⁰(y_s) (its rest
+    centroids of a triangulation and a layer inside the edges, ``injectivity_points``) costs
+    one (2S, 2m) product per iterate, and det J is quadratic in (f, d).  With t_s = det J(y_s) / det J⁰(y_s) (its rest
     value, 1 by linear precision): (a) the line searches refuse every trial point with some
     t_s <= ``FOLD_RATIO``, and every iterate accepted starts from the rigid fit (t = 1) or a
     previous unfolded solve, so no accepted iterate folds a sample; (b) the objective gains
@@ -184,9 +185,9 @@ class ThicknessPreserving(Deformer):
     fixed neighbour), the continuation step toward them is halved ``MAX_HALVINGS`` times and
     :class:`~coords.p2p.NotConverged` is raised; its ``.result`` is the last unfolded iterate,
     with ``residual`` the distance still to go.  det J > 0 at the samples is local
-    injectivity at them only: the map can still fold between them (in the cases inspected,
-    in small regions within 1% of the diameter of the boundary, where the samples are a third
-    of a triangle apart from it), and nothing stops the target cage from overlapping itself.
+    injectivity at them only: the map can still fold between them (on the random drags of the
+    robustness protocol, at 0.01% of random interior points in 2 of 10 giraffe and snake
+    drags), and nothing stops the target cage from overlapping itself.
     The cost: one barrier evaluation per trial point, and shorter continuation steps where
     folding trials are refused (docs/deformation.md, "Robustness", for the measured cost).
 
