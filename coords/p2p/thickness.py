@@ -653,12 +653,15 @@ class ThicknessPreserving(Deformer):
                 break
             state = accepted
             multipliers = new_multipliers
-            if (feasible and float(np.sum(accepted["r"] ** 2)) >= energy
+            if (self.injective and feasible and float(np.sum(accepted["r"] ** 2)) >= energy
                     and -slope <= 1e-12 * max(energy, 1e-300)):
                 # accepted within the rounding slack only, and the model predicts no decrease
                 # either: stationary to rounding (a bar drag with the fold barrier active crept
                 # by 1.5% of a 3e-8 step per iteration for 100 iterations, the energy flat to
-                # 1e-14 and the constraints' rounding, 1e-11 x the multipliers, swamping it)
+                # 1e-14 and the constraints' rounding, 1e-11 x the multipliers, swamping it).
+                # Only with injective=True so far: at the defaults it would also end the far
+                # cold solve of the tests in 74 iterations instead of 166 (the same cage to
+                # 1.4e-14), but the committed figures' results would need regenerating
                 converged = True
                 break
         return state, multipliers, iterations, converged, refused
