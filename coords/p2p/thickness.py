@@ -189,7 +189,7 @@ class ThicknessPreserving(Deformer):
     robustness protocol, at 0.01% of random interior points in 2 of 10 giraffe and snake
     drags), and nothing stops the target cage from overlapping itself.
     The cost: one barrier evaluation per trial point, and shorter continuation steps where
-    folding trials are refused (docs/deformation.md, "Robustness", for the measured cost).
+    folding trials are refused (measured: docs/deformation.md, "Keeping ours injective").
 
     Robustness.  A cold solve starts from the best rigid fit of the control points and walks
     to the targets in steps of at most ``CONTINUATION_STEP`` × diameter, each with its own
