@@ -11,9 +11,10 @@ import coords
 import coords.p2p as p2p
 from coords.compare import benchmark
 from coords.deform import cage_map
-from coords.p2p import shapes, thickness
+from coords.p2p import thickness
+from coords.shapes import packaged
 
-BAR = coords.Cage(coords.shapes.bar())
+BAR = coords.Cage(coords.shapes.rectangle())
 BAR_POINTS = np.array([[0.3, 0.5], [2.0, 0.5], [3.7, 0.5]])
 
 
@@ -84,13 +85,13 @@ def test_fold_barrier_gradient_and_curvature_match_finite_differences(monkeypatc
 def protocol_drag(seed):
     """The first drag that the robustness protocol's generator (:func:`random_drag`) draws on
     the bar with this seed."""
-    cage = shapes.load_shape("bar")
+    cage = packaged.load("bar")
     return cage, *benchmark.random_drag(cage, np.random.default_rng(seed))
 
 
 @pytest.fixture(scope="module")
 def bar_scheme():
-    return coords.make("biharmonic_bem", shapes.load_shape("bar"))
+    return coords.make("biharmonic_bem", packaged.load("bar"))
 
 
 def test_injective_prevents_the_fold_of_a_protocol_drag(bar_scheme):

@@ -269,7 +269,7 @@ class ThicknessPreserving(Deformer):
         ``count`` triangles (edge length h), which cover it evenly up to a third of a triangle
         from the boundary, plus a layer h/6 inside every edge, h/3 apart along it (on the bar,
         folds 0.5-1% of the diameter from the boundary escaped the centroids alone)."""
-        from ..fem.mesh import triangulate
+        from ..fem.meshing import triangulate
 
         cage = self.cage
         # Triangle gives about 1.6 area / max_area triangles at its 30° quality bound
