@@ -18,47 +18,8 @@ nested, so Richardson extrapolation does not apply (measured: it did not reduce 
 error estimate is the difference between the levels divided by 2^p - 1 with the rate p measured
 on the L, the pants and random polygons (see :data:`RATES`).  Nothing is cached.
 
-Why the Morley element is the primary: with σ subtracted it is 1.2-4x more accurate per level
-than the mixed method (max difference between levels 1 and 2 at >= 2%: L 1.1e-4 against
-4.8e-4, pants 2.3e-4 against 6.4e-4, random 6-gon 5.8e-4 against 1.9e-3; ``python -m
-experiments.singular_convergence``), at 3-4x its cost per level.  With the mixed method as the
-primary (the previous design, now with σ subtracted) level 2 gave 1.6e-4, 2.1e-4, 6.4e-4,
-3.0e-4, 4.9e-4, 4.8e-4 on the cages below in 2.8-58 s: cheaper, but 1.1-4.5x less accurate
-than the Morley level 2 at >= 2%, 2-5x at >= 8%.
-
-Measured with ``python -m experiments.reference_accuracy --level K --kind plate`` (max estimate /
-max agreement with the second method over all columns, α and β/diameter, at points >= 2% of
-the diameter from the boundary, including the points on every vertex bisector at exactly 2%;
-seconds for the three solves and evaluations on this 2-core machine, shared with another
-heavy process; the harmonic column is unchanged from the previous measurement):
-
-==========================  ================  ================  ================  ================
-cage (max angle)            plate, level 0    plate, level 1    plate, level 2    harmonic, level 2
-==========================  ================  ================  ================  ================
-L (270°)                    7.2e-4 / 1.3e-3,  1.6e-4 / 4.5e-4,  3.6e-5 / 9.8e-5,  1.0e-6, 5.5 s
-                            0.5 s             1.3 s             9.1 s
-pants (265°)                1.9e-3 / 1.8e-3,  3.7e-4 / 4.9e-4,  7.7e-5 / 1.3e-4,  3.2e-6, 5.2 s
-                            0.7 s             2.2 s             7.5 s
-random 6-gon (318°)         4.0e-3 / 4.2e-3,  9.2e-4 / 1.8e-3,  1.9e-4 / 2.8e-4,  6.0e-7, 28 s
-                            1.4 s             5.8 s             33 s
-random 10-gon (337°)        3.9e-3 / 3.7e-3,  1.0e-3 / 7.3e-4,  2.5e-4 / 1.3e-4,  7.3e-7, 35 s
-                            2.7 s             9.0 s             49 s
-random 20-gon (336°)        5.7e-3 / 5.1e-3,  1.1e-3 / 1.3e-3,  2.9e-4 / 2.7e-4,  3.4e-6, 40 s
-                            2.7 s             11 s              56 s
-random 40-gon (348°)        6.1e-3 / 6.2e-3,  1.3e-3 / 1.0e-3,  3.1e-4 / 3.7e-4,  4.7e-6, 88 s
-                            6.0 s             27 s              148 s
-==========================  ================  ================  ================  ================
-
-At >= 8% of the diameter the plate estimates are 8.5e-4 to 1.9e-3 (level 0), 1.4e-4 to 3.3e-4
-(level 1) and 3.4e-5 to 8.1e-5 (level 2).  Level 2 peaks at 5.4 GB on the 40-gon (731 566
-triangles); level 3 is out of reach for the Morley element on this machine.  The previous
-design (mixed primary, nothing subtracted) had 1.7e-3 to 1.7e-2 at level 0 and 1.5e-4 to
-6.3e-4 at level 2 (2.7-56 s).  The largest plate errors sit in the α column of a reflex vertex,
-0.04-0.1 diameters from it, just beyond its graded zone (half its shorter edge), where its wedge
-modes r^(1+λ) (λ ≈ 0.5) are still steep and σ does not remove them; a wider graded zone at
-reflex vertices only (mesh size h·(r/(0.5 diameter))^0.5) gave 1.9x at >= 2% and 4.7x at >= 8%
-for 1.35x the triangles on the random 6-gon (a prototype, not kept).  The fast level reaches
-2e-4 at >= 8% but not at >= 2% of the diameter, and takes 1-27 s; 2e-4 at >= 2% needs level 2.
+Why the Morley element is the primary, and the measured accuracy and cost of every level on
+six cages: docs/references.md.
 """
 
 from __future__ import annotations

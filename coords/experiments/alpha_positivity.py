@@ -111,8 +111,8 @@ POLYGONS = 9
 SETUP_OPTIONS = {"polygons": POLYGONS}
 #: Polygons of the sweep on which ε is checked against the references: an 18-vertex star, an
 #: 8-vertex convex and an 8-vertex simple polygon (indices 1, 3, 17), one of each kind, picked
-#: for the references' cost (the lightning fits on larger simple polygons, 25-31 vertices, took
-#: over 4 CPU minutes each on the shared machine).
+#: for the references' cost (the lightning fits on larger simple polygons, 25-31 vertices, take
+#: minutes each).
 CALIBRATION = (1, 3, 17)
 QUICK_POLYGONS = 6
 QUICK_CALIBRATION = (0, 1)

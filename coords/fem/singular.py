@@ -46,7 +46,7 @@ part in the FEM solution and rely on the mesh grading.  The BEM uses its own, me
 (``χ(r) σ_i`` with a smooth χ on a disk of half the shorter adjacent edge, and the load
 ``-Δ²(χ σ_i)`` on the FEM) was tried and dropped: it was no better than no subtraction (Morley,
 unit square, graded, levels 1 to 2: 9.1e-5 against 6.7e-5 unsubtracted and 1.5e-5 with the
-global σ; measured with a prototype that is not kept), because the remainder then carries the steep ``(1 - χ) σ_i`` near the rim.
+global σ; measured with a throw-away script), because the remainder then carries the steep ``(1 - χ) σ_i`` near the rim.
 """
 
 from __future__ import annotations

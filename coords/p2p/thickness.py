@@ -731,8 +731,7 @@ def _times_normal_jacobian_kernel(X, M, out):
     """``out = X D``: column block i of X D is X_{i-1} M_{i-1} - X_i M_i, with X_j M_j
     computed as ``X_j0 M_j[0, :] + X_j1 M_j[1, :]`` (the numpy form's order of operations,
     so that the result is the same to the last bit; a loop, because the numpy form's
-    temporaries cost 1 ms per call on the giraffe's 202 x 202 matrices, the solve's largest
-    cost)."""
+    temporaries dominate the solve's cost on matrices the size of the giraffe's, 202 x 202)."""
     p, m = X.shape[0], M.shape[0]
     for r in range(p):
         # Y_{m-1}, the block that wraps round to column block 0
