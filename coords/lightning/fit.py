@@ -47,11 +47,17 @@ POLE_REACH, GAP_REACH = 0.5, 0.5
 #: Relative cut-off of the rank-revealing least-squares solve (columns scaled to unit norm).
 SOLVE_CUTOFF = 1e-15
 #: Edge poles sit this fraction of the local width outside their foot (edge_poles).
-EDGE_POLE_OFFSET = 0.5
+EDGE_POLE_OFFSET = 0.6
+#: Edge poles per unit of width-normalised length (edge_feet) when an edge first gets them,
+#: and the factor of each further step.
+EDGE_DENSITY, EDGE_GROWTH = 1.5, 2.0
 #: Corner modes are attached for exponents with real part below this (see wedge_exponents).
 WEDGE_BOUND = 4.0
 #: Fitting samples per pole interval near a vertex; the check set uses three times more.
 SAMPLES_PER_POLE = 3
+#: Pole footprint (:func:`pole_footprints`) for which SAMPLES_PER_POLE suffices: sin 45°, a
+#: 270° corner; narrower footprints get proportionally more samples (:func:`sample_density`).
+REFERENCE_FOOTPRINT = np.sqrt(0.5)
 #: The check set is this many times denser than the fitting samples.
 CHECK_DENSITY = 3
 #: Uniform samples around the boundary: this many per pole interval times (degree + 4).
@@ -132,20 +138,40 @@ def exterior_bisectors(v: np.ndarray, sign: float) -> np.ndarray:
     return -inward
 
 
-def _edge_parameters(c, ell_start, ell_end, n_start, n_end, uniform, per_pole, nearest=None):
-    """Parameters t in (0, 1) on one edge of length c: clustered at both ends, plus uniform."""
-    def clustered(ell, n):
+def pole_footprints(v: np.ndarray, sign: float) -> np.ndarray:
+    """(m,) distance from a vertex's bisector poles to the boundary, relative to their distance
+    to the vertex: ``sin(ψ/2)`` for an exterior angle ψ = 2π - θ below π, 1 otherwise.
+
+    A pole at distance d from its vertex makes a bump of width about this times d on the two
+    adjacent edges; at a 350° notch (ψ = 10°) it is 0.087 d.
+    """
+    psi = 2.0 * np.pi - interior_angles(v, sign)
+    return np.where(psi < np.pi, np.sin(0.5 * psi), 1.0)
+
+
+def sample_density(v: np.ndarray, sign: float) -> np.ndarray:
+    """(m,) factor on the number of clustered samples at every vertex: samples per pole interval
+    are set for footprints of :data:`REFERENCE_FOOTPRINT` (the L's 270° corner) and grow as the
+    footprint (:func:`pole_footprints`) narrows, so that the spacing resolves every bump."""
+    return np.maximum(1.0, REFERENCE_FOOTPRINT / pole_footprints(v, sign))
+
+
+def _edge_parameters(c, ell_start, ell_end, n_start, n_end, uniform, per_pole, nearest=None,
+                     density=(1.0, 1.0)):
+    """Parameters t in (0, 1) on one edge of length c: clustered at both ends (``density``
+    times ``per_pole`` samples per pole interval, see :func:`sample_density`), plus uniform."""
+    def clustered(ell, n, density):
         if n == 0:
             return np.zeros(0)
         lo = pole_distances(n, ell)[0]
-        d = np.geomspace(lo, c / 2, per_pole * n + 2)[:-1]
+        d = np.geomspace(lo, c / 2, int(np.ceil(density * per_pole * n)) + 2)[:-1]
         # below the nearest pole the remainder is smooth on that scale: a few samples suffice
         reach = NEAREST * ell if nearest is None else nearest * ell
         if reach < lo:
             d = np.concatenate([np.geomspace(reach, lo, (2 if nearest is None else 3) * per_pole + 1)[:-1], d])
         return d / c
-    a = clustered(ell_start, n_start)
-    b = 1.0 - clustered(ell_end, n_end)
+    a = clustered(ell_start, n_start, density[0])
+    b = 1.0 - clustered(ell_end, n_end, density[1])
     u = (np.arange(uniform) + 0.5) / uniform
     return np.unique(np.concatenate([a, b, u]))
 
@@ -173,11 +199,12 @@ class Samples:
         e = np.roll(v, -1) - v
         c = np.abs(e)
         perimeter = c.sum()
+        density = sample_density(v, sign)
         zs, edges, ts = [], [], []
         for j in range(m):
             uniform = int(np.ceil(UNIFORM * per_pole * (degree + 4) * c[j] / perimeter)) + 2
             t = _edge_parameters(c[j], ell[j], ell[(j + 1) % m], n_poles[j], n_poles[(j + 1) % m],
-                                 uniform, per_pole, nearest)
+                                 uniform, per_pole, nearest, (density[j], density[(j + 1) % m]))
             if extra is not None and len(extra[j]):
                 t = np.unique(np.concatenate([t, extra[j]]))
             t = np.concatenate([[0.0], t])  # the edge's start vertex (Lagrange rows)
@@ -226,32 +253,63 @@ def _poles(v, sign, ell, n_poles):
     return np.concatenate(poles), np.concatenate(scales), np.concatenate(owners)
 
 
-def edge_poles(v: np.ndarray, sign: float, n_edge: np.ndarray):
-    """Poles outside the middle of the edges, for thin parts of the cage.
+def edge_widths(v: np.ndarray, j: int, t: np.ndarray) -> np.ndarray:
+    """(len(t),) local width at the points ``v_j + t e_j`` of edge j: the distance to the rest
+    of the boundary (every other edge, the adjacent ones included)."""
+    m = len(v)
+    e = np.roll(v, -1) - v
+    z = v[j] + t * e[j]
+    others = np.array([k for k in range(m) if k != j])
+    a, d = v[others], e[others]
+    s = np.clip(((z[:, None] - a) * np.conj(d)).real / np.abs(d) ** 2, 0.0, 1.0)
+    return np.abs(z[:, None] - (a + s * d)).min(axis=1)
 
-    On edge j, ``n_edge[j]`` feet at t = (i + ½)/n; each pole lies outside at distance ``κ w``
-    from its foot along the outward normal, w the distance from the foot to the rest of the
-    boundary (the local width: small in spikes and narrow gaps), κ = :data:`EDGE_POLE_OFFSET`.
-    Nothing else of the boundary is within w of the foot, so the pole is outside with a
-    clearance of at least (1 - κ) w.
+
+def edge_feet(v: np.ndarray, ell: np.ndarray, j: int, density: float) -> np.ndarray:
+    """Parameters t of the edge poles' feet on edge j, graded by the local width w.
+
+    The feet equidistribute the width-normalised length ``τ = ∫ c/w dt`` over the part of the
+    edge beyond the two vertices' pole reach ℓ, ``density`` feet per unit of τ: a spacing of
+    about ``w / density``.  In a thin spike or along a narrow notch the width grows linearly
+    from the vertex, so the feet are geometric in the distance to it; on a wide edge a few
+    remain.
+    """
+    c = abs(v[(j + 1) % len(v)] - v[j])
+    lo, hi = ell[j] / c, 1.0 - ell[(j + 1) % len(v)] / c
+    if density <= 0.0 or hi <= lo:
+        return np.zeros(0)
+    # the width varies on the scale of the distance to the ends: a grid geometric toward both
+    g = np.geomspace(1.0, 0.5 / min(lo, 1.0 - hi, 0.5), 200) * min(lo, 1.0 - hi, 0.5)
+    t = np.unique(np.clip(np.concatenate([g, 1.0 - g, np.linspace(0, 1, 201)]), lo, hi))
+    tau = np.concatenate([[0.0], np.cumsum(np.diff(t) * c * 0.5 * (1.0 / edge_widths(v, j, t[1:])
+                                                                     + 1.0 / edge_widths(v, j, t[:-1])))])
+    n = max(1, int(np.ceil(density * tau[-1])))
+    return np.interp((np.arange(n) + 0.5) / n * tau[-1], tau, t)
+
+
+def edge_poles(v: np.ndarray, sign: float, ell: np.ndarray, density: np.ndarray):
+    """Poles outside the edges beyond the vertices' reach, for thin parts of the cage.
+
+    On edge j, feet from :func:`edge_feet` with ``density[j]``; each pole lies outside at
+    distance ``κ w`` from its foot along the outward normal, w the distance from the foot to
+    the rest of the boundary (the local width: small in spikes and narrow gaps),
+    κ = :data:`EDGE_POLE_OFFSET`.  Nothing else of the boundary is within w of the foot, so the
+    pole is outside with a clearance of at least (1 - κ) w.
 
     Returns
     -------
     poles, scales, owners, feet : (P,) complex, (P,) float, (P,) int, (P,) float
         Positions, distances κ w, edge (its start vertex) and the parameter t of the foot.
     """
-    m = len(v)
     e = np.roll(v, -1) - v
     poles, scales, owners, feet = [], [], [], []
-    for j in np.flatnonzero(n_edge):
-        t = (np.arange(n_edge[j]) + 0.5) / n_edge[j]
-        foot = v[j] + t * e[j]
-        others = np.array([k for k in range(m) if k != j])
-        a, d = v[others], e[others]
-        s = np.clip(((foot[:, None] - a) * np.conj(d)).real / np.abs(d) ** 2, 0.0, 1.0)
-        width = np.abs(foot[:, None] - (a + s * d)).min(axis=1)
+    for j in np.flatnonzero(density > 0):
+        t = edge_feet(v, ell, j, density[j])
+        if not t.size:
+            continue
+        width = edge_widths(v, j, t)
         outward = -1j * sign * e[j] / np.abs(e[j])
-        poles.append(foot + EDGE_POLE_OFFSET * width * outward)
+        poles.append(v[j] + t * e[j] + EDGE_POLE_OFFSET * width * outward)
         scales.append(EDGE_POLE_OFFSET * width)
         owners.append(np.full(len(t), j))
         feet.append(t)
@@ -448,16 +506,16 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
     wedge = wedge_exponents(v, sign, biharmonic, WEDGE_BOUND)
     # re-entrant vertices carry the strong singularities; convex ones start with fewer poles
     n_poles = np.where(interior_angles(v, sign) > np.pi, START_POLES, START_POLES_CONVEX)
-    n_edge = np.zeros(m, dtype=int)
+    edge_density = np.zeros(m)
     degree = START_DEGREE
     history, best, previous = [], None, None
     for step in range(max_steps):
-        ep, es, eo, et = edge_poles(v, sign, n_edge)
+        ep, es, eo, et = edge_poles(v, sign, ell, edge_density)
         # fitting samples around every edge pole's foot, at its own scale
         c = np.abs(np.roll(v, -1) - v)
         offsets = np.array([-2.0, -1.0, -0.5, -0.25, 0.25, 0.5, 1.0, 2.0])
         around = [[np.zeros(0)] * m, [np.zeros(0)] * m]  # fitting, check (between them)
-        for j in np.flatnonzero(n_edge):
+        for j in np.unique(eo):
             sel = eo == j
             for k, factor in enumerate((1.0, 0.75)):
                 tt = (et[sel, None] + factor * offsets[None, :] * (es[sel, None] / c[j])).ravel()
@@ -474,7 +532,7 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
         rv, rn = residuals(basis, x, check, biharmonic)
         total = float(rv.max() if rn is None else max(rv.max(), rn.max()))
         entry = {"poles": int(n_poles.sum()), "max_poles": int(n_poles.max()),
-                 "edge_poles": int(n_edge.sum()), "degree": degree,
+                 "edge_poles": len(ep), "degree": degree,
                  "columns": basis.n_columns, "rows": A.shape[0], "value": float(rv.max()),
                  "normal": None if rn is None else float(rn.max())}
         worst = int(np.argmax(rv)) if rn is None or rv.max() >= rn.max() else None
@@ -512,17 +570,19 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
         small = np.ceil(np.sqrt(n_poles) + 2).astype(int)
         large = np.maximum(small, predicted_poles(previous, (n_poles, vertex_residual), tol) - n_poles)
         previous = (n_poles, vertex_residual)
-        grown_edge = n_edge + np.where(grow_e, np.maximum(2, n_edge // 2), 0)
+        grown_edge = np.where(grow_e, np.maximum(EDGE_DENSITY, EDGE_GROWTH * edge_density),
+                              edge_density)
+        new_edge_poles = len(edge_poles(v, sign, ell, grown_edge)[0]) - len(ep)
         for increment in (large, small):  # the predicted step, or the small one if it is too big
             grown = n_poles + np.where(grow_v, increment, 0)
             new_degree = int(max(degree + 2, np.ceil(3.0 * np.sqrt(grown.max())) + START_DEGREE - 6))
             estimate = basis.n_columns + (4 if biharmonic else 2) * (
-                int((grown - n_poles).sum() + (grown_edge - n_edge).sum()) + new_degree - degree)
+                int((grown - n_poles).sum() + new_edge_poles) + new_degree - degree)
             if estimate <= max_columns:
                 break
         if estimate > max_columns:
             break
-        n_poles, n_edge, degree = grown, grown_edge, new_degree
+        n_poles, edge_density, degree = grown, grown_edge, new_degree
     total, basis, x, entry = best
     return Fit(basis, x, centre, scale, {"value": entry["value"], "normal": entry["normal"]}, history)
 
