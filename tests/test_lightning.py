@@ -298,3 +298,65 @@ def test_benchmark_lightning_mode_refuses_a_cage_of_two_vertices(capsys):
     from coords.compare import benchmark
     cli_checks.usage_and_error_line(capsys, benchmark.main, ["lightning", "--vertices", "2"],
                                     "python -m compare.benchmark", r"--vertices must be >= 3, got 2")
+
+
+def _notched_cage() -> np.ndarray:
+    """The random 12-gon with a 9.8° spike beside a 350° notch (the two share an edge)."""
+    from coords.random_polygons import first_well_shaped
+    return first_well_shaped(0, 12, 0.01, 5.0)
+
+
+def test_samples_resolve_the_bumps_of_poles_in_a_narrow_notch():
+    """Each bisector pole p of a vertex makes a bump of width dist(p, edge) on the adjacent
+    edges; around the pole's foot (its distance d from the vertex) consecutive fitting samples
+    must be closer than that width.  At the 350° notch of the random 12-gon the width is
+    0.085 d, five times below the spacing of uniformly clustered samples."""
+    from coords.lightning.fit import (Samples, _normalised, _poles, interior_angles,
+                                      local_lengths)
+    cage = coords.Cage(_notched_cage())
+    v, _, _ = _normalised(cage)
+    sign = 1.0 if cage.is_ccw else -1.0
+    m, ell = len(v), local_lengths(v)
+    assert np.degrees(interior_angles(v, sign)).max() > 350.0
+    n_poles = np.full(m, 20)
+    samples = Samples(v, sign, ell, n_poles, 20, 3)
+    poles, scales, owners = _poles(v, sign, ell, n_poles)
+    e = np.roll(v, -1) - v
+    checked = 0
+    for p, d, k in zip(poles, scales, owners):
+        for j, t_vertex in ((k, 0.0), ((k - 1) % m, 1.0)):  # the two edges at vertex k
+            c = abs(e[j])
+            foot = abs(t_vertex - d / c)  # parameter of the point at distance d from v_k
+            if not 0.0 < foot < 0.5:
+                continue
+            t = np.sort(samples.t[samples.edge == j])
+            along = np.clip(((p - v[j]) * np.conj(e[j])).real / c**2, 0.0, 1.0)
+            width = abs(p - (v[j] + along * e[j]))  # distance of p to edge j
+            gap = np.diff(t)[np.clip(np.searchsorted(t, foot) - 1, 0, len(t) - 2)] * c
+            assert gap < width, (k, j, d, gap, width)
+            checked += 1
+    assert checked > 100
+
+
+def test_edge_poles_are_graded_along_a_thin_spike():
+    """Beyond the vertex's pole reach, edge poles on the two edges of the 9.8° spike sit at
+    feet whose spacing follows the local width (about w / EDGE_DENSITY), i.e. geometrically in
+    the distance to the tip; every pole is outside the cage."""
+    from coords.lightning.fit import (EDGE_DENSITY, _normalised, edge_poles, edge_widths,
+                                      interior_angles, local_lengths)
+    cage = coords.Cage(_notched_cage())
+    v, centre, scale = _normalised(cage)
+    sign = 1.0 if cage.is_ccw else -1.0
+    m, ell = len(v), local_lengths(v)
+    tip = int(np.argmin(interior_angles(v, sign)))
+    poles, scales, owners, feet = edge_poles(v, sign, ell, np.full(m, EDGE_DENSITY))
+    points = np.column_stack([poles.real, poles.imag]) * scale + [centre.real, centre.imag]
+    assert not cage.contains(points).any()
+    j = (tip - 1) % m  # the edge that ends at the tip
+    t = np.sort(feet[owners == j])
+    s = (1.0 - t) * abs(v[tip] - v[j])  # distance of the feet to the tip
+    near = s < 0.5 * abs(v[tip] - v[j])
+    spacing = np.abs(np.diff(s))[near[1:]]
+    width = edge_widths(v, j, t[1:])[near[1:]]
+    assert near.sum() >= 5
+    assert np.all((spacing > 0.3 * width / EDGE_DENSITY) & (spacing < 3.0 * width / EDGE_DENSITY))

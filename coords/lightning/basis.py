@@ -284,7 +284,8 @@ class Basis:
         list of (N, T) complex arrays: ``[h]``, ``[h, h_x, h_y]`` or
         ``[h, h_x, h_y, h_xx, h_xy, h_yy]``, T terms in the order of :meth:`_families`.
         """
-        blocks = [self._h(z, F, G, order) for F, G in self._goursat_blocks(z, code, index, order)]
+        blocks = [self._h(z, F, G, order, anchor)
+                  for F, G, anchor in self._goursat_blocks(z, code, index, order)]
         return [np.concatenate([b[d] for b in blocks], axis=1) for d in range(len(blocks[0]))]
 
     def goursat(self, z, code, index):
@@ -297,15 +298,20 @@ class Basis:
         G : (N, T) complex
         """
         blocks = self._goursat_blocks(z, code, index, 0)
-        G = np.concatenate([g[0] for _, g in blocks], axis=1)
+        G = np.concatenate([g[0] if f is None or a is None else g[0] - np.conj(a)[None, :] * f[0]
+                            for f, g, a in blocks], axis=1)
         if not self.biharmonic:
             return None, G
-        F = np.concatenate([np.zeros_like(g[0]) if f is None else f[0] for f, g in blocks], axis=1)
+        F = np.concatenate([np.zeros_like(g[0]) if f is None else f[0] for f, g, _ in blocks],
+                           axis=1)
         return F, G
 
     def _goursat_blocks(self, z, code, index, order: int):
-        """Per term family, ``(F, G)``: lists of the analytic parts and their complex
-        derivatives up to ``order`` (F None where it is 0), in the order of :meth:`_families`."""
+        """Per term family, ``(F, G̃, a)``: lists of the analytic parts and their complex
+        derivatives up to ``order`` (F None where it is 0) of ``h = (z̄ - ā) F + G̃``, with a
+        the terms' vertex (or None: a = 0), in the order of :meth:`_families`.  Anchoring z̄ at
+        the vertex keeps ``(z̄ - v̄) F'`` accurate next to it: the unanchored ``z̄ F' - v̄ F'``
+        loses ``eps |v| |F'|`` (1e-10 at 2e-7 from a vertex when F' ~ 1/(z - v))."""
         v = self.geometry.vertices
         q = arnoldi_polynomials(z, self.H, order)
         r = 1.0 / (z[:, None] - self.poles[None, :])
@@ -321,36 +327,35 @@ class Basis:
         wk = self.wedge_vertex
         mu = self.wedge_exponent + (1.0 if self.biharmonic else 0.0)
         wedge = _powers(ell[:, wk], at[:, wk], mu, order)
-        blocks = [(None, q), (None, pole), (None, wedge)]
+        blocks = [(None, q, None), (None, pole, None), (None, wedge, None)]
         if self.biharmonic:
-            # (z̄ - v̄) φ: F = φ, G = -v̄ φ
-            pv = -np.conj(v[self.pole_vertex])[None, :]
+            # (z̄ - v̄) φ: F = φ, G̃ = 0 (anchored at v)
             lam = _powers(ell[:, wk], at[:, wk], self.wedge_exponent, order)
-            wv = -np.conj(v[wk])[None, :]
             zero = [np.zeros_like(a[:, 1:]) for a in q]
-            blocks += [([a[:, 1:] for a in q], zero), (pole, [pv * a for a in pole]),
-                       (lam, [wv * a for a in lam])]
+            blocks += [([a[:, 1:] for a in q], zero, None),
+                       (pole, [np.zeros_like(a) for a in pole], v[self.pole_vertex]),
+                       (lam, [np.zeros_like(a) for a in lam], v[wk])]
             # x' ℓ and y' ℓ (x' + i y' = z - v): Im parts are x'φ and y'φ.  With
             # x' = ((z - v) + (z̄ - v̄))/2 and y' = ((z - v) - (z̄ - v̄))/2i:
             with np.errstate(invalid="ignore", divide="ignore"):
                 L = [np.where(at, 0.0, ell), 1.0 / dz, -1.0 / dz**2][: order + 1]
                 dzl = [np.where(at, 0.0, dz * ell), ell + 1.0, 1.0 / dz][: order + 1]
-                vb = np.conj(v)[None, :]
-                Gx = [0.5 * (a - vb * b) for a, b in zip(dzl, L)]
-                Gy = [-0.5j * (a + vb * b) for a, b in zip(dzl, L)]
+                # anchored at v: x' ℓ = (z̄ - v̄) ℓ/2 + (z - v) ℓ/2, y' ℓ = (z̄ - v̄) iℓ/2 - i(z - v) ℓ/2
                 n = len(z)
                 # the x' and y' terms of each vertex side by side
                 blocks.append(([np.stack([0.5 * b, 0.5j * b], axis=2).reshape(n, -1) for b in L],
-                               [np.stack([a, b], axis=2).reshape(n, -1) for a, b in zip(Gx, Gy)]))
+                               [np.stack([0.5 * a, -0.5j * a], axis=2).reshape(n, -1) for a in dzl],
+                               np.repeat(v, 2)))
         else:
             with np.errstate(invalid="ignore", divide="ignore"):
                 dzl = [np.where(at, 0.0, dz * ell), ell + 1.0, 1.0 / dz][: order + 1]
-            blocks.append((None, dzl))
+            blocks.append((None, dzl, None))
         return blocks
 
     @staticmethod
-    def _h(z, F, G, order):
-        """h = z̄F + G and its x/y derivatives from F, G and their complex derivatives."""
+    def _h(z, F, G, order, anchor=None):
+        """h = (z̄ - ā)F + G and its x/y derivatives from F, G and their complex derivatives
+        (``anchor`` a, one per term, or None: a = 0)."""
         if F is None:
             out = [G[0]]
             if order >= 1:
@@ -358,7 +363,7 @@ class Basis:
             if order >= 2:
                 out += [G[2], 1j * G[2], -G[2]]
             return out
-        zb = np.conj(z)[:, None]
+        zb = np.conj(z)[:, None] if anchor is None else np.conj(z[:, None] - anchor[None, :])
         out = [zb * F[0] + G[0]]
         if order >= 1:
             a = zb * F[1] + G[1]

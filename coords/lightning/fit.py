@@ -8,15 +8,19 @@ like the poles, and every sample weighs the same: the dense samples near the ver
 the solutions are least regular, get the attention that the maximum residual asks for (weights
 by the boundary length each sample stands for, a quadrature of the L² residual, left the
 largest residual 10-40x larger on the L with 40 poles per vertex).  Normal-derivative rows are scaled by the edge length, so ``c ∂u/∂n`` is
-measured on the scale of u.
+measured on the scale of u.  At a re-entrant vertex of exterior angle ψ < 90° the bisector poles
+lie only ``d sin(ψ/2)`` from the two edges (0.087 d at a 350° notch), so each one makes a bump of
+that width on them; the clustered samples there are denser by the same factor
+(:func:`sample_density`), or the fit is exact on the samples and off by O(1) between them.
 
 Adaptivity (after Gopal & Trefethen's ``laplace.m``): starting from a few poles per vertex (more
 at re-entrant vertices) and a low degree, the residual is measured on a check set three times
 denser than the fitting samples (reaching 1e-6 of the local length from every vertex); vertices
 whose neighbourhood misses the tolerance get more poles — as many as the root-exponential rate
 measured over the last two steps predicts for ``tol`` (:func:`predicted_poles`), so that few
-refactorisations are needed — edges whose middle misses it get edge poles (outside at half the
-local width: thin spikes and narrow gaps need them), the degree grows with the largest count,
+refactorisations are needed — edges whose middle misses it get edge poles (outside at 0.6 of the
+local width w, 1.5 per width w along the edge beyond the vertices' reach, so geometrically graded along a
+thin spike or a narrow notch: :func:`edge_feet`), more of them each step, the degree grows with the largest count,
 until the residual meets ``tol``, stops halving for three steps, or the basis reaches its size
 limit.  Each step is one blocked QR of the weighted matrix (:func:`_solve`) for all 2m
 right-hand sides; the check set is evaluated in chunks of bounded memory.
@@ -153,7 +157,8 @@ def sample_density(v: np.ndarray, sign: float) -> np.ndarray:
     """(m,) factor on the number of clustered samples at every vertex: samples per pole interval
     are set for footprints of :data:`REFERENCE_FOOTPRINT` (the L's 270° corner) and grow as the
     footprint (:func:`pole_footprints`) narrows, so that the spacing resolves every bump."""
-    return np.maximum(1.0, REFERENCE_FOOTPRINT / pole_footprints(v, sign))
+    ratio = REFERENCE_FOOTPRINT / pole_footprints(v, sign)
+    return np.where(ratio > 1.0 + 1e-9, ratio, 1.0)  # exactly 1 at 270° and below
 
 
 def _edge_parameters(c, ell_start, ell_end, n_start, n_end, uniform, per_pole, nearest=None,
@@ -168,7 +173,8 @@ def _edge_parameters(c, ell_start, ell_end, n_start, n_end, uniform, per_pole, n
         # below the nearest pole the remainder is smooth on that scale: a few samples suffice
         reach = NEAREST * ell if nearest is None else nearest * ell
         if reach < lo:
-            d = np.concatenate([np.geomspace(reach, lo, (2 if nearest is None else 3) * per_pole + 1)[:-1], d])
+            count = int(np.ceil(density * (2 if nearest is None else 3) * per_pole)) + 1
+            d = np.concatenate([np.geomspace(reach, lo, count)[:-1], d])
         return d / c
     a = clustered(ell_start, n_start, density[0])
     b = 1.0 - clustered(ell_end, n_end, density[1])
