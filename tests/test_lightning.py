@@ -228,15 +228,16 @@ def test_fit_history_records_every_step():
 @given(vertices=general_polygons(4, 7, min_angle=5.0))
 def test_residual_targets_on_random_polygons(vertices):
     """Random simple polygons with angles ≥ 5°: harmonic fits meet tol = 1e-8; biharmonic fits
-    reach 1e-6 (measured over seeds 0-5 with 5 and 8 vertices: 1.6e-8 to 3.5e-8 on most,
-    7.5e-7 on a pentagon with a 9° spike; 1e-8 is the target not yet met everywhere)."""
+    reach 5e-8 (values and c·∂u/∂n).  1e-8 is the target, met by the random 5- and 8-gons of
+    docs/lightning.md; on a hexagon with a 9.7° spike and a 318° notch a floor of 1.5e-8 … 2e-8
+    in the values is left at the innermost check samples, 2e-7 from a 95° vertex."""
     cage = coords.Cage(vertices)
     harmonic = coords.make("harmonic_lightning", cage)
     assert harmonic.residual["value"] <= DEFAULT_TOL
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ResidualWarning)
         biharmonic = coords.make("biharmonic_lightning", cage)
-    assert max(biharmonic.residual.values()) <= 1e-6
+    assert max(biharmonic.residual.values()) <= 5e-8
 
 
 def test_expanded_evaluation_matches_term_by_term():
@@ -360,3 +361,26 @@ def test_edge_poles_are_graded_along_a_thin_spike():
     width = edge_widths(v, j, t[1:])[near[1:]]
     assert near.sum() >= 5
     assert np.all((spacing > 0.3 * width / EDGE_DENSITY) & (spacing < 3.0 * width / EDGE_DENSITY))
+
+
+def test_vertex_terms_keep_their_gradient_next_to_the_vertex():
+    """The gradient of x'φ and y'φ at 1e-7 from a vertex, from the basis, against the closed
+    form ``∇(x'φ) = (φ - x'y'/r², x'²/r²)``, ``∇(y'φ) = (-y'²/r², φ + x'y'/r²)`` in the local
+    coordinates: to 1e-12 (evaluating z̄F' - v̄F' instead of (z̄ - v̄)F' loses eps |v| / r ~ 1e-9)."""
+    from coords.geometry import INSIDE
+    basis = built("biharmonic_lightning", "l_shape")._fit.basis
+    v, m = basis.geometry.vertices, basis.geometry.m
+    for k in range(m):
+        inward = -(np.roll(v, -1)[k] - v[k] + np.roll(v, 1)[k] - v[k])
+        inward *= 1e-7 / abs(inward)
+        z = np.array([v[k] + inward])
+        code, index = np.array([INSIDE]), np.array([0])
+        h, hx, hy = basis.terms(z, code, index, 1)
+        T = h.shape[1]
+        phi = basis.geometry.vertex_logs(z, code, index)[0][0, k].imag
+        d = z[0] - v[k]
+        x, y, r2 = d.real, d.imag, abs(d) ** 2
+        got = np.array([[hx[0, T - 2 * m + 2 * k].imag, hy[0, T - 2 * m + 2 * k].imag],
+                        [hx[0, T - 2 * m + 2 * k + 1].imag, hy[0, T - 2 * m + 2 * k + 1].imag]])
+        want = np.array([[phi - x * y / r2, x * x / r2], [-y * y / r2, phi + x * y / r2]])
+        assert np.abs(got - want).max() <= 1e-12 * np.abs(want).max(), (k, got, want)
