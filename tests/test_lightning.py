@@ -307,7 +307,7 @@ def test_benchmark_lightning_mode_refuses_a_cage_of_two_vertices(capsys):
 
 def _notched_cage() -> np.ndarray:
     """The random 12-gon with a 9.8° spike beside a 350° notch (the two share an edge)."""
-    from coords.random_polygons import first_well_shaped
+    from coords.shapes.random import first_well_shaped
     return first_well_shaped(0, 12, 0.01, 5.0)
 
 
