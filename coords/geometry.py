@@ -295,18 +295,8 @@ def _cross(u, w):
 
 
 def segments_cross(a, b, c, d):
-    """Whether segments [a, b] and [c, d] cross properly (at one point interior to both).
-
-    Parameters
-    ----------
-    a, b, c, d : (..., 2) float
-        End points; the leading axes broadcast.
-
-    Returns
-    -------
-    (...) bool
-        False for touching, collinear or disjoint segments.
-    """
+    """(...) bool: segments [a, b] and [c, d] (end points (..., 2), broadcast) cross properly,
+    at one point interior to both; False for touching, collinear or disjoint segments."""
     o1, o2 = _cross(b - a, c - a), _cross(b - a, d - a)
     o3, o4 = _cross(d - c, a - c), _cross(d - c, b - c)
     return (o1 * o2 < 0) & (o3 * o4 < 0)
