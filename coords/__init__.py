@@ -13,6 +13,7 @@ imported on first access only.
 
 from ._lazy import submodule_attributes as _submodule_attributes
 from .cage import Cage, Refinement, as_cage
+from .convergence import ConvergenceWarning, NotConverged
 from .io import load_cage
 from .options import Option
 from .scheme import ALIASES, Scheme, available, make, register, scheme_class, unavailable
@@ -21,7 +22,7 @@ from . import schemes  # noqa: F401  (registers the built-in schemes)
 
 #: submodules reachable as ``coords.NAME`` after ``import coords`` (imported on first access
 #: when the schemes did not already import them; coords.p2p pulls in libigl's ARAP and more)
-SUBMODULES = ("bem", "cage", "compare", "data", "deform", "evaluation", "experiments", "fem", "geometry", "io",
+SUBMODULES = ("bem", "cage", "compare", "convergence", "data", "deform", "evaluation", "experiments", "fem", "geometry", "io",
               "kernels", "lightning", "options", "p2p", "random_polygons", "registry", "result", "scheme", "schemes",
               "shapes", "singular")
 
@@ -30,6 +31,6 @@ SUBMODULES = ("bem", "cage", "compare", "data", "deform", "evaluation", "experim
 __getattr__, __dir__ = _submodule_attributes(__name__, SUBMODULES, globals())
 
 __all__ = [
-    "ALIASES", "Cage", "Refinement", "as_cage", "Coordinates", "Option", "Scheme",
+    "ALIASES", "Cage", "ConvergenceWarning", "Refinement", "as_cage", "Coordinates", "NotConverged", "Option", "Scheme",
     "available", "make", "register", "scheme_class", "unavailable", "load_cage",
 ]

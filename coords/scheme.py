@@ -8,7 +8,8 @@ classifies points against the cage, hands the rows inside to the evaluation engi
 :class:`~coords.result.Coordinates`.  Schemes are looked up by name in :data:`SCHEMES`, a
 :class:`~coords.registry.Registry`; :func:`unavailable` names those whose backend is missing.
 Their keyword options are :class:`~coords.options.Option` declarations, resolved by
-:func:`~coords.options.resolve_options` (as are the p2p methods').
+:func:`~coords.options.resolve_options` (as are the p2p methods'; the conventions for units,
+iteration limits and non-convergence are in :mod:`coords.options`).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from ._validate import choice, integer, points_array
 from .cage import ON_VERTEX, OUTSIDE, Cage, as_cage
 from .evaluation import evaluate_rows
 from .geometry import outside_points_error, vertex_derivatives_error
+from .convergence import report
 from .options import Option, resolve_options
 from .registry import class_registry
 from .result import Coordinates
@@ -59,6 +61,16 @@ class Scheme:
         hold in floating point.  A measured promise, not a fudge factor.
     options : dict[str, Option]
         Accepted keyword options.
+    renamed_options : dict[str, str]
+        Former option names -> the sentence naming their replacement (given, they raise).
+
+    Attributes
+    ----------
+    params : dict
+        Every option that applies, with the value used (defaults resolved for this cage).
+    convergence_failure : str or None
+        Set by ``_precompute`` when an iterative set-up stopped short of convergence; the
+        ``not_converged`` option then decides (:mod:`coords.convergence`).
     """
 
     name: str = ""
@@ -71,11 +83,16 @@ class Scheme:
     smooth: bool = True
     tolerance: float = 1e-10
     options: dict[str, Option] = {}
+    renamed_options: dict[str, str] = {}
+    convergence_failure: str | None = None
 
     def __init__(self, cage, **options):
         self.cage: Cage = as_cage(cage)
-        self.params: dict[str, Any] = resolve_options(self.options, options, f"scheme {self.name!r}")
+        self.params: dict[str, Any] = resolve_options(
+            self.options, options, f"scheme {self.name!r}", self, self.renamed_options)
         self._precompute(**self.params)
+        if self.convergence_failure is not None:
+            report(self.params["not_converged"], self.convergence_failure, self)
 
     def __repr__(self) -> str:
         opts = ", ".join(f"{k}={v!r}" for k, v in self.params.items())

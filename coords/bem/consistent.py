@@ -161,25 +161,24 @@ class ConsistentSystem(BoundarySystem):
     cage : Cage
         The user's cage (m vertices).
     biharmonic : bool
-    subedge_length : float
-        Largest sub-edge length, relative to the cage radius (largest centroid-vertex
-        distance).
+    max_subedge_length : float
+        Largest sub-edge length, relative to the cage diameter (``cage.diameter``).
     gap_factor : float
         Sub-edges near a narrow part are at most this fraction of the gap
         (:mod:`coords.bem.subdivision`).
-    virtual_vertices : int
-        At least this many virtual vertices on every edge.
+    min_subedges_per_edge : int
+        At least this many sub-edges on every edge.
     collocation : int
         Collocation points inside each sub-edge (besides its start vertex).
     """
 
-    def __init__(self, cage: Cage, biharmonic: bool, *, subedge_length: float, gap_factor: float,
-                 virtual_vertices: int, collocation: int):
+    def __init__(self, cage: Cage, biharmonic: bool, *, max_subedge_length: float, gap_factor: float,
+                 min_subedges_per_edge: int, collocation: int):
         super().__init__(cage, biharmonic)
         unit = self.unit
         m = cage.m
-        h = 0.5 * subedge_length  # radius 1/2 in the normalised frame
-        params = subedge_parameters(unit, h, gap_factor, virtual_vertices + 1)
+        h = max_subedge_length * cage.diameter / self.scale  # in the normalised frame
+        params = subedge_parameters(unit, h, gap_factor, min_subedges_per_edge)
         counts = np.array([len(p) for p in params])
         parent = np.repeat(np.arange(m), counts)
         tpar = np.concatenate(params)

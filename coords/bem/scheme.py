@@ -3,18 +3,20 @@
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass
-from typing import Any
 
 from .._validate import choice, integer, positive_real
 from ..geometry import N_COMPONENTS
-from ..options import Option
+from ..options import Derived, Option
 from ..scheme import Scheme
 from .consistent import ConsistentSystem
 from .system import PaperSystem, stack_components
 
-#: Defaults of the consistent formulation (docs/bem_accuracy.md, "Choosing the BEM defaults").
-DEFAULT_SUBEDGE_LENGTH = 0.06
+#: Default largest sub-edge of the consistent formulation, as a fraction of the cage *radius*
+#: (largest centroid-vertex distance; docs/bem_accuracy.md, "Choosing the BEM defaults").  The
+#: option ``max_subedge_length`` is relative to the diameter like every resolution length; its
+#: default is this times radius / diameter, so that the default sub-edges are similarity
+#: covariant (the bounding-box diameter changes under rotation, the radius does not).
+DEFAULT_SUBEDGE_RADII = 0.06
 #: Sub-edges across narrow parts and next to sharp vertices: at most this fraction of the gap.
 #: Measured with ``python -m compare.bem_accuracy`` (13 cages, 8 random polygons): 0.2 left α
 #: errors up to 3.0e-3 / 7.5e-3 (8% / 2%) on 7 of the random polygons and |e|·|∂α/∂n| 0.12 on
@@ -23,48 +25,30 @@ DEFAULT_SUBEDGE_LENGTH = 0.06
 #: (13 s on a random 40-gon).  0.05 helps further next to very sharp vertices (a random 22-gon
 #: with an 11° spike: 3.2e-3 -> 1.2e-3 at 8%) for another 3-5x (43 s on the 40-gon).
 DEFAULT_GAP_FACTOR = 0.1
-#: At least one virtual vertex per edge: a single coordinate varies on the scale of its own
-#: edges (one sub-edge per edge left 5.9e-3 on the 100-vertex flower, two 5e-4).
-DEFAULT_VIRTUAL_VERTICES = 1
+#: At least two sub-edges (one virtual vertex) per edge: a single coordinate varies on the
+#: scale of its own edges (one sub-edge per edge left 5.9e-3 on the 100-vertex flower, two 5e-4).
+DEFAULT_MIN_SUBEDGES = 2
 #: The paper's formulation: virtual vertices per edge (the paper used 2-3).
 PAPER_VIRTUAL_VERTICES = 3
 
 
-@dataclass(frozen=True)
-class Formulation:
-    """One BEM formulation: its system class and which scheme options it takes.
-
-    ``system(cage, biharmonic, **options)`` is called with the options in ``takes`` as keyword
-    arguments, a None replaced by ``defaults[key]``; any other option must be None (else the
-    ``ValueError`` ends with ``hint``).  A new formulation is one more :data:`FORMULATIONS`
-    entry (and its system class).
-    """
-
-    system: type
-    takes: tuple[str, ...]
-    defaults: dict[str, Any]
-    hint: str = ""
+#: formulation name -> its boundary system class (the ``formulation`` option's choices, first
+#: the default).  ``system(cage, biharmonic, **options)`` gets the options that apply to the
+#: formulation (``Option.applies`` in :attr:`BEMScheme.options`); a new formulation is one more
+#: entry, its system class and its options.
+FORMULATIONS = {"consistent": ConsistentSystem, "paper": PaperSystem}
+_CONSISTENT, _PAPER = ("formulation", ("consistent",)), ("formulation", ("paper",))
 
 
-#: formulation name -> Formulation (the ``formulation`` option's choices, first the default)
-FORMULATIONS = {
-    "consistent": Formulation(
-        ConsistentSystem, ("virtual_vertices", "subedge_length", "gap_factor", "collocation"),
-        {"virtual_vertices": DEFAULT_VIRTUAL_VERTICES, "subedge_length": DEFAULT_SUBEDGE_LENGTH,
-         "gap_factor": DEFAULT_GAP_FACTOR}),
-    "paper": Formulation(
-        PaperSystem, ("virtual_vertices", "collocation"),
-        {"virtual_vertices": PAPER_VIRTUAL_VERTICES},
-        "the paper's formulation refines with virtual_vertices (equally spaced per edge)"),
-}
+def _default_subedge_length(scheme, params) -> float:
+    cage = scheme.cage
+    return DEFAULT_SUBEDGE_RADII * cage.radius / cage.diameter
 
 
-def _optional_count(value, name):
-    return None if value is None else integer(value, name, minimum=0, maximum=200)
-
-
-def _optional_positive(value, name):
-    return None if value is None else positive_real(value, name)
+def _renamed_subedge_length(scheme) -> str:
+    ratio = scheme.cage.radius / scheme.cage.diameter
+    return (f"use max_subedge_length, relative to the cage diameter instead of the radius "
+            f"(subedge_length=s is max_subedge_length=s*{ratio:.6g} for this cage: radius / diameter)")
 
 
 class BEMScheme(Scheme):
@@ -90,14 +74,16 @@ class BEMScheme(Scheme):
         problem for the Laplacian data, vertex singularities taken out analytically, both
         boundary conditions imposed).  ``"paper"``: the two-stage solve of the paper's Sec. 4.3
         (:class:`coords.bem.system.PaperSystem`), kept for comparison.
-    virtual_vertices : int or None, default None
-        ``"paper"``: virtual vertices per edge (None: 3).  ``"consistent"``: at least this many
-        on every edge (None: 1), besides those the sub-edge length asks for.
-    subedge_length : float or None, default None
-        ``"consistent"`` only: largest sub-edge length relative to the cage radius (None: 0.06).
-    gap_factor : float or None, default None
-        ``"consistent"`` only: sub-edges near narrow parts are at most this fraction of the gap
-        (None: 0.1).
+    max_subedge_length : float, default 0.06 × radius / diameter
+        ``"consistent"`` only: largest sub-edge length relative to the cage diameter (0.03 for
+        the square, whose radius is half its diameter).
+    gap_factor : float, default 0.1
+        ``"consistent"`` only: sub-edges near narrow parts are at most this fraction of the gap.
+    min_subedges_per_edge : int, default 2
+        ``"consistent"`` only: every edge gets at least this many sub-edges, besides those the
+        two lengths above ask for.
+    virtual_vertices_per_edge : int, default 3
+        ``"paper"`` only: exactly this many equally spaced virtual vertices on every edge.
     collocation : int, default 1
         Collocation points inside every sub-edge (least squares).
     """
@@ -106,25 +92,29 @@ class BEMScheme(Scheme):
     options = {
         "formulation": Option("consistent", lambda v, n: choice(v, n, tuple(FORMULATIONS)),
                               "'consistent' (accurate) or 'paper' (Sec. 4.3, for comparison)"),
-        "virtual_vertices": Option(None, _optional_count, "virtual vertices per edge"),
-        "subedge_length": Option(None, _optional_positive,
-                                 "largest sub-edge length / cage radius (consistent)"),
-        "gap_factor": Option(None, _optional_positive,
-                             "sub-edge length / width of narrow parts (consistent)"),
+        "max_subedge_length": Option(
+            Derived(_default_subedge_length, "0.06 x radius / diameter"), positive_real,
+            "largest sub-edge length / cage diameter", _CONSISTENT),
+        "gap_factor": Option(DEFAULT_GAP_FACTOR, positive_real,
+                             "sub-edge length / width of narrow parts", _CONSISTENT),
+        "min_subedges_per_edge": Option(DEFAULT_MIN_SUBEDGES,
+                                        lambda v, n: integer(v, n, minimum=1, maximum=201),
+                                        "at least this many sub-edges on every edge", _CONSISTENT),
+        "virtual_vertices_per_edge": Option(PAPER_VIRTUAL_VERTICES,
+                                            lambda v, n: integer(v, n, minimum=0, maximum=200),
+                                            "exactly this many virtual vertices on every edge", _PAPER),
         "collocation": Option(1, lambda v, n: integer(v, n, minimum=1, maximum=50),
                               "collocation points inside every sub-edge (least squares)"),
     }
+    renamed_options = {
+        "virtual_vertices": "formulation='paper' takes virtual_vertices_per_edge (exactly that many "
+                            "per edge), formulation='consistent' min_subedges_per_edge (at least "
+                            "that many sub-edges per edge: virtual_vertices + 1)",
+        "subedge_length": _renamed_subedge_length,
+    }
 
     def _precompute(self, formulation, **options):
-        entry = FORMULATIONS[formulation]
-        for key, value in options.items():
-            if key not in entry.takes and value is not None:
-                takes = " or ".join(f"formulation={name!r}" for name, other in FORMULATIONS.items()
-                                    if key in other.takes)
-                raise ValueError(f"{key} applies only to {takes}; {entry.hint}")
-        self.system = entry.system(self.cage, self.biharmonic, **{
-            key: entry.defaults.get(key) if options[key] is None else options[key]
-            for key in entry.takes})
+        self.system = FORMULATIONS[formulation](self.cage, self.biharmonic, **options)
         self._scratch = threading.local()
 
     def _floats_per_point(self, derivatives):

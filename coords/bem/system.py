@@ -268,7 +268,7 @@ class PaperSystem(BoundarySystem):
     The collocation points are the refined vertices plus ``collocation`` equally spaced points
     inside every refined edge, solved in least squares (the paper's first refinement;
     collocating at the vertices only is unstable).  Virtual vertices (the second refinement,
-    ``virtual_vertices`` equally spaced per edge) are solved for on the refined cage and
+    ``virtual_vertices_per_edge`` equally spaced on every edge) are solved for on the refined cage and
     collapsed: ``α = α_ref W``, ``β = β_ref E`` with ``W`` interpolating original vertex values
     to refined vertices and ``E`` copying per-edge constants to sub-edges.
 
@@ -280,16 +280,17 @@ class PaperSystem(BoundarySystem):
     ----------
     cage : Cage
     biharmonic : bool
-    virtual_vertices : int
-        Virtual vertices per edge.
+    virtual_vertices_per_edge : int
+        Exactly this many virtual vertices on every edge.
     collocation : int
         Collocation points inside each refined edge (besides its start vertex).
     """
 
-    def __init__(self, cage: Cage, biharmonic: bool, *, virtual_vertices: int, collocation: int):
+    def __init__(self, cage: Cage, biharmonic: bool, *, virtual_vertices_per_edge: int,
+                 collocation: int):
         super().__init__(cage, biharmonic)
-        self.refinement = self.unit.refine(virtual_vertices)
-        sub = virtual_vertices + 1
+        self.refinement = self.unit.refine(virtual_vertices_per_edge)
+        sub = virtual_vertices_per_edge + 1
         m = cage.m
         self._set_refined(self.refinement.cage, np.arange(m + 1) * sub, np.tile(np.arange(sub) / sub, m), sub)
         rc = self.refined

@@ -36,16 +36,16 @@ from .lagrange import P2Harmonic
 from .mesh import (GRADING_LENGTH, GRADING_REACH, MIN_ANGLE, MIN_SIZE_RATIO, CageMesh, checked_call,
                    grading_radii, hat_values, local_widths, solve_columns, target_areas, triangulate)
 from .plate import MorleyElement, MorleyPlate
-from .scheme import (DEFAULT_AREA_FRACTION, MAX_AREA, MAX_TRIANGLES, SINGULAR, SINGULAR_CHOICES, FEMScheme,
+from .scheme import (DEFAULT_AREA_FRACTION, MAX_TRIANGLE_AREA, MAX_TRIANGLES, SINGULAR, SINGULAR_CHOICES, FEMScheme,
                      estimated_triangles, grading_option, validate_grading, vertex_singularities)
 from .singular import VertexSingularities
-from .solve import (BBW_KKT_TOLERANCE, ConvergenceWarning, bbw, biharmonic, harmonic, laplacian_and_mass,
+from .solve import (BBW_KKT_TOLERANCE, ConvergenceWarning, bbw, bbw_weights, biharmonic, harmonic, laplacian_and_mass,
                     point_handle_biharmonic)
 
 __all__ = [
     "BBW_KKT_TOLERANCE", "CageMesh", "GRADING_LENGTH", "GRADING_REACH", "ConvergenceWarning", "DEFAULT_AREA_FRACTION", "FEMScheme",
-    "MAX_AREA", "MAX_TRIANGLES", "MIN_ANGLE", "MIN_SIZE_RATIO", "MorleyElement", "MorleyPlate",
-    "P2Harmonic", "SINGULAR", "SINGULAR_CHOICES", "VertexSingularities", "vertex_singularities", "bbw", "biharmonic", "checked_call", "estimated_triangles", "grading_option",
+    "MAX_TRIANGLE_AREA", "MAX_TRIANGLES", "MIN_ANGLE", "MIN_SIZE_RATIO", "MorleyElement", "MorleyPlate",
+    "P2Harmonic", "SINGULAR", "SINGULAR_CHOICES", "VertexSingularities", "vertex_singularities", "bbw", "bbw_weights", "biharmonic", "checked_call", "estimated_triangles", "grading_option",
     "grading_radii", "harmonic", "hat_values", "laplacian_and_mass", "local_widths", "point_handle_biharmonic", "solve_columns",
     "target_areas", "triangulate",
     "validate_grading",

@@ -8,12 +8,14 @@ import numbers
 
 from .._validate import choice, positive_real
 from ..cage import INSIDE, ON_VERTEX, Cage
-from ..options import Option
+from ..options import Derived, Option
 from ..scheme import Scheme
 from .mesh import CageMesh, hat_values, triangulate
 from .singular import VertexSingularities
 
-#: Default area bound, as a fraction of the cage area: about 3200 triangles.  Measured on the
+#: Default triangle-area bound, as a fraction of the cage area: about 3200 triangles (the
+#: option ``max_triangle_area`` is relative to diameter²; its default is this times
+#: area / diameter²).  Measured on the
 #: unit square (points 0.1 diameters inside, against area/64000): the FEM error is 5e-4 for
 #: biharmonic α (harmonic 1.7e-4), 50x below the difference between biharmonic_bem's default
 #: and a refined BEM; set-up takes 15-40 ms (0.1-0.25 s for bbw with m <= 10 handles).
@@ -22,19 +24,30 @@ from .singular import VertexSingularities
 DEFAULT_AREA_FRACTION = 1 / 2000
 #: Refuse area bounds that would make more triangles than this (memory, minutes of solving).
 MAX_TRIANGLES = 2_000_000
-# Triangle makes about this many triangles per (cage area / max_area) with a 30° bound (measured
+# Triangle makes about this many triangles per (cage area / area bound) with a 30° bound (measured
 # on the built-in cages: 1.55-1.6).
 _TRIANGLES_PER_AREA = 1.6
 
 
-def _max_area(value, name):
-    return None if value is None else positive_real(value, name)
+def _default_max_triangle_area(scheme, params) -> float:
+    cage = scheme.cage
+    return cage.area * DEFAULT_AREA_FRACTION / cage.diameter**2
 
 
-MAX_AREA = Option(
-    None, _max_area,
-    "upper bound on the triangle areas, in the cage's units; None: cage area / 2000",
+MAX_TRIANGLE_AREA = Option(
+    Derived(_default_max_triangle_area, "cage area / 2000, over diameter²"), positive_real,
+    "upper bound on the triangle areas / cage diameter²",
 )
+
+
+def _renamed_max_area(scheme) -> str:
+    return (f"use max_triangle_area, relative to the cage diameter² instead of absolute "
+            f"(max_area=a is max_triangle_area=a/{scheme.cage.diameter**2:.6g} for this cage: "
+            f"a / diameter²)")
+
+
+#: The former names of the mesh options (raising, with the replacement).
+RENAMED_MESH_OPTIONS = {"max_area": _renamed_max_area}
 
 
 def validate_grading(value, name: str = "grading") -> float:
@@ -52,7 +65,7 @@ def validate_grading(value, name: str = "grading") -> float:
 
 # Why the FEM schemes grade by default: max error at points >= 2% of the diameter inside
 # (coords.compare.reference_accuracy.test_points) against coords.compare.reference (level 2 for the plate,
-# level 1 for harmonic), ungraded -> grading 0.75 at the default max_area: L harmonic_fem
+# level 1 for harmonic), ungraded -> grading 0.75 at the default max_triangle_area: L harmonic_fem
 # 1.5e-2 -> 1.1e-3, biharmonic_fem 2.5e-2 -> 1.8e-3, biharmonic_plate 2.4e-2 -> 1.3e-3; pants
 # 3.0e-2 -> 1.6e-3, 6.7e-2 -> 4.6e-3, 5.5e-2 -> 3.2e-3; random 10-gon (337°) 3.9e-2 -> 1.0e-3,
 # 4.4e-2 -> 4.1e-3, 4.2e-2 -> 3.6e-3; for 1.8-2.1x the triangles (11x on the 10-gon, whose
@@ -65,9 +78,10 @@ def grading_option(default: float) -> Option:
 
 
 def mesh_options(grading: float, **more: Option) -> dict[str, Option]:
-    """The options of a finite-element scheme: ``max_area`` and ``grading`` (the scheme's default
-    exponent; :class:`FEMScheme` documents both), then the scheme's own ``more``."""
-    return {"max_area": MAX_AREA, "grading": grading_option(grading), **more}
+    """The options of a finite-element scheme: ``max_triangle_area`` and ``grading`` (the
+    scheme's default exponent; :class:`FEMScheme` documents both), then the scheme's own
+    ``more``."""
+    return {"max_triangle_area": MAX_TRIANGLE_AREA, "grading": grading_option(grading), **more}
 
 
 #: Values of the ``singular`` option of the biharmonic FEM schemes.
@@ -97,7 +111,8 @@ def vertex_singularities(mesh: CageMesh, context: str) -> VertexSingularities:
 
 
 def estimated_triangles(cage: Cage, max_area: float) -> float:
-    """Triangles an ungraded mesh gets, about 1.6 · area / max_area: a lower bound for a graded
+    """Triangles an ungraded mesh gets, about 1.6 · area / max_area (``max_area`` in the cage's
+    units: ``max_triangle_area · diameter²``): a lower bound for a graded
     one (measured: graded meshes with the default exponents have 1.1-6x more on the built-in
     cages, 10x more on random polygons with narrow parts)."""
     return _TRIANGLES_PER_AREA * cage.area / max_area
@@ -107,7 +122,7 @@ class FEMScheme(Scheme):
     """A scheme whose coordinates are piecewise-linear fields on a quality triangulation.
 
     Subclasses implement :meth:`_solve`, returning nodal ``alpha`` (and ``beta``) arrays.  All
-    take ``max_area`` and ``grading`` (the mesh options of :func:`~coords.fem.mesh.triangulate`;
+    take ``max_triangle_area`` and ``grading`` (the mesh options of :func:`~coords.fem.mesh.triangulate`;
     each scheme chooses its default grading).  The
     mesh is built for a copy of the cage moved to its bounding-box centre and scaled to unit
     diameter (coordinates are invariant under similarity, β scales with length), so Triangle
@@ -125,9 +140,9 @@ class FEMScheme(Scheme):
 
     Other Parameters
     ----------------
-    max_area : float or None, default None
-        Upper bound on the triangle areas in the cage's units; None means cage area / 2000
-        (about 3200 triangles before grading; see :data:`DEFAULT_AREA_FRACTION`).
+    max_triangle_area : float, default cage area / 2000, over diameter²
+        Upper bound on the triangle areas, relative to the squared cage diameter (about 3200
+        triangles before grading by default; see :data:`DEFAULT_AREA_FRACTION`).
     grading : float, default: the scheme's
         Mesh size ``h·(r/R)^grading`` within R (half the shorter adjacent edge) of every cage
         vertex (:func:`coords.fem.triangulate`); 0: an ungraded Triangle mesh.
@@ -151,23 +166,25 @@ class FEMScheme(Scheme):
     max_derivative = 1
     smooth = False
     options = mesh_options(0.0)
+    renamed_options = RENAMED_MESH_OPTIONS
     singularities = None
 
-    def _precompute(self, max_area, grading, **options):
+    def _precompute(self, max_triangle_area, grading, **options):
         cage = self.cage
-        area = cage.area * DEFAULT_AREA_FRACTION if max_area is None else max_area
         extra = "".join(f", {key}={value!r}" for key, value in options.items())
-        self.context = f"scheme {self.name!r} (max_area={area:.6g}, grading={grading:g}{extra})"
-        estimate = estimated_triangles(cage, area)
+        self.context = (f"scheme {self.name!r} (max_triangle_area={max_triangle_area:.6g}, "
+                        f"grading={grading:g}{extra})")
+        estimate = estimated_triangles(cage, max_triangle_area * cage.diameter**2)
         if estimate > MAX_TRIANGLES:
             raise ValueError(
-                f"{self.context}: max_area={area:.6g} would make at least {estimate:.3g} triangles "
-                f"for a cage of area {cage.area:.6g} (limit {MAX_TRIANGLES}); choose "
-                f"max_area >= {area * estimate / MAX_TRIANGLES:.3g}"
+                f"{self.context}: max_triangle_area={max_triangle_area:.6g} would make at least "
+                f"{estimate:.3g} triangles (limit {MAX_TRIANGLES}); choose max_triangle_area >= "
+                f"{max_triangle_area * estimate / MAX_TRIANGLES:.3g}"
             )
         self.center, self.scale = cage.center, cage.diameter
         unit = Cage((cage.vertices - self.center) / self.scale)
-        self.mesh: CageMesh = triangulate(unit, area / self.scale**2, self.context, grading)
+        # the normalised frame has unit diameter: the relative area is the area there
+        self.mesh: CageMesh = triangulate(unit, max_triangle_area, self.context, grading)
         self.nodal = self._solve(self.mesh, **options)
         if "beta" in self.nodal:
             self.nodal["beta"] = self.nodal["beta"] * self.scale

@@ -9,19 +9,14 @@ non-finite values.  The docstrings below list only the other parameters.
 
 from __future__ import annotations
 
-import warnings
-
 import igl
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from ..convergence import ConvergenceWarning, report
 from .mesh import CageMesh, checked_call, solve_columns
 from .singular import p1_neumann_loads, remainder_boundary_values
-
-
-class ConvergenceWarning(UserWarning):
-    """An iterative libigl solver stopped at its iteration limit before converging."""
 
 
 #: Relative KKT residual above which a BBW column is taken as not converged.  Measured: at most
@@ -133,7 +128,7 @@ def biharmonic(mesh: CageMesh, context: str, normal_derivatives: bool = True, si
     return u[:, :m], (u[:, m:] if normal_derivatives else None)
 
 
-def bbw(mesh: CageMesh, context: str, max_iter: int) -> np.ndarray:
+def bbw_weights(mesh: CageMesh, context: str, max_iterations: int) -> tuple[np.ndarray, str | None]:
     """Bounded biharmonic weights (Jacobson et al. 2011) with the cage vertices as handles.
 
     ``igl.bbw`` minimises ``w_jᵀ Q w_j`` (``Q = L M⁻¹ L``) for each column with the hat
@@ -143,36 +138,58 @@ def bbw(mesh: CageMesh, context: str, max_iter: int) -> np.ndarray:
 
     Parameters
     ----------
-    max_iter : int
+    max_iterations : int
         libigl's active-set iteration limit (>= 2: libigl counts its first solve as one
         iteration and treats a remaining limit of 0 as "no limit").
+
+    Returns
+    -------
+    weights : (n, m) float
+        Rows sum to one.
+    failure : str or None
+        If a column violates its optimality conditions by more than
+        :data:`BBW_KKT_TOLERANCE` (the solver stopped at ``max_iterations``), the message
+        saying so; the caller applies its ``not_converged`` policy (:func:`bbw` does).
+    """
+    w = checked_call(context, f"libigl bbw (max_iterations={max_iterations})", igl.bbw,
+                     mesh.vertices, mesh.triangles, mesh.boundary, mesh.boundary_hats,
+                     max_iter=max_iterations)
+    w = _finite(w, "igl.bbw", context)
+    residual = _bbw_kkt_residual(mesh, context, w)
+    stuck = np.flatnonzero(residual > BBW_KKT_TOLERANCE)
+    failure = None
+    if stuck.size:
+        failure = (f"{context}: libigl's active-set solver stopped at its iteration limit "
+                   f"(max_iterations={max_iterations}) before converging for {stuck.size} of "
+                   f"{w.shape[1]} handles (largest relative KKT residual {residual.max():.3g}, "
+                   f"smallest weight {w.min():.3g}); raise max_iterations")
+    w = _finite(w / w.sum(axis=1, keepdims=True), "normalising igl.bbw's weights", context)
+    return _with_boundary(w, mesh, mesh.boundary_hats), failure
+
+
+def bbw(mesh: CageMesh, context: str, max_iterations: int, not_converged: str = "raise") -> np.ndarray:
+    """:func:`bbw_weights` with the ``not_converged`` policy applied (:mod:`coords.convergence`).
 
     Returns
     -------
     (n, m) float
         Rows sum to one.
 
+    Raises
+    ------
+    NotConverged
+        ``not_converged="raise"``, if libigl stopped at ``max_iterations`` short of the
+        optimum (``.result``: the weights).
+
     Warns
     -----
     ConvergenceWarning
-        If a column violates its optimality conditions by more than
-        :data:`BBW_KKT_TOLERANCE`, i.e. the solver stopped at ``max_iter``.
+        The same, with ``not_converged="warn"``.
     """
-    w = checked_call(context, f"libigl bbw (max_iter={max_iter})", igl.bbw, mesh.vertices,
-                     mesh.triangles, mesh.boundary, mesh.boundary_hats, max_iter=max_iter)
-    w = _finite(w, "igl.bbw", context)
-    residual = _bbw_kkt_residual(mesh, context, w)
-    stuck = np.flatnonzero(residual > BBW_KKT_TOLERANCE)
-    if stuck.size:
-        warnings.warn(
-            f"{context}: libigl's active-set solver stopped at its iteration limit "
-            f"(max_iter={max_iter} iterations) before converging for {stuck.size} of "
-            f"{w.shape[1]} handles (largest relative KKT residual {residual.max():.3g}, "
-            f"smallest weight {w.min():.3g}); raise max_iter",
-            ConvergenceWarning, stacklevel=2,
-        )
-    w = _finite(w / w.sum(axis=1, keepdims=True), "normalising igl.bbw's weights", context)
-    return _with_boundary(w, mesh, mesh.boundary_hats)
+    w, failure = bbw_weights(mesh, context, max_iterations)
+    if failure is not None:
+        report(not_converged, failure, w)
+    return w
 
 
 def point_handle_biharmonic(mesh: CageMesh, context: str) -> np.ndarray:

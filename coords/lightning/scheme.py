@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
-import warnings
 
 import numpy as np
 
 from .._validate import integer, positive_real, points_array
-from ..options import Option
+from ..options import NOT_CONVERGED, Option
 from ..scheme import Scheme
 from . import expansion
 from .fit import evaluate, fit
@@ -18,10 +17,6 @@ DEFAULT_TOL = 1e-8
 #: Default upper bound of the real basis size (memory and time of the dense least squares grow
 #: with it: rows ≈ 3 × columns, time ∝ rows × columns²).
 DEFAULT_MAX_COLUMNS = 8000
-
-
-class ResidualWarning(UserWarning):
-    """The adaptive fit stopped before its boundary residual met ``tol``."""
 
 
 def _tolerance(value, name):
@@ -46,6 +41,9 @@ class LightningScheme(Scheme):
         column and, biharmonic, ``c_e |∂α/∂n|`` and ``|∂β/∂n - δ|``.
     max_columns : int
         Largest real basis the adaptive fit may use (default 8000).
+    not_converged : {"raise", "warn"}, default "raise"
+        What a fit that stops at ``max_columns`` with its residual above ``tol`` does
+        (:mod:`coords.convergence`; :class:`coords.NotConverged` carries the built scheme).
 
     Attributes
     ----------
@@ -68,9 +66,10 @@ class LightningScheme(Scheme):
         "max_columns": Option(DEFAULT_MAX_COLUMNS,
                               lambda v, n: integer(v, n, minimum=50, maximum=100_000),
                               "largest real basis of the adaptive fit"),
+        "not_converged": NOT_CONVERGED,
     }
 
-    def _precompute(self, tol, max_columns):
+    def _precompute(self, tol, max_columns, not_converged):
         self._fit = fit(self.cage, self.biharmonic, tol, max_columns)
         # rows (α, β) of every evaluated point satisfy Q^T row = (1, x, y) (Eqs. 5-6); the
         # coefficients satisfy it exactly, the evaluation to rounding times their size, and
@@ -85,11 +84,10 @@ class LightningScheme(Scheme):
         self.history = self._fit.history
         achieved = max(v for v in self.residual.values() if v is not None)
         if not achieved <= tol:
-            warnings.warn(
+            self.convergence_failure = (
                 f"{self.name}: boundary residual {achieved:.2e} did not reach tol={tol:g} "
                 f"within max_columns={max_columns} (basis of {self._fit.basis.n_columns} columns "
-                f"after {len(self.history)} steps); raise max_columns or tol",
-                ResidualWarning, stacklevel=4)
+                f"after {len(self.history)} steps); raise max_columns or tol")
 
     @property
     def n_columns(self) -> int:

@@ -21,7 +21,7 @@ import numpy as np
 
 from .._validate import integer, positive_real
 from ..fem.mesh import checked_call
-from ..options import Option
+from ..options import NOT_CONVERGED, Option
 from .base import Deformer, register
 from .mesh import HandleMesh, jacobians, rotation_angles, triangle_areas, vertices_option
 
@@ -112,12 +112,14 @@ class ARAP(_MeshDeformer):
     ----------------
     vertices : int, default 2000
         Approximate number of mesh vertices.
-    iterations : int, default 2000
+    max_iterations : int, default 2000
         Iteration limit (libigl's ``max_iter``); ARAP converges linearly and slowly (on the bar
         with 1681 vertices and a 0.3 rad rotation the step shrinks by ~0.94 per iteration).
     tolerance : float, default 1e-7
         Converged when no vertex moved more than ``tolerance * cage.diameter`` in the last
         iteration (the distance to the limit is then ~15x that, measured on the bar).
+    not_converged : {"raise", "warn"}, default "raise"
+        What a solve that reaches ``max_iterations`` does (:mod:`coords.convergence`).
 
     Notes
     -----
@@ -131,13 +133,15 @@ class ARAP(_MeshDeformer):
     name = "arap"
     options = {
         "vertices": vertices_option(DEFAULT_VERTICES),
-        "iterations": Option(2000, lambda v, n: integer(v, n, minimum=1, maximum=1_000_000),
-                             "iteration limit of the local/global solver (libigl's max_iter)"),
+        "max_iterations": Option(2000, lambda v, n: integer(v, n, minimum=1, maximum=1_000_000),
+                                 "iteration limit of the local/global solver (libigl's max_iter)"),
         "tolerance": Option(1e-7, positive_real,
                             "stop when the largest vertex step is below tolerance * diameter"),
+        "not_converged": NOT_CONVERGED,
     }
+    renamed_options = {"iterations": "use max_iterations (the same iteration limit)"}
 
-    def _precompute(self, vertices, iterations, tolerance):
+    def _precompute(self, vertices, max_iterations, tolerance, not_converged):
         self._build_mesh(vertices)
         self.data = igl.ARAPData()
         # one local/global iteration per arap_solve call, so that convergence can be tested
@@ -162,7 +166,7 @@ class ARAP(_MeshDeformer):
         step_bound = self.params["tolerance"] * self.cage.diameter
         bc = np.ascontiguousarray(targets)
         converged, k = False, 0
-        while k < self.params["iterations"]:
+        while k < self.params["max_iterations"]:
             new = checked_call(self.context, "libigl arap_solve", igl.arap_solve, bc, self.data, U)
             k += 1
             step = float(np.abs(new - U).max())

@@ -20,22 +20,9 @@ import numpy as np
 
 from .._validate import choice, points_array
 from ..cage import INSIDE, OUTSIDE, Cage, as_cage
+from ..convergence import NotConverged, report
 from ..options import Option, resolve_options
 from ..registry import class_registry
-
-
-class NotConverged(RuntimeError):
-    """A solve stopped at its iteration limit with the constraints or the energy not converged.
-
-    Attributes
-    ----------
-    result : P2PResult
-        The last iterate (``converged`` False), for inspection.
-    """
-
-    def __init__(self, message: str, result: "P2PResult"):
-        super().__init__(message)
-        self.result = result
 
 
 @dataclass(frozen=True, eq=False)
@@ -140,19 +127,34 @@ class Deformer:
     control_points : (b, 2) array_like
         Points strictly inside the shape, pairwise distinct; b >= 1.
     **options
-        Method options (``type(self).options``).
+        Method options (``type(self).options``; conventions in :mod:`coords.options`).  The
+        iterative methods take ``not_converged`` (:mod:`coords.convergence`): a set-up or solve
+        that stops at its limit raises :class:`NotConverged` (default) or warns.
+
+    Attributes
+    ----------
+    params : dict
+        Every option that applies, with the value used (defaults resolved for this shape).
+    convergence_failure : str or None
+        Set by ``_precompute`` when an iterative set-up stopped short of convergence.
     """
 
     name: str = ""
     #: the map is f = Σ α_j f_j (+ β_j d_j) for a target cage that the solve returns
     cage_based: bool = False
     options: dict[str, Option] = {}
+    #: former option names -> the sentence naming their replacement (given, they raise)
+    renamed_options: dict[str, str] = {}
+    convergence_failure: str | None = None
 
     def __init__(self, cage, control_points, **options):
         self.cage: Cage = as_cage(cage)
         self.control_points = control_points_array(self.cage, control_points)
-        self.params: dict[str, Any] = resolve_options(self.options, options, f"p2p method {self.name!r}")
+        self.params: dict[str, Any] = resolve_options(
+            self.options, options, f"p2p method {self.name!r}", self, self.renamed_options)
         self._precompute(**self.params)
+        if self.convergence_failure is not None:
+            report(self.params["not_converged"], self.convergence_failure, self)
 
     def __repr__(self) -> str:
         opts = "".join(f", {k}={v!r}" for k, v in self.params.items())
@@ -180,7 +182,9 @@ class Deformer:
         Raises
         ------
         NotConverged
-            If an iterative method stops at its iteration limit short of convergence.
+            If an iterative method stops at its iteration limit short of convergence (with
+            ``not_converged="raise"``, the default; ``"warn"`` returns the result, ``converged``
+            False, with a :class:`~coords.convergence.ConvergenceWarning`).
         """
         q = points_array(targets, "targets")
         if q.shape != self.control_points.shape:
@@ -200,10 +204,11 @@ class Deformer:
         result = P2PResult(method=self.name, targets=q, seconds=seconds, state=state,
                            _shape=self.cage, **fields)
         if not result.converged:
-            raise NotConverged(
-                f"p2p method {self.name!r} did not converge in {result.iterations} iterations"
-                f"{self._budget_note(result)} (constraint residual {result.residual:.2e}, energy "
-                f"{result.energy:.6g}); the last iterate is in this exception's .result", result)
+            report(self.params["not_converged"],
+                   f"p2p method {self.name!r} did not converge in {result.iterations} iterations"
+                   f"{self._budget_note(result)} (constraint residual {result.residual:.2e}, "
+                   f"energy {result.energy:.6g}); the last iterate is in NotConverged.result",
+                   result)
         return result
 
     def _last_evaluation(self, points: np.ndarray, evaluate: Callable):

@@ -16,15 +16,14 @@ and scales s_i are either set by hand or fitted automatically (:class:`BBWLBS`).
 from __future__ import annotations
 
 import copy
-import warnings
 
 import igl
 import numpy as np
 
 from .._validate import as_real_array, integer
 from ..fem.mesh import checked_call
-from ..fem.solve import ConvergenceWarning, laplacian_and_mass
-from ..options import Option
+from ..fem.solve import laplacian_and_mass
+from ..options import NOT_CONVERGED, Derived, Option
 from .arap import DEFAULT_VERTICES, arap_energy
 from .base import Deformer, register
 from .fit import fit_similarity
@@ -33,9 +32,9 @@ from .mesh import HandleMesh, triangle_areas, vertices_option
 #: Relative KKT residual above which a point-handle BBW column is taken as not converged.
 #: coords.fem's 3e-9 (cage-vertex handles) flags libigl's converged point-handle weights:
 #: measured 7.0e-9 on shapes.bar at 5000 vertices with no iteration limit (the weights identical
-#: from max_iter = 50 on), against >= 6.9e-5 when stopped at max_iter = 10 (bar, L; 600-5000
-#: vertices).  A stop just short of the optimum can pass: bar at 2000 vertices, max_iter = 50
-#: gives 5.1e-9 with weights 1.7e-7 from the converged ones (2.7e-3 at max_iter = 10).
+#: from max_iterations = 50 on), against >= 6.9e-5 when stopped at max_iterations = 10 (bar, L; 600-5000
+#: vertices).  A stop just short of the optimum can pass: bar at 2000 vertices, max_iterations = 50
+#: gives 5.1e-9 with weights 1.7e-7 from the converged ones (2.7e-3 at max_iterations = 10).
 KKT_TOLERANCE = 3e-8
 #: Automatic rotation modes.
 AUTO_MODES = ("auto", "auto_scale")
@@ -56,18 +55,21 @@ def _rotations(value, name):
 
 
 def _scales(value, name):
-    """None or a 1-D sequence of finite positive scales (as a tuple)."""
-    if value is None:
-        return None
+    """A 1-D sequence of finite positive scales (as a tuple)."""
     scales = as_real_array(value, name)
     if (np.ndim(value) != 1 or scales.ndim != 1 or not np.isfinite(scales).all()
             or (scales <= 0).any()):
-        raise ValueError(f"{name} must be None or a 1-D array of finite numbers > 0 (one per "
+        raise ValueError(f"{name} must be a 1-D array of finite numbers > 0 (one per "
                          f"control point), got {np.asarray(value).tolist()!r}")
     return tuple(float(s) for s in scales)
 
 
-def point_handle_bbw(handle_mesh: HandleMesh, context: str, max_iter: int) -> np.ndarray:
+def _hand_set(rotations) -> bool:
+    return not isinstance(rotations, str)
+
+
+def point_handle_bbw(handle_mesh: HandleMesh, context: str,
+                     max_iterations: int) -> tuple[np.ndarray, str | None]:
     """Bounded biharmonic weights of point handles at the mesh vertices ``handle_mesh.handles``.
 
     ``igl.bbw`` (active set) minimises ``w_iᵀ Q w_i``, ``Q = L M⁻¹ L`` (cotangent Laplacian,
@@ -83,36 +85,34 @@ def point_handle_bbw(handle_mesh: HandleMesh, context: str, max_iter: int) -> np
     ----------
     handle_mesh : HandleMesh
     context : str
-    max_iter : int
+    max_iterations : int
         libigl's active-set iteration limit (>= 2).
 
     Returns
     -------
-    (n, b) float
+    weights : (n, b) float
         Rows sum to one; row ``handles[i]`` is e_i exactly.
-
-    Warns
-    -----
-    ConvergenceWarning
-        If a column violates its optimality conditions (libigl stopped at ``max_iter``).
+    failure : str or None
+        If a column violates its optimality conditions (libigl stopped at ``max_iterations``),
+        the message saying so (the deformer applies its ``not_converged`` policy).
     """
     mesh, h = handle_mesh.mesh, handle_mesh.handles
     b = len(h)
-    w = checked_call(context, f"libigl bbw (max_iter={max_iter})", igl.bbw, mesh.vertices,
-                     mesh.triangles, h, np.eye(b), max_iter=max_iter)
+    w = checked_call(context, f"libigl bbw (max_iterations={max_iterations})", igl.bbw,
+                     mesh.vertices, mesh.triangles, h, np.eye(b), max_iter=max_iterations)
     if not np.isfinite(w).all():
         raise RuntimeError(f"{context}: igl.bbw gave non-finite weights")
     residual = _kkt_residual(mesh, context, w, h)
+    failure = None
     if (residual > KKT_TOLERANCE).any():
-        warnings.warn(
-            f"{context}: libigl's active-set solver stopped at its iteration limit "
-            f"(max_iter={max_iter}) before converging for {(residual > KKT_TOLERANCE).sum()} "
-            f"of {b} handles (largest relative KKT residual {residual.max():.3g}); raise max_iter",
-            ConvergenceWarning, stacklevel=3)
+        failure = (f"{context}: libigl's active-set solver stopped at its iteration limit "
+                   f"(max_iterations={max_iterations}) before converging for "
+                   f"{(residual > KKT_TOLERANCE).sum()} of {b} handles (largest relative KKT "
+                   f"residual {residual.max():.3g}); raise max_iterations")
     w = np.clip(w, 0.0, None)  # the active set stops with weights down to -4e-10
     w = w / w.sum(axis=1, keepdims=True)
     w[h] = np.eye(b)
-    return w
+    return w, failure
 
 
 def _kkt_residual(mesh, context: str, w: np.ndarray, handles: np.ndarray) -> np.ndarray:
@@ -149,13 +149,16 @@ class BBWLBS(Deformer):
     ----------------
     vertices : int, default 2000
         Approximate number of mesh vertices.
-    max_iter : int, default 100
-        libigl's active-set iteration limit for the weights (a ConvergenceWarning if hit).
+    max_iterations : int, default 100
+        libigl's active-set iteration limit for the weights.
+    not_converged : {"raise", "warn"}, default "raise"
+        What weights stopped at ``max_iterations`` short of the optimum do
+        (:mod:`coords.convergence`; :class:`~coords.p2p.NotConverged` carries the deformer).
     rotations : "auto", "auto_scale" or (b,) angles, default "auto"
-    scales : None or (b,) positive numbers, default None
-        Only with hand-set angles (None: all 1).
-    fit_iterations : int, default 10
-        Refit rounds of the automatic rotations (0: the global fit only).
+    scales : (b,) positive numbers, default all 1
+        Only with hand-set angles.
+    refit_rounds : int, default 10
+        Only with automatic rotations: refit rounds (exactly that many; 0: the global fit only).
 
     Notes
     -----
@@ -168,7 +171,7 @@ class BBWLBS(Deformer):
     * ``rotations="auto"`` (``"auto_scale"``): **our reading**, not a statement from the paper
       (which we could not consult): a weighted Procrustes fit.  Start from the rotation
       (similarity) that best maps the control points onto the targets as a whole (least
-      squares; identity for b = 1); then ``fit_iterations`` times: deform the mesh by LBS,
+      squares; identity for b = 1); then ``refit_rounds`` times: deform the mesh by LBS,
       U = Σ_i w_i T_i V, and refit each handle's rotation (and, for "auto_scale", a uniform
       scale) as the best fit of the rest vertices about p_i to the deformed ones about q_i,
       weighted by w_i times the vertex's Voronoi area:
@@ -189,21 +192,31 @@ class BBWLBS(Deformer):
     name = "bbw_lbs"
     options = {
         "vertices": vertices_option(DEFAULT_VERTICES),
-        "max_iter": Option(100, lambda v, n: integer(v, n, minimum=2, maximum=100_000),
-                           "active-set iteration limit of igl.bbw"),
+        "max_iterations": Option(100, lambda v, n: integer(v, n, minimum=2, maximum=100_000),
+                                 "active-set iteration limit of igl.bbw"),
+        "not_converged": NOT_CONVERGED,
         "rotations": Option("auto", _rotations,
                             "'auto', 'auto_scale', or one angle per control point (radians)"),
-        "scales": Option(None, _scales, "None, or one scale > 0 per control point (hand-set "
-                                        "rotations only)"),
-        "fit_iterations": Option(10, lambda v, n: integer(v, n, minimum=0, maximum=10_000),
-                                 "refit rounds of the automatic rotations"),
+        "scales": Option(Derived(lambda deformer, params: (1.0,) * deformer.b, "1 per control point"),
+                         _scales, "one scale > 0 per control point",
+                         ("rotations", _hand_set), "hand-set rotations (an array of angles)"),
+        "refit_rounds": Option(10, lambda v, n: integer(v, n, minimum=0, maximum=10_000),
+                               "refit rounds of the automatic rotations",
+                               ("rotations", AUTO_MODES)),
+    }
+    renamed_options = {
+        "max_iter": "use max_iterations (the same active-set iteration limit)",
+        "fit_iterations": "use refit_rounds (the same count: exactly that many refits, not a limit)",
     }
 
-    def _precompute(self, vertices, max_iter, rotations, scales, fit_iterations):
+    def _precompute(self, vertices, max_iterations, not_converged, rotations, scales=None,
+                    refit_rounds=None):
         self._check_rotations(rotations, scales)
-        self.context = f"p2p method {self.name!r} (vertices={vertices}, max_iter={max_iter})"
+        self.context = (f"p2p method {self.name!r} (vertices={vertices}, "
+                        f"max_iterations={max_iterations})")
         self.handle_mesh = HandleMesh(self.cage, self.control_points, vertices, self.context)
-        self.weights = point_handle_bbw(self.handle_mesh, self.context, max_iter)
+        self.weights, self.convergence_failure = point_handle_bbw(
+            self.handle_mesh, self.context, max_iterations)
         self.areas = triangle_areas(self.handle_mesh.mesh)
         _, self.mass = laplacian_and_mass(self.handle_mesh.mesh, self.context)
         V = self.handle_mesh.vertices
@@ -215,14 +228,11 @@ class BBWLBS(Deformer):
 
     def _check_rotations(self, rotations, scales, name: str = "rotations") -> None:
         if isinstance(rotations, str):
-            if scales is not None:
-                raise ValueError(f"scales can only be set with hand-set rotations (an array of "
-                                 f"angles), not with rotations={rotations!r}")
             return
         if len(rotations) != self.b:
             raise ValueError(f"{name} must have one angle per control point: expected "
                              f"{self.b}, got {len(rotations)}")
-        if scales is not None and len(scales) != self.b:
+        if len(scales) != self.b:
             raise ValueError(f"scales must have one value per control point: expected {self.b}, "
                              f"got {len(scales)}")
 
@@ -241,10 +251,14 @@ class BBWLBS(Deformer):
         BBWLBS
             A new deformer (its own results; warm starts do not cross between the two).
         """
-        rotations, scales = _rotations(angles, "angles"), _scales(scales, "scales")
+        rotations = _rotations(angles, "angles")
+        if isinstance(rotations, str):
+            raise ValueError(f"angles must be an array of b angles in radians, got {angles!r}")
+        scales = (1.0,) * self.b if scales is None else _scales(scales, "scales")
         self._check_rotations(rotations, scales, "angles")
         other = copy.copy(self)
-        other.params = dict(self.params, rotations=rotations, scales=scales)
+        params = {k: v for k, v in self.params.items() if k not in ("rotations", "scales", "refit_rounds")}
+        other.params = dict(params, rotations=rotations, scales=scales)
         return other
 
     # ------------------------------------------------------------------ solve
@@ -258,16 +272,15 @@ class BBWLBS(Deformer):
 
     def _transforms(self, targets: np.ndarray):
         """(b,) complex a_i = s_i R_i and the number of refit rounds."""
-        rotations, scales = self.params["rotations"], self.params["scales"]
+        rotations = self.params["rotations"]
         if not isinstance(rotations, str):
-            s = np.ones(self.b) if scales is None else np.asarray(scales)
-            return s * np.exp(1j * np.asarray(rotations)), 0
+            return np.asarray(self.params["scales"]) * np.exp(1j * np.asarray(rotations)), 0
         with_scale = rotations == "auto_scale"
         # start: the global least-squares rotation (or similarity) of the control points onto
         # the targets, the identity when it is undetermined (one point, or μ = 0)
         a = np.full(self.b, fit_similarity(self.control_points, targets, with_scale).a)
         V = self.handle_mesh.vertices
-        for _ in range(self.params["fit_iterations"]):
+        for _ in range(self.params["refit_rounds"]):
             U = self._blend(a, targets, self.weights, V)
             moved = (U[:, 0, None] - targets[None, :, 0]) + 1j * (U[:, 1, None] - targets[None, :, 1])
             mu = (self._fit_weights * np.conj(self._offsets) * moved).sum(axis=0)
@@ -276,7 +289,7 @@ class BBWLBS(Deformer):
             fitted = mu / np.where(self._fit_norms > 0, self._fit_norms, 1.0) if with_scale \
                 else mu / np.where(size > 0, size, 1.0)
             a = np.where(size > 0, fitted, a)
-        return a, self.params["fit_iterations"]
+        return a, self.params["refit_rounds"]
 
     def _solve(self, targets, warm_start):
         a, rounds = self._transforms(targets)

@@ -5,7 +5,9 @@
 M complex.  At every point v the method fits the best transformation l_v of the control points
 onto their targets,
 
-    l_v = argmin Σ_i w_i(v) |l(p_i) − q_i|²,     w_i(v) = |p_i − v|^(−2α)      (Eq. 1-2)
+    l_v = argmin Σ_i w_i(v) |l(p_i) − q_i|²,     w_i(v) = |p_i − v|^(−2a)      (Eq. 1-2)
+
+(the paper's α, here a = ``weight_exponent``: α names the coordinates everywhere else)
 
 and maps v to l_v(v).  With p* = Σ w_i p_i / Σ w_i, q* likewise, p̂_i = p_i − p*, q̂_i = q_i − q*
 and μ = Σ_i w_i conj(p̂_i) q̂_i:
@@ -28,7 +30,7 @@ from .base import Deformer, register
 _CHUNK_VALUES = 1 << 21
 
 
-def mls_map(points: np.ndarray, p: np.ndarray, q: np.ndarray, alpha: float, rigid: bool,
+def mls_map(points: np.ndarray, p: np.ndarray, q: np.ndarray, weight_exponent: float, rigid: bool,
             tolerance: float, residuals: bool = False):
     """Evaluate the MLS deformation (and optionally its fitting residual) at points.
 
@@ -37,8 +39,8 @@ def mls_map(points: np.ndarray, p: np.ndarray, q: np.ndarray, alpha: float, rigi
     points : (N, 2) float
     p, q : (b, 2) float
         Control points and targets.
-    alpha : float
-        Weight exponent, w_i = |p_i − v|^(−2α).
+    weight_exponent : float
+        a in w_i = |p_i − v|^(−2a) (the paper's α).
     rigid : bool
         Rigid (M = μ/|μ|) instead of similarity (M = μ/Σ w|p̂|²) fits.
     tolerance : float
@@ -46,7 +48,7 @@ def mls_map(points: np.ndarray, p: np.ndarray, q: np.ndarray, alpha: float, rigi
         w_i is infinite there; the formula's limit is q_i).
     residuals : bool
         Also return the MLS objective Σ_i w_i(v) |l_v(p_i) − q_i|² at each point (with the
-        unnormalised weights |p_i − v|^(−2α); infinite-weight points get 0).
+        unnormalised weights |p_i − v|^(−2a); infinite-weight points get 0).
 
     Returns
     -------
@@ -72,7 +74,7 @@ def mls_map(points: np.ndarray, p: np.ndarray, q: np.ndarray, alpha: float, rigi
         # Weights divided by the largest one (of the nearest control point): the fits are
         # homogeneous in w, and this keeps them finite arbitrarily close to a control point.
         scale = np.where(hit, 1.0, nearest)
-        w = (scale[:, None] / np.where(d2 > 0, d2, 1.0)) ** alpha
+        w = (scale[:, None] / np.where(d2 > 0, d2, 1.0)) ** weight_exponent
         rows = np.flatnonzero(hit)
         closest = np.argmin(d2[rows], axis=1)
         w[rows] = 0.0
@@ -96,9 +98,9 @@ def mls_map(points: np.ndarray, p: np.ndarray, q: np.ndarray, alpha: float, rigi
         images[start:start + step, 1] = f.imag
         if residuals:
             fit = np.abs(p_hat * M[:, None] - q_hat) ** 2  # |l_v(p_i) − q_i|², (k, b)
-            # back to the unnormalised weights |p_i − v|^(−2α) = w / scale^α
+            # back to the unnormalised weights |p_i − v|^(−2a) = w / scale^a
             objective[start:start + step] = np.where(
-                hit, 0.0, (w * fit).sum(axis=1) / np.where(hit, 1.0, scale) ** alpha)
+                hit, 0.0, (w * fit).sum(axis=1) / np.where(hit, 1.0, scale) ** weight_exponent)
     return (images, objective) if residuals else images
 
 
@@ -106,20 +108,23 @@ class _MLS(Deformer):
     """Shared by the rigid and similarity variants (``rigid`` class attribute)."""
 
     rigid = False
-    options = {"alpha": Option(1.0, positive_real, "weight exponent: w_i = |p_i - v|^(-2 alpha)")}
+    options = {"weight_exponent": Option(1.0, positive_real,
+                                         "a in the weights w_i = |p_i - v|^(-2a) (the paper's alpha)")}
+    renamed_options = {"alpha": "use weight_exponent (the paper's alpha in w_i = |p_i - v|^(-2 alpha); "
+                                "alpha names the coordinates elsewhere)"}
 
-    def _precompute(self, alpha):
+    def _precompute(self, weight_exponent):
         # nothing mesh-like to prepare: the map is closed-form; the exact-hit radius only
         self.tolerance = self.cage.tolerance
 
     def _solve(self, targets, warm_start):
-        p, alpha = self.control_points, self.params["alpha"]
+        p, exponent = self.control_points, self.params["weight_exponent"]
         rigid, tol = self.rigid, self.tolerance
 
         def mapper(points):
-            return mls_map(points, p, targets, alpha, rigid, tol)
+            return mls_map(points, p, targets, exponent, rigid, tol)
 
-        _, objective = mls_map(self.cage.vertices, p, targets, alpha, rigid, tol, residuals=True)
+        _, objective = mls_map(self.cage.vertices, p, targets, exponent, rigid, tol, residuals=True)
         residual = float(np.abs(mapper(p) - targets).max())
         return {"residual": residual, "energy": float(objective.sum()), "iterations": 1,
                 "converged": True, "_mapper": mapper}
@@ -134,8 +139,8 @@ class MLSRigid(_MLS):
 
     Other Parameters
     ----------------
-    alpha : float, default 1
-        Weight exponent: w_i(v) = |p_i − v|^(−2α) (Eq. 2's α).
+    weight_exponent : float, default 1
+        a in w_i(v) = |p_i − v|^(−2a) (Eq. 2's α).
 
     Notes
     -----
@@ -162,8 +167,8 @@ class MLSSimilarity(_MLS):
 
     Other Parameters
     ----------------
-    alpha : float, default 1
-        Weight exponent: w_i(v) = |p_i − v|^(−2α).
+    weight_exponent : float, default 1
+        a in w_i(v) = |p_i − v|^(−2a) (Eq. 2's α).
 
     Notes
     -----

@@ -30,7 +30,7 @@ import scipy.linalg as sla
 from threadpoolctl import ThreadpoolController
 
 from .._validate import integer
-from ..options import Option
+from ..options import NOT_CONVERGED, Derived, Option
 from ..scheme import Scheme, make as make_scheme
 from .base import Deformer, register
 from .fit import fit_similarity
@@ -82,6 +82,12 @@ def _iterations(value, name):
     return integer(value, name, minimum=1, maximum=10_000)
 
 
+#: The ``samples`` option of the methods that sample the boundary (``thickness``, ``vhm``).
+SAMPLES = Option(Derived(lambda deformer, params: SAMPLES_PER_EDGE * deformer.cage.m,
+                         f"{SAMPLES_PER_EDGE} x the number of edges"),
+                 lambda v, n: integer(v, n, minimum=1), "boundary samples (at least one per edge)")
+
+
 @register
 class ThicknessPreserving(Deformer):
     """Thickness-preserving deformation (paper Sec. 5.4): module docstring for the energy
@@ -92,14 +98,16 @@ class ThicknessPreserving(Deformer):
     scheme : str or Scheme, default "biharmonic_bem"
         A Hermite scheme (with β) that provides second derivatives, by name (built on the
         cage with its defaults) or already built on the same cage.
-    samples : int or None, default None
+    samples : int, default ``SAMPLES_PER_EDGE`` × m
         Number of boundary samples of Eq. (22), at least one per cage edge (the count per edge
-        is rounded, so the total can differ slightly); None: ``SAMPLES_PER_EDGE`` per edge on
-        average.
+        is rounded, so the total can differ slightly).
     max_iterations : int, default 100
         SQP iterations allowed to each continuation step (a warm start is one step); a step
-        that does not converge within them is retried as a shorter step, and
-        :class:`~coords.p2p.NotConverged` is raised once the step cannot be shortened.
+        that does not converge within them is retried as a shorter step, and the
+        ``not_converged`` policy applies once the step cannot be shortened.
+    not_converged : {"raise", "warn"}, default "raise"
+        :class:`~coords.p2p.NotConverged` (carrying the last iterate) or a warning
+        (:mod:`coords.convergence`).
     min_edge_ratio : float in [0, 1), default 0.1
         The edge-collapse guard (below); 0 switches it off.
 
@@ -150,14 +158,14 @@ class ThicknessPreserving(Deformer):
     cage_based = True
     options = {
         "scheme": Option("biharmonic_bem", _scheme_option, "Hermite scheme (name or built)"),
-        "samples": Option(None, lambda v, n: None if v is None else integer(v, n, minimum=1),
-                          "boundary samples of Eq. (22)"),
-        "max_iterations": Option(100, _iterations, "Gauss-Newton iteration limit"),
+        "samples": SAMPLES,
+        "max_iterations": Option(100, _iterations, "Gauss-Newton iteration limit per continuation step"),
         "min_edge_ratio": Option(0.1, _ratio, "edges shorter than this fraction of their rest "
                                  "length are penalised (0: never)"),
+        "not_converged": NOT_CONVERGED,
     }
 
-    def _precompute(self, scheme, samples, max_iterations, min_edge_ratio):
+    def _precompute(self, scheme, samples, max_iterations, min_edge_ratio, not_converged):
         cage = self.cage
         if self.b > cage.m:
             raise ValueError(f"control_points: thickness takes at most one control point per "
@@ -459,16 +467,14 @@ class ThicknessPreserving(Deformer):
         return self._last_evaluation(points, self.scheme)
 
 
-def sample_count(cage, samples) -> int:
-    """Total boundary samples for the ``samples`` option (None: ``SAMPLES_PER_EDGE`` per edge).
+def sample_count(cage, samples: int) -> int:
+    """Total boundary samples for the ``samples`` option, checked against the cage.
 
     Raises
     ------
     ValueError
         If ``samples`` is below ``cage.m``: every edge gets at least one sample.
     """
-    if samples is None:
-        return SAMPLES_PER_EDGE * cage.m
     if samples < cage.m:
         raise ValueError(f"samples must be >= {cage.m} (one per edge of this {cage.m}-edge cage), "
                          f"got {samples}")

@@ -21,11 +21,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validate import integer
-from ..options import Option
 from ..schemes.green import cauchy_coordinates
 from .base import Deformer, register
-from .thickness import _uniform_samples, sample_count
+from .thickness import SAMPLES, _uniform_samples, sample_count
 
 #: Tikhonov weight toward the source cage, relative to the energy matrix's mean diagonal.
 DAMPING = 1e-10
@@ -49,9 +47,8 @@ class VariationalHolomorphic(Deformer):
 
     Other Parameters
     ----------------
-    samples : int or None, default None
-        Boundary samples of the energy, at least one per cage edge; None:
-        :data:`~coords.p2p.thickness.SAMPLES_PER_EDGE` per edge on average.
+    samples : int, default :data:`~coords.p2p.thickness.SAMPLES_PER_EDGE` × m
+        Boundary samples of the energy, at least one per cage edge.
 
     Notes
     -----
@@ -62,8 +59,7 @@ class VariationalHolomorphic(Deformer):
     name = "vhm"
     cage_based = True
     options = {
-        "samples": Option(None, lambda v, n: None if v is None else integer(v, n, minimum=1),
-                          "boundary samples of the energy"),
+        "samples": SAMPLES,
     }
 
     def _precompute(self, samples):

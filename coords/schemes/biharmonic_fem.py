@@ -27,7 +27,7 @@ class BiharmonicFEM(FEMScheme):
 
     Other Parameters
     ----------------
-    max_area, grading
+    max_triangle_area, grading
         The mesh options of :class:`coords.fem.FEMScheme`, grading 0.75 by default.  The subtracted
         σ removes the vertex singularities of the data, not the wedge modes of reflex corners, so
         the default stays: at 97 points 0.1-0.35 from the L's reflex corner the error (α and
@@ -84,10 +84,10 @@ class BiharmonicFEM(FEMScheme):
                         "'clamped' (α, β) or 'natural' (α only, = igl.harmonic k=2)"),
         singular=SINGULAR)
 
-    def _precompute(self, max_area, grading, boundary, singular):
+    def _precompute(self, max_triangle_area, grading, boundary, singular):
         if boundary == "natural":  # libigl's weights: never subtracted
             singular = self.params["singular"] = "none"
-        super()._precompute(max_area, grading, boundary=boundary, singular=singular)
+        super()._precompute(max_triangle_area, grading, boundary=boundary, singular=singular)
 
     def _solve(self, mesh, boundary, singular):
         clamped = boundary == "clamped"

@@ -30,7 +30,7 @@ class BiharmonicPlate(FEMScheme):
 
     Other Parameters
     ----------------
-    max_area, grading
+    max_triangle_area, grading
         The mesh options of :class:`coords.fem.FEMScheme`, grading 0.75 by default.  The subtracted
         σ removes the vertex singularities of the data, not the wedge modes of reflex corners, so
         the default stays: at 97 points 0.1-0.35 from the L's reflex corner the error (against

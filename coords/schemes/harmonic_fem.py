@@ -15,13 +15,13 @@ class HarmonicFEM(FEMScheme):
     """Harmonic coordinates h_j: ``Δh_j = 0`` inside, ``h_j`` = hat function j on the boundary.
 
     Joshi, Meyer, DeRose, Green, Sanocki 2007, "Harmonic coordinates for character
-    articulation", discretised with P1 elements on a Triangle quality mesh (``max_area``, 30°
+    articulation", discretised with P1 elements on a Triangle quality mesh (``max_triangle_area``, 30°
     minimum angle, graded toward the cage vertices) and solved by ``igl.harmonic`` (k = 1),
     with the hat functions prescribed at every boundary mesh vertex.
 
     Other Parameters
     ----------------
-    max_area, grading
+    max_triangle_area, grading
         The mesh options of :class:`coords.fem.FEMScheme`, grading 0.75 by default.  Against a
         converged P2 reference at 97 points 0.1-0.35 from the L's reflex corner the error is 1.5e-2
         ungraded (3196 triangles), 3.5e-3 with 0.5 (3982), 1.3e-3 with 0.75 (5798)

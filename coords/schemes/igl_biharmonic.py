@@ -30,7 +30,7 @@ class IglBiharmonic(FEMScheme):
 
     Other Parameters
     ----------------
-    max_area, grading
+    max_triangle_area, grading
         The mesh options of :class:`coords.fem.FEMScheme`; no grading by default.
 
     Notes
