@@ -10,6 +10,7 @@ import coords
 from coords import shapes
 from coords.bem.kernels import basis_functions, basis_values, edge_integrals, value_scratch
 from coords.bem import consistent, subdivision
+from coords.bem.scheme import default_subedge_length
 from coords.compare.bem_accuracy import edge_residuals as hermite_residuals
 from conftest import interior_points
 
@@ -316,7 +317,8 @@ def biharmonic_test_function(p):
     return f, g
 
 
-@pytest.mark.parametrize("options", [{"virtual_vertices": 0}, {"formulation": "paper", "virtual_vertices": 0}],
+@pytest.mark.parametrize("options", [{"min_subedges_per_edge": 1},
+                                     {"formulation": "paper", "virtual_vertices_per_edge": 0}],
                          ids=["consistent", "paper"])
 @pytest.mark.parametrize("cage_name", ["square", "l_shape", "star"])
 def test_convergence_to_exact_biharmonic_solution(cage_name, options):
@@ -338,7 +340,8 @@ def test_convergence_to_exact_biharmonic_solution(cage_name, options):
     assert rate >= 1.8, (errors, rate)
 
 
-@pytest.mark.parametrize("options", [{"virtual_vertices": 0}, {"formulation": "paper", "virtual_vertices": 0}],
+@pytest.mark.parametrize("options", [{"min_subedges_per_edge": 1},
+                                     {"formulation": "paper", "virtual_vertices_per_edge": 0}],
                          ids=["consistent", "paper"])
 def test_harmonic_bem_converges_to_exact_harmonic_function(options):
     base = coords.Cage(shapes.star() * 0.6)
@@ -359,8 +362,14 @@ def test_harmonic_bem_converges_to_exact_harmonic_function(options):
 # --cages square l_shape star comb pants): |e|·|∂α/∂n| 3.4e-4, 3.3e-4, 8.8e-4, 5.7e-3, 2.4e-3,
 # |∂β/∂n - δ| <= 8.7e-4, |α - hat| <= 1.9e-4, |β|/|e| <= 1.5e-4.
 HERMITE_TARGETS = {"alpha_hat": 5e-3, "beta": 2e-3, "dalpha_dn": 0.02, "dbeta_dn": 0.02}
-#: (subedge_length, gap_factor): twice the default sub-edge length and gap factor, then the defaults.
-HERMITE_LEVELS = ((0.12, 0.2), (0.06, 0.1))
+#: (multiple of the default max_subedge_length, gap_factor): twice the default sub-edge length
+#: and gap factor, then the defaults.
+HERMITE_LEVELS = ((2.0, 0.2), (1.0, 0.1))
+
+
+def subedge(cage, factor: float) -> float:
+    """``factor`` times the default ``max_subedge_length`` of ``cage`` (0.06 of its radius)."""
+    return factor * default_subedge_length(coords.as_cage(cage))
 
 
 @pytest.mark.parametrize("cage_name", ["square", "l_shape", "star", "comb", "pants"])
@@ -372,8 +381,8 @@ def test_hermite_conditions_converge_on_the_edges(cage_name):
     of alpha_hat/beta/dalpha_dn/dbeta_dn: square 3.1/3.2/1.7/1.7, L 1.3/2.3/1.5/1.1, star
     1.1/2.3/1.2/1.2, comb 1.4/1.3/2.1/2.1, pants 0.93/3.3/2.1/4.7."""
     cage = shapes.builtin(cage_name)
-    levels = [hermite_residuals(coords.make("biharmonic_bem", cage, subedge_length=h, gap_factor=g))
-              for h, g in HERMITE_LEVELS]
+    levels = [hermite_residuals(coords.make("biharmonic_bem", cage, max_subedge_length=subedge(cage, h),
+                                            gap_factor=g)) for h, g in HERMITE_LEVELS]
     rates = {key: np.log2(levels[0][key] / levels[1][key]) for key in levels[0]}
     assert min(rates.values()) >= 0.8, (rates, levels)
     for key, target in HERMITE_TARGETS.items():
@@ -384,7 +393,7 @@ def test_hermite_conditions_converge_on_the_edges(cage_name):
 def test_harmonic_bem_edge_error_and_negativity_converge(cage_name):
     """harmonic_bem meets the hat functions on the edges and α >= 0 (true harmonic coordinates
     are non-negative) only up to its discretisation error, so both defects must fall under
-    refinement: from sub-edge length 0.12 to 0.03 (gap factor 0.2 to 0.05) max |α - hat| on
+    refinement: from twice to half the default sub-edge length (gap factor 0.2 to 0.05) max |α - hat| on
     the edges falls at a rate >= 1 and the negative part of α at interior points too.
     Measured by this loop: edge error 1.9e-4/1.3e-3/2.7e-4/5.5e-4/4.6e-3 -> 2.6e-5/6.6e-5/
     1.7e-5/4.8e-5/1.7e-4 (square, L, star, comb, pants; rates 1.4-2.4); min α -7.9e-4 (L),
@@ -394,8 +403,8 @@ def test_harmonic_bem_edge_error_and_negativity_converge(cage_name):
     pts, edge, t = cage.edge_points([0.1, 0.3, 0.5, 0.7, 0.9])
     inner = interior_points(cage, 2000, seed=1)
     edge_errors, negative = [], []
-    for h, g in ((0.12, 0.2), (0.03, 0.05)):
-        scheme = coords.make("harmonic_bem", cage, subedge_length=h, gap_factor=g)
+    for h, g in ((2.0, 0.2), (0.5, 0.05)):
+        scheme = coords.make("harmonic_bem", cage, max_subedge_length=subedge(cage, h), gap_factor=g)
         edge_errors.append(np.abs(scheme(pts).alpha - cage.hat_functions(edge, t)).max())
         negative.append(max(0.0, -scheme(inner).alpha.min()))
     assert np.log(edge_errors[0] / edge_errors[1]) / np.log(4) >= 1, edge_errors
@@ -417,7 +426,7 @@ def test_harmonic_bem_paper_formulation_edge_error_is_large_and_falls_slowly(cag
     inner = interior_points(cage, 2000, seed=1)
     errors, lowest = [], []
     for k in (3, 12):
-        scheme = coords.make("harmonic_bem", cage, formulation="paper", virtual_vertices=k)
+        scheme = coords.make("harmonic_bem", cage, formulation="paper", virtual_vertices_per_edge=k)
         errors.append(np.abs(scheme(pts).alpha - cage.hat_functions(edge, t)).max())
         lowest.append(scheme(inner).alpha.min())
     assert errors[0] > 0.05, errors
@@ -441,7 +450,7 @@ def test_paper_formulation_is_the_two_stage_solve_of_section_4_3():
     ζ = φ_BH + ψ_BH A (paper Eqs. 17-19), followed by the Lagrange recombination; rebuilt
     here from the kernels with numpy's pinv."""
     cage = coords.Cage(shapes.l_shape())
-    scheme = coords.make("biharmonic_bem", cage, formulation="paper", virtual_vertices=1)
+    scheme = coords.make("biharmonic_bem", cage, formulation="paper", virtual_vertices_per_edge=1)
     system = scheme.system
     refined = system.refined
     n, m = refined.m, cage.m
@@ -485,19 +494,20 @@ def test_error_falls_with_the_sub_edge_length():
     """The consistent formulation converges under boundary refinement, against the L's
     accurate Morley-σ reference (estimate 3.4e-5 at these points), at gap_factor 0.2.
     Measured by this loop (points 8% inside; the lists are printed on failure): α
-    2.4e-4, 6.0e-5 for subedge_length 0.24, 0.12 (rate 2.0), then at the reference's level
-    (4.3e-5, 3.2e-5); β/diameter 8.6e-5, 2.0e-5, 5.4e-6 for 0.24, 0.12, 0.06 (rates 2.1, 1.9)."""
+    2.4e-4, 6.0e-5 for 4 and 2 times the default sub-edge length (rate 2.0), then at the
+    reference's level (4.3e-5, 3.2e-5); β/diameter 8.6e-5, 2.0e-5, 5.4e-6 for 4, 2, 1 times
+    (rates 2.1, 1.9)."""
     from coords.compare.reference import clamped_plate_reference
 
     cage = coords.Cage(shapes.l_shape())
     pts = interior_points(cage, 120, seed=9, margin=0.08 * cage.diameter)
     ref = clamped_plate_reference(cage, pts)
     assert ref.error <= 5e-5
-    lengths = np.array([0.24, 0.12, 0.06, 0.03])
+    lengths = subedge(cage, 1.0) * np.array([4.0, 2.0, 1.0, 0.5])
     alpha, beta = [], []
     for h in lengths:
         # gap_factor 0.2: at the default (0.1) the gap rule already refines the coarse levels
-        res = coords.make("biharmonic_bem", cage, subedge_length=float(h), gap_factor=0.2)(pts)
+        res = coords.make("biharmonic_bem", cage, max_subedge_length=float(h), gap_factor=0.2)(pts)
         alpha.append(np.abs(res.alpha - ref.alpha).max())
         beta.append(np.abs(res.beta - ref.beta).max() / cage.diameter)
     # rates where the BEM error is well above the reference's
@@ -517,7 +527,8 @@ def test_more_collocation_points_change_less_than_the_discretisation_error(optio
     7.6e-3 vs 5.5e-2 (on the comb 5.6e-5 vs 2.8e-4 and 2.1e-2 vs 1.1e-1)."""
     cage = coords.Cage(shapes.l_shape())
     pts = interior_points(cage, 300, seed=9)
-    accurate = coords.make("biharmonic_bem", cage, subedge_length=0.03, gap_factor=0.05)(pts).alpha
+    accurate = coords.make("biharmonic_bem", cage, max_subedge_length=subedge(cage, 0.5),
+                           gap_factor=0.05)(pts).alpha
     one = coords.make("biharmonic_bem", cage, collocation=1, **options)
     three = coords.make("biharmonic_bem", cage, collocation=3, **options)
     a1, a3 = one(pts).alpha, three(pts).alpha
@@ -531,7 +542,7 @@ def test_more_collocation_points_change_less_than_the_discretisation_error(optio
 
 
 def test_derivatives_refused_at_virtual_vertices():
-    scheme = coords.make("biharmonic_bem", shapes.square(), formulation="paper", virtual_vertices=1)
+    scheme = coords.make("biharmonic_bem", shapes.square(), formulation="paper", virtual_vertices_per_edge=1)
     with pytest.raises(ValueError, match="not defined at the virtual vertices"):
         scheme([[0.5, 0.0]], derivatives=1)
     # values there are fine: continuous, the limit from inside and along the edge (the
@@ -553,10 +564,10 @@ def test_derivatives_refused_at_cage_vertices():
 
 @pytest.mark.parametrize("option,value,error,match", [
     ("formulation", "pinv", ValueError, "formulation must be one of 'consistent', 'paper'"),
-    ("virtual_vertices", -1, ValueError, "virtual_vertices must be >= 0"),
-    ("virtual_vertices", 2.5, TypeError, "virtual_vertices must be an integer"),
-    ("subedge_length", 0.0, ValueError, "subedge_length must be a finite number > 0"),
-    ("subedge_length", "long", TypeError, "subedge_length must be a real number"),
+    ("min_subedges_per_edge", 0, ValueError, "min_subedges_per_edge must be >= 1"),
+    ("min_subedges_per_edge", 2.5, TypeError, "min_subedges_per_edge must be an integer"),
+    ("max_subedge_length", 0.0, ValueError, "max_subedge_length must be a finite number > 0"),
+    ("max_subedge_length", "long", TypeError, "max_subedge_length must be a real number"),
     ("gap_factor", -1.0, ValueError, "gap_factor must be a finite number > 0"),
     ("collocation", 0, ValueError, "collocation must be >= 1"),
     ("collocation", True, TypeError, "collocation must be an integer"),
@@ -566,10 +577,25 @@ def test_option_validation(option, value, error, match):
         coords.make("biharmonic_bem", shapes.square(), **{option: value})
 
 
-@pytest.mark.parametrize("option", ["subedge_length", "gap_factor"])
+@pytest.mark.parametrize("option", ["max_subedge_length", "gap_factor", "min_subedges_per_edge"])
 def test_consistent_only_options_are_refused_with_the_paper_formulation(option):
-    with pytest.raises(ValueError, match=f"{option} applies only to formulation='consistent'"):
-        coords.make("biharmonic_bem", shapes.square(), formulation="paper", **{option: 0.1})
+    with pytest.raises(ValueError, match=f"{option} applies only to formulation='consistent'; "
+                                         f"scheme 'biharmonic_bem' has formulation='paper', which "
+                                         f"takes formulation, virtual_vertices_per_edge, collocation"):
+        coords.make("biharmonic_bem", shapes.square(), formulation="paper", **{option: 1})
+
+
+def test_paper_only_options_are_refused_with_the_consistent_formulation():
+    with pytest.raises(ValueError, match="virtual_vertices_per_edge applies only to formulation='paper'; "
+                                         "scheme 'harmonic_bem' has formulation='consistent', which "
+                                         "takes formulation, max_subedge_length, gap_factor, "
+                                         "min_subedges_per_edge, collocation"):
+        coords.make("harmonic_bem", shapes.square(), virtual_vertices_per_edge=3)
+
+
+def test_paper_validation_of_its_virtual_vertices():
+    with pytest.raises(ValueError, match="virtual_vertices_per_edge must be >= 0"):
+        coords.make("biharmonic_bem", shapes.square(), formulation="paper", virtual_vertices_per_edge=-1)
 
 
 @pytest.mark.parametrize("options", FORMULATIONS, ids=["consistent", "paper"])

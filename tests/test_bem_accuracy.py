@@ -170,18 +170,21 @@ def test_normal_derivatives_on_the_edges_of_random_polygons(seed, m):
 
 @pytest.mark.xfail(strict=True, reason=(
     "on random polygons the Hermite residuals are not (yet) discretisation errors that "
-    "refinement removes: random 8-gon (seed 0), subedge_length/gap_factor 0.12/0.2 -> 0.06/0.1 "
-    "-> 0.03/0.05: |e|·|∂α/∂n| 6.2e-2, 4.8e-2, 2.2e-2 (rate 0.37 then 1.1), |∂β/∂n - δ| "
-    "5.7e-2, 3.8e-2, 5.9e-3; the 16-, 24- and 12-gons (seeds 1-3) do not fall at all from "
-    "0.06 to 0.03 (|e|·|∂α/∂n| 2.0e-2 -> 4.1e-2, 1.9e-2 -> 3.0e-2, 4.7e-2 -> 3.8e-2), unlike "
+    "refinement removes: random 8-gon (seed 0), sub-edge length 2, 1, 1/2 x the default with "
+    "gap_factor 0.2, 0.1, 0.05: |e|·|∂α/∂n| 6.2e-2, 4.8e-2, 2.2e-2 (rate 0.37 then 1.1), "
+    "|∂β/∂n - δ| 5.7e-2, 3.8e-2, 5.9e-3; the 16-, 24- and 12-gons (seeds 1-3) do not fall at all "
+    "from 1 to 1/2 x the default (|e|·|∂α/∂n| 2.0e-2 -> 4.1e-2, 1.9e-2 -> 3.0e-2, 4.7e-2 -> 3.8e-2), unlike "
     "the built-in cages (test_bem.py::test_hermite_conditions_converge_on_the_edges)"))
 def test_normal_derivative_residuals_converge_on_a_random_polygon():
     """The rule the built-in cages meet: halving the sub-edge length and the gap factor
     shrinks every Hermite residual at a rate >= 0.8.  MEASURED_NEUMANN above is the shortfall
     at the defaults while this does not hold."""
+    from coords.bem.scheme import default_subedge_length
+
     vertices = first_well_shaped(0, 8, 0.02, 8.0)
-    levels = [hermite_residuals(coords.make("biharmonic_bem", vertices, subedge_length=h, gap_factor=g))
-              for h, g in ((0.12, 0.2), (0.06, 0.1))]
+    h0 = default_subedge_length(coords.Cage(vertices))
+    levels = [hermite_residuals(coords.make("biharmonic_bem", vertices, max_subedge_length=f * h0,
+                                            gap_factor=g)) for f, g in ((2.0, 0.2), (1.0, 0.1))]
     rates = {key: np.log2(levels[0][key] / levels[1][key]) for key in levels[0]}
     assert min(rates.values()) >= 0.8, (rates, levels)
 
@@ -216,8 +219,9 @@ def test_smooth_data_study_measures_the_data_not_the_solver():
     solution = reference.alpha @ f + reference.beta @ d
     assert reference.error <= 1e-4 and np.abs(solution - exact(pts)).max() > 0.05
     h = float(cage.edge_lengths.max())
-    consistent = coords.make("biharmonic_bem", cage, virtual_vertices=0,
-                             subedge_length=1.001 * h / cage.radius)(pts).interpolate(f, d)
-    paper = coords.make("biharmonic_bem", cage, formulation="paper", virtual_vertices=0)(pts).interpolate(f, d)
+    consistent = coords.make("biharmonic_bem", cage, min_subedges_per_edge=1,
+                             max_subedge_length=1.001 * h / cage.diameter)(pts).interpolate(f, d)
+    paper = coords.make("biharmonic_bem", cage, formulation="paper",
+                        virtual_vertices_per_edge=0)(pts).interpolate(f, d)
     assert np.abs(consistent - solution).max() <= 3e-3
     assert np.abs(paper - solution).max() >= 10 * np.abs(consistent - solution).max()

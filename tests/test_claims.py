@@ -15,7 +15,7 @@ from coords.experiments._common import off_virtual_vertices
 COMMITTED = Path(__file__).resolve().parent.parent / "paper_figs"
 
 
-def _smooth_residual(cage, subedge_length):
+def _smooth_residual(cage, max_subedge_length):
     """max |∂f/∂n - d| at three points of every edge for f = x e^x cos y (hermite_properties)."""
     def grad(p):
         x, y = p[:, 0], p[:, 1]
@@ -24,7 +24,7 @@ def _smooth_residual(cage, subedge_length):
 
     d = cage.normal_derivative_data(grad, 8)
     f = cage.vertices[:, 0] * np.exp(cage.vertices[:, 0]) * np.cos(cage.vertices[:, 1])
-    scheme = coords.make("biharmonic_bem", cage, subedge_length=subedge_length)
+    scheme = coords.make("biharmonic_bem", cage, max_subedge_length=max_subedge_length)
     pts, edge, t = cage.edge_points([0.3, 0.513, 0.7])
     keep = off_virtual_vertices([scheme], edge, t)
     pts, edge = pts[keep], edge[keep]
@@ -38,7 +38,7 @@ def test_smooth_data_residual_falls_with_the_subedge_length_on_a_fixed_cage():
     on a fixed cage (the 16-edge square) it falls with the sub-edge length, by more than 2x per
     halving (measured 2.7e-3, 1.0e-3, 3.7e-4)."""
     cage = coords.Cage(coords.Cage(shapes.square()).refine(3).cage.vertices)
-    residuals = [_smooth_residual(cage, s) for s in (0.06, 0.03, 0.015)]
+    residuals = [_smooth_residual(cage, s) for s in (0.03, 0.015, 0.0075)]  # of the diameter
     assert residuals[0] > 2 * residuals[1] > 4 * residuals[2]
 
 

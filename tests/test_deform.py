@@ -274,8 +274,10 @@ def test_ahap_energies_under_refinement_on_the_square_to_diamond():
     cage = coords.Cage(SOURCE)
     d1 = orthogonal_derivatives(cage, TARGET)
     eq20, regular = [], []
-    for length in (0.12, 0.06):
-        scheme = coords.make("biharmonic_bem", cage, subedge_length=length)
+    from coords.bem.scheme import default_subedge_length
+
+    for factor in (2.0, 1.0):  # twice the default sub-edge length, then the default
+        scheme = coords.make("biharmonic_bem", cage, max_subedge_length=factor * default_subedge_length(cage))
         LB, LC = scheme.laplacian_operator()
         eq20.append(float(((LB @ TARGET + LC @ d1) ** 2).sum()))
         A, b, _ = ahap_system(scheme, TARGET, "regular")

@@ -131,7 +131,7 @@ def test_refinement_brings_fem_closer_to_bem():
     """FEM and BEM coordinates agree better as both are refined (interior points of the square).
 
     Measured (max over 400 points at least 0.1 diameters inside; BEM virtual vertices 3, 7,
-    15, 31 with FEM max_area = area/250, /1000, /4000, /16000): biharmonic α 2.7e-2, 1.2e-2,
+    15, 31 with FEM triangle areas at most area/250, /1000, /4000, /16000): biharmonic α 2.7e-2, 1.2e-2,
     1.1e-2, 8.4e-3; β/diameter 1.7e-2, 1.2e-2, 9.8e-3, 7.8e-3; harmonic 2.2e-3, 4.3e-4,
     1.3e-4, 2.3e-5.  The FEM alone converges at O(h²) (biharmonic α 1.7e-3, 5.0e-4, 1.2e-4
     against area/64000 at area/500, /2000, /8000); the biharmonic BEM, whose hat data are
@@ -141,10 +141,11 @@ def test_refinement_brings_fem_closer_to_bem():
     pts = interior_points(cage, 400, seed=7, margin=0.1 * cage.diameter)
     diffs = []
     for virtual, fraction in [(3, 250), (15, 4000)]:
-        bem = coords.make("biharmonic_bem", cage, virtual_vertices=virtual)(pts)
-        fem_ = coords.make("biharmonic_fem", cage, max_area=cage.area / fraction)(pts)
-        hbem = coords.make("harmonic_bem", cage, virtual_vertices=virtual)(pts)
-        hfem = coords.make("harmonic_fem", cage, max_area=cage.area / fraction)(pts)
+        area = cage.area / fraction / cage.diameter**2
+        bem = coords.make("biharmonic_bem", cage, min_subedges_per_edge=virtual + 1)(pts)
+        fem_ = coords.make("biharmonic_fem", cage, max_triangle_area=area)(pts)
+        hbem = coords.make("harmonic_bem", cage, min_subedges_per_edge=virtual + 1)(pts)
+        hfem = coords.make("harmonic_fem", cage, max_triangle_area=area)(pts)
         diffs.append((np.abs(fem_.alpha - bem.alpha).max(),
                       np.abs(fem_.beta - bem.beta).max() / cage.diameter,
                       np.abs(hfem.alpha - hbem.alpha).max()))
@@ -157,7 +158,7 @@ def test_refinement_brings_fem_closer_to_bem():
 def test_harmonic_fem_matches_harmonic_bem_away_from_corners(built):
     scheme = built("harmonic_fem", "square")
     pts = interior_points(scheme.cage, 200, seed=8, margin=0.1 * scheme.cage.diameter)
-    bem = coords.make("harmonic_bem", scheme.cage, virtual_vertices=15)(pts)
+    bem = coords.make("harmonic_bem", scheme.cage, min_subedges_per_edge=16)(pts)
     assert np.abs(scheme(pts).alpha - bem.alpha).max() < 5e-4
 
 
@@ -343,7 +344,7 @@ def test_locate_falls_back_to_brute_force_beyond_the_nearest_candidates(monkeypa
     """With one candidate per point, points whose nearest centroid is not their triangle's are
     still located (by the brute-force fallback)."""
     from coords.fem import mesh as fem_mesh
-    scheme = coords.make("harmonic_fem", shapes.l_shape(), max_area=0.01)
+    scheme = coords.make("harmonic_fem", shapes.l_shape(), max_triangle_area=0.00125)  # 0.01 / diameter²
     mesh = scheme.mesh
     # near a corner of each triangle, where the nearest centroid is often a neighbour's
     pts = mesh.vertices[mesh.triangles].mean(axis=1) * 0.1 + mesh.vertices[mesh.triangles[:, 0]] * 0.9
@@ -366,15 +367,38 @@ def test_mesh_boundary_data():
 
 
 # ---------------------------------------------------------------------- bbw convergence
-def test_bbw_warns_at_its_iteration_limit():
-    with pytest.warns(fem.ConvergenceWarning, match=r"scheme 'bbw'.*max_iter=5 iterations.*handles"):
-        scheme = coords.make("bbw", shapes.star(), max_iter=5)
+BBW_STOPPED = (r"scheme 'bbw' \(max_triangle_area=.*, max_iterations=5, not_converged='(raise|warn)'\): "
+               r"libigl's active-set solver stopped at its iteration limit \(max_iterations=5\) "
+               r"before converging for \d+ of 10 handles .*; raise max_iterations")
+
+
+def test_bbw_raises_at_its_iteration_limit_with_the_built_scheme():
+    with pytest.raises(coords.NotConverged, match=BBW_STOPPED + "; pass not_converged='warn'") as info:
+        coords.make("bbw", shapes.star(), max_iterations=5)
+    scheme = info.value.result
+    assert isinstance(scheme, coords.scheme_class("bbw")) and scheme.params["max_iterations"] == 5
+    assert np.array_equal(scheme(scheme.cage.vertices).alpha, np.eye(10))
+
+
+def test_bbw_warns_at_its_iteration_limit_on_request():
+    with pytest.warns(coords.ConvergenceWarning, match=BBW_STOPPED + r" \(not_converged='warn'\)"):
+        scheme = coords.make("bbw", shapes.star(), max_iterations=5, not_converged="warn")
     assert scheme(scheme.cage.vertices).alpha.shape == (10, 10)
+
+
+def test_library_bbw_applies_the_policy_with_the_weights():
+    mesh = coords.make("harmonic_fem", shapes.star(), grading=0.0).mesh
+    with pytest.raises(coords.NotConverged, match=r"ctx: libigl's active-set solver stopped") as info:
+        fem.bbw(mesh, "ctx", 5)
+    assert info.value.result.shape == (mesh.n, 10)
+    with pytest.warns(coords.ConvergenceWarning, match=r"ctx: libigl's active-set solver stopped"):
+        w = fem.bbw(mesh, "ctx", 5, not_converged="warn")
+    assert np.array_equal(w, info.value.result)
 
 
 def test_bbw_converges_silently_at_the_default():
     with warnings.catch_warnings():
-        warnings.simplefilter("error", fem.ConvergenceWarning)
+        warnings.simplefilter("error", coords.ConvergenceWarning)
         coords.make("bbw", shapes.pants())
 
 
@@ -409,22 +433,40 @@ def test_bbw_scheme_is_not_harmonic_fem(built, cage_name):
 # ---------------------------------------------------------------------- errors
 @pytest.mark.parametrize("name", ALL_FEM_SCHEMES)
 @pytest.mark.parametrize("value, error, match", [
-    ("big", TypeError, "max_area must be a real number"),
-    (-1.0, ValueError, "max_area must be a finite number > 0"),
-    (1e-9, ValueError, r"max_area=1e-09 would make at least .* triangles .* choose max_area >="),
+    ("big", TypeError, "max_triangle_area must be a real number"),
+    (-1.0, ValueError, "max_triangle_area must be a finite number > 0"),
+    (1e-9, ValueError, r"max_triangle_area=1e-09 would make at least .* triangles \(limit 2000000\); "
+                       r"choose max_triangle_area >= 4e-07"),
 ])
-def test_bad_max_area(name, value, error, match):
+def test_bad_max_triangle_area(name, value, error, match):
     with pytest.raises(error, match=match):
-        coords.make(name, shapes.square(), max_area=value)
+        coords.make(name, shapes.square(), max_triangle_area=value)
+
+
+@pytest.mark.parametrize("name", ALL_FEM_SCHEMES)
+def test_the_absolute_max_area_is_refused_naming_its_relative_replacement(name):
+    """max_area (absolute) became max_triangle_area (relative to diameter²): refused, with the
+    conversion for this cage (the L's diameter² is 8)."""
+    with pytest.raises(ValueError, match=rf"option 'max_area' of scheme '{name}' was renamed: use "
+                                         r"max_triangle_area, relative to the cage diameter² instead "
+                                         r"of absolute \(max_area=a is max_triangle_area=a/8 for "
+                                         r"this cage"):
+        coords.make(name, shapes.l_shape(), max_area=0.01)
 
 
 @pytest.mark.parametrize("value, error, match", [
-    (1, ValueError, "max_iter must be >= 2"),
-    (2.5, TypeError, "max_iter must be an integer"),
+    (1, ValueError, "max_iterations must be >= 2"),
+    (2.5, TypeError, "max_iterations must be an integer"),
 ])
-def test_bad_max_iter(value, error, match):
+def test_bad_max_iterations(value, error, match):
     with pytest.raises(error, match=match):
-        coords.make("bbw", shapes.square(), max_iter=value)
+        coords.make("bbw", shapes.square(), max_iterations=value)
+
+
+def test_bbw_max_iter_is_refused_naming_max_iterations():
+    with pytest.raises(ValueError, match=r"option 'max_iter' of scheme 'bbw' was renamed: use "
+                                         r"max_iterations \(the same active-set iteration limit\)"):
+        coords.make("bbw", shapes.square(), max_iter=100)
 
 
 @pytest.mark.parametrize("name", ALL_FEM_SCHEMES)
@@ -454,7 +496,7 @@ def test_bad_boundary_option():
 ])
 def test_bad_meshes(vertices, triangles, error, match):
     with pytest.raises(error, match=match):
-        fem.CageMesh(square_cage(), vertices, triangles, "scheme 'x' (max_area=1)")
+        fem.CageMesh(square_cage(), vertices, triangles, "scheme 'x' (max_triangle_area=1)")
 
 
 def test_mesh_boundary_off_the_cage_is_reported():
@@ -482,7 +524,7 @@ def test_libigl_failures_name_the_context():
     mesh = unreferenced_vertex_mesh()
     with pytest.raises(RuntimeError, match=r"ctx: libigl harmonic \(k=1\) failed: Failed to compute harmonic map"):
         fem.harmonic(mesh, "ctx")
-    with pytest.raises(RuntimeError, match=r"ctx: libigl bbw \(max_iter=100\) failed: bbw: failed to compute weights"):
+    with pytest.raises(RuntimeError, match=r"ctx: libigl bbw \(max_iterations=100\) failed: bbw: failed to compute weights"):
         fem.bbw(mesh, "ctx", 100)
 
 
@@ -520,8 +562,8 @@ def test_random_polygons(vertices, seed):
     pts = interior_points(cage, 200, seed=seed)
     for name in FEM_SCHEMES:
         with warnings.catch_warnings():
-            warnings.simplefilter("error", fem.ConvergenceWarning)
-            scheme = coords.make(name, cage, max_area=cage.area / 500)
+            warnings.simplefilter("error", coords.ConvergenceWarning)
+            scheme = coords.make(name, cage, max_triangle_area=cage.area / 500 / cage.diameter**2)
         tol = scheme.tolerance
         res = scheme(pts)
         assert np.abs(res.alpha.sum(axis=1) - 1).max() <= tol, name

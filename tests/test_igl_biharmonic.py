@@ -58,7 +58,7 @@ def test_partition_of_unity_and_linear_precision(cage_name):
 def test_partition_of_unity_on_a_fine_mesh():
     """Solver rounding grows with the bilaplacian's conditioning: 3.2e-9 at area/32000."""
     cage = coords.Cage(shapes.square())
-    scheme = coords.make("igl_biharmonic", cage, max_area=cage.area / 32000)
+    scheme = coords.make("igl_biharmonic", cage, max_triangle_area=cage.area / 32000 / cage.diameter**2)
     pts = interior_points(cage, 200, seed=2)
     res = scheme(pts)
     assert np.abs(res.alpha.sum(axis=1) - 1).max() <= scheme.tolerance

@@ -21,7 +21,7 @@ import coords
 from coords import shapes
 from coords.lightning.basis import Basis
 from coords.lightning.fit import fit
-from coords.lightning.scheme import DEFAULT_TOL, ResidualWarning
+from coords.lightning.scheme import DEFAULT_TOL
 from polygons import general_polygons
 
 NAMES = ["harmonic_lightning", "biharmonic_lightning"]
@@ -106,7 +106,7 @@ def test_harmonic_error_inside_is_bounded_by_the_boundary_residual():
     cage = coords.Cage(shapes.l_shape())
     fine = coords.make("harmonic_lightning", cage)
     with warnings.catch_warnings():
-        warnings.simplefilter("error", ResidualWarning)
+        warnings.simplefilter("error", coords.ConvergenceWarning)
         coarse = coords.make("harmonic_lightning", cage, tol=1e-5)
     points, edge, t = boundary_sample(cage, 3000, seed=4)
     boundary = np.abs(coarse(points).alpha - fine(points).alpha).max()
@@ -194,10 +194,22 @@ def test_the_solve_matches_a_rank_revealing_one():
         assert np.isfinite(x).all() and mine <= 1.5 * theirs + 1e-13
 
 
-def test_a_fit_that_misses_its_tolerance_warns():
-    with pytest.warns(ResidualWarning, match=r"boundary residual .* did not reach tol=1e-08 "
-                                             r"within max_columns=150"):
-        scheme = coords.make("biharmonic_lightning", shapes.l_shape(), max_columns=150)
+MISSED = (r"biharmonic_lightning: boundary residual .* did not reach tol=1e-08 within "
+          r"max_columns=150 \(basis of \d+ columns after \d+ steps\); raise max_columns or tol")
+
+
+def test_a_fit_that_misses_its_tolerance_raises_with_the_built_scheme():
+    with pytest.raises(coords.NotConverged, match=MISSED + "; pass not_converged='warn' to accept") as info:
+        coords.make("biharmonic_lightning", shapes.l_shape(), max_columns=150)
+    scheme = info.value.result
+    assert max(scheme.residual.values()) > 1e-8 and scheme.params["max_columns"] == 150
+    assert scheme([[0.5, 0.5]]).alpha.shape == (1, 6)
+
+
+def test_a_fit_that_misses_its_tolerance_warns_on_request():
+    with pytest.warns(coords.ConvergenceWarning, match=MISSED + r" \(not_converged='warn'\)"):
+        scheme = coords.make("biharmonic_lightning", shapes.l_shape(), max_columns=150,
+                             not_converged="warn")
     assert max(scheme.residual.values()) > 1e-8
 
 
@@ -208,6 +220,7 @@ def test_a_fit_that_misses_its_tolerance_warns():
     ({"max_columns": 10}, ValueError, r"max_columns must be >= 50, got 10"),
     ({"max_columns": 2.5}, TypeError, r"max_columns must be an integer, got float 2.5"),
     ({"poles": 3}, ValueError, r"unknown option\(s\) 'poles' for scheme 'harmonic_lightning'"),
+    ({"not_converged": "ignore"}, ValueError, r"not_converged must be one of 'raise', 'warn'; got 'ignore'"),
 ])
 def test_bad_options_are_refused(options, error, message):
     with pytest.raises(error, match=message):
@@ -234,8 +247,8 @@ def test_residual_targets_on_random_polygons(vertices):
     harmonic = coords.make("harmonic_lightning", cage)
     assert harmonic.residual["value"] <= DEFAULT_TOL
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ResidualWarning)
-        biharmonic = coords.make("biharmonic_lightning", cage)
+        warnings.simplefilter("ignore", coords.ConvergenceWarning)
+        biharmonic = coords.make("biharmonic_lightning", cage, not_converged="warn")
     assert max(biharmonic.residual.values()) <= 1e-6
 
 

@@ -75,8 +75,8 @@ def test_hermite_properties_ladders_are_chosen_by_declared_options():
     for name in coords.available():
         options = coords.scheme_class(name).options
         steps = hermite_properties.ladder(cage, name, None, quick=False)
-        if "max_area" in options and name not in hermite_properties.DEFAULTS_ONLY:
-            assert all(s["grading"] == 0.0 and "max_area" in s for s in steps)
+        if "max_triangle_area" in options and name not in hermite_properties.DEFAULTS_ONLY:
+            assert all(s["grading"] == 0.0 and "max_triangle_area" in s for s in steps)
             assert len(steps) == hermite_properties.LADDER_LEVELS.get(name, 4)
         elif "quadrature_order" in options:
             assert [s["quadrature_order"] for s in steps] == list(hermite_properties.QUADRATURE_ORDERS)

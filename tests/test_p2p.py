@@ -96,6 +96,12 @@ def test_a_solve_that_does_not_converge_is_reported(bar_thickness):
     result = caught.value.result
     assert not result.converged and max(result.step_iterations) == 2
     assert sum(result.step_iterations) == result.iterations
+    accepting = p2p.make("thickness", BAR, BAR_POINTS, scheme=bar_thickness.scheme, max_iterations=2,
+                         not_converged="warn")
+    with pytest.warns(coords.ConvergenceWarning, match=r"'thickness' did not converge .*"
+                                                       r"\(not_converged='warn'\)"):
+        warned = accepting.solve(lifted(BAR_POINTS, 1.0))
+    assert not warned.converged and warned.iterations == result.iterations
 
 
 # ------------------------------------------------------------------ thickness-preserving

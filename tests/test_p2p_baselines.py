@@ -16,7 +16,6 @@ import pytest
 import coords
 import coords.p2p as p2p
 from coords import shapes
-from coords.fem import ConvergenceWarning
 from coords.p2p import bbw_lbs as bbw_module
 from coords.p2p import mls as mls_module
 from coords.p2p.arap import arap_energy, asap_energy
@@ -217,14 +216,21 @@ def test_energies_of_known_maps():
 def test_arap_energy_decreases_with_iterations():
     d = deformer("arap", "bar")
     bend = d.control_points + [[0.0, 0.0], [0.0, 0.8], [0.0, 0.0]]
-    few = p2p.make("arap", shapes.bar(), d.control_points, vertices=VERTICES, iterations=3)
-    with pytest.raises(p2p.NotConverged, match=r"'arap' did not converge in 3 iterations"):
+    few = p2p.make("arap", shapes.bar(), d.control_points, vertices=VERTICES, max_iterations=3)
+    with pytest.raises(p2p.NotConverged, match=r"p2p method 'arap' did not converge in 3 iterations "
+                                               r"\(constraint residual .*, energy .*\); the last "
+                                               r"iterate is in NotConverged.result; pass "
+                                               r"not_converged='warn'") as info:
         few.solve(bend)
-    try:
-        few.solve(bend)
-    except p2p.NotConverged as exc:
-        early = exc.result
+    early = info.value.result
+    assert not early.converged and early.iterations == 3
     assert early.energy > d.solve(bend).energy
+    # the same solve accepted with a warning returns that iterate
+    warned = p2p.make("arap", shapes.bar(), d.control_points, vertices=VERTICES, max_iterations=3,
+                      not_converged="warn")
+    with pytest.warns(coords.ConvergenceWarning, match=r"'arap' did not converge in 3 iterations"):
+        result = warned.solve(bend)
+    assert not result.converged and result.energy == early.energy
 
 
 def test_asap_is_not_worse_than_arap_in_its_own_energy():
@@ -249,11 +255,11 @@ def test_mls_near_a_control_point_and_chunking(method, monkeypatch):
     np.testing.assert_array_equal(result.map(x), whole)
 
 
-def test_mls_alpha_changes_the_map():
+def test_mls_weight_exponent_changes_the_map():
     p, x = SHAPES["bar"][1], samples("bar")
     q = np.array(p) + [[0.0, 0.0], [0.0, 0.6], [0.0, 0.0]]
     one = p2p.make("mls_similarity", shapes.bar(), p).solve(q).map(x)
-    two = p2p.make("mls_similarity", shapes.bar(), p, alpha=2.0).solve(q).map(x)
+    two = p2p.make("mls_similarity", shapes.bar(), p, weight_exponent=2.0).solve(q).map(x)
     assert np.abs(one - two).max() > 1e-3
 
 
@@ -307,9 +313,24 @@ def test_bbw_auto_rotations_follow_a_bend():
     assert angles[0] > 0.1 and angles[2] < -0.1 and abs(angles[1]) < 0.05
 
 
-def test_bbw_convergence_warning():
-    with pytest.warns(ConvergenceWarning, match=r"stopped at its iteration limit \(max_iter=2\)"):
-        p2p.make("bbw_lbs", shapes.l_shape(), SHAPES["l_shape"][1], vertices=VERTICES, max_iter=2)
+BBW_STOPPED = (r"p2p method 'bbw_lbs' \(vertices=\d+, max_iterations=2\): libigl's active-set "
+               r"solver stopped at its iteration limit \(max_iterations=2\) before converging for "
+               r"\d+ of 4 handles .*; raise max_iterations")
+
+
+def test_bbw_weights_that_stop_short_raise_with_the_deformer():
+    with pytest.raises(p2p.NotConverged, match=BBW_STOPPED + "; pass not_converged='warn'") as info:
+        p2p.make("bbw_lbs", shapes.l_shape(), SHAPES["l_shape"][1], vertices=VERTICES, max_iterations=2)
+    deformer_ = info.value.result
+    assert isinstance(deformer_, p2p.method_class("bbw_lbs"))
+    targets = deformer_.control_points + 0.01
+    assert deformer_.solve(targets).residual < 1e-9
+
+
+def test_bbw_weights_that_stop_short_warn_on_request():
+    with pytest.warns(coords.ConvergenceWarning, match=BBW_STOPPED + r" \(not_converged='warn'\)"):
+        p2p.make("bbw_lbs", shapes.l_shape(), SHAPES["l_shape"][1], vertices=VERTICES, max_iterations=2,
+                 not_converged="warn")
 
 
 # ---------------------------------------------------------------------------- errors
@@ -323,11 +344,22 @@ def test_bbw_convergence_warning():
     ({"rotations": [0, 0, 0], "scales": [1.0, 2.0]}, ValueError,
      r"scales must have one value per control point: expected 3, got 2"),
     ({"rotations": [0, 0, 0], "scales": [1.0, 0.0, 1.0]}, ValueError,
-     r"scales must be None or a 1-D array of finite numbers > 0"),
+     r"scales must be a 1-D array of finite numbers > 0"),
     ({"scales": [1.0, 1.0, 1.0]}, ValueError,
-     r"scales can only be set with hand-set rotations .* not with rotations='auto'"),
-    ({"max_iter": 1}, ValueError, r"max_iter must be >= 2"),
-    ({"fit_iterations": -1}, ValueError, r"fit_iterations must be >= 0"),
+     r"scales applies only to hand-set rotations \(an array of angles\); p2p method 'bbw_lbs' has "
+     r"rotations='auto', which takes vertices, max_iterations, not_converged, rotations, refit_rounds"),
+    ({"rotations": [0, 0, 0], "refit_rounds": 3}, ValueError,
+     r"refit_rounds applies only to rotations='auto' or rotations='auto_scale'; p2p method 'bbw_lbs' "
+     r"has rotations=\(0.0, 0.0, 0.0\), which takes vertices, max_iterations, not_converged, "
+     r"rotations, scales"),
+    ({"max_iterations": 1}, ValueError, r"max_iterations must be >= 2"),
+    ({"refit_rounds": -1}, ValueError, r"refit_rounds must be >= 0"),
+    ({"max_iter": 100}, ValueError, r"option 'max_iter' of p2p method 'bbw_lbs' was renamed: use "
+                                    r"max_iterations \(the same active-set iteration limit\)"),
+    ({"fit_iterations": 10}, ValueError, r"option 'fit_iterations' of p2p method 'bbw_lbs' was "
+                                         r"renamed: use refit_rounds \(the same count: exactly that "
+                                         r"many refits, not a limit\)"),
+    ({"not_converged": "silent"}, ValueError, r"not_converged must be one of 'raise', 'warn'"),
     ({"vertices": 5}, ValueError, r"vertices must be >= 10"),
 ])
 def test_bbw_option_errors(options, error, match):
@@ -341,18 +373,25 @@ def test_with_rotations_errors():
         d.with_rotations([0.0])
     with pytest.raises(ValueError, match=r"angles must be a 1-D array of finite angles"):
         d.with_rotations(0.3)
-    with pytest.raises(ValueError, match=r"scales must be None or a 1-D array"):
+    with pytest.raises(ValueError, match=r"scales must be a 1-D array"):
         d.with_rotations([0, 0, 0], [-1, 1, 1])
+    with pytest.raises(ValueError, match=r"angles must be an array of b angles in radians, got 'auto'"):
+        d.with_rotations("auto")
 
 
 @pytest.mark.parametrize("method, options, error, match", [
-    ("arap", {"iterations": 0}, ValueError, r"iterations must be >= 1"),
+    ("arap", {"max_iterations": 0}, ValueError, r"max_iterations must be >= 1"),
+    ("arap", {"iterations": 10}, ValueError, r"option 'iterations' of p2p method 'arap' was renamed: "
+                                             r"use max_iterations \(the same iteration limit\)"),
+    ("arap", {"not_converged": 1}, ValueError, r"not_converged must be one of 'raise', 'warn'; got 1"),
     ("arap", {"tolerance": 0.0}, ValueError, r"tolerance must be a finite number > 0"),
     ("arap", {"tolerance": "small"}, TypeError, r"tolerance must be a real number"),
     ("arap", {"vertices": 2.5}, TypeError, r"vertices must be an integer"),
     ("asap", {"vertices": 3_000_000}, ValueError, r"vertices must be <= 2000000"),
-    ("mls_rigid", {"alpha": -1.0}, ValueError, r"alpha must be a finite number > 0"),
-    ("mls_similarity", {"alpha": True}, TypeError, r"alpha must be a real number"),
+    ("mls_rigid", {"weight_exponent": -1.0}, ValueError, r"weight_exponent must be a finite number > 0"),
+    ("mls_similarity", {"weight_exponent": True}, TypeError, r"weight_exponent must be a real number"),
+    ("mls_rigid", {"alpha": 2.0}, ValueError, r"option 'alpha' of p2p method 'mls_rigid' was renamed: use "
+                                              r"weight_exponent \(the paper's alpha"),
 ])
 def test_option_errors(method, options, error, match):
     with pytest.raises(error, match=match):

@@ -144,7 +144,7 @@ def test_gradients_and_hessians_match_finite_differences_inside_a_triangle(built
 
 def test_converges_at_second_order_on_an_exact_biharmonic_function():
     """x e^x cos y on the unit square refined to edge length h (exact values at the refined
-    vertices, edge-averaged normal derivatives), mesh max_area = h²/2, default grading: the
+    vertices, edge-averaged normal derivatives), triangle areas at most h²/2, default grading: the
     piecewise-linear / piecewise-constant data are O(h²) from the function's, so is the error.
     Measured max errors 0.1 inside for h = 1/4, 1/8, 1/16: 2.5e-2, 6.3e-3, 1.5e-3 (rate 2.0;
     biharmonic_fem on the same meshes 3.7e-2, 1.6e-2, 4.1e-3).  Ungraded Morley meshes give
@@ -160,7 +160,7 @@ def test_converges_at_second_order_on_an_exact_biharmonic_function():
     for per_edge in (3, 7, 15):
         cage = square.refine(per_edge).cage
         h = 1.0 / (per_edge + 1)
-        scheme = coords.make("biharmonic_plate", cage, max_area=h * h / 2)
+        scheme = coords.make("biharmonic_plate", cage, max_triangle_area=h * h / 2 / cage.diameter**2)
         value = scheme(pts).interpolate(f(cage.vertices), cage.normal_derivative_data(grad))
         errors.append(np.abs(value - f(pts)).max())
         hs.append(h)

@@ -18,9 +18,10 @@ SCHEMES = coords.available()
 
 
 #: Schemes whose set-up is an adaptive fit of seconds to minutes per polygon: fewer examples,
-#: and options that bound the fit (the properties below do not depend on its tolerance).
-FITTED = {"harmonic_lightning": {"tol": 1e-6, "max_columns": 1500},
-          "biharmonic_lightning": {"tol": 1e-6, "max_columns": 2000}}
+#: and options that bound the fit, a fit stopped there accepted (the properties below do not
+#: depend on its tolerance).
+FITTED = {"harmonic_lightning": {"tol": 1e-6, "max_columns": 1500, "not_converged": "warn"},
+          "biharmonic_lightning": {"tol": 1e-6, "max_columns": 2000, "not_converged": "warn"}}
 
 
 def examples(name: str, fast: int) -> int:

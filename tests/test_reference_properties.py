@@ -100,8 +100,9 @@ WANG = 1e-8
 #: The lightning schemes' own error is their boundary residual, ≤ 1e-6 at the options below
 #: (docs/lightning.md); held to their reference's bound plus that.
 LIGHTNING = 1e-6
-#: Bounded fits for the property test (cost: seconds per polygon; tol is met or warned).
-LIGHTNING_OPTIONS = {"max_columns": 1500}
+#: Bounded fits for the property test (cost: seconds per polygon); a fit stopped short of tol
+#: is accepted with a warning, and held to LIGHTNING above.
+LIGHTNING_OPTIONS = {"max_columns": 1500, "not_converged": "warn"}
 #: BBW are evaluated on a small mesh (area / 200, about 190 vertices) for the dense BVLS solve.
 BBW_AREA_FRACTION = 200
 
@@ -264,7 +265,7 @@ CHECKS = {
     "green": Check(check_against_green_quadrature),
     "hermite_mean_value": Check(check_against_direction_quadrature),
     "bbw": Check(check_bbw_against_bounded_least_squares,
-                 lambda cage: {"max_area": cage.area / BBW_AREA_FRACTION}),
+                 lambda cage: {"max_triangle_area": cage.area / BBW_AREA_FRACTION / cage.diameter**2}),
     "igl_biharmonic": Check(check_against_crouzeix_raviart_solve),
 }
 

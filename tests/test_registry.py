@@ -39,10 +39,10 @@ def test_unknown_scheme():
 
 
 def test_unknown_option_lists_allowed():
-    with pytest.raises(ValueError, match=r"unknown option\(s\) 'virtual'.*allowed: formulation \(default 'consistent'\), virtual_vertices \(default None\), .*collocation \(default 1\)"):
+    with pytest.raises(ValueError, match=r"unknown option\(s\) 'virtual'.*allowed: formulation \(default 'consistent'\), max_subedge_length \(default <0.06 x radius / diameter>\), .*collocation \(default 1\)"):
         coords.make("biharmonic_bem", shapes.square(), virtual=2)
     with pytest.raises(ValueError, match="allowed: none"):
-        coords.make("mean_value", shapes.square(), virtual_vertices=2)
+        coords.make("mean_value", shapes.square(), virtual_vertices_per_edge=2)
 
 
 def test_aliases_name_the_chosen_default_schemes():

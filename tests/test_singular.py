@@ -175,7 +175,8 @@ def test_subtracted_and_unsubtracted_solutions_agree(name):
     (their level 1-2 differences: 3.9e-4 and 4.6e-4, ``python -m compare.singular_convergence``)."""
     cage = coords.Cage(shapes.l_shape())
     pts = interior_points(cage, 200, seed=4, margin=0.08 * cage.diameter)
-    a, b = (coords.make(name, cage, max_area=level_area(cage, 1), singular=s)(pts) for s in ("subtract", "none"))
+    a, b = (coords.make(name, cage, max_triangle_area=level_area(cage, 1), singular=s)(pts)
+            for s in ("subtract", "none"))
     diff = max(np.abs(a.alpha - b.alpha).max(), np.abs(a.beta - b.beta).max() / cage.diameter)
     assert 1e-5 <= diff <= 1.2e-3
 
@@ -191,7 +192,7 @@ def test_subtraction_restores_second_order_convergence():
     for mode in ("subtract", "none"):
         values = []
         for level in (0, 1, 2):
-            res = coords.make("biharmonic_plate", cage, max_area=level_area(cage, level), grading=0.0,
+            res = coords.make("biharmonic_plate", cage, max_triangle_area=level_area(cage, level), grading=0.0,
                               singular=mode)(pts)
             values.append(np.hstack([res.alpha, res.beta / cage.diameter]))
         diffs = [np.abs(values[k + 1] - values[k]).max() for k in range(2)]
@@ -212,11 +213,11 @@ def test_failing_branch_cuts_name_the_scheme_and_the_way_out(name, monkeypatch):
         raise RuntimeError("could not route a branch cut from cage vertex 3 through the exterior")
 
     monkeypatch.setattr(coords.singular.functions, "branch_cuts", fail)
-    with pytest.raises(RuntimeError, match=rf"scheme '{name}' \(max_area=.*singular='subtract'\): the vertex "
+    with pytest.raises(RuntimeError, match=rf"scheme '{name}' \(max_triangle_area=.*singular='subtract'\): the vertex "
                                            r"singular functions could not be built: could not route a branch "
                                            r"cut from cage vertex 3 .*; pass singular='none' to solve without them"):
         coords.make(name, shapes.square())
-    coords.make(name, shapes.square(), singular="none", max_area=0.01)  # does not need them
+    coords.make(name, shapes.square(), singular="none", max_triangle_area=0.005)  # does not need them
 
 
 def test_mixed_solver_needs_beta_for_the_singular_parts():

@@ -40,8 +40,9 @@ FORMULATIONS = {"consistent": ConsistentSystem, "paper": PaperSystem}
 _CONSISTENT, _PAPER = ("formulation", ("consistent",)), ("formulation", ("paper",))
 
 
-def _default_subedge_length(scheme, params) -> float:
-    cage = scheme.cage
+def default_subedge_length(cage) -> float:
+    """The default ``max_subedge_length`` of ``cage``: :data:`DEFAULT_SUBEDGE_RADII` × radius /
+    diameter."""
     return DEFAULT_SUBEDGE_RADII * cage.radius / cage.diameter
 
 
@@ -93,7 +94,8 @@ class BEMScheme(Scheme):
         "formulation": Option("consistent", lambda v, n: choice(v, n, tuple(FORMULATIONS)),
                               "'consistent' (accurate) or 'paper' (Sec. 4.3, for comparison)"),
         "max_subedge_length": Option(
-            Derived(_default_subedge_length, "0.06 x radius / diameter"), positive_real,
+            Derived(lambda scheme, params: default_subedge_length(scheme.cage), "0.06 x radius / diameter"),
+            positive_real,
             "largest sub-edge length / cage diameter", _CONSISTENT),
         "gap_factor": Option(DEFAULT_GAP_FACTOR, positive_real,
                              "sub-edge length / width of narrow parts", _CONSISTENT),

@@ -75,7 +75,7 @@ def main(argv=None) -> None:
     parser.add_argument("--level", type=int, default=FAST_LEVEL, help="reference level (default: fast)")
     parser.add_argument("--cages", nargs="*", default=list(DEFAULT_CAGES))
     parser.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
-                        help="option of the consistent BEM, e.g. subedge_length=0.03")
+                        help="option of the consistent BEM, e.g. max_subedge_length=0.015")
     args = parser.parse_args(argv)
     options = {}
     for text in args.option:

@@ -169,7 +169,8 @@ def run_lightning(grid: int = 512, vertices: int = 100, repeat: int = 3) -> dict
     out = {"points": len(points), "vertices": vertices, "threads": coords.evaluation.NUM_THREADS,
            "cores": os.cpu_count(), "igl_mvc": _best(lambda: igl.mvc(points, V), repeat)}
     for name in LIGHTNING_SCHEMES:
-        scheme, setup = _timed(lambda: coords.make(name, cage))
+        # a fit that stops short of its tol is timed all the same; its residual is reported
+        scheme, setup = _timed(lambda: coords.make(name, cage, not_converged="warn"))
         out[name] = {"setup": setup, "columns": scheme.n_columns, "residual": scheme.residual,
                      "evaluate": _best(lambda: scheme(points), repeat)}
     return out

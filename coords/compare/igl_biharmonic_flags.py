@@ -34,7 +34,9 @@ def main():
         out.append(measure(name, shapes.builtin(name)))
         out.append(measure(name + "-cw", shapes.builtin(name)[::-1].copy()))
     for name in ["square", "l_shape", "star"]:
-        out.append(measure(name + "-fine", shapes.builtin(name), max_area=coords.Cage(shapes.builtin(name)).area / 32000))
+        cage = coords.Cage(shapes.builtin(name))
+        out.append(measure(name + "-fine", shapes.builtin(name),
+                           max_triangle_area=cage.area / 32000 / cage.diameter**2))
         out.append(measure(name + "-g.75", shapes.builtin(name), grading=0.75))
     rng = np.random.default_rng(0)
     for i in range(20):

@@ -9,7 +9,9 @@ errors to about that residual.  ``--plot`` draws the convergence of both methods
 cage against a lightning fit run to tol = 1e-13 (so that every adaptive step shows): lightning
 (the boundary residual of each adaptive step
 against √columns: root-exponential convergence is a straight line) and the consistent BEM
-(interior error against ``subedge_length`` 0.12 … 0.015).
+(interior error against ``max_subedge_length``, 2 … 1/4 times its default).  The lightning fits
+are accepted where they stop short of their ``tol`` (``not_converged="warn"``): their achieved
+residual is printed beside them.
 """
 
 from __future__ import annotations
@@ -26,7 +28,8 @@ from coords import shapes
 
 OTHERS = {"biharmonic_lightning": ("biharmonic_bem", "biharmonic_fem", "biharmonic_plate"),
           "harmonic_lightning": ("harmonic_bem", "harmonic_fem")}
-LADDER = (0.12, 0.06, 0.03, 0.015)
+#: The BEM ladder: multiples of the default ``max_subedge_length``.
+LADDER = (2.0, 1.0, 0.5, 0.25)
 
 
 def cage_named(name: str) -> coords.Cage:
@@ -56,7 +59,7 @@ def agreement(cage: coords.Cage) -> list[dict]:
     rows = []
     for light, others in OTHERS.items():
         start = time.perf_counter()
-        scheme = coords.make(light, cage)
+        scheme = coords.make(light, cage, not_converged="warn")  # its residual is reported
         seconds = time.perf_counter() - start
         ref = scheme(pts)
         for other in others:
@@ -67,17 +70,20 @@ def agreement(cage: coords.Cage) -> list[dict]:
 
 
 def convergence(cage: coords.Cage):
-    """(lightning steps: columns, residual), (BEM ladder: subedge_length, error vs lightning)."""
+    """(lightning steps: columns, residual), (BEM ladder: max_subedge_length, error vs lightning)."""
+    from coords.bem.scheme import default_subedge_length
+
     # a tolerance below reach, so that the history shows every adaptive step
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        scheme = coords.make("biharmonic_lightning", cage, tol=1e-13)
+        warnings.simplefilter("ignore", coords.ConvergenceWarning)
+        scheme = coords.make("biharmonic_lightning", cage, tol=1e-13, not_converged="warn")
     pts = inner_points(cage)
     ref = scheme(pts)
     steps = [(h["columns"], max(h["value"], h["normal"])) for h in scheme.history]
     bem = []
-    for length in LADDER:
-        b = coords.make("biharmonic_bem", cage, subedge_length=length)
+    for factor in LADDER:
+        length = factor * default_subedge_length(cage)
+        b = coords.make("biharmonic_bem", cage, max_subedge_length=length)
         err = differences(b(pts), ref, cage.diameter)
         bem.append((length, max(err.values())))
     return steps, bem
@@ -94,7 +100,7 @@ def plot(cage_name, steps, bem, path):
     ax[0].set_title(f"lightning, {cage_name}: root-exponential")
     lengths, errors = zip(*bem)
     ax[1].loglog(lengths, errors, "s-", label="biharmonic_bem (consistent)")
-    ax[1].set_xlabel("subedge_length (relative to the radius)")
+    ax[1].set_xlabel("max_subedge_length (relative to the diameter)")
     ax[1].set_ylabel("max |α − lightning|, |β − lightning|/diam")
     ax[1].invert_xaxis()
     ax[1].legend()
@@ -130,7 +136,7 @@ def main(argv=None) -> int:
         steps, bem = convergence(cages[first])
         plot(first, steps, bem, args.plot)
         print(f"wrote {args.plot}: lightning (columns, residual) {steps}; "
-              f"BEM (subedge_length, error) {bem}")
+              f"BEM (max_subedge_length, error) {bem}")
     return 0
 
 

@@ -12,7 +12,8 @@ discretisations and at two refinement levels:
 * :func:`harmonic_reference`: quadratic Lagrange elements (scikit-fem ``ElementTriP2``) at
   ``level`` and ``level - 1``, and P1 (``harmonic_fem``, libigl) at ``level``.
 
-Level k means ``max_area = cage area / (2000 · 4^k)`` (the mesh size halves per level; k >= -1)
+Level k means triangle areas at most cage area / (2000 · 4^k), ``max_triangle_area`` that over
+diameter² (the mesh size halves per level; k >= -1)
 with the grading and width bounds of :func:`coords.fem.triangulate`.  The meshes of two levels are not
 nested, so Richardson extrapolation does not apply (measured: it did not reduce the error); the
 error estimate is the difference between the levels divided by 2^p - 1 with the rate p measured
@@ -131,8 +132,10 @@ class Reference:
 
 
 def level_area(cage, level: int) -> float:
-    """``max_area`` of refinement level ``level`` for ``cage``: area / (2000 · 4^level)."""
-    return as_cage(cage).area / (LEVEL0_FRACTION * 4.0**level)
+    """``max_triangle_area`` of refinement level ``level`` for ``cage``: area / (2000 · 4^level),
+    over diameter²."""
+    cage = as_cage(cage)
+    return cage.area / (LEVEL0_FRACTION * 4.0**level) / cage.diameter**2
 
 
 def _check(cage, points, level, grading):
@@ -189,7 +192,7 @@ def clamped_plate_reference(cage, points, level: int = ACCURATE_LEVEL, grading: 
     results = {}
     for name, k in runs:
         scheme = _timed(info, f"{name} level {k} set-up", coords.make, name, cage,
-                        max_area=level_area(cage, k), grading=grading, singular="subtract")
+                        max_triangle_area=level_area(cage, k), grading=grading, singular="subtract")
         info["triangles"][f"{name} level {k}"] = len(scheme.mesh.triangles)
         results[name, k] = _timed(info, f"{name} level {k} evaluation", scheme, points)
         del scheme
@@ -236,7 +239,7 @@ def harmonic_reference(cage, points, level: int = ACCURATE_LEVEL, grading: float
         values[k] = _timed(info, f"P2 level {k}", _p2_harmonic, cage, points, level_area(cage, k),
                            grading, info["triangles"], f"P2 level {k}")
     p1 = _timed(info, f"harmonic_fem level {level}", coords.make, "harmonic_fem", cage,
-                max_area=level_area(cage, level), grading=grading)
+                max_triangle_area=level_area(cage, level), grading=grading)
     info["triangles"][f"harmonic_fem level {level}"] = len(p1.mesh.triangles)
     p1_alpha = p1(points).alpha
     alpha_error = np.abs(values[level] - values[level - 1]) / (2.0 ** RATES["p2"] - 1.0)
@@ -247,12 +250,12 @@ def harmonic_reference(cage, points, level: int = ACCURATE_LEVEL, grading: float
     )
 
 
-def _p2_harmonic(cage, points, max_area, grading, triangles, key):
+def _p2_harmonic(cage, points, max_triangle_area, grading, triangles, key):
     """(N, m) P2 harmonic coordinates at points (inside or on the cage) on a graded mesh."""
     center, scale = cage.center, cage.diameter
     unit = coords.Cage((cage.vertices - center) / scale)
-    context = f"harmonic_reference (max_area={max_area:.6g}, grading={grading:g})"
-    mesh = triangulate(unit, max_area / scale**2, context, grading)
+    context = f"harmonic_reference (max_triangle_area={max_triangle_area:.6g}, grading={grading:g})"
+    mesh = triangulate(unit, max_triangle_area, context, grading)
     triangles[key] = len(mesh.triangles)
     solver = P2Harmonic(mesh, context)
     local = (points - center) / scale

@@ -8,7 +8,7 @@
     python -m compare.singular_convergence --reflex-corner [--grading ...] [--level K]
 
 For every scheme, cage, ``singular`` value and grading exponent: the schemes at the refinement
-levels of ``coords.compare.reference`` (``max_area = area / (2000 · 4^k)``), evaluated at the points of
+levels of ``coords.compare.reference`` (triangle areas at most area / (2000 · 4^k)), evaluated at the points of
 ``coords.compare.reference_accuracy.test_points`` (>= 2% of the diameter from the boundary, with the
 vertex-bisector points at exactly 2% and 8%); printed per level: triangles, seconds, and the
 max difference to the previous level over all columns (α and β/diameter) at >= 2% and >= 8%,
@@ -18,7 +18,7 @@ with the rate log2(previous difference / difference) (the mesh size halves per l
 diameter) of the schemes at their defaults over the 7 built-in cages and 30 random polygons
 (15 simple, 15 star-shaped, ``coords.random_polygons``, seeds 0-14), at 400 interior points each.
 
-``--reflex-corner``: the error of the schemes at their default ``max_area`` for each grading
+``--reflex-corner``: the error of the schemes at their default ``max_triangle_area`` for each grading
 exponent and ``singular`` value at the 97 points 0.1, 0.2 and 0.35 from the L's reflex corner of
 :func:`reflex_corner_points`, against ``coords.compare.reference`` at ``--level``.
 """
@@ -46,7 +46,7 @@ def ladder(scheme: str, cage: coords.Cage, levels, **options):
     out = []
     for k in levels:
         start = time.perf_counter()
-        s = coords.make(scheme, cage, max_area=level_area(cage, k), **options)
+        s = coords.make(scheme, cage, max_triangle_area=level_area(cage, k), **options)
         res = s(pts)
         out.append({"level": k, "triangles": len(s.mesh.triangles), "seconds": time.perf_counter() - start,
                     "values": np.hstack([res.alpha, res.beta / cage.diameter])})

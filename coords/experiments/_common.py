@@ -226,10 +226,22 @@ def write_result(out_dir, name: str, result: dict, figure=None, timing_figure=No
 FORMULATIONS = ("consistent", "paper")
 #: How claims, metrics and figure panels name them.
 LABELS = {"consistent": "consistent", "paper": "paper's recipe"}
-#: Refinement ladders: the consistent formulation refines with the largest sub-edge length
-#: (relative to the cage radius), the paper's with equally spaced virtual vertices per edge.
-LADDERS = {"consistent": [{"subedge_length": s} for s in (0.12, 0.06, 0.03, 0.015)],
-           "paper": [{"virtual_vertices": k} for k in (1, 3, 7, 15)]}
+#: Refinement ladders: the consistent formulation refines the largest sub-edge length from
+#: twice its default to a quarter of it, the paper's the equally spaced virtual vertices per edge.
+SUBEDGE_FACTORS = (2.0, 1.0, 0.5, 0.25)
+PAPER_LADDER = (1, 3, 7, 15)
+
+
+def ladders(cage) -> dict:
+    """The refinement ladders of both formulations on ``cage``: formulation -> list of option
+    dicts (``max_subedge_length`` is relative to the diameter, so its steps depend on the cage:
+    :data:`SUBEDGE_FACTORS` times the default, rounded to 12 digits)."""
+    from coords.bem.scheme import default_subedge_length
+    from coords.cage import as_cage
+
+    default = default_subedge_length(as_cage(cage))
+    return {"consistent": [{"max_subedge_length": float(f"{f * default:.12g}")} for f in SUBEDGE_FACTORS],
+            "paper": [{"virtual_vertices_per_edge": k} for k in PAPER_LADDER]}
 
 
 def bem(name: str, cage, formulation: str = "consistent", **options):
@@ -251,15 +263,9 @@ def largest_subedge(scheme) -> float:
 
 
 def bem_settings(scheme) -> dict:
-    """The options of a BEM scheme with the library defaults filled in (the options its
-    formulation does not take left out), its number of sub-edges and its h."""
-    from coords.bem.scheme import FORMULATIONS as BEM_FORMULATIONS
-
-    formulation = BEM_FORMULATIONS[scheme.params["formulation"]]
-    p = {"formulation": scheme.params["formulation"]}
-    for key in formulation.takes:
-        value = scheme.params[key]
-        p[key] = formulation.defaults.get(key) if value is None else value
+    """The options of a BEM scheme as used (``params``: those of its formulation, defaults
+    resolved), its number of sub-edges and its h."""
+    p = dict(scheme.params)
     p["sub_edges"] = int(scheme.system.n)
     p["largest_subedge"] = largest_subedge(scheme)
     return p

@@ -145,28 +145,46 @@ SAFETY = 2.0
 #: of the gap: with the gap refinement kept, a 33-vertex simple polygon's harmonic α went to
 #: -1.1e-5 against an estimate of 7.6e-6) or one virtual vertex per
 #: edge instead of 3 (paper's recipe), Hermite mean value with 6 instead of 12 quadrature nodes,
-#: igl_biharmonic on a mesh of COARSENING times the default triangle area ("max_area": None is
-#: filled in per polygon).
+#: igl_biharmonic on a mesh of COARSENING times the default triangle area (a value "k x default"
+#: is that multiple of the option's default on each polygon, filled in by :func:`scaled_default`).
 COARSE = {
-    "biharmonic_bem (consistent)": {"subedge_length": 0.12, "gap_factor": 0.2},
-    "biharmonic_bem (paper)": {"virtual_vertices": 1},
+    "biharmonic_bem (consistent)": {"max_subedge_length": "2 x default", "gap_factor": 0.2},
+    "biharmonic_bem (paper)": {"virtual_vertices_per_edge": 1},
     "mean_value": None,
     "hermite_mean_value": {"quadrature_order": 6},
-    "harmonic_bem (consistent)": {"subedge_length": 0.12, "gap_factor": 0.2},
-    "igl_biharmonic": {"max_area": None},
+    "harmonic_bem (consistent)": {"max_subedge_length": "2 x default", "gap_factor": 0.2},
+    "igl_biharmonic": {"max_triangle_area": f"{COARSENING} x default"},
 }
 #: label -> (reference scheme, options) the error is measured against on the calibration
 #: polygons: the lightning schemes (independent rational fits, boundary residual 1e-8-1e-6) for
 #: the BEM, the refined scheme for the others (Hermite mean value with 48 quadrature nodes,
-#: igl_biharmonic at 1/COARSENING of the default triangle area).
+#: igl_biharmonic at 1/COARSENING of the default triangle area).  A lightning fit that stops
+#: short of tol=1e-8 still sits far below the BEM errors: accepted (``not_converged="warn"``).
 REFERENCES = {
-    "biharmonic_bem (consistent)": ("biharmonic_lightning", {}),
-    "biharmonic_bem (paper)": ("biharmonic_lightning", {}),
+    "biharmonic_bem (consistent)": ("biharmonic_lightning", {"not_converged": "warn"}),
+    "biharmonic_bem (paper)": ("biharmonic_lightning", {"not_converged": "warn"}),
     "mean_value": None,
     "hermite_mean_value": ("hermite_mean_value", {"quadrature_order": 48}),
-    "harmonic_bem (consistent)": ("harmonic_lightning", {}),
-    "igl_biharmonic": ("igl_biharmonic", {"max_area": None}),
+    "harmonic_bem (consistent)": ("harmonic_lightning", {"not_converged": "warn"}),
+    "igl_biharmonic": ("igl_biharmonic", {"max_triangle_area": f"1/{COARSENING} x default"}),
 }
+
+
+def scaled_default(name: str, cage, options: dict) -> dict:
+    """``options`` with every value "k x default" replaced by k times the option's default on
+    ``cage`` (``max_subedge_length`` and ``max_triangle_area``, whose defaults depend on it)."""
+    from fractions import Fraction
+
+    from coords.bem.scheme import default_subedge_length
+    from coords.fem.scheme import default_max_triangle_area
+
+    defaults = {"max_subedge_length": default_subedge_length,
+                "max_triangle_area": default_max_triangle_area}
+    out = dict(options)
+    for key, value in options.items():
+        if isinstance(value, str) and value.endswith(" x default"):
+            out[key] = float(Fraction(value.split(" x ")[0])) * defaults[key](cage)
+    return out
 
 
 # ---------------------------------------------------------------- the generator
@@ -224,15 +242,11 @@ def _single_threaded(function, *args):
 def coarse_options(label: str, cage) -> dict | None:
     """Options of the coarser solve whose difference from the default estimates ``label``'s error
     on ``cage`` (:data:`COARSE`; None: closed form)."""
-    from coords.fem.scheme import DEFAULT_AREA_FRACTION
-
     options = COARSE[label]
     if options is None:
         return None
-    base = SCHEMES[label][1]
-    if "max_area" in options:
-        options = {**options, "max_area": cage.area * DEFAULT_AREA_FRACTION * COARSENING}
-    return {**base, **options}
+    name, base = SCHEMES[label]
+    return {**base, **scaled_default(name, cage, options)}
 
 
 def alphas(cage, pts) -> dict:
@@ -258,8 +272,7 @@ def calibration_task(seed: int, index: int, size: int, kind: str) -> dict:
 
 def _calibration_task(seed, index, size, kind):
     import coords
-    from coords.fem.scheme import DEFAULT_AREA_FRACTION
-    from coords.lightning.scheme import ResidualWarning
+    from coords.convergence import ConvergenceWarning
 
     cage = coords.Cage(polygon(seed, index, size, kind))
     pts = samples(seed, index, cage)
@@ -269,13 +282,11 @@ def _calibration_task(seed, index, size, kind):
         if ref is None:
             continue
         ref_name, ref_options = ref
-        if "max_area" in ref_options:
-            ref_options = {**ref_options, "max_area": cage.area * DEFAULT_AREA_FRACTION / COARSENING}
+        ref_options = scaled_default(ref_name, cage, ref_options)
         key = (ref_name, tuple(sorted(ref_options.items())))
         if key not in references:
             with warnings.catch_warnings():
-                # a lightning fit that stops short of tol=1e-8 still sits far below the BEM errors
-                warnings.simplefilter("ignore", ResidualWarning)
+                warnings.simplefilter("ignore", ConvergenceWarning)  # accepted: REFERENCES
                 references[key] = coords.make(ref_name, cage, **ref_options)(pts).alpha
         out[label] = {"error": float(np.abs(alpha - references[key]).max()), "estimate": eps}
     return {"index": int(index), "size": int(size), "kind": kind, "samples": int(len(pts)), "schemes": out}
@@ -540,7 +551,7 @@ def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = N
         "coarse": {lab: None if o is None else {"scheme": SCHEMES[lab][0], **o} for lab, o in COARSE.items()},
         "references": {lab: None if ref is None else {"scheme": ref[0], **ref[1]}
                        for lab, ref in REFERENCES.items()},
-        "mesh_coarsening": f"igl_biharmonic coarse: max_area = {COARSENING} x default; reference: default / {COARSENING}",
+        "mesh_coarsening": f"igl_biharmonic coarse: max_triangle_area = {COARSENING} x default; reference: default / {COARSENING}",
         "calibration": calibration,
         "error_over_estimate": {lab: max((c["schemes"][lab]["error"] / c["schemes"][lab]["estimate"]
                                           if c["schemes"][lab]["estimate"] > 0 else float("inf"))

@@ -8,12 +8,13 @@ h (``Cage.refine``: boundary nodes carrying exact data; equivalent to virtual ve
 data are sampled instead of interpolated).  Methods at every level, all on that refined cage:
 
 * ``biharmonic_bem`` / ``harmonic_bem``, consistent formulation (the default), refined by its
-  ``subedge_length`` = h / cage radius (times 1.001) and ``virtual_vertices=0``, so that its
+  ``max_subedge_length`` = h / cage diameter (times 1.001) and ``min_subedges_per_edge=1``, so that its
   sub-edges are the refined cage's edges (more only where ``gap_factor`` asks for them, near
   narrow parts);
-* the same, paper's recipe (``formulation="paper"``, ``virtual_vertices=0``): the refined cage's
+* the same, paper's recipe (``formulation="paper"``, ``virtual_vertices_per_edge=0``): the refined cage's
   edges are its sub-edges, as in the first version of this study;
-* ``biharmonic_fem`` / ``harmonic_fem`` on ungraded meshes (``grading=0``, ``max_area = h²/2``, so
+* ``biharmonic_fem`` / ``harmonic_fem`` on ungraded meshes (``grading=0``, triangle areas at most
+  h²/2, ``max_triangle_area`` = h²/2 / diameter², so
   the mesh size follows the boundary resolution; ``biharmonic_fem`` without the subtracted vertex
   singularities, ``singular="none"``, as committed);
 
@@ -145,14 +146,15 @@ def build(method, cage, h):
     start = time.perf_counter()
     name, _, formulation = method.partition("/")
     if formulation == "consistent":
-        scheme = coords.make(name, cage, formulation="consistent", virtual_vertices=0,
-                             subedge_length=1.001 * h / cage.radius)
+        scheme = coords.make(name, cage, formulation="consistent", min_subedges_per_edge=1,
+                             max_subedge_length=1.001 * h / cage.diameter)
     elif formulation == "paper":
-        scheme = coords.make(name, cage, formulation="paper", virtual_vertices=0)
+        scheme = coords.make(name, cage, formulation="paper", virtual_vertices_per_edge=0)
     else:
         # ungraded (grading=0), plus FEM_OPTIONS, as when the committed results were made: the
         # mesh size follows the boundary resolution h alone
-        scheme = coords.make(name, cage, max_area=h * h / 2, grading=0.0, **FEM_OPTIONS.get(name, {}))
+        scheme = coords.make(name, cage, max_triangle_area=h * h / 2 / cage.diameter**2, grading=0.0,
+                             **FEM_OPTIONS.get(name, {}))
     seconds = time.perf_counter() - start
     if formulation:
         # l and k per sub-edge node for the biharmonic system, l alone for the harmonic one
@@ -292,10 +294,11 @@ def run(out_dir, quick: bool = False, cage=None) -> dict:
     result = {
         "parameters": {"refinements": refinements, "samples": n_samples, "cages": cages,
                        "biharmonic_functions": list(BIHARMONIC), "harmonic_functions": list(HARMONIC),
-                       "bem": {"consistent": {"virtual_vertices": 0, "subedge_length": "1.001 h / cage radius",
+                       "bem": {"consistent": {"min_subedges_per_edge": 1,
+                                              "max_subedge_length": "1.001 h / cage diameter",
                                               "collocation": 1},
-                               "paper": {"virtual_vertices": 0, "collocation": 1}},
-                       "fem": {"max_area": "h^2 / 2", "grading": 0.0,
+                               "paper": {"virtual_vertices_per_edge": 0, "collocation": 1}},
+                       "fem": {"max_triangle_area": "h^2 / 2 / cage diameter^2", "grading": 0.0,
                                **{f"{k} ({name})": v for name, o in FEM_OPTIONS.items() for k, v in o.items()}},
                        "band": "within 5% of the diameter of the boundary", "quick": quick},
         "fem_over_bem_time_at_1e-3": {f: {"median": float(np.median(r)) if r else None, "all": r}

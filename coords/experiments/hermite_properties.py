@@ -6,14 +6,16 @@ boundary points (8 per edge, off the BEM's virtual vertices), as the scheme is r
 its own ladder:
 
 * ``biharmonic_bem`` / ``harmonic_bem``, consistent formulation (the default): the largest
-  sub-edge length, ``subedge_length`` = 0.12, 0.06, 0.03, 0.015 of the cage radius;
-* the same, paper's recipe (``formulation="paper"``): ``virtual_vertices`` = 1, 3, 7, 15 per edge;
+  sub-edge length, ``max_subedge_length`` = 2, 1, 1/2, 1/4 times its default (0.12, 0.06,
+  0.03, 0.015 of the cage radius; ``_common.ladders``);
+* the same, paper's recipe (``formulation="paper"``): ``virtual_vertices_per_edge`` = 1, 3, 7, 15;
 * the ladder is chosen by the options a scheme's class declares (``ladder``): ``formulation``
-  as above; ``max_area`` (FEM schemes, ungraded meshes; ``biharmonic_plate`` and
+  as above; ``max_triangle_area`` (FEM schemes, ungraded meshes; ``biharmonic_plate`` and
   ``igl_biharmonic`` at their defaults only, ``DEFAULTS_ONLY``); ``quadrature_order`` (Hermite
   mean value); no refinement option: the defaults;
 
-with h the largest sub-edge length (BEM), √max_area (FEM) or 1/order (Hermite mean value):
+with h the largest sub-edge length (BEM), the square root of the triangle-area bound (FEM,
+in the cage's units) or 1/order (Hermite mean value):
 
 * ``lagrange``        max |α_j(v_i) - δ_ij|
 * ``alpha_hat``       max |α_j - hat_j| on the edges
@@ -35,7 +37,7 @@ statement itself.  Both are reported and claimed, with the same thresholds.
 Plus the profile of ∂β_0/∂n along the inward normal from the midpoint of the square's edge 0 and
 the residual |∂f/∂n - d| on the edges for smooth data (f = x e^x cos y, d its normal derivative
 averaged per edge) on refined squares (8 to 64 edges), each with both formulations: the
-consistent one with ``subedge_length`` refined together with the cage (about 6 sub-edges per
+consistent one with ``max_subedge_length`` refined together with the cage (about 6 sub-edges per
 edge at every level), the paper's at its default 3 virtual vertices (4 sub-edges per edge).
 Rates are fitted slopes of log(residual) against log(h).  The figure (hermite_properties.png)
 draws the six conditions against the degrees of freedom of one coordinate (:func:`dof`), one
@@ -57,7 +59,7 @@ import numpy as np
 import coords
 from coords import shapes
 from coords.compare.plotting import plt
-from ._common import (FORMULATIONS, LABELS, LADDERS, bem, claim, explain, labelled, largest_subedge,
+from ._common import (FORMULATIONS, LABELS, bem, claim, explain, labelled, ladders, largest_subedge,
                       off_virtual_vertices, write_result)
 from ._measure import DEPTH, TS, fitted_rate, residuals, variant_label, variants
 
@@ -79,7 +81,7 @@ EXACT_TO_ROUNDING = 1e-9
 SUBJECT = "biharmonic_bem"
 CONDITIONS = ["alpha_hat", "beta", "dalpha_dn", "dbeta_dn", "dalpha_dn_edge", "dbeta_dn_edge"]
 
-#: FEM ladders (schemes with a ``max_area`` option): max_area as fractions of the cage area,
+#: FEM ladders (schemes with a ``max_triangle_area`` option): area bounds as fractions of the cage area,
 #: on ungraded meshes (grading=0, as when the committed results were first made: h is then the
 #: mesh size everywhere); quick mode stops after ``FEM_QUICK_LEVELS`` levels.
 FEM_AREA_FRACTIONS = (1e-2, 3e-3, 1e-3, 3e-4)
@@ -118,7 +120,7 @@ WHY = {
         "scale-free (|e| |∂α/∂n| about 0.011 on the edges), and Σ f_j ∂α_j/∂n then errs by that "
         "times the variation of f over an edge divided by the edge length, about 0.011 |∇f|, "
         "whatever h is: this ladder cannot show a rate. On a fixed cage the residual falls with "
-        "the sub-edge length (16-edge square, subedge_length 0.06, 0.03, 0.015, 0.0075: 2.7e-3, "
+        "the sub-edge length (16-edge square, max_subedge_length 0.03, 0.015, 0.0075, 0.00375: 2.7e-3, "
         "1.0e-3, 3.7e-4, 1.5e-4, rate about 1.4; tests/test_claims.py), so the Hermite "
         "condition converges in the scheme's own refinement. The paper's recipe, from a "
         "residual 100x larger (0.49 ... 0.16), passes the rate.")),
@@ -144,26 +146,27 @@ def ladder(cage: coords.Cage, name: str, formulation, quick: bool) -> list:
     dicts, or [{}] (defaults only)."""
     options = coords.scheme_class(name).options
     if formulation is not None:
-        steps = [{"formulation": formulation, **o} for o in LADDERS[formulation]]
+        steps = [{"formulation": formulation, **o} for o in ladders(cage)[formulation]]
         # quick: the coarsest and the finest level only, so that the claims (read at the finest
         # level) see the same numbers as the full run
         return [steps[0], steps[-1]] if quick else steps
-    if "max_area" in options and name not in DEFAULTS_ONLY:
-        steps = [{"max_area": f * cage.area, "grading": 0.0, **LADDER_OPTIONS.get(name, {})}
-                 for f in FEM_AREA_FRACTIONS]
+    if "max_triangle_area" in options and name not in DEFAULTS_ONLY:
+        steps = [{"max_triangle_area": float(f"{f * cage.area / cage.diameter**2:.12g}"), "grading": 0.0,
+                  **LADDER_OPTIONS.get(name, {})} for f in FEM_AREA_FRACTIONS]
         steps = steps[:LADDER_LEVELS.get(name, len(steps))]
         return steps[:FEM_QUICK_LEVELS] if quick else steps
     if "quadrature_order" in options:
         return [{"quadrature_order": q} for q in QUADRATURE_ORDERS]
     if "max_columns" in options and quick:
-        # adaptive fits (the lightning schemes) bounded: the comb's full fit takes minutes
-        return [{"max_columns": QUICK_MAX_COLUMNS}]
+        # adaptive fits (the lightning schemes) bounded, a fit stopped there accepted: the
+        # comb's full fit takes minutes
+        return [{"max_columns": QUICK_MAX_COLUMNS, "not_converged": "warn"}]
     return [{}]
 
 
 def step_h(scheme, options) -> float | None:
-    if "max_area" in options:
-        return float(np.sqrt(options["max_area"]))
+    if "max_triangle_area" in options:  # √(area bound) in the cage's units
+        return float(np.sqrt(options["max_triangle_area"]) * scheme.cage.diameter)
     if "quadrature_order" in options:
         return 1.0 / options["quadrature_order"]
     if "formulation" in options:
@@ -191,9 +194,9 @@ def normal_profile(quick: bool) -> dict:
     cage = coords.Cage(shapes.square())
     pts = np.array([[0.5 + 0.013, dd] for dd in depths])
     out = {}
-    ladders = {"consistent": LADDERS["consistent"],
-               "paper": [{"virtual_vertices": k} for k in (3, 7, 15, 31)]}
-    for formulation, steps in ladders.items():
+    steps_of = {"consistent": ladders(cage)["consistent"],
+                "paper": [{"virtual_vertices_per_edge": k} for k in (3, 7, 15, 31)]}
+    for formulation, steps in steps_of.items():
         rows = []
         for options in (steps[::3] if quick else steps):
             scheme = bem(SUBJECT, cage, formulation, **options)
@@ -220,7 +223,7 @@ def smooth_data(quick: bool) -> dict:
             f = cage.vertices[:, 0] * np.exp(cage.vertices[:, 0]) * np.cos(cage.vertices[:, 1])
             # consistent: sub-edges refined with the cage (about 6 per edge at every level);
             # paper: its default 3 virtual vertices per edge
-            options = LADDERS["consistent"][i] if formulation == "consistent" else {}
+            options = ladders(cage)["consistent"][i] if formulation == "consistent" else {}
             scheme = bem(SUBJECT, cage, formulation, **options)
             pts, edge, t = cage.edge_points([0.3, 0.513, 0.7])
             keep = off_virtual_vertices([scheme], edge, t)
@@ -446,7 +449,7 @@ def _explanation(table, finest, smooth) -> str:
         f"derivatives grow like 1/r toward the vertices, where the data of one coordinate are "
         f"incompatible; Hermite mean value and biharmonic_plate show the same values), not a "
         f"discretisation error, so the inside claims measure the coordinates rather than the scheme; "
-        f"the on-edge limits are Eq. 7 itself. Paper's recipe ({', '.join(str(o['virtual_vertices']) for o in steps)} "
+        f"the on-edge limits are Eq. 7 itself. Paper's recipe ({', '.join(str(o['virtual_vertices_per_edge']) for o in steps)} "
         f"virtual vertices per edge): worst |α - hat| per level {worst_per_level('alpha_hat', 'paper')}, "
         f"|β|/|e| {worst_per_level('beta', 'paper')} (value conditions "
         f"{verdict([p['alpha_hat'], p['beta']], VALUE_TOL)} at the finest level), but the derivative "

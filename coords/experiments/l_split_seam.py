@@ -17,7 +17,7 @@ Delaunay triangles): spill = fraction of mapped sample points outside the target
 interior samples and inverted triangles; the Jacobian jump across the seam, ‖J₁ - J₂‖ / ‖J‖ at
 seam points, from the exact one-sided limits.  A jump below 5% counts as continuous up to
 discretisation.  For the biharmonic map the jump is also measured under refinement (consistent:
-subedge_length 0.03 and 0.015; paper's recipe: 7 and 15 virtual vertices per edge), to show
+half and a quarter of the default max_subedge_length; paper's recipe: 7 and 15 virtual vertices per edge), to show
 whether it is a discretisation error that refinement removes (reported, not claimed; quick mode
 only the first of these).  Seam points lie off every virtual vertex of both triangles' schemes,
 where derivatives are refused.  "Bijective" means no folded interior sample, no inverted
@@ -37,7 +37,7 @@ from coords.deform import cage_map, orthogonal_derivatives
 from coords.compare import metrics
 from coords.compare.plotting import (DEFECT_COLOR, SOURCE_COLOR, TARGET_COLOR, checker_mesh, draw_cage, draw_deformed,
                               figure_title, plt)
-from ._common import (FORMULATIONS, LABELS, LADDERS, bem, bem_settings, claim, explain, labelled,
+from ._common import (FORMULATIONS, LABELS, bem, bem_settings, claim, explain, labelled, ladders,
                       off_virtual_vertices, write_result)
 from ._measure import measurement_sample
 
@@ -162,7 +162,9 @@ def run(out_dir, quick: bool = False) -> dict:
             ax.plot([0, 1], [0, 1], "--", color=DEFECT_COLOR, lw=1)
             ax.set_title(f"{kind}, split ({LABELS[formulation]}):\nseam jump {jump['max_relative']:.1%}")
         refinement = {}
-        for options in LADDERS[formulation][2:3] if quick else LADDERS[formulation][2:]:
+        # the parts are mirror images (about y = x): the same radius / diameter, the same ladder
+        steps = ladders(SQUARE[PARTS["lower"]])[formulation]
+        for options in steps[2:3] if quick else steps[2:]:
             schemes = {part: bem("biharmonic_bem", coords.Cage(SQUARE[idx]), formulation, **options)
                        for part, idx in PARTS.items()}
             jac, used = _seam_jacobians(schemes, targets, seam)

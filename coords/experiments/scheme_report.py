@@ -26,7 +26,7 @@ import numpy as np
 
 import coords
 from coords import shapes
-from coords.lightning.scheme import ResidualWarning
+from coords.convergence import ConvergenceWarning
 from coords.compare.plotting import draw_cage, draw_field, plt, render_mesh
 from ._common import TIMINGS_DIR, claim, labelled, write_result
 from ._measure import has_formulations, residuals
@@ -109,12 +109,13 @@ def run(out_dir, quick: bool = False, cage=None, scheme: str | None = None) -> d
     for label, name, options in rows:
         if quick and "max_columns" in coords.scheme_class(name).options:
             # adaptive fits (the lightning schemes) bounded: the comb's full fit takes minutes,
-            # and the claims read here (Eq. 6 to rounding) do not depend on the fit's size
-            options = {**options, "max_columns": QUICK_MAX_COLUMNS}
+            # and the claims read here (Eq. 6 to rounding) do not depend on the fit's size, so
+            # a fit stopped at the bound is accepted
+            options = {**options, "max_columns": QUICK_MAX_COLUMNS, "not_converged": "warn"}
         for c, obj in cages.items():
             with warnings.catch_warnings():
                 if quick:
-                    warnings.simplefilter("ignore", ResidualWarning)
+                    warnings.simplefilter("ignore", ConvergenceWarning)
                 table.setdefault(label, {})[c], built[label, c] = measure(name, obj, n_points, **options)
     # ---- figure: one vertex's α and one edge's β for every scheme, same colour scale
     if cage is None:

@@ -270,7 +270,7 @@ def run(out_dir, quick: bool = False) -> dict:
                        "close_factor": CLOSE_FACTOR, "close_abs": CLOSE_ABS,
                        "samples": {k: len(v) for k, v in regions_.items()},
                        "thickness_scheme": "biharmonic_bem (defaults)",
-                       "bbw": "bbw_lbs defaults (vertices 2000, fit_iterations 10)",
+                       "bbw": "bbw_lbs defaults (vertices 2000, refit_rounds 10)",
                        "quick": quick},
         "measured": measured, "claims": explain(claims, WHY),
     }

@@ -194,7 +194,7 @@ def _checks(cage, biharmonic, sample, formulation, interior) -> dict:
     """Independent checks of the AHAP machinery on this set-up (issue 19): the NNLS against a
     bounded least-squares solve, the Laplacian against finite differences of the map, the
     energies along the refinement ladder, and fold and shear against a uniform s."""
-    from ._common import LADDERS, largest_subedge
+    from ._common import ladders, largest_subedge
     from ._measure import fitted_rate
 
     out = {"nnls_vs_lsq_linear": {}}
@@ -209,7 +209,7 @@ def _checks(cage, biharmonic, sample, formulation, interior) -> dict:
     # the energies of s = 1 under refinement: Eq. 20 grows, the regular one converges
     d1 = orthogonal_derivatives(cage, TARGET)
     ladder = {"h": [], "eq20": [], "regular": []}
-    for options in LADDERS[formulation][:3]:
+    for options in ladders(cage)[formulation][:3]:
         scheme = bem("biharmonic_bem", cage, formulation, **options)
         LB, LC = scheme.laplacian_operator()
         ladder["h"].append(largest_subedge(scheme))

@@ -29,13 +29,15 @@ MAX_TRIANGLES = 2_000_000
 _TRIANGLES_PER_AREA = 1.6
 
 
-def _default_max_triangle_area(scheme, params) -> float:
-    cage = scheme.cage
+def default_max_triangle_area(cage: Cage) -> float:
+    """The default ``max_triangle_area`` of ``cage``: :data:`DEFAULT_AREA_FRACTION` × area /
+    diameter²."""
     return cage.area * DEFAULT_AREA_FRACTION / cage.diameter**2
 
 
 MAX_TRIANGLE_AREA = Option(
-    Derived(_default_max_triangle_area, "cage area / 2000, over diameter²"), positive_real,
+    Derived(lambda scheme, params: default_max_triangle_area(scheme.cage),
+            "cage area / 2000, over diameter²"), positive_real,
     "upper bound on the triangle areas / cage diameter²",
 )
 
