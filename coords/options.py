@@ -75,7 +75,9 @@ class Option:
         if self.applies is None:
             return True
         other, values = self.applies
-        value = params.get(other)
+        if other not in params:  # the option it depends on does not apply either
+            return False
+        value = params[other]
         return bool(values(value)) if callable(values) else value in values
 
 
@@ -136,8 +138,7 @@ def resolve_options(declared: dict[str, Option], given: dict[str, Any], owner: s
             if key in given:
                 other, values = opt.applies
                 when = opt.applies_doc or " or ".join(f"{other}={v!r}" for v in values)
-                here = [k for k, o in declared.items() if o.applies is None
-                        or (o.applies[0] in params and o.applies_to(params))]
+                here = [k for k, o in declared.items() if k in params or o.applies_to(params)]
                 raise ValueError(f"{key} applies only to {when}; {owner} has {other}="
                                  f"{params.get(other)!r}, which takes {', '.join(here)}")
             continue

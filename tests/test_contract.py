@@ -274,3 +274,17 @@ def test_interpolate_reproduces_affine_data(name, cage_name):
 def test_unknown_option_is_rejected(name):
     with pytest.raises(ValueError, match=f"unknown option.*'bogus'.*{name}"):
         coords.make(name, shapes.square(), bogus=1)
+
+
+def test_params_are_the_values_used(name):
+    """``params`` holds every option's resolved value (never a None placeholder), ``repr`` shows
+    them, and giving them back builds the same scheme: the same params and, bit for bit, the
+    same coordinates."""
+    scheme = built(name, "square")
+    assert None not in scheme.params.values(), scheme.params
+    for key, value in scheme.params.items():
+        assert f"{key}={value!r}" in repr(scheme)
+    again = coords.make(name, shapes.square(), **scheme.params)
+    assert again.params == scheme.params
+    pts = interior_points(scheme.cage, 20, seed=3)
+    assert np.array_equal(again(pts).alpha, scheme(pts).alpha)

@@ -88,3 +88,15 @@ def test_an_outside_point_error_suggests_what_map_accepts(deformer):
     with pytest.raises(ValueError, match=r"\[1\.5, 1\.5\].*" + advice):
         result.map(points)
     assert np.isnan(result.map(points, outside="nan")[1]).all()
+
+
+def test_params_are_the_values_used(deformer):
+    """``params`` holds every option's resolved value (no None placeholder), ``repr`` shows them,
+    and giving them back builds a deformer with the same params and the same map."""
+    assert None not in deformer.params.values(), deformer.params
+    for key, value in deformer.params.items():
+        assert f"{key}={value!r}" in repr(deformer)
+    again = p2p.make(deformer.name, CAGE, POINTS, **deformer.params)
+    assert again.params == deformer.params
+    targets = POINTS + [[0.0, 0.0], [0.1, 0.05], [0.0, 0.0]]
+    np.testing.assert_array_equal(again.solve(targets).map(SAMPLES), deformer.solve(targets).map(SAMPLES))
