@@ -22,7 +22,7 @@ from .singular import p1_neumann_loads, remainder_boundary_values
 #: Relative KKT residual above which a BBW column is taken as not converged.  Measured: at most
 #: 5.6e-10 for libigl's converged results (no iteration limit; built-in cages, 40 random star
 #: polygons, meshes of 250-16000 triangles per unit area), at least 1.4e-8 when stopped at
-#: max_iter = 3, 5 or 10 short of that result.
+#: max_iterations = 3, 5 or 10 short of that result.
 BBW_KKT_TOLERANCE = 3e-9
 
 
