@@ -73,8 +73,14 @@ def test_option_names_follow_the_conventions(kind, name, cls):
     for old in cls.renamed_options:
         assert old not in names
     for old, hint in cls.renamed_options.items():
-        text = hint if isinstance(hint, str) else hint(type("S", (), {"cage": coords.Cage(shapes.l_shape())})())
+        text = hint if isinstance(hint, str) else hint(OnTheL())
         assert any(n in text for n in names), (old, text)
+
+
+class OnTheL:
+    """What a renamed option's message reads of the object being built: its cage."""
+
+    cage = coords.Cage(shapes.l_shape())
 
 
 # ---------------------------------------------------------------- units and resolved defaults

@@ -551,7 +551,8 @@ def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = N
         "coarse": {lab: None if o is None else {"scheme": SCHEMES[lab][0], **o} for lab, o in COARSE.items()},
         "references": {lab: None if ref is None else {"scheme": ref[0], **ref[1]}
                        for lab, ref in REFERENCES.items()},
-        "mesh_coarsening": f"igl_biharmonic coarse: max_triangle_area = {COARSENING} x default; reference: default / {COARSENING}",
+        "mesh_coarsening": (f"igl_biharmonic coarse: max_triangle_area = {COARSENING} x default; "
+                            f"reference: default / {COARSENING}"),
         "calibration": calibration,
         "error_over_estimate": {lab: max((c["schemes"][lab]["error"] / c["schemes"][lab]["estimate"]
                                           if c["schemes"][lab]["estimate"] > 0 else float("inf"))

@@ -32,9 +32,9 @@ from .mesh import HandleMesh, triangle_areas, vertices_option
 #: Relative KKT residual above which a point-handle BBW column is taken as not converged.
 #: coords.fem's 3e-9 (cage-vertex handles) flags libigl's converged point-handle weights:
 #: measured 7.0e-9 on shapes.bar at 5000 vertices with no iteration limit (the weights identical
-#: from max_iterations = 50 on), against >= 6.9e-5 when stopped at max_iterations = 10 (bar, L; 600-5000
-#: vertices).  A stop just short of the optimum can pass: bar at 2000 vertices, max_iterations = 50
-#: gives 5.1e-9 with weights 1.7e-7 from the converged ones (2.7e-3 at max_iterations = 10).
+#: from max_iterations = 50 on), against >= 6.9e-5 when stopped at max_iterations = 10 (bar, L;
+#: 600-5000 vertices).  A stop just short of the optimum can pass: bar at 2000 vertices,
+#: max_iterations = 50 gives 5.1e-9 with weights 1.7e-7 from the converged ones (2.7e-3 at 10).
 KKT_TOLERANCE = 3e-8
 #: Automatic rotation modes.
 AUTO_MODES = ("auto", "auto_scale")
