@@ -13,6 +13,7 @@ imported on first access only.
 
 from ._lazy import submodule_attributes as _submodule_attributes
 from .cage import Cage, Refinement, as_cage
+from .convergence import ConvergenceWarning, NotConverged
 from .io import load_cage
 from .options import Option
 from .scheme import ALIASES, Scheme, available, make, register, scheme_class, unavailable
@@ -21,8 +22,9 @@ from . import schemes  # noqa: F401  (registers the built-in schemes)
 
 #: submodules reachable as ``coords.NAME`` after ``import coords`` (imported on first access
 #: when the schemes did not already import them; coords.p2p pulls in libigl's ARAP and more)
-SUBMODULES = ("bem", "cage", "compare", "deform", "evaluation", "experiments", "fem", "geometry", "io",
-              "kernels", "lightning", "options", "p2p", "registry", "result", "scheme", "schemes",
+SUBMODULES = ("bem", "cage", "compare", "convergence", "deform", "evaluation", "experiments", "fem",
+              "geometry", "io", "kernels", "lightning", "options", "p2p", "registry", "result",
+              "scheme", "schemes",
               "shapes", "singular")
 
 # PEP 562: coords.NAME imports submodule NAME of SUBMODULES on first access; other names raise
@@ -30,6 +32,6 @@ SUBMODULES = ("bem", "cage", "compare", "deform", "evaluation", "experiments", "
 __getattr__, __dir__ = _submodule_attributes(__name__, SUBMODULES, globals())
 
 __all__ = [
-    "ALIASES", "Cage", "Refinement", "as_cage", "Coordinates", "Option", "Scheme",
+    "ALIASES", "Cage", "ConvergenceWarning", "Refinement", "as_cage", "Coordinates", "NotConverged", "Option", "Scheme",
     "available", "make", "register", "scheme_class", "unavailable", "load_cage",
 ]

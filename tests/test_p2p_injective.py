@@ -23,8 +23,8 @@ BAR_POINTS = np.array([[0.3, 0.5], [2.0, 0.5], [3.7, 0.5]])
     ({"injective": 1}, TypeError, "injective must be True or False, got int 1"),
     ({"injective": True, "injective_samples": 5}, ValueError, "injective_samples must be >= 10, got 5"),
     ({"injective": True, "injective_samples": 2.5}, TypeError, "injective_samples must be an integer"),
-    ({"injective_samples": 500}, ValueError, r"injective_samples is used only with injective=True, "
-                                             r"got injective_samples=500 with injective=False"),
+    ({"injective_samples": 500}, ValueError, r"injective_samples applies only to injective=True; "
+                                             r".* has injective=False"),
 ])
 def test_bad_injective_options_are_refused(options, error, message):
     with pytest.raises(error, match=message):

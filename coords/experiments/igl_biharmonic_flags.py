@@ -39,7 +39,9 @@ def main(argv=None) -> int:
         out.append(measure(name, shapes.builtin.vertices(name)))
         out.append(measure(name + "-cw", shapes.builtin.vertices(name)[::-1].copy()))
     for name in ["square", "l_shape", "star"]:
-        out.append(measure(name + "-fine", shapes.builtin.vertices(name), max_area=coords.Cage(shapes.builtin.vertices(name)).area / 32000))
+        cage = coords.Cage(shapes.builtin.vertices(name))
+        out.append(measure(name + "-fine", shapes.builtin.vertices(name),
+                           max_triangle_area=cage.area / 32000 / cage.diameter**2))
         out.append(measure(name + "-g.75", shapes.builtin.vertices(name), grading=0.75))
     rng = np.random.default_rng(0)
     for i in range(20):
