@@ -506,7 +506,7 @@ class CachedCageMap:
             rows_times_two_columns(W, Fx, Fy, out, 0, len(W))
             return out
         # a pool kept for all frames, and no BLAS limit (the kernel calls no BLAS):
-        # evaluation.run_chunks' pool and threadpoolctl cost 5-9 ms per call, as much as a frame
+        # evaluation.run_chunks' pool and threadpoolctl cost as much per call as a whole frame
         pool = _frame_pool(self._threads)
         for future in [pool.submit(rows_times_two_columns, W, Fx, Fy, out, s, min(len(W), s + chunk))
                        for s in starts]:

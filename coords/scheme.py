@@ -178,9 +178,9 @@ SCHEMES, register, available, unavailable, scheme_class = class_registry(
 #: Names for "the library's best scheme for this equation": the most accurate one whose set-up
 #: stays interactive on the cages users edit.  The lightning schemes are the more accurate
 #: (boundary residual ~1e-8 against ~1e-3 for the consistent BEM), but their dense fit costs
-#: minutes on a 100-vertex cage (the giraffe's biharmonic fit stops at max_columns after 280 s
-#: with a residual of 1e-3, against 11 s for the BEM), so the
-#: aliases name the consistent BEM; docs/lightning.md gives the measurements.
+#: minutes on a 100-vertex cage (the giraffe's biharmonic fit stops at max_columns with a
+#: residual of 1e-3, at 25x the BEM's set-up), so the aliases name the consistent BEM;
+#: docs/lightning.md gives the measurements.
 ALIASES = {"biharmonic": "biharmonic_bem", "harmonic": "harmonic_bem"}
 
 

@@ -25,9 +25,9 @@ DEFAULT_SUBEDGE_RADII = 0.06
 #: Measured with ``python -m experiments.bem_accuracy`` (13 cages, 8 random polygons): 0.2 left α
 #: errors up to 3.0e-3 / 7.5e-3 (8% / 2%) on 7 of the random polygons and |e|·|∂α/∂n| 0.12 on
 #: the comb; 0.1 brings every cage but a notched one within 2e-3 / 5e-3 (worst 1.6e-3 /
-#: 4.5e-3) and the comb to 0.0057, for 1.5-5x the precompute time on cages with narrow parts
-#: (13 s on a random 40-gon).  0.05 helps further next to very sharp vertices (a random 22-gon
-#: with an 11° spike: 3.2e-3 -> 1.2e-3 at 8%) for another 3-5x (43 s on the 40-gon).
+#: 4.5e-3) and the comb to 0.0057, for 1.5-5x the precompute time on cages with narrow parts.
+#: 0.05 helps further next to very sharp vertices (a random 22-gon with an 11° spike: 3.2e-3 ->
+#: 1.2e-3 at 8%) for another 3-5x.
 DEFAULT_GAP_FACTOR = 0.1
 #: At least two sub-edges (one virtual vertex) per edge: a single coordinate varies on the
 #: scale of its own edges (one sub-edge per edge left 5.9e-3 on the 100-vertex flower, two 5e-4).

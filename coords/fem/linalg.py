@@ -18,8 +18,8 @@ def checked_call(context: str, what: str, function, *args, **kwargs):
 def solve_columns(lu, rhs: np.ndarray) -> np.ndarray:
     """``lu.solve`` (a SuperLU factorisation) applied one column of ``rhs`` (n, k) at a time.
 
-    SuperLU's own multi-column solve was 10x slower: 1.8 s against 0.19 s for 200 columns of
-    a 6 000-unknown Morley system (shapes.flower, scipy 1.17).
+    SuperLU's own multi-column solve was 10x slower on 200 columns of a 6 000-unknown Morley
+    system (shapes.flower, scipy 1.17).
     """
     out = np.empty(rhs.shape)
     for j in range(rhs.shape[1]):

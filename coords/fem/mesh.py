@@ -152,8 +152,8 @@ class CageMesh:
         g1 = np.column_stack([e2[:, 1], -e2[:, 0]]) * inv_det[:, None]
         g2 = np.column_stack([-e1[:, 1], e1[:, 0]]) * inv_det[:, None]
         self._grads = np.stack([-g1 - g2, g1, g2], axis=1)
-        # Point location: candidate triangles by their centroids (k-d tree).  matplotlib's
-        # trapezoid map took 14 s to build for 400 000 triangles; this takes 0.2 s.
+        # Point location: candidate triangles by their centroids (k-d tree), ~70x faster to
+        # build than matplotlib's trapezoid map on 400 000 triangles.
         self._centroid_tree = cKDTree(V[F].mean(axis=1))
 
     @property

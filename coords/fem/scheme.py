@@ -19,9 +19,9 @@ from .singular import VertexSingularities
 #: area / diameter²).  Measured on the
 #: unit square (points 0.1 diameters inside, against area/64000): the FEM error is 5e-4 for
 #: biharmonic α (harmonic 1.7e-4), 50x below the difference between biharmonic_bem's default
-#: and a refined BEM; set-up takes 15-40 ms (0.1-0.25 s for bbw with m <= 10 handles).
-#: area/8000 quarters the error but the biharmonic factorisation then takes 0.5 s.  (Measured
-#: on ungraded meshes; graded ones have 1.1-6x more triangles on the built-in cages.)
+#: and a refined BEM, at an interactive set-up (docs/schemes.md, "Set-up cost").  area/8000
+#: quarters the error for 4x the triangles.  (Measured on ungraded meshes; graded ones have
+#: 1.1-6x more triangles on the built-in cages.)
 DEFAULT_AREA_FRACTION = 1 / 2000
 #: Refuse area bounds that would make more triangles than this (memory, minutes of solving).
 MAX_TRIANGLES = 2_000_000

@@ -31,8 +31,9 @@ class BoundedBiharmonic(FEMScheme):
         more accurate but not cheap enough to be the default: next to the L's reflex corner (97
         points 0.1-0.35 from it) the difference to a fine graded BBW (grading 0.75, area/16000) is
         1.2e-2 ungraded, 2.4e-3 with 0.5, 8.8e-4 with 0.75, but the active set with one handle per
-        cage vertex then takes 2.5-16 s on ``comb``, ``bar`` and ``flower`` (0.5-4.7 s ungraded),
-        and on the pants it stops at max_iterations = 100 (``NotConverged``).
+        cage vertex then takes 3-5x longer on ``comb``, ``rectangle`` and ``flower`` (seconds;
+        docs/schemes.md, "Set-up cost"), and on the pants it stops at max_iterations = 100
+        (``NotConverged``).
     max_iterations : int, default 100
         Active-set iteration limit (libigl's default); at least 2 (libigl treats 1 as "no
         limit").

@@ -37,7 +37,7 @@ class BiharmonicFEM(FEMScheme):
         ``coords.experiments.singular_convergence`` (level 1-2 differences at >= 2%) 0.5 was within 25% of
         0.75 (L 4.1e-4 against 4.8e-4, pants 6.3e-4 against 6.4e-4, comb 2.4e-3 against 1.9e-3,
         random 6-gon 1.8e-3 against 1.9e-3) for 8-40% fewer triangles, and 0.9 was no
-        better.  Set-up 0.05-0.65 s on the built-in cages.
+        better.
     boundary : {"clamped", "natural"}, default "clamped"
         ``"clamped"``: α and β as above (Hermite, linearly precise).  ``"natural"``: α only,
         which is exactly ``igl.harmonic(V, F, b, bc, k=2)`` (libigl's k-harmonic weights

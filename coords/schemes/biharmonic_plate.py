@@ -38,8 +38,7 @@ class BiharmonicPlate(FEMScheme):
         with 0.75 (unsubtracted 2.4e-2, 7.6e-3, 1.5e-3; ``python -m experiments.singular_convergence
         --reflex-corner --grading 0 0.5 0.75``), and on the ladders of
         ``coords.experiments.singular_convergence`` 0.9 was no better than 0.75 for 1.5-1.8x the triangles (L
-        1.2e-4 against 1.1e-4 at level 2).  Set-up 0.1-0.75 s on the built-in cages, 1.5 s on
-        ``bar`` and 2-3 s on ``flower`` (100 vertices: 200 right-hand sides).
+        1.2e-4 against 1.1e-4 at level 2).
     singular : {"subtract", "none"}, default "subtract"
         ``"subtract"``: solve for ``u - σ``, σ the vertex singular functions ``c₁Xφ + c₂Yφ``
         of every vertex of at least 60° (:mod:`coords.fem.singular`), with data ``f - σ`` at

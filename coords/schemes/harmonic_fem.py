@@ -25,8 +25,7 @@ class HarmonicFEM(FEMScheme):
         The mesh options of :class:`coords.fem.FEMScheme`, grading 0.75 by default.  Against a
         converged P2 reference at 97 points 0.1-0.35 from the L's reflex corner the error is 1.5e-2
         ungraded (3196 triangles), 3.5e-3 with 0.5 (3982), 1.3e-3 with 0.75 (5798)
-        (``tests/test_fem.py::test_grading_reduces_the_error_next_to_a_reflex_corner``); set-up
-        stays <= 0.4 s on the built-in cages.
+        (``tests/test_fem.py::test_grading_reduces_the_error_next_to_a_reflex_corner``).
 
     Notes
     -----

@@ -47,8 +47,7 @@ class IglBiharmonic(FEMScheme):
     -0.27 on the L, -0.74 on the pants and down to -0.85 on random polygons; values exceed 1
     (up to 1.81).  **Not edge-interpolating** (free boundary): on the edges α differs from the
     hat functions by 3.5e-3 on the square, 0.61 on the L, up to 1.7 on random polygons.
-    Gradients are piecewise constant (``derivatives=1``).  Set-up 0.02-0.1 s at the default
-    mesh.  Measured by ``python -m experiments.igl_biharmonic_flags``; ``tests/test_igl_biharmonic.py``
+    Gradients are piecewise constant (``derivatives=1``).  Measured by ``python -m experiments.igl_biharmonic_flags``; ``tests/test_igl_biharmonic.py``
     checks each of these flags.
         """
 
