@@ -605,7 +605,7 @@ def test_paper_only_options_are_refused_with_the_consistent_formulation():
     with pytest.raises(ValueError, match="virtual_vertices_per_edge applies only to formulation='paper'; "
                                          "scheme 'harmonic_bem' has formulation='consistent', which "
                                          "takes formulation, max_subedge_length, gap_factor, "
-                                         "min_subedges_per_edge, collocation"):
+                                         "min_subedges_per_edge, corner_modes, collocation"):
         coords.make("harmonic_bem", shapes.square(), virtual_vertices_per_edge=3)
 
 

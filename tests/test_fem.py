@@ -579,7 +579,12 @@ def test_random_polygons(vertices, seed):
     for name in FEM_SCHEMES:
         with warnings.catch_warnings():
             warnings.simplefilter("error", coords.ConvergenceWarning)
-            scheme = coords.make(name, cage, max_triangle_area=cage.area / 500 / cage.diameter**2)
+            # bbw: libigl's active set can need more than its default 100 iterations on these
+            # polygons (one handle stopped at 100 with a KKT residual 7e-9 in a full-suite run);
+            # this test is about the invariants, so it gives the solver room to converge
+            extra = {"max_iterations": 1000} if name == "bbw" else {}
+            scheme = coords.make(name, cage, max_triangle_area=cage.area / 500 / cage.diameter**2,
+                                 **extra)
         tol = scheme.tolerance
         res = scheme(pts)
         # each scheme's declared tolerance (measured 1.1e-13, 3.4e-14·diameter)
