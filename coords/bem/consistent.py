@@ -88,8 +88,6 @@ MODE_STEPS = ((np.radians(20.0), 2.0), (np.radians(30.0), 4.0), (np.radians(60.0
 #: 20°, which a wider fade would partly attach.
 FADE_BEND = np.radians(0.25)
 FADE_LAMBDA = 0.005
-#: Eigenvalues are looked for up to this real part (beyond it every weight is 0).
-MODE_LAMBDA_MAX = MODE_STEPS[-1][1] + FADE_LAMBDA
 #: Harmonic modes r^ν sin νφ (ν = kπ/θ): ν < 2 everywhere, 2 <= ν < 3 where the vertex is bent
 #: by more than HARMONIC_BEND (faded out over FADE_BEND less bend), none from 3.  Near an
 #: integer n >= 2 a mode is a near-polynomial, already well represented, that would make the
@@ -225,6 +223,8 @@ class ConsistentSystem(BoundarySystem):
         rich = corner_modes == "rich"
         if biharmonic:
             steps = RICH_MODE_STEPS if rich else MODE_STEPS
+            # eigenvalues are looked for up to the rule's last bound plus its fade (beyond it
+            # every weight is 0)
             corners = CornerFunctions(unit, True, steps[-1][1] + FADE_LAMBDA,
                                       functools.partial(mode_weight, steps=steps),
                                       bem_sigma_weight)
