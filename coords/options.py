@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from ._validate import choice
+from .convergence import report
 
 
 @dataclass(frozen=True)
@@ -152,4 +153,34 @@ def resolve_options(declared: dict[str, Option], given: dict[str, Any], owner: s
     return params
 
 
-__all__ = ["Derived", "NOT_CONVERGED", "NOT_CONVERGED_CHOICES", "Option", "resolve_options"]
+def set_up(subject: Any, given: dict[str, Any], owner: str) -> None:
+    """The construction shared by schemes and p2p methods, on ``subject`` (the object being built).
+
+    Resolves ``given`` against ``subject.options`` (:func:`resolve_options`, with
+    ``subject.renamed_options``) into ``subject.params``, runs ``subject._precompute(**params)``,
+    and applies the ``not_converged`` policy (:func:`coords.convergence.report`) when the set-up
+    left a message in ``subject.convergence_failure``.
+
+    Parameters
+    ----------
+    subject : Scheme or Deformer
+    given : dict[str, Any]
+        The keywords passed to the constructor.
+    owner : str
+        What takes the options, for the messages (``"scheme 'mean_value'"``).
+
+    Raises
+    ------
+    ValueError, TypeError
+        From :func:`resolve_options`.
+    NotConverged
+        If the set-up stopped short of convergence and ``not_converged`` is ``"raise"``.
+    """
+    subject.params = resolve_options(subject.options, given, owner, subject, subject.renamed_options)
+    subject._precompute(**subject.params)
+    if subject.convergence_failure is not None:
+        # stacklevel 4: the warning names the constructor's caller, past this function
+        report(subject.params["not_converged"], subject.convergence_failure, subject, stacklevel=4)
+
+
+__all__ = ["Derived", "NOT_CONVERGED", "NOT_CONVERGED_CHOICES", "Option", "resolve_options", "set_up"]

@@ -8,8 +8,9 @@ classifies points against the cage, hands the rows inside to the evaluation engi
 :class:`~coords.result.Coordinates`.  Schemes are looked up by name in :data:`SCHEMES`, a
 :class:`~coords.registry.Registry`; :func:`unavailable` names those whose backend is missing.
 Their keyword options are :class:`~coords.options.Option` declarations, resolved by
-:func:`~coords.options.resolve_options` (as are the p2p methods'; the conventions for units,
-iteration limits and non-convergence are in :mod:`coords.options`).
+:func:`~coords.options.resolve_options` in :func:`~coords.options.set_up`, the construction the
+p2p methods share (the conventions for units, iteration limits and non-convergence are in
+:mod:`coords.options`).
 """
 
 from __future__ import annotations
@@ -22,8 +23,7 @@ from ._validate import choice, integer, points_array
 from .cage import ON_VERTEX, OUTSIDE, Cage, as_cage
 from .evaluation import evaluate_rows
 from .geometry import outside_points_error, vertex_derivatives_error
-from .convergence import report
-from .options import Option, resolve_options
+from .options import Option, set_up
 from .registry import class_registry
 from .result import Coordinates
 
@@ -85,14 +85,11 @@ class Scheme:
     options: dict[str, Option] = {}
     renamed_options: dict[str, str] = {}
     convergence_failure: str | None = None
+    params: dict[str, Any]
 
     def __init__(self, cage, **options):
         self.cage: Cage = as_cage(cage)
-        self.params: dict[str, Any] = resolve_options(
-            self.options, options, f"scheme {self.name!r}", self, self.renamed_options)
-        self._precompute(**self.params)
-        if self.convergence_failure is not None:
-            report(self.params["not_converged"], self.convergence_failure, self)
+        set_up(self, options, f"scheme {self.name!r}")
 
     def __repr__(self) -> str:
         opts = ", ".join(f"{k}={v!r}" for k, v in self.params.items())

@@ -112,25 +112,27 @@ def test_partition_of_unity_and_identity(name, cage_name):
         assert np.abs(recon - pts).max() <= tol * cage.diameter
 
 
-def test_lagrange_at_vertices(name, cage_name):
-    scheme = built(name, cage_name)
-    if not scheme.lagrange:
-        pytest.skip(f"{name} does not promise the Lagrange property")
-    res = scheme(scheme.cage.vertices)
-    # the declared tolerance (worst measured 0.1% of it)
-    assert np.abs(res.alpha - np.eye(scheme.cage.m)).max() <= scheme.tolerance
-    if res.beta is not None:
-        assert np.abs(res.beta).max() <= scheme.tolerance * scheme.cage.diameter
+def _at_vertices(cage):
+    """The vertices and the Lagrange values there, α_i(v_j) = δ_ij."""
+    return cage.vertices, np.eye(cage.m)
 
 
-def test_edge_interpolation(name, cage_name):
+def _on_edges(cage):
+    """Points along every edge and the hat functions there (α linear along each edge)."""
+    pts, edge, t = cage.edge_points([0.1, 0.37, 0.5, 0.83])
+    return pts, cage.hat_functions(edge, t)
+
+
+@pytest.mark.parametrize("promise, where", [("lagrange", _at_vertices), ("edge_interpolating", _on_edges)],
+                         ids=["lagrange_at_vertices", "edge_interpolation"])
+def test_interpolates_where_promised(name, cage_name, promise, where):
     scheme = built(name, cage_name)
-    if not scheme.edge_interpolating:
-        pytest.skip(f"{name} does not promise exact interpolation along edges")
-    pts, edge, t = scheme.cage.edge_points([0.1, 0.37, 0.5, 0.83])
+    if not getattr(scheme, promise):
+        pytest.skip(f"{name} does not promise {promise}")
+    pts, expected = where(scheme.cage)
     res = scheme(pts)
-    # the declared tolerance (worst measured 0.2% of it)
-    assert np.abs(res.alpha - scheme.cage.hat_functions(edge, t)).max() <= scheme.tolerance
+    # the declared tolerance (worst measured 0.1% of it at the vertices, 0.2% on the edges)
+    assert np.abs(res.alpha - expected).max() <= scheme.tolerance
     if res.beta is not None:
         assert np.abs(res.beta).max() <= scheme.tolerance * scheme.cage.diameter
 

@@ -11,6 +11,7 @@ import coords
 import coords.p2p as p2p
 from coords.p2p.vhm import second_derivative_matrix
 from coords.schemes.green import cauchy_coordinates
+from fd_checks import assert_half_square_derivatives
 
 BAR = coords.Cage(coords.shapes.rectangle())
 BAR_POINTS = np.array([[0.3, 0.5], [2.0, 0.5], [3.7, 0.5]])
@@ -291,23 +292,11 @@ def test_edge_guard_gradient_and_curvature_match_finite_differences():
     def state(x):
         return deformer._linearised(x.reshape(-1, 2), BAR_POINTS)
 
-    def half_square(x):
-        return 0.5 * np.sum(state(x)["guard"] ** 2)
-
-    def gradient(x):
-        s = state(x)
-        return s["guard_jac"].T @ s["guard"]
-
-    x, h = f.ravel(), 1e-6
+    x = f.ravel()
     s = state(x)
     assert len(s["guard"]) == 1
-    hessian = s["guard_jac"].T @ s["guard_jac"] + s["guard_curvature"]
-    unit = np.eye(x.size)
-    fd_gradient = np.array([(half_square(x + h * u) - half_square(x - h * u)) / (2 * h) for u in unit])
-    fd_hessian = np.array([(gradient(x + h * u) - gradient(x - h * u)) / (2 * h) for u in unit]).T
-    # central differences, h = 1e-6 (measured 1.2e-9 gradient, 6.9e-8 Hessian: 0.03% and 0.01% of the bounds)
-    assert np.abs(fd_gradient - gradient(x)).max() < 1e-7 * np.abs(gradient(x)).max()
-    assert np.abs(fd_hessian - hessian).max() < 1e-6 * np.abs(hessian).max()
+    # measured 1.2e-9 gradient, 6.9e-8 Hessian: 0.03% and 0.01% of the bounds
+    assert_half_square_derivatives(state, x, "guard", s["guard_jac"].T @ s["guard_jac"] + s["guard_curvature"])
 
 
 def test_edge_guard_is_inactive_on_an_ordinary_drag(bar_thickness):

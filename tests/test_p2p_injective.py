@@ -13,6 +13,7 @@ from coords.compare import benchmark
 from coords.deform import cage_map
 from coords.p2p import thickness
 from coords.shapes import packaged
+from fd_checks import assert_half_square_derivatives
 
 BAR = coords.Cage(coords.shapes.rectangle())
 BAR_POINTS = np.array([[0.3, 0.5], [2.0, 0.5], [3.7, 0.5]])
@@ -64,22 +65,11 @@ def test_fold_barrier_gradient_and_curvature_match_finite_differences(monkeypatc
     def state(x):
         return deformer._linearised(x.reshape(-1, 2), BAR_POINTS)
 
-    def half_square(x):
-        return 0.5 * np.sum(state(x)["barrier"] ** 2)
-
-    def gradient(x):
-        s = state(x)
-        return s["barrier_jac"].T @ s["barrier"]
-
-    s, h = state(f), 1e-6
+    s = state(f)
     assert len(s["barrier"]) > 50 and not s["folded"]
     curvature, weights = deformer._barrier_curvature(s)
     hessian = s["barrier_jac"].T @ s["barrier_jac"] + curvature + deformer._curvature(s["f"], weights)
-    unit = np.eye(f.size)
-    fd_gradient = np.array([(half_square(f + h * u) - half_square(f - h * u)) / (2 * h) for u in unit])
-    fd_hessian = np.array([(gradient(f + h * u) - gradient(f - h * u)) / (2 * h) for u in unit]).T
-    assert np.abs(fd_gradient - gradient(f)).max() < 1e-7 * np.abs(gradient(f)).max()
-    assert np.abs(fd_hessian - hessian).max() < 1e-6 * np.abs(hessian).max()
+    assert_half_square_derivatives(state, f, "barrier", hessian)
 
 
 def protocol_drag(seed):

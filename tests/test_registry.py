@@ -247,9 +247,9 @@ def test_every_experiment_module_is_an_experiment_or_a_study():
     assert not set(experiments.EXPERIMENTS) & set(experiments.STUDIES)
     assert modules == set(experiments.EXPERIMENTS) | set(experiments.STUDIES)
     for name in experiments.STUDIES:
-        assert callable(experiments.load_study(name).main)
+        assert callable(experiments.load(name, study=True).main)
     with pytest.raises(ValueError, match=r"unknown study 'nope'; available: bem_accuracy"):
-        experiments.load_study("nope")
+        experiments.load("nope", study=True)
 
 
 # ---------------------------------------------------------------------- a missing backend

@@ -581,17 +581,18 @@ def _least_squares(A, rhs):
 
     Parameters
     ----------
-    A : (K, N) float
+    A : (K, N) float, K ≥ N
     rhs : (K, k) float
 
     Returns
     -------
-    (N, k) float
+    x : (N, k) float
+        The solution after the refinement step.
 
     Raises
     ------
     ValueError
-        If the system is numerically rank deficient.
+        If the system has more unknowns than equations (K < N) or is numerically rank deficient.
     """
     if A.shape[0] < A.shape[1]:
         raise ValueError(

@@ -63,27 +63,14 @@ for _name, _module in STUDIES.items():
     STUDY_REGISTRY.declare(_name, _module)
 
 
-def load(name: str):
-    """The module of experiment ``name`` (imported now).
+def load(name: str, study: bool = False):
+    """The module of experiment ``name``, or of study ``name`` with ``study=True`` (imported now).
 
     Raises
     ------
     ValueError
         For an unknown name (the message lists the available ones).
     ImportError
-        If the experiment's module fails to import (the message gives the reason).
+        If the module fails to import (the message gives the reason).
     """
-    return REGISTRY.get(name)
-
-
-def load_study(name: str):
-    """The module of study ``name`` (imported now).
-
-    Raises
-    ------
-    ValueError
-        For an unknown name (the message lists the available ones).
-    ImportError
-        If the study's module fails to import (the message gives the reason).
-    """
-    return STUDY_REGISTRY.get(name)
+    return (STUDY_REGISTRY if study else REGISTRY).get(name)

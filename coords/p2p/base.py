@@ -21,7 +21,7 @@ import numpy as np
 from .._validate import choice, points_array
 from ..cage import INSIDE, OUTSIDE, Cage, as_cage
 from ..convergence import NotConverged, report
-from ..options import Option, resolve_options
+from ..options import Option, set_up
 from ..registry import class_registry
 
 
@@ -151,15 +151,12 @@ class Deformer:
     #: former option names -> the sentence naming their replacement (given, they raise)
     renamed_options: dict[str, str] = {}
     convergence_failure: str | None = None
+    params: dict[str, Any]
 
     def __init__(self, cage, control_points, **options):
         self.cage: Cage = as_cage(cage)
         self.control_points = control_points_array(self.cage, control_points)
-        self.params: dict[str, Any] = resolve_options(
-            self.options, options, f"p2p method {self.name!r}", self, self.renamed_options)
-        self._precompute(**self.params)
-        if self.convergence_failure is not None:
-            report(self.params["not_converged"], self.convergence_failure, self)
+        set_up(self, options, f"p2p method {self.name!r}")
 
     def __repr__(self) -> str:
         opts = "".join(f", {k}={v!r}" for k, v in self.params.items())

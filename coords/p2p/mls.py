@@ -168,16 +168,12 @@ class MLSSimilarity(_MLS):
     Other Parameters
     ----------------
     weight_exponent : float, default 1
-        a in w_i(v) = |p_i − v|^(−2a) (Eq. 2's α).
+        As for :class:`MLSRigid`.
 
     Notes
     -----
-    What the result reports:
-
-    * ``energy``: Σ_{v ∈ cage vertices} Σ_i w_i(v) |l_v(p_i) − q_i|² with the similarity fits (see
-      :class:`MLSRigid`).
-    * ``residual``: max_i |f(p_i) − q_i|.
-    * ``iterations``: 1.
+    The result reports what :class:`MLSRigid`'s does, with the similarity fits in ``energy``
+    (Σ_{v ∈ cage vertices} Σ_i w_i(v) |l_v(p_i) − q_i|²).
     """
 
     name = "mls_similarity"
