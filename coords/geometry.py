@@ -368,8 +368,8 @@ def close_edge_pairs(v, tol):
     """Non-adjacent edge pairs (i < j) of the closed polygon v (m, 2) at distance <= tol,
     sorted by i then j, as two (k,) int arrays.
 
-    Candidates come from shapely's R-tree (O(m log m) instead of all m²/2 pairs: 1000
-    vertices in milliseconds); each is then confirmed by :func:`segment_distance`, so the
+    Candidates come from shapely's R-tree (O(m log m) instead of all m²/2 pairs); each is then
+    confirmed by :func:`segment_distance`, so the
     verdict does not depend on GEOS's own distance rounding.
     """
     m = len(v)

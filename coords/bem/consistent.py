@@ -109,8 +109,8 @@ INTEGER_FADE = 0.005
 #: Measured against the lightning coordinates (boundary residual ~1e-8; docs/bem_accuracy.md,
 #: "Corner modes at every vertex"), "rich" is 9-175x more accurate at the default sub-edges
 #: (biharmonic α on a random 8-gon 1.9e-3 -> 1.1e-5, the star 1.6e-4 -> 1.0e-6; harmonic α on
-#: the star 1.9e-5 -> 1.9e-8), for 3-10x the mode columns (the 100-vertex flower's set-up
-#: 2.6 s -> 23 s): not yet the default, which has to stay fast on large cages.
+#: the star 1.9e-5 -> 1.9e-8), for 3-10x the mode columns (the 100-vertex flower's set-up 9x
+#: longer; docs/schemes.md, "Set-up cost"): not yet the default, which has to stay fast on large cages.
 CORNER_MODES = ("stepped", "rich")
 RICH_MODE_STEPS = ((0.0, 8.0), (np.radians(20.0), 24.0))
 RICH_HARMONIC_BEND = 0.0

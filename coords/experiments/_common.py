@@ -80,7 +80,7 @@ def claim(text: str, metric: str, value: float, threshold: float, holds: bool, *
     return entry
 
 
-#: Why a claim of the paper fails here, one of four (issue 19), with what each means (the
+#: Why a claim of the paper fails here, one of four, with what each means (the
 #: docs' failures page shows these texts).
 CATEGORY_MEANINGS = {
     "implementation": "our code was wrong (found by an independent check; then fixed: a failing "

@@ -12,8 +12,8 @@ one set of claims each.
 Metrics: boundary shear as in square_to_diamond (threshold 5°); the centre line y = 0.5 is
 mapped and its radial offset from the middle radius R measured, as a fraction of the bar
 height.  The polygonal target deviates from true circles by up to R(1 - cos(π/32)) ≈ 1.4% of
-the height (chord sagitta), so offsets below 2% count as 'in the middle'.  ``independent_check``
-(issue 19): the harmonic centre line by ``harmonic_fem`` and the long-bar estimate h²/(8R) of its
+the height (chord sagitta), so offsets below 2% count as 'in the middle'.  ``independent_check``:
+the harmonic centre line by ``harmonic_fem`` and the long-bar estimate h²/(8R) of its
 inward shift.
 """
 
@@ -114,7 +114,7 @@ def run(out_dir, quick: bool = False) -> dict:
                        "quick": quick},
         "measured": measured, "claims": claims, "explanation": _explanation(measured),
     }
-    # issue 19: the harmonic centre line by an independent solver (finite elements), and the
+    # the harmonic centre line by an independent solver (finite elements), and the
     # long-bar estimate: Δf = 0 and f_xx = -(r/R²) e_r on the arcs give f_yy = (r/R²) e_r, so the
     # middle of a height-h cross-section lies h²/(8R) inside the chord midpoint (radius R)
     fem = coords.make("harmonic_fem", cage)

@@ -10,20 +10,20 @@ fixed mesh vertices), ``vhm`` (Cauchy coordinates, ∫|f''|² on the boundary) a
 
 Metrics (module :mod:`coords.experiments._p2p` for the Jacobians):
 
-* fold-over of VHM (issue 19): VHM is holomorphic (det J = |f'|² >= 0), so it can overlap
+* fold-over of VHM: VHM is holomorphic (det J = |f'|² >= 0), so it can overlap
   itself only globally; its claim counts the crossings of the image of the boundary (sampled
   ``BOUNDARY_DEPTH`` inside the edges), the local fold fraction is in its note;
 * set-up readings: the drag height is not in the paper; besides the verdict's 2, the methods
   are run (quick-mode frames and grids) at ``DRAG_READINGS`` (``drag_readings`` in the JSON);
 
-* thickness (issue 18 replaced the first metric): the width of the mapped bar, measured along
+* thickness: the width of the mapped bar, measured along
   the normals of its mapped boundary curves.  The curves y = 0.01 and y = 0.99 (just inside the
   edges: VHM's Cauchy map is not defined on them) are mapped; at 17 stations x in [1, 9] the
   normal of one image curve is followed to the other image curve, both ways, and the distance
   divided by the source's 0.98; a map that keeps the thickness leaves every ratio at 1.
-  Threshold: max |ratio - 1| <= 5%.  The first metric, the image length of the vertical
-  segment x = const over the same y range, is kept beside it (``cross_section_error_max``): it
-  cannot see shear ((x, y) -> (x, y + g(x)) keeps every vertical segment's length while the
+  Threshold: max |ratio - 1| <= 5%.  The image length of the vertical segment x = const over
+  the same y range is reported beside it (``cross_section_error_max``), not claimed: it cannot
+  see shear ((x, y) -> (x, y + g(x)) keeps every vertical segment's length while the
   width shrinks to 1/sqrt(1 + g'²)).
 * smoothness at the control points: the spread of the Jacobian (max ‖J - J̄‖/‖J̄‖) on circles of
   radius ρ = 0.05 and ρ/2 around each control point.  A map that is C¹ there halves it (ratio
@@ -130,7 +130,7 @@ def _line_hits(points: np.ndarray, directions: np.ndarray, polyline: np.ndarray)
     return np.where(hit, np.abs(t), np.inf).min(axis=1)
 
 
-#: Readings of the set-up (issue 19; fixed before they were run): the paper does not say how far
+#: Readings of the set-up (fixed before they were run): the paper does not say how far
 #: the middle point is dragged; the verdict keeps 2 (the bar's height is 1), the others are
 #: reported beside it (drag heights, in quick-mode frames and grids).
 DRAG_READINGS = (1.0, 3.0, 4.0)
@@ -317,7 +317,7 @@ def _vhm_check(cage) -> dict:
 
 
 def _whys(readings, check) -> dict:
-    """Category and why of the claims that fail, from the set-up readings (issue 19)."""
+    """Category and why of the claims that fail, from the set-up readings."""
     heights = list(readings)
     row = lambda key: ", ".join(  # noqa: E731
         f"{h.split()[0]}: {key(readings[h])}" for h in heights)

@@ -12,11 +12,11 @@ data are sampled instead of interpolated).  Methods at every level, all on that 
   sub-edges are the refined cage's edges (more only where ``gap_factor`` asks for them, near
   narrow parts);
 * the same, paper's recipe (``formulation="paper"``, ``virtual_vertices_per_edge=0``): the refined cage's
-  edges are its sub-edges, as in the first version of this study;
+  edges are its sub-edges;
 * ``biharmonic_fem`` / ``harmonic_fem`` on ungraded meshes (``grading=0``, triangle areas at most
   h²/2, ``max_triangle_area`` = h²/2 / diameter², so
   the mesh size follows the boundary resolution; ``biharmonic_fem`` without the subtracted vertex
-  singularities, ``singular="none"``, as committed);
+  singularities, ``singular="none"``);
 
 compared with the exact function and with each other.
 
@@ -61,7 +61,7 @@ from ._measure import fitted_rate, variant_label, variants
 NAME = "fem_vs_bem"
 TARGET_ERROR = 1e-3
 
-#: Why the claims that fail here fail (issue 19): claim text -> (category, why), attached to the
+#: Why the claims that fail here fail: claim text -> (category, why), attached to the
 #: results by ``run`` (and by ``python -m experiments --explain NAME`` without a rerun).
 #: Numbers from paper_figs/fem_vs_bem.json (``explanation``).
 WHY = {
@@ -112,7 +112,7 @@ CAGES = {"square": shapes.square(), "l_shape": 0.5 * shapes.l_shape(), "star": 0
 #: registry (the biharmonic problem needs Hermite schemes, the harmonic one must not have β).
 PAIRS = {"biharmonic": ("biharmonic_bem", "biharmonic_fem"), "harmonic": ("harmonic_bem", "harmonic_fem")}
 #: Options of the FEM schemes beyond the ungraded mesh: biharmonic_fem without the subtracted
-#: vertex singularities, as when the committed results were made.
+#: vertex singularities (``singular="none"``: the plain mixed method).
 FEM_OPTIONS = {"biharmonic_fem": {"singular": "none"}}
 
 
@@ -151,8 +151,8 @@ def build(method, cage, h):
     elif formulation == "paper":
         scheme = coords.make(name, cage, formulation="paper", virtual_vertices_per_edge=0)
     else:
-        # ungraded (grading=0), plus FEM_OPTIONS, as when the committed results were made: the
-        # mesh size follows the boundary resolution h alone
+        # ungraded (grading=0), plus FEM_OPTIONS: the mesh size follows the boundary
+        # resolution h alone
         scheme = coords.make(name, cage, max_triangle_area=h * h / 2 / cage.diameter**2, grading=0.0,
                              **FEM_OPTIONS.get(name, {}))
     seconds = time.perf_counter() - start

@@ -42,7 +42,7 @@ BEND_DEG = 10.0
 SHRINK = 0.7
 LENGTH_TOL = 0.03
 
-#: Why the claims that fail here fail (issue 19): claim text -> (category, why), attached to the
+#: Why the claims that fail here fail: claim text -> (category, why), attached to the
 #: results by ``run`` (and by ``python -m experiments --explain NAME`` without a rerun).
 #: Numbers from paper_figs/giraffe_arap_asap.json (``measured.asap``).
 WHY = {

@@ -81,9 +81,9 @@ EXACT_TO_ROUNDING = 1e-9
 SUBJECT = "biharmonic_bem"
 CONDITIONS = ["alpha_hat", "beta", "dalpha_dn", "dbeta_dn", "dalpha_dn_edge", "dbeta_dn_edge"]
 
-#: FEM ladders (schemes with a ``max_triangle_area`` option): area bounds as fractions of the cage area,
-#: on ungraded meshes (grading=0, as when the committed results were first made: h is then the
-#: mesh size everywhere); quick mode stops after ``FEM_QUICK_LEVELS`` levels.
+#: FEM ladders (schemes with a ``max_triangle_area`` option): area bounds as fractions of the cage
+#: area, on ungraded meshes (grading=0: h is then the mesh size everywhere); quick mode stops
+#: after ``FEM_QUICK_LEVELS`` levels.
 FEM_AREA_FRACTIONS = (1e-2, 3e-3, 1e-3, 3e-4)
 FEM_QUICK_LEVELS = 2
 #: Quadrature ladders (schemes with a ``quadrature_order`` option): only the quadrature error
@@ -97,7 +97,7 @@ LADDER_OPTIONS = {"biharmonic_fem": {"singular": "none"}}
 #: committed; a ladder for them would be a new study, not a check of this one).
 DEFAULTS_ONLY = ("biharmonic_plate", "igl_biharmonic")
 
-#: Why the claims that fail here fail (issue 19): claim text -> (category, why), attached to the
+#: Why the claims that fail here fail: claim text -> (category, why), attached to the
 #: results by ``run`` (and by ``python -m experiments --explain NAME`` without a rerun).
 #: Numbers from paper_figs/hermite_properties.json (``explanation``).
 _PAPER_RECIPE = ("A finding about the paper's Sec. 4.3 recipe: its two-stage pseudo-inverse imposes no "

@@ -22,10 +22,11 @@ whether it is a discretisation error that refinement removes (reported, not clai
 only the first of these).  Seam points lie off every virtual vertex of both triangles' schemes,
 where derivatives are refused.  "Bijective" means no folded interior sample, no inverted
 triangle and no spilled sample (threshold 0, as first fixed); how far the spilled samples land
-outside is reported beside it (``spill_distance_max``).  Issue 19 replaced that metric: the
-boundary samples land off the target edges by the BEM's value error, which is not a fold, so
-the claims count interior samples outside the target and triangles with an interior vertex
-(the first metric is kept beside each claim, ``non_bijective_fraction_all_samples``).
+outside is reported beside it (``spill_distance_max``).  The claims count interior samples
+outside the target and triangles with an interior vertex, a metric stated after the
+all-samples count had been seen: boundary samples land off the target edges by the BEM's value
+error, which is not a fold (the all-samples count is kept beside each claim,
+``non_bijective_fraction_all_samples``).
 """
 
 from __future__ import annotations
@@ -53,7 +54,8 @@ PARTS = {"lower": [0, 1, 2, 3], "upper": [0, 3, 4, 5]}  # indices into SQUARE / 
 JUMP_TOL = 0.05
 #: The figure's checker squares (the square has side 2).
 PERIOD = 0.25
-#: How the bijectivity claims are measured (issue 19; the first metric is kept beside them).
+#: How the bijectivity claims are measured: on the interior (:func:`_non_bijective`); the same
+#: counts over all samples are reported beside them (:func:`_non_bijective_all`).
 BIJECTIVE_NOTE = ("max of fold_fraction (interior samples), inverted_triangles_off_boundary "
                   "(triangles with an interior vertex) and spill_fraction_interior (interior samples "
                   "outside the target); non_bijective_fraction_all_samples: the first metric")
@@ -80,14 +82,15 @@ def _seam_jacobians(schemes, targets, seam):
 
 def _non_bijective(entry):
     """Largest of: folded interior samples, inverted measurement triangles with an interior vertex,
-    interior samples mapped outside the target (issue 19: boundary samples only measure the
-    BEM's value error off the target edges, and a triangle of three boundary samples no fold)."""
+    interior samples mapped outside the target (boundary samples only measure the BEM's value
+    error off the target edges, and a triangle of three boundary samples no fold)."""
     return max(entry["fold_fraction"], entry["inverted_triangles_off_boundary"],
                entry["spill_fraction_interior"])
 
 
 def _non_bijective_all(entry):
-    """The first metric: folded interior samples, inverted triangles, spilled samples (all)."""
+    """Over all samples, boundary ones included: folded interior samples, inverted triangles,
+    spilled samples (reported, not claimed: see :func:`_non_bijective`)."""
     return max(entry["fold_fraction"], entry["inverted_triangles"], entry["spill_fraction"])
 
 
@@ -206,7 +209,7 @@ def run(out_dir, quick: bool = False) -> dict:
 
 
 def _whys(measured) -> dict:
-    """Category and why of the claims that fail (issue 19), from the measured numbers."""
+    """Category and why of the claims that fail, from the measured numbers."""
     out = {}
     for f in FORMULATIONS:
         m = measured[f]

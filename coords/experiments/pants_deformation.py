@@ -39,7 +39,7 @@ boundary samples, their Delaunay triangles) are apart from the texture mesh of t
 Quick mode uses coarser samples and texture mesh (40 instead of 100 points along the longer
 side) and fewer boundary samples; the claims are the same.
 
-Set-up readings (issue 19, fixed before they were run): the spread is not in the paper; a full
+Set-up readings (fixed before they were run): the spread is not in the paper; a full
 run also runs quick-size versions at ``SPREAD_READINGS`` (``spread_readings`` in the JSON), and
 the failing claims carry a category and why (``_whys``).
 """
@@ -80,7 +80,7 @@ def rotate(points, pivot, angle):
     return pivot + rel @ np.array([[c, s], [-s, c]])
 
 
-#: Readings of the set-up (issue 19; fixed before they were run): the paper's figure spreads the
+#: Readings of the set-up (fixed before they were run): the paper's figure spreads the
 #: legs by an unstated angle; besides the verdict's 30°, quick-size runs at these (degrees).
 SPREAD_READINGS = (45.0, 60.0)
 
@@ -241,7 +241,7 @@ def _summary(measured) -> dict:
 
 
 def _whys(measured, readings) -> dict:
-    """Category and why of the claims that fail (issue 19), from the measured numbers."""
+    """Category and why of the claims that fail, from the measured numbers."""
     def row(method, key, fmt):
         return ", ".join(f"{k.split()[0]}°: {format(r[method][key], fmt)}" for k, r in readings.items())
 

@@ -36,7 +36,7 @@ Metrics (module :mod:`coords.experiments._p2p` for the Jacobians, by central dif
   within 2× ours or within 0.05 of ours, i.e. <= max(2 e_ours, e_ours + 0.05).
 * fold-over: fraction of the whole-shape samples with det J <= 0.
 
-A second reading of the hand-set rotations (issue 19, fixed before it was run; reported as
+A second reading of the hand-set rotations (fixed before it was run; reported as
 ``measured.bbw_ours_rotations``, no claim): the rotations of our own map at the control points
 in the last frame, blended in linearly over the frames.
 
@@ -77,7 +77,7 @@ CLOSE_FACTOR, CLOSE_ABS = 2.0, 0.05
 #: dense centre-line samples for the nearest-point classification of the body band
 _CENTRE_SAMPLES = 2001
 
-#: Why the claims that fail here fail (issue 19): claim text -> (category, why), attached to the
+#: Why the claims that fail here fail: claim text -> (category, why), attached to the
 #: results by ``run`` (and by ``python -m experiments --explain NAME`` without a rerun).
 #: Numbers from paper_figs/snake_bbw.json (``measured``).
 WHY = {
@@ -192,7 +192,7 @@ def run(out_dir, quick: bool = False) -> dict:
             np.median([f["seconds"] for f in (log[1:] or log)])))
     measured["bbw_hand"]["rotations_deg"] = np.degrees(hand_set_rotations(1.0))
     if "failed" not in measured["thickness"]:
-        # another reading of "set manually" (issue 19, fixed before it was run; reported, no
+        # another reading of "set manually" (fixed before it was run; reported, no
         # claim): the rotations of our own map at the control points, blended in over the frames
         J = jacobians(results["thickness"], points, cage.diameter)
         ours_angles = np.arctan2(J[:, 1, 0] - J[:, 0, 1], J[:, 0, 0] + J[:, 1, 1])

@@ -10,8 +10,8 @@ recipe ``formulation="paper"``, 3 virtual vertices per edge), one row of the fig
 of claims each.  The AHAP energy is each formulation's own discrete Laplacian operator (the
 paper's literal Eq. 20, ``ahap_derivatives``' default); beside it the domain-integral variant
 and, for the consistent formulation, Eq. 20 without the vertex singular parts
-(``energy="regular"``, finite for the exact coordinates; added for issue 19 after the literal
-energy's outcome was seen).  ``checks`` holds the independent checks: NNLS against
+(``energy="regular"``, finite for the exact coordinates; added after the literal energy's
+outcome was seen).  ``checks`` holds the independent checks: NNLS against
 scipy.optimize.lsq_linear, Δf against finite differences of the map, the energies of s = 1
 along the refinement ladder, and fold and shear against a uniform s.
 
@@ -91,7 +91,7 @@ def run(out_dir, quick: bool = False) -> dict:
             "biharmonic_ahap_domain": (biharmonic, d_dom),
         }
         if formulation == "consistent":
-            # Eq. 20 without the vertex singular parts (issue 19): finite for the exact
+            # Eq. 20 without the vertex singular parts: finite for the exact
             # coordinates; only the consistent formulation carries those parts
             d_reg, s_reg, energy_reg = ahap_derivatives(biharmonic, TARGET, "regular")
             ahap[formulation].update(ahap_regular_s=s_reg, ahap_regular_energy=energy_reg)
@@ -191,7 +191,7 @@ FD_STEP, FD_DEPTHS, FD_AWAY = 2e-4, (0.004, 0.008), 0.05
 
 
 def _checks(cage, biharmonic, sample, formulation, interior) -> dict:
-    """Independent checks of the AHAP machinery on this set-up (issue 19): the NNLS against a
+    """Independent checks of the AHAP machinery on this set-up: the NNLS against a
     bounded least-squares solve, the Laplacian against finite differences of the map, the
     energies along the refinement ladder, and fold and shear against a uniform s."""
     from ._common import ladders, largest_subedge
@@ -293,7 +293,7 @@ def _checks(cage, biharmonic, sample, formulation, interior) -> dict:
 
 
 def _whys(measured, ahap, checks) -> dict:
-    """Category and why of every claim that fails here (issue 19), from the measured numbers."""
+    """Category and why of every claim that fails here, from the measured numbers."""
     out = {}
     for f in FORMULATIONS:
         m, a, c = measured[f], ahap[f], checks[f]

@@ -67,7 +67,7 @@ BAND_REL = 0.05
 BAND_MEAN_MAX = 1.1
 
 
-#: Readings of the set-up (issue 19; fixed before they were run): the paper's star target is a
+#: Readings of the set-up (fixed before they were run): the paper's star target is a
 #: picture; besides the verdict's (20°, 1.25), quick-size runs at these (twist in degrees, pull).
 TARGET_READINGS = ((10.0, 1.25), (20.0, 1.1), (10.0, 1.1))
 
@@ -249,7 +249,7 @@ def _similarity_check(cage, points) -> dict:
 
 
 def _whys(measured, readings, similarity) -> dict:
-    """Category and why of the claims that fail (issue 19), from the measured numbers."""
+    """Category and why of the claims that fail, from the measured numbers."""
     out = {}
     for formulation in FORMULATIONS:
         key = f"complex_biharmonic_{formulation}"

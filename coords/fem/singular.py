@@ -42,11 +42,12 @@ with 20°, 56° and 58° vertices: 5.5e-3 / 3.0e-2 (A = 0), 8.7e-4 / 2.4e-3 (A =
 1.5e-3 with A = 60 and with A = 90 (unsubtracted 8.6e-4 / 1.4e-3).  So only vertices with an
 interior angle of at least :data:`coords.singular.policy.FEM_SIGMA_MIN_ANGLE` are subtracted; the others keep their singular
 part in the FEM solution and rely on the mesh grading.  The BEM uses its own, measured, rule
-(:mod:`coords.singular.policy` has both and why they differ).  A cut-off version
-(``χ(r) σ_i`` with a smooth χ on a disk of half the shorter adjacent edge, and the load
-``-Δ²(χ σ_i)`` on the FEM) was tried and dropped: it was no better than no subtraction (Morley,
+(:mod:`coords.singular.policy` has both and why they differ).  σ is subtracted
+globally, not cut off (``χ(r) σ_i`` with a smooth χ on a disk of half the shorter adjacent edge,
+and the load ``-Δ²(χ σ_i)`` on the FEM): the cut-off is no better than no subtraction (Morley,
 unit square, graded, levels 1 to 2: 9.1e-5 against 6.7e-5 unsubtracted and 1.5e-5 with the
-global σ; measured with a throw-away script), because the remainder then carries the steep ``(1 - χ) σ_i`` near the rim.
+global σ; a one-off measurement, no command in the repository), because the remainder then
+carries the steep ``(1 - χ) σ_i`` near the rim.
 """
 
 from __future__ import annotations

@@ -2,8 +2,8 @@
 
 numba compiles a kernel the first time it is called with new argument types and keeps the
 machine code in its cache (``cache=True``, next to the source).  On a fresh install that first
-call is slow (about two minutes of compiling for the BEM and Hermite kernels on one core), and
-every process that starts before the cache is written compiles again.
+call is slow (the BEM and Hermite kernels take longest to compile; docs/development.md, "Tests"),
+and every process that starts before the cache is written compiles again.
 ``python -m coords.kernels.warmup`` compiles them all; ``--group NAME`` compiles one of
 :data:`GROUPS`, so that two processes can share the work (``tests/conftest.py`` runs the
 groups side by side before pytest-xdist starts its workers, which then load the cache).

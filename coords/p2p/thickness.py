@@ -615,13 +615,14 @@ class ThicknessPreserving(Deformer):
         for iterations in range(1, budget + 1):
             feasible = np.abs(state["c"]).max() <= tolerance
             # toward a new target, the Gauss-Newton matrix (positive semi-definite): the
-            # Newton matrix with the previous target's multipliers once sent a giraffe drag
-            # step into a basin 100x higher in energy
+            # Newton matrix with the previous target's multipliers can be indefinite there (on
+            # a giraffe drag it sent the step into a basin 100x higher in energy)
             step, new_multipliers, slope = self._step(state, multipliers if feasible else None)
             slope *= 2.0  # of Σ r², twice the model's ½ Σ r²
             if feasible and np.abs(step).max() <= 1e-9 * cage.diameter:
                 # the full SQP step, not the line search's fraction of it: a short accepted
-                # step far from the optimum once stopped a cold solve 2e-9 above its minimum
+                # step can be small far from the optimum (it stopped a cold solve 2e-9 above
+                # its minimum)
                 converged = True
                 break
             f = state["f"]
@@ -662,9 +663,9 @@ class ThicknessPreserving(Deformer):
                 # either: stationary to rounding (a bar drag with the fold barrier active crept
                 # by 1.5% of a 3e-8 step per iteration for 100 iterations, the energy flat to
                 # 1e-14 and the constraints' rounding, 1e-11 x the multipliers, swamping it).
-                # Only with injective=True so far: at the defaults it would also end the far
-                # cold solve of the tests in 74 iterations instead of 166 (the same cage to
-                # 1.4e-14), but the committed figures' results would need regenerating
+                # Only with injective=True: at the defaults it would end the far cold solve of
+                # the tests in 74 iterations instead of 166 (the same cage to 1.4e-14), and
+                # change the committed figures' results
                 converged = True
                 break
         return state, multipliers, iterations, converged, refused

@@ -86,20 +86,21 @@ class HermiteMeanValue(Scheme):
         maximum error of α, and of the gradients times the diameter, against the same
         quadrature with 40 nodes (itself checked against ``scipy.integrate.quad_vec`` to
         1e-13), over 200 interior points and points 1e-2 to 1e-12 (relative to the diameter)
-        from edges and vertices of the square, L-shape, star and comb; and CPU time for 10^4
-        interior points of the 10-vertex star, values only, one thread (gradients: ~1.5x):
+        from edges and vertices of the square, L-shape, star and comb; and the CPU time for 10^4
+        interior points of the 10-vertex star, values only, one thread (gradients: ~1.5x), relative
+        to the default order's (docs/schemes.md, "Set-up cost", has the times):
 
         =====  =======  =======  =======  =======  =======  =======
         order  4        6        8        10       12       16
         α      1.3e-06  5.6e-09  2.1e-11  7.3e-14  5.6e-16  5.6e-16
         ∇α     3.8e-04  1.8e-06  5.4e-09  2.8e-11  7.2e-14  9.6e-14
-        time   40 ms    50 ms    65 ms    80 ms    90 ms    125 ms
+        time   0.44     0.56     0.72     0.89     1        1.4
         =====  =======  =======  =======  =======  =======  =======
 
         The largest errors are at interior points (near the boundary ψ² ~ distance² damps
         them); the ∇ row is for interior and 1e-2 points, nearer the boundary rounding
         dominates (Notes).  The default 12 is the smallest order whose error is at rounding
-        level.  Reproduce the table with ``cd tests && python test_hermite_mean_value.py``.
+        level.  Reproduce the error rows with ``cd tests && python test_hermite_mean_value.py``.
 
     Notes
     -----
