@@ -1,4 +1,4 @@
-"""Map-quality metrics for cage-based deformations (issue: square-to-diamond, bar, L seam).
+"""Map-quality metrics for cage-based deformations (the square-to-diamond, bar and L-seam experiments).
 
 All functions take plain arrays (points already mapped, Jacobians already evaluated), so they
 apply to any map, not only ours; building the map (``coords.deform.cage_map``) is the caller's

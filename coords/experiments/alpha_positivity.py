@@ -76,9 +76,9 @@ N`` times N and 2N polygons on a fresh 2-worker local cluster and extrapolates t
 10,000-polygon sweep (:func:`scaling`; written to the git-ignored timings folder).
 
 Full run: ``POLYGONS`` = 9 polygons, the committed run (``--polygons N`` for another count,
-written to the git-ignored ``paper_figs/quick/`` unless ``--out`` is given); the issue asks for at
-least 200, which at the library's defaults costs about 11.7 CPU s per polygon on average (39 CPU
-minutes) and up to 9.5 GB in one worker on a large narrow simple polygon; quick mode: the first ``QUICK_POLYGONS`` = 6 of the same
+written to the git-ignored ``paper_figs/quick/`` unless ``--out`` is given); 200 or more polygons
+cost too much at the library's defaults for a committed run (CPU time and memory per polygon:
+docs/findings.md); quick mode: the first ``QUICK_POLYGONS`` = 6 of the same
 sequence with sizes capped at ``QUICK_MAX_SIZE`` = 12, checked on the first 2 (``QUICK_CALIBRATION``), same claims.
 """
 

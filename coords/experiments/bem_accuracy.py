@@ -8,8 +8,8 @@ whose points it uses: random ones at >= 2% of the diameter plus the vertex bisec
 2% and 8%), every column of α (and β/diameter) is compared with the reference at points >= 8%
 and >= 2% inside; for ``biharmonic_bem`` also the boundary limits |e|·|∂α/∂n| and
 |∂β_j/∂n - δ_ij| at t in [0.3, 0.7] of every edge.  Both BEM formulations are run (the
-harmonic ones share their solve); ``--option`` passes options to the consistent one.  Targets
-of the issue that asked for the accurate BEM are flagged with ``*`` when missed:
+harmonic ones share their solve); ``--option`` passes options to the consistent one.  The
+accuracy targets set for the consistent BEM are flagged with ``*`` when missed:
 α 2e-3 / 5e-3, β 1e-3 / 2e-3 (8% / 2%), Neumann 0.02.
 """
 

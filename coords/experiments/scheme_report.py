@@ -1,4 +1,4 @@
-"""Property report across every registered scheme (issue: comparison schemes), in the style of
+"""Property report across every registered scheme, in the style of
 paper Fig. 3 for the picture.
 
 For the cages square, L-shape, star, pants and comb and every scheme at its default options

@@ -42,7 +42,7 @@ SAMPLES_PER_EDGE = 4
 #: Position of a sample inside its share of the edge: about the middle (the golden ratio's
 #: fractional part minus 1/8, irrational).
 SAMPLE_OFFSET = (np.sqrt(5.0) - 1.0) / 2.0 - 0.125
-#: Constraint tolerance relative to the cage diameter (issue: "met to 1e-9 of the cage size").
+#: Constraint tolerance relative to the cage diameter (the targets are met to 1e-9 of the cage size).
 CONSTRAINT_TOLERANCE = 1e-9
 #: Largest control-point move per continuation step of a cold solve, relative to the diameter.
 CONTINUATION_STEP = 0.025
