@@ -2,26 +2,40 @@
 
 Invariants (partition of unity, identity, Lagrange) hold to rounding even when every value is
 wrong, so these tests compare every α and β column with a different method for the same
-problem: ``coords.compare.reference.clamped_plate_reference`` (Morley element on a mesh graded toward
-the vertices, vertex singular functions subtracted, two levels for an error estimate) and
-``coords.compare.reference.harmonic_reference`` (graded P2), on random simple polygons that are
-neither convex nor star-shaped in general.
+problem, at points at least 8% / 2% of the diameter from the boundary, to the targets of the
+issue "Biharmonic coordinates that are right on every cage": |α − ref| ≤ 2e-3 / 5e-3 and
+|β − ref|/diameter ≤ 1e-3 / 2e-3 (:data:`ALPHA_BOUNDS`, :data:`BETA_BOUNDS`); on the boundary,
+paper Eq. (7) at t = 0.3–0.7 of every edge, |e|·|∂α/∂n| and |∂β_j/∂n − δ_ij| ≤ 0.02, |α − hat|
+≤ 5e-3 and |β|/|e| ≤ 2e-3 (:data:`HERMITE_TARGETS`, as in ``test_bem.py``).
 
-Targets (issue "Biharmonic coordinates that are right on every cage"), at points at least 8% /
-2% of the diameter from the boundary: |α − ref| ≤ 2e-3 / 5e-3 and |β − ref|/diameter ≤ 1e-3 /
-2e-3.  They hold for ``harmonic_bem``, ``harmonic_fem`` and for β of ``biharmonic_bem`` on
-random polygons, and for α of ``biharmonic_bem`` on the built-in cages and most random
-polygons; next to vertices sharper than about 15° α of ``biharmonic_bem`` was measured up to
-3.7e-3 at 8% (a random 23-gon with a 12° vertex) and 4.7e-3 at 2% (a 22-gon with an 11° spike;
-docs/bem_accuracy.md), so its bounds on random polygons are the measured ones,
-:data:`MEASURED_ALPHA_BOUNDS` (a shortfall, not a target; these examples as drawn meet the
-targets).  A
-comparison is only meaningful where the reference is better than the bound, so every test
-also checks the reference's own error estimate, and the paper's formulation is run on the same
-points to show that the comparison can fail.
+The references:
+
+* ``biharmonic_lightning`` (rational least squares, ``coords/lightning/``, docs/lightning.md) on
+  six seeded random simple polygons of 5–8 vertices (:data:`LIGHTNING_POLYGONS`: reflex corners
+  to 294°, two with vertices of 8.6° and 13.8°), fitted to a boundary residual of
+  :data:`LIGHTNING_TOL` = 1e-7, four orders below the smallest bound; the fit raises if it
+  misses it, and the residual is asserted as well.  ``corner_modes="rich"`` agrees with these
+  fits to 4.6e-7 … 1e-5 on the polygons without sharp vertices (docs/bem_accuracy.md), so two
+  independent methods agree far below the bounds.  Lightning takes minutes on random
+  polygons of 12 or more vertices (docs/lightning.md), which is why the polygons are small.
+* ``coords.compare.reference.clamped_plate_reference`` (Morley element graded toward the
+  vertices, singular functions subtracted, two levels for an error estimate) on the built-in
+  cages, and ``harmonic_reference`` (graded P2) for the harmonic schemes on random polygons of
+  6–40 vertices; a comparison is only meaningful where the reference is better than the bound,
+  so their own error estimates are checked too (:data:`REFERENCE_MARGIN`).
+
+Where a configuration misses a target the case is a strict ``xfail`` whose reason states the
+measured shortfall (docs/bem_accuracy.md, "Against the lightning coordinates"): the default
+``corner_modes="stepped"`` misses α at 8% on the pentagon with the 13.8° vertex and the Neumann
+target on four of the six polygons; ``"rich"`` meets every α/β target and misses the Neumann
+target on two.  The paper's formulation is run on the same points to show that the comparison
+can fail.
 """
 
 from __future__ import annotations
+
+import functools
+import types
 
 import numpy as np
 import pytest
@@ -29,7 +43,8 @@ from hypothesis import given, settings
 
 import coords
 from coords import shapes
-from coords.compare.accuracy import bisector_points, edge_residuals as hermite_residuals
+from coords.compare.accuracy import EDGE_PARAMETERS, bisector_points, cage_named
+from coords.compare.accuracy import edge_residuals as hermite_residuals
 from coords.compare.reference import FAST_LEVEL, clamped_plate_reference, harmonic_reference
 from conftest import interior_points
 from polygons import HEAVY_EXAMPLES, first_well_shaped, general_polygons
@@ -38,11 +53,41 @@ from polygons import HEAVY_EXAMPLES, first_well_shaped, general_polygons
 ALPHA_BOUNDS = {0.08: 2e-3, 0.02: 5e-3}
 #: (fraction of the diameter from the boundary) -> bound on max |β - ref| / diameter
 BETA_BOUNDS = {0.08: 1e-3, 0.02: 2e-3}
-#: biharmonic_bem's α on random polygons: measured 3.7e-3 / 4.7e-3 at worst (module
-#: docstring); the target is ALPHA_BOUNDS
-MEASURED_ALPHA_BOUNDS = {0.08: 4e-3, 0.02: 6e-3}
+#: Eq. (7) at t = 0.3-0.7 of every edge: |α - hat|, |β|/|e|, |e|·|∂α/∂n|, |∂β_j/∂n - δ_ij|
+#: (the targets of test_bem.py::HERMITE_TARGETS, requirements, not measurements)
+HERMITE_TARGETS = {"alpha_hat": 5e-3, "beta": 2e-3, "dalpha_dn": 0.02, "dbeta_dn": 0.02}
 #: the reference must be this much better than the bound it checks
 REFERENCE_MARGIN = 3.0
+#: boundary residual the lightning references are fitted to: 10x below the 1e-6 at which the
+#: issue accepts them as a reference, 1e4x below the smallest bound above (at tol 1e-8 the fit
+#: of rand35_5 stagnates at 3e-8 for three more steps, tripling its cost)
+LIGHTNING_TOL = 1e-7
+#: Random simple polygons for the lightning comparisons: ``cage_named(name)``, i.e.
+#: ``first_well_shaped(seed, m)``, which here are also the first to pass the stricter
+#: thresholds of the hypothesis strategies (edges 2% of the diameter, angles 8°).  Angle range
+#: and whether the lightning fit takes more than a few seconds (those cases are ``slow``).
+LIGHTNING_POLYGONS = {
+    "rand2_6": ("58-207°", False),
+    "rand3_7": ("83-225°", False),
+    "rand4_6": ("51-241°", False),
+    "rand0_8": ("38-294°", True),
+    "rand2_5": ("an 8.6° spike, 274°", True),
+    "rand35_5": ("13.8° and 29.6° vertices", True),
+}
+
+
+#: Built-in cages of the other tests for the same comparison (the comb: Morley, below).
+LIGHTNING_BUILTIN = {"square": ("90°", False), "l_shape": ("90-270°", False),
+                     "star": ("52.5-235.5°", True), "pants": ("90-265°", True)}
+
+
+def _polygon_param(name, *more, marks=()):
+    slow = (pytest.mark.slow,) if {**LIGHTNING_POLYGONS, **LIGHTNING_BUILTIN}[name][1] else ()
+    return pytest.param(name, *more, marks=(*slow, *marks), id="-".join((name, *more)))
+
+
+def _shortfall(reason):
+    return pytest.mark.xfail(strict=True, reason=reason)
 
 
 def accuracy_points(cage: coords.Cage, seed: int) -> np.ndarray:
@@ -72,8 +117,8 @@ def errors_against(reference, result, cage, pts) -> dict:
     return out
 
 
-def check_bounds(errors: dict, beta: bool = True, alpha_bounds=ALPHA_BOUNDS):
-    for fraction, bound in alpha_bounds.items():
+def check_bounds(errors: dict, beta: bool = True):
+    for fraction, bound in ALPHA_BOUNDS.items():
         if ("alpha", fraction) not in errors:
             continue  # no point that deep (errors_against)
         assert errors["alpha_ref", fraction] * REFERENCE_MARGIN <= bound, ("reference", fraction, errors)
@@ -93,40 +138,28 @@ def worst_excess(errors: dict) -> float:
     return max(ratios)
 
 
-@pytest.mark.slow
-@settings(max_examples=HEAVY_EXAMPLES)
-@given(general_polygons(6, 40))
-def test_biharmonic_bem_matches_the_clamped_plate_on_random_polygons(vertices):
-    """Every column of α and β of the default (consistent) formulation against the Morley-σ
-    reference at its fast level, on random simple polygons with 6-40 vertices (β to the
-    targets, α to the measured bounds); the paper's formulation misses the targets on the same
-    points (the test can fail)."""
-    cage = coords.Cage(vertices)
-    pts = accuracy_points(cage, seed=1)
-    reference = clamped_plate_reference(cage, pts, level=FAST_LEVEL)
-    consistent = errors_against(reference, coords.make("biharmonic_bem", cage)(pts), cage, pts)
-    print(f"m={cage.m}, smallest angle {np.degrees(cage.interior_angles.min()):.1f}°")
-    print("consistent", {k: f"{v:.1e}" for k, v in consistent.items()})
-    check_bounds(consistent, alpha_bounds=MEASURED_ALPHA_BOUNDS)
-    paper = errors_against(reference, coords.make("biharmonic_bem", cage, formulation="paper")(pts), cage, pts)
-    print("paper", {k: f"{v:.1e}" for k, v in paper.items()})
-    assert worst_excess(paper) > 1.0, paper
-
-
-# Built-in cages of the other tests, and a comb (not star-shaped, long thin teeth).
-BUILTIN = ["square", "l_shape", "star", "comb", "pants"]
+@pytest.mark.parametrize("name", [_polygon_param(name) for name in LIGHTNING_BUILTIN])
+def test_biharmonic_bem_matches_lightning_on_the_test_cages(name):
+    """The default against ``biharmonic_lightning`` on the built-in cages the other tests use
+    (the comb, where a lightning fit takes minutes, against the Morley plate below)."""
+    cage, light = lightning_reference(name)
+    pts = accuracy_points(cage, seed=2)
+    errors = errors_against(lightning_values(cage, light, pts), coords.make("biharmonic_bem", cage)(pts),
+                            cage, pts)
+    print(name, {k: f"{v:.1e}" for k, v in errors.items()})
+    check_bounds(errors)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("cage_name", BUILTIN)
-def test_biharmonic_bem_matches_the_clamped_plate_on_the_test_cages(cage_name):
-    """The same comparison on the cages the other tests use, to the targets, against the
-    accurate level of the reference (the fast one's estimate on the comb at 2% is 1.8e-3)."""
-    cage = coords.Cage(shapes.builtin.vertices(cage_name))
+def test_biharmonic_bem_matches_the_clamped_plate_on_the_comb():
+    """The comb (16 vertices, not star-shaped, long thin teeth) against the accurate level of
+    the Morley reference, a third method (the fast level's estimate at 2% is 1.8e-3, too
+    coarse for the target), to the targets."""
+    cage = coords.Cage(shapes.builtin.vertices("comb"))
     pts = accuracy_points(cage, seed=2)
     reference = clamped_plate_reference(cage, pts)
     errors = errors_against(reference, coords.make("biharmonic_bem", cage)(pts), cage, pts)
-    print(cage_name, {k: f"{v:.1e}" for k, v in errors.items()})
+    print("comb", {k: f"{v:.1e}" for k, v in errors.items()})
     check_bounds(errors)
 
 
@@ -146,45 +179,142 @@ def test_harmonic_coordinates_match_the_p2_reference_on_random_polygons(vertices
     # measured on these examples: harmonic_bem <= 8.3e-5, harmonic_fem <= 1.4e-3 (at 2%)
 
 
-#: Neumann target: |e|·|∂α/∂n| and |∂β_j/∂n - δ_ij| <= 0.02 at t in [0.3, 0.7] of every edge.
-#: Met on the built-in cages (test_bem.py); on random polygons measured bounds (docs/bem_accuracy.md):
-#: |e|·|∂α/∂n| up to 0.081, |∂β/∂n - δ| up to 0.038, largest on long edges across narrow parts.
-MEASURED_NEUMANN = {"dalpha_dn": 0.1, "dbeta_dn": 0.05}
+@functools.lru_cache(maxsize=None)
+def lightning_reference(name: str):
+    """(cage, ``biharmonic_lightning`` fitted to :data:`LIGHTNING_TOL`), once per session."""
+    cage = cage_named(name)
+    scheme = coords.make("biharmonic_lightning", cage, tol=LIGHTNING_TOL)  # raises if missed
+    assert max(scheme.residual.values()) <= LIGHTNING_TOL, scheme.residual
+    return cage, scheme
 
 
-@pytest.mark.parametrize("seed, m", [(0, 8), (1, 16), (2, 24), (3, 12)])
-def test_normal_derivatives_on_the_edges_of_random_polygons(seed, m):
-    """Boundary limits of ∂α/∂n and ∂β/∂n at t = 0.3-0.7 of every edge of random simple
-    polygons: the clamped conditions of Eq. (7) (``hermite_residuals``), to the measured
-    bounds; the paper's formulation misses them by far more."""
-    vertices = first_well_shaped(seed, m, 0.02, 8.0)
-    residuals = hermite_residuals(coords.make("biharmonic_bem", vertices))
-    print(residuals)
-    for key, bound in MEASURED_NEUMANN.items():
-        assert residuals[key] <= bound, residuals
-    # value residuals, looser than the built-in cages' targets (measured ≤ 3.4e-3 over the four)
-    assert residuals["alpha_hat"] <= 1e-2 and residuals["beta"] <= 5e-3, residuals
-    paper = hermite_residuals(coords.make("biharmonic_bem", vertices, formulation="paper"))
-    assert paper["dalpha_dn"] > 2 * MEASURED_NEUMANN["dalpha_dn"], paper
+def lightning_values(cage, scheme, pts):
+    """The lightning values at ``pts`` with their error estimate (the boundary residual) in the
+    form :func:`errors_against` reads."""
+    res = scheme(pts)
+    residual = max(scheme.residual.values())
+    return types.SimpleNamespace(alpha=res.alpha, beta=res.beta,
+                                 alpha_error=np.full(len(pts), residual),
+                                 beta_error=np.full(len(pts), residual * cage.diameter))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "on random polygons the Hermite residuals are not (yet) discretisation errors that "
-    "refinement removes: random 8-gon (seed 0), sub-edge length 2, 1, 1/2 x the default with "
-    "gap_factor 0.2, 0.1, 0.05: |e|·|∂α/∂n| 6.2e-2, 4.8e-2, 2.2e-2 (rate 0.37 then 1.1), "
-    "|∂β/∂n - δ| 5.7e-2, 3.8e-2, 5.9e-3; the 16-, 24- and 12-gons (seeds 1-3) do not fall at all "
-    "from 1 to 1/2 x the default (|e|·|∂α/∂n| 2.0e-2 -> 4.1e-2, 1.9e-2 -> 3.0e-2, 4.7e-2 -> 3.8e-2), unlike "
-    "the built-in cages (test_bem.py::test_hermite_conditions_converge_on_the_edges)"))
-def test_normal_derivative_residuals_converge_on_a_random_polygon():
+@pytest.mark.parametrize("name, corner_modes", [
+    _polygon_param("rand2_6", "stepped"), _polygon_param("rand2_6", "rich"),
+    _polygon_param("rand3_7", "stepped"), _polygon_param("rand3_7", "rich"),
+    _polygon_param("rand4_6", "stepped"), _polygon_param("rand4_6", "rich"),
+    _polygon_param("rand0_8", "stepped"), _polygon_param("rand0_8", "rich"),
+    _polygon_param("rand2_5", "stepped"), _polygon_param("rand2_5", "rich"),
+    _polygon_param("rand35_5", "stepped", marks=(_shortfall(
+        "default corner modes next to a 13.8° vertex: α 2.1e-3 off at 8% of the diameter (target "
+        "2e-3), 2.9e-3 at 2%; 'rich' meets it (1.8e-3, docs/bem_accuracy.md)"),)),
+    _polygon_param("rand35_5", "rich"),
+])
+def test_biharmonic_bem_matches_lightning_on_random_polygons(name, corner_modes):
+    """Every column of α and β of the consistent formulation (either corner-mode rule) against
+    ``biharmonic_lightning`` at random points and on the vertex bisectors, to the targets."""
+    cage, light = lightning_reference(name)
+    pts = accuracy_points(cage, seed=1)
+    reference = lightning_values(cage, light, pts)
+    errors = errors_against(reference, coords.make("biharmonic_bem", cage, corner_modes=corner_modes)(pts),
+                            cage, pts)
+    print(name, corner_modes, {k: f"{v:.1e}" for k, v in errors.items()})
+    check_bounds(errors)
+
+
+@pytest.mark.parametrize("name", [_polygon_param(name) for name in LIGHTNING_POLYGONS])
+def test_the_paper_formulation_misses_the_lightning_comparison(name):
+    """The same comparison fails for the paper's recipe on every one of these polygons (the
+    test above can fail; measured α 4.6e-2 … 0.89 off at 8%)."""
+    cage, light = lightning_reference(name)
+    pts = accuracy_points(cage, seed=1)
+    reference = lightning_values(cage, light, pts)
+    paper = errors_against(reference, coords.make("biharmonic_bem", cage, formulation="paper")(pts), cage, pts)
+    print(name, "paper", {k: f"{v:.1e}" for k, v in paper.items()})
+    assert worst_excess(paper) > 1.0, paper
+
+
+def hermite_differences(scheme, reference, depth: float) -> dict:
+    """Eq. (7) quantities of ``scheme`` minus those of ``reference`` at t = EDGE_PARAMETERS of
+    every edge, ``depth``·|e| inside along the inner normal, max over all columns: ``dalpha_dn``
+    |e|·|Δ∂α/∂n|, ``dbeta_dn`` |Δ∂β/∂n| and, on the boundary (depth 0), ``alpha_hat`` |Δα| and
+    ``beta`` |Δβ|/|e|."""
+    cage = scheme.cage
+    pts, edge, _ = cage.edge_points(EDGE_PARAMETERS)
+    normal, length = cage.normals[edge], cage.edge_lengths[edge]
+    pts = pts + (depth * length)[:, None] * normal
+    a, b = scheme(pts, derivatives=1), reference(pts, derivatives=1)
+    out = {"dalpha_dn": np.abs(np.einsum("nmk,nk->nm", a.grad_alpha - b.grad_alpha, normal)
+                               * length[:, None]).max(),
+           "dbeta_dn": np.abs(np.einsum("nmk,nk->nm", a.grad_beta - b.grad_beta, normal)).max()}
+    if depth == 0:
+        out["alpha_hat"] = np.abs(a.alpha - b.alpha).max()
+        out["beta"] = (np.abs(a.beta - b.beta) / cage.edge_lengths).max()
+    return {k: float(v) for k, v in out.items()}
+
+
+@pytest.mark.parametrize("name, corner_modes", [
+    _polygon_param("rand2_6", "stepped"), _polygon_param("rand2_6", "rich"),
+    _polygon_param("rand3_7", "stepped"), _polygon_param("rand3_7", "rich"),
+    _polygon_param("rand4_6", "stepped", marks=(_shortfall(
+        "|e|·|∂α/∂n| 5.4e-2 on the boundary (target 0.02); 'rich' 2.4e-3"),)),
+    _polygon_param("rand4_6", "rich"),
+    _polygon_param("rand0_8", "stepped", marks=(_shortfall(
+        "|e|·|∂α/∂n| 4.8e-2, |∂β/∂n - δ| 3.8e-2, |β|/|e| 3.3e-3 on the boundary (targets 0.02, "
+        "0.02, 2e-3)"),)),
+    _polygon_param("rand0_8", "rich", marks=(_shortfall(
+        "|e|·|∂α/∂n| 2.4e-2, |∂β/∂n - δ| 2.0e-2 (just above), |β|/|e| 2.9e-3 on the boundary "
+        "(targets 0.02, 0.02, 2e-3)"),)),
+    _polygon_param("rand2_5", "stepped", marks=(_shortfall(
+        "|e|·|∂α/∂n| 8.0e-2 on the boundary (target 0.02); 'rich' 1.5e-2"),)),
+    _polygon_param("rand2_5", "rich"),
+    _polygon_param("rand35_5", "stepped", marks=(_shortfall(
+        "|e|·|∂α/∂n| 5.9e-2, |β|/|e| 2.4e-3 on the boundary (targets 0.02, 2e-3)"),)),
+    _polygon_param("rand35_5", "rich", marks=(_shortfall(
+        "|e|·|∂α/∂n| 2.6e-2 on the boundary (target 0.02)"),)),
+])
+def test_hermite_conditions_against_lightning_on_random_polygons(name, corner_modes):
+    """Paper Eq. (7) at t = 0.3-0.7 of every edge, the BEM against ``biharmonic_lightning`` at
+    the same points: on the boundary, where the lightning fit meets the data (0, δ, hat, 0) to
+    its residual (checked), so the difference is the BEM's Eq. (7) residual, and 1e-3·|e|
+    inside, where the exact normal derivatives are not known (lightning's |e|·|∂α/∂n| there is
+    already 5e-2-1e-1, larger than the target) and only the reference can judge the BEM's
+    gradient; both to :data:`HERMITE_TARGETS`."""
+    cage, light = lightning_reference(name)
+    own = hermite_residuals(light)
+    assert max(own.values()) * REFERENCE_MARGIN <= min(HERMITE_TARGETS.values()), own
+    bem = coords.make("biharmonic_bem", cage, corner_modes=corner_modes)
+    for depth in (0.0, 1e-3):
+        errors = hermite_differences(bem, light, depth)
+        print(name, corner_modes, depth, {k: f"{v:.1e}" for k, v in errors.items()})
+        for key, value in errors.items():
+            assert value <= HERMITE_TARGETS[key], (key, depth, errors)
+
+
+@pytest.mark.parametrize("corner_modes", [
+    pytest.param("stepped", marks=_shortfall(
+        "on random polygons the Hermite residuals are not (yet) discretisation errors that "
+        "refinement removes: random 8-gon (seed 0), sub-edge length 2, 1, 1/2 x the default with "
+        "gap_factor 0.2, 0.1, 0.05: |e|·|∂α/∂n| 6.2e-2, 4.8e-2, 2.2e-2 (rate 0.37 then 1.1), "
+        "|∂β/∂n - δ| 5.7e-2, 3.8e-2, 5.9e-3; the 16-, 24- and 12-gons (seeds 1-3) do not fall at "
+        "all from 1 to 1/2 x the default (|e|·|∂α/∂n| 2.0e-2 -> 4.1e-2, 1.9e-2 -> 3.0e-2, "
+        "4.7e-2 -> 3.8e-2), unlike the built-in cages "
+        "(test_bem.py::test_hermite_conditions_converge_on_the_edges)")),
+    pytest.param("rich", marks=_shortfall(
+        "corner modes at every vertex do not make them converge either: |e|·|∂α/∂n| on the "
+        "seed-0 8-gon 2.2e-2, 2.4e-2, 1.0e-2 (rate -0.12 then 1.3), on the 12-, 16-, 24-gons "
+        "(seeds 3, 1, 2) 7.9e-2, 3.9e-2, 3.2e-2 / 2.7e-1, 3.7e-2, 4.2e-2 / 2.8e-2, 2.3e-2, "
+        "4.2e-2 (docs/bem_accuracy.md)")),
+])
+def test_normal_derivative_residuals_converge_on_a_random_polygon(corner_modes):
     """The rule the built-in cages meet: halving the sub-edge length and the gap factor
-    shrinks every Hermite residual at a rate >= 0.8.  MEASURED_NEUMANN above is the shortfall
-    at the defaults while this does not hold."""
+    shrinks every Hermite residual at a rate >= 0.8 (the seed-0 random 8-gon)."""
     from coords.bem.scheme import default_subedge_length
 
     vertices = first_well_shaped(0, 8, 0.02, 8.0)
     h0 = default_subedge_length(coords.Cage(vertices))
     levels = [hermite_residuals(coords.make("biharmonic_bem", vertices, max_subedge_length=f * h0,
-                                            gap_factor=g)) for f, g in ((2.0, 0.2), (1.0, 0.1))]
+                                            gap_factor=g, corner_modes=corner_modes))
+              for f, g in ((2.0, 0.2), (1.0, 0.1))]
     rates = {key: np.log2(levels[0][key] / levels[1][key]) for key in levels[0]}
     assert min(rates.values()) >= 0.8, (rates, levels)
 

@@ -62,8 +62,11 @@ from polygons import first_well_shaped, general_polygons
 #: α and β/diameter at >= 2% of the diameter, is at most 6.2e-3 on cages of 6-40 vertices
 #: (``python -m experiments.reference_accuracy --level 0 --kind plate``, coords/compare/reference.py).
 PLATE_REFERENCE_ERROR = 6.2e-3
-#: biharmonic_bem's α against a converged clamped plate at >= 2%: 6e-3 on random polygons, β /
-#: diameter 2e-3 (``MEASURED_ALPHA_BOUNDS``, ``BETA_BOUNDS`` in tests/test_bem_accuracy.py).
+#: biharmonic_bem's α at >= 2%: the target is 5e-3 (``ALPHA_BOUNDS`` in tests/test_bem_accuracy.py,
+#: met there against lightning on six random 5-8-gons, at most 3.6e-3); 6e-3 is the bound the
+#: Morley comparison on random 6-40-gons measured before that test was replaced, and a sample,
+#: not a bound (a random 17-gon is 6.3e-3 off against two references, docs/bem_accuracy.md);
+#: β / diameter 2e-3 (``BETA_BOUNDS``).
 #: biharmonic_fem and biharmonic_plate at their default meshes (level 0) are held to the same.
 #: Measured α / β (``python tests/test_reference_properties.py``, six polygons): bem 3.7e-4 to
 #: 5.0e-3 / up to 2.7e-4, fem 4.8e-4 to 2.1e-3 / up to 1.7e-4, plate against the BEM the same
