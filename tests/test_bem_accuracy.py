@@ -14,15 +14,19 @@ The references:
   six seeded random simple polygons of 5–8 vertices (:data:`LIGHTNING_POLYGONS`: reflex corners
   to 294°, two with vertices of 8.6° and 13.8°), fitted to a boundary residual of
   :data:`LIGHTNING_TOL` = 1e-7, four orders below the smallest bound; the fit raises if it
-  misses it, and the residual is asserted as well.  ``corner_modes="rich"`` agrees with these
-  fits to 4.6e-7 … 1e-5 on the polygons without sharp vertices (docs/bem_accuracy.md), so two
-  independent methods agree far below the bounds.  Lightning takes minutes on random
-  polygons of 12 or more vertices (docs/lightning.md), which is why the polygons are small.
-* ``coords.compare.reference.clamped_plate_reference`` (Morley element graded toward the
-  vertices, singular functions subtracted, two levels for an error estimate) on the built-in
-  cages, and ``harmonic_reference`` (graded P2) for the harmonic schemes on random polygons of
-  6–40 vertices; a comparison is only meaningful where the reference is better than the bound,
-  so their own error estimates are checked too (:data:`REFERENCE_MARGIN`).
+  misses it, and the residual is asserted as well.  On the three polygons without a vertex
+  below 50° ``corner_modes="rich"`` agrees with these fits to 7.7e-7, 7.7e-6 and 8.5e-5 at 2%
+  (docs/bem_accuracy.md): two independent methods agree far below the bounds.  Lightning takes
+  minutes on random polygons of 12 or more vertices (docs/lightning.md), which is why the
+  polygons are small; the same comparison runs on the square, L, star and pants.
+* on the comb (a lightning fit takes minutes there), ``coords.compare.reference.clamped_plate_reference``
+  at its accurate level, a third method: Morley element graded toward the vertices, singular
+  functions subtracted, two levels for an error estimate;
+* for the harmonic schemes on random polygons of 6-40 vertices, ``harmonic_reference`` (graded
+  P2).
+
+A comparison is only meaningful where the reference is better than the bound, so every test
+also checks the reference's own error estimate (:data:`REFERENCE_MARGIN`).
 
 Where a configuration misses a target the case is a strict ``xfail`` whose reason states the
 measured shortfall (docs/bem_accuracy.md, "Against the lightning coordinates"): the default
@@ -59,13 +63,14 @@ HERMITE_TARGETS = {"alpha_hat": 5e-3, "beta": 2e-3, "dalpha_dn": 0.02, "dbeta_dn
 #: the reference must be this much better than the bound it checks
 REFERENCE_MARGIN = 3.0
 #: boundary residual the lightning references are fitted to: 10x below the 1e-6 at which the
-#: issue accepts them as a reference, 1e4x below the smallest bound above (at tol 1e-8 the fit
-#: of rand35_5 stagnates at 3e-8 for three more steps, tripling its cost)
+#: issue accepts them as a reference, 1e4x below the smallest bound above (at the default 1e-8
+#: the fit of rand35_5 stalls at 3e-8 for three more steps and then stops short of it)
 LIGHTNING_TOL = 1e-7
 #: Random simple polygons for the lightning comparisons: ``cage_named(name)``, i.e.
 #: ``first_well_shaped(seed, m)``, which here are also the first to pass the stricter
 #: thresholds of the hypothesis strategies (edges 2% of the diameter, angles 8°).  Angle range
-#: and whether the lightning fit takes more than a few seconds (those cases are ``slow``).
+#: and whether the case is among the costlier ones (lightning fit 1-2.5 s and BEM together
+#: 2-5 s per polygon): those are marked ``slow`` so that ``-m "not slow"`` stays short.
 LIGHTNING_POLYGONS = {
     "rand2_6": ("58-207°", False),
     "rand3_7": ("83-225°", False),
@@ -205,8 +210,8 @@ def lightning_values(cage, scheme, pts):
     _polygon_param("rand0_8", "stepped"), _polygon_param("rand0_8", "rich"),
     _polygon_param("rand2_5", "stepped"), _polygon_param("rand2_5", "rich"),
     _polygon_param("rand35_5", "stepped", marks=(_shortfall(
-        "default corner modes next to a 13.8° vertex: α 2.1e-3 off at 8% of the diameter (target "
-        "2e-3), 2.9e-3 at 2%; 'rich' meets it (1.8e-3, docs/bem_accuracy.md)"),)),
+        "default corner modes next to a 13.8° vertex: α 2.12e-3 off at 8% of the diameter (target "
+        "2e-3), 2.9e-3 at 2%; 'rich' meets it (1.79e-3, docs/bem_accuracy.md)"),)),
     _polygon_param("rand35_5", "rich"),
 ])
 def test_biharmonic_bem_matches_lightning_on_random_polygons(name, corner_modes):
@@ -262,7 +267,7 @@ def hermite_differences(scheme, reference, depth: float) -> dict:
         "|e|·|∂α/∂n| 4.8e-2, |∂β/∂n - δ| 3.8e-2, |β|/|e| 3.3e-3 on the boundary (targets 0.02, "
         "0.02, 2e-3)"),)),
     _polygon_param("rand0_8", "rich", marks=(_shortfall(
-        "|e|·|∂α/∂n| 2.4e-2, |∂β/∂n - δ| 2.0e-2 (just above), |β|/|e| 2.9e-3 on the boundary "
+        "|e|·|∂α/∂n| 2.4e-2, |∂β/∂n - δ| 2.05e-2, |β|/|e| 2.9e-3 on the boundary "
         "(targets 0.02, 0.02, 2e-3)"),)),
     _polygon_param("rand2_5", "stepped", marks=(_shortfall(
         "|e|·|∂α/∂n| 8.0e-2 on the boundary (target 0.02); 'rich' 1.5e-2"),)),
@@ -301,8 +306,8 @@ def test_hermite_conditions_against_lightning_on_random_polygons(name, corner_mo
         "(test_bem.py::test_hermite_conditions_converge_on_the_edges)")),
     pytest.param("rich", marks=_shortfall(
         "corner modes at every vertex do not make them converge either: |e|·|∂α/∂n| on the "
-        "seed-0 8-gon 2.2e-2, 2.4e-2, 1.0e-2 (rate -0.12 then 1.3), on the 12-, 16-, 24-gons "
-        "(seeds 3, 1, 2) 7.9e-2, 3.9e-2, 3.2e-2 / 2.7e-1, 3.7e-2, 4.2e-2 / 2.8e-2, 2.3e-2, "
+        "seed-0 8-gon 2.25e-2, 2.44e-2, 1.0e-2 (rate -0.12 then 1.3), on the 12-, 16-, 24-gons "
+        "(seeds 3, 1, 2) 7.9e-2, 3.9e-2, 3.2e-2 / 2.7e-1, 3.7e-2, 4.2e-2 / 2.8e-2, 2.35e-2, "
         "4.2e-2 (docs/bem_accuracy.md)")),
 ])
 def test_normal_derivative_residuals_converge_on_a_random_polygon(corner_modes):
