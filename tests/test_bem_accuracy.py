@@ -92,7 +92,8 @@ def _polygon_param(name, *more, marks=()):
 
 
 def _shortfall(reason):
-    return pytest.mark.xfail(strict=True, reason=reason)
+    """A measured shortfall: the case must fail, and by its assertion, not by an error."""
+    return pytest.mark.xfail(strict=True, raises=AssertionError, reason=reason)
 
 
 def accuracy_points(cage: coords.Cage, seed: int) -> np.ndarray:
@@ -228,14 +229,18 @@ def test_biharmonic_bem_matches_lightning_on_random_polygons(name, corner_modes)
 
 @pytest.mark.parametrize("name", [_polygon_param(name) for name in LIGHTNING_POLYGONS])
 def test_the_paper_formulation_misses_the_lightning_comparison(name):
-    """The same comparison fails for the paper's recipe on every one of these polygons (the
-    test above can fail; measured α 4.6e-2 … 0.89 off at 8%)."""
+    """The same comparisons fail for the paper's recipe on every one of these polygons (the
+    tests above and below can fail; measured α 4.6e-2 … 0.89 off at 8%, |e|·|∂α/∂n| 0.6 … 16 on
+    the edges)."""
     cage, light = lightning_reference(name)
     pts = accuracy_points(cage, seed=1)
     reference = lightning_values(cage, light, pts)
-    paper = errors_against(reference, coords.make("biharmonic_bem", cage, formulation="paper")(pts), cage, pts)
-    print(name, "paper", {k: f"{v:.1e}" for k, v in paper.items()})
+    scheme = coords.make("biharmonic_bem", cage, formulation="paper")
+    paper = errors_against(reference, scheme(pts), cage, pts)
+    hermite = hermite_differences(scheme, light, 0.0)
+    print(name, "paper", {k: f"{v:.1e}" for k, v in paper.items()}, {k: f"{v:.1e}" for k, v in hermite.items()})
     assert worst_excess(paper) > 1.0, paper
+    assert hermite["dalpha_dn"] > HERMITE_TARGETS["dalpha_dn"], hermite
 
 
 def hermite_differences(scheme, reference, depth: float) -> dict:
