@@ -111,7 +111,7 @@ def test_command_line(tmp_path, capsys):
     assert main(["--list"]) == 0
     listed = capsys.readouterr().out
     assert "biharmonic_bem" in listed
-    assert "studies:     bem_accuracy, igl_biharmonic_flags, lightning_agreement, " in listed
+    assert "studies:     bem_accuracy, bem_lightning, igl_biharmonic_flags, lightning_agreement, " in listed
     assert main(["biharmonic_fields", "--quick", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     written = json.loads((tmp_path / "biharmonic_fields.json").read_text())["claims"]

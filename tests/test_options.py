@@ -132,7 +132,8 @@ def test_params_of_a_formulation_hold_only_its_options():
     consistent = coords.make("biharmonic_bem", shapes.square())
     paper = coords.make("biharmonic_bem", shapes.square(), formulation="paper")
     assert list(consistent.params) == ["formulation", "max_subedge_length", "gap_factor",
-                                       "min_subedges_per_edge", "corner_modes", "collocation"]
+                                       "min_subedges_per_edge", "corner_modes", "filter_cutoff",
+                                       "collocation"]
     assert paper.params == {"formulation": "paper", "virtual_vertices_per_edge": 3, "collocation": 1}
     assert repr(paper) == ("BiharmonicBEM(Cage(m=4, ccw, area=1), formulation='paper', "
                            "virtual_vertices_per_edge=3, collocation=1)")

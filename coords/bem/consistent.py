@@ -194,10 +194,17 @@ class ConsistentSystem(BoundarySystem):
         Collocation points inside each sub-edge (besides its start vertex).
     corner_modes : {"stepped", "rich"}
         Which corner modes to attach (:data:`CORNER_MODES`).
+    filter_cutoff : float
+        μ / σ_max of the Tikhonov filter of the biharmonic solve (:data:`TSVD_CUTOFF`,
+        :class:`_Tikhonov`); unused by the harmonic system, which is solved unfiltered.
     """
 
     def __init__(self, cage: Cage, biharmonic: bool, *, max_subedge_length: float, gap_factor: float,
-                 min_subedges_per_edge: int, collocation: int, corner_modes: str = "stepped"):
+                 min_subedges_per_edge: int, collocation: int, corner_modes: str = "stepped",
+                 filter_cutoff: float = None):
+        filter_cutoff = TSVD_CUTOFF if filter_cutoff is None else float(filter_cutoff)
+        if not 0.0 < filter_cutoff < 1.0:
+            raise ValueError(f"filter_cutoff must be in (0, 1), got {filter_cutoff!r}")
         super().__init__(cage, biharmonic)
         unit = self.unit
         m = cage.m
@@ -353,7 +360,7 @@ class ConsistentSystem(BoundarySystem):
         rhs = np.vstack([np.zeros((K, ncols)), rhs_bottom, rhs_normal])
         # regularised: constant and linear data have the exact solution 0 here, which the
         # filter leaves alone (the harmonic system's linear-data solution is not 0: no filter)
-        sol = _solve(A, rhs, regularise=True,
+        sol = _solve(A, rhs, regularise=True, cutoff=filter_cutoff,
                      weight=np.concatenate([np.ones(2 * n), corners.column_weight[nf:]]))
         l_, k_, gamma = sol[:n], sol[n:2 * n], sol[2 * n:]
         self.laplacian_data = (l_, k_)
@@ -420,7 +427,7 @@ class ConsistentSystem(BoundarySystem):
         pts = self.cage.vertices[edge] + t[:, None] * self.cage.edges[edge]
         return pts, edge, t
 
-def _solve(A, rhs, regularise=False, weight=None):
+def _solve(A, rhs, regularise=False, weight=None, cutoff=None):
     """Least squares in which columns of weight w in (0, 1) take part in proportion to w.
 
     The solution is the blend ``∫₀¹ x_t dt`` of the least-squares solutions ``x_t`` that use only
@@ -439,10 +446,12 @@ def _solve(A, rhs, regularise=False, weight=None):
     A : (K, N) float
     rhs : (K, k) float
     regularise : bool
-        The Tikhonov filter of :data:`TSVD_CUTOFF` (:class:`_Tikhonov`), else column-pivoted
-        QR with a rank check (:func:`_least_squares`).
+        The Tikhonov filter (:class:`_Tikhonov`), else column-pivoted QR with a rank check
+        (:func:`_least_squares`).
     weight : (N,) float in (0, 1], optional
         Column weights; default 1.
+    cutoff : float, optional
+        The filter's μ / σ_max; default :data:`TSVD_CUTOFF`.
 
     Returns
     -------
@@ -457,9 +466,10 @@ def _solve(A, rhs, regularise=False, weight=None):
     tops = np.concatenate([[1.0], np.unique(weight[weight < 1.0])[::-1]])
     bottoms = np.append(tops[1:], 0.0)
     x = np.zeros((A.shape[1], rhs.shape[1]))
-    if regularise and TSVD_CUTOFF > 0:
+    cutoff = TSVD_CUTOFF if cutoff is None else cutoff
+    if regularise and cutoff > 0:
         order = np.argsort(-weight, kind="stable")
-        solver = _Tikhonov(A if np.all(np.diff(order) > 0) else A[:, order])
+        solver = _Tikhonov(A if np.all(np.diff(order) > 0) else A[:, order], cutoff)
         for top, bottom in zip(tops, bottoms):
             if top > bottom:
                 cols = order[:np.count_nonzero(weight >= top)]
@@ -504,13 +514,16 @@ class _Tikhonov:
     ----------
     A : (K, N) float
         K < N is padded with zero rows.
+    cutoff : float, optional
+        μ / σ_max(Â); default :data:`TSVD_CUTOFF`.
     """
 
     #: Block size of LAPACK tpqrt (the rows of its T factors).
     BLOCK = 64
 
-    def __init__(self, A):
+    def __init__(self, A, cutoff=None):
         self.A = A
+        self.cutoff = TSVD_CUTOFF if cutoff is None else cutoff
         self.norms = norms = _column_norms(A)
         K, N = A.shape
         # a wide system (more columns than rows, e.g. many corner modes on few sub-edges) gets
@@ -527,7 +540,7 @@ class _Tikhonov:
         """The factors of [μI; R[:c, :c]] for the leading c columns: (R̃, reflectors, T)."""
         if c not in self._blocks:
             R = np.tril(self.qr[:c, :c].T).T  # R in Fortran order, one copy
-            mu = TSVD_CUTOFF * _largest_singular_value(R)
+            mu = self.cutoff * _largest_singular_value(R)
             top, V, T, _ = lapack.dtpqrt(c, min(self.BLOCK, c), mu * np.eye(c, order="F"), R,
                                          overwrite_a=True, overwrite_b=True)
             self._blocks[c] = (top, V, T)

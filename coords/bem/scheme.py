@@ -12,7 +12,7 @@ from .._validate import choice, integer, positive_real
 from ..geometry import N_COMPONENTS
 from ..options import Derived, Option
 from ..scheme import Scheme
-from .consistent import CORNER_MODES, ConsistentSystem
+from .consistent import CORNER_MODES, TSVD_CUTOFF, ConsistentSystem
 from .system import PaperSystem, stack_components
 
 #: Default largest sub-edge of the consistent formulation, as a fraction of the cage *radius*
@@ -116,6 +116,13 @@ class BEMScheme(Scheme):
         (:data:`coords.bem.consistent.CORNER_MODES`).  ``"rich"`` attaches them at every vertex
         up to higher exponents: 9-175x closer to the lightning coordinates on the cages of
         docs/bem_accuracy.md ("Corner modes at every vertex"), for 3-10x the mode columns.
+    filter_cutoff : float, default 1e-8
+        ``biharmonic_bem`` with ``"consistent"`` only: μ / σ_max of the Tikhonov filter of its
+        least-squares solve (:data:`coords.bem.consistent.TSVD_CUTOFF`).  With
+        ``corner_modes="rich"`` and shorter sub-edges the default filter, not the sub-edges,
+        limits the accuracy; 1e-12 lets it converge (docs/bem_accuracy.md, "Converging to the
+        lightning coordinates"), at the price of partition of unity and identity at ~1e-9
+        instead of ~1e-12 on coarse sub-edges.
     collocation : int, default 1
         Collocation points inside every sub-edge (least squares).
     """
@@ -188,3 +195,23 @@ class BEMScheme(Scheme):
         if self.hermite:
             out["beta"], out["grad_beta"], out["hess_beta"] = stack_components(betas, derivatives)
         return out
+
+
+def _cutoff(value, name):
+    value = positive_real(value, name)
+    if value >= 1.0:
+        raise ValueError(f"{name} must be < 1 (relative to the largest singular value), got {value!r}")
+    return value
+
+
+def biharmonic_options(options: dict) -> dict:
+    """``options`` (:attr:`BEMScheme.options`) with ``filter_cutoff`` before ``collocation``:
+    only the biharmonic consistent system has a filtered solve."""
+    out = {}
+    for key, option in options.items():
+        if key == "collocation":
+            out["filter_cutoff"] = Option(TSVD_CUTOFF, _cutoff,
+                                          "Tikhonov filter cut-off / largest singular value",
+                                          _CONSISTENT)
+        out[key] = option
+    return out

@@ -44,6 +44,7 @@ STUDIES = {
     "reference_accuracy": "coords.experiments.reference_accuracy",
     "singular_convergence": "coords.experiments.singular_convergence",
     "lightning_agreement": "coords.experiments.lightning_agreement",
+    "bem_lightning": "coords.experiments.bem_lightning",
     "igl_biharmonic_flags": "coords.experiments.igl_biharmonic_flags",
 }
 

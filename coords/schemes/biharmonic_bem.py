@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..bem.scheme import BEMScheme
+from ..bem.scheme import BEMScheme, biharmonic_options
 from ..scheme import register
 
 
@@ -34,3 +34,4 @@ class BiharmonicBEM(BEMScheme):
     nonnegative = False
     max_derivative = 2
     biharmonic = True
+    options = biharmonic_options(BEMScheme.options)
