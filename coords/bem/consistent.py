@@ -115,6 +115,17 @@ CORNER_MODES = ("stepped", "rich")
 RICH_MODE_STEPS = ((0.0, 8.0), (np.radians(20.0), 24.0))
 RICH_HARMONIC_BEND = 0.0
 RICH_HARMONIC_NU_LIMIT = 10.0
+#: The "rich" harmonic rule keeps the modes at (and near) integer ν, and fades the last ones out
+#: over INTEGER_FADE below RICH_HARMONIC_NU_LIMIT instead.  Leaving them out, as the stepped rule
+#: does, was what limited the harmonic coordinates at right angles and straight vertices, where
+#: every ν is an integer and the modes are the polynomials Im (z - v)^ν: their Neumann data are
+#: linear and higher, which the piecewise-constant k follows only to O(h²) (measured against
+#: the lightning coordinates, ``python -m experiments.bem_lightning --kind harmonic``, at the
+#: default sub-edges: square 7.7e-5 -> 3.5e-16, rectangle 8.1e-4 -> 9.4e-7).  The modes of
+#: different vertices then differ by linear functions, which the boundary densities represent
+#: exactly, so the system is exactly rank deficient and needs the filtered solve
+#: (:data:`RICH_HARMONIC_CUTOFF`); every solution it could pick gives the same coordinates.
+RICH_HARMONIC_CUTOFF = 1e-12
 
 
 def mode_weight(theta: float, lam, steps=MODE_STEPS) -> np.ndarray:
@@ -148,7 +159,7 @@ def mode_weight(theta: float, lam, steps=MODE_STEPS) -> np.ndarray:
 
 
 def harmonic_mode_weight(theta: float, nu, bend_from=HARMONIC_BEND,
-                         nu_limit=HARMONIC_NU_LIMIT) -> np.ndarray:
+                         nu_limit=HARMONIC_NU_LIMIT, integers=False) -> np.ndarray:
     """Weights of the Dirichlet modes (and of ``S_θ``, ν = π/θ) at a vertex of angle θ.
 
     Parameters
@@ -160,6 +171,9 @@ def harmonic_mode_weight(theta: float, nu, bend_from=HARMONIC_BEND,
     bend_from, nu_limit : float
         Modes with ν >= 2 only at vertices bent by more than ``bend_from``; none from
         ``nu_limit`` (:data:`HARMONIC_BEND`, :data:`HARMONIC_NU_LIMIT` or the "rich" rule's).
+    integers : bool
+        Keep the modes near integer ν (the "rich" rule); they then fade out over
+        :data:`INTEGER_FADE` below ``nu_limit``.  Default: left out (:data:`INTEGER_TOL`).
 
     Returns
     -------
@@ -169,7 +183,10 @@ def harmonic_mode_weight(theta: float, nu, bend_from=HARMONIC_BEND,
     bend = abs(theta - np.pi)
     # distance to the nearest integer n >= 2 (ν = 1 is S_θ, regular there)
     near = np.abs(nu - np.maximum(np.round(nu), 2.0))
-    weight = smoothstep((near - INTEGER_TOL) / INTEGER_FADE + 1.0)
+    if integers:
+        weight = smoothstep((nu_limit - nu) / INTEGER_FADE)
+    else:
+        weight = smoothstep((near - INTEGER_TOL) / INTEGER_FADE + 1.0)
     sharp = smoothstep((bend - bend_from) / FADE_BEND + 1.0)
     weight = np.where(nu < 2.0, weight, weight * sharp)
     return np.where(nu < nu_limit, weight, 0.0)
@@ -239,7 +256,7 @@ class ConsistentSystem(BoundarySystem):
             bend_from, nu_limit = ((RICH_HARMONIC_BEND, RICH_HARMONIC_NU_LIMIT) if rich
                                    else (HARMONIC_BEND, HARMONIC_NU_LIMIT))
             corners = CornerFunctions(unit, False, nu_limit, functools.partial(
-                harmonic_mode_weight, bend_from=bend_from, nu_limit=nu_limit))
+                harmonic_mode_weight, bend_from=bend_from, nu_limit=nu_limit, integers=rich))
         self.corners = corners
         nf = corners.n_fixed
         # corner functions at the refined vertices (exact limits at the original ones)
@@ -291,7 +308,9 @@ class ConsistentSystem(BoundarySystem):
         if not biharmonic:
             # (S - Φ_H) f̄ + (S_b - B_H) q = Ψ_H k with f̄ = F0 - Mv γ, q = Q0 - Mq γ
             A = np.hstack([psiH, SmH @ Mv + SmB @ Mq])
-            sol = _solve(A, SmH @ F0 + SmB @ Q0,
+            if rich and A.shape[0] < A.shape[1]:
+                raise _wide_system(A)
+            sol = _solve(A, SmH @ F0 + SmB @ Q0, regularise=rich, cutoff=RICH_HARMONIC_CUTOFF,
                          weight=np.concatenate([np.ones(n), corners.column_weight]))
             k_, gamma = sol[:n], sol[n:]
             fbar = F0 - Mv @ gamma
@@ -585,6 +604,12 @@ def _largest_singular_value(R):
     return float(svds(R, k=1, v0=start, tol=0, return_singular_vectors=False)[0])
 
 
+def _wide_system(A) -> ValueError:
+    return ValueError(
+        f"the consistent BEM system ({A.shape[0]} x {A.shape[1]}) has more unknowns than "
+        f"equations: use shorter sub-edges (max_subedge_length) or corner_modes='stepped'")
+
+
 def _least_squares(A, rhs):
     """Least squares by column-pivoted QR with one step of iterative refinement.
 
@@ -607,9 +632,7 @@ def _least_squares(A, rhs):
         If the system is numerically rank deficient.
     """
     if A.shape[0] < A.shape[1]:
-        raise ValueError(
-            f"the consistent BEM system ({A.shape[0]} x {A.shape[1]}) has more unknowns than "
-            f"equations: use shorter sub-edges (max_subedge_length) or corner_modes='stepped'")
+        raise _wide_system(A)
     norms = _column_norms(A)
     scaled = A / norms  # equilibrated columns
     Q, R, perm = sla.qr(scaled, mode="economic", pivoting=True)

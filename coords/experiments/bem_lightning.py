@@ -4,7 +4,8 @@
                                         [--setting "KEY=VALUE,KEY=VALUE" ...] [--tols 1e-8,1e-10]
                                         [--cache DIR]
 
-For every cage (built-in names or ``rand<seed>_<m>``, :func:`coords.compare.accuracy.cage_named`)
+For every cage (built-in names, ``rand<seed>_<m>`` as in :func:`coords.compare.accuracy.cage_named`,
+or ``flower<m>`` for ``coords.shapes.flower(m)``)
 the comparison points are :func:`coords.compare.accuracy.band_points` (400 random points at
 >= 2% of the diameter inside plus the vertex bisector points at 2% and 8%).  The reference is
 ``biharmonic_lightning`` / ``harmonic_lightning`` at the first of ``--tols``; the others are
@@ -38,6 +39,14 @@ from coords.compare.accuracy import band_points, cage_named
 
 DEFAULT_CAGES = "square,l_shape,star,pants,rectangle,comb"
 DEFAULT_CACHE = os.path.join("paper_figs", "quick", "lightning_cache")
+
+
+def named_cage(name: str) -> coords.Cage:
+    """:func:`coords.compare.accuracy.cage_named`, and ``flower<m>`` for ``shapes.flower(m)``
+    (the built-in ``flower`` has 100 vertices, whose biharmonic lightning fit takes ~15 min)."""
+    if name.startswith("flower") and name[6:].isdigit():
+        return coords.Cage(coords.shapes.flower(int(name[6:])))
+    return cage_named(name)
 
 
 def parse_setting(text: str, cage: coords.Cage) -> dict:
@@ -130,7 +139,7 @@ def main(argv=None) -> int:
     tols = [float(t) for t in args.tols.split(",") if t]
     biharmonic = args.kind == "biharmonic"
     for name in filter(None, args.cages.split(",")):
-        cage = cage_named(name)
+        cage = named_cage(name)
         pts, rel = band_points(cage)
         refs = [lightning_reference(name, cage, pts, biharmonic, tol, args.cache) for tol in tols]
         ref = refs[0]
