@@ -45,7 +45,9 @@ CASES = [
      7.6e-9, 2.5e-5),
     ("pants", "biharmonic", {"corner_modes": "rich", "filter_cutoff": 1e-12, "scale": 0.25},
      2.6e-7, 1.5e-4),
-    ("pants", "harmonic", {"corner_modes": "rich", "scale": 0.125}, 6.5e-8, 1.4e-4),
+    ("square", "harmonic", {"corner_modes": "rich"}, 3.5e-16, 7.7e-5),
+    ("rectangle", "harmonic", {"corner_modes": "rich", "scale": 0.5}, 1.9e-7, 8.1e-4),
+    ("pants", "harmonic", {"corner_modes": "rich", "scale": 0.25}, 2.4e-7, 1.4e-4),
 ]
 
 

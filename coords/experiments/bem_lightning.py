@@ -14,8 +14,9 @@ convergence is visible beside its reported boundary residual.  Then every ``--se
 of the consistent BEM, comma-separated ``KEY=VALUE``; ``max_subedge_length`` may be given as
 ``Nx``, N times the cage's default) is built and compared column by column: unknowns (sub-edges
 and corner-mode columns), set-up time, the largest |α - α_lightning| and |β - β_lightning| /
-diameter at >= 8% and >= 2% inside, and where the worst α point sits (its nearest vertex, that
-vertex's interior angle, and the point's distance to it relative to the diameter).
+diameter at >= 8% and >= 2% inside, partition of unity and identity (Eqs. 5-6, max over the
+points), and where the worst α point sits (its nearest vertex, that vertex's interior angle, the
+point's distance to it relative to the diameter, and the column).
 
 The lightning fits are cached in ``--cache`` (default ``paper_figs/quick/lightning_cache``, git
 ignored) by cage, kind, tolerance and the points, since the larger ones take minutes.
@@ -121,6 +122,10 @@ def bem_row(cage, pts, rel, ref, biharmonic, options) -> dict:
            "seconds": seconds}
     out.update(band_errors(res.alpha, res.beta if biharmonic else None, ref, rel, cage.diameter))
     out["worst"] = worst_place(cage, pts, np.abs(res.alpha - ref["alpha"]))
+    # the exact promises (Eqs. 5-6), which a small filter cut-off loosens
+    out["unity"] = float(np.abs(res.alpha.sum(axis=1) - 1.0).max())
+    image = res.alpha @ cage.vertices + (res.beta @ cage.normals if biharmonic else 0.0)
+    out["identity"] = float(np.abs(image - pts).max() / cage.diameter)
     return out
 
 
@@ -153,8 +158,9 @@ def main(argv=None) -> int:
                 diff = band_errors(r["alpha"], r["beta"] if biharmonic else None, ref, rel, cage.diameter)
                 line += ", vs reference " + "  ".join(f"{k} {v:.1e}" for k, v in diff.items())
             print(line, flush=True)
-        print("  | setting | sub-edges | mode columns | set-up [s] | α 8% | α 2% | β/diam 8% | β/diam 2% | worst α |")
-        print("  |---|---|---|---|---|---|---|---|---|")
+        print("  | setting | sub-edges | mode columns | set-up [s] | α 8% | α 2% | β/diam 8% | β/diam 2% "
+              "| Σα - 1, identity/diam | worst α |")
+        print("  |---|---|---|---|---|---|---|---|---|---|")
         for text in settings:
             try:
                 r = bem_row(cage, pts, rel, ref, biharmonic, parse_setting(text, cage))
@@ -163,7 +169,8 @@ def main(argv=None) -> int:
                 continue
             beta = (f"{r['beta8']:.1e} | {r['beta2']:.1e}" if "beta8" in r else "– | –")
             print(f"  | {text or 'defaults'} | {r['subedges']} | {r['modes']} | {r['seconds']:.1f} | "
-                  f"{r['alpha8']:.1e} | {r['alpha2']:.1e} | {beta} | {r['worst']} |", flush=True)
+                  f"{r['alpha8']:.1e} | {r['alpha2']:.1e} | {beta} | {r['unity']:.0e}, {r['identity']:.0e} | "
+                  f"{r['worst']} |", flush=True)
     return 0
 
 
