@@ -115,6 +115,17 @@ CORNER_MODES = ("stepped", "rich")
 RICH_MODE_STEPS = ((0.0, 8.0), (np.radians(20.0), 24.0))
 RICH_HARMONIC_BEND = 0.0
 RICH_HARMONIC_NU_LIMIT = 10.0
+#: The "rich" harmonic rule keeps the modes at (and near) integer ν, and fades the last ones out
+#: over INTEGER_FADE below RICH_HARMONIC_NU_LIMIT instead.  Leaving them out, as the stepped rule
+#: does, was what limited the harmonic coordinates at right angles and straight vertices, where
+#: every ν is an integer and the modes are the polynomials Im (z - v)^ν: their Neumann data are
+#: linear and higher, which the piecewise-constant k follows only to O(h²) (measured against
+#: the lightning coordinates, ``python -m experiments.bem_lightning --kind harmonic``, at the
+#: default sub-edges: square 7.7e-5 -> 3.5e-16, rectangle 8.1e-4 -> 9.4e-7).  The modes of
+#: different vertices then differ by linear functions, which the boundary densities represent
+#: exactly, so the system is exactly rank deficient and needs the filtered solve
+#: (:data:`RICH_HARMONIC_CUTOFF`); every solution it could pick gives the same coordinates.
+RICH_HARMONIC_CUTOFF = 1e-12
 
 
 def mode_weight(theta: float, lam, steps=MODE_STEPS) -> np.ndarray:
@@ -148,7 +159,7 @@ def mode_weight(theta: float, lam, steps=MODE_STEPS) -> np.ndarray:
 
 
 def harmonic_mode_weight(theta: float, nu, bend_from=HARMONIC_BEND,
-                         nu_limit=HARMONIC_NU_LIMIT) -> np.ndarray:
+                         nu_limit=HARMONIC_NU_LIMIT, integers=False) -> np.ndarray:
     """Weights of the Dirichlet modes (and of ``S_θ``, ν = π/θ) at a vertex of angle θ.
 
     Parameters
@@ -160,6 +171,9 @@ def harmonic_mode_weight(theta: float, nu, bend_from=HARMONIC_BEND,
     bend_from, nu_limit : float
         Modes with ν >= 2 only at vertices bent by more than ``bend_from``; none from
         ``nu_limit`` (:data:`HARMONIC_BEND`, :data:`HARMONIC_NU_LIMIT` or the "rich" rule's).
+    integers : bool
+        Keep the modes near integer ν (the "rich" rule); they then fade out over
+        :data:`INTEGER_FADE` below ``nu_limit``.  Default: left out (:data:`INTEGER_TOL`).
 
     Returns
     -------
@@ -169,7 +183,10 @@ def harmonic_mode_weight(theta: float, nu, bend_from=HARMONIC_BEND,
     bend = abs(theta - np.pi)
     # distance to the nearest integer n >= 2 (ν = 1 is S_θ, regular there)
     near = np.abs(nu - np.maximum(np.round(nu), 2.0))
-    weight = smoothstep((near - INTEGER_TOL) / INTEGER_FADE + 1.0)
+    if integers:
+        weight = smoothstep((nu_limit - nu) / INTEGER_FADE)
+    else:
+        weight = smoothstep((near - INTEGER_TOL) / INTEGER_FADE + 1.0)
     sharp = smoothstep((bend - bend_from) / FADE_BEND + 1.0)
     weight = np.where(nu < 2.0, weight, weight * sharp)
     return np.where(nu < nu_limit, weight, 0.0)
@@ -194,10 +211,17 @@ class ConsistentSystem(BoundarySystem):
         Collocation points inside each sub-edge (besides its start vertex).
     corner_modes : {"stepped", "rich"}
         Which corner modes to attach (:data:`CORNER_MODES`).
+    filter_cutoff : float
+        μ / σ_max of the Tikhonov filter of the biharmonic solve (:data:`TSVD_CUTOFF`,
+        :class:`_Tikhonov`); unused by the harmonic system, which is solved unfiltered.
     """
 
     def __init__(self, cage: Cage, biharmonic: bool, *, max_subedge_length: float, gap_factor: float,
-                 min_subedges_per_edge: int, collocation: int, corner_modes: str = "stepped"):
+                 min_subedges_per_edge: int, collocation: int, corner_modes: str = "stepped",
+                 filter_cutoff: float = None):
+        filter_cutoff = TSVD_CUTOFF if filter_cutoff is None else float(filter_cutoff)
+        if not 0.0 < filter_cutoff < 1.0:
+            raise ValueError(f"filter_cutoff must be in (0, 1), got {filter_cutoff!r}")
         super().__init__(cage, biharmonic)
         unit = self.unit
         m = cage.m
@@ -232,7 +256,7 @@ class ConsistentSystem(BoundarySystem):
             bend_from, nu_limit = ((RICH_HARMONIC_BEND, RICH_HARMONIC_NU_LIMIT) if rich
                                    else (HARMONIC_BEND, HARMONIC_NU_LIMIT))
             corners = CornerFunctions(unit, False, nu_limit, functools.partial(
-                harmonic_mode_weight, bend_from=bend_from, nu_limit=nu_limit))
+                harmonic_mode_weight, bend_from=bend_from, nu_limit=nu_limit, integers=rich))
         self.corners = corners
         nf = corners.n_fixed
         # corner functions at the refined vertices (exact limits at the original ones)
@@ -284,7 +308,9 @@ class ConsistentSystem(BoundarySystem):
         if not biharmonic:
             # (S - Φ_H) f̄ + (S_b - B_H) q = Ψ_H k with f̄ = F0 - Mv γ, q = Q0 - Mq γ
             A = np.hstack([psiH, SmH @ Mv + SmB @ Mq])
-            sol = _solve(A, SmH @ F0 + SmB @ Q0,
+            if rich and A.shape[0] < A.shape[1]:
+                raise _wide_system(A)
+            sol = _solve(A, SmH @ F0 + SmB @ Q0, regularise=rich, cutoff=RICH_HARMONIC_CUTOFF,
                          weight=np.concatenate([np.ones(n), corners.column_weight]))
             k_, gamma = sol[:n], sol[n:]
             fbar = F0 - Mv @ gamma
@@ -353,7 +379,7 @@ class ConsistentSystem(BoundarySystem):
         rhs = np.vstack([np.zeros((K, ncols)), rhs_bottom, rhs_normal])
         # regularised: constant and linear data have the exact solution 0 here, which the
         # filter leaves alone (the harmonic system's linear-data solution is not 0: no filter)
-        sol = _solve(A, rhs, regularise=True,
+        sol = _solve(A, rhs, regularise=True, cutoff=filter_cutoff,
                      weight=np.concatenate([np.ones(2 * n), corners.column_weight[nf:]]))
         l_, k_, gamma = sol[:n], sol[n:2 * n], sol[2 * n:]
         self.laplacian_data = (l_, k_)
@@ -420,7 +446,7 @@ class ConsistentSystem(BoundarySystem):
         pts = self.cage.vertices[edge] + t[:, None] * self.cage.edges[edge]
         return pts, edge, t
 
-def _solve(A, rhs, regularise=False, weight=None):
+def _solve(A, rhs, regularise=False, weight=None, cutoff=None):
     """Least squares in which columns of weight w in (0, 1) take part in proportion to w.
 
     The solution is the blend ``∫₀¹ x_t dt`` of the least-squares solutions ``x_t`` that use only
@@ -439,10 +465,12 @@ def _solve(A, rhs, regularise=False, weight=None):
     A : (K, N) float
     rhs : (K, k) float
     regularise : bool
-        The Tikhonov filter of :data:`TSVD_CUTOFF` (:class:`_Tikhonov`), else column-pivoted
-        QR with a rank check (:func:`_least_squares`).
+        The Tikhonov filter (:class:`_Tikhonov`), else column-pivoted QR with a rank check
+        (:func:`_least_squares`).
     weight : (N,) float in (0, 1], optional
         Column weights; default 1.
+    cutoff : float, optional
+        The filter's μ / σ_max; default :data:`TSVD_CUTOFF`.
 
     Returns
     -------
@@ -457,9 +485,10 @@ def _solve(A, rhs, regularise=False, weight=None):
     tops = np.concatenate([[1.0], np.unique(weight[weight < 1.0])[::-1]])
     bottoms = np.append(tops[1:], 0.0)
     x = np.zeros((A.shape[1], rhs.shape[1]))
-    if regularise and TSVD_CUTOFF > 0:
+    cutoff = TSVD_CUTOFF if cutoff is None else cutoff
+    if regularise and cutoff > 0:
         order = np.argsort(-weight, kind="stable")
-        solver = _Tikhonov(A if np.all(np.diff(order) > 0) else A[:, order])
+        solver = _Tikhonov(A if np.all(np.diff(order) > 0) else A[:, order], cutoff)
         for top, bottom in zip(tops, bottoms):
             if top > bottom:
                 cols = order[:np.count_nonzero(weight >= top)]
@@ -504,13 +533,16 @@ class _Tikhonov:
     ----------
     A : (K, N) float
         K < N is padded with zero rows.
+    cutoff : float, optional
+        μ / σ_max(Â); default :data:`TSVD_CUTOFF`.
     """
 
     #: Block size of LAPACK tpqrt (the rows of its T factors).
     BLOCK = 64
 
-    def __init__(self, A):
+    def __init__(self, A, cutoff=None):
         self.A = A
+        self.cutoff = TSVD_CUTOFF if cutoff is None else cutoff
         self.norms = norms = _column_norms(A)
         K, N = A.shape
         # a wide system (more columns than rows, e.g. many corner modes on few sub-edges) gets
@@ -527,7 +559,7 @@ class _Tikhonov:
         """The factors of [μI; R[:c, :c]] for the leading c columns: (R̃, reflectors, T)."""
         if c not in self._blocks:
             R = np.tril(self.qr[:c, :c].T).T  # R in Fortran order, one copy
-            mu = TSVD_CUTOFF * _largest_singular_value(R)
+            mu = self.cutoff * _largest_singular_value(R)
             top, V, T, _ = lapack.dtpqrt(c, min(self.BLOCK, c), mu * np.eye(c, order="F"), R,
                                          overwrite_a=True, overwrite_b=True)
             self._blocks[c] = (top, V, T)
@@ -572,6 +604,12 @@ def _largest_singular_value(R):
     return float(svds(R, k=1, v0=start, tol=0, return_singular_vectors=False)[0])
 
 
+def _wide_system(A) -> ValueError:
+    return ValueError(
+        f"the consistent BEM system ({A.shape[0]} x {A.shape[1]}) has more unknowns than "
+        f"equations: use shorter sub-edges (max_subedge_length) or corner_modes='stepped'")
+
+
 def _least_squares(A, rhs):
     """Least squares by column-pivoted QR with one step of iterative refinement.
 
@@ -595,9 +633,7 @@ def _least_squares(A, rhs):
         If the system has more unknowns than equations (K < N) or is numerically rank deficient.
     """
     if A.shape[0] < A.shape[1]:
-        raise ValueError(
-            f"the consistent BEM system ({A.shape[0]} x {A.shape[1]}) has more unknowns than "
-            f"equations: use shorter sub-edges (max_subedge_length) or corner_modes='stepped'")
+        raise _wide_system(A)
     norms = _column_norms(A)
     scaled = A / norms  # equilibrated columns
     Q, R, perm = sla.qr(scaled, mode="economic", pivoting=True)
