@@ -212,7 +212,7 @@ def lightning_values(cage, scheme, pts):
     _polygon_param("rand2_5", "stepped"), _polygon_param("rand2_5", "rich"),
     _polygon_param("rand35_5", "stepped", marks=(_shortfall(
         "default corner modes next to a 13.8° vertex: α 2.12e-3 off at 8% of the diameter (target "
-        "2e-3), 2.9e-3 at 2%; 'rich' meets it (1.79e-3, docs/bem_accuracy.md)"),)),
+        "2e-3), 2.9e-3 at 2%; 'rich' meets it (1.8e-4, docs/bem_accuracy.md)"),)),
     _polygon_param("rand35_5", "rich"),
 ])
 def test_biharmonic_bem_matches_lightning_on_random_polygons(name, corner_modes):
@@ -279,8 +279,7 @@ def hermite_differences(scheme, reference, depth: float) -> dict:
     _polygon_param("rand2_5", "rich"),
     _polygon_param("rand35_5", "stepped", marks=(_shortfall(
         "|e|·|∂α/∂n| 5.9e-2, |β|/|e| 2.4e-3 on the boundary (targets 0.02, 2e-3)"),)),
-    _polygon_param("rand35_5", "rich", marks=(_shortfall(
-        "|e|·|∂α/∂n| 2.6e-2 on the boundary (target 0.02)"),)),
+    _polygon_param("rand35_5", "rich"),
 ])
 def test_hermite_conditions_against_lightning_on_random_polygons(name, corner_modes):
     """Paper Eq. (7) at t = 0.3-0.7 of every edge, the BEM against ``biharmonic_lightning`` at
@@ -310,7 +309,7 @@ def test_hermite_conditions_against_lightning_on_random_polygons(name, corner_mo
         "4.7e-2 -> 3.8e-2), unlike the built-in cages "
         "(test_bem.py::test_hermite_conditions_converge_on_the_edges)")),
     pytest.param("rich", marks=_shortfall(
-        "corner modes at every vertex do not make them converge either: |e|·|∂α/∂n| on the "
+        "corner modes at every vertex do not make them converge either (measured with σ from 30°, before the rich rule attached σ everywhere; rand0_8 has no vertex below 30°): |e|·|∂α/∂n| on the "
         "seed-0 8-gon 2.25e-2, 2.44e-2, 1.0e-2 (rate -0.12 then 1.3), on the 12-, 16-, 24-gons "
         "(seeds 3, 1, 2) 7.9e-2, 3.9e-2, 3.2e-2 / 2.7e-1, 3.7e-2, 4.2e-2 / 2.8e-2, 2.35e-2, "
         "4.2e-2 (docs/bem_accuracy.md)")),

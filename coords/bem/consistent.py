@@ -105,7 +105,10 @@ INTEGER_FADE = 0.005
 
 #: The ``corner_modes`` rules.  ``"stepped"``: :data:`MODE_STEPS` and the harmonic rule above,
 #: chosen against Morley / P2 references that are themselves only good to ~1e-3.  ``"rich"``:
-#: modes at every vertex, biharmonic Re λ < 8 (bent by less than 20°) or < 24, harmonic ν < 10.
+#: modes at every vertex, biharmonic Re λ < 8 (bent by less than 20°) or < 24, harmonic ν < 10,
+#: and the biharmonic σ at every vertex (not only from 30°: with the rich modes to cancel its far
+#: field it helps 2-17x at vertices of 8.6-29.6° on four random polygons; docs/bem_accuracy.md,
+#: "σ at every vertex").
 #: Measured against the lightning coordinates (boundary residual ~1e-8; docs/bem_accuracy.md,
 #: "Corner modes at every vertex"), "rich" is 9-175x more accurate at the default sub-edges
 #: (biharmonic α on a random 8-gon 1.9e-3 -> 1.1e-5, the star 1.6e-4 -> 1.0e-6; harmonic α on
@@ -249,9 +252,10 @@ class ConsistentSystem(BoundarySystem):
             steps = RICH_MODE_STEPS if rich else MODE_STEPS
             # eigenvalues are looked for up to the rule's last bound plus its fade (beyond it
             # every weight is 0)
+            # "rich": σ at every vertex (weight 1; see CORNER_MODES); "stepped": from 30° up
             corners = CornerFunctions(unit, True, steps[-1][1] + FADE_LAMBDA,
                                       functools.partial(mode_weight, steps=steps),
-                                      bem_sigma_weight)
+                                      None if rich else bem_sigma_weight)
         else:
             bend_from, nu_limit = ((RICH_HARMONIC_BEND, RICH_HARMONIC_NU_LIMIT) if rich
                                    else (HARMONIC_BEND, HARMONIC_NU_LIMIT))

@@ -7,9 +7,11 @@ must cancel it: below some interior angle σ costs more accuracy away from the v
 gains next to it.  Where that angle lies was measured separately for the two solvers, and the
 answers differ, so there are two rules:
 
-* the consistent BEM (:mod:`coords.bem.consistent`) attaches σ from
-  :data:`BEM_SIGMA_MIN_ANGLE` (30°) up, faded out continuously over :data:`BEM_SIGMA_FADE` below
-  it (:func:`bem_sigma_weight`), so that the coordinates depend continuously on the cage;
+* the consistent BEM (:mod:`coords.bem.consistent`) with its default ``corner_modes="stepped"``
+  attaches σ from :data:`BEM_SIGMA_MIN_ANGLE` (30°) up, faded out continuously over
+  :data:`BEM_SIGMA_FADE` below it (:func:`bem_sigma_weight`), so that the coordinates depend
+  continuously on the cage; with ``corner_modes="rich"``, whose modes cancel σ's far field, at
+  every vertex;
 * the FEM schemes (:mod:`coords.fem.singular`, ``singular="subtract"``) subtract σ at the
   vertices of at least :data:`FEM_SIGMA_MIN_ANGLE` (60°), a step.
 
