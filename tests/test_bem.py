@@ -59,8 +59,8 @@ def test_edge_integrals_match_quadrature():
     got = edge_integrals(x, y, c)
     for i in range(len(x)):
         want = quadrature(x[i], y[i], c)
-        # closed forms vs quad (epsrel 1e-12): measured 6.7e-16, so 1e-8 is far above both
-        assert np.abs(got[i] - want).max() <= 1e-8, (x[i], y[i], got[i] - want)
+        # closed forms vs quad (epsrel 1e-12), both at rounding here: 150x the measured 6.7e-16
+        assert np.abs(got[i] - want).max() <= 1e-13, (x[i], y[i], got[i] - want)
 
 
 def test_sign_convention_pins_identity():
@@ -115,9 +115,9 @@ def test_bubble_and_slope_layers_match_quadrature():
             bubble = integral(lambda s: 4 * (s / c) * (1 - s / c) * (n @ distance(s))
                               / (2 * np.pi * (distance(s) @ distance(s))))
             slope = integral(lambda s: (s / c - 0.5) * np.log(np.linalg.norm(distance(s))) / (2 * np.pi))
-            # closed forms vs quad (epsrel 1e-12): measured 2.2e-16
-            assert abs(out["bubble_h"][0, p, j] - bubble) < 1e-10
-            assert abs(out["slope_h"][0, p, j] - slope) < 1e-10
+            # closed forms vs quad (epsrel 1e-12), both at rounding: 450x the measured 2.2e-16
+            assert abs(out["bubble_h"][0, p, j] - bubble) < 1e-13
+            assert abs(out["slope_h"][0, p, j] - slope) < 1e-13
 
 
 def test_vertex_functions_match_quadrature():
@@ -137,9 +137,9 @@ def test_vertex_functions_match_quadrature():
             phi_h[(j + 1) % cage.m] += q[1]
             phi_b[j] += q[3] - q[4]
             phi_b[(j + 1) % cage.m] += q[4]
-        # hat-weighted closed forms vs quad (epsrel 1e-12): measured 8.3e-17
-        assert np.abs(out["phi_h"][0, p] - phi_h).max() < 1e-9
-        assert np.abs(out["phi_b"][0, p] - phi_b).max() < 1e-9
+        # hat-weighted closed forms vs quad (epsrel 1e-12), both at rounding (measured 8.3e-17)
+        assert np.abs(out["phi_h"][0, p] - phi_h).max() < 1e-13
+        assert np.abs(out["phi_b"][0, p] - phi_b).max() < 1e-13
 
 
 @pytest.mark.parametrize("block", ["phi_h", "psi_h", "phi_b", "psi_b", "bubble_h", "slope_h"])
@@ -168,12 +168,12 @@ def test_laplacians_of_basis_functions():
     pts = interior_points(cage, 40, seed=4)
     out = _basis(cage, pts, 2)
     lap = {k: v[3] + v[5] for k, v in out.items()}
-    # ΔG_BH = G_H holds in the closed forms: rounding (measured 1.1e-16)
-    assert np.abs(lap["phi_b"] - out["phi_h"][0]).max() < 1e-12
-    assert np.abs(lap["psi_b"] - out["psi_h"][0]).max() < 1e-12
+    # ΔG_BH = G_H holds in the closed forms: rounding, 1000x the measured 1.1e-16
+    assert np.abs(lap["phi_b"] - out["phi_h"][0]).max() < 1e-13
+    assert np.abs(lap["psi_b"] - out["psi_h"][0]).max() < 1e-13
     for key in ("phi_h", "psi_h", "bubble_h", "slope_h"):
         # harmonic blocks: Laplacian of closed forms, rounding (measured 0)
-        assert np.abs(lap[key]).max() < 1e-10, key
+        assert np.abs(lap[key]).max() < 1e-13, key
 
 
 def test_boundary_values_are_inner_limits():
@@ -286,11 +286,12 @@ def test_laplacian_of_the_coordinates_is_harmonic(options):
         lap = lambda pts: np.einsum("nmaa->nm", getattr(scheme(pts, derivatives=2), field))  # noqa: E731
         at_centre, on_ring = lap(centres), lap(ring).reshape(len(centres), k, -1).mean(axis=1)
         assert np.abs(at_centre).max() > 1e-2
-        # a 48-point ring mean of a harmonic function is spectrally accurate (measured 1.1e-13 relative)
-        assert np.abs(on_ring - at_centre).max() < 1e-9 * np.abs(at_centre).max()
+        # a 48-point ring mean of a harmonic function is spectrally accurate: rounding, 170x the
+        # measured 5.9e-15 relative (1.1e-13 against Laplacians up to 19.5)
+        assert np.abs(on_ring - at_centre).max() < 1e-12 * np.abs(at_centre).max()
     harm = coords.make("harmonic_bem", shapes.star())(centres, derivatives=2)
-    # harmonic_bem's own Laplacian from closed forms: rounding (measured 2.7e-15)
-    assert np.abs(np.einsum("nmaa->nm", harm.hess_alpha)).max() < 1e-9
+    # harmonic_bem's own Laplacian from closed forms: rounding, 370x the measured 2.7e-15
+    assert np.abs(np.einsum("nmaa->nm", harm.hess_alpha)).max() < 1e-12
 
 
 @pytest.mark.parametrize("name,options", [("biharmonic_bem", {}),
@@ -498,9 +499,10 @@ def test_paper_formulation_is_the_two_stage_solve_of_section_4_3():
     alpha_l = alpha @ np.linalg.inv(T)
     beta_l = (beta - alpha_l @ P) * system.scale
     res = scheme(x)
-    # the same Eqs. 17-19 rebuilt with numpy's pinv: conditioning-amplified rounding (measured 2.8e-15)
-    assert np.abs(res.alpha - alpha_l).max() < 1e-10
-    assert np.abs(res.beta - beta_l).max() < 1e-10 * cage.diameter
+    # the same Eqs. 17-19 rebuilt with numpy's pinv: conditioning-amplified rounding, 360x the
+    # measured 2.8e-15 (β 1.8e-15)
+    assert np.abs(res.alpha - alpha_l).max() < 1e-12
+    assert np.abs(res.beta - beta_l).max() < 1e-12 * cage.diameter
 
 
 @pytest.mark.slow
@@ -623,10 +625,11 @@ def test_orientation_does_not_matter(options):
     b = coords.make("biharmonic_bem", cw, **options)(pts)
     # vertex j of cw is vertex m-1-j of ccw; edge j of cw is edge m-2-j of ccw (reversed)
     m = len(ccw)
-    # orientation only reorders the refinement's sums: rounding (measured 1.5e-13 α, 4.8e-14 β)
-    assert np.abs(b.alpha - a.alpha[:, ::-1]).max() < 1e-9
+    # orientation only reorders the refinement's sums: rounding, 200x the measured 1.5e-13 α
+    # (4.8e-14 β)
+    assert np.abs(b.alpha - a.alpha[:, ::-1]).max() < 3e-11
     edge_of_ccw = (m - 2 - np.arange(m)) % m
-    assert np.abs(b.beta - a.beta[:, edge_of_ccw]).max() < 1e-9
+    assert np.abs(b.beta - a.beta[:, edge_of_ccw]).max() < 3e-11
 
 
 def test_memory_is_bounded_by_the_output(tmp_path):
