@@ -33,8 +33,8 @@ def test_clamped_wedge_eigenvalues_match_known_values():
     assert np.allclose(clamped_wedge_eigenvalues(np.radians(90), 3.0), [2.7396 + 1.1190j], atol=2e-4)
     # tan θ = θ: λ = 1 is a genuine root there, and the basis F_A, F_B stays regular
     theta = 4.493409457909064
-    # the root λ = 1 from the solver: measured 2.8e-14 from 1
-    assert np.any(np.abs(clamped_wedge_eigenvalues(theta, 2.0) - 1.0) < 1e-6)
+    # the root λ = 1 from the solver: rounding, 360x the measured 2.8e-14 from 1
+    assert np.any(np.abs(clamped_wedge_eigenvalues(theta, 2.0) - 1.0) < 1e-11)
     for th in np.radians([60, 157.8, 223.6, 305.5]):
         for lam in clamped_wedge_eigenvalues(th, 4.0):
             # residual of the transcendental equation at the solver's roots (measured 2.4e-11)
@@ -55,22 +55,24 @@ def test_functions_solve_their_equation(cage_name, biharmonic):
         rho, k = 0.004, 64
         ring = np.mean([cf.evaluate(pts + rho * np.array([np.cos(a), np.sin(a)]), 2)[[3, 5]].sum(0)
                         for a in 2 * np.pi * np.arange(k) / k], axis=0)
-        # 64-point ring mean of a harmonic function is spectrally accurate: rounding (measured 1e-13 relative)
-        assert np.abs(ring - lap).max() < 1e-9 * np.abs(lap).max()
+        # 64-point ring mean of a harmonic function is spectrally accurate: rounding, 400x the
+        # measured 2.5e-15 relative (1.0e-13 against Laplacians up to 41)
+        assert np.abs(ring - lap).max() < 1e-12 * np.abs(lap).max()
     else:
-        # Laplacian of closed-form harmonic functions: rounding (measured 3.6e-15 relative)
-        assert np.abs(lap).max() < 1e-9 * (1 + np.abs(v[0]).max())
+        # Laplacian of closed-form harmonic functions: rounding, 700x the measured 1.5e-15 relative
+        assert np.abs(lap).max() < 1e-12 * (1 + np.abs(v[0]).max())
     h = 1e-6
     for axis, (grad_comp, hess_comps) in enumerate([(1, (3, 4)), (2, (4, 5))]):
         step = np.zeros(2)
         step[axis] = h
         plus, minus = cf.evaluate(pts + step, 1), cf.evaluate(pts - step, 1)
         scale = 1 + np.abs(v).max(axis=(0, 1))
-        # central differences, h = 1e-6: rounding ~1e-16/h (measured 1.2e-10 gradient, 5.9e-10 Hessian)
-        assert np.abs(((plus[0] - minus[0]) / (2 * h) - v[grad_comp]) / scale).max() < 1e-6
+        # central differences, h = 1e-6: rounding ~1e-16/h dominates; about 100x the measured
+        # 1.2e-10 (gradient) and 5.9e-10 (Hessian)
+        assert np.abs(((plus[0] - minus[0]) / (2 * h) - v[grad_comp]) / scale).max() < 1e-8
         for fd_comp, hess_comp in zip((1, 2), hess_comps):
             fd = (plus[fd_comp] - minus[fd_comp]) / (2 * h)
-            assert np.abs((fd - v[hess_comp]) / scale).max() < 1e-5
+            assert np.abs((fd - v[hess_comp]) / scale).max() < 1e-7
 
 
 def test_singular_functions_reproduce_the_vertex_data():
@@ -98,9 +100,9 @@ def test_singular_functions_reproduce_the_vertex_data():
             grad = (b * cage.tangents[i] + cy * cage.normals[i] + ev[1:, 0, 2 * i] * c1
                     + ev[1:, 0, 2 * i + 1] * c2)
             expected = f[i] + 0.2 * cage.edge_lengths[edge] * (g[i] if sign > 0 else -g[edge])
-            # closed forms on the edge: rounding (measured 5.6e-17 value, 6.7e-16 slope)
-            assert abs(value - expected) < 1e-12
-            assert abs(grad @ cage.normals[edge] - d[edge]) < 1e-12
+            # closed forms on the edge: rounding, 180x / 150x the measured 5.6e-17 value, 6.7e-16 slope
+            assert abs(value - expected) < 1e-14
+            assert abs(grad @ cage.normals[edge] - d[edge]) < 1e-13
 
 
 def test_singular_coefficients_vanish_for_linear_data():
@@ -111,8 +113,8 @@ def test_singular_coefficients_vanish_for_linear_data():
     for gradient in ([1.0, 0.0], [0.3, -2.0]):
         g = cage.tangents @ gradient
         d = cage.normals @ gradient
-        # linear data are compatible: the coefficients vanish to rounding (measured 2.3e-16)
-        assert np.abs(cf.fixed_coefficients(g[:, None], d[:, None])).max() < 1e-12
+        # linear data are compatible: the coefficients vanish to rounding (430x the measured 2.3e-16)
+        assert np.abs(cf.fixed_coefficients(g[:, None], d[:, None])).max() < 1e-13
 
 
 def test_modes_vanish_with_their_normal_derivative_on_both_edges():
@@ -127,10 +129,11 @@ def test_modes_vanish_with_their_normal_derivative_on_both_edges():
                 p = cage.vertices[vertex] + sign * 0.3 * cage.edge_lengths[edge] * cage.tangents[edge]
                 ev = cf.evaluate(p[None], 1)[:, 0, cf.n_fixed + col]
                 size = np.abs(cf.evaluate(p[None] + 0.05 * cage.normals[edge], 0)[0, 0, cf.n_fixed + col])
-                # F = F' = 0 on the edges in closed form: rounding (measured 1.4e-17 value, 1.1e-13 slope)
-                assert abs(ev[0]) < 1e-10 * (1 + size)
+                # F = F' = 0 on the edges in closed form: rounding, 700x / 270x the measured
+                # 1.4e-17 value, 1.1e-13 slope
+                assert abs(ev[0]) < 1e-14 * (1 + size)
                 if biharmonic:
-                    assert abs(ev[1:] @ cage.normals[edge]) < 1e-9 * (1 + size / 0.05)
+                    assert abs(ev[1:] @ cage.normals[edge]) < 3e-11 * (1 + size / 0.05)
 
 
 def test_harmonic_s_theta_is_regular_at_a_straight_vertex():
@@ -145,8 +148,8 @@ def test_harmonic_s_theta_is_regular_at_a_straight_vertex():
     Y = (pts - bar.vertices[i]) @ bar.normals[i]
     phi = np.arctan2(Y, X)
     expected = -(Y * 0.5 * np.log(X * X + Y * Y) + X * phi)
-    # closed form against its own formula: rounding (measured 1.7e-16)
-    assert np.abs(cf.evaluate(pts, 0)[0, :, i] - expected).max() < 1e-12
+    # closed form against its own formula: rounding, 600x the measured 1.7e-16
+    assert np.abs(cf.evaluate(pts, 0)[0, :, i] - expected).max() < 1e-13
 
 
 @pytest.mark.parametrize("vertices", [shapes.comb(), spiral()], ids=["comb", "spiral"])
@@ -169,8 +172,8 @@ def test_angles_are_continuous_inside_the_cage(vertices):
         assert np.abs(np.diff(walk)).max() < 0.3  # a cut crossing the cage would jump by 2π
         mid = 0.5 * cf.theta[i]
         near = cage.vertices[i] + 1e-4 * (np.cos(mid) * cage.tangents[i] + np.sin(mid) * cage.normals[i])
-        # the local angle from atan2: rounding (measured 1.4e-13)
-        assert abs(cf.local(near[None])[2][0, i] - mid) < 1e-8
+        # the local angle from atan2 1e-4 from the vertex: rounding, 220x the measured 1.4e-13
+        assert abs(cf.local(near[None])[2][0, i] - mid) < 3e-11
 
 
 def test_functions_of_a_vertex_vanish_at_it():
