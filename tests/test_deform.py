@@ -26,9 +26,9 @@ def test_affine_targets_give_affine_maps(name, cage_name):
     target = cage.vertices @ A.T + b
     d = cage.normals @ A.T if scheme.hermite else None  # J n = A n for the affine map
     m = cage_map(scheme, pts, target, d)
-    # linear precision, rounding (measured 2.3e-13 image, 5.3e-13 Jacobian)
+    # linear precision, rounding (measured 2.3e-13 image, 5.3e-13 Jacobian): 430x and 190x
     assert np.abs(m.image - (pts @ A.T + b)).max() < 1e-10
-    assert np.abs(m.jacobian - A).max() < 1e-8
+    assert np.abs(m.jacobian - A).max() < 1e-10
 
 
 def test_orthogonal_and_similarity_derivatives():
@@ -68,9 +68,10 @@ def test_ahap_recovers_the_stretch_of_affine_targets():
         target = cage.vertices @ A.T
         d, s, energy = ahap_derivatives(scheme, target)
         expected = np.linalg.norm(cage.normals @ A.T, axis=1) if want is None else want
-        # an affine target's stretch solves the least squares exactly (measured 1.4e-13; default rtol 1e-5)
-        assert np.allclose(s, expected, atol=1e-8) and energy < 1e-16
-        assert np.allclose(d, cage.normals @ A.T, atol=1e-8)
+        # an affine target's stretch solves the least squares exactly: rounding, 250x the
+        # measured 1.2e-13 (s and d), the energy 400x the measured 2.5e-23
+        assert np.allclose(s, expected, rtol=0, atol=3e-11) and energy < 1e-20
+        assert np.allclose(d, cage.normals @ A.T, rtol=0, atol=3e-11)
 
 
 def test_laplacian_operator_matches_hessians():
@@ -91,8 +92,9 @@ def test_laplacian_operator_matches_hessians():
     out = system._basis(unit, np.zeros(len(pts), np.int64), -np.ones(len(pts), np.int64), 0, sub=1)[0]
     phi_h, psi_h = out[:, 2 * n:3 * n], out[:, 3 * n:4 * n]
     predicted = (phi_h @ l_unit + psi_h @ (system.A @ l_unit)) / system.scale**2
-    # Eq. 8's Laplacian representation from the same kernels: rounding (measured 1.4e-14 relative)
-    assert np.abs(predicted - lap).max() < 1e-10 * (1 + np.abs(lap).max())
+    # Eq. 8's Laplacian representation from the same kernels: rounding, 1000x the measured
+    # 9.3e-16 relative (1.4e-14 against Laplacians up to 14)
+    assert np.abs(predicted - lap).max() < 1e-12 * (1 + np.abs(lap).max())
 
 
 def test_consistent_laplacian_operator_samples_the_boundary_laplacian():
@@ -119,8 +121,8 @@ def test_ahap_domain_variant_and_errors():
     scheme = coords.make("biharmonic_bem", cage)
     target = cage.vertices * 1.5
     d, s, _ = ahap_derivatives(scheme, target, "domain", interior_points(cage, 100))
-    # uniform scaling has stretch 1.5 exactly: rounding (measured 7.1e-15)
-    assert np.allclose(s, 1.5, atol=1e-6)
+    # uniform scaling has stretch 1.5 exactly: rounding, 150x the measured 6.4e-15
+    assert np.allclose(s, 1.5, rtol=0, atol=1e-12)
     with pytest.raises(ValueError, match="energy must be 'boundary', 'regular' or 'domain', got 'area'"):
         ahap_derivatives(scheme, target, "area")
     with pytest.raises(ValueError, match="energy='domain' needs interior sample points"):
@@ -231,8 +233,9 @@ def test_regular_ahap_energy_recovers_affine_stretch_and_needs_the_singular_part
     A = np.diag([3.0, 1.0])
     target = cage.vertices @ A.T
     d, s, energy = ahap_derivatives(coords.make("biharmonic_bem", cage), target, "regular")
-    # affine targets: the stretch solves the least squares exactly (measured 7.2e-13)
-    assert np.allclose(s, np.linalg.norm(cage.normals @ A.T, axis=1), atol=1e-6) and energy < 1e-10
+    # affine targets: the stretch solves the least squares exactly: rounding, 290x the measured
+    # 3.5e-13, the energy 190x the measured 5.4e-23
+    assert np.allclose(s, np.linalg.norm(cage.normals @ A.T, axis=1), rtol=0, atol=1e-10) and energy < 1e-20
     on = cage.vertices[:3] + 0.3 * cage.edges[:3]
     S0, S = vertex_singular_laplacian(cage, on, target)
     # compatible data at every vertex: the singular Laplacian vanishes to rounding (measured 6.9e-12)
@@ -301,7 +304,8 @@ def test_ahap_energies_under_refinement_on_the_square_to_diamond():
     A, b, _ = ahap_system(scheme, TARGET, "regular")
     _, s, energy = ahap_derivatives(scheme, TARGET, "regular")
     fit = lsq_linear(A, b, bounds=(0, np.inf), method="bvls", tol=1e-14)
-    # BVLS (tol 1e-14) and NNLS on one problem: rounding (measured 2.2e-15 in s)
-    assert np.abs(fit.x - s).max() < 1e-9 and 2 * fit.cost == pytest.approx(energy, rel=1e-9)
-    # the set-up's symmetry holds to rounding (measured 5.7e-13)
-    assert np.ptp(s) < 1e-9 and s[0] > 1  # the set-up's symmetry: one stretch for every edge
+    # BVLS (tol 1e-14) and NNLS on one problem: rounding, 500x the measured 2.0e-15 in s; the
+    # energies (stationary at the optimum) 800x the measured 1.2e-16 relative
+    assert np.abs(fit.x - s).max() < 1e-12 and 2 * fit.cost == pytest.approx(energy, rel=1e-13)
+    # the set-up's symmetry holds to rounding (160x the measured 6.4e-13)
+    assert np.ptp(s) < 1e-10 and s[0] > 1  # the set-up's symmetry: one stretch for every edge
