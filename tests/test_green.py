@@ -152,14 +152,16 @@ def test_derivatives_match_finite_differences_and_are_harmonic(name, v):
         for key in ("alpha", "beta"):
             grad = getattr(res, "grad_" + key)
             fd = (getattr(plus, key) - getattr(minus, key)) / (2 * h)
-            # central differences, h = 1e-6·diameter: rounding ~1e-16/h (measured 1.1e-10 grad, 2.9e-9 Hessian)
-            assert np.abs(fd - grad[..., axis]).max() <= 1e-6 * (1 + np.abs(grad).max())
+            # central differences, h = 1e-6·diameter: rounding ~1e-16/h dominates; 220x the
+            # measured 1.1e-10 (gradient), 230x the measured 2.9e-9 (Hessian)
+            assert np.abs(fd - grad[..., axis]).max() <= 1e-8 * (1 + np.abs(grad).max())
             hess = getattr(res, "hess_" + key)
             fd = (getattr(plus, "grad_" + key) - getattr(minus, "grad_" + key)) / (2 * h)
-            assert np.abs(fd - hess[..., axis, :]).max() <= 1e-6 * (1 + np.abs(hess).max())
+            assert np.abs(fd - hess[..., axis, :]).max() <= 1e-7 * (1 + np.abs(hess).max())
     for hess in (res.hess_alpha, res.hess_beta):
-        # Laplacian of the closed-form Hessian, rounding only (measured 5.3e-15 relative)
-        assert np.abs(hess[..., 0, 0] + hess[..., 1, 1]).max() <= 1e-9 * (1 + np.abs(hess).max())
+        # Laplacian of the closed-form Hessian, rounding only: 1200x the measured 8.1e-16 relative
+        # (5.3e-15 against Hessians up to 5.6)
+        assert np.abs(hess[..., 0, 0] + hess[..., 1, 1]).max() <= 1e-12 * (1 + np.abs(hess).max())
 
 
 @pytest.mark.parametrize("name", ["l_shape", "comb"])
@@ -204,8 +206,8 @@ def test_cauchy_coordinates_equal_the_green_map(name, v):
     c = cage.edge_lengths
     sigma = 1.0 if cage.is_ccw else -1.0
     from_green = res.alpha + sigma * 1j * (np.roll(res.beta / c, 1, axis=1) - res.beta / c)
-    # Sec. 5.2 identity between two closed forms: rounding (measured 5.2e-16)
-    assert np.abs(from_green - C).max() <= 1e-12
+    # Sec. 5.2 identity between two closed forms: rounding, 580x the measured 5.2e-16
+    assert np.abs(from_green - C).max() <= 3e-13
 
 
 def test_green_map_reproduces_similarities_and_uses_edge_stretch():
@@ -272,12 +274,14 @@ def test_property_harmonic_and_gradients_sum_to_zero(v):
     pts = interior_points(cage, 30, seed=3)
     res = coords.make(NAME, cage)(pts, derivatives=2)
     D = cage.diameter
-    # Σ∇α = 0 and ∇(Σαv+βn) = I from closed forms: rounding (measured 1.8e-15 and 7.8e-16)
-    assert np.abs(res.grad_alpha.sum(axis=1)).max() * D <= 1e-11
+    # Σ∇α = 0 and ∇(Σαv+βn) = I from closed forms: rounding, about 300x and 500x the measured
+    # 3.1e-15 and 1.8e-15 over the ci profile's examples
+    assert np.abs(res.grad_alpha.sum(axis=1)).max() * D <= 1e-12
     # ∇(Σ α v + Σ β n) = identity matrix
     jac = (np.einsum("nmk,mi->nik", res.grad_alpha, cage.vertices)
            + np.einsum("nmk,mi->nik", res.grad_beta, cage.normals))
-    assert np.abs(jac - np.eye(2)).max() <= 1e-11
+    assert np.abs(jac - np.eye(2)).max() <= 1e-12
     for hess in (res.hess_alpha * D * D, res.hess_beta * D):
-        # Laplacian of the closed-form Hessians: rounding (measured 4.8e-14 relative)
-        assert np.abs(hess[..., 0, 0] + hess[..., 1, 1]).max() <= 1e-9 * (1 + np.abs(hess).max())
+        # Laplacian of the closed-form Hessians: rounding, 500x the measured 1.9e-15 relative
+        # (2.0e-13 against scaled Hessians up to 100)
+        assert np.abs(hess[..., 0, 0] + hess[..., 1, 1]).max() <= 1e-12 * (1 + np.abs(hess).max())
