@@ -76,8 +76,9 @@ def test_identity_targets_give_identity(method, shape):
     x = samples(shape)
     result = d.solve(d.control_points)
     assert np.abs(result.map(x) - x).max() <= EXACT
-    # interpolation at the control points: rounding (measured 1.1e-16 residual, 1.5e-26 energy)
-    assert result.residual <= 1e-12
+    # interpolation at the control points: rounding (measured 1.1e-16 residual, 900x; the energy,
+    # a sum of squares, 1.5e-26: its root 1.2e-13 is 800x below the bound's)
+    assert result.residual <= 1e-13
     assert abs(result.energy) <= 1e-20
 
 
@@ -87,9 +88,9 @@ def test_control_points_reach_targets(method, shape):
     d = deformer(method, shape)
     q = d.control_points + np.random.default_rng(0).normal(scale=0.15, size=d.control_points.shape)
     result = d.solve(q)
-    # measured 1.1e-16 residual and distance
-    assert result.residual <= 1e-12
-    assert np.abs(result.map(d.control_points) - q).max() <= 1e-12
+    # hard constraints: rounding, 900x the measured 1.1e-16 residual and distance
+    assert result.residual <= 1e-13
+    assert np.abs(result.map(d.control_points) - q).max() <= 1e-13
     assert result.energy > 0
 
 
@@ -127,8 +128,9 @@ def test_similarity_of_targets(method, shape):
         # closed-form energy 2(s-1)² per unit area: rounding (measured rel 7.7e-16)
         assert result.energy == pytest.approx(d.cage.area * 2 * 0.6 ** 2, rel=1e-12)
     else:
-        # a similarity has zero energy for these methods: rounding (measured 3e-26)
-        assert result.energy <= 1e-18
+        # a similarity has zero energy for these methods: rounding (measured 3e-26, a sum of
+        # squares: its root 1.7e-13 is 180x below the bound's)
+        assert result.energy <= 1e-21
 
 
 @pytest.mark.parametrize("method", ["arap", "mls_rigid"])
@@ -152,8 +154,9 @@ def test_warm_start_matches_cold(method, shape):
     cold = d.solve(d.control_points + bend)
     warm = d.solve(d.control_points + bend, warm_start=previous)
     assert np.abs(warm.map(x) - cold.map(x)).max() <= tol(method) * d.cage.diameter
-    # the same minimum from two starts (measured rel 3.3e-11; ARAP's positions 2.7e-7)
-    assert warm.energy == pytest.approx(cold.energy, rel=1e-3)
+    # the same minimum from two starts: positions agree to tol(method), so the energy, stationary
+    # at the minimum, to its square, 1e-8 (measured rel 3.3e-11; ARAP's positions 2.7e-7)
+    assert warm.energy == pytest.approx(cold.energy, rel=1e-8)
     if method == "arap":
         assert warm.iterations < cold.iterations  # it does start from the previous frame
         again = d.solve(d.control_points + bend, warm_start=cold)
@@ -217,7 +220,8 @@ def test_energies_of_known_maps():
     # ‖sR − R‖² = 2 (s − 1)² per unit area; a similarity has no anti-conformal part
     # closed-form energies of a similarity and a stretch (measured ≤ 1.5e-16 relative, 3.2e-29 ASAP)
     assert arap_energy(hm.mesh, areas, V @ A.T) == pytest.approx(3.0 * 2 * 0.25, rel=1e-12)
-    assert asap_energy(hm.mesh, areas, V @ A.T) <= 1e-20
+    # (the ASAP energy is a sum of squares: the root of 3.2e-29 is 180x below the bound's)
+    assert asap_energy(hm.mesh, areas, V @ A.T) <= 1e-24
     stretch = V * [2.0, 1.0]  # J = diag(2, 1): ARAP 1 per unit area, ASAP ½(2 − 1)² = ½
     assert arap_energy(hm.mesh, areas, stretch) == pytest.approx(3.0, rel=1e-12)
     assert asap_energy(hm.mesh, areas, stretch) == pytest.approx(1.5, rel=1e-12)
