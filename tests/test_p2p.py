@@ -189,8 +189,9 @@ def test_thickness_commutes_with_rigid_motions_of_the_targets(bar_thickness):
 def test_thickness_with_one_control_point_translates():
     deformer = p2p.make("thickness", L_CAGE, L_POINTS[:1])
     result = deformer.solve(L_POINTS[:1] + [0.3, -0.2])
-    # a translation of one control point: the translated cage exactly (measured 5.6e-17, energy 5e-22)
-    assert np.abs(result.target_vertices - (L_CAGE.vertices + [0.3, -0.2])).max() < 1e-9
+    # a translation of one control point: the translated cage exactly, to rounding (1800x the
+    # measured 5.6e-17; energy 5e-22)
+    assert np.abs(result.target_vertices - (L_CAGE.vertices + [0.3, -0.2])).max() < 1e-13
     assert result.energy < 1e-18
 
 
@@ -237,8 +238,8 @@ def test_vhm_is_holomorphic_interpolates_the_targets_and_reproduces_similarities
     h = 1e-5
     gx = (bent.map(x + [h, 0]) - bent.map(x - [h, 0])) / (2 * h)
     gy = (bent.map(x + [0, h]) - bent.map(x - [0, h])) / (2 * h)
-    # central differences, h = 1e-5 (measured 1.9e-10)
-    assert np.abs(gx[:, 0] - gy[:, 1]).max() < 1e-6 and np.abs(gx[:, 1] + gy[:, 0]).max() < 1e-6
+    # central differences, h = 1e-5: truncation ~h² (160x the measured 1.9e-10)
+    assert np.abs(gx[:, 0] - gy[:, 1]).max() < 3e-8 and np.abs(gx[:, 1] + gy[:, 0]).max() < 3e-8
 
 
 def test_thickness_refuses_more_control_points_than_cage_vertices():
