@@ -196,19 +196,20 @@ def test_clockwise_and_relabelled_cages_permute_columns(name):
     # reversed order: vertex j is old vertex m-1-j, edge j is old edge m-2-j
     rev = make(v[::-1].copy())(pts)
     vmap, emap = m - 1 - np.arange(m), (m - 2 - np.arange(m)) % m
-    # relabelling reorders the same sums: rounding (measured 3.3e-16 α, 6.9e-17·diameter β)
-    assert np.abs(rev.alpha - base.alpha[:, vmap]).max() <= 1e-12
-    assert np.abs(rev.beta - base.beta[:, emap]).max() <= 1e-12 * cage.diameter
+    # relabelling reorders the same sums: rounding, 300x the measured 3.3e-16 α and 400x the
+    # measured 2.5e-17·diameter β
+    assert np.abs(rev.alpha - base.alpha[:, vmap]).max() <= 1e-13
+    assert np.abs(rev.beta - base.beta[:, emap]).max() <= 1e-14 * cage.diameter
     # gradients away from the boundary (near it rounding grows like 1e-16 diameter / distance)
     g_base, g_rev = make(v)(inner, derivatives=1), make(v[::-1].copy())(inner, derivatives=1)
-    # interior gradients: rounding (measured 2.8e-13 α·diameter, 2e-15 β)
+    # interior gradients: rounding (350x the measured 2.8e-13 α·diameter, 500x the measured 2e-15 β)
     assert np.abs(g_rev.grad_alpha - g_base.grad_alpha[:, vmap]).max() * cage.diameter <= 1e-10
-    assert np.abs(g_rev.grad_beta - g_base.grad_beta[:, emap]).max() <= 1e-10
+    assert np.abs(g_rev.grad_beta - g_base.grad_beta[:, emap]).max() <= 1e-12
     for shift in (1, 3):
         rolled = make(np.roll(v, -shift, axis=0))(pts)
-        # rolling the vertex order: rounding (measured 3.3e-16 α, 6.9e-17·diameter β)
-        assert np.abs(rolled.alpha - np.roll(base.alpha, -shift, axis=1)).max() <= 1e-12
-        assert np.abs(rolled.beta - np.roll(base.beta, -shift, axis=1)).max() <= 1e-12 * cage.diameter
+        # rolling the vertex order: rounding, as above (measured 2.2e-16 α, 2.5e-17·diameter β)
+        assert np.abs(rolled.alpha - np.roll(base.alpha, -shift, axis=1)).max() <= 1e-13
+        assert np.abs(rolled.beta - np.roll(base.beta, -shift, axis=1)).max() <= 1e-14 * cage.diameter
 
 
 # ---------------------------------------------------------------------- derivatives
@@ -324,7 +325,8 @@ def test_property_default_quadrature_matches_a_finer_one(v):
     pts = np.vstack([interior_points(cage, 30, seed=1), near_points(cage, 1e-5, ts=(0.4,))[0]])
     coarse = make(cage)(pts, derivatives=1)
     fine = make(cage, quadrature_order=32)(pts, derivatives=1)
-    # quadrature order 16 vs 32 at rounding level (measured 3.3e-16 α, 1.3e-12 gradient·diameter)
+    # quadrature order 16 vs 32 at rounding level (measured 3.3e-16 α, 1.0e-11 gradient·diameter
+    # over the ci profile's examples)
     assert np.abs(coarse.alpha - fine.alpha).max() <= 1e-13
     assert np.abs(coarse.grad_alpha - fine.grad_alpha).max() * cage.diameter <= 1e-10
 

@@ -176,8 +176,9 @@ def test_dxf_written_by_trimesh_is_read_back(tmp_path):
     corners = cage.vertices[np.isin(cage.vertices[:, 0], [0.0])]
     assert len(corners) == 2 and cage.is_ccw
     arc = cage.vertices[cage.vertices[:, 0] > 2.0]
-    # DXF text round trip of the arc samples (measured 4.4e-16 relative)
-    np.testing.assert_allclose(np.hypot(arc[:, 0] - 2.0, arc[:, 1] - 0.5), 0.5, rtol=1e-6)
+    # DXF text round trip of the arc samples at full precision: rounding, 230x the measured
+    # 4.4e-16 relative
+    np.testing.assert_allclose(np.hypot(arc[:, 0] - 2.0, arc[:, 1] - 0.5), 0.5, rtol=1e-13)
     # a polygon inscribed in the arc at tolerance 1e-3 misses area of that order (measured 4.3e-4 relative)
     assert cage.area == pytest.approx(2.0 + np.pi * 0.25 / 2, rel=1e-3)
 

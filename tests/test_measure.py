@@ -54,8 +54,8 @@ def test_edge_shear_of_identity_and_of_an_affine_shear():
     # non-convex L too (f = Σ α v + β n reproduces it: linear precision, Eq. 4)
     l_shape = coords.Cage(shapes.l_shape())
     biharmonic = coords.make("biharmonic_bem", l_shape)
-    # linear precision keeps every normal: rounding (measured 5.3e-12 degrees)
-    assert _measure.edge_shear(biharmonic, l_shape.vertices, l_shape.normals).max() < 1e-4
+    # linear precision keeps every normal: rounding, 140x the measured 7.0e-12 degrees
+    assert _measure.edge_shear(biharmonic, l_shape.vertices, l_shape.normals).max() < 1e-9
     cage = coords.Cage(shapes.square())
     k = 0.4
     sheared = cage.vertices @ np.array([[1.0, k], [0.0, 1.0]]).T

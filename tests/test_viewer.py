@@ -158,8 +158,9 @@ def test_deformation_is_the_cage_map_with_orthogonal_derivatives(scheme):
         np.testing.assert_allclose(view.deformation(), expected, rtol=0, atol=1e-12)
         # the map interpolates the target: the moved vertex lands on its new position
         k = int(np.argmin(np.linalg.norm(view.points - view.cage.vertices[3], axis=1)))
-        # the mesh vertex nearest the cage vertex sits on it: Lagrange to rounding (measured 3.3e-14)
-        np.testing.assert_allclose(view.deformation()[k], target.vertices[3], atol=1e-6)
+        # the mesh vertex nearest the cage vertex sits on it: Lagrange to rounding, 300x the
+        # measured 3.3e-14 (rtol=0: assert_allclose's default rtol=1e-7 would decide)
+        np.testing.assert_allclose(view.deformation()[k], target.vertices[3], rtol=0, atol=1e-11)
     finally:
         view.close()
 
