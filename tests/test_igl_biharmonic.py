@@ -1,6 +1,7 @@
 """igl_biharmonic: libigl's biharmonic_coordinates (Wang et al. 2015), cage vertices as point handles.
 
-One test per promise flag, at its measured value, and one against raw libigl on the same mesh.
+One test per promise flag, the failing ones (non-negativity, edge interpolation) checked for
+persisting under mesh refinement, and one against raw libigl on the same mesh.
 """
 
 from __future__ import annotations
@@ -72,34 +73,67 @@ def test_lagrange_at_the_handles_is_exact(cage_name):
     np.testing.assert_array_equal(scheme(scheme.cage.vertices).alpha, np.eye(scheme.cage.m))
 
 
-@pytest.mark.parametrize("cage_name, lowest", [("square", -4.1e-3), ("l_shape", -0.27), ("star", -0.134),
-                                               ("pants", -0.74)])
-def test_not_nonnegative(cage_name, lowest):
-    """Measured minima over the mesh vertices: -4.14e-3, -0.269, -0.134, -0.742."""
-    scheme = built(cage_name)
-    # libigl's own nodal minimum, recorded (measured within 0.97% of these values)
-    assert scheme.nodal["alpha"].min() == pytest.approx(lowest, rel=0.02)
-    res = scheme(interior_points(scheme.cage, 2000, seed=3))
-    assert res.alpha.min() < -0.5 * abs(lowest)
+def _refined(cage_name: str, factor: float) -> coords.Scheme:
+    """The scheme on a mesh with triangles ``factor`` times smaller than the default's."""
+    area = built(cage_name).params["max_triangle_area"]
+    return coords.make("igl_biharmonic", shapes.builtin.vertices(cage_name), max_triangle_area=area / factor)
 
 
-@pytest.mark.parametrize("cage_name, deviation", [("square", 3.5e-3), ("l_shape", 0.61), ("star", 0.23)])
-def test_not_edge_interpolating(cage_name, deviation):
-    """The boundary is free: on the edges α is interpolated from the mesh, not the hat functions."""
-    scheme = built(cage_name)
+@pytest.mark.parametrize("cage_name", ["l_shape", "star", "pants"])
+def test_not_nonnegative(cage_name):
+    """α < 0 somewhere, and it is the coordinates' (the limit of the meshes), not the mesh's: the
+    smallest nodal value stays below zero, by more than the solver's tolerance and within 10%
+    of itself, when the triangles shrink 4x (measured -0.269 -> -0.270 L, -0.134 -> -0.135
+    star, -0.742 -> -0.787 pants).  On the square the dip is the mesh's (-4.1e-3 at the default
+    mesh, -6.4e-4 at area/16): the scheme as built still goes negative there."""
+    coarse, fine = built(cage_name).nodal["alpha"].min(), _refined(cage_name, 4).nodal["alpha"].min()
+    tol = built(cage_name).tolerance
+    assert coarse < -1e3 * tol and fine < -1e3 * tol
+    # converged to the mesh's discretisation error: 10% (measured 0.4%, 0.7%, 6.0%)
+    assert abs(fine - coarse) <= 0.1 * abs(fine), (coarse, fine)
+    # the interpolant between the nodes dips too (at random points, not only at nodes)
+    res = built(cage_name)(interior_points(built(cage_name).cage, 2000, seed=3))
+    assert res.alpha.min() < 0.5 * coarse
+
+
+def test_not_nonnegative_on_the_square_at_its_default_mesh():
+    scheme = built("square")
+    assert scheme.nodal["alpha"].min() < -1e3 * scheme.tolerance  # measured -4.1e-3
+
+
+def _edge_gap(scheme: coords.Scheme) -> float:
+    """max |α - hat| at four parameters along every edge."""
     cage = scheme.cage
     pts, edge, t = cage.edge_points([0.1, 0.37, 0.5, 0.83])
-    res = scheme(pts)
-    gap = np.abs(res.alpha - cage.hat_functions(edge, t)).max()
-    # the recorded edge gap within a factor 2 (measured 0.5-1x deviation)
-    assert gap > 0.5 * deviation and gap < 2 * deviation
+    return float(np.abs(scheme(pts).alpha - cage.hat_functions(edge, t)).max())
+
+
+@pytest.mark.parametrize("cage_name", ["l_shape", "star"])
+def test_not_edge_interpolating(cage_name):
+    """The boundary is free: on the edges α is interpolated from the mesh, not the hat
+    functions.  The gap is the coordinates' (it stays, to 5%, when the triangles shrink 4x:
+    measured 0.609 -> 0.608 L, 0.229 -> 0.229 star), far above the solver's tolerance."""
+    scheme = built(cage_name)
+    cage = scheme.cage
+    gap, fine = _edge_gap(scheme), _edge_gap(_refined(cage_name, 4))
+    assert gap > 1e3 * scheme.tolerance
+    # converged to the mesh's discretisation error: 5% (measured 0.1%, 0.2%)
+    assert abs(fine - gap) <= 0.05 * fine, (gap, fine)
     # the edge values are the mesh interpolant, continuous with the values just inside
+    pts, edge, t = cage.edge_points([0.1, 0.37, 0.5, 0.83])
+    res = scheme(pts)
     inward = pts + 1e-9 * cage.diameter * cage.normals[edge]  # inward normals
     inner = scheme(inward, outside="nan")
     ok = inner.inside
     assert ok.sum() > len(pts) // 2
     # the P1 interpolant 1e-9·diameter inside: O(distance·|∇α|) (measured 6.9e-9)
     assert np.abs(inner.alpha[ok] - res.alpha[ok]).max() <= 1e-6
+
+
+def test_not_edge_interpolating_on_the_square_at_its_default_mesh():
+    """On the square the gap is the mesh's (3.5e-3 at the default mesh, 4.9e-4 at area/16)."""
+    scheme = built("square")
+    assert _edge_gap(scheme) > 1e3 * scheme.tolerance  # measured 3.5e-3
 
 
 def test_no_beta_and_piecewise_constant_gradients():
