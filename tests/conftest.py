@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 
 if os.environ.get("PYTEST_XDIST_WORKER"):
@@ -68,6 +69,15 @@ def pytest_sessionstart(session):
 
 
 CAGE_NAMES = ["square", "l_shape", "star", "comb"]
+
+
+@functools.lru_cache(maxsize=None)
+def built_scheme(name: str, cage_name: str) -> coords.Scheme:
+    """``coords.make(name, <built-in cage>)`` at the default options, built once per test
+    process and shared by the modules that check the same schemes on the same cages
+    (test_contract, test_lightning, test_igl_biharmonic, test_bem); the tests only evaluate
+    the schemes, they never modify them."""
+    return coords.make(name, shapes.builtin.vertices(cage_name))
 
 
 @pytest.fixture(params=CAGE_NAMES)

@@ -12,7 +12,7 @@ from coords.bem.kernels import basis_functions, basis_values, edge_integrals, va
 from coords.bem import consistent, subdivision
 from coords.bem.scheme import default_subedge_length
 from coords.compare.accuracy import edge_residuals as hermite_residuals
-from conftest import interior_points
+from conftest import built_scheme, interior_points
 
 
 def G_H(r):
@@ -801,7 +801,7 @@ def test_rich_corner_modes_are_closer_to_the_lightning_coordinates():
     pts = pts[cage.boundary_distance(pts) >= 0.02 * cage.diameter][:400]
     for name, light, gain, bound in (("biharmonic_bem", "biharmonic_lightning", 50, 5e-6),
                                      ("harmonic_bem", "harmonic_lightning", 100, 1e-6)):
-        ref = coords.make(light, cage)(pts).alpha
+        ref = built_scheme(light, "star")(pts).alpha  # shared with test_contract, test_lightning
         stepped = np.abs(coords.make(name, cage)(pts).alpha - ref).max()
         scheme = coords.make(name, cage, corner_modes="rich")
         res = scheme(pts)

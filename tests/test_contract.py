@@ -5,22 +5,18 @@ A scheme registered anywhere in ``coords.schemes`` is picked up automatically.
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 import pytest
 
 import coords
 from coords import shapes
-from conftest import interior_points
+from conftest import built_scheme, interior_points
 
 SCHEMES = coords.available()
 CONTRACT_CAGES = ["square", "l_shape", "star"]
 
 
-@functools.lru_cache(maxsize=None)
-def built(name: str, cage_name: str) -> coords.Scheme:
-    return coords.make(name, shapes.builtin.vertices(cage_name))
+built = built_scheme  # shared with the other modules (conftest)
 
 
 @pytest.fixture(params=SCHEMES)

@@ -6,22 +6,19 @@ persisting under mesh refinement, and one against raw libigl on the same mesh.
 
 from __future__ import annotations
 
-import functools
-
 import igl
 import numpy as np
 import pytest
 
 import coords
 from coords import shapes
-from conftest import interior_points
+from conftest import built_scheme, interior_points
 
 CAGES = ["square", "l_shape", "star", "pants"]
 
 
-@functools.lru_cache(maxsize=None)
 def built(cage_name: str) -> coords.Scheme:
-    return coords.make("igl_biharmonic", shapes.builtin.vertices(cage_name))
+    return built_scheme("igl_biharmonic", cage_name)  # shared with test_contract (conftest)
 
 
 def test_flags():

@@ -10,7 +10,6 @@ independent solutions are in ``test_reference_properties.py``.
 
 from __future__ import annotations
 
-import functools
 import warnings
 
 import numpy as np
@@ -22,15 +21,14 @@ from coords import shapes
 from coords.lightning.basis import Basis
 from coords.lightning.fit import fit
 from coords.lightning.scheme import DEFAULT_TOL
+from conftest import built_scheme
 from polygons import general_polygons
 
 NAMES = ["harmonic_lightning", "biharmonic_lightning"]
 CAGES = ["square", "l_shape", "star"]
 
 
-@functools.lru_cache(maxsize=None)
-def built(name: str, cage_name: str) -> coords.Scheme:
-    return coords.make(name, shapes.builtin.vertices(cage_name))
+built = built_scheme  # shared with test_contract (conftest)
 
 
 def boundary_sample(cage: coords.Cage, n: int, seed: int):
