@@ -96,8 +96,8 @@ def test_boundary_shear_of_a_rotation_against_rotated_and_fixed_normals():
     normals = np.array([[0.0, 1.0], [-1.0, 0.0], [0.6, -0.8]])
     jac = repeat(2.5 * rotation(theta), 3)  # the scale must not matter
     rotated = normals @ rotation(theta).T
-    # atan2 of |cross| and dot is accurate near 0°: rounding ~1e-14° (measured 0)
-    np.testing.assert_allclose(metrics.boundary_shear(jac, normals, rotated), 0.0, atol=1e-6)
+    # atan2 of |cross| and dot is accurate near 0°: rounding ~1e-14° (measured 0), 100x that
+    np.testing.assert_allclose(metrics.boundary_shear(jac, normals, rotated), 0.0, atol=1e-12)
     # atan2 of a rotation: rounding (measured 0); default rtol 1e-7
     np.testing.assert_allclose(metrics.boundary_shear(jac, normals, normals), np.degrees(theta))
     # a reversed normal is the largest possible angle

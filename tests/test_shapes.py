@@ -244,8 +244,8 @@ def test_drag_snake_keeps_spacing_and_straightens():
     rest = packaged.control_points("snake", "fig11")
     final = packaged.drag("snake", "fig11", 8, 8)
     half = packaged.drag("snake", "fig11", 4, 8)
-    # mean preserved by the drag: rounding (measured 4.2e-17)
-    np.testing.assert_allclose(final.mean(axis=0), rest.mean(axis=0), atol=1e-12)
+    # mean preserved by the drag: rounding, 240x the measured 4.2e-17
+    np.testing.assert_allclose(final.mean(axis=0), rest.mean(axis=0), rtol=0, atol=1e-14)
     # the points follow the centre line at fixed arc lengths (the body keeps its length): a
     # chord is at most the arc between its points, and for these gentle bends not much less
     arcs = np.diff(packaged.SNAKE_ARC_LENGTHS)
