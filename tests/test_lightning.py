@@ -14,7 +14,7 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import Phase, given, settings
 
 import coords
 from coords import shapes
@@ -237,23 +237,35 @@ def test_fit_history_records_every_step():
     assert result.residual["value"] == min(s["value"] for s in steps)
 
 
-@pytest.mark.slow
-@settings(max_examples=3, deadline=None)
+#: One shrink step of the random-polygon tests costs two adaptive fits, and their strategy
+#: draws a seed (nothing meaningful shrinks): a failure reports the drawn polygon's seed and
+#: size at once instead of shrinking for minutes.
+NO_SHRINK = (Phase.explicit, Phase.reuse, Phase.generate)
+
+
+@settings(max_examples=10, deadline=None, phases=NO_SHRINK)
 @given(vertices=general_polygons(4, 7, min_angle=5.0))
-def test_residual_targets_on_random_polygons(vertices):
-    """Random simple polygons with angles ≥ 5°: harmonic fits meet tol = 1e-8; biharmonic fits
-    reach 1e-6 (values and c·∂u/∂n).  1e-8 is the target, met by the random 5- and 8-gons of
-    docs/lightning.md; on a hexagon with a 9.7° spike and a 318° notch a floor of 1.5e-8 … 2e-8
-    in the values is left at the innermost check samples, 2e-7 from a 95° vertex, and draws of
-    this strategy stopped at 7.9e-8 (a 4-gon with a 19° vertex) and 3.5e-7: the bound is the
-    measured worst with a 3x margin, a shortfall of the target."""
-    cage = coords.Cage(vertices)
-    harmonic = coords.make("harmonic_lightning", cage)
-    assert harmonic.residual["value"] <= DEFAULT_TOL
+def test_harmonic_fits_meet_the_target_on_random_polygons(vertices):
+    """Random simple polygons with angles ≥ 5° (the target class): harmonic fits meet
+    tol = 1e-8 (measured ≤ 9.6e-9 over 51 draws, a 7.8° spike beside a 350° notch among them,
+    with bases of at most 975 columns)."""
+    assert coords.make("harmonic_lightning", vertices).residual["value"] <= DEFAULT_TOL
+
+
+@settings(max_examples=8, deadline=None, phases=NO_SHRINK)
+@given(vertices=general_polygons(4, 7, min_angle=15.0))
+def test_biharmonic_residual_on_random_polygons(vertices):
+    """Random simple polygons with angles ≥ 15°: biharmonic fits reach 3e-7 (values and
+    c·∂u/∂n).  Measured ≤ 2.7e-8 over 40 draws of this class (bases of at most 1420
+    columns); a 4-gon with a 19° vertex once stopped at 7.9e-8, and just outside the class a
+    5-gon with a 14.9° spike beside a 230° vertex at 1.0e-7: the bound is 3x that.  1e-8 is
+    the target (the shortfall: docs/lightning.md).  Sharper spikes beside a reflex vertex make a fit cost minutes (a hexagon with a 7.8° spike
+    beside a 350° notch needs 6644 columns for 5.7e-7; 3190 for a 7.7° spike beside a 289°
+    vertex), so that part of the 5° class is measured in docs/lightning.md, not drawn here."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", coords.ConvergenceWarning)
-        biharmonic = coords.make("biharmonic_lightning", cage, not_converged="warn")
-    assert max(biharmonic.residual.values()) <= 1e-6
+        biharmonic = coords.make("biharmonic_lightning", vertices, not_converged="warn")
+    assert max(biharmonic.residual.values()) <= 3e-7
 
 
 def test_expanded_evaluation_matches_term_by_term():
