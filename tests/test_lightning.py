@@ -252,6 +252,7 @@ def test_harmonic_fits_meet_the_target_on_random_polygons(vertices):
     assert coords.make("harmonic_lightning", vertices).residual["value"] <= DEFAULT_TOL
 
 
+@pytest.mark.slow
 @settings(max_examples=8, deadline=None, phases=NO_SHRINK)
 @given(vertices=general_polygons(4, 7, min_angle=15.0))
 def test_biharmonic_residual_on_random_polygons(vertices):
