@@ -39,9 +39,10 @@ def one_error_line(capsys, argv, pattern):
 
 # ------------------------------------------------------------------ default control points
 def test_default_control_points_of_the_rectangle_are_ends_and_middle():
-    # ends and middle of an axis-aligned rectangle: exact (measured 0)
+    # ends and middle of an axis-aligned rectangle: exact (measured 0); rtol=0, or
+    # assert_allclose's default rtol=1e-7 would decide
     np.testing.assert_allclose(viewer_p2p.default_control_points(RECTANGLE),
-                               [[0.5, 0.5], [2.0, 0.5], [3.5, 0.5]], atol=1e-9)
+                               [[0.5, 0.5], [2.0, 0.5], [3.5, 0.5]], rtol=0, atol=1e-14)
 
 
 @pytest.mark.parametrize("name", sorted(coords.shapes.BUILTIN))
@@ -99,9 +100,10 @@ def test_replay_writes_frames_and_a_warm_started_drag_log(tmp_path, capsys):
         assert record["seconds"] > 0
     assert all(r["iterations"] <= 8 for r in log["frames"][1:]), log["frames"]
     # the first control point moves linearly to its full displacement
-    # targets interpolated linearly between frames: exact thirds up to rounding (measured 0)
-    np.testing.assert_allclose(log["frames"][-1]["targets"][0], [0.5, 1.0], atol=1e-12)
-    np.testing.assert_allclose(log["frames"][0]["targets"][0], [0.5, 0.5 + 0.5 / 3], atol=1e-12)
+    # targets interpolated linearly between frames: exact thirds up to rounding (measured 0;
+    # rtol=0, or the default rtol=1e-7 would decide)
+    np.testing.assert_allclose(log["frames"][-1]["targets"][0], [0.5, 1.0], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(log["frames"][0]["targets"][0], [0.5, 0.5 + 0.5 / 3], rtol=0, atol=1e-14)
     images = [plt.imread(f) for f in frames]
     assert all(np.abs(a - b).mean() > 1e-3 for a, b in zip(images, images[1:]))
 
@@ -116,8 +118,10 @@ def test_every_method_replays_a_short_drag(method, tmp_path, rectangle_view):
         # replayed solves meet the targets to rounding (measured 1.1e-14·diameter)
         assert all(r["residual"] <= 1e-9 * RECTANGLE.diameter for r in records)
         assert len(list(tmp_path.glob("frame_*.png"))) == 2
-        # the replayed map meets the targets to rounding (measured 1e-14)
-        np.testing.assert_allclose(view.result.map(view.control_points), view.targets, atol=1e-8)
+        # the replayed map meets the targets to the methods' constraint tolerance, as the
+        # residual above (measured 1e-14; rtol=0: the default rtol=1e-7 decided before)
+        np.testing.assert_allclose(view.result.map(view.control_points), view.targets, rtol=0,
+                                   atol=1e-9 * RECTANGLE.diameter)
     finally:
         if view is not rectangle_view:
             view.close()
