@@ -47,15 +47,16 @@ def test_orientation_and_normals():
     assert ccw.is_ccw and not cw.is_ccw
     assert ccw.area == cw.area == 1.0
     # inward normals: the square's bottom edge (ccw edge 0) points up
-    # unit-square normals and angles: exact (measured 0); np.allclose's defaults are far looser than needed
-    assert np.allclose(ccw.normals[0], [0, 1])
+    # unit-square normals and angles: exact (measured 0); bound 1e-14, ~50 ulp of the unit values
+    assert np.allclose(ccw.normals[0], [0, 1], rtol=0, atol=1e-14)
     # for the cw cage, edge 0 runs from (0,1) to (1,1) (top edge): inward is down
-    assert np.allclose(cw.vertices[0], [0, 1]) and np.allclose(cw.normals[0], [0, -1])
-    assert np.allclose(ccw.interior_angles, np.pi / 2)
-    assert np.allclose(cw.interior_angles, np.pi / 2)
+    assert np.allclose(cw.vertices[0], [0, 1], rtol=0, atol=1e-14)
+    assert np.allclose(cw.normals[0], [0, -1], rtol=0, atol=1e-14)
+    assert np.allclose(ccw.interior_angles, np.pi / 2, rtol=0, atol=1e-14)
+    assert np.allclose(cw.interior_angles, np.pi / 2, rtol=0, atol=1e-14)
     lshape = coords.Cage(shapes.l_shape())
-    assert np.isclose(lshape.interior_angles[3], 1.5 * np.pi)  # the re-entrant corner
-    assert np.isclose(lshape.interior_angles.sum(), (lshape.m - 2) * np.pi)
+    assert np.isclose(lshape.interior_angles[3], 1.5 * np.pi, rtol=0, atol=1e-14)  # the re-entrant corner
+    assert np.isclose(lshape.interior_angles.sum(), (lshape.m - 2) * np.pi, rtol=0, atol=1e-14)
 
 
 def test_vertices_are_read_only_and_in_caller_order():
@@ -81,8 +82,8 @@ def test_classify_codes():
     ])
     code, index, t = cage.classify(pts)
     assert code.tolist() == [INSIDE, OUTSIDE, ON_EDGE, ON_VERTEX, ON_VERTEX, ON_EDGE, ON_EDGE, INSIDE, OUTSIDE]
-    # t of an edge midpoint: exact (measured 0); np.isclose's defaults
-    assert index[2] == 0 and np.isclose(t[2], 0.5)
+    # t of an edge midpoint: exact (measured 0); bound 1e-14, ~50 ulp of the unit values
+    assert index[2] == 0 and np.isclose(t[2], 0.5, rtol=0, atol=1e-14)
     assert index[3] == 2 and index[4] == 3
     assert cage.contains(pts).tolist() == [c >= 0 for c in code]
 
@@ -99,12 +100,13 @@ def test_refinement_maps():
     cage = coords.Cage(shapes.l_shape())
     ref = cage.refine(3)
     assert ref.cage.m == 4 * cage.m
-    # refinement keeps the vertices and reproduces linear data: rounding (measured 0); np.allclose's defaults
-    assert np.allclose(ref.cage.vertices[::4], cage.vertices)
+    # refinement keeps the vertices and reproduces linear data: rounding (measured 0); bound 1e-14,
+    # ~50 ulp of the unit values
+    assert np.allclose(ref.cage.vertices[::4], cage.vertices, rtol=0, atol=1e-14)
     # the vertex map interpolates linear functions exactly, the edge map copies per-edge data
     f = cage.vertices @ [1.5, -2.0]
-    assert np.allclose(ref.vertex_map @ f, ref.cage.vertices @ [1.5, -2.0])
-    assert np.allclose(ref.edge_map @ cage.normals, ref.cage.normals)
+    assert np.allclose(ref.vertex_map @ f, ref.cage.vertices @ [1.5, -2.0], rtol=0, atol=1e-14)
+    assert np.allclose(ref.edge_map @ cage.normals, ref.cage.normals, rtol=0, atol=1e-14)
     assert ref.parent_edge.tolist() == np.repeat(np.arange(cage.m), 4).tolist()
     with pytest.raises(ValueError, match="per_edge must be >= 0"):
         cage.refine(-1)
@@ -113,28 +115,32 @@ def test_refinement_maps():
 def test_boundary_points_and_centroid():
     cage = coords.Cage(shapes.square())
     pts, edge, t = cage.boundary_points(1)
-    # midpoints and centroid of the unit square: exact (measured 0); np.allclose's defaults
-    assert len(pts) == 8 and np.allclose(pts[1], [0.5, 0.0]) and edge[1] == 0 and t[1] == 0.5
-    assert np.allclose(cage.centroid, [0.5, 0.5])
-    assert np.isclose(cage.radius, np.sqrt(0.5))
+    # midpoints and centroid of the unit square: exact (measured 0); bound 1e-14, ~50 ulp of the unit values
+    assert len(pts) == 8 and edge[1] == 0 and t[1] == 0.5
+    assert np.allclose(pts[1], [0.5, 0.0], rtol=0, atol=1e-14)
+    assert np.allclose(cage.centroid, [0.5, 0.5], rtol=0, atol=1e-14)
+    assert np.isclose(cage.radius, np.sqrt(0.5), rtol=0, atol=1e-14)
 
 
 def test_sampling_helpers():
     cage = coords.Cage(shapes.l_shape())
     pts, edge, t = cage.edge_points([0.25, 0.5])
-    # hats of binary edge parameters on the unit L: exact (measured 0); np.allclose's defaults
-    assert pts.shape == (12, 2) and np.allclose(cage.boundary_distance(pts), 0.0)
+    # hats of binary edge parameters on the unit L: exact (measured 0); bound 1e-14, ~50 ulp of
+    # the unit values
+    assert pts.shape == (12, 2) and np.allclose(cage.boundary_distance(pts), 0.0, rtol=0, atol=1e-14)
     hats = cage.hat_functions(edge, t)
-    assert np.allclose(hats.sum(axis=1), 1.0) and np.allclose(hats @ cage.vertices, pts)
+    assert np.allclose(hats.sum(axis=1), 1.0, rtol=0, atol=1e-14)
+    assert np.allclose(hats @ cage.vertices, pts, rtol=0, atol=1e-14)
     inside = cage.sample_interior(50, seed=3)
     assert len(inside) == 50 and cage.contains(inside, boundary=False).all()
-    # distance to an axis-aligned edge: exact (measured 0); np.isclose's defaults
-    assert np.isclose(cage.boundary_distance([[0.5, 0.25]])[0], 0.25)
+    # distance to an axis-aligned edge: exact (measured 0); bound 1e-14, ~50 ulp of the unit values
+    assert np.isclose(cage.boundary_distance([[0.5, 0.25]])[0], 0.25, rtol=0, atol=1e-14)
     # the edge average of ∇(x² + y²)·n is exact for this quadratic with 2 nodes
     d = cage.normal_derivative_data(lambda p: 2 * p, nodes=2)
     mid = cage.vertices + 0.5 * cage.edges
-    # 2-node Gauss rule is exact for this quadratic: rounding (measured 0); np.allclose's defaults
-    assert np.allclose(d, 2 * np.einsum("ij,ij->i", mid, cage.normals))
+    # 2-node Gauss rule is exact for this quadratic: rounding (measured 0); bound 1e-14, ~50 ulp
+    # of the unit values
+    assert np.allclose(d, 2 * np.einsum("ij,ij->i", mid, cage.normals), rtol=0, atol=1e-14)
     with pytest.raises(ValueError, match="nodes must be >= 1"):
         cage.normal_derivative_data(lambda p: p, nodes=0)
 
