@@ -35,13 +35,14 @@ def test_orthogonal_and_similarity_derivatives():
     cage = coords.Cage(shapes.square())
     target = np.array([[0, 0], [2, 0], [2, 1], [0, 1]], float)  # stretched 2x along x
     d1 = orthogonal_derivatives(cage, target)
-    # unit-square normals and a 2x stretch: exact (measured 0); np.allclose's defaults
-    assert np.allclose(np.linalg.norm(d1, axis=1), 1) and np.allclose(d1, cage.normals)
+    # unit-square normals and a 2x stretch: exact (measured 0); bound 1e-14, ~50 ulp of 1
+    assert np.allclose(np.linalg.norm(d1, axis=1), 1, rtol=0, atol=1e-14)
+    assert np.allclose(d1, cage.normals, rtol=0, atol=1e-14)
     ds = similarity_derivatives(cage, target)
-    assert np.allclose(np.linalg.norm(ds, axis=1), [2, 1, 2, 1])
+    assert np.allclose(np.linalg.norm(ds, axis=1), [2, 1, 2, 1], rtol=0, atol=1e-14)
     # clockwise source: target normals still point inward
     cw = coords.Cage(shapes.square()[::-1])
-    assert np.allclose(target_normals(cw, target[::-1]), cw.normals)
+    assert np.allclose(target_normals(cw, target[::-1]), cw.normals, rtol=0, atol=1e-14)
 
 
 def test_complex_coordinates_equal_similarity_map():

@@ -259,10 +259,10 @@ def test_local_widths_measure_channels_and_wedges():
     """Across the pants' gap-side legs and the comb's teeth: the distance between facing edges."""
     comb = coords.Cage(shapes.comb())  # teeth 0.3 wide
     width = fem.local_widths(comb, np.array([[0.15, 1.0], [0.1, 0.9]]))
-    # comb teeth and unit square widths: exact (measured 0); np.allclose's defaults
-    assert np.allclose(width, 0.3)
+    # comb teeth and unit square widths: exact (measured 0); bound 1e-14, ~50 ulp of 1
+    assert np.allclose(width, 0.3, rtol=0, atol=1e-14)
     square = coords.Cage(shapes.square())
-    assert np.allclose(fem.local_widths(square, np.array([[0.2, 0.5], [0.5, 0.3]])), 1.0)
+    assert np.allclose(fem.local_widths(square, np.array([[0.2, 0.5], [0.5, 0.3]])), 1.0, rtol=0, atol=1e-14)
 
 
 # ---------------------------------------------------------------------- evaluation details
@@ -378,7 +378,7 @@ def test_mesh_boundary_data():
     integrals = mesh.edge_integrals.toarray()  # ∫ φ_i over edge j: 1/4 at the ends, 1/2 in the middle
     assert integrals[:, 0].tolist() == [0.25, 0.25, 0, 0, 0, 0.5, 0, 0, 0]
     # sums of 1/4 + 1/2 + 1/4: exact (measured 0)
-    assert np.allclose(integrals.sum(axis=0), 1.0)
+    np.testing.assert_array_equal(integrals.sum(axis=0), 1.0)
 
 
 # ---------------------------------------------------------------------- bbw convergence

@@ -224,7 +224,7 @@ def test_green_map_reproduces_similarities_and_uses_edge_stretch():
     # d_k = s_k n'_k: the target's unit normal times |e'_k| / |e_k|
     # the stretched target normal, a direct formula (measured 8.9e-16; default rtol=1e-5 dominates atol)
     assert np.allclose(d, scale * cage.normals @ rot.T, rtol=0, atol=1e-14)
-    assert np.allclose(np.linalg.norm(d, axis=1), scale)
+    assert np.allclose(np.linalg.norm(d, axis=1), scale, rtol=0, atol=1e-14)  # the same formula
 
 
 # ---------------------------------------------------------------------- errors

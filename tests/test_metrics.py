@@ -22,8 +22,8 @@ def repeat(matrix, n):
 def test_determinants_of_known_affine_maps():
     mats = np.array([[[2.0, 1.0], [0.5, 3.0]], [[0.0, -1.0], [1.0, 0.0]], [[1.0, 2.0], [2.0, 4.0]]])
     # ad - bc by hand: 6 - 0.5, 0 + 1, 4 - 4
-    # 2x2 determinants of small binary fractions are exact (measured 0); default rtol 1e-7
-    np.testing.assert_allclose(metrics.jacobian_determinants(mats), [5.5, 1.0, 0.0])
+    # 2x2 determinants of small binary fractions are exact (measured 0)
+    np.testing.assert_array_equal(metrics.jacobian_determinants(mats), [5.5, 1.0, 0.0])
 
 
 def test_fold_over_of_a_folding_map():
@@ -98,10 +98,11 @@ def test_boundary_shear_of_a_rotation_against_rotated_and_fixed_normals():
     rotated = normals @ rotation(theta).T
     # atan2 of |cross| and dot is accurate near 0°: rounding ~1e-14° (measured 0), 100x that
     np.testing.assert_allclose(metrics.boundary_shear(jac, normals, rotated), 0.0, atol=1e-12)
-    # atan2 of a rotation: rounding (measured 0); default rtol 1e-7
-    np.testing.assert_allclose(metrics.boundary_shear(jac, normals, normals), np.degrees(theta))
+    # atan2 of a rotation: rounding (measured 0); 1e-12° as above
+    np.testing.assert_allclose(metrics.boundary_shear(jac, normals, normals), np.degrees(theta),
+                               rtol=0, atol=1e-12)
     # a reversed normal is the largest possible angle
-    np.testing.assert_allclose(metrics.boundary_shear(jac, normals, -rotated), 180.0)
+    np.testing.assert_allclose(metrics.boundary_shear(jac, normals, -rotated), 180.0, rtol=0, atol=1e-12)
 
 
 # ---------------------------------------------------------------- point metrics

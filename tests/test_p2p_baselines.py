@@ -299,8 +299,9 @@ def test_bbw_weights():
     d = deformer("bbw_lbs", "l_shape")
     w = d.weights
     assert w.min() >= 0 and w.max() <= 1
-    # bounded biharmonic weights sum to one: rounding (measured 2.2e-16)
-    np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=1e-14)
+    # bounded biharmonic weights sum to one: rounding (measured 2.2e-16; rtol=0, or the default
+    # rtol=1e-7 would decide)
+    np.testing.assert_allclose(w.sum(axis=1), 1.0, rtol=0, atol=1e-14)
     np.testing.assert_array_equal(w[d.handle_mesh.handles], np.eye(d.b))
 
 
