@@ -243,26 +243,30 @@ def test_fit_history_records_every_step():
 NO_SHRINK = (Phase.explicit, Phase.reuse, Phase.generate)
 
 
+# Measured numbers of the two tests below stand in comments, outside the functions: hypothesis
+# derives the ci profile's examples from the test's source, docstring included.
+# Harmonic, angles >= 5°: <= 9.6e-9 over 70 draws (a 7.8° spike beside a 350° notch among
+# them), bases of at most 975 columns.
 @settings(max_examples=10, deadline=None, phases=NO_SHRINK)
 @given(vertices=general_polygons(4, 7, min_angle=5.0))
 def test_harmonic_fits_meet_the_target_on_random_polygons(vertices):
     """Random simple polygons with angles ≥ 5° (the target class): harmonic fits meet
-    tol = 1e-8 (measured ≤ 9.6e-9 over 51 draws, a 7.8° spike beside a 350° notch among them,
-    with bases of at most 975 columns)."""
+    tol = 1e-8."""
     assert coords.make("harmonic_lightning", vertices).residual["value"] <= DEFAULT_TOL
 
 
+# Biharmonic, angles >= 15°: <= 8.1e-8 over 55 draws (bases of at most 1470 columns); a 4-gon
+# with a 19° vertex once stopped at 7.9e-8, and just outside the class a 5-gon with a 14.9°
+# spike beside a 230° vertex at 1.0e-7: the bound is 3x that.  Sharper spikes beside a reflex
+# vertex make a fit cost minutes (a hexagon with a 7.8° spike beside a 350° notch needs 6644
+# columns for 5.7e-7; 3190 for a 7.7° spike beside a 289° vertex), so that part of the 5°
+# class is measured in docs/lightning.md, not drawn here.
 @pytest.mark.slow
 @settings(max_examples=8, deadline=None, phases=NO_SHRINK)
 @given(vertices=general_polygons(4, 7, min_angle=15.0))
 def test_biharmonic_residual_on_random_polygons(vertices):
     """Random simple polygons with angles ≥ 15°: biharmonic fits reach 3e-7 (values and
-    c·∂u/∂n).  Measured ≤ 2.7e-8 over 40 draws of this class (bases of at most 1420
-    columns); a 4-gon with a 19° vertex once stopped at 7.9e-8, and just outside the class a
-    5-gon with a 14.9° spike beside a 230° vertex at 1.0e-7: the bound is 3x that.  1e-8 is
-    the target (the shortfall: docs/lightning.md).  Sharper spikes beside a reflex vertex make a fit cost minutes (a hexagon with a 7.8° spike
-    beside a 350° notch needs 6644 columns for 5.7e-7; 3190 for a 7.7° spike beside a 289°
-    vertex), so that part of the 5° class is measured in docs/lightning.md, not drawn here."""
+    c·∂u/∂n); 1e-8 is the target (the shortfall: docs/lightning.md)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", coords.ConvergenceWarning)
         biharmonic = coords.make("biharmonic_lightning", vertices, not_converged="warn")
