@@ -207,6 +207,7 @@ CHECKOUT_COMMANDS = {
     "experiments.bem_accuracy": "bem_accuracy.py",
     "experiments.igl_biharmonic_flags": "python -m experiments.igl_biharmonic_flags",
     "experiments.lightning_agreement": "python -m experiments.lightning_agreement",
+    "experiments.bem_lightning": "python -m experiments.bem_lightning",
     "experiments.reference_accuracy": "reference_accuracy.py",
     "experiments.singular_convergence": "singular_convergence.py",
     "compare.viewer": "python -m compare.viewer",
