@@ -240,15 +240,30 @@ def boundary_and_near_points(cage, distances):
 @pytest.mark.parametrize("cage_name", ["l_shape", "comb", "flower"])
 def test_exact_promises_hold_at_any_distance_from_the_boundary(name, options, cage_name):
     """Partition of unity and identity reproduction <= 1e-10 at 1e-14..1e-5 (relative) from
-    edges and vertices.  Measured before the fix: 2e-5 at 1e-13 off an edge, 7e-5 at 1e-13
-    from a vertex along an edge (the angle of the edge ending there lost digits)."""
+    edges and vertices, in the rows as solved (``project_rows = False``: the projection of
+    :mod:`coords.affine` would restore them whatever the solve did).  Measured before the fix:
+    2e-5 at 1e-13 off an edge, 7e-5 at 1e-13 from a vertex along an edge (the angle of the edge
+    ending there lost digits).  The projected rows meet them to rounding (1e-14: measured
+    <= 1.8e-15 on the L, rectangle and comb) and differ from the raw ones by no more than the
+    raw violation (a least-norm correction: it cannot move a value further)."""
     cage = coords.Cage(shapes.builtin.vertices(cage_name))
     scheme = coords.make(name, cage, **options)
     pts = boundary_and_near_points(cage, [1e-14, 1e-13, 1e-11, 1e-9, 1e-7, 1e-5])
-    res = scheme(pts)
-    recon = res.alpha @ cage.vertices + (0 if res.beta is None else res.beta @ cage.normals)
-    assert np.abs(res.alpha.sum(axis=1) - 1).max() <= 1e-10
-    assert np.abs(recon - pts).max() <= 1e-10 * cage.diameter
+
+    def violations(res):
+        recon = res.alpha @ cage.vertices + (0 if res.beta is None else res.beta @ cage.normals)
+        return np.abs(res.alpha.sum(axis=1) - 1).max(), np.abs(recon - pts).max() / cage.diameter
+
+    projected = scheme(pts)
+    scheme.project_rows = False
+    raw = scheme(pts)
+    raw_pu, raw_identity = violations(raw)
+    assert raw_pu <= 1e-10 and raw_identity <= 1e-10, (raw_pu, raw_identity)
+    assert max(violations(projected)) <= 1e-14, violations(projected)
+    moved = np.abs(projected.alpha - raw.alpha).max()
+    # the correction is the violation spread over the m or 2m columns (times the inverse of
+    # the constraints' Gram matrix, O(1) in diameter units): 10x leaves room for that factor
+    assert moved <= 10 * max(raw_pu, raw_identity) + 1e-15, (moved, raw_pu, raw_identity)
 
 
 # ----------------------------------------------------------------- the schemes

@@ -5,9 +5,12 @@ from __future__ import annotations
 import functools
 import threading
 
+import numpy as np
+
 from threadpoolctl import ThreadpoolController
 
 from .. import evaluation
+from ..affine import AffineProjection
 from .._validate import choice, integer, positive_real
 from ..geometry import N_COMPONENTS
 from ..options import Derived, Option
@@ -156,10 +159,17 @@ class BEMScheme(Scheme):
         "subedge_length": _renamed_subedge_length,
     }
 
+    #: Evaluated rows are projected onto Eqs. 5-6 (:mod:`coords.affine`); False gives the rows
+    #: as solved, to measure how well the solve itself keeps the exact promises.
+    project_rows = True
+
     @_on_setup_threads
     def _precompute(self, formulation, **options):
         self.system = FORMULATIONS[formulation](self.cage, self.biharmonic, **options)
         self._scratch = threading.local()
+        # the solved coefficients meet Eqs. 5-6 to rounding, an evaluated row only to rounding
+        # times their size (1e-9 at small filter cut-offs): _evaluate projects it back
+        self._affine = AffineProjection(self.cage, self.hermite)
 
     def _floats_per_point(self, derivatives):
         return self.system.floats_per_point(derivatives)
@@ -190,6 +200,14 @@ class BEMScheme(Scheme):
                 or buffer["basis"].shape[1] < len(points)):
             buffer = local.buffer = self.system.basis_buffer(len(points), derivatives)
         alphas, betas = self.system.evaluate(points, code, index, t, derivatives, buffer)
+        m = self.cage.m
+        targets = AffineProjection.targets(points, derivatives) if self.project_rows else []
+        for k, target in enumerate(targets):
+            rows = np.hstack([alphas[k], betas[k]]) if self.hermite else alphas[k]
+            rows = self._affine.project(rows, target)
+            alphas[k] = rows[:, :m]
+            if self.hermite:
+                betas[k] = rows[:, m:]
         out = {}
         out["alpha"], out["grad_alpha"], out["hess_alpha"] = stack_components(alphas, derivatives)
         if self.hermite:

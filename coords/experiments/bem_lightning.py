@@ -14,8 +14,9 @@ convergence is visible beside its reported boundary residual.  Then every ``--se
 of the consistent BEM, comma-separated ``KEY=VALUE``; ``max_subedge_length`` may be given as
 ``Nx``, N times the cage's default) is built and compared column by column: unknowns (sub-edges
 and corner-mode columns), set-up time, the largest |α - α_lightning| and |β - β_lightning| /
-diameter at >= 8% and >= 2% inside, partition of unity and identity (Eqs. 5-6, max over the
-points), and where the worst α point sits (its nearest vertex, that vertex's interior angle, the
+diameter at >= 8% and >= 2% inside, partition of unity and identity of the rows as solved
+(Eqs. 5-6, max over the points; the scheme's output is projected onto them,
+:mod:`coords.affine`), and where the worst α point sits (its nearest vertex, that vertex's interior angle, the
 point's distance to it relative to the diameter, and the column).
 
 The lightning fits are cached in ``--cache`` (default ``paper_figs/quick/lightning_cache``, git
@@ -122,7 +123,10 @@ def bem_row(cage, pts, rel, ref, biharmonic, options) -> dict:
            "seconds": seconds}
     out.update(band_errors(res.alpha, res.beta if biharmonic else None, ref, rel, cage.diameter))
     out["worst"] = worst_place(cage, pts, np.abs(res.alpha - ref["alpha"]))
-    # the exact promises (Eqs. 5-6), which a small filter cut-off loosens
+    # the exact promises (Eqs. 5-6) of the rows as solved, which a small filter cut-off
+    # loosens (the scheme's output is projected back onto them: coords.affine)
+    scheme.project_rows = False
+    res = scheme(pts)
     out["unity"] = float(np.abs(res.alpha.sum(axis=1) - 1.0).max())
     image = res.alpha @ cage.vertices + (res.beta @ cage.normals if biharmonic else 0.0)
     out["identity"] = float(np.abs(image - pts).max() / cage.diameter)

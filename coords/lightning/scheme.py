@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 
 from .._validate import integer, positive_real, points_array
+from ..affine import AffineProjection
 from ..options import NOT_CONVERGED, Option
 from ..scheme import Scheme
 from . import expansion
@@ -69,17 +70,15 @@ class LightningScheme(Scheme):
         "not_converged": NOT_CONVERGED,
     }
 
+    #: Evaluated rows are projected onto Eqs. 5-6 (:mod:`coords.affine`); False gives the rows
+    #: as fitted, to measure how well the fit itself keeps the exact promises.
+    project_rows = True
+
     def _precompute(self, tol, max_columns, not_converged):
         self._fit = fit(self.cage, self.biharmonic, tol, max_columns)
-        # rows (α, β) of every evaluated point satisfy Q^T row = (1, x, y) (Eqs. 5-6); the
-        # coefficients satisfy it exactly, the evaluation to rounding times their size, and
-        # _evaluate projects the rows back (least-norm, a correction of rounding size)
-        v, m = self.cage.vertices, self.cage.m
-        Q = np.column_stack([np.ones(m), v])
-        if self.biharmonic:
-            Q = np.vstack([Q, np.column_stack([np.zeros(m), self.cage.normals])])
-        self._constraints = Q
-        self._projector = np.linalg.solve(Q.T @ Q, Q.T)
+        # the coefficients meet Eqs. 5-6 exactly, the evaluation to rounding times their size:
+        # _evaluate projects the rows back (coords.affine)
+        self._affine = AffineProjection(self.cage, self.biharmonic)
         self.residual = dict(self._fit.residual)
         self.history = self._fit.history
         achieved = max(v for v in self.residual.values() if v is not None)
@@ -121,25 +120,17 @@ class LightningScheme(Scheme):
         fields["points"] = p
         return type(res)(**fields)
 
-    def _project(self, rows, target):
-        """Least-norm correction of (n, C) rows so that ``rows @ Q = target`` (n, 3)."""
-        return rows + (target - rows @ self._constraints) @ self._projector
-
     def _evaluate(self, points, code, index, t, derivatives):
         cols = evaluate(self._fit, points, code, index, derivatives)
-        n = len(points)
-        targets = [np.column_stack([np.ones(n), points])]
-        if derivatives >= 1:
-            targets += [np.tile([0.0, 1.0, 0.0], (n, 1)), np.tile([0.0, 0.0, 1.0], (n, 1))]
-        if derivatives >= 2:
-            targets += [np.zeros((n, 3))] * 3
+        targets = AffineProjection.targets(points, derivatives)
         # β columns in caller units before projecting (Q holds the caller's normals)
         scale = self._fit.scale
         m = self.cage.m
         if self.biharmonic:
             for c in cols:
                 c[:, m:] *= scale
-        cols = [self._project(c, tgt) for c, tgt in zip(cols, targets)]
+        if self.project_rows:
+            cols = [self._affine.project(c, tgt) for c, tgt in zip(cols, targets)]
         a, b = slice(0, m), slice(m, 2 * m)
         out = {"alpha": cols[0][:, a]}
         if self.biharmonic:
