@@ -186,11 +186,11 @@ def test_harmonic_coordinates_match_the_p2_reference_on_random_polygons(vertices
 
 
 @functools.lru_cache(maxsize=None)
-def lightning_reference(name: str):
-    """(cage, ``biharmonic_lightning`` fitted to :data:`LIGHTNING_TOL`), once per session."""
+def lightning_reference(name: str, tol: float = LIGHTNING_TOL):
+    """(cage, ``biharmonic_lightning`` fitted to ``tol``), once per session."""
     cage = cage_named(name)
-    scheme = coords.make("biharmonic_lightning", cage, tol=LIGHTNING_TOL)  # raises if missed
-    assert max(scheme.residual.values()) <= LIGHTNING_TOL, scheme.residual
+    scheme = coords.make("biharmonic_lightning", cage, tol=tol)  # raises if missed
+    assert max(scheme.residual.values()) <= tol, scheme.residual
     return cage, scheme
 
 
@@ -224,6 +224,29 @@ def test_biharmonic_bem_matches_lightning_on_random_polygons(name, corner_modes)
     errors = errors_against(reference, coords.make("biharmonic_bem", cage, corner_modes=corner_modes)(pts),
                             cage, pts)
     print(name, corner_modes, {k: f"{v:.1e}" for k, v in errors.items()})
+    check_bounds(errors)
+
+
+#: Larger random polygons, against lightning fits to 1e-5 (a 1e-7 fit takes minutes there; 1e-5
+#: is 200x below the smallest bound, and the REFERENCE_MARGIN check still applies): the
+#: 10-gon with 18.8°, 288° and 348° vertices on which the default does not converge under
+#: refinement (docs/bem_accuracy.md, "σ at every vertex"; measured here 6.7e-4 / 8.7e-4 at
+#: 8% / 2%, so it meets the targets at the defaults) and a 24-gon (1.2e-3 / 2.1e-3, β/diam
+#: 9.4e-5 / 3.7e-4).  The cases take 4 s and 32 s (fit included) on an idle machine.
+LARGER_POLYGONS = ("rand5_10", "rand2_24")
+LARGER_TOL = 1e-5
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", LARGER_POLYGONS)
+def test_biharmonic_bem_matches_lightning_on_larger_random_polygons(name):
+    """The default against ``biharmonic_lightning`` (fitted to :data:`LARGER_TOL`) on random
+    polygons of 10 and 24 vertices, to the targets."""
+    cage, light = lightning_reference(name, LARGER_TOL)
+    pts = accuracy_points(cage, seed=1)
+    errors = errors_against(lightning_values(cage, light, pts), coords.make("biharmonic_bem", cage)(pts),
+                            cage, pts)
+    print(name, {k: f"{v:.1e}" for k, v in errors.items()})
     check_bounds(errors)
 
 
