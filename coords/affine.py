@@ -41,6 +41,16 @@ class AffineProjection:
         """(n, C) rows moved least-norm so that ``rows @ constraints = target`` ((n, 3))."""
         return rows + (target - rows @ self.constraints) @ self._projector
 
+    def project_in_place(self, alpha: np.ndarray, beta: np.ndarray | None, target: np.ndarray) -> None:
+        """:meth:`project` on the rows ``[alpha | beta]`` ((n, m) and (n, m), or beta None for
+        α-only rows), updating both arrays in place without forming the stacked rows."""
+        m = alpha.shape[1]
+        violation = target - alpha @ self.constraints[:m]
+        if beta is not None:
+            violation -= beta @ self.constraints[m:]
+            beta += violation @ self._projector[:, m:]
+        alpha += violation @ self._projector[:, :m]
+
     @staticmethod
     def targets(points: np.ndarray, derivatives: int) -> list[np.ndarray]:
         """The (n, 3) targets of each component in the order value, ∂x, ∂y, ∂xx, ∂xy, ∂yy

@@ -841,3 +841,23 @@ def test_a_harmonic_system_with_more_unknowns_than_equations_is_refused():
     with pytest.raises(ValueError, match=r"has more unknowns than equations: use shorter "
                                          r"sub-edges \(max_subedge_length\) or corner_modes='stepped'"):
         coords.make("harmonic_bem", shapes.flower(32), corner_modes="rich")
+
+
+def test_affine_projection_in_place_is_the_stacked_projection():
+    """``AffineProjection.project_in_place`` (the BEM's, on α and β blocks) gives the rows of
+    ``project`` on the stacked [α | β] (the lightning schemes'), and the result meets Eqs. 5-6
+    (rounding: 1e-13 on unit-size random rows)."""
+    from coords.affine import AffineProjection
+
+    cage = coords.Cage(shapes.builtin.vertices("l_shape"))
+    rng = np.random.default_rng(0)
+    alpha, beta = rng.standard_normal((7, cage.m)), rng.standard_normal((7, cage.m))
+    target = AffineProjection.targets(rng.random((7, 2)), 0)[0]
+    for with_normals in (True, False):
+        affine = AffineProjection(cage, with_normals)
+        stacked = affine.project(np.hstack([alpha, beta]) if with_normals else alpha, target)
+        a, b = alpha.copy(), beta.copy() if with_normals else None
+        affine.project_in_place(a, b, target)
+        together = np.hstack([a, b]) if with_normals else a
+        assert np.abs(together - stacked).max() <= 1e-13
+        assert np.abs(together @ affine.constraints - target).max() <= 1e-13

@@ -5,8 +5,6 @@ from __future__ import annotations
 import functools
 import threading
 
-import numpy as np
-
 from threadpoolctl import ThreadpoolController
 
 from .. import evaluation
@@ -200,14 +198,9 @@ class BEMScheme(Scheme):
                 or buffer["basis"].shape[1] < len(points)):
             buffer = local.buffer = self.system.basis_buffer(len(points), derivatives)
         alphas, betas = self.system.evaluate(points, code, index, t, derivatives, buffer)
-        m = self.cage.m
         targets = AffineProjection.targets(points, derivatives) if self.project_rows else []
         for k, target in enumerate(targets):
-            rows = np.hstack([alphas[k], betas[k]]) if self.hermite else alphas[k]
-            rows = self._affine.project(rows, target)
-            alphas[k] = rows[:, :m]
-            if self.hermite:
-                betas[k] = rows[:, m:]
+            self._affine.project_in_place(alphas[k], betas[k] if self.hermite else None, target)
         out = {}
         out["alpha"], out["grad_alpha"], out["hess_alpha"] = stack_components(alphas, derivatives)
         if self.hermite:
