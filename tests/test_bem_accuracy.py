@@ -250,6 +250,27 @@ def test_biharmonic_bem_matches_lightning_on_larger_random_polygons(name):
     check_bounds(errors)
 
 
+@pytest.mark.slow
+@_shortfall("the default does not converge on rand5_10 (18.8°, 288°, 348° vertices; no σ at the "
+            "18.8° one): α 8.7e-4, 6.8e-4, 7.0e-4 at 1, 1/2, 1/4 of the default sub-edges (points "
+            "of accuracy_points(cage, 1)); corner_modes='rich' 1.4e-4 (docs/bem_accuracy.md, "
+            "'σ at every vertex')")
+def test_the_default_converges_on_a_random_polygon_with_a_sharp_vertex():
+    """Halving the sub-edges twice shrinks the default's α error against lightning (fitted to
+    :data:`LARGER_TOL`, 1e-5: 70x below the errors compared) by at least 2x each time, as it
+    does on the built-in cages (``test_bem.py::test_error_falls_with_the_sub_edge_length``)."""
+    from coords.bem.scheme import default_subedge_length
+
+    cage, light = lightning_reference("rand5_10", LARGER_TOL)
+    pts = accuracy_points(cage, seed=1)
+    ref = light(pts).alpha
+    h0 = default_subedge_length(cage)
+    errors = [np.abs(coords.make("biharmonic_bem", cage, max_subedge_length=f * h0)(pts).alpha - ref).max()
+              for f in (1.0, 0.5, 0.25)]
+    print("rand5_10", [f"{e:.1e}" for e in errors])
+    assert errors[1] <= errors[0] / 2 and errors[2] <= errors[1] / 2, errors
+
+
 @pytest.mark.parametrize("name", [_polygon_param(name) for name in LIGHTNING_POLYGONS])
 def test_the_paper_formulation_misses_the_lightning_comparison(name):
     """The same comparisons fail for the paper's recipe on every one of these polygons (the
