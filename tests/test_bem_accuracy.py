@@ -148,12 +148,7 @@ def worst_excess(errors: dict) -> float:
 def test_biharmonic_bem_matches_lightning_on_the_test_cages(name):
     """The default against ``biharmonic_lightning`` on the built-in cages the other tests use
     (the comb, where a lightning fit takes minutes, against the Morley plate below)."""
-    cage, light = lightning_reference(name)
-    pts = accuracy_points(cage, seed=2)
-    errors = errors_against(lightning_values(cage, light, pts), coords.make("biharmonic_bem", cage)(pts),
-                            cage, pts)
-    print(name, {k: f"{v:.1e}" for k, v in errors.items()})
-    check_bounds(errors)
+    check_against_lightning(name, seed=2)
 
 
 @pytest.mark.slow
@@ -185,9 +180,14 @@ def test_harmonic_coordinates_match_the_p2_reference_on_random_polygons(vertices
     # measured on these examples: harmonic_bem <= 8.3e-5, harmonic_fem <= 1.4e-3 (at 2%)
 
 
-@functools.lru_cache(maxsize=None)
 def lightning_reference(name: str, tol: float = LIGHTNING_TOL):
-    """(cage, ``biharmonic_lightning`` fitted to ``tol``), once per session."""
+    """(cage, ``biharmonic_lightning`` fitted to ``tol``), once per session (the cache is keyed
+    on both arguments given positionally, so ``f(name)`` and ``f(name, LIGHTNING_TOL)`` share it)."""
+    return _lightning_fit(name, tol)
+
+
+@functools.lru_cache(maxsize=None)
+def _lightning_fit(name: str, tol: float):
     cage = cage_named(name)
     scheme = coords.make("biharmonic_lightning", cage, tol=tol)  # raises if missed
     assert max(scheme.residual.values()) <= tol, scheme.residual
@@ -204,6 +204,17 @@ def lightning_values(cage, scheme, pts):
                                  beta_error=np.full(len(pts), residual * cage.diameter))
 
 
+def check_against_lightning(name: str, seed: int, tol: float = LIGHTNING_TOL, **options):
+    """``biharmonic_bem`` with ``options`` against ``biharmonic_lightning`` fitted to ``tol`` on
+    the cage ``name``, at ``accuracy_points(cage, seed)``, to the targets (:func:`check_bounds`)."""
+    cage, light = lightning_reference(name, tol)
+    pts = accuracy_points(cage, seed=seed)
+    errors = errors_against(lightning_values(cage, light, pts),
+                            coords.make("biharmonic_bem", cage, **options)(pts), cage, pts)
+    print(name, options, {k: f"{v:.1e}" for k, v in errors.items()})
+    check_bounds(errors)
+
+
 @pytest.mark.parametrize("name, corner_modes", [
     _polygon_param("rand2_6", "stepped"), _polygon_param("rand2_6", "rich"),
     _polygon_param("rand3_7", "stepped"), _polygon_param("rand3_7", "rich"),
@@ -218,13 +229,7 @@ def lightning_values(cage, scheme, pts):
 def test_biharmonic_bem_matches_lightning_on_random_polygons(name, corner_modes):
     """Every column of α and β of the consistent formulation (either corner-mode rule) against
     ``biharmonic_lightning`` at random points and on the vertex bisectors, to the targets."""
-    cage, light = lightning_reference(name)
-    pts = accuracy_points(cage, seed=1)
-    reference = lightning_values(cage, light, pts)
-    errors = errors_against(reference, coords.make("biharmonic_bem", cage, corner_modes=corner_modes)(pts),
-                            cage, pts)
-    print(name, corner_modes, {k: f"{v:.1e}" for k, v in errors.items()})
-    check_bounds(errors)
+    check_against_lightning(name, seed=1, corner_modes=corner_modes)
 
 
 #: Larger random polygons, against lightning fits to 1e-5 (a 1e-7 fit takes minutes there; 1e-5
@@ -242,12 +247,7 @@ LARGER_TOL = 1e-5
 def test_biharmonic_bem_matches_lightning_on_larger_random_polygons(name):
     """The default against ``biharmonic_lightning`` (fitted to :data:`LARGER_TOL`) on random
     polygons of 10 and 24 vertices, to the targets."""
-    cage, light = lightning_reference(name, LARGER_TOL)
-    pts = accuracy_points(cage, seed=1)
-    errors = errors_against(lightning_values(cage, light, pts), coords.make("biharmonic_bem", cage)(pts),
-                            cage, pts)
-    print(name, {k: f"{v:.1e}" for k, v in errors.items()})
-    check_bounds(errors)
+    check_against_lightning(name, seed=1, tol=LARGER_TOL)
 
 
 @pytest.mark.slow
