@@ -131,6 +131,8 @@ def test_cage_named_gives_built_in_and_random_polygons_and_refuses_bad_names():
 
     np.testing.assert_array_equal(cage_named("l_shape").vertices, shapes.l_shape())
     np.testing.assert_array_equal(cage_named("rand4_10").vertices, first_well_shaped(4, 10))
+    np.testing.assert_array_equal(cage_named("flower32").vertices, shapes.flower(32))
+    np.testing.assert_array_equal(cage_named("flower").vertices, shapes.builtin.vertices("flower"))
     with pytest.raises(ValueError, match=r"cage name 'rand4': expected rand<seed>_<m>, e.g. rand0_8"):
         cage_named("rand4")
     with pytest.raises(ValueError, match=r"cage name 'rand-1_5': expected seed >= 0 and m >= 3"):

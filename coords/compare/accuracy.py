@@ -16,9 +16,10 @@ from coords import shapes
 
 
 def cage_named(name: str) -> coords.Cage:
-    """The built-in polygon ``name`` (:data:`coords.shapes.BUILTIN`) or, for ``rand<seed>_<m>``,
+    """The built-in polygon ``name`` (:data:`coords.shapes.BUILTIN`); for ``rand<seed>_<m>``,
     the first well-shaped random simple polygon of m vertices drawn with ``seed`` (edges and
-    clearances >= 1% of the diameter, angles >= 5°).
+    clearances >= 1% of the diameter, angles >= 5°); for ``flower<m>``, ``shapes.flower(m)``
+    (the built-in ``flower`` has 100 vertices).
 
     Raises
     ------
@@ -33,6 +34,8 @@ def cage_named(name: str) -> coords.Cage:
         if m < 3 or seed < 0:
             raise ValueError(f"cage name {name!r}: expected seed >= 0 and m >= 3")
         return coords.Cage(shapes.random.first_well_shaped(seed, m))
+    if isinstance(name, str) and name.startswith("flower") and name[6:].isdigit():
+        return coords.Cage(shapes.flower(int(name[6:])))
     return coords.Cage(shapes.builtin.vertices(name))
 
 

@@ -43,14 +43,6 @@ DEFAULT_CAGES = "square,l_shape,star,pants,rectangle,comb"
 DEFAULT_CACHE = os.path.join("paper_figs", "quick", "lightning_cache")
 
 
-def named_cage(name: str) -> coords.Cage:
-    """:func:`coords.compare.accuracy.cage_named`, and ``flower<m>`` for ``shapes.flower(m)``
-    (the built-in ``flower`` has 100 vertices, whose biharmonic lightning fit takes ~15 min)."""
-    if name.startswith("flower") and name[6:].isdigit():
-        return coords.Cage(coords.shapes.flower(int(name[6:])))
-    return cage_named(name)
-
-
 def parse_setting(text: str, cage: coords.Cage) -> dict:
     """``"corner_modes=rich,max_subedge_length=0.5x"`` -> BEM options for ``cage``."""
     options = {}
@@ -148,7 +140,7 @@ def main(argv=None) -> int:
     tols = [float(t) for t in args.tols.split(",") if t]
     biharmonic = args.kind == "biharmonic"
     for name in filter(None, args.cages.split(",")):
-        cage = named_cage(name)
+        cage = cage_named(name)
         pts, rel = band_points(cage)
         refs = [lightning_reference(name, cage, pts, biharmonic, tol, args.cache) for tol in tols]
         ref = refs[0]
