@@ -3,6 +3,8 @@ its option checks (no timed checks)."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -64,13 +66,17 @@ def test_robustness_run_reports_fractions_per_method(tiny):
 def test_robustness_command_line_prints_the_table(tiny, capsys, monkeypatch):
     calls = []
 
-    def run_robustness(drags, seed):  # the tiny run, not a second one
-        calls.append((drags, seed))
+    def run_robustness(drags, seed, shapes_, methods):  # the tiny run, not a second one
+        calls.append((drags, seed, shapes_, methods))
         return tiny
 
     monkeypatch.setattr(benchmark, "run_robustness", run_robustness)
     assert benchmark.main(["p2p-robustness", "--drags", "1", "--seed", "1"]) == 0
-    assert calls == [(1, 1)]
+    assert calls == [(1, 1, benchmark.ROBUST_SHAPES, benchmark.ROBUST_METHODS)]
+    # a subset, in the protocol's order whatever order it is given in
+    assert benchmark.main(["p2p-robustness", "--drags", "1", "--shapes", "snake,bar",
+                           "--methods", "asap,thickness"]) == 0
+    assert calls[-1] == (1, 0, ("bar", "snake"), ("asap", "thickness"))
     out = capsys.readouterr().out
     assert "p2p robustness: 1 random drags x 10 warm-started frames per shape (seed 1)" in out
     for method in benchmark.ROBUST_METHODS:
@@ -85,3 +91,23 @@ def test_robustness_errors(capsys):
         benchmark.run_robustness(1, shapes_=("cat",))
     with pytest.raises(ValueError, match="drags must be >= 1, got 0"):
         benchmark.run_robustness(0)
+    with pytest.raises(ValueError, match=r"methods must be a non-empty subset of \('thickness', "
+                                         r"'thickness\[inj\]', 'mls_rigid', 'mls_similarity', 'asap'\), got \['arap'\]"):
+        benchmark.run_robustness(1, methods=("arap",))
+    with pytest.raises(ValueError, match=r"methods must be a non-empty subset of .*, got \[\]"):
+        benchmark.run_robustness(1, methods=())
+    for option, value in (("--shapes", "bar,cat"), ("--methods", "arap"), ("--methods", ",")):
+        known = {"--shapes": benchmark.ROBUST_SHAPES, "--methods": benchmark.ROBUST_METHODS}[option]
+        cli_checks.usage_and_error_line(
+            capsys, benchmark.main, ["p2p-robustness", option, value], "python -m compare.benchmark",
+            re.escape(f"{option} must be a comma-separated list among {','.join(known)}, got {value!r}"))
+
+
+def test_one_shape_or_method_reproduces_its_rows(tiny):
+    """The drags of a shape do not depend on the other shapes or on the methods: the bar's
+    thickness row of a run of that method alone is the tiny run's row (the counts; times vary)."""
+    alone = benchmark.run_robustness(drags=1, seed=1, shapes_=("bar",), methods=("mls_rigid",))
+    assert list(alone["shapes"]["bar"]) == ["mls_rigid"]
+    a, b = alone["shapes"]["bar"]["mls_rigid"], tiny["shapes"]["bar"]["mls_rigid"]
+    for key in ("not_converged", "failed", "inverted_frames", "inverted_triangles"):
+        assert a[key] == b[key], key

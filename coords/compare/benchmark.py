@@ -718,14 +718,18 @@ def random_drag(cage, rng):
     return points, targets
 
 
-def run_robustness(drags: int = 20, seed: int = 0, shapes_: tuple = ROBUST_SHAPES) -> dict:
+def run_robustness(drags: int = 20, seed: int = 0, shapes_: tuple = ROBUST_SHAPES,
+                   methods: tuple = ROBUST_METHODS) -> dict:
     """The seeded random-drag protocol: per shape of ``ROBUST_SHAPES``, ``drags`` random drags
     (:func:`random_drag`) of ``ROBUST_FRAMES`` warm-started frames each (frame k at k/10 of the
     way), for every method of ``ROBUST_METHODS`` (``thickness`` at its defaults on one
     ``biharmonic_bem`` scheme per shape, ``thickness[inj]`` the same with ``injective=True``,
     ``asap`` on ``ROBUST_MESH_VERTICES`` vertices).
-    ``shapes_`` restricts the shapes (a subset of ``ROBUST_SHAPES``, in that order: the drags
-    of a shape depend on the seed and on the shapes before it).
+    ``shapes_`` and ``methods`` restrict the shapes and methods (subsets of ``ROBUST_SHAPES``
+    and ``ROBUST_METHODS``).  The drags of a shape are drawn from a generator seeded with
+    ``seed`` for that shape alone, so they depend neither on the other shapes nor on the
+    methods: a run of one shape or one method reproduces its rows of the full run, and runs
+    can be split across processes.
 
     A frame that raises NotConverged counts as such and the drag goes on from its last iterate
     (as an application would); any other error (e.g. ValueError) ends the drag and counts as
@@ -754,7 +758,9 @@ def run_robustness(drags: int = 20, seed: int = 0, shapes_: tuple = ROBUST_SHAPE
     unknown = sorted(set(shapes_) - set(ROBUST_SHAPES))
     if unknown:
         raise ValueError(f"shapes_ must be among {ROBUST_SHAPES}, got {unknown}")
-    rng = np.random.default_rng(seed)
+    unknown = sorted(set(methods) - set(ROBUST_METHODS))
+    if unknown or not methods:
+        raise ValueError(f"methods must be a non-empty subset of {ROBUST_METHODS}, got {list(methods)}")
     out = {"drags": drags, "frames": ROBUST_FRAMES, "seed": seed, "shapes": {}}
     for shape in shapes_:
         cage = packaged.load(shape)
@@ -765,9 +771,10 @@ def run_robustness(drags: int = 20, seed: int = 0, shapes_: tuple = ROBUST_SHAPE
         probes = cage.sample_interior(ROBUST_PROBES, seed=seed)
         grads = scheme(probes, derivatives=1)
         probe_gradients = np.concatenate([grads.grad_alpha, grads.grad_beta], axis=1)  # (P, 2m, 2)
+        rng = np.random.default_rng(seed)  # per shape: its drags do not depend on the others
         plans = [random_drag(cage, rng) for _ in range(drags)]
         per = {}
-        for label in ROBUST_METHODS:
+        for label in [m for m in ROBUST_METHODS if m in methods]:
             method, extra = ROBUST_VARIANTS.get(label, (label, {}))
             options = {"thickness": {"scheme": scheme}, "asap": {"vertices": ROBUST_MESH_VERTICES}}.get(method, {})
             options = {**options, **extra}
@@ -904,6 +911,11 @@ def main(argv=None) -> int:
     robust_group.add_argument("--drags", type=int, default=20,
                               help="random drags per shape (20)")
     robust_group.add_argument("--seed", type=int, default=0, help="seed of the random drags (0)")
+    robust_group.add_argument("--shapes", default=",".join(ROBUST_SHAPES),
+                              help=f"comma-separated shapes, among {','.join(ROBUST_SHAPES)} (all)")
+    robust_group.add_argument("--methods", default=",".join(ROBUST_METHODS),
+                              help=f"comma-separated methods, among {','.join(ROBUST_METHODS)} (all; "
+                                   "the drags do not depend on it)")
     setup_group = parser.add_argument_group("setup mode (also --repeat, for the flower)")
     setup_group.add_argument("--seeds", type=int, default=1,
                              help="random star-shaped 100-vertex cages, seeds 0..SEEDS-1 (1)")
@@ -913,9 +925,17 @@ def main(argv=None) -> int:
     if args.mode == "p2p-robustness":
         if args.drags < 1:
             parser.error(f"--drags must be >= 1, got {args.drags}")
+        chosen = {}
+        for name, known in (("shapes", ROBUST_SHAPES), ("methods", ROBUST_METHODS)):
+            chosen[name] = tuple(x for x in getattr(args, name).split(",") if x)
+            unknown = [x for x in chosen[name] if x not in known]
+            if unknown or not chosen[name]:
+                parser.error(f"--{name} must be a comma-separated list among {','.join(known)}, "
+                             f"got {getattr(args, name)!r}")
+        shapes_ = tuple(x for x in ROBUST_SHAPES if x in chosen["shapes"])  # the table's order
         slow_setup_warning(parser.prog, SLOW_SETUPS["p2p-robustness"])
         with beat:
-            print_robustness(run_robustness(args.drags, args.seed))
+            print_robustness(run_robustness(args.drags, args.seed, shapes_, chosen["methods"]))
         return 0
     if args.mode == "p2p":
         if args.steps < 1:
