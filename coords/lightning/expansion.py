@@ -16,12 +16,15 @@ point of it costs one Horner-like product with the leading coefficients instead 
 basis.  A box whose check fails passes its points
 on to its children.  Points on the boundary, or left in boxes too close to it or with too few
 points to repay the circle, are evaluated term by term.  Derivatives are those of the series.
+The box iteration, the Morton order and the series are shared with the BEM schemes'
+expansions (:mod:`coords.expansion`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..expansion import FINEST_LEVEL, boundary_distances, dyadic_boxes, morton_order, series
 from .basis import Basis
 
 #: Values on each box's circle (the trapezoid rule's points; the series is cut below this).
@@ -34,50 +37,14 @@ BOX_RATIO = 0.7
 #: evaluation on the circle (``eps Σ_t |c_t| |h_t|``): there they are the rounding noise of
 #: the circle values.  The series is cut where the coefficients fall to twice that noise.
 TAIL = 1e-13
-#: Finest box level (box side 2 / 2^level in the normalised cage, which lies in |z| <= 1).
-FINEST_LEVEL = 9
 #: A box is expanded only if it holds at least this many points (its circle costs about
 #: 2 · CIRCLE_POINTS evaluations of the basis).
 MIN_POINTS = 2 * CIRCLE_POINTS
 
 
-def morton_order(z: np.ndarray) -> np.ndarray:
-    """(N,) permutation that sorts normalised points z along the Z-order (Morton) curve of the
-    dyadic boxes of :func:`expanded_boxes`: every box at every level is then a run of
-    consecutive points, so that chunks of consecutive points hold whole boxes."""
-    bits = 16
-    q = [np.clip(np.floor((a + 1.0) / 2.0 * 2**bits), 0, 2**bits - 1).astype(np.uint64)
-         for a in (z.real, z.imag)]
-    key = np.zeros(len(z), dtype=np.uint64)
-    for b in range(bits):
-        for k, a in enumerate(q):  # x bits below y bits, as the box keys count (ix, iy)
-            key |= ((a >> np.uint64(b)) & np.uint64(1)) << np.uint64(2 * b + 1 - k)
-    return np.argsort(key, kind="stable")
-
-
-def complex_coefficients(X: np.ndarray) -> np.ndarray:
-    """(T, C) complex coefficients c with ``u = Re Σ_t c_t h_t`` from the (2T, C) real ones of
-    the interleaved columns ``[Re h_t, Im h_t]``: ``a Re h + b Im h = Re((a - i b) h)``."""
-    return X[0::2] - 1j * X[1::2]
-
-
-def boundary_distances(vertices: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """(N,) distance from each point z to the polygon's edges (normalised coordinates)."""
-    a = vertices[None, :]
-    e = np.roll(vertices, -1)[None, :] - a
-    w = z[:, None] - a
-    t = np.clip((w * np.conj(e)).real / np.abs(e) ** 2, 0.0, 1.0)
-    return np.abs(w - t * e).min(axis=1)
-
-
 def expanded_boxes(basis: Basis, c: np.ndarray, z: np.ndarray, batch_floats: int):
-    """Dyadic boxes of interior points with their accepted expansions, coarsest first.
-
-    At each level (box side 2 / 2^level; the normalised cage lies in |z| <= 1) the boxes that
-    hold :data:`MIN_POINTS` of the remaining points and whose half-diagonal is at most
-    :data:`BOX_RATIO` times their centre's distance to the boundary are expanded
-    (:func:`expansions`); the points of the boxes whose check passes are done, the others go
-    on to the next level.
+    """Dyadic boxes of interior points with their accepted expansions, coarsest first
+    (:func:`coords.expansion.dyadic_boxes` with :func:`expansions` as the fit).
 
     Parameters
     ----------
@@ -94,36 +61,22 @@ def expanded_boxes(basis: Basis, c: np.ndarray, z: np.ndarray, batch_floats: int
     rows, centre, radius, (sF, sG)
         (n_b,) indices into z, the box's centre and half-diagonal, and its scaled coefficients.
     """
-    vertices = basis.geometry.vertices
     per_batch = max(1, batch_floats // (CIRCLE_POINTS * 4 * c.shape[0]))
-    rest = np.arange(len(z))
-    for level in range(1, FINEST_LEVEL + 1):
-        if rest.size < MIN_POINTS:
-            return
-        side = 2.0 / 2**level
-        ix = np.floor((z[rest].real + 1.0) / side).astype(np.int64)
-        iy = np.floor((z[rest].imag + 1.0) / side).astype(np.int64)
-        keys, inverse, counts = np.unique(ix * (2**level + 1) + iy, return_inverse=True,
-                                          return_counts=True)
-        full = np.flatnonzero(counts >= MIN_POINTS)
-        if full.size == 0:
-            continue
-        kx, ky = keys[full] // (2**level + 1), keys[full] % (2**level + 1)
-        centres = -1.0 + side * (kx + 0.5) + 1j * (-1.0 + side * (ky + 0.5))
-        radius = side / np.sqrt(2.0)
-        # the box holds an inside point, so r < d puts its centre (and the disk) inside
-        near = radius <= BOX_RATIO * boundary_distances(vertices, centres)
-        full, centres = full[near], centres[near]
-        order = np.argsort(inverse, kind="stable")
-        starts = np.concatenate([[0], np.cumsum(counts)])
-        done = np.zeros(len(keys), dtype=bool)
-        for first in range(0, len(full), per_batch):
-            ks, cs = full[first:first + per_batch], centres[first:first + per_batch]
-            for k, centre, e in zip(ks, cs, expansions(basis, c, cs, radius)):
-                if e is not None:
-                    done[k] = True
-                    yield rest[order[starts[k]:starts[k + 1]]], complex(centre), radius, e
-        rest = rest[~done[inverse]]
+
+    def fit(centres, radius):
+        out = []
+        for first in range(0, len(centres), per_batch):
+            out += expansions(basis, c, centres[first:first + per_batch], radius)
+        return out
+
+    yield from dyadic_boxes(basis.geometry.vertices, z, fit, ratio=BOX_RATIO,
+                            min_points=MIN_POINTS, finest_level=FINEST_LEVEL)
+
+
+def complex_coefficients(X: np.ndarray) -> np.ndarray:
+    """(T, C) complex coefficients c with ``u = Re Σ_t c_t h_t`` from the (2T, C) real ones of
+    the interleaved columns ``[Re h_t, Im h_t]``: ``a Re h + b Im h = Re((a - i b) h)``."""
+    return X[0::2] - 1j * X[1::2]
 
 
 def expansions(basis: Basis, c: np.ndarray, centres: np.ndarray, radius: float):
@@ -161,20 +114,5 @@ def expansions(basis: Basis, c: np.ndarray, centres: np.ndarray, radius: float):
     return out
 
 
-def series(s: np.ndarray, t: np.ndarray, radius: float, order: int):
-    """A scaled series and its complex derivatives at t (|t| <= 1): list of (n, C)."""
-    k = s.shape[0]
-    powers = np.empty((len(t), k), dtype=complex)
-    powers[:, 0] = 1.0
-    if k > 1:
-        powers[:, 1:] = t[:, None]
-        np.cumprod(powers[:, 1:], axis=1, out=powers[:, 1:])
-    out = [powers @ s]
-    n = np.arange(k)
-    for d in range(1, order + 1):
-        # d-th derivative: Σ n(n-1)..(n-d+1) s_n t^(n-d) / r^d
-        falling = np.ones(k)
-        for j in range(d):
-            falling = falling * (n - j)
-        out.append((powers[:, : max(k - d, 0)] @ (falling[d:, None] * s[d:])) / radius**d)
-    return out
+__all__ = ["CIRCLE_POINTS", "BOX_RATIO", "TAIL", "FINEST_LEVEL", "MIN_POINTS", "morton_order",
+           "complex_coefficients", "boundary_distances", "expanded_boxes", "expansions", "series"]
