@@ -73,7 +73,8 @@ def boundary_distances(vertices: np.ndarray, z: np.ndarray) -> np.ndarray:
 
 
 def dyadic_boxes(vertices: np.ndarray, z: np.ndarray, fit: Callable, *, ratio: float,
-                 min_points: int, finest_level: int = FINEST_LEVEL) -> Iterator:
+                 min_points: int, finest_level: int = FINEST_LEVEL,
+                 max_points: int | None = None) -> Iterator:
     """Dyadic boxes of interior points with their accepted expansions, coarsest first.
 
     At each level (box side 2 / 2^level) the boxes that hold ``min_points`` of the remaining
@@ -95,6 +96,9 @@ def dyadic_boxes(vertices: np.ndarray, z: np.ndarray, fit: Callable, *, ratio: f
     min_points : int
         Boxes with fewer remaining points are not tried (their fit would not pay).
     finest_level : int
+    max_points : int, optional
+        Also try the boxes nearer the boundary than ``ratio`` allows that hold at most this
+        many points (for a fit that evaluates the near boundary's part directly).
 
     Yields
     ------
@@ -119,6 +123,8 @@ def dyadic_boxes(vertices: np.ndarray, z: np.ndarray, fit: Callable, *, ratio: f
         radius = side / np.sqrt(2.0)
         # the box holds an inside point, so r < d puts its centre (and the disk) inside
         near = radius <= ratio * boundary_distances(vertices, centres)
+        if max_points is not None:
+            near |= counts[full] <= max_points
         full, centres = full[near], centres[near]
         if full.size == 0:
             continue
@@ -154,14 +160,17 @@ def series(s: np.ndarray, t: np.ndarray, radius: float, order: int):
 
 # ---------------------------------------------------------------------------- real functions
 #: Points on each circle of the real-function fit (the trapezoid rule resolves modes |n| < P/2).
-CIRCLE_POINTS = 128
+CIRCLE_POINTS = 96
 #: Radius of the second circle over the box's half-diagonal (biharmonic fit): λ.  Larger λ
 #: conditions the 2 x 2 solve better (noise gain λ² / (λ² - 1) = 2.8 at 1.25) but puts the
 #: circle nearer the boundary, so the box ratio must shrink with it.
 OUTER = 1.25
 #: Boxes of the real-function fit are tried up to this r / d: the second circle then lies at
-#: 0.56 d, and the modes on it decay at least like 0.56^n, to ~1e-16 at n = P/2.
-RATIO = 0.45
+#: 0.44 d, and the modes on it decay at least like 0.44^n, to ~1e-13 over the last quarter of
+#: the resolved ones (n >= 36 at P = 96).  Measured on the 100-vertex flower (the BEM far
+#: field, 512² grid): P = 96 at 0.35 took 30% less time than P = 128 at 0.45, P = 64 at 0.25
+#: 40% more (more near sub-edges).
+RATIO = 0.35
 #: A box is tried if it holds at least this many points: its circles cost 2P term-by-term
 #: evaluations (biharmonic).
 MIN_POINTS = 4 * CIRCLE_POINTS
@@ -173,16 +182,20 @@ TAIL = 1e-12
 
 
 def circle_nodes(centres: np.ndarray, radius: float, biharmonic: bool,
-                 points: int = CIRCLE_POINTS, outer: float = OUTER) -> np.ndarray:
+                 points: int | None = None, outer: float | None = None) -> np.ndarray:
     """(B, K, P) complex nodes of the real-function fit: per box, the circle of radius r and
-    (biharmonic, K = 2) the one of radius λ r, P equispaced points each."""
+    (biharmonic, K = 2) the one of radius λ r, P equispaced points each (default
+    :data:`CIRCLE_POINTS`, λ :data:`OUTER`)."""
+    points = CIRCLE_POINTS if points is None else points
+    outer = OUTER if outer is None else outer
     unit = np.exp(2j * np.pi * np.arange(points) / points)
     radii = np.array([1.0, outer] if biharmonic else [1.0]) * radius
     return centres[:, None, None] + radii[None, :, None] * unit[None, None, :]
 
 
-def circle_coefficients(values: np.ndarray, *, outer: float = OUTER, tail: float = TAIL,
-                        scale: np.ndarray | None = None):
+def circle_coefficients(values: np.ndarray, *, outer: float | None = None,
+                        tail: float | None = None, scale: np.ndarray | None = None,
+                        rounding: np.ndarray | None = None):
     """Scaled coefficients (α_n, β_n) of real (bi)harmonic columns from their circle values,
     or None per box whose check fails (module docstring).
 
@@ -190,19 +203,25 @@ def circle_coefficients(values: np.ndarray, *, outer: float = OUTER, tail: float
     ----------
     values : (B, K, P, C) float
         Values at :func:`circle_nodes` (K = 2 biharmonic, 1 harmonic) of C columns.
-    outer : float
-        λ of the nodes.
-    tail : float
-        Acceptance threshold on the last quarter of the modes (:data:`TAIL`), on the scale
-        of the columns times ``scale``.
+    outer : float, optional
+        λ of the nodes (default :data:`OUTER`).
+    tail : float, optional
+        Acceptance threshold on the last quarter of the modes (default :data:`TAIL`), on the
+        scale of the columns times ``scale``.
     scale : (C,) float, optional
         Per-column factor applied for the check only (e.g. 1 / diameter for β columns).
+    rounding : (B,) float, optional
+        Per box, a bound of the rounding error of the values (scaled like the check): a box
+        whose tail is below it is accepted too (its coefficients there are rounding noise
+        of values that are sums of large terms).
 
     Returns
     -------
     list of ``(A, B)`` or None per box: (k, C) complex arrays with the factor 2 of the modes
     n >= 1 folded in (B None if harmonic), so that ``u = Re Σ_n (A_n + s² B_n) t^n``.
     """
+    outer = OUTER if outer is None else outer
+    tail = TAIL if tail is None else tail
     nbox, K, P, _ = values.shape
     half = P // 2  # the Nyquist mode aliases ±P/2: modes 0 .. P/2 - 1 only
     U = np.fft.rfft(values, axis=2)[:, :, :half] / P  # (B, K, half, C)
@@ -219,7 +238,7 @@ def circle_coefficients(values: np.ndarray, *, outer: float = OUTER, tail: float
     fold = np.where(np.arange(half) == 0, 1.0, 2.0)[:, None]
     out = []
     for b in range(nbox):
-        if not noise[b] <= tail:
+        if not noise[b] <= (tail if rounding is None else max(tail, rounding[b])):
             out.append(None)
             continue
         k = int(np.flatnonzero(mags[b] > 2.0 * noise[b])[-1]) + 1

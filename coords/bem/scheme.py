@@ -15,6 +15,7 @@ from ..geometry import INSIDE, N_COMPONENTS, OUTSIDE
 from ..result import Coordinates
 from ..options import Derived, Option
 from ..scheme import Scheme
+from . import farfield
 from .consistent import CORNER_MODES, TSVD_CUTOFF, ConsistentSystem
 from .system import PaperSystem, stack_components
 
@@ -170,31 +171,29 @@ class BEMScheme(Scheme):
         # the solved coefficients meet Eqs. 5-6 to rounding, an evaluated row only to rounding
         # times their size (1e-9 at small filter cut-offs): _evaluate projects it back
         self._affine = AffineProjection(self.cage, self.hermite)
+        self._farfield = (farfield.FarField(self.system, self.cage, self._affine)
+                          if formulation == "consistent" else None)
 
     def _floats_per_point(self, derivatives):
         return self.system.floats_per_point(derivatives)
 
     #: Values at interior points are taken from local expansions on dyadic boxes where those
-    #: are accurate (:meth:`__call__`, :mod:`coords.expansion`); False evaluates every point
+    #: are accurate (:meth:`__call__`, :mod:`coords.bem.farfield`); False evaluates every point
     #: term by term (the reference the expansions are tested against).
     expand_interior = True
-    #: Boxes whose circles are evaluated in one call of the term-by-term path (memory bound:
-    #: each holds 2 x CIRCLE_POINTS rows of 2m columns).
-    BOXES_PER_BATCH = 64
-    #: Largest block of points of one box whose series is evaluated at once.
-    SERIES_ROWS = 4096
 
     def __call__(self, points, derivatives: int = 0, outside: str = "raise") -> Coordinates:
-        """As :meth:`coords.Scheme.__call__`.  Values (``derivatives=0``) at points strictly
-        inside are served from local expansions on dyadic boxes clear of the boundary
-        (:mod:`coords.expansion`: the coordinate functions are (bi)harmonic there, so their
-        Fourier coefficients on two circles about the box give a short series), accepted per
-        box by the decay of the coefficients to the rounding noise of the term-by-term values;
-        every other point, and every derivative, is evaluated term by term."""
+        """As :meth:`coords.Scheme.__call__`.  With the consistent formulation, values
+        (``derivatives=0``) at points strictly inside are served, box by box, from a local
+        expansion of the far boundary plus the near boundary term by term
+        (:mod:`coords.bem.farfield`), where the expansion's coefficients decay to the rounding
+        noise of the term-by-term values; every other point, and every derivative, is
+        evaluated term by term."""
         p = points_array(points, "points")
         derivatives = integer(derivatives, "derivatives", minimum=0, maximum=2)
         choice(outside, "outside", ("raise", "nan"))
-        if derivatives != 0 or not self.expand_interior or len(p) < expansion.MIN_POINTS:
+        if (derivatives != 0 or not self.expand_interior or self._farfield is None
+                or len(p) < expansion.MIN_POINTS):
             return super().__call__(p, derivatives, outside)
         code = self.cage.classify(p)[0]
         if outside == "raise" and np.any(code == OUTSIDE):
@@ -205,36 +204,36 @@ class BEMScheme(Scheme):
         beta = np.empty((len(p), m)) if self.hermite else None
         done = np.zeros(len(p), dtype=bool)
         if inner.size >= expansion.MIN_POINTS:
+            far = self._farfield
             centre = complex(*self.cage.centroid)
-            radius = self.cage.radius  # the cage lies in |z| <= 1
-            z = ((p[inner, 0] + 1j * p[inner, 1]) - centre) / radius
-            vertices = ((self.cage.vertices[:, 0] + 1j * self.cage.vertices[:, 1]) - centre) / radius
-            # β has a length unit: its check is on β / diameter, like α's on the scale 1
-            scale = np.ones(2 * m if self.hermite else m)
-            scale[m:] = 1.0 / self.cage.diameter
+            z = ((p[inner, 0] + 1j * p[inner, 1]) - centre) / self.cage.radius
+            vertices = far.edge_a[self.system.edge_first[:-1]]  # the cage in the box frame
 
             def fit(centres, r):
-                out = []
-                for first in range(0, len(centres), self.BOXES_PER_BATCH):
-                    nodes = expansion.circle_nodes(centres[first:first + self.BOXES_PER_BATCH],
-                                                   r, self.hermite)
-                    w = centre + radius * nodes.ravel()
-                    res = super(BEMScheme, self).__call__(np.column_stack([w.real, w.imag]))
-                    cols = np.hstack([res.alpha, res.beta]) if self.hermite else res.alpha
-                    out += expansion.circle_coefficients(cols.reshape(*nodes.shape, -1), scale=scale)
+                out = [None] * len(centres)
+                # boxes whose circles are evaluated together on one thread: their kernel rows
+                # within the evaluation engine's working set
+                per = max(1, evaluation.WORKING_SET_BYTES
+                          // (8 * 2 * expansion.CIRCLE_POINTS * far.K.shape[0]))
+                groups = range(0, len(centres), per)
+
+                def work(first):
+                    part = slice(first, first + per)
+                    out[part] = far.fit(centres[part], r)
+
+                evaluation.run_chunks(work, groups)
                 return out
 
             boxes = list(expansion.dyadic_boxes(vertices, z, fit, ratio=expansion.RATIO,
-                                                min_points=expansion.MIN_POINTS))
+                                                min_points=expansion.MIN_POINTS,
+                                                max_points=farfield.MAX_POINTS))
 
             def work(b):
-                rows, c, r, coefficients = boxes[b]
-                for first in range(0, len(rows), self.SERIES_ROWS):
-                    part = rows[first:first + self.SERIES_ROWS]
-                    values = expansion.circle_series(coefficients, (z[part] - c) / r)
-                    alpha[inner[part]] = values[:, :m]
-                    if self.hermite:
-                        beta[inner[part]] = values[:, m:]
+                rows, c, r, fitted = boxes[b]
+                a_, b_ = far.values(fitted, c, r, z[rows], p[inner[rows]])
+                alpha[inner[rows]] = a_
+                if self.hermite:
+                    beta[inner[rows]] = b_
 
             evaluation.run_chunks(work, range(len(boxes)))
             for rows, *_ in boxes:

@@ -333,6 +333,63 @@ class CornerFunctions:
                                 *self._cut_arrays, *self._mode_arrays, self.biharmonic, order,
                                 out, scratch)
 
+    def subset(self, vertices) -> tuple:
+        """The functions of some vertices only, for :meth:`evaluate_subset`.
+
+        Parameters
+        ----------
+        vertices : (k,) int
+            Sorted vertex indices.
+
+        Returns
+        -------
+        (arguments, columns)
+            ``arguments`` for :meth:`evaluate_subset`; ``columns`` ((c,) int) the columns of
+            :meth:`evaluate`'s output that its c output columns are, in order.
+        """
+        vertices = np.asarray(vertices, dtype=np.int64)
+        local = np.full(self.m, -1, dtype=np.int64)
+        local[vertices] = np.arange(len(vertices))
+        step = 2 if self.biharmonic else 1
+        columns, fixed_col = [], np.full(len(vertices), -1, dtype=np.int64)
+        for k, i in enumerate(vertices):
+            if self._fixed_col[i] >= 0:
+                fixed_col[k] = len(columns)
+                columns += list(range(self._fixed_col[i], self._fixed_col[i] + step))
+        mv, lam, ca, cb, col_re, col_im, n_complex = self._mode_arrays
+        keep = np.flatnonzero(local[mv] >= 0)  # keeps the complex-first order
+        remap = {}
+        for c in np.concatenate([col_re[keep], col_im[keep]]):
+            if c >= 0 and c not in remap:
+                remap[int(c)] = None
+        for c in sorted(remap):
+            remap[c] = len(columns)
+            columns.append(c)
+        new_re = np.array([remap[int(c)] for c in col_re[keep]], dtype=np.int64)
+        new_im = np.array([remap[int(c)] if c >= 0 else -1 for c in col_im[keep]], dtype=np.int64)
+        starts, pts, direction, turns = self._cut_arrays
+        new_pts = [pts[starts[i]:starts[i + 1]] for i in vertices]
+        new_starts = np.cumsum([0] + [len(p) for p in new_pts]).astype(np.int64)
+        arguments = (
+            np.ascontiguousarray(self.origin[vertices]), np.ascontiguousarray(self.tangent[vertices]),
+            np.ascontiguousarray(self.normal[vertices]), self.theta[vertices], fixed_col,
+            new_starts, np.ascontiguousarray(np.vstack(new_pts), dtype=float),
+            direction[vertices], turns[vertices],
+            local[mv[keep]], lam[keep], ca[keep], cb[keep], new_re, new_im,
+            int(np.count_nonzero(keep < n_complex)),
+        )
+        return arguments, np.array(columns, dtype=np.int64)
+
+    def evaluate_subset(self, arguments, columns: int, points) -> np.ndarray:
+        """(N, columns) values of the functions of :meth:`subset` (``arguments``, and the
+        length of its ``columns``) at points, none of them at a vertex."""
+        points = np.ascontiguousarray(points, dtype=float)
+        n = len(points)
+        out = np.empty((1, n, columns))
+        scratch = corner_scratch(n, len(arguments[0]), len(arguments[10]))
+        return corner_functions(points, np.full(n, -1, dtype=np.int64), *arguments,
+                                self.biharmonic, 0, out, scratch)[0]
+
     def column_vertices(self):
         """(n_fixed + n_modes,) vertex each function belongs to."""
         fixed = np.repeat(self.fixed_vertices, 2 if self.biharmonic else 1)
