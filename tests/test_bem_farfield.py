@@ -1,0 +1,179 @@
+"""Values of the BEM schemes from local expansions on boxes (coords.bem.farfield, coords.expansion)
+against the term-by-term evaluation, and the shared two-circle fit on its own."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import coords
+from coords import expansion, shapes
+from coords.bem import farfield
+from coords.compare.benchmark import grid_points, random_star_cage
+
+EPS = np.finfo(float).eps
+
+
+def _served(monkeypatch):
+    """Count the rows FarField.values serves (a wrapper around the real method)."""
+    count = {"rows": 0}
+    original = farfield.FarField.values
+
+    def values(self, fitted, centre, radius, z, points):
+        count["rows"] += len(z)
+        return original(self, fitted, centre, radius, z, points)
+
+    monkeypatch.setattr(farfield.FarField, "values", values)
+    return count
+
+
+def _direct(scheme, points, **kwargs):
+    scheme.expand_interior = False
+    try:
+        return scheme(points, **kwargs)
+    finally:
+        scheme.expand_interior = True
+
+
+def _self_noise(scheme, points):
+    """Largest change of the term-by-term α, β / diameter when the points move by one ulp
+    (relative): the rounding of the term-by-term sums themselves."""
+    base = _direct(scheme, points)
+    worst = 0.0
+    for factor in (1 + 2 * EPS, 1 - 2 * EPS):
+        moved = _direct(scheme, points * factor)
+        worst = max(worst, np.abs(moved.alpha - base.alpha).max())
+        if base.beta is not None:
+            worst = max(worst, np.abs(moved.beta - base.beta).max() / scheme.cage.diameter)
+    return worst
+
+
+CAGES = {
+    "flower32": lambda: shapes.flower(32),
+    "comb": lambda: shapes.builtin.vertices("comb"),
+    "random star 24": lambda: random_star_cage(24, 3),
+    "random simple 12": lambda: shapes.random.first_well_shaped(5, 12),
+}
+
+
+@pytest.mark.parametrize("name", list(CAGES))
+@pytest.mark.parametrize("scheme_name", ["biharmonic_bem", "harmonic_bem"])
+def test_expanded_values_agree_with_term_by_term(name, scheme_name, monkeypatch):
+    """On a 160 x 160 grid (every point strictly inside), the values served from the
+    expansions agree with the term-by-term ones to the rounding of the term-by-term sums
+    (measured by moving the points one ulp: 1e-12 on the flower, 1e-10 on random cages whose
+    sums cancel more), in α and β / diameter; at least a fifth of the points are served (else
+    the comparison would test little)."""
+    cage = coords.Cage(CAGES[name]())
+    scheme = coords.make(scheme_name, cage)
+    points = grid_points(cage, 160)
+    count = _served(monkeypatch)
+    fast = scheme(points)
+    ref = _direct(scheme, points)
+    assert count["rows"] >= 0.2 * len(points)
+    diff = np.abs(fast.alpha - ref.alpha).max()
+    if scheme.hermite:
+        diff = max(diff, np.abs(fast.beta - ref.beta).max() / cage.diameter)
+    worst = np.argsort(np.abs(fast.alpha - ref.alpha).max(axis=1))[-400:]
+    noise = _self_noise(scheme, points[worst])
+    assert diff <= max(2e-12, 3.0 * noise), (diff, noise)
+    # the exact promises hold on the served rows as on the others
+    assert np.abs(fast.alpha.sum(axis=1) - 1).max() < 1e-12
+    recon = fast.alpha @ cage.vertices + (0 if fast.beta is None else fast.beta @ cage.normals)
+    assert np.abs(recon - points).max() < 1e-12 * cage.diameter
+
+
+def test_boundary_points_and_derivatives_are_term_by_term(monkeypatch):
+    """Points on the boundary (here edge midpoints and vertices, mixed with many interior
+    ones) and every derivative request go the term-by-term path: identical to it."""
+    cage = coords.Cage(shapes.flower(32))
+    scheme = coords.make("biharmonic_bem", cage)
+    inner = grid_points(cage, 200)
+    boundary = np.vstack([cage.vertices, cage.vertices + 0.5 * cage.edges])
+    points = np.vstack([inner, boundary])
+    count = _served(monkeypatch)
+    fast = scheme(points)
+    assert count["rows"] > 0
+    ref = _direct(scheme, boundary)
+    np.testing.assert_array_equal(fast.alpha[len(inner):], ref.alpha)
+    np.testing.assert_array_equal(fast.beta[len(inner):], ref.beta)
+    served = count["rows"]
+    d1 = scheme(inner, derivatives=1)
+    assert count["rows"] == served  # no expansion for derivatives
+    ref1 = _direct(scheme, inner, derivatives=1)
+    for key in ("alpha", "beta", "grad_alpha", "grad_beta"):
+        np.testing.assert_array_equal(getattr(d1, key), getattr(ref1, key))
+
+
+def test_outside_points(monkeypatch):
+    """outside='nan' gives NaN rows there and expansions inside; outside='raise' refuses
+    with the term-by-term path's message."""
+    cage = coords.Cage(shapes.flower(32))
+    scheme = coords.make("biharmonic_bem", cage)
+    inner = grid_points(cage, 200)
+    points = np.vstack([inner, [[10.0, 10.0]]])
+    count = _served(monkeypatch)
+    res = scheme(points, outside="nan")
+    assert count["rows"] > 0
+    assert np.isnan(res.alpha[-1]).all() and not res.inside[-1]
+    assert np.isfinite(res.alpha[:-1]).all()
+    with pytest.raises(ValueError, match="outside the cage.*row 1024.*outside='nan'"):
+        scheme(np.vstack([inner[:1024], [[10.0, 10.0]]]))
+
+
+def test_box_near_the_boundary_falls_back():
+    """A box straddling the comb's teeth has more near sub-edges than NEAR_FRACTION allows:
+    no expansion (its points are evaluated term by term); a box in the comb's spine, clear
+    of its teeth, gets one whose near field is small."""
+    cage = coords.Cage(shapes.builtin.vertices("comb"))
+    scheme = coords.make("biharmonic_bem", cage)
+    far = scheme._farfield
+    # the whole comb in one box: every sub-edge near
+    assert far.near(0j, 1.0) is None
+    assert far.fit(np.array([0j]), 1.0) == [None]
+    z = far.edge_a[0]  # a cage vertex, in the box frame
+    rows, runs, verts = far.near(z, 1e-3)
+    assert 0 in verts and len(rows) > 0  # its own corner functions and sub-edges are near
+    assert len(rows) < 0.05 * far.K.shape[0]
+
+
+def test_circle_fit_reproduces_biharmonic_and_rejects_singular():
+    """The two-circle fit of coords.expansion on known functions: a biharmonic one
+    (|z|² Re z³ + Re e^z + x) is reproduced to 1e-14 inside the box; one with a singularity
+    just outside the second circle (Re 1/(z - z0), |z0| = 1.3 r) fails the tail check."""
+    rng = np.random.default_rng(0)
+    centre, radius = 0.1 + 0.2j, 0.3
+    nodes = expansion.circle_nodes(np.array([centre]), radius, True)
+
+    def smooth(z):
+        return (np.abs(z) ** 2 * (z**3).real + np.exp(z).real + z.real)[..., None]
+
+    def singular(z):
+        return (1.0 / (z - centre - 1.3 * radius)).real[..., None]
+
+    (fit,) = expansion.circle_coefficients(smooth(nodes))
+    assert fit is not None
+    t = (rng.uniform(-1, 1, 200) + 1j * rng.uniform(-1, 1, 200)) / np.sqrt(2)
+    got = expansion.circle_series(fit, t)
+    assert np.abs(got - smooth(centre + radius * t)).max() < 1e-14
+    assert expansion.circle_coefficients(singular(nodes)) == [None]
+    # harmonic: one circle
+    h_nodes = expansion.circle_nodes(np.array([centre]), radius, False)
+    (h_fit,) = expansion.circle_coefficients(np.exp(h_nodes).real[..., None])
+    assert h_fit[1] is None
+    assert np.abs(expansion.circle_series(h_fit, t)[:, 0] - np.exp(centre + radius * t).real).max() < 1e-14
+
+
+def test_corner_function_subset_matches_full():
+    """CornerFunctions.subset/evaluate_subset give exactly the full evaluation's columns of
+    the chosen vertices (the near field of a box uses them)."""
+    cage = coords.Cage(random_star_cage(24, 3))
+    corners = coords.make("biharmonic_bem", cage).system.corners
+    points = np.random.default_rng(1).uniform(-0.1, 0.1, (40, 2))
+    full = corners.evaluate(points, 0)[0]
+    for vertices in ([0, 5, 6, 23], [23], list(range(cage.m))):
+        arguments, columns = corners.subset(vertices)
+        assert set(corners.column_vertices()[columns]) <= set(vertices)
+        assert len(columns) == np.isin(corners.column_vertices(), vertices).sum()
+        np.testing.assert_array_equal(corners.evaluate_subset(arguments, len(columns), points),
+                                      full[:, columns])
