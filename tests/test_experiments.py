@@ -298,7 +298,7 @@ def test_benchmark_main_prints_the_run_it_made(capsys, monkeypatch):
     [(args, r)] = made
     assert args == (40, 20, 1, "paper")
     lines = capsys.readouterr().out.strip().splitlines()
-    assert len(lines) == 7
+    assert len(lines) == 8
     assert lines[0].startswith(f"{r['points']} interior points of a 40x40 grid, 20-vertex cage, "
                                f"formulation 'paper' ({r['sub_edges']} sub-edges)")
     for line, key in zip(lines[1:5], ("igl_mvc", "mean_value", "biharmonic_bem_precompute",
@@ -306,6 +306,27 @@ def test_benchmark_main_prints_the_run_it_made(capsys, monkeypatch):
         assert line.endswith(f"{r[key]:8.3f} s"), (line, key)
     assert f"/ igl.mvc = {r['ratio_bem_over_mvc']:.2f}" in lines[5]
     assert f"igl.mvc / mean_value                  = {r['ratio_mvc_over_mean_value']:.1f}" in lines[6]
+    assert lines[7].endswith(f"{r['biharmonic_bem_term_by_term']:8.3f} s")
+
+
+def test_benchmark_random_cages_on_a_small_grid(capsys):
+    """run_random on small random cages: a row per family and seed with its timings and
+    ratios, the worst ratio per family over the seeds, and the printed table."""
+    from coords.compare import benchmark
+
+    r = benchmark.run_random(grid=40, vertices=8, seeds=2, repeat=1)
+    assert [row["label"] for row in r["rows"]] == ["random star 0", "random star 1",
+                                                   "random simple 0", "random simple 1"]
+    for row in r["rows"]:
+        assert row["vertices"] == 8 and row["points"] > 100
+        assert row["ratio"] == (row["setup"] + row["evaluate"]) / row["igl_mvc"]
+        assert row["ratio_evaluate"] == row["evaluate"] / row["igl_mvc"]
+    for family in benchmark.RANDOM_CAGES:
+        assert r["worst"][family]["ratio"] == max(row["ratio"] for row in r["rows"]
+                                                  if row["family"] == family)
+    benchmark.print_random(r)
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) == 2 + 4 + 2 and out[-1].startswith("  worst random simple: evaluate / igl.mvc = ")
 
 
 def test_benchmark_command_line_documents_its_options(capsys):
@@ -325,6 +346,8 @@ def test_benchmark_command_line_documents_its_options(capsys):
     (["--repeat", "0"], r"--repeat must be >= 1, got 0"),
     (["--grid", "0"], r"--grid must be >= 2, got 0"),
     (["--grid", "2"], r"--grid: a 2x2 grid has no point inside the cage; use a larger grid"),
+    (["--random-seeds", "-1"], r"--random-seeds must be >= 0, got -1"),
+    (["--random-seeds", "1", "--random-vertices", "2"], r"--random-vertices must be >= 3, got 2"),
 ])
 def test_benchmark_sizes_that_time_nothing_are_one_error_line(capsys, monkeypatch, argv, message):
     """Refused before any timing (``run`` is never called): exit status 2, the usage and one
@@ -333,7 +356,15 @@ def test_benchmark_sizes_that_time_nothing_are_one_error_line(capsys, monkeypatc
 
     real = benchmark.run
     monkeypatch.setattr(benchmark, "run", lambda *args: pytest.fail("timed despite the error"))
+    real_random = benchmark.run_random
+    monkeypatch.setattr(benchmark, "run_random", lambda *args: pytest.fail("timed despite the error"))
     cli_checks.usage_and_error_line(capsys, benchmark.main, argv, "python -m compare.benchmark", message)
+    if argv[0] == "--random-seeds":  # run_random's own refusals (seeds 0 means no random cages there)
+        with pytest.raises(ValueError, match="seeds must be >= 1, got 0"):
+            real_random(seeds=0)
+        with pytest.raises(ValueError, match="vertices must be >= 3, got 2"):
+            real_random(vertices=2)
+        return
     keyword = {"--vertices": "vertices", "--repeat": "repeat", "--grid": "grid"}[argv[0]]
     with pytest.raises(ValueError, match=message.removeprefix("--")):
         real(**{keyword: int(argv[1])})

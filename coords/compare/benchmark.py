@@ -2,6 +2,7 @@
 deformation frames (mode ``frame``), or the point-to-point drag of the giraffe (mode ``p2p``).
 
     python -m compare.benchmark [bem] [--grid 512] [--vertices 100] [--repeat 3] [--formulation consistent]
+                                [--random-seeds 0] [--random-vertices 100]
     python -m compare.benchmark frame [--grid 512] [--vertices 100] [--frames 50] [--recompute 1]
     python -m compare.benchmark p2p [--steps 20] [--arap-vertices 5000] [--first K]
     python -m compare.benchmark p2p-robustness [--drags 20] [--seed 0]
@@ -9,8 +10,12 @@ deformation frames (mode ``frame``), or the point-to-point drag of the giraffe (
     python -m compare.benchmark setup [--repeat 3] [--seeds 1]
 
 ``bem``: prints wall times (best of ``--repeat``) and the ratios set as targets:
-``biharmonic_bem`` precompute + evaluation <= igl.mvc, and ``mean_value`` >= 5x faster than
-igl.mvc.  Kernels are compiled (and cached) before timing.  igl.mvc runs on one core; our
+``biharmonic_bem`` precompute + evaluation <= 0.5 x igl.mvc (:data:`BEM_TARGET`), and
+``mean_value`` >= 5x faster than igl.mvc; and the evaluation term by term (without the box
+expansions of :mod:`coords.bem.farfield`), for comparison.  ``--random-seeds K`` adds seeded
+random star-shaped and random simple cages of ``--random-vertices`` vertices
+(:func:`run_random`): per cage the set-up, the evaluation and igl.mvc, their ratios and the
+worst over the seeds.  Kernels are compiled (and cached) before timing.  igl.mvc runs on one core; our
 evaluation uses all of them (``coords.evaluation.NUM_THREADS``), so the ratio depends on the
 machine and on its load: run it on an idle machine.
 
@@ -141,15 +146,98 @@ def run(grid: int = 512, vertices: int = 100, repeat: int = 3, formulation: str 
     t_pre = _best(lambda: coords.make("biharmonic_bem", cage, **options), repeat)
     scheme = coords.make("biharmonic_bem", cage, **options)
     t_eval = _best(lambda: scheme(points), repeat)
+    t_direct = _best(lambda: _term_by_term(scheme, points), repeat)
     system = scheme.system
     return {
         "points": len(points), "vertices": vertices, "formulation": formulation,
         "sub_edges": system.n, "threads": coords.evaluation.NUM_THREADS, "cores": os.cpu_count(),
         "igl_mvc": t_mvc, "mean_value": t_mv,
         "biharmonic_bem_precompute": t_pre, "biharmonic_bem_evaluate": t_eval,
+        "biharmonic_bem_term_by_term": t_direct,
         "ratio_bem_over_mvc": (t_pre + t_eval) / t_mvc,
         "ratio_mvc_over_mean_value": t_mvc / t_mv,
     }
+
+
+def _term_by_term(scheme, points):
+    """``scheme(points)`` with every point evaluated term by term (no box expansions: the
+    evaluation before :mod:`coords.bem.farfield`)."""
+    scheme.expand_interior = False
+    try:
+        return scheme(points)
+    finally:
+        scheme.expand_interior = True
+
+
+#: Target of (set-up + evaluation) / igl.mvc on the grid of a 100-vertex cage (issue 18).
+BEM_TARGET = 0.5
+#: The random cage families of the bem mode: label -> vertices(m, seed).
+RANDOM_CAGES = {
+    "random star": lambda m, seed: random_star_cage(m, seed),
+    "random simple": lambda m, seed: shapes.random.random_simple_polygon(np.random.default_rng(seed), m),
+}
+
+
+def run_random(grid: int = 512, vertices: int = 100, seeds: int = 3, repeat: int = 1) -> dict:
+    """``biharmonic_bem`` (defaults) on seeded random cages (:data:`RANDOM_CAGES`, seeds
+    0 .. seeds-1) against igl.mvc on the interior points of each cage's grid: the set-up (once),
+    the evaluation (best of ``repeat``, and once term by term) and igl.mvc (best of ``repeat``).
+
+    Returns
+    -------
+    dict
+        ``rows``: per cage ``label``, ``vertices``, ``sub_edges``, ``points``, ``setup``,
+        ``evaluate``, ``term_by_term``, ``igl_mvc`` (s), ``ratio_evaluate`` (evaluate / igl.mvc)
+        and ``ratio`` ((setup + evaluate) / igl.mvc); ``worst``: per family the largest
+        ``ratio_evaluate`` and ``ratio`` over its seeds.
+
+    Raises
+    ------
+    ValueError, TypeError
+        ``grid`` < 2, ``vertices`` < 3, ``seeds`` < 1 or ``repeat`` < 1.
+    """
+    import igl
+
+    integer(grid, "grid", minimum=2)
+    integer(vertices, "vertices", minimum=3)
+    integer(seeds, "seeds", minimum=1)
+    integer(repeat, "repeat", minimum=1)
+    square = coords.Cage(shapes.square())
+    coords.make("biharmonic_bem", square)(grid_points(square, 64))  # compile outside the timing
+    rows = []
+    for label, make_vertices in RANDOM_CAGES.items():
+        for seed in range(seeds):
+            cage = coords.Cage(make_vertices(vertices, seed))
+            points = grid_points(cage, grid)
+            V = np.ascontiguousarray(cage.vertices)
+            t_mvc = _best(lambda: igl.mvc(points, V), repeat)
+            scheme, t_setup = _timed(lambda: coords.make("biharmonic_bem", cage))
+            t_eval = _best(lambda: scheme(points), repeat)
+            t_direct = _timed(lambda: _term_by_term(scheme, points))[1]
+            rows.append({"label": f"{label} {seed}", "family": label, "vertices": cage.m,
+                         "sub_edges": scheme.system.n, "points": len(points), "setup": t_setup,
+                         "evaluate": t_eval, "term_by_term": t_direct, "igl_mvc": t_mvc,
+                         "ratio_evaluate": t_eval / t_mvc, "ratio": (t_setup + t_eval) / t_mvc})
+            del scheme
+    worst = {label: {key: max(r[key] for r in rows if r["family"] == label)
+                     for key in ("ratio_evaluate", "ratio")} for label in RANDOM_CAGES}
+    return {"grid": grid, "threads": coords.evaluation.NUM_THREADS, "cores": os.cpu_count(),
+            "rows": rows, "worst": worst}
+
+
+def print_random(r: dict) -> None:
+    """The random cages' table, their worst ratios and the target."""
+    print(f"biharmonic_bem on random cages, interior points of a {r['grid']}x{r['grid']} grid each, "
+          f"{r['threads']} threads on {r['cores']} cores; set-up once, evaluate best of --repeat")
+    print(f"  {'cage':<17}{'vertices':>9}{'sub-edges':>10}{'points':>8}{'set-up':>9}{'evaluate':>10}"
+          f"{'term-by-term':>13}{'igl.mvc':>9}{'eval/mvc':>10}{'(set-up+eval)/mvc':>19}")
+    for row in r["rows"]:
+        print(f"  {row['label']:<17}{row['vertices']:9d}{row['sub_edges']:10d}{row['points']:8d}"
+              f"{row['setup']:9.2f}{row['evaluate']:10.2f}{row['term_by_term']:13.2f}"
+              f"{row['igl_mvc']:9.2f}{row['ratio_evaluate']:10.2f}{row['ratio']:19.2f}")
+    for label, worst in r["worst"].items():
+        print(f"  worst {label}: evaluate / igl.mvc = {worst['ratio_evaluate']:.2f}, "
+              f"(set-up + evaluate) / igl.mvc = {worst['ratio']:.2f}   (target <= {BEM_TARGET:g})")
 
 
 #: The lightning schemes the ``lightning`` mode times.
@@ -887,6 +975,12 @@ def main(argv=None) -> int:
                            help="timings per measurement; the best is reported (3)")
     bem_group.add_argument("--formulation", choices=("consistent", "paper"), default="consistent",
                            help="biharmonic_bem formulation (consistent)")
+    bem_group.add_argument("--random-seeds", type=int, default=0,
+                           help="also time random star-shaped and random simple cages, seeds "
+                                "0..RANDOM_SEEDS-1 each (0: the flower only); their set-up "
+                                "takes minutes at 100 vertices")
+    bem_group.add_argument("--random-vertices", type=int, default=100,
+                           help="vertices of the random cages (100)")
     frame_group = parser.add_argument_group("frame mode (also --grid, --vertices)")
     frame_group.add_argument("--frames", type=int, default=50,
                              help="random target cages timed with the cached maps (50)")
@@ -947,6 +1041,10 @@ def main(argv=None) -> int:
         bem_setup(args.grid, args.vertices, args.repeat)
     except ValueError as exc:
         parser.error(f"--{exc}")
+    for name, value, low in (("random-seeds", args.random_seeds, 0),
+                             ("random-vertices", args.random_vertices, 3)):
+        if value < low:
+            parser.error(f"--{name} must be >= {low}, got {value}")
     if args.mode == "lightning":
         with beat:
             print_lightning(run_lightning(args.grid, args.vertices, args.repeat))
@@ -960,8 +1058,12 @@ def main(argv=None) -> int:
     print(f"  mean_value                    {r['mean_value']:8.3f} s")
     print(f"  biharmonic_bem precompute     {r['biharmonic_bem_precompute']:8.3f} s")
     print(f"  biharmonic_bem evaluate       {r['biharmonic_bem_evaluate']:8.3f} s")
-    print(f"  (bem precompute + evaluate) / igl.mvc = {r['ratio_bem_over_mvc']:.2f}   (target <= 1)")
+    print(f"  (bem precompute + evaluate) / igl.mvc = {r['ratio_bem_over_mvc']:.2f}   (target <= {BEM_TARGET:g})")
     print(f"  igl.mvc / mean_value                  = {r['ratio_mvc_over_mean_value']:.1f}   (target >= 5)")
+    print(f"  biharmonic_bem evaluate term by term (no box expansions) {r['biharmonic_bem_term_by_term']:8.3f} s")
+    if args.random_seeds:
+        with beat:
+            print_random(run_random(args.grid, args.random_vertices, args.random_seeds, args.repeat))
     return 0
 
 
