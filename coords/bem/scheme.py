@@ -181,6 +181,8 @@ class BEMScheme(Scheme):
     #: are accurate (:meth:`__call__`, :mod:`coords.bem.farfield`); False evaluates every point
     #: term by term (the reference the expansions are tested against).
     expand_interior = True
+    #: Largest block of a box's points evaluated at once (its series and near field).
+    SERIES_ROWS = 4096
 
     def __call__(self, points, derivatives: int = 0, outside: str = "raise") -> Coordinates:
         """As :meth:`coords.Scheme.__call__`.  With the consistent formulation, values
@@ -192,8 +194,8 @@ class BEMScheme(Scheme):
         p = points_array(points, "points")
         derivatives = integer(derivatives, "derivatives", minimum=0, maximum=2)
         choice(outside, "outside", ("raise", "nan"))
-        if (derivatives != 0 or not self.expand_interior or self._farfield is None
-                or len(p) < expansion.MIN_POINTS):
+        if (derivatives != 0 or not self.expand_interior or not self.project_rows
+                or self._farfield is None or len(p) < expansion.MIN_POINTS):
             return super().__call__(p, derivatives, outside)
         code = self.cage.classify(p)[0]
         if outside == "raise" and np.any(code == OUTSIDE):
@@ -229,11 +231,13 @@ class BEMScheme(Scheme):
                                                 max_points=farfield.MAX_POINTS))
 
             def work(b):
-                rows, c, r, fitted = boxes[b]
-                a_, b_ = far.values(fitted, c, r, z[rows], p[inner[rows]])
-                alpha[inner[rows]] = a_
-                if self.hermite:
-                    beta[inner[rows]] = b_
+                rows_b, c, r, fitted = boxes[b]
+                for first in range(0, len(rows_b), self.SERIES_ROWS):  # bounded memory
+                    rows = rows_b[first:first + self.SERIES_ROWS]
+                    a_, b_ = far.values(fitted, c, r, z[rows], p[inner[rows]])
+                    alpha[inner[rows]] = a_
+                    if self.hermite:
+                        beta[inner[rows]] = b_
 
             evaluation.run_chunks(work, range(len(boxes)))
             for rows, *_ in boxes:

@@ -102,6 +102,23 @@ def _best(fn, repeat):
     return min(times)
 
 
+def _best_output(fn, repeat):
+    """(the last output of fn(), the best wall time of ``repeat`` calls)."""
+    times = []
+    for _ in range(repeat):
+        out, seconds = _timed(fn)
+        times.append(seconds)
+    return out, min(times)
+
+
+def _largest_change(a, b, diameter: float) -> float:
+    """Largest |Δα| and |Δβ| / diameter between two evaluations of the same points."""
+    change = float(np.abs(a.alpha - b.alpha).max())
+    if a.beta is not None:
+        change = max(change, float(np.abs(a.beta - b.beta).max()) / diameter)
+    return change
+
+
 def bem_setup(grid: int, vertices: int, repeat: int) -> tuple[coords.Cage, np.ndarray]:
     """The cage and grid points of the bem benchmark, after checking its sizes.
 
@@ -145,8 +162,8 @@ def run(grid: int = 512, vertices: int = 100, repeat: int = 3, formulation: str 
     t_mv = _best(lambda: coords.make("mean_value", cage)(points), repeat)
     t_pre = _best(lambda: coords.make("biharmonic_bem", cage, **options), repeat)
     scheme = coords.make("biharmonic_bem", cage, **options)
-    t_eval = _best(lambda: scheme(points), repeat)
-    t_direct = _best(lambda: _term_by_term(scheme, points), repeat)
+    fast, t_eval = _best_output(lambda: scheme(points), repeat)
+    direct, t_direct = _best_output(lambda: _term_by_term(scheme, points), repeat)
     system = scheme.system
     return {
         "points": len(points), "vertices": vertices, "formulation": formulation,
@@ -154,6 +171,7 @@ def run(grid: int = 512, vertices: int = 100, repeat: int = 3, formulation: str 
         "igl_mvc": t_mvc, "mean_value": t_mv,
         "biharmonic_bem_precompute": t_pre, "biharmonic_bem_evaluate": t_eval,
         "biharmonic_bem_term_by_term": t_direct,
+        "expanded_vs_term_by_term": _largest_change(fast, direct, cage.diameter),
         "ratio_bem_over_mvc": (t_pre + t_eval) / t_mvc,
         "ratio_mvc_over_mean_value": t_mvc / t_mv,
     }
@@ -188,7 +206,8 @@ def run_random(grid: int = 512, vertices: int = 100, seeds: int = 3, repeat: int
     dict
         ``rows``: per cage ``label``, ``vertices``, ``sub_edges``, ``points``, ``setup``,
         ``evaluate``, ``term_by_term``, ``igl_mvc`` (s), ``ratio_evaluate`` (evaluate / igl.mvc)
-        and ``ratio`` ((setup + evaluate) / igl.mvc); ``worst``: per family the largest
+        and ``ratio`` ((setup + evaluate) / igl.mvc), ``change`` (largest |Δα|, |Δβ| / diameter
+        between the expanded and the term-by-term values); ``worst``: per family the largest
         ``ratio_evaluate`` and ``ratio`` over its seeds.
 
     Raises
@@ -212,13 +231,14 @@ def run_random(grid: int = 512, vertices: int = 100, seeds: int = 3, repeat: int
             V = np.ascontiguousarray(cage.vertices)
             t_mvc = _best(lambda: igl.mvc(points, V), repeat)
             scheme, t_setup = _timed(lambda: coords.make("biharmonic_bem", cage))
-            t_eval = _best(lambda: scheme(points), repeat)
-            t_direct = _timed(lambda: _term_by_term(scheme, points))[1]
+            fast, t_eval = _best_output(lambda: scheme(points), repeat)
+            direct, t_direct = _timed(lambda: _term_by_term(scheme, points))
             rows.append({"label": f"{label} {seed}", "family": label, "vertices": cage.m,
                          "sub_edges": scheme.system.n, "points": len(points), "setup": t_setup,
                          "evaluate": t_eval, "term_by_term": t_direct, "igl_mvc": t_mvc,
-                         "ratio_evaluate": t_eval / t_mvc, "ratio": (t_setup + t_eval) / t_mvc})
-            del scheme
+                         "ratio_evaluate": t_eval / t_mvc, "ratio": (t_setup + t_eval) / t_mvc,
+                         "change": _largest_change(fast, direct, cage.diameter)})
+            del scheme, fast, direct
     worst = {label: {key: max(r[key] for r in rows if r["family"] == label)
                      for key in ("ratio_evaluate", "ratio")} for label in RANDOM_CAGES}
     return {"grid": grid, "threads": coords.evaluation.NUM_THREADS, "cores": os.cpu_count(),
@@ -230,11 +250,13 @@ def print_random(r: dict) -> None:
     print(f"biharmonic_bem on random cages, interior points of a {r['grid']}x{r['grid']} grid each, "
           f"{r['threads']} threads on {r['cores']} cores; set-up once, evaluate best of --repeat")
     print(f"  {'cage':<17}{'vertices':>9}{'sub-edges':>10}{'points':>8}{'set-up':>9}{'evaluate':>10}"
-          f"{'term-by-term':>13}{'igl.mvc':>9}{'eval/mvc':>10}{'(set-up+eval)/mvc':>19}")
+          f"{'term-by-term':>13}{'igl.mvc':>9}{'eval/mvc':>10}{'(set-up+eval)/mvc':>19}{'change':>9}")
     for row in r["rows"]:
         print(f"  {row['label']:<17}{row['vertices']:9d}{row['sub_edges']:10d}{row['points']:8d}"
               f"{row['setup']:9.2f}{row['evaluate']:10.2f}{row['term_by_term']:13.2f}"
-              f"{row['igl_mvc']:9.2f}{row['ratio_evaluate']:10.2f}{row['ratio']:19.2f}")
+              f"{row['igl_mvc']:9.2f}{row['ratio_evaluate']:10.2f}{row['ratio']:19.2f}"
+              f"{row['change']:9.1e}")
+    print("  (seconds; change: largest |Δα|, |Δβ| / diameter, expanded against term by term)")
     for label, worst in r["worst"].items():
         print(f"  worst {label}: evaluate / igl.mvc = {worst['ratio_evaluate']:.2f}, "
               f"(set-up + evaluate) / igl.mvc = {worst['ratio']:.2f}   (target <= {BEM_TARGET:g})")
@@ -1060,7 +1082,8 @@ def main(argv=None) -> int:
     print(f"  biharmonic_bem evaluate       {r['biharmonic_bem_evaluate']:8.3f} s")
     print(f"  (bem precompute + evaluate) / igl.mvc = {r['ratio_bem_over_mvc']:.2f}   (target <= {BEM_TARGET:g})")
     print(f"  igl.mvc / mean_value                  = {r['ratio_mvc_over_mean_value']:.1f}   (target >= 5)")
-    print(f"  biharmonic_bem evaluate term by term (no box expansions) {r['biharmonic_bem_term_by_term']:8.3f} s")
+    print(f"  biharmonic_bem evaluate term by term (no box expansions) {r['biharmonic_bem_term_by_term']:8.3f} s; "
+          f"largest |Δα|, |Δβ| / diameter from the expanded values {r['expanded_vs_term_by_term']:.1e}")
     if args.random_seeds:
         with beat:
             print_random(run_random(args.grid, args.random_vertices, args.random_seeds, args.repeat))
