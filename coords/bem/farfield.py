@@ -32,8 +32,11 @@ from .kernels import KernelGeometry, evaluate_basis, value_scratch
 NEAR_FRACTION = 0.25
 #: Boxes that hold at most this many points are tried even when the boundary is nearer than
 #: the far-field radius (their near field is then evaluated term by term); larger ones only
-#: when clear of the boundary (they are split otherwise).
-MAX_POINTS = 2048
+#: when clear of the boundary (they are split otherwise).  On the 512² grids of the 100-vertex
+#: flower and a random 40-vertex star (CPU time, one thread, best of 3 interleaved runs, shared
+#: machine) 4096 took 1.61 s and 1.92 s, 2048 2.09 s and 2.54 s, 1024 3.79 s and 2.96 s, 8192
+#: 2.22 s and 2.20 s.
+MAX_POINTS = 4096
 #: Length of the segment standing in for each branch cut's final ray (the normalised cage lies
 #: in |z| <= 1, every disk of a box within |z| <= 4).
 RAY_LENGTH = 8.0
