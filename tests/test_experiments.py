@@ -310,6 +310,18 @@ def test_benchmark_main_prints_the_run_it_made(capsys, monkeypatch):
     assert lines[7].endswith(f"from the expanded values {r['expanded_vs_term_by_term']:.1e}")
 
 
+def test_benchmark_main_with_random_cages(capsys):
+    """--random-seeds adds the random cages' table after the flower's lines."""
+    from coords.compare import benchmark
+
+    benchmark.main(["--grid", "40", "--vertices", "12", "--repeat", "1", "--random-seeds", "1",
+                    "--random-vertices", "6"])
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 8 + 2 + 2 + 1 + 2
+    assert lines[8].startswith("biharmonic_bem on random cages, interior points of a 40x40 grid")
+    assert lines[10].lstrip().startswith("random star 0") and lines[11].lstrip().startswith("random simple 0")
+
+
 def test_benchmark_random_cages_on_a_small_grid(capsys):
     """run_random on small random cages: a row per family and seed with its timings and
     ratios, the worst ratio per family over the seeds, and the printed table."""

@@ -1085,7 +1085,7 @@ def main(argv=None) -> int:
     print(f"  biharmonic_bem evaluate term by term (no box expansions) {r['biharmonic_bem_term_by_term']:8.3f} s; "
           f"largest |Δα|, |Δβ| / diameter from the expanded values {r['expanded_vs_term_by_term']:.1e}")
     if args.random_seeds:
-        with beat:
+        with heartbeat(f"{parser.prog} {args.mode} (random cages)"):
             print_random(run_random(args.grid, args.random_vertices, args.random_seeds, args.repeat))
     return 0
 
