@@ -307,7 +307,8 @@ def test_benchmark_main_prints_the_run_it_made(capsys, monkeypatch):
     assert f"/ igl.mvc = {r['ratio_bem_over_mvc']:.2f}" in lines[5]
     assert f"igl.mvc / mean_value                  = {r['ratio_mvc_over_mean_value']:.1f}" in lines[6]
     assert f"{r['biharmonic_bem_term_by_term']:8.3f} s; " in lines[7]
-    assert lines[7].endswith(f"from the expanded values {r['expanded_vs_term_by_term']:.1e}")
+    assert lines[7].endswith(f"from the expanded values {r['expanded_vs_term_by_term']:.1e} "
+                             f"(its own change under a one-ulp move {r['term_by_term_rounding']:.1e})")
 
 
 def test_benchmark_main_with_random_cages(capsys):
@@ -340,7 +341,8 @@ def test_benchmark_random_cages_on_a_small_grid(capsys):
     benchmark.print_random(r)
     out = capsys.readouterr().out.splitlines()
     assert len(out) == 2 + 4 + 1 + 2 and out[-1].startswith("  worst random simple: evaluate / igl.mvc = ")
-    assert all(0 <= row["change"] < 1e-9 for row in r["rows"])
+    assert all(0 <= row["change"] <= max(2e-12, 3 * row["rounding"]) and np.isfinite(row["rounding"])
+               for row in r["rows"])
 
 
 def test_benchmark_command_line_documents_its_options(capsys):

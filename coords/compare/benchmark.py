@@ -111,12 +111,29 @@ def _best_output(fn, repeat):
     return out, min(times)
 
 
-def _largest_change(a, b, diameter: float) -> float:
-    """Largest |Δα| and |Δβ| / diameter between two evaluations of the same points."""
-    change = float(np.abs(a.alpha - b.alpha).max())
+def _changes(a, b, diameter: float) -> np.ndarray:
+    """(N,) largest |Δα| and |Δβ| / diameter per point between two evaluations."""
+    change = np.abs(a.alpha - b.alpha).max(axis=1)
     if a.beta is not None:
-        change = max(change, float(np.abs(a.beta - b.beta).max()) / diameter)
+        change = np.maximum(change, np.abs(a.beta - b.beta).max(axis=1) / diameter)
     return change
+
+
+#: Points (those with the largest change) at which the term-by-term rounding is measured.
+NOISE_POINTS = 2000
+
+
+def _largest_change(scheme, points, fast, direct) -> tuple[float, float]:
+    """(largest change between the expanded and the term-by-term values, and the term-by-term
+    values' own rounding there: their largest change when the :data:`NOISE_POINTS` points of
+    largest change move by one ulp (relative), in α and β / diameter)."""
+    diameter = scheme.cage.diameter
+    change = _changes(fast, direct, diameter)
+    worst = np.argsort(change)[-NOISE_POINTS:]
+    base = _term_by_term(scheme, points[worst])
+    noise = max(float(_changes(_term_by_term(scheme, points[worst] * (1 + f * np.finfo(float).eps)),
+                               base, diameter).max()) for f in (2, -2))
+    return float(change.max()), noise
 
 
 def bem_setup(grid: int, vertices: int, repeat: int) -> tuple[coords.Cage, np.ndarray]:
@@ -171,7 +188,8 @@ def run(grid: int = 512, vertices: int = 100, repeat: int = 3, formulation: str 
         "igl_mvc": t_mvc, "mean_value": t_mv,
         "biharmonic_bem_precompute": t_pre, "biharmonic_bem_evaluate": t_eval,
         "biharmonic_bem_term_by_term": t_direct,
-        "expanded_vs_term_by_term": _largest_change(fast, direct, cage.diameter),
+        **dict(zip(("expanded_vs_term_by_term", "term_by_term_rounding"),
+                   _largest_change(scheme, points, fast, direct))),
         "ratio_bem_over_mvc": (t_pre + t_eval) / t_mvc,
         "ratio_mvc_over_mean_value": t_mvc / t_mv,
     }
@@ -207,7 +225,9 @@ def run_random(grid: int = 512, vertices: int = 100, seeds: int = 3, repeat: int
         ``rows``: per cage ``label``, ``vertices``, ``sub_edges``, ``points``, ``setup``,
         ``evaluate``, ``term_by_term``, ``igl_mvc`` (s), ``ratio_evaluate`` (evaluate / igl.mvc)
         and ``ratio`` ((setup + evaluate) / igl.mvc), ``change`` (largest |Δα|, |Δβ| / diameter
-        between the expanded and the term-by-term values); ``worst``: per family the largest
+        between the expanded and the term-by-term values) and ``rounding`` (the term-by-term
+        values' own change when those points move by one ulp, :func:`_largest_change`);
+        ``worst``: per family the largest
         ``ratio_evaluate`` and ``ratio`` over its seeds.
 
     Raises
@@ -237,7 +257,8 @@ def run_random(grid: int = 512, vertices: int = 100, seeds: int = 3, repeat: int
                          "sub_edges": scheme.system.n, "points": len(points), "setup": t_setup,
                          "evaluate": t_eval, "term_by_term": t_direct, "igl_mvc": t_mvc,
                          "ratio_evaluate": t_eval / t_mvc, "ratio": (t_setup + t_eval) / t_mvc,
-                         "change": _largest_change(fast, direct, cage.diameter)})
+                         **dict(zip(("change", "rounding"),
+                                    _largest_change(scheme, points, fast, direct)))})
             del scheme, fast, direct
     worst = {label: {key: max(r[key] for r in rows if r["family"] == label)
                      for key in ("ratio_evaluate", "ratio")} for label in RANDOM_CAGES}
@@ -250,13 +271,15 @@ def print_random(r: dict) -> None:
     print(f"biharmonic_bem on random cages, interior points of a {r['grid']}x{r['grid']} grid each, "
           f"{r['threads']} threads on {r['cores']} cores; set-up once, evaluate best of --repeat")
     print(f"  {'cage':<17}{'vertices':>9}{'sub-edges':>10}{'points':>8}{'set-up':>9}{'evaluate':>10}"
-          f"{'term-by-term':>13}{'igl.mvc':>9}{'eval/mvc':>10}{'(set-up+eval)/mvc':>19}{'change':>9}")
+          f"{'term-by-term':>13}{'igl.mvc':>9}{'eval/mvc':>10}{'(set-up+eval)/mvc':>19}{'change':>9}"
+          f"{'rounding':>10}")
     for row in r["rows"]:
         print(f"  {row['label']:<17}{row['vertices']:9d}{row['sub_edges']:10d}{row['points']:8d}"
               f"{row['setup']:9.2f}{row['evaluate']:10.2f}{row['term_by_term']:13.2f}"
               f"{row['igl_mvc']:9.2f}{row['ratio_evaluate']:10.2f}{row['ratio']:19.2f}"
-              f"{row['change']:9.1e}")
-    print("  (seconds; change: largest |Δα|, |Δβ| / diameter, expanded against term by term)")
+              f"{row['change']:9.1e}{row['rounding']:10.1e}")
+    print("  (seconds; change: largest |Δα|, |Δβ| / diameter, expanded against term by term; "
+          "rounding: the term-by-term values' own change there when the points move by one ulp)")
     for label, worst in r["worst"].items():
         print(f"  worst {label}: evaluate / igl.mvc = {worst['ratio_evaluate']:.2f}, "
               f"(set-up + evaluate) / igl.mvc = {worst['ratio']:.2f}   (target <= {BEM_TARGET:g})")
@@ -1083,7 +1106,8 @@ def main(argv=None) -> int:
     print(f"  (bem precompute + evaluate) / igl.mvc = {r['ratio_bem_over_mvc']:.2f}   (target <= {BEM_TARGET:g})")
     print(f"  igl.mvc / mean_value                  = {r['ratio_mvc_over_mean_value']:.1f}   (target >= 5)")
     print(f"  biharmonic_bem evaluate term by term (no box expansions) {r['biharmonic_bem_term_by_term']:8.3f} s; "
-          f"largest |Δα|, |Δβ| / diameter from the expanded values {r['expanded_vs_term_by_term']:.1e}")
+          f"largest |Δα|, |Δβ| / diameter from the expanded values {r['expanded_vs_term_by_term']:.1e} "
+          f"(its own change under a one-ulp move {r['term_by_term_rounding']:.1e})")
     if args.random_seeds:
         with heartbeat(f"{parser.prog} {args.mode} (random cages)"):
             print_random(run_random(args.grid, args.random_vertices, args.random_seeds, args.repeat))
