@@ -106,9 +106,17 @@ class FarField:
 
     # ------------------------------------------------------------------ near sets
     def near(self, centre: complex, radius: float):
-        """The near field of a box: (kernel rows, runs, corner vertices), or None if too large.
+        """The near field of a box (box frame): the sub-edges within ``radius / RATIO`` of
+        ``centre``, the vertex functions on them and the vertices whose corner functions'
+        singular sets come that near.
 
-        ``runs``: list of (first edge, number of edges, [(local column, kernel row)]).
+        Returns
+        -------
+        (rows, runs, vertices) or None
+            ``rows`` the kernel block's near columns (rows of ``K``); ``runs`` per contiguous
+            run of the sub-edges they need, (first sub-edge, number of sub-edges, [(column of
+            the run's kernel output, row of K)]); ``vertices`` the near corner vertices.  None
+            if more than :data:`NEAR_FRACTION` of the sub-edges are near.
         """
         n = self.system.n
         rho = radius / expansion.RATIO
@@ -221,7 +229,11 @@ class FarField:
 
         Parameters
         ----------
-        fitted : what :meth:`fit` returned for the box
+        fitted : tuple
+            What :meth:`fit` returned for the box.
+        centre : complex
+        radius : float
+            The box (box frame).
         z : (N,) complex
             The points in the box frame.
         points : (N, 2) float
