@@ -2,7 +2,7 @@
 deformation frames (mode ``frame``), or the point-to-point drag of the giraffe (mode ``p2p``).
 
     python -m compare.benchmark [bem] [--grid 512] [--vertices 100] [--repeat 3] [--formulation consistent]
-                                [--random-seeds 0] [--random-vertices 100]
+    python -m compare.benchmark [bem] ... --random-seeds 3 [--random-vertices 100]
     python -m compare.benchmark frame [--grid 512] [--vertices 100] [--frames 50] [--recompute 1]
     python -m compare.benchmark p2p [--steps 20] [--arap-vertices 5000] [--first K]
     python -m compare.benchmark p2p-robustness [--drags 20] [--seed 0]
