@@ -5,14 +5,17 @@ from __future__ import annotations
 import functools
 import threading
 
+import numpy as np
 from threadpoolctl import ThreadpoolController
 
-from .. import evaluation
+from .. import evaluation, expansion
 from ..affine import AffineProjection
-from .._validate import choice, integer, positive_real
-from ..geometry import N_COMPONENTS
+from .._validate import choice, integer, points_array, positive_real
+from ..geometry import INSIDE, N_COMPONENTS, OUTSIDE
+from ..result import Coordinates
 from ..options import Derived, Option
 from ..scheme import Scheme
+from . import farfield
 from .consistent import CORNER_MODES, TSVD_CUTOFF, ConsistentSystem
 from .system import PaperSystem, stack_components
 
@@ -168,9 +171,85 @@ class BEMScheme(Scheme):
         # the solved coefficients meet Eqs. 5-6 to rounding, an evaluated row only to rounding
         # times their size (1e-9 at small filter cut-offs): _evaluate projects it back
         self._affine = AffineProjection(self.cage, self.hermite)
+        self._farfield = (farfield.FarField(self.system, self.cage, self._affine)
+                          if formulation == "consistent" else None)
 
     def _floats_per_point(self, derivatives):
         return self.system.floats_per_point(derivatives)
+
+    #: Values at interior points are taken from local expansions on dyadic boxes where those
+    #: are accurate (:meth:`__call__`, :mod:`coords.bem.farfield`); False evaluates every point
+    #: term by term (the reference the expansions are tested against).
+    expand_interior = True
+    #: Largest block of a box's points evaluated at once (its series and near field).
+    SERIES_ROWS = 4096
+
+    def __call__(self, points, derivatives: int = 0, outside: str = "raise") -> Coordinates:
+        """As :meth:`coords.Scheme.__call__`.  With the consistent formulation, values
+        (``derivatives=0``) at points strictly inside are served, box by box, from a local
+        expansion of the far boundary plus the near boundary term by term
+        (:mod:`coords.bem.farfield`), where the expansion's coefficients decay to the rounding
+        noise of the term-by-term values; every other point, and every derivative, is
+        evaluated term by term."""
+        p = points_array(points, "points")
+        derivatives = integer(derivatives, "derivatives", minimum=0, maximum=2)
+        choice(outside, "outside", ("raise", "nan"))
+        if (derivatives != 0 or not self.expand_interior or not self.project_rows
+                or self._farfield is None or len(p) < expansion.MIN_POINTS):
+            return super().__call__(p, derivatives, outside)
+        code = self.cage.classify(p)[0]
+        if outside == "raise" and np.any(code == OUTSIDE):
+            return super().__call__(p, derivatives, outside)  # it names the rows
+        inner = np.flatnonzero(code == INSIDE)
+        m = self.cage.m
+        alpha = np.empty((len(p), m))
+        beta = np.empty((len(p), m)) if self.hermite else None
+        done = np.zeros(len(p), dtype=bool)
+        if inner.size >= expansion.MIN_POINTS:
+            far = self._farfield
+            centre = complex(*self.cage.centroid)
+            z = ((p[inner, 0] + 1j * p[inner, 1]) - centre) / self.cage.radius
+            vertices = far.edge_a[self.system.edge_first[:-1]]  # the cage in the box frame
+
+            def fit(centres, r):
+                out = [None] * len(centres)
+                # boxes whose circles are evaluated together on one thread: their kernel rows
+                # within the evaluation engine's working set
+                per = max(1, evaluation.WORKING_SET_BYTES
+                          // (8 * 2 * expansion.CIRCLE_POINTS * far.K.shape[0]))
+                groups = range(0, len(centres), per)
+
+                def work(first):
+                    part = slice(first, first + per)
+                    out[part] = far.fit(centres[part], r)
+
+                evaluation.run_chunks(work, groups)
+                return out
+
+            boxes = list(expansion.dyadic_boxes(vertices, z, fit, ratio=expansion.RATIO,
+                                                min_points=expansion.MIN_POINTS,
+                                                max_points=farfield.MAX_POINTS))
+
+            def work(b):
+                rows_b, c, r, fitted = boxes[b]
+                for first in range(0, len(rows_b), self.SERIES_ROWS):  # bounded memory
+                    rows = rows_b[first:first + self.SERIES_ROWS]
+                    a_, b_ = far.values(fitted, c, r, z[rows], p[inner[rows]])
+                    alpha[inner[rows]] = a_
+                    if self.hermite:
+                        beta[inner[rows]] = b_
+
+            evaluation.run_chunks(work, range(len(boxes)))
+            for rows, *_ in boxes:
+                done[inner[rows]] = True
+        rest = np.flatnonzero(~done)
+        if rest.size:
+            res = super().__call__(p[rest], derivatives, outside)
+            alpha[rest] = res.alpha
+            if self.hermite:
+                beta[rest] = res.beta
+        return Coordinates(scheme=self.name, points=p, inside=code != OUTSIDE, alpha=alpha,
+                           beta=beta)
 
     def laplacian_operator(self):
         """Rows of the boundary Laplacian energy of the map (paper Eq. 20), biharmonic only.
