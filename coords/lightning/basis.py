@@ -191,14 +191,22 @@ class Geometry:
 
 
 
-def _powers(ell, at_vertex, exponent, order):
-    """(z - v)^μ = exp(μ ℓ) and its derivatives; 0 at the vertex (Re μ > 0)."""
+def _powers(ell, at_vertex, exponent, order, inverse=None):
+    """(z - v)^μ = exp(μ ℓ) and its derivatives; 0 at the vertex (Re μ > 0).
+
+    One complex exponential serves every order: ``(z - v)^(μ-d) = (z - v)^μ (z - v)^(-d)``
+    (``inverse`` = 1 / (z - v) where given, else computed), the same relative rounding as
+    ``exp((μ - d) ℓ)`` at a third of the cost."""
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-        out = [np.where(at_vertex, 0.0, np.exp(exponent * ell))]
-        factor = np.ones_like(exponent)
-        for d in range(1, order + 1):
-            factor = factor * (exponent - (d - 1))
-            out.append(factor * np.exp((exponent - d) * ell))
+        power = np.exp(exponent * ell)
+        out = [np.where(at_vertex, 0.0, power)]
+        if order >= 1:
+            inv = 1.0 / np.exp(ell) if inverse is None else inverse
+            factor = np.ones_like(exponent)
+            for d in range(1, order + 1):
+                factor = factor * (exponent - (d - 1))
+                power = power * inv
+                out.append(factor * power)
     return out
 
 
@@ -284,9 +292,20 @@ class Basis:
         list of (N, T) complex arrays: ``[h]``, ``[h, h_x, h_y]`` or
         ``[h, h_x, h_y, h_xx, h_xy, h_yy]``, T terms in the order of :meth:`_families`.
         """
-        blocks = [self._h(z, F, G, order, anchor)
-                  for F, G, anchor in self._goursat_blocks(z, code, index, order)]
-        return [np.concatenate([b[d] for b in blocks], axis=1) for d in range(len(blocks[0]))]
+        return self._fill(z, code, index, order)
+
+    def _fill(self, z, code, index, order: int, normal=None):
+        """:meth:`terms` (or, with ``normal``, ``[h, ∂h/∂n]``) written block by block into
+        preallocated arrays: no zero blocks, no concatenation."""
+        blocks = self._goursat_blocks(z, code, index, order)
+        widths = [(G if G is not None else F)[0].shape[1] for F, G, _ in blocks]
+        parts = 2 if normal is not None else 1 + 2 * (order >= 1) + 3 * (order >= 2)
+        out = [np.empty((len(z), sum(widths)), dtype=complex) for _ in range(parts)]
+        start = 0
+        for (F, G, anchor), w in zip(blocks, widths):
+            self._h_into([a[:, start:start + w] for a in out], z, F, G, order, anchor, normal)
+            start += w
+        return out
 
     def goursat(self, z, code, index):
         """The Goursat parts of every term, ``h = z̄ F + G``, at points z (no derivatives).
@@ -298,8 +317,11 @@ class Basis:
         G : (N, T) complex
         """
         blocks = self._goursat_blocks(z, code, index, 0)
-        G = np.concatenate([g[0] if f is None or a is None else g[0] - np.conj(a)[None, :] * f[0]
-                            for f, g, a in blocks], axis=1)
+        def g_part(f, g, a):  # h = z̄ F + (G̃ - ā F)
+            if g is None:
+                return np.zeros_like(f[0]) if a is None else -np.conj(a)[None, :] * f[0]
+            return g[0] if f is None or a is None else g[0] - np.conj(a)[None, :] * f[0]
+        G = np.concatenate([g_part(*b) for b in blocks], axis=1)
         if not self.biharmonic:
             return None, G
         F = np.concatenate([np.zeros_like(g[0]) if f is None else f[0] for f, g, _ in blocks],
@@ -308,7 +330,7 @@ class Basis:
 
     def _goursat_blocks(self, z, code, index, order: int):
         """Per term family, ``(F, G̃, a)``: lists of the analytic parts and their complex
-        derivatives up to ``order`` (F None where it is 0) of ``h = (z̄ - ā) F + G̃``, with a
+        derivatives up to ``order`` (F or G̃ None where it is 0) of ``h = (z̄ - ā) F + G̃``, with a
         the terms' vertex (or None: a = 0), in the order of :meth:`_families`.  Anchoring z̄ at
         the vertex keeps ``(z̄ - v̄) F'`` accurate next to it: the unanchored ``z̄ F' - v̄ F'``
         loses ``eps |v| |F'|`` (1e-10 at 2e-7 from a vertex when F' ~ 1/(z - v))."""
@@ -326,15 +348,16 @@ class Basis:
         at = dz == 0
         wk = self.wedge_vertex
         mu = self.wedge_exponent + (1.0 if self.biharmonic else 0.0)
-        wedge = _powers(ell[:, wk], at[:, wk], mu, order)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inverse = 1.0 / dz[:, wk] if order >= 1 and wk.size else None
+        wedge = _powers(ell[:, wk], at[:, wk], mu, order, inverse)
         blocks = [(None, q, None), (None, pole, None), (None, wedge, None)]
         if self.biharmonic:
             # (z̄ - v̄) φ: F = φ, G̃ = 0 (anchored at v)
-            lam = _powers(ell[:, wk], at[:, wk], self.wedge_exponent, order)
-            zero = [np.zeros_like(a[:, 1:]) for a in q]
-            blocks += [([a[:, 1:] for a in q], zero, None),
-                       (pole, [np.zeros_like(a) for a in pole], v[self.pole_vertex]),
-                       (lam, [np.zeros_like(a) for a in lam], v[wk])]
+            lam = _powers(ell[:, wk], at[:, wk], self.wedge_exponent, order, inverse)
+            blocks += [([a[:, 1:] for a in q], None, None),
+                       (pole, None, v[self.pole_vertex]),
+                       (lam, None, v[wk])]
             # x' ℓ and y' ℓ (x' + i y' = z - v): Im parts are x'φ and y'φ.  With
             # x' = ((z - v) + (z̄ - v̄))/2 and y' = ((z - v) - (z̄ - v̄))/2i:
             with np.errstate(invalid="ignore", divide="ignore"):
@@ -355,23 +378,52 @@ class Basis:
     @staticmethod
     def _h(z, F, G, order, anchor=None):
         """h = (z̄ - ā)F + G and its x/y derivatives from F, G and their complex derivatives
-        (``anchor`` a, one per term, or None: a = 0)."""
-        if F is None:
-            out = [G[0]]
-            if order >= 1:
-                out += [G[1], 1j * G[1]]
-            if order >= 2:
-                out += [G[2], 1j * G[2], -G[2]]
-            return out
-        zb = np.conj(z)[:, None] if anchor is None else np.conj(z[:, None] - anchor[None, :])
-        out = [zb * F[0] + G[0]]
-        if order >= 1:
-            a = zb * F[1] + G[1]
-            out += [a + F[0], 1j * (a - F[0])]
-        if order >= 2:
-            b = zb * F[2] + G[2]
-            out += [b + 2 * F[1], 1j * b, -b + 2 * F[1]]
+        (``anchor`` a, one per term, or None: a = 0; F or G None: 0)."""
+        width = (G if G is not None else F)[0].shape
+        out = [np.empty(width, dtype=complex) for _ in range(1 + 2 * (order >= 1) + 3 * (order >= 2))]
+        Basis._h_into(out, z, F, G, order, anchor)
         return out
+
+    @staticmethod
+    def _h_into(out, z, F, G, order, anchor=None, normal=None):
+        """:meth:`_h` into the arrays ``out``; with ``normal`` (N,) complex unit vectors,
+        ``[h, ∂h/∂n]`` with ``∂h/∂n = n ∂_z h + n̄ ∂_z̄ h`` (= n_x h_x + n_y h_y)."""
+        n = None if normal is None else normal[:, None]
+        if F is None:
+            out[0][...] = G[0]
+            if order >= 1:
+                if n is not None:
+                    np.multiply(G[1], n, out=out[1])
+                    return
+                out[1][...] = G[1]
+                np.multiply(G[1], 1j, out=out[2])
+            if order >= 2:
+                out[3][...] = G[2]
+                np.multiply(G[2], 1j, out=out[4])
+                np.negative(G[2], out=out[5])
+            return
+        zb = np.conj(z)[:, None] if anchor is None else np.conj(z[:, None] - anchor[None, :])
+        np.multiply(zb, F[0], out=out[0])
+        if G is not None:
+            out[0] += G[0]
+        if order >= 1:
+            a = zb * F[1]
+            if G is not None:
+                a += G[1]
+            if n is not None:
+                np.multiply(a, n, out=out[1])
+                out[1] += F[0] * np.conj(n)
+                return
+            np.add(a, F[0], out=out[1])
+            a -= F[0]
+            np.multiply(a, 1j, out=out[2])
+        if order >= 2:
+            b = zb * F[2]
+            if G is not None:
+                b += G[2]
+            np.add(b, 2 * F[1], out=out[3])
+            np.multiply(b, 1j, out=out[4])
+            np.subtract(2 * F[1], b, out=out[5])
 
     def real_columns(self, z, code, index, order: int, normal=None):
         """Real least-squares columns and their derivatives.
@@ -401,15 +453,9 @@ class Basis:
         -------
         list of (N, 2T) float arrays, as :meth:`real_columns`.
         """
-        h = self.terms(z, code, index, order)
-        if normal is not None:
-            if order != 1:
-                raise ValueError(f"normal needs order=1, got order={order!r}")
-            dn = h[1]
-            dn *= normal.real[:, None]
-            dn += normal.imag[:, None] * h[2]
-            h = [h[0], dn]
-        return [np.ascontiguousarray(a).view(np.float64) for a in h]
+        if normal is not None and order != 1:
+            raise ValueError(f"normal needs order=1, got order={order!r}")
+        return [a.view(np.float64) for a in self._fill(z, code, index, order, normal)]
 
     def full_coefficients(self, coefficients: np.ndarray) -> np.ndarray:
         """(2T, C) coefficients of :meth:`interleaved_columns` from the (n_columns, C) ones of

@@ -71,7 +71,7 @@ NEAREST, CHECK_NEAREST = 1e-7, 1e-6
 #: Largest factor by which one adaptive step multiplies a vertex's poles (predicted_poles).
 MAX_GROWTH = 1.5
 #: Block size of the blocked QR of the least-squares matrix (LAPACK ``geqrt``).
-QR_BLOCK = 64
+QR_BLOCK = 128
 #: Floats per chunk when the basis is evaluated at many points (check sets, evaluation).
 CHUNK_FLOATS = 4_000_000
 
@@ -352,21 +352,38 @@ def wedge_exponents(v: np.ndarray, sign: float, biharmonic: bool, bound: float):
 
 
 def _system(basis: Basis, samples: Samples, biharmonic: bool):
-    """Weighted rows: values (all samples) and, biharmonic, ℓ·∂u/∂n (samples off the vertices)."""
+    """Weighted rows: values (all samples) and, biharmonic, ℓ·∂u/∂n (samples off the vertices).
+
+    The basis is evaluated in chunks of bounded memory straight into the kept columns of one
+    Fortran-ordered matrix, the layout the QR of :func:`_solve` works in.
+
+    Returns
+    -------
+    A : (R, n_columns) float, Fortran order
+    b : (R, C) float
+    """
     m = basis.geometry.m
     keep = np.flatnonzero(basis.keep_mask())
-    if not biharmonic:
-        (h,) = basis.interleaved_columns(samples.z, samples.code, samples.index, 0)
-        return np.take(h, keep, axis=1), samples.values_data(m, biharmonic)
-    h, dn = basis.interleaved_columns(samples.z, samples.code, samples.index, 1,
-                                      normal=samples.normal)
-    off = np.flatnonzero(samples.code != ON_VERTEX)
     K = len(samples)
-    A = np.empty((K + len(off), len(keep)))
-    np.take(h, keep, axis=1, out=A[:K])
-    A[K:] = dn[off][:, keep]
+    off = np.flatnonzero(samples.code != ON_VERTEX) if biharmonic else np.zeros(0, dtype=int)
+    A = np.empty((K + len(off), len(keep)), order="F")
+    # normal rows follow the value rows, in sample order: a chunk of samples fills a run of them
+    before = np.concatenate([[0], np.cumsum(samples.code != ON_VERTEX)])
+    for part in _chunks(K, 2 * len(keep), 4 if biharmonic else 2):
+        z, code, index = samples.z[part], samples.code[part], samples.index[part]
+        if not biharmonic:
+            (h,) = basis.interleaved_columns(z, code, index, 0)
+            A[part] = np.take(h, keep, axis=1)
+            continue
+        h, dn = basis.interleaved_columns(z, code, index, 1, normal=samples.normal[part])
+        A[part] = np.take(h, keep, axis=1)
+        sel = np.flatnonzero(code != ON_VERTEX)
+        rows = dn[sel][:, keep]
+        rows *= samples.length[part][sel, None]
+        A[K + before[part.start]:K + before[part.stop]] = rows
+    if not biharmonic:
+        return A, samples.values_data(m, biharmonic)
     lw = samples.length[off, None]
-    A[K:] *= lw
     b = np.vstack([samples.values_data(m, biharmonic), lw * samples.normal_data(m)[off]])
     return A, b
 
@@ -413,33 +430,42 @@ def residuals(basis: Basis, coefficients: np.ndarray, samples: Samples, biharmon
     return value, normal[samples.code != ON_VERTEX]
 
 
-def _solve(A, b):
+def _solve(A, b, overwrite: bool = False):
     """Least squares with unit-norm columns: a blocked QR (LAPACK ``geqrt``, whose recursive
     panels run at matrix-multiply speed, several times faster than the column-pivoted QR of
     ``gelsy``), then the triangular solve ``R x = Qᵀb``.  If a diagonal entry of R is below
     :data:`SOLVE_CUTOFF` times the largest, the columns from the first such one on are solved
     by the rank-revealing ``gelsy`` on their trailing block of R (the same problem:
-    ``|Ax - b|² = |Rx - Qᵀb|² + const``) and the leading ones by back-substitution."""
+    ``|Ax - b|² = |Rx - Qᵀb|² + const``) and the leading ones by back-substitution.
+
+    ``overwrite=True`` lets a Fortran-ordered float ``A`` be scaled and factorised in place
+    (no copy of the largest array of the fit)."""
     norms = np.linalg.norm(A, axis=0)
     norms[norms == 0] = 1.0
-    scaled = np.empty(A.shape, order="F")
-    np.divide(A, norms, out=scaled)
+    if overwrite and A.flags.f_contiguous and A.dtype == np.float64:
+        scaled = A
+        scaled /= norms
+    else:
+        scaled = np.empty(A.shape, order="F")
+        np.divide(A, norms, out=scaled)
     n = A.shape[1]
     # (info != 0 only flags illegal arguments, which these shapes exclude)
     qr, T, _ = scipy.linalg.lapack.dgeqrt(min(QR_BLOCK, n), scaled, overwrite_a=1)
     c, _ = scipy.linalg.lapack.dgemqrt(qr, T, np.asfortranarray(b), side="L", trans="T",
                                        overwrite_c=1)
-    R, c = np.triu(qr[:n]), c[:n]
-    d = np.abs(np.diag(R))
+    c = c[:n]
+    d = np.abs(np.diag(qr[:n]))
     small = np.flatnonzero(d <= SOLVE_CUTOFF * d.max())
     k = n if small.size == 0 else int(small[0])
     x = np.empty_like(c)
     if k < n:
-        x[k:], *_ = scipy.linalg.lstsq(R[k:, k:], c[k:], lapack_driver="gelsy",
+        # only the trailing block needs its lower triangle cleared (geqrt keeps the
+        # reflectors there); the triangular solve reads the upper triangle alone
+        x[k:], *_ = scipy.linalg.lstsq(np.triu(qr[k:n, k:]), c[k:], lapack_driver="gelsy",
                                        cond=SOLVE_CUTOFF, check_finite=False)
-        c[:k] -= R[:k, k:] @ x[k:]
+        c[:k] -= qr[:k, k:] @ x[k:]
     if k:
-        x[:k] = scipy.linalg.solve_triangular(R[:k, :k], c[:k], check_finite=False)
+        x[:k] = scipy.linalg.solve_triangular(qr[:k, :k], c[:k], check_finite=False)
     return x / norms[:, None]
 
 
@@ -534,12 +560,13 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
         basis = Basis(geometry, arnoldi(samples.z, degree), np.concatenate([vp, ep]),
                       np.concatenate([vs, es]), np.concatenate([vo, eo]), biharmonic, *wedge)
         A, b = _system(basis, samples, biharmonic)
-        x = _exact_promises(basis, _solve(A, b), v, normals, biharmonic)
+        rows = A.shape[0]
+        x = _exact_promises(basis, _solve(A, b, overwrite=True), v, normals, biharmonic)
         rv, rn = residuals(basis, x, check, biharmonic)
         total = float(rv.max() if rn is None else max(rv.max(), rn.max()))
         entry = {"poles": int(n_poles.sum()), "max_poles": int(n_poles.max()),
                  "edge_poles": len(ep), "degree": degree,
-                 "columns": basis.n_columns, "rows": A.shape[0], "value": float(rv.max()),
+                 "columns": basis.n_columns, "rows": rows, "value": float(rv.max()),
                  "normal": None if rn is None else float(rn.max())}
         worst = int(np.argmax(rv)) if rn is None or rv.max() >= rn.max() else None
         if worst is None:
