@@ -84,7 +84,7 @@ def chunk_size(n: int, floats_per_point: int, threads: int | None = None) -> int
 
 def evaluate_rows(evaluate: Callable[[slice | np.ndarray], dict[str, np.ndarray]],
                   inside: np.ndarray, shapes: dict[str, tuple[int, ...]], floats_per_point: int,
-                  threads: int | None = None) -> dict[str, np.ndarray]:
+                  threads: int | None = None, order: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Fill output arrays chunk by chunk with ``evaluate(rows)`` for the rows inside.
 
     Parameters
@@ -100,6 +100,10 @@ def evaluate_rows(evaluate: Callable[[slice | np.ndarray], dict[str, np.ndarray]
         Scratch floats one row needs (sizes the chunks).
     threads : int, optional
         Default :data:`NUM_THREADS`.
+    order : (N,) int, optional
+        A permutation of the rows: chunks are cut from the rows in this order (``order[0]``
+        first), so that rows a scheme works on together share a chunk; each chunk writes its
+        rows where they belong, so the output is in the original order all the same.
 
     Returns
     -------
@@ -109,6 +113,17 @@ def evaluate_rows(evaluate: Callable[[slice | np.ndarray], dict[str, np.ndarray]
     n = len(inside)
     arrays = {k: np.empty(s) for k, s in shapes.items()}
     chunk = chunk_size(n, floats_per_point, threads)
+
+    def work_ordered(start):
+        rows = order[start:min(n, start + chunk)]
+        keep = inside[rows]
+        for target in arrays.values():
+            target[rows[~keep]] = np.nan
+        rows = rows[keep]
+        if rows.size:
+            part = evaluate(rows)
+            for key, target in arrays.items():
+                target[rows] = part[key]
 
     def work(start):
         stop = min(n, start + chunk)
@@ -126,7 +141,7 @@ def evaluate_rows(evaluate: Callable[[slice | np.ndarray], dict[str, np.ndarray]
             for key, target in arrays.items():
                 target[rows] = part[key]
 
-    run_chunks(work, range(0, n, chunk), threads)
+    run_chunks(work if order is None else work_ordered, range(0, n, chunk), threads)
     return arrays
 
 

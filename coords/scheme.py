@@ -103,6 +103,12 @@ class Scheme:
         """Scratch floats needed per evaluated point (used to size chunks)."""
         return 8 * self.cage.m * (1 + 2 * derivatives + 3 * (derivatives > 1))
 
+    def _evaluation_order(self, points: np.ndarray) -> np.ndarray | None:
+        """(N,) permutation in which the evaluation engine should chunk ``points``, or None
+        (their own order).  Results come back in the caller's order either way
+        (:func:`coords.evaluation.evaluate_rows`)."""
+        return None
+
     def _evaluate(self, points, code, index, t, derivatives: int) -> dict[str, np.ndarray]:
         """Coordinates of one chunk of points inside or on the cage.
 
@@ -161,7 +167,7 @@ class Scheme:
         # rows: a slice (views, no copies) or an index array, from the evaluation engine
         arrays = evaluate_rows(
             lambda rows: self._evaluate(p[rows], code[rows], index[rows], t[rows], derivatives),
-            inside, shapes, self._floats_per_point(derivatives))
+            inside, shapes, self._floats_per_point(derivatives), order=self._evaluation_order(p))
         return Coordinates(scheme=self.name, points=p, inside=inside, **arrays)
 
 

@@ -210,6 +210,38 @@ def _powers(ell, at_vertex, exponent, order, inverse=None):
     return out
 
 
+def _harmonic_powers(ell, at_vertex, exponent, vertex, order, inverse):
+    """:func:`_powers` for the harmonic corner exponents ν = kπ/θ of :func:`wedge_exponents`
+    (``coords.lightning.fit``), integer multiples of their vertex's first one π/θ (if π/θ is
+    an integer, so are all its multiples and none is kept): ``(z - v)^(kπ/θ)`` as the k-th
+    power of ``(z - v)^(π/θ)``, one exponential per vertex instead of one per term.  Other
+    exponents go to :func:`_powers`."""
+    start = np.r_[True, vertex[1:] != vertex[:-1]] if vertex.size else np.zeros(0, bool)
+    first = np.flatnonzero(start)
+    owner = np.cumsum(start) - 1
+    nu = exponent.real
+    base = nu[first][owner] if vertex.size else nu
+    k = np.rint(nu / base).astype(int) if vertex.size else np.zeros(0, int)
+    if (vertex.size == 0 or np.any(exponent.imag != 0) or k.max() > 16
+            or np.any(np.abs(k * base - nu) > 1e-12 * nu)):
+        return _powers(ell, at_vertex, exponent, order, inverse)
+    with np.errstate(invalid="ignore", over="ignore"):
+        unit = np.exp(nu[first][None, :] * ell[:, first])[:, owner]
+        power = unit.copy()
+        for j in range(2, int(k.max()) + 1):
+            more = np.flatnonzero(k >= j)
+            power[:, more] *= unit[:, more]
+    out = [np.where(at_vertex, 0.0, power)]
+    if order >= 1:
+        factor = np.ones_like(exponent)
+        with np.errstate(invalid="ignore", over="ignore"):
+            for d in range(1, order + 1):
+                factor = factor * (exponent - (d - 1))
+                power = power * inverse
+                out.append(factor * power)
+    return out
+
+
 @dataclass(frozen=True)
 class Basis:
     """A lightning basis on a normalised cage (see the module docstring).
@@ -350,11 +382,17 @@ class Basis:
         mu = self.wedge_exponent + (1.0 if self.biharmonic else 0.0)
         with np.errstate(divide="ignore", invalid="ignore"):
             inverse = 1.0 / dz[:, wk] if order >= 1 and wk.size else None
-        wedge = _powers(ell[:, wk], at[:, wk], mu, order, inverse)
+        if self.biharmonic:
+            # (z - v)^λ once; (z - v)^(1+λ) = (z - v)(z - v)^λ, its derivatives
+            # (1+λ)(z - v)^λ and (1+λ)λ(z - v)^(λ-1)
+            lam = _powers(ell[:, wk], at[:, wk], self.wedge_exponent, order, inverse)
+            wedge = [dz[:, wk] * lam[0]] + [mu * a for a in lam[:order]]
+        else:
+            wedge = _harmonic_powers(ell[:, wk], at[:, wk], self.wedge_exponent, wk, order,
+                                     inverse)
         blocks = [(None, q, None), (None, pole, None), (None, wedge, None)]
         if self.biharmonic:
             # (z̄ - v̄) φ: F = φ, G̃ = 0 (anchored at v)
-            lam = _powers(ell[:, wk], at[:, wk], self.wedge_exponent, order, inverse)
             blocks += [([a[:, 1:] for a in q], None, None),
                        (pole, None, v[self.pole_vertex]),
                        (lam, None, v[wk])]

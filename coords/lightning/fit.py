@@ -72,8 +72,14 @@ NEAREST, CHECK_NEAREST = 1e-7, 1e-6
 MAX_GROWTH = 1.5
 #: Block size of the blocked QR of the least-squares matrix (LAPACK ``geqrt``).
 QR_BLOCK = 128
-#: Floats per chunk when the basis is evaluated at many points (check sets, evaluation).
+#: Floats per chunk when the basis is evaluated at many points (evaluation).
 CHUNK_FLOATS = 4_000_000
+#: Floats per chunk of the boundary samples (least-squares rows, check sets): small enough
+#: for the temporaries to be reused from the allocator rather than freshly mapped each time.
+FIT_CHUNK_FLOATS = 1_000_000
+#: Rows per block when the row-major basis values are copied into the column-major matrix
+#: (a transposing copy; whole chunks at once are ten times slower).
+COPY_ROWS = 512
 
 
 @dataclass
@@ -369,18 +375,16 @@ def _system(basis: Basis, samples: Samples, biharmonic: bool):
     A = np.empty((K + len(off), len(keep)), order="F")
     # normal rows follow the value rows, in sample order: a chunk of samples fills a run of them
     before = np.concatenate([[0], np.cumsum(samples.code != ON_VERTEX)])
-    for part in _chunks(K, 2 * len(keep), 4 if biharmonic else 2):
+    for part in _chunks(K, 2 * len(keep), 4 if biharmonic else 2, FIT_CHUNK_FLOATS):
         z, code, index = samples.z[part], samples.code[part], samples.index[part]
         if not biharmonic:
             (h,) = basis.interleaved_columns(z, code, index, 0)
-            A[part] = np.take(h, keep, axis=1)
+            _copy_rows(A, part.start, h, keep)
             continue
         h, dn = basis.interleaved_columns(z, code, index, 1, normal=samples.normal[part])
-        A[part] = np.take(h, keep, axis=1)
+        _copy_rows(A, part.start, h, keep)
         sel = np.flatnonzero(code != ON_VERTEX)
-        rows = dn[sel][:, keep]
-        rows *= samples.length[part][sel, None]
-        A[K + before[part.start]:K + before[part.stop]] = rows
+        _copy_rows(A, K + before[part.start], dn, keep, sel, samples.length[part][sel])
     if not biharmonic:
         return A, samples.values_data(m, biharmonic)
     lw = samples.length[off, None]
@@ -388,10 +392,24 @@ def _system(basis: Basis, samples: Samples, biharmonic: bool):
     return A, b
 
 
-def _chunks(n_points: int, width: int, arrays: int):
-    """Slices of at most about :data:`CHUNK_FLOATS` floats per chunk (``arrays`` arrays of
-    ``width`` floats per point): bounded memory for dense check sets and evaluation grids."""
-    step = max(64, CHUNK_FLOATS // max(1, width * arrays))
+def _copy_rows(A, start, h, keep, rows=None, factor=None):
+    """``A[start:start + n] = factor[:, None] * h[rows][:, keep]`` (rows, factor optional) in
+    blocks of :data:`COPY_ROWS` rows: a cache-friendly transposing copy into column-major A."""
+    n = len(h) if rows is None else len(rows)
+    for i in range(0, n, COPY_ROWS):
+        block = slice(i, min(i + COPY_ROWS, n))
+        src = h[block] if rows is None else h[rows[block]]
+        part = np.take(src, keep, axis=1)
+        if factor is not None:
+            part *= factor[block, None]
+        A[start + block.start:start + block.stop] = part
+
+
+def _chunks(n_points: int, width: int, arrays: int, floats: int | None = None):
+    """Slices of at most about ``floats`` (default :data:`CHUNK_FLOATS`) floats per chunk
+    (``arrays`` arrays of ``width`` floats per point): bounded memory for dense check sets and
+    evaluation grids."""
+    step = max(64, (CHUNK_FLOATS if floats is None else floats) // max(1, width * arrays))
     return [slice(i, min(i + step, n_points)) for i in range(0, n_points, step)]
 
 
@@ -411,7 +429,7 @@ def residuals(basis: Basis, coefficients: np.ndarray, samples: Samples, biharmon
     K = len(samples)
     value = np.empty(K)
     normal = np.empty(K) if biharmonic else None
-    for part in _chunks(K, X.shape[0], 3 if biharmonic else 1):
+    for part in _chunks(K, X.shape[0], 3 if biharmonic else 1, FIT_CHUNK_FLOATS):
         z, code, index = samples.z[part], samples.code[part], samples.index[part]
         data = samples.values_data(m, biharmonic, part)
         if not biharmonic:
@@ -440,7 +458,7 @@ def _solve(A, b, overwrite: bool = False):
 
     ``overwrite=True`` lets a Fortran-ordered float ``A`` be scaled and factorised in place
     (no copy of the largest array of the fit)."""
-    norms = np.linalg.norm(A, axis=0)
+    norms = np.sqrt(np.einsum("ij,ij->j", A, A))  # no squared copy of A
     norms[norms == 0] = 1.0
     if overwrite and A.flags.f_contiguous and A.dtype == np.float64:
         scaled = A

@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
-from .._validate import integer, positive_real, points_array
+from .._validate import integer, positive_real
 from ..affine import AffineProjection
 from ..options import NOT_CONVERGED, Option
 from ..scheme import Scheme
@@ -100,25 +98,14 @@ class LightningScheme(Scheme):
         parts = 1 + 2 * (derivatives >= 1) + 3 * (derivatives >= 2)
         return 3 * parts * self._fit.coefficients.shape[1] + 8 * self.cage.m
 
-    def __call__(self, points, derivatives: int = 0, outside: str = "raise"):
-        """As :meth:`coords.Scheme.__call__`; the points are evaluated in Z-order
-        (:func:`coords.lightning.expansion.morton_order`) so that the evaluation engine's chunks
-        hold whole boxes of the Taylor expansions, and returned in the caller's order."""
-        p = points_array(points, "points")
-        if len(p) < expansion.MIN_POINTS:
-            return super().__call__(p, derivatives, outside)
-        z = ((p[:, 0] + 1j * p[:, 1]) - self._fit.centre) / self._fit.scale
-        order = expansion.morton_order(z)
-        try:
-            res = super().__call__(p[order], derivatives, outside)
-        except ValueError:  # a refusal (outside points, vertices): name the caller's rows
-            return super().__call__(p, derivatives, outside)
-        back = np.empty_like(order)
-        back[order] = np.arange(len(order))
-        fields = {f.name: getattr(res, f.name) for f in dataclasses.fields(res)}
-        fields.update({k: v[back] for k, v in fields.items() if isinstance(v, np.ndarray)})
-        fields["points"] = p
-        return type(res)(**fields)
+    def _evaluation_order(self, points):
+        """Z-order of the points (:func:`coords.lightning.expansion.morton_order`), so that
+        the evaluation engine's chunks hold whole boxes of the Taylor expansions; the rows come
+        back in the caller's order."""
+        if len(points) < expansion.MIN_POINTS:
+            return None
+        z = ((points[:, 0] + 1j * points[:, 1]) - self._fit.centre) / self._fit.scale
+        return expansion.morton_order(z)
 
     def _evaluate(self, points, code, index, t, derivatives):
         cols = evaluate(self._fit, points, code, index, derivatives)
