@@ -360,6 +360,58 @@ class Basis:
                            axis=1)
         return F, G
 
+    def goursat_sums(self, z, code, index, c):
+        """``(F @ c, G @ c)`` with F, G of :meth:`goursat`, without forming F and G.
+
+        Each term family's functions are multiplied by their own coefficients only (F is 0 for
+        the G families, G̃ for the z̄ families), and a function that is both a G term and an
+        anchored F term (the poles: ``G = φ`` and ``G = -ā φ``) is multiplied once by the
+        stacked coefficients.
+
+        Parameters
+        ----------
+        z, code, index
+            As for :meth:`terms`.
+        c : (T, C) complex
+            Coefficients of the terms (``coords.lightning.expansion.complex_coefficients``).
+
+        Returns
+        -------
+        Fc : (N, C) complex or None
+            None for the harmonic basis.
+        Gc : (N, C) complex
+        """
+        groups = {}  # id of a function array -> [array, F coefficients, G coefficients]
+
+        def add(array, cf, cg):
+            entry = groups.setdefault(id(array), [array, None, None])
+            for i, x in ((1, cf), (2, cg)):
+                if x is not None:
+                    entry[i] = x if entry[i] is None else entry[i] + x
+
+        start = 0
+        for f, g, a in self._goursat_blocks(z, code, index, 0):
+            width = (g if g is not None else f)[0].shape[1]
+            cb = c[start:start + width]
+            if g is not None:
+                add(g[0], None, cb)
+            if f is not None:
+                add(f[0], cb, None if a is None else -np.conj(a)[:, None] * cb)
+            start += width
+        C = c.shape[1]
+        Fc = np.zeros((len(z), C), dtype=complex) if self.biharmonic else None
+        Gc = np.zeros((len(z), C), dtype=complex)
+        for array, cf, cg in groups.values():
+            if cf is not None and cg is not None:
+                both = array @ np.hstack([cf, cg])
+                Fc += both[:, :C]
+                Gc += both[:, C:]
+            elif cf is not None:
+                Fc += array @ cf
+            else:
+                Gc += array @ cg
+        return Fc, Gc
+
     def _goursat_blocks(self, z, code, index, order: int):
         """Per term family, ``(F, G̃, a)``: lists of the analytic parts and their complex
         derivatives up to ``order`` (F or G̃ None where it is 0) of ``h = (z̄ - ā) F + G̃``, with a

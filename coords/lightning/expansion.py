@@ -138,17 +138,17 @@ def expansions(basis: Basis, c: np.ndarray, centres: np.ndarray, radius: float):
     unit = np.exp(2j * np.pi * np.arange(P) / P)
     z = (centres[:, None] + radius * unit[None, :]).ravel()
     code = np.zeros(len(z), dtype=int)  # strictly inside: INSIDE
-    F, G = basis.goursat(z, code, code)
-    sG = np.fft.fft((G @ c).reshape(len(centres), P, -1), axis=1) / P
-    parts = [sG] if F is None else [np.fft.fft((F @ c).reshape(len(centres), P, -1), axis=1) / P, sG]
+    Fc, Gc = basis.goursat_sums(z, code, code, c)
+    sG = np.fft.fft(Gc.reshape(len(centres), P, -1), axis=1) / P
+    parts = [sG] if Fc is None else [np.fft.fft(Fc.reshape(len(centres), P, -1), axis=1) / P, sG]
     # the last quarter of the coefficients: rounding noise once the series has converged.  It
     # has to be below the rounding bound of term-by-term evaluation, eps Σ_t |c_t| |G_t|
     # (+ |F_t|), taken on every 8th circle point, or below TAIL.
     mags = np.max([np.abs(s).max(axis=2) for s in parts], axis=0)  # (B, P)
     noise = mags[:, P - P // 4:].max(axis=1)
     few = z.reshape(len(centres), P)[:, ::8].ravel()
-    sizes = [np.abs(a.reshape(len(centres), P, -1)[:, ::8].reshape(len(few), -1)) @ np.abs(c)
-             for a in (F, G) if a is not None]
+    sizes = [np.abs(a) @ np.abs(c) for a in basis.goursat(few, code[:len(few)], code[:len(few)])
+             if a is not None]
     bound = np.finfo(float).eps * sum(sizes).reshape(len(centres), -1).max(axis=1)
     out = []
     for b in range(len(centres)):
@@ -157,7 +157,7 @@ def expansions(basis: Basis, c: np.ndarray, centres: np.ndarray, radius: float):
             continue
         # cut where the coefficients have fallen to the noise
         k = int(np.flatnonzero(mags[b] > 2.0 * noise[b])[-1]) + 1
-        out.append((None if F is None else parts[0][b, :k], sG[b, :k]))
+        out.append((None if Fc is None else parts[0][b, :k], sG[b, :k]))
     return out
 
 
