@@ -418,3 +418,61 @@ def test_vertex_terms_keep_their_gradient_next_to_the_vertex():
                         [hx[0, T - 2 * m + 2 * k + 1].imag, hy[0, T - 2 * m + 2 * k + 1].imag]])
         want = np.array([[phi - x * y / r2, x * x / r2], [-y * y / r2, phi + x * y / r2]])
         assert np.abs(got - want).max() <= 1e-12 * np.abs(want).max(), (k, got, want)
+
+
+def test_fast_term_paths_match_their_definitions():
+    """The shortcuts of the basis evaluation against the definitions, on the L's fits at
+    interior and boundary points: the harmonic corner powers as powers of (z - v)^(π/θ)
+    against exp(ν ℓ) and the normal derivative ``n ∂_z h + n̄ ∂_z̄ h`` against
+    ``n_x h_x + n_y h_y`` (both to 1e-13 of the largest term), and the block sums of the
+    Goursat parts against ``F @ c``, ``G @ c`` (to 1e-13 of the largest sum)."""
+    from coords.lightning import basis as B, expansion
+    for name in NAMES:
+        scheme = built(name, "l_shape")
+        cage, fitted = scheme.cage, scheme._fit
+        b = fitted.basis
+        pts = np.vstack([cage.sample_interior(200, seed=12), boundary_sample(cage, 100, seed=13)[0]])
+        code, index, _ = cage.classify(pts)
+        z = ((pts[:, 0] + 1j * pts[:, 1]) - fitted.centre) / fitted.scale
+        normal = np.exp(1j * np.random.default_rng(14).uniform(0, 2 * np.pi, len(z)))
+        h, hx, hy = b.terms(z, code, index, 1)
+        _, dn = b._fill(z, code, index, 1, normal)
+        want = normal.real[:, None] * hx + normal.imag[:, None] * hy
+        assert np.abs(dn - want).max() <= 1e-13 * np.abs(want).max()
+        if not b.biharmonic:
+            ell, dz = b.geometry.vertex_logs(z, code, index)
+            wk = b.wedge_vertex
+            slow_path = B._powers
+
+            def refuse(*args):  # the fast path must not fall back to one exp per term
+                raise AssertionError("_harmonic_powers fell back to _powers")
+            with pytest.MonkeyPatch.context() as mp:
+                mp.setattr(B, "_powers", refuse)
+                fast = B._harmonic_powers(ell[:, wk], (dz == 0)[:, wk], b.wedge_exponent, wk, 2,
+                                          1.0 / dz[:, wk])
+            assert B._powers is slow_path
+            slow = B._powers(ell[:, wk], (dz == 0)[:, wk], b.wedge_exponent, 2, 1.0 / dz[:, wk])
+            assert fast[0].shape[1] > 0
+            for f, s in zip(fast, slow):
+                assert np.abs(f - s).max() <= 1e-13 * np.abs(s).max()
+        inner = code == coords.geometry.INSIDE
+        c = expansion.complex_coefficients(b.full_coefficients(fitted.coefficients))
+        F, G = b.goursat(z[inner], code[inner], index[inner])
+        Fc, Gc = b.goursat_sums(z[inner], code[inner], index[inner], c)
+        assert np.abs(Gc - G @ c).max() <= 1e-13 * np.abs(G @ c).max()
+        assert (F is None) == (Fc is None)
+        if F is not None:
+            assert np.abs(Fc - F @ c).max() <= 1e-13 * np.abs(F @ c).max()
+
+
+def test_the_solve_in_place_equals_the_copying_one():
+    """``_solve(A, b, overwrite=True)`` (the fit's call: scales and factorises A in place)
+    gives the bits of the copying solve."""
+    from coords.lightning.fit import Samples, _solve, _system, local_lengths
+    basis = built("biharmonic_lightning", "l_shape")._fit.basis
+    v = basis.geometry.vertices
+    samples = Samples(v, basis.geometry.sign, local_lengths(v), np.full(len(v), 8), basis.degree, 3)
+    A, b = _system(basis, samples, True)
+    assert A.flags.f_contiguous
+    copied = _solve(A, b)
+    assert np.array_equal(copied, _solve(A, b, overwrite=True))

@@ -450,3 +450,35 @@ def test_thread_count_from_the_environment(monkeypatch):
         monkeypatch.setenv("COORDS_NUM_THREADS", bad)
         with pytest.raises(ValueError, match=f"COORDS_NUM_THREADS must be a positive integer .*got '{bad}'"):
             evaluation._threads_from_environment()
+
+
+def test_evaluation_in_a_given_order_returns_the_callers_rows():
+    """``evaluate_rows(order=...)`` cuts the chunks from the permuted rows and writes each row
+    where it belongs: the same bits as the unpermuted evaluation (mean_value evaluates row by
+    row), NaN exactly on the outside rows."""
+    cage = coords.Cage(shapes.star())
+    scheme = coords.make("mean_value", cage)
+    pts = np.random.default_rng(1).uniform(-1, 1, (1000, 2))
+    code, index, t = cage.classify(pts)
+    inside = code != coords.geometry.OUTSIDE
+    shapes_ = {"alpha": (len(pts), cage.m)}
+    order = np.random.default_rng(2).permutation(len(pts))
+    calls = []
+
+    def rows_of(rows):
+        calls.append(np.asarray(rows))
+        return scheme._evaluate(pts[rows], code[rows], index[rows], t[rows], 0)
+
+    floats = 8
+    plain = evaluation.evaluate_rows(rows_of, inside, shapes_, floats, threads=1)
+    calls.clear()
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(evaluation, "WORKING_SET_BYTES", 8 * floats * 97)
+        with_order = evaluation.evaluate_rows(rows_of, inside, shapes_, floats, threads=2,
+                                              order=order)
+    # each chunk: the inside rows among 97 consecutive entries of the order
+    expected = [sorted(c[inside[c]]) for c in (order[k:k + 97] for k in range(0, len(pts), 97))]
+    assert sorted(sorted(c) for c in calls) == sorted(e for e in expected if e)
+    a, b = plain["alpha"], with_order["alpha"]
+    assert np.array_equal(np.isnan(a), np.isnan(b)) and np.isnan(b[~inside]).all()
+    assert np.array_equal(a[inside], b[inside])
