@@ -127,3 +127,45 @@ def test_scaling_refuses_a_bad_count(capsys, tmp_path):
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["python -m experiments.alpha_positivity: error: argument --scaling: expected a positive "
                    "integer, got '0'"], err
+
+
+def test_workers_errors_name_the_argument(capsys, tmp_path):
+    """--workers sizes the default local cluster: a bad count, or a count beside a scheduler of
+    one's own, is a ValueError naming ``workers`` and one error line on the command line."""
+    for bad in (0, -1, 1.5, True, "2"):
+        with pytest.raises(ValueError, match=r"^workers: expected a positive integer, got "):
+            ap.study(tmp_path / "not-written", workers=bad)
+    with pytest.raises(ValueError, match=r"^workers: sets the size of the default local cluster; with "
+                                         r"scheduler 'sync' the workers are that scheduler's"):
+        with ap.computing("sync", 1):
+            pass
+    with pytest.raises(SystemExit) as exit_info:
+        ap.main(["--workers", "1", "--scheduler", "threads", "--polygons", "1", "--out", str(tmp_path / "x")])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["python -m experiments.alpha_positivity: error: --workers: sets the size of the default "
+                   "local cluster; with scheduler 'threads' the workers are that scheduler's (give one or "
+                   "the other)"], err
+    with pytest.raises(SystemExit) as exit_info:
+        ap.main(["--workers", "0", "--out", str(tmp_path)])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["python -m experiments.alpha_positivity: error: argument --workers: expected a positive "
+                   "integer, got '0'"], err
+    assert not (tmp_path / "x").exists() and not (tmp_path / "not-written").exists()
+
+
+def _pair(a, b):
+    return (a, b)
+
+
+def test_on_done_sees_every_job_once_on_a_one_worker_cluster():
+    """computing(workers=1, on_done=...) runs the jobs on a 1-process local cluster and reports
+    each job's position and result as it finishes, duplicates (the same dask key) included; the
+    results come back in job order, as on the synchronous scheduler."""
+    jobs = [(_pair, (1, 2)), (_pair, (3, 4)), (_pair, (1, 2))]
+    for scheduler, workers in (("sync", None), (None, 1)):
+        seen = []
+        with ap.computing(scheduler, workers, on_done=lambda i, r: seen.append((i, r))) as compute:
+            assert compute(jobs) == [(1, 2), (3, 4), (1, 2)]
+        assert sorted(seen) == [(0, (1, 2)), (1, (3, 4)), (2, (1, 2))], (scheduler, seen)

@@ -448,14 +448,23 @@ def test_experiment_options_through_the_common_command_line(tmp_path, capsys, mo
     calls = []
     monkeypatch.setattr(module, "study", lambda out, **kw: calls.append((out, kw)) or {"claims": []})
     assert main(["alpha_positivity", "--quick", "--scheduler", "sync", "--polygons", "2", "--out", str(tmp_path)]) == 0
-    assert calls == [(tmp_path, {"quick": True, "scheduler": "sync", "polygons": 2})]
+    assert calls == [(tmp_path, {"quick": True, "scheduler": "sync", "polygons": 2, "workers": None})]
     capsys.readouterr()
     # not given: run() keeps its defaults
     assert main(["alpha_positivity", "--quick", "--out", str(tmp_path)]) == 0
-    assert calls[-1] == (tmp_path, {"quick": True, "scheduler": None, "polygons": None})
+    assert calls[-1] == (tmp_path, {"quick": True, "scheduler": None, "polygons": None, "workers": None})
+    assert main(["alpha_positivity", "--quick", "--workers", "1", "--out", str(tmp_path)]) == 0
+    assert calls[-1] == (tmp_path, {"quick": True, "scheduler": None, "polygons": None, "workers": 1})
     capsys.readouterr()
     one_error_line(capsys, ["alpha_positivity", "--polygons", "0", "--out", str(tmp_path)],
                    r"argument --polygons: expected a positive integer, got '0'")
+    monkeypatch.undo()  # the real study: its refusal of --workers beside --scheduler, before any work
+    with pytest.raises(SystemExit) as exit_info:  # (stdout has the "[1/1] alpha_positivity ..." line)
+        main(["alpha_positivity", "--workers", "1", "--scheduler", "sync", "--out", str(tmp_path / "x")])
+    assert exit_info.value.code == 2
+    assert capsys.readouterr().err.strip().splitlines() == [
+        "experiments: error: --workers: sets the size of the default local cluster; with scheduler 'sync' "
+        "the workers are that scheduler's (give one or the other)"]
     one_error_line(capsys, ["bar_bending", "--scheduler", "sync", "--out", str(tmp_path)],
                    r"--scheduler: an option of experiment alpha_positivity, which is not among those run \(bar_bending\)")
 

@@ -346,30 +346,73 @@ def timed_polygon_task(seed: int, index: int, size: int, kind: str) -> dict:
 LOCAL_SCHEDULERS = ("sync", "synchronous", "threads")
 
 
+#: Worker processes of the default local cluster.
+WORKERS = 2
+
+
+def _check_workers(workers, scheduler) -> int:
+    """``workers`` as an int (None: :data:`WORKERS`): a positive integer, and only for the default
+    local cluster."""
+    if workers is None:
+        return WORKERS
+    if not isinstance(workers, (int, np.integer)) or isinstance(workers, bool) or workers < 1:
+        raise ValueError(f"workers: expected a positive integer, got {workers!r}")
+    if scheduler is not None:
+        raise ValueError(f"workers: sets the size of the default local cluster; with scheduler "
+                         f"{scheduler!r} the workers are that scheduler's (give one or the other)")
+    return int(workers)
+
+
 @contextmanager
-def computing(scheduler=None):
+def computing(scheduler=None, workers: int | None = None, on_done=None):
     """A function ``compute(jobs) -> list`` that runs ``function(*args)`` for every job
     ``(function, args)``, one dask task each, all submitted at once, results in job order; the
     cluster (if any) lives as long as the ``with`` block.
 
-    scheduler: None (a 2-process LocalCluster), "sync"/"synchronous" or "threads" (dask's local
-    schedulers) or the address of a running dask.distributed scheduler.  A scheduler that cannot
-    be reached raises ``ValueError`` naming ``scheduler``."""
+    scheduler: None (a LocalCluster of ``workers`` single-threaded processes), "sync"/"synchronous"
+    or "threads" (dask's local schedulers) or the address of a running dask.distributed scheduler.
+    A scheduler that cannot be reached raises ``ValueError`` naming ``scheduler``; ``workers``
+    (None: :data:`WORKERS`) given with a ``scheduler`` raises ``ValueError`` naming ``workers``.
+    ``on_done(position, result)``, if given, is called in the client as each job finishes (in
+    job order for the local schedulers), so that a long sweep leaves its finished rows behind."""
     import dask
+
+    workers = _check_workers(workers, scheduler)
 
     def delayed(jobs):
         return [dask.delayed(function, pure=True)(*args) for function, args in jobs]
 
     if scheduler in LOCAL_SCHEDULERS:
         name = "sync" if scheduler.startswith("sync") else "threads"
-        yield lambda jobs: list(dask.compute(*delayed(jobs), scheduler=name))
+
+        def compute_locally(jobs):
+            results = list(dask.compute(*delayed(jobs), scheduler=name))
+            for position, result in enumerate(results if on_done is not None else ()):
+                on_done(position, result)
+            return results
+
+        yield compute_locally
         return
-    from distributed import Client, LocalCluster
+    from distributed import Client, LocalCluster, as_completed
+
+    def compute_on(client):
+        def compute(jobs):
+            futures = client.compute(delayed(jobs))
+            if on_done is not None:
+                positions = {}
+                for i, future in enumerate(futures):
+                    positions.setdefault(future.key, []).append(i)
+                for future in as_completed(futures):
+                    result = future.result()
+                    for i in positions.pop(future.key, ()):
+                        on_done(i, result)
+            return list(client.gather(futures))
+        return compute
 
     if scheduler is None:
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
                 Client(cluster) as client:
-            yield lambda jobs: list(client.gather(client.compute(delayed(jobs))))
+            yield compute_on(client)
         return
     if not isinstance(scheduler, str) or not scheduler.strip():
         raise ValueError(f"scheduler: expected None, {', '.join(LOCAL_SCHEDULERS)} or a scheduler "
@@ -380,7 +423,7 @@ def computing(scheduler=None):
         reason = " ".join(str(exc).split()) or type(exc).__name__
         raise ValueError(f"scheduler: cannot connect to dask scheduler {scheduler!r}: {reason}") from None
     with client:
-        yield lambda jobs: list(client.gather(client.compute(delayed(jobs))))
+        yield compute_on(client)
 
 
 def sweep(tasks, scheduler=None, function=None) -> list[dict]:
@@ -516,15 +559,22 @@ def figure(rows: list[dict]):
     return fig
 
 
-def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = None) -> dict:
-    """The calibration, the sweep and their outputs; ``run`` with a choice of scheduler and
-    polygon count."""
+def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = None,
+          workers: int | None = None) -> dict:
+    """The calibration, the sweep and their outputs; ``run`` with a choice of scheduler, polygon
+    count and local-cluster size.  Each polygon's row is appended to
+    ``out_dir/timings/alpha_positivity_progress.jsonl`` as it finishes (git-ignored; a sweep
+    stopped early leaves the rows it finished)."""
+    import json
+    from pathlib import Path
+
     from ._common import claim, write_result
 
     n = polygons if polygons is not None else (QUICK_POLYGONS if quick else POLYGONS)
     if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
         raise ValueError(f"polygons: expected a positive integer, got {n!r}")
-    if scheduler is None and quick:
+    cluster_size = _check_workers(workers, scheduler)
+    if scheduler is None and quick and workers is None:
         scheduler = "sync"
     max_size = QUICK_MAX_SIZE if quick else MAX_SIZE
     chosen = QUICK_CALIBRATION if quick else CALIBRATION
@@ -533,7 +583,15 @@ def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = N
     tasks = schedule(SEED, int(n), max_size)
     print(f"{NAME}: {n} polygons and the references on {k} of them, {len(tasks) + k} dask tasks ...",
           flush=True)
-    with computing(scheduler) as compute:
+    progress = Path(out_dir) / "timings" / f"{NAME}_progress.jsonl"
+    progress.parent.mkdir(parents=True, exist_ok=True)
+    progress.write_text("")
+
+    def log(position, row):
+        with progress.open("a") as stream:
+            stream.write(json.dumps({"calibration" if position < k else "polygon": row}) + "\n")
+
+    with computing(scheduler, workers, on_done=log) as compute:
         start = time.perf_counter()
         # one submission: the calibration (the slow lightning references) runs beside the sweep
         done = compute([(calibration_task, t) for t in calibration_polygons] + [(timed_polygon_task, t) for t in tasks])
@@ -575,8 +633,8 @@ def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = N
                        "kinds": [t[3] for t in tasks], "size_range": [MIN_SIZE, max_size],
                        "samples": SAMPLES, "margin_rel": MARGIN_REL, "well_shaped": WELL_SHAPED,
                        "schemes": {key: {"scheme": v[0], **v[1]} for key, v in SCHEMES.items()},
-                       "scheduler": "LocalCluster(n_workers=2, threads_per_worker=1)" if scheduler is None
-                       else str(scheduler), "quick": bool(quick)},
+                       "scheduler": f"LocalCluster(n_workers={cluster_size}, threads_per_worker=1)"
+                       if scheduler is None else str(scheduler), "quick": bool(quick)},
         "measured": measured,
         "per_polygon": rows,
         "sweep_seconds": elapsed,
@@ -585,10 +643,11 @@ def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = N
     return write_result(out_dir, NAME, result, figure(rows))
 
 
-def run(out_dir, quick: bool = False, scheduler=None, polygons: int | None = None) -> dict:
-    """The sweep (:func:`study`); ``scheduler`` and ``polygons`` are this experiment's own
-    options (:func:`add_arguments`)."""
-    return study(out_dir, quick=quick, scheduler=scheduler, polygons=polygons)
+def run(out_dir, quick: bool = False, scheduler=None, polygons: int | None = None,
+        workers: int | None = None) -> dict:
+    """The sweep (:func:`study`); ``scheduler``, ``polygons`` and ``workers`` are this
+    experiment's own options (:func:`add_arguments`)."""
+    return study(out_dir, quick=quick, scheduler=scheduler, polygons=polygons, workers=workers)
 
 
 def scaling(n: int, out_dir=None, target: int = SCALING_TARGET) -> dict:
@@ -653,6 +712,9 @@ def add_arguments(parser) -> None:
                              "default: a local 2-process cluster (sync in --quick mode)")
     parser.add_argument("--polygons", type=_positive_int, metavar="N",
                         help=f"number of polygons (default {POLYGONS}, quick {QUICK_POLYGONS})")
+    parser.add_argument("--workers", type=_positive_int, metavar="N",
+                        help=f"worker processes of the local cluster (default {WORKERS}; "
+                             "not with --scheduler)")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -694,9 +756,10 @@ def main(argv=None) -> int:
         return 0
     try:
         with heartbeat("alpha_positivity", stream=sys.stdout):  # a line every 30 s
-            result = study(out, quick=args.quick, scheduler=args.scheduler, polygons=args.polygons)
+            result = study(out, quick=args.quick, scheduler=args.scheduler, polygons=args.polygons,
+                           workers=args.workers)
     except ValueError as exc:
-        if str(exc).startswith("scheduler:"):
+        if str(exc).startswith(("scheduler:", "workers:")):
             parser.error(f"--{exc}")
         raise
     for c in result["claims"]:
