@@ -169,3 +169,31 @@ def test_on_done_sees_every_job_once_on_a_one_worker_cluster():
         with ap.computing(scheduler, workers, on_done=lambda i, r: seen.append((i, r))) as compute:
             assert compute(jobs) == [(1, 2), (3, 4), (1, 2)]
         assert sorted(seen) == [(0, (1, 2)), (1, (3, 4)), (2, (1, 2))], (scheduler, seen)
+
+
+def test_scaling_refuses_a_scheduler(capsys, tmp_path):
+    with pytest.raises(SystemExit) as exit_info:
+        ap.main(["--scaling", "1", "--scheduler", "sync", "--out", str(tmp_path)])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["python -m experiments.alpha_positivity: error: --scheduler: --scaling times its own fresh "
+                   "local clusters (size: --workers)"], err
+    with pytest.raises(ValueError, match=r"^workers: expected a positive integer, got 0"):
+        ap.scaling(1, workers=0)
+
+
+def test_scaling_extrapolations_by_hand():
+    """The wall fit through t(2) = 30 s and t(4) = 50 s is 10 s + 10 s per polygon; the CPU
+    extrapolation is the mean task CPU time of the larger run (1, 2, 3, 6 s: 3 s) times the
+    target, over the workers for the wall time of an idle cluster."""
+    timed = {2: [{"seconds": 9.0, "cpu_seconds": 8.0}] * 2,
+             4: [{"seconds": 2 * c, "cpu_seconds": c} for c in (1.0, 2.0, 3.0, 6.0)]}
+    out = ap.extrapolate({4: 50.0, 2: 30.0}, timed, target=1000, workers=2)
+    # sums and ratios of small exact numbers: rounding only; default rel 1e-6
+    assert out["polygons"] == [2, 4] and out["wall_seconds"] == [30.0, 50.0]
+    assert out["per_polygon_seconds"] == pytest.approx(10.0) and out["overhead_seconds"] == pytest.approx(10.0)
+    assert out["target_seconds"] == pytest.approx(10_010.0)
+    assert out["cpu_seconds_per_polygon"] == pytest.approx(3.0)
+    assert out["task_seconds_per_polygon"] == pytest.approx(6.0)
+    assert out["target_cpu_seconds"] == pytest.approx(3000.0)
+    assert out["target_wall_per_worker_seconds"] == pytest.approx(1500.0)

@@ -650,41 +650,70 @@ def run(out_dir, quick: bool = False, scheduler=None, polygons: int | None = Non
     return study(out_dir, quick=quick, scheduler=scheduler, polygons=polygons, workers=workers)
 
 
-def scaling(n: int, out_dir=None, target: int = SCALING_TARGET) -> dict:
-    """The cost of a ``target``-polygon sweep, extrapolated: the first ``n`` and the first ``2n``
-    polygons of the sweep, each timed on a fresh ``LocalCluster(n_workers=2,
-    threads_per_worker=1)`` (warmed up by one small task, so that start-up and compilation are
-    not counted), wall time t(N) = a + b N fitted through the two points.
+def extrapolate(seconds: dict, tasks_timed: dict, target: int, workers: int) -> dict:
+    """The two extrapolations of :func:`scaling` from its two runs: ``seconds`` {N: wall seconds}
+    (two counts N1 < N2), ``tasks_timed`` {N: [{"seconds", "cpu_seconds"} per polygon]}.
 
-    The per-polygon cost varies a lot (narrow polygons refine into many sub-edges), so b is the
-    mean cost of the first 2n polygons.  Written to
-    ``out_dir/timings/alpha_positivity_scaling.json`` if ``out_dir`` is given."""
+    ``target_seconds`` = a + b ``target`` with t(N) = a + b N through the two runs;
+    ``target_cpu_seconds`` = ``target`` x the mean task CPU time of the N2 run, and
+    ``target_wall_per_worker_seconds`` = that / ``workers``."""
+    (n1, t1), (n2, t2) = sorted(seconds.items())
+    per_polygon = (t2 - t1) / (n2 - n1)
+    overhead = t1 - per_polygon * n1
+    cpu = float(np.mean([t["cpu_seconds"] for t in tasks_timed[n2]]))
+    return {"polygons": [n1, n2], "wall_seconds": [t1, t2],
+            "per_polygon_seconds": per_polygon, "overhead_seconds": overhead,
+            "target_polygons": int(target), "target_seconds": overhead + per_polygon * target,
+            "cpu_seconds_per_polygon": cpu,
+            "task_seconds_per_polygon": float(np.mean([t["seconds"] for t in tasks_timed[n2]])),
+            "target_cpu_seconds": cpu * target, "target_wall_per_worker_seconds": cpu * target / workers,
+            "tasks": [tasks_timed[n1], tasks_timed[n2]]}
+
+
+def scaling(n: int, out_dir=None, target: int = SCALING_TARGET, workers: int | None = None) -> dict:
+    """The cost of a ``target``-polygon sweep, extrapolated two ways from the first ``n`` and the
+    first ``2n`` polygons of the sweep, each run timed on a fresh ``LocalCluster(n_workers=workers,
+    threads_per_worker=1)`` (default :data:`WORKERS`; warmed up by two small tasks, so that
+    start-up and compilation are not counted):
+
+    * ``target_seconds``: wall time t(N) = a + b N fitted through the two runs;
+    * ``target_cpu_seconds``: the mean task CPU time of the 2n polygons times ``target`` (what the
+      sweep costs whatever the machine's load), and ``target_wall_per_worker_seconds``: that over
+      the workers, the wall time of an idle cluster that keeps its workers busy.
+
+    The per-polygon cost varies a lot (narrow polygons refine into many sub-edges), so both are
+    means over the first 2n polygons, and the wall fit is decided by the slowest polygon when n is
+    small.  The load averages (``os.getloadavg``) before and after each run are recorded.
+    Written to ``out_dir/timings/alpha_positivity_scaling.json`` if ``out_dir`` is given."""
     import json
+    import os
     from pathlib import Path
 
     if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
         raise ValueError(f"scaling: expected a positive integer, got {n!r}")
+    size = _check_workers(workers, None)
     tasks = schedule(SEED, 2 * int(n))
-    seconds = {}
+    seconds, load, tasks_timed = {}, {}, {}
     for count in (int(n), 2 * int(n)):
-        with computing(None) as compute:
+        with computing(None, size) as compute:
             compute([(polygon_task, (SEED, 3, 8, "convex")), (polygon_task, (SEED, 4, 10, "star"))])  # warm-up
+            before = os.getloadavg()
             start = time.perf_counter()
-            compute([(polygon_task, t) for t in tasks[:count]])
+            rows = compute([(timed_polygon_task, t) for t in tasks[:count]])
             seconds[count] = time.perf_counter() - start
-        print(f"{NAME} scaling: {count} polygons in {seconds[count]:.1f} s (2 workers)", flush=True)
-    (n1, t1), (n2, t2) = seconds.items()
-    per_polygon = (t2 - t1) / (n2 - n1)
-    overhead = t1 - per_polygon * n1
-    if per_polygon <= 0:
+            load[count] = {"before": list(before), "after": list(os.getloadavg())}
+            tasks_timed[count] = [{"seconds": r["task_seconds"], "cpu_seconds": r["task_cpu_seconds"]} for r in rows]
+        print(f"{NAME} scaling: {count} polygons in {seconds[count]:.1f} s ({size} workers; load average "
+              f"{load[count]['before'][0]:.1f} before, {load[count]['after'][0]:.1f} after)", flush=True)
+    out = extrapolate(seconds, tasks_timed, target, size)
+    if out["per_polygon_seconds"] <= 0:
         # the slowest polygon (narrow ones cost minutes) or the machine's load decided both
         # times: the fit says nothing
-        print(f"{NAME} scaling: t({n2}) <= t({n1}): no growth measured; use a larger N", flush=True)
-    out = {"command": f"python -m experiments.alpha_positivity --scaling {n}",
-           "cluster": "LocalCluster(n_workers=2, threads_per_worker=1, processes=True)",
-           "polygons": list(seconds), "wall_seconds": list(seconds.values()),
-           "per_polygon_seconds": per_polygon, "overhead_seconds": overhead,
-           "target_polygons": int(target), "target_seconds": overhead + per_polygon * target,
+        print(f"{NAME} scaling: t({2 * n}) <= t({n}): no growth measured; use a larger N", flush=True)
+    out = {"command": f"python -m experiments.alpha_positivity --scaling {n}"
+                      + ("" if workers is None else f" --workers {size}"),
+           "cluster": f"LocalCluster(n_workers={size}, threads_per_worker=1, processes=True)",
+           "load_average": list(load.values()), **out,
            "sizes": [t[2] for t in tasks], "kinds": [t[3] for t in tasks]}
     if out_dir is not None:
         folder = Path(out_dir) / "timings"
@@ -736,7 +765,7 @@ def main(argv=None) -> int:
                         help="reduced sweep, for tests; writes to paper_figs/quick/ (git-ignored) unless --out")
     parser.add_argument("--out", help="output folder (default: paper_figs/, or paper_figs/quick/ with --quick)")
     parser.add_argument("--scaling", type=_positive_int, metavar="N",
-                        help=f"instead of the study: time N and 2N polygons on a 2-worker local cluster "
+                        help=f"instead of the study: time N and 2N polygons on a local cluster (--workers, default {WORKERS}) "
                              f"and extrapolate to {SCALING_TARGET:,} (written to OUT/timings/)")
     args = parser.parse_args(argv)
     off_setup = args.polygons is not None and args.polygons != POLYGONS
@@ -748,11 +777,17 @@ def main(argv=None) -> int:
         print(f"--polygons {args.polygons} without --out: not the committed set-up, writing to {out} "
               "(git-ignored)", flush=True)
     if args.scaling is not None:
-        s = scaling(args.scaling, out)
+        if args.scheduler is not None:
+            parser.error("--scheduler: --scaling times its own fresh local clusters (size: --workers)")
+        s = scaling(args.scaling, out, workers=args.workers)
+        workers = s["cluster"].split("n_workers=")[1].split(",")[0]
+        print(f"{s['cpu_seconds_per_polygon']:.1f} CPU s per polygon (mean of {s['polygons'][1]}) -> "
+              f"{s['target_polygons']:,} polygons: {s['target_cpu_seconds'] / 3600:.1f} CPU h, "
+              f"{s['target_wall_per_worker_seconds'] / 3600:.1f} h on {workers} idle workers")
         if s["per_polygon_seconds"] <= 0:
             return 1
-        print(f"{s['per_polygon_seconds']:.2f} s per polygon, {s['overhead_seconds']:.1f} s overhead -> "
-              f"{s['target_polygons']:,} polygons: {s['target_seconds'] / 3600:.2f} h on 2 workers")
+        print(f"wall fit: {s['per_polygon_seconds']:.2f} s per polygon, {s['overhead_seconds']:.1f} s overhead -> "
+              f"{s['target_polygons']:,} polygons: {s['target_seconds'] / 3600:.2f} h on {workers} workers")
         return 0
     try:
         with heartbeat("alpha_positivity", stream=sys.stdout):  # a line every 30 s
