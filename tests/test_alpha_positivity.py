@@ -197,3 +197,39 @@ def test_scaling_extrapolations_by_hand():
     assert out["task_seconds_per_polygon"] == pytest.approx(6.0)
     assert out["target_cpu_seconds"] == pytest.approx(3000.0)
     assert out["target_wall_per_worker_seconds"] == pytest.approx(1500.0)
+
+
+def test_finished_rows_from_a_log_cut_short(tmp_path):
+    """--resume reuses a logged row only for the same job (calibration or polygon) and the same
+    index, size and kind; a line cut short by a stopped sweep, or not a {what: row} object, is
+    skipped; no log: nothing reused."""
+    log = tmp_path / "progress.jsonl"
+    row = {"index": 1, "size": 18, "kind": "star", "schemes": {}}
+    log.write_text(json.dumps({"polygon": row}) + "\n"
+                   + json.dumps({"calibration": {**row, "index": 3, "size": 8, "kind": "convex"}}) + "\n"
+                   + "[1, 2]\n" + '{"polygon": {"index": 2, "si')
+    jobs = [("polygon", (ap.SEED, 1, 18, "star")),        # logged
+            ("calibration", (ap.SEED, 1, 18, "star")),    # logged as a polygon, not as a calibration
+            ("polygon", (ap.SEED, 1, 12, "star")),        # another size (quick mode caps the sizes)
+            ("calibration", (ap.SEED, 3, 8, "convex")),   # logged
+            ("polygon", (ap.SEED, 2, 31, "simple"))]      # its line was cut short
+    assert ap.finished_rows(log, jobs) == [row, None, None, {**row, "index": 3, "size": 8, "kind": "convex"}, None]
+    assert ap.finished_rows(tmp_path / "missing.jsonl", jobs) == [None] * len(jobs)
+
+
+@pytest.mark.slow  # a quick sweep of one polygon (the calibration's lightning fits), then its resumption
+def test_resumed_sweep_writes_the_same_result(tmp_path):
+    ap.study(tmp_path / "a", quick=True, polygons=1)
+    log = tmp_path / "a" / "timings" / f"{ap.NAME}_progress.jsonl"
+    lines = log.read_text().splitlines()
+    assert len(lines) == len(ap.QUICK_CALIBRATION) + 1
+    (tmp_path / "b" / "timings").mkdir(parents=True)
+    # the polygon's line dropped and the last calibration's cut short, as by a stopped sweep
+    kept = [line for line in lines if '"polygon"' not in line]
+    (tmp_path / "b" / "timings" / log.name).write_text("\n".join(kept[:-1] + [kept[-1][:50]]))
+    ap.study(tmp_path / "b", quick=True, polygons=1, resume=True)
+    # the written results (the task timings are moved to timings/)
+    written = [json.loads((tmp_path / d / f"{ap.NAME}.json").read_text()) for d in "ab"]
+    for key in ("parameters", "measured", "per_polygon", "claims"):
+        assert written[1][key] == written[0][key], key
+    assert len((tmp_path / "b" / "timings" / log.name).read_text().splitlines()) == len(kept) + 1

@@ -448,13 +448,15 @@ def test_experiment_options_through_the_common_command_line(tmp_path, capsys, mo
     calls = []
     monkeypatch.setattr(module, "study", lambda out, **kw: calls.append((out, kw)) or {"claims": []})
     assert main(["alpha_positivity", "--quick", "--scheduler", "sync", "--polygons", "2", "--out", str(tmp_path)]) == 0
-    assert calls == [(tmp_path, {"quick": True, "scheduler": "sync", "polygons": 2, "workers": None})]
+    assert calls == [(tmp_path, {"quick": True, "scheduler": "sync", "polygons": 2, "workers": None, "resume": False})]
     capsys.readouterr()
     # not given: run() keeps its defaults
     assert main(["alpha_positivity", "--quick", "--out", str(tmp_path)]) == 0
-    assert calls[-1] == (tmp_path, {"quick": True, "scheduler": None, "polygons": None, "workers": None})
+    assert calls[-1] == (tmp_path, {"quick": True, "scheduler": None, "polygons": None, "workers": None, "resume": False})
     assert main(["alpha_positivity", "--quick", "--workers", "1", "--out", str(tmp_path)]) == 0
-    assert calls[-1] == (tmp_path, {"quick": True, "scheduler": None, "polygons": None, "workers": 1})
+    assert calls[-1] == (tmp_path, {"quick": True, "scheduler": None, "polygons": None, "workers": 1, "resume": False})
+    assert main(["alpha_positivity", "--quick", "--resume", "--out", str(tmp_path)]) == 0
+    assert calls[-1][1]["resume"] is True
     capsys.readouterr()
     one_error_line(capsys, ["alpha_positivity", "--polygons", "0", "--out", str(tmp_path)],
                    r"argument --polygons: expected a positive integer, got '0'")

@@ -559,12 +559,33 @@ def figure(rows: list[dict]):
     return fig
 
 
+def finished_rows(progress, jobs) -> list:
+    """For every job ``(what, task)`` (``what`` "calibration" or "polygon", ``task`` (seed, index,
+    size, kind)), its row from the progress log ``progress`` (a path; lines
+    ``{what: row}``) if the log has one for the same index, size and kind, else None.  A line
+    that does not parse (cut short when a sweep was stopped) is skipped."""
+    import json
+    from pathlib import Path
+
+    found = {}
+    path = Path(progress)
+    for line in path.read_text().splitlines() if path.exists() else ():
+        try:
+            ((what, row),) = json.loads(line).items()
+            found[(what, row["index"], row["size"], row["kind"])] = row
+        except (ValueError, AttributeError, KeyError, TypeError):
+            continue
+    return [found.get((what, task[1], task[2], task[3])) for what, task in jobs]
+
+
 def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = None,
-          workers: int | None = None) -> dict:
+          workers: int | None = None, resume: bool = False) -> dict:
     """The calibration, the sweep and their outputs; ``run`` with a choice of scheduler, polygon
     count and local-cluster size.  Each polygon's row is appended to
     ``out_dir/timings/alpha_positivity_progress.jsonl`` as it finishes (git-ignored; a sweep
-    stopped early leaves the rows it finished)."""
+    stopped early leaves the rows it finished); ``resume``: the rows already in that log are
+    reused (:func:`finished_rows`; the tasks are pure functions of their arguments, so the
+    result is the same as without) and only the others computed."""
     import json
     from pathlib import Path
 
@@ -585,17 +606,26 @@ def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = N
           flush=True)
     progress = Path(out_dir) / "timings" / f"{NAME}_progress.jsonl"
     progress.parent.mkdir(parents=True, exist_ok=True)
-    progress.write_text("")
+    jobs = [("calibration", t) for t in calibration_polygons] + [("polygon", t) for t in tasks]
+    done = finished_rows(progress, jobs) if resume else [None] * len(jobs)
+    todo = [i for i, row in enumerate(done) if row is None]
+    if resume:
+        print(f"{NAME}: --resume: {len(jobs) - len(todo)} of {len(jobs)} tasks from {progress}", flush=True)
+    else:
+        progress.write_text("")
 
     def log(position, row):
         with progress.open("a") as stream:
-            stream.write(json.dumps({"calibration" if position < k else "polygon": row}) + "\n")
+            stream.write(json.dumps({jobs[todo[position]][0]: row}) + "\n")
 
-    with computing(scheduler, workers, on_done=log) as compute:
-        start = time.perf_counter()
-        # one submission: the calibration (the slow lightning references) runs beside the sweep
-        done = compute([(calibration_task, t) for t in calibration_polygons] + [(timed_polygon_task, t) for t in tasks])
-        elapsed = time.perf_counter() - start
+    functions = {"calibration": calibration_task, "polygon": timed_polygon_task}
+    start = time.perf_counter()
+    if todo:
+        with computing(scheduler, workers, on_done=log) as compute:
+            # one submission: the calibration (the slow lightning references) runs beside the sweep
+            for i, row in zip(todo, compute([(functions[jobs[i][0]], jobs[i][1]) for i in todo])):
+                done[i] = row
+    elapsed = time.perf_counter() - start
     calibration, rows = done[:k], done[k:]
     measured = summarize(rows)
     measured["samples_per_polygon"] = {"drawn": SAMPLES, "min": min(r["samples"] for r in rows),
@@ -644,10 +674,11 @@ def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = N
 
 
 def run(out_dir, quick: bool = False, scheduler=None, polygons: int | None = None,
-        workers: int | None = None) -> dict:
-    """The sweep (:func:`study`); ``scheduler``, ``polygons`` and ``workers`` are this
-    experiment's own options (:func:`add_arguments`)."""
-    return study(out_dir, quick=quick, scheduler=scheduler, polygons=polygons, workers=workers)
+        workers: int | None = None, resume: bool = False) -> dict:
+    """The sweep (:func:`study`); ``scheduler``, ``polygons``, ``workers`` and ``resume`` are
+    this experiment's own options (:func:`add_arguments`)."""
+    return study(out_dir, quick=quick, scheduler=scheduler, polygons=polygons, workers=workers,
+                 resume=resume)
 
 
 def extrapolate(seconds: dict, tasks_timed: dict, target: int, workers: int) -> dict:
@@ -744,6 +775,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--workers", type=_positive_int, metavar="N",
                         help=f"worker processes of the local cluster (default {WORKERS}; "
                              "not with --scheduler)")
+    parser.add_argument("--resume", action="store_true",
+                        help="reuse the polygons already finished in OUT/timings/alpha_positivity_progress.jsonl "
+                             "(a sweep stopped early) and compute only the others")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -792,7 +826,7 @@ def main(argv=None) -> int:
     try:
         with heartbeat("alpha_positivity", stream=sys.stdout):  # a line every 30 s
             result = study(out, quick=args.quick, scheduler=args.scheduler, polygons=args.polygons,
-                           workers=args.workers)
+                           workers=args.workers, resume=args.resume)
     except ValueError as exc:
         if str(exc).startswith(("scheduler:", "workers:")):
             parser.error(f"--{exc}")
