@@ -67,13 +67,17 @@ the paper's recipe.  The strict median (``median_positive_fraction``) is reporte
 Dask: one task per polygon (``polygon_task``, a pure function of (seed, index, size, kind)
 returning a small dict of numbers; before them, one ``calibration_task`` per calibration polygon),
 gathered in index order, so the result does not depend on the scheduler or the number of
-workers.  Default: a ``LocalCluster(n_workers=2, threads_per_worker=1, processes=True)``; quick
-mode defaults to dask's synchronous scheduler (no cluster start-up).  ``python -m experiments
+workers.  Default: a ``LocalCluster(n_workers=2, threads_per_worker=1, processes=True)``
+(``--workers N``: N processes instead); quick mode defaults to dask's synchronous scheduler (no
+cluster start-up) unless ``--workers`` is given.  Each finished polygon is appended to
+``OUT/timings/alpha_positivity_progress.jsonl``; ``--resume`` reuses the rows there and computes
+only the others (a long sweep stopped early goes on where it stopped).  ``python -m experiments
 alpha_positivity --scheduler ADDRESS`` (or ``python -m experiments.alpha_positivity --scheduler
 ADDRESS``) sends the same tasks to an existing ``dask.distributed`` scheduler; ``--scheduler
 sync|threads`` uses dask's local schedulers.  ``python -m experiments.alpha_positivity --scaling
 N`` times N and 2N polygons on a fresh 2-worker local cluster and extrapolates the cost of a
-10,000-polygon sweep (:func:`scaling`; written to the git-ignored timings folder).
+10,000-polygon sweep, from the wall times and from the tasks' CPU times (:func:`scaling`; written
+to the git-ignored timings folder).
 
 Full run: ``POLYGONS`` = 9 polygons, the committed run (``--polygons N`` for another count,
 written to the git-ignored ``paper_figs/quick/`` unless ``--out`` is given); 200 or more polygons
