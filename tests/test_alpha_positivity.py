@@ -103,11 +103,16 @@ def test_estimated_error_bounds_the_error_against_the_references():
         assert numbers["error"] <= numbers["estimate"], (label, numbers)
 
 
-def test_committed_sweep_passes_the_metric_check():
-    """The committed run: no provably non-negative coordinates measurably negative, though the
-    strict count finds harmonic negatives; ε bounded the reference errors on the calibration
-    polygons; the claims read the noise-aware metric."""
-    data = json.loads((Path(__file__).resolve().parent.parent / "paper_figs" / f"{ap.NAME}.json").read_text())
+@pytest.mark.parametrize("folder, polygons", [("", ap.POLYGONS), ("alpha_positivity_200", 200)])
+def test_committed_sweep_passes_the_metric_check(folder, polygons):
+    """The committed runs (the 9-polygon one of ``python -m experiments`` and the 200-polygon one
+    beside it): no provably non-negative coordinates measurably negative, though the strict
+    count finds harmonic negatives; ε bounded the reference errors on the calibration polygons;
+    the claims read the noise-aware metric."""
+    path = Path(__file__).resolve().parent.parent / "paper_figs" / folder / f"{ap.NAME}.json"
+    data = json.loads(path.read_text())
+    assert data["parameters"]["polygons"] == polygons and not data["parameters"]["quick"]
+    assert data["parameters"]["sizes"] == ap.sizes(ap.SEED, polygons)
     check = data["measured"]["metric_check"]
     assert check["harmonic_measurably_negative"] == 0 and check["mean_value_convex_measurably_negative"] == 0
     assert check["harmonic_strictly_negative"] > 0

@@ -80,9 +80,10 @@ N`` times N and 2N polygons on a fresh 2-worker local cluster and extrapolates t
 to the git-ignored timings folder).
 
 Full run: ``POLYGONS`` = 9 polygons, the committed run (``--polygons N`` for another count,
-written to the git-ignored ``paper_figs/quick/`` unless ``--out`` is given); 200 or more polygons
-cost too much at the library's defaults for a committed run (CPU time and memory per polygon:
-docs/findings.md); quick mode: the first ``QUICK_POLYGONS`` = 6 of the same
+written to the git-ignored ``paper_figs/quick/`` unless ``--out`` is given).  The 200-polygon sweep
+is committed beside it, in ``paper_figs/alpha_positivity_200/`` (``--polygons 200 --out
+paper_figs/alpha_positivity_200``: about an hour of CPU at the library's defaults, so not part of
+``python -m experiments``; cost per polygon and memory: docs/findings.md); quick mode: the first ``QUICK_POLYGONS`` = 6 of the same
 sequence with sizes capped at ``QUICK_MAX_SIZE`` = 12, checked on the first 2 (``QUICK_CALIBRATION``), same claims.
 """
 
