@@ -67,18 +67,23 @@ the paper's recipe.  The strict median (``median_positive_fraction``) is reporte
 Dask: one task per polygon (``polygon_task``, a pure function of (seed, index, size, kind)
 returning a small dict of numbers; before them, one ``calibration_task`` per calibration polygon),
 gathered in index order, so the result does not depend on the scheduler or the number of
-workers.  Default: a ``LocalCluster(n_workers=2, threads_per_worker=1, processes=True)``; quick
-mode defaults to dask's synchronous scheduler (no cluster start-up).  ``python -m experiments
+workers.  Default: a ``LocalCluster(n_workers=2, threads_per_worker=1, processes=True)``
+(``--workers N``: N processes instead); quick mode defaults to dask's synchronous scheduler (no
+cluster start-up) unless ``--workers`` is given.  Each finished polygon is appended to
+``OUT/timings/alpha_positivity_progress.jsonl``; ``--resume`` reuses the rows there and computes
+only the others (a long sweep stopped early goes on where it stopped).  ``python -m experiments
 alpha_positivity --scheduler ADDRESS`` (or ``python -m experiments.alpha_positivity --scheduler
 ADDRESS``) sends the same tasks to an existing ``dask.distributed`` scheduler; ``--scheduler
 sync|threads`` uses dask's local schedulers.  ``python -m experiments.alpha_positivity --scaling
 N`` times N and 2N polygons on a fresh 2-worker local cluster and extrapolates the cost of a
-10,000-polygon sweep (:func:`scaling`; written to the git-ignored timings folder).
+10,000-polygon sweep, from the wall times and from the tasks' CPU times (:func:`scaling`; written
+to the git-ignored timings folder).
 
 Full run: ``POLYGONS`` = 9 polygons, the committed run (``--polygons N`` for another count,
-written to the git-ignored ``paper_figs/quick/`` unless ``--out`` is given); 200 or more polygons
-cost too much at the library's defaults for a committed run (CPU time and memory per polygon:
-docs/findings.md); quick mode: the first ``QUICK_POLYGONS`` = 6 of the same
+written to the git-ignored ``paper_figs/quick/`` unless ``--out`` is given).  The 200-polygon sweep
+is committed beside it, in ``paper_figs/alpha_positivity_200/`` (``--polygons 200 --out
+paper_figs/alpha_positivity_200``: about an hour of CPU at the library's defaults, so not part of
+``python -m experiments``; cost per polygon and memory: docs/findings.md); quick mode: the first ``QUICK_POLYGONS`` = 6 of the same
 sequence with sizes capped at ``QUICK_MAX_SIZE`` = 12, checked on the first 2 (``QUICK_CALIBRATION``), same claims.
 """
 
@@ -346,30 +351,73 @@ def timed_polygon_task(seed: int, index: int, size: int, kind: str) -> dict:
 LOCAL_SCHEDULERS = ("sync", "synchronous", "threads")
 
 
+#: Worker processes of the default local cluster.
+WORKERS = 2
+
+
+def _check_workers(workers, scheduler) -> int:
+    """``workers`` as an int (None: :data:`WORKERS`): a positive integer, and only for the default
+    local cluster."""
+    if workers is None:
+        return WORKERS
+    if not isinstance(workers, (int, np.integer)) or isinstance(workers, bool) or workers < 1:
+        raise ValueError(f"workers: expected a positive integer, got {workers!r}")
+    if scheduler is not None:
+        raise ValueError(f"workers: sets the size of the default local cluster; with scheduler "
+                         f"{scheduler!r} the workers are that scheduler's (give one or the other)")
+    return int(workers)
+
+
 @contextmanager
-def computing(scheduler=None):
+def computing(scheduler=None, workers: int | None = None, on_done=None):
     """A function ``compute(jobs) -> list`` that runs ``function(*args)`` for every job
     ``(function, args)``, one dask task each, all submitted at once, results in job order; the
     cluster (if any) lives as long as the ``with`` block.
 
-    scheduler: None (a 2-process LocalCluster), "sync"/"synchronous" or "threads" (dask's local
-    schedulers) or the address of a running dask.distributed scheduler.  A scheduler that cannot
-    be reached raises ``ValueError`` naming ``scheduler``."""
+    scheduler: None (a LocalCluster of ``workers`` single-threaded processes), "sync"/"synchronous"
+    or "threads" (dask's local schedulers) or the address of a running dask.distributed scheduler.
+    A scheduler that cannot be reached raises ``ValueError`` naming ``scheduler``; ``workers``
+    (None: :data:`WORKERS`) given with a ``scheduler`` raises ``ValueError`` naming ``workers``.
+    ``on_done(position, result)``, if given, is called in the client as each job finishes (in
+    job order for the local schedulers), so that a long sweep leaves its finished rows behind."""
     import dask
+
+    workers = _check_workers(workers, scheduler)
 
     def delayed(jobs):
         return [dask.delayed(function, pure=True)(*args) for function, args in jobs]
 
     if scheduler in LOCAL_SCHEDULERS:
         name = "sync" if scheduler.startswith("sync") else "threads"
-        yield lambda jobs: list(dask.compute(*delayed(jobs), scheduler=name))
+
+        def compute_locally(jobs):
+            results = list(dask.compute(*delayed(jobs), scheduler=name))
+            for position, result in enumerate(results if on_done is not None else ()):
+                on_done(position, result)
+            return results
+
+        yield compute_locally
         return
-    from distributed import Client, LocalCluster
+    from distributed import Client, LocalCluster, as_completed
+
+    def compute_on(client):
+        def compute(jobs):
+            futures = client.compute(delayed(jobs))
+            if on_done is not None:
+                positions = {}
+                for i, future in enumerate(futures):
+                    positions.setdefault(future.key, []).append(i)
+                for future in as_completed(futures):
+                    result = future.result()
+                    for i in positions.pop(future.key, ()):
+                        on_done(i, result)
+            return list(client.gather(futures))
+        return compute
 
     if scheduler is None:
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
                 Client(cluster) as client:
-            yield lambda jobs: list(client.gather(client.compute(delayed(jobs))))
+            yield compute_on(client)
         return
     if not isinstance(scheduler, str) or not scheduler.strip():
         raise ValueError(f"scheduler: expected None, {', '.join(LOCAL_SCHEDULERS)} or a scheduler "
@@ -380,7 +428,7 @@ def computing(scheduler=None):
         reason = " ".join(str(exc).split()) or type(exc).__name__
         raise ValueError(f"scheduler: cannot connect to dask scheduler {scheduler!r}: {reason}") from None
     with client:
-        yield lambda jobs: list(client.gather(client.compute(delayed(jobs))))
+        yield compute_on(client)
 
 
 def sweep(tasks, scheduler=None, function=None) -> list[dict]:
@@ -516,15 +564,43 @@ def figure(rows: list[dict]):
     return fig
 
 
-def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = None) -> dict:
-    """The calibration, the sweep and their outputs; ``run`` with a choice of scheduler and
-    polygon count."""
+def finished_rows(progress, jobs) -> list:
+    """For every job ``(what, task)`` (``what`` "calibration" or "polygon", ``task`` (seed, index,
+    size, kind)), its row from the progress log ``progress`` (a path; lines
+    ``{what: row}``) if the log has one for the same index, size and kind, else None.  A line
+    that does not parse (cut short when a sweep was stopped) is skipped."""
+    import json
+    from pathlib import Path
+
+    found = {}
+    path = Path(progress)
+    for line in path.read_text().splitlines() if path.exists() else ():
+        try:
+            ((what, row),) = json.loads(line).items()
+            found[(what, row["index"], row["size"], row["kind"])] = row
+        except (ValueError, AttributeError, KeyError, TypeError):
+            continue
+    return [found.get((what, task[1], task[2], task[3])) for what, task in jobs]
+
+
+def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = None,
+          workers: int | None = None, resume: bool = False) -> dict:
+    """The calibration, the sweep and their outputs; ``run`` with a choice of scheduler, polygon
+    count and local-cluster size.  Each polygon's row is appended to
+    ``out_dir/timings/alpha_positivity_progress.jsonl`` as it finishes (git-ignored; a sweep
+    stopped early leaves the rows it finished); ``resume``: the rows already in that log are
+    reused (:func:`finished_rows`; the tasks are pure functions of their arguments, so the
+    result is the same as without) and only the others computed."""
+    import json
+    from pathlib import Path
+
     from ._common import claim, write_result
 
     n = polygons if polygons is not None else (QUICK_POLYGONS if quick else POLYGONS)
     if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
         raise ValueError(f"polygons: expected a positive integer, got {n!r}")
-    if scheduler is None and quick:
+    cluster_size = _check_workers(workers, scheduler)
+    if scheduler is None and quick and workers is None:
         scheduler = "sync"
     max_size = QUICK_MAX_SIZE if quick else MAX_SIZE
     chosen = QUICK_CALIBRATION if quick else CALIBRATION
@@ -533,11 +609,28 @@ def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = N
     tasks = schedule(SEED, int(n), max_size)
     print(f"{NAME}: {n} polygons and the references on {k} of them, {len(tasks) + k} dask tasks ...",
           flush=True)
-    with computing(scheduler) as compute:
-        start = time.perf_counter()
-        # one submission: the calibration (the slow lightning references) runs beside the sweep
-        done = compute([(calibration_task, t) for t in calibration_polygons] + [(timed_polygon_task, t) for t in tasks])
-        elapsed = time.perf_counter() - start
+    progress = Path(out_dir) / "timings" / f"{NAME}_progress.jsonl"
+    progress.parent.mkdir(parents=True, exist_ok=True)
+    jobs = [("calibration", t) for t in calibration_polygons] + [("polygon", t) for t in tasks]
+    done = finished_rows(progress, jobs) if resume else [None] * len(jobs)
+    todo = [i for i, row in enumerate(done) if row is None]
+    if resume:
+        print(f"{NAME}: --resume: {len(jobs) - len(todo)} of {len(jobs)} tasks from {progress}", flush=True)
+    else:
+        progress.write_text("")
+
+    def log(position, row):
+        with progress.open("a") as stream:
+            stream.write(json.dumps({jobs[todo[position]][0]: row}) + "\n")
+
+    functions = {"calibration": calibration_task, "polygon": timed_polygon_task}
+    start = time.perf_counter()
+    if todo:
+        with computing(scheduler, workers, on_done=log) as compute:
+            # one submission: the calibration (the slow lightning references) runs beside the sweep
+            for i, row in zip(todo, compute([(functions[jobs[i][0]], jobs[i][1]) for i in todo])):
+                done[i] = row
+    elapsed = time.perf_counter() - start
     calibration, rows = done[:k], done[k:]
     measured = summarize(rows)
     measured["samples_per_polygon"] = {"drawn": SAMPLES, "min": min(r["samples"] for r in rows),
@@ -575,8 +668,8 @@ def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = N
                        "kinds": [t[3] for t in tasks], "size_range": [MIN_SIZE, max_size],
                        "samples": SAMPLES, "margin_rel": MARGIN_REL, "well_shaped": WELL_SHAPED,
                        "schemes": {key: {"scheme": v[0], **v[1]} for key, v in SCHEMES.items()},
-                       "scheduler": "LocalCluster(n_workers=2, threads_per_worker=1)" if scheduler is None
-                       else str(scheduler), "quick": bool(quick)},
+                       "scheduler": f"LocalCluster(n_workers={cluster_size}, threads_per_worker=1)"
+                       if scheduler is None else str(scheduler), "quick": bool(quick)},
         "measured": measured,
         "per_polygon": rows,
         "sweep_seconds": elapsed,
@@ -585,47 +678,78 @@ def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = N
     return write_result(out_dir, NAME, result, figure(rows))
 
 
-def run(out_dir, quick: bool = False, scheduler=None, polygons: int | None = None) -> dict:
-    """The sweep (:func:`study`); ``scheduler`` and ``polygons`` are this experiment's own
-    options (:func:`add_arguments`)."""
-    return study(out_dir, quick=quick, scheduler=scheduler, polygons=polygons)
+def run(out_dir, quick: bool = False, scheduler=None, polygons: int | None = None,
+        workers: int | None = None, resume: bool = False) -> dict:
+    """The sweep (:func:`study`); ``scheduler``, ``polygons``, ``workers`` and ``resume`` are
+    this experiment's own options (:func:`add_arguments`)."""
+    return study(out_dir, quick=quick, scheduler=scheduler, polygons=polygons, workers=workers,
+                 resume=resume)
 
 
-def scaling(n: int, out_dir=None, target: int = SCALING_TARGET) -> dict:
-    """The cost of a ``target``-polygon sweep, extrapolated: the first ``n`` and the first ``2n``
-    polygons of the sweep, each timed on a fresh ``LocalCluster(n_workers=2,
-    threads_per_worker=1)`` (warmed up by one small task, so that start-up and compilation are
-    not counted), wall time t(N) = a + b N fitted through the two points.
+def extrapolate(seconds: dict, tasks_timed: dict, target: int, workers: int) -> dict:
+    """The two extrapolations of :func:`scaling` from its two runs: ``seconds`` {N: wall seconds}
+    (two counts N1 < N2), ``tasks_timed`` {N: [{"seconds", "cpu_seconds"} per polygon]}.
 
-    The per-polygon cost varies a lot (narrow polygons refine into many sub-edges), so b is the
-    mean cost of the first 2n polygons.  Written to
-    ``out_dir/timings/alpha_positivity_scaling.json`` if ``out_dir`` is given."""
+    ``target_seconds`` = a + b ``target`` with t(N) = a + b N through the two runs;
+    ``target_cpu_seconds`` = ``target`` x the mean task CPU time of the N2 run, and
+    ``target_wall_per_worker_seconds`` = that / ``workers``."""
+    (n1, t1), (n2, t2) = sorted(seconds.items())
+    per_polygon = (t2 - t1) / (n2 - n1)
+    overhead = t1 - per_polygon * n1
+    cpu = float(np.mean([t["cpu_seconds"] for t in tasks_timed[n2]]))
+    return {"polygons": [n1, n2], "wall_seconds": [t1, t2],
+            "per_polygon_seconds": per_polygon, "overhead_seconds": overhead,
+            "target_polygons": int(target), "target_seconds": overhead + per_polygon * target,
+            "cpu_seconds_per_polygon": cpu,
+            "task_seconds_per_polygon": float(np.mean([t["seconds"] for t in tasks_timed[n2]])),
+            "target_cpu_seconds": cpu * target, "target_wall_per_worker_seconds": cpu * target / workers,
+            "tasks": [tasks_timed[n1], tasks_timed[n2]]}
+
+
+def scaling(n: int, out_dir=None, target: int = SCALING_TARGET, workers: int | None = None) -> dict:
+    """The cost of a ``target``-polygon sweep, extrapolated two ways from the first ``n`` and the
+    first ``2n`` polygons of the sweep, each run timed on a fresh ``LocalCluster(n_workers=workers,
+    threads_per_worker=1)`` (default :data:`WORKERS`; warmed up by two small tasks, so that
+    start-up and compilation are not counted):
+
+    * ``target_seconds``: wall time t(N) = a + b N fitted through the two runs;
+    * ``target_cpu_seconds``: the mean task CPU time of the 2n polygons times ``target`` (what the
+      sweep costs whatever the machine's load), and ``target_wall_per_worker_seconds``: that over
+      the workers, the wall time of an idle cluster that keeps its workers busy.
+
+    The per-polygon cost varies a lot (narrow polygons refine into many sub-edges), so both are
+    means over the first 2n polygons, and the wall fit is decided by the slowest polygon when n is
+    small.  The load averages (``os.getloadavg``) before and after each run are recorded.
+    Written to ``out_dir/timings/alpha_positivity_scaling.json`` if ``out_dir`` is given."""
     import json
+    import os
     from pathlib import Path
 
     if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
         raise ValueError(f"scaling: expected a positive integer, got {n!r}")
+    size = _check_workers(workers, None)
     tasks = schedule(SEED, 2 * int(n))
-    seconds = {}
+    seconds, load, tasks_timed = {}, {}, {}
     for count in (int(n), 2 * int(n)):
-        with computing(None) as compute:
+        with computing(None, size) as compute:
             compute([(polygon_task, (SEED, 3, 8, "convex")), (polygon_task, (SEED, 4, 10, "star"))])  # warm-up
+            before = os.getloadavg()
             start = time.perf_counter()
-            compute([(polygon_task, t) for t in tasks[:count]])
+            rows = compute([(timed_polygon_task, t) for t in tasks[:count]])
             seconds[count] = time.perf_counter() - start
-        print(f"{NAME} scaling: {count} polygons in {seconds[count]:.1f} s (2 workers)", flush=True)
-    (n1, t1), (n2, t2) = seconds.items()
-    per_polygon = (t2 - t1) / (n2 - n1)
-    overhead = t1 - per_polygon * n1
-    if per_polygon <= 0:
+            load[count] = {"before": list(before), "after": list(os.getloadavg())}
+            tasks_timed[count] = [{"seconds": r["task_seconds"], "cpu_seconds": r["task_cpu_seconds"]} for r in rows]
+        print(f"{NAME} scaling: {count} polygons in {seconds[count]:.1f} s ({size} workers; load average "
+              f"{load[count]['before'][0]:.1f} before, {load[count]['after'][0]:.1f} after)", flush=True)
+    out = extrapolate(seconds, tasks_timed, target, size)
+    if out["per_polygon_seconds"] <= 0:
         # the slowest polygon (narrow ones cost minutes) or the machine's load decided both
         # times: the fit says nothing
-        print(f"{NAME} scaling: t({n2}) <= t({n1}): no growth measured; use a larger N", flush=True)
-    out = {"command": f"python -m experiments.alpha_positivity --scaling {n}",
-           "cluster": "LocalCluster(n_workers=2, threads_per_worker=1, processes=True)",
-           "polygons": list(seconds), "wall_seconds": list(seconds.values()),
-           "per_polygon_seconds": per_polygon, "overhead_seconds": overhead,
-           "target_polygons": int(target), "target_seconds": overhead + per_polygon * target,
+        print(f"{NAME} scaling: t({2 * n}) <= t({n}): no growth measured; use a larger N", flush=True)
+    out = {"command": f"python -m experiments.alpha_positivity --scaling {n}"
+                      + ("" if workers is None else f" --workers {size}"),
+           "cluster": f"LocalCluster(n_workers={size}, threads_per_worker=1, processes=True)",
+           "load_average": list(load.values()), **out,
            "sizes": [t[2] for t in tasks], "kinds": [t[3] for t in tasks]}
     if out_dir is not None:
         folder = Path(out_dir) / "timings"
@@ -653,6 +777,12 @@ def add_arguments(parser) -> None:
                              "default: a local 2-process cluster (sync in --quick mode)")
     parser.add_argument("--polygons", type=_positive_int, metavar="N",
                         help=f"number of polygons (default {POLYGONS}, quick {QUICK_POLYGONS})")
+    parser.add_argument("--workers", type=_positive_int, metavar="N",
+                        help=f"worker processes of the local cluster (default {WORKERS}; "
+                             "not with --scheduler)")
+    parser.add_argument("--resume", action="store_true",
+                        help="reuse the polygons already finished in OUT/timings/alpha_positivity_progress.jsonl "
+                             "(a sweep stopped early) and compute only the others")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -674,7 +804,7 @@ def main(argv=None) -> int:
                         help="reduced sweep, for tests; writes to paper_figs/quick/ (git-ignored) unless --out")
     parser.add_argument("--out", help="output folder (default: paper_figs/, or paper_figs/quick/ with --quick)")
     parser.add_argument("--scaling", type=_positive_int, metavar="N",
-                        help=f"instead of the study: time N and 2N polygons on a 2-worker local cluster "
+                        help=f"instead of the study: time N and 2N polygons on a local cluster (--workers, default {WORKERS}) "
                              f"and extrapolate to {SCALING_TARGET:,} (written to OUT/timings/)")
     args = parser.parse_args(argv)
     off_setup = args.polygons is not None and args.polygons != POLYGONS
@@ -686,17 +816,24 @@ def main(argv=None) -> int:
         print(f"--polygons {args.polygons} without --out: not the committed set-up, writing to {out} "
               "(git-ignored)", flush=True)
     if args.scaling is not None:
-        s = scaling(args.scaling, out)
+        if args.scheduler is not None:
+            parser.error("--scheduler: --scaling times its own fresh local clusters (size: --workers)")
+        s = scaling(args.scaling, out, workers=args.workers)
+        workers = s["cluster"].split("n_workers=")[1].split(",")[0]
+        print(f"{s['cpu_seconds_per_polygon']:.1f} CPU s per polygon (mean of {s['polygons'][1]}) -> "
+              f"{s['target_polygons']:,} polygons: {s['target_cpu_seconds'] / 3600:.1f} CPU h, "
+              f"{s['target_wall_per_worker_seconds'] / 3600:.1f} h on {workers} idle workers")
         if s["per_polygon_seconds"] <= 0:
             return 1
-        print(f"{s['per_polygon_seconds']:.2f} s per polygon, {s['overhead_seconds']:.1f} s overhead -> "
-              f"{s['target_polygons']:,} polygons: {s['target_seconds'] / 3600:.2f} h on 2 workers")
+        print(f"wall fit: {s['per_polygon_seconds']:.2f} s per polygon, {s['overhead_seconds']:.1f} s overhead -> "
+              f"{s['target_polygons']:,} polygons: {s['target_seconds'] / 3600:.2f} h on {workers} workers")
         return 0
     try:
         with heartbeat("alpha_positivity", stream=sys.stdout):  # a line every 30 s
-            result = study(out, quick=args.quick, scheduler=args.scheduler, polygons=args.polygons)
+            result = study(out, quick=args.quick, scheduler=args.scheduler, polygons=args.polygons,
+                           workers=args.workers, resume=args.resume)
     except ValueError as exc:
-        if str(exc).startswith("scheduler:"):
+        if str(exc).startswith(("scheduler:", "workers:")):
             parser.error(f"--{exc}")
         raise
     for c in result["claims"]:
