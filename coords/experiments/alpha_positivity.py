@@ -610,14 +610,11 @@ def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = N
     print(f"{NAME}: {n} polygons and the references on {k} of them, {len(tasks) + k} dask tasks ...",
           flush=True)
     progress = Path(out_dir) / "timings" / f"{NAME}_progress.jsonl"
-    progress.parent.mkdir(parents=True, exist_ok=True)
     jobs = [("calibration", t) for t in calibration_polygons] + [("polygon", t) for t in tasks]
     done = finished_rows(progress, jobs) if resume else [None] * len(jobs)
     todo = [i for i, row in enumerate(done) if row is None]
     if resume:
         print(f"{NAME}: --resume: {len(jobs) - len(todo)} of {len(jobs)} tasks from {progress}", flush=True)
-    else:
-        progress.write_text("")
 
     def log(position, row):
         with progress.open("a") as stream:
@@ -627,6 +624,10 @@ def study(out_dir, quick: bool = False, scheduler=None, polygons: int | None = N
     start = time.perf_counter()
     if todo:
         with computing(scheduler, workers, on_done=log) as compute:
+            # the log is started once the scheduler is reached: a refused option writes nothing
+            progress.parent.mkdir(parents=True, exist_ok=True)
+            if not resume:
+                progress.write_text("")
             # one submission: the calibration (the slow lightning references) runs beside the sweep
             for i, row in zip(todo, compute([(functions[jobs[i][0]], jobs[i][1]) for i in todo])):
                 done[i] = row
