@@ -92,11 +92,26 @@ def test_boundary_points_and_derivatives_are_term_by_term(monkeypatch):
     boundary = np.vstack([cage.vertices, cage.vertices + 0.5 * cage.edges])
     points = np.vstack([inner, boundary])
     count = _served(monkeypatch)
+    served_points = []
+    counted = farfield.FarField.values
+
+    def values(self, fitted, centre, radius, z, pts):
+        served_points.append(np.array(pts))
+        return counted(self, fitted, centre, radius, z, pts)
+
+    monkeypatch.setattr(farfield.FarField, "values", values)
     fast = scheme(points)
     assert count["rows"] > 0
+    served_points = np.vstack(served_points)
+    # no boundary point is served by a series: each lies on the cage, every served one inside
+    assert (cage.boundary_distance(served_points) > 0).all()
+    assert not (np.abs(served_points[:, None] - boundary[None]).sum(axis=2) == 0).any()
+    # the boundary rows are the term-by-term values; not bit for bit, since they are computed
+    # in another batch (with the interior points the boxes left), whose BLAS blocking rounds
+    # differently: measured 4.4e-13 apart
     ref = _direct(scheme, boundary)
-    np.testing.assert_array_equal(fast.alpha[len(inner):], ref.alpha)
-    np.testing.assert_array_equal(fast.beta[len(inner):], ref.beta)
+    np.testing.assert_allclose(fast.alpha[len(inner):], ref.alpha, rtol=0, atol=1e-11)
+    np.testing.assert_allclose(fast.beta[len(inner):], ref.beta, rtol=0, atol=1e-11 * cage.diameter)
     served = count["rows"]
     d1 = scheme(inner, derivatives=1)
     assert count["rows"] == served  # no expansion for derivatives
