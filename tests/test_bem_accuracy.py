@@ -384,6 +384,8 @@ def test_accuracy_table_command(capsys):
     assert "*" not in default and paper.count("*") == 6, lines
 
 
+# slow: ~4 s (the study's solves); keeps -m "not slow" under 2 min
+@pytest.mark.slow
 def test_smooth_data_study_measures_the_data_not_the_solver():
     """Why the paper's recipe looks more accurate in ``coords/experiments/fem_vs_bem`` (docs/bem_accuracy.md): with
     vertex values and per-edge averaged normal derivatives of x⁴ − y⁴ on a 16-edge square, the

@@ -56,8 +56,14 @@ CAGES = {
 }
 
 
-@pytest.mark.parametrize("name", list(CAGES))
-@pytest.mark.parametrize("scheme_name", ["biharmonic_bem", "harmonic_bem"])
+#: (scheme, cage) pairs whose check takes 1.5-3.5 s: slow, so that -m "not slow" stays under 2 min
+SLOW = {("biharmonic_bem", "random simple 12"), ("harmonic_bem", "random simple 12"),
+        ("biharmonic_bem", "comb")}
+
+
+@pytest.mark.parametrize("scheme_name, name", [
+    pytest.param(s, n, marks=pytest.mark.slow) if (s, n) in SLOW else (s, n)
+    for s in ("biharmonic_bem", "harmonic_bem") for n in CAGES])
 def test_expanded_values_agree_with_term_by_term(name, scheme_name, monkeypatch):
     """On a 160 x 160 grid (every point strictly inside), the values served from the
     expansions agree with the term-by-term ones to the rounding of the term-by-term sums

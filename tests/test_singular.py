@@ -185,6 +185,8 @@ def test_subtracted_and_unsubtracted_solutions_agree(name):
     assert 1e-5 <= diff <= 1.2e-3
 
 
+# slow: ~6 s (a refinement ladder); keeps -m "not slow" under 2 min
+@pytest.mark.slow
 def test_subtraction_restores_second_order_convergence():
     """Morley elements, unit square (no reflex corner), ungraded meshes at levels 0, 1, 2 of
     coords.compare.reference (area / 2000, / 8000, / 32000), max differences between consecutive
