@@ -62,14 +62,20 @@ def morton_order(z: np.ndarray) -> np.ndarray:
     return np.argsort(key, kind="stable")
 
 
+def segment_distances(z: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N, S) distances from points z (N,) to the segments a-b (S,), all complex; a segment of
+    length 0 is its end point."""
+    e = (b - a)[None, :]
+    w = z[:, None] - a[None, :]
+    den = np.where(np.abs(e) > 0, np.abs(e) ** 2, 1.0)
+    t = np.clip((w * np.conj(e)).real / den, 0.0, 1.0)
+    return np.abs(w - t * e)
+
+
 def boundary_distances(vertices: np.ndarray, z: np.ndarray) -> np.ndarray:
     """(N,) distance from each point z (complex) to the edges of the polygon ``vertices``
     ((m,) complex), in the same units."""
-    a = vertices[None, :]
-    e = np.roll(vertices, -1)[None, :] - a
-    w = z[:, None] - a
-    t = np.clip((w * np.conj(e)).real / np.abs(e) ** 2, 0.0, 1.0)
-    return np.abs(w - t * e).min(axis=1)
+    return segment_distances(z, vertices, np.roll(vertices, -1)).min(axis=1)
 
 
 def dyadic_boxes(vertices: np.ndarray, z: np.ndarray, fit: Callable, *, ratio: float,
@@ -138,15 +144,21 @@ def dyadic_boxes(vertices: np.ndarray, z: np.ndarray, fit: Callable, *, ratio: f
         rest = rest[~done[inverse]]
 
 
-def series(s: np.ndarray, t: np.ndarray, radius: float, order: int):
-    """A scaled analytic series ``Σ_n s_n t^n`` and its complex derivatives (with respect to
-    ``z = centre + radius · t``) at t (|t| <= 1): list of (n, C) complex."""
-    k = s.shape[0]
+def power_table(t: np.ndarray, k: int) -> np.ndarray:
+    """(n, k) complex powers ``t^0 … t^(k-1)`` of the scaled points t (a running product)."""
     powers = np.empty((len(t), k), dtype=complex)
     powers[:, 0] = 1.0
     if k > 1:
         powers[:, 1:] = t[:, None]
         np.cumprod(powers[:, 1:], axis=1, out=powers[:, 1:])
+    return powers
+
+
+def series(s: np.ndarray, t: np.ndarray, radius: float, order: int):
+    """A scaled analytic series ``Σ_n s_n t^n`` and its complex derivatives (with respect to
+    ``z = centre + radius · t``) at t (|t| <= 1): list of (n, C) complex."""
+    k = s.shape[0]
+    powers = power_table(t, k)
     out = [powers @ s]
     n = np.arange(k)
     for d in range(1, order + 1):
@@ -253,11 +265,7 @@ def circle_series(coefficients, t: np.ndarray) -> np.ndarray:
     scaled points t (|t| <= 1), as one real matrix product."""
     A, B = coefficients
     k = A.shape[0]
-    powers = np.empty((len(t), k), dtype=complex)
-    powers[:, 0] = 1.0
-    if k > 1:
-        powers[:, 1:] = t[:, None]
-        np.cumprod(powers[:, 1:], axis=1, out=powers[:, 1:])
+    powers = power_table(t, k)
     # Re(p c) = Re p Re c - Im p Im c
     blocks = [powers.real, powers.imag]
     coef = [A.real, -A.imag]
@@ -269,5 +277,5 @@ def circle_series(coefficients, t: np.ndarray) -> np.ndarray:
 
 
 __all__ = ["FINEST_LEVEL", "CIRCLE_POINTS", "OUTER", "RATIO", "MIN_POINTS", "TAIL", "morton_order",
-           "boundary_distances", "dyadic_boxes", "series", "circle_nodes", "circle_coefficients",
-           "circle_series"]
+           "segment_distances", "boundary_distances", "dyadic_boxes", "power_table", "series",
+           "circle_nodes", "circle_coefficients", "circle_series"]

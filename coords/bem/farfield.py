@@ -46,15 +46,6 @@ RAY_LENGTH = 8.0
 _BLOCKS = {True: "vevee" + "e", False: "eveee"}
 
 
-def _segment_distances(c: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(B, S) distances from points c (B,) to segments a-b (S,) (complex)."""
-    e = (b - a)[None, :]
-    w = c[:, None] - a[None, :]
-    den = np.where(np.abs(e) > 0, np.abs(e) ** 2, 1.0)
-    t = np.clip((w * np.conj(e)).real / den, 0.0, 1.0)
-    return np.abs(w - t * e)
-
-
 class FarField:
     """Box expansions of a :class:`~coords.bem.consistent.ConsistentSystem` (module docstring).
 
@@ -120,7 +111,7 @@ class FarField:
         """
         n = self.system.n
         rho = radius / expansion.RATIO
-        dist = _segment_distances(np.array([centre]), self.edge_a, self.edge_b)[0]
+        dist = expansion.segment_distances(np.array([centre]), self.edge_a, self.edge_b)[0]
         E = np.flatnonzero(dist < rho)
         if len(E) > NEAR_FRACTION * n:
             return None
@@ -147,7 +138,7 @@ class FarField:
                             cols.append((block * L + i, k * n + g))
                 runs.append((int(e0), int(length), cols))
                 rows += [r for _, r in cols]
-        d = _segment_distances(np.array([centre]), self.cut_a, self.cut_b)[0]
+        d = expansion.segment_distances(np.array([centre]), self.cut_a, self.cut_b)[0]
         verts = np.unique(self.cut_owner[d < rho])
         return np.array(rows, dtype=np.int64), runs, verts
 
