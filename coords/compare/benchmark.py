@@ -93,15 +93,6 @@ def _timed(fn):
     return out, time.perf_counter() - start
 
 
-def _best(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
-
-
 def _best_output(fn, repeat):
     """(the last output of fn(), the best wall time of ``repeat`` calls)."""
     times = []
@@ -109,6 +100,11 @@ def _best_output(fn, repeat):
         out, seconds = _timed(fn)
         times.append(seconds)
     return out, min(times)
+
+
+def _best(fn, repeat):
+    """The best wall time of ``repeat`` calls of fn()."""
+    return _best_output(fn, repeat)[1]
 
 
 def _changes(a, b, diameter: float) -> np.ndarray:
