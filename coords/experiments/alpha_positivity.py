@@ -403,15 +403,18 @@ def computing(scheduler=None, workers: int | None = None, on_done=None):
     def compute_on(client):
         def compute(jobs):
             futures = client.compute(delayed(jobs))
-            if on_done is not None:
-                positions = {}
-                for i, future in enumerate(futures):
-                    positions.setdefault(future.key, []).append(i)
-                for future in as_completed(futures):
-                    result = future.result()
-                    for i in positions.pop(future.key, ()):
-                        on_done(i, result)
-            return list(client.gather(futures))
+            if on_done is None:
+                return list(client.gather(futures))
+            positions = {}
+            for i, future in enumerate(futures):
+                positions.setdefault(future.key, []).append(i)
+            results = [None] * len(futures)
+            for future in as_completed(futures):  # each result fetched once, as it finishes
+                result = future.result()
+                for i in positions.pop(future.key, ()):
+                    results[i] = result
+                    on_done(i, result)
+            return results
         return compute
 
     if scheduler is None:
