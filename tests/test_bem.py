@@ -711,6 +711,41 @@ def test_filtered_solve_is_the_svd_tikhonov_filter():
     assert np.abs(off - _svd_filter(A, b)).max() > 100 * tolerance * np.abs(plain).max()
 
 
+def test_filtered_solve_with_exact_combinations_is_the_svd_filter_and_zero_on_them():
+    """With ``exact`` (combinations of the right-hand sides that are 0 up to rounding, as
+    constant and linear data are in the biharmonic system) the solve takes its refinement step
+    from the factors and overwrites A: it still equals the SVD filter refined once (to the
+    filter's rounding sensitivity, as the test above; measured 5.8e-9 relative), and those
+    combinations of the solution are 0 to rounding of the solution's size (2.2e-16), where the
+    plain solve leaves ~(σ_max/μ) ε (1.7e-10)."""
+    rng = np.random.default_rng(5)
+    K, N, k = 600, 260, 6
+    u, _ = np.linalg.qr(rng.standard_normal((K, N)))
+    v, _ = np.linalg.qr(rng.standard_normal((N, N)))
+    A = (u * np.logspace(0, -14, N)) @ v.T * rng.uniform(0.1, 10.0, N)
+    exact = rng.standard_normal((k, 2))
+    # right-hand sides with b @ exact = 0 up to rounding: b = c (I - exact P)
+    b = rng.standard_normal((K, k))
+    b -= (b @ exact) @ np.linalg.pinv(exact)
+    weight = np.ones(N)
+    weight[-3:] = 0.4  # the columns in weight order: A itself is factorised
+    want = np.zeros((N, k))
+    for top, bottom in ((1.0, 0.4), (0.4, 0.0)):
+        cols = np.flatnonzero(weight >= top)
+        want[cols] += (top - bottom) * _svd_filter(A[:, cols], b)
+    plain = consistent._solve(A, b, regularise=True, weight=weight)
+    Af = np.asfortranarray(A)
+    got = consistent._solve(Af, b, regularise=True, weight=weight, exact=exact)
+    scale = np.abs(want).max()
+    assert np.abs(got - want).max() <= 1e-6 * scale, np.abs(got - want).max() / scale
+    assert np.abs(got @ exact).max() <= 1e-13 * scale, np.abs(got @ exact).max() / scale
+    assert np.abs(plain @ exact).max() > 1e-12 * scale  # what the step leaves without exact
+    assert not np.array_equal(Af, A)  # factorised in place 
+    solver = consistent._Tikhonov(np.asfortranarray(A), overwrite=True)
+    with pytest.raises(ValueError, match="factorised in place .* solves only with exact"):
+        solver.solve(b)
+
+
 def test_filtered_solve_of_a_wide_system_is_the_svd_tikhonov_filter():
     """More columns than rows (many corner modes on few sub-edges): the solve pads the rows
     with zeros (the same least-squares problem) and still equals the SVD filter; without the
@@ -730,33 +765,47 @@ def test_filtered_solve_of_a_wide_system_is_the_svd_tikhonov_filter():
     assert np.abs(off - want).max() > 1e-4 * np.abs(want).max()
 
 
-def test_setup_runs_on_the_pinned_blas_threads(monkeypatch):
-    """The set-up's dense algebra runs on setup_threads(): min(COORDS_NUM_THREADS, BLAS's
+def test_setup_runs_on_one_blas_thread_and_its_large_factorisation_on_setup_threads(monkeypatch):
+    """The set-up's dense algebra runs on one BLAS thread, and only a factorisation of at least
+    coords._blas.PARALLEL_COLUMNS columns on setup_threads(): min(COORDS_NUM_THREADS, BLAS's
     current threads), so a set-up inside a one-thread BLAS limit (the evaluation pool's) stays
     on one thread, and COORDS_NUM_THREADS caps it."""
     from threadpoolctl import threadpool_info, threadpool_limits
 
+    from coords import _blas
     from coords.bem import scheme as bem_scheme
 
-    seen = []
-    solve = consistent._solve
+    def blas_threads():
+        return {lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"}
 
-    def spy(*args, **kwargs):
-        seen.append({lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"})
+    seen = {"solve": [], "geqrf": []}
+    solve, geqrf = consistent._solve, consistent.lapack.dgeqrf
+
+    def spy_solve(*args, **kwargs):
+        seen["solve"].append(blas_threads())
         return solve(*args, **kwargs)
 
-    monkeypatch.setattr(consistent, "_solve", spy)
+    def spy_geqrf(*args, **kwargs):
+        seen["geqrf"].append(blas_threads())
+        return geqrf(*args, **kwargs)
+
+    monkeypatch.setattr(consistent, "_solve", spy_solve)
+    monkeypatch.setattr(consistent.lapack, "dgeqrf", spy_geqrf)
     with threadpool_limits(limits=2, user_api="blas"):
-        monkeypatch.setattr(coords.evaluation, "NUM_THREADS", 1)
-        assert bem_scheme.setup_threads() == 1
-        coords.make("biharmonic_bem", shapes.square())
         monkeypatch.setattr(coords.evaluation, "NUM_THREADS", 2)
         assert bem_scheme.setup_threads() == 2
+        coords.make("biharmonic_bem", shapes.square())  # 44 columns: below PARALLEL_COLUMNS
+        monkeypatch.setattr(_blas, "PARALLEL_COLUMNS", 1)
+        coords.make("biharmonic_bem", shapes.square())
         with threadpool_limits(limits=1, user_api="blas"):
             assert bem_scheme.setup_threads() == 1
             coords.make("biharmonic_bem", shapes.square())
+        monkeypatch.setattr(coords.evaluation, "NUM_THREADS", 1)
+        assert bem_scheme.setup_threads() == 1
         coords.make("biharmonic_bem", shapes.square())
-    assert seen == [{1}, {1}, {2}], seen
+        assert blas_threads() == {2}
+    assert seen["solve"] == [{1}] * 4, seen
+    assert seen["geqrf"] == [{1}, {2}, {1}, {1}], seen
 
 
 def test_benchmark_setup_mode_times_the_cages():

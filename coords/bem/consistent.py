@@ -48,7 +48,7 @@ import scipy.linalg as sla
 from scipy.linalg import lapack
 from scipy.sparse.linalg import svds
 
-from .. import evaluation
+from .. import _blas, evaluation
 from ..cage import ON_EDGE, ON_VERTEX, Cage
 from ..singular import CornerFunctions, bem_sigma_weight, coordinate_data, smoothstep
 from .subdivision import subedge_parameters
@@ -352,7 +352,7 @@ class ConsistentSystem(BoundarySystem):
         # the least-squares matrix filled block by block (rows of Eq. 16, Eq. 15 and its normal
         # derivative): no stacked copies, and each kernel output freed after its last use
         Kn = len(NORMAL_POINTS) * n
-        A = np.empty((2 * K + Kn, 2 * n + p))
+        A = np.empty((2 * K + Kn, 2 * n + p), order="F")  # factorised in place (_solve)
         top, bottom, normal = A[:K], A[K:2 * K], A[2 * K:]
         np.multiply(w16, SmH, out=top[:, :n])
         np.multiply(w16, -psiH, out=top[:, n:2 * n])
@@ -383,8 +383,13 @@ class ConsistentSystem(BoundarySystem):
         rhs = np.vstack([np.zeros((K, ncols)), rhs_bottom, rhs_normal])
         # regularised: constant and linear data have the exact solution 0 here, which the
         # filter leaves alone (the harmonic system's linear-data solution is not 0: no filter)
+        # the data of 1, x and y (f = value at the vertices, d = inward normal derivative per
+        # edge): their exact solution is 0, which the refinement step is for
+        linear = np.vstack([np.column_stack([np.ones(m), unit.vertices]),
+                            np.column_stack([np.zeros(m), unit.normals])])
         sol = _solve(A, rhs, regularise=True, cutoff=filter_cutoff,
-                     weight=np.concatenate([np.ones(2 * n), corners.column_weight[nf:]]))
+                     weight=np.concatenate([np.ones(2 * n), corners.column_weight[nf:]]),
+                     exact=linear)
         l_, k_, gamma = sol[:n], sol[n:2 * n], sol[2 * n:]
         self.laplacian_data = (l_, k_)
         fbar = F0 - Mv @ gamma
@@ -450,7 +455,7 @@ class ConsistentSystem(BoundarySystem):
         pts = self.cage.vertices[edge] + t[:, None] * self.cage.edges[edge]
         return pts, edge, t
 
-def _solve(A, rhs, regularise=False, weight=None, cutoff=None):
+def _solve(A, rhs, regularise=False, weight=None, cutoff=None, exact=None):
     """Least squares in which columns of weight w in (0, 1) take part in proportion to w.
 
     The solution is the blend ``∫₀¹ x_t dt`` of the least-squares solutions ``x_t`` that use only
@@ -475,6 +480,10 @@ def _solve(A, rhs, regularise=False, weight=None, cutoff=None):
         Column weights; default 1.
     cutoff : float, optional
         The filter's μ / σ_max; default :data:`TSVD_CUTOFF`.
+    exact : (k, r) float, optional
+        With ``regularise``: combinations of the columns whose right-hand side ``rhs @ exact``
+        is 0 up to rounding, and so their solution 0 (:meth:`_Tikhonov.solve`).  A is then
+        overwritten when it is in Fortran order.
 
     Returns
     -------
@@ -492,11 +501,16 @@ def _solve(A, rhs, regularise=False, weight=None, cutoff=None):
     cutoff = TSVD_CUTOFF if cutoff is None else cutoff
     if regularise and cutoff > 0:
         order = np.argsort(-weight, kind="stable")
-        solver = _Tikhonov(A if np.all(np.diff(order) > 0) else A[:, order], cutoff)
-        for top, bottom in zip(tops, bottoms):
-            if top > bottom:
-                cols = order[:np.count_nonzero(weight >= top)]
-                x[cols] += (top - bottom) * solver.solve(rhs, len(cols))
+        # a matrix of its own (the caller's when the columns are in order and exact is given)
+        # is factorised in place
+        ordered = np.all(np.diff(order) > 0)
+        solver = _Tikhonov(A if ordered else np.asfortranarray(A[:, order]), cutoff,
+                           overwrite=exact is not None)
+        blocks = [(top - bottom, np.count_nonzero(weight >= top))
+                  for top, bottom in zip(tops, bottoms) if top > bottom]
+        solutions = solver.solve(rhs, [c for _, c in blocks], exact=exact)
+        for share, c in blocks:
+            x[order[:c]] += share * solutions[c]
         return x
     for top, bottom in zip(tops, bottoms):
         if top > bottom:
@@ -529,9 +543,8 @@ class _Tikhonov:
     * σ_max(Â) = σ_max(R), by Lanczos on R (ARPACK).
 
     The leading c columns of Â have the factor ``Q[:, :c] R[:c, :c]``, so the solution restricted
-    to them needs only a new (c x c) tpqrt.  One step of iterative refinement,
-    ``x ← x + T(b - Â x)`` with the same factors, brings the exact solution 0 of constant and
-    linear data from ~cond·ε (1e-10 on the 100-vertex flower) to ~1e-14.
+    to them needs only a new (c x c) tpqrt.  :meth:`solve` takes one step of iterative
+    refinement.
 
     Parameters
     ----------
@@ -539,65 +552,139 @@ class _Tikhonov:
         K < N is padded with zero rows.
     cutoff : float, optional
         μ / σ_max(Â); default :data:`TSVD_CUTOFF`.
+    overwrite : bool
+        Factorise A in place when it allows (Fortran order, K ≥ N): no copy of a matrix that
+        can be hundreds of megabytes.  A is then not kept, and :meth:`solve` needs ``exact``.
     """
 
     #: Block size of LAPACK tpqrt (the rows of its T factors).
     BLOCK = 64
 
-    def __init__(self, A, cutoff=None):
-        self.A = A
+    def __init__(self, A, cutoff=None, overwrite=False):
         self.cutoff = TSVD_CUTOFF if cutoff is None else cutoff
         self.norms = norms = _column_norms(A)
         K, N = A.shape
+        self.columns = N
         # a wide system (more columns than rows, e.g. many corner modes on few sub-edges) gets
         # zero rows: the same least-squares problem, and R square as tpqrt needs
         rows = max(K, N)
         lwork, _ = lapack.dgeqrf_lwork(rows, N)
         # the equilibrated matrix, in the column order LAPACK wants, overwritten by its factor
-        scaled = np.zeros((rows, N), order="F")
-        np.divide(A, norms, out=scaled[:K])
-        self.qr, self.tau, _, _ = lapack.dgeqrf(scaled, lwork=int(lwork), overwrite_a=True)
+        if overwrite and K >= N and A.flags.f_contiguous:
+            self.A = None
+            scaled = A
+            scaled /= norms
+        else:
+            self.A = A
+            scaled = np.zeros((rows, N), order="F")
+            np.divide(A, norms, out=scaled[:K])
+        with _blas.large_factorisation(N):
+            self.qr, self.tau, _, _ = lapack.dgeqrf(scaled, lwork=int(lwork), overwrite_a=True)
         self._blocks = {}
 
     def _block(self, c):
-        """The factors of [μI; R[:c, :c]] for the leading c columns: (R̃, reflectors, T)."""
+        """The factors of [μI; R[:c, :c]] for the leading c columns: (μ, R̃, reflectors, T)."""
         if c not in self._blocks:
-            R = np.tril(self.qr[:c, :c].T).T  # R in Fortran order, one copy
+            # R in Fortran order (one copy; fresh pages are slow to fault in, so no temporaries)
+            R = np.array(self.qr[:c, :c], order="F")
+            for j in range(c - 1):
+                R[j + 1:, j] = 0.0
             mu = self.cutoff * _largest_singular_value(R)
-            top, V, T, _ = lapack.dtpqrt(c, min(self.BLOCK, c), mu * np.eye(c, order="F"), R,
+            diagonal = np.zeros((c, c), order="F")
+            diagonal.flat[::c + 1] = mu
+            top, V, T, _ = lapack.dtpqrt(c, min(self.BLOCK, c), diagonal, R,
                                          overwrite_a=True, overwrite_b=True)
-            self._blocks[c] = (top, V, T)
+            self._blocks[c] = (mu, top, V, T)
         return self._blocks[c]
 
-    def _apply(self, b, c):
-        """T b for the leading c columns (the coefficients of the equilibrated columns)."""
-        top, V, T = self._block(c)
+    def _reflect(self, b, sizes):
+        """``(Qᵀb)[:c]`` with Q made of the leading c reflectors, for every c in ``sizes``.
+
+        The reflectors are applied in order, so the result for a smaller c is a stage of the
+        one for a larger: one pass over ``b`` serves every block.
+
+        Returns
+        -------
+        dict c -> (c, k) float, Fortran order
+        """
         k = b.shape[1]
-        if len(b) < len(self.qr):
-            b = np.vstack([b, np.zeros((len(self.qr) - len(b), k))])
-        qb, _, _ = lapack.dormqr("L", "T", self.qr[:, :c], self.tau[:c], np.asfortranarray(b),
-                                 lwork=max(1, k) * self.BLOCK + self.BLOCK * (self.BLOCK + 1),
-                                 overwrite_c=True)
-        y, _, _ = lapack.dtpmqrt(c, V, T, np.zeros((c, k), order="F"), np.asfortranarray(qb[:c]),
-                                 trans="T", overwrite_a=True, overwrite_b=True)
+        qb = np.zeros((len(self.qr), k), order="F")
+        qb[:len(b)] = b
+        lwork = max(1, k) * self.BLOCK + self.BLOCK * (self.BLOCK + 1)
+        out, done = {}, 0
+        for c in sorted(set(sizes)):
+            if c > done:
+                # reflectors done..c-1 leave the rows above done alone
+                qb[done:], _, _ = lapack.dormqr("L", "T", self.qr[done:, done:c], self.tau[done:c],
+                                                qb[done:], lwork=lwork, overwrite_c=True)
+                done = c
+            out[c] = np.asfortranarray(qb[:c])
+        return out
+
+    def _filter(self, qb, c, previous=None):
+        """T b for the leading c columns from ``(Qᵀb)[:c]`` (:meth:`_reflect`; overwritten):
+        the least-squares solution of ``[μI; R] x ≈ [0; Qᵀb]``, or with ``previous`` (c, k) of
+        ``[μI; R] x ≈ [μ previous; Qᵀb]``, which is the refinement step from ``previous``
+        (``argmin ‖Â x - b‖² + μ²‖x - previous‖²``)."""
+        mu, top, V, T = self._block(c)
+        k = qb.shape[1]
+        upper = np.zeros((c, k), order="F") if previous is None else np.asfortranarray(mu * previous)
+        y, _, _ = lapack.dtpmqrt(c, V, T, upper, qb, trans="T", overwrite_a=True, overwrite_b=True)
         return sla.solve_triangular(top, y, check_finite=False)
 
-    def solve(self, rhs, c=None):
-        """The filtered solution using the leading ``c`` columns of A (default all), refined once.
+    def _apply(self, b, sizes):
+        """T b for the leading c columns, every c in ``sizes`` (the coefficients of the
+        equilibrated columns): dict c -> (c, k)."""
+        return {c: self._filter(qb, c) for c, qb in self._reflect(b, sizes).items()}
+
+    def solve(self, rhs, sizes=None, exact=None):
+        """The filtered solutions using the leading c columns of A, every c in ``sizes``
+        (default all columns), after one step of iterative refinement.
+
+        The step ``x ← x + T(b - Â x)`` sharpens the filter (two steps of iterated Tikhonov:
+        σ/(σ² + μ²) becomes (1 - (μ²/(σ² + μ²))²)/σ, which moves α by up to 4e-4 on the test
+        cages) and, with the residual computed with A itself, brings the solution of a
+        right-hand side that is 0 up to rounding (constant and linear data) from ~cond·ε to
+        ~1e-14.  With ``exact`` (the combinations of the columns whose right-hand side is 0:
+        ``rhs @ exact`` is rounding) the step is taken from the factors alone, as the stacked
+        system ``[μI; R] x ≈ [μ x₀; Qᵀb]`` (``argmin ‖Â x - b‖² + μ²‖x - x₀‖²``; no second
+        pass of the reflectors over the k right-hand sides, and A is not needed), and those
+        combinations of the solution are then set to their exact value 0 (``x ← x - (x
+        exact) P``, P the least-norm right inverse of ``exact``), which changes the solution
+        by rounding.
 
         Parameters
         ----------
         rhs : (K, k) float
-        c : int, optional
+        sizes : sequence of int, optional
+        exact : (k, r) float, optional
+            Default: the step with A's residual for every column.
 
         Returns
         -------
-        (c, k) float
+        dict c -> (c, k) float
+
+        Raises
+        ------
+        ValueError
+            Without ``exact`` if A was factorised in place.
         """
-        c = self.A.shape[1] if c is None else int(c)
-        x = self._apply(rhs, c)
-        x += self._apply(rhs - self.A[:, :c] @ (x / self.norms[:c, None]), c)
-        return x / self.norms[:c, None]
+        if exact is None and self.A is None:
+            raise ValueError("a filter factorised in place (overwrite=True) solves only with exact")
+        sizes = [self.columns] if sizes is None else [int(c) for c in sizes]
+        x = {}
+        for c, qb in self._reflect(rhs, sizes).items():
+            if exact is None:
+                xc = self._filter(qb, c)
+                xc += self._apply(rhs - self.A[:, :c] @ (xc / self.norms[:c, None]), [c])[c]
+            else:
+                xc = self._filter(qb, c, previous=self._filter(qb.copy(order="F"), c))
+            x[c] = xc / self.norms[:c, None]
+        if exact is not None:
+            spread = np.linalg.pinv(np.asarray(exact, dtype=float))
+            for xc in x.values():
+                xc -= (xc @ exact) @ spread
+        return x
 
 
 def _largest_singular_value(R):

@@ -6,9 +6,8 @@ import functools
 import threading
 
 import numpy as np
-from threadpoolctl import ThreadpoolController
 
-from .. import evaluation, expansion
+from .. import _blas, evaluation, expansion
 from ..affine import AffineProjection
 from .._validate import choice, integer, points_array, positive_real
 from ..geometry import INSIDE, N_COMPONENTS, OUTSIDE
@@ -18,6 +17,9 @@ from ..scheme import Scheme
 from . import farfield
 from .consistent import CORNER_MODES, TSVD_CUTOFF, ConsistentSystem
 from .system import PaperSystem, stack_components
+
+#: The set-up's threads (:func:`coords._blas.setup_threads`), for the benchmark's report.
+setup_threads = _blas.setup_threads
 
 #: Default largest sub-edge of the consistent formulation, as a fraction of the cage *radius*
 #: (largest centroid-vertex distance; docs/bem_accuracy.md, "Choosing the BEM defaults").  The
@@ -39,25 +41,12 @@ DEFAULT_MIN_SUBEDGES = 2
 #: The paper's formulation: virtual vertices per edge (the paper used 2-3).
 PAPER_VIRTUAL_VERTICES = 3
 
-# numpy's and scipy's BLAS (both loaded by now: consistent imports scipy.linalg); a controller
-# made once, since finding the libraries costs milliseconds per call
-_BLAS = ThreadpoolController()
-
-
-def setup_threads() -> int:
-    """BLAS threads of the set-up's dense algebra: coords.evaluation.NUM_THREADS (the
-    COORDS_NUM_THREADS environment variable, default all cores), but never more than BLAS has
-    now, so that a set-up inside the evaluation pool (BLAS on one thread) or under a user's
-    threadpoolctl limit does not oversubscribe the cores."""
-    current = [lib["num_threads"] for lib in _BLAS.select(user_api="blas").info()]
-    return max(1, min([evaluation.NUM_THREADS] + current))
-
-
 def _on_setup_threads(precompute):
-    """``precompute`` with BLAS limited to :func:`setup_threads` while it runs."""
+    """``precompute`` with BLAS on one thread while it runs, its large factorisation on
+    :func:`setup_threads` (:func:`coords._blas.serial_setup`)."""
     @functools.wraps(precompute)
     def pinned(*args, **kwargs):
-        with _BLAS.limit(limits=setup_threads(), user_api="blas"):
+        with _blas.serial_setup():
             return precompute(*args, **kwargs)
     return pinned
 
