@@ -82,13 +82,22 @@ def branch_cuts(cage: Cage) -> list[Cut]:
     cuts: list[Cut | None] = [None] * m
     fractions = np.concatenate([[0.5], np.linspace(0.05, 0.95, 19)])
     local_size = np.minimum(cage.edge_lengths, np.roll(cage.edge_lengths, 1))
+    # every candidate ray of every vertex at once: (m, F) angles, their clearance from the
+    # edges other than the vertex's own two (0 where a ray crosses one)
+    omegas = theta[:, None] + fractions[None, :] * (2 * np.pi - theta[:, None])
+    directions = (np.cos(omegas)[..., None] * t[:, None, :]
+                  + np.sin(omegas)[..., None] * n[:, None, :])
+    ends = v[:, None, :] + far * directions
+    starts = v[:, None, None, :]
+    edge_start, edge_end = v[None, None, :, :], np.roll(v, -1, axis=0)[None, None, :, :]
+    gaps = segment_distance(*np.broadcast_arrays(starts, ends[:, :, None, :], edge_start, edge_end))
+    own = np.arange(m)
+    gaps[own, :, own] = np.inf
+    gaps[own, :, (own - 1) % m] = np.inf
+    clearances = gaps.min(axis=2)
     for i in range(m):
-        skip = {(i - 1) % m, i}
         best, best_score = None, 0.0
-        for s in fractions:
-            omega = theta[i] + s * (2 * np.pi - theta[i])  # local angle in the exterior wedge
-            direction = np.cos(omega) * t[i] + np.sin(omega) * n[i]
-            clearance = _ray_clearance(v[i], direction, v, skip, far)
+        for s, omega, clearance in zip(fractions, omegas[i], clearances[i]):
             margin = min(omega - theta[i], 2 * np.pi - omega)
             score = min(clearance, np.sin(min(margin, np.pi / 2)) * local_size[i])
             if score > best_score * 1.000001:
