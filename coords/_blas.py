@@ -1,13 +1,11 @@
 """BLAS threads of the dense set-ups (the BEM's least squares).
 
 A set-up runs its dense algebra on one BLAS thread (:func:`serial_setup`), and only its one large
-factorisation on more (:func:`large_factorisation`): on 2 cores, two OpenBLAS threads made the
-32-vertex flower's set-up 2x slower (0.19-0.27 s against 0.11 s: thread start-up on small
-matrices) and the giraffe's 6.1 s against 5.4 s with the machine otherwise idle, and 3.7x slower
-(20.5 s against 5.6 s) with two other busy processes, whose cores the waiting BLAS threads
-contend for; the giraffe's 5874 x 2354 QR alone took 0.99 s on two threads against 1.75 s on one
-(idle).  Measured with ``/tmp``-free commands in the benchmark: ``python -m compare.benchmark
-setup``.
+factorisation on more (:func:`large_factorisation`).  More OpenBLAS threads do not pay on the
+small and mid-sized matrices of a set-up (their start-up and synchronisation outweigh the work
+on a 2-core machine), and where other processes keep the cores busy the waiting threads make
+every call several times slower; a QR with thousands of columns is where a second thread
+gains.  The measurements are in docs/schemes.md ("Set-up cost").
 """
 
 from __future__ import annotations
@@ -21,9 +19,8 @@ from . import evaluation
 
 #: numpy's and scipy's BLAS, found once (finding the libraries costs milliseconds per call).
 CONTROLLER = ThreadpoolController()
-#: A factorisation with at least this many columns runs on :func:`setup_threads` threads (the
-#: giraffe's 2354 columns: 0.99 s on two threads against 1.75 s on one; at 1400 columns two
-#: threads were no faster).
+#: A factorisation with at least this many columns runs on :func:`setup_threads` threads (below
+#: it, two threads were measured no faster than one; docs/schemes.md).
 PARALLEL_COLUMNS = 2000
 
 # the threads a large factorisation may use inside serial_setup (None outside one)
