@@ -55,8 +55,12 @@ EDGE_POLE_OFFSET = 0.6
 #: Edge poles per unit of width-normalised length (edge_feet) when an edge first gets them,
 #: and the factor of each further step.
 EDGE_DENSITY, EDGE_GROWTH = 1.5, 2.0
-#: Corner modes are attached for exponents with real part below this (see wedge_exponents).
-WEDGE_BOUND = 4.0
+#: Corner modes are attached for exponents with real part below this (see wedge_exponents):
+#: biharmonic (clamped-wedge λ, four real columns each) and harmonic (ν = kπ/θ, two columns
+#: each).  Modes up to these orders resolve the solutions near the vertices that poles would
+#: otherwise have to, so fewer adaptive steps are needed (docs/lightning.md, "Set-up, third
+#: pass": 4.0 for both took 2-4 steps on the 32-vertex flower).
+WEDGE_BOUND, HARMONIC_WEDGE_BOUND = 5.5, 7.0
 #: Fitting samples per pole interval near a vertex; the check set uses three times more.
 SAMPLES_PER_POLE = 3
 #: Pole footprint (:func:`pole_footprints`) for which SAMPLES_PER_POLE suffices: sin 45°, a
@@ -77,9 +81,10 @@ CHUNK_FLOATS = 4_000_000
 #: Floats per chunk of the boundary samples (least-squares rows, check sets): small enough
 #: for the temporaries to be reused from the allocator rather than freshly mapped each time.
 FIT_CHUNK_FLOATS = 1_000_000
-#: Rows per block when the row-major basis values are copied into the column-major matrix
-#: (a transposing copy; whole chunks at once are ten times slower).
-COPY_ROWS = 512
+#: Tile (rows, columns) of the transposing copy of the row-major basis values into the
+#: column-major matrix: square tiles stay in cache on both sides (512-row strips of whole rows
+#: were 7x slower).
+COPY_ROWS, COPY_COLUMNS = 128, 128
 
 
 @dataclass
@@ -394,7 +399,8 @@ def _system(basis: Basis, samples: Samples, biharmonic: bool):
 
 def _copy_rows(A, start, h, keep, rows=None, factor=None):
     """``A[start:start + n] = factor[:, None] * h[rows][:, keep]`` (rows, factor optional) in
-    blocks of :data:`COPY_ROWS` rows: a cache-friendly transposing copy into column-major A."""
+    tiles of :data:`COPY_ROWS` × :data:`COPY_COLUMNS`: a cache-friendly transposing copy into
+    column-major A."""
     n = len(h) if rows is None else len(rows)
     for i in range(0, n, COPY_ROWS):
         block = slice(i, min(i + COPY_ROWS, n))
@@ -402,7 +408,9 @@ def _copy_rows(A, start, h, keep, rows=None, factor=None):
         part = np.take(src, keep, axis=1)
         if factor is not None:
             part *= factor[block, None]
-        A[start + block.start:start + block.stop] = part
+        target = A[start + block.start:start + block.stop]
+        for j in range(0, part.shape[1], COPY_COLUMNS):
+            target[:, j:j + COPY_COLUMNS] = part[:, j:j + COPY_COLUMNS]
 
 
 def _chunks(n_points: int, width: int, arrays: int, floats: int | None = None):
@@ -553,7 +561,8 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
     geometry = Geometry(v, sign, int(np.argmax(v.real)))
     ell = local_lengths(v)
     normals = 1j * sign * (np.roll(v, -1) - v) / np.abs(np.roll(v, -1) - v)
-    wedge = wedge_exponents(v, sign, biharmonic, WEDGE_BOUND)
+    wedge = wedge_exponents(v, sign, biharmonic,
+                            WEDGE_BOUND if biharmonic else HARMONIC_WEDGE_BOUND)
     # re-entrant vertices carry the strong singularities; convex ones start with fewer poles
     n_poles = np.where(interior_angles(v, sign) > np.pi, START_POLES, START_POLES_CONVEX)
     edge_density = np.zeros(m)
