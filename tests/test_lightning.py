@@ -328,6 +328,31 @@ def test_benchmark_lightning_mode_times_both_schemes():
         assert max(v for v in x["residual"].values() if v is not None) <= DEFAULT_TOL
 
 
+def test_benchmark_lightning_setup_rows_carry_their_targets():
+    """The set-up table of ``python -m compare.benchmark lightning``: one row per cage and
+    scheme with the issue's target, on a tiny flower and without the giraffe."""
+    from coords.compare import benchmark
+    r = benchmark.run_lightning_setup(repeat=1, giraffe=False, flower_vertices=6)
+    assert [(x["label"], x["scheme"]) for x in r["rows"]] == [
+        ("flower 6", name) for name in benchmark.LIGHTNING_SCHEMES]
+    for x in r["rows"]:
+        assert x["target"] == benchmark.LIGHTNING_SETUP_TARGETS["flower"] == 1.0
+        assert x["met"] == (x["seconds"] <= 1.0)
+        assert x["seconds"] > 0 and x["cpu"] > 0 and x["columns"] > 0 and x["steps"] >= 1
+        assert x["residual"] <= DEFAULT_TOL
+
+
+@pytest.mark.parametrize("kwargs, error, message", [
+    ({"repeat": 0}, ValueError, r"repeat must be >= 1, got 0"),
+    ({"flower_vertices": 2}, ValueError, r"flower_vertices must be >= 3, got 2"),
+    ({"repeat": 1.5}, TypeError, r"repeat must be an integer, got float 1.5"),
+])
+def test_benchmark_lightning_setup_refuses_bad_sizes(kwargs, error, message):
+    from coords.compare import benchmark
+    with pytest.raises(error, match=message):
+        benchmark.run_lightning_setup(giraffe=False, **kwargs)
+
+
 def test_benchmark_lightning_mode_refuses_a_cage_of_two_vertices(capsys):
     import cli_checks
     from coords.compare import benchmark

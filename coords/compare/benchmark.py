@@ -6,7 +6,7 @@ deformation frames (mode ``frame``), or the point-to-point drag of the giraffe (
     python -m compare.benchmark frame [--grid 512] [--vertices 100] [--frames 50] [--recompute 1]
     python -m compare.benchmark p2p [--steps 20] [--arap-vertices 5000] [--first K]
     python -m compare.benchmark p2p-robustness [--drags 20] [--seed 0]
-    python -m compare.benchmark lightning [--grid 512] [--vertices 100] [--repeat 3]
+    python -m compare.benchmark lightning [--grid 512] [--vertices 100] [--repeat 3] [--no-giraffe]
     python -m compare.benchmark setup [--repeat 3] [--seeds 1]
 
 ``bem``: prints wall times (best of ``--repeat``) and the ratios set as targets:
@@ -42,9 +42,12 @@ ours <= ARAP at matched accuracy 1e-2.  ``--first K`` times only the first K ste
 depend on the machine and its load.
 
 ``lightning`` (:func:`run_lightning`): set-up time of ``harmonic_lightning`` and
-``biharmonic_lightning`` on the flower cage (targets: <= 1 s for 32 vertices, <= 10 s for the
-101-vertex giraffe) and their evaluation on the grid over igl.mvc on the same points (target
-<= 1).  The set-up of a 100-vertex cage takes minutes.
+``biharmonic_lightning`` on the flower cage of ``--vertices`` and their evaluation on the grid
+over igl.mvc on the same points (target <= 1); then the set-up targets
+(:func:`run_lightning_setup`, :data:`LIGHTNING_SETUP_TARGETS`): <= 1 s on the 32-vertex flower
+(best of ``--repeat``) and <= 10 s on the 101-vertex giraffe (once; ``--no-giraffe`` leaves it
+out), wall and CPU seconds with the achieved residual.  The set-up of a 100-vertex cage takes
+minutes.
 
 ``setup`` (:func:`run_setup`): the set-up time of ``biharmonic_bem`` at its defaults on the
 32-vertex flower (target <= 0.1 s, best of ``--repeat``), the giraffe (101 vertices, target
@@ -318,6 +321,67 @@ def print_lightning(r: dict) -> None:
         print(f"  {name:22s} set-up {x['setup']:8.2f} s ({x['columns']} columns, residual "
               f"{residual:.1e}); evaluate {x['evaluate']:7.3f} s = {x['evaluate'] / r['igl_mvc']:.2f} "
               f"x igl.mvc (target <= 1)")
+
+
+#: The lightning set-up targets (issue 17): label -> seconds.
+LIGHTNING_SETUP_TARGETS = {"flower": 1.0, "giraffe": 10.0}
+#: Vertices of the lightning set-up benchmark's flower.
+LIGHTNING_SETUP_FLOWER_VERTICES = 32
+
+
+def run_lightning_setup(repeat: int = 3, giraffe: bool = True,
+                        flower_vertices: int = LIGHTNING_SETUP_FLOWER_VERTICES) -> dict:
+    """Set-up time of both lightning schemes at their defaults against the targets of
+    :data:`LIGHTNING_SETUP_TARGETS`: the flower of ``flower_vertices`` (best of ``repeat``) and
+    the giraffe (once: a minute or more), on the BLAS threads the caller has.
+
+    Returns
+    -------
+    dict
+        ``cores`` and ``rows``: per cage and scheme a dict with ``label``, ``scheme``,
+        ``vertices``, ``columns``, ``steps`` (adaptive steps), ``residual`` (the largest of
+        the achieved residuals), ``seconds`` (wall), ``cpu`` (CPU seconds of the process, all
+        threads), ``target`` and ``met`` (wall time within the target).
+
+    Raises
+    ------
+    ValueError, TypeError
+        ``repeat`` < 1 or ``flower_vertices`` < 3.
+    """
+    integer(repeat, "repeat", minimum=1)
+    integer(flower_vertices, "flower_vertices", minimum=3)
+    cages = [(f"flower {flower_vertices}", shapes.flower(flower_vertices),
+              LIGHTNING_SETUP_TARGETS["flower"], repeat)]
+    if giraffe:
+        cages.append(("giraffe", np.asarray(shapes.packaged.load("giraffe").vertices),
+                      LIGHTNING_SETUP_TARGETS["giraffe"], 1))
+    rows = []
+    for label, vertices, target, times in cages:
+        cage = coords.Cage(vertices)
+        for name in LIGHTNING_SCHEMES:
+            best = (np.inf, np.inf)
+            for _ in range(times):
+                cpu = time.process_time()
+                scheme, seconds = _timed(lambda: coords.make(name, cage, not_converged="warn"))
+                best = min(best, (seconds, time.process_time() - cpu))
+            rows.append({"label": label, "scheme": name, "vertices": cage.m,
+                         "columns": scheme.n_columns, "steps": len(scheme.history),
+                         "residual": max(v for v in scheme.residual.values() if v is not None),
+                         "seconds": best[0], "cpu": best[1], "target": target,
+                         "met": best[0] <= target})
+            del scheme
+    return {"cores": os.cpu_count(), "rows": rows}
+
+
+def print_lightning_setup(r: dict) -> None:
+    """The lightning set-up table and its targets."""
+    print(f"lightning set-up at the defaults, {r['cores']} cores")
+    print(f"  {'cage':<11}{'scheme':<22}{'columns':>8}{'steps':>6}{'residual':>10}"
+          f"{'set-up [s]':>12}{'cpu [s]':>9}{'target [s]':>12}  met")
+    for row in r["rows"]:
+        print(f"  {row['label']:<11}{row['scheme']:<22}{row['columns']:8d}{row['steps']:6d}"
+              f"{row['residual']:10.1e}{row['seconds']:12.2f}{row['cpu']:9.2f}"
+              f"{row['target']:12.1f}  {'yes' if row['met'] else 'NO'}")
 
 
 def random_star_cage(m: int, seed: int) -> np.ndarray:
@@ -1012,7 +1076,7 @@ def main(argv=None) -> int:
                              "(cached deformation frames per second), p2p (the giraffe drag) or "
                              "p2p-robustness (seeded random drags) or lightning (the lightning "
                              "schemes' set-up, and their evaluation against igl.mvc; also --grid, "
-                             "--vertices, --repeat) or setup (biharmonic_bem's set-up time; also "
+                             "--vertices, --repeat, --no-giraffe) or setup (biharmonic_bem's set-up time; also "
                              "--repeat)")
     bem_group = parser.add_argument_group("bem mode")
     bem_group.add_argument("--grid", type=int, default=512,
@@ -1051,6 +1115,10 @@ def main(argv=None) -> int:
     robust_group.add_argument("--methods", default=",".join(ROBUST_METHODS),
                               help=f"comma-separated methods, among {','.join(ROBUST_METHODS)} (all; "
                                    "the drags do not depend on it)")
+    lightning_group = parser.add_argument_group("lightning mode (also --grid, --vertices, --repeat)")
+    lightning_group.add_argument("--giraffe", action=argparse.BooleanOptionalAction, default=True,
+                                 help="time the lightning set-up on the giraffe too (a minute or "
+                                      "more per scheme; default: yes)")
     setup_group = parser.add_argument_group("setup mode (also --repeat, for the flower)")
     setup_group.add_argument("--seeds", type=int, default=1,
                              help="random star-shaped 100-vertex cages, seeds 0..SEEDS-1 (1)")
@@ -1109,6 +1177,7 @@ def main(argv=None) -> int:
     if args.mode == "lightning":
         with beat:
             print_lightning(run_lightning(args.grid, args.vertices, args.repeat))
+            print_lightning_setup(run_lightning_setup(args.repeat, args.giraffe))
         return 0
     with beat:
         r = run(args.grid, args.vertices, args.repeat, args.formulation)
