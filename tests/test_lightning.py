@@ -315,6 +315,23 @@ def test_rows_come_back_in_the_callers_order():
         scheme(bad)
 
 
+@pytest.mark.parametrize("biharmonic", [False, True])
+def test_the_fit_does_not_depend_on_the_evaluation_threads(monkeypatch, biharmonic):
+    """The rows and the check-set residuals are built chunk by chunk on the evaluation threads
+    (``coords.evaluation.run_chunks``); one thread and two give the same fit, bit for bit."""
+    from coords import evaluation
+    from coords.lightning import fit as fit_module
+    cage = coords.Cage(shapes.builtin.vertices("l_shape"))
+    # small chunks: tens of them in every row build and check (64 samples at least each)
+    monkeypatch.setattr(fit_module, "FIT_CHUNK_FLOATS", 20_000)
+    fits = []
+    for threads in (1, 2):
+        monkeypatch.setattr(evaluation, "NUM_THREADS", threads)
+        fits.append(fit(cage, biharmonic, DEFAULT_TOL, 8000))
+    np.testing.assert_array_equal(fits[0].coefficients, fits[1].coefficients)
+    assert fits[0].history == fits[1].history
+
+
 def test_benchmark_lightning_mode_times_both_schemes():
     """``python -m compare.benchmark lightning``: set-up and evaluation of both lightning
     schemes against igl.mvc on the same grid points, on a tiny cage."""

@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from .. import evaluation
 from ..cage import Cage
 from ..singular import clamped_wedge_eigenvalues
 from ..geometry import INSIDE
@@ -380,16 +381,19 @@ def _system(basis: Basis, samples: Samples, biharmonic: bool):
     A = np.empty((K + len(off), len(keep)), order="F")
     # normal rows follow the value rows, in sample order: a chunk of samples fills a run of them
     before = np.concatenate([[0], np.cumsum(samples.code != ON_VERTEX)])
-    for part in _chunks(K, 2 * len(keep), 4 if biharmonic else 2, FIT_CHUNK_FLOATS):
+
+    def rows(part):  # chunks write disjoint rows of A: they run on the evaluation threads
         z, code, index = samples.z[part], samples.code[part], samples.index[part]
         if not biharmonic:
             (h,) = basis.interleaved_columns(z, code, index, 0)
             _copy_rows(A, part.start, h, keep)
-            continue
+            return
         h, dn = basis.interleaved_columns(z, code, index, 1, normal=samples.normal[part])
         _copy_rows(A, part.start, h, keep)
         sel = np.flatnonzero(code != ON_VERTEX)
         _copy_rows(A, K + before[part.start], dn, keep, sel, samples.length[part][sel])
+
+    _run(rows, _chunks(K, 2 * len(keep), 4 if biharmonic else 2, FIT_CHUNK_FLOATS))
     if not biharmonic:
         return A, samples.values_data(m, biharmonic)
     lw = samples.length[off, None]
@@ -411,6 +415,14 @@ def _copy_rows(A, start, h, keep, rows=None, factor=None):
         target = A[start + block.start:start + block.stop]
         for j in range(0, part.shape[1], COPY_COLUMNS):
             target[:, j:j + COPY_COLUMNS] = part[:, j:j + COPY_COLUMNS]
+
+
+def _run(work, parts) -> None:
+    """``work(part)`` for every slice of ``parts``, on the evaluation threads
+    (:func:`coords.evaluation.run_chunks`: :data:`coords.evaluation.NUM_THREADS`, BLAS on one
+    thread each meanwhile); every chunk goes through the same kernels whichever thread runs it."""
+    parts = list(parts)
+    evaluation.run_chunks(lambda i: work(parts[i]), range(len(parts)))
 
 
 def _chunks(n_points: int, width: int, arrays: int, floats: int | None = None):
@@ -437,13 +449,14 @@ def residuals(basis: Basis, coefficients: np.ndarray, samples: Samples, biharmon
     K = len(samples)
     value = np.empty(K)
     normal = np.empty(K) if biharmonic else None
-    for part in _chunks(K, X.shape[0], 3 if biharmonic else 1, FIT_CHUNK_FLOATS):
+
+    def check(part):  # disjoint rows of value, normal: on the evaluation threads
         z, code, index = samples.z[part], samples.code[part], samples.index[part]
         data = samples.values_data(m, biharmonic, part)
         if not biharmonic:
             (h,) = basis.interleaved_columns(z, code, index, 0)
             value[part] = np.abs(h @ X - data).max(axis=1)
-            continue
+            return
         h, dn = basis.interleaved_columns(z, code, index, 1, normal=samples.normal[part])
         value[part] = np.abs(h @ X - data).max(axis=1)
         err = dn @ X
@@ -451,6 +464,8 @@ def residuals(basis: Basis, coefficients: np.ndarray, samples: Samples, biharmon
         np.abs(err, out=err)
         err[:, :m] *= samples.length[part, None]
         normal[part] = err.max(axis=1)
+
+    _run(check, _chunks(K, X.shape[0], 3 if biharmonic else 1, FIT_CHUNK_FLOATS))
     if not biharmonic:
         return value, None
     return value, normal[samples.code != ON_VERTEX]
