@@ -340,6 +340,10 @@ def wedge_exponents(v: np.ndarray, sign: float, biharmonic: bool, bound: float):
     """Singular exponents of every vertex: clamped-wedge eigenvalues λ (with their conjugates)
     or harmonic ν = kπ/θ, with real part below ``bound``.
 
+    Integer exponents are left out: their modes (``(z - v)^(1+k)`` and ``(z̄ - v̄)(z - v)^k``,
+    or ``(z - v)^k``) are polynomials, already in the span.  λ = 1 is a root at every angle;
+    at a straight vertex (θ = π) every λ and ν is an integer, so such a vertex gets no modes.
+
     Returns
     -------
     vertex : (W,) int
@@ -350,7 +354,7 @@ def wedge_exponents(v: np.ndarray, sign: float, biharmonic: bool, bound: float):
     if biharmonic:
         roots = clamped_wedge_eigenvalues(theta, bound)
         for k, lam in enumerate(roots):
-            lam = lam[np.abs(lam - 1.0) > 1e-9]
+            lam = lam[np.abs(lam - np.round(lam.real)) > 1e-9]
             lam = np.concatenate([lam, np.conj(lam[lam.imag > 1e-12])])
             vertex += [k] * len(lam)
             exponent += list(lam)
