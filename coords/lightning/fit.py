@@ -45,8 +45,10 @@ from ..geometry import INSIDE
 from . import expansion
 from .basis import ON_EDGE, ON_VERTEX, Basis, Geometry, arnoldi, pole_distances
 
-#: Poles per vertex (re-entrant, convex) and polynomial degree of the first adaptive step.
-START_POLES, START_POLES_CONVEX, START_DEGREE = 8, 4, 16
+#: Poles per vertex (re-entrant, convex) and polynomial degree of the first adaptive step
+#: (harmonic; biharmonic fits start at the higher degree, which saves them a step on the star
+#: and a random 5-gon).
+START_POLES, START_POLES_CONVEX, START_DEGREE, START_DEGREE_BIHARMONIC = 8, 4, 16, 20
 #: Reach of a vertex's poles: this fraction of its shorter edge, and of its gap to other edges.
 POLE_REACH, GAP_REACH = 0.5, 0.5
 #: Relative cut-off of the rank-revealing least-squares solve (columns scaled to unit norm).
@@ -58,10 +60,12 @@ EDGE_POLE_OFFSET = 0.6
 EDGE_DENSITY, EDGE_GROWTH = 1.5, 2.0
 #: Corner modes are attached for exponents with real part below this (see wedge_exponents):
 #: biharmonic (clamped-wedge λ, four real columns each) and harmonic (ν = kπ/θ, two columns
-#: each).  Modes up to these orders resolve the solutions near the vertices that poles would
-#: otherwise have to, so fewer adaptive steps are needed (docs/lightning.md, "Set-up, third
-#: pass": 4.0 for both took 2-4 steps on the 32-vertex flower).
-WEDGE_BOUND, HARMONIC_WEDGE_BOUND = 5.5, 7.0
+#: each).  The harmonic modes up to 5.5 resolve the solutions near the vertices that poles
+#: would otherwise have to (the 32-vertex flower in one adaptive step instead of three); above
+#: 4 the biharmonic ones (and the harmonic ones above about 6) inflate the coefficients to
+#: 1e4-1e7 and the rounding of evaluated values to 1e-11 (docs/lightning.md, "Set-up, third
+#: pass").
+WEDGE_BOUND, HARMONIC_WEDGE_BOUND = 4.0, 5.5
 #: Fitting samples per pole interval near a vertex; the check set uses three times more.
 SAMPLES_PER_POLE = 3
 #: Pole footprint (:func:`pole_footprints`) for which SAMPLES_PER_POLE suffices: sin 45°, a
@@ -585,7 +589,8 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
     # re-entrant vertices carry the strong singularities; convex ones start with fewer poles
     n_poles = np.where(interior_angles(v, sign) > np.pi, START_POLES, START_POLES_CONVEX)
     edge_density = np.zeros(m)
-    degree = START_DEGREE
+    start_degree = START_DEGREE_BIHARMONIC if biharmonic else START_DEGREE
+    degree = start_degree
     history, best, previous = [], None, None
     for step in range(max_steps):
         ep, es, eo, et = edge_poles(v, sign, ell, edge_density)
@@ -654,7 +659,7 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
         new_edge_poles = len(edge_poles(v, sign, ell, grown_edge)[0]) - len(ep)
         for increment in (large, small):  # the predicted step, or the small one if it is too big
             grown = n_poles + np.where(grow_v, increment, 0)
-            new_degree = int(max(degree + 2, np.ceil(3.0 * np.sqrt(grown.max())) + START_DEGREE - 6))
+            new_degree = int(max(degree + 2, np.ceil(3.0 * np.sqrt(grown.max())) + start_degree - 6))
             estimate = basis.n_columns + (4 if biharmonic else 2) * (
                 int((grown - n_poles).sum() + new_edge_poles) + new_degree - degree)
             if estimate <= max_columns:
