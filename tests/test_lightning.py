@@ -315,6 +315,23 @@ def test_rows_come_back_in_the_callers_order():
         scheme(bad)
 
 
+@pytest.mark.parametrize("biharmonic", [False, True])
+def test_the_fit_does_not_depend_on_the_evaluation_threads(monkeypatch, biharmonic):
+    """The rows and the check-set residuals are built chunk by chunk on the evaluation threads
+    (``coords.evaluation.run_chunks``); one thread and two give the same fit, bit for bit."""
+    from coords import evaluation
+    from coords.lightning import fit as fit_module
+    cage = coords.Cage(shapes.builtin.vertices("l_shape"))
+    # small chunks: tens of them in every row build and check (64 samples at least each)
+    monkeypatch.setattr(fit_module, "FIT_CHUNK_FLOATS", 20_000)
+    fits = []
+    for threads in (1, 2):
+        monkeypatch.setattr(evaluation, "NUM_THREADS", threads)
+        fits.append(fit(cage, biharmonic, DEFAULT_TOL, 8000))
+    np.testing.assert_array_equal(fits[0].coefficients, fits[1].coefficients)
+    assert fits[0].history == fits[1].history
+
+
 def test_benchmark_lightning_mode_times_both_schemes():
     """``python -m compare.benchmark lightning``: set-up and evaluation of both lightning
     schemes against igl.mvc on the same grid points, on a tiny cage."""
@@ -326,6 +343,31 @@ def test_benchmark_lightning_mode_times_both_schemes():
         x = r[name]
         assert x["setup"] > 0 and x["evaluate"] > 0 and x["columns"] > 0
         assert max(v for v in x["residual"].values() if v is not None) <= DEFAULT_TOL
+
+
+def test_benchmark_lightning_setup_rows_carry_their_targets():
+    """The set-up table of ``python -m compare.benchmark lightning``: one row per cage and
+    scheme with the issue's target, on a tiny flower and without the giraffe."""
+    from coords.compare import benchmark
+    r = benchmark.run_lightning_setup(repeat=1, giraffe=False, flower_vertices=6)
+    assert [(x["label"], x["scheme"]) for x in r["rows"]] == [
+        ("flower 6", name) for name in benchmark.LIGHTNING_SCHEMES]
+    for x in r["rows"]:
+        assert x["target"] == benchmark.LIGHTNING_SETUP_TARGETS["flower"] == 1.0
+        assert x["met"] == (x["seconds"] <= 1.0)
+        assert x["seconds"] > 0 and x["cpu"] > 0 and x["columns"] > 0 and x["steps"] >= 1
+        assert x["residual"] <= DEFAULT_TOL
+
+
+@pytest.mark.parametrize("kwargs, error, message", [
+    ({"repeat": 0}, ValueError, r"repeat must be >= 1, got 0"),
+    ({"flower_vertices": 2}, ValueError, r"flower_vertices must be >= 3, got 2"),
+    ({"repeat": 1.5}, TypeError, r"repeat must be an integer, got float 1.5"),
+])
+def test_benchmark_lightning_setup_refuses_bad_sizes(kwargs, error, message):
+    from coords.compare import benchmark
+    with pytest.raises(error, match=message):
+        benchmark.run_lightning_setup(giraffe=False, **kwargs)
 
 
 def test_benchmark_lightning_mode_refuses_a_cage_of_two_vertices(capsys):

@@ -38,14 +38,17 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from .. import evaluation
 from ..cage import Cage
 from ..singular import clamped_wedge_eigenvalues
 from ..geometry import INSIDE
 from . import expansion
 from .basis import ON_EDGE, ON_VERTEX, Basis, Geometry, arnoldi, pole_distances
 
-#: Poles per vertex (re-entrant, convex) and polynomial degree of the first adaptive step.
-START_POLES, START_POLES_CONVEX, START_DEGREE = 8, 4, 16
+#: Poles per vertex (re-entrant, convex) and polynomial degree of the first adaptive step
+#: (harmonic; biharmonic fits start at the higher degree, which saves them a step on the star
+#: and a random 5-gon).
+START_POLES, START_POLES_CONVEX, START_DEGREE, START_DEGREE_BIHARMONIC = 8, 4, 16, 20
 #: Reach of a vertex's poles: this fraction of its shorter edge, and of its gap to other edges.
 POLE_REACH, GAP_REACH = 0.5, 0.5
 #: Relative cut-off of the rank-revealing least-squares solve (columns scaled to unit norm).
@@ -55,8 +58,14 @@ EDGE_POLE_OFFSET = 0.6
 #: Edge poles per unit of width-normalised length (edge_feet) when an edge first gets them,
 #: and the factor of each further step.
 EDGE_DENSITY, EDGE_GROWTH = 1.5, 2.0
-#: Corner modes are attached for exponents with real part below this (see wedge_exponents).
-WEDGE_BOUND = 4.0
+#: Corner modes are attached for exponents with real part below this (see wedge_exponents):
+#: biharmonic (clamped-wedge λ, four real columns each) and harmonic (ν = kπ/θ, two columns
+#: each).  The harmonic modes up to 5.5 resolve the solutions near the vertices that poles
+#: would otherwise have to (the 32-vertex flower in one adaptive step instead of three); above
+#: 4 the biharmonic ones (and the harmonic ones above about 6) inflate the coefficients to
+#: 1e4-1e7 and the rounding of evaluated values to 1e-11 (docs/lightning.md, "Set-up, third
+#: pass").
+WEDGE_BOUND, HARMONIC_WEDGE_BOUND = 4.0, 5.5
 #: Fitting samples per pole interval near a vertex; the check set uses three times more.
 SAMPLES_PER_POLE = 3
 #: Pole footprint (:func:`pole_footprints`) for which SAMPLES_PER_POLE suffices: sin 45°, a
@@ -77,9 +86,10 @@ CHUNK_FLOATS = 4_000_000
 #: Floats per chunk of the boundary samples (least-squares rows, check sets): small enough
 #: for the temporaries to be reused from the allocator rather than freshly mapped each time.
 FIT_CHUNK_FLOATS = 1_000_000
-#: Rows per block when the row-major basis values are copied into the column-major matrix
-#: (a transposing copy; whole chunks at once are ten times slower).
-COPY_ROWS = 512
+#: Tile (rows, columns) of the transposing copy of the row-major basis values into the
+#: column-major matrix: square tiles stay in cache on both sides (512-row strips of whole rows
+#: were 7x slower).
+COPY_ROWS, COPY_COLUMNS = 128, 128
 
 
 @dataclass
@@ -334,6 +344,10 @@ def wedge_exponents(v: np.ndarray, sign: float, biharmonic: bool, bound: float):
     """Singular exponents of every vertex: clamped-wedge eigenvalues λ (with their conjugates)
     or harmonic ν = kπ/θ, with real part below ``bound``.
 
+    Integer exponents are left out: their modes (``(z - v)^(1+k)`` and ``(z̄ - v̄)(z - v)^k``,
+    or ``(z - v)^k``) are polynomials, already in the span.  λ = 1 is a root at every angle;
+    at a straight vertex (θ = π) every λ and ν is an integer, so such a vertex gets no modes.
+
     Returns
     -------
     vertex : (W,) int
@@ -344,7 +358,7 @@ def wedge_exponents(v: np.ndarray, sign: float, biharmonic: bool, bound: float):
     if biharmonic:
         roots = clamped_wedge_eigenvalues(theta, bound)
         for k, lam in enumerate(roots):
-            lam = lam[np.abs(lam - 1.0) > 1e-9]
+            lam = lam[np.abs(lam - np.round(lam.real)) > 1e-9]
             lam = np.concatenate([lam, np.conj(lam[lam.imag > 1e-12])])
             vertex += [k] * len(lam)
             exponent += list(lam)
@@ -375,16 +389,19 @@ def _system(basis: Basis, samples: Samples, biharmonic: bool):
     A = np.empty((K + len(off), len(keep)), order="F")
     # normal rows follow the value rows, in sample order: a chunk of samples fills a run of them
     before = np.concatenate([[0], np.cumsum(samples.code != ON_VERTEX)])
-    for part in _chunks(K, 2 * len(keep), 4 if biharmonic else 2, FIT_CHUNK_FLOATS):
+
+    def rows(part):  # chunks write disjoint rows of A: they run on the evaluation threads
         z, code, index = samples.z[part], samples.code[part], samples.index[part]
         if not biharmonic:
             (h,) = basis.interleaved_columns(z, code, index, 0)
             _copy_rows(A, part.start, h, keep)
-            continue
+            return
         h, dn = basis.interleaved_columns(z, code, index, 1, normal=samples.normal[part])
         _copy_rows(A, part.start, h, keep)
         sel = np.flatnonzero(code != ON_VERTEX)
         _copy_rows(A, K + before[part.start], dn, keep, sel, samples.length[part][sel])
+
+    _run(rows, _chunks(K, 2 * len(keep), 4 if biharmonic else 2, FIT_CHUNK_FLOATS))
     if not biharmonic:
         return A, samples.values_data(m, biharmonic)
     lw = samples.length[off, None]
@@ -394,7 +411,8 @@ def _system(basis: Basis, samples: Samples, biharmonic: bool):
 
 def _copy_rows(A, start, h, keep, rows=None, factor=None):
     """``A[start:start + n] = factor[:, None] * h[rows][:, keep]`` (rows, factor optional) in
-    blocks of :data:`COPY_ROWS` rows: a cache-friendly transposing copy into column-major A."""
+    tiles of :data:`COPY_ROWS` × :data:`COPY_COLUMNS`: a cache-friendly transposing copy into
+    column-major A."""
     n = len(h) if rows is None else len(rows)
     for i in range(0, n, COPY_ROWS):
         block = slice(i, min(i + COPY_ROWS, n))
@@ -402,7 +420,17 @@ def _copy_rows(A, start, h, keep, rows=None, factor=None):
         part = np.take(src, keep, axis=1)
         if factor is not None:
             part *= factor[block, None]
-        A[start + block.start:start + block.stop] = part
+        target = A[start + block.start:start + block.stop]
+        for j in range(0, part.shape[1], COPY_COLUMNS):
+            target[:, j:j + COPY_COLUMNS] = part[:, j:j + COPY_COLUMNS]
+
+
+def _run(work, parts) -> None:
+    """``work(part)`` for every slice of ``parts``, on the evaluation threads
+    (:func:`coords.evaluation.run_chunks`: :data:`coords.evaluation.NUM_THREADS`, BLAS on one
+    thread each meanwhile); every chunk goes through the same kernels whichever thread runs it."""
+    parts = list(parts)
+    evaluation.run_chunks(lambda i: work(parts[i]), range(len(parts)))
 
 
 def _chunks(n_points: int, width: int, arrays: int, floats: int | None = None):
@@ -429,13 +457,14 @@ def residuals(basis: Basis, coefficients: np.ndarray, samples: Samples, biharmon
     K = len(samples)
     value = np.empty(K)
     normal = np.empty(K) if biharmonic else None
-    for part in _chunks(K, X.shape[0], 3 if biharmonic else 1, FIT_CHUNK_FLOATS):
+
+    def check(part):  # disjoint rows of value, normal: on the evaluation threads
         z, code, index = samples.z[part], samples.code[part], samples.index[part]
         data = samples.values_data(m, biharmonic, part)
         if not biharmonic:
             (h,) = basis.interleaved_columns(z, code, index, 0)
             value[part] = np.abs(h @ X - data).max(axis=1)
-            continue
+            return
         h, dn = basis.interleaved_columns(z, code, index, 1, normal=samples.normal[part])
         value[part] = np.abs(h @ X - data).max(axis=1)
         err = dn @ X
@@ -443,6 +472,8 @@ def residuals(basis: Basis, coefficients: np.ndarray, samples: Samples, biharmon
         np.abs(err, out=err)
         err[:, :m] *= samples.length[part, None]
         normal[part] = err.max(axis=1)
+
+    _run(check, _chunks(K, X.shape[0], 3 if biharmonic else 1, FIT_CHUNK_FLOATS))
     if not biharmonic:
         return value, None
     return value, normal[samples.code != ON_VERTEX]
@@ -553,11 +584,13 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
     geometry = Geometry(v, sign, int(np.argmax(v.real)))
     ell = local_lengths(v)
     normals = 1j * sign * (np.roll(v, -1) - v) / np.abs(np.roll(v, -1) - v)
-    wedge = wedge_exponents(v, sign, biharmonic, WEDGE_BOUND)
+    wedge = wedge_exponents(v, sign, biharmonic,
+                            WEDGE_BOUND if biharmonic else HARMONIC_WEDGE_BOUND)
     # re-entrant vertices carry the strong singularities; convex ones start with fewer poles
     n_poles = np.where(interior_angles(v, sign) > np.pi, START_POLES, START_POLES_CONVEX)
     edge_density = np.zeros(m)
-    degree = START_DEGREE
+    start_degree = START_DEGREE_BIHARMONIC if biharmonic else START_DEGREE
+    degree = start_degree
     history, best, previous = [], None, None
     for step in range(max_steps):
         ep, es, eo, et = edge_poles(v, sign, ell, edge_density)
@@ -626,7 +659,7 @@ def fit(cage: Cage, biharmonic: bool, tol: float, max_columns: int, max_steps: i
         new_edge_poles = len(edge_poles(v, sign, ell, grown_edge)[0]) - len(ep)
         for increment in (large, small):  # the predicted step, or the small one if it is too big
             grown = n_poles + np.where(grow_v, increment, 0)
-            new_degree = int(max(degree + 2, np.ceil(3.0 * np.sqrt(grown.max())) + START_DEGREE - 6))
+            new_degree = int(max(degree + 2, np.ceil(3.0 * np.sqrt(grown.max())) + start_degree - 6))
             estimate = basis.n_columns + (4 if biharmonic else 2) * (
                 int((grown - n_poles).sum() + new_edge_poles) + new_degree - degree)
             if estimate <= max_columns:
