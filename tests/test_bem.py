@@ -814,10 +814,12 @@ def test_benchmark_setup_mode_times_the_cages():
     100-vertex stars are the command's defaults)."""
     from coords.compare import benchmark
 
-    r = benchmark.run_setup(repeat=1, seeds=2, random_vertices=7, giraffe=False)
+    r = benchmark.run_setup(repeat=2, seeds=2, random_vertices=7, giraffe=False)
     assert [row["label"] for row in r["rows"]] == ["flower 32", "random star 0", "random star 1"]
     for row in r["rows"]:
         assert row["seconds"] > 0 and row["cpu"] > 0 and row["sub_edges"] >= 2 * row["vertices"]
+        # the flower's best of two is at most its first run; a random cage runs once
+        assert row["seconds"] <= row["first"] if row["label"] == "flower 32" else row["seconds"] == row["first"]
         assert row["unknowns"] >= 2 * row["sub_edges"]
         assert row["met"] == (row["seconds"] <= row["target"])
     star = coords.Cage(benchmark.random_star_cage(100, 0))

@@ -50,9 +50,9 @@ out), wall and CPU seconds with the achieved residual.  The set-up of a 100-vert
 minutes.
 
 ``setup`` (:func:`run_setup`): the set-up time of ``biharmonic_bem`` at its defaults on the
-32-vertex flower (target <= 0.1 s, best of ``--repeat``), the giraffe (101 vertices, target
-<= 2 s) and ``--seeds`` random star-shaped 100-vertex cages (:func:`random_star_cage`, target
-<= 5 s), the last two timed once (seconds to minutes each), with their sub-edges and the size
+32-vertex flower (target <= 0.1 s), the giraffe (101 vertices, target <= 2 s), both best of
+``--repeat`` beside their first run, and ``--seeds`` random star-shaped 100-vertex cages
+(:func:`random_star_cage`, target <= 5 s) timed once (minutes each), with their sub-edges and the size
 of the least-squares system, on the BLAS threads the set-up uses
 (:func:`coords.bem.scheme.setup_threads`).
 
@@ -413,16 +413,19 @@ def setup_cages(seeds: int = 1, random_vertices: int = SETUP_RANDOM_VERTICES, gi
 def run_setup(repeat: int = 3, seeds: int = 1, random_vertices: int = SETUP_RANDOM_VERTICES,
               giraffe: bool = True) -> dict:
     """Set-up time of ``biharmonic_bem`` (defaults) on the cages of :func:`setup_cages`: the
-    first (the flower) best of ``repeat``, the others once.
+    flower and the giraffe best of ``repeat``, the random cages (minutes each) once; the first
+    run of each is also reported, since it pays for fresh memory (the process's first large
+    arrays: transparent huge pages compacted on demand cost seconds on the giraffe).
 
     Returns
     -------
     dict
         ``threads`` (BLAS threads of the set-up), ``cores``, ``rows``: per cage a dict with
         ``label``, ``vertices``, ``sub_edges``, ``unknowns`` (columns of the least-squares
-        system: Laplacian densities and mode coefficients), ``seconds`` (wall), ``cpu`` (CPU
-        seconds of the process, all threads: on a loaded machine the wall time is not the
-        work), ``target``, ``met`` (wall time within the target).
+        system: Laplacian densities and mode coefficients), ``seconds`` (wall, best run), ``cpu``
+        (CPU seconds of the process, all threads, of that run: on a loaded machine the wall time
+        is not the work), ``first`` (wall of the first run), ``target``, ``met`` (best wall time
+        within the target).
 
     Raises
     ------
@@ -438,15 +441,17 @@ def run_setup(repeat: int = 3, seeds: int = 1, random_vertices: int = SETUP_RAND
     rows = []
     for k, (label, vertices, target) in enumerate(setup_cages(seeds, random_vertices, giraffe)):
         cage = coords.Cage(vertices)
-        best = (np.inf, np.inf)
-        for _ in range(repeat if k == 0 else 1):
+        runs = []
+        for _ in range(1 if label.startswith("random") else repeat):
             cpu = time.process_time()
             scheme, seconds = _timed(lambda: coords.make("biharmonic_bem", cage))
-            best = min(best, (seconds, time.process_time() - cpu))
+            runs.append((seconds, time.process_time() - cpu))
+        best = min(runs)
         system = scheme.system
         rows.append({"label": label, "vertices": cage.m, "sub_edges": system.n,
                      "unknowns": 2 * system.n + system.corners.n_modes, "seconds": best[0],
-                     "cpu": best[1], "target": target, "met": best[0] <= target})
+                     "cpu": best[1], "first": runs[0][0], "target": target,
+                     "met": best[0] <= target})
         del scheme, system
     return {"threads": setup_threads(), "cores": os.cpu_count(), "rows": rows}
 
@@ -455,10 +460,12 @@ def print_setup(r: dict) -> None:
     """The set-up table and its targets."""
     print(f"biharmonic_bem set-up at the defaults, BLAS on {r['threads']} threads, {r['cores']} cores")
     print(f"  {'cage':<18}{'vertices':>9}{'sub-edges':>11}{'unknowns':>10}{'set-up [s]':>12}"
-          f"{'cpu [s]':>9}{'target [s]':>12}  met")
+          f"{'cpu [s]':>9}{'first [s]':>11}{'target [s]':>12}  met")
     for row in r["rows"]:
         print(f"  {row['label']:<18}{row['vertices']:9d}{row['sub_edges']:11d}{row['unknowns']:10d}"
-              f"{row['seconds']:12.2f}{row['cpu']:9.2f}{row['target']:12.1f}  {'yes' if row['met'] else 'NO'}")
+              f"{row['seconds']:12.2f}{row['cpu']:9.2f}{row['first']:11.2f}{row['target']:12.1f}  "
+              f"{'yes' if row['met'] else 'NO'}")
+    print("  set-up: best run; first: the first run, which also pays for the process's fresh memory")
 
 
 #: The frame benchmark's target: frames per second of ours (cached, float64).
