@@ -295,26 +295,27 @@ class ConsistentSystem(BoundarySystem):
         index = np.tile(rows, q + 1)
         tt = np.concatenate([np.zeros(n)] + [np.full(n, t) for t in ts])
         K = len(pts)
-        S = np.zeros((K, n))
-        S[np.arange(K), index] += 1.0 - tt
-        S[np.arange(K), (index + 1) % n] += tt
-        # the bubble 4t(1 - t) of each sub-edge at the collocation points
-        Sb = np.zeros((K, n))
-        Sb[np.arange(K), index] = 4.0 * tt * (1.0 - tt)
+        # S (the hats of each point's sub-edge) and S_b (its bubble 4t(1 - t)) have one or two
+        # entries per row: applied by gathering rows, never formed
+        ends = (index + 1) % n
+        bubble_at = 4.0 * tt * (1.0 - tt)
+
+        def hats(X):
+            return (1.0 - tt)[:, None] * X[index] + tt[:, None] * X[ends]
+
+        def bubbles(X):
+            return bubble_at[:, None] * X[index]
+
         B = self._basis(pts, code, index, 0)[0]
-        if biharmonic:
-            phiB, psiB, phiH, psiH, bubH = (B[:, i * n:(i + 1) * n] for i in range(5))
-        else:
-            phiH, psiH, bubH = B[:, n:2 * n], B[:, 2 * n:3 * n], B[:, 3 * n:4 * n]
-        SmH = S - phiH
-        SmB = Sb - bubH
 
         if not biharmonic:
+            phiH, psiH, bubH = B[:, n:2 * n], B[:, 2 * n:3 * n], B[:, 3 * n:4 * n]
             # (S - Φ_H) f̄ + (S_b - B_H) q = Ψ_H k with f̄ = F0 - Mv γ, q = Q0 - Mq γ
-            A = np.hstack([psiH, SmH @ Mv + SmB @ Mq])
+            A = np.hstack([psiH, hats(Mv) + bubbles(Mq) - phiH @ Mv - bubH @ Mq])
             if rich and A.shape[0] < A.shape[1]:
                 raise _wide_system(A)
-            sol = _solve(A, SmH @ F0 + SmB @ Q0, regularise=rich, cutoff=RICH_HARMONIC_CUTOFF,
+            sol = _solve(A, hats(F0) + bubbles(Q0) - phiH @ F0 - bubH @ Q0, regularise=rich,
+                         cutoff=RICH_HARMONIC_CUTOFF,
                          weight=np.concatenate([np.ones(n), corners.column_weight]))
             k_, gamma = sol[:n], sol[n:]
             fbar = F0 - Mv @ gamma
@@ -326,17 +327,7 @@ class ConsistentSystem(BoundarySystem):
             self._recombine()
             return
 
-        # normal derivatives of σ and the modes, averaged over each sub-edge
-        xg, wg = np.polynomial.legendre.leggauss(GAUSS_NODES)
-        gp = (refined.vertices[:, None, :]
-              + ((xg + 1) / 2)[None, :, None] * refined.edges[:, None, :]).reshape(-1, 2)
-        grad = corners.evaluate(gp, 1)
-        nrm = np.repeat(refined.normals, GAUSS_NODES, axis=0)
-        dn = grad[1] * nrm[:, :1] + grad[2] * nrm[:, 1:]
-        dn = dn.reshape(n, GAUSS_NODES, -1)
-        chi_d = np.einsum("ngf,g->nf", dn, wg / 2)
-        # slope of d̄ along each sub-edge: d̄ = mean + slope (t - 1/2), slope = 12 ∫ g (t - 1/2) dt
-        chi_s = 12.0 * np.einsum("ngf,g->nf", dn, wg / 2 * (xg / 2))
+        chi_d, chi_s = self._normal_averages(corners)
         D0 = np.zeros((n, ncols))
         D0[:, m:] = E
         D0 -= chi_d[:, :nf] @ C
@@ -344,6 +335,11 @@ class ConsistentSystem(BoundarySystem):
         G0 = -chi_s[:, :nf] @ C  # the data d are constant per edge: no slope of their own
         Mg = chi_s[:, nf:]
         p = corners.n_modes
+        # the kernel block is [Φ_BH | Ψ_BH | Φ_H | Ψ_H | B_H | S_H]; its last four act on
+        # (f̄, d̄, q, d̄'s slope), each "fixed part - modes γ": one product for the modes' columns
+        # and the data's right-hand sides together
+        harmonic_sides = np.vstack([np.hstack([Mv, F0]), np.hstack([Md, D0]),
+                                    np.hstack([Mq, Q0]), np.hstack([Mg, G0])])
 
         lengths = refined.edge_lengths
         h_local = np.where(code == ON_VERTEX, np.minimum(lengths[index], lengths[index - 1]),
@@ -354,32 +350,34 @@ class ConsistentSystem(BoundarySystem):
         Kn = len(NORMAL_POINTS) * n
         A = np.empty((2 * K + Kn, 2 * n + p), order="F")  # factorised in place (_solve)
         top, bottom, normal = A[:K], A[K:2 * K], A[2 * K:]
-        np.multiply(w16, SmH, out=top[:, :n])
-        np.multiply(w16, -psiH, out=top[:, n:2 * n])
+        # Eq. 16: w (S - Φ_H) l - w Ψ_H k = 0
+        points_k = np.arange(K)
+        np.multiply(-w16, B[:, 2 * n:3 * n], out=top[:, :n])
+        top_l = top[:, :n]
+        top_l[points_k, index] += w16[:, 0] * (1.0 - tt)
+        top_l[points_k, ends] += w16[:, 0] * tt
+        np.multiply(-w16, B[:, 3 * n:4 * n], out=top[:, n:2 * n])
         top[:, 2 * n:] = 0.0
-        slopeH = B[:, 5 * n:6 * n]
-        np.multiply(W_VALUE, phiB, out=bottom[:, :n])
-        np.multiply(W_VALUE, psiB, out=bottom[:, n:2 * n])
-        np.multiply(W_VALUE, SmH @ Mv + SmB @ Mq - psiH @ Md - slopeH @ Mg, out=bottom[:, 2 * n:])
-        rhs_bottom = W_VALUE * (SmH @ F0 + SmB @ Q0 - psiH @ D0 - slopeH @ G0)
-        del B, phiB, psiB, phiH, psiH, bubH, slopeH
-        # normal-derivative rows at points inside each sub-edge
+        np.multiply(W_VALUE, B[:, :n], out=bottom[:, :n])
+        np.multiply(W_VALUE, B[:, n:2 * n], out=bottom[:, n:2 * n])
+        harmonic = B[:, 2 * n:] @ harmonic_sides
+        del B
+        np.multiply(W_VALUE, hats(Mv) + bubbles(Mq) - harmonic[:, :p], out=bottom[:, 2 * n:])
+        rhs_bottom = W_VALUE * (hats(F0) + bubbles(Q0) - harmonic[:, p:])
+        # normal-derivative rows at points inside each sub-edge; d̄ there is its sub-edge's
+        # mean plus slope times (t - 1/2)
         npts = np.vstack([refined.vertices + t * refined.edges for t in NORMAL_POINTS])
         nidx = np.tile(rows, len(NORMAL_POINTS))
+        offset = np.repeat(np.asarray(NORMAL_POINTS) - 0.5, n)[:, None]
         Gn = self._normal_basis(npts, nidx)
-        gphiB, gpsiB, gphiH, gpsiH, gbubH, gslopeH = (Gn[:, i * n:(i + 1) * n] for i in range(6))
-        own = np.zeros((Kn, n))
-        own[np.arange(Kn), nidx] = 1.0  # d̄ at the point: its sub-edge's mean ...
-        own_slope = np.zeros((Kn, n))
-        own_slope[np.arange(Kn), nidx] = np.repeat(np.asarray(NORMAL_POINTS) - 0.5, n)  # ... and slope
         wn = W_NORMAL * h
-        np.multiply(wn, gphiB, out=normal[:, :n])
-        np.multiply(wn, gpsiB, out=normal[:, n:2 * n])
-        np.multiply(wn, -(gphiH @ Mv + gbubH @ Mq + (gpsiH - own) @ Md + (gslopeH - own_slope) @ Mg),
-                    out=normal[:, 2 * n:])
-        rhs_normal = -W_NORMAL * h * (gphiH @ F0 + gbubH @ Q0 + (gpsiH - own) @ D0
-                                      + (gslopeH - own_slope) @ G0)
-        del Gn, gphiB, gpsiB, gphiH, gpsiH, gbubH, gslopeH, own, own_slope
+        np.multiply(wn, Gn[:, :n], out=normal[:, :n])
+        np.multiply(wn, Gn[:, n:2 * n], out=normal[:, n:2 * n])
+        harmonic = Gn[:, 2 * n:] @ harmonic_sides
+        del Gn
+        np.multiply(wn, -(harmonic[:, :p] - Md[nidx] - offset * Mg[nidx]), out=normal[:, 2 * n:])
+        rhs_normal = -wn * (harmonic[:, p:] - D0[nidx] - offset * G0[nidx])
+        del harmonic
         rhs = np.vstack([np.zeros((K, ncols)), rhs_bottom, rhs_normal])
         # regularised: constant and linear data have the exact solution 0 here, which the
         # filter leaves alone (the harmonic system's linear-data solution is not 0: no filter)
@@ -402,6 +400,36 @@ class ConsistentSystem(BoundarySystem):
         self.K_corner = np.vstack([C, gamma])
         self._recombine()
 
+
+    def _normal_averages(self, corners):
+        """Inward normal derivatives of σ and the modes over each sub-edge: their mean and the
+        slope of their linear part (``d̄ = mean + slope (t - 1/2)``, ``slope = 12 ∫ g (t - 1/2)
+        dt``), by Gauss-Legendre quadrature, sub-edges in chunks (the gradients at every node
+        at once would be the set-up's largest temporary).
+
+        Returns
+        -------
+        mean, slope : (n, F) float
+            F = ``corners.n_fixed + corners.n_modes`` columns.
+        """
+        refined = self.refined
+        n = refined.m
+        xg, wg = np.polynomial.legendre.leggauss(GAUSS_NODES)
+        mean, slope = None, None
+        width = corners.n_fixed + corners.n_modes
+        chunk = max(1, evaluation.WORKING_SET_BYTES // (8 * 4 * GAUSS_NODES * width))
+        for start in range(0, n, chunk):
+            rows = slice(start, min(n, start + chunk))
+            gp = (refined.vertices[rows, None, :]
+                  + ((xg + 1) / 2)[None, :, None] * refined.edges[rows, None, :]).reshape(-1, 2)
+            grad = corners.evaluate(gp, 1)
+            nrm = np.repeat(refined.normals[rows], GAUSS_NODES, axis=0)
+            dn = (grad[1] * nrm[:, :1] + grad[2] * nrm[:, 1:]).reshape(-1, GAUSS_NODES, grad.shape[2])
+            if mean is None:
+                mean, slope = np.empty((n, dn.shape[2])), np.empty((n, dn.shape[2]))
+            mean[rows] = np.einsum("ngf,g->nf", dn, wg / 2)
+            slope[rows] = 12.0 * np.einsum("ngf,g->nf", dn, wg / 2 * (xg / 2))
+        return mean, slope
 
     def _normal_basis(self, points, index):
         """(N, 6n) inward normal derivatives of the kernel block at points inside the sub-edges
