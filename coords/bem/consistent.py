@@ -306,9 +306,8 @@ class ConsistentSystem(BoundarySystem):
         def bubbles(X):
             return bubble_at[:, None] * X[index]
 
-        B = self._basis(pts, code, index, 0)[0]
-
         if not biharmonic:
+            B = self._basis(pts, code, index, 0)[0]
             phiH, psiH, bubH = B[:, n:2 * n], B[:, 2 * n:3 * n], B[:, 3 * n:4 * n]
             # (S - Φ_H) f̄ + (S_b - B_H) q = Ψ_H k with f̄ = F0 - Mv γ, q = Q0 - Mq γ
             A = np.hstack([psiH, hats(Mv) + bubbles(Mq) - phiH @ Mv - bubH @ Mq])
@@ -350,31 +349,44 @@ class ConsistentSystem(BoundarySystem):
         Kn = len(NORMAL_POINTS) * n
         A = np.empty((2 * K + Kn, 2 * n + p), order="F")  # factorised in place (_solve)
         top, bottom, normal = A[:K], A[K:2 * K], A[2 * K:]
-        # Eq. 16: w (S - Φ_H) l - w Ψ_H k = 0
+        width = self._kernel_columns_total()
+        # Eq. 16 (w (S - Φ_H) l - w Ψ_H k = 0) and Eq. 15 rows from the kernel block at the
+        # collocation points, chunk by chunk (the block for every point at once would be the
+        # set-up's largest temporary); S's entries are added after
+        harmonic = np.empty((K, harmonic_sides.shape[1]))
+
+        def value_rows(start):
+            rows = slice(start, min(K, start + chunk))
+            Bc = self._basis(pts[rows], code[rows], index[rows], 0)[0]
+            np.multiply(-w16[rows], Bc[:, 2 * n:3 * n], out=top[rows, :n])
+            np.multiply(-w16[rows], Bc[:, 3 * n:4 * n], out=top[rows, n:2 * n])
+            np.multiply(W_VALUE, Bc[:, :n], out=bottom[rows, :n])
+            np.multiply(W_VALUE, Bc[:, n:2 * n], out=bottom[rows, n:2 * n])
+            np.matmul(Bc[:, 2 * n:], harmonic_sides, out=harmonic[rows])
+
+        chunk = max(64, evaluation.WORKING_SET_BYTES // (8 * 2 * width))
+        evaluation.run_chunks(value_rows, range(0, K, chunk))
         points_k = np.arange(K)
-        np.multiply(-w16, B[:, 2 * n:3 * n], out=top[:, :n])
         top_l = top[:, :n]
         top_l[points_k, index] += w16[:, 0] * (1.0 - tt)
         top_l[points_k, ends] += w16[:, 0] * tt
-        np.multiply(-w16, B[:, 3 * n:4 * n], out=top[:, n:2 * n])
         top[:, 2 * n:] = 0.0
-        np.multiply(W_VALUE, B[:, :n], out=bottom[:, :n])
-        np.multiply(W_VALUE, B[:, n:2 * n], out=bottom[:, n:2 * n])
-        harmonic = B[:, 2 * n:] @ harmonic_sides
-        del B
         np.multiply(W_VALUE, hats(Mv) + bubbles(Mq) - harmonic[:, :p], out=bottom[:, 2 * n:])
         rhs_bottom = W_VALUE * (hats(F0) + bubbles(Q0) - harmonic[:, p:])
-        # normal-derivative rows at points inside each sub-edge; d̄ there is its sub-edge's
-        # mean plus slope times (t - 1/2)
+        # normal-derivative rows at points inside each sub-edge (chunked the same way); d̄
+        # there is its sub-edge's mean plus slope times (t - 1/2)
         npts = np.vstack([refined.vertices + t * refined.edges for t in NORMAL_POINTS])
         nidx = np.tile(rows, len(NORMAL_POINTS))
         offset = np.repeat(np.asarray(NORMAL_POINTS) - 0.5, n)[:, None]
-        Gn = self._normal_basis(npts, nidx)
         wn = W_NORMAL * h
-        np.multiply(wn, Gn[:, :n], out=normal[:, :n])
-        np.multiply(wn, Gn[:, n:2 * n], out=normal[:, n:2 * n])
-        harmonic = Gn[:, 2 * n:] @ harmonic_sides
-        del Gn
+        harmonic = np.empty((Kn, harmonic_sides.shape[1]))
+
+        def normal_rows(part, G):
+            np.multiply(wn, G[:, :n], out=normal[part, :n])
+            np.multiply(wn, G[:, n:2 * n], out=normal[part, n:2 * n])
+            np.matmul(G[:, 2 * n:], harmonic_sides, out=harmonic[part])
+
+        self._normal_basis(npts, nidx, normal_rows)
         np.multiply(wn, -(harmonic[:, :p] - Md[nidx] - offset * Mg[nidx]), out=normal[:, 2 * n:])
         rhs_normal = -wn * (harmonic[:, p:] - D0[nidx] - offset * G0[nidx])
         del harmonic
@@ -431,22 +443,24 @@ class ConsistentSystem(BoundarySystem):
             slope[rows] = 12.0 * np.einsum("ngf,g->nf", dn, wg / 2 * (xg / 2))
         return mean, slope
 
-    def _normal_basis(self, points, index):
-        """(N, 6n) inward normal derivatives of the kernel block at points inside the sub-edges
-        ``index``, in row chunks on the evaluation threads (the kernels release the GIL): the
-        (3, N, 6n) gradient output never exists whole."""
+    def _normal_basis(self, points, index, consume):
+        """Inward normal derivatives of the kernel block at points inside the sub-edges
+        ``index``, handed to ``consume(rows, G)`` chunk by chunk ((r, 6n) G for the slice
+        ``rows`` of the points) on the evaluation threads (the kernels release the GIL): neither
+        the (3, N, 6n) gradients nor the (N, 6n) derivatives exist whole."""
         normals = self.refined.normals[index]
-        out = np.empty((len(points), self._kernel_columns_total()))
+        columns = self._kernel_columns_total()
         code = np.full(len(points), ON_EDGE)
-        chunk = max(64, evaluation.WORKING_SET_BYTES // (8 * 3 * out.shape[1]))
+        chunk = max(64, evaluation.WORKING_SET_BYTES // (8 * 4 * columns))
 
         def work(start):
             rows = slice(start, start + chunk)
             G = self._basis(points[rows], code[rows], index[rows], 1)
-            np.add(G[1] * normals[rows, :1], G[2] * normals[rows, 1:], out=out[rows])
+            derivative = G[1] * normals[rows, :1]
+            derivative += G[2] * normals[rows, 1:]
+            consume(rows, derivative)
 
         evaluation.run_chunks(work, range(0, len(points), chunk))
-        return out
 
     def laplacian_operator(self):
         """Rows whose squared sum is the boundary energy ∫ (Δu)² ds / |∂Ω| (paper Eq. 20).
