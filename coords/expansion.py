@@ -80,7 +80,7 @@ def boundary_distances(vertices: np.ndarray, z: np.ndarray) -> np.ndarray:
 
 def dyadic_boxes(vertices: np.ndarray, z: np.ndarray, fit: Callable, *, ratio: float,
                  min_points: int, finest_level: int = FINEST_LEVEL,
-                 max_points: int | None = None) -> Iterator:
+                 max_points: int | None = None, prepare: Callable | None = None) -> Iterator:
     """Dyadic boxes of interior points with their accepted expansions, coarsest first.
 
     At each level (box side 2 / 2^level) the boxes that hold ``min_points`` of the remaining
@@ -105,6 +105,11 @@ def dyadic_boxes(vertices: np.ndarray, z: np.ndarray, fit: Callable, *, ratio: f
     max_points : int, optional
         Also try the boxes nearer the boundary than ``ratio`` allows that hold at most this
         many points (for a fit that evaluates the near boundary's part directly).
+    prepare : callable, optional
+        ``prepare(centres, radius)``, called at each level before ``fit`` with every box that
+        holds ``min_points`` of the remaining points (tried or not): these are the boxes whose
+        descendants may be tried later, so a multilevel fit can build its parents' work here
+        (the boxes passed to ``fit`` are among them).
 
     Yields
     ------
@@ -127,6 +132,8 @@ def dyadic_boxes(vertices: np.ndarray, z: np.ndarray, fit: Callable, *, ratio: f
         kx, ky = keys[full] // (2**level + 1), keys[full] % (2**level + 1)
         centres = -1.0 + side * (kx + 0.5) + 1j * (-1.0 + side * (ky + 0.5))
         radius = side / np.sqrt(2.0)
+        if prepare is not None:
+            prepare(centres, radius)
         # the box holds an inside point, so r < d puts its centre (and the disk) inside
         near = radius <= ratio * boundary_distances(vertices, centres)
         if max_points is not None:
@@ -260,6 +267,80 @@ def circle_coefficients(values: np.ndarray, *, outer: float | None = None,
     return out
 
 
+def shift_matrix(k: int, delta: complex, sigma: float) -> np.ndarray:
+    """(k, k) complex M with ``Σ_n c_n (δ + σ s)^n = Σ_j (M c)_j s^j`` for polynomials of k
+    coefficients: ``M[j, n] = C(n, j) δ^(n-j) σ^j`` (column n holds the coefficients of
+    ``(δ + σ s)^n``, built by the recurrence ``(δ + σ s)^n = (δ + σ s)(δ + σ s)^(n-1)``).
+    Each column's absolute values sum to ``(|δ| + σ)^n``, so the shift amplifies no rounding
+    where ``|δ| + σ <= 1`` (the new disk inside the old one)."""
+    M = np.zeros((k, k), dtype=complex)
+    M[0, 0] = 1.0
+    for n in range(1, k):
+        M[:n + 1, n] = delta * M[:n + 1, n - 1]
+        M[1:n + 1, n] += sigma * M[:n, n - 1]
+    return M
+
+
+def shift_series(coefficients, delta: complex, sigma: float):
+    r"""A series of :func:`circle_coefficients` re-expanded about another centre.
+
+    With the old scaled variable ``t = δ + σ s`` (s the new one: ``δ = (c' - c) / r``,
+    ``σ = r' / r``), Goursat's form ``u = Re(g(t) + t̄ f(t))`` with ``g = Σ A_n t^n`` and
+    ``f = t Σ B_n t^n`` becomes ``Re(G(s) + s̄ F(s))`` with ``G = g(δ + σ s) + δ̄ f(δ + σ s)``
+    and ``F = σ f(δ + σ s)``; the constant term ``F_0`` moves to G as ``conj(F_0) s``
+    (``Re(s̄ F_0) = Re(s conj(F_0))``), so that ``u = Re Σ (A'_n + |s|² B'_n) s^n`` with
+    ``A' = G`` and ``B'_n = F_{n+1}``.  Exact for the truncated polynomials (one degree more);
+    accurate wherever the old series is, i.e. for a new disk ``|s| <= 1`` inside ``|t| <= 1``.
+
+    Parameters
+    ----------
+    coefficients : (A, B)
+        (k, C) complex each, B None if harmonic (:func:`circle_coefficients`).
+    delta : complex
+        The new centre in the old scaled variable.
+    sigma : float
+        New radius / old radius.
+
+    Returns
+    -------
+    (A', B')
+        (k + 1, C) complex each (B' None if harmonic; harmonic series keep k coefficients).
+    """
+    A, B = coefficients
+    k = A.shape[0]
+    if B is None:
+        return shift_matrix(k, delta, sigma) @ A, None
+    g = np.zeros((k + 1, A.shape[1]), dtype=complex)
+    g[:k] = A
+    f = np.zeros_like(g)
+    f[1:] = B
+    M = shift_matrix(k + 1, delta, sigma)
+    Mf = M @ f
+    G = M @ g + np.conj(delta) * Mf
+    F = sigma * Mf
+    G[1] += np.conj(F[0])
+    Bn = np.zeros_like(G)
+    Bn[:k] = F[1:]
+    return G, Bn
+
+
+def add_series(a, b):
+    """The sum of two series of :func:`circle_coefficients` about the same centre (the shorter
+    padded with zeros)."""
+    k = max(a[0].shape[0], b[0].shape[0])
+
+    def pad(c):
+        if c is None or c.shape[0] == k:
+            return c
+        out = np.zeros((k, c.shape[1]), dtype=complex)
+        out[:c.shape[0]] = c
+        return out
+
+    A = pad(a[0]) + pad(b[0])
+    B = None if a[1] is None else pad(a[1]) + pad(b[1])
+    return A, B
+
+
 def circle_series(coefficients, t: np.ndarray) -> np.ndarray:
     """(n, C) values ``Re Σ_n (A_n + |t|² B_n) t^n`` of :func:`circle_coefficients`' series at
     scaled points t (|t| <= 1), as one real matrix product."""
@@ -278,4 +359,5 @@ def circle_series(coefficients, t: np.ndarray) -> np.ndarray:
 
 __all__ = ["FINEST_LEVEL", "CIRCLE_POINTS", "OUTER", "RATIO", "MIN_POINTS", "TAIL", "morton_order",
            "segment_distances", "boundary_distances", "dyadic_boxes", "power_table", "series",
-           "circle_nodes", "circle_coefficients", "circle_series"]
+           "circle_nodes", "circle_coefficients", "shift_matrix", "shift_series", "add_series",
+           "circle_series"]

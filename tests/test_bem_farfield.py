@@ -153,9 +153,9 @@ def test_box_near_the_boundary_falls_back():
     assert far.near(0j, 1.0) is None
     assert far.fit(np.array([0j]), 1.0) == [None]
     z = far.edge_a[0]  # a cage vertex, in the box frame
-    rows, runs, verts = far.near(z, 1e-3)
-    assert 0 in verts and len(rows) > 0  # its own corner functions and sub-edges are near
-    assert len(rows) < 0.05 * far.K.shape[0]
+    near = far.near(z, 1e-3)
+    assert 0 in near.vertices and len(near.rows) > 0  # its own corner functions and sub-edges
+    assert len(near.rows) < 0.05 * far.K.shape[0]
 
 
 def test_circle_fit_reproduces_biharmonic_and_rejects_singular():

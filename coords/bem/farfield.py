@@ -11,10 +11,23 @@ within ``ρ = r / RATIO`` of c; the sum of all others, the far field, is (bi)har
 ``|x - c| < ρ`` (inside or outside the cage alike), so its values on two circles of radii r and
 λr (λr / ρ = 0.56) give its series (:func:`coords.expansion.circle_coefficients`, accepted by
 the decay of the coefficients to the rounding noise of the circle values, ``eps Σ |terms|``).
-At a point of the box the value is that series plus the near
-columns evaluated term by term, on the sub-polygons of the near sub-edges only and for the
-near vertices' corner functions only; then, as on the term-by-term path, β is scaled to the
-user's frame and the rows are projected onto Eqs. 5-6 (:mod:`coords.affine`).
+At a point of the box the value is that series plus the near columns evaluated term by term,
+on the sub-polygons of the near sub-edges only and for the near vertices' corner functions
+only; then, as on the term-by-term path, β is scaled to the user's frame and the rows are
+projected onto Eqs. 5-6 (:mod:`coords.affine`).
+
+The far field is built level by level (:class:`Levels`, a downward pass of a fast multipole
+method): a box's near set lies inside its parent's (its disk of radius ρ is inside the
+parent's, of radius 2ρ), so its far field is the parent's far field plus the columns near the
+parent but not near the box (its *interaction list*).  The parent's series is re-expanded
+about the box's centre (:func:`coords.expansion.shift_series`: exact for the polynomial,
+accurate on the box since the box's disk lies inside the parent's) and only the interaction
+list is evaluated on the box's circles and fitted, with its own acceptance check; at the
+coarsest level every column is near and the far field is 0.  A box whose interaction fit
+fails is fitted directly (every far column on its circles, :meth:`FarField.fit`), and the
+children of a box without a series are fitted directly too.  Each accepted part is within its
+own check, so the values keep the single-level accuracy: they differ from the term-by-term
+ones by the rounding of the term-by-term sums (``tests/test_bem_farfield.py``).
 
 Boxes whose near field holds more than :data:`NEAR_FRACTION` of the sub-edges are not expanded
 (their points are evaluated term by term).
@@ -22,9 +35,11 @@ Boxes whose near field holds more than :data:`NEAR_FRACTION` of the sub-edges ar
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
-from .. import expansion
+from .. import evaluation, expansion
 from ..affine import AffineProjection
 from .kernels import KernelGeometry, evaluate_basis, value_scratch
 
@@ -40,10 +55,129 @@ MAX_POINTS = 4096
 #: Length of the segment standing in for each branch cut's final ray (the normalised cage lies
 #: in |z| <= 1, every disk of a box within |z| <= 4).
 RAY_LENGTH = 8.0
+#: The rounding of the circle values is estimated on every this-many-th node (its sums of
+#: absolute terms vary slowly around a circle).
+ROUNDING_STRIDE = 8
 
 # kernel output blocks (width n each, sub=1, with bubbles) of the consistent system and whether
 # each is a vertex function ("v", singular on two sub-edges) or an edge function ("e")
 _BLOCKS = {True: "vevee" + "e", False: "eveee"}
+
+
+class Columns:
+    """A set of columns of the coordinates, evaluated on their own: the kernel columns of
+    some sub-edges (on the sub-polygons of the sub-edges they need) and the corner functions
+    of some vertices, each times its coefficients.
+
+    Built by :meth:`FarField.columns`; :meth:`values` evaluates them.
+
+    Attributes
+    ----------
+    rows : (c,) int
+        The kernel columns chosen (rows of ``K``).
+    vertices : (v,) int
+        The cage vertices whose corner functions are chosen.
+    """
+
+    def __init__(self, far: "FarField", edge: np.ndarray, vertex: np.ndarray, corner: np.ndarray):
+        self.far = far
+        system = far.system
+        n = system.n
+        kernel = np.concatenate([vertex if kind == "v" else edge for kind in far.block_types])
+        self.rows = np.flatnonzero(kernel)
+        self.vertices = np.flatnonzero(corner)
+        # sub-edges each chosen column needs: an edge function of sub-edge g those of g-1, g,
+        # g+1 (it is exact on a sub-polygon only away from the sub-polygon's ends), a vertex
+        # function of vertex g sub-edges g-1 and g
+        needed = (edge | np.roll(edge, 1) | np.roll(edge, -1) | vertex | np.roll(vertex, -1))
+        self.full = bool(needed.all()) and len(self.rows) > 0
+        self.runs = []  # (sub-polygon geometry, its output columns, K rows restricted)
+        if self.full:
+            self.K_rows = far.K[self.rows]
+        elif needed.any():
+            geom = system._kernel_args
+            starts = np.flatnonzero(needed & ~np.roll(needed, 1))
+            stops = np.flatnonzero(needed & ~np.roll(needed, -1))  # last sub-edge of each run
+            for e0 in starts:
+                # the run's last sub-edge: the first stop at or (cyclically) after e0
+                after = stops[stops >= e0]
+                e1 = after[0] if len(after) else stops[0] + n
+                length = int(e1 - e0 + 1)
+                L = length + 1  # the run's vertices
+                i = np.arange(L - 1)
+                g = (e0 + i) % n
+                local, krows = [], []
+                for k, kind in enumerate(far.block_types):
+                    block = far.block_offset + k
+                    ok = (vertex[g] & (i >= 1)) if kind == "v" else (edge[g] & (i >= 1) & (i <= L - 3))
+                    local.append(block * L + i[ok])
+                    krows.append(k * n + g[ok])
+                local, krows = np.concatenate(local), np.concatenate(krows)
+                idx = (e0 + np.arange(L)) % n
+                sub = KernelGeometry.of(verts=geom.verts[idx], tangents=geom.tangents[idx],
+                                        normals=geom.normals[idx], lengths=geom.lengths[idx],
+                                        half_ext=geom.half_ext[idx])
+                self.runs.append((sub, local, far.K[krows], far.absK[krows]))
+        self.corner = None
+        if len(self.vertices):
+            args, ccols = system.corners.subset(self.vertices)
+            self.corner = (args, len(ccols), far.Kc[ccols], far.absKc[ccols])
+
+    @property
+    def empty(self) -> bool:
+        return len(self.rows) == 0 and self.corner is None
+
+    def values(self, unit_points: np.ndarray, stride: int = 0):
+        """(N, C) the chosen columns' part of the raw coordinates at points (unit frame), and
+        with ``stride`` > 0 also (⌈N / stride⌉, C) their sums of absolute terms on every
+        stride-th point (for a rounding bound; else None)."""
+        far = self.far
+        system = far.system
+        N = len(unit_points)
+        out = np.zeros((N, far.K.shape[1]))
+        sizes = np.zeros((len(range(0, N, stride)), far.K.shape[1])) if stride else None
+        code = np.zeros(N, dtype=np.int64)
+        index = np.full(N, -1, dtype=np.int64)
+        if self.full:
+            B = system._basis(unit_points, code, index, 0)[0][:, system.kernel_columns][:, self.rows]
+            out += B @ self.K_rows
+            if stride:
+                sizes += np.abs(B[::stride]) @ far.absK[self.rows]
+        for sub, local, K_rows, absK_rows in self.runs:
+            L = len(sub.verts)
+            buf = np.empty((1, N, len(_BLOCKS[far.biharmonic]) * L))
+            B = evaluate_basis(unit_points, code, index, sub, order=0, biharmonic=far.biharmonic,
+                               sub=1, out=buf, scratch=value_scratch(N, L), bubbles=True)[0]
+            B = B[:, local]
+            out += B @ K_rows
+            if stride:
+                sizes += np.abs(B[::stride]) @ absK_rows
+        if self.corner is not None:
+            args, count, Kc_rows, absKc_rows = self.corner
+            C = system.corners.evaluate_subset(args, count, unit_points)
+            out += C @ Kc_rows
+            if stride:
+                sizes += np.abs(C[::stride]) @ absKc_rows
+        return out, sizes
+
+
+class Near(NamedTuple):
+    """A box's near set: boolean masks of the near sub-edges (n,), refined vertices (n,) and
+    cage vertices (corner functions, (m,))."""
+
+    edge: np.ndarray
+    vertex: np.ndarray
+    corner: np.ndarray
+
+    def __and__(self, other: "Near") -> "Near":
+        return Near(self.edge & other.edge, self.vertex & other.vertex, self.corner & other.corner)
+
+    def minus(self, other: "Near") -> "Near":
+        """The columns near here but not in ``other``."""
+        return Near(self.edge & ~other.edge, self.vertex & ~other.vertex, self.corner & ~other.corner)
+
+    def complement(self) -> "Near":
+        return Near(~self.edge, ~self.vertex, ~self.corner)
 
 
 class FarField:
@@ -74,7 +208,7 @@ class FarField:
         self.block_offset = first  # kernel output block of the first used one
         # every corner vertex's singular set: the vertex, its cut's segments, its final ray
         corners = system.corners
-        seg_a, seg_b, owner = [], [], []
+        seg_a, seg_b, count = [], [], []
         for i, cut in enumerate(corners.cuts):
             o, t, nn = corners.origin[i], corners.tangent[i], corners.normal[i]
             pts = o + cut.points[:, :1] * t + cut.points[:, 1:] * nn
@@ -83,9 +217,9 @@ class FarField:
             zc = ends[:, 0] + 1j * ends[:, 1]
             seg_a.append(zc[:-1])
             seg_b.append(zc[1:])
-            owner.append(np.full(len(zc) - 1, i))
+            count.append(len(zc) - 1)
         self.cut_a, self.cut_b = np.concatenate(seg_a), np.concatenate(seg_b)
-        self.cut_owner = np.concatenate(owner)
+        self.cut_first = np.concatenate([[0], np.cumsum(count)[:-1]]).astype(np.int64)
         self.corner_vertex = corners.column_vertices()
         self.K = system.K_kernel
         self.Kc = system.K_corner
@@ -96,132 +230,101 @@ class FarField:
         self.check_scale[m:] = system.scale / cage.diameter
 
     # ------------------------------------------------------------------ near sets
-    def near(self, centre: complex, radius: float):
-        """The near field of a box (box frame): the sub-edges within ``radius / RATIO`` of
-        ``centre``, the vertex functions on them and the vertices whose corner functions'
-        singular sets come that near.
-
-        Returns
-        -------
-        (rows, runs, vertices) or None
-            ``rows`` the kernel block's near columns (rows of ``K``); ``runs`` per contiguous
-            run of the sub-edges they need, (first sub-edge, number of sub-edges, [(column of
-            the run's kernel output, row of K)]); ``vertices`` the near corner vertices.  None
-            if more than :data:`NEAR_FRACTION` of the sub-edges are near.
-        """
-        n = self.system.n
+    def near_sets(self, centres: np.ndarray, radius: float) -> list:
+        """The near sets (:class:`Near`) of boxes (box frame): the sub-edges within
+        ``radius / RATIO`` of each centre, the refined vertices on them and the cage vertices
+        whose corner functions' singular sets come that near."""
         rho = radius / expansion.RATIO
-        dist = expansion.segment_distances(np.array([centre]), self.edge_a, self.edge_b)[0]
-        E = np.flatnonzero(dist < rho)
-        if len(E) > NEAR_FRACTION * n:
-            return None
-        near_e = np.zeros(n, dtype=bool)
-        near_e[E] = True
-        near_v = near_e | np.roll(near_e, 1)  # vertex j touches edges j-1 and j
-        needed = near_e | np.roll(near_e, 1) | np.roll(near_e, -1)
-        rows, runs = [], []
-        if needed.any():
-            # contiguous runs (cyclically) of the needed edges
-            start = np.flatnonzero(needed & ~np.roll(needed, 1))
-            for e0 in start:
-                length = 0
-                while needed[(e0 + length) % n]:
-                    length += 1
-                L = length + 1  # the run's vertices
-                cols = []
-                for k, kind in enumerate(self.block_types):
-                    block = self.block_offset + k
-                    for i in range(L - 1):
-                        g = (e0 + i) % n
-                        if (kind == "v" and i >= 1 and near_v[g]) or (kind == "e" and near_e[g]
-                                                                      and 1 <= i <= L - 3):
-                            cols.append((block * L + i, k * n + g))
-                runs.append((int(e0), int(length), cols))
-                rows += [r for _, r in cols]
-        d = expansion.segment_distances(np.array([centre]), self.cut_a, self.cut_b)[0]
-        verts = np.unique(self.cut_owner[d < rho])
-        return np.array(rows, dtype=np.int64), runs, verts
+        edge = expansion.segment_distances(centres, self.edge_a, self.edge_b) < rho
+        vertex = edge | np.roll(edge, 1, axis=1)  # vertex j touches sub-edges j-1 and j
+        cut = expansion.segment_distances(centres, self.cut_a, self.cut_b) < rho
+        corner = np.logical_or.reduceat(cut, self.cut_first, axis=1)
+        return [Near(e, v, c) for e, v, c in zip(edge, vertex, corner)]
 
-    # ------------------------------------------------------------------ evaluation
+    def columns(self, chosen: Near) -> Columns:
+        """The columns of a near set (or of any :class:`Near` selection) to evaluate."""
+        return Columns(self, chosen.edge, chosen.vertex, chosen.corner)
+
+    def expandable(self, near: Near) -> bool:
+        """Whether a box with this near set is expanded (:data:`NEAR_FRACTION`)."""
+        return near.edge.sum() <= NEAR_FRACTION * self.system.n
+
+    def near(self, centre: complex, radius: float):
+        """The near columns (:class:`Columns`) of one box, or None if more than
+        :data:`NEAR_FRACTION` of the sub-edges are near."""
+        (near,) = self.near_sets(np.array([centre]), radius)
+        return self.columns(near) if self.expandable(near) else None
+
+    # ------------------------------------------------------------------ fits
     def _unit(self, z):
         return np.column_stack([z.real, z.imag]) / self.to_box
 
-    def _near_values(self, near, unit_points):
-        """(N, C) the near columns' part of the raw coordinates at points."""
-        rows, runs, verts = near
-        system = self.system
-        geom = system._kernel_args
-        n = system.n
-        out = np.zeros((len(unit_points), self.K.shape[1]))
-        code = np.zeros(len(unit_points), dtype=np.int64)
-        index = np.full(len(unit_points), -1, dtype=np.int64)
-        for e0, length, cols in runs:
-            idx = (e0 + np.arange(length + 1)) % n
-            sub = KernelGeometry.of(verts=geom.verts[idx], tangents=geom.tangents[idx],
-                                    normals=geom.normals[idx], lengths=geom.lengths[idx],
-                                    half_ext=geom.half_ext[idx])
-            L = len(idx)
-            total = (len(_BLOCKS[self.biharmonic])) * L
-            buf = np.empty((1, len(unit_points), total))
-            B = evaluate_basis(unit_points, code, index, sub, order=0, biharmonic=self.biharmonic,
-                               sub=1, out=buf, scratch=value_scratch(len(unit_points), L),
-                               bubbles=True)[0]
-            local = np.array([c for c, _ in cols], dtype=np.int64)
-            krows = np.array([r for _, r in cols], dtype=np.int64)
-            out += B[:, local] @ self.K[krows]
-        if len(verts):
-            corners = system.corners
-            args, ccols = corners.subset(verts)
-            C = corners.evaluate_subset(args, len(ccols), unit_points)
-            out += C @ self.Kc[ccols]
+    def fit_columns(self, centres: np.ndarray, radius: float, chosen: list) -> list:
+        """Series of some columns of each box on its circles (:func:`coords.expansion.
+        circle_coefficients`, the rounding bound ``eps Σ |terms|`` of those columns' sums
+        on every :data:`ROUNDING_STRIDE`-th node): per box (A, B), or None where the check
+        fails; a zero series for an empty choice.
+
+        Parameters
+        ----------
+        centres : (B,) complex
+        radius : float
+        chosen : list of B :class:`Near`
+            The columns of each box, all of them singular outside its disk of radius ρ.
+        """
+        C = self.K.shape[1]
+        zero = (np.zeros((1, C), dtype=complex), np.zeros((1, C), dtype=complex)
+                if self.biharmonic else None)
+        out = [zero] * len(centres)
+        sets = [self.columns(c) for c in chosen]
+        live = [b for b, s in enumerate(sets) if not s.empty]
+        if not live:
+            return out
+        nodes = expansion.circle_nodes(centres[live], radius, self.biharmonic)
+        values = np.empty((len(live),) + nodes.shape[1:] + (C,))
+        rounding = np.empty(len(live))
+        for k, b in enumerate(live):
+            v, sizes = sets[b].values(self._unit(nodes[k].ravel()), ROUNDING_STRIDE)
+            values[k] = v.reshape(nodes.shape[1:] + (C,))
+            rounding[k] = np.finfo(float).eps * (sizes * self.check_scale).max()
+        coefficients = expansion.circle_coefficients(values, scale=self.check_scale,
+                                                     rounding=rounding)
+        for k, b in enumerate(live):
+            out[b] = coefficients[k]
         return out
 
     def fit(self, centres: np.ndarray, radius: float):
-        """Expansions of the far field of boxes (the ``fit`` of :func:`coords.expansion.
-        dyadic_boxes`): per box ``(near, coefficients)`` or None."""
-        system = self.system
-        nears = [self.near(c, radius) for c in centres]
-        keep = [b for b, nr in enumerate(nears) if nr is not None]
+        """Single-level expansions of boxes (every far column on each box's circles; the
+        fall-back of :class:`Levels`): per box ``(near columns, coefficients)`` or None (near
+        field too large, or the check fails)."""
+        nears = self.near_sets(centres, radius)
+        keep = [b for b, nr in enumerate(nears) if self.expandable(nr)]
         out = [None] * len(centres)
-        if not keep:
-            return out
-        nodes = expansion.circle_nodes(centres[keep], radius, self.biharmonic)
-        shape = nodes.shape
-        unit = self._unit(nodes.ravel())
-        code = np.zeros(len(unit), dtype=np.int64)
-        index = np.full(len(unit), -1, dtype=np.int64)
-        B = system._basis(unit, code, index, 0)[0][:, system.kernel_columns]
-        C = system.corners.evaluate(unit, 0)[0]
-        per = int(np.prod(shape[1:]))
-        values = np.empty((len(keep), per, self.K.shape[1]))
-        rounding = np.empty(len(keep))
-        for k, b in enumerate(keep):
-            rows = slice(k * per, (k + 1) * per)
-            rows_k, _, verts = nears[b]
-            Bk = B[rows].copy()
-            Bk[:, rows_k] = 0.0
-            Ck = C[rows].copy()
-            if len(verts):
-                Ck[:, np.isin(self.corner_vertex, verts)] = 0.0
-            values[k] = Bk @ self.K + Ck @ self.Kc
-            # rounding bound of those sums, eps Σ |terms|, on every 8th node
-            few = slice(None, None, 8)
-            sizes = np.abs(Bk[few]) @ self.absK + np.abs(Ck[few]) @ self.absKc
-            rounding[k] = np.finfo(float).eps * (sizes * self.check_scale).max()
-        coefficients = expansion.circle_coefficients(values.reshape(*shape, -1),
-                                                     scale=self.check_scale, rounding=rounding)
-        for k, b in enumerate(keep):
-            if coefficients[k] is not None:
-                out[b] = (nears[b], coefficients[k])
+        fits = self.fit_columns(centres[keep], radius, [nears[b].complement() for b in keep])
+        for b, coefficients in zip(keep, fits):
+            if coefficients is not None:
+                out[b] = (self.columns(nears[b]), coefficients)
         return out
 
+    def boxes(self, z: np.ndarray) -> list:
+        """The accepted boxes of normalised interior points z (box frame), by
+        :func:`coords.expansion.dyadic_boxes` with :class:`Levels` as its fit: a list of
+        (rows of z, centre, radius, what :meth:`values` takes)."""
+        levels = Levels(self)
+        vertices = self.edge_a[self.system.edge_first[:-1]]  # the cage in the box frame
+        return list(expansion.dyadic_boxes(vertices, z, levels.fit, ratio=expansion.RATIO,
+                                           min_points=expansion.MIN_POINTS,
+                                           max_points=MAX_POINTS, prepare=levels.prepare))
+
+    # ------------------------------------------------------------------ evaluation
     def values(self, fitted, centre: complex, radius: float, z: np.ndarray, points: np.ndarray):
         """(α, β) at points of a box (user's frame), β None if harmonic.
 
         Parameters
         ----------
         fitted : tuple
-            What :meth:`fit` returned for the box.
+            What :meth:`fit` (or :class:`Levels`) returned for the box: (near
+            :class:`Columns`, series).
         centre : complex
         radius : float
             The box (box frame).
@@ -232,7 +335,8 @@ class FarField:
         """
         near, coefficients = fitted
         raw = expansion.circle_series(coefficients, (z - centre) / radius)
-        raw += self._near_values(near, self._unit(z))
+        if not near.empty:
+            raw += near.values(self._unit(z))[0]
         m = self.cage.m
         alpha = raw[:, :m]
         if not self.biharmonic:
@@ -241,3 +345,93 @@ class FarField:
         beta = raw[:, m:] * self.system.scale
         self.affine.project_in_place(alpha, beta, AffineProjection.targets(points, 0)[0])
         return alpha, beta
+
+
+class _Box(NamedTuple):
+    near: Near
+    series: tuple | None  # None: no valid far-field series (children fit directly)
+
+
+class Levels:
+    """The multilevel far field of one evaluation (module docstring): ``prepare`` and ``fit``
+    of :func:`coords.expansion.dyadic_boxes`.  Keeps the series of the last prepared level
+    only (the parents of the next one)."""
+
+    #: Boxes per thread task of a level's fits.
+    GROUP = 4
+
+    def __init__(self, far: FarField):
+        self.far = far
+        self.side = None
+        self.boxes = {}  # (kx, ky) -> _Box at side self.side
+
+    @staticmethod
+    def _keys(centres, side):
+        kx = np.rint((centres.real + 1.0) / side - 0.5).astype(np.int64)
+        ky = np.rint((centres.imag + 1.0) / side - 0.5).astype(np.int64)
+        return list(zip(kx.tolist(), ky.tolist()))
+
+    def prepare(self, centres: np.ndarray, radius: float) -> None:
+        """Far-field series of every box of a level that may be tried or have tried
+        descendants: the parent's series shifted plus the interaction list fitted."""
+        far = self.far
+        side = radius * np.sqrt(2.0)
+        keys = self._keys(centres, side)
+        nears = far.near_sets(centres, radius)
+        parents = [None] * len(centres)
+        if self.side is not None and np.isclose(self.side, 2.0 * side):
+            parents = [self.boxes.get((kx // 2, ky // 2)) for kx, ky in keys]
+        elif self.side is not None:
+            raise AssertionError("Levels.prepare: levels must come coarsest first, one at a time")
+        # a box without a parent series is fitted directly (at the coarsest level the
+        # parent is the whole plane, every column near)
+        chains = [p is not None and p.series is not None for p in parents]
+        chosen = []
+        for b, (near, parent) in enumerate(zip(nears, parents)):
+            if chains[b]:
+                nears[b] = near & parent.near  # within it geometrically; exactly so here
+                chosen.append(parent.near.minus(nears[b]))
+            else:
+                chosen.append(nears[b].complement())
+        series = [None] * len(centres)
+
+        def work(first):
+            part = list(range(first, min(first + self.GROUP, len(centres))))
+            fits = far.fit_columns(centres[part], radius, [chosen[b] for b in part])
+            retry = []
+            for b, fit in zip(part, fits):
+                if fit is None:
+                    if chains[b]:
+                        retry.append(b)
+                    continue
+                if chains[b]:
+                    parent = parents[b]
+                    delta = (centres[b] - parent_centre(keys[b], side)) / (radius * 2.0)
+                    fit = expansion.add_series(expansion.shift_series(parent.series, delta, 0.5), fit)
+                series[b] = fit
+            if retry:
+                again = far.fit_columns(centres[retry], radius, [nears[b].complement() for b in retry])
+                for b, fit in zip(retry, again):
+                    series[b] = fit
+
+        evaluation.run_chunks(work, range(0, len(centres), self.GROUP))
+        self.side = side
+        self.boxes = {key: _Box(near, s) for key, near, s in zip(keys, nears, series)}
+
+    def fit(self, centres: np.ndarray, radius: float) -> list:
+        """Per box (tried at the level just prepared) ``(near Columns, series)`` or None."""
+        far = self.far
+        out = []
+        for key in self._keys(centres, self.side):
+            box = self.boxes[key]
+            if box.series is None or not far.expandable(box.near):
+                out.append(None)
+            else:
+                out.append((far.columns(box.near), box.series))
+        return out
+
+
+def parent_centre(key, side):
+    """Centre (box frame) of the parent of the box ``key`` = (kx, ky) of side ``side``."""
+    kx, ky = key[0] // 2, key[1] // 2
+    return -1.0 + 2 * side * (kx + 0.5) + 1j * (-1.0 + 2 * side * (ky + 0.5))

@@ -209,26 +209,7 @@ class BEMScheme(Scheme):
             far = self._farfield
             centre = complex(*self.cage.centroid)
             z = ((p[inner, 0] + 1j * p[inner, 1]) - centre) / self.cage.radius
-            vertices = far.edge_a[self.system.edge_first[:-1]]  # the cage in the box frame
-
-            def fit(centres, r):
-                out = [None] * len(centres)
-                # boxes whose circles are evaluated together on one thread: their kernel rows
-                # within the evaluation engine's working set
-                per = max(1, evaluation.WORKING_SET_BYTES
-                          // (8 * 2 * expansion.CIRCLE_POINTS * far.K.shape[0]))
-                groups = range(0, len(centres), per)
-
-                def work(first):
-                    part = slice(first, first + per)
-                    out[part] = far.fit(centres[part], r)
-
-                evaluation.run_chunks(work, groups)
-                return out
-
-            boxes = list(expansion.dyadic_boxes(vertices, z, fit, ratio=expansion.RATIO,
-                                                min_points=expansion.MIN_POINTS,
-                                                max_points=farfield.MAX_POINTS))
+            boxes = far.boxes(z)
 
             def work(b):
                 rows_b, c, r, fitted = boxes[b]
