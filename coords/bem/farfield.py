@@ -52,6 +52,15 @@ NEAR_FRACTION = 0.25
 #: machine) 4096 took 1.61 s and 1.92 s, 2048 2.09 s and 2.54 s, 1024 3.79 s and 2.96 s, 8192
 #: 2.22 s and 2.20 s.
 MAX_POINTS = 4096
+#: Boxes that hold fewer points are not tried (:func:`coords.expansion.dyadic_boxes`).
+MIN_POINTS = expansion.MIN_POINTS
+#: Cost model of :meth:`Levels.fit`, which accepts a tried box only if serving it costs less
+#: than serving its four children (they are tried next, or evaluated term by term if they hold
+#: fewer than :data:`MIN_POINTS`), in units of one column evaluated at one point: a point's
+#: series costs about :data:`SERIES_COST` (its 4k real terms times the outputs, k ~ 28), a
+#: box's fit :data:`FIT_OVERHEAD` besides its 2P circle nodes times its interaction columns.
+SERIES_COST = 50
+FIT_OVERHEAD = 24000
 #: Length of the segment standing in for each branch cut's final ray (the normalised cage lies
 #: in |z| <= 1, every disk of a box within |z| <= 4).
 RAY_LENGTH = 8.0
@@ -176,6 +185,10 @@ class Near(NamedTuple):
         """The columns near here but not in ``other``."""
         return Near(self.edge & ~other.edge, self.vertex & ~other.vertex, self.corner & ~other.corner)
 
+    def everything(self) -> bool:
+        """Whether every column is chosen."""
+        return bool(self.edge.all() and self.vertex.all() and self.corner.all())
+
     def complement(self) -> "Near":
         return Near(~self.edge, ~self.vertex, ~self.corner)
 
@@ -221,9 +234,11 @@ class FarField:
         self.cut_a, self.cut_b = np.concatenate(seg_a), np.concatenate(seg_b)
         self.cut_first = np.concatenate([[0], np.cumsum(count)[:-1]]).astype(np.int64)
         self.corner_vertex = corners.column_vertices()
+        self.corner_count = np.bincount(self.corner_vertex, minlength=cage.m)
         self.K = system.K_kernel
         self.Kc = system.K_corner
         self.absK, self.absKc = np.abs(self.K), np.abs(self.Kc)
+        self.total_columns = self.K.shape[0] + self.Kc.shape[0]
         m = cage.m
         self.check_scale = np.ones(2 * m if self.biharmonic else m)
         # β / diameter in the user's frame: β_raw × scale / diameter
@@ -244,6 +259,12 @@ class FarField:
     def columns(self, chosen: Near) -> Columns:
         """The columns of a near set (or of any :class:`Near` selection) to evaluate."""
         return Columns(self, chosen.edge, chosen.vertex, chosen.corner)
+
+    def column_count(self, chosen: Near) -> int:
+        """Number of columns of a selection (kernel and corner)."""
+        kernel = sum(int((chosen.vertex if kind == "v" else chosen.edge).sum())
+                     for kind in self.block_types)
+        return kernel + int(self.corner_count[chosen.corner].sum())
 
     def expandable(self, near: Near) -> bool:
         """Whether a box with this near set is expanded (:data:`NEAR_FRACTION`)."""
@@ -306,15 +327,36 @@ class FarField:
                 out[b] = (self.columns(nears[b]), coefficients)
         return out
 
+    #: Build the far field level by level (:class:`Levels`); False fits every box on its own
+    #: (:meth:`fit`, every far column on its circles: the single-level scheme, kept to
+    #: measure against).
+    multilevel = True
+
     def boxes(self, z: np.ndarray) -> list:
         """The accepted boxes of normalised interior points z (box frame), by
-        :func:`coords.expansion.dyadic_boxes` with :class:`Levels` as its fit: a list of
-        (rows of z, centre, radius, what :meth:`values` takes)."""
-        levels = Levels(self)
+        :func:`coords.expansion.dyadic_boxes` with :class:`Levels` as its fit (or :meth:`fit`
+        if not :attr:`multilevel`): a list of (rows of z, centre, radius, what :meth:`values`
+        takes)."""
         vertices = self.edge_a[self.system.edge_first[:-1]]  # the cage in the box frame
-        return list(expansion.dyadic_boxes(vertices, z, levels.fit, ratio=expansion.RATIO,
-                                           min_points=expansion.MIN_POINTS,
-                                           max_points=MAX_POINTS, prepare=levels.prepare))
+        if self.multilevel:
+            levels = Levels(self, z)
+            fit, prepare = levels.fit, levels.prepare
+        else:
+            fit, prepare = self._fit_in_groups, None
+        return list(expansion.dyadic_boxes(vertices, z, fit, ratio=expansion.RATIO,
+                                           min_points=MIN_POINTS,
+                                           max_points=MAX_POINTS, prepare=prepare))
+
+    def _fit_in_groups(self, centres, radius):
+        """:meth:`fit` on the evaluation threads, :attr:`Levels.GROUP` boxes per task."""
+        out = [None] * len(centres)
+
+        def work(first):
+            part = slice(first, first + Levels.GROUP)
+            out[part] = self.fit(centres[part], radius)
+
+        evaluation.run_chunks(work, range(0, len(centres), Levels.GROUP))
+        return out
 
     # ------------------------------------------------------------------ evaluation
     def values(self, fitted, centre: complex, radius: float, z: np.ndarray, points: np.ndarray):
@@ -355,13 +397,21 @@ class _Box(NamedTuple):
 class Levels:
     """The multilevel far field of one evaluation (module docstring): ``prepare`` and ``fit``
     of :func:`coords.expansion.dyadic_boxes`.  Keeps the series of the last prepared level
-    only (the parents of the next one)."""
+    only (the parents of the next one).
+
+    Parameters
+    ----------
+    far : FarField
+    z : (N,) complex
+        The points (box frame), to count the points of a tried box's children.
+    """
 
     #: Boxes per thread task of a level's fits.
     GROUP = 4
 
-    def __init__(self, far: FarField):
+    def __init__(self, far: FarField, z: np.ndarray):
         self.far = far
+        self.z = z
         self.side = None
         self.boxes = {}  # (kx, ky) -> _Box at side self.side
 
@@ -401,12 +451,12 @@ class Levels:
             retry = []
             for b, fit in zip(part, fits):
                 if fit is None:
-                    if chains[b]:
-                        retry.append(b)
+                    if chains[b] and not parents[b].near.everything():
+                        retry.append(b)  # a direct fit may pass (larger rounding allowance)
                     continue
                 if chains[b]:
                     parent = parents[b]
-                    delta = (centres[b] - parent_centre(keys[b], side)) / (radius * 2.0)
+                    delta = (centres[b] - _parent_centre(keys[b], side)) / (radius * 2.0)
                     fit = expansion.add_series(expansion.shift_series(parent.series, delta, 0.5), fit)
                 series[b] = fit
             if retry:
@@ -418,20 +468,62 @@ class Levels:
         self.side = side
         self.boxes = {key: _Box(near, s) for key, near, s in zip(keys, nears, series)}
 
+    def _child_counts(self, side):
+        """(2^l, 2^l) numbers of points in the boxes of side ``side``."""
+        cells = int(round(2.0 / side))
+        ix = np.clip(np.floor((self.z.real + 1.0) / side).astype(np.int64), 0, cells - 1)
+        iy = np.clip(np.floor((self.z.imag + 1.0) / side).astype(np.int64), 0, cells - 1)
+        return np.bincount(ix * cells + iy, minlength=cells * cells).reshape(cells, cells)
+
+    def _worth_splitting(self, key, box: _Box, count: int, counts) -> bool:
+        """Whether serving the box's four children costs less than serving the box
+        (:data:`SERIES_COST`, :data:`FIT_OVERHEAD`)."""
+        far = self.far
+        near_cols = far.column_count(box.near)
+        if near_cols == 0:
+            return False
+        side = self.side / 2.0
+        kids = [(2 * key[0] + a, 2 * key[1] + b) for a in (0, 1) for b in (0, 1)]
+        centres = np.array([-1.0 + side * (kx + 0.5) + 1j * (-1.0 + side * (ky + 0.5))
+                            for kx, ky in kids])
+        nears = far.near_sets(centres, side / np.sqrt(2.0))
+        nodes = 2 * expansion.CIRCLE_POINTS if far.biharmonic else expansion.CIRCLE_POINTS
+        accept = count * (SERIES_COST + near_cols)
+        split = 0.0
+        for (kx, ky), near in zip(kids, nears):
+            n_c = int(counts[kx, ky])
+            if n_c == 0:
+                continue
+            near = near & box.near
+            if n_c < MIN_POINTS:
+                split += n_c * far.total_columns
+            else:
+                inter = near_cols - far.column_count(near)
+                split += FIT_OVERHEAD + nodes * inter + n_c * (SERIES_COST + far.column_count(near))
+            if split >= accept:
+                return False
+        return True
+
     def fit(self, centres: np.ndarray, radius: float) -> list:
-        """Per box (tried at the level just prepared) ``(near Columns, series)`` or None."""
+        """Per box (tried at the level just prepared) ``(near Columns, series)``, or None if
+        it has no series, its near field is too large (:data:`NEAR_FRACTION`) or its children
+        are cheaper to serve (:meth:`_worth_splitting`)."""
         far = self.far
         out = []
+        finest = int(round(2.0 / self.side)) >= 2 ** expansion.FINEST_LEVEL
+        counts = None if finest else self._child_counts(self.side / 2.0)
+        own = self._child_counts(self.side)
         for key in self._keys(centres, self.side):
             box = self.boxes[key]
-            if box.series is None or not far.expandable(box.near):
+            if box.series is None or not far.expandable(box.near) or (
+                    not finest and self._worth_splitting(key, box, int(own[key]), counts)):
                 out.append(None)
             else:
                 out.append((far.columns(box.near), box.series))
         return out
 
 
-def parent_centre(key, side):
+def _parent_centre(key, side):
     """Centre (box frame) of the parent of the box ``key`` = (kx, ky) of side ``side``."""
     kx, ky = key[0] // 2, key[1] // 2
     return -1.0 + 2 * side * (kx + 0.5) + 1j * (-1.0 + 2 * side * (ky + 0.5))
