@@ -122,15 +122,8 @@ class Columns:
                     local.append(block * L + i[ok])
                     krows.append(k * n + g[ok])
                 local, krows = np.concatenate(local), np.concatenate(krows)
-                idx = (e0 + np.arange(L)) % n
-                sub = KernelGeometry.of(verts=geom.verts[idx], tangents=geom.tangents[idx],
-                                        normals=geom.normals[idx], lengths=geom.lengths[idx],
-                                        half_ext=geom.half_ext[idx])
-                self.runs.append((sub, local, far.K[krows], far.absK[krows]))
-        self.corner = None
-        if len(self.vertices):
-            args, ccols = system.corners.subset(self.vertices)
-            self.corner = (args, len(ccols), far.Kc[ccols], far.absKc[ccols])
+                self.runs.append((far.sub_polygon(int(e0), L), local, far.K[krows], krows))
+        self.corner = far.corner_subset(corner) if len(self.vertices) else None
 
     @property
     def empty(self) -> bool:
@@ -152,7 +145,7 @@ class Columns:
             out += B @ self.K_rows
             if stride:
                 sizes += np.abs(B[::stride]) @ far.absK[self.rows]
-        for sub, local, K_rows, absK_rows in self.runs:
+        for sub, local, K_rows, krows in self.runs:
             L = len(sub.verts)
             buf = np.empty((1, N, len(_BLOCKS[far.biharmonic]) * L))
             B = evaluate_basis(unit_points, code, index, sub, order=0, biharmonic=far.biharmonic,
@@ -160,13 +153,13 @@ class Columns:
             B = B[:, local]
             out += B @ K_rows
             if stride:
-                sizes += np.abs(B[::stride]) @ absK_rows
+                sizes += np.abs(B[::stride]) @ far.absK[krows]
         if self.corner is not None:
-            args, count, Kc_rows, absKc_rows = self.corner
+            args, count, Kc_rows, ccols = self.corner
             C = system.corners.evaluate_subset(args, count, unit_points)
             out += C @ Kc_rows
             if stride:
-                sizes += np.abs(C[::stride]) @ absKc_rows
+                sizes += np.abs(C[::stride]) @ far.absKc[ccols]
         return out, sizes
 
 
@@ -239,10 +232,43 @@ class FarField:
         self.Kc = system.K_corner
         self.absK, self.absKc = np.abs(self.K), np.abs(self.Kc)
         self.total_columns = self.K.shape[0] + self.Kc.shape[0]
+        self._subs, self._corner_subsets = {}, {}
         m = cage.m
         self.check_scale = np.ones(2 * m if self.biharmonic else m)
         # β / diameter in the user's frame: β_raw × scale / diameter
         self.check_scale[m:] = system.scale / cage.diameter
+
+    #: Entries of each of the two caches below (cleared when full).
+    CACHE = 1024
+
+    def sub_polygon(self, e0: int, L: int) -> KernelGeometry:
+        """The kernel geometry of the L refined vertices from ``e0`` on (cyclically), cached:
+        neighbouring boxes share their runs."""
+        key = (e0, L)
+        sub = self._subs.get(key)
+        if sub is None:
+            geom = self.system._kernel_args
+            idx = (e0 + np.arange(L)) % self.system.n
+            sub = KernelGeometry.of(verts=geom.verts[idx], tangents=geom.tangents[idx],
+                                    normals=geom.normals[idx], lengths=geom.lengths[idx],
+                                    half_ext=geom.half_ext[idx])
+            if len(self._subs) >= self.CACHE:
+                self._subs.clear()
+            self._subs[key] = sub
+        return sub
+
+    def corner_subset(self, corner: np.ndarray) -> tuple:
+        """(arguments, column count, Kc rows, columns) of the corner functions of the cage
+        vertices ``corner`` ((m,) bool), cached: neighbouring boxes share them."""
+        key = corner.tobytes()
+        entry = self._corner_subsets.get(key)
+        if entry is None:
+            args, ccols = self.system.corners.subset(np.flatnonzero(corner))
+            entry = (args, len(ccols), self.Kc[ccols], ccols)
+            if len(self._corner_subsets) >= self.CACHE:
+                self._corner_subsets.clear()
+            self._corner_subsets[key] = entry
+        return entry
 
     # ------------------------------------------------------------------ near sets
     def near_sets(self, centres: np.ndarray, radius: float) -> list:
