@@ -198,3 +198,123 @@ def test_corner_function_subset_matches_full():
         assert len(columns) == np.isin(corners.column_vertices(), vertices).sum()
         np.testing.assert_array_equal(corners.evaluate_subset(arguments, len(columns), points),
                                       full[:, columns])
+
+
+def test_shift_series_reexpands_exactly():
+    """coords.expansion.shift_series: a biharmonic function's two-circle series about a parent
+    box, re-expanded about a child box's centre (δ = 0.5 e^{iπ/4}, σ = 1/2), gives the
+    function on the child box to 1e-14, as the child's own fit does; harmonic likewise.  The
+    shift's columns sum in absolute value to (|δ| + σ)^n (no amplification)."""
+    rng = np.random.default_rng(2)
+    centre, radius = 0.1 + 0.2j, 0.3
+    child_centre = centre + radius * 0.5 * np.exp(0.25j * np.pi)
+
+    def u(z):
+        w = z - 0.05j
+        return np.stack([(np.abs(w) ** 2 * (w**3).real + np.exp(w).real + w.real),
+                         (np.abs(w) ** 2 * np.exp(w).imag + (1.0 / (w - 2.0)).real)], axis=-1)
+
+    (parent,) = expansion.circle_coefficients(u(expansion.circle_nodes(np.array([centre]), radius, True)))
+    delta = (child_centre - centre) / radius
+    shifted = expansion.shift_series(parent, delta, 0.5)
+    assert shifted[0].shape[0] == parent[0].shape[0] + 1
+    s = (rng.uniform(-1, 1, 300) + 1j * rng.uniform(-1, 1, 300)) / np.sqrt(2)
+    exact = u(child_centre + 0.5 * radius * s)
+    assert np.abs(expansion.circle_series(shifted, s) - exact).max() < 1e-14
+    (h_parent,) = expansion.circle_coefficients(
+        np.exp(expansion.circle_nodes(np.array([centre]), radius, False)).real[..., None])
+    h_shifted = expansion.shift_series(h_parent, delta, 0.5)
+    assert h_shifted[1] is None
+    h_exact = np.exp(child_centre + 0.5 * radius * s).real
+    assert np.abs(expansion.circle_series(h_shifted, s)[:, 0] - h_exact).max() < 1e-14
+    M = expansion.shift_matrix(30, delta, 0.5)
+    np.testing.assert_allclose(np.abs(M).sum(axis=0), (abs(delta) + 0.5) ** np.arange(30), rtol=1e-12)
+    # sums of two series about one centre
+    total = expansion.add_series(shifted, parent)
+    np.testing.assert_allclose(expansion.circle_series(total, s),
+                               expansion.circle_series(shifted, s) + expansion.circle_series(parent, s),
+                               rtol=0, atol=1e-14)
+
+
+def _levels_record(monkeypatch):
+    """Per prepared level, {key: (near columns, interaction columns fitted, has series)} (a
+    wrapper around the real Levels.prepare and FarField.fit_columns)."""
+    record, fitted = [], {}
+    prepare, fit_columns = farfield.Levels.prepare, farfield.FarField.fit_columns
+
+    def fit_columns_(self, centres, radius, chosen):
+        for c, ch in zip(centres, chosen):
+            fitted.setdefault((round(radius, 12), complex(c)), self.column_count(ch))
+        return fit_columns(self, centres, radius, chosen)
+
+    def prepare_(self, centres, radius):
+        prepare(self, centres, radius)
+        keys = self._keys(centres, self.side)
+        record.append({key: (self.far.column_count(self.boxes[key].near),
+                             fitted.get((round(radius, 12), complex(c))),
+                             self.boxes[key].series is not None)
+                       for key, c in zip(keys, centres)})
+
+    monkeypatch.setattr(farfield.Levels, "prepare", prepare_)
+    monkeypatch.setattr(farfield.FarField, "fit_columns", fit_columns_)
+    return record
+
+
+def test_multilevel_fits_only_the_interaction_lists(monkeypatch):
+    """On the 32-vertex flower's 320 x 320 grid, from the third level on the boxes fit only
+    the columns near their parent but not near them: on average fewer than half of their far
+    columns at the third level and fewer than a quarter at the fourth (measured 46% and 18%;
+    the single-level scheme fits all of them); each box's near set lies in its parent's."""
+    cage = coords.Cage(shapes.flower(32))
+    scheme = coords.make("biharmonic_bem", cage)
+    total = scheme._farfield.total_columns
+    record = _levels_record(monkeypatch)
+    scheme(grid_points(cage, 320))
+    assert len(record) == 4
+    for level, bound in zip(record[2:], (0.5, 0.25)):
+        far_columns = [total - near for near, _, _ in level.values()]
+        fitted = [inter for _, inter, _ in level.values()]
+        assert np.mean(fitted) < bound * np.mean(far_columns), (np.mean(fitted), np.mean(far_columns))
+    for parents, children in zip(record, record[1:]):
+        for (kx, ky), (near, _, _) in children.items():
+            assert near <= parents[(kx // 2, ky // 2)][0]
+
+
+@pytest.mark.slow
+def test_failed_fits_fall_back_to_direct_fits(monkeypatch):
+    """On a random simple 12-gon (biharmonic) some boxes' fits fail (retried directly, and
+    failing again they have no series); their children are then fitted directly (every far
+    column) and some of them are accepted, so their points are still served."""
+    cage = coords.Cage(CAGES["random simple 12"]())
+    scheme = coords.make("biharmonic_bem", cage)
+    total = scheme._farfield.total_columns
+    record = _levels_record(monkeypatch)
+    scheme(grid_points(cage, 160))
+    orphans = 0
+    for parents, children in zip(record, record[1:]):
+        for (kx, ky), (near, inter, ok) in children.items():
+            if not parents[(kx // 2, ky // 2)][2]:
+                assert inter == total - near  # a direct fit
+                orphans += ok
+    assert orphans > 0
+
+
+def test_single_level_far_field_agrees_too():
+    """FarField.multilevel = False (every box fits all its far columns: the scheme the
+    benchmark measures against) serves values within the same contract on the flower."""
+    cage = coords.Cage(shapes.flower(32))
+    scheme = coords.make("biharmonic_bem", cage)
+    points = grid_points(cage, 160)
+    scheme._farfield.multilevel = False
+    try:
+        single = scheme(points)
+    finally:
+        scheme._farfield.multilevel = True
+    multi = scheme(points)
+    ref = _direct(scheme, points)
+    worst = np.argsort(np.abs(single.alpha - ref.alpha).max(axis=1))[-400:]
+    noise = _self_noise(scheme, points[worst])
+    for res in (single, multi):
+        diff = max(np.abs(res.alpha - ref.alpha).max(),
+                   np.abs(res.beta - ref.beta).max() / cage.diameter)
+        assert diff <= max(2e-12, 3.0 * noise), (diff, noise)
