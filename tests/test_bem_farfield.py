@@ -318,3 +318,22 @@ def test_single_level_far_field_agrees_too():
         diff = max(np.abs(res.alpha - ref.alpha).max(),
                    np.abs(res.beta - ref.beta).max() / cage.diameter)
         assert diff <= max(2e-12, 3.0 * noise), (diff, noise)
+
+
+def test_bem_benchmark_times_both_far_fields():
+    """``python -m compare.benchmark bem`` on a small grid (run and run_random): positive
+    times for the multilevel and the single-level far field and term by term, the ratios
+    from them, and expanded values within 3x the term-by-term values' own rounding."""
+    from coords.compare import benchmark
+
+    r = benchmark.run(grid=96, vertices=16, repeat=1)
+    for key in ("igl_mvc", "biharmonic_bem_precompute", "biharmonic_bem_evaluate",
+                "biharmonic_bem_single_level", "biharmonic_bem_term_by_term"):
+        assert np.isfinite(r[key]) and r[key] > 0, key
+    assert r["ratio_evaluate_over_mvc"] == pytest.approx(r["biharmonic_bem_evaluate"] / r["igl_mvc"])
+    assert r["expanded_vs_term_by_term"] <= max(2e-12, 3 * r["term_by_term_rounding"])
+    rr = benchmark.run_random(grid=64, vertices=8, seeds=1, repeat=1)
+    assert len(rr["rows"]) == 2
+    for row in rr["rows"]:
+        assert row["single_level"] > 0 and row["evaluate"] > 0
+        assert row["ratio_evaluate"] == pytest.approx(row["evaluate"] / row["igl_mvc"])

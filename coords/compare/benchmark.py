@@ -11,10 +11,12 @@ deformation frames (mode ``frame``), or the point-to-point drag of the giraffe (
 
 ``bem``: prints wall times (best of ``--repeat``) and the ratios set as targets:
 ``biharmonic_bem`` precompute + evaluation <= 0.5 x igl.mvc (:data:`BEM_TARGET`), and
-``mean_value`` >= 5x faster than igl.mvc; and the evaluation term by term (without the box
-expansions of :mod:`coords.bem.farfield`), for comparison.  ``--random-seeds K`` adds seeded
-random star-shaped and random simple cages of ``--random-vertices`` vertices
-(:func:`run_random`): per cage the set-up, the evaluation and igl.mvc, their ratios and the
+``mean_value`` >= 5x faster than igl.mvc; and, for comparison, the evaluation with the
+single-level far field (every box fitting all its far columns, the scheme before the
+multilevel one of :mod:`coords.bem.farfield`) and term by term (without the box expansions).
+``--random-seeds K`` adds seeded random star-shaped and random simple cages of
+``--random-vertices`` vertices (:func:`run_random`): per cage the set-up, the evaluation (also
+single-level and term by term) and igl.mvc, their ratios and the
 worst over the seeds.  Kernels are compiled (and cached) before timing.  igl.mvc runs on one core; our
 evaluation uses all of them (``coords.evaluation.NUM_THREADS``), so the ratio depends on the
 machine and on its load: run it on an idle machine.
@@ -176,6 +178,8 @@ def run(grid: int = 512, vertices: int = 100, repeat: int = 3, formulation: str 
     t_pre = _best(lambda: coords.make("biharmonic_bem", cage, **options), repeat)
     scheme = coords.make("biharmonic_bem", cage, **options)
     fast, t_eval = _best_output(lambda: scheme(points), repeat)
+    t_single = (_best(lambda: _single_level(scheme, points), repeat)
+                if scheme._farfield is not None else None)
     direct, t_direct = _best_output(lambda: _term_by_term(scheme, points), repeat)
     system = scheme.system
     return {
@@ -183,12 +187,24 @@ def run(grid: int = 512, vertices: int = 100, repeat: int = 3, formulation: str 
         "sub_edges": system.n, "threads": coords.evaluation.NUM_THREADS, "cores": os.cpu_count(),
         "igl_mvc": t_mvc, "mean_value": t_mv,
         "biharmonic_bem_precompute": t_pre, "biharmonic_bem_evaluate": t_eval,
-        "biharmonic_bem_term_by_term": t_direct,
+        "biharmonic_bem_single_level": t_single, "biharmonic_bem_term_by_term": t_direct,
+        "ratio_evaluate_over_mvc": t_eval / t_mvc,
         **dict(zip(("expanded_vs_term_by_term", "term_by_term_rounding"),
                    _largest_change(scheme, points, fast, direct))),
         "ratio_bem_over_mvc": (t_pre + t_eval) / t_mvc,
         "ratio_mvc_over_mean_value": t_mvc / t_mv,
     }
+
+
+def _single_level(scheme, points):
+    """``scheme(points)`` with the single-level far field (every box fits all its far
+    columns on its circles, :attr:`coords.bem.farfield.FarField.multilevel` False: the
+    evaluation before the multilevel far field)."""
+    scheme._farfield.multilevel = False
+    try:
+        return scheme(points)
+    finally:
+        scheme._farfield.multilevel = True
 
 
 def _term_by_term(scheme, points):
@@ -219,7 +235,8 @@ def run_random(grid: int = 512, vertices: int = 100, seeds: int = 3, repeat: int
     -------
     dict
         ``rows``: per cage ``label``, ``vertices``, ``sub_edges``, ``points``, ``setup``,
-        ``evaluate``, ``term_by_term``, ``igl_mvc`` (s), ``ratio_evaluate`` (evaluate / igl.mvc)
+        ``evaluate``, ``single_level`` (the evaluation with the single-level far field, best
+        of ``repeat``), ``term_by_term``, ``igl_mvc`` (s), ``ratio_evaluate`` (evaluate / igl.mvc)
         and ``ratio`` ((setup + evaluate) / igl.mvc), ``change`` (largest |Δα|, |Δβ| / diameter
         between the expanded and the term-by-term values) and ``rounding`` (the term-by-term
         values' own change when those points move by one ulp, :func:`_largest_change`);
@@ -248,10 +265,12 @@ def run_random(grid: int = 512, vertices: int = 100, seeds: int = 3, repeat: int
             t_mvc = _best(lambda: igl.mvc(points, V), repeat)
             scheme, t_setup = _timed(lambda: coords.make("biharmonic_bem", cage))
             fast, t_eval = _best_output(lambda: scheme(points), repeat)
+            t_single = _best(lambda: _single_level(scheme, points), repeat)
             direct, t_direct = _timed(lambda: _term_by_term(scheme, points))
             rows.append({"label": f"{label} {seed}", "family": label, "vertices": cage.m,
                          "sub_edges": scheme.system.n, "points": len(points), "setup": t_setup,
-                         "evaluate": t_eval, "term_by_term": t_direct, "igl_mvc": t_mvc,
+                         "evaluate": t_eval, "single_level": t_single, "term_by_term": t_direct,
+                         "igl_mvc": t_mvc,
                          "ratio_evaluate": t_eval / t_mvc, "ratio": (t_setup + t_eval) / t_mvc,
                          **dict(zip(("change", "rounding"),
                                     _largest_change(scheme, points, fast, direct)))})
@@ -267,14 +286,16 @@ def print_random(r: dict) -> None:
     print(f"biharmonic_bem on random cages, interior points of a {r['grid']}x{r['grid']} grid each, "
           f"{r['threads']} threads on {r['cores']} cores; set-up once, evaluate best of --repeat")
     print(f"  {'cage':<17}{'vertices':>9}{'sub-edges':>10}{'points':>8}{'set-up':>9}{'evaluate':>10}"
-          f"{'term-by-term':>13}{'igl.mvc':>9}{'eval/mvc':>10}{'(set-up+eval)/mvc':>19}{'change':>9}"
-          f"{'rounding':>10}")
+          f"{'single-level':>13}{'term-by-term':>13}{'igl.mvc':>9}{'eval/mvc':>10}"
+          f"{'(set-up+eval)/mvc':>19}{'change':>9}{'rounding':>10}")
     for row in r["rows"]:
         print(f"  {row['label']:<17}{row['vertices']:9d}{row['sub_edges']:10d}{row['points']:8d}"
-              f"{row['setup']:9.2f}{row['evaluate']:10.2f}{row['term_by_term']:13.2f}"
+              f"{row['setup']:9.2f}{row['evaluate']:10.2f}{row['single_level']:13.2f}"
+              f"{row['term_by_term']:13.2f}"
               f"{row['igl_mvc']:9.2f}{row['ratio_evaluate']:10.2f}{row['ratio']:19.2f}"
               f"{row['change']:9.1e}{row['rounding']:10.1e}")
-    print("  (seconds; change: largest |Δα|, |Δβ| / diameter, expanded against term by term; "
+    print("  (seconds; single-level: the evaluation with every box fitting all its far columns; "
+          "change: largest |Δα|, |Δβ| / diameter, expanded against term by term; "
           "rounding: the term-by-term values' own change there when the points move by one ulp)")
     for label, worst in r["worst"].items():
         print(f"  worst {label}: evaluate / igl.mvc = {worst['ratio_evaluate']:.2f}, "
@@ -1119,6 +1140,11 @@ def main(argv=None) -> int:
     print(f"  mean_value                    {r['mean_value']:8.3f} s")
     print(f"  biharmonic_bem precompute     {r['biharmonic_bem_precompute']:8.3f} s")
     print(f"  biharmonic_bem evaluate       {r['biharmonic_bem_evaluate']:8.3f} s")
+    if r["biharmonic_bem_single_level"] is not None:
+        print(f"  biharmonic_bem evaluate, single-level far field {r['biharmonic_bem_single_level']:8.3f} s "
+              f"(multilevel / single-level = "
+              f"{r['biharmonic_bem_evaluate'] / r['biharmonic_bem_single_level']:.2f})")
+    print(f"  evaluate / igl.mvc                    = {r['ratio_evaluate_over_mvc']:.2f}")
     print(f"  (bem precompute + evaluate) / igl.mvc = {r['ratio_bem_over_mvc']:.2f}   (target <= {BEM_TARGET:g})")
     print(f"  igl.mvc / mean_value                  = {r['ratio_mvc_over_mean_value']:.1f}   (target >= 5)")
     print(f"  biharmonic_bem evaluate term by term (no box expansions) {r['biharmonic_bem_term_by_term']:8.3f} s; "
