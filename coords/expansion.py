@@ -29,7 +29,9 @@ Two fits share this:
 
       β_n = (λ^{-n} U_n(λ) - U_n(1)) / (λ² - 1),     α_n = U_n(1) - β_n
 
-  (:func:`circle_coefficients`).  It is well conditioned where it is used: a rounding error
+  (:func:`circle_coefficients`); :func:`shift_series` re-expands such a series about another
+  centre (a parent box's far field about its child's, the BEM's multilevel far field).  The
+  2 x 2 solve is well conditioned where it is used: a rounding error
   ε in ``U_n(1)`` moves the series at ``s <= 1`` by at most ``ε λ² / (λ² - 1)``, and one in
   ``U_n(λ)`` by at most ``ε / (λ² - 1)``.  A harmonic u needs only the first circle
   (``α_n = U_n(1)``, β = 0).  Evaluation (:func:`circle_series`) is one real matrix product

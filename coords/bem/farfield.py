@@ -30,7 +30,9 @@ own check, so the values keep the single-level accuracy: they differ from the te
 ones by the rounding of the term-by-term sums (``tests/test_bem_farfield.py``).
 
 Boxes whose near field holds more than :data:`NEAR_FRACTION` of the sub-edges are not expanded
-(their points are evaluated term by term).
+(their points are evaluated term by term), and a box is split rather than accepted when its
+four children cost less to serve (:meth:`Levels.fit`: fewer near columns per point against
+their fits, :data:`SERIES_COST`, :data:`FIT_OVERHEAD`).
 """
 
 from __future__ import annotations
@@ -47,10 +49,11 @@ from .kernels import KernelGeometry, evaluate_basis, value_scratch
 NEAR_FRACTION = 0.25
 #: Boxes that hold at most this many points are tried even when the boundary is nearer than
 #: the far-field radius (their near field is then evaluated term by term); larger ones only
-#: when clear of the boundary (they are split otherwise).  On the 512² grids of the 100-vertex
-#: flower and a random 40-vertex star (CPU time, one thread, best of 3 interleaved runs, shared
-#: machine) 4096 took 1.61 s and 1.92 s, 2048 2.09 s and 2.54 s, 1024 3.79 s and 2.96 s, 8192
-#: 2.22 s and 2.20 s.
+#: when clear of the boundary (they are split otherwise).  Measured with the single-level
+#: far field on the 512² grids of the 100-vertex flower and a random 40-vertex star (CPU time,
+#: one thread, best of 3 interleaved runs, shared machine): 4096 took 1.61 s and 1.92 s, 2048
+#: 2.09 s and 2.54 s, 1024 3.79 s and 2.96 s, 8192 2.22 s and 2.20 s.  With the multilevel
+#: far field a tried box is still split when its children are cheaper (:meth:`Levels.fit`).
 MAX_POINTS = 4096
 #: Boxes that hold fewer points are not tried (:func:`coords.expansion.dyadic_boxes`).
 MIN_POINTS = expansion.MIN_POINTS
@@ -59,6 +62,8 @@ MIN_POINTS = expansion.MIN_POINTS
 #: fewer than :data:`MIN_POINTS`), in units of one column evaluated at one point: a point's
 #: series costs about :data:`SERIES_COST` (its 4k real terms times the outputs, k ~ 28), a
 #: box's fit :data:`FIT_OVERHEAD` besides its 2P circle nodes times its interaction columns.
+#: Both from the flower's profile (one thread): 2.1 µs per point for the series, 0.042 µs per
+#: column and point for the near field, ~1 ms of a fit besides its columns.
 SERIES_COST = 50
 FIT_OVERHEAD = 24000
 #: Length of the segment standing in for each branch cut's final ray (the normalised cage lies
