@@ -459,11 +459,9 @@ class Levels:
         side = radius * np.sqrt(2.0)
         keys = self._keys(centres, side)
         nears = far.near_sets(centres, radius)
-        parents = [None] * len(centres)
+        parents = [None] * len(centres)  # no parent level: direct fits
         if self.side is not None and np.isclose(self.side, 2.0 * side):
             parents = [self.boxes.get((kx // 2, ky // 2)) for kx, ky in keys]
-        elif self.side is not None:
-            raise AssertionError("Levels.prepare: levels must come coarsest first, one at a time")
         # a box without a parent series is fitted directly (at the coarsest level the
         # parent is the whole plane, every column near)
         chains = [p is not None and p.series is not None for p in parents]
