@@ -284,7 +284,8 @@ def test_multilevel_fits_only_the_interaction_lists(monkeypatch):
 def test_failed_fits_fall_back_to_direct_fits(monkeypatch):
     """On a random simple 12-gon (biharmonic) some boxes' fits fail (retried directly, and
     failing again they have no series); their children are then fitted directly (every far
-    column) and some of them are accepted, so their points are still served."""
+    column) and some of them are accepted, so their points are still served.  (Boxes that
+    can be neither accepted nor have tried children are not fitted at all.)"""
     cage = coords.Cage(CAGES["random simple 12"]())
     scheme = coords.make("biharmonic_bem", cage)
     total = scheme._farfield.total_columns
@@ -293,7 +294,7 @@ def test_failed_fits_fall_back_to_direct_fits(monkeypatch):
     orphans = 0
     for parents, children in zip(record, record[1:]):
         for (kx, ky), (near, inter, ok) in children.items():
-            if not parents[(kx // 2, ky // 2)][2]:
+            if not parents[(kx // 2, ky // 2)][2] and inter is not None:  # None: not needed
                 assert inter == total - near  # a direct fit
                 orphans += ok
     assert orphans > 0

@@ -428,7 +428,8 @@ class _Box(NamedTuple):
 class Levels:
     """The multilevel far field of one evaluation (module docstring): ``prepare`` and ``fit``
     of :func:`coords.expansion.dyadic_boxes`.  Keeps the series of the last prepared level
-    only (the parents of the next one).
+    only (the parents of the next one), and those of the children fitted ahead by
+    :meth:`fit` (used, not refitted, when their level is prepared).
 
     Parameters
     ----------
@@ -445,6 +446,8 @@ class Levels:
         self.z = z
         self.side = None
         self.boxes = {}  # (kx, ky) -> _Box at side self.side
+        self.ahead = {}  # (kx, ky) -> _Box at side self.side / 2, fitted by fit()
+        self.tally = {}  # radius -> [chained fits tried, failed]
 
     @staticmethod
     def _keys(centres, side):
@@ -452,16 +455,22 @@ class Levels:
         ky = np.rint((centres.imag + 1.0) / side - 0.5).astype(np.int64)
         return list(zip(kx.tolist(), ky.tolist()))
 
-    def prepare(self, centres: np.ndarray, radius: float) -> None:
-        """Far-field series of every box of a level that may be tried or have tried
-        descendants: the parent's series shifted plus the interaction list fitted."""
+    def _fit_boxes(self, centres, radius, keys, parents, wanted=None) -> list:
+        """_Box per box: its near set and its far-field series, the parent's (None: the box
+        is fitted directly) shifted plus its interaction list fitted; no series (None) for
+        the boxes ``wanted(key, near)`` declines."""
         far = self.far
         side = radius * np.sqrt(2.0)
-        keys = self._keys(centres, side)
         nears = far.near_sets(centres, radius)
-        parents = [None] * len(centres)  # no parent level: direct fits
-        if self.side is not None and np.isclose(self.side, 2.0 * side):
-            parents = [self.boxes.get((kx // 2, ky // 2)) for kx, ky in keys]
+        if wanted is not None:
+            keep = [b for b, (key, near) in enumerate(zip(keys, nears)) if wanted(key, near)]
+            boxes = [_Box(near, None) for near in nears]
+            if keep:
+                fitted = self._fit_boxes(centres[keep], radius, [keys[b] for b in keep],
+                                         [parents[b] for b in keep])
+                for b, box in zip(keep, fitted):
+                    boxes[b] = box
+            return boxes
         # a box without a parent series is fitted directly (at the coarsest level the
         # parent is the whole plane, every column near)
         chains = [p is not None and p.series is not None for p in parents]
@@ -474,19 +483,32 @@ class Levels:
                 chosen.append(nears[b].complement())
         series = [None] * len(centres)
 
+        tally = self.tally.setdefault(round(radius, 12), [0, 0])  # chained fits, failed
+
         def work(first):
             part = list(range(first, min(first + self.GROUP, len(centres))))
+            use = {}  # per box whether it is fitted chained (else directly)
+            for b in part:
+                use[b] = chains[b] and not parents[b].near.everything()
+                if use[b]:
+                    # a chained fit that fails costs a direct one more: worth trying while
+                    # the failure rate at this level stays below 1 - its share of the columns
+                    share = far.column_count(chosen[b]) / max(1, far.column_count(nears[b].complement()))
+                    use[b] = (tally[1] + 1) / (tally[0] + 4) < 1.0 - share
+                    if not use[b]:
+                        chains[b], chosen[b] = False, nears[b].complement()
             fits = far.fit_columns(centres[part], radius, [chosen[b] for b in part])
+            tally[0] += sum(use.values())
+            tally[1] += sum(use[b] and fit is None for b, fit in zip(part, fits))
             retry = []
             for b, fit in zip(part, fits):
                 if fit is None:
-                    if chains[b] and not parents[b].near.everything():
-                        retry.append(b)  # a direct fit may pass (larger rounding allowance)
+                    if use[b]:
+                        retry.append(b)  # a direct fit may pass (its far field cancels)
                     continue
                 if chains[b]:
-                    parent = parents[b]
                     delta = (centres[b] - _parent_centre(keys[b], side)) / (radius * 2.0)
-                    fit = expansion.add_series(expansion.shift_series(parent.series, delta, 0.5), fit)
+                    fit = expansion.add_series(expansion.shift_series(parents[b].series, delta, 0.5), fit)
                 series[b] = fit
             if retry:
                 again = far.fit_columns(centres[retry], radius, [nears[b].complement() for b in retry])
@@ -494,62 +516,122 @@ class Levels:
                     series[b] = fit
 
         evaluation.run_chunks(work, range(0, len(centres), self.GROUP))
-        self.side = side
-        self.boxes = {key: _Box(near, s) for key, near, s in zip(keys, nears, series)}
+        return [_Box(near, s) for near, s in zip(nears, series)]
 
-    def _child_counts(self, side):
+    def prepare(self, centres: np.ndarray, radius: float) -> None:
+        """Far-field series of every box of a level that may be tried or have tried
+        descendants (those :meth:`fit` fitted ahead are taken as they are)."""
+        side = radius * np.sqrt(2.0)
+        keys = self._keys(centres, side)
+        parents = [None] * len(centres)  # no parent level: direct fits
+        ahead = {}
+        if self.side is not None and np.isclose(self.side, 2.0 * side):
+            parents = [self.boxes.get((kx // 2, ky // 2)) for kx, ky in keys]
+            ahead = self.ahead
+        todo = [b for b, key in enumerate(keys) if key not in ahead]
+        # a box is fitted if it may be accepted or a child of it may be tried
+        finest = int(round(2.0 / side)) >= 2 ** expansion.FINEST_LEVEL
+        counts = None if finest else self._counts(side / 2.0)
+
+        def wanted(key, near):
+            if self.far.expandable(near):
+                return True
+            kids, _ = self._children(key, side)
+            return counts is not None and any(counts[k] >= MIN_POINTS for k in kids)
+
+        fitted = self._fit_boxes(centres[todo], radius, [keys[b] for b in todo],
+                                 [parents[b] for b in todo], wanted) if todo else []
+        boxes = {key: ahead[key] for key in keys if key in ahead}
+        boxes.update({keys[b]: box for b, box in zip(todo, fitted)})
+        self.side, self.boxes, self.ahead = side, boxes, {}
+
+    def _counts(self, side):
         """(2^l, 2^l) numbers of points in the boxes of side ``side``."""
         cells = int(round(2.0 / side))
         ix = np.clip(np.floor((self.z.real + 1.0) / side).astype(np.int64), 0, cells - 1)
         iy = np.clip(np.floor((self.z.imag + 1.0) / side).astype(np.int64), 0, cells - 1)
         return np.bincount(ix * cells + iy, minlength=cells * cells).reshape(cells, cells)
 
-    def _worth_splitting(self, key, box: _Box, count: int, counts) -> bool:
-        """Whether serving the box's four children costs less than serving the box
-        (:data:`SERIES_COST`, :data:`FIT_OVERHEAD`)."""
+    @staticmethod
+    def _children(key, side):
+        """Keys and centres of the four children of the box ``key`` of side ``side``."""
+        kids = [(2 * key[0] + a, 2 * key[1] + b) for a in (0, 1) for b in (0, 1)]
+        half = side / 2.0
+        centres = np.array([-1.0 + half * (kx + 0.5) + 1j * (-1.0 + half * (ky + 0.5))
+                            for kx, ky in kids])
+        return kids, centres
+
+    def _split_cost(self, box: _Box, kids, nears, counts, fitted=None) -> float:
+        """Cost of serving a box's points by its children (:data:`SERIES_COST`,
+        :data:`FIT_OVERHEAD`): a child with fewer than :data:`MIN_POINTS` points, or (once
+        ``fitted``) without a series or with too large a near field, is evaluated term by
+        term; the others cost their near columns and series per point, and their fits
+        unless ``fitted`` (then spent already)."""
         far = self.far
         near_cols = far.column_count(box.near)
-        if near_cols == 0:
-            return False
-        side = self.side / 2.0
-        kids = [(2 * key[0] + a, 2 * key[1] + b) for a in (0, 1) for b in (0, 1)]
-        centres = np.array([-1.0 + side * (kx + 0.5) + 1j * (-1.0 + side * (ky + 0.5))
-                            for kx, ky in kids])
-        nears = far.near_sets(centres, side / np.sqrt(2.0))
         nodes = 2 * expansion.CIRCLE_POINTS if far.biharmonic else expansion.CIRCLE_POINTS
-        accept = count * (SERIES_COST + near_cols)
-        split = 0.0
-        for (kx, ky), near in zip(kids, nears):
-            n_c = int(counts[kx, ky])
+        cost = 0.0
+        for key, near in zip(kids, nears):
+            n_c = int(counts[key])
             if n_c == 0:
                 continue
             near = near & box.near
-            if n_c < MIN_POINTS:
-                split += n_c * far.total_columns
-            else:
-                inter = near_cols - far.column_count(near)
-                split += FIT_OVERHEAD + nodes * inter + n_c * (SERIES_COST + far.column_count(near))
-            if split >= accept:
-                return False
-        return True
+            child = None if fitted is None else fitted.get(key)
+            served = n_c >= MIN_POINTS and far.expandable(near) and (
+                fitted is None or (child is not None and child.series is not None))
+            if not served:
+                cost += n_c * far.total_columns
+                continue
+            cols = far.column_count(near)
+            cost += n_c * (SERIES_COST + cols)
+            if fitted is None:
+                cost += FIT_OVERHEAD + nodes * (near_cols - cols)
+        return cost
 
     def fit(self, centres: np.ndarray, radius: float) -> list:
         """Per box (tried at the level just prepared) ``(near Columns, series)``, or None if
-        it has no series, its near field is too large (:data:`NEAR_FRACTION`) or its children
-        are cheaper to serve (:meth:`_worth_splitting`)."""
+        it has no series, its near field is too large (:data:`NEAR_FRACTION`) or its
+        children are cheaper to serve.  That is judged by :meth:`_split_cost` twice: first
+        with the children's fits assumed to pass; if splitting looks cheaper, the children
+        are fitted ahead (kept for the next level) and the box is split only if it is still
+        cheaper with their outcome."""
         far = self.far
-        out = []
+        keys = self._keys(centres, self.side)
+        out = [None] * len(centres)
         finest = int(round(2.0 / self.side)) >= 2 ** expansion.FINEST_LEVEL
-        counts = None if finest else self._child_counts(self.side / 2.0)
-        own = self._child_counts(self.side)
-        for key in self._keys(centres, self.side):
+        own = self._counts(self.side)
+        counts = None if finest else self._counts(self.side / 2.0)
+        candidates = []  # (b, accept cost, kids, kid centres, kid nears)
+        for b, key in enumerate(keys):
             box = self.boxes[key]
-            if box.series is None or not far.expandable(box.near) or (
-                    not finest and self._worth_splitting(key, box, int(own[key]), counts)):
-                out.append(None)
-            else:
-                out.append((far.columns(box.near), box.series))
-        return out
+            if box.series is None or not far.expandable(box.near):
+                continue
+            near_cols = far.column_count(box.near)
+            out[b] = (box, None)
+            if finest or near_cols == 0:
+                continue
+            accept = int(own[key]) * (SERIES_COST + near_cols)
+            kids, kid_centres = self._children(key, self.side)
+            nears = far.near_sets(kid_centres, self.side / 2.0 / np.sqrt(2.0))
+            if self._split_cost(box, kids, nears, counts) < accept:
+                candidates.append((b, accept, kids, kid_centres, nears))
+        if candidates:
+            # fit the candidates' children that would be tried, in one batch
+            todo = [(key, c, self.boxes[keys[b]]) for b, _, kids, kc, nears in candidates
+                    for key, c, near in zip(kids, kc, nears)
+                    if counts[key] >= MIN_POINTS and far.expandable(near & self.boxes[keys[b]].near)]
+            fitted = {}
+            if todo:
+                boxes = self._fit_boxes(np.array([c for _, c, _ in todo]),
+                                        self.side / 2.0 / np.sqrt(2.0),
+                                        [k for k, _, _ in todo], [p for _, _, p in todo])
+                fitted = {k: box for (k, _, _), box in zip(todo, boxes)}
+            for b, accept, kids, _, nears in candidates:
+                box = self.boxes[keys[b]]
+                if self._split_cost(box, kids, nears, counts, fitted) < accept:
+                    out[b] = None
+                    self.ahead.update({k: fitted[k] for k in kids if k in fitted})
+        return [None if o is None else (far.columns(o[0].near), o[0].series) for o in out]
 
 
 def _parent_centre(key, side):
