@@ -397,7 +397,7 @@ class FarField:
         ----------
         fitted : tuple
             What :meth:`fit` (or :class:`Levels`) returned for the box: (near
-            :class:`Columns`, series).
+            :class:`Columns` or the :class:`Near` set they are built from, series).
         centre : complex
         radius : float
             The box (box frame).
@@ -407,6 +407,8 @@ class FarField:
             The same points in the user's frame.
         """
         near, coefficients = fitted
+        if isinstance(near, Near):
+            near = self.columns(near)
         raw = expansion.circle_series(coefficients, (z - centre) / radius)
         if not near.empty:
             raw += near.values(self._unit(z))[0]
@@ -631,7 +633,8 @@ class Levels:
                 if self._split_cost(box, kids, nears, counts, fitted) < accept:
                     out[b] = None
                     self.ahead.update({k: fitted[k] for k in kids if k in fitted})
-        return [None if o is None else (far.columns(o[0].near), o[0].series) for o in out]
+        # the near columns are built in values(), on the evaluation threads
+        return [None if o is None else (o[0].near, o[0].series) for o in out]
 
 
 def _parent_centre(key, side):
