@@ -283,8 +283,9 @@ def test_benchmark_runs_on_a_small_grid():
 
 
 def test_benchmark_main_prints_the_run_it_made(capsys, monkeypatch):
-    """python -m compare.benchmark (bem mode) on a small grid: one header line and six rows,
-    the timings and ratios of the run it made (recorded by wrapping the real run)."""
+    """python -m compare.benchmark (bem mode) on a small grid: one header line and the rows of
+    the run it made, its timings and ratios (recorded by wrapping the real run); the paper's
+    formulation has no far field, so no single-level line."""
     from coords.compare import benchmark
 
     real, made = benchmark.run, []
@@ -296,18 +297,19 @@ def test_benchmark_main_prints_the_run_it_made(capsys, monkeypatch):
     monkeypatch.setattr(benchmark, "run", recording)
     benchmark.main(["--grid", "40", "--vertices", "20", "--repeat", "1", "--formulation", "paper"])
     [(args, r)] = made
-    assert args == (40, 20, 1, "paper")
+    assert args == (40, 20, 1, "paper") and r["biharmonic_bem_single_level"] is None
     lines = capsys.readouterr().out.strip().splitlines()
-    assert len(lines) == 8
+    assert len(lines) == 9
     assert lines[0].startswith(f"{r['points']} interior points of a 40x40 grid, 20-vertex cage, "
                                f"formulation 'paper' ({r['sub_edges']} sub-edges)")
     for line, key in zip(lines[1:5], ("igl_mvc", "mean_value", "biharmonic_bem_precompute",
                                       "biharmonic_bem_evaluate")):
         assert line.endswith(f"{r[key]:8.3f} s"), (line, key)
-    assert f"/ igl.mvc = {r['ratio_bem_over_mvc']:.2f}" in lines[5]
-    assert f"igl.mvc / mean_value                  = {r['ratio_mvc_over_mean_value']:.1f}" in lines[6]
-    assert f"{r['biharmonic_bem_term_by_term']:8.3f} s; " in lines[7]
-    assert lines[7].endswith(f"from the expanded values {r['expanded_vs_term_by_term']:.1e} "
+    assert f"evaluate / igl.mvc                    = {r['ratio_evaluate_over_mvc']:.2f}" in lines[5]
+    assert f"/ igl.mvc = {r['ratio_bem_over_mvc']:.2f}" in lines[6]
+    assert f"igl.mvc / mean_value                  = {r['ratio_mvc_over_mean_value']:.1f}" in lines[7]
+    assert f"{r['biharmonic_bem_term_by_term']:8.3f} s; " in lines[8]
+    assert lines[8].endswith(f"from the expanded values {r['expanded_vs_term_by_term']:.1e} "
                              f"(its own change under a one-ulp move {r['term_by_term_rounding']:.1e})")
 
 
@@ -318,9 +320,12 @@ def test_benchmark_main_with_random_cages(capsys):
     benchmark.main(["--grid", "40", "--vertices", "12", "--repeat", "1", "--random-seeds", "1",
                     "--random-vertices", "6"])
     lines = capsys.readouterr().out.strip().splitlines()
-    assert len(lines) == 8 + 2 + 2 + 1 + 2
-    assert lines[8].startswith("biharmonic_bem on random cages, interior points of a 40x40 grid")
-    assert lines[10].lstrip().startswith("random star 0") and lines[11].lstrip().startswith("random simple 0")
+    # the flower's 10 lines (the consistent formulation adds the single-level far field's),
+    # then the table: title, header, two rows, the legend, a worst line per family
+    assert len(lines) == 10 + 2 + 2 + 1 + 2
+    assert "single-level far field" in lines[5] and "(multilevel / single-level = " in lines[5]
+    assert lines[10].startswith("biharmonic_bem on random cages, interior points of a 40x40 grid")
+    assert lines[12].lstrip().startswith("random star 0") and lines[13].lstrip().startswith("random simple 0")
 
 
 def test_benchmark_random_cages_on_a_small_grid(capsys):
