@@ -61,6 +61,24 @@ def _ray_clearance(origin, direction, vertices, skip, far):
     return float(segment_distance(origin[None], end[None], a, b).min())
 
 
+def _ray_clearances(cage: Cage, vertices, omegas, far):
+    """(k, F) distances from the segments v_i + [0, far] (cos ω t_i + sin ω n_i), for the
+    vertices i in ``vertices`` and the angles ``omegas`` (k, F) in their outgoing edge's frame,
+    to the edges other than their own two (0 if a segment crosses one)."""
+    v, t, n, m = cage.vertices, cage.tangents, cage.normals, cage.m
+    own = np.asarray(vertices)
+    directions = (np.cos(omegas)[..., None] * t[own, None, :]
+                  + np.sin(omegas)[..., None] * n[own, None, :])
+    starts = v[own, None, None, :]
+    ends = starts + far * directions[:, :, None, :]
+    edge_start, edge_end = v[None, None, :, :], np.roll(v, -1, axis=0)[None, None, :, :]
+    gaps = segment_distance(*np.broadcast_arrays(starts, ends, edge_start, edge_end))
+    rows = np.arange(len(own))
+    gaps[rows, :, own] = np.inf
+    gaps[rows, :, (own - 1) % m] = np.inf
+    return gaps.min(axis=2)
+
+
 def branch_cuts(cage: Cage) -> list[Cut]:
     """One exterior branch cut per vertex of ``cage`` (module docstring).
 
@@ -82,19 +100,15 @@ def branch_cuts(cage: Cage) -> list[Cut]:
     cuts: list[Cut | None] = [None] * m
     fractions = np.concatenate([[0.5], np.linspace(0.05, 0.95, 19)])
     local_size = np.minimum(cage.edge_lengths, np.roll(cage.edge_lengths, 1))
-    # every candidate ray of every vertex at once: (m, F) angles, their clearance from the
-    # edges other than the vertex's own two (0 where a ray crosses one)
+    # the candidate rays' clearance from the edges other than the vertex's own two (0 where a
+    # ray crosses one), vectorised: first the bisector of every vertex, then the other
+    # candidates of the vertices whose bisector is not clear enough
     omegas = theta[:, None] + fractions[None, :] * (2 * np.pi - theta[:, None])
-    directions = (np.cos(omegas)[..., None] * t[:, None, :]
-                  + np.sin(omegas)[..., None] * n[:, None, :])
-    ends = v[:, None, :] + far * directions
-    starts = v[:, None, None, :]
-    edge_start, edge_end = v[None, None, :, :], np.roll(v, -1, axis=0)[None, None, :, :]
-    gaps = segment_distance(*np.broadcast_arrays(starts, ends[:, :, None, :], edge_start, edge_end))
-    own = np.arange(m)
-    gaps[own, :, own] = np.inf
-    gaps[own, :, (own - 1) % m] = np.inf
-    clearances = gaps.min(axis=2)
+    clearances = np.full(omegas.shape, np.nan)
+    clearances[:, 0] = _ray_clearances(cage, np.arange(m), omegas[:, :1], far)[:, 0]
+    crowded = np.flatnonzero(~(clearances[:, 0] > 0.25 * local_size))
+    if len(crowded):
+        clearances[crowded, 1:] = _ray_clearances(cage, crowded, omegas[crowded, 1:], far)
     for i in range(m):
         best, best_score = None, 0.0
         for s, omega, clearance in zip(fractions, omegas[i], clearances[i]):
