@@ -5,7 +5,8 @@ factorisation on more (:func:`large_factorisation`).  More OpenBLAS threads do n
 small and mid-sized matrices of a set-up (their start-up and synchronisation outweigh the work
 on a 2-core machine), and where other processes keep the cores busy the waiting threads make
 every call several times slower; a QR with thousands of columns is where a second thread
-gains.  The measurements are in docs/schemes.md ("Set-up cost").
+gains.  The measurements are in docs/schemes.md ("Set-up cost").  :data:`CONTROLLER` is the
+package's one ThreadpoolController (the thickness deformer's solve limits BLAS through it too).
 """
 
 from __future__ import annotations

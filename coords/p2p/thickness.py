@@ -28,8 +28,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 import scipy.linalg as sla
-from threadpoolctl import ThreadpoolController
 
+from .._blas import CONTROLLER as _BLAS
 from .._validate import integer
 from ..options import NOT_CONVERGED, Derived, Option
 from ..scheme import Scheme, make as make_scheme
@@ -74,8 +74,8 @@ BARRIER_RATIO = 0.1
 BARRIER_WEIGHT = 10.0
 
 # The solve's dense algebra is on (2m, 2m) matrices (m ~ 100): OpenBLAS's threads only add
-# synchronisation there, which costs most on a loaded machine, so a solve runs single-threaded.
-_BLAS = ThreadpoolController()
+# synchronisation there, which costs most on a loaded machine, so a solve runs single-threaded
+# (through the package's one ThreadpoolController, coords._blas.CONTROLLER).
 
 
 def _scheme_option(value, name):
