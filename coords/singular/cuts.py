@@ -51,14 +51,15 @@ def _segments_hit(p, q, a, b, tol):
     return segment_distance(p[:, None], q[:, None], a[None], b[None]) <= tol
 
 
-def _ray_clearance(origin, direction, vertices, skip, far):
-    """Distance from the segment origin + [0, far] direction to the edges not in ``skip``
-    (0 if it crosses one)."""
-    m = len(vertices)
-    edges = np.array([j for j in range(m) if j not in skip])
-    a, b = vertices[edges], vertices[(edges + 1) % m]
-    end = origin + far * direction
-    return float(segment_distance(origin[None], end[None], a, b).min())
+def _clearances(starts, ends, vertices, skipped=None):
+    """(...) distances from the segments ``starts``–``ends`` ((..., 2) each) to the edges of the
+    polygon ``vertices`` (0 where a segment crosses one), the edges ``skipped`` ((..., m) bool,
+    broadcast against the segments; default none) left out."""
+    a, b = vertices, np.roll(vertices, -1, axis=0)
+    gaps = segment_distance(*np.broadcast_arrays(starts[..., None, :], ends[..., None, :], a, b))
+    if skipped is not None:
+        gaps = np.where(skipped, np.inf, gaps)
+    return gaps.min(axis=-1)
 
 
 def _ray_clearances(cage: Cage, vertices, omegas, far):
@@ -69,14 +70,11 @@ def _ray_clearances(cage: Cage, vertices, omegas, far):
     own = np.asarray(vertices)
     directions = (np.cos(omegas)[..., None] * t[own, None, :]
                   + np.sin(omegas)[..., None] * n[own, None, :])
-    starts = v[own, None, None, :]
-    ends = starts + far * directions[:, :, None, :]
-    edge_start, edge_end = v[None, None, :, :], np.roll(v, -1, axis=0)[None, None, :, :]
-    gaps = segment_distance(*np.broadcast_arrays(starts, ends, edge_start, edge_end))
-    rows = np.arange(len(own))
-    gaps[rows, :, own] = np.inf
-    gaps[rows, :, (own - 1) % m] = np.inf
-    return gaps.min(axis=2)
+    starts = np.broadcast_to(v[own, None, :], directions.shape)
+    skipped = np.zeros((len(own), 1, m), dtype=bool)
+    skipped[np.arange(len(own)), 0, own] = True
+    skipped[np.arange(len(own)), 0, (own - 1) % m] = True
+    return _clearances(starts, starts + far * directions, v, skipped)
 
 
 def branch_cuts(cage: Cage) -> list[Cut]:
@@ -154,7 +152,7 @@ def _polyline_cuts(cage: Cage, which, far):
     center = v.mean(axis=0)
     out_dir = nodes - center
     out_dir /= np.linalg.norm(out_dir, axis=1)[:, None]
-    free = np.array([_ray_clearance(nodes[k], out_dir[k], v, set(), far) > tol for k in range(m)])
+    free = _clearances(nodes, nodes + far * out_dir, v) > tol
     dist = np.linalg.norm(nodes[:, None] - nodes[None], axis=2)
     result = {}
     for i in which:
