@@ -349,10 +349,10 @@ class ConsistentSystem(BoundarySystem):
         Kn = len(NORMAL_POINTS) * n
         A = np.empty((2 * K + Kn, 2 * n + p), order="F")  # factorised in place (_solve)
         top, bottom, normal = A[:K], A[K:2 * K], A[2 * K:]
-        width = self._kernel_columns_total()
         # Eq. 16 (w (S - Φ_H) l - w Ψ_H k = 0) and Eq. 15 rows from the kernel block at the
         # collocation points, chunk by chunk (the block for every point at once would be the
         # set-up's largest temporary); S's entries are added after
+        chunk = max(64, evaluation.WORKING_SET_BYTES // (8 * 2 * self._kernel_columns_total()))
         harmonic = np.empty((K, harmonic_sides.shape[1]))
 
         def value_rows(start):
@@ -364,7 +364,6 @@ class ConsistentSystem(BoundarySystem):
             np.multiply(W_VALUE, Bc[:, n:2 * n], out=bottom[rows, n:2 * n])
             np.matmul(Bc[:, 2 * n:], harmonic_sides, out=harmonic[rows])
 
-        chunk = max(64, evaluation.WORKING_SET_BYTES // (8 * 2 * width))
         evaluation.run_chunks(value_rows, range(0, K, chunk))
         points_k = np.arange(K)
         top_l = top[:, :n]
@@ -392,9 +391,9 @@ class ConsistentSystem(BoundarySystem):
         del harmonic
         rhs = np.vstack([np.zeros((K, ncols)), rhs_bottom, rhs_normal])
         # regularised: constant and linear data have the exact solution 0 here, which the
-        # filter leaves alone (the harmonic system's linear-data solution is not 0: no filter)
+        # filter leaves alone (the harmonic system's linear-data solution is not 0: no filter);
         # the data of 1, x and y (f = value at the vertices, d = inward normal derivative per
-        # edge): their exact solution is 0, which the refinement step is for
+        # edge) are passed as ``exact``, so their solution is set to that 0
         linear = np.vstack([np.column_stack([np.ones(m), unit.vertices]),
                             np.column_stack([np.zeros(m), unit.normals])])
         sol = _solve(A, rhs, regularise=True, cutoff=filter_cutoff,
@@ -427,8 +426,8 @@ class ConsistentSystem(BoundarySystem):
         refined = self.refined
         n = refined.m
         xg, wg = np.polynomial.legendre.leggauss(GAUSS_NODES)
-        mean, slope = None, None
         width = corners.n_fixed + corners.n_modes
+        mean, slope = np.empty((n, width)), np.empty((n, width))
         chunk = max(1, evaluation.WORKING_SET_BYTES // (8 * 4 * GAUSS_NODES * width))
         for start in range(0, n, chunk):
             rows = slice(start, min(n, start + chunk))
@@ -436,9 +435,7 @@ class ConsistentSystem(BoundarySystem):
                   + ((xg + 1) / 2)[None, :, None] * refined.edges[rows, None, :]).reshape(-1, 2)
             grad = corners.evaluate(gp, 1)
             nrm = np.repeat(refined.normals[rows], GAUSS_NODES, axis=0)
-            dn = (grad[1] * nrm[:, :1] + grad[2] * nrm[:, 1:]).reshape(-1, GAUSS_NODES, grad.shape[2])
-            if mean is None:
-                mean, slope = np.empty((n, dn.shape[2])), np.empty((n, dn.shape[2]))
+            dn = (grad[1] * nrm[:, :1] + grad[2] * nrm[:, 1:]).reshape(-1, GAUSS_NODES, width)
             mean[rows] = np.einsum("ngf,g->nf", dn, wg / 2)
             slope[rows] = 12.0 * np.einsum("ngf,g->nf", dn, wg / 2 * (xg / 2))
         return mean, slope
@@ -606,7 +603,6 @@ class _Tikhonov:
         self.cutoff = TSVD_CUTOFF if cutoff is None else cutoff
         self.norms = norms = _column_norms(A)
         K, N = A.shape
-        self.columns = N
         # a wide system (more columns than rows, e.g. many corner modes on few sub-edges) gets
         # zero rows: the same least-squares problem, and R square as tpqrt needs
         rows = max(K, N)
@@ -713,7 +709,7 @@ class _Tikhonov:
         """
         if exact is None and self.A is None:
             raise ValueError("a filter factorised in place (overwrite=True) solves only with exact")
-        sizes = [self.columns] if sizes is None else [int(c) for c in sizes]
+        sizes = [len(self.norms)] if sizes is None else [int(c) for c in sizes]
         x = {}
         for c, qb in self._reflect(rhs, sizes).items():
             if exact is None:
