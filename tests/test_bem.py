@@ -773,7 +773,6 @@ def test_setup_runs_on_one_blas_thread_and_its_large_factorisation_on_setup_thre
     from threadpoolctl import threadpool_info, threadpool_limits
 
     from coords import _blas
-    from coords.bem import scheme as bem_scheme
 
     def blas_threads():
         return {lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"}
@@ -793,15 +792,15 @@ def test_setup_runs_on_one_blas_thread_and_its_large_factorisation_on_setup_thre
     monkeypatch.setattr(consistent.lapack, "dgeqrf", spy_geqrf)
     with threadpool_limits(limits=2, user_api="blas"):
         monkeypatch.setattr(coords.evaluation, "NUM_THREADS", 2)
-        assert bem_scheme.setup_threads() == 2
+        assert _blas.setup_threads() == 2
         coords.make("biharmonic_bem", shapes.square())  # 44 columns: below PARALLEL_COLUMNS
         monkeypatch.setattr(_blas, "PARALLEL_COLUMNS", 1)
         coords.make("biharmonic_bem", shapes.square())
         with threadpool_limits(limits=1, user_api="blas"):
-            assert bem_scheme.setup_threads() == 1
+            assert _blas.setup_threads() == 1
             coords.make("biharmonic_bem", shapes.square())
         monkeypatch.setattr(coords.evaluation, "NUM_THREADS", 1)
-        assert bem_scheme.setup_threads() == 1
+        assert _blas.setup_threads() == 1
         coords.make("biharmonic_bem", shapes.square())
         assert blas_threads() == {2}
     assert seen["solve"] == [{1}] * 4, seen

@@ -18,9 +18,6 @@ from . import farfield
 from .consistent import CORNER_MODES, TSVD_CUTOFF, ConsistentSystem
 from .system import PaperSystem, stack_components
 
-#: The set-up's threads (:func:`coords._blas.setup_threads`), for the benchmark's report.
-setup_threads = _blas.setup_threads
-
 #: Default largest sub-edge of the consistent formulation, as a fraction of the cage *radius*
 #: (largest centroid-vertex distance; docs/bem_accuracy.md, "Choosing the BEM defaults").  The
 #: option ``max_subedge_length`` is relative to the diameter like every resolution length; its
@@ -43,7 +40,7 @@ PAPER_VIRTUAL_VERTICES = 3
 
 def _on_setup_threads(precompute):
     """``precompute`` with BLAS on one thread while it runs, its large factorisation on
-    :func:`setup_threads` (:func:`coords._blas.serial_setup`)."""
+    :func:`coords._blas.setup_threads` (:func:`coords._blas.serial_setup`)."""
     @functools.wraps(precompute)
     def pinned(*args, **kwargs):
         with _blas.serial_setup():

@@ -56,7 +56,7 @@ minutes.
 ``--repeat`` beside their first run, and ``--seeds`` random star-shaped 100-vertex cages
 (:func:`random_star_cage`, target <= 5 s) timed once (minutes each), with their sub-edges and the size
 of the least-squares system, on the BLAS threads the set-up uses
-(:func:`coords.bem.scheme.setup_threads`).
+(:func:`coords._blas.setup_threads`).
 
 ``p2p-robustness`` (:func:`run_robustness`): seeded random drags (``--drags`` per shape, 10
 warm-started frames each) of the bar, the giraffe and the snake: per method the fraction of
@@ -394,15 +394,24 @@ def run_lightning_setup(repeat: int = 3, giraffe: bool = True,
     return {"cores": os.cpu_count(), "rows": rows}
 
 
+def _print_target_table(columns, rows) -> None:
+    """A set-up table: one line per row, its ``columns`` ((title, key, width, format): strings
+    left-aligned, numbers right-aligned with the format) and whether it met its target."""
+    print("  " + "".join(f"{title:<{width}}" if fmt == "s" else f"{title:>{width}}"
+                         for title, _, width, fmt in columns) + "  met")
+    for row in rows:
+        print("  " + "".join(f"{row[key]:<{width}}" if fmt == "s" else f"{row[key]:{width}{fmt}}"
+                             for _, key, width, fmt in columns)
+              + f"  {'yes' if row['met'] else 'NO'}")
+
+
 def print_lightning_setup(r: dict) -> None:
     """The lightning set-up table and its targets."""
     print(f"lightning set-up at the defaults, {r['cores']} cores")
-    print(f"  {'cage':<11}{'scheme':<22}{'columns':>8}{'steps':>6}{'residual':>10}"
-          f"{'set-up [s]':>12}{'cpu [s]':>9}{'target [s]':>12}  met")
-    for row in r["rows"]:
-        print(f"  {row['label']:<11}{row['scheme']:<22}{row['columns']:8d}{row['steps']:6d}"
-              f"{row['residual']:10.1e}{row['seconds']:12.2f}{row['cpu']:9.2f}"
-              f"{row['target']:12.1f}  {'yes' if row['met'] else 'NO'}")
+    _print_target_table([("cage", "label", 11, "s"), ("scheme", "scheme", 22, "s"),
+                         ("columns", "columns", 8, "d"), ("steps", "steps", 6, "d"),
+                         ("residual", "residual", 10, ".1e"), ("set-up [s]", "seconds", 12, ".2f"),
+                         ("cpu [s]", "cpu", 9, ".2f"), ("target [s]", "target", 12, ".1f")], r["rows"])
 
 
 def random_star_cage(m: int, seed: int) -> np.ndarray:
@@ -453,7 +462,7 @@ def run_setup(repeat: int = 3, seeds: int = 1, random_vertices: int = SETUP_RAND
     ValueError, TypeError
         ``repeat`` < 1, ``seeds`` < 0 or ``random_vertices`` < 3.
     """
-    from coords.bem.scheme import setup_threads
+    from coords._blas import setup_threads
 
     integer(repeat, "repeat", minimum=1)
     integer(seeds, "seeds", minimum=0)
@@ -480,12 +489,11 @@ def run_setup(repeat: int = 3, seeds: int = 1, random_vertices: int = SETUP_RAND
 def print_setup(r: dict) -> None:
     """The set-up table and its targets."""
     print(f"biharmonic_bem set-up at the defaults, BLAS on {r['threads']} threads, {r['cores']} cores")
-    print(f"  {'cage':<18}{'vertices':>9}{'sub-edges':>11}{'unknowns':>10}{'set-up [s]':>12}"
-          f"{'cpu [s]':>9}{'first [s]':>11}{'target [s]':>12}  met")
-    for row in r["rows"]:
-        print(f"  {row['label']:<18}{row['vertices']:9d}{row['sub_edges']:11d}{row['unknowns']:10d}"
-              f"{row['seconds']:12.2f}{row['cpu']:9.2f}{row['first']:11.2f}{row['target']:12.1f}  "
-              f"{'yes' if row['met'] else 'NO'}")
+    _print_target_table([("cage", "label", 18, "s"), ("vertices", "vertices", 9, "d"),
+                         ("sub-edges", "sub_edges", 11, "d"), ("unknowns", "unknowns", 10, "d"),
+                         ("set-up [s]", "seconds", 12, ".2f"), ("cpu [s]", "cpu", 9, ".2f"),
+                         ("first [s]", "first", 11, ".2f"), ("target [s]", "target", 12, ".1f")],
+                        r["rows"])
     print("  set-up: best run; first: the first run, which also pays for the process's fresh memory")
 
 
