@@ -6,10 +6,21 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import re
+
+import cli_checks
 import numpy as np
 import pytest
 
 from coords.experiments import alpha_positivity as ap
+
+PROG = "python -m experiments.alpha_positivity"
+
+
+def _refused(capsys, argv, message):
+    """``main(argv)`` exits with status 2 and the one stderr line ``PROG: error: message``."""
+    cli_checks.one_error_line(capsys, ap.main, argv, PROG,
+                              "^" + re.escape(f"{PROG}: error: {message}") + "$", exits=True)
 
 #: three small polygons, one of each kind
 TASKS = [(ap.SEED, i, s, k) for i, (s, k) in enumerate([(5, "convex"), (6, "star"), (7, "simple")])]
@@ -57,11 +68,12 @@ def test_bad_scheduler_address_is_one_error_line(capsys, tmp_path, monkeypatch):
     monkeypatch.setattr(ap, "CONNECT_TIMEOUT", "1s")
     with pytest.raises(ValueError, match=r"^scheduler: cannot connect to dask scheduler 'tcp://127.0.0.1:1'"):
         ap.sweep(TASKS[:1], scheduler="tcp://127.0.0.1:1")
+    # the study has announced itself on stdout before it meets the scheduler: only stderr is one line
     with pytest.raises(SystemExit) as exit_info:
         ap.main(["--scheduler", "tcp://127.0.0.1:1", "--polygons", "1", "--out", str(tmp_path / "not-written")])
     assert exit_info.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("python -m experiments.alpha_positivity: error: --scheduler: "), err
+    assert len(err) == 1 and err[0].startswith(f"{PROG}: error: --scheduler: "), err
 
 
 def test_sign_numbers_by_hand():
@@ -126,12 +138,8 @@ def test_committed_sweep_passes_the_metric_check(folder, polygons):
 def test_scaling_refuses_a_bad_count(capsys, tmp_path):
     with pytest.raises(ValueError, match=r"^scaling: expected a positive integer, got 0"):
         ap.scaling(0)
-    with pytest.raises(SystemExit) as exit_info:
-        ap.main(["--scaling", "0", "--out", str(tmp_path)])
-    assert exit_info.value.code == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["python -m experiments.alpha_positivity: error: argument --scaling: expected a positive "
-                   "integer, got '0'"], err
+    _refused(capsys, ["--scaling", "0", "--out", str(tmp_path)],
+             "argument --scaling: expected a positive integer, got '0'")
 
 
 def test_workers_errors_name_the_argument(capsys, tmp_path):
@@ -144,19 +152,11 @@ def test_workers_errors_name_the_argument(capsys, tmp_path):
                                          r"scheduler 'sync' the workers are that scheduler's"):
         with ap.computing("sync", 1):
             pass
-    with pytest.raises(SystemExit) as exit_info:
-        ap.main(["--workers", "1", "--scheduler", "threads", "--polygons", "1", "--out", str(tmp_path / "x")])
-    assert exit_info.value.code == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["python -m experiments.alpha_positivity: error: --workers: sets the size of the default "
-                   "local cluster; with scheduler 'threads' the workers are that scheduler's (give one or "
-                   "the other)"], err
-    with pytest.raises(SystemExit) as exit_info:
-        ap.main(["--workers", "0", "--out", str(tmp_path)])
-    assert exit_info.value.code == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["python -m experiments.alpha_positivity: error: argument --workers: expected a positive "
-                   "integer, got '0'"], err
+    _refused(capsys, ["--workers", "1", "--scheduler", "threads", "--polygons", "1", "--out", str(tmp_path / "x")],
+             "--workers: sets the size of the default local cluster; with scheduler 'threads' the "
+             "workers are that scheduler's (give one or the other)")
+    _refused(capsys, ["--workers", "0", "--out", str(tmp_path)],
+             "argument --workers: expected a positive integer, got '0'")
     assert not (tmp_path / "x").exists() and not (tmp_path / "not-written").exists()
 
 
@@ -177,12 +177,8 @@ def test_on_done_sees_every_job_once_on_a_one_worker_cluster():
 
 
 def test_scaling_refuses_a_scheduler(capsys, tmp_path):
-    with pytest.raises(SystemExit) as exit_info:
-        ap.main(["--scaling", "1", "--scheduler", "sync", "--out", str(tmp_path)])
-    assert exit_info.value.code == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["python -m experiments.alpha_positivity: error: --scheduler: --scaling times its own fresh "
-                   "local clusters (size: --workers)"], err
+    _refused(capsys, ["--scaling", "1", "--scheduler", "sync", "--out", str(tmp_path)],
+             "--scheduler: --scaling times its own fresh local clusters (size: --workers)")
     with pytest.raises(ValueError, match=r"^workers: expected a positive integer, got 0"):
         ap.scaling(1, workers=0)
 
